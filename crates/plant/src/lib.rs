@@ -1,0 +1,17 @@
+//! plant: linear SISO models, the flexible-joint arm of the reference paper, and
+//! their evaluation — poles, frequency response, stability margins over all
+//! crossings, closed-loop stability and step-response metrics.
+//!
+//! Conventions (BRIEF §3): coefficients in descending powers of s; negative unity
+//! feedback around the loop `L = C·G`; angles in degrees, frequencies in rad/s,
+//! times in seconds, gains in dB where the name says so.
+
+pub mod error;
+pub mod poly;
+pub mod roots;
+pub mod tf;
+
+pub use error::PlantError;
+pub use num_complex::Complex64;
+pub use poly::Poly;
+pub use tf::TransferFunction;

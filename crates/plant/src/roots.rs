@@ -1,0 +1,311 @@
+//! Roots of real polynomials.
+//!
+//! nalgebra's eigenvalue routines are used on the companion matrix, but not
+//! naively: `complex_eigenvalues()` can loop forever on companion matrices of
+//! polynomials like s⁴+1 (nalgebra issues #611, #764, #1528) and, without
+//! balancing, loses accuracy for widely scaled coefficients. So the variable is
+//! first rescaled by a characteristic frequency, the companion matrix is
+//! balanced (Parlett–Reinsch), and the real Schur form is computed with an
+//! iteration cap; on failure the matrix is shifted and retried, and as a last
+//! resort the Aberth–Ehrlich iteration is used (written here because it is a
+//! dozen lines and the `aberth` crate uses an absolute stopping tolerance,
+//! unsuitable for roots spanning many decades). Every root is then polished
+//! by Newton's method on the original polynomial.
+
+use crate::error::PlantError;
+use crate::poly::Poly;
+use nalgebra::{linalg::balancing, linalg::Schur, DMatrix};
+use num_complex::Complex64;
+
+/// All complex roots of `p`, with multiplicity, sorted by real part then
+/// imaginary part. Complex roots of a real polynomial are returned in exact
+/// conjugate pairs. Errors for the zero polynomial.
+pub fn poly_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
+    if p.is_zero() {
+        return Err(PlantError::AllZero { field: "polynomial".into() });
+    }
+    let c = p.coeffs();
+    // Roots at the origin are exact: strip trailing zeros.
+    let nz = c.iter().rev().take_while(|&&v| v == 0.0).count();
+    let core = Poly::from_coeffs(c[..c.len() - nz].to_vec());
+    let mut roots = vec![Complex64::new(0.0, 0.0); nz];
+    roots.extend(nonzero_roots(&core)?);
+    sort_roots(&mut roots);
+    Ok(roots)
+}
+
+fn sort_roots(r: &mut [Complex64]) {
+    r.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+}
+
+/// Roots of a polynomial whose constant term is non-zero.
+fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
+    let n = p.degree();
+    match n {
+        0 => return Ok(vec![]),
+        1 => return Ok(vec![Complex64::new(-p.coeffs()[1] / p.coeffs()[0], 0.0)]),
+        2 => return Ok(quadratic_roots(p.coeffs())),
+        _ => {}
+    }
+    // Characteristic frequency: geometric mean of the root magnitudes.
+    let rho = (p.constant_term().abs() / p.lead().abs()).powf(1.0 / n as f64);
+    let rho = if rho.is_finite() && rho > 0.0 { rho } else { 1.0 };
+    let q = p.scale_variable(rho);
+    let lead = q.lead();
+    let a: Vec<f64> = q.coeffs().iter().map(|v| v / lead).collect();
+    let mut z = companion_eigenvalues(&a).unwrap_or_else(|| aberth(&a));
+    for zi in z.iter_mut() {
+        *zi = newton_polish(&q, *zi);
+    }
+    let mut out: Vec<Complex64> = z.into_iter().map(|zi| zi * rho).collect();
+    enforce_conjugate_pairs(&mut out);
+    Ok(out)
+}
+
+/// Roots of `a x² + b x + c` by the cancellation-free formula.
+fn quadratic_roots(c: &[f64]) -> Vec<Complex64> {
+    let (a, b, cc) = (c[0], c[1], c[2]);
+    let disc = b * b - 4.0 * a * cc;
+    if disc >= 0.0 {
+        let q = -0.5 * (b + b.signum_nonzero() * disc.sqrt());
+        let r1 = q / a;
+        let r2 = if q != 0.0 { cc / q } else { 0.0 };
+        vec![Complex64::new(r1, 0.0), Complex64::new(r2, 0.0)]
+    } else {
+        let re = -b / (2.0 * a);
+        let im = (-disc).sqrt() / (2.0 * a.abs());
+        vec![Complex64::new(re, -im), Complex64::new(re, im)]
+    }
+}
+
+trait SignumNonzero {
+    fn signum_nonzero(self) -> f64;
+}
+impl SignumNonzero for f64 {
+    fn signum_nonzero(self) -> f64 {
+        if self < 0.0 {
+            -1.0
+        } else {
+            1.0
+        }
+    }
+}
+
+/// Eigenvalues of the balanced companion matrix of the monic polynomial `a`
+/// (descending, a[0] = 1), or None if the capped Schur iteration fails even
+/// after shifting.
+fn companion_eigenvalues(a: &[f64]) -> Option<Vec<Complex64>> {
+    let n = a.len() - 1;
+    let mut m = DMatrix::<f64>::zeros(n, n);
+    for j in 0..n {
+        m[(0, j)] = -a[j + 1];
+    }
+    for i in 1..n {
+        m[(i, i - 1)] = 1.0;
+    }
+    let _ = balancing::balance_parlett_reinsch(&mut m);
+    let cap = 60 * n.max(4);
+    for &shift in &[0.0, 0.37, -0.71, 1.3] {
+        let mut ms = m.clone();
+        for i in 0..n {
+            ms[(i, i)] += shift;
+        }
+        if let Some(schur) = Schur::try_new(ms, f64::EPSILON, cap) {
+            let ev = schur.complex_eigenvalues();
+            let ev: Vec<Complex64> = ev.iter().map(|z| z - shift).collect();
+            if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
+                return Some(ev);
+            }
+        }
+    }
+    None
+}
+
+/// Aberth–Ehrlich simultaneous iteration on the monic polynomial `a`.
+fn aberth(a: &[f64]) -> Vec<Complex64> {
+    let p = Poly::from_coeffs(a.to_vec());
+    let n = p.degree();
+    // Initial guesses on a circle of radius ~1 (the polynomial is rescaled).
+    let mut z: Vec<Complex64> = (0..n)
+        .map(|k| Complex64::from_polar(1.0, 2.0 * std::f64::consts::PI * (k as f64 + 0.25) / n as f64))
+        .collect();
+    for _ in 0..500 {
+        let mut max_step: f64 = 0.0;
+        for i in 0..n {
+            let (pv, dp) = p.eval_with_derivative(z[i]);
+            if pv == Complex64::new(0.0, 0.0) {
+                continue;
+            }
+            let ratio = pv / dp;
+            let mut sum = Complex64::new(0.0, 0.0);
+            for j in 0..n {
+                if j != i {
+                    sum += 1.0 / (z[i] - z[j]);
+                }
+            }
+            let w = ratio / (1.0 - ratio * sum);
+            if w.re.is_finite() && w.im.is_finite() {
+                z[i] -= w;
+                max_step = max_step.max(w.norm() / z[i].norm().max(1e-300));
+            }
+        }
+        if max_step < 1e-15 {
+            break;
+        }
+    }
+    z
+}
+
+/// A few Newton steps on `p` from `z`, kept only while they reduce |p|.
+fn newton_polish(p: &Poly, mut z: Complex64) -> Complex64 {
+    let mut fz = p.eval(z).norm();
+    for _ in 0..8 {
+        let (pv, dp) = p.eval_with_derivative(z);
+        if dp.norm() == 0.0 {
+            break;
+        }
+        let cand = z - pv / dp;
+        let fc = p.eval(cand).norm();
+        if fc.is_finite() && fc < fz {
+            z = cand;
+            fz = fc;
+        } else {
+            break;
+        }
+    }
+    z
+}
+
+/// Make nearly-real roots exactly real and pair the rest as exact conjugates.
+fn enforce_conjugate_pairs(r: &mut [Complex64]) {
+    let n = r.len();
+    let mut used = vec![false; n];
+    for i in 0..n {
+        if used[i] {
+            continue;
+        }
+        let zi = r[i];
+        let scale = zi.norm().max(f64::MIN_POSITIVE);
+        if zi.im.abs() <= 1e-13 * scale {
+            r[i] = Complex64::new(zi.re, 0.0);
+            used[i] = true;
+            continue;
+        }
+        // Find the best conjugate partner.
+        let mut best: Option<(usize, f64)> = None;
+        for j in 0..n {
+            if j == i || used[j] {
+                continue;
+            }
+            let d = (r[j] - zi.conj()).norm();
+            if best.map_or(true, |(_, bd)| d < bd) {
+                best = Some((j, d));
+            }
+        }
+        if let Some((j, d)) = best {
+            if d <= 1e-6 * scale {
+                let re = 0.5 * (zi.re + r[j].re);
+                let im = 0.5 * (zi.im.abs() + r[j].im.abs());
+                r[i] = Complex64::new(re, im.copysign(zi.im));
+                r[j] = Complex64::new(re, -im.copysign(zi.im));
+                used[i] = true;
+                used[j] = true;
+                continue;
+            }
+        }
+        used[i] = true;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn assert_roots(p: &[f64], expected: &[Complex64], tol: f64) {
+        let mut r = poly_roots(&Poly::from_coeffs(p.to_vec())).unwrap();
+        let mut e = expected.to_vec();
+        sort_roots(&mut r);
+        sort_roots(&mut e);
+        assert_eq!(r.len(), e.len());
+        for (a, b) in r.iter().zip(e.iter()) {
+            assert!((a - b).norm() <= tol * b.norm().max(1.0), "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn hard_cases_for_plain_qr() {
+        // s⁴ + 1: roots e^{jπ(2k+1)/4}; nalgebra's unguarded QR loops on this one.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let e: Vec<Complex64> = [(h, h), (h, -h), (-h, h), (-h, -h)]
+            .iter()
+            .map(|&(a, b)| Complex64::new(a, b))
+            .collect();
+        assert_roots(&[1.0, 0.0, 0.0, 0.0, 1.0], &e, 1e-12);
+        // s⁸ − 1 and s⁴ + 1e4.
+        let e8: Vec<Complex64> =
+            (0..8).map(|k| Complex64::from_polar(1.0, std::f64::consts::PI * k as f64 / 4.0)).collect();
+        assert_roots(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0], &e8, 1e-12);
+        let e4: Vec<Complex64> = (0..4)
+            .map(|k| Complex64::from_polar(10.0, std::f64::consts::PI * (2 * k + 1) as f64 / 4.0))
+            .collect();
+        assert_roots(&[1.0, 0.0, 0.0, 0.0, 1e4], &e4, 1e-12);
+    }
+
+    #[test]
+    fn butterworth_10th_order_at_1000_rad_s() {
+        // Poles on a circle of radius 1000 at angles π/2 + π(2k+1)/20.
+        let wc = 1000.0;
+        let poles: Vec<Complex64> = (0..10)
+            .map(|k| {
+                let th = std::f64::consts::PI * (0.5 + (2 * k + 1) as f64 / 20.0);
+                Complex64::from_polar(wc, th)
+            })
+            .collect();
+        let p = Poly::from_roots(&poles);
+        assert_roots(p.coeffs(), &poles, 1e-9);
+    }
+
+    #[test]
+    fn flexible_joint_undamped_modes() {
+        // 0.00012 s⁴ + (0.93 + 0.0031779 + 0.124) s² + 24.6330...; check via the quadratic in s².
+        let (ja, jm, k, mgl): (f64, f64, f64, f64) = (0.03, 0.004, 31.0, 0.6 * 9.81 * 0.135);
+        let a = ja * jm;
+        let b = ja * k + mgl * jm + k * jm;
+        let c = mgl * k;
+        let disc = (b * b - 4.0 * a * c).sqrt();
+        let w1 = ((b - disc) / (2.0 * a)).sqrt();
+        let w2 = ((b + disc) / (2.0 * a)).sqrt();
+        let e = [
+            Complex64::new(0.0, w1),
+            Complex64::new(0.0, -w1),
+            Complex64::new(0.0, w2),
+            Complex64::new(0.0, -w2),
+        ];
+        let r = poly_roots(&Poly::from_coeffs(vec![a, 0.0, b, 0.0, c])).unwrap();
+        for z in &r {
+            assert!(z.re.abs() < 1e-9 * z.norm(), "{z}");
+        }
+        assert_roots(&[a, 0.0, b, 0.0, c], &e, 1e-12);
+        assert!((w1 - 4.8335).abs() < 1e-4 && (w2 - 93.736).abs() < 1e-3);
+    }
+
+    #[test]
+    fn zeros_at_origin_and_repeated_roots() {
+        // s²(s+1)³
+        let r = poly_roots(&Poly::from_coeffs(vec![1.0, 3.0, 3.0, 1.0, 0.0, 0.0])).unwrap();
+        assert_eq!(r.iter().filter(|z| z.norm() == 0.0).count(), 2);
+        for z in r.iter().filter(|z| z.norm() != 0.0) {
+            assert!((z + 1.0).norm() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn aberth_fallback_agrees() {
+        let a = [1.0, 0.0, 0.0, 0.0, 1.0];
+        let mut z = aberth(&a);
+        sort_roots(&mut z);
+        for zi in &z {
+            assert!((zi.norm() - 1.0).abs() < 1e-12);
+        }
+    }
+}

@@ -1,0 +1,265 @@
+//! The transfer-function type: `G(s) = num(s)/den(s)`, real coefficients in
+//! descending powers of s, and block-diagram algebra on it.
+
+use crate::error::PlantError;
+use crate::poly::Poly;
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+/// A continuous-time SISO transfer function `num(s)/den(s)`.
+///
+/// Invariants: finite coefficients, non-zero numerator and denominator.
+/// Improper transfer functions are representable (an ideal PID is one);
+/// operations that need a proper system check with [`TransferFunction::require_proper`].
+/// No common factors are ever cancelled implicitly.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TransferFunction {
+    num: Poly,
+    den: Poly,
+}
+
+/// Zero-pole-gain form: `G(s) = gain · Π(s − zᵢ) / Π(s − pᵢ)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Zpk {
+    /// Zeros (rad/s, complex).
+    pub zeros: Vec<Complex64>,
+    /// Poles (rad/s, complex).
+    pub poles: Vec<Complex64>,
+    /// High-frequency gain `num[0]/den[0]`.
+    pub gain: f64,
+}
+
+impl TransferFunction {
+    /// Build from numerator and denominator coefficients (descending powers of s).
+    /// Rejects empty lists, NaN/∞ and all-zero polynomials, naming `num` or `den`.
+    pub fn new(num: &[f64], den: &[f64]) -> Result<Self, PlantError> {
+        let num = Poly::new("num", num)?;
+        let den = Poly::new("den", den)?;
+        Self::from_polys(num, den)
+    }
+
+    /// Build from polynomials (rejects zero numerator or denominator).
+    pub fn from_polys(num: Poly, den: Poly) -> Result<Self, PlantError> {
+        if den.is_zero() {
+            return Err(PlantError::AllZero { field: "den".into() });
+        }
+        if num.is_zero() {
+            return Err(PlantError::AllZero { field: "num".into() });
+        }
+        Ok(TransferFunction { num, den })
+    }
+
+    /// Constant gain `k` (non-zero).
+    pub fn gain(k: f64) -> Result<Self, PlantError> {
+        Self::new(&[k], &[1.0])
+    }
+
+    /// Numerator polynomial.
+    pub fn num(&self) -> &Poly {
+        &self.num
+    }
+
+    /// Denominator polynomial.
+    pub fn den(&self) -> &Poly {
+        &self.den
+    }
+
+    /// Order: degree of the denominator.
+    pub fn order(&self) -> usize {
+        self.den.degree()
+    }
+
+    /// True when deg num ≤ deg den.
+    pub fn is_proper(&self) -> bool {
+        self.num.degree() <= self.den.degree()
+    }
+
+    /// True when deg num < deg den.
+    pub fn is_strictly_proper(&self) -> bool {
+        self.num.degree() < self.den.degree()
+    }
+
+    /// Error unless proper; `field` names the system in the message.
+    pub fn require_proper(&self, field: &str) -> Result<(), PlantError> {
+        if self.is_proper() {
+            Ok(())
+        } else {
+            Err(PlantError::Improper {
+                field: field.into(),
+                num_degree: self.num.degree(),
+                den_degree: self.den.degree(),
+            })
+        }
+    }
+
+    /// Value at a complex point s.
+    pub fn eval(&self, s: Complex64) -> Complex64 {
+        self.num.eval(s) / self.den.eval(s)
+    }
+
+    /// Frequency response `G(jω)` at ω in rad/s.
+    pub fn freq_response(&self, w_rad_s: f64) -> Complex64 {
+        self.eval(Complex64::new(0.0, w_rad_s))
+    }
+
+    /// DC gain `G(0)`; infinite (signed) for a pole at the origin, NaN when
+    /// numerator and denominator both vanish at 0.
+    pub fn dc_gain(&self) -> f64 {
+        let n0 = self.num.constant_term();
+        let d0 = self.den.constant_term();
+        if d0 == 0.0 {
+            if n0 == 0.0 {
+                f64::NAN
+            } else {
+                f64::INFINITY.copysign(n0)
+            }
+        } else {
+            n0 / d0
+        }
+    }
+
+    /// Poles (roots of the denominator), rad/s.
+    pub fn poles(&self) -> Result<Vec<Complex64>, PlantError> {
+        self.den.roots()
+    }
+
+    /// Zeros (roots of the numerator), rad/s.
+    pub fn zeros(&self) -> Result<Vec<Complex64>, PlantError> {
+        if self.num.degree() == 0 {
+            Ok(vec![])
+        } else {
+            self.num.roots()
+        }
+    }
+
+    /// Zero-pole-gain form.
+    pub fn zpk(&self) -> Result<Zpk, PlantError> {
+        Ok(Zpk { zeros: self.zeros()?, poles: self.poles()?, gain: self.num.lead() / self.den.lead() })
+    }
+
+    /// Series connection `self · other`.
+    pub fn series(&self, other: &TransferFunction) -> TransferFunction {
+        TransferFunction { num: self.num.mul(&other.num), den: self.den.mul(&other.den) }
+    }
+
+    /// Parallel connection `self + other`.
+    pub fn parallel(&self, other: &TransferFunction) -> Result<TransferFunction, PlantError> {
+        let num = self.num.mul(&other.den).add(&other.num.mul(&self.den));
+        Self::from_polys(num, self.den.mul(&other.den))
+    }
+
+    /// Negative-feedback connection `self / (1 + self·h)`, with no cancellation:
+    /// numerator `Ng·Dh`, denominator `Dg·Dh + Ng·Nh`.
+    pub fn feedback(&self, h: &TransferFunction) -> Result<TransferFunction, PlantError> {
+        let num = self.num.mul(&h.den);
+        let den = self.den.mul(&h.den).add(&self.num.mul(&h.num));
+        Self::from_polys(num, den)
+    }
+
+    /// Unity negative feedback `T = L/(1+L)`: numerator `N`, denominator `D + N`.
+    pub fn unity_feedback(&self) -> Result<TransferFunction, PlantError> {
+        Self::from_polys(self.num.clone(), self.den.add(&self.num))
+    }
+
+    /// Sensitivity `S = 1/(1+L) = D/(D+N)` of the unity-feedback loop `L = self`.
+    pub fn sensitivity(&self) -> Result<TransferFunction, PlantError> {
+        Self::from_polys(self.den.clone(), self.den.add(&self.num))
+    }
+
+    /// Multiply by a scalar gain.
+    pub fn scale(&self, k: f64) -> Result<TransferFunction, PlantError> {
+        Self::from_polys(self.num.scale(k), self.den.clone())
+    }
+
+    /// Same system with the denominator made monic (leading coefficient 1).
+    pub fn normalized(&self) -> TransferFunction {
+        let d = self.den.lead();
+        TransferFunction { num: self.num.scale(1.0 / d), den: self.den.scale(1.0 / d) }
+    }
+}
+
+impl std::fmt::Display for TransferFunction {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "({}) / ({})", format_poly(&self.num, "s"), format_poly(&self.den, "s"))
+    }
+}
+
+/// Human-readable polynomial, e.g. `1.2 s^2 + 3 s + 4`.
+pub fn format_poly(p: &Poly, var: &str) -> String {
+    let n = p.degree();
+    let mut parts: Vec<String> = Vec::new();
+    for (i, &a) in p.coeffs().iter().enumerate() {
+        if a == 0.0 && n > 0 {
+            continue;
+        }
+        let k = n - i;
+        let mag = format!("{}", fmt_g(a.abs()));
+        let term = match k {
+            0 => mag,
+            1 => format!("{mag} {var}"),
+            _ => format!("{mag} {var}^{k}"),
+        };
+        if parts.is_empty() {
+            parts.push(if a < 0.0 { format!("-{term}") } else { term });
+        } else {
+            parts.push(format!("{} {term}", if a < 0.0 { "-" } else { "+" }));
+        }
+    }
+    parts.join(" ")
+}
+
+/// Format a number with 6 significant digits, trimming trailing zeros.
+pub fn fmt_g(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if !v.is_finite() {
+        return format!("{v}");
+    }
+    let e = v.abs().log10().floor() as i32;
+    if (-4..6).contains(&e) {
+        let decimals = (5 - e).max(0) as usize;
+        let s = format!("{:.*}", decimals, v);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    } else {
+        format!("{:.5e}", v)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rejects_bad_input_with_field_names() {
+        assert_eq!(
+            TransferFunction::new(&[1.0], &[0.0, 0.0]).unwrap_err().to_string(),
+            "den: all coefficients are zero"
+        );
+        let e = TransferFunction::new(&[1.0, f64::INFINITY], &[1.0, 1.0]).unwrap_err();
+        assert!(e.to_string().contains("num[1]"));
+        assert!(TransferFunction::new(&[], &[1.0]).is_err());
+        let g = TransferFunction::new(&[1.0, 0.0, 0.0], &[1.0, 1.0]).unwrap();
+        assert!(g.require_proper("plant").unwrap_err().to_string().contains("improper"));
+    }
+
+    #[test]
+    fn feedback_does_not_cancel() {
+        // L = (s+1)/((s+1)(s+2)) → T = (s+1)/((s+1)(s+2) + (s+1)) = (s+1)/(s²+4s+3)
+        let l = TransferFunction::new(&[1.0, 1.0], &[1.0, 3.0, 2.0]).unwrap();
+        let t = l.unity_feedback().unwrap();
+        assert_eq!(t.den().coeffs(), &[1.0, 4.0, 3.0]);
+        assert_eq!(t.num().coeffs(), &[1.0, 1.0]);
+        assert_eq!(l.dc_gain(), 0.5);
+    }
+
+    #[test]
+    fn formats_polynomials() {
+        let p = Poly::from_coeffs(vec![1.0, -2.5, 0.0, 4.0]);
+        assert_eq!(format_poly(&p, "s"), "1 s^3 - 2.5 s^2 + 4");
+    }
+}
