@@ -1,1 +1,4 @@
+//! design: compensator structures, specifications over a model set, and
+//! certified optimization of the loop `L = C·G`.
 
+pub mod structure;

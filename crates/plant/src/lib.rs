@@ -7,9 +7,17 @@
 //! times in seconds, gains in dB where the name says so.
 
 pub mod error;
+pub mod flexible_joint;
+pub mod freqresp;
+pub mod margins;
+pub mod ode;
+pub mod paper;
 pub mod poly;
 pub mod roots;
+pub mod ss;
+pub mod stability;
 pub mod tf;
+pub mod timeresp;
 
 pub use error::PlantError;
 pub use num_complex::Complex64;
