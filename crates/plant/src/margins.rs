@@ -1,1 +1,766 @@
-//! (to be written)
+//! Stability margins of the negative unity-feedback loop around `L(s)`:
+//! every gain crossover (phase and delay margins), every phase crossover
+//! (gain margins), real-negative bands, Ms, Mt and the balanced disk margin.
+//!
+//! Definitions are those of BRIEF §3 (MATLAB `allmargin` for the crossover
+//! lists and headline values; Seiler, Packard & Gahinet, IEEE CSM 2020 for
+//! disk margins). All crossings are found as real roots of polynomial
+//! equations in ω² — not read off a frequency grid — and then polished by
+//! Newton's method on the loop itself:
+//! - gain crossovers: `|N(jω)|² − |D(jω)|² = 0`;
+//! - phase crossovers: `Im(N(jω)·conj D(jω)) = 0` with `Re L(jω) < 0`. The
+//!   jω-axis poles of L are roots of this polynomial too (D vanishes there) and
+//!   are deflated out exactly: they are *not* phase crossovers (python-control
+//!   and Octave report spurious gain margins near 1e-14 there);
+//! - if that polynomial vanishes identically, L(jω) is real at every
+//!   frequency (an undamped plant like the paper's): the intervals with
+//!   `Re L < 0` are reported as bands and the loop is flagged marginal;
+//! - peaks of |S|, |T| and |S − 1/2| from the stationary points of the
+//!   rational function |F(jω)|² (roots of `a'b − ab'`), so the peak value and
+//!   its frequency are exact up to root accuracy.
+
+use crate::error::PlantError;
+use crate::poly::Poly;
+use crate::stability::{self, ClosedLoop, Stability};
+use crate::tf::TransferFunction;
+use num_complex::Complex64;
+use serde::Serialize;
+
+/// A frequency ω > 0 where |L(jω)| = 1.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct GainCrossover {
+    /// Crossover frequency, rad/s.
+    pub freq_rad_s: f64,
+    /// `180° + ∠L(jω)` wrapped to (−180°, 180°], degrees.
+    pub phase_margin_deg: f64,
+    /// Delay margin as MATLAB `allmargin` defines it: the smallest added delay
+    /// that brings this crossover's phase to −180°, `(PM mod 360°)·(π/180)/ω`, seconds.
+    pub delay_margin_s: f64,
+}
+
+/// A finite frequency ω ≥ 0 where L(jω) is real, negative and finite.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PhaseCrossover {
+    /// Crossover frequency, rad/s.
+    pub freq_rad_s: f64,
+    /// Gain margin `20·log10(1/|L(jω)|)`, dB (negative: the loop gain must be
+    /// *raised* by that factor… i.e. lowering it by |GM| destabilizes).
+    pub gain_margin_db: f64,
+    /// Gain margin as a factor, `1/|L(jω)|`.
+    pub gain_margin: f64,
+}
+
+/// An interval of frequencies on which L(jω) is real and negative (every
+/// frequency in it is a phase crossover), with the range of gain margins it spans.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BandGainMargins {
+    /// Lower end of the band, rad/s.
+    pub from_rad_s: f64,
+    /// Upper end of the band, rad/s (may be `inf`).
+    pub to_rad_s: f64,
+    /// Smallest gain margin in the band, dB (−inf at a pole of L).
+    pub min_gain_margin_db: f64,
+    /// Largest gain margin in the band, dB (+inf where L vanishes).
+    pub max_gain_margin_db: f64,
+    /// Frequency of the largest finite gain margin, rad/s (None if at an end).
+    pub max_gain_margin_freq_rad_s: Option<f64>,
+}
+
+/// Peak of |F(jω)| over ω ≥ 0 (value may be `inf` for a pole on the axis).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Peak {
+    /// Peak magnitude (absolute, not dB).
+    pub value: f64,
+    /// Frequency of the peak, rad/s (`inf` when approached as ω → ∞).
+    pub freq_rad_s: f64,
+}
+
+/// Balanced (σ = 0) disk margin, Seiler–Packard–Gahinet (2020):
+/// `α = 1/‖S − 1/2‖∞`, gain margin `(1 + α/2)/(1 − α/2)`, phase margin `2·atan(α/2)`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct DiskMargin {
+    /// Disk size α (0 when the closed loop is not stable).
+    pub alpha: f64,
+    /// Disk gain margin as a factor (inf when α ≥ 2).
+    pub gain_margin: f64,
+    /// Disk gain margin, dB.
+    pub gain_margin_db: f64,
+    /// Disk phase margin, degrees.
+    pub phase_margin_deg: f64,
+    /// Frequency of the peak of |S − 1/2|, rad/s.
+    pub freq_rad_s: f64,
+}
+
+/// All stability margins of the loop. Headline values follow MATLAB
+/// `allmargin`/`margin`: the gain margin closest to 0 dB (over phase
+/// crossovers and bands) and the phase margin of smallest magnitude.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Margins {
+    /// Every gain crossover, by increasing frequency.
+    pub gain_crossovers: Vec<GainCrossover>,
+    /// Every isolated phase crossover, by increasing frequency.
+    pub phase_crossovers: Vec<PhaseCrossover>,
+    /// Bands `[from_rad_s, to_rad_s]` on which L(jω) is real and negative.
+    pub real_negative_bands: Vec<[f64; 2]>,
+    /// Gain-margin range of each band, same order as `real_negative_bands`.
+    pub band_gain_margins: Vec<BandGainMargins>,
+    /// Headline gain margin, dB (None without phase crossovers).
+    pub gain_margin_db: Option<f64>,
+    /// Frequency of the headline gain margin, rad/s.
+    pub gain_margin_freq_rad_s: Option<f64>,
+    /// Headline phase margin, degrees (None without gain crossovers).
+    pub phase_margin_deg: Option<f64>,
+    /// Frequency of the headline phase margin, rad/s.
+    pub phase_margin_freq_rad_s: Option<f64>,
+    /// Smallest delay margin over the gain crossovers, seconds.
+    pub delay_margin_s: Option<f64>,
+    /// ‖S‖∞ with its frequency (None unless the closed loop is stable or marginal).
+    pub ms: Option<Peak>,
+    /// ‖T‖∞ with its frequency (None unless the closed loop is stable or marginal).
+    pub mt: Option<Peak>,
+    /// Balanced disk margin (None when the closed loop is unstable).
+    pub disk_margin: Option<DiskMargin>,
+    /// Closed-loop stability (roots of D + N).
+    pub closed_loop_stability: Stability,
+    /// True when the loop sits on the stability boundary: a real-negative band,
+    /// or closed-loop poles on the imaginary axis.
+    pub marginal: bool,
+}
+
+/// Compute every margin of the loop `l` (must be proper).
+pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
+    let cl = stability::closed_loop(l)?;
+    margins_with(l, &cl)
+}
+
+/// As [`margins`], reusing an already computed closed loop.
+pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
+    l.require_proper("loop")?;
+    let poles = l.poles()?;
+    let zeros = l.zeros()?;
+    let mut all: Vec<Complex64> = poles.clone();
+    all.extend_from_slice(&zeros);
+    let w0 = stability::characteristic_frequency(&all);
+    let sc = Scaled::new(l, w0);
+
+    // jω-axis poles (ω ≥ 0 representatives, with multiplicity), in scaled units.
+    let floor = 1e-6 * stability::characteristic_frequency(&poles);
+    let axis_w: Vec<f64> = poles
+        .iter()
+        .filter(|p| stability::is_on_axis(**p, floor) && p.im >= 0.0)
+        .map(|p| p.im / w0)
+        .collect();
+
+    let gain_crossovers = gain_crossovers(l, &sc);
+    let (phase_crossovers, bands) = phase_crossovers(l, &sc, &axis_w);
+    let band_pairs: Vec<[f64; 2]> = bands.iter().map(|b| [b.from_rad_s, b.to_rad_s]).collect();
+
+    // Band mode: L(jω) is real, so each crossover's phase is exactly 0° or 180°.
+    let gain_crossovers: Vec<GainCrossover> = if bands.is_empty() {
+        gain_crossovers
+    } else {
+        gain_crossovers
+            .into_iter()
+            .map(|g| {
+                let re = l.freq_response(g.freq_rad_s).re;
+                let pm: f64 = if re < 0.0 { 0.0 } else { 180.0 };
+                GainCrossover {
+                    phase_margin_deg: pm,
+                    delay_margin_s: delay_margin_s(pm, g.freq_rad_s),
+                    ..g
+                }
+            })
+            .collect()
+    };
+
+    let (gm, gm_w) = headline_gain_margin(&phase_crossovers, &bands);
+    let pm = gain_crossovers.iter().min_by(|a, b| {
+        a.phase_margin_deg
+            .abs()
+            .total_cmp(&b.phase_margin_deg.abs())
+    });
+    let dm = gain_crossovers
+        .iter()
+        .map(|g| g.delay_margin_s)
+        .min_by(|a, b| a.total_cmp(b));
+
+    let stable = cl.stability == Stability::Stable;
+    let marginal_cl = cl.stability == Stability::Marginal;
+    let (ms, mt, disk) = if stable || marginal_cl {
+        let d = &sc.den;
+        let n = &sc.num;
+        let dn = d.add(n);
+        let peak = |num: &Poly, den: &Poly| -> Peak {
+            if marginal_cl {
+                let w = cl
+                    .poles
+                    .iter()
+                    .filter(|p| stability::is_on_axis(**p, 0.0) || p.re.abs() <= 1e-8 * p.norm())
+                    .map(|p| p.im.abs())
+                    .next()
+                    .unwrap_or(0.0);
+                Peak {
+                    value: f64::INFINITY,
+                    freq_rad_s: w,
+                }
+            } else {
+                let p = hinf_peak(num, den);
+                Peak {
+                    value: p.value,
+                    freq_rad_s: p.freq_rad_s * w0,
+                }
+            }
+        };
+        let ms = peak(d, &dn);
+        let mt = peak(n, &dn);
+        let half = peak(&d.sub(n), &dn.scale(2.0));
+        let alpha = if half.value.is_finite() && half.value > 0.0 {
+            1.0 / half.value
+        } else {
+            0.0
+        };
+        let dgm = if alpha >= 2.0 {
+            f64::INFINITY
+        } else {
+            (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0)
+        };
+        let disk = DiskMargin {
+            alpha,
+            gain_margin: dgm,
+            gain_margin_db: 20.0 * dgm.log10(),
+            phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
+            freq_rad_s: half.freq_rad_s,
+        };
+        (Some(ms), Some(mt), Some(disk))
+    } else {
+        (None, None, None)
+    };
+
+    Ok(Margins {
+        marginal: !bands.is_empty() || marginal_cl,
+        gain_margin_db: gm,
+        gain_margin_freq_rad_s: gm_w,
+        phase_margin_deg: pm.map(|g| g.phase_margin_deg),
+        phase_margin_freq_rad_s: pm.map(|g| g.freq_rad_s),
+        delay_margin_s: dm,
+        gain_crossovers,
+        phase_crossovers,
+        real_negative_bands: band_pairs,
+        band_gain_margins: bands,
+        ms,
+        mt,
+        disk_margin: disk,
+        closed_loop_stability: cl.stability,
+    })
+}
+
+/// MATLAB's delay margin for a crossover: `(PM mod 360°)·(π/180)/ω`, seconds.
+pub fn delay_margin_s(phase_margin_deg: f64, freq_rad_s: f64) -> f64 {
+    phase_margin_deg.rem_euclid(360.0).to_radians() / freq_rad_s
+}
+
+/// Wrap an angle in degrees to (−180°, 180°].
+pub fn wrap_deg(a: f64) -> f64 {
+    let w = a.rem_euclid(360.0);
+    if w > 180.0 {
+        w - 360.0
+    } else {
+        w
+    }
+}
+
+/// The loop with s scaled by w0 (s = w0·z) and both polynomials divided by the
+/// same constant, so the crossing polynomials are well conditioned.
+struct Scaled {
+    num: Poly,
+    den: Poly,
+    w0: f64,
+}
+
+impl Scaled {
+    fn new(l: &TransferFunction, w0: f64) -> Scaled {
+        let d = l.den().scale_variable(w0);
+        let n = l.num().scale_variable(w0);
+        let c = d.max_abs().max(n.max_abs());
+        Scaled {
+            num: n.scale(1.0 / c),
+            den: d.scale(1.0 / c),
+            w0,
+        }
+    }
+}
+
+/// Coefficients of the even powers of ω of an even polynomial, as a polynomial in x = ω².
+fn even_in_x(p: &Poly) -> Poly {
+    let c = p.coeffs();
+    let n = p.degree();
+    let mut out = Vec::new();
+    for (i, &a) in c.iter().enumerate() {
+        if (n - i) % 2 == 0 {
+            out.push(a);
+        }
+    }
+    Poly::from_coeffs(out)
+}
+
+/// For an odd polynomial p(ω) = ω·q(ω²), the polynomial q in x = ω².
+fn odd_over_w_in_x(p: &Poly) -> Poly {
+    let c = p.coeffs();
+    let n = p.degree();
+    let mut out = Vec::new();
+    for (i, &a) in c.iter().enumerate() {
+        if (n - i) % 2 == 1 {
+            out.push(a);
+        }
+    }
+    if out.is_empty() {
+        out.push(0.0);
+    }
+    Poly::from_coeffs(out)
+}
+
+/// Positive real roots x > 0 of q (roots with a small imaginary part, as
+/// double roots come out, are kept for polishing).
+fn positive_real_roots(q: &Poly) -> Vec<f64> {
+    if q.is_zero() || q.degree() == 0 {
+        return vec![];
+    }
+    match q.roots() {
+        Ok(r) => r
+            .into_iter()
+            .filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm())
+            .map(|z| z.re)
+            .collect(),
+        Err(_) => vec![],
+    }
+}
+
+/// `N'/N − D'/D` at s (so that d/dω ln L(jω) = j·r(jω)).
+fn log_derivative(l: &TransferFunction, s: Complex64) -> (Complex64, Complex64) {
+    let (n, dn) = l.num().eval_with_derivative(s);
+    let (d, dd) = l.den().eval_with_derivative(s);
+    (n / d, dn / n - dd / d)
+}
+
+/// Newton on f(ω) with f' given, keeping only improving steps; returns ω.
+fn newton_1d(mut w: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
+    let (mut fw, _) = f(w);
+    for _ in 0..30 {
+        let (v, dv) = f(w);
+        if v == 0.0 || dv == 0.0 || !dv.is_finite() {
+            break;
+        }
+        let cand = w - v / dv;
+        if !(cand > 0.0) {
+            break;
+        }
+        let (fc, _) = f(cand);
+        if fc.abs() < fw.abs() {
+            let done = (cand - w).abs() <= 1e-15 * w;
+            w = cand;
+            fw = fc;
+            if done {
+                break;
+            }
+        } else {
+            break;
+        }
+    }
+    w
+}
+
+fn dedupe_sorted(v: &mut Vec<f64>) {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v.dedup_by(|a, b| (*a - *b).abs() <= 1e-9 * b.abs().max(1e-300));
+}
+
+/// Every gain crossover of L.
+fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Vec<GainCrossover> {
+    let p = sc.num.mag2_jw().sub(&sc.den.mag2_jw());
+    let q = even_in_x(&p);
+    let mut ws: Vec<f64> = positive_real_roots(&q)
+        .into_iter()
+        .map(|x| {
+            let w = x.sqrt() * sc.w0;
+            newton_1d(w, |w| {
+                let s = Complex64::new(0.0, w);
+                let (lv, r) = log_derivative(l, s);
+                (lv.norm().ln(), -r.im)
+            })
+        })
+        .filter(|&w| (l.freq_response(w).norm().ln()).abs() < 1e-7)
+        .collect();
+    dedupe_sorted(&mut ws);
+    ws.into_iter()
+        .map(|w| {
+            let lv = l.freq_response(w);
+            let pm = wrap_deg(180.0 + lv.arg().to_degrees());
+            GainCrossover {
+                freq_rad_s: w,
+                phase_margin_deg: pm,
+                delay_margin_s: delay_margin_s(pm, w),
+            }
+        })
+        .collect()
+}
+
+/// Every phase crossover of L, or the real-negative bands when L(jω) is real
+/// at all frequencies. `axis_w` are the scaled frequencies (≥ 0) of jω-axis poles.
+fn phase_crossovers(
+    l: &TransferFunction,
+    sc: &Scaled,
+    axis_w: &[f64],
+) -> (Vec<PhaseCrossover>, Vec<BandGainMargins>) {
+    let (nr, ni) = sc.num.jw_parts();
+    let (dr, di) = sc.den.jw_parts();
+    let a = ni.mul(&dr);
+    let b = nr.mul(&di);
+    let p = a.sub(&b);
+    let scale = a.max_abs().max(b.max_abs());
+    let mut out = Vec::new();
+
+    // ω = 0: a phase crossover when L(0) is finite and negative.
+    let d0 = l.den().constant_term();
+    if d0 != 0.0 {
+        let l0 = l.num().constant_term() / d0;
+        if l0 < 0.0 {
+            out.push(phase_crossover_at(0.0, l0.abs()));
+        }
+    }
+
+    if p.max_abs() <= 1e-11 * scale {
+        let bands = real_negative_bands(l, sc, &nr, &ni, &dr, &di, axis_w);
+        return (out, bands);
+    }
+
+    // Deflate the jω-axis poles out of q(x): each pole at ±jωp contributes (x − ωp²)
+    // (a pole at the origin contributes no factor to q: P = ω·q).
+    let mut q = odd_over_w_in_x(&p);
+    for &wp in axis_w {
+        if wp > 0.0 {
+            let (quot, _rem) = q.div_rem(&Poly::from_coeffs(vec![1.0, -wp * wp]));
+            q = quot;
+        }
+    }
+    let mut ws: Vec<f64> = positive_real_roots(&q)
+        .into_iter()
+        .map(|x| {
+            let w = x.sqrt() * sc.w0;
+            newton_1d(w, |w| {
+                let s = Complex64::new(0.0, w);
+                let (lv, r) = log_derivative(l, s);
+                ((-lv).arg(), r.re)
+            })
+        })
+        .filter(|&w| {
+            let lv = l.freq_response(w);
+            lv.re < 0.0 && lv.norm().is_finite() && (-lv).arg().abs() < 1e-7
+        })
+        .collect();
+    dedupe_sorted(&mut ws);
+    for w in ws {
+        if w > 0.0 {
+            out.push(phase_crossover_at(w, l.freq_response(w).norm()));
+        }
+    }
+    (out, vec![])
+}
+
+fn phase_crossover_at(w: f64, mag: f64) -> PhaseCrossover {
+    PhaseCrossover {
+        freq_rad_s: w,
+        gain_margin_db: -20.0 * mag.log10(),
+        gain_margin: 1.0 / mag,
+    }
+}
+
+/// Bands where the everywhere-real L(jω) is negative, split at the roots of
+/// Re L and at jω-axis poles, each with the range of −20·log10|L| it spans.
+fn real_negative_bands(
+    l: &TransferFunction,
+    sc: &Scaled,
+    nr: &Poly,
+    ni: &Poly,
+    dr: &Poly,
+    di: &Poly,
+    axis_w: &[f64],
+) -> Vec<BandGainMargins> {
+    // Re(N conj D) = Nr·Dr + Ni·Di, even in ω.
+    let re = even_in_x(&nr.mul(dr).add(&ni.mul(di)));
+    let mut breaks: Vec<f64> = positive_real_roots(&re)
+        .into_iter()
+        .map(|x| x.sqrt())
+        .collect();
+    breaks.extend(axis_w.iter().copied().filter(|&w| w > 0.0));
+    dedupe_sorted(&mut breaks);
+    let mut edges = vec![0.0];
+    edges.extend(breaks);
+    edges.push(f64::INFINITY);
+
+    // Stationary points of |L|² in x (scaled), to find the GM extremes inside bands.
+    let stat: Vec<f64> =
+        stationary_points_x(&even_in_x(&sc.num.mag2_jw()), &even_in_x(&sc.den.mag2_jw()))
+            .into_iter()
+            .map(|x| x.sqrt())
+            .collect();
+
+    let w0 = sc.w0;
+    let gm_db = |w_scaled: f64| -> f64 {
+        // Limit values at the ends: a pole gives −inf, a zero of L gives +inf.
+        if w_scaled.is_infinite() {
+            let lead = if l.num().degree() == l.den().degree() {
+                (l.num().lead() / l.den().lead()).abs()
+            } else {
+                0.0
+            };
+            return -20.0 * lead.log10();
+        }
+        -20.0 * l.freq_response(w_scaled * w0).norm().log10()
+    };
+    let mut bands = Vec::new();
+    for win in edges.windows(2) {
+        let (lo, hi) = (win[0], win[1]);
+        let mid = if hi.is_infinite() {
+            (lo.max(1.0)) * 2.0
+        } else if lo == 0.0 {
+            hi / 2.0
+        } else {
+            (lo * hi).sqrt()
+        };
+        if l.freq_response(mid * w0).re >= 0.0 {
+            continue;
+        }
+        let is_pole = |w: f64| {
+            axis_w
+                .iter()
+                .any(|&p| (p - w).abs() <= 1e-9 * w.max(1e-300))
+        };
+        let end_value = |w: f64| -> f64 {
+            if w.is_finite() && w > 0.0 && is_pole(w) {
+                f64::NEG_INFINITY
+            } else if w.is_finite() && w > 0.0 {
+                f64::INFINITY // a root of Re L with L real: L = 0 there
+            } else {
+                gm_db(w)
+            }
+        };
+        let mut lo_v = end_value(lo);
+        if lo == 0.0 && axis_w.iter().any(|&p| p == 0.0) {
+            lo_v = f64::NEG_INFINITY;
+        }
+        let hi_v = end_value(hi);
+        let mut min_v = lo_v.min(hi_v);
+        let mut max_v = lo_v.max(hi_v);
+        let mut max_w: Option<f64> = None;
+        for &ws in stat.iter().filter(|&&w| w > lo && w < hi) {
+            let v = gm_db(ws);
+            if v < min_v {
+                min_v = v;
+            }
+            if v > max_v
+                || (max_w.is_none()
+                    && !max_v.is_finite()
+                    && v.is_finite()
+                    && max_v == f64::NEG_INFINITY)
+            {
+                max_v = v;
+                max_w = Some(ws * w0);
+            }
+        }
+        if max_w.is_none() && max_v.is_finite() {
+            max_w = None;
+        }
+        bands.push(BandGainMargins {
+            from_rad_s: lo * w0,
+            to_rad_s: hi * w0,
+            min_gain_margin_db: min_v,
+            max_gain_margin_db: max_v,
+            max_gain_margin_freq_rad_s: max_w,
+        });
+    }
+    bands
+}
+
+/// Headline GM: the phase-crossover (or band) gain margin closest to 0 dB.
+fn headline_gain_margin(
+    pc: &[PhaseCrossover],
+    bands: &[BandGainMargins],
+) -> (Option<f64>, Option<f64>) {
+    let mut best: Option<(f64, f64)> = None;
+    let mut consider = |gm: f64, w: f64| {
+        if best.map_or(true, |(b, _)| gm.abs() < b.abs()) {
+            best = Some((gm, w));
+        }
+    };
+    for p in pc {
+        consider(p.gain_margin_db, p.freq_rad_s);
+    }
+    for b in bands {
+        if b.min_gain_margin_db <= 0.0 && b.max_gain_margin_db >= 0.0 {
+            // |L| = 1 inside the band: a gain margin of exactly 0 dB.
+            let w = b.max_gain_margin_freq_rad_s.unwrap_or(b.from_rad_s);
+            consider(0.0, w);
+        } else if b.min_gain_margin_db > 0.0 {
+            consider(b.min_gain_margin_db, b.from_rad_s);
+        } else {
+            consider(
+                b.max_gain_margin_db,
+                b.max_gain_margin_freq_rad_s.unwrap_or(b.from_rad_s),
+            );
+        }
+    }
+    (best.map(|b| b.0), best.map(|b| b.1))
+}
+
+/// Stationary points x > 0 of a(x)/b(x): positive real roots of a'b − ab'.
+fn stationary_points_x(a: &Poly, b: &Poly) -> Vec<f64> {
+    let d = a.derivative().mul(b).sub(&a.mul(&b.derivative()));
+    positive_real_roots(&d)
+}
+
+/// Peak of |num(jω)/den(jω)| over ω ≥ 0 for a proper rational function whose
+/// denominator has no roots on the imaginary axis (frequency in the units of
+/// the polynomials' variable).
+pub fn hinf_peak(num: &Poly, den: &Poly) -> Peak {
+    let a = even_in_x(&num.mag2_jw());
+    let b = even_in_x(&den.mag2_jw());
+    let f = |x: f64| (a.eval_real(x) / b.eval_real(x)).max(0.0).sqrt();
+    let mut best = Peak {
+        value: f(0.0),
+        freq_rad_s: 0.0,
+    };
+    // Limit ω → ∞.
+    let inf_val = if num.degree() == den.degree() {
+        (num.lead() / den.lead()).abs()
+    } else {
+        0.0
+    };
+    if inf_val > best.value {
+        best = Peak {
+            value: inf_val,
+            freq_rad_s: f64::INFINITY,
+        };
+    }
+    for x in stationary_points_x(&a, &b) {
+        let v = f(x);
+        if v > best.value {
+            best = Peak {
+                value: v,
+                freq_rad_s: x.sqrt(),
+            };
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
+        TransferFunction::new(n, d).unwrap()
+    }
+
+    #[test]
+    fn matlab_allmargin_doc_example() {
+        // L = 25/(s³ + 10s² + 10s + 10). Hand derivation: phase crossover where
+        // Im D(jω) = 10ω − ω³ = 0 → ω = √10; D(j√10) = 10 − 100 = −90 → GM = 90/25 = 3.6.
+        let m = margins(&tf(&[25.0], &[1.0, 10.0, 10.0, 10.0])).unwrap();
+        assert_eq!(m.phase_crossovers.len(), 1);
+        let pc = m.phase_crossovers[0];
+        assert!((pc.freq_rad_s - 10f64.sqrt()).abs() < 1e-12);
+        assert!((pc.gain_margin - 3.6).abs() < 1e-12);
+        // Gain crossover: |D(jω)|² = 625 → (10 − 10ω²)² + (10ω − ω³)² = 625; MATLAB prints
+        // PM 29.1104° at 1.7844 rad/s, DM 0.2847 s.
+        assert_eq!(m.gain_crossovers.len(), 1);
+        let g = m.gain_crossovers[0];
+        let w = g.freq_rad_s;
+        let lhs = (10.0 - 10.0 * w * w).powi(2) + (10.0 * w - w * w * w).powi(2);
+        assert!((lhs - 625.0).abs() < 1e-9);
+        assert!((g.phase_margin_deg - 29.1104).abs() < 1e-4);
+        assert!((g.delay_margin_s - 0.2847).abs() < 1e-4);
+        assert_eq!(m.closed_loop_stability, Stability::Stable);
+    }
+
+    #[test]
+    fn axis_poles_are_not_phase_crossovers() {
+        // L = 1/(s(s²+4)): D(jω) = j(4ω − ω³)... L(jω) = 1/(j ω (4 − ω²)) is imaginary
+        // everywhere except at its poles: no phase crossover at all.
+        let m = margins(&tf(&[1.0], &[1.0, 0.0, 4.0, 0.0])).unwrap();
+        assert!(m.phase_crossovers.is_empty(), "{:?}", m.phase_crossovers);
+        // (s+1)/(s²+1)/(s+2)... L = (s+3)/((s²+1)(s+2)): the pole at ω = 1 is deflated.
+        let l = tf(&[1.0, 3.0], &[1.0, 2.0, 1.0, 2.0]);
+        let m = margins(&l).unwrap();
+        for p in &m.phase_crossovers {
+            assert!((p.freq_rad_s - 1.0).abs() > 1e-3, "{:?}", p);
+            let v = l.freq_response(p.freq_rad_s);
+            assert!(v.im.abs() < 1e-9 * v.norm() && v.re < 0.0);
+        }
+    }
+
+    #[test]
+    fn paper_plant_is_a_band() {
+        let (ja, jm, g, ll, mm, k) = (0.03, 0.004, 9.81, 0.135, 0.6, 31.0);
+        let mgl = mm * g * ll;
+        let den = [ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k];
+        let l = tf(&[k], &den);
+        let m = margins(&l).unwrap();
+        assert!(m.marginal);
+        assert_eq!(m.real_negative_bands.len(), 1, "{:?}", m.band_gain_margins);
+        let [lo, hi] = m.real_negative_bands[0];
+        // Mode frequencies from the quadratic in s².
+        let (a, b, c): (f64, f64, f64) = (den[0], den[2], den[4]);
+        let disc = (b * b - 4.0 * a * c).sqrt();
+        let w1 = ((b - disc) / (2.0 * a)).sqrt();
+        let w2 = ((b + disc) / (2.0 * a)).sqrt();
+        assert!((lo - w1).abs() < 1e-9 * w1 && (hi - w2).abs() < 1e-9 * w2);
+        // Largest GM in the band: |G| minimal where D(jω) is most negative: ω² = b/(2a).
+        let wstar = (b / (2.0 * a)).sqrt();
+        let gmax = -20.0 * (k / (c - b * b / (4.0 * a))).abs().log10();
+        let bg = m.band_gain_margins[0];
+        assert!(
+            (bg.max_gain_margin_db - gmax).abs() < 1e-9,
+            "{} vs {}",
+            bg.max_gain_margin_db,
+            gmax
+        );
+        assert!((bg.max_gain_margin_freq_rad_s.unwrap() - wstar).abs() < 1e-6 * wstar);
+        assert!((gmax - 37.4).abs() < 0.05);
+        // |G(jω)| = 1 ⇔ D(ω) = ±k: D = −k twice inside the band (L = −1, PM exactly 0,
+        // the closed-loop poles ±j7.276 and ±j93.58) and D = +k once above ω2 (L = +1, PM 180°).
+        assert_eq!(m.gain_crossovers.len(), 3);
+        let dw = |w: f64| a * w.powi(4) - b * w * w + c;
+        for (gc, (target, pm)) in m
+            .gain_crossovers
+            .iter()
+            .zip([(-k, 0.0), (-k, 0.0), (k, 180.0)])
+        {
+            assert!((dw(gc.freq_rad_s) - target).abs() < 1e-9 * k, "{gc:?}");
+            assert_eq!(gc.phase_margin_deg, pm);
+        }
+        assert!((m.gain_crossovers[0].freq_rad_s - 7.276).abs() < 1e-3);
+        assert!(m.gain_crossovers[1].freq_rad_s < w2 && m.gain_crossovers[2].freq_rad_s > w2);
+        assert_eq!(m.gain_margin_db, Some(0.0));
+        assert_eq!(m.closed_loop_stability, Stability::Marginal);
+    }
+
+    #[test]
+    fn first_order_peaks_by_hand() {
+        // L = 1/(s+1): S = (s+1)/(s+2), |S| rises to 1 as ω→∞ (Ms = 1 at ∞);
+        // T = 1/(s+2): Mt = 1/2 at ω = 0. S − 1/2 = s/(2(s+2)) → peak 1/2 → α = 2.
+        let m = margins(&tf(&[1.0], &[1.0, 1.0])).unwrap();
+        assert!((m.ms.unwrap().value - 1.0).abs() < 1e-12);
+        assert!((m.mt.unwrap().value - 0.5).abs() < 1e-12);
+        assert!((m.disk_margin.unwrap().alpha - 2.0).abs() < 1e-12);
+        assert!(m.gain_crossovers.is_empty() && m.phase_crossovers.is_empty());
+    }
+
+    #[test]
+    fn negative_dc_is_a_phase_crossover_at_zero() {
+        // L = −0.5/(s+1): L(0) = −0.5 → GM = 2 (6.02 dB) at ω = 0.
+        let m = margins(&tf(&[-0.5], &[1.0, 1.0])).unwrap();
+        assert_eq!(m.phase_crossovers.len(), 1);
+        assert_eq!(m.phase_crossovers[0].freq_rad_s, 0.0);
+        assert!((m.phase_crossovers[0].gain_margin - 2.0).abs() < 1e-15);
+    }
+}

@@ -1,1 +1,208 @@
-//! (to be written)
+//! Closed-loop stability of the negative unity-feedback loop around `L = N/D`,
+//! from the roots of the characteristic polynomial `D + N` (BRIEF §3).
+//!
+//! No common factor of N and D is cancelled first: a compensator zero that
+//! cancels an undamped plant pole leaves that mode in `D + N`, and the loop is
+//! reported marginal, as it physically is.
+
+use crate::error::PlantError;
+use crate::tf::TransferFunction;
+use num_complex::Complex64;
+use serde::{Deserialize, Serialize};
+
+/// Relative tolerance for "on the imaginary axis": a root p is on the axis when
+/// `|Re p| ≤ AXIS_REL_TOL · max(|p|, ω_floor)`, where ω_floor is 1e-6 times the
+/// characteristic frequency of the polynomial (geometric mean of its root
+/// magnitudes), so that roots at the origin are handled too.
+pub const AXIS_REL_TOL: f64 = 1e-8;
+
+/// Stability class of a set of poles.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Stability {
+    /// Every pole strictly in the open left half-plane (beyond the axis tolerance).
+    Stable,
+    /// No pole in the right half-plane but at least one on the imaginary axis.
+    Marginal,
+    /// At least one pole in the open right half-plane.
+    Unstable,
+}
+
+impl std::fmt::Display for Stability {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Stability::Stable => "stable",
+            Stability::Marginal => "marginal",
+            Stability::Unstable => "unstable",
+        })
+    }
+}
+
+/// Where each pole of a set lies relative to the imaginary axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PoleCount {
+    /// Poles with Re p < 0 (beyond tolerance).
+    pub lhp: usize,
+    /// Poles on the imaginary axis (within tolerance), origin included.
+    pub axis: usize,
+    /// Poles with Re p > 0 (beyond tolerance).
+    pub rhp: usize,
+}
+
+/// Count poles by half-plane with the tolerance of [`AXIS_REL_TOL`].
+pub fn count_poles(poles: &[Complex64]) -> PoleCount {
+    let floor = 1e-6 * characteristic_frequency(poles);
+    let mut c = PoleCount {
+        lhp: 0,
+        axis: 0,
+        rhp: 0,
+    };
+    for p in poles {
+        if is_on_axis(*p, floor) {
+            c.axis += 1;
+        } else if p.re < 0.0 {
+            c.lhp += 1;
+        } else {
+            c.rhp += 1;
+        }
+    }
+    c
+}
+
+/// True when `p` is on the imaginary axis within [`AXIS_REL_TOL`] (floor in rad/s).
+pub fn is_on_axis(p: Complex64, floor_rad_s: f64) -> bool {
+    p.re.abs() <= AXIS_REL_TOL * p.norm().max(floor_rad_s)
+}
+
+/// Geometric mean of the non-zero root magnitudes (1 if there are none), rad/s.
+pub fn characteristic_frequency(roots: &[Complex64]) -> f64 {
+    let (s, n) = roots
+        .iter()
+        .filter(|p| p.norm() > 0.0)
+        .fold((0.0, 0usize), |(s, n), p| (s + p.norm().ln(), n + 1));
+    if n == 0 {
+        1.0
+    } else {
+        (s / n as f64).exp()
+    }
+}
+
+/// Classify a pole set.
+pub fn classify(poles: &[Complex64]) -> Stability {
+    let c = count_poles(poles);
+    if c.rhp > 0 {
+        Stability::Unstable
+    } else if c.axis > 0 {
+        Stability::Marginal
+    } else {
+        Stability::Stable
+    }
+}
+
+/// Closed-loop facts of the unity-feedback loop around L.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ClosedLoop {
+    /// Roots of `D + N` (rad/s), no cancellation.
+    #[serde(serialize_with = "crate::stability::serialize_complex_list")]
+    pub poles: Vec<Complex64>,
+    /// Stability class of those roots.
+    pub stability: Stability,
+    /// Closed-loop poles by half-plane.
+    pub pole_count: PoleCount,
+    /// Number of open-loop poles (roots of D) in the open right half-plane.
+    pub open_loop_rhp_poles: usize,
+    /// Number of open-loop poles on the imaginary axis (origin included).
+    pub open_loop_axis_poles: usize,
+}
+
+/// Closed-loop poles and stability of `L/(1+L)` from the roots of `D + N`.
+pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
+    let char_poly = l.den().add(l.num());
+    if char_poly.is_zero() || char_poly.degree() == 0 {
+        return Err(PlantError::Invalid {
+            field: "loop".into(),
+            message: "1 + L(s) has no poles (D + N is constant): the closed loop is degenerate"
+                .into(),
+        });
+    }
+    if char_poly.degree() < l.den().degree() {
+        return Err(PlantError::Invalid {
+            field: "loop".into(),
+            message: "L(∞) = −1: the feedback loop is not well posed".into(),
+        });
+    }
+    let poles = char_poly.roots()?;
+    let ol = count_poles(&l.poles()?);
+    Ok(ClosedLoop {
+        stability: classify(&poles),
+        pole_count: count_poles(&poles),
+        poles,
+        open_loop_rhp_poles: ol.rhp,
+        open_loop_axis_poles: ol.axis,
+    })
+}
+
+/// Serialize complex numbers as `[re, im]` pairs (the JSON convention of flexloop).
+pub fn serialize_complex_list<S: serde::Serializer>(
+    v: &[Complex64],
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(v.len()))?;
+    for z in v {
+        seq.serialize_element(&[z.re, z.im])?;
+    }
+    seq.end()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paper_plant_under_unity_feedback_is_marginal() {
+        // G = 258333.33/(s⁴ + 8809.8 s² + 205274): D + N has only even powers → roots on the axis.
+        let g = TransferFunction::new(
+            &[31.0],
+            &[
+                0.03 * 0.004,
+                0.0,
+                0.93 + 0.6 * 9.81 * 0.135 * 0.004 + 0.124,
+                0.0,
+                0.6 * 9.81 * 0.135 * 31.0,
+            ],
+        )
+        .unwrap();
+        let cl = closed_loop(&g).unwrap();
+        assert_eq!(cl.stability, Stability::Marginal);
+        assert_eq!(cl.pole_count.axis, 4);
+        assert_eq!(cl.open_loop_axis_poles, 4);
+    }
+
+    #[test]
+    fn cancellation_of_an_axis_pole_stays_marginal() {
+        // L = (s²+1)/((s²+1)(s+1)): the (s²+1) factor survives in D + N.
+        let l = TransferFunction::new(&[1.0, 0.0, 1.0], &[1.0, 1.0, 1.0, 1.0]).unwrap();
+        assert_eq!(closed_loop(&l).unwrap().stability, Stability::Marginal);
+    }
+
+    #[test]
+    fn classic_cases() {
+        // 1/(s(s+1)) closed loop s² + s + 1: stable, one open-loop axis pole.
+        let l = TransferFunction::new(&[1.0], &[1.0, 1.0, 0.0]).unwrap();
+        let cl = closed_loop(&l).unwrap();
+        assert_eq!(cl.stability, Stability::Stable);
+        assert_eq!(cl.open_loop_axis_poles, 1);
+        // 10/(s+1)^3 → s³+3s²+3s+11: Routh 3·3 < 11 → unstable.
+        let l = TransferFunction::new(&[10.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
+        assert_eq!(closed_loop(&l).unwrap().stability, Stability::Unstable);
+        // 8/(s+1)^3 → s³+3s²+3s+9 = (s+3)(s²+3): marginal at ±j√3.
+        let l = TransferFunction::new(&[8.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
+        assert_eq!(closed_loop(&l).unwrap().stability, Stability::Marginal);
+        // (s+2)/(s−1): open-loop unstable, closed loop 2s+1 stable.
+        let l = TransferFunction::new(&[1.0, 2.0], &[1.0, -1.0]).unwrap();
+        let cl = closed_loop(&l).unwrap();
+        assert_eq!(cl.stability, Stability::Stable);
+        assert_eq!(cl.open_loop_rhp_poles, 1);
+    }
+}
