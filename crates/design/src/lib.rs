@@ -1,5 +1,18 @@
 //! design: compensator structures, specifications over a model set, and
 //! certified optimization of the loop `L = C·G`.
+//!
+//! Data flows one way: [`model_set`] (plants) → [`structure`] (parameters →
+//! compensator) → [`evaluate`] (exact checks of one loop) → [`optimize`] /
+//! [`convex`] (search) → [`design`] (pipeline and certified result).
 
+pub mod config;
 pub mod convex;
+pub mod design;
+pub mod evaluate;
+pub mod model_set;
+pub mod optimize;
+pub mod spec;
 pub mod structure;
+
+pub use config::DesignFile;
+pub use design::{run, DesignResult};

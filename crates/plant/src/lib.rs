@@ -6,6 +6,7 @@
 //! feedback around the loop `L = C·G`; angles in degrees, frequencies in rad/s,
 //! times in seconds, gains in dB where the name says so.
 
+pub mod analysis;
 pub mod error;
 pub mod flexible_joint;
 pub mod freqresp;

@@ -114,10 +114,15 @@ pub struct Margins {
     pub phase_margin_freq_rad_s: Option<f64>,
     /// Smallest delay margin over the gain crossovers, seconds.
     pub delay_margin_s: Option<f64>,
-    /// ‖S‖∞ with its frequency (None unless the closed loop is stable or marginal).
-    pub ms: Option<Peak>,
-    /// ‖T‖∞ with its frequency (None unless the closed loop is stable or marginal).
-    pub mt: Option<Peak>,
+    /// Ms = ‖S‖∞, peak of |1/(1+L(jω))| (None when the closed loop is unstable;
+    /// infinite when it is marginal).
+    pub ms: Option<f64>,
+    /// Frequency of the Ms peak, rad/s.
+    pub ms_freq_rad_s: Option<f64>,
+    /// Mt = ‖T‖∞, peak of |L/(1+L)| (None when the closed loop is unstable).
+    pub mt: Option<f64>,
+    /// Frequency of the Mt peak, rad/s.
+    pub mt_freq_rad_s: Option<f64>,
     /// Balanced disk margin (None when the closed loop is unstable).
     pub disk_margin: Option<DiskMargin>,
     /// Closed-loop stability (roots of D + N).
@@ -247,8 +252,10 @@ pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, Pl
         phase_crossovers,
         real_negative_bands: band_pairs,
         band_gain_margins: bands,
-        ms,
-        mt,
+        ms: ms.map(|p| p.value),
+        ms_freq_rad_s: ms.map(|p| p.freq_rad_s),
+        mt: mt.map(|p| p.value),
+        mt_freq_rad_s: mt.map(|p| p.freq_rad_s),
         disk_margin: disk,
         closed_loop_stability: cl.stability,
     })
@@ -749,8 +756,8 @@ mod tests {
         // L = 1/(s+1): S = (s+1)/(s+2), |S| rises to 1 as ω→∞ (Ms = 1 at ∞);
         // T = 1/(s+2): Mt = 1/2 at ω = 0. S − 1/2 = s/(2(s+2)) → peak 1/2 → α = 2.
         let m = margins(&tf(&[1.0], &[1.0, 1.0])).unwrap();
-        assert!((m.ms.unwrap().value - 1.0).abs() < 1e-12);
-        assert!((m.mt.unwrap().value - 0.5).abs() < 1e-12);
+        assert!((m.ms.unwrap() - 1.0).abs() < 1e-12);
+        assert!((m.mt.unwrap() - 0.5).abs() < 1e-12);
         assert!((m.disk_margin.unwrap().alpha - 2.0).abs() < 1e-12);
         assert!(m.gain_crossovers.is_empty() && m.phase_crossovers.is_empty());
     }

@@ -1,0 +1,215 @@
+//! `flexloop analyze`: the paper's evaluation of a plant, done correctly.
+
+use crate::args::{AnalyzeArgs, PhysicalArgs};
+use crate::render::{num, roots, with_unit};
+use crate::{files, CliError};
+use design::model_set::PlantSpec;
+use plant::analysis::{self, LoopAnalysis};
+use plant::flexible_joint::FlexibleJoint;
+use plant::timeresp::StepInfo;
+use plant::TransferFunction;
+use serde::Serialize;
+
+#[derive(Serialize)]
+struct Report {
+    plant: PlantReport,
+    #[serde(flatten)]
+    analysis: LoopAnalysis,
+}
+
+#[derive(Serialize)]
+struct PlantReport {
+    description: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    parameters: Option<FlexibleJoint>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    mode_frequencies_rad_s: Option<[f64; 2]>,
+}
+
+/// Apply command-line overrides to flexible-joint parameters.
+pub fn apply_overrides(mut fj: FlexibleJoint, p: &PhysicalArgs) -> FlexibleJoint {
+    if let Some(v) = p.k {
+        fj.k_nm_per_rad = v;
+    }
+    if let Some(v) = p.mass {
+        fj.mass_kg = v;
+    }
+    if let Some(v) = p.ja {
+        fj.ja_kg_m2 = v;
+    }
+    if let Some(v) = p.jm {
+        fj.jm_kg_m2 = v;
+    }
+    if let Some(v) = p.length {
+        fj.l_m = v;
+    }
+    if let Some(v) = p.gravity {
+        fj.g_m_s2 = v;
+    }
+    if let Some(v) = p.link_damping {
+        fj.link_damping_nms_per_rad = v;
+    }
+    if let Some(v) = p.motor_damping {
+        fj.motor_damping_nms_per_rad = v;
+    }
+    fj
+}
+
+fn any_override(p: &PhysicalArgs) -> bool {
+    p.k.is_some() || p.mass.is_some() || p.ja.is_some() || p.jm.is_some() || p.length.is_some() || p.gravity.is_some() || p.link_damping.is_some() || p.motor_damping.is_some()
+}
+
+pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
+    let (loop_tf, plant) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
+        if a.plant.is_some() || any_override(&a.physical) {
+            return Err(CliError::input("--num/--den give the whole loop; they cannot be combined with --plant or physical parameters"));
+        }
+        let num = files::parse_coefficients("--num", n)?;
+        let den = files::parse_coefficients("--den", d)?;
+        let l = TransferFunction::new(&num, &den)?;
+        l.require_proper("--num/--den")?;
+        (l, PlantReport { description: "loop L(s) given by --num/--den".into(), parameters: None, mode_frequencies_rad_s: None })
+    } else {
+        let spec = match &a.plant {
+            Some(path) => files::read_design_file(path)?.plant,
+            None => PlantSpec::default(),
+        };
+        match spec {
+            PlantSpec::FlexibleJoint(fj) => {
+                let fj = apply_overrides(fj, &a.physical);
+                fj.validate()?;
+                let g = fj.transfer_function()?;
+                let (w1, w2) = fj.mode_frequencies_rad_s();
+                let description = if a.plant.is_none() && !any_override(&a.physical) {
+                    "flexible-joint arm, Table 1 (eq. 6), unity feedback".to_string()
+                } else {
+                    "flexible-joint arm (eq. 6), unity feedback".to_string()
+                };
+                (g, PlantReport { description, parameters: Some(fj), mode_frequencies_rad_s: Some([w1, w2]) })
+            }
+            PlantSpec::TransferFunction(t) => {
+                if any_override(&a.physical) {
+                    return Err(CliError::input("physical parameters (--k, --mass, …) apply only to a flexible_joint plant"));
+                }
+                let g = PlantSpec::TransferFunction(t).transfer_function()?;
+                (g, PlantReport { description: "plant from file, unity feedback".into(), parameters: None, mode_frequencies_rad_s: None })
+            }
+        }
+    };
+    let an = analysis::analyze_loop(&loop_tf)?;
+    let report = Report { plant, analysis: an };
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?);
+    } else {
+        print_text(&report, &loop_tf);
+    }
+    Ok(())
+}
+
+fn step_lines(s: &StepInfo) -> Vec<String> {
+    let mut v = vec![
+        format!("rise time (10→90 %)    {}", with_unit(s.rise_time_s, "s", "—")),
+        format!(
+            "settling time (2 %)    {}",
+            match (s.settling_time_s, &s.not_settling_reason) {
+                (Some(t), _) => format!("{} s", num(Some(t))),
+                (None, Some(r)) => format!("∞ — never settles: {r}"),
+                (None, None) => "—".into(),
+            }
+        ),
+        format!("overshoot              {}", with_unit(s.overshoot_pct, "%", "—")),
+        format!("undershoot             {}", with_unit(s.undershoot_pct, "%", "—")),
+        format!("peak                   {} at {}", num(s.peak), with_unit(s.peak_time_s, "s", "—")),
+        format!("final value (DC gain)  {}", num(s.final_value)),
+    ];
+    if s.settling_time_s.is_none() {
+        v.push(format!("(peak and overshoot over the first {} s)", num(Some(s.horizon_s))));
+    }
+    v
+}
+
+fn print_text(r: &Report, l: &TransferFunction) {
+    let an = &r.analysis;
+    println!("flexloop analyze — {}", r.plant.description);
+    println!();
+    println!("L(s) = {l}");
+    if let Some(p) = &r.plant.parameters {
+        println!(
+            "parameters: Ja = {} kg·m², Jm = {} kg·m², M = {} kg, l = {} m, g = {} m/s², k = {} N·m/rad",
+            num(Some(p.ja_kg_m2)),
+            num(Some(p.jm_kg_m2)),
+            num(Some(p.mass_kg)),
+            num(Some(p.l_m)),
+            num(Some(p.g_m_s2)),
+            num(Some(p.k_nm_per_rad))
+        );
+    }
+    println!("poles: {} rad/s ({})", roots(&an.open_loop.poles), an.open_loop.stability);
+    println!("zeros: {}", roots(&an.open_loop.zeros));
+    if let Some([w1, w2]) = r.plant.mode_frequencies_rad_s {
+        println!("mode frequencies: ω1 = {} rad/s, ω2 = {} rad/s", num(Some(w1)), num(Some(w2)));
+    }
+    println!("DC gain: {}", num(an.open_loop.dc_gain));
+    println!();
+    println!("Open-loop step response");
+    for s in step_lines(&an.open_loop.step) {
+        println!("  {s}");
+    }
+    println!();
+    let m = &an.margins;
+    println!("Margins (negative unity feedback; every crossing)");
+    if m.gain_crossovers.is_empty() {
+        println!("  gain crossovers: none");
+    }
+    for g in &m.gain_crossovers {
+        println!(
+            "  gain crossover  ω = {:>10} rad/s   PM = {:>9}°   delay margin = {} s",
+            num(Some(g.freq_rad_s)),
+            num(Some(g.phase_margin_deg)),
+            num(Some(g.delay_margin_s))
+        );
+    }
+    if m.phase_crossovers.is_empty() && m.band_gain_margins.is_empty() {
+        println!("  phase crossovers: none");
+    }
+    for p in &m.phase_crossovers {
+        println!("  phase crossover ω = {:>10} rad/s   GM = {:>9} dB", num(Some(p.freq_rad_s)), num(Some(p.gain_margin_db)));
+    }
+    for b in &m.band_gain_margins {
+        println!(
+            "  real-negative band {}–{} rad/s: L(jω) is real and negative throughout; GM ranges from {} to {} dB{}",
+            num(Some(b.from_rad_s)),
+            num(Some(b.to_rad_s)),
+            num(Some(b.min_gain_margin_db)),
+            num(Some(b.max_gain_margin_db)),
+            b.max_gain_margin_freq_rad_s.map(|w| format!(" (max at {} rad/s)", num(Some(w)))).unwrap_or_default()
+        );
+    }
+    println!(
+        "  headline: GM = {} (at {}), PM = {} (at {})",
+        with_unit(m.gain_margin_db, "dB", "∞ (no phase crossover)"),
+        with_unit(m.gain_margin_freq_rad_s, "rad/s", "—"),
+        with_unit(m.phase_margin_deg, "°", "∞ (no gain crossover)"),
+        with_unit(m.phase_margin_freq_rad_s, "rad/s", "—")
+    );
+    if let Some(d) = &m.disk_margin {
+        println!(
+            "  Ms = {}  Mt = {}  disk margin α = {} (disk GM ±{} dB, disk PM ±{}°)",
+            num(m.ms),
+            num(m.mt),
+            num(Some(d.alpha)),
+            num(Some(d.gain_margin_db)),
+            num(Some(d.phase_margin_deg))
+        );
+    }
+    if m.marginal {
+        println!("  the loop is MARGINAL: it sits on the stability boundary");
+    }
+    println!();
+    println!("Unity-feedback closed loop");
+    println!("  poles: {} rad/s", roots(&an.closed_loop.poles));
+    println!("  stability: {}", an.closed_loop.stability);
+    for s in step_lines(&an.closed_loop.step) {
+        println!("  {s}");
+    }
+}

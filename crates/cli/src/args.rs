@@ -1,0 +1,96 @@
+//! Command-line arguments (clap), in one place.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser, Debug)]
+#[command(name = "flexloop", version, about = "Design and certify robust compensators for the flexible-joint arm and other SISO plants")]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Evaluate a plant as the paper did: poles, step response, margins over all crossings, unity-feedback stability.
+    Analyze(AnalyzeArgs),
+    /// Reproduce the paper's Table 2 with what each number really is.
+    Reproduce(ReproduceArgs),
+    /// Design a robust compensator (default: the paper's arm over its six stiffness values).
+    Design(DesignArgs),
+}
+
+/// Overrides of the flexible-joint parameters (Table 1 by default).
+#[derive(Args, Debug, Default, Clone)]
+pub struct PhysicalArgs {
+    /// Joint stiffness k, N·m/rad.
+    #[arg(long, allow_negative_numbers = true)]
+    pub k: Option<f64>,
+    /// Link mass M, kg.
+    #[arg(long, allow_negative_numbers = true)]
+    pub mass: Option<f64>,
+    /// Link inertia Ja, kg·m².
+    #[arg(long, allow_negative_numbers = true)]
+    pub ja: Option<f64>,
+    /// Motor inertia Jm, kg·m².
+    #[arg(long, allow_negative_numbers = true)]
+    pub jm: Option<f64>,
+    /// Distance to the link's centre of gravity l, m.
+    #[arg(long, allow_negative_numbers = true)]
+    pub length: Option<f64>,
+    /// Gravitational acceleration g, m/s².
+    #[arg(long, allow_negative_numbers = true)]
+    pub gravity: Option<f64>,
+    /// Viscous damping on the link, N·m·s/rad.
+    #[arg(long, allow_negative_numbers = true)]
+    pub link_damping: Option<f64>,
+    /// Viscous damping on the motor, N·m·s/rad.
+    #[arg(long, allow_negative_numbers = true)]
+    pub motor_damping: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// Design file whose [plant] table gives the plant (e.g. designs/paper.toml).
+    #[arg(long, value_name = "FILE.toml")]
+    pub plant: Option<PathBuf>,
+    /// Loop numerator coefficients, descending powers of s ("1 2 3" or "1,2,3").
+    #[arg(long, allow_hyphen_values = true, requires = "den")]
+    pub num: Option<String>,
+    /// Loop denominator coefficients, descending powers of s.
+    #[arg(long, allow_hyphen_values = true, requires = "num")]
+    pub den: Option<String>,
+    #[command(flatten)]
+    pub physical: PhysicalArgs,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct DesignArgs {
+    /// Design file (TOML, see designs/). Default: the paper's arm over k ∈ {10, 20, 25, 31, 33, 55}.
+    pub file: Option<PathBuf>,
+    /// Compensator structure, e.g. pid2, pid2+notch, leadlag+notch (overrides the file).
+    #[arg(long)]
+    pub structure: Option<String>,
+    /// Random seed of the global search (overrides the file).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Where to write the result JSON.
+    #[arg(long, value_name = "RESULT.json", default_value = "flexloop-result.json")]
+    pub out: PathBuf,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the result JSON on stdout instead of the text report.
+    #[arg(long)]
+    pub json: bool,
+}

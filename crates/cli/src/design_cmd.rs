@@ -1,0 +1,149 @@
+//! `flexloop design`: robust compensator design, comparison and certification.
+
+use crate::args::DesignArgs;
+use crate::render::{num, with_unit};
+use crate::{files, CliError, EXIT_INFEASIBLE};
+use design::{DesignFile, DesignResult};
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+pub fn run(a: &DesignArgs) -> Result<(), CliError> {
+    let mut file = match &a.file {
+        Some(p) => files::read_design_file(p)?,
+        None => DesignFile::paper_robust(),
+    };
+    if let Some(s) = &a.structure {
+        file.design.structure = s.clone();
+    }
+    if let Some(seed) = a.seed {
+        file.design.search.seed = seed;
+    }
+    if a.out.exists() && !a.force {
+        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", a.out.display())));
+    }
+    let result = with_progress(|| design::run(&file)).map_err(|e| CliError::input(e.to_string()))?;
+    let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
+    files::write_atomic(&a.out, json.as_bytes(), a.force)?;
+    if a.json {
+        println!("{json}");
+    } else {
+        print_report(&result, &file);
+        println!();
+        println!("result written to {}", a.out.display());
+    }
+    if !result.certified {
+        return Err(CliError {
+            message: format!(
+                "specification not met: {} (best design found written to {})",
+                result.binding_requirement.clone().unwrap_or_else(|| "unknown requirement".into()),
+                a.out.display()
+            ),
+            code: EXIT_INFEASIBLE,
+        });
+    }
+    Ok(())
+}
+
+/// Show elapsed time on stderr while `f` runs, after one second, when stderr is a terminal.
+fn with_progress<T>(f: impl FnOnce() -> T) -> T {
+    if !std::io::stderr().is_terminal() {
+        return f();
+    }
+    let done = Arc::new(AtomicBool::new(false));
+    let flag = done.clone();
+    let start = Instant::now();
+    let h = std::thread::spawn(move || {
+        let spin = ['|', '/', '-', '\\'];
+        let mut i = 0;
+        while !flag.load(Ordering::Relaxed) {
+            std::thread::sleep(Duration::from_millis(100));
+            let t = start.elapsed().as_secs_f64();
+            if t > 1.0 {
+                eprint!("\r{} designing… {:.1} s", spin[i % 4], t);
+                i += 1;
+            }
+        }
+        if start.elapsed().as_secs_f64() > 1.0 {
+            eprint!("\r{:40}\r", "");
+        }
+    });
+    let out = f();
+    done.store(true, Ordering::Relaxed);
+    let _ = h.join();
+    out
+}
+
+fn print_report(r: &DesignResult, file: &DesignFile) {
+    println!("flexloop design — structure {} ({} model{})", r.structure, r.models.len(), if r.models.len() == 1 { "" } else { "s" });
+    println!("C(s) = {}", r.formula);
+    for p in &r.parameters {
+        println!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), p.unit);
+    }
+    println!(
+        "controller: num = {:?}\n            den = {:?}",
+        r.controller.num.iter().map(|v| num(Some(*v))).collect::<Vec<_>>(),
+        r.controller.den.iter().map(|v| num(Some(*v))).collect::<Vec<_>>()
+    );
+    println!();
+    println!("Open loop (plant alone, unity feedback) vs compensated loop");
+    println!(
+        "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "model", "plant GM", "plant PM", "plant CL", "GM dB", "PM °", "Ts s", "OS %", "Ms", "CL"
+    );
+    for m in &r.models {
+        let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).ok();
+        let before = g.as_ref().and_then(|g| plant::margins::margins(g).ok());
+        let e = &m.evaluation;
+        println!(
+            "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            m.label,
+            before.as_ref().map(|b| num(b.gain_margin_db)).unwrap_or("—".into()),
+            before.as_ref().map(|b| num(b.phase_margin_deg)).unwrap_or("—".into()),
+            before.as_ref().map(|b| b.closed_loop_stability.to_string()).unwrap_or("—".into()),
+            num(e.gain_margin_db),
+            num(e.phase_margin_deg),
+            e.settling_time_s.map(|v| format!("{v:.3}")).unwrap_or("∞".into()),
+            e.overshoot_pct.map(|v| format!("{v:.2}")).unwrap_or("—".into()),
+            e.ms.map(|v| format!("{v:.3}")).unwrap_or("—".into()),
+            e.stability
+        );
+    }
+    println!();
+    println!("Certification (exact check on every model)");
+    for m in &r.models {
+        for c in &m.evaluation.checks {
+            println!(
+                "  {:>10}  {:<24} {:<44} achieved {:>12}  {}{}",
+                m.label,
+                c.requirement,
+                c.required,
+                num(c.achieved),
+                if c.pass { "PASS" } else { "FAIL" },
+                c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+            );
+        }
+    }
+    println!();
+    println!(
+        "worst-case {:?}: {}   certified: {}",
+        file.design.objective,
+        with_unit(r.worst_objective, "", "—"),
+        if r.certified { "YES" } else { "NO" }
+    );
+    let o = &r.optimizer;
+    println!("optimizer: {} (best from {}), {} evaluations, {:.2} s wall", o.path, o.best_start, o.evaluations, o.wall_time_s);
+    if let Some(c) = &r.convex {
+        match &c.error {
+            Some(e) => println!("convex path (clarabel SOCP): no design ({e})"),
+            None => println!(
+                "convex path (clarabel SOCP): {} in {:.2} s, certified: {}, worst-case objective {}",
+                c.parameters.iter().map(|p| format!("{}={}", p.name, num(Some(p.value)))).collect::<Vec<_>>().join(" "),
+                c.wall_time_s,
+                c.certified,
+                num(c.worst_objective)
+            ),
+        }
+    }
+}

@@ -1,0 +1,44 @@
+//! Text rendering helpers: numbers, pole lists, optional values.
+
+use plant::tf::fmt_g;
+use plant::Complex64;
+
+/// A number with 6 significant digits; "—" for None, "∞" for infinities.
+pub fn num(v: Option<f64>) -> String {
+    match v {
+        None => "—".into(),
+        Some(x) if x == f64::INFINITY => "∞".into(),
+        Some(x) if x == f64::NEG_INFINITY => "−∞".into(),
+        Some(x) => fmt_g(x),
+    }
+}
+
+/// A number with a unit, or the fallback text when None.
+pub fn with_unit(v: Option<f64>, unit: &str, none: &str) -> String {
+    match v {
+        None => none.into(),
+        Some(_) => format!("{} {unit}", num(v)),
+    }
+}
+
+/// Poles as "−1 ± j2, −3" (conjugate pairs merged), rad/s.
+pub fn roots(r: &[Complex64]) -> String {
+    let mut parts = Vec::new();
+    for z in r {
+        if z.im < 0.0 {
+            continue;
+        }
+        if z.im == 0.0 {
+            parts.push(fmt_g(z.re));
+        } else if z.re == 0.0 {
+            parts.push(format!("±j{}", fmt_g(z.im)));
+        } else {
+            parts.push(format!("{} ± j{}", fmt_g(z.re), fmt_g(z.im)));
+        }
+    }
+    if parts.is_empty() {
+        "none".into()
+    } else {
+        parts.join(", ")
+    }
+}

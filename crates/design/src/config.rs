@@ -1,0 +1,58 @@
+//! The design file (TOML in `designs/`): plant, model set, requirements and
+//! design settings. Unknown keys are rejected so a typo never goes unnoticed.
+
+use crate::model_set::{ModelSetSpec, PlantSpec};
+use crate::optimize::SearchSettings;
+use crate::spec::{Objective, Requirements};
+use serde::{Deserialize, Serialize};
+
+/// A whole design problem as written in a design file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DesignFile {
+    /// The nominal plant (default: the paper's arm, Table 1).
+    #[serde(default)]
+    pub plant: PlantSpec,
+    /// Variations the design must hold for (default: the nominal plant alone).
+    #[serde(default)]
+    pub models: ModelSetSpec,
+    /// Requirements on every model (default: stable, GM ≥ 20 dB, PM ≥ 40°, zero steady-state error).
+    #[serde(default)]
+    pub requirements: Requirements,
+    /// Structure, objective and optimizer settings.
+    #[serde(default)]
+    pub design: DesignSettings,
+}
+
+/// Structure, objective and optimizer settings.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct DesignSettings {
+    /// Compensator structure name, e.g. "pid2" or "pid2+notch".
+    pub structure: String,
+    /// What to minimize, worst case over the model set.
+    pub objective: Objective,
+    /// Run the convex (clarabel) PID path first and use it as a warm start
+    /// (only for structures starting with a `pid2` part).
+    pub convex_warm_start: bool,
+    /// Particle swarm + Nelder–Mead settings.
+    pub search: SearchSettings,
+}
+
+impl Default for DesignSettings {
+    fn default() -> Self {
+        DesignSettings { structure: "pid2".into(), objective: Objective::SettlingTime, convex_warm_start: true, search: SearchSettings::default() }
+    }
+}
+
+impl DesignFile {
+    /// The default problem: the paper's arm over k ∈ {10, 20, 25, 31, 33, 55} N·m/rad.
+    pub fn paper_robust() -> Self {
+        DesignFile {
+            plant: PlantSpec::default(),
+            models: ModelSetSpec::paper(),
+            requirements: Requirements::default(),
+            design: DesignSettings::default(),
+        }
+    }
+}

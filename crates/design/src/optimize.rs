@@ -1,0 +1,229 @@
+//! Nonconvex search over a compensator structure's parameters: a seeded
+//! particle swarm (argmin) over the box of log/linear-scaled bounds, then
+//! Nelder–Mead refinement (argmin) from the best particles and from any warm
+//! starts. The cost is the worst-case objective over the model set when every
+//! requirement holds, else a penalty ordered by how many models pass and by how
+//! much the first failing one violates — all computed by [`crate::evaluate`]
+//! with the exact kernels, so the optimizer never scores a loop on a grid.
+
+use crate::evaluate::{self, Mode};
+use crate::spec::{Objective, Requirements};
+use crate::structure::{ParamSpec, Structure};
+use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
+use argmin::solver::neldermead::NelderMead;
+use argmin::solver::particleswarm::ParticleSwarm;
+use plant::TransferFunction;
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Settings of the global + local search, defaults in one place.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SearchSettings {
+    /// Seed of the particle swarm's random generator (same seed, same design).
+    pub seed: u64,
+    /// Number of particles.
+    pub particles: usize,
+    /// Particle-swarm iterations.
+    pub iterations: usize,
+    /// Nelder–Mead iterations per local refinement.
+    pub local_iterations: usize,
+    /// Number of distinct best particles refined locally.
+    pub local_starts: usize,
+    /// Evaluate particles on all cores (rayon).
+    pub parallel: bool,
+}
+
+impl Default for SearchSettings {
+    fn default() -> Self {
+        SearchSettings { seed: 1, particles: 40, iterations: 60, local_iterations: 400, local_starts: 3, parallel: true }
+    }
+}
+
+/// Cost value of a candidate that meets every requirement on every model: the
+/// worst-case objective. Infeasible candidates cost at least this much.
+pub const INFEASIBLE_BASE: f64 = 1e3;
+
+/// The search problem: one structure, a model set, requirements, objective.
+pub struct SearchProblem<'a> {
+    /// The compensator structure.
+    pub structure: &'a dyn Structure,
+    /// The plants the design must hold for.
+    pub plants: &'a [TransferFunction],
+    /// Requirements on every plant.
+    pub requirements: &'a Requirements,
+    /// What to minimize (worst case over plants).
+    pub objective: Objective,
+    specs: Vec<ParamSpec>,
+    evaluations: AtomicUsize,
+}
+
+impl<'a> SearchProblem<'a> {
+    /// New problem.
+    pub fn new(structure: &'a dyn Structure, plants: &'a [TransferFunction], requirements: &'a Requirements, objective: Objective) -> Self {
+        SearchProblem { specs: structure.params(), structure, plants, requirements, objective, evaluations: AtomicUsize::new(0) }
+    }
+
+    /// Number of cost evaluations so far.
+    pub fn evaluations(&self) -> usize {
+        self.evaluations.load(Ordering::Relaxed)
+    }
+
+    /// Map unit-box coordinates to physical parameters (log or linear per parameter).
+    pub fn to_params(&self, u: &[f64]) -> Vec<f64> {
+        self.specs
+            .iter()
+            .zip(u)
+            .map(|(s, &ui)| {
+                let t = ui.clamp(0.0, 1.0);
+                if s.log_scale {
+                    (s.lower.ln() + t * (s.upper.ln() - s.lower.ln())).exp()
+                } else {
+                    s.lower + t * (s.upper - s.lower)
+                }
+            })
+            .collect()
+    }
+
+    /// Map physical parameters to unit-box coordinates.
+    pub fn to_unit(&self, p: &[f64]) -> Vec<f64> {
+        self.specs
+            .iter()
+            .zip(p)
+            .map(|(s, &pi)| {
+                let t = if s.log_scale {
+                    (pi.ln() - s.lower.ln()) / (s.upper.ln() - s.lower.ln())
+                } else {
+                    (pi - s.lower) / (s.upper - s.lower)
+                };
+                t.clamp(0.0, 1.0)
+            })
+            .collect()
+    }
+
+    /// Cost of physical parameters `p` (see the module doc).
+    pub fn cost_of_params(&self, p: &[f64]) -> f64 {
+        self.evaluations.fetch_add(1, Ordering::Relaxed);
+        let c = match self.structure.transfer_function(p) {
+            Ok(c) => c,
+            Err(_) => return 10.0 * INFEASIBLE_BASE,
+        };
+        let n = self.plants.len() as f64;
+        let mut worst: f64 = 0.0;
+        for (i, g) in self.plants.iter().enumerate() {
+            let ev = match evaluate::evaluate(&c, g, self.requirements, self.objective, Mode::Search) {
+                Ok(ev) => ev,
+                Err(_) => return 10.0 * INFEASIBLE_BASE,
+            };
+            if !ev.checks.iter().all(|c| c.pass) {
+                let v = ev.total_violation().min(50.0);
+                return INFEASIBLE_BASE + 100.0 * (n - i as f64) + 10.0 * v;
+            }
+            match ev.objective(self.objective) {
+                Some(v) if v.is_finite() => worst = worst.max(v),
+                _ => return INFEASIBLE_BASE + 10.0,
+            }
+        }
+        worst
+    }
+}
+
+impl CostFunction for SearchProblem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Self::Param) -> Result<f64, ArgminError> {
+        // Outside the box (Nelder–Mead can step out): clamp and add a distance penalty.
+        let out: f64 = u.iter().map(|&x| (x - x.clamp(0.0, 1.0)).abs()).sum();
+        let p = self.to_params(u);
+        Ok(self.cost_of_params(&p) + 100.0 * out)
+    }
+
+    fn parallelize(&self) -> bool {
+        true
+    }
+}
+
+/// Outcome of a search.
+#[derive(Debug, Clone)]
+pub struct SearchOutcome {
+    /// Best physical parameters found.
+    pub params: Vec<f64>,
+    /// Their cost (worst-case objective when below [`INFEASIBLE_BASE`]).
+    pub cost: f64,
+    /// Cost evaluations used.
+    pub evaluations: usize,
+    /// Which start produced the best result ("swarm", "warm start", "initial guess").
+    pub best_start: String,
+}
+
+/// Run the swarm then the local refinements. `warm_starts` are physical
+/// parameter vectors (e.g. from the convex path) refined as extra starts.
+pub fn search(problem: &SearchProblem, settings: &SearchSettings, warm_starts: &[Vec<f64>]) -> Result<SearchOutcome, String> {
+    let dim = problem.specs.len();
+    let lower = vec![0.0; dim];
+    let upper = vec![1.0; dim];
+    let rng = rand::rngs::StdRng::seed_from_u64(settings.seed);
+    let pso = ParticleSwarm::new((lower, upper), settings.particles.max(4)).with_rng_generator(rng);
+    let _ = settings.parallel; // argmin parallelizes bulk cost evaluation with rayon
+    let res = Executor::new(problem, pso)
+        .configure(|s| s.max_iters(settings.iterations as u64))
+        .run()
+        .map_err(|e| format!("particle swarm failed: {e}"))?;
+    let state = res.state();
+    let mut starts: Vec<(Vec<f64>, String)> = Vec::new();
+    if let Some(pop) = state.get_population() {
+        let mut pop: Vec<(Vec<f64>, f64)> = pop.iter().map(|p| (p.position.clone(), p.cost)).collect();
+        pop.sort_by(|a, b| a.1.total_cmp(&b.1));
+        for (pos, _) in pop {
+            if starts.len() >= settings.local_starts {
+                break;
+            }
+            if starts.iter().all(|(s, _)| dist(s, &pos) > 0.05) {
+                starts.push((pos, "swarm".into()));
+            }
+        }
+    }
+    if let Some(b) = state.get_best_param() {
+        starts.insert(0, (b.position.clone(), "swarm".into()));
+    }
+    for w in warm_starts {
+        starts.push((problem.to_unit(w), "warm start".into()));
+    }
+    starts.push((problem.to_unit(&problem.structure.initial_guess()), "initial guess".into()));
+
+    let mut best: Option<(Vec<f64>, f64, String)> = None;
+    for (u0, label) in starts {
+        let (u, c) = nelder_mead(problem, &u0, settings.local_iterations)?;
+        if best.as_ref().map_or(true, |b| c < b.1) {
+            best = Some((u, c, label));
+        }
+    }
+    let (u, cost, label) = best.ok_or("no start")?;
+    Ok(SearchOutcome { params: problem.to_params(&u), cost, evaluations: problem.evaluations(), best_start: label })
+}
+
+fn dist(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Nelder–Mead from `u0` with an initial simplex of size 0.05 in the unit box.
+fn nelder_mead(problem: &SearchProblem, u0: &[f64], iters: usize) -> Result<(Vec<f64>, f64), String> {
+    let mut simplex = vec![u0.to_vec()];
+    for i in 0..u0.len() {
+        let mut v = u0.to_vec();
+        v[i] = if v[i] > 0.5 { v[i] - 0.05 } else { v[i] + 0.05 };
+        simplex.push(v);
+    }
+    let nm = NelderMead::new(simplex).with_sd_tolerance(1e-7).map_err(|e| e.to_string())?;
+    let res = Executor::new(problem, nm)
+        .configure(|s| s.max_iters(iters as u64))
+        .run()
+        .map_err(|e| format!("Nelder–Mead failed: {e}"))?;
+    let st = res.state();
+    let u = st.get_best_param().cloned().unwrap_or_else(|| u0.to_vec());
+    let u: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
+    let c = problem.cost(&u).map_err(|e| e.to_string())?;
+    Ok((u, c))
+}

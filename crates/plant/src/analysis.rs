@@ -1,0 +1,85 @@
+//! The paper's evaluation of a loop in one call: open-loop poles and step
+//! response, margins over all crossings, and the unity-feedback closed loop.
+
+use crate::error::PlantError;
+use crate::margins::{self, Margins};
+use crate::stability::{self, serialize_complex_list, Stability};
+use crate::tf::TransferFunction;
+use crate::timeresp::{self, StepInfo};
+use num_complex::Complex64;
+use serde::Serialize;
+
+/// Open-loop facts of L.
+#[derive(Debug, Clone, Serialize)]
+pub struct OpenLoop {
+    /// Numerator coefficients, descending powers of s.
+    pub num: Vec<f64>,
+    /// Denominator coefficients, descending powers of s.
+    pub den: Vec<f64>,
+    /// Poles `[re, im]`, rad/s.
+    #[serde(serialize_with = "serialize_complex_list")]
+    pub poles: Vec<Complex64>,
+    /// Zeros `[re, im]`, rad/s.
+    #[serde(serialize_with = "serialize_complex_list")]
+    pub zeros: Vec<Complex64>,
+    /// Stability class of the open loop itself.
+    pub stability: Stability,
+    /// DC gain L(0) (null when infinite).
+    pub dc_gain: Option<f64>,
+    /// Step-response metrics of L itself (MATLAB `stepinfo`).
+    pub step: StepInfo,
+}
+
+/// Unity-feedback closed loop T = L/(1+L).
+#[derive(Debug, Clone, Serialize)]
+pub struct ClosedLoopReport {
+    /// Roots of D + N `[re, im]`, rad/s.
+    #[serde(serialize_with = "serialize_complex_list")]
+    pub poles: Vec<Complex64>,
+    /// stable / marginal / unstable.
+    pub stability: Stability,
+    /// Open-loop poles in the right half-plane.
+    pub open_loop_rhp_poles: usize,
+    /// Step-response metrics of T.
+    pub step: StepInfo,
+}
+
+/// Full evaluation of a loop.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopAnalysis {
+    /// The open loop L.
+    pub open_loop: OpenLoop,
+    /// Every margin of L under negative unity feedback.
+    pub margins: Margins,
+    /// The closed loop.
+    pub closed_loop: ClosedLoopReport,
+}
+
+/// Evaluate the loop `l` (proper) as the paper does, but correctly.
+pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
+    l.require_proper("loop")?;
+    let poles = l.poles()?;
+    let zeros = l.zeros()?;
+    let cl = stability::closed_loop(l)?;
+    let m = margins::margins_with(l, &cl)?;
+    let t = l.unity_feedback()?;
+    let dc = l.dc_gain();
+    Ok(LoopAnalysis {
+        open_loop: OpenLoop {
+            num: l.num().coeffs().to_vec(),
+            den: l.den().coeffs().to_vec(),
+            stability: stability::classify(&poles),
+            poles,
+            zeros,
+            dc_gain: if dc.is_finite() { Some(dc) } else { None },
+            step: timeresp::step_info(l)?,
+        },
+        margins: m,
+        closed_loop: ClosedLoopReport {
+            poles: cl.poles.clone(),
+            stability: cl.stability,
+            open_loop_rhp_poles: cl.open_loop_rhp_poles,
+            step: timeresp::step_info(&t)?,
+        },
+    })
+}
