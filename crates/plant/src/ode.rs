@@ -29,8 +29,9 @@ use serde::{Deserialize, Serialize};
 pub struct OdeOptions {
     /// Relative tolerance (dimensionless), > 0. Default `1e-6`.
     pub rtol: f64,
-    /// Absolute tolerance, in the units of the state, ≥ 0 (with `rtol` > 0 it may be 0
-    /// only if no state component passes through zero). Default `1e-9`.
+    /// Absolute tolerance, in the units of the state, ≥ 0. Default `1e-9`.
+    /// `0` means pure relative control; it then fails (non-finite error ratio)
+    /// if a state component passes through zero.
     pub atol: f64,
     /// Initial step size in units of t (seconds for the plant simulations);
     /// `None` (default) chooses it automatically (Hairer's `hinit` heuristic).
@@ -323,7 +324,7 @@ where
             yerr[i] =
                 h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
             let sc = atol + rtol * y[i].abs().max(ynew[i].abs());
-            let r = yerr[i] / sc;
+            let r = scaled(yerr[i], sc);
             err += r * r;
         }
         err = (err / n as f64).sqrt();
@@ -424,8 +425,8 @@ where
     let mut dny = 0.0;
     for i in 0..y0.len() {
         let sk = atol + rtol * y0[i].abs();
-        dnf += (f0[i] / sk).powi(2);
-        dny += (y0[i] / sk).powi(2);
+        dnf += scaled(f0[i], sk).powi(2);
+        dny += scaled(y0[i], sk).powi(2);
     }
     dnf /= n;
     dny /= n;
@@ -442,7 +443,7 @@ where
     let mut der2 = 0.0;
     for i in 0..y0.len() {
         let sk = atol + rtol * y0[i].abs();
-        der2 += ((f1[i] - f0[i]) / sk).powi(2);
+        der2 += scaled(f1[i] - f0[i], sk).powi(2);
     }
     let der2 = (der2 / n).sqrt() / h;
     let der12 = der2.max(dnf.sqrt());
@@ -453,7 +454,22 @@ where
     } else {
         (0.01 / der12).powf(0.2)
     };
-    (100.0 * h).min(h1).min(h_max)
+    let h = (100.0 * h).min(h1).min(h_max);
+    if h > 0.0 && h.is_finite() {
+        h
+    } else {
+        // Only with atol = 0 and a zero state component whose derivative is not zero.
+        1e-6 * h_max
+    }
+}
+
+/// `a / sc` with `0 / 0 = 0` (a component that is exactly zero, with atol = 0).
+fn scaled(a: f64, sc: f64) -> f64 {
+    if a == 0.0 {
+        0.0
+    } else {
+        a / sc
+    }
 }
 
 #[cfg(test)]
@@ -633,6 +649,23 @@ mod tests {
             .contains("rtol"));
         let sol = integrate(rhs, 0.0, &[1.0], &[], &ok).unwrap();
         assert!(sol.y.is_empty());
+        // Pure relative tolerance with a component that stays exactly zero.
+        let pure_rel = OdeOptions {
+            atol: 0.0,
+            ..ok.clone()
+        };
+        let sol = integrate(
+            |_, y, dy| {
+                dy[0] = -y[0];
+                dy[1] = 0.0;
+            },
+            0.0,
+            &[1.0, 0.0],
+            &[1.0],
+            &pure_rel,
+        )
+        .unwrap();
+        assert!((sol.y[0][0] - (-1.0_f64).exp()).abs() < 1e-5);
         let sol = integrate(rhs, 0.0, &[1.0], &[0.0, 0.0, 1.0, 1.0], &ok).unwrap();
         assert_eq!(sol.y.len(), 4);
         assert!((sol.y[3][0] - (-1.0_f64).exp()).abs() < 1e-6);
