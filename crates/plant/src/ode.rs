@@ -2,14 +2,14 @@
 //! step-size controller and the DP5 continuous extension ("dense output") for
 //! results at user-requested times.
 //!
-//! Why hand-written: flexloop's plant crate depends only on nalgebra,
-//! num-complex and serde. The pure-Rust ODE crates we know of either pull in
-//! further dependencies (their own linear-algebra stacks or nalgebra versions
-//! other than 0.35), or lack one of error control, dense output at requested
-//! times, or an error (rather than a panic) on step-count exhaustion and
-//! non-finite states. DOPRI5 is about 200 lines, well documented (Hairer,
-//! Nørsett & Wanner, *Solving ODEs I*, §II.4–II.6, and the Fortran code
-//! `dopri5.f`), and its behaviour is pinned down by the tests below.
+//! Why hand-written: flexloop's plant crate depends only on nalgebra 0.35,
+//! num-complex and serde, and takes no new dependencies. The closest crate,
+//! `ode_solvers` (Dopri5/Dop853 with error control and dense output), pins its
+//! own nalgebra (^0.32 in 0.4.0) and adds simba and thiserror; adopting it would
+//! mean a second nalgebra in the build and its state types in our interfaces.
+//! DOPRI5 is about 200 lines, well documented (Hairer, Nørsett & Wanner,
+//! *Solving ODEs I*, §II.4–II.6, and the Fortran code `dopri5.f`), and its
+//! behaviour is pinned down by the tests below.
 //!
 //! The method is explicit: on stiff problems it stays stable only by taking
 //! small steps (see the step-count test), and it is then slow but not wrong.
