@@ -8,7 +8,7 @@ use crate::model_set::{Model, PlantSpec};
 use crate::optimize::{self, SearchProblem, SearchSettings, INFEASIBLE_BASE};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{self, Scale, Structure};
-use plant::{stability, PlantError, TransferFunction};
+use plant::{PlantError, TransferFunction};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -133,20 +133,6 @@ impl From<PlantError> for DesignError {
     }
 }
 
-/// Characteristic scale of a model set: geometric-mean pole magnitude of the
-/// nominal plant (for the paper's arm √(ω1·ω2) ≈ 21.3 rad/s) and the inverse
-/// plant gain there, used to place the structure's parameter bounds.
-pub fn plant_scale(g: &TransferFunction) -> Result<Scale, PlantError> {
-    let poles = g.poles()?;
-    let mut w = stability::characteristic_frequency(&poles);
-    let mut mag = g.freq_response(w).norm();
-    if !(mag.is_finite() && mag > 0.0) {
-        w *= 1.01;
-        mag = g.freq_response(w).norm();
-    }
-    Ok(Scale { w_ref_rad_s: w, gain_ref: 1.0 / mag })
-}
-
 /// Run the whole design described by `file`.
 pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let start = Instant::now();
@@ -156,7 +142,9 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         return Err(DesignError("models: the model set is empty".into()));
     }
     let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
-    let scale = plant_scale(&plants[0])?;
+    // Bounds are placed around the nominal plant's characteristic frequency
+    // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
+    let scale = Scale::from_plant(&plants[0]).map_err(|e| DesignError(format!("plant: {e}")))?;
     let st = structure::structure_from_name(&file.design.structure, &scale).map_err(|e| DesignError(format!("design.structure: {e}")))?;
     if file.requirements.zero_steady_state_error && !st.has_integrator() {
         return Err(DesignError(format!(
