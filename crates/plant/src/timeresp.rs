@@ -1,1 +1,1454 @@
-//! (to be written)
+//! Continuous-time step and impulse responses of proper LTI systems, and the
+//! step-response metrics of MATLAB `stepinfo` located exactly on the
+//! continuous-time response.
+//!
+//! # Definitions (BRIEF §3, MATLAB `stepinfo(sys)`)
+//! The step is applied at t = 0 to a system at rest, so the reference
+//! `y_init = 0` is the value *before* the step (as MATLAB does for a model;
+//! a biproper system jumps to `y(0⁺) = D`), and `y_final = G(0)` (DC gain).
+//! With `s = sign(y_final)`:
+//! * rise time: `t₉₀ − t₁₀`, first times at which `s·y(t) ≥ 0.9·|y_final|` and
+//!   `≥ 0.1·|y_final|` (a jump at t = 0 counts as reaching a level at 0);
+//! * settling time: the first time after which `|y − y_final| ≤ 2 %·|y_final|`
+//!   for good (0 if the response never leaves the band);
+//! * overshoot `100·max(0, max s·y − |y_final|)/|y_final|`, undershoot
+//!   `100·max(0, −min s·y)/|y_final|` (percent);
+//! * peak `max |y(t)|` and its time.
+//!
+//! # Algorithm
+//! The system is realized by [`StateSpace::from_tf`] and sampled on a uniform
+//! grid with the exact ZOH transition (`x_{k+1} = Φ x_k + Γ`; the step input is
+//! constant, so the samples are exact values of the continuous response). At
+//! every sample the output `y_k = C x_k + D` and its slope `ẏ_k = C (A x_k + B)`
+//! are kept. Events are bracketed on the samples and then located by
+//! root-finding on the continuous response: inside a sample interval,
+//! `y(t_k + τ) = C e^{Aτ}… ` is evaluated from the exact Taylor series of the
+//! augmented exponential `e^{Mτ}[x_k; 1]`, `M = [[A, B], [0, 0]]`, used only on
+//! sub-intervals where `‖M‖₁·τ ≤ 1` (22 terms: truncation below 1e-21 of
+//! `‖C‖·‖x‖`); in stiff cases the interval is first narrowed by dyadic
+//! bisection with exact `e^{M h/2^j}` (squared up from one matrix exponential).
+//! Crossings are refined by safeguarded Newton (the polynomial's derivative is
+//! free); the peak is the zero of `ẏ` near the largest sample.
+//!
+//! # Horizon and sampling bounds
+//! * **Horizon (stable).** For simple poles the step response is
+//!   `y(t) = y_final + Σ ρᵢ e^{pᵢ t}` with `ρᵢ = N(pᵢ)/(pᵢ D'(pᵢ))`, so for all
+//!   `t ≥ T`: `|y(t) − y_final| ≤ env(T) = Σ |ρᵢ| e^{Re pᵢ T}` (monotone in T).
+//!   T is chosen with `env(T) = 1 % of the settling band`: no band excursion
+//!   exists after T, and the supremum of `|y|` beyond T exceeds `|y_final|`
+//!   by at most 2e-4·|y_final|, so peak and overshoot over `[0, T] ∪ {∞}` are
+//!   those over all t ≥ 0 to that accuracy. When poles cluster (relative gap
+//!   below 1e-3, e.g. repeated poles) the residues are ill-conditioned, a
+//!   multiplicity-aware heuristic is used instead, and the result is checked a
+//!   posteriori (the last 10 % of the samples must lie within half the band;
+//!   otherwise the horizon is doubled, up to three times).
+//! * **Horizon (marginal / unstable).** Marginal: the stable part's horizon and
+//!   at least 10 periods of the slowest undamped mode. Unstable: 5 time
+//!   constants of the fastest unstable mode. Integrator only: 10 s.
+//! * **Sampling density.** A sum of m real exponentials has at most m − 1
+//!   critical points (generalized Descartes rule), so only oscillatory modes
+//!   limit the spacing: every complex mode whose amplitude `|ρᵢ|` exceeds 1 % of
+//!   the settling band gets ≥ 16 samples per `2π/|pᵢ|`. The scan assumes at most
+//!   one critical point of y per interval; a band excursion or level crossing
+//!   between two in-band samples then implies a sign change of `ẏ` in that
+//!   interval, which is screened with the tangent-line bound (exact under local
+//!   concavity, used with a factor-2 guard) and, if not excluded, located
+//!   exactly. Oscillatory modes below 1 % of the band cannot by themselves leave
+//!   the band. The grid has 400…20 000 intervals.
+//!
+//! # Pole classification
+//! A pole p is on the imaginary axis when `|Re p| ≤ 1e-9·max(|p|, 1 rad/s)`,
+//! in the right half-plane when `Re p` is larger, stable otherwise. Axis poles
+//! closer than `1e-6·max(|p|, 1)` count as repeated (the response grows).
+//!
+//! Performance (release-like test profile, this machine): see the `#[ignore]`d
+//! test `timing_of_step_info`.
+
+use crate::error::{check_positive, PlantError};
+use crate::ss::StateSpace;
+use crate::tf::TransferFunction;
+use num_complex::Complex64;
+use serde::Serialize;
+use std::cell::OnceCell;
+
+/// Relative tolerance for a pole on the imaginary axis (see module docs).
+const AXIS_TOL: f64 = 1e-9;
+/// Relative distance below which two axis poles are repeated.
+const REPEAT_TOL: f64 = 1e-6;
+/// Relative distance below which stable poles are treated as a cluster.
+const CLUSTER_TOL: f64 = 1e-3;
+/// Samples per `2π/|p|` of every significant oscillatory mode.
+const SAMPLES_PER_PERIOD: f64 = 16.0;
+const MIN_INTERVALS: usize = 400;
+const MAX_INTERVALS: usize = 20_000;
+/// The modal envelope at the horizon, as a fraction of the settling band.
+const TAIL_FRACTION: f64 = 0.01;
+/// Oscillatory modes below this fraction of the band do not set the spacing.
+const SIGNIFICANT_FRACTION: f64 = 0.01;
+const MARGINAL_PERIODS: f64 = 10.0;
+const UNSTABLE_TIME_CONSTANTS: f64 = 5.0;
+/// Horizon when the poles give no time scale (integrators only, static gain).
+const DEFAULT_HORIZON_S: f64 = 10.0;
+/// Taylor evaluation only where `‖M‖₁·τ ≤ TAYLOR_THETA`.
+const TAYLOR_THETA: f64 = 1.0;
+const TAYLOR_TERMS: usize = 22;
+/// Impulse-response horizon: envelope down to this fraction of its value at 0.
+const IMPULSE_TAIL: f64 = 1e-4;
+
+/// A sampled response: `output[i] = y(time_s[i])`, times in seconds on a
+/// uniform grid starting at 0.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TimeResponse {
+    /// Sample times, s.
+    pub time_s: Vec<f64>,
+    /// Output values (units of the system output).
+    pub output: Vec<f64>,
+}
+
+/// Step-response characteristics, as MATLAB `stepinfo(sys)` defines them
+/// (module docs), computed on the continuous-time response with every time
+/// located by root finding.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StepInfo {
+    /// Rise time `t₉₀ − t₁₀` (first crossings of 10 % and 90 % of `y_final`), s.
+    /// None when there is no finite non-zero final value or a level is never
+    /// reached within the horizon.
+    pub rise_time_s: Option<f64>,
+    /// Settling time (2 % band of `|y_final|` for good), s. None = never settles
+    /// (infinite), or undefined because `y_final = 0`.
+    pub settling_time_s: Option<f64>,
+    /// True when the response converges to `y_final` (asymptotically stable).
+    pub settles: bool,
+    /// Why `settling_time_s` is None, e.g. "undamped modes at ±j4.8335, ±j93.736 rad/s".
+    pub not_settling_reason: Option<String>,
+    /// Overshoot `100·(max s·y − |y_final|)/|y_final|` ≥ 0, percent. For a
+    /// marginal system, over the horizon examined. None when unbounded.
+    pub overshoot_pct: Option<f64>,
+    /// Undershoot `100·max(0, −min s·y)/|y_final|`, percent.
+    pub undershoot_pct: Option<f64>,
+    /// Peak `max |y(t)|` (a stable response that approaches its final value
+    /// monotonically has peak `|y_final|`, a supremum reached as t → ∞).
+    pub peak: Option<f64>,
+    /// Time of the peak, s; None when the peak is unbounded or is the limit
+    /// `|y_final|` approached as t → ∞.
+    pub peak_time_s: Option<f64>,
+    /// Final value = DC gain `G(0)` when the response converges to it or
+    /// oscillates around it; None when infinite, undefined or unstable.
+    pub final_value: Option<f64>,
+    /// Time span examined, s (see module docs for how it is chosen).
+    pub horizon_s: f64,
+}
+
+/// Thresholds of [`step_info_with`], as fractions (MATLAB
+/// `SettlingTimeThreshold`, `RiseTimeThreshold`).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepInfoOptions {
+    /// Settling band as a fraction of `|y_final|` (default 0.02).
+    pub settling_band: f64,
+    /// Lower rise level as a fraction of `y_final` (default 0.1).
+    pub rise_low: f64,
+    /// Upper rise level as a fraction of `y_final` (default 0.9).
+    pub rise_high: f64,
+}
+
+impl Default for StepInfoOptions {
+    fn default() -> Self {
+        StepInfoOptions {
+            settling_band: 0.02,
+            rise_low: 0.1,
+            rise_high: 0.9,
+        }
+    }
+}
+
+impl StepInfoOptions {
+    fn validate(&self) -> Result<(), PlantError> {
+        check_positive("settling_band", self.settling_band)?;
+        let bad = |field: &str, v: f64, req: &str| PlantError::OutOfRange {
+            field: field.into(),
+            value: v,
+            requirement: req.into(),
+        };
+        if self.settling_band >= 1.0 {
+            return Err(bad("settling_band", self.settling_band, "must be < 1"));
+        }
+        if !(self.rise_low >= 0.0 && self.rise_low < self.rise_high) {
+            return Err(bad(
+                "rise_low",
+                self.rise_low,
+                "must satisfy 0 <= rise_low < rise_high",
+            ));
+        }
+        if !(self.rise_high <= 1.0) {
+            return Err(bad("rise_high", self.rise_high, "must be <= 1"));
+        }
+        Ok(())
+    }
+}
+
+/// Step response `y(t)` of a proper `g` from rest, sampled exactly (ZOH
+/// transition of the constant input) at `n_points` uniform times in
+/// `[0, t_end_s]`. `t_end_s = None` picks the horizon from the poles (module
+/// docs); `n_points = None` picks a grid dense enough for the fastest
+/// significant oscillation. `y(0)` is `y(0⁺) = D`.
+pub fn step_response(
+    g: &TransferFunction,
+    t_end_s: Option<f64>,
+    n_points: Option<usize>,
+) -> Result<TimeResponse, PlantError> {
+    sampled_response(g, Input::Step, t_end_s, n_points)
+}
+
+/// Impulse response `y(t) = C e^{At} B` of a proper `g`, sampled exactly at
+/// `n_points` uniform times in `[0, t_end_s]` (defaults as in
+/// [`step_response`]). For a biproper system the term `D·δ(t)` is omitted from
+/// the samples, as MATLAB `impulse` does; `y(0)` is the limit `t → 0⁺`.
+pub fn impulse_response(
+    g: &TransferFunction,
+    t_end_s: Option<f64>,
+    n_points: Option<usize>,
+) -> Result<TimeResponse, PlantError> {
+    sampled_response(g, Input::Impulse, t_end_s, n_points)
+}
+
+/// [`step_info_with`] with the default thresholds (2 % settling, 10–90 % rise).
+pub fn step_info(g: &TransferFunction) -> Result<StepInfo, PlantError> {
+    step_info_with(g, &StepInfoOptions::default())
+}
+
+/// Step-response characteristics of a proper `g` (MATLAB `stepinfo`, module
+/// docs). Stable: all defined. Marginal (simple poles on the jω axis): no
+/// settling time, the reason lists the undamped modes, the other metrics are
+/// over the horizon. Unstable or integrating: only the reason and horizon.
+pub fn step_info_with(
+    g: &TransferFunction,
+    opts: &StepInfoOptions,
+) -> Result<StepInfo, PlantError> {
+    opts.validate()?;
+    g.require_proper("g")?;
+    let poles = g.poles()?;
+    let regime = classify_poles(&poles);
+    let yf = g.dc_gain();
+    let amps = step_amplitudes(g, &poles);
+    let scale = response_scale(yf, &amps);
+    let band = opts.settling_band * scale;
+    let mut horizon = auto_horizon(&poles, &regime, &amps, TAIL_FRACTION * band);
+
+    let undamped = match &regime {
+        Regime::Growing { reason } => {
+            return Ok(StepInfo {
+                rise_time_s: None,
+                settling_time_s: None,
+                settles: false,
+                not_settling_reason: Some(reason.clone()),
+                overshoot_pct: None,
+                undershoot_pct: None,
+                peak: None,
+                peak_time_s: None,
+                final_value: None,
+                horizon_s: horizon,
+            })
+        }
+        Regime::Marginal { undamped_w } => Some(undamped_w.clone()),
+        Regime::Stable => None,
+    };
+    let stable = undamped.is_none();
+    let ss = StateSpace::from_tf(g)?;
+    let sig = SIGNIFICANT_FRACTION * band;
+
+    let mut attempt = 0;
+    let traj = loop {
+        let n_int = grid_intervals(horizon, &poles, &amps, sig);
+        let traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
+        // A posteriori check of the horizon (module docs); by construction it
+        // passes for simple poles.
+        if !stable || attempt >= 3 || traj.tail_within(yf, 0.5 * band) {
+            break traj;
+        }
+        horizon *= 2.0;
+        attempt += 1;
+    };
+
+    let has_final = yf.is_finite() && yf != 0.0;
+    let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
+    let rise_time_s = if has_final {
+        match (
+            traj.first_reach(opts.rise_low * yf, sgn),
+            traj.first_reach(opts.rise_high * yf, sgn),
+        ) {
+            (Some(lo), Some(hi)) => Some(hi - lo),
+            _ => None,
+        }
+    } else {
+        None
+    };
+    let (settling_time_s, not_settling_reason) = match &undamped {
+        Some(w) => (None, Some(undamped_reason(w))),
+        None if has_final => match traj.settling_time(yf, band) {
+            Some(t) => (Some(t), None),
+            None => (
+                None,
+                Some("response did not settle within the horizon".to_string()),
+            ),
+        },
+        None => (
+            None,
+            Some("final value is 0: the settling band is undefined".to_string()),
+        ),
+    };
+    let limit = if stable && yf.is_finite() {
+        Some(yf)
+    } else {
+        None
+    };
+    let hi = traj.global_max(1.0, limit);
+    let lo = traj.global_max(-1.0, limit);
+    let (peak, peak_time_s) = if hi.value >= lo.value {
+        (hi.value, hi.time)
+    } else {
+        (lo.value, lo.time)
+    };
+    let (overshoot_pct, undershoot_pct) = if has_final {
+        let (max_s, min_s) = if sgn > 0.0 {
+            (hi.value, -lo.value)
+        } else {
+            (lo.value, -hi.value)
+        };
+        let a = yf.abs();
+        (
+            Some(100.0 * (max_s - a).max(0.0) / a),
+            Some(100.0 * (-min_s).max(0.0) / a),
+        )
+    } else {
+        (None, None)
+    };
+    Ok(StepInfo {
+        rise_time_s,
+        settling_time_s,
+        settles: stable,
+        not_settling_reason,
+        overshoot_pct,
+        undershoot_pct,
+        peak: Some(peak.abs()),
+        peak_time_s,
+        final_value: if yf.is_finite() { Some(yf) } else { None },
+        horizon_s: traj.h * traj.n_int as f64,
+    })
+}
+
+// ---------------------------------------------------------------------------
+// Poles: classification, modal amplitudes, horizon and grid.
+
+/// Where the poles lie, and what that means for the step response.
+#[derive(Debug, Clone, PartialEq)]
+enum Regime {
+    /// All poles strictly in the left half-plane.
+    Stable,
+    /// Simple non-zero poles on the jω axis (frequencies ω > 0, one per pair,
+    /// ascending), the others stable.
+    Marginal { undamped_w: Vec<f64> },
+    /// Right half-plane poles, repeated axis poles or a pole at s = 0: the step
+    /// response grows without bound.
+    Growing { reason: String },
+}
+
+fn on_axis(p: Complex64) -> bool {
+    p.re.abs() <= AXIS_TOL * p.norm().max(1.0)
+}
+
+fn classify_poles(poles: &[Complex64]) -> Regime {
+    let rhp: Vec<Complex64> = poles
+        .iter()
+        .copied()
+        .filter(|p| p.re > 0.0 && !on_axis(*p))
+        .collect();
+    let origin = poles
+        .iter()
+        .filter(|p| on_axis(**p) && p.norm() <= AXIS_TOL)
+        .count();
+    let mut axis_w: Vec<f64> = poles
+        .iter()
+        .filter(|p| on_axis(**p) && p.norm() > AXIS_TOL && p.im > 0.0)
+        .map(|p| p.im)
+        .collect();
+    axis_w.sort_by(f64::total_cmp);
+    let repeated: Vec<f64> = axis_w
+        .windows(2)
+        .filter(|w| (w[1] - w[0]).abs() <= REPEAT_TOL * w[1].max(1.0))
+        .map(|w| w[0])
+        .collect();
+    let mut reasons = Vec::new();
+    if !rhp.is_empty() {
+        let list: Vec<String> = rhp
+            .iter()
+            .filter(|p| p.im >= 0.0)
+            .map(|p| format_pole(*p))
+            .collect();
+        reasons.push(format!(
+            "unstable poles at s = {} (response grows without bound)",
+            list.join(", ")
+        ));
+    }
+    if !repeated.is_empty() {
+        let list: Vec<String> = repeated
+            .iter()
+            .map(|w| format!("±j{}", fmt_sig(*w, 5)))
+            .collect();
+        reasons.push(format!(
+            "repeated undamped poles at {} rad/s (response grows without bound)",
+            list.join(", ")
+        ));
+    }
+    match origin {
+        0 => {}
+        1 => reasons.push("response grows without bound (pole at s = 0)".to_string()),
+        m => reasons.push(format!(
+            "response grows without bound (pole of multiplicity {m} at s = 0)"
+        )),
+    }
+    if !reasons.is_empty() {
+        Regime::Growing {
+            reason: reasons.join("; "),
+        }
+    } else if !axis_w.is_empty() {
+        Regime::Marginal { undamped_w: axis_w }
+    } else {
+        Regime::Stable
+    }
+}
+
+fn undamped_reason(w: &[f64]) -> String {
+    let list: Vec<String> = w.iter().map(|w| format!("±j{}", fmt_sig(*w, 5))).collect();
+    format!("undamped modes at {} rad/s", list.join(", "))
+}
+
+/// `x` with `sig` significant digits, trailing zeros removed.
+fn fmt_sig(x: f64, sig: usize) -> String {
+    if x == 0.0 || !x.is_finite() {
+        return format!("{x}");
+    }
+    let mag = x.abs().log10().floor() as i32;
+    let decimals = (sig as i32 - 1 - mag).max(0) as usize;
+    let s = format!("{x:.decimals$}");
+    if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    }
+}
+
+/// A pole as `a`, `±jb` or `a ± jb` (the conjugate implied).
+fn format_pole(p: Complex64) -> String {
+    if p.im == 0.0 {
+        fmt_sig(p.re, 5)
+    } else {
+        format!("{} ± j{}", fmt_sig(p.re, 5), fmt_sig(p.im.abs(), 5))
+    }
+}
+
+/// `|N(p)/(p·D'(p))|`: amplitude of the mode `e^{pt}` in the step response
+/// (simple poles; non-finite for repeated ones, 0 for p = 0 by convention).
+fn step_amplitudes(g: &TransferFunction, poles: &[Complex64]) -> Vec<f64> {
+    let dd = g.den().derivative();
+    poles
+        .iter()
+        .map(|&p| {
+            if p.norm() == 0.0 {
+                0.0
+            } else {
+                (g.num().eval(p) / (p * dd.eval(p))).norm()
+            }
+        })
+        .collect()
+}
+
+/// `|N(p)/D'(p)|`: amplitude of the mode `e^{pt}` in the impulse response.
+fn impulse_amplitudes(g: &TransferFunction, poles: &[Complex64]) -> Vec<f64> {
+    let dd = g.den().derivative();
+    poles
+        .iter()
+        .map(|&p| (g.num().eval(p) / dd.eval(p)).norm())
+        .collect()
+}
+
+/// Output scale for relative thresholds: `|y_final|`, or the total modal
+/// amplitude when the final value is zero or infinite.
+fn response_scale(yf: f64, amps: &[f64]) -> f64 {
+    if yf.is_finite() && yf != 0.0 {
+        return yf.abs();
+    }
+    let s: f64 = amps.iter().filter(|a| a.is_finite()).sum();
+    if s > 0.0 {
+        s
+    } else {
+        1.0
+    }
+}
+
+/// Time span to examine (module docs): the decay horizon of the stable modes
+/// down to `tail` in absolute output units, extended for undamped modes, or a
+/// few time constants of the fastest unstable mode.
+fn auto_horizon(poles: &[Complex64], regime: &Regime, amps: &[f64], tail: f64) -> f64 {
+    let rhp_rate = poles
+        .iter()
+        .filter(|p| p.re > 0.0 && !on_axis(**p))
+        .map(|p| p.re)
+        .fold(0.0, f64::max);
+    if rhp_rate > 0.0 {
+        return UNSTABLE_TIME_CONSTANTS / rhp_rate;
+    }
+    let stable: Vec<(Complex64, f64)> = poles
+        .iter()
+        .zip(amps)
+        .filter(|(p, _)| !on_axis(**p))
+        .map(|(p, a)| (*p, *a))
+        .collect();
+    let mut t = decay_horizon(&stable, tail);
+    let slowest_w = poles
+        .iter()
+        .filter(|p| on_axis(**p) && p.norm() > AXIS_TOL)
+        .map(|p| p.im.abs())
+        .fold(f64::INFINITY, f64::min);
+    if slowest_w.is_finite() {
+        t = t.max(MARGINAL_PERIODS * 2.0 * std::f64::consts::PI / slowest_w);
+    }
+    if t <= 0.0 || !t.is_finite() {
+        t = match regime {
+            Regime::Stable if !poles.is_empty() => 1.0,
+            _ => DEFAULT_HORIZON_S,
+        };
+    }
+    t
+}
+
+/// Smallest T with `Σ aᵢ e^{Re pᵢ T} ≤ tail` (all `Re pᵢ < 0`), at least one
+/// time constant of the slowest mode. Clustered poles make the amplitudes
+/// meaningless; then each cluster of m poles with decay rate σ and the output
+/// scale `Σ finite aᵢ` gets `(ln(scale/tail) + 3(m−1))/σ`.
+fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
+    if stable.is_empty() {
+        return 0.0;
+    }
+    let sigma_min = stable
+        .iter()
+        .map(|(p, _)| -p.re)
+        .fold(f64::INFINITY, f64::min);
+    let clustered = |i: usize| {
+        let p = stable[i].0;
+        stable
+            .iter()
+            .enumerate()
+            .filter(|&(j, (q, _))| j != i && (p - q).norm() <= CLUSTER_TOL * p.norm().max(q.norm()))
+            .count()
+    };
+    let any_cluster = (0..stable.len()).any(|i| clustered(i) > 0 || !stable[i].1.is_finite());
+    if any_cluster {
+        let scale: f64 = stable
+            .iter()
+            .map(|(_, a)| *a)
+            .filter(|a| a.is_finite())
+            .sum::<f64>()
+            .max(tail);
+        let t = (0..stable.len())
+            .map(|i| ((scale / tail).ln().max(0.0) + 3.0 * clustered(i) as f64) / -stable[i].0.re)
+            .fold(0.0, f64::max);
+        return t.max(1.0 / sigma_min);
+    }
+    let env = |t: f64| {
+        stable
+            .iter()
+            .map(|(p, a)| a * (p.re * t).exp())
+            .sum::<f64>()
+    };
+    let n = stable.len() as f64;
+    // Upper bound: every term below tail/n.
+    let mut hi = stable
+        .iter()
+        .map(|(p, a)| ((n * a / tail).ln().max(0.0)) / -p.re)
+        .fold(0.0, f64::max);
+    let mut lo = 0.0;
+    if env(0.0) > tail {
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if env(mid) > tail {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+            if hi - lo <= 1e-6 * hi {
+                break;
+            }
+        }
+    } else {
+        hi = 0.0;
+    }
+    hi.max(1.0 / sigma_min)
+}
+
+/// Number of grid intervals over `[0, horizon]`: ≥ 16 samples per `2π/|p|` for
+/// every oscillatory mode with amplitude ≥ `significant`, within
+/// `MIN_INTERVALS..=MAX_INTERVALS`.
+fn grid_intervals(horizon: f64, poles: &[Complex64], amps: &[f64], significant: f64) -> usize {
+    let fastest = poles
+        .iter()
+        .zip(amps)
+        .filter(|(p, a)| p.im != 0.0 && !(**a < significant))
+        .map(|(p, _)| p.norm())
+        .fold(0.0, f64::max);
+    let n = (horizon * fastest * SAMPLES_PER_PERIOD / (2.0 * std::f64::consts::PI)).ceil();
+    (n as usize).clamp(MIN_INTERVALS, MAX_INTERVALS)
+}
+
+// ---------------------------------------------------------------------------
+// Exact sampling and exact evaluation between samples.
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Input {
+    /// Unit step at t = 0 from rest: u = 1, x(0) = 0.
+    Step,
+    /// Unit impulse: u = 0 for t > 0, x(0⁺) = B; the D·δ(t) term is omitted.
+    Impulse,
+}
+
+fn sampled_response(
+    g: &TransferFunction,
+    input: Input,
+    t_end_s: Option<f64>,
+    n_points: Option<usize>,
+) -> Result<TimeResponse, PlantError> {
+    g.require_proper("g")?;
+    let poles = g.poles()?;
+    let (amps, tail, sig) = match input {
+        Input::Step => {
+            let amps = step_amplitudes(g, &poles);
+            let band =
+                StepInfoOptions::default().settling_band * response_scale(g.dc_gain(), &amps);
+            (amps, TAIL_FRACTION * band, SIGNIFICANT_FRACTION * band)
+        }
+        Input::Impulse => {
+            let amps = impulse_amplitudes(g, &poles);
+            let total: f64 = amps
+                .iter()
+                .filter(|a| a.is_finite())
+                .sum::<f64>()
+                .max(f64::MIN_POSITIVE);
+            (amps, IMPULSE_TAIL * total, IMPULSE_TAIL * total)
+        }
+    };
+    let horizon = match t_end_s {
+        Some(t) => check_positive("t_end_s", t)?,
+        None => auto_horizon(&poles, &classify_poles(&poles), &amps, tail),
+    };
+    let n_int = match n_points {
+        Some(n) if n < 2 => {
+            return Err(PlantError::OutOfRange {
+                field: "n_points".into(),
+                value: n as f64,
+                requirement: "must be >= 2".into(),
+            })
+        }
+        Some(n) => n - 1,
+        None => grid_intervals(horizon, &poles, &amps, sig),
+    };
+    let ss = StateSpace::from_tf(g)?;
+    let traj = Trajectory::sample(&ss, input, horizon / n_int as f64, n_int)?;
+    let time_s = (0..=n_int).map(|k| k as f64 * traj.h).collect();
+    Ok(TimeResponse {
+        time_s,
+        output: traj.y,
+    })
+}
+
+/// A value of the response and when it occurs (None: as t → ∞).
+#[derive(Debug, Clone, Copy)]
+struct Extremum {
+    value: f64,
+    time: Option<f64>,
+}
+
+/// Which function of the state a root is sought for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Signal {
+    /// `y = C x + D u`.
+    Output,
+    /// `ẏ = C (A x + B u)`.
+    Slope,
+}
+
+/// Exact ZOH transitions over `h/2^j`, j = 1..=L, as (Φ_j column-major, Γ_j).
+struct Ladder {
+    levels: Vec<(Vec<f64>, Vec<f64>)>,
+}
+
+/// The response sampled exactly on `t_k = k·h`, with what is needed to
+/// evaluate it exactly between samples.
+struct Trajectory<'a> {
+    ss: &'a StateSpace,
+    n: usize,
+    /// Input held after t = 0 (1 for the step, 0 for the impulse).
+    u: f64,
+    h: f64,
+    n_int: usize,
+    /// States, `x_k = x[k·n .. (k+1)·n]`.
+    x: Vec<f64>,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+    /// `‖[A B]‖₁` (column sums of the augmented matrix).
+    norm_m: f64,
+    ladder: OnceCell<Result<Ladder, PlantError>>,
+}
+
+/// `out = Φ x + u Γ` for a column-major n × n `phi`.
+fn affine_step(phi: &[f64], gamma: &[f64], u: f64, x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    for i in 0..n {
+        out[i] = u * gamma[i];
+    }
+    for (j, &xj) in x.iter().enumerate() {
+        if xj != 0.0 {
+            let col = &phi[j * n..(j + 1) * n];
+            for i in 0..n {
+                out[i] += col[i] * xj;
+            }
+        }
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(p, q)| p * q).sum()
+}
+
+impl<'a> Trajectory<'a> {
+    fn sample(ss: &'a StateSpace, input: Input, h: f64, n_int: usize) -> Result<Self, PlantError> {
+        let n = ss.order();
+        let u = if input == Input::Step { 1.0 } else { 0.0 };
+        let (phi, gamma) = ss.discretize_zoh(h)?;
+        let phi = phi.as_slice();
+        let gamma = gamma.as_slice();
+        let c = ss.c.as_slice();
+        let ca: Vec<f64> = (0..n).map(|j| dot(c, ss.a.column(j).as_slice())).collect();
+        let cbu = u * dot(c, ss.b.as_slice());
+        let du = u * ss.d;
+        let mut x = vec![0.0; (n_int + 1) * n];
+        if input == Input::Impulse {
+            x[..n].copy_from_slice(ss.b.as_slice());
+        }
+        let mut y = Vec::with_capacity(n_int + 1);
+        let mut dy = Vec::with_capacity(n_int + 1);
+        for k in 0..=n_int {
+            let (done, rest) = x.split_at_mut((k + 1) * n);
+            let xk = &done[k * n..];
+            y.push(dot(c, xk) + du);
+            dy.push(dot(&ca, xk) + cbu);
+            if k < n_int {
+                affine_step(phi, gamma, u, xk, &mut rest[..n]);
+            }
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return Err(PlantError::Numerical {
+                what: "time response overflowed".into(),
+            });
+        }
+        let col_sum = |j: usize| ss.a.column(j).iter().map(|v| v.abs()).sum::<f64>();
+        let norm_m = (0..n)
+            .map(col_sum)
+            .fold(u * ss.b.iter().map(|v| v.abs()).sum::<f64>(), f64::max);
+        Ok(Trajectory {
+            ss,
+            n,
+            u,
+            h,
+            n_int,
+            x,
+            y,
+            dy,
+            norm_m,
+            ladder: OnceCell::new(),
+        })
+    }
+
+    fn state(&self, k: usize) -> &[f64] {
+        &self.x[k * self.n..(k + 1) * self.n]
+    }
+
+    fn t(&self, k: usize) -> f64 {
+        k as f64 * self.h
+    }
+
+    /// True when the last 10 % of the samples lie within `band` of `yf`.
+    fn tail_within(&self, yf: f64, band: f64) -> bool {
+        let start = self.n_int - self.n_int / 10;
+        self.y[start..].iter().all(|v| (v - yf).abs() <= band)
+    }
+
+    fn ladder(&self) -> Result<&Ladder, PlantError> {
+        self.ladder
+            .get_or_init(|| {
+                let excess = self.norm_m * self.h / TAYLOR_THETA;
+                let levels = if excess > 1.0 {
+                    excess.log2().ceil() as usize
+                } else {
+                    0
+                };
+                let mut out = Vec::with_capacity(levels);
+                if levels > 0 {
+                    let (mut phi, mut gamma) =
+                        self.ss.discretize_zoh(self.h / (levels as f64).exp2())?;
+                    out.push((phi.as_slice().to_vec(), gamma.as_slice().to_vec()));
+                    for _ in 1..levels {
+                        // e^{2Mτ}: Φ ← Φ², Γ ← Φ Γ + Γ.
+                        gamma = &phi * &gamma + &gamma;
+                        phi = &phi * &phi;
+                        out.push((phi.as_slice().to_vec(), gamma.as_slice().to_vec()));
+                    }
+                    out.reverse(); // index j−1 ↔ step h/2^j
+                }
+                Ok(Ladder { levels: out })
+            })
+            .as_ref()
+            .map_err(|e| e.clone())
+    }
+
+    /// Taylor coefficients `c_j = y^{(j)}(t)/j!` of the output at state `x`,
+    /// `j = 0..TAYLOR_TERMS`, from the Krylov vectors `A^{j−1}(A x + B u)`.
+    fn taylor_coeffs(&self, x: &[f64]) -> [f64; TAYLOR_TERMS + 1] {
+        let n = self.n;
+        let a = self.ss.a.as_slice();
+        let c = self.ss.c.as_slice();
+        let mut coef = [0.0; TAYLOR_TERMS + 1];
+        coef[0] = dot(c, x) + self.u * self.ss.d;
+        let mut v: Vec<f64> = vec![0.0; n];
+        affine_step(a, self.ss.b.as_slice(), self.u, x, &mut v);
+        let mut w = vec![0.0; n];
+        let mut fact = 1.0;
+        for (j, cj) in coef.iter_mut().enumerate().skip(1) {
+            fact *= j as f64;
+            *cj = dot(c, &v) / fact;
+            affine_step(a, &w.clone(), 0.0, &v, &mut w);
+            std::mem::swap(&mut v, &mut w);
+        }
+        coef
+    }
+
+    /// Root of `signal(t_k + τ) = level` for τ in `[a, b] ⊂ [0, h]`, where the
+    /// function changes sign on `[a, b]` with `signal(t_k + a) > level` iff
+    /// `a_above`. Returns the absolute time and the output y there.
+    fn locate(
+        &self,
+        k: usize,
+        a: f64,
+        b: f64,
+        a_above: bool,
+        signal: Signal,
+        level: f64,
+    ) -> (f64, f64) {
+        let mut x = self.state(k).to_vec();
+        let mut lo = 0.0;
+        let mut len = self.h;
+        if let Ok(ladder) = self.ladder() {
+            let mut xm = vec![0.0; self.n];
+            for (phi, gamma) in &ladder.levels {
+                let half = 0.5 * len;
+                let mid = lo + half;
+                let go_right = if mid <= a {
+                    affine_step(phi, gamma, self.u, &x, &mut xm);
+                    true
+                } else if mid >= b {
+                    false
+                } else {
+                    affine_step(phi, gamma, self.u, &x, &mut xm);
+                    let v = self.signal_at(&xm, signal);
+                    (v > level) == a_above
+                };
+                if go_right {
+                    std::mem::swap(&mut x, &mut xm);
+                    lo = mid;
+                }
+                len = half;
+            }
+        }
+        let cy = self.taylor_coeffs(&x);
+        let mut cf = [0.0; TAYLOR_TERMS + 1];
+        match signal {
+            Signal::Output => cf = cy,
+            Signal::Slope => {
+                for j in 0..TAYLOR_TERMS {
+                    cf[j] = (j + 1) as f64 * cy[j + 1];
+                }
+            }
+        }
+        cf[0] -= level;
+        let alpha = (a - lo).max(0.0);
+        let beta = (b - lo).min(len);
+        let tau = safeguarded_newton(&cf, alpha, beta, 4.0 * f64::EPSILON * (self.t(k) + self.h));
+        (self.t(k) + lo + tau, horner(&cy, tau))
+    }
+
+    fn signal_at(&self, x: &[f64], signal: Signal) -> f64 {
+        let c = self.ss.c.as_slice();
+        match signal {
+            Signal::Output => dot(c, x) + self.u * self.ss.d,
+            Signal::Slope => {
+                let mut v = vec![0.0; self.n];
+                affine_step(
+                    self.ss.a.as_slice(),
+                    self.ss.b.as_slice(),
+                    self.u,
+                    x,
+                    &mut v,
+                );
+                dot(c, &v)
+            }
+        }
+    }
+
+    /// The critical point of y inside interval k (ẏ changes sign there):
+    /// local time τ* and y(τ*).
+    fn critical_point(&self, k: usize) -> (f64, f64) {
+        let (t, y) = self.locate(k, 0.0, self.h, self.dy[k] > 0.0, Signal::Slope, 0.0);
+        (t - self.t(k), y)
+    }
+
+    /// First time t ≥ 0 with `s·(y(t) − level) ≥ 0`, or None within the horizon.
+    fn first_reach(&self, level: f64, s: f64) -> Option<f64> {
+        if s * (self.y[0] - level) >= 0.0 {
+            return Some(0.0);
+        }
+        for k in 0..self.n_int {
+            let f0 = s * (self.y[k] - level);
+            let f1 = s * (self.y[k + 1] - level);
+            if f1 >= 0.0 {
+                // f0 < 0 ≤ f1 with at most one critical point: exactly one crossing.
+                return Some(
+                    self.locate(k, 0.0, self.h, s < 0.0, Signal::Output, level)
+                        .0,
+                );
+            }
+            let (g0, g1) = (s * self.dy[k], s * self.dy[k + 1]);
+            if g0 > 0.0 && g1 < 0.0 && guarded_tangent_max(f0, f1, g0, g1, self.h) >= 0.0 {
+                let (tc, yc) = self.critical_point(k);
+                if s * (yc - level) >= 0.0 {
+                    return Some(self.locate(k, 0.0, tc, s < 0.0, Signal::Output, level).0);
+                }
+            }
+        }
+        None
+    }
+
+    /// First time after which `|y − yf| ≤ band` for good, scanning backward
+    /// from the end of the horizon (see module docs); None if the last sample
+    /// is outside the band.
+    fn settling_time(&self, yf: f64, band: f64) -> Option<f64> {
+        if (self.y[self.n_int] - yf).abs() > band {
+            return None;
+        }
+        for k in (0..self.n_int).rev() {
+            let (e0, e1) = (self.y[k] - yf, self.y[k + 1] - yf);
+            let (g0, g1) = (self.dy[k], self.dy[k + 1]);
+            if g0 * g1 < 0.0 {
+                // Interior extremum: a maximum of s·e with s = sign(g0).
+                let s = g0.signum();
+                if guarded_tangent_max(s * e0 - band, s * e1 - band, s * g0, s * g1, self.h) > 0.0 {
+                    let (tc, yc) = self.critical_point(k);
+                    let ec = yc - yf;
+                    if s * ec > band {
+                        let level = yf + s * band;
+                        return Some(self.locate(k, tc, self.h, s > 0.0, Signal::Output, level).0);
+                    }
+                }
+            }
+            if e0.abs() > band {
+                let s = e0.signum();
+                return Some(
+                    self.locate(k, 0.0, self.h, s > 0.0, Signal::Output, yf + s * band)
+                        .0,
+                );
+            }
+        }
+        Some(0.0)
+    }
+
+    /// Supremum of `s·y` over the horizon (and over t → ∞ when `limit` is the
+    /// final value of a stable response): the best sample, then every interior
+    /// maximum that the tangent bound cannot exclude, located exactly.
+    fn global_max(&self, s: f64, limit: Option<f64>) -> Extremum {
+        let mut best = Extremum {
+            value: s * self.y[0],
+            time: Some(0.0),
+        };
+        for (k, &v) in self.y.iter().enumerate() {
+            if s * v > best.value {
+                best = Extremum {
+                    value: s * v,
+                    time: Some(self.t(k)),
+                };
+            }
+        }
+        for k in 0..self.n_int {
+            let (g0, g1) = (s * self.dy[k], s * self.dy[k + 1]);
+            if g0 > 0.0 && g1 < 0.0 {
+                let (f0, f1) = (s * self.y[k] - best.value, s * self.y[k + 1] - best.value);
+                if guarded_tangent_max(f0, f1, g0, g1, self.h) > 0.0 {
+                    let (tc, yc) = self.critical_point(k);
+                    if s * yc > best.value {
+                        best = Extremum {
+                            value: s * yc,
+                            time: Some(self.t(k) + tc),
+                        };
+                    }
+                }
+            }
+        }
+        if let Some(yf) = limit {
+            if s * yf >= best.value {
+                best = Extremum {
+                    value: s * yf,
+                    time: None,
+                };
+            }
+        }
+        best
+    }
+}
+
+/// Upper bound of the maximum of f on `[0, h]` from the tangent lines at the
+/// ends (`g0 > 0 > g1`), exact for concave f, with the excess over the larger
+/// endpoint doubled as a guard.
+fn guarded_tangent_max(f0: f64, f1: f64, g0: f64, g1: f64, h: f64) -> f64 {
+    let tx = ((f1 - f0 - g1 * h) / (g0 - g1)).clamp(0.0, h);
+    let ub = f0 + g0 * tx;
+    let base = f0.max(f1);
+    base + 2.0 * (ub - base).max(0.0)
+}
+
+/// Polynomial `Σ c_j τ^j` (ascending coefficients) by Horner.
+fn horner(c: &[f64], tau: f64) -> f64 {
+    c.iter().rev().fold(0.0, |acc, &v| acc * tau + v)
+}
+
+/// Value and derivative of `Σ c_j τ^j`.
+fn horner_with_derivative(c: &[f64], tau: f64) -> (f64, f64) {
+    let mut p = 0.0;
+    let mut dp = 0.0;
+    for &v in c.iter().rev() {
+        dp = dp * tau + p;
+        p = p * tau + v;
+    }
+    (p, dp)
+}
+
+/// Root of the polynomial `c` in `[a, b]` (a sign change is expected):
+/// Newton steps kept inside the shrinking bracket, bisection otherwise, until
+/// the bracket or the step is below `tol`. If rounding leaves no sign change,
+/// the endpoint with the smaller |p| is returned.
+fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
+    let (fa, fb) = (horner(c, a), horner(c, b));
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    if fa.signum() == fb.signum() {
+        return if fa.abs() <= fb.abs() { a } else { b };
+    }
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // p(lo) < 0 < p(hi)
+    let mut x = 0.5 * (a + b);
+    for _ in 0..200 {
+        let (f, df) = horner_with_derivative(c, x);
+        if f == 0.0 {
+            return x;
+        }
+        if f < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        let newton = x - f / df;
+        let (l, r) = if lo < hi { (lo, hi) } else { (hi, lo) };
+        let next = if df != 0.0 && newton > l && newton < r {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        let step = (next - x).abs();
+        x = next;
+        if step <= tol || (r - l) <= tol {
+            break;
+        }
+    }
+    x
+}
+
+/// A 6×6 helper kept for the timing note; see tests.
+#[cfg(test)]
+fn companion_from_poles(poles: &[Complex64], gain: f64) -> TransferFunction {
+    let den = crate::poly::Poly::from_roots(poles);
+    let k = gain * den.constant_term();
+    TransferFunction::from_polys(crate::poly::Poly::constant(k), den).unwrap()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf(num: &[f64], den: &[f64]) -> TransferFunction {
+        TransferFunction::new(num, den).unwrap()
+    }
+
+    fn close(a: f64, b: f64, rel: f64) -> bool {
+        (a - b).abs() <= rel * b.abs().max(1e-300)
+    }
+
+    /// Bisection on an analytic function with f(a), f(b) of opposite signs.
+    fn bisect(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+        let fa = f(a);
+        for _ in 0..200 {
+            let m = 0.5 * (a + b);
+            if (f(m) > 0.0) == (fa > 0.0) {
+                a = m;
+            } else {
+                b = m;
+            }
+            if b - a < 1e-15 * b.abs().max(1.0) {
+                break;
+            }
+        }
+        0.5 * (a + b)
+    }
+
+    /// First t in (0, t_max] with f(t) ≥ 0 (fine scan then bisection).
+    fn first_root(f: &dyn Fn(f64) -> f64, t_max: f64) -> f64 {
+        let n = 200_000;
+        let dt = t_max / n as f64;
+        for i in 0..n {
+            let (a, b) = (i as f64 * dt, (i + 1) as f64 * dt);
+            if f(b) >= 0.0 {
+                return bisect(f, a, b);
+            }
+        }
+        panic!("no root");
+    }
+
+    /// Last t in (0, t_max] with |e(t)| = band (fine scan backward then bisection).
+    fn last_exit(e: &dyn Fn(f64) -> f64, band: f64, t_max: f64) -> f64 {
+        let n = 400_000;
+        let dt = t_max / n as f64;
+        for i in (0..n).rev() {
+            let (a, b) = (i as f64 * dt, (i + 1) as f64 * dt);
+            if e(a).abs() > band {
+                let s = e(a).signum();
+                return bisect(&|t| s * e(t) - band, a, b);
+            }
+        }
+        0.0
+    }
+
+    #[test]
+    fn first_order_exact() {
+        let info = step_info(&tf(&[1.0], &[1.0, 1.0])).unwrap();
+        assert!(
+            close(info.rise_time_s.unwrap(), 9f64.ln(), 1e-9),
+            "{info:?}"
+        );
+        assert!(
+            close(info.settling_time_s.unwrap(), -(0.02f64.ln()), 1e-9),
+            "{info:?}"
+        );
+        assert_eq!(info.overshoot_pct, Some(0.0));
+        assert_eq!(info.undershoot_pct, Some(0.0));
+        assert_eq!(info.final_value, Some(1.0));
+        assert_eq!(info.peak, Some(1.0));
+        assert_eq!(info.peak_time_s, None);
+        assert!(info.settles && info.not_settling_reason.is_none());
+        assert!(info.horizon_s > -(0.02f64.ln()));
+    }
+
+    #[test]
+    fn second_order_standard() {
+        let (z, wn) = (0.5f64, 2.0f64);
+        let wd = wn * (1.0 - z * z).sqrt();
+        let g = tf(&[wn * wn], &[1.0, 2.0 * z * wn, wn * wn]);
+        let info = step_info(&g).unwrap();
+        let os = 100.0 * (-std::f64::consts::PI * z / (1.0 - z * z).sqrt()).exp();
+        assert!(
+            close(info.overshoot_pct.unwrap(), os, 1e-9),
+            "{info:?} vs {os}"
+        );
+        assert!(close(
+            info.peak_time_s.unwrap(),
+            std::f64::consts::PI / wd,
+            1e-9
+        ));
+        assert!(close(info.peak.unwrap(), 1.0 + os / 100.0, 1e-9));
+        // Analytic response y = 1 − e^{−ζωn t}(cos ωd t + ζ/√(1−ζ²) sin ωd t).
+        let y = |t: f64| {
+            1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin())
+        };
+        let ts = last_exit(&|t| y(t) - 1.0, 0.02, 20.0);
+        assert!(
+            close(info.settling_time_s.unwrap(), ts, 1e-9),
+            "{info:?} vs {ts}"
+        );
+        let tr = first_root(&|t| y(t) - 0.9, 10.0) - first_root(&|t| y(t) - 0.1, 10.0);
+        assert!(
+            close(info.rise_time_s.unwrap(), tr, 1e-9),
+            "{info:?} vs {tr}"
+        );
+        assert_eq!(info.undershoot_pct, Some(0.0));
+    }
+
+    #[test]
+    fn non_minimum_phase_undershoot() {
+        // (−s+1)/(s+1)²: y = 1 − e^{−t}(1 + 2t), minimum at t = 1/2.
+        let info = step_info(&tf(&[-1.0, 1.0], &[1.0, 2.0, 1.0])).unwrap();
+        let us = 100.0 * (2.0 * (-0.5f64).exp() - 1.0);
+        assert!(
+            close(info.undershoot_pct.unwrap(), us, 1e-9),
+            "{info:?} vs {us}"
+        );
+        assert_eq!(info.overshoot_pct, Some(0.0));
+        assert_eq!(info.peak, Some(1.0));
+        let y = |t: f64| 1.0 - (-t).exp() * (1.0 + 2.0 * t);
+        let ts = last_exit(&|t| y(t) - 1.0, 0.02, 20.0);
+        assert!(
+            close(info.settling_time_s.unwrap(), ts, 1e-9),
+            "{info:?} vs {ts}"
+        );
+        let tr = first_root(&|t| y(t) - 0.9, 10.0) - first_root(&|t| y(t) - 0.1, 10.0);
+        assert!(
+            close(info.rise_time_s.unwrap(), tr, 1e-9),
+            "{info:?} vs {tr}"
+        );
+    }
+
+    #[test]
+    fn paper_plant_never_settles() {
+        let (k, c2, c0) = (258333.33, 8809.8, 205274.0);
+        let g = tf(&[k], &[1.0, 0.0, c2, 0.0, c0]);
+        let info = step_info(&g).unwrap();
+        assert!(!info.settles && info.settling_time_s.is_none());
+        let reason = info.not_settling_reason.clone().unwrap();
+        assert!(
+            reason.contains("±j4.8335") && reason.contains("±j93.736"),
+            "{reason}"
+        );
+        let yf = k / c0;
+        assert!(close(info.final_value.unwrap(), yf, 1e-15));
+        assert!((1.2584..1.2586).contains(&yf));
+        // y = yf [1 − (ω2² cos ω1 t − ω1² cos ω2 t)/(ω2² − ω1²)]: peak ≤ yf(2 + 2ω1²/(ω2²−ω1²)).
+        let disc = (c2 * c2 - 4.0 * c0).sqrt();
+        let (l1, l2) = ((c2 - disc) / 2.0, (c2 + disc) / 2.0);
+        let (w1, w2) = (l1.sqrt(), l2.sqrt());
+        let y = |t: f64| yf * (1.0 - (l2 * (w1 * t).cos() - l1 * (w2 * t).cos()) / (l2 - l1));
+        let os = info.overshoot_pct.unwrap();
+        assert!(
+            os >= 99.9 && os <= 100.0 + 200.0 * l1 / (l2 - l1) + 1e-9,
+            "{os}"
+        );
+        let tp = info.peak_time_s.unwrap();
+        assert!(close(y(tp), info.peak.unwrap(), 1e-9));
+        let tr = first_root(&|t| y(t) - 0.9 * yf, 2.0) - first_root(&|t| y(t) - 0.1 * yf, 2.0);
+        assert!(
+            close(info.rise_time_s.unwrap(), tr, 1e-9),
+            "{info:?} vs {tr}"
+        );
+        assert!(info.horizon_s >= 10.0 * 2.0 * std::f64::consts::PI / w1 * 0.999);
+    }
+
+    #[test]
+    fn unstable_first_order() {
+        let info = step_info(&tf(&[1.0], &[1.0, -1.0])).unwrap();
+        assert!(!info.settles);
+        assert_eq!(
+            (info.settling_time_s, info.overshoot_pct, info.peak),
+            (None, None, None)
+        );
+        let reason = info.not_settling_reason.unwrap();
+        assert!(reason.contains("unstable poles at s = 1"), "{reason}");
+        assert!(close(info.horizon_s, 5.0, 1e-12));
+    }
+
+    #[test]
+    fn integrator_grows() {
+        let info = step_info(&tf(&[1.0], &[1.0, 0.0])).unwrap();
+        assert_eq!(info.final_value, None);
+        assert_eq!(
+            info.not_settling_reason.as_deref(),
+            Some("response grows without bound (pole at s = 0)")
+        );
+        assert!(!info.settles && info.settling_time_s.is_none());
+    }
+
+    #[test]
+    fn negative_dc_gain() {
+        let info = step_info(&tf(&[-2.0], &[1.0, 1.0])).unwrap();
+        assert_eq!(info.final_value, Some(-2.0));
+        assert!(close(info.rise_time_s.unwrap(), 9f64.ln(), 1e-9));
+        assert!(close(info.settling_time_s.unwrap(), 50f64.ln(), 1e-9));
+        assert_eq!(
+            (info.overshoot_pct, info.undershoot_pct),
+            (Some(0.0), Some(0.0))
+        );
+        assert_eq!(info.peak, Some(2.0));
+    }
+
+    #[test]
+    fn biproper_jumps_at_zero() {
+        // (s+2)/(s+1): y = 2 − e^{−t}, y(0⁺) = 1 ≥ 10 % of 2 → t₁₀ = 0; t₉₀ = ln 5;
+        // |e| = e^{−t} ≤ 0.04 → ln 25.
+        let info = step_info(&tf(&[1.0, 2.0], &[1.0, 1.0])).unwrap();
+        assert!(
+            close(info.rise_time_s.unwrap(), 5f64.ln(), 1e-9),
+            "{info:?}"
+        );
+        assert!(
+            close(info.settling_time_s.unwrap(), 25f64.ln(), 1e-9),
+            "{info:?}"
+        );
+        assert_eq!(info.overshoot_pct, Some(0.0));
+    }
+
+    #[test]
+    fn stiff_loop_uses_exact_subintervals() {
+        // ωn²/(s²+2ζωn s+ωn²) with a fast, insignificant real pole at −2000.
+        let (z, wn) = (0.5f64, 2.0f64);
+        let g = tf(
+            &[wn * wn * 2000.0],
+            &[
+                1.0,
+                2000.0 + 2.0 * z * wn,
+                4000.0 * z * wn + wn * wn,
+                2000.0 * wn * wn,
+            ],
+        );
+        let info = step_info(&g).unwrap();
+        let reference = step_info(&tf(&[wn * wn], &[1.0, 2.0 * z * wn, wn * wn])).unwrap();
+        // The fast pole shifts the times by about 1/2000 s.
+        assert!((info.peak_time_s.unwrap() - reference.peak_time_s.unwrap()).abs() < 2e-3);
+        assert!((info.overshoot_pct.unwrap() - reference.overshoot_pct.unwrap()).abs() < 0.05);
+        // Exactness between samples: y at the located peak time has zero slope.
+        let r = step_response(&g, Some(info.peak_time_s.unwrap()), Some(2)).unwrap();
+        assert!(close(r.output[1], info.peak.unwrap(), 1e-12));
+    }
+
+    #[test]
+    fn step_and_impulse_samples_are_exact() {
+        let g = tf(&[4.0], &[1.0, 2.0, 4.0]);
+        let r = step_response(&g, Some(5.0), Some(51)).unwrap();
+        let wd = 3f64.sqrt();
+        for (t, y) in r.time_s.iter().zip(&r.output) {
+            let want = 1.0 - (-t).exp() * ((wd * t).cos() + (wd * t).sin() / wd);
+            assert!((y - want).abs() < 1e-13, "{t}: {y} vs {want}");
+        }
+        // Impulse of (s+2)/(s+1) = δ + e^{−t}: the δ is omitted.
+        let r = impulse_response(&tf(&[1.0, 2.0], &[1.0, 1.0]), Some(3.0), Some(31)).unwrap();
+        for (t, y) in r.time_s.iter().zip(&r.output) {
+            assert!((y - (-t).exp()).abs() < 1e-14);
+        }
+        let auto = impulse_response(&tf(&[1.0], &[1.0, 1.0]), None, None).unwrap();
+        assert!(*auto.output.last().unwrap() < 1e-3);
+        assert!(step_response(&g, Some(1.0), Some(1)).is_err());
+        assert!(step_response(&tf(&[1.0, 0.0, 0.0], &[1.0, 1.0]), None, None).is_err());
+    }
+
+    #[test]
+    fn static_gain_and_json_field_names() {
+        let info = step_info(&TransferFunction::gain(3.0).unwrap()).unwrap();
+        assert_eq!(info.rise_time_s, Some(0.0));
+        assert_eq!(info.settling_time_s, Some(0.0));
+        assert_eq!(info.peak, Some(3.0));
+        let json = serde_json::to_value(&info).unwrap();
+        for key in [
+            "rise_time_s",
+            "settling_time_s",
+            "settles",
+            "not_settling_reason",
+            "overshoot_pct",
+            "undershoot_pct",
+            "peak",
+            "peak_time_s",
+            "final_value",
+            "horizon_s",
+        ] {
+            assert!(json.get(key).is_some(), "{key}");
+        }
+    }
+
+    #[test]
+    fn options_are_validated() {
+        let g = tf(&[1.0], &[1.0, 1.0]);
+        let bad = StepInfoOptions {
+            settling_band: 0.0,
+            ..Default::default()
+        };
+        assert!(step_info_with(&g, &bad).is_err());
+        let bad = StepInfoOptions {
+            rise_low: 0.9,
+            rise_high: 0.1,
+            ..Default::default()
+        };
+        assert!(step_info_with(&g, &bad).is_err());
+        let five = StepInfoOptions {
+            settling_band: 0.05,
+            ..Default::default()
+        };
+        let info = step_info_with(&g, &five).unwrap();
+        assert!(close(info.settling_time_s.unwrap(), 20f64.ln(), 1e-9));
+    }
+
+    /// Timing note (run with `cargo test -p plant --lib timing -- --ignored --nocapture`).
+    #[test]
+    #[ignore]
+    fn timing_of_step_info() {
+        let sets: [(&str, Vec<Complex64>); 3] = [
+            (
+                "4th",
+                vec![
+                    Complex64::new(-1.0, 2.0),
+                    Complex64::new(-1.0, -2.0),
+                    Complex64::new(-3.0, 40.0),
+                    Complex64::new(-3.0, -40.0),
+                ],
+            ),
+            (
+                "6th",
+                vec![
+                    Complex64::new(-0.8, 1.5),
+                    Complex64::new(-0.8, -1.5),
+                    Complex64::new(-2.0, 90.0),
+                    Complex64::new(-2.0, -90.0),
+                    Complex64::new(-150.0, 0.0),
+                    Complex64::new(-0.5, 0.0),
+                ],
+            ),
+            (
+                "8th",
+                vec![
+                    Complex64::new(-0.8, 1.5),
+                    Complex64::new(-0.8, -1.5),
+                    Complex64::new(-2.0, 90.0),
+                    Complex64::new(-2.0, -90.0),
+                    Complex64::new(-150.0, 100.0),
+                    Complex64::new(-150.0, -100.0),
+                    Complex64::new(-0.5, 0.0),
+                    Complex64::new(-30.0, 0.0),
+                ],
+            ),
+        ];
+        for (name, poles) in sets.iter() {
+            let g = companion_from_poles(poles, 1.0);
+            let reps = 2000;
+            let start = std::time::Instant::now();
+            let mut acc = 0.0;
+            for _ in 0..reps {
+                acc += step_info(&g).unwrap().settling_time_s.unwrap();
+            }
+            let us = start.elapsed().as_secs_f64() * 1e6 / reps as f64;
+            eprintln!(
+                "{name} order: step_info {us:.1} µs/call (ts = {:.4} s)",
+                acc / reps as f64
+            );
+        }
+    }
+}
