@@ -485,6 +485,104 @@ fn violations(coeffs: &[[Complex64; 3]], x: &[f64; 3], sp: &Spec) -> (f64, f64) 
     (v1, v2)
 }
 
+const ROW_MS: u8 = 1;
+const ROW_MT: u8 = 2;
+const ROW_DISK: u8 = 4;
+
+/// Initial active set at x: the rows whose true constraint is within a factor
+/// [`ACTIVE_FACTOR`] of its bound (the others are far from active).
+fn active_rows(coeffs: &[[Complex64; 3]], x: &[f64; 3], sp: &Spec) -> Vec<u8> {
+    let k = ACTIVE_FACTOR;
+    coeffs
+        .iter()
+        .map(|a| {
+            let l = eval_l(a, x);
+            let z = (1.0 + l).norm();
+            let mut m = 0u8;
+            if z <= k * sp.inv_ms {
+                m |= ROW_MS;
+            }
+            if let Some(mt) = sp.mt {
+                if l.norm() * k >= mt * z {
+                    m |= ROW_MT;
+                }
+            }
+            if let Some((c, r)) = sp.disk {
+                if (l - c).norm() <= k * r {
+                    m |= ROW_DISK;
+                }
+            }
+            m
+        })
+        .collect()
+}
+
+/// Rows whose true constraint is violated (beyond `eps`) at x, as a mask.
+fn violated_rows(coeffs: &[[Complex64; 3]], x: &[f64; 3], sp: &Spec, eps: (f64, f64)) -> Vec<u8> {
+    coeffs
+        .iter()
+        .map(|a| {
+            let l = eval_l(a, x);
+            let z = (1.0 + l).norm();
+            let mut m = 0u8;
+            if sp.inv_ms - z > eps.0 {
+                m |= ROW_MS;
+            }
+            if let Some(mt) = sp.mt {
+                if l.norm() - mt * z > eps.1 {
+                    m |= ROW_MT;
+                }
+            }
+            if let Some((c, r)) = sp.disk {
+                if r - (l - c).norm() > eps.1 {
+                    m |= ROW_DISK;
+                }
+            }
+            m
+        })
+        .collect()
+}
+
+/// Rows within this factor of their bound enter the SOCP from the start; the
+/// others are added when the solution violates them (cutting planes).
+pub const ACTIVE_FACTOR: f64 = 2.0;
+
+/// Solve the linearized SOCP with an active set of rows: start from the
+/// near-active rows, add every row the solution violates (true constraint),
+/// and re-solve until the solution meets every gridded constraint (or the
+/// full linearized problem was solved). Returns the solution and solver time.
+fn solve_socp_active(
+    coeffs: &[[Complex64; 3]],
+    xk: &[f64; 3],
+    sp: &Spec,
+    slack: Option<(f64, f64, f64, f64)>,
+    iteration: usize,
+) -> Result<SocpOut, ConvexError> {
+    let mut sel = active_rows(coeffs, xk, sp);
+    let mut time = 0.0;
+    // Slack values shift the true constraints in phase 1; allow them.
+    let eps = match slack {
+        Some((t1, t2, _, _)) => (t1 + 1e-9, t2 + 1e-9),
+        None => (1e-9, 1e-9),
+    };
+    loop {
+        let out = solve_socp(coeffs, xk, sp, slack, &sel, iteration)?;
+        time += out.time;
+        let xn = [out.x[0].max(0.0), out.x[1].max(0.0), out.x[2].max(0.0)];
+        let viol = violated_rows(coeffs, &xn, sp, eps);
+        let mut added = false;
+        for (m, v) in sel.iter_mut().zip(&viol) {
+            if *v & !*m != 0 {
+                *m |= *v;
+                added = true;
+            }
+        }
+        if !added {
+            return Ok(SocpOut { x: out.x, time });
+        }
+    }
+}
+
 /// Outcome of one SOCP.
 struct SocpOut {
     x: Vec<f64>,
@@ -500,6 +598,7 @@ fn solve_socp(
     xk: &[f64; 3],
     sp: &Spec,
     slack: Option<(f64, f64, f64, f64)>,
+    sel: &[u8],
     iteration: usize,
 ) -> Result<SocpOut, ConvexError> {
     let n = if slack.is_some() { 5 } else { 3 };
@@ -507,7 +606,10 @@ fn solve_socp(
     let mut lin: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
     let mut soc: Vec<[(Vec<(usize, f64)>, f64); 3]> = Vec::new();
     let has_t = slack.is_some();
-    for a in coeffs {
+    for (a, &mask) in coeffs.iter().zip(sel) {
+        if mask == 0 {
+            continue;
+        }
         let lk = eval_l(a, xk);
         let z = 1.0 + lk;
         let zn = z.norm();
@@ -529,8 +631,10 @@ fn solve_socp(
         if has_t {
             row.push((3, -sc));
         }
-        lin.push((row, (ure - sp.inv_ms) * sc));
-        if let Some(mt) = sp.mt {
+        if mask & ROW_MS != 0 {
+            lin.push((row, (ure - sp.inv_ms) * sc));
+        }
+        if let (Some(mt), true) = (sp.mt, mask & ROW_MT != 0) {
             // ‖(Re L, Im L)‖ ≤ Mt(Re u + g·x) + t2
             let sc2 = 1.0
                 / (mt * (g[0].abs() + g[1].abs() + g[2].abs())
@@ -544,7 +648,7 @@ fn solve_socp(
             let r2: Vec<(usize, f64)> = (0..3).map(|i| (i, -a[i].im * sc2)).collect();
             soc.push([(r0, mt * ure * sc2), (r1, 0.0), (r2, 0.0)]);
         }
-        if let Some((c, r)) = sp.disk {
+        if let (Some((c, r)), true) = (sp.disk, mask & ROW_DISK != 0) {
             // Re(conj(v)(L − c)) ≥ r − t2, v = (L_k − c)/|L_k − c|
             let d = lk - c;
             let dn = d.norm();
@@ -623,6 +727,7 @@ fn solve_socp(
             iteration,
             status: format!("settings: {e:?}"),
         })?;
+    let t_setup = Instant::now();
     let mut solver =
         DefaultSolver::new(&p, &q, &amat, &b, &cones, settings).map_err(|e| ConvexError::Socp {
             iteration,
@@ -633,7 +738,7 @@ fn solve_socp(
     match st {
         SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(SocpOut {
             x: solver.solution.x.clone(),
-            time: solver.solution.solve_time,
+            time: t_setup.elapsed().as_secs_f64(),
         }),
         other => Err(ConvexError::Socp {
             iteration,
@@ -842,7 +947,8 @@ pub fn design_pid_fixed_filter(
             densify_controller_zeros(&mut g_it, &x, &res);
             let coeffs = loop_coeffs(plants, wf_rad_s, zf, &g_it);
             let (v1, v2) = violations(&coeffs, &x, &sp);
-            let phase1 = v1 > 0.0 || v2 > 0.0;
+            // Residual violations at solver accuracy do not need phase 1.
+            let phase1 = v1 > 1e-7 || v2 > 1e-7;
             if phase1 {
                 if v1 >= sp.inv_ms {
                     return Err(ConvexError::InitialPointNotStabilizing { model: 0 });
@@ -869,7 +975,7 @@ pub fn design_pid_fixed_filter(
             } else {
                 None
             };
-            let out = match solve_socp(&coeffs, &x, &sp, slack, iterations) {
+            let out = match solve_socp_active(&coeffs, &x, &sp, slack, iterations) {
                 Ok(o) => o,
                 Err(e) if !phase1 && iterations > 1 => {
                     // A numerical failure after progress: keep the last iterate.
@@ -1161,25 +1267,155 @@ mod tests {
         assert!(forbidden_disk(None, None).is_none());
     }
 
+    /// Dense independent sample of max |S| over [1e-3, 1e4] rad/s.
+    fn sampled_ms(r: &ConvexPidResult, g: &TransferFunction) -> f64 {
+        let l = r.controller().unwrap().series(g);
+        (0..20000)
+            .map(|i| 10f64.powf(-3.0 + 7.0 * (i as f64 + 0.5) / 20000.0))
+            .map(|w| 1.0 / (1.0 + l.freq_response(w)).norm())
+            .fold(0.0, f64::max)
+    }
+
     #[test]
-    #[ignore = "exploration, slow"]
-    fn explore() {
+    fn third_order_meets_ms_on_dense_grid() {
         let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
         let s = ConvexPidSettings::default();
-        let r = design_pid_convex(&[g], &s);
-        match r {
-            Ok(r) => report("third-order", &r),
-            Err(e) => eprintln!("err {e}"),
-        }
+        let (wf, zf) = (16.0, 0.5);
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
+            .unwrap()
+            .unwrap();
+        let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
+        report("1/(s+1)^3", &r);
+        assert!(r.certified && r.per_model_stable == vec![true]);
+        assert!(sampled_ms(&r, &g) <= s.ms_max * (1.0 + 1e-3));
+        assert!(r.per_model[0].mt.unwrap() <= s.mt_max * (1.0 + 1e-5));
+        assert!(r.ki > x0[1]);
+    }
+
+    #[test]
+    fn flexible_joint_k31_ms_mt() {
         let g = flex(31.0);
-        for wf in [10.0, 20.0, 40.0, 80.0, 150.0] {
-            for zf in [0.3, 0.5, 0.7, 1.0] {
-                let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap();
-                eprintln!("wf {wf} zf {zf}: x0 {x0:?}");
-                if let Some(x0) = x0 {
-                    match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s) {
-                        Ok(r) => report("k31", &r),
-                        Err(e) => eprintln!("err {e}"),
+        let s = ConvexPidSettings::default();
+        let (wf, zf) = (10.0, 0.5);
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
+            .unwrap()
+            .unwrap();
+        let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
+        report("k=31 Ms 1.4 Mt 1.3", &r);
+        assert!(r.certified && r.per_model_stable == vec![true]);
+        assert!(sampled_ms(&r, &g) <= s.ms_max * (1.0 + 1e-3));
+    }
+
+    #[test]
+    fn flexible_joint_k31_forbidden_disk() {
+        let g = flex(31.0);
+        let s = ConvexPidSettings {
+            gm_db: Some(20.0),
+            pm_deg: Some(40.0),
+            mt_max: f64::INFINITY,
+            ..Default::default()
+        };
+        let (wf, zf) = (20.0, 0.3);
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
+            .unwrap()
+            .unwrap();
+        let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
+        report("k=31 GM 20 dB PM 40 deg (disk)", &r);
+        assert!(r.certified && r.per_model_stable == vec![true]);
+        let m = &r.per_model[0];
+        assert!(m.worst_abs_gm_db.map_or(true, |g| g >= 20.0));
+        assert!(m.pm_deg.map_or(true, |p| p.abs() >= 40.0));
+    }
+
+    #[test]
+    fn flexible_joint_six_k_jointly() {
+        let six: Vec<TransferFunction> = [10.0, 20.0, 25.0, 31.0, 33.0, 55.0]
+            .iter()
+            .map(|&k| flex(k))
+            .collect();
+        let s = ConvexPidSettings {
+            grid_points: 200,
+            ..Default::default()
+        };
+        let (wf, zf) = (20.0, 0.5);
+        let x0 = find_stabilizing_initial_point(&six, wf, zf, None)
+            .unwrap()
+            .unwrap();
+        let r = design_pid_fixed_filter(&six, wf, zf, x0, &s).unwrap();
+        report("six k, Ms 1.4 Mt 1.3", &r);
+        assert!(r.per_model_stable.iter().all(|&b| b));
+        assert!(r.certified);
+    }
+
+    #[test]
+    fn infeasible_spec_is_not_a_success() {
+        let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
+        let (wf, zf) = (16.0, 0.5);
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
+            .unwrap()
+            .unwrap();
+        // Ms = 1.0001 is feasible (tiny gains); a certified answer must
+        // then really meet it.
+        let near = ConvexPidSettings {
+            ms_max: 1.0001,
+            ..Default::default()
+        };
+        match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &near) {
+            Ok(r) if r.certified => {
+                assert!(r.per_model[0].ms.unwrap() <= 1.0001 * (1.0 + CERT_REL_TOL))
+            }
+            _ => {}
+        }
+        // Impossible: Mt < 1 (T(0) = 1 with the integrator), Ms < 1 (S(j∞) = 1).
+        for s in [
+            ConvexPidSettings {
+                mt_max: 0.99,
+                ..Default::default()
+            },
+            ConvexPidSettings {
+                ms_max: 0.999,
+                ..Default::default()
+            },
+        ] {
+            match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s) {
+                Err(e) => eprintln!("infeasible spec: {e}"),
+                Ok(r) => assert!(!r.certified, "false success: {r:?}"),
+            }
+        }
+    }
+
+    #[test]
+    #[ignore = "exploration over filters, slow"]
+    fn explore() {
+        let six: Vec<TransferFunction> = [10.0, 20.0, 25.0, 31.0, 33.0, 55.0]
+            .iter()
+            .map(|&k| flex(k))
+            .collect();
+        let specs = [
+            ("ms-mt", ConvexPidSettings::default()),
+            (
+                "disk",
+                ConvexPidSettings {
+                    gm_db: Some(20.0),
+                    pm_deg: Some(40.0),
+                    mt_max: f64::INFINITY,
+                    ..Default::default()
+                },
+            ),
+        ];
+        for (name, s) in &specs {
+            for (set, plants) in [("k31", vec![flex(31.0)]), ("six", six.clone())] {
+                for wf in [5.0, 10.0, 20.0, 40.0] {
+                    for zf in [0.3, 0.5, 0.7] {
+                        let x0 = find_stabilizing_initial_point(&plants, wf, zf, None).unwrap();
+                        let Some(x0) = x0 else {
+                            eprintln!("{name} {set} wf {wf} zf {zf}: no x0");
+                            continue;
+                        };
+                        match design_pid_fixed_filter(&plants, wf, zf, x0, s) {
+                            Ok(r) => report(&format!("{name} {set}"), &r),
+                            Err(e) => eprintln!("{name} {set} wf {wf} zf {zf}: err {e}"),
+                        }
                     }
                 }
             }
