@@ -762,25 +762,25 @@ fn certify(
         let l = c.series(g);
         let m: Margins = margins::margins(&l)?;
         let stable = m.closed_loop_stability == Stability::Stable;
-        let ms = m.ms.map(|p| p.value);
-        let mt = m.mt.map(|p| p.value);
+        let ms = m.ms;
+        let mt = m.mt;
         let mut ok = stable;
-        if let Some(p) = m.ms {
-            if p.value > s.ms_max * (1.0 + CERT_REL_TOL) {
+        if let (Some(v), Some(w)) = (m.ms, m.ms_freq_rad_s) {
+            if v > s.ms_max * (1.0 + CERT_REL_TOL) {
                 ok = false;
-                bad_freqs.push(p.freq_rad_s);
+                bad_freqs.push(w);
             }
         } else {
             ok = false;
         }
         if s.mt_max.is_finite() {
-            match m.mt {
-                Some(p) if p.value <= s.mt_max * (1.0 + CERT_REL_TOL) => {}
-                Some(p) => {
+            match (m.mt, m.mt_freq_rad_s) {
+                (Some(v), _) if v <= s.mt_max * (1.0 + CERT_REL_TOL) => {}
+                (Some(_), Some(w)) => {
                     ok = false;
-                    bad_freqs.push(p.freq_rad_s);
+                    bad_freqs.push(w);
                 }
-                None => ok = false,
+                _ => ok = false,
             }
         }
         let worst_gm = m

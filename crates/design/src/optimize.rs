@@ -129,19 +129,29 @@ impl<'a> SearchProblem<'a> {
     }
 }
 
-impl CostFunction for SearchProblem<'_> {
+/// argmin's executor owns its problem; this borrows ours.
+struct Cost<'p, 'a>(&'p SearchProblem<'a>);
+
+impl CostFunction for Cost<'_, '_> {
     type Param = Vec<f64>;
     type Output = f64;
 
     fn cost(&self, u: &Self::Param) -> Result<f64, ArgminError> {
-        // Outside the box (Nelder–Mead can step out): clamp and add a distance penalty.
-        let out: f64 = u.iter().map(|&x| (x - x.clamp(0.0, 1.0)).abs()).sum();
-        let p = self.to_params(u);
-        Ok(self.cost_of_params(&p) + 100.0 * out)
+        Ok(self.0.unit_cost(u))
     }
 
     fn parallelize(&self) -> bool {
         true
+    }
+}
+
+impl SearchProblem<'_> {
+    /// Cost in unit-box coordinates.
+    pub fn unit_cost(&self, u: &[f64]) -> f64 {
+        // Outside the box (Nelder–Mead can step out): clamp and add a distance penalty.
+        let out: f64 = u.iter().map(|&x| (x - x.clamp(0.0, 1.0)).abs()).sum();
+        let p = self.to_params(u);
+        self.cost_of_params(&p) + 100.0 * out
     }
 }
 
@@ -167,14 +177,14 @@ pub fn search(problem: &SearchProblem, settings: &SearchSettings, warm_starts: &
     let rng = rand::rngs::StdRng::seed_from_u64(settings.seed);
     let pso = ParticleSwarm::new((lower, upper), settings.particles.max(4)).with_rng_generator(rng);
     let _ = settings.parallel; // argmin parallelizes bulk cost evaluation with rayon
-    let res = Executor::new(problem, pso)
+    let res = Executor::new(Cost(problem), pso)
         .configure(|s| s.max_iters(settings.iterations as u64))
         .run()
         .map_err(|e| format!("particle swarm failed: {e}"))?;
     let state = res.state();
     let mut starts: Vec<(Vec<f64>, String)> = Vec::new();
     if let Some(pop) = state.get_population() {
-        let mut pop: Vec<(Vec<f64>, f64)> = pop.iter().map(|p| (p.position.clone(), p.cost)).collect();
+        let mut pop: Vec<(Vec<f64>, f64)> = pop.iter().map(|p| (p.position.to_vec(), p.cost)).collect();
         pop.sort_by(|a, b| a.1.total_cmp(&b.1));
         for (pos, _) in pop {
             if starts.len() >= settings.local_starts {
@@ -217,13 +227,13 @@ fn nelder_mead(problem: &SearchProblem, u0: &[f64], iters: usize) -> Result<(Vec
         simplex.push(v);
     }
     let nm = NelderMead::new(simplex).with_sd_tolerance(1e-7).map_err(|e| e.to_string())?;
-    let res = Executor::new(problem, nm)
+    let res = Executor::new(Cost(problem), nm)
         .configure(|s| s.max_iters(iters as u64))
         .run()
         .map_err(|e| format!("Nelder–Mead failed: {e}"))?;
     let st = res.state();
     let u = st.get_best_param().cloned().unwrap_or_else(|| u0.to_vec());
     let u: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
-    let c = problem.cost(&u).map_err(|e| e.to_string())?;
+    let c = problem.unit_cost(&u);
     Ok((u, c))
 }
