@@ -39,7 +39,8 @@ asserts they agree):
     the augmented matrix exponential expm([[A, B], [0, 0]] t) (scipy.linalg),
     balanced controllable realization; crossings bracketed on a dense grid
     (exact discrete recursion) and refined by brentq to rtol ~1e-13; peak and
-    undershoot times as zeros of dy/dt = C e^{At} B.
+    undershoot times as zeros of dy/dt = C e^{At} B; y at those times is
+    re-checked against a 50-digit mpmath residue sum (distinct poles) to 1e-9.
 
 python-control is run on every loop and its raw results are stored in the
 `python_control` sub-objects.  Where python-control is known to be wrong or
@@ -48,14 +49,18 @@ imprecise, and what this script does instead:
     frequencies of poles of L on the jw axis (gain margins ~1e-14 or similar):
     they are filtered out here (a pole of L on the axis is not a phase
     crossover); affected loops are listed in each loop's `notes`.
-  * For the undamped plant (L(jw) real for all w) stability_margins returns a
-    rounding residue (~1e-12 deg) instead of PM = 0 and isolated GMs instead of
-    a band; here PM = 0 exactly (L(jw) = -1 exactly, closed form) and the band
-    (w1, w2) is reported.
+  * For the undamped plant (L(jw) real for all w), python-control 0.10.2 returns
+    no phase crossover at all (the real-negative band is invisible to it),
+    PM = 0.0 at the two G = -1 crossings and PM = -180 at the G = +1 crossing
+    just above w2 (our wrap is to (-180, 180], giving +180); MATLAB prints a
+    residue 3.21e-12 deg.  Here the crossings come from the closed form
+    a w^4 - b w^2 + c = -+k, PM = 0 exactly, and the band (w1, w2) is reported.
+    Note: there are THREE gain crossovers (~7.276, ~93.578, ~93.893 rad/s for
+    k = 31), not one.
   * step_info reads rise/settling/peak times off the sample grid (accuracy ~dt);
     here they are root-found on the continuous response (~1e-12 relative).
     Agreement with step_info on a fine grid is asserted to max(1e-3 rel, 2 dt).
-  * norm(p='inf') without slycot is a Hamiltonian bisection with
+  * norm(p='inf') without slycot (not installed here) is a Hamiltonian bisection with
     numpy.isclose tests (~1e-6 relative); disk_margins() evaluates on a user
     grid only.  Both are stored raw; the peaks here are located exactly.
 
@@ -857,7 +862,6 @@ def flex_undamped(loop, grid, notes, disagreements):
     special = dict(
         mode_freqs_rad_s=[w1, w2],
         real_negative_bands=[[w1, w2]],
-        marginal=True,
         paper_gm_limit_db=paper_gm, paper_gm_limit_freq_rad_s=wstar,
         paper_gm_limit_definition="-20 log10 |G(j sqrt(w1 w2))|",
         band_max_gm_db=band_max, band_max_gm_freq_rad_s=wmax,
@@ -909,7 +913,7 @@ def analyse(loop):
         compare_pc_margins(pc, gcs, pcs, den, notes, dis)
     gm, pm = headline(gcs, pcs or [])
     res.update(gain_crossovers=gcs, phase_crossovers=pcs if pcs is not None else [],
-               gain_margin_db=gm, phase_margin_deg=pm)
+               real_negative_bands=[], gain_margin_db=gm, phase_margin_deg=pm)
     if special:
         res.update({k: v for k, v in special.items() if k != "open_loop_step"})
     if stable:
@@ -921,8 +925,9 @@ def analyse(loop):
         res["closed_loop_step"] = step
         pc.update(pcs_step)
     else:
-        for k_ in ("ms", "ms_freq_rad_s", "mt", "mt_freq_rad_s", "disk_alpha", "disk_gm", "disk_gm_db",
-                   "disk_pm_deg", "disk_freq_rad_s"):
+        for k_ in ("ms", "ms_freq_rad_s", "ms_at_infinity", "mt", "mt_freq_rad_s", "mt_at_infinity",
+                   "disk_alpha", "disk_gm", "disk_gm_infinite", "disk_gm_db", "disk_pm_deg", "disk_freq_rad_s",
+                   "disk_at_infinity"):
             res[k_] = None
         res["closed_loop_step"] = None
         notes.append("closed loop not asymptotically stable"
