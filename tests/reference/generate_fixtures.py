@@ -202,7 +202,7 @@ def build_loops():
         [0.8], butter_den(10, 1000.0))
     add("cascaded_modes10", "2/(s(s+1)) * prod 4 lightly damped modes (20, 35, 60, 100 rad/s; zeta 0.02, 0.01, 0.03, 0.05): 10th order",
         [2.0], P([1, 1, 0], modes_den([20, 35, 60, 100], [0.02, 0.01, 0.03, 0.05])))
-    add("biproper_lead_lag", "4(s+1)(s+3)/((s+0.5)(s+10)) * 1/(s+2)*... biproper: 4(s+1)(s+3)/((s+0.5)(s+10))",
+    add("biproper_lead_lag", "4(s+1)(s+3)/((s+0.5)(s+10)): biproper lead-lag, |L| > 1 everywhere (no crossovers), alpha > 2",
         P([4], P([1, 1], [1, 3])), P([1, 0.5], [1, 10]))
     add("biproper_nmp", "-0.5(s-4)(s+1)/((s+2)(s+3)): biproper with RHP zero",
         P([-0.5], P([1, -4], [1, 1])), P([1, 2], [1, 3]))
