@@ -37,6 +37,16 @@
 //! a violated peak or crossover between grid points, its frequency is added to
 //! the grid and the procedure continues (a few refinement rounds).
 //!
+//! **Known limitation (undamped plants).** Maximizing Ki alone drives Kp to its
+//! bound 0 for the flexible joint, putting the controller zeros
+//! `Kd s² + Ki` on the jω axis at ≈ the first plant mode (≈ 4.83 rad/s): a near
+//! cancellation. The exact root check then reports "stable" with closed-loop
+//! damping ratios of 1e-7…1e-4. The designs are certified for the stated
+//! specification (Ms, Mt, GM, PM, stability) but are fragile, and they settle
+//! extremely slowly. Rounding the gains to 6 digits can make them unstable. See the
+//! ignored test `damping_probe::probe`. A minimum closed-loop decay rate or
+//! damping requirement is not implemented yet.
+//!
 //! If the initial point does not meet the specification, a phase-1 problem
 //! first minimizes slack variables added to the constraints (again by the
 //! convex-concave procedure, again monotone); the Ms-row slack is kept below
@@ -1418,6 +1428,49 @@ mod tests {
                         }
                     }
                 }
+            }
+        }
+    }
+}
+/// Evidence for the known limitation in the module docs: closed-loop damping
+/// of the flexible-joint designs reported by the tests (gains rounded to 6
+/// digits), for k = 10, 31, 55.
+#[cfg(test)]
+mod damping_probe {
+    use super::*;
+    #[test]
+    #[ignore = "diagnostic probe, prints closed-loop damping"]
+    fn probe() {
+        let (ja, jm, g, l, m) = (0.03, 0.004, 9.81, 0.135, 0.6);
+        for (x, wf, zf) in [
+            ([0.0, 1.580219, 0.067639], 10.0, 0.5),
+            ([0.0, 3.314860, 0.141994], 20.0, 0.5),
+            ([0.0, 0.837019, 0.035827], 20.0, 0.3),
+        ] {
+            for k in [10.0, 31.0, 55.0] {
+                let p = TransferFunction::new(
+                    &[k],
+                    &[
+                        ja * jm,
+                        0.0,
+                        ja * k + m * g * l * jm + k * jm,
+                        0.0,
+                        m * g * l * k,
+                    ],
+                )
+                .unwrap();
+                let cl =
+                    stability::closed_loop(&pid_filter_tf(x, wf, zf).unwrap().series(&p)).unwrap();
+                let zmin = cl
+                    .poles
+                    .iter()
+                    .map(|p| -p.re / p.norm())
+                    .fold(f64::INFINITY, f64::min);
+                let slow = cl.poles.iter().map(|p| -p.re).fold(f64::INFINITY, f64::min);
+                eprintln!(
+                    "x {x:?} k {k}: {} min zeta {zmin:.2e} min decay {slow:.3e} 1/s",
+                    cl.stability
+                );
             }
         }
     }
