@@ -27,6 +27,9 @@ use crate::tf::TransferFunction;
 use nalgebra::{linalg::balancing, DMatrix, DVector, RowDVector};
 use num_complex::Complex64;
 
+/// A ZOH transition pair `(Φ, Γ)` for one sample time.
+pub type ZohPair = (DMatrix<f64>, DVector<f64>);
+
 /// A continuous-time SISO state-space model `ẋ = A x + B u`, `y = C x + D u`.
 ///
 /// Time in seconds; `A` in 1/s. Built by [`StateSpace::from_tf`] (see the
@@ -132,21 +135,124 @@ impl StateSpace {
     /// exponential of the augmented matrix `[[A, B], [0, 0]]·Ts`
     /// (Van Loan). For a constant input over the step this is exact:
     /// `x((k+1)Ts) = Φ x(kTs) + Γ u_k`. Errors unless `ts_s` is finite and > 0.
-    pub fn discretize_zoh(&self, ts_s: f64) -> Result<(DMatrix<f64>, DVector<f64>), PlantError> {
+    pub fn discretize_zoh(&self, ts_s: f64) -> Result<ZohPair, PlantError> {
+        let mut all = self.discretize_zoh_halvings(ts_s)?;
+        Ok(all.swap_remove(0))
+    }
+
+    /// The exact ZOH pairs `(Φ_j, Γ_j)` for the steps `ts_s/2^j`, `j = 0..=s`,
+    /// that the scaling-and-squaring evaluation of `e^{[[A, B], [0, 0]]·Ts}`
+    /// produces on the way (`s` = number of squarings, so that
+    /// `‖[A B]‖₁·Ts/2^s ≤ 1/2`). Entry 0 is [`StateSpace::discretize_zoh`].
+    /// Used to evaluate a response exactly at dyadic points inside a sample step.
+    pub fn discretize_zoh_halvings(&self, ts_s: f64) -> Result<Vec<ZohPair>, PlantError> {
         check_positive("ts_s", ts_s)?;
         let n = self.order();
         let mut m = DMatrix::<f64>::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * ts_s));
         m.view_mut((0, n), (n, 1)).copy_from(&(&self.b * ts_s));
-        let e = m.exp();
-        if e.iter().any(|v| !v.is_finite()) {
-            return Err(PlantError::Numerical {
-                what: format!("matrix exponential overflowed for ts_s = {ts_s}"),
-            });
+        let stages = expm_taylor_stages(&m);
+        let mut out = Vec::with_capacity(stages.len());
+        for e in stages.iter().rev() {
+            if e.iter().any(|v| !v.is_finite()) {
+                return Err(PlantError::Numerical {
+                    what: format!("matrix exponential overflowed for ts_s = {ts_s}"),
+                });
+            }
+            let phi = DMatrix::from_fn(n, n, |i, j| e[j * (n + 1) + i]);
+            let gamma = DVector::from_fn(n, |i, _| e[n * (n + 1) + i]);
+            out.push((phi, gamma));
         }
-        let phi = e.view((0, 0), (n, n)).into_owned();
-        let gamma = DVector::from_iterator(n, e.view((0, n), (n, 1)).iter().copied());
-        Ok((phi, gamma))
+        Ok(out)
+    }
+}
+
+/// Matrix exponential by scaling and squaring of the Taylor series:
+/// `e^M = (T₁₂(M/2^s))^(2^s)` with `‖M/2^s‖₁ ≤ 1/4`, where the degree-12
+/// Taylor polynomial has relative truncation error below
+/// `e^{1/4}·0.25¹³/13! ≈ 3e-18`; T₁₂ is evaluated by Paterson–Stockmeyer
+/// (5 matrix products). Written on flat buffers because it runs once per
+/// step-response evaluation inside optimizers (nalgebra's `exp()` agrees to
+/// rounding but allocates at every product and is several times slower here).
+#[cfg(test)]
+fn expm_taylor(m: &DMatrix<f64>) -> DMatrix<f64> {
+    let n = m.nrows();
+    DMatrix::from_vec(n, n, expm_taylor_stages(m).pop().unwrap())
+}
+
+/// The stages of [`expm_taylor`]: `e^{M/2^s}, e^{M/2^(s−1)}, …, e^M`
+/// (column-major), `s` the number of squarings.
+fn expm_taylor_stages(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
+    const THETA: f64 = 0.25;
+    let n = m.nrows();
+    let norm1 = m
+        .column_iter()
+        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let squarings = if norm1 > THETA {
+        (norm1 / THETA).log2().ceil() as i32
+    } else {
+        0
+    };
+    let scale = (-(squarings as f64)).exp2();
+    let x: Vec<f64> = m.as_slice().iter().map(|v| v * scale).collect();
+    // Paterson–Stockmeyer: T₁₂(X) = B₀ + X⁴(B₁ + X⁴(B₂ + X⁴ B₃)) with
+    // B_i = Σ_{j<4} X^j/(4i+j)!  (B₃ = I/12!).
+    let mut x2 = vec![0.0; n * n];
+    let mut x3 = vec![0.0; n * n];
+    let mut x4 = vec![0.0; n * n];
+    mat_mul(n, &x, &x, &mut x2);
+    mat_mul(n, &x2, &x, &mut x3);
+    mat_mul(n, &x2, &x2, &mut x4);
+    let mut inv_fact = [1.0; 13];
+    for k in 1..13 {
+        inv_fact[k] = inv_fact[k - 1] / k as f64;
+    }
+    let block = |i: usize, out: &mut [f64]| {
+        let c = |j: usize| {
+            if 4 * i + j <= 12 {
+                inv_fact[4 * i + j]
+            } else {
+                0.0
+            }
+        };
+        for (idx, o) in out.iter_mut().enumerate() {
+            *o = c(1) * x[idx] + c(2) * x2[idx] + c(3) * x3[idx];
+        }
+        for d in 0..n {
+            out[d * n + d] += c(0);
+        }
+    };
+    let mut e = vec![0.0; n * n];
+    let mut tmp = vec![0.0; n * n];
+    let mut b = vec![0.0; n * n];
+    block(3, &mut e);
+    for i in (0..3).rev() {
+        mat_mul(n, &x4, &e, &mut tmp);
+        block(i, &mut b);
+        for ((ei, ti), bi) in e.iter_mut().zip(&tmp).zip(&b) {
+            *ei = ti + bi;
+        }
+    }
+    let mut stages = Vec::with_capacity(squarings as usize + 1);
+    for _ in 0..squarings {
+        mat_mul(n, &e, &e, &mut tmp);
+        stages.push(std::mem::replace(&mut e, tmp.clone()));
+    }
+    stages.push(e);
+    stages
+}
+
+/// `out = A B` for column-major n × n slices.
+fn mat_mul(n: usize, a: &[f64], b: &[f64], out: &mut [f64]) {
+    out.fill(0.0);
+    for j in 0..n {
+        let oj = &mut out[j * n..(j + 1) * n];
+        for (k, &bkj) in b[j * n..(j + 1) * n].iter().enumerate() {
+            for (o, &aik) in oj.iter_mut().zip(&a[k * n..(k + 1) * n]) {
+                *o += aik * bkj;
+            }
+        }
     }
 }
 
@@ -250,6 +356,32 @@ mod tests {
         let y = ss.c[0] * gamma[0];
         assert!((y - (1.0 - (-2.0 * t).exp()) / 2.0).abs() < 1e-15);
         assert!(ss.discretize_zoh(0.0).is_err());
+        // Same as nalgebra's Padé-based exp() on a lightly damped 4th-order plant.
+        let g = TransferFunction::new(&[258333.33], &[1.0, 0.4, 8809.8, 3.0, 205274.0]).unwrap();
+        let ss = StateSpace::from_tf(&g).unwrap();
+        let n = ss.order();
+        let mut m = DMatrix::<f64>::zeros(n + 1, n + 1);
+        m.view_mut((0, 0), (n, n)).copy_from(&(&ss.a * 0.7));
+        m.view_mut((0, n), (n, 1)).copy_from(&(&ss.b * 0.7));
+        let diff = (expm_taylor(&m) - m.exp()).amax();
+        assert!(diff < 1e-11 * m.exp().amax(), "{diff}");
+    }
+
+    #[test]
+    fn halvings_are_dyadic_steps() {
+        let g = TransferFunction::new(&[4.0], &[1.0, 2.0, 4.0]).unwrap();
+        let ss = StateSpace::from_tf(&g).unwrap();
+        let all = ss.discretize_zoh_halvings(3.0).unwrap();
+        assert!(all.len() > 3);
+        for (j, (phi, gamma)) in all.iter().enumerate() {
+            // Step response at Ts/2^j from the pair vs. a direct exponential.
+            let t = 3.0 / (j as f64).exp2();
+            let (p2, g2) = ss.discretize_zoh(t).unwrap();
+            assert!(
+                (phi - &p2).amax() < 1e-13 && (gamma - &g2).amax() < 1e-13,
+                "j = {j}"
+            );
+        }
     }
 
     #[test]
