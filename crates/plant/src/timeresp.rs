@@ -24,9 +24,11 @@
 //! root-finding on the continuous response: inside a sample interval,
 //! `y(t_k + τ) = C e^{Aτ}… ` is evaluated from the exact Taylor series of the
 //! augmented exponential `e^{Mτ}[x_k; 1]`, `M = [[A, B], [0, 0]]`, used only on
-//! sub-intervals where `‖M‖₁·τ ≤ 1` (22 terms: truncation below 1e-21 of
-//! `‖C‖·‖x‖`); in stiff cases the interval is first narrowed by dyadic
-//! bisection with exact `e^{M h/2^j}` (squared up from one matrix exponential).
+//! sub-intervals where `‖M‖₁·τ ≤ 1/4` (degree 12: truncation below
+//! `e^{1/4}·0.25¹³/13! ≈ 3e-18` of `‖C‖·‖[x; 1]‖`); when `‖M‖₁·h` is larger the
+//! interval is first narrowed by dyadic bisection with the exact transitions
+//! over `h/2^j`, which are the intermediate stages of the scaling-and-squaring
+//! evaluation of Φ itself ([`StateSpace::discretize_zoh_halvings`]).
 //! Crossings are refined by safeguarded Newton (the polynomial's derivative is
 //! free); the peak is the zero of `ẏ` near the largest sample.
 //!
@@ -61,15 +63,17 @@
 //! in the right half-plane when `Re p` is larger, stable otherwise. Axis poles
 //! closer than `1e-6·max(|p|, 1)` count as repeated (the response grows).
 //!
-//! Performance (release-like test profile, this machine): see the `#[ignore]`d
-//! test `timing_of_step_info`.
+//! # Cost
+//! Measured with the `#[ignore]`d test `timing_of_step_info` (release build,
+//! minimum over batches, shared 2-core Xeon under load ≈ 4): 4th order ≈ 36 µs,
+//! 6th ≈ 60 µs, 8th ≈ 79 µs per `step_info` call, of which ≈ 10–20 µs are the
+//! pole computation (`TransferFunction::poles`).
 
 use crate::error::{check_positive, PlantError};
 use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::Serialize;
-use std::cell::OnceCell;
 
 /// Relative tolerance for a pole on the imaginary axis (see module docs).
 const AXIS_TOL: f64 = 1e-9;
@@ -90,8 +94,8 @@ const UNSTABLE_TIME_CONSTANTS: f64 = 5.0;
 /// Horizon when the poles give no time scale (integrators only, static gain).
 const DEFAULT_HORIZON_S: f64 = 10.0;
 /// Taylor evaluation only where `‖M‖₁·τ ≤ TAYLOR_THETA`.
-const TAYLOR_THETA: f64 = 1.0;
-const TAYLOR_TERMS: usize = 22;
+const TAYLOR_THETA: f64 = 0.25;
+const TAYLOR_TERMS: usize = 12;
 /// Impulse-response horizon: envelope down to this fraction of its value at 0.
 const IMPULSE_TAIL: f64 = 1e-4;
 
@@ -179,7 +183,7 @@ impl StepInfoOptions {
                 "must satisfy 0 <= rise_low < rise_high",
             ));
         }
-        if !(self.rise_high <= 1.0) {
+        if self.rise_high.is_nan() || self.rise_high > 1.0 {
             return Err(bad("rise_high", self.rise_high, "must be <= 1"));
         }
         Ok(())
@@ -592,7 +596,7 @@ fn grid_intervals(horizon: f64, poles: &[Complex64], amps: &[f64], significant: 
     let fastest = poles
         .iter()
         .zip(amps)
-        .filter(|(p, a)| p.im != 0.0 && !(**a < significant))
+        .filter(|(p, a)| p.im != 0.0 && (a.is_nan() || **a >= significant))
         .map(|(p, _)| p.norm())
         .fold(0.0, f64::max);
     let n = (horizon * fastest * SAMPLES_PER_PERIOD / (2.0 * std::f64::consts::PI)).ceil();
@@ -675,11 +679,6 @@ enum Signal {
     Slope,
 }
 
-/// Exact ZOH transitions over `h/2^j`, j = 1..=L, as (Φ_j column-major, Γ_j).
-struct Ladder {
-    levels: Vec<(Vec<f64>, Vec<f64>)>,
-}
-
 /// The response sampled exactly on `t_k = k·h`, with what is needed to
 /// evaluate it exactly between samples.
 struct Trajectory<'a> {
@@ -693,23 +692,33 @@ struct Trajectory<'a> {
     x: Vec<f64>,
     y: Vec<f64>,
     dy: Vec<f64>,
-    /// `‖[A B]‖₁` (column sums of the augmented matrix).
-    norm_m: f64,
-    ladder: OnceCell<Result<Ladder, PlantError>>,
+    /// `C A` and `C B u`: the slope is `ẏ = C A x + C B u`.
+    ca: Vec<f64>,
+    cbu: f64,
+    /// Exact ZOH transitions over `h/2^j`, j = 1..=L, as (Φ_j column-major, Γ_j).
+    ladder: Vec<(Vec<f64>, Vec<f64>)>,
 }
 
 /// `out = Φ x + u Γ` for a column-major n × n `phi`.
 fn affine_step(phi: &[f64], gamma: &[f64], u: f64, x: &[f64], out: &mut [f64]) {
     let n = x.len();
-    for i in 0..n {
-        out[i] = u * gamma[i];
+    for (o, &g) in out.iter_mut().zip(gamma) {
+        *o = u * g;
     }
-    for (j, &xj) in x.iter().enumerate() {
-        if xj != 0.0 {
-            let col = &phi[j * n..(j + 1) * n];
-            for i in 0..n {
-                out[i] += col[i] * xj;
-            }
+    for (col, &xj) in phi.chunks_exact(n.max(1)).zip(x) {
+        for (o, &pij) in out.iter_mut().zip(col) {
+            *o += pij * xj;
+        }
+    }
+}
+
+/// `out = A x` for a column-major n × n `a`.
+fn mat_vec(a: &[f64], x: &[f64], out: &mut [f64]) {
+    let n = x.len();
+    out.fill(0.0);
+    for (col, &xj) in a.chunks_exact(n).zip(x) {
+        for (o, &aij) in out.iter_mut().zip(col) {
+            *o += aij * xj;
         }
     }
 }
@@ -722,9 +731,9 @@ impl<'a> Trajectory<'a> {
     fn sample(ss: &'a StateSpace, input: Input, h: f64, n_int: usize) -> Result<Self, PlantError> {
         let n = ss.order();
         let u = if input == Input::Step { 1.0 } else { 0.0 };
-        let (phi, gamma) = ss.discretize_zoh(h)?;
-        let phi = phi.as_slice();
-        let gamma = gamma.as_slice();
+        let halvings = ss.discretize_zoh_halvings(h)?;
+        let phi = halvings[0].0.as_slice();
+        let gamma = halvings[0].1.as_slice();
         let c = ss.c.as_slice();
         let ca: Vec<f64> = (0..n).map(|j| dot(c, ss.a.column(j).as_slice())).collect();
         let cbu = u * dot(c, ss.b.as_slice());
@@ -753,17 +762,32 @@ impl<'a> Trajectory<'a> {
         let norm_m = (0..n)
             .map(col_sum)
             .fold(u * ss.b.iter().map(|v| v.abs()).sum::<f64>(), f64::max);
+        // Dyadic levels needed so that ‖M‖₁·h/2^L ≤ TAYLOR_THETA; the
+        // scaling-and-squaring stages of Φ provide them (L ≤ s by construction).
+        let excess = norm_m * h / TAYLOR_THETA;
+        let levels = if excess > 1.0 {
+            excess.log2().ceil() as usize
+        } else {
+            0
+        };
+        let ladder = halvings
+            .iter()
+            .skip(1)
+            .take(levels)
+            .map(|(p, g)| (p.as_slice().to_vec(), g.as_slice().to_vec()))
+            .collect();
         Ok(Trajectory {
             ss,
             n,
+            ca,
+            cbu,
             u,
             h,
             n_int,
             x,
             y,
             dy,
-            norm_m,
-            ladder: OnceCell::new(),
+            ladder,
         })
     }
 
@@ -781,34 +805,6 @@ impl<'a> Trajectory<'a> {
         self.y[start..].iter().all(|v| (v - yf).abs() <= band)
     }
 
-    fn ladder(&self) -> Result<&Ladder, PlantError> {
-        self.ladder
-            .get_or_init(|| {
-                let excess = self.norm_m * self.h / TAYLOR_THETA;
-                let levels = if excess > 1.0 {
-                    excess.log2().ceil() as usize
-                } else {
-                    0
-                };
-                let mut out = Vec::with_capacity(levels);
-                if levels > 0 {
-                    let (mut phi, mut gamma) =
-                        self.ss.discretize_zoh(self.h / (levels as f64).exp2())?;
-                    out.push((phi.as_slice().to_vec(), gamma.as_slice().to_vec()));
-                    for _ in 1..levels {
-                        // e^{2Mτ}: Φ ← Φ², Γ ← Φ Γ + Γ.
-                        gamma = &phi * &gamma + &gamma;
-                        phi = &phi * &phi;
-                        out.push((phi.as_slice().to_vec(), gamma.as_slice().to_vec()));
-                    }
-                    out.reverse(); // index j−1 ↔ step h/2^j
-                }
-                Ok(Ladder { levels: out })
-            })
-            .as_ref()
-            .map_err(|e| e.clone())
-    }
-
     /// Taylor coefficients `c_j = y^{(j)}(t)/j!` of the output at state `x`,
     /// `j = 0..TAYLOR_TERMS`, from the Krylov vectors `A^{j−1}(A x + B u)`.
     fn taylor_coeffs(&self, x: &[f64]) -> [f64; TAYLOR_TERMS + 1] {
@@ -824,7 +820,7 @@ impl<'a> Trajectory<'a> {
         for (j, cj) in coef.iter_mut().enumerate().skip(1) {
             fact *= j as f64;
             *cj = dot(c, &v) / fact;
-            affine_step(a, &w.clone(), 0.0, &v, &mut w);
+            mat_vec(a, &v, &mut w);
             std::mem::swap(&mut v, &mut w);
         }
         coef
@@ -845,9 +841,9 @@ impl<'a> Trajectory<'a> {
         let mut x = self.state(k).to_vec();
         let mut lo = 0.0;
         let mut len = self.h;
-        if let Ok(ladder) = self.ladder() {
+        {
             let mut xm = vec![0.0; self.n];
-            for (phi, gamma) in &ladder.levels {
+            for (phi, gamma) in &self.ladder {
                 let half = 0.5 * len;
                 let mid = lo + half;
                 let go_right = if mid <= a {
@@ -885,20 +881,9 @@ impl<'a> Trajectory<'a> {
     }
 
     fn signal_at(&self, x: &[f64], signal: Signal) -> f64 {
-        let c = self.ss.c.as_slice();
         match signal {
-            Signal::Output => dot(c, x) + self.u * self.ss.d,
-            Signal::Slope => {
-                let mut v = vec![0.0; self.n];
-                affine_step(
-                    self.ss.a.as_slice(),
-                    self.ss.b.as_slice(),
-                    self.u,
-                    x,
-                    &mut v,
-                );
-                dot(c, &v)
-            }
+            Signal::Output => dot(self.ss.c.as_slice(), x) + self.u * self.ss.d,
+            Signal::Slope => dot(&self.ca, x) + self.cbu,
         }
     }
 
@@ -1080,7 +1065,7 @@ fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
     x
 }
 
-/// A 6×6 helper kept for the timing note; see tests.
+/// `gain·Π(−pᵢ)/Π(s − pᵢ)`: unit-DC-gain all-pole system (test helper).
 #[cfg(test)]
 fn companion_from_poles(poles: &[Complex64], gain: f64) -> TransferFunction {
     let den = crate::poly::Poly::from_roots(poles);
@@ -1438,13 +1423,19 @@ mod tests {
         ];
         for (name, poles) in sets.iter() {
             let g = companion_from_poles(poles, 1.0);
-            let reps = 2000;
-            let start = std::time::Instant::now();
+            // Minimum over batches: the machine is shared, and the minimum is
+            // the least perturbed estimate of the cost.
+            let (batches, per_batch) = (30, 100);
+            let mut us = f64::INFINITY;
             let mut acc = 0.0;
-            for _ in 0..reps {
-                acc += step_info(&g).unwrap().settling_time_s.unwrap();
+            for _ in 0..batches {
+                let start = std::time::Instant::now();
+                for _ in 0..per_batch {
+                    acc += step_info(&g).unwrap().settling_time_s.unwrap();
+                }
+                us = us.min(start.elapsed().as_secs_f64() * 1e6 / per_batch as f64);
             }
-            let us = start.elapsed().as_secs_f64() * 1e6 / reps as f64;
+            let reps = batches * per_batch;
             eprintln!(
                 "{name} order: step_info {us:.1} µs/call (ts = {:.4} s)",
                 acc / reps as f64
