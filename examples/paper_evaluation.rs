@@ -13,12 +13,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
 
     println!("G(s) = {g}");
     println!("poles (rad/s): {:?}", a.open_loop.poles);
-    println!("open-loop settling time: {:?} ({:?})", a.open_loop.step.settling_time_s, a.open_loop.step.not_settling_reason);
+    println!(
+        "open-loop settling time: {:?} ({:?})",
+        a.open_loop.step.settling_time_s, a.open_loop.step.not_settling_reason
+    );
     for gc in &a.margins.gain_crossovers {
         println!("gain crossover {:.4} rad/s: PM = {}°", gc.freq_rad_s, gc.phase_margin_deg);
     }
     for b in &a.margins.band_gain_margins {
-        println!("real-negative band {:.4}–{:.4} rad/s, GM up to {:.2} dB", b.from_rad_s, b.to_rad_s, b.max_gain_margin_db);
+        println!(
+            "real-negative band {:.4}–{:.4} rad/s, GM up to {:.2} dB",
+            b.from_rad_s, b.to_rad_s, b.max_gain_margin_db
+        );
     }
     println!("unity-feedback closed loop: {}", a.closed_loop.stability);
     Ok(())

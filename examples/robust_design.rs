@@ -14,7 +14,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for m in &result.models {
         println!(
             "{}: GM {:?} dB, PM {:?}°, settling {:?} s, {}",
-            m.label, m.evaluation.gain_margin_db, m.evaluation.phase_margin_deg, m.evaluation.settling_time_s, m.evaluation.stability
+            m.label,
+            m.evaluation.gain_margin_db,
+            m.evaluation.phase_margin_deg,
+            m.evaluation.settling_time_s,
+            m.evaluation.stability
         );
     }
     println!("certified: {} in {:.2} s", result.certified, result.optimizer.wall_time_s);

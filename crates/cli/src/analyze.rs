@@ -56,7 +56,14 @@ pub fn apply_overrides(mut fj: FlexibleJoint, p: &PhysicalArgs) -> FlexibleJoint
 }
 
 fn any_override(p: &PhysicalArgs) -> bool {
-    p.k.is_some() || p.mass.is_some() || p.ja.is_some() || p.jm.is_some() || p.length.is_some() || p.gravity.is_some() || p.link_damping.is_some() || p.motor_damping.is_some()
+    p.k.is_some()
+        || p.mass.is_some()
+        || p.ja.is_some()
+        || p.jm.is_some()
+        || p.length.is_some()
+        || p.gravity.is_some()
+        || p.link_damping.is_some()
+        || p.motor_damping.is_some()
 }
 
 pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
@@ -68,7 +75,14 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
         let den = files::parse_coefficients("--den", d)?;
         let l = TransferFunction::new(&num, &den)?;
         l.require_proper("--num/--den")?;
-        (l, PlantReport { description: "loop L(s) given by --num/--den".into(), parameters: None, mode_frequencies_rad_s: None })
+        (
+            l,
+            PlantReport {
+                description: "loop L(s) given by --num/--den".into(),
+                parameters: None,
+                mode_frequencies_rad_s: None,
+            },
+        )
     } else {
         let spec = match &a.plant {
             Some(path) => files::read_design_file(path)?.plant,
@@ -89,10 +103,19 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
             }
             PlantSpec::TransferFunction(t) => {
                 if any_override(&a.physical) {
-                    return Err(CliError::input("physical parameters (--k, --mass, …) apply only to a flexible_joint plant"));
+                    return Err(CliError::input(
+                        "physical parameters (--k, --mass, …) apply only to a flexible_joint plant",
+                    ));
                 }
                 let g = PlantSpec::TransferFunction(t).transfer_function()?;
-                (g, PlantReport { description: "plant from file, unity feedback".into(), parameters: None, mode_frequencies_rad_s: None })
+                (
+                    g,
+                    PlantReport {
+                        description: "plant from file, unity feedback".into(),
+                        parameters: None,
+                        mode_frequencies_rad_s: None,
+                    },
+                )
             }
         }
     };
@@ -173,7 +196,11 @@ fn print_text(r: &Report, l: &TransferFunction) {
         println!("  phase crossovers: none");
     }
     for p in &m.phase_crossovers {
-        println!("  phase crossover ω = {:>10} rad/s   GM = {:>9} dB", num(Some(p.freq_rad_s)), num(Some(p.gain_margin_db)));
+        println!(
+            "  phase crossover ω = {:>10} rad/s   GM = {:>9} dB",
+            num(Some(p.freq_rad_s)),
+            num(Some(p.gain_margin_db))
+        );
     }
     for b in &m.band_gain_margins {
         println!(

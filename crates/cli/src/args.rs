@@ -4,7 +4,11 @@ use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
 
 #[derive(Parser, Debug)]
-#[command(name = "flexloop", version, about = "Design and certify robust compensators for the flexible-joint arm and other SISO plants")]
+#[command(
+    name = "flexloop",
+    version,
+    about = "Design and certify robust compensators for the flexible-joint arm and other SISO plants"
+)]
 pub struct Cli {
     #[command(subcommand)]
     pub command: Command,

@@ -21,7 +21,10 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         file.design.search.seed = seed;
     }
     if a.out.exists() && !a.force {
-        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", a.out.display())));
+        return Err(CliError::input(format!(
+            "{}: already exists (use --force to overwrite)",
+            a.out.display()
+        )));
     }
     let result = with_progress(|| design::run(&file)).map_err(|e| CliError::input(e.to_string()))?;
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
@@ -76,7 +79,12 @@ fn with_progress<T>(f: impl FnOnce() -> T) -> T {
 }
 
 fn print_report(r: &DesignResult, file: &DesignFile) {
-    println!("flexloop design — structure {} ({} model{})", r.structure, r.models.len(), if r.models.len() == 1 { "" } else { "s" });
+    println!(
+        "flexloop design — structure {} ({} model{})",
+        r.structure,
+        r.models.len(),
+        if r.models.len() == 1 { "" } else { "s" }
+    );
     println!("C(s) = {}", r.formula);
     for p in &r.parameters {
         println!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), p.unit);
@@ -133,13 +141,20 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
         if r.certified { "YES" } else { "NO" }
     );
     let o = &r.optimizer;
-    println!("optimizer: {} (best from {}), {} evaluations, {:.2} s wall", o.path, o.best_start, o.evaluations, o.wall_time_s);
+    println!(
+        "optimizer: {} (best from {}), {} evaluations, {:.2} s wall",
+        o.path, o.best_start, o.evaluations, o.wall_time_s
+    );
     if let Some(c) = &r.convex {
         match &c.error {
             Some(e) => println!("convex path (clarabel SOCP): no design ({e})"),
             None => println!(
                 "convex path (clarabel SOCP): {} in {:.2} s, certified: {}, worst-case objective {}",
-                c.parameters.iter().map(|p| format!("{}={}", p.name, num(Some(p.value)))).collect::<Vec<_>>().join(" "),
+                c.parameters
+                    .iter()
+                    .map(|p| format!("{}={}", p.name, num(Some(p.value))))
+                    .collect::<Vec<_>>()
+                    .join(" "),
                 c.wall_time_s,
                 c.certified,
                 num(c.worst_objective)

@@ -6,7 +6,8 @@ use std::path::Path;
 
 /// Read a UTF-8 text file, naming it in the error.
 pub fn read_text(path: &Path) -> Result<String, CliError> {
-    std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{}: cannot read: {e}", path.display())))
+    std::fs::read_to_string(path)
+        .map_err(|e| CliError::input(format!("{}: cannot read: {e}", path.display())))
 }
 
 /// Parse a design file (TOML). Errors name the file, the key and the line.
@@ -27,10 +28,14 @@ pub fn read_design_file(path: &Path) -> Result<design::DesignFile, CliError> {
 /// only replaced with `force`.
 pub fn write_atomic(path: &Path, contents: &[u8], force: bool) -> Result<(), CliError> {
     if path.exists() && !force {
-        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", path.display())));
+        return Err(CliError::input(format!(
+            "{}: already exists (use --force to overwrite)",
+            path.display()
+        )));
     }
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| CliError::input(format!("{}: not a file path", path.display())))?;
+    let name =
+        path.file_name().ok_or_else(|| CliError::input(format!("{}: not a file path", path.display())))?;
     let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
     let result = (|| -> std::io::Result<()> {
         let mut f = std::fs::File::create(&tmp)?;
@@ -51,7 +56,8 @@ pub fn parse_coefficients(field: &str, s: &str) -> Result<Vec<f64>, CliError> {
     let cleaned = s.trim().trim_start_matches('[').trim_end_matches(']');
     let mut out = Vec::new();
     for tok in cleaned.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()) {
-        let v: f64 = tok.parse().map_err(|_| CliError::input(format!("{field}: \"{tok}\" is not a number")))?;
+        let v: f64 =
+            tok.parse().map_err(|_| CliError::input(format!("{field}: \"{tok}\" is not a number")))?;
         if !v.is_finite() {
             return Err(CliError::input(format!("{field}: value {tok} is not a finite number")));
         }

@@ -14,7 +14,18 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     println!();
     println!(
         "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10} {:>11} {:>9} {:>8} {:>10}",
-        "k", "paper Ts", "paper OS", "GM dB", "PM °", "Ts", "OS %", "GM lim dB", "band rad/s", "band max", "GM dB", "PM °"
+        "k",
+        "paper Ts",
+        "paper OS",
+        "GM dB",
+        "PM °",
+        "Ts",
+        "OS %",
+        "GM lim dB",
+        "band rad/s",
+        "band max",
+        "GM dB",
+        "PM °"
     );
     for r in &rows {
         println!(

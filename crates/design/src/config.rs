@@ -41,7 +41,12 @@ pub struct DesignSettings {
 
 impl Default for DesignSettings {
     fn default() -> Self {
-        DesignSettings { structure: "pid2".into(), objective: Objective::SettlingTime, convex_warm_start: true, search: SearchSettings::default() }
+        DesignSettings {
+            structure: "pid2".into(),
+            objective: Objective::SettlingTime,
+            convex_warm_start: true,
+            search: SearchSettings::default(),
+        }
     }
 }
 

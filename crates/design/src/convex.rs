@@ -53,9 +53,7 @@
 //! `1/Ms − min|1 + L₀|`, so −1 stays excluded during phase 1 too.
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use num_complex::Complex64;
 use plant::margins::{self, Margins};
 use plant::stability::{self, Stability};
@@ -319,10 +317,7 @@ pub fn forbidden_disk(gm_db: Option<f64>, pm_deg: Option<f64>) -> Option<(f64, f
 /// transfer function: `ωf²(Kd s² + Kp s + Ki) / (s (s² + 2ζf ωf s + ωf²))`.
 pub fn pid_filter_tf(x: [f64; 3], wf_rad_s: f64, zf: f64) -> Result<TransferFunction, PlantError> {
     let w2 = wf_rad_s * wf_rad_s;
-    TransferFunction::new(
-        &[x[2] * w2, x[0] * w2, x[1] * w2],
-        &[1.0, 2.0 * zf * wf_rad_s, w2, 0.0],
-    )
+    TransferFunction::new(&[x[2] * w2, x[0] * w2, x[1] * w2], &[1.0, 2.0 * zf * wf_rad_s, w2, 0.0])
 }
 
 /// Frequencies (rad/s, > 0) of the lightly damped (ζ ≤ 0.1) or jω-axis poles
@@ -366,9 +361,7 @@ fn design_grid(plants: &[TransferFunction], wf: f64, n: usize) -> Result<Vec<f64
     let (lo, hi) = freq_span(plants, wf)?;
     let (l0, l1) = ((lo / 100.0).log10(), (hi * 100.0).log10());
     let n = n.max(10);
-    let mut w: Vec<f64> = (0..n)
-        .map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / (n - 1) as f64))
-        .collect();
+    let mut w: Vec<f64> = (0..n).map(|i| 10f64.powf(l0 + (l1 - l0) * i as f64 / (n - 1) as f64)).collect();
     let res = resonances(plants)?;
     for &(wr, _) in &res {
         for d in [1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 2e-2, 5e-2, 0.1] {
@@ -387,11 +380,7 @@ fn design_grid(plants: &[TransferFunction], wf: f64, n: usize) -> Result<Vec<f64
 
 fn finish_grid(w: &mut Vec<f64>, res: &[(f64, bool)]) {
     w.retain(|&x| {
-        x > 0.0
-            && x.is_finite()
-            && !res
-                .iter()
-                .any(|&(wr, axis)| axis && (x - wr).abs() <= 1e-9 * wr)
+        x > 0.0 && x.is_finite() && !res.iter().any(|&(wr, axis)| axis && (x - wr).abs() <= 1e-9 * wr)
     });
     w.sort_by(|a, b| a.total_cmp(b));
     w.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
@@ -623,17 +612,9 @@ fn solve_socp(
         let lk = eval_l(a, xk);
         let z = 1.0 + lk;
         let zn = z.norm();
-        let u = if zn > 0.0 {
-            z / zn
-        } else {
-            Complex64::new(1.0, 0.0)
-        };
+        let u = if zn > 0.0 { z / zn } else { Complex64::new(1.0, 0.0) };
         // Re(conj(u)·(1 + L)) = Re(conj u) + g·x
-        let g: [f64; 3] = [
-            (u.conj() * a[0]).re,
-            (u.conj() * a[1]).re,
-            (u.conj() * a[2]).re,
-        ];
+        let g: [f64; 3] = [(u.conj() * a[0]).re, (u.conj() * a[1]).re, (u.conj() * a[2]).re];
         let ure = u.re;
         let sc = 1.0 / (g[0].abs() + g[1].abs() + g[2].abs() + 1.0);
         // |S| row: g·x + t1 ≥ 1/Ms − Re u  →  −g·x − t1 + s = Re u − 1/Ms.
@@ -662,16 +643,8 @@ fn solve_socp(
             // Re(conj(v)(L − c)) ≥ r − t2, v = (L_k − c)/|L_k − c|
             let d = lk - c;
             let dn = d.norm();
-            let v = if dn > 0.0 {
-                d / dn
-            } else {
-                Complex64::new(1.0, 0.0)
-            };
-            let gd: [f64; 3] = [
-                (v.conj() * a[0]).re,
-                (v.conj() * a[1]).re,
-                (v.conj() * a[2]).re,
-            ];
+            let v = if dn > 0.0 { d / dn } else { Complex64::new(1.0, 0.0) };
+            let gd: [f64; 3] = [(v.conj() * a[0]).re, (v.conj() * a[1]).re, (v.conj() * a[2]).re];
             let hd = r + (v.conj() * c).re;
             let sc3 = 1.0 / (gd[0].abs() + gd[1].abs() + gd[2].abs() + 1.0);
             let mut row: Vec<(usize, f64)> = (0..3).map(|i| (i, -gd[i] * sc3)).collect();
@@ -733,27 +706,17 @@ fn solve_socp(
         .verbose(false)
         .max_iter(200)
         .build()
-        .map_err(|e| ConvexError::Socp {
-            iteration,
-            status: format!("settings: {e:?}"),
-        })?;
+        .map_err(|e| ConvexError::Socp { iteration, status: format!("settings: {e:?}") })?;
     let t_setup = Instant::now();
-    let mut solver =
-        DefaultSolver::new(&p, &q, &amat, &b, &cones, settings).map_err(|e| ConvexError::Socp {
-            iteration,
-            status: format!("setup: {e:?}"),
-        })?;
+    let mut solver = DefaultSolver::new(&p, &q, &amat, &b, &cones, settings)
+        .map_err(|e| ConvexError::Socp { iteration, status: format!("setup: {e:?}") })?;
     solver.solve();
     let st = solver.solution.status;
     match st {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(SocpOut {
-            x: solver.solution.x.clone(),
-            time: t_setup.elapsed().as_secs_f64(),
-        }),
-        other => Err(ConvexError::Socp {
-            iteration,
-            status: format!("{other:?}"),
-        }),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            Ok(SocpOut { x: solver.solution.x.clone(), time: t_setup.elapsed().as_secs_f64() })
+        }
+        other => Err(ConvexError::Socp { iteration, status: format!("{other:?}") }),
     }
 }
 
@@ -793,11 +756,8 @@ fn certify(
                 _ => ok = false,
             }
         }
-        let worst_gm = m
-            .phase_crossovers
-            .iter()
-            .map(|p| p.gain_margin_db.abs())
-            .min_by(|a, b| a.total_cmp(b));
+        let worst_gm =
+            m.phase_crossovers.iter().map(|p| p.gain_margin_db.abs()).min_by(|a, b| a.total_cmp(b));
         if let Some(gdb) = s.gm_db {
             if !m.real_negative_bands.is_empty() {
                 ok = false;
@@ -830,16 +790,9 @@ fn certify(
     Ok((checks, bad_freqs))
 }
 
-fn validate(
-    plants: &[TransferFunction],
-    wf: f64,
-    zf: f64,
-    s: &ConvexPidSettings,
-) -> Result<(), ConvexError> {
-    let inv = |field: &str, message: &str| ConvexError::Invalid {
-        field: field.into(),
-        message: message.into(),
-    };
+fn validate(plants: &[TransferFunction], wf: f64, zf: f64, s: &ConvexPidSettings) -> Result<(), ConvexError> {
+    let inv =
+        |field: &str, message: &str| ConvexError::Invalid { field: field.into(), message: message.into() };
     if plants.is_empty() {
         return Err(inv("plants", "the model set is empty"));
     }
@@ -926,11 +879,7 @@ pub fn design_pid_fixed_filter(
     }
     let sp = Spec {
         inv_ms: 1.0 / s.ms_max,
-        mt: if s.mt_max.is_finite() {
-            Some(s.mt_max)
-        } else {
-            None
-        },
+        mt: if s.mt_max.is_finite() { Some(s.mt_max) } else { None },
         disk: forbidden_disk(s.gm_db, s.pm_deg),
         kd_max,
     };
@@ -1046,10 +995,7 @@ pub fn design_pid_fixed_filter(
             break;
         }
     }
-    let per_model_stable: Vec<bool> = checks
-        .iter()
-        .map(|m| m.stability == Stability::Stable)
-        .collect();
+    let per_model_stable: Vec<bool> = checks.iter().map(|m| m.stability == Stability::Stable).collect();
     let certified = checks.iter().all(|m| m.spec_met);
     Ok(ConvexPidResult {
         kp: x[0],
@@ -1095,11 +1041,7 @@ pub fn find_stabilizing_initial_point(
         .filter(|m| m.is_finite() && *m > 0.0)
         .collect();
     mags.sort_by(|a, b| a.total_cmp(b));
-    let ks = if mags.is_empty() {
-        1.0
-    } else {
-        1.0 / mags[mags.len() / 2]
-    };
+    let ks = if mags.is_empty() { 1.0 } else { 1.0 / mags[mags.len() / 2] };
     let grid = design_grid(plants, wf_rad_s, 120)?;
     let coeffs = loop_coeffs(plants, wf_rad_s, zf, &grid);
     let kd_max = max_noise_gain.map(|n| n / (wf_rad_s * wf_rad_s));
@@ -1107,11 +1049,7 @@ pub fn find_stabilizing_initial_point(
     for ia in 0..=10 {
         let kp = ks * 10f64.powf(-3.0 + 0.4 * ia as f64);
         for ib in 0..=8 {
-            let kd = if ib == 0 {
-                0.0
-            } else {
-                kp / wc * 10f64.powf(-2.5 + 0.5 * (ib - 1) as f64)
-            };
+            let kd = if ib == 0 { 0.0 } else { kp / wc * 10f64.powf(-2.5 + 0.5 * (ib - 1) as f64) };
             if let Some(m) = kd_max {
                 if kd > m {
                     continue;
@@ -1120,10 +1058,7 @@ pub fn find_stabilizing_initial_point(
             for ic in 0..3 {
                 let ki = kp * wc * 10f64.powf(-3.0 + ic as f64);
                 let x = [kp, ki, kd];
-                let min_d = coeffs
-                    .iter()
-                    .map(|a| (1.0 + eval_l(a, &x)).norm())
-                    .fold(f64::INFINITY, f64::min);
+                let min_d = coeffs.iter().map(|a| (1.0 + eval_l(a, &x)).norm()).fold(f64::INFINITY, f64::min);
                 if let Some((_, b)) = best {
                     if min_d <= b {
                         continue;
@@ -1149,9 +1084,7 @@ pub fn find_stabilizing_initial_point(
 /// Default outer search filters: ωf ∈ ω_c·{0.5, 1, 2, 4, 8, 16}… relative to
 /// the geometric mean ω_c of the plants' characteristic frequencies, and
 /// ζf ∈ {0.5, 0.7, 1.0}.
-pub fn default_filter_grid(
-    plants: &[TransferFunction],
-) -> Result<(Vec<f64>, Vec<f64>), ConvexError> {
+pub fn default_filter_grid(plants: &[TransferFunction]) -> Result<(Vec<f64>, Vec<f64>), ConvexError> {
     let mut lw = 0.0;
     for g in plants {
         let mut r = g.poles()?;
@@ -1159,10 +1092,7 @@ pub fn default_filter_grid(
         lw += stability::characteristic_frequency(&r).ln();
     }
     let wc = (lw / plants.len().max(1) as f64).exp();
-    let wfs = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0]
-        .iter()
-        .map(|m| m * wc)
-        .collect();
+    let wfs = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0].iter().map(|m| m * wc).collect();
     Ok((wfs, vec![0.5, 0.7, 1.0]))
 }
 
@@ -1201,9 +1131,7 @@ pub fn design_pid_convex_over(
                             best = Some(r);
                         }
                     } else {
-                        last = format!(
-                            "ωf = {wf}, ζf = {zf}: design not certified by the exact check"
-                        );
+                        last = format!("ωf = {wf}, ζf = {zf}: design not certified by the exact check");
                     }
                 }
                 Err(e @ ConvexError::Invalid { .. }) => return Err(e),
@@ -1239,17 +1167,8 @@ mod tests {
 
     fn flex(k: f64) -> TransferFunction {
         let (ja, jm, g, l, m) = (0.03, 0.004, 9.81, 0.135, 0.6);
-        TransferFunction::new(
-            &[k],
-            &[
-                ja * jm,
-                0.0,
-                ja * k + m * g * l * jm + k * jm,
-                0.0,
-                m * g * l * k,
-            ],
-        )
-        .unwrap()
+        TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + m * g * l * jm + k * jm, 0.0, m * g * l * k])
+            .unwrap()
     }
 
     fn report(name: &str, r: &ConvexPidResult) {
@@ -1291,9 +1210,7 @@ mod tests {
         let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
         let s = ConvexPidSettings::default();
         let (wf, zf) = (16.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
-            .unwrap()
-            .unwrap();
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
         report("1/(s+1)^3", &r);
         assert!(r.certified && r.per_model_stable == vec![true]);
@@ -1307,9 +1224,7 @@ mod tests {
         let g = flex(31.0);
         let s = ConvexPidSettings::default();
         let (wf, zf) = (10.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
-            .unwrap()
-            .unwrap();
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
         report("k=31 Ms 1.4 Mt 1.3", &r);
         assert!(r.certified && r.per_model_stable == vec![true]);
@@ -1326,9 +1241,7 @@ mod tests {
             ..Default::default()
         };
         let (wf, zf) = (20.0, 0.3);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
-            .unwrap()
-            .unwrap();
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
         report("k=31 GM 20 dB PM 40 deg (disk)", &r);
         assert!(r.certified && r.per_model_stable == vec![true]);
@@ -1339,18 +1252,11 @@ mod tests {
 
     #[test]
     fn flexible_joint_six_k_jointly() {
-        let six: Vec<TransferFunction> = [10.0, 20.0, 25.0, 31.0, 33.0, 55.0]
-            .iter()
-            .map(|&k| flex(k))
-            .collect();
-        let s = ConvexPidSettings {
-            grid_points: 200,
-            ..Default::default()
-        };
+        let six: Vec<TransferFunction> =
+            [10.0, 20.0, 25.0, 31.0, 33.0, 55.0].iter().map(|&k| flex(k)).collect();
+        let s = ConvexPidSettings { grid_points: 200, ..Default::default() };
         let (wf, zf) = (20.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&six, wf, zf, None)
-            .unwrap()
-            .unwrap();
+        let x0 = find_stabilizing_initial_point(&six, wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&six, wf, zf, x0, &s).unwrap();
         report("six k, Ms 1.4 Mt 1.3", &r);
         assert!(r.per_model_stable.iter().all(|&b| b));
@@ -1361,15 +1267,10 @@ mod tests {
     fn infeasible_spec_is_not_a_success() {
         let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
         let (wf, zf) = (16.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None)
-            .unwrap()
-            .unwrap();
+        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         // Ms = 1.0001 is feasible (tiny gains); a certified answer must
         // then really meet it.
-        let near = ConvexPidSettings {
-            ms_max: 1.0001,
-            ..Default::default()
-        };
+        let near = ConvexPidSettings { ms_max: 1.0001, ..Default::default() };
         match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &near) {
             Ok(r) if r.certified => {
                 assert!(r.per_model[0].ms.unwrap() <= 1.0001 * (1.0 + CERT_REL_TOL))
@@ -1378,14 +1279,8 @@ mod tests {
         }
         // Impossible: Mt < 1 (T(0) = 1 with the integrator), Ms < 1 (S(j∞) = 1).
         for s in [
-            ConvexPidSettings {
-                mt_max: 0.99,
-                ..Default::default()
-            },
-            ConvexPidSettings {
-                ms_max: 0.999,
-                ..Default::default()
-            },
+            ConvexPidSettings { mt_max: 0.99, ..Default::default() },
+            ConvexPidSettings { ms_max: 0.999, ..Default::default() },
         ] {
             match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s) {
                 Err(e) => eprintln!("infeasible spec: {e}"),
@@ -1397,10 +1292,8 @@ mod tests {
     #[test]
     #[ignore = "exploration over filters, slow"]
     fn explore() {
-        let six: Vec<TransferFunction> = [10.0, 20.0, 25.0, 31.0, 33.0, 55.0]
-            .iter()
-            .map(|&k| flex(k))
-            .collect();
+        let six: Vec<TransferFunction> =
+            [10.0, 20.0, 25.0, 31.0, 33.0, 55.0].iter().map(|&k| flex(k)).collect();
         let specs = [
             ("ms-mt", ConvexPidSettings::default()),
             (
@@ -1450,27 +1343,13 @@ mod damping_probe {
             for k in [10.0, 31.0, 55.0] {
                 let p = TransferFunction::new(
                     &[k],
-                    &[
-                        ja * jm,
-                        0.0,
-                        ja * k + m * g * l * jm + k * jm,
-                        0.0,
-                        m * g * l * k,
-                    ],
+                    &[ja * jm, 0.0, ja * k + m * g * l * jm + k * jm, 0.0, m * g * l * k],
                 )
                 .unwrap();
-                let cl =
-                    stability::closed_loop(&pid_filter_tf(x, wf, zf).unwrap().series(&p)).unwrap();
-                let zmin = cl
-                    .poles
-                    .iter()
-                    .map(|p| -p.re / p.norm())
-                    .fold(f64::INFINITY, f64::min);
+                let cl = stability::closed_loop(&pid_filter_tf(x, wf, zf).unwrap().series(&p)).unwrap();
+                let zmin = cl.poles.iter().map(|p| -p.re / p.norm()).fold(f64::INFINITY, f64::min);
                 let slow = cl.poles.iter().map(|p| -p.re).fold(f64::INFINITY, f64::min);
-                eprintln!(
-                    "x {x:?} k {k}: {} min zeta {zmin:.2e} min decay {slow:.3e} 1/s",
-                    cl.stability
-                );
+                eprintln!("x {x:?} k {k}: {} min zeta {zmin:.2e} min decay {slow:.3e} 1/s", cl.stability);
             }
         }
     }

@@ -145,7 +145,8 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     // Bounds are placed around the nominal plant's characteristic frequency
     // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
     let scale = Scale::from_plant(&plants[0]).map_err(|e| DesignError(format!("plant: {e}")))?;
-    let st = structure::structure_from_name(&file.design.structure, &scale).map_err(|e| DesignError(format!("design.structure: {e}")))?;
+    let st = structure::structure_from_name(&file.design.structure, &scale)
+        .map_err(|e| DesignError(format!("design.structure: {e}")))?;
     if file.requirements.zero_steady_state_error && !st.has_integrator() {
         return Err(DesignError(format!(
             "design.structure: \"{}\" has no integral action, but requirements.zero_steady_state_error = true (use a PID/PI structure or set it to false)",
@@ -181,7 +182,11 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
                 let names = ["kp", "ki", "kd", "wf_rad_s", "zf"];
                 let units = ["N·m/rad", "N·m/(rad·s)", "N·m·s/rad", "rad/s", "1"];
                 convex_summary = Some(ConvexSummary {
-                    parameters: pid.iter().zip(names.iter().zip(units)).map(|(v, (n, u))| NamedValue { name: n.to_string(), value: *v, unit: u.to_string() }).collect(),
+                    parameters: pid
+                        .iter()
+                        .zip(names.iter().zip(units))
+                        .map(|(v, (n, u))| NamedValue { name: n.to_string(), value: *v, unit: u.to_string() })
+                        .collect(),
                     certified,
                     worst_objective: worst,
                     wall_time_s: t0.elapsed().as_secs_f64(),
@@ -189,7 +194,13 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
                 });
             }
             Err(e) => {
-                convex_summary = Some(ConvexSummary { parameters: vec![], certified: false, worst_objective: None, wall_time_s: t0.elapsed().as_secs_f64(), error: Some(e.to_string()) });
+                convex_summary = Some(ConvexSummary {
+                    parameters: vec![],
+                    certified: false,
+                    worst_objective: None,
+                    wall_time_s: t0.elapsed().as_secs_f64(),
+                    error: Some(e.to_string()),
+                });
             }
         }
     }
@@ -198,14 +209,23 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let outcome = optimize::search(&problem, &file.design.search, &warm).map_err(DesignError)?;
     let c = st.transfer_function(&outcome.params)?;
     let cert = evaluate::certify(&c, &plants, req, objective)?;
-    Ok(build_result(file, st.as_ref(), &outcome.params, &c, &models, cert, OptimizerStats {
-        path: "argmin particle swarm + Nelder–Mead".into(),
-        best_start: outcome.best_start,
-        evaluations: outcome.evaluations,
-        wall_time_s: start.elapsed().as_secs_f64(),
-        cost: outcome.cost,
-        settings: file.design.search.clone(),
-    }, convex_summary))
+    Ok(build_result(
+        file,
+        st.as_ref(),
+        &outcome.params,
+        &c,
+        &models,
+        cert,
+        OptimizerStats {
+            path: "argmin particle swarm + Nelder–Mead".into(),
+            best_start: outcome.best_start,
+            evaluations: outcome.evaluations,
+            wall_time_s: start.elapsed().as_secs_f64(),
+            cost: outcome.cost,
+            settings: file.design.search.clone(),
+        },
+        convex_summary,
+    ))
 }
 
 fn worst_objective(cert: &Certification, o: Objective) -> Option<f64> {
@@ -233,8 +253,16 @@ fn build_result(
         version: 1,
         structure: st.name(),
         formula: st.formula(),
-        parameters: st.describe(p).into_iter().map(|(n, v, u)| NamedValue { name: n, value: v, unit: u.to_string() }).collect(),
-        controller: ControllerCoefficients { structure: st.name(), num: c.num().coeffs().to_vec(), den: c.den().coeffs().to_vec() },
+        parameters: st
+            .describe(p)
+            .into_iter()
+            .map(|(n, v, u)| NamedValue { name: n, value: v, unit: u.to_string() })
+            .collect(),
+        controller: ControllerCoefficients {
+            structure: st.name(),
+            num: c.num().coeffs().to_vec(),
+            den: c.den().coeffs().to_vec(),
+        },
         plant: file.plant.clone(),
         requirements: file.requirements.clone(),
         objective: file.design.objective,
@@ -245,7 +273,10 @@ fn build_result(
             .map(|(m, ev)| ModelResult {
                 label: m.label.clone(),
                 k: m.k,
-                plant: crate::model_set::TfSpec { num: m.tf.num().coeffs().to_vec(), den: m.tf.den().coeffs().to_vec() },
+                plant: crate::model_set::TfSpec {
+                    num: m.tf.num().coeffs().to_vec(),
+                    den: m.tf.den().coeffs().to_vec(),
+                },
                 evaluation: ev,
             })
             .collect(),
@@ -257,6 +288,11 @@ fn build_result(
 }
 
 /// Check a given controller against requirements on a model set (no search).
-pub fn check(c: &TransferFunction, plants: &[TransferFunction], req: &Requirements, objective: Objective) -> Result<Certification, DesignError> {
+pub fn check(
+    c: &TransferFunction,
+    plants: &[TransferFunction],
+    req: &Requirements,
+    objective: Objective,
+) -> Result<Certification, DesignError> {
     Ok(evaluate::certify(c, plants, req, objective)?)
 }

@@ -97,7 +97,14 @@ impl ModelEvaluation {
 }
 
 fn check(requirement: &'static str, required: String, achieved: Option<f64>, violation: f64) -> Check {
-    Check { requirement, required, achieved, note: None, pass: violation <= 0.0, violation: violation.max(0.0) }
+    Check {
+        requirement,
+        required,
+        achieved,
+        note: None,
+        pass: violation <= 0.0,
+        violation: violation.max(0.0),
+    }
 }
 
 /// Evaluate compensator `c` on plant `g` against `req`.
@@ -133,7 +140,12 @@ pub fn evaluate(
     // 1. Asymptotic stability. Violation grows with the worst relative real part.
     let worst = cl.poles.iter().map(|p| p.re / p.norm().max(1e-300)).fold(f64::NEG_INFINITY, f64::max);
     let stable = cl.stability == Stability::Stable;
-    let mut st = check("closed_loop_stable", "asymptotically stable".into(), Some(worst), if stable { 0.0 } else { 1.0 + worst.max(0.0) * 10.0 });
+    let mut st = check(
+        "closed_loop_stable",
+        "asymptotically stable".into(),
+        Some(worst),
+        if stable { 0.0 } else { 1.0 + worst.max(0.0) * 10.0 },
+    );
     if !stable {
         st.note = Some(format!("closed loop is {}", cl.stability));
     }
@@ -154,7 +166,10 @@ pub fn evaluate(
 
     // GM: every phase crossover at least g dB from 0 dB; a band fails outright.
     let gm_worst = if m.real_negative_bands.is_empty() {
-        m.phase_crossovers.iter().map(|p| p.gain_margin_db.abs()).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
+        m.phase_crossovers
+            .iter()
+            .map(|p| p.gain_margin_db.abs())
+            .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
     } else {
         Some(0.0)
     };
@@ -172,7 +187,11 @@ pub fn evaluate(
     }
     ev.checks.push(gm);
 
-    let pm_worst = m.gain_crossovers.iter().map(|g| g.phase_margin_deg.abs()).fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
+    let pm_worst = m
+        .gain_crossovers
+        .iter()
+        .map(|g| g.phase_margin_deg.abs())
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
     let p_req = req.phase_margin_deg;
     let mut pm = check(
         "phase_margin_deg",
@@ -191,11 +210,21 @@ pub fn evaluate(
     }
     if let Some(wmin) = req.min_crossover_rad_s {
         let v = m.gain_crossovers.first().map(|g| g.freq_rad_s);
-        ev.checks.push(check("min_crossover_rad_s", format!("≥ {wmin} rad/s"), v, v.map_or(1.0, |v| (wmin - v) / wmin)));
+        ev.checks.push(check(
+            "min_crossover_rad_s",
+            format!("≥ {wmin} rad/s"),
+            v,
+            v.map_or(1.0, |v| (wmin - v) / wmin),
+        ));
     }
     if let Some(dmin) = req.min_delay_margin_s {
         let v = m.delay_margin_s;
-        ev.checks.push(check("min_delay_margin_s", format!("≥ {dmin} s"), v, v.map_or(1.0, |v| (dmin - v) / dmin)));
+        ev.checks.push(check(
+            "min_delay_margin_s",
+            format!("≥ {dmin} s"),
+            v,
+            v.map_or(1.0, |v| (dmin - v) / dmin),
+        ));
     }
     if req.zero_steady_state_error {
         let t0 = {
@@ -204,13 +233,23 @@ pub fn evaluate(
             n0 / (d0 + n0)
         };
         let err = (1.0 - t0).abs();
-        let mut c0 = check("zero_steady_state_error", "closed-loop DC gain = 1".into(), Some(err), if err <= 1e-9 { 0.0 } else { 1.0 });
+        let mut c0 = check(
+            "zero_steady_state_error",
+            "closed-loop DC gain = 1".into(),
+            Some(err),
+            if err <= 1e-9 { 0.0 } else { 1.0 },
+        );
         c0.note = Some("achieved: |1 − T(0)|".into());
         ev.checks.push(c0);
     }
     if let (Some(nmax), Some(wn)) = (req.max_noise_gain, req.noise_band_from_rad_s) {
         let v = high_frequency_gain(c, wn);
-        ev.checks.push(check("max_noise_gain", format!("≤ {nmax} for ω ≥ {wn} rad/s"), Some(v), (v - nmax) / nmax));
+        ev.checks.push(check(
+            "max_noise_gain",
+            format!("≤ {nmax} for ω ≥ {wn} rad/s"),
+            Some(v),
+            (v - nmax) / nmax,
+        ));
     }
     ev.margins = Some(m);
     let freq_ok = ev.checks.iter().all(|c| c.pass);
@@ -226,11 +265,21 @@ pub fn evaluate(
     ev.overshoot_pct = info.overshoot_pct;
     if let Some(tmax) = req.max_settling_time_s {
         let v = info.settling_time_s;
-        ev.checks.push(check("max_settling_time_s", format!("≤ {tmax} s"), v, v.map_or(1.0, |v| (v - tmax) / tmax)));
+        ev.checks.push(check(
+            "max_settling_time_s",
+            format!("≤ {tmax} s"),
+            v,
+            v.map_or(1.0, |v| (v - tmax) / tmax),
+        ));
     }
     if let Some(omax) = req.max_overshoot_pct {
         let v = info.overshoot_pct;
-        ev.checks.push(check("max_overshoot_pct", format!("≤ {omax} %"), v, v.map_or(1.0, |v| (v - omax) / omax.max(1.0))));
+        ev.checks.push(check(
+            "max_overshoot_pct",
+            format!("≤ {omax} %"),
+            v,
+            v.map_or(1.0, |v| (v - omax) / omax.max(1.0)),
+        ));
     }
     if objective == Objective::Iae {
         ev.iae = Some(iae(&t)?);
@@ -241,7 +290,12 @@ pub fn evaluate(
         let ui = timeresp::step_info(&u)?;
         let v = ui.peak.map(|p| p * req.torque_step_rad);
         ev.peak_torque_nm = v;
-        ev.checks.push(check("max_torque_nm", format!("≤ {umax} N·m for a {} rad step", req.torque_step_rad), v, v.map_or(1.0, |v| (v - umax) / umax)));
+        ev.checks.push(check(
+            "max_torque_nm",
+            format!("≤ {umax} N·m for a {} rad step", req.torque_step_rad),
+            v,
+            v.map_or(1.0, |v| (v - umax) / umax),
+        ));
     }
     ev.pass = ev.checks.iter().all(|c| c.pass);
     Ok(ev)
@@ -262,7 +316,8 @@ fn iae(t: &TransferFunction) -> Result<f64, PlantError> {
 /// max |C(jω)| over ω ≥ `from_rad_s`: the limit at ∞ and a log grid over six
 /// decades refined by golden-section search around the largest sample.
 pub fn high_frequency_gain(c: &TransferFunction, from_rad_s: f64) -> f64 {
-    let at_inf = if c.num().degree() == c.den().degree() { (c.num().lead() / c.den().lead()).abs() } else { 0.0 };
+    let at_inf =
+        if c.num().degree() == c.den().degree() { (c.num().lead() / c.den().lead()).abs() } else { 0.0 };
     let n = 600;
     let f = |lw: f64| c.freq_response(10f64.powf(lw)).norm();
     let l0 = from_rad_s.log10();
@@ -308,10 +363,8 @@ pub fn certify(
     req: &Requirements,
     objective: Objective,
 ) -> Result<Certification, PlantError> {
-    let models = plants
-        .iter()
-        .map(|g| evaluate(c, g, req, objective, Mode::Full))
-        .collect::<Result<Vec<_>, _>>()?;
+    let models =
+        plants.iter().map(|g| evaluate(c, g, req, objective, Mode::Full)).collect::<Result<Vec<_>, _>>()?;
     let certified = models.iter().all(|m| m.pass);
     let binding = models
         .iter()

@@ -40,8 +40,7 @@ impl PlantSpec {
         let g = match self {
             PlantSpec::FlexibleJoint(fj) => fj.transfer_function()?,
             PlantSpec::TransferFunction(t) => {
-                let g = TransferFunction::new(&t.num, &t.den)
-                    .map_err(|e| prefix_field(e, "plant"))?;
+                let g = TransferFunction::new(&t.num, &t.den).map_err(|e| prefix_field(e, "plant"))?;
                 g.require_proper("plant")?;
                 g
             }
@@ -71,13 +70,18 @@ impl Range {
         if !(self.from.is_finite() && self.to.is_finite()) || self.points == 0 || self.points > 100_000 {
             return Err(PlantError::Invalid {
                 field: field.into(),
-                message: format!("range from {} to {} with {} points is invalid (finite ends, 1–100000 points)", self.from, self.to, self.points),
+                message: format!(
+                    "range from {} to {} with {} points is invalid (finite ends, 1–100000 points)",
+                    self.from, self.to, self.points
+                ),
             });
         }
         if self.points == 1 {
             return Ok(vec![self.from]);
         }
-        Ok((0..self.points).map(|i| self.from + (self.to - self.from) * i as f64 / (self.points - 1) as f64).collect())
+        Ok((0..self.points)
+            .map(|i| self.from + (self.to - self.from) * i as f64 / (self.points - 1) as f64)
+            .collect())
     }
 }
 
@@ -133,7 +137,10 @@ impl ModelSetSpec {
         match nominal {
             PlantSpec::FlexibleJoint(base) => {
                 if self.k_nm_per_rad.is_some() && self.k_range.is_some() {
-                    return Err(PlantError::Invalid { field: "models".into(), message: "give k_nm_per_rad or k_range, not both".into() });
+                    return Err(PlantError::Invalid {
+                        field: "models".into(),
+                        message: "give k_nm_per_rad or k_range, not both".into(),
+                    });
                 }
                 let ks = match (&self.k_nm_per_rad, &self.k_range) {
                     (Some(v), _) => nonempty("models.k_nm_per_rad", v.clone())?,
@@ -150,7 +157,13 @@ impl ModelSetSpec {
                     for &m in &ms {
                         for &l in &ls {
                             for &b in &bs {
-                                let fj = FlexibleJoint { k_nm_per_rad: k, mass_kg: m, l_m: l, link_damping_nms_per_rad: b, ..base.clone() };
+                                let fj = FlexibleJoint {
+                                    k_nm_per_rad: k,
+                                    mass_kg: m,
+                                    l_m: l,
+                                    link_damping_nms_per_rad: b,
+                                    ..base.clone()
+                                };
                                 let mut label = format!("k={}", plant::tf::fmt_g(k));
                                 if ms.len() > 1 {
                                     label += &format!(" M={}", plant::tf::fmt_g(m));
@@ -175,13 +188,18 @@ impl ModelSetSpec {
                         message: "physical parameter variations need a flexible_joint plant; list extra plants under models.plants".into(),
                     });
                 }
-                out.push(Model { label: "nominal".into(), k: None, physical: None, tf: nominal.transfer_function()? });
+                out.push(Model {
+                    label: "nominal".into(),
+                    k: None,
+                    physical: None,
+                    tf: nominal.transfer_function()?,
+                });
             }
         }
         for (i, p) in self.plants.iter().enumerate() {
-            let tf = PlantSpec::TransferFunction(p.clone())
-                .transfer_function()
-                .map_err(|e| PlantError::Invalid { field: format!("models.plants[{i}]"), message: e.to_string() })?;
+            let tf = PlantSpec::TransferFunction(p.clone()).transfer_function().map_err(|e| {
+                PlantError::Invalid { field: format!("models.plants[{i}]"), message: e.to_string() }
+            })?;
             out.push(Model { label: format!("plant {}", i + 1), k: None, physical: None, tf });
         }
         Ok(out)

@@ -37,7 +37,14 @@ pub struct SearchSettings {
 
 impl Default for SearchSettings {
     fn default() -> Self {
-        SearchSettings { seed: 1, particles: 40, iterations: 60, local_iterations: 400, local_starts: 3, parallel: true }
+        SearchSettings {
+            seed: 1,
+            particles: 40,
+            iterations: 60,
+            local_iterations: 400,
+            local_starts: 3,
+            parallel: true,
+        }
     }
 }
 
@@ -61,8 +68,20 @@ pub struct SearchProblem<'a> {
 
 impl<'a> SearchProblem<'a> {
     /// New problem.
-    pub fn new(structure: &'a dyn Structure, plants: &'a [TransferFunction], requirements: &'a Requirements, objective: Objective) -> Self {
-        SearchProblem { specs: structure.params(), structure, plants, requirements, objective, evaluations: AtomicUsize::new(0) }
+    pub fn new(
+        structure: &'a dyn Structure,
+        plants: &'a [TransferFunction],
+        requirements: &'a Requirements,
+        objective: Objective,
+    ) -> Self {
+        SearchProblem {
+            specs: structure.params(),
+            structure,
+            plants,
+            requirements,
+            objective,
+            evaluations: AtomicUsize::new(0),
+        }
     }
 
     /// Number of cost evaluations so far.
@@ -170,7 +189,11 @@ pub struct SearchOutcome {
 
 /// Run the swarm then the local refinements. `warm_starts` are physical
 /// parameter vectors (e.g. from the convex path) refined as extra starts.
-pub fn search(problem: &SearchProblem, settings: &SearchSettings, warm_starts: &[Vec<f64>]) -> Result<SearchOutcome, String> {
+pub fn search(
+    problem: &SearchProblem,
+    settings: &SearchSettings,
+    warm_starts: &[Vec<f64>],
+) -> Result<SearchOutcome, String> {
     let dim = problem.specs.len();
     let lower = vec![0.0; dim];
     let upper = vec![1.0; dim];
@@ -211,7 +234,12 @@ pub fn search(problem: &SearchProblem, settings: &SearchSettings, warm_starts: &
         }
     }
     let (u, cost, label) = best.ok_or("no start")?;
-    Ok(SearchOutcome { params: problem.to_params(&u), cost, evaluations: problem.evaluations(), best_start: label })
+    Ok(SearchOutcome {
+        params: problem.to_params(&u),
+        cost,
+        evaluations: problem.evaluations(),
+        best_start: label,
+    })
 }
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {

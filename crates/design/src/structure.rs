@@ -48,13 +48,7 @@ pub struct ParamSpec {
 
 impl ParamSpec {
     fn new(name: &str, unit: &'static str, lower: f64, upper: f64, log_scale: bool) -> ParamSpec {
-        ParamSpec {
-            name: name.to_string(),
-            unit,
-            lower,
-            upper,
-            log_scale,
-        }
+        ParamSpec { name: name.to_string(), unit, lower, upper, log_scale }
     }
 
     /// True when `v` lies within `[lower, upper]`.
@@ -77,10 +71,7 @@ pub struct Scale {
 impl Scale {
     /// A validated scale: both values finite and strictly positive.
     pub fn new(w_ref_rad_s: f64, gain_ref: f64) -> Result<Scale, StructureError> {
-        let s = Scale {
-            w_ref_rad_s,
-            gain_ref,
-        };
+        let s = Scale { w_ref_rad_s, gain_ref };
         s.validate()?;
         Ok(s)
     }
@@ -92,12 +83,7 @@ impl Scale {
     /// largest count as being at the origin. Fails for a plant with no such root
     /// or with `G(j·w_ref)` zero or infinite.
     pub fn from_plant(g: &TransferFunction) -> Result<Scale, StructureError> {
-        let mut mags: Vec<f64> = g
-            .poles()?
-            .iter()
-            .chain(g.zeros()?.iter())
-            .map(|r| r.norm())
-            .collect();
+        let mut mags: Vec<f64> = g.poles()?.iter().chain(g.zeros()?.iter()).map(|r| r.norm()).collect();
         let largest = mags.iter().fold(0.0_f64, |m, &v| m.max(v));
         mags.retain(|&v| v > 1e-9 * largest);
         if mags.is_empty() {
@@ -112,10 +98,7 @@ impl Scale {
     }
 
     fn validate(&self) -> Result<(), StructureError> {
-        for (field, value) in [
-            ("w_ref_rad_s", self.w_ref_rad_s),
-            ("gain_ref", self.gain_ref),
-        ] {
+        for (field, value) in [("w_ref_rad_s", self.w_ref_rad_s), ("gain_ref", self.gain_ref)] {
             if !(value.is_finite() && value > 0.0) {
                 return Err(StructureError::InvalidScale { field, value });
             }
@@ -171,20 +154,12 @@ pub trait Structure: Send + Sync + fmt::Debug {
 #[derive(Debug, Clone, PartialEq)]
 pub enum StructureError {
     /// The name (or one part of a `+` combination) is not a known structure.
-    Unknown {
-        part: String,
-        input: String,
-        available: Vec<&'static str>,
-    },
+    Unknown { part: String, input: String, available: Vec<&'static str> },
     /// The name, or one part of a combination, is empty.
     Empty { input: String },
     /// Two parts of a combination each need their own gain (e.g. `pid2+pi`),
     /// which would make the loop gain non-identifiable.
-    SeveralGains {
-        input: String,
-        first: &'static str,
-        second: &'static str,
-    },
+    SeveralGains { input: String, first: &'static str, second: &'static str },
     /// A scale value is not finite and positive.
     InvalidScale { field: &'static str, value: f64 },
     /// The plant could not be analysed to build a scale.
@@ -194,11 +169,7 @@ pub enum StructureError {
 impl fmt::Display for StructureError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StructureError::Unknown {
-                part,
-                input,
-                available,
-            } => {
+            StructureError::Unknown { part, input, available } => {
                 if part == input {
                     write!(f, "unknown compensator structure '{part}'")?;
                 } else {
@@ -210,25 +181,17 @@ impl fmt::Display for StructureError {
                     available.join(", ")
                 )
             }
-            StructureError::Empty { input } => write!(
-                f,
-                "empty compensator structure name in '{input}'; expected e.g. pid2 or pid2+notch"
-            ),
-            StructureError::SeveralGains {
-                input,
-                first,
-                second,
-            } => write!(
+            StructureError::Empty { input } => {
+                write!(f, "empty compensator structure name in '{input}'; expected e.g. pid2 or pid2+notch")
+            }
+            StructureError::SeveralGains { input, first, second } => write!(
                 f,
                 "'{input}': parts '{first}' and '{second}' both carry a gain; combine at most \
                  one of pid1, pid2, pid2-std, pi, pd2 with gain-free parts (lead, lag, leadlag, \
                  leadlag2, notch, lowpass2)"
             ),
             StructureError::InvalidScale { field, value } => {
-                write!(
-                    f,
-                    "scale.{field}: value {value} is invalid (must be finite and > 0)"
-                )
+                write!(f, "scale.{field}: value {value} is invalid (must be finite and > 0)")
             }
             StructureError::Plant(e) => write!(f, "cannot scale bounds to the plant: {e}"),
         }
@@ -279,42 +242,44 @@ enum Kind {
 
 /// Name, kind and one-line description of every elementary structure.
 const CATALOG: &[(&str, Kind, &str)] = &[
-    ("pid2", Kind::Pid2, "PID with second-order derivative filter: (Kp + Ki/s + Kd s)/(s²/ωf² + 2ζf s/ωf + 1)"),
+    (
+        "pid2",
+        Kind::Pid2,
+        "PID with second-order derivative filter: (Kp + Ki/s + Kd s)/(s²/ωf² + 2ζf s/ωf + 1)",
+    ),
     ("pid1", Kind::Pid1, "parallel PID with first-order derivative filter: Kp + Ki/s + Kd s/(Tf s + 1)"),
-    ("pid2-std", Kind::Pid2Std, "standard-form PID with second-order filter: K(1 + 1/(Ti s) + Td s)/(s²/ωf² + 2ζf s/ωf + 1)"),
+    (
+        "pid2-std",
+        Kind::Pid2Std,
+        "standard-form PID with second-order filter: K(1 + 1/(Ti s) + Td s)/(s²/ωf² + 2ζf s/ωf + 1)",
+    ),
     ("pi", Kind::Pi, "proportional-integral: Kp + Ki/s"),
     ("pd2", Kind::Pd2, "PD with second-order filter: (Kp + Kd s)/(s²/ωf² + 2ζf s/ωf + 1)"),
     ("lead", Kind::Lead, "lead: K(s/z + 1)/(s/p + 1), p > z, centred at ωc = √(zp) with ratio r = p/z"),
     ("lag", Kind::Lag, "lag: K(s/z + 1)/(s/p + 1), p < z, centred at ωc = √(zp) with ratio r = z/p"),
     ("leadlag", Kind::LeadLag, "one lead stage times one lag stage, one gain K"),
     ("leadlag2", Kind::LeadLag2, "two lead stages times one lag stage, one gain K"),
-    ("notch", Kind::Notch, "notch at ωn: (s² + 2ζz ωn s + ωn²)/(s² + 2ζp ωn s + ωn²), depth ζz/ζp, unit DC gain"),
+    (
+        "notch",
+        Kind::Notch,
+        "notch at ωn: (s² + 2ζz ωn s + ωn²)/(s² + 2ζp ωn s + ωn²), depth ζz/ζp, unit DC gain",
+    ),
     ("lowpass2", Kind::Lowpass2, "second-order low-pass: ωc²/(s² + 2ζ ωc s + ωc²), unit DC gain"),
 ];
 
 impl Kind {
     fn name(self) -> &'static str {
-        CATALOG
-            .iter()
-            .find(|(_, k, _)| *k == self)
-            .map(|(n, _, _)| *n)
-            .unwrap_or("?")
+        CATALOG.iter().find(|(_, k, _)| *k == self).map(|(n, _, _)| *n).unwrap_or("?")
     }
 
     /// Parts of the PID family: they carry the loop gain and have no gain-free form.
     fn is_pid_family(self) -> bool {
-        matches!(
-            self,
-            Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pi | Kind::Pd2
-        )
+        matches!(self, Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pi | Kind::Pd2)
     }
 
     /// Parts of the lead family: they have a gain K that can be dropped (K = 1).
     fn is_lead_family(self) -> bool {
-        matches!(
-            self,
-            Kind::Lead | Kind::Lag | Kind::LeadLag | Kind::LeadLag2
-        )
+        matches!(self, Kind::Lead | Kind::Lag | Kind::LeadLag | Kind::LeadLag2)
     }
 }
 
@@ -330,25 +295,14 @@ struct Elementary {
 }
 
 /// `(name, unit, symbol for reports, lower, upper, log, initial guess)`.
-type Row = (
-    &'static str,
-    &'static str,
-    &'static str,
-    f64,
-    f64,
-    bool,
-    f64,
-);
+type Row = (&'static str, &'static str, &'static str, f64, f64, bool, f64);
 
 /// The lead stage `(s/z + 1)/(s/p + 1)` with `z = ωc/√r`, `p = ωc·√r`, monic
 /// denominator: `r·(s + z)/(s + p)`.
 fn lead_stage(wc: f64, r: f64) -> (Poly, Poly) {
     let z = wc / r.sqrt();
     let p = wc * r.sqrt();
-    (
-        Poly::from_coeffs(vec![r, r * z]),
-        Poly::from_coeffs(vec![1.0, p]),
-    )
+    (Poly::from_coeffs(vec![r, r * z]), Poly::from_coeffs(vec![1.0, p]))
 }
 
 /// The lag stage `(s/z + 1)/(s/p + 1)` with `z = ωc·√r`, `p = ωc/√r`, monic
@@ -356,18 +310,12 @@ fn lead_stage(wc: f64, r: f64) -> (Poly, Poly) {
 fn lag_stage(wc: f64, r: f64) -> (Poly, Poly) {
     let z = wc * r.sqrt();
     let p = wc / r.sqrt();
-    (
-        Poly::from_coeffs(vec![1.0 / r, z / r]),
-        Poly::from_coeffs(vec![1.0, p]),
-    )
+    (Poly::from_coeffs(vec![1.0 / r, z / r]), Poly::from_coeffs(vec![1.0, p]))
 }
 
 /// The second-order filter `1/(s²/ωf² + 2ζ·s/ωf + 1)` as `ωf²/(s² + 2ζωf·s + ωf²)`.
 fn filter2(wf: f64, zeta: f64) -> (f64, Poly) {
-    (
-        wf * wf,
-        Poly::from_coeffs(vec![1.0, 2.0 * zeta * wf, wf * wf]),
-    )
+    (wf * wf, Poly::from_coeffs(vec![1.0, 2.0 * zeta * wf, wf * wf]))
 }
 
 /// Phase (degrees) of a lead stage of ratio r at its centre frequency:
@@ -378,46 +326,25 @@ fn lead_phase_deg(r: f64) -> f64 {
 
 impl Elementary {
     fn new(kind: Kind, scale: Scale) -> Elementary {
-        Elementary {
-            kind,
-            scale,
-            with_gain: true,
-        }
+        Elementary { kind, scale, with_gain: true }
     }
 
     fn rows(&self) -> Vec<Row> {
         let w = self.scale.w_ref_rad_s;
         let k = self.scale.gain_ref;
         let gain = |n, sym| -> Row { (n, "", sym, k * 1e-3, k * 1e3, true, k) };
-        let ki = (
-            "ki",
-            "1/s",
-            "Ki",
-            k * w * 1e-4,
-            k * w * 1e2,
-            true,
-            k * w / 10.0,
-        );
+        let ki = ("ki", "1/s", "Ki", k * w * 1e-4, k * w * 1e2, true, k * w / 10.0);
         let kd = ("kd", "s", "Kd", k / w * 1e-3, k / w * 1e3, true, k / w);
-        let freq = |n, sym, guess: f64| -> Row {
-            (n, "rad/s", sym, w / 100.0, w * 100.0, true, guess * w)
-        };
+        let freq = |n, sym, guess: f64| -> Row { (n, "rad/s", sym, w / 100.0, w * 100.0, true, guess * w) };
         let damping = |n, sym, guess| -> Row { (n, "", sym, 0.05, 2.0, false, guess) };
         let ratio = |n, sym, guess| -> Row { (n, "", sym, 1.05, 100.0, true, guess) };
         let mut rows = match self.kind {
-            Kind::Pid1 => vec![
-                gain("kp", "Kp"),
-                ki,
-                kd,
-                ("tf_s", "s", "Tf", 0.01 / w, 100.0 / w, true, 0.1 / w),
-            ],
-            Kind::Pid2 => vec![
-                gain("kp", "Kp"),
-                ki,
-                kd,
-                freq("wf_rad_s", "ωf", 10.0),
-                damping("zf", "ζf", 0.7),
-            ],
+            Kind::Pid1 => {
+                vec![gain("kp", "Kp"), ki, kd, ("tf_s", "s", "Tf", 0.01 / w, 100.0 / w, true, 0.1 / w)]
+            }
+            Kind::Pid2 => {
+                vec![gain("kp", "Kp"), ki, kd, freq("wf_rad_s", "ωf", 10.0), damping("zf", "ζf", 0.7)]
+            }
             Kind::Pid2Std => vec![
                 gain("k", "K"),
                 ("ti_s", "s", "Ti", 0.01 / w, 1000.0 / w, true, 10.0 / w),
@@ -426,22 +353,9 @@ impl Elementary {
                 damping("zf", "ζf", 0.7),
             ],
             Kind::Pi => vec![gain("kp", "Kp"), ki],
-            Kind::Pd2 => vec![
-                gain("kp", "Kp"),
-                kd,
-                freq("wf_rad_s", "ωf", 10.0),
-                damping("zf", "ζf", 0.7),
-            ],
-            Kind::Lead => vec![
-                gain("k", "K"),
-                freq("wc_rad_s", "ωc", 1.0),
-                ratio("ratio", "r", 10.0),
-            ],
-            Kind::Lag => vec![
-                gain("k", "K"),
-                freq("wc_rad_s", "ωc", 0.1),
-                ratio("ratio", "r", 10.0),
-            ],
+            Kind::Pd2 => vec![gain("kp", "Kp"), kd, freq("wf_rad_s", "ωf", 10.0), damping("zf", "ζf", 0.7)],
+            Kind::Lead => vec![gain("k", "K"), freq("wc_rad_s", "ωc", 1.0), ratio("ratio", "r", 10.0)],
+            Kind::Lag => vec![gain("k", "K"), freq("wc_rad_s", "ωc", 0.1), ratio("ratio", "r", 10.0)],
             Kind::LeadLag => vec![
                 gain("k", "K"),
                 freq("wlead_rad_s", "ωlead", 1.0),
@@ -554,11 +468,7 @@ impl Elementary {
                         });
                     }
                     let is_lag = self.stage_is_lag(i);
-                    let (n, d) = if is_lag {
-                        lag_stage(wc, r)
-                    } else {
-                        lead_stage(wc, r)
-                    };
+                    let (n, d) = if is_lag { lag_stage(wc, r) } else { lead_stage(wc, r) };
                     num = num.mul(&n);
                     den = den.mul(&d);
                 }
@@ -576,10 +486,7 @@ impl Elementary {
                     });
                 }
                 let zz = depth * zp;
-                TransferFunction::new(
-                    &[1.0, 2.0 * zz * wn, wn * wn],
-                    &[1.0, 2.0 * zp * wn, wn * wn],
-                )
+                TransferFunction::new(&[1.0, 2.0 * zz * wn, wn * wn], &[1.0, 2.0 * zp * wn, wn * wn])
             }
             Kind::Lowpass2 => {
                 let wc = check_positive("wc_rad_s", p[0])?;
@@ -595,11 +502,9 @@ impl Elementary {
         match self.kind {
             Kind::Lead | Kind::Lag => &[("wc_rad_s", "ratio")],
             Kind::LeadLag => &[("wlead_rad_s", "rlead"), ("wlag_rad_s", "rlag")],
-            Kind::LeadLag2 => &[
-                ("wlead1_rad_s", "rlead1"),
-                ("wlead2_rad_s", "rlead2"),
-                ("wlag_rad_s", "rlag"),
-            ],
+            Kind::LeadLag2 => {
+                &[("wlead1_rad_s", "rlead1"), ("wlead2_rad_s", "rlead2"), ("wlag_rad_s", "rlag")]
+            }
             _ => &[],
         }
     }
@@ -621,9 +526,9 @@ impl Elementary {
             Kind::Pid2Std => "K·(1 + 1/(Ti·s) + Td·s) / (s²/ωf² + 2ζf·s/ωf + 1)".into(),
             Kind::Pi => "Kp + Ki/s".into(),
             Kind::Pd2 => "(Kp + Kd·s) / (s²/ωf² + 2ζf·s/ωf + 1)".into(),
-            Kind::Lead => format!(
-                "{k}(s/z + 1)/(s/p + 1), z = ωc/√r, p = ωc·√r (phase lead asin((r−1)/(r+1)) at ωc)"
-            ),
+            Kind::Lead => {
+                format!("{k}(s/z + 1)/(s/p + 1), z = ωc/√r, p = ωc·√r (phase lead asin((r−1)/(r+1)) at ωc)")
+            }
             Kind::Lag => format!("{k}(s/z + 1)/(s/p + 1), z = ωc·√r, p = ωc/√r"),
             Kind::LeadLag => format!(
                 "{k}(s/z1 + 1)/(s/p1 + 1)·(s/z2 + 1)/(s/p2 + 1), z1 = ωlead/√rlead, \
@@ -634,9 +539,7 @@ impl Elementary {
                  z1 = ωlead1/√rlead1, p1 = ωlead1·√rlead1, z2 = ωlead2/√rlead2, \
                  p2 = ωlead2·√rlead2, z3 = ωlag·√rlag, p3 = ωlag/√rlag"
             ),
-            Kind::Notch => {
-                "(s² + 2ζz·ωn·s + ωn²)/(s² + 2ζp·ωn·s + ωn²), ζp = width, ζz = depth·ζp".into()
-            }
+            Kind::Notch => "(s² + 2ζz·ωn·s + ωn²)/(s² + 2ζp·ωn·s + ωn²), ζp = width, ζz = depth·ζp".into(),
             Kind::Lowpass2 => "ωc²/(s² + 2ζ·ωc·s + ωc²)".into(),
         }
     }
@@ -646,11 +549,8 @@ impl Elementary {
         if p.len() != rows.len() {
             return vec![];
         }
-        let mut out: Vec<(String, f64, &'static str)> = rows
-            .iter()
-            .zip(p)
-            .map(|(r, &v)| (r.2.to_string(), v, r.1))
-            .collect();
+        let mut out: Vec<(String, f64, &'static str)> =
+            rows.iter().zip(p).map(|(r, &v)| (r.2.to_string(), v, r.1)).collect();
         match self.kind {
             Kind::Pid2Std => {
                 let (k, ti, td) = (p[0], p[1], p[2]);
@@ -664,23 +564,12 @@ impl Elementary {
                 for (i, pair) in rest.chunks(2).enumerate() {
                     let (wc, r) = (pair[0], pair[1]);
                     let lag = self.stage_is_lag(i);
-                    let tag = if n == 1 {
-                        String::new()
-                    } else {
-                        (i + 1).to_string()
-                    };
-                    let (z, pole) = if lag {
-                        (wc * r.sqrt(), wc / r.sqrt())
-                    } else {
-                        (wc / r.sqrt(), wc * r.sqrt())
-                    };
+                    let tag = if n == 1 { String::new() } else { (i + 1).to_string() };
+                    let (z, pole) =
+                        if lag { (wc * r.sqrt(), wc / r.sqrt()) } else { (wc / r.sqrt(), wc * r.sqrt()) };
                     out.push((format!("z{tag}"), z, "rad/s"));
                     out.push((format!("p{tag}"), pole, "rad/s"));
-                    let phase = if lag {
-                        -lead_phase_deg(r)
-                    } else {
-                        lead_phase_deg(r)
-                    };
+                    let phase = if lag { -lead_phase_deg(r) } else { lead_phase_deg(r) };
                     out.push((format!("phase{tag} at centre"), phase, "deg"));
                 }
             }
@@ -700,10 +589,7 @@ impl Structure for Elementary {
     }
 
     fn params(&self) -> Vec<ParamSpec> {
-        self.rows()
-            .iter()
-            .map(|r| ParamSpec::new(r.0, r.1, r.3, r.4, r.5))
-            .collect()
+        self.rows().iter().map(|r| ParamSpec::new(r.0, r.1, r.3, r.4, r.5)).collect()
     }
 
     fn transfer_function(&self, p: &[f64]) -> Result<TransferFunction, PlantError> {
@@ -715,10 +601,7 @@ impl Structure for Elementary {
     }
 
     fn has_integrator(&self) -> bool {
-        matches!(
-            self.kind,
-            Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pi
-        )
+        matches!(self.kind, Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pi)
     }
 
     fn initial_guess(&self) -> Vec<f64> {
@@ -760,10 +643,7 @@ impl Series {
                 }
             })
             .collect();
-        Series {
-            name: names.join("+"),
-            parts: prefixes.into_iter().zip(parts).collect(),
-        }
+        Series { name: names.join("+"), parts: prefixes.into_iter().zip(parts).collect() }
     }
 
     /// Split `p` into the parts' slices; error on a wrong total length.
@@ -792,32 +672,14 @@ fn prefix_error(prefix: &str, e: PlantError) -> PlantError {
     match e {
         PlantError::Empty { field } => PlantError::Empty { field: pre(field) },
         PlantError::AllZero { field } => PlantError::AllZero { field: pre(field) },
-        PlantError::NonFinite { field, value } => PlantError::NonFinite {
-            field: pre(field),
-            value,
-        },
-        PlantError::OutOfRange {
-            field,
-            value,
-            requirement,
-        } => PlantError::OutOfRange {
-            field: pre(field),
-            value,
-            requirement,
-        },
-        PlantError::Improper {
-            field,
-            num_degree,
-            den_degree,
-        } => PlantError::Improper {
-            field: pre(field),
-            num_degree,
-            den_degree,
-        },
-        PlantError::Invalid { field, message } => PlantError::Invalid {
-            field: pre(field),
-            message,
-        },
+        PlantError::NonFinite { field, value } => PlantError::NonFinite { field: pre(field), value },
+        PlantError::OutOfRange { field, value, requirement } => {
+            PlantError::OutOfRange { field: pre(field), value, requirement }
+        }
+        PlantError::Improper { field, num_degree, den_degree } => {
+            PlantError::Improper { field: pre(field), num_degree, den_degree }
+        }
+        PlantError::Invalid { field, message } => PlantError::Invalid { field: pre(field), message },
         other => other,
     }
 }
@@ -849,16 +711,9 @@ impl Structure for Series {
     }
 
     fn formula(&self) -> String {
-        let product: Vec<String> = self
-            .parts
-            .iter()
-            .map(|(pre, _)| format!("C_{pre}(s)"))
-            .collect();
-        let defs: Vec<String> = self
-            .parts
-            .iter()
-            .map(|(pre, s)| format!("C_{pre}(s) = {}", s.formula()))
-            .collect();
+        let product: Vec<String> = self.parts.iter().map(|(pre, _)| format!("C_{pre}(s)")).collect();
+        let defs: Vec<String> =
+            self.parts.iter().map(|(pre, s)| format!("C_{pre}(s) = {}", s.formula())).collect();
         format!("{}; {}", product.join("·"), defs.join("; "))
     }
 
@@ -867,10 +722,7 @@ impl Structure for Series {
     }
 
     fn initial_guess(&self) -> Vec<f64> {
-        self.parts
-            .iter()
-            .flat_map(|(_, s)| s.initial_guess())
-            .collect()
+        self.parts.iter().flat_map(|(_, s)| s.initial_guess()).collect()
     }
 
     fn describe(&self, p: &[f64]) -> Vec<(String, f64, &'static str)> {
@@ -881,9 +733,7 @@ impl Structure for Series {
             .iter()
             .zip(slices)
             .flat_map(|((pre, s), q)| {
-                s.describe(q)
-                    .into_iter()
-                    .map(move |(n, v, u)| (format!("{pre}.{n}"), v, u))
+                s.describe(q).into_iter().map(move |(n, v, u)| (format!("{pre}.{n}"), v, u))
             })
             .collect()
     }
@@ -904,18 +754,13 @@ pub fn available_structures() -> Vec<(&'static str, &'static str)> {
 /// at most one allowed) if there is one, otherwise by the first lead-family part
 /// (lead, lag, leadlag, leadlag2); every other lead-family part is then gain-free
 /// (K = 1, unit DC gain). Notch and lowpass2 have no gain and combine freely.
-pub fn structure_from_name(
-    name: &str,
-    scale: &Scale,
-) -> Result<Box<dyn Structure>, StructureError> {
+pub fn structure_from_name(name: &str, scale: &Scale) -> Result<Box<dyn Structure>, StructureError> {
     scale.validate()?;
     let input = name.trim().to_lowercase();
     let mut kinds = Vec::new();
     for part in input.split('+').map(str::trim) {
         if part.is_empty() {
-            return Err(StructureError::Empty {
-                input: name.to_string(),
-            });
+            return Err(StructureError::Empty { input: name.to_string() });
         }
         match CATALOG.iter().find(|(n, _, _)| *n == part) {
             Some((_, k, _)) => kinds.push(*k),
@@ -931,17 +776,9 @@ pub fn structure_from_name(
     if kinds.len() == 1 {
         return Ok(Box::new(Elementary::new(kinds[0], *scale)));
     }
-    let pids: Vec<Kind> = kinds
-        .iter()
-        .copied()
-        .filter(|k| k.is_pid_family())
-        .collect();
+    let pids: Vec<Kind> = kinds.iter().copied().filter(|k| k.is_pid_family()).collect();
     if pids.len() > 1 {
-        return Err(StructureError::SeveralGains {
-            input,
-            first: pids[0].name(),
-            second: pids[1].name(),
-        });
+        return Err(StructureError::SeveralGains { input, first: pids[0].name(), second: pids[1].name() });
     }
     let mut gain_taken = !pids.is_empty();
     let parts: Vec<Box<dyn Structure>> = kinds
@@ -973,10 +810,7 @@ mod tests {
     fn assert_coeffs(got: &[f64], want: &[f64]) {
         assert_eq!(got.len(), want.len(), "got {got:?}, want {want:?}");
         for (g, w) in got.iter().zip(want) {
-            assert!(
-                (g - w).abs() <= 1e-12 * w.abs().max(1.0),
-                "got {got:?}, want {want:?}"
-            );
+            assert!((g - w).abs() <= 1e-12 * w.abs().max(1.0), "got {got:?}, want {want:?}");
         }
     }
 
@@ -991,46 +825,26 @@ mod tests {
     #[test]
     fn pid2_by_hand() {
         // (0.5 s² + 2 s + 3)/s · 100/(s² + 2·0.7·10 s + 100)
-        assert_tf(
-            "pid2",
-            &[2.0, 3.0, 0.5, 10.0, 0.7],
-            &[50.0, 200.0, 300.0],
-            &[1.0, 14.0, 100.0, 0.0],
-        );
+        assert_tf("pid2", &[2.0, 3.0, 0.5, 10.0, 0.7], &[50.0, 200.0, 300.0], &[1.0, 14.0, 100.0, 0.0]);
     }
 
     #[test]
     fn pid1_by_hand() {
         // 2 + 3/s + 0.5 s/(0.1 s + 1) = (0.7 s² + 2.3 s + 3)/(0.1 s² + s)
-        assert_tf(
-            "pid1",
-            &[2.0, 3.0, 0.5, 0.1],
-            &[7.0, 23.0, 30.0],
-            &[1.0, 10.0, 0.0],
-        );
+        assert_tf("pid1", &[2.0, 3.0, 0.5, 0.1], &[7.0, 23.0, 30.0], &[1.0, 10.0, 0.0]);
     }
 
     #[test]
     fn pid2_std_by_hand() {
         // K = 2, Ti = 0.5, Td = 0.25 → Kp = 2, Ki = 4, Kd = 0.5; ωf = 10, ζ = 0.5.
-        assert_tf(
-            "pid2-std",
-            &[2.0, 0.5, 0.25, 10.0, 0.5],
-            &[50.0, 200.0, 400.0],
-            &[1.0, 10.0, 100.0, 0.0],
-        );
+        assert_tf("pid2-std", &[2.0, 0.5, 0.25, 10.0, 0.5], &[50.0, 200.0, 400.0], &[1.0, 10.0, 100.0, 0.0]);
     }
 
     #[test]
     fn pi_and_pd2_by_hand() {
         assert_tf("pi", &[2.0, 3.0], &[2.0, 3.0], &[1.0, 0.0]);
         // (0.5 s + 2)·100/(s² + 14 s + 100)
-        assert_tf(
-            "pd2",
-            &[2.0, 0.5, 10.0, 0.7],
-            &[50.0, 200.0],
-            &[1.0, 14.0, 100.0],
-        );
+        assert_tf("pd2", &[2.0, 0.5, 10.0, 0.7], &[50.0, 200.0], &[1.0, 14.0, 100.0]);
     }
 
     #[test]
@@ -1041,12 +855,7 @@ mod tests {
         assert_tf("lag", &[3.0, 2.0, 4.0], &[0.75, 3.0], &[1.0, 1.0]);
         // lead (z 1, p 4) · lag ωc = 0.5, r = 4 (z 1, p 0.25), K = 3:
         // 3·4(s + 1)/(s + 4)·(s + 1)/(4(s + 0.25)) = 3(s² + 2s + 1)/(s² + 4.25 s + 1)
-        assert_tf(
-            "leadlag",
-            &[3.0, 2.0, 4.0, 0.5, 4.0],
-            &[3.0, 6.0, 3.0],
-            &[1.0, 4.25, 1.0],
-        );
+        assert_tf("leadlag", &[3.0, 2.0, 4.0, 0.5, 4.0], &[3.0, 6.0, 3.0], &[1.0, 4.25, 1.0]);
         // leads (z 1, p 4) and ωc = 6, r = 9 (z 2, p 18), lag (z 1, p 0.25), K = 1:
         // 4·9/4 (s + 1)²(s + 2)/((s + 4)(s + 18)(s + 0.25))
         assert_tf(
@@ -1060,12 +869,7 @@ mod tests {
     #[test]
     fn notch_and_lowpass_by_hand() {
         // ωn = 10, ζp = 0.5, depth 0.2 → ζz = 0.1
-        assert_tf(
-            "notch",
-            &[10.0, 0.5, 0.2],
-            &[1.0, 2.0, 100.0],
-            &[1.0, 10.0, 100.0],
-        );
+        assert_tf("notch", &[10.0, 0.5, 0.2], &[1.0, 2.0, 100.0], &[1.0, 10.0, 100.0]);
         assert_tf("lowpass2", &[10.0, 0.5], &[100.0], &[1.0, 10.0, 100.0]);
     }
 
@@ -1093,10 +897,7 @@ mod tests {
             let c = lead.transfer_function(&[1.7, wc, r]).unwrap();
             let phase = c.freq_response(wc).arg().to_degrees();
             let want = ((r - 1.0) / (r + 1.0)).asin().to_degrees();
-            assert!(
-                phase > 0.0 && (phase - want).abs() < 1e-10,
-                "r {r}: {phase} vs {want}"
-            );
+            assert!(phase > 0.0 && (phase - want).abs() < 1e-10, "r {r}: {phase} vs {want}");
             // and it is the maximum
             for f in [0.9, 1.1] {
                 assert!(c.freq_response(wc * f).arg().to_degrees() < phase);
@@ -1123,24 +924,18 @@ mod tests {
                 "notch.depth"
             ]
         );
-        let c = s
-            .transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7, 10.0, 0.5, 0.2])
-            .unwrap();
+        let c = s.transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7, 10.0, 0.5, 0.2]).unwrap();
         // (50 s² + 200 s + 300)(s² + 2 s + 100) / ((s³ + 14 s² + 100 s)(s² + 10 s + 100))
         assert_coeffs(c.num().coeffs(), &[50.0, 300.0, 5700.0, 20600.0, 30000.0]);
         assert_coeffs(c.den().coeffs(), &[1.0, 24.0, 340.0, 2400.0, 10000.0, 0.0]);
-        let a = build("pid2")
-            .transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7])
-            .unwrap();
+        let a = build("pid2").transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7]).unwrap();
         let b = build("notch").transfer_function(&[10.0, 0.5, 0.2]).unwrap();
         assert_eq!(c, a.series(&b));
         assert!(s.has_integrator());
         assert!(s.formula().contains("C_pid2(s)·C_notch(s)"));
         let d = s.describe(&[2.0, 3.0, 0.5, 10.0, 0.7, 10.0, 0.5, 0.2]);
         assert_eq!(d[0], ("pid2.Kp".to_string(), 2.0, ""));
-        assert!(d
-            .iter()
-            .any(|(n, v, _)| n == "notch.ζz" && (v - 0.1).abs() < 1e-15));
+        assert!(d.iter().any(|(n, v, _)| n == "notch.ζz" && (v - 0.1).abs() < 1e-15));
     }
 
     #[test]
@@ -1149,26 +944,13 @@ mod tests {
         let s = build("pid2+lead");
         assert_eq!(s.n_params(), 7);
         assert_eq!(s.params()[5].name, "lead.wc_rad_s");
-        let c = s
-            .transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7, 2.0, 4.0])
-            .unwrap();
+        let c = s.transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7, 2.0, 4.0]).unwrap();
         let lead = build("lead").transfer_function(&[1.0, 2.0, 4.0]).unwrap();
-        let pid = build("pid2")
-            .transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7])
-            .unwrap();
+        let pid = build("pid2").transfer_function(&[2.0, 3.0, 0.5, 10.0, 0.7]).unwrap();
         assert_eq!(c, pid.series(&lead));
         let ll = build("lag+lead");
         let names: Vec<String> = ll.params().into_iter().map(|p| p.name).collect();
-        assert_eq!(
-            names,
-            [
-                "lag.k",
-                "lag.wc_rad_s",
-                "lag.ratio",
-                "lead.wc_rad_s",
-                "lead.ratio"
-            ]
-        );
+        assert_eq!(names, ["lag.k", "lag.wc_rad_s", "lag.ratio", "lead.wc_rad_s", "lead.ratio"]);
         assert!(!ll.has_integrator());
         let nn = build("pid2 + Notch + notch");
         assert_eq!(nn.name(), "pid2+notch+notch");
@@ -1182,75 +964,44 @@ mod tests {
 
     #[test]
     fn parse_errors_are_clear() {
-        let e = structure_from_name("pid3", &unit_scale())
-            .unwrap_err()
-            .to_string();
+        let e = structure_from_name("pid3", &unit_scale()).unwrap_err().to_string();
         assert!(e.contains("unknown compensator structure 'pid3'"), "{e}");
         for (name, _) in available_structures() {
             assert!(e.contains(name), "{e}");
         }
-        let e = structure_from_name("pid2+notchh", &unit_scale())
-            .unwrap_err()
-            .to_string();
+        let e = structure_from_name("pid2+notchh", &unit_scale()).unwrap_err().to_string();
         assert!(e.contains("'notchh' in 'pid2+notchh'"), "{e}");
-        let e = structure_from_name("pid2++notch", &unit_scale())
-            .unwrap_err()
-            .to_string();
+        let e = structure_from_name("pid2++notch", &unit_scale()).unwrap_err().to_string();
         assert!(e.contains("empty"), "{e}");
         assert!(structure_from_name("", &unit_scale()).is_err());
-        let e = structure_from_name("pid2+pi", &unit_scale())
-            .unwrap_err()
-            .to_string();
+        let e = structure_from_name("pid2+pi", &unit_scale()).unwrap_err().to_string();
         assert!(e.contains("'pid2' and 'pi' both carry a gain"), "{e}");
-        let bad = Scale {
-            w_ref_rad_s: 0.0,
-            gain_ref: 1.0,
-        };
+        let bad = Scale { w_ref_rad_s: 0.0, gain_ref: 1.0 };
         let e = structure_from_name("pid2", &bad).unwrap_err().to_string();
         assert!(e.contains("w_ref_rad_s"), "{e}");
     }
 
     #[test]
     fn bad_parameter_vectors_are_reported() {
-        let e = build("pid2")
-            .transfer_function(&[1.0, 2.0])
-            .unwrap_err()
-            .to_string();
-        assert!(
-            e.contains("expected 5 parameters (kp, ki, kd, wf_rad_s, zf), got 2"),
-            "{e}"
-        );
-        let e = build("pid2")
-            .transfer_function(&[1.0, 2.0, f64::NAN, 1.0, 0.5])
-            .unwrap_err();
+        let e = build("pid2").transfer_function(&[1.0, 2.0]).unwrap_err().to_string();
+        assert!(e.contains("expected 5 parameters (kp, ki, kd, wf_rad_s, zf), got 2"), "{e}");
+        let e = build("pid2").transfer_function(&[1.0, 2.0, f64::NAN, 1.0, 0.5]).unwrap_err();
         assert!(e.to_string().contains("kd"), "{e}");
         let e = build("pid2+notch")
             .transfer_function(&[1.0, 1.0, 1.0, 1.0, 0.5, -1.0, 0.5, 0.1])
             .unwrap_err()
             .to_string();
         assert!(e.contains("notch.wn_rad_s"), "{e}");
-        let e = build("lead")
-            .transfer_function(&[1.0, 1.0, 0.5])
-            .unwrap_err()
-            .to_string();
+        let e = build("lead").transfer_function(&[1.0, 1.0, 0.5]).unwrap_err().to_string();
         assert!(e.contains("ratio"), "{e}");
         assert!(build("pid2").describe(&[1.0]).is_empty());
     }
 
     fn all_names() -> Vec<String> {
-        let mut v: Vec<String> = available_structures()
-            .iter()
-            .map(|(n, _)| n.to_string())
-            .collect();
+        let mut v: Vec<String> = available_structures().iter().map(|(n, _)| n.to_string()).collect();
         v.extend(
-            [
-                "pid2+notch",
-                "pid2+notch+lowpass2",
-                "pid1+lead",
-                "leadlag+notch",
-                "pi+lag+notch+notch",
-            ]
-            .map(String::from),
+            ["pid2+notch", "pid2+notch+lowpass2", "pid1+lead", "leadlag+notch", "pi+lag+notch+notch"]
+                .map(String::from),
         );
         v
     }
@@ -1323,22 +1074,14 @@ mod tests {
     fn arm_scale_covers_the_known_pid2_filter() {
         // Surrogate of the arm's mode structure: poles ±j4.83, ±j93.7 rad/s.
         let (w1, w2) = (4.83_f64, 93.7_f64);
-        let den = Poly::from_coeffs(vec![1.0, 0.0, w1 * w1]).mul(&Poly::from_coeffs(vec![
-            1.0,
-            0.0,
-            w2 * w2,
-        ]));
+        let den = Poly::from_coeffs(vec![1.0, 0.0, w1 * w1]).mul(&Poly::from_coeffs(vec![1.0, 0.0, w2 * w2]));
         let g = TransferFunction::from_polys(Poly::constant(1.0e4), den).unwrap();
         let scale = Scale::from_plant(&g).unwrap();
         assert!((scale.w_ref_rad_s - (w1 * w2).sqrt()).abs() < 1e-9);
         let gw = g.freq_response(scale.w_ref_rad_s).norm();
         assert!((scale.gain_ref * gw - 1.0).abs() < 1e-12);
         let s = structure_from_name("pid2", &scale).unwrap();
-        let wf = s
-            .params()
-            .into_iter()
-            .find(|p| p.name == "wf_rad_s")
-            .unwrap();
+        let wf = s.params().into_iter().find(|p| p.name == "wf_rad_s").unwrap();
         assert!(wf.lower <= 10.0 && wf.upper >= 300.0, "{wf:?}");
         // a plant with only poles at the origin has no frequency scale
         let int2 = TransferFunction::new(&[1.0], &[1.0, 0.0, 0.0]).unwrap();

@@ -13,17 +13,9 @@ pub enum PlantError {
     /// A coefficient or parameter is NaN or infinite.
     NonFinite { field: String, value: f64 },
     /// A physical parameter is out of its admissible range.
-    OutOfRange {
-        field: String,
-        value: f64,
-        requirement: String,
-    },
+    OutOfRange { field: String, value: f64, requirement: String },
     /// The transfer function is improper where a proper one is required.
-    Improper {
-        field: String,
-        num_degree: usize,
-        den_degree: usize,
-    },
+    Improper { field: String, num_degree: usize, den_degree: usize },
     /// A numerical procedure did not converge or produced an unusable result.
     Numerical { what: String },
     /// Any other invalid input, with its explanation.
@@ -58,10 +50,7 @@ pub fn check_finite(field: &str, value: f64) -> Result<f64, PlantError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(PlantError::NonFinite {
-            field: field.to_string(),
-            value,
-        })
+        Err(PlantError::NonFinite { field: field.to_string(), value })
     }
 }
 
@@ -71,11 +60,7 @@ pub fn check_positive(field: &str, value: f64) -> Result<f64, PlantError> {
     if value > 0.0 {
         Ok(value)
     } else {
-        Err(PlantError::OutOfRange {
-            field: field.to_string(),
-            value,
-            requirement: "must be > 0".into(),
-        })
+        Err(PlantError::OutOfRange { field: field.to_string(), value, requirement: "must be > 0".into() })
     }
 }
 
@@ -85,10 +70,6 @@ pub fn check_non_negative(field: &str, value: f64) -> Result<f64, PlantError> {
     if value >= 0.0 {
         Ok(value)
     } else {
-        Err(PlantError::OutOfRange {
-            field: field.to_string(),
-            value,
-            requirement: "must be >= 0".into(),
-        })
+        Err(PlantError::OutOfRange { field: field.to_string(), value, requirement: "must be >= 0".into() })
     }
 }

@@ -166,10 +166,7 @@ impl FlexibleJoint {
     pub fn transfer_function(&self) -> Result<TransferFunction, PlantError> {
         self.validate()?;
         let (ja, jm, k) = (self.ja_kg_m2, self.jm_kg_m2, self.k_nm_per_rad);
-        let (bl, bm) = (
-            self.link_damping_nms_per_rad,
-            self.motor_damping_nms_per_rad,
-        );
+        let (bl, bm) = (self.link_damping_nms_per_rad, self.motor_damping_nms_per_rad);
         let mgl = self.gravity_stiffness_nm_per_rad();
         let den = [
             ja * jm,
@@ -212,10 +209,7 @@ impl FlexibleJoint {
     pub fn linear_state_space(&self) -> Result<JointStateSpace, PlantError> {
         self.validate()?;
         let (ja, jm, k) = (self.ja_kg_m2, self.jm_kg_m2, self.k_nm_per_rad);
-        let (bl, bm) = (
-            self.link_damping_nms_per_rad,
-            self.motor_damping_nms_per_rad,
-        );
+        let (bl, bm) = (self.link_damping_nms_per_rad, self.motor_damping_nms_per_rad);
         let mgl = self.gravity_stiffness_nm_per_rad();
         #[rustfmt::skip]
         let a = Matrix4::new(
@@ -415,12 +409,7 @@ impl CanonicalController {
             a_scaled[j - 1] = a[idx] / scale;
             c_scaled[j - 1] = (b[idx] - d * a[idx]) / scale;
         }
-        Ok(CanonicalController {
-            omega0,
-            a_scaled,
-            c_scaled,
-            d,
-        })
+        Ok(CanonicalController { omega0, a_scaled, c_scaled, d })
     }
 
     fn order(&self) -> usize {
@@ -428,13 +417,7 @@ impl CanonicalController {
     }
 
     fn output(&self, xi: &[f64], e: f64) -> f64 {
-        self.d * e
-            + self
-                .c_scaled
-                .iter()
-                .zip(xi)
-                .map(|(c, x)| c * x)
-                .sum::<f64>()
+        self.d * e + self.c_scaled.iter().zip(xi).map(|(c, x)| c * x).sum::<f64>()
     }
 
     fn derivative(&self, xi: &[f64], e: f64, dxi: &mut [f64]) {
@@ -468,9 +451,7 @@ mod tests {
     }
 
     fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
-        (0..n)
-            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-            .collect()
+        (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()
     }
 
     /// Exact response of `ẋ = A x + B u`, u constant, from x0, sampled every `dt`
@@ -505,16 +486,7 @@ mod tests {
         let (ja, jm, gr, l, m, k) = (0.03, 0.004, 9.81, 0.135, 0.6, 31.0);
         // Exactly eq. (6), evaluated as printed.
         assert_eq!(g.num().coeffs(), &[k]);
-        assert_eq!(
-            g.den().coeffs(),
-            &[
-                ja * jm,
-                0.0,
-                ja * k + m * gr * l * jm + k * jm,
-                0.0,
-                m * gr * l * k
-            ]
-        );
+        assert_eq!(g.den().coeffs(), &[ja * jm, 0.0, ja * k + m * gr * l * jm + k * jm, 0.0, m * gr * l * k]);
         // Hand computation: Mgl = 0.79461; JaJm = 1.2e-4;
         // s²: (0.93 + 0.00317844 + 0.124)/1.2e-4 = 8809.8203; s⁰: 24.63291/1.2e-4 = 205274.25.
         let gn = g.normalized();
@@ -544,11 +516,7 @@ mod tests {
         assert!(close(g.den().coeffs()[3], 2.209_730_5, 1e-12));
         assert_eq!(g.order(), 4);
         let mgl = p.gravity_stiffness_nm_per_rad();
-        for &s in &[
-            Complex64::new(0.3, 2.0),
-            Complex64::new(-1.0, 50.0),
-            Complex64::new(0.0, 200.0),
-        ] {
+        for &s in &[Complex64::new(0.3, 2.0), Complex64::new(-1.0, 50.0), Complex64::new(0.0, 200.0)] {
             let a11 = s * s * 0.03 + s * 0.02 + mgl + 31.0;
             let a22 = s * s * 0.004 + s * 0.05 + 31.0;
             // Cramer: Qa = (0·a22 − (−k)·1)/det = k/det.
@@ -592,11 +560,7 @@ mod tests {
                 let x = m.lu().solve(&bc).unwrap();
                 let y = ss.c.map(|v| Complex64::new(v, 0.0)) * x;
                 let gv = g.freq_response(w);
-                assert!(
-                    (y[0] - gv).norm() <= 1e-10 * gv.norm(),
-                    "ω={w}: {} vs {gv}",
-                    y[0]
-                );
+                assert!((y[0] - gv).norm() <= 1e-10 * gv.norm(), "ω={w}: {} vs {gv}", y[0]);
             }
             assert_eq!(ss.d, 0.0);
         }
@@ -604,53 +568,24 @@ mod tests {
 
     #[test]
     fn validate_names_fields() {
-        let p = FlexibleJoint {
-            jm_kg_m2: 0.0,
-            ..FlexibleJoint::default()
-        };
+        let p = FlexibleJoint { jm_kg_m2: 0.0, ..FlexibleJoint::default() };
         let e = p.validate().unwrap_err().to_string();
         assert!(e.contains("jm_kg_m2") && e.contains('0'), "{e}");
-        let p = FlexibleJoint {
-            g_m_s2: -9.81,
-            ..FlexibleJoint::default()
-        };
+        let p = FlexibleJoint { g_m_s2: -9.81, ..FlexibleJoint::default() };
         assert!(p.validate().unwrap_err().to_string().contains("g_m_s2"));
-        let p = FlexibleJoint {
-            motor_damping_nms_per_rad: -0.1,
-            ..FlexibleJoint::default()
-        };
+        let p = FlexibleJoint { motor_damping_nms_per_rad: -0.1, ..FlexibleJoint::default() };
         let e = p.validate().unwrap_err().to_string();
-        assert!(
-            e.contains("motor_damping_nms_per_rad") && e.contains("-0.1"),
-            "{e}"
-        );
-        let p = FlexibleJoint {
-            k_nm_per_rad: f64::NAN,
-            ..FlexibleJoint::default()
-        };
-        assert!(p
-            .transfer_function()
-            .unwrap_err()
-            .to_string()
-            .contains("k_nm_per_rad"));
-        let p = FlexibleJoint {
-            torque_limit_nm: Some(0.0),
-            ..FlexibleJoint::default()
-        };
-        assert!(p
-            .validate()
-            .unwrap_err()
-            .to_string()
-            .contains("torque_limit_nm"));
+        assert!(e.contains("motor_damping_nms_per_rad") && e.contains("-0.1"), "{e}");
+        let p = FlexibleJoint { k_nm_per_rad: f64::NAN, ..FlexibleJoint::default() };
+        assert!(p.transfer_function().unwrap_err().to_string().contains("k_nm_per_rad"));
+        let p = FlexibleJoint { torque_limit_nm: Some(0.0), ..FlexibleJoint::default() };
+        assert!(p.validate().unwrap_err().to_string().contains("torque_limit_nm"));
         assert!(FlexibleJoint::default().validate().is_ok());
     }
 
     #[test]
     fn serde_round_trip_and_strictness() {
-        let p = FlexibleJoint {
-            torque_limit_nm: Some(2.0),
-            ..FlexibleJoint::default()
-        };
+        let p = FlexibleJoint { torque_limit_nm: Some(2.0), ..FlexibleJoint::default() };
         let s = serde_json::to_string(&p).unwrap();
         let q: FlexibleJoint = serde_json::from_str(&s).unwrap();
         assert_eq!(p, q);
@@ -663,20 +598,13 @@ mod tests {
 
     #[test]
     fn derivatives_and_saturation() {
-        let p = FlexibleJoint {
-            torque_limit_nm: Some(1.0),
-            ..FlexibleJoint::default()
-        };
+        let p = FlexibleJoint { torque_limit_nm: Some(1.0), ..FlexibleJoint::default() };
         let x = [0.5, 0.1, 0.2, -0.3];
         let d = p.derivatives(&x, 5.0);
         let mgl = p.gravity_stiffness_nm_per_rad();
         assert_eq!(d[0], 0.1);
         assert_eq!(d[2], -0.3);
-        assert!(close(
-            d[1],
-            (-mgl * 0.5f64.sin() - 31.0 * 0.3) / 0.03,
-            1e-14
-        ));
+        assert!(close(d[1], (-mgl * 0.5f64.sin() - 31.0 * 0.3) / 0.03, 1e-14));
         // Corrected sign: the spring pulls the motor toward the link.
         assert!(close(d[3], (1.0 + 31.0 * 0.3) / 0.004, 1e-14));
         assert_eq!(p.saturate(-7.0), -1.0);
@@ -692,35 +620,18 @@ mod tests {
         let dt = 0.01;
         let n = 501; // 5 s
         let t_out: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
-        let opts = OdeOptions {
-            rtol: 1e-10,
-            atol: 1e-14,
-            ..OdeOptions::default()
-        };
-        let traj = p
-            .simulate_open_loop(|_| tau, [0.0; 4], &t_out, &opts)
-            .unwrap();
+        let opts = OdeOptions { rtol: 1e-10, atol: 1e-14, ..OdeOptions::default() };
+        let traj = p.simulate_open_loop(|_| tau, [0.0; 4], &t_out, &opts).unwrap();
         let ss = p.linear_state_space().unwrap();
         let a = DMatrix::from_iterator(4, 4, ss.a.iter().copied());
         let bu = DVector::from_iterator(4, ss.b.iter().map(|v| v * tau));
         let xs = exact_linear(&a, &bu, &DVector::zeros(4), dt, n);
         let peak = xs.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
         assert!(peak > 2.0e-3 && peak < 2.6e-3, "{peak}");
-        let err = xs
-            .iter()
-            .zip(&traj.link_angle_rad)
-            .map(|(x, q)| (x[0] - q).abs())
-            .fold(0.0, f64::max);
-        eprintln!(
-            "max |Δqa| = {err:e}, peak {peak:e}, solver {:?}",
-            traj.solver
-        );
+        let err = xs.iter().zip(&traj.link_angle_rad).map(|(x, q)| (x[0] - q).abs()).fold(0.0, f64::max);
+        eprintln!("max |Δqa| = {err:e}, peak {peak:e}, solver {:?}", traj.solver);
         assert!(err < 1e-4 * peak, "max |Δqa| = {err:e}, peak {peak:e}");
-        let err_m = xs
-            .iter()
-            .zip(&traj.motor_angle_rad)
-            .map(|(x, q)| (x[2] - q).abs())
-            .fold(0.0, f64::max);
+        let err_m = xs.iter().zip(&traj.motor_angle_rad).map(|(x, q)| (x[2] - q).abs()).fold(0.0, f64::max);
         assert!(err_m < 1e-4 * peak, "{err_m:e}");
         assert!(traj.torque_nm.iter().all(|&v| v == tau));
     }
@@ -775,24 +686,13 @@ mod tests {
         let dt = 0.01;
         let n = 501;
         let t_out: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
-        let opts = OdeOptions {
-            rtol: 1e-10,
-            atol: 1e-15,
-            ..OdeOptions::default()
-        };
+        let opts = OdeOptions { rtol: 1e-10, atol: 1e-15, ..OdeOptions::default() };
         let traj = p.simulate_closed_loop(&c, r, &t_out, &opts).unwrap();
         let (acl, bcl) = linear_closed_loop(&p, &c);
         let xs = exact_linear(&acl, &(bcl * r), &DVector::zeros(acl.nrows()), dt, n);
         let peak = xs.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
-        let err = xs
-            .iter()
-            .zip(&traj.link_angle_rad)
-            .map(|(x, q)| (x[0] - q).abs())
-            .fold(0.0, f64::max);
-        eprintln!(
-            "max |Δqa| = {err:e}, peak {peak:e}, solver {:?}",
-            traj.solver
-        );
+        let err = xs.iter().zip(&traj.link_angle_rad).map(|(x, q)| (x[0] - q).abs()).fold(0.0, f64::max);
+        eprintln!("max |Δqa| = {err:e}, peak {peak:e}, solver {:?}", traj.solver);
         assert!(err < 1e-4 * peak, "max |Δqa| = {err:e}, peak {peak:e}");
         // Final value: Kp/(Kp + Mgl) · r (PD, no integrator).
         let final_lin = 5.0 / (5.0 + p.gravity_stiffness_nm_per_rad()) * r;
@@ -811,25 +711,14 @@ mod tests {
         let dt = 0.005;
         let n = 201;
         let t_out: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
-        let opts = OdeOptions {
-            rtol: 1e-10,
-            atol: 1e-16,
-            ..OdeOptions::default()
-        };
+        let opts = OdeOptions { rtol: 1e-10, atol: 1e-16, ..OdeOptions::default() };
         let traj = p.simulate_closed_loop(&c, r, &t_out, &opts).unwrap();
         let (acl, bcl) = linear_closed_loop(&p, &c);
         let xs = exact_linear(&acl, &(bcl * r), &DVector::zeros(acl.nrows()), dt, n);
         let peak = xs.iter().map(|x| x[0].abs()).fold(0.0, f64::max);
         assert!(peak > 0.0);
-        let err = xs
-            .iter()
-            .zip(&traj.link_angle_rad)
-            .map(|(x, q)| (x[0] - q).abs())
-            .fold(0.0, f64::max);
-        eprintln!(
-            "max |Δqa| = {err:e}, peak {peak:e}, solver {:?}",
-            traj.solver
-        );
+        let err = xs.iter().zip(&traj.link_angle_rad).map(|(x, q)| (x[0] - q).abs()).fold(0.0, f64::max);
+        eprintln!("max |Δqa| = {err:e}, peak {peak:e}, solver {:?}", traj.solver);
         assert!(err < 1e-4 * peak, "max |Δqa| = {err:e}, peak {peak:e}");
         // u(0) = d·r = 0.01·1e-3.
         assert!(close(traj.controller_output_nm[0], 1e-5, 1e-12));
@@ -848,14 +737,8 @@ mod tests {
         let mgl = p.gravity_stiffness_nm_per_rad();
         let tau0 = mgl * 1.0f64.sin();
         let t_out = linspace(0.0, 15.0, 301);
-        let opts = OdeOptions {
-            rtol: 1e-9,
-            atol: 1e-12,
-            ..OdeOptions::default()
-        };
-        let traj = p
-            .simulate_open_loop(|_| tau0, [0.0; 4], &t_out, &opts)
-            .unwrap();
+        let opts = OdeOptions { rtol: 1e-9, atol: 1e-12, ..OdeOptions::default() };
+        let traj = p.simulate_open_loop(|_| tau0, [0.0; 4], &t_out, &opts).unwrap();
         let ss = p.linear_state_space().unwrap();
         let a = DMatrix::from_iterator(4, 4, ss.a.iter().copied());
         let bu = DVector::from_iterator(4, ss.b.iter().map(|v| v * tau0));
@@ -891,22 +774,13 @@ mod tests {
 
     #[test]
     fn saturation_and_windup_are_visible() {
-        let p = FlexibleJoint {
-            torque_limit_nm: Some(0.5),
-            ..FlexibleJoint::default()
-        };
+        let p = FlexibleJoint { torque_limit_nm: Some(0.5), ..FlexibleJoint::default() };
         // PID with roll-off: (0.5 s² + 5 s + 8) / (s (s²/2500 + s/50 + 1)).
-        let c =
-            TransferFunction::new(&[0.5, 5.0, 8.0], &[1.0 / 2500.0, 1.0 / 50.0, 1.0, 0.0]).unwrap();
+        let c = TransferFunction::new(&[0.5, 5.0, 8.0], &[1.0 / 2500.0, 1.0 / 50.0, 1.0, 0.0]).unwrap();
         let t_out = linspace(0.0, 5.0, 501);
-        let traj = p
-            .simulate_closed_loop(&c, 1.0, &t_out, &OdeOptions::default())
-            .unwrap();
+        let traj = p.simulate_closed_loop(&c, 1.0, &t_out, &OdeOptions::default()).unwrap();
         assert!(traj.torque_nm.iter().all(|v| v.abs() <= 0.5));
-        let umax = traj
-            .controller_output_nm
-            .iter()
-            .fold(0.0_f64, |m, v| m.max(v.abs()));
+        let umax = traj.controller_output_nm.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         assert!(umax > 0.5, "{umax}");
         for (t, u) in traj.torque_nm.iter().zip(&traj.controller_output_nm) {
             assert_eq!(*t, p.saturate(*u));
@@ -951,12 +825,7 @@ mod tests {
                 let mut m = DMatrix::<Complex64>::identity(n, n) * s;
                 m -= a.map(|v| Complex64::new(v, 0.0));
                 let x = m.lu().solve(&b.map(|v| Complex64::new(v, 0.0))).unwrap();
-                let y: Complex64 = cc
-                    .iter()
-                    .zip(x.iter())
-                    .map(|(c, x)| x * *c)
-                    .sum::<Complex64>()
-                    + d;
+                let y: Complex64 = cc.iter().zip(x.iter()).map(|(c, x)| x * *c).sum::<Complex64>() + d;
                 let cv = c.freq_response(w);
                 assert!((y - cv).norm() <= 1e-11 * cv.norm(), "ω={w}: {y} vs {cv}");
             }
@@ -969,29 +838,18 @@ mod tests {
     fn five_second_closed_loop_work() {
         let p = FlexibleJoint::default();
         let t_out = linspace(0.0, 5.0, 501);
-        let traj = p
-            .simulate_closed_loop(&pd_rolloff(), 0.1, &t_out, &OdeOptions::default())
-            .unwrap();
+        let traj = p.simulate_closed_loop(&pd_rolloff(), 0.1, &t_out, &OdeOptions::default()).unwrap();
         let s = traj.solver;
         eprintln!("5 s closed loop (PD + roll-off, default options): {s:?}");
-        let tight = OdeOptions {
-            rtol: 1e-10,
-            atol: 1e-13,
-            ..OdeOptions::default()
-        };
-        let t2 = p
-            .simulate_closed_loop(&pd_rolloff(), 0.1, &t_out, &tight)
-            .unwrap();
+        let tight = OdeOptions { rtol: 1e-10, atol: 1e-13, ..OdeOptions::default() };
+        let t2 = p.simulate_closed_loop(&pd_rolloff(), 0.1, &t_out, &tight).unwrap();
         let dev = t2
             .link_angle_rad
             .iter()
             .zip(&traj.link_angle_rad)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
-        eprintln!(
-            "rtol 1e-10: {:?}; default-vs-tight max |Δqa| = {dev:e} rad",
-            t2.solver
-        );
+        eprintln!("rtol 1e-10: {:?}; default-vs-tight max |Δqa| = {dev:e} rad", t2.solver);
         // Default tolerances are accurate to about rtol relative to the 0.1 rad step.
         assert!(dev < 1e-5 * 0.1, "{dev}");
         assert!(s.n_steps > 10 && s.n_steps < 5000, "{s:?}");

@@ -38,11 +38,7 @@ pub struct Nyquist {
 pub fn auto_grid(g: &TransferFunction, points_per_decade: usize) -> Result<Vec<f64>, PlantError> {
     let mut roots = g.poles()?;
     roots.extend(g.zeros()?);
-    let mags: Vec<f64> = roots
-        .iter()
-        .map(|z| z.norm())
-        .filter(|m| *m > 0.0)
-        .collect();
+    let mags: Vec<f64> = roots.iter().map(|z| z.norm()).filter(|m| *m > 0.0).collect();
     let w0 = stability::characteristic_frequency(&roots);
     let lo = mags.iter().cloned().fold(w0, f64::min) / 100.0;
     let hi = mags.iter().cloned().fold(w0, f64::max) * 100.0;
@@ -64,11 +60,7 @@ pub fn auto_grid(g: &TransferFunction, points_per_decade: usize) -> Result<Vec<f
     }
     // Never sample exactly on an undamped pole (|G| = ∞ there).
     w.retain(|&v| v > 0.0 && v.is_finite() && g.den().eval(Complex64::new(0.0, v)).norm() > 0.0);
-    w.retain(|&v| {
-        roots
-            .iter()
-            .all(|r| (Complex64::new(0.0, v) - r).norm() > 1e-9 * v)
-    });
+    w.retain(|&v| roots.iter().all(|r| (Complex64::new(0.0, v) - r).norm() > 1e-9 * v));
     w.sort_by(|a, b| a.total_cmp(b));
     w.dedup();
     Ok(w)
@@ -84,9 +76,7 @@ pub fn log_grid(lo: f64, hi: f64, points_per_decade: usize) -> Result<Vec<f64>, 
     }
     let decades = (hi / lo).log10();
     let n = ((decades * points_per_decade as f64).ceil() as usize).max(2);
-    Ok((0..=n)
-        .map(|i| lo * 10f64.powf(decades * i as f64 / n as f64))
-        .collect())
+    Ok((0..=n).map(|i| lo * 10f64.powf(decades * i as f64 / n as f64)).collect())
 }
 
 /// Bode data on the given grid (rad/s, increasing, > 0).
@@ -94,11 +84,7 @@ pub fn bode(g: &TransferFunction, freq_rad_s: &[f64]) -> Result<Bode, PlantError
     check_grid(freq_rad_s)?;
     let vals: Vec<Complex64> = freq_rad_s.iter().map(|&w| g.freq_response(w)).collect();
     let magnitude_db = vals.iter().map(|v| 20.0 * v.norm().log10()).collect();
-    Ok(Bode {
-        freq_rad_s: freq_rad_s.to_vec(),
-        magnitude_db,
-        phase_deg: unwrapped_phase_deg(g, freq_rad_s),
-    })
+    Ok(Bode { freq_rad_s: freq_rad_s.to_vec(), magnitude_db, phase_deg: unwrapped_phase_deg(g, freq_rad_s) })
 }
 
 /// Nyquist data on the given grid.
@@ -114,9 +100,7 @@ pub fn nyquist(g: &TransferFunction, freq_rad_s: &[f64]) -> Result<Nyquist, Plan
 
 fn check_grid(w: &[f64]) -> Result<(), PlantError> {
     if w.is_empty() {
-        return Err(PlantError::Empty {
-            field: "frequency grid".into(),
-        });
+        return Err(PlantError::Empty { field: "frequency grid".into() });
     }
     for (i, &v) in w.iter().enumerate() {
         if !(v.is_finite() && v > 0.0) {

@@ -169,25 +169,15 @@ pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, Pl
             .map(|g| {
                 let re = l.freq_response(g.freq_rad_s).re;
                 let pm: f64 = if re < 0.0 { 0.0 } else { 180.0 };
-                GainCrossover {
-                    phase_margin_deg: pm,
-                    delay_margin_s: delay_margin_s(pm, g.freq_rad_s),
-                    ..g
-                }
+                GainCrossover { phase_margin_deg: pm, delay_margin_s: delay_margin_s(pm, g.freq_rad_s), ..g }
             })
             .collect()
     };
 
     let (gm, gm_w) = headline_gain_margin(&phase_crossovers, &bands);
-    let pm = gain_crossovers.iter().min_by(|a, b| {
-        a.phase_margin_deg
-            .abs()
-            .total_cmp(&b.phase_margin_deg.abs())
-    });
-    let dm = gain_crossovers
-        .iter()
-        .map(|g| g.delay_margin_s)
-        .min_by(|a, b| a.total_cmp(b));
+    let pm =
+        gain_crossovers.iter().min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
+    let dm = gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
 
     let stable = cl.stability == Stability::Stable;
     let marginal_cl = cl.stability == Stability::Marginal;
@@ -204,31 +194,17 @@ pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, Pl
                     .map(|p| p.im.abs())
                     .next()
                     .unwrap_or(0.0);
-                Peak {
-                    value: f64::INFINITY,
-                    freq_rad_s: w,
-                }
+                Peak { value: f64::INFINITY, freq_rad_s: w }
             } else {
                 let p = hinf_peak(num, den);
-                Peak {
-                    value: p.value,
-                    freq_rad_s: p.freq_rad_s * w0,
-                }
+                Peak { value: p.value, freq_rad_s: p.freq_rad_s * w0 }
             }
         };
         let ms = peak(d, &dn);
         let mt = peak(n, &dn);
         let half = peak(&d.sub(n), &dn.scale(2.0));
-        let alpha = if half.value.is_finite() && half.value > 0.0 {
-            1.0 / half.value
-        } else {
-            0.0
-        };
-        let dgm = if alpha >= 2.0 {
-            f64::INFINITY
-        } else {
-            (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0)
-        };
+        let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
+        let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
         let disk = DiskMargin {
             alpha,
             gain_margin: dgm,
@@ -289,11 +265,7 @@ impl Scaled {
         let d = l.den().scale_variable(w0);
         let n = l.num().scale_variable(w0);
         let c = d.max_abs().max(n.max_abs());
-        Scaled {
-            num: n.scale(1.0 / c),
-            den: d.scale(1.0 / c),
-            w0,
-        }
+        Scaled { num: n.scale(1.0 / c), den: d.scale(1.0 / c), w0 }
     }
 }
 
@@ -333,11 +305,9 @@ fn positive_real_roots(q: &Poly) -> Vec<f64> {
         return vec![];
     }
     match q.roots() {
-        Ok(r) => r
-            .into_iter()
-            .filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm())
-            .map(|z| z.re)
-            .collect(),
+        Ok(r) => {
+            r.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect()
+        }
         Err(_) => vec![],
     }
 }
@@ -402,11 +372,7 @@ fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Vec<GainCrossover> {
         .map(|w| {
             let lv = l.freq_response(w);
             let pm = wrap_deg(180.0 + lv.arg().to_degrees());
-            GainCrossover {
-                freq_rad_s: w,
-                phase_margin_deg: pm,
-                delay_margin_s: delay_margin_s(pm, w),
-            }
+            GainCrossover { freq_rad_s: w, phase_margin_deg: pm, delay_margin_s: delay_margin_s(pm, w) }
         })
         .collect()
 }
@@ -474,11 +440,7 @@ fn phase_crossovers(
 }
 
 fn phase_crossover_at(w: f64, mag: f64) -> PhaseCrossover {
-    PhaseCrossover {
-        freq_rad_s: w,
-        gain_margin_db: -20.0 * mag.log10(),
-        gain_margin: 1.0 / mag,
-    }
+    PhaseCrossover { freq_rad_s: w, gain_margin_db: -20.0 * mag.log10(), gain_margin: 1.0 / mag }
 }
 
 /// Bands where the everywhere-real L(jω) is negative, split at the roots of
@@ -494,10 +456,7 @@ fn real_negative_bands(
 ) -> Vec<BandGainMargins> {
     // Re(N conj D) = Nr·Dr + Ni·Di, even in ω.
     let re = even_in_x(&nr.mul(dr).add(&ni.mul(di)));
-    let mut breaks: Vec<f64> = positive_real_roots(&re)
-        .into_iter()
-        .map(|x| x.sqrt())
-        .collect();
+    let mut breaks: Vec<f64> = positive_real_roots(&re).into_iter().map(|x| x.sqrt()).collect();
     breaks.extend(axis_w.iter().copied().filter(|&w| w > 0.0));
     dedupe_sorted(&mut breaks);
     let mut edges = vec![0.0];
@@ -505,11 +464,10 @@ fn real_negative_bands(
     edges.push(f64::INFINITY);
 
     // Stationary points of |L|² in x (scaled), to find the GM extremes inside bands.
-    let stat: Vec<f64> =
-        stationary_points_x(&even_in_x(&sc.num.mag2_jw()), &even_in_x(&sc.den.mag2_jw()))
-            .into_iter()
-            .map(|x| x.sqrt())
-            .collect();
+    let stat: Vec<f64> = stationary_points_x(&even_in_x(&sc.num.mag2_jw()), &even_in_x(&sc.den.mag2_jw()))
+        .into_iter()
+        .map(|x| x.sqrt())
+        .collect();
 
     let w0 = sc.w0;
     let gm_db = |w_scaled: f64| -> f64 {
@@ -537,11 +495,7 @@ fn real_negative_bands(
         if l.freq_response(mid * w0).re >= 0.0 {
             continue;
         }
-        let is_pole = |w: f64| {
-            axis_w
-                .iter()
-                .any(|&p| (p - w).abs() <= 1e-9 * w.max(1e-300))
-        };
+        let is_pole = |w: f64| axis_w.iter().any(|&p| (p - w).abs() <= 1e-9 * w.max(1e-300));
         let end_value = |w: f64| -> f64 {
             if w.is_finite() && w > 0.0 && is_pole(w) {
                 f64::NEG_INFINITY
@@ -565,10 +519,7 @@ fn real_negative_bands(
                 min_v = v;
             }
             if v > max_v
-                || (max_w.is_none()
-                    && !max_v.is_finite()
-                    && v.is_finite()
-                    && max_v == f64::NEG_INFINITY)
+                || (max_w.is_none() && !max_v.is_finite() && v.is_finite() && max_v == f64::NEG_INFINITY)
             {
                 max_v = v;
                 max_w = Some(ws * w0);
@@ -589,10 +540,7 @@ fn real_negative_bands(
 }
 
 /// Headline GM: the phase-crossover (or band) gain margin closest to 0 dB.
-fn headline_gain_margin(
-    pc: &[PhaseCrossover],
-    bands: &[BandGainMargins],
-) -> (Option<f64>, Option<f64>) {
+fn headline_gain_margin(pc: &[PhaseCrossover], bands: &[BandGainMargins]) -> (Option<f64>, Option<f64>) {
     let mut best: Option<(f64, f64)> = None;
     let mut consider = |gm: f64, w: f64| {
         if best.map_or(true, |(b, _)| gm.abs() < b.abs()) {
@@ -610,10 +558,7 @@ fn headline_gain_margin(
         } else if b.min_gain_margin_db > 0.0 {
             consider(b.min_gain_margin_db, b.from_rad_s);
         } else {
-            consider(
-                b.max_gain_margin_db,
-                b.max_gain_margin_freq_rad_s.unwrap_or(b.from_rad_s),
-            );
+            consider(b.max_gain_margin_db, b.max_gain_margin_freq_rad_s.unwrap_or(b.from_rad_s));
         }
     }
     (best.map(|b| b.0), best.map(|b| b.1))
@@ -632,29 +577,16 @@ pub fn hinf_peak(num: &Poly, den: &Poly) -> Peak {
     let a = even_in_x(&num.mag2_jw());
     let b = even_in_x(&den.mag2_jw());
     let f = |x: f64| (a.eval_real(x) / b.eval_real(x)).max(0.0).sqrt();
-    let mut best = Peak {
-        value: f(0.0),
-        freq_rad_s: 0.0,
-    };
+    let mut best = Peak { value: f(0.0), freq_rad_s: 0.0 };
     // Limit ω → ∞.
-    let inf_val = if num.degree() == den.degree() {
-        (num.lead() / den.lead()).abs()
-    } else {
-        0.0
-    };
+    let inf_val = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
     if inf_val > best.value {
-        best = Peak {
-            value: inf_val,
-            freq_rad_s: f64::INFINITY,
-        };
+        best = Peak { value: inf_val, freq_rad_s: f64::INFINITY };
     }
     for x in stationary_points_x(&a, &b) {
         let v = f(x);
         if v > best.value {
-            best = Peak {
-                value: v,
-                freq_rad_s: x.sqrt(),
-            };
+            best = Peak { value: v, freq_rad_s: x.sqrt() };
         }
     }
     best
@@ -725,23 +657,14 @@ mod tests {
         let wstar = (b / (2.0 * a)).sqrt();
         let gmax = -20.0 * (k / (c - b * b / (4.0 * a))).abs().log10();
         let bg = m.band_gain_margins[0];
-        assert!(
-            (bg.max_gain_margin_db - gmax).abs() < 1e-9,
-            "{} vs {}",
-            bg.max_gain_margin_db,
-            gmax
-        );
+        assert!((bg.max_gain_margin_db - gmax).abs() < 1e-9, "{} vs {}", bg.max_gain_margin_db, gmax);
         assert!((bg.max_gain_margin_freq_rad_s.unwrap() - wstar).abs() < 1e-6 * wstar);
         assert!((gmax - 37.4).abs() < 0.05);
         // |G(jω)| = 1 ⇔ D(ω) = ±k: D = −k twice inside the band (L = −1, PM exactly 0,
         // the closed-loop poles ±j7.276 and ±j93.58) and D = +k once above ω2 (L = +1, PM 180°).
         assert_eq!(m.gain_crossovers.len(), 3);
         let dw = |w: f64| a * w.powi(4) - b * w * w + c;
-        for (gc, (target, pm)) in m
-            .gain_crossovers
-            .iter()
-            .zip([(-k, 0.0), (-k, 0.0), (k, 180.0)])
-        {
+        for (gc, (target, pm)) in m.gain_crossovers.iter().zip([(-k, 0.0), (-k, 0.0), (k, 180.0)]) {
             assert!((dw(gc.freq_rad_s) - target).abs() < 1e-9 * k, "{gc:?}");
             assert_eq!(gc.phase_margin_deg, pm);
         }

@@ -46,13 +46,7 @@ pub struct OdeOptions {
 
 impl Default for OdeOptions {
     fn default() -> Self {
-        OdeOptions {
-            rtol: 1e-6,
-            atol: 1e-9,
-            h_init: None,
-            h_max: None,
-            max_steps: 100_000,
-        }
+        OdeOptions { rtol: 1e-6, atol: 1e-9, h_init: None, h_max: None, max_steps: 100_000 }
     }
 }
 
@@ -195,13 +189,7 @@ where
     let mut ys: Vec<Vec<f64>> = Vec::with_capacity(t_out.len());
     let t_end = match t_out.last() {
         Some(&t) => t,
-        None => {
-            return Ok(OdeSolution {
-                t: vec![],
-                y: vec![],
-                stats,
-            })
-        }
+        None => return Ok(OdeSolution { t: vec![], y: vec![], stats }),
     };
     let mut next_out = 0;
     while next_out < t_out.len() && t_out[next_out] == t0 {
@@ -209,11 +197,7 @@ where
         next_out += 1;
     }
     if next_out == t_out.len() {
-        return Ok(OdeSolution {
-            t: t_out.to_vec(),
-            y: ys,
-            stats,
-        });
+        return Ok(OdeSolution { t: t_out.to_vec(), y: ys, stats });
     }
 
     let span = t_end - t0;
@@ -306,14 +290,12 @@ where
         }
         f(t + C5 * h, &ytmp, &mut k5);
         for i in 0..n {
-            ytmp[i] =
-                y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
+            ytmp[i] = y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i] + A65 * k5[i]);
         }
         let t_new = if last { t_end } else { t + h };
         f(t_new, &ytmp, &mut k6);
         for i in 0..n {
-            ynew[i] =
-                y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
+            ynew[i] = y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i] + A76 * k6[i]);
         }
         f(t_new, &ynew, &mut k7);
         stats.n_fevals += 6;
@@ -321,8 +303,7 @@ where
         // Error estimate, RMS-scaled.
         let mut err = 0.0;
         for i in 0..n {
-            yerr[i] =
-                h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+            yerr[i] = h * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
             let sc = atol + rtol * y[i].abs().max(ynew[i].abs());
             let r = scaled(yerr[i], sc);
             err += r * r;
@@ -366,15 +347,9 @@ where
                         let ydiff = ynew[i] - y[i];
                         let bspl = h * k1[i] - ydiff;
                         let r4 = ydiff - h * k7[i] - bspl;
-                        let r5 = h
-                            * (D1 * k1[i]
-                                + D3 * k3[i]
-                                + D4 * k4[i]
-                                + D5 * k5[i]
-                                + D6 * k6[i]
-                                + D7 * k7[i]);
-                        yo[i] =
-                            y[i] + theta * (ydiff + theta1 * (bspl + theta * (r4 + theta1 * r5)));
+                        let r5 =
+                            h * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+                        yo[i] = y[i] + theta * (ydiff + theta1 * (bspl + theta * (r4 + theta1 * r5)));
                     }
                     ys.push(yo);
                 }
@@ -396,11 +371,7 @@ where
         }
     }
 
-    Ok(OdeSolution {
-        t: t_out.to_vec(),
-        y: ys,
-        stats,
-    })
+    Ok(OdeSolution { t: t_out.to_vec(), y: ys, stats })
 }
 
 /// Hairer's starting-step heuristic: an explicit Euler step of size h0 chosen
@@ -430,11 +401,7 @@ where
     }
     dnf /= n;
     dny /= n;
-    let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
-        1e-6
-    } else {
-        (dny / dnf).sqrt() * 0.01
-    };
+    let mut h = if dnf <= 1e-10 || dny <= 1e-10 { 1e-6 } else { (dny / dnf).sqrt() * 0.01 };
     h = h.min(h_max);
     for i in 0..y0.len() {
         y1[i] = y0[i] + h * f0[i];
@@ -477,36 +444,23 @@ mod tests {
     use super::*;
 
     fn linspace(a: f64, b: f64, n: usize) -> Vec<f64> {
-        (0..n)
-            .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
-            .collect()
+        (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()
     }
 
     #[test]
     fn exponential_decay_within_tolerance() {
         let t_out = linspace(0.0, 5.0, 101);
         for &(rtol, atol) in &[(1e-4, 1e-7), (1e-6, 1e-9), (1e-9, 1e-12)] {
-            let opts = OdeOptions {
-                rtol,
-                atol,
-                ..OdeOptions::default()
-            };
+            let opts = OdeOptions { rtol, atol, ..OdeOptions::default() };
             let sol = integrate(|_, y, dy| dy[0] = -y[0], 0.0, &[1.0], &t_out, &opts).unwrap();
-            let max_err = sol
-                .t
-                .iter()
-                .zip(&sol.y)
-                .map(|(&t, y)| (y[0] - (-t).exp()).abs())
-                .fold(0.0, f64::max);
+            let max_err =
+                sol.t.iter().zip(&sol.y).map(|(&t, y)| (y[0] - (-t).exp()).abs()).fold(0.0, f64::max);
             // Global error stays at the scale of the local tolerance on this
             // contractive problem (dense outputs included).
             assert!(max_err < 10.0 * (rtol + atol), "rtol {rtol}: err {max_err}");
             assert_eq!(sol.y[0][0], 1.0);
             assert!(sol.stats.n_steps > 0);
-            assert_eq!(
-                sol.stats.n_fevals,
-                2 + 6 * (sol.stats.n_steps + sol.stats.n_rejected)
-            );
+            assert_eq!(sol.stats.n_fevals, 2 + 6 * (sol.stats.n_steps + sol.stats.n_rejected));
         }
     }
 
@@ -516,11 +470,7 @@ mod tests {
         let w = 3.0;
         let period = 2.0 * std::f64::consts::PI / w;
         let t_out = linspace(0.0, 10.0 * period, 1001);
-        let opts = OdeOptions {
-            rtol: 1e-9,
-            atol: 1e-12,
-            ..OdeOptions::default()
-        };
+        let opts = OdeOptions { rtol: 1e-9, atol: 1e-12, ..OdeOptions::default() };
         let sol = integrate(
             |_, y, dy| {
                 dy[0] = y[1];
@@ -545,8 +495,8 @@ mod tests {
         // Phase after 10 periods: back at (1, 0).
         let y_end = sol.y.last().unwrap();
         let phase = y_end[1].atan2(-w * y_end[0]) + std::f64::consts::PI;
-        let phase = (phase + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-            - std::f64::consts::PI;
+        let phase =
+            (phase + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI) - std::f64::consts::PI;
         assert!(phase.abs() < 1e-7, "phase error {phase}");
     }
 
@@ -559,23 +509,13 @@ mod tests {
         let opts = OdeOptions::default();
         let mut steps = vec![];
         for &lam in &[1.0, 100.0, 1000.0] {
-            let sol = integrate(
-                |t, y, dy| dy[0] = -lam * (y[0] - t.cos()),
-                0.0,
-                &[0.0],
-                &t_out,
-                &opts,
-            )
-            .unwrap();
+            let sol =
+                integrate(|t, y, dy| dy[0] = -lam * (y[0] - t.cos()), 0.0, &[0.0], &t_out, &opts).unwrap();
             // Exact: y = λ(λ cos t + sin t)/(1+λ²) − λ² e^{−λt}/(1+λ²).
             let t: f64 = 10.0;
             let exact = lam * (lam * t.cos() + t.sin()) / (1.0 + lam * lam)
                 - lam * lam * (-lam * t).exp() / (1.0 + lam * lam);
-            assert!(
-                (sol.y[1][0] - exact).abs() < 1e-5,
-                "λ={lam}: {} vs {exact}",
-                sol.y[1][0]
-            );
+            assert!((sol.y[1][0] - exact).abs() < 1e-5, "λ={lam}: {} vs {exact}", sol.y[1][0]);
             steps.push(sol.stats.n_steps);
         }
         assert!(steps[1] > 5 * steps[0], "{steps:?}");
@@ -588,30 +528,14 @@ mod tests {
 
     #[test]
     fn rejects_exhaustion_and_blow_up() {
-        let opts = OdeOptions {
-            max_steps: 10,
-            ..OdeOptions::default()
-        };
-        let e = integrate(
-            |_, y, dy| dy[0] = -1000.0 * y[0],
-            0.0,
-            &[1.0],
-            &[0.0, 10.0],
-            &opts,
-        )
-        .unwrap_err();
+        let opts = OdeOptions { max_steps: 10, ..OdeOptions::default() };
+        let e = integrate(|_, y, dy| dy[0] = -1000.0 * y[0], 0.0, &[1.0], &[0.0, 10.0], &opts).unwrap_err();
         assert!(matches!(e, PlantError::Numerical { .. }));
         assert!(e.to_string().contains("max_steps"), "{e}");
 
         // y' = y², y(0) = 1 → blows up at t = 1.
-        let e = integrate(
-            |_, y, dy| dy[0] = y[0] * y[0],
-            0.0,
-            &[1.0],
-            &[2.0],
-            &OdeOptions::default(),
-        )
-        .unwrap_err();
+        let e = integrate(|_, y, dy| dy[0] = y[0] * y[0], 0.0, &[1.0], &[2.0], &OdeOptions::default())
+            .unwrap_err();
         assert!(matches!(e, PlantError::Numerical { .. }), "{e}");
 
         // A right-hand side that returns NaN past t = 0.5.
@@ -630,30 +554,15 @@ mod tests {
     fn validates_inputs() {
         let ok = OdeOptions::default();
         let rhs = |_: f64, y: &[f64], dy: &mut [f64]| dy[0] = -y[0];
-        assert!(integrate(rhs, 0.0, &[1.0], &[1.0, 0.5], &ok)
-            .unwrap_err()
-            .to_string()
-            .contains("t_out[1]"));
+        assert!(integrate(rhs, 0.0, &[1.0], &[1.0, 0.5], &ok).unwrap_err().to_string().contains("t_out[1]"));
         assert!(integrate(rhs, 1.0, &[1.0], &[0.5], &ok).is_err());
-        assert!(integrate(rhs, 0.0, &[f64::NAN], &[1.0], &ok)
-            .unwrap_err()
-            .to_string()
-            .contains("y0[0]"));
-        let bad = OdeOptions {
-            rtol: 0.0,
-            ..ok.clone()
-        };
-        assert!(integrate(rhs, 0.0, &[1.0], &[1.0], &bad)
-            .unwrap_err()
-            .to_string()
-            .contains("rtol"));
+        assert!(integrate(rhs, 0.0, &[f64::NAN], &[1.0], &ok).unwrap_err().to_string().contains("y0[0]"));
+        let bad = OdeOptions { rtol: 0.0, ..ok.clone() };
+        assert!(integrate(rhs, 0.0, &[1.0], &[1.0], &bad).unwrap_err().to_string().contains("rtol"));
         let sol = integrate(rhs, 0.0, &[1.0], &[], &ok).unwrap();
         assert!(sol.y.is_empty());
         // Pure relative tolerance with a component that stays exactly zero.
-        let pure_rel = OdeOptions {
-            atol: 0.0,
-            ..ok.clone()
-        };
+        let pure_rel = OdeOptions { atol: 0.0, ..ok.clone() };
         let sol = integrate(
             |_, y, dy| {
                 dy[0] = -y[0];

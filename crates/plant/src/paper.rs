@@ -58,12 +58,66 @@ pub struct Table2Row {
 }
 
 const ROWS: [(f64, PaperValues); 6] = [
-    (33.0, PaperValues { source: "Table 2", settling_time: Some("Infinity"), overshoot: Some("Infinity"), gain_margin_db: Some(22.8), phase_margin_deg: Some(3.21e-12) }),
-    (25.0, PaperValues { source: "Table 2", settling_time: Some("Infinity"), overshoot: Some("Infinity"), gain_margin_db: Some(21.8), phase_margin_deg: Some(-7.51e-12) }),
-    (20.0, PaperValues { source: "Table 2", settling_time: Some("Infinity"), overshoot: Some("Infinity"), gain_margin_db: Some(20.7), phase_margin_deg: Some(2.06e-12) }),
-    (10.0, PaperValues { source: "Table 2", settling_time: Some("Infinity"), overshoot: Some("Infinity"), gain_margin_db: Some(17.2), phase_margin_deg: Some(-7.12e-13) }),
-    (31.0, PaperValues { source: "Table 1 plant, text and abstract", settling_time: Some("infinity"), overshoot: None, gain_margin_db: Some(22.8), phase_margin_deg: Some(3.21e-12) }),
-    (55.0, PaperValues { source: "MATLAB listing (no result printed)", settling_time: None, overshoot: None, gain_margin_db: None, phase_margin_deg: None }),
+    (
+        33.0,
+        PaperValues {
+            source: "Table 2",
+            settling_time: Some("Infinity"),
+            overshoot: Some("Infinity"),
+            gain_margin_db: Some(22.8),
+            phase_margin_deg: Some(3.21e-12),
+        },
+    ),
+    (
+        25.0,
+        PaperValues {
+            source: "Table 2",
+            settling_time: Some("Infinity"),
+            overshoot: Some("Infinity"),
+            gain_margin_db: Some(21.8),
+            phase_margin_deg: Some(-7.51e-12),
+        },
+    ),
+    (
+        20.0,
+        PaperValues {
+            source: "Table 2",
+            settling_time: Some("Infinity"),
+            overshoot: Some("Infinity"),
+            gain_margin_db: Some(20.7),
+            phase_margin_deg: Some(2.06e-12),
+        },
+    ),
+    (
+        10.0,
+        PaperValues {
+            source: "Table 2",
+            settling_time: Some("Infinity"),
+            overshoot: Some("Infinity"),
+            gain_margin_db: Some(17.2),
+            phase_margin_deg: Some(-7.12e-13),
+        },
+    ),
+    (
+        31.0,
+        PaperValues {
+            source: "Table 1 plant, text and abstract",
+            settling_time: Some("infinity"),
+            overshoot: None,
+            gain_margin_db: Some(22.8),
+            phase_margin_deg: Some(3.21e-12),
+        },
+    ),
+    (
+        55.0,
+        PaperValues {
+            source: "MATLAB listing (no result printed)",
+            settling_time: None,
+            overshoot: None,
+            gain_margin_db: None,
+            phase_margin_deg: None,
+        },
+    ),
 ];
 
 /// The reproduced Table 2 (k = 33, 25, 20, 10 as printed, then 31 and 55).

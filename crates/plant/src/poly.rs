@@ -19,16 +19,11 @@ impl Poly {
     /// all-zero list gives the zero polynomial (callers decide whether that is allowed).
     pub fn new(field: &str, coeffs: &[f64]) -> Result<Poly, PlantError> {
         if coeffs.is_empty() {
-            return Err(PlantError::Empty {
-                field: field.into(),
-            });
+            return Err(PlantError::Empty { field: field.into() });
         }
         for (i, &v) in coeffs.iter().enumerate() {
             if !v.is_finite() {
-                return Err(PlantError::NonFinite {
-                    field: format!("{field}[{i}]"),
-                    value: v,
-                });
+                return Err(PlantError::NonFinite { field: format!("{field}[{i}]"), value: v });
             }
         }
         Ok(Poly::from_coeffs(coeffs.to_vec()))
@@ -164,25 +159,13 @@ impl Poly {
         if n == 0 {
             return Poly::constant(0.0);
         }
-        Poly::from_coeffs(
-            self.c[..n]
-                .iter()
-                .enumerate()
-                .map(|(i, &a)| a * (n - i) as f64)
-                .collect(),
-        )
+        Poly::from_coeffs(self.c[..n].iter().enumerate().map(|(i, &a)| a * (n - i) as f64).collect())
     }
 
     /// Substitute `x = rho·z`: returns q with q(z) = p(rho·z) (frequency scaling).
     pub fn scale_variable(&self, rho: f64) -> Poly {
         let n = self.degree();
-        Poly::from_coeffs(
-            self.c
-                .iter()
-                .enumerate()
-                .map(|(i, &a)| a * rho.powi((n - i) as i32))
-                .collect(),
-        )
+        Poly::from_coeffs(self.c.iter().enumerate().map(|(i, &a)| a * rho.powi((n - i) as i32)).collect())
     }
 
     /// Real and imaginary parts of `p(jω)` as real polynomials in ω:
@@ -227,11 +210,7 @@ impl Poly {
                 r[i + j] -= f * d.c[j];
             }
         }
-        let rem = if m == 0 {
-            vec![0.0]
-        } else {
-            r[n - m + 1..].to_vec()
-        };
+        let rem = if m == 0 { vec![0.0] } else { r[n - m + 1..].to_vec() };
         (Poly::from_coeffs(q), Poly::from_coeffs(rem))
     }
 

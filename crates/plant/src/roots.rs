@@ -22,9 +22,7 @@ use num_complex::Complex64;
 /// conjugate pairs. Errors for the zero polynomial.
 pub fn poly_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     if p.is_zero() {
-        return Err(PlantError::AllZero {
-            field: "polynomial".into(),
-        });
+        return Err(PlantError::AllZero { field: "polynomial".into() });
     }
     let c = p.coeffs();
     // Roots at the origin are exact: strip trailing zeros.
@@ -51,11 +49,7 @@ fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     }
     // Characteristic frequency: geometric mean of the root magnitudes.
     let rho = (p.constant_term().abs() / p.lead().abs()).powf(1.0 / n as f64);
-    let rho = if rho.is_finite() && rho > 0.0 {
-        rho
-    } else {
-        1.0
-    };
+    let rho = if rho.is_finite() && rho > 0.0 { rho } else { 1.0 };
     let q = p.scale_variable(rho);
     let lead = q.lead();
     let a: Vec<f64> = q.coeffs().iter().map(|v| v / lead).collect();
@@ -133,12 +127,7 @@ fn aberth(a: &[f64]) -> Vec<Complex64> {
     let n = p.degree();
     // Initial guesses on a circle of radius ~1 (the polynomial is rescaled).
     let mut z: Vec<Complex64> = (0..n)
-        .map(|k| {
-            Complex64::from_polar(
-                1.0,
-                2.0 * std::f64::consts::PI * (k as f64 + 0.25) / n as f64,
-            )
-        })
+        .map(|k| Complex64::from_polar(1.0, 2.0 * std::f64::consts::PI * (k as f64 + 0.25) / n as f64))
         .collect();
     for _ in 0..500 {
         let mut max_step: f64 = 0.0;
@@ -247,15 +236,12 @@ mod tests {
     fn hard_cases_for_plain_qr() {
         // s⁴ + 1: roots e^{jπ(2k+1)/4}; nalgebra's unguarded QR loops on this one.
         let h = std::f64::consts::FRAC_1_SQRT_2;
-        let e: Vec<Complex64> = [(h, h), (h, -h), (-h, h), (-h, -h)]
-            .iter()
-            .map(|&(a, b)| Complex64::new(a, b))
-            .collect();
+        let e: Vec<Complex64> =
+            [(h, h), (h, -h), (-h, h), (-h, -h)].iter().map(|&(a, b)| Complex64::new(a, b)).collect();
         assert_roots(&[1.0, 0.0, 0.0, 0.0, 1.0], &e, 1e-12);
         // s⁸ − 1 and s⁴ + 1e4.
-        let e8: Vec<Complex64> = (0..8)
-            .map(|k| Complex64::from_polar(1.0, std::f64::consts::PI * k as f64 / 4.0))
-            .collect();
+        let e8: Vec<Complex64> =
+            (0..8).map(|k| Complex64::from_polar(1.0, std::f64::consts::PI * k as f64 / 4.0)).collect();
         assert_roots(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, -1.0], &e8, 1e-12);
         let e4: Vec<Complex64> = (0..4)
             .map(|k| Complex64::from_polar(10.0, std::f64::consts::PI * (2 * k + 1) as f64 / 4.0))

@@ -185,15 +185,8 @@ fn expm_taylor(m: &DMatrix<f64>) -> DMatrix<f64> {
 fn expm_taylor_stages(m: &DMatrix<f64>) -> Vec<Vec<f64>> {
     const THETA: f64 = 0.25;
     let n = m.nrows();
-    let norm1 = m
-        .column_iter()
-        .map(|c| c.iter().map(|v| v.abs()).sum::<f64>())
-        .fold(0.0, f64::max);
-    let squarings = if norm1 > THETA {
-        (norm1 / THETA).log2().ceil() as i32
-    } else {
-        0
-    };
+    let norm1 = m.column_iter().map(|c| c.iter().map(|v| v.abs()).sum::<f64>()).fold(0.0, f64::max);
+    let squarings = if norm1 > THETA { (norm1 / THETA).log2().ceil() as i32 } else { 0 };
     let scale = (-(squarings as f64)).exp2();
     let x: Vec<f64> = m.as_slice().iter().map(|v| v * scale).collect();
     // Paterson–Stockmeyer: T₁₂(X) = B₀ + X⁴(B₁ + X⁴(B₂ + X⁴ B₃)) with
@@ -284,10 +277,7 @@ mod tests {
         for &w in freqs {
             let want = g.freq_response(w);
             let got = ss.freq_response(w);
-            assert!(
-                (got - want).norm() <= tol * want.norm().max(1e-300),
-                "w = {w}: {got} vs {want}"
-            );
+            assert!((got - want).norm() <= tol * want.norm().max(1e-300), "w = {w}: {got} vs {want}");
         }
     }
 
@@ -301,11 +291,7 @@ mod tests {
     fn flexible_joint_realization() {
         // Paper eq. (7) with the Table 1 constant: undamped modes at 4.83 and 93.7 rad/s.
         let g = TransferFunction::new(&[258333.33], &[1.0, 0.0, 8809.8, 0.0, 205274.0]).unwrap();
-        assert_realizes(
-            &g,
-            &[0.0, 1.0, 4.0, 10.0, 50.0, 90.0, 100.0, 1e3, 1e4],
-            1e-11,
-        );
+        assert_realizes(&g, &[0.0, 1.0, 4.0, 10.0, 50.0, 90.0, 100.0, 1e3, 1e4], 1e-11);
         let ss = StateSpace::from_tf(&g).unwrap();
         // Scaled realization: entries are O(ρ), not O(ρ^4).
         assert!(ss.a.amax() < 1e3, "{}", ss.a);
@@ -339,10 +325,7 @@ mod tests {
     #[test]
     fn rejects_improper() {
         let g = TransferFunction::new(&[1.0, 0.0, 0.0], &[1.0, 1.0]).unwrap();
-        assert!(matches!(
-            StateSpace::from_tf(&g),
-            Err(PlantError::Improper { .. })
-        ));
+        assert!(matches!(StateSpace::from_tf(&g), Err(PlantError::Improper { .. })));
     }
 
     #[test]
@@ -377,10 +360,7 @@ mod tests {
             // Step response at Ts/2^j from the pair vs. a direct exponential.
             let t = 3.0 / (j as f64).exp2();
             let (p2, g2) = ss.discretize_zoh(t).unwrap();
-            assert!(
-                (phi - &p2).amax() < 1e-13 && (gamma - &g2).amax() < 1e-13,
-                "j = {j}"
-            );
+            assert!((phi - &p2).amax() < 1e-13 && (gamma - &g2).amax() < 1e-13, "j = {j}");
         }
     }
 

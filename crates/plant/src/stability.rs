@@ -52,11 +52,7 @@ pub struct PoleCount {
 /// Count poles by half-plane with the tolerance of [`AXIS_REL_TOL`].
 pub fn count_poles(poles: &[Complex64]) -> PoleCount {
     let floor = 1e-6 * characteristic_frequency(poles);
-    let mut c = PoleCount {
-        lhp: 0,
-        axis: 0,
-        rhp: 0,
-    };
+    let mut c = PoleCount { lhp: 0, axis: 0, rhp: 0 };
     for p in poles {
         if is_on_axis(*p, floor) {
             c.axis += 1;
@@ -76,10 +72,8 @@ pub fn is_on_axis(p: Complex64, floor_rad_s: f64) -> bool {
 
 /// Geometric mean of the non-zero root magnitudes (1 if there are none), rad/s.
 pub fn characteristic_frequency(roots: &[Complex64]) -> f64 {
-    let (s, n) = roots
-        .iter()
-        .filter(|p| p.norm() > 0.0)
-        .fold((0.0, 0usize), |(s, n), p| (s + p.norm().ln(), n + 1));
+    let (s, n) =
+        roots.iter().filter(|p| p.norm() > 0.0).fold((0.0, 0usize), |(s, n), p| (s + p.norm().ln(), n + 1));
     if n == 0 {
         1.0
     } else {
@@ -121,8 +115,7 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
     if char_poly.is_zero() || char_poly.degree() == 0 {
         return Err(PlantError::Invalid {
             field: "loop".into(),
-            message: "1 + L(s) has no poles (D + N is constant): the closed loop is degenerate"
-                .into(),
+            message: "1 + L(s) has no poles (D + N is constant): the closed loop is degenerate".into(),
         });
     }
     if char_poly.degree() < l.den().degree() {
@@ -143,10 +136,7 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
 }
 
 /// Serialize complex numbers as `[re, im]` pairs (the JSON convention of flexloop).
-pub fn serialize_complex_list<S: serde::Serializer>(
-    v: &[Complex64],
-    s: S,
-) -> Result<S::Ok, S::Error> {
+pub fn serialize_complex_list<S: serde::Serializer>(v: &[Complex64], s: S) -> Result<S::Ok, S::Error> {
     use serde::ser::SerializeSeq;
     let mut seq = s.serialize_seq(Some(v.len()))?;
     for z in v {
@@ -164,13 +154,7 @@ mod tests {
         // G = 258333.33/(s⁴ + 8809.8 s² + 205274): D + N has only even powers → roots on the axis.
         let g = TransferFunction::new(
             &[31.0],
-            &[
-                0.03 * 0.004,
-                0.0,
-                0.93 + 0.6 * 9.81 * 0.135 * 0.004 + 0.124,
-                0.0,
-                0.6 * 9.81 * 0.135 * 31.0,
-            ],
+            &[0.03 * 0.004, 0.0, 0.93 + 0.6 * 9.81 * 0.135 * 0.004 + 0.124, 0.0, 0.6 * 9.81 * 0.135 * 31.0],
         )
         .unwrap();
         let cl = closed_loop(&g).unwrap();

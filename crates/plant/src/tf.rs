@@ -41,14 +41,10 @@ impl TransferFunction {
     /// Build from polynomials (rejects zero numerator or denominator).
     pub fn from_polys(num: Poly, den: Poly) -> Result<Self, PlantError> {
         if den.is_zero() {
-            return Err(PlantError::AllZero {
-                field: "den".into(),
-            });
+            return Err(PlantError::AllZero { field: "den".into() });
         }
         if num.is_zero() {
-            return Err(PlantError::AllZero {
-                field: "num".into(),
-            });
+            return Err(PlantError::AllZero { field: "num".into() });
         }
         Ok(TransferFunction { num, den })
     }
@@ -138,19 +134,12 @@ impl TransferFunction {
 
     /// Zero-pole-gain form.
     pub fn zpk(&self) -> Result<Zpk, PlantError> {
-        Ok(Zpk {
-            zeros: self.zeros()?,
-            poles: self.poles()?,
-            gain: self.num.lead() / self.den.lead(),
-        })
+        Ok(Zpk { zeros: self.zeros()?, poles: self.poles()?, gain: self.num.lead() / self.den.lead() })
     }
 
     /// Series connection `self · other`.
     pub fn series(&self, other: &TransferFunction) -> TransferFunction {
-        TransferFunction {
-            num: self.num.mul(&other.num),
-            den: self.den.mul(&other.den),
-        }
+        TransferFunction { num: self.num.mul(&other.num), den: self.den.mul(&other.den) }
     }
 
     /// Parallel connection `self + other`.
@@ -185,21 +174,13 @@ impl TransferFunction {
     /// Same system with the denominator made monic (leading coefficient 1).
     pub fn normalized(&self) -> TransferFunction {
         let d = self.den.lead();
-        TransferFunction {
-            num: self.num.scale(1.0 / d),
-            den: self.den.scale(1.0 / d),
-        }
+        TransferFunction { num: self.num.scale(1.0 / d), den: self.den.scale(1.0 / d) }
     }
 }
 
 impl std::fmt::Display for TransferFunction {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "({}) / ({})",
-            format_poly(&self.num, "s"),
-            format_poly(&self.den, "s")
-        )
+        write!(f, "({}) / ({})", format_poly(&self.num, "s"), format_poly(&self.den, "s"))
     }
 }
 
@@ -256,20 +237,14 @@ mod tests {
     #[test]
     fn rejects_bad_input_with_field_names() {
         assert_eq!(
-            TransferFunction::new(&[1.0], &[0.0, 0.0])
-                .unwrap_err()
-                .to_string(),
+            TransferFunction::new(&[1.0], &[0.0, 0.0]).unwrap_err().to_string(),
             "den: all coefficients are zero"
         );
         let e = TransferFunction::new(&[1.0, f64::INFINITY], &[1.0, 1.0]).unwrap_err();
         assert!(e.to_string().contains("num[1]"));
         assert!(TransferFunction::new(&[], &[1.0]).is_err());
         let g = TransferFunction::new(&[1.0, 0.0, 0.0], &[1.0, 1.0]).unwrap();
-        assert!(g
-            .require_proper("plant")
-            .unwrap_err()
-            .to_string()
-            .contains("improper"));
+        assert!(g.require_proper("plant").unwrap_err().to_string().contains("improper"));
     }
 
     #[test]

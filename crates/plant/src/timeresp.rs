@@ -157,11 +157,7 @@ pub struct StepInfoOptions {
 
 impl Default for StepInfoOptions {
     fn default() -> Self {
-        StepInfoOptions {
-            settling_band: 0.02,
-            rise_low: 0.1,
-            rise_high: 0.9,
-        }
+        StepInfoOptions { settling_band: 0.02, rise_low: 0.1, rise_high: 0.9 }
     }
 }
 
@@ -177,11 +173,7 @@ impl StepInfoOptions {
             return Err(bad("settling_band", self.settling_band, "must be < 1"));
         }
         if !(self.rise_low >= 0.0 && self.rise_low < self.rise_high) {
-            return Err(bad(
-                "rise_low",
-                self.rise_low,
-                "must satisfy 0 <= rise_low < rise_high",
-            ));
+            return Err(bad("rise_low", self.rise_low, "must satisfy 0 <= rise_low < rise_high"));
         }
         if self.rise_high.is_nan() || self.rise_high > 1.0 {
             return Err(bad("rise_high", self.rise_high, "must be <= 1"));
@@ -224,10 +216,7 @@ pub fn step_info(g: &TransferFunction) -> Result<StepInfo, PlantError> {
 /// docs). Stable: all defined. Marginal (simple poles on the jω axis): no
 /// settling time, the reason lists the undamped modes, the other metrics are
 /// over the horizon. Unstable or integrating: only the reason and horizon.
-pub fn step_info_with(
-    g: &TransferFunction,
-    opts: &StepInfoOptions,
-) -> Result<StepInfo, PlantError> {
+pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<StepInfo, PlantError> {
     opts.validate()?;
     g.require_proper("g")?;
     let poles = g.poles()?;
@@ -276,10 +265,7 @@ pub fn step_info_with(
     let has_final = yf.is_finite() && yf != 0.0;
     let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
     let rise_time_s = if has_final {
-        match (
-            traj.first_reach(opts.rise_low * yf, sgn),
-            traj.first_reach(opts.rise_high * yf, sgn),
-        ) {
+        match (traj.first_reach(opts.rise_low * yf, sgn), traj.first_reach(opts.rise_high * yf, sgn)) {
             (Some(lo), Some(hi)) => Some(hi - lo),
             _ => None,
         }
@@ -290,39 +276,18 @@ pub fn step_info_with(
         Some(w) => (None, Some(undamped_reason(w))),
         None if has_final => match traj.settling_time(yf, band) {
             Some(t) => (Some(t), None),
-            None => (
-                None,
-                Some("response did not settle within the horizon".to_string()),
-            ),
+            None => (None, Some("response did not settle within the horizon".to_string())),
         },
-        None => (
-            None,
-            Some("final value is 0: the settling band is undefined".to_string()),
-        ),
+        None => (None, Some("final value is 0: the settling band is undefined".to_string())),
     };
-    let limit = if stable && yf.is_finite() {
-        Some(yf)
-    } else {
-        None
-    };
+    let limit = if stable && yf.is_finite() { Some(yf) } else { None };
     let hi = traj.global_max(1.0, limit);
     let lo = traj.global_max(-1.0, limit);
-    let (peak, peak_time_s) = if hi.value >= lo.value {
-        (hi.value, hi.time)
-    } else {
-        (lo.value, lo.time)
-    };
+    let (peak, peak_time_s) = if hi.value >= lo.value { (hi.value, hi.time) } else { (lo.value, lo.time) };
     let (overshoot_pct, undershoot_pct) = if has_final {
-        let (max_s, min_s) = if sgn > 0.0 {
-            (hi.value, -lo.value)
-        } else {
-            (lo.value, -hi.value)
-        };
+        let (max_s, min_s) = if sgn > 0.0 { (hi.value, -lo.value) } else { (lo.value, -hi.value) };
         let a = yf.abs();
-        (
-            Some(100.0 * (max_s - a).max(0.0) / a),
-            Some(100.0 * (-min_s).max(0.0) / a),
-        )
+        (Some(100.0 * (max_s - a).max(0.0) / a), Some(100.0 * (-min_s).max(0.0) / a))
     } else {
         (None, None)
     };
@@ -361,20 +326,10 @@ fn on_axis(p: Complex64) -> bool {
 }
 
 fn classify_poles(poles: &[Complex64]) -> Regime {
-    let rhp: Vec<Complex64> = poles
-        .iter()
-        .copied()
-        .filter(|p| p.re > 0.0 && !on_axis(*p))
-        .collect();
-    let origin = poles
-        .iter()
-        .filter(|p| on_axis(**p) && p.norm() <= AXIS_TOL)
-        .count();
-    let mut axis_w: Vec<f64> = poles
-        .iter()
-        .filter(|p| on_axis(**p) && p.norm() > AXIS_TOL && p.im > 0.0)
-        .map(|p| p.im)
-        .collect();
+    let rhp: Vec<Complex64> = poles.iter().copied().filter(|p| p.re > 0.0 && !on_axis(*p)).collect();
+    let origin = poles.iter().filter(|p| on_axis(**p) && p.norm() <= AXIS_TOL).count();
+    let mut axis_w: Vec<f64> =
+        poles.iter().filter(|p| on_axis(**p) && p.norm() > AXIS_TOL && p.im > 0.0).map(|p| p.im).collect();
     axis_w.sort_by(f64::total_cmp);
     let repeated: Vec<f64> = axis_w
         .windows(2)
@@ -383,21 +338,11 @@ fn classify_poles(poles: &[Complex64]) -> Regime {
         .collect();
     let mut reasons = Vec::new();
     if !rhp.is_empty() {
-        let list: Vec<String> = rhp
-            .iter()
-            .filter(|p| p.im >= 0.0)
-            .map(|p| format_pole(*p))
-            .collect();
-        reasons.push(format!(
-            "unstable poles at s = {} (response grows without bound)",
-            list.join(", ")
-        ));
+        let list: Vec<String> = rhp.iter().filter(|p| p.im >= 0.0).map(|p| format_pole(*p)).collect();
+        reasons.push(format!("unstable poles at s = {} (response grows without bound)", list.join(", ")));
     }
     if !repeated.is_empty() {
-        let list: Vec<String> = repeated
-            .iter()
-            .map(|w| format!("±j{}", fmt_sig(*w, 5)))
-            .collect();
+        let list: Vec<String> = repeated.iter().map(|w| format!("±j{}", fmt_sig(*w, 5))).collect();
         reasons.push(format!(
             "repeated undamped poles at {} rad/s (response grows without bound)",
             list.join(", ")
@@ -406,14 +351,10 @@ fn classify_poles(poles: &[Complex64]) -> Regime {
     match origin {
         0 => {}
         1 => reasons.push("response grows without bound (pole at s = 0)".to_string()),
-        m => reasons.push(format!(
-            "response grows without bound (pole of multiplicity {m} at s = 0)"
-        )),
+        m => reasons.push(format!("response grows without bound (pole of multiplicity {m} at s = 0)")),
     }
     if !reasons.is_empty() {
-        Regime::Growing {
-            reason: reasons.join("; "),
-        }
+        Regime::Growing { reason: reasons.join("; ") }
     } else if !axis_w.is_empty() {
         Regime::Marginal { undamped_w: axis_w }
     } else {
@@ -456,23 +397,14 @@ fn step_amplitudes(g: &TransferFunction, poles: &[Complex64]) -> Vec<f64> {
     let dd = g.den().derivative();
     poles
         .iter()
-        .map(|&p| {
-            if p.norm() == 0.0 {
-                0.0
-            } else {
-                (g.num().eval(p) / (p * dd.eval(p))).norm()
-            }
-        })
+        .map(|&p| if p.norm() == 0.0 { 0.0 } else { (g.num().eval(p) / (p * dd.eval(p))).norm() })
         .collect()
 }
 
 /// `|N(p)/D'(p)|`: amplitude of the mode `e^{pt}` in the impulse response.
 fn impulse_amplitudes(g: &TransferFunction, poles: &[Complex64]) -> Vec<f64> {
     let dd = g.den().derivative();
-    poles
-        .iter()
-        .map(|&p| (g.num().eval(p) / dd.eval(p)).norm())
-        .collect()
+    poles.iter().map(|&p| (g.num().eval(p) / dd.eval(p)).norm()).collect()
 }
 
 /// Output scale for relative thresholds: `|y_final|`, or the total modal
@@ -493,20 +425,12 @@ fn response_scale(yf: f64, amps: &[f64]) -> f64 {
 /// down to `tail` in absolute output units, extended for undamped modes, or a
 /// few time constants of the fastest unstable mode.
 fn auto_horizon(poles: &[Complex64], regime: &Regime, amps: &[f64], tail: f64) -> f64 {
-    let rhp_rate = poles
-        .iter()
-        .filter(|p| p.re > 0.0 && !on_axis(**p))
-        .map(|p| p.re)
-        .fold(0.0, f64::max);
+    let rhp_rate = poles.iter().filter(|p| p.re > 0.0 && !on_axis(**p)).map(|p| p.re).fold(0.0, f64::max);
     if rhp_rate > 0.0 {
         return UNSTABLE_TIME_CONSTANTS / rhp_rate;
     }
-    let stable: Vec<(Complex64, f64)> = poles
-        .iter()
-        .zip(amps)
-        .filter(|(p, _)| !on_axis(**p))
-        .map(|(p, a)| (*p, *a))
-        .collect();
+    let stable: Vec<(Complex64, f64)> =
+        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
     let mut t = decay_horizon(&stable, tail);
     let slowest_w = poles
         .iter()
@@ -533,10 +457,7 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
     if stable.is_empty() {
         return 0.0;
     }
-    let sigma_min = stable
-        .iter()
-        .map(|(p, _)| -p.re)
-        .fold(f64::INFINITY, f64::min);
+    let sigma_min = stable.iter().map(|(p, _)| -p.re).fold(f64::INFINITY, f64::min);
     let clustered = |i: usize| {
         let p = stable[i].0;
         stable
@@ -547,29 +468,16 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
     };
     let any_cluster = (0..stable.len()).any(|i| clustered(i) > 0 || !stable[i].1.is_finite());
     if any_cluster {
-        let scale: f64 = stable
-            .iter()
-            .map(|(_, a)| *a)
-            .filter(|a| a.is_finite())
-            .sum::<f64>()
-            .max(tail);
+        let scale: f64 = stable.iter().map(|(_, a)| *a).filter(|a| a.is_finite()).sum::<f64>().max(tail);
         let t = (0..stable.len())
             .map(|i| ((scale / tail).ln().max(0.0) + 3.0 * clustered(i) as f64) / -stable[i].0.re)
             .fold(0.0, f64::max);
         return t.max(1.0 / sigma_min);
     }
-    let env = |t: f64| {
-        stable
-            .iter()
-            .map(|(p, a)| a * (p.re * t).exp())
-            .sum::<f64>()
-    };
+    let env = |t: f64| stable.iter().map(|(p, a)| a * (p.re * t).exp()).sum::<f64>();
     let n = stable.len() as f64;
     // Upper bound: every term below tail/n.
-    let mut hi = stable
-        .iter()
-        .map(|(p, a)| ((n * a / tail).ln().max(0.0)) / -p.re)
-        .fold(0.0, f64::max);
+    let mut hi = stable.iter().map(|(p, a)| ((n * a / tail).ln().max(0.0)) / -p.re).fold(0.0, f64::max);
     let mut lo = 0.0;
     if env(0.0) > tail {
         for _ in 0..60 {
@@ -625,17 +533,12 @@ fn sampled_response(
     let (amps, tail, sig) = match input {
         Input::Step => {
             let amps = step_amplitudes(g, &poles);
-            let band =
-                StepInfoOptions::default().settling_band * response_scale(g.dc_gain(), &amps);
+            let band = StepInfoOptions::default().settling_band * response_scale(g.dc_gain(), &amps);
             (amps, TAIL_FRACTION * band, SIGNIFICANT_FRACTION * band)
         }
         Input::Impulse => {
             let amps = impulse_amplitudes(g, &poles);
-            let total: f64 = amps
-                .iter()
-                .filter(|a| a.is_finite())
-                .sum::<f64>()
-                .max(f64::MIN_POSITIVE);
+            let total: f64 = amps.iter().filter(|a| a.is_finite()).sum::<f64>().max(f64::MIN_POSITIVE);
             (amps, IMPULSE_TAIL * total, IMPULSE_TAIL * total)
         }
     };
@@ -657,10 +560,7 @@ fn sampled_response(
     let ss = StateSpace::from_tf(g)?;
     let traj = Trajectory::sample(&ss, input, horizon / n_int as f64, n_int)?;
     let time_s = (0..=n_int).map(|k| k as f64 * traj.h).collect();
-    Ok(TimeResponse {
-        time_s,
-        output: traj.y,
-    })
+    Ok(TimeResponse { time_s, output: traj.y })
 }
 
 /// A value of the response and when it occurs (None: as t → ∞).
@@ -754,41 +654,21 @@ impl<'a> Trajectory<'a> {
             }
         }
         if y.iter().any(|v| !v.is_finite()) {
-            return Err(PlantError::Numerical {
-                what: "time response overflowed".into(),
-            });
+            return Err(PlantError::Numerical { what: "time response overflowed".into() });
         }
         let col_sum = |j: usize| ss.a.column(j).iter().map(|v| v.abs()).sum::<f64>();
-        let norm_m = (0..n)
-            .map(col_sum)
-            .fold(u * ss.b.iter().map(|v| v.abs()).sum::<f64>(), f64::max);
+        let norm_m = (0..n).map(col_sum).fold(u * ss.b.iter().map(|v| v.abs()).sum::<f64>(), f64::max);
         // Dyadic levels needed so that ‖M‖₁·h/2^L ≤ TAYLOR_THETA; the
         // scaling-and-squaring stages of Φ provide them (L ≤ s by construction).
         let excess = norm_m * h / TAYLOR_THETA;
-        let levels = if excess > 1.0 {
-            excess.log2().ceil() as usize
-        } else {
-            0
-        };
+        let levels = if excess > 1.0 { excess.log2().ceil() as usize } else { 0 };
         let ladder = halvings
             .iter()
             .skip(1)
             .take(levels)
             .map(|(p, g)| (p.as_slice().to_vec(), g.as_slice().to_vec()))
             .collect();
-        Ok(Trajectory {
-            ss,
-            n,
-            ca,
-            cbu,
-            u,
-            h,
-            n_int,
-            x,
-            y,
-            dy,
-            ladder,
-        })
+        Ok(Trajectory { ss, n, ca, cbu, u, h, n_int, x, y, dy, ladder })
     }
 
     fn state(&self, k: usize) -> &[f64] {
@@ -829,15 +709,7 @@ impl<'a> Trajectory<'a> {
     /// Root of `signal(t_k + τ) = level` for τ in `[a, b] ⊂ [0, h]`, where the
     /// function changes sign on `[a, b]` with `signal(t_k + a) > level` iff
     /// `a_above`. Returns the absolute time and the output y there.
-    fn locate(
-        &self,
-        k: usize,
-        a: f64,
-        b: f64,
-        a_above: bool,
-        signal: Signal,
-        level: f64,
-    ) -> (f64, f64) {
+    fn locate(&self, k: usize, a: f64, b: f64, a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
         let mut x = self.state(k).to_vec();
         let mut lo = 0.0;
         let mut len = self.h;
@@ -904,10 +776,7 @@ impl<'a> Trajectory<'a> {
             let f1 = s * (self.y[k + 1] - level);
             if f1 >= 0.0 {
                 // f0 < 0 ≤ f1 with at most one critical point: exactly one crossing.
-                return Some(
-                    self.locate(k, 0.0, self.h, s < 0.0, Signal::Output, level)
-                        .0,
-                );
+                return Some(self.locate(k, 0.0, self.h, s < 0.0, Signal::Output, level).0);
             }
             let (g0, g1) = (s * self.dy[k], s * self.dy[k + 1]);
             if g0 > 0.0 && g1 < 0.0 && guarded_tangent_max(f0, f1, g0, g1, self.h) >= 0.0 {
@@ -944,10 +813,7 @@ impl<'a> Trajectory<'a> {
             }
             if e0.abs() > band {
                 let s = e0.signum();
-                return Some(
-                    self.locate(k, 0.0, self.h, s > 0.0, Signal::Output, yf + s * band)
-                        .0,
-                );
+                return Some(self.locate(k, 0.0, self.h, s > 0.0, Signal::Output, yf + s * band).0);
             }
         }
         Some(0.0)
@@ -957,16 +823,10 @@ impl<'a> Trajectory<'a> {
     /// final value of a stable response): the best sample, then every interior
     /// maximum that the tangent bound cannot exclude, located exactly.
     fn global_max(&self, s: f64, limit: Option<f64>) -> Extremum {
-        let mut best = Extremum {
-            value: s * self.y[0],
-            time: Some(0.0),
-        };
+        let mut best = Extremum { value: s * self.y[0], time: Some(0.0) };
         for (k, &v) in self.y.iter().enumerate() {
             if s * v > best.value {
-                best = Extremum {
-                    value: s * v,
-                    time: Some(self.t(k)),
-                };
+                best = Extremum { value: s * v, time: Some(self.t(k)) };
             }
         }
         for k in 0..self.n_int {
@@ -976,20 +836,14 @@ impl<'a> Trajectory<'a> {
                 if guarded_tangent_max(f0, f1, g0, g1, self.h) > 0.0 {
                     let (tc, yc) = self.critical_point(k);
                     if s * yc > best.value {
-                        best = Extremum {
-                            value: s * yc,
-                            time: Some(self.t(k) + tc),
-                        };
+                        best = Extremum { value: s * yc, time: Some(self.t(k) + tc) };
                     }
                 }
             }
         }
         if let Some(yf) = limit {
             if s * yf >= best.value {
-                best = Extremum {
-                    value: s * yf,
-                    time: None,
-                };
+                best = Extremum { value: s * yf, time: None };
             }
         }
         best
@@ -1051,11 +905,7 @@ fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
         }
         let newton = x - f / df;
         let (l, r) = if lo < hi { (lo, hi) } else { (hi, lo) };
-        let next = if df != 0.0 && newton > l && newton < r {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
+        let next = if df != 0.0 && newton > l && newton < r { newton } else { 0.5 * (lo + hi) };
         let step = (next - x).abs();
         x = next;
         if step <= tol || (r - l) <= tol {
@@ -1132,14 +982,8 @@ mod tests {
     #[test]
     fn first_order_exact() {
         let info = step_info(&tf(&[1.0], &[1.0, 1.0])).unwrap();
-        assert!(
-            close(info.rise_time_s.unwrap(), 9f64.ln(), 1e-9),
-            "{info:?}"
-        );
-        assert!(
-            close(info.settling_time_s.unwrap(), -(0.02f64.ln()), 1e-9),
-            "{info:?}"
-        );
+        assert!(close(info.rise_time_s.unwrap(), 9f64.ln(), 1e-9), "{info:?}");
+        assert!(close(info.settling_time_s.unwrap(), -(0.02f64.ln()), 1e-9), "{info:?}");
         assert_eq!(info.overshoot_pct, Some(0.0));
         assert_eq!(info.undershoot_pct, Some(0.0));
         assert_eq!(info.final_value, Some(1.0));
@@ -1156,30 +1000,16 @@ mod tests {
         let g = tf(&[wn * wn], &[1.0, 2.0 * z * wn, wn * wn]);
         let info = step_info(&g).unwrap();
         let os = 100.0 * (-std::f64::consts::PI * z / (1.0 - z * z).sqrt()).exp();
-        assert!(
-            close(info.overshoot_pct.unwrap(), os, 1e-9),
-            "{info:?} vs {os}"
-        );
-        assert!(close(
-            info.peak_time_s.unwrap(),
-            std::f64::consts::PI / wd,
-            1e-9
-        ));
+        assert!(close(info.overshoot_pct.unwrap(), os, 1e-9), "{info:?} vs {os}");
+        assert!(close(info.peak_time_s.unwrap(), std::f64::consts::PI / wd, 1e-9));
         assert!(close(info.peak.unwrap(), 1.0 + os / 100.0, 1e-9));
         // Analytic response y = 1 − e^{−ζωn t}(cos ωd t + ζ/√(1−ζ²) sin ωd t).
-        let y = |t: f64| {
-            1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin())
-        };
+        let y =
+            |t: f64| 1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin());
         let ts = last_exit(&|t| y(t) - 1.0, 0.02, 20.0);
-        assert!(
-            close(info.settling_time_s.unwrap(), ts, 1e-9),
-            "{info:?} vs {ts}"
-        );
+        assert!(close(info.settling_time_s.unwrap(), ts, 1e-9), "{info:?} vs {ts}");
         let tr = first_root(&|t| y(t) - 0.9, 10.0) - first_root(&|t| y(t) - 0.1, 10.0);
-        assert!(
-            close(info.rise_time_s.unwrap(), tr, 1e-9),
-            "{info:?} vs {tr}"
-        );
+        assert!(close(info.rise_time_s.unwrap(), tr, 1e-9), "{info:?} vs {tr}");
         assert_eq!(info.undershoot_pct, Some(0.0));
     }
 
@@ -1188,23 +1018,14 @@ mod tests {
         // (−s+1)/(s+1)²: y = 1 − e^{−t}(1 + 2t), minimum at t = 1/2.
         let info = step_info(&tf(&[-1.0, 1.0], &[1.0, 2.0, 1.0])).unwrap();
         let us = 100.0 * (2.0 * (-0.5f64).exp() - 1.0);
-        assert!(
-            close(info.undershoot_pct.unwrap(), us, 1e-9),
-            "{info:?} vs {us}"
-        );
+        assert!(close(info.undershoot_pct.unwrap(), us, 1e-9), "{info:?} vs {us}");
         assert_eq!(info.overshoot_pct, Some(0.0));
         assert_eq!(info.peak, Some(1.0));
         let y = |t: f64| 1.0 - (-t).exp() * (1.0 + 2.0 * t);
         let ts = last_exit(&|t| y(t) - 1.0, 0.02, 20.0);
-        assert!(
-            close(info.settling_time_s.unwrap(), ts, 1e-9),
-            "{info:?} vs {ts}"
-        );
+        assert!(close(info.settling_time_s.unwrap(), ts, 1e-9), "{info:?} vs {ts}");
         let tr = first_root(&|t| y(t) - 0.9, 10.0) - first_root(&|t| y(t) - 0.1, 10.0);
-        assert!(
-            close(info.rise_time_s.unwrap(), tr, 1e-9),
-            "{info:?} vs {tr}"
-        );
+        assert!(close(info.rise_time_s.unwrap(), tr, 1e-9), "{info:?} vs {tr}");
     }
 
     #[test]
@@ -1214,10 +1035,7 @@ mod tests {
         let info = step_info(&g).unwrap();
         assert!(!info.settles && info.settling_time_s.is_none());
         let reason = info.not_settling_reason.clone().unwrap();
-        assert!(
-            reason.contains("±j4.8335") && reason.contains("±j93.736"),
-            "{reason}"
-        );
+        assert!(reason.contains("±j4.8335") && reason.contains("±j93.736"), "{reason}");
         let yf = k / c0;
         assert!(close(info.final_value.unwrap(), yf, 1e-15));
         assert!((1.2584..1.2586).contains(&yf));
@@ -1227,17 +1045,11 @@ mod tests {
         let (w1, w2) = (l1.sqrt(), l2.sqrt());
         let y = |t: f64| yf * (1.0 - (l2 * (w1 * t).cos() - l1 * (w2 * t).cos()) / (l2 - l1));
         let os = info.overshoot_pct.unwrap();
-        assert!(
-            os >= 99.9 && os <= 100.0 + 200.0 * l1 / (l2 - l1) + 1e-9,
-            "{os}"
-        );
+        assert!(os >= 99.9 && os <= 100.0 + 200.0 * l1 / (l2 - l1) + 1e-9, "{os}");
         let tp = info.peak_time_s.unwrap();
         assert!(close(y(tp), info.peak.unwrap(), 1e-9));
         let tr = first_root(&|t| y(t) - 0.9 * yf, 2.0) - first_root(&|t| y(t) - 0.1 * yf, 2.0);
-        assert!(
-            close(info.rise_time_s.unwrap(), tr, 1e-9),
-            "{info:?} vs {tr}"
-        );
+        assert!(close(info.rise_time_s.unwrap(), tr, 1e-9), "{info:?} vs {tr}");
         assert!(info.horizon_s >= 10.0 * 2.0 * std::f64::consts::PI / w1 * 0.999);
     }
 
@@ -1245,10 +1057,7 @@ mod tests {
     fn unstable_first_order() {
         let info = step_info(&tf(&[1.0], &[1.0, -1.0])).unwrap();
         assert!(!info.settles);
-        assert_eq!(
-            (info.settling_time_s, info.overshoot_pct, info.peak),
-            (None, None, None)
-        );
+        assert_eq!((info.settling_time_s, info.overshoot_pct, info.peak), (None, None, None));
         let reason = info.not_settling_reason.unwrap();
         assert!(reason.contains("unstable poles at s = 1"), "{reason}");
         assert!(close(info.horizon_s, 5.0, 1e-12));
@@ -1258,10 +1067,7 @@ mod tests {
     fn integrator_grows() {
         let info = step_info(&tf(&[1.0], &[1.0, 0.0])).unwrap();
         assert_eq!(info.final_value, None);
-        assert_eq!(
-            info.not_settling_reason.as_deref(),
-            Some("response grows without bound (pole at s = 0)")
-        );
+        assert_eq!(info.not_settling_reason.as_deref(), Some("response grows without bound (pole at s = 0)"));
         assert!(!info.settles && info.settling_time_s.is_none());
     }
 
@@ -1271,10 +1077,7 @@ mod tests {
         assert_eq!(info.final_value, Some(-2.0));
         assert!(close(info.rise_time_s.unwrap(), 9f64.ln(), 1e-9));
         assert!(close(info.settling_time_s.unwrap(), 50f64.ln(), 1e-9));
-        assert_eq!(
-            (info.overshoot_pct, info.undershoot_pct),
-            (Some(0.0), Some(0.0))
-        );
+        assert_eq!((info.overshoot_pct, info.undershoot_pct), (Some(0.0), Some(0.0)));
         assert_eq!(info.peak, Some(2.0));
     }
 
@@ -1283,14 +1086,8 @@ mod tests {
         // (s+2)/(s+1): y = 2 − e^{−t}, y(0⁺) = 1 ≥ 10 % of 2 → t₁₀ = 0; t₉₀ = ln 5;
         // |e| = e^{−t} ≤ 0.04 → ln 25.
         let info = step_info(&tf(&[1.0, 2.0], &[1.0, 1.0])).unwrap();
-        assert!(
-            close(info.rise_time_s.unwrap(), 5f64.ln(), 1e-9),
-            "{info:?}"
-        );
-        assert!(
-            close(info.settling_time_s.unwrap(), 25f64.ln(), 1e-9),
-            "{info:?}"
-        );
+        assert!(close(info.rise_time_s.unwrap(), 5f64.ln(), 1e-9), "{info:?}");
+        assert!(close(info.settling_time_s.unwrap(), 25f64.ln(), 1e-9), "{info:?}");
         assert_eq!(info.overshoot_pct, Some(0.0));
     }
 
@@ -1300,12 +1097,7 @@ mod tests {
         let (z, wn) = (0.5f64, 2.0f64);
         let g = tf(
             &[wn * wn * 2000.0],
-            &[
-                1.0,
-                2000.0 + 2.0 * z * wn,
-                4000.0 * z * wn + wn * wn,
-                2000.0 * wn * wn,
-            ],
+            &[1.0, 2000.0 + 2.0 * z * wn, 4000.0 * z * wn + wn * wn, 2000.0 * wn * wn],
         );
         let info = step_info(&g).unwrap();
         let reference = step_info(&tf(&[wn * wn], &[1.0, 2.0 * z * wn, wn * wn])).unwrap();
@@ -1363,21 +1155,11 @@ mod tests {
     #[test]
     fn options_are_validated() {
         let g = tf(&[1.0], &[1.0, 1.0]);
-        let bad = StepInfoOptions {
-            settling_band: 0.0,
-            ..Default::default()
-        };
+        let bad = StepInfoOptions { settling_band: 0.0, ..Default::default() };
         assert!(step_info_with(&g, &bad).is_err());
-        let bad = StepInfoOptions {
-            rise_low: 0.9,
-            rise_high: 0.1,
-            ..Default::default()
-        };
+        let bad = StepInfoOptions { rise_low: 0.9, rise_high: 0.1, ..Default::default() };
         assert!(step_info_with(&g, &bad).is_err());
-        let five = StepInfoOptions {
-            settling_band: 0.05,
-            ..Default::default()
-        };
+        let five = StepInfoOptions { settling_band: 0.05, ..Default::default() };
         let info = step_info_with(&g, &five).unwrap();
         assert!(close(info.settling_time_s.unwrap(), 20f64.ln(), 1e-9));
     }
@@ -1436,10 +1218,7 @@ mod tests {
                 us = us.min(start.elapsed().as_secs_f64() * 1e6 / per_batch as f64);
             }
             let reps = batches * per_batch;
-            eprintln!(
-                "{name} order: step_info {us:.1} µs/call (ts = {:.4} s)",
-                acc / reps as f64
-            );
+            eprintln!("{name} order: step_info {us:.1} µs/call (ts = {:.4} s)", acc / reps as f64);
         }
     }
 }
