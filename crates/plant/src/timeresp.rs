@@ -457,7 +457,20 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
     if stable.is_empty() {
         return 0.0;
     }
-    let sigma_min = stable.iter().map(|(p, _)| -p.re).fold(f64::INFINITY, f64::min);
+    // The one-time-constant floor applies to modes that matter: a mode whose
+    // whole amplitude is already below `tail` cannot move the response out of
+    // the band, and a nearly undamped but unexcited mode must not stretch the
+    // horizon (and coarsen the grid) by orders of magnitude.
+    let sigma_min = stable
+        .iter()
+        .filter(|(_, a)| !a.is_finite() || *a > tail)
+        .map(|(p, _)| -p.re)
+        .fold(f64::INFINITY, f64::min);
+    let sigma_min = if sigma_min.is_finite() {
+        sigma_min
+    } else {
+        stable.iter().map(|(p, _)| -p.re).fold(f64::INFINITY, f64::min)
+    };
     let clustered = |i: usize| {
         let p = stable[i].0;
         stable
