@@ -4,28 +4,39 @@ use plant::flexible_joint::FlexibleJoint;
 use std::time::Instant;
 fn main() {
     let g = FlexibleJoint::default().transfer_function().unwrap();
-    let c = plant::TransferFunction::new(&[0.0029128, 0.022447, 0.869011], &[1.0, 3.78812, 3.0044, 0.0]).unwrap();
+    let c =
+        plant::TransferFunction::new(&[0.0029128, 0.022447, 0.869011], &[1.0, 3.78812, 3.0044, 0.0]).unwrap();
     let req = Requirements::default();
     let l = c.series(&g);
     let n = 2000;
     let t = Instant::now();
-    for _ in 0..n { let _ = l.poles().unwrap(); }
+    for _ in 0..n {
+        let _ = l.poles().unwrap();
+    }
     println!("poles: {:.1} us", t.elapsed().as_secs_f64() / n as f64 * 1e6);
     let t = Instant::now();
-    for _ in 0..n { let _ = plant::stability::closed_loop(&l).unwrap(); }
+    for _ in 0..n {
+        let _ = plant::stability::closed_loop(&l).unwrap();
+    }
     println!("closed_loop: {:.1} us", t.elapsed().as_secs_f64() / n as f64 * 1e6);
     let cl = plant::stability::closed_loop(&l).unwrap();
     let t = Instant::now();
-    for _ in 0..n { let _ = plant::margins::margins_with(&l, &cl).unwrap(); }
+    for _ in 0..n {
+        let _ = plant::margins::margins_with(&l, &cl).unwrap();
+    }
     println!("margins_with: {:.1} us", t.elapsed().as_secs_f64() / n as f64 * 1e6);
     let tt = l.unity_feedback().unwrap();
     let t = Instant::now();
-    for _ in 0..n { let _ = plant::timeresp::step_info(&tt).unwrap(); }
+    for _ in 0..n {
+        let _ = plant::timeresp::step_info(&tt).unwrap();
+    }
     println!("{:?}", plant::timeresp::step_info(&tt).unwrap());
     println!("poles {:?}", tt.poles().unwrap());
     println!("step_info: {:.1} us", t.elapsed().as_secs_f64() / n as f64 * 1e6);
     let t = Instant::now();
-    for _ in 0..n { let _ = evaluate(&c, &g, &req, Objective::SettlingTime, Mode::Search).unwrap(); }
+    for _ in 0..n {
+        let _ = evaluate(&c, &g, &req, Objective::SettlingTime, Mode::Search).unwrap();
+    }
     println!("evaluate: {:.1} us", t.elapsed().as_secs_f64() / n as f64 * 1e6);
 }
 #[allow(dead_code)]

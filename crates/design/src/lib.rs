@@ -11,6 +11,7 @@ pub mod design;
 pub mod evaluate;
 pub mod model_set;
 pub mod optimize;
+pub mod result_file;
 pub mod spec;
 pub mod structure;
 

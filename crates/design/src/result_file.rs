@@ -1,0 +1,113 @@
+//! Reading a design result back (the `RESULT.json` written by `flexloop
+//! design`) for comparison, export and reports. Only what downstream tools
+//! need is read; the evaluation itself is recomputed from the controller and
+//! the plants, so a result file cannot smuggle in stale numbers.
+
+use crate::model_set::{PlantSpec, TfSpec};
+use crate::spec::{Objective, Requirements};
+use plant::TransferFunction;
+use serde::Deserialize;
+
+/// The format marker every result file carries.
+pub const RESULT_FORMAT: &str = "flexloop-design-result";
+
+/// A named parameter value with its unit.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ParameterEntry {
+    /// Parameter name.
+    pub name: String,
+    /// Value.
+    pub value: f64,
+    /// Unit.
+    pub unit: String,
+}
+
+/// The controller coefficients, descending powers of s.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ControllerEntry {
+    /// Structure name, e.g. "pid2".
+    pub structure: String,
+    /// Numerator coefficients.
+    pub num: Vec<f64>,
+    /// Denominator coefficients.
+    pub den: Vec<f64>,
+}
+
+/// One model of the set as stored in the result.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ModelEntry {
+    /// Label, e.g. "k=31".
+    pub label: String,
+    /// Stiffness, N·m/rad, for flexible-joint models.
+    #[serde(default)]
+    pub k: Option<f64>,
+    /// The plant transfer function.
+    pub plant: TfSpec,
+}
+
+/// What downstream tools read from a result file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+pub struct ResultFile {
+    /// Must equal [`RESULT_FORMAT`].
+    pub format: String,
+    /// Format version (1).
+    pub version: u32,
+    /// Structure name.
+    pub structure: String,
+    /// The structure's formula.
+    #[serde(default)]
+    pub formula: String,
+    /// Parameters with units.
+    #[serde(default)]
+    pub parameters: Vec<ParameterEntry>,
+    /// The controller.
+    pub controller: ControllerEntry,
+    /// The nominal plant (physical parameters for the nonlinear simulation).
+    pub plant: PlantSpec,
+    /// Requirements the design was checked against.
+    pub requirements: Requirements,
+    /// Objective.
+    pub objective: Objective,
+    /// Models of the set.
+    pub models: Vec<ModelEntry>,
+    /// Whether the design was certified when written.
+    pub certified: bool,
+}
+
+impl ResultFile {
+    /// Parse and validate a result file's JSON text. The error names the problem.
+    pub fn from_json(text: &str) -> Result<ResultFile, String> {
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
+        match v.get("format").and_then(|f| f.as_str()) {
+            Some(RESULT_FORMAT) => {}
+            Some(other) => return Err(format!("format: \"{other}\" is not a flexloop design result")),
+            None => return Err("format: missing — not a flexloop design result".into()),
+        }
+        let r: ResultFile = serde_json::from_value(v).map_err(|e| format!("{e}"))?;
+        if r.version != 1 {
+            return Err(format!("version: {} is not supported (expected 1)", r.version));
+        }
+        r.controller_tf()?;
+        if r.models.is_empty() {
+            return Err("models: empty".into());
+        }
+        for (i, m) in r.models.iter().enumerate() {
+            TransferFunction::new(&m.plant.num, &m.plant.den)
+                .map_err(|e| format!("models[{i}].plant: {e}"))?;
+        }
+        Ok(r)
+    }
+
+    /// The controller as a transfer function.
+    pub fn controller_tf(&self) -> Result<TransferFunction, String> {
+        let c = TransferFunction::new(&self.controller.num, &self.controller.den)
+            .map_err(|e| format!("controller: {e}"))?;
+        c.require_proper("controller").map_err(|e| e.to_string())?;
+        Ok(c)
+    }
+
+    /// The plants of the model set.
+    pub fn plant_tfs(&self) -> Vec<TransferFunction> {
+        self.models.iter().filter_map(|m| TransferFunction::new(&m.plant.num, &m.plant.den).ok()).collect()
+    }
+}
