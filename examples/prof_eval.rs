@@ -4,8 +4,8 @@ use plant::flexible_joint::FlexibleJoint;
 use std::time::Instant;
 fn main() {
     let g = FlexibleJoint::default().transfer_function().unwrap();
-    let c =
-        plant::TransferFunction::new(&[0.0029128, 0.022447, 0.869011], &[1.0, 3.78812, 3.0044, 0.0]).unwrap();
+    let a: Vec<f64> = std::env::args().skip(1).map(|x| x.parse().unwrap()).collect();
+    let c = plant::TransferFunction::new(&a[..3], &a[3..]).unwrap();
     let req = Requirements::default();
     let l = c.series(&g);
     let n = 2000;

@@ -44,6 +44,8 @@ pub enum Mode {
 pub struct ModelEvaluation {
     /// Closed-loop stability from the roots of Dc·Dg + Nc·Ng.
     pub stability: Stability,
+    /// Smallest damping ratio −Re p/|p| over the closed-loop poles.
+    pub min_damping_ratio: f64,
     /// Closed-loop poles `[re, im]`, rad/s.
     #[serde(serialize_with = "plant::stability::serialize_complex_list")]
     pub closed_loop_poles: Vec<Complex64>,
@@ -117,8 +119,10 @@ pub fn evaluate(
 ) -> Result<ModelEvaluation, PlantError> {
     let l = c.series(g);
     let cl = stability::closed_loop(&l)?;
+    let zeta_min = cl.poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
     let mut ev = ModelEvaluation {
         stability: cl.stability,
+        min_damping_ratio: zeta_min,
         closed_loop_poles: cl.poles.clone(),
         gain_margin_db: None,
         gain_margin_freq_rad_s: None,
@@ -150,12 +154,24 @@ pub fn evaluate(
         st.note = Some(format!("closed loop is {}", cl.stability));
     }
     ev.checks.push(st);
-    if !stable && mode == Mode::Search {
+    if let Some(zmin) = req.min_damping_ratio {
+        ev.checks.push(check(
+            "min_damping_ratio",
+            format!("≥ {zmin} for every closed-loop pole"),
+            Some(zeta_min),
+            (zmin - zeta_min) / zmin,
+        ));
+    }
+    if !ev.checks.iter().all(|c| c.pass) && mode == Mode::Search {
         return Ok(ev);
     }
 
     // 2. Margins over all crossings.
-    let m = margins::margins_with(&l, &cl)?;
+    let m = if mode == Mode::Full || req.max_ms.is_some() {
+        margins::margins_with(&l, &cl)?
+    } else {
+        margins::crossover_margins(&l, &cl)?
+    };
     ev.gain_margin_db = m.gain_margin_db;
     ev.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s;
     ev.phase_margin_deg = m.phase_margin_deg;

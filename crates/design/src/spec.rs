@@ -36,6 +36,10 @@ pub struct Requirements {
     pub torque_step_rad: f64,
     /// Minimum delay margin over all gain crossovers, seconds.
     pub min_delay_margin_s: Option<f64>,
+    /// Minimum damping ratio −Re p/|p| of every closed-loop pole (rejects
+    /// designs that leave a flexible mode ringing at an amplitude too small to
+    /// show in the step response).
+    pub min_damping_ratio: Option<f64>,
 }
 
 impl Default for Requirements {
@@ -53,6 +57,7 @@ impl Default for Requirements {
             max_torque_nm: None,
             torque_step_rad: 1.0,
             min_delay_margin_s: None,
+            min_damping_ratio: None,
         }
     }
 }
@@ -97,6 +102,11 @@ impl Requirements {
         pos("max_torque_nm", self.max_torque_nm)?;
         pos("torque_step_rad", Some(self.torque_step_rad))?;
         pos("min_delay_margin_s", self.min_delay_margin_s)?;
+        if let Some(z) = self.min_damping_ratio {
+            if !(z.is_finite() && z > 0.0 && z <= 1.0) {
+                return Err(format!("requirements.min_damping_ratio: value {z} is invalid (must be in (0, 1])"));
+            }
+        }
         Ok(())
     }
 }

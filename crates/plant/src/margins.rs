@@ -140,6 +140,17 @@ pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
 
 /// As [`margins`], reusing an already computed closed loop.
 pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
+    compute(l, cl, true)
+}
+
+/// The crossings only (gain and phase crossovers, bands, headline values,
+/// delay margins) without the Ms/Mt/disk-margin peaks, which are left `None`:
+/// the optimizer's inner loop when no requirement needs the peaks.
+pub fn crossover_margins(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
+    compute(l, cl, false)
+}
+
+fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
     let poles = l.poles()?;
     let zeros = l.zeros()?;
@@ -174,14 +185,14 @@ pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, Pl
             .collect()
     };
 
-    let (gm, gm_w) = headline_gain_margin(&phase_crossovers, &bands);
+    let (gm, gm_w) = headline_gain_margin(&phase_crossovers, &bands, &gain_crossovers);
     let pm =
         gain_crossovers.iter().min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
     let dm = gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
 
     let stable = cl.stability == Stability::Stable;
     let marginal_cl = cl.stability == Stability::Marginal;
-    let (ms, mt, disk) = if stable || marginal_cl {
+    let (ms, mt, disk) = if peaks && (stable || marginal_cl) {
         let d = &sc.den;
         let n = &sc.num;
         let dn = d.add(n);
@@ -540,7 +551,11 @@ fn real_negative_bands(
 }
 
 /// Headline GM: the phase-crossover (or band) gain margin closest to 0 dB.
-fn headline_gain_margin(pc: &[PhaseCrossover], bands: &[BandGainMargins]) -> (Option<f64>, Option<f64>) {
+fn headline_gain_margin(
+    pc: &[PhaseCrossover],
+    bands: &[BandGainMargins],
+    gc: &[GainCrossover],
+) -> (Option<f64>, Option<f64>) {
     let mut best: Option<(f64, f64)> = None;
     let mut consider = |gm: f64, w: f64| {
         if best.map_or(true, |(b, _)| gm.abs() < b.abs()) {
@@ -552,8 +567,13 @@ fn headline_gain_margin(pc: &[PhaseCrossover], bands: &[BandGainMargins]) -> (Op
     }
     for b in bands {
         if b.min_gain_margin_db <= 0.0 && b.max_gain_margin_db >= 0.0 {
-            // |L| = 1 inside the band: a gain margin of exactly 0 dB.
-            let w = b.max_gain_margin_freq_rad_s.unwrap_or(b.from_rad_s);
+            // |L| = 1 inside the band: a gain margin of exactly 0 dB, at the
+            // band's first gain crossover (where L = −1).
+            let w = gc
+                .iter()
+                .map(|g| g.freq_rad_s)
+                .find(|&w| w > b.from_rad_s && w < b.to_rad_s)
+                .unwrap_or(b.from_rad_s);
             consider(0.0, w);
         } else if b.min_gain_margin_db > 0.0 {
             consider(b.min_gain_margin_db, b.from_rad_s);
@@ -671,6 +691,7 @@ mod tests {
         assert!((m.gain_crossovers[0].freq_rad_s - 7.276).abs() < 1e-3);
         assert!(m.gain_crossovers[1].freq_rad_s < w2 && m.gain_crossovers[2].freq_rad_s > w2);
         assert_eq!(m.gain_margin_db, Some(0.0));
+        assert_eq!(m.gain_margin_freq_rad_s, Some(m.gain_crossovers[0].freq_rad_s));
         assert_eq!(m.closed_loop_stability, Stability::Marginal);
     }
 

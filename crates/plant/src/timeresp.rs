@@ -36,13 +36,17 @@
 //! * **Horizon (stable).** For simple poles the step response is
 //!   `y(t) = y_final + Σ ρᵢ e^{pᵢ t}` with `ρᵢ = N(pᵢ)/(pᵢ D'(pᵢ))`, so for all
 //!   `t ≥ T`: `|y(t) − y_final| ≤ env(T) = Σ |ρᵢ| e^{Re pᵢ T}` (monotone in T).
-//!   T is chosen with `env(T) = 1 % of the settling band`: no band excursion
-//!   exists after T, and the supremum of `|y|` beyond T exceeds `|y_final|`
-//!   by at most 2e-4·|y_final|, so peak and overshoot over `[0, T] ∪ {∞}` are
-//!   those over all t ≥ 0 to that accuracy. When poles cluster (relative gap
+//!   T is first chosen with `env(T) = settling band`: no band excursion
+//!   exists after T, so the settling time is exact. Beyond T the response can
+//!   exceed `|y_final|` by at most the band, so when the overshoot seen on
+//!   `[0, T]` is at least the band it is the supremum; otherwise T is extended
+//!   to `env(T) = max(overshoot seen, 1 % of the band)` and the response
+//!   resampled, so peak and overshoot over `[0, T] ∪ {∞}` are those over all
+//!   t ≥ 0 to 1 % of the band. (A lightly damped mode whose amplitude is below
+//!   the band thus no longer stretches the horizon to its own decay time.) When poles cluster (relative gap
 //!   below 1e-3, e.g. repeated poles) the residues are ill-conditioned, a
 //!   multiplicity-aware heuristic is used instead, and the result is checked a
-//!   posteriori (the last 10 % of the samples must lie within half the band;
+//!   posteriori (the last 10 % of the samples must lie within the band;
 //!   otherwise the horizon is doubled, up to three times).
 //! * **Horizon (marginal / unstable).** Marginal: the stable part's horizon and
 //!   at least 10 periods of the slowest undamped mode. Unstable: 5 time
@@ -225,7 +229,10 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     let amps = step_amplitudes(g, &poles);
     let scale = response_scale(yf, &amps);
     let band = opts.settling_band * scale;
-    let mut horizon = auto_horizon(&poles, &regime, &amps, TAIL_FRACTION * band);
+    // First horizon: where the modal envelope falls to the band itself — no
+    // band exit can follow, so the settling time is exact. The peak may still
+    // be exceeded later by at most the envelope; that is handled below.
+    let mut horizon = auto_horizon(&poles, &regime, &amps, band);
 
     let undamped = match &regime {
         Regime::Growing { reason } => {
@@ -249,18 +256,37 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     let ss = StateSpace::from_tf(g)?;
     let sig = SIGNIFICANT_FRACTION * band;
 
-    let mut attempt = 0;
-    let traj = loop {
-        let n_int = grid_intervals(horizon, &poles, &amps, sig);
-        let traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
-        // A posteriori check of the horizon (module docs); by construction it
-        // passes for simple poles.
-        if !stable || attempt >= 3 || traj.tail_within(yf, 0.5 * band) {
-            break traj;
+    let sample = |mut horizon: f64| -> Result<Trajectory, PlantError> {
+        let mut attempt = 0;
+        loop {
+            let n_int = grid_intervals(horizon, &poles, &amps, sig);
+            let traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
+            // A posteriori check of the horizon (module docs); by construction it
+            // passes for simple poles.
+            if !stable || attempt >= 3 || traj.tail_within(yf, band) {
+                return Ok(traj);
+            }
+            horizon *= 2.0;
+            attempt += 1;
         }
-        horizon *= 2.0;
-        attempt += 1;
     };
+    let mut traj = sample(horizon)?;
+    if stable && yf.is_finite() && yf != 0.0 {
+        // Beyond the horizon |y − yf| ≤ envelope ≤ band: the maximum found so far
+        // is the supremum unless the overshoot seen is below the band. Then
+        // extend to where the envelope falls below that overshoot (at most to
+        // the 1 %-of-band tail of the module docs).
+        let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
+        let over = traj.global_max(sgn, Some(yf)).value - yf.abs();
+        if over < band {
+            let tail = over.max(TAIL_FRACTION * band);
+            let longer = auto_horizon(&poles, &regime, &amps, tail);
+            if longer > horizon * (1.0 + 1e-9) {
+                horizon = longer;
+                traj = sample(horizon)?;
+            }
+        }
+    }
 
     let has_final = yf.is_finite() && yf != 0.0;
     let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
