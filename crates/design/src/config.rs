@@ -42,7 +42,7 @@ pub struct DesignSettings {
 impl Default for DesignSettings {
     fn default() -> Self {
         DesignSettings {
-            structure: "pid2".into(),
+            structure: "pid2z".into(),
             objective: Objective::SettlingTime,
             convex_warm_start: true,
             search: SearchSettings::default(),

@@ -1093,7 +1093,7 @@ pub fn default_filter_grid(plants: &[TransferFunction]) -> Result<(Vec<f64>, Vec
     }
     let wc = (lw / plants.len().max(1) as f64).exp();
     let wfs = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0].iter().map(|m| m * wc).collect();
-    Ok((wfs, vec![0.5, 0.7, 1.0]))
+    Ok((wfs, vec![0.3, 0.5, 0.7, 1.0]))
 }
 
 /// Convex PID design with an outer search over the given filter values

@@ -159,7 +159,8 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     // Convex warm start for PID-with-second-order-filter structures.
     let mut warm: Vec<Vec<f64>> = Vec::new();
     let mut convex_summary = None;
-    if file.design.convex_warm_start && file.design.structure.split('+').next() == Some("pid2") {
+    let first_part = file.design.structure.split('+').next().unwrap_or("").trim().to_lowercase();
+    if file.design.convex_warm_start && (first_part == "pid2" || first_part == "pid2z") {
         let t0 = Instant::now();
         let cs = convex::ConvexPidSettings {
             gm_db: Some(req.gain_margin_db),
@@ -169,7 +170,13 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         match convex::design_pid_convex(&plants, &cs) {
             Ok(r) => {
                 let pid = vec![r.kp, r.ki, r.kd, r.wf_rad_s, r.zf];
-                let mut full = pid.clone();
+                let mut full = if first_part == "pid2z" {
+                    // Zero form: Kd, ωc = √(Ki/Kd), ζc = Kp/(2 ωc Kd).
+                    let wc = (r.ki / r.kd).sqrt();
+                    vec![r.kd, wc, r.kp / (2.0 * wc * r.kd), r.wf_rad_s, r.zf]
+                } else {
+                    pid.clone()
+                };
                 full.extend(st.initial_guess().into_iter().skip(5));
                 let (certified, worst) = match st.transfer_function(&full) {
                     Ok(c) => match evaluate::certify(&c, &plants, req, objective) {

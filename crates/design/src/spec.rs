@@ -104,7 +104,9 @@ impl Requirements {
         pos("min_delay_margin_s", self.min_delay_margin_s)?;
         if let Some(z) = self.min_damping_ratio {
             if !(z.is_finite() && z > 0.0 && z <= 1.0) {
-                return Err(format!("requirements.min_damping_ratio: value {z} is invalid (must be in (0, 1])"));
+                return Err(format!(
+                    "requirements.min_damping_ratio: value {z} is invalid (must be in (0, 1])"
+                ));
             }
         }
         Ok(())

@@ -222,6 +222,12 @@ enum Kind {
     Pid2,
     /// `K·(1 + 1/(Ti·s) + Td·s)/(s²/ωf² + 2ζf·s/ωf + 1)`.
     Pid2Std,
+    /// `Kd·(s² + 2ζc·ωc·s + ωc²)/(s·(s²/ωf² + 2ζf·s/ωf + 1))`: the PID with
+    /// second-order filter parametrized by its zeros (Kp = 2ζc·ωc·Kd, Ki = ωc²·Kd).
+    /// Same transfer functions as `pid2` with Kp ≥ 0, but lightly damped
+    /// controller zeros near a plant mode — what the flexible arm needs — are a
+    /// box in these coordinates rather than a thin sliver in (Kp, Ki, Kd).
+    Pid2Zeros,
     /// `Kp + Ki/s`.
     Pi,
     /// `(Kp + Kd·s)/(s²/ωf² + 2ζf·s/ωf + 1)`.
@@ -253,6 +259,11 @@ const CATALOG: &[(&str, Kind, &str)] = &[
         Kind::Pid2Std,
         "standard-form PID with second-order filter: K(1 + 1/(Ti s) + Td s)/(s²/ωf² + 2ζf s/ωf + 1)",
     ),
+    (
+        "pid2z",
+        Kind::Pid2Zeros,
+        "PID with second-order filter in zero form: Kd(s² + 2ζc ωc s + ωc²)/(s(s²/ωf² + 2ζf s/ωf + 1))",
+    ),
     ("pi", Kind::Pi, "proportional-integral: Kp + Ki/s"),
     ("pd2", Kind::Pd2, "PD with second-order filter: (Kp + Kd s)/(s²/ωf² + 2ζf s/ωf + 1)"),
     ("lead", Kind::Lead, "lead: K(s/z + 1)/(s/p + 1), p > z, centred at ωc = √(zp) with ratio r = p/z"),
@@ -274,7 +285,7 @@ impl Kind {
 
     /// Parts of the PID family: they carry the loop gain and have no gain-free form.
     fn is_pid_family(self) -> bool {
-        matches!(self, Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pi | Kind::Pd2)
+        matches!(self, Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pid2Zeros | Kind::Pi | Kind::Pd2)
     }
 
     /// Parts of the lead family: they have a gain K that can be dropped (K = 1).
@@ -349,6 +360,13 @@ impl Elementary {
                 gain("k", "K"),
                 ("ti_s", "s", "Ti", 0.01 / w, 1000.0 / w, true, 10.0 / w),
                 ("td_s", "s", "Td", 0.001 / w, 100.0 / w, true, 1.0 / w),
+                freq("wf_rad_s", "ωf", 10.0),
+                damping("zf", "ζf", 0.7),
+            ],
+            Kind::Pid2Zeros => vec![
+                kd,
+                freq("wc_rad_s", "ωc", 0.3),
+                ("zc", "", "ζc", 1e-3, 5.0, true, 0.5),
                 freq("wf_rad_s", "ωf", 10.0),
                 damping("zf", "ζf", 0.7),
             ],
@@ -444,6 +462,16 @@ impl Elementary {
                 let num = Poly::from_coeffs(vec![k * td * g, k * g, k / ti * g]);
                 TransferFunction::from_polys(num, den.mul(&s))
             }
+            Kind::Pid2Zeros => {
+                let kd = p[0];
+                let wc = check_positive("wc_rad_s", p[1])?;
+                let zc = check_non_negative("zc", p[2])?;
+                let wf = check_positive("wf_rad_s", p[3])?;
+                let zf = check_non_negative("zf", p[4])?;
+                let (g, den) = filter2(wf, zf);
+                let num = Poly::from_coeffs(vec![kd * g, 2.0 * zc * wc * kd * g, wc * wc * kd * g]);
+                TransferFunction::from_polys(num, den.mul(&s))
+            }
             Kind::Pi => TransferFunction::new(&[p[0], p[1]], &[1.0, 0.0]),
             Kind::Pd2 => {
                 let (kp, kd) = (p[0], p[1]);
@@ -524,6 +552,7 @@ impl Elementary {
             Kind::Pid1 => "Kp + Ki/s + Kd·s/(Tf·s + 1)".into(),
             Kind::Pid2 => "(Kp + Ki/s + Kd·s) / (s²/ωf² + 2ζf·s/ωf + 1)".into(),
             Kind::Pid2Std => "K·(1 + 1/(Ti·s) + Td·s) / (s²/ωf² + 2ζf·s/ωf + 1)".into(),
+            Kind::Pid2Zeros => "Kd·(s² + 2ζc·ωc·s + ωc²) / (s·(s²/ωf² + 2ζf·s/ωf + 1))".into(),
             Kind::Pi => "Kp + Ki/s".into(),
             Kind::Pd2 => "(Kp + Kd·s) / (s²/ωf² + 2ζf·s/ωf + 1)".into(),
             Kind::Lead => {
@@ -557,6 +586,11 @@ impl Elementary {
                 out.push(("Kp".into(), k, ""));
                 out.push(("Ki".into(), k / ti, "1/s"));
                 out.push(("Kd".into(), k * td, "s"));
+            }
+            Kind::Pid2Zeros => {
+                let (kd, wc, zc) = (p[0], p[1], p[2]);
+                out.push(("Kp".into(), 2.0 * zc * wc * kd, ""));
+                out.push(("Ki".into(), wc * wc * kd, "1/s"));
             }
             Kind::Lead | Kind::Lag | Kind::LeadLag | Kind::LeadLag2 => {
                 let (_, rest) = self.split_gain(p);
@@ -601,7 +635,7 @@ impl Structure for Elementary {
     }
 
     fn has_integrator(&self) -> bool {
-        matches!(self.kind, Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pi)
+        matches!(self.kind, Kind::Pid1 | Kind::Pid2 | Kind::Pid2Std | Kind::Pid2Zeros | Kind::Pi)
     }
 
     fn initial_guess(&self) -> Vec<f64> {
@@ -1086,5 +1120,19 @@ mod tests {
         // a plant with only poles at the origin has no frequency scale
         let int2 = TransferFunction::new(&[1.0], &[1.0, 0.0, 0.0]).unwrap();
         assert!(Scale::from_plant(&int2).is_err());
+    }
+
+    #[test]
+    fn pid2_zero_form_by_hand() {
+        // Kd = 0.5, ωc = 2, ζc = 0.25, ωf = 10, ζf = 0.7:
+        // num = Kd·ωf²·(s² + 2·0.25·2·s + 4) = [50, 50, 200]; den = s(s² + 14 s + 100).
+        let st = structure_from_name("pid2z", &Scale::new(21.3, 10.0).unwrap()).unwrap();
+        let c = st.transfer_function(&[0.5, 2.0, 0.25, 10.0, 0.7]).unwrap();
+        assert_eq!(c.num().coeffs(), &[50.0, 50.0, 200.0]);
+        assert_eq!(c.den().coeffs(), &[1.0, 14.0, 100.0, 0.0]);
+        assert!(st.has_integrator());
+        let d = st.describe(&[0.5, 2.0, 0.25, 10.0, 0.7]);
+        let get = |n: &str| d.iter().find(|x| x.0 == n).unwrap().1;
+        assert!((get("Kp") - 0.5).abs() < 1e-15 && (get("Ki") - 2.0).abs() < 1e-15);
     }
 }
