@@ -156,7 +156,50 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let objective = file.design.objective;
     let req = &file.requirements;
 
-    // Convex warm start for PID-with-second-order-filter structures.
+    // The convex path (a warm start) runs on one core while the swarm runs.
+    let problem = SearchProblem::new(st.as_ref(), &plants, req, objective);
+    let ((warm, convex_summary), global) = rayon::join(
+        || convex_warm_start(file, st.as_ref(), &plants),
+        || optimize::global_stage(&problem, &file.design.search),
+    );
+    let mut starts = global.map_err(DesignError)?;
+    starts.extend(optimize::extra_starts(&problem, &warm));
+    let outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError)?;
+    let c = st.transfer_function(&outcome.params)?;
+    let cert = evaluate::certify(&c, &plants, req, objective)?;
+    let path = if outcome.best_start == "warm start" {
+        "clarabel SOCP (convex-concave PID, Hast et al. 2013) refined by argmin Nelder–Mead"
+    } else {
+        "argmin particle swarm + Nelder–Mead"
+    };
+    Ok(build_result(
+        file,
+        st.as_ref(),
+        &outcome.params,
+        &c,
+        &models,
+        cert,
+        OptimizerStats {
+            path: path.into(),
+            best_start: outcome.best_start,
+            evaluations: outcome.evaluations,
+            wall_time_s: start.elapsed().as_secs_f64(),
+            cost: outcome.cost,
+            settings: file.design.search.clone(),
+        },
+        convex_summary,
+    ))
+}
+
+/// The convex (clarabel) PID design as a warm start, for structures whose
+/// first part is `pid2` or `pid2z`; also its own certification summary.
+fn convex_warm_start(
+    file: &DesignFile,
+    st: &dyn Structure,
+    plants: &[TransferFunction],
+) -> (Vec<Vec<f64>>, Option<ConvexSummary>) {
+    let req = &file.requirements;
+    let objective = file.design.objective;
     let mut warm: Vec<Vec<f64>> = Vec::new();
     let mut convex_summary = None;
     let first_part = file.design.structure.split('+').next().unwrap_or("").trim().to_lowercase();
@@ -167,7 +210,14 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
             pm_deg: Some(req.phase_margin_deg),
             ..Default::default()
         };
-        match convex::design_pid_convex(&plants, &cs) {
+        // A reduced filter grid (the convex path's own default has 24 filters):
+        // as a warm start, speed matters more than the last bit of Ki.
+        let wfs = match convex::default_filter_grid(plants) {
+            Ok((w, _)) => w,
+            Err(_) => return (warm, None),
+        };
+        let wfs: Vec<f64> = wfs.iter().skip(1).take(4).copied().collect();
+        match convex::design_pid_convex_over(plants, &wfs, &[0.3, 0.7], &cs) {
             Ok(r) => {
                 let pid = vec![r.kp, r.ki, r.kd, r.wf_rad_s, r.zf];
                 let mut full = if first_part == "pid2z" {
@@ -179,7 +229,7 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
                 };
                 full.extend(st.initial_guess().into_iter().skip(5));
                 let (certified, worst) = match st.transfer_function(&full) {
-                    Ok(c) => match evaluate::certify(&c, &plants, req, objective) {
+                    Ok(c) => match evaluate::certify(&c, plants, req, objective) {
                         Ok(cert) => (cert.certified, worst_objective(&cert, objective)),
                         Err(_) => (false, None),
                     },
@@ -212,27 +262,7 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         }
     }
 
-    let problem = SearchProblem::new(st.as_ref(), &plants, req, objective);
-    let outcome = optimize::search(&problem, &file.design.search, &warm).map_err(DesignError)?;
-    let c = st.transfer_function(&outcome.params)?;
-    let cert = evaluate::certify(&c, &plants, req, objective)?;
-    Ok(build_result(
-        file,
-        st.as_ref(),
-        &outcome.params,
-        &c,
-        &models,
-        cert,
-        OptimizerStats {
-            path: "argmin particle swarm + Nelder–Mead".into(),
-            best_start: outcome.best_start,
-            evaluations: outcome.evaluations,
-            wall_time_s: start.elapsed().as_secs_f64(),
-            cost: outcome.cost,
-            settings: file.design.search.clone(),
-        },
-        convex_summary,
-    ))
+    (warm, convex_summary)
 }
 
 fn worst_objective(cert: &Certification, o: Objective) -> Option<f64> {

@@ -194,23 +194,36 @@ pub fn search(
     settings: &SearchSettings,
     warm_starts: &[Vec<f64>],
 ) -> Result<SearchOutcome, String> {
+    let mut starts = global_stage(problem, settings)?;
+    starts.extend(extra_starts(problem, warm_starts));
+    local_stage(problem, settings, starts)
+}
+
+/// A start for the local stage: unit-box coordinates and where it came from.
+pub type Start = (Vec<f64>, String);
+
+/// The seeded particle swarm; returns up to `local_starts` distinct good
+/// points (the global best first) in unit-box coordinates.
+pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Result<Vec<Start>, String> {
     let dim = problem.specs.len();
-    let lower = vec![0.0; dim];
-    let upper = vec![1.0; dim];
     let rng = rand::rngs::StdRng::seed_from_u64(settings.seed);
-    let pso = ParticleSwarm::new((lower, upper), settings.particles.max(4)).with_rng_generator(rng);
-    let _ = settings.parallel; // argmin parallelizes bulk cost evaluation with rayon
+    let pso = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), settings.particles.max(4))
+        .with_rng_generator(rng);
+    // argmin evaluates the particles of an iteration in parallel (rayon).
     let res = Executor::new(Cost(problem), pso)
         .configure(|s| s.max_iters(settings.iterations as u64))
         .run()
         .map_err(|e| format!("particle swarm failed: {e}"))?;
     let state = res.state();
-    let mut starts: Vec<(Vec<f64>, String)> = Vec::new();
+    let mut starts: Vec<Start> = Vec::new();
+    if let Some(b) = state.get_best_param() {
+        starts.push((b.position.clone(), "swarm".into()));
+    }
     if let Some(pop) = state.get_population() {
         let mut pop: Vec<(Vec<f64>, f64)> = pop.iter().map(|p| (p.position.to_vec(), p.cost)).collect();
         pop.sort_by(|a, b| a.1.total_cmp(&b.1));
         for (pos, _) in pop {
-            if starts.len() >= settings.local_starts {
+            if starts.len() >= settings.local_starts.max(1) {
                 break;
             }
             if starts.iter().all(|(s, _)| dist(s, &pos) > 0.05) {
@@ -218,17 +231,29 @@ pub fn search(
             }
         }
     }
-    if let Some(b) = state.get_best_param() {
-        starts.insert(0, (b.position.clone(), "swarm".into()));
-    }
-    for w in warm_starts {
-        starts.push((problem.to_unit(w), "warm start".into()));
-    }
-    starts.push((problem.to_unit(&problem.structure.initial_guess()), "initial guess".into()));
+    Ok(starts)
+}
 
+/// Warm starts (physical parameters) and the structure's initial guess as starts.
+pub fn extra_starts(problem: &SearchProblem, warm_starts: &[Vec<f64>]) -> Vec<Start> {
+    let mut v: Vec<Start> = warm_starts.iter().map(|w| (problem.to_unit(w), "warm start".into())).collect();
+    v.push((problem.to_unit(&problem.structure.initial_guess()), "initial guess".into()));
+    v
+}
+
+/// Nelder–Mead from every start, in parallel; the best result wins (ties go
+/// to the earlier start, so the outcome does not depend on thread timing).
+pub fn local_stage(
+    problem: &SearchProblem,
+    settings: &SearchSettings,
+    starts: Vec<Start>,
+) -> Result<SearchOutcome, String> {
+    use rayon::prelude::*;
+    let results: Vec<Result<(Vec<f64>, f64), String>> =
+        starts.par_iter().map(|(u0, _)| nelder_mead(problem, u0, settings.local_iterations)).collect();
     let mut best: Option<(Vec<f64>, f64, String)> = None;
-    for (u0, label) in starts {
-        let (u, c) = nelder_mead(problem, &u0, settings.local_iterations)?;
+    for (r, (_, label)) in results.into_iter().zip(starts) {
+        let (u, c) = r?;
         if best.as_ref().map_or(true, |b| c < b.1) {
             best = Some((u, c, label));
         }
