@@ -22,6 +22,8 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Design a robust compensator (default: the paper's arm over its six stiffness values).
     Design(DesignArgs),
+    /// Export a design result: json, matlab (MATLAB/Octave script), python (python-control), c (discrete controller), text.
+    Export(ExportArgs),
 }
 
 /// Overrides of the flexible-joint parameters (Table 1 by default).
@@ -97,4 +99,32 @@ pub struct DesignArgs {
     /// Print the result JSON on stdout instead of the text report.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ExportArgs {
+    /// Design result written by `flexloop design`.
+    #[arg(value_name = "RESULT.json")]
+    pub result: PathBuf,
+    /// Output format.
+    #[arg(long, value_parser = ["json", "matlab", "python", "c", "text"])]
+    pub format: String,
+    /// Where to write the export (default: standard output).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+    /// Sample time of the discrete controller, seconds (required for --format c).
+    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    pub ts: Option<f64>,
+    /// Discretization of the controller (the plant is always sampled by ZOH).
+    #[arg(long, default_value = "tustin", value_parser = ["tustin", "zoh"])]
+    pub method: String,
+    /// Tustin prewarping frequency, rad/s (gain and phase exact there).
+    #[arg(long, value_name = "RAD_S", allow_negative_numbers = true)]
+    pub prewarp: Option<f64>,
+    /// Prefix of the generated C identifiers.
+    #[arg(long, default_value = "flexloop_ctrl")]
+    pub name: String,
 }

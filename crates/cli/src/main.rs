@@ -5,6 +5,7 @@
 mod analyze;
 mod args;
 mod design_cmd;
+mod export_cmd;
 mod files;
 mod render;
 mod reproduce;
@@ -53,6 +54,7 @@ fn main() -> ExitCode {
         args::Command::Analyze(a) => analyze::run(&a),
         args::Command::Reproduce(a) => reproduce::run(&a),
         args::Command::Design(a) => design_cmd::run(&a),
+        args::Command::Export(a) => export_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

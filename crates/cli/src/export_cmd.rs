@@ -1,0 +1,61 @@
+//! `flexloop export RESULT.json --format F`: read a design result and write it
+//! in another tool's language (see the `export` crate). The output is written
+//! whole or not at all; without `--out` it goes to standard output. For
+//! `--format c` with `--out`, the sampled-vs-continuous margin table is also
+//! printed on standard output (it is in the header comment as well).
+
+use crate::args::ExportArgs;
+use crate::files;
+use crate::CliError;
+use export::discrete::Method;
+use export::{render, ExportModel, Sampling};
+
+/// Run the export command.
+pub fn run(a: &ExportArgs) -> Result<(), CliError> {
+    let text = files::read_text(&a.result)?;
+    let source = a.result.display().to_string();
+    let result = design::result_file::ResultFile::from_json(&text)
+        .map_err(|e| CliError::input(format!("{source}: {e}")))?;
+    let method = match (a.method.as_str(), a.prewarp) {
+        ("zoh", Some(_)) => return Err(CliError::input("--prewarp: only with --method tustin")),
+        ("zoh", None) => Method::Zoh,
+        (_, prewarp_rad_s) => Method::Tustin { prewarp_rad_s },
+    };
+    if a.ts.is_none() && a.prewarp.is_some() {
+        return Err(CliError::input("--prewarp: needs a sample time (--ts SECONDS)"));
+    }
+    if a.format == "c" && a.ts.is_none() {
+        return Err(CliError::input("--format c: needs a sample time (--ts SECONDS)"));
+    }
+    if a.format == "c" {
+        render::c::check_name(&a.name).map_err(CliError::input)?;
+    }
+    let sampling = a.ts.map(|ts_s| Sampling { ts_s, method });
+    let name = result_name(&source);
+    let model = ExportModel::build(&result, &name, sampling).map_err(CliError::input)?;
+    let out = match a.format.as_str() {
+        "json" => render::json::render(&model),
+        "matlab" => render::matlab::render(&model),
+        "python" => render::python::render(&model),
+        "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
+        _ => render::text::render(&model),
+    };
+    match &a.out {
+        Some(path) => {
+            files::write_atomic(path, out.as_bytes(), a.force)?;
+            if a.format == "c" {
+                print!("{}", render::text::sampled_table(&model));
+            }
+        }
+        None => print!("{out}"),
+    }
+    Ok(())
+}
+
+/// The result's file name, as shown in generated headers.
+fn result_name(source: &str) -> String {
+    std::path::Path::new(source)
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_else(|| source.to_string())
+}

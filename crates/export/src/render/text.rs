@@ -1,0 +1,172 @@
+//! `--format text`: the controller for a human — transfer function, zpk, the
+//! named gains, continuous (and with a sample time, sampled) margins per
+//! model, and the discrete sections.
+
+use super::fmt_complex;
+use crate::{ExportModel, ModelExport};
+use plant::margins::Margins;
+use plant::tf::{fmt_g, format_poly};
+use std::fmt::Write;
+
+fn opt(v: Option<f64>, unit: &str) -> String {
+    match v {
+        Some(x) => format!("{}{unit}", fmt_g(x)),
+        None => "none".into(),
+    }
+}
+
+/// "GM 25.4 dB at 41.3 rad/s, PM 40.7° at 93.4 rad/s" (headline values).
+pub fn margin_summary(m: &Margins) -> String {
+    let mut s = format!(
+        "GM {} at {}, PM {} at {}",
+        opt(m.gain_margin_db, " dB"),
+        opt(m.gain_margin_freq_rad_s, " rad/s"),
+        opt(m.phase_margin_deg, "°"),
+        opt(m.phase_margin_freq_rad_s, " rad/s"),
+    );
+    let _ = write!(s, ", closed loop {}", m.closed_loop_stability);
+    if m.marginal {
+        s.push_str(" (marginal)");
+    }
+    s
+}
+
+/// The sampled-vs-continuous table, one line per model (empty without a sample time).
+pub fn sampled_table(m: &ExportModel) -> String {
+    let Some(d) = &m.discrete else { return String::new() };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Sampled loop, Ts = {} s: plant ZOH, controller {} (limit π/ω_max = {} s, ω_max = {} rad/s in the {}):",
+        fmt_g(d.sampling.ts_s),
+        d.sampling.method,
+        fmt_g(d.ts_max_s),
+        fmt_g(d.fastest_rad_s),
+        d.fastest_in
+    );
+    let _ = writeln!(
+        s,
+        "  {:<12} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}  {}",
+        "model",
+        "GM cont dB",
+        "GM samp dB",
+        "GM f32 dB",
+        "PM cont °",
+        "PM samp °",
+        "PM f32 °",
+        "sampled closed loop"
+    );
+    for x in &m.models {
+        let sm = x.sampled.as_ref().map(|s| &s.margins);
+        let s32 = x.sampled_f32.as_ref().map(|s| &s.margins);
+        let f = |v: Option<f64>| v.map(fmt_g).unwrap_or_else(|| "none".into());
+        let _ = writeln!(
+            s,
+            "  {:<12} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}  {}",
+            x.label,
+            f(x.continuous.gain_margin_db),
+            f(sm.and_then(|m| m.gain_margin_db)),
+            f(s32.and_then(|m| m.gain_margin_db)),
+            f(x.continuous.phase_margin_deg),
+            f(sm.and_then(|m| m.phase_margin_deg)),
+            f(s32.and_then(|m| m.phase_margin_deg)),
+            sm.map(|m| m.closed_loop_stability.to_string()).unwrap_or_default()
+        );
+    }
+    s
+}
+
+fn model_lines(s: &mut String, x: &ModelExport) {
+    let _ = writeln!(s, "  {}: G(s) = {}", x.label, x.plant);
+    let _ = writeln!(s, "    continuous loop: {}", margin_summary(&x.continuous));
+    if let Some(sm) = &x.sampled {
+        let _ = writeln!(s, "    sampled loop:    {}", margin_summary(&sm.margins));
+    }
+}
+
+/// Render the model as text.
+pub fn render(m: &ExportModel) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Controller from {} — structure {}{}",
+        m.source,
+        m.structure,
+        if m.certified { " (certified)" } else { " (not certified)" }
+    );
+    if !m.formula.is_empty() {
+        let _ = writeln!(s, "  C(s) = {}", m.formula);
+    }
+    for (name, v, unit) in &m.parameters {
+        let _ = writeln!(
+            s,
+            "  {name:<3} = {}{}",
+            super::lit(*v),
+            if unit.is_empty() { String::new() } else { format!(" {unit}") }
+        );
+    }
+    let _ = writeln!(s, "\nTransfer function (descending powers of s):");
+    let _ = writeln!(s, "  num = [{}]", super::lits(m.controller.num().coeffs(), ", "));
+    let _ = writeln!(s, "  den = [{}]", super::lits(m.controller.den().coeffs(), ", "));
+    let _ = writeln!(s, "  C(s) = {}", m.controller);
+    let z = &m.controller_zpk;
+    let _ = writeln!(s, "\nZero-pole-gain: C(s) = k·Π(s − zᵢ)/Π(s − pᵢ)");
+    let _ = writeln!(
+        s,
+        "  zeros (rad/s): {}",
+        z.zeros.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "  poles (rad/s): {}",
+        z.poles.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(s, "  k = {}", super::lit(z.gain));
+    let _ = writeln!(s, "\nModels:");
+    for x in &m.models {
+        model_lines(&mut s, x);
+    }
+    if let Some(d) = &m.discrete {
+        let tf = d.controller.tf.normalized();
+        let _ = writeln!(
+            s,
+            "\nDiscrete controller ({}, Ts = {} s), descending powers of z:",
+            d.sampling.method,
+            super::lit(d.sampling.ts_s)
+        );
+        let _ = writeln!(s, "  num = [{}]", super::lits(tf.num().coeffs(), ", "));
+        let _ = writeln!(s, "  den = [{}]", super::lits(tf.den().coeffs(), ", "));
+        let _ = writeln!(s, "  Cd(z) = ({}) / ({})", format_poly(tf.num(), "z"), format_poly(tf.den(), "z"));
+        let _ = writeln!(
+            s,
+            "  poles (z): {}",
+            d.controller.zpk.poles.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "  zeros (z): {}",
+            d.controller.zpk.zeros.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
+        );
+        let _ = writeln!(
+            s,
+            "Second-order sections, in execution order: (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²)"
+        );
+        for (i, sec) in d.sos.sections.iter().enumerate() {
+            let _ = writeln!(
+                s,
+                "  {}: b = [{}]  a = [{}]",
+                i + 1,
+                super::lits(&sec.b, ", "),
+                super::lits(&sec.a, ", ")
+            );
+        }
+        let _ = writeln!(
+            s,
+            "Single precision: float vs double on a unit step over {} samples differ by at most {:.3e} ({:.3e} of the peak output).",
+            d.precision.samples, d.precision.max_abs_diff, d.precision.max_rel_diff
+        );
+        let _ = writeln!(s);
+        s.push_str(&sampled_table(m));
+    }
+    s
+}
