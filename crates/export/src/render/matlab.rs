@@ -7,7 +7,8 @@
 //! Peak=… PeakTime=…` of the closed loop `feedback(C*G, 1)`. Octave's control
 //! package has no `stepinfo`; the script then applies the same definitions
 //! (10–90 % rise, 2 % settling) to `step` on a dense grid. With a sample time
-//! it also prints `LABEL sampled margin: …` for `Cd * c2d(G, Ts, 'zoh')`.
+//! it also prints `LABEL sampled margin: …` for `Cd * c2d(G, Ts, 'zoh')` (right in
+//! MATLAB; Octave 9's `margin` gets these discrete loops wrong, see the script).
 //! flexloop's own values are written beside them as comments.
 
 use super::{lit, lits};
@@ -47,7 +48,7 @@ pub fn render(m: &ExportModel) -> String {
         let _ = write!(
             s,
             "{}tf([{}], [{}])",
-            if i == 0 { "" } else { ", ..\n          " },
+            if i == 0 { "" } else { ", ...\n          " },
             lits(x.plant.num().coeffs(), ", "),
             lits(x.plant.den().coeffs(), ", ")
         );
@@ -110,7 +111,7 @@ pub fn render(m: &ExportModel) -> String {
     rt = S.RiseTime; st = S.SettlingTime; os = S.Overshoot; pk = S.Peak; tp = S.PeakTime;
   else
     % No stepinfo (Octave): the same definitions on a dense step response.
-    t = linspace(0, tfinal, 200001)';
+    t = linspace(0, tfinal, 40001)';
     y = step(T, t);
     y = y(:);
     yf = dcgain(T);
@@ -138,7 +139,9 @@ pub fn render(m: &ExportModel) -> String {
     );
     if m.discrete.is_some() {
         s.push_str(
-            r#"  [Gm, Pm, Wcg, Wcp] = margin(Cd * c2d(G, Ts, 'zoh'));
+            r#"  % Octave 9's margin() is unreliable on these discrete loops (seen: Gm = 2.7e22 at pi/Ts,
+  % Wcp = NaN); MATLAB's is fine. flexloop's sampled values are in the comments above.
+  [Gm, Pm, Wcg, Wcp] = margin(Cd * c2d(G, Ts, 'zoh'));
   fprintf('%s sampled margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g\n', labels{i}, 20*log10(Gm), Pm, Wcg, Wcp);
 "#,
         );

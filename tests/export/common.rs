@@ -1,0 +1,133 @@
+//! Shared helpers of the tests/export_*.rs end-to-end tests: a small design
+//! result written by hand, running `flexloop export`, and parsing the
+//! `LABEL kind: Key=value …` lines the generated scripts print.
+#![allow(dead_code)]
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+/// The pid2 controller of the k = 31 design, descending powers of s.
+pub const C_NUM: [f64; 3] = [220.53513857270832, 23.83468288071025, 5078.241748195495];
+pub const C_DEN: [f64; 4] = [1.0, 87.41055053689185, 1718.1934781890925, 0.0];
+
+/// Lightly damped arm models (viscous damping added to eq. 6): k = 31 and k = 55.
+pub fn models() -> Vec<(&'static str, Vec<f64>, Vec<f64>)> {
+    vec![
+        ("k=31", vec![31.0], vec![0.00012, 0.0005, 1.05717844, 0.2, 24.63291]),
+        ("k=55", vec![55.0], vec![0.00012, 0.0005, 1.873178, 0.2, 43.70355]),
+    ]
+}
+
+/// A fresh directory for one test.
+pub fn test_dir(name: &str) -> PathBuf {
+    let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("export-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A result file written by hand (the format `flexloop design` writes).
+pub fn result_json() -> String {
+    let models: Vec<String> = models()
+        .iter()
+        .map(|(l, n, d)| format!(r#"{{"label": "{l}", "plant": {{"num": {n:?}, "den": {d:?}}}}}"#))
+        .collect();
+    format!(
+        r#"{{
+  "format": "flexloop-design-result", "version": 1, "structure": "pid2",
+  "formula": "(Kp + Ki/s + Kd·s) / (s²/ωf² + 2ζf·s/ωf + 1)",
+  "parameters": [{{"name": "Kp", "value": 0.013871943516996152, "unit": ""}},
+                 {{"name": "Ki", "value": 2.955570378225251, "unit": "1/s"}}],
+  "controller": {{"structure": "pid2", "num": {C_NUM:?}, "den": {C_DEN:?}}},
+  "plant": {{"type": "transfer_function", "num": [31.0], "den": [0.00012, 0.0005, 1.05717844, 0.2, 24.63291]}},
+  "requirements": {{}}, "objective": "settling_time",
+  "models": [{}],
+  "certified": false
+}}"#,
+        models.join(", ")
+    )
+}
+
+/// Write the result into `dir`, returning its path.
+pub fn write_result(dir: &Path) -> PathBuf {
+    let p = dir.join("result.json");
+    std::fs::write(&p, result_json()).unwrap();
+    p
+}
+
+/// The export model flexloop itself computes for the same result.
+pub fn model(ts: Option<f64>) -> export::ExportModel {
+    let r = design::result_file::ResultFile::from_json(&result_json()).unwrap();
+    let s = ts.map(|ts_s| export::Sampling {
+        ts_s,
+        method: export::discrete::Method::Tustin { prewarp_rad_s: None },
+    });
+    export::ExportModel::build(&r, "result.json", s).unwrap()
+}
+
+/// Run `flexloop` with arguments.
+pub fn flexloop(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().unwrap()
+}
+
+/// True when `cmd args` runs and exits 0.
+pub fn available(cmd: &str, args: &[&str]) -> bool {
+    Command::new(cmd).args(args).output().map(|o| o.status.success()).unwrap_or(false)
+}
+
+fn parse_num(s: &str) -> f64 {
+    match s.to_ascii_lowercase().as_str() {
+        "inf" => f64::INFINITY,
+        "-inf" => f64::NEG_INFINITY,
+        "nan" => f64::NAN,
+        t => t.parse().unwrap_or_else(|_| panic!("not a number: {s}")),
+    }
+}
+
+/// `label → key → value` for every line `LABEL kind: Key=value …` of `out`.
+pub fn parse_lines(out: &str, kind: &str) -> BTreeMap<String, BTreeMap<String, f64>> {
+    let mut m = BTreeMap::new();
+    let tag = format!(" {kind}: ");
+    for line in out.lines() {
+        if let Some(i) = line.find(&tag) {
+            let label = line[..i].to_string();
+            let kv = line[i + tag.len()..]
+                .split_whitespace()
+                .filter_map(|t| t.split_once('='))
+                .map(|(k, v)| (k.to_string(), parse_num(v)))
+                .collect();
+            m.insert(label, kv);
+        }
+    }
+    m
+}
+
+/// Relative difference.
+pub fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+/// Compare printed `margin` lines with flexloop's headline margins; returns the
+/// largest relative difference over GM (dB), PM and both frequencies.
+pub fn compare_margins(
+    printed: &BTreeMap<String, BTreeMap<String, f64>>,
+    ours: &[(String, plant::margins::Margins)],
+) -> f64 {
+    let mut worst: f64 = 0.0;
+    for (label, m) in ours {
+        let p = printed.get(label).unwrap_or_else(|| panic!("no margin line for {label}: {printed:?}"));
+        let pairs = [
+            (p["Gm_dB"], m.gain_margin_db.unwrap()),
+            (p["Pm_deg"], m.phase_margin_deg.unwrap()),
+            (p["Wcg_rad_s"], m.gain_margin_freq_rad_s.unwrap()),
+            (p["Wcp_rad_s"], m.phase_margin_freq_rad_s.unwrap()),
+        ];
+        for (a, b) in pairs {
+            let r = rel(a, b);
+            println!("  {label}: printed {a:.12} vs flexloop {b:.12} (rel {r:.2e})");
+            worst = worst.max(r);
+        }
+    }
+    worst
+}
