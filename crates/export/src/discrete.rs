@@ -214,7 +214,7 @@ pub fn tustin(
     for &p in &zpk.poles {
         poles.push(map(p, true)?);
     }
-    zeros.extend(std::iter::repeat(Complex64::new(-1.0, 0.0)).take(poles.len() - zpk.zeros.len()));
+    zeros.extend(std::iter::repeat_n(Complex64::new(-1.0, 0.0), poles.len() - zpk.zeros.len()));
     let zpk = DiscreteZpk { zeros, poles, gain: gain.re };
     Ok(Discretized { tf: zpk.to_tf(ts_s)?, zpk })
 }
@@ -373,7 +373,7 @@ mod tests {
         let n = a.len() - 1;
         let mut bb = vec![0.0; n + 1 - b.len()];
         bb.extend(b);
-        let mut y = vec![0.0; 21];
+        let mut y = [0.0; 21];
         for k in 0..21 {
             let mut acc = 0.0;
             for j in 0..=n {

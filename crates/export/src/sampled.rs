@@ -86,7 +86,7 @@ pub fn w_transform_zpk(ld: &DiscreteZpk) -> Result<TransferFunction, PlantError>
     if m > n {
         return Err(PlantError::Invalid { field: "loop".into(), message: "more zeros than poles".into() });
     }
-    zeros.extend(std::iter::repeat(Complex64::new(1.0, 0.0)).take(n - m)); // (1 − v) = −(v − 1)
+    zeros.extend(std::iter::repeat_n(Complex64::new(1.0, 0.0), n - m)); // (1 − v) = −(v − 1)
     let sign = if (n - m) % 2 == 1 { -1.0 } else { 1.0 };
     TransferFunction::from_polys(Poly::from_roots(&zeros).scale(sign * k.re), Poly::from_roots(&poles))
 }
@@ -145,7 +145,7 @@ pub fn sampled_margins(ld: &DiscreteZpk, ts_s: f64) -> Result<SampledMargins, Pl
                 gain_margin: 1.0 / l.abs(),
             };
             m.phase_crossovers.push(pc);
-            if m.gain_margin_db.map_or(true, |g| pc.gain_margin_db.abs() < g.abs()) {
+            if m.gain_margin_db.is_none_or(|g| pc.gain_margin_db.abs() < g.abs()) {
                 m.gain_margin_db = Some(pc.gain_margin_db);
                 m.gain_margin_freq_rad_s = Some(pc.freq_rad_s);
             }

@@ -46,15 +46,8 @@ pub fn sampled_table(m: &ExportModel) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:<12} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}  {}",
-        "model",
-        "GM cont dB",
-        "GM samp dB",
-        "GM f32 dB",
-        "PM cont °",
-        "PM samp °",
-        "PM f32 °",
-        "sampled closed loop"
+        "  {:<12} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}  sampled closed loop",
+        "model", "GM cont dB", "GM samp dB", "GM f32 dB", "PM cont °", "PM samp °", "PM f32 °"
     );
     for x in &m.models {
         let sm = x.sampled.as_ref().map(|s| &s.margins);
