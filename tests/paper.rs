@@ -50,6 +50,8 @@ fn table2_rows_match_fixtures() {
     for k in [10.0, 20.0, 25.0, 31.0, 33.0, 55.0] {
         let row = row(&r, k);
         let f = fixture(k);
+        // Negated comparison on purpose: a NaN must fail the check.
+        #[allow(clippy::neg_cmp_op_on_partial_ord)]
         let mut chk = |what: &str, a: f64, b: f64, tol: f64| {
             if !(rel(a, b) <= tol) {
                 bad.push(format!(
