@@ -1,0 +1,261 @@
+//! Before/after comparison of a design: for every model of the set, the plant
+//! alone under unity feedback (`L = G`) against the compensated loop
+//! (`L = C·G`). Every number is recomputed from the controller and the plants
+//! with the plant crate's kernels (margins, closed-loop roots, step metrics);
+//! nothing stored in the result file's evaluation is reused.
+
+use design::result_file::ResultFile;
+use plant::margins::{self, Margins};
+use plant::stability::{self, serialize_complex_list, Stability};
+use plant::timeresp::{self, StepInfo};
+use plant::{Complex64, PlantError, TransferFunction};
+use serde::Serialize;
+
+/// Damping-ratio threshold below which a plant pole counts as a flexible
+/// (lightly damped or undamped) mode.
+pub const FLEXIBLE_MODE_MAX_DAMPING: f64 = 0.3;
+
+/// The whole comparison: one entry per model of the result file.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// Compensator structure name, e.g. "pid2".
+    pub structure: String,
+    /// Controller numerator, descending powers of s.
+    pub controller_num: Vec<f64>,
+    /// Controller denominator, descending powers of s.
+    pub controller_den: Vec<f64>,
+    /// Required gain margin (distance of every phase crossover from 0 dB), dB.
+    pub required_gain_margin_db: f64,
+    /// Required |PM| at every gain crossover, degrees.
+    pub required_phase_margin_deg: f64,
+    /// One comparison per model.
+    pub models: Vec<ModelComparison>,
+}
+
+/// Before (plant alone) and after (compensated) on one model.
+#[derive(Debug, Clone, Serialize)]
+pub struct ModelComparison {
+    /// Model label, e.g. "k=31".
+    pub label: String,
+    /// Joint stiffness of a flexible-joint model, N·m/rad.
+    pub k_nm_per_rad: Option<f64>,
+    /// Lightly damped plant poles (ζ < [`FLEXIBLE_MODE_MAX_DAMPING`], Im > 0),
+    /// by increasing frequency: the flexible modes.
+    pub flexible_modes: Vec<FlexibleMode>,
+    /// Unity feedback around the plant alone, `L = G`.
+    pub before: LoopSummary,
+    /// The compensated loop, `L = C·G`.
+    pub after: LoopSummary,
+}
+
+/// A lightly damped plant pole.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct FlexibleMode {
+    /// Natural frequency |p|, rad/s.
+    pub freq_rad_s: f64,
+    /// Damping ratio −Re p / |p|.
+    pub damping_ratio: f64,
+}
+
+/// The closed-loop pole nearest to a flexible mode of the plant.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ModeDamping {
+    /// Natural frequency of the plant mode, rad/s.
+    pub plant_mode_freq_rad_s: f64,
+    /// The nearest closed-loop pole `[re, im]` (Im ≥ 0), rad/s.
+    #[serde(serialize_with = "serialize_complex")]
+    pub closed_loop_pole: Complex64,
+    /// Its natural frequency |p|, rad/s.
+    pub closed_loop_freq_rad_s: f64,
+    /// Its damping ratio −Re p / |p| (0: undamped, negative: growing).
+    pub damping_ratio: f64,
+}
+
+/// What is compared for one loop `L` under negative unity feedback.
+#[derive(Debug, Clone, Serialize)]
+pub struct LoopSummary {
+    /// Closed-loop stability from the roots of D + N (no cancellation).
+    pub stability: Stability,
+    /// True on the stability boundary: closed-loop poles on the jω axis or a
+    /// band where L(jω) is real and negative.
+    pub marginal: bool,
+    /// Closed-loop poles `[re, im]`, rad/s.
+    #[serde(serialize_with = "serialize_complex_list")]
+    pub closed_loop_poles: Vec<Complex64>,
+    /// 10–90 % rise time of the closed-loop step, s.
+    pub rise_time_s: Option<f64>,
+    /// 2 % settling time of the closed-loop step, s (None: never settles).
+    pub settling_time_s: Option<f64>,
+    /// Why the step never settles, when it does not.
+    pub not_settling_reason: Option<String>,
+    /// Overshoot of the closed-loop step, % (over the examined horizon when marginal).
+    pub overshoot_pct: Option<f64>,
+    /// Final value of the closed-loop step (T(0)).
+    pub final_value: Option<f64>,
+    /// Headline gain margin (closest to 0 dB), dB.
+    pub gain_margin_db: Option<f64>,
+    /// Its frequency, rad/s.
+    pub gain_margin_freq_rad_s: Option<f64>,
+    /// Headline phase margin (smallest |PMᵢ|), degrees.
+    pub phase_margin_deg: Option<f64>,
+    /// Its frequency, rad/s.
+    pub phase_margin_freq_rad_s: Option<f64>,
+    /// Smallest delay margin over the gain crossovers, s.
+    pub delay_margin_s: Option<f64>,
+    /// Bands `[from, to]` (rad/s) where L(jω) is real and negative.
+    pub real_negative_bands: Vec<[f64; 2]>,
+    /// Balanced disk margin α = 1/‖S − 1/2‖∞ (Seiler et al. 2020); None when unstable.
+    pub disk_alpha: Option<f64>,
+    /// Disk gain margin (1 + α/2)/(1 − α/2), dB.
+    pub disk_gain_margin_db: Option<f64>,
+    /// Disk phase margin 2·atan(α/2), degrees.
+    pub disk_phase_margin_deg: Option<f64>,
+    /// Ms = ‖S‖∞ (None when unstable, ∞ when marginal — serialized as null).
+    pub ms: Option<f64>,
+    /// Frequency of the Ms peak, rad/s.
+    pub ms_freq_rad_s: Option<f64>,
+    /// Closed-loop pole nearest to each flexible mode of the plant.
+    pub mode_damping: Vec<ModeDamping>,
+    /// The specification (stable, every |GM| ≥ g dB, every |PM| ≥ p°) holds.
+    pub meets_spec: bool,
+    /// The full margin set, for plots.
+    #[serde(skip)]
+    pub margins: Margins,
+}
+
+fn serialize_complex<S: serde::Serializer>(z: &Complex64, s: S) -> Result<S::Ok, S::Error> {
+    use serde::Serialize as _;
+    [z.re, z.im].serialize(s)
+}
+
+/// Compare plant alone and compensated loop on every model of `result`.
+pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
+    let c =
+        result.controller_tf().map_err(|m| PlantError::Invalid { field: "controller".into(), message: m })?;
+    let (g_req, p_req) = (result.requirements.gain_margin_db, result.requirements.phase_margin_deg);
+    let mut models = Vec::with_capacity(result.models.len());
+    for (i, m) in result.models.iter().enumerate() {
+        let g = TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| PlantError::Invalid {
+            field: format!("models[{i}].plant"),
+            message: e.to_string(),
+        })?;
+        let modes = flexible_modes(&g)?;
+        let before = summarize(&g, &modes, g_req, p_req)?;
+        let after = summarize(&c.series(&g), &modes, g_req, p_req)?;
+        models.push(ModelComparison {
+            label: m.label.clone(),
+            k_nm_per_rad: m.k,
+            flexible_modes: modes,
+            before,
+            after,
+        });
+    }
+    Ok(Comparison {
+        structure: result.structure.clone(),
+        controller_num: result.controller.num.clone(),
+        controller_den: result.controller.den.clone(),
+        required_gain_margin_db: g_req,
+        required_phase_margin_deg: p_req,
+        models,
+    })
+}
+
+/// Plant poles in the upper half-plane with damping ratio below
+/// [`FLEXIBLE_MODE_MAX_DAMPING`] (undamped ones included), by frequency.
+pub fn flexible_modes(g: &TransferFunction) -> Result<Vec<FlexibleMode>, PlantError> {
+    let mut out: Vec<FlexibleMode> = g
+        .poles()?
+        .into_iter()
+        .filter(|p| p.im > 0.0)
+        .map(|p| FlexibleMode { freq_rad_s: p.norm(), damping_ratio: -p.re / p.norm() })
+        .filter(|m| m.damping_ratio.abs() < FLEXIBLE_MODE_MAX_DAMPING)
+        .collect();
+    out.sort_by(|a, b| a.freq_rad_s.total_cmp(&b.freq_rad_s));
+    Ok(out)
+}
+
+/// Evaluate one loop `l` against the specification "GM ≥ g_req dB, PM ≥ p_req°".
+pub fn summarize(
+    l: &TransferFunction,
+    modes: &[FlexibleMode],
+    g_req_db: f64,
+    p_req_deg: f64,
+) -> Result<LoopSummary, PlantError> {
+    let cl = stability::closed_loop(l)?;
+    let m = margins::margins_with(l, &cl)?;
+    let step: StepInfo = timeresp::step_info(&l.unity_feedback()?)?;
+    let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
+    let mode_damping = modes.iter().filter_map(|fm| nearest_pole(fm, &cl.poles)).collect();
+    let meets_spec = cl.stability == Stability::Stable
+        && m.real_negative_bands.is_empty()
+        && m.phase_crossovers.iter().all(|pc| pc.gain_margin_db.abs() >= g_req_db)
+        && m.gain_crossovers.iter().all(|gc| gc.phase_margin_deg.abs() >= p_req_deg);
+    Ok(LoopSummary {
+        stability: cl.stability,
+        marginal: m.marginal,
+        closed_loop_poles: cl.poles.clone(),
+        rise_time_s: step.rise_time_s,
+        settling_time_s: step.settling_time_s,
+        not_settling_reason: step.not_settling_reason.clone(),
+        overshoot_pct: step.overshoot_pct,
+        final_value: step.final_value,
+        gain_margin_db: m.gain_margin_db,
+        gain_margin_freq_rad_s: m.gain_margin_freq_rad_s,
+        phase_margin_deg: m.phase_margin_deg,
+        phase_margin_freq_rad_s: m.phase_margin_freq_rad_s,
+        delay_margin_s: finite(m.delay_margin_s),
+        real_negative_bands: m.real_negative_bands.clone(),
+        disk_alpha: m.disk_margin.map(|d| d.alpha),
+        disk_gain_margin_db: m.disk_margin.map(|d| d.gain_margin_db).filter(|v| v.is_finite()),
+        disk_phase_margin_deg: m.disk_margin.map(|d| d.phase_margin_deg),
+        ms: finite(m.ms),
+        ms_freq_rad_s: m.ms.filter(|v| v.is_finite()).and(m.ms_freq_rad_s),
+        mode_damping,
+        meets_spec,
+        margins: m,
+    })
+}
+
+/// The closed-loop pole (Im ≥ 0) nearest, in the s-plane, to the plant mode
+/// `j·ω_mode·√(1−ζ²) − ζ·ω_mode`.
+fn nearest_pole(mode: &FlexibleMode, poles: &[Complex64]) -> Option<ModeDamping> {
+    let z = mode.damping_ratio;
+    let target = Complex64::new(-z * mode.freq_rad_s, mode.freq_rad_s * (1.0 - z * z).max(0.0).sqrt());
+    poles
+        .iter()
+        .filter(|p| p.im >= 0.0)
+        .min_by(|a, b| (*a - target).norm().total_cmp(&(*b - target).norm()))
+        .map(|p| ModeDamping {
+            plant_mode_freq_rad_s: mode.freq_rad_s,
+            closed_loop_pole: *p,
+            closed_loop_freq_rad_s: p.norm(),
+            damping_ratio: if p.norm() > 0.0 { -p.re / p.norm() } else { 1.0 },
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn paper_plant() -> TransferFunction {
+        plant::flexible_joint::FlexibleJoint::table1().transfer_function().unwrap()
+    }
+
+    #[test]
+    fn paper_plant_alone_is_marginal_with_two_undamped_modes() {
+        let g = paper_plant();
+        let modes = flexible_modes(&g).unwrap();
+        assert_eq!(modes.len(), 2);
+        assert!((modes[0].freq_rad_s - 4.8335).abs() < 1e-3, "{modes:?}");
+        assert!((modes[1].freq_rad_s - 93.736).abs() < 1e-2, "{modes:?}");
+        let s = summarize(&g, &modes, 20.0, 40.0).unwrap();
+        assert_eq!(s.stability, Stability::Marginal);
+        assert!(!s.meets_spec);
+        assert!(s.settling_time_s.is_none());
+        // Closed-loop poles ±j7.276 and ±j93.58, both undamped (BRIEF §2).
+        assert_eq!(s.mode_damping.len(), 2);
+        assert!((s.mode_damping[0].closed_loop_freq_rad_s - 7.276).abs() < 1e-2);
+        assert!((s.mode_damping[1].closed_loop_freq_rad_s - 93.58).abs() < 1e-1);
+        assert!(s.mode_damping.iter().all(|d| d.damping_ratio.abs() < 1e-6));
+    }
+}

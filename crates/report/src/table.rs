@@ -1,0 +1,137 @@
+//! The comparison as rows of text (quantity with unit, before, after), shared
+//! by the terminal table, the Markdown summary and the HTML report.
+
+use crate::compare::{LoopSummary, ModelComparison};
+
+/// One row of the before/after table.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Row {
+    /// Quantity and unit, e.g. "rise time (s)".
+    pub quantity: String,
+    /// Plant alone under unity feedback.
+    pub before: String,
+    /// Compensated loop.
+    pub after: String,
+}
+
+/// `v` with `digits` significant digits, without trailing zeros; "∞" for infinities.
+pub fn fmt_sig(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        return "NaN".into();
+    }
+    if v.is_infinite() {
+        return if v > 0.0 { "∞".into() } else { "−∞".into() };
+    }
+    if v == 0.0 {
+        return "0".into();
+    }
+    let mag = v.abs().log10().floor() as i32;
+    let s = if !(-4..6).contains(&mag) {
+        format!("{:.*e}", digits.saturating_sub(1), v)
+    } else {
+        let decimals = (digits as i32 - 1 - mag).max(0) as usize;
+        let s = format!("{:.*}", decimals, v);
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s
+        }
+    };
+    s.replace('-', "−")
+}
+
+fn opt(v: Option<f64>, none: &str) -> String {
+    match v {
+        Some(x) => fmt_sig(x, 4),
+        None => none.into(),
+    }
+}
+
+fn at(v: Option<f64>, w: Option<f64>, none: &str) -> String {
+    match (v, w) {
+        (Some(v), Some(w)) => format!("{} at {} rad/s", fmt_sig(v, 4), fmt_sig(w, 4)),
+        (Some(v), None) => fmt_sig(v, 4),
+        _ => none.into(),
+    }
+}
+
+fn gain_margin(s: &LoopSummary) -> String {
+    let mut out = at(s.gain_margin_db, s.gain_margin_freq_rad_s, "∞ (no phase crossover)");
+    if !s.real_negative_bands.is_empty() {
+        let bands: Vec<String> = s
+            .real_negative_bands
+            .iter()
+            .map(|b| format!("{}–{} rad/s", fmt_sig(b[0], 4), fmt_sig(b[1], 4)))
+            .collect();
+        out = format!("{out}; L real and negative on {} (marginal)", bands.join(", "));
+    }
+    out
+}
+
+fn settling(s: &LoopSummary) -> String {
+    match (s.settling_time_s, &s.not_settling_reason) {
+        (Some(t), _) => fmt_sig(t, 4),
+        (None, Some(r)) => format!("∞ ({r})"),
+        (None, None) => "∞".into(),
+    }
+}
+
+fn damping(s: &LoopSummary, k: usize) -> String {
+    match s.mode_damping.get(k) {
+        Some(d) => format!(
+            "{} (pole {} {} j{} rad/s)",
+            fmt_sig(d.damping_ratio, 3),
+            fmt_sig(d.closed_loop_pole.re, 4),
+            if d.closed_loop_pole.im < 0.0 { "−" } else { "+" },
+            fmt_sig(d.closed_loop_pole.im.abs(), 4)
+        ),
+        None => "—".into(),
+    }
+}
+
+/// The rows of one model's comparison.
+pub fn rows(m: &ModelComparison) -> Vec<Row> {
+    let (b, a) = (&m.before, &m.after);
+    let mut rows = Vec::new();
+    let mut push = |q: String, f: &dyn Fn(&LoopSummary) -> String| {
+        rows.push(Row { quantity: q, before: f(b), after: f(a) });
+    };
+    push("closed-loop stability".into(), &|s| s.stability.to_string());
+    push("rise time 10–90 % (s)".into(), &|s| opt(s.rise_time_s, "—"));
+    push("settling time 2 % (s)".into(), &settling);
+    push("overshoot (%)".into(), &|s| opt(s.overshoot_pct, "unbounded"));
+    push("gain margin (dB)".into(), &gain_margin);
+    push("phase margin (°)".into(), &|s| {
+        at(s.phase_margin_deg, s.phase_margin_freq_rad_s, "∞ (no gain crossover)")
+    });
+    push("delay margin (s)".into(), &|s| opt(s.delay_margin_s, "—"));
+    push("disk margin α".into(), &|s| opt(s.disk_alpha, "— (not stable)"));
+    push("disk gain margin (dB)".into(), &|s| opt(s.disk_gain_margin_db, "—"));
+    push("disk phase margin (°)".into(), &|s| opt(s.disk_phase_margin_deg, "—"));
+    push("Ms = ‖S‖∞".into(), &|s| match s.stability {
+        plant::stability::Stability::Stable => at(s.ms, s.ms_freq_rad_s, "—"),
+        plant::stability::Stability::Marginal => "∞ (marginal)".into(),
+        plant::stability::Stability::Unstable => "— (unstable)".into(),
+    });
+    for (k, fm) in m.flexible_modes.iter().enumerate() {
+        push(format!("damping ζ near mode {} ({} rad/s)", k + 1, fmt_sig(fm.freq_rad_s, 4)), &|s| {
+            damping(s, k)
+        });
+    }
+    push("meets the specification".into(), &|s| if s.meets_spec { "yes".into() } else { "no".into() });
+    rows
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits() {
+        assert_eq!(fmt_sig(1.23456, 4), "1.235");
+        assert_eq!(fmt_sig(-40.0, 4), "−40");
+        assert_eq!(fmt_sig(0.0278, 3), "0.0278");
+        assert_eq!(fmt_sig(1234567.0, 3), "1.23e6");
+        assert_eq!(fmt_sig(f64::INFINITY, 3), "∞");
+    }
+}
