@@ -3,9 +3,109 @@
 //!
 //! Data flows one way: a design result ([`design::result_file::ResultFile`])
 //! → [`compare`] (margins, step metrics, damping, recomputed with the plant
-//! crate) → [`table`] (the comparison as rows of text).
+//! crate) and [`arm`] (the nonlinear arm) → [`figures`] (what each plot
+//! shows, as [`figure::Figure`] data) → [`plot`] (drawing) and [`document`]
+//! (HTML and Markdown). Nothing here writes files: [`build`] returns the
+//! files' names and bytes, and the caller writes them.
 
+pub mod arm;
 pub mod compare;
+pub mod document;
+pub mod figure;
+pub mod figures;
+pub mod plot;
 pub mod table;
 
 pub use compare::{compare, Comparison};
+
+use design::result_file::ResultFile;
+
+/// Settings of a report.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ReportOptions {
+    /// Motor torque limit for the nonlinear arm when the plant spec has none, N·m.
+    pub torque_limit_nm: Option<f64>,
+    /// Reference step of the nonlinear run, rad (default: the requirements'
+    /// `torque_step_rad`).
+    pub step_rad: Option<f64>,
+}
+
+/// One output file: name relative to the report directory, and contents.
+#[derive(Debug, Clone)]
+pub struct OutputFile {
+    /// File name, e.g. "bode.png".
+    pub name: String,
+    /// Contents.
+    pub bytes: Vec<u8>,
+}
+
+/// A built report.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The recomputed comparison.
+    pub comparison: Comparison,
+    /// The nonlinear runs.
+    pub runs: Vec<arm::ArmRun>,
+    /// Every file of the report: report.html, summary.md, comparison.json and
+    /// each plot as .svg and .png.
+    pub files: Vec<OutputFile>,
+}
+
+/// Name of the HTML page in the report directory.
+pub const HTML_FILE: &str = "report.html";
+/// Name of the Markdown summary.
+pub const MARKDOWN_FILE: &str = "summary.md";
+/// Name of the comparison as JSON.
+pub const JSON_FILE: &str = "comparison.json";
+
+/// Build the whole report of `result` (`source` names it in the documents).
+pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, String> {
+    let comparison = compare(result).map_err(|e| e.to_string())?;
+    let c = result.controller_tf()?;
+    let loops: Vec<figures::ModelLoops> = result
+        .models
+        .iter()
+        .map(|m| {
+            let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| e.to_string())?;
+            Ok(figures::ModelLoops { label: m.label.clone(), l: c.series(&g), g })
+        })
+        .collect::<Result<_, String>>()?;
+    let horizon = figures::horizon_s(&comparison);
+    let step_rad = opts.step_rad.unwrap_or(result.requirements.torque_step_rad);
+    if !(step_rad.is_finite() && step_rad != 0.0) {
+        return Err(format!("step: {step_rad} rad is not a usable reference step"));
+    }
+    if let Some(t) = opts.torque_limit_nm {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(format!("torque limit: {t} N·m is invalid (must be finite and > 0)"));
+        }
+    }
+    // The nonlinear arm is watched longer: gravity (sin qa) is only undone by the integral action.
+    let arm_horizon = (3.0 * horizon).clamp(5.0, 120.0);
+    let arm_opts =
+        arm::ArmOptions { step_rad, default_torque_limit_nm: opts.torque_limit_nm, horizon_s: arm_horizon };
+    let runs = arm::simulate_all(result, &c, &arm_opts).map_err(|e| e.to_string())?;
+    let figs = vec![
+        figures::bode(&comparison, &loops).map_err(|e| e.to_string())?,
+        figures::step(&comparison, &loops, horizon).map_err(|e| e.to_string())?,
+        figures::nyquist(&comparison, &loops).map_err(|e| e.to_string())?,
+        figures::pole_zero(&comparison, &loops).map_err(|e| e.to_string())?,
+        figures::nonlinear(&runs, arm_horizon),
+    ];
+    let mut files = Vec::new();
+    let mut rendered = Vec::new();
+    for f in figs {
+        let svg = plot::render_svg(&f)?;
+        let png = plot::render_png(&f)?;
+        files.push(OutputFile { name: format!("{}.svg", f.name), bytes: svg.clone().into_bytes() });
+        files.push(OutputFile { name: format!("{}.png", f.name), bytes: png });
+        rendered.push((f, svg));
+    }
+    let content =
+        document::Content { source, result, comparison: &comparison, runs: &runs, figures: &rendered };
+    files.push(OutputFile { name: HTML_FILE.into(), bytes: document::html(&content).into_bytes() });
+    files.push(OutputFile { name: MARKDOWN_FILE.into(), bytes: document::markdown(&content).into_bytes() });
+    let json = serde_json::to_string_pretty(&comparison).map_err(|e| e.to_string())?;
+    files.push(OutputFile { name: JSON_FILE.into(), bytes: json.into_bytes() });
+    Ok(Report { comparison, runs, files })
+}

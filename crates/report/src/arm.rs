@@ -1,0 +1,162 @@
+//! The nonlinear arm (with `sin qa` and the motor torque limit) under the
+//! designed controller, beside the linear prediction: the step responses of
+//! `T = L/(1+L)` (link angle) and of `C·S = C/(1+L)` (motor torque).
+
+use design::model_set::PlantSpec;
+use design::result_file::ResultFile;
+use plant::flexible_joint::{FlexibleJoint, Trajectory};
+use plant::ode::OdeOptions;
+use plant::timeresp::{self, TimeResponse};
+use plant::{PlantError, TransferFunction};
+use serde::Serialize;
+
+/// Number of output samples of each simulation.
+pub const SAMPLES: usize = 2000;
+
+/// Settings of the nonlinear check.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ArmOptions {
+    /// Reference step of the link angle, rad.
+    pub step_rad: f64,
+    /// Torque limit used when the plant spec has none, N·m (None: no limit).
+    pub default_torque_limit_nm: Option<f64>,
+    /// Simulated time span, s.
+    pub horizon_s: f64,
+}
+
+/// One model simulated: nonlinear trajectory (when it could be run) and the
+/// linear prediction on the same time grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct ArmRun {
+    /// Model label.
+    pub label: String,
+    /// Reference step, rad.
+    pub step_rad: f64,
+    /// Torque limit in force, N·m (None: unlimited).
+    pub torque_limit_nm: Option<f64>,
+    /// Nonlinear simulation (None with `note` when it could not be run).
+    pub nonlinear: Option<Trajectory>,
+    /// Why there is no nonlinear simulation, or what to know about it.
+    pub note: Option<String>,
+    /// Linear prediction of the link angle: step_rad × step response of T, rad.
+    pub linear_link_angle: TimeResponse,
+    /// Linear prediction of the motor torque: step_rad × step response of C·S, N·m.
+    pub linear_torque: TimeResponse,
+    /// Peak |applied torque| of the nonlinear run, N·m.
+    pub peak_torque_nm: Option<f64>,
+    /// Peak |commanded torque| of the linear prediction, N·m.
+    pub linear_peak_torque_nm: f64,
+    /// Link angle at the end of the nonlinear run, rad.
+    pub final_link_angle_rad: Option<f64>,
+    /// Largest |nonlinear − linear| link angle over the run, rad.
+    pub max_deviation_rad: Option<f64>,
+}
+
+/// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`, formed without cancellation.
+pub fn controller_sensitivity(
+    c: &TransferFunction,
+    g: &TransferFunction,
+) -> Result<TransferFunction, PlantError> {
+    let num = c.num().mul(g.den());
+    let den = c.den().mul(g.den()).add(&c.num().mul(g.num()));
+    TransferFunction::from_polys(num, den)
+}
+
+/// The physical arm of a model: the nominal flexible-joint spec with the
+/// model's stiffness, provided its transfer function is the model's (to 1e-9
+/// relative); otherwise the physical parameters are not known.
+fn physical_model(spec: &PlantSpec, k: Option<f64>, g: &TransferFunction) -> Result<FlexibleJoint, String> {
+    let base = match spec {
+        PlantSpec::FlexibleJoint(fj) => fj.clone(),
+        PlantSpec::TransferFunction(_) => {
+            return Err("the plant is a transfer function: no nonlinear model to simulate".into())
+        }
+    };
+    let fj = match k {
+        Some(k) => base.with_stiffness(k),
+        None => base,
+    };
+    let tf = fj.transfer_function().map_err(|e| e.to_string())?;
+    let (a, b) = (tf.normalized(), g.normalized());
+    let same = a.num().coeffs().len() == b.num().coeffs().len()
+        && a.den().coeffs().len() == b.den().coeffs().len()
+        && a.num()
+            .coeffs()
+            .iter()
+            .chain(a.den().coeffs())
+            .zip(b.num().coeffs().iter().chain(b.den().coeffs()))
+            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300));
+    if !same {
+        return Err(
+            "the physical parameters of this model are not in the result file (only its stiffness)".into()
+        );
+    }
+    Ok(fj)
+}
+
+/// Simulate every model of `result` with `c` in the loop.
+pub fn simulate_all(
+    result: &ResultFile,
+    c: &TransferFunction,
+    opts: &ArmOptions,
+) -> Result<Vec<ArmRun>, PlantError> {
+    let n = SAMPLES;
+    let t_out: Vec<f64> = (0..n).map(|i| opts.horizon_s * i as f64 / (n - 1) as f64).collect();
+    let mut runs = Vec::new();
+    for m in &result.models {
+        let g = TransferFunction::new(&m.plant.num, &m.plant.den)?;
+        let t = c.series(&g).unity_feedback()?;
+        let cs = controller_sensitivity(c, &g)?;
+        let scale = |mut r: TimeResponse| {
+            r.output.iter_mut().for_each(|v| *v *= opts.step_rad);
+            r
+        };
+        let lin_qa = scale(timeresp::step_response(&t, Some(opts.horizon_s), Some(n))?);
+        let lin_tau = scale(timeresp::step_response(&cs, Some(opts.horizon_s), Some(n))?);
+        let linear_peak_torque_nm = lin_tau.output.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let mut run = ArmRun {
+            label: m.label.clone(),
+            step_rad: opts.step_rad,
+            torque_limit_nm: None,
+            nonlinear: None,
+            note: None,
+            linear_link_angle: lin_qa,
+            linear_torque: lin_tau,
+            peak_torque_nm: None,
+            linear_peak_torque_nm,
+            final_link_angle_rad: None,
+            max_deviation_rad: None,
+        };
+        match physical_model(&result.plant, m.k, &g) {
+            Err(why) => run.note = Some(why),
+            Ok(mut fj) => {
+                if fj.torque_limit_nm.is_none() {
+                    fj.torque_limit_nm = opts.default_torque_limit_nm;
+                }
+                run.torque_limit_nm = fj.torque_limit_nm;
+                let ode = OdeOptions { max_steps: 2_000_000, ..OdeOptions::default() };
+                match fj.simulate_closed_loop(c, opts.step_rad, &t_out, &ode) {
+                    Err(e) => run.note = Some(format!("nonlinear simulation failed: {e}")),
+                    Ok(tr) => {
+                        run.peak_torque_nm = Some(tr.torque_nm.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+                        run.final_link_angle_rad = tr.link_angle_rad.last().copied();
+                        run.max_deviation_rad = Some(
+                            tr.link_angle_rad
+                                .iter()
+                                .zip(&run.linear_link_angle.output)
+                                .fold(0.0f64, |a, (x, y)| a.max((x - y).abs())),
+                        );
+                        let saturated =
+                            tr.controller_output_nm.iter().zip(&tr.torque_nm).any(|(u, t)| u != t);
+                        if saturated {
+                            run.note = Some("the torque limit is reached (no anti-windup)".into());
+                        }
+                        run.nonlinear = Some(tr);
+                    }
+                }
+            }
+        }
+        runs.push(run);
+    }
+    Ok(runs)
+}

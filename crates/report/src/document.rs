@@ -1,0 +1,213 @@
+//! The report documents: one self-contained HTML page (plots inline as SVG,
+//! styles inline, no scripts, fonts or network references) and a Markdown
+//! summary that links the PNG files.
+
+use crate::arm::ArmRun;
+use crate::compare::Comparison;
+use crate::figure::Figure;
+use crate::table::{fmt_sig, rows};
+use design::result_file::ResultFile;
+
+/// What the documents are made of.
+pub struct Content<'a> {
+    /// The result file's name as given by the user.
+    pub source: &'a str,
+    /// The design result.
+    pub result: &'a ResultFile,
+    /// The recomputed comparison.
+    pub comparison: &'a Comparison,
+    /// The nonlinear runs.
+    pub runs: &'a [ArmRun],
+    /// Figures with their SVG text, in order.
+    pub figures: &'a [(Figure, String)],
+}
+
+/// Escape text for HTML.
+pub fn esc(s: &str) -> String {
+    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+/// An SVG document made fit to inline in HTML5: without the XML prolog and
+/// namespace attributes (HTML parses inline `<svg>` without them), so the page
+/// contains no URL at all.
+pub fn inline_svg(svg: &str) -> String {
+    let start = svg.find("<svg").unwrap_or(0);
+    svg[start..].replacen(" xmlns=\"http://www.w3.org/2000/svg\"", "", 1).replacen(
+        " xmlns:xlink=\"http://www.w3.org/1999/xlink\"",
+        "",
+        1,
+    )
+}
+
+fn poly_text(c: &[f64]) -> String {
+    c.iter().map(|v| fmt_sig(*v, 6)).collect::<Vec<_>>().join(", ")
+}
+
+fn headline(c: &Content) -> Vec<String> {
+    let r = c.result;
+    let mut v = vec![
+        format!("Structure: {} — C(s) = {}", r.structure, r.formula),
+        format!(
+            "Controller coefficients (descending powers of s): num [{}], den [{}]",
+            poly_text(&r.controller.num),
+            poly_text(&r.controller.den)
+        ),
+        format!(
+            "Specification: closed loop stable, GM ≥ {} dB at every phase crossover, PM ≥ {}° at every gain crossover",
+            fmt_sig(r.requirements.gain_margin_db, 4),
+            fmt_sig(r.requirements.phase_margin_deg, 4)
+        ),
+    ];
+    let met = c.comparison.models.iter().filter(|m| m.after.meets_spec).count();
+    v.push(format!(
+        "Recomputed here: the compensated loop meets the specification on {met} of {} models (the file says certified = {}).",
+        c.comparison.models.len(),
+        r.certified
+    ));
+    v
+}
+
+fn nonlinear_rows(run: &ArmRun) -> Vec<(String, String)> {
+    let o =
+        |v: Option<f64>, u: &str| v.map(|x| format!("{} {u}", fmt_sig(x, 4))).unwrap_or_else(|| "—".into());
+    vec![
+        ("reference step".into(), format!("{} rad", fmt_sig(run.step_rad, 4))),
+        ("torque limit".into(), o(run.torque_limit_nm, "N·m").replace('—', "none")),
+        ("peak |τ| nonlinear".into(), o(run.peak_torque_nm, "N·m")),
+        ("peak |τ| linear prediction".into(), format!("{} N·m", fmt_sig(run.linear_peak_torque_nm, 4))),
+        ("link angle at the end".into(), o(run.final_link_angle_rad, "rad")),
+        ("largest |nonlinear − linear| link angle".into(), o(run.max_deviation_rad, "rad")),
+        ("note".into(), run.note.clone().unwrap_or_else(|| "—".into())),
+    ]
+}
+
+/// The self-contained HTML page.
+pub fn html(c: &Content) -> String {
+    let mut h = String::new();
+    h.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n");
+    h.push_str("<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n");
+    h.push_str(&format!("<title>flexloop report — {}</title>\n", esc(c.source)));
+    h.push_str(
+        "<style>\nbody{font-family:sans-serif;margin:2em auto;max-width:1540px;padding:0 1em;color:#111;line-height:1.4}\n\
+         table{border-collapse:collapse;margin:0.6em 0 1.4em}\nth,td{border:1px solid #bbb;padding:0.25em 0.6em;text-align:left;vertical-align:top}\n\
+         th{background:#eef2f7}\nfigure{margin:1.5em 0}\nfigure svg{max-width:100%;height:auto;border:1px solid #ddd}\n\
+         figcaption{max-width:70em;color:#333;margin-top:0.4em}\ncode{font-family:monospace}\n.files{color:#555;font-size:0.9em}\n</style>\n",
+    );
+    h.push_str("</head>\n<body>\n");
+    h.push_str(&format!("<h1>flexloop report: {}</h1>\n<ul>\n", esc(c.source)));
+    for line in headline(c) {
+        h.push_str(&format!("<li>{}</li>\n", esc(&line)));
+    }
+    h.push_str("</ul>\n");
+    if !c.result.parameters.is_empty() {
+        h.push_str("<h2>Compensator parameters</h2>\n<table><tr><th>parameter</th><th>value</th><th>unit</th></tr>\n");
+        for p in &c.result.parameters {
+            h.push_str(&format!(
+                "<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                esc(&p.name),
+                fmt_sig(p.value, 6),
+                esc(&p.unit)
+            ));
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("<h2>Before and after</h2>\n<p>Before: the plant alone under negative unity feedback (L = G). After: the compensated loop (L = C·G). Every number is recomputed from the controller and the plants.</p>\n");
+    for m in &c.comparison.models {
+        h.push_str(&format!(
+            "<h3>Model {}</h3>\n<table><tr><th>quantity</th><th>before (G alone)</th><th>after (C·G)</th></tr>\n",
+            esc(&m.label)
+        ));
+        for r in rows(m) {
+            h.push_str(&format!(
+                "<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+                esc(&r.quantity),
+                esc(&r.before),
+                esc(&r.after)
+            ));
+        }
+        h.push_str("</table>\n");
+    }
+    h.push_str("<h2>Nonlinear arm</h2>\n<table><tr><th>model</th>");
+    let header = c.runs.first().map(nonlinear_rows).unwrap_or_default();
+    for (k, _) in &header {
+        h.push_str(&format!("<th>{}</th>", esc(k)));
+    }
+    h.push_str("</tr>\n");
+    for run in c.runs {
+        h.push_str(&format!("<tr><td>{}</td>", esc(&run.label)));
+        for (_, v) in nonlinear_rows(run) {
+            h.push_str(&format!("<td>{}</td>", esc(&v)));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n<h2>Plots</h2>\n");
+    for (fig, svg) in c.figures {
+        h.push_str(&format!("<figure id=\"{}\">\n", esc(&fig.name)));
+        h.push_str(&inline_svg(svg));
+        h.push_str(&format!(
+            "\n<figcaption><strong>{}.</strong> {} <span class=\"files\">Files: <a href=\"{n}.png\">{n}.png</a>, <a href=\"{n}.svg\">{n}.svg</a>.</span></figcaption>\n</figure>\n",
+            esc(&fig.title),
+            esc(&fig.caption),
+            n = esc(&fig.name)
+        ));
+    }
+    h.push_str("</body>\n</html>\n");
+    h
+}
+
+fn md_cell(s: &str) -> String {
+    s.replace('|', "\\|")
+}
+
+/// The Markdown summary (links the PNG plots next to it).
+pub fn markdown(c: &Content) -> String {
+    let mut m = String::new();
+    m.push_str(&format!("# flexloop report: {}\n\n", c.source));
+    for line in headline(c) {
+        m.push_str(&format!("- {line}\n"));
+    }
+    m.push('\n');
+    if !c.result.parameters.is_empty() {
+        m.push_str("## Compensator parameters\n\n| parameter | value | unit |\n|---|---|---|\n");
+        for p in &c.result.parameters {
+            m.push_str(&format!(
+                "| {} | {} | {} |\n",
+                md_cell(&p.name),
+                fmt_sig(p.value, 6),
+                md_cell(&p.unit)
+            ));
+        }
+        m.push('\n');
+    }
+    m.push_str("## Before and after\n\nBefore: the plant alone under negative unity feedback (L = G). After: the compensated loop (L = C·G). Recomputed from the controller and the plants.\n\n");
+    for mc in &c.comparison.models {
+        m.push_str(&format!(
+            "### Model {}\n\n| quantity | before (G alone) | after (C·G) |\n|---|---|---|\n",
+            mc.label
+        ));
+        for r in rows(mc) {
+            m.push_str(&format!(
+                "| {} | {} | {} |\n",
+                md_cell(&r.quantity),
+                md_cell(&r.before),
+                md_cell(&r.after)
+            ));
+        }
+        m.push('\n');
+    }
+    m.push_str("## Nonlinear arm\n\n");
+    for run in c.runs {
+        m.push_str(&format!("- **{}**: ", run.label));
+        let parts: Vec<String> = nonlinear_rows(run).into_iter().map(|(k, v)| format!("{k}: {v}")).collect();
+        m.push_str(&parts.join("; "));
+        m.push('\n');
+    }
+    m.push_str("\n## Plots\n\n");
+    for (fig, _) in c.figures {
+        m.push_str(&format!(
+            "### {}\n\n![{}]({}.png)\n\n{} (also [{}.svg]({}.svg))\n\n",
+            fig.title, fig.name, fig.name, fig.caption, fig.name, fig.name
+        ));
+    }
+    m
+}

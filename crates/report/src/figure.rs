@@ -1,0 +1,198 @@
+//! Plot descriptions: what a figure shows (panels, axes with units, series),
+//! as plain data. Built from results by [`crate::figures`], drawn by
+//! [`crate::plot`]; neither the numerics nor the drawing know of each other.
+
+/// An RGB colour.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Rgb(pub u8, pub u8, pub u8);
+
+/// Colours for series, one per model (colour-blind friendly, Okabe–Ito/Tableau-like).
+pub const PALETTE: [Rgb; 8] = [
+    Rgb(0, 114, 178),
+    Rgb(213, 94, 0),
+    Rgb(0, 158, 115),
+    Rgb(204, 121, 167),
+    Rgb(86, 180, 233),
+    Rgb(230, 159, 0),
+    Rgb(120, 80, 40),
+    Rgb(90, 90, 90),
+];
+/// Colour of "before" (plant-alone) curves when one model is shown.
+pub const GREY: Rgb = Rgb(130, 130, 130);
+/// Black.
+pub const BLACK: Rgb = Rgb(0, 0, 0);
+/// Colour of forbidden regions and the critical point.
+pub const RED: Rgb = Rgb(200, 30, 30);
+
+/// The colour of model `i`.
+pub fn model_color(i: usize) -> Rgb {
+    PALETTE[i % PALETTE.len()]
+}
+
+/// Line pattern.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Dash {
+    /// Continuous.
+    Solid,
+    /// Long dashes.
+    Dashed,
+    /// Dots.
+    Dotted,
+}
+
+/// Marker shape.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// × (poles).
+    Cross,
+    /// ○ (zeros).
+    Circle,
+    /// Filled dot.
+    Dot,
+}
+
+/// One thing drawn in a panel.
+#[derive(Debug, Clone)]
+pub enum Item {
+    /// A polyline; non-finite points break it.
+    Line {
+        /// Legend entry (None: not in the legend).
+        label: Option<String>,
+        /// Points (x, y) in axis units.
+        points: Vec<(f64, f64)>,
+        /// Colour.
+        color: Rgb,
+        /// Pattern.
+        dash: Dash,
+        /// Width, px.
+        width: u32,
+    },
+    /// Markers.
+    Points {
+        /// Legend entry.
+        label: Option<String>,
+        /// Points (x, y).
+        points: Vec<(f64, f64)>,
+        /// Colour.
+        color: Rgb,
+        /// Shape.
+        shape: Shape,
+        /// Size, px.
+        size: u32,
+    },
+    /// A filled polygon (translucent).
+    Area {
+        /// Legend entry.
+        label: Option<String>,
+        /// Vertices (x, y).
+        points: Vec<(f64, f64)>,
+        /// Colour.
+        color: Rgb,
+        /// Opacity 0–1.
+        opacity: f64,
+    },
+    /// A text annotation anchored at its left end.
+    Text {
+        /// Anchor (x, y).
+        at: (f64, f64),
+        /// Text.
+        text: String,
+        /// Colour.
+        color: Rgb,
+    },
+}
+
+/// An axis: label with unit, range, scale.
+#[derive(Debug, Clone)]
+pub struct Axis {
+    /// Label including the unit, e.g. "frequency ω (rad/s)".
+    pub label: String,
+    /// Lower end.
+    pub min: f64,
+    /// Upper end.
+    pub max: f64,
+    /// Logarithmic scale.
+    pub log: bool,
+}
+
+impl Axis {
+    /// A linear axis.
+    pub fn linear(label: impl Into<String>, min: f64, max: f64) -> Axis {
+        let (min, max) = sane_range(min, max);
+        Axis { label: label.into(), min, max, log: false }
+    }
+
+    /// A logarithmic axis (both ends > 0).
+    pub fn log(label: impl Into<String>, min: f64, max: f64) -> Axis {
+        let min = if min > 0.0 && min.is_finite() { min } else { 1e-3 };
+        let max = if max > min && max.is_finite() { max } else { min * 1e3 };
+        Axis { label: label.into(), min, max, log: true }
+    }
+}
+
+/// A range that plotters can draw: finite, non-empty.
+fn sane_range(min: f64, max: f64) -> (f64, f64) {
+    let (mut a, mut b) = (min, max);
+    if !a.is_finite() {
+        a = -1.0;
+    }
+    if !b.is_finite() {
+        b = 1.0;
+    }
+    if b <= a {
+        let c = 0.5 * (a + b);
+        let h = (c.abs() * 0.1).max(1e-9);
+        a = c - h;
+        b = c + h;
+    }
+    (a, b)
+}
+
+/// Where a panel's legend goes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LegendAt {
+    /// Top right.
+    UpperRight,
+    /// Bottom right.
+    LowerRight,
+    /// Top left.
+    UpperLeft,
+    /// Bottom left.
+    LowerLeft,
+}
+
+/// One chart.
+#[derive(Debug, Clone)]
+pub struct Panel {
+    /// Panel title.
+    pub title: String,
+    /// Horizontal axis.
+    pub x: Axis,
+    /// Vertical axis.
+    pub y: Axis,
+    /// What is drawn, in order.
+    pub items: Vec<Item>,
+    /// Legend position (None: no legend).
+    pub legend: Option<LegendAt>,
+}
+
+/// A figure: panels on a grid.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem, e.g. "bode".
+    pub name: String,
+    /// Title drawn at the top.
+    pub title: String,
+    /// One-paragraph explanation for the documents.
+    pub caption: String,
+    /// Width, px.
+    pub width: u32,
+    /// Height, px.
+    pub height: u32,
+    /// Grid rows.
+    pub rows: usize,
+    /// Grid columns.
+    pub cols: usize,
+    /// Panels, row-major.
+    pub panels: Vec<Panel>,
+}
