@@ -22,6 +22,10 @@ pub enum Command {
     Reproduce(ReproduceArgs),
     /// Design a robust compensator (default: the paper's arm over its six stiffness values).
     Design(DesignArgs),
+    /// Compare the plant alone (unity feedback) with the compensated loop of a design result.
+    Compare(CompareArgs),
+    /// Write a self-contained report of a design result (HTML, Markdown, PNG and SVG plots).
+    Report(ReportArgs),
 }
 
 /// Overrides of the flexible-joint parameters (Table 1 by default).
@@ -97,4 +101,33 @@ pub struct DesignArgs {
     /// Print the result JSON on stdout instead of the text report.
     #[arg(long)]
     pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CompareArgs {
+    /// Design result written by `flexloop design`.
+    #[arg(value_name = "RESULT.json")]
+    pub result: PathBuf,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct ReportArgs {
+    /// Design result written by `flexloop design`.
+    #[arg(value_name = "RESULT.json")]
+    pub result: PathBuf,
+    /// Directory to write the report into (created whole, or not at all).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Replace an existing DIR.
+    #[arg(long)]
+    pub force: bool,
+    /// Motor torque limit of the nonlinear arm when the result's plant has none, N·m.
+    #[arg(long, value_name = "NM")]
+    pub torque_limit: Option<f64>,
+    /// Reference step of the nonlinear run, rad (default: the requirements' torque_step_rad).
+    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
+    pub step_rad: Option<f64>,
 }

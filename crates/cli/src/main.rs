@@ -4,9 +4,11 @@
 
 mod analyze;
 mod args;
+mod compare_cmd;
 mod design_cmd;
 mod files;
 mod render;
+mod report_cmd;
 mod reproduce;
 
 use clap::Parser;
@@ -53,6 +55,8 @@ fn main() -> ExitCode {
         args::Command::Analyze(a) => analyze::run(&a),
         args::Command::Reproduce(a) => reproduce::run(&a),
         args::Command::Design(a) => design_cmd::run(&a),
+        args::Command::Compare(a) => compare_cmd::run(&a),
+        args::Command::Report(a) => report_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
