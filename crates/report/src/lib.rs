@@ -17,6 +17,9 @@ pub mod plot;
 pub mod table;
 
 pub use compare::{compare, Comparison};
+/// The PNG codec the plots are encoded with, for callers that read them back
+/// (the end-to-end tests decode the PNGs and a browser screenshot with it).
+pub use png;
 
 use design::result_file::ResultFile;
 

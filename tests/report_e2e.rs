@@ -1,0 +1,265 @@
+//! `flexloop report` end to end: a result from a fast `flexloop design` run,
+//! then the report directory — files present, SVGs well formed with plotted
+//! paths, PNGs decodable and not blank, the HTML self-contained (every plot
+//! inline, no URL, script or external font) — and, where Debian's `chromium`
+//! is installed, a headless screenshot of the page that is not blank.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+const PLOTS: [&str; 5] = ["bode", "step", "nyquist", "pole_zero", "nonlinear"];
+
+const FAST_DESIGN: &str = r#"
+[plant]
+type = "flexible_joint"
+ja_kg_m2 = 0.03
+jm_kg_m2 = 0.004
+g_m_s2 = 9.81
+l_m = 0.135
+mass_kg = 0.6
+k_nm_per_rad = 31.0
+
+[requirements]
+gain_margin_db = 20.0
+phase_margin_deg = 40.0
+zero_steady_state_error = true
+
+[design]
+structure = "pid2"
+objective = "settling_time"
+convex_warm_start = false
+
+[design.search]
+seed = 1
+particles = 8
+iterations = 3
+local_iterations = 20
+local_starts = 1
+"#;
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flexloop-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn flexloop(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().expect("run flexloop")
+}
+
+/// A result file from a fast design run (certified or not: exit 0 or 3 both write it).
+fn design_result(dir: &Path) -> PathBuf {
+    let toml = dir.join("fast.toml");
+    std::fs::write(&toml, FAST_DESIGN).unwrap();
+    let result = dir.join("result.json");
+    let out = flexloop(&["design", &toml.to_string_lossy(), "--out", &result.to_string_lossy()]);
+    assert!(matches!(out.status.code(), Some(0) | Some(3)), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(result.exists());
+    result
+}
+
+struct Image {
+    width: u32,
+    height: u32,
+    rgb: Vec<[u8; 3]>,
+}
+
+fn decode_png(bytes: &[u8]) -> Image {
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "PNG signature");
+    let mut dec = report::png::Decoder::new(std::io::Cursor::new(bytes));
+    dec.set_transformations(report::png::Transformations::EXPAND | report::png::Transformations::STRIP_16);
+    let mut reader = dec.read_info().expect("PNG header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    let ch = info.color_type.samples();
+    let rgb = buf[..info.buffer_size()]
+        .chunks_exact(ch)
+        .map(|p| if ch >= 3 { [p[0], p[1], p[2]] } else { [p[0], p[0], p[0]] })
+        .collect();
+    Image { width: info.width, height: info.height, rgb }
+}
+
+/// Variance of the grey level and the share of non-white pixels.
+fn ink(img: &Image) -> (f64, f64) {
+    let n = img.rgb.len() as f64;
+    let grey: Vec<f64> = img.rgb.iter().map(|p| (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0).collect();
+    let mean = grey.iter().sum::<f64>() / n;
+    let var = grey.iter().map(|g| (g - mean).powi(2)).sum::<f64>() / n;
+    let dark = img.rgb.iter().filter(|p| p.iter().any(|&c| c < 200)).count() as f64 / n;
+    (var, dark)
+}
+
+fn check_svg(name: &str, svg: &str) {
+    let s = svg.trim();
+    assert!(s.starts_with("<svg") || s.starts_with("<?xml"), "{name}: not an SVG document");
+    assert!(s.ends_with("</svg>"), "{name}: SVG not closed");
+    assert_eq!(s.matches('<').count(), s.matches('>').count(), "{name}: unbalanced tags");
+    let opened = s.matches("<svg").count();
+    assert_eq!(opened, s.matches("</svg>").count(), "{name}: unbalanced <svg>");
+    // Plotted data: polylines with many points.
+    let longest = s
+        .split("<polyline")
+        .skip(1)
+        .map(|p| {
+            p.split("points=\"")
+                .nth(1)
+                .map(|q| q.split('"').next().unwrap().split_whitespace().count())
+                .unwrap_or(0)
+        })
+        .max()
+        .unwrap_or(0);
+    if name == "pole_zero" {
+        // Markers: closed-loop poles are filled circles, open-loop poles crosses.
+        let marks = s.matches("<circle").count();
+        assert!(marks >= 4, "{name}: no plotted markers ({marks} circles)");
+    } else {
+        assert!(longest >= 50, "{name}: no plotted path (longest polyline {longest} points)");
+    }
+    assert!(s.contains("<text"), "{name}: no text");
+    for unit in ["(s)", "(rad/s)", "(rad)", "(dB)", "(N·m)", "(dimensionless)", "(1/s)", "(degrees)"] {
+        if s.contains(unit) {
+            return;
+        }
+    }
+    panic!("{name}: no axis label with a unit");
+}
+
+#[test]
+fn report_end_to_end() {
+    let dir = scratch("report-e2e");
+    let result = design_result(&dir);
+    let out_dir = dir.join("report");
+    let r = result.to_string_lossy().into_owned();
+    let o = out_dir.to_string_lossy().into_owned();
+    let out = flexloop(&["report", &r, "--out", &o, "--torque-limit", "5"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+
+    for f in ["report.html", "summary.md", "comparison.json"] {
+        assert!(out_dir.join(f).is_file(), "{f} missing");
+    }
+    for p in PLOTS {
+        let svg = std::fs::read_to_string(out_dir.join(format!("{p}.svg"))).expect("svg");
+        check_svg(p, &svg);
+        let img = decode_png(&std::fs::read(out_dir.join(format!("{p}.png"))).expect("png"));
+        assert!(img.width >= 800 && img.height >= 500, "{p}: {}x{}", img.width, img.height);
+        let (var, dark) = ink(&img);
+        assert!(var > 50.0 && dark > 0.01, "{p}.png looks blank (variance {var}, dark share {dark})");
+    }
+
+    let html = std::fs::read_to_string(out_dir.join("report.html")).unwrap();
+    assert!(html.starts_with("<!DOCTYPE html>"));
+    assert_eq!(html.matches("<svg").count(), PLOTS.len(), "every plot inline once");
+    for p in PLOTS {
+        assert!(html.contains(&format!("<figure id=\"{p}\">")), "{p} not in the HTML");
+    }
+    let lower = html.to_lowercase();
+    for banned in ["http://", "https://", "<script", "<link", "@import", "@font-face", "<img", "url("] {
+        assert!(!lower.contains(banned), "HTML contains {banned:?}");
+    }
+    let md = std::fs::read_to_string(out_dir.join("summary.md")).unwrap();
+    for p in PLOTS {
+        assert!(md.contains(&format!("]({p}.png)")), "summary.md does not link {p}.png");
+    }
+    assert!(md.contains("| closed-loop stability | marginal |"), "{md}");
+
+    // An existing DIR is kept without --force, replaced with it; no temporary left behind.
+    std::fs::write(out_dir.join("marker"), "old").unwrap();
+    let again = flexloop(&["report", &r, "--out", &o]);
+    assert_eq!(again.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--force"));
+    assert!(out_dir.join("marker").exists());
+    let forced = flexloop(&["report", &r, "--out", &o, "--force"]);
+    assert!(forced.status.success(), "{}", String::from_utf8_lossy(&forced.stderr));
+    assert!(!out_dir.join("marker").exists() && out_dir.join("report.html").exists());
+    let leftovers: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.'))
+        .collect();
+    assert!(leftovers.is_empty(), "temporary directories left: {leftovers:?}");
+
+    browser_screenshot(&dir, &out_dir.join("report.html"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn report_rejects_unreadable_and_foreign_results() {
+    let dir = scratch("report-bad");
+    let foreign = dir.join("foreign.json");
+    std::fs::write(&foreign, r#"{"format": "python-control-export"}"#).unwrap();
+    let out_dir = dir.join("out");
+    for p in [foreign.clone(), dir.join("missing.json")] {
+        let out = flexloop(&["report", &p.to_string_lossy(), "--out", &out_dir.to_string_lossy()]);
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+        assert!(err.contains(&*p.to_string_lossy()) && !err.contains("panicked"), "{err}");
+        assert!(!out_dir.exists(), "nothing is written on error");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn find_chromium() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH")?;
+    for d in std::env::split_paths(&path) {
+        for name in ["chromium", "chromium-browser"] {
+            let p = d.join(name);
+            if p.is_file() {
+                return Some(p);
+            }
+        }
+    }
+    None
+}
+
+/// Screenshot the page in headless Chromium (no network) and check it is not blank.
+fn browser_screenshot(dir: &Path, html: &Path) {
+    let Some(chromium) = find_chromium() else {
+        println!("SKIPPED: chromium not installed (apt-get install -y chromium) — browser screenshot check not run");
+        return;
+    };
+    let profile = dir.join("chromium-profile");
+    std::fs::create_dir_all(&profile).unwrap();
+    let shot = dir.join("screenshot.png");
+    let mut child = Command::new(chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--hide-scrollbars",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg("--window-size=1280,2400")
+        .arg(format!("file://{}", html.canonicalize().unwrap().display()))
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("start chromium");
+    let start = Instant::now();
+    loop {
+        if child.try_wait().unwrap().is_some() {
+            break;
+        }
+        if start.elapsed() > Duration::from_secs(120) {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("chromium did not finish the screenshot within 120 s");
+        }
+        std::thread::sleep(Duration::from_millis(200));
+    }
+    let bytes = std::fs::read(&shot).expect("chromium wrote no screenshot");
+    let img = decode_png(&bytes);
+    assert_eq!((img.width, img.height), (1280, 2400));
+    let (var, dark) = ink(&img);
+    assert!(var > 100.0 && dark > 0.02, "screenshot looks blank (variance {var}, dark share {dark})");
+    println!("browser screenshot: grey-level variance {var:.0}, {:.1} % non-white", 100.0 * dark);
+}
