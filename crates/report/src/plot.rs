@@ -362,13 +362,16 @@ pub fn clip_polyline(points: &[(f64, f64)], x: &Axis, y: &Axis) -> Vec<Vec<(f64,
     out
 }
 
+/// The visible part of a segment, and whether its end was cut off.
+type ClippedSegment = ((f64, f64), (f64, f64), bool);
+
 /// Clip segment p→q to the box; returns the visible part and whether q was cut off.
 fn liang_barsky(
     p: (f64, f64),
     q: (f64, f64),
     (xmin, xmax): (f64, f64),
     (ymin, ymax): (f64, f64),
-) -> Option<((f64, f64), (f64, f64), bool)> {
+) -> Option<ClippedSegment> {
     let (dx, dy) = (q.0 - p.0, q.1 - p.1);
     let mut t0: f64 = 0.0;
     let mut t1: f64 = 1.0;
