@@ -4,10 +4,12 @@
 
 mod analyze;
 mod args;
+mod compare_cmd;
 mod design_cmd;
 mod export_cmd;
 mod files;
 mod render;
+mod report_cmd;
 mod reproduce;
 
 use clap::Parser;
@@ -55,6 +57,8 @@ fn main() -> ExitCode {
         args::Command::Reproduce(a) => reproduce::run(&a),
         args::Command::Design(a) => design_cmd::run(&a),
         args::Command::Export(a) => export_cmd::run(&a),
+        args::Command::Compare(a) => compare_cmd::run(&a),
+        args::Command::Report(a) => report_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
