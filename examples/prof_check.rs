@@ -11,14 +11,21 @@ fn main() {
         let l = c.series(&m.tf);
         let t = Instant::now();
         let n = 20;
-        for _ in 0..n { evaluate(&c, &m.tf, &req, Objective::SettlingTime, Mode::Search).unwrap(); }
+        for _ in 0..n {
+            evaluate(&c, &m.tf, &req, Objective::SettlingTime, Mode::Search).unwrap();
+        }
         let ev = evaluate(&c, &m.tf, &req, Objective::SettlingTime, Mode::Search).unwrap();
         let t1 = t.elapsed().as_secs_f64() / n as f64 * 1e6;
         let tt = l.unity_feedback().unwrap();
         let t = Instant::now();
-        for _ in 0..n { plant::timeresp::step_info(&tt).unwrap(); }
+        for _ in 0..n {
+            plant::timeresp::step_info(&tt).unwrap();
+        }
         let t2 = t.elapsed().as_secs_f64() / n as f64 * 1e6;
         let si = plant::timeresp::step_info(&tt).unwrap();
-        println!("{} eval {:.0} us step {:.0} us horizon {:.1} ts {:?} pass {}", m.label, t1, t2, si.horizon_s, ev.settling_time_s, ev.pass);
+        println!(
+            "{} eval {:.0} us step {:.0} us horizon {:.1} ts {:?} pass {}",
+            m.label, t1, t2, si.horizon_s, ev.settling_time_s, ev.pass
+        );
     }
 }

@@ -424,20 +424,17 @@ fn bad_input_fails_cleanly() {
 }
 
 #[test]
-#[ignore = "BUG: design-file errors: malformed-TOML message spans 2 lines; line numbers wrong (line 1 for any [plant] key, one short for a key starting a line elsewhere); wrong-type error omits the key"]
-fn bad_design_file_known_bugs() {
+fn bad_design_file_errors_name_line_and_key() {
     check_cases("bad-toml", |c| c.bug.is_some() && c.toml.is_some());
 }
 
 #[test]
-#[ignore = "BUG: clap argument errors (--num without --den, --k stiff) are printed as clap's multi-line `error: …` block, not one `flexloop: …` line"]
-fn bad_arguments_known_bugs() {
+fn bad_arguments_give_one_line() {
     check_cases("bad-args", |c| c.bug.is_some() && c.toml.is_none());
 }
 
 /// `flexloop reproduce | head -1`: a closed stdout must not end in a panic message.
 #[test]
-#[ignore = "BUG: writing to a closed stdout (e.g. `flexloop reproduce | head -1`) panics: `flexloop: internal error: panicked … failed printing to stdout: Broken pipe`"]
 fn closed_stdout_does_not_panic() {
     // A pipe whose read end is closed before the child starts: every write fails with EPIPE.
     let (reader, writer) = std::io::pipe().unwrap();

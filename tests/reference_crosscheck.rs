@@ -84,18 +84,11 @@ fn opt(v: &Value) -> Option<f64> {
 /// `#[ignore = "BUG: …"]` strict variant of that family asserts it. Remove an
 /// entry (and the `ignore`) when the bug is fixed.
 ///
-/// Spurious phase crossovers far above every pole and zero: for
-/// resonant_collocated flexloop reports ω = 2.89e10 rad/s (GM 396.5 dB) and for
-/// cascaded_modes10 ω = 8.15e10 rad/s (GM 1911 dB). There Im L(jω) is −6.4e-31
-/// resp. −5.4e-106 (50-digit mpmath), with no sign change: the phase tends to
-/// −180° from above and never reaches it. The reference has no such crossover;
-/// the spurious one also becomes resonant_collocated's headline GM (396.5 dB
-/// instead of none).
-const KNOWN_BUGS: &[(&str, &str)] = &[
-    ("resonant_collocated", "phase crossover count"),
-    ("cascaded_modes10", "phase crossover count"),
-    ("resonant_collocated", "headline GM dB"),
-];
+/// (Empty: the spurious phase crossovers far above every pole and zero that
+/// were listed here — 2.89e10 rad/s for resonant_collocated, 8.15e10 rad/s for
+/// cascaded_modes10, where Im L never changes sign — are now rejected by the
+/// sign-change test in `plant::margins`.)
+const KNOWN_BUGS: &[(&str, &str)] = &[];
 
 /// Collects disagreements; panics with all of them at the end.
 #[derive(Default)]
@@ -388,7 +381,6 @@ fn phase_crossovers() {
 }
 
 #[test]
-#[ignore = "BUG: spurious phase crossovers at 2.9e10 rad/s (resonant_collocated, GM 396 dB) and 8.1e10 rad/s (cascaded_modes10, GM 1911 dB) where Im L never changes sign"]
 fn phase_crossovers_strict() {
     check_phase_crossovers(Report::strict());
 }
@@ -506,7 +498,6 @@ fn headline_margins() {
 }
 
 #[test]
-#[ignore = "BUG: resonant_collocated headline GM is 396.5 dB from a spurious phase crossover at 2.9e10 rad/s; reference: none"]
 fn headline_margins_strict() {
     check_headline_margins(Report::strict());
 }

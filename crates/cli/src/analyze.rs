@@ -122,7 +122,10 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
     let an = analysis::analyze_loop(&loop_tf)?;
     let report = Report { plant, analysis: an };
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?);
+        crate::outln!(
+            "{}",
+            serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?
+        );
     } else {
         print_text(&report, &loop_tf);
     }
@@ -153,11 +156,11 @@ fn step_lines(s: &StepInfo) -> Vec<String> {
 
 fn print_text(r: &Report, l: &TransferFunction) {
     let an = &r.analysis;
-    println!("flexloop analyze — {}", r.plant.description);
-    println!();
-    println!("L(s) = {l}");
+    crate::outln!("flexloop analyze — {}", r.plant.description);
+    crate::outln!();
+    crate::outln!("L(s) = {l}");
     if let Some(p) = &r.plant.parameters {
-        println!(
+        crate::outln!(
             "parameters: Ja = {} kg·m², Jm = {} kg·m², M = {} kg, l = {} m, g = {} m/s², k = {} N·m/rad",
             num(Some(p.ja_kg_m2)),
             num(Some(p.jm_kg_m2)),
@@ -167,25 +170,25 @@ fn print_text(r: &Report, l: &TransferFunction) {
             num(Some(p.k_nm_per_rad))
         );
     }
-    println!("poles: {} rad/s ({})", roots(&an.open_loop.poles), an.open_loop.stability);
-    println!("zeros: {}", roots(&an.open_loop.zeros));
+    crate::outln!("poles: {} rad/s ({})", roots(&an.open_loop.poles), an.open_loop.stability);
+    crate::outln!("zeros: {}", roots(&an.open_loop.zeros));
     if let Some([w1, w2]) = r.plant.mode_frequencies_rad_s {
-        println!("mode frequencies: ω1 = {} rad/s, ω2 = {} rad/s", num(Some(w1)), num(Some(w2)));
+        crate::outln!("mode frequencies: ω1 = {} rad/s, ω2 = {} rad/s", num(Some(w1)), num(Some(w2)));
     }
-    println!("DC gain: {}", num(an.open_loop.dc_gain));
-    println!();
-    println!("Open-loop step response");
+    crate::outln!("DC gain: {}", num(an.open_loop.dc_gain));
+    crate::outln!();
+    crate::outln!("Open-loop step response");
     for s in step_lines(&an.open_loop.step) {
-        println!("  {s}");
+        crate::outln!("  {s}");
     }
-    println!();
+    crate::outln!();
     let m = &an.margins;
-    println!("Margins (negative unity feedback; every crossing)");
+    crate::outln!("Margins (negative unity feedback; every crossing)");
     if m.gain_crossovers.is_empty() {
-        println!("  gain crossovers: none");
+        crate::outln!("  gain crossovers: none");
     }
     for g in &m.gain_crossovers {
-        println!(
+        crate::outln!(
             "  gain crossover  ω = {:>10} rad/s   PM = {:>9}°   delay margin = {} s",
             num(Some(g.freq_rad_s)),
             num(Some(g.phase_margin_deg)),
@@ -193,17 +196,17 @@ fn print_text(r: &Report, l: &TransferFunction) {
         );
     }
     if m.phase_crossovers.is_empty() && m.band_gain_margins.is_empty() {
-        println!("  phase crossovers: none");
+        crate::outln!("  phase crossovers: none");
     }
     for p in &m.phase_crossovers {
-        println!(
+        crate::outln!(
             "  phase crossover ω = {:>10} rad/s   GM = {:>9} dB",
             num(Some(p.freq_rad_s)),
             num(Some(p.gain_margin_db))
         );
     }
     for b in &m.band_gain_margins {
-        println!(
+        crate::outln!(
             "  real-negative band {}–{} rad/s: L(jω) is real and negative throughout; GM ranges from {} to {} dB{}",
             num(Some(b.from_rad_s)),
             num(Some(b.to_rad_s)),
@@ -212,7 +215,7 @@ fn print_text(r: &Report, l: &TransferFunction) {
             b.max_gain_margin_freq_rad_s.map(|w| format!(" (max at {} rad/s)", num(Some(w)))).unwrap_or_default()
         );
     }
-    println!(
+    crate::outln!(
         "  headline: GM = {} (at {}), PM = {} (at {})",
         with_unit(m.gain_margin_db, "dB", "∞ (no phase crossover)"),
         with_unit(m.gain_margin_freq_rad_s, "rad/s", "—"),
@@ -220,7 +223,7 @@ fn print_text(r: &Report, l: &TransferFunction) {
         with_unit(m.phase_margin_freq_rad_s, "rad/s", "—")
     );
     if let Some(d) = &m.disk_margin {
-        println!(
+        crate::outln!(
             "  Ms = {}  Mt = {}  disk margin α = {} (disk GM ±{} dB, disk PM ±{}°)",
             num(m.ms),
             num(m.mt),
@@ -230,13 +233,13 @@ fn print_text(r: &Report, l: &TransferFunction) {
         );
     }
     if m.marginal {
-        println!("  the loop is MARGINAL: it sits on the stability boundary");
+        crate::outln!("  the loop is MARGINAL: it sits on the stability boundary");
     }
-    println!();
-    println!("Unity-feedback closed loop");
-    println!("  poles: {} rad/s", roots(&an.closed_loop.poles));
-    println!("  stability: {}", an.closed_loop.stability);
+    crate::outln!();
+    crate::outln!("Unity-feedback closed loop");
+    crate::outln!("  poles: {} rad/s", roots(&an.closed_loop.poles));
+    crate::outln!("  stability: {}", an.closed_loop.stability);
     for s in step_lines(&an.closed_loop.step) {
-        println!("  {s}");
+        crate::outln!("  {s}");
     }
 }

@@ -30,11 +30,11 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
     files::write_atomic(&a.out, json.as_bytes(), a.force)?;
     if a.json {
-        println!("{json}");
+        crate::outln!("{json}");
     } else {
         print_report(&result, &file);
-        println!();
-        println!("result written to {}", a.out.display());
+        crate::outln!();
+        crate::outln!("result written to {}", a.out.display());
     }
     if !result.certified {
         return Err(CliError {
@@ -79,32 +79,41 @@ fn with_progress<T>(f: impl FnOnce() -> T) -> T {
 }
 
 fn print_report(r: &DesignResult, file: &DesignFile) {
-    println!(
+    crate::outln!(
         "flexloop design — structure {} ({} model{})",
         r.structure,
         r.models.len(),
         if r.models.len() == 1 { "" } else { "s" }
     );
-    println!("C(s) = {}", r.formula);
+    crate::outln!("C(s) = {}", r.formula);
     for p in &r.parameters {
-        println!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), p.unit);
+        crate::outln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), p.unit);
     }
-    println!(
+    crate::outln!(
         "controller: num = {:?}\n            den = {:?}",
         r.controller.num.iter().map(|v| num(Some(*v))).collect::<Vec<_>>(),
         r.controller.den.iter().map(|v| num(Some(*v))).collect::<Vec<_>>()
     );
-    println!();
-    println!("Open loop (plant alone, unity feedback) vs compensated loop");
-    println!(
+    crate::outln!();
+    crate::outln!("Open loop (plant alone, unity feedback) vs compensated loop");
+    crate::outln!(
         "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "model", "plant GM", "plant PM", "plant CL", "GM dB", "PM °", "Ts s", "OS %", "Ms", "CL"
+        "model",
+        "plant GM",
+        "plant PM",
+        "plant CL",
+        "GM dB",
+        "PM °",
+        "Ts s",
+        "OS %",
+        "Ms",
+        "CL"
     );
     for m in &r.models {
         let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).ok();
         let before = g.as_ref().and_then(|g| plant::margins::margins(g).ok());
         let e = &m.evaluation;
-        println!(
+        crate::outln!(
             "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
             m.label,
             before.as_ref().map(|b| num(b.gain_margin_db)).unwrap_or("—".into()),
@@ -118,11 +127,11 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
             e.stability
         );
     }
-    println!();
-    println!("Certification (exact check on every model)");
+    crate::outln!();
+    crate::outln!("Certification (exact check on every model)");
     for m in &r.models {
         for c in &m.evaluation.checks {
-            println!(
+            crate::outln!(
                 "  {:>10}  {:<24} {:<44} achieved {:>12}  {}{}",
                 m.label,
                 c.requirement,
@@ -133,22 +142,25 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
             );
         }
     }
-    println!();
-    println!(
+    crate::outln!();
+    crate::outln!(
         "worst-case {:?}: {}   certified: {}",
         file.design.objective,
         with_unit(r.worst_objective, "", "—"),
         if r.certified { "YES" } else { "NO" }
     );
     let o = &r.optimizer;
-    println!(
+    crate::outln!(
         "optimizer: {} (best from {}), {} evaluations, {:.2} s wall",
-        o.path, o.best_start, o.evaluations, o.wall_time_s
+        o.path,
+        o.best_start,
+        o.evaluations,
+        o.wall_time_s
     );
     if let Some(c) = &r.convex {
         match &c.error {
-            Some(e) => println!("convex path (clarabel SOCP): no design ({e})"),
-            None => println!(
+            Some(e) => crate::outln!("convex path (clarabel SOCP): no design ({e})"),
+            None => crate::outln!(
                 "convex path (clarabel SOCP): {} in {:.2} s, certified: {}, worst-case objective {}",
                 c.parameters
                     .iter()

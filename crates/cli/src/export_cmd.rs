@@ -44,10 +44,10 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         Some(path) => {
             files::write_atomic(path, out.as_bytes(), a.force)?;
             if a.format == "c" {
-                print!("{}", render::text::sampled_table(&model));
+                crate::out!("{}", render::text::sampled_table(&model));
             }
         }
-        None => print!("{out}"),
+        None => crate::out!("{out}"),
     }
     Ok(())
 }

@@ -10,14 +10,27 @@ pub fn read_text(path: &Path) -> Result<String, CliError> {
         .map_err(|e| CliError::input(format!("{}: cannot read: {e}", path.display())))
 }
 
-/// Parse a design file (TOML). Errors name the file, the key and the line.
+/// Parse a design file (TOML). Errors name the file, the line and the key.
 pub fn read_design_file(path: &Path) -> Result<design::DesignFile, CliError> {
     let text = read_text(path)?;
     toml::from_str::<design::DesignFile>(&text).map_err(|e| {
-        let msg = e.message().to_string();
-        let line = e.span().map(|s| text[..s.start.min(text.len())].lines().count().max(1));
-        match line {
-            Some(l) => CliError::input(format!("{}: line {l}: {msg}", path.display())),
+        // One line: the parser's message can span several.
+        let msg = e.message().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
+        match e.span() {
+            Some(span) => {
+                let start = span.start.min(text.len());
+                let line_no = text[..start].matches('\n').count() + 1;
+                let line = text.lines().nth(line_no - 1).unwrap_or("");
+                // Name the key when the message does not (e.g. a wrong type).
+                let key = line
+                    .split_once('=')
+                    .map(|(k, _)| k.trim())
+                    .filter(|k| !k.is_empty() && !msg.contains(*k));
+                match key {
+                    Some(k) => CliError::input(format!("{}: line {line_no}: {k}: {msg}", path.display())),
+                    None => CliError::input(format!("{}: line {line_no}: {msg}", path.display())),
+                }
+            }
             None => CliError::input(format!("{}: {msg}", path.display())),
         }
     })

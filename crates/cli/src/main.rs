@@ -39,6 +39,34 @@ impl From<plant::PlantError> for CliError {
     }
 }
 
+/// Write to stdout; a closed pipe (`flexloop … | head`) ends the program
+/// quietly with success instead of panicking like `println!`.
+pub fn emit(args: std::fmt::Arguments, newline: bool) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let r = out.write_fmt(args).and_then(|_| if newline { out.write_all(b"\n") } else { Ok(()) });
+    if let Err(e) = r {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("flexloop: cannot write to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// `println!` that survives a closed stdout (see [`emit`]).
+#[macro_export]
+macro_rules! outln {
+    () => { $crate::emit(format_args!(""), true) };
+    ($($t:tt)*) => { $crate::emit(format_args!($($t)*), true) };
+}
+
+/// `print!` that survives a closed stdout (see [`emit`]).
+#[macro_export]
+macro_rules! out {
+    ($($t:tt)*) => { $crate::emit(format_args!($($t)*), false) };
+}
+
 fn main() -> ExitCode {
     // A panic is a bug; still, show one line instead of a backtrace.
     std::panic::set_hook(Box::new(|info| {
@@ -46,10 +74,25 @@ fn main() -> ExitCode {
     }));
     let cli = match args::Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            let code = if e.use_stderr() { EXIT_BAD_INPUT } else { 0 };
+        Err(e) if !e.use_stderr() => {
+            // --help / --version.
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            // One line, like every other error: clap's first line without its prefix.
+            let text = e.to_string();
+            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+            let first = lines.next().unwrap_or("invalid arguments");
+            let mut msg = first.strip_prefix("error: ").unwrap_or(first).to_string();
+            if msg.ends_with(':') {
+                // "the following required arguments were not provided:" — name them.
+                if let Some(next) = lines.next() {
+                    msg = format!("{msg} {next}");
+                }
+            }
+            eprintln!("flexloop: {msg} (see `flexloop --help`)");
+            return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
     let result = match cli.command {

@@ -17,13 +17,13 @@ pub fn run(a: &ReportArgs) -> Result<(), CliError> {
     let rep = report::build(&result, &source, &opts)
         .map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
     write_dir(&a.out, &rep.files, a.force)?;
-    println!("report written to {}", a.out.display());
+    crate::outln!("report written to {}", a.out.display());
     for f in &rep.files {
-        println!("  {}", f.name);
+        crate::outln!("  {}", f.name);
     }
     for run in &rep.runs {
         if let Some(n) = &run.note {
-            println!("note ({}): {n}", run.label);
+            crate::outln!("note ({}): {n}", run.label);
         }
     }
     Ok(())

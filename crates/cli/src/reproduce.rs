@@ -7,12 +7,14 @@ use crate::CliError;
 pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     let rows = plant::paper::table2()?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&rows).map_err(|e| CliError::input(e.to_string()))?);
+        crate::outln!("{}", serde_json::to_string_pretty(&rows).map_err(|e| CliError::input(e.to_string()))?);
         return Ok(());
     }
-    println!("Reproduction of Table 2 (open-loop step and Bode evaluation of eq. 6, Table 1 parameters)");
-    println!();
-    println!(
+    crate::outln!(
+        "Reproduction of Table 2 (open-loop step and Bode evaluation of eq. 6, Table 1 parameters)"
+    );
+    crate::outln!();
+    crate::outln!(
         "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10} {:>11} {:>9} {:>8} {:>10}",
         "k",
         "paper Ts",
@@ -28,7 +30,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
         "PM °"
     );
     for r in &rows {
-        println!(
+        crate::outln!(
             "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10.2} {:>11} {:>9.2} {:>8} {:>10}",
             num(Some(r.k_nm_per_rad)),
             r.paper.settling_time.unwrap_or("—"),
@@ -44,14 +46,14 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
             num(r.phase_margin_deg),
         );
     }
-    println!();
-    println!("Ts, OS: open-loop 2 % settling time and overshoot; GM lim: −20·log10|G(j√(ω1ω2))|; band: where G(jω) is real and negative;");
-    println!("band max: largest gain margin inside the band; GM, PM: headline margins (MATLAB rule) of the undamped model.");
+    crate::outln!();
+    crate::outln!("Ts, OS: open-loop 2 % settling time and overshoot; GM lim: −20·log10|G(j√(ω1ω2))|; band: where G(jω) is real and negative;");
+    crate::outln!("band max: largest gain margin inside the band; GM, PM: headline margins (MATLAB rule) of the undamped model.");
     for r in &rows {
-        println!();
-        println!("k = {} N·m/rad ({}):", num(Some(r.k_nm_per_rad)), r.paper.source);
+        crate::outln!();
+        crate::outln!("k = {} N·m/rad ({}):", num(Some(r.k_nm_per_rad)), r.paper.source);
         for e in &r.explanation {
-            println!("  - {e}");
+            crate::outln!("  - {e}");
         }
     }
     Ok(())

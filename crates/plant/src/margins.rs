@@ -438,7 +438,7 @@ fn phase_crossovers(
         })
         .filter(|&w| {
             let lv = l.freq_response(w);
-            lv.re < 0.0 && lv.norm().is_finite() && (-lv).arg().abs() < 1e-7
+            lv.re < 0.0 && lv.norm().is_finite() && (-lv).arg().abs() < 1e-7 && phase_changes_sign(l, w)
         })
         .collect();
     dedupe_sorted(&mut ws);
@@ -448,6 +448,19 @@ fn phase_crossovers(
         }
     }
     (out, vec![])
+}
+
+/// True when arg(−L(jω)) changes sign across ω (relative step 1e-6): a
+/// genuine crossing of the negative real axis. Far above every pole and zero
+/// the phase of a loop with relative degree 2 only *approaches* −180°, and the
+/// crossing polynomial, whose leading coefficients are rounding residue there,
+/// can have spurious roots (seen at 1e10 rad/s); those have no sign change.
+/// Tangential touches (even multiplicity) are not crossings either.
+fn phase_changes_sign(l: &TransferFunction, w: f64) -> bool {
+    let d = 1e-6 * w;
+    let a = (-l.freq_response(w - d)).arg();
+    let b = (-l.freq_response(w + d)).arg();
+    a * b < 0.0
 }
 
 fn phase_crossover_at(w: f64, mag: f64) -> PhaseCrossover {
