@@ -68,6 +68,10 @@ pub struct ModelEvaluation {
     pub rise_time_s: Option<f64>,
     /// 2 % settling time of the closed-loop step, seconds (None: never settles or not computed).
     pub settling_time_s: Option<f64>,
+    /// Upper bound on the settling time when the search skipped a step
+    /// response longer than its horizon cap, seconds.
+    #[serde(skip)]
+    pub settling_upper_bound_s: Option<f64>,
     /// Overshoot of the closed-loop step, percent.
     pub overshoot_pct: Option<f64>,
     /// Integrated absolute error of the closed-loop unit step, rad·s (objective `iae` only).
@@ -117,6 +121,22 @@ pub fn evaluate(
     objective: Objective,
     mode: Mode,
 ) -> Result<ModelEvaluation, PlantError> {
+    evaluate_capped(c, g, req, objective, mode, None)
+}
+
+/// As [`evaluate`], with the closed-loop step examined over at most
+/// `horizon_cap_s` seconds (in [`Mode::Search`] only; see
+/// [`plant::timeresp::StepInfoOptions::max_horizon_s`]): a candidate that
+/// settles later gets no settling time, which the optimizer scores as a
+/// plateau instead of paying for its long simulation.
+pub fn evaluate_capped(
+    c: &TransferFunction,
+    g: &TransferFunction,
+    req: &Requirements,
+    objective: Objective,
+    mode: Mode,
+    horizon_cap_s: Option<f64>,
+) -> Result<ModelEvaluation, PlantError> {
     let l = c.series(g);
     let cl = stability::closed_loop(&l)?;
     let zeta_min = cl.poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
@@ -133,6 +153,7 @@ pub fn evaluate(
         disk_alpha: None,
         rise_time_s: None,
         settling_time_s: None,
+        settling_upper_bound_s: None,
         overshoot_pct: None,
         iae: None,
         peak_torque_nm: None,
@@ -275,9 +296,16 @@ pub fn evaluate(
 
     // 3. Time response of T = L/(1+L).
     let t = l.unity_feedback()?;
-    let info = timeresp::step_info(&t)?;
+    let opts = timeresp::StepInfoOptions {
+        max_horizon_s: if mode == Mode::Search { horizon_cap_s } else { None },
+        ..Default::default()
+    };
+    let info = timeresp::step_info_with(&t, &opts)?;
     ev.rise_time_s = info.rise_time_s;
     ev.settling_time_s = info.settling_time_s;
+    if info.settling_time_s.is_none() && info.settles {
+        ev.settling_upper_bound_s = Some(info.horizon_s);
+    }
     ev.overshoot_pct = info.overshoot_pct;
     if let Some(tmax) = req.max_settling_time_s {
         let v = info.settling_time_s;

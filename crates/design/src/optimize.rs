@@ -64,6 +64,10 @@ pub struct SearchProblem<'a> {
     pub objective: Objective,
     specs: Vec<ParamSpec>,
     evaluations: AtomicUsize,
+    /// Longest closed-loop step examined per candidate, seconds: 200 time
+    /// units of the nominal plant's characteristic frequency (≈ 9.4 s for the
+    /// paper's arm, whose good designs settle in 0.3–3 s).
+    horizon_cap_s: f64,
 }
 
 impl<'a> SearchProblem<'a> {
@@ -81,6 +85,11 @@ impl<'a> SearchProblem<'a> {
             requirements,
             objective,
             evaluations: AtomicUsize::new(0),
+            horizon_cap_s: plants
+                .first()
+                .and_then(|g| g.poles().ok())
+                .map(|p| 200.0 / plant::stability::characteristic_frequency(&p))
+                .unwrap_or(1e3),
         }
     }
 
@@ -131,7 +140,14 @@ impl<'a> SearchProblem<'a> {
         let n = self.plants.len() as f64;
         let mut worst: f64 = 0.0;
         for (i, g) in self.plants.iter().enumerate() {
-            let ev = match evaluate::evaluate(&c, g, self.requirements, self.objective, Mode::Search) {
+            let ev = match evaluate::evaluate_capped(
+                &c,
+                g,
+                self.requirements,
+                self.objective,
+                Mode::Search,
+                Some(self.horizon_cap_s),
+            ) {
                 Ok(ev) => ev,
                 Err(_) => return 10.0 * INFEASIBLE_BASE,
             };
@@ -141,6 +157,12 @@ impl<'a> SearchProblem<'a> {
             }
             match ev.objective(self.objective) {
                 Some(v) if v.is_finite() => worst = worst.max(v),
+                // Settles after the search horizon: score it by the exact upper
+                // bound on its settling time (no band exit after it), which keeps
+                // the landscape graded without simulating the long response.
+                _ if ev.settling_upper_bound_s.is_some() && self.objective == Objective::SettlingTime => {
+                    worst = worst.max(ev.settling_upper_bound_s.unwrap_or(f64::INFINITY))
+                }
                 _ => return INFEASIBLE_BASE + 10.0,
             }
         }
@@ -279,7 +301,7 @@ fn nelder_mead(problem: &SearchProblem, u0: &[f64], iters: usize) -> Result<(Vec
         v[i] = if v[i] > 0.5 { v[i] - 0.05 } else { v[i] + 0.05 };
         simplex.push(v);
     }
-    let nm = NelderMead::new(simplex).with_sd_tolerance(1e-7).map_err(|e| e.to_string())?;
+    let nm = NelderMead::new(simplex).with_sd_tolerance(1e-6).map_err(|e| e.to_string())?;
     let res = Executor::new(Cost(problem), nm)
         .configure(|s| s.max_iters(iters as u64))
         .run()

@@ -157,11 +157,19 @@ pub struct StepInfoOptions {
     pub rise_low: f64,
     /// Upper rise level as a fraction of `y_final` (default 0.9).
     pub rise_high: f64,
+    /// Longest time span to examine, seconds (default: none). When the
+    /// horizon that makes the settling time exact exceeds it, the response is
+    /// not simulated: `settling_time_s` is None with the reason, and only
+    /// `final_value` and `horizon_s` (then the envelope horizon, an upper
+    /// bound on the settling time) are filled in. For
+    /// optimizers, where a candidate settling after the cap is uninteresting
+    /// and its long simulation is the dominant cost.
+    pub max_horizon_s: Option<f64>,
 }
 
 impl Default for StepInfoOptions {
     fn default() -> Self {
-        StepInfoOptions { settling_band: 0.02, rise_low: 0.1, rise_high: 0.9 }
+        StepInfoOptions { settling_band: 0.02, rise_low: 0.1, rise_high: 0.9, max_horizon_s: None }
     }
 }
 
@@ -181,6 +189,9 @@ impl StepInfoOptions {
         }
         if self.rise_high.is_nan() || self.rise_high > 1.0 {
             return Err(bad("rise_high", self.rise_high, "must be <= 1"));
+        }
+        if let Some(t) = self.max_horizon_s {
+            check_positive("max_horizon_s", t)?;
         }
         Ok(())
     }
@@ -253,6 +264,26 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         Regime::Stable => None,
     };
     let stable = undamped.is_none();
+    if let Some(cap) = opts.max_horizon_s {
+        if stable && horizon > cap {
+            return Ok(StepInfo {
+                rise_time_s: None,
+                settling_time_s: None,
+                settles: true,
+                not_settling_reason: Some(format!(
+                    "not examined: the exact horizon {horizon:.4} s exceeds the {cap} s limit (settling time ≤ horizon)"
+                )),
+                overshoot_pct: None,
+                undershoot_pct: None,
+                peak: None,
+                peak_time_s: None,
+                final_value: if yf.is_finite() { Some(yf) } else { None },
+                // The envelope horizon: no band exit after it, so an upper bound
+                // on the settling time.
+                horizon_s: horizon,
+            });
+        }
+    }
     let ss = StateSpace::from_tf(g)?;
     let sig = SIGNIFICANT_FRACTION * band;
 
@@ -281,6 +312,7 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         if over < band {
             let tail = over.max(TAIL_FRACTION * band);
             let longer = auto_horizon(&poles, &regime, &amps, tail);
+            let longer = opts.max_horizon_s.map_or(longer, |cap| longer.min(cap.max(horizon)));
             if longer > horizon * (1.0 + 1e-9) {
                 horizon = longer;
                 traj = sample(horizon)?;
