@@ -296,8 +296,11 @@ pub fn evaluate_capped(
 
     // 3. Time response of T = L/(1+L).
     let t = l.unity_feedback()?;
+    let search = mode == Mode::Search;
     let opts = timeresp::StepInfoOptions {
-        max_horizon_s: if mode == Mode::Search { horizon_cap_s } else { None },
+        max_horizon_s: if search { horizon_cap_s } else { None },
+        // The search needs the exact peak only to check an overshoot bound.
+        exact_peak: !search || req.max_overshoot_pct.is_some(),
         ..Default::default()
     };
     let info = timeresp::step_info_with(&t, &opts)?;
