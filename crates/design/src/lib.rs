@@ -14,6 +14,7 @@ pub mod optimize;
 pub mod result_file;
 pub mod spec;
 pub mod structure;
+pub mod sweep;
 
 pub use config::DesignFile;
 pub use design::{run, DesignResult};
