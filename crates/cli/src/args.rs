@@ -24,6 +24,8 @@ pub enum Command {
     Design(DesignArgs),
     /// Export a design result: json, matlab (MATLAB/Octave script), python (python-control), c (discrete controller), text.
     Export(ExportArgs),
+    /// Sweep a designed compensator over the arm's stiffness (and payload mass): worst cases and where the spec holds.
+    Sweep(SweepArgs),
 }
 
 /// Overrides of the flexible-joint parameters (Table 1 by default).
@@ -127,4 +129,32 @@ pub struct ExportArgs {
     /// Prefix of the generated C identifiers.
     #[arg(long, default_value = "flexloop_ctrl")]
     pub name: String,
+}
+
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Design result written by `flexloop design` (its plant must be the flexible-joint arm).
+    #[arg(value_name = "RESULT.json")]
+    pub result: PathBuf,
+    /// Stiffness range FROM:TO, N·m/rad.
+    #[arg(long, value_name = "FROM:TO", default_value = "5:100", allow_hyphen_values = true)]
+    pub k_range: String,
+    /// Number of stiffness values (linearly spaced, 1 to 1000000).
+    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
+    pub points: i64,
+    /// Link (payload) mass range FROM:TO, kg (default: the result's mass only).
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub mass_range: Option<String>,
+    /// Number of mass values (default 20 with --mass-range).
+    #[arg(long, allow_negative_numbers = true)]
+    pub mass_points: Option<i64>,
+    /// Print the JSON report instead of the text report.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the JSON report to this file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
 }

@@ -9,6 +9,7 @@ mod export_cmd;
 mod files;
 mod render;
 mod reproduce;
+mod sweep_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -55,6 +56,7 @@ fn main() -> ExitCode {
         args::Command::Reproduce(a) => reproduce::run(&a),
         args::Command::Design(a) => design_cmd::run(&a),
         args::Command::Export(a) => export_cmd::run(&a),
+        args::Command::Sweep(a) => sweep_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

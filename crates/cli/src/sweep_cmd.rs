@@ -1,0 +1,241 @@
+//! `flexloop sweep`: evaluate a designed compensator over a grid of joint
+//! stiffness (and optionally payload mass) values, recomputing every check.
+
+use crate::args::SweepArgs;
+use crate::render::num;
+use crate::{files, CliError};
+use design::model_set::PlantSpec;
+use design::result_file::ResultFile;
+use design::spec::Requirements;
+use design::sweep::{self, Interval, SweepReport, MAX_POINTS};
+
+pub fn run(a: &SweepArgs) -> Result<(), CliError> {
+    let (k_from, k_to) = parse_range("--k-range", &a.k_range)?;
+    let nk = check_points("--points", a.points)?;
+    let masses = match (&a.mass_range, a.mass_points) {
+        (None, Some(_)) => return Err(CliError::input("--mass-points: needs --mass-range FROM:TO")),
+        (None, None) => Vec::new(),
+        (Some(r), n) => {
+            let (m0, m1) = parse_range("--mass-range", r)?;
+            let nm = check_points("--mass-points", n.unwrap_or(20))?;
+            sweep::linspace(m0, m1, nm)
+        }
+    };
+    if nk.saturating_mul(masses.len().max(1)) > MAX_POINTS {
+        return Err(CliError::input(format!(
+            "--points × --mass-points: {} × {} exceeds {MAX_POINTS} points",
+            nk,
+            masses.len()
+        )));
+    }
+    if let Some(out) = &a.out {
+        if out.exists() && !a.force {
+            return Err(CliError::input(format!(
+                "{}: already exists (use --force to overwrite)",
+                out.display()
+            )));
+        }
+    }
+    let text = files::read_text(&a.result)?;
+    let r =
+        ResultFile::from_json(&text).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    let base = match &r.plant {
+        PlantSpec::FlexibleJoint(fj) => fj.clone(),
+        PlantSpec::TransferFunction(_) => {
+            return Err(CliError::input(format!(
+                "{}: plant is a transfer function, not a flexible_joint arm: a stiffness/mass sweep needs the physical model",
+                a.result.display()
+            )))
+        }
+    };
+    let c = r.controller_tf().map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    let ks = sweep::linspace(k_from, k_to, nk);
+    let report =
+        sweep::sweep(&c, &base, &ks, &masses, &r.requirements, r.objective).map_err(CliError::input)?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?;
+    if let Some(out) = &a.out {
+        files::write_atomic(out, json.as_bytes(), a.force)?;
+    }
+    if a.json {
+        println!("{json}");
+    } else {
+        print_report(&report, &r, a);
+        if let Some(out) = &a.out {
+            println!("report written to {}", out.display());
+        }
+    }
+    Ok(())
+}
+
+/// Parse "FROM:TO" (two finite numbers, 0 < FROM < TO).
+fn parse_range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
+    let bad = || {
+        CliError::input(format!("{flag}: \"{s}\" is not FROM:TO (two numbers separated by ':', e.g. 5:100)"))
+    };
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let a: f64 = a.trim().parse().map_err(|_| bad())?;
+    let b: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(a.is_finite() && b.is_finite()) {
+        return Err(bad());
+    }
+    if a >= b {
+        return Err(CliError::input(format!("{flag}: \"{s}\": FROM must be less than TO")));
+    }
+    if a <= 0.0 {
+        return Err(CliError::input(format!("{flag}: \"{s}\": values must be > 0")));
+    }
+    Ok((a, b))
+}
+
+fn check_points(flag: &str, n: i64) -> Result<usize, CliError> {
+    if n < 1 || n as u64 > MAX_POINTS as u64 {
+        return Err(CliError::input(format!("{flag}: {n} is invalid (1 to {MAX_POINTS})")));
+    }
+    Ok(n as usize)
+}
+
+fn requirements_line(q: &Requirements) -> String {
+    let mut v = vec![
+        "closed loop stable".to_string(),
+        format!("GM ≥ {} dB", num(Some(q.gain_margin_db))),
+        format!("PM ≥ {}°", num(Some(q.phase_margin_deg))),
+    ];
+    if let Some(t) = q.max_settling_time_s {
+        v.push(format!("Ts ≤ {} s", num(Some(t))));
+    }
+    if let Some(o) = q.max_overshoot_pct {
+        v.push(format!("OS ≤ {} %", num(Some(o))));
+    }
+    if q.zero_steady_state_error {
+        v.push("zero steady-state error".into());
+    }
+    let others = [
+        q.max_ms.is_some(),
+        q.min_crossover_rad_s.is_some(),
+        q.max_noise_gain.is_some(),
+        q.max_torque_nm.is_some(),
+        q.min_delay_margin_s.is_some(),
+        q.min_damping_ratio.is_some(),
+    ]
+    .iter()
+    .filter(|b| **b)
+    .count();
+    if others > 0 {
+        v.push(format!("{others} more (see the result file)"));
+    }
+    v.join(", ")
+}
+
+fn interval(i: &Interval) -> String {
+    format!(
+        "[{}{}, {}{}]",
+        num(Some(i.from)),
+        if i.from_is_range_edge { " (range edge)" } else { "" },
+        num(Some(i.to)),
+        if i.to_is_range_edge { " (range edge)" } else { "" }
+    )
+}
+
+fn intervals(v: &[Interval]) -> String {
+    if v.is_empty() {
+        "nowhere in the swept range".into()
+    } else {
+        v.iter().map(interval).collect::<Vec<_>>().join(" ∪ ")
+    }
+}
+
+fn print_report(s: &SweepReport, r: &ResultFile, a: &SweepArgs) {
+    let m_desc = if s.masses_kg.len() == 1 {
+        format!("M = {} kg", num(Some(s.masses_kg[0])))
+    } else {
+        format!(
+            "M {}…{} kg ({} values)",
+            num(s.masses_kg.first().copied()),
+            num(s.masses_kg.last().copied()),
+            s.masses_kg.len()
+        )
+    };
+    println!(
+        "flexloop sweep — {} controller from {}, k {}…{} N·m/rad ({} values) × {}",
+        r.structure,
+        a.result.display(),
+        num(Some(s.k_from)),
+        num(Some(s.k_to)),
+        s.k_points,
+        m_desc
+    );
+    println!("requirements: {}", requirements_line(&s.requirements));
+    println!(
+        "passing: {} of {} points   (closed loop stable {}, marginal {}, unstable {}{})",
+        s.points_passing,
+        s.points_total,
+        s.points_stable,
+        s.points_marginal,
+        s.points_unstable,
+        if s.points_error > 0 { format!(", evaluation errors {}", s.points_error) } else { String::new() }
+    );
+    println!();
+    println!("{:<20} {:>12} {:>12} {:>8}   meaning", "worst case", "value", "at k", "M kg");
+    for w in &s.worst {
+        let v = match (w.value, w.metric) {
+            (Some(v), _) => num(Some(v)),
+            (None, "gain_margin_db") | (None, "phase_margin_deg") => "∞".into(),
+            (None, "settling_time_s") => "∞".into(),
+            (None, _) => "unbounded".into(),
+        };
+        println!(
+            "{:<20} {:>12} {:>12} {:>8}   {}{}",
+            w.metric,
+            v,
+            num(Some(w.k_nm_per_rad)),
+            num(Some(w.mass_kg)),
+            w.note,
+            if w.undefined_points > 0 {
+                format!(" [{} undefined]", w.undefined_points)
+            } else {
+                String::new()
+            }
+        );
+    }
+    println!();
+    println!("where the specification holds (k in N·m/rad; boundaries bisected to 1e-6 relative):");
+    for row in &s.rows {
+        println!(
+            "  M = {} kg: {} of {} points pass; holds for k ∈ {}",
+            num(Some(row.mass_kg)),
+            row.passing_points,
+            row.points,
+            intervals(&row.pass_intervals)
+        );
+        for b in &row.boundaries {
+            println!(
+                "      {} at k = {}  (passes at {}, fails at {}: {})",
+                b.kind.replace('_', " "),
+                num(Some(b.k_nm_per_rad)),
+                fmt10(b.k_pass),
+                fmt10(b.k_fail),
+                b.failing_requirements.join(", ")
+            );
+        }
+    }
+    if s.rows.len() > 1 {
+        println!("  for every swept mass: k ∈ {}", intervals(&s.pass_for_all_masses));
+    }
+    let t = &s.timing;
+    println!();
+    println!(
+        "time: {:.3} s total wall on {} threads — grid {:.3} s ({:.3} ms/point wall, {:.3} ms/point per core), \
+         bisection {:.3} s; {} evaluations",
+        t.total_wall_time_s,
+        t.threads,
+        t.grid_wall_time_s,
+        t.wall_ms_per_point,
+        t.core_ms_per_point,
+        t.refine_wall_time_s,
+        t.evaluations
+    );
+}
+
+fn fmt10(v: f64) -> String {
+    format!("{v:.10}").trim_end_matches('0').trim_end_matches('.').to_string()
+}
