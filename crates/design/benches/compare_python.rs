@@ -1,0 +1,214 @@
+//! flexloop side of the python-control comparison (benches/compare/compare.py
+//! does the same work): margins over all crossings and step metrics on the
+//! same 4th-, 8th- and 12th-order loops and on the paper's arm with a PID2
+//! controller, median seconds per call; the optimizer's cost function; the
+//! complete PID2 design for k = 31 and for the six stiffness values. Reads the
+//! python figures (FLEXLOOP_PY_JSON, default benches/compare/python-results.json)
+//! and prints the ratios; re-checks python's differential-evolution designs with
+//! flexloop's exact evaluation. Not a criterion bench: one table, run by
+//! `bash benches/compare/run.sh`.
+
+use design::config::DesignFile;
+use design::evaluate::{certify, evaluate, Mode};
+use design::model_set::{ModelSetSpec, PAPER_K_VALUES_NM_PER_RAD};
+use design::spec::{Objective, Requirements};
+use plant::flexible_joint::FlexibleJoint;
+use plant::{margins, timeresp, Poly, TransferFunction};
+use std::hint::black_box;
+use std::time::Instant;
+
+// Identical definitions in compare.py.
+const MODE_W: [f64; 5] = [2.0, 5.0, 11.0, 23.0, 47.0];
+const MODE_ZETA: f64 = 0.05;
+const PID: (f64, f64, f64, f64) = (0.2, 0.1, 0.01, 0.01); // kp, ki, kd, tau
+const PID2_K31: [f64; 5] =
+    [0.013871943516996152, 2.955570378225251, 0.12835291331983378, 41.451097430455235, 1.0543816202157892];
+
+fn mode_loop(order: usize) -> TransferFunction {
+    let (kp, ki, kd, tau) = PID;
+    let mut num = Poly::from_coeffs(vec![kd, kp, ki]);
+    let mut den = Poly::from_coeffs(vec![tau, 1.0, 0.0]);
+    for &w in &MODE_W[..(order - 2) / 2] {
+        num = num.mul(&Poly::from_coeffs(vec![w * w]));
+        den = den.mul(&Poly::from_coeffs(vec![1.0, 2.0 * MODE_ZETA * w, w * w]));
+    }
+    TransferFunction::from_polys(num, den).unwrap()
+}
+
+fn pid2(p: &[f64; 5]) -> TransferFunction {
+    let [kp, ki, kd, wf, zf] = *p;
+    let g = wf * wf;
+    TransferFunction::new(&[kd * g, kp * g, ki * g], &[1.0, 2.0 * zf * wf, wf * wf, 0.0]).unwrap()
+}
+
+fn arm(k: f64) -> TransferFunction {
+    FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap()
+}
+
+/// Median seconds per call over 7 runs, each long enough (≥ ~0.2 s) to time.
+fn median_per_call(mut f: impl FnMut()) -> f64 {
+    let mut n = 1usize;
+    loop {
+        let t = Instant::now();
+        for _ in 0..n {
+            f();
+        }
+        if t.elapsed().as_secs_f64() >= 0.2 || n >= 1 << 20 {
+            break;
+        }
+        n *= 2;
+    }
+    let mut v: Vec<f64> = (0..7)
+        .map(|_| {
+            let t = Instant::now();
+            for _ in 0..n {
+                f();
+            }
+            t.elapsed().as_secs_f64() / n as f64
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v[3]
+}
+
+fn worst_gm_pm(l: &TransferFunction) -> (Option<f64>, Option<f64>) {
+    let m = margins::margins(l).unwrap();
+    let gm = if m.real_negative_bands.is_empty() {
+        m.phase_crossovers.iter().map(|p| p.gain_margin_db.abs()).reduce(f64::min)
+    } else {
+        Some(0.0)
+    };
+    (gm, m.gain_crossovers.iter().map(|g| g.phase_margin_deg.abs()).reduce(f64::min))
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map_or("inf".into(), |v| format!("{v:.3}"))
+}
+
+fn main() {
+    let py_path = std::env::var("FLEXLOOP_PY_JSON").unwrap_or_else(|_| {
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../benches/compare/python-results.json").into()
+    });
+    let py: Option<serde_json::Value> =
+        std::fs::read_to_string(&py_path).ok().and_then(|t| serde_json::from_str(&t).ok());
+    if py.is_none() {
+        println!("(no python figures at {py_path}: run benches/compare/compare.py first for ratios)");
+    }
+    let py_op = |name: &str| py.as_ref().and_then(|p| p["ops"][name].as_f64());
+    let threads = rayon::current_num_threads();
+    println!("flexloop vs python-control — median time per call ({threads} rayon threads for the designs)");
+    println!("{:<28} {:>14} {:>14} {:>10}", "operation", "flexloop", "python", "py/flexloop");
+    let row = |name: String, t: f64| {
+        let p = py_op(&name);
+        println!(
+            "{:<28} {:>11.3} ms {:>11} {:>10}",
+            name,
+            1e3 * t,
+            p.map_or("—".into(), |p| format!("{:.3} ms", 1e3 * p)),
+            p.map_or("—".into(), |p| format!("{:.1}×", p / t))
+        );
+    };
+
+    let mut loops: Vec<(String, TransferFunction)> =
+        [4, 8, 12].iter().map(|&n| (format!("order{n}"), mode_loop(n))).collect();
+    loops.push(("paper_pid2_k31".into(), pid2(&PID2_K31).series(&arm(31.0))));
+    let mut values = Vec::new();
+    for (name, l) in &loops {
+        let t = l.unity_feedback().unwrap();
+        row(format!("margins/{name}"), median_per_call(|| drop(black_box(margins::margins(black_box(l))))));
+        row(
+            format!("step_info/{name}"),
+            median_per_call(|| drop(black_box(timeresp::step_info(black_box(&t))))),
+        );
+        let (gm, pm) = worst_gm_pm(l);
+        let info = timeresp::step_info(&t).unwrap();
+        values.push((name.clone(), l.order(), gm, pm, info.settling_time_s, info.overshoot_pct));
+    }
+    let c31 = pid2(&PID2_K31);
+    let req = Requirements::default();
+    let six: Vec<TransferFunction> = PAPER_K_VALUES_NM_PER_RAD.iter().map(|&k| arm(k)).collect();
+    let one = vec![arm(31.0)];
+    for (name, plants) in [("design_cost/k31", &one), ("design_cost/six_k", &six)] {
+        row(
+            name.into(),
+            median_per_call(|| {
+                for g in plants.iter() {
+                    drop(black_box(evaluate(&c31, g, &req, Objective::SettlingTime, Mode::Search)));
+                }
+            }),
+        );
+    }
+
+    println!();
+    println!(
+        "values (flexloop exact | python-control), worst GM distance from 0 dB, smallest |PM|, 2 % settling:"
+    );
+    for (name, order, gm, pm, ts, os) in &values {
+        let pv = py.as_ref().map(|p| &p["values"][name]);
+        let pyv = |k: &str| pv.and_then(|v| v[k].as_f64()).map_or("—".into(), |v| format!("{v:.4}"));
+        println!(
+            "  {name:<16} order {order:>2}: GM {} | {} dB, PM {} | {} °, Ts {} | {} s, OS {} | {} %",
+            fmt(*gm),
+            pyv("worst_gm_db"),
+            fmt(*pm),
+            pyv("worst_pm_deg"),
+            ts.map_or("inf".into(), |v| format!("{v:.4}")),
+            pyv("settling_s"),
+            fmt(*os),
+            pyv("overshoot_pct"),
+        );
+    }
+
+    println!();
+    println!(
+        "complete PID2 design (flexloop: default search settings, {threads} threads; python: DE, 1 worker)"
+    );
+    println!(
+        "{:<8} {:>10} {:>8} {:>12} {:>10} | {:>10} {:>8} {:>12} {:>11} {:>10}",
+        "models",
+        "flexloop s",
+        "evals",
+        "worst Ts s",
+        "certified",
+        "python s",
+        "evals",
+        "worst Ts s",
+        "py/flexloop",
+        "py exact"
+    );
+    for (label, models) in [("k31", ModelSetSpec::default()), ("six_k", ModelSetSpec::paper())] {
+        let mut f = DesignFile::paper_robust();
+        f.models = models;
+        f.design.structure = "pid2".into();
+        let t = Instant::now();
+        let r = design::run(&f).expect("design");
+        let wall = t.elapsed().as_secs_f64();
+        let d = py.as_ref().map(|p| &p["designs"][label]).filter(|d| !d.is_null());
+        // Re-check python's design with flexloop's exact evaluation.
+        let exact = d.map(|d| {
+            let p = &d["params"];
+            let x = ["kp", "ki", "kd", "wf", "zf"].map(|k| p[k].as_f64().unwrap());
+            let plants: Vec<TransferFunction> =
+                f.models.expand(&f.plant).unwrap().into_iter().map(|m| m.tf).collect();
+            let cert = certify(&pid2(&x), &plants, &req, Objective::SettlingTime).unwrap();
+            let worst =
+                cert.models.iter().map(|m| m.settling_time_s.unwrap_or(f64::INFINITY)).fold(0.0, f64::max);
+            format!("{}{:.3} s", if cert.certified { "✓ " } else { "✗ " }, worst)
+        });
+        let num = |k: &str| d.and_then(|d| d[k].as_f64());
+        println!(
+            "{:<8} {:>10.2} {:>8} {:>12.4} {:>10} | {:>10} {:>8} {:>12} {:>11} {:>10}",
+            label,
+            wall,
+            r.optimizer.evaluations,
+            r.worst_objective.unwrap_or(f64::INFINITY),
+            r.certified,
+            num("wall_s").map_or("—".into(), |v| format!("{v:.1}")),
+            num("evaluations").map_or("—".into(), |v| format!("{v:.0}")),
+            num("worst_settling_s").map_or("—".into(), |v| format!("{v:.4}")),
+            num("wall_s").map_or("—".into(), |v| format!("{:.1}×", v / wall)),
+            exact.unwrap_or("—".into())
+        );
+    }
+    println!("(py exact: python's DE design re-checked by flexloop — ✓ certified GM ≥ 20 dB, PM ≥ 40° on every model — and its exact worst settling)");
+}
