@@ -148,6 +148,17 @@ def design(ks, maxiter, budget_s, seed=1):
                 meets_margins=bool(min(gms) >= 20.0 and min(pms) >= 40.0))
 
 
+def clean(v):
+    """Strict JSON: non-finite floats (e.g. an infinite gain margin) become null."""
+    if isinstance(v, dict):
+        return {k: clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [clean(x) for x in v]
+    if isinstance(v, (float, np.floating)):
+        return float(v) if math.isfinite(v) else None
+    return v
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="benches/compare/python-results.json")
@@ -184,7 +195,7 @@ def main():
                   f"GM {d['worst_gm_db']:.2f} dB, PM {d['worst_pm_deg']:.2f}°, params {d['params']}",
                   flush=True)
     with open(a.out, "w") as f:
-        json.dump(res, f, indent=2)
+        json.dump(clean(res), f, indent=2, allow_nan=False)
     print(f"written {a.out}")
 
 
