@@ -11,6 +11,7 @@ mod files;
 mod render;
 mod report_cmd;
 mod reproduce;
+mod sweep_cmd;
 
 use clap::Parser;
 use std::process::ExitCode;
@@ -102,6 +103,7 @@ fn main() -> ExitCode {
         args::Command::Export(a) => export_cmd::run(&a),
         args::Command::Compare(a) => compare_cmd::run(&a),
         args::Command::Report(a) => report_cmd::run(&a),
+        args::Command::Sweep(a) => sweep_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

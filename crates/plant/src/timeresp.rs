@@ -165,11 +165,16 @@ pub struct StepInfoOptions {
     /// optimizers, where a candidate settling after the cap is uninteresting
     /// and its long simulation is the dominant cost.
     pub max_horizon_s: Option<f64>,
+    /// Make peak and overshoot exact over all t ≥ 0 (default true). When
+    /// false, they are the maxima over the settling horizon only (they can be
+    /// low by at most the settling band) and the response is never resampled
+    /// for them: for optimizers that use only the settling time.
+    pub exact_peak: bool,
 }
 
 impl Default for StepInfoOptions {
     fn default() -> Self {
-        StepInfoOptions { settling_band: 0.02, rise_low: 0.1, rise_high: 0.9, max_horizon_s: None }
+        StepInfoOptions { settling_band: 0.02, rise_low: 0.1, rise_high: 0.9, max_horizon_s: None, exact_peak: true }
     }
 }
 
@@ -302,7 +307,7 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         }
     };
     let mut traj = sample(horizon)?;
-    if stable && yf.is_finite() && yf != 0.0 {
+    if opts.exact_peak && stable && yf.is_finite() && yf != 0.0 {
         // Beyond the horizon |y − yf| ≤ envelope ≤ band: the maximum found so far
         // is the supremum unless the overshoot seen is below the band. Then
         // extend to where the envelope falls below that overshoot (at most to
