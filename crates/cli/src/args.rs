@@ -162,6 +162,9 @@ pub struct ReportArgs {
     /// Reference step of the nonlinear run, rad (default: the requirements' torque_step_rad).
     #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
     pub step_rad: Option<f64>,
+}
+
+#[derive(Args, Debug)]
 pub struct SweepArgs {
     /// Design result written by `flexloop design` (its plant must be the flexible-joint arm).
     #[arg(value_name = "RESULT.json")]
