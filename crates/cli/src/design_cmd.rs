@@ -97,7 +97,7 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
     crate::outln!();
     crate::outln!("Open loop (plant alone, unity feedback) vs compensated loop");
     crate::outln!(
-        "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "model",
         "plant GM",
         "plant PM",
@@ -107,6 +107,7 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
         "Ts s",
         "OS %",
         "Ms",
+        "min ζ",
         "CL"
     );
     for m in &r.models {
@@ -114,7 +115,7 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
         let before = g.as_ref().and_then(|g| plant::margins::margins(g).ok());
         let e = &m.evaluation;
         crate::outln!(
-            "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
             m.label,
             before.as_ref().map(|b| num(b.gain_margin_db)).unwrap_or("—".into()),
             before.as_ref().map(|b| num(b.phase_margin_deg)).unwrap_or("—".into()),
@@ -124,7 +125,17 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
             e.settling_time_s.map(|v| format!("{v:.3}")).unwrap_or("∞".into()),
             e.overshoot_pct.map(|v| format!("{v:.2}")).unwrap_or("—".into()),
             e.ms.map(|v| format!("{v:.3}")).unwrap_or("—".into()),
+            format!("{:.2e}", e.min_damping_ratio),
             e.stability
+        );
+    }
+    let zmin = r.models.iter().map(|m| m.evaluation.min_damping_ratio).fold(f64::INFINITY, f64::min);
+    if zmin < 0.01 && r.requirements.min_damping_ratio.is_none() {
+        crate::outln!(
+            "note: the least damped closed-loop pole has ζ = {zmin:.2e}: a mode is left nearly undamped (typically \
+             controller zeros cancelling a plant mode). Reference steps settle, but disturbances ring and small \
+             parameter changes can destabilize it (check with `flexloop sweep`); set requirements.min_damping_ratio \
+             or widen the model set to rule this out."
         );
     }
     crate::outln!();

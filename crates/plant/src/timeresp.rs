@@ -174,7 +174,13 @@ pub struct StepInfoOptions {
 
 impl Default for StepInfoOptions {
     fn default() -> Self {
-        StepInfoOptions { settling_band: 0.02, rise_low: 0.1, rise_high: 0.9, max_horizon_s: None, exact_peak: true }
+        StepInfoOptions {
+            settling_band: 0.02,
+            rise_low: 0.1,
+            rise_high: 0.9,
+            max_horizon_s: None,
+            exact_peak: true,
+        }
     }
 }
 
