@@ -17,6 +17,7 @@
 
 use crate::error::{check_finite, check_non_negative, check_positive, PlantError};
 use crate::ode::{integrate, OdeOptions, OdeStats};
+use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 use nalgebra::{Matrix4, RowVector4, Vector4};
 use serde::{Deserialize, Serialize};
@@ -311,16 +312,24 @@ impl FlexibleJoint {
     ) -> Result<Trajectory, PlantError> {
         self.validate()?;
         check_finite("step_rad", step_rad)?;
-        let ctrl = CanonicalController::new(controller)?;
+        controller.require_proper("controller")?;
+        // The controller's states: the crate's one realization kernel (scaled,
+        // balanced controllable canonical form, see `ss`).
+        let ctrl = StateSpace::from_tf(controller)?;
         let nc = ctrl.order();
+        let output =
+            |xi: &[f64], e: f64| -> f64 { ctrl.d * e + (0..nc).map(|j| ctrl.c[j] * xi[j]).sum::<f64>() };
         let y0 = vec![0.0; 4 + nc];
         let sol = integrate(
             |_, y, dy| {
                 let x = [y[0], y[1], y[2], y[3]];
                 let e = step_rad - x[0];
-                let u = ctrl.output(&y[4..], e);
+                let xi = &y[4..];
+                let u = output(xi, e);
                 dy[..4].copy_from_slice(&self.derivatives(&x, u));
-                ctrl.derivative(&y[4..], e, &mut dy[4..]);
+                for i in 0..nc {
+                    dy[4 + i] = ctrl.b[i] * e + (0..nc).map(|j| ctrl.a[(i, j)] * xi[j]).sum::<f64>();
+                }
             },
             0.0,
             &y0,
@@ -329,7 +338,7 @@ impl FlexibleJoint {
         )?;
         let mut traj = Trajectory::with_capacity(t_out.len(), sol.stats);
         for (&t, y) in sol.t.iter().zip(&sol.y) {
-            let u = ctrl.output(&y[4..], step_rad - y[0]);
+            let u = output(&y[4..], step_rad - y[0]);
             traj.push(t, y[0], y[2], self.saturate(u), u);
         }
         Ok(traj)
@@ -354,82 +363,6 @@ impl Trajectory {
         self.motor_angle_rad.push(qm);
         self.torque_nm.push(tau);
         self.controller_output_nm.push(u);
-    }
-}
-
-/// A proper SISO controller `N(s)/D(s)` of order n in (scaled) controllable
-/// canonical form.
-///
-/// With `D` made monic, `D = sⁿ + a1 sⁿ⁻¹ + … + an`, `N = b0 sⁿ + … + bn`, the
-/// feedthrough is `d = b0` and the strictly proper part `N − b0 D` has
-/// coefficients `c_j` (of s^(j−1)). The textbook states `z_j = s^(j−1)/D · e`
-/// differ in size by powers of the controller's bandwidth; with
-/// `ω0 = max_k |a_k|^(1/k)` (a bound on the pole magnitudes, up to a factor 2),
-/// the states `ξ_j = ω0^(n−j+1) z_j` are all of the size of the error `e`:
-///
-/// ```text
-/// ξ_j' = ω0 ξ_(j+1)                                   (j < n)
-/// ξ_n' = ω0 (e − Σ_j a_(n−j+1) ξ_j / ω0^(n−j+1))
-/// u    = d e + Σ_j c_j ξ_j / ω0^(n−j+1)
-/// ```
-struct CanonicalController {
-    omega0: f64,
-    /// `a_(n−j+1) / ω0^(n−j+1)` for j = 1..n.
-    a_scaled: Vec<f64>,
-    /// `c_j / ω0^(n−j+1)` for j = 1..n.
-    c_scaled: Vec<f64>,
-    d: f64,
-}
-
-impl CanonicalController {
-    fn new(tf: &TransferFunction) -> Result<Self, PlantError> {
-        tf.require_proper("controller")?;
-        let den = tf.den().coeffs();
-        let lead = den[0];
-        let n = den.len() - 1;
-        let a: Vec<f64> = den.iter().map(|v| v / lead).collect(); // a[0] = 1
-        let mut b = vec![0.0; n + 1];
-        let num = tf.num().coeffs();
-        for (i, &v) in num.iter().rev().enumerate() {
-            b[n - i] = v / lead;
-        }
-        let d = b[0];
-        let mut omega0: f64 = 0.0;
-        for (kk, &ak) in a.iter().enumerate().skip(1) {
-            omega0 = omega0.max(ak.abs().powf(1.0 / kk as f64));
-        }
-        if !(omega0 > 0.0 && omega0.is_finite()) {
-            omega0 = 1.0;
-        }
-        let mut a_scaled = vec![0.0; n];
-        let mut c_scaled = vec![0.0; n];
-        for j in 1..=n {
-            let idx = n - j + 1; // a_idx multiplies z_j in D
-            let scale = omega0.powi(idx as i32);
-            a_scaled[j - 1] = a[idx] / scale;
-            c_scaled[j - 1] = (b[idx] - d * a[idx]) / scale;
-        }
-        Ok(CanonicalController { omega0, a_scaled, c_scaled, d })
-    }
-
-    fn order(&self) -> usize {
-        self.a_scaled.len()
-    }
-
-    fn output(&self, xi: &[f64], e: f64) -> f64 {
-        self.d * e + self.c_scaled.iter().zip(xi).map(|(c, x)| c * x).sum::<f64>()
-    }
-
-    fn derivative(&self, xi: &[f64], e: f64, dxi: &mut [f64]) {
-        let n = self.order();
-        if n == 0 {
-            return;
-        }
-        for j in 0..n - 1 {
-            dxi[j] = self.omega0 * xi[j + 1];
-        }
-        let fb: f64 = self.a_scaled.iter().zip(xi).map(|(a, x)| a * x).sum();
-        dxi[n - 1] = self.omega0 * (e - fb);
     }
 }
 
@@ -636,7 +569,7 @@ mod tests {
         assert!(traj.torque_nm.iter().all(|&v| v == tau));
     }
 
-    /// Closed-loop matrices built independently of `CanonicalController`: the
+    /// Closed-loop matrices built independently of the `ss` realization: the
     /// controller in observable canonical form.
     fn linear_closed_loop(p: &FlexibleJoint, c: &TransferFunction) -> (DMatrix<f64>, DVector<f64>) {
         let ss = p.linear_state_space().unwrap();
@@ -788,50 +721,12 @@ mod tests {
     }
 
     #[test]
-    fn controller_realization_matches_transfer_function() {
-        for c in [
-            pd_rolloff(),
-            TransferFunction::new(&[0.5, 5.0, 8.0], &[1.0 / 2500.0, 1.0 / 50.0, 1.0, 0.0]).unwrap(),
-            TransferFunction::new(&[2.0, 3.0], &[4.0, 1.0]).unwrap(),
-            TransferFunction::gain(3.5).unwrap(),
-        ] {
-            let r = CanonicalController::new(&c).unwrap();
-            let n = r.order();
-            // Build (A, B, C, D) by probing the closures with unit vectors.
-            let mut a = DMatrix::<f64>::zeros(n, n);
-            let mut b = DVector::<f64>::zeros(n);
-            let mut cc = DVector::<f64>::zeros(n);
-            let mut dx = vec![0.0; n];
-            for j in 0..n {
-                let mut e = vec![0.0; n];
-                e[j] = 1.0;
-                r.derivative(&e, 0.0, &mut dx);
-                for i in 0..n {
-                    a[(i, j)] = dx[i];
-                }
-                cc[j] = r.output(&e, 0.0);
-            }
-            r.derivative(&vec![0.0; n], 1.0, &mut dx);
-            for i in 0..n {
-                b[i] = dx[i];
-            }
-            let d = r.output(&vec![0.0; n], 1.0);
-            if n == 0 {
-                assert_eq!(d, c.dc_gain());
-                continue;
-            }
-            for &w in &[0.3, 2.0, 40.0, 500.0] {
-                let s = Complex64::new(0.0, w);
-                let mut m = DMatrix::<Complex64>::identity(n, n) * s;
-                m -= a.map(|v| Complex64::new(v, 0.0));
-                let x = m.lu().solve(&b.map(|v| Complex64::new(v, 0.0))).unwrap();
-                let y: Complex64 = cc.iter().zip(x.iter()).map(|(c, x)| x * *c).sum::<Complex64>() + d;
-                let cv = c.freq_response(w);
-                assert!((y - cv).norm() <= 1e-11 * cv.norm(), "ω={w}: {y} vs {cv}");
-            }
-        }
+    fn improper_controller_is_refused() {
         let improper = TransferFunction::new(&[1.0, 0.0, 0.0], &[1.0, 1.0]).unwrap();
-        assert!(CanonicalController::new(&improper).is_err());
+        let e = FlexibleJoint::default()
+            .simulate_closed_loop(&improper, 0.1, &[0.0, 0.1], &OdeOptions::default())
+            .unwrap_err();
+        assert!(e.to_string().contains("controller"), "{e}");
     }
 
     #[test]
