@@ -915,6 +915,24 @@ fn bug_hang_roots_companion_overflow() {
 }
 
 #[test]
+#[ignore = "BUG: analyze hangs on L = 1/(s³ + s² + 1e78 s) (found by cargo fuzz, fuzz/regressions/bug-margins-1e78.txt): the squared crossing polynomial |N|² − |D|² has coefficients ~1e156, poly_roots' companion matrix norm² overflows and balance_parlett_reinsch never returns (1e77 is fine)"]
+fn bug_hang_margins_crossing_polynomial_overflow() {
+    bug(case("den 1 1 1e78 0", &["analyze", "--num", "1", "--den", "1 1 1e78 0"]));
+    bug(case("fuzz input", &["analyze", "--num", "31342", "--den", "23 0.0122 8.888888888888889e103 0"]));
+    // Second fuzz finding: degree 24, coefficients only up to 3e35, hangs in phase_crossovers.
+    bug(case(
+        "fuzz input, degree 24",
+        &[
+            "analyze",
+            "--num",
+            "31",
+            "--den",
+            "1 24 3e35 0 10 0 1 0 1 0 0 0 10 0 1 0 1e25 999999994 0 11 0 0 0 5 31",
+        ],
+    ));
+}
+
+#[test]
 #[ignore = "BUG: compare/export/report hang on a RESULT.json whose controller num is [1e308, 1e308, 1e308]: C·G overflows to inf and poly_roots loops in balancing"]
 fn bug_hang_result_huge_controller() {
     let r = result_with(|v| v["controller"]["num"] = serde_json::json!([1e308, 1e308, 1e308]));

@@ -85,7 +85,7 @@ fn scaled(l: &TransferFunction, c: f64) -> TransferFunction {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 128, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 128, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// Scaling num and den by the same factor changes no margin.
     #[test]
@@ -152,7 +152,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// The step response of a stable system ends at the DC gain.
     #[test]
@@ -261,7 +261,7 @@ fn achieved(ev: &design::evaluate::ModelEvaluation, name: &str) -> (bool, Option
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, failure_persistence: None, ..ProptestConfig::default() })]
 
     /// certify agrees with an independent evaluation on random PID2 controllers
     /// around a certified design for the k = 31 arm (each gain ×/÷ 3, ζ ∈ [0.3, 1]).

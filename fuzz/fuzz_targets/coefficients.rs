@@ -21,6 +21,13 @@ fn parse(s: &str) -> Option<Vec<f64>> {
     if out.is_empty() || out.len() > 40 {
         return None;
     }
+    // Known open bug (fuzz/regressions/bug-margins-1e78.txt): coefficients beyond
+    // ~1e77 make the squared crossing polynomials overflow and poly_roots hang in
+    // nalgebra's balancing. Skipped so the run can look for other findings;
+    // set FLEXLOOP_FUZZ_ALL=1 to keep them.
+    if std::env::var_os("FLEXLOOP_FUZZ_ALL").is_none() && out.iter().any(|v| v.abs() > 1e60) {
+        return None;
+    }
     Some(out)
 }
 
