@@ -382,7 +382,6 @@ fn regressions_replay() {
 }
 
 #[test]
-#[ignore = "BUG: fuzz/regressions/bug-*.txt hang the kernels (nalgebra balance_parlett_reinsch loops on a matrix whose norm² overflows)"]
 fn regressions_replay_bugs() {
     replay(true);
 }

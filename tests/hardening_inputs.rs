@@ -896,26 +896,22 @@ fn bug(c: Case) {
 }
 
 #[test]
-#[ignore = "BUG: analyze hangs forever on L = 1/(s + 1e160): nalgebra balance_parlett_reinsch loops when a matrix norm² overflows (StateSpace::from_tf, via step_info)"]
 fn bug_hang_pole_beyond_sqrt_f64_max() {
     bug(case("pole at -1e160", &["analyze", "--num", "1", "--den", "1 1e160"]));
 }
 
 #[test]
-#[ignore = "BUG: design-file plant den = [1e-200, 1] (pole at -1e200) hangs analyze (balancing loop in StateSpace::from_tf)"]
 fn bug_hang_design_file_fast_pole() {
     bug(case("tf plant with pole at -1e200", &["analyze", "--plant", "d.toml"])
         .file("d.toml", "[plant]\nnum = [1.0]\nden = [1e-200, 1.0]\n"));
 }
 
 #[test]
-#[ignore = "BUG: analyze hangs on den = 1 1e200 0 1: poly_roots builds a companion matrix entry 1e200 whose norm² overflows; balance_parlett_reinsch never ends"]
 fn bug_hang_roots_companion_overflow() {
     bug(case("companion entry 1e200", &["analyze", "--num", "1", "--den", "1 1e200 0 1"]));
 }
 
 #[test]
-#[ignore = "BUG: analyze hangs on L = 1/(s³ + s² + 1e78 s) (found by cargo fuzz, fuzz/regressions/bug-margins-1e78.txt): the squared crossing polynomial |N|² − |D|² has coefficients ~1e156, poly_roots' companion matrix norm² overflows and balance_parlett_reinsch never returns (1e77 is fine)"]
 fn bug_hang_margins_crossing_polynomial_overflow() {
     bug(case("den 1 1 1e78 0", &["analyze", "--num", "1", "--den", "1 1 1e78 0"]));
     bug(case("fuzz input", &["analyze", "--num", "31342", "--den", "23 0.0122 8.888888888888889e103 0"]));
@@ -933,7 +929,7 @@ fn bug_hang_margins_crossing_polynomial_overflow() {
 }
 
 #[test]
-#[ignore = "BUG: compare/export/report hang on a RESULT.json whose controller num is [1e308, 1e308, 1e308]: C·G overflows to inf and poly_roots loops in balancing"]
+#[ignore = "BUG (hang fixed): export of this RESULT.json now fails in bounded time with a numerical-range error naming the model, but not the file"]
 fn bug_hang_result_huge_controller() {
     let r = result_with(|v| v["controller"]["num"] = serde_json::json!([1e308, 1e308, 1e308]));
     for c in result_cases("huge controller", &r, &["r.json"]) {
@@ -942,7 +938,7 @@ fn bug_hang_result_huge_controller() {
 }
 
 #[test]
-#[ignore = "BUG: compare/export/report hang on a RESULT.json whose model plant den is [1e-200, 1]"]
+#[ignore = "BUG (hang fixed): export of this RESULT.json now fails in bounded time with a numerical-range error naming the model, but not the file"]
 fn bug_hang_result_fast_plant_pole() {
     let r = result_with(|v| v["models"][0]["plant"]["den"] = serde_json::json!([1e-200, 1.0]));
     for c in result_cases("plant pole at -1e200", &r, &["r.json"]) {
@@ -964,7 +960,6 @@ fn bug_result_type_errors_do_not_name_the_field() {
 }
 
 #[test]
-#[ignore = "BUG: RESULT.json plant and requirements are not validated: compare/export/report accept plant.k_nm_per_rad = -5 and requirements.gain_margin_db = -5 (analyze/design reject both with exit 2)"]
 fn bug_result_physical_values_not_validated() {
     let mut cases = result_cases(
         "plant k = -5",
@@ -988,7 +983,6 @@ fn bug_tiny_sample_time_error_does_not_name_ts() {
 }
 
 #[test]
-#[ignore = "BUG: requirements.max_overshoot_pct = nan passes Requirements::validate (NaN.max(MIN_POSITIVE) is MIN_POSITIVE); design then runs the whole search (16.6 s) and exits 3 with `max_overshoot_pct (≤ NaN %)` instead of exit 2"]
 fn bug_overshoot_nan_is_not_rejected() {
     bug(case("max_overshoot_pct = nan", &["design", "d.toml", "--out", "r.json"])
         .file("d.toml", &format!("{}{TINY_SEARCH}\n[requirements]\nmax_overshoot_pct = nan\n", fj_with("")))

@@ -362,7 +362,6 @@ fn nearly_undamped_modes() {
 /// settling 39106.6 s vs exact 39119.1 s; overshoot 99.9058 % vs 99.9686 %,
 /// the value at the *second* peak t = 3π — the first peak at t = π is missed).
 #[test]
-#[ignore = "BUG: step_info of 1/(s² + 2e-4 s + 1) returns settling 39106.6 s (exact 39119.1 s) and overshoot 99.9058 % (exact 99.9686 %) without any flag: the sample grid is capped at 20 000 intervals (< 2 per period)"]
 fn bug_nearly_undamped_modes_silently_wrong() {
     let bad: Vec<String> =
         [1e-4, 1e-5, 1e-6].into_iter().filter_map(|z| check_nearly_undamped(z).err()).collect();

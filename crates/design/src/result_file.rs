@@ -88,6 +88,10 @@ impl ResultFile {
             return Err(format!("version: {} is not supported (expected 1)", r.version));
         }
         r.controller_tf()?;
+        r.requirements.validate()?;
+        if let PlantSpec::FlexibleJoint(fj) = &r.plant {
+            fj.validate().map_err(|e| format!("plant: {e}"))?;
+        }
         if r.models.is_empty() {
             return Err("models: empty".into());
         }

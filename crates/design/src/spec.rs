@@ -87,7 +87,13 @@ impl Requirements {
             ));
         }
         pos("max_settling_time_s", self.max_settling_time_s)?;
-        pos("max_overshoot_pct", self.max_overshoot_pct.map(|v| v.max(f64::MIN_POSITIVE)))?;
+        if let Some(v) = self.max_overshoot_pct {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!(
+                    "requirements.max_overshoot_pct: value {v} is invalid (must be finite and >= 0)"
+                ));
+            }
+        }
         if let Some(ms) = self.max_ms {
             if !(ms.is_finite() && ms >= 1.0) {
                 return Err(format!("requirements.max_ms: value {ms} is invalid (Ms ≥ 1 for every loop)"));

@@ -167,8 +167,8 @@ fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins
         .map(|p| p.im / w0)
         .collect();
 
-    let gain_crossovers = gain_crossovers(l, &sc);
-    let (phase_crossovers, bands) = phase_crossovers(l, &sc, &axis_w);
+    let gain_crossovers = gain_crossovers(l, &sc)?;
+    let (phase_crossovers, bands) = phase_crossovers(l, &sc, &axis_w)?;
     let band_pairs: Vec<[f64; 2]> = bands.iter().map(|b| [b.from_rad_s, b.to_rad_s]).collect();
 
     // Band mode: L(jω) is real, so each crossover's phase is exactly 0° or 180°.
@@ -196,7 +196,7 @@ fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins
         let d = &sc.den;
         let n = &sc.num;
         let dn = d.add(n);
-        let peak = |num: &Poly, den: &Poly| -> Peak {
+        let peak = |num: &Poly, den: &Poly| -> Result<Peak, PlantError> {
             if marginal_cl {
                 let w = cl
                     .poles
@@ -205,15 +205,15 @@ fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins
                     .map(|p| p.im.abs())
                     .next()
                     .unwrap_or(0.0);
-                Peak { value: f64::INFINITY, freq_rad_s: w }
+                Ok(Peak { value: f64::INFINITY, freq_rad_s: w })
             } else {
-                let p = hinf_peak(num, den);
-                Peak { value: p.value, freq_rad_s: p.freq_rad_s * w0 }
+                let p = hinf_peak(num, den)?;
+                Ok(Peak { value: p.value, freq_rad_s: p.freq_rad_s * w0 })
             }
         };
-        let ms = peak(d, &dn);
-        let mt = peak(n, &dn);
-        let half = peak(&d.sub(n), &dn.scale(2.0));
+        let ms = peak(d, &dn)?;
+        let mt = peak(n, &dn)?;
+        let half = peak(&d.sub(n), &dn.scale(2.0))?;
         let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
         let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
         let disk = DiskMargin {
@@ -311,16 +311,12 @@ fn odd_over_w_in_x(p: &Poly) -> Poly {
 
 /// Positive real roots x > 0 of q (roots with a small imaginary part, as
 /// double roots come out, are kept for polishing).
-fn positive_real_roots(q: &Poly) -> Vec<f64> {
+fn positive_real_roots(q: &Poly) -> Result<Vec<f64>, PlantError> {
     if q.is_zero() || q.degree() == 0 {
-        return vec![];
+        return Ok(vec![]);
     }
-    match q.roots() {
-        Ok(r) => {
-            r.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect()
-        }
-        Err(_) => vec![],
-    }
+    // A failure here must surface: an empty list would silently mean "no crossing".
+    Ok(q.roots()?.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect())
 }
 
 /// `N'/N − D'/D` at s (so that d/dω ln L(jω) = j·r(jω)).
@@ -363,10 +359,10 @@ fn dedupe_sorted(v: &mut Vec<f64>) {
 }
 
 /// Every gain crossover of L.
-fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Vec<GainCrossover> {
+fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Result<Vec<GainCrossover>, PlantError> {
     let p = sc.num.mag2_jw().sub(&sc.den.mag2_jw());
     let q = even_in_x(&p);
-    let mut ws: Vec<f64> = positive_real_roots(&q)
+    let mut ws: Vec<f64> = positive_real_roots(&q)?
         .into_iter()
         .map(|x| {
             let w = x.sqrt() * sc.w0;
@@ -379,13 +375,14 @@ fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Vec<GainCrossover> {
         .filter(|&w| (l.freq_response(w).norm().ln()).abs() < 1e-7)
         .collect();
     dedupe_sorted(&mut ws);
-    ws.into_iter()
+    Ok(ws
+        .into_iter()
         .map(|w| {
             let lv = l.freq_response(w);
             let pm = wrap_deg(180.0 + lv.arg().to_degrees());
             GainCrossover { freq_rad_s: w, phase_margin_deg: pm, delay_margin_s: delay_margin_s(pm, w) }
         })
-        .collect()
+        .collect())
 }
 
 /// Every phase crossover of L, or the real-negative bands when L(jω) is real
@@ -394,7 +391,7 @@ fn phase_crossovers(
     l: &TransferFunction,
     sc: &Scaled,
     axis_w: &[f64],
-) -> (Vec<PhaseCrossover>, Vec<BandGainMargins>) {
+) -> Result<(Vec<PhaseCrossover>, Vec<BandGainMargins>), PlantError> {
     let (nr, ni) = sc.num.jw_parts();
     let (dr, di) = sc.den.jw_parts();
     let a = ni.mul(&dr);
@@ -413,8 +410,8 @@ fn phase_crossovers(
     }
 
     if p.max_abs() <= 1e-11 * scale {
-        let bands = real_negative_bands(l, sc, &nr, &ni, &dr, &di, axis_w);
-        return (out, bands);
+        let bands = real_negative_bands(l, sc, &nr, &ni, &dr, &di, axis_w)?;
+        return Ok((out, bands));
     }
 
     // Deflate the jω-axis poles out of q(x): each pole at ±jωp contributes (x − ωp²)
@@ -426,7 +423,7 @@ fn phase_crossovers(
             q = quot;
         }
     }
-    let mut ws: Vec<f64> = positive_real_roots(&q)
+    let mut ws: Vec<f64> = positive_real_roots(&q)?
         .into_iter()
         .map(|x| {
             let w = x.sqrt() * sc.w0;
@@ -447,7 +444,7 @@ fn phase_crossovers(
             out.push(phase_crossover_at(w, l.freq_response(w).norm()));
         }
     }
-    (out, vec![])
+    Ok((out, vec![]))
 }
 
 /// True when arg(−L(jω)) changes sign across ω (relative step 1e-6): a
@@ -477,10 +474,10 @@ fn real_negative_bands(
     dr: &Poly,
     di: &Poly,
     axis_w: &[f64],
-) -> Vec<BandGainMargins> {
+) -> Result<Vec<BandGainMargins>, PlantError> {
     // Re(N conj D) = Nr·Dr + Ni·Di, even in ω.
     let re = even_in_x(&nr.mul(dr).add(&ni.mul(di)));
-    let mut breaks: Vec<f64> = positive_real_roots(&re).into_iter().map(|x| x.sqrt()).collect();
+    let mut breaks: Vec<f64> = positive_real_roots(&re)?.into_iter().map(|x| x.sqrt()).collect();
     breaks.extend(axis_w.iter().copied().filter(|&w| w > 0.0));
     dedupe_sorted(&mut breaks);
     let mut edges = vec![0.0];
@@ -488,7 +485,7 @@ fn real_negative_bands(
     edges.push(f64::INFINITY);
 
     // Stationary points of |L|² in x (scaled), to find the GM extremes inside bands.
-    let stat: Vec<f64> = stationary_points_x(&even_in_x(&sc.num.mag2_jw()), &even_in_x(&sc.den.mag2_jw()))
+    let stat: Vec<f64> = stationary_points_x(&even_in_x(&sc.num.mag2_jw()), &even_in_x(&sc.den.mag2_jw()))?
         .into_iter()
         .map(|x| x.sqrt())
         .collect();
@@ -560,7 +557,7 @@ fn real_negative_bands(
             max_gain_margin_freq_rad_s: max_w,
         });
     }
-    bands
+    Ok(bands)
 }
 
 /// Headline GM: the phase-crossover (or band) gain margin closest to 0 dB.
@@ -598,7 +595,7 @@ fn headline_gain_margin(
 }
 
 /// Stationary points x > 0 of a(x)/b(x): positive real roots of a'b − ab'.
-fn stationary_points_x(a: &Poly, b: &Poly) -> Vec<f64> {
+fn stationary_points_x(a: &Poly, b: &Poly) -> Result<Vec<f64>, PlantError> {
     let d = a.derivative().mul(b).sub(&a.mul(&b.derivative()));
     positive_real_roots(&d)
 }
@@ -606,7 +603,7 @@ fn stationary_points_x(a: &Poly, b: &Poly) -> Vec<f64> {
 /// Peak of |num(jω)/den(jω)| over ω ≥ 0 for a proper rational function whose
 /// denominator has no roots on the imaginary axis (frequency in the units of
 /// the polynomials' variable).
-pub fn hinf_peak(num: &Poly, den: &Poly) -> Peak {
+pub fn hinf_peak(num: &Poly, den: &Poly) -> Result<Peak, PlantError> {
     let a = even_in_x(&num.mag2_jw());
     let b = even_in_x(&den.mag2_jw());
     let f = |x: f64| (a.eval_real(x) / b.eval_real(x)).max(0.0).sqrt();
@@ -616,13 +613,13 @@ pub fn hinf_peak(num: &Poly, den: &Poly) -> Peak {
     if inf_val > best.value {
         best = Peak { value: inf_val, freq_rad_s: f64::INFINITY };
     }
-    for x in stationary_points_x(&a, &b) {
+    for x in stationary_points_x(&a, &b)? {
         let v = f(x);
         if v > best.value {
             best = Peak { value: v, freq_rad_s: x.sqrt() };
         }
     }
-    best
+    Ok(best)
 }
 
 #[cfg(test)]

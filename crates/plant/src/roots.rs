@@ -53,7 +53,7 @@ fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     let q = p.scale_variable(rho);
     let lead = q.lead();
     let a: Vec<f64> = q.coeffs().iter().map(|v| v / lead).collect();
-    let mut z = companion_eigenvalues(&a).unwrap_or_else(|| aberth(&a));
+    let mut z = companion_eigenvalues(&a)?.unwrap_or_else(|| aberth(&a));
     for zi in z.iter_mut() {
         *zi = newton_polish(&q, *zi);
     }
@@ -91,10 +91,28 @@ impl SignumNonzero for f64 {
     }
 }
 
+/// Parlett–Reinsch balancing of `m` in place, returning the diagonal scaling —
+/// but only for matrices it can handle: nalgebra's loop never ends once a
+/// column or row norm² overflows (entries beyond ~1e150, or non-finite),
+/// which fuzzing found from coefficients as ordinary as 1e78 once squared.
+/// Such a matrix is an error naming the size reached, never a hang.
+pub(crate) fn balance_guarded(m: &mut DMatrix<f64>) -> Result<nalgebra::DVector<f64>, PlantError> {
+    let n = m.nrows().max(1) as f64;
+    let amax = m.iter().fold(0.0_f64, |acc, v| if v.is_finite() { acc.max(v.abs()) } else { f64::INFINITY });
+    if !(amax * n.sqrt() < 1e150) {
+        return Err(PlantError::Numerical {
+            what: format!(
+                "matrix entries reach {amax:e}: the coefficients span more orders of magnitude than double precision can handle here"
+            ),
+        });
+    }
+    Ok(balancing::balance_parlett_reinsch(m))
+}
+
 /// Eigenvalues of the balanced companion matrix of the monic polynomial `a`
 /// (descending, a[0] = 1), or None if the capped Schur iteration fails even
 /// after shifting.
-fn companion_eigenvalues(a: &[f64]) -> Option<Vec<Complex64>> {
+fn companion_eigenvalues(a: &[f64]) -> Result<Option<Vec<Complex64>>, PlantError> {
     let n = a.len() - 1;
     let mut m = DMatrix::<f64>::zeros(n, n);
     for j in 0..n {
@@ -103,7 +121,7 @@ fn companion_eigenvalues(a: &[f64]) -> Option<Vec<Complex64>> {
     for i in 1..n {
         m[(i, i - 1)] = 1.0;
     }
-    let _ = balancing::balance_parlett_reinsch(&mut m);
+    balance_guarded(&mut m)?;
     let cap = 60 * n.max(4);
     for &shift in &[0.0, 0.37, -0.71, 1.3] {
         let mut ms = m.clone();
@@ -114,11 +132,11 @@ fn companion_eigenvalues(a: &[f64]) -> Option<Vec<Complex64>> {
             let ev = schur.complex_eigenvalues();
             let ev: Vec<Complex64> = ev.iter().map(|z| z - shift).collect();
             if ev.iter().all(|z| z.re.is_finite() && z.im.is_finite()) {
-                return Some(ev);
+                return Ok(Some(ev));
             }
         }
     }
-    None
+    Ok(None)
 }
 
 /// Aberth–Ehrlich simultaneous iteration on the monic polynomial `a`.

@@ -24,7 +24,7 @@
 
 use crate::error::{check_positive, PlantError};
 use crate::tf::TransferFunction;
-use nalgebra::{linalg::balancing, DMatrix, DVector, RowDVector};
+use nalgebra::{DMatrix, DVector, RowDVector};
 use num_complex::Complex64;
 
 /// A ZOH transition pair `(Φ, Γ)` for one sample time.
@@ -80,7 +80,7 @@ impl StateSpace {
             b[0] = 1.0 / rho.powi(n as i32 - 1);
 
             // Parlett–Reinsch: A ← T⁻¹ A T, so B ← T⁻¹ B, C ← C T.
-            let t = balancing::balance_parlett_reinsch(&mut a);
+            let t = crate::roots::balance_guarded(&mut a)?;
             for i in 0..n {
                 b[i] /= t[i];
                 c[i] *= t[i];

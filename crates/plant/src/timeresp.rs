@@ -89,6 +89,11 @@ const CLUSTER_TOL: f64 = 1e-3;
 const SAMPLES_PER_PERIOD: f64 = 16.0;
 const MIN_INTERVALS: usize = 400;
 const MAX_INTERVALS: usize = 20_000;
+/// Sampling budget of `step_info`: beyond `MAX_INTERVALS` the grid grows as
+/// needed (lightly damped modes over long horizons) up to this many intervals;
+/// a response needing more gets no metrics and says why, rather than metrics
+/// from a grid too coarse to resolve its oscillation.
+const STEPINFO_MAX_INTERVALS: usize = 400_000;
 /// The modal envelope at the horizon, as a fraction of the settling band.
 const TAIL_FRACTION: f64 = 0.01;
 /// Oscillatory modes below this fraction of the band do not set the spacing.
@@ -298,10 +303,30 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     let ss = StateSpace::from_tf(g)?;
     let sig = SIGNIFICANT_FRACTION * band;
 
+    let intervals =
+        |horizon: f64| (required_intervals(horizon, &poles, &amps, sig) as usize).max(MIN_INTERVALS);
+    if intervals(horizon) > STEPINFO_MAX_INTERVALS {
+        return Ok(StepInfo {
+            rise_time_s: None,
+            settling_time_s: None,
+            settles: stable,
+            not_settling_reason: Some(format!(
+                "not computed: resolving the response over its {horizon:.4e} s horizon needs {:.3e} samples \
+                 (more than {STEPINFO_MAX_INTERVALS}); a lightly damped mode decays too slowly",
+                required_intervals(horizon, &poles, &amps, sig)
+            )),
+            overshoot_pct: None,
+            undershoot_pct: None,
+            peak: None,
+            peak_time_s: None,
+            final_value: if yf.is_finite() { Some(yf) } else { None },
+            horizon_s: horizon,
+        });
+    }
     let sample = |mut horizon: f64| -> Result<Trajectory, PlantError> {
         let mut attempt = 0;
         loop {
-            let n_int = grid_intervals(horizon, &poles, &amps, sig);
+            let n_int = intervals(horizon).min(STEPINFO_MAX_INTERVALS);
             let traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
             // A posteriori check of the horizon (module docs); by construction it
             // passes for simple poles.
@@ -324,7 +349,9 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
             let tail = over.max(TAIL_FRACTION * band);
             let longer = auto_horizon(&poles, &regime, &amps, tail);
             let longer = opts.max_horizon_s.map_or(longer, |cap| longer.min(cap.max(horizon)));
-            if longer > horizon * (1.0 + 1e-9) {
+            // (Within the sampling budget only; beyond it the peak can be low by
+            // less than the band.)
+            if longer > horizon * (1.0 + 1e-9) && intervals(longer) <= STEPINFO_MAX_INTERVALS {
                 horizon = longer;
                 traj = sample(horizon)?;
             }
@@ -583,14 +610,18 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
 /// every oscillatory mode with amplitude ≥ `significant`, within
 /// `MIN_INTERVALS..=MAX_INTERVALS`.
 fn grid_intervals(horizon: f64, poles: &[Complex64], amps: &[f64], significant: f64) -> usize {
+    (required_intervals(horizon, poles, amps, significant) as usize).clamp(MIN_INTERVALS, MAX_INTERVALS)
+}
+
+/// Intervals needed for ≥ 16 samples per period of every significant oscillatory mode.
+fn required_intervals(horizon: f64, poles: &[Complex64], amps: &[f64], significant: f64) -> f64 {
     let fastest = poles
         .iter()
         .zip(amps)
         .filter(|(p, a)| p.im != 0.0 && (a.is_nan() || **a >= significant))
         .map(|(p, _)| p.norm())
         .fold(0.0, f64::max);
-    let n = (horizon * fastest * SAMPLES_PER_PERIOD / (2.0 * std::f64::consts::PI)).ceil();
-    (n as usize).clamp(MIN_INTERVALS, MAX_INTERVALS)
+    (horizon * fastest * SAMPLES_PER_PERIOD / (2.0 * std::f64::consts::PI)).ceil()
 }
 
 // ---------------------------------------------------------------------------
