@@ -177,6 +177,25 @@ pub struct StepInfoOptions {
     pub exact_peak: bool,
 }
 
+impl StepInfo {
+    /// Metrics withheld for `reason`: only `settles`, the final value (when
+    /// finite) and the horizon are given.
+    fn withheld(settles: bool, reason: String, final_value: Option<f64>, horizon_s: f64) -> StepInfo {
+        StepInfo {
+            rise_time_s: None,
+            settling_time_s: None,
+            settles,
+            not_settling_reason: Some(reason),
+            overshoot_pct: None,
+            undershoot_pct: None,
+            peak: None,
+            peak_time_s: None,
+            final_value: final_value.filter(|v| v.is_finite()),
+            horizon_s,
+        }
+    }
+}
+
 impl Default for StepInfoOptions {
     fn default() -> Self {
         StepInfoOptions {
@@ -262,42 +281,19 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     let mut horizon = auto_horizon(&poles, &regime, &amps, band);
 
     let undamped = match &regime {
-        Regime::Growing { reason } => {
-            return Ok(StepInfo {
-                rise_time_s: None,
-                settling_time_s: None,
-                settles: false,
-                not_settling_reason: Some(reason.clone()),
-                overshoot_pct: None,
-                undershoot_pct: None,
-                peak: None,
-                peak_time_s: None,
-                final_value: None,
-                horizon_s: horizon,
-            })
-        }
+        Regime::Growing { reason } => return Ok(StepInfo::withheld(false, reason.clone(), None, horizon)),
         Regime::Marginal { undamped_w } => Some(undamped_w.clone()),
         Regime::Stable => None,
     };
     let stable = undamped.is_none();
     if let Some(cap) = opts.max_horizon_s {
         if stable && horizon > cap {
-            return Ok(StepInfo {
-                rise_time_s: None,
-                settling_time_s: None,
-                settles: true,
-                not_settling_reason: Some(format!(
-                    "not examined: the exact horizon {horizon:.4} s exceeds the {cap} s limit (settling time ≤ horizon)"
-                )),
-                overshoot_pct: None,
-                undershoot_pct: None,
-                peak: None,
-                peak_time_s: None,
-                final_value: if yf.is_finite() { Some(yf) } else { None },
-                // The envelope horizon: no band exit after it, so an upper bound
-                // on the settling time.
-                horizon_s: horizon,
-            });
+            // horizon_s is the envelope horizon: no band exit after it, so an
+            // upper bound on the settling time.
+            let reason = format!(
+                "not examined: the exact horizon {horizon:.4} s exceeds the {cap} s limit (settling time ≤ horizon)"
+            );
+            return Ok(StepInfo::withheld(true, reason, Some(yf), horizon));
         }
     }
     let ss = StateSpace::from_tf(g)?;
@@ -306,22 +302,12 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     let intervals =
         |horizon: f64| (required_intervals(horizon, &poles, &amps, sig) as usize).max(MIN_INTERVALS);
     if intervals(horizon) > STEPINFO_MAX_INTERVALS {
-        return Ok(StepInfo {
-            rise_time_s: None,
-            settling_time_s: None,
-            settles: stable,
-            not_settling_reason: Some(format!(
-                "not computed: resolving the response over its {horizon:.4e} s horizon needs {:.3e} samples \
-                 (more than {STEPINFO_MAX_INTERVALS}); a lightly damped mode decays too slowly",
-                required_intervals(horizon, &poles, &amps, sig)
-            )),
-            overshoot_pct: None,
-            undershoot_pct: None,
-            peak: None,
-            peak_time_s: None,
-            final_value: if yf.is_finite() { Some(yf) } else { None },
-            horizon_s: horizon,
-        });
+        let reason = format!(
+            "not computed: resolving the response over its {horizon:.4e} s horizon needs {:.3e} samples \
+             (more than {STEPINFO_MAX_INTERVALS}); a lightly damped mode decays too slowly",
+            required_intervals(horizon, &poles, &amps, sig)
+        );
+        return Ok(StepInfo::withheld(stable, reason, Some(yf), horizon));
     }
     let sample = |mut horizon: f64| -> Result<Trajectory, PlantError> {
         let mut attempt = 0;
