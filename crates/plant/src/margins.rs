@@ -280,33 +280,25 @@ impl Scaled {
     }
 }
 
-/// Coefficients of the even powers of ω of an even polynomial, as a polynomial in x = ω².
-fn even_in_x(p: &Poly) -> Poly {
-    let c = p.coeffs();
+/// The coefficients of p(ω) multiplying powers of one parity, as a polynomial
+/// in x = ω²: for an even p(ω) = q(ω²) (`odd` false) or an odd p(ω) = ω·q(ω²)
+/// (`odd` true), the polynomial q.
+fn parity_in_x(p: &Poly, odd: bool) -> Poly {
     let n = p.degree();
-    let mut out = Vec::new();
-    for (i, &a) in c.iter().enumerate() {
-        if (n - i) % 2 == 0 {
-            out.push(a);
-        }
-    }
-    Poly::from_coeffs(out)
+    let want = usize::from(odd);
+    let out: Vec<f64> =
+        p.coeffs().iter().enumerate().filter(|(i, _)| (n - i) % 2 == want).map(|(_, &a)| a).collect();
+    Poly::from_coeffs(if out.is_empty() { vec![0.0] } else { out })
+}
+
+/// For an even polynomial p(ω) = q(ω²), the polynomial q in x = ω².
+fn even_in_x(p: &Poly) -> Poly {
+    parity_in_x(p, false)
 }
 
 /// For an odd polynomial p(ω) = ω·q(ω²), the polynomial q in x = ω².
 fn odd_over_w_in_x(p: &Poly) -> Poly {
-    let c = p.coeffs();
-    let n = p.degree();
-    let mut out = Vec::new();
-    for (i, &a) in c.iter().enumerate() {
-        if (n - i) % 2 == 1 {
-            out.push(a);
-        }
-    }
-    if out.is_empty() {
-        out.push(0.0);
-    }
-    Poly::from_coeffs(out)
+    parity_in_x(p, true)
 }
 
 /// Positive real roots x > 0 of q (roots with a small imaginary part, as
