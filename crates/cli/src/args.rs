@@ -96,9 +96,11 @@ pub struct DesignArgs {
     /// Random seed of the global search (overrides the file).
     #[arg(long)]
     pub seed: Option<u64>,
-    /// Where to write the result JSON.
-    #[arg(long, value_name = "RESULT.json", default_value = "flexloop-result.json")]
-    pub out: PathBuf,
+    /// Where to write the result JSON (an existing file needs --force). Without
+    /// --out: flexloop-result.json, replacing an earlier flexloop result there
+    /// (never any other file).
+    #[arg(long, value_name = "RESULT.json")]
+    pub out: Option<PathBuf>,
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,

@@ -5,6 +5,10 @@ use crate::render::{num, with_unit};
 use crate::{files, CliError, EXIT_INFEASIBLE};
 use design::{DesignFile, DesignResult};
 use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Result file written when --out is not given.
+const DEFAULT_OUT: &str = "flexloop-result.json";
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -20,28 +24,38 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     if let Some(seed) = a.seed {
         file.design.search.seed = seed;
     }
-    if a.out.exists() && !a.force {
-        return Err(CliError::input(format!(
-            "{}: already exists (use --force to overwrite)",
-            a.out.display()
-        )));
+    // An explicit --out is never overwritten without --force; the default file
+    // may replace an earlier flexloop result (and nothing else), so the main job
+    // can be run again as it is.
+    let (out, force) = match &a.out {
+        Some(p) => (p.clone(), a.force),
+        None => {
+            let p = PathBuf::from(DEFAULT_OUT);
+            let ours = std::fs::read_to_string(&p)
+                .map(|t| t.contains("\"flexloop-design-result\""))
+                .unwrap_or(false);
+            (p, a.force || ours)
+        }
+    };
+    if out.exists() && !force {
+        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", out.display())));
     }
     let result = with_progress(|| design::run(&file)).map_err(|e| CliError::input(e.to_string()))?;
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
-    files::write_atomic(&a.out, json.as_bytes(), a.force)?;
+    files::write_atomic(&out, json.as_bytes(), force)?;
     if a.json {
         crate::outln!("{json}");
     } else {
         print_report(&result, &file);
         crate::outln!();
-        crate::outln!("result written to {}", a.out.display());
+        crate::outln!("result written to {}", out.display());
     }
     if !result.certified {
         return Err(CliError {
             message: format!(
                 "specification not met: {} (best design found written to {})",
                 result.binding_requirement.clone().unwrap_or_else(|| "unknown requirement".into()),
-                a.out.display()
+                out.display()
             ),
             code: EXIT_INFEASIBLE,
         });
