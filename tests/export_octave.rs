@@ -18,17 +18,7 @@ fn matlab_script_runs_in_octave_and_matches() {
     let result = write_result(&dir);
     let script = dir.join("export_check.m");
     let ts = 0.004;
-    let o = flexloop(&[
-        "export",
-        result.to_str().unwrap(),
-        "--format",
-        "matlab",
-        "--ts",
-        &ts.to_string(),
-        "--out",
-        script.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    export_with_ts(&result, "matlab", ts, &script);
     let run = std::process::Command::new("octave")
         .args(["--no-gui", "--quiet", script.to_str().unwrap()])
         .current_dir(&dir)

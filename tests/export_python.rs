@@ -19,17 +19,7 @@ fn python_script_runs_and_matches() {
     let result = write_result(&dir);
     let script = dir.join("export_check.py");
     let ts = 0.004;
-    let o = flexloop(&[
-        "export",
-        result.to_str().unwrap(),
-        "--format",
-        "python",
-        "--ts",
-        &ts.to_string(),
-        "--out",
-        script.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    export_with_ts(&result, "python", ts, &script);
     let run = std::process::Command::new("python3").arg(&script).output().unwrap();
     let out = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "python failed:\n{out}\n{}", String::from_utf8_lossy(&run.stderr));

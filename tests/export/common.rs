@@ -71,6 +71,21 @@ pub fn flexloop(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().unwrap()
 }
 
+/// `flexloop export RESULT --format F --ts TS --out OUT`, asserting it succeeds.
+pub fn export_with_ts(result: &Path, format: &str, ts: f64, out: &Path) {
+    let o = flexloop(&[
+        "export",
+        result.to_str().unwrap(),
+        "--format",
+        format,
+        "--ts",
+        &ts.to_string(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 /// True when `cmd args` runs and exits 0.
 pub fn available(cmd: &str, args: &[&str]) -> bool {
     Command::new(cmd).args(args).output().map(|o| o.status.success()).unwrap_or(false)
