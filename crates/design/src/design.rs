@@ -5,7 +5,7 @@ use crate::config::DesignFile;
 use crate::convex;
 use crate::evaluate::{self, Certification};
 use crate::model_set::{Model, PlantSpec};
-use crate::optimize::{self, SearchProblem, SearchSettings, INFEASIBLE_BASE};
+use crate::optimize::{self, SearchProblem, SearchSettings};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{self, Scale, Structure};
 use plant::{PlantError, TransferFunction};
@@ -284,7 +284,6 @@ fn build_result(
     convex: Option<ConvexSummary>,
 ) -> DesignResult {
     let worst = worst_objective(&cert, file.design.objective);
-    let _ = INFEASIBLE_BASE;
     DesignResult {
         format: "flexloop-design-result",
         version: 1,
@@ -322,14 +321,4 @@ fn build_result(
         optimizer,
         convex,
     }
-}
-
-/// Check a given controller against requirements on a model set (no search).
-pub fn check(
-    c: &TransferFunction,
-    plants: &[TransferFunction],
-    req: &Requirements,
-    objective: Objective,
-) -> Result<Certification, DesignError> {
-    Ok(evaluate::certify(c, plants, req, objective)?)
 }
