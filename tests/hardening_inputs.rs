@@ -946,16 +946,42 @@ fn bug_hang_result_fast_plant_pole() {
     }
 }
 
+/// Fixed: type errors name the JSON path and the value
+/// (`r.json: controller.num[0]: invalid type: null, expected f64`).
 #[test]
-#[ignore = "BUG: RESULT.json type errors do not name the field: `r.json: invalid type: null, expected f64` for controller.num[0] = null, `invalid value: integer `-1`, expected u32` for version = -1"]
 fn bug_result_type_errors_do_not_name_the_field() {
     let mut cases = result_cases(
         "controller num null",
         &result_with(|v| v["controller"]["num"][0] = serde_json::Value::Null),
-        &["controller"],
+        &["r.json", "controller.num[0]", "null"],
     );
-    cases.extend(result_cases("version -1", &result_with(|v| v["version"] = (-1).into()), &["version"]));
-    cases.extend(result_cases("version \"1\"", &result_with(|v| v["version"] = "1".into()), &["version"]));
+    cases.extend(result_cases(
+        "model plant den entry a string",
+        &result_with(|v| v["models"][0]["plant"]["den"][1] = "zero".into()),
+        &["r.json", "models[0].plant.den[1]", "zero"],
+    ));
+    cases.extend(result_cases(
+        "requirements gm a boolean",
+        &result_with(|v| v["requirements"]["gain_margin_db"] = true.into()),
+        &["r.json", "requirements.gain_margin_db", "true"],
+    ));
+    cases.extend(result_cases(
+        "version -1",
+        &result_with(|v| v["version"] = (-1).into()),
+        &["r.json", "version", "-1"],
+    ));
+    cases.extend(result_cases(
+        "version \"1\"",
+        &result_with(|v| v["version"] = "1".into()),
+        &["r.json", "version", "\"1\""],
+    ));
+    cases.extend(result_cases(
+        "version missing",
+        &result_with(|v| {
+            v.as_object_mut().unwrap().remove("version");
+        }),
+        &["r.json", "version", "missing"],
+    ));
     check_all("bug-type", &cases);
 }
 

@@ -4,17 +4,9 @@
 
 use crate::args::CompareArgs;
 use crate::{files, CliError};
-use design::result_file::ResultFile;
-use std::path::Path;
-
-/// Read and validate a design result; every failure is one line naming the file.
-pub fn read_result(path: &Path) -> Result<ResultFile, CliError> {
-    let text = files::read_text(path)?;
-    ResultFile::from_json(&text).map_err(|e| CliError::input(format!("{}: {e}", path.display())))
-}
 
 pub fn run(a: &CompareArgs) -> Result<(), CliError> {
-    let result = read_result(&a.result)?;
+    let result = files::read_result(&a.result)?;
     let cmp =
         report::compare(&result).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
     if a.json {

@@ -12,10 +12,8 @@ use export::{render, ExportModel, Sampling};
 
 /// Run the export command.
 pub fn run(a: &ExportArgs) -> Result<(), CliError> {
-    let text = files::read_text(&a.result)?;
+    let result = files::read_result(&a.result)?;
     let source = a.result.display().to_string();
-    let result = design::result_file::ResultFile::from_json(&text)
-        .map_err(|e| CliError::input(format!("{source}: {e}")))?;
     let method = match (a.method.as_str(), a.prewarp) {
         ("zoh", Some(_)) => return Err(CliError::input("--prewarp: only with --method tustin")),
         ("zoh", None) => Method::Zoh,

@@ -10,6 +10,14 @@ pub fn read_text(path: &Path) -> Result<String, CliError> {
         .map_err(|e| CliError::input(format!("{}: cannot read: {e}", path.display())))
 }
 
+/// Read and validate a design result (RESULT.json) for compare, export,
+/// report and sweep; every failure is one line naming the file and the field.
+pub fn read_result(path: &Path) -> Result<design::result_file::ResultFile, CliError> {
+    let text = read_text(path)?;
+    design::result_file::ResultFile::from_json(&text)
+        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+}
+
 /// Parse a design file (TOML). Errors name the file, the line and the key.
 pub fn read_design_file(path: &Path) -> Result<design::DesignFile, CliError> {
     let text = read_text(path)?;

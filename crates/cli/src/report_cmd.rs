@@ -4,7 +4,7 @@
 //! then renamed to DIR.
 
 use crate::args::ReportArgs;
-use crate::compare_cmd::read_result;
+use crate::files::read_result;
 use crate::CliError;
 use std::io::Write;
 use std::path::{Path, PathBuf};

@@ -5,7 +5,6 @@ use crate::args::SweepArgs;
 use crate::render::num;
 use crate::{files, CliError};
 use design::model_set::PlantSpec;
-use design::result_file::ResultFile;
 use design::spec::Requirements;
 use design::sweep::{self, Interval, SweepReport, MAX_POINTS};
 
@@ -36,9 +35,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
             )));
         }
     }
-    let text = files::read_text(&a.result)?;
-    let r =
-        ResultFile::from_json(&text).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    let r = files::read_result(&a.result)?;
     let base = match &r.plant {
         PlantSpec::FlexibleJoint(fj) => fj.clone(),
         PlantSpec::TransferFunction(_) => {
@@ -144,7 +141,7 @@ fn intervals(v: &[Interval]) -> String {
     }
 }
 
-fn print_report(s: &SweepReport, r: &ResultFile, a: &SweepArgs) {
+fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepArgs) {
     let m_desc = if s.masses_kg.len() == 1 {
         format!("M = {} kg", num(Some(s.masses_kg[0])))
     } else {

@@ -83,10 +83,23 @@ impl ResultFile {
             Some(other) => return Err(format!("format: \"{other}\" is not a flexloop design result")),
             None => return Err("format: missing — not a flexloop design result".into()),
         }
-        let r: ResultFile = serde_json::from_value(v).map_err(|e| format!("{e}"))?;
-        if r.version != 1 {
-            return Err(format!("version: {} is not supported (expected 1)", r.version));
+        // The version first, whatever its JSON type, so that `-1` or `"1"` is
+        // reported as an unsupported version rather than as a type error.
+        match v.get("version") {
+            Some(n) if n.as_u64() == Some(1) => {}
+            Some(other) => return Err(format!("version: {other} is not supported (expected 1)")),
+            None => return Err("version: missing (expected 1)".into()),
         }
+        // A type error names its JSON path, e.g. `controller.num[0]: invalid type: null, expected f64`.
+        let r: ResultFile = serde_path_to_error::deserialize(v).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            if path == "." {
+                inner.to_string()
+            } else {
+                format!("{path}: {inner}")
+            }
+        })?;
         r.controller_tf()?;
         r.requirements.validate()?;
         if let PlantSpec::FlexibleJoint(fj) = &r.plant {
