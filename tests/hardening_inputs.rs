@@ -928,20 +928,29 @@ fn bug_hang_margins_crossing_polynomial_overflow() {
     ));
 }
 
+/// Fixed: reading the result checks that every loop can be analysed and names
+/// the file, the model and the most extreme coefficient with its value.
 #[test]
-#[ignore = "BUG (hang fixed): export of this RESULT.json now fails in bounded time with a numerical-range error naming the model, but not the file"]
 fn bug_hang_result_huge_controller() {
     let r = result_with(|v| v["controller"]["num"] = serde_json::json!([1e308, 1e308, 1e308]));
-    for c in result_cases("huge controller", &r, &["r.json"]) {
+    let mut cases =
+        result_cases("huge controller", &r, &["r.json", "models[0]", "controller.num[0] = 1e308"]);
+    cases.push(
+        case("sweep: huge controller", &["sweep", "r.json", "--points", "3"])
+            .file("r.json", &r)
+            .names(&["r.json", "controller.num[0] = 1e308"]),
+    );
+    for c in cases {
         bug(c);
     }
 }
 
 #[test]
-#[ignore = "BUG (hang fixed): export of this RESULT.json now fails in bounded time with a numerical-range error naming the model, but not the file"]
 fn bug_hang_result_fast_plant_pole() {
     let r = result_with(|v| v["models"][0]["plant"]["den"] = serde_json::json!([1e-200, 1.0]));
-    for c in result_cases("plant pole at -1e200", &r, &["r.json"]) {
+    for c in
+        result_cases("plant pole at -1e200", &r, &["r.json", "models[0]", "models[0].plant.den[0] = 1e-200"])
+    {
         bug(c);
     }
 }

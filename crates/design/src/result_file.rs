@@ -100,7 +100,7 @@ impl ResultFile {
                 format!("{path}: {inner}")
             }
         })?;
-        r.controller_tf()?;
+        let c = r.controller_tf()?;
         r.requirements.validate()?;
         if let PlantSpec::FlexibleJoint(fj) = &r.plant {
             fj.validate().map_err(|e| format!("plant: {e}"))?;
@@ -109,10 +109,68 @@ impl ResultFile {
             return Err("models: empty".into());
         }
         for (i, m) in r.models.iter().enumerate() {
-            TransferFunction::new(&m.plant.num, &m.plant.den)
+            let g = TransferFunction::new(&m.plant.num, &m.plant.den)
                 .map_err(|e| format!("models[{i}].plant: {e}"))?;
+            r.check_numerical_range(i, &c, &g)?;
         }
         Ok(r)
+    }
+
+    /// Every command analyses the plant `G` of each model under unity
+    /// feedback and the loop `C·G` (margins, closed-loop poles). Coefficients
+    /// far outside double precision's range (a gain of 1e308, a pole at
+    /// −1e200 rad/s) make that analysis fail; it is done here once so that the
+    /// error names the model and the coefficient responsible (the one
+    /// farthest from 1 in orders of magnitude) instead of surfacing later as a
+    /// bare numerical failure.
+    fn check_numerical_range(
+        &self,
+        i: usize,
+        c: &TransferFunction,
+        g: &TransferFunction,
+    ) -> Result<(), String> {
+        let m = &self.models[i];
+        let culprit = || {
+            let lists: [(String, &[f64]); 4] = [
+                ("controller.num".into(), &self.controller.num),
+                ("controller.den".into(), &self.controller.den),
+                (format!("models[{i}].plant.num"), &m.plant.num),
+                (format!("models[{i}].plant.den"), &m.plant.den),
+            ];
+            let mut worst: Option<(f64, String, f64)> = None;
+            for (field, list) in &lists {
+                for (j, &v) in list.iter().enumerate() {
+                    let decades = if v == 0.0 { 0.0 } else { v.abs().log10().abs() };
+                    if worst.as_ref().is_none_or(|w| decades > w.0) {
+                        worst = Some((decades, format!("{field}[{j}]"), v));
+                    }
+                }
+            }
+            worst.map(|(_, f, v)| format!("{f} = {}", fmt_input(v))).unwrap_or_default()
+        };
+        let l = c.series(g);
+        if l.num().coeffs().iter().chain(l.den().coeffs()).any(|v| !v.is_finite()) {
+            return Err(format!(
+                "models[{i}] ({}): the loop C·G overflows double precision (its coefficients reach ±inf); the most extreme coefficient is {}",
+                m.label,
+                culprit()
+            ));
+        }
+        let analyse = |t: &TransferFunction| -> Result<(), plant::PlantError> {
+            plant::margins::margins(t)?;
+            t.unity_feedback()?.poles()?;
+            Ok(())
+        };
+        for (what, t) in [("the plant G", g), ("the loop C·G", &l)] {
+            if let Err(e) = analyse(t) {
+                return Err(format!(
+                    "models[{i}] ({}): {what} cannot be analysed in double precision; the most extreme coefficient is {} ({e})",
+                    m.label,
+                    culprit()
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The controller as a transfer function.
@@ -126,5 +184,16 @@ impl ResultFile {
     /// The plants of the model set.
     pub fn plant_tfs(&self) -> Vec<TransferFunction> {
         self.models.iter().filter_map(|m| TransferFunction::new(&m.plant.num, &m.plant.den).ok()).collect()
+    }
+}
+
+/// A number read from input, as short as it round-trips: `0.034`, `1e-300`,
+/// `1e308` (Rust's `{}` would print 1e-300 with 300 zeros).
+pub fn fmt_input(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
     }
 }
