@@ -1009,12 +1009,30 @@ fn bug_result_physical_values_not_validated() {
     check_all("bug-validate", &cases);
 }
 
+/// Fixed: a sample time too small for double precision to resolve the
+/// loop's slowest dynamics is refused up front, naming the flag, its value
+/// and the smallest usable one (7.02e-12 s here: the controller zero at
+/// 0.1425 rad/s, |s·Ts| ≥ 1e-12).
 #[test]
-#[ignore = "BUG: export --ts 1e-300 fails with `k=31: ZOH: numerical failure: ZOH equivalent has a zero numerator`, which does not name --ts or its value"]
 fn bug_tiny_sample_time_error_does_not_name_ts() {
-    bug(case("--ts 1e-300", &["export", "r.json", "--format", "c", "--ts", "1e-300"])
-        .file("r.json", &result_json())
-        .names(&["--ts"]));
+    for (ts, method) in [("1e-300", "tustin"), ("1e-300", "zoh"), ("1e-50", "tustin"), ("5e-12", "zoh")] {
+        for fmt in ["c", "json"] {
+            bug(case(
+                &format!("--ts {ts} --method {method} --format {fmt}"),
+                &["export", "r.json", "--format", fmt, "--ts", ts, "--method", method],
+            )
+            .file("r.json", &result_json())
+            .names(&[&format!("--ts {ts} s is too small"), "7.01835e-12"]));
+        }
+    }
+    // Just above the limit is accepted.
+    let dir = scratch("ts-small-ok");
+    std::fs::write(dir.join("r.json"), result_json()).unwrap();
+    let args: Vec<String> =
+        ["export", "r.json", "--format", "c", "--ts", "1e-11"].iter().map(|s| s.to_string()).collect();
+    let r = run_in(&dir, &args, Duration::from_secs(30));
+    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -8,7 +8,7 @@ use crate::args::ExportArgs;
 use crate::files;
 use crate::CliError;
 use export::discrete::Method;
-use export::{render, ExportModel, Sampling};
+use export::{render, ExportError, ExportModel, Sampling};
 
 /// Run the export command.
 pub fn run(a: &ExportArgs) -> Result<(), CliError> {
@@ -30,7 +30,10 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     }
     let sampling = a.ts.map(|ts_s| Sampling { ts_s, method });
     let name = result_name(&source);
-    let model = ExportModel::build(&result, &name, sampling).map_err(CliError::input)?;
+    let model = ExportModel::build(&result, &name, sampling).map_err(|e| match e {
+        ExportError::Sampling(m) => CliError::input(m),
+        ExportError::Result(m) => CliError::input(format!("{}: {m}", a.result.display())),
+    })?;
     let out = match a.format.as_str() {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),

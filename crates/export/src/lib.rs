@@ -18,10 +18,10 @@ pub mod render;
 pub mod sampled;
 pub mod sos;
 
-use design::result_file::ResultFile;
+use design::result_file::{fmt_input, ResultFile};
 use discrete::{Discretized, Method};
 use plant::margins::Margins;
-use plant::tf::Zpk;
+use plant::tf::{fmt_g, Zpk};
 use plant::TransferFunction;
 use sampled::SampledMargins;
 use sos::{PrecisionCheck, Sos};
@@ -96,6 +96,27 @@ pub struct ExportModel {
     pub discrete: Option<DiscreteExport>,
 }
 
+/// Why an export cannot be built: one line for the user.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ExportError {
+    /// The requested sampling does not suit this loop; the message names the
+    /// flag (`--ts`, `--prewarp`) and its value.
+    Sampling(String),
+    /// The result cannot be exported; the message names the model or field
+    /// (and the sample time when only the sampled loop fails), not the file.
+    Result(String),
+}
+
+impl std::fmt::Display for ExportError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ExportError::Sampling(m) | ExportError::Result(m) => f.write_str(m),
+        }
+    }
+}
+
+impl std::error::Error for ExportError {}
+
 /// Samples of the single-precision check: 10 s of operation, at least 1000
 /// and at most 100 000 samples.
 pub fn precision_check_samples(ts_s: f64) -> usize {
@@ -103,21 +124,23 @@ pub fn precision_check_samples(ts_s: f64) -> usize {
 }
 
 impl ExportModel {
-    /// Build from a result file. Errors are one line for the user; a sample
-    /// time must be finite, positive and at most `π/ω_max` (see
-    /// [`sampled::max_sample_time`]).
+    /// Build from a result file. A sample time must be finite, positive, at
+    /// most `π/ω_max` (see [`sampled::max_sample_time`]) and at least
+    /// [`sampled::min_sample_time`]; those errors are
+    /// [`ExportError::Sampling`], every other one [`ExportError::Result`].
     pub fn build(
         result: &ResultFile,
         source: &str,
         sampling: Option<Sampling>,
-    ) -> Result<ExportModel, String> {
-        let controller = result.controller_tf()?;
-        let controller_zpk = controller.zpk().map_err(|e| format!("controller: {e}"))?;
+    ) -> Result<ExportModel, ExportError> {
+        let res = ExportError::Result;
+        let controller = result.controller_tf().map_err(res)?;
+        let controller_zpk = controller.zpk().map_err(|e| res(format!("controller: {e}")))?;
         let mut plants = Vec::new();
         for (i, m) in result.models.iter().enumerate() {
             let g = TransferFunction::new(&m.plant.num, &m.plant.den)
-                .map_err(|e| format!("models[{i}].plant: {e}"))?;
-            g.require_proper(&format!("models[{i}].plant")).map_err(|e| e.to_string())?;
+                .map_err(|e| res(format!("models[{i}].plant: {e}")))?;
+            g.require_proper(&format!("models[{i}].plant")).map_err(|e| res(e.to_string()))?;
             plants.push((m.label.clone(), g));
         }
         let discrete = match sampling {
@@ -127,17 +150,24 @@ impl ExportModel {
         let mut models = Vec::new();
         for (label, g) in plants {
             let l = controller.series(&g);
-            let continuous = plant::margins::margins(&l).map_err(|e| format!("{label}: margins: {e}"))?;
+            let continuous =
+                plant::margins::margins(&l).map_err(|e| res(format!("{label}: margins: {e}")))?;
             let (sampled, sampled_f32) = match &discrete {
                 None => (None, None),
                 Some(d) => {
                     let ts = d.sampling.ts_s;
-                    let gd = discrete::zoh(&g, ts).map_err(|e| format!("{label}: ZOH: {e}"))?;
+                    // The sample time passed the up-front checks: a failure here
+                    // comes from this model and this sample time together.
+                    let at = |what: &str, e: &dyn std::fmt::Display| {
+                        res(format!("{label}: sampled with --ts {} s: {what}: {e}", fmt_input(ts)))
+                    };
+                    let gd = discrete::zoh(&g, ts).map_err(|e| at("ZOH", &e))?;
                     let sm = |cz: &discrete::DiscreteZpk| {
                         sampled::sampled_margins(&cz.series(&gd.zpk), ts)
-                            .map_err(|e| format!("{label}: sampled margins: {e}"))
+                            .map_err(|e| at("sampled margins", &e))
                     };
-                    let c32 = d.sos.rounded_to_f32().to_zpk().map_err(|e| e.to_string())?;
+                    let c32 =
+                        d.sos.rounded_to_f32().to_zpk().map_err(|e| at("single-precision sections", &e))?;
                     (Some(sm(&d.controller.zpk)?), Some(sm(&c32)?))
                 }
             };
@@ -162,24 +192,41 @@ fn discretize_controller(
     controller: &TransferFunction,
     plants: &[(String, TransferFunction)],
     s: Sampling,
-) -> Result<DiscreteExport, String> {
+) -> Result<DiscreteExport, ExportError> {
+    let flag = ExportError::Sampling;
+    let ts = fmt_input(s.ts_s);
     if !(s.ts_s.is_finite() && s.ts_s > 0.0) {
-        return Err(format!("--ts: {} is not a positive sample time in seconds", s.ts_s));
+        return Err(flag(format!("--ts: {ts} is not a positive sample time in seconds")));
     }
+    let roots_err = |e: plant::PlantError| ExportError::Result(e.to_string());
     let (ts_max_s, fastest_rad_s, fastest_in) =
-        sampled::max_sample_time(controller, plants).map_err(|e| e.to_string())?;
+        sampled::max_sample_time(controller, plants).map_err(roots_err)?;
     if s.ts_s > ts_max_s {
-        return Err(format!(
-            "--ts: {} s is above the Nyquist limit π/ω_max = {:.6} s (fastest dynamics {:.6} rad/s in the {}); sample at least {:.1} Hz, preferably 10× faster",
-            s.ts_s,
+        return Err(flag(format!(
+            "--ts: {ts} s is above the Nyquist limit π/ω_max = {:.6} s (fastest dynamics {:.6} rad/s in the {}); sample at least {:.1} Hz, preferably 10× faster",
             ts_max_s,
             fastest_rad_s,
             fastest_in,
             1.0 / ts_max_s
-        ));
+        )));
     }
-    let controller_d = discrete::discretize(controller, s.ts_s, s.method).map_err(|e| e.to_string())?;
-    let sos = sos::from_zpk(&controller_d.zpk, s.ts_s).map_err(|e| e.to_string())?;
+    let (ts_min_s, slowest_rad_s, slowest_in) =
+        sampled::min_sample_time(controller, plants).map_err(roots_err)?;
+    if s.ts_s < ts_min_s {
+        return Err(flag(format!(
+            "--ts {ts} s is too small: the slowest dynamics ({} rad/s, in the {slowest_in}) move a discrete pole or zero only |s·Ts| = {} from z = 1, which double precision cannot resolve (|s·Ts| ≥ {:e} needed); use --ts ≥ {} s",
+            fmt_g(slowest_rad_s),
+            fmt_g(slowest_rad_s * s.ts_s),
+            sampled::MIN_SLOWEST_STEP,
+            fmt_g(ts_min_s)
+        )));
+    }
+    if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
+        discrete::tustin_constant(s.ts_s, Some(wp)).map_err(|e| flag(format!("--prewarp: {e}")))?;
+    }
+    let at = |e: plant::PlantError| ExportError::Result(format!("controller: sampled with --ts {ts} s: {e}"));
+    let controller_d = discrete::discretize(controller, s.ts_s, s.method).map_err(at)?;
+    let sos = sos::from_zpk(&controller_d.zpk, s.ts_s).map_err(at)?;
     let precision = sos::precision_check(&sos, precision_check_samples(s.ts_s));
     Ok(DiscreteExport {
         sampling: s,

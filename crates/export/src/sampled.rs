@@ -179,6 +179,41 @@ pub fn max_sample_time(
     Ok((ts, best.0, best.1))
 }
 
+/// How far, as `|s|·Ts`, the slowest non-zero pole or zero must move a
+/// discrete pole or zero from z = 1 in one sample: below 1e-12 fewer than
+/// four significant digits of `z − 1 ≈ s·Ts` survive double-precision
+/// rounding (ε ≈ 2.2e-16), and the sampled loop's poles, zeros and margins
+/// are rounding noise.
+pub const MIN_SLOWEST_STEP: f64 = 1e-12;
+
+/// The smallest admissible sample time: `MIN_SLOWEST_STEP / ω_min`, ω_min the
+/// smallest magnitude of any non-zero pole or zero of the controller and the
+/// plants (see [`MIN_SLOWEST_STEP`]). Returns `(ts_min_s, ω_min_rad_s, which
+/// system)`; `ts_min_s` is 0 when every pole and zero is at the origin.
+pub fn min_sample_time(
+    controller: &TransferFunction,
+    plants: &[(String, TransferFunction)],
+) -> Result<(f64, f64, String), PlantError> {
+    let mut best = (f64::INFINITY, "controller".to_string());
+    let mut consider = |g: &TransferFunction, what: &str| -> Result<(), PlantError> {
+        for r in g.poles()?.into_iter().chain(g.zeros()?) {
+            if r.norm() > 0.0 && r.norm() < best.0 {
+                best = (r.norm(), what.to_string());
+            }
+        }
+        Ok(())
+    };
+    consider(controller, "controller")?;
+    for (label, g) in plants {
+        consider(g, &format!("plant {label}"))?;
+    }
+    if best.0.is_finite() {
+        Ok((MIN_SLOWEST_STEP / best.0, best.0, best.1))
+    } else {
+        Ok((0.0, 0.0, best.1))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
