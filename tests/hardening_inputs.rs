@@ -1042,10 +1042,19 @@ fn bug_overshoot_nan_is_not_rejected() {
         .names(&["max_overshoot_pct", "NaN"]));
 }
 
+/// Fixed: `flexloop: missing subcommand: use one of analyze, reproduce, … (see `flexloop --help`)`.
 #[test]
-#[ignore = "BUG: `flexloop` with no subcommand prints `flexloop: Design and certify robust compensators … (see `flexloop --help`)`: the one line does not say a subcommand is missing"]
 fn bug_no_subcommand_message() {
-    bug(case("no subcommand", &[]).names(&["subcommand"]));
+    bug(case("no subcommand", &[]).names(&[
+        "missing subcommand",
+        "analyze",
+        "design",
+        "export",
+        "compare",
+        "report",
+        "sweep",
+        "--help",
+    ]));
 }
 
 #[test]

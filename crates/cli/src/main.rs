@@ -75,6 +75,23 @@ fn main() -> ExitCode {
     }));
     let cli = match args::Cli::try_parse() {
         Ok(c) => c,
+        Err(e)
+            if matches!(
+                e.kind(),
+                clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+                    | clap::error::ErrorKind::MissingSubcommand
+            ) =>
+        {
+            // `flexloop` alone: say what is missing instead of the help's first line.
+            let cmd = <args::Cli as clap::CommandFactory>::command();
+            let names: Vec<&str> =
+                cmd.get_subcommands().map(|c| c.get_name()).filter(|n| *n != "help").collect();
+            eprintln!(
+                "flexloop: missing subcommand: use one of {} (see `flexloop --help`)",
+                names.join(", ")
+            );
+            return ExitCode::from(EXIT_BAD_INPUT);
+        }
         Err(e) if !e.use_stderr() => {
             // --help / --version.
             let _ = e.print();
