@@ -1057,9 +1057,47 @@ fn bug_no_subcommand_message() {
     ]));
 }
 
+/// Fixed: numeric flags take values with a leading hyphen (`-inf`, `-1`),
+/// so the error names the flag and the value.
 #[test]
-#[ignore = "BUG: `analyze --k -inf` and `design --seed -1` give `unexpected argument '-i' found` / `'-1' found`: the message names neither the flag nor its value (allow_negative_numbers does not cover -inf; --seed has no negative-number handling)"]
 fn bug_negative_flag_values_misreported() {
-    bug(case("--k -inf", &["analyze", "--k", "-inf"]).names(&["--k", "inf"]));
-    bug(case("design --seed negative", &["design", "--seed", "-1"]).names(&["--seed", "-1"]));
+    let res = result_json();
+    let cases = vec![
+        case("--k -inf", &["analyze", "--k", "-inf"]).names(&["--k", "k_nm_per_rad", "-inf"]),
+        case("--mass -infinity", &["analyze", "--mass", "-infinity"]).names(&["--mass", "mass_kg", "-inf"]),
+        case("--motor-damping -inf", &["analyze", "--motor-damping", "-inf"]).names(&[
+            "--motor-damping",
+            "motor_damping_nms_per_rad",
+            "-inf",
+        ]),
+        case("--k -5 names the flag", &["analyze", "--k", "-5"]).names(&["--k", "k_nm_per_rad", "-5"]),
+        case("design --seed negative", &["design", "--seed", "-1"]).names(&[
+            "--seed",
+            "-1",
+            "non-negative integer",
+        ]),
+        case("design --seed fractional", &["design", "--seed", "1.5"]).names(&["--seed", "1.5"]),
+        case("export --ts -inf", &["export", "r.json", "--format", "c", "--ts", "-inf"])
+            .file("r.json", &res)
+            .names(&["--ts", "-inf"]),
+        case(
+            "export --prewarp -inf",
+            &["export", "r.json", "--format", "c", "--ts", "0.001", "--prewarp", "-inf"],
+        )
+        .file("r.json", &res)
+        .names(&["--prewarp", "-inf"]),
+        case("report --torque-limit -5", &["report", "r.json", "--out", "d", "--torque-limit", "-5"])
+            .file("r.json", &res)
+            .names(&["--torque-limit", "-5"]),
+        case("report --step-rad -inf", &["report", "r.json", "--out", "d", "--step-rad", "-inf"])
+            .file("r.json", &res)
+            .names(&["--step-rad", "-inf"]),
+        case("sweep --points -inf", &["sweep", "r.json", "--points", "-inf"])
+            .file("r.json", &res)
+            .names(&["--points", "-inf"]),
+        case("a flag where a value belongs", &["export", "r.json", "--format", "c", "--ts", "--force"])
+            .file("r.json", &res)
+            .names(&["--ts", "--force"]),
+    ];
+    check_all("bug-negative", &cases);
 }

@@ -55,6 +55,37 @@ pub fn apply_overrides(mut fj: FlexibleJoint, p: &PhysicalArgs) -> FlexibleJoint
     fj
 }
 
+/// The flag that set a flexible-joint field, when one did.
+fn flag_of(field: &str, p: &PhysicalArgs) -> Option<&'static str> {
+    let (value, flag) = match field {
+        "k_nm_per_rad" => (p.k, "--k"),
+        "mass_kg" => (p.mass, "--mass"),
+        "ja_kg_m2" => (p.ja, "--ja"),
+        "jm_kg_m2" => (p.jm, "--jm"),
+        "l_m" => (p.length, "--length"),
+        "g_m_s2" => (p.gravity, "--gravity"),
+        "link_damping_nms_per_rad" => (p.link_damping, "--link-damping"),
+        "motor_damping_nms_per_rad" => (p.motor_damping, "--motor-damping"),
+        _ => (None, ""),
+    };
+    value.map(|_| flag)
+}
+
+/// A bad physical parameter, naming the flag when the value came from one
+/// (`--k: k_nm_per_rad: value -inf is not a finite number`).
+fn physical_error(e: plant::PlantError, p: &PhysicalArgs) -> CliError {
+    let field = match &e {
+        plant::PlantError::NonFinite { field, .. } | plant::PlantError::OutOfRange { field, .. } => {
+            field.as_str()
+        }
+        _ => "",
+    };
+    match flag_of(field, p) {
+        Some(flag) => CliError::input(format!("{flag}: {e}")),
+        None => e.into(),
+    }
+}
+
 fn any_override(p: &PhysicalArgs) -> bool {
     p.k.is_some()
         || p.mass.is_some()
@@ -91,7 +122,7 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
         match spec {
             PlantSpec::FlexibleJoint(fj) => {
                 let fj = apply_overrides(fj, &a.physical);
-                fj.validate()?;
+                fj.validate().map_err(|e| physical_error(e, &a.physical))?;
                 let g = fj.transfer_function()?;
                 let (w1, w2) = fj.mode_frequencies_rad_s();
                 let description = if a.plant.is_none() && !any_override(&a.physical) {

@@ -36,28 +36,28 @@ pub enum Command {
 #[derive(Args, Debug, Default, Clone)]
 pub struct PhysicalArgs {
     /// Joint stiffness k, N·m/rad.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub k: Option<f64>,
     /// Link mass M, kg.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mass: Option<f64>,
     /// Link inertia Ja, kg·m².
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub ja: Option<f64>,
     /// Motor inertia Jm, kg·m².
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub jm: Option<f64>,
     /// Distance to the link's centre of gravity l, m.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub length: Option<f64>,
     /// Gravitational acceleration g, m/s².
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub gravity: Option<f64>,
     /// Viscous damping on the link, N·m·s/rad.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub link_damping: Option<f64>,
     /// Viscous damping on the motor, N·m·s/rad.
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub motor_damping: Option<f64>,
 }
 
@@ -93,8 +93,8 @@ pub struct DesignArgs {
     /// Compensator structure, e.g. pid2, pid2+notch, leadlag+notch (overrides the file).
     #[arg(long)]
     pub structure: Option<String>,
-    /// Random seed of the global search (overrides the file).
-    #[arg(long)]
+    /// Random seed of the global search, 0 to 2⁶⁴ − 1 (overrides the file).
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_seed)]
     pub seed: Option<u64>,
     /// Where to write the result JSON (an existing file needs --force). Without
     /// --out: flexloop-result.json, replacing an earlier flexloop result there
@@ -107,6 +107,12 @@ pub struct DesignArgs {
     /// Print the result JSON on stdout instead of the text report.
     #[arg(long)]
     pub json: bool,
+}
+
+/// `--seed`: a non-negative integer; a negative or fractional one is named
+/// as such rather than as clap's "invalid digit found in string".
+fn parse_seed(s: &str) -> Result<u64, String> {
+    s.trim().parse::<u64>().map_err(|_| format!("{s} is not a non-negative integer (0 to {})", u64::MAX))
 }
 
 #[derive(Args, Debug)]
@@ -124,13 +130,13 @@ pub struct ExportArgs {
     #[arg(long)]
     pub force: bool,
     /// Sample time of the discrete controller, seconds (required for --format c).
-    #[arg(long, value_name = "SECONDS", allow_negative_numbers = true)]
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub ts: Option<f64>,
     /// Discretization of the controller (the plant is always sampled by ZOH).
     #[arg(long, default_value = "tustin", value_parser = ["tustin", "zoh"])]
     pub method: String,
     /// Tustin prewarping frequency, rad/s (gain and phase exact there).
-    #[arg(long, value_name = "RAD_S", allow_negative_numbers = true)]
+    #[arg(long, value_name = "RAD_S", allow_hyphen_values = true)]
     pub prewarp: Option<f64>,
     /// Prefix of the generated C identifiers.
     #[arg(long, default_value = "flexloop_ctrl")]
@@ -159,10 +165,10 @@ pub struct ReportArgs {
     #[arg(long)]
     pub force: bool,
     /// Motor torque limit of the nonlinear arm when the result's plant has none, N·m.
-    #[arg(long, value_name = "NM")]
+    #[arg(long, value_name = "NM", allow_hyphen_values = true)]
     pub torque_limit: Option<f64>,
     /// Reference step of the nonlinear run, rad (default: the requirements' torque_step_rad).
-    #[arg(long, value_name = "RAD", allow_negative_numbers = true)]
+    #[arg(long, value_name = "RAD", allow_hyphen_values = true)]
     pub step_rad: Option<f64>,
 }
 
@@ -175,13 +181,13 @@ pub struct SweepArgs {
     #[arg(long, value_name = "FROM:TO", default_value = "5:100", allow_hyphen_values = true)]
     pub k_range: String,
     /// Number of stiffness values (linearly spaced, 1 to 1000000).
-    #[arg(long, default_value_t = 1000, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = 1000, allow_hyphen_values = true)]
     pub points: i64,
     /// Link (payload) mass range FROM:TO, kg (default: the result's mass only).
     #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
     pub mass_range: Option<String>,
     /// Number of mass values (default 20 with --mass-range).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mass_points: Option<i64>,
     /// Print the JSON report instead of the text report.
     #[arg(long)]

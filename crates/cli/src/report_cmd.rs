@@ -10,6 +10,21 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 pub fn run(a: &ReportArgs) -> Result<(), CliError> {
+    // The flags first, so that their errors name the flag rather than the file.
+    if let Some(t) = a.torque_limit {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::input(format!(
+                "--torque-limit: {t} N·m is invalid (must be finite and > 0)"
+            )));
+        }
+    }
+    if let Some(s) = a.step_rad {
+        if !(s.is_finite() && s != 0.0) {
+            return Err(CliError::input(format!(
+                "--step-rad: {s} rad is not a usable reference step (must be finite and non-zero)"
+            )));
+        }
+    }
     check_target(&a.out, a.force)?;
     let result = read_result(&a.result)?;
     let opts = report::ReportOptions { torque_limit_nm: a.torque_limit, step_rad: a.step_rad };
