@@ -928,6 +928,16 @@ fn bug_hang_margins_crossing_polynomial_overflow() {
     ));
 }
 
+/// Found while fixing the result hangs: a loop gain near f64::MAX made the
+/// step response's matrix exponential ask for 2³¹ squarings and abort on a
+/// 51 GB allocation (SIGABRT with a backtrace); now a numerical error.
+#[test]
+fn bug_oom_huge_loop_gain() {
+    bug(case("--num 1e308", &["analyze", "--num", "1e308", "--den", "1 1"]).names(&["numerical failure"]));
+    bug(case("--num 1 1e300", &["analyze", "--num", "1 1e300", "--den", "1 1 1"])
+        .names(&["numerical failure"]));
+}
+
 /// Fixed: reading the result checks that every loop can be analysed and names
 /// the file, the model and the most extreme coefficient with its value.
 #[test]

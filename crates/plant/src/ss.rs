@@ -151,6 +151,15 @@ impl StateSpace {
         let mut m = DMatrix::<f64>::zeros(n + 1, n + 1);
         m.view_mut((0, 0), (n, n)).copy_from(&(&self.a * ts_s));
         m.view_mut((0, n), (n, 1)).copy_from(&(&self.b * ts_s));
+        // An overflowing ‖[A B]·Ts‖₁ would ask for ~2³¹ squarings (and their
+        // stages' memory): an error, like an overflow on the way.
+        if m.column_iter().any(|c| !c.iter().map(|v| v.abs()).sum::<f64>().is_finite()) {
+            return Err(PlantError::Numerical {
+                what: format!(
+                    "matrix exponential overflows for ts_s = {ts_s} (‖A·Ts‖ beyond double precision)"
+                ),
+            });
+        }
         let stages = expm_taylor_stages(&m);
         let mut out = Vec::with_capacity(stages.len());
         for e in stages.iter().rev() {
