@@ -911,12 +911,45 @@ fn bug_hang_roots_companion_overflow() {
     bug(case("companion entry 1e200", &["analyze", "--num", "1", "--den", "1 1e200 0 1"]));
 }
 
+/// For inputs that are extreme but valid: the run must end within the limit
+/// with either a complete analysis (exit 0, the margins section printed) or one
+/// clean error line — never a hang, a panic or partial output.
+fn bounded(c: Case) {
+    let c = c.limit(15);
+    let dir = scratch(&format!("bounded-{}", c.name.replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")));
+    for (n, t) in &c.files {
+        std::fs::write(dir.join(n), t).unwrap();
+    }
+    let r = run_in(&dir, &c.args, c.limit);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(!r.timed_out, "{}: did not finish within {:?} (hang)", c.name, c.limit);
+    match r.code {
+        Some(0) => assert!(
+            r.stdout.contains("Margins") && r.stdout.contains("stability:"),
+            "{}: exit 0 without a complete analysis: {}",
+            c.name,
+            r.stdout
+        ),
+        Some(k) if k != 101 => {
+            assert!(
+                r.stderr.lines().count() == 1 && r.stderr.starts_with("flexloop: "),
+                "{}: {}",
+                c.name,
+                r.stderr
+            )
+        }
+        other => panic!("{}: exit {other:?}: {}", c.name, r.stderr),
+    }
+}
+
 #[test]
 fn bug_hang_margins_crossing_polynomial_overflow() {
-    bug(case("den 1 1 1e78 0", &["analyze", "--num", "1", "--den", "1 1 1e78 0"]));
-    bug(case("fuzz input", &["analyze", "--num", "31342", "--den", "23 0.0122 8.888888888888889e103 0"]));
+    // Once hangs; now analysed (the real-root isolation never forms the
+    // overflowing companion matrix) or refused, in bounded time.
+    bounded(case("den 1 1 1e78 0", &["analyze", "--num", "1", "--den", "1 1 1e78 0"]));
+    bounded(case("fuzz input", &["analyze", "--num", "31342", "--den", "23 0.0122 8.888888888888889e103 0"]));
     // Second fuzz finding: degree 24, coefficients only up to 3e35, hangs in phase_crossovers.
-    bug(case(
+    bounded(case(
         "fuzz input, degree 24",
         &[
             "analyze",

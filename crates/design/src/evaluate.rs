@@ -138,12 +138,15 @@ pub fn evaluate_capped(
     horizon_cap_s: Option<f64>,
 ) -> Result<ModelEvaluation, PlantError> {
     let l = c.series(g);
-    let cl = stability::closed_loop(&l)?;
-    let zeta_min = cl.poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
+    // Only the closed-loop roots: the open-loop pole counts of a full
+    // `ClosedLoop` would cost a second eigenvalue problem nobody reads here.
+    let cl_poles = stability::closed_loop_poles(&l)?;
+    let cl_stability = stability::classify(&cl_poles);
+    let zeta_min = cl_poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
     let mut ev = ModelEvaluation {
-        stability: cl.stability,
+        stability: cl_stability,
         min_damping_ratio: zeta_min,
-        closed_loop_poles: cl.poles.clone(),
+        closed_loop_poles: cl_poles.clone(),
         gain_margin_db: None,
         gain_margin_freq_rad_s: None,
         phase_margin_deg: None,
@@ -163,8 +166,8 @@ pub fn evaluate_capped(
     };
 
     // 1. Asymptotic stability. Violation grows with the worst relative real part.
-    let worst = cl.poles.iter().map(|p| p.re / p.norm().max(1e-300)).fold(f64::NEG_INFINITY, f64::max);
-    let stable = cl.stability == Stability::Stable;
+    let worst = cl_poles.iter().map(|p| p.re / p.norm().max(1e-300)).fold(f64::NEG_INFINITY, f64::max);
+    let stable = cl_stability == Stability::Stable;
     let mut st = check(
         "closed_loop_stable",
         "asymptotically stable".into(),
@@ -172,7 +175,7 @@ pub fn evaluate_capped(
         if stable { 0.0 } else { 1.0 + worst.max(0.0) * 10.0 },
     );
     if !stable {
-        st.note = Some(format!("closed loop is {}", cl.stability));
+        st.note = Some(format!("closed loop is {cl_stability}"));
     }
     ev.checks.push(st);
     if let Some(zmin) = req.min_damping_ratio {
@@ -188,11 +191,8 @@ pub fn evaluate_capped(
     }
 
     // 2. Margins over all crossings.
-    let m = if mode == Mode::Full || req.max_ms.is_some() {
-        margins::margins_with(&l, &cl)?
-    } else {
-        margins::crossover_margins(&l, &cl)?
-    };
+    let peaks = mode == Mode::Full || req.max_ms.is_some();
+    let m = margins::margins_given(&l, cl_stability, &cl_poles, peaks)?;
     ev.gain_margin_db = m.gain_margin_db;
     ev.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s;
     ev.phase_margin_deg = m.phase_margin_deg;

@@ -157,8 +157,12 @@ impl ResultFile {
             ));
         }
         let analyse = |t: &TransferFunction| -> Result<(), plant::PlantError> {
+            t.poles()?;
             plant::margins::margins(t)?;
-            t.unity_feedback()?.poles()?;
+            let closed = t.unity_feedback()?;
+            closed.poles()?;
+            // The time responses' realization (balanced state space).
+            plant::ss::StateSpace::from_tf(&closed)?;
             Ok(())
         };
         for (what, t) in [("the plant G", g), ("the loop C·G", &l)] {

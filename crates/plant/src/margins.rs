@@ -21,6 +21,7 @@
 
 use crate::error::PlantError;
 use crate::poly::Poly;
+use crate::real_roots;
 use crate::stability::{self, ClosedLoop, Stability};
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
@@ -134,38 +135,72 @@ pub struct Margins {
 
 /// Compute every margin of the loop `l` (must be proper).
 pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
-    let cl = stability::closed_loop(l)?;
-    margins_with(l, &cl)
+    l.require_proper("loop")?;
+    let cl_poles = stability::closed_loop_poles(l)?;
+    compute(l, stability::classify(&cl_poles), &cl_poles, true)
 }
 
 /// As [`margins`], reusing an already computed closed loop.
 pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
-    compute(l, cl, true)
+    l.require_proper("loop")?;
+    compute(l, cl.stability, &cl.poles, true)
 }
 
 /// The crossings only (gain and phase crossovers, bands, headline values,
 /// delay margins) without the Ms/Mt/disk-margin peaks, which are left `None`:
 /// the optimizer's inner loop when no requirement needs the peaks.
 pub fn crossover_margins(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
-    compute(l, cl, false)
+    margins_given(l, cl.stability, &cl.poles, false)
 }
 
-fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins, PlantError> {
+/// The general form: margins of `l` given the closed-loop poles (roots of
+/// D + N, rad/s) and their stability class, with the Ms/Mt/disk-margin peaks
+/// only when `peaks` is true.
+pub fn margins_given(
+    l: &TransferFunction,
+    cl_stability: Stability,
+    cl_poles: &[Complex64],
+    peaks: bool,
+) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
-    let poles = l.poles()?;
-    let zeros = l.zeros()?;
-    let mut all: Vec<Complex64> = poles.clone();
-    all.extend_from_slice(&zeros);
-    let w0 = stability::characteristic_frequency(&all);
-    let sc = Scaled::new(l, w0);
+    compute(l, cl_stability, cl_poles, peaks)
+}
 
-    // jω-axis poles (ω ≥ 0 representatives, with multiplicity), in scaled units.
-    let floor = 1e-6 * stability::characteristic_frequency(&poles);
-    let axis_w: Vec<f64> = poles
-        .iter()
-        .filter(|p| stability::is_on_axis(**p, floor) && p.im >= 0.0)
-        .map(|p| p.im / w0)
-        .collect();
+/// Geometric mean of the magnitudes of the non-zero roots of `num` and `den`
+/// together, from the coefficients alone (the product of a polynomial's
+/// non-zero root magnitudes is |last non-zero coefficient / leading one|);
+/// 1 when there are none. The frequency scale of the crossing polynomials.
+fn root_scale(num: &Poly, den: &Poly) -> f64 {
+    let (mut log_sum, mut count) = (0.0, 0usize);
+    for p in [num, den] {
+        let c = p.coeffs();
+        if p.is_zero() {
+            continue;
+        }
+        let trailing = c.iter().rev().take_while(|&&v| v == 0.0).count();
+        let k = c.len() - 1 - trailing;
+        if k > 0 {
+            log_sum += (c[k] / c[0]).abs().ln();
+            count += k;
+        }
+    }
+    let w = (log_sum / count.max(1) as f64).exp();
+    if count > 0 && w.is_finite() && w > 0.0 {
+        w
+    } else {
+        1.0
+    }
+}
+
+fn compute(
+    l: &TransferFunction,
+    cl_stability: Stability,
+    cl_poles: &[Complex64],
+    peaks: bool,
+) -> Result<Margins, PlantError> {
+    let w0 = root_scale(l.num(), l.den());
+    let sc = Scaled::new(l, w0);
+    let axis_w = axis_pole_frequencies(l, &sc)?;
 
     let gain_crossovers = gain_crossovers(l, &sc)?;
     let (phase_crossovers, bands) = phase_crossovers(l, &sc, &axis_w)?;
@@ -190,16 +225,15 @@ fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins
         gain_crossovers.iter().min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
     let dm = gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
 
-    let stable = cl.stability == Stability::Stable;
-    let marginal_cl = cl.stability == Stability::Marginal;
+    let stable = cl_stability == Stability::Stable;
+    let marginal_cl = cl_stability == Stability::Marginal;
     let (ms, mt, disk) = if peaks && (stable || marginal_cl) {
         let d = &sc.den;
         let n = &sc.num;
         let dn = d.add(n);
         let peak = |num: &Poly, den: &Poly| -> Result<Peak, PlantError> {
             if marginal_cl {
-                let w = cl
-                    .poles
+                let w = cl_poles
                     .iter()
                     .filter(|p| stability::is_on_axis(**p, 0.0) || p.re.abs() <= 1e-8 * p.norm())
                     .map(|p| p.im.abs())
@@ -244,8 +278,70 @@ fn compute(l: &TransferFunction, cl: &ClosedLoop, peaks: bool) -> Result<Margins
         mt: mt.map(|p| p.value),
         mt_freq_rad_s: mt.map(|p| p.freq_rad_s),
         disk_margin: disk,
-        closed_loop_stability: cl.stability,
+        closed_loop_stability: cl_stability,
     })
+}
+
+/// Frequencies (scaled by w0, ω ≥ 0, with multiplicity) of the poles of L on
+/// the imaginary axis, classified as [`stability::is_on_axis`] does.
+///
+/// Computing every pole of L for this costs an eigenvalue problem; usually
+/// there is no axis pole but the integrators, and that is settled from the
+/// coefficients. Write the scaled `D(jω) = C(ω²) + jω·E(ω²)`. Exact roots at
+/// the origin are the trailing zero coefficients. A pole p = −σ + jωp off the
+/// origin with σ ≤ 1e-8·|p| puts, within σ of ωp, a real root of C or of E at
+/// which the other part is below √2·|D'(p)|·σ ≤ 1.5e-8·deg·Σ|dᵢ|ωᵢ; so when
+/// at every positive root of C (of E) the other part exceeds 1e-4 of its
+/// magnitude sum, and no non-zero root can be within 1e-12 of the origin
+/// (relative to the poles' geometric mean), there is no other axis pole.
+/// Otherwise all poles are computed and classified.
+fn axis_pole_frequencies(l: &TransferFunction, sc: &Scaled) -> Result<Vec<f64>, PlantError> {
+    const CLEAR_REL: f64 = 1e-4;
+    let d = sc.den.coeffs();
+    let origin = d.iter().rev().take_while(|&&v| v == 0.0).count();
+    let core = &d[..d.len() - origin];
+    let mut clear = true;
+    if core.len() >= 2 {
+        // Fujiwara's bound on the reciprocal polynomial: every root r has
+        // |r| ≥ 1 / (2·max_i |c_{k−i}/c_k|^(1/i)).
+        let k = core.len() - 1;
+        let ck = core[k];
+        let bound = (1..=k).map(|i| (core[k - i] / ck).abs().powf(1.0 / i as f64)).fold(0.0, f64::max);
+        let min_root = 1.0 / (2.0 * bound);
+        let geo = (ck / core[0]).abs().powf(1.0 / k as f64);
+        if !(min_root > 1e-12 * geo) {
+            clear = false;
+        }
+        let core_poly = Poly::from_coeffs(core.to_vec());
+        let (dr, di) = core_poly.jw_parts();
+        let c = even_in_x(&dr);
+        let e = odd_over_w_in_x(&di);
+        // |D(jω)|'s magnitude sum Σ|dᵢ|ωⁱ, the scale the bound is relative to.
+        let mag = |w: f64| core.iter().fold(0.0, |acc, &a| acc * w + a.abs());
+        let other_small = |roots_of: &Poly, other: &Poly, other_times_w: bool| -> Result<bool, PlantError> {
+            for x in positive_real_roots(roots_of)? {
+                let w = x.sqrt();
+                let v = other.eval_real(x).abs() * if other_times_w { w } else { 1.0 };
+                if v <= CLEAR_REL * mag(w) {
+                    return Ok(true);
+                }
+            }
+            Ok(false)
+        };
+        if clear && (other_small(&c, &e, true)? || other_small(&e, &c, false)?) {
+            clear = false;
+        }
+    }
+    if clear {
+        return Ok(vec![0.0; origin]);
+    }
+    let poles = l.poles()?;
+    let floor = 1e-6 * stability::characteristic_frequency(&poles);
+    Ok(poles
+        .iter()
+        .filter(|p| stability::is_on_axis(**p, floor) && p.im >= 0.0)
+        .map(|p| p.im / sc.w0)
+        .collect())
 }
 
 /// MATLAB's delay margin for a crossover: `(PM mod 360°)·(π/180)/ω`, seconds.
@@ -301,13 +397,22 @@ fn odd_over_w_in_x(p: &Poly) -> Poly {
     parity_in_x(p, true)
 }
 
-/// Positive real roots x > 0 of q (roots with a small imaginary part, as
-/// double roots come out, are kept for polishing).
+/// Relative size of |q(x)| at a critical point below which it counts as a
+/// double root (tangency) candidate; each candidate is verified on L itself.
+const TANGENT_REL_TOL: f64 = 1e-10;
+
+/// Candidate positive real roots x > 0 of q (double roots included as
+/// candidates, for polishing and verification by the caller).
 fn positive_real_roots(q: &Poly) -> Result<Vec<f64>, PlantError> {
     if q.is_zero() || q.degree() == 0 {
         return Ok(vec![]);
     }
-    // A failure here must surface: an empty list would silently mean "no crossing".
+    if let Some(r) = real_roots::positive_real_roots(q.coeffs(), TANGENT_REL_TOL) {
+        return Ok(r);
+    }
+    // Pathological coefficients defeated the subdivision: all complex roots,
+    // keeping the nearly real ones (a double root splits into a pair with a
+    // small imaginary part).
     Ok(q.roots()?.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect())
 }
 
@@ -319,10 +424,11 @@ fn log_derivative(l: &TransferFunction, s: Complex64) -> (Complex64, Complex64) 
 }
 
 /// Newton on f(ω) with f' given, keeping only improving steps; returns ω.
+/// The start is a root of the crossing polynomial, already accurate to a few
+/// ulps of the polynomial's conditioning, so a handful of steps suffice.
 fn newton_1d(mut w: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
-    let (mut fw, _) = f(w);
-    for _ in 0..30 {
-        let (v, dv) = f(w);
+    let (mut v, mut dv) = f(w);
+    for _ in 0..12 {
         if v == 0.0 || dv == 0.0 || !dv.is_finite() {
             break;
         }
@@ -330,15 +436,15 @@ fn newton_1d(mut w: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
         if !(cand > 0.0) {
             break;
         }
-        let (fc, _) = f(cand);
-        if fc.abs() < fw.abs() {
-            let done = (cand - w).abs() <= 1e-15 * w;
-            w = cand;
-            fw = fc;
-            if done {
-                break;
-            }
-        } else {
+        let (vc, dvc) = f(cand);
+        if !(vc.abs() < v.abs()) {
+            break;
+        }
+        let done = (cand - w).abs() <= 4.0 * f64::EPSILON * w;
+        w = cand;
+        v = vc;
+        dv = dvc;
+        if done {
             break;
         }
     }

@@ -13,6 +13,7 @@
 //! by Newton's method on the original polynomial.
 
 use crate::error::PlantError;
+use crate::hqr;
 use crate::poly::Poly;
 use nalgebra::{linalg::balancing, linalg::Schur, DMatrix};
 use num_complex::Complex64;
@@ -38,6 +39,10 @@ fn sort_roots(r: &mut [Complex64]) {
     r.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
 }
 
+/// Roots closer than 1e-3 (relative) are treated as one cluster (not polished);
+/// compared as squares (no `hypot` in the O(n²) test).
+const CLUSTER_REL_SQR: f64 = 1e-6;
+
 /// Roots of a polynomial whose constant term is non-zero.
 fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     let n = p.degree();
@@ -54,8 +59,20 @@ fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     let lead = q.lead();
     let a: Vec<f64> = q.coeffs().iter().map(|v| v / lead).collect();
     let mut z = companion_eigenvalues(&a)?.unwrap_or_else(|| aberth(&a));
-    for zi in z.iter_mut() {
-        *zi = newton_polish(&q, *zi);
+    // Newton polish only isolated roots: inside a cluster (a multiple root
+    // split by rounding) single-root Newton steps wander within the cluster's
+    // ε^(1/m) radius and spoil its centroid, which the eigenvalues get right.
+    let isolated: Vec<bool> = (0..z.len())
+        .map(|i| {
+            (0..z.len()).all(|j| {
+                j == i || (z[i] - z[j]).norm_sqr() > CLUSTER_REL_SQR * z[i].norm_sqr().max(z[j].norm_sqr())
+            })
+        })
+        .collect();
+    for (zi, iso) in z.iter_mut().zip(isolated) {
+        if iso {
+            *zi = newton_polish(&q, *zi);
+        }
     }
     let mut out: Vec<Complex64> = z.into_iter().map(|zi| zi * rho).collect();
     enforce_conjugate_pairs(&mut out);
@@ -91,6 +108,14 @@ impl SignumNonzero for f64 {
     }
 }
 
+fn overflow_error(amax: f64) -> PlantError {
+    PlantError::Numerical {
+        what: format!(
+            "matrix entries reach {amax:e}: the coefficients span more orders of magnitude than double precision can handle here"
+        ),
+    }
+}
+
 /// Parlett–Reinsch balancing of `m` in place, returning the diagonal scaling —
 /// but only for matrices it can handle: nalgebra's loop never ends once a
 /// column or row norm² overflows (entries beyond ~1e150, or non-finite),
@@ -100,27 +125,37 @@ pub(crate) fn balance_guarded(m: &mut DMatrix<f64>) -> Result<nalgebra::DVector<
     let n = m.nrows().max(1) as f64;
     let amax = m.iter().fold(0.0_f64, |acc, v| if v.is_finite() { acc.max(v.abs()) } else { f64::INFINITY });
     if !(amax * n.sqrt() < 1e150) {
-        return Err(PlantError::Numerical {
-            what: format!(
-                "matrix entries reach {amax:e}: the coefficients span more orders of magnitude than double precision can handle here"
-            ),
-        });
+        return Err(overflow_error(amax));
     }
     Ok(balancing::balance_parlett_reinsch(m))
 }
 
 /// Eigenvalues of the balanced companion matrix of the monic polynomial `a`
-/// (descending, a[0] = 1), or None if the capped Schur iteration fails even
-/// after shifting.
+/// (descending, a[0] = 1), or None if the QR iterations fail even after shifting.
+///
+/// First the in-place Hessenberg QR of [`crate::hqr`] (the companion matrix is
+/// already Hessenberg); if it does not converge, nalgebra's capped Schur
+/// iteration on shifted copies.
 fn companion_eigenvalues(a: &[f64]) -> Result<Option<Vec<Complex64>>, PlantError> {
     let n = a.len() - 1;
-    let mut m = DMatrix::<f64>::zeros(n, n);
+    let mut h = vec![0.0; n * n];
     for j in 0..n {
-        m[(0, j)] = -a[j + 1];
+        h[j] = -a[j + 1];
     }
     for i in 1..n {
-        m[(i, i - 1)] = 1.0;
+        h[i * n + i - 1] = 1.0;
     }
+    let amax = h.iter().fold(0.0_f64, |m, v| if v.is_finite() { m.max(v.abs()) } else { f64::INFINITY });
+    if !(amax * (n as f64).sqrt() < 1e150) {
+        return Err(overflow_error(amax));
+    }
+    if hqr::balance(&mut h, n) {
+        let mut work = h.clone();
+        if let Some(ev) = hqr::hessenberg_eigenvalues(&mut work, n) {
+            return Ok(Some(ev));
+        }
+    }
+    let mut m = DMatrix::<f64>::from_row_slice(n, n, &h);
     balance_guarded(&mut m)?;
     let cap = 60 * n.max(4);
     for &shift in &[0.0, 0.37, -0.71, 1.3] {
@@ -176,14 +211,14 @@ fn aberth(a: &[f64]) -> Vec<Complex64> {
 
 /// A few Newton steps on `p` from `z`, kept only while they reduce |p|.
 fn newton_polish(p: &Poly, mut z: Complex64) -> Complex64 {
-    let mut fz = p.eval(z).norm();
+    let mut fz = p.eval(z).norm_sqr();
     for _ in 0..8 {
         let (pv, dp) = p.eval_with_derivative(z);
-        if dp.norm() == 0.0 {
+        if dp.norm_sqr() == 0.0 {
             break;
         }
         let cand = z - pv / dp;
-        let fc = p.eval(cand).norm();
+        let fc = p.eval(cand).norm_sqr();
         if fc.is_finite() && fc < fz {
             z = cand;
             fz = fc;
@@ -215,13 +250,13 @@ fn enforce_conjugate_pairs(r: &mut [Complex64]) {
             if j == i || used[j] {
                 continue;
             }
-            let d = (r[j] - zi.conj()).norm();
-            if best.map_or(true, |(_, bd)| d < bd) {
-                best = Some((j, d));
+            let d2 = (r[j] - zi.conj()).norm_sqr();
+            if best.map_or(true, |(_, bd)| d2 < bd) {
+                best = Some((j, d2));
             }
         }
-        if let Some((j, d)) = best {
-            if d <= 1e-6 * scale {
+        if let Some((j, d2)) = best {
+            if d2.sqrt() <= 1e-6 * scale {
                 let re = 0.5 * (zi.re + r[j].re);
                 let im = 0.5 * (zi.im.abs() + r[j].im.abs());
                 r[i] = Complex64::new(re, im.copysign(zi.im));

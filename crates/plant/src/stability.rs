@@ -111,6 +111,27 @@ pub struct ClosedLoop {
 
 /// Closed-loop poles and stability of `L/(1+L)` from the roots of `D + N`.
 pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
+    closed_loop_with_poles(l, &l.poles()?)
+}
+
+/// As [`closed_loop`], given the open-loop poles (roots of D) already computed.
+pub fn closed_loop_with_poles(
+    l: &TransferFunction,
+    open_loop_poles: &[Complex64],
+) -> Result<ClosedLoop, PlantError> {
+    let poles = closed_loop_poles(l)?;
+    let ol = count_poles(open_loop_poles);
+    Ok(ClosedLoop {
+        stability: classify(&poles),
+        pole_count: count_poles(&poles),
+        poles,
+        open_loop_rhp_poles: ol.rhp,
+        open_loop_axis_poles: ol.axis,
+    })
+}
+
+/// The roots of `D + N` (rad/s), after checking that the loop is well posed.
+pub fn closed_loop_poles(l: &TransferFunction) -> Result<Vec<Complex64>, PlantError> {
     let char_poly = l.den().add(l.num());
     if char_poly.is_zero() || char_poly.degree() == 0 {
         return Err(PlantError::Invalid {
@@ -124,15 +145,7 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
             message: "L(∞) = −1: the feedback loop is not well posed".into(),
         });
     }
-    let poles = char_poly.roots()?;
-    let ol = count_poles(&l.poles()?);
-    Ok(ClosedLoop {
-        stability: classify(&poles),
-        pole_count: count_poles(&poles),
-        poles,
-        open_loop_rhp_poles: ol.rhp,
-        open_loop_axis_poles: ol.axis,
-    })
+    char_poly.roots()
 }
 
 /// Serialize complex numbers as `[re, im]` pairs (the JSON convention of flexloop).

@@ -1,0 +1,369 @@
+//! Positive real roots of a real polynomial, without computing the complex ones.
+//!
+//! The margin computations need only the real positive roots of polynomials in
+//! x = ω² (crossings, stationary points of |F(jω)|²), whose degree reaches
+//! 2n − 1 for an n-th order loop. An eigenvalue solver finds all the complex
+//! roots in O(n³) flops with a large constant; the field's crates offer no real
+//! root isolation, so it is written here: Descartes' rule of signs in the
+//! Bernstein basis with bisection (the Bernstein form of the Collins–Akritas /
+//! Vincent method; Mourrain, Rouillier & Roy, J. Symb. Comp. 2005). On an
+//! interval the number of sign variations V of the Bernstein coefficients
+//! bounds the number of roots there and has its parity: V = 0 means no root,
+//! V = 1 exactly one (then found by a safeguarded Newton iteration inside the
+//! bracket); otherwise the interval is split by de Casteljau's algorithm. The
+//! polynomials met here have few real roots, so the cost is a few O(d²)
+//! subdivisions — far less than finding all d complex roots.
+//!
+//! Overflow is avoided by working on [0, 1] only: roots in (0, 1] are those of
+//! p, roots in (1, ∞) are the reciprocals of the roots in (0, 1) of the
+//! reversed polynomial x^d·p(1/x). Every evaluation stays within the sum of
+//! the absolute coefficients. (Callers scale the variable so that the roots
+//! cluster around 1.)
+//!
+//! Rounding: Bernstein coefficients within the rounding level of zero count as
+//! either sign, so a root is never lost to rounding; intervals that stay
+//! ambiguous down to a relative width of [`MIN_WIDTH`] hold a multiple root or
+//! a tight cluster, reported once (at its point of smallest |p|) when |p| there
+//! is within `tangent_rel_tol` of the evaluation's magnitude `Σ|aᵢ|xⁱ`. A root
+//! of even multiplicity (a tangency) is therefore a candidate too; callers
+//! verify each candidate on the function itself.
+
+/// Relative rounding level of an evaluation, per unit of degree.
+const ROUNDING_PER_DEGREE: f64 = 4.0 * f64::EPSILON;
+
+/// Width (relative to the unit interval) below which an interval that still
+/// has an ambiguous sign count is treated as one multiple root. Rounding
+/// blurs a double root over about √ε ≈ 1e-8 relative, a triple one over 1e-5.
+const MIN_WIDTH: f64 = 1e-6;
+
+/// Candidate roots x > 0 of the polynomial with descending coefficients `c`,
+/// ascending, with nearby duplicates removed. A multiple root (or a cluster
+/// narrower than the rounding can separate) is reported once if |p| there is
+/// at most `tangent_rel_tol·Σ|aᵢ|xⁱ`. Non-finite coefficients give an empty
+/// list (callers validate input). `None` when the subdivision exceeds its
+/// budget (pathological coefficients): the caller must then use another method.
+pub fn positive_real_roots(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> {
+    let first = match c.iter().position(|&v| v != 0.0) {
+        Some(i) => i,
+        None => return Some(vec![]),
+    };
+    let trailing = c.iter().rev().take_while(|&&v| v == 0.0).count();
+    let core = &c[first..c.len() - trailing];
+    if core.len() < 2 || core.iter().any(|v| !v.is_finite()) {
+        return Some(vec![]);
+    }
+    let mut out = Vec::new();
+    let mut work = Workspace::default();
+    let rev: Vec<f64> = core.iter().rev().copied().collect();
+    let mut n_low = 0;
+    let ok = work.roots_in_unit_interval(core, tangent_rel_tol, &mut out) && {
+        n_low = out.len();
+        work.roots_in_unit_interval(&rev, tangent_rel_tol, &mut out)
+    };
+    if !ok {
+        return None;
+    }
+    for y in &mut out[n_low..] {
+        *y = if *y < 1.0 { 1.0 / *y } else { f64::NAN };
+    }
+    out.retain(|x| x.is_finite() && *x > 0.0);
+    out.sort_by(|a, b| a.total_cmp(b));
+    out.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
+    Some(out)
+}
+
+/// p(x), p'(x) and the magnitude Σ|aᵢ|xⁱ (descending coefficients), x ≥ 0.
+fn eval_all(c: &[f64], x: f64) -> (f64, f64, f64) {
+    let mut p = 0.0;
+    let mut dp = 0.0;
+    let mut m = 0.0;
+    for &a in c {
+        dp = dp * x + p;
+        p = p * x + a;
+        m = m * x + a.abs();
+    }
+    (p, dp, m)
+}
+
+/// Buffers reused across the subdivision (a few allocations per call, not per node).
+#[derive(Default)]
+struct Workspace {
+    /// Stack of pending intervals: (lo, hi, offset of its coefficients).
+    stack: Vec<(f64, f64, usize)>,
+    /// Per pending interval, d + 1 pairs: a Bernstein coefficient of p and the
+    /// same coefficient of the polynomial with absolute power coefficients
+    /// (the magnitude the first one's rounding error is relative to).
+    coeffs: Vec<[f64; 2]>,
+}
+
+/// Sign variations of Bernstein coefficients, counting those within their
+/// rounding level (`noise_per_mag`·magnitude) of zero as either sign:
+/// returns (variations, ambiguous).
+fn sign_variations(b: &[[f64; 2]], noise_per_mag: f64) -> (usize, bool) {
+    let mut var = 0;
+    let mut ambiguous = false;
+    let mut last = 0.0;
+    for &[v, mi] in b {
+        if v.abs() <= noise_per_mag * mi {
+            ambiguous = true;
+            continue;
+        }
+        if last != 0.0 && (v < 0.0) != (last < 0.0) {
+            var += 1;
+        }
+        last = v;
+    }
+    (var, ambiguous)
+}
+
+/// Intervals examined per unit of degree before the subdivision is abandoned
+/// (the caller then falls back to the eigenvalue solver).
+const NODE_BUDGET_PER_DEGREE: usize = 400;
+
+/// Report a finished cluster's best point if |p| there is within `tol`, moved
+/// to the nearby stationary point of p (Newton on p', kept while |p| does not
+/// grow): a double root is a simple root of p'.
+fn finish(c: &[f64], cluster: Option<(f64, f64, f64)>, tol: f64, out: &mut Vec<f64>) {
+    if let Some((mut x, _, v)) = cluster {
+        if v <= tol {
+            let mut fx = eval_all(c, x).0.abs();
+            for _ in 0..8 {
+                let (dp, d2p) = first_two_derivatives(c, x);
+                if d2p == 0.0 || dp == 0.0 {
+                    break;
+                }
+                let cand = x - dp / d2p;
+                let fc = eval_all(c, cand).0.abs();
+                if !(cand > 0.0 && fc <= fx && (cand - x).abs() <= MIN_WIDTH) {
+                    break;
+                }
+                let done = (cand - x).abs() <= 4.0 * f64::EPSILON * x;
+                x = cand;
+                fx = fc;
+                if done {
+                    break;
+                }
+            }
+            out.push(x);
+        }
+    }
+}
+
+/// p'(x) and p''(x) (descending coefficients).
+fn first_two_derivatives(c: &[f64], x: f64) -> (f64, f64) {
+    let (mut p, mut dp, mut d2p) = (0.0, 0.0, 0.0);
+    for &a in c {
+        d2p = d2p * x + 2.0 * dp;
+        dp = dp * x + p;
+        p = p * x + a;
+    }
+    (dp, d2p)
+}
+
+impl Workspace {
+    /// Push the roots in (0, 1] of `c` (descending, c[0] ≠ 0, c[last] ≠ 0,
+    /// degree ≥ 1) onto `out`; false if the node budget ran out.
+    fn roots_in_unit_interval(&mut self, c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
+        let d = c.len() - 1;
+        let w = d + 1;
+        // Bernstein coefficients on [0, 1]: with ascending aⱼ scaled by 1/C(d, j),
+        // bᵢ = Σⱼ C(i, j)·aⱼ/C(d, j) — the lower Pascal matrix, applied as d
+        // passes of running sums — and the same for |aⱼ|.
+        self.coeffs.clear();
+        let mut binom = 1.0; // C(d, j)
+        for j in 0..=d {
+            let a = c[d - j];
+            self.coeffs.push([a / binom, a.abs() / binom]);
+            binom = binom * (d - j) as f64 / (j + 1) as f64;
+        }
+        for k in 0..d {
+            for i in (k + 1..=d).rev() {
+                let prev = self.coeffs[i - 1];
+                let cur = &mut self.coeffs[i];
+                cur[0] += prev[0];
+                cur[1] += prev[1];
+            }
+        }
+        let noise_per_mag = ROUNDING_PER_DEGREE * (d as f64 + 2.0);
+        let tol = tangent_rel_tol.max(ROUNDING_PER_DEGREE * d as f64);
+        self.stack.clear();
+        self.stack.push((0.0, 1.0, 0));
+        let mut budget = NODE_BUDGET_PER_DEGREE * w;
+        // The last cluster interval: (best point, right end, relative |p| there).
+        let mut cluster: Option<(f64, f64, f64)> = None;
+        // Intervals are processed left to right (the right half is pushed first).
+        while let Some((lo, hi, off)) = self.stack.pop() {
+            if budget == 0 {
+                return false;
+            }
+            budget -= 1;
+            let node = &self.coeffs[off..off + w];
+            let (var, ambiguous) = sign_variations(node, noise_per_mag);
+            let (b0, bd) = (node[0][0], node[d][0]);
+            let leaf = if var == 0 && !ambiguous {
+                true
+            } else if var == 1 && !ambiguous {
+                out.push(bracketed_root(c, lo, hi, b0, bd));
+                true
+            } else if hi - lo <= MIN_WIDTH {
+                // A multiple root or a cluster the rounding cannot separate (or
+                // only rounding noise near zero): one candidate where |p| is
+                // smallest, merged with an adjacent cluster interval.
+                let best = [lo, 0.5 * (lo + hi), hi]
+                    .into_iter()
+                    .map(|x| {
+                        let (p, _, m) = eval_all(c, x);
+                        (x, p.abs() / m.max(f64::MIN_POSITIVE))
+                    })
+                    .min_by(|a, b| a.1.total_cmp(&b.1))
+                    .unwrap();
+                match cluster {
+                    Some((x, end, v)) if end == lo => {
+                        cluster = Some(if best.1 < v { (best.0, hi, best.1) } else { (x, hi, v) })
+                    }
+                    _ => {
+                        finish(c, cluster, tol, out);
+                        cluster = Some((best.0, hi, best.1));
+                    }
+                }
+                true
+            } else {
+                false
+            };
+            if leaf {
+                if self.stack.is_empty() {
+                    finish(c, cluster.take(), tol, out);
+                }
+                if off + w == self.coeffs.len() {
+                    self.coeffs.truncate(off);
+                }
+                continue;
+            }
+            // de Casteljau at the midpoint, in place: after level ℓ, entry d − ℓ
+            // is final and is the right half's coefficient d − ℓ, while entry 0
+            // is the left half's coefficient ℓ (appended as a new node).
+            let off_left = self.coeffs.len();
+            self.coeffs.push(self.coeffs[off]);
+            for level in 1..=d {
+                for i in off..off + w - level {
+                    let (x, y) = (self.coeffs[i], self.coeffs[i + 1]);
+                    self.coeffs[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
+                }
+                self.coeffs.push(self.coeffs[off]);
+            }
+            let mid = 0.5 * (lo + hi);
+            self.stack.push((mid, hi, off));
+            self.stack.push((lo, mid, off_left));
+        }
+        true
+    }
+}
+
+/// The root of `q` in (a, b), where q has exactly one simple root and
+/// q(a) = fa, q(b) = fb have opposite signs: Newton's method kept inside the
+/// shrinking bracket, bisecting whenever a step would leave it or converge too
+/// slowly (Numerical Recipes' `rtsafe`). Stops when |q| is at its rounding
+/// level or the bracket is a few ulps wide.
+fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64) -> f64 {
+    if fa == 0.0 {
+        return a;
+    }
+    if fb == 0.0 {
+        return b;
+    }
+    let noise = ROUNDING_PER_DEGREE * q.len() as f64;
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // q(lo) < 0 < q(hi)
+                                                                   // Start from the secant point of the endpoint values (the Bernstein end coefficients).
+    let mut x = a + (b - a) * (fa / (fa - fb)).clamp(0.05, 0.95);
+    let mut dx_old = (b - a).abs();
+    for _ in 0..200 {
+        let (f, df, m) = eval_all(q, x);
+        if f.abs() <= noise * m {
+            return x;
+        }
+        if f < 0.0 {
+            lo = x;
+        } else {
+            hi = x;
+        }
+        if (hi - lo).abs() <= 4.0 * f64::EPSILON * x.abs() {
+            return x;
+        }
+        let cand = x - f / df;
+        let newton_ok =
+            df != 0.0 && (cand - lo) * (cand - hi) < 0.0 && (2.0 * f).abs() <= (dx_old * df).abs();
+        let prev = x;
+        x = if newton_ok { cand } else { 0.5 * (lo + hi) };
+        dx_old = (x - prev).abs();
+        if x == prev {
+            return x;
+        }
+    }
+    x
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn positive_real_roots_t(c: &[f64], tol: f64) -> Vec<f64> {
+        positive_real_roots(c, tol).expect("within budget")
+    }
+
+    fn close(a: &[f64], e: &[f64], tol: f64) {
+        assert_eq!(a.len(), e.len(), "{a:?} vs {e:?}");
+        for (x, y) in a.iter().zip(e) {
+            assert!((x - y).abs() <= tol * y.abs(), "{a:?} vs {e:?}");
+        }
+    }
+
+    #[test]
+    fn simple_roots_either_side_of_one() {
+        // (x − 0.25)(x − 3)(x + 2) = x³ − 1.25x² − 5.75x + 1.5: positive roots 0.25 and 3.
+        close(&positive_real_roots_t(&[1.0, -1.25, -5.75, 1.5], 1e-10), &[0.25, 3.0], 1e-14);
+        // (x − 1)(x − 1e-4)(x − 1e4)(x² + 1): roots spread over eight decades.
+        let c = [1.0, -10001.0001, 10002.0001, -10002.0001, 10001.0001, -1.0];
+        close(&positive_real_roots_t(&c, 1e-10), &[1e-4, 1.0, 1e4], 1e-12);
+    }
+
+    #[test]
+    fn no_positive_roots() {
+        // x² + 1, (x + 1)(x + 2), x⁴ + 3x² + 2 (roots ±j, ±j√2).
+        assert!(positive_real_roots_t(&[1.0, 0.0, 1.0], 1e-10).is_empty());
+        assert!(positive_real_roots_t(&[1.0, 3.0, 2.0], 1e-10).is_empty());
+        assert!(positive_real_roots_t(&[1.0, 0.0, 3.0, 0.0, 2.0], 1e-10).is_empty());
+        // Zero polynomial, constants, roots only at 0.
+        assert!(positive_real_roots_t(&[0.0, 0.0], 1e-10).is_empty());
+        assert!(positive_real_roots_t(&[3.0], 1e-10).is_empty());
+        assert!(positive_real_roots_t(&[1.0, 0.0, 0.0], 1e-10).is_empty());
+    }
+
+    #[test]
+    fn double_root_is_reported_once() {
+        // (x − 2)²(x − 0.5) = x³ − 4.5x² + 6x − 2 and a tangency (x − 0.7)²(x² + 1).
+        let r = positive_real_roots_t(&[1.0, -4.5, 6.0, -2.0], 1e-10);
+        close(&r, &[0.5, 2.0], 1e-8);
+        let r = positive_real_roots_t(&[1.0, -1.4, 1.49, -1.4, 0.49], 1e-10);
+        close(&r, &[0.7], 1e-8);
+        // A near-tangency that does not touch zero within the tolerance is not reported:
+        // (x − 0.7)² + 1e-6.
+        assert!(positive_real_roots_t(&[1.0, -1.4, 0.49 + 1e-6], 1e-10).is_empty());
+    }
+
+    #[test]
+    fn wilkinson_like_cluster() {
+        // ∏ (x − k/10), k = 1..8: eight simple roots in (0, 1).
+        let mut c = vec![1.0];
+        for k in 1..=8 {
+            let r = k as f64 / 10.0;
+            let mut d = vec![0.0; c.len() + 1];
+            for (i, &a) in c.iter().enumerate() {
+                d[i] += a;
+                d[i + 1] -= a * r;
+            }
+            c = d;
+        }
+        let e: Vec<f64> = (1..=8).map(|k| k as f64 / 10.0).collect();
+        close(&positive_real_roots_t(&c, 1e-10), &e, 1e-9);
+    }
+}
