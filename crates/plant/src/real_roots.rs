@@ -94,6 +94,8 @@ struct Workspace {
     /// same coefficient of the polynomial with absolute power coefficients
     /// (the magnitude the first one's rounding error is relative to).
     coeffs: Vec<[f64; 2]>,
+    /// The left half's coefficients while a node is split.
+    left: Vec<[f64; 2]>,
 }
 
 /// Sign variations of Bernstein coefficients, counting those within their
@@ -203,7 +205,12 @@ impl Workspace {
             let leaf = if var == 0 && !ambiguous {
                 true
             } else if var == 1 && !ambiguous {
-                out.push(bracketed_root(c, lo, hi, b0, bd));
+                // Start where the control polygon crosses zero: it converges
+                // to the curve quadratically as intervals shrink.
+                let i = (0..d).find(|&i| (node[i][0] < 0.0) != (node[i + 1][0] < 0.0)).unwrap_or(0);
+                let (bi, bj) = (node[i][0], node[i + 1][0]);
+                let t = (i as f64 + bi / (bi - bj)) / d as f64;
+                out.push(bracketed_root(c, lo, hi, b0, bd, lo + t * (hi - lo)));
                 true
             } else if hi - lo <= MIN_WIDTH {
                 // A multiple root or a cluster the rounding cannot separate (or
@@ -241,16 +248,23 @@ impl Workspace {
             }
             // de Casteljau at the midpoint, in place: after level ℓ, entry d − ℓ
             // is final and is the right half's coefficient d − ℓ, while entry 0
-            // is the left half's coefficient ℓ (appended as a new node).
-            let off_left = self.coeffs.len();
-            self.coeffs.push(self.coeffs[off]);
-            for level in 1..=d {
-                for i in off..off + w - level {
-                    let (x, y) = (self.coeffs[i], self.coeffs[i + 1]);
-                    self.coeffs[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
+            // is the left half's coefficient ℓ (collected, then appended as a
+            // new node).
+            self.left.clear();
+            {
+                let node = &mut self.coeffs[off..off + w];
+                self.left.push(node[0]);
+                for level in 1..=d {
+                    let active = &mut node[..w - level + 1];
+                    for i in 0..active.len() - 1 {
+                        let (x, y) = (active[i], active[i + 1]);
+                        active[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
+                    }
+                    self.left.push(node[0]);
                 }
-                self.coeffs.push(self.coeffs[off]);
             }
+            let off_left = self.coeffs.len();
+            self.coeffs.extend_from_slice(&self.left);
             let mid = 0.5 * (lo + hi);
             self.stack.push((mid, hi, off));
             self.stack.push((lo, mid, off_left));
@@ -260,11 +274,11 @@ impl Workspace {
 }
 
 /// The root of `q` in (a, b), where q has exactly one simple root and
-/// q(a) = fa, q(b) = fb have opposite signs: Newton's method kept inside the
+/// q(a) = fa, q(b) = fb have opposite signs, from `start`: Newton's method kept inside the
 /// shrinking bracket, bisecting whenever a step would leave it or converge too
 /// slowly (Numerical Recipes' `rtsafe`). Stops when |q| is at its rounding
 /// level or the bracket is a few ulps wide.
-fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64) -> f64 {
+fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f64 {
     if fa == 0.0 {
         return a;
     }
@@ -273,8 +287,7 @@ fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64) -> f64 {
     }
     let noise = ROUNDING_PER_DEGREE * q.len() as f64;
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // q(lo) < 0 < q(hi)
-                                                                   // Start from the secant point of the endpoint values (the Bernstein end coefficients).
-    let mut x = a + (b - a) * (fa / (fa - fb)).clamp(0.05, 0.95);
+    let mut x = if start > a.min(b) && start < a.max(b) { start } else { 0.5 * (a + b) };
     let mut dx_old = (b - a).abs();
     for _ in 0..200 {
         let (f, df, m) = eval_all(q, x);
@@ -365,5 +378,57 @@ mod tests {
         }
         let e: Vec<f64> = (1..=8).map(|k| k as f64 / 10.0).collect();
         close(&positive_real_roots_t(&c, 1e-10), &e, 1e-9);
+    }
+
+    /// Polynomials built from known roots (so the reference is exact by
+    /// construction): random positive and negative real roots and complex
+    /// pairs, magnitudes 1e-2…1e2, degree up to 16, positive roots at least 2 %
+    /// apart. Every positive root is found, to 1e-9 relative, and nothing else.
+    #[test]
+    fn random_polynomials_from_known_roots() {
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for trial in 0..2000 {
+            let mut roots_re: Vec<f64> = Vec::new(); // positive ones, the expected answer
+            let mut c = vec![1.0];
+            let mut mul = |c: &mut Vec<f64>, q: &[f64]| {
+                let mut d = vec![0.0; c.len() + q.len() - 1];
+                for (i, &a) in c.iter().enumerate() {
+                    for (j, &b) in q.iter().enumerate() {
+                        d[i + j] += a * b;
+                    }
+                }
+                *c = d;
+            };
+            let deg_target = 1 + (rnd() * 16.0) as usize;
+            while c.len() - 1 < deg_target {
+                let mag = 10f64.powf(-2.0 + 4.0 * rnd());
+                match (rnd() * 3.0) as usize {
+                    0 => {
+                        if roots_re.iter().all(|&r| (r - mag).abs() > 0.02 * r.max(mag)) {
+                            roots_re.push(mag);
+                            mul(&mut c, &[1.0, -mag]);
+                        }
+                    }
+                    1 => mul(&mut c, &[1.0, mag]),
+                    _ => {
+                        // Complex pair at angle 10°…170° (not near the positive axis).
+                        let th = (10.0 + 160.0 * rnd()).to_radians();
+                        mul(&mut c, &[1.0, -2.0 * mag * th.cos(), mag * mag]);
+                    }
+                }
+            }
+            roots_re.sort_by(|a, b| a.total_cmp(b));
+            let got = positive_real_roots(&c, 1e-10).expect("within budget");
+            assert_eq!(got.len(), roots_re.len(), "trial {trial}: {c:?}: {got:?} vs {roots_re:?}");
+            for (g, e) in got.iter().zip(&roots_re) {
+                assert!((g - e).abs() <= 1e-9 * e, "trial {trial}: {got:?} vs {roots_re:?}");
+            }
+        }
     }
 }
