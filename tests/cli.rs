@@ -186,63 +186,55 @@ struct Case {
     toml: Option<&'static str>,
     /// Each must appear in the stderr line.
     names: &'static [&'static str],
-    /// Known bug: the case is only asserted by the `#[ignore]`d strict test.
-    bug: Option<&'static str>,
 }
 
 const CASES: &[Case] = &[
-    Case { name: "empty --num", args: &["analyze", "--num", "", "--den", "1 2"], toml: None, names: &["--num"], bug: None },
-    Case { name: "--den all zero", args: &["analyze", "--num", "1", "--den", "0 0"], toml: None, names: &["den"], bug: None },
-    Case { name: "NaN coefficient", args: &["analyze", "--num", "1 nan", "--den", "1 2 3"], toml: None, names: &["--num", "nan"], bug: None },
-    Case { name: "inf coefficient", args: &["analyze", "--num", "inf", "--den", "1 2"], toml: None, names: &["--num", "inf"], bug: None },
-    Case { name: "inf in --den", args: &["analyze", "--num", "1", "--den", "1 -inf"], toml: None, names: &["--den", "inf"], bug: None },
-    Case { name: "non-numeric token", args: &["analyze", "--num", "1 x", "--den", "1 2"], toml: None, names: &["--num", "x"], bug: None },
-    Case { name: "non-numeric --den", args: &["analyze", "--num", "1", "--den", "1 two"], toml: None, names: &["--den", "two"], bug: None },
+    Case { name: "empty --num", args: &["analyze", "--num", "", "--den", "1 2"], toml: None, names: &["--num"] },
+    Case { name: "--den all zero", args: &["analyze", "--num", "1", "--den", "0 0"], toml: None, names: &["den"] },
+    Case { name: "NaN coefficient", args: &["analyze", "--num", "1 nan", "--den", "1 2 3"], toml: None, names: &["--num", "nan"] },
+    Case { name: "inf coefficient", args: &["analyze", "--num", "inf", "--den", "1 2"], toml: None, names: &["--num", "inf"] },
+    Case { name: "inf in --den", args: &["analyze", "--num", "1", "--den", "1 -inf"], toml: None, names: &["--den", "inf"] },
+    Case { name: "non-numeric token", args: &["analyze", "--num", "1 x", "--den", "1 2"], toml: None, names: &["--num", "x"] },
+    Case { name: "non-numeric --den", args: &["analyze", "--num", "1", "--den", "1 two"], toml: None, names: &["--den", "two"] },
     Case {
         name: "improper loop",
         args: &["analyze", "--num", "1 0 0", "--den", "1 1"],
         toml: None,
         names: &["improper"],
-        bug: None,
     },
-    Case { name: "--k 0", args: &["analyze", "--k", "0"], toml: None, names: &["k_nm_per_rad", "0"], bug: None },
-    Case { name: "--k -5", args: &["analyze", "--k", "-5"], toml: None, names: &["k_nm_per_rad", "-5"], bug: None },
-    Case { name: "--mass nan", args: &["analyze", "--mass", "nan"], toml: None, names: &["mass_kg", "NaN"], bug: None },
-    Case { name: "--ja 0", args: &["analyze", "--ja", "0"], toml: None, names: &["ja_kg_m2", "0"], bug: None },
+    Case { name: "--k 0", args: &["analyze", "--k", "0"], toml: None, names: &["k_nm_per_rad", "0"] },
+    Case { name: "--k -5", args: &["analyze", "--k", "-5"], toml: None, names: &["k_nm_per_rad", "-5"] },
+    Case { name: "--mass nan", args: &["analyze", "--mass", "nan"], toml: None, names: &["mass_kg", "NaN"] },
+    Case { name: "--ja 0", args: &["analyze", "--ja", "0"], toml: None, names: &["ja_kg_m2", "0"] },
     Case {
         name: "negative link damping",
         args: &["analyze", "--link-damping", "-0.1"],
         toml: None,
         names: &["link_damping_nms_per_rad", "-0.1"],
-        bug: None,
     },
     Case {
         name: "negative motor damping",
         args: &["analyze", "--motor-damping", "-2"],
         toml: None,
         names: &["motor_damping_nms_per_rad", "-2"],
-        bug: None,
     },
     Case {
         name: "--plant missing file",
         args: &["analyze", "--plant", "no/such/file.toml"],
         toml: None,
         names: &["no/such/file.toml"],
-        bug: None,
     },
     Case {
         name: "--num with --plant",
         args: &["analyze", "--num", "1", "--den", "1 1", "--plant", "designs/paper.toml"],
         toml: None,
         names: &["--plant"],
-        bug: None,
     },
     Case {
         name: "malformed TOML",
         args: &["analyze"],
         toml: Some("[plant\ntype = \"flexible_joint\"\n"),
         names: &["line 1"],
-        bug: Some("the toml parse message contains a newline, so stderr has 2 lines"),
     },
     Case {
         name: "unknown key in [plant]",
@@ -252,7 +244,6 @@ const CASES: &[Case] = &[
             "l_m = 0.135\nmass_kg = 0.6\nk_nm_per_rad = 31.0\nbogus_key = 1\n"
         )),
         names: &["bogus_key", "line"],
-        bug: None,
     },
     Case {
         name: "unknown key in [plant]: line number",
@@ -262,14 +253,12 @@ const CASES: &[Case] = &[
             "l_m = 0.135\nmass_kg = 0.6\nk_nm_per_rad = 31.0\nbogus_key = 1\n"
         )),
         names: &["bogus_key", "line 9"],
-        bug: Some("says `line 1` (the [plant] header; spans are lost in the internally tagged PlantSpec); the key is on line 9"),
     },
     Case {
         name: "unknown key in [requirements]: line number",
         args: &["analyze"],
         toml: Some("# one\n# two\n[requirements]\ngain_margin_db = 20.0\nbogus = 3\n"),
         names: &["bogus", "line 5"],
-        bug: Some("says `line 4`: files.rs counts text[..span.start].lines(), one short when the span starts a line"),
     },
     Case {
         name: "wrong type",
@@ -279,7 +268,6 @@ const CASES: &[Case] = &[
             "l_m = 0.135\nmass_kg = 0.6\nk_nm_per_rad = \"abc\"\n"
         )),
         names: &["abc"],
-        bug: None,
     },
     Case {
         name: "wrong type: key and line named",
@@ -289,14 +277,12 @@ const CASES: &[Case] = &[
             "l_m = 0.135\nmass_kg = 0.6\nk_nm_per_rad = \"abc\"\n"
         )),
         names: &["k_nm_per_rad", "line 8"],
-        bug: Some("message is `line 1: invalid type: string \"abc\", expected f64`: neither the key nor its line 8"),
     },
     Case {
         name: "missing required plant field",
         args: &["analyze"],
         toml: Some("[plant]\ntype = \"flexible_joint\"\nja_kg_m2 = 0.03\njm_kg_m2 = 0.004\ng_m_s2 = 9.81\nl_m = 0.135\nmass_kg = 0.6\n"),
         names: &["k_nm_per_rad"],
-        bug: None,
     },
     Case {
         name: "negative damping in file",
@@ -306,42 +292,36 @@ const CASES: &[Case] = &[
             "l_m = 0.135\nmass_kg = 0.6\nk_nm_per_rad = 31.0\nmotor_damping_nms_per_rad = -0.5\n"
         )),
         names: &["motor_damping_nms_per_rad", "-0.5"],
-        bug: None,
     },
     Case {
         name: "unknown plant type",
         args: &["analyze"],
         toml: Some("[plant]\ntype = \"rigid_arm\"\n"),
         names: &["rigid_arm"],
-        bug: None,
     },
     Case {
         name: "--num without --den",
         args: &["analyze", "--num", "1"],
         toml: None,
         names: &["--den"],
-        bug: Some("clap's own multi-line `error: the following required arguments were not provided` (no `flexloop:` prefix)"),
     },
     Case {
         name: "--den without --num",
         args: &["analyze", "--den", "1 1"],
         toml: None,
         names: &["--num"],
-        bug: Some("clap's own multi-line `error: …` message (no `flexloop:` prefix)"),
     },
     Case {
         name: "--k not a number",
         args: &["analyze", "--k", "stiff"],
         toml: None,
         names: &["--k", "stiff"],
-        bug: Some("clap's own multi-line `error: invalid value 'stiff' for '--k <K>'` (no `flexloop:` prefix)"),
     },
     Case {
         name: "design file with unknown key",
         args: &["design", "--out", "/nonexistent-dir/never-written.json"],
         toml: Some("[design]\nstructur = \"pid2\"\n"),
         names: &["structur"],
-        bug: None,
     },
 ];
 
@@ -418,19 +398,10 @@ fn check_cases(tag: &str, select: impl Fn(&Case) -> bool) {
     );
 }
 
+/// Every case of the table, command-line flags and design files alike.
 #[test]
 fn bad_input_fails_cleanly() {
-    check_cases("bad", |c| c.bug.is_none());
-}
-
-#[test]
-fn bad_design_file_errors_name_line_and_key() {
-    check_cases("bad-toml", |c| c.bug.is_some() && c.toml.is_some());
-}
-
-#[test]
-fn bad_arguments_give_one_line() {
-    check_cases("bad-args", |c| c.bug.is_some() && c.toml.is_none());
+    check_cases("bad", |_| true);
 }
 
 /// `flexloop reproduce | head -1`: a closed stdout must not end in a panic message.
