@@ -34,6 +34,10 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         ExportError::Sampling(m) => CliError::input(m),
         ExportError::Result(m) => CliError::input(format!("{}: {m}", a.result.display())),
     })?;
+    if a.format == "python" || a.format == "matlab" {
+        // These print the discrete controller as expanded polynomials in z.
+        model.require_accurate_tf(&a.format).map_err(|e| CliError::input(e.to_string()))?;
+    }
     let out = match a.format.as_str() {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),

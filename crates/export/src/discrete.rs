@@ -10,13 +10,14 @@
 //!   when prewarped at ω_p (then `H(e^{jω_p T}) = C(jω_p)` exactly). Each factor
 //!   `s − a` becomes `(K − a)(z − (K + a)/(K − a))/(z + 1)`, so zeros and poles
 //!   map one to one and the relative degree adds zeros at z = −1.
-//! - ZOH, `H(z) = (1 − z⁻¹)·Z{G(s)/s}`: poles `e^{pT}`; the numerator from the
-//!   first n + 1 Markov parameters `h₀ = D`, `h_k = C Φ^{k−1} Γ` of the exact
-//!   transition pair `(Φ, Γ)` (plant::ss, Van Loan), `b_k = Σ_{j≤k} a_j h_{k−j}`
-//!   with `a` the monic denominator (Cayley–Hamilton).
+//! - ZOH, `H(z) = (1 − z⁻¹)·Z{G(s)/s}`: poles `e^{pT}`; the numerator from
+//!   the Markov parameters in `x = z − 1` and Cayley–Hamilton, computed in
+//!   double-double from the transfer-function coefficients (see
+//!   [`crate::wplane`]: the z-domain Markov parameters of the transition pair
+//!   lose `|s·T|` digits per root near z = 1).
 
+use crate::wplane::{self, WTf};
 use num_complex::Complex64;
-use plant::ss::StateSpace;
 use plant::{PlantError, Poly, TransferFunction};
 use serde::Serialize;
 
@@ -138,13 +139,18 @@ impl std::fmt::Display for Method {
     }
 }
 
-/// A discretized system in both forms.
+/// A discretized system in three forms.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Discretized {
-    /// Polynomial form.
+    /// Polynomial form in z (expanded from `zpk`; at small sample times its
+    /// f64 coefficients no longer hold the roots near z = 1, see
+    /// [`crate::CoefficientAccuracy`]).
     pub tf: DiscreteTf,
     /// Zero-pole-gain form (the one the second-order sections are built from).
     pub zpk: DiscreteZpk,
+    /// The w-plane form computed without z-polynomials ([`crate::wplane`]):
+    /// the accurate one, used for the sampled-loop margins.
+    pub w: WTf,
 }
 
 /// Discretize a proper `c` with sample time `ts_s` by `method`.
@@ -216,7 +222,7 @@ pub fn tustin(
     }
     zeros.extend(std::iter::repeat_n(Complex64::new(-1.0, 0.0), poles.len() - zpk.zeros.len()));
     let zpk = DiscreteZpk { zeros, poles, gain: gain.re };
-    Ok(Discretized { tf: zpk.to_tf(ts_s)?, zpk })
+    Ok(Discretized { tf: zpk.to_tf(ts_s)?, zpk, w: wplane::tustin_w(c, ts_s, k) })
 }
 
 /// A mapped point of an s-plane point at the origin is exactly 1.
@@ -228,31 +234,17 @@ fn exact_one(mapped: Complex64, original: Complex64) -> Complex64 {
     }
 }
 
-/// Exact zero-order-hold equivalent of a proper `g` (module docs).
+/// Exact zero-order-hold equivalent of a proper `g` (module docs): poles
+/// `e^{pT}`, zeros and gain from the x = z − 1 form of [`wplane::zoh_x`]
+/// (each zero to full relative precision of its offset from z = 1).
 pub fn zoh(g: &TransferFunction, ts_s: f64) -> Result<Discretized, PlantError> {
     g.require_proper("g")?;
     plant::error::check_positive("ts_s", ts_s)?;
     let poles: Vec<Complex64> = g.poles()?.into_iter().map(|p| exact_one((p * ts_s).exp(), p)).collect();
-    let den = Poly::from_roots(&poles);
-    let n = poles.len();
-    let ss = StateSpace::from_tf(g)?;
-    let (phi, gamma) = ss.discretize_zoh(ts_s)?;
-    // Markov parameters h_0 = D, h_k = C Φ^{k−1} Γ.
-    let mut h = vec![ss.d];
-    let mut v = gamma.clone();
-    for _ in 0..n {
-        h.push((&ss.c * &v)[(0, 0)]);
-        v = &phi * &v;
-    }
-    let a = den.coeffs();
-    let b: Vec<f64> = (0..=n).map(|k| (0..=k).map(|j| a[j] * h[k - j]).sum()).collect();
-    let num = Poly::from_coeffs(b);
-    if num.is_zero() {
-        return Err(PlantError::Numerical { what: "ZOH equivalent has a zero numerator".into() });
-    }
-    let zeros = if num.degree() == 0 { vec![] } else { num.roots()? };
-    let zpk = DiscreteZpk { zeros, poles, gain: num.lead() };
-    Ok(Discretized { tf: DiscreteTf::new(num, den, ts_s)?, zpk })
+    let x = wplane::zoh_x(g, ts_s)?;
+    let zeros: Vec<Complex64> = x.zeros_x()?.into_iter().map(|r| r + 1.0).collect();
+    let zpk = DiscreteZpk { zeros, poles, gain: x.gain() };
+    Ok(Discretized { tf: zpk.to_tf(ts_s)?, zpk, w: x.to_w(ts_s) })
 }
 
 #[cfg(test)]
@@ -386,13 +378,8 @@ mod tests {
             }
             y[k] = acc;
         }
-        for k in 0..21 {
-            assert!(
-                (y[k] - resp.output[k]).abs() < 1e-12 * resp.output[20].abs(),
-                "{k}: {} vs {}",
-                y[k],
-                resp.output[k]
-            );
+        for (k, (yk, ok)) in y.iter().zip(&resp.output).enumerate() {
+            assert!((yk - ok).abs() < 1e-12 * resp.output[20].abs(), "{k}: {yk} vs {ok}");
         }
     }
 }

@@ -10,13 +10,20 @@
 //! margins); the renderers in [`render`] only format that model.
 //!
 //! Modules: [`discrete`] (Tustin/ZOH discretization), [`sos`] (second-order
-//! sections and their simulation), [`sampled`] (sampled-loop margins via the
-//! w-transform and the sample-time limit), [`render`] (output formats).
+//! sections and their simulation), [`wplane`] (discrete systems in the
+//! w-plane from the continuous data, in double-double [`dd`]), [`sampled`]
+//! (sampled-loop margins and the Nyquist limit), [`render`] (output formats).
+//!
+//! A sample time must be at most π/ω_max (Nyquist, [`sampled::max_sample_time`])
+//! and large enough that the coefficients an export prints still describe the
+//! controller: see [`CoefficientAccuracy`].
 
+pub mod dd;
 pub mod discrete;
 pub mod render;
 pub mod sampled;
 pub mod sos;
+pub mod wplane;
 
 use design::result_file::{fmt_input, ResultFile};
 use discrete::{Discretized, Method};
@@ -24,6 +31,7 @@ use plant::margins::Margins;
 use plant::tf::{fmt_g, Zpk};
 use plant::TransferFunction;
 use sampled::SampledMargins;
+use serde::Serialize;
 use sos::{PrecisionCheck, Sos};
 
 /// The requested sampling of the controller.
@@ -71,6 +79,53 @@ pub struct DiscreteExport {
     pub fastest_rad_s: f64,
     /// Which system holds them.
     pub fastest_in: String,
+    /// How well the printed f64 coefficients reproduce the discretized controller.
+    pub accuracy: CoefficientAccuracy,
+}
+
+/// Required agreement of the response of printed coefficients with the
+/// discretized controller's ([`CoefficientAccuracy`]): 1e-4 relative, so each
+/// printed sampled-loop margin holds for the printed coefficients to about
+/// 0.006° and 0.001 dB.
+pub const COEFFICIENT_TOLERANCE: f64 = 1e-4;
+
+/// How well the coefficients an export prints, as the f64 values it prints,
+/// reproduce the discretized controller `Cd(e^{jωT})` (computed without them,
+/// [`wplane`]): the largest relative deviation `|H − Cd|/|Cd|` of their
+/// frequency response over a grid of ω in (0, π/Ts) — 240 log-spaced points
+/// from a hundredth of the slowest non-zero pole or zero of the controller and
+/// plants, plus every such pole and zero frequency — evaluated exactly from
+/// the rounded coefficients (Taylor shift to z − 1 in double-double).
+///
+/// Why it limits Ts from below: a root `s` sits at `z − 1 ≈ s·Ts`, and an
+/// f64 coefficient near ±1 or ±2 resolves that offset only to ε ≈ 2.2e-16;
+/// a section with two roots near z = 1 is off by about `ε/|s₁s₂|Ts²`, the
+/// expanded polynomial of a cluster of k roots by `ε/Π|sᵢTs|`. The export
+/// refuses a sample time at which the sections are off by more than
+/// [`COEFFICIENT_TOLERANCE`] (naming `--ts`, its value and the smallest
+/// accurate one); python and matlab, which print the expanded polynomials,
+/// also refuse when those are off; text and json then leave them out.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CoefficientAccuracy {
+    /// Largest relative deviation of the second-order sections (f64).
+    pub sos_max_rel_error: f64,
+    /// Where it occurs, rad/s.
+    pub sos_worst_freq_rad_s: f64,
+    /// Largest relative deviation of the expanded num/den in z (f64).
+    pub tf_max_rel_error: f64,
+    /// Where it occurs, rad/s.
+    pub tf_worst_freq_rad_s: f64,
+}
+
+impl CoefficientAccuracy {
+    /// The expanded num/den in z reproduce the controller within tolerance.
+    pub fn tf_ok(&self) -> bool {
+        self.tf_max_rel_error <= COEFFICIENT_TOLERANCE
+    }
+    /// The sections reproduce the controller within tolerance.
+    pub fn sos_ok(&self) -> bool {
+        self.sos_max_rel_error <= COEFFICIENT_TOLERANCE
+    }
 }
 
 /// Everything an export needs, computed once.
@@ -125,9 +180,10 @@ pub fn precision_check_samples(ts_s: f64) -> usize {
 
 impl ExportModel {
     /// Build from a result file. A sample time must be finite, positive, at
-    /// most `π/ω_max` (see [`sampled::max_sample_time`]) and at least
-    /// [`sampled::min_sample_time`]; those errors are
-    /// [`ExportError::Sampling`], every other one [`ExportError::Result`].
+    /// most `π/ω_max` (see [`sampled::max_sample_time`]) and large enough
+    /// for the second-order sections to be accurate ([`CoefficientAccuracy`]);
+    /// those errors are [`ExportError::Sampling`], every other one
+    /// [`ExportError::Result`].
     pub fn build(
         result: &ResultFile,
         source: &str,
@@ -161,14 +217,12 @@ impl ExportModel {
                     let at = |what: &str, e: &dyn std::fmt::Display| {
                         res(format!("{label}: sampled with --ts {} s: {what}: {e}", fmt_input(ts)))
                     };
-                    let gd = discrete::zoh(&g, ts).map_err(|e| at("ZOH", &e))?;
-                    let sm = |cz: &discrete::DiscreteZpk| {
-                        sampled::sampled_margins(&cz.series(&gd.zpk), ts)
-                            .map_err(|e| at("sampled margins", &e))
+                    let gd = wplane::zoh_w(&g, ts).map_err(|e| at("ZOH", &e))?;
+                    let sm = |cw: &wplane::WTf| {
+                        sampled::sampled_margins(&cw.series(&gd)).map_err(|e| at("sampled margins", &e))
                     };
-                    let c32 =
-                        d.sos.rounded_to_f32().to_zpk().map_err(|e| at("single-precision sections", &e))?;
-                    (Some(sm(&d.controller.zpk)?), Some(sm(&c32)?))
+                    let c32 = wplane::sos_w(&d.sos.rounded_to_f32());
+                    (Some(sm(&d.controller.w)?), Some(sm(&c32)?))
                 }
             };
             let step = l.unity_feedback().ok().and_then(|t| plant::timeresp::step_info(&t).ok());
@@ -210,23 +264,38 @@ fn discretize_controller(
             1.0 / ts_max_s
         )));
     }
-    let (ts_min_s, slowest_rad_s, slowest_in) =
-        sampled::min_sample_time(controller, plants).map_err(roots_err)?;
-    if s.ts_s < ts_min_s {
-        return Err(flag(format!(
-            "--ts {ts} s is too small: the slowest dynamics ({} rad/s, in the {slowest_in}) move a discrete pole or zero only |s·Ts| = {} from z = 1, which double precision cannot resolve (|s·Ts| ≥ {:e} needed); use --ts ≥ {} s",
-            fmt_g(slowest_rad_s),
-            fmt_g(slowest_rad_s * s.ts_s),
-            sampled::MIN_SLOWEST_STEP,
-            fmt_g(ts_min_s)
-        )));
-    }
+    let mut hi = ts_max_s;
     if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
         discrete::tustin_constant(s.ts_s, Some(wp)).map_err(|e| flag(format!("--prewarp: {e}")))?;
+        hi = hi.min(0.999 * std::f64::consts::PI / wp);
     }
+    let roots = root_frequencies(controller, plants).map_err(roots_err)?;
     let at = |e: plant::PlantError| ExportError::Result(format!("controller: sampled with --ts {ts} s: {e}"));
-    let controller_d = discrete::discretize(controller, s.ts_s, s.method).map_err(at)?;
-    let sos = sos::from_zpk(&controller_d.zpk, s.ts_s).map_err(at)?;
+    let (controller_d, sos, accuracy) = match check_coefficients(controller, s, &roots) {
+        Ok((cd, sos, a)) if a.sos_ok() => (cd, sos, a),
+        checked => {
+            let limit = smallest_accurate_ts(controller, s, &roots, s.ts_s, hi, |a| a.sos_ok());
+            let what = match (&checked, limit) {
+                (Err(e), None) => return Err(at(e.clone())),
+                (Err(e), Some(_)) => format!("the discretized controller cannot be formed in double precision ({e})"),
+                (Ok((_, _, a)), _) => format!(
+                    "in double precision the second-order sections reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
+                    fmt_g(a.sos_max_rel_error),
+                    fmt_g(a.sos_worst_freq_rad_s)
+                ),
+            };
+            let slowest = slowest_rad_s(controller).map_err(roots_err)?;
+            let advice = match limit {
+                Some(t) => format!("use --ts ≥ {} s", fmt_ts(t)),
+                None => format!("no sample time up to the limit {} s is accurate enough", fmt_g(hi)),
+            };
+            return Err(flag(format!(
+                "--ts {ts} s is too small for the exported coefficients: {what}, the controller's slowest pole or zero ({} rad/s) lying only |s·Ts| = {} from z = 1; {advice}",
+                fmt_g(slowest),
+                fmt_g(slowest * s.ts_s),
+            )));
+        }
+    };
     let precision = sos::precision_check(&sos, precision_check_samples(s.ts_s));
     Ok(DiscreteExport {
         sampling: s,
@@ -236,5 +305,147 @@ fn discretize_controller(
         ts_max_s,
         fastest_rad_s,
         fastest_in,
+        accuracy,
     })
+}
+
+/// Magnitudes (rad/s) of every pole and zero of the controller and the plants.
+fn root_frequencies(
+    controller: &TransferFunction,
+    plants: &[(String, TransferFunction)],
+) -> Result<Vec<f64>, plant::PlantError> {
+    let mut out = Vec::new();
+    for g in std::iter::once(controller).chain(plants.iter().map(|(_, g)| g)) {
+        out.extend(g.poles()?.into_iter().chain(g.zeros()?).map(|r| r.norm()));
+    }
+    Ok(out)
+}
+
+/// The smallest magnitude (rad/s) of a non-zero pole or zero of `g` (∞ if none).
+fn slowest_rad_s(g: &TransferFunction) -> Result<f64, plant::PlantError> {
+    Ok(g.poles()?
+        .into_iter()
+        .chain(g.zeros()?)
+        .map(|r| r.norm())
+        .filter(|&r| r > 0.0)
+        .fold(f64::INFINITY, f64::min))
+}
+
+/// The frequencies (rad/s) of the [`CoefficientAccuracy`] grid at `ts_s`.
+fn check_frequencies(roots: &[f64], ts_s: f64) -> Vec<f64> {
+    let wn = std::f64::consts::PI / ts_s;
+    let slowest = roots.iter().copied().filter(|&r| r > 0.0).fold(f64::INFINITY, f64::min);
+    let lo = if slowest.is_finite() { 0.01 * slowest } else { 1e-3 * wn }.min(1e-3 * wn);
+    let hi = 0.999 * wn;
+    let n = 240;
+    let mut f: Vec<f64> = (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect();
+    f.extend(roots.iter().copied().filter(|&r| r > 0.0 && r < hi));
+    f
+}
+
+/// Discretize, build the sections and measure how well the printed
+/// coefficients reproduce the controller ([`CoefficientAccuracy`]).
+fn check_coefficients(
+    controller: &TransferFunction,
+    s: Sampling,
+    roots: &[f64],
+) -> Result<(Discretized, Sos, CoefficientAccuracy), plant::PlantError> {
+    // Offsets |s·Ts| below 1e-30 underflow the x = z − 1 form long before
+    // anything is computed (and are 20 decades below what f64 sections hold).
+    let slowest = slowest_rad_s(controller)?;
+    if slowest * s.ts_s < 1e-30 {
+        return Err(plant::PlantError::Numerical {
+            what: "the x = z − 1 form underflows below |s·Ts| = 1e-30".into(),
+        });
+    }
+    let cd = discrete::discretize(controller, s.ts_s, s.method)?;
+    let sos = sos::from_zpk(&cd.zpk, s.ts_s)?;
+    let freqs = check_frequencies(roots, s.ts_s);
+    let (sos_e, sos_w) = wplane::max_rel_deviation(&wplane::sos_w(&sos), &cd.w, &freqs);
+    let (tf_e, tf_w) = wplane::max_rel_deviation(&wplane::z_tf_w(&cd.tf), &cd.w, &freqs);
+    let accuracy = CoefficientAccuracy {
+        sos_max_rel_error: sos_e,
+        sos_worst_freq_rad_s: sos_w,
+        tf_max_rel_error: tf_e,
+        tf_worst_freq_rad_s: tf_w,
+    };
+    Ok((cd, sos, accuracy))
+}
+
+/// The smallest sample time in `(lo, hi]` at which `ok` holds (log-bisection
+/// on [`check_coefficients`], rounded up to 2 significant digits and checked
+/// once more); None when even `hi` fails.
+fn smallest_accurate_ts(
+    controller: &TransferFunction,
+    s: Sampling,
+    roots: &[f64],
+    lo: f64,
+    hi: f64,
+    ok: impl Fn(&CoefficientAccuracy) -> bool,
+) -> Option<f64> {
+    let good = |t: f64| matches!(check_coefficients(controller, Sampling { ts_s: t, ..s }, roots), Ok((_, _, a)) if ok(&a));
+    if !good(hi) {
+        return None;
+    }
+    let (mut a, mut b) = (lo.max(hi * 1e-300).ln(), hi.ln());
+    for _ in 0..60 {
+        let m = 0.5 * (a + b);
+        if good(m.exp()) {
+            b = m;
+        } else {
+            a = m;
+        }
+        if b - a < 1e-3 {
+            break;
+        }
+    }
+    // Round up to 2 significant digits, and step up until it and sample times up to
+    // twice it pass too: just above the boundary the error is rounding noise.
+    let mut t = b.exp();
+    for _ in 0..40 {
+        let e = 10f64.powi(t.log10().floor() as i32 - 1);
+        let r = ((t / e).ceil() * e).min(hi);
+        if [1.0, 1.25, 1.6, 2.0].iter().all(|&f| good((r * f).min(hi))) {
+            return Some(r);
+        }
+        t = r * 1.1;
+    }
+    Some(hi)
+}
+
+/// A suggested sample time: 2 significant digits (`2.3e-6`).
+fn fmt_ts(t: f64) -> String {
+    format!("{t:.1e}")
+}
+
+impl ExportModel {
+    /// For formats that print the discrete controller as expanded
+    /// polynomials in z (python, matlab): refuse when their f64
+    /// coefficients are off by more than [`COEFFICIENT_TOLERANCE`], naming
+    /// `--format`, `--ts` and the smallest sample time at which they hold.
+    pub fn require_accurate_tf(&self, format: &str) -> Result<(), ExportError> {
+        let Some(d) = &self.discrete else { return Ok(()) };
+        if d.accuracy.tf_ok() {
+            return Ok(());
+        }
+        let s = d.sampling;
+        let plants: Vec<(String, TransferFunction)> =
+            self.models.iter().map(|m| (m.label.clone(), m.plant.clone())).collect();
+        let roots =
+            root_frequencies(&self.controller, &plants).map_err(|e| ExportError::Result(e.to_string()))?;
+        let mut hi = d.ts_max_s;
+        if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
+            hi = hi.min(0.999 * std::f64::consts::PI / wp);
+        }
+        let advice = match smallest_accurate_ts(&self.controller, s, &roots, s.ts_s, hi, |a| a.tf_ok()) {
+            Some(t) => format!("use --ts ≥ {} s", fmt_ts(t)),
+            None => format!("no sample time up to the limit {} s is accurate enough", fmt_g(hi)),
+        };
+        Err(ExportError::Sampling(format!(
+            "--format {format}: --ts {} s is too small for a transfer function in z: its double-precision coefficients reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed); {advice}, or use --format c, json or text, whose second-order sections are accurate at this --ts",
+            fmt_input(s.ts_s),
+            fmt_g(d.accuracy.tf_max_rel_error),
+            fmt_g(d.accuracy.tf_worst_freq_rad_s),
+        )))
+    }
 }

@@ -1,7 +1,10 @@
 //! `--format json`: the controller for other programs — continuous num/den
 //! (descending powers of s), zpk (complex values as `[re, im]`), the
 //! structure's parameters, every model's loop margins, and with a sample time
-//! the discrete controller, its sections and the sampled-loop margins.
+//! the discrete controller, its sections and the sampled-loop margins. The
+//! expanded `discrete.num`/`den` are `null` when their f64 coefficients do not
+//! reproduce the controller to `coefficient_tolerance` (see
+//! `coefficient_accuracy`; the zpk and the sections are then still accurate).
 //! Non-finite numbers (e.g. Ms of a marginal loop) are written as `null`.
 
 use crate::ExportModel;
@@ -37,17 +40,26 @@ pub fn render(m: &ExportModel) -> String {
             crate::discrete::Method::Zoh => ("zoh", None),
         };
         let tf = d.controller.tf.normalized();
+        // Expanded polynomials whose f64 coefficients no longer reproduce the
+        // controller (CoefficientAccuracy) are left out rather than printed wrong.
+        let (num, den) = if d.accuracy.tf_ok() {
+            (json!(tf.num().coeffs()), json!(tf.den().coeffs()))
+        } else {
+            (Value::Null, Value::Null)
+        };
         json!({
             "ts_s": d.sampling.ts_s,
             "method": method,
             "prewarp_rad_s": prewarp,
-            "num": tf.num().coeffs(),
-            "den": tf.den().coeffs(),
+            "num": num,
+            "den": den,
             "variable": "z (descending powers)",
             "zpk": { "zeros": pairs(&d.controller.zpk.zeros), "poles": pairs(&d.controller.zpk.poles), "gain": d.controller.zpk.gain },
             "sos": d.sos.sections.iter().map(|s| json!({ "b": s.b, "a": s.a })).collect::<Vec<_>>(),
             "sos_form": "b0 + b1 z^-1 + b2 z^-2 over 1 + a1 z^-1 + a2 z^-2, executed in order, transposed direct form II",
             "precision_check": d.precision,
+            "coefficient_accuracy": d.accuracy,
+            "coefficient_tolerance": crate::COEFFICIENT_TOLERANCE,
             "ts_max_s": d.ts_max_s,
             "fastest_dynamics_rad_s": d.fastest_rad_s,
             "fastest_dynamics_in": d.fastest_in,

@@ -127,9 +127,20 @@ pub fn render(m: &ExportModel) -> String {
             d.sampling.method,
             super::lit(d.sampling.ts_s)
         );
-        let _ = writeln!(s, "  num = [{}]", super::lits(tf.num().coeffs(), ", "));
-        let _ = writeln!(s, "  den = [{}]", super::lits(tf.den().coeffs(), ", "));
-        let _ = writeln!(s, "  Cd(z) = ({}) / ({})", format_poly(tf.num(), "z"), format_poly(tf.den(), "z"));
+        if d.accuracy.tf_ok() {
+            let _ = writeln!(s, "  num = [{}]", super::lits(tf.num().coeffs(), ", "));
+            let _ = writeln!(s, "  den = [{}]", super::lits(tf.den().coeffs(), ", "));
+            let _ =
+                writeln!(s, "  Cd(z) = ({}) / ({})", format_poly(tf.num(), "z"), format_poly(tf.den(), "z"));
+        } else {
+            let _ = writeln!(
+                s,
+                "  num/den not shown: expanded in z, their double-precision coefficients reproduce the controller only to {} (relative, at {} rad/s; {:e} needed); the poles, zeros and sections below are accurate",
+                fmt_g(d.accuracy.tf_max_rel_error),
+                fmt_g(d.accuracy.tf_worst_freq_rad_s),
+                crate::COEFFICIENT_TOLERANCE
+            );
+        }
         let _ = writeln!(
             s,
             "  poles (z): {}",
@@ -153,6 +164,12 @@ pub fn render(m: &ExportModel) -> String {
                 super::lits(&sec.a, ", ")
             );
         }
+        let _ = writeln!(
+            s,
+            "Double precision: the sections reproduce the discretized controller's response to {:.1e} (relative, worst at {} rad/s).",
+            d.accuracy.sos_max_rel_error,
+            fmt_g(d.accuracy.sos_worst_freq_rad_s)
+        );
         let _ = writeln!(
             s,
             "Single precision: float vs double on a unit step over {} samples differ by at most {:.3e} ({:.3e} of the peak output).",
