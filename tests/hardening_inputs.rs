@@ -1019,29 +1019,54 @@ fn bug_result_physical_values_not_validated() {
     check_all("bug-validate", &cases);
 }
 
-/// Fixed: a sample time too small for double precision to resolve the
-/// loop's slowest dynamics is refused up front, naming the flag, its value
-/// and the smallest usable one (7.02e-12 s here: the controller zero at
-/// 0.1425 rad/s, |s·Ts| ≥ 1e-12).
+/// Fixed: a sample time too small for the exported coefficients is refused
+/// up front, naming the flag, its value and the smallest accurate one
+/// (≈ 1.3e-6 s here: below it the f64 second-order sections no longer
+/// reproduce the controller, whose zero at 0.1425 rad/s sits 1.4e-7 from
+/// z = 1, to 1e-4), and that sample time is accepted. Before, down to
+/// 1e-12 s the export printed margins computed from z-polynomials that could
+/// not hold the loop (PM 48.6° instead of 54.5° at 1e-8 s, "unstable" below).
 #[test]
 fn bug_tiny_sample_time_error_does_not_name_ts() {
-    for (ts, method) in [("1e-300", "tustin"), ("1e-300", "zoh"), ("1e-50", "tustin"), ("5e-12", "zoh")] {
-        for fmt in ["c", "json"] {
-            bug(case(
+    let mut smallest = Vec::new();
+    for (ts, method) in [
+        ("1e-300", "tustin"),
+        ("1e-300", "zoh"),
+        ("1e-50", "tustin"),
+        ("5e-12", "zoh"),
+        ("1e-9", "zoh"),
+        ("1e-8", "tustin"),
+        ("1e-7", "zoh"),
+    ] {
+        for fmt in ["c", "json", "text", "python", "matlab"] {
+            let c = case(
                 &format!("--ts {ts} --method {method} --format {fmt}"),
                 &["export", "r.json", "--format", fmt, "--ts", ts, "--method", method],
             )
             .file("r.json", &result_json())
-            .names(&[&format!("--ts {ts} s is too small"), "7.01835e-12"]));
+            .names(&[&format!("--ts {ts} s is too small"), "use --ts ≥ "]);
+            let dir = scratch(&format!("tiny-{ts}-{method}-{fmt}"));
+            let args = c.args.clone();
+            bug(c);
+            std::fs::write(dir.join("r.json"), result_json()).unwrap();
+            let r = run_in(&dir, &args, Duration::from_secs(30));
+            let t =
+                r.stderr.split("use --ts ≥ ").nth(1).and_then(|s| s.split(' ').next()).unwrap().to_string();
+            smallest.push((method, fmt, t));
+            let _ = std::fs::remove_dir_all(&dir);
         }
     }
-    // Just above the limit is accepted.
+    // The suggested sample time is accepted.
     let dir = scratch("ts-small-ok");
     std::fs::write(dir.join("r.json"), result_json()).unwrap();
-    let args: Vec<String> =
-        ["export", "r.json", "--format", "c", "--ts", "1e-11"].iter().map(|s| s.to_string()).collect();
-    let r = run_in(&dir, &args, Duration::from_secs(30));
-    assert_eq!(r.code, Some(0), "{}", r.stderr);
+    for (method, fmt, t) in smallest {
+        let args: Vec<String> = ["export", "r.json", "--format", fmt, "--ts", &t, "--method", method]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let r = run_in(&dir, &args, Duration::from_secs(30));
+        assert_eq!(r.code, Some(0), "{args:?}: {}", r.stderr);
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -62,6 +62,7 @@ pub fn model(ts: Option<f64>) -> export::ExportModel {
     let s = ts.map(|ts_s| export::Sampling {
         ts_s,
         method: export::discrete::Method::Tustin { prewarp_rad_s: None },
+        polynomials: false,
     });
     export::ExportModel::build(&r, "result.json", s).unwrap()
 }

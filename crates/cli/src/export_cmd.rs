@@ -28,16 +28,14 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     if a.format == "c" {
         render::c::check_name(&a.name).map_err(CliError::input)?;
     }
-    let sampling = a.ts.map(|ts_s| Sampling { ts_s, method });
+    // python and matlab print the discrete controller as expanded polynomials in z.
+    let polynomials = a.format == "python" || a.format == "matlab";
+    let sampling = a.ts.map(|ts_s| Sampling { ts_s, method, polynomials });
     let name = result_name(&source);
     let model = ExportModel::build(&result, &name, sampling).map_err(|e| match e {
         ExportError::Sampling(m) => CliError::input(m),
         ExportError::Result(m) => CliError::input(format!("{}: {m}", a.result.display())),
     })?;
-    if a.format == "python" || a.format == "matlab" {
-        // These print the discrete controller as expanded polynomials in z.
-        model.require_accurate_tf(&a.format).map_err(|e| CliError::input(e.to_string()))?;
-    }
     let out = match a.format.as_str() {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),

@@ -41,6 +41,10 @@ pub struct Sampling {
     pub ts_s: f64,
     /// Discretization of the controller (the plant is always ZOH).
     pub method: Method,
+    /// The output prints the controller as expanded polynomials in z
+    /// (python, matlab), so those must be accurate too, not only the
+    /// sections ([`CoefficientAccuracy`]).
+    pub polynomials: bool,
 }
 
 /// One model of the set with its loop margins.
@@ -103,8 +107,9 @@ pub const COEFFICIENT_TOLERANCE: f64 = 1e-4;
 /// expanded polynomial of a cluster of k roots by `ε/Π|sᵢTs|`. The export
 /// refuses a sample time at which the sections are off by more than
 /// [`COEFFICIENT_TOLERANCE`] (naming `--ts`, its value and the smallest
-/// accurate one); python and matlab, which print the expanded polynomials,
-/// also refuse when those are off; text and json then leave them out.
+/// accurate one); python and matlab, which print the expanded polynomials
+/// ([`Sampling::polynomials`]), also refuse when those are off; text and json
+/// then leave them out.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct CoefficientAccuracy {
     /// Largest relative deviation of the second-order sections (f64).
@@ -271,23 +276,39 @@ fn discretize_controller(
     }
     let roots = root_frequencies(controller, plants).map_err(roots_err)?;
     let at = |e: plant::PlantError| ExportError::Result(format!("controller: sampled with --ts {ts} s: {e}"));
+    let need = |a: &CoefficientAccuracy| a.sos_ok() && (!s.polynomials || a.tf_ok());
     let (controller_d, sos, accuracy) = match check_coefficients(controller, s, &roots) {
-        Ok((cd, sos, a)) if a.sos_ok() => (cd, sos, a),
+        Ok((cd, sos, a)) if need(&a) => (cd, sos, a),
         checked => {
-            let limit = smallest_accurate_ts(controller, s, &roots, s.ts_s, hi, |a| a.sos_ok());
-            let what = match (&checked, limit) {
+            let limit = smallest_accurate_ts(controller, s, &roots, s.ts_s, hi, need);
+            let (what, alternative) = match (&checked, limit) {
                 (Err(e), None) => return Err(at(e.clone())),
-                (Err(e), Some(_)) => format!("the discretized controller cannot be formed in double precision ({e})"),
-                (Ok((_, _, a)), _) => format!(
-                    "in double precision the second-order sections reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
-                    fmt_g(a.sos_max_rel_error),
-                    fmt_g(a.sos_worst_freq_rad_s)
+                (Err(e), Some(_)) => {
+                    (format!("the discretized controller cannot be formed in double precision ({e})"), "")
+                }
+                (Ok((_, _, a)), _) if !a.sos_ok() => (
+                    format!(
+                        "in double precision the second-order sections reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
+                        fmt_g(a.sos_max_rel_error),
+                        fmt_g(a.sos_worst_freq_rad_s)
+                    ),
+                    "",
+                ),
+                (Ok((_, _, a)), _) => (
+                    format!(
+                        "in double precision the expanded num/den in z that --format python and matlab print reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
+                        fmt_g(a.tf_max_rel_error),
+                        fmt_g(a.tf_worst_freq_rad_s)
+                    ),
+                    ", or --format c, json or text, whose second-order sections are accurate at this --ts",
                 ),
             };
             let slowest = slowest_rad_s(controller).map_err(roots_err)?;
             let advice = match limit {
-                Some(t) => format!("use --ts ≥ {} s", fmt_ts(t)),
-                None => format!("no sample time up to the limit {} s is accurate enough", fmt_g(hi)),
+                Some(t) => format!("use --ts ≥ {} s{alternative}", fmt_ts(t)),
+                None => {
+                    format!("no sample time up to the limit {} s is accurate enough{alternative}", fmt_g(hi))
+                }
             };
             return Err(flag(format!(
                 "--ts {ts} s is too small for the exported coefficients: {what}, the controller's slowest pole or zero ({} rad/s) lying only |s·Ts| = {} from z = 1; {advice}",
@@ -416,36 +437,4 @@ fn smallest_accurate_ts(
 /// A suggested sample time: 2 significant digits (`2.3e-6`).
 fn fmt_ts(t: f64) -> String {
     format!("{t:.1e}")
-}
-
-impl ExportModel {
-    /// For formats that print the discrete controller as expanded
-    /// polynomials in z (python, matlab): refuse when their f64
-    /// coefficients are off by more than [`COEFFICIENT_TOLERANCE`], naming
-    /// `--format`, `--ts` and the smallest sample time at which they hold.
-    pub fn require_accurate_tf(&self, format: &str) -> Result<(), ExportError> {
-        let Some(d) = &self.discrete else { return Ok(()) };
-        if d.accuracy.tf_ok() {
-            return Ok(());
-        }
-        let s = d.sampling;
-        let plants: Vec<(String, TransferFunction)> =
-            self.models.iter().map(|m| (m.label.clone(), m.plant.clone())).collect();
-        let roots =
-            root_frequencies(&self.controller, &plants).map_err(|e| ExportError::Result(e.to_string()))?;
-        let mut hi = d.ts_max_s;
-        if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
-            hi = hi.min(0.999 * std::f64::consts::PI / wp);
-        }
-        let advice = match smallest_accurate_ts(&self.controller, s, &roots, s.ts_s, hi, |a| a.tf_ok()) {
-            Some(t) => format!("use --ts ≥ {} s", fmt_ts(t)),
-            None => format!("no sample time up to the limit {} s is accurate enough", fmt_g(hi)),
-        };
-        Err(ExportError::Sampling(format!(
-            "--format {format}: --ts {} s is too small for a transfer function in z: its double-precision coefficients reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed); {advice}, or use --format c, json or text, whose second-order sections are accurate at this --ts",
-            fmt_input(s.ts_s),
-            fmt_g(d.accuracy.tf_max_rel_error),
-            fmt_g(d.accuracy.tf_worst_freq_rad_s),
-        )))
-    }
 }
