@@ -164,3 +164,64 @@ fn cli_refusals_are_one_line_with_exit_2() {
     let t = String::from_utf8_lossy(&o.stdout);
     assert!(t.contains("Kp") && t.contains("Second-order sections") && t.contains("ZOH"), "{t}");
 }
+
+/// The C export at small sample times: below the smallest accurate --ts the
+/// export refuses (naming it); at that --ts the generated C still equals
+/// flexloop's simulation of the cascade, and the printed f64 sections —
+/// evaluated exactly, in double-double, from the numbers in the header —
+/// reproduce the Tustin controller `C(j·(2/T)·tan(ωT/2))` (the closed form,
+/// computed here from the continuous controller) to the 1e-4 promised; a
+/// tenth of that --ts they would not.
+#[test]
+fn c_export_at_the_smallest_accurate_sample_time() {
+    let dir = test_dir("c-small");
+    let result = write_result(&dir);
+    let r = result.to_str().unwrap();
+    let o = flexloop(&["export", r, "--format", "c", "--ts", "1e-12"]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("--ts 1e-12 s is too small") && err.lines().count() == 1, "{err}");
+    let t: f64 = err.split("use --ts ≥ ").nth(1).and_then(|s| s.split(' ').next()).unwrap().parse().unwrap();
+    println!("smallest accurate --ts: {t:e} s");
+    assert!(t > 1e-9 && t < 1e-4, "{t}");
+
+    let controller = plant::TransferFunction::new(&C_NUM, &C_DEN).unwrap();
+    let exact = |w: f64, ts: f64| controller.freq_response(2.0 / ts * (0.5 * w * ts).tan());
+    let freqs: Vec<f64> = (0..200).map(|k| 1e-2 * 10f64.powf(k as f64 * 0.02)).collect();
+    let sections_error = |ts: f64| {
+        let cd = export::discrete::tustin(&controller, ts, None).unwrap();
+        let sos = export::sos::from_zpk(&cd.zpk, ts).unwrap();
+        let w = export::wplane::sos_w(&sos);
+        freqs
+            .iter()
+            .map(|&f| (w.freq_response(f) - exact(f, ts)).norm() / exact(f, ts).norm())
+            .fold(0.0, f64::max)
+    };
+    let (at_t, below) = (sections_error(t), sections_error(t / 10.0));
+    println!("sections vs closed-form Tustin: {at_t:.2e} at {t:e} s, {below:.2e} at {:e} s", t / 10.0);
+    assert!(at_t <= 1e-4, "{at_t}");
+    assert!(below > 1e-4, "{below}");
+
+    if !available("cc", &["--version"]) {
+        println!("SKIPPED the C part: no C compiler (cc)");
+        return;
+    }
+    let header = dir.join("flexloop_ctrl.h");
+    export_with_ts(&result, "c", t, &header);
+    let m = {
+        let rf = design::result_file::ResultFile::from_json(&result_json()).unwrap();
+        let s = export::Sampling {
+            ts_s: t,
+            method: export::discrete::Method::Tustin { prewarp_rad_s: None },
+            polynomials: false,
+        };
+        export::ExportModel::build(&rf, "result.json", Some(s)).unwrap()
+    };
+    let d = m.discrete.as_ref().unwrap();
+    let y64 = d.sos.simulate::<f64>(&vec![1.0; N]);
+    let scale = y64.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+    let c64 = run_c(&dir, &header, "double");
+    let err64 = c64.iter().zip(&y64).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max) / scale;
+    println!("C double vs flexloop SOS (f64) at {t:e} s: max rel diff {err64:.2e}");
+    assert!(err64 <= 1e-12);
+}

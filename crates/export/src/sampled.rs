@@ -24,6 +24,7 @@
 //! coefficients an export prints (see [`crate::CoefficientAccuracy`]).
 
 use crate::wplane::WTf;
+use num_complex::Complex64;
 use plant::margins::{self, Margins, PhaseCrossover};
 use plant::{PlantError, TransferFunction};
 use serde::Serialize;
@@ -77,6 +78,7 @@ pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
         d.freq_rad_s = f(d.freq_rad_s);
     }
     m.delay_margin_s = m.gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
+    verify_peaks(&mut m, &l, t)?;
     // z = −1 (Nyquist) is w = ∞: a phase crossover when Lw(∞) is finite and negative.
     if l.num().degree() == l.den().degree() {
         let linf = l.num().lead() / l.den().lead();
@@ -94,6 +96,109 @@ pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
         }
     }
     Ok(SampledMargins { ts_s: t, margins: m })
+}
+
+/// Peaks of |S|, |T| and |S − 1/2| checked against a scan of the loop itself.
+///
+/// The kernel takes them from the stationary-point polynomial of |F(jω)|²,
+/// whose roots span the loop's dynamics and 2/Ts; at `|s|·Ts` ≲ 1e-9 that
+/// polynomial can lose a narrow peak near a lightly damped closed-loop pole
+/// (seen: Mt 1.547 instead of 1.607 at Ts = 1e-10 s for the pid2z design). So
+/// the peaks are also sought on 3000 log-spaced frequencies in (0, π/Ts) plus
+/// 200 around every closed-loop pole, the five largest local maxima refined by
+/// golden-section search on `Lw(j·(2/T)·tan(ωT/2))`; a larger value than the
+/// kernel's replaces it (the kernel's value is |F| at a frequency, so it never
+/// exceeds the true peak).
+fn verify_peaks(m: &mut Margins, l: &TransferFunction, t: f64) -> Result<(), PlantError> {
+    if !m.ms.is_some_and(f64::is_finite) {
+        return Ok(());
+    }
+    let wn = std::f64::consts::PI / t;
+    let to_w = |om: f64| 2.0 / t * (0.5 * om * t).tan();
+    let lw = |om: f64| l.eval(Complex64::new(0.0, to_w(om)));
+    let cl = plant::stability::closed_loop(l)?;
+    let mut mags: Vec<f64> = l
+        .poles()?
+        .into_iter()
+        .chain(l.zeros()?)
+        .chain(cl.poles.iter().copied())
+        .map(|r| r.norm())
+        .filter(|&r| r > 0.0)
+        .collect();
+    mags.retain(|r| r.is_finite());
+    let lo = 1e-3 * mags.iter().copied().fold(f64::INFINITY, f64::min).min(1e-3 * wn);
+    let hi = wn * (1.0 - 1e-12);
+    let n = 3000;
+    let mut grid: Vec<f64> = (0..n).map(|k| lo * (hi / lo).powf(k as f64 / (n - 1) as f64)).collect();
+    for p in &cl.poles {
+        let hw = (50.0 * p.re.abs()).max(1e-3 * p.norm());
+        let (a, b) = (freq_from_w((p.norm() - hw).max(0.0), t), freq_from_w(p.norm() + hw, t));
+        grid.extend((0..=200).map(|k| a + (b - a) * k as f64 / 200.0).filter(|&w| w > 0.0 && w < hi));
+    }
+    grid.sort_by(f64::total_cmp);
+    grid.dedup();
+    let vals: Vec<Complex64> = grid.iter().map(|&w| lw(w)).collect();
+    let peak = |f: &dyn Fn(Complex64) -> f64| -> (f64, f64) {
+        let fv: Vec<f64> = vals.iter().map(|&v| f(v)).collect();
+        let mut local: Vec<usize> =
+            (1..fv.len() - 1).filter(|&i| fv[i] >= fv[i - 1] && fv[i] >= fv[i + 1]).collect();
+        local.extend([0, fv.len() - 1]);
+        local.sort_by(|&i, &j| fv[j].total_cmp(&fv[i]));
+        let mut best = (f64::NEG_INFINITY, f64::NAN);
+        for &k in local.iter().take(5) {
+            let (mut a, mut b) = (grid[k.saturating_sub(1)], grid[(k + 1).min(grid.len() - 1)]);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            let h = |w: f64| f(lw(w));
+            let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+            let (mut fc, mut fd) = (h(c), h(d));
+            for _ in 0..80 {
+                if fc > fd {
+                    b = d;
+                    d = c;
+                    fd = fc;
+                    c = b - g * (b - a);
+                    fc = h(c);
+                } else {
+                    a = c;
+                    c = d;
+                    fc = fd;
+                    d = a + g * (b - a);
+                    fd = h(d);
+                }
+            }
+            let w = 0.5 * (a + b);
+            for (v, w) in [(h(w), w), (fv[k], grid[k])] {
+                if v > best.0 {
+                    best = (v, w);
+                }
+            }
+        }
+        best
+    };
+    let better = |kernel: Option<f64>, scan: (f64, f64)| kernel.is_none_or(|k| scan.0 > k * (1.0 + 1e-9));
+    let ms = peak(&|v| (1.0 / (1.0 + v)).norm());
+    if better(m.ms, ms) {
+        (m.ms, m.ms_freq_rad_s) = (Some(ms.0), Some(ms.1));
+    }
+    let mt = peak(&|v| (v / (1.0 + v)).norm());
+    if better(m.mt, mt) {
+        (m.mt, m.mt_freq_rad_s) = (Some(mt.0), Some(mt.1));
+    }
+    if let Some(d) = m.disk_margin.as_mut() {
+        let half = peak(&|v| (1.0 / (1.0 + v) - 0.5).norm());
+        if half.0 > 0.0 && half.0.is_finite() && 1.0 / half.0 < d.alpha * (1.0 - 1e-9) {
+            let alpha = 1.0 / half.0;
+            let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
+            *d = plant::margins::DiskMargin {
+                alpha,
+                gain_margin: dgm,
+                gain_margin_db: 20.0 * dgm.log10(),
+                phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
+                freq_rad_s: half.1,
+            };
+        }
+    }
+    Ok(())
 }
 
 /// The largest admissible sample time: `π / ω_max`, ω_max the largest
@@ -126,7 +231,6 @@ mod tests {
     use super::*;
     use crate::discrete::{tustin, zoh, DiscreteZpk};
     use crate::wplane::z_polys_w;
-    use num_complex::Complex64;
 
     #[test]
     fn w_plane_maps_the_unit_circle_to_the_axis() {
