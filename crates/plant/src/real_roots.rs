@@ -31,8 +31,9 @@
 /// Relative rounding level of an evaluation, per unit of degree.
 const ROUNDING_PER_DEGREE: f64 = 4.0 * f64::EPSILON;
 
-/// Width (relative to the unit interval) below which an interval that still
-/// has an ambiguous sign count is treated as one multiple root. Rounding
+/// Width, relative to the interval's right end (roots near 0 are resolved as
+/// finely as those near 1), below which an interval that still has an
+/// ambiguous sign count is treated as one multiple root. Rounding
 /// blurs a double root over about √ε ≈ 1e-8 relative, a triple one over 1e-5.
 const MIN_WIDTH: f64 = 1e-6;
 
@@ -136,7 +137,7 @@ fn finish(c: &[f64], cluster: Option<(f64, f64, f64)>, tol: f64, out: &mut Vec<f
                 }
                 let cand = x - dp / d2p;
                 let fc = eval_all(c, cand).0.abs();
-                if !(cand > 0.0 && fc <= fx && (cand - x).abs() <= MIN_WIDTH) {
+                if !(cand > 0.0 && fc <= fx && (cand - x).abs() <= MIN_WIDTH * x) {
                     break;
                 }
                 let done = (cand - x).abs() <= 4.0 * f64::EPSILON * x;
@@ -212,7 +213,7 @@ impl Workspace {
                 let t = (i as f64 + bi / (bi - bj)) / d as f64;
                 out.push(bracketed_root(c, lo, hi, b0, bd, lo + t * (hi - lo)));
                 true
-            } else if hi - lo <= MIN_WIDTH {
+            } else if hi - lo <= MIN_WIDTH * hi {
                 // A multiple root or a cluster the rounding cannot separate (or
                 // only rounding noise near zero): one candidate where |p| is
                 // smallest, merged with an adjacent cluster interval.
@@ -337,6 +338,15 @@ mod tests {
         // (x − 1)(x − 1e-4)(x − 1e4)(x² + 1): roots spread over eight decades.
         let c = [1.0, -10001.0001, 10002.0001, -10002.0001, 10001.0001, -1.0];
         close(&positive_real_roots_t(&c, 1e-10), &[1e-4, 1.0, 1e4], 1e-12);
+    }
+
+    #[test]
+    fn roots_spanning_twenty_decades() {
+        // (x − 1e-10)(x − 1)(x − 1e10): the sampled loops at tiny Ts have roots this far apart
+        // (a width limit absolute on [0, 1] once merged the one at 1e-10 into a "cluster").
+        let (a, b) = (1e-10, 1e10);
+        let c = [1.0, -(a + 1.0 + b), a + a * b + b, -a * b];
+        close(&positive_real_roots_t(&c, 1e-10), &[a, 1.0, b], 1e-9);
     }
 
     #[test]
