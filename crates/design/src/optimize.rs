@@ -33,6 +33,13 @@ pub struct SearchSettings {
     pub local_starts: usize,
     /// Evaluate particles on all cores (rayon).
     pub parallel: bool,
+    /// Independent swarms the `particles` are split over, each with its own
+    /// seed derived from `seed` (1 = one swarm of all particles). Several small
+    /// swarms explore several basins instead of collapsing onto one.
+    pub swarms: usize,
+    /// Nelder–Mead restarts from its own result with a fresh simplex, while a
+    /// restart still improves the cost (Nelder–Mead stalls on this landscape).
+    pub local_restarts: usize,
 }
 
 impl Default for SearchSettings {
@@ -44,6 +51,8 @@ impl Default for SearchSettings {
             local_iterations: 400,
             local_starts: 3,
             parallel: true,
+            swarms: 4,
+            local_restarts: 3,
         }
     }
 }
@@ -224,34 +233,84 @@ pub fn search(
 /// A start for the local stage: unit-box coordinates and where it came from.
 pub type Start = (Vec<f64>, String);
 
-/// The seeded particle swarm; returns up to `local_starts` distinct good
-/// points (the global best first) in unit-box coordinates.
-pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Result<Vec<Start>, String> {
+/// Seed of swarm `j` of `seed` (splitmix64 of both, so neighbouring seeds
+/// and swarms get unrelated streams).
+fn swarm_seed(seed: u64, j: usize) -> u64 {
+    let mut z = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15).wrapping_add(j as u64 + 1);
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// One seeded swarm: its best point and final population (position, cost).
+fn run_swarm(
+    problem: &SearchProblem,
+    particles: usize,
+    iterations: usize,
+    seed: u64,
+) -> Result<Vec<(Vec<f64>, f64)>, String> {
     let dim = problem.specs.len();
-    let rng = rand::rngs::StdRng::seed_from_u64(settings.seed);
-    let pso = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), settings.particles.max(4))
-        .with_rng_generator(rng);
+    let rng = rand::rngs::StdRng::seed_from_u64(seed);
+    let pso = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), particles.max(4)).with_rng_generator(rng);
     // argmin evaluates the particles of an iteration in parallel (rayon).
     let res = Executor::new(Cost(problem), pso)
-        .configure(|s| s.max_iters(settings.iterations as u64))
+        .configure(|s| s.max_iters(iterations as u64))
         .run()
         .map_err(|e| format!("particle swarm failed: {e}"))?;
     let state = res.state();
-    let mut starts: Vec<Start> = Vec::new();
+    let mut out: Vec<(Vec<f64>, f64)> = Vec::new();
     if let Some(b) = state.get_best_param() {
-        starts.push((b.position.clone(), "swarm".into()));
+        out.push((b.position.clone(), b.cost));
     }
     if let Some(pop) = state.get_population() {
         let mut pop: Vec<(Vec<f64>, f64)> = pop.iter().map(|p| (p.position.to_vec(), p.cost)).collect();
         pop.sort_by(|a, b| a.1.total_cmp(&b.1));
-        for (pos, _) in pop {
-            if starts.len() >= settings.local_starts.max(1) {
-                break;
-            }
-            if starts.iter().all(|(s, _)| dist(s, &pos) > 0.05) {
-                starts.push((pos, "swarm".into()));
-            }
+        out.extend(pop);
+    }
+    Ok(out)
+}
+
+/// The seeded particle swarms (`swarms` independent ones sharing the
+/// `particles`); returns up to `local_starts` distinct good points in
+/// unit-box coordinates: first each swarm's best (best swarm first), then the
+/// best remaining particles of all swarms, skipping points within 0.05 of one
+/// already taken.
+pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Result<Vec<Start>, String> {
+    use rayon::prelude::*;
+    let swarms = settings.swarms.max(1);
+    let per_swarm = (settings.particles / swarms).max(4);
+    let runs: Vec<Result<Vec<(Vec<f64>, f64)>, String>> = (0..swarms)
+        .into_par_iter()
+        .map(|j| {
+            // One swarm keeps the historical seed so swarms = 1 reproduces old designs.
+            let seed = if swarms == 1 { settings.seed } else { swarm_seed(settings.seed, j) };
+            run_swarm(problem, per_swarm, settings.iterations, seed)
+        })
+        .collect();
+    let mut runs: Vec<Vec<(Vec<f64>, f64)>> = runs.into_iter().collect::<Result<_, _>>()?;
+    // Best swarm first (stable sort: ties keep swarm order).
+    runs.sort_by(|a, b| {
+        let ca = a.first().map_or(f64::INFINITY, |x| x.1);
+        let cb = b.first().map_or(f64::INFINITY, |x| x.1);
+        ca.total_cmp(&cb)
+    });
+    let want = settings.local_starts.max(1);
+    let mut starts: Vec<Start> = Vec::new();
+    let push = |starts: &mut Vec<Start>, pos: &Vec<f64>| {
+        if starts.len() < want && starts.iter().all(|(s, _)| dist(s, pos) > 0.05) {
+            starts.push((pos.clone(), "swarm".into()));
         }
+    };
+    for r in &runs {
+        if let Some((b, _)) = r.first() {
+            push(&mut starts, b);
+        }
+    }
+    let mut rest: Vec<&(Vec<f64>, f64)> = runs.iter().flat_map(|r| r.iter().skip(1)).collect();
+    rest.sort_by(|a, b| a.1.total_cmp(&b.1));
+    for (pos, _) in rest {
+        push(&mut starts, pos);
     }
     Ok(starts)
 }
@@ -272,7 +331,7 @@ pub fn local_stage(
 ) -> Result<SearchOutcome, String> {
     use rayon::prelude::*;
     let results: Vec<Result<(Vec<f64>, f64), String>> =
-        starts.par_iter().map(|(u0, _)| nelder_mead(problem, u0, settings.local_iterations)).collect();
+        starts.par_iter().map(|(u0, _)| nelder_mead_restarts(problem, u0, settings)).collect();
     let mut best: Option<(Vec<f64>, f64, String)> = None;
     for (r, (_, label)) in results.into_iter().zip(starts) {
         let (u, c) = r?;
@@ -291,6 +350,29 @@ pub fn local_stage(
 
 fn dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
+}
+
+/// Nelder–Mead from `u0`, then up to `local_restarts` times again from its
+/// result with a fresh simplex, stopping at the first restart that does not
+/// lower the cost by more than 1e-9 relative.
+fn nelder_mead_restarts(
+    problem: &SearchProblem,
+    u0: &[f64],
+    settings: &SearchSettings,
+) -> Result<(Vec<f64>, f64), String> {
+    let (mut u, mut c) = nelder_mead(problem, u0, settings.local_iterations)?;
+    for _ in 0..settings.local_restarts {
+        let (u2, c2) = nelder_mead(problem, &u, settings.local_iterations)?;
+        let improved = c2 < c - 1e-9 * c.abs().max(1.0);
+        if c2 < c {
+            u = u2;
+            c = c2;
+        }
+        if !improved {
+            break;
+        }
+    }
+    Ok((u, c))
 }
 
 /// Nelder–Mead from `u0` with an initial simplex of size 0.05 in the unit box.

@@ -19,6 +19,7 @@ fn small_search() -> SearchSettings {
         local_iterations: 120,
         local_starts: 1,
         parallel: true,
+        ..SearchSettings::default()
     }
 }
 
