@@ -40,6 +40,14 @@ pub struct SearchSettings {
     /// Nelder–Mead restarts from its own result with a fresh simplex, while a
     /// restart still improves the cost (Nelder–Mead stalls on this landscape).
     pub local_restarts: usize,
+    /// How many of the best (distinct) local results get those restarts.
+    pub restart_best: usize,
+    /// Basin hops after the local stage: Nelder–Mead from seeded random
+    /// perturbations (σ = `hop_size` in the unit box) of the best point, two
+    /// at a time (in parallel), accepting a hop that lowers the cost.
+    pub hops: usize,
+    /// Standard deviation of a hop in unit-box coordinates.
+    pub hop_size: f64,
 }
 
 impl Default for SearchSettings {
@@ -53,6 +61,9 @@ impl Default for SearchSettings {
             parallel: true,
             swarms: 4,
             local_restarts: 3,
+            restart_best: 5,
+            hops: 4,
+            hop_size: 0.06,
         }
     }
 }
@@ -322,24 +333,76 @@ pub fn extra_starts(problem: &SearchProblem, warm_starts: &[Vec<f64>]) -> Vec<St
     v
 }
 
-/// Nelder–Mead from every start, in parallel; the best result wins (ties go
-/// to the earlier start, so the outcome does not depend on thread timing).
+/// Nelder–Mead from every start, in parallel; then the budget goes where it
+/// pays: the `restart_best` best results (distinct, ≥ 0.05 apart) are
+/// restarted with fresh simplices while that still improves them (at most
+/// `local_restarts` times). The best result wins (ties go to the earlier
+/// start, so the outcome does not depend on thread timing).
 pub fn local_stage(
     problem: &SearchProblem,
     settings: &SearchSettings,
     starts: Vec<Start>,
 ) -> Result<SearchOutcome, String> {
     use rayon::prelude::*;
-    let results: Vec<Result<(Vec<f64>, f64), String>> =
-        starts.par_iter().map(|(u0, _)| nelder_mead_restarts(problem, u0, settings)).collect();
-    let mut best: Option<(Vec<f64>, f64, String)> = None;
-    for (r, (_, label)) in results.into_iter().zip(starts) {
+    let first: Vec<Result<(Vec<f64>, f64), String>> =
+        starts.par_iter().map(|(u0, _)| nelder_mead(problem, u0, settings.local_iterations)).collect();
+    let mut results: Vec<(Vec<f64>, f64, String)> = Vec::new();
+    for (r, (_, label)) in first.into_iter().zip(starts) {
         let (u, c) = r?;
+        results.push((u, c, label));
+    }
+    if settings.local_restarts > 0 {
+        // Indices of the best distinct results (stable: ties keep start order).
+        let mut order: Vec<usize> = (0..results.len()).collect();
+        order.sort_by(|&i, &j| results[i].1.total_cmp(&results[j].1));
+        let mut chosen: Vec<usize> = Vec::new();
+        for i in order {
+            if chosen.len() >= settings.restart_best.max(1) {
+                break;
+            }
+            if chosen.iter().all(|&j| dist(&results[i].0, &results[j].0) > 0.05) {
+                chosen.push(i);
+            }
+        }
+        let refined: Vec<Result<(Vec<f64>, f64), String>> = chosen
+            .par_iter()
+            .map(|&i| restart_loop(problem, &results[i].0, results[i].1, settings))
+            .collect();
+        for (r, &i) in refined.into_iter().zip(&chosen) {
+            let (u, c) = r?;
+            results[i].0 = u;
+            results[i].1 = c;
+        }
+    }
+    let mut best: Option<(Vec<f64>, f64, String)> = None;
+    for (u, c, label) in results {
         if best.as_ref().map_or(true, |b| c < b.1) {
             best = Some((u, c, label));
         }
     }
-    let (u, cost, label) = best.ok_or("no start")?;
+    let (mut u, mut cost, label) = best.ok_or("no start")?;
+    // Basin hopping: perturbations drawn in a fixed order from a generator
+    // seeded by `seed`, refined in parallel, accepted in order.
+    let mut rng = rand::rngs::StdRng::seed_from_u64(swarm_seed(settings.seed, usize::MAX / 2));
+    let mut left = settings.hops;
+    while left > 0 {
+        let n = left.min(2);
+        left -= n;
+        let trials: Vec<Vec<f64>> = (0..n)
+            .map(|_| {
+                u.iter().map(|&x| (x + settings.hop_size * gaussian(&mut rng)).clamp(0.0, 1.0)).collect()
+            })
+            .collect();
+        let hopped: Vec<Result<(Vec<f64>, f64), String>> =
+            trials.par_iter().map(|t| nelder_mead(problem, t, settings.local_iterations)).collect();
+        for r in hopped {
+            let (u2, c2) = r?;
+            if c2 < cost {
+                u = u2;
+                cost = c2;
+            }
+        }
+    }
     Ok(SearchOutcome {
         params: problem.to_params(&u),
         cost,
@@ -348,19 +411,28 @@ pub fn local_stage(
     })
 }
 
+/// A standard normal draw (Box–Muller), from the seeded generator only.
+fn gaussian(rng: &mut rand::rngs::StdRng) -> f64 {
+    use rand::Rng;
+    let u1: f64 = rng.random::<f64>().max(1e-300);
+    let u2: f64 = rng.random::<f64>();
+    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+}
+
 fn dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>().sqrt()
 }
 
-/// Nelder–Mead from `u0`, then up to `local_restarts` times again from its
-/// result with a fresh simplex, stopping at the first restart that does not
-/// lower the cost by more than 1e-9 relative.
-fn nelder_mead_restarts(
+/// Nelder–Mead again from `(u, c)` with a fresh simplex, up to
+/// `local_restarts` times, stopping at the first restart that does not lower
+/// the cost by more than 1e-9 relative.
+fn restart_loop(
     problem: &SearchProblem,
-    u0: &[f64],
+    u: &[f64],
+    c: f64,
     settings: &SearchSettings,
 ) -> Result<(Vec<f64>, f64), String> {
-    let (mut u, mut c) = nelder_mead(problem, u0, settings.local_iterations)?;
+    let (mut u, mut c) = (u.to_vec(), c);
     for _ in 0..settings.local_restarts {
         let (u2, c2) = nelder_mead(problem, &u, settings.local_iterations)?;
         let improved = c2 < c - 1e-9 * c.abs().max(1.0);
