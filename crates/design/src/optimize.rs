@@ -1,7 +1,9 @@
-//! Nonconvex search over a compensator structure's parameters: a seeded
-//! particle swarm (argmin) over the box of log/linear-scaled bounds, then
-//! Nelder–Mead refinement (argmin) from the best particles and from any warm
-//! starts. The cost is the worst-case objective over the model set when every
+//! Nonconvex search over a compensator structure's parameters: several
+//! independently seeded particle swarms (argmin) over the box of
+//! log/linear-scaled bounds, then Nelder–Mead refinement (argmin) from each
+//! swarm's best and from any warm starts, restarted with fresh simplices while
+//! that improves, then a few seeded basin hops from the best point. The cost
+//! is the worst-case objective over the model set when every
 //! requirement holds, else a penalty ordered by how many models pass and by how
 //! much the first failing one violates — all computed by [`crate::evaluate`]
 //! with the exact kernels, so the optimizer never scores a loop on a grid.
@@ -29,7 +31,7 @@ pub struct SearchSettings {
     pub iterations: usize,
     /// Nelder–Mead iterations per local refinement.
     pub local_iterations: usize,
-    /// Number of distinct best particles refined locally.
+    /// Number of distinct swarm points refined locally (each swarm's best first).
     pub local_starts: usize,
     /// Evaluate particles on all cores (rayon).
     pub parallel: bool,
