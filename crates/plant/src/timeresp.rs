@@ -1263,7 +1263,37 @@ mod tests {
         assert!(close(info.settling_time_s.unwrap(), 20f64.ln(), 1e-9));
     }
 
-    /// Timing note (run with `cargo test -p plant --lib timing -- --ignored --nocapture`).
+    /// The closed loops T = L/(1 + L) of the benchmarks (benches/README.md):
+    /// `orderN` (a filtered PID times (N − 2)/2 modes ω ∈ {2, 5, 11, 23, 47}
+    /// rad/s, ζ = 0.05) and the paper's arm at k = 31 with its PID2.
+    fn benchmark_loops() -> Vec<(String, TransferFunction)> {
+        use crate::poly::Poly;
+        let mut out = Vec::new();
+        for order in [4usize, 6, 8, 10, 12] {
+            let mut num = Poly::from_coeffs(vec![0.01, 0.2, 0.1]);
+            let mut den = Poly::from_coeffs(vec![0.01, 1.0, 0.0]);
+            for &w in &[2.0, 5.0, 11.0, 23.0, 47.0][..(order - 2) / 2] {
+                num = num.mul(&Poly::from_coeffs(vec![w * w]));
+                den = den.mul(&Poly::from_coeffs(vec![1.0, 0.1 * w, w * w]));
+            }
+            let l = TransferFunction::from_polys(num, den).unwrap();
+            out.push((format!("order{order}"), l.unity_feedback().unwrap()));
+        }
+        let [kp, ki, kd, wf, zf] = [
+            0.013871943516996152,
+            2.955570378225251,
+            0.12835291331983378,
+            41.451097430455235,
+            1.0543816202157892,
+        ];
+        let w2 = wf * wf;
+        let c = tf(&[kd * w2, kp * w2, ki * w2], &[1.0, 2.0 * zf * wf, w2, 0.0]);
+        let arm = crate::flexible_joint::FlexibleJoint::default().transfer_function().unwrap();
+        out.push(("paper_pid2_k31".into(), c.series(&arm).unity_feedback().unwrap()));
+        out
+    }
+
+    /// Timing note (run with `cargo test --release -p plant --lib timing -- --ignored --nocapture`).
     #[test]
     #[ignore]
     fn timing_of_step_info() {
@@ -1302,22 +1332,35 @@ mod tests {
                 ],
             ),
         ];
-        for (name, poles) in sets.iter() {
-            let g = companion_from_poles(poles, 1.0);
+        let mut all: Vec<(String, TransferFunction)> = sets
+            .iter()
+            .map(|(name, poles)| (format!("{name} order"), companion_from_poles(poles, 1.0)))
+            .collect();
+        all.extend(benchmark_loops());
+        for (name, g) in &all {
             // Minimum over batches: the machine is shared, and the minimum is
             // the least perturbed estimate of the cost.
-            let (batches, per_batch) = (30, 100);
-            let mut us = f64::INFINITY;
-            let mut acc = 0.0;
-            for _ in 0..batches {
-                let start = std::time::Instant::now();
-                for _ in 0..per_batch {
-                    acc += step_info(&g).unwrap().settling_time_s.unwrap();
+            let time = |f: &dyn Fn()| {
+                let (batches, per_batch) = (30, 50);
+                let mut us = f64::INFINITY;
+                for _ in 0..batches {
+                    let start = std::time::Instant::now();
+                    for _ in 0..per_batch {
+                        f();
+                    }
+                    us = us.min(start.elapsed().as_secs_f64() * 1e6 / per_batch as f64);
                 }
-                us = us.min(start.elapsed().as_secs_f64() * 1e6 / per_batch as f64);
-            }
-            let reps = batches * per_batch;
-            eprintln!("{name} order: step_info {us:.1} µs/call (ts = {:.4} s)", acc / reps as f64);
+                us
+            };
+            let info = step_info(g).unwrap();
+            let total = time(&|| drop(std::hint::black_box(step_info(std::hint::black_box(g)))));
+            let poles = time(&|| drop(std::hint::black_box(g.poles())));
+            eprintln!(
+                "{name:>16}: step_info {total:7.1} µs/call, of which poles {poles:5.1} µs \
+                 (ts = {:.6} s, horizon {:.3} s)",
+                info.settling_time_s.unwrap(),
+                info.horizon_s
+            );
         }
     }
 }
