@@ -47,7 +47,10 @@
 //!   below 1e-3, e.g. repeated poles) the residues are ill-conditioned, a
 //!   multiplicity-aware heuristic is used instead, and the result is checked a
 //!   posteriori (the last 10 % of the samples must lie within the band;
-//!   otherwise the horizon is doubled, up to three times).
+//!   otherwise the horizon is doubled, up to three times). With simple poles
+//!   only the last sample has to be in the band (true by construction: the
+//!   check guards rounding); asking the same 10 % of them would reject most
+//!   exact horizons, since the last exit typically lies within the last 10 %.
 //! * **Horizon (marginal / unstable).** Marginal: the stable part's horizon and
 //!   at least 10 periods of the slowest undamped mode. Unstable: 5 time
 //!   constants of the fastest unstable mode. Integrator only: 10 s.
@@ -298,6 +301,9 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     }
     let ss = StateSpace::from_tf(g)?;
     let sig = SIGNIFICANT_FRACTION * band;
+    let stable_modes: Vec<(Complex64, f64)> =
+        poles.iter().zip(&amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
+    let heuristic_horizon = poles_cluster(&stable_modes);
 
     let intervals =
         |horizon: f64| (required_intervals(horizon, &poles, &amps, sig) as usize).max(MIN_INTERVALS);
@@ -314,9 +320,15 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         loop {
             let n_int = intervals(horizon).min(STEPINFO_MAX_INTERVALS);
             let traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
-            // A posteriori check of the horizon (module docs); by construction it
-            // passes for simple poles.
-            if !stable || attempt >= 3 || traj.tail_within(yf, band) {
+            // A posteriori check of the horizon (module docs): the heuristic
+            // horizon of clustered poles needs its last 10 % in the band, the
+            // exact one only its last sample.
+            let ok = if heuristic_horizon {
+                traj.tail_within(yf, band)
+            } else {
+                (traj.y[n_int] - yf).abs() <= band
+            };
+            if !stable || attempt >= 3 || ok {
                 return Ok(traj);
             }
             horizon *= 2.0;
@@ -553,19 +565,10 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
     } else {
         stable.iter().map(|(p, _)| -p.re).fold(f64::INFINITY, f64::min)
     };
-    let clustered = |i: usize| {
-        let p = stable[i].0;
-        stable
-            .iter()
-            .enumerate()
-            .filter(|&(j, (q, _))| j != i && (p - q).norm() <= CLUSTER_TOL * p.norm().max(q.norm()))
-            .count()
-    };
-    let any_cluster = (0..stable.len()).any(|i| clustered(i) > 0 || !stable[i].1.is_finite());
-    if any_cluster {
+    if poles_cluster(stable) {
         let scale: f64 = stable.iter().map(|(_, a)| *a).filter(|a| a.is_finite()).sum::<f64>().max(tail);
         let t = (0..stable.len())
-            .map(|i| ((scale / tail).ln().max(0.0) + 3.0 * clustered(i) as f64) / -stable[i].0.re)
+            .map(|i| ((scale / tail).ln().max(0.0) + 3.0 * cluster_size(stable, i) as f64) / -stable[i].0.re)
             .fold(0.0, f64::max);
         return t.max(1.0 / sigma_min);
     }
@@ -590,6 +593,22 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
         hi = 0.0;
     }
     hi.max(1.0 / sigma_min)
+}
+
+/// Number of other poles within `CLUSTER_TOL` (relative) of `stable[i]`.
+fn cluster_size(stable: &[(Complex64, f64)], i: usize) -> usize {
+    let p = stable[i].0;
+    stable
+        .iter()
+        .enumerate()
+        .filter(|&(j, (q, _))| j != i && (p - q).norm() <= CLUSTER_TOL * p.norm().max(q.norm()))
+        .count()
+}
+
+/// True when some poles cluster or an amplitude is not finite: the modal
+/// amplitudes are then meaningless and the horizon is a heuristic.
+fn poles_cluster(stable: &[(Complex64, f64)]) -> bool {
+    (0..stable.len()).any(|i| cluster_size(stable, i) > 0 || !stable[i].1.is_finite())
 }
 
 /// Number of grid intervals over `[0, horizon]`: ≥ 16 samples per `2π/|p|` for
