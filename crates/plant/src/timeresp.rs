@@ -16,12 +16,29 @@
 //! * peak `max |y(t)|` and its time.
 //!
 //! # Algorithm
-//! The system is realized by [`StateSpace::from_tf`] and sampled on a uniform
-//! grid with the exact ZOH transition (`x_{k+1} = Φ x_k + Γ`; the step input is
-//! constant, so the samples are exact values of the continuous response). At
-//! every sample the output `y_k = C x_k + D` and its slope `ẏ_k = C (A x_k + B)`
-//! are kept. Events are bracketed on the samples and then located by
-//! root-finding on the continuous response: inside a sample interval,
+//! Samples of the continuous response are exact values, events are bracketed
+//! on the samples and then located by root finding on the continuous response;
+//! the samples come from one of two evaluations of the same response.
+//!
+//! **Modal path** (simple, well-separated poles: the usual case). From the
+//! poles already computed, `y(t) = y_final + Σ rᵢ e^{pᵢ t}` with
+//! `rᵢ = N(pᵢ)/(pᵢ D'(pᵢ))` (the `modal` submodule). Each sample advances every
+//! mode by one multiplication by `e^{pᵢ h}` (re-anchored by a direct
+//! exponential every 64 steps), O(n) per sample and no matrix exponential;
+//! crossings are zeros of the closed form of `y − level` and the peak a zero
+//! of the closed form of `ẏ`, both by safeguarded Newton (the derivative is
+//! the next closed form). The path is taken only when a first-order bound of
+//! the error of `y`, from a posteriori bounds of the pole errors (residual over
+//! derivative) and of the residues, is below 1e-10 of the response scale, no
+//! two poles are within the cluster tolerance below, and
+//! `y(0⁺) = y_final + Σ rᵢ` reproduces the feedthrough D to that accuracy.
+//!
+//! **State-space path** (otherwise: repeated, clustered or ill-conditioned
+//! poles). The system is realized by [`StateSpace::from_tf`] and sampled on a
+//! uniform grid with the exact ZOH transition (`x_{k+1} = Φ x_k + Γ`; the step
+//! input is constant, so the samples are exact values of the continuous
+//! response). At every sample the output `y_k = C x_k + D` and its slope
+//! `ẏ_k = C (A x_k + B)` are kept. Inside a sample interval,
 //! `y(t_k + τ) = C e^{Aτ}… ` is evaluated from the exact Taylor series of the
 //! augmented exponential `e^{Mτ}[x_k; 1]`, `M = [[A, B], [0, 0]]`, used only on
 //! sub-intervals where `‖M‖₁·τ ≤ 1/4` (degree 12: truncation below
@@ -40,10 +57,11 @@
 //!   exists after T, so the settling time is exact. Beyond T the response can
 //!   exceed `|y_final|` by at most the band, so when the overshoot seen on
 //!   `[0, T]` is at least the band it is the supremum; otherwise T is extended
-//!   to `env(T) = max(overshoot seen, 1 % of the band)` and the response
-//!   resampled, so peak and overshoot over `[0, T] ∪ {∞}` are those over all
-//!   t ≥ 0 to 1 % of the band. (A lightly damped mode whose amplitude is below
-//!   the band thus no longer stretches the horizon to its own decay time.) When poles cluster (relative gap
+//!   to `env(T) = max(overshoot seen, 1 % of the band)` (the modal path samples
+//!   on from T, the state-space path resamples), so peak and overshoot over
+//!   `[0, T] ∪ {∞}` are those over all t ≥ 0 to 1 % of the band. (A lightly
+//!   damped mode whose amplitude is below the band thus no longer stretches
+//!   the horizon to its own decay time.) When poles cluster (relative gap
 //!   below 1e-3, e.g. repeated poles) the residues are ill-conditioned, a
 //!   multiplicity-aware heuristic is used instead, and the result is checked a
 //!   posteriori (the last 10 % of the samples must lie within the band;
@@ -63,7 +81,16 @@
 //!   interval, which is screened with the tangent-line bound (exact under local
 //!   concavity, used with a factor-2 guard) and, if not excluded, located
 //!   exactly. Oscillatory modes below 1 % of the band cannot by themselves leave
-//!   the band. The grid has 400…20 000 intervals.
+//!   the band. The spacing is at most 1/400 of the first horizon; `step_info`
+//!   withholds the metrics of a response that would need more than 400 000
+//!   intervals (`step_response` caps its automatic grid at 20 000).
+//! * **Graded grid (modal path).** The same rule applied at each time: a mode
+//!   is significant at t when `|ρᵢ| e^{Re pᵢ t}` exceeds 1 % of the band, and
+//!   once below it stays below, so it cannot leave the band by itself
+//!   afterwards either. The grid is uniform on each of at most n/2 + 1 pieces,
+//!   cut where a mode becomes insignificant, with the spacing its fastest
+//!   significant mode needs (a fast, well-damped mode costs samples only while
+//!   it matters). The state-space path keeps one uniform grid (one Φ).
 //!
 //! # Pole classification
 //! A pole p is on the imaginary axis when `|Re p| ≤ 1e-9·max(|p|, 1 rad/s)`,
@@ -81,6 +108,8 @@ use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::Serialize;
+
+mod modal;
 
 /// Relative tolerance for a pole on the imaginary axis (see module docs).
 const AXIS_TOL: f64 = 1e-9;
@@ -270,6 +299,55 @@ pub fn step_info(g: &TransferFunction) -> Result<StepInfo, PlantError> {
 /// settling time, the reason lists the undamped modes, the other metrics are
 /// over the horizon. Unstable or integrating: only the reason and horizon.
 pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<StepInfo, PlantError> {
+    step_info_by(g, opts, Path::Auto)
+}
+
+/// How [`step_info_by`] evaluates the response.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Path {
+    /// The modal form when it is accurate ([`modal::Modal::new`]), else the
+    /// state-space realization.
+    Auto,
+    /// Always the state-space realization (tests compare the two).
+    #[cfg(test)]
+    StateSpace,
+}
+
+/// What the sampling needs to know about the poles and the thresholds.
+struct Setup<'a> {
+    poles: &'a [Complex64],
+    amps: &'a [f64],
+    regime: &'a Regime,
+    yf: f64,
+    band: f64,
+    /// Oscillatory modes below this amplitude do not set the grid spacing.
+    sig: f64,
+    stable: bool,
+    opts: &'a StepInfoOptions,
+}
+
+impl Setup<'_> {
+    /// The horizon extended so that the peak is exact (module docs), given the
+    /// overshoot `over` seen up to `horizon`; None when no extension is needed.
+    fn peak_horizon(&self, over: f64, horizon: f64) -> Option<f64> {
+        if over >= self.band {
+            return None;
+        }
+        let tail = over.max(TAIL_FRACTION * self.band);
+        let longer = auto_horizon(self.poles, self.regime, self.amps, tail);
+        let longer = self.opts.max_horizon_s.map_or(longer, |cap| longer.min(cap.max(horizon)));
+        (longer > horizon * (1.0 + 1e-9)).then_some(longer)
+    }
+
+    fn budget_reason(&self, horizon: f64, needed: f64) -> String {
+        format!(
+            "not computed: resolving the response over its {horizon:.4e} s horizon needs {needed:.3e} samples \
+             (more than {STEPINFO_MAX_INTERVALS}); a lightly damped mode decays too slowly"
+        )
+    }
+}
+
+fn step_info_by(g: &TransferFunction, opts: &StepInfoOptions, path: Path) -> Result<StepInfo, PlantError> {
     opts.validate()?;
     g.require_proper("g")?;
     let poles = g.poles()?;
@@ -281,7 +359,7 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     // First horizon: where the modal envelope falls to the band itself — no
     // band exit can follow, so the settling time is exact. The peak may still
     // be exceeded later by at most the envelope; that is handled below.
-    let mut horizon = auto_horizon(&poles, &regime, &amps, band);
+    let horizon = auto_horizon(&poles, &regime, &amps, band);
 
     let undamped = match &regime {
         Regime::Growing { reason } => return Ok(StepInfo::withheld(false, reason.clone(), None, horizon)),
@@ -299,20 +377,98 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
             return Ok(StepInfo::withheld(true, reason, Some(yf), horizon));
         }
     }
+    let setup = Setup {
+        poles: &poles,
+        amps: &amps,
+        regime: &regime,
+        yf,
+        band,
+        sig: SIGNIFICANT_FRACTION * band,
+        stable,
+        opts,
+    };
+    let modal = match path {
+        Path::Auto => modal::Modal::new(g, &poles, yf, scale, CLUSTER_TOL, horizon),
+        #[cfg(test)]
+        Path::StateSpace => None,
+    };
+    match modal {
+        Some(m) => step_info_modal(&setup, &m, horizon, undamped.as_deref()),
+        None => step_info_state_space(g, &setup, horizon, undamped.as_deref()),
+    }
+}
+
+/// The modal path: the response on the graded grid (module docs), extended
+/// for the peak by sampling on from the first horizon.
+fn step_info_modal(
+    s: &Setup,
+    m: &modal::Modal,
+    horizon: f64,
+    undamped: Option<&[f64]>,
+) -> Result<StepInfo, PlantError> {
+    // The floor of MIN_INTERVALS intervals over the first horizon applies to
+    // the whole grid, the extension included.
+    let h_floor = horizon / MIN_INTERVALS as f64;
+    let (pieces, needed) = graded_grid(0.0, horizon, s.poles, s.amps, s.sig, h_floor);
+    if needed > STEPINFO_MAX_INTERVALS as f64 {
+        return Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
+    }
+    let budget = STEPINFO_MAX_INTERVALS as f64;
+    let mut traj = ModalTrajectory::new(m, needed as usize);
+    traj.extend(&pieces);
+    let (mut horizon, mut needed) = (horizon, needed);
+    // The envelope puts the last sample in the band; should rounding not, sample
+    // on (doubling, up to three times, as the state-space path does).
+    for _ in 0..3 {
+        let last = traj.y[traj.y.len() - 1];
+        if !s.stable || (last - s.yf).abs() <= s.band || last.is_nan() {
+            break;
+        }
+        let (more, extra) = graded_grid(horizon, 2.0 * horizon, s.poles, s.amps, s.sig, h_floor);
+        if needed + extra > budget {
+            break;
+        }
+        traj.extend(&more);
+        (horizon, needed) = (2.0 * horizon, needed + extra);
+    }
+    if traj.y.iter().any(|v| !v.is_finite()) {
+        return Err(PlantError::Numerical { what: "time response overflowed".into() });
+    }
+    let mut top = None;
+    if s.opts.exact_peak && s.stable && s.yf.is_finite() && s.yf != 0.0 {
+        // As in the state-space path, but the samples up to the first horizon are kept.
+        let sgn = if s.yf < 0.0 { -1.0 } else { 1.0 };
+        let best = traj.global_max(sgn, Some(s.yf));
+        top = Some(best);
+        if let Some(longer) = s.peak_horizon(best.value - s.yf.abs(), horizon) {
+            let (more, extra) = graded_grid(horizon, longer, s.poles, s.amps, s.sig, h_floor);
+            if needed + extra <= budget {
+                traj.extend(&more);
+                top = None;
+            }
+        }
+    }
+    Ok(metrics(&traj, s, undamped, top))
+}
+
+/// The state-space path: exact ZOH sampling of the realization on a uniform grid.
+fn step_info_state_space(
+    g: &TransferFunction,
+    s: &Setup,
+    mut horizon: f64,
+    undamped: Option<&[f64]>,
+) -> Result<StepInfo, PlantError> {
+    let (poles, amps, yf, band, stable) = (s.poles, s.amps, s.yf, s.band, s.stable);
     let ss = StateSpace::from_tf(g)?;
-    let sig = SIGNIFICANT_FRACTION * band;
+    let sig = s.sig;
     let stable_modes: Vec<(Complex64, f64)> =
-        poles.iter().zip(&amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
+        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
     let heuristic_horizon = poles_cluster(&stable_modes);
 
     let intervals =
-        |horizon: f64| (required_intervals(horizon, &poles, &amps, sig) as usize).max(MIN_INTERVALS);
+        |horizon: f64| (required_intervals(horizon, poles, amps, sig) as usize).max(MIN_INTERVALS);
     if intervals(horizon) > STEPINFO_MAX_INTERVALS {
-        let reason = format!(
-            "not computed: resolving the response over its {horizon:.4e} s horizon needs {:.3e} samples \
-             (more than {STEPINFO_MAX_INTERVALS}); a lightly damped mode decays too slowly",
-            required_intervals(horizon, &poles, &amps, sig)
-        );
+        let reason = s.budget_reason(horizon, required_intervals(horizon, poles, amps, sig));
         return Ok(StepInfo::withheld(stable, reason, Some(yf), horizon));
     }
     let sample = |mut horizon: f64| -> Result<Trajectory, PlantError> {
@@ -336,26 +492,32 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         }
     };
     let mut traj = sample(horizon)?;
-    if opts.exact_peak && stable && yf.is_finite() && yf != 0.0 {
+    let mut top = None;
+    if s.opts.exact_peak && stable && yf.is_finite() && yf != 0.0 {
         // Beyond the horizon |y − yf| ≤ envelope ≤ band: the maximum found so far
         // is the supremum unless the overshoot seen is below the band. Then
         // extend to where the envelope falls below that overshoot (at most to
         // the 1 %-of-band tail of the module docs).
         let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
-        let over = traj.global_max(sgn, Some(yf)).value - yf.abs();
-        if over < band {
-            let tail = over.max(TAIL_FRACTION * band);
-            let longer = auto_horizon(&poles, &regime, &amps, tail);
-            let longer = opts.max_horizon_s.map_or(longer, |cap| longer.min(cap.max(horizon)));
+        let best = traj.global_max(sgn, Some(yf));
+        top = Some(best);
+        if let Some(longer) = s.peak_horizon(best.value - yf.abs(), horizon) {
             // (Within the sampling budget only; beyond it the peak can be low by
             // less than the band.)
-            if longer > horizon * (1.0 + 1e-9) && intervals(longer) <= STEPINFO_MAX_INTERVALS {
+            if intervals(longer) <= STEPINFO_MAX_INTERVALS {
                 horizon = longer;
                 traj = sample(horizon)?;
+                top = None;
             }
         }
     }
+    Ok(metrics(&traj, s, undamped, top))
+}
 
+/// The metrics from a sampled response. `top`: the supremum of `sign(yf)·y`
+/// when it is already known for this trajectory.
+fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, top: Option<Extremum>) -> StepInfo {
+    let (yf, band, stable, opts) = (s.yf, s.band, s.stable, s.opts);
     let has_final = yf.is_finite() && yf != 0.0;
     let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
     let rise_time_s = if has_final {
@@ -366,7 +528,7 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     } else {
         None
     };
-    let (settling_time_s, not_settling_reason) = match &undamped {
+    let (settling_time_s, not_settling_reason) = match undamped {
         Some(w) => (None, Some(undamped_reason(w))),
         None if has_final => match traj.settling_time(yf, band) {
             Some(t) => (Some(t), None),
@@ -375,8 +537,12 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         None => (None, Some("final value is 0: the settling band is undefined".to_string())),
     };
     let limit = if stable && yf.is_finite() { Some(yf) } else { None };
-    let hi = traj.global_max(1.0, limit);
-    let lo = traj.global_max(-1.0, limit);
+    let max_of = |dir: f64| match top {
+        Some(t) if dir == sgn => t,
+        _ => traj.global_max(dir, limit),
+    };
+    let hi = max_of(1.0);
+    let lo = max_of(-1.0);
     let (peak, peak_time_s) = if hi.value >= lo.value { (hi.value, hi.time) } else { (lo.value, lo.time) };
     let (overshoot_pct, undershoot_pct) = if has_final {
         let (max_s, min_s) = if sgn > 0.0 { (hi.value, -lo.value) } else { (lo.value, -hi.value) };
@@ -385,7 +551,7 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
     } else {
         (None, None)
     };
-    Ok(StepInfo {
+    StepInfo {
         rise_time_s,
         settling_time_s,
         settles: stable,
@@ -395,8 +561,8 @@ pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<St
         peak: Some(peak.abs()),
         peak_time_s,
         final_value: if yf.is_finite() { Some(yf) } else { None },
-        horizon_s: traj.h * traj.n_int as f64,
-    })
+        horizon_s: traj.horizon(),
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -595,20 +761,24 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
     hi.max(1.0 / sigma_min)
 }
 
+/// True when p and q are within `CLUSTER_TOL` of each other, relative to the
+/// larger magnitude (squared: the cluster tests are O(n²) per call, and
+/// `norm` is a careful `hypot`).
+fn close_poles(p: Complex64, q: Complex64) -> bool {
+    (p - q).norm_sqr() <= CLUSTER_TOL * CLUSTER_TOL * p.norm_sqr().max(q.norm_sqr())
+}
+
 /// Number of other poles within `CLUSTER_TOL` (relative) of `stable[i]`.
 fn cluster_size(stable: &[(Complex64, f64)], i: usize) -> usize {
     let p = stable[i].0;
-    stable
-        .iter()
-        .enumerate()
-        .filter(|&(j, (q, _))| j != i && (p - q).norm() <= CLUSTER_TOL * p.norm().max(q.norm()))
-        .count()
+    stable.iter().enumerate().filter(|&(j, (q, _))| j != i && close_poles(p, *q)).count()
 }
 
 /// True when some poles cluster or an amplitude is not finite: the modal
 /// amplitudes are then meaningless and the horizon is a heuristic.
 fn poles_cluster(stable: &[(Complex64, f64)]) -> bool {
-    (0..stable.len()).any(|i| cluster_size(stable, i) > 0 || !stable[i].1.is_finite())
+    stable.iter().any(|(_, a)| !a.is_finite())
+        || (0..stable.len()).any(|i| stable[i + 1..].iter().any(|(q, _)| close_poles(stable[i].0, *q)))
 }
 
 /// Number of grid intervals over `[0, horizon]`: ≥ 16 samples per `2π/|p|` for
@@ -627,6 +797,68 @@ fn required_intervals(horizon: f64, poles: &[Complex64], amps: &[f64], significa
         .map(|(p, _)| p.norm())
         .fold(0.0, f64::max);
     (horizon * fastest * SAMPLES_PER_PERIOD / (2.0 * std::f64::consts::PI)).ceil()
+}
+
+/// `n` equal intervals over `[start, end]`, s: one piece of the graded grid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Piece {
+    start: f64,
+    end: f64,
+    n: usize,
+}
+
+/// The graded grid of the modal path over `[t0, t1]` (module docs): piecewise
+/// uniform, each piece with spacing ≤ `h_floor` and ≥ 16 samples per `2π/|p|`
+/// of every oscillatory mode still significant on it, i.e. with
+/// `aᵢ e^{Re pᵢ t} ≥ significant` somewhere in the piece (a NaN amplitude
+/// counts as significant throughout). Returns the pieces and their total
+/// number of intervals (as f64: it is checked against the budget before any
+/// piece is sampled).
+fn graded_grid(
+    t0: f64,
+    t1: f64,
+    poles: &[Complex64],
+    amps: &[f64],
+    significant: f64,
+    h_floor: f64,
+) -> (Vec<Piece>, f64) {
+    // (|p|, time after which the mode stays below `significant`).
+    let osc: Vec<(f64, f64)> = poles
+        .iter()
+        .zip(amps)
+        .filter(|(p, _)| p.im != 0.0)
+        .map(|(p, &a)| {
+            let until = if a.is_nan() || (a >= significant && p.re >= 0.0) {
+                f64::INFINITY
+            } else if a >= significant {
+                (a / significant).ln() / -p.re
+            } else {
+                f64::NEG_INFINITY
+            };
+            (p.norm(), until)
+        })
+        .collect();
+    let mut cuts: Vec<f64> = osc.iter().map(|o| o.1).filter(|&u| u > t0 && u < t1).collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    cuts.push(t1);
+    let mut pieces = Vec::with_capacity(cuts.len());
+    let mut total = 0.0;
+    let mut start = t0;
+    for end in cuts {
+        let fastest = osc.iter().filter(|o| o.1 > start).map(|o| o.0).fold(0.0, f64::max);
+        let h = if fastest > 0.0 {
+            h_floor.min(2.0 * std::f64::consts::PI / (SAMPLES_PER_PERIOD * fastest))
+        } else {
+            h_floor
+        };
+        let n = ((end - start) / h).ceil().max(1.0);
+        total += n;
+        // (`as` saturates; a piece that large is never sampled, the budget check comes first.)
+        pieces.push(Piece { start, end, n: n as usize });
+        start = end;
+    }
+    (pieces, total)
 }
 
 // ---------------------------------------------------------------------------
@@ -793,16 +1025,6 @@ impl<'a> Trajectory<'a> {
         &self.x[k * self.n..(k + 1) * self.n]
     }
 
-    fn t(&self, k: usize) -> f64 {
-        k as f64 * self.h
-    }
-
-    /// True when the last 10 % of the samples lie within `band` of `yf`.
-    fn tail_within(&self, yf: f64, band: f64) -> bool {
-        let start = self.n_int - self.n_int / 10;
-        self.y[start..].iter().all(|v| (v - yf).abs() <= band)
-    }
-
     /// Taylor coefficients `c_j = y^{(j)}(t)/j!` of the output at state `x`,
     /// `j = 0..TAYLOR_TERMS`, from the Krylov vectors `A^{j−1}(A x + B u)`.
     fn taylor_coeffs(&self, x: &[f64]) -> [f64; TAYLOR_TERMS + 1] {
@@ -824,10 +1046,9 @@ impl<'a> Trajectory<'a> {
         coef
     }
 
-    /// Root of `signal(t_k + τ) = level` for τ in `[a, b] ⊂ [0, h]`, where the
-    /// function changes sign on `[a, b]` with `signal(t_k + a) > level` iff
-    /// `a_above`. Returns the absolute time and the output y there.
-    fn locate(&self, k: usize, a: f64, b: f64, a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
+    /// [`Sampled::locate`] on the state-space trajectory: dyadic narrowing by
+    /// the exact transitions over `h/2^j`, then Newton on the Taylor polynomial.
+    fn locate_ss(&self, k: usize, a: f64, b: f64, a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
         let mut x = self.state(k).to_vec();
         let mut lo = 0.0;
         let mut len = self.h;
@@ -876,28 +1097,87 @@ impl<'a> Trajectory<'a> {
             Signal::Slope => dot(&self.ca, x) + self.cbu,
         }
     }
+}
+
+impl Sampled for Trajectory<'_> {
+    fn n_int(&self) -> usize {
+        self.n_int
+    }
+
+    fn t(&self, k: usize) -> f64 {
+        k as f64 * self.h
+    }
+
+    fn h(&self, _k: usize) -> f64 {
+        self.h
+    }
+
+    fn ys(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn dys(&self) -> &[f64] {
+        &self.dy
+    }
+
+    fn locate(&self, k: usize, a: f64, b: f64, a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
+        self.locate_ss(k, a, b, a_above, signal, level)
+    }
+
+    fn horizon(&self) -> f64 {
+        self.h * self.n_int as f64
+    }
+}
+
+/// A response sampled exactly at `t_0 = 0 < t_1 < … < t_N` (the horizon),
+/// with `y` and `ẏ` kept at every sample and an exact evaluation between
+/// samples; the scans below are the same for both paths.
+trait Sampled {
+    /// Number of intervals N.
+    fn n_int(&self) -> usize;
+    /// Sample time `t_k`, s.
+    fn t(&self, k: usize) -> f64;
+    /// Length of interval k, `t_{k+1} − t_k`, s.
+    fn h(&self, k: usize) -> f64;
+    /// `y(t_k)`.
+    fn ys(&self) -> &[f64];
+    /// `ẏ(t_k)`.
+    fn dys(&self) -> &[f64];
+    /// Root of `signal(t_k + τ) = level` for τ in `[a, b] ⊂ [0, h_k]`, where the
+    /// function changes sign on `[a, b]` with `signal(t_k + a) > level` iff
+    /// `a_above`. Returns the absolute time and the output y there.
+    fn locate(&self, k: usize, a: f64, b: f64, a_above: bool, signal: Signal, level: f64) -> (f64, f64);
+
+    /// The last sample time, s.
+    fn horizon(&self) -> f64;
+
+    /// True when the last 10 % of the samples lie within `band` of `yf`.
+    fn tail_within(&self, yf: f64, band: f64) -> bool {
+        let start = self.n_int() - self.n_int() / 10;
+        self.ys()[start..].iter().all(|v| (v - yf).abs() <= band)
+    }
 
     /// The critical point of y inside interval k (ẏ changes sign there):
     /// local time τ* and y(τ*).
     fn critical_point(&self, k: usize) -> (f64, f64) {
-        let (t, y) = self.locate(k, 0.0, self.h, self.dy[k] > 0.0, Signal::Slope, 0.0);
+        let (t, y) = self.locate(k, 0.0, self.h(k), self.dys()[k] > 0.0, Signal::Slope, 0.0);
         (t - self.t(k), y)
     }
 
     /// First time t ≥ 0 with `s·(y(t) − level) ≥ 0`, or None within the horizon.
     fn first_reach(&self, level: f64, s: f64) -> Option<f64> {
-        if s * (self.y[0] - level) >= 0.0 {
+        if s * (self.ys()[0] - level) >= 0.0 {
             return Some(0.0);
         }
-        for k in 0..self.n_int {
-            let f0 = s * (self.y[k] - level);
-            let f1 = s * (self.y[k + 1] - level);
+        for k in 0..self.n_int() {
+            let f0 = s * (self.ys()[k] - level);
+            let f1 = s * (self.ys()[k + 1] - level);
             if f1 >= 0.0 {
                 // f0 < 0 ≤ f1 with at most one critical point: exactly one crossing.
-                return Some(self.locate(k, 0.0, self.h, s < 0.0, Signal::Output, level).0);
+                return Some(self.locate(k, 0.0, self.h(k), s < 0.0, Signal::Output, level).0);
             }
-            let (g0, g1) = (s * self.dy[k], s * self.dy[k + 1]);
-            if g0 > 0.0 && g1 < 0.0 && guarded_tangent_max(f0, f1, g0, g1, self.h) >= 0.0 {
+            let (g0, g1) = (s * self.dys()[k], s * self.dys()[k + 1]);
+            if g0 > 0.0 && g1 < 0.0 && guarded_tangent_max(f0, f1, g0, g1, self.h(k)) >= 0.0 {
                 let (tc, yc) = self.critical_point(k);
                 if s * (yc - level) >= 0.0 {
                     return Some(self.locate(k, 0.0, tc, s < 0.0, Signal::Output, level).0);
@@ -911,27 +1191,27 @@ impl<'a> Trajectory<'a> {
     /// from the end of the horizon (see module docs); None if the last sample
     /// is outside the band.
     fn settling_time(&self, yf: f64, band: f64) -> Option<f64> {
-        if (self.y[self.n_int] - yf).abs() > band {
+        if (self.ys()[self.n_int()] - yf).abs() > band {
             return None;
         }
-        for k in (0..self.n_int).rev() {
-            let (e0, e1) = (self.y[k] - yf, self.y[k + 1] - yf);
-            let (g0, g1) = (self.dy[k], self.dy[k + 1]);
+        for k in (0..self.n_int()).rev() {
+            let (e0, e1) = (self.ys()[k] - yf, self.ys()[k + 1] - yf);
+            let (g0, g1) = (self.dys()[k], self.dys()[k + 1]);
             if g0 * g1 < 0.0 {
                 // Interior extremum: a maximum of s·e with s = sign(g0).
                 let s = g0.signum();
-                if guarded_tangent_max(s * e0 - band, s * e1 - band, s * g0, s * g1, self.h) > 0.0 {
+                if guarded_tangent_max(s * e0 - band, s * e1 - band, s * g0, s * g1, self.h(k)) > 0.0 {
                     let (tc, yc) = self.critical_point(k);
                     let ec = yc - yf;
                     if s * ec > band {
                         let level = yf + s * band;
-                        return Some(self.locate(k, tc, self.h, s > 0.0, Signal::Output, level).0);
+                        return Some(self.locate(k, tc, self.h(k), s > 0.0, Signal::Output, level).0);
                     }
                 }
             }
             if e0.abs() > band {
                 let s = e0.signum();
-                return Some(self.locate(k, 0.0, self.h, s > 0.0, Signal::Output, yf + s * band).0);
+                return Some(self.locate(k, 0.0, self.h(k), s > 0.0, Signal::Output, yf + s * band).0);
             }
         }
         Some(0.0)
@@ -941,17 +1221,17 @@ impl<'a> Trajectory<'a> {
     /// final value of a stable response): the best sample, then every interior
     /// maximum that the tangent bound cannot exclude, located exactly.
     fn global_max(&self, s: f64, limit: Option<f64>) -> Extremum {
-        let mut best = Extremum { value: s * self.y[0], time: Some(0.0) };
-        for (k, &v) in self.y.iter().enumerate() {
+        let mut best = Extremum { value: s * self.ys()[0], time: Some(0.0) };
+        for (k, &v) in self.ys().iter().enumerate() {
             if s * v > best.value {
                 best = Extremum { value: s * v, time: Some(self.t(k)) };
             }
         }
-        for k in 0..self.n_int {
-            let (g0, g1) = (s * self.dy[k], s * self.dy[k + 1]);
+        for k in 0..self.n_int() {
+            let (g0, g1) = (s * self.dys()[k], s * self.dys()[k + 1]);
             if g0 > 0.0 && g1 < 0.0 {
-                let (f0, f1) = (s * self.y[k] - best.value, s * self.y[k + 1] - best.value);
-                if guarded_tangent_max(f0, f1, g0, g1, self.h) > 0.0 {
+                let (f0, f1) = (s * self.ys()[k] - best.value, s * self.ys()[k + 1] - best.value);
+                if guarded_tangent_max(f0, f1, g0, g1, self.h(k)) > 0.0 {
                     let (tc, yc) = self.critical_point(k);
                     if s * yc > best.value {
                         best = Extremum { value: s * yc, time: Some(self.t(k) + tc) };
@@ -965,6 +1245,75 @@ impl<'a> Trajectory<'a> {
             }
         }
         best
+    }
+}
+
+/// The modal form sampled on the graded grid (module docs).
+struct ModalTrajectory<'a> {
+    modal: &'a modal::Modal,
+    t: Vec<f64>,
+    y: Vec<f64>,
+    dy: Vec<f64>,
+}
+
+impl<'a> ModalTrajectory<'a> {
+    /// The sample at t = 0⁺ (exact: `y = D`, `ẏ = C B`), room for `capacity` more.
+    fn new(modal: &'a modal::Modal, capacity: usize) -> Self {
+        let (y0, dy0) = modal.initial();
+        let with = |v: f64| {
+            let mut out = Vec::with_capacity(capacity + 1);
+            out.push(v);
+            out
+        };
+        ModalTrajectory { modal, t: with(0.0), y: with(y0), dy: with(dy0) }
+    }
+
+    /// Samples the pieces, which continue the grid from its last sample.
+    fn extend(&mut self, pieces: &[Piece]) {
+        for p in pieces {
+            self.modal.sample_uniform(p.start, p.end, p.n, &mut self.t, &mut self.y, &mut self.dy);
+        }
+    }
+}
+
+impl Sampled for ModalTrajectory<'_> {
+    fn n_int(&self) -> usize {
+        self.t.len() - 1
+    }
+
+    fn t(&self, k: usize) -> f64 {
+        self.t[k]
+    }
+
+    fn h(&self, k: usize) -> f64 {
+        self.t[k + 1] - self.t[k]
+    }
+
+    fn ys(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn dys(&self) -> &[f64] {
+        &self.dy
+    }
+
+    /// Safeguarded Newton on the closed form (derivative: the next closed form).
+    fn locate(&self, k: usize, a: f64, b: f64, _a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
+        let (t0, t1) = (self.t[k], self.t[k + 1]);
+        let f = |t: f64| {
+            let [y, d1, d2] = self.modal.eval(t);
+            match signal {
+                Signal::Output => (y - level, d1),
+                Signal::Slope => (d1 - level, d2),
+            }
+        };
+        let (ta, tb) = ((t0 + a).clamp(t0, t1), (t0 + b).clamp(t0, t1));
+        let t = safeguarded_newton_by(f, ta, tb, 4.0 * f64::EPSILON * t1);
+        (t, self.modal.eval(t)[0])
+    }
+
+    fn horizon(&self) -> f64 {
+        self.t[self.t.len() - 1]
     }
 }
 
@@ -994,12 +1343,18 @@ fn horner_with_derivative(c: &[f64], tau: f64) -> (f64, f64) {
     (p, dp)
 }
 
-/// Root of the polynomial `c` in `[a, b]` (a sign change is expected):
-/// Newton steps kept inside the shrinking bracket, bisection otherwise, until
-/// the bracket or the step is below `tol`. If rounding leaves no sign change,
-/// the endpoint with the smaller |p| is returned.
+/// Root of the polynomial `c` in `[a, b]` (a sign change is expected), by
+/// [`safeguarded_newton_by`].
 fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
-    let (fa, fb) = (horner(c, a), horner(c, b));
+    safeguarded_newton_by(|x| horner_with_derivative(c, x), a, b, tol)
+}
+
+/// Root in `[a, b]` of f, given `x ↦ (f(x), f'(x))` (a sign change is
+/// expected): Newton steps kept inside the shrinking bracket, bisection
+/// otherwise, until the bracket or the step is below `tol`. If rounding leaves
+/// no sign change, the endpoint with the smaller |f| is returned.
+fn safeguarded_newton_by(f: impl Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64) -> f64 {
+    let (fa, fb) = (f(a).0, f(b).0);
     if fa == 0.0 {
         return a;
     }
@@ -1009,21 +1364,21 @@ fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
     if fa.signum() == fb.signum() {
         return if fa.abs() <= fb.abs() { a } else { b };
     }
-    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // p(lo) < 0 < p(hi)
+    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // f(lo) < 0 < f(hi)
     let mut x = 0.5 * (a + b);
     for _ in 0..200 {
-        let (f, df) = horner_with_derivative(c, x);
-        if f == 0.0 {
+        let (fx, dfx) = f(x);
+        if fx == 0.0 {
             return x;
         }
-        if f < 0.0 {
+        if fx < 0.0 {
             lo = x;
         } else {
             hi = x;
         }
-        let newton = x - f / df;
+        let newton = x - fx / dfx;
         let (l, r) = if lo < hi { (lo, hi) } else { (hi, lo) };
-        let next = if df != 0.0 && newton > l && newton < r { newton } else { 0.5 * (lo + hi) };
+        let next = if dfx != 0.0 && newton > l && newton < r { newton } else { 0.5 * (lo + hi) };
         let step = (next - x).abs();
         x = next;
         if step <= tol || (r - l) <= tol {
@@ -1280,6 +1635,151 @@ mod tests {
         let five = StepInfoOptions { settling_band: 0.05, ..Default::default() };
         let info = step_info_with(&g, &five).unwrap();
         assert!(close(info.settling_time_s.unwrap(), 20f64.ln(), 1e-9));
+    }
+
+    /// Whether `step_info` takes the modal path for `g` (its decision, replayed).
+    fn uses_modal(g: &TransferFunction) -> bool {
+        let poles = g.poles().unwrap();
+        let yf = g.dc_gain();
+        let amps = step_amplitudes(g, &poles);
+        let scale = response_scale(yf, &amps);
+        let horizon = auto_horizon(&poles, &classify_poles(&poles), &amps, 0.02 * scale);
+        modal::Modal::new(g, &poles, yf, scale, CLUSTER_TOL, horizon).is_some()
+    }
+
+    /// The metrics of the two paths agree: times and peak to `rel` relative,
+    /// percentages to `rel`·100 % of y_final; the same Nones.
+    fn assert_paths_agree(name: &str, g: &TransferFunction, rel: f64) {
+        let opts = StepInfoOptions::default();
+        let a = step_info_by(g, &opts, Path::Auto).unwrap();
+        let b = step_info_by(g, &opts, Path::StateSpace).unwrap();
+        let near = |x: Option<f64>, y: Option<f64>, floor: f64| match (x, y) {
+            (Some(x), Some(y)) => (x - y).abs() <= rel * x.abs().max(y.abs()).max(floor),
+            (None, None) => true,
+            _ => false,
+        };
+        let t_floor = 1e-3 * b.horizon_s;
+        assert!(near(a.rise_time_s, b.rise_time_s, t_floor), "{name} rise: {a:?} vs {b:?}");
+        assert!(near(a.settling_time_s, b.settling_time_s, t_floor), "{name} settling: {a:?} vs {b:?}");
+        assert!(near(a.peak_time_s, b.peak_time_s, t_floor), "{name} peak time: {a:?} vs {b:?}");
+        assert!(near(a.peak, b.peak, 0.0), "{name} peak: {a:?} vs {b:?}");
+        assert!(near(a.overshoot_pct, b.overshoot_pct, 100.0), "{name} overshoot: {a:?} vs {b:?}");
+        assert!(near(a.undershoot_pct, b.undershoot_pct, 100.0), "{name} undershoot: {a:?} vs {b:?}");
+        assert_eq!(
+            (a.settles, &a.not_settling_reason, a.final_value),
+            (b.settles, &b.not_settling_reason, b.final_value)
+        );
+        assert!(close(a.horizon_s, b.horizon_s, rel), "{name} horizon: {a:?} vs {b:?}");
+    }
+
+    #[test]
+    fn modal_path_agrees_with_state_space_path() {
+        // Well-conditioned loops (simple, separated poles): the modal path is
+        // taken, and it agrees with the independent state-space path (ZOH
+        // recursion, Taylor ladder) to 1e-9.
+        let mut loops = benchmark_loops();
+        let (z, wn) = (0.5f64, 2.0f64);
+        loops.push(("second order".into(), tf(&[wn * wn], &[1.0, 2.0 * z * wn, wn * wn])));
+        loops.push(("non-minimum phase".into(), tf(&[-1.0, 2.0], &[1.0, 3.0, 2.0])));
+        loops.push(("biproper".into(), tf(&[1.0, 0.5, 4.0], &[1.0, 1.0, 4.0])));
+        loops.push(("negative gain".into(), tf(&[-3.0, -6.0], &[1.0, 0.4, 4.0, 1.0])));
+        let arm = crate::flexible_joint::FlexibleJoint::default().transfer_function().unwrap();
+        loops.push(("undamped arm (marginal)".into(), arm));
+        loops.push(("fast insignificant pole".into(), tf(&[8000.0], &[1.0, 2002.0, 4004.0, 8000.0])));
+        for (name, g) in &loops {
+            assert!(uses_modal(g), "{name}: expected the modal path");
+            assert_paths_agree(name, g, 1e-9);
+        }
+    }
+
+    #[test]
+    fn modal_path_falls_back_on_clustered_poles() {
+        // Repeated and nearly repeated poles: residues are ill-conditioned, the
+        // state-space path is used (the results are those of Path::StateSpace).
+        let near = |gap: f64| {
+            let den = crate::poly::Poly::from_roots(&[
+                Complex64::new(-1.0, 0.0),
+                Complex64::new(-1.0 - gap, 0.0),
+                Complex64::new(-2.0, 0.0),
+            ]);
+            let k = den.constant_term();
+            TransferFunction::from_polys(crate::poly::Poly::constant(k), den).unwrap()
+        };
+        let opts = StepInfoOptions::default();
+        for gap in [0.0, 1e-8, 1e-4, 5e-4] {
+            let g = near(gap);
+            assert!(!uses_modal(&g), "gap {gap}: expected the state-space path");
+            let a = step_info_by(&g, &opts, Path::Auto).unwrap();
+            assert_eq!(a, step_info_by(&g, &opts, Path::StateSpace).unwrap(), "gap {gap}");
+        }
+        // The repeated case against its hand derivation: 2/((s+1)²(s+2)) has
+        // y = 1 − 2t e^{−t} − e^{−2t}.
+        let info = step_info(&near(0.0)).unwrap();
+        let y = |t: f64| 1.0 - 2.0 * t * (-t).exp() - (-2.0 * t).exp();
+        let ts = last_exit(&|t| y(t) - 1.0, 0.02, 30.0);
+        assert!(close(info.settling_time_s.unwrap(), ts, 1e-9), "{info:?} vs {ts}");
+        let tr = first_root(&|t| y(t) - 0.9, 20.0) - first_root(&|t| y(t) - 0.1, 20.0);
+        assert!(close(info.rise_time_s.unwrap(), tr, 1e-9), "{info:?} vs {tr}");
+        assert_eq!(info.overshoot_pct, Some(0.0));
+        // A conjugate pair close to the real axis is a cluster too.
+        let g = tf(&[1.0 + 1e-8], &[1.0, 2.0, 1.0 + 1e-8]);
+        assert!(!uses_modal(&g));
+    }
+
+    #[test]
+    fn modal_path_with_close_poles() {
+        // Poles −1 and −1.1: G = 1.1/((s+1)(s+1.1)) has, by hand,
+        // y = 1 − 11 e^{−t} + 10 e^{−1.1 t} (residues that cancel at t = 0).
+        let g = tf(&[1.1], &[1.0, 2.1, 1.1]);
+        assert!(uses_modal(&g));
+        assert_paths_agree("gap 0.1", &g, 1e-9);
+        let y = |t: f64| 1.0 - 11.0 * (-t).exp() + 10.0 * (-1.1 * t).exp();
+        let info = step_info(&g).unwrap();
+        let ts = last_exit(&|t| y(t) - 1.0, 0.02, 30.0);
+        assert!(close(info.settling_time_s.unwrap(), ts, 1e-9), "{info:?} vs {ts}");
+        let tr = first_root(&|t| y(t) - 0.9, 20.0) - first_root(&|t| y(t) - 0.1, 20.0);
+        assert!(close(info.rise_time_s.unwrap(), tr, 1e-9), "{info:?} vs {tr}");
+        // Poles −1 and −1.01 are outside CLUSTER_TOL, but the pole error these
+        // coefficients allow (≈ ε/gap) makes the residue error bound exceed
+        // 1e-10 of the scale: the state-space path is used. By hand,
+        // y = 1 − 101 e^{−t} + 100 e^{−1.01 t}.
+        let g = tf(&[1.01], &[1.0, 2.01, 1.01]);
+        assert!(!uses_modal(&g));
+        let y = |t: f64| 1.0 - 101.0 * (-t).exp() + 100.0 * (-1.01 * t).exp();
+        let info = step_info(&g).unwrap();
+        let ts = last_exit(&|t| y(t) - 1.0, 0.02, 30.0);
+        assert!(close(info.settling_time_s.unwrap(), ts, 1e-9), "{info:?} vs {ts}");
+    }
+
+    #[test]
+    fn graded_grid_follows_the_significant_modes() {
+        // Two oscillatory pairs: 40 rad/s decaying at 4/s with amplitude 0.1,
+        // 2 rad/s at 0.5/s with 0.2; significance threshold 1e-3.
+        let poles = [
+            Complex64::new(-4.0, 40.0),
+            Complex64::new(-4.0, -40.0),
+            Complex64::new(-0.5, 2.0),
+            Complex64::new(-0.5, -2.0),
+            Complex64::new(-10.0, 0.0),
+        ];
+        let amps = [0.1, 0.1, 0.2, 0.2, 5.0];
+        let (sig, floor) = (1e-3, 0.05);
+        let (pieces, total) = graded_grid(0.0, 20.0, &poles, &amps, sig, floor);
+        // The fast pair is significant until ln(100)/4 s, the slow one until ln(200)/0.5 s.
+        let t_fast = 100f64.ln() / 4.0;
+        let t_slow = 200f64.ln() / 0.5;
+        assert_eq!(pieces.len(), 3, "{pieces:?}");
+        assert!(close(pieces[0].end, t_fast, 1e-15) && close(pieces[1].end, t_slow, 1e-15));
+        assert_eq!((pieces[0].start, pieces[2].end), (0.0, 20.0));
+        let spacing = |p: &Piece| (p.end - p.start) / p.n as f64;
+        let tau = 2.0 * std::f64::consts::PI;
+        assert!(spacing(&pieces[0]) <= tau / (16.0 * poles[0].norm()));
+        assert!(spacing(&pieces[0]) > 0.99 * tau / (16.0 * poles[0].norm()));
+        assert!(spacing(&pieces[1]) <= tau / (16.0 * poles[2].norm()) && spacing(&pieces[1]) <= floor);
+        assert!(spacing(&pieces[2]) <= floor && spacing(&pieces[2]) > 0.99 * floor);
+        assert_eq!(total, pieces.iter().map(|p| p.n as f64).sum::<f64>());
+        // A uniform grid at the fast spacing would need about 20 s / 9.8 ms.
+        assert!(total < 0.25 * 20.0 / (tau / (16.0 * poles[0].norm())), "{total}");
     }
 
     /// The closed loops T = L/(1 + L) of the benchmarks (benches/README.md):
