@@ -24,7 +24,7 @@
 //! poles already computed, `y(t) = y_final + Σ rᵢ e^{pᵢ t}` with
 //! `rᵢ = N(pᵢ)/(pᵢ D'(pᵢ))` (the `modal` submodule). Each sample advances every
 //! mode by one multiplication by `e^{pᵢ h}` (re-anchored by a direct
-//! exponential every 64 steps), O(n) per sample and no matrix exponential;
+//! exponential every 128 steps), O(n) per sample and no matrix exponential;
 //! crossings are zeros of the closed form of `y − level` and the peak a zero
 //! of the closed form of `ẏ`, both by safeguarded Newton (the derivative is
 //! the next closed form). The path is taken only when a first-order bound of
@@ -339,6 +339,12 @@ impl Setup<'_> {
         (longer > horizon * (1.0 + 1e-9)).then_some(longer)
     }
 
+    /// The final value when the response converges to it (the peak and the
+    /// undershoot are then suprema over t → ∞ as well).
+    fn limit(&self) -> Option<f64> {
+        (self.stable && self.yf.is_finite()).then_some(self.yf)
+    }
+
     fn budget_reason(&self, horizon: f64, needed: f64) -> String {
         format!(
             "not computed: resolving the response over its {horizon:.4e} s horizon needs {needed:.3e} samples \
@@ -434,21 +440,22 @@ fn step_info_modal(
     if traj.y.iter().any(|v| !v.is_finite()) {
         return Err(PlantError::Numerical { what: "time response overflowed".into() });
     }
-    let mut top = None;
+    let mut ext = traj.extrema(0, None, s.limit());
     if s.opts.exact_peak && s.stable && s.yf.is_finite() && s.yf != 0.0 {
-        // As in the state-space path, but the samples up to the first horizon are kept.
+        // As in the state-space path, but the samples up to the first horizon
+        // are kept and only the extension is scanned.
         let sgn = if s.yf < 0.0 { -1.0 } else { 1.0 };
-        let best = traj.global_max(sgn, Some(s.yf));
-        top = Some(best);
+        let best = supremum(&ext, sgn);
         if let Some(longer) = s.peak_horizon(best.value - s.yf.abs(), horizon) {
             let (more, extra) = graded_grid(horizon, longer, s.poles, s.amps, s.sig, h_floor);
             if needed + extra <= budget {
+                let k1 = traj.n_int();
                 traj.extend(&more);
-                top = None;
+                ext = traj.extrema(k1, Some(ext), s.limit());
             }
         }
     }
-    Ok(metrics(&traj, s, undamped, top))
+    Ok(metrics(&traj, s, undamped, &ext))
 }
 
 /// The state-space path: exact ZOH sampling of the realization on a uniform grid.
@@ -492,31 +499,29 @@ fn step_info_state_space(
         }
     };
     let mut traj = sample(horizon)?;
-    let mut top = None;
+    let mut ext = traj.extrema(0, None, s.limit());
     if s.opts.exact_peak && stable && yf.is_finite() && yf != 0.0 {
         // Beyond the horizon |y − yf| ≤ envelope ≤ band: the maximum found so far
         // is the supremum unless the overshoot seen is below the band. Then
         // extend to where the envelope falls below that overshoot (at most to
         // the 1 %-of-band tail of the module docs).
         let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
-        let best = traj.global_max(sgn, Some(yf));
-        top = Some(best);
+        let best = supremum(&ext, sgn);
         if let Some(longer) = s.peak_horizon(best.value - yf.abs(), horizon) {
             // (Within the sampling budget only; beyond it the peak can be low by
             // less than the band.)
             if intervals(longer) <= STEPINFO_MAX_INTERVALS {
                 horizon = longer;
                 traj = sample(horizon)?;
-                top = None;
+                ext = traj.extrema(0, None, s.limit());
             }
         }
     }
-    Ok(metrics(&traj, s, undamped, top))
+    Ok(metrics(&traj, s, undamped, &ext))
 }
 
-/// The metrics from a sampled response. `top`: the supremum of `sign(yf)·y`
-/// when it is already known for this trajectory.
-fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, top: Option<Extremum>) -> StepInfo {
+/// The metrics from a sampled response and its [`Sampled::extrema`] `ext`.
+fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, ext: &[Extremum; 2]) -> StepInfo {
     let (yf, band, stable, opts) = (s.yf, s.band, s.stable, s.opts);
     let has_final = yf.is_finite() && yf != 0.0;
     let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
@@ -536,13 +541,8 @@ fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, top: Option
         },
         None => (None, Some("final value is 0: the settling band is undefined".to_string())),
     };
-    let limit = if stable && yf.is_finite() { Some(yf) } else { None };
-    let max_of = |dir: f64| match top {
-        Some(t) if dir == sgn => t,
-        _ => traj.global_max(dir, limit),
-    };
-    let hi = max_of(1.0);
-    let lo = max_of(-1.0);
+    let hi = supremum(ext, 1.0);
+    let lo = supremum(ext, -1.0);
     let (peak, peak_time_s) = if hi.value >= lo.value { (hi.value, hi.time) } else { (lo.value, lo.time) };
     let (overshoot_pct, undershoot_pct) = if has_final {
         let (max_s, min_s) = if sgn > 0.0 { (hi.value, -lo.value) } else { (lo.value, -hi.value) };
@@ -1217,34 +1217,59 @@ trait Sampled {
         Some(0.0)
     }
 
-    /// Supremum of `s·y` over the horizon (and over t → ∞ when `limit` is the
-    /// final value of a stable response): the best sample, then every interior
-    /// maximum that the tangent bound cannot exclude, located exactly.
-    fn global_max(&self, s: f64, limit: Option<f64>) -> Extremum {
-        let mut best = Extremum { value: s * self.ys()[0], time: Some(0.0) };
-        for (k, &v) in self.ys().iter().enumerate() {
-            if s * v > best.value {
-                best = Extremum { value: s * v, time: Some(self.t(k)) };
+    /// Suprema of `y` and of `−y` (in that order) over the samples and
+    /// intervals from `k0` on, and over t → ∞ when `limit` is the final value
+    /// of a stable response: the best sample, then every interior maximum that
+    /// the tangent bound cannot exclude, located exactly. The limit takes part
+    /// from the start (time None; a sample or maximum replaces it only when
+    /// strictly larger), so maxima below it are not located: a response
+    /// approaching y_final from below with ripple would otherwise locate every
+    /// ripple. `seed`: the suprema over the part before `k0` (the scan
+    /// continues them, so that extending a trajectory does not rescan it). One
+    /// pass for both signs: an interval holds a maximum of y or of −y, never both.
+    fn extrema(&self, k0: usize, seed: Option<[Extremum; 2]>, limit: Option<f64>) -> [Extremum; 2] {
+        let (y, dy) = (self.ys(), self.dys());
+        let start = |s: f64| {
+            let sample = Extremum { value: s * y[k0], time: Some(self.t(k0)) };
+            match limit {
+                Some(yf) if s * yf >= sample.value => Extremum { value: s * yf, time: None },
+                _ => sample,
+            }
+        };
+        let mut best = seed.unwrap_or([start(1.0), start(-1.0)]);
+        for (k, &v) in y.iter().enumerate().skip(k0) {
+            if v > best[0].value {
+                best[0] = Extremum { value: v, time: Some(self.t(k)) };
+            }
+            if -v > best[1].value {
+                best[1] = Extremum { value: -v, time: Some(self.t(k)) };
             }
         }
-        for k in 0..self.n_int() {
-            let (g0, g1) = (s * self.dys()[k], s * self.dys()[k + 1]);
-            if g0 > 0.0 && g1 < 0.0 {
-                let (f0, f1) = (s * self.ys()[k] - best.value, s * self.ys()[k + 1] - best.value);
-                if guarded_tangent_max(f0, f1, g0, g1, self.h(k)) > 0.0 {
-                    let (tc, yc) = self.critical_point(k);
-                    if s * yc > best.value {
-                        best = Extremum { value: s * yc, time: Some(self.t(k) + tc) };
-                    }
+        for k in k0..self.n_int() {
+            let (idx, s) = match (dy[k], dy[k + 1]) {
+                (g0, g1) if g0 > 0.0 && g1 < 0.0 => (0, 1.0),
+                (g0, g1) if g0 < 0.0 && g1 > 0.0 => (1, -1.0),
+                _ => continue,
+            };
+            let b = &mut best[idx];
+            let (f0, f1) = (s * y[k] - b.value, s * y[k + 1] - b.value);
+            if guarded_tangent_max(f0, f1, s * dy[k], s * dy[k + 1], self.h(k)) > 0.0 {
+                let (tc, yc) = self.critical_point(k);
+                if s * yc > b.value {
+                    *b = Extremum { value: s * yc, time: Some(self.t(k) + tc) };
                 }
             }
         }
-        if let Some(yf) = limit {
-            if s * yf >= best.value {
-                best = Extremum { value: s * yf, time: None };
-            }
-        }
         best
+    }
+}
+
+/// The supremum of `s·y` from [`Sampled::extrema`] (`s = ±1`).
+fn supremum(ext: &[Extremum; 2], s: f64) -> Extremum {
+    if s > 0.0 {
+        ext[0]
+    } else {
+        ext[1]
     }
 }
 
@@ -1301,15 +1326,15 @@ impl Sampled for ModalTrajectory<'_> {
     fn locate(&self, k: usize, a: f64, b: f64, _a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
         let (t0, t1) = (self.t[k], self.t[k + 1]);
         let f = |t: f64| {
-            let [y, d1, d2] = self.modal.eval(t);
+            let ([y, d1, d2], [e0, e1, _]) = self.modal.eval(t);
             match signal {
-                Signal::Output => (y - level, d1),
-                Signal::Slope => (d1 - level, d2),
+                Signal::Output => (y - level, d1, e0 + f64::EPSILON * level.abs()),
+                Signal::Slope => (d1 - level, d2, e1 + f64::EPSILON * level.abs()),
             }
         };
         let (ta, tb) = ((t0 + a).clamp(t0, t1), (t0 + b).clamp(t0, t1));
         let t = safeguarded_newton_by(f, ta, tb, 4.0 * f64::EPSILON * t1);
-        (t, self.modal.eval(t)[0])
+        (t, self.modal.eval(t).0[0])
     }
 
     fn horizon(&self) -> f64 {
@@ -1346,14 +1371,24 @@ fn horner_with_derivative(c: &[f64], tau: f64) -> (f64, f64) {
 /// Root of the polynomial `c` in `[a, b]` (a sign change is expected), by
 /// [`safeguarded_newton_by`].
 fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
-    safeguarded_newton_by(|x| horner_with_derivative(c, x), a, b, tol)
+    safeguarded_newton_by(
+        |x| {
+            let (p, dp) = horner_with_derivative(c, x);
+            (p, dp, 0.0)
+        },
+        a,
+        b,
+        tol,
+    )
 }
 
-/// Root in `[a, b]` of f, given `x ↦ (f(x), f'(x))` (a sign change is
-/// expected): Newton steps kept inside the shrinking bracket, bisection
-/// otherwise, until the bracket or the step is below `tol`. If rounding leaves
-/// no sign change, the endpoint with the smaller |f| is returned.
-fn safeguarded_newton_by(f: impl Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64) -> f64 {
+/// Root in `[a, b]` of f, given `x ↦ (f(x), f'(x), e(x))` with `e` a bound
+/// of the rounding error of f (a sign change is expected): Newton steps kept
+/// inside the shrinking bracket, bisection otherwise, until the bracket or the
+/// step is below `tol`, or `|f| ≤ e` (x is then a root as far as f can be
+/// told from 0: further steps would follow rounding noise). If rounding
+/// leaves no sign change, the endpoint with the smaller |f| is returned.
+fn safeguarded_newton_by(f: impl Fn(f64) -> (f64, f64, f64), a: f64, b: f64, tol: f64) -> f64 {
     let (fa, fb) = (f(a).0, f(b).0);
     if fa == 0.0 {
         return a;
@@ -1367,8 +1402,8 @@ fn safeguarded_newton_by(f: impl Fn(f64) -> (f64, f64), a: f64, b: f64, tol: f64
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // f(lo) < 0 < f(hi)
     let mut x = 0.5 * (a + b);
     for _ in 0..200 {
-        let (fx, dfx) = f(x);
-        if fx == 0.0 {
+        let (fx, dfx, noise) = f(x);
+        if fx == 0.0 || fx.abs() < noise {
             return x;
         }
         if fx < 0.0 {

@@ -47,7 +47,7 @@ const PAIR_TOL: f64 = 1e-12;
 /// `z ← z·e^{p h}` gains at most about 5ε of relative error per step (the
 /// product, and the rounding of `e^{p h}` itself, raised to the step count),
 /// so re-anchoring keeps it below `5·ANCHOR·ε`.
-const ANCHOR: usize = 64;
+const ANCHOR: usize = 128;
 
 /// A real mode `r e^{p t}` with the coefficients of its first two derivatives.
 #[derive(Debug, Clone, Copy)]
@@ -243,22 +243,33 @@ impl Modal {
         (self.y0, self.dy0)
     }
 
-    /// `[y(t), ẏ(t), ÿ(t)]`, t > 0 in seconds.
-    pub(super) fn eval(&self, t: f64) -> [f64; 3] {
+    /// `[y(t), ẏ(t), ÿ(t)]` at t > 0 (seconds), and for each a bound of its
+    /// rounding error (`4(m + 2)·ε·Σ|terms|` for m modes: each term is
+    /// accurate to a few ulps, the sum adds one rounding per term).
+    pub(super) fn eval(&self, t: f64) -> ([f64; 3], [f64; 3]) {
         let (mut y, mut d1, mut d2) = (self.yf, 0.0, 0.0);
+        let (mut s0, mut s1, mut s2) = (self.yf.abs(), 0.0, 0.0);
         for m in &self.real {
             let e = (m.p * t).exp();
             y += m.r * e;
             d1 += m.rp * e;
             d2 += m.rpp * e;
+            s0 += (m.r * e).abs();
+            s1 += (m.rp * e).abs();
+            s2 += (m.rpp * e).abs();
         }
         for m in &self.pairs {
             let e = (m.p * t).exp();
+            let en = e.norm_sqr().sqrt();
             y += (m.r2 * e).re;
             d1 += (m.rp2 * e).re;
             d2 += (m.rpp2 * e).re;
+            s0 += m.r2.norm_sqr().sqrt() * en;
+            s1 += m.rp2.norm_sqr().sqrt() * en;
+            s2 += m.rpp2.norm_sqr().sqrt() * en;
         }
-        [y, d1, d2]
+        let k = 4.0 * (self.real.len() + self.pairs.len() + 2) as f64 * f64::EPSILON;
+        ([y, d1, d2], [k * s0, k * s1, k * s2])
     }
 
     /// Appends `t_j`, `y(t_j)`, `ẏ(t_j)` for `t_j = t0 + j·(t1 − t0)/n`,
@@ -273,43 +284,85 @@ impl Modal {
         y: &mut Vec<f64>,
         dy: &mut Vec<f64>,
     ) {
-        let h = (t1 - t0) / n as f64;
-        let wr: Vec<f64> = self.real.iter().map(|m| (m.p * h).exp()).collect();
-        let wc: Vec<Complex64> = self.pairs.iter().map(|m| (m.p * h).exp()).collect();
-        let mut zr = vec![0.0; self.real.len()];
-        let mut zc = vec![Complex64::new(0.0, 0.0); self.pairs.len()];
-        t.reserve(n);
-        y.reserve(n);
-        dy.reserve(n);
-        for j in 1..=n {
-            let tj = if j == n { t1 } else { t0 + j as f64 * h };
-            if (j - 1) % ANCHOR == 0 || j == n {
-                for (z, m) in zr.iter_mut().zip(&self.real) {
-                    *z = (m.p * tj).exp();
-                }
-                for (z, m) in zc.iter_mut().zip(&self.pairs) {
-                    *z = (m.p * tj).exp();
-                }
-            } else {
-                for (z, w) in zr.iter_mut().zip(&wr) {
-                    *z *= w;
-                }
-                for (z, w) in zc.iter_mut().zip(&wc) {
-                    *z *= w;
-                }
-            }
-            let (mut yj, mut dyj) = (self.yf, 0.0);
-            for (z, m) in zr.iter().zip(&self.real) {
-                yj += m.r * z;
-                dyj += m.rp * z;
-            }
-            for (z, m) in zc.iter().zip(&self.pairs) {
-                yj += m.r2.re * z.re - m.r2.im * z.im;
-                dyj += m.rp2.re * z.re - m.rp2.im * z.im;
-            }
-            t.push(tj);
-            y.push(yj);
-            dy.push(dyj);
+        if n == 0 {
+            return;
         }
+        let h = (t1 - t0) / n as f64;
+        // Every mode as a complex lane (a real one has zero imaginary parts,
+        // which stay exactly zero), with the weights of z = e^{p t} in y and ẏ.
+        let modes: Vec<(Complex64, Complex64, Complex64)> = self
+            .real
+            .iter()
+            .map(|m| (Complex64::new(m.p, 0.0), Complex64::new(m.r, 0.0), Complex64::new(m.rp, 0.0)))
+            .chain(self.pairs.iter().map(|m| (m.p, m.r2, m.rp2)))
+            .collect();
+        let mut lanes: Vec<Lane> = modes
+            .iter()
+            .map(|&(p, a, b)| {
+                let w = exp_mode(p, h);
+                Lane { zr: 0.0, zi: 0.0, wr: w.re, wi: w.im, ar: a.re, ai: a.im, br: b.re, bi: b.im }
+            })
+            .collect();
+        let anchor = |lanes: &mut [Lane], tj: f64| {
+            for (l, &(p, _, _)) in lanes.iter_mut().zip(&modes) {
+                let z = exp_mode(p, tj);
+                (l.zr, l.zi) = (z.re, z.im);
+            }
+        };
+        let base = y.len();
+        t.extend((1..=n).map(|j| if j == n { t1 } else { t0 + j as f64 * h }));
+        y.resize(base + n, 0.0);
+        dy.resize(base + n, 0.0);
+        let (ys, dys) = (&mut y[base..], &mut dy[base..]);
+        let (ys_last, ys) = ys.split_last_mut().expect("n ≥ 1");
+        let (dys_last, dys) = dys.split_last_mut().expect("n ≥ 1");
+        for (c, (yc, dyc)) in ys.chunks_mut(ANCHOR).zip(dys.chunks_mut(ANCHOR)).enumerate() {
+            anchor(&mut lanes, t0 + (c * ANCHOR + 1) as f64 * h);
+            advance(&mut lanes, self.yf, yc, dyc);
+        }
+        anchor(&mut lanes, t1);
+        advance(&mut lanes, self.yf, std::slice::from_mut(ys_last), std::slice::from_mut(dys_last));
+    }
+}
+
+/// One mode on a uniform grid: `z = e^{p t}` (re, im), its one-step factor
+/// `w = e^{p h}`, and the weights `a`, `b` of z in y and ẏ (`y += Re(a z)`).
+/// One flat struct per mode: the loop in [`advance`] compiles to packed
+/// arithmetic with y and ẏ as one two-lane vector.
+#[derive(Debug, Clone, Copy)]
+struct Lane {
+    zr: f64,
+    zi: f64,
+    wr: f64,
+    wi: f64,
+    ar: f64,
+    ai: f64,
+    br: f64,
+    bi: f64,
+}
+
+/// Fills `ys`, `dys` with the samples at the lanes' current z and advances
+/// the lanes one step after each.
+fn advance(lanes: &mut [Lane], yf: f64, ys: &mut [f64], dys: &mut [f64]) {
+    for (y, dy) in ys.iter_mut().zip(dys.iter_mut()) {
+        let (mut yj, mut dyj) = (yf, 0.0);
+        for l in lanes.iter_mut() {
+            yj += l.ar * l.zr - l.ai * l.zi;
+            dyj += l.br * l.zr - l.bi * l.zi;
+            let (zr, zi) = (l.zr, l.zi);
+            l.zr = zr * l.wr - zi * l.wi;
+            l.zi = zr * l.wi + zi * l.wr;
+        }
+        *y = yj;
+        *dy = dyj;
+    }
+}
+
+/// `e^{p t}`, with a real exponential for a real p (no `sin_cos(0)`).
+fn exp_mode(p: Complex64, t: f64) -> Complex64 {
+    if p.im == 0.0 {
+        Complex64::new((p.re * t).exp(), 0.0)
+    } else {
+        (p * t).exp()
     }
 }
