@@ -81,9 +81,10 @@
 //!   interval, which is screened with the tangent-line bound (exact under local
 //!   concavity, used with a factor-2 guard) and, if not excluded, located
 //!   exactly. Oscillatory modes below 1 % of the band cannot by themselves leave
-//!   the band. The spacing is at most 1/400 of the first horizon; `step_info`
-//!   withholds the metrics of a response that would need more than 400 000
-//!   intervals (`step_response` caps its automatic grid at 20 000).
+//!   the band. The spacing is at most 1/400 of the horizon sampled (on the
+//!   modal path: of the first horizon up to it, of the extended one beyond);
+//!   `step_info` withholds the metrics of a response that would need more than
+//!   400 000 intervals (`step_response` caps its automatic grid at 20 000).
 //! * **Graded grid (modal path).** The same rule applied at each time: a mode
 //!   is significant at t when `|ρᵢ| e^{Re pᵢ t}` exceeds 1 % of the band, and
 //!   once below it stays below, so it cannot leave the band by itself
@@ -412,8 +413,8 @@ fn step_info_modal(
     horizon: f64,
     undamped: Option<&[f64]>,
 ) -> Result<StepInfo, PlantError> {
-    // The floor of MIN_INTERVALS intervals over the first horizon applies to
-    // the whole grid, the extension included.
+    // The floor of MIN_INTERVALS intervals over the first horizon; the peak
+    // extension to T has T/MIN_INTERVALS, as the state-space grid over [0, T].
     let h_floor = horizon / MIN_INTERVALS as f64;
     let (pieces, needed) = graded_grid(0.0, horizon, s.poles, s.amps, s.sig, h_floor);
     if needed > STEPINFO_MAX_INTERVALS as f64 {
@@ -447,7 +448,8 @@ fn step_info_modal(
         let sgn = if s.yf < 0.0 { -1.0 } else { 1.0 };
         let best = supremum(&ext, sgn);
         if let Some(longer) = s.peak_horizon(best.value - s.yf.abs(), horizon) {
-            let (more, extra) = graded_grid(horizon, longer, s.poles, s.amps, s.sig, h_floor);
+            let floor = longer / MIN_INTERVALS as f64;
+            let (more, extra) = graded_grid(horizon, longer, s.poles, s.amps, s.sig, floor);
             if needed + extra <= budget {
                 let k1 = traj.n_int();
                 traj.extend(&more);
@@ -744,15 +746,46 @@ fn decay_horizon(stable: &[(Complex64, f64)], tail: f64) -> f64 {
     let mut hi = stable.iter().map(|(p, a)| ((n * a / tail).ln().max(0.0)) / -p.re).fold(0.0, f64::max);
     let mut lo = 0.0;
     if env(0.0) > tail {
+        // Newton on g(T) = ln(env(T)/tail) from T = 0 first: g is convex (a
+        // log-sum-exp of affine functions of T) and decreasing, so every step
+        // lands left of the root and the iterates rise to it, in a handful of
+        // steps where bisection to 1e-6 takes ~25 envelope evaluations. The
+        // bracket [lo, hi] it leaves is then already closed (or is finished by
+        // the bisection below, which also covers a failed step).
+        let mut t = 0.0;
+        for _ in 0..30 {
+            let (e, de) = stable.iter().fold((0.0, 0.0), |(e, de), (p, a)| {
+                let v = a * (p.re * t).exp();
+                (e + v, de + p.re * v)
+            });
+            let step = (e / tail).ln() * e / -de;
+            if !(step.is_finite() && step >= 0.0 && t + step < hi) {
+                break;
+            }
+            t += step;
+            if env(t) <= tail {
+                hi = t; // rounding: the step went past the root
+                break;
+            }
+            lo = t;
+            if step <= 1e-9 * t {
+                // The root is about one step further.
+                let c = t + 2.0 * step + 1e-12 * t;
+                if c < hi && env(c) <= tail {
+                    hi = c;
+                }
+                break;
+            }
+        }
         for _ in 0..60 {
+            if hi - lo <= 1e-6 * hi {
+                break;
+            }
             let mid = 0.5 * (lo + hi);
             if env(mid) > tail {
                 lo = mid;
             } else {
                 hi = mid;
-            }
-            if hi - lo <= 1e-6 * hi {
-                break;
             }
         }
     } else {
