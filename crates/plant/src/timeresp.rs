@@ -81,7 +81,11 @@
 //!   interval, which is screened with the tangent-line bound (exact under local
 //!   concavity, used with a factor-2 guard) and, if not excluded, located
 //!   exactly. Oscillatory modes below 1 % of the band cannot by themselves leave
-//!   the band. The spacing is at most 1/400 of the horizon sampled (on the
+//!   the band. When `ẏ(0⁺) = 0` (relative degree ≥ 2) the response starts like
+//!   `c·t^r`, where the tangent bound does not hold: the first interval is
+//!   examined whenever its end slope opposes the initial direction (the sign
+//!   of the first non-zero Markov parameter, from the coefficients), its
+//!   critical point bracketed by halving towards 0. The spacing is at most 1/400 of the horizon sampled (on the
 //!   modal path: of the first horizon up to it, of the extended one beyond);
 //!   `step_info` withholds the metrics of a response that would need more than
 //!   400 000 intervals (`step_response` caps its automatic grid at 20 000).
@@ -324,6 +328,8 @@ struct Setup<'a> {
     /// Oscillatory modes below this amplitude do not set the grid spacing.
     sig: f64,
     stable: bool,
+    /// [`initial_direction`] of the system.
+    dir0: f64,
     opts: &'a StepInfoOptions,
 }
 
@@ -392,6 +398,7 @@ fn step_info_by(g: &TransferFunction, opts: &StepInfoOptions, path: Path) -> Res
         band,
         sig: SIGNIFICANT_FRACTION * band,
         stable,
+        dir0: initial_direction(g),
         opts,
     };
     let modal = match path {
@@ -421,7 +428,7 @@ fn step_info_modal(
         return Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
     }
     let budget = STEPINFO_MAX_INTERVALS as f64;
-    let mut traj = ModalTrajectory::new(m, needed as usize);
+    let mut traj = ModalTrajectory::new(m, needed as usize, s.dir0);
     traj.extend(&pieces);
     let (mut horizon, mut needed) = (horizon, needed);
     // The envelope puts the last sample in the band; should rounding not, sample
@@ -484,7 +491,8 @@ fn step_info_state_space(
         let mut attempt = 0;
         loop {
             let n_int = intervals(horizon).min(STEPINFO_MAX_INTERVALS);
-            let traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
+            let mut traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
+            traj.dir0 = s.dir0;
             // A posteriori check of the horizon (module docs): the heuristic
             // horizon of clustered poles needs its last 10 % in the band, the
             // exact one only its last sample.
@@ -980,6 +988,8 @@ struct Trajectory<'a> {
     cbu: f64,
     /// Exact ZOH transitions over `h/2^j`, j = 1..=L, as (Φ_j column-major, Γ_j).
     ladder: Vec<(Vec<f64>, Vec<f64>)>,
+    /// [`Sampled::initial_direction`] (set by `step_info`; 0 = unknown).
+    dir0: f64,
 }
 
 /// `out = Φ x + u Γ` for a column-major n × n `phi`.
@@ -1051,7 +1061,7 @@ impl<'a> Trajectory<'a> {
             .take(levels)
             .map(|(p, g)| (p.as_slice().to_vec(), g.as_slice().to_vec()))
             .collect();
-        Ok(Trajectory { ss, n, ca, cbu, u, h, n_int, x, y, dy, ladder })
+        Ok(Trajectory { ss, n, ca, cbu, u, h, n_int, x, y, dy, ladder, dir0: 0.0 })
     }
 
     fn state(&self, k: usize) -> &[f64] {
@@ -1160,6 +1170,25 @@ impl Sampled for Trajectory<'_> {
     fn horizon(&self) -> f64 {
         self.h * self.n_int as f64
     }
+
+    fn initial_direction(&self) -> f64 {
+        self.dir0
+    }
+
+    /// From the ladder's exact transition over `h/2^j` when it has that level,
+    /// else from the Taylor polynomial at the start (valid there: the ladder
+    /// stops where `‖M‖₁·h/2^L ≤ 1/4`).
+    fn dyadic_slope(&self, j: i32) -> f64 {
+        let x0 = self.state(0);
+        match self.ladder.get(j as usize - 1) {
+            Some((phi, gamma)) => {
+                let mut x = vec![0.0; self.n];
+                affine_step(phi, gamma, self.u, x0, &mut x);
+                dot(&self.ca, &x) + self.cbu
+            }
+            None => horner_with_derivative(&self.taylor_coeffs(x0), self.h * (-j as f64).exp2()).1,
+        }
+    }
 }
 
 /// A response sampled exactly at `t_0 = 0 < t_1 < … < t_N` (the horizon),
@@ -1183,6 +1212,27 @@ trait Sampled {
 
     /// The last sample time, s.
     fn horizon(&self) -> f64;
+    /// Sign of `y(t) − y(0⁺)` for small t > 0 (see [`initial_direction`]); 0
+    /// when unknown.
+    fn initial_direction(&self) -> f64;
+    /// `ẏ(h_0/2^j)`, j ≥ 1: the slope at a dyadic point of the first interval.
+    fn dyadic_slope(&self, j: i32) -> f64;
+
+    /// The slopes at the ends of interval k, and whether the tangent bound may
+    /// screen the interval. When ẏ(0⁺) = 0 (relative degree ≥ 2) the response
+    /// starts like `c·t^r`, not locally concave, so the bound does not hold in
+    /// the first interval; the initial direction stands in for the zero slope
+    /// there, and an interval whose end slope opposes it holds a critical point
+    /// (one the bound would have missed: an undershoot within the first
+    /// interval).
+    fn slopes(&self, k: usize) -> (f64, f64, bool) {
+        let dy = self.dys();
+        if k == 0 && dy[0] == 0.0 {
+            (self.initial_direction(), dy[1], false)
+        } else {
+            (dy[k], dy[k + 1], true)
+        }
+    }
 
     /// True when the last 10 % of the samples lie within `band` of `yf`.
     fn tail_within(&self, yf: f64, band: f64) -> bool {
@@ -1193,6 +1243,20 @@ trait Sampled {
     /// The critical point of y inside interval k (ẏ changes sign there):
     /// local time τ* and y(τ*).
     fn critical_point(&self, k: usize) -> (f64, f64) {
+        let dir = self.initial_direction();
+        if k == 0 && self.dys()[0] == 0.0 && dir != 0.0 {
+            // ẏ vanishes at the start too: bracket the root by halving towards
+            // 0 until ẏ has the initial direction again.
+            let h = self.h(0);
+            for j in 1..=60 {
+                if self.dyadic_slope(j) * dir > 0.0 {
+                    let a = h * (-j as f64).exp2();
+                    let (t, y) = self.locate(0, a, 2.0 * a, dir > 0.0, Signal::Slope, 0.0);
+                    return (t - self.t(0), y);
+                }
+            }
+            return (0.0, self.ys()[0]);
+        }
         let (t, y) = self.locate(k, 0.0, self.h(k), self.dys()[k] > 0.0, Signal::Slope, 0.0);
         (t - self.t(k), y)
     }
@@ -1209,8 +1273,9 @@ trait Sampled {
                 // f0 < 0 ≤ f1 with at most one critical point: exactly one crossing.
                 return Some(self.locate(k, 0.0, self.h(k), s < 0.0, Signal::Output, level).0);
             }
-            let (g0, g1) = (s * self.dys()[k], s * self.dys()[k + 1]);
-            if g0 > 0.0 && g1 < 0.0 && guarded_tangent_max(f0, f1, g0, g1, self.h(k)) >= 0.0 {
+            let (d0, d1, screen) = self.slopes(k);
+            let (g0, g1) = (s * d0, s * d1);
+            if g0 > 0.0 && g1 < 0.0 && (!screen || guarded_tangent_max(f0, f1, g0, g1, self.h(k)) >= 0.0) {
                 let (tc, yc) = self.critical_point(k);
                 if s * (yc - level) >= 0.0 {
                     return Some(self.locate(k, 0.0, tc, s < 0.0, Signal::Output, level).0);
@@ -1229,11 +1294,13 @@ trait Sampled {
         }
         for k in (0..self.n_int()).rev() {
             let (e0, e1) = (self.ys()[k] - yf, self.ys()[k + 1] - yf);
-            let (g0, g1) = (self.dys()[k], self.dys()[k + 1]);
+            let (g0, g1, screen) = self.slopes(k);
             if g0 * g1 < 0.0 {
                 // Interior extremum: a maximum of s·e with s = sign(g0).
                 let s = g0.signum();
-                if guarded_tangent_max(s * e0 - band, s * e1 - band, s * g0, s * g1, self.h(k)) > 0.0 {
+                if !screen
+                    || guarded_tangent_max(s * e0 - band, s * e1 - band, s * g0, s * g1, self.h(k)) > 0.0
+                {
                     let (tc, yc) = self.critical_point(k);
                     let ec = yc - yf;
                     if s * ec > band {
@@ -1261,7 +1328,7 @@ trait Sampled {
     /// continues them, so that extending a trajectory does not rescan it). One
     /// pass for both signs: an interval holds a maximum of y or of −y, never both.
     fn extrema(&self, k0: usize, seed: Option<[Extremum; 2]>, limit: Option<f64>) -> [Extremum; 2] {
-        let (y, dy) = (self.ys(), self.dys());
+        let y = self.ys();
         let start = |s: f64| {
             let sample = Extremum { value: s * y[k0], time: Some(self.t(k0)) };
             match limit {
@@ -1279,14 +1346,15 @@ trait Sampled {
             }
         }
         for k in k0..self.n_int() {
-            let (idx, s) = match (dy[k], dy[k + 1]) {
+            let (d0, d1, screen) = self.slopes(k);
+            let (idx, s) = match (d0, d1) {
                 (g0, g1) if g0 > 0.0 && g1 < 0.0 => (0, 1.0),
                 (g0, g1) if g0 < 0.0 && g1 > 0.0 => (1, -1.0),
                 _ => continue,
             };
             let b = &mut best[idx];
             let (f0, f1) = (s * y[k] - b.value, s * y[k + 1] - b.value);
-            if guarded_tangent_max(f0, f1, s * dy[k], s * dy[k + 1], self.h(k)) > 0.0 {
+            if !screen || guarded_tangent_max(f0, f1, s * d0, s * d1, self.h(k)) > 0.0 {
                 let (tc, yc) = self.critical_point(k);
                 if s * yc > b.value {
                     *b = Extremum { value: s * yc, time: Some(self.t(k) + tc) };
@@ -1312,18 +1380,21 @@ struct ModalTrajectory<'a> {
     t: Vec<f64>,
     y: Vec<f64>,
     dy: Vec<f64>,
+    /// [`Sampled::initial_direction`].
+    dir0: f64,
 }
 
 impl<'a> ModalTrajectory<'a> {
-    /// The sample at t = 0⁺ (exact: `y = D`, `ẏ = C B`), room for `capacity` more.
-    fn new(modal: &'a modal::Modal, capacity: usize) -> Self {
+    /// The sample at t = 0⁺ (exact: `y = D`, `ẏ = C B`), room for `capacity`
+    /// more; `dir0`: [`Sampled::initial_direction`].
+    fn new(modal: &'a modal::Modal, capacity: usize, dir0: f64) -> Self {
         let (y0, dy0) = modal.initial();
         let with = |v: f64| {
             let mut out = Vec::with_capacity(capacity + 1);
             out.push(v);
             out
         };
-        ModalTrajectory { modal, t: with(0.0), y: with(y0), dy: with(dy0) }
+        ModalTrajectory { modal, t: with(0.0), y: with(y0), dy: with(dy0), dir0 }
     }
 
     /// Samples the pieces, which continue the grid from its last sample.
@@ -1373,6 +1444,32 @@ impl Sampled for ModalTrajectory<'_> {
     fn horizon(&self) -> f64 {
         self.t[self.t.len() - 1]
     }
+
+    fn initial_direction(&self) -> f64 {
+        self.dir0
+    }
+
+    fn dyadic_slope(&self, j: i32) -> f64 {
+        self.modal.eval(self.t[1] * (-j as f64).exp2()).0[1]
+    }
+}
+
+/// Sign of `y(t) − y(0⁺)` for small t > 0, i.e. of the first non-zero
+/// Markov parameter `h_j` of `G = D + Σ_{j≥1} h_j s^{−j}` (0 if all vanish):
+/// with N padded to the degree n of the denominator and `D = n₀/d₀`, the
+/// residual `N − D·den` has the coefficients `n_j − D·d_j`, j ≥ 1, the first
+/// non-zero of which is `h_j·d₀`. Exact from the coefficients (for a
+/// strictly proper G it is the sign of `n_lead/d_lead`).
+fn initial_direction(g: &TransferFunction) -> f64 {
+    let (den, nc) = (g.den().coeffs(), g.num().coeffs());
+    let n = den.len() - 1;
+    if n == 0 || nc.len() > n + 1 {
+        return 0.0;
+    }
+    let mut num = vec![0.0; n + 1];
+    num[n + 1 - nc.len()..].copy_from_slice(nc);
+    let d = num[0] / den[0];
+    (1..=n).map(|j| num[j] - d * den[j]).find(|&c| c != 0.0).map_or(0.0, |c| (c / den[0]).signum())
 }
 
 /// Upper bound of the maximum of f on `[0, h]` from the tangent lines at the
@@ -1716,7 +1813,7 @@ mod tests {
     }
 
     /// The metrics of the two paths agree: times and peak to `rel` relative,
-    /// percentages to `rel`·100 % of y_final; the same Nones.
+    /// percentages to `rel`·100 % of y_final; the same Nones and reasons.
     fn assert_paths_agree(name: &str, g: &TransferFunction, rel: f64) {
         let opts = StepInfoOptions::default();
         let a = step_info_by(g, &opts, Path::Auto).unwrap();
@@ -1737,7 +1834,12 @@ mod tests {
             (a.settles, &a.not_settling_reason, a.final_value),
             (b.settles, &b.not_settling_reason, b.final_value)
         );
-        assert!(close(a.horizon_s, b.horizon_s, rel), "{name} horizon: {a:?} vs {b:?}");
+        // The horizons may differ (rounding at the band edge can make the
+        // state-space path double it) but must cover the events.
+        for i in [&a, &b] {
+            let last = i.settling_time_s.unwrap_or(0.0).max(i.peak_time_s.unwrap_or(0.0));
+            assert!(i.horizon_s >= last, "{name} horizon: {a:?} vs {b:?}");
+        }
     }
 
     #[test]
@@ -1758,6 +1860,91 @@ mod tests {
             assert!(uses_modal(g), "{name}: expected the modal path");
             assert_paths_agree(name, g, 1e-9);
         }
+    }
+
+    #[test]
+    fn undershoot_inside_the_first_interval() {
+        // G = 1200(1 − s/50)/((s + 0.1)(s + 100)(s + 120)): relative degree 2
+        // (ẏ(0⁺) = 0, ÿ(0⁺) = −1200/50 < 0), a dip of a few 1e-4 lasting ~0.05 s,
+        // and a 39 s horizon whose first interval (≈ 0.1 s) contains the whole
+        // dip. By hand, y = 1 + Σ rᵢ e^{pᵢ t} with rᵢ = N(pᵢ)/(pᵢ Π_{j≠i}(pᵢ − pⱼ)).
+        let ps = [-0.1f64, -100.0, -120.0];
+        let num = |s: f64| 1200.0 * (1.0 - s / 50.0);
+        let r: Vec<f64> = (0..3)
+            .map(|i| {
+                let prod: f64 = (0..3).filter(|&j| j != i).map(|j| ps[i] - ps[j]).product();
+                num(ps[i]) / (ps[i] * prod)
+            })
+            .collect();
+        let dy = |t: f64| (0..3).map(|i| r[i] * ps[i] * (ps[i] * t).exp()).sum::<f64>();
+        let y = |t: f64| 1.0 + (0..3).map(|i| r[i] * (ps[i] * t).exp()).sum::<f64>();
+        // The minimum: ẏ < 0 just after 0, > 0 at 0.2 s.
+        let t_min = bisect(&|t| dy(t), 1e-6, 0.2);
+        let us = -100.0 * y(t_min);
+        assert!(us > 1e-3 && t_min < 0.05, "{us} at {t_min}");
+        let den = crate::poly::Poly::from_roots(&ps.map(|p| Complex64::new(p, 0.0)));
+        let g =
+            TransferFunction::from_polys(crate::poly::Poly::from_coeffs(vec![-24.0, 1200.0]), den).unwrap();
+        assert!(uses_modal(&g));
+        for path in [Path::Auto, Path::StateSpace] {
+            let info = step_info_by(&g, &StepInfoOptions::default(), path).unwrap();
+            assert!(info.horizon_s / MIN_INTERVALS as f64 > 2.0 * t_min, "{info:?}");
+            assert!(close(info.undershoot_pct.unwrap(), us, 1e-9), "{path:?}: {info:?} vs {us} at {t_min}");
+        }
+    }
+
+    #[test]
+    fn modal_path_agrees_on_random_loops() {
+        // Random stable systems (xorshift, fixed seed): orders 1–10, real poles
+        // and pairs with ζ in 0.02–1 over 0.1–100 rad/s, random zeros (either
+        // half-plane), strictly proper or biproper. Wherever the modal path is
+        // taken it agrees with the state-space path. (It found the first-
+        // interval undershoot that both paths used to miss: see
+        // `undershoot_inside_the_first_interval`.)
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut modal_count, mut total) = (0, 0);
+        for case in 0..300 {
+            let mut poles = Vec::new();
+            let order = 1 + (uniform() * 10.0) as usize;
+            while poles.len() < order {
+                let w = 0.1 * 1000f64.powf(uniform());
+                if poles.len() + 2 <= order && uniform() < 0.6 {
+                    let z = 0.02 + 0.98 * uniform();
+                    let wd = w * (1.0 - z * z).sqrt();
+                    poles.extend([Complex64::new(-z * w, wd), Complex64::new(-z * w, -wd)]);
+                } else {
+                    poles.push(Complex64::new(-w, 0.0));
+                }
+            }
+            let n_zeros = (uniform() * (order + 1) as f64) as usize;
+            let zeros: Vec<Complex64> = (0..n_zeros.min(order))
+                .map(|_| {
+                    Complex64::new(
+                        if uniform() < 0.2 { 1.0 } else { -1.0 } * 0.1 * 1000f64.powf(uniform()),
+                        0.0,
+                    )
+                })
+                .collect();
+            let den = crate::poly::Poly::from_roots(&poles);
+            let num = crate::poly::Poly::from_roots(&zeros);
+            let k = den.constant_term() / num.constant_term();
+            let g = TransferFunction::from_polys(num.scale(k), den).unwrap();
+            total += 1;
+            if uses_modal(&g) {
+                modal_count += 1;
+                assert_paths_agree(&format!("case {case}: {g}"), &g, 1e-9);
+            }
+        }
+        // The rest fall back because the first-order bound (which adds the
+        // residue errors without their cancellation) exceeds 1e-10: poles a few
+        // per cent apart, residues of 10–1e6 (243 of these 300 are modal).
+        assert!(modal_count * 4 >= total * 3, "modal path taken for only {modal_count} of {total}");
     }
 
     #[test]
