@@ -104,9 +104,15 @@
 //!
 //! # Cost
 //! Measured with the `#[ignore]`d test `timing_of_step_info` (release build,
-//! minimum over batches, shared 2-core Xeon under load ≈ 4): 4th order ≈ 36 µs,
-//! 6th ≈ 60 µs, 8th ≈ 79 µs per `step_info` call, of which ≈ 10–20 µs are the
-//! pole computation (`TransferFunction::poles`).
+//! minimum over batches, shared 2-core Xeon under load ≈ 5), modal path: the
+//! benchmark loops of benches/README.md take ≈ 24 µs (order 4), 43 µs
+//! (order 8), 66 µs (order 12) and 39 µs (paper arm + PID2) per `step_info`
+//! call, of which 3–24 µs are the pole computation (`TransferFunction::poles`);
+//! the rest is mostly the ≈ 500–1000 samples (≈ 30 instructions per mode and
+//! sample). The state-space path on the same loops costs 2–2.5× more at
+//! order 4 and for the arm, 4× at order 8, 9× at order 10–12 (an (n+1)²
+//! matrix exponential, n² per sample on a uniform grid, a stored state
+//! history). Timings on the shared machine vary by up to 1.5× between runs.
 
 use crate::error::{check_positive, PlantError};
 use crate::ss::StateSpace;
@@ -2129,9 +2135,12 @@ mod tests {
             let info = step_info(g).unwrap();
             let total = time(&|| drop(std::hint::black_box(step_info(std::hint::black_box(g)))));
             let poles = time(&|| drop(std::hint::black_box(g.poles())));
+            let opts = StepInfoOptions::default();
+            let ss = time(&|| drop(std::hint::black_box(step_info_by(g, &opts, Path::StateSpace))));
             eprintln!(
-                "{name:>16}: step_info {total:7.1} µs/call, of which poles {poles:5.1} µs \
-                 (ts = {:.6} s, horizon {:.3} s)",
+                "{name:>16}: step_info {total:7.1} µs/call ({}), of which poles {poles:5.1} µs; \
+                 state-space path {ss:7.1} µs (ts = {:.6} s, horizon {:.3} s)",
+                if uses_modal(g) { "modal" } else { "state space" },
                 info.settling_time_s.unwrap(),
                 info.horizon_s
             );
