@@ -407,6 +407,12 @@ fn step_info_by(g: &TransferFunction, opts: &StepInfoOptions, path: Path) -> Res
         dir0: initial_direction(g),
         opts,
     };
+    // The realization is built on both paths: the modal form only speeds up
+    // the evaluation of the same response, so it keeps the same domain (a
+    // system the realization rejects, e.g. for coefficients beyond the double
+    // range, is an error whichever path would have run), and the O(n²)
+    // realization is small beside the sampling.
+    let ss = StateSpace::from_tf(g)?;
     let modal = match path {
         Path::Auto => modal::Modal::new(g, &poles, yf, scale, CLUSTER_TOL, horizon),
         #[cfg(test)]
@@ -414,7 +420,7 @@ fn step_info_by(g: &TransferFunction, opts: &StepInfoOptions, path: Path) -> Res
     };
     match modal {
         Some(m) => step_info_modal(&setup, &m, horizon, undamped.as_deref()),
-        None => step_info_state_space(g, &setup, horizon, undamped.as_deref()),
+        None => step_info_state_space(&ss, &setup, horizon, undamped.as_deref()),
     }
 }
 
@@ -475,13 +481,12 @@ fn step_info_modal(
 
 /// The state-space path: exact ZOH sampling of the realization on a uniform grid.
 fn step_info_state_space(
-    g: &TransferFunction,
+    ss: &StateSpace,
     s: &Setup,
     mut horizon: f64,
     undamped: Option<&[f64]>,
 ) -> Result<StepInfo, PlantError> {
     let (poles, amps, yf, band, stable) = (s.poles, s.amps, s.yf, s.band, s.stable);
-    let ss = StateSpace::from_tf(g)?;
     let sig = s.sig;
     let stable_modes: Vec<(Complex64, f64)> =
         poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
@@ -497,7 +502,7 @@ fn step_info_state_space(
         let mut attempt = 0;
         loop {
             let n_int = intervals(horizon).min(STEPINFO_MAX_INTERVALS);
-            let mut traj = Trajectory::sample(&ss, Input::Step, horizon / n_int as f64, n_int)?;
+            let mut traj = Trajectory::sample(ss, Input::Step, horizon / n_int as f64, n_int)?;
             traj.dir0 = s.dir0;
             // A posteriori check of the horizon (module docs): the heuristic
             // horizon of clustered poles needs its last 10 % in the band, the
@@ -1951,6 +1956,17 @@ mod tests {
         // residue errors without their cancellation) exceeds 1e-10: poles a few
         // per cent apart, residues of 10–1e6 (243 of these 300 are modal).
         assert!(modal_count * 4 >= total * 3, "modal path taken for only {modal_count} of {total}");
+    }
+
+    #[test]
+    fn both_paths_share_the_realization_domain() {
+        // A pole at −1e200: the realization's entries leave the double range,
+        // which is an error (a clean one, tests/hardening_inputs.rs) whichever
+        // path would evaluate the response.
+        let g = tf(&[1.0], &[1e-200, 1.0]);
+        let opts = StepInfoOptions::default();
+        assert!(matches!(step_info_by(&g, &opts, Path::Auto), Err(PlantError::Numerical { .. })));
+        assert!(matches!(step_info_by(&g, &opts, Path::StateSpace), Err(PlantError::Numerical { .. })));
     }
 
     #[test]
