@@ -124,13 +124,18 @@ impl Case {
     }
 }
 
-/// What is wrong with a case's outcome, if anything.
-fn check(c: &Case, dir: &Path) -> Option<String> {
+/// Write a case's files into `dir` and run it there.
+fn run_case(c: &Case, dir: &Path) -> Run {
     std::fs::create_dir_all(dir).unwrap();
     for (n, t) in &c.files {
         std::fs::write(dir.join(n), t).unwrap();
     }
-    let r = run_in(dir, &c.args, c.limit);
+    run_in(dir, &c.args, c.limit)
+}
+
+/// What is wrong with a case's outcome, if anything.
+fn check(c: &Case, dir: &Path) -> Option<String> {
+    let r = run_case(c, dir);
     let mut p = Vec::new();
     if r.timed_out {
         p.push(format!("did not finish within {:?} (hang)", c.limit));
@@ -917,10 +922,7 @@ fn bug_hang_roots_companion_overflow() {
 fn bounded(c: Case) {
     let c = c.limit(15);
     let dir = scratch(&format!("bounded-{}", c.name.replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")));
-    for (n, t) in &c.files {
-        std::fs::write(dir.join(n), t).unwrap();
-    }
-    let r = run_in(&dir, &c.args, c.limit);
+    let r = run_case(&c, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     assert!(!r.timed_out, "{}: did not finish within {:?} (hang)", c.name, c.limit);
     match r.code {

@@ -108,12 +108,18 @@ impl SignumNonzero for f64 {
     }
 }
 
-fn overflow_error(amax: f64) -> PlantError {
-    PlantError::Numerical {
+/// Refuse matrices whose entries (or row/column norms, ≈ amax·√n) leave
+/// double precision's safe range: balancing loops forever on such norms.
+fn check_entry_range<'a>(entries: impl Iterator<Item = &'a f64>, n: usize) -> Result<(), PlantError> {
+    let amax = entries.fold(0.0_f64, |m, v| if v.is_finite() { m.max(v.abs()) } else { f64::INFINITY });
+    if amax * (n.max(1) as f64).sqrt() < 1e150 {
+        return Ok(());
+    }
+    Err(PlantError::Numerical {
         what: format!(
             "matrix entries reach {amax:e}: the coefficients span more orders of magnitude than double precision can handle here"
         ),
-    }
+    })
 }
 
 /// Parlett–Reinsch balancing of `m` in place, returning the diagonal scaling —
@@ -122,11 +128,7 @@ fn overflow_error(amax: f64) -> PlantError {
 /// which fuzzing found from coefficients as ordinary as 1e78 once squared.
 /// Such a matrix is an error naming the size reached, never a hang.
 pub(crate) fn balance_guarded(m: &mut DMatrix<f64>) -> Result<nalgebra::DVector<f64>, PlantError> {
-    let n = m.nrows().max(1) as f64;
-    let amax = m.iter().fold(0.0_f64, |acc, v| if v.is_finite() { acc.max(v.abs()) } else { f64::INFINITY });
-    if !(amax * n.sqrt() < 1e150) {
-        return Err(overflow_error(amax));
-    }
+    check_entry_range(m.iter(), m.nrows())?;
     Ok(balancing::balance_parlett_reinsch(m))
 }
 
@@ -145,10 +147,7 @@ fn companion_eigenvalues(a: &[f64]) -> Result<Option<Vec<Complex64>>, PlantError
     for i in 1..n {
         h[i * n + i - 1] = 1.0;
     }
-    let amax = h.iter().fold(0.0_f64, |m, v| if v.is_finite() { m.max(v.abs()) } else { f64::INFINITY });
-    if !(amax * (n as f64).sqrt() < 1e150) {
-        return Err(overflow_error(amax));
-    }
+    check_entry_range(h.iter(), n)?;
     if hqr::balance(&mut h, n) {
         let mut work = h.clone();
         if let Some(ev) = hqr::hessenberg_eigenvalues(&mut work, n) {

@@ -111,16 +111,8 @@ pub struct ClosedLoop {
 
 /// Closed-loop poles and stability of `L/(1+L)` from the roots of `D + N`.
 pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
-    closed_loop_with_poles(l, &l.poles()?)
-}
-
-/// As [`closed_loop`], given the open-loop poles (roots of D) already computed.
-pub fn closed_loop_with_poles(
-    l: &TransferFunction,
-    open_loop_poles: &[Complex64],
-) -> Result<ClosedLoop, PlantError> {
     let poles = closed_loop_poles(l)?;
-    let ol = count_poles(open_loop_poles);
+    let ol = count_poles(&l.poles()?);
     Ok(ClosedLoop {
         stability: classify(&poles),
         pole_count: count_poles(&poles),
