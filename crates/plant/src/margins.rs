@@ -231,6 +231,13 @@ fn compute(
         let d = &sc.den;
         let n = &sc.num;
         let dn = d.add(n);
+        // Peaks sit near lightly damped closed-loop poles or near crossover.
+        let seeds: Vec<f64> = cl_poles
+            .iter()
+            .filter(|p| p.im > 0.0)
+            .map(|p| p.im / w0)
+            .chain(gain_crossovers.iter().map(|g| g.freq_rad_s / w0))
+            .collect();
         let peak = |num: &Poly, den: &Poly| -> Result<Peak, PlantError> {
             if marginal_cl {
                 let w = cl_poles
@@ -241,8 +248,11 @@ fn compute(
                     .unwrap_or(0.0);
                 Ok(Peak { value: f64::INFINITY, freq_rad_s: w })
             } else {
-                let p = hinf_peak(num, den)?;
-                Ok(Peak { value: p.value, freq_rad_s: p.freq_rad_s * w0 })
+                let a = even_in_x(&num.mag2_jw());
+                let b = even_in_x(&den.mag2_jw());
+                let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
+                let (v, w) = peak_in_x(&a, &b, lim * lim, &seeds)?;
+                Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
             }
         };
         let ms = peak(d, &dn)?;
@@ -698,26 +708,256 @@ fn stationary_points_x(a: &Poly, b: &Poly) -> Result<Vec<f64>, PlantError> {
     positive_real_roots(&d)
 }
 
+/// Relative slack of the peak certificate: no frequency has |F|² above
+/// (1 + PEAK_CERT_REL)·(reported peak)², so the reported ‖F‖∞ is within
+/// 5e-10 relative of the true one (it is itself a polished local maximum,
+/// exact to rounding at its frequency).
+const PEAK_CERT_REL: f64 = 1e-9;
+
+/// Rounds of the level-set iteration before the stationary-point method is
+/// used instead (each round raises the level past a new, higher peak; two or
+/// three suffice in practice).
+const PEAK_MAX_ROUNDS: usize = 12;
+
+/// The ratio f(x) = a(x)/b(x) of two polynomials in x = ω², with b > 0 on x ≥ 0.
+struct Ratio<'a> {
+    a: &'a Poly,
+    b: &'a Poly,
+}
+
+impl Ratio<'_> {
+    fn at(&self, x: f64) -> f64 {
+        (self.a.eval_real(x) / self.b.eval_real(x)).max(0.0)
+    }
+
+    /// Local maximum of f reached by ascent from x0 > 0, in u = ln x (peaks
+    /// decades apart converge alike): Newton on (ln f)′ where ln f is concave,
+    /// a bounded gradient step elsewhere, each step halved until f does not
+    /// decrease. Returns (x, f(x)) at a converged interior maximum, or None
+    /// when the ascent runs towards 0 or ∞ (f monotone there: those limits
+    /// are candidates of their own) or does not converge.
+    fn ascend(&self, x0: f64) -> Option<(f64, f64)> {
+        let mut x = x0;
+        let mut fx = self.at(x);
+        for _ in 0..60 {
+            let (a0, a1, a2) = value_and_two_derivatives(self.a.coeffs(), x);
+            let (b0, b1, b2) = value_and_two_derivatives(self.b.coeffs(), x);
+            if !(a0 > 0.0 && b0 > 0.0) {
+                return None;
+            }
+            let (ra, rb) = (a1 / a0, b1 / b0);
+            let h1 = ra - rb;
+            let h2 = a2 / a0 - ra * ra - b2 / b0 + rb * rb;
+            let gu = x * h1;
+            let huu = gu + x * x * h2;
+            let newton = huu < 0.0;
+            let mut step = if newton { -gu / huu } else { 0.5 * gu.signum() };
+            if !step.is_finite() {
+                return None;
+            }
+            if newton && step.abs() <= 1e-12 {
+                return Some((x, fx));
+            }
+            step = step.clamp(-1.0, 1.0);
+            let mut moved = false;
+            while step.abs() > 1e-15 {
+                let cand = x * step.exp();
+                let fc = self.at(cand);
+                if fc >= fx && cand.is_finite() && cand > 0.0 {
+                    x = cand;
+                    fx = fc;
+                    moved = true;
+                    break;
+                }
+                step *= 0.5;
+            }
+            if !moved {
+                // Rounding level: converged if Newton was in charge.
+                return newton.then_some((x, fx));
+            }
+            if !(1e-30..=1e30).contains(&x) {
+                return None;
+            }
+        }
+        None
+    }
+}
+
+/// p(x), p′(x), p″(x) (descending coefficients).
+fn value_and_two_derivatives(c: &[f64], x: f64) -> (f64, f64, f64) {
+    let (mut p, mut dp, mut d2p) = (0.0, 0.0, 0.0);
+    for &a in c {
+        d2p = d2p * x + 2.0 * dp;
+        dp = dp * x + p;
+        p = p * x + a;
+    }
+    (p, dp, d2p)
+}
+
 /// Peak of |num(jω)/den(jω)| over ω ≥ 0 for a proper rational function whose
 /// denominator has no roots on the imaginary axis (frequency in the units of
 /// the polynomials' variable).
 pub fn hinf_peak(num: &Poly, den: &Poly) -> Result<Peak, PlantError> {
     let a = even_in_x(&num.mag2_jw());
     let b = even_in_x(&den.mag2_jw());
-    let f = |x: f64| (a.eval_real(x) / b.eval_real(x)).max(0.0).sqrt();
-    let mut best = Peak { value: f(0.0), freq_rad_s: 0.0 };
-    // Limit ω → ∞.
     let inf_val = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-    if inf_val > best.value {
-        best = Peak { value: inf_val, freq_rad_s: f64::INFINITY };
+    let (v, w) = peak_in_x(&a, &b, inf_val * inf_val, &[])?;
+    Ok(Peak { value: v.sqrt(), freq_rad_s: w })
+}
+
+/// Maximum over x = ω² ∈ [0, ∞] of f = a/b (b > 0 on x ≥ 0; `f_inf` the limit
+/// x → ∞), returned as (f, ω) with ω = ∞ for the limit. `seeds` are
+/// frequencies (ω, same units) near which peaks are likely.
+///
+/// Level-set method in the spirit of Bruinsma & Steinbuch (1990), on
+/// polynomials in x instead of Hamiltonian eigenvalues: take the best of f at
+/// 0, ∞ and local maxima ascended from the seeds as the level γ; the
+/// polynomial (1 + ε)·γ·b − a (degree ≤ deg b, not the 2·deg b − 1 of the
+/// stationary-point equation) then has no positive real root exactly when no
+/// frequency exceeds the level, which the certified real-root isolation of
+/// [`real_roots`] decides. Otherwise f exceeds the level between two of its
+/// roots; ascending from there raises γ, and the test is repeated. Falls back
+/// to all the stationary points (roots of a′b − ab′) if that does not settle.
+fn peak_in_x(a: &Poly, b: &Poly, f_inf: f64, seeds: &[f64]) -> Result<(f64, f64), PlantError> {
+    let ratio = Ratio { a, b };
+    let mut best = (ratio.at(0.0), 0.0); // (f, x), x = ∞ for the limit
+    if f_inf > best.0 {
+        best = (f_inf, f64::INFINITY);
     }
-    for x in stationary_points_x(&a, &b)? {
-        let v = f(x);
-        if v > best.value {
-            best = Peak { value: v, freq_rad_s: x.sqrt() };
+    if a.is_zero() {
+        return Ok((best.0, best.1.sqrt()));
+    }
+    // A local maximum ascended from x0 (or x0 itself, if the ascent does
+    // not settle on one) replaces the best when higher — than the value at
+    // 0 or ∞ by more than the certificate's slack, since far out f flattens
+    // onto its limit and rounding can put a "maximum" a few ulps above it.
+    let consider = |best: &mut (f64, f64), x0: f64| {
+        let (x, v) = ratio.ascend(x0).unwrap_or((x0, ratio.at(x0)));
+        let end = best.1 == 0.0 || best.1.is_infinite();
+        if v > best.0 * if end { 1.0 + PEAK_CERT_REL } else { 1.0 } {
+            *best = (v, x);
+        }
+    };
+    // Ascend from the seeds, the best first (the others only matter when
+    // they lead to a higher peak, which the certificate would find anyway).
+    let mut seed_best: Option<(f64, f64)> = None;
+    for &w in seeds {
+        let x = w * w;
+        if x > 0.0 && x.is_finite() {
+            let v = ratio.at(x);
+            if seed_best.is_none_or(|(sv, _)| v > sv) {
+                seed_best = Some((v, x));
+            }
         }
     }
-    Ok(best)
+    consider(&mut best, seed_best.map_or(1.0, |s| s.1));
+    for _ in 0..PEAK_MAX_ROUNDS {
+        let level = (1.0 + PEAK_CERT_REL) * best.0;
+        let q = b.scale(level).sub(a);
+        let Some(roots) = level_crossings(&q, best.1) else {
+            break;
+        };
+        // Where f exceeds the level: between consecutive roots (and, against
+        // rounding, at the roots themselves).
+        let mut above: Option<(f64, f64)> = None;
+        let mut check = |x: f64| {
+            let v = ratio.at(x);
+            if v > level && above.is_none_or(|(av, _)| v > av) {
+                above = Some((v, x));
+            }
+        };
+        for (i, &r) in roots.iter().enumerate() {
+            check(r);
+            if let Some(&next) = roots.get(i + 1) {
+                check(0.5 * (r + next));
+            }
+        }
+        match above {
+            None => return Ok((best.0, best.1.sqrt())),
+            Some((_, x)) => consider(&mut best, x),
+        }
+    }
+    // Not settled: every stationary point.
+    peak_by_stationary_points(&ratio, f_inf)
+}
+
+/// max f over x ∈ [0, ∞] from f(0), the limit and every stationary point
+/// (positive real roots of a′b − ab′, degree up to 2·deg b − 1), as (f, ω).
+fn peak_by_stationary_points(ratio: &Ratio, f_inf: f64) -> Result<(f64, f64), PlantError> {
+    let mut best = (ratio.at(0.0), 0.0);
+    if f_inf > best.0 {
+        best = (f_inf, f64::INFINITY);
+    }
+    for x in stationary_points_x(ratio.a, ratio.b)? {
+        let v = ratio.at(x);
+        if v > best.0 {
+            best = (v, x);
+        }
+    }
+    Ok((best.0, best.1.sqrt()))
+}
+
+/// Candidate positive roots of q = (1 + ε)·γ·b − a, the polynomial whose
+/// sign says whether f = a/b exceeds the level (1 + ε)·γ, where γ = f(x*) at a
+/// polished local maximum x* (0 or ∞ for a limit). None when the root
+/// isolation gives up.
+///
+/// At an interior x*, q has a near-double root (its minimum, ε·γ·b(x*) above
+/// zero), which bisection resolves only down to a width of about √ε: the
+/// costly part of a plain search. That neighbourhood is excluded by Taylor's
+/// theorem instead: with q(x* + h) = Σ tₖhᵏ,
+/// q ≥ t₀ − |t₁|·r + h²·(t₂ − Σ_{k≥3} |tₖ|·r^(k−2)) for |h| ≤ r, positive when
+/// t₂ ≥ Σ_{k≥3} |tₖ|·r^(k−2) and t₀ > |t₁|·r (t₁ is at rounding level at a
+/// maximum) with t₀ above the rounding level of the evaluation. Only
+/// [0, x* − r] and [x* + r, ∞) are then searched, each mapped onto (0, 1] by
+/// scaling alone (x = (x* − r)·t, and x = (x* + r)/t on the reversed
+/// polynomial), which keeps the coefficients' rounding exact in relative
+/// terms. When no r ≥ x*/64 qualifies, the whole half-line is searched.
+fn level_crossings(q: &Poly, x_star: f64) -> Option<Vec<f64>> {
+    let c = q.coeffs();
+    let d = q.degree();
+    if !(x_star > 0.0 && x_star.is_finite()) || d < 2 {
+        return real_roots::positive_real_roots(c, TANGENT_REL_TOL);
+    }
+    // Taylor coefficients at x* (ascending), by repeated synthetic division,
+    // and the magnitude Σ|cᵢ|x*ⁱ the rounding of t₀ is relative to.
+    let mut t: Vec<f64> = c.to_vec();
+    for k in 0..d {
+        for i in 1..=d - k {
+            t[i] += x_star * t[i - 1];
+        }
+    }
+    t.reverse();
+    let mag = c.iter().fold(0.0, |acc, &v| acc * x_star + v.abs());
+    let noise = 8.0 * f64::EPSILON * (d as f64 + 2.0) * mag;
+    let mut r = 0.5 * x_star;
+    for _ in 0..6 {
+        let tail: f64 = r * t[3..].iter().rev().fold(0.0, |acc, &v| acc * r + v.abs());
+        if t[2] >= tail && t[0] - t[1].abs() * r > noise {
+            let lo = x_star - r;
+            let hi = x_star + r;
+            // p(lo·t) and t^d·p(hi/t): descending coefficients in t.
+            let low: Vec<f64> = c.iter().enumerate().map(|(i, &v)| v * lo.powi((d - i) as i32)).collect();
+            let high: Vec<f64> = c.iter().rev().enumerate().map(|(i, &v)| v * hi.powi(i as i32)).collect();
+            if low.iter().chain(&high).all(|v| v.is_finite()) {
+                let mut out: Vec<f64> = real_roots::roots_in_unit_interval(&low, TANGENT_REL_TOL)?
+                    .into_iter()
+                    .map(|y| y * lo)
+                    .collect();
+                let mut up: Vec<f64> = real_roots::roots_in_unit_interval(&high, TANGENT_REL_TOL)?
+                    .into_iter()
+                    .filter(|&y| y > 0.0)
+                    .map(|y| hi / y)
+                    .collect();
+                up.reverse();
+                out.extend(up);
+                return Some(out);
+            }
+            break;
+        }
+        r *= 0.5;
+    }
+    real_roots::positive_real_roots(c, TANGENT_REL_TOL)
 }
 
 #[cfg(test)]
@@ -821,5 +1061,83 @@ mod tests {
         assert_eq!(m.phase_crossovers.len(), 1);
         assert_eq!(m.phase_crossovers[0].freq_rad_s, 0.0);
         assert!((m.phase_crossovers[0].gain_margin - 2.0).abs() < 1e-15);
+    }
+
+    /// The level-set peak search against the plain stationary-point search
+    /// and a dense frequency grid, on random stable loops with lightly damped
+    /// modes: an attained value, never below either.
+    #[test]
+    fn peaks_match_stationary_points_and_grid() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut checked = 0;
+        let mut missed_by_stationary = 0;
+        let mut worst_low: f64 = 0.0;
+        for _ in 0..400 {
+            let modes = 1 + (rnd() * 5.0) as usize;
+            let mut den = Poly::from_coeffs(vec![1.0, 0.0]);
+            if rnd() < 0.5 {
+                den = Poly::from_coeffs(vec![1.0, 10f64.powf(rnd() * 2.0 - 1.0)]);
+            }
+            for _ in 0..modes {
+                let w = 10f64.powf(rnd() * 3.0 - 1.0);
+                let z = 10f64.powf(-3.0 * rnd());
+                den = den.mul(&Poly::from_coeffs(vec![1.0, 2.0 * z * w, w * w]));
+            }
+            let zero = 10f64.powf(rnd() * 2.0 - 1.0);
+            let num = Poly::from_coeffs(vec![1.0, zero]).scale(10f64.powf(rnd() * 4.0 - 2.0));
+            let l = TransferFunction::from_polys(num, den).unwrap();
+            let Ok(cl) = stability::closed_loop(&l) else { continue };
+            if cl.stability != Stability::Stable {
+                continue;
+            }
+            let sc = Scaled::new(&l, root_scale(l.num(), l.den()));
+            let dn = sc.den.add(&sc.num);
+            for (num, den) in [
+                (sc.den.clone(), dn.clone()),
+                (sc.num.clone(), dn.clone()),
+                (sc.den.sub(&sc.num), dn.scale(2.0)),
+            ] {
+                let a = even_in_x(&num.mag2_jw());
+                let b = even_in_x(&den.mag2_jw());
+                let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
+                let ratio = Ratio { a: &a, b: &b };
+                // |F(jω)|² by complex evaluation of the factors (an independent path
+                // from the expanded polynomials in x, better conditioned).
+                let f_direct = |w: f64| {
+                    let s = Complex64::new(0.0, w);
+                    (num.eval(s) / den.eval(s)).norm_sqr()
+                };
+                let grid = (0..4000)
+                    .map(|i| f_direct(10f64.powf(-4.0 + 8.0 * i as f64 / 3999.0)))
+                    .fold(0.0, f64::max);
+                let (v_new, w_new) = peak_in_x(&a, &b, lim * lim, &[]).unwrap();
+                let (v_old, _) = peak_by_stationary_points(&ratio, lim * lim).unwrap();
+                // A value f attains (checked below), and never below what the
+                // stationary-point search or the grid finds. Where it is higher, the
+                // stationary-point search was low (a flat peak: a′b − ab′ has a
+                // near-double root there, located only to √ε).
+                assert!(
+                    v_new >= v_old * (1.0 - 1e-8),
+                    "{l:?}: level set {v_new} at {w_new} below stationary {v_old}"
+                );
+                missed_by_stationary += usize::from(v_new > v_old * (1.0 + 1e-8));
+                worst_low = worst_low.max((v_new / v_old).sqrt() - 1.0);
+                // Both paths agree to the conditioning of the expanded |F|² (≈ 1e-8 at worst here).
+                if w_new.is_finite() {
+                    let d = f_direct(w_new);
+                    assert!((d - v_new).abs() <= 1e-7 * v_new, "{l:?}: {d} vs {v_new} at {w_new}");
+                }
+                assert!(grid <= v_new * (1.0 + 1e-7), "{l:?}: grid {grid} above {v_new}");
+                checked += 1;
+            }
+        }
+        assert!(checked > 300, "only {checked} peaks checked");
+        eprintln!("{checked} peaks; the stationary-point search was low on {missed_by_stationary} (worst: ‖F‖∞ {worst_low:.2e} relative)");
     }
 }

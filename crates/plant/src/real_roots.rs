@@ -316,6 +316,30 @@ fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f6
     x
 }
 
+/// Candidate roots of `c` (descending) in (0, 1], ascending, with the
+/// conventions of [`positive_real_roots`]: for a search restricted to an
+/// interval, which the caller maps onto (0, 1] by scaling the variable.
+/// None when the subdivision exceeds its budget.
+pub fn roots_in_unit_interval(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> {
+    let first = match c.iter().position(|&v| v != 0.0) {
+        Some(i) => i,
+        None => return Some(vec![]),
+    };
+    let trailing = c.iter().rev().take_while(|&&v| v == 0.0).count();
+    let core = &c[first..c.len() - trailing];
+    if core.len() < 2 || core.iter().any(|v| !v.is_finite()) {
+        return Some(vec![]);
+    }
+    let mut out = Vec::new();
+    if !Workspace::default().roots_in_unit_interval(core, tangent_rel_tol, &mut out) {
+        return None;
+    }
+    out.retain(|x| *x > 0.0 && *x <= 1.0);
+    out.sort_by(|a, b| a.total_cmp(b));
+    out.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
