@@ -11,6 +11,7 @@ pub mod error;
 pub mod flexible_joint;
 pub mod freqresp;
 mod hqr;
+pub mod hurwitz;
 pub mod margins;
 pub mod ode;
 pub mod paper;
