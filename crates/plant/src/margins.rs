@@ -20,6 +20,7 @@
 //!   its frequency are exact up to root accuracy.
 
 use crate::error::PlantError;
+use crate::hurwitz;
 use crate::poly::Poly;
 use crate::real_roots;
 use crate::stability::{self, ClosedLoop, Stability};
@@ -134,16 +135,34 @@ pub struct Margins {
 }
 
 /// Compute every margin of the loop `l` (must be proper).
+///
+/// Closed-loop stability comes from the coefficients of D + N when they
+/// decide it ([`crate::hurwitz`]: the argument principle, no roots), from its
+/// roots otherwise (a closed-loop pole within about 1e-6 relative of the axis).
 pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
-    let cl_poles = stability::closed_loop_poles(l)?;
-    compute(l, stability::classify(&cl_poles), &cl_poles, true)
+    let chi = stability::characteristic_polynomial(l)?;
+    let cs = hurwitz::stability_from_coefficients(chi.coeffs());
+    match cs.stability {
+        Some(st) => {
+            // A lightly damped closed-loop pole puts a zero of Re χ(jω) or Im χ(jω)
+            // next to its frequency: the peak search's seeds. Marginal here means
+            // exact roots at the origin only.
+            let mut seeds = cs.re_zero_freqs_rad_s;
+            seeds.extend(cs.im_zero_freqs_rad_s);
+            compute(l, ClFacts { stability: st, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }, true)
+        }
+        None => {
+            let poles = chi.roots()?;
+            compute(l, ClFacts::from_poles(stability::classify(&poles), &poles), true)
+        }
+    }
 }
 
 /// As [`margins`], reusing an already computed closed loop.
 pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
-    compute(l, cl.stability, &cl.poles, true)
+    compute(l, ClFacts::from_poles(cl.stability, &cl.poles), true)
 }
 
 /// The crossings only (gain and phase crossovers, bands, headline values,
@@ -163,7 +182,29 @@ pub fn margins_given(
     peaks: bool,
 ) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
-    compute(l, cl_stability, cl_poles, peaks)
+    compute(l, ClFacts::from_poles(cl_stability, cl_poles), peaks)
+}
+
+/// What the margins need to know about the closed loop.
+struct ClFacts {
+    stability: Stability,
+    /// Frequencies (rad/s) near which the |S|, |T| peaks are likely.
+    peak_seeds_rad_s: Vec<f64>,
+    /// For a marginal loop, the frequency (rad/s) of a pole on the axis.
+    axis_freq_rad_s: f64,
+}
+
+impl ClFacts {
+    fn from_poles(stability: Stability, poles: &[Complex64]) -> ClFacts {
+        let axis_freq_rad_s = poles
+            .iter()
+            .filter(|p| stability::is_on_axis(**p, 0.0) || p.re.abs() <= 1e-8 * p.norm())
+            .map(|p| p.im.abs())
+            .next()
+            .unwrap_or(0.0);
+        let peak_seeds_rad_s = poles.iter().filter(|p| p.im > 0.0).map(|p| p.im).collect();
+        ClFacts { stability, peak_seeds_rad_s, axis_freq_rad_s }
+    }
 }
 
 /// Geometric mean of the magnitudes of the non-zero roots of `num` and `den`
@@ -192,12 +233,8 @@ fn root_scale(num: &Poly, den: &Poly) -> f64 {
     }
 }
 
-fn compute(
-    l: &TransferFunction,
-    cl_stability: Stability,
-    cl_poles: &[Complex64],
-    peaks: bool,
-) -> Result<Margins, PlantError> {
+fn compute(l: &TransferFunction, cl: ClFacts, peaks: bool) -> Result<Margins, PlantError> {
+    let cl_stability = cl.stability;
     let w0 = root_scale(l.num(), l.den());
     let sc = Scaled::new(l, w0);
     let axis_w = axis_pole_frequencies(l, &sc)?;
@@ -232,32 +269,28 @@ fn compute(
         let n = &sc.num;
         let dn = d.add(n);
         // Peaks sit near lightly damped closed-loop poles or near crossover.
-        let seeds: Vec<f64> = cl_poles
+        let seeds: Vec<f64> = cl
+            .peak_seeds_rad_s
             .iter()
-            .filter(|p| p.im > 0.0)
-            .map(|p| p.im / w0)
-            .chain(gain_crossovers.iter().map(|g| g.freq_rad_s / w0))
+            .chain(gain_crossovers.iter().map(|g| &g.freq_rad_s))
+            .map(|w| w / w0)
             .collect();
-        let peak = |num: &Poly, den: &Poly| -> Result<Peak, PlantError> {
+        // |F(jω)|² = a(ω²)/b(ω²) for F = S, T and S − 1/2 (denominator |D + N|²,
+        // times 4 for the last), with the limit of |F| as ω → ∞.
+        let chi2 = mag2_in_x(&dn);
+        let peak = |a: &Poly, b: &Poly, num: &Poly, den: &Poly| -> Result<Peak, PlantError> {
             if marginal_cl {
-                let w = cl_poles
-                    .iter()
-                    .filter(|p| stability::is_on_axis(**p, 0.0) || p.re.abs() <= 1e-8 * p.norm())
-                    .map(|p| p.im.abs())
-                    .next()
-                    .unwrap_or(0.0);
-                Ok(Peak { value: f64::INFINITY, freq_rad_s: w })
+                Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
             } else {
-                let a = even_in_x(&num.mag2_jw());
-                let b = even_in_x(&den.mag2_jw());
                 let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-                let (v, w) = peak_in_x(&a, &b, lim * lim, &seeds)?;
+                let (v, w) = peak_in_x(a, b, lim * lim, &seeds)?;
                 Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
             }
         };
-        let ms = peak(d, &dn)?;
-        let mt = peak(n, &dn)?;
-        let half = peak(&d.sub(n), &dn.scale(2.0))?;
+        let ms = peak(&sc.den2, &chi2, d, &dn)?;
+        let mt = peak(&sc.num2, &chi2, n, &dn)?;
+        let d_minus_n = d.sub(n);
+        let half = peak(&mag2_in_x(&d_minus_n), &chi2.scale(4.0), &d_minus_n, &dn.scale(2.0))?;
         let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
         let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
         let disk = DiskMargin {
@@ -296,54 +329,17 @@ fn compute(
 /// the imaginary axis, classified as [`stability::is_on_axis`] does.
 ///
 /// Computing every pole of L for this costs an eigenvalue problem; usually
-/// there is no axis pole but the integrators, and that is settled from the
-/// coefficients. Write the scaled `D(jω) = C(ω²) + jω·E(ω²)`. Exact roots at
-/// the origin are the trailing zero coefficients. A pole p = −σ + jωp off the
-/// origin with σ ≤ 1e-8·|p| puts, within σ of ωp, a real root of C or of E at
-/// which the other part is below √2·|D'(p)|·σ ≤ 1.5e-8·deg·Σ|dᵢ|ωᵢ; so when
-/// at every positive root of C (of E) the other part exceeds 1e-4 of its
-/// magnitude sum, and no non-zero root can be within 1e-12 of the origin
-/// (relative to the poles' geometric mean), there is no other axis pole.
-/// Otherwise all poles are computed and classified.
+/// there is no axis pole but the integrators (trailing zero coefficients of
+/// D), and the coefficient test of [`crate::hurwitz`] settles that: when it
+/// decides the class of D's roots, no root but those at the origin is within
+/// the axis tolerance. Otherwise all poles are computed and classified.
 fn axis_pole_frequencies(l: &TransferFunction, sc: &Scaled) -> Result<Vec<f64>, PlantError> {
-    const CLEAR_REL: f64 = 1e-4;
-    let d = sc.den.coeffs();
-    let origin = d.iter().rev().take_while(|&&v| v == 0.0).count();
-    let core = &d[..d.len() - origin];
-    let mut clear = true;
-    if core.len() >= 2 {
-        // Fujiwara's bound on the reciprocal polynomial: every root r has
-        // |r| ≥ 1 / (2·max_i |c_{k−i}/c_k|^(1/i)).
-        let k = core.len() - 1;
-        let ck = core[k];
-        let bound = (1..=k).map(|i| (core[k - i] / ck).abs().powf(1.0 / i as f64)).fold(0.0, f64::max);
-        let min_root = 1.0 / (2.0 * bound);
-        let geo = (ck / core[0]).abs().powf(1.0 / k as f64);
-        if !(min_root > 1e-12 * geo) {
-            clear = false;
-        }
-        let core_poly = Poly::from_coeffs(core.to_vec());
-        let (dr, di) = core_poly.jw_parts();
-        let c = even_in_x(&dr);
-        let e = odd_over_w_in_x(&di);
-        // |D(jω)|'s magnitude sum Σ|dᵢ|ωⁱ, the scale the bound is relative to.
-        let mag = |w: f64| core.iter().fold(0.0, |acc, &a| acc * w + a.abs());
-        let other_small = |roots_of: &Poly, other: &Poly, other_times_w: bool| -> Result<bool, PlantError> {
-            for x in positive_real_roots(roots_of)? {
-                let w = x.sqrt();
-                let v = other.eval_real(x).abs() * if other_times_w { w } else { 1.0 };
-                if v <= CLEAR_REL * mag(w) {
-                    return Ok(true);
-                }
-            }
-            Ok(false)
-        };
-        if clear && (other_small(&c, &e, true)? || other_small(&e, &c, false)?) {
-            clear = false;
-        }
+    if l.den().degree() == 0 {
+        return Ok(vec![]);
     }
-    if clear {
-        return Ok(vec![0.0; origin]);
+    let cs = hurwitz::stability_from_coefficients(l.den().coeffs());
+    if cs.stability.is_some() {
+        return Ok(vec![0.0; cs.origin_roots]);
     }
     let poles = l.poles()?;
     let floor = 1e-6 * stability::characteristic_frequency(&poles);
@@ -374,6 +370,9 @@ pub fn wrap_deg(a: f64) -> f64 {
 struct Scaled {
     num: Poly,
     den: Poly,
+    /// |N(jω)|² and |D(jω)|² as polynomials in x = ω².
+    num2: Poly,
+    den2: Poly,
     w0: f64,
 }
 
@@ -382,8 +381,30 @@ impl Scaled {
         let d = l.den().scale_variable(w0);
         let n = l.num().scale_variable(w0);
         let c = d.max_abs().max(n.max_abs());
-        Scaled { num: n.scale(1.0 / c), den: d.scale(1.0 / c), w0 }
+        let (num, den) = (n.scale(1.0 / c), d.scale(1.0 / c));
+        Scaled { num2: mag2_in_x(&num), den2: mag2_in_x(&den), num, den, w0 }
     }
+}
+
+/// |p(jω)|² as a polynomial in x = ω²: with ascending coefficients pₖ, the
+/// coefficient of xᵐ is `Σ_{k+l=2m} pₖ·p_l·(−1)^((k−l)/2)` =
+/// `p_m² + 2·Σ_{i≥1} (−1)ⁱ·p_{m+i}·p_{m−i}` (the odd-power terms cancel).
+fn mag2_in_x(p: &Poly) -> Poly {
+    let c = p.coeffs();
+    let n = c.len() - 1;
+    let asc = |k: usize| c[n - k];
+    let out: Vec<f64> = (0..=n)
+        .rev()
+        .map(|m| {
+            let mut v = asc(m) * asc(m);
+            for i in 1..=m.min(n - m) {
+                let t = 2.0 * asc(m + i) * asc(m - i);
+                v += if i % 2 == 0 { t } else { -t };
+            }
+            v
+        })
+        .collect();
+    Poly::from_coeffs(out)
 }
 
 /// The coefficients of p(ω) multiplying powers of one parity, as a polynomial
@@ -468,8 +489,7 @@ fn dedupe_sorted(v: &mut Vec<f64>) {
 
 /// Every gain crossover of L.
 fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Result<Vec<GainCrossover>, PlantError> {
-    let p = sc.num.mag2_jw().sub(&sc.den.mag2_jw());
-    let q = even_in_x(&p);
+    let q = sc.num2.sub(&sc.den2);
     let mut ws: Vec<f64> = positive_real_roots(&q)?
         .into_iter()
         .map(|x| {
@@ -593,10 +613,7 @@ fn real_negative_bands(
     edges.push(f64::INFINITY);
 
     // Stationary points of |L|² in x (scaled), to find the GM extremes inside bands.
-    let stat: Vec<f64> = stationary_points_x(&even_in_x(&sc.num.mag2_jw()), &even_in_x(&sc.den.mag2_jw()))?
-        .into_iter()
-        .map(|x| x.sqrt())
-        .collect();
+    let stat: Vec<f64> = stationary_points_x(&sc.num2, &sc.den2)?.into_iter().map(|x| x.sqrt()).collect();
 
     let w0 = sc.w0;
     let gm_db = |w_scaled: f64| -> f64 {
@@ -798,8 +815,8 @@ fn value_and_two_derivatives(c: &[f64], x: f64) -> (f64, f64, f64) {
 /// denominator has no roots on the imaginary axis (frequency in the units of
 /// the polynomials' variable).
 pub fn hinf_peak(num: &Poly, den: &Poly) -> Result<Peak, PlantError> {
-    let a = even_in_x(&num.mag2_jw());
-    let b = even_in_x(&den.mag2_jw());
+    let a = mag2_in_x(num);
+    let b = mag2_in_x(den);
     let inf_val = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
     let (v, w) = peak_in_x(&a, &b, inf_val * inf_val, &[])?;
     Ok(Peak { value: v.sqrt(), freq_rad_s: w })
@@ -1139,5 +1156,17 @@ mod tests {
         }
         assert!(checked > 300, "only {checked} peaks checked");
         eprintln!("{checked} peaks; the stationary-point search was low on {missed_by_stationary} (worst: ‖F‖∞ {worst_low:.2e} relative)");
+    }
+
+    #[test]
+    fn mag2_in_x_by_hand_and_against_parts() {
+        // p = s² + 3s + 2: p(jω) = (2 − ω²) + 3jω → |p|² = ω⁴ + 5ω² + 4.
+        let p = Poly::from_coeffs(vec![1.0, 3.0, 2.0]);
+        assert_eq!(mag2_in_x(&p).coeffs(), &[1.0, 5.0, 4.0]);
+        let q = Poly::from_coeffs(vec![0.3, -1.7, 2.9, 0.4, -5.0, 1.1, 0.25]);
+        let (a, b) = (mag2_in_x(&q), even_in_x(&q.mag2_jw()));
+        for (x, y) in a.coeffs().iter().zip(b.coeffs()) {
+            assert!((x - y).abs() <= 1e-13 * y.abs().max(1.0), "{a:?} vs {b:?}");
+        }
     }
 }

@@ -6,6 +6,7 @@
 //! reported marginal, as it physically is.
 
 use crate::error::PlantError;
+use crate::poly::Poly;
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -124,6 +125,12 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
 
 /// The roots of `D + N` (rad/s), after checking that the loop is well posed.
 pub fn closed_loop_poles(l: &TransferFunction) -> Result<Vec<Complex64>, PlantError> {
+    characteristic_polynomial(l)?.roots()
+}
+
+/// The characteristic polynomial `D + N` of the loop, after checking that
+/// the loop is well posed (`D + N` not constant, `L(∞) ≠ −1`).
+pub fn characteristic_polynomial(l: &TransferFunction) -> Result<Poly, PlantError> {
     let char_poly = l.den().add(l.num());
     if char_poly.is_zero() || char_poly.degree() == 0 {
         return Err(PlantError::Invalid {
@@ -137,7 +144,7 @@ pub fn closed_loop_poles(l: &TransferFunction) -> Result<Vec<Complex64>, PlantEr
             message: "L(∞) = −1: the feedback loop is not well posed".into(),
         });
     }
-    char_poly.roots()
+    Ok(char_poly)
 }
 
 /// Serialize complex numbers as `[re, im]` pairs (the JSON convention of flexloop).
