@@ -3,14 +3,65 @@
 use crate::error::PlantError;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
+use smallvec::{smallvec, SmallVec};
+
+/// Coefficients kept inline (no heap allocation) up to this count: the
+/// crossing and peak polynomials of an n-th order loop (|P(jω)|², products of
+/// jω parts) have up to 2n + 1 coefficients, so loops up to order 11 never
+/// touch the heap; longer polynomials spill to it transparently.
+pub const INLINE_COEFFS: usize = 24;
+
+/// Coefficient storage: a vector that lives inline up to [`INLINE_COEFFS`].
+type Coeffs = SmallVec<[f64; INLINE_COEFFS]>;
 
 /// A real polynomial `c[0]·x^n + c[1]·x^(n-1) + … + c[n]`, coefficients in
 /// descending powers. Leading zeros are removed on construction, so `c[0] != 0`
-/// unless the polynomial is the zero polynomial `[0.0]`.
+/// unless the polynomial is the zero polynomial `[0.0]`. Serialized as the
+/// plain list of coefficients.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(transparent)]
 pub struct Poly {
-    c: Vec<f64>,
+    c: Coeffs,
+}
+
+/// The coefficients from the first non-zero one on, `[0.0]` when there is none:
+/// what construction keeps.
+fn strip_leading_zeros(c: &[f64]) -> &[f64] {
+    match c.iter().position(|&v| v != 0.0) {
+        Some(i) => &c[i..],
+        None => &[0.0],
+    }
+}
+
+/// `n` zeros in a vector that lives inline up to `M` entries.
+#[inline(always)]
+fn zeros<const M: usize>(n: usize) -> SmallVec<[f64; M]> {
+    if n <= M {
+        SmallVec::from_buf_and_len([0.0; M], n)
+    } else {
+        smallvec![0.0; n]
+    }
+}
+
+/// Accumulate the product `x·x` into `out` (length 2·len − 1, zeros on entry)
+/// as [`Poly::mul`] does: `out[i + j] += x[i]·x[j]`, rows in increasing i.
+#[inline(always)]
+fn square_into(x: &[f64], out: &mut [f64]) {
+    for (i, &a) in x.iter().enumerate() {
+        for (o, &b) in out[i..i + x.len()].iter_mut().zip(x) {
+            *o += a * b;
+        }
+    }
+}
+
+/// Add `f(b)` to `out` term by term, aligned at the constant term
+/// (`out` at least as long as `b`).
+#[inline(always)]
+fn add_aligned(out: &mut [f64], b: &[f64], f: impl Fn(f64) -> f64) {
+    let n = out.len();
+    for (o, &y) in out[n - b.len()..].iter_mut().zip(b) {
+        *o += f(y);
+    }
 }
 
 impl Poly {
@@ -26,42 +77,87 @@ impl Poly {
                 return Err(PlantError::NonFinite { field: format!("{field}[{i}]"), value: v });
             }
         }
-        Ok(Poly::from_coeffs(coeffs.to_vec()))
+        Ok(Poly::from_slice(coeffs))
     }
 
     /// Build from coefficients known to be finite (internal use); strips leading zeros.
-    pub fn from_coeffs(mut c: Vec<f64>) -> Poly {
-        let first = c.iter().position(|&v| v != 0.0);
-        match first {
-            Some(i) => {
-                c.drain(..i);
-            }
-            None => c = vec![0.0],
+    pub fn from_coeffs(c: Vec<f64>) -> Poly {
+        let kept = strip_leading_zeros(&c).len();
+        if kept <= INLINE_COEFFS {
+            return Poly::from_slice(&c);
         }
-        if c.is_empty() {
-            c.push(0.0);
-        }
+        // Too long to live inline: keep the vector's own buffer.
+        let mut c = Coeffs::from_vec(c);
+        let first = c.len() - kept;
+        c.drain(..first);
         Poly { c }
+    }
+
+    /// As [`Poly::from_coeffs`], copying from a slice (no heap allocation for
+    /// up to [`INLINE_COEFFS`] kept coefficients).
+    pub fn from_slice(c: &[f64]) -> Poly {
+        Poly { c: Coeffs::from_slice(strip_leading_zeros(c)) }
+    }
+
+    /// `n` zero coefficients, to be filled and then stripped in place.
+    #[inline(always)]
+    fn zeroed(n: usize) -> Poly {
+        Poly { c: zeros(n) }
+    }
+
+    /// Remove leading zeros (`[0.0]` when nothing is left), as construction does.
+    #[inline(always)]
+    fn strip_in_place(&mut self) {
+        match self.c.iter().position(|&v| v != 0.0) {
+            Some(0) => {}
+            Some(i) => {
+                self.c.drain(..i);
+            }
+            None => {
+                self.c.clear();
+                self.c.push(0.0);
+            }
+        }
+    }
+
+    /// `f(i, cᵢ)` for every coefficient, stripped.
+    #[inline(always)]
+    fn map_coeffs(&self, f: impl Fn(usize, f64) -> f64) -> Poly {
+        let mut p = Poly::zeroed(self.c.len());
+        for (i, (o, &a)) in p.c.iter_mut().zip(&self.c).enumerate() {
+            *o = f(i, a);
+        }
+        p.strip_in_place();
+        p
     }
 
     /// The constant polynomial `v`.
     pub fn constant(v: f64) -> Poly {
-        Poly::from_coeffs(vec![v])
+        Poly::from_slice(&[v])
     }
 
     /// The monic polynomial with the given roots (complex roots must come in
     /// conjugate pairs; the imaginary residue of the product is discarded).
     pub fn from_roots(roots: &[Complex64]) -> Poly {
-        let mut p = vec![Complex64::new(1.0, 0.0)];
+        type Buf = SmallVec<[Complex64; INLINE_COEFFS]>;
+        let zero = Complex64::new(0.0, 0.0);
+        let mut p: Buf = smallvec![Complex64::new(1.0, 0.0)];
+        let mut q: Buf = Buf::new();
         for &r in roots {
-            let mut q = vec![Complex64::new(0.0, 0.0); p.len() + 1];
+            q.clear();
+            q.resize(p.len() + 1, zero);
             for (i, &a) in p.iter().enumerate() {
                 q[i] += a;
                 q[i + 1] -= a * r;
             }
-            p = q;
+            std::mem::swap(&mut p, &mut q);
         }
-        Poly::from_coeffs(p.iter().map(|z| z.re).collect())
+        let mut out = Poly::zeroed(p.len());
+        for (o, z) in out.c.iter_mut().zip(&p) {
+            *o = z.re;
+        }
+        out.strip_in_place();
+        out
     }
 
     /// Coefficients in descending powers.
@@ -119,38 +215,43 @@ impl Poly {
         (p, dp)
     }
 
-    /// Product of two polynomials.
+    /// Product of two polynomials: `out[i + j] += a[i]·b[j]`, rows in increasing i.
     pub fn mul(&self, other: &Poly) -> Poly {
-        let mut out = vec![0.0; self.c.len() + other.c.len() - 1];
-        for (i, &a) in self.c.iter().enumerate() {
-            for (j, &b) in other.c.iter().enumerate() {
-                out[i + j] += a * b;
+        let (a, b) = (&self.c[..], &other.c[..]);
+        let mut p = Poly::zeroed(a.len() + b.len() - 1);
+        for (i, &x) in a.iter().enumerate() {
+            for (o, &y) in p.c[i..i + b.len()].iter_mut().zip(b) {
+                *o += x * y;
             }
         }
-        Poly::from_coeffs(out)
+        p.strip_in_place();
+        p
     }
 
     /// Sum of two polynomials.
     pub fn add(&self, other: &Poly) -> Poly {
-        let n = self.c.len().max(other.c.len());
-        let mut out = vec![0.0; n];
-        for (i, &a) in self.c.iter().rev().enumerate() {
-            out[n - 1 - i] += a;
-        }
-        for (i, &b) in other.c.iter().rev().enumerate() {
-            out[n - 1 - i] += b;
-        }
-        Poly::from_coeffs(out)
+        let mut p = Poly::zeroed(self.c.len().max(other.c.len()));
+        add_aligned(&mut p.c, &self.c, |a| a);
+        add_aligned(&mut p.c, &other.c, |b| b);
+        p.strip_in_place();
+        p
     }
 
-    /// Difference `self − other`.
+    /// Difference `self − other` (the terms of `other` enter as `b·(−1)`, as
+    /// `self + other·(−1)` would add them).
     pub fn sub(&self, other: &Poly) -> Poly {
-        self.add(&other.scale(-1.0))
+        let mut p = Poly::zeroed(self.c.len().max(other.c.len()));
+        add_aligned(&mut p.c, &self.c, |a| a);
+        // `b·(−1)`, not `−b`: the same operation as before, down to a NaN's sign.
+        #[allow(clippy::neg_multiply)]
+        add_aligned(&mut p.c, &other.c, |b| b * -1.0);
+        p.strip_in_place();
+        p
     }
 
     /// Multiply every coefficient by `k`.
     pub fn scale(&self, k: f64) -> Poly {
-        Poly::from_coeffs(self.c.iter().map(|v| v * k).collect())
+        self.map_coeffs(|_, v| v * k)
     }
 
     /// First derivative.
@@ -159,39 +260,75 @@ impl Poly {
         if n == 0 {
             return Poly::constant(0.0);
         }
-        Poly::from_coeffs(self.c[..n].iter().enumerate().map(|(i, &a)| a * (n - i) as f64).collect())
+        let mut p = Poly::zeroed(n);
+        for (i, (o, &a)) in p.c.iter_mut().zip(&self.c[..n]).enumerate() {
+            *o = a * (n - i) as f64;
+        }
+        p.strip_in_place();
+        p
     }
 
     /// Substitute `x = rho·z`: returns q with q(z) = p(rho·z) (frequency scaling).
     pub fn scale_variable(&self, rho: f64) -> Poly {
         let n = self.degree();
-        Poly::from_coeffs(self.c.iter().enumerate().map(|(i, &a)| a * rho.powi((n - i) as i32)).collect())
+        self.map_coeffs(|i, a| a * rho.powi((n - i) as i32))
+    }
+
+    /// The coefficient of ω^(n−i) in `R(ω)` (`re`) or `I(ω)` (`!re`), where
+    /// `p(jω) = R(ω) + j·I(ω)`: ±cᵢ or 0 by the power of j.
+    #[inline(always)]
+    fn jw_coeff(&self, i: usize, re: bool) -> f64 {
+        let a = self.c[i];
+        let k = self.c.len() - 1 - i; // power of s
+        match (k % 4, re) {
+            (0, true) => a,
+            (2, true) => -a,
+            (1, false) => a,
+            (3, false) => -a,
+            _ => 0.0,
+        }
     }
 
     /// Real and imaginary parts of `p(jω)` as real polynomials in ω:
     /// `p(jω) = R(ω) + j·I(ω)`.
     pub fn jw_parts(&self) -> (Poly, Poly) {
-        let n = self.degree();
-        let mut re = vec![0.0; n + 1];
-        let mut im = vec![0.0; n + 1];
-        for (i, &a) in self.c.iter().enumerate() {
-            let k = n - i; // power of s
-            let v = match k % 4 {
-                0 => (a, 0.0),
-                1 => (0.0, a),
-                2 => (-a, 0.0),
-                _ => (0.0, -a),
-            };
-            re[i] = v.0;
-            im[i] = v.1;
+        let n = self.c.len();
+        let mut r = Poly::zeroed(n);
+        let mut i = Poly::zeroed(n);
+        for k in 0..n {
+            r.c[k] = self.jw_coeff(k, true);
+            i.c[k] = self.jw_coeff(k, false);
         }
-        (Poly::from_coeffs(re), Poly::from_coeffs(im))
+        r.strip_in_place();
+        i.strip_in_place();
+        (r, i)
     }
 
-    /// `|p(jω)|²` as a real polynomial in ω.
+    /// `|p(jω)|² = R(ω)² + I(ω)²` as a real polynomial in ω, built in place
+    /// with the operations of `R·R + I·I` ([`Poly::mul`], [`Poly::add`]) on
+    /// the stripped parts: R² is accumulated straight into the result (a sum
+    /// from 0 needs no further `0 + …`), I² beside it, then added.
     pub fn mag2_jw(&self) -> Poly {
-        let (r, i) = self.jw_parts();
-        r.mul(&r).add(&i.mul(&i))
+        let n = self.c.len();
+        if n == 0 {
+            // Only a deserialized `[]` is empty; its parts are zero polynomials.
+            return Poly::constant(0.0);
+        }
+        let mut scratch = zeros::<{ 4 * INLINE_COEFFS }>(4 * n - 1);
+        let (parts, ii) = scratch.split_at_mut(2 * n);
+        let (r, i) = parts.split_at_mut(n);
+        for (k, (x, y)) in r.iter_mut().zip(i.iter_mut()).enumerate() {
+            (*x, *y) = (self.jw_coeff(k, true), self.jw_coeff(k, false));
+        }
+        let (r, i) = (strip_leading_zeros(r), strip_leading_zeros(i));
+        let ii = &mut ii[..2 * i.len() - 1];
+        square_into(i, ii);
+        let mut p = Poly::zeroed((2 * r.len() - 1).max(ii.len()));
+        let len = p.c.len();
+        square_into(r, &mut p.c[len + 1 - 2 * r.len()..]);
+        add_aligned(&mut p.c, ii, |b| b);
+        p.strip_in_place();
+        p
     }
 
     /// Polynomial long division: `self = q·d + r` with deg r < deg d.
@@ -202,16 +339,17 @@ impl Poly {
             return (Poly::constant(0.0), self.clone());
         }
         let mut r = self.c.clone();
-        let mut q = vec![0.0; n - m + 1];
+        let mut q = Poly::zeroed(n - m + 1);
         for i in 0..=(n - m) {
             let f = r[i] / d.c[0];
-            q[i] = f;
+            q.c[i] = f;
             for j in 0..=m {
                 r[i + j] -= f * d.c[j];
             }
         }
-        let rem = if m == 0 { vec![0.0] } else { r[n - m + 1..].to_vec() };
-        (Poly::from_coeffs(q), Poly::from_coeffs(rem))
+        let rem = if m == 0 { Poly::constant(0.0) } else { Poly::from_slice(&r[n - m + 1..]) };
+        q.strip_in_place();
+        (q, rem)
     }
 
     /// Roots (see [`crate::roots::poly_roots`]).
@@ -255,5 +393,75 @@ mod tests {
         let z = p.eval(Complex64::new(0.0, w));
         assert!((z.re - r.eval_real(w)).abs() < 1e-12);
         assert!((z.im - i.eval_real(w)).abs() < 1e-12);
+    }
+
+    fn bits(p: &Poly) -> Vec<u64> {
+        p.coeffs().iter().map(|v| v.to_bits()).collect()
+    }
+
+    /// Pseudo-random polynomials of 1…40 coefficients (past the inline
+    /// capacity), with zero and leading-zero coefficients mixed in.
+    fn random_polys() -> Vec<Poly> {
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        (0..300)
+            .map(|k| {
+                let len = 1 + (rnd() * 40.0) as usize;
+                let c: Vec<f64> = (0..len)
+                    .map(|i| match (rnd() * 8.0) as usize {
+                        0 => 0.0,
+                        _ if i == 0 && k % 5 == 0 => 0.0,
+                        _ => (rnd() - 0.5) * 10f64.powf(6.0 * rnd() - 3.0),
+                    })
+                    .collect();
+                Poly::from_coeffs(c)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn in_place_arithmetic_matches_its_composition_bit_for_bit() {
+        let ps = random_polys();
+        for (a, b) in ps.iter().zip(ps.iter().skip(1)) {
+            let (r, i) = a.jw_parts();
+            assert_eq!(bits(&a.mag2_jw()), bits(&r.mul(&r).add(&i.mul(&i))), "{a:?}");
+            assert_eq!(bits(&a.sub(b)), bits(&a.add(&b.scale(-1.0))), "{a:?} − {b:?}");
+            assert_eq!(bits(a), bits(&Poly::from_slice(a.coeffs())));
+            assert!(a.is_zero() || a.lead() != 0.0);
+        }
+    }
+
+    #[test]
+    fn construction_strips_like_a_vector_would() {
+        let mut long = vec![0.0; 3];
+        long.extend((1..=40).map(f64::from));
+        let p = Poly::from_coeffs(long.clone());
+        assert_eq!(p.coeffs(), &long[3..]);
+        assert_eq!(Poly::from_slice(&long).coeffs(), &long[3..]);
+        assert_eq!(Poly::from_coeffs(vec![0.0; 30]).coeffs(), &[0.0]);
+        assert_eq!(Poly::from_coeffs(vec![]).coeffs(), &[0.0]);
+        assert_eq!(Poly::constant(-0.0).coeffs(), &[0.0]);
+        assert!(Poly::constant(-0.0).coeffs()[0].is_sign_positive());
+    }
+
+    #[test]
+    fn serializes_as_a_plain_list() {
+        for p in random_polys() {
+            let json = serde_json::to_string(&p).unwrap();
+            assert_eq!(json, serde_json::to_string(&p.coeffs().to_vec()).unwrap());
+            // (serde_json's default float parsing is not always correctly
+            // rounded: compare with what a plain vector reads back.)
+            let back: Poly = serde_json::from_str(&json).unwrap();
+            let back_vec: Vec<f64> = serde_json::from_str(&json).unwrap();
+            assert_eq!(bits(&back), back_vec.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+        }
+        let err = serde_json::from_str::<Poly>("\"x\"").unwrap_err().to_string();
+        let err_vec = serde_json::from_str::<Vec<f64>>("\"x\"").unwrap_err().to_string();
+        assert_eq!(err, err_vec);
     }
 }

@@ -28,6 +28,8 @@
 //! of even multiplicity (a tangency) is therefore a candidate too; callers
 //! verify each candidate on the function itself.
 
+use std::cell::RefCell;
+
 /// Relative rounding level of an evaluation, per unit of degree.
 const ROUNDING_PER_DEGREE: f64 = 4.0 * f64::EPSILON;
 
@@ -44,33 +46,37 @@ const MIN_WIDTH: f64 = 1e-6;
 /// list (callers validate input). `None` when the subdivision exceeds its
 /// budget (pathological coefficients): the caller must then use another method.
 pub fn positive_real_roots(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> {
+    let mut out = Vec::new();
+    positive_real_roots_into(c, tangent_rel_tol, &mut out).then_some(out)
+}
+
+/// As [`positive_real_roots`], appending the roots (ascending, deduplicated
+/// among themselves) to `out` and leaving its earlier entries alone; `false`,
+/// with `out` unchanged, when the subdivision exceeds its budget. With a
+/// reused `out` the call allocates nothing once the per-thread buffers have
+/// grown to the degree in use.
+pub fn positive_real_roots_into(c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
     let first = match c.iter().position(|&v| v != 0.0) {
         Some(i) => i,
-        None => return Some(vec![]),
+        None => return true,
     };
     let trailing = c.iter().rev().take_while(|&&v| v == 0.0).count();
     let core = &c[first..c.len() - trailing];
     if core.len() < 2 || core.iter().any(|v| !v.is_finite()) {
-        return Some(vec![]);
+        return true;
     }
-    let mut out = Vec::new();
-    let mut work = Workspace::default();
-    let rev: Vec<f64> = core.iter().rev().copied().collect();
-    let mut n_low = 0;
-    let ok = work.roots_in_unit_interval(core, tangent_rel_tol, &mut out) && {
-        n_low = out.len();
-        work.roots_in_unit_interval(&rev, tangent_rel_tol, &mut out)
-    };
-    if !ok {
-        return None;
-    }
-    for y in &mut out[n_low..] {
-        *y = if *y < 1.0 { 1.0 / *y } else { f64::NAN };
-    }
-    out.retain(|x| x.is_finite() && *x > 0.0);
-    out.sort_by(|a, b| a.total_cmp(b));
-    out.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
-    Some(out)
+    WORKSPACE.with(|w| match w.try_borrow_mut() {
+        Ok(mut w) => w.positive_roots(core, tangent_rel_tol, out),
+        // Not reachable (the subdivision calls nothing that re-enters), but a
+        // fresh workspace is always correct.
+        Err(_) => Workspace::default().positive_roots(core, tangent_rel_tol, out),
+    })
+}
+
+thread_local! {
+    /// Per-thread buffers, kept between calls: a margin evaluation finds the
+    /// positive roots of about ten polynomials of similar degree.
+    static WORKSPACE: RefCell<Workspace> = RefCell::new(Workspace::default());
 }
 
 /// p(x), p'(x) and the magnitude Σ|aᵢ|xⁱ (descending coefficients), x ≥ 0.
@@ -86,7 +92,7 @@ fn eval_all(c: &[f64], x: f64) -> (f64, f64, f64) {
     (p, dp, m)
 }
 
-/// Buffers reused across the subdivision (a few allocations per call, not per node).
+/// Buffers reused across the subdivision and, per thread, across calls.
 #[derive(Default)]
 struct Workspace {
     /// Stack of pending intervals: (lo, hi, offset of its coefficients).
@@ -95,8 +101,10 @@ struct Workspace {
     /// same coefficient of the polynomial with absolute power coefficients
     /// (the magnitude the first one's rounding error is relative to).
     coeffs: Vec<[f64; 2]>,
-    /// The left half's coefficients while a node is split.
-    left: Vec<[f64; 2]>,
+    /// The reversed polynomial x^d·p(1/x).
+    rev: Vec<f64>,
+    /// The roots found, before they are filtered, sorted and deduplicated.
+    roots: Vec<f64>,
 }
 
 /// Sign variations of Bernstein coefficients, counting those within their
@@ -164,6 +172,35 @@ fn first_two_derivatives(c: &[f64], x: f64) -> (f64, f64) {
 }
 
 impl Workspace {
+    /// Append the positive roots of `core` (descending, first and last
+    /// coefficients non-zero, degree ≥ 1, finite) to `out`, ascending and
+    /// deduplicated: those in (0, 1] from `core`, those in (1, ∞) as
+    /// reciprocals of the roots in (0, 1) of the reversed polynomial.
+    fn positive_roots(&mut self, core: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
+        let mut roots = std::mem::take(&mut self.roots);
+        let mut rev = std::mem::take(&mut self.rev);
+        roots.clear();
+        rev.clear();
+        rev.extend(core.iter().rev());
+        let mut n_low = 0;
+        let ok = self.roots_in_unit_interval(core, tangent_rel_tol, &mut roots) && {
+            n_low = roots.len();
+            self.roots_in_unit_interval(&rev, tangent_rel_tol, &mut roots)
+        };
+        if ok {
+            for y in &mut roots[n_low..] {
+                *y = if *y < 1.0 { 1.0 / *y } else { f64::NAN };
+            }
+            roots.retain(|x| x.is_finite() && *x > 0.0);
+            roots.sort_by(|a, b| a.total_cmp(b));
+            roots.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
+            out.extend_from_slice(&roots);
+        }
+        self.roots = roots;
+        self.rev = rev;
+        ok
+    }
+
     /// Push the roots in (0, 1] of `c` (descending, c[0] ≠ 0, c[last] ≠ 0,
     /// degree ≥ 1) onto `out`; false if the node budget ran out.
     fn roots_in_unit_interval(&mut self, c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
@@ -249,23 +286,21 @@ impl Workspace {
             }
             // de Casteljau at the midpoint, in place: after level ℓ, entry d − ℓ
             // is final and is the right half's coefficient d − ℓ, while entry 0
-            // is the left half's coefficient ℓ (collected, then appended as a
-            // new node).
-            self.left.clear();
-            {
-                let node = &mut self.coeffs[off..off + w];
-                self.left.push(node[0]);
-                for level in 1..=d {
-                    let active = &mut node[..w - level + 1];
-                    for i in 0..active.len() - 1 {
-                        let (x, y) = (active[i], active[i + 1]);
-                        active[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
-                    }
-                    self.left.push(node[0]);
-                }
-            }
+            // is the left half's coefficient ℓ (copied into a new node
+            // appended after the others).
             let off_left = self.coeffs.len();
-            self.coeffs.extend_from_slice(&self.left);
+            self.coeffs.resize(off_left + w, [0.0; 2]);
+            let (nodes, left) = self.coeffs.split_at_mut(off_left);
+            let node = &mut nodes[off..off + w];
+            left[0] = node[0];
+            for level in 1..=d {
+                let active = &mut node[..w - level + 1];
+                for i in 0..active.len() - 1 {
+                    let (x, y) = (active[i], active[i + 1]);
+                    active[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
+                }
+                left[level] = node[0];
+            }
             let mid = 0.5 * (lo + hi);
             self.stack.push((mid, hi, off));
             self.stack.push((lo, mid, off_left));
@@ -406,7 +441,7 @@ mod tests {
         for trial in 0..2000 {
             let mut roots_re: Vec<f64> = Vec::new(); // positive ones, the expected answer
             let mut c = vec![1.0];
-            let mut mul = |c: &mut Vec<f64>, q: &[f64]| {
+            let mul = |c: &mut Vec<f64>, q: &[f64]| {
                 let mut d = vec![0.0; c.len() + q.len() - 1];
                 for (i, &a) in c.iter().enumerate() {
                     for (j, &b) in q.iter().enumerate() {
@@ -440,5 +475,22 @@ mod tests {
                 assert!((g - e).abs() <= 1e-9 * e, "trial {trial}: {got:?} vs {roots_re:?}");
             }
         }
+    }
+
+    #[test]
+    fn into_appends_and_matches() {
+        // (x − 0.25)(x − 3)(x + 2): positive roots 0.25 and 3, after what `out` holds.
+        let c = [1.0, -1.25, -5.75, 1.5];
+        let mut out = vec![7.0];
+        assert!(positive_real_roots_into(&c, 1e-10, &mut out));
+        assert_eq!(out[0], 7.0);
+        assert_eq!(out[1..], positive_real_roots_t(&c, 1e-10)[..]);
+        // No roots: nothing appended; the workspace is reused across calls and degrees.
+        assert!(positive_real_roots_into(&[1.0, 0.0, 1.0], 1e-10, &mut out));
+        assert_eq!(out.len(), 3);
+        let big: Vec<f64> = (0..30).map(|i| if i % 3 == 0 { -1.0 } else { 1.0 }).collect();
+        let first = positive_real_roots(&big, 1e-10);
+        assert_eq!(positive_real_roots(&big, 1e-10), first);
+        assert_eq!(out[1..], positive_real_roots_t(&c, 1e-10)[..]);
     }
 }
