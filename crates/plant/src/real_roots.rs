@@ -56,20 +56,45 @@ pub fn positive_real_roots(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> 
 /// reused `out` the call allocates nothing once the per-thread buffers have
 /// grown to the degree in use.
 pub fn positive_real_roots_into(c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
-    let first = match c.iter().position(|&v| v != 0.0) {
-        Some(i) => i,
-        None => return true,
-    };
+    match root_bearing_core(c) {
+        Some(core) => with_workspace(|w| w.positive_roots(core, tangent_rel_tol, out)),
+        None => true,
+    }
+}
+
+/// Candidate roots of `c` (descending) in (0, 1], ascending, with the
+/// conventions of [`positive_real_roots`]: for a search restricted to an
+/// interval, which the caller maps onto (0, 1] by scaling the variable.
+/// None when the subdivision exceeds its budget.
+pub fn roots_in_unit_interval(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> {
+    let mut out = Vec::new();
+    if let Some(core) = root_bearing_core(c) {
+        if !with_workspace(|w| w.roots_in_unit_interval(core, tangent_rel_tol, &mut out)) {
+            return None;
+        }
+        out.retain(|x| *x > 0.0 && *x <= 1.0);
+        out.sort_by(|a, b| a.total_cmp(b));
+        out.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
+    }
+    Some(out)
+}
+
+/// `c` without its leading zeros and its trailing zeros (roots at 0), or None
+/// when no positive root is possible: zero, constant or non-finite.
+fn root_bearing_core(c: &[f64]) -> Option<&[f64]> {
+    let first = c.iter().position(|&v| v != 0.0)?;
     let trailing = c.iter().rev().take_while(|&&v| v == 0.0).count();
     let core = &c[first..c.len() - trailing];
-    if core.len() < 2 || core.iter().any(|v| !v.is_finite()) {
-        return true;
-    }
+    (core.len() >= 2 && core.iter().all(|v| v.is_finite())).then_some(core)
+}
+
+/// Run `f` on this thread's workspace.
+fn with_workspace<T>(f: impl FnOnce(&mut Workspace) -> T) -> T {
     WORKSPACE.with(|w| match w.try_borrow_mut() {
-        Ok(mut w) => w.positive_roots(core, tangent_rel_tol, out),
+        Ok(mut w) => f(&mut w),
         // Not reachable (the subdivision calls nothing that re-enters), but a
         // fresh workspace is always correct.
-        Err(_) => Workspace::default().positive_roots(core, tangent_rel_tol, out),
+        Err(_) => f(&mut Workspace::default()),
     })
 }
 
@@ -349,30 +374,6 @@ fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f6
         }
     }
     x
-}
-
-/// Candidate roots of `c` (descending) in (0, 1], ascending, with the
-/// conventions of [`positive_real_roots`]: for a search restricted to an
-/// interval, which the caller maps onto (0, 1] by scaling the variable.
-/// None when the subdivision exceeds its budget.
-pub fn roots_in_unit_interval(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> {
-    let first = match c.iter().position(|&v| v != 0.0) {
-        Some(i) => i,
-        None => return Some(vec![]),
-    };
-    let trailing = c.iter().rev().take_while(|&&v| v == 0.0).count();
-    let core = &c[first..c.len() - trailing];
-    if core.len() < 2 || core.iter().any(|v| !v.is_finite()) {
-        return Some(vec![]);
-    }
-    let mut out = Vec::new();
-    if !Workspace::default().roots_in_unit_interval(core, tangent_rel_tol, &mut out) {
-        return None;
-    }
-    out.retain(|x| *x > 0.0 && *x <= 1.0);
-    out.sort_by(|a, b| a.total_cmp(b));
-    out.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
-    Some(out)
 }
 
 #[cfg(test)]
