@@ -283,7 +283,7 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: bool) -> Result<Margins, Pl
                 Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
             } else {
                 let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-                let (v, w) = peak_in_x(a, b, lim * lim, &seeds)?;
+                let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, &seeds)?;
                 Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
             }
         };
@@ -736,15 +736,28 @@ const PEAK_CERT_REL: f64 = 1e-9;
 /// three suffice in practice).
 const PEAK_MAX_ROUNDS: usize = 12;
 
-/// The ratio f(x) = a(x)/b(x) of two polynomials in x = ω², with b > 0 on x ≥ 0.
+/// f(x) = |num(jω)/den(jω)|² at x = ω², as the ratio a(x)/b(x) of the
+/// polynomials in x (for the certificate) and, for values and derivatives,
+/// from the factors themselves: the expanded a and b lose about twice as many
+/// digits as num(jω) and den(jω) near a lightly damped root (the rounding of
+/// |χ|² relative to Σ|cₖ|²ω²ᵏ instead of that of χ relative to Σ|cₖ|ωᵏ),
+/// enough to make up a spurious peak next to a closed-loop pole at ζ ≈ 1e-7.
 struct Ratio<'a> {
     a: &'a Poly,
     b: &'a Poly,
+    num: &'a Poly,
+    den: &'a Poly,
 }
 
 impl Ratio<'_> {
     fn at(&self, x: f64) -> f64 {
-        (self.a.eval_real(x) / self.b.eval_real(x)).max(0.0)
+        let s = Complex64::new(0.0, x.sqrt());
+        let v = (self.num.eval(s) / self.den.eval(s)).norm_sqr();
+        if v.is_finite() {
+            v
+        } else {
+            0.0
+        }
     }
 
     /// Local maximum of f reached by ascent from x0 > 0, in u = ln x (peaks
@@ -753,20 +766,26 @@ impl Ratio<'_> {
     /// decrease. Returns (x, f(x)) at a converged interior maximum, or None
     /// when the ascent runs towards 0 or ∞ (f monotone there: those limits
     /// are candidates of their own) or does not converge.
+    ///
+    /// With g(ω) = ln f = 2·Re ln F(jω) and r = N′/N − D′/D at s = jω:
+    /// g′ = −2·Im r, g″ = −2·Re(N″/N − (N′/N)² − D″/D + (D′/D)²); in u = 2 ln ω,
+    /// g_u = ω·g′/2 and g_uu = ω·g′/4 + ω²·g″/4.
     fn ascend(&self, x0: f64) -> Option<(f64, f64)> {
         let mut x = x0;
         let mut fx = self.at(x);
         for _ in 0..60 {
-            let (a0, a1, a2) = value_and_two_derivatives(self.a.coeffs(), x);
-            let (b0, b1, b2) = value_and_two_derivatives(self.b.coeffs(), x);
-            if !(a0 > 0.0 && b0 > 0.0) {
+            let w = x.sqrt();
+            let s = Complex64::new(0.0, w);
+            let (n0, n1, n2) = self.num.eval_with_two_derivatives(s);
+            let (d0, d1, d2) = self.den.eval_with_two_derivatives(s);
+            if n0.norm_sqr() == 0.0 || d0.norm_sqr() == 0.0 {
                 return None;
             }
-            let (ra, rb) = (a1 / a0, b1 / b0);
-            let h1 = ra - rb;
-            let h2 = a2 / a0 - ra * ra - b2 / b0 + rb * rb;
-            let gu = x * h1;
-            let huu = gu + x * x * h2;
+            let (rn, rd) = (n1 / n0, d1 / d0);
+            let g1 = -2.0 * (rn - rd).im;
+            let g2 = -2.0 * (n2 / n0 - rn * rn - d2 / d0 + rd * rd).re;
+            let gu = 0.5 * w * g1;
+            let huu = 0.25 * w * g1 + 0.25 * w * w * g2;
             let newton = huu < 0.0;
             let mut step = if newton { -gu / huu } else { 0.5 * gu.signum() };
             if !step.is_finite() {
@@ -800,17 +819,6 @@ impl Ratio<'_> {
     }
 }
 
-/// p(x), p′(x), p″(x) (descending coefficients).
-fn value_and_two_derivatives(c: &[f64], x: f64) -> (f64, f64, f64) {
-    let (mut p, mut dp, mut d2p) = (0.0, 0.0, 0.0);
-    for &a in c {
-        d2p = d2p * x + 2.0 * dp;
-        dp = dp * x + p;
-        p = p * x + a;
-    }
-    (p, dp, d2p)
-}
-
 /// Peak of |num(jω)/den(jω)| over ω ≥ 0 for a proper rational function whose
 /// denominator has no roots on the imaginary axis (frequency in the units of
 /// the polynomials' variable).
@@ -818,7 +826,7 @@ pub fn hinf_peak(num: &Poly, den: &Poly) -> Result<Peak, PlantError> {
     let a = mag2_in_x(num);
     let b = mag2_in_x(den);
     let inf_val = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-    let (v, w) = peak_in_x(&a, &b, inf_val * inf_val, &[])?;
+    let (v, w) = peak_in_x(&Ratio { a: &a, b: &b, num, den }, inf_val * inf_val, &[])?;
     Ok(Peak { value: v.sqrt(), freq_rad_s: w })
 }
 
@@ -835,8 +843,8 @@ pub fn hinf_peak(num: &Poly, den: &Poly) -> Result<Peak, PlantError> {
 /// [`real_roots`] decides. Otherwise f exceeds the level between two of its
 /// roots; ascending from there raises γ, and the test is repeated. Falls back
 /// to all the stationary points (roots of a′b − ab′) if that does not settle.
-fn peak_in_x(a: &Poly, b: &Poly, f_inf: f64, seeds: &[f64]) -> Result<(f64, f64), PlantError> {
-    let ratio = Ratio { a, b };
+fn peak_in_x(ratio: &Ratio, f_inf: f64, seeds: &[f64]) -> Result<(f64, f64), PlantError> {
+    let (a, b) = (ratio.a, ratio.b);
     let mut best = (ratio.at(0.0), 0.0); // (f, x), x = ∞ for the limit
     if f_inf > best.0 {
         best = (f_inf, f64::INFINITY);
@@ -895,7 +903,7 @@ fn peak_in_x(a: &Poly, b: &Poly, f_inf: f64, seeds: &[f64]) -> Result<(f64, f64)
         }
     }
     // Not settled: every stationary point.
-    peak_by_stationary_points(&ratio, f_inf)
+    peak_by_stationary_points(ratio, f_inf)
 }
 
 /// max f over x ∈ [0, ∞] from f(0), the limit and every stationary point
@@ -1123,7 +1131,7 @@ mod tests {
                 let a = even_in_x(&num.mag2_jw());
                 let b = even_in_x(&den.mag2_jw());
                 let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-                let ratio = Ratio { a: &a, b: &b };
+                let ratio = Ratio { a: &a, b: &b, num: &num, den: &den };
                 // |F(jω)|² by complex evaluation of the factors (an independent path
                 // from the expanded polynomials in x, better conditioned).
                 let f_direct = |w: f64| {
@@ -1133,7 +1141,7 @@ mod tests {
                 let grid = (0..4000)
                     .map(|i| f_direct(10f64.powf(-4.0 + 8.0 * i as f64 / 3999.0)))
                     .fold(0.0, f64::max);
-                let (v_new, w_new) = peak_in_x(&a, &b, lim * lim, &[]).unwrap();
+                let (v_new, w_new) = peak_in_x(&ratio, lim * lim, &[]).unwrap();
                 let (v_old, _) = peak_by_stationary_points(&ratio, lim * lim).unwrap();
                 // A value f attains (checked below), and never below what the
                 // stationary-point search or the grid finds. Where it is higher, the

@@ -204,6 +204,18 @@ impl Poly {
         self.c.iter().fold(0.0, |acc, &a| acc * x + a)
     }
 
+    /// Evaluate the polynomial and its first two derivatives at a complex point.
+    pub fn eval_with_two_derivatives(&self, s: Complex64) -> (Complex64, Complex64, Complex64) {
+        let zero = Complex64::new(0.0, 0.0);
+        let (mut p, mut dp, mut d2p) = (zero, zero, zero);
+        for &a in self.coeffs() {
+            d2p = d2p * s + dp * 2.0;
+            dp = dp * s + p;
+            p = p * s + a;
+        }
+        (p, dp, d2p)
+    }
+
     /// Evaluate the polynomial and its first derivative at a complex point.
     pub fn eval_with_derivative(&self, s: Complex64) -> (Complex64, Complex64) {
         let mut p = Complex64::new(0.0, 0.0);
