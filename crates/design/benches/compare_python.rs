@@ -116,6 +116,17 @@ fn main() {
     for (name, l) in &loops {
         let t = l.unity_feedback().unwrap();
         row(format!("margins/{name}"), median_per_call(|| drop(black_box(margins::margins(black_box(l))))));
+        // Like for like: the quantities stability_margins returns (crossings, delay
+        // margins, Ms) plus stability; ratio against the same python timing.
+        let t_like = median_per_call(|| drop(black_box(margins::stability_margins(black_box(l)))));
+        let p = py_op(&format!("margins/{name}"));
+        println!(
+            "{:<28} {:>11.3} ms {:>11} {:>10}",
+            format!("  same quantities/{name}"),
+            1e3 * t_like,
+            p.map_or("—".into(), |p| format!("{:.3} ms", 1e3 * p)),
+            p.map_or("—".into(), |p| format!("{:.1}×", p / t_like))
+        );
         row(
             format!("step_info/{name}"),
             median_per_call(|| drop(black_box(timeresp::step_info(black_box(&t))))),

@@ -5,7 +5,7 @@
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use plant::flexible_joint::FlexibleJoint;
-use plant::margins::margins;
+use plant::margins::{margins, stability_margins};
 use plant::stability::{closed_loop, Stability};
 use plant::timeresp::step_info;
 use plant::{Poly, TransferFunction};
@@ -78,6 +78,9 @@ fn bench(c: &mut Criterion) {
         assert_eq!(closed_loop(l).unwrap().stability, Stability::Stable);
     }
     c.bench_function("margins/4th-order", |b| b.iter(|| margins(black_box(&l4)).unwrap()));
+    c.bench_function("stability_margins/10th-order", |b| {
+        b.iter(|| stability_margins(black_box(&l10)).unwrap())
+    });
     c.bench_function("margins/10th-order", |b| b.iter(|| margins(black_box(&l10)).unwrap()));
     c.bench_function("margins/paper-pid2-7th", |b| b.iter(|| margins(black_box(&lp)).unwrap()));
     c.bench_function("closed_loop/paper-pid2-7th", |b| b.iter(|| closed_loop(black_box(&lp)).unwrap()));

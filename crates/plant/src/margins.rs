@@ -140,6 +140,19 @@ pub struct Margins {
 /// decide it ([`crate::hurwitz`]: the argument principle, no roots), from its
 /// roots otherwise (a closed-loop pole within about 1e-6 relative of the axis).
 pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
+    margins_root_free(l, Peaks::All)
+}
+
+/// What python-control's `stability_margins(returnall=True)` and MATLAB's
+/// `allmargin` report — every gain and phase crossover with its margins, the
+/// delay margins and Ms (python's "stability margin" is 1/Ms) — and the
+/// closed-loop stability, as [`margins`] computes them, without Mt and the
+/// disk margin (left `None`).
+pub fn stability_margins(l: &TransferFunction) -> Result<Margins, PlantError> {
+    margins_root_free(l, Peaks::MsOnly)
+}
+
+fn margins_root_free(l: &TransferFunction, peaks: Peaks) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
     let chi = stability::characteristic_polynomial(l)?;
     let cs = hurwitz::stability_from_coefficients(chi.coeffs());
@@ -150,19 +163,27 @@ pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
             // exact roots at the origin only.
             let mut seeds = cs.re_zero_freqs_rad_s;
             seeds.extend(cs.im_zero_freqs_rad_s);
-            compute(l, ClFacts { stability: st, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }, true)
+            compute(l, ClFacts { stability: st, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }, peaks)
         }
         None => {
             let poles = chi.roots()?;
-            compute(l, ClFacts::from_poles(stability::classify(&poles), &poles), true)
+            compute(l, ClFacts::from_poles(stability::classify(&poles), &poles), peaks)
         }
     }
+}
+
+/// Which of the Ms/Mt/disk-margin peaks to compute.
+#[derive(Clone, Copy, PartialEq)]
+enum Peaks {
+    None,
+    MsOnly,
+    All,
 }
 
 /// As [`margins`], reusing an already computed closed loop.
 pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
-    compute(l, ClFacts::from_poles(cl.stability, &cl.poles), true)
+    compute(l, ClFacts::from_poles(cl.stability, &cl.poles), Peaks::All)
 }
 
 /// The crossings only (gain and phase crossovers, bands, headline values,
@@ -182,7 +203,7 @@ pub fn margins_given(
     peaks: bool,
 ) -> Result<Margins, PlantError> {
     l.require_proper("loop")?;
-    compute(l, ClFacts::from_poles(cl_stability, cl_poles), peaks)
+    compute(l, ClFacts::from_poles(cl_stability, cl_poles), if peaks { Peaks::All } else { Peaks::None })
 }
 
 /// What the margins need to know about the closed loop.
@@ -233,7 +254,7 @@ fn root_scale(num: &Poly, den: &Poly) -> f64 {
     }
 }
 
-fn compute(l: &TransferFunction, cl: ClFacts, peaks: bool) -> Result<Margins, PlantError> {
+fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, PlantError> {
     let cl_stability = cl.stability;
     let w0 = root_scale(l.num(), l.den());
     let sc = Scaled::new(l, w0);
@@ -264,7 +285,7 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: bool) -> Result<Margins, Pl
 
     let stable = cl_stability == Stability::Stable;
     let marginal_cl = cl_stability == Stability::Marginal;
-    let (ms, mt, disk) = if peaks && (stable || marginal_cl) {
+    let (ms, mt, disk) = if peaks != Peaks::None && (stable || marginal_cl) {
         let d = &sc.den;
         let n = &sc.num;
         let dn = d.add(n);
@@ -288,19 +309,23 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: bool) -> Result<Margins, Pl
             }
         };
         let ms = peak(&sc.den2, &chi2, d, &dn)?;
-        let mt = peak(&sc.num2, &chi2, n, &dn)?;
-        let d_minus_n = d.sub(n);
-        let half = peak(&mag2_in_x(&d_minus_n), &chi2.scale(4.0), &d_minus_n, &dn.scale(2.0))?;
-        let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
-        let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
-        let disk = DiskMargin {
-            alpha,
-            gain_margin: dgm,
-            gain_margin_db: 20.0 * dgm.log10(),
-            phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
-            freq_rad_s: half.freq_rad_s,
-        };
-        (Some(ms), Some(mt), Some(disk))
+        if peaks == Peaks::MsOnly {
+            (Some(ms), None, None)
+        } else {
+            let mt = peak(&sc.num2, &chi2, n, &dn)?;
+            let d_minus_n = d.sub(n);
+            let half = peak(&mag2_in_x(&d_minus_n), &chi2.scale(4.0), &d_minus_n, &dn.scale(2.0))?;
+            let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
+            let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
+            let disk = DiskMargin {
+                alpha,
+                gain_margin: dgm,
+                gain_margin_db: 20.0 * dgm.log10(),
+                phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
+                freq_rad_s: half.freq_rad_s,
+            };
+            (Some(ms), Some(mt), Some(disk))
+        }
     } else {
         (None, None, None)
     };
@@ -1176,5 +1201,16 @@ mod tests {
         for (x, y) in a.coeffs().iter().zip(b.coeffs()) {
             assert!((x - y).abs() <= 1e-13 * y.abs().max(1.0), "{a:?} vs {b:?}");
         }
+    }
+
+    #[test]
+    fn stability_margins_is_margins_without_mt_and_disk() {
+        let l = tf(&[500.0], &[1.0, 1.4, 100.4, 100.0, 0.0]);
+        let (a, b) = (margins(&l).unwrap(), stability_margins(&l).unwrap());
+        assert_eq!(a.gain_crossovers, b.gain_crossovers);
+        assert_eq!(a.phase_crossovers, b.phase_crossovers);
+        assert_eq!((a.ms, a.ms_freq_rad_s), (b.ms, b.ms_freq_rad_s));
+        assert_eq!(a.closed_loop_stability, b.closed_loop_stability);
+        assert!(a.mt.is_some() && b.mt.is_none() && b.disk_margin.is_none());
     }
 }
