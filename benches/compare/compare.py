@@ -186,7 +186,14 @@ def main():
     print(f"DE cost function: k31 {1e3 * res['ops']['design_cost/k31']:.2f} ms, "
           f"six k {1e3 * res['ops']['design_cost/six_k']:.2f} ms per evaluation", flush=True)
 
-    if not a.no_design:
+    if a.no_design:
+        # Keep the designs of the previous full run (they take minutes).
+        try:
+            with open(a.out) as f:
+                res["designs"] = json.load(f).get("designs", {})
+        except (OSError, ValueError):
+            pass
+    else:
         for label, ks in (("k31", [31.0]), ("six_k", PAPER_K)):
             d = design(ks, a.maxiter, a.budget)
             res["designs"][label] = d

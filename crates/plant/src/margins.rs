@@ -15,9 +15,21 @@
 //! - if that polynomial vanishes identically, L(jω) is real at every
 //!   frequency (an undamped plant like the paper's): the intervals with
 //!   `Re L < 0` are reported as bands and the loop is flagged marginal;
-//! - peaks of |S|, |T| and |S − 1/2| from the stationary points of the
-//!   rational function |F(jω)|² (roots of `a'b − ab'`), so the peak value and
-//!   its frequency are exact up to root accuracy.
+//! - peaks of |S|, |T| and |S − 1/2| by a certified level-set search: ascent
+//!   to a local maximum from seed frequencies, then a proof that
+//!   `(1 + 1e-9)·γ·|den|² − |num|²` (a polynomial in ω² of the loop's degree)
+//!   has no positive root, i.e. that no frequency exceeds the level; a
+//!   violation found on the way restarts the ascent there (`peak_in_x`).
+//!   The value is a polished local maximum evaluated on the factors, so it is
+//!   exact to rounding at its frequency and within 5e-10 of the supremum.
+//!   (The former search through every stationary point, the roots of
+//!   `a'b − ab'` of degree 2n − 1, is kept as the fallback; it lost flat and
+//!   very narrow peaks: up to 1.1e-4 low on random loops, and a |T| peak of
+//!   1.18 next to a closed-loop pole at ζ = 3.4e-7.)
+//!
+//! Closed-loop stability comes from the coefficients of D + N through
+//! [`crate::hurwitz`] (argument principle, no roots) unless a closed-loop
+//! pole may lie within the axis tolerance; then from the roots.
 
 use crate::error::PlantError;
 use crate::hurwitz;
