@@ -1225,4 +1225,31 @@ mod tests {
         assert_eq!(a.closed_loop_stability, b.closed_loop_stability);
         assert!(a.mt.is_some() && b.mt.is_none() && b.disk_margin.is_none());
     }
+
+    /// A |T| peak ≈ 1e-6 rad/s wide: the paper's arm (k = 31) under a PID
+    /// with a second-order filter from the convex design (kp ≈ 0), whose
+    /// closed loop keeps a pole at ζ ≈ 3.4e-7 next to the undamped pendulum
+    /// mode. The stationary-point search reported Mt = 1.0058 at 93.7 rad/s
+    /// (a 200 000-point log grid finds 1.0 too); an independent fine scan of
+    /// |T(jω)| by complex evaluation around the reported frequency confirms
+    /// the peak of 1.1823.
+    #[test]
+    fn narrow_t_peak_next_to_an_undamped_mode() {
+        let (ja, jm, g, ll, mm, k) = (0.03, 0.004, 9.81, 0.135, 0.6, 31.0);
+        let plant = tf(&[k], &[ja * jm, 0.0, ja * k + mm * g * ll * jm + k * jm, 0.0, mm * g * ll * k]);
+        let (ki, kd, wf, zf) = (1.580219, 0.067639, 10.0, 0.5);
+        let w2 = wf * wf;
+        let c = tf(&[kd * w2, 0.0, ki * w2], &[1.0, 2.0 * zf * wf, w2, 0.0]);
+        let l = c.series(&plant);
+        let m = margins(&l).unwrap();
+        assert_eq!(m.closed_loop_stability, Stability::Stable);
+        let (mt, w) = (m.mt.unwrap(), m.mt_freq_rad_s.unwrap());
+        let t_at = |w: f64| {
+            let v = l.freq_response(w);
+            (v / (1.0 + v)).norm()
+        };
+        let scan = (-2000..=2000).map(|i| t_at(w * (1.0 + i as f64 * 1e-9))).fold(0.0, f64::max);
+        assert!(scan > 1.18 && (mt - scan).abs() <= 1e-8 * scan, "Mt {mt} at {w} vs scan {scan}");
+        assert!((w - 4.833485).abs() < 1e-5, "{w}");
+    }
 }
