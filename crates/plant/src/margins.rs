@@ -856,17 +856,6 @@ impl Ratio<'_> {
     }
 }
 
-/// Peak of |num(jω)/den(jω)| over ω ≥ 0 for a proper rational function whose
-/// denominator has no roots on the imaginary axis (frequency in the units of
-/// the polynomials' variable).
-pub fn hinf_peak(num: &Poly, den: &Poly) -> Result<Peak, PlantError> {
-    let a = mag2_in_x(num);
-    let b = mag2_in_x(den);
-    let inf_val = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-    let (v, w) = peak_in_x(&Ratio { a: &a, b: &b, num, den }, inf_val * inf_val, &[])?;
-    Ok(Peak { value: v.sqrt(), freq_rad_s: w })
-}
-
 /// Maximum over x = ω² ∈ [0, ∞] of f = a/b (b > 0 on x ≥ 0; `f_inf` the limit
 /// x → ∞), returned as (f, ω) with ω = ∞ for the limit. `seeds` are
 /// frequencies (ω, same units) near which peaks are likely.
