@@ -34,7 +34,7 @@
 use crate::error::PlantError;
 use crate::hurwitz;
 use crate::poly::Poly;
-use crate::real_roots;
+use crate::real_roots::{self, Variable};
 use crate::stability::{self, ClosedLoop, Stability};
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
@@ -270,10 +270,10 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
     let cl_stability = cl.stability;
     let w0 = root_scale(l.num(), l.den());
     let sc = Scaled::new(l, w0);
-    let axis_w = axis_pole_frequencies(l, &sc)?;
+    let ol = open_loop_facts(l, &sc)?;
 
-    let gain_crossovers = gain_crossovers(l, &sc)?;
-    let (phase_crossovers, bands) = phase_crossovers(l, &sc, &axis_w)?;
+    let gain_crossovers = gain_crossovers(l, &sc, &ol.mode_x)?;
+    let (phase_crossovers, bands) = phase_crossovers(l, &sc, &ol.axis_w)?;
     let band_pairs: Vec<[f64; 2]> = bands.iter().map(|b| [b.from_rad_s, b.to_rad_s]).collect();
 
     // Band mode: L(jω) is real, so each crossover's phase is exactly 0° or 180°.
@@ -308,6 +308,10 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
             .chain(gain_crossovers.iter().map(|g| &g.freq_rad_s))
             .map(|w| w / w0)
             .collect();
+        // Where the certificate polynomials may dip towards zero: beside the
+        // lightly damped closed-loop and open-loop modes.
+        let mut hints: Vec<f64> = seeds.iter().map(|w| w * w).chain(ol.mode_x.iter().copied()).collect();
+        hints.sort_by(|a, b| a.total_cmp(b));
         // |F(jω)|² = a(ω²)/b(ω²) for F = S, T and S − 1/2 (denominator |D + N|²,
         // times 4 for the last), with the limit of |F| as ω → ∞.
         let chi2 = mag2_in_x(&dn);
@@ -316,7 +320,7 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
                 Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
             } else {
                 let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-                let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, &seeds)?;
+                let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, &seeds, &hints)?;
                 Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
             }
         };
@@ -362,29 +366,47 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
     })
 }
 
-/// Frequencies (scaled by w0, ω ≥ 0, with multiplicity) of the poles of L on
-/// the imaginary axis, classified as [`stability::is_on_axis`] does.
+/// What the margins need to know about the poles of L.
+struct OpenLoopFacts {
+    /// Frequencies (scaled by w0, ω ≥ 0, with multiplicity) of the poles of L
+    /// on the imaginary axis, classified as [`stability::is_on_axis`] does.
+    axis_w: Vec<f64>,
+    /// x = (ω/w0)² where Re D(jω) or Im D(jω) vanishes, ascending: a lightly
+    /// damped pole of L sits next to one (hints for the root isolation).
+    mode_x: Vec<f64>,
+}
+
+/// The poles of L on the axis, and where its lightly damped ones are.
 ///
 /// Computing every pole of L for this costs an eigenvalue problem; usually
 /// there is no axis pole but the integrators (trailing zero coefficients of
 /// D), and the coefficient test of [`crate::hurwitz`] settles that: when it
 /// decides the class of D's roots, no root but those at the origin is within
 /// the axis tolerance. Otherwise all poles are computed and classified.
-fn axis_pole_frequencies(l: &TransferFunction, sc: &Scaled) -> Result<Vec<f64>, PlantError> {
+fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, PlantError> {
     if l.den().degree() == 0 {
-        return Ok(vec![]);
+        return Ok(OpenLoopFacts { axis_w: vec![], mode_x: vec![] });
     }
     let cs = hurwitz::stability_from_coefficients(l.den().coeffs());
+    let inv_w0 = 1.0 / sc.w0;
+    let mut mode_x: Vec<f64> = cs
+        .re_zero_freqs_rad_s
+        .iter()
+        .chain(&cs.im_zero_freqs_rad_s)
+        .map(|w| (w * inv_w0) * (w * inv_w0))
+        .collect();
+    mode_x.sort_by(|a, b| a.total_cmp(b));
     if cs.stability.is_some() {
-        return Ok(vec![0.0; cs.origin_roots]);
+        return Ok(OpenLoopFacts { axis_w: vec![0.0; cs.origin_roots], mode_x });
     }
     let poles = l.poles()?;
     let floor = 1e-6 * stability::characteristic_frequency(&poles);
-    Ok(poles
+    let axis_w = poles
         .iter()
         .filter(|p| stability::is_on_axis(**p, floor) && p.im >= 0.0)
-        .map(|p| p.im / sc.w0)
-        .collect())
+        .map(|p| p.im * inv_w0)
+        .collect();
+    Ok(OpenLoopFacts { axis_w, mode_x })
 }
 
 /// MATLAB's delay margin for a crossover: `(PM mod 360°)·(π/180)/ω`, seconds.
@@ -484,6 +506,20 @@ fn positive_real_roots(q: &Poly) -> Result<Vec<f64>, PlantError> {
     Ok(q.roots()?.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect())
 }
 
+/// As [`positive_real_roots`], with hints where q may dip towards zero
+/// ([`real_roots::Search`]).
+fn positive_real_roots_hinted(q: &Poly, hints: &[f64]) -> Result<Vec<f64>, PlantError> {
+    if q.is_zero() || q.degree() == 0 {
+        return Ok(vec![]);
+    }
+    let mut out = Vec::new();
+    let search = real_roots::Search { tangent_rel_tol: TANGENT_REL_TOL, hints };
+    if real_roots::positive_real_roots_with(q.coeffs(), &search, &mut out) {
+        return Ok(out);
+    }
+    positive_real_roots(q)
+}
+
 /// `N'/N − D'/D` at s (so that d/dω ln L(jω) = j·r(jω)).
 fn log_derivative(l: &TransferFunction, s: Complex64) -> (Complex64, Complex64) {
     let (n, dn) = l.num().eval_with_derivative(s);
@@ -525,9 +561,13 @@ fn dedupe_sorted(v: &mut Vec<f64>) {
 }
 
 /// Every gain crossover of L.
-fn gain_crossovers(l: &TransferFunction, sc: &Scaled) -> Result<Vec<GainCrossover>, PlantError> {
+fn gain_crossovers(
+    l: &TransferFunction,
+    sc: &Scaled,
+    hints: &[f64],
+) -> Result<Vec<GainCrossover>, PlantError> {
     let q = sc.num2.sub(&sc.den2);
-    let mut ws: Vec<f64> = positive_real_roots(&q)?
+    let mut ws: Vec<f64> = positive_real_roots_hinted(&q, hints)?
         .into_iter()
         .map(|x| {
             let w = x.sqrt() * sc.w0;
@@ -869,7 +909,7 @@ impl Ratio<'_> {
 /// [`real_roots`] decides. Otherwise f exceeds the level between two of its
 /// roots; ascending from there raises γ, and the test is repeated. Falls back
 /// to all the stationary points (roots of a′b − ab′) if that does not settle.
-fn peak_in_x(ratio: &Ratio, f_inf: f64, seeds: &[f64]) -> Result<(f64, f64), PlantError> {
+fn peak_in_x(ratio: &Ratio, f_inf: f64, seeds: &[f64], hints: &[f64]) -> Result<(f64, f64), PlantError> {
     let (a, b) = (ratio.a, ratio.b);
     let mut best = (ratio.at(0.0), 0.0); // (f, x), x = ∞ for the limit
     if f_inf > best.0 {
@@ -905,7 +945,7 @@ fn peak_in_x(ratio: &Ratio, f_inf: f64, seeds: &[f64]) -> Result<(f64, f64), Pla
     for _ in 0..PEAK_MAX_ROUNDS {
         let level = (1.0 + PEAK_CERT_REL) * best.0;
         let q = b.scale(level).sub(a);
-        let Some(roots) = level_crossings(&q, best.1) else {
+        let Some(roots) = level_crossings(&q, best.1, hints) else {
             break;
         };
         // Where f exceeds the level: between consecutive roots (and, against
@@ -964,11 +1004,16 @@ fn peak_by_stationary_points(ratio: &Ratio, f_inf: f64) -> Result<(f64, f64), Pl
 /// scaling alone (x = (x* − r)·t, and x = (x* + r)/t on the reversed
 /// polynomial), which keeps the coefficients' rounding exact in relative
 /// terms. When no r ≥ x*/64 qualifies, the whole half-line is searched.
-fn level_crossings(q: &Poly, x_star: f64) -> Option<Vec<f64>> {
+fn level_crossings(q: &Poly, x_star: f64, hints: &[f64]) -> Option<Vec<f64>> {
     let c = q.coeffs();
     let d = q.degree();
+    let search = real_roots::Search { tangent_rel_tol: TANGENT_REL_TOL, hints };
+    let whole_half_line = || {
+        let mut out = Vec::new();
+        real_roots::positive_real_roots_with(c, &search, &mut out).then_some(out)
+    };
     if !(x_star > 0.0 && x_star.is_finite()) || d < 2 {
-        return real_roots::positive_real_roots(c, TANGENT_REL_TOL);
+        return whole_half_line();
     }
     // Taylor coefficients at x* (ascending), by repeated synthetic division,
     // and the magnitude Σ|cᵢ|x*ⁱ the rounding of t₀ is relative to.
@@ -991,15 +1036,17 @@ fn level_crossings(q: &Poly, x_star: f64) -> Option<Vec<f64>> {
             let low: Vec<f64> = c.iter().enumerate().map(|(i, &v)| v * lo.powi((d - i) as i32)).collect();
             let high: Vec<f64> = c.iter().rev().enumerate().map(|(i, &v)| v * hi.powi(i as i32)).collect();
             if low.iter().chain(&high).all(|v| v.is_finite()) {
-                let mut out: Vec<f64> = real_roots::roots_in_unit_interval(&low, TANGENT_REL_TOL)?
-                    .into_iter()
-                    .map(|y| y * lo)
-                    .collect();
-                let mut up: Vec<f64> = real_roots::roots_in_unit_interval(&high, TANGENT_REL_TOL)?
-                    .into_iter()
-                    .filter(|&y| y > 0.0)
-                    .map(|y| hi / y)
-                    .collect();
+                let mut out: Vec<f64> =
+                    real_roots::roots_in_unit_interval(&low, &search, Variable::Scaled(lo))?
+                        .into_iter()
+                        .map(|y| y * lo)
+                        .collect();
+                let mut up: Vec<f64> =
+                    real_roots::roots_in_unit_interval(&high, &search, Variable::Reciprocal(hi))?
+                        .into_iter()
+                        .filter(|&y| y > 0.0)
+                        .map(|y| hi / y)
+                        .collect();
                 up.reverse();
                 out.extend(up);
                 return Some(out);
@@ -1008,7 +1055,7 @@ fn level_crossings(q: &Poly, x_star: f64) -> Option<Vec<f64>> {
         }
         r *= 0.5;
     }
-    real_roots::positive_real_roots(c, TANGENT_REL_TOL)
+    whole_half_line()
 }
 
 #[cfg(test)]
@@ -1167,7 +1214,12 @@ mod tests {
                 let grid = (0..4000)
                     .map(|i| f_direct(10f64.powf(-4.0 + 8.0 * i as f64 / 3999.0)))
                     .fold(0.0, f64::max);
-                let (v_new, w_new) = peak_in_x(&ratio, lim * lim, &[]).unwrap();
+                let (v_new, w_new) = peak_in_x(&ratio, lim * lim, &[], &[]).unwrap();
+                // Hints for the root isolation change its cost, not the peak: any
+                // points, on or off the modes.
+                let hints: Vec<f64> = (0..12).map(|i| 10f64.powf(-3.0 + 0.55 * i as f64)).collect();
+                let (v_hinted, _) = peak_in_x(&ratio, lim * lim, &[], &hints).unwrap();
+                assert!((v_hinted - v_new).abs() <= 1e-9 * v_new, "{v_hinted} vs {v_new}");
                 let (v_old, _) = peak_by_stationary_points(&ratio, lim * lim).unwrap();
                 // A value f attains (checked below), and never below what the
                 // stationary-point search or the grid finds. Where it is higher, the

@@ -57,19 +57,63 @@ pub fn positive_real_roots(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> 
 /// grown to the degree in use.
 pub fn positive_real_roots_into(c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
     match root_bearing_core(c) {
-        Some(core) => with_workspace(|w| w.positive_roots(core, tangent_rel_tol, out)),
+        Some(core) => {
+            with_workspace(|w| w.positive_roots(core, &Search { tangent_rel_tol, hints: &[] }, out))
+        }
+        None => true,
+    }
+}
+
+/// Where to look and what is known, for [`positive_real_roots_with`].
+#[derive(Debug, Clone, Copy)]
+pub struct Search<'a> {
+    /// As for [`positive_real_roots`].
+    pub tangent_rel_tol: f64,
+    /// Points x > 0 near which the polynomial may come close to zero without
+    /// a root — beside a lightly damped mode, where a pair of complex roots
+    /// sits close to the positive axis. Bisection needs about log2(1/ζ)
+    /// levels to separate such a pair from the axis; an interval split at the
+    /// pair's real part leaves it outside both halves' Descartes discs at
+    /// once. Each hint is moved to the nearby stationary point of the
+    /// polynomial (which is within about Im² of that real part) and the
+    /// intervals containing one are split there. Hints affect only the cost,
+    /// never the roots found. Ascending.
+    pub hints: &'a [f64],
+}
+
+/// How the variable t ∈ (0, 1] of [`roots_in_unit_interval`] stands for x
+/// (what the hints, given in x, are mapped through).
+#[derive(Debug, Clone, Copy)]
+pub enum Variable {
+    /// x = t.
+    X,
+    /// x = s·t.
+    Scaled(f64),
+    /// x = s/t (the polynomial is the reversed one, tᵈ·p(s/t)).
+    Reciprocal(f64),
+}
+
+/// As [`positive_real_roots_into`], with hints ([`Search`]).
+pub fn positive_real_roots_with(c: &[f64], search: &Search, out: &mut Vec<f64>) -> bool {
+    match root_bearing_core(c) {
+        Some(core) => with_workspace(|w| w.positive_roots(core, search, out)),
         None => true,
     }
 }
 
 /// Candidate roots of `c` (descending) in (0, 1], ascending, with the
 /// conventions of [`positive_real_roots`]: for a search restricted to an
-/// interval, which the caller maps onto (0, 1] by scaling the variable.
-/// None when the subdivision exceeds its budget.
-pub fn roots_in_unit_interval(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> {
+/// interval, which the caller maps onto (0, 1] by the change of variable
+/// `var` (the hints are mapped through it). None when the subdivision
+/// exceeds its budget.
+pub fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Option<Vec<f64>> {
     let mut out = Vec::new();
     if let Some(core) = root_bearing_core(c) {
-        if !with_workspace(|w| w.roots_in_unit_interval(core, tangent_rel_tol, &mut out)) {
+        let ok = with_workspace(|w| {
+            w.set_splits(search.hints, var);
+            w.roots_in_unit_interval(core, search.tangent_rel_tol, &mut out)
+        });
+        if !ok {
             return None;
         }
         out.retain(|x| *x > 0.0 && *x <= 1.0);
@@ -130,6 +174,9 @@ struct Workspace {
     rev: Vec<f64>,
     /// The roots found, before they are filtered, sorted and deduplicated.
     roots: Vec<f64>,
+    /// Hints of the part searched, each with whether it has been moved to
+    /// its stationary point yet.
+    splits: Vec<(f64, bool)>,
 }
 
 /// Sign variations of Bernstein coefficients, counting those within their
@@ -201,16 +248,20 @@ impl Workspace {
     /// coefficients non-zero, degree ≥ 1, finite) to `out`, ascending and
     /// deduplicated: those in (0, 1] from `core`, those in (1, ∞) as
     /// reciprocals of the roots in (0, 1) of the reversed polynomial.
-    fn positive_roots(&mut self, core: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
+    fn positive_roots(&mut self, core: &[f64], search: &Search, out: &mut Vec<f64>) -> bool {
+        let tol = search.tangent_rel_tol;
         let mut roots = std::mem::take(&mut self.roots);
         let mut rev = std::mem::take(&mut self.rev);
         roots.clear();
         rev.clear();
         rev.extend(core.iter().rev());
+        // x ∈ (0, 1] on `core`, y = 1/x ∈ (0, 1) on `rev`, with the hints in each.
+        self.set_splits(search.hints, Variable::X);
         let mut n_low = 0;
-        let ok = self.roots_in_unit_interval(core, tangent_rel_tol, &mut roots) && {
+        let ok = self.roots_in_unit_interval(core, tol, &mut roots) && {
             n_low = roots.len();
-            self.roots_in_unit_interval(&rev, tangent_rel_tol, &mut roots)
+            self.set_splits(search.hints, Variable::Reciprocal(1.0));
+            self.roots_in_unit_interval(&rev, tol, &mut roots)
         };
         if ok {
             for y in &mut roots[n_low..] {
@@ -223,11 +274,70 @@ impl Workspace {
         }
         self.roots = roots;
         self.rev = rev;
+        self.splits.clear();
         ok
     }
 
+    /// Take the hints (ascending, in x) that fall in (0, 1) in the variable
+    /// `var`, ascending in it, near-duplicates within 1e-3 relative dropped,
+    /// to be refined lazily.
+    fn set_splits(&mut self, hints: &[f64], var: Variable) {
+        self.splits.clear();
+        let mut push = |t: f64| {
+            if t > 0.0 && t < 1.0 && self.splits.last().is_none_or(|&(p, _)| t - p > 1e-3 * t) {
+                self.splits.push((t, false));
+            }
+        };
+        match var {
+            Variable::X => hints.iter().for_each(|&x| push(x)),
+            Variable::Scaled(s) => hints.iter().for_each(|&x| push(x / s)),
+            Variable::Reciprocal(s) => hints.iter().rev().for_each(|&x| push(s / x)),
+        }
+    }
+
+    /// Where to split the interval (lo, hi) of a search of `c`: at the hint
+    /// nearest the middle among those inside, away from the ends, once it has
+    /// been moved to the stationary point of `c` it leads to (Newton's method
+    /// on c′; a hint that does not converge within a tenth of its value is
+    /// dropped). None: split at the middle.
+    fn hinted_split(&mut self, c: &[f64], lo: f64, hi: f64) -> Option<f64> {
+        let (a, b) = (lo + 0.01 * (hi - lo), hi - 0.01 * (hi - lo));
+        let m = 0.5 * (lo + hi);
+        loop {
+            let (i, &(t0, refined)) = self
+                .splits
+                .iter()
+                .enumerate()
+                .filter(|(_, &(t, _))| t > a && t < b)
+                .min_by(|x, y| (x.1 .0 - m).abs().total_cmp(&(y.1 .0 - m).abs()))?;
+            if refined {
+                return Some(t0);
+            }
+            let mut t = t0;
+            let mut converged = false;
+            for _ in 0..6 {
+                let (dp, d2p) = first_two_derivatives(c, t);
+                let step = dp / d2p;
+                if !step.is_finite() || (t - step - t0).abs() > 0.1 * t0 {
+                    break;
+                }
+                t -= step;
+                if step.abs() <= 1e-10 * t {
+                    converged = true;
+                    break;
+                }
+            }
+            if converged {
+                self.splits[i] = (t, true);
+            } else {
+                self.splits.remove(i);
+            }
+        }
+    }
+
     /// Push the roots in (0, 1] of `c` (descending, c[0] ≠ 0, c[last] ≠ 0,
-    /// degree ≥ 1) onto `out`; false if the node budget ran out.
+    /// degree ≥ 1) onto `out`, splitting at the hints in `self.splits` where
+    /// an interval holds one; false if the node budget ran out.
     fn roots_in_unit_interval(&mut self, c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
         let d = c.len() - 1;
         let w = d + 1;
@@ -309,28 +419,62 @@ impl Workspace {
                 }
                 continue;
             }
-            // de Casteljau at the midpoint, in place: after level ℓ, entry d − ℓ
-            // is final and is the right half's coefficient d − ℓ, while entry 0
-            // is the left half's coefficient ℓ (copied into a new node
-            // appended after the others).
+            // Split at a hint (its stationary point) inside, else at the middle.
+            let width = hi - lo;
+            let t = self.hinted_split(c, lo, hi).map_or(0.5, |x| (x - lo) / width);
+            // de Casteljau at t, in place: after level ℓ, entry d − ℓ is final
+            // and is the right part's coefficient d − ℓ, while entry 0 is the
+            // left part's coefficient ℓ (copied into a new node appended after
+            // the others).
             let off_left = self.coeffs.len();
             self.coeffs.resize(off_left + w, [0.0; 2]);
             let (nodes, left) = self.coeffs.split_at_mut(off_left);
-            let node = &mut nodes[off..off + w];
-            left[0] = node[0];
-            for level in 1..=d {
-                let active = &mut node[..w - level + 1];
-                for i in 0..active.len() - 1 {
-                    let (x, y) = (active[i], active[i + 1]);
-                    active[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
-                }
-                left[level] = node[0];
-            }
-            let mid = 0.5 * (lo + hi);
+            split_node(&mut nodes[off..off + w], left, t);
+            let mid = if t == 0.5 { 0.5 * (lo + hi) } else { lo + t * width };
             self.stack.push((mid, hi, off));
             self.stack.push((lo, mid, off_left));
         }
         true
+    }
+}
+
+/// de Casteljau's algorithm at t ∈ (0, 1) on the (value, magnitude) pairs of
+/// `node`: `node` becomes the right part's coefficients, `left` (same length)
+/// the left part's. In place: after level ℓ, entry d − ℓ is final (the right
+/// part's coefficient d − ℓ) and entry 0 is the left part's coefficient ℓ.
+/// Degrees up to 31 run on a fixed-size copy, whose bounds the compiler
+/// knows, so the triangle's inner loops carry no checks; the midpoint uses
+/// the exact halving (x + y)/2.
+fn split_node(node: &mut [[f64; 2]], left: &mut [[f64; 2]], t: f64) {
+    const MAX_W: usize = 32;
+    let w = node.len();
+    let u = 1.0 - t;
+    let step = |x: [f64; 2], y: [f64; 2]| {
+        if t == 0.5 {
+            [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])]
+        } else {
+            [u * x[0] + t * y[0], u * x[1] + t * y[1]]
+        }
+    };
+    if w <= MAX_W && left.len() == w {
+        let mut a = [[0.0; 2]; MAX_W];
+        a[..w].copy_from_slice(node);
+        left[0] = a[0];
+        for level in 1..w {
+            for i in 0..w - level {
+                a[i] = step(a[i], a[i + 1]);
+            }
+            left[level] = a[0];
+        }
+        node.copy_from_slice(&a[..w]);
+    } else {
+        left[0] = node[0];
+        for level in 1..w {
+            for i in 0..w - level {
+                node[i] = step(node[i], node[i + 1]);
+            }
+            left[level] = node[0];
+        }
     }
 }
 
