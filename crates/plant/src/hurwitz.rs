@@ -103,6 +103,7 @@
 
 use crate::real_roots;
 use crate::stability::{Stability, AXIS_REL_TOL};
+use num_complex::Complex64;
 
 /// The clearance threshold θ per unit of degree, relative to the magnitude
 /// sum `Σ|aₖ|ωᵏ`: ten times the axis tolerance (see the module doc: a root
@@ -133,6 +134,9 @@ pub struct CoefficientStability {
     /// are none; 0 if it was not evaluated); the class needs it ≥
     /// `CLEARANCE_PER_DEGREE·n'`. Small values mean a root near `jω`.
     pub clearance: f64,
+    /// The frequencies among those (rad/s, ascending) where the clearance is
+    /// below the threshold: a root may sit next to `jω` there.
+    pub suspect_freqs_rad_s: Vec<f64>,
 }
 
 /// `Some(class)` when the class of the roots of `chi` (descending
@@ -158,6 +162,7 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
         re_zero_freqs_rad_s: Vec::new(),
         im_zero_freqs_rad_s: Vec::new(),
         clearance: 0.0,
+        suspect_freqs_rad_s: Vec::new(),
     };
     let Some(first) = chi.iter().position(|&v| v != 0.0) else {
         return out;
@@ -245,7 +250,11 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
             j += 1;
             (rv, if rv > 0.0 { 0 } else { 2 })
         };
-        clearance = clearance.min(other.abs() / m);
+        let c = other.abs() / m;
+        if c < theta {
+            out.suspect_freqs_rad_s.push(w * w0);
+        }
+        clearance = clearance.min(c);
         consistent &= turn(&mut dir, next, &mut quarter_turns);
     }
     consistent &= turn(&mut dir, (n % 4) as u8, &mut quarter_turns);
@@ -273,6 +282,107 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
         Stability::Stable
     });
     out
+}
+
+/// The frequencies ω ≥ 0 (rad/s, ascending, one per conjugate pair, each
+/// root at the origin once) of the roots of `chi` (descending coefficients)
+/// on the imaginary axis, classified as [`crate::stability::count_poles`]
+/// classifies computed roots — without computing them all. `None` when the
+/// coefficients do not settle it (the caller then computes the roots).
+///
+/// Method: where [`stability_from_coefficients`] refuses because a root is
+/// next to the axis (the events with too little clearance, "suspects"), that
+/// root is found by Newton's method on `chi` from `jω` and deflated with its
+/// conjugate (division by the real quadratic `s² − 2·Re p·s + |p|²`); the
+/// roots found are classified by `|Re p| ≤ τ·max(|p|, floor)` like computed
+/// roots, and the quotient must then be decided by the coefficient test: its
+/// clearance keeps every remaining root at least 3τ from the axis, farther
+/// than the deflation's rounding moves it. Typical use: the loop's own
+/// undamped modes (the paper's arm has one), where the coefficient test alone
+/// must refuse and all roots would otherwise be computed.
+pub fn axis_root_frequencies(chi: &[f64]) -> Option<Vec<f64>> {
+    let cs = stability_from_coefficients(chi);
+    let mut freqs = vec![0.0; cs.origin_roots];
+    if cs.stability.is_some() {
+        return Some(freqs);
+    }
+    if cs.suspect_freqs_rad_s.is_empty() || cs.suspect_freqs_rad_s.len() > 8 {
+        return None;
+    }
+    let first = chi.iter().position(|&v| v != 0.0)?;
+    let mut core: Vec<f64> = chi[first..chi.len() - cs.origin_roots].to_vec();
+    let n = core.len() - 1;
+    // The floor of the axis test: 1e-6 of the geometric mean of the non-zero
+    // root magnitudes, |a_n'/a_0|^(1/n') on the core.
+    let floor = 1e-6 * (core[n] / core[0]).abs().powf(1.0 / n as f64);
+    let mut last = f64::NEG_INFINITY;
+    for &w in &cs.suspect_freqs_rad_s {
+        // Re and Im vanish close together around one root: one deflation each.
+        if w <= last * (1.0 + 1e-6) || core.len() < 3 {
+            continue;
+        }
+        let p = newton_root(&core, Complex64::new(0.0, w))?;
+        if !(p.im > 0.0 && (p.im - w).abs() <= 1e-3 * w) {
+            return None;
+        }
+        core = deflate_pair(&core, p)?;
+        last = w;
+        if crate::stability::is_on_axis(p, floor) {
+            freqs.push(p.im);
+        }
+    }
+    let rest = stability_from_coefficients(&core);
+    if rest.stability.is_none() || rest.origin_roots > 0 {
+        return None;
+    }
+    freqs.sort_by(|a, b| a.total_cmp(b));
+    Some(freqs)
+}
+
+/// A root of `p` (descending) by Newton's method from `z`, stopping when the
+/// step is a few ulps; `None` if it does not converge in 50 steps.
+fn newton_root(p: &[f64], mut z: Complex64) -> Option<Complex64> {
+    for _ in 0..50 {
+        let (mut v, mut dv) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
+        for &c in p {
+            dv = dv * z + v;
+            v = v * z + c;
+        }
+        if v.norm_sqr() == 0.0 {
+            return Some(z);
+        }
+        let step = v / dv;
+        if !(step.re.is_finite() && step.im.is_finite()) {
+            return None;
+        }
+        z -= step;
+        if step.norm() <= 4.0 * f64::EPSILON * z.norm() {
+            return Some(z);
+        }
+    }
+    None
+}
+
+/// `p` (descending, degree ≥ 2) divided by `(s − r)(s − conj r)`, the
+/// remainder dropped; `None` when `|p(r)|` is not at the rounding level of
+/// the evaluation (r is not a root).
+fn deflate_pair(p: &[f64], r: Complex64) -> Option<Vec<f64>> {
+    let (mut v, mut mag) = (Complex64::new(0.0, 0.0), 0.0);
+    for &c in p {
+        v = v * r + c;
+        mag = mag * r.norm() + c.abs();
+    }
+    if !(v.norm() <= 1e-10 * mag) {
+        return None;
+    }
+    let (b, c) = (-2.0 * r.re, r.norm_sqr());
+    let mut q: Vec<f64> = Vec::with_capacity(p.len() - 2);
+    for i in 0..p.len() - 2 {
+        let q1 = if i >= 1 { q[i - 1] } else { 0.0 };
+        let q2 = if i >= 2 { q[i - 2] } else { 0.0 };
+        q.push(p[i] - b * q1 - c * q2);
+    }
+    Some(q)
 }
 
 /// Move from direction `dir` to `next` (quarter turns mod 4) through one open
@@ -802,6 +912,38 @@ mod tests {
         report(&tally);
         let clear = tally.by_kind[&(Kind::Clear, false)][1] + tally.by_kind[&(Kind::Clear, true)][1];
         assert_eq!(clear, 0, "undecided polynomials with all roots clear of the axis");
+    }
+
+    /// `axis_root_frequencies` against the roots' own classification
+    /// (eigenvalues, `is_on_axis` with the floor of `count_poles`): on random
+    /// polynomials from known roots, including exact axis pairs, whenever it
+    /// answers, the same axis roots at the same frequencies.
+    #[test]
+    fn axis_root_frequencies_match_the_roots() {
+        let mut rng = Rng(0x51_7CC1_B727_220A);
+        let (mut decided, mut decided_with_pair, mut with_pair) = (0, 0, 0);
+        for case in 0..4000 {
+            let (chi, exact, kind, _, _) = random_case(&mut rng);
+            let pair = kind == Kind::OnAxis;
+            with_pair += usize::from(pair);
+            let Some(got) = axis_root_frequencies(&chi) else { continue };
+            decided += 1;
+            decided_with_pair += usize::from(pair);
+            let poles = Poly::from_coeffs(chi.clone()).roots().unwrap();
+            let floor = 1e-6 * crate::stability::characteristic_frequency(&poles);
+            let mut want: Vec<f64> = poles
+                .iter()
+                .filter(|p| crate::stability::is_on_axis(**p, floor) && p.im >= 0.0)
+                .map(|p| p.im)
+                .collect();
+            want.sort_by(|a, b| a.total_cmp(b));
+            assert_eq!(got.len(), want.len(), "case {case}: {got:?} vs {want:?} ({exact:?})");
+            for (g, w) in got.iter().zip(&want) {
+                assert!((g - w).abs() <= 1e-6 * w.max(floor), "case {case}: {got:?} vs {want:?}");
+            }
+        }
+        eprintln!("decided {decided} of 4000; with an exact axis pair {decided_with_pair} of {with_pair}");
+        assert!(decided_with_pair * 2 > with_pair, "{decided_with_pair} of {with_pair}");
     }
 
     /// Mirrored pairs ±σ + jω (σ within the axis tolerance, or just outside it) among

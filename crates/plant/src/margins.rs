@@ -272,7 +272,7 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
     let sc = Scaled::new(l, w0);
     let ol = open_loop_facts(l, &sc)?;
 
-    let gain_crossovers = gain_crossovers(l, &sc, &ol.mode_x)?;
+    let gain_crossovers = gain_crossovers(l, &sc, &ol.mode_x, &ol.axis_w)?;
     let (phase_crossovers, bands) = phase_crossovers(l, &sc, &ol.axis_w)?;
     let band_pairs: Vec<[f64; 2]> = bands.iter().map(|b| [b.from_rad_s, b.to_rad_s]).collect();
 
@@ -382,7 +382,9 @@ struct OpenLoopFacts {
 /// there is no axis pole but the integrators (trailing zero coefficients of
 /// D), and the coefficient test of [`crate::hurwitz`] settles that: when it
 /// decides the class of D's roots, no root but those at the origin is within
-/// the axis tolerance. Otherwise all poles are computed and classified.
+/// the axis tolerance. With an undamped mode, [`hurwitz::axis_root_frequencies`]
+/// deflates it and decides the rest. Otherwise all poles are computed and
+/// classified.
 fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, PlantError> {
     if l.den().degree() == 0 {
         return Ok(OpenLoopFacts { axis_w: vec![], mode_x: vec![] });
@@ -398,6 +400,10 @@ fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, P
     mode_x.sort_by(|a, b| a.total_cmp(b));
     if cs.stability.is_some() {
         return Ok(OpenLoopFacts { axis_w: vec![0.0; cs.origin_roots], mode_x });
+    }
+    // An undamped mode (the arm's own): deflated from the coefficients.
+    if let Some(w) = hurwitz::axis_root_frequencies(l.den().coeffs()) {
+        return Ok(OpenLoopFacts { axis_w: w.into_iter().map(|w| w * inv_w0).collect(), mode_x });
     }
     let poles = l.poles()?;
     let floor = 1e-6 * stability::characteristic_frequency(&poles);
@@ -565,21 +571,57 @@ fn gain_crossovers(
     l: &TransferFunction,
     sc: &Scaled,
     hints: &[f64],
+    axis_w: &[f64],
 ) -> Result<Vec<GainCrossover>, PlantError> {
+    let polish = |w: f64| {
+        newton_1d(w, |w| {
+            let s = Complex64::new(0.0, w);
+            let (lv, r) = log_derivative(l, s);
+            (lv.norm().ln(), -r.im)
+        })
+    };
     let q = sc.num2.sub(&sc.den2);
     let mut ws: Vec<f64> = positive_real_roots_hinted(&q, hints)?
         .into_iter()
-        .map(|x| {
-            let w = x.sqrt() * sc.w0;
-            newton_1d(w, |w| {
-                let s = Complex64::new(0.0, w);
-                let (lv, r) = log_derivative(l, s);
-                (lv.norm().ln(), -r.im)
-            })
-        })
+        .map(|x| polish(x.sqrt() * sc.w0))
         .filter(|&w| (l.freq_response(w).norm().ln()).abs() < 1e-7)
         .collect();
     dedupe_sorted(&mut ws);
+    // |L| → ∞ at a pole on the axis, so it crosses 1 on both sides; when
+    // |N| is small there the two crossovers are closer together than the
+    // root isolation resolves (|N|²−|D|² has a near-double root), and their
+    // phase margins differ by 180°. They are found from the local form
+    // |L(jω)| ≈ |N(jωp)|/(|D′(jωp)|·|ω − ωp|), polished on L, and replace the
+    // candidates found beside the pole; |ln|L|| there is resolved only to its
+    // sensitivity to a rounding of ω, ε·ω/|ω − ωp|.
+    for &wa in axis_w {
+        let wp = wa * sc.w0;
+        if wp <= 0.0 {
+            continue;
+        }
+        let s = Complex64::new(0.0, wp);
+        let (_, dd) = l.den().eval_with_derivative(s);
+        let delta = l.num().eval(s).norm() / dd.norm();
+        if !(delta.is_finite() && delta > 0.0 && delta <= 1e-6 * wp) {
+            continue;
+        }
+        let mut beside = Vec::with_capacity(2);
+        for side in [-1.0, 1.0] {
+            let w = polish(wp + side * delta);
+            let tol = 1e-7_f64.max(16.0 * f64::EPSILON * w / (w - wp).abs());
+            if (w - wp) * side > 0.0
+                && (w - wp).abs() <= 4.0 * delta
+                && (l.freq_response(w).norm().ln()).abs() < tol
+            {
+                beside.push(w);
+            }
+        }
+        if let (Some(&lo), Some(&hi)) = (beside.first(), beside.last()) {
+            ws.retain(|&w| w < lo * (1.0 - 1e-9) || w > hi * (1.0 + 1e-9));
+            ws.extend(beside);
+            ws.sort_by(|a, b| a.total_cmp(b));
+        }
+    }
     Ok(ws
         .into_iter()
         .map(|w| {
@@ -1274,6 +1316,37 @@ mod tests {
     /// (a 200 000-point log grid finds 1.0 too); an independent fine scan of
     /// |T(jω)| by complex evaluation around the reported frequency confirms
     /// the peak of 1.1823.
+    /// Both gain crossovers beside an undamped pole, 7e-10 relative from it
+    /// (the root isolation alone resolves neither: |N|² − |D|² has a
+    /// near-double root there). L = K/((s² + 1)(s + 1)), K = 1e-9: by hand,
+    /// x = ω² solves (1 − x)²(x + 1) = K², x ≈ 1 ± K/√2; the phase of L is
+    /// −atan ω below the pole and 180° more above it, PM 135° and −45°.
+    #[test]
+    fn crossovers_beside_a_pole_on_the_axis() {
+        let k = 1e-9;
+        let l = tf(&[k], &[1.0, 1.0, 1.0, 1.0]);
+        let m = margins(&l).unwrap();
+        let root = |x0: f64| {
+            let mut x: f64 = x0;
+            for _ in 0..50 {
+                let f = (1.0 - x).powi(2) * (x + 1.0) - k * k;
+                let df = -2.0 * (1.0 - x) * (x + 1.0) + (1.0 - x).powi(2);
+                x -= f / df;
+            }
+            x.sqrt()
+        };
+        let want = [root(1.0 - k / 2f64.sqrt()), root(1.0 + k / 2f64.sqrt())];
+        assert!(want[0] < 1.0 && want[1] > 1.0 && want[1] - want[0] < 2e-9);
+        let got: Vec<f64> = m.gain_crossovers.iter().map(|g| g.freq_rad_s).collect();
+        assert_eq!(got.len(), 2, "{got:?}");
+        for (g, w) in got.iter().zip(want) {
+            assert!((g - w).abs() <= 1e-13, "{got:?} vs {want:?}");
+        }
+        let pm: Vec<f64> = m.gain_crossovers.iter().map(|g| g.phase_margin_deg).collect();
+        assert!((pm[0] - 135.0).abs() < 1e-4 && (pm[1] + 45.0).abs() < 1e-4, "{pm:?}");
+        assert!((m.phase_margin_deg.unwrap() + 45.0).abs() < 1e-4);
+    }
+
     #[test]
     fn narrow_t_peak_next_to_an_undamped_mode() {
         let (ja, jm, g, ll, mm, k) = (0.03, 0.004, 9.81, 0.135, 0.6, 31.0);
