@@ -322,7 +322,7 @@ impl Workspace {
                     break;
                 }
                 t -= step;
-                if step.abs() <= 1e-10 * t {
+                if step.abs() <= 1e-8 * t {
                     converged = true;
                     break;
                 }
