@@ -301,7 +301,12 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 /// undamped modes (the paper's arm has one), where the coefficient test alone
 /// must refuse and all roots would otherwise be computed.
 pub fn axis_root_frequencies(chi: &[f64]) -> Option<Vec<f64>> {
-    let cs = stability_from_coefficients(chi);
+    axis_root_frequencies_given(chi, &stability_from_coefficients(chi))
+}
+
+/// As [`axis_root_frequencies`], given what [`stability_from_coefficients`]
+/// said of `chi`.
+pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Option<Vec<f64>> {
     let mut freqs = vec![0.0; cs.origin_roots];
     if cs.stability.is_some() {
         return Some(freqs);

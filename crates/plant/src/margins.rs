@@ -382,7 +382,7 @@ struct OpenLoopFacts {
 /// there is no axis pole but the integrators (trailing zero coefficients of
 /// D), and the coefficient test of [`crate::hurwitz`] settles that: when it
 /// decides the class of D's roots, no root but those at the origin is within
-/// the axis tolerance. With an undamped mode, [`hurwitz::axis_root_frequencies`]
+/// the axis tolerance. With an undamped mode, [`hurwitz::axis_root_frequencies_given`]
 /// deflates it and decides the rest. Otherwise all poles are computed and
 /// classified.
 fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, PlantError> {
@@ -402,7 +402,7 @@ fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, P
         return Ok(OpenLoopFacts { axis_w: vec![0.0; cs.origin_roots], mode_x });
     }
     // An undamped mode (the arm's own): deflated from the coefficients.
-    if let Some(w) = hurwitz::axis_root_frequencies(l.den().coeffs()) {
+    if let Some(w) = hurwitz::axis_root_frequencies_given(l.den().coeffs(), &cs) {
         return Ok(OpenLoopFacts { axis_w: w.into_iter().map(|w| w * inv_w0).collect(), mode_x });
     }
     let poles = l.poles()?;
@@ -536,7 +536,9 @@ fn log_derivative(l: &TransferFunction, s: Complex64) -> (Complex64, Complex64) 
 /// Newton on f(ω) with f' given, keeping only improving steps; returns ω.
 /// The start is a root of the crossing polynomial, already accurate to a few
 /// ulps of the polynomial's conditioning, so a handful of steps suffice.
-fn newton_1d(mut w: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
+/// `curved`: f may bend on the scale of the step itself (next to a pole of
+/// L), so a small step is not taken as converged without checking it.
+fn newton_1d(mut w: f64, curved: bool, f: impl Fn(f64) -> (f64, f64)) -> f64 {
     let (mut v, mut dv) = f(w);
     for _ in 0..12 {
         if v == 0.0 || dv == 0.0 || !dv.is_finite() {
@@ -545,6 +547,11 @@ fn newton_1d(mut w: f64, f: impl Fn(f64) -> (f64, f64)) -> f64 {
         let cand = w - v / dv;
         if !(cand > 0.0) {
             break;
+        }
+        // A step this small in the quadratic regime leaves an error of its
+        // square: the result is exact to rounding without another evaluation.
+        if !curved && (cand - w).abs() <= 1e-12 * w {
+            return cand;
         }
         let (vc, dvc) = f(cand);
         if !(vc.abs() < v.abs()) {
@@ -573,8 +580,8 @@ fn gain_crossovers(
     hints: &[f64],
     axis_w: &[f64],
 ) -> Result<Vec<GainCrossover>, PlantError> {
-    let polish = |w: f64| {
-        newton_1d(w, |w| {
+    let polish = |w: f64, curved: bool| {
+        newton_1d(w, curved, |w| {
             let s = Complex64::new(0.0, w);
             let (lv, r) = log_derivative(l, s);
             (lv.norm().ln(), -r.im)
@@ -583,7 +590,7 @@ fn gain_crossovers(
     let q = sc.num2.sub(&sc.den2);
     let mut ws: Vec<f64> = positive_real_roots_hinted(&q, hints)?
         .into_iter()
-        .map(|x| polish(x.sqrt() * sc.w0))
+        .map(|x| polish(x.sqrt() * sc.w0, false))
         .filter(|&w| (l.freq_response(w).norm().ln()).abs() < 1e-7)
         .collect();
     dedupe_sorted(&mut ws);
@@ -607,7 +614,7 @@ fn gain_crossovers(
         }
         let mut beside = Vec::with_capacity(2);
         for side in [-1.0, 1.0] {
-            let w = polish(wp + side * delta);
+            let w = polish(wp + side * delta, true);
             let tol = 1e-7_f64.max(16.0 * f64::EPSILON * w / (w - wp).abs());
             if (w - wp) * side > 0.0
                 && (w - wp).abs() <= 4.0 * delta
@@ -674,7 +681,7 @@ fn phase_crossovers(
         .into_iter()
         .map(|x| {
             let w = x.sqrt() * sc.w0;
-            newton_1d(w, |w| {
+            newton_1d(w, false, |w| {
                 let s = Complex64::new(0.0, w);
                 let (lv, r) = log_derivative(l, s);
                 ((-lv).arg(), r.re)
