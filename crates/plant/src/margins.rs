@@ -315,22 +315,48 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
         // |F(jω)|² = a(ω²)/b(ω²) for F = S, T and S − 1/2 (denominator |D + N|²,
         // times 4 for the last), with the limit of |F| as ω → ∞.
         let chi2 = mag2_in_x(&dn);
-        let peak = |a: &Poly, b: &Poly, num: &Poly, den: &Poly| -> Result<Peak, PlantError> {
-            if marginal_cl {
-                Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
-            } else {
-                let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-                let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, &seeds, &hints)?;
-                Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
-            }
+        // D and N at the seeds, evaluated once for the three peaks; each peak's
+        // ascent starts from its highest seed.
+        let at_seeds: Vec<(f64, Complex64, Complex64)> = seeds
+            .iter()
+            .filter(|w| **w > 0.0 && w.is_finite())
+            .map(|&w| {
+                let s = Complex64::new(0.0, w);
+                (w * w, d.eval(s), n.eval(s))
+            })
+            .collect();
+        let start = |f: fn(Complex64, Complex64) -> f64| {
+            at_seeds
+                .iter()
+                .map(|&(x, dv, nv)| (f(dv, nv), x))
+                .filter(|(v, _)| v.is_finite())
+                .max_by(|a, b| a.0.total_cmp(&b.0))
+                .map(|(_, x)| x)
         };
-        let ms = peak(&sc.den2, &chi2, d, &dn)?;
+        let peak =
+            |a: &Poly, b: &Poly, num: &Poly, den: &Poly, x0: Option<f64>| -> Result<Peak, PlantError> {
+                if marginal_cl {
+                    Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
+                } else {
+                    let lim =
+                        if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
+                    let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, x0, &hints)?;
+                    Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
+                }
+            };
+        let ms = peak(&sc.den2, &chi2, d, &dn, start(|dv, nv| (dv / (dv + nv)).norm_sqr()))?;
         if peaks == Peaks::MsOnly {
             (Some(ms), None, None)
         } else {
-            let mt = peak(&sc.num2, &chi2, n, &dn)?;
+            let mt = peak(&sc.num2, &chi2, n, &dn, start(|dv, nv| (nv / (dv + nv)).norm_sqr()))?;
             let d_minus_n = d.sub(n);
-            let half = peak(&mag2_in_x(&d_minus_n), &chi2.scale(4.0), &d_minus_n, &dn.scale(2.0))?;
+            let half = peak(
+                &mag2_in_x(&d_minus_n),
+                &chi2.scale(4.0),
+                &d_minus_n,
+                &dn.scale(2.0),
+                start(|dv, nv| ((dv - nv) / (dv + nv)).norm_sqr()),
+            )?;
             let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
             let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
             let disk = DiskMargin {
@@ -946,19 +972,20 @@ impl Ratio<'_> {
 }
 
 /// Maximum over x = ω² ∈ [0, ∞] of f = a/b (b > 0 on x ≥ 0; `f_inf` the limit
-/// x → ∞), returned as (f, ω) with ω = ∞ for the limit. `seeds` are
-/// frequencies (ω, same units) near which peaks are likely.
+/// x → ∞), returned as (f, ω) with ω = ∞ for the limit. The ascent starts
+/// from `start` (x, where a peak is likely; x = 1 without one); `hints` are
+/// where the certificate polynomial may dip ([`real_roots::Search`]).
 ///
 /// Level-set method in the spirit of Bruinsma & Steinbuch (1990), on
 /// polynomials in x instead of Hamiltonian eigenvalues: take the best of f at
-/// 0, ∞ and local maxima ascended from the seeds as the level γ; the
+/// 0, ∞ and the local maximum ascended from the start as the level γ; the
 /// polynomial (1 + ε)·γ·b − a (degree ≤ deg b, not the 2·deg b − 1 of the
 /// stationary-point equation) then has no positive real root exactly when no
 /// frequency exceeds the level, which the certified real-root isolation of
 /// [`real_roots`] decides. Otherwise f exceeds the level between two of its
 /// roots; ascending from there raises γ, and the test is repeated. Falls back
 /// to all the stationary points (roots of a′b − ab′) if that does not settle.
-fn peak_in_x(ratio: &Ratio, f_inf: f64, seeds: &[f64], hints: &[f64]) -> Result<(f64, f64), PlantError> {
+fn peak_in_x(ratio: &Ratio, f_inf: f64, start: Option<f64>, hints: &[f64]) -> Result<(f64, f64), PlantError> {
     let (a, b) = (ratio.a, ratio.b);
     let mut best = (ratio.at(0.0), 0.0); // (f, x), x = ∞ for the limit
     if f_inf > best.0 {
@@ -978,19 +1005,9 @@ fn peak_in_x(ratio: &Ratio, f_inf: f64, seeds: &[f64], hints: &[f64]) -> Result<
             *best = (v, x);
         }
     };
-    // Ascend from the seeds, the best first (the others only matter when
-    // they lead to a higher peak, which the certificate would find anyway).
-    let mut seed_best: Option<(f64, f64)> = None;
-    for &w in seeds {
-        let x = w * w;
-        if x > 0.0 && x.is_finite() {
-            let v = ratio.at(x);
-            if seed_best.is_none_or(|(sv, _)| v > sv) {
-                seed_best = Some((v, x));
-            }
-        }
-    }
-    consider(&mut best, seed_best.map_or(1.0, |s| s.1));
+    // Ascend from the start (the other seeds only matter when they lead to
+    // a higher peak, which the certificate would find anyway).
+    consider(&mut best, start.unwrap_or(1.0));
     for _ in 0..PEAK_MAX_ROUNDS {
         let level = (1.0 + PEAK_CERT_REL) * best.0;
         let q = b.scale(level).sub(a);
@@ -1263,11 +1280,11 @@ mod tests {
                 let grid = (0..4000)
                     .map(|i| f_direct(10f64.powf(-4.0 + 8.0 * i as f64 / 3999.0)))
                     .fold(0.0, f64::max);
-                let (v_new, w_new) = peak_in_x(&ratio, lim * lim, &[], &[]).unwrap();
+                let (v_new, w_new) = peak_in_x(&ratio, lim * lim, None, &[]).unwrap();
                 // Hints for the root isolation change its cost, not the peak: any
                 // points, on or off the modes.
                 let hints: Vec<f64> = (0..12).map(|i| 10f64.powf(-3.0 + 0.55 * i as f64)).collect();
-                let (v_hinted, _) = peak_in_x(&ratio, lim * lim, &[], &hints).unwrap();
+                let (v_hinted, _) = peak_in_x(&ratio, lim * lim, None, &hints).unwrap();
                 assert!((v_hinted - v_new).abs() <= 1e-9 * v_new, "{v_hinted} vs {v_new}");
                 let (v_old, _) = peak_by_stationary_points(&ratio, lim * lim).unwrap();
                 // A value f attains (checked below), and never below what the

@@ -279,12 +279,12 @@ impl Workspace {
     }
 
     /// Take the hints (ascending, in x) that fall in (0, 1) in the variable
-    /// `var`, ascending in it, near-duplicates within 1e-3 relative dropped,
-    /// to be refined lazily.
+    /// `var`, ascending in it, near-duplicates within 1% dropped (they lead
+    /// to the same stationary point), to be refined lazily.
     fn set_splits(&mut self, hints: &[f64], var: Variable) {
         self.splits.clear();
         let mut push = |t: f64| {
-            if t > 0.0 && t < 1.0 && self.splits.last().is_none_or(|&(p, _)| t - p > 1e-3 * t) {
+            if t > 0.0 && t < 1.0 && self.splits.last().is_none_or(|&(p, _)| t - p > 0.01 * t) {
                 self.splits.push((t, false));
             }
         };
