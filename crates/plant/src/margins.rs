@@ -705,8 +705,14 @@ fn phase_crossovers(
     }
     let mut ws: Vec<f64> = positive_real_roots(&q)?
         .into_iter()
-        .map(|x| {
-            let w = x.sqrt() * sc.w0;
+        .map(|x| x.sqrt() * sc.w0)
+        // L is real at a root of q: where it is clearly positive there is no
+        // phase crossover to polish.
+        .filter(|&w| {
+            let lv = l.freq_response(w);
+            !(lv.re > 0.0 && lv.im.abs() <= 1e-3 * lv.re)
+        })
+        .map(|w| {
             newton_1d(w, false, |w| {
                 let s = Complex64::new(0.0, w);
                 let (lv, r) = log_derivative(l, s);

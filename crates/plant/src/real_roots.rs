@@ -442,38 +442,31 @@ impl Workspace {
 /// `node`: `node` becomes the right part's coefficients, `left` (same length)
 /// the left part's. In place: after level ℓ, entry d − ℓ is final (the right
 /// part's coefficient d − ℓ) and entry 0 is the left part's coefficient ℓ.
-/// Degrees up to 31 run on a fixed-size copy, whose bounds the compiler
-/// knows, so the triangle's inner loops carry no checks; the midpoint uses
-/// the exact halving (x + y)/2.
+/// The midpoint uses the exact halving (x + y)/2.
 fn split_node(node: &mut [[f64; 2]], left: &mut [[f64; 2]], t: f64) {
-    const MAX_W: usize = 32;
     let w = node.len();
-    let u = 1.0 - t;
-    let step = |x: [f64; 2], y: [f64; 2]| {
-        if t == 0.5 {
-            [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])]
-        } else {
-            [u * x[0] + t * y[0], u * x[1] + t * y[1]]
-        }
-    };
-    if w <= MAX_W && left.len() == w {
-        let mut a = [[0.0; 2]; MAX_W];
-        a[..w].copy_from_slice(node);
-        left[0] = a[0];
+    if left.len() != w || w == 0 {
+        return;
+    }
+    left[0] = node[0];
+    if t == 0.5 {
         for level in 1..w {
+            let active = &mut node[..=w - level];
             for i in 0..w - level {
-                a[i] = step(a[i], a[i + 1]);
+                let (x, y) = (active[i], active[i + 1]);
+                active[i] = [0.5 * (x[0] + y[0]), 0.5 * (x[1] + y[1])];
             }
-            left[level] = a[0];
+            left[level] = active[0];
         }
-        node.copy_from_slice(&a[..w]);
     } else {
-        left[0] = node[0];
+        let u = 1.0 - t;
         for level in 1..w {
+            let active = &mut node[..=w - level];
             for i in 0..w - level {
-                node[i] = step(node[i], node[i + 1]);
+                let (x, y) = (active[i], active[i + 1]);
+                active[i] = [u * x[0] + t * y[0], u * x[1] + t * y[1]];
             }
-            left[level] = node[0];
+            left[level] = active[0];
         }
     }
 }
