@@ -58,6 +58,7 @@ use num_complex::Complex64;
 use plant::margins::{self, Margins};
 use plant::stability::{self, Stability};
 use plant::{PlantError, TransferFunction};
+use rayon::prelude::*;
 use std::time::Instant;
 
 /// Relative tolerance of the exact certification (numerical noise only):
@@ -424,10 +425,11 @@ fn unstable_pole_freqs(
     let c = pid_filter_tf(x, wf, zf)?;
     let mut out = Vec::new();
     for g in plants {
-        let cl = stability::closed_loop(&c.series(g))?;
-        if cl.stability != Stability::Stable {
-            let floor = 1e-6 * stability::characteristic_frequency(&cl.poles);
-            for p in &cl.poles {
+        let l = c.series(g);
+        if stability::closed_loop_stability(&l)? != Stability::Stable {
+            let poles = stability::closed_loop_poles(&l)?;
+            let floor = 1e-6 * stability::characteristic_frequency(&poles);
+            for p in &poles {
                 if (p.re >= 0.0 || stability::is_on_axis(*p, floor)) && p.im >= 0.0 {
                     out.push(p.im.max(1e-12));
                 }
@@ -873,7 +875,7 @@ pub fn design_pid_fixed_filter(
     }
     let c0 = pid_filter_tf(x0, wf_rad_s, zf)?;
     for (i, g) in plants.iter().enumerate() {
-        if stability::closed_loop(&c0.series(g))?.stability != Stability::Stable {
+        if stability::closed_loop_stability(&c0.series(g))? != Stability::Stable {
             return Err(ConvexError::InitialPointNotStabilizing { model: i });
         }
     }
@@ -1067,7 +1069,7 @@ pub fn find_stabilizing_initial_point(
                 let c = pid_filter_tf(x, wf_rad_s, zf)?;
                 let mut ok = true;
                 for g in plants {
-                    if stability::closed_loop(&c.series(g))?.stability != Stability::Stable {
+                    if stability::closed_loop_stability(&c.series(g))? != Stability::Stable {
                         ok = false;
                         break;
                     }
@@ -1107,36 +1109,41 @@ pub fn design_pid_convex_over(
     s: &ConvexPidSettings,
 ) -> Result<ConvexPidResult, ConvexError> {
     let start = Instant::now();
+    // The filters are independent: designed in parallel (rayon; in `design`
+    // they share the cores with the global search), then taken in order, so
+    // the result is that of the sequential loop.
+    let filters: Vec<(f64, f64)> = wfs.iter().flat_map(|&wf| zfs.iter().map(move |&zf| (wf, zf))).collect();
+    let outcomes: Vec<Result<Option<Result<ConvexPidResult, ConvexError>>, ConvexError>> = filters
+        .par_iter()
+        .map(|&(wf, zf)| {
+            Ok(find_stabilizing_initial_point(plants, wf, zf, s.max_noise_gain)?
+                .map(|x0| design_pid_fixed_filter(plants, wf, zf, x0, s)))
+        })
+        .collect();
     let mut best: Option<ConvexPidResult> = None;
     let mut last = String::from("nothing tried");
     let mut tried = 0usize;
     let mut total_iter = 0usize;
     let mut total_solver = 0.0;
-    for &wf in wfs {
-        for &zf in zfs {
-            tried += 1;
-            let x0 = match find_stabilizing_initial_point(plants, wf, zf, s.max_noise_gain)? {
-                Some(x) => x,
-                None => {
-                    last = ConvexError::NoStabilizingInitialPoint { wf_rad_s: wf, zf }.to_string();
-                    continue;
-                }
-            };
-            match design_pid_fixed_filter(plants, wf, zf, x0, s) {
-                Ok(r) => {
-                    total_iter += r.iterations;
-                    total_solver += r.solver_time_s;
-                    if r.certified {
-                        if best.as_ref().map_or(true, |b| r.ki > b.ki) {
-                            best = Some(r);
-                        }
-                    } else {
-                        last = format!("ωf = {wf}, ζf = {zf}: design not certified by the exact check");
-                    }
-                }
-                Err(e @ ConvexError::Invalid { .. }) => return Err(e),
-                Err(e) => last = format!("ωf = {wf}, ζf = {zf}: {e}"),
+    for (&(wf, zf), outcome) in filters.iter().zip(outcomes) {
+        tried += 1;
+        match outcome? {
+            None => {
+                last = ConvexError::NoStabilizingInitialPoint { wf_rad_s: wf, zf }.to_string();
             }
+            Some(Ok(r)) => {
+                total_iter += r.iterations;
+                total_solver += r.solver_time_s;
+                if r.certified {
+                    if best.as_ref().map_or(true, |b| r.ki > b.ki) {
+                        best = Some(r);
+                    }
+                } else {
+                    last = format!("ωf = {wf}, ζf = {zf}: design not certified by the exact check");
+                }
+            }
+            Some(Err(e @ ConvexError::Invalid { .. })) => return Err(e),
+            Some(Err(e)) => last = format!("ωf = {wf}, ζf = {zf}: {e}"),
         }
     }
     match best {

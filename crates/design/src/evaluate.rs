@@ -303,7 +303,8 @@ pub fn evaluate_capped(
         exact_peak: !search || req.max_overshoot_pct.is_some(),
         ..Default::default()
     };
-    let info = timeresp::step_info_with(&t, &opts)?;
+    // T's poles are the roots of D + N, found above.
+    let info = timeresp::step_info_with_poles(&t, &opts, &cl_poles)?;
     ev.rise_time_s = info.rise_time_s;
     ev.settling_time_s = info.settling_time_s;
     if info.settling_time_s.is_none() && info.settles {

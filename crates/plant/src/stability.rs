@@ -123,6 +123,19 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
     })
 }
 
+/// The stability class of the closed loop, `closed_loop(l).stability`,
+/// without eigenvalues when the coefficients of D + N decide it
+/// ([`crate::hurwitz`]: the argument principle; the roots decide only when
+/// one may lie within the axis tolerance). For callers that need the class
+/// alone: [`closed_loop`] computes every closed- and open-loop pole.
+pub fn closed_loop_stability(l: &TransferFunction) -> Result<Stability, PlantError> {
+    let chi = characteristic_polynomial(l)?;
+    match crate::hurwitz::classify_from_coefficients(chi.coeffs()) {
+        Some(s) => Ok(s),
+        None => Ok(classify(&chi.roots()?)),
+    }
+}
+
 /// The roots of `D + N` (rad/s), after checking that the loop is well posed.
 pub fn closed_loop_poles(l: &TransferFunction) -> Result<Vec<Complex64>, PlantError> {
     characteristic_polynomial(l)?.roots()

@@ -310,7 +310,26 @@ pub fn step_info(g: &TransferFunction) -> Result<StepInfo, PlantError> {
 /// settling time, the reason lists the undamped modes, the other metrics are
 /// over the horizon. Unstable or integrating: only the reason and horizon.
 pub fn step_info_with(g: &TransferFunction, opts: &StepInfoOptions) -> Result<StepInfo, PlantError> {
-    step_info_by(g, opts, Path::Auto)
+    step_info_by(g, opts, Path::Auto, None)
+}
+
+/// As [`step_info_with`], given the poles of `g` (rad/s): the roots of its
+/// denominator, as [`TransferFunction::poles`] computes them — for a closed
+/// loop `T = L/(1+L)` whose poles, the roots of D + N, are already known from
+/// its stability and margins, an eigenvalue problem saved. The count must be
+/// the denominator's degree.
+pub fn step_info_with_poles(
+    g: &TransferFunction,
+    opts: &StepInfoOptions,
+    poles: &[Complex64],
+) -> Result<StepInfo, PlantError> {
+    if poles.len() != g.den().degree() {
+        return Err(PlantError::Invalid {
+            field: "poles".into(),
+            message: format!("{} poles given for a denominator of degree {}", poles.len(), g.den().degree()),
+        });
+    }
+    step_info_by(g, opts, Path::Auto, Some(poles))
 }
 
 /// How [`step_info_by`] evaluates the response.
@@ -366,10 +385,22 @@ impl Setup<'_> {
     }
 }
 
-fn step_info_by(g: &TransferFunction, opts: &StepInfoOptions, path: Path) -> Result<StepInfo, PlantError> {
+fn step_info_by(
+    g: &TransferFunction,
+    opts: &StepInfoOptions,
+    path: Path,
+    given_poles: Option<&[Complex64]>,
+) -> Result<StepInfo, PlantError> {
     opts.validate()?;
     g.require_proper("g")?;
-    let poles = g.poles()?;
+    let computed;
+    let poles: &[Complex64] = match given_poles {
+        Some(p) => p,
+        None => {
+            computed = g.poles()?;
+            &computed
+        }
+    };
     let regime = classify_poles(&poles);
     let yf = g.dc_gain();
     let amps = step_amplitudes(g, &poles);
@@ -1629,6 +1660,19 @@ mod tests {
     }
 
     #[test]
+    fn given_poles_give_the_same_step_info() {
+        // A closed loop T = L/(1+L) with its poles from D + N, as the design
+        // evaluation passes them: the same result as computing them, and a
+        // wrong count is refused.
+        let l = TransferFunction::new(&[2.0, 1.0], &[1.0, 0.6, 4.0, 0.0]).unwrap();
+        let t = l.unity_feedback().unwrap();
+        let poles = crate::stability::closed_loop_poles(&l).unwrap();
+        let opts = StepInfoOptions::default();
+        assert_eq!(step_info_with_poles(&t, &opts, &poles).unwrap(), step_info_with(&t, &opts).unwrap());
+        assert!(matches!(step_info_with_poles(&t, &opts, &poles[1..]), Err(PlantError::Invalid { .. })));
+    }
+
+    #[test]
     fn first_order_exact() {
         let info = step_info(&tf(&[1.0], &[1.0, 1.0])).unwrap();
         assert!(close(info.rise_time_s.unwrap(), 9f64.ln(), 1e-9), "{info:?}");
@@ -1827,8 +1871,8 @@ mod tests {
     /// percentages to `rel`·100 % of y_final; the same Nones and reasons.
     fn assert_paths_agree(name: &str, g: &TransferFunction, rel: f64) {
         let opts = StepInfoOptions::default();
-        let a = step_info_by(g, &opts, Path::Auto).unwrap();
-        let b = step_info_by(g, &opts, Path::StateSpace).unwrap();
+        let a = step_info_by(g, &opts, Path::Auto, None).unwrap();
+        let b = step_info_by(g, &opts, Path::StateSpace, None).unwrap();
         let near = |x: Option<f64>, y: Option<f64>, floor: f64| match (x, y) {
             (Some(x), Some(y)) => (x - y).abs() <= rel * x.abs().max(y.abs()).max(floor),
             (None, None) => true,
@@ -1898,7 +1942,7 @@ mod tests {
             TransferFunction::from_polys(crate::poly::Poly::from_coeffs(vec![-24.0, 1200.0]), den).unwrap();
         assert!(uses_modal(&g));
         for path in [Path::Auto, Path::StateSpace] {
-            let info = step_info_by(&g, &StepInfoOptions::default(), path).unwrap();
+            let info = step_info_by(&g, &StepInfoOptions::default(), path, None).unwrap();
             assert!(info.horizon_s / MIN_INTERVALS as f64 > 2.0 * t_min, "{info:?}");
             assert!(close(info.undershoot_pct.unwrap(), us, 1e-9), "{path:?}: {info:?} vs {us} at {t_min}");
         }
@@ -1965,8 +2009,8 @@ mod tests {
         // path would evaluate the response.
         let g = tf(&[1.0], &[1e-200, 1.0]);
         let opts = StepInfoOptions::default();
-        assert!(matches!(step_info_by(&g, &opts, Path::Auto), Err(PlantError::Numerical { .. })));
-        assert!(matches!(step_info_by(&g, &opts, Path::StateSpace), Err(PlantError::Numerical { .. })));
+        assert!(matches!(step_info_by(&g, &opts, Path::Auto, None), Err(PlantError::Numerical { .. })));
+        assert!(matches!(step_info_by(&g, &opts, Path::StateSpace, None), Err(PlantError::Numerical { .. })));
     }
 
     #[test]
@@ -1986,8 +2030,8 @@ mod tests {
         for gap in [0.0, 1e-8, 1e-4, 5e-4] {
             let g = near(gap);
             assert!(!uses_modal(&g), "gap {gap}: expected the state-space path");
-            let a = step_info_by(&g, &opts, Path::Auto).unwrap();
-            assert_eq!(a, step_info_by(&g, &opts, Path::StateSpace).unwrap(), "gap {gap}");
+            let a = step_info_by(&g, &opts, Path::Auto, None).unwrap();
+            assert_eq!(a, step_info_by(&g, &opts, Path::StateSpace, None).unwrap(), "gap {gap}");
         }
         // The repeated case against its hand derivation: 2/((s+1)²(s+2)) has
         // y = 1 − 2t e^{−t} − e^{−2t}.
@@ -2152,7 +2196,7 @@ mod tests {
             let total = time(&|| drop(std::hint::black_box(step_info(std::hint::black_box(g)))));
             let poles = time(&|| drop(std::hint::black_box(g.poles())));
             let opts = StepInfoOptions::default();
-            let ss = time(&|| drop(std::hint::black_box(step_info_by(g, &opts, Path::StateSpace))));
+            let ss = time(&|| drop(std::hint::black_box(step_info_by(g, &opts, Path::StateSpace, None))));
             eprintln!(
                 "{name:>16}: step_info {total:7.1} µs/call ({}), of which poles {poles:5.1} µs; \
                  state-space path {ss:7.1} µs (ts = {:.6} s, horizon {:.3} s)",
