@@ -1105,8 +1105,15 @@ fn level_crossings(q: &Poly, x_star: f64, hints: &[f64]) -> Option<Vec<f64>> {
             let lo = x_star - r;
             let hi = x_star + r;
             // p(lo·t) and t^d·p(hi/t): descending coefficients in t.
-            let low: Vec<f64> = c.iter().enumerate().map(|(i, &v)| v * lo.powi((d - i) as i32)).collect();
-            let high: Vec<f64> = c.iter().rev().enumerate().map(|(i, &v)| v * hi.powi(i as i32)).collect();
+            let mut low: Vec<f64> = c.to_vec();
+            let mut high: Vec<f64> = c.iter().rev().copied().collect();
+            let (mut pl, mut ph) = (1.0, 1.0);
+            for i in 0..=d {
+                low[d - i] *= pl;
+                high[i] *= ph;
+                pl *= lo;
+                ph *= hi;
+            }
             if low.iter().chain(&high).all(|v| v.is_finite()) {
                 let mut out: Vec<f64> =
                     real_roots::roots_in_unit_interval(&low, &search, Variable::Scaled(lo))?
