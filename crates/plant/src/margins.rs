@@ -12,6 +12,9 @@
 //!   jω-axis poles of L are roots of this polynomial too (D vanishes there) and
 //!   are deflated out exactly: they are *not* phase crossovers (python-control
 //!   and Octave report spurious gain margins near 1e-14 there);
+//! - beside a pole of L on the axis |L| → ∞, so it crosses 1 on both sides,
+//!   often closer to the pole than the root isolation resolves: those two
+//!   crossovers come from the local form of |L| and are polished on L;
 //! - if that polynomial vanishes identically, L(jω) is real at every
 //!   frequency (an undamped plant like the paper's): the intervals with
 //!   `Re L < 0` are reported as bands and the loop is flagged marginal;
@@ -29,7 +32,11 @@
 //!
 //! Closed-loop stability comes from the coefficients of D + N through
 //! [`crate::hurwitz`] (argument principle, no roots) unless a closed-loop
-//! pole may lie within the axis tolerance; then from the roots.
+//! pole may lie within the axis tolerance; then from the roots. The poles of
+//! L on the axis come from the coefficients of D the same way (an undamped
+//! mode is found by Newton's method and deflated), and the frequencies where
+//! Re/Im of D(jω) and χ(jω) vanish tell the root isolation where the
+//! polynomials dip ([`real_roots::Search`]).
 
 use crate::error::PlantError;
 use crate::hurwitz;

@@ -20,9 +20,18 @@
 //! the absolute coefficients. (Callers scale the variable so that the roots
 //! cluster around 1.)
 //!
+//! Hints ([`Search`]): next to a lightly damped mode a polynomial has a pair of
+//! complex roots close to the positive axis, and bisection needs about
+//! log2(1/ζ) levels before the pair leaves an interval's Descartes disc. An
+//! interval split at the pair's real part leaves it outside both halves' discs
+//! at once, so callers that know where such modes are pass their locations; an
+//! interval that must be split is split at the stationary point of p a hint
+//! leads to (Newton on p′, which lands within about Im² of the real part),
+//! else at its middle. Hints change the work, never the roots.
+//!
 //! Rounding: Bernstein coefficients within the rounding level of zero count as
 //! either sign, so a root is never lost to rounding; intervals that stay
-//! ambiguous down to a relative width of [`MIN_WIDTH`] hold a multiple root or
+//! ambiguous down to a relative width of `MIN_WIDTH` hold a multiple root or
 //! a tight cluster, reported once (at its point of smallest |p|) when |p| there
 //! is within `tangent_rel_tol` of the evaluation's magnitude `Σ|aᵢ|xⁱ`. A root
 //! of even multiplicity (a tangency) is therefore a candidate too; callers

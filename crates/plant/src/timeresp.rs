@@ -401,15 +401,15 @@ fn step_info_by(
             &computed
         }
     };
-    let regime = classify_poles(&poles);
+    let regime = classify_poles(poles);
     let yf = g.dc_gain();
-    let amps = step_amplitudes(g, &poles);
+    let amps = step_amplitudes(g, poles);
     let scale = response_scale(yf, &amps);
     let band = opts.settling_band * scale;
     // First horizon: where the modal envelope falls to the band itself — no
     // band exit can follow, so the settling time is exact. The peak may still
     // be exceeded later by at most the envelope; that is handled below.
-    let horizon = auto_horizon(&poles, &regime, &amps, band);
+    let horizon = auto_horizon(poles, &regime, &amps, band);
 
     let undamped = match &regime {
         Regime::Growing { reason } => return Ok(StepInfo::withheld(false, reason.clone(), None, horizon)),
@@ -428,7 +428,7 @@ fn step_info_by(
         }
     }
     let setup = Setup {
-        poles: &poles,
+        poles,
         amps: &amps,
         regime: &regime,
         yf,
@@ -445,7 +445,7 @@ fn step_info_by(
     // realization is small beside the sampling.
     let ss = StateSpace::from_tf(g)?;
     let modal = match path {
-        Path::Auto => modal::Modal::new(g, &poles, yf, scale, CLUSTER_TOL, horizon),
+        Path::Auto => modal::Modal::new(g, poles, yf, scale, CLUSTER_TOL, horizon),
         #[cfg(test)]
         Path::StateSpace => None,
     };
