@@ -101,6 +101,7 @@
 //! 1e-3…1e-2 (crowded lightly damped modes), 2 % at 1e-4…1e-3, 10 % at
 //! 1e-5…1e-4, 40 % at 1e-6…1e-5 and always below 1e-6.
 
+use crate::poly::Poly;
 use crate::real_roots;
 use crate::stability::{Stability, AXIS_REL_TOL};
 use num_complex::Complex64;
@@ -295,7 +296,8 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 /// root is found by Newton's method on `chi` from `jω` and deflated with its
 /// conjugate (division by the real quadratic `s² − 2·Re p·s + |p|²`); the
 /// roots found are classified by `|Re p| ≤ τ·max(|p|, floor)` like computed
-/// roots, and the quotient must then be decided by the coefficient test: its
+/// roots when they are clearly on one side (by a factor 3; otherwise `None`),
+/// and the quotient must then be decided by the coefficient test: its
 /// clearance keeps every remaining root at least 3τ from the axis, farther
 /// than the deflation's rounding moves it. Typical use: the loop's own
 /// undamped modes (the paper's arm has one), where the coefficient test alone
@@ -315,79 +317,49 @@ pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Op
         return None;
     }
     let first = chi.iter().position(|&v| v != 0.0)?;
-    let mut core: Vec<f64> = chi[first..chi.len() - cs.origin_roots].to_vec();
-    let n = core.len() - 1;
+    let mut core = Poly::from_slice(&chi[first..chi.len() - cs.origin_roots]);
+    let n = core.degree();
     // The floor of the axis test: 1e-6 of the geometric mean of the non-zero
     // root magnitudes, |a_n'/a_0|^(1/n') on the core.
-    let floor = 1e-6 * (core[n] / core[0]).abs().powf(1.0 / n as f64);
+    let floor = 1e-6 * (core.constant_term() / core.lead()).abs().powf(1.0 / n as f64);
     let mut last = f64::NEG_INFINITY;
     for &w in &cs.suspect_freqs_rad_s {
         // Re and Im vanish close together around one root: one deflation each.
-        if w <= last * (1.0 + 1e-6) || core.len() < 3 {
+        if w <= last * (1.0 + 1e-6) || core.degree() < 2 {
             continue;
         }
-        let p = newton_root(&core, Complex64::new(0.0, w))?;
-        if !(p.im > 0.0 && (p.im - w).abs() <= 1e-3 * w) {
+        let p = crate::roots::newton_polish(&core, Complex64::new(0.0, w), 50);
+        // A simple, well-conditioned root: |p(r)| at the rounding level of
+        // the evaluation, and |r·p′(r)| not small beside it (condition number
+        // below 1e6, so r is placed to ≈ 1e-10 relative). A near-double root
+        // (a mirrored pair ±σ + jω) is left to the roots.
+        let mag = core.coeffs().iter().fold(0.0, |m, &c| m * p.norm() + c.abs());
+        let (v, dv) = core.eval_with_derivative(p);
+        if !(p.im > 0.0
+            && (p.im - w).abs() <= 1e-3 * w
+            && v.norm() <= 1e-10 * mag
+            && dv.norm() * p.norm() >= 1e-6 * mag)
+        {
             return None;
         }
-        core = deflate_pair(&core, p)?;
+        core = core.div_rem(&Poly::from_coeffs(vec![1.0, -2.0 * p.re, p.norm_sqr()])).0;
         last = w;
-        if crate::stability::is_on_axis(p, floor) {
+        // Classified only when clearly on one side of the tolerance: within a
+        // factor 3 of it, computed roots (eigenvalues or these) may fall
+        // either way, and the roots must decide.
+        let reach = AXIS_REL_TOL * p.norm().max(floor);
+        if p.re.abs() <= reach / 3.0 {
             freqs.push(p.im);
+        } else if p.re.abs() < 3.0 * reach {
+            return None;
         }
     }
-    let rest = stability_from_coefficients(&core);
+    let rest = stability_from_coefficients(core.coeffs());
     if rest.stability.is_none() || rest.origin_roots > 0 {
         return None;
     }
     freqs.sort_by(|a, b| a.total_cmp(b));
     Some(freqs)
-}
-
-/// A root of `p` (descending) by Newton's method from `z`, stopping when the
-/// step is a few ulps; `None` if it does not converge in 50 steps.
-fn newton_root(p: &[f64], mut z: Complex64) -> Option<Complex64> {
-    for _ in 0..50 {
-        let (mut v, mut dv) = (Complex64::new(0.0, 0.0), Complex64::new(0.0, 0.0));
-        for &c in p {
-            dv = dv * z + v;
-            v = v * z + c;
-        }
-        if v.norm_sqr() == 0.0 {
-            return Some(z);
-        }
-        let step = v / dv;
-        if !(step.re.is_finite() && step.im.is_finite()) {
-            return None;
-        }
-        z -= step;
-        if step.norm() <= 4.0 * f64::EPSILON * z.norm() {
-            return Some(z);
-        }
-    }
-    None
-}
-
-/// `p` (descending, degree ≥ 2) divided by `(s − r)(s − conj r)`, the
-/// remainder dropped; `None` when `|p(r)|` is not at the rounding level of
-/// the evaluation (r is not a root).
-fn deflate_pair(p: &[f64], r: Complex64) -> Option<Vec<f64>> {
-    let (mut v, mut mag) = (Complex64::new(0.0, 0.0), 0.0);
-    for &c in p {
-        v = v * r + c;
-        mag = mag * r.norm() + c.abs();
-    }
-    if !(v.norm() <= 1e-10 * mag) {
-        return None;
-    }
-    let (b, c) = (-2.0 * r.re, r.norm_sqr());
-    let mut q: Vec<f64> = Vec::with_capacity(p.len() - 2);
-    for i in 0..p.len() - 2 {
-        let q1 = if i >= 1 { q[i - 1] } else { 0.0 };
-        let q2 = if i >= 2 { q[i - 2] } else { 0.0 };
-        q.push(p[i] - b * q1 - c * q2);
-    }
-    Some(q)
 }
 
 /// Move from direction `dir` to `next` (quarter turns mod 4) through one open
@@ -927,7 +899,8 @@ mod tests {
     fn axis_root_frequencies_match_the_roots() {
         let mut rng = Rng(0x51_7CC1_B727_220A);
         let (mut decided, mut decided_with_pair, mut with_pair) = (0, 0, 0);
-        for case in 0..4000 {
+        let cases = 4000;
+        for case in 0..cases {
             let (chi, exact, kind, _, _) = random_case(&mut rng);
             let pair = kind == Kind::OnAxis;
             with_pair += usize::from(pair);
@@ -947,7 +920,7 @@ mod tests {
                 assert!((g - w).abs() <= 1e-6 * w.max(floor), "case {case}: {got:?} vs {want:?}");
             }
         }
-        eprintln!("decided {decided} of 4000; with an exact axis pair {decided_with_pair} of {with_pair}");
+        eprintln!("decided {decided} of {cases}; with an exact axis pair {decided_with_pair} of {with_pair}");
         assert!(decided_with_pair * 2 > with_pair, "{decided_with_pair} of {with_pair}");
     }
 

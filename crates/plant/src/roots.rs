@@ -71,7 +71,7 @@ fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
         .collect();
     for (zi, iso) in z.iter_mut().zip(isolated) {
         if iso {
-            *zi = newton_polish(&q, *zi);
+            *zi = newton_polish(&q, *zi, 8);
         }
     }
     let mut out: Vec<Complex64> = z.into_iter().map(|zi| zi * rho).collect();
@@ -208,20 +208,25 @@ fn aberth(a: &[f64]) -> Vec<Complex64> {
     z
 }
 
-/// A few Newton steps on `p` from `z`, kept only while they reduce |p|.
-fn newton_polish(p: &Poly, mut z: Complex64) -> Complex64 {
-    let mut fz = p.eval(z).norm_sqr();
-    for _ in 0..8 {
-        let (pv, dp) = p.eval_with_derivative(z);
+/// Up to `steps` Newton steps on `p` from `z`, kept only while they reduce
+/// |p|, stopping once a step is a few ulps of |z| (one evaluation of p and p′
+/// per step).
+pub(crate) fn newton_polish(p: &Poly, mut z: Complex64, steps: usize) -> Complex64 {
+    let (mut pv, mut dp) = p.eval_with_derivative(z);
+    let mut fz = pv.norm_sqr();
+    for _ in 0..steps {
         if dp.norm_sqr() == 0.0 {
             break;
         }
-        let cand = z - pv / dp;
-        let fc = p.eval(cand).norm_sqr();
-        if fc.is_finite() && fc < fz {
-            z = cand;
-            fz = fc;
-        } else {
+        let step = pv / dp;
+        let cand = z - step;
+        let (pc, dc) = p.eval_with_derivative(cand);
+        let fc = pc.norm_sqr();
+        if !(fc.is_finite() && fc < fz) {
+            break;
+        }
+        (z, fz, pv, dp) = (cand, fc, pc, dc);
+        if step.norm() <= 4.0 * f64::EPSILON * z.norm() {
             break;
         }
     }
