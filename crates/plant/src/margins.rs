@@ -531,23 +531,9 @@ fn odd_over_w_in_x(p: &Poly) -> Poly {
 const TANGENT_REL_TOL: f64 = 1e-10;
 
 /// Candidate positive real roots x > 0 of q (double roots included as
-/// candidates, for polishing and verification by the caller).
-fn positive_real_roots(q: &Poly) -> Result<Vec<f64>, PlantError> {
-    if q.is_zero() || q.degree() == 0 {
-        return Ok(vec![]);
-    }
-    if let Some(r) = real_roots::positive_real_roots(q.coeffs(), TANGENT_REL_TOL) {
-        return Ok(r);
-    }
-    // Pathological coefficients defeated the subdivision: all complex roots,
-    // keeping the nearly real ones (a double root splits into a pair with a
-    // small imaginary part).
-    Ok(q.roots()?.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect())
-}
-
-/// As [`positive_real_roots`], with hints where q may dip towards zero
-/// ([`real_roots::Search`]).
-fn positive_real_roots_hinted(q: &Poly, hints: &[f64]) -> Result<Vec<f64>, PlantError> {
+/// candidates, for polishing and verification by the caller), with `hints`
+/// (ascending) where q may dip towards zero ([`real_roots::Search`]).
+fn positive_real_roots(q: &Poly, hints: &[f64]) -> Result<Vec<f64>, PlantError> {
     if q.is_zero() || q.degree() == 0 {
         return Ok(vec![]);
     }
@@ -556,7 +542,10 @@ fn positive_real_roots_hinted(q: &Poly, hints: &[f64]) -> Result<Vec<f64>, Plant
     if real_roots::positive_real_roots_with(q.coeffs(), &search, &mut out) {
         return Ok(out);
     }
-    positive_real_roots(q)
+    // Pathological coefficients defeated the subdivision: all complex roots,
+    // keeping the nearly real ones (a double root splits into a pair with a
+    // small imaginary part).
+    Ok(q.roots()?.into_iter().filter(|z| z.re > 0.0 && z.im.abs() <= 1e-5 * z.norm()).map(|z| z.re).collect())
 }
 
 /// `N'/N − D'/D` at s (so that d/dω ln L(jω) = j·r(jω)).
@@ -621,7 +610,7 @@ fn gain_crossovers(
         })
     };
     let q = sc.num2.sub(&sc.den2);
-    let mut ws: Vec<f64> = positive_real_roots_hinted(&q, hints)?
+    let mut ws: Vec<f64> = positive_real_roots(&q, hints)?
         .into_iter()
         .map(|x| polish(x.sqrt() * sc.w0, false))
         .filter(|&w| (l.freq_response(w).norm().ln()).abs() < 1e-7)
@@ -710,7 +699,7 @@ fn phase_crossovers(
             q = quot;
         }
     }
-    let mut ws: Vec<f64> = positive_real_roots(&q)?
+    let mut ws: Vec<f64> = positive_real_roots(&q, &[])?
         .into_iter()
         .map(|x| x.sqrt() * sc.w0)
         // L is real at a root of q: where it is clearly positive there is no
@@ -770,7 +759,7 @@ fn real_negative_bands(
 ) -> Result<Vec<BandGainMargins>, PlantError> {
     // Re(N conj D) = Nr·Dr + Ni·Di, even in ω.
     let re = even_in_x(&nr.mul(dr).add(&ni.mul(di)));
-    let mut breaks: Vec<f64> = positive_real_roots(&re)?.into_iter().map(|x| x.sqrt()).collect();
+    let mut breaks: Vec<f64> = positive_real_roots(&re, &[])?.into_iter().map(|x| x.sqrt()).collect();
     breaks.extend(axis_w.iter().copied().filter(|&w| w > 0.0));
     dedupe_sorted(&mut breaks);
     let mut edges = vec![0.0];
@@ -887,7 +876,7 @@ fn headline_gain_margin(
 /// Stationary points x > 0 of a(x)/b(x): positive real roots of a'b − ab'.
 fn stationary_points_x(a: &Poly, b: &Poly) -> Result<Vec<f64>, PlantError> {
     let d = a.derivative().mul(b).sub(&a.mul(&b.derivative()));
-    positive_real_roots(&d)
+    positive_real_roots(&d, &[])
 }
 
 /// Relative slack of the peak certificate: no frequency has |F|² above
