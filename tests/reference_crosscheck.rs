@@ -50,7 +50,7 @@ struct Fixture {
 fn fixtures() -> Vec<Fixture> {
     let root: Value = serde_json::from_str(FIXTURES).expect("fixtures.json parses");
     let loops = root["loops"].as_array().expect("loops array");
-    assert_eq!(loops.len(), 31, "fixture file should hold 31 loops");
+    assert_eq!(loops.len(), 32, "fixture file should hold 32 loops");
     loops
         .iter()
         .map(|v| {

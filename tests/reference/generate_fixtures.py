@@ -29,7 +29,9 @@ Methods (each quantity is obtained by two independent routes and the script
 asserts they agree):
   * gain crossovers: real positive roots of |N(jw)|^2 - |D(jw)|^2 (numpy.roots
     after frequency scaling) AND sign changes of log|L(jw)| on a dense log grid;
-    both refined with scipy.optimize.brentq (rtol 4 eps) on log|L(jw)|;
+    both refined with scipy.optimize.brentq (rtol 4 eps) on log|L(jw)|; beside a
+    pole on the jw axis, where neither resolves them, 60-digit mpmath bisection
+    (`crossovers_beside_axis_poles`);
   * phase crossovers: real roots of Im(N(jw) conj D(jw)) AND sign changes of
     Im L on the grid, refined by brentq on sin(arg L);
   * H-infinity peaks: dense log grid + scipy.optimize.minimize_scalar (bounded)
@@ -202,6 +204,15 @@ def build_loops():
         [0.8], butter_den(10, 1000.0))
     add("cascaded_modes10", "2/(s(s+1)) * prod 4 lightly damped modes (20, 35, 60, 100 rad/s; zeta 0.02, 0.01, 0.03, 0.05): 10th order",
         [2.0], P([1, 1, 0], modes_den([20, 35, 60, 100], [0.02, 0.01, 0.03, 0.05])))
+    # From a randomized comparison of builds (trial 1951 of the 4000-loop dump): with the
+    # axis pole divided out of the phase-crossover polynomial from the leading coefficient
+    # (unstable for a root far above the others), flexloop up to session 4 missed the
+    # crossover at 0.319 rad/s.
+    add("axis_pole_and_light_mode", "9th-order loop: undamped poles at +-28.79j, a zeta = 0.005 mode at 0.316 rad/s "
+        "and phase crossovers at 0.218 and 0.319 rad/s beside it; unstable closed loop",
+        [0.08033796589043626, 0.22756387434225958, 0.526254515252626, 1.3156507348466817],
+        [22.40561935335523, 5.609109302598686, 18574.876947511, 4649.993361940823, 3999.8900652551433,
+         907.6018919064045, 273.1218677846971, 54.35334685545573, 5.927450481901462, 1.0])
     add("biproper_lead_lag", "4(s+1)(s+3)/((s+0.5)(s+10)): biproper lead-lag, |L| > 1 everywhere (no crossovers), alpha > 2",
         P([4], P([1, 1], [1, 3])), P([1, 0.5], [1, 10]))
     add("biproper_nmp", "-0.5(s-4)(s+1)/((s+2)(s+3)): biproper with RHP zero",
@@ -360,6 +371,56 @@ def gain_crossovers(num, den, grid):
         pm = wrap180(180.0 + math.degrees(math.atan2(Lw.imag, Lw.real)))
         dm = (pm % 360.0) * math.pi / 180.0 / w
         out.append(dict(freq_rad_s=float(w), phase_margin_deg=float(pm), delay_margin_s=float(dm)))
+    # method 3, beside jw-axis poles only
+    near = crossovers_beside_axis_poles(num, den)
+    for c in near:
+        assert all(abs(c["freq_rad_s"] - o["freq_rad_s"]) > 1e-9 * c["freq_rad_s"] for o in out), \
+            ("crossover beside an axis pole also found by the double-precision routes", c, out)
+    return sorted(out + near, key=lambda c: c["freq_rad_s"])
+
+
+def crossovers_beside_axis_poles(num, den, dps=60):
+    """Gain crossovers within 1e-6 relative of a pole of L on (or within STAB_RTOL of)
+    the jw axis. |L| -> infinity at an undamped pole, so when |N(jwp)| is small beside
+    |D'(jwp)| there is a crossover on each side within ~1e-11 relative, where double
+    precision cannot even evaluate |L| (D(jw) cancels to a few digits) and the other two
+    routes see none. Here: the pole to 60 digits (mpmath findroot from numpy's root),
+    then on each side log|L| at w = wp (1 +- 10^t) bisected in t in [-40, -6] when it
+    changes sign there (|L| stays finite at the pole if it is not exactly on the axis,
+    and may then stay below 1: no crossover). PM from the 60-digit L."""
+    out = []
+    if mp is None or len(den) <= 2:
+        return out
+    with mp.workdps(dps):
+        N = [mp.mpf(float(c)) for c in num]
+        D = [mp.mpf(float(c)) for c in den]
+
+        def L(w):
+            s = mp.mpc(0, w)
+            return mp.polyval(N, s) / mp.polyval(D, s)
+
+        for p in np.roots(den):
+            if not (p.imag > 0 and abs(p.real) <= STAB_RTOL * abs(p)):
+                continue
+            r = mp.findroot(lambda z: mp.polyval(D, z), mp.mpc(p.real, p.imag))
+            wp = r.imag
+            for side in (-1, 1):
+                def g(t):
+                    return mp.log(abs(L(wp * (1 + side * mp.power(10, t)))))
+                lo, hi = mp.mpf(-40), mp.mpf(-6)
+                if not (g(lo) > 0 > g(hi)):
+                    continue
+                for _ in range(200):
+                    mid = (lo + hi) / 2
+                    if g(mid) > 0:
+                        lo = mid
+                    else:
+                        hi = mid
+                w = wp * (1 + side * mp.power(10, (lo + hi) / 2))
+                Lw = L(w)
+                pm = wrap180(180.0 + float(mp.degrees(mp.atan2(Lw.imag, Lw.real))))
+                dm = (pm % 360.0) * math.pi / 180.0 / float(w)
+                out.append(dict(freq_rad_s=float(w), phase_margin_deg=float(pm), delay_margin_s=float(dm)))
     return out
 
 

@@ -223,10 +223,16 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 
     let theta = CLEARANCE_PER_DEGREE * n as f64;
     // I has the lower degree: isolate its roots, then try to bracket R's between them.
-    let Some(mut xi) = real_roots::positive_real_roots(im, theta) else {
+    // Stable polynomials (and many others) have all roots of R and I real and
+    // simple: found and certified directly, without a subdivision.
+    let Some(mut xi) =
+        real_roots::roots_if_all_real_positive(im).or_else(|| real_roots::positive_real_roots(im, theta))
+    else {
         return out;
     };
-    let Some(mut xr) = roots_bracketed_by(re, &xi).or_else(|| real_roots::positive_real_roots(re, theta))
+    let Some(mut xr) = real_roots::roots_if_all_real_positive(re)
+        .or_else(|| roots_bracketed_by(re, &xi))
+        .or_else(|| real_roots::positive_real_roots(re, theta))
     else {
         return out;
     };
@@ -317,7 +323,8 @@ pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Op
         return None;
     }
     let first = chi.iter().position(|&v| v != 0.0)?;
-    let mut core = Poly::from_slice(&chi[first..chi.len() - cs.origin_roots]);
+    let original = Poly::from_slice(&chi[first..chi.len() - cs.origin_roots]);
+    let mut core = original.clone();
     let n = core.degree();
     // The floor of the axis test: 1e-6 of the geometric mean of the non-zero
     // root magnitudes, |a_n'/a_0|^(1/n') on the core.
@@ -328,21 +335,35 @@ pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Op
         if w <= last * (1.0 + 1e-6) || core.degree() < 2 {
             continue;
         }
-        let p = crate::roots::newton_polish(&core, Complex64::new(0.0, w), 50);
+        // Found on the deflated polynomial, polished on the original (so that
+        // the deflations' rounding does not accumulate into the roots), and it
+        // must be the same root.
+        let p0 = crate::roots::newton_polish(&core, Complex64::new(0.0, w), 50);
+        let p = crate::roots::newton_polish(&original, p0, 50);
         // A simple, well-conditioned root: |p(r)| at the rounding level of
         // the evaluation, and |r·p′(r)| not small beside it (condition number
         // below 1e6, so r is placed to ≈ 1e-10 relative). A near-double root
         // (a mirrored pair ±σ + jω) is left to the roots.
-        let mag = core.coeffs().iter().fold(0.0, |m, &c| m * p.norm() + c.abs());
-        let (v, dv) = core.eval_with_derivative(p);
+        let mag = original.coeffs().iter().fold(0.0, |m, &c| m * p.norm() + c.abs());
+        let (v, dv) = original.eval_with_derivative(p);
         if !(p.im > 0.0
+            && (p - p0).norm() <= 1e-6 * p.norm()
             && (p.im - w).abs() <= 1e-3 * w
             && v.norm() <= 1e-10 * mag
             && dv.norm() * p.norm() >= 1e-6 * mag)
         {
             return None;
         }
-        core = core.div_rem(&Poly::from_coeffs(vec![1.0, -2.0 * p.re, p.norm_sqr()])).0;
+        // The quotient must be the exact one of a polynomial within 1e-9
+        // (coefficient-wise, relative) of `core`: far below the coefficient
+        // test's clearance, so its verdict on the remaining roots holds for
+        // those of `core` (see the module doc, "Near the axis").
+        let (quotient, backward_error) =
+            core.deflate(&Poly::from_coeffs(vec![1.0, -2.0 * p.re, p.norm_sqr()]));
+        if !(backward_error <= 1e-9) {
+            return None;
+        }
+        core = quotient;
         last = w;
         // Classified only when clearly on one side of the tolerance: within a
         // factor 3 of it, computed roots (eigenvalues or these) may fall

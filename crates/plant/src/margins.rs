@@ -623,6 +623,8 @@ fn gain_crossovers(
     // |L(jω)| ≈ |N(jωp)|/(|D′(jωp)|·|ω − ωp|), polished on L, and replace the
     // candidates found beside the pole; |ln|L|| there is resolved only to its
     // sensitivity to a rounding of ω, ε·ω/|ω − ωp|.
+    // Crossovers beside a pole, with the phase of L there (radians).
+    let mut args: Vec<(f64, f64)> = Vec::new();
     for &wa in axis_w {
         let wp = wa * sc.w0;
         if wp <= 0.0 {
@@ -647,15 +649,25 @@ fn gain_crossovers(
         }
         if let (Some(&lo), Some(&hi)) = (beside.first(), beside.last()) {
             ws.retain(|&w| w < lo * (1.0 - 1e-9) || w > hi * (1.0 + 1e-9));
-            ws.extend(beside);
+            // The phase there: D(jω) cancels to a few digits so close to the
+            // pole (1e-11 relative leaves 5), so L is evaluated as if in
+            // twice the precision.
+            for w in beside {
+                let arg = (l.num().eval_jw_accurate(w) / l.den().eval_jw_accurate(w)).arg();
+                ws.push(w);
+                args.push((w, arg));
+            }
             ws.sort_by(|a, b| a.total_cmp(b));
         }
     }
     Ok(ws
         .into_iter()
         .map(|w| {
-            let lv = l.freq_response(w);
-            let pm = wrap_deg(180.0 + lv.arg().to_degrees());
+            let arg = match args.iter().find(|(x, _)| *x == w) {
+                Some(&(_, a)) => a,
+                None => l.freq_response(w).arg(),
+            };
+            let pm = wrap_deg(180.0 + arg.to_degrees());
             GainCrossover { freq_rad_s: w, phase_margin_deg: pm, delay_margin_s: delay_margin_s(pm, w) }
         })
         .collect())
@@ -695,8 +707,7 @@ fn phase_crossovers(
     let mut q = odd_over_w_in_x(&p);
     for &wp in axis_w {
         if wp > 0.0 {
-            let (quot, _rem) = q.div_rem(&Poly::from_coeffs(vec![1.0, -wp * wp]));
-            q = quot;
+            q = q.deflate(&Poly::from_coeffs(vec![1.0, -wp * wp])).0;
         }
     }
     let mut ws: Vec<f64> = positive_real_roots(&q, &[])?
@@ -947,6 +958,17 @@ impl Ratio<'_> {
             }
             if newton && step.abs() <= 1e-12 {
                 return Some((x, fx));
+            }
+            if newton && step.abs() <= 1e-8 {
+                // Newton converges quadratically: after this step the error
+                // in u is of order step² (times the ratio of the third to the
+                // second derivative, ≲ 1/ζ), at the rounding level. f is flat
+                // to rounding there, so comparing values would only see noise
+                // (and halve the step down to nothing): take the step and
+                // keep the better point.
+                let cand = x * step.exp();
+                let fc = self.at(cand);
+                return Some(if fc >= fx && cand.is_finite() { (cand, fc) } else { (x, fx) });
             }
             step = step.clamp(-1.0, 1.0);
             let mut moved = false;

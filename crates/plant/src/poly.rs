@@ -364,15 +364,187 @@ impl Poly {
         (q, rem)
     }
 
+    /// The quotient of `self` by a factor `f` known to divide it (up to
+    /// rounding: a root found numerically), the remainder dropped. Long
+    /// division from the leading coefficient (forward deflation) is stable
+    /// only when the factor's roots are the smallest of `self`'s; a factor
+    /// with large roots (an undamped pole far above the others) must be
+    /// divided out from the constant term instead (backward deflation), or the
+    /// low-order coefficients, which place the small roots, are swamped
+    /// (Wilkinson, *Rounding Errors in Algebraic Processes*, ch. 2 §40). Both
+    /// are computed and the one with the smaller backward error is kept: the
+    /// largest coefficient-wise relative residual |(s·f − self)ₖ| /
+    /// (|s|·|f| + |self|)ₖ, relative so that the small coefficients that place
+    /// small roots count as much as the large ones. Returns the quotient and
+    /// that backward error (infinite when `f` cannot divide `self`).
+    pub fn deflate(&self, f: &Poly) -> (Poly, f64) {
+        let (n, m) = (self.degree(), f.degree());
+        if n < m || f.is_zero() {
+            return (Poly::constant(0.0), f64::INFINITY);
+        }
+        let nq = n - m + 1;
+        // Long division on `work` (descending): the quotient ends up in
+        // work[..nq] and the remainder in work[nq..], where the residual
+        // s·f − self is −remainder (and rounding elsewhere).
+        let divide = |a: &[f64], b: &[f64], work: &mut Coeffs| -> f64 {
+            work.clear();
+            work.extend_from_slice(a);
+            for i in 0..nq {
+                let q = work[i] / b[0];
+                work[i] = q;
+                for j in 1..=m {
+                    work[i + j] -= q * b[j];
+                }
+            }
+            // Coefficient-wise relative residual at the remainder's places.
+            (nq..=n)
+                .map(|k| {
+                    let mag = a[k].abs()
+                        + (k.saturating_sub(nq - 1)..=m.min(k))
+                            .map(|j| (work[k - j] * b[j]).abs())
+                            .sum::<f64>();
+                    if mag > 0.0 {
+                        work[k].abs() / mag
+                    } else {
+                        0.0
+                    }
+                })
+                .fold(0.0, f64::max)
+        };
+        let mut work = Coeffs::new();
+        let forward_error = divide(&self.c, &f.c, &mut work);
+        let forward = Poly::from_slice(&work[..nq]);
+        // At the rounding level already (the usual case: the factor's roots
+        // are not far above the others), or no backward division possible.
+        if forward_error <= 64.0 * f64::EPSILON
+            || m == 0
+            || f.constant_term() == 0.0
+            || self.constant_term() == 0.0
+        {
+            return (forward, forward_error);
+        }
+        // Backward: the same division of the reversed polynomials.
+        let rev = |c: &[f64]| -> Coeffs { c.iter().rev().copied().collect() };
+        let backward_error = divide(&rev(&self.c), &rev(&f.c), &mut work);
+        if backward_error < forward_error {
+            (Poly::from_coeffs(work[..nq].iter().rev().copied().collect()), backward_error)
+        } else {
+            (forward, forward_error)
+        }
+    }
+
+    /// p(jω) as accurately as if evaluated in twice the working precision
+    /// (Horner's rule in double-double arithmetic, error-free products by
+    /// fused multiply-add), rounded once at the end: where p(jω) cancels
+    /// (ω within 1e-11 relative of a root on the axis, so the plain Horner
+    /// value keeps only a few digits) the result is still correct to about
+    /// ε·Σ|cₖ|ωᵏ·ε/|p(jω)| relative. Written here because the field's crates
+    /// offer no compensated complex polynomial evaluation; used only next to
+    /// poles on the axis (rare, and ~10× the cost of [`Poly::eval`]).
+    pub fn eval_jw_accurate(&self, w: f64) -> Complex64 {
+        let x = Dd::product(w, w);
+        let (mut re, mut im) = (Dd::default(), Dd::default());
+        // Descending k: cₖ (jω)ᵏ adds (−1)^(k/2)·cₖ·xᵏᐟ² to the real part
+        // (even k) or (−1)^((k−1)/2)·cₖ·x^((k−1)/2)·ω to the imaginary part.
+        let n = self.c.len();
+        for (i, &c) in self.c.iter().enumerate() {
+            let k = n - 1 - i;
+            let signed = if (k / 2) % 2 == 0 { c } else { -c };
+            if k % 2 == 0 {
+                re = re.mul(x).add_f64(signed);
+            } else {
+                im = im.mul(x).add_f64(signed);
+            }
+        }
+        let im = im.mul(Dd::from(w));
+        Complex64::new(re.value(), im.value())
+    }
+
     /// Roots (see [`crate::roots::poly_roots`]).
     pub fn roots(&self) -> Result<Vec<Complex64>, PlantError> {
         crate::roots::poly_roots(self)
     }
 }
 
+/// A double-double number hi + lo (|lo| ≤ ulp(hi)/2), for
+/// [`Poly::eval_jw_accurate`]: the sums and products of Dekker and Knuth
+/// (error-free transformations), products by fused multiply-add.
+#[derive(Debug, Clone, Copy, Default)]
+struct Dd {
+    hi: f64,
+    lo: f64,
+}
+
+impl Dd {
+    fn from(v: f64) -> Dd {
+        Dd { hi: v, lo: 0.0 }
+    }
+
+    /// a·b exactly.
+    fn product(a: f64, b: f64) -> Dd {
+        let p = a * b;
+        Dd { hi: p, lo: a.mul_add(b, -p) }
+    }
+
+    /// hi + lo renormalized, given |hi| ≥ |lo|.
+    fn quick(hi: f64, lo: f64) -> Dd {
+        let s = hi + lo;
+        Dd { hi: s, lo: lo - (s - hi) }
+    }
+
+    fn mul(self, o: Dd) -> Dd {
+        let p = Dd::product(self.hi, o.hi);
+        Dd::quick(p.hi, p.lo + (self.hi * o.lo + self.lo * o.hi))
+    }
+
+    fn add_f64(self, b: f64) -> Dd {
+        // Knuth's two-sum of the high parts, then the low part.
+        let s = self.hi + b;
+        let bb = s - self.hi;
+        let err = (self.hi - (s - bb)) + (b - bb);
+        Dd::quick(s, err + self.lo)
+    }
+
+    fn value(self) -> f64 {
+        self.hi + self.lo
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Deflating a large root: (x − 1e4/3)(x − 0.1)(x − 0.2)(x − 0.3) by its
+    /// large factor must leave (x − 0.1)(x − 0.2)(x − 0.3) (coefficients
+    /// 1, −0.6, 0.11, −0.006 by hand) to rounding, where long division from
+    /// the leading coefficient amplifies the rounding by r ≈ 3333 per step;
+    /// and a small factor is divided out as well as by long division.
+    #[test]
+    fn deflation_is_stable_for_large_and_small_roots() {
+        let r = 1e4 / 3.0;
+        let small = Poly::from_coeffs(vec![1.0, -0.6, 0.11, -0.006]);
+        let q = small.mul(&Poly::from_coeffs(vec![1.0, -r]));
+        let worst = |p: &Poly| {
+            p.coeffs().iter().zip(small.coeffs()).map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max)
+        };
+        let (quot, err) = q.deflate(&Poly::from_coeffs(vec![1.0, -r]));
+        assert!(worst(&quot) <= 1e-14 && err <= 1e-15, "{:?}, backward error {err:e}", quot.coeffs());
+        let long = q.div_rem(&Poly::from_coeffs(vec![1.0, -r])).0;
+        assert!(worst(&long) > 1e-10, "long division happened to be exact: {:?}", long.coeffs());
+        // The small factor (x − 0.1): the quotient is (x − 1e4/3)(x − 0.2)(x − 0.3).
+        let big = Poly::from_coeffs(vec![1.0, -0.5, 0.06]).mul(&Poly::from_coeffs(vec![1.0, -r]));
+        let (quot, err) = q.deflate(&Poly::from_coeffs(vec![1.0, -0.1]));
+        let rel =
+            quot.coeffs().iter().zip(big.coeffs()).map(|(a, b)| ((a - b) / b).abs()).fold(0.0, f64::max);
+        assert!(
+            rel <= 1e-13 && err <= 1e-15,
+            "{:?} vs {:?}, backward error {err:e}",
+            quot.coeffs(),
+            big.coeffs()
+        );
+        // A factor that does not divide: a large backward error.
+        assert!(q.deflate(&Poly::from_coeffs(vec![1.0, -1.0])).1 > 1e-3);
+    }
 
     #[test]
     fn strips_leading_zeros_and_rejects_nan() {

@@ -37,6 +37,7 @@
 //! of even multiplicity (a tangency) is therefore a candidate too; callers
 //! verify each candidate on the function itself.
 
+use smallvec::SmallVec;
 use std::cell::RefCell;
 
 /// Relative rounding level of an evaluation, per unit of degree.
@@ -130,6 +131,115 @@ pub fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Opti
         out.dedup_by(|a, b| (*a - *b).abs() <= 4.0 * f64::EPSILON * b.abs());
     }
     Some(out)
+}
+
+/// Every root of `c` (descending coefficients) when all of them are real,
+/// positive and simple, ascending and certified; `None` when that is not the
+/// case or not certain (the caller then isolates the roots).
+///
+/// The common case of the Hermite–Biehler parts of a stable polynomial (see
+/// [`crate::hurwitz`]), where the subdivision would isolate every root in turn.
+/// For a polynomial with only real roots, Laguerre's method started left of
+/// all of them moves monotonically right and converges (cubically near it) to
+/// the smallest one (Wilkinson, *The Algebraic Eigenvalue Problem*, §7.41), so
+/// the roots come in increasing order, each deflated from the leading
+/// coefficient (stable in that order). The candidates are then certified on
+/// `c` itself: when the signs of c at 0, at the midpoints between consecutive
+/// candidates and at ∞ change d = deg c times, each evaluation clear of its
+/// rounding level, each of those d intervals holds exactly one simple root
+/// and there is no other root, real or complex. Each root is then polished
+/// inside its interval by the bracketed Newton iteration.
+pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
+    let first = c.iter().position(|&v| v != 0.0)?;
+    let core = &c[first..];
+    let d = core.len() - 1;
+    if d == 0 || core[d] == 0.0 || core.iter().any(|v| !v.is_finite()) {
+        return None;
+    }
+    // Candidates, smallest first, from the deflated polynomial `q` (its
+    // first m + 1 entries).
+    let mut q: SmallVec<[f64; 16]> = SmallVec::from_slice(core);
+    let mut cand: SmallVec<[f64; 16]> = SmallVec::new();
+    let mut x = 0.0;
+    for m in (1..=d).rev() {
+        x = laguerre_from_left(&q[..=m], x)?;
+        if !(x > 0.0 && x.is_finite()) || cand.last().is_some_and(|&r| x <= r) {
+            return None;
+        }
+        cand.push(x);
+        for i in 1..m {
+            q[i] += x * q[i - 1];
+        }
+    }
+    // The certificate: d sign changes over 0 < s₁ < … < s_{d−1} < ∞.
+    let noise = 2.0 * ROUNDING_PER_DEGREE * (d + 1) as f64;
+    let value_at = |x: f64| {
+        let (p, _, m) = eval_all(core, x);
+        (p.abs() > noise * m).then_some(p)
+    };
+    let mut roots = Vec::with_capacity(d);
+    let (mut lo, mut f_lo) = (0.0, core[d]);
+    for i in 0..d {
+        let (hi, f_hi) = if i + 1 < d {
+            let s = 0.5 * (cand[i] + cand[i + 1]);
+            (s, value_at(s)?)
+        } else {
+            // The last interval reaches ∞ (where the sign is that of the
+            // leading coefficient); polish in a finite part of it.
+            let s = 2.0 * cand[i];
+            let v = value_at(s)?;
+            if (v < 0.0) != (core[0] < 0.0) {
+                return None;
+            }
+            (s, v)
+        };
+        if (f_lo < 0.0) == (f_hi < 0.0) {
+            return None;
+        }
+        roots.push(bracketed_root(core, lo, hi, f_lo, f_hi, cand[i]));
+        (lo, f_lo) = (hi, f_hi);
+    }
+    Some(roots)
+}
+
+/// The smallest root, right of `x`, of `q` (descending, degree m ≥ 1), by
+/// Laguerre's method from `x`, assuming q has only real roots, all right of
+/// `x`; `None` when the iteration shows otherwise (a negative discriminant:
+/// complex roots) or does not converge.
+fn laguerre_from_left(q: &[f64], mut x: f64) -> Option<f64> {
+    let m = (q.len() - 1) as f64;
+    let noise = ROUNDING_PER_DEGREE * q.len() as f64;
+    for _ in 0..60 {
+        let (mut p, mut dp, mut d2p, mut mag) = (0.0, 0.0, 0.0, 0.0);
+        for &a in q {
+            d2p = d2p * x + 2.0 * dp;
+            dp = dp * x + p;
+            p = p * x + a;
+            mag = mag * x + a.abs();
+        }
+        if p.abs() <= noise * mag {
+            return Some(x);
+        }
+        let g = dp / p;
+        let h = g * g - d2p / p;
+        // m·H − G² ≥ 0 for real roots (Cauchy–Schwarz on the 1/(x − rᵢ)).
+        let disc = (m - 1.0) * (m * h - g * g);
+        if disc < -1e-6 * g * g * m * m {
+            return None;
+        }
+        let sq = disc.max(0.0).sqrt();
+        let step = m / if g < 0.0 { g - sq } else { g + sq };
+        if !step.is_finite() {
+            return None;
+        }
+        x -= step;
+        // Cubic convergence: after a step this small the error is far below
+        // rounding (the caller polishes the roots on the original anyway).
+        if step.abs() <= 1e-7 * x.abs() {
+            return Some(x);
+        }
+    }
+    None
 }
 
 /// `c` without its leading zeros and its trailing zeros (roots at 0), or None
@@ -646,6 +756,90 @@ mod tests {
                 assert!((g - e).abs() <= 1e-9 * e, "trial {trial}: {got:?} vs {roots_re:?}");
             }
         }
+    }
+
+    /// The direct path: polynomials built from known roots. When every root
+    /// is positive, real and simple (≥ 2 % apart) it must return them all (to
+    /// 1e-14 relative for the hand-made one; to 1e-9 for the random ones, as
+    /// for the subdivision: clustered roots are conditioned only that well by
+    /// the rounded coefficients); with a negative root, a complex pair or a
+    /// double root it must refuse (`None`), never return a partial or wrong list.
+    #[test]
+    fn all_real_positive_roots_directly_or_refused() {
+        let mul = |c: &[f64], q: &[f64]| {
+            let mut d = vec![0.0; c.len() + q.len() - 1];
+            for (i, &a) in c.iter().enumerate() {
+                for (j, &b) in q.iter().enumerate() {
+                    d[i + j] += a * b;
+                }
+            }
+            d
+        };
+        // (x − 0.5)(x − 2)(x − 3)(x − 40), and the same times −7 (sign of the lead).
+        let four = [0.5, 2.0, 3.0, 40.0].iter().fold(vec![1.0], |c, &r| mul(&c, &[1.0, -r]));
+        close(&roots_if_all_real_positive(&four).expect("all real"), &[0.5, 2.0, 3.0, 40.0], 1e-14);
+        let neg: Vec<f64> = four.iter().map(|v| -7.0 * v).collect();
+        close(&roots_if_all_real_positive(&neg).expect("all real"), &[0.5, 2.0, 3.0, 40.0], 1e-14);
+        // Leading zeros are ignored; a single root; a constant has none to certify.
+        close(&roots_if_all_real_positive(&[0.0, 2.0, -3.0]).expect("linear"), &[1.5], 1e-15);
+        assert_eq!(roots_if_all_real_positive(&[3.0]), None);
+        // Refused: a negative root, a complex pair, a double root, a root at 0.
+        assert_eq!(roots_if_all_real_positive(&mul(&four, &[1.0, 1.0])), None);
+        assert_eq!(roots_if_all_real_positive(&mul(&four, &[1.0, -2.0, 2.0])), None);
+        assert_eq!(roots_if_all_real_positive(&mul(&four, &[1.0, -3.0])), None);
+        assert_eq!(roots_if_all_real_positive(&mul(&four, &[1.0, 0.0])), None);
+
+        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
+        let mut rnd = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut direct, mut refused) = (0, 0);
+        for trial in 0..3000 {
+            let deg = 1 + (rnd() * 8.0) as usize;
+            let mut roots: Vec<f64> = Vec::new();
+            let mut c = vec![1.0];
+            let mut all_real_positive = true;
+            while c.len() - 1 < deg {
+                let mag = 10f64.powf(-2.0 + 4.0 * rnd());
+                match (rnd() * 10.0) as usize {
+                    0 => {
+                        all_real_positive = false;
+                        c = mul(&c, &[1.0, mag]);
+                    }
+                    1 if c.len() < deg => {
+                        // A lightly damped pair: complex, close to the positive axis.
+                        all_real_positive = false;
+                        let z = 1e-3 + 0.1 * rnd();
+                        c = mul(&c, &[1.0, -2.0 * mag * (1.0 - z * z).sqrt(), mag * mag]);
+                    }
+                    _ => {
+                        if roots.iter().all(|&r| (r - mag).abs() > 0.02 * r.max(mag)) {
+                            roots.push(mag);
+                            c = mul(&c, &[1.0, -mag]);
+                        }
+                    }
+                }
+            }
+            roots.sort_by(|a, b| a.total_cmp(b));
+            match roots_if_all_real_positive(&c) {
+                Some(got) => {
+                    assert!(all_real_positive, "trial {trial}: {c:?} has other roots, got {got:?}");
+                    assert_eq!(got.len(), roots.len(), "trial {trial}: {got:?} vs {roots:?}");
+                    for (g, e) in got.iter().zip(&roots) {
+                        assert!((g - e).abs() <= 1e-9 * e, "trial {trial}: {got:?} vs {roots:?}");
+                    }
+                    direct += 1;
+                }
+                None => {
+                    // Refusing is always allowed; it must be rare when it need not.
+                    refused += usize::from(all_real_positive);
+                }
+            }
+        }
+        assert!(direct > 1000 && refused <= direct / 50, "direct {direct}, needlessly refused {refused}");
     }
 
     #[test]
