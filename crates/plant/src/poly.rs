@@ -514,6 +514,28 @@ impl Dd {
 mod tests {
     use super::*;
 
+    /// p(s) = (s² + 9)(s + 1)⁶ (integer coefficients, exact) at ω = 3 + 1.234567e-12
+    /// (rounded to a double with a full mantissa): p(jω) = (9 − ω²)(1 + jω)⁶,
+    /// where ω² = h + l exactly (h = fl(ω²), l = fma(ω, ω, −h)), 9 − h is
+    /// exact (Sterbenz), so 9 − ω² = (9 − h) − l to one rounding, and
+    /// (1 + jω)⁶ is well conditioned. The expanded terms are ~1e13 times the
+    /// value: plain Horner keeps a few digits, the double-double evaluation
+    /// must be correct to rounding.
+    #[test]
+    fn accurate_evaluation_next_to_an_axis_root() {
+        let w: f64 = 3.0 + 1.234567e-12;
+        let p = (0..6)
+            .fold(Poly::from_coeffs(vec![1.0, 0.0, 9.0]), |p, _| p.mul(&Poly::from_coeffs(vec![1.0, 1.0])));
+        let h = w * w;
+        let factor = (9.0 - h) - w.mul_add(w, -h);
+        let reference = Complex64::new(1.0, w).powi(6) * factor;
+        let rel = |v: Complex64| (v - reference).norm() / reference.norm();
+        let accurate = p.eval_jw_accurate(w);
+        assert!(rel(accurate) <= 1e-14, "{accurate:?} vs {reference:?} (rel {:e})", rel(accurate));
+        let plain = p.eval(Complex64::new(0.0, w));
+        assert!(rel(plain) > 1e-6, "plain Horner was accurate ({:e}): the test shows nothing", rel(plain));
+    }
+
     /// Deflating a large root: (x − 1e4/3)(x − 0.1)(x − 0.2)(x − 0.3) by its
     /// large factor must leave (x − 0.1)(x − 0.2)(x − 0.3) (coefficients
     /// 1, −0.6, 0.11, −0.006 by hand) to rounding, where long division from
