@@ -220,8 +220,9 @@ fn laguerre_from_left(q: &[f64], mut x: f64) -> Option<f64> {
         if p.abs() <= noise * mag {
             return Some(x);
         }
-        let g = dp / p;
-        let h = g * g - d2p / p;
+        let inv = 1.0 / p;
+        let g = dp * inv;
+        let h = g * g - d2p * inv;
         // m·H − G² ≥ 0 for real roots (Cauchy–Schwarz on the 1/(x − rᵢ)).
         let disc = (m - 1.0) * (m * h - g * g);
         if disc < -1e-6 * g * g * m * m {
@@ -300,7 +301,8 @@ struct Workspace {
 
 /// Sign variations of Bernstein coefficients, counting those within their
 /// rounding level (`noise_per_mag`·magnitude) of zero as either sign:
-/// returns (variations, ambiguous).
+/// returns (variations, ambiguous). The count stops at 2: an interval with
+/// two or more is split (or reported as a cluster) whatever the rest says.
 fn sign_variations(b: &[[f64; 2]], noise_per_mag: f64) -> (usize, bool) {
     let mut var = 0;
     let mut ambiguous = false;
@@ -312,6 +314,9 @@ fn sign_variations(b: &[[f64; 2]], noise_per_mag: f64) -> (usize, bool) {
         }
         if last != 0.0 && (v < 0.0) != (last < 0.0) {
             var += 1;
+            if var == 2 {
+                break;
+            }
         }
         last = v;
     }
