@@ -36,13 +36,16 @@
 //! spurious near-root candidate is harmless: its direction also bounds the
 //! quadrant F is in. Stability (`q = n'`) needs n' − 1 events each turning
 //! +π/2: all roots of R and I real, positive, simple and interlacing — the
-//! Hermite–Biehler theorem. The positive roots of I are found by the
-//! certified Descartes/Bernstein isolation of [`crate::real_roots`] (past its
-//! budget the answer is `None`). Those of R usually need no second isolation:
-//! if the signs of R at 0, at the roots of I and at ∞ change as many times as
-//! R's degree, each change brackets exactly one simple root and there is no
-//! other (the interlacing case, every stable polynomial among them), found by
-//! safeguarded Newton steps; otherwise R is isolated like I.
+//! Hermite–Biehler theorem. So for a stable polynomial (and many others) R
+//! and I have only real, positive, simple roots, and each part is first tried
+//! by [`crate::real_roots::roots_if_all_real_positive`] (Laguerre's method
+//! from the left, certified by as many sign changes as the degree). Where that
+//! refuses, the positive roots of I are found by the certified
+//! Descartes/Bernstein isolation of [`crate::real_roots`] (past its budget
+//! the answer is `None`), and those of R need no second isolation when the
+//! signs of R at 0, at the roots of I and at ∞ change as many times as R's
+//! degree: each change then brackets exactly one simple root and there is no
+//! other, found by safeguarded Newton steps; otherwise R is isolated like I.
 //!
 //! # Near the axis
 //! [`crate::stability::classify`] calls a root p on the axis when
@@ -92,10 +95,11 @@
 //! Fujiwara's bound on the reciprocal polynomial, `|z| ≥ 1/(2·maxᵢ
 //! |bᵢ/b₀|^(1/i))`, excludes them, else the answer is `None`.
 //!
-//! Cost: one real-root isolation of degree ≈ n'/2, a few Newton steps per
-//! root of the other part and a few Horner evaluations — no eigenvalue
-//! problem: ≈ 16 000 instructions for a 10th-order loop against ≈ 95 000 for
-//! its closed-loop poles (callgrind). In the randomized tests the answer is
+//! Cost: for a stable polynomial a few Laguerre steps per root of R and I
+//! and a few Horner evaluations, otherwise one real-root isolation of degree
+//! ≈ n'/2 and a few Newton steps per root of the other part — no eigenvalue
+//! problem: ≈ 10 000 instructions for a 10th-order loop (16 000 with the
+//! isolation) against ≈ 95 000 for its closed-loop poles (callgrind). In the randomized tests the answer is
 //! `None` for no polynomial whose roots all have `|Re p| > 0.1·|p|`; by the
 //! closest root's `|Re p|/|p|`: 1 in 8 000 at 1e-2…1e-1, 1 in 600 at
 //! 1e-3…1e-2 (crowded lightly damped modes), 2 % at 1e-4…1e-3, 10 % at
@@ -299,11 +303,13 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 ///
 /// Method: where [`stability_from_coefficients`] refuses because a root is
 /// next to the axis (the events with too little clearance, "suspects"), that
-/// root is found by Newton's method on `chi` from `jω` and deflated with its
-/// conjugate (division by the real quadratic `s² − 2·Re p·s + |p|²`); the
-/// roots found are classified by `|Re p| ≤ τ·max(|p|, floor)` like computed
-/// roots when they are clearly on one side (by a factor 3; otherwise `None`),
-/// and the quotient must then be decided by the coefficient test: its
+/// root is found by Newton's method from `jω` (on the polynomial deflated so
+/// far, then polished on `chi` itself) and deflated with its conjugate
+/// (division by the real quadratic `s² − 2·Re p·s + |p|²`, from whichever end
+/// is stable: [`Poly::deflate`], whose backward error must stay below 1e-9);
+/// the roots found are classified by `|Re p| ≤ τ·max(|p|, floor)` like
+/// computed roots when they are clearly on one side (by a factor 3; otherwise
+/// `None`), and the quotient must then be decided by the coefficient test: its
 /// clearance keeps every remaining root at least 3τ from the axis, farther
 /// than the deflation's rounding moves it. Typical use: the loop's own
 /// undamped modes (the paper's arm has one), where the coefficient test alone

@@ -10,11 +10,16 @@
 //! - gain crossovers: `|N(jω)|² − |D(jω)|² = 0`;
 //! - phase crossovers: `Im(N(jω)·conj D(jω)) = 0` with `Re L(jω) < 0`. The
 //!   jω-axis poles of L are roots of this polynomial too (D vanishes there) and
-//!   are deflated out exactly: they are *not* phase crossovers (python-control
-//!   and Octave report spurious gain margins near 1e-14 there);
+//!   are deflated out: they are *not* phase crossovers (python-control and
+//!   Octave report spurious gain margins near 1e-14 there). The division runs
+//!   from whichever end is stable ([`Poly::deflate`]): from the leading
+//!   coefficient, an undamped pole far above the other roots swamps the
+//!   low-order coefficients, and genuine phase crossovers were lost that way;
 //! - beside a pole of L on the axis |L| → ∞, so it crosses 1 on both sides,
 //!   often closer to the pole than the root isolation resolves: those two
-//!   crossovers come from the local form of |L| and are polished on L;
+//!   crossovers come from the local form of |L| and are polished on L, and
+//!   their phase margins come from L evaluated in double-double arithmetic
+//!   ([`Poly::eval_jw_accurate`]; D(jω) cancels to a few digits there);
 //! - if that polynomial vanishes identically, L(jω) is real at every
 //!   frequency (an undamped plant like the paper's): the intervals with
 //!   `Re L < 0` are reported as bands and the loop is flagged marginal;

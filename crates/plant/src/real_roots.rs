@@ -29,6 +29,12 @@
 //! leads to (Newton on p′, which lands within about Im² of the real part),
 //! else at its middle. Hints change the work, never the roots.
 //!
+//! All roots real ([`roots_if_all_real_positive`]): the Hermite–Biehler parts
+//! of a stable polynomial have only real, positive, simple roots, which the
+//! subdivision would isolate one by one. Laguerre's method finds them in
+//! order and d sign changes of p certify the list, or the caller falls back to
+//! the subdivision.
+//!
 //! Rounding: Bernstein coefficients within the rounding level of zero count as
 //! either sign, so a root is never lost to rounding; intervals that stay
 //! ambiguous down to a relative width of `MIN_WIDTH` hold a multiple root or
