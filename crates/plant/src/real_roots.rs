@@ -658,6 +658,28 @@ mod tests {
         }
     }
 
+    /// A deterministic uniform generator on [0, 1) (xorshift64) for the
+    /// randomized tests.
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The product of two polynomials (descending coefficients).
+    fn mul(c: &[f64], q: &[f64]) -> Vec<f64> {
+        let mut d = vec![0.0; c.len() + q.len() - 1];
+        for (i, &a) in c.iter().enumerate() {
+            for (j, &b) in q.iter().enumerate() {
+                d[i + j] += a * b;
+            }
+        }
+        d
+    }
+
     #[test]
     fn simple_roots_either_side_of_one() {
         // (x − 0.25)(x − 3)(x + 2) = x³ − 1.25x² − 5.75x + 1.5: positive roots 0.25 and 3.
@@ -723,25 +745,10 @@ mod tests {
     /// apart. Every positive root is found, to 1e-9 relative, and nothing else.
     #[test]
     fn random_polynomials_from_known_roots() {
-        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(0x2545_F491_4F6C_DD1D);
         for trial in 0..2000 {
             let mut roots_re: Vec<f64> = Vec::new(); // positive ones, the expected answer
             let mut c = vec![1.0];
-            let mul = |c: &mut Vec<f64>, q: &[f64]| {
-                let mut d = vec![0.0; c.len() + q.len() - 1];
-                for (i, &a) in c.iter().enumerate() {
-                    for (j, &b) in q.iter().enumerate() {
-                        d[i + j] += a * b;
-                    }
-                }
-                *c = d;
-            };
             let deg_target = 1 + (rnd() * 16.0) as usize;
             while c.len() - 1 < deg_target {
                 let mag = 10f64.powf(-2.0 + 4.0 * rnd());
@@ -749,14 +756,14 @@ mod tests {
                     0 => {
                         if roots_re.iter().all(|&r| (r - mag).abs() > 0.02 * r.max(mag)) {
                             roots_re.push(mag);
-                            mul(&mut c, &[1.0, -mag]);
+                            c = mul(&c, &[1.0, -mag]);
                         }
                     }
-                    1 => mul(&mut c, &[1.0, mag]),
+                    1 => c = mul(&c, &[1.0, mag]),
                     _ => {
                         // Complex pair at angle 10°…170° (not near the positive axis).
                         let th = (10.0 + 160.0 * rnd()).to_radians();
-                        mul(&mut c, &[1.0, -2.0 * mag * th.cos(), mag * mag]);
+                        c = mul(&c, &[1.0, -2.0 * mag * th.cos(), mag * mag]);
                     }
                 }
             }
@@ -777,15 +784,6 @@ mod tests {
     /// double root it must refuse (`None`), never return a partial or wrong list.
     #[test]
     fn all_real_positive_roots_directly_or_refused() {
-        let mul = |c: &[f64], q: &[f64]| {
-            let mut d = vec![0.0; c.len() + q.len() - 1];
-            for (i, &a) in c.iter().enumerate() {
-                for (j, &b) in q.iter().enumerate() {
-                    d[i + j] += a * b;
-                }
-            }
-            d
-        };
         // (x − 0.5)(x − 2)(x − 3)(x − 40), and the same times −7 (sign of the lead).
         let four = [0.5, 2.0, 3.0, 40.0].iter().fold(vec![1.0], |c, &r| mul(&c, &[1.0, -r]));
         close(&roots_if_all_real_positive(&four).expect("all real"), &[0.5, 2.0, 3.0, 40.0], 1e-14);
@@ -800,13 +798,7 @@ mod tests {
         assert_eq!(roots_if_all_real_positive(&mul(&four, &[1.0, -3.0])), None);
         assert_eq!(roots_if_all_real_positive(&mul(&four, &[1.0, 0.0])), None);
 
-        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(0x9E37_79B9_7F4A_7C15);
         let (mut direct, mut refused) = (0, 0);
         for trial in 0..3000 {
             let deg = 1 + (rnd() * 8.0) as usize;
