@@ -99,11 +99,11 @@
 //! and a few Horner evaluations, otherwise one real-root isolation of degree
 //! ≈ n'/2 and a few Newton steps per root of the other part — no eigenvalue
 //! problem: ≈ 10 000 instructions for a 10th-order loop (16 000 with the
-//! isolation) against ≈ 95 000 for its closed-loop poles (callgrind). In the randomized tests the answer is
-//! `None` for no polynomial whose roots all have `|Re p| > 0.1·|p|`; by the
-//! closest root's `|Re p|/|p|`: 1 in 8 000 at 1e-2…1e-1, 1 in 600 at
-//! 1e-3…1e-2 (crowded lightly damped modes), 2 % at 1e-4…1e-3, 10 % at
-//! 1e-5…1e-4, 40 % at 1e-6…1e-5 and always below 1e-6.
+//! isolation) against ≈ 95 000 for its closed-loop poles (callgrind). In the
+//! randomized tests the answer is `None` for no polynomial whose roots all
+//! have `|Re p| > 0.1·|p|`; by the closest root's `|Re p|/|p|`: 1 in 8 000 at
+//! 1e-2…1e-1, 1 in 600 at 1e-3…1e-2 (crowded lightly damped modes), 2 % at
+//! 1e-4…1e-3, 10 % at 1e-5…1e-4, 40 % at 1e-6…1e-5 and always below 1e-6.
 
 use crate::poly::Poly;
 use crate::real_roots;
@@ -226,9 +226,9 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
     });
 
     let theta = CLEARANCE_PER_DEGREE * n as f64;
-    // I has the lower degree: isolate its roots, then try to bracket R's between them.
     // Stable polynomials (and many others) have all roots of R and I real and
-    // simple: found and certified directly, without a subdivision.
+    // simple: found and certified directly, without a subdivision. Otherwise I
+    // (the lower degree) is isolated, and R's roots bracketed between its.
     let Some(mut xi) =
         real_roots::roots_if_all_real_positive(im).or_else(|| real_roots::positive_real_roots(im, theta))
     else {

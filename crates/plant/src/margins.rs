@@ -628,8 +628,6 @@ fn gain_crossovers(
     // |L(jω)| ≈ |N(jωp)|/(|D′(jωp)|·|ω − ωp|), polished on L, and replace the
     // candidates found beside the pole; |ln|L|| there is resolved only to its
     // sensitivity to a rounding of ω, ε·ω/|ω − ωp|.
-    // Crossovers beside a pole, with the phase of L there (radians).
-    let mut args: Vec<(f64, f64)> = Vec::new();
     for &wa in axis_w {
         let wp = wa * sc.w0;
         if wp <= 0.0 {
@@ -654,23 +652,20 @@ fn gain_crossovers(
         }
         if let (Some(&lo), Some(&hi)) = (beside.first(), beside.last()) {
             ws.retain(|&w| w < lo * (1.0 - 1e-9) || w > hi * (1.0 + 1e-9));
-            // The phase there: D(jω) cancels to a few digits so close to the
-            // pole (1e-11 relative leaves 5), so L is evaluated as if in
-            // twice the precision.
-            for w in beside {
-                let arg = (l.num().eval_jw_accurate(w) / l.den().eval_jw_accurate(w)).arg();
-                ws.push(w);
-                args.push((w, arg));
-            }
+            ws.extend(beside);
             ws.sort_by(|a, b| a.total_cmp(b));
         }
     }
     Ok(ws
         .into_iter()
         .map(|w| {
-            let arg = match args.iter().find(|(x, _)| *x == w) {
-                Some(&(_, a)) => a,
-                None => l.freq_response(w).arg(),
+            // Within 1e-5 of a pole on the axis D(jω) cancels to a few digits
+            // (1e-11 relative leaves 5), so L is evaluated there as if in
+            // twice the precision.
+            let arg = if axis_w.iter().any(|&wa| (w - wa * sc.w0).abs() <= 1e-5 * w) {
+                (l.num().eval_jw_accurate(w) / l.den().eval_jw_accurate(w)).arg()
+            } else {
+                l.freq_response(w).arg()
             };
             let pm = wrap_deg(180.0 + arg.to_degrees());
             GainCrossover { freq_rad_s: w, phase_margin_deg: pm, delay_margin_s: delay_margin_s(pm, w) }
