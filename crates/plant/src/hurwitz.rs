@@ -530,17 +530,8 @@ mod tests {
     use super::*;
     use crate::poly::Poly;
     use crate::stability::{classify, count_poles};
+    use crate::test_util::mul;
     use num_complex::Complex64;
-
-    fn mul(a: &[f64], b: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; a.len() + b.len() - 1];
-        for (i, &x) in a.iter().enumerate() {
-            for (j, &y) in b.iter().enumerate() {
-                out[i + j] += x * y;
-            }
-        }
-        out
-    }
 
     fn product(factors: &[&[f64]]) -> Vec<f64> {
         factors.iter().fold(vec![1.0], |acc, f| mul(&acc, f))

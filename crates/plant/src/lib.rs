@@ -20,6 +20,8 @@ pub mod real_roots;
 pub mod roots;
 pub mod ss;
 pub mod stability;
+#[cfg(test)]
+mod test_util;
 pub mod tf;
 pub mod timeresp;
 

@@ -608,13 +608,7 @@ mod tests {
     /// Pseudo-random polynomials of 1…40 coefficients (past the inline
     /// capacity), with zero and leading-zero coefficients mixed in.
     fn random_polys() -> Vec<Poly> {
-        let mut state: u64 = 0x9E37_79B9_7F4A_7C15;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = crate::test_util::uniform(0x9E37_79B9_7F4A_7C15);
         (0..300)
             .map(|k| {
                 let len = 1 + (rnd() * 40.0) as usize;

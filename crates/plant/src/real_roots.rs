@@ -646,6 +646,7 @@ fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f6
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_util::{mul, uniform};
 
     fn positive_real_roots_t(c: &[f64], tol: f64) -> Vec<f64> {
         positive_real_roots(c, tol).expect("within budget")
@@ -656,28 +657,6 @@ mod tests {
         for (x, y) in a.iter().zip(e) {
             assert!((x - y).abs() <= tol * y.abs(), "{a:?} vs {e:?}");
         }
-    }
-
-    /// A deterministic uniform generator on [0, 1) (xorshift64) for the
-    /// randomized tests.
-    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
-        move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        }
-    }
-
-    /// The product of two polynomials (descending coefficients).
-    fn mul(c: &[f64], q: &[f64]) -> Vec<f64> {
-        let mut d = vec![0.0; c.len() + q.len() - 1];
-        for (i, &a) in c.iter().enumerate() {
-            for (j, &b) in q.iter().enumerate() {
-                d[i + j] += a * b;
-            }
-        }
-        d
     }
 
     #[test]

@@ -1956,13 +1956,7 @@ mod tests {
         // taken it agrees with the state-space path. (It found the first-
         // interval undershoot that both paths used to miss: see
         // `undershoot_inside_the_first_interval`.)
-        let mut state = 0x9E37_79B9_7F4A_7C15u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = crate::test_util::uniform(0x9E37_79B9_7F4A_7C15);
         let (mut modal_count, mut total) = (0, 0);
         for case in 0..300 {
             let mut poles = Vec::new();
