@@ -371,11 +371,13 @@ impl Poly {
     /// with large roots (an undamped pole far above the others) must be
     /// divided out from the constant term instead (backward deflation), or the
     /// low-order coefficients, which place the small roots, are swamped
-    /// (Wilkinson, *Rounding Errors in Algebraic Processes*, ch. 2 §40). Both
-    /// are computed and the one with the smaller backward error is kept: the
-    /// largest coefficient-wise relative residual |(s·f − self)ₖ| /
-    /// (|s|·|f| + |self|)ₖ, relative so that the small coefficients that place
-    /// small roots count as much as the large ones. Returns the quotient and
+    /// (Numerical Recipes, §9.5, "Deflation of polynomials"). The forward
+    /// quotient is computed first; when its backward error is above the
+    /// rounding level the backward one too, and the one with the smaller
+    /// backward error is kept: the largest coefficient-wise relative residual
+    /// |(s·f − self)ₖ| / (|s|·|f| + |self|)ₖ, relative so that the small
+    /// coefficients that place small roots count as much as the large ones
+    /// (the residual is the remainder, at its places). Returns the quotient and
     /// that backward error (infinite when `f` cannot divide `self`).
     pub fn deflate(&self, f: &Poly) -> (Poly, f64) {
         let (n, m) = (self.degree(), f.degree());

@@ -147,7 +147,7 @@ pub fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Opti
 /// [`crate::hurwitz`]), where the subdivision would isolate every root in turn.
 /// For a polynomial with only real roots, Laguerre's method started left of
 /// all of them moves monotonically right and converges (cubically near it) to
-/// the smallest one (Wilkinson, *The Algebraic Eigenvalue Problem*, §7.41), so
+/// the smallest one (Numerical Recipes, §9.5, on Laguerre's method), so
 /// the roots come in increasing order, each deflated from the leading
 /// coefficient (stable in that order). The candidates are then certified on
 /// `c` itself: when the signs of c at 0, at the midpoints between consecutive
