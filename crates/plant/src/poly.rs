@@ -351,17 +351,10 @@ impl Poly {
             return (Poly::constant(0.0), self.clone());
         }
         let mut r = self.c.clone();
-        let mut q = Poly::zeroed(n - m + 1);
-        for i in 0..=(n - m) {
-            let f = r[i] / d.c[0];
-            q.c[i] = f;
-            for j in 0..=m {
-                r[i + j] -= f * d.c[j];
-            }
-        }
-        let rem = if m == 0 { Poly::constant(0.0) } else { Poly::from_slice(&r[n - m + 1..]) };
-        q.strip_in_place();
-        (q, rem)
+        long_division(&mut r, &d.c);
+        let nq = n - m + 1;
+        let rem = if m == 0 { Poly::constant(0.0) } else { Poly::from_slice(&r[nq..]) };
+        (Poly::from_slice(&r[..nq]), rem)
     }
 
     /// The quotient of `self` by a factor `f` known to divide it (up to
@@ -391,13 +384,7 @@ impl Poly {
         let divide = |a: &[f64], b: &[f64], work: &mut Coeffs| -> f64 {
             work.clear();
             work.extend_from_slice(a);
-            for i in 0..nq {
-                let q = work[i] / b[0];
-                work[i] = q;
-                for j in 1..=m {
-                    work[i + j] -= q * b[j];
-                }
-            }
+            long_division(work, b);
             // Coefficient-wise relative residual at the remainder's places.
             (nq..=n)
                 .map(|k| {
@@ -465,6 +452,20 @@ impl Poly {
     /// Roots (see [`crate::roots::poly_roots`]).
     pub fn roots(&self) -> Result<Vec<Complex64>, PlantError> {
         crate::roots::poly_roots(self)
+    }
+}
+
+/// Long division in place of `work` (descending coefficients of degree n) by
+/// `d` (degree m ≤ n, d[0] ≠ 0): afterwards work[..n − m + 1] holds the
+/// quotient and work[n − m + 1..] the remainder.
+fn long_division(work: &mut [f64], d: &[f64]) {
+    let m = d.len() - 1;
+    for i in 0..work.len() - m {
+        let q = work[i] / d[0];
+        work[i] = q;
+        for j in 1..=m {
+            work[i + j] -= q * d[j];
+        }
     }
 }
 

@@ -216,13 +216,7 @@ fn laguerre_from_left(q: &[f64], mut x: f64) -> Option<f64> {
     let m = (q.len() - 1) as f64;
     let noise = ROUNDING_PER_DEGREE * q.len() as f64;
     for _ in 0..60 {
-        let (mut p, mut dp, mut d2p, mut mag) = (0.0, 0.0, 0.0, 0.0);
-        for &a in q {
-            d2p = d2p * x + 2.0 * dp;
-            dp = dp * x + p;
-            p = p * x + a;
-            mag = mag * x + a.abs();
-        }
+        let (p, dp, d2p, mag) = two_derivatives(q, x);
         if p.abs() <= noise * mag {
             return Some(x);
         }
@@ -341,7 +335,7 @@ fn finish(c: &[f64], cluster: Option<(f64, f64, f64)>, tol: f64, out: &mut Vec<f
         if v <= tol {
             let mut fx = eval_all(c, x).0.abs();
             for _ in 0..8 {
-                let (dp, d2p) = first_two_derivatives(c, x);
+                let (_, dp, d2p, _) = two_derivatives(c, x);
                 if d2p == 0.0 || dp == 0.0 {
                     break;
                 }
@@ -362,15 +356,18 @@ fn finish(c: &[f64], cluster: Option<(f64, f64, f64)>, tol: f64, out: &mut Vec<f
     }
 }
 
-/// p'(x) and p''(x) (descending coefficients).
-fn first_two_derivatives(c: &[f64], x: f64) -> (f64, f64) {
-    let (mut p, mut dp, mut d2p) = (0.0, 0.0, 0.0);
+/// p(x), p'(x), p''(x) and the magnitude Σ|aᵢ|xⁱ (descending coefficients);
+/// inlined, so callers pay only for the parts they use.
+#[inline]
+fn two_derivatives(c: &[f64], x: f64) -> (f64, f64, f64, f64) {
+    let (mut p, mut dp, mut d2p, mut mag) = (0.0, 0.0, 0.0, 0.0);
     for &a in c {
         d2p = d2p * x + 2.0 * dp;
         dp = dp * x + p;
         p = p * x + a;
+        mag = mag * x + a.abs();
     }
-    (dp, d2p)
+    (p, dp, d2p, mag)
 }
 
 impl Workspace {
@@ -446,7 +443,7 @@ impl Workspace {
             let mut t = t0;
             let mut converged = false;
             for _ in 0..6 {
-                let (dp, d2p) = first_two_derivatives(c, t);
+                let (_, dp, d2p, _) = two_derivatives(c, t);
                 let step = dp / d2p;
                 if !step.is_finite() || (t - step - t0).abs() > 0.1 * t0 {
                     break;
