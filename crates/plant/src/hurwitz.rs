@@ -235,7 +235,7 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
         return out;
     };
     let Some(mut xr) = real_roots::roots_if_all_real_positive(re)
-        .or_else(|| roots_bracketed_by(re, &xi))
+        .or_else(|| real_roots::roots_bracketed_by(re, &xi, &[]))
         .or_else(|| real_roots::positive_real_roots(re, theta))
     else {
         return out;
@@ -251,8 +251,8 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
         let take_re = j == xi.len() || (i < xr.len() && xr[i] <= xi[j]);
         let x = if take_re { xr[i] } else { xi[j] };
         let w = x.sqrt();
-        let (rv, rm) = eval_with_magnitude(re, x);
-        let (iv, imag_m) = eval_with_magnitude(im, x);
+        let (rv, _, rm) = real_roots::eval_all(re, x);
+        let (iv, _, imag_m) = real_roots::eval_all(im, x);
         let m = rm + w * imag_m;
         let (other, next) = if take_re {
             i += 1;
@@ -409,122 +409,6 @@ fn turn(dir: &mut u8, next: u8, quarter_turns: &mut i64) -> bool {
     }
 }
 
-/// Every positive root of `p` (descending, p(0) ≠ 0), ascending, when the
-/// signs of p at 0, at the points `samples` (ascending, positive) and at ∞
-/// change as many times as p's degree: then each sign change brackets exactly
-/// one simple root and there is no other, real or complex. `None` otherwise
-/// (or when p is at its rounding level at a sample point).
-///
-/// In the common case — R and I interlacing, as they do for every stable
-/// polynomial — this finds R's roots from I's by a few safeguarded Newton
-/// steps each instead of a second subdivision.
-fn roots_bracketed_by(p: &[f64], samples: &[f64]) -> Option<Vec<f64>> {
-    let first = p.iter().position(|&v| v != 0.0)?;
-    let p = &p[first..];
-    let d = p.len() - 1;
-    if d > samples.len() + 1 {
-        return None;
-    }
-    let noise = 8.0 * f64::EPSILON * (d + 1) as f64;
-    let mut roots = Vec::with_capacity(d);
-    let (mut a, mut va) = (0.0, p[d]);
-    for &b in samples.iter().chain(std::iter::once(&f64::INFINITY)) {
-        let vb = if b.is_finite() {
-            let (v, m) = eval_with_magnitude(p, b);
-            if v.abs() <= noise * m {
-                return None;
-            }
-            v
-        } else {
-            p[0]
-        };
-        if (va < 0.0) != (vb < 0.0) {
-            if roots.len() == d {
-                return None;
-            }
-            roots.push(if b.is_finite() {
-                bracketed_root(p, a, b, va, a + (b - a) * va / (va - vb))
-            } else {
-                let hi = largest_root_bound(p);
-                bracketed_root(p, a, hi, va, hi)
-            });
-        }
-        (a, va) = (b, vb);
-    }
-    (roots.len() == d).then_some(roots)
-}
-
-/// An upper bound on the roots of `p` (descending, degree d ≥ 1), called when
-/// all of them are known to be real: Samuelson's inequality, every one of d
-/// real numbers lies within `√(d − 1)` standard deviations of their mean, with
-/// the mean and variance from the first three coefficients (Vieta). Widened
-/// by a relative 1e-9 against rounding, and replaced by Cauchy's bound
-/// `1 + maxᵢ |pᵢ/p₀|` if p does not have the sign of p₀ there. Newton's
-/// method started at it descends monotonically onto the largest root.
-fn largest_root_bound(p: &[f64]) -> f64 {
-    let d = p.len() - 1;
-    let c1 = p[1] / p[0];
-    let mean = -c1 / d as f64;
-    let bound = if d == 1 {
-        mean
-    } else {
-        let sum_sq = c1 * c1 - 2.0 * p[2] / p[0];
-        let var = (sum_sq / d as f64 - mean * mean).max(0.0);
-        mean + (var * (d - 1) as f64).sqrt()
-    };
-    let bound = bound + 1e-9 * bound.abs().max(mean.abs());
-    let v = eval_with_magnitude(p, bound).0;
-    if bound > 0.0 && v != 0.0 && (v < 0.0) == (p[0] < 0.0) {
-        bound
-    } else {
-        1.0 + p[1..].iter().fold(0.0_f64, |m, &c| m.max((c / p[0]).abs()))
-    }
-}
-
-/// The single simple root of `p` in (lo, hi), where p(lo) = `v_lo` and p(hi) have
-/// opposite signs, from `start` in (lo, hi]: Newton's method kept inside the shrinking
-/// bracket, bisecting when a step would leave it or shrink too slowly
-/// (Numerical Recipes' `rtsafe`); stops at p's rounding level or after the
-/// step falls below a few ulps.
-fn bracketed_root(p: &[f64], mut lo: f64, mut hi: f64, v_lo: f64, start: f64) -> f64 {
-    let noise = 4.0 * f64::EPSILON * p.len() as f64;
-    let mut x = if start > lo && start <= hi { start } else { 0.5 * (lo + hi) };
-    let mut step_old = hi - lo;
-    for _ in 0..100 {
-        let (v, dv, m) =
-            p.iter().fold((0.0, 0.0, 0.0), |(v, dv, m), &c| (v * x + c, dv * x + v, m * x + c.abs()));
-        if v.abs() <= noise * m {
-            break;
-        }
-        if (v < 0.0) == (v_lo < 0.0) {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        let step = v / dv;
-        if step.abs() <= 4.0 * f64::EPSILON * x {
-            return x - step;
-        }
-        let newton = x - step;
-        let next = if newton >= lo && newton <= hi && 2.0 * step.abs() <= step_old {
-            newton
-        } else {
-            0.5 * (lo + hi)
-        };
-        step_old = (next - x).abs();
-        x = next;
-        if hi - lo <= 4.0 * f64::EPSILON * hi {
-            break;
-        }
-    }
-    x
-}
-
-/// p(x) and Σ|cᵢ|xⁱ (descending coefficients, x ≥ 0), by Horner.
-fn eval_with_magnitude(c: &[f64], x: f64) -> (f64, f64) {
-    c.iter().fold((0.0, 0.0), |(p, m), &a| (p * x + a, m * x + a.abs()))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -667,26 +551,6 @@ mod tests {
         assert_eq!(r.stability, Some(Stability::Stable));
         let near = r.re_zero_freqs_rad_s.iter().chain(&r.im_zero_freqs_rad_s).any(|w| (w - 50.0).abs() < 1.0);
         assert!(near, "{r:?}");
-    }
-
-    #[test]
-    fn roots_bracketed_by_sign_changes() {
-        // (x − 1)(x − 2)(x − 3) = x³ − 6x² + 11x − 6, bracketed by 1.5 and 2.5 (and ∞).
-        let p = [1.0, -6.0, 11.0, -6.0];
-        let r = roots_bracketed_by(&p, &[1.5, 2.5]).unwrap();
-        assert_eq!(r.len(), 3);
-        for (x, e) in r.iter().zip([1.0, 2.0, 3.0]) {
-            assert!((x - e).abs() <= 1e-15 * e, "{r:?}");
-        }
-        // Extra sample points do not matter; too few cannot account for every root.
-        assert_eq!(roots_bracketed_by(&p, &[0.5, 1.5, 2.5, 2.7, 9.0]).unwrap().len(), 3);
-        assert!(roots_bracketed_by(&p, &[1.5]).is_none());
-        // x² + 1 has no real root, (x − 1)² a double one: neither is certified.
-        assert!(roots_bracketed_by(&[1.0, 0.0, 1.0], &[1.0]).is_none());
-        assert!(roots_bracketed_by(&[1.0, -2.0, 1.0], &[0.5, 2.0]).is_none());
-        // −(x − 1e-3)(x − 1e3): a negative leading coefficient and roots six decades apart.
-        let r = roots_bracketed_by(&[-1.0, 1000.001, -1.0], &[1.0]).unwrap();
-        assert!((r[0] - 1e-3).abs() < 1e-17 && (r[1] - 1e3).abs() < 1e-12, "{r:?}");
     }
 
     /// xorshift64*: a deterministic generator for the randomized tests.

@@ -177,35 +177,90 @@ pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
             q[i] += x * q[i - 1];
         }
     }
-    // The certificate: d sign changes over 0 < s₁ < … < s_{d−1} < ∞.
+    // The certificate: d sign changes over 0 < s₁ < … < s_d < ∞, the
+    // midpoints between consecutive candidates and twice the last one (the
+    // last root is polished in a finite bracket); each root polished from
+    // its candidate.
+    let mut samples: SmallVec<[f64; 16]> = cand.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
+    samples.push(2.0 * cand[d - 1]);
+    roots_bracketed_by(core, &samples, &cand)
+}
+
+/// Every positive root of `p` (descending, p(0) ≠ 0), ascending, when the
+/// signs of p at 0, at the points `samples` (ascending, positive) and at ∞
+/// change as many times as p's degree d: then each sign change brackets
+/// exactly one simple root and there is no other, real or complex. `None`
+/// otherwise, or when p is at its rounding level at a sample point.
+///
+/// Each root is polished inside its bracket by [`bracketed_root`], from
+/// `starts[i]` for the i-th root when there is one, else from the secant point of
+/// the bracket (for the last bracket, which reaches ∞, from an upper bound
+/// of the roots, [`largest_root_bound`], down which Newton's method descends
+/// monotonically). Shared by [`roots_if_all_real_positive`] (the samples
+/// are the midpoints of its candidates) and [`crate::hurwitz`] (the roots of
+/// I bracket those of R when the two interlace).
+pub(crate) fn roots_bracketed_by(p: &[f64], samples: &[f64], starts: &[f64]) -> Option<Vec<f64>> {
+    let first = p.iter().position(|&v| v != 0.0)?;
+    let p = &p[first..];
+    let d = p.len() - 1;
+    if d == 0 || p[d] == 0.0 || d > samples.len() + 1 {
+        return None;
+    }
     let noise = 2.0 * ROUNDING_PER_DEGREE * (d + 1) as f64;
-    let value_at = |x: f64| {
-        let (p, _, m) = eval_all(core, x);
-        (p.abs() > noise * m).then_some(p)
-    };
     let mut roots = Vec::with_capacity(d);
-    let (mut lo, mut f_lo) = (0.0, core[d]);
-    for i in 0..d {
-        let (hi, f_hi) = if i + 1 < d {
-            let s = 0.5 * (cand[i] + cand[i + 1]);
-            (s, value_at(s)?)
-        } else {
-            // The last interval reaches ∞ (where the sign is that of the
-            // leading coefficient); polish in a finite part of it.
-            let s = 2.0 * cand[i];
-            let v = value_at(s)?;
-            if (v < 0.0) != (core[0] < 0.0) {
+    let (mut a, mut va) = (0.0, p[d]);
+    for &b in samples.iter().chain(std::iter::once(&f64::INFINITY)) {
+        let vb = if b.is_finite() {
+            let (v, _, m) = eval_all(p, b);
+            if v.abs() <= noise * m {
                 return None;
             }
-            (s, v)
+            v
+        } else {
+            p[0]
         };
-        if (f_lo < 0.0) == (f_hi < 0.0) {
-            return None;
+        if (va < 0.0) != (vb < 0.0) {
+            if roots.len() == d {
+                return None;
+            }
+            let hi = if b.is_finite() { b } else { largest_root_bound(p) };
+            let start = match starts.get(roots.len()) {
+                Some(&s) => s,
+                None if b.is_finite() => a + (b - a) * va / (va - vb),
+                None => hi,
+            };
+            roots.push(bracketed_root(p, a, hi, va, vb, start));
         }
-        roots.push(bracketed_root(core, lo, hi, f_lo, f_hi, cand[i]));
-        (lo, f_lo) = (hi, f_hi);
+        (a, va) = (b, vb);
     }
-    Some(roots)
+    (roots.len() == d).then_some(roots)
+}
+
+/// An upper bound on the roots of `p` (descending, degree d ≥ 1), for when
+/// all of them are known to be real: Samuelson's inequality, every one of d
+/// real numbers lies within `√(d − 1)` standard deviations of their mean, with
+/// the mean and variance from the first three coefficients (Vieta). Widened
+/// by a relative 1e-9 against rounding, and replaced by Cauchy's bound
+/// `1 + maxᵢ |pᵢ/p₀|` if p does not have the sign of p₀ there. Newton's
+/// method started at it descends monotonically onto the largest root.
+fn largest_root_bound(p: &[f64]) -> f64 {
+    let d = p.len() - 1;
+    let c1 = p[1] / p[0];
+    let mean = -c1 / d as f64;
+    let bound = if d == 1 {
+        mean
+    } else {
+        let sum_sq = c1 * c1 - 2.0 * p[2] / p[0];
+        let var = (sum_sq / d as f64 - mean * mean).max(0.0);
+        mean + (var * (d - 1) as f64).sqrt()
+    };
+    let bound = bound + 1e-9 * bound.abs().max(mean.abs());
+    let v = eval_all(p, bound).0;
+    if bound > 0.0 && v != 0.0 && (v < 0.0) == (p[0] < 0.0) {
+        bound
+    } else {
+        1.0 + p[1..].iter().fold(0.0_f64, |m, &c| m.max((c / p[0]).abs()))
+    }
 }
 
 /// The smallest root, right of `x`, of `q` (descending, degree m ≥ 1), by
@@ -269,7 +324,8 @@ thread_local! {
 }
 
 /// p(x), p'(x) and the magnitude Σ|aᵢ|xⁱ (descending coefficients), x ≥ 0.
-fn eval_all(c: &[f64], x: f64) -> (f64, f64, f64) {
+#[inline]
+pub(crate) fn eval_all(c: &[f64], x: f64) -> (f64, f64, f64) {
     let mut p = 0.0;
     let mut dp = 0.0;
     let mut m = 0.0;
@@ -612,7 +668,7 @@ fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f6
     }
     let noise = ROUNDING_PER_DEGREE * q.len() as f64;
     let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // q(lo) < 0 < q(hi)
-    let mut x = if start > a.min(b) && start < a.max(b) { start } else { 0.5 * (a + b) };
+    let mut x = if start > a.min(b) && start <= a.max(b) { start } else { 0.5 * (a + b) };
     let mut dx_old = (b - a).abs();
     for _ in 0..200 {
         let (f, df, m) = eval_all(q, x);
@@ -654,6 +710,26 @@ mod tests {
         for (x, y) in a.iter().zip(e) {
             assert!((x - y).abs() <= tol * y.abs(), "{a:?} vs {e:?}");
         }
+    }
+
+    #[test]
+    fn roots_bracketed_by_sign_changes() {
+        // (x − 1)(x − 2)(x − 3) = x³ − 6x² + 11x − 6, bracketed by 1.5 and 2.5 (and ∞).
+        let p = [1.0, -6.0, 11.0, -6.0];
+        let r = roots_bracketed_by(&p, &[1.5, 2.5], &[]).unwrap();
+        assert_eq!(r.len(), 3);
+        for (x, e) in r.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((x - e).abs() <= 1e-15 * e, "{r:?}");
+        }
+        // Extra sample points do not matter; too few cannot account for every root.
+        assert_eq!(roots_bracketed_by(&p, &[0.5, 1.5, 2.5, 2.7, 9.0], &[]).unwrap().len(), 3);
+        assert!(roots_bracketed_by(&p, &[1.5], &[]).is_none());
+        // x² + 1 has no real root, (x − 1)² a double one: neither is certified.
+        assert!(roots_bracketed_by(&[1.0, 0.0, 1.0], &[1.0], &[]).is_none());
+        assert!(roots_bracketed_by(&[1.0, -2.0, 1.0], &[0.5, 2.0], &[]).is_none());
+        // −(x − 1e-3)(x − 1e3): a negative leading coefficient and roots six decades apart.
+        let r = roots_bracketed_by(&[-1.0, 1000.001, -1.0], &[1.0], &[]).unwrap();
+        assert!((r[0] - 1e-3).abs() < 1e-17 && (r[1] - 1e3).abs() < 1e-12, "{r:?}");
     }
 
     #[test]
