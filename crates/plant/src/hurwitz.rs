@@ -235,7 +235,7 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
         return out;
     };
     let Some(mut xr) = real_roots::roots_if_all_real_positive(re)
-        .or_else(|| real_roots::roots_bracketed_by(re, &xi, &[]))
+        .or_else(|| real_roots::roots_bracketed_by(re, xi.iter().copied(), &[]))
         .or_else(|| real_roots::positive_real_roots(re, theta))
     else {
         return out;

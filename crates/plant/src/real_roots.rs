@@ -181,9 +181,8 @@ pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
     // midpoints between consecutive candidates and twice the last one (the
     // last root is polished in a finite bracket); each root polished from
     // its candidate.
-    let mut samples: SmallVec<[f64; 16]> = cand.windows(2).map(|w| 0.5 * (w[0] + w[1])).collect();
-    samples.push(2.0 * cand[d - 1]);
-    roots_bracketed_by(core, &samples, &cand)
+    let samples = cand.windows(2).map(|w| 0.5 * (w[0] + w[1])).chain([2.0 * cand[d - 1]]);
+    roots_bracketed_by(core, samples, &cand)
 }
 
 /// Every positive root of `p` (descending, p(0) ≠ 0), ascending, when the
@@ -197,19 +196,24 @@ pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
 /// the bracket (for the last bracket, which reaches ∞, from an upper bound
 /// of the roots, [`largest_root_bound`], down which Newton's method descends
 /// monotonically). Shared by [`roots_if_all_real_positive`] (the samples
-/// are the midpoints of its candidates) and [`crate::hurwitz`] (the roots of
+/// are the midpoints of its candidates and twice the last one) and
+/// [`crate::hurwitz`] (the roots of
 /// I bracket those of R when the two interlace).
-pub(crate) fn roots_bracketed_by(p: &[f64], samples: &[f64], starts: &[f64]) -> Option<Vec<f64>> {
+pub(crate) fn roots_bracketed_by(
+    p: &[f64],
+    samples: impl IntoIterator<Item = f64>,
+    starts: &[f64],
+) -> Option<Vec<f64>> {
     let first = p.iter().position(|&v| v != 0.0)?;
     let p = &p[first..];
     let d = p.len() - 1;
-    if d == 0 || p[d] == 0.0 || d > samples.len() + 1 {
+    if d == 0 || p[d] == 0.0 {
         return None;
     }
     let noise = 2.0 * ROUNDING_PER_DEGREE * (d + 1) as f64;
     let mut roots = Vec::with_capacity(d);
     let (mut a, mut va) = (0.0, p[d]);
-    for &b in samples.iter().chain(std::iter::once(&f64::INFINITY)) {
+    for b in samples.into_iter().chain(std::iter::once(f64::INFINITY)) {
         let vb = if b.is_finite() {
             let (v, _, m) = eval_all(p, b);
             if v.abs() <= noise * m {
@@ -716,19 +720,19 @@ mod tests {
     fn roots_bracketed_by_sign_changes() {
         // (x − 1)(x − 2)(x − 3) = x³ − 6x² + 11x − 6, bracketed by 1.5 and 2.5 (and ∞).
         let p = [1.0, -6.0, 11.0, -6.0];
-        let r = roots_bracketed_by(&p, &[1.5, 2.5], &[]).unwrap();
+        let r = roots_bracketed_by(&p, [1.5, 2.5], &[]).unwrap();
         assert_eq!(r.len(), 3);
         for (x, e) in r.iter().zip([1.0, 2.0, 3.0]) {
             assert!((x - e).abs() <= 1e-15 * e, "{r:?}");
         }
         // Extra sample points do not matter; too few cannot account for every root.
-        assert_eq!(roots_bracketed_by(&p, &[0.5, 1.5, 2.5, 2.7, 9.0], &[]).unwrap().len(), 3);
-        assert!(roots_bracketed_by(&p, &[1.5], &[]).is_none());
+        assert_eq!(roots_bracketed_by(&p, [0.5, 1.5, 2.5, 2.7, 9.0], &[]).unwrap().len(), 3);
+        assert!(roots_bracketed_by(&p, [1.5], &[]).is_none());
         // x² + 1 has no real root, (x − 1)² a double one: neither is certified.
-        assert!(roots_bracketed_by(&[1.0, 0.0, 1.0], &[1.0], &[]).is_none());
-        assert!(roots_bracketed_by(&[1.0, -2.0, 1.0], &[0.5, 2.0], &[]).is_none());
+        assert!(roots_bracketed_by(&[1.0, 0.0, 1.0], [1.0], &[]).is_none());
+        assert!(roots_bracketed_by(&[1.0, -2.0, 1.0], [0.5, 2.0], &[]).is_none());
         // −(x − 1e-3)(x − 1e3): a negative leading coefficient and roots six decades apart.
-        let r = roots_bracketed_by(&[-1.0, 1000.001, -1.0], &[1.0], &[]).unwrap();
+        let r = roots_bracketed_by(&[-1.0, 1000.001, -1.0], [1.0], &[]).unwrap();
         assert!((r[0] - 1e-3).abs() < 1e-17 && (r[1] - 1e3).abs() < 1e-12, "{r:?}");
     }
 
