@@ -4,9 +4,10 @@
 Does the same work on the same loops as crates/design/benches/compare_python.rs:
 
 1. `control.stability_margins(L, returnall=True)` and `control.step_info(T)`
-   (T = L/(1+L)) on a 4th-, 8th- and 12th-order loop (a PID with a first-order
-   derivative filter times 1, 3, 5 lightly damped modes) and on the paper's arm
-   (k = 31) with a PID2 controller, timed with timeit (median seconds per call).
+   (T = L/(1+L)) on a 4th-, 8th-, 10th- and 12th-order loop (a PID with a
+   first-order derivative filter times 1, 3, 4, 5 lightly damped modes), on the
+   plant crate's 10th-order bench loop (four modes, zeta 0.01-0.05) and on the paper's arm
+   (k = 31) with a PID2 controller, timed with timeit (best and median seconds per call).
 2. The PID2 design C = (Kp + Ki/s + Kd s)/(s²/ωf² + 2ζ s/ωf + 1) by
    scipy.optimize.differential_evolution (seed 1, single worker), minimizing the
    worst-case 2 % settling time over k ∈ {31} and over {10, 20, 25, 31, 33, 55}
@@ -58,24 +59,41 @@ def arm(k, M=0.6, Ja=0.03, Jm=0.004, g=9.81, l=0.135):
     return ct.tf([k], [Ja * Jm, 0.0, Ja * k + mgl * Jm + k * Jm, 0.0, mgl * k])
 
 
+def light_tenth_order():
+    """The plant crate's 10th-order bench loop (crates/plant/benches/margins.rs):
+    2/(s(s + 1)) times modes at 20, 35, 60, 100 rad/s with zeta 0.02, 0.01, 0.03, 0.05."""
+    den = np.array([1.0, 1.0, 0.0])
+    for w, z in ((20.0, 0.02), (35.0, 0.01), (60.0, 0.03), (100.0, 0.05)):
+        den = np.polymul(den, [1.0 / (w * w), 2.0 * z / w, 1.0])
+    return ct.tf([2.0], den)
+
+
 def pid2(kp, ki, kd, wf, zf):
     g = wf * wf
     return ct.tf([kd * g, kp * g, ki * g], [1.0, 2.0 * zf * wf, wf * wf, 0.0])
 
 
 def loops():
-    out = [(f"order{n}", mode_loop(n)) for n in (4, 8, 12)]
+    out = [(f"order{n}", mode_loop(n)) for n in (4, 8, 10, 12)]
+    out.append(("light10", light_tenth_order()))
     out.append(("paper_pid2_k31", pid2(**PID2_K31) * arm(31.0)))
     return out
 
 
 # ---- timing -------------------------------------------------------------------
-def median_per_call(fn, repeat=7, min_time=0.2):
+def time_per_call(fn, repeat=15, min_time=0.1):
+    """(best, median) seconds per call over `repeat` runs of at least `min_time` s.
+
+    The best run is the figure compared: interference from other processes
+    only ever adds time (timeit's documentation makes the same point), so the
+    minimum is the reproducible one on a shared machine; the median is kept
+    to show the spread.
+    """
     t = timeit.Timer(fn)
     number, _ = t.autorange()
     number = max(1, int(number * min_time / 0.2))
-    runs = t.repeat(repeat=repeat, number=number)
-    return statistics.median(r / number for r in runs)
+    runs = [r / number for r in t.repeat(repeat=repeat, number=number)]
+    return min(runs), statistics.median(runs)
 
 
 def gm_pm_worst(L):
@@ -168,21 +186,24 @@ def main():
     a = ap.parse_args()
 
     res = dict(python=platform.python_version(), control=ct.__version__, scipy=scipy.__version__,
-               numpy=np.__version__, ops={}, values={}, designs={})
+               numpy=np.__version__, ops={}, ops_median={}, values={}, designs={})
+
+    def timed(key, fn):
+        res["ops"][key], res["ops_median"][key] = time_per_call(fn)
     for name, L in loops():
         T = ct.feedback(L, 1)
         gm, pm = gm_pm_worst(L)
         info = ct.step_info(T)
         res["values"][name] = dict(order=len(L.den[0][0]) - 1, worst_gm_db=gm, worst_pm_deg=pm,
                                    settling_s=info["SettlingTime"], overshoot_pct=info["Overshoot"])
-        res["ops"][f"margins/{name}"] = median_per_call(lambda: ct.stability_margins(L, returnall=True))
-        res["ops"][f"step_info/{name}"] = median_per_call(lambda: ct.step_info(T))
+        timed(f"margins/{name}", lambda: ct.stability_margins(L, returnall=True))
+        timed(f"step_info/{name}", lambda: ct.step_info(T))
         print(f"{name:>16}: margins {1e3 * res['ops'][f'margins/{name}']:8.3f} ms  "
               f"step_info {1e3 * res['ops'][f'step_info/{name}']:8.3f} ms  "
               f"(GM {gm:.3f} dB, PM {pm:.3f}°, Ts {info['SettlingTime']:.4f} s)", flush=True)
     x31 = [math.log10(v) for v in PID2_K31.values()]
-    res["ops"]["design_cost/k31"] = median_per_call(lambda: cost(x31, [31.0]))
-    res["ops"]["design_cost/six_k"] = median_per_call(lambda: cost(x31, PAPER_K))
+    timed("design_cost/k31", lambda: cost(x31, [31.0]))
+    timed("design_cost/six_k", lambda: cost(x31, PAPER_K))
     print(f"DE cost function: k31 {1e3 * res['ops']['design_cost/k31']:.2f} ms, "
           f"six k {1e3 * res['ops']['design_cost/six_k']:.2f} ms per evaluation", flush=True)
 

@@ -1,6 +1,7 @@
 //! flexloop side of the python-control comparison (benches/compare/compare.py
 //! does the same work): margins over all crossings and step metrics on the
-//! same 4th-, 8th- and 12th-order loops and on the paper's arm with a PID2
+//! same 4th-, 8th-, 10th- and 12th-order loops, on the plant crate's lightly
+//! damped 10th-order bench loop and on the paper's arm with a PID2
 //! controller, median seconds per call; the optimizer's cost function; the
 //! complete PID2 design for k = 31 and for the six stiffness values. Reads the
 //! python figures (FLEXLOOP_PY_JSON, default benches/compare/python-results.json)
@@ -35,6 +36,16 @@ fn mode_loop(order: usize) -> TransferFunction {
     TransferFunction::from_polys(num, den).unwrap()
 }
 
+/// The plant crate's 10th-order bench loop (crates/plant/benches/margins.rs):
+/// 2/(s(s + 1)) times modes at 20, 35, 60, 100 rad/s with ζ 0.02, 0.01, 0.03, 0.05.
+fn light_tenth_order() -> TransferFunction {
+    let mut den = Poly::from_coeffs(vec![1.0, 1.0, 0.0]);
+    for (w, z) in [(20.0, 0.02), (35.0, 0.01), (60.0, 0.03), (100.0, 0.05)] {
+        den = den.mul(&Poly::from_coeffs(vec![1.0 / (w * w), 2.0 * z / w, 1.0]));
+    }
+    TransferFunction::from_polys(Poly::from_coeffs(vec![2.0]), den).unwrap()
+}
+
 fn pid2(p: &[f64; 5]) -> TransferFunction {
     let [kp, ki, kd, wf, zf] = *p;
     let g = wf * wf;
@@ -45,20 +56,23 @@ fn arm(k: f64) -> TransferFunction {
     FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap()
 }
 
-/// Median seconds per call over 7 runs, each long enough (≥ ~0.2 s) to time.
-fn median_per_call(mut f: impl FnMut()) -> f64 {
+/// (best, median) seconds per call over 15 runs, each long enough (≥ ~0.1 s)
+/// to time. The best is the figure compared, as on the python side: other
+/// processes only ever add time, so the minimum is the reproducible figure on
+/// a shared machine; the median shows the spread.
+fn time_per_call(mut f: impl FnMut()) -> (f64, f64) {
     let mut n = 1usize;
     loop {
         let t = Instant::now();
         for _ in 0..n {
             f();
         }
-        if t.elapsed().as_secs_f64() >= 0.2 || n >= 1 << 20 {
+        if t.elapsed().as_secs_f64() >= 0.1 || n >= 1 << 20 {
             break;
         }
         n *= 2;
     }
-    let mut v: Vec<f64> = (0..7)
+    let mut v: Vec<f64> = (0..15)
         .map(|_| {
             let t = Instant::now();
             for _ in 0..n {
@@ -68,7 +82,7 @@ fn median_per_call(mut f: impl FnMut()) -> f64 {
         })
         .collect();
     v.sort_by(f64::total_cmp);
-    v[3]
+    (v[0], v[7])
 }
 
 fn worst_gm_pm(l: &TransferFunction) -> (Option<f64>, Option<f64>) {
@@ -94,43 +108,48 @@ fn main() {
     if py.is_none() {
         println!("(no python figures at {py_path}: run benches/compare/compare.py first for ratios)");
     }
-    let py_op = |name: &str| py.as_ref().and_then(|p| p["ops"][name].as_f64());
+    // python's (best, median); files written before the best was recorded
+    // hold the median alone, under "ops".
+    let py_op = |name: &str| {
+        let p = py.as_ref()?;
+        let best = p["ops"][name].as_f64()?;
+        Some((best, p["ops_median"][name].as_f64().unwrap_or(best)))
+    };
     let threads = rayon::current_num_threads();
-    println!("flexloop vs python-control — median time per call ({threads} rayon threads for the designs)");
-    println!("{:<28} {:>14} {:>14} {:>10}", "operation", "flexloop", "python", "py/flexloop");
-    let row = |name: String, t: f64| {
-        let p = py_op(&name);
+    println!(
+        "flexloop vs python-control — best (median) time per call of 15 runs ({threads} rayon threads for the designs)"
+    );
+    println!("{:<32} {:>20} {:>20} {:>16}", "operation", "flexloop", "python", "py/flexloop");
+    let row = |label: String, key: &str, (t, tm): (f64, f64)| {
+        let p = py_op(key);
         println!(
-            "{:<28} {:>11.3} ms {:>11} {:>10}",
-            name,
+            "{:<32} {:>9.4} ({:.4}) ms {:>20} {:>16}",
+            label,
             1e3 * t,
-            p.map_or("—".into(), |p| format!("{:.3} ms", 1e3 * p)),
-            p.map_or("—".into(), |p| format!("{:.1}×", p / t))
+            1e3 * tm,
+            p.map_or("—".into(), |(p, pm)| format!("{:.4} ({:.4}) ms", 1e3 * p, 1e3 * pm)),
+            p.map_or("—".into(), |(p, pm)| format!("{:.1}× ({:.1}×)", p / t, pm / tm))
         );
     };
 
     let mut loops: Vec<(String, TransferFunction)> =
-        [4, 8, 12].iter().map(|&n| (format!("order{n}"), mode_loop(n))).collect();
+        [4, 8, 10, 12].iter().map(|&n| (format!("order{n}"), mode_loop(n))).collect();
+    loops.push(("light10".into(), light_tenth_order()));
     loops.push(("paper_pid2_k31".into(), pid2(&PID2_K31).series(&arm(31.0))));
     let mut values = Vec::new();
     for (name, l) in &loops {
         let t = l.unity_feedback().unwrap();
-        row(format!("margins/{name}"), median_per_call(|| drop(black_box(margins::margins(black_box(l))))));
+        let key = format!("margins/{name}");
+        row(key.clone(), &key, time_per_call(|| drop(black_box(margins::margins(black_box(l))))));
         // Like for like: the quantities stability_margins returns (crossings, delay
         // margins, Ms) plus stability; ratio against the same python timing.
-        let t_like = median_per_call(|| drop(black_box(margins::stability_margins(black_box(l)))));
-        let p = py_op(&format!("margins/{name}"));
-        println!(
-            "{:<28} {:>11.3} ms {:>11} {:>10}",
-            format!("  same quantities/{name}"),
-            1e3 * t_like,
-            p.map_or("—".into(), |p| format!("{:.3} ms", 1e3 * p)),
-            p.map_or("—".into(), |p| format!("{:.1}×", p / t_like))
-        );
         row(
-            format!("step_info/{name}"),
-            median_per_call(|| drop(black_box(timeresp::step_info(black_box(&t))))),
+            format!("  same quantities/{name}"),
+            &key,
+            time_per_call(|| drop(black_box(margins::stability_margins(black_box(l))))),
         );
+        let key = format!("step_info/{name}");
+        row(key.clone(), &key, time_per_call(|| drop(black_box(timeresp::step_info(black_box(&t))))));
         let (gm, pm) = worst_gm_pm(l);
         let info = timeresp::step_info(&t).unwrap();
         values.push((name.clone(), l.order(), gm, pm, info.settling_time_s, info.overshoot_pct));
@@ -142,7 +161,8 @@ fn main() {
     for (name, plants) in [("design_cost/k31", &one), ("design_cost/six_k", &six)] {
         row(
             name.into(),
-            median_per_call(|| {
+            name,
+            time_per_call(|| {
                 for g in plants.iter() {
                     drop(black_box(evaluate(&c31, g, &req, Objective::SettlingTime, Mode::Search)));
                 }
