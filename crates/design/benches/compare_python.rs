@@ -2,8 +2,9 @@
 //! does the same work): margins over all crossings and step metrics on the
 //! same 4th-, 8th-, 10th- and 12th-order loops, on the plant crate's lightly
 //! damped 10th-order bench loop and on the paper's arm with a PID2
-//! controller, median seconds per call; the optimizer's cost function; the
-//! complete PID2 design for k = 31 and for the six stiffness values. Reads the
+//! controller, best and median seconds per call of 15 runs; the optimizer's
+//! cost function; the complete PID2 design for k = 31 and for the six
+//! stiffness values. Reads the
 //! python figures (FLEXLOOP_PY_JSON, default benches/compare/python-results.json)
 //! and prints the ratios; re-checks python's differential-evolution designs with
 //! flexloop's exact evaluation. Not a criterion bench: one table, run by
