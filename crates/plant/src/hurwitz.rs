@@ -350,7 +350,7 @@ pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Op
         // the evaluation, and |r·p′(r)| not small beside it (condition number
         // below 1e6, so r is placed to ≈ 1e-10 relative). A near-double root
         // (a mirrored pair ±σ + jω) is left to the roots.
-        let mag = original.coeffs().iter().fold(0.0, |m, &c| m * p.norm() + c.abs());
+        let mag = real_roots::eval_all(original.coeffs(), p.norm()).2;
         let (v, dv) = original.eval_with_derivative(p);
         if !(p.im > 0.0
             && (p - p0).norm() <= 1e-6 * p.norm()

@@ -192,13 +192,13 @@ pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
 /// otherwise, or when p is at its rounding level at a sample point.
 ///
 /// Each root is polished inside its bracket by [`bracketed_root`], from
-/// `starts[i]` for the i-th root when there is one, else from the secant point of
-/// the bracket (for the last bracket, which reaches ∞, from an upper bound
-/// of the roots, [`largest_root_bound`], down which Newton's method descends
-/// monotonically). Shared by [`roots_if_all_real_positive`] (the samples
-/// are the midpoints of its candidates and twice the last one) and
-/// [`crate::hurwitz`] (the roots of
-/// I bracket those of R when the two interlace).
+/// `starts[i]` for the i-th root when there is one, else from the secant
+/// point of the bracket (for the last bracket, which reaches ∞, from an upper
+/// bound of the roots, [`largest_root_bound`], down which Newton's method
+/// descends monotonically). Shared by [`roots_if_all_real_positive`] (the
+/// samples are the midpoints of its candidates and twice the last one) and
+/// [`crate::hurwitz`] (the roots of I bracket those of R when the two
+/// interlace).
 pub(crate) fn roots_bracketed_by(
     p: &[f64],
     samples: impl IntoIterator<Item = f64>,
