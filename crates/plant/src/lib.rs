@@ -18,6 +18,7 @@ pub mod paper;
 pub mod poly;
 pub mod real_roots;
 pub mod roots;
+pub mod sampled;
 pub mod ss;
 pub mod stability;
 #[cfg(test)]
