@@ -1,6 +1,7 @@
 //! The design file (TOML in `designs/`): plant, model set, requirements and
 //! design settings. Unknown keys are rejected so a typo never goes unnoticed.
 
+use crate::box_search::BoxSearchSettings;
 use crate::model_set::{ModelSetSpec, PlantSpec};
 use crate::optimize::SearchSettings;
 use crate::spec::{Objective, Requirements};
@@ -37,6 +38,8 @@ pub struct DesignSettings {
     pub convex_warm_start: bool,
     /// Particle swarm + Nelder–Mead settings.
     pub search: SearchSettings,
+    /// How the uncertainty box is searched and checked.
+    pub box_search: BoxSearchSettings,
 }
 
 impl Default for DesignSettings {
@@ -46,13 +49,28 @@ impl Default for DesignSettings {
             objective: Objective::SettlingTime,
             convex_warm_start: true,
             search: SearchSettings::default(),
+            box_search: BoxSearchSettings::default(),
         }
     }
 }
 
 impl DesignFile {
-    /// The default problem: the paper's arm over k ∈ {10, 20, 25, 31, 33, 55} N·m/rad.
+    /// The default problem: the paper's arm over its real uncertainty, the
+    /// continuous box k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg, with the
+    /// robustness requirements of [`Requirements::paper_robust`] (the same as
+    /// `designs/paper-robust.toml`).
     pub fn paper_robust() -> Self {
+        DesignFile {
+            plant: PlantSpec::default(),
+            models: ModelSetSpec::paper_box(),
+            requirements: Requirements::paper_robust(),
+            design: DesignSettings::default(),
+        }
+    }
+
+    /// The paper's six stiffness values at the nominal payload, GM/PM only
+    /// (`designs/paper-six-k.toml`): certified on six points, not on a range.
+    pub fn paper_six_k() -> Self {
         DesignFile {
             plant: PlantSpec::default(),
             models: ModelSetSpec::paper(),

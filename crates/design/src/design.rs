@@ -1,10 +1,15 @@
 //! The design pipeline: model set → structure scaled to the plant → optional
-//! convex warm start → global + local search → exact certification → result.
+//! convex warm start → global + local search on the scenarios → rounds that
+//! search the uncertainty box for each requirement's worst point, add it as a
+//! scenario and re-solve → final certification (every scenario, the box on a
+//! finer grid, the nonlinear arm) → result.
 
+use crate::box_search::{self, BoxCheck};
 use crate::config::DesignFile;
 use crate::convex;
 use crate::evaluate::{self, Certification};
-use crate::model_set::{Model, PlantSpec};
+use crate::model_set::{Model, ParamPoint, PlantSpec, UncertaintyBox};
+use crate::nonlinear::{self, NonlinearCheck};
 use crate::optimize::{self, SearchProblem, SearchSettings};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{self, Scale, Structure};
@@ -44,6 +49,12 @@ pub struct ModelResult {
     pub k: Option<f64>,
     /// The plant's transfer function.
     pub plant: crate::model_set::TfSpec,
+    /// Every physical parameter of a flexible-joint model.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physical: Option<plant::flexible_joint::FlexibleJoint>,
+    /// Operating angle of its linearization, rad (flexible-joint models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operating_angle_rad: Option<f64>,
     /// Everything measured with the controller in the loop.
     #[serde(flatten)]
     pub evaluation: evaluate::ModelEvaluation,
@@ -84,7 +95,7 @@ pub struct ConvexSummary {
 /// Everything a design run produces; serialized as the result JSON.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignResult {
-    /// Format marker for files: always "flexloop-design-result".
+    /// Format marker for files: always [`crate::result_file::RESULT_FORMAT`].
     pub format: &'static str,
     /// Format version.
     pub version: u32,
@@ -104,16 +115,43 @@ pub struct DesignResult {
     pub objective: Objective,
     /// Worst-case objective over the models (seconds for settling time), when defined on all.
     pub worst_objective: Option<f64>,
-    /// Per-model evaluation.
+    /// The continuous uncertainty box the design was made for (flexible-joint
+    /// plants with interval parameters).
+    pub uncertainty_box: Option<UncertaintyBox>,
+    /// Per-scenario evaluation (the models designed on: the model set's
+    /// scenarios and the worst points the box search added).
     pub models: Vec<ModelResult>,
-    /// True only when the exact check confirms every requirement on every model.
+    /// The box as checked by the final certification.
+    pub box_check: Option<BoxCheck>,
+    /// The nonlinear-arm acceptance, when required.
+    pub nonlinear: Option<NonlinearCheck>,
+    /// The design rounds that searched the box and added scenarios.
+    pub rounds: Vec<RoundSummary>,
+    /// How "certified" was established, in words.
+    pub certification_method: String,
+    /// True only when every requirement holds on every scenario, at every
+    /// point of the box as checked, and on the nonlinear arm.
     pub certified: bool,
+    /// Every failing requirement, with where and by how much.
+    pub failing: Vec<String>,
     /// The requirement failing by the most, when not certified.
     pub binding_requirement: Option<String>,
     /// Optimizer statistics.
     pub optimizer: OptimizerStats,
     /// Convex path result, when it ran.
     pub convex: Option<ConvexSummary>,
+}
+
+/// One design round: the box searched for the current design, the worst
+/// points added as scenarios.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundSummary {
+    /// Requirements failing somewhere in the box before this round's re-solve.
+    pub failing: Vec<String>,
+    /// Scenarios added (their labels).
+    pub added: Vec<String>,
+    /// Cost after the re-solve (worst-case objective when feasible on the scenarios).
+    pub cost: f64,
 }
 
 /// A design failure before any search (bad input).
@@ -156,21 +194,91 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let objective = file.design.objective;
     let req = &file.requirements;
 
+    file.design.box_search.validate().map_err(DesignError)?;
+    let bx = file.models.uncertainty_box(&file.plant)?;
+    let mut models = models;
+    let mut plants = plants;
+    let nonlinear_screen = match (&req.nonlinear, &file.plant) {
+        (Some(acc), PlantSpec::FlexibleJoint(fj)) => Some((fj.clone(), acc.clone())),
+        _ => None,
+    };
+
     // The convex path (a warm start) runs on one core while the swarm runs.
-    let problem = SearchProblem::new(st.as_ref(), &plants, req, objective);
+    let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
     let ((warm, convex_summary), global) = rayon::join(
         || convex_warm_start(file, st.as_ref(), &plants),
         || optimize::global_stage(&problem, &file.design.search),
     );
     let mut starts = global.map_err(DesignError)?;
     starts.extend(optimize::extra_starts(&problem, &warm));
-    let outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError)?;
+    let mut outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError)?;
+    let mut evaluations = outcome.evaluations;
+    drop(problem);
+
+    // Rounds: the box's worst points become scenarios until none fails.
+    let bs = &file.design.box_search;
+    let mut rounds = Vec::new();
+    if let Some(b) = bx.as_ref().filter(|b| b.is_continuous()) {
+        let round_settings = SearchSettings { hops: 2, ..file.design.search.clone() };
+        for _ in 0..bs.max_rounds {
+            let c = st.transfer_function(&outcome.params)?;
+            let check = box_search::check_box(&c, b, req, objective, bs.grid_points, bs.refine_evaluations)?;
+            let mut added = Vec::new();
+            let mut failing = Vec::new();
+            let mut candidates: Vec<&ParamPoint> = Vec::new();
+            for w in check.failing() {
+                failing.push(format!("{} at {}", w.requirement, w.at));
+                candidates.push(&w.point);
+            }
+            // The objective's worst point when it is well above the scenarios' worst.
+            if let Some(w) = &check.worst_objective {
+                if w.value.is_none_or(|v| outcome.cost < optimize::INFEASIBLE_BASE && v > 1.02 * outcome.cost) {
+                    candidates.push(&w.point);
+                }
+            }
+            for pt in candidates {
+                if models.iter().any(|m| same_point(b, m, pt)) || added.contains(&pt.label()) {
+                    continue;
+                }
+                let m = b.model_at(pt)?;
+                added.push(m.label.clone());
+                plants.push(m.tf.clone());
+                models.push(m);
+            }
+            if added.is_empty() {
+                break;
+            }
+            let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
+            let mut starts = vec![(problem.to_unit(&outcome.params), outcome.best_start.clone())];
+            starts.extend(optimize::extra_starts(&problem, &warm));
+            outcome = optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError)?;
+            evaluations += problem.evaluations();
+            rounds.push(RoundSummary { failing, added, cost: outcome.cost });
+        }
+    }
+
     let c = st.transfer_function(&outcome.params)?;
     let cert = evaluate::certify(&c, &plants, req, objective)?;
+    let box_check = match bx.as_ref().filter(|b| b.is_continuous()) {
+        Some(b) => Some(box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?),
+        None => None,
+    };
+    let nonlinear = match (&req.nonlinear, &file.plant) {
+        (Some(acc), PlantSpec::FlexibleJoint(fj)) => Some(nonlinear::check_nonlinear(&c, fj, acc)),
+        _ => None,
+    };
     let path = if outcome.best_start == "warm start" {
         "clarabel SOCP (convex-concave PID, Hast et al. 2013) refined by argmin Nelder–Mead"
     } else {
         "argmin particle swarm + Nelder–Mead"
+    };
+    let stats = OptimizerStats {
+        path: path.into(),
+        best_start: outcome.best_start,
+        evaluations,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        cost: outcome.cost,
+        settings: file.design.search.clone(),
     };
     Ok(build_result(
         file,
@@ -179,16 +287,50 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         &c,
         &models,
         cert,
-        OptimizerStats {
-            path: path.into(),
-            best_start: outcome.best_start,
-            evaluations: outcome.evaluations,
-            wall_time_s: start.elapsed().as_secs_f64(),
-            cost: outcome.cost,
-            settings: file.design.search.clone(),
-        },
+        Verdicts { bx, box_check, nonlinear, rounds },
+        stats,
         convex_summary,
     ))
+}
+
+/// The search problem over `plants`, with the nonlinear screen when required.
+fn new_problem<'a>(
+    st: &'a dyn Structure,
+    plants: &'a [TransferFunction],
+    req: &'a Requirements,
+    objective: Objective,
+    nonlinear: &Option<(plant::flexible_joint::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
+) -> SearchProblem<'a> {
+    let p = SearchProblem::new(st, plants, req, objective);
+    match nonlinear {
+        Some((fj, acc)) => p.with_nonlinear(fj.clone(), acc.clone()),
+        None => p,
+    }
+}
+
+/// True when model `m` sits at point `pt` of the box (to 1e-9 of each interval's width).
+fn same_point(b: &UncertaintyBox, m: &Model, pt: &ParamPoint) -> bool {
+    let Some(fj) = &m.physical else { return false };
+    pt.values.iter().all(|&(p, v)| {
+        let mv = match p {
+            crate::model_set::Param::K => fj.k_nm_per_rad,
+            crate::model_set::Param::Mass => fj.mass_kg,
+            crate::model_set::Param::Angle => m.operating_angle_rad.unwrap_or(0.0),
+            crate::model_set::Param::Length => fj.l_m,
+            crate::model_set::Param::LinkDamping => fj.link_damping_nms_per_rad,
+            crate::model_set::Param::MotorDamping => fj.motor_damping_nms_per_rad,
+        };
+        let w = b.dims.iter().find(|d| d.param == p).map_or(1.0, |d| (d.interval.to - d.interval.from).max(1e-300));
+        (mv - v).abs() <= 1e-9 * w
+    })
+}
+
+/// What the final certification found beyond the scenarios.
+struct Verdicts {
+    bx: Option<UncertaintyBox>,
+    box_check: Option<BoxCheck>,
+    nonlinear: Option<NonlinearCheck>,
+    rounds: Vec<RoundSummary>,
 }
 
 /// The convex (clarabel) PID design as a warm start, for structures whose
@@ -273,6 +415,7 @@ fn worst_objective(cert: &Certification, o: Objective) -> Option<f64> {
     Some(worst)
 }
 
+#[allow(clippy::too_many_arguments)] // the pieces of one result, each computed by a different stage
 fn build_result(
     file: &DesignFile,
     st: &dyn Structure,
@@ -280,13 +423,65 @@ fn build_result(
     c: &TransferFunction,
     models: &[Model],
     cert: Certification,
+    v: Verdicts,
     optimizer: OptimizerStats,
     convex: Option<ConvexSummary>,
 ) -> DesignResult {
     let worst = worst_objective(&cert, file.design.objective);
+    let mut failing: Vec<String> = Vec::new();
+    for (m, ev) in models.iter().zip(&cert.models) {
+        for ck in ev.checks.iter().filter(|c| !c.pass) {
+            failing.push(format!(
+                "{} ({}) at scenario {}: achieved {}",
+                ck.requirement,
+                ck.required,
+                m.label,
+                ck.achieved.map_or("—".to_string(), |a| format!("{a:.6}"))
+            ));
+        }
+    }
+    if let Some(b) = &v.box_check {
+        for w in b.failing() {
+            failing.push(format!(
+                "{} ({}) over the box, worst at {}: achieved {}",
+                w.requirement,
+                w.required,
+                w.at,
+                w.value.map_or("—".to_string(), |a| format!("{a:.6}"))
+            ));
+        }
+        if b.errors > 0 {
+            failing.push(format!("{} box points could not be evaluated", b.errors));
+        }
+    }
+    if let Some(n) = &v.nonlinear {
+        for r in n.runs.iter().filter(|r| !r.pass) {
+            failing.push(format!(
+                "nonlinear arm, k = {} N·m/rad, {} rad step: {}",
+                r.k_nm_per_rad,
+                r.step_rad,
+                r.note.clone().unwrap_or_default()
+            ));
+        }
+    }
+    let certified = failing.is_empty();
+    let method = match (&v.box_check, &v.bx) {
+        (Some(b), _) => format!(
+            "{} scenarios exact; the box {}{}",
+            models.len(),
+            b.method,
+            if v.nonlinear.is_some() { "; nonlinear arm simulated" } else { "" }
+        ),
+        (None, _) => format!(
+            "checked on the {} listed model{} only (no continuous parameter range was given){}",
+            models.len(),
+            if models.len() == 1 { "" } else { "s" },
+            if v.nonlinear.is_some() { "; nonlinear arm simulated" } else { "" }
+        ),
+    };
     DesignResult {
-        format: "flexloop-design-result",
-        version: 1,
+        format: crate::result_file::RESULT_FORMAT,
+        version: 2,
         structure: st.name(),
         formula: st.formula(),
         parameters: st
@@ -303,6 +498,7 @@ fn build_result(
         requirements: file.requirements.clone(),
         objective: file.design.objective,
         worst_objective: worst,
+        uncertainty_box: v.bx.filter(|b| b.is_continuous()),
         models: models
             .iter()
             .zip(cert.models)
@@ -313,11 +509,18 @@ fn build_result(
                     num: m.tf.num().coeffs().to_vec(),
                     den: m.tf.den().coeffs().to_vec(),
                 },
+                physical: m.physical.clone(),
+                operating_angle_rad: m.operating_angle_rad,
                 evaluation: ev,
             })
             .collect(),
-        certified: cert.certified,
-        binding_requirement: cert.binding_requirement,
+        box_check: v.box_check,
+        nonlinear: v.nonlinear,
+        rounds: v.rounds,
+        certification_method: method,
+        certified,
+        binding_requirement: if certified { None } else { cert.binding_requirement.or(failing.first().cloned()) },
+        failing,
         optimizer,
         convex,
     }

@@ -27,6 +27,10 @@ pub struct Check {
     /// Normalized amount of violation (0 when met), used by the optimizer.
     #[serde(skip)]
     pub violation: f64,
+    /// Signed normalized distance to the bound (negative: slack, positive:
+    /// violation), for locating the worst case over a box.
+    #[serde(skip)]
+    pub margin: f64,
 }
 
 /// How much work an evaluation does.
@@ -34,9 +38,38 @@ pub struct Check {
 pub enum Mode {
     /// Every metric, every check (certification and reports).
     Full,
-    /// Stop at the first failing stage (stability → margins → time response):
-    /// the optimizer's inner loop.
+    /// Stop at the first failing stage (stability → margins → sampled loop →
+    /// time response), time responses capped: the cheapest screening.
     Search,
+    /// The optimizer's inner loop: every stage of a stable loop (so that the
+    /// cost sees every violated requirement at once; an unstable loop stops
+    /// after the stability stage), time responses capped.
+    Graded,
+}
+
+/// Evaluation stages, in order: stability, frequency response, sampled
+/// loop, time response.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Stage {
+    Stability,
+    Frequency,
+    Sampled,
+}
+
+impl Mode {
+    /// Whether evaluation stops after `stage`, given the checks so far.
+    fn stops(self, stage: Stage, checks: &[Check]) -> bool {
+        let failing = !checks.iter().all(|c| c.pass);
+        match self {
+            Mode::Full => false,
+            Mode::Search => failing,
+            // Every stage of a stable loop, so that the cost sees every
+            // violated requirement at once.
+            Mode::Graded => {
+                stage == Stage::Stability && checks.iter().any(|c| !c.pass && c.requirement == "closed_loop_stable")
+            }
+        }
+    }
 }
 
 /// Everything measured on one model of the set with the compensator in the loop.
@@ -78,6 +111,24 @@ pub struct ModelEvaluation {
     pub iae: Option<f64>,
     /// Peak |controller output| for the requirement's reference step, N·m (when requested).
     pub peak_torque_nm: Option<f64>,
+    /// Smallest damping ratio over the closed-loop poles inside the damping
+    /// band (|p| < `damping_band_rad_s`; every pole without a band). None: no
+    /// pole in the band.
+    pub band_damping_ratio: Option<f64>,
+    /// Load-disturbance response (unit torque step at the plant input): its
+    /// peak |y|, rad per N·m.
+    pub disturbance_peak_rad: Option<f64>,
+    /// Load-disturbance settling time to the requirement's band (percent of
+    /// the peak), seconds (None: not computed or never settles).
+    pub disturbance_settling_s: Option<f64>,
+    /// Load-disturbance IAE ∫|y| dt, rad·s per N·m (objective `disturbance_iae` only).
+    pub disturbance_iae: Option<f64>,
+    /// max |C(jω)| over the noise band, controller units (N·m/rad for the arm).
+    pub noise_gain: Option<f64>,
+    /// max |C·S(jω)| over its band, controller units.
+    pub cs_peak: Option<f64>,
+    /// The sampled loop's margins, when a sample time is required.
+    pub sampled: Option<SampledSummary>,
     /// Every requirement with its achieved value.
     pub checks: Vec<Check>,
     /// All checks pass.
@@ -87,12 +138,32 @@ pub struct ModelEvaluation {
     pub margins: Option<Margins>,
 }
 
+/// The sampled loop (controller by Tustin, plant by ZOH, computation delay)
+/// on one model: the same margin definitions on z = e^{jωTs}.
+#[derive(Debug, Clone, Serialize)]
+pub struct SampledSummary {
+    /// Sample time, s.
+    pub ts_s: f64,
+    /// Computation delay, samples.
+    pub delay_samples: u32,
+    /// Stability of the sampled closed loop (roots inside the unit circle).
+    pub stability: Stability,
+    /// Smallest distance from 0 dB over the sampled phase crossovers, dB (None: none).
+    pub gain_margin_db: Option<f64>,
+    /// Smallest |PMᵢ| over the sampled gain crossovers, degrees (None: none).
+    pub phase_margin_deg: Option<f64>,
+    /// The sampled margins, for reports.
+    #[serde(skip)]
+    pub margins: Margins,
+}
+
 impl ModelEvaluation {
-    /// Objective value on this model (seconds or rad·s), None when undefined.
+    /// Objective value on this model (seconds, or rad·s for the IAEs), None when undefined.
     pub fn objective(&self, o: Objective) -> Option<f64> {
         match o {
             Objective::SettlingTime => self.settling_time_s,
             Objective::Iae => self.iae,
+            Objective::DisturbanceIae => self.disturbance_iae,
         }
     }
 
@@ -110,6 +181,7 @@ fn check(requirement: &'static str, required: String, achieved: Option<f64>, vio
         note: None,
         pass: violation <= 0.0,
         violation: violation.max(0.0),
+        margin: violation,
     }
 }
 
@@ -125,7 +197,7 @@ pub fn evaluate(
 }
 
 /// As [`evaluate`], with the closed-loop step examined over at most
-/// `horizon_cap_s` seconds (in [`Mode::Search`] only; see
+/// `horizon_cap_s` seconds (in [`Mode::Search`] and [`Mode::Graded`]; see
 /// [`plant::timeresp::StepInfoOptions::max_horizon_s`]): a candidate that
 /// settles later gets no settling time, which the optimizer scores as a
 /// plateau instead of paying for its long simulation.
@@ -137,6 +209,44 @@ pub fn evaluate_capped(
     mode: Mode,
     horizon_cap_s: Option<f64>,
 ) -> Result<ModelEvaluation, PlantError> {
+    evaluate_prepared(c, &PreparedPlant::new(g, req)?, req, objective, mode, horizon_cap_s)
+}
+
+/// A plant with what every evaluation of it needs regardless of the
+/// controller, computed once: its ZOH equivalent with the computation delay
+/// in the w-plane, when the requirements ask for the sampled loop.
+#[derive(Debug, Clone)]
+pub struct PreparedPlant {
+    /// The plant.
+    pub tf: TransferFunction,
+    /// ZOH(G)·z⁻ᵈ in the w-plane (None without a sample-time requirement).
+    sampled_w: Option<plant::sampled::wplane::WTf>,
+}
+
+impl PreparedPlant {
+    /// Prepare `g` for evaluations against `req`.
+    pub fn new(g: &TransferFunction, req: &Requirements) -> Result<PreparedPlant, PlantError> {
+        let sampled_w = match req.sample_time_s {
+            Some(ts) => Some(
+                plant::sampled::wplane::zoh_w(g, ts)?.series(&plant::sampled::delay_w(req.delay_samples, ts)),
+            ),
+            None => None,
+        };
+        Ok(PreparedPlant { tf: g.clone(), sampled_w })
+    }
+}
+
+/// As [`evaluate_capped`], on a [`PreparedPlant`] (the optimizer prepares
+/// each model once).
+pub fn evaluate_prepared(
+    c: &TransferFunction,
+    pg: &PreparedPlant,
+    req: &Requirements,
+    objective: Objective,
+    mode: Mode,
+    horizon_cap_s: Option<f64>,
+) -> Result<ModelEvaluation, PlantError> {
+    let g = &pg.tf;
     let l = c.series(g);
     // Only the closed-loop roots: the open-loop pole counts of a full
     // `ClosedLoop` would cost a second eigenvalue problem nobody reads here.
@@ -160,6 +270,13 @@ pub fn evaluate_capped(
         overshoot_pct: None,
         iae: None,
         peak_torque_nm: None,
+        band_damping_ratio: None,
+        disturbance_peak_rad: None,
+        disturbance_settling_s: None,
+        disturbance_iae: None,
+        noise_gain: None,
+        cs_peak: None,
+        sampled: None,
         checks: Vec::new(),
         pass: false,
         margins: None,
@@ -174,24 +291,33 @@ pub fn evaluate_capped(
         Some(worst),
         if stable { 0.0 } else { 1.0 + worst.max(0.0) * 10.0 },
     );
-    if !stable {
+    st.margin = worst;
+    if stable {
+        st.note = Some(format!("least relative damping: max Re p/|p| = {worst:.4e}"));
+    } else {
         st.note = Some(format!("closed loop is {cl_stability}"));
     }
     ev.checks.push(st);
     if let Some(zmin) = req.min_damping_ratio {
-        ev.checks.push(check(
-            "min_damping_ratio",
-            format!("≥ {zmin} for every closed-loop pole"),
-            Some(zeta_min),
-            (zmin - zeta_min) / zmin,
-        ));
+        let band = req.damping_band_rad_s.unwrap_or(f64::INFINITY);
+        let z = band_damping_ratio(&cl_poles, band);
+        ev.band_damping_ratio = z;
+        let required = match req.damping_band_rad_s {
+            Some(b) => format!("≥ {zmin} for closed-loop poles with |p| < {b} rad/s"),
+            None => format!("≥ {zmin} for every closed-loop pole"),
+        };
+        let mut c = check("min_damping_ratio", required, z, z.map_or(0.0, |z| (zmin - z) / zmin));
+        if z.is_none() {
+            c.note = Some("no closed-loop pole in the band".into());
+        }
+        ev.checks.push(c);
     }
-    if !ev.checks.iter().all(|c| c.pass) && mode == Mode::Search {
+    if mode.stops(Stage::Stability, &ev.checks) {
         return Ok(ev);
     }
 
     // 2. Margins over all crossings.
-    let peaks = mode == Mode::Full || req.max_ms.is_some();
+    let peaks = mode == Mode::Full || req.max_ms.is_some() || req.min_disk_margin_alpha.is_some();
     let m = margins::margins_given(&l, cl_stability, &cl_poles, peaks)?;
     ev.gain_margin_db = m.gain_margin_db;
     ev.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s;
@@ -201,49 +327,24 @@ pub fn evaluate_capped(
     ev.ms = m.ms;
     ev.disk_alpha = m.disk_margin.map(|d| d.alpha);
 
-    // GM: every phase crossover at least g dB from 0 dB; a band fails outright.
-    let gm_worst = if m.real_negative_bands.is_empty() {
-        m.phase_crossovers
-            .iter()
-            .map(|p| p.gain_margin_db.abs())
-            .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
-    } else {
-        Some(0.0)
-    };
-    let g_req = req.gain_margin_db;
-    let mut gm = check(
-        "gain_margin_db",
-        format!("≥ {g_req} dB from 0 dB at every phase crossover"),
-        gm_worst,
-        gm_worst.map_or(0.0, |v| (g_req - v) / g_req.max(1.0)),
-    );
-    if gm_worst.is_none() {
-        gm.note = Some("no phase crossover (infinite gain margin)".into());
-    } else if !m.real_negative_bands.is_empty() {
-        gm.note = Some("L(jω) is real and negative over a band".into());
-    }
-    ev.checks.push(gm);
-
-    let pm_worst = m
-        .gain_crossovers
-        .iter()
-        .map(|g| g.phase_margin_deg.abs())
-        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
-    let p_req = req.phase_margin_deg;
-    let mut pm = check(
-        "phase_margin_deg",
-        format!("≥ {p_req}° at every gain crossover"),
-        pm_worst,
-        pm_worst.map_or(0.0, |v| (p_req - v) / p_req.max(1.0)),
-    );
-    if pm_worst.is_none() {
-        pm.note = Some("no gain crossover (infinite phase margin)".into());
-    }
-    ev.checks.push(pm);
+    ev.checks.extend(margin_checks(&m, req, MarginNames::CONTINUOUS));
 
     if let Some(ms_max) = req.max_ms {
         let v = ev.ms;
         ev.checks.push(check("max_ms", format!("≤ {ms_max}"), v, v.map_or(1.0, |v| (v - ms_max) / ms_max)));
+    }
+    if let Some(amin) = req.min_disk_margin_alpha {
+        let v = ev.disk_alpha;
+        let mut c = check(
+            "min_disk_margin_alpha",
+            format!("≥ {amin} (balanced disk margin α)"),
+            v,
+            v.map_or(1.0, |v| (amin - v) / amin),
+        );
+        if let Some(d) = m.disk_margin {
+            c.note = Some(format!("±{:.3} dB, ±{:.2}°", d.gain_margin_db, d.phase_margin_deg));
+        }
+        ev.checks.push(c);
     }
     if let Some(wmin) = req.min_crossover_rad_s {
         let v = m.gain_crossovers.first().map(|g| g.freq_rad_s);
@@ -280,23 +381,67 @@ pub fn evaluate_capped(
         ev.checks.push(c0);
     }
     if let (Some(nmax), Some(wn)) = (req.max_noise_gain, req.noise_band_from_rad_s) {
-        let v = high_frequency_gain(c, wn);
+        let v = high_frequency_gain(c, wn)?;
+        ev.noise_gain = Some(v);
         ev.checks.push(check(
             "max_noise_gain",
-            format!("≤ {nmax} for ω ≥ {wn} rad/s"),
+            format!("≤ {nmax} for ω ≥ {wn} rad/s (max |C(jω)|)"),
             Some(v),
             (v - nmax) / nmax,
         ));
     }
+    if let (Some(cmax), Some(wc)) = (req.max_cs_gain, req.cs_band_from_rad_s) {
+        let cs = controller_sensitivity(c, g)?;
+        let (v, w) = margins::peak_gain_above(&cs, wc)?;
+        ev.cs_peak = Some(v);
+        let mut ck = check(
+            "max_cs_gain",
+            format!("≤ {cmax} for ω ≥ {wc} rad/s (max |C·S(jω)|)"),
+            Some(v),
+            (v - cmax) / cmax,
+        );
+        ck.note = Some(if w.is_finite() { format!("at {w:.4} rad/s") } else { "as ω → ∞".into() });
+        ev.checks.push(ck);
+    }
     ev.margins = Some(m);
-    let freq_ok = ev.checks.iter().all(|c| c.pass);
-    if !freq_ok && mode == Mode::Search {
+    if mode.stops(Stage::Frequency, &ev.checks) {
         return Ok(ev);
+    }
+
+    // 2b. The sampled implementation.
+    if let Some(ts) = req.sample_time_s {
+        let lw = match &pg.sampled_w {
+            Some(gw) => plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts).series(gw),
+            None => plant::sampled::sampled_loop_w(c, g, ts, req.delay_samples)?,
+        };
+        let sm = plant::sampled::sampled_stability_margins(&lw)?.margins;
+        let stab = sm.closed_loop_stability;
+        let mut st = check(
+            "sampled_stable",
+            format!("stable at Ts = {ts} s with {} sample(s) of delay", req.delay_samples),
+            None,
+            if stab == Stability::Stable { 0.0 } else { 1.0 },
+        );
+        st.note = Some(format!("sampled closed loop is {stab}"));
+        ev.checks.push(st);
+        let mc = margin_checks(&sm, req, MarginNames::SAMPLED);
+        ev.sampled = Some(SampledSummary {
+            ts_s: ts,
+            delay_samples: req.delay_samples,
+            stability: stab,
+            gain_margin_db: mc[0].achieved,
+            phase_margin_deg: mc[1].achieved,
+            margins: sm,
+        });
+        ev.checks.extend(mc);
+        if mode.stops(Stage::Sampled, &ev.checks) {
+            return Ok(ev);
+        }
     }
 
     // 3. Time response of T = L/(1+L).
     let t = l.unity_feedback()?;
-    let search = mode == Mode::Search;
+    let search = mode != Mode::Full;
     let opts = timeresp::StepInfoOptions {
         max_horizon_s: if search { horizon_cap_s } else { None },
         // The search needs the exact peak only to check an overshoot bound.
@@ -330,7 +475,35 @@ pub fn evaluate_capped(
         ));
     }
     if objective == Objective::Iae {
-        ev.iae = Some(iae(&t)?);
+        ev.iae = Some(iae(&t, 1.0)?);
+    }
+    if req.max_disturbance_settling_s.is_some() || objective == Objective::DisturbanceIae {
+        // y/d = Ng·Dc / (Dc·Dg + Nc·Ng): the same closed-loop poles.
+        let gd = TransferFunction::from_polys(g.num().mul(c.den()), l.den().add(l.num()))?;
+        if objective == Objective::DisturbanceIae {
+            ev.disturbance_iae = Some(iae(&gd, 0.0)?);
+        }
+        if let Some(tmax) = req.max_disturbance_settling_s {
+            let cap = if search { horizon_cap_s } else { None };
+            let (peak, settle, bound) =
+                disturbance_settling(&gd, &cl_poles, req.disturbance_band_pct, cap, !search)?;
+            ev.disturbance_peak_rad = peak;
+            ev.disturbance_settling_s = settle;
+            let v = settle.or(bound);
+            let mut ck = check(
+                "max_disturbance_settling_s",
+                format!("≤ {tmax} s to {} % of the peak after a load-torque step", req.disturbance_band_pct),
+                settle,
+                v.map_or(1.0, |v| (v - tmax) / tmax),
+            );
+            if settle.is_none() {
+                ck.note = Some(match bound {
+                    Some(b) => format!("settles after the {b:.3} s examined"),
+                    None => "never settles".into(),
+                });
+            }
+            ev.checks.push(ck);
+        }
     }
     if let Some(umax) = req.max_torque_nm {
         // u = C·S·r: numerator Nc·Dg, denominator Dc·Dg + Nc·Ng.
@@ -349,48 +522,130 @@ pub fn evaluate_capped(
     Ok(ev)
 }
 
-/// Integrated absolute error ∫|1 − y(t)| dt of the unit step of T (trapezoid
-/// rule on the exact samples of the continuous response over the automatic horizon).
-fn iae(t: &TransferFunction) -> Result<f64, PlantError> {
-    let r = timeresp::step_response(t, None, Some(4000))?;
+/// Integrated absolute error ∫|r − y(t)| dt of the unit step of `t` about
+/// the level `r` (1 for a reference step, 0 for a disturbance): trapezoid
+/// rule on the exact samples of the continuous response over the automatic horizon.
+fn iae(t: &TransferFunction, r: f64) -> Result<f64, PlantError> {
+    let resp = timeresp::step_response(t, None, Some(4000))?;
     let mut s = 0.0;
-    for i in 1..r.time_s.len() {
-        let dt = r.time_s[i] - r.time_s[i - 1];
-        s += 0.5 * dt * ((1.0 - r.output[i]).abs() + (1.0 - r.output[i - 1]).abs());
+    for i in 1..resp.time_s.len() {
+        let dt = resp.time_s[i] - resp.time_s[i - 1];
+        s += 0.5 * dt * ((r - resp.output[i]).abs() + (r - resp.output[i - 1]).abs());
     }
     Ok(s)
 }
 
-/// max |C(jω)| over ω ≥ `from_rad_s`: the limit at ∞ and a log grid over six
-/// decades refined by golden-section search around the largest sample.
-pub fn high_frequency_gain(c: &TransferFunction, from_rad_s: f64) -> f64 {
-    let at_inf =
-        if c.num().degree() == c.den().degree() { (c.num().lead() / c.den().lead()).abs() } else { 0.0 };
-    let n = 600;
-    let f = |lw: f64| c.freq_response(10f64.powf(lw)).norm();
-    let l0 = from_rad_s.log10();
-    let mut best = (l0, f(l0));
-    for i in 1..=n {
-        let lw = l0 + 6.0 * i as f64 / n as f64;
-        let v = f(lw);
-        if v > best.1 {
-            best = (lw, v);
-        }
+/// Settling of the load-disturbance response `gd` (poles `poles`): its peak
+/// |y| (first pass; exact over all t when `exact_peak`, else over the first
+/// settling horizon, which for a disturbance response — peaking early,
+/// decaying to 0 — is the same to within that pass's band), then the first time after which
+/// |y − y(∞)| ≤ `band_pct` % of that peak for good (second pass, with the
+/// band in output units). Returns (peak, settling time, upper bound when the
+/// `cap` on the horizon withheld the exact time).
+fn disturbance_settling(
+    gd: &TransferFunction,
+    poles: &[Complex64],
+    band_pct: f64,
+    cap: Option<f64>,
+    exact_peak: bool,
+) -> Result<(Option<f64>, Option<f64>, Option<f64>), PlantError> {
+    let first = timeresp::StepInfoOptions { max_horizon_s: cap, exact_peak, ..Default::default() };
+    let i1 = timeresp::step_info_with_poles(gd, &first, poles)?;
+    let Some(peak) = i1.peak.filter(|p| *p > 0.0 && p.is_finite()) else {
+        let bound = if i1.settles { Some(i1.horizon_s) } else { None };
+        return Ok((None, None, bound));
+    };
+    let second = timeresp::StepInfoOptions {
+        max_horizon_s: cap,
+        exact_peak: false,
+        absolute_band: Some(band_pct / 100.0 * peak),
+        ..Default::default()
+    };
+    let i2 = timeresp::step_info_with_poles(gd, &second, poles)?;
+    let bound = if i2.settling_time_s.is_none() && i2.settles { Some(i2.horizon_s) } else { None };
+    Ok((Some(peak), i2.settling_time_s, bound))
+}
+
+/// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`: controller output per unit of sensor
+/// noise (or of reference), formed without cancellation.
+pub fn controller_sensitivity(c: &TransferFunction, g: &TransferFunction) -> Result<TransferFunction, PlantError> {
+    let num = c.num().mul(g.den());
+    let den = c.den().mul(g.den()).add(&c.num().mul(g.num()));
+    TransferFunction::from_polys(num, den)
+}
+
+/// Smallest damping ratio ζ = −Re p/|p| over the poles with |p| < `band_rad_s`
+/// (None when no pole lies in the band).
+pub fn band_damping_ratio(poles: &[Complex64], band_rad_s: f64) -> Option<f64> {
+    poles
+        .iter()
+        .filter(|p| p.norm() < band_rad_s)
+        .map(|p| -p.re / p.norm().max(1e-300))
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
+}
+
+/// Requirement names of the margin checks of one loop.
+struct MarginNames {
+    gm: &'static str,
+    pm: &'static str,
+    what: &'static str,
+}
+
+impl MarginNames {
+    const CONTINUOUS: MarginNames = MarginNames { gm: "gain_margin_db", pm: "phase_margin_deg", what: "" };
+    const SAMPLED: MarginNames =
+        MarginNames { gm: "sampled_gain_margin_db", pm: "sampled_phase_margin_deg", what: " of the sampled loop" };
+}
+
+/// The GM and PM checks of one loop's margins (in that order): every phase
+/// crossover at least `gain_margin_db` from 0 dB (a real-negative band fails
+/// outright), every gain crossover with |PMᵢ| ≥ `phase_margin_deg`.
+fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Check> {
+    let gm_worst = if m.real_negative_bands.is_empty() {
+        m.phase_crossovers
+            .iter()
+            .map(|p| p.gain_margin_db.abs())
+            .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
+    } else {
+        Some(0.0)
+    };
+    let g_req = req.gain_margin_db;
+    let mut gm = check(
+        names.gm,
+        format!("≥ {g_req} dB from 0 dB at every phase crossover{}", names.what),
+        gm_worst,
+        gm_worst.map_or(0.0, |v| (g_req - v) / g_req.max(1.0)),
+    );
+    if gm_worst.is_none() {
+        gm.note = Some("no phase crossover (infinite gain margin)".into());
+    } else if !m.real_negative_bands.is_empty() {
+        gm.note = Some("L(jω) is real and negative over a band".into());
     }
-    // Golden-section refinement on the bracket around the best sample.
-    let h = 6.0 / n as f64;
-    let (mut a, mut b) = ((best.0 - h).max(l0), best.0 + h);
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..60 {
-        let x1 = b - gr * (b - a);
-        let x2 = a + gr * (b - a);
-        if f(x1) > f(x2) {
-            b = x2;
-        } else {
-            a = x1;
-        }
+    let pm_worst = m
+        .gain_crossovers
+        .iter()
+        .map(|g| g.phase_margin_deg.abs())
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
+    let p_req = req.phase_margin_deg;
+    let mut pm = check(
+        names.pm,
+        format!("≥ {p_req}° (|PMᵢ|) at every gain crossover{}", names.what),
+        pm_worst,
+        pm_worst.map_or(0.0, |v| (p_req - v) / p_req.max(1.0)),
+    );
+    if pm_worst.is_none() {
+        pm.note = Some("no gain crossover (infinite phase margin)".into());
+    } else if let Some(g) = m.gain_crossovers.iter().min_by(|a, b| {
+        a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs())
+    }) {
+        pm.note = Some(format!("PM {:+.4}° at {:.4} rad/s", g.phase_margin_deg, g.freq_rad_s));
     }
-    best.1.max(f(0.5 * (a + b))).max(at_inf)
+    vec![gm, pm]
+}
+
+/// max |C(jω)| over ω ≥ `from_rad_s`, exactly ([`margins::peak_gain_above`]).
+pub fn high_frequency_gain(c: &TransferFunction, from_rad_s: f64) -> Result<f64, PlantError> {
+    Ok(margins::peak_gain_above(c, from_rad_s)?.0)
 }
 
 /// Results over a whole model set.

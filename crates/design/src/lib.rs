@@ -5,11 +5,13 @@
 //! compensator) → [`evaluate`] (exact checks of one loop) → [`optimize`] /
 //! [`convex`] (search) → [`design`] (pipeline and certified result).
 
+pub mod box_search;
 pub mod config;
 pub mod convex;
 pub mod design;
 pub mod evaluate;
 pub mod model_set;
+pub mod nonlinear;
 pub mod optimize;
 pub mod result_file;
 pub mod spec;

@@ -1,9 +1,22 @@
 //! The model set a design must hold for: a nominal plant and the parameter
-//! variations around it (by default the paper's six joint stiffnesses).
+//! variations around it — lists of values (a finite set of models) and
+//! intervals (a continuous box of parameters, [`UncertaintyBox`]).
+//!
+//! A flexible-joint parameter is given as a list (`k_nm_per_rad = [10, 31]`)
+//! or as an interval (`mass_kg = { from = 0.3, to = 1.2 }`); `k_range` is a
+//! list written as a linearly spaced grid. The operating angle `angle_rad`
+//! (the link angle q0 about which sin qa is linearized: gravity stiffness
+//! M·g·l·cos q0) is a parameter like the others. The model set is the
+//! Cartesian product of every parameter's values, an interval contributing its
+//! design scenarios: both ends and the centre (for the stiffness also the
+//! paper's values inside the interval). The box itself — every interval
+//! continuously, times every list value — is what a design is checked on.
 
 use plant::flexible_joint::FlexibleJoint;
 use plant::{PlantError, TransferFunction};
-use serde::{Deserialize, Serialize};
+use serde::de::{self, MapAccess, SeqAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::fmt;
 
 /// The paper's stiffness values, N·m/rad (Tables 1–2 and the MATLAB listing).
 pub const PAPER_K_VALUES_NM_PER_RAD: [f64; 6] = [10.0, 20.0, 25.0, 31.0, 33.0, 55.0];
@@ -150,13 +163,16 @@ pub struct Range {
     pub points: usize,
 }
 
+/// Most models a set may expand to (memory and time grow linearly with it).
+pub const MAX_MODELS: usize = 100_000;
+
 impl Range {
     fn values(&self, field: &str) -> Result<Vec<f64>, PlantError> {
-        if !(self.from.is_finite() && self.to.is_finite()) || self.points == 0 || self.points > 100_000 {
+        if !(self.from.is_finite() && self.to.is_finite()) || self.points == 0 || self.points > MAX_MODELS {
             return Err(PlantError::Invalid {
                 field: field.into(),
                 message: format!(
-                    "range from {} to {} with {} points is invalid (finite ends, 1–100000 points)",
+                    "range from {} to {} with {} points is invalid (finite ends, 1–{MAX_MODELS} points)",
                     self.from, self.to, self.points
                 ),
             });
@@ -170,21 +186,167 @@ impl Range {
     }
 }
 
-/// Parameter variations of the flexible-joint plant (Cartesian product of all
-/// given lists), and/or extra plants given as transfer functions.
+/// A closed interval `[from, to]` of a physical parameter (unit of its field).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Interval {
+    /// Lower end.
+    pub from: f64,
+    /// Upper end (≥ `from`).
+    pub to: f64,
+}
+
+impl Interval {
+    /// Centre of the interval.
+    pub fn mid(&self) -> f64 {
+        0.5 * (self.from + self.to)
+    }
+
+    /// `n` linearly spaced values from `from` to `to` (n ≥ 2; the centre for n = 1).
+    pub fn grid(&self, n: usize) -> Vec<f64> {
+        if n <= 1 || self.from == self.to {
+            return vec![self.mid()];
+        }
+        (0..n).map(|i| self.from + (self.to - self.from) * i as f64 / (n - 1) as f64).collect()
+    }
+
+    fn validate(&self, field: &str) -> Result<(), PlantError> {
+        if !(self.from.is_finite() && self.to.is_finite()) {
+            return Err(PlantError::Invalid {
+                field: field.into(),
+                message: format!("interval from {} to {} is invalid (finite ends)", self.from, self.to),
+            });
+        }
+        if self.to < self.from {
+            return Err(PlantError::Invalid {
+                field: field.into(),
+                message: format!("interval from {} to {} is reversed (from must be ≤ to)", self.from, self.to),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A parameter's values in a design file: a list `[a, b, …]` or an interval
+/// `{ from = a, to = b }`.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum ParamValues {
+    /// A finite list of values.
+    List(Vec<f64>),
+    /// Every value of a closed interval.
+    Interval(Interval),
+}
+
+impl<'de> Deserialize<'de> for ParamValues {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ParamValues;
+            fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+                f.write_str("a list of numbers or an interval { from = …, to = … }")
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<ParamValues, A::Error> {
+                let mut v = Vec::new();
+                while let Some(x) = seq.next_element::<f64>()? {
+                    v.push(x);
+                }
+                Ok(ParamValues::List(v))
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<ParamValues, A::Error> {
+                let (mut from, mut to) = (None, None);
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "from" => from = Some(map.next_value::<f64>()?),
+                        "to" => to = Some(map.next_value::<f64>()?),
+                        other => return Err(de::Error::unknown_field(other, &["from", "to"])),
+                    }
+                }
+                match (from, to) {
+                    (Some(from), Some(to)) => Ok(ParamValues::Interval(Interval { from, to })),
+                    (None, _) => Err(de::Error::missing_field("from")),
+                    (_, None) => Err(de::Error::missing_field("to")),
+                }
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// The parameters of the flexible-joint arm that a model set may vary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Param {
+    /// Joint stiffness k, N·m/rad.
+    K,
+    /// Link mass M, kg.
+    Mass,
+    /// Operating angle q0 of the linearization, rad.
+    Angle,
+    /// Centre-of-gravity distance l, m.
+    Length,
+    /// Link viscous damping, N·m·s/rad.
+    LinkDamping,
+    /// Motor viscous damping, N·m·s/rad.
+    MotorDamping,
+}
+
+impl Param {
+    /// Field name in files and results (with its unit suffix).
+    pub fn field(self) -> &'static str {
+        match self {
+            Param::K => "k_nm_per_rad",
+            Param::Mass => "mass_kg",
+            Param::Angle => "angle_rad",
+            Param::Length => "l_m",
+            Param::LinkDamping => "link_damping_nms_per_rad",
+            Param::MotorDamping => "motor_damping_nms_per_rad",
+        }
+    }
+
+    /// Short symbol for labels.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            Param::K => "k",
+            Param::Mass => "M",
+            Param::Angle => "q0",
+            Param::Length => "l",
+            Param::LinkDamping => "bl",
+            Param::MotorDamping => "bm",
+        }
+    }
+
+    fn set(self, fj: &mut FlexibleJoint, angle: &mut f64, v: f64) {
+        match self {
+            Param::K => fj.k_nm_per_rad = v,
+            Param::Mass => fj.mass_kg = v,
+            Param::Angle => *angle = v,
+            Param::Length => fj.l_m = v,
+            Param::LinkDamping => fj.link_damping_nms_per_rad = v,
+            Param::MotorDamping => fj.motor_damping_nms_per_rad = v,
+        }
+    }
+}
+
+/// Parameter variations of the flexible-joint plant (lists and intervals, see
+/// the module doc), and/or extra plants given as transfer functions.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSetSpec {
-    /// Joint stiffness values, N·m/rad.
-    pub k_nm_per_rad: Option<Vec<f64>>,
-    /// Joint stiffness as a range, N·m/rad (instead of a list).
+    /// Joint stiffness values or interval, N·m/rad.
+    pub k_nm_per_rad: Option<ParamValues>,
+    /// Joint stiffness as a grid, N·m/rad (instead of `k_nm_per_rad`).
     pub k_range: Option<Range>,
-    /// Link mass values, kg.
-    pub mass_kg: Option<Vec<f64>>,
-    /// Centre-of-gravity distance values, m.
-    pub l_m: Option<Vec<f64>>,
-    /// Link viscous damping values, N·m·s/rad.
-    pub link_damping_nms_per_rad: Option<Vec<f64>>,
+    /// Link mass values or interval, kg.
+    pub mass_kg: Option<ParamValues>,
+    /// Operating angle q0 values or interval, rad (gravity stiffness M·g·l·cos q0; |q0| < π/2).
+    pub angle_rad: Option<ParamValues>,
+    /// Centre-of-gravity distance values or interval, m.
+    pub l_m: Option<ParamValues>,
+    /// Link viscous damping values or interval, N·m·s/rad.
+    pub link_damping_nms_per_rad: Option<ParamValues>,
+    /// Motor viscous damping values or interval, N·m·s/rad.
+    pub motor_damping_nms_per_rad: Option<ParamValues>,
     /// Extra plants as transfer functions.
     pub plants: Vec<TfSpec>,
 }
@@ -192,82 +354,258 @@ pub struct ModelSetSpec {
 /// One model of the set.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Model {
-    /// Short label, e.g. "k=31".
+    /// Short label, e.g. "k=31" or "k=10 M=0.3".
     pub label: String,
     /// Stiffness of a flexible-joint model, N·m/rad.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k: Option<f64>,
     /// The physical parameters, for flexible-joint models.
-    #[serde(skip)]
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub physical: Option<FlexibleJoint>,
+    /// Operating angle of the linearization, rad (flexible-joint models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operating_angle_rad: Option<f64>,
     /// Its transfer function.
     #[serde(skip)]
     pub tf: TransferFunction,
 }
 
-impl ModelSetSpec {
-    /// The paper's robust set: k ∈ {10, 20, 25, 31, 33, 55} N·m/rad.
-    pub fn paper() -> Self {
-        ModelSetSpec { k_nm_per_rad: Some(PAPER_K_VALUES_NM_PER_RAD.to_vec()), ..Default::default() }
+/// One dimension of the uncertainty box.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BoxDim {
+    /// Which parameter.
+    pub param: Param,
+    /// Its interval (unit of the parameter's field).
+    pub interval: Interval,
+}
+
+/// The continuous set of flexible-joint models a design must hold on: every
+/// interval of the model set continuously, times every value of its lists.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct UncertaintyBox {
+    /// The nominal plant (values of the parameters not varied).
+    pub base: FlexibleJoint,
+    /// The continuous dimensions.
+    pub dims: Vec<BoxDim>,
+    /// The listed (discrete) parameters and their values.
+    pub lists: Vec<(Param, Vec<f64>)>,
+}
+
+/// A point of the box: the value of every varied parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamPoint {
+    /// `(parameter, value)` for the box dimensions then the listed parameters.
+    pub values: Vec<(Param, f64)>,
+}
+
+impl ParamPoint {
+    /// Label such as "k=10 M=0.3" (values to 4 significant digits).
+    pub fn label(&self) -> String {
+        let v: Vec<String> =
+            self.values.iter().map(|(p, v)| format!("{}={}", p.symbol(), plant::tf::fmt_g(*v))).collect();
+        if v.is_empty() {
+            "nominal".into()
+        } else {
+            v.join(" ")
+        }
     }
 
-    /// Expand around the nominal plant. With no variation, the set is the nominal plant alone.
-    pub fn expand(&self, nominal: &PlantSpec) -> Result<Vec<Model>, PlantError> {
-        let mut out = Vec::new();
-        let varied = self.k_nm_per_rad.is_some()
+    /// Value of parameter `p`, if varied.
+    pub fn get(&self, p: Param) -> Option<f64> {
+        self.values.iter().find(|(q, _)| *q == p).map(|(_, v)| *v)
+    }
+}
+
+impl UncertaintyBox {
+    /// The model at a point (parameters not in the point keep their nominal value).
+    pub fn model_at(&self, point: &ParamPoint) -> Result<Model, PlantError> {
+        let mut fj = self.base.clone();
+        let mut angle = 0.0;
+        for &(p, v) in &point.values {
+            p.set(&mut fj, &mut angle, v);
+        }
+        let tf = fj.transfer_function_at_angle(angle)?;
+        Ok(Model {
+            label: point.label(),
+            k: Some(fj.k_nm_per_rad),
+            physical: Some(fj),
+            operating_angle_rad: Some(angle),
+            tf,
+        })
+    }
+
+    /// Number of grid points for `n` values per continuous dimension.
+    pub fn grid_size(&self, n: usize) -> usize {
+        let c: usize = self.dims.iter().map(|d| if d.interval.from == d.interval.to { 1 } else { n }).product();
+        c * self.lists.iter().map(|(_, v)| v.len()).product::<usize>()
+    }
+
+    /// Every point of the grid with `n` values per continuous dimension
+    /// (both ends included) times every list value.
+    pub fn grid(&self, n: usize) -> Vec<ParamPoint> {
+        let mut axes: Vec<(Param, Vec<f64>)> = self.dims.iter().map(|d| (d.param, d.interval.grid(n))).collect();
+        axes.extend(self.lists.iter().cloned());
+        product(&axes)
+    }
+
+    /// Clamp a point's continuous coordinates into the box.
+    pub fn clamp(&self, point: &mut ParamPoint) {
+        for (p, v) in point.values.iter_mut() {
+            if let Some(d) = self.dims.iter().find(|d| d.param == *p) {
+                *v = v.clamp(d.interval.from, d.interval.to);
+            }
+        }
+    }
+
+    /// True when the box has at least one continuous dimension.
+    pub fn is_continuous(&self) -> bool {
+        self.dims.iter().any(|d| d.interval.from < d.interval.to)
+    }
+}
+
+/// Cartesian product of the axes, the first axis varying slowest.
+fn product(axes: &[(Param, Vec<f64>)]) -> Vec<ParamPoint> {
+    let mut out = vec![ParamPoint { values: vec![] }];
+    for (p, vals) in axes {
+        let mut next = Vec::with_capacity(out.len() * vals.len());
+        for pt in &out {
+            for &v in vals {
+                let mut q = pt.clone();
+                q.values.push((*p, v));
+                next.push(q);
+            }
+        }
+        out = next;
+    }
+    out
+}
+
+impl ModelSetSpec {
+    /// The paper's six stiffness values: k ∈ {10, 20, 25, 31, 33, 55} N·m/rad.
+    pub fn paper() -> Self {
+        ModelSetSpec {
+            k_nm_per_rad: Some(ParamValues::List(PAPER_K_VALUES_NM_PER_RAD.to_vec())),
+            ..Default::default()
+        }
+    }
+
+    /// The arm's real uncertainty: k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg.
+    pub fn paper_box() -> Self {
+        ModelSetSpec {
+            k_nm_per_rad: Some(ParamValues::Interval(Interval { from: 10.0, to: 55.0 })),
+            mass_kg: Some(ParamValues::Interval(Interval { from: 0.3, to: 1.2 })),
+            ..Default::default()
+        }
+    }
+
+    fn varied(&self) -> bool {
+        self.k_nm_per_rad.is_some()
             || self.k_range.is_some()
             || self.mass_kg.is_some()
+            || self.angle_rad.is_some()
             || self.l_m.is_some()
-            || self.link_damping_nms_per_rad.is_some();
-        match nominal {
-            PlantSpec::FlexibleJoint(base) => {
-                if self.k_nm_per_rad.is_some() && self.k_range.is_some() {
+            || self.link_damping_nms_per_rad.is_some()
+            || self.motor_damping_nms_per_rad.is_some()
+    }
+
+    /// Every varied parameter with its file values, validated.
+    fn params(&self) -> Result<Vec<(Param, ParamValues)>, PlantError> {
+        if self.k_nm_per_rad.is_some() && self.k_range.is_some() {
+            return Err(PlantError::Invalid {
+                field: "models".into(),
+                message: "give k_nm_per_rad or k_range, not both".into(),
+            });
+        }
+        let mut out = Vec::new();
+        if let Some(r) = &self.k_range {
+            out.push((Param::K, ParamValues::List(r.values("models.k_range")?)));
+        }
+        for (p, v) in [
+            (Param::K, &self.k_nm_per_rad),
+            (Param::Mass, &self.mass_kg),
+            (Param::Angle, &self.angle_rad),
+            (Param::Length, &self.l_m),
+            (Param::LinkDamping, &self.link_damping_nms_per_rad),
+            (Param::MotorDamping, &self.motor_damping_nms_per_rad),
+        ] {
+            let Some(v) = v else { continue };
+            let field = format!("models.{}", p.field());
+            match v {
+                ParamValues::List(l) => {
+                    nonempty(&field, l.clone())?;
+                    if let Some(bad) = l.iter().find(|x| !x.is_finite()) {
+                        return Err(PlantError::Invalid {
+                            field,
+                            message: format!("value {bad} is invalid (must be finite)"),
+                        });
+                    }
+                }
+                ParamValues::Interval(i) => i.validate(&field)?,
+            }
+            if p == Param::Angle {
+                let ends: Vec<f64> = match v {
+                    ParamValues::List(l) => l.clone(),
+                    ParamValues::Interval(i) => vec![i.from, i.to],
+                };
+                if let Some(bad) = ends.iter().find(|q| q.abs() >= 0.5 * std::f64::consts::PI) {
                     return Err(PlantError::Invalid {
-                        field: "models".into(),
-                        message: "give k_nm_per_rad or k_range, not both".into(),
+                        field,
+                        message: format!("value {bad} is invalid (|q0| must be below π/2 rad)"),
                     });
                 }
-                let ks = match (&self.k_nm_per_rad, &self.k_range) {
-                    (Some(v), _) => nonempty("models.k_nm_per_rad", v.clone())?,
-                    (_, Some(r)) => r.values("models.k_range")?,
-                    _ => vec![base.k_nm_per_rad],
-                };
-                let ms = nonempty("models.mass_kg", self.mass_kg.clone().unwrap_or(vec![base.mass_kg]))?;
-                let ls = nonempty("models.l_m", self.l_m.clone().unwrap_or(vec![base.l_m]))?;
-                let bs = nonempty(
-                    "models.link_damping_nms_per_rad",
-                    self.link_damping_nms_per_rad.clone().unwrap_or(vec![base.link_damping_nms_per_rad]),
-                )?;
-                for &k in &ks {
-                    for &m in &ms {
-                        for &l in &ls {
-                            for &b in &bs {
-                                let fj = FlexibleJoint {
-                                    k_nm_per_rad: k,
-                                    mass_kg: m,
-                                    l_m: l,
-                                    link_damping_nms_per_rad: b,
-                                    ..base.clone()
-                                };
-                                let mut label = format!("k={}", plant::tf::fmt_g(k));
-                                if ms.len() > 1 {
-                                    label += &format!(" M={}", plant::tf::fmt_g(m));
-                                }
-                                if ls.len() > 1 {
-                                    label += &format!(" l={}", plant::tf::fmt_g(l));
-                                }
-                                if bs.len() > 1 {
-                                    label += &format!(" b={}", plant::tf::fmt_g(b));
-                                }
-                                let tf = fj.transfer_function()?;
-                                out.push(Model { label, k: Some(k), physical: Some(fj), tf });
-                            }
-                        }
+            }
+            out.push((p, v.clone()));
+        }
+        Ok(out)
+    }
+
+    /// The uncertainty box of a flexible-joint plant (None for a
+    /// transfer-function plant, which has no physical parameters).
+    pub fn uncertainty_box(&self, nominal: &PlantSpec) -> Result<Option<UncertaintyBox>, PlantError> {
+        let PlantSpec::FlexibleJoint(base) = nominal else { return Ok(None) };
+        let mut dims = Vec::new();
+        let mut lists = Vec::new();
+        for (p, v) in self.params()? {
+            match v {
+                ParamValues::Interval(i) => dims.push(BoxDim { param: p, interval: i }),
+                ParamValues::List(l) => lists.push((p, l)),
+            }
+        }
+        Ok(Some(UncertaintyBox { base: base.clone(), dims, lists }))
+    }
+
+    /// The design scenarios (module doc) around the nominal plant, with the
+    /// point of each in the box. With no variation, the nominal plant alone.
+    pub fn expand(&self, nominal: &PlantSpec) -> Result<Vec<Model>, PlantError> {
+        let mut out = Vec::new();
+        match nominal {
+            PlantSpec::FlexibleJoint(base) => {
+                base.validate()?;
+                let points = scenario_points(&self.params()?);
+                if points.len() > MAX_MODELS {
+                    return Err(PlantError::Invalid {
+                        field: "models".into(),
+                        message: format!(
+                            "the model set has {} models; at most {MAX_MODELS} are accepted (use intervals for a continuous range)",
+                            points.len()
+                        ),
+                    });
+                }
+                let only_k = points.iter().all(|p| p.values.len() == 1 && p.values[0].0 == Param::K);
+                let bx = UncertaintyBox { base: base.clone(), dims: vec![], lists: vec![] };
+                for pt in &points {
+                    let mut m = bx.model_at(pt).map_err(|e| PlantError::Invalid {
+                        field: "models".into(),
+                        message: format!("model {}: {e}", pt.label()),
+                    })?;
+                    if only_k || pt.values.is_empty() {
+                        m.label = format!("k={}", plant::tf::fmt_g(m.k.unwrap_or(base.k_nm_per_rad)));
                     }
+                    out.push(m);
                 }
             }
             PlantSpec::TransferFunction(_) => {
-                if varied {
+                if self.varied() {
                     return Err(PlantError::Invalid {
                         field: "models".into(),
                         message: "physical parameter variations need a flexible_joint plant; list extra plants under models.plants".into(),
@@ -277,6 +615,7 @@ impl ModelSetSpec {
                     label: "nominal".into(),
                     k: None,
                     physical: None,
+                    operating_angle_rad: None,
                     tf: nominal.transfer_function()?,
                 });
             }
@@ -285,10 +624,60 @@ impl ModelSetSpec {
             let tf = PlantSpec::TransferFunction(p.clone()).transfer_function().map_err(|e| {
                 PlantError::Invalid { field: format!("models.plants[{i}]"), message: e.to_string() }
             })?;
-            out.push(Model { label: format!("plant {}", i + 1), k: None, physical: None, tf });
+            out.push(Model { label: format!("plant {}", i + 1), k: None, physical: None, operating_angle_rad: None, tf });
         }
         Ok(out)
     }
+}
+
+/// The design scenarios of the varied parameters: the corners of the
+/// intervals, their centre, and the paper's stiffness values strictly inside
+/// a stiffness interval (at the centre of the other intervals); each times
+/// every combination of the listed values.
+fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
+    let intervals: Vec<(Param, Interval)> = params
+        .iter()
+        .filter_map(|(p, v)| match v {
+            ParamValues::Interval(i) => Some((*p, *i)),
+            ParamValues::List(_) => None,
+        })
+        .collect();
+    let lists: Vec<(Param, Vec<f64>)> = params
+        .iter()
+        .filter_map(|(p, v)| match v {
+            ParamValues::List(l) => Some((*p, l.clone())),
+            ParamValues::Interval(_) => None,
+        })
+        .collect();
+    let corner_axes: Vec<(Param, Vec<f64>)> = intervals
+        .iter()
+        .map(|(p, i)| (*p, if i.from == i.to { vec![i.from] } else { vec![i.from, i.to] }))
+        .collect();
+    let mut cont = product(&corner_axes);
+    let centre = ParamPoint { values: intervals.iter().map(|(p, i)| (*p, i.mid())).collect() };
+    if intervals.iter().any(|(_, i)| i.from < i.to) {
+        cont.push(centre.clone());
+    }
+    if let Some((_, ki)) = intervals.iter().find(|(p, _)| *p == Param::K) {
+        for &k in PAPER_K_VALUES_NM_PER_RAD.iter().filter(|&&k| k > ki.from && k < ki.to) {
+            let mut pt = centre.clone();
+            for (p, v) in pt.values.iter_mut() {
+                if *p == Param::K {
+                    *v = k;
+                }
+            }
+            cont.push(pt);
+        }
+    }
+    let mut out = Vec::new();
+    for l in product(&lists) {
+        for c in &cont {
+            let mut pt = c.clone();
+            pt.values.extend(l.values.iter().copied());
+            out.push(pt);
+        }
+    }
+    out
 }
 
 fn nonempty(field: &str, v: Vec<f64>) -> Result<Vec<f64>, PlantError> {

@@ -4,9 +4,11 @@
 //! swarm's best and from any warm starts, restarted with fresh simplices while
 //! that improves, then a few seeded basin hops from the best point. The cost
 //! is the worst-case objective over the model set when every
-//! requirement holds, else a penalty ordered by how many models pass and by how
-//! much the first failing one violates — all computed by [`crate::evaluate`]
-//! with the exact kernels, so the optimizer never scores a loop on a grid.
+//! requirement holds, else a penalty: above all the number of models whose
+//! closed loop (or sampled loop) is unstable, then the sum over all models of
+//! every requirement's normalized violation — all computed by
+//! [`crate::evaluate`] with the exact kernels, so the optimizer never scores a
+//! loop on a grid.
 
 use crate::evaluate::{self, Mode};
 use crate::spec::{Objective, Requirements};
@@ -85,11 +87,16 @@ pub struct SearchProblem<'a> {
     /// What to minimize (worst case over plants).
     pub objective: Objective,
     specs: Vec<ParamSpec>,
+    /// The plants prepared once for every evaluation (None: preparation failed).
+    prepared: Vec<Option<evaluate::PreparedPlant>>,
     evaluations: AtomicUsize,
     /// Longest closed-loop step examined per candidate, seconds: 200 time
     /// units of the nominal plant's characteristic frequency (≈ 9.4 s for the
     /// paper's arm, whose good designs settle in 0.3–3 s).
     horizon_cap_s: f64,
+    /// The nonlinear acceptance screened on candidates that meet every
+    /// linear requirement ([`crate::nonlinear::screen_nonlinear`]).
+    nonlinear: Option<(plant::flexible_joint::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
 }
 
 impl<'a> SearchProblem<'a> {
@@ -102,6 +109,7 @@ impl<'a> SearchProblem<'a> {
     ) -> Self {
         SearchProblem {
             specs: structure.params(),
+            prepared: plants.iter().map(|g| evaluate::PreparedPlant::new(g, requirements).ok()).collect(),
             structure,
             plants,
             requirements,
@@ -112,7 +120,20 @@ impl<'a> SearchProblem<'a> {
                 .and_then(|g| g.poles().ok())
                 .map(|p| 200.0 / plant::stability::characteristic_frequency(&p))
                 .unwrap_or(1e3),
+            nonlinear: None,
         }
+    }
+
+    /// Screen the nonlinear acceptance `acc` on the arm `base` for candidates
+    /// that meet every linear requirement (a lazy constraint: only feasible
+    /// candidates pay for the simulations).
+    pub fn with_nonlinear(
+        mut self,
+        base: plant::flexible_joint::FlexibleJoint,
+        acc: crate::spec::NonlinearAcceptance,
+    ) -> Self {
+        self.nonlinear = Some((base, acc));
+        self
     }
 
     /// Number of cost evaluations so far.
@@ -159,23 +180,44 @@ impl<'a> SearchProblem<'a> {
             Ok(c) => c,
             Err(_) => return 10.0 * INFEASIBLE_BASE,
         };
-        let n = self.plants.len() as f64;
+        // Every model is evaluated ([`Mode::Graded`]): an unstable model
+        // counts most, then the sum of every violated requirement's
+        // normalized violation over all models, so the search is graded on
+        // all of them at once; a candidate meeting everything costs its
+        // worst-case objective.
+        let mut unstable = 0usize;
+        let mut instability = 0.0;
+        let mut violation = 0.0;
         let mut worst: f64 = 0.0;
-        for (i, g) in self.plants.iter().enumerate() {
-            let ev = match evaluate::evaluate_capped(
+        let mut undefined = false;
+        for pg in self.prepared.iter() {
+            let Some(pg) = pg else { return 10.0 * INFEASIBLE_BASE };
+            let ev = match evaluate::evaluate_prepared(
                 &c,
-                g,
+                pg,
                 self.requirements,
                 self.objective,
-                Mode::Search,
+                Mode::Graded,
                 Some(self.horizon_cap_s),
             ) {
                 Ok(ev) => ev,
                 Err(_) => return 10.0 * INFEASIBLE_BASE,
             };
+            let stab = ev.checks.iter().filter(|c| {
+                !c.pass && (c.requirement == "closed_loop_stable" || c.requirement == "sampled_stable")
+            });
+            let mut this_unstable = false;
+            for ck in stab {
+                this_unstable = true;
+                instability += ck.violation.min(10.0);
+            }
+            if this_unstable {
+                unstable += 1;
+                continue;
+            }
             if !ev.checks.iter().all(|c| c.pass) {
-                let v = ev.total_violation().min(50.0);
-                return INFEASIBLE_BASE + 100.0 * (n - i as f64) + 10.0 * v;
+                violation += ev.total_violation().min(50.0);
+                continue;
             }
             match ev.objective(self.objective) {
                 Some(v) if v.is_finite() => worst = worst.max(v),
@@ -185,7 +227,22 @@ impl<'a> SearchProblem<'a> {
                 _ if ev.settling_upper_bound_s.is_some() && self.objective == Objective::SettlingTime => {
                     worst = worst.max(ev.settling_upper_bound_s.unwrap_or(f64::INFINITY))
                 }
-                _ => return INFEASIBLE_BASE + 10.0,
+                _ => undefined = true,
+            }
+        }
+        if unstable > 0 {
+            return 2.0 * INFEASIBLE_BASE + 100.0 * unstable as f64 + instability;
+        }
+        if violation > 0.0 {
+            return INFEASIBLE_BASE + 10.0 * violation.min(90.0);
+        }
+        if undefined {
+            return INFEASIBLE_BASE;
+        }
+        if let Some((base, acc)) = &self.nonlinear {
+            let v = crate::nonlinear::screen_nonlinear(&c, base, acc);
+            if v > 0.0 {
+                return INFEASIBLE_BASE + 10.0 * v.min(90.0);
             }
         }
         worst

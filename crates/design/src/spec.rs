@@ -1,4 +1,12 @@
-//! Requirements on the loop and the design objective (BRIEF §3 "Specification").
+//! Requirements on the loop and the design objective.
+//!
+//! "GM ≥ g dB, PM ≥ p°" means: the closed loop is asymptotically stable, every
+//! phase crossover is at least g dB away from 0 dB (upper and lower gain
+//! margins), and every gain crossover has |PMᵢ| ≥ p. The robustness
+//! requirements ([`Requirements::paper_robust`]) add the damping of the slow
+//! closed-loop poles, load-disturbance settling, sensitivity and disk-margin
+//! bounds, sensor-noise amplification, the sampled implementation and the
+//! nonlinear arm; each is defined on its field.
 
 use serde::{Deserialize, Serialize};
 
@@ -36,10 +44,73 @@ pub struct Requirements {
     pub torque_step_rad: f64,
     /// Minimum delay margin over all gain crossovers, seconds.
     pub min_delay_margin_s: Option<f64>,
-    /// Minimum damping ratio −Re p/|p| of every closed-loop pole (rejects
-    /// designs that leave a flexible mode ringing at an amplitude too small to
-    /// show in the step response).
+    /// Minimum damping ratio ζ = −Re p/|p| of the closed-loop poles (every
+    /// pole, or those with |p| below `damping_band_rad_s`): rejects designs
+    /// that leave a flexible mode ringing at an amplitude too small to show in
+    /// the reference step (a controller zero cancelling the pendulum mode).
     pub min_damping_ratio: Option<f64>,
+    /// `min_damping_ratio` applies only to closed-loop poles with |p| below
+    /// this, rad/s (None: to every pole). The arm's joint mode (53–125 rad/s)
+    /// cannot be damped by link-angle feedback while GM ≥ 20 dB holds, so the
+    /// arm's default bounds the poles below 20 rad/s (the pendulum mode).
+    pub damping_band_rad_s: Option<f64>,
+    /// Load-disturbance settling, seconds: after a unit step of torque at the
+    /// plant input, the link angle `y = G/(1 + C·G)` must stay within
+    /// `disturbance_band_pct` % of its peak |y| of its final value from this
+    /// time on.
+    pub max_disturbance_settling_s: Option<f64>,
+    /// Band of `max_disturbance_settling_s`, percent of the peak |y| (default 1).
+    pub disturbance_band_pct: f64,
+    /// Minimum balanced disk margin α = 1/‖S − 1/2‖∞ (Seiler, Packard &
+    /// Gahinet 2020); α = 0.7 is ±6.3 dB and ±38.6° simultaneously.
+    pub min_disk_margin_alpha: Option<f64>,
+    /// Maximum of |C(jω)·S(jω)| (controller output per unit of sensor noise)
+    /// for ω ≥ `cs_band_from_rad_s` (absolute, N·m/rad for the arm).
+    pub max_cs_gain: Option<f64>,
+    /// Start of the band of `max_cs_gain`, rad/s.
+    pub cs_band_from_rad_s: Option<f64>,
+    /// Sample time of the implementation, seconds: when set, the sampled loop
+    /// (controller by Tustin, plant by ZOH, `delay_samples` samples of
+    /// computation delay z⁻ᵈ) must be stable and meet `gain_margin_db` and
+    /// `phase_margin_deg` with the same definitions on z = e^{jωTs}.
+    pub sample_time_s: Option<f64>,
+    /// Computation delay of the sampled implementation, whole samples (default 1).
+    pub delay_samples: u32,
+    /// Acceptance on the nonlinear arm (eqs. 4–5 with `sin qa` and a torque
+    /// limit); checked by the final certification, not during the search.
+    pub nonlinear: Option<NonlinearAcceptance>,
+}
+
+/// Reference steps on the nonlinear arm that a design must pass: for every
+/// step size and stiffness listed, the link angle's 2 % settling time and
+/// overshoot (MATLAB `stepinfo` definitions applied to the simulated qa, the
+/// final value being the reference) within the bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NonlinearAcceptance {
+    /// Reference step sizes, rad.
+    pub steps_rad: Vec<f64>,
+    /// Joint stiffness values simulated, N·m/rad (the other parameters are the
+    /// nominal plant's).
+    pub k_nm_per_rad: Vec<f64>,
+    /// Symmetric motor torque limit, N·m.
+    pub torque_limit_nm: f64,
+    /// Maximum 2 % settling time, seconds.
+    pub max_settling_time_s: f64,
+    /// Maximum overshoot, percent.
+    pub max_overshoot_pct: f64,
+}
+
+impl Default for NonlinearAcceptance {
+    fn default() -> Self {
+        NonlinearAcceptance {
+            steps_rad: vec![0.1, 0.5, 1.0],
+            k_nm_per_rad: vec![10.0, 31.0, 55.0],
+            torque_limit_nm: 2.0,
+            max_settling_time_s: 5.0,
+            max_overshoot_pct: 10.0,
+        }
+    }
 }
 
 impl Default for Requirements {
@@ -58,6 +129,43 @@ impl Default for Requirements {
             torque_step_rad: 1.0,
             min_delay_margin_s: None,
             min_damping_ratio: None,
+            damping_band_rad_s: None,
+            max_disturbance_settling_s: None,
+            disturbance_band_pct: 1.0,
+            min_disk_margin_alpha: None,
+            max_cs_gain: None,
+            cs_band_from_rad_s: None,
+            sample_time_s: None,
+            delay_samples: 1,
+            nonlinear: None,
+        }
+    }
+}
+
+impl Requirements {
+    /// The robustness requirements for the paper's arm (the default design):
+    /// GM ≥ 20 dB and PM ≥ 40° at every crossover; closed-loop poles below
+    /// 20 rad/s with ζ ≥ 0.15; a load-torque step settled to 1 % of its peak
+    /// within 8 s; Ms ≤ 1.7 and disk margin α ≥ 0.7; |C(jω)| ≤ 0.1 N·m/rad
+    /// from 1000 rad/s and |C·S| ≤ 2 above 30 rad/s; GM/PM held by the
+    /// implementation sampled at 1 ms with one sample of delay; reference
+    /// steps of 0.1, 0.5 and 1 rad on the nonlinear arm (±2 N·m) settled
+    /// within 5 s with at most 10 % overshoot at k = 10, 31, 55 N·m/rad.
+    pub fn paper_robust() -> Self {
+        Requirements {
+            min_damping_ratio: Some(0.15),
+            damping_band_rad_s: Some(20.0),
+            max_disturbance_settling_s: Some(8.0),
+            max_ms: Some(1.7),
+            min_disk_margin_alpha: Some(0.7),
+            max_noise_gain: Some(0.1),
+            noise_band_from_rad_s: Some(1000.0),
+            max_cs_gain: Some(2.0),
+            cs_band_from_rad_s: Some(30.0),
+            sample_time_s: Some(1e-3),
+            delay_samples: 1,
+            nonlinear: Some(NonlinearAcceptance::default()),
+            ..Requirements::default()
         }
     }
 }
@@ -115,6 +223,84 @@ impl Requirements {
                 ));
             }
         }
+        pos("damping_band_rad_s", self.damping_band_rad_s)?;
+        if self.damping_band_rad_s.is_some() && self.min_damping_ratio.is_none() {
+            return Err("requirements.damping_band_rad_s: needs min_damping_ratio".into());
+        }
+        pos("max_disturbance_settling_s", self.max_disturbance_settling_s)?;
+        if !(self.disturbance_band_pct.is_finite()
+            && self.disturbance_band_pct > 0.0
+            && self.disturbance_band_pct < 100.0)
+        {
+            return Err(format!(
+                "requirements.disturbance_band_pct: value {} is invalid (must be in (0, 100))",
+                self.disturbance_band_pct
+            ));
+        }
+        if let Some(a) = self.min_disk_margin_alpha {
+            if !(a.is_finite() && a > 0.0 && a < 2.0) {
+                return Err(format!(
+                    "requirements.min_disk_margin_alpha: value {a} is invalid (must be in (0, 2))"
+                ));
+            }
+        }
+        pos("max_cs_gain", self.max_cs_gain)?;
+        pos("cs_band_from_rad_s", self.cs_band_from_rad_s)?;
+        if self.max_cs_gain.is_some() != self.cs_band_from_rad_s.is_some() {
+            return Err("requirements.cs_band_from_rad_s: give it together with max_cs_gain".into());
+        }
+        pos("sample_time_s", self.sample_time_s)?;
+        if self.delay_samples > 100 {
+            return Err(format!(
+                "requirements.delay_samples: value {} is invalid (at most 100 samples)",
+                self.delay_samples
+            ));
+        }
+        if let Some(n) = &self.nonlinear {
+            n.validate()?;
+        }
+        Ok(())
+    }
+}
+
+impl NonlinearAcceptance {
+    /// Check the numbers make sense; the error names the field and value.
+    pub fn validate(&self) -> Result<(), String> {
+        let field = |f: &str| format!("requirements.nonlinear.{f}");
+        if self.steps_rad.is_empty() || self.steps_rad.len() > 20 {
+            return Err(format!("{}: give 1 to 20 step sizes", field("steps_rad")));
+        }
+        for &v in &self.steps_rad {
+            if !(v.is_finite() && v != 0.0 && v.abs() < 1.5) {
+                return Err(format!(
+                    "{}: value {v} is invalid (non-zero, |step| < 1.5 rad)",
+                    field("steps_rad")
+                ));
+            }
+        }
+        if self.k_nm_per_rad.is_empty() || self.k_nm_per_rad.len() > 20 {
+            return Err(format!("{}: give 1 to 20 stiffness values", field("k_nm_per_rad")));
+        }
+        for &v in &self.k_nm_per_rad {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field("k_nm_per_rad")));
+            }
+        }
+        for (name, v) in [
+            ("torque_limit_nm", self.torque_limit_nm),
+            ("max_settling_time_s", self.max_settling_time_s),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field(name)));
+            }
+        }
+        if !(self.max_overshoot_pct.is_finite() && self.max_overshoot_pct >= 0.0) {
+            return Err(format!(
+                "{}: value {} is invalid (must be finite and >= 0)",
+                field("max_overshoot_pct"),
+                self.max_overshoot_pct
+            ));
+        }
         Ok(())
     }
 }
@@ -128,4 +314,8 @@ pub enum Objective {
     SettlingTime,
     /// Worst-case integrated absolute error of the closed-loop unit step, rad·s.
     Iae,
+    /// Worst-case load-disturbance IAE ∫|y(t)| dt of the link angle after a
+    /// unit torque step at the plant input, rad·s/(N·m) (Åström & Hägglund,
+    /// Advanced PID Control, 2006, §4.2).
+    DisturbanceIae,
 }

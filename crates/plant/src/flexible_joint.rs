@@ -179,6 +179,24 @@ impl FlexibleJoint {
         TransferFunction::new(&[k], &den)
     }
 
+    /// The linear transfer function about the operating angle `qa = q0_rad`
+    /// (an equilibrium held by a constant motor torque): linearizing
+    /// `M g l sin qa` there gives the gravity stiffness `M g l cos q0`, and
+    /// since M enters eq. 6 only through `M g l`, the model is
+    /// [`FlexibleJoint::transfer_function`] with the mass replaced by
+    /// `M cos q0`. Valid for `|q0| < π/2` (beyond, gravity destabilizes the
+    /// linearization; refused here).
+    pub fn transfer_function_at_angle(&self, q0_rad: f64) -> Result<TransferFunction, PlantError> {
+        check_finite("operating_angle_rad", q0_rad)?;
+        if q0_rad.abs() >= 0.5 * std::f64::consts::PI {
+            return Err(PlantError::Invalid {
+                field: "operating_angle_rad".into(),
+                message: format!("value {q0_rad} is invalid (|q0| must be below π/2 rad)"),
+            });
+        }
+        FlexibleJoint { mass_kg: self.mass_kg * q0_rad.cos(), ..self.clone() }.transfer_function()
+    }
+
     /// Undamped mode frequencies `(ω1, ω2)`, rad/s, `ω1 < ω2`: the roots in ω² of
     /// `Ja Jm ω⁴ − (Ja k + Mgl Jm + k Jm) ω² + Mgl k = 0` (poles `±jω1`, `±jω2` of
     /// eq. 6). Damping is ignored. Table 1: 4.8335 and 93.736 rad/s.

@@ -890,6 +890,47 @@ fn stationary_points_x(a: &Poly, b: &Poly) -> Result<Vec<f64>, PlantError> {
     positive_real_roots(&d, &[])
 }
 
+/// Peak gain `max |H(jω)|` over `ω ≥ from_rad_s` (rad/s) of a proper `h`,
+/// with its frequency (rad/s; infinite when the supremum is the limit at
+/// ω → ∞). Exact: the candidates are ω = `from_rad_s`, the limit and every
+/// stationary point of |H(jω)|² above it (the positive real roots in x = ω²
+/// of a′b − ab′, a = |N|², b = |D|², by certified real-root isolation), each
+/// evaluated on the factors N(jω)/D(jω). Used for bounds on the controller
+/// gain and on C·S over a noise band. Errors for an improper `h`; a pole of
+/// `h` on the axis inside the band gives an infinite peak.
+pub fn peak_gain_above(h: &TransferFunction, from_rad_s: f64) -> Result<(f64, f64), PlantError> {
+    crate::error::check_non_negative("from_rad_s", from_rad_s)?;
+    h.require_proper("h")?;
+    let (num, den) = (h.num(), h.den());
+    let at = |w: f64| (num.eval(Complex64::new(0.0, w)) / den.eval(Complex64::new(0.0, w))).norm();
+    let f_inf = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
+    let mut best = (at(from_rad_s), from_rad_s);
+    if !best.0.is_finite() {
+        return Ok((f64::INFINITY, from_rad_s));
+    }
+    if f_inf > best.0 {
+        best = (f_inf, f64::INFINITY);
+    }
+    if num.is_zero() {
+        return Ok(best);
+    }
+    let (a, b) = (mag2_in_x(num), mag2_in_x(den));
+    let x0 = from_rad_s * from_rad_s;
+    for x in stationary_points_x(&a, &b)? {
+        if x >= x0 {
+            let w = x.sqrt();
+            let v = at(w);
+            if !v.is_finite() {
+                return Ok((f64::INFINITY, w));
+            }
+            if v > best.0 {
+                best = (v, w);
+            }
+        }
+    }
+    Ok(best)
+}
+
 /// Relative slack of the peak certificate: no frequency has |F|² above
 /// (1 + PEAK_CERT_REL)·(reported peak)², so the reported ‖F‖∞ is within
 /// 5e-10 relative of the true one (it is itself a polished local maximum,
@@ -1339,6 +1380,24 @@ mod tests {
         }
         assert!(checked > 300, "only {checked} peaks checked");
         eprintln!("{checked} peaks; the stationary-point search was low on {missed_by_stationary} (worst: ‖F‖∞ {worst_low:.2e} relative)");
+    }
+
+    #[test]
+    fn peak_gain_above_by_hand() {
+        // H = 1/(s² + 0.2 s + 1): |H|² = 1/((1 − x)² + 0.04 x), x = ω²; the
+        // stationary point is x = 1 − 0.02 = 0.98, |H| = 1/√(0.04·0.99) (hand).
+        let h = tf(&[1.0], &[1.0, 0.2, 1.0]);
+        let (v, w) = peak_gain_above(&h, 0.0).unwrap();
+        assert!((w - 0.98f64.sqrt()).abs() < 1e-12, "{w}");
+        assert!((v - 1.0 / (0.04f64 * 0.99).sqrt()).abs() < 1e-12 * v, "{v}");
+        // Above the resonance the gain falls: the peak is at the band's start.
+        let (v2, w2) = peak_gain_above(&h, 2.0).unwrap();
+        assert_eq!(w2, 2.0);
+        assert!((v2 - 1.0 / (9.0f64 + 0.16).sqrt()).abs() < 1e-14, "{v2}");
+        // A biproper high-pass: the supremum is the limit at ∞.
+        let hp = tf(&[2.0, 0.0], &[1.0, 1.0]);
+        let (v3, w3) = peak_gain_above(&hp, 1.0).unwrap();
+        assert!(w3.is_infinite() && (v3 - 2.0).abs() < 1e-15);
     }
 
     #[test]

@@ -218,6 +218,12 @@ pub struct StepInfoOptions {
     /// low by at most the settling band) and the response is never resampled
     /// for them: for optimizers that use only the settling time.
     pub exact_peak: bool,
+    /// Settling band in output units, replacing `settling_band·|y_final|`
+    /// (default: none). For responses whose final value is 0 — the link angle
+    /// after a load-torque step under integral action — where the band is a
+    /// fraction of the peak instead: the settling time is then the first time
+    /// after which `|y − y_final| ≤ absolute_band` for good.
+    pub absolute_band: Option<f64>,
 }
 
 impl StepInfo {
@@ -247,6 +253,7 @@ impl Default for StepInfoOptions {
             rise_high: 0.9,
             max_horizon_s: None,
             exact_peak: true,
+            absolute_band: None,
         }
     }
 }
@@ -270,6 +277,9 @@ impl StepInfoOptions {
         }
         if let Some(t) = self.max_horizon_s {
             check_positive("max_horizon_s", t)?;
+        }
+        if let Some(b) = self.absolute_band {
+            check_positive("absolute_band", b)?;
         }
         Ok(())
     }
@@ -405,7 +415,7 @@ fn step_info_by(
     let yf = g.dc_gain();
     let amps = step_amplitudes(g, poles);
     let scale = response_scale(yf, &amps);
-    let band = opts.settling_band * scale;
+    let band = opts.absolute_band.unwrap_or(opts.settling_band * scale);
     // First horizon: where the modal envelope falls to the band itself — no
     // band exit can follow, so the settling time is exact. The peak may still
     // be exceeded later by at most the envelope; that is handled below.
@@ -587,7 +597,7 @@ fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, ext: &[Extr
     };
     let (settling_time_s, not_settling_reason) = match undamped {
         Some(w) => (None, Some(undamped_reason(w))),
-        None if has_final => match traj.settling_time(yf, band) {
+        None if has_final || (opts.absolute_band.is_some() && yf.is_finite()) => match traj.settling_time(yf, band) {
             Some(t) => (Some(t), None),
             None => (None, Some("response did not settle within the horizon".to_string())),
         },

@@ -46,9 +46,52 @@ pub struct SampledMargins {
     pub margins: Margins,
 }
 
-/// Margins of the sampled loop given in the w-plane (module docs).
+/// Margins of the sampled loop given in the w-plane (module docs): every
+/// crossover, Ms, Mt, the disk margin and the closed-loop stability.
 pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
+    let l = sampled_loop_tf(lw)?;
     let t = lw.ts_s;
+    let mut m = margins::margins(&l)?;
+    map_to_physical(&mut m, t);
+    verify_peaks(&mut m, &l, t)?;
+    add_nyquist_crossover(&mut m, &l, t);
+    Ok(SampledMargins { ts_s: t, margins: m })
+}
+
+/// The crossovers (gain, phase and delay margins) and closed-loop stability
+/// of the sampled loop, without the peaks: what a requirement on GM/PM
+/// checks, at a fraction of the cost of [`sampled_margins`].
+pub fn sampled_stability_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
+    let l = sampled_loop_tf(lw)?;
+    let t = lw.ts_s;
+    let mut m = margins::stability_margins(&l)?;
+    map_to_physical(&mut m, t);
+    add_nyquist_crossover(&mut m, &l, t);
+    Ok(SampledMargins { ts_s: t, margins: m })
+}
+
+/// The computation delay `z⁻ᵈ` in the w-plane: `((1 − wT/2)/(1 + wT/2))ᵈ`, exact.
+pub fn delay_w(samples: u32, ts_s: f64) -> WTf {
+    let one = wplane::z_polys_w(&[1.0], &[1.0], ts_s);
+    let z_inv = wplane::z_polys_w(&[1.0], &[1.0, 0.0], ts_s);
+    (0..samples).fold(one, |acc, _| acc.series(&z_inv))
+}
+
+/// The sampled loop of a continuous controller and plant: controller by
+/// Tustin (no prewarping), plant by ZOH, `delay_samples` samples of
+/// computation delay, in the w-plane.
+pub fn sampled_loop_w(
+    c: &TransferFunction,
+    g: &TransferFunction,
+    ts_s: f64,
+    delay_samples: u32,
+) -> Result<WTf, PlantError> {
+    let cw = wplane::tustin_w(c, ts_s, 2.0 / ts_s);
+    let gw = wplane::zoh_w(g, ts_s)?;
+    Ok(cw.series(&gw).series(&delay_w(delay_samples, ts_s)))
+}
+
+fn sampled_loop_tf(lw: &WTf) -> Result<TransferFunction, PlantError> {
     let l = lw.to_tf()?;
     if !l.is_proper() {
         return Err(PlantError::Invalid {
@@ -56,7 +99,12 @@ pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
             message: "has a pole at z = −1 (a mode exactly at the Nyquist frequency π/Ts)".into(),
         });
     }
-    let mut m = margins::margins(&l)?;
+    Ok(l)
+}
+
+/// Map every frequency of margins computed in the w-plane to the physical
+/// frequency, and recompute the delay margins from it.
+fn map_to_physical(m: &mut Margins, t: f64) {
     let f = |w: f64| freq_from_w(w, t);
     for g in m.gain_crossovers.iter_mut() {
         g.freq_rad_s = f(g.freq_rad_s);
@@ -81,8 +129,10 @@ pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
         d.freq_rad_s = f(d.freq_rad_s);
     }
     m.delay_margin_s = m.gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
-    verify_peaks(&mut m, &l, t)?;
-    // z = −1 (Nyquist) is w = ∞: a phase crossover when Lw(∞) is finite and negative.
+}
+
+/// z = −1 (Nyquist) is w = ∞: a phase crossover when Lw(∞) is finite and negative.
+fn add_nyquist_crossover(m: &mut Margins, l: &TransferFunction, t: f64) {
     if l.num().degree() == l.den().degree() {
         let linf = l.num().lead() / l.den().lead();
         if linf < 0.0 {
@@ -98,7 +148,6 @@ pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
             }
         }
     }
-    Ok(SampledMargins { ts_s: t, margins: m })
 }
 
 /// Peaks of |S|, |T| and |S − 1/2| checked against a scan of the loop itself.

@@ -1,0 +1,212 @@
+//! Acceptance on the nonlinear arm: reference steps of the link angle on
+//! eqs. 4–5 (with `sin qa` and the motor torque limit) under the designed
+//! controller, judged with the MATLAB `stepinfo` definitions applied to the
+//! simulated link angle qa, the final value being the reference r:
+//! - settling time: the first time after which |qa − r| ≤ 2 % of |r| for good
+//!   (located by linear interpolation between output samples; a response
+//!   outside the band at the end of the simulated span never settles);
+//! - overshoot: 100·max(0, max sign(r)·qa − |r|)/|r|, percent.
+//!
+//! The span simulated is three times the settling bound (at least 15 s), so
+//! "for good" is judged on a tail twice as long as the bound itself.
+
+use crate::spec::NonlinearAcceptance;
+use plant::flexible_joint::FlexibleJoint;
+use plant::ode::OdeOptions;
+use plant::TransferFunction;
+use serde::Serialize;
+
+/// Relative tightening of the bounds in the optimizer's screen.
+pub const SCREEN_SLACK: f64 = 0.02;
+
+/// Output samples of each simulation.
+const SAMPLES: usize = 6000;
+
+/// One reference step on the nonlinear arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NonlinearRun {
+    /// Joint stiffness of the simulated arm, N·m/rad.
+    pub k_nm_per_rad: f64,
+    /// Reference step of the link angle, rad.
+    pub step_rad: f64,
+    /// 2 % settling time of qa, seconds (None: not settled within the span).
+    pub settling_time_s: Option<f64>,
+    /// Overshoot of qa, percent (None: the simulation failed).
+    pub overshoot_pct: Option<f64>,
+    /// Peak |applied torque|, N·m.
+    pub peak_torque_nm: Option<f64>,
+    /// Both bounds hold.
+    pub pass: bool,
+    /// Why it failed or could not be simulated.
+    pub note: Option<String>,
+}
+
+/// Every run of the acceptance.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct NonlinearCheck {
+    /// The acceptance checked.
+    pub acceptance: NonlinearAcceptance,
+    /// Simulated span of each run, seconds.
+    pub horizon_s: f64,
+    /// One run per stiffness and step, stiffness-major.
+    pub runs: Vec<NonlinearRun>,
+    /// Every run passes.
+    pub pass: bool,
+}
+
+impl NonlinearCheck {
+    /// Worst settling time over the runs, seconds (None if any never settles).
+    pub fn worst_settling_s(&self) -> Option<f64> {
+        self.runs.iter().try_fold(0.0_f64, |a, r| r.settling_time_s.map(|t| a.max(t)))
+    }
+
+    /// Worst overshoot over the runs, percent (None if any run failed).
+    pub fn worst_overshoot_pct(&self) -> Option<f64> {
+        self.runs.iter().try_fold(0.0_f64, |a, r| r.overshoot_pct.map(|o| a.max(o)))
+    }
+}
+
+/// Run the acceptance for controller `c` on the arm `base` (its stiffness
+/// replaced by each of the acceptance's values, its torque limit by the
+/// acceptance's). Runs in parallel.
+pub fn check_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> NonlinearCheck {
+    use rayon::prelude::*;
+    let horizon = (3.0 * acc.max_settling_time_s).max(15.0);
+    let t_out: Vec<f64> = (0..=SAMPLES).map(|i| horizon * i as f64 / SAMPLES as f64).collect();
+    let jobs: Vec<(f64, f64)> =
+        acc.k_nm_per_rad.iter().flat_map(|&k| acc.steps_rad.iter().map(move |&r| (k, r))).collect();
+    let runs: Vec<NonlinearRun> = jobs
+        .par_iter()
+        .map(|&(k, r)| {
+            let arm = FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
+            run_one(c, &arm, r, &t_out, acc)
+        })
+        .collect();
+    let pass = runs.iter().all(|r| r.pass);
+    NonlinearCheck { acceptance: acc.clone(), horizon_s: horizon, runs, pass }
+}
+
+fn run_one(
+    c: &TransferFunction,
+    arm: &FlexibleJoint,
+    r: f64,
+    t_out: &[f64],
+    acc: &NonlinearAcceptance,
+) -> NonlinearRun {
+    let opts = OdeOptions { rtol: 1e-8, atol: 1e-10, ..Default::default() };
+    let mut run = NonlinearRun {
+        k_nm_per_rad: arm.k_nm_per_rad,
+        step_rad: r,
+        settling_time_s: None,
+        overshoot_pct: None,
+        peak_torque_nm: None,
+        pass: false,
+        note: None,
+    };
+    let traj = match arm.simulate_closed_loop(c, r, t_out, &opts) {
+        Ok(t) => t,
+        Err(e) => {
+            run.note = Some(format!("simulation failed: {e}"));
+            return run;
+        }
+    };
+    let (settle, overshoot) = step_metrics(&traj.time_s, &traj.link_angle_rad, r, 0.02);
+    run.settling_time_s = settle;
+    run.overshoot_pct = Some(overshoot);
+    run.peak_torque_nm = Some(traj.torque_nm.iter().fold(0.0_f64, |a, v| a.max(v.abs())));
+    let mut why = Vec::new();
+    match settle {
+        None => why.push("does not settle to 2 % within the simulated span".to_string()),
+        Some(t) if t > acc.max_settling_time_s => {
+            why.push(format!("settles in {t:.3} s > {} s", acc.max_settling_time_s))
+        }
+        _ => {}
+    }
+    if overshoot > acc.max_overshoot_pct {
+        why.push(format!("overshoot {overshoot:.2} % > {} %", acc.max_overshoot_pct));
+    }
+    run.pass = why.is_empty();
+    if !why.is_empty() {
+        run.note = Some(why.join("; "));
+    }
+    run
+}
+
+/// The optimizer's screen of the acceptance: only the largest step, at each
+/// listed stiffness, simulated with a coarser tolerance (relative 1e-5) over
+/// twice the settling bound (at least 10 s) on 1500 samples, against bounds
+/// tightened by [`SCREEN_SLACK`] (the coarse simulation and the sparser
+/// samples move the metrics by up to ~0.1 %). Returns the sum of normalized
+/// violations (0 when every screened run passes): settling (t − bound)/bound
+/// (1 when it does not settle or the simulation fails) plus overshoot
+/// (os − bound)/max(bound, 1). The final certification runs
+/// [`check_nonlinear`] on every step with tight tolerances.
+pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> f64 {
+    let ts_max = (1.0 - SCREEN_SLACK) * acc.max_settling_time_s;
+    let os_max = (1.0 - SCREEN_SLACK) * acc.max_overshoot_pct;
+    let r = acc.steps_rad.iter().copied().fold(0.0_f64, |a, v| if v.abs() > a.abs() { v } else { a });
+    let horizon = (2.0 * acc.max_settling_time_s).max(10.0);
+    let n = 1500;
+    let t_out: Vec<f64> = (0..=n).map(|i| horizon * i as f64 / n as f64).collect();
+    let opts = OdeOptions { rtol: 1e-5, atol: 1e-7, ..Default::default() };
+    let mut v = 0.0;
+    for &k in &acc.k_nm_per_rad {
+        let arm = FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
+        let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
+            v += 2.0;
+            continue;
+        };
+        let (ts, os) = step_metrics(&traj.time_s, &traj.link_angle_rad, r, 0.02);
+        v += match ts {
+            Some(t) => ((t - ts_max) / ts_max).max(0.0),
+            None => 1.0,
+        };
+        v += ((os - os_max) / os_max.max(1.0)).max(0.0);
+    }
+    v
+}
+
+/// Settling time (band `band` × |r| about r, for good; None if the last
+/// sample is outside) and overshoot (percent) of samples `y` at times `t`
+/// of a step to `r` (module doc).
+pub fn step_metrics(t: &[f64], y: &[f64], r: f64, band: f64) -> (Option<f64>, f64) {
+    let tol = band * r.abs();
+    let s = r.signum();
+    let peak = y.iter().fold(f64::NEG_INFINITY, |a, &v| a.max(s * v));
+    let overshoot = 100.0 * (peak - r.abs()).max(0.0) / r.abs();
+    let outside = |v: f64| !((v - r).abs() <= tol);
+    let n = y.len();
+    if n == 0 || outside(y[n - 1]) {
+        return (None, overshoot);
+    }
+    let Some(last) = (0..n).rev().find(|&i| outside(y[i])) else {
+        return (Some(0.0), overshoot);
+    };
+    // Crossing of the band edge between samples `last` and `last + 1`.
+    let (e0, e1) = ((y[last] - r).abs() - tol, (y[last + 1] - r).abs() - tol);
+    let f = if e0 > e1 { e0 / (e0 - e1) } else { 0.0 };
+    (Some(t[last] + f * (t[last + 1] - t[last])), overshoot)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn step_metrics_by_hand() {
+        // y = 1 − e^{−t}: settles to 2 % at t = ln 50 (hand), no overshoot.
+        let t: Vec<f64> = (0..=20000).map(|i| i as f64 * 1e-3).collect();
+        let y: Vec<f64> = t.iter().map(|&t| 1.0 - (-t).exp()).collect();
+        let (ts, os) = step_metrics(&t, &y, 1.0, 0.02);
+        assert!((ts.unwrap() - 50f64.ln()).abs() < 1e-6, "{ts:?}");
+        assert_eq!(os, 0.0);
+        // A response that ends outside the band never settles.
+        let (ts, _) = step_metrics(&t[..3000], &y[..3000], 1.0, 0.02);
+        assert!(ts.is_none());
+        // Negative step y = −(1 + 0.5·t·e^{−t}): the peak at t = 1 is 1 + 0.5/e,
+        // an overshoot of 50/e % (hand), measured towards the reference's sign.
+        let y2: Vec<f64> = t.iter().map(|&t| -(1.0 + 0.5 * t * (-t).exp())).collect();
+        let (_, os2) = step_metrics(&t, &y2, -1.0, 0.02);
+        assert!((os2 - 50.0 / std::f64::consts::E).abs() < 1e-6, "{os2}");
+    }
+}
