@@ -1,6 +1,8 @@
-//! The default robust design with the library API: the paper's arm over
-//! k ∈ {10, 20, 25, 31, 33, 55} N·m/rad, PID with a second-order filter,
-//! GM ≥ 20 dB and PM ≥ 40° on every model, certified by the exact check.
+//! The default robust design with the library API: the paper's arm over the
+//! continuous box k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg, PID with a
+//! second-order filter, the robustness requirements (GM ≥ 20 dB, PM ≥ 40°,
+//! damping, disturbance settling, Ms, disk margin, noise, the sampled loop,
+//! the nonlinear arm) checked exactly on every scenario and over the box.
 //!
 //! cargo run --release --example robust_design
 
@@ -11,15 +13,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for p in &result.parameters {
         println!("  {} = {} {}", p.name, p.value, p.unit);
     }
-    for m in &result.models {
-        println!(
-            "{}: GM {:?} dB, PM {:?}°, settling {:?} s, {}",
-            m.label,
-            m.evaluation.gain_margin_db,
-            m.evaluation.phase_margin_deg,
-            m.evaluation.settling_time_s,
-            m.evaluation.stability
-        );
+    if let Some(b) = &result.box_check {
+        println!("over the box ({}):", b.method);
+        for w in &b.worst {
+            let v = w.value.map_or("—".to_string(), |v| format!("{v:.4}"));
+            println!("  {:<28} worst {v:>10} at {:<16} {}", w.requirement, w.at, if w.pass { "PASS" } else { "FAIL" });
+        }
     }
     println!("certified: {} in {:.2} s", result.certified, result.optimizer.wall_time_s);
     Ok(())

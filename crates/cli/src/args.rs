@@ -88,7 +88,8 @@ pub struct ReproduceArgs {
 
 #[derive(Args, Debug)]
 pub struct DesignArgs {
-    /// Design file (TOML, see designs/). Default: the paper's arm over k ∈ {10, 20, 25, 31, 33, 55}.
+    /// Design file (TOML, see designs/). Default: the paper's arm over k ∈ [10, 55] N·m/rad ×
+    /// M ∈ [0.3, 1.2] kg with the robustness requirements (designs/paper-robust.toml).
     pub file: Option<PathBuf>,
     /// Compensator structure, e.g. pid2, pid2+notch, leadlag+notch (overrides the file).
     #[arg(long)]
@@ -107,6 +108,9 @@ pub struct DesignArgs {
     /// Print the result JSON on stdout instead of the text report.
     #[arg(long)]
     pub json: bool,
+    /// Also print every requirement on every scenario (not only the worst case of each).
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `--seed`: a non-negative integer; a negative or fractional one is named

@@ -46,15 +46,17 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     if a.json {
         crate::outln!("{json}");
     } else {
-        print_report(&result, &file);
+        print_report(&result, &file, a.verbose);
         crate::outln!();
         crate::outln!("result written to {}", out.display());
     }
     if !result.certified {
+        let names: Vec<String> = failing_requirements(&result);
         return Err(CliError {
             message: format!(
-                "specification not met: {} (best design found written to {})",
-                result.binding_requirement.clone().unwrap_or_else(|| "unknown requirement".into()),
+                "specification not met: {} failing ({}) (best design found written to {})",
+                names.len(),
+                names.join(", "),
                 out.display()
             ),
             code: EXIT_INFEASIBLE,
@@ -92,7 +94,7 @@ fn with_progress<T>(f: impl FnOnce() -> T) -> T {
     out
 }
 
-fn print_report(r: &DesignResult, file: &DesignFile) {
+fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     crate::outln!(
         "flexloop design — structure {} ({} model{})",
         r.structure,
@@ -110,14 +112,15 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
     );
     crate::outln!();
     crate::outln!("Open loop (plant alone, unity feedback) vs compensated loop");
+    let w = r.models.iter().map(|m| m.label.chars().count()).max().unwrap_or(5).max(5);
     crate::outln!(
-        "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+        "{:>w$} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
         "model",
         "plant GM",
         "plant PM",
         "plant CL",
         "GM dB",
-        "PM °",
+        "PM ° ±",
         "Ts s",
         "OS %",
         "Ms",
@@ -129,7 +132,7 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
         let before = g.as_ref().and_then(|g| plant::margins::margins(g).ok());
         let e = &m.evaluation;
         crate::outln!(
-            "{:>10} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
+            "{:>w$} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
             m.label,
             before.as_ref().map(|b| num(b.gain_margin_db)).unwrap_or("—".into()),
             before.as_ref().map(|b| num(b.phase_margin_deg)).unwrap_or("—".into()),
@@ -153,27 +156,25 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
         );
     }
     crate::outln!();
-    crate::outln!("Certification (exact check on every model)");
-    for m in &r.models {
-        for c in &m.evaluation.checks {
-            crate::outln!(
-                "  {:>10}  {:<24} {:<44} achieved {:>12}  {}{}",
-                m.label,
-                c.requirement,
-                c.required,
-                num(c.achieved),
-                if c.pass { "PASS" } else { "FAIL" },
-                c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
-            );
-        }
-    }
+    print_certification(r, verbose);
     crate::outln!();
     crate::outln!(
-        "worst-case {:?}: {}   certified: {}",
-        file.design.objective,
-        with_unit(r.worst_objective, "", "—"),
-        if r.certified { "YES" } else { "NO" }
+        "worst-case {} over the scenarios: {}{}",
+        objective_name(file.design.objective),
+        with_unit(r.worst_objective, objective_unit(file.design.objective), "—"),
+        r.box_check
+            .as_ref()
+            .and_then(|b| b.worst_objective.as_ref())
+            .map(|w| format!("; over the box: {} at {}", with_unit(w.value, objective_unit(file.design.objective), "—"), w.at))
+            .unwrap_or_default()
     );
+    crate::outln!("certified: {} — {}", if r.certified { "YES" } else { "NO" }, r.certification_method);
+    if !r.certified {
+        crate::outln!("failing ({}):", r.failing.len());
+        for f in &r.failing {
+            crate::outln!("  - {f}");
+        }
+    }
     let o = &r.optimizer;
     crate::outln!(
         "optimizer: {} (best from {}), {} evaluations, {:.2} s wall",
@@ -196,6 +197,149 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
                 c.certified,
                 num(c.worst_objective)
             ),
+        }
+    }
+}
+
+/// Names of the failing requirements, each once, in the order found.
+fn failing_requirements(r: &DesignResult) -> Vec<String> {
+    let mut names: Vec<String> = Vec::new();
+    let mut add = |n: &str| {
+        if !names.iter().any(|x| x == n) {
+            names.push(n.to_string());
+        }
+    };
+    for m in &r.models {
+        for c in m.evaluation.checks.iter().filter(|c| !c.pass) {
+            add(c.requirement);
+        }
+    }
+    if let Some(b) = &r.box_check {
+        for w in b.failing() {
+            add(&w.requirement);
+        }
+    }
+    if r.nonlinear.as_ref().is_some_and(|n| !n.pass) {
+        add("nonlinear");
+    }
+    names
+}
+
+fn objective_name(o: design::spec::Objective) -> &'static str {
+    match o {
+        design::spec::Objective::SettlingTime => "reference settling time (2 %)",
+        design::spec::Objective::Iae => "reference IAE",
+        design::spec::Objective::DisturbanceIae => "load-disturbance IAE",
+    }
+}
+
+fn objective_unit(o: design::spec::Objective) -> &'static str {
+    match o {
+        design::spec::Objective::SettlingTime => "s",
+        design::spec::Objective::Iae => "rad·s",
+        design::spec::Objective::DisturbanceIae => "rad·s/(N·m)",
+    }
+}
+
+/// A value with enough digits to show why a bound fails: 6 significant
+/// digits, 10 when it sits within 1e-4 (relative, `margin` being the signed
+/// normalized distance to the bound) of the bound.
+fn exact_enough(v: Option<f64>, margin: f64) -> String {
+    match v {
+        Some(x) if x.is_finite() && margin.abs() < 1e-4 && x != 0.0 => {
+            let digits = (9 - x.abs().log10().floor() as i32).clamp(0, 16) as usize;
+            format!("{x:.digits$}")
+        }
+        other => num(other),
+    }
+}
+
+/// Per requirement: the bound, the worst value over the scenarios and over
+/// the box with where it occurs, and the verdict; then the nonlinear runs.
+fn print_certification(r: &DesignResult, verbose: bool) {
+    crate::outln!("Certification: every requirement, worst case (exact checks)");
+    let mut names: Vec<(&'static str, String)> = Vec::new();
+    for m in &r.models {
+        for c in &m.evaluation.checks {
+            if !names.iter().any(|(n, _)| *n == c.requirement) {
+                names.push((c.requirement, c.required.clone()));
+            }
+        }
+    }
+    crate::outln!(
+        "  {:<28} {:<58} {:>14} {:<16} {:>14} {:<16} {}",
+        "requirement",
+        "bound",
+        "worst scenario",
+        "at",
+        "worst in box",
+        "at",
+        "verdict"
+    );
+    for (name, required) in &names {
+        let mut worst: Option<(&design::evaluate::Check, &str)> = None;
+        for m in &r.models {
+            if let Some(c) = m.evaluation.checks.iter().find(|c| c.requirement == *name) {
+                if worst.is_none_or(|(w, _)| c.margin > w.margin) {
+                    worst = Some((c, m.label.as_str()));
+                }
+            }
+        }
+        let bw = r.box_check.as_ref().and_then(|b| b.worst.iter().find(|w| w.requirement == *name));
+        let pass = worst.is_none_or(|(c, _)| c.pass) && bw.is_none_or(|w| w.pass);
+        let (sv, sat) = worst.map_or(("—".to_string(), ""), |(c, at)| (exact_enough(c.achieved, c.margin), at));
+        let (bv, bat) =
+            bw.map_or(("—".to_string(), String::new()), |w| (exact_enough(w.value, w.margin), w.at.clone()));
+        let note = worst.and_then(|(c, _)| c.note.clone()).map(|n| format!("  ({n})")).unwrap_or_default();
+        crate::outln!(
+            "  {:<28} {:<58} {:>14} {:<16} {:>14} {:<16} {}{}",
+            name,
+            required,
+            sv,
+            sat,
+            bv,
+            bat,
+            if pass { "PASS" } else { "FAIL" },
+            note
+        );
+    }
+    if let Some(n) = &r.nonlinear {
+        crate::outln!(
+            "  nonlinear arm (sin qa, ±{} N·m): steps {:?} rad at k = {:?} N·m/rad, 2 % settling ≤ {} s, overshoot ≤ {} %",
+            n.acceptance.torque_limit_nm,
+            n.acceptance.steps_rad,
+            n.acceptance.k_nm_per_rad,
+            n.acceptance.max_settling_time_s,
+            n.acceptance.max_overshoot_pct
+        );
+        for run in &n.runs {
+            crate::outln!(
+                "    k = {:>5} N·m/rad, step {:>4} rad: settling {:>9}, overshoot {:>8}, peak torque {:>8}  {}{}",
+                num(Some(run.k_nm_per_rad)),
+                num(Some(run.step_rad)),
+                with_unit(run.settling_time_s, "s", "never"),
+                with_unit(run.overshoot_pct, "%", "—"),
+                with_unit(run.peak_torque_nm, "N·m", "—"),
+                if run.pass { "PASS" } else { "FAIL" },
+                run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+            );
+        }
+    }
+    if verbose {
+        crate::outln!();
+        crate::outln!("Every requirement on every scenario");
+        for m in &r.models {
+            for c in &m.evaluation.checks {
+                crate::outln!(
+                    "  {:>16}  {:<28} {:<58} achieved {:>14}  {}{}",
+                    m.label,
+                    c.requirement,
+                    c.required,
+                    exact_enough(c.achieved, c.margin),
+                    if c.pass { "PASS" } else { "FAIL" },
+                    c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+                );
+            }
         }
     }
 }

@@ -209,7 +209,7 @@ fn main() {
         "py exact"
     );
     for (label, models) in [("k31", ModelSetSpec::default()), ("six_k", ModelSetSpec::paper())] {
-        let mut f = DesignFile::paper_robust();
+        let mut f = DesignFile::paper_six_k();
         f.models = models;
         f.design.structure = "pid2".into();
         let t = Instant::now();

@@ -23,7 +23,7 @@ fn main() {
     );
     for st in &structures {
         for (label, models) in [("k=31", ModelSetSpec::default()), ("six k", ModelSetSpec::paper())] {
-            let mut f = DesignFile::paper_robust();
+            let mut f = DesignFile::paper_six_k();
             f.models = models;
             f.design.structure = st.clone();
             let t = Instant::now();

@@ -204,7 +204,9 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     };
 
     // The convex path (a warm start) runs on one core while the swarm runs.
-    let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
+    // The nonlinear acceptance is screened only in the final polish below:
+    // its simulations would dominate the cost of every feasible candidate.
+    let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
     let ((warm, convex_summary), global) = rayon::join(
         || convex_warm_start(file, st.as_ref(), &plants),
         || optimize::global_stage(&problem, &file.design.search),
@@ -248,12 +250,32 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
             if added.is_empty() {
                 break;
             }
-            let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
+            let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
             let mut starts = vec![(problem.to_unit(&outcome.params), outcome.best_start.clone())];
             starts.extend(optimize::extra_starts(&problem, &warm));
             outcome = optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError)?;
             evaluations += problem.evaluations();
             rounds.push(RoundSummary { failing, added, cost: outcome.cost });
+        }
+    }
+
+    // Polish: when the design fails the nonlinear screen, Nelder–Mead from
+    // it with the screen in the cost (a lazy constraint: only candidates
+    // meeting every linear requirement are simulated).
+    if let Some((fj, acc)) = &nonlinear_screen {
+        let c = st.transfer_function(&outcome.params)?;
+        if nonlinear::screen_nonlinear(&c, fj, acc) > 0.0 {
+            let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
+            let polish = SearchSettings {
+                local_iterations: 200,
+                local_restarts: 2,
+                restart_best: 1,
+                hops: 0,
+                ..file.design.search.clone()
+            };
+            let start = vec![(problem.to_unit(&outcome.params), outcome.best_start.clone())];
+            outcome = optimize::local_stage(&problem, &polish, start).map_err(DesignError)?;
+            evaluations += problem.evaluations();
         }
     }
 

@@ -7,9 +7,9 @@
 //! list written as a linearly spaced grid. The operating angle `angle_rad`
 //! (the link angle q0 about which sin qa is linearized: gravity stiffness
 //! M·g·l·cos q0) is a parameter like the others. The model set is the
-//! Cartesian product of every parameter's values, an interval contributing its
-//! design scenarios: both ends and the centre (for the stiffness also the
-//! paper's values inside the interval). The box itself — every interval
+//! Cartesian product of every parameter's values, the intervals contributing
+//! their design scenarios: the corners and the centre of the intervals (for a
+//! stiffness interval alone also the paper's values inside it). The box itself — every interval
 //! continuously, times every list value — is what a design is checked on.
 
 use plant::flexible_joint::FlexibleJoint;
@@ -631,9 +631,9 @@ impl ModelSetSpec {
 }
 
 /// The design scenarios of the varied parameters: the corners of the
-/// intervals, their centre, and the paper's stiffness values strictly inside
-/// a stiffness interval (at the centre of the other intervals); each times
-/// every combination of the listed values.
+/// intervals, their centre, and — when the stiffness is the only interval —
+/// the paper's stiffness values strictly inside it; each times every
+/// combination of the listed values.
 fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
     let intervals: Vec<(Param, Interval)> = params
         .iter()
@@ -658,7 +658,11 @@ fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
     if intervals.iter().any(|(_, i)| i.from < i.to) {
         cont.push(centre.clone());
     }
-    if let Some((_, ki)) = intervals.iter().find(|(p, _)| *p == Param::K) {
+    // With other intervals beside the stiffness, the interior points are left
+    // to the box search, which adds whichever is worst: each scenario costs
+    // a full evaluation per candidate.
+    let paper_k = intervals.len() == 1;
+    if let Some((_, ki)) = intervals.iter().find(|(p, _)| *p == Param::K && paper_k) {
         for &k in PAPER_K_VALUES_NM_PER_RAD.iter().filter(|&&k| k > ki.from && k < ki.to) {
             let mut pt = centre.clone();
             for (p, v) in pt.values.iter_mut() {

@@ -50,7 +50,8 @@ pub struct ModelEntry {
 pub struct ResultFile {
     /// Must equal [`RESULT_FORMAT`].
     pub format: String,
-    /// Format version (1).
+    /// Format version: 1, or 2 (adds the uncertainty box, the box check, the
+    /// nonlinear acceptance and each model's physical parameters).
     pub version: u32,
     /// Structure name.
     pub structure: String,
@@ -86,9 +87,9 @@ impl ResultFile {
         // The version first, whatever its JSON type, so that `-1` or `"1"` is
         // reported as an unsupported version rather than as a type error.
         match v.get("version") {
-            Some(n) if n.as_u64() == Some(1) => {}
-            Some(other) => return Err(format!("version: {other} is not supported (expected 1)")),
-            None => return Err("version: missing (expected 1)".into()),
+            Some(n) if matches!(n.as_u64(), Some(1 | 2)) => {}
+            Some(other) => return Err(format!("version: {other} is not supported (expected 1 or 2)")),
+            None => return Err("version: missing (expected 1 or 2)".into()),
         }
         // A type error names its JSON path, e.g. `controller.num[0]: invalid type: null, expected f64`.
         let r: ResultFile = serde_path_to_error::deserialize(v).map_err(|e| {

@@ -24,7 +24,7 @@ fn small_search() -> SearchSettings {
 }
 
 fn k31_file(structure: &str) -> DesignFile {
-    let mut f = DesignFile::paper_robust();
+    let mut f = DesignFile::paper_six_k();
     f.models = ModelSetSpec::default();
     f.design.structure = structure.into();
     f.design.convex_warm_start = false;
@@ -132,7 +132,7 @@ fn pi_on_first_order_plant_meets_the_cancellation_bound() {
     // G = 1/(s + 1), C = Kp + Ki/s, |C(j∞)| = Kp ≤ 2. With Ki = Kp the zero cancels the
     // pole and T = Kp/(s + Kp): 2 % settling ln(50)/Kp = 1.956 s at Kp = 2 — attainable,
     // so the optimum is at least that good. No phase crossover exists (phase > −180°).
-    let mut f = DesignFile::paper_robust();
+    let mut f = DesignFile::paper_six_k();
     f.plant = PlantSpec::TransferFunction(TfSpec { num: vec![1.0], den: vec![1.0, 1.0] });
     f.models = ModelSetSpec::default();
     f.design.structure = "pi".into();

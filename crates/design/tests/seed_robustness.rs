@@ -10,7 +10,7 @@ use design::optimize::SearchSettings;
 /// G = 1/(s + 1), C = Kp + Ki/s with |C(j∞)| = Kp ≤ 2: the cancelling PI
 /// (Ki = Kp = 2) settles in ln(50)/2 s, the optimum (see pipeline.rs).
 fn first_order_pi(seed: u64, search: SearchSettings) -> f64 {
-    let mut f = DesignFile::paper_robust();
+    let mut f = DesignFile::paper_six_k();
     f.plant = PlantSpec::TransferFunction(TfSpec { num: vec![1.0], den: vec![1.0, 1.0] });
     f.models = ModelSetSpec::default();
     f.design.structure = "pi".into();
@@ -50,7 +50,7 @@ fn cheap_problem_every_seed_reaches_the_known_optimum() {
 #[test]
 #[ignore = "slow: eight full designs (≈ 1 s each on an idle machine)"]
 fn paper_k31_default_search_spread_across_seeds_is_small() {
-    let mut f = DesignFile::paper_robust();
+    let mut f = DesignFile::paper_six_k();
     f.models = ModelSetSpec::default();
     let ts: Vec<f64> = (1..=8)
         .map(|seed| {
