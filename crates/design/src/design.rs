@@ -17,6 +17,14 @@ use plant::{PlantError, TransferFunction};
 use serde::Serialize;
 use std::time::Instant;
 
+/// Most models a design runs on (the search evaluates every candidate on each;
+/// time grows linearly with the count, memory stays below a few MB per model).
+pub const MAX_DESIGN_MODELS: usize = 200;
+
+/// Most models the convex warm start takes (its SOCP grows with models ×
+/// frequencies × filters); above it the warm start is skipped, saying why.
+pub const MAX_CONVEX_MODELS: usize = 24;
+
 /// A named parameter value with its unit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct NamedValue {
@@ -178,6 +186,14 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let models = file.models.expand(&file.plant)?;
     if models.is_empty() {
         return Err(DesignError("models: the model set is empty".into()));
+    }
+    if models.len() > MAX_DESIGN_MODELS {
+        return Err(DesignError(format!(
+            "models: {} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
+             evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
+             which is designed on its corners and centre and checked over the whole range",
+            models.len()
+        )));
     }
     let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
     // Bounds are placed around the nominal plant's characteristic frequency
@@ -369,6 +385,19 @@ fn convex_warm_start(
     let first_part = file.design.structure.split('+').next().unwrap_or("").trim().to_lowercase();
     if file.design.convex_warm_start && (first_part == "pid2" || first_part == "pid2z") {
         let t0 = Instant::now();
+        if plants.len() > MAX_CONVEX_MODELS {
+            let summary = ConvexSummary {
+                parameters: vec![],
+                certified: false,
+                worst_objective: None,
+                wall_time_s: 0.0,
+                error: Some(format!(
+                    "skipped: {} models exceed the convex path's limit of {MAX_CONVEX_MODELS}",
+                    plants.len()
+                )),
+            };
+            return (warm, Some(summary));
+        }
         let cs = convex::ConvexPidSettings {
             gm_db: Some(req.gain_margin_db),
             pm_deg: Some(req.phase_margin_deg),
