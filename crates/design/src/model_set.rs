@@ -381,7 +381,13 @@ pub struct BoxDim {
 
 /// The continuous set of flexible-joint models a design must hold on: every
 /// interval of the model set continuously, times every value of its lists.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialized (in result files) as one object: each interval under its
+/// field name as `{ "from": …, "to": … }` (e.g. `"k_nm_per_rad"`,
+/// `"mass_kg"`), `"angle_max_rad"` (the largest |q0| of an angle interval, 0
+/// without one), the listed parameters under `"lists"` and the nominal plant
+/// under `"nominal"`.
+#[derive(Debug, Clone, PartialEq)]
 pub struct UncertaintyBox {
     /// The nominal plant (values of the parameters not varied).
     pub base: FlexibleJoint,
@@ -389,6 +395,31 @@ pub struct UncertaintyBox {
     pub dims: Vec<BoxDim>,
     /// The listed (discrete) parameters and their values.
     pub lists: Vec<(Param, Vec<f64>)>,
+}
+
+impl Serialize for UncertaintyBox {
+    fn serialize<S: serde::Serializer>(&self, ser: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeMap;
+        let mut m = ser.serialize_map(None)?;
+        for d in &self.dims {
+            m.serialize_entry(d.param.field(), &d.interval)?;
+        }
+        let angle_max = self
+            .dims
+            .iter()
+            .filter(|d| d.param == Param::Angle)
+            .map(|d| d.interval.from.abs().max(d.interval.to.abs()))
+            .chain(
+                self.lists.iter().filter(|(p, _)| *p == Param::Angle).flat_map(|(_, v)| v.iter().map(|x| x.abs())),
+            )
+            .fold(0.0_f64, f64::max);
+        m.serialize_entry("angle_max_rad", &angle_max)?;
+        let lists: std::collections::BTreeMap<&str, &Vec<f64>> =
+            self.lists.iter().map(|(p, v)| (p.field(), v)).collect();
+        m.serialize_entry("lists", &lists)?;
+        m.serialize_entry("nominal", &self.base)?;
+        m.end()
+    }
 }
 
 /// A point of the box: the value of every varied parameter.
