@@ -13,6 +13,7 @@ pub mod compare;
 pub mod document;
 pub mod figure;
 pub mod figures;
+pub mod glyphs;
 pub mod plot;
 pub mod table;
 

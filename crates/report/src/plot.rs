@@ -6,6 +6,7 @@
 //! Plotters does not clip series to the plotting area, so every line is
 //! clipped here (Liang–Barsky, in the axis' own scale: log10 for log axes).
 
+use crate::glyphs::TextFix;
 use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -37,13 +38,13 @@ pub fn render_svg(fig: &Figure) -> Result<String, String> {
     Ok(out)
 }
 
-/// Render a figure as PNG bytes (8-bit RGB).
+/// Render a figure as PNG bytes (8-bit RGB); text through [`TextFix`].
 pub fn render_png(fig: &Figure) -> Result<Vec<u8>, String> {
     register_fonts();
     let (w, h) = (fig.width, fig.height);
     let mut rgb = vec![255u8; (w as usize) * (h as usize) * 3];
     {
-        let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+        let root = TextFix::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area();
         draw_figure(&root, fig)?;
         root.present().map_err(|e| format!("{}: {e}", fig.name))?;
     }
