@@ -62,19 +62,26 @@ pub fn controller_sensitivity(
     TransferFunction::from_polys(num, den)
 }
 
-/// The physical arm of a model: the nominal flexible-joint spec with the
-/// model's stiffness, provided its transfer function is the model's (to 1e-9
-/// relative); otherwise the physical parameters are not known.
-fn physical_model(spec: &PlantSpec, k: Option<f64>, g: &TransferFunction) -> Result<FlexibleJoint, String> {
-    let base = match spec {
-        PlantSpec::FlexibleJoint(fj) => fj.clone(),
-        PlantSpec::TransferFunction(_) => {
+/// The physical arm of a model: its full parameters when the result file
+/// carries them (`models[i].physical`, given here as `physical`), else the
+/// nominal flexible-joint spec with the model's stiffness; either provided its
+/// transfer function is the model's (to 1e-9 relative). Otherwise the
+/// physical parameters are not known.
+pub fn physical_model(
+    spec: &PlantSpec,
+    physical: Option<&FlexibleJoint>,
+    k: Option<f64>,
+    g: &TransferFunction,
+) -> Result<FlexibleJoint, String> {
+    let fj = match (physical, spec) {
+        (Some(fj), _) => fj.clone(),
+        (None, PlantSpec::FlexibleJoint(base)) => match k {
+            Some(k) => base.clone().with_stiffness(k),
+            None => base.clone(),
+        },
+        (None, PlantSpec::TransferFunction(_)) => {
             return Err("the plant is a transfer function: no nonlinear model to simulate".into())
         }
-    };
-    let fj = match k {
-        Some(k) => base.with_stiffness(k),
-        None => base,
     };
     let tf = fj.transfer_function().map_err(|e| e.to_string())?;
     let (a, b) = (tf.normalized(), g.normalized());
@@ -87,23 +94,30 @@ fn physical_model(spec: &PlantSpec, k: Option<f64>, g: &TransferFunction) -> Res
             .zip(b.num().coeffs().iter().chain(b.den().coeffs()))
             .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300));
     if !same {
-        return Err(
+        return Err(if physical.is_some() {
+            "the physical parameters in the result file do not give this model's transfer function".into()
+        } else {
             "the physical parameters of this model are not in the result file (only its stiffness)".into()
-        );
+        });
     }
     Ok(fj)
 }
 
-/// Simulate every model of `result` with `c` in the loop.
+/// Simulate the models `shown` (indices into `result.models`) with `c` in the
+/// loop; `physical[i]` is model i's full parameter set when the result file
+/// has it (missing entries count as None).
 pub fn simulate_all(
     result: &ResultFile,
     c: &TransferFunction,
     opts: &ArmOptions,
+    shown: &[usize],
+    physical: &[Option<FlexibleJoint>],
 ) -> Result<Vec<ArmRun>, PlantError> {
     let n = SAMPLES;
     let t_out: Vec<f64> = (0..n).map(|i| opts.horizon_s * i as f64 / (n - 1) as f64).collect();
     let mut runs = Vec::new();
-    for m in &result.models {
+    for &i in shown {
+        let Some(m) = result.models.get(i) else { continue };
         let g = TransferFunction::new(&m.plant.num, &m.plant.den)?;
         let t = c.series(&g).unity_feedback()?;
         let cs = controller_sensitivity(c, &g)?;
@@ -127,7 +141,7 @@ pub fn simulate_all(
             final_link_angle_rad: None,
             max_deviation_rad: None,
         };
-        match physical_model(&result.plant, m.k, &g) {
+        match physical_model(&result.plant, physical.get(i).and_then(|p| p.as_ref()), m.k, &g) {
             Err(why) => run.note = Some(why),
             Ok(mut fj) => {
                 if fj.torque_limit_nm.is_none() {

@@ -20,6 +20,56 @@ pub struct Content<'a> {
     pub runs: &'a [ArmRun],
     /// Figures with their SVG text, in order.
     pub figures: &'a [(Figure, String)],
+    /// Indices of the models drawn in the plots and detailed in the tables.
+    pub shown: &'a [usize],
+    /// Full physical parameters by model index, when the result file has them.
+    pub physical: &'a [Option<plant::flexible_joint::FlexibleJoint>],
+}
+
+/// One model's plant parameters as (column, value) pairs: the physical
+/// parameters of a flexible-joint model (from the result file, or the
+/// nominal plant with the model's stiffness when that reproduces its
+/// transfer function), else its transfer function's coefficients.
+pub fn model_parameters(c: &Content, i: usize) -> Vec<(String, String)> {
+    let m = &c.result.models[i];
+    let tf = || {
+        vec![
+            ("numerator (descending powers of s)".to_string(), poly_text(&m.plant.num)),
+            ("denominator".to_string(), poly_text(&m.plant.den)),
+        ]
+    };
+    let g = match plant::TransferFunction::new(&m.plant.num, &m.plant.den) {
+        Ok(g) => g,
+        Err(_) => return tf(),
+    };
+    let given = c.physical.get(i).and_then(|p| p.as_ref());
+    match crate::arm::physical_model(&c.result.plant, given, m.k, &g) {
+        Ok(fj) => {
+            let v = |x: f64| fmt_sig(x, 6);
+            vec![
+                ("Ja (kg·m²)".into(), v(fj.ja_kg_m2)),
+                ("Jm (kg·m²)".into(), v(fj.jm_kg_m2)),
+                ("M (kg)".into(), v(fj.mass_kg)),
+                ("l (m)".into(), v(fj.l_m)),
+                ("g (m/s²)".into(), v(fj.g_m_s2)),
+                ("k (N·m/rad)".into(), v(fj.k_nm_per_rad)),
+                ("link damping (N·m·s/rad)".into(), v(fj.link_damping_nms_per_rad)),
+                ("motor damping (N·m·s/rad)".into(), v(fj.motor_damping_nms_per_rad)),
+                ("torque limit (N·m)".into(), fj.torque_limit_nm.map(v).unwrap_or_else(|| "none".into())),
+                (
+                    "source".into(),
+                    if given.is_some() { "result file".into() } else { "nominal plant with the model's k".into() },
+                ),
+            ]
+        }
+        Err(why) => {
+            let mut r = tf();
+            if matches!(c.result.plant, design::model_set::PlantSpec::FlexibleJoint(_)) {
+                r.push(("physical parameters".into(), why));
+            }
+            r
+        }
+    }
 }
 
 /// Escape text for HTML.
@@ -111,8 +161,12 @@ pub fn html(c: &Content) -> String {
         }
         h.push_str("</table>\n");
     }
+    h.push_str(&html_model_parameters(c));
     h.push_str("<h2>Before and after</h2>\n<p>Before: the plant alone under negative unity feedback (L = G). After: the compensated loop (L = C·G). Every number is recomputed from the controller and the plants.</p>\n");
-    for m in &c.comparison.models {
+    if c.shown.len() < c.comparison.models.len() {
+        h.push_str(&html_summary_table(c));
+    }
+    for m in c.shown.iter().filter_map(|&i| c.comparison.models.get(i)) {
         h.push_str(&format!(
             "<h3>Model {}</h3>\n<table><tr><th>quantity</th><th>before (G alone)</th><th>after (C·G)</th></tr>\n",
             esc(&m.label)
@@ -127,6 +181,7 @@ pub fn html(c: &Content) -> String {
         }
         h.push_str("</table>\n");
     }
+    if !c.runs.is_empty() {
     h.push_str("<h2>Nonlinear arm</h2>\n<table><tr><th>model</th>");
     let header = c.runs.first().map(nonlinear_rows).unwrap_or_default();
     for (k, _) in &header {
@@ -140,7 +195,9 @@ pub fn html(c: &Content) -> String {
         }
         h.push_str("</tr>\n");
     }
-    h.push_str("</table>\n<h2>Plots</h2>\n");
+    h.push_str("</table>\n");
+    }
+    h.push_str("<h2>Plots</h2>\n");
     for (fig, svg) in c.figures {
         h.push_str(&format!("<figure id=\"{}\">\n", esc(&fig.name)));
         h.push_str(&inline_svg(svg));
@@ -179,8 +236,9 @@ pub fn markdown(c: &Content) -> String {
         }
         m.push('\n');
     }
+    m.push_str(&md_model_parameters(c));
     m.push_str("## Before and after\n\nBefore: the plant alone under negative unity feedback (L = G). After: the compensated loop (L = C·G). Recomputed from the controller and the plants.\n\n");
-    for mc in &c.comparison.models {
+    for mc in c.shown.iter().filter_map(|&i| c.comparison.models.get(i)) {
         m.push_str(&format!(
             "### Model {}\n\n| quantity | before (G alone) | after (C·G) |\n|---|---|---|\n",
             mc.label
@@ -195,7 +253,9 @@ pub fn markdown(c: &Content) -> String {
         }
         m.push('\n');
     }
-    m.push_str("## Nonlinear arm\n\n");
+    if !c.runs.is_empty() {
+        m.push_str("## Nonlinear arm\n\n");
+    }
     for run in c.runs {
         m.push_str(&format!("- **{}**: ", run.label));
         let parts: Vec<String> = nonlinear_rows(run).into_iter().map(|(k, v)| format!("{k}: {v}")).collect();
@@ -210,4 +270,97 @@ pub fn markdown(c: &Content) -> String {
         ));
     }
     m
+}
+
+/// The models' plant parameters, one table row per model, grouped by the
+/// columns they have (flexible-joint parameters or num/den).
+fn parameter_table(c: &Content) -> (Vec<String>, Vec<(String, Vec<String>)>) {
+    let mut header: Vec<String> = Vec::new();
+    let mut rows = Vec::new();
+    for i in 0..c.result.models.len() {
+        let p = model_parameters(c, i);
+        for (k, _) in &p {
+            if !header.contains(k) {
+                header.push(k.clone());
+            }
+        }
+        rows.push((c.result.models[i].label.clone(), p));
+    }
+    let rows = rows
+        .into_iter()
+        .map(|(l, p)| {
+            let cells = header
+                .iter()
+                .map(|h| p.iter().find(|(k, _)| k == h).map(|(_, v)| v.clone()).unwrap_or_else(|| "—".into()))
+                .collect();
+            (l, cells)
+        })
+        .collect();
+    (header, rows)
+}
+
+fn html_model_parameters(c: &Content) -> String {
+    let (header, rows) = parameter_table(c);
+    let mut h = String::from("<h2>Models</h2>\n<table><tr><th>model</th>");
+    for k in &header {
+        h.push_str(&format!("<th>{}</th>", esc(k)));
+    }
+    h.push_str("</tr>\n");
+    for (l, cells) in rows {
+        h.push_str(&format!("<tr><td>{}</td>", esc(&l)));
+        for v in cells {
+            h.push_str(&format!("<td>{}</td>", esc(&v)));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</table>\n");
+    h
+}
+
+fn md_model_parameters(c: &Content) -> String {
+    let (header, rows) = parameter_table(c);
+    let mut m = String::from("## Models\n\n| model |");
+    for k in &header {
+        m.push_str(&format!(" {} |", md_cell(k)));
+    }
+    m.push_str("\n|---|");
+    for _ in &header {
+        m.push_str("---|");
+    }
+    m.push('\n');
+    for (l, cells) in rows {
+        m.push_str(&format!("| {} |", md_cell(&l)));
+        for v in cells {
+            m.push_str(&format!(" {} |", md_cell(&v)));
+        }
+        m.push('\n');
+    }
+    m.push('\n');
+    m
+}
+
+/// One row per model (for results with more models than the plots show).
+fn html_summary_table(c: &Content) -> String {
+    let mut h = format!(
+        "<p>{} models; the plots and the detailed tables below show {} of them (the worst on each headline \
+         quantity, then evenly spread).</p>\n<table><tr><th>model</th><th>stability</th><th>settling time 2 % (s)</th>\
+         <th>gain margin (dB)</th><th>phase margin (°)</th><th>meets the specification</th></tr>\n",
+        c.comparison.models.len(),
+        c.shown.len()
+    );
+    for m in &c.comparison.models {
+        let a = &m.after;
+        let o = |v: Option<f64>| v.map(|x| fmt_sig(x, 4)).unwrap_or_else(|| "—".into());
+        h.push_str(&format!(
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>\n",
+            esc(&m.label),
+            a.stability,
+            o(a.settling_time_s),
+            o(a.gain_margin_db),
+            o(a.phase_margin_deg),
+            if a.meets_spec { "yes" } else { "no" }
+        ));
+    }
+    h.push_str("</table>\n");
+    h
 }

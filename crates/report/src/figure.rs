@@ -6,16 +6,20 @@
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rgb(pub u8, pub u8, pub u8);
 
-/// Colours for series, one per model (colour-blind friendly, Okabe–Ito/Tableau-like).
-pub const PALETTE: [Rgb; 8] = [
-    Rgb(0, 114, 178),
-    Rgb(213, 94, 0),
-    Rgb(0, 158, 115),
-    Rgb(204, 121, 167),
-    Rgb(86, 180, 233),
-    Rgb(230, 159, 0),
-    Rgb(120, 80, 40),
-    Rgb(90, 90, 90),
+/// Colours for series, one per model: ten hues that stay apart from each other
+/// (no two blues or two oranges next to each other) and from the red of the
+/// forbidden regions.
+pub const PALETTE: [Rgb; 10] = [
+    Rgb(31, 119, 180),  // blue
+    Rgb(255, 127, 14),  // orange
+    Rgb(44, 160, 44),   // green
+    Rgb(148, 103, 189), // purple
+    Rgb(140, 86, 75),   // brown
+    Rgb(227, 119, 194), // pink
+    Rgb(23, 190, 207),  // cyan
+    Rgb(188, 189, 34),  // olive
+    Rgb(70, 70, 70),    // dark grey
+    Rgb(0, 0, 128),     // navy
 ];
 /// Colour of "before" (plant-alone) curves when one model is shown.
 pub const GREY: Rgb = Rgb(130, 130, 130);
@@ -148,17 +152,37 @@ fn sane_range(min: f64, max: f64) -> (f64, f64) {
     (a, b)
 }
 
-/// Where a panel's legend goes.
+/// Where a panel's legend goes: always outside the plotting area, so it never
+/// covers data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum LegendAt {
-    /// Top right.
-    UpperRight,
-    /// Bottom right.
-    LowerRight,
-    /// Top left.
-    UpperLeft,
-    /// Bottom left.
-    LowerLeft,
+    /// A column to the right of the plotting area.
+    Right,
+    /// Rows below the plotting area (under the x-axis label).
+    Below,
+}
+
+/// A pixel rectangle `[x0, y0, x1, y1]` (x0 ≤ x1, y0 ≤ y1) in the figure's image.
+pub type PxRect = [i32; 4];
+
+/// Whether two pixel rectangles share any pixel.
+pub fn overlaps(a: PxRect, b: PxRect) -> bool {
+    a[0] <= b[2] && b[0] <= a[2] && a[1] <= b[3] && b[1] <= a[3]
+}
+
+/// Where one panel was drawn, in image pixels: what a test needs to check the
+/// layout (legend off the data, curves inside their plotting area).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PanelLayout {
+    /// Panel title.
+    pub title: String,
+    /// The plotting area (inside the axes).
+    pub plot_px: PxRect,
+    /// The legend box, when one was drawn.
+    pub legend_px: Option<PxRect>,
+    /// Bounding box of each drawn series (lines, markers, areas) after
+    /// clipping to the plotting area; None for a series with nothing visible.
+    pub series_px: Vec<Option<PxRect>>,
 }
 
 /// One chart.

@@ -1,40 +1,75 @@
 //! What each report plot shows, computed from the comparison, the loops and
-//! the nonlinear runs: Bode, closed-loop steps, Nyquist with the forbidden
-//! regions of the specification, pole-zero map, nonlinear arm.
+//! the nonlinear runs: Bode, closed-loop steps (transient and tail), Nyquist
+//! with the forbidden regions of the specification, pole-zero map with a zoom
+//! on every lightly damped pole, nonlinear arm.
+//!
+//! A result may hold thousands of models; the plots show at most
+//! [`MAX_SHOWN_MODELS`] of them, chosen by [`shown_models`] (the worst on each
+//! headline quantity, then evenly spread), so their size stays bounded.
 
 use crate::arm::ArmRun;
 use crate::compare::{Comparison, LoopSummary};
-use crate::figure::{model_color, Axis, Dash, Figure, Item, LegendAt, Panel, Shape, BLACK, GREY, RED};
+use crate::figure::{model_color, Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, GREY, RED};
 use plant::freqresp::{self, auto_grid};
 use plant::timeresp;
-use plant::{PlantError, TransferFunction};
+use plant::{Complex64, PlantError, TransferFunction};
 
 /// The transfer functions of one model: plant `G` and loop `L = C·G`.
 #[derive(Debug, Clone)]
 pub struct ModelLoops {
     /// Model label.
     pub label: String,
+    /// Index of the model in the comparison (and the result file).
+    pub index: usize,
     /// The plant.
     pub g: TransferFunction,
     /// The compensated loop.
     pub l: TransferFunction,
 }
 
+/// What the plant's input and output are, for axis labels and titles.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Signals {
+    /// Output axis label with unit, e.g. "link angle qa (rad)".
+    pub output: String,
+    /// Input axis label with unit, e.g. "motor torque τ (N·m)".
+    pub input: String,
+    /// Unit of the output, e.g. "rad" ("" when the plant has no declared unit).
+    pub output_unit: String,
+}
+
+impl Signals {
+    /// The flexible-joint arm: link angle out, motor torque in.
+    pub fn arm() -> Signals {
+        Signals {
+            output: "link angle qa (rad)".into(),
+            input: "motor torque τ (N·m)".into(),
+            output_unit: "rad".into(),
+        }
+    }
+
+    /// A plant given by num/den: no physical meaning or unit is known.
+    pub fn generic() -> Signals {
+        Signals {
+            output: "plant output y (plant units)".into(),
+            input: "plant input u (plant units)".into(),
+            output_unit: String::new(),
+        }
+    }
+}
+
+/// Largest number of models drawn in one plot.
+pub const MAX_SHOWN_MODELS: usize = 8;
+
 const THIN: u32 = 1;
 const BOLD: u32 = 2;
 
-fn line(
-    label: Option<String>,
-    points: Vec<(f64, f64)>,
-    color: crate::figure::Rgb,
-    dash: Dash,
-    width: u32,
-) -> Item {
+fn line(label: Option<String>, points: Vec<(f64, f64)>, color: Rgb, dash: Dash, width: u32) -> Item {
     Item::Line { label, points, color, dash, width }
 }
 
 /// Before-curve colour: grey for one model, the model colour otherwise.
-fn before_color(i: usize, n: usize) -> crate::figure::Rgb {
+fn before_color(i: usize, n: usize) -> Rgb {
     if n == 1 {
         GREY
     } else {
@@ -72,110 +107,238 @@ fn fmt(v: f64, digits: usize) -> String {
     crate::table::fmt_sig(v, digits)
 }
 
+fn opt_fmt(v: Option<f64>, digits: usize) -> String {
+    v.map(|x| fmt(x, digits)).unwrap_or_else(|| "none".into())
+}
+
+/// The models drawn in the plots: all when there are at most `max`;
+/// otherwise the worst model on each headline quantity (smallest gain
+/// margin, smallest |phase margin|, longest settling time, least damped
+/// closed-loop pole), then models evenly spread over the rest, in file order.
+pub fn shown_models(cmp: &Comparison, max: usize) -> Vec<usize> {
+    let n = cmp.models.len();
+    if n <= max {
+        return (0..n).collect();
+    }
+    let key = |f: &dyn Fn(&LoopSummary) -> Option<f64>| -> Option<usize> {
+        (0..n)
+            .filter_map(|i| f(&cmp.models[i].after).filter(|v| v.is_finite()).map(|v| (i, v)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+            .map(|(i, _)| i)
+    };
+    let mut pick: Vec<usize> = Vec::new();
+    let worst = [
+        key(&|s| s.gain_margin_db),
+        key(&|s| s.phase_margin_deg.map(f64::abs)),
+        key(&|s| Some(-s.settling_time_s.unwrap_or(f64::INFINITY).min(1e300))),
+        key(&|s| s.mode_damping.iter().map(|m| m.damping_ratio).reduce(f64::min)),
+    ];
+    for i in worst.into_iter().flatten() {
+        if !pick.contains(&i) && pick.len() < max {
+            pick.push(i);
+        }
+    }
+    let mut j = 0;
+    while pick.len() < max && j < max * 4 {
+        let i = (j * (n - 1)) / (max * 4 - 1).max(1);
+        if !pick.contains(&i) {
+            pick.push(i);
+        }
+        j += 1;
+    }
+    pick.sort_unstable();
+    pick
+}
+
+/// Whether root `r` lies on the imaginary axis (relative tolerance 1e-9).
+fn on_axis(r: Complex64) -> bool {
+    r.re.abs() <= 1e-9 * r.norm()
+}
+
+/// Phase of (jω − r) in degrees, continuous in ω: in (−90°, 90°) for Re r < 0,
+/// in (90°, 270°) for Re r > 0; a root on the axis is taken as its
+/// left-half-plane limit (−90° below Im r, +90° above).
+fn factor_phase_deg(w: f64, r: Complex64) -> f64 {
+    if on_axis(r) {
+        return if w > r.im {
+            90.0
+        } else if w < r.im {
+            -90.0
+        } else {
+            0.0
+        };
+    }
+    let a = (w - r.im).atan2(-r.re).to_degrees();
+    if r.re > 0.0 && a < 0.0 {
+        a + 360.0
+    } else {
+        a
+    }
+}
+
+/// Phase of `g(jω)` in degrees on the branch fixed at ω → 0: the gain's sign
+/// (0° or −180°) plus the phase of every zero factor minus that of every pole
+/// factor, each continuous in ω. Every model of a set therefore starts on the
+/// same branch (−90° per integrator, …), and each undamped pole pair of the
+/// plant drops the phase by 180° where it is crossed, as the limit of
+/// vanishing positive damping does.
+pub fn branch_phase_deg(g: &TransferFunction, freq_rad_s: &[f64]) -> Result<Vec<f64>, PlantError> {
+    let zeros = g.zeros()?;
+    let poles = g.poles()?;
+    let base = if g.num().lead() / g.den().lead() < 0.0 { -180.0 } else { 0.0 };
+    Ok(freq_rad_s
+        .iter()
+        .map(|&w| {
+            base + zeros.iter().map(|z| factor_phase_deg(w, *z)).sum::<f64>()
+                - poles.iter().map(|p| factor_phase_deg(w, *p)).sum::<f64>()
+        })
+        .collect())
+}
+
 /// Phase of the nearest −180° + k·360° line to `phase_deg`.
 fn nearest_critical_phase(phase_deg: f64) -> f64 {
     -180.0 + 360.0 * ((phase_deg + 180.0) / 360.0).round()
 }
 
+/// "GM … dB at … rad/s, PM …° at … rad/s" of a compensated loop (headline values,
+/// MATLAB `allmargin` convention: PM signed).
+fn margin_text(a: &LoopSummary) -> String {
+    format!(
+        "GM {} dB at {} rad/s, PM {}° at {} rad/s",
+        opt_fmt(a.gain_margin_db, 4),
+        opt_fmt(a.gain_margin_freq_rad_s, 3),
+        opt_fmt(a.phase_margin_deg, 4),
+        opt_fmt(a.phase_margin_freq_rad_s, 3)
+    )
+}
+
 /// Bode magnitude and phase of the plant (before) and of C·G (after), with
-/// the headline GM and PM of each compensated loop marked.
+/// the headline GM and PM of each compensated loop marked and given in the legend.
 pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError> {
     let n = loops.len();
     let mut mag_items = Vec::new();
     let mut ph_items = Vec::new();
     let (mut wlo, mut whi) = (f64::INFINITY, 0.0f64);
-    let mut all_mag = Vec::new();
-    let mut all_ph = Vec::new();
+    let mut after_mag = Vec::new();
     let mut curves = Vec::new();
     for (i, ml) in loops.iter().enumerate() {
         for (which, tf) in [(0, &ml.g), (1, &ml.l)] {
             let w = auto_grid(tf, 80)?;
             let b = freqresp::bode(tf, &w)?;
+            let ph = branch_phase_deg(tf, &w)?;
             wlo = wlo.min(w[0]);
-            whi = whi.max(*w.last().unwrap());
-            all_mag.extend(b.magnitude_db.iter().cloned());
-            all_ph.extend(b.phase_deg.iter().cloned());
-            curves.push((i, which, b));
+            whi = whi.max(*w.last().unwrap_or(&1.0));
+            if which == 1 {
+                after_mag.extend(b.magnitude_db.iter().cloned());
+            }
+            curves.push((i, which, w, b.magnitude_db, ph));
         }
     }
-    // Resonance peaks of undamped modes go to +∞ dB: show the body of the curves.
-    let finite_max = all_mag.iter().cloned().filter(|v| v.is_finite()).fold(f64::MIN, f64::max);
-    let top = (quantile(&all_mag, 0.99) + 15.0).min(finite_max + 5.0).min(100.0);
-    let bottom = quantile(&all_mag, 0.01) - 10.0;
-    let (top, bottom) = ((top / 20.0).ceil() * 20.0, (bottom / 20.0).floor() * 20.0);
-    let (plo, phi) = finite_range(all_ph.iter(), 0.05);
+    // Margin markers of the compensated loops (computed first: they set the ranges).
+    let mut gm_pts = Vec::new();
+    let mut pm_bars = Vec::new();
+    for (i, ml) in loops.iter().enumerate() {
+        let a = &cmp.models[ml.index].after;
+        if let (Some(gm), Some(w)) = (a.gain_margin_db, a.gain_margin_freq_rad_s) {
+            if gm.is_finite() && w > 0.0 {
+                gm_pts.push((i, w, 20.0 * ml.l.freq_response(w).norm().log10(), gm));
+            }
+        }
+        if let (Some(pm), Some(w)) = (a.phase_margin_deg, a.phase_margin_freq_rad_s) {
+            let ph = branch_phase_deg(&ml.l, &[w])?[0];
+            pm_bars.push((i, w, ph, nearest_critical_phase(ph), pm));
+        }
+    }
+    // Magnitude: from 50 dB below the lowest phase-crossover magnitude (at
+    // least −70 dB) to the body of the loop's low-frequency gain (at most +80
+    // dB); undamped resonance peaks are infinite and cut at the top.
+    let low_marker = gm_pts.iter().map(|p| p.2).fold(-20.0f64, f64::min);
+    let bottom = ((low_marker - 50.0) / 20.0).floor() * 20.0;
+    let top = ((quantile(&after_mag, 0.97) + 10.0).clamp(20.0, 80.0) / 20.0).ceil() * 20.0;
+    // Phase: every curve from its common low-frequency branch.
+    let all_ph: Vec<f64> = curves.iter().flat_map(|c| c.4.iter().cloned()).collect();
+    let (plo, phi) = finite_range(all_ph.iter(), 0.04);
     let (plo, phi) = ((plo / 90.0).floor() * 90.0, (phi / 90.0).ceil() * 90.0);
-    let xa = |_: ()| Axis::log("frequency ω (rad/s)", wlo, whi);
+    // Up to the decade above 3 × the fastest crossover or lightly damped mode.
+    let fastest = cmp
+        .models
+        .iter()
+        .flat_map(|m| {
+            m.flexible_modes.iter().map(|f| f.freq_rad_s).chain(
+                m.after.margins.gain_crossovers.iter().map(|c| c.freq_rad_s).chain(
+                    m.after.margins.phase_crossovers.iter().map(|c| c.freq_rad_s),
+                ),
+            )
+        })
+        .filter(|w| w.is_finite() && *w > 0.0)
+        .fold(0.0f64, f64::max);
+    let whi = if fastest > 0.0 { whi.min(10f64.powf((3.0 * fastest).log10().ceil())) } else { whi };
+    let xa = || Axis::log("frequency ω (rad/s)", wlo, whi);
 
     mag_items.push(line(None, vec![(wlo, 0.0), (whi, 0.0)], BLACK, Dash::Solid, THIN));
     let mut k = ((plo + 180.0) / 360.0).floor() as i64;
     while -180.0 + 360.0 * k as f64 <= phi {
         let p = -180.0 + 360.0 * k as f64;
         if p >= plo {
-            ph_items.push(line(None, vec![(wlo, p), (whi, p)], BLACK, Dash::Dotted, THIN));
+            let label = if k == 0 { Some("−180° + k·360° (phase crossover)".to_string()) } else { None };
+            ph_items.push(line(label, vec![(wlo, p), (whi, p)], BLACK, Dash::Dotted, THIN));
         }
         k += 1;
     }
-    for (i, which, b) in &curves {
+    for (i, which, w, mag, ph) in &curves {
         let color = if *which == 0 { before_color(*i, n) } else { model_color(*i) };
+        let a = &cmp.models[loops[*i].index].after;
         let label = match (n, which) {
             (1, 0) => Some(format!("before: plant G ({})", loops[*i].label)),
-            (1, _) => Some("after: loop C·G".to_string()),
+            (1, _) => Some(format!("after: loop C·G — {}", margin_text(a))),
             (_, 0) => None,
-            (_, _) => Some(format!("{} (C·G)", loops[*i].label)),
+            (_, _) => Some(format!("{}: {}", loops[*i].label, margin_text(a))),
         };
         let (dash, width) = if *which == 0 { (Dash::Dashed, THIN) } else { (Dash::Solid, BOLD) };
-        let mag: Vec<(f64, f64)> = b.freq_rad_s.iter().cloned().zip(b.magnitude_db.iter().cloned()).collect();
-        let ph: Vec<(f64, f64)> = b.freq_rad_s.iter().cloned().zip(b.phase_deg.iter().cloned()).collect();
-        mag_items.push(line(label.clone(), mag, color, dash, width));
-        ph_items.push(line(label, ph, color, dash, width));
+        let mp: Vec<(f64, f64)> = w.iter().cloned().zip(mag.iter().cloned()).collect();
+        let pp: Vec<(f64, f64)> = w.iter().cloned().zip(ph.iter().cloned()).collect();
+        mag_items.push(line(label.clone(), mp, color, dash, width));
+        ph_items.push(line(None, pp, color, dash, width));
     }
     if n > 1 {
-        mag_items.push(line(Some("plant G alone (dashed)".into()), vec![], GREY, Dash::Dashed, THIN));
+        mag_items.push(line(
+            Some("dashed, model colour: plant G alone (before)".into()),
+            vec![],
+            GREY,
+            Dash::Dashed,
+            THIN,
+        ));
     }
-    // Margin markers of the compensated loops.
-    let mut gm_pts = Vec::new();
-    let mut pm_pts = Vec::new();
-    for (i, (ml, mc)) in loops.iter().zip(&cmp.models).enumerate() {
-        let a = &mc.after;
-        if let (Some(gm), Some(w)) = (a.gain_margin_db, a.gain_margin_freq_rad_s) {
-            if gm.is_finite() && w > 0.0 {
-                let m = 20.0 * ml.l.freq_response(w).norm().log10();
-                mag_items.push(line(None, vec![(w, m), (w, 0.0)], model_color(i), Dash::Solid, BOLD + 1));
-                gm_pts.push((w, m));
-                if n <= 2 {
-                    mag_items.push(Item::Text {
-                        at: (w * 1.15, 0.5 * m),
-                        text: format!("GM {} dB at {} rad/s", fmt(gm, 3), fmt(w, 3)),
-                        color: model_color(i),
-                    });
-                }
-            }
+    for &(i, w, m, gm) in &gm_pts {
+        mag_items.push(line(None, vec![(w, m), (w, 0.0)], model_color(i), Dash::Solid, BOLD + 1));
+        if n <= 2 {
+            mag_items.push(Item::Text {
+                at: (w * 1.12, 0.5 * m),
+                text: format!("GM {} dB", fmt(gm, 3)),
+                color: model_color(i),
+            });
         }
-        if let (Some(pm), Some(w)) = (a.phase_margin_deg, a.phase_margin_freq_rad_s) {
-            let ph = freqresp::unwrapped_phase_deg(&ml.l, &[w])[0];
-            let r = nearest_critical_phase(ph);
-            ph_items.push(line(None, vec![(w, r), (w, ph)], model_color(i), Dash::Solid, BOLD + 1));
-            pm_pts.push((w, ph));
-            if n <= 2 {
-                ph_items.push(Item::Text {
-                    at: (w * 1.15, 0.5 * (r + ph)),
-                    text: format!("PM {}° at {} rad/s", fmt(pm, 3), fmt(w, 3)),
-                    color: model_color(i),
-                });
-            }
+    }
+    for &(i, w, ph, r, pm) in &pm_bars {
+        ph_items.push(line(None, vec![(w, r), (w, ph)], model_color(i), Dash::Solid, BOLD + 1));
+        if n <= 2 {
+            ph_items.push(Item::Text {
+                at: (w * 1.12, 0.5 * (r + ph)),
+                text: format!("PM {}°", fmt(pm, 3)),
+                color: model_color(i),
+            });
         }
     }
     mag_items.push(Item::Points {
-        label: Some("gain margin (phase crossover)".into()),
-        points: gm_pts,
+        label: Some("bar: gain margin, |L| to 0 dB at the phase crossover".into()),
+        points: gm_pts.iter().map(|p| (p.1, p.2)).collect(),
         color: BLACK,
         shape: Shape::Dot,
         size: 4,
     });
     ph_items.push(Item::Points {
-        label: Some("phase margin (gain crossover)".into()),
-        points: pm_pts,
+        label: Some("bar: phase margin, ∠L to the −180° line at the gain crossover".into()),
+        points: pm_bars.iter().map(|p| (p.1, p.2)).collect(),
         color: BLACK,
         shape: Shape::Dot,
         size: 4,
@@ -183,36 +346,40 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
     Ok(Figure {
         name: "bode".into(),
         title: "Bode diagram: plant alone (before) vs compensated loop C·G (after)".into(),
-        caption: "Magnitude and continuously unwrapped phase. Dashed: the plant G alone (the loop before compensation); \
-                  solid: the loop C·G. Vertical bars mark the headline gain margin (from |L| to 0 dB at the phase \
-                  crossover) and phase margin (from ∠L to the −180° line at the gain crossover) of the compensated loop. \
-                  Magnitude peaks of undamped modes are infinite and cut at the top of the plot."
+        caption: "Magnitude and phase. The phase of every curve is the sum of its zero and pole factors' phases, \
+                  all on the branch fixed at low frequency (−90° per integrator), so all models are on the same \
+                  branch; an undamped pole pair drops it by 180° where it is crossed (the limit of vanishing \
+                  damping). Dashed: the plant G alone (the loop before compensation); solid: the loop C·G. \
+                  Vertical bars mark the headline gain margin (from |L| to 0 dB at the phase crossover) and \
+                  phase margin (from ∠L to the nearest −180° + k·360° line at the gain crossover); their values \
+                  are in the legend (PM signed as MATLAB allmargin reports it). The magnitude axis is chosen \
+                  around the crossovers; peaks of undamped modes are infinite and cut at the top."
             .into(),
-        width: 1200,
-        height: 900,
+        width: 1500,
+        height: 950,
         rows: 2,
         cols: 1,
         panels: vec![
             Panel {
                 title: "magnitude".into(),
-                x: xa(()),
+                x: xa(),
                 y: Axis::linear("magnitude |L(jω)| (dB)", bottom, top),
                 items: mag_items,
-                legend: Some(LegendAt::LowerLeft),
+                legend: Some(LegendAt::Right),
             },
             Panel {
                 title: "phase".into(),
-                x: xa(()),
+                x: xa(),
                 y: Axis::linear("phase ∠L(jω) (degrees)", plo, phi),
                 items: ph_items,
-                legend: Some(LegendAt::LowerLeft),
+                legend: Some(LegendAt::Right),
             },
         ],
     })
 }
 
-/// Time span for the time-domain plots: 1.5 × the slowest compensated
-/// settling time, within [1 s, 60 s]; 10 s when none settles.
+/// Time span for the transient plots: 1.5 × the slowest compensated settling
+/// time of the shown models, within [1 s, 60 s]; 10 s when none settles.
 pub fn horizon_s(cmp: &Comparison) -> f64 {
     let ts: Vec<f64> = cmp.models.iter().filter_map(|m| m.after.settling_time_s).collect();
     if ts.is_empty() {
@@ -221,51 +388,78 @@ pub fn horizon_s(cmp: &Comparison) -> f64 {
     (1.5 * ts.iter().cloned().fold(0.0, f64::max)).clamp(1.0, 60.0)
 }
 
-/// Closed-loop unit-step responses, one panel per model: plant alone under
-/// unity feedback vs the compensated loop.
-pub fn step(cmp: &Comparison, loops: &[ModelLoops], horizon: f64) -> Result<Figure, PlantError> {
-    let n = loops.len();
-    let cols = n.clamp(1, 3);
-    let rows = n.div_ceil(cols);
+/// Time span of the tail plots: five time constants 1/|Re p| of the slowest
+/// decaying closed-loop pole of the shown models, at least the transient span
+/// and at most 600 s (20 × the transient span when a pole does not decay).
+pub fn tail_horizon_s(cmp: &Comparison, shown: &[usize], transient_s: f64) -> f64 {
+    let mut slow = f64::INFINITY;
+    let mut undecaying = false;
+    for &i in shown {
+        for p in &cmp.models[i].after.closed_loop_poles {
+            if p.re < 0.0 {
+                slow = slow.min(-p.re);
+            } else {
+                undecaying = true;
+            }
+        }
+    }
+    let h = if undecaying || !slow.is_finite() { 20.0 * transient_s } else { 5.0 / slow };
+    h.clamp(transient_s, 600.0)
+}
+
+/// Samples of a response over `horizon` s: 20 per period of the fastest
+/// closed-loop oscillation below 200 rad/s, within [2000, 20000].
+fn samples(cmp_poles: &[Complex64], horizon: f64) -> usize {
+    let w = cmp_poles.iter().map(|p| p.im.abs()).filter(|w| *w < 200.0).fold(1.0f64, f64::max);
+    ((horizon * w / std::f64::consts::TAU * 20.0) as usize).clamp(2000, 20000)
+}
+
+/// Closed-loop unit-step responses, one row per shown model: the transient
+/// (plant alone under unity feedback vs the compensated loop) and the tail
+/// (the compensated loop's deviation from its final value, up to five time
+/// constants of its slowest closed-loop pole).
+pub fn step(
+    cmp: &Comparison,
+    loops: &[ModelLoops],
+    horizon: f64,
+    tail: f64,
+    sig: &Signals,
+) -> Result<Figure, PlantError> {
     let mut panels = Vec::new();
-    for (i, (ml, mc)) in loops.iter().zip(&cmp.models).enumerate() {
+    let unit = if sig.output_unit.is_empty() { String::new() } else { format!(" {}", sig.output_unit) };
+    for (i, ml) in loops.iter().enumerate() {
+        let mc = &cmp.models[ml.index];
         let tb = ml.g.unity_feedback()?;
         let ta = ml.l.unity_feedback()?;
         let rb = timeresp::step_response(&tb, Some(horizon), Some(4000))?;
-        let ra = timeresp::step_response(&ta, Some(horizon), Some(2000))?;
-        let (mut lo, mut hi) =
-            finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
+        let ra = timeresp::step_response(&ta, Some(horizon), Some(samples(&mc.after.closed_loop_poles, horizon)))?;
+        let (mut lo, mut hi) = finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
         lo = lo.min(-0.05);
         hi = hi.max(1.1);
         let pts =
             |r: &timeresp::TimeResponse| r.time_s.iter().cloned().zip(r.output.iter().cloned()).collect();
-        let mut items = vec![line(
-            Some("reference r = 1 rad".into()),
-            vec![(0.0, 1.0), (horizon, 1.0)],
-            BLACK,
-            Dash::Dotted,
-            THIN,
-        )];
+        let mut items =
+            vec![line(Some(format!("reference r = 1{unit}")), vec![(0.0, 1.0), (horizon, 1.0)], BLACK, Dash::Dotted, THIN)];
         if let Some(yf) = mc.after.final_value {
-            for b in [0.98, 1.02] {
+            for (j, b) in [0.98, 1.02].into_iter().enumerate() {
                 items.push(line(
-                    None,
+                    if j == 0 { Some("±2 % settling band".into()) } else { None },
                     vec![(0.0, b * yf), (horizon, b * yf)],
                     model_color(i),
-                    Dash::Dotted,
+                    Dash::Dashed,
                     THIN,
                 ));
             }
         }
         items.push(line(
-            Some(format!("before: G alone, unity feedback ({})", stability_word(&mc.before))),
+            Some(format!("before: G alone, unity feedback ({})", mc.before.stability)),
             pts(&rb),
             GREY,
             Dash::Solid,
             THIN,
         ));
         items.push(line(
-            Some(format!("after: with C ({}, ts = {})", stability_word(&mc.after), settle_text(&mc.after))),
+            Some(format!("after: with C ({}, ts = {})", mc.after.stability, settle_text(&mc.after))),
             pts(&ra),
             model_color(i),
             Dash::Solid,
@@ -274,29 +468,49 @@ pub fn step(cmp: &Comparison, loops: &[ModelLoops], horizon: f64) -> Result<Figu
         panels.push(Panel {
             title: format!("closed-loop step, {}", ml.label),
             x: Axis::linear("time t (s)", 0.0, horizon),
-            y: Axis::linear("link angle qa (rad)", lo, hi),
+            y: Axis::linear(sig.output.clone(), lo, hi),
             items,
-            legend: Some(LegendAt::LowerRight),
+            legend: Some(LegendAt::Below),
+        });
+        // The tail: deviation from the final value.
+        let rt = timeresp::step_response(&ta, Some(tail), Some(samples(&mc.after.closed_loop_poles, tail)))?;
+        let yf = mc.after.final_value.unwrap_or(1.0);
+        let dev: Vec<(f64, f64)> = rt.time_s.iter().cloned().zip(rt.output.iter().map(|y| y - yf)).collect();
+        let late: Vec<f64> = dev.iter().filter(|p| p.0 >= 0.5 * horizon).map(|p| p.1.abs()).collect();
+        let amp = late.iter().cloned().fold(0.0f64, f64::max).max(0.03 * yf.abs()).min(1e3);
+        let band = 0.02 * yf.abs();
+        let mut ti = vec![
+            line(Some("±2 % of the final value".into()), vec![(0.0, band), (tail, band)], model_color(i), Dash::Dashed, THIN),
+            line(None, vec![(0.0, -band), (tail, -band)], model_color(i), Dash::Dashed, THIN),
+            line(None, vec![(0.0, 0.0), (tail, 0.0)], BLACK, Dash::Dotted, THIN),
+        ];
+        ti.push(line(Some("after: y − y_final".into()), dev, model_color(i), Dash::Solid, THIN + 1));
+        panels.push(Panel {
+            title: format!("tail, {} (5 time constants of the slowest closed-loop pole)", ml.label),
+            x: Axis::linear("time t (s)", 0.0, tail),
+            y: Axis::linear(format!("deviation y − y_final{}", if unit.is_empty() { String::new() } else { format!(" ({})", sig.output_unit) }), -1.2 * amp, 1.2 * amp),
+            items: ti,
+            legend: Some(LegendAt::Below),
         });
     }
-    let (w, h) = if n == 1 { (1200, 700) } else { (1500, 420 * rows as u32 + 60) };
+    let rows = loops.len().max(1);
     Ok(Figure {
         name: "step".into(),
-        title: "Closed-loop step response, 1 rad reference: before vs after".into(),
-        caption: "Link angle for a unit step of the reference under negative unity feedback. Grey: the plant alone \
-                  (for the paper's arm it never settles: the closed loop has undamped poles). Coloured: with the \
-                  compensator; dotted lines are the 2 % settling band."
-            .into(),
-        width: w,
-        height: h,
+        title: format!("Closed-loop step response, reference step of 1{unit}: before vs after"),
+        caption: format!(
+            "Left: the {} for a unit step of the reference under negative unity feedback. Grey: the plant alone \
+             (an undamped plant never settles: its closed loop has undamped poles). Coloured: with the \
+             compensator; dashed lines are the 2 % settling band. Right: the tail of the compensated response, \
+             its deviation from the final value over five time constants of the slowest closed-loop pole ({} s), \
+             where slowly decaying ringing shows.",
+            sig.output, fmt(tail, 3)
+        ),
+        width: 1500,
+        height: 380 * rows as u32 + 60,
         rows,
-        cols,
+        cols: 2,
         panels,
     })
-}
-
-fn stability_word(s: &LoopSummary) -> String {
-    s.stability.to_string()
 }
 
 fn settle_text(s: &LoopSummary) -> String {
@@ -306,34 +520,109 @@ fn settle_text(s: &LoopSummary) -> String {
     }
 }
 
-/// L(jω) on a dense grid for ω > 0, with NaN inserted where the curve passes
-/// through infinity (a pole of L on the jω axis) so it is not drawn across.
-fn nyquist_points(l: &TransferFunction) -> Result<Vec<(f64, f64)>, PlantError> {
-    let w = auto_grid(l, 300)?;
-    let ny = freqresp::nyquist(l, &w)?;
-    let mut out: Vec<(f64, f64)> = Vec::with_capacity(w.len() + 8);
-    for (re, im) in ny.re.iter().cloned().zip(ny.im.iter().cloned()) {
-        if let Some(&(pr, pi)) = out.last() {
-            let (a, b) = (pr.hypot(pi), re.hypot(im));
-            let d = (re - pr).hypot(im - pi);
-            if a.max(b) > 100.0 && d > a.max(b) {
-                out.push((f64::NAN, f64::NAN));
-            }
-        }
-        out.push((re, im));
+/// Radius beyond which the Nyquist overview draws arcs at infinity.
+const NYQUIST_CLIP: f64 = 1e6;
+
+/// The overview's radial compression: the unit disc unchanged, a radius
+/// r > 1 drawn at 1 + log10 r (so 10 → 2, 1000 → 4), angle kept. Radial and
+/// monotone: it keeps every encirclement of −1.
+pub fn compress(p: (f64, f64)) -> (f64, f64) {
+    let r = p.0.hypot(p.1);
+    if !(r > 1.0) || !r.is_finite() {
+        return p;
     }
-    Ok(out)
+    let s = (1.0 + r.log10()) / r;
+    (p.0 * s, p.1 * s)
 }
 
-/// Nyquist plots (overview and near −1) with the unit circle, the critical
-/// point and the regions the specification forbids.
+/// The closed Nyquist contour of `l`: ω from −∞ to 0⁻ (mirror image), the
+/// indentation around the poles of L at s = 0 and every pole on the jω axis
+/// (drawn as clockwise arcs at large radius, clipped at [`NYQUIST_CLIP`]), and
+/// ω from 0⁺ to +∞. Returns (ω > 0 part with its arcs, mirror part, arc at ω = 0).
+type Contour = (Vec<(f64, f64)>, Vec<(f64, f64)>, Vec<(f64, f64)>);
+
+fn arc(r: f64, a0: f64, a1: f64) -> Vec<(f64, f64)> {
+    // Clockwise from a0 to a1: the angle change in (−2π, 0].
+    let mut d = (a1 - a0).rem_euclid(std::f64::consts::TAU);
+    if d > 0.0 {
+        d -= std::f64::consts::TAU;
+    }
+    let steps = 48;
+    (0..=steps).map(|j| a0 + d * j as f64 / steps as f64).map(|a| (r * a.cos(), r * a.sin())).collect()
+}
+
+fn nyquist_contour(l: &TransferFunction) -> Result<Contour, PlantError> {
+    let w = auto_grid(l, 300)?;
+    let ny = freqresp::nyquist(l, &w)?;
+    let clip = |(x, y): (f64, f64)| {
+        let r = x.hypot(y);
+        if r > NYQUIST_CLIP {
+            (x / r * NYQUIST_CLIP, y / r * NYQUIST_CLIP)
+        } else {
+            (x, y)
+        }
+    };
+    let mut pos: Vec<(f64, f64)> = Vec::with_capacity(w.len() + 64);
+    for (re, im) in ny.re.iter().cloned().zip(ny.im.iter().cloned()) {
+        if !(re.is_finite() && im.is_finite()) {
+            continue;
+        }
+        let p = clip((re, im));
+        if let Some(&q) = pos.last() {
+            let (a, b) = (q.0.hypot(q.1), p.0.hypot(p.1));
+            let d = (p.0 - q.0).hypot(p.1 - q.1);
+            // Through infinity (a pole of L on the jω axis): the indentation
+            // to its right maps to a clockwise arc at large radius.
+            if a.min(b) > 100.0 && d > a.min(b) {
+                pos.extend(arc(a.max(b), q.1.atan2(q.0), p.1.atan2(p.0)));
+            }
+        }
+        pos.push(p);
+    }
+    let mirror: Vec<(f64, f64)> = pos.iter().map(|&(x, y)| (x, -y)).collect();
+    let mut origin = Vec::new();
+    if let Some(&p) = pos.first() {
+        let r = p.0.hypot(p.1);
+        if r > 100.0 {
+            origin = arc(r, (-p.1).atan2(p.0), p.1.atan2(p.0));
+        }
+    }
+    Ok((pos, mirror, origin))
+}
+
+/// Clockwise encirclements of −1 by the closed contour (mirror reversed,
+/// origin arc, positive part, back to the start), from the winding of
+/// the sampled points.
+fn encirclements(c: &Contour) -> i64 {
+    let (pos, mirror, origin) = c;
+    let path: Vec<(f64, f64)> = mirror.iter().rev().chain(origin.iter()).chain(pos.iter()).cloned().collect();
+    let mut total = 0.0;
+    for k in 0..path.len() {
+        let (a, b) = (path[k], path[(k + 1) % path.len()]);
+        let (a0, a1) = ((a.1).atan2(a.0 + 1.0), (b.1).atan2(b.0 + 1.0));
+        let mut d = a1 - a0;
+        while d > std::f64::consts::PI {
+            d -= std::f64::consts::TAU;
+        }
+        while d < -std::f64::consts::PI {
+            d += std::f64::consts::TAU;
+        }
+        total += d;
+    }
+    -(total / std::f64::consts::TAU).round() as i64
+}
+
+/// Nyquist plots with the unit circle, the critical point and the regions the
+/// specification forbids: an overview with the radius compressed beyond 1
+/// (1 + log10 r) that shows the encirclements of −1 made through the arcs at
+/// infinity of undamped poles, and a linear view near −1.
 pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError> {
     let n = loops.len();
     let g_req = cmp.required_gain_margin_db;
     let p_req = cmp.required_phase_margin_deg;
     let outer = 10f64.powf(g_req / 20.0);
     let inner = 1.0 / outer;
-    let mut common = Vec::new();
+    let mut regions = Vec::new();
     // PM sector: the unit-circle arc within ±p of −1, shaded to the origin.
     if p_req > 0.0 {
         let mut sector = vec![(0.0, 0.0)];
@@ -342,49 +631,57 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
             let a = (180.0 - p_req + 2.0 * p_req * j as f64 / steps as f64).to_radians();
             sector.push((a.cos(), a.sin()));
         }
-        let arc: Vec<(f64, f64)> = sector[1..].to_vec();
-        common.push(Item::Area {
-            label: Some(format!("forbidden: |PM| < {}°", fmt(p_req, 3))),
+        let arc_pts: Vec<(f64, f64)> = sector[1..].to_vec();
+        regions.push(Item::Area {
+            label: Some(format!("forbidden: |PM| < {}° (arc of the unit circle)", fmt(p_req, 3))),
             points: sector,
             color: RED,
             opacity: 0.12,
         });
-        common.push(line(None, arc, RED, Dash::Solid, 4));
+        regions.push(line(None, arc_pts, RED, Dash::Solid, 4));
     }
     if g_req > 0.0 {
-        common.push(line(
-            Some(format!("forbidden: |GM| < {} dB (−{} … −{})", fmt(g_req, 3), fmt(outer, 3), fmt(inner, 3))),
+        regions.push(line(
+            Some(format!("forbidden: GM < {} dB (−{} … −{})", fmt(g_req, 3), fmt(outer, 3), fmt(inner, 3))),
             vec![(-outer, 0.0), (-inner, 0.0)],
             RED,
             Dash::Solid,
             4,
         ));
     }
-    let circle: Vec<(f64, f64)> =
-        (0..=240).map(|j| j as f64 * std::f64::consts::TAU / 240.0).map(|a| (a.cos(), a.sin())).collect();
-    common.push(line(Some("unit circle".into()), circle, GREY, Dash::Dotted, THIN));
+    let circle = |r: f64| -> Vec<(f64, f64)> {
+        (0..=240).map(|j| j as f64 * std::f64::consts::TAU / 240.0).map(|a| (r * a.cos(), r * a.sin())).collect()
+    };
+    regions.push(line(Some("unit circle |L| = 1".into()), circle(1.0), GREY, Dash::Dotted, THIN));
     let mut curves = Vec::new();
+    let mut rmax = 1.0f64;
     for (i, ml) in loops.iter().enumerate() {
-        let before = nyquist_points(&ml.g)?;
-        let after = nyquist_points(&ml.l)?;
-        let mirror: Vec<(f64, f64)> = after.iter().map(|&(x, y)| (x, -y)).collect();
+        let before = nyquist_contour(&ml.g)?;
+        let after = nyquist_contour(&ml.l)?;
+        rmax = rmax.max(after.0.iter().chain(&before.0).map(|p| p.0.hypot(p.1)).fold(0.0, f64::max));
+        let na = encirclements(&after);
         let (lb, la) = if n == 1 {
-            (Some(format!("before: G ({})", ml.label)), Some("after: C·G, ω > 0".to_string()))
+            (
+                Some(format!("before: G ({})", ml.label)),
+                Some(format!("after: C·G, ω > 0 ({na} clockwise encirclements of −1)")),
+            )
         } else {
-            (None, Some(format!("{} (C·G)", ml.label)))
+            (None, Some(format!("{} C·G ({na} clockwise encirclements of −1)", ml.label)))
         };
-        curves.push(line(lb, before, before_color(i, n), Dash::Dashed, THIN));
-        curves.push(line(la, after, model_color(i), Dash::Solid, BOLD));
-        curves.push(line(
-            if n == 1 { Some("after: ω < 0 (mirror)".into()) } else { None },
-            mirror,
+        curves.push((lb, before.0, before_color(i, n), Dash::Dashed, THIN));
+        curves.push((None, before.1, before_color(i, n), Dash::Dashed, THIN));
+        curves.push((la, after.0, model_color(i), Dash::Solid, BOLD));
+        curves.push((
+            if i == 0 { Some("ω < 0 (mirror image) and arcs at infinity".into()) } else { None },
+            after.1,
             model_color(i),
             Dash::Dotted,
             THIN,
         ));
+        curves.push((None, after.2, model_color(i), Dash::Dotted, THIN));
     }
     if n > 1 {
-        curves.push(line(Some("plant G alone (dashed)".into()), vec![], GREY, Dash::Dashed, THIN));
+        curves.push((Some("dashed, model colour: plant G alone".into()), vec![], GREY, Dash::Dashed, THIN));
     }
     let critical = Item::Points {
         label: Some("critical point −1".into()),
@@ -393,30 +690,75 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         shape: Shape::Cross,
         size: 7,
     };
-    let mk = |title: &str, x: (f64, f64), y: (f64, f64), legend: Option<LegendAt>| {
-        let mut items = common.clone();
+    let mk = |title: &str, x: (f64, f64), y: (f64, f64), squash: bool, legend: Option<LegendAt>| {
+        let map = |v: &Vec<(f64, f64)>| -> Vec<(f64, f64)> {
+            if squash {
+                v.iter().map(|p| compress(*p)).collect()
+            } else {
+                v.clone()
+            }
+        };
+        let mut items = Vec::new();
+        for it in &regions {
+            items.push(match it {
+                Item::Line { label, points, color, dash, width } => {
+                    line(label.clone(), map(points), *color, *dash, *width)
+                }
+                Item::Area { label, points, color, opacity } => {
+                    Item::Area { label: label.clone(), points: map(points), color: *color, opacity: *opacity }
+                }
+                other => other.clone(),
+            });
+        }
+        if squash {
+            let mut r = 10.0;
+            let mut first = true;
+            while r <= rmax.min(NYQUIST_CLIP) * 1.0001 {
+                items.push(line(
+                    if first { Some("|L| = 10, 100, 1000, … (compressed radius 2, 3, 4, …)".into()) } else { None },
+                    map(&circle(r)),
+                    GREY,
+                    Dash::Dotted,
+                    THIN,
+                ));
+                first = false;
+                r *= 10.0;
+            }
+        }
         items.push(line(None, vec![(x.0, 0.0), (x.1, 0.0)], BLACK, Dash::Solid, THIN));
         items.push(line(None, vec![(0.0, y.0), (0.0, y.1)], BLACK, Dash::Solid, THIN));
-        items.extend(curves.iter().cloned());
-        items.push(critical.clone());
-        Panel {
-            title: title.into(),
-            x: Axis::linear("real part Re L(jω) (dimensionless)", x.0, x.1),
-            y: Axis::linear("imaginary part Im L(jω) (dimensionless)", y.0, y.1),
-            items,
-            legend,
+        for (label, pts, c, d, w) in &curves {
+            items.push(line(if legend.is_some() { label.clone() } else { None }, map(pts), *c, *d, *w));
         }
+        let mut crit = critical.clone();
+        if legend.is_none() {
+            if let Item::Points { label, .. } = &mut crit {
+                *label = None;
+            }
+        }
+        items.push(crit);
+        let (xl, yl) = if squash {
+            ("real part, radius r > 1 drawn at 1 + log10 r (dimensionless)", "imaginary part, compressed (dimensionless)")
+        } else {
+            ("real part Re L(jω) (dimensionless)", "imaginary part Im L(jω) (dimensionless)")
+        };
+        Panel { title: title.into(), x: Axis::linear(xl, x.0, x.1), y: Axis::linear(yl, y.0, y.1), items, legend }
     };
-    let r = outer.max(3.0);
+    let rc = 1.0 + rmax.min(NYQUIST_CLIP).max(outer).log10();
+    let rc = rc * 1.05;
     Ok(Figure {
         name: "nyquist".into(),
         title: "Nyquist diagram with the regions the specification forbids".into(),
         caption: format!(
-            "L(jω) for ω > 0 (solid) and its mirror image for ω < 0 (dotted); dashed: the plant alone. Red: the \
-             regions the specification GM ≥ {} dB, PM ≥ {}° forbids — the segment of the negative real axis \
-             from −{} to −{} (a phase crossover there has |GM| below {} dB) and the arc of the unit circle \
-             within ±{}° of −1 (a gain crossover there has |PM| below {}°). Left: overview; right: near −1. \
-             Curves through infinity (poles of L on the jω axis) leave the frame.",
+            "L(jω) for ω > 0 (solid) and its mirror image for ω < 0 (dotted); dashed: the plant alone. Where L has \
+             a pole on the jω axis (an undamped mode, an integrator) the contour passes it on the right, which \
+             L maps to a clockwise arc at infinity, drawn dotted at large radius; the number of clockwise \
+             encirclements of −1 by the closed contour is in the legend (the closed loop is stable when it equals \
+             minus the number of open-loop poles in the right half plane). Left: overview with the radius \
+             compressed beyond the unit circle (r drawn at 1 + log10 r, angles kept, so encirclements are kept); \
+             right: linear view near −1. Red: the regions the specification GM ≥ {} dB, PM ≥ {}° forbids — the \
+             segment of the negative real axis from −{} to −{} (a phase crossover there is less than {} dB from \
+             0 dB) and the arc of the unit circle within ±{}° of −1 (a gain crossover there has |PM| below {}°).",
             fmt(g_req, 3),
             fmt(p_req, 3),
             fmt(outer, 3),
@@ -426,30 +768,63 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
             fmt(p_req, 3)
         ),
         width: 1500,
-        height: 800,
-        rows: 1,
-        cols: 2,
+        height: 1400,
+        rows: 2,
+        cols: 1,
         panels: vec![
-            mk("overview", (-1.3 * r, 0.5 * r), (-0.95 * r, 0.95 * r), None),
-            mk("near the critical point −1", (-2.4, 1.2), (-1.9, 1.9), Some(LegendAt::UpperRight)),
+            // x spans about 1.6 × y: equal scales on the drawn panels.
+            mk("overview, compressed radius", (-1.6 * rc, 1.6 * rc), (-rc, rc), true, Some(LegendAt::Right)),
+            mk("near the critical point −1 (linear)", (-4.6, 2.6), (-1.6, 1.6), false, None),
         ],
     })
 }
 
+/// A cluster of lightly damped open-loop poles of similar frequency.
+struct Cluster {
+    poles: Vec<Complex64>,
+}
+
+/// Lightly damped (ζ < 0.3) open-loop poles with Im > 0, grouped by
+/// frequency (a gap of more than 3 % starts a new group).
+fn light_clusters(loops: &[ModelLoops]) -> Result<Vec<Cluster>, PlantError> {
+    let mut ps: Vec<Complex64> = Vec::new();
+    for ml in loops {
+        for p in ml.l.poles()? {
+            if p.im > 0.0 && -p.re / p.norm() < crate::compare::FLEXIBLE_MODE_MAX_DAMPING {
+                ps.push(p);
+            }
+        }
+    }
+    ps.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let mut out: Vec<Cluster> = Vec::new();
+    for p in ps {
+        match out.last_mut() {
+            Some(c) if p.norm() <= 1.03 * c.poles.last().map_or(0.0, |q| q.norm()) => c.poles.push(p),
+            _ => out.push(Cluster { poles: vec![p] }),
+        }
+    }
+    Ok(out)
+}
+
 /// Pole-zero map of the compensated loop: open-loop poles and zeros of C·G
-/// and closed-loop poles, full view and zoom near the origin.
+/// and closed-loop poles, every root, and a zoom on each group of lightly
+/// damped open-loop poles with the zeros and closed-loop poles nearest them
+/// (where a zero–pole near-cancellation shows).
 pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError> {
     let n = loops.len();
     let mut items = Vec::new();
     let mut all: Vec<(f64, f64)> = Vec::new();
     let mut ol_p = Vec::new();
     let mut ol_z = Vec::new();
+    let mut zeros_c: Vec<Complex64> = Vec::new();
+    let mut cl_c: Vec<Complex64> = Vec::new();
     for ml in loops {
         for p in ml.l.poles()? {
             ol_p.push((p.re, p.im));
         }
         for z in ml.l.zeros()? {
             ol_z.push((z.re, z.im));
+            zeros_c.push(z);
         }
     }
     all.extend(ol_p.iter().chain(&ol_z));
@@ -467,21 +842,24 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
         shape: Shape::Circle,
         size: 6,
     });
-    for (i, mc) in cmp.models.iter().enumerate() {
+    for (i, ml) in loops.iter().enumerate() {
+        let mc = &cmp.models[ml.index];
+        cl_c.extend(mc.after.closed_loop_poles.iter().cloned());
         let pts: Vec<(f64, f64)> = mc.after.closed_loop_poles.iter().map(|p| (p.re, p.im)).collect();
         all.extend(pts.iter());
+        let least = mc
+            .after
+            .closed_loop_poles
+            .iter()
+            .filter(|p| p.norm() > 0.0)
+            .map(|p| -p.re / p.norm())
+            .fold(f64::INFINITY, f64::min);
         let label = if n == 1 {
-            "closed-loop poles (●)".to_string()
+            format!("closed-loop poles (●), least damping ratio ζ {}", fmt(least, 3))
         } else {
-            format!("{} closed loop (●)", mc.label)
+            format!("{} closed loop (●), least ζ {}", mc.label, fmt(least, 3))
         };
-        items.push(Item::Points {
-            label: Some(label),
-            points: pts,
-            color: model_color(i),
-            shape: Shape::Dot,
-            size: 4,
-        });
+        items.push(Item::Points { label: Some(label), points: pts, color: model_color(i), shape: Shape::Dot, size: 4 });
     }
     let re_lo = all.iter().map(|p| p.0).fold(0.0f64, f64::min);
     let re_hi = all.iter().map(|p| p.0).fold(0.0f64, f64::max);
@@ -489,41 +867,76 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
     let span = (re_hi - re_lo).max(0.2 * im_hi);
     let full_x = (re_lo - 0.1 * span, re_hi + 0.15 * span);
     let full_y = (-1.1 * im_hi, 1.1 * im_hi);
-    let slow = cmp
-        .models
-        .iter()
-        .filter_map(|m| m.flexible_modes.first().map(|f| f.freq_rad_s))
-        .fold(f64::INFINITY, f64::min);
-    let r = if slow.is_finite() { 2.5 * slow } else { 0.25 * im_hi.max(span) };
-    let mk = |title: &str, x: (f64, f64), y: (f64, f64), legend| {
+    let mk = |title: String, x: (f64, f64), y: (f64, f64), legend: Option<LegendAt>| {
         let mut it = vec![
             line(None, vec![(0.0, y.0), (0.0, y.1)], BLACK, Dash::Dashed, THIN),
             line(None, vec![(x.0, 0.0), (x.1, 0.0)], GREY, Dash::Solid, THIN),
         ];
-        it.extend(items.iter().cloned());
+        it.extend(items.iter().cloned().map(|mut i| {
+            if legend.is_none() {
+                if let Item::Points { label, .. } = &mut i {
+                    *label = None;
+                }
+            }
+            i
+        }));
         Panel {
-            title: title.into(),
+            title,
             x: Axis::linear("real part Re s (1/s)", x.0, x.1),
             y: Axis::linear("imaginary part Im s (rad/s)", y.0, y.1),
             items: it,
             legend,
         }
     };
+    let mut panels = vec![mk("all roots".into(), full_x, full_y, Some(LegendAt::Right))];
+    let nearest = |set: &[Complex64], p: Complex64| -> Option<Complex64> {
+        set.iter().filter(|z| z.im >= 0.0).cloned().min_by(|a, b| (a - p).norm().total_cmp(&(b - p).norm()))
+    };
+    for c in light_clusters(loops)?.iter().take(5) {
+        let mut pts: Vec<Complex64> = c.poles.clone();
+        let mut gap = f64::INFINITY;
+        for &p in &c.poles {
+            if let Some(z) = nearest(&zeros_c, p) {
+                if (z - p).norm() < 0.5 * p.norm() {
+                    pts.push(z);
+                }
+                gap = gap.min((z - p).norm());
+            }
+            if let Some(q) = nearest(&cl_c, p) {
+                if (q - p).norm() < 0.5 * p.norm() {
+                    pts.push(q);
+                }
+            }
+        }
+        let cre = pts.iter().map(|p| p.re).sum::<f64>() / pts.len() as f64;
+        let cim = pts.iter().map(|p| p.im).sum::<f64>() / pts.len() as f64;
+        let fmid = c.poles.iter().map(|p| p.norm()).sum::<f64>() / c.poles.len() as f64;
+        let reach = pts.iter().map(|p| (p.re - cre).abs().max((p.im - cim).abs())).fold(0.0f64, f64::max);
+        let h = (1.3 * reach).max(2e-3 * fmid).min(0.5 * fmid);
+        let gap_text = if gap.is_finite() { format!(", nearest zero {} rad/s away", fmt(gap, 3)) } else { String::new() };
+        panels.push(mk(
+            format!("zoom: lightly damped poles near {} rad/s{gap_text}", fmt(fmid, 3)),
+            (cre - h, cre + h),
+            (cim - h, cim + h),
+            None,
+        ));
+    }
+    let np = panels.len();
+    let (rows, cols) = if np <= 1 { (1, 1) } else { (np.div_ceil(2), 2) };
     Ok(Figure {
         name: "pole_zero".into(),
         title: "Pole-zero map: open loop C·G and closed loop".into(),
         caption: "× open-loop poles and ○ zeros of the loop C·G; ● closed-loop poles (roots of Dc·Dg + Nc·Ng, \
-                  no cancellation). Dashed: the imaginary axis. Left: every root; right: zoom near the origin, \
-                  where the flexible modes and the dominant closed-loop poles are."
+                  no cancellation). Dashed: the imaginary axis. First panel: every root; then a zoom (equal \
+                  scales) on each group of lightly damped open-loop poles (ζ < 0.3) with the zeros and \
+                  closed-loop poles nearest them: a zero on top of a lightly damped pole cancels it in C·G but \
+                  leaves a closed-loop pole there, as little damped as the plant's."
             .into(),
-        width: 1500,
-        height: 760,
-        rows: 1,
-        cols: 2,
-        panels: vec![
-            mk("all roots", full_x, full_y, Some(LegendAt::UpperLeft)),
-            mk("near the origin", (-1.3 * r, 0.3 * r), (-r, r), None),
-        ],
+        width: 1600,
+        height: 640 * rows as u32 + 60,
+        rows,
+        cols,
+        panels,
     })
 }
 
@@ -556,23 +969,17 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
             r.linear_torque.time_s.iter().cloned().zip(r.linear_torque.output.iter().cloned()).collect();
         qa_vals.extend(r.linear_link_angle.output.iter());
         tau_vals.extend(r.linear_torque.output.iter());
+        let limit_text = match r.torque_limit_nm {
+            Some(t) => format!("|τ| ≤ {} N·m", fmt(t, 3)),
+            None => "no torque limit".into(),
+        };
         let (l_nl, l_lin) = if n == 1 {
-            (
-                Some(format!(
-                    "nonlinear arm (sin qa, {})",
-                    match r.torque_limit_nm {
-                        Some(t) => format!("|τ| ≤ {} N·m", fmt(t, 3)),
-                        None => "no torque limit".into(),
-                    }
-                )),
-                Some("linear prediction".to_string()),
-            )
+            (Some(format!("nonlinear arm (sin qa, {limit_text})")), Some("linear prediction".to_string()))
         } else {
-            (Some(format!("{} nonlinear", r.label)), None)
+            (Some(format!("{} nonlinear ({limit_text})", r.label)), None)
         };
         if let Some(tr) = &r.nonlinear {
-            let q: Vec<(f64, f64)> =
-                tr.time_s.iter().cloned().zip(tr.link_angle_rad.iter().cloned()).collect();
+            let q: Vec<(f64, f64)> = tr.time_s.iter().cloned().zip(tr.link_angle_rad.iter().cloned()).collect();
             let t: Vec<(f64, f64)> = tr.time_s.iter().cloned().zip(tr.torque_nm.iter().cloned()).collect();
             qa_vals.extend(tr.link_angle_rad.iter());
             tau_vals.extend(tr.torque_nm.iter());
@@ -586,7 +993,9 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
         }
     }
     if n > 1 {
-        qa.push(line(Some("linear prediction (dashed)".into()), vec![], GREY, Dash::Dashed, THIN + 1));
+        let dashed = Some("dashed, model colour: linear prediction".to_string());
+        qa.push(line(dashed.clone(), vec![], GREY, Dash::Dashed, THIN + 1));
+        tau.push(line(dashed, vec![], GREY, Dash::Dashed, THIN + 1));
     }
     limits.sort_by(|a, b| a.total_cmp(b));
     limits.dedup();
@@ -609,8 +1018,8 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
              scaled by the step.",
             fmt(step, 3)
         ),
-        width: 1200,
-        height: 950,
+        width: 1500,
+        height: 1000,
         rows: 2,
         cols: 1,
         panels: vec![
@@ -619,15 +1028,52 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
                 x: Axis::linear("time t (s)", 0.0, horizon),
                 y: Axis::linear("link angle qa (rad)", qlo, qhi),
                 items: qa,
-                legend: Some(LegendAt::LowerRight),
+                legend: Some(LegendAt::Right),
             },
             Panel {
                 title: "motor torque".into(),
                 x: Axis::linear("time t (s)", 0.0, horizon),
                 y: Axis::linear("motor torque τ (N·m)", tlo, thi),
                 items: tau,
-                legend: Some(LegendAt::UpperRight),
+                legend: Some(LegendAt::Right),
             },
         ],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn branch_phase_of_an_undamped_plant_is_exact() {
+        // G = 1/((s² + 1)(s² + 100)): 0° below 1 rad/s, −180° between, −360° above,
+        // whatever sign the root finder gives the (zero) real parts.
+        let g = TransferFunction::new(&[1.0], &[1.0, 0.0, 101.0, 0.0, 100.0]).unwrap();
+        let ph = branch_phase_deg(&g, &[0.5, 3.0, 20.0]).unwrap();
+        assert_eq!(ph, vec![0.0, -180.0, -360.0]);
+        // An integrator and a lag: −90° − atan(ω).
+        let l = TransferFunction::new(&[1.0], &[1.0, 1.0, 0.0]).unwrap();
+        let ph = branch_phase_deg(&l, &[1.0]).unwrap();
+        assert!((ph[0] + 135.0).abs() < 1e-12, "{ph:?}");
+    }
+
+    #[test]
+    fn compression_keeps_the_unit_disc_and_logs_the_rest() {
+        assert_eq!(compress((-0.5, 0.0)), (-0.5, 0.0));
+        let (x, y) = compress((0.0, 1000.0));
+        assert!(x.abs() < 1e-12 && (y - 4.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn encirclements_of_an_unstable_loop() {
+        // L = 2/(s − 1): one open-loop pole in the right half plane, the
+        // closed loop s + 1 is stable, so the contour encircles −1 once
+        // counter-clockwise (−1 clockwise).
+        let l = TransferFunction::new(&[2.0], &[1.0, -1.0]).unwrap();
+        assert_eq!(encirclements(&nyquist_contour(&l).unwrap()), -1);
+        // L = 0.5/(s + 1): no encirclement.
+        let l = TransferFunction::new(&[0.5], &[1.0, 1.0]).unwrap();
+        assert_eq!(encirclements(&nyquist_contour(&l).unwrap()), 0);
     }
 }

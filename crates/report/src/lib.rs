@@ -32,6 +32,28 @@ pub struct ReportOptions {
     /// Reference step of the nonlinear run, rad (default: the requirements'
     /// `torque_step_rad`).
     pub step_rad: Option<f64>,
+    /// Full physical parameters of each model, by model index, when the
+    /// result file carries them (`models[i].physical`); a missing entry or
+    /// None falls back to the nominal plant with the model's stiffness.
+    pub physical: Vec<Option<plant::flexible_joint::FlexibleJoint>>,
+}
+
+/// Read `models[i].physical` (a flexible-joint parameter object) of every
+/// model from the result file's JSON text; a model without it, or with one
+/// that does not parse, gets None.
+pub fn physical_from_json(text: &str) -> Vec<Option<plant::flexible_joint::FlexibleJoint>> {
+    let v: serde_json::Value = match serde_json::from_str(text) {
+        Ok(v) => v,
+        Err(_) => return Vec::new(),
+    };
+    v.get("models")
+        .and_then(|m| m.as_array())
+        .map(|ms| {
+            ms.iter()
+                .map(|m| m.get("physical").and_then(|p| serde_json::from_value(p.clone()).ok()))
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// One output file: name relative to the report directory, and contents.
@@ -48,8 +70,13 @@ pub struct OutputFile {
 pub struct Report {
     /// The recomputed comparison.
     pub comparison: Comparison,
-    /// The nonlinear runs.
+    /// The nonlinear runs (of the shown models, flexible-joint plants only).
     pub runs: Vec<arm::ArmRun>,
+    /// Indices of the models drawn in the plots (all up to
+    /// [`figures::MAX_SHOWN_MODELS`], else a selection: [`figures::shown_models`]).
+    pub shown: Vec<usize>,
+    /// Every figure and where its panels were drawn in its PNG.
+    pub layouts: Vec<(figure::Figure, Vec<figure::PanelLayout>)>,
     /// Every file of the report: report.html, summary.md, comparison.json and
     /// each plot as .svg and .png.
     pub files: Vec<OutputFile>,
@@ -66,15 +93,19 @@ pub const JSON_FILE: &str = "comparison.json";
 pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, String> {
     let comparison = compare(result).map_err(|e| e.to_string())?;
     let c = result.controller_tf()?;
-    let loops: Vec<figures::ModelLoops> = result
-        .models
+    let shown = figures::shown_models(&comparison, figures::MAX_SHOWN_MODELS);
+    let loops: Vec<figures::ModelLoops> = shown
         .iter()
-        .map(|m| {
+        .map(|&i| {
+            let m = &result.models[i];
             let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| e.to_string())?;
-            Ok(figures::ModelLoops { label: m.label.clone(), l: c.series(&g), g })
+            Ok(figures::ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), g })
         })
         .collect::<Result<_, String>>()?;
+    let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
+    let signals = if is_arm { figures::Signals::arm() } else { figures::Signals::generic() };
     let horizon = figures::horizon_s(&comparison);
+    let tail = figures::tail_horizon_s(&comparison, &shown, horizon);
     let step_rad = opts.step_rad.unwrap_or(result.requirements.torque_step_rad);
     if !(step_rad.is_finite() && step_rad != 0.0) {
         return Err(format!("step: {step_rad} rad is not a usable reference step"));
@@ -88,28 +119,43 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     let arm_horizon = (3.0 * horizon).clamp(5.0, 120.0);
     let arm_opts =
         arm::ArmOptions { step_rad, default_torque_limit_nm: opts.torque_limit_nm, horizon_s: arm_horizon };
-    let runs = arm::simulate_all(result, &c, &arm_opts).map_err(|e| e.to_string())?;
-    let figs = vec![
+    let runs = if is_arm {
+        arm::simulate_all(result, &c, &arm_opts, &shown, &opts.physical).map_err(|e| e.to_string())?
+    } else {
+        Vec::new()
+    };
+    let mut figs = vec![
         figures::bode(&comparison, &loops).map_err(|e| e.to_string())?,
-        figures::step(&comparison, &loops, horizon).map_err(|e| e.to_string())?,
+        figures::step(&comparison, &loops, horizon, tail, &signals).map_err(|e| e.to_string())?,
         figures::nyquist(&comparison, &loops).map_err(|e| e.to_string())?,
         figures::pole_zero(&comparison, &loops).map_err(|e| e.to_string())?,
-        figures::nonlinear(&runs, arm_horizon),
     ];
+    if runs.iter().any(|r| r.nonlinear.is_some()) {
+        figs.push(figures::nonlinear(&runs, arm_horizon));
+    }
     let mut files = Vec::new();
     let mut rendered = Vec::new();
+    let mut layouts = Vec::new();
     for f in figs {
         let svg = plot::render_svg(&f)?;
-        let png = plot::render_png(&f)?;
+        let (png, layout) = plot::render_png_layout(&f)?;
+        layouts.push((f.clone(), layout));
         files.push(OutputFile { name: format!("{}.svg", f.name), bytes: svg.clone().into_bytes() });
         files.push(OutputFile { name: format!("{}.png", f.name), bytes: png });
         rendered.push((f, svg));
     }
-    let content =
-        document::Content { source, result, comparison: &comparison, runs: &runs, figures: &rendered };
+    let content = document::Content {
+        source,
+        result,
+        comparison: &comparison,
+        runs: &runs,
+        figures: &rendered,
+        shown: &shown,
+        physical: &opts.physical,
+    };
     files.push(OutputFile { name: HTML_FILE.into(), bytes: document::html(&content).into_bytes() });
     files.push(OutputFile { name: MARKDOWN_FILE.into(), bytes: document::markdown(&content).into_bytes() });
     let json = serde_json::to_string_pretty(&comparison).map_err(|e| e.to_string())?;
     files.push(OutputFile { name: JSON_FILE.into(), bytes: json.into_bytes() });
-    Ok(Report { comparison, runs, files })
+    Ok(Report { comparison, runs, shown, layouts, files })
 }

@@ -1,15 +1,19 @@
 //! Drawing [`Figure`]s with plotters to SVG text and PNG bytes. No system font
 //! library is used: DejaVu Sans, embedded in the binary by the `dejavu`
 //! crate, is registered with plotters' ab_glyph text backend under
-//! "sans-serif" before anything is drawn (BRIEF §5).
+//! "sans-serif" before anything is drawn, and PNG text is drawn by
+//! [`TextFix`].
 //!
 //! Plotters does not clip series to the plotting area, so every line is
 //! clipped here (Liang–Barsky, in the axis' own scale: log10 for log axes).
+//! Legends are drawn here too, beside or below the plotting area (never on
+//! it), and [`render_png_layout`] returns where everything went.
 
+use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, PanelLayout, PxRect, Rgb, Shape};
 use crate::glyphs::TextFix;
-use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::{register_font, FontStyle};
 use std::sync::Once;
 
@@ -40,30 +44,43 @@ pub fn render_svg(fig: &Figure) -> Result<String, String> {
 
 /// Render a figure as PNG bytes (8-bit RGB); text through [`TextFix`].
 pub fn render_png(fig: &Figure) -> Result<Vec<u8>, String> {
-    register_fonts();
-    let (w, h) = (fig.width, fig.height);
-    let mut rgb = vec![255u8; (w as usize) * (h as usize) * 3];
-    {
-        let root = TextFix::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area();
-        draw_figure(&root, fig)?;
-        root.present().map_err(|e| format!("{}: {e}", fig.name))?;
-    }
-    let mut png_bytes = Vec::new();
-    {
-        let mut enc = png::Encoder::new(&mut png_bytes, w, h);
-        enc.set_color(png::ColorType::Rgb);
-        enc.set_depth(png::BitDepth::Eight);
-        let mut writer = enc.write_header().map_err(|e| format!("{}: PNG: {e}", fig.name))?;
-        writer.write_image_data(&rgb).map_err(|e| format!("{}: PNG: {e}", fig.name))?;
-    }
-    Ok(png_bytes)
+    render_png_layout(fig).map(|(png, _)| png)
 }
 
 fn color(c: Rgb) -> RGBColor {
     RGBColor(c.0, c.1, c.2)
 }
 
-fn draw_figure<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, fig: &Figure) -> Result<(), String>
+/// Render a figure as PNG bytes and return where each panel was drawn.
+pub fn render_png_layout(fig: &Figure) -> Result<(Vec<u8>, Vec<PanelLayout>), String> {
+    register_fonts();
+    let (w, h) = (fig.width, fig.height);
+    let mut rgb = vec![255u8; (w as usize) * (h as usize) * 3];
+    let layout;
+    {
+        let root = TextFix::new(BitMapBackend::with_buffer(&mut rgb, (w, h))).into_drawing_area();
+        layout = draw_figure(&root, fig)?;
+        root.present().map_err(|e| format!("{}: {e}", fig.name))?;
+    }
+    Ok((encode_png(fig, &rgb)?, layout))
+}
+
+fn encode_png(fig: &Figure, rgb: &[u8]) -> Result<Vec<u8>, String> {
+    let mut png_bytes = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut png_bytes, fig.width, fig.height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().map_err(|e| format!("{}: PNG: {e}", fig.name))?;
+        writer.write_image_data(rgb).map_err(|e| format!("{}: PNG: {e}", fig.name))?;
+    }
+    Ok(png_bytes)
+}
+
+fn draw_figure<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+) -> Result<Vec<PanelLayout>, String>
 where
     DB::ErrorType: 'static,
 {
@@ -77,16 +94,30 @@ where
     ))
     .map_err(err)?;
     let areas = body.split_evenly((fig.rows.max(1), fig.cols.max(1)));
+    // One width for every right-hand legend of the figure, so the panels' axes line up.
+    let legend_w = fig
+        .panels
+        .iter()
+        .filter(|p| p.legend == Some(LegendAt::Right))
+        .flat_map(|p| legend_entries(p).into_iter().map(|(t, _)| entry_width(root, &t)))
+        .max()
+        .unwrap_or(0)
+        + 2 * LEGEND_PAD_PX
+        + 10;
+    let mut layout = Vec::new();
     for (area, panel) in areas.iter().zip(&fig.panels) {
-        draw_panel(area, panel).map_err(|e| format!("{}: {}: {e}", fig.name, panel.title))?;
+        layout.push(
+            draw_panel(area, panel, legend_w).map_err(|e| format!("{}: {}: {e}", fig.name, panel.title))?,
+        );
     }
-    Ok(())
+    Ok(layout)
 }
 
 /// Axis tick text: plain decimals for moderate values, powers of ten otherwise.
 fn fmt_tick(v: &f64) -> String {
     let v = *v;
-    if v == 0.0 {
+    // A tick at zero computed as a rounding residue (6.9e-18) is zero.
+    if v.abs() < 1e-13 {
         return "0".into();
     }
     let a = v.abs();
@@ -100,6 +131,44 @@ fn fmt_tick(v: &f64) -> String {
     let s = format!("{v:.6}");
     let s = s.trim_end_matches('0').trim_end_matches('.').to_string();
     s.replace('-', "−")
+}
+
+/// One legend entry: the sample drawn before its text.
+#[derive(Clone)]
+enum Sample {
+    Line(Rgb, Dash, u32),
+    Marker(Rgb, Shape, u32),
+    Fill(Rgb, f64),
+}
+
+fn legend_entries(p: &Panel) -> Vec<(String, Sample)> {
+    p.items
+        .iter()
+        .filter_map(|it| match it {
+            Item::Line { label: Some(l), color, dash, width, .. } => {
+                Some((l.clone(), Sample::Line(*color, *dash, *width)))
+            }
+            Item::Points { label: Some(l), color, shape, size, .. } => {
+                Some((l.clone(), Sample::Marker(*color, *shape, *size)))
+            }
+            Item::Area { label: Some(l), color, opacity, .. } => {
+                Some((l.clone(), Sample::Fill(*color, *opacity)))
+            }
+            _ => None,
+        })
+        .collect()
+}
+
+const LEGEND_ROW_PX: i32 = 19;
+const LEGEND_SAMPLE_PX: i32 = 30;
+const LEGEND_PAD_PX: i32 = 8;
+const LEGEND_GAP_PX: i32 = 18;
+
+/// Width of a legend entry (sample, gap, text), px.
+fn entry_width<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, text: &str) -> i32 {
+    let font: TextStyle = (FONT, 13).into_font().into();
+    let w = area.estimate_text_size(text, &font).map(|(w, _)| w as i32).unwrap_or(7 * text.len() as i32);
+    LEGEND_SAMPLE_PX + 6 + w
 }
 
 macro_rules! draw_chart {
@@ -119,42 +188,64 @@ macro_rules! draw_chart {
             .light_line_style(RGBColor(240, 240, 240))
             .draw()
             .map_err(|e| e.to_string())?;
-        let mut labelled = false;
+        let mut series = Vec::new();
         for item in &$p.items {
-            labelled |= draw_item(&mut chart, &$p.x, &$p.y, item)?;
+            series.push(draw_item(&mut chart, &$p.x, &$p.y, item)?);
         }
-        if let (Some(at), true) = ($p.legend, labelled) {
-            let pos = match at {
-                LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
-                LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
-                LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
-                LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
-            };
-            chart
-                .configure_series_labels()
-                .position(pos)
-                .background_style(WHITE.mix(0.88))
-                .border_style(RGBColor(160, 160, 160))
-                .label_font((FONT, 13).into_font().color(&BLACK))
-                .draw()
-                .map_err(|e| e.to_string())?;
-        }
-        Ok(())
+        let (xr, yr) = chart.plotting_area().get_pixel_range();
+        ([xr.start, yr.start, xr.end - 1, yr.end - 1], series)
     }};
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<(), String>
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+    legend_w: i32,
+) -> Result<PanelLayout, String>
 where
     DB::ErrorType: 'static,
 {
-    let mut b = ChartBuilder::on(area);
+    let entries = legend_entries(p);
+    let (aw, ah) = area.dim_in_pixel();
+    let (aw, ah) = (aw as i32, ah as i32);
+    // Split off the legend: it lives beside or below the chart, never on it.
+    let (chart_area, legend_area, rows) = match (p.legend, entries.is_empty()) {
+        (Some(LegendAt::Right), false) => {
+            let lw = legend_w.min(aw / 2);
+            let (c, l) = area.split_horizontally(aw - lw);
+            let rows: Vec<Vec<usize>> = (0..entries.len()).map(|i| vec![i]).collect();
+            (c, Some(l), rows)
+        }
+        (Some(LegendAt::Below), false) => {
+            // Pack entries into lines of the panel's width.
+            let avail = aw - 2 * LEGEND_PAD_PX - 12;
+            let mut rows: Vec<Vec<usize>> = vec![vec![]];
+            let mut used = 0;
+            for (i, (t, _)) in entries.iter().enumerate() {
+                let w = entry_width(area, t) + LEGEND_GAP_PX;
+                if used + w > avail && !rows.last().map_or(true, |r| r.is_empty()) {
+                    rows.push(vec![]);
+                    used = 0;
+                }
+                if let Some(r) = rows.last_mut() {
+                    r.push(i);
+                }
+                used += w;
+            }
+            let lh = rows.len() as i32 * LEGEND_ROW_PX + 2 * LEGEND_PAD_PX;
+            let (c, l) = area.split_vertically((ah - lh - 4).max(ah / 2));
+            (c, Some(l), rows)
+        }
+        _ => (area.clone(), None, vec![]),
+    };
+    let mut b = ChartBuilder::on(&chart_area);
     b.caption(p.title.as_str(), (FONT, 17).into_font().color(&BLACK))
         .margin(8)
         // Room for the last log-axis label, which plotters centres on the axis end.
         .margin_right(36)
         .x_label_area_size(48)
         .y_label_area_size(78);
-    match p.x.log {
+    let (plot_px, series_px) = match p.x.log {
         true => {
             let chart = b
                 .build_cartesian_2d((p.x.min..p.x.max).log_scale(), p.y.min..p.y.max)
@@ -166,128 +257,159 @@ where
                 b.build_cartesian_2d(p.x.min..p.x.max, p.y.min..p.y.max).map_err(|e| e.to_string())?;
             draw_chart!(chart, p)
         }
-    }
+    };
+    let legend_px = match legend_area {
+        Some(la) => Some(draw_legend(&la, &entries, &rows, p.legend == Some(LegendAt::Right))?),
+        None => None,
+    };
+    Ok(PanelLayout { title: p.title.clone(), plot_px, legend_px, series_px })
 }
 
-/// Draw one item; true when it added a legend entry.
+/// Draw the legend box in `la` (entries in `rows`); returns its pixel box.
+fn draw_legend<DB: DrawingBackend>(
+    la: &DrawingArea<DB, Shift>,
+    entries: &[(String, Sample)],
+    rows: &[Vec<usize>],
+    right: bool,
+) -> Result<PxRect, String>
+where
+    DB::ErrorType: 'static,
+{
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let (x0, y0) = la.get_base_pixel();
+    let (lw, _) = la.dim_in_pixel();
+    let widths: Vec<i32> = entries.iter().map(|(t, _)| entry_width(la, t)).collect();
+    let row_w = |r: &Vec<usize>| r.iter().map(|&i| widths[i] + LEGEND_GAP_PX).sum::<i32>() - LEGEND_GAP_PX;
+    let box_w = rows.iter().map(row_w).max().unwrap_or(0) + 2 * LEGEND_PAD_PX;
+    let box_h = rows.len() as i32 * LEGEND_ROW_PX + 2 * LEGEND_PAD_PX - 4;
+    // Local coordinates of the legend's area: a right legend starts at its
+    // left edge, below the panel caption; a bottom one is centred.
+    let (bx, by) = if right { (4, 40) } else { (((lw as i32 - box_w) / 2).max(4), 2) };
+    la.draw(&Rectangle::new(
+        [(bx, by), (bx + box_w, by + box_h)],
+        ShapeStyle { color: RGBColor(160, 160, 160).to_rgba(), filled: false, stroke_width: 1 },
+    ))
+    .map_err(e)?;
+    let font = (FONT, 13).into_font().color(&BLACK).pos(Pos::new(HPos::Left, VPos::Center));
+    for (r, row) in rows.iter().enumerate() {
+        let cy = by + LEGEND_PAD_PX + r as i32 * LEGEND_ROW_PX + LEGEND_ROW_PX / 2 - 2;
+        let mut cx = bx + LEGEND_PAD_PX;
+        for &i in row {
+            let (text, sample) = &entries[i];
+            match sample {
+                Sample::Line(c, dash, width) => {
+                    let st = ShapeStyle { color: color(*c).to_rgba(), filled: false, stroke_width: *width };
+                    let segs: Vec<(i32, i32)> = match dash {
+                        Dash::Solid => vec![(0, LEGEND_SAMPLE_PX - 4)],
+                        Dash::Dashed => vec![(0, 9), (15, 26)],
+                        Dash::Dotted => vec![(0, 2), (6, 8), (12, 14), (18, 20), (24, 26)],
+                    };
+                    for (a, b) in segs {
+                        la.draw(&PathElement::new(vec![(cx + a, cy), (cx + b, cy)], st)).map_err(e)?;
+                    }
+                }
+                Sample::Marker(c, shape, size) => {
+                    let s = *size as i32;
+                    let at = (cx + 12, cy);
+                    let stroke = ShapeStyle { color: color(*c).to_rgba(), filled: false, stroke_width: 2 };
+                    let fill = ShapeStyle { color: color(*c).to_rgba(), filled: true, stroke_width: 1 };
+                    match shape {
+                        Shape::Cross => la.draw(&Cross::new(at, s, stroke)).map_err(e)?,
+                        Shape::Circle => la.draw(&Circle::new(at, s, stroke)).map_err(e)?,
+                        Shape::Dot => la.draw(&Circle::new(at, s, fill)).map_err(e)?,
+                    }
+                }
+                Sample::Fill(c, op) => {
+                    la.draw(&Rectangle::new([(cx, cy - 6), (cx + 26, cy + 6)], color(*c).mix(*op).filled()))
+                        .map_err(e)?;
+                }
+            }
+            la.draw(&Text::new(text.clone(), (cx + LEGEND_SAMPLE_PX + 6, cy), font.clone())).map_err(e)?;
+            cx += widths[i] + LEGEND_GAP_PX;
+        }
+    }
+    Ok([x0 + bx, y0 + by, x0 + bx + box_w, y0 + by + box_h])
+}
+
+/// Grow `bb` to hold `p` (pixels).
+fn grow(bb: &mut Option<PxRect>, p: (i32, i32), r: i32) {
+    let b = bb.get_or_insert([p.0 - r, p.1 - r, p.0 + r, p.1 + r]);
+    b[0] = b[0].min(p.0 - r);
+    b[1] = b[1].min(p.1 - r);
+    b[2] = b[2].max(p.0 + r);
+    b[3] = b[3].max(p.1 + r);
+}
+
+/// Draw one item; returns the pixel bounding box of what was drawn.
 fn draw_item<'a, DB, CT>(
     chart: &mut ChartContext<'a, DB, CT>,
     x: &Axis,
     y: &Axis,
     item: &Item,
-) -> Result<bool, String>
+) -> Result<Option<PxRect>, String>
 where
     DB: DrawingBackend + 'a,
     DB::ErrorType: 'static,
     CT: CoordTranslate<From = (f64, f64)>,
 {
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+    let mut bb = None;
     match item {
-        Item::Line { label, points, color: c, dash, width } => {
+        Item::Line { points, color: c, dash, width, .. } => {
             let style = ShapeStyle { color: color(*c).to_rgba(), filled: false, stroke_width: *width };
-            let pieces = clip_polyline(points, x, y);
-            let mut first = true;
-            let mut labelled = false;
-            let draw_piece = |chart: &mut ChartContext<'a, DB, CT>, piece: Vec<(f64, f64)>| match dash {
-                Dash::Solid => chart.draw_series(LineSeries::new(piece, style)).map(|_| ()),
-                Dash::Dashed => chart
-                    .draw_series(DashedLineSeries::new(piece, 9 + 2 * *width, 6 + *width, style))
-                    .map(|_| ()),
-                Dash::Dotted => chart
-                    .draw_series(DashedLineSeries::new(piece, *width + 1, 3 * *width + 3, style))
-                    .map(|_| ()),
-            };
-            for piece in pieces {
-                if first {
-                    if let Some(l) = label {
-                        // The legend entry hangs on an empty series drawn once.
-                        register_legend(chart, l, style, *dash)?;
-                        labelled = true;
-                    }
-                    first = false;
+            for piece in clip_polyline(points, x, y) {
+                for p in &piece {
+                    grow(&mut bb, chart.plotting_area().map_coordinate(p), (*width as i32 + 1) / 2);
                 }
-                draw_piece(chart, piece).map_err(e)?;
-            }
-            if first {
-                if let Some(l) = label {
-                    register_legend(chart, l, style, *dash)?;
-                    labelled = true;
+                match dash {
+                    Dash::Solid => chart.draw_series(LineSeries::new(piece, style)).map(|_| ()),
+                    Dash::Dashed => chart
+                        .draw_series(DashedLineSeries::new(piece, 9 + 2 * *width, 6 + *width, style))
+                        .map(|_| ()),
+                    Dash::Dotted => chart
+                        .draw_series(DashedLineSeries::new(piece, *width + 1, 3 * *width + 3, style))
+                        .map(|_| ()),
                 }
+                .map_err(e)?;
             }
-            Ok(labelled)
         }
-        Item::Points { label, points, color: c, shape, size } => {
+        Item::Points { points, color: c, shape, size, .. } => {
             let col = color(*c);
             let inside: Vec<(f64, f64)> = points.iter().cloned().filter(|p| contains(x, y, *p)).collect();
             let s = *size as i32;
+            for p in &inside {
+                grow(&mut bb, chart.plotting_area().map_coordinate(p), s);
+            }
             let stroke = ShapeStyle { color: col.to_rgba(), filled: false, stroke_width: 2 };
             let fill = ShapeStyle { color: col.to_rgba(), filled: true, stroke_width: 1 };
-            let anno = match shape {
+            match shape {
                 Shape::Cross => {
-                    chart.draw_series(inside.iter().map(|p| Cross::new(*p, s, stroke))).map_err(e)?
+                    chart.draw_series(inside.iter().map(|p| Cross::new(*p, s, stroke))).map_err(e)?;
                 }
                 Shape::Circle => {
-                    chart.draw_series(inside.iter().map(|p| Circle::new(*p, s, stroke))).map_err(e)?
+                    chart.draw_series(inside.iter().map(|p| Circle::new(*p, s, stroke))).map_err(e)?;
                 }
                 Shape::Dot => {
-                    chart.draw_series(inside.iter().map(|p| Circle::new(*p, s, fill))).map_err(e)?
+                    chart.draw_series(inside.iter().map(|p| Circle::new(*p, s, fill))).map_err(e)?;
                 }
-            };
-            if let Some(l) = label {
-                let anno = anno.label(l.as_str());
-                match shape {
-                    Shape::Cross => anno.legend(move |(px, py)| Cross::new((px + 10, py), s, stroke)),
-                    Shape::Circle => anno.legend(move |(px, py)| Circle::new((px + 10, py), s, stroke)),
-                    Shape::Dot => anno.legend(move |(px, py)| Circle::new((px + 10, py), s, fill)),
-                };
-                return Ok(true);
             }
-            Ok(false)
         }
-        Item::Area { label, points, color: c, opacity } => {
+        Item::Area { points, color: c, opacity, .. } => {
             let pts: Vec<(f64, f64)> = points.iter().map(|p| clamp_point(x, y, *p)).collect();
-            let st = color(*c).mix(*opacity).filled();
-            let anno = chart.draw_series(std::iter::once(Polygon::new(pts, st))).map_err(e)?;
-            if let Some(l) = label {
-                anno.label(l.as_str())
-                    .legend(move |(px, py)| Rectangle::new([(px, py - 6), (px + 18, py + 6)], st));
-                return Ok(true);
+            for p in &pts {
+                grow(&mut bb, chart.plotting_area().map_coordinate(p), 0);
             }
-            Ok(false)
+            let st = color(*c).mix(*opacity).filled();
+            chart.draw_series(std::iter::once(Polygon::new(pts, st))).map_err(e)?;
         }
         Item::Text { at, text, color: c } => {
             if contains(x, y, *at) {
                 let font = (FONT, 13).into_font().color(&color(*c));
                 chart.draw_series(std::iter::once(Text::new(text.clone(), *at, font))).map_err(e)?;
             }
-            Ok(false)
         }
     }
-}
-
-fn register_legend<'a, DB, CT>(
-    chart: &mut ChartContext<'a, DB, CT>,
-    label: &str,
-    style: ShapeStyle,
-    dash: Dash,
-) -> Result<(), String>
-where
-    DB: DrawingBackend + 'a,
-    DB::ErrorType: 'static,
-    CT: CoordTranslate<From = (f64, f64)>,
-{
-    chart
-        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-        .map_err(|e| e.to_string())?
-        .label(label)
-        .legend(move |(px, py)| {
-            // Two strokes: touching for a solid line, with a gap for a pattern.
-            let gap = if dash == Dash::Solid { 0 } else { 5 };
-            EmptyElement::at((0, 0))
-                + PathElement::new(vec![(px, py), (px + 9, py)], style)
-                + PathElement::new(vec![(px + 9 + gap, py), (px + 22, py)], style)
-        });
-    Ok(())
+    Ok(bb)
 }
 
 /// Position along an axis in its drawing scale (log10 for log axes).
