@@ -263,3 +263,140 @@ fn browser_screenshot(dir: &Path, html: &Path) {
     assert!(var > 100.0 && dark > 0.02, "screenshot looks blank (variance {var}, dark share {dark})");
     println!("browser screenshot: grey-level variance {var:.0}, {:.1} % non-white", 100.0 * dark);
 }
+
+/// The e2e design result with its single model replaced by the arm at each
+/// stiffness of `ks` (same controller), as JSON text.
+fn with_models(result: &Path, ks: &[f64]) -> String {
+    let text = std::fs::read_to_string(result).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let models: Vec<serde_json::Value> = ks
+        .iter()
+        .map(|&k| {
+            let g = plant::flexible_joint::FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap();
+            serde_json::json!({
+                "label": format!("k={k}"),
+                "k": k,
+                "plant": {"num": g.num().coeffs(), "den": g.den().coeffs()},
+            })
+        })
+        .collect();
+    v["models"] = serde_json::Value::Array(models);
+    v.to_string()
+}
+
+/// What a broken plot would fail: every legend box lies outside its plotting
+/// area and off every drawn series; all Bode phase curves of the compensated
+/// loops start on the same branch; every drawn series sits inside its plotting area.
+#[test]
+fn report_layout_legends_off_the_data_and_one_phase_branch() {
+    let dir = scratch("report-layout");
+    let result = design_result(&dir);
+    let json = with_models(&result, &[10.0, 20.0, 31.0, 55.0]);
+    let rf = design::result_file::ResultFile::from_json(&json).unwrap();
+    let rep = report::build(&rf, "layout.json", &report::ReportOptions::default()).unwrap();
+    let mut legends = 0;
+    for (fig, layout) in &rep.layouts {
+        assert_eq!(layout.len(), fig.panels.len(), "{}", fig.name);
+        for p in layout {
+            for (k, s) in p.series_px.iter().enumerate() {
+                if let Some(b) = s {
+                    // Markers and line widths may reach a few pixels past the axes.
+                    let slack = 8;
+                    assert!(
+                        b[0] >= p.plot_px[0] - slack
+                            && b[1] >= p.plot_px[1] - slack
+                            && b[2] <= p.plot_px[2] + slack
+                            && b[3] <= p.plot_px[3] + slack,
+                        "{} / {}: series {k} at {b:?} leaves the plotting area {:?}",
+                        fig.name,
+                        p.title,
+                        p.plot_px
+                    );
+                }
+            }
+            if let Some(l) = p.legend_px {
+                legends += 1;
+                assert!(!report::figure::overlaps(l, p.plot_px), "{} / {}: legend {l:?} on the plot {:?}", fig.name, p.title, p.plot_px);
+                for b in p.series_px.iter().flatten() {
+                    assert!(!report::figure::overlaps(l, *b), "{} / {}: legend {l:?} covers a series at {b:?}", fig.name, p.title);
+                }
+            }
+        }
+    }
+    assert!(legends >= 5, "only {legends} legends drawn");
+    // Bode phase: the solid (compensated) curves, one per model, at the lowest frequency.
+    let bode = &rep.layouts.iter().find(|(f, _)| f.name == "bode").unwrap().0;
+    let phase = bode.panels.iter().find(|p| p.title == "phase").unwrap();
+    let starts: Vec<f64> = phase
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            report::figure::Item::Line { points, dash: report::figure::Dash::Solid, width: 2, .. } if points.len() > 50 => {
+                Some(points[0].1)
+            }
+            _ => None,
+        })
+        .collect();
+    assert_eq!(starts.len(), 4, "{starts:?}");
+    let spread = starts.iter().cloned().fold(f64::MIN, f64::max) - starts.iter().cloned().fold(f64::MAX, f64::min);
+    // A pid2 loop starts at −90° (one integrator); another 360° branch would show as a spread of 360°.
+    assert!(spread < 1.0, "phase curves start on different branches: {starts:?}");
+    assert!((starts[0] + 90.0).abs() < 5.0, "{starts:?}");
+    // Distinct colours per model in the legend of the magnitude panel.
+    let mag = bode.panels.iter().find(|p| p.title == "magnitude").unwrap();
+    let mut colours: Vec<report::figure::Rgb> = mag
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            report::figure::Item::Line { label: Some(_), color, width: 2, .. } => Some(*color),
+            _ => None,
+        })
+        .collect();
+    let n = colours.len();
+    colours.dedup();
+    assert_eq!(colours.len(), n, "repeated model colour");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A result with many models draws a bounded number of them.
+#[test]
+fn report_of_many_models_draws_a_bounded_selection() {
+    let dir = scratch("report-many");
+    let result = design_result(&dir);
+    let ks: Vec<f64> = (0..40).map(|i| 10.0 + 45.0 * i as f64 / 39.0).collect();
+    let rf = design::result_file::ResultFile::from_json(&with_models(&result, &ks)).unwrap();
+    let rep = report::build(&rf, "many.json", &report::ReportOptions::default()).unwrap();
+    assert_eq!(rep.comparison.models.len(), 40);
+    assert!(rep.shown.len() <= report::figures::MAX_SHOWN_MODELS, "{:?}", rep.shown);
+    assert!(rep.runs.len() <= report::figures::MAX_SHOWN_MODELS);
+    let bode = rep.files.iter().find(|f| f.name == "bode.svg").unwrap();
+    assert!(bode.bytes.len() < 4_000_000, "bode.svg is {} bytes", bode.bytes.len());
+    let html = rep.files.iter().find(|f| f.name == "report.html").unwrap();
+    let text = String::from_utf8_lossy(&html.bytes);
+    assert!(text.contains("40 models; the plots and the detailed tables below show"), "no summary table");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A generic num/den plant is not labelled as the arm and has no nonlinear section.
+#[test]
+fn report_of_a_generic_plant_has_no_arm_labels() {
+    let dir = scratch("report-generic");
+    let result = design_result(&dir);
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    let plant = v["models"][0]["plant"].clone();
+    v["plant"] = serde_json::json!({"type": "transfer_function", "num": plant["num"], "den": plant["den"]});
+    v["models"][0]["label"] = serde_json::json!("model 1");
+    v["models"][0]["k"] = serde_json::Value::Null;
+    let rf = design::result_file::ResultFile::from_json(&v.to_string()).unwrap();
+    let rep = report::build(&rf, "generic.json", &report::ReportOptions::default()).unwrap();
+    assert!(rep.files.iter().all(|f| !f.name.starts_with("nonlinear")), "nonlinear plot for a num/den plant");
+    for f in &rep.files {
+        if f.name.ends_with(".svg") || f.name.ends_with(".html") || f.name.ends_with(".md") {
+            let t = String::from_utf8_lossy(&f.bytes);
+            for arm_word in ["link angle", "motor torque", "Nonlinear arm"] {
+                assert!(!t.contains(arm_word), "{}: says {arm_word:?} for a generic plant", f.name);
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

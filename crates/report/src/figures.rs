@@ -506,7 +506,7 @@ pub fn step(
             sig.output, fmt(tail, 3)
         ),
         width: 1500,
-        height: 380 * rows as u32 + 60,
+        height: (380 * rows as u32 + 60).max(640),
         rows,
         cols: 2,
         panels,
