@@ -8,6 +8,8 @@
 
 #[path = "export/common.rs"]
 mod common;
+#[path = "support/skip.rs"]
+mod skip;
 
 use common::*;
 use std::process::Command;
@@ -41,7 +43,7 @@ fn run_c(dir: &std::path::Path, header: &std::path::Path, real: &str) -> Vec<f64
 #[test]
 fn generated_c_matches_flexloop_in_double_and_float() {
     if !available("cc", &["--version"]) {
-        println!("SKIPPED: no C compiler (cc)");
+        skip::skip("generated_c_matches_flexloop_in_double_and_float", "compiling and running the C export", "no C compiler (cc)");
         return;
     }
     let dir = test_dir("c");
@@ -203,7 +205,7 @@ fn c_export_at_the_smallest_accurate_sample_time() {
     assert!(below > 1e-4, "{below}");
 
     if !available("cc", &["--version"]) {
-        println!("SKIPPED the C part: no C compiler (cc)");
+        skip::skip("c_export_at_the_smallest_accurate_sample_time", "the C part", "no C compiler (cc)");
         return;
     }
     let header = dir.join("flexloop_ctrl.h");

@@ -5,13 +5,15 @@
 
 #[path = "export/common.rs"]
 mod common;
+#[path = "support/skip.rs"]
+mod skip;
 
 use common::*;
 
 #[test]
 fn matlab_script_runs_in_octave_and_matches() {
     if !available("octave", &["--version"]) {
-        println!("SKIPPED: octave not installed (apt-get install -y octave octave-control)");
+        skip::skip("matlab_script_runs_in_octave_and_matches", "the Octave run of the MATLAB export", "octave not installed (apt-get install -y octave octave-control)");
         return;
     }
     let dir = test_dir("octave");

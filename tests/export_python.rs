@@ -6,13 +6,15 @@
 
 #[path = "export/common.rs"]
 mod common;
+#[path = "support/skip.rs"]
+mod skip;
 
 use common::*;
 
 #[test]
 fn python_script_runs_and_matches() {
     if !available("python3", &["-c", "import control"]) {
-        println!("SKIPPED: python3 with python-control not installed (pip install control)");
+        skip::skip("python_script_runs_and_matches", "the python-control run of the python export", "python3 with python-control not installed (pip install control)");
         return;
     }
     let dir = test_dir("python");

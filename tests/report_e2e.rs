@@ -4,6 +4,9 @@
 //! inline, no URL, script or external font) — and, where Debian's `chromium`
 //! is installed, a headless screenshot of the page that is not blank.
 
+#[path = "support/skip.rs"]
+mod skip;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -217,7 +220,7 @@ fn find_chromium() -> Option<PathBuf> {
 /// Screenshot the page in headless Chromium (no network) and check it is not blank.
 fn browser_screenshot(dir: &Path, html: &Path) {
     let Some(chromium) = find_chromium() else {
-        println!("SKIPPED: chromium not installed (apt-get install -y chromium) — browser screenshot check not run");
+        skip::skip("report_end_to_end", "the headless-Chromium screenshot of the report", "chromium not installed (apt-get install -y chromium)");
         return;
     };
     let profile = dir.join("chromium-profile");
