@@ -1,7 +1,10 @@
 //! `flexloop export --format matlab` runs unchanged in GNU Octave (control
-//! package) and its `margin` results equal flexloop's own margins to 1e-6
-//! relative for the continuous loops, and the step metrics of its stepinfo
-//! fallback agree with flexloop's. Skipped with a message when octave is absent.
+//! package) and every number it prints equals flexloop's: the margins of the
+//! continuous and the sampled loops to 1e-6 relative, the step metrics to the
+//! resolution of the script's time grid. Checked on lightly damped arm models
+//! and on the paper's undamped arm, where Octave's own `margin` returns
+//! Gm = Inf, Pm = 180 (the script computes the margins itself). Skipped
+//! visibly when octave is missing (fails under `.ci/run`).
 
 #[path = "export/common.rs"]
 mod common;
@@ -10,16 +13,10 @@ mod skip;
 
 use common::*;
 
-#[test]
-fn matlab_script_runs_in_octave_and_matches() {
-    if !available("octave", &["--version"]) {
-        skip::skip("matlab_script_runs_in_octave_and_matches", "the Octave run of the MATLAB export", "octave not installed (apt-get install -y octave octave-control)");
-        return;
-    }
-    let dir = test_dir("octave");
-    let result = write_result(&dir);
+fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
+    let dir = test_dir(name);
+    let result = write_result_for(&dir, models);
     let script = dir.join("export_check.m");
-    let ts = 0.004;
     export_with_ts(&result, "matlab", ts, &script);
     let run = std::process::Command::new("octave")
         .args(["--no-gui", "--quiet", script.to_str().unwrap()])
@@ -29,24 +26,43 @@ fn matlab_script_runs_in_octave_and_matches() {
     let out = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "octave failed:\n{out}\n{}", String::from_utf8_lossy(&run.stderr));
     println!("{out}");
-
-    let m = model(Some(ts));
+    let m = model_for(models, Some(ts));
     let cont: Vec<_> = m.models.iter().map(|x| (x.label.clone(), x.continuous.clone())).collect();
     let worst = compare_margins(&parse_lines(&out, "margin"), &cont);
     println!("continuous: worst relative difference {worst:.2e}");
     assert!(worst < 1e-6, "continuous margins differ by {worst:e}");
-    // Octave 9's margin() is wrong on the sampled loops (Gm ≈ 1e22 at π/Ts, Wcp = NaN,
-    // with Octave's own c2d too), so the sampled lines are checked by the python test.
-    assert!(out.contains("sampled margin:"));
-    // Step metrics: Octave has no stepinfo, the script's dense-grid fallback vs flexloop's exact ones.
-    let steps = parse_lines(&out, "stepinfo");
-    for x in &m.models {
-        let s = x.step.as_ref().unwrap();
-        let p = &steps[&x.label];
-        let rt = rel(p["RiseTime"], s.rise_time_s.unwrap());
-        let st = rel(p["SettlingTime"], s.settling_time_s.unwrap());
-        let os = (p["Overshoot"] - s.overshoot_pct.unwrap()).abs();
-        println!("  {} step: rise rel {rt:.1e}, settling rel {st:.1e}, overshoot abs {os:.1e} %", x.label);
-        assert!(rt < 1e-3 && st < 1e-3 && os < 1e-2);
+    let samp: Vec<_> =
+        m.models.iter().map(|x| (x.label.clone(), x.sampled.clone().unwrap().margins)).collect();
+    let worst = compare_margins(&parse_lines(&out, "sampled margin"), &samp);
+    println!("sampled: worst relative difference {worst:.2e}");
+    assert!(worst < 1e-6, "sampled margins differ by {worst:e}");
+    let worst = compare_steps(&out, &m, 2e-3);
+    println!("step metrics: worst relative time difference {worst:.1e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn have_octave() -> bool {
+    if available("octave", &["--no-gui", "--quiet", "--eval", "pkg load control"]) {
+        return true;
+    }
+    skip::skip(
+        "export_octave",
+        "the Octave run of the MATLAB export",
+        "octave with the control package not installed (apt-get install -y octave octave-control)",
+    );
+    false
+}
+
+#[test]
+fn matlab_script_runs_in_octave_and_matches() {
+    if have_octave() {
+        run_and_compare("octave", &models(), 0.004);
+    }
+}
+
+#[test]
+fn matlab_script_matches_in_octave_on_the_undamped_arm() {
+    if have_octave() {
+        run_and_compare("octave-undamped", &undamped_models(), 0.001);
     }
 }

@@ -1,8 +1,11 @@
-//! `flexloop export --format python` runs with python-control and its
-//! `stability_margins` equal flexloop's margins to 1e-6 relative, for the
-//! continuous loops and the sampled loops (`Cd * sample_system(G, Ts, 'zoh')`),
-//! which checks the w-transform margins against an independent implementation.
-//! Skipped with a message when `python3 -c "import control"` fails.
+//! `flexloop export --format python` runs with python-control and every
+//! number it prints equals flexloop's: the margins of the continuous and the
+//! sampled loops (`Cd * sample_system(G, Ts, 'zoh')`) to 1e-6 relative, the
+//! step metrics to the resolution of the script's time grid. Checked on
+//! lightly damped arm models and on the paper's undamped arm, where
+//! python-control's own `stability_margins` is wrong (the script computes the
+//! margins itself). Skipped visibly when python-control is missing (fails
+//! under `.ci/run`).
 
 #[path = "export/common.rs"]
 mod common;
@@ -11,22 +14,16 @@ mod skip;
 
 use common::*;
 
-#[test]
-fn python_script_runs_and_matches() {
-    if !available("python3", &["-c", "import control"]) {
-        skip::skip("python_script_runs_and_matches", "the python-control run of the python export", "python3 with python-control not installed (pip install control)");
-        return;
-    }
-    let dir = test_dir("python");
-    let result = write_result(&dir);
+fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
+    let dir = test_dir(name);
+    let result = write_result_for(&dir, models);
     let script = dir.join("export_check.py");
-    let ts = 0.004;
     export_with_ts(&result, "python", ts, &script);
     let run = std::process::Command::new("python3").arg(&script).output().unwrap();
     let out = String::from_utf8_lossy(&run.stdout);
     assert!(run.status.success(), "python failed:\n{out}\n{}", String::from_utf8_lossy(&run.stderr));
     println!("{out}");
-    let m = model(Some(ts));
+    let m = model_for(models, Some(ts));
     let cont: Vec<_> = m.models.iter().map(|x| (x.label.clone(), x.continuous.clone())).collect();
     let worst = compare_margins(&parse_lines(&out, "margin"), &cont);
     println!("continuous: worst relative difference {worst:.2e}");
@@ -36,12 +33,34 @@ fn python_script_runs_and_matches() {
     let worst = compare_margins(&parse_lines(&out, "sampled margin"), &samp);
     println!("sampled: worst relative difference {worst:.2e}");
     assert!(worst < 1e-6, "sampled margins differ by {worst:e}");
-    // python-control's step_info works on a sampled simulation: loose agreement only.
-    let steps = parse_lines(&out, "stepinfo");
-    for x in &m.models {
-        let s = x.step.as_ref().unwrap();
-        let st = rel(steps[&x.label]["SettlingTime"], s.settling_time_s.unwrap());
-        println!("  {} settling time: python-control vs flexloop rel {st:.1e}", x.label);
-        assert!(st < 0.05);
+    // Times on the script's grid of 200000 intervals over tfinal: within a few intervals.
+    let worst = compare_steps(&out, &m, 2e-3);
+    println!("step metrics: worst relative time difference {worst:.1e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn have_python_control() -> bool {
+    if available("python3", &["-c", "import control, scipy"]) {
+        return true;
+    }
+    skip::skip(
+        "export_python",
+        "the python-control run of the python export",
+        "python3 with python-control not installed (pip install control)",
+    );
+    false
+}
+
+#[test]
+fn python_script_runs_and_matches() {
+    if have_python_control() {
+        run_and_compare("python", &models(), 0.004);
+    }
+}
+
+#[test]
+fn python_script_matches_on_the_undamped_arm() {
+    if have_python_control() {
+        run_and_compare("python-undamped", &undamped_models(), 0.001);
     }
 }

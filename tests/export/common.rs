@@ -19,6 +19,17 @@ pub fn models() -> Vec<(&'static str, Vec<f64>, Vec<f64>)> {
     ]
 }
 
+/// The paper's undamped arm, eq. (6) with Table 1 (Ja = 0.03, Jm = 0.004,
+/// M = 0.6, l = 0.135, g = 9.81), at k = 31 and k = 55: the loops on which
+/// python-control's `stability_margins` and Octave's `margin` go wrong.
+pub fn undamped_models() -> Vec<(&'static str, Vec<f64>, Vec<f64>)> {
+    let (ja, jm, mgl) = (0.03, 0.004, 0.6 * 9.81 * 0.135);
+    [("k=31", 31.0), ("k=55", 55.0)]
+        .into_iter()
+        .map(|(l, k)| (l, vec![k], vec![ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]))
+        .collect()
+}
+
 /// A fresh directory for one test.
 pub fn test_dir(name: &str) -> PathBuf {
     let d = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join(format!("export-{name}-{}", std::process::id()));
@@ -29,7 +40,12 @@ pub fn test_dir(name: &str) -> PathBuf {
 
 /// A result file written by hand (the format `flexloop design` writes).
 pub fn result_json() -> String {
-    let models: Vec<String> = models()
+    result_json_for(&models())
+}
+
+/// The result file of [`result_json`] with other models.
+pub fn result_json_for(models: &[(&str, Vec<f64>, Vec<f64>)]) -> String {
+    let models: Vec<String> = models
         .iter()
         .map(|(l, n, d)| format!(r#"{{"label": "{l}", "plant": {{"num": {n:?}, "den": {d:?}}}}}"#))
         .collect();
@@ -51,14 +67,24 @@ pub fn result_json() -> String {
 
 /// Write the result into `dir`, returning its path.
 pub fn write_result(dir: &Path) -> PathBuf {
+    write_result_for(dir, &models())
+}
+
+/// Write the result with `models` into `dir`, returning its path.
+pub fn write_result_for(dir: &Path, models: &[(&str, Vec<f64>, Vec<f64>)]) -> PathBuf {
     let p = dir.join("result.json");
-    std::fs::write(&p, result_json()).unwrap();
+    std::fs::write(&p, result_json_for(models)).unwrap();
     p
 }
 
 /// The export model flexloop itself computes for the same result.
 pub fn model(ts: Option<f64>) -> export::ExportModel {
-    let r = design::result_file::ResultFile::from_json(&result_json()).unwrap();
+    model_for(&models(), ts)
+}
+
+/// The export model flexloop computes for the result with `models`.
+pub fn model_for(models: &[(&str, Vec<f64>, Vec<f64>)], ts: Option<f64>) -> export::ExportModel {
+    let r = design::result_file::ResultFile::from_json(&result_json_for(models)).unwrap();
     let s = ts.map(|ts_s| export::Sampling {
         ts_s,
         method: export::discrete::Method::Tustin { prewarp_rad_s: None },
@@ -144,6 +170,34 @@ pub fn compare_margins(
             println!("  {label}: printed {a:.12} vs flexloop {b:.12} (rel {r:.2e})");
             worst = worst.max(r);
         }
+    }
+    worst
+}
+
+/// Check every `stepinfo` line against flexloop's step metrics: times to
+/// `time_rel` relative, overshoot to 0.01 percentage points, peak to 1e-5
+/// relative. Returns the worst relative time difference.
+pub fn compare_steps(out: &str, m: &export::ExportModel, time_rel: f64) -> f64 {
+    let steps = parse_lines(out, "stepinfo");
+    let mut worst: f64 = 0.0;
+    for x in &m.models {
+        let s = x.step.as_ref().unwrap();
+        let p = steps.get(&x.label).unwrap_or_else(|| panic!("no stepinfo line for {}: {out}", x.label));
+        let times = [
+            ("RiseTime", p["RiseTime"], s.rise_time_s.unwrap()),
+            ("SettlingTime", p["SettlingTime"], s.settling_time_s.unwrap()),
+            ("PeakTime", p["PeakTime"], s.peak_time_s.unwrap()),
+        ];
+        for (k, a, b) in times {
+            let r = rel(a, b);
+            println!("  {} {k}: printed {a:.9} vs flexloop {b:.9} (rel {r:.1e})", x.label);
+            assert!(r < time_rel, "{} {k}: {a} vs {b}", x.label);
+            worst = worst.max(r);
+        }
+        let os = (p["Overshoot"] - s.overshoot_pct.unwrap()).abs();
+        assert!(os < 1e-2, "{} overshoot {} vs {:?}", x.label, p["Overshoot"], s.overshoot_pct);
+        let pk = rel(p["Peak"], s.peak.unwrap());
+        assert!(pk < 1e-5, "{} peak {} vs {:?}", x.label, p["Peak"], s.peak);
     }
     worst
 }

@@ -154,6 +154,11 @@ pub struct ExportModel {
     pub models: Vec<ModelExport>,
     /// The discrete controller, when a sampling was requested.
     pub discrete: Option<DiscreteExport>,
+    /// The design's required gain margin (every phase crossover at least this
+    /// far from 0 dB), dB.
+    pub required_gain_margin_db: f64,
+    /// The design's required |PM| at every gain crossover, degrees.
+    pub required_phase_margin_deg: f64,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -243,6 +248,8 @@ impl ExportModel {
             controller_zpk,
             models,
             discrete,
+            required_gain_margin_db: result.requirements.gain_margin_db,
+            required_phase_margin_deg: result.requirements.phase_margin_deg,
         })
     }
 }

@@ -1,15 +1,24 @@
 //! `--format matlab`: a script that runs unchanged in MATLAB (Control System
 //! Toolbox) and GNU Octave (control package). It defines the controller and
 //! every plant with `tf` at full precision, and for each model prints one line
-//! `LABEL margin: Gm_dB=… Pm_deg=… Wcg_rad_s=… Wcp_rad_s=…` (from `margin`;
-//! Wcg is the phase-crossover frequency of Gm, Wcp the gain-crossover frequency
-//! of Pm) and one line `LABEL stepinfo: RiseTime=… SettlingTime=… Overshoot=…
-//! Peak=… PeakTime=…` of the closed loop `feedback(C*G, 1)`. Octave's control
-//! package has no `stepinfo`; the script then applies the same definitions
-//! (10–90 % rise, 2 % settling) to `step` on a dense grid. With a sample time
-//! it also prints `LABEL sampled margin: …` for `Cd * c2d(G, Ts, 'zoh')` (right in
-//! MATLAB; Octave 9's `margin` gets these discrete loops wrong, see the script).
-//! flexloop's own values are written beside them as comments.
+//! `LABEL margin: Gm_dB=… Pm_deg=… Wcg_rad_s=… Wcp_rad_s=…` (Wcg is the
+//! phase-crossover frequency of Gm, Wcp the gain-crossover frequency of Pm)
+//! and one line `LABEL stepinfo: RiseTime=… SettlingTime=… Overshoot=…
+//! Peak=… PeakTime=…` of the closed loop `feedback(C*G, 1)`; with a sample
+//! time also `LABEL sampled margin: …` for `Cd * c2d(G, Ts, 'zoh')`.
+//!
+//! The margins are computed by the script, not by `margin`: Octave's
+//! `margin` returns Gm = Inf, Pm = 180, Wcg = NaN on these undamped loops and
+//! wrong values on the discrete ones. Every crossing is bracketed on a dense
+//! logarithmic grid of L(jω) (sampled: L(e^{jωTs}) for ω < π/Ts, the plant in
+//! state space) and refined by `fzero`; a sign change of Im L through a pole
+//! (|Im L| not small at the refined point) is not a phase crossover. Headline
+//! values as MATLAB `allmargin`: the GM closest to 0 dB, the PM of smallest
+//! magnitude (signed). The step metrics apply the `stepinfo` definitions
+//! (10–90 % rise, 2 % settling, linear interpolation between samples) to `step`
+//! on an explicit fine time grid, the same in MATLAB and Octave. flexloop's own
+//! values are written beside them as comments, with the sampled loops checked
+//! against the design's requirements.
 
 use super::{lit, lits};
 use crate::ExportModel;
@@ -36,7 +45,8 @@ pub fn render(m: &ExportModel) -> String {
     for (name, v, unit) in &m.parameters {
         let _ = writeln!(s, "%   {name} = {} {unit}", lit(*v));
     }
-    s.push_str("if exist('OCTAVE_VERSION', 'builtin') ~= 0\n  pkg load control;\nend\n");
+    s.push_str("if exist('OCTAVE_VERSION', 'builtin') ~= 0\n  pkg load control;\n  warning('off', 'Octave:singular-matrix'); warning('off', 'Octave:nearly-singular-matrix');\nelse\n  warning('off', 'MATLAB:singularMatrix'); warning('off', 'MATLAB:nearlySingularMatrix');\nend\n");
+    s.push_str("% (fzero may probe a pole of L while bracketing; such points are discarded below.)\n");
     let _ = writeln!(
         s,
         "C = tf([{}], [{}]);",
@@ -69,17 +79,30 @@ pub fn render(m: &ExportModel) -> String {
             opt(c.gain_margin_freq_rad_s),
             opt(c.phase_margin_deg),
             opt(c.phase_margin_freq_rad_s),
-            if c.marginal { " (marginal loop: MATLAB/Octave margin values are not meaningful)" } else { "" }
+            if c.marginal { " (marginal loop)" } else { "" }
         );
         if let Some(sm) = &x.sampled {
             let _ = writeln!(
                 s,
-                "% flexloop {} sampled: GM {} dB at {} rad/s, PM {} deg at {} rad/s",
+                "% flexloop {} sampled: GM {} dB at {} rad/s, PM {} deg at {} rad/s; {}",
                 x.label,
                 opt(sm.margins.gain_margin_db),
                 opt(sm.margins.gain_margin_freq_rad_s),
                 opt(sm.margins.phase_margin_deg),
-                opt(sm.margins.phase_margin_freq_rad_s)
+                opt(sm.margins.phase_margin_freq_rad_s),
+                super::spec_verdict(&sm.margins, m.required_gain_margin_db, m.required_phase_margin_deg)
+            );
+        }
+        if let Some(st) = &x.step {
+            let _ = writeln!(
+                s,
+                "% flexloop {} stepinfo: RiseTime {} s, SettlingTime {} s, Overshoot {} %, Peak {}, PeakTime {} s",
+                x.label,
+                opt(st.rise_time_s),
+                opt(st.settling_time_s),
+                opt(st.overshoot_pct),
+                opt(st.peak),
+                opt(st.peak_time_s)
             );
         }
     }
@@ -99,53 +122,86 @@ pub fn render(m: &ExportModel) -> String {
         );
     }
     let _ = writeln!(s, "tfinal = {};", lit(super::step_horizon_s(m)));
-    s.push_str(
-        r#"for i = 1:numel(plants)
-  G = plants{i};
-  L = C * G;
-  [Gm, Pm, Wcg, Wcp] = margin(L);
-  fprintf('%s margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g\n', labels{i}, 20*log10(Gm), Pm, Wcg, Wcp);
-  T = feedback(L, 1);
-  if exist('stepinfo') == 2 || exist('stepinfo') == 5
-    S = stepinfo(T);
-    rt = S.RiseTime; st = S.SettlingTime; os = S.Overshoot; pk = S.Peak; tp = S.PeakTime;
-  else
-    % No stepinfo (Octave): the same definitions on a dense step response.
-    t = linspace(0, tfinal, 40001)';
-    y = step(T, t);
-    y = y(:);
-    yf = dcgain(T);
-    k10 = find(y >= 0.1 * yf, 1); k90 = find(y >= 0.9 * yf, 1);
-    rt = NaN;
-    if ~isempty(k10) && ~isempty(k90) && k10 > 1 && k90 > 1
-      t10 = t(k10-1) + (0.1*yf - y(k10-1)) * (t(k10) - t(k10-1)) / (y(k10) - y(k10-1));
-      t90 = t(k90-1) + (0.9*yf - y(k90-1)) * (t(k90) - t(k90-1)) / (y(k90) - y(k90-1));
-      rt = t90 - t10;
-    end
-    out = find(abs(y - yf) > 0.02 * abs(yf));
-    if isempty(out)
-      st = 0;
-    elseif out(end) == numel(y)
-      st = Inf;
-    else
-      k = out(end); e0 = abs(y(k) - yf); e1 = abs(y(k+1) - yf); b = 0.02 * abs(yf);
-      st = t(k) + (e0 - b) * (t(k+1) - t(k)) / (e0 - e1);
-    end
-    [pk, kp] = max(abs(y)); tp = t(kp);
-    os = max(0, 100 * (max(y) - yf) / yf);
-  end
-  fprintf('%s stepinfo: RiseTime=%.17g SettlingTime=%.17g Overshoot=%.17g Peak=%.17g PeakTime=%.17g\n', labels{i}, rt, st, os, pk, tp);
-"#,
-    );
+    s.push_str("for i = 1:numel(plants)\n  G = plants{i};\n  L = C * G;\n  [nL, dL] = tfdata(L, 'v');\n");
+    s.push_str("  Lf = @(w) polyval(nL, 1j * w) ./ polyval(dL, 1j * w);\n");
+    s.push_str("  r = abs([roots(nL); roots(dL)]); r = r(r > 0);\n  wlo = min(r) * 1e-3; whi = max(r) * 1e3;\n");
+    s.push_str(&margin_block("Lf", "h = Lf(w);", "margin"));
+    s.push_str(STEP_BLOCK);
     if m.discrete.is_some() {
         s.push_str(
-            r#"  % Octave 9's margin() is unreliable on these discrete loops (seen: Gm = 2.7e22 at pi/Ts,
-  % Wcp = NaN); MATLAB's is fine. flexloop's sampled values are in the comments above.
-  [Gm, Pm, Wcg, Wcp] = margin(Cd * c2d(G, Ts, 'zoh'));
-  fprintf('%s sampled margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g\n', labels{i}, 20*log10(Gm), Pm, Wcg, Wcp);
-"#,
+            "  [A, B, Cs, Ds] = ssdata(c2d(ss(G), Ts, 'zoh'));\n  [nc, dc] = tfdata(Cd, 'v');\n  nA = size(A, 1);\n",
         );
+        s.push_str("  Ldf = @(w) polyval(nc, exp(1j * w * Ts)) / polyval(dc, exp(1j * w * Ts)) * (Cs * ((exp(1j * w * Ts) * eye(nA) - A) \\ B) + Ds);\n");
+        s.push_str("  wlo = 1e-4 / Ts; whi = pi / Ts * (1 - 1e-9);\n");
+        // The grid through the eigenvalues of A (vectorized); fzero refines with the exact solve.
+        s.push_str("  [V, E] = eig(A); lam = diag(E); cv = Cs * V; vb = V \\ B;\n");
+        s.push_str(&margin_block(
+            "Ldf",
+            "zz = exp(1j * w * Ts); h = polyval(nc, zz) ./ polyval(dc, zz) .* (sum((cv.' .* vb) ./ (zz - lam), 1) + Ds);",
+            "sampled margin",
+        ));
     }
     s.push_str("end\n");
     s
 }
+
+/// Script lines computing the headline margins of the loop whose frequency
+/// response is `f(w)` over `[wlo, whi]` (grid values by `grid`), printing
+/// `LABEL kind: …`.
+fn margin_block(f: &str, grid: &str, kind: &str) -> String {
+    format!(
+        r#"  w = logspace(log10(wlo), log10(whi), 30000);
+  {grid}
+  opts = optimset('TolX', 1e-15, 'Display', 'off');
+  gms = []; wgs = []; pms = []; wps = [];
+  for k = find(imag(h(1:end-1)) .* imag(h(2:end)) < 0)
+    if imag({f}(w(k))) * imag({f}(w(k+1))) >= 0, continue; end
+    x = fzero(@(x) imag({f}(x)), [w(k), w(k+1)], opts);
+    v = {f}(x);
+    % A sign change of Im L through a pole of L is not a phase crossover.
+    if real(v) < 0 && abs(imag(v)) <= 1e-6 * abs(v) && abs(v) < 1e12
+      gms(end+1) = -20 * log10(abs(v)); wgs(end+1) = x;
+    end
+  end
+  for k = find((abs(h(1:end-1)) - 1) .* (abs(h(2:end)) - 1) < 0)
+    if log(abs({f}(w(k)))) * log(abs({f}(w(k+1)))) >= 0, continue; end
+    x = fzero(@(x) log(abs({f}(x))), [w(k), w(k+1)], opts);
+    pm = 180 + angle({f}(x)) * 180 / pi;
+    pm = mod(pm + 180, 360) - 180;
+    if pm == -180, pm = 180; end
+    pms(end+1) = pm; wps(end+1) = x;
+  end
+  Gm_dB = NaN; Wcg = NaN; Pm = NaN; Wcp = NaN;
+  if ~isempty(gms), [~, j] = min(abs(gms)); Gm_dB = gms(j); Wcg = wgs(j); end
+  if ~isempty(pms), [~, j] = min(abs(pms)); Pm = pms(j); Wcp = wps(j); end
+  fprintf('%s {kind}: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g\n', labels{{i}}, Gm_dB, Pm, Wcg, Wcp);
+"#
+    )
+}
+
+/// The `stepinfo` definitions applied to `step` on a fine explicit grid.
+const STEP_BLOCK: &str = r#"  T = feedback(L, 1);
+  t = linspace(0, tfinal, 200001)';
+  y = step(T, t);
+  y = y(:);
+  yf = dcgain(T);
+  k10 = find(y >= 0.1 * yf, 1); k90 = find(y >= 0.9 * yf, 1);
+  rt = NaN;
+  if ~isempty(k10) && ~isempty(k90) && k10 > 1 && k90 > 1
+    t10 = t(k10-1) + (0.1*yf - y(k10-1)) * (t(k10) - t(k10-1)) / (y(k10) - y(k10-1));
+    t90 = t(k90-1) + (0.9*yf - y(k90-1)) * (t(k90) - t(k90-1)) / (y(k90) - y(k90-1));
+    rt = t90 - t10;
+  end
+  out = find(abs(y - yf) > 0.02 * abs(yf));
+  if isempty(out)
+    st = 0;
+  elseif out(end) == numel(y)
+    st = Inf;
+  else
+    k = out(end); e0 = abs(y(k) - yf); e1 = abs(y(k+1) - yf); b = 0.02 * abs(yf);
+    st = t(k) + (e0 - b) * (t(k+1) - t(k)) / (e0 - e1);
+  end
+  [pk, kp] = max(abs(y)); tp = t(kp);
+  os = max(0, 100 * (max(y) - yf) / yf);
+  fprintf('%s stepinfo: RiseTime=%.17g SettlingTime=%.17g Overshoot=%.17g Peak=%.17g PeakTime=%.17g\n', labels{i}, rt, st, os, pk, tp);
+"#;

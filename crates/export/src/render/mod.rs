@@ -53,3 +53,37 @@ pub(crate) fn step_horizon_s(m: &crate::ExportModel) -> f64 {
         10.0
     }
 }
+
+/// Which requirements of the design a loop's margins fail, one phrase each
+/// (empty when it meets them): closed loop asymptotically stable (not
+/// marginal), every phase crossover at least `gm_db` from 0 dB, every gain
+/// crossover with |PM| ≥ `pm_deg`.
+pub fn spec_failures(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> Vec<String> {
+    use plant::tf::fmt_g;
+    let mut out = Vec::new();
+    if m.closed_loop_stability != plant::stability::Stability::Stable || m.marginal {
+        out.push(format!("closed loop {}{}", m.closed_loop_stability, if m.marginal { " (marginal)" } else { "" }));
+    }
+    for c in &m.phase_crossovers {
+        if c.gain_margin_db.abs() < gm_db {
+            out.push(format!("GM {} dB at {} rad/s < {} dB", fmt_g(c.gain_margin_db), fmt_g(c.freq_rad_s), fmt_g(gm_db)));
+        }
+    }
+    for c in &m.gain_crossovers {
+        if c.phase_margin_deg.abs() < pm_deg {
+            out.push(format!("|PM| {}° at {} rad/s < {}°", fmt_g(c.phase_margin_deg.abs()), fmt_g(c.freq_rad_s), fmt_g(pm_deg)));
+        }
+    }
+    out
+}
+
+/// "meets GM ≥ 20 dB, PM ≥ 40°" or "FAILS the specification: …" for a loop.
+pub fn spec_verdict(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> String {
+    use plant::tf::fmt_g;
+    let f = spec_failures(m, gm_db, pm_deg);
+    if f.is_empty() {
+        format!("meets GM ≥ {} dB, PM ≥ {}°", fmt_g(gm_db), fmt_g(pm_deg))
+    } else {
+        format!("FAILS the specification: {}", f.join("; "))
+    }
+}

@@ -1,11 +1,22 @@
 //! `--format python`: a python-control script. It defines the controller and
 //! every plant with `control.tf` at full precision and for each model prints
-//! `LABEL margin: Gm_dB=… Pm_deg=… Wcg_rad_s=… Wcp_rad_s=…` from
-//! `control.stability_margins` (Wcg: phase-crossover frequency of Gm, Wcp:
-//! gain-crossover frequency of Pm) and `LABEL stepinfo: …` from
-//! `control.step_info` of `control.feedback(C*G, 1)`; with a sample time also
-//! `LABEL sampled margin: …` for `Cd * control.sample_system(G, Ts, 'zoh')`.
-//! flexloop's own values are written beside them as comments.
+//! `LABEL margin: Gm_dB=… Pm_deg=… Wcg_rad_s=… Wcp_rad_s=…` (Wcg: phase-crossover
+//! frequency of Gm, Wcp: gain-crossover frequency of Pm) and `LABEL stepinfo: …`
+//! of `control.feedback(C*G, 1)`; with a sample time also `LABEL sampled
+//! margin: …` for `Cd * control.sample_system(G, Ts, 'zoh')`.
+//!
+//! The margins are computed by the script itself, not by
+//! `control.stability_margins`, which is wrong on these loops (it takes the
+//! frequencies of undamped poles for crossings; on the sampled loops it
+//! returned PM 14° where the loop has 65.6°): every crossing is bracketed on a
+//! dense logarithmic grid of L(jω) (sampled: L(e^{jωTs}), ω < π/Ts, the plant
+//! evaluated in state space) and refined by `scipy.optimize.brentq`; a sign
+//! change of Im L through a pole (|Im L| not small at the refined point) is
+//! not a phase crossover. Headline values as MATLAB `allmargin`: the GM
+//! closest to 0 dB, the PM of smallest magnitude (signed). `step_info` is
+//! given an explicit fine time vector. flexloop's own values are written
+//! beside them as comments, with the sampled loops checked against the
+//! design's requirements.
 
 use super::{lit, lits};
 use crate::ExportModel;
@@ -29,7 +40,7 @@ pub fn render(m: &ExportModel) -> String {
     for (name, v, unit) in &m.parameters {
         let _ = writeln!(s, "#   {name} = {} {unit}", lit(*v));
     }
-    s.push_str("import math\nimport warnings\n\nimport control\n\n");
+    s.push_str("import math\n\nimport control\nimport numpy as np\nfrom scipy.optimize import brentq\n\n");
     let _ = writeln!(
         s,
         "C = control.tf([{}], [{}])",
@@ -51,11 +62,23 @@ pub fn render(m: &ExportModel) -> String {
         if let Some(sm) = &x.sampled {
             let _ = writeln!(
                 s,
-                "    # flexloop sampled: GM {} dB at {} rad/s, PM {} deg at {} rad/s",
+                "    # flexloop sampled: GM {} dB at {} rad/s, PM {} deg at {} rad/s; {}",
                 opt(sm.margins.gain_margin_db),
                 opt(sm.margins.gain_margin_freq_rad_s),
                 opt(sm.margins.phase_margin_deg),
-                opt(sm.margins.phase_margin_freq_rad_s)
+                opt(sm.margins.phase_margin_freq_rad_s),
+                super::spec_verdict(&sm.margins, m.required_gain_margin_db, m.required_phase_margin_deg)
+            );
+        }
+        if let Some(st) = &x.step {
+            let _ = writeln!(
+                s,
+                "    # flexloop stepinfo: RiseTime {} s, SettlingTime {} s, Overshoot {} %, Peak {}, PeakTime {} s",
+                opt(st.rise_time_s),
+                opt(st.settling_time_s),
+                opt(st.overshoot_pct),
+                opt(st.peak),
+                opt(st.peak_time_s)
             );
         }
         let _ = writeln!(
@@ -82,31 +105,72 @@ pub fn render(m: &ExportModel) -> String {
             lits(tf.den().coeffs(), ", ")
         );
     }
-    s.push_str(
-        r#"
-
-def db(gm):
-    return 20.0 * math.log10(gm) if gm is not None and gm > 0 else float("nan")
-
-
-for label, G in plants:
-    L = C * G
-    gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(L)
-    print("%s margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g" % (label, db(gm), pm, wpc, wgc))
-    T = control.feedback(L, 1)
-    si = control.step_info(T)
-    print("%s stepinfo: RiseTime=%.17g SettlingTime=%.17g Overshoot=%.17g Peak=%.17g PeakTime=%.17g"
-          % (label, si["RiseTime"], si["SettlingTime"], si["Overshoot"], si["Peak"], si["PeakTime"]))
-"#,
-    );
+    let _ = writeln!(s, "tfinal = {}", lit(super::step_horizon_s(m)));
+    s.push_str(SCRIPT_BODY);
     if m.discrete.is_some() {
         s.push_str(
-            r#"    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        gm, pm, _sm, wpc, wgc, _wms = control.stability_margins(Cd * control.sample_system(G, Ts, "zoh"))
-    print("%s sampled margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g" % (label, db(gm), pm, wpc, wgc))
+            r#"    Gd = control.sample_system(control.ss(G), Ts, "zoh")
+    Ld = lambda w: Cd(np.exp(1j * w * Ts)) * Gd(np.exp(1j * w * Ts))
+    gm, pm, wpc, wgc = margins(Ld, 1e-4 / Ts, math.pi / Ts * (1 - 1e-9))
+    print("%s sampled margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g" % (label, gm, pm, wpc, wgc))
 "#,
         );
     }
     s
 }
+
+/// The margin routine and the per-model loop of the script.
+const SCRIPT_BODY: &str = r#"
+
+def margins(L, wlo, whi, n=30000):
+    """Headline (GM dB, PM deg, phase-crossover rad/s, gain-crossover rad/s) of
+    the loop whose frequency response is L(w) (w a number or an array), every
+    crossing in [wlo, whi]:
+    bracketed on a log grid, refined by brentq. GM closest to 0 dB, PM of
+    smallest magnitude (MATLAB allmargin); nan when there is no crossing."""
+    w = np.logspace(math.log10(wlo), math.log10(whi), n)
+    h = np.asarray(L(w), dtype=complex).reshape(-1)
+    im = lambda x: complex(L(x)).imag
+    lm = lambda x: math.log(abs(complex(L(x))))
+    gms, pms = [], []
+    for k in range(n - 1):
+        a, b = h[k], h[k + 1]
+        if not (np.isfinite(a) and np.isfinite(b)):
+            continue
+        if a.imag == 0.0 or a.imag * b.imag < 0:
+            x = w[k] if a.imag == 0.0 else brentq(im, w[k], w[k + 1], xtol=1e-15 * w[k], rtol=1e-15)
+            v = complex(L(x))
+            # A sign change through a pole of L is not a crossing.
+            if v.real < 0 and abs(v.imag) <= 1e-6 * abs(v) and abs(v) < 1e12:
+                gms.append((-20 * math.log10(abs(v)), x))
+        if (abs(a) - 1) * (abs(b) - 1) < 0:
+            x = brentq(lm, w[k], w[k + 1], xtol=1e-15 * w[k], rtol=1e-15)
+            pm = 180.0 + math.degrees(np.angle(complex(L(x))))
+            pm = (pm + 180.0) % 360.0 - 180.0
+            pm = 180.0 if pm == -180.0 else pm
+            pms.append((pm, x))
+    gm = min(gms, key=lambda g: abs(g[0])) if gms else (float("nan"), float("nan"))
+    pm = min(pms, key=lambda p: abs(p[0])) if pms else (float("nan"), float("nan"))
+    return gm[0], pm[0], gm[1], pm[1]
+
+
+def span(sys):
+    """A frequency range around every pole and zero of sys, rad/s."""
+    r = [abs(x) for x in np.concatenate([control.poles(sys), control.zeros(sys)]) if abs(x) > 0]
+    return (min(r) * 1e-3, max(r) * 1e3) if r else (1e-3, 1e3)
+
+
+for label, G in plants:
+    L = C * G
+    wlo, whi = span(L)
+    num, den = L.num[0][0], L.den[0][0]
+    gm, pm, wpc, wgc = margins(lambda w: np.polyval(num, 1j * w) / np.polyval(den, 1j * w), wlo, whi)
+    print("%s margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g" % (label, gm, pm, wpc, wgc))
+    T = control.feedback(L, 1)
+    # An explicit fine time vector: python-control's default grid is too coarse
+    # for these loops (settling 1.176 s against 1.150 s).
+    t = np.linspace(0.0, tfinal, 200001)
+    si = control.step_info(T, T=t)
+    print("%s stepinfo: RiseTime=%.17g SettlingTime=%.17g Overshoot=%.17g Peak=%.17g PeakTime=%.17g"
+          % (label, si["RiseTime"], si["SettlingTime"], si["Overshoot"], si["Peak"], si["PeakTime"]))
+"#;

@@ -31,7 +31,10 @@ pub fn margin_summary(m: &Margins) -> String {
     s
 }
 
-/// The sampled-vs-continuous table, one line per model (empty without a sample time).
+/// The sampled-vs-continuous table, one line per model (empty without a
+/// sample time): headline GM and PM with their frequencies (PM signed as
+/// MATLAB `allmargin` reports it), and whether the sampled loop still meets
+/// the design's requirements (every crossover checked, not only the headline).
 pub fn sampled_table(m: &ExportModel) -> String {
     let Some(d) = &m.discrete else { return String::new() };
     let mut s = String::new();
@@ -46,24 +49,44 @@ pub fn sampled_table(m: &ExportModel) -> String {
     );
     let _ = writeln!(
         s,
-        "  {:<12} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}  sampled closed loop",
-        "model", "GM cont dB", "GM samp dB", "GM f32 dB", "PM cont °", "PM samp °", "PM f32 °"
+        "  {:<14} {:>10} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9}  sampled loop vs the specification",
+        "model", "GM cont dB", "GM samp dB", "GM f32 dB", "PM cont °", "at rad/s", "PM samp °", "at rad/s"
     );
+    let mut failing = 0;
     for x in &m.models {
         let sm = x.sampled.as_ref().map(|s| &s.margins);
         let s32 = x.sampled_f32.as_ref().map(|s| &s.margins);
         let f = |v: Option<f64>| v.map(fmt_g).unwrap_or_else(|| "none".into());
+        let verdict = match sm {
+            Some(sm) => {
+                let v = super::spec_verdict(sm, m.required_gain_margin_db, m.required_phase_margin_deg);
+                if v.starts_with("FAILS") {
+                    failing += 1;
+                }
+                format!("closed loop {}; {v}", sm.closed_loop_stability)
+            }
+            None => String::new(),
+        };
         let _ = writeln!(
             s,
-            "  {:<12} {:>11} {:>11} {:>11} {:>10} {:>10} {:>10}  {}",
+            "  {:<14} {:>10} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9}  {}",
             x.label,
             f(x.continuous.gain_margin_db),
             f(sm.and_then(|m| m.gain_margin_db)),
             f(s32.and_then(|m| m.gain_margin_db)),
             f(x.continuous.phase_margin_deg),
+            f(x.continuous.phase_margin_freq_rad_s),
             f(sm.and_then(|m| m.phase_margin_deg)),
-            f(s32.and_then(|m| m.phase_margin_deg)),
-            sm.map(|m| m.closed_loop_stability.to_string()).unwrap_or_default()
+            f(sm.and_then(|m| m.phase_margin_freq_rad_s)),
+            verdict
+        );
+    }
+    if failing > 0 {
+        let _ = writeln!(
+            s,
+            "  {failing} of {} sampled loops FAIL the design's specification at Ts = {} s (the continuous design does not carry over: sample faster or design for the sampled loop).",
+            m.models.len(),
+            fmt_g(d.sampling.ts_s)
         );
     }
     s
