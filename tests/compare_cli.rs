@@ -115,8 +115,10 @@ fn compare_text_table() {
         "rise time 10–90 % (s)",
         "settling time 2 % (s)",
         "overshoot (%)",
-        "gain margin (dB)",
-        "phase margin (°)",
+        "gain margin, closest to 0 dB (dB)",
+        "phase margin, smallest |PM| (°)",
+        "gain crossovers: ω, PM, |PM| checked (°)",
+        "phase crossovers: ω, GM, distance checked (dB)",
         "delay margin (s)",
         "disk margin α",
         "disk gain margin (dB)",
@@ -128,6 +130,9 @@ fn compare_text_table() {
     ] {
         assert!(text.contains(needle), "missing {needle:?} in\n{text}");
     }
+    // The verdict carries its reason on the same line.
+    let verdict = text.lines().find(|l| l.contains("meets the specification")).unwrap();
+    assert!(verdict.contains("yes (stable, every phase crossover ≥") || verdict.contains("no: "), "{verdict}");
     let stab = text.lines().find(|l| l.contains("closed-loop stability")).unwrap();
     let cols: Vec<&str> = stab.split_whitespace().collect();
     assert_eq!(cols[cols.len() - 2..], ["marginal", "stable"], "{stab}");

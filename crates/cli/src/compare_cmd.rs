@@ -25,15 +25,52 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
     for m in &cmp.models {
         crate::outln!();
         crate::outln!("model {}", m.label);
-        let rows = report::table::rows(m);
-        let head = ("quantity", "before (G alone)", "after (C·G)");
-        let w0 = rows.iter().map(|r| r.quantity.chars().count()).chain([head.0.len()]).max().unwrap_or(0);
-        let w1 = rows.iter().map(|r| r.before.chars().count()).chain([head.1.len()]).max().unwrap_or(0);
+        let rows = report::table::rows(m, cmp.required_gain_margin_db, cmp.required_phase_margin_deg);
+        let head = report::table::Row {
+            quantity: "quantity".into(),
+            before: "before (G alone)".into(),
+            after: "after (C·G)".into(),
+        };
+        let w0 = rows.iter().chain([&head]).map(|r| r.quantity.chars().count()).max().unwrap_or(0);
+        // Long cells (lists of crossings) wrap at "; " within CELL_WIDTH columns.
+        let w1 = rows
+            .iter()
+            .chain([&head])
+            .flat_map(|r| wrap(&r.before, CELL_WIDTH))
+            .map(|l| l.chars().count())
+            .max()
+            .unwrap_or(0);
         let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(s.chars().count())));
-        crate::outln!("  {}  {}  {}", pad(head.0, w0), pad(head.1, w1), head.2);
-        for r in &rows {
-            crate::outln!("  {}  {}  {}", pad(&r.quantity, w0), pad(&r.before, w1), r.after);
+        for r in [&head].into_iter().chain(rows.iter()) {
+            let (b, a) = (wrap(&r.before, CELL_WIDTH), wrap(&r.after, CELL_WIDTH));
+            for k in 0..b.len().max(a.len()) {
+                let q = if k == 0 { r.quantity.as_str() } else { "" };
+                let bl = b.get(k).map(String::as_str).unwrap_or("");
+                let al = a.get(k).map(String::as_str).unwrap_or("");
+                crate::outln!("  {}  {}  {}", pad(q, w0), pad(bl, w1), al);
+            }
         }
     }
     Ok(())
+}
+
+/// Width a table cell wraps at, characters.
+const CELL_WIDTH: usize = 56;
+
+/// `s` split into lines of at most `w` characters at "; " (a single longer
+/// part stays whole); continuation lines are indented by two spaces.
+fn wrap(s: &str, w: usize) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for part in s.split("; ") {
+        let cand = if cur.is_empty() { part.to_string() } else { format!("{cur}; {part}") };
+        if cand.chars().count() > w && !cur.is_empty() {
+            out.push(format!("{cur};"));
+            cur = format!("  {part}");
+        } else {
+            cur = cand;
+        }
+    }
+    out.push(cur);
+    out
 }

@@ -171,7 +171,7 @@ pub fn html(c: &Content) -> String {
             "<h3>Model {}</h3>\n<table><tr><th>quantity</th><th>before (G alone)</th><th>after (C·G)</th></tr>\n",
             esc(&m.label)
         ));
-        for r in rows(m) {
+        for r in rows(m, c.comparison.required_gain_margin_db, c.comparison.required_phase_margin_deg) {
             h.push_str(&format!(
                 "<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n",
                 esc(&r.quantity),
@@ -243,7 +243,7 @@ pub fn markdown(c: &Content) -> String {
             "### Model {}\n\n| quantity | before (G alone) | after (C·G) |\n|---|---|---|\n",
             mc.label
         ));
-        for r in rows(mc) {
+        for r in rows(mc, c.comparison.required_gain_margin_db, c.comparison.required_phase_margin_deg) {
             m.push_str(&format!(
                 "| {} | {} | {} |\n",
                 md_cell(&r.quantity),

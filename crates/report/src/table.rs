@@ -89,8 +89,88 @@ fn damping(s: &LoopSummary, k: usize) -> String {
     }
 }
 
-/// The rows of one model's comparison.
-pub fn rows(m: &ModelComparison) -> Vec<Row> {
+/// Every gain crossover: frequency, signed PM (MATLAB `allmargin`) and the
+/// distance |PM| the requirement checks, against `pm_req`.
+fn gain_crossovers(s: &LoopSummary, pm_req: f64) -> String {
+    if s.margins.gain_crossovers.is_empty() {
+        return "none (|L| ≠ 1 everywhere)".into();
+    }
+    s.margins
+        .gain_crossovers
+        .iter()
+        .map(|c| {
+            let d = c.phase_margin_deg.abs();
+            format!(
+                "{} rad/s: PM {}°, |PM| {} {} {}",
+                fmt_sig(c.freq_rad_s, 4),
+                fmt_sig(c.phase_margin_deg, 6),
+                fmt_sig(d, 6),
+                if d >= pm_req { "≥" } else { "<" },
+                fmt_sig(pm_req, 4)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Every phase crossover: frequency, GM and its distance from 0 dB against `gm_req`.
+fn phase_crossovers(s: &LoopSummary, gm_req: f64) -> String {
+    let mut parts: Vec<String> = s
+        .margins
+        .phase_crossovers
+        .iter()
+        .map(|c| {
+            let d = c.gain_margin_db.abs();
+            format!(
+                "{} rad/s: GM {} dB, {} dB from 0 dB {} {}",
+                fmt_sig(c.freq_rad_s, 4),
+                fmt_sig(c.gain_margin_db, 6),
+                fmt_sig(d, 6),
+                if d >= gm_req { "≥" } else { "<" },
+                fmt_sig(gm_req, 4)
+            )
+        })
+        .collect();
+    for b in &s.margins.real_negative_bands {
+        parts.push(format!("band {}–{} rad/s (marginal)", fmt_sig(b[0], 4), fmt_sig(b[1], 4)));
+    }
+    if parts.is_empty() {
+        return "none".into();
+    }
+    parts.join("; ")
+}
+
+/// Whether the loop meets the specification, with the reason on the same line.
+fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
+    let mut why = Vec::new();
+    if s.stability != plant::stability::Stability::Stable || s.marginal {
+        let extra = s.marginal && s.stability != plant::stability::Stability::Marginal;
+        why.push(format!("closed loop {}{}", s.stability, if extra { " (marginal)" } else { "" }));
+    }
+    for c in &s.margins.phase_crossovers {
+        if c.gain_margin_db.abs() < gm_req {
+            why.push(format!("GM {} dB at {} rad/s", fmt_sig(c.gain_margin_db, 6), fmt_sig(c.freq_rad_s, 4)));
+        }
+    }
+    for c in &s.margins.gain_crossovers {
+        if c.phase_margin_deg.abs() < pm_req {
+            why.push(format!("|PM| {}° at {} rad/s", fmt_sig(c.phase_margin_deg.abs(), 6), fmt_sig(c.freq_rad_s, 4)));
+        }
+    }
+    match (s.meets_spec, why.is_empty()) {
+        (true, _) => format!(
+            "yes (stable, every phase crossover ≥ {} dB from 0 dB, every |PM| ≥ {}°)",
+            fmt_sig(gm_req, 4),
+            fmt_sig(pm_req, 4)
+        ),
+        (false, false) => format!("no: {}", why.join("; ")),
+        (false, true) => "no".into(),
+    }
+}
+
+/// The rows of one model's comparison, checked against the specification
+/// GM ≥ `gm_req` dB (every phase crossover) and |PM| ≥ `pm_req`° (every gain crossover).
+pub fn rows(m: &ModelComparison, gm_req: f64, pm_req: f64) -> Vec<Row> {
     let (b, a) = (&m.before, &m.after);
     let mut rows = Vec::new();
     let mut push = |q: String, f: &dyn Fn(&LoopSummary) -> String| {
@@ -100,8 +180,8 @@ pub fn rows(m: &ModelComparison) -> Vec<Row> {
     push("rise time 10–90 % (s)".into(), &|s| opt(s.rise_time_s, "—"));
     push("settling time 2 % (s)".into(), &settling);
     push("overshoot (%)".into(), &|s| opt(s.overshoot_pct, "unbounded"));
-    push("gain margin (dB)".into(), &gain_margin);
-    push("phase margin (°)".into(), &|s| {
+    push("gain margin, closest to 0 dB (dB)".into(), &gain_margin);
+    push("phase margin, smallest |PM| (°)".into(), &|s| {
         at(s.phase_margin_deg, s.phase_margin_freq_rad_s, "∞ (no gain crossover)")
     });
     push("delay margin (s)".into(), &|s| opt(s.delay_margin_s, "—"));
@@ -118,7 +198,9 @@ pub fn rows(m: &ModelComparison) -> Vec<Row> {
             damping(s, k)
         });
     }
-    push("meets the specification".into(), &|s| if s.meets_spec { "yes".into() } else { "no".into() });
+    push("gain crossovers: ω, PM, |PM| checked (°)".into(), &|s| gain_crossovers(s, pm_req));
+    push("phase crossovers: ω, GM, distance checked (dB)".into(), &|s| phase_crossovers(s, gm_req));
+    push("meets the specification".into(), &|s| verdict(s, gm_req, pm_req));
     rows
 }
 
