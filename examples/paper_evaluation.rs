@@ -12,13 +12,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a = analyze_loop(&g)?;
 
     println!("G(s) = {g}");
-    println!("poles (rad/s): {:?}", a.open_loop.poles);
-    println!(
-        "open-loop settling time: {:?} ({:?})",
-        a.open_loop.step.settling_time_s, a.open_loop.step.not_settling_reason
-    );
+    let poles: Vec<String> = a
+        .open_loop
+        .poles
+        .iter()
+        .map(|p| format!("{:.4} {} j{:.4}", p.re, if p.im < 0.0 { "−" } else { "+" }, p.im.abs()))
+        .collect();
+    println!("poles (rad/s): {}", poles.join(", "));
+    match a.open_loop.step.settling_time_s {
+        Some(t) => println!("open-loop settling time: {t:.4} s"),
+        None => println!(
+            "open-loop settling time: ∞ ({})",
+            a.open_loop.step.not_settling_reason.as_deref().unwrap_or("never settles")
+        ),
+    }
     for gc in &a.margins.gain_crossovers {
-        println!("gain crossover {:.4} rad/s: PM = {}°", gc.freq_rad_s, gc.phase_margin_deg);
+        println!("gain crossover {:.4} rad/s: PM = {:.4}°", gc.freq_rad_s, gc.phase_margin_deg);
     }
     for b in &a.margins.band_gain_margins {
         println!(

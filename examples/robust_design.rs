@@ -4,6 +4,11 @@
 //!
 //! cargo run --release --example robust_design
 
+/// A value with 4 decimals, "none" when absent.
+fn show(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "none".into())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let problem = design::DesignFile::paper_robust();
     let result = design::run(&problem)?;
@@ -13,11 +18,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     }
     for m in &result.models {
         println!(
-            "{}: GM {:?} dB, PM {:?}°, settling {:?} s, {}",
+            "{}: GM {} dB, PM {}°, settling {} s, {}",
             m.label,
-            m.evaluation.gain_margin_db,
-            m.evaluation.phase_margin_deg,
-            m.evaluation.settling_time_s,
+            show(m.evaluation.gain_margin_db),
+            show(m.evaluation.phase_margin_deg),
+            show(m.evaluation.settling_time_s),
             m.evaluation.stability
         );
     }

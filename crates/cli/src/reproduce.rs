@@ -15,7 +15,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     );
     crate::outln!();
     crate::outln!(
-        "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10} {:>11} {:>9} {:>8} {:>10}",
+        "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10} {:>13} {:>9} {:>8} {:>10}",
         "k",
         "paper Ts",
         "paper OS",
@@ -31,7 +31,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), CliError> {
     );
     for r in &rows {
         crate::outln!(
-            "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10.2} {:>11} {:>9.2} {:>8} {:>10}",
+            "{:>5} | {:>8} {:>9} {:>7} {:>10} | {:>9} {:>9} {:>10.2} {:>13} {:>9.2} {:>8} {:>10}",
             num(Some(r.k_nm_per_rad)),
             r.paper.settling_time.unwrap_or("—"),
             r.paper.overshoot.unwrap_or("—"),
