@@ -2,7 +2,7 @@
 //! reports (HTML with inline SVG, Markdown, PNG and SVG plots).
 //!
 //! Data flows one way: a design result ([`design::result_file::ResultFile`])
-//! → [`compare`] (margins, step metrics, damping, recomputed with the plant
+//! → [`mod@compare`] (margins, step metrics, damping, recomputed with the plant
 //! crate) and [`arm`] (the nonlinear arm) → [`figures`] (what each plot
 //! shows, as [`figure::Figure`] data) → [`plot`] (drawing) and [`document`]
 //! (HTML and Markdown). Nothing here writes files: [`build`] returns the
