@@ -90,7 +90,8 @@ pub struct ReproduceArgs {
 pub struct DesignArgs {
     /// Design file (TOML, see designs/). Default: the paper's arm over k ∈ {10, 20, 25, 31, 33, 55}.
     pub file: Option<PathBuf>,
-    /// Compensator structure, e.g. pid2, pid2+notch, leadlag+notch (overrides the file).
+    /// Compensator structure, e.g. pid2z (default), pid2, pid2+notch (overrides the file); leadlag and
+    /// leadlag+notch have no integral action: they need requirements.zero_steady_state_error = false.
     #[arg(long)]
     pub structure: Option<String>,
     /// Random seed of the global search, 0 to 2⁶⁴ − 1 (overrides the file).

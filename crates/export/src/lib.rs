@@ -159,6 +159,9 @@ pub struct ExportModel {
     pub required_gain_margin_db: f64,
     /// The design's required |PM| at every gain crossover, degrees.
     pub required_phase_margin_deg: f64,
+    /// Whether the plant is the flexible-joint arm (the controller maps link
+    /// angle in rad to motor torque in N·m, which gives the gains their units).
+    pub arm: bool,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -250,6 +253,7 @@ impl ExportModel {
             discrete,
             required_gain_margin_db: result.requirements.gain_margin_db,
             required_phase_margin_deg: result.requirements.phase_margin_deg,
+            arm: matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_)),
         })
     }
 }

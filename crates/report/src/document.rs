@@ -89,6 +89,23 @@ pub fn inline_svg(svg: &str) -> String {
     )
 }
 
+/// The unit of a compensator parameter as shown: for the flexible-joint arm
+/// the controller maps link angle (rad) to motor torque (N·m), so a gain
+/// (a name starting with K) carries N·m/rad times its stored unit
+/// (Kp N·m/rad, Ki N·m/(rad·s), Kd N·m·s/rad); other parameters and other
+/// plants keep the stored unit.
+pub fn parameter_unit(name: &str, unit: &str, arm: bool) -> String {
+    if !arm || !name.starts_with('K') {
+        return unit.to_string();
+    }
+    match unit {
+        "" => "N·m/rad".into(),
+        "1/s" => "N·m/(rad·s)".into(),
+        "s" => "N·m·s/rad".into(),
+        u => format!("N·m/rad × {u}"),
+    }
+}
+
 fn poly_text(c: &[f64]) -> String {
     c.iter().map(|v| fmt_sig(*v, 6)).collect::<Vec<_>>().join(", ")
 }
@@ -131,6 +148,10 @@ fn nonlinear_rows(run: &ArmRun) -> Vec<(String, String)> {
     ]
 }
 
+fn is_arm(c: &Content) -> bool {
+    matches!(c.result.plant, design::model_set::PlantSpec::FlexibleJoint(_))
+}
+
 /// The self-contained HTML page.
 pub fn html(c: &Content) -> String {
     let mut h = String::new();
@@ -156,7 +177,7 @@ pub fn html(c: &Content) -> String {
                 "<tr><td>{}</td><td>{}</td><td>{}</td></tr>\n",
                 esc(&p.name),
                 fmt_sig(p.value, 6),
-                esc(&p.unit)
+                esc(&parameter_unit(&p.name, &p.unit, is_arm(c)))
             ));
         }
         h.push_str("</table>\n");
@@ -231,7 +252,7 @@ pub fn markdown(c: &Content) -> String {
                 "| {} | {} | {} |\n",
                 md_cell(&p.name),
                 fmt_sig(p.value, 6),
-                md_cell(&p.unit)
+                md_cell(&parameter_unit(&p.name, &p.unit, is_arm(c)))
             ));
         }
         m.push('\n');
