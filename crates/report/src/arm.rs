@@ -62,45 +62,88 @@ pub fn controller_sensitivity(
     TransferFunction::from_polys(num, den)
 }
 
-/// The physical arm of a model: its full parameters when the result file
-/// carries them (`models[i].physical`, given here as `physical`), else the
-/// nominal flexible-joint spec with the model's stiffness; either provided its
-/// transfer function is the model's (to 1e-9 relative). Otherwise the
-/// physical parameters are not known.
-pub fn physical_model(
-    spec: &PlantSpec,
-    physical: Option<&FlexibleJoint>,
-    k: Option<f64>,
-    g: &TransferFunction,
-) -> Result<FlexibleJoint, String> {
-    let fj = match (physical, spec) {
-        (Some(fj), _) => fj.clone(),
-        (None, PlantSpec::FlexibleJoint(base)) => match k {
-            Some(k) => base.clone().with_stiffness(k),
-            None => base.clone(),
-        },
-        (None, PlantSpec::TransferFunction(_)) => {
-            return Err("the plant is a transfer function: no nonlinear model to simulate".into())
-        }
-    };
-    let tf = fj.transfer_function().map_err(|e| e.to_string())?;
+/// Where a model's physical parameters came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ParameterSource {
+    /// The result file's `models[i].physical`.
+    ResultFile,
+    /// The nominal plant with the model's stiffness.
+    NominalWithStiffness,
+    /// The nominal plant with the model's stiffness and the mass that
+    /// reproduces its transfer function (e.g. a gravity-linearization model,
+    /// whose effective mass is M·cos θ).
+    MassFromTransferFunction,
+}
+
+impl std::fmt::Display for ParameterSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ParameterSource::ResultFile => "result file",
+            ParameterSource::NominalWithStiffness => "nominal plant with the model's k",
+            ParameterSource::MassFromTransferFunction => "nominal plant with the model's k, M from its transfer function",
+        })
+    }
+}
+
+/// Whether `fj` gives the transfer function `g` (coefficients to 1e-9 relative).
+fn reproduces(fj: &FlexibleJoint, g: &TransferFunction) -> bool {
+    let Ok(tf) = fj.transfer_function() else { return false };
     let (a, b) = (tf.normalized(), g.normalized());
-    let same = a.num().coeffs().len() == b.num().coeffs().len()
+    a.num().coeffs().len() == b.num().coeffs().len()
         && a.den().coeffs().len() == b.den().coeffs().len()
         && a.num()
             .coeffs()
             .iter()
             .chain(a.den().coeffs())
             .zip(b.num().coeffs().iter().chain(b.den().coeffs()))
-            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300));
-    if !same {
-        return Err(if physical.is_some() {
-            "the physical parameters in the result file do not give this model's transfer function".into()
+            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300))
+}
+
+/// The physical arm of a model: its full parameters when the result file
+/// carries them (`models[i].physical`, given here as `physical`); else the
+/// nominal flexible-joint spec with the model's stiffness; else that with the
+/// mass M for which the model's constant term M·g·l·k/(Ja·Jm) matches. Each
+/// only when it reproduces the model's transfer function (to 1e-9 relative);
+/// otherwise the physical parameters are not known.
+pub fn physical_model(
+    spec: &PlantSpec,
+    physical: Option<&FlexibleJoint>,
+    k: Option<f64>,
+    g: &TransferFunction,
+) -> Result<(FlexibleJoint, ParameterSource), String> {
+    if let Some(fj) = physical {
+        return if reproduces(fj, g) {
+            Ok((fj.clone(), ParameterSource::ResultFile))
         } else {
-            "the physical parameters of this model are not in the result file (only its stiffness)".into()
-        });
+            Err("the physical parameters in the result file do not give this model's transfer function".into())
+        };
     }
-    Ok(fj)
+    let base = match spec {
+        PlantSpec::FlexibleJoint(fj) => fj.clone(),
+        PlantSpec::TransferFunction(_) => {
+            return Err("the plant is a transfer function: no nonlinear model to simulate".into())
+        }
+    };
+    let fj = match k {
+        Some(k) => base.with_stiffness(k),
+        None => base,
+    };
+    if reproduces(&fj, g) {
+        return Ok((fj, ParameterSource::NominalWithStiffness));
+    }
+    // Normalized den: s⁴ + … + M·g·l·k/(Ja·Jm); the numerator k/(Ja·Jm).
+    let n = g.normalized();
+    if let (Some(&c0), Some(&k0)) = (n.den().coeffs().last(), n.num().coeffs().last()) {
+        let mass = c0 / k0 / (fj.g_m_s2 * fj.l_m);
+        if mass.is_finite() && mass > 0.0 {
+            let mut m = fj.clone();
+            m.mass_kg = mass;
+            if reproduces(&m, g) {
+                return Ok((m, ParameterSource::MassFromTransferFunction));
+            }
+        }
+    }
+    Err("the physical parameters of this model are not in the result file (only its stiffness)".into())
 }
 
 /// Simulate the models `shown` (indices into `result.models`) with `c` in the
@@ -143,7 +186,7 @@ pub fn simulate_all(
         };
         match physical_model(&result.plant, physical.get(i).and_then(|p| p.as_ref()), m.k, &g) {
             Err(why) => run.note = Some(why),
-            Ok(mut fj) => {
+            Ok((mut fj, _)) => {
                 if fj.torque_limit_nm.is_none() {
                     fj.torque_limit_nm = opts.default_torque_limit_nm;
                 }

@@ -44,7 +44,7 @@ pub fn model_parameters(c: &Content, i: usize) -> Vec<(String, String)> {
     };
     let given = c.physical.get(i).and_then(|p| p.as_ref());
     match crate::arm::physical_model(&c.result.plant, given, m.k, &g) {
-        Ok(fj) => {
+        Ok((fj, source)) => {
             let v = |x: f64| fmt_sig(x, 6);
             vec![
                 ("Ja (kg·m²)".into(), v(fj.ja_kg_m2)),
@@ -56,10 +56,7 @@ pub fn model_parameters(c: &Content, i: usize) -> Vec<(String, String)> {
                 ("link damping (N·m·s/rad)".into(), v(fj.link_damping_nms_per_rad)),
                 ("motor damping (N·m·s/rad)".into(), v(fj.motor_damping_nms_per_rad)),
                 ("torque limit (N·m)".into(), fj.torque_limit_nm.map(v).unwrap_or_else(|| "none".into())),
-                (
-                    "source".into(),
-                    if given.is_some() { "result file".into() } else { "nominal plant with the model's k".into() },
-                ),
+                ("source".into(), source.to_string()),
             ]
         }
         Err(why) => {

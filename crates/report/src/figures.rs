@@ -389,17 +389,28 @@ pub fn horizon_s(cmp: &Comparison) -> f64 {
 }
 
 /// Time span of the tail plots: five time constants 1/|Re p| of the slowest
-/// decaying closed-loop pole of the shown models, at least the transient span
-/// and at most 600 s (20 × the transient span when a pole does not decay).
-pub fn tail_horizon_s(cmp: &Comparison, shown: &[usize], transient_s: f64) -> f64 {
+/// decaying closed-loop pole that shows in the step response (its residue
+/// N(p)/(p·D′(p)) of T(s)/s at least 1e-3 of the final value; a pole cancelled
+/// by a zero does not set the horizon), at least the transient span and at
+/// most 600 s (20 × the transient span when a pole does not decay).
+pub fn tail_horizon_s(cmp: &Comparison, loops: &[ModelLoops], transient_s: f64) -> f64 {
     let mut slow = f64::INFINITY;
     let mut undecaying = false;
-    for &i in shown {
-        for p in &cmp.models[i].after.closed_loop_poles {
-            if p.re < 0.0 {
-                slow = slow.min(-p.re);
-            } else {
+    for ml in loops {
+        let Ok(t) = ml.l.unity_feedback() else { continue };
+        let (n, d) = (t.num(), t.den());
+        let yf = (n.constant_term() / d.constant_term()).abs();
+        let yf = if yf.is_finite() && yf > 0.0 { yf } else { 1.0 };
+        for p in &cmp.models[ml.index].after.closed_loop_poles {
+            if p.re >= 0.0 {
                 undecaying = true;
+                continue;
+            }
+            let (_, dd) = d.eval_with_derivative(*p);
+            let r = n.eval(*p) / (p * dd);
+            let shows = !r.norm().is_finite() || r.norm() >= 1e-3 * yf;
+            if shows {
+                slow = slow.min(-p.re);
             }
         }
     }
@@ -476,7 +487,7 @@ pub fn step(
         let rt = timeresp::step_response(&ta, Some(tail), Some(samples(&mc.after.closed_loop_poles, tail)))?;
         let yf = mc.after.final_value.unwrap_or(1.0);
         let dev: Vec<(f64, f64)> = rt.time_s.iter().cloned().zip(rt.output.iter().map(|y| y - yf)).collect();
-        let late: Vec<f64> = dev.iter().filter(|p| p.0 >= 0.5 * horizon).map(|p| p.1.abs()).collect();
+        let late: Vec<f64> = dev.iter().filter(|p| p.0 >= horizon).map(|p| p.1.abs()).collect();
         let amp = late.iter().cloned().fold(0.0f64, f64::max).max(0.03 * yf.abs()).min(1e3);
         let band = 0.02 * yf.abs();
         let mut ti = vec![
@@ -501,7 +512,7 @@ pub fn step(
             "Left: the {} for a unit step of the reference under negative unity feedback. Grey: the plant alone \
              (an undamped plant never settles: its closed loop has undamped poles). Coloured: with the \
              compensator; dashed lines are the 2 % settling band. Right: the tail of the compensated response, \
-             its deviation from the final value over five time constants of the slowest closed-loop pole ({} s), \
+             its deviation from the final value over five time constants of the slowest closed-loop pole that shows in it ({} s), \
              where slowly decaying ringing shows.",
             sig.output, fmt(tail, 3)
         ),

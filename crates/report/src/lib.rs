@@ -105,7 +105,7 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     let signals = if is_arm { figures::Signals::arm() } else { figures::Signals::generic() };
     let horizon = figures::horizon_s(&comparison);
-    let tail = figures::tail_horizon_s(&comparison, &shown, horizon);
+    let tail = figures::tail_horizon_s(&comparison, &loops, horizon);
     let step_rad = opts.step_rad.unwrap_or(result.requirements.torque_step_rad);
     if !(step_rad.is_finite() && step_rad != 0.0) {
         return Err(format!("step: {step_rad} rad is not a usable reference step"));
