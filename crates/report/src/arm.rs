@@ -217,3 +217,26 @@ pub fn simulate_all(
     }
     Ok(runs)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mass_of_a_gravity_linearization_model_is_recovered() {
+        // Eq. (6) written out by hand for Table 1 with M·cos(1 rad) = 0.6·0.5403 = 0.32418 kg, k = 10.
+        let (ja, jm, k, m, g, l) = (0.03, 0.004, 10.0, 0.6 * 1f64.cos(), 9.81, 0.135);
+        let mgl = m * g * l;
+        let tf = TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]).unwrap();
+        let spec = PlantSpec::FlexibleJoint(FlexibleJoint::default());
+        let (fj, src) = physical_model(&spec, None, Some(k), &tf).unwrap();
+        assert_eq!(src, ParameterSource::MassFromTransferFunction);
+        assert!((fj.mass_kg - m).abs() < 1e-12 * m, "{}", fj.mass_kg);
+        assert_eq!(fj.k_nm_per_rad, k);
+        // The nominal model needs no inference; a foreign transfer function is refused.
+        let nominal = FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap();
+        assert_eq!(physical_model(&spec, None, Some(k), &nominal).unwrap().1, ParameterSource::NominalWithStiffness);
+        let other = TransferFunction::new(&[1.0], &[1.0, 2.0, 1.0]).unwrap();
+        assert!(physical_model(&spec, None, Some(k), &other).is_err());
+    }
+}
