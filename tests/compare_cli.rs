@@ -132,7 +132,10 @@ fn compare_text_table() {
     }
     // The verdict carries its reason on the same line.
     let verdict = text.lines().find(|l| l.contains("meets the specification")).unwrap();
-    assert!(verdict.contains("yes (stable, every phase crossover ≥") || verdict.contains("no: "), "{verdict}");
+    assert!(
+        verdict.contains("yes (stable, every phase crossover ≥") || verdict.contains("no: "),
+        "{verdict}"
+    );
     let stab = text.lines().find(|l| l.contains("closed-loop stability")).unwrap();
     let cols: Vec<&str> = stab.split_whitespace().collect();
     assert_eq!(cols[cols.len() - 2..], ["marginal", "stable"], "{stab}");

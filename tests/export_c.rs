@@ -43,7 +43,11 @@ fn run_c(dir: &std::path::Path, header: &std::path::Path, real: &str) -> Vec<f64
 #[test]
 fn generated_c_matches_flexloop_in_double_and_float() {
     if !available("cc", &["--version"]) {
-        skip::skip("generated_c_matches_flexloop_in_double_and_float", "compiling and running the C export", "no C compiler (cc)");
+        skip::skip(
+            "generated_c_matches_flexloop_in_double_and_float",
+            "compiling and running the C export",
+            "no C compiler (cc)",
+        );
         return;
     }
     let dir = test_dir("c");

@@ -220,7 +220,11 @@ fn find_chromium() -> Option<PathBuf> {
 /// Screenshot the page in headless Chromium (no network) and check it is not blank.
 fn browser_screenshot(dir: &Path, html: &Path) {
     let Some(chromium) = find_chromium() else {
-        skip::skip("report_end_to_end", "the headless-Chromium screenshot of the report", "chromium not installed (apt-get install -y chromium)");
+        skip::skip(
+            "report_end_to_end",
+            "the headless-Chromium screenshot of the report",
+            "chromium not installed (apt-get install -y chromium)",
+        );
         return;
     };
     let profile = dir.join("chromium-profile");
@@ -275,7 +279,10 @@ fn with_models(result: &Path, ks: &[f64]) -> String {
     let models: Vec<serde_json::Value> = ks
         .iter()
         .map(|&k| {
-            let g = plant::flexible_joint::FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap();
+            let g = plant::flexible_joint::FlexibleJoint::default()
+                .with_stiffness(k)
+                .transfer_function()
+                .unwrap();
             serde_json::json!({
                 "label": format!("k={k}"),
                 "k": k,
@@ -319,9 +326,20 @@ fn report_layout_legends_off_the_data_and_one_phase_branch() {
             }
             if let Some(l) = p.legend_px {
                 legends += 1;
-                assert!(!report::figure::overlaps(l, p.plot_px), "{} / {}: legend {l:?} on the plot {:?}", fig.name, p.title, p.plot_px);
+                assert!(
+                    !report::figure::overlaps(l, p.plot_px),
+                    "{} / {}: legend {l:?} on the plot {:?}",
+                    fig.name,
+                    p.title,
+                    p.plot_px
+                );
                 for b in p.series_px.iter().flatten() {
-                    assert!(!report::figure::overlaps(l, *b), "{} / {}: legend {l:?} covers a series at {b:?}", fig.name, p.title);
+                    assert!(
+                        !report::figure::overlaps(l, *b),
+                        "{} / {}: legend {l:?} covers a series at {b:?}",
+                        fig.name,
+                        p.title
+                    );
                 }
             }
         }
@@ -330,18 +348,20 @@ fn report_layout_legends_off_the_data_and_one_phase_branch() {
     // Bode phase: the solid (compensated) curves, one per model, at the lowest frequency.
     let bode = &rep.layouts.iter().find(|(f, _)| f.name == "bode").unwrap().0;
     let phase = bode.panels.iter().find(|p| p.title == "phase").unwrap();
-    let starts: Vec<f64> = phase
-        .items
-        .iter()
-        .filter_map(|i| match i {
-            report::figure::Item::Line { points, dash: report::figure::Dash::Solid, width: 2, .. } if points.len() > 50 => {
-                Some(points[0].1)
-            }
-            _ => None,
-        })
-        .collect();
+    let starts: Vec<f64> =
+        phase
+            .items
+            .iter()
+            .filter_map(|i| match i {
+                report::figure::Item::Line {
+                    points, dash: report::figure::Dash::Solid, width: 2, ..
+                } if points.len() > 50 => Some(points[0].1),
+                _ => None,
+            })
+            .collect();
     assert_eq!(starts.len(), 4, "{starts:?}");
-    let spread = starts.iter().cloned().fold(f64::MIN, f64::max) - starts.iter().cloned().fold(f64::MAX, f64::min);
+    let spread =
+        starts.iter().cloned().fold(f64::MIN, f64::max) - starts.iter().cloned().fold(f64::MAX, f64::min);
     // A pid2 loop starts at −90° (one integrator); another 360° branch would show as a spread of 360°.
     assert!(spread < 1.0, "phase curves start on different branches: {starts:?}");
     assert!((starts[0] + 90.0).abs() < 5.0, "{starts:?}");

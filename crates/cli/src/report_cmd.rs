@@ -28,7 +28,8 @@ pub fn run(a: &ReportArgs) -> Result<(), CliError> {
     check_target(&a.out, a.force)?;
     let result = read_result(&a.result)?;
     // Full model parameters (`models[i].physical`), where the file carries them.
-    let physical = std::fs::read_to_string(&a.result).map(|t| report::physical_from_json(&t)).unwrap_or_default();
+    let physical =
+        std::fs::read_to_string(&a.result).map(|t| report::physical_from_json(&t)).unwrap_or_default();
     let opts = report::ReportOptions { torque_limit_nm: a.torque_limit, step_rad: a.step_rad, physical };
     let source = a.result.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let rep = report::build(&result, &source, &opts)

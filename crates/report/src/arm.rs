@@ -80,7 +80,9 @@ impl std::fmt::Display for ParameterSource {
         f.write_str(match self {
             ParameterSource::ResultFile => "result file",
             ParameterSource::NominalWithStiffness => "nominal plant with the model's k",
-            ParameterSource::MassFromTransferFunction => "nominal plant with the model's k, M from its transfer function",
+            ParameterSource::MassFromTransferFunction => {
+                "nominal plant with the model's k, M from its transfer function"
+            }
         })
     }
 }
@@ -115,7 +117,8 @@ pub fn physical_model(
         return if reproduces(fj, g) {
             Ok((fj.clone(), ParameterSource::ResultFile))
         } else {
-            Err("the physical parameters in the result file do not give this model's transfer function".into())
+            Err("the physical parameters in the result file do not give this model's transfer function"
+                .into())
         };
     }
     let base = match spec {
@@ -227,7 +230,8 @@ mod tests {
         // Eq. (6) written out by hand for Table 1 with M·cos(1 rad) = 0.6·0.5403 = 0.32418 kg, k = 10.
         let (ja, jm, k, m, g, l) = (0.03, 0.004, 10.0, 0.6 * 1f64.cos(), 9.81, 0.135);
         let mgl = m * g * l;
-        let tf = TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]).unwrap();
+        let tf =
+            TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]).unwrap();
         let spec = PlantSpec::FlexibleJoint(FlexibleJoint::default());
         let (fj, src) = physical_model(&spec, None, Some(k), &tf).unwrap();
         assert_eq!(src, ParameterSource::MassFromTransferFunction);
@@ -235,7 +239,10 @@ mod tests {
         assert_eq!(fj.k_nm_per_rad, k);
         // The nominal model needs no inference; a foreign transfer function is refused.
         let nominal = FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap();
-        assert_eq!(physical_model(&spec, None, Some(k), &nominal).unwrap().1, ParameterSource::NominalWithStiffness);
+        assert_eq!(
+            physical_model(&spec, None, Some(k), &nominal).unwrap().1,
+            ParameterSource::NominalWithStiffness
+        );
         let other = TransferFunction::new(&[1.0], &[1.0, 2.0, 1.0]).unwrap();
         assert!(physical_model(&spec, None, Some(k), &other).is_err());
     }

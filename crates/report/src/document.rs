@@ -200,20 +200,20 @@ pub fn html(c: &Content) -> String {
         h.push_str("</table>\n");
     }
     if !c.runs.is_empty() {
-    h.push_str("<h2>Nonlinear arm</h2>\n<table><tr><th>model</th>");
-    let header = c.runs.first().map(nonlinear_rows).unwrap_or_default();
-    for (k, _) in &header {
-        h.push_str(&format!("<th>{}</th>", esc(k)));
-    }
-    h.push_str("</tr>\n");
-    for run in c.runs {
-        h.push_str(&format!("<tr><td>{}</td>", esc(&run.label)));
-        for (_, v) in nonlinear_rows(run) {
-            h.push_str(&format!("<td>{}</td>", esc(&v)));
+        h.push_str("<h2>Nonlinear arm</h2>\n<table><tr><th>model</th>");
+        let header = c.runs.first().map(nonlinear_rows).unwrap_or_default();
+        for (k, _) in &header {
+            h.push_str(&format!("<th>{}</th>", esc(k)));
         }
         h.push_str("</tr>\n");
-    }
-    h.push_str("</table>\n");
+        for run in c.runs {
+            h.push_str(&format!("<tr><td>{}</td>", esc(&run.label)));
+            for (_, v) in nonlinear_rows(run) {
+                h.push_str(&format!("<td>{}</td>", esc(&v)));
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</table>\n");
     }
     h.push_str("<h2>Plots</h2>\n");
     for (fig, svg) in c.figures {

@@ -265,9 +265,12 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
         .iter()
         .flat_map(|m| {
             m.flexible_modes.iter().map(|f| f.freq_rad_s).chain(
-                m.after.margins.gain_crossovers.iter().map(|c| c.freq_rad_s).chain(
-                    m.after.margins.phase_crossovers.iter().map(|c| c.freq_rad_s),
-                ),
+                m.after
+                    .margins
+                    .gain_crossovers
+                    .iter()
+                    .map(|c| c.freq_rad_s)
+                    .chain(m.after.margins.phase_crossovers.iter().map(|c| c.freq_rad_s)),
             )
         })
         .filter(|w| w.is_finite() && *w > 0.0)
@@ -443,14 +446,21 @@ pub fn step(
         let tb = ml.g.unity_feedback()?;
         let ta = ml.l.unity_feedback()?;
         let rb = timeresp::step_response(&tb, Some(horizon), Some(4000))?;
-        let ra = timeresp::step_response(&ta, Some(horizon), Some(samples(&mc.after.closed_loop_poles, horizon)))?;
-        let (mut lo, mut hi) = finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
+        let ra =
+            timeresp::step_response(&ta, Some(horizon), Some(samples(&mc.after.closed_loop_poles, horizon)))?;
+        let (mut lo, mut hi) =
+            finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
         lo = lo.min(-0.05);
         hi = hi.max(1.1);
         let pts =
             |r: &timeresp::TimeResponse| r.time_s.iter().cloned().zip(r.output.iter().cloned()).collect();
-        let mut items =
-            vec![line(Some(format!("reference r = 1{unit}")), vec![(0.0, 1.0), (horizon, 1.0)], BLACK, Dash::Dotted, THIN)];
+        let mut items = vec![line(
+            Some(format!("reference r = 1{unit}")),
+            vec![(0.0, 1.0), (horizon, 1.0)],
+            BLACK,
+            Dash::Dotted,
+            THIN,
+        )];
         if let Some(yf) = mc.after.final_value {
             for (j, b) in [0.98, 1.02].into_iter().enumerate() {
                 items.push(line(
@@ -491,7 +501,13 @@ pub fn step(
         let amp = late.iter().cloned().fold(0.0f64, f64::max).max(0.03 * yf.abs()).min(1e3);
         let band = 0.02 * yf.abs();
         let mut ti = vec![
-            line(Some("±2 % of the final value".into()), vec![(0.0, band), (tail, band)], model_color(i), Dash::Dashed, THIN),
+            line(
+                Some("±2 % of the final value".into()),
+                vec![(0.0, band), (tail, band)],
+                model_color(i),
+                Dash::Dashed,
+                THIN,
+            ),
             line(None, vec![(0.0, -band), (tail, -band)], model_color(i), Dash::Dashed, THIN),
             line(None, vec![(0.0, 0.0), (tail, 0.0)], BLACK, Dash::Dotted, THIN),
         ];
@@ -499,7 +515,14 @@ pub fn step(
         panels.push(Panel {
             title: format!("tail, {} (5 time constants of the slowest closed-loop pole)", ml.label),
             x: Axis::linear("time t (s)", 0.0, tail),
-            y: Axis::linear(format!("deviation y − y_final{}", if unit.is_empty() { String::new() } else { format!(" ({})", sig.output_unit) }), -1.2 * amp, 1.2 * amp),
+            y: Axis::linear(
+                format!(
+                    "deviation y − y_final{}",
+                    if unit.is_empty() { String::new() } else { format!(" ({})", sig.output_unit) }
+                ),
+                -1.2 * amp,
+                1.2 * amp,
+            ),
             items: ti,
             legend: Some(LegendAt::Below),
         });
@@ -661,7 +684,10 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         ));
     }
     let circle = |r: f64| -> Vec<(f64, f64)> {
-        (0..=240).map(|j| j as f64 * std::f64::consts::TAU / 240.0).map(|a| (r * a.cos(), r * a.sin())).collect()
+        (0..=240)
+            .map(|j| j as f64 * std::f64::consts::TAU / 240.0)
+            .map(|a| (r * a.cos(), r * a.sin()))
+            .collect()
     };
     regions.push(line(Some("unit circle |L| = 1".into()), circle(1.0), GREY, Dash::Dotted, THIN));
     let mut curves = Vec::new();
@@ -726,7 +752,11 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
             let mut first = true;
             while r <= rmax.min(NYQUIST_CLIP) * 1.0001 {
                 items.push(line(
-                    if first { Some("|L| = 10, 100, 1000, … (compressed radius 2, 3, 4, …)".into()) } else { None },
+                    if first {
+                        Some("|L| = 10, 100, 1000, … (compressed radius 2, 3, 4, …)".into())
+                    } else {
+                        None
+                    },
                     map(&circle(r)),
                     GREY,
                     Dash::Dotted,
@@ -749,11 +779,20 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         }
         items.push(crit);
         let (xl, yl) = if squash {
-            ("real part, radius r > 1 drawn at 1 + log10 r (dimensionless)", "imaginary part, compressed (dimensionless)")
+            (
+                "real part, radius r > 1 drawn at 1 + log10 r (dimensionless)",
+                "imaginary part, compressed (dimensionless)",
+            )
         } else {
             ("real part Re L(jω) (dimensionless)", "imaginary part Im L(jω) (dimensionless)")
         };
-        Panel { title: title.into(), x: Axis::linear(xl, x.0, x.1), y: Axis::linear(yl, y.0, y.1), items, legend }
+        Panel {
+            title: title.into(),
+            x: Axis::linear(xl, x.0, x.1),
+            y: Axis::linear(yl, y.0, y.1),
+            items,
+            legend,
+        }
     };
     let rc = 1.0 + rmax.min(NYQUIST_CLIP).max(outer).log10();
     let rc = rc * 1.05;
@@ -870,7 +909,13 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
         } else {
             format!("{} closed loop (●), least ζ {}", mc.label, fmt(least, 3))
         };
-        items.push(Item::Points { label: Some(label), points: pts, color: model_color(i), shape: Shape::Dot, size: 4 });
+        items.push(Item::Points {
+            label: Some(label),
+            points: pts,
+            color: model_color(i),
+            shape: Shape::Dot,
+            size: 4,
+        });
     }
     let re_lo = all.iter().map(|p| p.0).fold(0.0f64, f64::min);
     let re_hi = all.iter().map(|p| p.0).fold(0.0f64, f64::max);
@@ -924,7 +969,11 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
         let fmid = c.poles.iter().map(|p| p.norm()).sum::<f64>() / c.poles.len() as f64;
         let reach = pts.iter().map(|p| (p.re - cre).abs().max((p.im - cim).abs())).fold(0.0f64, f64::max);
         let h = (1.3 * reach).max(2e-3 * fmid).min(0.5 * fmid);
-        let gap_text = if gap.is_finite() { format!(", nearest zero {} rad/s away", fmt(gap, 3)) } else { String::new() };
+        let gap_text = if gap.is_finite() {
+            format!(", nearest zero {} rad/s away", fmt(gap, 3))
+        } else {
+            String::new()
+        };
         panels.push(mk(
             format!("zoom: lightly damped poles near {} rad/s{gap_text}", fmt(fmid, 3)),
             (cre - h, cre + h),
@@ -990,7 +1039,8 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
             (Some(format!("{} nonlinear ({limit_text})", r.label)), None)
         };
         if let Some(tr) = &r.nonlinear {
-            let q: Vec<(f64, f64)> = tr.time_s.iter().cloned().zip(tr.link_angle_rad.iter().cloned()).collect();
+            let q: Vec<(f64, f64)> =
+                tr.time_s.iter().cloned().zip(tr.link_angle_rad.iter().cloned()).collect();
             let t: Vec<(f64, f64)> = tr.time_s.iter().cloned().zip(tr.torque_nm.iter().cloned()).collect();
             qa_vals.extend(tr.link_angle_rad.iter());
             tau_vals.extend(tr.torque_nm.iter());

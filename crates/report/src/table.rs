@@ -154,7 +154,11 @@ fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
     }
     for c in &s.margins.gain_crossovers {
         if c.phase_margin_deg.abs() < pm_req {
-            why.push(format!("|PM| {}° at {} rad/s", fmt_sig(c.phase_margin_deg.abs(), 6), fmt_sig(c.freq_rad_s, 4)));
+            why.push(format!(
+                "|PM| {}° at {} rad/s",
+                fmt_sig(c.phase_margin_deg.abs(), 6),
+                fmt_sig(c.freq_rad_s, 4)
+            ));
         }
     }
     match (s.meets_spec, why.is_empty()) {

@@ -124,7 +124,9 @@ pub fn render(m: &ExportModel) -> String {
     let _ = writeln!(s, "tfinal = {};", lit(super::step_horizon_s(m)));
     s.push_str("for i = 1:numel(plants)\n  G = plants{i};\n  L = C * G;\n  [nL, dL] = tfdata(L, 'v');\n");
     s.push_str("  Lf = @(w) polyval(nL, 1j * w) ./ polyval(dL, 1j * w);\n");
-    s.push_str("  r = abs([roots(nL); roots(dL)]); r = r(r > 0);\n  wlo = min(r) * 1e-3; whi = max(r) * 1e3;\n");
+    s.push_str(
+        "  r = abs([roots(nL); roots(dL)]); r = r(r > 0);\n  wlo = min(r) * 1e-3; whi = max(r) * 1e3;\n",
+    );
     s.push_str(&margin_block("Lf", "h = Lf(w);", "margin"));
     s.push_str(STEP_BLOCK);
     if m.discrete.is_some() {

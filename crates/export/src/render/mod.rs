@@ -62,16 +62,30 @@ pub fn spec_failures(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> Ve
     use plant::tf::fmt_g;
     let mut out = Vec::new();
     if m.closed_loop_stability != plant::stability::Stability::Stable || m.marginal {
-        out.push(format!("closed loop {}{}", m.closed_loop_stability, if m.marginal { " (marginal)" } else { "" }));
+        out.push(format!(
+            "closed loop {}{}",
+            m.closed_loop_stability,
+            if m.marginal { " (marginal)" } else { "" }
+        ));
     }
     for c in &m.phase_crossovers {
         if c.gain_margin_db.abs() < gm_db {
-            out.push(format!("GM {} dB at {} rad/s < {} dB", fmt_g(c.gain_margin_db), fmt_g(c.freq_rad_s), fmt_g(gm_db)));
+            out.push(format!(
+                "GM {} dB at {} rad/s < {} dB",
+                fmt_g(c.gain_margin_db),
+                fmt_g(c.freq_rad_s),
+                fmt_g(gm_db)
+            ));
         }
     }
     for c in &m.gain_crossovers {
         if c.phase_margin_deg.abs() < pm_deg {
-            out.push(format!("|PM| {}° at {} rad/s < {}°", fmt_g(c.phase_margin_deg.abs()), fmt_g(c.freq_rad_s), fmt_g(pm_deg)));
+            out.push(format!(
+                "|PM| {}° at {} rad/s < {}°",
+                fmt_g(c.phase_margin_deg.abs()),
+                fmt_g(c.freq_rad_s),
+                fmt_g(pm_deg)
+            ));
         }
     }
     out
