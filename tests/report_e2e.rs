@@ -227,9 +227,30 @@ fn browser_screenshot(dir: &Path, html: &Path) {
         );
         return;
     };
+    let page = format!("file://{}", html.canonicalize().unwrap().display());
+    let img = chromium_shot(&chromium, dir, &page, "screenshot.png", 2400);
+    assert_eq!((img.width, img.height), (1280, 2400));
+    let (var, dark) = ink(&img);
+    assert!(var > 100.0 && dark > 0.02, "screenshot looks blank (variance {var}, dark share {dark})");
+    println!("browser screenshot: grey-level variance {var:.0}, {:.1} % non-white", 100.0 * dark);
+    // The browser draws the inline SVG plots: on the whole page (a window
+    // tall enough for it) the compensated loop's curves, in the first model
+    // colour, are on screen.
+    let bode = chromium_shot(&chromium, dir, &page, "screenshot-page.png", 9000);
+    let c = report::figure::model_color(0);
+    let near = |p: &[u8; 3]| {
+        (p[0] as i32 - c.0 as i32).abs() + (p[1] as i32 - c.1 as i32).abs() + (p[2] as i32 - c.2 as i32).abs() < 40
+    };
+    let curve_px = bode.rgb.iter().filter(|p| near(p)).count();
+    println!("browser screenshot of the whole page: {curve_px} pixels of the model colour");
+    assert!(curve_px > 500, "the plots' curves are not drawn by the browser ({curve_px} pixels)");
+}
+
+/// A headless-Chromium screenshot (1280 × `height`, no network) of `url`.
+fn chromium_shot(chromium: &Path, dir: &Path, url: &str, name: &str, height: u32) -> Image {
     let profile = dir.join("chromium-profile");
     std::fs::create_dir_all(&profile).unwrap();
-    let shot = dir.join("screenshot.png");
+    let shot = dir.join(name);
     let mut child = Command::new(chromium)
         .args([
             "--headless",
@@ -244,8 +265,8 @@ fn browser_screenshot(dir: &Path, html: &Path) {
         ])
         .arg(format!("--user-data-dir={}", profile.display()))
         .arg(format!("--screenshot={}", shot.display()))
-        .arg("--window-size=1280,2400")
-        .arg(format!("file://{}", html.canonicalize().unwrap().display()))
+        .arg(format!("--window-size=1280,{height}"))
+        .arg(url)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::null())
@@ -263,12 +284,7 @@ fn browser_screenshot(dir: &Path, html: &Path) {
         }
         std::thread::sleep(Duration::from_millis(200));
     }
-    let bytes = std::fs::read(&shot).expect("chromium wrote no screenshot");
-    let img = decode_png(&bytes);
-    assert_eq!((img.width, img.height), (1280, 2400));
-    let (var, dark) = ink(&img);
-    assert!(var > 100.0 && dark > 0.02, "screenshot looks blank (variance {var}, dark share {dark})");
-    println!("browser screenshot: grey-level variance {var:.0}, {:.1} % non-white", 100.0 * dark);
+    decode_png(&std::fs::read(&shot).expect("chromium wrote no screenshot"))
 }
 
 /// The e2e design result with its single model replaced by the arm at each
