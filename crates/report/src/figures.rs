@@ -513,7 +513,7 @@ pub fn step(
         ];
         ti.push(line(Some("after: y − y_final".into()), dev, model_color(i), Dash::Solid, THIN + 1));
         panels.push(Panel {
-            title: format!("tail, {} (5 time constants of the slowest closed-loop pole)", ml.label),
+            title: format!("tail, {} (5 time constants of its slowest visible closed-loop pole)", ml.label),
             x: Axis::linear("time t (s)", 0.0, tail),
             y: Axis::linear(
                 format!(
