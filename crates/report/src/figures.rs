@@ -562,7 +562,7 @@ const NYQUIST_CLIP: f64 = 1e6;
 /// monotone: it keeps every encirclement of −1.
 pub fn compress(p: (f64, f64)) -> (f64, f64) {
     let r = p.0.hypot(p.1);
-    if !(r > 1.0) || !r.is_finite() {
+    if r.is_nan() || r <= 1.0 || !r.is_finite() {
         return p;
     }
     let s = (1.0 + r.log10()) / r;

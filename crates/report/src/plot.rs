@@ -223,7 +223,7 @@ where
             let mut used = 0;
             for (i, (t, _)) in entries.iter().enumerate() {
                 let w = entry_width(area, t) + LEGEND_GAP_PX;
-                if used + w > avail && !rows.last().map_or(true, |r| r.is_empty()) {
+                if used + w > avail && !rows.last().is_none_or(|r| r.is_empty()) {
                     rows.push(vec![]);
                     used = 0;
                 }
