@@ -6,6 +6,11 @@
 //!
 //! cargo run --release --example robust_design
 
+/// A value with 4 decimals, "none" when absent.
+fn show(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.4}")).unwrap_or_else(|| "none".into())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let problem = design::DesignFile::paper_robust();
     let result = design::run(&problem)?;
@@ -16,8 +21,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     if let Some(b) = &result.box_check {
         println!("over the box ({}):", b.method);
         for w in &b.worst {
-            let v = w.value.map_or("—".to_string(), |v| format!("{v:.4}"));
-            println!("  {:<28} worst {v:>10} at {:<16} {}", w.requirement, w.at, if w.pass { "PASS" } else { "FAIL" });
+            let verdict = if w.pass { "PASS" } else { "FAIL" };
+            println!("  {:<28} worst {:>10} at {:<16} {verdict}", w.requirement, show(w.value), w.at);
         }
     }
     println!("certified: {} in {:.2} s", result.certified, result.optimizer.wall_time_s);

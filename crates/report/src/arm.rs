@@ -62,10 +62,65 @@ pub fn controller_sensitivity(
     TransferFunction::from_polys(num, den)
 }
 
-/// The physical arm of a model: the nominal flexible-joint spec with the
-/// model's stiffness, provided its transfer function is the model's (to 1e-9
-/// relative); otherwise the physical parameters are not known.
-fn physical_model(spec: &PlantSpec, k: Option<f64>, g: &TransferFunction) -> Result<FlexibleJoint, String> {
+/// Where a model's physical parameters came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum ParameterSource {
+    /// The result file's `models[i].physical`.
+    ResultFile,
+    /// The nominal plant with the model's stiffness.
+    NominalWithStiffness,
+    /// The nominal plant with the model's stiffness and the mass that
+    /// reproduces its transfer function (e.g. a gravity-linearization model,
+    /// whose effective mass is M·cos θ).
+    MassFromTransferFunction,
+}
+
+impl std::fmt::Display for ParameterSource {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            ParameterSource::ResultFile => "result file",
+            ParameterSource::NominalWithStiffness => "nominal plant with the model's k",
+            ParameterSource::MassFromTransferFunction => {
+                "nominal plant with the model's k, M from its transfer function"
+            }
+        })
+    }
+}
+
+/// Whether `fj` gives the transfer function `g` (coefficients to 1e-9 relative).
+fn reproduces(fj: &FlexibleJoint, g: &TransferFunction) -> bool {
+    let Ok(tf) = fj.transfer_function() else { return false };
+    let (a, b) = (tf.normalized(), g.normalized());
+    a.num().coeffs().len() == b.num().coeffs().len()
+        && a.den().coeffs().len() == b.den().coeffs().len()
+        && a.num()
+            .coeffs()
+            .iter()
+            .chain(a.den().coeffs())
+            .zip(b.num().coeffs().iter().chain(b.den().coeffs()))
+            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300))
+}
+
+/// The physical arm of a model: its full parameters when the result file
+/// carries them (`models[i].physical`, given here as `physical`); else the
+/// nominal flexible-joint spec with the model's stiffness; else that with the
+/// mass M for which the model's constant term M·g·l·k/(Ja·Jm) matches. Each
+/// only when it reproduces the model's transfer function (to 1e-9 relative);
+/// otherwise the physical parameters are not known.
+pub fn physical_model(
+    spec: &PlantSpec,
+    physical: Option<&FlexibleJoint>,
+    k: Option<f64>,
+    g: &TransferFunction,
+) -> Result<(FlexibleJoint, ParameterSource), String> {
+    if let Some(fj) = physical {
+        return if reproduces(fj, g) {
+            Ok((fj.clone(), ParameterSource::ResultFile))
+        } else {
+            Err("the physical parameters in the result file do not give this model's transfer function"
+                .into())
+        };
+    }
     let base = match spec {
         PlantSpec::FlexibleJoint(fj) => fj.clone(),
         PlantSpec::TransferFunction(_) => {
@@ -76,34 +131,39 @@ fn physical_model(spec: &PlantSpec, k: Option<f64>, g: &TransferFunction) -> Res
         Some(k) => base.with_stiffness(k),
         None => base,
     };
-    let tf = fj.transfer_function().map_err(|e| e.to_string())?;
-    let (a, b) = (tf.normalized(), g.normalized());
-    let same = a.num().coeffs().len() == b.num().coeffs().len()
-        && a.den().coeffs().len() == b.den().coeffs().len()
-        && a.num()
-            .coeffs()
-            .iter()
-            .chain(a.den().coeffs())
-            .zip(b.num().coeffs().iter().chain(b.den().coeffs()))
-            .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300));
-    if !same {
-        return Err(
-            "the physical parameters of this model are not in the result file (only its stiffness)".into()
-        );
+    if reproduces(&fj, g) {
+        return Ok((fj, ParameterSource::NominalWithStiffness));
     }
-    Ok(fj)
+    // Normalized den: s⁴ + … + M·g·l·k/(Ja·Jm); the numerator k/(Ja·Jm).
+    let n = g.normalized();
+    if let (Some(&c0), Some(&k0)) = (n.den().coeffs().last(), n.num().coeffs().last()) {
+        let mass = c0 / k0 / (fj.g_m_s2 * fj.l_m);
+        if mass.is_finite() && mass > 0.0 {
+            let mut m = fj.clone();
+            m.mass_kg = mass;
+            if reproduces(&m, g) {
+                return Ok((m, ParameterSource::MassFromTransferFunction));
+            }
+        }
+    }
+    Err("the physical parameters of this model are not in the result file (only its stiffness)".into())
 }
 
-/// Simulate every model of `result` with `c` in the loop.
+/// Simulate the models `shown` (indices into `result.models`) with `c` in the
+/// loop; `physical[i]` is model i's full parameter set when the result file
+/// has it (missing entries count as None).
 pub fn simulate_all(
     result: &ResultFile,
     c: &TransferFunction,
     opts: &ArmOptions,
+    shown: &[usize],
+    physical: &[Option<FlexibleJoint>],
 ) -> Result<Vec<ArmRun>, PlantError> {
     let n = SAMPLES;
     let t_out: Vec<f64> = (0..n).map(|i| opts.horizon_s * i as f64 / (n - 1) as f64).collect();
     let mut runs = Vec::new();
-    for m in &result.models {
+    for &i in shown {
+        let Some(m) = result.models.get(i) else { continue };
         let g = TransferFunction::new(&m.plant.num, &m.plant.den)?;
         let t = c.series(&g).unity_feedback()?;
         let cs = controller_sensitivity(c, &g)?;
@@ -127,9 +187,9 @@ pub fn simulate_all(
             final_link_angle_rad: None,
             max_deviation_rad: None,
         };
-        match physical_model(&result.plant, m.k, &g) {
+        match physical_model(&result.plant, physical.get(i).and_then(|p| p.as_ref()), m.k, &g) {
             Err(why) => run.note = Some(why),
-            Ok(mut fj) => {
+            Ok((mut fj, _)) => {
                 if fj.torque_limit_nm.is_none() {
                     fj.torque_limit_nm = opts.default_torque_limit_nm;
                 }
@@ -159,4 +219,31 @@ pub fn simulate_all(
         runs.push(run);
     }
     Ok(runs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mass_of_a_gravity_linearization_model_is_recovered() {
+        // Eq. (6) written out by hand for Table 1 with M·cos(1 rad) = 0.6·0.5403 = 0.32418 kg, k = 10.
+        let (ja, jm, k, m, g, l) = (0.03, 0.004, 10.0, 0.6 * 1f64.cos(), 9.81, 0.135);
+        let mgl = m * g * l;
+        let tf =
+            TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]).unwrap();
+        let spec = PlantSpec::FlexibleJoint(FlexibleJoint::default());
+        let (fj, src) = physical_model(&spec, None, Some(k), &tf).unwrap();
+        assert_eq!(src, ParameterSource::MassFromTransferFunction);
+        assert!((fj.mass_kg - m).abs() < 1e-12 * m, "{}", fj.mass_kg);
+        assert_eq!(fj.k_nm_per_rad, k);
+        // The nominal model needs no inference; a foreign transfer function is refused.
+        let nominal = FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap();
+        assert_eq!(
+            physical_model(&spec, None, Some(k), &nominal).unwrap().1,
+            ParameterSource::NominalWithStiffness
+        );
+        let other = TransferFunction::new(&[1.0], &[1.0, 2.0, 1.0]).unwrap();
+        assert!(physical_model(&spec, None, Some(k), &other).is_err());
+    }
 }
