@@ -231,7 +231,7 @@ impl std::fmt::Display for ConvexError {
             ConvexError::Invalid { field, message } => write!(f, "{field}: {message}"),
             ConvexError::NoStabilizingInitialPoint { wf_rad_s, zf } => write!(
                 f,
-                "no stabilizing initial point found (filter ωf = {wf_rad_s} rad/s, ζf = {zf})"
+                "no stabilizing initial point found (filter ωf = {wf_rad_s:.4} rad/s, ζf = {zf:.3})"
             ),
             ConvexError::InitialPointNotStabilizing { model } => write!(
                 f,

@@ -1,6 +1,6 @@
 //! Parameter sweep of a fixed compensator over the flexible-joint plant:
 //! joint stiffness k on a grid, optionally times a grid of link masses. Every
-//! point is evaluated with [`evaluate`](crate::evaluate::evaluate) in
+//! point is evaluated with [`evaluate()`] in
 //! [`Mode::Full`] (the same exact checks as certification), in parallel
 //! (rayon). The report gives the worst case of each metric with where it
 //! occurs, and, along k for each mass, the intervals where the specification
