@@ -30,6 +30,8 @@ pub enum Command {
     Report(ReportArgs),
     /// Sweep a designed compensator over the arm's stiffness (and payload mass): worst cases and where the spec holds.
     Sweep(SweepArgs),
+    /// Prove stability, GM and PM over the continuous (k, mass, angle) box of the arm, or show where they fail.
+    Certify(CertifyArgs),
 }
 
 /// Overrides of the flexible-joint parameters (Table 1 by default).
@@ -198,4 +200,38 @@ pub struct SweepArgs {
     /// Overwrite an existing --out file.
     #[arg(long)]
     pub force: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct CertifyArgs {
+    /// Design result written by `flexloop design` (controller and plant); or give --num/--den.
+    #[arg(value_name = "RESULT.json", required_unless_present = "num")]
+    pub result: Option<PathBuf>,
+    /// Controller numerator coefficients, descending powers of s (instead of RESULT.json).
+    #[arg(long, allow_hyphen_values = true, requires = "den", conflicts_with = "result")]
+    pub num: Option<String>,
+    /// Controller denominator coefficients, descending powers of s.
+    #[arg(long, allow_hyphen_values = true, requires = "num")]
+    pub den: Option<String>,
+    /// Design file whose [plant] table gives the arm for --num/--den (default: the paper's Table 1).
+    #[arg(long, value_name = "FILE.toml", requires = "num")]
+    pub plant: Option<PathBuf>,
+    /// Joint stiffness range FROM:TO, N·m/rad (default: the result's uncertainty box, else 10:55).
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub k: Option<String>,
+    /// Payload mass range FROM:TO, kg (default: the result's uncertainty box, else the plant's mass).
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub mass: Option<String>,
+    /// Largest operating angle |q0|, rad, 0 ≤ q0 < π/2 (default: the result's box, else 0).
+    #[arg(long, value_name = "MAX_RAD", allow_hyphen_values = true)]
+    pub angle: Option<f64>,
+    /// Required gain margin, dB (default: the result's requirement, else 20).
+    #[arg(long, value_name = "DB", allow_hyphen_values = true)]
+    pub gm: Option<f64>,
+    /// Required phase margin, degrees (default: the result's requirement, else 40).
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub pm: Option<f64>,
+    /// Print the certificate as JSON.
+    #[arg(long)]
+    pub json: bool,
 }

@@ -4,6 +4,7 @@
 
 mod analyze;
 mod args;
+mod certify_cmd;
 mod compare_cmd;
 mod design_cmd;
 mod export_cmd;
@@ -121,6 +122,7 @@ fn main() -> ExitCode {
         args::Command::Compare(a) => compare_cmd::run(&a),
         args::Command::Report(a) => report_cmd::run(&a),
         args::Command::Sweep(a) => sweep_cmd::run(&a),
+        args::Command::Certify(a) => certify_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,6 +5,7 @@
 //! compensator) → [`evaluate`] (exact checks of one loop) → [`optimize`] /
 //! [`convex`] (search) → [`design`] (pipeline and certified result).
 
+pub mod box_certify;
 pub mod config;
 pub mod convex;
 pub mod design;

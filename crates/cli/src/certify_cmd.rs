@@ -1,0 +1,253 @@
+//! `flexloop certify`: prove that a controller keeps the arm stable, with
+//! GM ≥ g dB and PM ≥ p°, at every point of a continuous (k, mass, angle)
+//! box — or show where it does not.
+
+use crate::args::CertifyArgs;
+use crate::{files, CliError, EXIT_INFEASIBLE};
+use design::box_certify::{self, ArmBox, BoxCertificate, RequirementResult, Verdict};
+use design::model_set::PlantSpec;
+use plant::flexible_joint::FlexibleJoint;
+use plant::TransferFunction;
+
+/// Default stiffness range, N·m/rad (the paper's k values span it).
+const DEFAULT_K: (f64, f64) = (10.0, 55.0);
+
+pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
+    let k_flag = a.k.as_deref().map(|s| parse_range("--k", s)).transpose()?;
+    let mass_flag = a.mass.as_deref().map(|s| parse_range("--mass", s)).transpose()?;
+    if let Some(q) = a.angle {
+        if !(q.is_finite() && (0.0..std::f64::consts::FRAC_PI_2).contains(&q)) {
+            return Err(CliError::input(format!("--angle: value {q} must be in [0, pi/2) rad")));
+        }
+    }
+    for (flag, v) in [("--gm", a.gm), ("--pm", a.pm)] {
+        if let Some(v) = v {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(CliError::input(format!("{flag}: value {v} must be a finite number >= 0")));
+            }
+        }
+    }
+    if let Some(pm) = a.pm {
+        if pm > 179.0 {
+            return Err(CliError::input(format!("--pm: value {pm} must be at most 179 degrees")));
+        }
+    }
+    if let Some(gm) = a.gm {
+        if gm > 100.0 {
+            return Err(CliError::input(format!("--gm: value {gm} must be at most 100 dB")));
+        }
+    }
+
+    // Controller, plant, the box from the result and the requirement defaults.
+    let (c, plant_spec, file_box, req) = match (&a.result, &a.num, &a.den) {
+        (Some(path), None, None) => {
+            let r = files::read_result(path)?;
+            let c = r.controller_tf().map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+            let text = files::read_text(path)?;
+            let v: serde_json::Value = serde_json::from_str(&text)
+                .map_err(|e| CliError::input(format!("{}: not valid JSON: {e}", path.display())))?;
+            let fb = uncertainty_box(&v).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+            (c, r.plant.clone(), fb, Some((r.requirements.gain_margin_db, r.requirements.phase_margin_deg)))
+        }
+        (None, Some(n), Some(d)) => {
+            let num = files::parse_coefficients("--num", n)?;
+            let den = files::parse_coefficients("--den", d)?;
+            let c = TransferFunction::new(&num, &den)?;
+            c.require_proper("--num/--den")?;
+            let spec = match &a.plant {
+                Some(p) => files::read_design_file(p)?.plant,
+                None => PlantSpec::FlexibleJoint(FlexibleJoint::table1()),
+            };
+            (c, spec, FileBox::default(), None)
+        }
+        _ => return Err(CliError::input("give RESULT.json or --num/--den (not both)")),
+    };
+    let gm = a.gm.or(req.map(|r| r.0)).unwrap_or(20.0);
+    let pm = a.pm.or(req.map(|r| r.1)).unwrap_or(40.0);
+
+    let cert = match plant_spec {
+        PlantSpec::FlexibleJoint(fj) => {
+            let bx = ArmBox {
+                k_nm_per_rad: k_flag.or(file_box.k).unwrap_or(DEFAULT_K),
+                mass_kg: mass_flag.or(file_box.mass).unwrap_or((fj.mass_kg, fj.mass_kg)),
+                angle_max_rad: a.angle.or(file_box.angle).unwrap_or(0.0),
+                base: fj,
+            };
+            bx.validate().map_err(|e| CliError::input(format!("box: {e}")))?;
+            box_certify::certify_arm_box(&c, &bx, gm, pm)?
+        }
+        PlantSpec::TransferFunction(t) => {
+            if k_flag.is_some() || mass_flag.is_some() || a.angle.is_some() {
+                return Err(CliError::input(
+                    "--k/--mass/--angle apply only to a flexible_joint plant (this plant is a fixed transfer function)",
+                ));
+            }
+            let g = PlantSpec::TransferFunction(t).transfer_function()?;
+            let fam = box_certify::MultilinearFamily {
+                names: vec![],
+                ranges: vec![],
+                loop_at: Box::new(move |_p: &[f64]| Ok((c.den().mul(g.den()), c.num().mul(g.num())))),
+            };
+            box_certify::certify_family(&fam, gm, pm)?
+        }
+    };
+    if a.json {
+        let json = serde_json::to_string_pretty(&cert).map_err(|e| CliError::input(e.to_string()))?;
+        crate::outln!("{json}");
+    } else {
+        print_certificate(&cert);
+    }
+    if cert.certified {
+        Ok(())
+    } else {
+        Err(CliError { message: cert.summary.clone(), code: EXIT_INFEASIBLE })
+    }
+}
+
+/// The optional `uncertainty_box` of a result file.
+#[derive(Default)]
+struct FileBox {
+    k: Option<(f64, f64)>,
+    mass: Option<(f64, f64)>,
+    angle: Option<f64>,
+}
+
+fn uncertainty_box(v: &serde_json::Value) -> Result<FileBox, String> {
+    let Some(b) = v.get("uncertainty_box").filter(|b| !b.is_null()) else {
+        return Ok(FileBox::default());
+    };
+    let range = |name: &str| -> Result<Option<(f64, f64)>, String> {
+        match b.get(name) {
+            None | Some(serde_json::Value::Null) => Ok(None),
+            Some(r) => {
+                let get = |end: &str| {
+                    r.get(end)
+                        .and_then(|x| x.as_f64())
+                        .ok_or_else(|| format!("uncertainty_box.{name}.{end}: missing or not a number"))
+                };
+                let (lo, hi) = (get("from")?, get("to")?);
+                check_range(&format!("uncertainty_box.{name}"), lo, hi)?;
+                Ok(Some((lo, hi)))
+            }
+        }
+    };
+    let angle = match b.get("angle_max_rad") {
+        None | Some(serde_json::Value::Null) => None,
+        Some(x) => {
+            let q = x.as_f64().ok_or("uncertainty_box.angle_max_rad: not a number")?;
+            if !(0.0..std::f64::consts::FRAC_PI_2).contains(&q) {
+                return Err(format!("uncertainty_box.angle_max_rad: value {q} must be in [0, pi/2) rad"));
+            }
+            Some(q)
+        }
+    };
+    Ok(FileBox { k: range("k_nm_per_rad")?, mass: range("mass_kg")?, angle })
+}
+
+fn check_range(name: &str, lo: f64, hi: f64) -> Result<(), String> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(format!("{name}: {lo}:{hi} is not a pair of finite numbers"));
+    }
+    if lo <= 0.0 {
+        return Err(format!("{name}: value {lo} must be > 0"));
+    }
+    if lo > hi {
+        return Err(format!("{name}: {lo}:{hi} is empty (FROM must not exceed TO)"));
+    }
+    Ok(())
+}
+
+/// Parse "FROM:TO" (finite, 0 < FROM ≤ TO; FROM = TO is a single value).
+fn parse_range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
+    let bad = || CliError::input(format!("{flag}: \"{s}\" is not FROM:TO (two numbers separated by ':', e.g. 10:55)"));
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let a: f64 = a.trim().parse().map_err(|_| bad())?;
+    let b: f64 = b.trim().parse().map_err(|_| bad())?;
+    check_range(flag, a, b).map_err(CliError::input)?;
+    Ok((a, b))
+}
+
+fn fmt_v(v: Option<f64>) -> String {
+    match v {
+        Some(x) if x.is_infinite() => "inf".into(),
+        Some(x) => format!("{x:.3}"),
+        None => "—".into(),
+    }
+}
+
+fn where_text(r: &RequirementResult) -> String {
+    match (&r.worst_arm_point, &r.worst_point) {
+        (Some(p), _) => format!(
+            "k = {:.4} N·m/rad, M = {:.4} kg, angle = {:.4} rad",
+            p.k_nm_per_rad, p.mass_kg, p.angle_rad
+        ),
+        (None, Some(p)) if !p.is_empty() => format!("{p:?}"),
+        _ => String::new(),
+    }
+}
+
+fn print_certificate(c: &BoxCertificate) {
+    crate::outln!("flexloop certify — {}", c.summary);
+    if let Some(b) = &c.arm_box {
+        let (m1, m2) = b.gravity_stiffness_range_nm_per_rad();
+        crate::outln!(
+            "box: k ∈ [{}, {}] N·m/rad, M ∈ [{}, {}] kg, |angle| ≤ {} rad (gravity stiffness m ∈ [{:.4}, {:.4}] N·m/rad); loop order {}",
+            b.k_nm_per_rad.0, b.k_nm_per_rad.1, b.mass_kg.0, b.mass_kg.1, b.angle_max_rad, m1, m2, c.loop_order
+        );
+    } else {
+        crate::outln!("plant: fixed transfer function (no uncertain parameters); loop order {}", c.loop_order);
+    }
+    crate::outln!();
+    crate::outln!("{:<14} {:<10} {:<26} where", "requirement", "verdict", "worst (proved ≥ / seen)");
+    for r in &c.requirements {
+        let worst = if r.requirement == "stability" {
+            String::new()
+        } else {
+            format!("{} / {} {}", fmt_v(r.worst_lower_bound), fmt_v(r.worst_observed), r.unit)
+        };
+        crate::outln!("{:<14} {:<10} {:<26} {}", r.requirement, r.verdict.to_string(), worst, where_text(r));
+    }
+    crate::outln!();
+    for r in &c.requirements {
+        crate::outln!("{}: {} — {}", r.requirement, r.required, r.method);
+        if let Some(reg) = &r.failing_region {
+            let bb = &reg.bounding_box;
+            let axes: Vec<String> = reg
+                .axes
+                .iter()
+                .enumerate()
+                .map(|(i, n)| format!("{n} ∈ [{:.4}, {:.4}]", bb.lo[i], bb.hi[i]))
+                .collect();
+            crate::outln!(
+                "  failing region: within {}; {:.2} % of the box proved to fail, {:.2} % on the boundary ({} boundary sub-boxes, resolved to 1/{:.0} of each range)",
+                axes.join(", "),
+                100.0 * reg.proved_failing_fraction,
+                100.0 * reg.boundary_fraction,
+                reg.boundary_box_count,
+                1.0 / reg.boundary_rel_width
+            );
+        }
+        if r.verdict == Verdict::Violated && r.requirement != "stability" {
+            if let Some(_p) = &r.worst_point {
+                crate::outln!("  witness: {}", where_text(r));
+            }
+        }
+    }
+    let g = &c.grid_peaks;
+    crate::outln!(
+        "Ms ≤ {} (at {}), disk GM ≥ {} dB, disk PM ≥ {} deg — {}",
+        fmt_v(g.worst_ms),
+        g.worst_ms_point.as_ref().map(|p| format!("{p:?}")).unwrap_or_default(),
+        fmt_v(g.worst_disk_gain_margin_db),
+        fmt_v(g.worst_disk_phase_margin_deg),
+        g.method
+    );
+    crate::outln!(
+        "cost: {} sub-boxes, {} vertex-pair tests, {} candidate frequencies, {} point evaluations, {:.3} s",
+        c.cost.boxes,
+        c.cost.pair_tests,
+        c.cost.candidate_frequencies,
+        c.cost.point_evaluations,
+        c.time_s
+    );
+}
