@@ -64,8 +64,8 @@
 //!    roots are isolated by the certified Descartes/Bernstein subdivision of
 //!    [`plant::real_roots`], and at each root (and at ω = 0 when f(0) is at
 //!    the rounding level) the pair must satisfy
-//!    `Re(p·conj q) > TOL·M_p·M_q`, with `M_p(ω) = Σ|p_i|ωⁱ` the magnitude
-//!    sum. The frequency range [0, ∞) is covered exactly: there is no grid in
+//!    `Re(p·conj q) > TOL·(M_p·|q| + |p|·M_q)`, with `M_p(ω) = Σ|p_i|ωⁱ` the
+//!    magnitude sum that bounds the rounding of `p(jω)`. The frequency range [0, ∞) is covered exactly: there is no grid in
 //!    ω and no upper frequency bound (the roots of f are all of them; the
 //!    variable is scaled by the closed loop's characteristic frequency so
 //!    that they cluster near 1). Frequencies of jω-axis poles of L need no
@@ -120,7 +120,9 @@ use serde::Serialize;
 use std::time::Instant;
 
 /// Relative clearance a vertex pair needs at a root of `Im(p·conj q)`:
-/// `Re(p·conj q) > TOL_DIRECTION·M_p·M_q` (magnitude sums).
+/// `Re(p·conj q) > TOL_DIRECTION·(M_p·|q| + |p|·M_q)` (magnitude sums
+/// `M_p = Σ|p_i|ωⁱ`, which bound the rounding of `p(jω)`): both values point
+/// the same way and neither is within about 1e-9 of its rounding scale.
 pub const TOL_DIRECTION: f64 = 1e-9;
 /// Relative tolerance below which the root isolation reports a tangency
 /// (a double root of `Im(p·conj q)`) as a candidate frequency.
@@ -142,6 +144,8 @@ pub const PM_BRACKET_DEG: f64 = 0.1;
 /// Grid points per parameter axis for the observed worst case (and for Ms and
 /// the disk margin, which are not proved).
 pub const GRID_POINTS_PER_AXIS: usize = 17;
+/// Most sub-boxes listed in a [`FailingRegion`] (each list; the counts are complete).
+pub const MAX_LISTED_BOXES: usize = 2000;
 /// Largest gain-margin level (dB) a proof is attempted at.
 const GM_LEVEL_CAP_DB: f64 = 100.0;
 /// Largest phase-margin level (degrees) a proof is attempted at.
@@ -375,9 +379,9 @@ pub struct FailingRegion {
     pub boundary_fraction: f64,
     /// Relative width (per axis) to which the boundary was bisected.
     pub boundary_rel_width: f64,
-    /// Proved-failing sub-boxes (at most 200, largest first).
+    /// Proved-failing sub-boxes (at most [`MAX_LISTED_BOXES`], largest first).
     pub failing_boxes: Vec<SubBox>,
-    /// Boundary sub-boxes (at most 400).
+    /// Boundary sub-boxes (at most [`MAX_LISTED_BOXES`]).
     pub boundary_boxes: Vec<SubBox>,
     /// Number of failing sub-boxes in all (before the cap above).
     pub failing_box_count: usize,
@@ -562,7 +566,9 @@ fn pair_clear(p: &CPoly, q: &CPoly, cost: &mut ProofCost) -> Pair {
         cost.candidate_frequencies += 1;
         let (vp, mp) = eval_c(p, w);
         let (vq, mq) = eval_c(q, w);
-        (vp * vq.conj()).re > TOL_DIRECTION * mp * mq
+        // Rounding moves p(jω) by at most ~nε·M_p: same direction beyond
+        // TOL_DIRECTION of that.
+        (vp * vq.conj()).re > TOL_DIRECTION * (mp * vq.norm() + vp.norm() * mq)
     };
     // ω = 0: a candidate when f(0) is at its rounding level.
     if f[0].abs() <= TOL_TANGENT * bound[0].max(f64::MIN_POSITIVE) || f[0] == 0.0 {
@@ -1053,6 +1059,16 @@ fn certify_margin(
         return Ok(res);
     }
     let (mut v, mut p) = observed_worst(fam, grid, spec.pick, &mut cost)?;
+    if spec.required <= 0.0 {
+        // A margin of at least 0 holds trivially once the loop is stable.
+        res.verdict = Verdict::Proved;
+        res.worst_observed = Some(v);
+        res.worst_lower_bound = Some(0.0);
+        res.worst_point = Some(p);
+        res.method = "trivial: a requirement of 0 holds wherever the closed loop is stable (proved above); worst observed at a point".into();
+        res.cost = cost;
+        return Ok(res);
+    }
     let mut attempts = Vec::new();
     let mut verdict = Verdict::Undecided;
     let mut lower = None;
@@ -1196,8 +1212,8 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
             proved_failing_fraction: failing.iter().map(|b| volume_fraction(b, &full)).sum(),
             boundary_fraction: bb.iter().map(|b| volume_fraction(b, &full)).sum(),
             boundary_rel_width: BOUNDARY_REL_WIDTH,
-            failing_boxes: fb.into_iter().take(200).collect(),
-            boundary_boxes: bb.into_iter().take(400).collect(),
+            failing_boxes: fb.into_iter().take(MAX_LISTED_BOXES).collect(),
+            boundary_boxes: bb.into_iter().take(MAX_LISTED_BOXES).collect(),
             failing_box_count,
             boundary_box_count,
         });
@@ -1376,6 +1392,42 @@ mod tests {
 
     fn cpoly(re: &[f64]) -> CPoly {
         re.iter().map(|v| Complex64::new(*v, 0.0)).collect()
+    }
+
+    fn robust_pid2_on_default_box() -> (TransferFunction, ArmBox) {
+        let (kd, kp, ki, wf, zf) =
+            (0.036560768468155036, 0.01610631305769003, 0.1045323276723853, 19.26208307247704, 0.9242294236450981);
+        let c = TransferFunction::new(&[kd, kp, ki], &[1.0 / (wf * wf), 2.0 * zf / wf, 1.0, 0.0]).unwrap();
+        let bx = ArmBox {
+            base: FlexibleJoint::table1(),
+            k_nm_per_rad: (10.0, 55.0),
+            mass_kg: (0.3, 1.2),
+            angle_max_rad: 0.0,
+        };
+        (c, bx)
+    }
+
+    #[test]
+    fn margin_proofs_hold_below_the_worst_point_and_fail_above_it() {
+        // The worst margins at a point of the box (exact point margins at the
+        // corner k = 10, M = 1.2, where the grid puts them): a proof at a level
+        // above them must fail, one slightly below must succeed.
+        let (c, bx) = robust_pid2_on_default_box();
+        let fam = arm_family(&c, &bx);
+        let (w0, _) = characteristic_frequency(&fam).unwrap();
+        let corner = [10.0, bx.gravity_stiffness_range_nm_per_rad().1];
+        let pm = point_margins(&fam, &corner).unwrap();
+        assert!(pm.stable && pm.gm_db.is_finite() && pm.pm_deg.is_finite());
+        let mut cost = ProofCost::default();
+        for (mult, worst, pick) in [
+            (Multiplier::Gain, pm.gm_db, (|m: &PointMargins| m.gm_db) as fn(&PointMargins) -> f64),
+            (Multiplier::Phase, pm.pm_deg, |m: &PointMargins| m.pm_deg),
+        ] {
+            let above = prove_level(&fam, w0, mult, worst + 0.2, pick, &mut cost).unwrap();
+            assert!(!matches!(above, LevelOutcome::Proved), "{mult:?}: proved above the worst {worst}");
+            let below = prove_level(&fam, w0, mult, worst - 0.2, pick, &mut cost).unwrap();
+            assert!(matches!(below, LevelOutcome::Proved), "{mult:?}: not proved below the worst {worst}");
+        }
     }
 
     #[test]
