@@ -209,7 +209,7 @@ fn print_certificate(c: &BoxCertificate) {
     }
     crate::outln!();
     for r in &c.requirements {
-        crate::outln!("{}: {} — {}", r.requirement, r.required, r.method);
+        crate::outln!("{} (required: {}): {}", r.requirement, r.required, r.method);
         if let Some(reg) = &r.failing_region {
             let bb = &reg.bounding_box;
             let axes: Vec<String> = reg
@@ -226,6 +226,9 @@ fn print_certificate(c: &BoxCertificate) {
                 reg.boundary_box_count,
                 1.0 / reg.boundary_rel_width
             );
+        }
+        if let (Some(reg), Some(b)) = (&r.failing_region, &c.arm_box) {
+            print_slices(reg, b);
         }
         if r.verdict == Verdict::Violated && r.requirement != "stability" {
             if let Some(_p) = &r.worst_point {
@@ -250,4 +253,43 @@ fn print_certificate(c: &BoxCertificate) {
         c.cost.point_evaluations,
         c.time_s
     );
+}
+
+/// The failing region along a few stiffness slices, in gravity stiffness and
+/// (at angle 0) payload mass: where it is proved to fail and where the
+/// boundary lies (the bisected boundary boxes).
+fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
+    let gl = b.base.g_m_s2 * b.base.l_m;
+    let (k1, k2) = b.k_nm_per_rad;
+    let n = if k2 > k1 { 5 } else { 1 };
+    for i in 0..n {
+        let k = if n > 1 { k1 + (k2 - k1) * i as f64 / (n - 1) as f64 } else { k1 };
+        let span = |boxes: &[box_certify::SubBox]| -> Option<(f64, f64)> {
+            boxes.iter().filter(|x| x.lo[0] <= k && k <= x.hi[0]).fold(None, |acc, x| match acc {
+                None => Some((x.lo[1], x.hi[1])),
+                Some((a, c)) => Some((a.min(x.lo[1]), c.max(x.hi[1]))),
+            })
+        };
+        let fail = span(&reg.failing_boxes);
+        let bound = span(&reg.boundary_boxes);
+        if fail.is_none() && bound.is_none() {
+            crate::outln!("    k = {k:.4}: holds for every mass and angle");
+            continue;
+        }
+        let fmt = |(a, c): (f64, f64)| {
+            if b.angle_max_rad == 0.0 {
+                format!("M ∈ [{:.4}, {:.4}] kg", a / gl, c / gl)
+            } else {
+                format!("m ∈ [{a:.4}, {c:.4}] N·m/rad")
+            }
+        };
+        let mut parts = Vec::new();
+        if let Some(f) = fail {
+            parts.push(format!("proved to fail for {}", fmt(f)));
+        }
+        if let Some(bd) = bound {
+            parts.push(format!("boundary within {}", fmt(bd)));
+        }
+        crate::outln!("    k = {k:.4}: {}", parts.join("; "));
+    }
 }

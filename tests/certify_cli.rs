@@ -1,0 +1,120 @@
+//! `flexloop certify` end to end: exit 0 for a robust PID2 over the default
+//! box, exit 3 (with the failing region named) for a fragile one, the box read
+//! from a result file's `uncertainty_box` and overridden by flags, and bad
+//! inputs (exit 2, one line on stderr naming the flag and the value).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn flexloop(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().expect("run flexloop")
+}
+
+/// A PID with second-order filter that meets GM ≥ 20 dB, PM ≥ 40° over
+/// k ∈ [10, 55] N·m/rad, M ∈ [0.3, 1.2] kg (the design crate's tests check it
+/// against a dense grid).
+const ROBUST_NUM: &str = "0.036560768468155036 0.01610631305769003 0.1045323276723853";
+const ROBUST_DEN: &str = "0.002695215508450289 0.09596360063109677 1 0";
+/// Lightly damped zeros at 4 rad/s: unstable for light payloads.
+const FRAGILE_NUM: &str = "64.806 0.5184 1036.9";
+const FRAGILE_DEN: &str = "1 53.38268903453526 439.9552247915491 0";
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&o.stdout)))
+}
+
+#[test]
+fn robust_controller_is_certified_with_exit_0() {
+    let o = flexloop(&["certify", "--num", ROBUST_NUM, "--den", ROBUST_DEN, "--mass", "0.3:1.2"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{text}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(text.contains("certified over the box (proof)"), "{text}");
+    for req in ["stability", "gain_margin", "phase_margin"] {
+        assert!(text.lines().any(|l| l.starts_with(req) && l.contains("proved")), "{req}: {text}");
+    }
+    let o = flexloop(&["certify", "--num", ROBUST_NUM, "--den", ROBUST_DEN, "--mass", "0.3:1.2", "--json"]);
+    assert_eq!(o.status.code(), Some(0));
+    let v = json(&o);
+    assert_eq!(v["certified"], true);
+    assert_eq!(v["summary"], "certified over the box (proof)");
+    let gm = &v["requirements"][1];
+    assert_eq!(gm["requirement"], "gain_margin");
+    assert_eq!(gm["unit"], "dB");
+    let (lb, obs) = (gm["worst_lower_bound"].as_f64().unwrap(), gm["worst_observed"].as_f64().unwrap());
+    assert!(20.0 <= lb && lb <= obs, "{lb} {obs}");
+    assert!(gm["worst_arm_point"]["k_nm_per_rad"].is_number());
+    assert!(v["grid_peaks"]["method"].as_str().unwrap().contains("not a proof"));
+}
+
+#[test]
+fn fragile_controller_is_refused_with_exit_3_and_the_region_named() {
+    let o = flexloop(&["certify", "--num", FRAGILE_NUM, "--den", FRAGILE_DEN, "--mass", "0.3:1.2"]);
+    assert_eq!(o.status.code(), Some(3));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("stability      violated"), "{text}");
+    assert!(text.contains("failing region"), "{text}");
+    // The boundary (mpmath: m_b(10) = 0.54373 N·m/rad, M = 0.41056 kg) lies in the reported slice.
+    let line = text.lines().find(|l| l.trim_start().starts_with("k = 10.0000")).expect("slice at k = 10");
+    assert!(line.contains("boundary within M ∈ [0.4055, 0.4125] kg"), "{line}");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+}
+
+#[test]
+fn box_comes_from_the_result_file_and_flags_override_it() {
+    let d = std::env::temp_dir().join(format!("flexloop-certify-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    // A fast design for k = 31, with an uncertainty box added to its result.
+    let toml = d.join("fast.toml");
+    std::fs::write(
+        &toml,
+        "[design]\nconvex_warm_start = false\n\n[design.search]\nparticles = 8\niterations = 3\n\
+         local_iterations = 20\nlocal_starts = 1\n",
+    )
+    .unwrap();
+    let r31 = d.join("r31.json");
+    let o = flexloop(&["design", toml.to_str().unwrap(), "--out", r31.to_str().unwrap(), "--force"]);
+    assert!(r31.exists(), "design wrote no result: {}", String::from_utf8_lossy(&o.stderr));
+    let mut result: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r31).unwrap()).unwrap();
+    result["uncertainty_box"] = serde_json::json!({"k_nm_per_rad": {"from": 12, "to": 50},
+        "mass_kg": {"from": 0.4, "to": 1.0}, "angle_max_rad": 0.3});
+    let path: PathBuf = d.join("robust.json");
+    std::fs::write(&path, serde_json::to_string(&result).unwrap()).unwrap();
+    let p = path.to_str().unwrap();
+    let o = flexloop(&["certify", p, "--json"]);
+    assert_ne!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stderr));
+    let v = json(&o);
+    assert_eq!(v["arm_box"]["k_nm_per_rad"], serde_json::json!([12.0, 50.0]));
+    assert_eq!(v["arm_box"]["mass_kg"], serde_json::json!([0.4, 1.0]));
+    assert_eq!(v["arm_box"]["angle_max_rad"], 0.3);
+    let o = flexloop(&["certify", p, "--k", "20:30", "--angle", "0", "--json"]);
+    let v = json(&o);
+    assert_eq!(v["arm_box"]["k_nm_per_rad"], serde_json::json!([20.0, 30.0]));
+    assert_eq!(v["arm_box"]["mass_kg"], serde_json::json!([0.4, 1.0]));
+    assert_eq!(v["arm_box"]["angle_max_rad"], 0.0);
+    let _ = std::fs::remove_dir_all(&d);
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_flag_and_value() {
+    let base = ["certify", "--num", ROBUST_NUM, "--den", ROBUST_DEN];
+    for (extra, want) in [
+        (vec!["--k", "55:10"], "--k: 55:10 is empty"),
+        (vec!["--k", "abc"], "--k: \"abc\""),
+        (vec!["--mass", "NaN:1"], "--mass"),
+        (vec!["--mass", "-1:1"], "--mass: value -1 must be > 0"),
+        (vec!["--angle", "2"], "--angle: value 2"),
+        (vec!["--gm", "-3"], "--gm: value -3"),
+        (vec!["--pm", "NaN"], "--pm: value NaN"),
+    ] {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend(extra.iter());
+        let o = flexloop(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    let o = flexloop(&["certify", "/nonexistent/r.json"]);
+    assert_eq!(o.status.code(), Some(2));
+}
