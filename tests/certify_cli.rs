@@ -53,9 +53,10 @@ fn fragile_controller_is_refused_with_exit_3_and_the_region_named() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("stability      violated"), "{text}");
     assert!(text.contains("failing region"), "{text}");
-    // The boundary (mpmath: m_b(10) = 0.54373 N·m/rad, M = 0.41056 kg) lies in the reported slice.
+    // The exact boundary (mpmath: m_b(10) = 0.543733 N·m/rad, M = 0.410566 kg).
     let line = text.lines().find(|l| l.trim_start().starts_with("k = 10.0000")).expect("slice at k = 10");
-    assert!(line.contains("boundary within M ∈ [0.4055, 0.4125] kg"), "{line}");
+    assert!(line.contains("unstable for M = 0.30000 kg … M = 0.41057 kg"), "{line}");
+    assert!(line.contains(", stable for M = 0.41057 kg … M = 1.20000 kg"), "{line}");
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert_eq!(stderr.lines().count(), 1, "{stderr}");
 }

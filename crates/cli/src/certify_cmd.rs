@@ -230,7 +230,7 @@ fn print_certificate(c: &BoxCertificate) {
         if let (Some(reg), Some(b)) = (&r.failing_region, &c.arm_box) {
             print_slices(reg, b);
         }
-        if r.verdict == Verdict::Violated && r.requirement != "stability" {
+        if r.verdict == Verdict::Violated && r.requirement != "stability" && c.requirements[0].verdict == Verdict::Proved {
             if let Some(_p) = &r.worst_point {
                 crate::outln!("  witness: {}", where_text(r));
             }
@@ -240,56 +240,55 @@ fn print_certificate(c: &BoxCertificate) {
     crate::outln!(
         "Ms ≤ {} (at {}), disk GM ≥ {} dB, disk PM ≥ {} deg — {}",
         fmt_v(g.worst_ms),
-        g.worst_ms_point.as_ref().map(|p| format!("{p:?}")).unwrap_or_default(),
+        g.worst_ms_point.as_ref().map(|p| format!("{p:?}")).unwrap_or_else(|| "—".into()),
         fmt_v(g.worst_disk_gain_margin_db),
         fmt_v(g.worst_disk_phase_margin_deg),
         g.method
     );
     crate::outln!(
-        "cost: {} sub-boxes, {} vertex-pair tests, {} candidate frequencies, {} point evaluations, {:.3} s",
+        "cost: {} sub-boxes, {} vertex-pair tests, {} candidate frequencies, {} point evaluations, {:.3} s (stability {:.3} s, GM {:.3} s, PM {:.3} s, grid {:.3} s)",
         c.cost.boxes,
         c.cost.pair_tests,
         c.cost.candidate_frequencies,
         c.cost.point_evaluations,
-        c.time_s
+        c.time_s,
+        c.requirements[0].time_s,
+        c.requirements[1].time_s,
+        c.requirements[2].time_s,
+        c.grid_peaks.time_s
     );
 }
 
-/// The failing region along a few stiffness slices, in gravity stiffness and
-/// (at angle 0) payload mass: where it is proved to fail and where the
-/// boundary lies (the bisected boundary boxes).
+/// The failing region along a few stiffness slices: the exact boundary
+/// crossings (gravity stiffness and, at angle 0, payload mass, with the
+/// root's frequency) and the stability class between them.
 fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
     let gl = b.base.g_m_s2 * b.base.l_m;
-    let (k1, k2) = b.k_nm_per_rad;
-    let n = if k2 > k1 { 5 } else { 1 };
-    for i in 0..n {
-        let k = if n > 1 { k1 + (k2 - k1) * i as f64 / (n - 1) as f64 } else { k1 };
-        let span = |boxes: &[box_certify::SubBox]| -> Option<(f64, f64)> {
-            boxes.iter().filter(|x| x.lo[0] <= k && k <= x.hi[0]).fold(None, |acc, x| match acc {
-                None => Some((x.lo[1], x.hi[1])),
-                Some((a, c)) => Some((a.min(x.lo[1]), c.max(x.hi[1]))),
-            })
-        };
-        let fail = span(&reg.failing_boxes);
-        let bound = span(&reg.boundary_boxes);
-        if fail.is_none() && bound.is_none() {
-            crate::outln!("    k = {k:.4}: holds for every mass and angle");
-            continue;
+    let fmt_m = |m: f64| {
+        if b.angle_max_rad == 0.0 {
+            format!("M = {:.5} kg", m / gl)
+        } else {
+            format!("m = {m:.5} N·m/rad")
         }
-        let fmt = |(a, c): (f64, f64)| {
-            if b.angle_max_rad == 0.0 {
-                format!("M ∈ [{:.4}, {:.4}] kg", a / gl, c / gl)
-            } else {
-                format!("m ∈ [{a:.4}, {c:.4}] N·m/rad")
-            }
-        };
-        let mut parts = Vec::new();
-        if let Some(f) = fail {
-            parts.push(format!("proved to fail for {}", fmt(f)));
-        }
-        if let Some(bd) = bound {
-            parts.push(format!("boundary within {}", fmt(bd)));
-        }
-        crate::outln!("    k = {k:.4}: {}", parts.join("; "));
+    };
+    for sl in &reg.slices {
+        let k = sl.point[0];
+        let (lo, hi) = b.gravity_stiffness_range_nm_per_rad();
+        let mut edges = vec![lo];
+        edges.extend(sl.crossings.iter().map(|c| c.value));
+        edges.push(hi);
+        let parts: Vec<String> = sl
+            .classes
+            .iter()
+            .enumerate()
+            .map(|(i, cl)| format!("{cl} for {} … {}", fmt_m(edges[i]), fmt_m(edges[i + 1])))
+            .collect();
+        let roots: Vec<String> = sl
+            .crossings
+            .iter()
+            .map(|c| format!("{} (closed-loop roots at ±j{:.4} rad/s)", fmt_m(c.value), c.freq_rad_s))
+            .collect();
+        let boundary = if roots.is_empty() { String::new() } else { format!("; boundary at {}", roots.join(", ")) };
+        crate::outln!("    k = {k:.4}: {}{boundary}", parts.join(", "));
     }
 }

@@ -102,8 +102,8 @@
 //!
 //! Ms and the disk margin are *not* proved over the box here (the same
 //! machinery would need a full-circle multiplier family); they are reported
-//! as the worst over a grid ([`GRID_POINTS_PER_AXIS`]² points), marked as
-//! such.
+//! as the worst over a grid ([`GRID_POINTS_PER_AXIS`]² points for the arm),
+//! marked as such.
 //!
 //! Numerical honesty: the computation is in double precision. A pair test
 //! passes only with the relative clearance [`TOL_DIRECTION`]; root isolation
@@ -142,8 +142,21 @@ pub const GM_BRACKET_DB: f64 = 0.05;
 /// Width of the worst-case bracket for the phase margin, degrees.
 pub const PM_BRACKET_DEG: f64 = 0.1;
 /// Grid points per parameter axis for the observed worst case (and for Ms and
-/// the disk margin, which are not proved).
+/// the disk margin, which are not proved) with one or two parameters; with
+/// more, as many per axis as keep the grid within [`GRID_POINTS_MAX`] points
+/// (at least 3).
 pub const GRID_POINTS_PER_AXIS: usize = 17;
+/// Largest grid for the observed worst case with three or more parameters.
+pub const GRID_POINTS_MAX: usize = 400;
+
+/// Grid points per axis for `dims` parameters.
+fn grid_per_axis(dims: usize) -> usize {
+    if dims <= 2 {
+        GRID_POINTS_PER_AXIS
+    } else {
+        ((GRID_POINTS_MAX as f64).powf(1.0 / dims as f64).floor() as usize).clamp(3, GRID_POINTS_PER_AXIS)
+    }
+}
 /// Most sub-boxes listed in a [`FailingRegion`] (each list; the counts are complete).
 pub const MAX_LISTED_BOXES: usize = 2000;
 /// Largest gain-margin level (dB) a proof is attempted at.
@@ -385,8 +398,38 @@ pub struct FailingRegion {
     pub boundary_boxes: Vec<SubBox>,
     /// Number of failing sub-boxes in all (before the cap above).
     pub failing_box_count: usize,
+    /// The exact boundary along a few slices: the last axis varies, the first
+    /// is fixed at evenly spaced values (for the arm: gravity stiffness m at
+    /// fixed k).
+    pub slices: Vec<BoundarySlice>,
     /// Number of boundary sub-boxes in all.
     pub boundary_box_count: usize,
+}
+
+/// The points of one slice of the box (a segment along one axis) where a
+/// closed-loop root is on the jω axis: the stability boundary, exactly (the
+/// family is affine along the segment, so the crossings are the real roots of
+/// one polynomial; see [`slice_crossings`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BoundarySlice {
+    /// The slice's fixed parameter values (family units; the varying axis
+    /// holds its lower bound).
+    pub point: Vec<f64>,
+    /// Index of the varying axis.
+    pub axis: usize,
+    /// Crossings, ascending in the varying parameter.
+    pub crossings: Vec<Crossing>,
+    /// Stability class at the lower end of the slice and after each crossing.
+    pub classes: Vec<Stability>,
+}
+
+/// A value of the varying parameter where a closed-loop root is at `jω`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crossing {
+    /// The parameter value (family units).
+    pub value: f64,
+    /// The root's frequency ω ≥ 0, rad/s.
+    pub freq_rad_s: f64,
 }
 
 /// Cost of one proof.
@@ -440,6 +483,9 @@ pub struct RequirementResult {
     pub method: String,
     /// Work done.
     pub cost: ProofCost,
+    /// Wall-clock time of this requirement (proof, witnesses and the local
+    /// search for the worst point), s.
+    pub time_s: f64,
 }
 
 /// Ms and disk margin over a grid of the box (not a proof).
@@ -457,6 +503,8 @@ pub struct GridPeaks {
     pub worst_disk_phase_margin_deg: Option<f64>,
     /// "checked on an N-point grid (not a proof)".
     pub method: String,
+    /// Wall-clock time of the grid's point evaluations (margins, Ms, disk margin), s.
+    pub time_s: f64,
 }
 
 /// The certificate of a controller over a parameter box.
@@ -557,6 +605,9 @@ fn pair_clear(p: &CPoly, q: &CPoly, cost: &mut ProofCost) -> Pair {
         .zip(mul_asc(&abs_vec(&pr), &abs_vec(&qi)))
         .map(|(x, y)| x + y)
         .collect();
+    if f.iter().any(|v| !v.is_finite()) {
+        return Pair::NotClear;
+    }
     let noise = 64.0 * f64::EPSILON;
     if f.iter().zip(&bound).all(|(v, m)| v.abs() <= noise * m) {
         // p ∥ q at every ω: the test cannot separate them.
@@ -833,6 +884,90 @@ fn branch_and_bound(
     Ok(out)
 }
 
+/// Exact stability boundary along the segment from `point` (with its `axis`
+/// entry replaced by the range's lower bound) to the range's upper bound on
+/// that axis. There `P = A + λ·B`, λ ∈ [0, 1], is affine; a root at jω needs
+/// `Im(A(jω)·conj B(jω)) = 0` (a real polynomial in ω², isolated by the
+/// certified subdivision) and then `λ = −Re(A·conj B)/|B|²`; ω = 0 gives
+/// `λ = −A(0)/B(0)`. Each candidate is kept when |P(jω; λ)| is within 1e-7
+/// of its magnitude sum. The class between crossings is computed at the
+/// midpoints.
+pub fn slice_crossings(fam: &MultilinearFamily, point: &[f64], axis: usize) -> Result<BoundarySlice, PlantError> {
+    let (w0, _) = characteristic_frequency(fam)?;
+    let ctx = Ctx { fam, w0, mult: Multiplier::None };
+    let (lo, hi) = fam.ranges[axis];
+    let at = |v: f64| -> Result<Vec<f64>, PlantError> {
+        let mut p = point.to_vec();
+        p[axis] = v;
+        let (d, n) = (fam.loop_at)(&p)?;
+        let len = d.coeffs().len().max(n.coeffs().len());
+        Ok(ctx.scaled(&d, len).iter().zip(ctx.scaled(&n, len)).map(|(a, b)| a + b).collect())
+    };
+    let a = at(lo)?;
+    let b1 = at(hi)?;
+    let len = a.len().max(b1.len());
+    let pad = |v: Vec<f64>| -> Vec<f64> { let mut v = v; v.resize(len, 0.0); v };
+    let (a, b1) = (pad(a), pad(b1));
+    let b: Vec<f64> = b1.iter().zip(&a).map(|(x, y)| x - y).collect();
+    let ac: CPoly = a.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+    let bc: CPoly = b.iter().map(|v| Complex64::new(*v, 0.0)).collect();
+    let mut cand: Vec<(f64, f64)> = Vec::new(); // (λ, ω scaled)
+    if b[0] != 0.0 {
+        cand.push((-a[0] / b[0], 0.0));
+    }
+    let (ar, ai) = jw_parts(&ac);
+    let (br, bi) = jw_parts(&bc);
+    let f: Vec<f64> = mul_asc(&ai, &br).iter().zip(mul_asc(&ar, &bi)).map(|(x, y)| x - y).collect();
+    let lo_i = f.iter().position(|v| *v != 0.0);
+    if let Some(lo_i) = lo_i {
+        let core = &f[lo_i..];
+        let even = core.iter().skip(1).step_by(2).all(|v| *v == 0.0);
+        let (desc, squared): (Vec<f64>, bool) = if even && core.len() > 2 {
+            (core.iter().step_by(2).rev().copied().collect(), true)
+        } else {
+            (core.iter().rev().copied().collect(), false)
+        };
+        if desc.len() > 1 {
+            let roots = plant::real_roots::positive_real_roots(&desc, TOL_TANGENT).ok_or_else(|| {
+                PlantError::Numerical { what: "slice boundary: root isolation exceeded its budget".into() }
+            })?;
+            for x in roots {
+                let w = if squared { x.sqrt() } else { x };
+                let (va, _) = eval_c(&ac, w);
+                let (vb, _) = eval_c(&bc, w);
+                if vb.norm() > 0.0 {
+                    cand.push((-(va * vb.conj()).re / vb.norm_sqr(), w));
+                }
+            }
+        }
+    }
+    let mut crossings: Vec<Crossing> = Vec::new();
+    for (lam, w) in cand {
+        if !(-1e-12..=1.0 + 1e-12).contains(&lam) {
+            continue;
+        }
+        let lam = lam.clamp(0.0, 1.0);
+        let pc: CPoly = a.iter().zip(&b).map(|(x, y)| Complex64::new(x + lam * y, 0.0)).collect();
+        let (v, m) = eval_c(&pc, w);
+        if v.norm() <= 1e-7 * m {
+            crossings.push(Crossing { value: lo + lam * (hi - lo), freq_rad_s: w * w0 });
+        }
+    }
+    crossings.sort_by(|x, y| x.value.total_cmp(&y.value));
+    let mut edges = vec![lo];
+    edges.extend(crossings.iter().map(|c| c.value));
+    edges.push(hi);
+    let mut classes = Vec::new();
+    for wnd in edges.windows(2) {
+        let mut p = point.to_vec();
+        p[axis] = if wnd[1] > wnd[0] { 0.5 * (wnd[0] + wnd[1]) } else { wnd[0] };
+        classes.push(closed_loop_stability(&fam.loop_tf(&p)?)?);
+    }
+    let mut pt = point.to_vec();
+    pt[axis] = lo;
+    Ok(BoundarySlice { point: pt, axis, crossings, classes })
+}
+
 // ---------------------------------------------------------------------------
 // Point evaluations
 // ---------------------------------------------------------------------------
@@ -902,7 +1037,8 @@ fn observed_worst(
     if !best_v.is_finite() {
         return Ok((best_v, best_p));
     }
-    let mut step: Vec<f64> = fam.ranges.iter().map(|(a, b)| (b - a) / (GRID_POINTS_PER_AXIS - 1) as f64).collect();
+    let n = grid_per_axis(fam.ranges.len());
+    let mut step: Vec<f64> = fam.ranges.iter().map(|(a, b)| (b - a) / (n - 1) as f64).collect();
     for _ in 0..40 {
         let mut improved = false;
         for ax in 0..step.len() {
@@ -1043,6 +1179,7 @@ fn certify_margin(
         failing_region: None,
         method: String::new(),
         cost,
+        time_s: 0.0,
     };
     let stable_grid: Vec<&(Vec<f64>, PointMargins)> = grid.iter().filter(|(_, m)| m.stable).collect();
     if stability != Verdict::Proved {
@@ -1206,6 +1343,21 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
         bb.extend(r.undecided.iter().cloned());
         let failing_box_count = fb.len();
         let boundary_box_count = bb.len();
+        let mut slices = Vec::new();
+        if np >= 1 {
+            let axis = np - 1;
+            let n = if np >= 2 && fam.ranges[0].0 < fam.ranges[0].1 { 5 } else { 1 };
+            for i in 0..n {
+                let mut p: Vec<f64> = fam.ranges.iter().map(|r| r.0).collect();
+                if np >= 2 && n > 1 {
+                    let (a, c) = fam.ranges[0];
+                    p[0] = a + (c - a) * i as f64 / (n - 1) as f64;
+                }
+                if let Ok(sl) = slice_crossings(fam, &p, axis) {
+                    slices.push(sl);
+                }
+            }
+        }
         region = Some(FailingRegion {
             axes: fam.names.clone(),
             bounding_box: SubBox { lo, hi },
@@ -1216,6 +1368,7 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
             boundary_boxes: bb.into_iter().take(MAX_LISTED_BOXES).collect(),
             failing_box_count,
             boundary_box_count,
+            slices,
         });
         worst_point = r.witness.as_ref().map(|(p, _)| p.clone()).or_else(|| {
             failing.first().map(|b| b.lo.iter().zip(&b.hi).map(|(a, c)| 0.5 * (a + c)).collect())
@@ -1237,6 +1390,7 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
         failing_region: region,
         method,
         cost: r.cost,
+        time_s: 0.0,
     })
 }
 
@@ -1283,16 +1437,21 @@ pub fn certify_family(
         fam.loop_tf(&c)?.require_proper("loop")?;
     }
     let (w0, order) = characteristic_frequency(fam)?;
-    let stability = certify_stability(fam, w0)?;
+    let t = Instant::now();
+    let mut stability = certify_stability(fam, w0)?;
+    stability.time_s = t.elapsed().as_secs_f64();
     let mut cost = stability.cost;
-    let grid_pts = grid_points(&fam.ranges, GRID_POINTS_PER_AXIS);
+    let t = Instant::now();
+    let grid_pts = grid_points(&fam.ranges, grid_per_axis(fam.ranges.len()));
     let mut grid = Vec::with_capacity(grid_pts.len());
     for p in grid_pts {
         let m = point_margins(fam, &p)?;
         grid.push((p, m));
     }
+    let grid_time_s = t.elapsed().as_secs_f64();
     cost.point_evaluations += grid.len();
-    let gm = certify_margin(
+    let t = Instant::now();
+    let mut gm = certify_margin(
         fam,
         w0,
         &MarginSpec {
@@ -1307,7 +1466,9 @@ pub fn certify_family(
         &grid,
         stability.verdict,
     )?;
-    let pm = certify_margin(
+    gm.time_s = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let mut pm = certify_margin(
         fam,
         w0,
         &MarginSpec {
@@ -1322,6 +1483,7 @@ pub fn certify_family(
         &grid,
         stability.verdict,
     )?;
+    pm.time_s = t.elapsed().as_secs_f64();
     cost.add(&gm.cost);
     cost.add(&pm.cost);
     let all_stable = grid.iter().all(|(_, m)| m.stable);
@@ -1341,6 +1503,7 @@ pub fn certify_family(
             None
         },
         method: format!("checked on a {}-point grid (not a proof)", grid.len()),
+        time_s: grid_time_s,
     };
     let reqs = vec![stability, gm, pm];
     let certified = reqs.iter().all(|r| r.verdict == Verdict::Proved);

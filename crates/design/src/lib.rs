@@ -4,6 +4,9 @@
 //! Data flows one way: [`model_set`] (plants) → [`structure`] (parameters →
 //! compensator) → [`evaluate`] (exact checks of one loop) → [`optimize`] /
 //! [`convex`] (search) → [`design`] (pipeline and certified result).
+//! [`box_certify`] proves stability and margins over a continuous box of
+//! plant parameters (the arm's stiffness, payload and angle, or interval
+//! coefficients) instead of at sample points.
 
 pub mod box_certify;
 pub mod config;

@@ -279,6 +279,21 @@ fn fragile_design_is_refused_and_its_region_matches_the_mpmath_boundary() {
         let covered = reg.boundary_boxes.iter().chain(&reg.failing_boxes).any(|b| inside(b, &[k, mb]));
         assert!(covered, "boundary point ({k}, {mb}) not in the reported region");
     }
+    // The exact slices put the boundary where mpmath does.
+    let mut matched = 0;
+    for sl in &reg.slices {
+        for pt in fr["boundary_k_m"].as_array().unwrap() {
+            let (k, mb) = (f(&pt[0]), f(&pt[1]));
+            if (sl.point[0] - k).abs() < 1e-9 {
+                assert_eq!(sl.crossings.len(), 1, "{sl:?}");
+                let c = sl.crossings[0];
+                assert!((c.value - mb).abs() < 1e-7 * mb, "k = {k}: crossing {} vs mpmath {mb}", c.value);
+                assert_eq!(sl.classes, vec![Stability::Unstable, Stability::Stable]);
+                matched += 1;
+            }
+        }
+    }
+    assert_eq!(matched, 3, "slices at k = 10, 32.5, 55");
     // The named point is unstable (independent check by the roots).
     let w = st.worst_arm_point.unwrap();
     let g = default_box().arm_at(w.k_nm_per_rad, w.gravity_stiffness_nm_per_rad).transfer_function().unwrap();
