@@ -218,14 +218,24 @@ fn print_certificate(c: &BoxCertificate) {
                 .enumerate()
                 .map(|(i, n)| format!("{n} ∈ [{:.4}, {:.4}]", bb.lo[i], bb.hi[i]))
                 .collect();
-            crate::outln!(
-                "  failing region: within {}; {:.2} % of the box proved to fail, {:.2} % on the boundary ({} boundary sub-boxes, resolved to 1/{:.0} of each range)",
-                axes.join(", "),
-                100.0 * reg.proved_failing_fraction,
-                100.0 * reg.boundary_fraction,
-                reg.boundary_box_count,
-                1.0 / reg.boundary_rel_width
-            );
+            if r.requirement == "stability" {
+                crate::outln!(
+                    "  failing region: within {}; {:.2} % of the box proved to fail, {:.2} % on the boundary ({} boundary sub-boxes, resolved to 1/{:.0} of each range)",
+                    axes.join(", "),
+                    100.0 * reg.proved_failing_fraction,
+                    100.0 * reg.boundary_fraction,
+                    reg.boundary_box_count,
+                    1.0 / reg.boundary_rel_width
+                );
+            } else {
+                crate::outln!(
+                    "  not proved to hold on {:.2} % of the box, within {} ({} sub-boxes at 1/{:.0} of each range, each with a failing point or undecided)",
+                    100.0 * reg.boundary_fraction,
+                    axes.join(", "),
+                    reg.boundary_box_count,
+                    1.0 / reg.boundary_rel_width
+                );
+            }
         }
         if let (Some(reg), Some(b)) = (&r.failing_region, &c.arm_box) {
             print_slices(reg, b);

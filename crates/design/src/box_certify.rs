@@ -394,7 +394,9 @@ pub struct FailingRegion {
     pub boundary_rel_width: f64,
     /// Proved-failing sub-boxes (at most [`MAX_LISTED_BOXES`], largest first).
     pub failing_boxes: Vec<SubBox>,
-    /// Boundary sub-boxes (at most [`MAX_LISTED_BOXES`]).
+    /// Boundary sub-boxes (at most [`MAX_LISTED_BOXES`]): neither proved to
+    /// hold nor to fail (for a margin, every sub-box not proved to hold; those
+    /// whose vertices all violate are not refined further).
     pub boundary_boxes: Vec<SubBox>,
     /// Number of failing sub-boxes in all (before the cap above).
     pub failing_box_count: usize,
@@ -476,8 +478,9 @@ pub struct RequirementResult {
     pub worst_point: Option<Vec<f64>>,
     /// The same point as (k, M, angle) for the arm.
     pub worst_arm_point: Option<BoxPoint>,
-    /// Where the requirement fails (stability only; for the margins a witness
-    /// point is given).
+    /// Where the requirement fails when it is violated. For stability:
+    /// proved-unstable sub-boxes, boundary sub-boxes and exact slices; for a
+    /// margin: the sub-boxes not proved to meet it (see `boundary_boxes`).
     pub failing_region: Option<FailingRegion>,
     /// The argument, e.g. "proof: zero exclusion over 412 sub-boxes …".
     pub method: String,
@@ -1274,6 +1277,9 @@ fn certify_margin(
     res.worst_observed = Some(v);
     res.worst_lower_bound = lower;
     res.worst_point = Some(p);
+    if verdict == Verdict::Violated && !fam.ranges.is_empty() {
+        res.failing_region = Some(margin_region(fam, w0, spec, &mut cost)?);
+    }
     let fam_word = match spec.mult {
         Multiplier::Gain => "D + τN, τ ∈ [10^(−L/20), 10^(L/20)]",
         _ => "D + e^(−jθ)N, |θ| ≤ L",
@@ -1295,6 +1301,81 @@ fn certify_margin(
     };
     res.cost = cost;
     Ok(res)
+}
+
+/// Resolution (relative width per axis) of the failing region of a margin.
+pub const MARGIN_REGION_REL_WIDTH: f64 = 1.0 / 32.0;
+
+/// Where a margin requirement fails: the parameter box is bisected; a
+/// sub-box where the extended family is proved free of jω roots at the
+/// required level holds the requirement everywhere; the others (down to
+/// [`MARGIN_REGION_REL_WIDTH`], and not refined once all their vertices
+/// violate) are reported as boundary boxes — each holds a failing point or is
+/// undecided. No sub-box is claimed to fail everywhere.
+fn margin_region(
+    fam: &MultilinearFamily,
+    w0: f64,
+    spec: &MarginSpec,
+    cost: &mut ProofCost,
+) -> Result<FailingRegion, PlantError> {
+    let full = full_box(fam, None);
+    let np = fam.ranges.len();
+    let mut stack = vec![full.clone()];
+    let mut bad: Vec<SubBox> = Vec::new();
+    while let Some(b) = stack.pop() {
+        let sub = MultilinearFamily {
+            names: fam.names.clone(),
+            ranges: b.lo.iter().zip(&b.hi).map(|(a, c)| (*a, *c)).collect(),
+            loop_at: Box::new(|p: &[f64]| (fam.loop_at)(p)),
+        };
+        if let LevelOutcome::Proved = prove_level(&sub, w0, spec.mult, spec.required, spec.pick, cost)? {
+            continue;
+        }
+        let widths = rel_widths(&b, &full);
+        let wmax = widths.iter().cloned().fold(0.0, f64::max);
+        let mut all_violate = true;
+        for c in corners(&b, np) {
+            cost.point_evaluations += 1;
+            let m = point_margins(fam, &c)?;
+            if m.stable && (spec.pick)(&m) >= spec.required {
+                all_violate = false;
+                break;
+            }
+        }
+        if wmax <= MARGIN_REGION_REL_WIDTH || (all_violate && wmax <= 0.25) {
+            bad.push(b);
+            continue;
+        }
+        let ax = widths.iter().enumerate().fold(0, |best, (i, w)| if *w > widths[best] { i } else { best });
+        let mid = 0.5 * (b.lo[ax] + b.hi[ax]);
+        let mut left = b.clone();
+        left.hi[ax] = mid;
+        let mut right = b;
+        right.lo[ax] = mid;
+        stack.push(right);
+        stack.push(left);
+    }
+    let mut lo = vec![f64::INFINITY; np];
+    let mut hi = vec![f64::NEG_INFINITY; np];
+    for b in &bad {
+        for i in 0..np {
+            lo[i] = lo[i].min(b.lo[i]);
+            hi[i] = hi[i].max(b.hi[i]);
+        }
+    }
+    let count = bad.len();
+    Ok(FailingRegion {
+        axes: fam.names.clone(),
+        bounding_box: SubBox { lo, hi },
+        proved_failing_fraction: 0.0,
+        boundary_fraction: bad.iter().map(|b| volume_fraction(b, &full)).sum(),
+        boundary_rel_width: MARGIN_REGION_REL_WIDTH,
+        failing_boxes: Vec::new(),
+        boundary_boxes: bad.into_iter().take(MAX_LISTED_BOXES).collect(),
+        failing_box_count: 0,
+        boundary_box_count: count,
+        slices: Vec::new(),
+    })
 }
 
 fn fmt_num(v: f64) -> String {

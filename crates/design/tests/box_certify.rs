@@ -193,6 +193,10 @@ fn check_against_grid(name: &str, c: &TransferFunction, bx: &ArmBox, n: usize, g
     let (m1, m2) = bx.gravity_stiffness_range_nm_per_rad();
     let (mut any_unstable, mut min_gm, mut min_pm) = (false, f64::INFINITY, f64::INFINITY);
     let st = &cert.requirements[0];
+    // A grid point where a margin fails must lie in that margin's reported region.
+    let in_region = |r: &design::box_certify::RequirementResult, p: &[f64]| {
+        r.failing_region.as_ref().is_some_and(|reg| reg.boundary_boxes.iter().any(|b| inside(b, p)))
+    };
     for i in 0..n {
         for j in 0..n {
             let k = bx.k_nm_per_rad.0 + (bx.k_nm_per_rad.1 - bx.k_nm_per_rad.0) * i as f64 / (n - 1) as f64;
@@ -210,8 +214,18 @@ fn check_against_grid(name: &str, c: &TransferFunction, bx: &ArmBox, n: usize, g
                 any_unstable = true;
                 continue;
             }
-            min_gm = mg.phase_crossovers.iter().map(|c| c.gain_margin_db.abs()).fold(min_gm, f64::min);
-            min_pm = mg.gain_crossovers.iter().map(|c| c.phase_margin_deg.abs()).fold(min_pm, f64::min);
+            let gm_here = mg.phase_crossovers.iter().map(|c| c.gain_margin_db.abs()).fold(f64::INFINITY, f64::min);
+            let pm_here = mg.gain_crossovers.iter().map(|c| c.phase_margin_deg.abs()).fold(f64::INFINITY, f64::min);
+            if st.verdict == Verdict::Proved {
+                if gm_here < gm {
+                    assert!(in_region(&cert.requirements[1], &[k, m]), "{name}: GM {gm_here} at ({k}, {m}) outside the region");
+                }
+                if pm_here < pm {
+                    assert!(in_region(&cert.requirements[2], &[k, m]), "{name}: PM {pm_here} at ({k}, {m}) outside the region");
+                }
+            }
+            min_gm = min_gm.min(gm_here);
+            min_pm = min_pm.min(pm_here);
         }
     }
     if any_unstable {
