@@ -20,7 +20,8 @@ const FRAGILE_NUM: &str = "64.806 0.5184 1036.9";
 const FRAGILE_DEN: &str = "1 53.38268903453526 439.9552247915491 0";
 
 fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&o.stdout)))
+    serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&o.stdout)))
 }
 
 #[test]
@@ -76,7 +77,8 @@ fn box_comes_from_the_result_file_and_flags_override_it() {
     let r31 = d.join("r31.json");
     let o = flexloop(&["design", toml.to_str().unwrap(), "--out", r31.to_str().unwrap(), "--force"]);
     assert!(r31.exists(), "design wrote no result: {}", String::from_utf8_lossy(&o.stderr));
-    let mut result: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&r31).unwrap()).unwrap();
+    let mut result: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&r31).unwrap()).unwrap();
     result["uncertainty_box"] = serde_json::json!({"k_nm_per_rad": {"from": 12, "to": 50},
         "mass_kg": {"from": 0.4, "to": 1.0}, "angle_max_rad": 0.3});
     let path: PathBuf = d.join("robust.json");

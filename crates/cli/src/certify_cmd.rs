@@ -159,7 +159,9 @@ fn check_range(name: &str, lo: f64, hi: f64) -> Result<(), String> {
 
 /// Parse "FROM:TO" (finite, 0 < FROM ≤ TO; FROM = TO is a single value).
 fn parse_range(flag: &str, s: &str) -> Result<(f64, f64), CliError> {
-    let bad = || CliError::input(format!("{flag}: \"{s}\" is not FROM:TO (two numbers separated by ':', e.g. 10:55)"));
+    let bad = || {
+        CliError::input(format!("{flag}: \"{s}\" is not FROM:TO (two numbers separated by ':', e.g. 10:55)"))
+    };
     let (a, b) = s.split_once(':').ok_or_else(bad)?;
     let a: f64 = a.trim().parse().map_err(|_| bad())?;
     let b: f64 = b.trim().parse().map_err(|_| bad())?;
@@ -195,7 +197,10 @@ fn print_certificate(c: &BoxCertificate) {
             b.k_nm_per_rad.0, b.k_nm_per_rad.1, b.mass_kg.0, b.mass_kg.1, b.angle_max_rad, m1, m2, c.loop_order
         );
     } else {
-        crate::outln!("plant: fixed transfer function (no uncertain parameters); loop order {}", c.loop_order);
+        crate::outln!(
+            "plant: fixed transfer function (no uncertain parameters); loop order {}",
+            c.loop_order
+        );
     }
     crate::outln!();
     crate::outln!("{:<14} {:<10} {:<26} where", "requirement", "verdict", "worst (proved ≥ / seen)");
@@ -240,7 +245,10 @@ fn print_certificate(c: &BoxCertificate) {
         if let (Some(reg), Some(b)) = (&r.failing_region, &c.arm_box) {
             print_slices(reg, b);
         }
-        if r.verdict == Verdict::Violated && r.requirement != "stability" && c.requirements[0].verdict == Verdict::Proved {
+        if r.verdict == Verdict::Violated
+            && r.requirement != "stability"
+            && c.requirements[0].verdict == Verdict::Proved
+        {
             if let Some(_p) = &r.worst_point {
                 crate::outln!("  witness: {}", where_text(r));
             }
@@ -298,7 +306,8 @@ fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
             .iter()
             .map(|c| format!("{} (closed-loop roots at ±j{:.4} rad/s)", fmt_m(c.value), c.freq_rad_s))
             .collect();
-        let boundary = if roots.is_empty() { String::new() } else { format!("; boundary at {}", roots.join(", ")) };
+        let boundary =
+            if roots.is_empty() { String::new() } else { format!("; boundary at {}", roots.join(", ")) };
         crate::outln!("    k = {k:.4}: {}{boundary}", parts.join(", "));
     }
 }

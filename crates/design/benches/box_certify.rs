@@ -28,7 +28,12 @@ fn robust() -> TransferFunction {
 }
 
 fn default_box() -> ArmBox {
-    ArmBox { base: FlexibleJoint::table1(), k_nm_per_rad: (10.0, 55.0), mass_kg: (0.3, 1.2), angle_max_rad: 0.0 }
+    ArmBox {
+        base: FlexibleJoint::table1(),
+        k_nm_per_rad: (10.0, 55.0),
+        mass_kg: (0.3, 1.2),
+        angle_max_rad: 0.0,
+    }
 }
 
 fn certify_default_box(c: &mut Criterion) {
@@ -46,14 +51,22 @@ fn certify_default_box(c: &mut Criterion) {
         ),
         (
             "fragile_pid2",
-            TransferFunction::new(&[64.806, 0.5184, 1036.9], &[1.0, 53.38268903453526, 439.9552247915491, 0.0])
-                .unwrap(),
+            TransferFunction::new(
+                &[64.806, 0.5184, 1036.9],
+                &[1.0, 53.38268903453526, 439.9552247915491, 0.0],
+            )
+            .unwrap(),
         ),
     ];
     for (name, ctl) in &cases {
         let cert = certify_arm_box(ctl, &default_box(), 20.0, 40.0).unwrap();
-        eprintln!("{name}: {} — {} sub-boxes, {} pair tests", cert.summary, cert.cost.boxes, cert.cost.pair_tests);
-        g.bench_function(*name, |b| b.iter(|| certify_arm_box(black_box(ctl), &default_box(), 20.0, 40.0).unwrap()));
+        eprintln!(
+            "{name}: {} — {} sub-boxes, {} pair tests",
+            cert.summary, cert.cost.boxes, cert.cost.pair_tests
+        );
+        g.bench_function(*name, |b| {
+            b.iter(|| certify_arm_box(black_box(ctl), &default_box(), 20.0, 40.0).unwrap())
+        });
     }
     g.finish();
 }
@@ -65,7 +78,8 @@ fn scaling_order(c: &mut Criterion) {
         let base = robust();
         let mut den = base.den().clone();
         for _ in 0..pairs {
-            den = den.mul(&Poly::from_slice(&[1.0 / 3000.0, 1.0])).mul(&Poly::from_slice(&[1.0 / 3000.0, 1.0]));
+            den =
+                den.mul(&Poly::from_slice(&[1.0 / 3000.0, 1.0])).mul(&Poly::from_slice(&[1.0 / 3000.0, 1.0]));
         }
         let ctl = TransferFunction::from_polys(base.num().clone(), den).unwrap();
         let cert = certify_arm_box(&ctl, &default_box(), 20.0, 40.0).unwrap();
@@ -89,7 +103,8 @@ fn scaling_parameters(c: &mut Criterion) {
         let widen = |v: f64| (0.95 * v, 1.05 * v);
         let mut num: Vec<(f64, f64)> = num0.iter().map(|v| (*v, *v)).collect();
         let mut den: Vec<(f64, f64)> = den0.iter().map(|v| (*v, *v)).collect();
-        let steps: [&dyn Fn(&mut Vec<(f64, f64)>, &mut Vec<(f64, f64)>); 5] = [
+        type Widen<'a> = &'a dyn Fn(&mut Vec<(f64, f64)>, &mut Vec<(f64, f64)>);
+        let steps: [Widen; 5] = [
             &|_, d| d[4] = widen(d[4].0),
             &|n, _| n[0] = widen(n[0].0),
             &|_, d| d[2] = widen(d[2].0),
@@ -101,7 +116,10 @@ fn scaling_parameters(c: &mut Criterion) {
         }
         let fam = interval_plant_family(&ctl, &num, &den).unwrap();
         let cert = certify_family(&fam, 20.0, 40.0).unwrap();
-        eprintln!("{p} parameters: {} — {} sub-boxes, {} pair tests", cert.summary, cert.cost.boxes, cert.cost.pair_tests);
+        eprintln!(
+            "{p} parameters: {} — {} sub-boxes, {} pair tests",
+            cert.summary, cert.cost.boxes, cert.cost.pair_tests
+        );
         g.bench_with_input(BenchmarkId::from_parameter(p), &p, |b, _| {
             b.iter(|| {
                 let fam = interval_plant_family(&ctl, &num, &den).unwrap();

@@ -179,8 +179,11 @@ pub struct MultilinearFamily<'a> {
     pub ranges: Vec<(f64, f64)>,
     /// `(D, N)` = (denominator, numerator) of the loop `L = C·G` at a
     /// parameter point, no cancellation. Must be multilinear in the point.
-    pub loop_at: Box<dyn Fn(&[f64]) -> Result<(Poly, Poly), PlantError> + 'a>,
+    pub loop_at: LoopAt<'a>,
 }
+
+/// The loop of a [`MultilinearFamily`] at a parameter point: `(D, N)`.
+pub type LoopAt<'a> = Box<dyn Fn(&[f64]) -> Result<(Poly, Poly), PlantError> + 'a>;
 
 impl MultilinearFamily<'_> {
     fn loop_tf(&self, p: &[f64]) -> Result<TransferFunction, PlantError> {
@@ -625,10 +628,8 @@ fn pair_clear(p: &CPoly, q: &CPoly, cost: &mut ProofCost) -> Pair {
         (vp * vq.conj()).re > TOL_DIRECTION * (mp * vq.norm() + vp.norm() * mq)
     };
     // ω = 0: a candidate when f(0) is at its rounding level.
-    if f[0].abs() <= TOL_TANGENT * bound[0].max(f64::MIN_POSITIVE) || f[0] == 0.0 {
-        if !check(0.0, cost) {
-            return Pair::NotClear;
-        }
+    if (f[0].abs() <= TOL_TANGENT * bound[0].max(f64::MIN_POSITIVE) || f[0] == 0.0) && !check(0.0, cost) {
+        return Pair::NotClear;
     }
     // Positive roots of f: strip the exact factor ωʳ, use x = ω² when f is odd/even.
     let lo = f.iter().position(|v| *v != 0.0).unwrap_or(0);
@@ -809,7 +810,9 @@ fn rel_widths(b: &SubBox, full: &SubBox) -> Vec<f64> {
 }
 
 fn volume_fraction(b: &SubBox, full: &SubBox) -> f64 {
-    rel_widths(b, full).iter().zip(b.lo.iter().zip(&full.lo).zip(b.hi.iter().zip(&full.hi)))
+    rel_widths(b, full)
+        .iter()
+        .zip(b.lo.iter().zip(&full.lo).zip(b.hi.iter().zip(&full.hi)))
         .map(|(r, ((_, fl), (_, fh)))| if fh > fl { *r } else { 1.0 })
         .product()
 }
@@ -863,7 +866,7 @@ fn branch_and_bound(
             }
             if stop_at_witness {
                 out.undecided.push(b);
-                out.undecided.extend(stack.drain(..));
+                out.undecided.append(&mut stack);
                 return Ok(out);
             }
             if wmax <= BOUNDARY_REL_WIDTH {
@@ -895,7 +898,11 @@ fn branch_and_bound(
 /// `λ = −A(0)/B(0)`. Each candidate is kept when |P(jω; λ)| is within 1e-7
 /// of its magnitude sum. The class between crossings is computed at the
 /// midpoints.
-pub fn slice_crossings(fam: &MultilinearFamily, point: &[f64], axis: usize) -> Result<BoundarySlice, PlantError> {
+pub fn slice_crossings(
+    fam: &MultilinearFamily,
+    point: &[f64],
+    axis: usize,
+) -> Result<BoundarySlice, PlantError> {
     let (w0, _) = characteristic_frequency(fam)?;
     let ctx = Ctx { fam, w0, mult: Multiplier::None };
     let (lo, hi) = fam.ranges[axis];
@@ -909,7 +916,11 @@ pub fn slice_crossings(fam: &MultilinearFamily, point: &[f64], axis: usize) -> R
     let a = at(lo)?;
     let b1 = at(hi)?;
     let len = a.len().max(b1.len());
-    let pad = |v: Vec<f64>| -> Vec<f64> { let mut v = v; v.resize(len, 0.0); v };
+    let pad = |v: Vec<f64>| -> Vec<f64> {
+        let mut v = v;
+        v.resize(len, 0.0);
+        v
+    };
     let (a, b1) = (pad(a), pad(b1));
     let b: Vec<f64> = b1.iter().zip(&a).map(|(x, y)| x - y).collect();
     let ac: CPoly = a.iter().map(|v| Complex64::new(*v, 0.0)).collect();
@@ -1011,11 +1022,8 @@ fn point_margins(fam: &MultilinearFamily, p: &[f64]) -> Result<PointMargins, Pla
 fn grid_points(ranges: &[(f64, f64)], n: usize) -> Vec<Vec<f64>> {
     let mut pts = vec![Vec::new()];
     for &(a, b) in ranges {
-        let vals: Vec<f64> = if a < b {
-            (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect()
-        } else {
-            vec![a]
-        };
+        let vals: Vec<f64> =
+            if a < b { (0..n).map(|i| a + (b - a) * i as f64 / (n - 1) as f64).collect() } else { vec![a] };
         pts = pts.iter().flat_map(|p| vals.iter().map(move |v| [p.clone(), vec![*v]].concat())).collect();
     }
     pts
@@ -1187,7 +1195,9 @@ fn certify_margin(
     let stable_grid: Vec<&(Vec<f64>, PointMargins)> = grid.iter().filter(|(_, m)| m.stable).collect();
     if stability != Verdict::Proved {
         // Observed worst over the stable grid points only; no proof without stability.
-        if let Some((p, m)) = stable_grid.iter().min_by(|a, b| (spec.pick)(&a.1).total_cmp(&(spec.pick)(&b.1))) {
+        if let Some((p, m)) =
+            stable_grid.iter().min_by(|a, b| (spec.pick)(&a.1).total_cmp(&(spec.pick)(&b.1)))
+        {
             res.worst_observed = Some((spec.pick)(m));
             res.worst_point = Some(p.clone());
         }
@@ -1380,7 +1390,11 @@ fn margin_region(
 
 fn fmt_num(v: f64) -> String {
     if v.is_infinite() {
-        if v > 0.0 { "inf".into() } else { "-inf".into() }
+        if v > 0.0 {
+            "inf".into()
+        } else {
+            "-inf".into()
+        }
     } else {
         format!("{:.4}", v)
     }
@@ -1394,7 +1408,8 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
         Ok(if st == Stability::Stable { None } else { Some(f64::NAN) })
     };
     let r = branch_and_bound(&ctx, &full, vec![full.clone()], &mut wit, false)?;
-    let failing: Vec<&SubBox> = r.proved.iter().filter(|(_, s)| *s != Stability::Stable).map(|(b, _)| b).collect();
+    let failing: Vec<&SubBox> =
+        r.proved.iter().filter(|(_, s)| *s != Stability::Stable).map(|(b, _)| b).collect();
     let proved_stable = r.proved.len() - failing.len();
     let verdict = if !failing.is_empty() || !r.boundary_violating.is_empty() || r.witness.is_some() {
         Verdict::Violated
@@ -1591,8 +1606,11 @@ pub fn certify_family(
     let summary = if certified {
         "certified over the box (proof)".to_string()
     } else {
-        let failed: Vec<String> =
-            reqs.iter().filter(|r| r.verdict != Verdict::Proved).map(|r| format!("{} {}", r.requirement, r.verdict)).collect();
+        let failed: Vec<String> = reqs
+            .iter()
+            .filter(|r| r.verdict != Verdict::Proved)
+            .map(|r| format!("{} {}", r.requirement, r.verdict))
+            .collect();
         format!("not certified: {}", failed.join(", "))
     };
     Ok(BoxCertificate {
@@ -1639,8 +1657,13 @@ mod tests {
     }
 
     fn robust_pid2_on_default_box() -> (TransferFunction, ArmBox) {
-        let (kd, kp, ki, wf, zf) =
-            (0.036560768468155036, 0.01610631305769003, 0.1045323276723853, 19.26208307247704, 0.9242294236450981);
+        let (kd, kp, ki, wf, zf) = (
+            0.036560768468155036,
+            0.01610631305769003,
+            0.1045323276723853,
+            19.26208307247704,
+            0.9242294236450981,
+        );
         let c = TransferFunction::new(&[kd, kp, ki], &[1.0 / (wf * wf), 2.0 * zf / wf, 1.0, 0.0]).unwrap();
         let bx = ArmBox {
             base: FlexibleJoint::table1(),
@@ -1679,14 +1702,20 @@ mod tests {
         // (s+1)(s+2) = s²+3s+2 and (s+1)(s+3) = s²+4s+3: every convex combination
         // s² + (3+λ)s + (2+λ) is Hurwitz.
         let mut cost = ProofCost::default();
-        assert!(matches!(pair_clear(&cpoly(&[2.0, 3.0, 1.0]), &cpoly(&[3.0, 4.0, 1.0]), &mut cost), Pair::Clear));
+        assert!(matches!(
+            pair_clear(&cpoly(&[2.0, 3.0, 1.0]), &cpoly(&[3.0, 4.0, 1.0]), &mut cost),
+            Pair::Clear
+        ));
     }
 
     #[test]
     fn segment_through_an_axis_root_is_not_clear() {
         // s² + 2s + 1 and s² − 2s + 1: the midpoint s² + 1 has roots ±j.
         let mut cost = ProofCost::default();
-        assert!(matches!(pair_clear(&cpoly(&[1.0, 2.0, 1.0]), &cpoly(&[1.0, -2.0, 1.0]), &mut cost), Pair::NotClear));
+        assert!(matches!(
+            pair_clear(&cpoly(&[1.0, 2.0, 1.0]), &cpoly(&[1.0, -2.0, 1.0]), &mut cost),
+            Pair::NotClear
+        ));
         // s + 1 and s − 1: the midpoint s has a root at 0.
         assert!(matches!(pair_clear(&cpoly(&[1.0, 1.0]), &cpoly(&[-1.0, 1.0]), &mut cost), Pair::NotClear));
     }

@@ -62,7 +62,11 @@ fn island_smaller_than_a_1000_grid_step_is_found_and_named() {
     let reg = st.failing_region.as_ref().unwrap();
     let r = f(&isl["radius"]);
     for i in 0..2 {
-        assert!(reg.bounding_box.lo[i] <= -r * 0.5 && reg.bounding_box.hi[i] >= r * 0.5, "{:?}", reg.bounding_box);
+        assert!(
+            reg.bounding_box.lo[i] <= -r * 0.5 && reg.bounding_box.hi[i] >= r * 0.5,
+            "{:?}",
+            reg.bounding_box
+        );
         assert!(reg.bounding_box.lo[i] > -0.05 && reg.bounding_box.hi[i] < 0.05, "{:?}", reg.bounding_box);
     }
     assert!(!cert.certified);
@@ -119,12 +123,8 @@ fn second_order_loop_region_matches_the_analytic_boundary() {
 }
 
 fn kharitonov_case(case: &Value) -> (Vec<(f64, f64)>, bool) {
-    let iv: Vec<(f64, f64)> = case["intervals_descending"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| (f(&p[0]), f(&p[1])))
-        .collect();
+    let iv: Vec<(f64, f64)> =
+        case["intervals_descending"].as_array().unwrap().iter().map(|p| (f(&p[0]), f(&p[1]))).collect();
     (iv, case["box_stable"].as_bool().unwrap())
 }
 
@@ -161,7 +161,14 @@ fn pid2(kd: f64, kp: f64, ki: f64, wf: f64, zf: f64) -> TransferFunction {
 /// fixture's), flexloop's default pid2 design, and a robust one.
 fn controllers() -> Vec<(&'static str, TransferFunction)> {
     vec![
-        ("fragile", TransferFunction::new(&[64.806, 0.5184, 1036.9], &[1.0, 53.38268903453526, 439.9552247915491, 0.0]).unwrap()),
+        (
+            "fragile",
+            TransferFunction::new(
+                &[64.806, 0.5184, 1036.9],
+                &[1.0, 53.38268903453526, 439.9552247915491, 0.0],
+            )
+            .unwrap(),
+        ),
         (
             "default_pid2",
             TransferFunction::new(
@@ -182,12 +189,24 @@ fn robust_pid2() -> TransferFunction {
 }
 
 fn default_box() -> ArmBox {
-    ArmBox { base: FlexibleJoint::table1(), k_nm_per_rad: (10.0, 55.0), mass_kg: (0.3, 1.2), angle_max_rad: 0.0 }
+    ArmBox {
+        base: FlexibleJoint::table1(),
+        k_nm_per_rad: (10.0, 55.0),
+        mass_kg: (0.3, 1.2),
+        angle_max_rad: 0.0,
+    }
 }
 
 /// Certify, then check the verdicts against an n × n grid of exact point
 /// evaluations (closed-loop stability and all margins, [`plant::margins`]).
-fn check_against_grid(name: &str, c: &TransferFunction, bx: &ArmBox, n: usize, gm: f64, pm: f64) -> BoxCertificate {
+fn check_against_grid(
+    name: &str,
+    c: &TransferFunction,
+    bx: &ArmBox,
+    n: usize,
+    gm: f64,
+    pm: f64,
+) -> BoxCertificate {
     let cert = certify_arm_box(c, bx, gm, pm).unwrap();
     let fam = arm_family(c, bx);
     let (m1, m2) = bx.gravity_stiffness_range_nm_per_rad();
@@ -207,21 +226,32 @@ fn check_against_grid(name: &str, c: &TransferFunction, bx: &ArmBox, n: usize, g
             let stable = mg.closed_loop_stability == Stability::Stable;
             if let Some(reg) = &st.failing_region {
                 if reg.failing_boxes.iter().any(|b| inside(b, &[k, m])) {
-                    assert!(!stable, "{name}: grid point ({k}, {m}) is stable inside a proved-unstable sub-box");
+                    assert!(
+                        !stable,
+                        "{name}: grid point ({k}, {m}) is stable inside a proved-unstable sub-box"
+                    );
                 }
             }
             if !stable {
                 any_unstable = true;
                 continue;
             }
-            let gm_here = mg.phase_crossovers.iter().map(|c| c.gain_margin_db.abs()).fold(f64::INFINITY, f64::min);
-            let pm_here = mg.gain_crossovers.iter().map(|c| c.phase_margin_deg.abs()).fold(f64::INFINITY, f64::min);
+            let gm_here =
+                mg.phase_crossovers.iter().map(|c| c.gain_margin_db.abs()).fold(f64::INFINITY, f64::min);
+            let pm_here =
+                mg.gain_crossovers.iter().map(|c| c.phase_margin_deg.abs()).fold(f64::INFINITY, f64::min);
             if st.verdict == Verdict::Proved {
                 if gm_here < gm {
-                    assert!(in_region(&cert.requirements[1], &[k, m]), "{name}: GM {gm_here} at ({k}, {m}) outside the region");
+                    assert!(
+                        in_region(&cert.requirements[1], &[k, m]),
+                        "{name}: GM {gm_here} at ({k}, {m}) outside the region"
+                    );
                 }
                 if pm_here < pm {
-                    assert!(in_region(&cert.requirements[2], &[k, m]), "{name}: PM {pm_here} at ({k}, {m}) outside the region");
+                    assert!(
+                        in_region(&cert.requirements[2], &[k, m]),
+                        "{name}: PM {pm_here} at ({k}, {m}) outside the region"
+                    );
                 }
             }
             min_gm = min_gm.min(gm_here);
@@ -245,12 +275,19 @@ fn check_against_grid(name: &str, c: &TransferFunction, bx: &ArmBox, n: usize, g
             assert!(grid_min >= req, "{name}: {} proved but grid has {grid_min}", r.requirement);
         }
         if let Some(lb) = r.worst_lower_bound {
-            assert!(lb <= grid_min + 1e-9, "{name}: {} lower bound {lb} above a grid value {grid_min}", r.requirement);
+            assert!(
+                lb <= grid_min + 1e-9,
+                "{name}: {} lower bound {lb} above a grid value {grid_min}",
+                r.requirement
+            );
         }
         if let Some(obs) = r.worst_observed {
             // The observed worst is a point value: the grid cannot beat it by
             // more than the local search's resolution.
-            assert!(obs <= grid_min + 0.05 * grid_min.abs().max(1.0), "{name}: observed {obs} vs grid {grid_min}");
+            assert!(
+                obs <= grid_min + 0.05 * grid_min.abs().max(1.0),
+                "{name}: observed {obs} vs grid {grid_min}"
+            );
         }
     }
     cert
@@ -322,7 +359,9 @@ fn damped_arm_and_operating_angle_are_handled() {
     base.motor_damping_nms_per_rad = 0.001;
     let bx = ArmBox { base, k_nm_per_rad: (10.0, 55.0), mass_kg: (0.3, 1.2), angle_max_rad: 0.5 };
     let (m1, m2) = bx.gravity_stiffness_range_nm_per_rad();
-    assert!((m1 - 0.3 * 9.81 * 0.135 * 0.5f64.cos()).abs() < 1e-12 && (m2 - 1.2 * 9.81 * 0.135).abs() < 1e-12);
+    assert!(
+        (m1 - 0.3 * 9.81 * 0.135 * 0.5f64.cos()).abs() < 1e-12 && (m2 - 1.2 * 9.81 * 0.135).abs() < 1e-12
+    );
     let cert = check_against_grid("damped robust", &robust_pid2(), &bx, 21, 20.0, 40.0);
     assert_ne!(cert.requirements[0].verdict, Verdict::Undecided, "{}", cert.requirements[0].method);
 }
