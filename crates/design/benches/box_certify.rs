@@ -3,7 +3,8 @@
 //!   M ∈ [0.3, 1.2] kg (Table 1 otherwise) with GM ≥ 20 dB, PM ≥ 40°, for a
 //!   robust PID with second-order filter (all three proved), flexloop's
 //!   default `pid2` design (GM/PM violated at a corner) and a fragile PID2
-//!   (instability region bisected to 1/128 of each range);
+//!   (instability region bisected to 1/128 of each range); the last two also
+//!   without the bisection of the failing margin regions (`_verdicts_only`);
 //! - `scaling_order`: the robust PID2 times 0, 1, 2, 3 pairs of roll-off poles
 //!   at 3000 rad/s (loop order 7, 9, 11, 13);
 //! - `scaling_parameters`: the same controller on the k = 31 arm with ±5 %
@@ -13,7 +14,9 @@
 //! cargo bench -p design --bench box_certify
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use design::box_certify::{certify_arm_box, certify_family, interval_plant_family, ArmBox};
+use design::box_certify::{
+    certify_arm_box, certify_arm_box_with, certify_family, interval_plant_family, ArmBox, CertifyOptions,
+};
 use plant::flexible_joint::FlexibleJoint;
 use plant::{Poly, TransferFunction};
 use std::hint::black_box;
@@ -66,6 +69,14 @@ fn certify_default_box(c: &mut Criterion) {
         );
         g.bench_function(*name, |b| {
             b.iter(|| certify_arm_box(black_box(ctl), &default_box(), 20.0, 40.0).unwrap())
+        });
+    }
+    // The verdicts alone (no bisection of the failing margin regions), as a
+    // design loop would call it.
+    let opts = CertifyOptions { margin_regions: false };
+    for (name, ctl) in &cases[1..] {
+        g.bench_function(format!("{name}_verdicts_only"), |b| {
+            b.iter(|| certify_arm_box_with(black_box(ctl), &default_box(), 20.0, 40.0, opts).unwrap())
         });
     }
     g.finish();

@@ -6,8 +6,9 @@
 //! M ∈ [M1, M2], |q0| ≤ qmax), [`certify_arm_box`], the generic
 //! [`MultilinearFamily`] with [`certify_family`] (any loop whose plant
 //! coefficients are multilinear in a box of parameters, for example a plant
-//! with interval coefficients, [`interval_plant_family`]), and the result
-//! [`BoxCertificate`].
+//! with interval coefficients, [`interval_plant_family`]), the `_with`
+//! variants taking [`CertifyOptions`], the exact stability boundary along a
+//! segment [`slice_crossings`], and the result [`BoxCertificate`].
 //!
 //! # The family
 //! With the plant `G = Ng/Dg` and the controller `C = Nc/Dc`, negative unity
@@ -104,6 +105,18 @@
 //! machinery would need a full-circle multiplier family); they are reported
 //! as the worst over a grid ([`GRID_POINTS_PER_AXIS`]² points for the arm),
 //! marked as such.
+//!
+//! Cost (criterion, `cargo bench -p design --bench box_certify`, on the
+//! project's 2-core machine): the default box (k ∈ [10, 55] N·m/rad,
+//! M ∈ [0.3, 1.2] kg) with a PID with second-order filter takes about 10 ms
+//! when all three requirements are proved (4 sub-boxes; most of the time is
+//! the 289-point grid of exact margins for the observed worst case), 15 ms for
+//! a controller whose instability region is bisected (571 sub-boxes), and
+//! about 100 ms when violated margins also get their failing region (15 ms
+//! without it, [`CertifyOptions`]). With 0–3 pairs of extra roll-off poles
+//! (loop order 7–13) it stays at 10–25 ms; with 1–5 interval coefficients
+//! 2–110 ms (2^p vertices and up to 4^p vertex pairs per sub-box: the
+//! exponential factor of the mapping theorem).
 //!
 //! Numerical honesty: the computation is in double precision. A pair test
 //! passes only with the relative clearance [`TOL_DIRECTION`]; root isolation
@@ -1172,6 +1185,7 @@ fn certify_margin(
     spec: &MarginSpec,
     grid: &[(Vec<f64>, PointMargins)],
     stability: Verdict,
+    region: bool,
 ) -> Result<RequirementResult, PlantError> {
     let mut cost = ProofCost::default();
     let required = match spec.mult {
@@ -1287,7 +1301,7 @@ fn certify_margin(
     res.worst_observed = Some(v);
     res.worst_lower_bound = lower;
     res.worst_point = Some(p);
-    if verdict == Verdict::Violated && !fam.ranges.is_empty() {
+    if region && verdict == Verdict::Violated && !fam.ranges.is_empty() {
         res.failing_region = Some(margin_region(fam, w0, spec, &mut cost)?);
     }
     let fam_word = match spec.mult {
@@ -1490,13 +1504,40 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
     })
 }
 
+/// What [`certify_family_with`] computes besides the verdicts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CertifyOptions {
+    /// Bisect the failing region of a violated margin (GM, PM) to
+    /// [`MARGIN_REGION_REL_WIDTH`]; without it a violated margin has a witness
+    /// point only. The failing region of stability is always computed (it is
+    /// the proof's by-product). Default: true.
+    pub margin_regions: bool,
+}
+
+impl Default for CertifyOptions {
+    fn default() -> Self {
+        CertifyOptions { margin_regions: true }
+    }
+}
+
 /// Certify a controller over a multilinear family: stability, GM ≥
 /// `gain_margin_db` dB and |PM| ≥ `phase_margin_deg` at every point (see the
-/// module doc for the method).
+/// module doc for the method), with the default [`CertifyOptions`].
 pub fn certify_family(
     fam: &MultilinearFamily,
     gain_margin_db: f64,
     phase_margin_deg: f64,
+) -> Result<BoxCertificate, PlantError> {
+    certify_family_with(fam, gain_margin_db, phase_margin_deg, CertifyOptions::default())
+}
+
+/// As [`certify_family`], with options (a design loop that only needs the
+/// verdicts can skip the margin regions).
+pub fn certify_family_with(
+    fam: &MultilinearFamily,
+    gain_margin_db: f64,
+    phase_margin_deg: f64,
+    opts: CertifyOptions,
 ) -> Result<BoxCertificate, PlantError> {
     let t0 = Instant::now();
     plant::error::check_non_negative("gain_margin_db", gain_margin_db)?;
@@ -1561,6 +1602,7 @@ pub fn certify_family(
         },
         &grid,
         stability.verdict,
+        opts.margin_regions,
     )?;
     gm.time_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
@@ -1578,6 +1620,7 @@ pub fn certify_family(
         },
         &grid,
         stability.verdict,
+        opts.margin_regions,
     )?;
     pm.time_s = t.elapsed().as_secs_f64();
     cost.add(&gm.cost);
@@ -1637,10 +1680,21 @@ pub fn certify_arm_box(
     gain_margin_db: f64,
     phase_margin_deg: f64,
 ) -> Result<BoxCertificate, PlantError> {
+    certify_arm_box_with(c, bx, gain_margin_db, phase_margin_deg, CertifyOptions::default())
+}
+
+/// As [`certify_arm_box`], with options.
+pub fn certify_arm_box_with(
+    c: &TransferFunction,
+    bx: &ArmBox,
+    gain_margin_db: f64,
+    phase_margin_deg: f64,
+    opts: CertifyOptions,
+) -> Result<BoxCertificate, PlantError> {
     bx.validate()?;
     c.require_proper("controller")?;
     let fam = arm_family(c, bx);
-    let mut cert = certify_family(&fam, gain_margin_db, phase_margin_deg)?;
+    let mut cert = certify_family_with(&fam, gain_margin_db, phase_margin_deg, opts)?;
     for r in &mut cert.requirements {
         r.worst_arm_point = r.worst_point.as_ref().map(|p| bx.point(p[0], p[1]));
     }
