@@ -33,11 +33,13 @@
 //!
 //! In the last two the multiplier enters affinely; its range is one more axis
 //! of the box. Given a stable closed loop over the box, GM ≥ g and PM ≥ φ hold
-//! everywhere iff the extended families have no root on the jω axis.
+//! everywhere when the extended families have no root on the jω axis (and
+//! only then, up to equality at the level: the proof shows |GM_i| > g,
+//! |PM_i| > φ).
 //!
 //! # The proof
-//! 1. *Boundary crossing* (Barmish, *New Tools for Robustness of Linear
-//!    Systems*, 1994, ch. 2 and 4; Ackermann, *Robust Control*, 2002, §3.3):
+//! 1. *Boundary crossing and zero exclusion* (Barmish, *New Tools for
+//!    Robustness of Linear Systems*, 1994; Ackermann, *Robust Control*, 2002):
 //!    the roots of a polynomial family of invariant degree depend continuously
 //!    on the parameters, so over a connected parameter set the number of
 //!    right-half-plane roots is constant unless some member has a root on the
@@ -45,14 +47,18 @@
 //!    vertex polynomials of every sub-box must lie in one open half-plane
 //!    (for the arm with a proper controller the leading coefficient is
 //!    `lead(Dc)·Ja·Jm` at every point).
-//! 2. *Mapping theorem* (Barmish §14.5; Zadeh–Desoer): for a multilinear
+//! 2. *Mapping theorem* (Zadeh & Desoer, *Linear System Theory*, 1963; in
+//!    Barmish 1994 for multilinear uncertainty): for a multilinear
 //!    family over a box, the value set `{P(jω; p)}` at any ω lies in the convex
 //!    hull of the values at the box's vertices. For the phase family the
 //!    multiplier arc `{e^(−jθ) : θ ∈ [θa, θb]}` (|θb − θa| ≤ 60°) lies in the
 //!    triangle with vertices `e^(−jθa)`, `e^(−jθb)` and
 //!    `e^(−j(θa+θb)/2)/cos((θb−θa)/2)`, and the family is affine in the
 //!    multiplier, so the hull of the vertex polynomials `D(v) + z_i N(v)`
-//!    covers it as well.
+//!    covers it as well. The phase family has complex coefficients, but
+//!    `D + e^(−jθ)N` has a root at −jω exactly when `D + e^(jθ)N` has one at
+//!    jω (D, N real), and the θ range is symmetric, so ω ≥ 0 suffices for it
+//!    too.
 //! 3. *Zero exclusion of a hull for all ω ≥ 0*: at large ω every vertex value
 //!    is close to `lead·(jω)ⁿ` (step 1: 0 is outside the hull). If the hull
 //!    contained 0 at some ω ≥ 0, then at the largest such ω (a closed set,
