@@ -225,10 +225,10 @@ pub struct CertifyArgs {
     /// Largest operating angle |q0|, rad, 0 ≤ q0 < π/2 (default: the result's box, else 0).
     #[arg(long, value_name = "MAX_RAD", allow_hyphen_values = true)]
     pub angle: Option<f64>,
-    /// Required gain margin, dB (default: the result's requirement, else 20).
+    /// Required gain margin, dB (default: the requirement of RESULT.json or of the --plant file, else 20).
     #[arg(long, value_name = "DB", allow_hyphen_values = true)]
     pub gm: Option<f64>,
-    /// Required phase margin, degrees (default: the result's requirement, else 40).
+    /// Required phase margin, degrees (default: the requirement of RESULT.json or of the --plant file, else 40).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub pm: Option<f64>,
     /// Print the certificate as JSON.

@@ -54,11 +54,15 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
             let den = files::parse_coefficients("--den", d)?;
             let c = TransferFunction::new(&num, &den)?;
             c.require_proper("--num/--den")?;
-            let spec = match &a.plant {
-                Some(p) => files::read_design_file(p)?.plant,
-                None => PlantSpec::FlexibleJoint(FlexibleJoint::table1()),
+            let (spec, req) = match &a.plant {
+                Some(p) => {
+                    let f = files::read_design_file(p)?;
+                    let r = (f.requirements.gain_margin_db, f.requirements.phase_margin_deg);
+                    (f.plant, Some(r))
+                }
+                None => (PlantSpec::FlexibleJoint(FlexibleJoint::table1()), None),
             };
-            (c, spec, FileBox::default(), None)
+            (c, spec, FileBox::default(), req)
         }
         _ => return Err(CliError::input("give RESULT.json or --num/--den (not both)")),
     };

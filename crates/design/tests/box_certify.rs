@@ -301,7 +301,7 @@ fn verdicts_agree_with_a_dense_grid() {
 }
 
 #[test]
-#[ignore = "10^6-point grid per controller (3 × 10^6 exact point evaluations): about 3 minutes in release; run with --ignored"]
+#[ignore = "10^6-point grid per controller (3 × 10^6 exact point evaluations): 50 s to 3 min in release on 2 cores; run with --ignored"]
 fn verdicts_agree_with_a_million_point_grid() {
     for (name, c) in controllers() {
         check_against_grid(name, &c, &default_box(), 1000, 20.0, 40.0);
