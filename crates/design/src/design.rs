@@ -129,8 +129,11 @@ pub struct DesignResult {
     /// Per-scenario evaluation (the models designed on: the model set's
     /// scenarios and the worst points the box search added).
     pub models: Vec<ModelResult>,
-    /// The box as checked by the final certification.
+    /// The box as checked by the final certification (grid with refinement).
     pub box_check: Option<BoxCheck>,
+    /// The proof over the continuous box of stability, GM and PM
+    /// ([`crate::box_certify`]), for an arm box of stiffness, mass and angle.
+    pub box_proof: Option<crate::box_certify::BoxCertificate>,
     /// The nonlinear-arm acceptance, when required.
     pub nonlinear: Option<NonlinearCheck>,
     /// The design rounds that searched the box and added scenarios.
@@ -305,6 +308,10 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         (Some(acc), PlantSpec::FlexibleJoint(fj)) => Some(nonlinear::check_nonlinear(&c, fj, acc)),
         _ => None,
     };
+    let box_proof = match bx.as_ref().filter(|b| b.is_continuous()).and_then(arm_box_of) {
+        Some(ab) => Some(crate::box_certify::certify_arm_box(&c, &ab, req.gain_margin_db, req.phase_margin_deg)?),
+        None => None,
+    };
     let path = if outcome.best_start == "warm start" {
         "clarabel SOCP (convex-concave PID, Hast et al. 2013) refined by argmin Nelder–Mead"
     } else {
@@ -325,10 +332,31 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         &c,
         &models,
         cert,
-        Verdicts { bx, box_check, nonlinear, rounds },
+        Verdicts { bx, box_check, box_proof, nonlinear, rounds },
         stats,
         convex_summary,
     ))
+}
+
+/// The box of the proof for an uncertainty box of the arm's stiffness, mass
+/// and operating angle intervals (no lists, no other intervals); the angle
+/// interval is widened to |q0| ≤ its largest |q0| (a superset, so a proof over
+/// it holds on the box).
+fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
+    use crate::model_set::Param;
+    if !b.lists.is_empty() || b.dims.iter().any(|d| !matches!(d.param, Param::K | Param::Mass | Param::Angle)) {
+        return None;
+    }
+    let range = |p: Param, nominal: f64| {
+        b.dims.iter().find(|d| d.param == p).map_or((nominal, nominal), |d| (d.interval.from, d.interval.to))
+    };
+    let angle = range(Param::Angle, 0.0);
+    Some(crate::box_certify::ArmBox {
+        base: b.base.clone(),
+        k_nm_per_rad: range(Param::K, b.base.k_nm_per_rad),
+        mass_kg: range(Param::Mass, b.base.mass_kg),
+        angle_max_rad: angle.0.abs().max(angle.1.abs()),
+    })
 }
 
 /// The search problem over `plants`, with the nonlinear screen when required.
@@ -367,6 +395,7 @@ fn same_point(b: &UncertaintyBox, m: &Model, pt: &ParamPoint) -> bool {
 struct Verdicts {
     bx: Option<UncertaintyBox>,
     box_check: Option<BoxCheck>,
+    box_proof: Option<crate::box_certify::BoxCertificate>,
     nonlinear: Option<NonlinearCheck>,
     rounds: Vec<RoundSummary>,
 }
@@ -505,6 +534,13 @@ fn build_result(
             failing.push(format!("{} box points could not be evaluated", b.errors));
         }
     }
+    if let Some(p) = &v.box_proof {
+        for r in &p.requirements {
+            if r.verdict == crate::box_certify::Verdict::Violated {
+                failing.push(format!("{} ({}) over the continuous box: violated (proof)", r.requirement, r.required));
+            }
+        }
+    }
     if let Some(n) = &v.nonlinear {
         for r in n.runs.iter().filter(|r| !r.pass) {
             failing.push(format!(
@@ -516,18 +552,27 @@ fn build_result(
         }
     }
     let certified = failing.is_empty();
-    let method = match (&v.box_check, &v.bx) {
-        (Some(b), _) => format!(
-            "{} scenarios exact; the box {}{}",
-            models.len(),
-            b.method,
-            if v.nonlinear.is_some() { "; nonlinear arm simulated" } else { "" }
-        ),
+    let nl = if v.nonlinear.is_some() { "; nonlinear arm simulated" } else { "" };
+    let method = match (&v.box_check, &v.box_proof) {
+        (Some(b), Some(p)) => {
+            let proved = p.requirements.iter().all(|r| r.verdict == crate::box_certify::Verdict::Proved);
+            format!(
+                "{} scenarios exact; {} over the continuous box{}; the other requirements {}{nl}",
+                models.len(),
+                if proved {
+                    "stability, GM and PM proved".to_string()
+                } else {
+                    format!("stability, GM and PM not proved ({})", p.summary)
+                },
+                " (proof)",
+                b.method
+            )
+        }
+        (Some(b), None) => format!("{} scenarios exact; the box {}{nl}", models.len(), b.method),
         (None, _) => format!(
-            "checked on the {} listed model{} only (no continuous parameter range was given){}",
+            "checked on the {} listed model{} only (no continuous parameter range was given){nl}",
             models.len(),
             if models.len() == 1 { "" } else { "s" },
-            if v.nonlinear.is_some() { "; nonlinear arm simulated" } else { "" }
         ),
     };
     DesignResult {
@@ -566,6 +611,7 @@ fn build_result(
             })
             .collect(),
         box_check: v.box_check,
+        box_proof: v.box_proof,
         nonlinear: v.nonlinear,
         rounds: v.rounds,
         certification_method: method,
