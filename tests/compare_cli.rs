@@ -160,3 +160,57 @@ fn compare_rejects_foreign_and_missing_files_with_one_line() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A result over the paper's box: the fragile design that cancels the
+/// pendulum mode (unstable below M ≈ 0.5866 kg, numpy roots in
+/// tests/reference/robust_fixtures.json) and a robust one from the same
+/// fixtures; compare recomputes the box and says which meets it.
+fn box_result(num: &[f64], den: &[f64]) -> String {
+    let req = serde_json::to_value(design::spec::Requirements::paper_robust()).unwrap();
+    let v = serde_json::json!({
+        "format": "flexloop-design-result",
+        "version": 2,
+        "structure": "pid2z",
+        "controller": {"structure": "pid2z", "num": num, "den": den},
+        "plant": {"type": "flexible_joint", "ja_kg_m2": 0.03, "jm_kg_m2": 0.004, "g_m_s2": 9.81,
+                  "l_m": 0.135, "mass_kg": 0.6, "k_nm_per_rad": 31.0, "torque_limit_nm": 2.0},
+        "requirements": req,
+        "objective": "settling_time",
+        "models": [{"label": "k=31", "k": 31.0,
+                    "plant": {"num": [31.0], "den": [0.00012, 0.0, 1.05717844, 0.0, 24.63291]}}],
+        "certified": true,
+        "uncertainty_box": {"k_nm_per_rad": {"from": 10.0, "to": 55.0}, "mass_kg": {"from": 0.3, "to": 1.2},
+                            "angle_max_rad": 0.0, "lists": {},
+                            "nominal": {"ja_kg_m2": 0.03, "jm_kg_m2": 0.004, "g_m_s2": 9.81, "l_m": 0.135,
+                                        "mass_kg": 0.6, "k_nm_per_rad": 31.0}}
+    });
+    v.to_string()
+}
+
+#[test]
+fn compare_recomputes_the_box_and_never_claims_a_failing_design() {
+    let fx: serde_json::Value =
+        serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let d = scratch("compare-box");
+    for (name, c, meets) in
+        [("fragile", &fx["fragile"], false), ("robust", &fx["controller"], true)]
+    {
+        let p = d.join(format!("{name}.json"));
+        std::fs::write(&p, box_result(&nums(&c["num"]), &nums(&c["den"]))).unwrap();
+        let out = flexloop(&["compare", p.to_str().unwrap()]);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(text.contains("Over the uncertainty box"), "{name}: {text}");
+        if meets {
+            assert!(text.contains("meets the specification over the box: yes"), "{name}: {text}");
+            assert!(text.contains("certified over the box (proof)"), "{name}: {text}");
+        } else {
+            let line = text.lines().find(|l| l.starts_with("meets the specification over the box")).unwrap();
+            assert!(line.contains("NO") && line.contains("closed_loop_stable"), "{line}");
+            assert!(!text.contains("meets the specification over the box: yes"));
+        }
+    }
+}

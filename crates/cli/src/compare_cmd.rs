@@ -51,7 +51,66 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
             }
         }
     }
+    if let Some(r) = &cmp.robustness {
+        print_robustness(r);
+    }
     Ok(())
+}
+
+/// The box section: each requirement's worst case and where, the proof, the
+/// nonlinear runs, and one verdict line that never says "meets" beside a failure.
+fn print_robustness(r: &report::compare::Robustness) {
+    let num = |v: Option<f64>| v.map_or("—".to_string(), |x| report::table::fmt_sig(x, 6));
+    crate::outln!();
+    crate::outln!("Over the uncertainty box ({})", r.box_check.method);
+    for w in &r.box_check.worst {
+        crate::outln!(
+            "  {:<28} worst {:>12} at {:<18} {}  ({})",
+            w.requirement,
+            num(w.value),
+            w.at,
+            if w.pass { "PASS" } else { "FAIL" },
+            w.required
+        );
+    }
+    if let Some(w) = &r.box_check.worst_objective {
+        crate::outln!("  {:<28} worst {:>12} at {}", "objective", num(w.value), w.at);
+    }
+    if let Some(p) = &r.box_proof {
+        crate::outln!("  proof over the continuous box: {}", p.summary);
+        for q in &p.requirements {
+            crate::outln!("    {:<14} {}", q.requirement, q.verdict);
+        }
+    }
+    if let Some(n) = &r.nonlinear {
+        crate::outln!(
+            "  nonlinear arm (±{} N·m): 2 % settling ≤ {} s, overshoot ≤ {} %",
+            n.acceptance.torque_limit_nm,
+            n.acceptance.max_settling_time_s,
+            n.acceptance.max_overshoot_pct
+        );
+        for run in &n.runs {
+            crate::outln!(
+                "    k = {} N·m/rad, step {} rad: settling {} s, overshoot {} %  {}{}",
+                num(Some(run.k_nm_per_rad)),
+                num(Some(run.step_rad)),
+                num(run.settling_time_s),
+                num(run.overshoot_pct),
+                if run.pass { "PASS" } else { "FAIL" },
+                run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+            );
+        }
+    }
+    let failing: Vec<&str> = r.box_check.failing().map(|w| w.requirement.as_str()).collect();
+    if r.pass {
+        crate::outln!("meets the specification over the box: yes");
+    } else {
+        crate::outln!(
+            "meets the specification over the box: NO ({}{})",
+            failing.join(", "),
+            if r.nonlinear.as_ref().is_some_and(|n| !n.pass) { ", nonlinear arm" } else { "" }
+        );
+    }
 }
 
 /// Width a table cell wraps at, characters.

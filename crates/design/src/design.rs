@@ -342,7 +342,7 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
 /// and operating angle intervals (no lists, no other intervals); the angle
 /// interval is widened to |q0| ≤ its largest |q0| (a superset, so a proof over
 /// it holds on the box).
-fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
+pub fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
     use crate::model_set::Param;
     if !b.lists.is_empty() || b.dims.iter().any(|d| !matches!(d.param, Param::K | Param::Mass | Param::Angle)) {
         return None;

@@ -73,9 +73,50 @@ pub struct ResultFile {
     pub models: Vec<ModelEntry>,
     /// Whether the design was certified when written.
     pub certified: bool,
+    /// The continuous uncertainty box the design was made for (version 2),
+    /// as written by [`crate::model_set::UncertaintyBox`]'s serialization.
+    #[serde(default)]
+    pub uncertainty_box: Option<serde_json::Value>,
 }
 
 impl ResultFile {
+    /// The uncertainty box of the result (None when the design had no
+    /// continuous parameter range); the error names the field and value.
+    pub fn uncertainty_box(&self) -> Result<Option<crate::model_set::UncertaintyBox>, String> {
+        use crate::model_set::{BoxDim, Interval, Param, UncertaintyBox};
+        let Some(v) = &self.uncertainty_box else { return Ok(None) };
+        if v.is_null() {
+            return Ok(None);
+        }
+        let base: plant::flexible_joint::FlexibleJoint = serde_json::from_value(v["nominal"].clone())
+            .map_err(|e| format!("uncertainty_box.nominal: {e}"))?;
+        let params =
+            [Param::K, Param::Mass, Param::Angle, Param::Length, Param::LinkDamping, Param::MotorDamping];
+        let mut dims = Vec::new();
+        let mut lists = Vec::new();
+        for p in params {
+            if let Some(iv) = v.get(p.field()) {
+                let interval: Interval =
+                    serde_json::from_value(iv.clone()).map_err(|e| format!("uncertainty_box.{}: {e}", p.field()))?;
+                if !(interval.from.is_finite() && interval.to.is_finite() && interval.from <= interval.to) {
+                    return Err(format!(
+                        "uncertainty_box.{}: interval from {} to {} is invalid",
+                        p.field(),
+                        interval.from,
+                        interval.to
+                    ));
+                }
+                dims.push(BoxDim { param: p, interval });
+            }
+            if let Some(l) = v.get("lists").and_then(|l| l.get(p.field())) {
+                let vals: Vec<f64> = serde_json::from_value(l.clone())
+                    .map_err(|e| format!("uncertainty_box.lists.{}: {e}", p.field()))?;
+                lists.push((p, vals));
+            }
+        }
+        Ok(Some(UncertaintyBox { base, dims, lists }))
+    }
+
     /// Parse and validate a result file's JSON text. The error names the problem.
     pub fn from_json(text: &str) -> Result<ResultFile, String> {
         let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;

@@ -30,6 +30,25 @@ pub struct Comparison {
     pub required_phase_margin_deg: f64,
     /// One comparison per model.
     pub models: Vec<ModelComparison>,
+    /// Every requirement of the design over its uncertainty box and on the
+    /// nonlinear arm, recomputed (None when the design had no box).
+    pub robustness: Option<Robustness>,
+}
+
+/// The design's requirements over its continuous uncertainty box,
+/// recomputed from the controller: the box on a 12-point-per-interval grid
+/// with each worst case refined, the proof of stability/GM/PM where it
+/// applies, and the nonlinear acceptance.
+#[derive(Debug, Clone, Serialize)]
+pub struct Robustness {
+    /// The grid check (worst point of every requirement).
+    pub box_check: design::box_search::BoxCheck,
+    /// The proof over the continuous box (arm boxes of stiffness, mass and angle).
+    pub box_proof: Option<design::box_certify::BoxCertificate>,
+    /// The nonlinear-arm acceptance, when required.
+    pub nonlinear: Option<design::nonlinear::NonlinearCheck>,
+    /// Everything above passes.
+    pub pass: bool,
 }
 
 /// Before (plant alone) and after (compensated) on one model.
@@ -150,7 +169,9 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
             after,
         });
     }
+    let robustness = robustness(result, &c)?;
     Ok(Comparison {
+        robustness,
         structure: result.structure.clone(),
         controller_num: result.controller.num.clone(),
         controller_den: result.controller.den.clone(),
@@ -158,6 +179,32 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
         required_phase_margin_deg: p_req,
         models,
     })
+}
+
+/// The requirements over the result's uncertainty box (see [`Robustness`]).
+fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robustness>, PlantError> {
+    let bx = result
+        .uncertainty_box()
+        .map_err(|m| PlantError::Invalid { field: "uncertainty_box".into(), message: m })?;
+    let Some(bx) = bx.filter(|b| b.is_continuous()) else { return Ok(None) };
+    let req = &result.requirements;
+    let box_check = design::box_search::check_box(c, &bx, req, result.objective, 12, 24)?;
+    let box_proof = match design::design::arm_box_of(&bx) {
+        Some(ab) => Some(design::box_certify::certify_arm_box(c, &ab, req.gain_margin_db, req.phase_margin_deg)?),
+        None => None,
+    };
+    let nonlinear = match (&req.nonlinear, &result.plant) {
+        (Some(acc), design::model_set::PlantSpec::FlexibleJoint(fj)) => {
+            Some(design::nonlinear::check_nonlinear(c, fj, acc))
+        }
+        _ => None,
+    };
+    let pass = box_check.pass
+        && box_proof.as_ref().is_none_or(|p| {
+            p.requirements.iter().all(|r| r.verdict != design::box_certify::Verdict::Violated)
+        })
+        && nonlinear.as_ref().is_none_or(|n| n.pass);
+    Ok(Some(Robustness { box_check, box_proof, nonlinear, pass }))
 }
 
 /// Plant poles in the upper half-plane with damping ratio below
