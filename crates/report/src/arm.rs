@@ -52,15 +52,8 @@ pub struct ArmRun {
     pub max_deviation_rad: Option<f64>,
 }
 
-/// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`, formed without cancellation.
-pub fn controller_sensitivity(
-    c: &TransferFunction,
-    g: &TransferFunction,
-) -> Result<TransferFunction, PlantError> {
-    let num = c.num().mul(g.den());
-    let den = c.den().mul(g.den()).add(&c.num().mul(g.num()));
-    TransferFunction::from_polys(num, den)
-}
+/// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`, formed without cancellation (the design crate's kernel).
+pub use design::evaluate::controller_sensitivity;
 
 /// Where a model's physical parameters came from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
