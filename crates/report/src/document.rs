@@ -128,6 +128,45 @@ fn headline(c: &Content) -> Vec<String> {
         c.comparison.models.len(),
         r.certified
     ));
+    if let Some(rb) = &c.comparison.robustness {
+        let failing: Vec<String> = rb
+            .box_check
+            .failing()
+            .map(|w| {
+                let val = w.value.map_or("—".to_string(), |x| fmt_sig(x, 6));
+                format!("{} = {val} at {} ({})", w.requirement, w.at, w.required)
+            })
+            .collect();
+        v.push(format!(
+            "Recomputed over the uncertainty box ({}): {}",
+            rb.box_check.method,
+            if failing.is_empty() {
+                "every requirement holds at every point examined".to_string()
+            } else {
+                format!("FAILS — {}", failing.join("; "))
+            }
+        ));
+        if let Some(p) = &rb.box_proof {
+            v.push(format!("Stability, GM and PM over the continuous box: {}", p.summary));
+        }
+        if let Some(n) = &rb.nonlinear {
+            let pass = n.runs.iter().filter(|r| r.pass).count();
+            v.push(format!(
+                "Nonlinear arm (±{} N·m, steps {:?} rad at k = {:?} N·m/rad): {pass} of {} runs settle within {} s with at most {} % overshoot{}",
+                fmt_sig(n.acceptance.torque_limit_nm, 4),
+                n.acceptance.steps_rad,
+                n.acceptance.k_nm_per_rad,
+                n.runs.len(),
+                fmt_sig(n.acceptance.max_settling_time_s, 4),
+                fmt_sig(n.acceptance.max_overshoot_pct, 4),
+                if n.pass { "" } else { " — FAILS" }
+            ));
+        }
+        v.push(format!(
+            "Meets the specification over the box: {}",
+            if rb.pass { "yes" } else { "NO" }
+        ));
+    }
     v
 }
 
