@@ -149,21 +149,24 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
     let n = 1500;
     let t_out: Vec<f64> = (0..=n).map(|i| horizon * i as f64 / n as f64).collect();
     let opts = OdeOptions { rtol: 1e-5, atol: 1e-7, ..Default::default() };
-    let mut v = 0.0;
-    for &k in &acc.k_nm_per_rad {
-        let arm = FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
-        let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
-            v += 2.0;
-            continue;
-        };
-        let (ts, os) = step_metrics(&traj.time_s, &traj.link_angle_rad, r, 0.02);
-        v += match ts {
-            Some(t) => ((t - ts_max) / ts_max).max(0.0),
-            None => 1.0,
-        };
-        v += ((os - os_max) / os_max.max(1.0)).max(0.0);
-    }
-    v
+    use rayon::prelude::*;
+    // The stiffnesses in parallel (the polish that calls this refines one
+    // point at a time, so the simulations are where the cores go).
+    acc.k_nm_per_rad
+        .par_iter()
+        .map(|&k| {
+            let arm = FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
+            let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
+                return 2.0;
+            };
+            let (ts, os) = step_metrics(&traj.time_s, &traj.link_angle_rad, r, 0.02);
+            let vt = match ts {
+                Some(t) => ((t - ts_max) / ts_max).max(0.0),
+                None => 1.0,
+            };
+            vt + ((os - os_max) / os_max.max(1.0)).max(0.0)
+        })
+        .sum()
 }
 
 /// Settling time (band `band` × |r| about r, for good; None if the last
