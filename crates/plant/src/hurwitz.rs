@@ -49,8 +49,8 @@
 //!
 //! # Near the axis
 //! [`crate::stability::classify`] calls a root p on the axis when
-//! `|Re p| ≤ τ·|p|` (τ = [`AXIS_REL_TOL`], above a floor of 1e-6 of the roots'
-//! geometric mean). The argument principle counts such a root by its exact
+//! `|Re p| ≤ τ·|p|` (τ = [`AXIS_REL_TOL`]; the floor of
+//! [`crate::stability::axis_floor_rad_s`] lies below every non-zero root). The argument principle counts such a root by its exact
 //! side, so the coefficient test must refuse every polynomial that has one.
 //! Let `p = −σ + jω_p` (ω_p > 0) with `|σ| ≤ τ'|p|`, and `b(z) = (z − p)·g(z)`;
 //! on the axis `F(ω_p + t) = (σ + jt)·g(j(ω_p + t))`. Over `|t| ≤ 2|σ|` the
@@ -116,8 +116,9 @@ use num_complex::Complex64;
 pub const CLEARANCE_PER_DEGREE: f64 = 10.0 * AXIS_REL_TOL;
 
 /// Non-zero roots are certified to have |z| above this (scaled by the
-/// geometric mean of the root magnitudes): twice the floor of
-/// [`crate::stability::count_poles`], below which its axis test is absolute.
+/// geometric mean of the root magnitudes); a polynomial that may have a root
+/// below it is left to the roots (conservative: the axis test of
+/// [`crate::stability::count_poles`] is relative down to s = 0).
 const MIN_ROOT_REL: f64 = 2e-6;
 
 /// What the coefficients of a characteristic polynomial tell about its roots.
@@ -790,7 +791,7 @@ mod tests {
             decided += 1;
             decided_with_pair += usize::from(pair);
             let poles = Poly::from_coeffs(chi.clone()).roots().unwrap();
-            let floor = 1e-6 * crate::stability::characteristic_frequency(&poles);
+            let floor = crate::stability::axis_floor_rad_s(&poles);
             let mut want: Vec<f64> = poles
                 .iter()
                 .filter(|p| crate::stability::is_on_axis(**p, floor) && p.im >= 0.0)

@@ -444,7 +444,7 @@ fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, P
         return Ok(OpenLoopFacts { axis_w: w.into_iter().map(|w| w * inv_w0).collect(), mode_x });
     }
     let poles = l.poles()?;
-    let floor = 1e-6 * stability::characteristic_frequency(&poles);
+    let floor = stability::axis_floor_rad_s(&poles);
     let axis_w = poles
         .iter()
         .filter(|p| stability::is_on_axis(**p, floor) && p.im >= 0.0)

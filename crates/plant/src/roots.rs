@@ -43,6 +43,123 @@ fn sort_roots(r: &mut [Complex64]) {
 /// compared as squares (no `hypot` in the O(n²) test).
 const CLUSTER_REL_SQR: f64 = 1e-6;
 
+/// Root magnitudes separated by at least this factor (read off the Newton
+/// polygon of the coefficients) are found in separate groups: one companion
+/// matrix scaled by one characteristic frequency cannot resolve roots that
+/// far apart (the small ones come out with absolute errors of ε times the
+/// large ones: a double root at −1 beside a parasitic pole at −1e20 was
+/// returned as −1 ± j1.6e-8, one at −1 beside −1e35 as 0, 0).
+pub const SPLIT_GAP: f64 = 1e6;
+
+/// Where the Newton polygon of `c` (descending coefficients, non-zero
+/// constant term) has its widest gap between consecutive root-magnitude
+/// groups, when that gap is at least [`SPLIT_GAP`]: returns `v`, the number
+/// of small roots (those below the gap), 0 < v < degree.
+///
+/// The Newton polygon is the upper convex hull of the points
+/// `(i, ln|aᵢ|)` over the non-zero ascending coefficients `aᵢ` (aᵢ = c[n−i]);
+/// a hull segment from i to j stands for j − i roots of magnitude about
+/// `(|aᵢ|/|aⱼ|)^{1/(j−i)}` (Ostrowski; the estimate becomes sharp as the gaps
+/// widen), so the ratio of consecutive segments' magnitudes is the gap.
+pub fn newton_polygon_split(c: &[f64]) -> Option<usize> {
+    let n = c.len().checked_sub(1)?;
+    let pts: Vec<(usize, f64)> =
+        (0..=n).filter(|&i| c[n - i] != 0.0).map(|i| (i, c[n - i].abs().ln())).collect();
+    if pts.len() < 2 || pts[0].0 != 0 || pts[pts.len() - 1].0 != n {
+        return None;
+    }
+    // Upper hull (monotone chain, x ascending).
+    let mut hull: Vec<(usize, f64)> = Vec::with_capacity(pts.len());
+    for &q in &pts {
+        while hull.len() >= 2 {
+            let (a, b) = (hull[hull.len() - 2], hull[hull.len() - 1]);
+            // Drop b when it lies on or below the chord a–q.
+            let cross = (b.0 as f64 - a.0 as f64) * (q.1 - a.1) - (b.1 - a.1) * (q.0 as f64 - a.0 as f64);
+            if cross >= 0.0 {
+                hull.pop();
+            } else {
+                break;
+            }
+        }
+        hull.push(q);
+    }
+    // Segment k from hull[k] to hull[k+1]: ln of its roots' magnitude is −slope.
+    let ln_mag: Vec<f64> = hull.windows(2).map(|w| -(w[1].1 - w[0].1) / (w[1].0 - w[0].0) as f64).collect();
+    let mut best: Option<(usize, f64)> = None;
+    for k in 0..ln_mag.len().saturating_sub(1) {
+        let gap = ln_mag[k + 1] - ln_mag[k];
+        if gap.is_finite() && best.map_or(true, |(_, g)| gap > g) {
+            best = Some((hull[k + 1].0, gap));
+        }
+    }
+    best.filter(|&(_, g)| g >= SPLIT_GAP.ln()).map(|(v, _)| v)
+}
+
+/// The roots of `p` in two groups split at the Newton-polygon gap `v`
+/// ([`newton_polygon_split`]): the n − v large roots first from the top of
+/// the polynomial (`c₀ sⁿ⁻ᵛ + … + c_{n−v}`, relative error about 1/gap) and
+/// polished by Newton on `p`; then the small roots from `p` with the large
+/// ones divided out from the constant term (backward deflation, stable for
+/// large roots); then the large roots again from `p` with the small ones
+/// divided out from the leading coefficient (forward deflation, stable for
+/// small roots), which resolves a cluster of large roots as well. Each group
+/// is found by [`nonzero_roots`] at its own scale (and may split again).
+/// None when a deflation fails (non-finite factor, roots not in conjugate
+/// pairs): the caller then uses the single-scale method.
+fn split_roots(p: &Poly, v: usize) -> Result<Option<Vec<Complex64>>, PlantError> {
+    let c = p.coeffs();
+    let n = p.degree();
+    let top = Poly::from_coeffs(c[..=n - v].to_vec());
+    let mut large = nonzero_roots(&top)?;
+    polish_isolated(p, &mut large);
+    let Some(small_poly) = divide_out(p, &large) else { return Ok(None) };
+    let small = nonzero_roots(&small_poly)?;
+    let Some(large_poly) = divide_out(p, &small) else { return Ok(None) };
+    let mut large = nonzero_roots(&large_poly)?;
+    polish_isolated(p, &mut large);
+    if small.len() != v || large.len() != n - v {
+        return Ok(None);
+    }
+    let mut out = small;
+    out.extend(large);
+    enforce_conjugate_pairs(&mut out);
+    Ok(Some(out))
+}
+
+/// `p` with the factor `Π (s − rᵢ)` divided out ([`Poly::deflate`] picks the
+/// stable direction); None when the factor is not finite or the roots are
+/// not closed under conjugation.
+fn divide_out(p: &Poly, roots: &[Complex64]) -> Option<Poly> {
+    let upper = roots.iter().filter(|z| z.im > 0.0).count();
+    let lower = roots.iter().filter(|z| z.im < 0.0).count();
+    if upper != lower {
+        return None;
+    }
+    let f = Poly::from_roots(roots);
+    if !f.coeffs().iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let (q, err) = p.deflate(&f);
+    (err.is_finite() && q.coeffs().iter().all(|v| v.is_finite()) && !q.is_zero()).then_some(q)
+}
+
+/// Newton polish on `p` of the roots in `z` that are isolated (further apart
+/// than the cluster tolerance from every other root of `z`).
+fn polish_isolated(p: &Poly, z: &mut [Complex64]) {
+    let isolated: Vec<bool> = (0..z.len())
+        .map(|i| {
+            (0..z.len()).all(|j| {
+                j == i || (z[i] - z[j]).norm_sqr() > CLUSTER_REL_SQR * z[i].norm_sqr().max(z[j].norm_sqr())
+            })
+        })
+        .collect();
+    for (zi, iso) in z.iter_mut().zip(isolated) {
+        if iso {
+            *zi = newton_polish(p, *zi, 8);
+        }
+    }
+}
+
 /// Roots of a polynomial whose constant term is non-zero.
 fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     let n = p.degree();
@@ -51,6 +168,11 @@ fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
         1 => return Ok(vec![Complex64::new(-p.coeffs()[1] / p.coeffs()[0], 0.0)]),
         2 => return Ok(quadratic_roots(p.coeffs())),
         _ => {}
+    }
+    if let Some(v) = newton_polygon_split(p.coeffs()) {
+        if let Some(r) = split_roots(p, v)? {
+            return Ok(r);
+        }
     }
     // Characteristic frequency: geometric mean of the root magnitudes.
     let rho = (p.constant_term().abs() / p.lead().abs()).powf(1.0 / n as f64);

@@ -12,9 +12,9 @@ use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
 /// Relative tolerance for "on the imaginary axis": a root p is on the axis when
-/// `|Re p| ≤ AXIS_REL_TOL · max(|p|, ω_floor)`, where ω_floor is 1e-6 times the
-/// characteristic frequency of the polynomial (geometric mean of its root
-/// magnitudes), so that roots at the origin are handled too.
+/// `|Re p| ≤ AXIS_REL_TOL · max(|p|, floor)`, with the floor of
+/// [`axis_floor_rad_s`] (below every non-zero root: the test is relative to
+/// each root's own magnitude, and only s = 0 itself is the origin).
 pub const AXIS_REL_TOL: f64 = 1e-8;
 
 /// Stability class of a set of poles.
@@ -50,9 +50,28 @@ pub struct PoleCount {
     pub rhp: usize,
 }
 
+/// The floor (rad/s) of the axis test for the pole set `poles`: 1e-6 times
+/// its slowest non-zero pole (1e-6 when there is none). The axis test is thus
+/// relative to each pole's own magnitude: "near s = 0" is judged on the
+/// loop's own scale, never against an absolute or averaged frequency (a lag
+/// with its only pole at −1e-12 rad/s is stable, not an integrator; an
+/// undamped mode at 14 rad/s beside a parasitic one at 5e25 rad/s is a mode,
+/// not s = 0). Roots are found group by group at their own scale
+/// ([`crate::roots`]), so a non-zero computed root is not rounding noise of
+/// a zero one; exact zeros (a zero constant term) are exact. Stability, the
+/// step metrics and the margins' open-loop axis poles all use this floor.
+pub fn axis_floor_rad_s(poles: &[Complex64]) -> f64 {
+    let slowest = poles.iter().map(|p| p.norm()).filter(|&m| m > 0.0).fold(f64::INFINITY, f64::min);
+    if slowest.is_finite() {
+        1e-6 * slowest
+    } else {
+        1e-6
+    }
+}
+
 /// Count poles by half-plane with the tolerance of [`AXIS_REL_TOL`].
 pub fn count_poles(poles: &[Complex64]) -> PoleCount {
-    let floor = 1e-6 * characteristic_frequency(poles);
+    let floor = axis_floor_rad_s(poles);
     let mut c = PoleCount { lhp: 0, axis: 0, rhp: 0 };
     for p in poles {
         if is_on_axis(*p, floor) {

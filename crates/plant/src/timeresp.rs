@@ -115,6 +115,7 @@
 //! history). Timings on the shared machine vary by up to 1.5× between runs.
 
 use crate::error::{check_positive, PlantError};
+use crate::poly::Poly;
 use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
@@ -122,8 +123,9 @@ use serde::Serialize;
 
 mod modal;
 
-/// Relative tolerance for a pole on the imaginary axis (see module docs).
-const AXIS_TOL: f64 = 1e-9;
+/// Poles faster than every other pole by at least this factor are treated on
+/// their own time scale (module docs, "Stiff systems").
+pub const STIFF_GAP: f64 = 1e6;
 /// Relative distance below which two axis poles are repeated.
 const REPEAT_TOL: f64 = 1e-6;
 /// Relative distance below which stable poles are treated as a cluster.
@@ -193,6 +195,11 @@ pub struct StepInfo {
     pub final_value: Option<f64>,
     /// Time span examined, s (see module docs for how it is chosen).
     pub horizon_s: f64,
+    /// Why a metric that is None here is not given although the response
+    /// settles (e.g. a time that falls inside the transient of a parasitic
+    /// pole far faster than the rest, "Stiff systems" in the module docs).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// Thresholds of [`step_info_with`], as fractions (MATLAB
@@ -235,6 +242,7 @@ impl StepInfo {
             peak_time_s: None,
             final_value: final_value.filter(|v| v.is_finite()),
             horizon_s,
+            notes: Vec::new(),
         }
     }
 }
@@ -402,6 +410,11 @@ fn step_info_by(
         }
     };
     let regime = classify_poles(poles);
+    if !matches!(regime, Regime::Growing { .. }) {
+        if let Some((fast, slow)) = stiff_split(poles) {
+            return step_info_two_scale(g, opts, path, &fast, &slow);
+        }
+    }
     let yf = g.dc_gain();
     let amps = step_amplitudes(g, poles);
     let scale = response_scale(yf, &amps);
@@ -453,6 +466,122 @@ fn step_info_by(
         Some(m) => step_info_modal(&setup, &m, horizon, undamped.as_deref()),
         None => step_info_state_space(&ss, &setup, horizon, undamped.as_deref()),
     }
+}
+
+/// The poles split at the widest gap of their magnitudes when it is at
+/// least [`STIFF_GAP`] and every pole above it is stable (off the axis, in
+/// the left half-plane): (fast, slow).
+fn stiff_split(poles: &[Complex64]) -> Option<(Vec<Complex64>, Vec<Complex64>)> {
+    let mut by_mag: Vec<Complex64> = poles.to_vec();
+    by_mag.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let first_nonzero = by_mag.iter().position(|p| p.norm() > 0.0)?;
+    let mut best: Option<(usize, f64)> = None;
+    for k in first_nonzero.max(1)..by_mag.len() {
+        let lo = by_mag[k - 1].norm();
+        if lo == 0.0 {
+            continue;
+        }
+        let ratio = by_mag[k].norm() / lo;
+        if best.map_or(true, |(_, r)| ratio > r) {
+            best = Some((k, ratio));
+        }
+    }
+    let (k, ratio) = best?;
+    if !(ratio >= STIFF_GAP) {
+        return None;
+    }
+    let floor = crate::stability::axis_floor_rad_s(poles);
+    let fast = by_mag[k..].to_vec();
+    if fast.iter().any(|p| p.re >= 0.0 || on_axis(*p, floor)) {
+        return None;
+    }
+    // A conjugate pair must not straddle the cut (equal magnitudes: it cannot).
+    Some((fast, by_mag[..k].to_vec()))
+}
+
+/// Step metrics of a stiff system (module docs, "Stiff systems"): `G = N/D`
+/// with poles `fast` at least [`STIFF_GAP`] above the `slow` ones. With
+/// `D = D_f·D_s`, `D_f(s) = Π(1 − s/p_f)` (unit DC gain), the fast modes have
+/// died out after a few `1/|p_f|` seconds, after which the response is that of
+/// the residualized system `G_r = N/D_s` (singular perturbation: D_f replaced
+/// by D_f(0) = 1) to a relative error of about `|p_s|/|p_f|`. When
+/// `deg N < deg D_s` the fast modes carry no amplitude of their own (the
+/// residues of `G(s)/s` at the fast poles are of that order), so the metrics
+/// of `G_r` are those of `G`. When `deg N = deg D_s`, `G_r` jumps at t = 0 to
+/// its feedthrough `d`, which `G` reaches through the fast transient
+/// `d·φ(t)`, φ the step response of `1/D_f`: the metrics of `G_r` stand when φ
+/// is monotone and no event of `G_r` sits at the jump (a level reached at
+/// t = 0, a peak at t = 0, settled from t = 0), whose true time lies inside
+/// the fast transient and is withheld with the reason. A larger numerator
+/// degree (the fast modes carry the feedthrough) withholds the metrics.
+fn step_info_two_scale(
+    g: &TransferFunction,
+    opts: &StepInfoOptions,
+    path: Path,
+    fast: &[Complex64],
+    slow: &[Complex64],
+) -> Result<StepInfo, PlantError> {
+    let fastest_slow = slow.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let slowest_fast = fast.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
+    let fast_list: Vec<String> = fast.iter().filter(|p| p.im >= 0.0).map(|p| format_pole(*p)).collect();
+    let fast_desc = format!("the fast poles at s = {}", fast_list.join(", "));
+    let yf = g.dc_gain();
+    let transient_s = 40.0 / slowest_fast;
+    let withheld = |what: &str| {
+        let reason = format!(
+            "not computed: {what} ({fast_desc} are {:.1e} times faster than the rest; their transient lasts about {transient_s:.1e} s)",
+            slowest_fast / fastest_slow.max(f64::MIN_POSITIVE)
+        );
+        Ok(StepInfo::withheld(true, reason, Some(yf), transient_s))
+    };
+    let f = Poly::from_roots(fast);
+    let f0 = f.constant_term();
+    if !(f0.is_finite() && f0 != 0.0 && f.coeffs().iter().all(|v| v.is_finite())) {
+        return withheld("the fast factor of the denominator leaves the double range");
+    }
+    let df = f.scale(1.0 / f0);
+    let (ds, err) = g.den().deflate(&df);
+    if !err.is_finite() || ds.degree() != slow.len() || !ds.coeffs().iter().all(|v| v.is_finite()) {
+        return withheld("the fast factor could not be divided out of the denominator");
+    }
+    let n = g.num();
+    if n.degree() > ds.degree() {
+        return withheld("the fast modes carry part of the feedthrough");
+    }
+    let gr = TransferFunction::from_polys(n.clone(), ds)?;
+    let mut info = step_info_by(&gr, opts, path, Some(slow))?;
+    if gr.is_strictly_proper() {
+        return Ok(info);
+    }
+    // deg N = deg D_s: G_r jumps to d at t = 0; G gets there through d·φ(t).
+    let d = n.lead() / gr.den().lead();
+    let phi = TransferFunction::from_polys(Poly::constant(1.0), df)?;
+    let phi_info = step_info_by(&phi, &StepInfoOptions::default(), path, Some(fast))?;
+    let monotone = phi_info.overshoot_pct.is_some_and(|o| o <= 1e-9) && phi_info.undershoot_pct.is_some_and(|u| u <= 1e-9);
+    if !monotone {
+        return withheld("the fast modes overshoot while carrying the initial jump of the response");
+    }
+    let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
+    let jump = sgn * d;
+    let a = yf.abs();
+    if yf.is_finite() && yf != 0.0 && jump >= opts.rise_low * a {
+        info.rise_time_s = None;
+        info.notes.push(format!(
+            "rise time not computed: the {:.0} % level is crossed within the fast transient of {fast_desc} (about {transient_s:.1e} s)",
+            100.0 * opts.rise_low
+        ));
+    }
+    if info.settling_time_s == Some(0.0) {
+        info.settling_time_s = None;
+        info.not_settling_reason = Some(format!(
+            "not computed: the response enters the settling band within the fast transient of {fast_desc} (about {transient_s:.1e} s)"
+        ));
+    }
+    if info.peak_time_s == Some(0.0) {
+        info.peak_time_s = None;
+        info.notes.push(format!("peak time not computed: the peak is reached within the fast transient of {fast_desc}"));
+    }
+    Ok(info)
 }
 
 /// The modal path: the response on the graded grid (module docs), extended
@@ -519,8 +648,9 @@ fn step_info_state_space(
 ) -> Result<StepInfo, PlantError> {
     let (poles, amps, yf, band, stable) = (s.poles, s.amps, s.yf, s.band, s.stable);
     let sig = s.sig;
+    let floor = crate::stability::axis_floor_rad_s(poles);
     let stable_modes: Vec<(Complex64, f64)> =
-        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
+        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p, floor)).map(|(p, a)| (*p, *a)).collect();
     let heuristic_horizon = poles_cluster(&stable_modes);
 
     let intervals =
@@ -614,6 +744,7 @@ fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, ext: &[Extr
         peak_time_s,
         final_value: if yf.is_finite() { Some(yf) } else { None },
         horizon_s: traj.horizon(),
+        notes: Vec::new(),
     }
 }
 
@@ -633,15 +764,28 @@ enum Regime {
     Growing { reason: String },
 }
 
-fn on_axis(p: Complex64) -> bool {
-    p.re.abs() <= AXIS_TOL * p.norm().max(1.0)
+/// True when `p` is on the imaginary axis: `|Re p| ≤ AXIS_TOL·max(|p|, floor)`
+/// with `floor` from [`crate::stability::axis_floor_rad_s`] of the pole set
+/// (relative to the system's own scale: a stable pole at −1e-9 rad/s of a
+/// first-order lag is a slow pole, not an integrator).
+fn on_axis(p: Complex64, floor: f64) -> bool {
+    crate::stability::is_on_axis(p, floor)
+}
+
+/// A pole at the origin: on the axis and within the floor of it.
+fn at_origin(p: Complex64, floor: f64) -> bool {
+    p.norm() <= floor && on_axis(p, floor)
 }
 
 fn classify_poles(poles: &[Complex64]) -> Regime {
-    let rhp: Vec<Complex64> = poles.iter().copied().filter(|p| p.re > 0.0 && !on_axis(*p)).collect();
-    let origin = poles.iter().filter(|p| on_axis(**p) && p.norm() <= AXIS_TOL).count();
-    let mut axis_w: Vec<f64> =
-        poles.iter().filter(|p| on_axis(**p) && p.norm() > AXIS_TOL && p.im > 0.0).map(|p| p.im).collect();
+    let floor = crate::stability::axis_floor_rad_s(poles);
+    let rhp: Vec<Complex64> = poles.iter().copied().filter(|p| p.re > 0.0 && !on_axis(*p, floor)).collect();
+    let origin = poles.iter().filter(|p| at_origin(**p, floor)).count();
+    let mut axis_w: Vec<f64> = poles
+        .iter()
+        .filter(|p| on_axis(**p, floor) && !at_origin(**p, floor) && p.im > 0.0)
+        .map(|p| p.im)
+        .collect();
     axis_w.sort_by(f64::total_cmp);
     let repeated: Vec<f64> = axis_w
         .windows(2)
@@ -737,16 +881,18 @@ fn response_scale(yf: f64, amps: &[f64]) -> f64 {
 /// down to `tail` in absolute output units, extended for undamped modes, or a
 /// few time constants of the fastest unstable mode.
 fn auto_horizon(poles: &[Complex64], regime: &Regime, amps: &[f64], tail: f64) -> f64 {
-    let rhp_rate = poles.iter().filter(|p| p.re > 0.0 && !on_axis(**p)).map(|p| p.re).fold(0.0, f64::max);
+    let floor = crate::stability::axis_floor_rad_s(poles);
+    let on_axis = |p: &Complex64| on_axis(*p, floor);
+    let rhp_rate = poles.iter().filter(|p| p.re > 0.0 && !on_axis(p)).map(|p| p.re).fold(0.0, f64::max);
     if rhp_rate > 0.0 {
         return UNSTABLE_TIME_CONSTANTS / rhp_rate;
     }
     let stable: Vec<(Complex64, f64)> =
-        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
+        poles.iter().zip(amps).filter(|(p, _)| !on_axis(p)).map(|(p, a)| (*p, *a)).collect();
     let mut t = decay_horizon(&stable, tail);
     let slowest_w = poles
         .iter()
-        .filter(|p| on_axis(**p) && p.norm() > AXIS_TOL)
+        .filter(|p| on_axis(p) && !at_origin(**p, floor))
         .map(|p| p.im.abs())
         .fold(f64::INFINITY, f64::min);
     if slowest_w.is_finite() {
