@@ -170,6 +170,8 @@ fn step_lines(s: &StepInfo) -> Vec<String> {
             "settling time (2 %)    {}",
             match (s.settling_time_s, &s.not_settling_reason) {
                 (Some(t), _) => format!("{} s", num(Some(t))),
+                // A stable response settles: a missing time was not computed, and says why.
+                (None, Some(r)) if s.settles => format!("— (the response settles) {r}"),
                 (None, Some(r)) => format!("∞ — never settles: {r}"),
                 (None, None) => "—".into(),
             }
@@ -179,9 +181,10 @@ fn step_lines(s: &StepInfo) -> Vec<String> {
         format!("peak                   {} at {}", num(s.peak), with_unit(s.peak_time_s, "s", "—")),
         format!("final value (DC gain)  {}", num(s.final_value)),
     ];
-    if s.settling_time_s.is_none() {
+    if s.settling_time_s.is_none() && !s.settles {
         v.push(format!("(peak and overshoot over the first {} s)", num(Some(s.horizon_s))));
     }
+    v.extend(s.notes.iter().map(|n| format!("({n})")));
     v
 }
 

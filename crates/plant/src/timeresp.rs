@@ -464,7 +464,19 @@ fn step_info_by(
     };
     match modal {
         Some(m) => step_info_modal(&setup, &m, horizon, undamped.as_deref()),
-        None => step_info_state_space(&ss, &setup, horizon, undamped.as_deref()),
+        None => {
+            // Beyond the sampling budget the state-space path can only say
+            // so; the two-window modal evaluation needs the modal form to an
+            // accuracy far below the band only (1e-8 of the scale, 5e-7 of
+            // a 2 % band), not the 1e-10 that the full scan asks.
+            let needed = required_intervals(horizon, poles, &amps, setup.sig);
+            if stable && yf.is_finite() && yf != 0.0 && needed > STEPINFO_MAX_INTERVALS as f64 && path == Path::Auto {
+                if let Some(m) = modal::Modal::new(g, poles, yf, WINDOW_TOL_FACTOR * scale, CLUSTER_TOL, horizon) {
+                    return step_info_modal_windows(&setup, &m, horizon, needed);
+                }
+            }
+            step_info_state_space(&ss, &setup, horizon, undamped.as_deref())
+        }
     }
 }
 
@@ -597,6 +609,9 @@ fn step_info_modal(
     let h_floor = horizon / MIN_INTERVALS as f64;
     let (pieces, needed) = graded_grid(0.0, horizon, s.poles, s.amps, s.sig, h_floor);
     if needed > STEPINFO_MAX_INTERVALS as f64 {
+        if s.stable && s.yf.is_finite() && s.yf != 0.0 {
+            return step_info_modal_windows(s, m, horizon, needed);
+        }
         return Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
     }
     let budget = STEPINFO_MAX_INTERVALS as f64;
@@ -637,6 +652,92 @@ fn step_info_modal(
         }
     }
     Ok(metrics(&traj, s, undamped, &ext))
+}
+
+/// The modal form's accuracy for [`step_info_modal_windows`], relative to the
+/// 1e-10 of the full scan.
+const WINDOW_TOL_FACTOR: f64 = 100.0;
+/// Intervals of each window of [`step_info_modal_windows`].
+const WINDOW_INTERVALS: f64 = 100_000.0;
+
+/// The longest window `[t0, t0 + w]` (`forward`) or `[t1 − w, t1]` within
+/// `[t0, t1]` whose graded grid needs at most [`WINDOW_INTERVALS`]
+/// intervals: its pieces (halving w from the whole span).
+fn fitting_window(s: &Setup, t0: f64, t1: f64, forward: bool) -> Option<Vec<Piece>> {
+    let mut w = t1 - t0;
+    for _ in 0..200 {
+        let (a, b) = if forward { (t0, t0 + w) } else { (t1 - w, t1) };
+        let (pieces, needed) = graded_grid(a, b, s.poles, s.amps, s.sig, w / MIN_INTERVALS as f64);
+        if needed <= WINDOW_INTERVALS {
+            return Some(pieces);
+        }
+        w *= 0.5;
+    }
+    None
+}
+
+/// A stable response whose exact horizon T needs more samples than the budget
+/// (a lightly damped mode, ζ ≈ 1e-6, decays over millions of periods): the
+/// metrics from two windows of the same exact modal response instead of the
+/// whole of [0, T]. The head window [0, W₀] gives the rise time (first
+/// crossings) and the peak and undershoot, exact when the modal envelope
+/// `env(W₀) = Σ|ρᵢ|e^{Re pᵢ W₀}` bounds what comes later: the supremum of
+/// `s·y` seen in the head is at least `|y_final| + env(W₀)`, and
+/// `|y_final| − env(W₀) ≥ 0` (else the metric is withheld with a note). The
+/// tail window [T − W, T] gives the settling time: no band exit follows T
+/// (envelope), so the last exit found in the tail window is the last of all;
+/// when the tail window holds none the settling time is withheld, with T as
+/// its upper bound.
+fn step_info_modal_windows(s: &Setup, m: &modal::Modal, horizon: f64, needed: f64) -> Result<StepInfo, PlantError> {
+    let over_budget = || Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
+    let (Some(head), Some(tail)) = (fitting_window(s, 0.0, horizon, true), fitting_window(s, 0.0, horizon, false))
+    else {
+        return over_budget();
+    };
+    let mut head_traj = ModalTrajectory::new(m, WINDOW_INTERVALS as usize, s.dir0);
+    head_traj.extend(&head);
+    let t_head = head_traj.horizon();
+    let t_tail = tail[0].start;
+    let mut tail_traj = ModalTrajectory::starting_at(m, t_tail, WINDOW_INTERVALS as usize, s.dir0);
+    tail_traj.extend(&tail);
+    if head_traj.y.iter().chain(&tail_traj.y).any(|v| !v.is_finite()) {
+        return Err(PlantError::Numerical { what: "time response overflowed".into() });
+    }
+    let ext = head_traj.extrema(0, None, s.limit());
+    let mut info = metrics(&head_traj, s, None, &ext);
+    info.horizon_s = horizon;
+    let env: f64 = s.poles.iter().zip(s.amps).map(|(p, a)| a * (p.re * t_head).exp()).sum();
+    let a = s.yf.abs();
+    let sgn = if s.yf < 0.0 { -1.0 } else { 1.0 };
+    let best = supremum(&ext, sgn);
+    if !(best.value >= a + env) {
+        info.overshoot_pct = None;
+        info.peak = None;
+        info.peak_time_s = None;
+        info.notes.push(format!(
+            "peak and overshoot not computed: the response examined up to {t_head:.4e} s (of a {horizon:.4e} s horizon) does not bound its later maxima"
+        ));
+    }
+    if !(a - env >= 0.0) {
+        info.undershoot_pct = None;
+        info.notes.push(format!("undershoot not computed beyond {t_head:.4e} s"));
+    }
+    if info.rise_time_s.is_none() {
+        info.notes.push(format!("rise time not computed: the rise levels are not reached by {t_head:.4e} s"));
+    }
+    match tail_traj.settling_time(s.yf, s.band) {
+        Some(t) if t > t_tail => {
+            info.settling_time_s = Some(t);
+            info.not_settling_reason = None;
+        }
+        _ => {
+            info.settling_time_s = None;
+            info.not_settling_reason = Some(format!(
+                "not computed: the last exit from the band lies before {t_tail:.4e} s, outside the sampled windows; settling time ≤ {horizon:.4e} s (the envelope horizon)"
+            ));
+        }
+    }
+    Ok(info)
 }
 
 /// The state-space path: exact ZOH sampling of the realization on a uniform grid.
@@ -829,6 +930,13 @@ fn fmt_sig(x: f64, sig: usize) -> String {
         return format!("{x}");
     }
     let mag = x.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        // Scientific notation: never hundreds of digits for a huge or tiny value.
+        let s = format!("{x:.prec$e}", prec = sig.saturating_sub(1));
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        return format!("{m}e{e}");
+    }
     let decimals = (sig as i32 - 1 - mag).max(0) as usize;
     let s = format!("{x:.decimals$}");
     if s.contains('.') {
@@ -1583,6 +1691,17 @@ impl<'a> ModalTrajectory<'a> {
             out
         };
         ModalTrajectory { modal, t: with(0.0), y: with(y0), dy: with(dy0), dir0 }
+    }
+
+    /// The sample at `t0 > 0` (from the closed form), room for `capacity` more.
+    fn starting_at(modal: &'a modal::Modal, t0: f64, capacity: usize, dir0: f64) -> Self {
+        let ([y0, dy0, _], _) = modal.eval(t0);
+        let with = |v: f64| {
+            let mut out = Vec::with_capacity(capacity + 1);
+            out.push(v);
+            out
+        };
+        ModalTrajectory { modal, t: with(t0), y: with(y0), dy: with(dy0), dir0 }
     }
 
     /// Samples the pieces, which continue the grid from its last sample.
