@@ -412,7 +412,9 @@ fn step_info_by(
     let regime = classify_poles(poles);
     if !matches!(regime, Regime::Growing { .. }) {
         if let Some((fast, slow)) = stiff_split(poles) {
-            return step_info_two_scale(g, opts, path, &fast, &slow);
+            if let Some(info) = step_info_two_scale(g, opts, path, &fast, &slow)? {
+                return Ok(info);
+            }
         }
     }
     let yf = g.dc_gain();
@@ -524,15 +526,18 @@ fn stiff_split(poles: &[Complex64]) -> Option<(Vec<Complex64>, Vec<Complex64>)> 
 /// `d·φ(t)`, φ the step response of `1/D_f`: the metrics of `G_r` stand when φ
 /// is monotone and no event of `G_r` sits at the jump (a level reached at
 /// t = 0, a peak at t = 0, settled from t = 0), whose true time lies inside
-/// the fast transient and is withheld with the reason. A larger numerator
-/// degree (the fast modes carry the feedthrough) withholds the metrics.
+/// the fast transient and is withheld with the reason. Otherwise (φ
+/// oscillates, or the fast modes carry part of the feedthrough) None: the
+/// single-scale evaluation is used, which resolves the fast modes (its
+/// graded grid samples them only while they matter) unless slow poles
+/// cluster; in that case the metrics are withheld with the reason.
 fn step_info_two_scale(
     g: &TransferFunction,
     opts: &StepInfoOptions,
     path: Path,
     fast: &[Complex64],
     slow: &[Complex64],
-) -> Result<StepInfo, PlantError> {
+) -> Result<Option<StepInfo>, PlantError> {
     let fastest_slow = slow.iter().map(|p| p.norm()).fold(0.0, f64::max);
     let slowest_fast = fast.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
     let fast_list: Vec<String> = fast.iter().filter(|p| p.im >= 0.0).map(|p| format_pole(*p)).collect();
@@ -544,8 +549,11 @@ fn step_info_two_scale(
             "not computed: {what} ({fast_desc} are {:.1e} times faster than the rest; their transient lasts about {transient_s:.1e} s)",
             slowest_fast / fastest_slow.max(f64::MIN_POSITIVE)
         );
-        Ok(StepInfo::withheld(true, reason, Some(yf), transient_s))
+        Ok(Some(StepInfo::withheld(true, reason, Some(yf), transient_s)))
     };
+    // Slow poles that cluster (a repeated pole) leave only the state-space
+    // path, whose one uniform grid cannot span both time scales.
+    let slow_cluster = (0..slow.len()).any(|i| slow[i + 1..].iter().any(|q| close_poles(slow[i], *q)));
     let f = Poly::from_roots(fast);
     let f0 = f.constant_term();
     if !(f0.is_finite() && f0 != 0.0 && f.coeffs().iter().all(|v| v.is_finite())) {
@@ -558,12 +566,11 @@ fn step_info_two_scale(
     }
     let n = g.num();
     if n.degree() > ds.degree() {
-        return withheld("the fast modes carry part of the feedthrough");
+        return if slow_cluster { withheld("the fast modes carry part of the feedthrough") } else { Ok(None) };
     }
     let gr = TransferFunction::from_polys(n.clone(), ds)?;
-    let mut info = step_info_by(&gr, opts, path, Some(slow))?;
     if gr.is_strictly_proper() {
-        return Ok(info);
+        return Ok(Some(step_info_by(&gr, opts, path, Some(slow))?));
     }
     // deg N = deg D_s: G_r jumps to d at t = 0; G gets there through d·φ(t).
     let d = n.lead() / gr.den().lead();
@@ -571,8 +578,13 @@ fn step_info_two_scale(
     let phi_info = step_info_by(&phi, &StepInfoOptions::default(), path, Some(fast))?;
     let monotone = phi_info.overshoot_pct.is_some_and(|o| o <= 1e-9) && phi_info.undershoot_pct.is_some_and(|u| u <= 1e-9);
     if !monotone {
-        return withheld("the fast modes overshoot while carrying the initial jump of the response");
+        return if slow_cluster {
+            withheld("the fast modes overshoot while carrying the initial jump of the response")
+        } else {
+            Ok(None)
+        };
     }
+    let mut info = step_info_by(&gr, opts, path, Some(slow))?;
     let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
     let jump = sgn * d;
     let a = yf.abs();
@@ -593,7 +605,7 @@ fn step_info_two_scale(
         info.peak_time_s = None;
         info.notes.push(format!("peak time not computed: the peak is reached within the fast transient of {fast_desc}"));
     }
-    Ok(info)
+    Ok(Some(info))
 }
 
 /// The modal path: the response on the graded grid (module docs), extended
