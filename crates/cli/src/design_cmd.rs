@@ -31,15 +31,18 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         Some(p) => (p.clone(), a.force),
         None => {
             let p = PathBuf::from(DEFAULT_OUT);
-            let ours = std::fs::read_to_string(&p)
-                .map(|t| t.contains("\"flexloop-design-result\""))
-                .unwrap_or(false);
+            // Only a whole earlier result file (it parses as one) may be
+            // replaced, never a file that merely mentions the format's name.
+            let ours = std::fs::symlink_metadata(&p).is_ok()
+                && files::read_text(&p)
+                    .ok()
+                    .is_some_and(|t| design::result_file::ResultFile::from_json(&t).is_ok());
             (p, a.force || ours)
         }
     };
-    if out.exists() && !force {
-        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", out.display())));
-    }
+    // Before the search: an existing or unwritable --out fails now, not
+    // after minutes of computing.
+    files::check_writable(&out, force)?;
     let result = with_progress(|| design::run(&file)).map_err(|e| CliError::input(e.to_string()))?;
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
     files::write_atomic(&out, json.as_bytes(), force)?;

@@ -4,10 +4,36 @@ use crate::CliError;
 use std::io::Write;
 use std::path::Path;
 
-/// Read a UTF-8 text file, naming it in the error.
+/// Largest input file read (design files, RESULT.json, plant files), bytes:
+/// far above any real one (a 10,000-model result is a few MB), small enough
+/// that a wrong path (`/dev/zero`, a disk image) fails at once.
+pub const MAX_INPUT_BYTES: u64 = 64 * 1024 * 1024;
+
+/// An I/O failure on `path` (exit code [`crate::EXIT_IO`]).
+pub fn io_error(path: &Path, what: &str, e: std::io::Error) -> CliError {
+    CliError { message: format!("{}: cannot {what}: {e}", path.display()), code: crate::EXIT_IO }
+}
+
+/// Read a UTF-8 text file, naming it in the error. Only regular files of at
+/// most [`MAX_INPUT_BYTES`] are read (a device, FIFO or directory is refused,
+/// so `--plant /dev/zero` cannot hang or fill memory).
 pub fn read_text(path: &Path) -> Result<String, CliError> {
-    std::fs::read_to_string(path)
-        .map_err(|e| CliError::input(format!("{}: cannot read: {e}", path.display())))
+    use std::io::Read;
+    let bad = |why: String| CliError::input(format!("{}: cannot read: {why}", path.display()));
+    let meta = std::fs::metadata(path).map_err(|e| bad(e.to_string()))?;
+    if !meta.is_file() {
+        return Err(bad("not a regular file".into()));
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(bad(format!("{} bytes is more than the {MAX_INPUT_BYTES}-byte limit for input files", meta.len())));
+    }
+    let f = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
+    let mut buf = Vec::new();
+    f.take(MAX_INPUT_BYTES + 1).read_to_end(&mut buf).map_err(|e| bad(e.to_string()))?;
+    if buf.len() as u64 > MAX_INPUT_BYTES {
+        return Err(bad(format!("more than the {MAX_INPUT_BYTES}-byte limit for input files")));
+    }
+    String::from_utf8(buf).map_err(|_| bad("not UTF-8 text".into()))
 }
 
 /// Read and validate a design result (RESULT.json) for compare, export,
@@ -44,31 +70,125 @@ pub fn read_design_file(path: &Path) -> Result<design::DesignFile, CliError> {
     })
 }
 
-/// Write `contents` to `path` atomically: a temporary file in the same
-/// directory, flushed, then renamed over the target. An existing file is
-/// only replaced with `force`.
-pub fn write_atomic(path: &Path, contents: &[u8], force: bool) -> Result<(), CliError> {
-    if path.exists() && !force {
-        return Err(CliError::input(format!(
-            "{}: already exists (use --force to overwrite)",
-            path.display()
-        )));
+/// The directory an output path lives in ("." for a bare file name).
+pub fn parent_dir(path: &Path) -> &Path {
+    path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."))
+}
+
+/// A fresh hidden temporary path in `dir` (created by `make`, which must fail
+/// with `AlreadyExists` when the name is taken): `.flexloop-<pid>-<n>.tmp`,
+/// short whatever the target's name (a 250-byte file name still works).
+pub fn fresh_temp(
+    dir: &Path,
+    mut make: impl FnMut(&Path) -> std::io::Result<()>,
+) -> std::io::Result<std::path::PathBuf> {
+    let pid = std::process::id();
+    for n in 0..1000 {
+        let p = dir.join(format!(".flexloop-{pid}-{n}.tmp"));
+        match make(&p) {
+            Ok(()) => return Ok(p),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
+            Err(e) => return Err(e),
+        }
     }
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name =
-        path.file_name().ok_or_else(|| CliError::input(format!("{}: not a file path", path.display())))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    Err(std::io::Error::new(std::io::ErrorKind::AlreadyExists, "no free temporary name"))
+}
+
+/// Rename `from` to `to` only if `to` does not exist, atomically
+/// (renameat2 with RENAME_NOREPLACE on Linux; elsewhere, or on a file
+/// system without it, link(2) for files, which is atomic as well, and for
+/// directories a check before the rename). Err(AlreadyExists) when `to`
+/// exists: of concurrent writers exactly one succeeds.
+pub fn rename_noreplace(from: &Path, to: &Path) -> std::io::Result<()> {
+    #[cfg(target_os = "linux")]
+    {
+        use std::ffi::CString;
+        use std::os::unix::ffi::OsStrExt;
+        let a = CString::new(from.as_os_str().as_bytes())?;
+        let b = CString::new(to.as_os_str().as_bytes())?;
+        // SAFETY: two valid NUL-terminated paths; no memory is shared.
+        let r = unsafe {
+            libc::renameat2(libc::AT_FDCWD, a.as_ptr(), libc::AT_FDCWD, b.as_ptr(), libc::RENAME_NOREPLACE)
+        };
+        if r == 0 {
+            return Ok(());
+        }
+        let e = std::io::Error::last_os_error();
+        match e.raw_os_error() {
+            Some(libc::EINVAL) | Some(libc::ENOSYS) | Some(libc::EOPNOTSUPP) => {}
+            _ => return Err(e),
+        }
+    }
+    if from.is_dir() {
+        if std::fs::symlink_metadata(to).is_ok() {
+            return Err(std::io::Error::new(std::io::ErrorKind::AlreadyExists, "exists"));
+        }
+        return std::fs::rename(from, to);
+    }
+    std::fs::hard_link(from, to)?;
+    std::fs::remove_file(from)
+}
+
+/// Check before any long computation that `path` can be written: its
+/// directory exists and accepts a new file, and (without `force`) `path`
+/// does not exist yet. The final write is still atomic and no-clobber.
+pub fn check_writable(path: &Path, force: bool) -> Result<(), CliError> {
+    if !force && std::fs::symlink_metadata(path).is_ok() {
+        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", path.display())));
+    }
+    if path.file_name().is_none() {
+        return Err(CliError::input(format!("{}: not a file path", path.display())));
+    }
+    let dir = parent_dir(path);
+    let probe = fresh_temp(dir, |p| std::fs::OpenOptions::new().write(true).create_new(true).open(p).map(|_| ()))
+        .map_err(|e| io_error(path, "write", e))?;
+    let _ = std::fs::remove_file(probe);
+    Ok(())
+}
+
+/// Write `contents` to `path` whole or not at all: a hidden temporary file in
+/// the same directory (created exclusively), flushed, then published by an
+/// atomic rename — over an existing file only with `force`, otherwise with
+/// [`rename_noreplace`], so that of concurrent writers without `--force`
+/// one succeeds and the others report that the file exists. I/O failures
+/// exit with [`crate::EXIT_IO`].
+pub fn write_atomic(path: &Path, contents: &[u8], force: bool) -> Result<(), CliError> {
+    let exists = || CliError::input(format!("{}: already exists (use --force to overwrite)", path.display()));
+    if !force && std::fs::symlink_metadata(path).is_ok() {
+        return Err(exists());
+    }
+    if path.file_name().is_none() {
+        return Err(CliError::input(format!("{}: not a file path", path.display())));
+    }
+    let dir = parent_dir(path);
+    let mut file = None;
+    let tmp = fresh_temp(dir, |p| {
+        file = Some(std::fs::OpenOptions::new().write(true).create_new(true).open(p)?);
+        Ok(())
+    })
+    .map_err(|e| io_error(path, "write", e))?;
     let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
+        let mut f = file.take().expect("created by fresh_temp");
         f.write_all(contents)?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        drop(f);
+        if force {
+            std::fs::rename(&tmp, path)
+        } else {
+            rename_noreplace(&tmp, path)
+        }
     })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(CliError { message: format!("{}: cannot write: {e}", path.display()), code: 1 });
+    match result {
+        Ok(()) => Ok(()),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                Err(exists())
+            } else {
+                Err(io_error(path, "write", e))
+            }
+        }
     }
-    Ok(())
 }
 
 /// Parse a coefficient list: numbers separated by spaces and/or commas,

@@ -20,6 +20,16 @@ use std::process::ExitCode;
 pub const EXIT_BAD_INPUT: u8 = 2;
 /// Exit code for a design that could not meet its specification.
 pub const EXIT_INFEASIBLE: u8 = 3;
+/// Exit code for an I/O failure on an output (a full disk, an unwritable
+/// directory, a failing standard output).
+pub const EXIT_IO: u8 = 4;
+
+/// One line on stderr; never panics (stderr may be closed or full, e.g.
+/// `2>/dev/full`: the exit code still tells).
+pub fn err_line(msg: std::fmt::Arguments) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "flexloop: {msg}");
+}
 
 /// An error for the user: message and exit code.
 #[derive(Debug)]
@@ -50,8 +60,8 @@ pub fn emit(args: std::fmt::Arguments, newline: bool) {
         if e.kind() == std::io::ErrorKind::BrokenPipe {
             std::process::exit(0);
         }
-        eprintln!("flexloop: cannot write to standard output: {e}");
-        std::process::exit(1);
+        err_line(format_args!("cannot write to standard output: {e}"));
+        std::process::exit(EXIT_IO as i32);
     }
 }
 
@@ -71,7 +81,7 @@ macro_rules! out {
 fn main() -> ExitCode {
     // A panic is a bug; still, show one line instead of a backtrace.
     std::panic::set_hook(Box::new(|info| {
-        eprintln!("flexloop: internal error: {info}");
+        err_line(format_args!("internal error: {info}"));
     }));
     let cli = match args::Cli::try_parse() {
         Ok(c) => c,
@@ -86,10 +96,10 @@ fn main() -> ExitCode {
             let cmd = <args::Cli as clap::CommandFactory>::command();
             let names: Vec<&str> =
                 cmd.get_subcommands().map(|c| c.get_name()).filter(|n| *n != "help").collect();
-            eprintln!(
-                "flexloop: missing subcommand: use one of {} (see `flexloop --help`)",
+            err_line(format_args!(
+                "missing subcommand: use one of {} (see `flexloop --help`)",
                 names.join(", ")
-            );
+            ));
             return ExitCode::from(EXIT_BAD_INPUT);
         }
         Err(e) if !e.use_stderr() => {
@@ -109,7 +119,7 @@ fn main() -> ExitCode {
                     msg = format!("{msg} {next}");
                 }
             }
-            eprintln!("flexloop: {msg} (see `flexloop --help`)");
+            err_line(format_args!("{msg} (see `flexloop --help`)"));
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
@@ -122,10 +132,18 @@ fn main() -> ExitCode {
         args::Command::Report(a) => report_cmd::run(&a),
         args::Command::Sweep(a) => sweep_cmd::run(&a),
     };
+    // Buffered output still unwritten fails here, not silently at exit.
+    if let Err(e) = std::io::Write::flush(&mut std::io::stdout()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            return ExitCode::SUCCESS;
+        }
+        err_line(format_args!("cannot write to standard output: {e}"));
+        return ExitCode::from(EXIT_IO);
+    }
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("flexloop: {}", e.message);
+            err_line(format_args!("{}", e.message));
             ExitCode::from(e.code)
         }
     }

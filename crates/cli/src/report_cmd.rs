@@ -4,10 +4,10 @@
 //! then renamed to DIR.
 
 use crate::args::ReportArgs;
-use crate::files::read_result;
+use crate::files::{self, read_result};
 use crate::CliError;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 pub fn run(a: &ReportArgs) -> Result<(), CliError> {
     // The flags first, so that their errors name the flag rather than the file.
@@ -44,11 +44,25 @@ pub fn run(a: &ReportArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// DIR must not exist (or, with --force, be a directory that may be replaced).
+/// The marker file every report directory holds: `--force` replaces only a
+/// directory that has it (an earlier flexloop report), never anything else.
+pub const REPORT_MARKER: &str = ".flexloop-report";
+
+/// True when `dir` is an earlier flexloop report (it holds [`REPORT_MARKER`]
+/// as a regular file).
+fn is_report_dir(dir: &Path) -> bool {
+    std::fs::symlink_metadata(dir.join(REPORT_MARKER)).is_ok_and(|m| m.is_file())
+}
+
+/// DIR must not exist, or, with --force, be an earlier flexloop report.
 fn check_target(dir: &Path, force: bool) -> Result<(), CliError> {
     match std::fs::symlink_metadata(dir) {
         Err(_) => Ok(()),
-        Ok(m) if m.is_dir() && force => Ok(()),
+        Ok(m) if m.is_dir() && force && is_report_dir(dir) => Ok(()),
+        Ok(m) if m.is_dir() && force => Err(CliError::input(format!(
+            "{}: is not a flexloop report directory (no {REPORT_MARKER} file): --force replaces only an earlier report",
+            dir.display()
+        ))),
         Ok(m) if m.is_dir() => {
             Err(CliError::input(format!("{}: already exists (use --force to replace it)", dir.display())))
         }
@@ -56,25 +70,49 @@ fn check_target(dir: &Path, force: bool) -> Result<(), CliError> {
     }
 }
 
-fn io_err(path: &Path, what: &str, e: std::io::Error) -> CliError {
-    CliError { message: format!("{}: cannot {what}: {e}", path.display()), code: 1 }
+/// Remove the hidden temporary report directories (`.flexloop-PID-N.tmp`,
+/// holding the marker) that a killed run left in `parent`: those whose
+/// process is gone (no /proc/PID; Linux only, elsewhere nothing is removed).
+fn clean_stale_temps(parent: &Path) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(parent) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name.strip_prefix(".flexloop-").and_then(|r| r.strip_suffix(".tmp")) else { continue };
+        let Some((pid, _)) = rest.split_once('-') else { continue };
+        let Ok(pid) = pid.parse::<u32>() else { continue };
+        let path = e.path();
+        if pid == std::process::id() || Path::new("/proc").join(pid.to_string()).exists() {
+            continue;
+        }
+        if path.is_dir() && is_report_dir(&path) {
+            let _ = std::fs::remove_dir_all(&path);
+        }
+    }
 }
 
-/// Write `files` into a fresh temporary sibling of `dir`, then rename it to
-/// `dir` (an existing `dir` is moved aside first and removed after, with force).
+fn io_err(path: &Path, what: &str, e: std::io::Error) -> CliError {
+    files::io_error(path, what, e)
+}
+
+/// Write `files` (and the marker) into a fresh hidden temporary sibling of
+/// `dir`, then publish it: by an atomic no-clobber rename when `dir` does
+/// not exist (of concurrent runs one wins, the others say it exists), or,
+/// with force over an earlier report, by moving that one aside first and
+/// removing it after. Stale temporaries of killed runs are removed first.
 fn write_dir(dir: &Path, files: &[report::OutputFile], force: bool) -> Result<(), CliError> {
-    let parent = dir.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = dir
-        .file_name()
-        .ok_or_else(|| CliError::input(format!("{}: not a directory path", dir.display())))?
-        .to_string_lossy()
-        .into_owned();
-    let pid = std::process::id();
-    let tmp: PathBuf = parent.join(format!(".{name}.tmp-{pid}"));
-    let old: PathBuf = parent.join(format!(".{name}.old-{pid}"));
-    let _ = std::fs::remove_dir_all(&tmp);
+    let parent = files::parent_dir(dir);
+    if dir.file_name().is_none() {
+        return Err(CliError::input(format!("{}: not a directory path", dir.display())));
+    }
+    clean_stale_temps(parent);
+    let tmp = files::fresh_temp(parent, |p| std::fs::create_dir(p)).map_err(|e| io_err(dir, "create directory", e))?;
     let written = (|| -> Result<(), CliError> {
-        std::fs::create_dir(&tmp).map_err(|e| io_err(&tmp, "create directory", e))?;
+        // The marker first: a killed run's directory is recognisable as ours.
+        let marker = tmp.join(REPORT_MARKER);
+        std::fs::write(&marker, b"flexloop report directory\n").map_err(|e| io_err(&marker, "write", e))?;
         for f in files {
             let p = tmp.join(&f.name);
             let mut h = std::fs::File::create(&p).map_err(|e| io_err(&p, "write", e))?;
@@ -82,19 +120,21 @@ fn write_dir(dir: &Path, files: &[report::OutputFile], force: bool) -> Result<()
             h.sync_all().map_err(|e| io_err(&p, "write", e))?;
         }
         check_target(dir, force)?;
-        let replaced = dir.exists();
-        if replaced {
-            std::fs::rename(dir, &old).map_err(|e| io_err(dir, "move aside", e))?;
+        if std::fs::symlink_metadata(dir).is_err() {
+            return files::rename_noreplace(&tmp, dir).map_err(|e| {
+                if e.kind() == std::io::ErrorKind::AlreadyExists {
+                    CliError::input(format!("{}: already exists (use --force to replace it)", dir.display()))
+                } else {
+                    io_err(dir, "create", e)
+                }
+            });
         }
-        if let Err(e) = std::fs::rename(&tmp, dir) {
-            if replaced {
-                let _ = std::fs::rename(&old, dir);
-            }
+        let old = files::fresh_temp(parent, |p| std::fs::rename(dir, p)).map_err(|e| io_err(dir, "move aside", e))?;
+        if let Err(e) = files::rename_noreplace(&tmp, dir) {
+            let _ = std::fs::rename(&old, dir);
             return Err(io_err(dir, "create", e));
         }
-        if replaced {
-            let _ = std::fs::remove_dir_all(&old);
-        }
+        let _ = std::fs::remove_dir_all(&old);
         Ok(())
     })();
     if written.is_err() {

@@ -28,12 +28,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         )));
     }
     if let Some(out) = &a.out {
-        if out.exists() && !a.force {
-            return Err(CliError::input(format!(
-                "{}: already exists (use --force to overwrite)",
-                out.display()
-            )));
-        }
+        files::check_writable(out, a.force)?;
     }
     let r = files::read_result(&a.result)?;
     let base = match &r.plant {
@@ -54,11 +49,11 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         files::write_atomic(out, json.as_bytes(), a.force)?;
     }
     if a.json {
-        println!("{json}");
+        crate::outln!("{json}");
     } else {
         print_report(&report, &r, a);
         if let Some(out) = &a.out {
-            println!("report written to {}", out.display());
+            crate::outln!("report written to {}", out.display());
         }
     }
     Ok(())
@@ -152,7 +147,7 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             s.masses_kg.len()
         )
     };
-    println!(
+    crate::outln!(
         "flexloop sweep — {} controller from {}, k {}…{} N·m/rad ({} values) × {}",
         r.structure,
         a.result.display(),
@@ -161,8 +156,8 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
         s.k_points,
         m_desc
     );
-    println!("requirements: {}", requirements_line(&s.requirements));
-    println!(
+    crate::outln!("requirements: {}", requirements_line(&s.requirements));
+    crate::outln!(
         "passing: {} of {} points   (closed loop stable {}, marginal {}, unstable {}{})",
         s.points_passing,
         s.points_total,
@@ -171,8 +166,8 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
         s.points_unstable,
         if s.points_error > 0 { format!(", evaluation errors {}", s.points_error) } else { String::new() }
     );
-    println!();
-    println!("{:<20} {:>12} {:>12} {:>8}   meaning", "worst case", "value", "at k", "M kg");
+    crate::outln!();
+    crate::outln!("{:<20} {:>12} {:>12} {:>8}   meaning", "worst case", "value", "at k", "M kg");
     for w in &s.worst {
         let v = match (w.value, w.metric) {
             (Some(v), _) => num(Some(v)),
@@ -180,7 +175,7 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             (None, "settling_time_s") => "∞".into(),
             (None, _) => "unbounded".into(),
         };
-        println!(
+        crate::outln!(
             "{:<20} {:>12} {:>12} {:>8}   {}{}",
             w.metric,
             v,
@@ -194,10 +189,10 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             }
         );
     }
-    println!();
-    println!("where the specification holds (k in N·m/rad; boundaries bisected to 1e-6 relative):");
+    crate::outln!();
+    crate::outln!("where the specification holds (k in N·m/rad; boundaries bisected to 1e-6 relative):");
     for row in &s.rows {
-        println!(
+        crate::outln!(
             "  M = {} kg: {} of {} points pass; holds for k ∈ {}",
             num(Some(row.mass_kg)),
             row.passing_points,
@@ -205,7 +200,7 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             intervals(&row.pass_intervals)
         );
         for b in &row.boundaries {
-            println!(
+            crate::outln!(
                 "      {} at k = {}  (passes at {}, fails at {}: {})",
                 b.kind.replace('_', " "),
                 num(Some(b.k_nm_per_rad)),
@@ -216,11 +211,11 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
         }
     }
     if s.rows.len() > 1 {
-        println!("  for every swept mass: k ∈ {}", intervals(&s.pass_for_all_masses));
+        crate::outln!("  for every swept mass: k ∈ {}", intervals(&s.pass_for_all_masses));
     }
     let t = &s.timing;
-    println!();
-    println!(
+    crate::outln!();
+    crate::outln!(
         "time: {:.3} s total wall on {} threads — grid {:.3} s ({:.3} ms/point wall, {:.3} ms/point per core), \
          bisection {:.3} s; {} evaluations",
         t.total_wall_time_s,

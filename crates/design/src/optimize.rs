@@ -70,6 +70,72 @@ impl Default for SearchSettings {
     }
 }
 
+/// Bounds [`SearchSettings::validate`] holds the settings to, inclusive. The
+/// upper bounds keep a search finite and its memory small: at most
+/// [`MAX_SWARM_EVALUATIONS`] particle evaluations per swarm stage, each
+/// setting well above what any design needs (the defaults are 40 particles,
+/// 60 iterations, 400 local iterations).
+pub const SEARCH_BOUNDS: &[(&str, f64, f64)] = &[
+    ("particles", 1.0, 10_000.0),
+    ("iterations", 1.0, 100_000.0),
+    ("local_iterations", 0.0, 100_000.0),
+    ("local_starts", 0.0, 1_000.0),
+    ("swarms", 1.0, 1_000.0),
+    ("local_restarts", 0.0, 1_000.0),
+    ("restart_best", 0.0, 1_000.0),
+    ("hops", 0.0, 10_000.0),
+];
+
+/// Upper bound of `particles × iterations` (particle evaluations of the
+/// global stage, per model).
+pub const MAX_SWARM_EVALUATIONS: f64 = 10_000_000.0;
+
+impl SearchSettings {
+    /// Checks every setting against its bounds ([`SEARCH_BOUNDS`];
+    /// `hop_size` finite in (0, 1], the unit box's scale; `swarms ≤
+    /// particles`; `particles × iterations ≤` [`MAX_SWARM_EVALUATIONS`]).
+    /// The error is one line naming the field (`search.<name>`) and its
+    /// value, with the bound it breaks.
+    pub fn validate(&self) -> Result<(), String> {
+        let values = [
+            self.particles,
+            self.iterations,
+            self.local_iterations,
+            self.local_starts,
+            self.swarms,
+            self.local_restarts,
+            self.restart_best,
+            self.hops,
+        ];
+        for (&(name, lo, hi), &v) in SEARCH_BOUNDS.iter().zip(values.iter()) {
+            let x = v as f64;
+            if !(x >= lo && x <= hi) {
+                return Err(format!("search.{name}: value {v} is out of range (must be from {lo} to {hi})"));
+            }
+        }
+        if !(self.hop_size.is_finite() && self.hop_size > 0.0 && self.hop_size <= 1.0) {
+            return Err(format!(
+                "search.hop_size: value {} is invalid (must be a finite number in (0, 1], a standard deviation in the unit box)",
+                self.hop_size
+            ));
+        }
+        if self.swarms > self.particles {
+            return Err(format!(
+                "search.swarms: value {} is invalid (must be at most search.particles = {})",
+                self.swarms, self.particles
+            ));
+        }
+        let evals = self.particles as f64 * self.iterations as f64;
+        if evals > MAX_SWARM_EVALUATIONS {
+            return Err(format!(
+                "search.iterations: value {} is too large with search.particles = {} ({evals:e} particle evaluations; at most {MAX_SWARM_EVALUATIONS:e})",
+                self.iterations, self.particles
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Cost value of a candidate that meets every requirement on every model: the
 /// worst-case objective. Infeasible candidates cost at least this much.
 pub const INFEASIBLE_BASE: f64 = 1e3;
@@ -467,4 +533,41 @@ fn nelder_mead(problem: &SearchProblem, u0: &[f64], iters: usize) -> Result<(Vec
     let u: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
     let c = problem.unit_cost(&u);
     Ok((u, c))
+}
+
+#[cfg(test)]
+mod validate_tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid() {
+        assert_eq!(SearchSettings::default().validate(), Ok(()));
+    }
+
+    #[test]
+    fn every_bad_setting_is_named_with_its_value() {
+        let base = SearchSettings::default();
+        let cases: Vec<(SearchSettings, &str)> = vec![
+            (SearchSettings { particles: 1_000_000_000_000, ..base.clone() }, "search.particles: value 1000000000000"),
+            (SearchSettings { particles: 0, ..base.clone() }, "search.particles: value 0"),
+            (SearchSettings { swarms: 1_000_000_000_000, ..base.clone() }, "search.swarms: value 1000000000000"),
+            (SearchSettings { swarms: 0, ..base.clone() }, "search.swarms: value 0"),
+            (SearchSettings { iterations: 100_000_000_000, ..base.clone() }, "search.iterations: value 100000000000"),
+            (SearchSettings { hops: 1_000_000_000, ..base.clone() }, "search.hops: value 1000000000"),
+            (SearchSettings { local_iterations: 1 << 40, ..base.clone() }, "search.local_iterations"),
+            (SearchSettings { hop_size: f64::NAN, ..base.clone() }, "search.hop_size: value NaN"),
+            (SearchSettings { hop_size: 0.0, ..base.clone() }, "search.hop_size: value 0"),
+            (SearchSettings { hop_size: f64::INFINITY, ..base.clone() }, "search.hop_size: value inf"),
+            (SearchSettings { swarms: 50, particles: 40, ..base.clone() }, "search.swarms: value 50"),
+            (
+                SearchSettings { particles: 10_000, iterations: 100_000, ..base.clone() },
+                "search.iterations: value 100000 is too large",
+            ),
+        ];
+        for (s, want) in cases {
+            let e = s.validate().unwrap_err();
+            assert!(e.starts_with(want), "{e:?} should start with {want:?}");
+            assert!(!e.contains('\n'));
+        }
+    }
 }
