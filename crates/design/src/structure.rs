@@ -1151,9 +1151,10 @@ mod tests {
         let s = structure_from_name("pid2", &scale).unwrap();
         let wf = s.params().into_iter().find(|p| p.name == "wf_rad_s").unwrap();
         assert!(wf.lower <= 10.0 && wf.upper >= 300.0, "{wf:?}");
-        // a plant with only poles at the origin has no frequency scale
+        // a plant with only poles at the origin takes its scale from its gain:
+        // |1/(jω)²| = 1 at ω = 1 rad/s
         let int2 = TransferFunction::new(&[1.0], &[1.0, 0.0, 0.0]).unwrap();
-        assert!(Scale::from_plant(&int2).is_err());
+        assert_eq!(Scale::from_plant(&int2).unwrap(), Scale { w_ref_rad_s: 1.0, gain_ref: 1.0 });
     }
 
     #[test]
