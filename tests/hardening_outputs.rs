@@ -20,7 +20,7 @@ fn leftovers(dir: &Path, name: &str) -> Vec<String> {
     std::fs::read_dir(dir)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .filter(|n| n != name && n.contains(name) && n.contains(".tmp"))
+        .filter(|n| n != name && n.ends_with(".tmp"))
         .collect()
 }
 
@@ -58,7 +58,7 @@ fn killed_design_leaves_the_existing_result_intact() {
         let left = leftovers(&dir, "X.json");
         // A temp file may remain after SIGKILL (no handler can run) but never under the name X.
         for l in &left {
-            assert!(l.starts_with(".X.json.tmp-"), "unexpected leftover {l}");
+            assert!(l.starts_with(".flexloop-"), "unexpected leftover {l}");
         }
         eprintln!("design killed at {ms} ms: X intact, leftovers {left:?}");
     }
@@ -90,6 +90,8 @@ fn killed_report_leaves_the_existing_directory_intact_or_wholly_new() {
         let _ = std::fs::remove_dir_all(&out);
         std::fs::create_dir_all(&out).unwrap();
         std::fs::write(out.join("old.txt"), "old report").unwrap();
+        // --force replaces only an earlier report: one that has the marker.
+        std::fs::write(out.join(".flexloop-report"), "").unwrap();
         let finished = kill_after(&dir, &["report", "r.json", "--out", "DIR", "--force"], ms);
         if !finished {
             killed_midway += 1;
@@ -100,7 +102,7 @@ fn killed_report_leaves_the_existing_directory_intact_or_wholly_new() {
             .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
             .collect();
         names.sort();
-        if names == ["old.txt"] {
+        if names == [".flexloop-report", "old.txt"] {
             assert_eq!(std::fs::read_to_string(out.join("old.txt")).unwrap(), "old report");
         } else {
             assert_eq!(
@@ -111,5 +113,15 @@ fn killed_report_leaves_the_existing_directory_intact_or_wholly_new() {
         eprintln!("report killed at {ms} ms (finished: {finished}): DIR has {} file(s)", names.len());
     }
     assert!(killed_midway > 0, "report always finished before the kill: no mid-run kill was tested");
+    // The next run removes the hidden temporaries the killed ones left
+    // (their PIDs are dead), and leaves none of its own.
+    let again = Command::new(BIN).args(["report", "r.json", "--out", "DIR", "--force"]).current_dir(&dir).output().unwrap();
+    assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
+    let stale: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with(".flexloop-") && n.ends_with(".tmp"))
+        .collect();
+    assert!(stale.is_empty(), "temporaries left after a clean run: {stale:?}");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -40,8 +40,12 @@ pub fn read_text(path: &Path) -> Result<String, CliError> {
 /// report and sweep; every failure is one line naming the file and the field.
 pub fn read_result(path: &Path) -> Result<design::result_file::ResultFile, CliError> {
     let text = read_text(path)?;
-    design::result_file::ResultFile::from_json(&text)
-        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))
+    let r = design::result_file::ResultFile::from_json(&text)
+        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    // Parameters edited apart from the coefficients (or the reverse) would
+    // put two controllers into every output: refused, naming both.
+    export::consistency::check_parameters(&r).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    Ok(r)
 }
 
 /// Parse a design file (TOML). Errors name the file, the line and the key.
@@ -129,6 +133,37 @@ pub fn rename_noreplace(from: &Path, to: &Path) -> std::io::Result<()> {
     std::fs::remove_file(from)
 }
 
+/// Remove the hidden temporaries (`.flexloop-PID-N.tmp`, see
+/// [`fresh_temp`]) that a killed run left in `dir`: those whose process is
+/// gone (no /proc/PID; Linux only, elsewhere nothing is removed). A file of
+/// that name is removed; a directory only when it holds the report marker
+/// `marker` (so nothing but flexloop's own output is ever deleted).
+pub fn clean_stale_temps(dir: &Path, marker: &str) {
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        let Some(rest) = name.strip_prefix(".flexloop-").and_then(|r| r.strip_suffix(".tmp")) else { continue };
+        let Some((pid, n)) = rest.split_once('-') else { continue };
+        let (Ok(pid), Ok(_)) = (pid.parse::<u32>(), n.parse::<u32>()) else { continue };
+        if pid == std::process::id() || Path::new("/proc").join(pid.to_string()).exists() {
+            continue;
+        }
+        let path = e.path();
+        match std::fs::symlink_metadata(&path) {
+            Ok(m) if m.is_file() => {
+                let _ = std::fs::remove_file(&path);
+            }
+            Ok(m) if m.is_dir() && std::fs::symlink_metadata(path.join(marker)).is_ok_and(|m| m.is_file()) => {
+                let _ = std::fs::remove_dir_all(&path);
+            }
+            _ => {}
+        }
+    }
+}
+
 /// Check before any long computation that `path` can be written: its
 /// directory exists and accepts a new file, and (without `force`) `path`
 /// does not exist yet. The final write is still atomic and no-clobber.
@@ -161,6 +196,7 @@ pub fn write_atomic(path: &Path, contents: &[u8], force: bool) -> Result<(), Cli
         return Err(CliError::input(format!("{}: not a file path", path.display())));
     }
     let dir = parent_dir(path);
+    clean_stale_temps(dir, crate::report_cmd::REPORT_MARKER);
     let mut file = None;
     let tmp = fresh_temp(dir, |p| {
         file = Some(std::fs::OpenOptions::new().write(true).create_new(true).open(p)?);

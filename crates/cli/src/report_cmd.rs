@@ -70,29 +70,6 @@ fn check_target(dir: &Path, force: bool) -> Result<(), CliError> {
     }
 }
 
-/// Remove the hidden temporary report directories (`.flexloop-PID-N.tmp`,
-/// holding the marker) that a killed run left in `parent`: those whose
-/// process is gone (no /proc/PID; Linux only, elsewhere nothing is removed).
-fn clean_stale_temps(parent: &Path) {
-    if !Path::new("/proc/self").exists() {
-        return;
-    }
-    let Ok(entries) = std::fs::read_dir(parent) else { return };
-    for e in entries.flatten() {
-        let name = e.file_name().to_string_lossy().into_owned();
-        let Some(rest) = name.strip_prefix(".flexloop-").and_then(|r| r.strip_suffix(".tmp")) else { continue };
-        let Some((pid, _)) = rest.split_once('-') else { continue };
-        let Ok(pid) = pid.parse::<u32>() else { continue };
-        let path = e.path();
-        if pid == std::process::id() || Path::new("/proc").join(pid.to_string()).exists() {
-            continue;
-        }
-        if path.is_dir() && is_report_dir(&path) {
-            let _ = std::fs::remove_dir_all(&path);
-        }
-    }
-}
-
 fn io_err(path: &Path, what: &str, e: std::io::Error) -> CliError {
     files::io_error(path, what, e)
 }
@@ -107,7 +84,7 @@ fn write_dir(dir: &Path, files: &[report::OutputFile], force: bool) -> Result<()
     if dir.file_name().is_none() {
         return Err(CliError::input(format!("{}: not a directory path", dir.display())));
     }
-    clean_stale_temps(parent);
+    files::clean_stale_temps(parent, REPORT_MARKER);
     let tmp = files::fresh_temp(parent, |p| std::fs::create_dir(p)).map_err(|e| io_err(dir, "create directory", e))?;
     let written = (|| -> Result<(), CliError> {
         // The marker first: a killed run's directory is recognisable as ours.
@@ -129,7 +106,7 @@ fn write_dir(dir: &Path, files: &[report::OutputFile], force: bool) -> Result<()
                 }
             });
         }
-        let old = files::fresh_temp(parent, |p| std::fs::rename(dir, p)).map_err(|e| io_err(dir, "move aside", e))?;
+        let old = files::fresh_temp(parent, |p| files::rename_noreplace(dir, p)).map_err(|e| io_err(dir, "move aside", e))?;
         if let Err(e) = files::rename_noreplace(&tmp, dir) {
             let _ = std::fs::rename(&old, dir);
             return Err(io_err(dir, "create", e));

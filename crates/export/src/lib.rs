@@ -18,6 +18,7 @@
 //! and large enough that the coefficients an export prints still describe the
 //! controller: see [`CoefficientAccuracy`].
 
+pub mod consistency;
 pub mod dd;
 pub mod discrete;
 pub mod render;
@@ -144,7 +145,9 @@ pub struct ExportModel {
     pub formula: String,
     /// Named parameters `(name, value, unit)`.
     pub parameters: Vec<(String, f64, String)>,
-    /// Whether the design was certified when written.
+    /// Whether the controller meets the requirements on every model,
+    /// recomputed here ([`design::evaluate::certify`]) — never the file's
+    /// own flag, which an edit of the coefficients would leave stale.
     pub certified: bool,
     /// The continuous controller.
     pub controller: TransferFunction,
@@ -196,6 +199,7 @@ impl ExportModel {
     ) -> Result<ExportModel, ExportError> {
         let res = ExportError::Result;
         let controller = result.controller_tf().map_err(res)?;
+        consistency::check_parameters(result).map_err(res)?;
         let controller_zpk = controller.zpk().map_err(|e| res(format!("controller: {e}")))?;
         let mut plants = Vec::new();
         for (i, m) in result.models.iter().enumerate() {
@@ -208,6 +212,10 @@ impl ExportModel {
             None => None,
             Some(s) => Some(discretize_controller(&controller, &plants, s)?),
         };
+        let tfs: Vec<TransferFunction> = plants.iter().map(|(_, g)| g.clone()).collect();
+        let certified = design::evaluate::certify(&controller, &tfs, &result.requirements, result.objective)
+            .map(|c| c.certified)
+            .unwrap_or(false);
         let mut models = Vec::new();
         for (label, g) in plants {
             let l = controller.series(&g);
@@ -238,7 +246,7 @@ impl ExportModel {
             structure: result.structure.clone(),
             formula: result.formula.clone(),
             parameters: result.parameters.iter().map(|p| (p.name.clone(), p.value, p.unit.clone())).collect(),
-            certified: result.certified,
+            certified,
             controller,
             controller_zpk,
             models,

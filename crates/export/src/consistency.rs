@@ -1,0 +1,82 @@
+//! Checks, on reading, that what a result file claims agrees with its
+//! controller: every output prints the named parameters beside the
+//! coefficients, so a file whose parameters were edited (or whose
+//! coefficients were) must be refused rather than exported with two
+//! different controllers in it. The certification flag is not checked here
+//! but recomputed by [`crate::ExportModel::build`].
+
+use design::result_file::ResultFile;
+use design::structure::{structure_from_name, Scale};
+
+/// Relative agreement required between a stored value and the one rebuilt
+/// from the parameters (the file stores doubles with every digit, so a
+/// genuine result agrees to rounding; an edit is far outside this).
+pub const PARAMETER_REL_TOL: f64 = 1e-9;
+
+/// Check that `parameters` (the structure's own parameters first, then the
+/// derived quantities, as `Structure::describe` lists them) rebuild exactly
+/// the stored controller coefficients and the stored derived values. The
+/// error names the disagreeing parameter or the coefficients, with both
+/// values. A structure flexloop does not know, or a file without
+/// parameters, is not checked (there is nothing to disagree).
+pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
+    if r.parameters.is_empty() {
+        return Ok(());
+    }
+    let scale = Scale::new(1.0, 1.0).map_err(|e| e.to_string())?;
+    let Ok(st) = structure_from_name(&r.structure, &scale) else { return Ok(()) };
+    let n = st.n_params();
+    if r.parameters.len() < n {
+        return Err(format!(
+            "parameters: {} entries for structure {} with {n} parameters",
+            r.parameters.len(),
+            r.structure
+        ));
+    }
+    let p: Vec<f64> = r.parameters[..n].iter().map(|e| e.value).collect();
+    let shown = |i: usize| {
+        let e = &r.parameters[i];
+        let unit = if e.unit.is_empty() { String::new() } else { format!(" {}", e.unit) };
+        format!("parameters[{i}] ({} = {}{unit})", e.name, fmt(e.value))
+    };
+    let list = || (0..n).map(shown).collect::<Vec<_>>().join(", ");
+    let c = st
+        .transfer_function(&p)
+        .map_err(|e| format!("parameters: {} do not describe a valid {} controller: {e}", list(), r.structure))?;
+    let stored = r.controller_tf()?;
+    // Compare monic forms: the same controller whatever the normalization.
+    let monic = |t: &plant::TransferFunction| -> (Vec<f64>, Vec<f64>) {
+        let d0 = t.den().lead();
+        (t.num().coeffs().iter().map(|v| v / d0).collect(), t.den().coeffs().iter().map(|v| v / d0).collect())
+    };
+    let (a, b) = (monic(&c), monic(&stored));
+    let close = |x: &[f64], y: &[f64]| {
+        let scale = x.iter().chain(y).fold(0.0_f64, |m, v| m.max(v.abs()));
+        x.len() == y.len() && x.iter().zip(y).all(|(u, v)| (u - v).abs() <= PARAMETER_REL_TOL * scale)
+    };
+    if !(close(&a.0, &b.0) && close(&a.1, &b.1)) {
+        return Err(format!(
+            "parameters and controller disagree: {} give C(s) = {}, but controller.num/den are {}",
+            list(),
+            c.normalized(),
+            stored.normalized()
+        ));
+    }
+    // The derived quantities (parallel gains, a lead's phase, …).
+    let derived = st.describe(&p);
+    for (i, e) in r.parameters.iter().enumerate().skip(n) {
+        let Some((name, v, unit)) = derived.iter().find(|d| d.0 == e.name) else { continue };
+        if (v - e.value).abs() > PARAMETER_REL_TOL * v.abs().max(e.value.abs()) {
+            return Err(format!(
+                "{}: disagrees with the controller, whose parameters give {name} = {} {unit}",
+                shown(i),
+                fmt(*v)
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn fmt(v: f64) -> String {
+    design::result_file::fmt_input(v)
+}
