@@ -911,9 +911,19 @@ fn bug_hang_design_file_fast_pole() {
         .file("d.toml", "[plant]\nnum = [1.0]\nden = [1e-200, 1.0]\n"));
 }
 
+/// s³ + 1e200 s² + 1 has the roots −1e200 and ±j1e-100 (to 5e-401 of the
+/// axis, by hand: δ = w²/(2A) with w² = 1/A): the roots are now found group
+/// by group at their own scales, so the analysis completes (it used to hang,
+/// then to be refused).
 #[test]
 fn bug_hang_roots_companion_overflow() {
-    bug(case("companion entry 1e200", &["analyze", "--num", "1", "--den", "1 1e200 0 1"]));
+    bounded(case("companion entry 1e200", &["analyze", "--num", "1", "--den", "1 1e200 0 1"]));
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flexloop"))
+        .args(["analyze", "--num", "1", "--den", "1 1e200 0 1"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("poles: -1.00000e200, ±j1.00000e-100 rad/s (marginal)"), "{text}");
 }
 
 /// For inputs that are extreme but valid: the run must end within the limit

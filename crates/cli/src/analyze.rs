@@ -86,6 +86,30 @@ fn physical_error(e: plant::PlantError, p: &PhysicalArgs) -> CliError {
     }
 }
 
+/// The physical flags given, with their values ("--mass 1e308, --k 31"), or
+/// "the plant file" when none was.
+fn given_flags(p: &PhysicalArgs) -> String {
+    let all = [
+        ("--k", p.k),
+        ("--mass", p.mass),
+        ("--ja", p.ja),
+        ("--jm", p.jm),
+        ("--length", p.length),
+        ("--gravity", p.gravity),
+        ("--link-damping", p.link_damping),
+        ("--motor-damping", p.motor_damping),
+    ];
+    let list: Vec<String> = all
+        .iter()
+        .filter_map(|(f, v)| v.map(|v| format!("{f} {}", design::result_file::fmt_input(v))))
+        .collect();
+    if list.is_empty() {
+        "the plant's parameters".into()
+    } else {
+        list.join(", ")
+    }
+}
+
 fn any_override(p: &PhysicalArgs) -> bool {
     p.k.is_some()
         || p.mass.is_some()
@@ -123,8 +147,21 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
             PlantSpec::FlexibleJoint(fj) => {
                 let fj = apply_overrides(fj, &a.physical);
                 fj.validate().map_err(|e| physical_error(e, &a.physical))?;
-                let g = fj.transfer_function()?;
+                let beyond = |what: String| {
+                    CliError::input(format!(
+                        "{}: the arm's model leaves double precision ({what}): use physical values of ordinary size",
+                        given_flags(&a.physical)
+                    ))
+                };
+                let g = fj.transfer_function().map_err(|e| beyond(e.to_string()))?;
                 let (w1, w2) = fj.mode_frequencies_rad_s();
+                if !(w1.is_finite() && w2.is_finite() && w1 > 0.0 && w2 > 0.0) {
+                    return Err(beyond(format!(
+                        "mode frequencies ω1 = {}, ω2 = {} rad/s",
+                        num(Some(w1)),
+                        num(Some(w2))
+                    )));
+                }
                 let description = if a.plant.is_none() && !any_override(&a.physical) {
                     "flexible-joint arm, Table 1 (eq. 6), unity feedback".to_string()
                 } else {
@@ -150,7 +187,10 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
             }
         }
     };
-    let an = analysis::analyze_loop(&loop_tf)?;
+    let an = analysis::analyze_loop(&loop_tf).map_err(|e| {
+        let source = if a.num.is_some() { "--num/--den".to_string() } else { given_flags(&a.physical) };
+        CliError::input(format!("{source}: the loop cannot be analysed in double precision ({e})"))
+    })?;
     let report = Report { plant, analysis: an };
     if a.json {
         crate::outln!(

@@ -95,6 +95,17 @@ fn with_progress<T>(f: impl FnOnce() -> T) -> T {
     out
 }
 
+/// `v` with `decimals` decimals when finite and of ordinary size, else as
+/// [`num`] prints it ("∞" for an infinite Ms, never "inf"; 1e300 in
+/// scientific notation, never 300 digits).
+fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() < 1e6 {
+        format!("{v:.decimals$}")
+    } else {
+        num(Some(v))
+    }
+}
+
 fn print_report(r: &DesignResult, file: &DesignFile) {
     crate::outln!(
         "flexloop design — structure {} ({} model{})",
@@ -139,9 +150,9 @@ fn print_report(r: &DesignResult, file: &DesignFile) {
             before.as_ref().map(|b| b.closed_loop_stability.to_string()).unwrap_or("—".into()),
             num(e.gain_margin_db),
             num(e.phase_margin_deg),
-            e.settling_time_s.map(|v| format!("{v:.3}")).unwrap_or("∞".into()),
-            e.overshoot_pct.map(|v| format!("{v:.2}")).unwrap_or("—".into()),
-            e.ms.map(|v| format!("{v:.3}")).unwrap_or("—".into()),
+            e.settling_time_s.map(|v| fixed(v, 3)).unwrap_or("∞".into()),
+            e.overshoot_pct.map(|v| fixed(v, 2)).unwrap_or("—".into()),
+            e.ms.map(|v| fixed(v, 3)).unwrap_or("—".into()),
             format!("{:.2e}", e.min_damping_ratio),
             e.stability
         );

@@ -45,6 +45,17 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     let report =
         sweep::sweep(&c, &base, &ks, &masses, &r.requirements, r.objective).map_err(CliError::input)?;
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?;
+    if report.points_total > 0 && report.points_error == report.points_total {
+        // Nothing was evaluated: no table of "worst cases" (they would all be
+        // the placeholders of failed points), and not a success.
+        let first = report.points.iter().find_map(|p| p.error.clone()).unwrap_or_default();
+        return Err(CliError::input(format!(
+            "--k-range {}:{}: every one of the {} grid points failed to evaluate (first: {first})",
+            design::result_file::fmt_input(k_from),
+            design::result_file::fmt_input(k_to),
+            report.points_total
+        )));
+    }
     if let Some(out) = &a.out {
         files::write_atomic(out, json.as_bytes(), a.force)?;
     }

@@ -17,8 +17,9 @@ pub const PARAMETER_REL_TOL: f64 = 1e-9;
 /// derived quantities, as `Structure::describe` lists them) rebuild exactly
 /// the stored controller coefficients and the stored derived values. The
 /// error names the disagreeing parameter or the coefficients, with both
-/// values. A structure flexloop does not know, or a file without
-/// parameters, is not checked (there is nothing to disagree).
+/// values. A structure flexloop does not know, or a list that does not start
+/// with every parameter of the structure by name (as `flexloop design`
+/// writes it), is not checked: it cannot rebuild the controller.
 pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
     if r.parameters.is_empty() {
         return Ok(());
@@ -27,13 +28,16 @@ pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
     let Ok(st) = structure_from_name(&r.structure, &scale) else { return Ok(()) };
     let n = st.n_params();
     if r.parameters.len() < n {
-        return Err(format!(
-            "parameters: {} entries for structure {} with {n} parameters",
-            r.parameters.len(),
-            r.structure
-        ));
+        return Ok(());
     }
     let p: Vec<f64> = r.parameters[..n].iter().map(|e| e.value).collect();
+    // Only a list that starts with the structure's own parameters, by name,
+    // can rebuild the controller (a hand-written file may list a few
+    // derived gains only: those are not checked).
+    let names = st.describe(&p);
+    if names.len() < n || names.iter().zip(&r.parameters[..n]).any(|(d, e)| d.0 != e.name) {
+        return Ok(());
+    }
     let shown = |i: usize| {
         let e = &r.parameters[i];
         let unit = if e.unit.is_empty() { String::new() } else { format!(" {}", e.unit) };

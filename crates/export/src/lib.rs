@@ -255,6 +255,16 @@ impl ExportModel {
     }
 }
 
+/// A relative error for a message: its value, or, when not finite, what
+/// that means.
+fn fmt_rel_error(e: f64) -> String {
+    if e.is_finite() {
+        fmt_g(e)
+    } else {
+        "no accuracy at all (their evaluation overflows double precision)".into()
+    }
+}
+
 fn discretize_controller(
     controller: &TransferFunction,
     plants: &[(String, TransferFunction)],
@@ -297,7 +307,7 @@ fn discretize_controller(
                 (Ok((_, _, a)), _) if !a.sos_ok() => (
                     format!(
                         "in double precision the second-order sections reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
-                        fmt_g(a.sos_max_rel_error),
+                        fmt_rel_error(a.sos_max_rel_error),
                         fmt_g(a.sos_worst_freq_rad_s)
                     ),
                     "",
@@ -305,12 +315,26 @@ fn discretize_controller(
                 (Ok((_, _, a)), _) => (
                     format!(
                         "in double precision the expanded num/den in z that --format python and matlab print reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
-                        fmt_g(a.tf_max_rel_error),
+                        fmt_rel_error(a.tf_max_rel_error),
                         fmt_g(a.tf_worst_freq_rad_s)
                     ),
                     ", or --format c, json or text, whose second-order sections are accurate at this --ts",
                 ),
             };
+            // A prewarp frequency near Nyquist is the cause, not the sample
+            // time: the map stretches every frequency by tan(ωp·Ts/2)/(ωp·Ts/2).
+            if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
+                let half = 0.5 * wp * s.ts_s;
+                if half > 0.25 * std::f64::consts::PI {
+                    return Err(flag(format!(
+                        "--prewarp: {} rad/s is {:.4} % of the Nyquist frequency π/Ts = {} rad/s (--ts {ts} s): the prewarped Tustin map stretches frequencies by tan(ωp·Ts/2)/(ωp·Ts/2) = {}, and {what}; use a prewarp frequency well below π/Ts",
+                        fmt_g(wp),
+                        100.0 * wp * s.ts_s / std::f64::consts::PI,
+                        fmt_g(std::f64::consts::PI / s.ts_s),
+                        fmt_g(half.tan() / half),
+                    )));
+                }
+            }
             let slowest = slowest_rad_s(controller).map_err(roots_err)?;
             let advice = match limit {
                 Some(t) => format!("use --ts ≥ {} s{alternative}", fmt_ts(t)),

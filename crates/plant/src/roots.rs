@@ -11,6 +11,14 @@
 //! dozen lines and the `aberth` crate uses an absolute stopping tolerance,
 //! unsuitable for roots spanning many decades). Every root is then polished
 //! by Newton's method on the original polynomial.
+//!
+//! Roots spanning a gap of at least [`SPLIT_GAP`] = 1e6 in magnitude (a
+//! parasitic pole 1e6–1e30 times faster than the rest), read off the Newton
+//! polygon of the coefficients, are found group by group at each group's own
+//! scale, the groups separated by deflation in the stable direction
+//! ([`newton_polygon_split`]): one characteristic frequency cannot serve both,
+//! and the small roots would otherwise come out with errors of ε times the
+//! large ones (a double root at −1 beside −1e35 came out as 0, 0).
 
 use crate::error::PlantError;
 use crate::hqr;

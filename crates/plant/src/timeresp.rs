@@ -98,9 +98,42 @@
 //!   it matters). The state-space path keeps one uniform grid (one Φ).
 //!
 //! # Pole classification
-//! A pole p is on the imaginary axis when `|Re p| ≤ 1e-9·max(|p|, 1 rad/s)`,
-//! in the right half-plane when `Re p` is larger, stable otherwise. Axis poles
-//! closer than `1e-6·max(|p|, 1)` count as repeated (the response grows).
+//! As closed-loop stability classifies ([`crate::stability::is_on_axis`] with
+//! the floor of [`crate::stability::axis_floor_rad_s`]): a pole p is on the
+//! imaginary axis when `|Re p| ≤ 1e-8·|p|` (relative to its own magnitude:
+//! a slow stable pole at −1e-12 rad/s is a pole, not s = 0; only s = 0
+//! itself is the origin), in the right half-plane when `Re p` is larger,
+//! stable otherwise. A loop called stable therefore has a settling time and
+//! one called marginal has none. Axis poles closer than `1e-6·max(|p|, 1)`
+//! count as repeated (the response grows).
+//!
+//! # Stiff systems
+//! When the pole magnitudes have a gap of at least [`STIFF_GAP`] = 1e6 and
+//! every pole above it is stable (a parasitic pole, 1e6–1e30 times faster
+//! than the rest), no single grid spans both time scales. With
+//! `D = D_f·D_s`, `D_f(s) = Π(1 − s/p_f)`, the fast modes die within a few
+//! `1/|p_f|` seconds and the response afterwards is that of the residualized
+//! `G_r = N/D_s` (singular perturbation), to a relative error of about
+//! `|p_s|/|p_f|` ≤ 1e-6. When `deg N < deg D_s` the fast modes carry no
+//! amplitude of their own and the metrics of `G_r` are those of `G`. When
+//! `deg N = deg D_s` the jump of `G_r` at t = 0 is reached through the fast
+//! transient `d·φ(t)` (φ the step response of `1/D_f`): with φ monotone the
+//! metrics of `G_r` stand, except the times of events inside the fast
+//! transient (a rise level reached by the jump, a peak at the jump), which
+//! are withheld with a note ([`StepInfo::notes`]). Otherwise the single-scale
+//! evaluation runs (its graded grid samples a fast mode only while it
+//! matters), unless the slow poles cluster, where the metrics are withheld
+//! with the reason.
+//!
+//! # Long horizons
+//! A stable response whose exact horizon needs more than the sampling budget
+//! (a dominant mode with ζ ≈ 1e-6 decays over millions of periods) is
+//! evaluated on two windows of the same modal response: the tail window
+//! before the envelope horizon T gives the settling time (no band exit
+//! follows T, so the last exit found there is the last of all), the head
+//! window from 0 gives the rise time, the peak and the undershoot, each
+//! exact when the modal envelope at the window's end bounds what follows,
+//! else withheld with a note.
 //!
 //! # Cost
 //! Measured with the `#[ignore]`d test `timing_of_step_info` (release build,

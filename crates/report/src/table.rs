@@ -71,6 +71,8 @@ fn gain_margin(s: &LoopSummary) -> String {
 fn settling(s: &LoopSummary) -> String {
     match (s.settling_time_s, &s.not_settling_reason) {
         (Some(t), _) => fmt_sig(t, 4),
+        // A stable loop settles: a missing time was not computed (the reason says why).
+        (None, Some(r)) if s.stability == plant::stability::Stability::Stable => format!("— ({r})"),
         (None, Some(r)) => format!("∞ ({r})"),
         (None, None) => "∞".into(),
     }
