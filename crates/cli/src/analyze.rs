@@ -156,11 +156,8 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
                 let g = fj.transfer_function().map_err(|e| beyond(e.to_string()))?;
                 let (w1, w2) = fj.mode_frequencies_rad_s();
                 if !(w1.is_finite() && w2.is_finite() && w1 > 0.0 && w2 > 0.0) {
-                    return Err(beyond(format!(
-                        "mode frequencies ω1 = {}, ω2 = {} rad/s",
-                        num(Some(w1)),
-                        num(Some(w2))
-                    )));
+                    let show = |w: f64| if w.is_nan() { "undefined (0/0)".to_string() } else { format!("{} rad/s", num(Some(w))) };
+                    return Err(beyond(format!("mode frequencies ω1 = {}, ω2 = {}", show(w1), show(w2))));
                 }
                 let description = if a.plant.is_none() && !any_override(&a.physical) {
                     "flexible-joint arm, Table 1 (eq. 6), unity feedback".to_string()

@@ -771,11 +771,15 @@ fn step_info_modal_windows(s: &Setup, m: &modal::Modal, horizon: f64, needed: f6
         info.notes.push(format!("rise time not computed: the rise levels are not reached by {t_head:.4e} s"));
     }
     match tail_traj.settling_time(s.yf, s.band) {
-        Some(t) if t > t_tail => {
+        // (A tail window from t = 0 is the whole horizon: its answer stands.)
+        Some(t) if t > t_tail || t_tail == 0.0 => {
             info.settling_time_s = Some(t);
             info.not_settling_reason = None;
         }
-        _ => {
+        // The last sample outside the band: the envelope horizon did not
+        // hold for this modal form, so neither window is trusted.
+        None => return over_budget(),
+        Some(_) => {
             info.settling_time_s = None;
             info.not_settling_reason = Some(format!(
                 "not computed: the last exit from the band lies before {t_tail:.4e} s, outside the sampled windows; settling time ≤ {horizon:.4e} s (the envelope horizon)"
