@@ -484,6 +484,30 @@ mod tests {
         }
     }
 
+    /// (s + 1)²·(1 + s/g) for a parasitic pole g = 1e6 … 1e30 (hand: the
+    /// roots are −g and a double −1); single-scale companion eigenvalues gave
+    /// −1 ± j1.6e-8 at g = 1e20 and 0, 0 at g = 1e35.
+    #[test]
+    fn parasitic_pole_beside_a_double_root() {
+        for e in [6, 10, 15, 20, 25, 30, 35] {
+            let g = 10f64.powi(e);
+            let c = [1.0 / g, 1.0 + 2.0 / g, 2.0 + 1.0 / g, 1.0];
+            // (At 1e6 the polygon sees the double root as magnitudes 0.5 and
+            // 2: a gap of 5e5, below SPLIT_GAP; one scale still suffices.)
+            if e >= 10 {
+                assert_eq!(newton_polygon_split(&c), Some(2), "g = 1e{e}");
+            }
+            let r = poly_roots(&Poly::from_coeffs(c.to_vec())).unwrap();
+            assert!((r[0].re + g).abs() <= 1e-9 * g && r[0].im == 0.0, "g = 1e{e}: {r:?}");
+            for z in &r[1..] {
+                // A double root is defined to √ε of the coefficients' rounding.
+                assert!((z + 1.0).norm() < 1e-7, "g = 1e{e}: {r:?}");
+            }
+        }
+        // No gap, no split: the single-scale path keeps its numbers.
+        assert_eq!(newton_polygon_split(&[1.0, 3.0, 3.0, 1.0]), None);
+    }
+
     #[test]
     fn aberth_fallback_agrees() {
         let a = [1.0, 0.0, 0.0, 0.0, 1.0];
