@@ -115,7 +115,11 @@ fn killed_report_leaves_the_existing_directory_intact_or_wholly_new() {
     assert!(killed_midway > 0, "report always finished before the kill: no mid-run kill was tested");
     // The next run removes the hidden temporaries the killed ones left
     // (their PIDs are dead), and leaves none of its own.
-    let again = Command::new(BIN).args(["report", "r.json", "--out", "DIR", "--force"]).current_dir(&dir).output().unwrap();
+    let again = Command::new(BIN)
+        .args(["report", "r.json", "--out", "DIR", "--force"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
     assert!(again.status.success(), "{}", String::from_utf8_lossy(&again.stderr));
     let stale: Vec<String> = std::fs::read_dir(&dir)
         .unwrap()

@@ -246,7 +246,8 @@ fn closed_pipes_end_quietly_and_full_disks_are_io_errors() {
     // stderr on a full disk: the exit code still tells (2), no abort.
     if Path::new("/dev/full").exists() {
         let full = std::fs::OpenOptions::new().write(true).open("/dev/full").unwrap();
-        let o = Command::new(BIN).args(["analyze", "--num", "x", "--den", "1"]).stderr(full).output().unwrap();
+        let o =
+            Command::new(BIN).args(["analyze", "--num", "x", "--den", "1"]).stderr(full).output().unwrap();
         assert_eq!(o.status.code(), Some(2));
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -289,7 +290,12 @@ fn analyze_stiff_and_slow_loops() {
 #[test]
 fn textbook_plants_can_be_designed_for() {
     let dir = scratch("textbook");
-    for (num, den) in [("[4.0]", "[1.0, 0.0, 4.0]"), ("[4.0]", "[1.0, 0.0, 4.0, 0.0]"), ("[1.0]", "[1.0, 0.0]"), ("[1.0]", "[1.0, 0.0, 0.0]")] {
+    for (num, den) in [
+        ("[4.0]", "[1.0, 0.0, 4.0]"),
+        ("[4.0]", "[1.0, 0.0, 4.0, 0.0]"),
+        ("[1.0]", "[1.0, 0.0]"),
+        ("[1.0]", "[1.0, 0.0, 0.0]"),
+    ] {
         let toml = format!(
             "[plant]\ntype = \"transfer_function\"\nnum = {num}\nden = {den}\n[requirements]\ngain_margin_db = 6.0\nphase_margin_deg = 30.0\n[design]\nstructure = \"pid2\"\n[design.search]\nparticles = 8\niterations = 4\nlocal_iterations = 30\nhops = 0\n"
         );

@@ -20,7 +20,11 @@ fn f64s(v: &Value) -> Vec<f64> {
 }
 
 fn cplx(v: &Value) -> Vec<Complex64> {
-    v.as_array().unwrap().iter().map(|p| Complex64::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap())).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|p| Complex64::new(p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+        .collect()
 }
 
 /// Every reference root matched by a distinct computed one within `tol` relative.
@@ -58,7 +62,8 @@ fn check(family: &str) {
         assert_eq!(classify(&poles), Stability::Stable, "{name}: open-loop poles {poles:?}");
         let cl = closed_loop(&g).unwrap();
         assert_roots(&format!("{name} closed loop"), &cl.poles, &cplx(&c["closed_loop_poles"]), 1e-6);
-        let want_cl = if c["closed_loop_stable"].as_bool().unwrap() { Stability::Stable } else { Stability::Unstable };
+        let want_cl =
+            if c["closed_loop_stable"].as_bool().unwrap() { Stability::Stable } else { Stability::Unstable };
         assert_eq!(cl.stability, want_cl, "{name}: closed-loop poles {:?}", cl.poles);
         // Step metrics of the open loop.
         let want = &c["step"];

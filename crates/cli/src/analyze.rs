@@ -156,7 +156,13 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
                 let g = fj.transfer_function().map_err(|e| beyond(e.to_string()))?;
                 let (w1, w2) = fj.mode_frequencies_rad_s();
                 if !(w1.is_finite() && w2.is_finite() && w1 > 0.0 && w2 > 0.0) {
-                    let show = |w: f64| if w.is_nan() { "undefined (0/0)".to_string() } else { format!("{} rad/s", num(Some(w))) };
+                    let show = |w: f64| {
+                        if w.is_nan() {
+                            "undefined (0/0)".to_string()
+                        } else {
+                            format!("{} rad/s", num(Some(w)))
+                        }
+                    };
                     return Err(beyond(format!("mode frequencies ω1 = {}, ω2 = {}", show(w1), show(w2))));
                 }
                 let description = if a.plant.is_none() && !any_override(&a.physical) {

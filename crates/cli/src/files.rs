@@ -25,7 +25,10 @@ pub fn read_text(path: &Path) -> Result<String, CliError> {
         return Err(bad("not a regular file".into()));
     }
     if meta.len() > MAX_INPUT_BYTES {
-        return Err(bad(format!("{} bytes is more than the {MAX_INPUT_BYTES}-byte limit for input files", meta.len())));
+        return Err(bad(format!(
+            "{} bytes is more than the {MAX_INPUT_BYTES}-byte limit for input files",
+            meta.len()
+        )));
     }
     let f = std::fs::File::open(path).map_err(|e| bad(e.to_string()))?;
     let mut buf = Vec::new();
@@ -44,7 +47,8 @@ pub fn read_result(path: &Path) -> Result<design::result_file::ResultFile, CliEr
         .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     // Parameters edited apart from the coefficients (or the reverse) would
     // put two controllers into every output: refused, naming both.
-    export::consistency::check_parameters(&r).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    export::consistency::check_parameters(&r)
+        .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     Ok(r)
 }
 
@@ -145,7 +149,9 @@ pub fn clean_stale_temps(dir: &Path, marker: &str) {
     let Ok(entries) = std::fs::read_dir(dir) else { return };
     for e in entries.flatten() {
         let name = e.file_name().to_string_lossy().into_owned();
-        let Some(rest) = name.strip_prefix(".flexloop-").and_then(|r| r.strip_suffix(".tmp")) else { continue };
+        let Some(rest) = name.strip_prefix(".flexloop-").and_then(|r| r.strip_suffix(".tmp")) else {
+            continue;
+        };
         let Some((pid, n)) = rest.split_once('-') else { continue };
         let (Ok(pid), Ok(_)) = (pid.parse::<u32>(), n.parse::<u32>()) else { continue };
         if pid == std::process::id() || Path::new("/proc").join(pid.to_string()).exists() {
@@ -156,7 +162,9 @@ pub fn clean_stale_temps(dir: &Path, marker: &str) {
             Ok(m) if m.is_file() => {
                 let _ = std::fs::remove_file(&path);
             }
-            Ok(m) if m.is_dir() && std::fs::symlink_metadata(path.join(marker)).is_ok_and(|m| m.is_file()) => {
+            Ok(m)
+                if m.is_dir() && std::fs::symlink_metadata(path.join(marker)).is_ok_and(|m| m.is_file()) =>
+            {
                 let _ = std::fs::remove_dir_all(&path);
             }
             _ => {}
@@ -169,14 +177,18 @@ pub fn clean_stale_temps(dir: &Path, marker: &str) {
 /// does not exist yet. The final write is still atomic and no-clobber.
 pub fn check_writable(path: &Path, force: bool) -> Result<(), CliError> {
     if !force && std::fs::symlink_metadata(path).is_ok() {
-        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", path.display())));
+        return Err(CliError::input(format!(
+            "{}: already exists (use --force to overwrite)",
+            path.display()
+        )));
     }
     if path.file_name().is_none() {
         return Err(CliError::input(format!("{}: not a file path", path.display())));
     }
     let dir = parent_dir(path);
-    let probe = fresh_temp(dir, |p| std::fs::OpenOptions::new().write(true).create_new(true).open(p).map(|_| ()))
-        .map_err(|e| io_error(path, "write", e))?;
+    let probe =
+        fresh_temp(dir, |p| std::fs::OpenOptions::new().write(true).create_new(true).open(p).map(|_| ()))
+            .map_err(|e| io_error(path, "write", e))?;
     let _ = std::fs::remove_file(probe);
     Ok(())
 }

@@ -85,7 +85,8 @@ fn write_dir(dir: &Path, files: &[report::OutputFile], force: bool) -> Result<()
         return Err(CliError::input(format!("{}: not a directory path", dir.display())));
     }
     files::clean_stale_temps(parent, REPORT_MARKER);
-    let tmp = files::fresh_temp(parent, |p| std::fs::create_dir(p)).map_err(|e| io_err(dir, "create directory", e))?;
+    let tmp = files::fresh_temp(parent, |p| std::fs::create_dir(p))
+        .map_err(|e| io_err(dir, "create directory", e))?;
     let written = (|| -> Result<(), CliError> {
         // The marker first: a killed run's directory is recognisable as ours.
         let marker = tmp.join(REPORT_MARKER);
@@ -106,7 +107,8 @@ fn write_dir(dir: &Path, files: &[report::OutputFile], force: bool) -> Result<()
                 }
             });
         }
-        let old = files::fresh_temp(parent, |p| files::rename_noreplace(dir, p)).map_err(|e| io_err(dir, "move aside", e))?;
+        let old = files::fresh_temp(parent, |p| files::rename_noreplace(dir, p))
+            .map_err(|e| io_err(dir, "move aside", e))?;
         if let Err(e) = files::rename_noreplace(&tmp, dir) {
             let _ = std::fs::rename(&old, dir);
             return Err(io_err(dir, "create", e));

@@ -548,11 +548,20 @@ mod validate_tests {
     fn every_bad_setting_is_named_with_its_value() {
         let base = SearchSettings::default();
         let cases: Vec<(SearchSettings, &str)> = vec![
-            (SearchSettings { particles: 1_000_000_000_000, ..base.clone() }, "search.particles: value 1000000000000"),
+            (
+                SearchSettings { particles: 1_000_000_000_000, ..base.clone() },
+                "search.particles: value 1000000000000",
+            ),
             (SearchSettings { particles: 0, ..base.clone() }, "search.particles: value 0"),
-            (SearchSettings { swarms: 1_000_000_000_000, ..base.clone() }, "search.swarms: value 1000000000000"),
+            (
+                SearchSettings { swarms: 1_000_000_000_000, ..base.clone() },
+                "search.swarms: value 1000000000000",
+            ),
             (SearchSettings { swarms: 0, ..base.clone() }, "search.swarms: value 0"),
-            (SearchSettings { iterations: 100_000_000_000, ..base.clone() }, "search.iterations: value 100000000000"),
+            (
+                SearchSettings { iterations: 100_000_000_000, ..base.clone() },
+                "search.iterations: value 100000000000",
+            ),
             (SearchSettings { hops: 1_000_000_000, ..base.clone() }, "search.hops: value 1000000000"),
             (SearchSettings { local_iterations: 1 << 40, ..base.clone() }, "search.local_iterations"),
             (SearchSettings { hop_size: f64::NAN, ..base.clone() }, "search.hop_size: value NaN"),

@@ -44,9 +44,9 @@ pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
         format!("parameters[{i}] ({} = {}{unit})", e.name, fmt(e.value))
     };
     let list = || (0..n).map(shown).collect::<Vec<_>>().join(", ");
-    let c = st
-        .transfer_function(&p)
-        .map_err(|e| format!("parameters: {} do not describe a valid {} controller: {e}", list(), r.structure))?;
+    let c = st.transfer_function(&p).map_err(|e| {
+        format!("parameters: {} do not describe a valid {} controller: {e}", list(), r.structure)
+    })?;
     let stored = r.controller_tf()?;
     // Compare monic forms: the same controller whatever the normalization.
     let monic = |t: &plant::TransferFunction| -> (Vec<f64>, Vec<f64>) {

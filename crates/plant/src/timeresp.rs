@@ -505,8 +505,15 @@ fn step_info_by(
             // accuracy far below the band only (1e-8 of the scale, 5e-7 of
             // a 2 % band), not the 1e-10 that the full scan asks.
             let needed = required_intervals(horizon, poles, &amps, setup.sig);
-            if stable && yf.is_finite() && yf != 0.0 && needed > STEPINFO_MAX_INTERVALS as f64 && path == Path::Auto {
-                if let Some(m) = modal::Modal::new(g, poles, yf, WINDOW_TOL_FACTOR * scale, CLUSTER_TOL, horizon) {
+            if stable
+                && yf.is_finite()
+                && yf != 0.0
+                && needed > STEPINFO_MAX_INTERVALS as f64
+                && path == Path::Auto
+            {
+                if let Some(m) =
+                    modal::Modal::new(g, poles, yf, WINDOW_TOL_FACTOR * scale, CLUSTER_TOL, horizon)
+                {
                     return step_info_modal_windows(&setup, &m, horizon, needed);
                 }
             }
@@ -599,7 +606,11 @@ fn step_info_two_scale(
     }
     let n = g.num();
     if n.degree() > ds.degree() {
-        return if slow_cluster { withheld("the fast modes carry part of the feedthrough") } else { Ok(None) };
+        return if slow_cluster {
+            withheld("the fast modes carry part of the feedthrough")
+        } else {
+            Ok(None)
+        };
     }
     let gr = TransferFunction::from_polys(n.clone(), ds)?;
     if gr.is_strictly_proper() {
@@ -609,7 +620,8 @@ fn step_info_two_scale(
     let d = n.lead() / gr.den().lead();
     let phi = TransferFunction::from_polys(Poly::constant(1.0), df)?;
     let phi_info = step_info_by(&phi, &StepInfoOptions::default(), path, Some(fast))?;
-    let monotone = phi_info.overshoot_pct.is_some_and(|o| o <= 1e-9) && phi_info.undershoot_pct.is_some_and(|u| u <= 1e-9);
+    let monotone = phi_info.overshoot_pct.is_some_and(|o| o <= 1e-9)
+        && phi_info.undershoot_pct.is_some_and(|u| u <= 1e-9);
     if !monotone {
         return if slow_cluster {
             withheld("the fast modes overshoot while carrying the initial jump of the response")
@@ -636,7 +648,9 @@ fn step_info_two_scale(
     }
     if info.peak_time_s == Some(0.0) {
         info.peak_time_s = None;
-        info.notes.push(format!("peak time not computed: the peak is reached within the fast transient of {fast_desc}"));
+        info.notes.push(format!(
+            "peak time not computed: the peak is reached within the fast transient of {fast_desc}"
+        ));
     }
     Ok(Some(info))
 }
@@ -733,9 +747,16 @@ fn fitting_window(s: &Setup, t0: f64, t1: f64, forward: bool) -> Option<Vec<Piec
 /// (envelope), so the last exit found in the tail window is the last of all;
 /// when the tail window holds none the settling time is withheld, with T as
 /// its upper bound.
-fn step_info_modal_windows(s: &Setup, m: &modal::Modal, horizon: f64, needed: f64) -> Result<StepInfo, PlantError> {
-    let over_budget = || Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
-    let (Some(head), Some(tail)) = (fitting_window(s, 0.0, horizon, true), fitting_window(s, 0.0, horizon, false))
+fn step_info_modal_windows(
+    s: &Setup,
+    m: &modal::Modal,
+    horizon: f64,
+    needed: f64,
+) -> Result<StepInfo, PlantError> {
+    let over_budget =
+        || Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
+    let (Some(head), Some(tail)) =
+        (fitting_window(s, 0.0, horizon, true), fitting_window(s, 0.0, horizon, false))
     else {
         return over_budget();
     };
