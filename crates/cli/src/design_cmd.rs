@@ -31,15 +31,18 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
         Some(p) => (p.clone(), a.force),
         None => {
             let p = PathBuf::from(DEFAULT_OUT);
-            let ours = std::fs::read_to_string(&p)
-                .map(|t| t.contains("\"flexloop-design-result\""))
-                .unwrap_or(false);
+            // Only a whole earlier result file (it parses as one) may be
+            // replaced, never a file that merely mentions the format's name.
+            let ours = std::fs::symlink_metadata(&p).is_ok()
+                && files::read_text(&p)
+                    .ok()
+                    .is_some_and(|t| design::result_file::ResultFile::from_json(&t).is_ok());
             (p, a.force || ours)
         }
     };
-    if out.exists() && !force {
-        return Err(CliError::input(format!("{}: already exists (use --force to overwrite)", out.display())));
-    }
+    // Before the search: an existing or unwritable --out fails now, not
+    // after minutes of computing.
+    files::check_writable(&out, force)?;
     let result = with_progress(|| design::run(&file)).map_err(|e| CliError::input(e.to_string()))?;
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
     files::write_atomic(&out, json.as_bytes(), force)?;
@@ -94,6 +97,17 @@ fn with_progress<T>(f: impl FnOnce() -> T) -> T {
     out
 }
 
+/// `v` with `decimals` decimals when finite and of ordinary size, else as
+/// [`num`] prints it ("∞" for an infinite Ms, never "inf"; 1e300 in
+/// scientific notation, never 300 digits).
+fn fixed(v: f64, decimals: usize) -> String {
+    if v.is_finite() && v.abs() < 1e6 {
+        format!("{v:.decimals$}")
+    } else {
+        num(Some(v))
+    }
+}
+
 fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     crate::outln!(
         "flexloop design — structure {} ({} model{})",
@@ -139,9 +153,9 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
             before.as_ref().map(|b| b.closed_loop_stability.to_string()).unwrap_or("—".into()),
             num(e.gain_margin_db),
             num(e.phase_margin_deg),
-            e.settling_time_s.map(|v| format!("{v:.3}")).unwrap_or("∞".into()),
-            e.overshoot_pct.map(|v| format!("{v:.2}")).unwrap_or("—".into()),
-            e.ms.map(|v| format!("{v:.3}")).unwrap_or("—".into()),
+            e.settling_time_s.map(|v| fixed(v, 3)).unwrap_or("∞".into()),
+            e.overshoot_pct.map(|v| fixed(v, 2)).unwrap_or("—".into()),
+            e.ms.map(|v| fixed(v, 3)).unwrap_or("—".into()),
             format!("{:.2e}", e.min_damping_ratio),
             e.stability
         );

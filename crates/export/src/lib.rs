@@ -18,6 +18,7 @@
 //! and large enough that the coefficients an export prints still describe the
 //! controller: see [`CoefficientAccuracy`].
 
+pub mod consistency;
 pub mod dd;
 pub mod discrete;
 pub mod render;
@@ -144,7 +145,9 @@ pub struct ExportModel {
     pub formula: String,
     /// Named parameters `(name, value, unit)`.
     pub parameters: Vec<(String, f64, String)>,
-    /// Whether the design was certified when written.
+    /// Whether the controller meets the requirements on every model,
+    /// recomputed here ([`design::evaluate::certify`]) — never the file's
+    /// own flag, which an edit of the coefficients would leave stale.
     pub certified: bool,
     /// The continuous controller.
     pub controller: TransferFunction,
@@ -204,6 +207,7 @@ impl ExportModel {
     ) -> Result<ExportModel, ExportError> {
         let res = ExportError::Result;
         let controller = result.controller_tf().map_err(res)?;
+        consistency::check_parameters(result).map_err(res)?;
         let controller_zpk = controller.zpk().map_err(|e| res(format!("controller: {e}")))?;
         let mut plants = Vec::new();
         for (i, m) in result.models.iter().enumerate() {
@@ -216,6 +220,10 @@ impl ExportModel {
             None => None,
             Some(s) => Some(discretize_controller(&controller, &plants, s)?),
         };
+        let tfs: Vec<TransferFunction> = plants.iter().map(|(_, g)| g.clone()).collect();
+        let certified = design::evaluate::certify(&controller, &tfs, &result.requirements, result.objective)
+            .map(|c| c.certified)
+            .unwrap_or(false);
         let mut models = Vec::new();
         for (label, g) in plants {
             let l = controller.series(&g);
@@ -246,7 +254,7 @@ impl ExportModel {
             structure: result.structure.clone(),
             formula: result.formula.clone(),
             parameters: result.parameters.iter().map(|p| (p.name.clone(), p.value, p.unit.clone())).collect(),
-            certified: result.certified,
+            certified,
             controller,
             controller_zpk,
             models,
@@ -255,6 +263,16 @@ impl ExportModel {
             required_phase_margin_deg: result.requirements.phase_margin_deg,
             arm: matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_)),
         })
+    }
+}
+
+/// A relative error for a message: its value, or, when not finite, what
+/// that means.
+fn fmt_rel_error(e: f64) -> String {
+    if e.is_finite() {
+        fmt_g(e)
+    } else {
+        "no accuracy at all (their evaluation overflows double precision)".into()
     }
 }
 
@@ -300,7 +318,7 @@ fn discretize_controller(
                 (Ok((_, _, a)), _) if !a.sos_ok() => (
                     format!(
                         "in double precision the second-order sections reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
-                        fmt_g(a.sos_max_rel_error),
+                        fmt_rel_error(a.sos_max_rel_error),
                         fmt_g(a.sos_worst_freq_rad_s)
                     ),
                     "",
@@ -308,12 +326,26 @@ fn discretize_controller(
                 (Ok((_, _, a)), _) => (
                     format!(
                         "in double precision the expanded num/den in z that --format python and matlab print reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
-                        fmt_g(a.tf_max_rel_error),
+                        fmt_rel_error(a.tf_max_rel_error),
                         fmt_g(a.tf_worst_freq_rad_s)
                     ),
                     ", or --format c, json or text, whose second-order sections are accurate at this --ts",
                 ),
             };
+            // A prewarp frequency near Nyquist is the cause, not the sample
+            // time: the map stretches every frequency by tan(ωp·Ts/2)/(ωp·Ts/2).
+            if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
+                let half = 0.5 * wp * s.ts_s;
+                if half > 0.25 * std::f64::consts::PI {
+                    return Err(flag(format!(
+                        "--prewarp: {} rad/s is {:.4} % of the Nyquist frequency π/Ts = {} rad/s (--ts {ts} s): the prewarped Tustin map stretches frequencies by tan(ωp·Ts/2)/(ωp·Ts/2) = {}, and {what}; use a prewarp frequency well below π/Ts",
+                        fmt_g(wp),
+                        100.0 * wp * s.ts_s / std::f64::consts::PI,
+                        fmt_g(std::f64::consts::PI / s.ts_s),
+                        fmt_g(half.tan() / half),
+                    )));
+                }
+            }
             let slowest = slowest_rad_s(controller).map_err(roots_err)?;
             let advice = match limit {
                 Some(t) => format!("use --ts ≥ {} s{alternative}", fmt_ts(t)),

@@ -98,9 +98,42 @@
 //!   it matters). The state-space path keeps one uniform grid (one Φ).
 //!
 //! # Pole classification
-//! A pole p is on the imaginary axis when `|Re p| ≤ 1e-9·max(|p|, 1 rad/s)`,
-//! in the right half-plane when `Re p` is larger, stable otherwise. Axis poles
-//! closer than `1e-6·max(|p|, 1)` count as repeated (the response grows).
+//! As closed-loop stability classifies ([`crate::stability::is_on_axis`] with
+//! the floor of [`crate::stability::axis_floor_rad_s`]): a pole p is on the
+//! imaginary axis when `|Re p| ≤ 1e-8·|p|` (relative to its own magnitude:
+//! a slow stable pole at −1e-12 rad/s is a pole, not s = 0; only s = 0
+//! itself is the origin), in the right half-plane when `Re p` is larger,
+//! stable otherwise. A loop called stable therefore has a settling time and
+//! one called marginal has none. Axis poles closer than `1e-6·max(|p|, 1)`
+//! count as repeated (the response grows).
+//!
+//! # Stiff systems
+//! When the pole magnitudes have a gap of at least [`STIFF_GAP`] = 1e6 and
+//! every pole above it is stable (a parasitic pole, 1e6–1e30 times faster
+//! than the rest), no single grid spans both time scales. With
+//! `D = D_f·D_s`, `D_f(s) = Π(1 − s/p_f)`, the fast modes die within a few
+//! `1/|p_f|` seconds and the response afterwards is that of the residualized
+//! `G_r = N/D_s` (singular perturbation), to a relative error of about
+//! `|p_s|/|p_f|` ≤ 1e-6. When `deg N < deg D_s` the fast modes carry no
+//! amplitude of their own and the metrics of `G_r` are those of `G`. When
+//! `deg N = deg D_s` the jump of `G_r` at t = 0 is reached through the fast
+//! transient `d·φ(t)` (φ the step response of `1/D_f`): with φ monotone the
+//! metrics of `G_r` stand, except the times of events inside the fast
+//! transient (a rise level reached by the jump, a peak at the jump), which
+//! are withheld with a note ([`StepInfo::notes`]). Otherwise the single-scale
+//! evaluation runs (its graded grid samples a fast mode only while it
+//! matters), unless the slow poles cluster, where the metrics are withheld
+//! with the reason.
+//!
+//! # Long horizons
+//! A stable response whose exact horizon needs more than the sampling budget
+//! (a dominant mode with ζ ≈ 1e-6 decays over millions of periods) is
+//! evaluated on two windows of the same modal response: the tail window
+//! before the envelope horizon T gives the settling time (no band exit
+//! follows T, so the last exit found there is the last of all), the head
+//! window from 0 gives the rise time, the peak and the undershoot, each
+//! exact when the modal envelope at the window's end bounds what follows,
+//! else withheld with a note.
 //!
 //! # Cost
 //! Measured with the `#[ignore]`d test `timing_of_step_info` (release build,
@@ -115,6 +148,7 @@
 //! history). Timings on the shared machine vary by up to 1.5× between runs.
 
 use crate::error::{check_positive, PlantError};
+use crate::poly::Poly;
 use crate::ss::StateSpace;
 use crate::tf::TransferFunction;
 use num_complex::Complex64;
@@ -122,8 +156,9 @@ use serde::Serialize;
 
 mod modal;
 
-/// Relative tolerance for a pole on the imaginary axis (see module docs).
-const AXIS_TOL: f64 = 1e-9;
+/// Poles faster than every other pole by at least this factor are treated on
+/// their own time scale (module docs, "Stiff systems").
+pub const STIFF_GAP: f64 = 1e6;
 /// Relative distance below which two axis poles are repeated.
 const REPEAT_TOL: f64 = 1e-6;
 /// Relative distance below which stable poles are treated as a cluster.
@@ -193,6 +228,11 @@ pub struct StepInfo {
     pub final_value: Option<f64>,
     /// Time span examined, s (see module docs for how it is chosen).
     pub horizon_s: f64,
+    /// Why a metric that is None here is not given although the response
+    /// settles (e.g. a time that falls inside the transient of a parasitic
+    /// pole far faster than the rest, "Stiff systems" in the module docs).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub notes: Vec<String>,
 }
 
 /// Thresholds of [`step_info_with`], as fractions (MATLAB
@@ -241,6 +281,7 @@ impl StepInfo {
             peak_time_s: None,
             final_value: final_value.filter(|v| v.is_finite()),
             horizon_s,
+            notes: Vec::new(),
         }
     }
 }
@@ -412,6 +453,13 @@ fn step_info_by(
         }
     };
     let regime = classify_poles(poles);
+    if !matches!(regime, Regime::Growing { .. }) {
+        if let Some((fast, slow)) = stiff_split(poles) {
+            if let Some(info) = step_info_two_scale(g, opts, path, &fast, &slow)? {
+                return Ok(info);
+            }
+        }
+    }
     let yf = g.dc_gain();
     let amps = step_amplitudes(g, poles);
     let scale = response_scale(yf, &amps);
@@ -461,8 +509,160 @@ fn step_info_by(
     };
     match modal {
         Some(m) => step_info_modal(&setup, &m, horizon, undamped.as_deref()),
-        None => step_info_state_space(&ss, &setup, horizon, undamped.as_deref()),
+        None => {
+            // Beyond the sampling budget the state-space path can only say
+            // so; the two-window modal evaluation needs the modal form to an
+            // accuracy far below the band only (1e-8 of the scale, 5e-7 of
+            // a 2 % band), not the 1e-10 that the full scan asks.
+            let needed = required_intervals(horizon, poles, &amps, setup.sig);
+            if stable
+                && yf.is_finite()
+                && yf != 0.0
+                && needed > STEPINFO_MAX_INTERVALS as f64
+                && path == Path::Auto
+            {
+                if let Some(m) =
+                    modal::Modal::new(g, poles, yf, WINDOW_TOL_FACTOR * scale, CLUSTER_TOL, horizon)
+                {
+                    return step_info_modal_windows(&setup, &m, horizon, needed);
+                }
+            }
+            step_info_state_space(&ss, &setup, horizon, undamped.as_deref())
+        }
     }
+}
+
+/// The poles split at the widest gap of their magnitudes when it is at
+/// least [`STIFF_GAP`] and every pole above it is stable (off the axis, in
+/// the left half-plane): (fast, slow).
+fn stiff_split(poles: &[Complex64]) -> Option<(Vec<Complex64>, Vec<Complex64>)> {
+    let mut by_mag: Vec<Complex64> = poles.to_vec();
+    by_mag.sort_by(|a, b| a.norm().total_cmp(&b.norm()));
+    let first_nonzero = by_mag.iter().position(|p| p.norm() > 0.0)?;
+    let mut best: Option<(usize, f64)> = None;
+    for k in first_nonzero.max(1)..by_mag.len() {
+        let lo = by_mag[k - 1].norm();
+        if lo == 0.0 {
+            continue;
+        }
+        let ratio = by_mag[k].norm() / lo;
+        if best.map_or(true, |(_, r)| ratio > r) {
+            best = Some((k, ratio));
+        }
+    }
+    let (k, ratio) = best?;
+    if !(ratio >= STIFF_GAP) {
+        return None;
+    }
+    let floor = crate::stability::axis_floor_rad_s(poles);
+    let fast = by_mag[k..].to_vec();
+    if fast.iter().any(|p| p.re >= 0.0 || on_axis(*p, floor)) {
+        return None;
+    }
+    // A conjugate pair must not straddle the cut (equal magnitudes: it cannot).
+    Some((fast, by_mag[..k].to_vec()))
+}
+
+/// Step metrics of a stiff system (module docs, "Stiff systems"): `G = N/D`
+/// with poles `fast` at least [`STIFF_GAP`] above the `slow` ones. With
+/// `D = D_f·D_s`, `D_f(s) = Π(1 − s/p_f)` (unit DC gain), the fast modes have
+/// died out after a few `1/|p_f|` seconds, after which the response is that of
+/// the residualized system `G_r = N/D_s` (singular perturbation: D_f replaced
+/// by D_f(0) = 1) to a relative error of about `|p_s|/|p_f|`. When
+/// `deg N < deg D_s` the fast modes carry no amplitude of their own (the
+/// residues of `G(s)/s` at the fast poles are of that order), so the metrics
+/// of `G_r` are those of `G`. When `deg N = deg D_s`, `G_r` jumps at t = 0 to
+/// its feedthrough `d`, which `G` reaches through the fast transient
+/// `d·φ(t)`, φ the step response of `1/D_f`: the metrics of `G_r` stand when φ
+/// is monotone and no event of `G_r` sits at the jump (a level reached at
+/// t = 0, a peak at t = 0, settled from t = 0), whose true time lies inside
+/// the fast transient and is withheld with the reason. Otherwise (φ
+/// oscillates, or the fast modes carry part of the feedthrough) None: the
+/// single-scale evaluation is used, which resolves the fast modes (its
+/// graded grid samples them only while they matter) unless slow poles
+/// cluster; in that case the metrics are withheld with the reason.
+fn step_info_two_scale(
+    g: &TransferFunction,
+    opts: &StepInfoOptions,
+    path: Path,
+    fast: &[Complex64],
+    slow: &[Complex64],
+) -> Result<Option<StepInfo>, PlantError> {
+    let fastest_slow = slow.iter().map(|p| p.norm()).fold(0.0, f64::max);
+    let slowest_fast = fast.iter().map(|p| p.norm()).fold(f64::INFINITY, f64::min);
+    let fast_list: Vec<String> = fast.iter().filter(|p| p.im >= 0.0).map(|p| format_pole(*p)).collect();
+    let fast_desc = format!("the fast poles at s = {}", fast_list.join(", "));
+    let yf = g.dc_gain();
+    let transient_s = 40.0 / slowest_fast;
+    let withheld = |what: &str| {
+        let reason = format!(
+            "not computed: {what} ({fast_desc} are {:.1e} times faster than the rest; their transient lasts about {transient_s:.1e} s)",
+            slowest_fast / fastest_slow.max(f64::MIN_POSITIVE)
+        );
+        Ok(Some(StepInfo::withheld(true, reason, Some(yf), transient_s)))
+    };
+    // Slow poles that cluster (a repeated pole) leave only the state-space
+    // path, whose one uniform grid cannot span both time scales.
+    let slow_cluster = (0..slow.len()).any(|i| slow[i + 1..].iter().any(|q| close_poles(slow[i], *q)));
+    let f = Poly::from_roots(fast);
+    let f0 = f.constant_term();
+    if !(f0.is_finite() && f0 != 0.0 && f.coeffs().iter().all(|v| v.is_finite())) {
+        return withheld("the fast factor of the denominator leaves the double range");
+    }
+    let df = f.scale(1.0 / f0);
+    let (ds, err) = g.den().deflate(&df);
+    if !err.is_finite() || ds.degree() != slow.len() || !ds.coeffs().iter().all(|v| v.is_finite()) {
+        return withheld("the fast factor could not be divided out of the denominator");
+    }
+    let n = g.num();
+    if n.degree() > ds.degree() {
+        return if slow_cluster {
+            withheld("the fast modes carry part of the feedthrough")
+        } else {
+            Ok(None)
+        };
+    }
+    let gr = TransferFunction::from_polys(n.clone(), ds)?;
+    if gr.is_strictly_proper() {
+        return Ok(Some(step_info_by(&gr, opts, path, Some(slow))?));
+    }
+    // deg N = deg D_s: G_r jumps to d at t = 0; G gets there through d·φ(t).
+    let d = n.lead() / gr.den().lead();
+    let phi = TransferFunction::from_polys(Poly::constant(1.0), df)?;
+    let phi_info = step_info_by(&phi, &StepInfoOptions::default(), path, Some(fast))?;
+    let monotone = phi_info.overshoot_pct.is_some_and(|o| o <= 1e-9)
+        && phi_info.undershoot_pct.is_some_and(|u| u <= 1e-9);
+    if !monotone {
+        return if slow_cluster {
+            withheld("the fast modes overshoot while carrying the initial jump of the response")
+        } else {
+            Ok(None)
+        };
+    }
+    let mut info = step_info_by(&gr, opts, path, Some(slow))?;
+    let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
+    let jump = sgn * d;
+    let a = yf.abs();
+    if yf.is_finite() && yf != 0.0 && jump >= opts.rise_low * a {
+        info.rise_time_s = None;
+        info.notes.push(format!(
+            "rise time not computed: the {:.0} % level is crossed within the fast transient of {fast_desc} (about {transient_s:.1e} s)",
+            100.0 * opts.rise_low
+        ));
+    }
+    if info.settling_time_s == Some(0.0) {
+        info.settling_time_s = None;
+        info.not_settling_reason = Some(format!(
+            "not computed: the response enters the settling band within the fast transient of {fast_desc} (about {transient_s:.1e} s)"
+        ));
+    }
+    if info.peak_time_s == Some(0.0) {
+        info.peak_time_s = None;
+        info.notes.push(format!(
+            "peak time not computed: the peak is reached within the fast transient of {fast_desc}"
+        ));
+    }
+    Ok(Some(info))
 }
 
 /// The modal path: the response on the graded grid (module docs), extended
@@ -478,6 +678,9 @@ fn step_info_modal(
     let h_floor = horizon / MIN_INTERVALS as f64;
     let (pieces, needed) = graded_grid(0.0, horizon, s.poles, s.amps, s.sig, h_floor);
     if needed > STEPINFO_MAX_INTERVALS as f64 {
+        if s.stable && s.yf.is_finite() && s.yf != 0.0 {
+            return step_info_modal_windows(s, m, horizon, needed);
+        }
         return Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
     }
     let budget = STEPINFO_MAX_INTERVALS as f64;
@@ -520,6 +723,103 @@ fn step_info_modal(
     Ok(metrics(&traj, s, undamped, &ext))
 }
 
+/// The modal form's accuracy for [`step_info_modal_windows`], relative to the
+/// 1e-10 of the full scan.
+const WINDOW_TOL_FACTOR: f64 = 100.0;
+/// Intervals of each window of [`step_info_modal_windows`].
+const WINDOW_INTERVALS: f64 = 100_000.0;
+
+/// The longest window `[t0, t0 + w]` (`forward`) or `[t1 − w, t1]` within
+/// `[t0, t1]` whose graded grid needs at most [`WINDOW_INTERVALS`]
+/// intervals: its pieces (halving w from the whole span).
+fn fitting_window(s: &Setup, t0: f64, t1: f64, forward: bool) -> Option<Vec<Piece>> {
+    let mut w = t1 - t0;
+    for _ in 0..200 {
+        let (a, b) = if forward { (t0, t0 + w) } else { (t1 - w, t1) };
+        let (pieces, needed) = graded_grid(a, b, s.poles, s.amps, s.sig, w / MIN_INTERVALS as f64);
+        if needed <= WINDOW_INTERVALS {
+            return Some(pieces);
+        }
+        w *= 0.5;
+    }
+    None
+}
+
+/// A stable response whose exact horizon T needs more samples than the budget
+/// (a lightly damped mode, ζ ≈ 1e-6, decays over millions of periods): the
+/// metrics from two windows of the same exact modal response instead of the
+/// whole of [0, T]. The head window [0, W₀] gives the rise time (first
+/// crossings) and the peak and undershoot, exact when the modal envelope
+/// `env(W₀) = Σ|ρᵢ|e^{Re pᵢ W₀}` bounds what comes later: the supremum of
+/// `s·y` seen in the head is at least `|y_final| + env(W₀)`, and
+/// `|y_final| − env(W₀) ≥ 0` (else the metric is withheld with a note). The
+/// tail window [T − W, T] gives the settling time: no band exit follows T
+/// (envelope), so the last exit found in the tail window is the last of all;
+/// when the tail window holds none the settling time is withheld, with T as
+/// its upper bound.
+fn step_info_modal_windows(
+    s: &Setup,
+    m: &modal::Modal,
+    horizon: f64,
+    needed: f64,
+) -> Result<StepInfo, PlantError> {
+    let over_budget =
+        || Ok(StepInfo::withheld(s.stable, s.budget_reason(horizon, needed), Some(s.yf), horizon));
+    let (Some(head), Some(tail)) =
+        (fitting_window(s, 0.0, horizon, true), fitting_window(s, 0.0, horizon, false))
+    else {
+        return over_budget();
+    };
+    let mut head_traj = ModalTrajectory::new(m, WINDOW_INTERVALS as usize, s.dir0);
+    head_traj.extend(&head);
+    let t_head = head_traj.horizon();
+    let t_tail = tail[0].start;
+    let mut tail_traj = ModalTrajectory::starting_at(m, t_tail, WINDOW_INTERVALS as usize, s.dir0);
+    tail_traj.extend(&tail);
+    if head_traj.y.iter().chain(&tail_traj.y).any(|v| !v.is_finite()) {
+        return Err(PlantError::Numerical { what: "time response overflowed".into() });
+    }
+    let ext = head_traj.extrema(0, None, s.limit());
+    let mut info = metrics(&head_traj, s, None, &ext);
+    info.horizon_s = horizon;
+    let env: f64 = s.poles.iter().zip(s.amps).map(|(p, a)| a * (p.re * t_head).exp()).sum();
+    let a = s.yf.abs();
+    let sgn = if s.yf < 0.0 { -1.0 } else { 1.0 };
+    let best = supremum(&ext, sgn);
+    if !(best.value >= a + env) {
+        info.overshoot_pct = None;
+        info.peak = None;
+        info.peak_time_s = None;
+        info.notes.push(format!(
+            "peak and overshoot not computed: the response examined up to {t_head:.4e} s (of a {horizon:.4e} s horizon) does not bound its later maxima"
+        ));
+    }
+    if !(a - env >= 0.0) {
+        info.undershoot_pct = None;
+        info.notes.push(format!("undershoot not computed beyond {t_head:.4e} s"));
+    }
+    if info.rise_time_s.is_none() {
+        info.notes.push(format!("rise time not computed: the rise levels are not reached by {t_head:.4e} s"));
+    }
+    match tail_traj.settling_time(s.yf, s.band) {
+        // (A tail window from t = 0 is the whole horizon: its answer stands.)
+        Some(t) if t > t_tail || t_tail == 0.0 => {
+            info.settling_time_s = Some(t);
+            info.not_settling_reason = None;
+        }
+        // The last sample outside the band: the envelope horizon did not
+        // hold for this modal form, so neither window is trusted.
+        None => return over_budget(),
+        Some(_) => {
+            info.settling_time_s = None;
+            info.not_settling_reason = Some(format!(
+                "not computed: the last exit from the band lies before {t_tail:.4e} s, outside the sampled windows; settling time ≤ {horizon:.4e} s (the envelope horizon)"
+            ));
+        }
+    }
+    Ok(info)
+}
+
 /// The state-space path: exact ZOH sampling of the realization on a uniform grid.
 fn step_info_state_space(
     ss: &StateSpace,
@@ -529,8 +829,9 @@ fn step_info_state_space(
 ) -> Result<StepInfo, PlantError> {
     let (poles, amps, yf, band, stable) = (s.poles, s.amps, s.yf, s.band, s.stable);
     let sig = s.sig;
+    let floor = crate::stability::axis_floor_rad_s(poles);
     let stable_modes: Vec<(Complex64, f64)> =
-        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
+        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p, floor)).map(|(p, a)| (*p, *a)).collect();
     let heuristic_horizon = poles_cluster(&stable_modes);
 
     let intervals =
@@ -624,6 +925,7 @@ fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, ext: &[Extr
         peak_time_s,
         final_value: if yf.is_finite() { Some(yf) } else { None },
         horizon_s: traj.horizon(),
+        notes: Vec::new(),
     }
 }
 
@@ -643,15 +945,28 @@ enum Regime {
     Growing { reason: String },
 }
 
-fn on_axis(p: Complex64) -> bool {
-    p.re.abs() <= AXIS_TOL * p.norm().max(1.0)
+/// True when `p` is on the imaginary axis: `|Re p| ≤ AXIS_TOL·max(|p|, floor)`
+/// with `floor` from [`crate::stability::axis_floor_rad_s`] of the pole set
+/// (relative to the system's own scale: a stable pole at −1e-9 rad/s of a
+/// first-order lag is a slow pole, not an integrator).
+fn on_axis(p: Complex64, floor: f64) -> bool {
+    crate::stability::is_on_axis(p, floor)
+}
+
+/// A pole at the origin: on the axis and within the floor of it.
+fn at_origin(p: Complex64, floor: f64) -> bool {
+    p.norm() <= floor && on_axis(p, floor)
 }
 
 fn classify_poles(poles: &[Complex64]) -> Regime {
-    let rhp: Vec<Complex64> = poles.iter().copied().filter(|p| p.re > 0.0 && !on_axis(*p)).collect();
-    let origin = poles.iter().filter(|p| on_axis(**p) && p.norm() <= AXIS_TOL).count();
-    let mut axis_w: Vec<f64> =
-        poles.iter().filter(|p| on_axis(**p) && p.norm() > AXIS_TOL && p.im > 0.0).map(|p| p.im).collect();
+    let floor = crate::stability::axis_floor_rad_s(poles);
+    let rhp: Vec<Complex64> = poles.iter().copied().filter(|p| p.re > 0.0 && !on_axis(*p, floor)).collect();
+    let origin = poles.iter().filter(|p| at_origin(**p, floor)).count();
+    let mut axis_w: Vec<f64> = poles
+        .iter()
+        .filter(|p| on_axis(**p, floor) && !at_origin(**p, floor) && p.im > 0.0)
+        .map(|p| p.im)
+        .collect();
     axis_w.sort_by(f64::total_cmp);
     let repeated: Vec<f64> = axis_w
         .windows(2)
@@ -695,6 +1010,13 @@ fn fmt_sig(x: f64, sig: usize) -> String {
         return format!("{x}");
     }
     let mag = x.abs().log10().floor() as i32;
+    if !(-4..6).contains(&mag) {
+        // Scientific notation: never hundreds of digits for a huge or tiny value.
+        let s = format!("{x:.prec$e}", prec = sig.saturating_sub(1));
+        let (m, e) = s.split_once('e').unwrap_or((&s, "0"));
+        let m = if m.contains('.') { m.trim_end_matches('0').trim_end_matches('.') } else { m };
+        return format!("{m}e{e}");
+    }
     let decimals = (sig as i32 - 1 - mag).max(0) as usize;
     let s = format!("{x:.decimals$}");
     if s.contains('.') {
@@ -747,16 +1069,18 @@ fn response_scale(yf: f64, amps: &[f64]) -> f64 {
 /// down to `tail` in absolute output units, extended for undamped modes, or a
 /// few time constants of the fastest unstable mode.
 fn auto_horizon(poles: &[Complex64], regime: &Regime, amps: &[f64], tail: f64) -> f64 {
-    let rhp_rate = poles.iter().filter(|p| p.re > 0.0 && !on_axis(**p)).map(|p| p.re).fold(0.0, f64::max);
+    let floor = crate::stability::axis_floor_rad_s(poles);
+    let on_axis = |p: &Complex64| on_axis(*p, floor);
+    let rhp_rate = poles.iter().filter(|p| p.re > 0.0 && !on_axis(p)).map(|p| p.re).fold(0.0, f64::max);
     if rhp_rate > 0.0 {
         return UNSTABLE_TIME_CONSTANTS / rhp_rate;
     }
     let stable: Vec<(Complex64, f64)> =
-        poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p)).map(|(p, a)| (*p, *a)).collect();
+        poles.iter().zip(amps).filter(|(p, _)| !on_axis(p)).map(|(p, a)| (*p, *a)).collect();
     let mut t = decay_horizon(&stable, tail);
     let slowest_w = poles
         .iter()
-        .filter(|p| on_axis(**p) && p.norm() > AXIS_TOL)
+        .filter(|p| on_axis(p) && !at_origin(**p, floor))
         .map(|p| p.im.abs())
         .fold(f64::INFINITY, f64::min);
     if slowest_w.is_finite() {
@@ -1447,6 +1771,17 @@ impl<'a> ModalTrajectory<'a> {
             out
         };
         ModalTrajectory { modal, t: with(0.0), y: with(y0), dy: with(dy0), dir0 }
+    }
+
+    /// The sample at `t0 > 0` (from the closed form), room for `capacity` more.
+    fn starting_at(modal: &'a modal::Modal, t0: f64, capacity: usize, dir0: f64) -> Self {
+        let ([y0, dy0, _], _) = modal.eval(t0);
+        let with = |v: f64| {
+            let mut out = Vec::with_capacity(capacity + 1);
+            out.push(v);
+            out
+        };
+        ModalTrajectory { modal, t: with(t0), y: with(y0), dy: with(dy0), dir0 }
     }
 
     /// Samples the pieces, which continue the grid from its last sample.
