@@ -214,6 +214,7 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let req = &file.requirements;
 
     file.design.box_search.validate().map_err(DesignError)?;
+    file.design.search.validate().map_err(DesignError)?;
     let bx = file.models.uncertainty_box(&file.plant)?;
     let mut models = models;
     let mut plants = plants;

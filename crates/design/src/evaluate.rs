@@ -3,6 +3,7 @@
 //! (closed-loop roots, margins over all crossings, continuous-time step
 //! metrics). The optimizer's cost and the final certificate use this same code.
 
+use crate::result_file::fmt_input;
 use crate::spec::{Objective, Requirements};
 use plant::margins::{self, Margins};
 use plant::stability::{self, Stability};
@@ -303,8 +304,8 @@ pub fn evaluate_prepared(
         let z = band_damping_ratio(&cl_poles, band);
         ev.band_damping_ratio = z;
         let required = match req.damping_band_rad_s {
-            Some(b) => format!("≥ {zmin} for closed-loop poles with |p| < {b} rad/s"),
-            None => format!("≥ {zmin} for every closed-loop pole"),
+            Some(b) => format!("≥ {} for closed-loop poles with |p| < {} rad/s", fmt_input(zmin), fmt_input(b)),
+            None => format!("≥ {} for every closed-loop pole", fmt_input(zmin)),
         };
         let mut c = check("min_damping_ratio", required, z, z.map_or(0.0, |z| (zmin - z) / zmin));
         if z.is_none() {
@@ -331,13 +332,13 @@ pub fn evaluate_prepared(
 
     if let Some(ms_max) = req.max_ms {
         let v = ev.ms;
-        ev.checks.push(check("max_ms", format!("≤ {ms_max}"), v, v.map_or(1.0, |v| (v - ms_max) / ms_max)));
+        ev.checks.push(check("max_ms", format!("≤ {}", fmt_input(ms_max)), v, v.map_or(1.0, |v| (v - ms_max) / ms_max)));
     }
     if let Some(amin) = req.min_disk_margin_alpha {
         let v = ev.disk_alpha;
         let mut c = check(
             "min_disk_margin_alpha",
-            format!("≥ {amin} (balanced disk margin α)"),
+            format!("≥ {} (balanced disk margin α)", fmt_input(amin)),
             v,
             v.map_or(1.0, |v| (amin - v) / amin),
         );
@@ -350,7 +351,7 @@ pub fn evaluate_prepared(
         let v = m.gain_crossovers.first().map(|g| g.freq_rad_s);
         ev.checks.push(check(
             "min_crossover_rad_s",
-            format!("≥ {wmin} rad/s"),
+            format!("≥ {} rad/s", fmt_input(wmin)),
             v,
             v.map_or(1.0, |v| (wmin - v) / wmin),
         ));
@@ -359,7 +360,7 @@ pub fn evaluate_prepared(
         let v = m.delay_margin_s;
         ev.checks.push(check(
             "min_delay_margin_s",
-            format!("≥ {dmin} s"),
+            format!("≥ {} s", fmt_input(dmin)),
             v,
             v.map_or(1.0, |v| (dmin - v) / dmin),
         ));
@@ -385,7 +386,7 @@ pub fn evaluate_prepared(
         ev.noise_gain = Some(v);
         ev.checks.push(check(
             "max_noise_gain",
-            format!("≤ {nmax} for ω ≥ {wn} rad/s (max |C(jω)|)"),
+            format!("≤ {} for ω ≥ {} rad/s (max |C(jω)|)", fmt_input(nmax), fmt_input(wn)),
             Some(v),
             (v - nmax) / nmax,
         ));
@@ -396,7 +397,7 @@ pub fn evaluate_prepared(
         ev.cs_peak = Some(v);
         let mut ck = check(
             "max_cs_gain",
-            format!("≤ {cmax} for ω ≥ {wc} rad/s (max |C·S(jω)|)"),
+            format!("≤ {} for ω ≥ {} rad/s (max |C·S(jω)|)", fmt_input(cmax), fmt_input(wc)),
             Some(v),
             (v - cmax) / cmax,
         );
@@ -418,7 +419,7 @@ pub fn evaluate_prepared(
         let stab = sm.closed_loop_stability;
         let mut st = check(
             "sampled_stable",
-            format!("stable at Ts = {ts} s with {} sample(s) of delay", req.delay_samples),
+            format!("stable at Ts = {} s with {} sample(s) of delay", fmt_input(ts), req.delay_samples),
             None,
             if stab == Stability::Stable { 0.0 } else { 1.0 },
         );
@@ -460,7 +461,7 @@ pub fn evaluate_prepared(
         let v = info.settling_time_s;
         ev.checks.push(check(
             "max_settling_time_s",
-            format!("≤ {tmax} s"),
+            format!("≤ {} s", fmt_input(tmax)),
             v,
             v.map_or(1.0, |v| (v - tmax) / tmax),
         ));
@@ -469,7 +470,7 @@ pub fn evaluate_prepared(
         let v = info.overshoot_pct;
         ev.checks.push(check(
             "max_overshoot_pct",
-            format!("≤ {omax} %"),
+            format!("≤ {} %", fmt_input(omax)),
             v,
             v.map_or(1.0, |v| (v - omax) / omax.max(1.0)),
         ));
@@ -492,7 +493,7 @@ pub fn evaluate_prepared(
             let v = settle.or(bound);
             let mut ck = check(
                 "max_disturbance_settling_s",
-                format!("≤ {tmax} s to {} % of the peak after a load-torque step", req.disturbance_band_pct),
+                format!("≤ {} s to {} % of the peak after a load-torque step", fmt_input(tmax), fmt_input(req.disturbance_band_pct)),
                 settle,
                 v.map_or(1.0, |v| (v - tmax) / tmax),
             );
@@ -513,7 +514,7 @@ pub fn evaluate_prepared(
         ev.peak_torque_nm = v;
         ev.checks.push(check(
             "max_torque_nm",
-            format!("≤ {umax} N·m for a {} rad step", req.torque_step_rad),
+            format!("≤ {} N·m for a {} rad step", fmt_input(umax), fmt_input(req.torque_step_rad)),
             v,
             v.map_or(1.0, |v| (v - umax) / umax),
         ));
@@ -612,7 +613,7 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     let g_req = req.gain_margin_db;
     let mut gm = check(
         names.gm,
-        format!("≥ {g_req} dB from 0 dB at every phase crossover{}", names.what),
+        format!("≥ {} dB from 0 dB at every phase crossover{}", fmt_input(g_req), names.what),
         gm_worst,
         gm_worst.map_or(0.0, |v| (g_req - v) / g_req.max(1.0)),
     );
@@ -629,7 +630,7 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     let p_req = req.phase_margin_deg;
     let mut pm = check(
         names.pm,
-        format!("≥ {p_req}° (|PMᵢ|) at every gain crossover{}", names.what),
+        format!("≥ {}° (|PMᵢ|) at every gain crossover{}", fmt_input(p_req), names.what),
         pm_worst,
         pm_worst.map_or(0.0, |v| (p_req - v) / p_req.max(1.0)),
     );
