@@ -116,8 +116,10 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         if r.models.len() == 1 { "" } else { "s" }
     );
     crate::outln!("C(s) = {}", r.formula);
+    let arm = matches!(r.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     for p in &r.parameters {
-        crate::outln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), p.unit);
+        let unit = export::render::parameter_unit(&p.name, &p.unit, arm);
+        crate::outln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), unit);
     }
     crate::outln!(
         "controller: num = {:?}\n            den = {:?}",
