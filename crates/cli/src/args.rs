@@ -227,6 +227,15 @@ pub struct CertifyArgs {
     /// Payload mass range FROM:TO, kg (default: the result's uncertainty box, else the plant's mass).
     #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
     pub mass: Option<String>,
+    /// Plant numerator with interval coefficients, descending powers of s: each
+    /// coefficient a number or an interval LO:HI (e.g. "31" or "25:35"); with
+    /// --plant-den, certifies the controller on every plant of that family.
+    #[arg(long, value_name = "COEFFS", allow_hyphen_values = true, requires = "plant_den", conflicts_with = "plant")]
+    pub plant_num: Option<String>,
+    /// Plant denominator with interval coefficients (see --plant-num), e.g.
+    /// "1.2e-4 0 1.0:1.1 0 20:30".
+    #[arg(long, value_name = "COEFFS", allow_hyphen_values = true, requires = "plant_num")]
+    pub plant_den: Option<String>,
     /// Largest operating angle |q0|, rad, 0 ≤ q0 < π/2 (default: the result's box, else 0).
     #[arg(long, value_name = "MAX_RAD", allow_hyphen_values = true)]
     pub angle: Option<f64>,

@@ -69,8 +69,23 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
     let gm = a.gm.or(req.map(|r| r.0)).unwrap_or(20.0);
     let pm = a.pm.or(req.map(|r| r.1)).unwrap_or(40.0);
 
-    let cert = match plant_spec {
-        PlantSpec::FlexibleJoint(fj) => {
+    let interval_plant = match (&a.plant_num, &a.plant_den) {
+        (Some(n), Some(d)) => {
+            if k_flag.is_some() || mass_flag.is_some() || a.angle.is_some() {
+                return Err(CliError::input(
+                    "--k/--mass/--angle apply to the flexible-joint arm, not to --plant-num/--plant-den",
+                ));
+            }
+            Some((parse_interval_coefficients("--plant-num", n)?, parse_interval_coefficients("--plant-den", d)?))
+        }
+        _ => None,
+    };
+    let cert = match (plant_spec, interval_plant) {
+        (_, Some((num, den))) => {
+            let fam = box_certify::interval_plant_family(&c, &num, &den)?;
+            box_certify::certify_family(&fam, gm, pm)?
+        }
+        (PlantSpec::FlexibleJoint(fj), None) => {
             let bx = ArmBox {
                 k_nm_per_rad: k_flag.or(file_box.k).unwrap_or(DEFAULT_K),
                 mass_kg: mass_flag.or(file_box.mass).unwrap_or((fj.mass_kg, fj.mass_kg)),
@@ -80,7 +95,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
             bx.validate().map_err(|e| CliError::input(format!("box: {e}")))?;
             box_certify::certify_arm_box(&c, &bx, gm, pm)?
         }
-        PlantSpec::TransferFunction(t) => {
+        (PlantSpec::TransferFunction(t), None) => {
             if k_flag.is_some() || mass_flag.is_some() || a.angle.is_some() {
                 return Err(CliError::input(
                     "--k/--mass/--angle apply only to a flexible_joint plant (this plant is a fixed transfer function)",
@@ -106,6 +121,36 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
     } else {
         Err(CliError { message: cert.summary.clone(), code: EXIT_INFEASIBLE })
     }
+}
+
+/// Coefficients each given as a number or an interval `LO:HI`, descending
+/// powers of s; the error names the flag and the token.
+fn parse_interval_coefficients(flag: &str, s: &str) -> Result<Vec<(f64, f64)>, CliError> {
+    let cleaned = s.trim().trim_start_matches('[').trim_end_matches(']');
+    let mut out = Vec::new();
+    for tok in cleaned.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty()) {
+        let num = |t: &str| -> Result<f64, CliError> {
+            match t.parse::<f64>() {
+                Ok(v) if v.is_finite() => Ok(v),
+                _ => Err(CliError::input(format!("{flag}: \"{tok}\" is not a number or an interval LO:HI"))),
+            }
+        };
+        let (lo, hi) = match tok.split_once(':') {
+            Some((a, b)) => (num(a)?, num(b)?),
+            None => {
+                let v = num(tok)?;
+                (v, v)
+            }
+        };
+        if lo > hi {
+            return Err(CliError::input(format!("{flag}: interval \"{tok}\" is reversed (LO must be ≤ HI)")));
+        }
+        out.push((lo, hi));
+    }
+    if out.is_empty() {
+        return Err(CliError::input(format!("{flag}: no coefficients given")));
+    }
+    Ok(out)
 }
 
 /// The optional `uncertainty_box` of a result file.
@@ -181,12 +226,15 @@ fn fmt_v(v: Option<f64>) -> String {
     }
 }
 
-fn where_text(r: &RequirementResult) -> String {
+fn where_text(r: &RequirementResult, names: &[(String, f64, f64)]) -> String {
     match (&r.worst_arm_point, &r.worst_point) {
         (Some(p), _) => format!(
             "k = {:.4} N·m/rad, M = {:.4} kg, angle = {:.4} rad",
             p.k_nm_per_rad, p.mass_kg, p.angle_rad
         ),
+        (None, Some(p)) if !p.is_empty() && p.len() == names.len() => {
+            p.iter().zip(names).map(|(v, (n, _, _))| format!("{n} = {v:.6}")).collect::<Vec<_>>().join(", ")
+        }
         (None, Some(p)) if !p.is_empty() => format!("{p:?}"),
         _ => String::new(),
     }
@@ -200,11 +248,14 @@ fn print_certificate(c: &BoxCertificate) {
             "box: k ∈ [{}, {}] N·m/rad, M ∈ [{}, {}] kg, |angle| ≤ {} rad (gravity stiffness m ∈ [{:.4}, {:.4}] N·m/rad); loop order {}",
             b.k_nm_per_rad.0, b.k_nm_per_rad.1, b.mass_kg.0, b.mass_kg.1, b.angle_max_rad, m1, m2, c.loop_order
         );
-    } else {
+    } else if c.parameters.is_empty() {
         crate::outln!(
             "plant: fixed transfer function (no uncertain parameters); loop order {}",
             c.loop_order
         );
+    } else {
+        let p: Vec<String> = c.parameters.iter().map(|(n, lo, hi)| format!("{n} ∈ [{lo}, {hi}]")).collect();
+        crate::outln!("plant with interval coefficients: {}; loop order {}", p.join(", "), c.loop_order);
     }
     crate::outln!();
     crate::outln!("{:<14} {:<10} {:<26} where", "requirement", "verdict", "worst (proved ≥ / seen)");
@@ -214,7 +265,7 @@ fn print_certificate(c: &BoxCertificate) {
         } else {
             format!("{} / {} {}", fmt_v(r.worst_lower_bound), fmt_v(r.worst_observed), r.unit)
         };
-        crate::outln!("{:<14} {:<10} {:<26} {}", r.requirement, r.verdict.to_string(), worst, where_text(r));
+        crate::outln!("{:<14} {:<10} {:<26} {}", r.requirement, r.verdict.to_string(), worst, where_text(r, &c.parameters));
     }
     crate::outln!();
     for r in &c.requirements {
@@ -254,7 +305,7 @@ fn print_certificate(c: &BoxCertificate) {
             && c.requirements[0].verdict == Verdict::Proved
         {
             if let Some(_p) = &r.worst_point {
-                crate::outln!("  witness: {}", where_text(r));
+                crate::outln!("  witness: {}", where_text(r, &c.parameters));
             }
         }
     }
