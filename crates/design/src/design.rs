@@ -227,11 +227,12 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     // The nonlinear acceptance is screened only in the final polish below:
     // its simulations would dominate the cost of every feasible candidate.
     let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
-    let ((warm, convex_summary), global) = rayon::join(
-        || convex_warm_start(file, st.as_ref(), &plants),
-        || optimize::global_stage(&problem, &file.design.search),
-    );
-    let mut starts = global.map_err(DesignError)?;
+    // The convex path starts from the swarm's best point when that point
+    // stabilizes every scenario (the convex-concave procedure needs a
+    // stabilizing start); otherwise it searches its own start on a grid.
+    let mut starts = optimize::global_stage(&problem, &file.design.search).map_err(DesignError)?;
+    let seed = starts.first().map(|(u, _)| problem.to_params(u));
+    let (warm, convex_summary) = convex_warm_start(file, st.as_ref(), &plants, seed.as_deref());
     starts.extend(optimize::extra_starts(&problem, &warm));
     let mut outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError)?;
     let mut evaluations = outcome.evaluations;
@@ -407,6 +408,7 @@ fn convex_warm_start(
     file: &DesignFile,
     st: &dyn Structure,
     plants: &[TransferFunction],
+    seed: Option<&[f64]>,
 ) -> (Vec<Vec<f64>>, Option<ConvexSummary>) {
     let req = &file.requirements;
     let objective = file.design.objective;
@@ -428,19 +430,49 @@ fn convex_warm_start(
             };
             return (warm, Some(summary));
         }
+        let defaults = convex::ConvexPidSettings::default();
         let cs = convex::ConvexPidSettings {
             gm_db: Some(req.gain_margin_db),
             pm_deg: Some(req.phase_margin_deg),
-            ..Default::default()
+            // With a sensitivity bound of its own, the design's; T is then
+            // left to the exact checks.
+            ms_max: req.max_ms.unwrap_or(defaults.ms_max),
+            mt_max: if req.max_ms.is_some() { f64::INFINITY } else { defaults.mt_max },
+            // |C(jω)| → Kd·ωf²/ω above the filter: the noise bound at its band's start.
+            max_noise_gain: match (req.max_noise_gain, req.noise_band_from_rad_s) {
+                (Some(n), Some(w)) => Some(n * w),
+                _ => None,
+            },
+            ..defaults
         };
-        // A reduced filter grid (the convex path's own default has 24 filters):
-        // as a warm start, speed matters more than the last bit of Ki.
-        let wfs = match convex::default_filter_grid(plants) {
-            Ok((w, _)) => w,
-            Err(_) => return (warm, None),
+        // The swarm's best as (Kp, Ki, Kd, ωf, ζf), when it stabilizes every scenario.
+        let seeded = seed.and_then(|p| {
+            let pid = if first_part == "pid2z" {
+                [2.0 * p[2] * p[1] * p[0], p[1] * p[1] * p[0], p[0], p[3], p[4]]
+            } else {
+                [p[0], p[1], p[2], p[3], p[4]]
+            };
+            let c = st.transfer_function(p).ok()?;
+            let stable = plants.iter().all(|g| {
+                plant::stability::closed_loop_stability(&c.series(g))
+                    .is_ok_and(|s| s == plant::stability::Stability::Stable)
+            });
+            stable.then_some(pid)
+        });
+        let attempt = match seeded {
+            Some(pid) => convex::design_pid_fixed_filter(plants, pid[3], pid[4], [pid[0], pid[1], pid[2]], &cs),
+            None => {
+                // A reduced filter grid (the convex path's own default has 24
+                // filters): as a warm start, speed matters more than the last bit of Ki.
+                let wfs = match convex::default_filter_grid(plants) {
+                    Ok((w, _)) => w,
+                    Err(_) => return (warm, None),
+                };
+                let wfs: Vec<f64> = wfs.iter().skip(1).take(4).copied().collect();
+                convex::design_pid_convex_over(plants, &wfs, &[0.3, 0.7], &cs)
+            }
         };
-        let wfs: Vec<f64> = wfs.iter().skip(1).take(4).copied().collect();
-        match convex::design_pid_convex_over(plants, &wfs, &[0.3, 0.7], &cs) {
+        match attempt {
             Ok(r) => {
                 let pid = vec![r.kp, r.ki, r.kd, r.wf_rad_s, r.zf];
                 let mut full = if first_part == "pid2z" {
