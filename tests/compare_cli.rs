@@ -214,3 +214,32 @@ fn compare_recomputes_the_box_and_never_claims_a_failing_design() {
         }
     }
 }
+
+#[test]
+fn report_shows_the_box_heat_maps_and_the_disturbance_response() {
+    let fx: serde_json::Value =
+        serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let d = scratch("report-box");
+    for (name, c, meets) in [("fragile", &fx["fragile"], false), ("robust", &fx["controller"], true)] {
+        let p = d.join(format!("{name}.json"));
+        std::fs::write(&p, box_result(&nums(&c["num"]), &nums(&c["den"]))).unwrap();
+        let out_dir = d.join(format!("rep-{name}"));
+        let out = flexloop(&["report", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+        assert!(out.status.success(), "{name}: {}", String::from_utf8_lossy(&out.stderr));
+        for f in ["box.png", "box.svg", "disturbance.png", "disturbance.svg"] {
+            assert!(out_dir.join(f).is_file(), "{name}: {f} missing");
+        }
+        let md = std::fs::read_to_string(out_dir.join("summary.md")).unwrap();
+        let svg = std::fs::read_to_string(out_dir.join("box.svg")).unwrap();
+        if meets {
+            assert!(md.contains("Meets the specification over the box: yes"), "{md}");
+            assert!(!svg.contains("fails a requirement"), "no failing cell for the robust design");
+        } else {
+            assert!(md.contains("Meets the specification over the box: NO"), "{md}");
+            assert!(svg.contains("fails a requirement"), "failing cells are marked");
+        }
+    }
+}

@@ -15,6 +15,7 @@ pub mod figure;
 pub mod figures;
 pub mod glyphs;
 pub mod plot;
+pub mod robustness;
 pub mod table;
 
 pub use compare::{compare, Comparison};
@@ -132,6 +133,15 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     ];
     if runs.iter().any(|r| r.nonlinear.is_some()) {
         figs.push(figures::nonlinear(&runs, arm_horizon));
+    }
+    // Over the box: heat maps, and the load-disturbance responses watched
+    // long enough to see them ring (three times the settling bound, ≥ 30 s).
+    if let Some(f) = robustness::heat_maps(result, &c)? {
+        figs.push(f);
+    }
+    if result.uncertainty_box.is_some() || result.requirements.max_disturbance_settling_s.is_some() {
+        let h = (3.0 * result.requirements.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
+        figs.push(robustness::disturbance(&c, &loops, h)?);
     }
     let mut files = Vec::new();
     let mut rendered = Vec::new();

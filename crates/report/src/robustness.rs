@@ -1,0 +1,227 @@
+//! Figures of the design over its uncertainty box: heat maps over the two
+//! continuous parameters (the worst normalized distance to any requirement's
+//! bound, the reference settling time, the load-disturbance settling time),
+//! each with its worst point marked, and the load-disturbance responses of
+//! the models shown beside their reference steps. Every value is recomputed
+//! from the controller with the design crate's exact evaluation
+//! ([`design::evaluate::evaluate`], [`Mode::Full`]).
+
+use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
+use crate::figures::ModelLoops;
+use design::evaluate::{evaluate, Mode, ModelEvaluation};
+use design::model_set::{Param, ParamPoint, UncertaintyBox};
+use design::result_file::ResultFile;
+use plant::{timeresp, TransferFunction};
+use rayon::prelude::*;
+
+/// Grid values per continuous dimension of the heat maps.
+pub const HEAT_GRID: usize = 15;
+
+/// One evaluated cell.
+struct Cell {
+    x: f64,
+    y: f64,
+    ev: Option<ModelEvaluation>,
+}
+
+/// The heat maps of a result whose box has exactly two continuous
+/// dimensions (None otherwise).
+pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Figure>, String> {
+    let Some(bx) = result.uncertainty_box()? else { return Ok(None) };
+    let dims: Vec<_> = bx.dims.iter().filter(|d| d.interval.from < d.interval.to).copied().collect();
+    if dims.len() != 2 || !bx.lists.is_empty() {
+        return Ok(None);
+    }
+    let (dx, dy) = (dims[0], dims[1]);
+    let xs = dx.interval.grid(HEAT_GRID);
+    let ys = dy.interval.grid(HEAT_GRID);
+    let req = &result.requirements;
+    let points: Vec<(f64, f64)> = xs.iter().flat_map(|&x| ys.iter().map(move |&y| (x, y))).collect();
+    let cells: Vec<Cell> = points
+        .par_iter()
+        .map(|&(x, y)| {
+            let pt = point(&bx, dx.param, x, dy.param, y);
+            let ev = bx
+                .model_at(&pt)
+                .ok()
+                .and_then(|m| evaluate(c, &m.tf, req, result.objective, Mode::Full).ok());
+            Cell { x, y, ev }
+        })
+        .collect();
+    let hx = 0.5 * (xs[1] - xs[0]);
+    let hy = 0.5 * (ys[1] - ys[0]);
+    let label = |p: Param| match p {
+        Param::K => "joint stiffness k (N·m/rad)",
+        Param::Mass => "link mass M (kg)",
+        Param::Angle => "operating angle q0 (rad)",
+        Param::Length => "length l (m)",
+        Param::LinkDamping => "link damping (N·m·s/rad)",
+        Param::MotorDamping => "motor damping (N·m·s/rad)",
+    };
+    // Slack: minus the largest signed normalized distance to a bound over the
+    // graded requirements (> 0: they all hold). Stability and zero
+    // steady-state error are pass/fail (their failures are the red crosses).
+    let slack = |e: &ModelEvaluation| {
+        -e.checks
+            .iter()
+            .filter(|c| !matches!(c.requirement, "closed_loop_stable" | "sampled_stable" | "zero_steady_state_error"))
+            .map(|c| c.margin)
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let panel = |title: &str, value: &dyn Fn(&ModelEvaluation) -> Option<f64>, worst_is_max: bool, unit: &str| {
+        let vals: Vec<Option<f64>> =
+            cells.iter().map(|c| c.ev.as_ref().and_then(value).filter(|v| v.is_finite())).collect();
+        let finite: Vec<f64> = vals.iter().flatten().copied().collect();
+        let (lo, hi) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let mut items = Vec::new();
+        for (cell, v) in cells.iter().zip(&vals) {
+            let color = match v {
+                Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }, worst_is_max),
+                None => Rgb(60, 60, 60),
+            };
+            items.push(Item::Area {
+                label: None,
+                points: vec![
+                    (cell.x - hx, cell.y - hy),
+                    (cell.x + hx, cell.y - hy),
+                    (cell.x + hx, cell.y + hy),
+                    (cell.x - hx, cell.y + hy),
+                ],
+                color,
+                opacity: 1.0,
+            });
+        }
+        // Failing cells (any requirement) get a red cross.
+        let failing: Vec<(f64, f64)> =
+            cells.iter().filter(|c| c.ev.as_ref().is_none_or(|e| !e.pass)).map(|c| (c.x, c.y)).collect();
+        if !failing.is_empty() {
+            items.push(Item::Points {
+                label: Some(format!("fails a requirement ({} cells)", failing.len())),
+                points: failing,
+                color: RED,
+                shape: Shape::Cross,
+                size: 6,
+            });
+        }
+        let worst = cells
+            .iter()
+            .zip(&vals)
+            .filter_map(|(c, v)| v.map(|v| (c, v)))
+            .max_by(|a, b| if worst_is_max { a.1.total_cmp(&b.1) } else { b.1.total_cmp(&a.1) });
+        if let Some((cell, v)) = worst {
+            items.push(Item::Points {
+                label: Some(format!(
+                    "worst {} {unit} at ({}, {})",
+                    crate::table::fmt_sig(v, 4),
+                    crate::table::fmt_sig(cell.x, 4),
+                    crate::table::fmt_sig(cell.y, 4)
+                )),
+                points: vec![(cell.x, cell.y)],
+                color: BLACK,
+                shape: Shape::Circle,
+                size: 9,
+            });
+        }
+        items.push(Item::Text {
+            at: (dx.interval.from, dy.interval.to + 1.9 * hy),
+            text: format!(
+                "{} {unit} (light) … {} {unit} (dark)",
+                crate::table::fmt_sig(if worst_is_max { lo } else { hi }, 4),
+                crate::table::fmt_sig(if worst_is_max { hi } else { lo }, 4)
+            ),
+            color: BLACK,
+        });
+        Panel {
+            title: title.to_string(),
+            x: Axis::linear(label(dx.param), dx.interval.from - hx, dx.interval.to + hx),
+            y: Axis::linear(label(dy.param), dy.interval.from - hy, dy.interval.to + 3.0 * hy),
+            items,
+            legend: Some(LegendAt::Below),
+        }
+    };
+    let panels = vec![
+        panel("smallest normalized slack to a bound (< 0: fails)", &|e| Some(slack(e)), false, ""),
+        panel("reference 2 % settling time", &|e| e.settling_time_s, true, "s"),
+        panel("load-disturbance settling time", &|e| e.disturbance_settling_s, true, "s"),
+    ];
+    Ok(Some(Figure {
+        name: "box".into(),
+        title: "The design over its uncertainty box".into(),
+        caption: format!(
+            "Every requirement recomputed on a {HEAT_GRID} × {HEAT_GRID} grid over the box ({} × {}): the \
+             smallest normalized distance of any requirement to its bound (negative where one fails, red \
+             crosses), the closed-loop reference 2 % settling time and the settling time of the link angle \
+             after a load-torque step (to {} % of its peak). Darker is worse; the worst cell is circled.",
+            label(dx.param),
+            label(dy.param),
+            crate::table::fmt_sig(req.disturbance_band_pct, 3)
+        ),
+        width: 1500,
+        height: 560,
+        rows: 1,
+        cols: 3,
+        panels,
+    }))
+}
+
+/// The load-disturbance response y = G/(1 + C·G) to a unit torque step, for
+/// the models shown, over `horizon_s` (long enough to see the ringing).
+pub fn disturbance(c: &TransferFunction, loops: &[ModelLoops], horizon_s: f64) -> Result<Figure, String> {
+    let mut items = Vec::new();
+    let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
+    for m in loops {
+        let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))
+            .map_err(|e| e.to_string())?;
+        let r = timeresp::step_response(&gd, Some(horizon_s), Some(3000)).map_err(|e| e.to_string())?;
+        let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
+        for &(_, y) in &pts {
+            if y.is_finite() {
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+        items.push(Item::Line {
+            label: Some(m.label.clone()),
+            points: pts,
+            color: crate::figure::model_color(m.index),
+            dash: Dash::Solid,
+            width: 2,
+        });
+    }
+    let pad = 0.05 * (hi - lo).max(1e-9);
+    Ok(Figure {
+        name: "disturbance".into(),
+        title: "Load-torque disturbance: link angle after a 1 N·m step at the motor".into(),
+        caption: format!(
+            "The link angle y = G/(1 + C·G) after a unit step of torque at the plant input, linear model, \
+             over {} s: how far a load pushes the arm and how long it rings.",
+            crate::table::fmt_sig(horizon_s, 3)
+        ),
+        width: 1100,
+        height: 520,
+        rows: 1,
+        cols: 1,
+        panels: vec![Panel {
+            title: "link angle per N·m of load torque".into(),
+            x: Axis::linear("time t (s)", 0.0, horizon_s),
+            y: Axis::linear("link angle qa (rad per N·m)", lo - pad, hi + pad),
+            items,
+            legend: Some(LegendAt::Right),
+        }],
+    })
+}
+
+fn point(bx: &UncertaintyBox, px: Param, x: f64, py: Param, y: f64) -> ParamPoint {
+    let _ = bx;
+    ParamPoint { values: vec![(px, x), (py, y)] }
+}
+
+/// Light (good) to dark (worst): pale yellow to dark purple. `t` ∈ [0, 1]
+/// is the position between the smallest and the largest value; when
+/// `worst_is_max` is false the scale is reversed.
+fn ramp(t: f64, worst_is_max: bool) -> Rgb {
+    let t = if worst_is_max { t } else { 1.0 - t }.clamp(0.0, 1.0);
+    let (a, b) = ((253.0, 231.0, 160.0), (60.0, 15.0, 100.0));
+    let mix = |u: f64, v: f64| (u + (v - u) * t).round() as u8;
+    Rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
+}
