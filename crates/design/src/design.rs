@@ -460,7 +460,15 @@ fn convex_warm_start(
             stable.then_some(pid)
         });
         let attempt = match seeded {
-            Some(pid) => convex::design_pid_fixed_filter(plants, pid[3], pid[4], [pid[0], pid[1], pid[2]], &cs),
+            // From a stabilizing start the forbidden GM/PM disks are left out:
+            // on the undamped arm the loop's resonance circles sweep through
+            // them at frequencies where no crossover is (the exact checks
+            // pass, the disk rows cannot), so phase 1 stalls. Ms (and the
+            // noise bound) stay; the local search enforces GM/PM exactly.
+            Some(pid) => {
+                let cs = convex::ConvexPidSettings { gm_db: None, pm_deg: None, ..cs.clone() };
+                convex::design_pid_fixed_filter(plants, pid[3], pid[4], [pid[0], pid[1], pid[2]], &cs)
+            }
             None => {
                 // A reduced filter grid (the convex path's own default has 24
                 // filters): as a warm start, speed matters more than the last bit of Ki.
