@@ -243,9 +243,12 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     let mut rounds = Vec::new();
     if let Some(b) = bx.as_ref().filter(|b| b.is_continuous()) {
         let round_settings = SearchSettings { hops: 2, ..file.design.search.clone() };
+        // The rounds search the coarse grid; once it finds nothing, the final
+        // grid is searched too, so the certification grid finds nothing new.
+        let mut grid = bs.grid_points;
         for _ in 0..bs.max_rounds {
             let c = st.transfer_function(&outcome.params)?;
-            let check = box_search::check_box(&c, b, req, objective, bs.grid_points, bs.refine_evaluations)?;
+            let check = box_search::check_box(&c, b, req, objective, grid, bs.refine_evaluations)?;
             let mut added = Vec::new();
             let mut failing = Vec::new();
             let mut candidates: Vec<&ParamPoint> = Vec::new();
@@ -269,6 +272,10 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
                 models.push(m);
             }
             if added.is_empty() {
+                if grid < bs.final_grid_points {
+                    grid = bs.final_grid_points;
+                    continue;
+                }
                 break;
             }
             let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
