@@ -243,3 +243,25 @@ fn report_shows_the_box_heat_maps_and_the_disturbance_response() {
         }
     }
 }
+
+/// A loop made unstable by a 100× gain: its responses grow past the double
+/// range over the plot horizon; the report draws them as far as they stay
+/// finite instead of failing ("time response overflowed").
+#[test]
+fn report_of_an_unstable_loop_draws_its_divergence() {
+    let fx: serde_json::Value =
+        serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
+    let nums = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
+    };
+    let d = scratch("report-unstable");
+    let num: Vec<f64> = nums(&fx["fragile"]["num"]).iter().map(|v| 100.0 * v).collect();
+    let p = d.join("g100.json");
+    std::fs::write(&p, box_result(&num, &nums(&fx["fragile"]["den"]))).unwrap();
+    let out_dir = d.join("rep");
+    let out = flexloop(&["report", p.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let md = std::fs::read_to_string(out_dir.join("summary.md")).unwrap();
+    assert!(md.contains("Meets the specification over the box: NO"), "{md}");
+    assert!(out_dir.join("step.png").is_file());
+}

@@ -6,7 +6,7 @@ use design::model_set::PlantSpec;
 use design::result_file::ResultFile;
 use plant::flexible_joint::{FlexibleJoint, Trajectory};
 use plant::ode::OdeOptions;
-use plant::timeresp::{self, TimeResponse};
+use plant::timeresp::TimeResponse;
 use plant::{PlantError, TransferFunction};
 use serde::Serialize;
 
@@ -164,8 +164,8 @@ pub fn simulate_all(
             r.output.iter_mut().for_each(|v| *v *= opts.step_rad);
             r
         };
-        let lin_qa = scale(timeresp::step_response(&t, Some(opts.horizon_s), Some(n))?);
-        let lin_tau = scale(timeresp::step_response(&cs, Some(opts.horizon_s), Some(n))?);
+        let lin_qa = scale(crate::figures::bounded_step_response(&t, opts.horizon_s, n)?);
+        let lin_tau = scale(crate::figures::bounded_step_response(&cs, opts.horizon_s, n)?);
         let linear_peak_torque_nm = lin_tau.output.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut run = ArmRun {
             label: m.label.clone(),

@@ -134,9 +134,14 @@ impl Axis {
     }
 }
 
-/// A range that plotters can draw: finite, non-empty.
+/// Largest |axis end| drawn: plotters computes tick positions in integers,
+/// which overflow for ranges near the double limit (a diverging response).
+const AXIS_LIMIT: f64 = 1e12;
+
+/// A range that plotters can draw: finite, non-empty, within ±[`AXIS_LIMIT`]
+/// (a curve beyond it is clipped, and its divergence shows at the edge).
 fn sane_range(min: f64, max: f64) -> (f64, f64) {
-    let (mut a, mut b) = (min, max);
+    let (mut a, mut b) = (min.clamp(-AXIS_LIMIT, AXIS_LIMIT), max.clamp(-AXIS_LIMIT, AXIS_LIMIT));
     if !a.is_finite() {
         a = -1.0;
     }

@@ -428,6 +428,25 @@ fn samples(cmp_poles: &[Complex64], horizon: f64) -> usize {
     ((horizon * w / std::f64::consts::TAU * 20.0) as usize).clamp(2000, 20000)
 }
 
+/// The step response of `g` over `[0, horizon_s]`, or — when it grows past
+/// the double range there (an unstable loop) — over the longest span, halving
+/// the horizon, on which it stays finite; the response is then drawn as far
+/// as it can be, and its divergence shows in the plot.
+pub fn bounded_step_response(
+    g: &TransferFunction,
+    horizon_s: f64,
+    n_points: usize,
+) -> Result<timeresp::TimeResponse, PlantError> {
+    let mut h = horizon_s;
+    for _ in 0..60 {
+        match timeresp::step_response(g, Some(h), Some(n_points)) {
+            Err(PlantError::Numerical { .. }) if h > 1e-9 => h *= 0.5,
+            r => return r,
+        }
+    }
+    timeresp::step_response(g, Some(h), Some(n_points))
+}
+
 /// Closed-loop unit-step responses, one row per shown model: the transient
 /// (plant alone under unity feedback vs the compensated loop) and the tail
 /// (the compensated loop's deviation from its final value, up to five time
@@ -445,9 +464,9 @@ pub fn step(
         let mc = &cmp.models[ml.index];
         let tb = ml.g.unity_feedback()?;
         let ta = ml.l.unity_feedback()?;
-        let rb = timeresp::step_response(&tb, Some(horizon), Some(4000))?;
+        let rb = bounded_step_response(&tb, horizon, 4000)?;
         let ra =
-            timeresp::step_response(&ta, Some(horizon), Some(samples(&mc.after.closed_loop_poles, horizon)))?;
+            bounded_step_response(&ta, horizon, samples(&mc.after.closed_loop_poles, horizon))?;
         let (mut lo, mut hi) =
             finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
         lo = lo.min(-0.05);
@@ -494,7 +513,7 @@ pub fn step(
             legend: Some(LegendAt::Below),
         });
         // The tail: deviation from the final value.
-        let rt = timeresp::step_response(&ta, Some(tail), Some(samples(&mc.after.closed_loop_poles, tail)))?;
+        let rt = bounded_step_response(&ta, tail, samples(&mc.after.closed_loop_poles, tail))?;
         let yf = mc.after.final_value.unwrap_or(1.0);
         let dev: Vec<(f64, f64)> = rt.time_s.iter().cloned().zip(rt.output.iter().map(|y| y - yf)).collect();
         let late: Vec<f64> = dev.iter().filter(|p| p.0 >= horizon).map(|p| p.1.abs()).collect();

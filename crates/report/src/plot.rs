@@ -358,6 +358,9 @@ where
         Item::Line { points, color: c, dash, width, .. } => {
             let style = ShapeStyle { color: color(*c).to_rgba(), filled: false, stroke_width: *width };
             for piece in clip_polyline(points, x, y) {
+                // Clipped points lie on the axes up to rounding; clamp them so
+                // that plotters' pixel mapping (i32) cannot overflow.
+                let piece: Vec<(f64, f64)> = piece.into_iter().map(|p| clamp_point(x, y, p)).collect();
                 for p in &piece {
                     grow(&mut bb, chart.plotting_area().map_coordinate(p), (*width as i32 + 1) / 2);
                 }

@@ -11,7 +11,7 @@ use crate::figures::ModelLoops;
 use design::evaluate::{evaluate, Mode, ModelEvaluation};
 use design::model_set::{Param, ParamPoint, UncertaintyBox};
 use design::result_file::ResultFile;
-use plant::{timeresp, TransferFunction};
+use plant::TransferFunction;
 use rayon::prelude::*;
 
 /// Grid values per continuous dimension of the heat maps.
@@ -172,7 +172,7 @@ pub fn disturbance(c: &TransferFunction, loops: &[ModelLoops], horizon_s: f64) -
     for m in loops {
         let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))
             .map_err(|e| e.to_string())?;
-        let r = timeresp::step_response(&gd, Some(horizon_s), Some(3000)).map_err(|e| e.to_string())?;
+        let r = crate::figures::bounded_step_response(&gd, horizon_s, 3000).map_err(|e| e.to_string())?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
         for &(_, y) in &pts {
             if y.is_finite() {
