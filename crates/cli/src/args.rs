@@ -114,6 +114,10 @@ pub struct DesignArgs {
     /// Also print every requirement on every scenario (not only the worst case of each).
     #[arg(long)]
     pub verbose: bool,
+    /// When stderr is not a terminal, print one progress line per stage there
+    /// (`flexloop: progress: …`); on a terminal the stage is always shown.
+    #[arg(long)]
+    pub progress: bool,
 }
 
 /// `--seed`: a non-negative integer; a negative or fractional one is named

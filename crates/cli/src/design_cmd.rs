@@ -9,8 +9,6 @@ use std::path::PathBuf;
 
 /// Result file written when --out is not given.
 const DEFAULT_OUT: &str = "flexloop-result.json";
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 pub fn run(a: &DesignArgs) -> Result<(), CliError> {
@@ -43,7 +41,7 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     // Before the search: an existing or unwritable --out fails now, not
     // after minutes of computing.
     files::check_writable(&out, force)?;
-    let result = with_progress(|| design::run(&file)).map_err(|e| CliError::input(e.to_string()))?;
+    let result = run_design(&file, a.progress).map_err(|e| CliError::input(e.to_string()))?;
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
     files::write_atomic(&out, json.as_bytes(), force)?;
     if a.json {
@@ -68,33 +66,33 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     Ok(())
 }
 
-/// Show elapsed time on stderr while `f` runs, after one second, when stderr is a terminal.
-fn with_progress<T>(f: impl FnOnce() -> T) -> T {
-    if !std::io::stderr().is_terminal() {
-        return f();
-    }
-    let done = Arc::new(AtomicBool::new(false));
-    let flag = done.clone();
+/// Run the design showing its stage: on a terminal a spinner with the
+/// elapsed time and the current stage (indicatif); otherwise, with
+/// `--progress`, one `flexloop: progress: [t s] stage` line per stage on
+/// stderr (without it nothing, so that a failing run's stderr stays one line).
+fn run_design(file: &DesignFile, lines: bool) -> Result<DesignResult, design::design::DesignError> {
+    use std::io::Write;
     let start = Instant::now();
-    let h = std::thread::spawn(move || {
-        let spin = ['|', '/', '-', '\\'];
-        let mut i = 0;
-        while !flag.load(Ordering::Relaxed) {
-            std::thread::sleep(Duration::from_millis(100));
-            let t = start.elapsed().as_secs_f64();
-            if t > 1.0 {
-                eprint!("\r{} designing… {:.1} s", spin[i % 4], t);
-                i += 1;
-            }
+    if std::io::stderr().is_terminal() {
+        let pb = indicatif::ProgressBar::new_spinner();
+        if let Ok(style) = indicatif::ProgressStyle::with_template("{spinner} {elapsed:>4} {msg}") {
+            pb.set_style(style);
         }
-        if start.elapsed().as_secs_f64() > 1.0 {
-            eprint!("\r{:40}\r", "");
-        }
-    });
-    let out = f();
-    done.store(true, Ordering::Relaxed);
-    let _ = h.join();
-    out
+        pb.enable_steady_tick(Duration::from_millis(120));
+        let r = design::run_with_progress(file, &|stage| pb.set_message(stage.to_string()));
+        pb.finish_and_clear();
+        return r;
+    }
+    if lines {
+        return design::run_with_progress(file, &|stage| {
+            let _ = writeln!(
+                std::io::stderr(),
+                "flexloop: progress: [{:.1} s] {stage}",
+                start.elapsed().as_secs_f64()
+            );
+        });
+    }
+    design::run(file)
 }
 
 /// `v` with `decimals` decimals when finite and of ordinary size, else as

@@ -184,6 +184,17 @@ impl From<PlantError> for DesignError {
 
 /// Run the whole design described by `file`.
 pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
+    run_with_progress(file, &|_| {})
+}
+
+/// [`run`], calling `progress` with a one-line description at the start of
+/// each stage (global search, convex warm start, local search, each box
+/// round, the nonlinear polish, the final certification), with the cost
+/// evaluations so far.
+pub fn run_with_progress(
+    file: &DesignFile,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<DesignResult, DesignError> {
     let start = Instant::now();
     file.requirements.validate().map_err(DesignError)?;
     let models = file.models.expand(&file.plant)?;
@@ -230,10 +241,24 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     // The convex path starts from the swarm's best point when that point
     // stabilizes every scenario (the convex-concave procedure needs a
     // stabilizing start); otherwise it searches its own start on a grid.
+    let ss = &file.design.search;
+    progress(&format!(
+        "global search: {} scenarios, {} swarms of {} particles × {} iterations",
+        plants.len(),
+        ss.swarms,
+        (ss.particles / ss.swarms.max(1)).max(4),
+        ss.iterations
+    ));
     let mut starts = optimize::global_stage(&problem, &file.design.search).map_err(DesignError)?;
+    progress(&format!("convex warm start (clarabel), {} evaluations so far", problem.evaluations()));
     let seed = starts.first().map(|(u, _)| problem.to_params(u));
     let (warm, convex_summary) = convex_warm_start(file, st.as_ref(), &plants, seed.as_deref());
     starts.extend(optimize::extra_starts(&problem, &warm));
+    progress(&format!(
+        "local search: Nelder–Mead from {} starts, {} evaluations so far",
+        starts.len(),
+        problem.evaluations()
+    ));
     let mut outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError)?;
     let mut evaluations = outcome.evaluations;
     drop(problem);
@@ -246,7 +271,11 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         // The rounds search the coarse grid; once it finds nothing, the final
         // grid is searched too, so the certification grid finds nothing new.
         let mut grid = bs.grid_points;
-        for _ in 0..bs.max_rounds {
+        for round in 1..=bs.max_rounds {
+            progress(&format!(
+                "box search {round}: {grid}-point grid per interval, {} scenarios, {evaluations} evaluations so far",
+                plants.len()
+            ));
             let c = st.transfer_function(&outcome.params)?;
             let check = box_search::check_box(&c, b, req, objective, grid, bs.refine_evaluations)?;
             let mut added = Vec::new();
@@ -293,6 +322,7 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
     if let Some((fj, acc)) = &nonlinear_screen {
         let c = st.transfer_function(&outcome.params)?;
         if nonlinear::screen_nonlinear(&c, fj, acc) > 0.0 {
+            progress(&format!("nonlinear polish, {evaluations} evaluations so far"));
             let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
             let polish = SearchSettings {
                 local_iterations: 200,
@@ -307,6 +337,10 @@ pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
         }
     }
 
+    progress(&format!(
+        "final certification: {} scenarios, the box, the proof, the nonlinear arm ({evaluations} evaluations)",
+        plants.len()
+    ));
     let c = st.transfer_function(&outcome.params)?;
     let cert = evaluate::certify(&c, &plants, req, objective)?;
     let box_check = match bx.as_ref().filter(|b| b.is_continuous()) {

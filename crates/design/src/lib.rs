@@ -23,4 +23,4 @@ pub mod structure;
 pub mod sweep;
 
 pub use config::DesignFile;
-pub use design::{run, DesignResult};
+pub use design::{run, run_with_progress, DesignResult};
