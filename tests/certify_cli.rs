@@ -129,15 +129,39 @@ fn bad_input_exits_2_naming_the_flag_and_value() {
 #[test]
 fn interval_coefficient_plant_matches_the_routh_condition() {
     let ok = flexloop(&[
-        "certify", "--num", "2", "--den", "1", "--plant-num", "1", "--plant-den", "1 2:3 2:3 1", "--gm", "0",
-        "--pm", "0", "--json",
+        "certify",
+        "--num",
+        "2",
+        "--den",
+        "1",
+        "--plant-num",
+        "1",
+        "--plant-den",
+        "1 2:3 2:3 1",
+        "--gm",
+        "0",
+        "--pm",
+        "0",
+        "--json",
     ]);
     assert_eq!(ok.status.code(), Some(0), "{}", String::from_utf8_lossy(&ok.stderr));
     let v: serde_json::Value = serde_json::from_slice(&ok.stdout).unwrap();
     assert_eq!(v["requirements"][0]["verdict"], "proved");
     let bad = flexloop(&[
-        "certify", "--num", "3.5", "--den", "1", "--plant-num", "1", "--plant-den", "1 2:3 2:3 1", "--gm", "0",
-        "--pm", "0", "--json",
+        "certify",
+        "--num",
+        "3.5",
+        "--den",
+        "1",
+        "--plant-num",
+        "1",
+        "--plant-den",
+        "1 2:3 2:3 1",
+        "--gm",
+        "0",
+        "--pm",
+        "0",
+        "--json",
     ]);
     assert_eq!(bad.status.code(), Some(3));
     let v: serde_json::Value = serde_json::from_slice(&bad.stdout).unwrap();
@@ -145,7 +169,8 @@ fn interval_coefficient_plant_matches_the_routh_condition() {
     assert_eq!(st["verdict"], "violated");
     let p: Vec<f64> = st["worst_point"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
     assert!(p[0] * p[1] < 4.5, "the named point {p:?} must violate a2·a1 > 4.5");
-    let rev = flexloop(&["certify", "--num", "2", "--den", "1", "--plant-num", "1", "--plant-den", "1 3:2 1"]);
+    let rev =
+        flexloop(&["certify", "--num", "2", "--den", "1", "--plant-num", "1", "--plant-den", "1 3:2 1"]);
     assert_eq!(rev.status.code(), Some(2));
     let e = String::from_utf8_lossy(&rev.stderr);
     assert!(e.contains("--plant-den") && e.contains("3:2"), "{e}");

@@ -189,15 +189,12 @@ fn box_result(num: &[f64], den: &[f64]) -> String {
 
 #[test]
 fn compare_recomputes_the_box_and_never_claims_a_failing_design() {
-    let fx: serde_json::Value =
-        serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
+    let fx: serde_json::Value = serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
     let nums = |v: &serde_json::Value| -> Vec<f64> {
         v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
     };
     let d = scratch("compare-box");
-    for (name, c, meets) in
-        [("fragile", &fx["fragile"], false), ("robust", &fx["controller"], true)]
-    {
+    for (name, c, meets) in [("fragile", &fx["fragile"], false), ("robust", &fx["controller"], true)] {
         let p = d.join(format!("{name}.json"));
         std::fs::write(&p, box_result(&nums(&c["num"]), &nums(&c["den"]))).unwrap();
         let out = flexloop(&["compare", p.to_str().unwrap()]);
@@ -217,8 +214,7 @@ fn compare_recomputes_the_box_and_never_claims_a_failing_design() {
 
 #[test]
 fn report_shows_the_box_heat_maps_and_the_disturbance_response() {
-    let fx: serde_json::Value =
-        serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
+    let fx: serde_json::Value = serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
     let nums = |v: &serde_json::Value| -> Vec<f64> {
         v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
     };
@@ -249,8 +245,7 @@ fn report_shows_the_box_heat_maps_and_the_disturbance_response() {
 /// finite instead of failing ("time response overflowed").
 #[test]
 fn report_of_an_unstable_loop_draws_its_divergence() {
-    let fx: serde_json::Value =
-        serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
+    let fx: serde_json::Value = serde_json::from_str(include_str!("reference/robust_fixtures.json")).unwrap();
     let nums = |v: &serde_json::Value| -> Vec<f64> {
         v.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()
     };

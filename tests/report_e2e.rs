@@ -239,7 +239,8 @@ fn browser_screenshot(dir: &Path, html: &Path) {
     let bode = chromium_shot(&chromium, dir, &page, "screenshot-page.png", 9000);
     let c = report::figure::model_color(0);
     let near = |p: &[u8; 3]| {
-        (p[0] as i32 - c.0 as i32).abs() + (p[1] as i32 - c.1 as i32).abs() + (p[2] as i32 - c.2 as i32).abs() < 40
+        (p[0] as i32 - c.0 as i32).abs() + (p[1] as i32 - c.1 as i32).abs() + (p[2] as i32 - c.2 as i32).abs()
+            < 40
     };
     let curve_px = bode.rgb.iter().filter(|p| near(p)).count();
     println!("browser screenshot of the whole page: {curve_px} pixels of the model colour");

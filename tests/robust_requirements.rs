@@ -59,11 +59,20 @@ fn every_requirement_matches_the_python_reference() {
             ("cs_peak_above_30", ev.cs_peak, 1e-7, 0.0),
             ("sampled_phase_margin_deg", s.phase_margin_deg, 0.0, 1e-4),
             ("sampled_gain_margin_db", s.gain_margin_db, 0.0, 1e-4),
-            ("sampled_stable", Some(if s.stability == plant::stability::Stability::Stable { 1.0 } else { 0.0 }), 0.0, 0.0),
+            (
+                "sampled_stable",
+                Some(if s.stability == plant::stability::Stability::Stable { 1.0 } else { 0.0 }),
+                0.0,
+                0.0,
+            ),
         ];
         for (name, got, rel, abs) in rows {
             let want = if name == "sampled_stable" {
-                if p[name].as_bool().unwrap() { 1.0 } else { 0.0 }
+                if p[name].as_bool().unwrap() {
+                    1.0
+                } else {
+                    0.0
+                }
             } else {
                 p[name].as_f64().unwrap()
             };
@@ -72,8 +81,11 @@ fn every_requirement_matches_the_python_reference() {
                 other => bad.push(format!("k={k} M={m} {name}: flexloop {other:?}, reference {want}")),
             }
         }
-        assert!(ev.pass, "k={k} M={m}: the reference design meets every linear requirement: {:?}",
-            ev.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>());
+        assert!(
+            ev.pass,
+            "k={k} M={m}: the reference design meets every linear requirement: {:?}",
+            ev.checks.iter().filter(|c| !c.pass).collect::<Vec<_>>()
+        );
     }
     let noise = evaluate::high_frequency_gain(&c, 1000.0).unwrap();
     let want = fx["noise_gain_above_1000"].as_f64().unwrap();
@@ -87,7 +99,11 @@ fn every_requirement_matches_the_python_reference() {
 fn nonlinear_steps_match_the_scipy_reference() {
     let fx = fixtures();
     let c = controller(&fx["controller"]);
-    let acc = NonlinearAcceptance { steps_rad: vec![0.1, 1.0], k_nm_per_rad: vec![10.0, 55.0], ..Default::default() };
+    let acc = NonlinearAcceptance {
+        steps_rad: vec![0.1, 1.0],
+        k_nm_per_rad: vec![10.0, 55.0],
+        ..Default::default()
+    };
     let check = check_nonlinear(&c, &FlexibleJoint::default(), &acc);
     let refs = fx["nonlinear"].as_array().unwrap();
     assert_eq!(check.runs.len(), refs.len());
@@ -154,7 +170,9 @@ fn box_search_finds_an_instability_island_between_grid_points() {
 
 #[test]
 fn interval_parameters_parse_and_bad_ones_are_named() {
-    let ok: DesignFile = toml::from_str("[models]\nk_nm_per_rad = { from = 10.0, to = 55.0 }\nmass_kg = [0.3, 0.6]\n").unwrap();
+    let ok: DesignFile =
+        toml::from_str("[models]\nk_nm_per_rad = { from = 10.0, to = 55.0 }\nmass_kg = [0.3, 0.6]\n")
+            .unwrap();
     let bx = ok.models.uncertainty_box(&ok.plant).unwrap().unwrap();
     assert_eq!(bx.dims.len(), 1);
     assert_eq!(bx.lists.len(), 1);
@@ -163,7 +181,8 @@ fn interval_parameters_parse_and_bad_ones_are_named() {
     let reversed: DesignFile = toml::from_str("[models]\nmass_kg = { from = 1.2, to = 0.3 }\n").unwrap();
     let e = reversed.models.expand(&reversed.plant).unwrap_err().to_string();
     assert!(e.contains("models.mass_kg") && e.contains("reversed"), "{e}");
-    let unknown = toml::from_str::<DesignFile>("[models]\nmass_kg = { from = 0.3, upto = 1.2 }\n").unwrap_err();
+    let unknown =
+        toml::from_str::<DesignFile>("[models]\nmass_kg = { from = 0.3, upto = 1.2 }\n").unwrap_err();
     assert!(unknown.to_string().contains("upto"), "{unknown}");
     let angle: DesignFile = toml::from_str("[models]\nangle_rad = { from = 0.0, to = 1.7 }\n").unwrap();
     let e = angle.models.expand(&angle.plant).unwrap_err().to_string();
@@ -186,7 +205,8 @@ fn operating_angle_is_the_gravity_stiffness_m_g_l_cos_q0() {
 
 #[test]
 fn the_default_design_file_is_the_built_in_default() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/paper-robust.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/designs/paper-robust.toml")).unwrap();
     let f: DesignFile = toml::from_str(&text).unwrap();
     assert_eq!(f, DesignFile::paper_robust());
 }

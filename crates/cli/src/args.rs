@@ -234,7 +234,13 @@ pub struct CertifyArgs {
     /// Plant numerator with interval coefficients, descending powers of s: each
     /// coefficient a number or an interval LO:HI (e.g. "31" or "25:35"); with
     /// --plant-den, certifies the controller on every plant of that family.
-    #[arg(long, value_name = "COEFFS", allow_hyphen_values = true, requires = "plant_den", conflicts_with = "plant")]
+    #[arg(
+        long,
+        value_name = "COEFFS",
+        allow_hyphen_values = true,
+        requires = "plant_den",
+        conflicts_with = "plant"
+    )]
     pub plant_num: Option<String>,
     /// Plant denominator with interval coefficients (see --plant-num), e.g.
     /// "1.2e-4 0 1.0:1.1 0 20:30".

@@ -76,7 +76,10 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
                     "--k/--mass/--angle apply to the flexible-joint arm, not to --plant-num/--plant-den",
                 ));
             }
-            Some((parse_interval_coefficients("--plant-num", n)?, parse_interval_coefficients("--plant-den", d)?))
+            Some((
+                parse_interval_coefficients("--plant-num", n)?,
+                parse_interval_coefficients("--plant-den", d)?,
+            ))
         }
         _ => None,
     };
@@ -265,7 +268,13 @@ fn print_certificate(c: &BoxCertificate) {
         } else {
             format!("{} / {} {}", fmt_v(r.worst_lower_bound), fmt_v(r.worst_observed), r.unit)
         };
-        crate::outln!("{:<14} {:<10} {:<26} {}", r.requirement, r.verdict.to_string(), worst, where_text(r, &c.parameters));
+        crate::outln!(
+            "{:<14} {:<10} {:<26} {}",
+            r.requirement,
+            r.verdict.to_string(),
+            worst,
+            where_text(r, &c.parameters)
+        );
     }
     crate::outln!();
     for r in &c.requirements {

@@ -179,7 +179,11 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         r.box_check
             .as_ref()
             .and_then(|b| b.worst_objective.as_ref())
-            .map(|w| format!("; over the box: {} at {}", with_unit(w.value, objective_unit(file.design.objective), "—"), w.at))
+            .map(|w| format!(
+                "; over the box: {} at {}",
+                with_unit(w.value, objective_unit(file.design.objective), "—"),
+                w.at
+            ))
             .unwrap_or_default()
     );
     crate::outln!("certified: {} — {}", if r.certified { "YES" } else { "NO" }, r.certification_method);
@@ -301,9 +305,10 @@ fn print_certification(r: &DesignResult, verbose: bool) {
         }
         let bw = r.box_check.as_ref().and_then(|b| b.worst.iter().find(|w| w.requirement == *name));
         let pass = worst.is_none_or(|(c, _)| c.pass) && bw.is_none_or(|w| w.pass);
-        let (sv, sat) = worst.map_or(("—".to_string(), ""), |(c, at)| (exact_enough(c.achieved, c.margin), at));
-        let (bv, bat) =
-            bw.map_or(("—".to_string(), String::new()), |w| (exact_enough(w.value, w.margin), w.at.clone()));
+        let (sv, sat) =
+            worst.map_or(("—".to_string(), ""), |(c, at)| (exact_enough(c.achieved, c.margin), at));
+        let (bv, bat) = bw
+            .map_or(("—".to_string(), String::new()), |w| (exact_enough(w.value, w.margin), w.at.clone()));
         let note = worst.and_then(|(c, _)| c.note.clone()).map(|n| format!("  ({n})")).unwrap_or_default();
         crate::outln!(
             "  {:<28} {:<58} {:>14} {:<16} {:>14} {:<16} {}{}",

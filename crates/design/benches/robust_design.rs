@@ -30,11 +30,26 @@ fn main() {
         i += 1;
     }
     if structures.is_empty() {
-        structures = ["pid2z", "pid2", "pid2+lead", "pid2z+notch", "leadlag+notch"].iter().map(|s| s.to_string()).collect();
+        structures = ["pid2z", "pid2", "pid2+lead", "pid2z+notch", "leadlag+notch"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
     }
     println!(
         "{:<14} {:>4} {:>9} {:>7} {:>7} {:>9} {:>8} {:>7} {:>7} {:>9} {:>9} {:>8} {:>8}",
-        "structure", "seed", "certified", "wall s", "evals", "worst Ts", "GM dB", "PM °", "ζ<20", "dist Ts", "NL Ts", "NL OS %", "rounds"
+        "structure",
+        "seed",
+        "certified",
+        "wall s",
+        "evals",
+        "worst Ts",
+        "GM dB",
+        "PM °",
+        "ζ<20",
+        "dist Ts",
+        "NL Ts",
+        "NL OS %",
+        "rounds"
     );
     for st in &structures {
         for seed in 1..=seeds {

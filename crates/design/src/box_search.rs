@@ -142,7 +142,8 @@ pub fn check_box(
     let mut worst = Vec::new();
     let mut refined = 0;
     for name in names {
-        let margin_of = |e: &ModelEvaluation| e.checks.iter().find(|c| c.requirement == name).map(|c| c.margin);
+        let margin_of =
+            |e: &ModelEvaluation| e.checks.iter().find(|c| c.requirement == name).map(|c| c.margin);
         let Some((p0, e0)) = ok
             .iter()
             .filter(|(_, e)| margin_of(e).is_some())
@@ -151,11 +152,24 @@ pub fn check_box(
             continue;
         };
         let score = |e: &ModelEvaluation| margin_of(e).unwrap_or(f64::MIN);
-        let (pt, ev, n) =
-            refine(c, bx, req, objective, (*p0).clone(), (*e0).clone(), grid_points, refine_evaluations, &score);
+        let (pt, ev, n) = refine(
+            c,
+            bx,
+            req,
+            objective,
+            (*p0).clone(),
+            (*e0).clone(),
+            grid_points,
+            refine_evaluations,
+            &score,
+        );
         refined += n;
         let ck = ev.checks.iter().find(|c| c.requirement == name).cloned().unwrap_or_else(|| {
-            e0.checks.iter().find(|c| c.requirement == name).cloned().expect("the check exists at its grid point")
+            e0.checks
+                .iter()
+                .find(|c| c.requirement == name)
+                .cloned()
+                .expect("the check exists at its grid point")
         });
         worst.push(WorstCase {
             requirement: name.to_string(),

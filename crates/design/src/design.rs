@@ -287,7 +287,8 @@ pub fn run_with_progress(
             }
             // The objective's worst point when it is well above the scenarios' worst.
             if let Some(w) = &check.worst_objective {
-                if w.value.is_none_or(|v| outcome.cost < optimize::INFEASIBLE_BASE && v > 1.02 * outcome.cost) {
+                if w.value.is_none_or(|v| outcome.cost < optimize::INFEASIBLE_BASE && v > 1.02 * outcome.cost)
+                {
                     candidates.push(&w.point);
                 }
             }
@@ -344,7 +345,9 @@ pub fn run_with_progress(
     let c = st.transfer_function(&outcome.params)?;
     let cert = evaluate::certify(&c, &plants, req, objective)?;
     let box_check = match bx.as_ref().filter(|b| b.is_continuous()) {
-        Some(b) => Some(box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?),
+        Some(b) => {
+            Some(box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?)
+        }
         None => None,
     };
     let nonlinear = match (&req.nonlinear, &file.plant) {
@@ -352,7 +355,9 @@ pub fn run_with_progress(
         _ => None,
     };
     let box_proof = match bx.as_ref().filter(|b| b.is_continuous()).and_then(arm_box_of) {
-        Some(ab) => Some(crate::box_certify::certify_arm_box(&c, &ab, req.gain_margin_db, req.phase_margin_deg)?),
+        Some(ab) => {
+            Some(crate::box_certify::certify_arm_box(&c, &ab, req.gain_margin_db, req.phase_margin_deg)?)
+        }
         None => None,
     };
     let path = if outcome.best_start == "warm start" {
@@ -387,7 +392,8 @@ pub fn run_with_progress(
 /// it holds on the box).
 pub fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
     use crate::model_set::Param;
-    if !b.lists.is_empty() || b.dims.iter().any(|d| !matches!(d.param, Param::K | Param::Mass | Param::Angle)) {
+    if !b.lists.is_empty() || b.dims.iter().any(|d| !matches!(d.param, Param::K | Param::Mass | Param::Angle))
+    {
         return None;
     }
     let range = |p: Param, nominal: f64| {
@@ -429,7 +435,11 @@ fn same_point(b: &UncertaintyBox, m: &Model, pt: &ParamPoint) -> bool {
             crate::model_set::Param::LinkDamping => fj.link_damping_nms_per_rad,
             crate::model_set::Param::MotorDamping => fj.motor_damping_nms_per_rad,
         };
-        let w = b.dims.iter().find(|d| d.param == p).map_or(1.0, |d| (d.interval.to - d.interval.from).max(1e-300));
+        let w = b
+            .dims
+            .iter()
+            .find(|d| d.param == p)
+            .map_or(1.0, |d| (d.interval.to - d.interval.from).max(1e-300));
         (mv - v).abs() <= 1e-9 * w
     })
 }
@@ -619,7 +629,10 @@ fn build_result(
     if let Some(p) = &v.box_proof {
         for r in &p.requirements {
             if r.verdict == crate::box_certify::Verdict::Violated {
-                failing.push(format!("{} ({}) over the continuous box: violated (proof)", r.requirement, r.required));
+                failing.push(format!(
+                    "{} ({}) over the continuous box: violated (proof)",
+                    r.requirement, r.required
+                ));
             }
         }
     }
@@ -698,7 +711,11 @@ fn build_result(
         rounds: v.rounds,
         certification_method: method,
         certified,
-        binding_requirement: if certified { None } else { cert.binding_requirement.or(failing.first().cloned()) },
+        binding_requirement: if certified {
+            None
+        } else {
+            cert.binding_requirement.or(failing.first().cloned())
+        },
         failing,
         optimizer,
         convex,

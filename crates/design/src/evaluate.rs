@@ -67,7 +67,8 @@ impl Mode {
             // Every stage of a stable loop, so that the cost sees every
             // violated requirement at once.
             Mode::Graded => {
-                stage == Stage::Stability && checks.iter().any(|c| !c.pass && c.requirement == "closed_loop_stable")
+                stage == Stage::Stability
+                    && checks.iter().any(|c| !c.pass && c.requirement == "closed_loop_stable")
             }
         }
     }
@@ -304,7 +305,9 @@ pub fn evaluate_prepared(
         let z = band_damping_ratio(&cl_poles, band);
         ev.band_damping_ratio = z;
         let required = match req.damping_band_rad_s {
-            Some(b) => format!("≥ {} for closed-loop poles with |p| < {} rad/s", fmt_input(zmin), fmt_input(b)),
+            Some(b) => {
+                format!("≥ {} for closed-loop poles with |p| < {} rad/s", fmt_input(zmin), fmt_input(b))
+            }
             None => format!("≥ {} for every closed-loop pole", fmt_input(zmin)),
         };
         let mut c = check("min_damping_ratio", required, z, z.map_or(0.0, |z| (zmin - z) / zmin));
@@ -332,7 +335,12 @@ pub fn evaluate_prepared(
 
     if let Some(ms_max) = req.max_ms {
         let v = ev.ms;
-        ev.checks.push(check("max_ms", format!("≤ {}", fmt_input(ms_max)), v, v.map_or(1.0, |v| (v - ms_max) / ms_max)));
+        ev.checks.push(check(
+            "max_ms",
+            format!("≤ {}", fmt_input(ms_max)),
+            v,
+            v.map_or(1.0, |v| (v - ms_max) / ms_max),
+        ));
     }
     if let Some(amin) = req.min_disk_margin_alpha {
         let v = ev.disk_alpha;
@@ -493,7 +501,11 @@ pub fn evaluate_prepared(
             let v = settle.or(bound);
             let mut ck = check(
                 "max_disturbance_settling_s",
-                format!("≤ {} s to {} % of the peak after a load-torque step", fmt_input(tmax), fmt_input(req.disturbance_band_pct)),
+                format!(
+                    "≤ {} s to {} % of the peak after a load-torque step",
+                    fmt_input(tmax),
+                    fmt_input(req.disturbance_band_pct)
+                ),
                 settle,
                 v.map_or(1.0, |v| (v - tmax) / tmax),
             );
@@ -569,7 +581,10 @@ fn disturbance_settling(
 
 /// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`: controller output per unit of sensor
 /// noise (or of reference), formed without cancellation.
-pub fn controller_sensitivity(c: &TransferFunction, g: &TransferFunction) -> Result<TransferFunction, PlantError> {
+pub fn controller_sensitivity(
+    c: &TransferFunction,
+    g: &TransferFunction,
+) -> Result<TransferFunction, PlantError> {
     let num = c.num().mul(g.den());
     let den = c.den().mul(g.den()).add(&c.num().mul(g.num()));
     TransferFunction::from_polys(num, den)
@@ -594,8 +609,11 @@ struct MarginNames {
 
 impl MarginNames {
     const CONTINUOUS: MarginNames = MarginNames { gm: "gain_margin_db", pm: "phase_margin_deg", what: "" };
-    const SAMPLED: MarginNames =
-        MarginNames { gm: "sampled_gain_margin_db", pm: "sampled_phase_margin_deg", what: " of the sampled loop" };
+    const SAMPLED: MarginNames = MarginNames {
+        gm: "sampled_gain_margin_db",
+        pm: "sampled_phase_margin_deg",
+        what: " of the sampled loop",
+    };
 }
 
 /// The GM and PM checks of one loop's margins (in that order): every phase
@@ -636,9 +654,9 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     );
     if pm_worst.is_none() {
         pm.note = Some("no gain crossover (infinite phase margin)".into());
-    } else if let Some(g) = m.gain_crossovers.iter().min_by(|a, b| {
-        a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs())
-    }) {
+    } else if let Some(g) =
+        m.gain_crossovers.iter().min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()))
+    {
         pm.note = Some(format!("PM {:+.4}° at {:.4} rad/s", g.phase_margin_deg, g.freq_rad_s));
     }
     vec![gm, pm]

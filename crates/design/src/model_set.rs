@@ -220,7 +220,10 @@ impl Interval {
         if self.to < self.from {
             return Err(PlantError::Invalid {
                 field: field.into(),
-                message: format!("interval from {} to {} is reversed (from must be ≤ to)", self.from, self.to),
+                message: format!(
+                    "interval from {} to {} is reversed (from must be ≤ to)",
+                    self.from, self.to
+                ),
             });
         }
         Ok(())
@@ -410,7 +413,10 @@ impl Serialize for UncertaintyBox {
             .filter(|d| d.param == Param::Angle)
             .map(|d| d.interval.from.abs().max(d.interval.to.abs()))
             .chain(
-                self.lists.iter().filter(|(p, _)| *p == Param::Angle).flat_map(|(_, v)| v.iter().map(|x| x.abs())),
+                self.lists
+                    .iter()
+                    .filter(|(p, _)| *p == Param::Angle)
+                    .flat_map(|(_, v)| v.iter().map(|x| x.abs())),
             )
             .fold(0.0_f64, f64::max);
         m.serialize_entry("angle_max_rad", &angle_max)?;
@@ -467,14 +473,16 @@ impl UncertaintyBox {
 
     /// Number of grid points for `n` values per continuous dimension.
     pub fn grid_size(&self, n: usize) -> usize {
-        let c: usize = self.dims.iter().map(|d| if d.interval.from == d.interval.to { 1 } else { n }).product();
+        let c: usize =
+            self.dims.iter().map(|d| if d.interval.from == d.interval.to { 1 } else { n }).product();
         c * self.lists.iter().map(|(_, v)| v.len()).product::<usize>()
     }
 
     /// Every point of the grid with `n` values per continuous dimension
     /// (both ends included) times every list value.
     pub fn grid(&self, n: usize) -> Vec<ParamPoint> {
-        let mut axes: Vec<(Param, Vec<f64>)> = self.dims.iter().map(|d| (d.param, d.interval.grid(n))).collect();
+        let mut axes: Vec<(Param, Vec<f64>)> =
+            self.dims.iter().map(|d| (d.param, d.interval.grid(n))).collect();
         axes.extend(self.lists.iter().cloned());
         product(&axes)
     }
@@ -655,7 +663,13 @@ impl ModelSetSpec {
             let tf = PlantSpec::TransferFunction(p.clone()).transfer_function().map_err(|e| {
                 PlantError::Invalid { field: format!("models.plants[{i}]"), message: e.to_string() }
             })?;
-            out.push(Model { label: format!("plant {}", i + 1), k: None, physical: None, operating_angle_rad: None, tf });
+            out.push(Model {
+                label: format!("plant {}", i + 1),
+                k: None,
+                physical: None,
+                operating_angle_rad: None,
+                tf,
+            });
         }
         Ok(out)
     }

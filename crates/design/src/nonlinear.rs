@@ -69,7 +69,11 @@ impl NonlinearCheck {
 /// Run the acceptance for controller `c` on the arm `base` (its stiffness
 /// replaced by each of the acceptance's values, its torque limit by the
 /// acceptance's). Runs in parallel.
-pub fn check_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> NonlinearCheck {
+pub fn check_nonlinear(
+    c: &TransferFunction,
+    base: &FlexibleJoint,
+    acc: &NonlinearAcceptance,
+) -> NonlinearCheck {
     use rayon::prelude::*;
     let horizon = (3.0 * acc.max_settling_time_s).max(15.0);
     let t_out: Vec<f64> = (0..=SAMPLES).map(|i| horizon * i as f64 / SAMPLES as f64).collect();
@@ -78,7 +82,8 @@ pub fn check_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonline
     let runs: Vec<NonlinearRun> = jobs
         .par_iter()
         .map(|&(k, r)| {
-            let arm = FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
+            let arm =
+                FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
             run_one(c, &arm, r, &t_out, acc)
         })
         .collect();
@@ -155,7 +160,8 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
     acc.k_nm_per_rad
         .par_iter()
         .map(|&k| {
-            let arm = FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
+            let arm =
+                FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
             let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
                 return 2.0;
             };

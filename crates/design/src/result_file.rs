@@ -96,8 +96,8 @@ impl ResultFile {
         let mut lists = Vec::new();
         for p in params {
             if let Some(iv) = v.get(p.field()) {
-                let interval: Interval =
-                    serde_json::from_value(iv.clone()).map_err(|e| format!("uncertainty_box.{}: {e}", p.field()))?;
+                let interval: Interval = serde_json::from_value(iv.clone())
+                    .map_err(|e| format!("uncertainty_box.{}: {e}", p.field()))?;
                 if !(interval.from.is_finite() && interval.to.is_finite() && interval.from <= interval.to) {
                     return Err(format!(
                         "uncertainty_box.{}: interval from {} to {} is invalid",

@@ -283,13 +283,15 @@ impl NonlinearAcceptance {
         }
         for &v in &self.k_nm_per_rad {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field("k_nm_per_rad")));
+                return Err(format!(
+                    "{}: value {v} is invalid (must be finite and > 0)",
+                    field("k_nm_per_rad")
+                ));
             }
         }
-        for (name, v) in [
-            ("torque_limit_nm", self.torque_limit_nm),
-            ("max_settling_time_s", self.max_settling_time_s),
-        ] {
+        for (name, v) in
+            [("torque_limit_nm", self.torque_limit_nm), ("max_settling_time_s", self.max_settling_time_s)]
+        {
             if !(v.is_finite() && v > 0.0) {
                 return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field(name)));
             }

@@ -8,10 +8,10 @@ pub use plant::sampled::*;
 mod tests {
     use super::*;
     use crate::discrete::{tustin, zoh, DiscreteZpk};
+    use crate::wplane::z_polys_w;
     use num_complex::Complex64;
     use plant::margins;
     use plant::TransferFunction;
-    use crate::wplane::z_polys_w;
 
     #[test]
     fn w_plane_maps_the_unit_circle_to_the_axis() {

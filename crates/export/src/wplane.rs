@@ -50,5 +50,4 @@ mod tests {
             assert!((a - b).norm() <= 1e-9 * b.norm(), "{om}: {a} vs {b}");
         }
     }
-
 }

@@ -898,10 +898,12 @@ fn metrics(traj: &impl Sampled, s: &Setup, undamped: Option<&[f64]>, ext: &[Extr
     };
     let (settling_time_s, not_settling_reason) = match undamped {
         Some(w) => (None, Some(undamped_reason(w))),
-        None if has_final || (opts.absolute_band.is_some() && yf.is_finite()) => match traj.settling_time(yf, band) {
-            Some(t) => (Some(t), None),
-            None => (None, Some("response did not settle within the horizon".to_string())),
-        },
+        None if has_final || (opts.absolute_band.is_some() && yf.is_finite()) => {
+            match traj.settling_time(yf, band) {
+                Some(t) => (Some(t), None),
+                None => (None, Some("response did not settle within the horizon".to_string())),
+            }
+        }
         None => (None, Some("final value is 0: the settling band is undefined".to_string())),
     };
     let hi = supremum(ext, 1.0);

@@ -190,7 +190,9 @@ fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robust
     let req = &result.requirements;
     let box_check = design::box_search::check_box(c, &bx, req, result.objective, 12, 24)?;
     let box_proof = match design::design::arm_box_of(&bx) {
-        Some(ab) => Some(design::box_certify::certify_arm_box(c, &ab, req.gain_margin_db, req.phase_margin_deg)?),
+        Some(ab) => {
+            Some(design::box_certify::certify_arm_box(c, &ab, req.gain_margin_db, req.phase_margin_deg)?)
+        }
         None => None,
     };
     let nonlinear = match (&req.nonlinear, &result.plant) {

@@ -162,10 +162,7 @@ fn headline(c: &Content) -> Vec<String> {
                 if n.pass { "" } else { " — FAILS" }
             ));
         }
-        v.push(format!(
-            "Meets the specification over the box: {}",
-            if rb.pass { "yes" } else { "NO" }
-        ));
+        v.push(format!("Meets the specification over the box: {}", if rb.pass { "yes" } else { "NO" }));
     }
     v
 }

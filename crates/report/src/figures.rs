@@ -465,8 +465,7 @@ pub fn step(
         let tb = ml.g.unity_feedback()?;
         let ta = ml.l.unity_feedback()?;
         let rb = bounded_step_response(&tb, horizon, 4000)?;
-        let ra =
-            bounded_step_response(&ta, horizon, samples(&mc.after.closed_loop_poles, horizon))?;
+        let ra = bounded_step_response(&ta, horizon, samples(&mc.after.closed_loop_poles, horizon))?;
         let (mut lo, mut hi) =
             finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
         lo = lo.min(-0.05);

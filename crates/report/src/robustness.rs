@@ -64,81 +64,87 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
     let slack = |e: &ModelEvaluation| {
         -e.checks
             .iter()
-            .filter(|c| !matches!(c.requirement, "closed_loop_stable" | "sampled_stable" | "zero_steady_state_error"))
+            .filter(|c| {
+                !matches!(c.requirement, "closed_loop_stable" | "sampled_stable" | "zero_steady_state_error")
+            })
             .map(|c| c.margin)
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let panel = |title: &str, value: &dyn Fn(&ModelEvaluation) -> Option<f64>, worst_is_max: bool, unit: &str| {
-        let vals: Vec<Option<f64>> =
-            cells.iter().map(|c| c.ev.as_ref().and_then(value).filter(|v| v.is_finite())).collect();
-        let finite: Vec<f64> = vals.iter().flatten().copied().collect();
-        let (lo, hi) = finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        let mut items = Vec::new();
-        for (cell, v) in cells.iter().zip(&vals) {
-            let color = match v {
-                Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }, worst_is_max),
-                None => Rgb(60, 60, 60),
-            };
-            items.push(Item::Area {
-                label: None,
-                points: vec![
-                    (cell.x - hx, cell.y - hy),
-                    (cell.x + hx, cell.y - hy),
-                    (cell.x + hx, cell.y + hy),
-                    (cell.x - hx, cell.y + hy),
-                ],
-                color,
-                opacity: 1.0,
+    let panel =
+        |title: &str, value: &dyn Fn(&ModelEvaluation) -> Option<f64>, worst_is_max: bool, unit: &str| {
+            let vals: Vec<Option<f64>> =
+                cells.iter().map(|c| c.ev.as_ref().and_then(value).filter(|v| v.is_finite())).collect();
+            let finite: Vec<f64> = vals.iter().flatten().copied().collect();
+            let (lo, hi) =
+                finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+            let mut items = Vec::new();
+            for (cell, v) in cells.iter().zip(&vals) {
+                let color = match v {
+                    Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }, worst_is_max),
+                    None => Rgb(60, 60, 60),
+                };
+                items.push(Item::Area {
+                    label: None,
+                    points: vec![
+                        (cell.x - hx, cell.y - hy),
+                        (cell.x + hx, cell.y - hy),
+                        (cell.x + hx, cell.y + hy),
+                        (cell.x - hx, cell.y + hy),
+                    ],
+                    color,
+                    opacity: 1.0,
+                });
+            }
+            // Failing cells (any requirement) get a red cross.
+            let failing: Vec<(f64, f64)> =
+                cells.iter().filter(|c| c.ev.as_ref().is_none_or(|e| !e.pass)).map(|c| (c.x, c.y)).collect();
+            if !failing.is_empty() {
+                items.push(Item::Points {
+                    label: Some(format!("fails a requirement ({} cells)", failing.len())),
+                    points: failing,
+                    color: RED,
+                    shape: Shape::Cross,
+                    size: 6,
+                });
+            }
+            let worst = cells.iter().zip(&vals).filter_map(|(c, v)| v.map(|v| (c, v))).max_by(|a, b| {
+                if worst_is_max {
+                    a.1.total_cmp(&b.1)
+                } else {
+                    b.1.total_cmp(&a.1)
+                }
             });
-        }
-        // Failing cells (any requirement) get a red cross.
-        let failing: Vec<(f64, f64)> =
-            cells.iter().filter(|c| c.ev.as_ref().is_none_or(|e| !e.pass)).map(|c| (c.x, c.y)).collect();
-        if !failing.is_empty() {
-            items.push(Item::Points {
-                label: Some(format!("fails a requirement ({} cells)", failing.len())),
-                points: failing,
-                color: RED,
-                shape: Shape::Cross,
-                size: 6,
-            });
-        }
-        let worst = cells
-            .iter()
-            .zip(&vals)
-            .filter_map(|(c, v)| v.map(|v| (c, v)))
-            .max_by(|a, b| if worst_is_max { a.1.total_cmp(&b.1) } else { b.1.total_cmp(&a.1) });
-        if let Some((cell, v)) = worst {
-            items.push(Item::Points {
-                label: Some(format!(
-                    "worst {} {unit} at ({}, {})",
-                    crate::table::fmt_sig(v, 4),
-                    crate::table::fmt_sig(cell.x, 4),
-                    crate::table::fmt_sig(cell.y, 4)
-                )),
-                points: vec![(cell.x, cell.y)],
+            if let Some((cell, v)) = worst {
+                items.push(Item::Points {
+                    label: Some(format!(
+                        "worst {} {unit} at ({}, {})",
+                        crate::table::fmt_sig(v, 4),
+                        crate::table::fmt_sig(cell.x, 4),
+                        crate::table::fmt_sig(cell.y, 4)
+                    )),
+                    points: vec![(cell.x, cell.y)],
+                    color: BLACK,
+                    shape: Shape::Circle,
+                    size: 9,
+                });
+            }
+            items.push(Item::Text {
+                at: (dx.interval.from, dy.interval.to + 1.9 * hy),
+                text: format!(
+                    "{} {unit} (light) … {} {unit} (dark)",
+                    crate::table::fmt_sig(if worst_is_max { lo } else { hi }, 4),
+                    crate::table::fmt_sig(if worst_is_max { hi } else { lo }, 4)
+                ),
                 color: BLACK,
-                shape: Shape::Circle,
-                size: 9,
             });
-        }
-        items.push(Item::Text {
-            at: (dx.interval.from, dy.interval.to + 1.9 * hy),
-            text: format!(
-                "{} {unit} (light) … {} {unit} (dark)",
-                crate::table::fmt_sig(if worst_is_max { lo } else { hi }, 4),
-                crate::table::fmt_sig(if worst_is_max { hi } else { lo }, 4)
-            ),
-            color: BLACK,
-        });
-        Panel {
-            title: title.to_string(),
-            x: Axis::linear(label(dx.param), dx.interval.from - hx, dx.interval.to + hx),
-            y: Axis::linear(label(dy.param), dy.interval.from - hy, dy.interval.to + 3.0 * hy),
-            items,
-            legend: Some(LegendAt::Below),
-        }
-    };
+            Panel {
+                title: title.to_string(),
+                x: Axis::linear(label(dx.param), dx.interval.from - hx, dx.interval.to + hx),
+                y: Axis::linear(label(dy.param), dy.interval.from - hy, dy.interval.to + 3.0 * hy),
+                items,
+                legend: Some(LegendAt::Below),
+            }
+        };
     let panels = vec![
         panel("smallest normalized slack to a bound (< 0: fails)", &|e| Some(slack(e)), false, ""),
         panel("reference 2 % settling time", &|e| e.settling_time_s, true, "s"),

@@ -26,11 +26,11 @@
 pub mod dd;
 pub mod wplane;
 
-use wplane::WTf;
-use num_complex::Complex64;
 use crate::margins::{self, Margins, PhaseCrossover};
 use crate::{PlantError, TransferFunction};
+use num_complex::Complex64;
 use serde::Serialize;
+use wplane::WTf;
 
 /// Physical frequency (rad/s) of a scaled w-plane frequency: `(2/T)·atan(ω_w·T/2)`.
 pub fn freq_from_w(w_w: f64, ts_s: f64) -> f64 {
@@ -277,4 +277,3 @@ pub fn max_sample_time(
     let ts = if best.0 > 0.0 { std::f64::consts::PI / best.0 } else { f64::INFINITY };
     Ok((ts, best.0, best.1))
 }
-

@@ -58,8 +58,8 @@
 //! print (see [`crate::ExportModel::build`]).
 
 use super::dd::{Dd, Tv};
-use num_complex::Complex64;
 use crate::{PlantError, Poly, TransferFunction};
+use num_complex::Complex64;
 
 /// Coefficients `c_{k,m}` of `φ₁(y)^k = Σ_m c_{k,m} y^m`, `φ₁(y) = (e^y − 1)/y`,
 /// for k = 1..=kmax and m = 0..len.
