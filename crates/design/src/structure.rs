@@ -184,6 +184,23 @@ pub trait Structure: Send + Sync + fmt::Debug {
     }
 }
 
+/// The unit of a compensator parameter as shown: for the flexible-joint arm
+/// the controller maps link angle (rad) to motor torque (N·m), so a gain (a
+/// name starting with K) carries N·m/rad times its stored unit (Kp N·m/rad,
+/// Ki N·m/(rad·s), Kd N·m·s/rad); other parameters and other plants keep the
+/// stored unit.
+pub fn parameter_unit(name: &str, unit: &str, arm: bool) -> String {
+    if !arm || !name.starts_with('K') {
+        return unit.to_string();
+    }
+    match unit {
+        "" => "N·m/rad".into(),
+        "1/s" => "N·m/(rad·s)".into(),
+        "s" => "N·m·s/rad".into(),
+        u => format!("N·m/rad × {u}"),
+    }
+}
+
 /// An error from parsing a structure name or building a scale; one line for users.
 #[derive(Debug, Clone, PartialEq)]
 pub enum StructureError {

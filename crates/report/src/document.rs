@@ -86,22 +86,8 @@ pub fn inline_svg(svg: &str) -> String {
     )
 }
 
-/// The unit of a compensator parameter as shown: for the flexible-joint arm
-/// the controller maps link angle (rad) to motor torque (N·m), so a gain
-/// (a name starting with K) carries N·m/rad times its stored unit
-/// (Kp N·m/rad, Ki N·m/(rad·s), Kd N·m·s/rad); other parameters and other
-/// plants keep the stored unit.
-pub fn parameter_unit(name: &str, unit: &str, arm: bool) -> String {
-    if !arm || !name.starts_with('K') {
-        return unit.to_string();
-    }
-    match unit {
-        "" => "N·m/rad".into(),
-        "1/s" => "N·m/(rad·s)".into(),
-        "s" => "N·m·s/rad".into(),
-        u => format!("N·m/rad × {u}"),
-    }
-}
+/// The unit of a compensator parameter as shown (the design crate's one mapping).
+pub use design::structure::parameter_unit;
 
 fn poly_text(c: &[f64]) -> String {
     c.iter().map(|v| fmt_sig(*v, 6)).collect::<Vec<_>>().join(", ")
@@ -164,6 +150,21 @@ fn headline(c: &Content) -> Vec<String> {
         }
         v.push(format!("Meets the specification over the box: {}", if rb.pass { "yes" } else { "NO" }));
     }
+    let simulated: Vec<&ArmRun> = c.runs.iter().filter(|r| r.final_link_angle_rad.is_some()).collect();
+    if !simulated.is_empty() {
+        let off: Vec<&str> = simulated
+            .iter()
+            .filter(|r| ends_at_reference(r) == Some(false))
+            .map(|r| r.label.as_str())
+            .collect();
+        v.push(format!(
+            "Nonlinear arm, the models drawn (a {} rad step each, beyond the acceptance above): {} of {} end within 2 % of the reference{}",
+            fmt_sig(simulated[0].step_rad, 4),
+            simulated.len() - off.len(),
+            simulated.len(),
+            if off.is_empty() { String::new() } else { format!(" — FAILS for {}", off.join(", ")) }
+        ));
+    }
     v
 }
 
@@ -176,9 +177,24 @@ fn nonlinear_rows(run: &ArmRun) -> Vec<(String, String)> {
         ("peak |τ| nonlinear".into(), o(run.peak_torque_nm, "N·m")),
         ("peak |τ| linear prediction".into(), format!("{} N·m", fmt_sig(run.linear_peak_torque_nm, 4))),
         ("link angle at the end".into(), o(run.final_link_angle_rad, "rad")),
+        (
+            "ends at the reference (within 2 %)".into(),
+            match ends_at_reference(run) {
+                Some(true) => "yes".into(),
+                Some(false) => "NO".into(),
+                None => "— (not simulated)".into(),
+            },
+        ),
         ("largest |nonlinear − linear| link angle".into(), o(run.max_deviation_rad, "rad")),
         ("note".into(), run.note.clone().unwrap_or_else(|| "—".into())),
     ]
+}
+
+/// Whether a nonlinear run's link angle ends within 2 % of its reference
+/// step (None when it was not simulated). An end-state check of the runs the
+/// report draws, not the acceptance's settling-for-good.
+fn ends_at_reference(run: &ArmRun) -> Option<bool> {
+    run.final_link_angle_rad.map(|q| (q - run.step_rad).abs() <= 0.02 * run.step_rad.abs())
 }
 
 fn is_arm(c: &Content) -> bool {

@@ -102,17 +102,5 @@ pub fn spec_verdict(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> Str
     }
 }
 
-/// The unit of a compensator parameter as shown: for the flexible-joint arm
-/// a gain (a name starting with K) carries N·m/rad times its stored unit
-/// (Kp N·m/rad, Ki N·m/(rad·s), Kd N·m·s/rad); otherwise the stored unit.
-pub fn parameter_unit(name: &str, unit: &str, arm: bool) -> String {
-    if !arm || !name.starts_with('K') {
-        return unit.to_string();
-    }
-    match unit {
-        "" => "N·m/rad".into(),
-        "1/s" => "N·m/(rad·s)".into(),
-        "s" => "N·m·s/rad".into(),
-        u => format!("N·m/rad × {u}"),
-    }
-}
+/// The unit of a compensator parameter as shown (the design crate's one mapping).
+pub use design::structure::parameter_unit;
