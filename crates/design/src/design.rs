@@ -427,14 +427,7 @@ fn new_problem<'a>(
 fn same_point(b: &UncertaintyBox, m: &Model, pt: &ParamPoint) -> bool {
     let Some(fj) = &m.physical else { return false };
     pt.values.iter().all(|&(p, v)| {
-        let mv = match p {
-            crate::model_set::Param::K => fj.k_nm_per_rad,
-            crate::model_set::Param::Mass => fj.mass_kg,
-            crate::model_set::Param::Angle => m.operating_angle_rad.unwrap_or(0.0),
-            crate::model_set::Param::Length => fj.l_m,
-            crate::model_set::Param::LinkDamping => fj.link_damping_nms_per_rad,
-            crate::model_set::Param::MotorDamping => fj.motor_damping_nms_per_rad,
-        };
+        let mv = p.get(fj, m.operating_angle_rad.unwrap_or(0.0));
         let w = b
             .dims
             .iter()

@@ -319,6 +319,18 @@ impl Param {
         }
     }
 
+    /// The value of this parameter in a model (`angle`: its operating angle, rad).
+    pub fn get(self, fj: &FlexibleJoint, angle: f64) -> f64 {
+        match self {
+            Param::K => fj.k_nm_per_rad,
+            Param::Mass => fj.mass_kg,
+            Param::Angle => angle,
+            Param::Length => fj.l_m,
+            Param::LinkDamping => fj.link_damping_nms_per_rad,
+            Param::MotorDamping => fj.motor_damping_nms_per_rad,
+        }
+    }
+
     fn set(self, fj: &mut FlexibleJoint, angle: &mut f64, v: f64) {
         match self {
             Param::K => fj.k_nm_per_rad = v,

@@ -9,7 +9,7 @@
 use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
 use crate::figures::ModelLoops;
 use design::evaluate::{evaluate, Mode, ModelEvaluation};
-use design::model_set::{Param, ParamPoint, UncertaintyBox};
+use design::model_set::{Param, ParamPoint};
 use design::result_file::ResultFile;
 use plant::TransferFunction;
 use rayon::prelude::*;
@@ -40,7 +40,7 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
     let cells: Vec<Cell> = points
         .par_iter()
         .map(|&(x, y)| {
-            let pt = point(&bx, dx.param, x, dy.param, y);
+            let pt = ParamPoint { values: vec![(dx.param, x), (dy.param, y)] };
             let ev = bx
                 .model_at(&pt)
                 .ok()
@@ -215,11 +215,6 @@ pub fn disturbance(c: &TransferFunction, loops: &[ModelLoops], horizon_s: f64) -
             legend: Some(LegendAt::Right),
         }],
     })
-}
-
-fn point(bx: &UncertaintyBox, px: Param, x: f64, py: Param, y: f64) -> ParamPoint {
-    let _ = bx;
-    ParamPoint { values: vec![(px, x), (py, y)] }
 }
 
 /// Light (good) to dark (worst): pale yellow to dark purple. `t` ∈ [0, 1]
