@@ -3,12 +3,10 @@
 //! from a result file's `uncertainty_box` and overridden by flags, and bad
 //! inputs (exit 2, one line on stderr naming the flag and the value).
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use crate::support::flexloop;
 
-fn flexloop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().expect("run flexloop")
-}
+use std::path::PathBuf;
+use std::process::Output;
 
 /// A PID with second-order filter that meets GM ≥ 20 dB, PM ≥ 40° over
 /// k ∈ [10, 55] N·m/rad, M ∈ [0.3, 1.2] kg (the design crate's tests check it

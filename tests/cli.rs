@@ -3,11 +3,13 @@
 //! (exit code ≠ 0 and ≠ 101, exactly one stderr line `flexloop: …` naming the
 //! offending field or value, no panic text).
 
+use crate::support::scratch;
+
 use serde_json::Value;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-const BIN: &str = env!("CARGO_BIN_EXE_flexloop");
+use crate::support::BIN;
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -33,12 +35,6 @@ fn ok_json(args: &[&str]) -> Value {
 }
 
 /// A fresh scratch directory for one test.
-fn scratch(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexloop-cli-{}-{test}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
     let mut cur = v;

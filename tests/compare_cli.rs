@@ -3,8 +3,7 @@
 //! plant alone under unity feedback) is marginal, after is stable; every
 //! number is recomputed, so the stored evaluation is deliberately absent.
 
-use std::path::PathBuf;
-use std::process::Command;
+use crate::support::{flexloop, scratch};
 
 const RESULT: &str = r#"{
   "format": "flexloop-design-result",
@@ -25,17 +24,6 @@ const RESULT: &str = r#"{
               "plant": {"num": [31.0], "den": [0.00012, 0.0, 1.05717844, 0.0, 24.63291]}}],
   "certified": true
 }"#;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexloop-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn flexloop(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().expect("run flexloop")
-}
 
 fn result_file(dir: &std::path::Path) -> String {
     let p = dir.join("result.json");
@@ -79,7 +67,8 @@ fn compare_json_before_marginal_after_stable() {
         }
     }
     let (b, a) = (&m["before"], &m["after"]);
-    // The paper's plant under unity feedback: closed-loop poles ±j7.276, ±j93.58 (BRIEF §2).
+    // The paper's plant under unity feedback: closed-loop poles ±j7.276, ±j93.58 (D + N is a
+    // quadratic in s²).
     assert_eq!(b["stability"], "marginal");
     assert_eq!(b["marginal"], true);
     assert!(b["settling_time_s"].is_null());

@@ -6,12 +6,9 @@
 //! (Tustin, within 1 %). Also the CLI's refusals (Nyquist, bad --ts, no
 //! overwrite, foreign files).
 
-#[path = "export/common.rs"]
-mod common;
-#[path = "support/skip.rs"]
-mod skip;
+use crate::support::skip;
 
-use common::*;
+use crate::support::export::*;
 use std::process::Command;
 
 const N: usize = 2000;

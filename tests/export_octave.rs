@@ -6,12 +6,9 @@
 //! Gm = Inf, Pm = 180 (the script computes the margins itself). Skipped
 //! visibly when octave is missing (fails under `.ci/run`).
 
-#[path = "export/common.rs"]
-mod common;
-#[path = "support/skip.rs"]
-mod skip;
+use crate::support::skip;
 
-use common::*;
+use crate::support::export::*;
 
 fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
     let dir = test_dir(name);

@@ -7,12 +7,9 @@
 //! margins itself). Skipped visibly when python-control is missing (fails
 //! under `.ci/run`).
 
-#[path = "export/common.rs"]
-mod common;
-#[path = "support/skip.rs"]
-mod skip;
+use crate::support::skip;
 
-use common::*;
+use crate::support::export::*;
 
 fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
     let dir = test_dir(name);

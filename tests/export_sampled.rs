@@ -15,10 +15,7 @@
 //! - The coefficients themselves: the f64 sections reproduce the exact
 //!   discretization to the reported accuracy, which grows like 1/Ts².
 
-#[path = "export/common.rs"]
-mod common;
-
-use common::*;
+use crate::support::export::*;
 use export::discrete::{self, Method};
 use export::{sampled, wplane};
 use plant::TransferFunction;

@@ -5,10 +5,7 @@
 //! sampled at 1 ms (25.08 dB); the text table and both scripts say so next
 //! to the number.
 
-#[path = "export/common.rs"]
-mod common;
-
-use common::*;
+use crate::support::export::*;
 
 #[test]
 fn sampled_loss_of_the_specification_is_flagged() {

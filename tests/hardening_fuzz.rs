@@ -121,7 +121,7 @@ fn fuzz_kernels_short() {
 }
 
 #[test]
-#[ignore = "long run (≈ 5 min): cargo test --release --test hardening_fuzz -- --ignored"]
+#[ignore = "long run (≈ 5 min): cargo test --release --test end_to_end hardening_fuzz -- --ignored"]
 fn fuzz_kernels_long() {
     fuzz_kernels(0x5eed_1001, 200_000, Duration::from_secs(20));
 }
@@ -246,14 +246,14 @@ fn fuzz_design_files_short() {
 }
 
 #[test]
-#[ignore = "long run (≈ 2 min): cargo test --release --test hardening_fuzz -- --ignored"]
+#[ignore = "long run (≈ 2 min): cargo test --release --test end_to_end hardening_fuzz -- --ignored"]
 fn fuzz_design_files_long() {
     fuzz_design_files(0x5eed_1002, 300_000);
 }
 
 // ---------------------------------------------------------------- (b) coefficients through the binary
 
-const BIN: &str = env!("CARGO_BIN_EXE_flexloop");
+use crate::support::BIN;
 
 /// Run `flexloop analyze --num N --den D`; Err describing a non-clean outcome.
 fn analyze_cli(num: &str, den: &str, limit: Duration) -> Result<(), String> {
@@ -341,7 +341,7 @@ fn fuzz_cli_coefficients_short() {
 }
 
 #[test]
-#[ignore = "long run (≈ 5 min): cargo test --release --test hardening_fuzz -- --ignored"]
+#[ignore = "long run (≈ 5 min): cargo test --release --test end_to_end hardening_fuzz -- --ignored"]
 fn fuzz_cli_coefficients_long() {
     fuzz_cli_coefficients(0x5eed_1003, 5000);
 }

@@ -6,15 +6,18 @@
 //! Every case must: exit non-zero and never 101 (panic) or by a signal, print
 //! exactly one stderr line starting `flexloop: `, name the offending field or
 //! value, show no panic/backtrace text, and finish within a wall-clock guard
-//! (a hang is a bug). Known bugs are kept as `#[ignore = "BUG: …"]` tests at
-//! the end, each with its input.
+//! (a hang is a bug). The extreme inputs at the end (overflowing poles and
+//! gains, huge controllers, tiny sample times, misreported fields) run under a
+//! shorter guard, each with its input.
+
+use crate::support::scratch;
 
 use std::io::Read;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-const BIN: &str = env!("CARGO_BIN_EXE_flexloop");
+use crate::support::BIN;
 
 fn repo() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -72,13 +75,6 @@ fn run_in(cwd: &Path, args: &[String], limit: Duration) -> Run {
         timed_out,
         elapsed,
     }
-}
-
-fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexloop-harden-in-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 /// One bad-input case: args run in a fresh directory holding `files`.
@@ -887,12 +883,12 @@ fn export_sample_time_fails_cleanly() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-// ---------------------------------------------------------------- known bugs
+// ---------------------------------------------------------------- extreme inputs
 
-/// A hang must not take the suite with it: the guard is short for bug repros.
-fn bug(c: Case) {
+/// One extreme input under a 15 s guard, so that a hang fails fast.
+fn extreme(c: Case) {
     let c = c.limit(15);
-    let dir = scratch(&format!("bug-{}", c.name.replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")));
+    let dir = scratch(&format!("extreme-{}", c.name.replace(|ch: char| !ch.is_ascii_alphanumeric(), "_")));
     let r = check(&c, &dir);
     let _ = std::fs::remove_dir_all(&dir);
     if let Some(p) = r {
@@ -901,14 +897,16 @@ fn bug(c: Case) {
 }
 
 #[test]
-fn bug_hang_pole_beyond_sqrt_f64_max() {
-    bug(case("pole at -1e160", &["analyze", "--num", "1", "--den", "1 1e160"]));
+fn extreme_hang_pole_beyond_sqrt_f64_max() {
+    extreme(case("pole at -1e160", &["analyze", "--num", "1", "--den", "1 1e160"]));
 }
 
 #[test]
-fn bug_hang_design_file_fast_pole() {
-    bug(case("tf plant with pole at -1e200", &["analyze", "--plant", "d.toml"])
-        .file("d.toml", "[plant]\nnum = [1.0]\nden = [1e-200, 1.0]\n"));
+fn extreme_hang_design_file_fast_pole() {
+    extreme(
+        case("tf plant with pole at -1e200", &["analyze", "--plant", "d.toml"])
+            .file("d.toml", "[plant]\nnum = [1.0]\nden = [1e-200, 1.0]\n"),
+    );
 }
 
 /// s³ + 1e200 s² + 1 has the roots −1e200 and ±j1e-100 (to 5e-401 of the
@@ -916,7 +914,7 @@ fn bug_hang_design_file_fast_pole() {
 /// by group at their own scales, so the analysis completes (it used to hang,
 /// then to be refused).
 #[test]
-fn bug_hang_roots_companion_overflow() {
+fn extreme_hang_roots_companion_overflow() {
     bounded(case("companion entry 1e200", &["analyze", "--num", "1", "--den", "1 1e200 0 1"]));
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_flexloop"))
         .args(["analyze", "--num", "1", "--den", "1 1e200 0 1"])
@@ -955,7 +953,7 @@ fn bounded(c: Case) {
 }
 
 #[test]
-fn bug_hang_margins_crossing_polynomial_overflow() {
+fn extreme_hang_margins_crossing_polynomial_overflow() {
     // Once hangs; now analysed (the real-root isolation never forms the
     // overflowing companion matrix) or refused, in bounded time.
     bounded(case("den 1 1 1e78 0", &["analyze", "--num", "1", "--den", "1 1 1e78 0"]));
@@ -977,16 +975,20 @@ fn bug_hang_margins_crossing_polynomial_overflow() {
 /// step response's matrix exponential ask for 2³¹ squarings and abort on a
 /// 51 GB allocation (SIGABRT with a backtrace); now a numerical error.
 #[test]
-fn bug_oom_huge_loop_gain() {
-    bug(case("--num 1e308", &["analyze", "--num", "1e308", "--den", "1 1"]).names(&["numerical failure"]));
-    bug(case("--num 1 1e300", &["analyze", "--num", "1 1e300", "--den", "1 1 1"])
-        .names(&["numerical failure"]));
+fn extreme_oom_huge_loop_gain() {
+    extreme(
+        case("--num 1e308", &["analyze", "--num", "1e308", "--den", "1 1"]).names(&["numerical failure"]),
+    );
+    extreme(
+        case("--num 1 1e300", &["analyze", "--num", "1 1e300", "--den", "1 1 1"])
+            .names(&["numerical failure"]),
+    );
 }
 
 /// Fixed: reading the result checks that every loop can be analysed and names
 /// the file, the model and the most extreme coefficient with its value.
 #[test]
-fn bug_hang_result_huge_controller() {
+fn extreme_hang_result_huge_controller() {
     let r = result_with(|v| v["controller"]["num"] = serde_json::json!([1e308, 1e308, 1e308]));
     let mut cases =
         result_cases("huge controller", &r, &["r.json", "models[0]", "controller.num[0] = 1e308"]);
@@ -996,24 +998,24 @@ fn bug_hang_result_huge_controller() {
             .names(&["r.json", "controller.num[0] = 1e308"]),
     );
     for c in cases {
-        bug(c);
+        extreme(c);
     }
 }
 
 #[test]
-fn bug_hang_result_fast_plant_pole() {
+fn extreme_hang_result_fast_plant_pole() {
     let r = result_with(|v| v["models"][0]["plant"]["den"] = serde_json::json!([1e-200, 1.0]));
     for c in
         result_cases("plant pole at -1e200", &r, &["r.json", "models[0]", "models[0].plant.den[0] = 1e-200"])
     {
-        bug(c);
+        extreme(c);
     }
 }
 
 /// Fixed: type errors name the JSON path and the value
 /// (`r.json: controller.num[0]: invalid type: null, expected f64`).
 #[test]
-fn bug_result_type_errors_do_not_name_the_field() {
+fn extreme_result_type_errors_do_not_name_the_field() {
     let mut cases = result_cases(
         "controller num null",
         &result_with(|v| v["controller"]["num"][0] = serde_json::Value::Null),
@@ -1046,11 +1048,11 @@ fn bug_result_type_errors_do_not_name_the_field() {
         }),
         &["r.json", "version", "missing"],
     ));
-    check_all("bug-type", &cases);
+    check_all("extreme-type", &cases);
 }
 
 #[test]
-fn bug_result_physical_values_not_validated() {
+fn extreme_result_physical_values_not_validated() {
     let mut cases = result_cases(
         "plant k = -5",
         &result_with(|v| v["plant"]["k_nm_per_rad"] = (-5.0).into()),
@@ -1061,7 +1063,7 @@ fn bug_result_physical_values_not_validated() {
         &result_with(|v| v["requirements"]["gain_margin_db"] = (-5.0).into()),
         &["gain_margin_db", "-5"],
     ));
-    check_all("bug-validate", &cases);
+    check_all("extreme-validate", &cases);
 }
 
 /// Fixed: a sample time too small for the exported coefficients is refused
@@ -1072,7 +1074,7 @@ fn bug_result_physical_values_not_validated() {
 /// 1e-12 s the export printed margins computed from z-polynomials that could
 /// not hold the loop (PM 48.6° instead of 54.5° at 1e-8 s, "unstable" below).
 #[test]
-fn bug_tiny_sample_time_error_does_not_name_ts() {
+fn extreme_tiny_sample_time_error_does_not_name_ts() {
     let mut smallest = Vec::new();
     for (ts, method) in [
         ("1e-300", "tustin"),
@@ -1092,7 +1094,7 @@ fn bug_tiny_sample_time_error_does_not_name_ts() {
             .names(&[&format!("--ts {ts} s is too small"), "use --ts ≥ "]);
             let dir = scratch(&format!("tiny-{ts}-{method}-{fmt}"));
             let args = c.args.clone();
-            bug(c);
+            extreme(c);
             std::fs::write(dir.join("r.json"), result_json()).unwrap();
             let r = run_in(&dir, &args, Duration::from_secs(30));
             let t =
@@ -1116,16 +1118,21 @@ fn bug_tiny_sample_time_error_does_not_name_ts() {
 }
 
 #[test]
-fn bug_overshoot_nan_is_not_rejected() {
-    bug(case("max_overshoot_pct = nan", &["design", "d.toml", "--out", "r.json"])
-        .file("d.toml", &format!("{}{TINY_SEARCH}\n[requirements]\nmax_overshoot_pct = nan\n", fj_with("")))
-        .names(&["max_overshoot_pct", "NaN"]));
+fn extreme_overshoot_nan_is_not_rejected() {
+    extreme(
+        case("max_overshoot_pct = nan", &["design", "d.toml", "--out", "r.json"])
+            .file(
+                "d.toml",
+                &format!("{}{TINY_SEARCH}\n[requirements]\nmax_overshoot_pct = nan\n", fj_with("")),
+            )
+            .names(&["max_overshoot_pct", "NaN"]),
+    );
 }
 
 /// Fixed: `flexloop: missing subcommand: use one of analyze, reproduce, … (see `flexloop --help`)`.
 #[test]
-fn bug_no_subcommand_message() {
-    bug(case("no subcommand", &[]).names(&[
+fn extreme_no_subcommand_message() {
+    extreme(case("no subcommand", &[]).names(&[
         "missing subcommand",
         "analyze",
         "design",
@@ -1140,7 +1147,7 @@ fn bug_no_subcommand_message() {
 /// Fixed: numeric flags take values with a leading hyphen (`-inf`, `-1`),
 /// so the error names the flag and the value.
 #[test]
-fn bug_negative_flag_values_misreported() {
+fn extreme_negative_flag_values_misreported() {
     let res = result_json();
     let cases = vec![
         case("--k -inf", &["analyze", "--k", "-inf"]).names(&["--k", "k_nm_per_rad", "-inf"]),
@@ -1179,5 +1186,5 @@ fn bug_negative_flag_values_misreported() {
             .file("r.json", &res)
             .names(&["--ts", "--force"]),
     ];
-    check_all("bug-negative", &cases);
+    check_all("extreme-negative", &cases);
 }

@@ -3,18 +3,13 @@
 //! several moments of a run; a pre-existing X / DIR must be intact (or, once
 //! the rename has happened, wholly new) and no temporary file may stand in for X.
 
-use std::path::{Path, PathBuf};
+use crate::support::scratch;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
 
-const BIN: &str = env!("CARGO_BIN_EXE_flexloop");
-
-fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexloop-harden-out-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::support::BIN;
 
 fn leftovers(dir: &Path, name: &str) -> Vec<String> {
     std::fs::read_dir(dir)
@@ -43,7 +38,7 @@ fn kill_after(dir: &Path, args: &[&str], ms: u64) -> bool {
 
 #[test]
 fn killed_design_leaves_the_existing_result_intact() {
-    let dir = scratch("design");
+    let dir = scratch("killed-design");
     // The default problem (six models, the full search) runs for many seconds.
     let precious = "{\"precious\": true}\n";
     for ms in [300, 700, 1500] {
@@ -67,7 +62,7 @@ fn killed_design_leaves_the_existing_result_intact() {
 
 #[test]
 fn killed_report_leaves_the_existing_directory_intact_or_wholly_new() {
-    let dir = scratch("report");
+    let dir = scratch("killed-report");
     // A valid result to report on (fixture of tests/hardening_inputs.rs).
     let result = r#"{"format":"flexloop-design-result","version":1,"structure":"pid2","formula":"","parameters":[],
 "controller":{"structure":"pid2","num":[176.32059631685408,430.2194477390662,57.71965702069263],"den":[1.0,58.02909102700863,1452.921620918612,0.0]},

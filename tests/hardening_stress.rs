@@ -16,6 +16,8 @@
 //! * nearly undamped modes: right to 1e-6 for ζ ≥ 1e-3; for ζ ≤ 1e-4 the
 //!   step metrics are silently wrong (BUG, `bug_nearly_undamped_modes_silently_wrong`).
 
+use crate::support::rel;
+
 use plant::margins::margins;
 use plant::stability::{closed_loop, Stability};
 use plant::timeresp::step_info;
@@ -23,10 +25,6 @@ use plant::{Complex64, Poly, TransferFunction};
 
 fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
     TransferFunction::new(n, d).unwrap()
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
 }
 
 /// A loop in factored form: gain·Π(s − zᵢ)/Π(s − pᵢ), evaluated factor by factor.

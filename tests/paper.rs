@@ -1,5 +1,9 @@
-//! The paper reproduction (BRIEF §1–2): `plant::paper::table2()` against the
-//! independent fixtures, and the BRIEF's stated facts about the k = 31 plant.
+//! The paper reproduction: `plant::paper::table2()` against the independent
+//! fixtures, and hand-derived facts about the k = 31 plant (eq. 6 with
+//! Table 1: its denominator and that of the unity-feedback loop are
+//! quadratics in s², so their poles follow from the quadratic formula).
+
+use crate::support::rel;
 
 use plant::analysis::analyze_loop;
 use plant::flexible_joint::FlexibleJoint;
@@ -19,10 +23,6 @@ fn fixture(k: f64) -> Value {
         .find(|l| l["name"].as_str() == Some(&format!("flex_plant_k{}", k as i64)))
         .unwrap_or_else(|| panic!("no fixture for k = {k}"))
         .clone()
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs()
 }
 
 fn rows() -> Vec<Table2Row> {
@@ -114,7 +114,7 @@ fn table2_rows_match_fixtures() {
     assert!(bad.is_empty(), "{} disagreement(s):\n  {}", bad.len(), bad.join("\n  "));
 }
 
-/// The printed GMs (BRIEF §2): rows 25/20/10 match −20·log10|G(j√(ω1ω2))| to
+/// The paper's printed GMs: rows 25/20/10 match −20·log10|G(j√(ω1ω2))| to
 /// 0.01 dB; the row labelled 33 (22.8 dB) is the k = 31 value, k = 33 itself
 /// gives 23.14 dB; PMs are rounding residues of 0.
 #[test]
@@ -151,8 +151,8 @@ fn near(got: &[Complex64], want: Complex64, rtol: f64) -> bool {
     got.iter().any(|z| (z - want).norm() <= rtol * want.norm())
 }
 
-/// BRIEF §1: poles of the k = 31 plant ±j4.8335 and ±j93.736 rad/s (to 1e-4
-/// relative, the BRIEF's rounding); eq. (7) coefficients.
+/// Poles of the k = 31 plant ±j4.8335 and ±j93.736 rad/s (the quadratic in
+/// s², rounded to 5 digits, hence 1e-4 relative); eq. (7) coefficients.
 #[test]
 fn k31_open_loop_poles_and_eq7() {
     let g = FlexibleJoint::table1().transfer_function().unwrap();
@@ -177,7 +177,7 @@ fn k31_open_loop_poles_and_eq7() {
     assert!(rel(FlexibleJoint::table1().dc_gain_rad_per_nm(), 1.2585) < 1e-4);
 }
 
-/// BRIEF §2: under unity feedback the closed loop has poles ±j7.276 and
+/// Under unity feedback the closed loop has poles ±j7.276 and
 /// ±j93.58 and is marginal; PM is exactly 0; GM is a band.
 #[test]
 fn k31_closed_loop_is_marginal() {
@@ -203,7 +203,7 @@ fn k31_closed_loop_is_marginal() {
     assert_eq!(an.closed_loop.stability, Stability::Marginal);
 }
 
-/// BRIEF §2: "Settling time: infinity" is true; "Overshoot: infinity" is not —
+/// The paper's "Settling time: infinity" is true; "Overshoot: infinity" is not —
 /// the peak is about twice the DC gain, an overshoot of about 100 %.
 #[test]
 fn k31_open_loop_step_overshoot_about_100_pct_and_never_settles() {

@@ -4,17 +4,12 @@
 //! huge input files, closed pipes, full disks, long file names, textbook
 //! plants, and the stiff and slow-pole loops of `analyze`.
 
-use std::path::{Path, PathBuf};
+use crate::support::scratch;
+
+use std::path::Path;
 use std::process::{Command, Output, Stdio};
 
-const BIN: &str = env!("CARGO_BIN_EXE_flexloop");
-
-fn scratch(tag: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexloop-reliab-{}-{tag}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use crate::support::BIN;
 
 fn run(dir: &Path, args: &[&str]) -> Output {
     Command::new(BIN).args(args).current_dir(dir).stdin(Stdio::null()).output().unwrap()

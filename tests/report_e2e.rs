@@ -4,8 +4,7 @@
 //! inline, no URL, script or external font) — and, where Debian's `chromium`
 //! is installed, a headless screenshot of the page that is not blank.
 
-#[path = "support/skip.rs"]
-mod skip;
+use crate::support::{flexloop, scratch, skip};
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -40,17 +39,6 @@ iterations = 3
 local_iterations = 20
 local_starts = 1
 "#;
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("flexloop-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn flexloop(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().expect("run flexloop")
-}
 
 /// A result file from a fast design run (certified or not: exit 0 or 3 both write it).
 fn design_result(dir: &Path) -> PathBuf {

@@ -8,6 +8,8 @@
 //! stable system, and "grows without bound (pole at s = 0)" beside a finite
 //! DC gain.
 
+use crate::support::rel;
+
 use plant::stability::{classify, closed_loop, Stability};
 use plant::timeresp::step_info;
 use plant::{Complex64, TransferFunction};
@@ -42,10 +44,6 @@ fn assert_roots(name: &str, got: &[Complex64], want: &[Complex64], tol: f64) {
         assert!(d <= tol * w.norm(), "{name}: root {w} found as {} (error {d:e}); all {got:?}", got[i]);
         used[i] = true;
     }
-}
-
-fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(f64::MIN_POSITIVE)
 }
 
 fn check(family: &str) {

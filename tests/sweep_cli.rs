@@ -3,13 +3,10 @@
 //! boundary to find), JSON fields, the bisected boundary checked by a second
 //! sweep on both sides of it, and bad inputs (exit 2, one line on stderr).
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-use std::sync::OnceLock;
+use crate::support::flexloop;
 
-fn flexloop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().expect("run flexloop")
-}
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 fn dir() -> PathBuf {
     let d = std::env::temp_dir().join(format!("flexloop-sweep-cli-{}", std::process::id()));

@@ -4,7 +4,6 @@
 //! `FLEXLOOP_SKIP_LOG` names a file, is appended to it, so `.ci/run` counts
 //! and prints every skip. With `FLEXLOOP_REQUIRE_TOOLS` set (`.ci/run` sets
 //! it after installing the tools) a missing tool fails the test instead.
-#![allow(dead_code)]
 
 use std::io::Write;
 

@@ -1,11 +1,11 @@
 //! Shared helpers of the tests/export_*.rs end-to-end tests: a small design
 //! result written by hand, running `flexloop export`, and parsing the
 //! `LABEL kind: Key=value …` lines the generated scripts print.
-#![allow(dead_code)]
 
+pub use super::{flexloop, rel};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 /// The pid2 controller of the k = 31 design, descending powers of s.
 pub const C_NUM: [f64; 3] = [220.53513857270832, 23.83468288071025, 5078.241748195495];
@@ -93,11 +93,6 @@ pub fn model_for(models: &[(&str, Vec<f64>, Vec<f64>)], ts: Option<f64>) -> expo
     export::ExportModel::build(&r, "result.json", s).unwrap()
 }
 
-/// Run `flexloop` with arguments.
-pub fn flexloop(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_flexloop")).args(args).output().unwrap()
-}
-
 /// `flexloop export RESULT --format F --ts TS --out OUT`, asserting it succeeds.
 pub fn export_with_ts(result: &Path, format: &str, ts: f64, out: &Path) {
     let o = flexloop(&[
@@ -143,11 +138,6 @@ pub fn parse_lines(out: &str, kind: &str) -> BTreeMap<String, BTreeMap<String, f
         }
     }
     m
-}
-
-/// Relative difference.
-pub fn rel(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b.abs().max(1e-300)
 }
 
 /// Compare printed `margin` lines with flexloop's headline margins; returns the

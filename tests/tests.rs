@@ -1,0 +1,25 @@
+//! flexloop's end-to-end tests, in one test binary (one link instead of one
+//! per file): one module per area, the shared helpers in `support`.
+
+mod support;
+
+mod certify_cli;
+mod cli;
+mod compare_cli;
+mod export_c;
+mod export_octave;
+mod export_python;
+mod export_sampled;
+mod export_spec;
+mod hardening_fuzz;
+mod hardening_inputs;
+mod hardening_outputs;
+mod hardening_properties;
+mod hardening_stress;
+mod paper;
+mod reference_crosscheck;
+mod reliability_cli;
+mod report_e2e;
+mod robust_requirements;
+mod stiff_and_slow;
+mod sweep_cli;
