@@ -3,7 +3,9 @@
 //! scenarios, search the box for the worst point, add it, re-solve).
 //!
 //! For a fixed controller, every point of a grid over the box (n values per
-//! continuous dimension, both ends included, times every listed value) is
+//! searched axis, both ends included, times every listed value; the payload,
+//! length and angle intervals form one gravity axis, see
+//! [`crate::model_set`]) is
 //! evaluated with [`evaluate`] in [`Mode::Full`] — the same exact checks as a
 //! single model. Per requirement the grid point with the largest signed
 //! normalized distance to its bound ([`crate::evaluate::Check::margin`],
@@ -201,11 +203,12 @@ pub fn check_box(
         }
     });
     let pass = errors == 0 && worst.iter().all(|w| w.pass);
-    let dims = bx.dims.iter().filter(|d| d.interval.from < d.interval.to).count();
+    let axes = bx.grid_axes();
     let method = format!(
-        "checked on a {} grid ({grid_evaluations} points{}), each requirement's worst point refined by compass search ({refined} evaluations)",
-        if dims == 0 { "list".to_string() } else { vec![grid_points.to_string(); dims].join(" × ") },
+        "checked on a {} grid ({grid_evaluations} points{}{}), each requirement's worst point refined by compass search ({refined} evaluations)",
+        if axes == 0 { "list".to_string() } else { vec![grid_points.to_string(); axes].join(" × ") },
         if bx.lists.is_empty() { String::new() } else { " with every listed value".into() },
+        if bx.has_gravity_axis() { ", payload and angle along one axis of M·l·cos q0" } else { "" },
     );
     Ok(BoxCheck {
         grid_points_per_dim: grid_points,

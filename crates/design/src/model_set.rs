@@ -11,6 +11,17 @@
 //! their design scenarios: the corners and the centre of the intervals (for a
 //! stiffness interval alone also the paper's values inside it). The box itself — every interval
 //! continuously, times every list value — is what a design is checked on.
+//!
+//! The payload mass M, the link length l and the operating angle q0 enter
+//! the linear model (eq. 6) only through the gravity stiffness M·g·l·cos q0
+//! (the link inertia Ja is a parameter of its own). When two or more of them
+//! are intervals, the box is searched along one gravity axis instead of their
+//! product: the range of M·l·cos q0 over the box, each value taken at one
+//! point of a monotone path through the box (from the corner of least
+//! gravity stiffness to the corner of most: first the angle towards 0, then
+//! the length, then the mass). Every linear model of the box is a point of
+//! that axis, so a grid of n points covers what an n × n grid would, and the
+//! scenarios are the two ends of the axis instead of every corner.
 
 use plant::flexible_joint::FlexibleJoint;
 use plant::{PlantError, TransferFunction};
@@ -331,6 +342,40 @@ impl Param {
         }
     }
 
+    /// True for the parameters that enter the linear model only through the
+    /// gravity stiffness M·g·l·cos q0 (module doc).
+    pub fn is_gravity(self) -> bool {
+        matches!(self, Param::Mass | Param::Length | Param::Angle)
+    }
+
+    /// This parameter's factor of M·l·cos q0 over an interval: (least, largest).
+    fn gravity_factor_range(self, i: Interval) -> (f64, f64) {
+        match self {
+            Param::Angle => {
+                let far = i.from.abs().max(i.to.abs());
+                let near = if i.from <= 0.0 && i.to >= 0.0 { 0.0 } else { i.from.abs().min(i.to.abs()) };
+                (far.cos(), near.cos())
+            }
+            _ => (i.from, i.to),
+        }
+    }
+
+    /// The value of this parameter in `i` whose gravity factor is `f`
+    /// (between the ends of [`Param::gravity_factor_range`]).
+    fn from_gravity_factor(self, i: Interval, f: f64) -> f64 {
+        match self {
+            Param::Angle => {
+                let q = f.clamp(-1.0, 1.0).acos();
+                if q <= i.to {
+                    q.max(i.from)
+                } else {
+                    (-q).clamp(i.from, i.to)
+                }
+            }
+            _ => f.clamp(i.from, i.to),
+        }
+    }
+
     fn set(self, fj: &mut FlexibleJoint, angle: &mut f64, v: f64) {
         match self {
             Param::K => fj.k_nm_per_rad = v,
@@ -483,20 +528,110 @@ impl UncertaintyBox {
         })
     }
 
-    /// Number of grid points for `n` values per continuous dimension.
+    /// Number of grid points for `n` values per searched axis.
     pub fn grid_size(&self, n: usize) -> usize {
-        let c: usize =
-            self.dims.iter().map(|d| if d.interval.from == d.interval.to { 1 } else { n }).product();
-        c * self.lists.iter().map(|(_, v)| v.len()).product::<usize>()
+        self.grid(n).len()
     }
 
-    /// Every point of the grid with `n` values per continuous dimension
-    /// (both ends included) times every list value.
+    /// Number of searched axes: the continuous dimensions, with two or more
+    /// gravity dimensions counted as one gravity axis (module doc).
+    pub fn grid_axes(&self) -> usize {
+        let cont = |d: &&BoxDim| d.interval.from < d.interval.to;
+        let gravity = self.dims.iter().filter(cont).filter(|d| d.param.is_gravity()).count();
+        let other = self.dims.iter().filter(cont).filter(|d| !d.param.is_gravity()).count();
+        other + if gravity >= 2 { 1 } else { gravity }
+    }
+
+    /// True when two or more gravity dimensions are intervals, searched along
+    /// one axis of M·l·cos q0 (module doc).
+    pub fn has_gravity_axis(&self) -> bool {
+        !self.gravity_dims().is_empty()
+    }
+
+    /// The continuous gravity dimensions when there are two or more (the ones
+    /// searched along one gravity axis), else none.
+    fn gravity_dims(&self) -> Vec<BoxDim> {
+        let g: Vec<BoxDim> = self
+            .dims
+            .iter()
+            .filter(|d| d.param.is_gravity() && d.interval.from < d.interval.to)
+            .copied()
+            .collect();
+        if g.len() >= 2 {
+            g
+        } else {
+            Vec::new()
+        }
+    }
+
+    /// Range of M·l·cos q0 over the gravity dimensions `g`: (least, largest).
+    fn gravity_range(g: &[BoxDim]) -> (f64, f64) {
+        g.iter().fold((1.0, 1.0), |(lo, hi), d| {
+            let (a, b) = d.param.gravity_factor_range(d.interval);
+            (lo * a, hi * b)
+        })
+    }
+
+    /// The point of the monotone path through the gravity dimensions `g`
+    /// (angle, then length, then mass) where M·l·cos q0 = `m`.
+    fn gravity_point(g: &[BoxDim], m: f64) -> Vec<(Param, f64)> {
+        let order = [Param::Angle, Param::Length, Param::Mass];
+        let mut dims: Vec<BoxDim> = g.to_vec();
+        dims.sort_by_key(|d| order.iter().position(|p| *p == d.param));
+        let (mut prod, _) = Self::gravity_range(&dims);
+        let mut factors: Vec<f64> = dims.iter().map(|d| d.param.gravity_factor_range(d.interval).0).collect();
+        for (j, d) in dims.iter().enumerate() {
+            let (lo, hi) = d.param.gravity_factor_range(d.interval);
+            if prod / lo * hi >= m {
+                factors[j] = (m / (prod / lo)).clamp(lo, hi);
+                break;
+            }
+            factors[j] = hi;
+            prod = prod / lo * hi;
+        }
+        // Back in the box's own order.
+        g.iter()
+            .map(|d| {
+                let j = dims.iter().position(|e| e.param == d.param).expect("same dimensions");
+                (d.param, d.param.from_gravity_factor(d.interval, factors[j]))
+            })
+            .collect()
+    }
+
+    /// Every point of the grid with `n` values per searched axis (both ends
+    /// included) times every list value; two or more gravity dimensions are
+    /// one axis of `n` values of M·l·cos q0 (module doc).
     pub fn grid(&self, n: usize) -> Vec<ParamPoint> {
-        let mut axes: Vec<(Param, Vec<f64>)> =
-            self.dims.iter().map(|d| (d.param, d.interval.grid(n))).collect();
+        let g = self.gravity_dims();
+        if g.is_empty() {
+            let mut axes: Vec<(Param, Vec<f64>)> =
+                self.dims.iter().map(|d| (d.param, d.interval.grid(n))).collect();
+            axes.extend(self.lists.iter().cloned());
+            return product(&axes);
+        }
+        let (lo, hi) = Self::gravity_range(&g);
+        let gravity: Vec<Vec<(Param, f64)>> =
+            Interval { from: lo, to: hi }.grid(n).into_iter().map(|m| Self::gravity_point(&g, m)).collect();
+        let mut axes: Vec<(Param, Vec<f64>)> = self
+            .dims
+            .iter()
+            .filter(|d| !g.iter().any(|e| e.param == d.param))
+            .map(|d| (d.param, d.interval.grid(n)))
+            .collect();
         axes.extend(self.lists.iter().cloned());
-        product(&axes)
+        let rest = product(&axes);
+        // Keep the box's dimension order in every point.
+        let order: Vec<Param> =
+            self.dims.iter().map(|d| d.param).chain(self.lists.iter().map(|l| l.0)).collect();
+        let mut out = Vec::with_capacity(gravity.len() * rest.len());
+        for gp in &gravity {
+            for r in &rest {
+                let mut values: Vec<(Param, f64)> = gp.iter().chain(r.values.iter()).copied().collect();
+                values.sort_by_key(|(p, _)| order.iter().position(|q| q == p));
+                out.push(ParamPoint { values });
+            }
+        }
+        out
     }
 
     /// Clamp a point's continuous coordinates into the box.
@@ -706,12 +841,38 @@ fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
             ParamValues::Interval(_) => None,
         })
         .collect();
+    // Two or more gravity intervals are one axis (module doc): its two ends
+    // are the corners, its midpoint in M·l·cos q0 the centre.
+    let gravity: Vec<BoxDim> = intervals
+        .iter()
+        .filter(|(p, i)| p.is_gravity() && i.from < i.to)
+        .map(|&(param, interval)| BoxDim { param, interval })
+        .collect();
+    let gravity = if gravity.len() >= 2 { gravity } else { Vec::new() };
+    let in_gravity = |p: &Param| gravity.iter().any(|d| d.param == *p);
     let corner_axes: Vec<(Param, Vec<f64>)> = intervals
         .iter()
+        .filter(|(p, _)| !in_gravity(p))
         .map(|(p, i)| (*p, if i.from == i.to { vec![i.from] } else { vec![i.from, i.to] }))
         .collect();
+    let mut centre = ParamPoint {
+        values: intervals.iter().filter(|(p, _)| !in_gravity(p)).map(|(p, i)| (*p, i.mid())).collect(),
+    };
     let mut cont = product(&corner_axes);
-    let centre = ParamPoint { values: intervals.iter().map(|(p, i)| (*p, i.mid())).collect() };
+    if !gravity.is_empty() {
+        let (lo, hi) = UncertaintyBox::gravity_range(&gravity);
+        let order: Vec<Param> = intervals.iter().map(|(p, _)| *p).collect();
+        let merged = |base: &ParamPoint, g: Vec<(Param, f64)>| {
+            let mut values: Vec<(Param, f64)> = base.values.iter().copied().chain(g).collect();
+            values.sort_by_key(|(p, _)| order.iter().position(|q| q == p));
+            ParamPoint { values }
+        };
+        cont = cont
+            .iter()
+            .flat_map(|c| [lo, hi].map(|m| merged(c, UncertaintyBox::gravity_point(&gravity, m))))
+            .collect();
+        centre = merged(&centre, UncertaintyBox::gravity_point(&gravity, 0.5 * (lo + hi)));
+    }
     if intervals.iter().any(|(_, i)| i.from < i.to) {
         cont.push(centre.clone());
     }
@@ -746,4 +907,111 @@ fn nonempty(field: &str, v: Vec<f64>) -> Result<Vec<f64>, PlantError> {
         return Err(PlantError::Empty { field: field.into() });
     }
     Ok(v)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// M·l·cos q0 of a point, with the base plant's values where the point has none.
+    fn gravity(bx: &UncertaintyBox, p: &ParamPoint) -> f64 {
+        let m = p.get(Param::Mass).unwrap_or(bx.base.mass_kg);
+        let l = p.get(Param::Length).unwrap_or(bx.base.l_m);
+        let q = p.get(Param::Angle).unwrap_or(0.0);
+        m * l * q.cos()
+    }
+
+    fn paper_box_with_angle(from: f64, to: f64) -> UncertaintyBox {
+        let spec = ModelSetSpec {
+            angle_rad: Some(ParamValues::Interval(Interval { from, to })),
+            ..ModelSetSpec::paper_box()
+        };
+        spec.uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default())).unwrap().unwrap()
+    }
+
+    #[test]
+    fn payload_and_angle_are_one_gravity_axis() {
+        // k × M × q0 ∈ [10, 55] × [0.3, 1.2] × [0, 1]: two searched axes,
+        // n² points, and the gravity values evenly spaced from
+        // 0.3·cos 1 = 0.16209 to 1.2·cos 0 = 1.2 (times l = 0.135 m).
+        let bx = paper_box_with_angle(0.0, 1.0);
+        assert_eq!(bx.grid_axes(), 2);
+        assert!(bx.has_gravity_axis());
+        let grid = bx.grid(5);
+        assert_eq!(grid.len(), 25);
+        assert_eq!(bx.grid_size(5), 25);
+        let l = bx.base.l_m;
+        let mut g: Vec<f64> = grid.iter().map(|p| gravity(&bx, p) / l).collect();
+        g.sort_by(f64::total_cmp);
+        g.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
+        let lo = 0.3 * 1f64.cos();
+        assert_eq!(g.len(), 5);
+        for (i, v) in g.iter().enumerate() {
+            let want = lo + (1.2 - lo) * i as f64 / 4.0;
+            assert!((v - want).abs() < 1e-12, "gravity value {i}: {v} vs {want}");
+        }
+        // Every point lies in the box, k takes its 5 grid values.
+        for p in &grid {
+            let (m, q, k) =
+                (p.get(Param::Mass).unwrap(), p.get(Param::Angle).unwrap(), p.get(Param::K).unwrap());
+            assert!((0.3..=1.2).contains(&m) && (0.0..=1.0).contains(&q) && (10.0..=55.0).contains(&k));
+        }
+        // The path: the angle goes to 0 first, then the mass grows, so the
+        // light end is (M 0.3, q0 1) and the heavy end (M 1.2, q0 0).
+        let ends: Vec<(f64, f64)> = grid
+            .iter()
+            .filter(|p| p.get(Param::K) == Some(10.0))
+            .map(|p| (p.get(Param::Mass).unwrap(), p.get(Param::Angle).unwrap()))
+            .collect();
+        assert!((ends[0].0 - 0.3).abs() < 1e-12 && (ends[0].1 - 1.0).abs() < 1e-12, "{ends:?}");
+        assert!((ends[4].0 - 1.2).abs() < 1e-12 && ends[4].1.abs() < 1e-12, "{ends:?}");
+    }
+
+    #[test]
+    fn angle_interval_across_zero_reaches_full_gravity() {
+        // q0 ∈ [−0.5, 0.8]: cos q0 from cos 0.8 to 1 (at q0 = 0).
+        let bx = paper_box_with_angle(-0.5, 0.8);
+        let l = bx.base.l_m;
+        let g: Vec<f64> = bx.grid(3).iter().map(|p| gravity(&bx, p) / l).collect();
+        let (lo, hi) = g.iter().fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
+        assert!((lo - 0.3 * 0.8f64.cos()).abs() < 1e-12, "{lo}");
+        assert!((hi - 1.2).abs() < 1e-12, "{hi}");
+    }
+
+    #[test]
+    fn one_gravity_interval_keeps_the_product_grid() {
+        let spec = ModelSetSpec::paper_box();
+        let bx = spec.uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default())).unwrap().unwrap();
+        assert_eq!(bx.grid_axes(), 2);
+        assert!(!bx.has_gravity_axis());
+        let grid = bx.grid(4);
+        assert_eq!(grid.len(), 16);
+        let masses: Vec<f64> = grid
+            .iter()
+            .filter(|p| p.get(Param::K) == Some(10.0))
+            .map(|p| p.get(Param::Mass).unwrap())
+            .collect();
+        for (m, want) in masses.iter().zip([0.3, 0.6, 0.9, 1.2]) {
+            assert!((m - want).abs() < 1e-12, "{masses:?}");
+        }
+        assert_eq!(masses.len(), 4);
+    }
+
+    #[test]
+    fn scenarios_are_the_gravity_axis_ends_and_midpoint() {
+        let spec = ModelSetSpec {
+            angle_rad: Some(ParamValues::Interval(Interval { from: 0.0, to: 1.0 })),
+            ..ModelSetSpec::paper_box()
+        };
+        let pts = scenario_points(&spec.params().unwrap());
+        // Two k corners × two gravity ends, plus the centre (the paper's k
+        // values inside the stiffness interval are not added: k is not alone).
+        let grav: Vec<f64> =
+            pts.iter().map(|p| p.get(Param::Mass).unwrap() * p.get(Param::Angle).unwrap().cos()).collect();
+        let lo = 0.3 * 1f64.cos();
+        assert!(grav.iter().any(|g| (g - lo).abs() < 1e-12), "{grav:?}");
+        assert!(grav.iter().any(|g| (g - 1.2).abs() < 1e-12), "{grav:?}");
+        assert!(grav.iter().any(|g| (g - 0.5 * (lo + 1.2)).abs() < 1e-12), "{grav:?}");
+        assert_eq!(pts.len(), 5, "{:?}", pts.iter().map(|p| p.label()).collect::<Vec<_>>());
+    }
 }
