@@ -4,7 +4,7 @@
 //! swarm's best and from any warm starts, restarted with fresh simplices while
 //! that improves, then a few seeded basin hops from the best point. The cost
 //! is the worst-case objective over the model set when every
-//! requirement holds, else a penalty: above all the number of models whose
+//! requirement holds with [`SEARCH_INTERIOR`] to spare, else a penalty: above all the number of models whose
 //! closed loop (or sampled loop) is unstable, then the sum over all models of
 //! every requirement's normalized violation — all computed by
 //! [`crate::evaluate`] with the exact kernels, so the optimizer never scores a
@@ -285,6 +285,11 @@ impl<'a> SearchProblem<'a> {
                 violation += ev.total_violation().min(50.0);
                 continue;
             }
+            let short = interior_shortfall(&ev.checks);
+            if short > 0.0 {
+                violation += short;
+                continue;
+            }
             match ev.objective(self.objective) {
                 Some(v) if v.is_finite() => worst = worst.max(v),
                 // Settles after the search horizon: score it by the exact upper
@@ -313,6 +318,29 @@ impl<'a> SearchProblem<'a> {
         }
         worst
     }
+}
+
+/// How far inside each continuous bound the search keeps a design, as a
+/// normalized distance ([`evaluate::Check::margin`]): 5e-4 is 0.01 dB of a
+/// 20 dB gain margin, 0.02° of a 40° phase margin, 4 ms of an 8 s settling
+/// bound. The optimum of the search sits on some bounds, and over a
+/// continuous box the worst case between the scenarios is then a hair worse
+/// than on them (e.g. 19.99999996 dB); keeping this interior lets the final
+/// certification, which is exact, confirm the design the search found.
+pub const SEARCH_INTERIOR: f64 = 5e-4;
+
+/// Sum over the passing continuous checks (those with a value; not the
+/// stability and steady-state checks, which are exact yes/no) of how far each
+/// is short of [`SEARCH_INTERIOR`] inside its bound.
+fn interior_shortfall(checks: &[evaluate::Check]) -> f64 {
+    checks
+        .iter()
+        .filter(|c| c.pass && c.achieved.is_some())
+        .filter(|c| {
+            !matches!(c.requirement, "closed_loop_stable" | "sampled_stable" | "zero_steady_state_error")
+        })
+        .map(|c| (c.margin + SEARCH_INTERIOR).max(0.0))
+        .sum()
 }
 
 /// argmin's executor owns its problem; this borrows ours.
