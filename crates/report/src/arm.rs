@@ -80,9 +80,20 @@ impl std::fmt::Display for ParameterSource {
     }
 }
 
-/// Whether `fj` gives the transfer function `g` (coefficients to 1e-9 relative).
-fn reproduces(fj: &FlexibleJoint, g: &TransferFunction) -> bool {
-    let Ok(tf) = fj.transfer_function() else { return false };
+/// A model's physical arm: its parameters and the operating angle q0 of its
+/// linearization (the gravity stiffness there is M·g·l·cos q0).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhysicalModel {
+    /// The arm's parameters.
+    pub arm: FlexibleJoint,
+    /// Operating angle of the linearization, rad.
+    pub operating_angle_rad: f64,
+}
+
+/// Whether `fj` linearized at `q0_rad` gives the transfer function `g`
+/// (coefficients to 1e-9 relative).
+fn reproduces(fj: &FlexibleJoint, q0_rad: f64, g: &TransferFunction) -> bool {
+    let Ok(tf) = fj.transfer_function_at_angle(q0_rad) else { return false };
     let (a, b) = (tf.normalized(), g.normalized());
     a.num().coeffs().len() == b.num().coeffs().len()
         && a.den().coeffs().len() == b.den().coeffs().len()
@@ -94,24 +105,28 @@ fn reproduces(fj: &FlexibleJoint, g: &TransferFunction) -> bool {
             .all(|(x, y)| (x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1e-300))
 }
 
-/// The physical arm of a model: its full parameters when the result file
-/// carries them (`models[i].physical`, given here as `physical`); else the
-/// nominal flexible-joint spec with the model's stiffness; else that with the
-/// mass M for which the model's constant term M·g·l·k/(Ja·Jm) matches. Each
-/// only when it reproduces the model's transfer function (to 1e-9 relative);
-/// otherwise the physical parameters are not known.
+/// The physical arm of a model: its full parameters and operating angle when
+/// the result file carries them (`models[i].physical`, given here as
+/// `physical`); else the nominal flexible-joint spec with the model's
+/// stiffness (at q0 = 0); else that with the mass M for which the model's
+/// constant term M·g·l·k/(Ja·Jm) matches. Each only when it reproduces the
+/// model's transfer function (to 1e-9 relative); otherwise the physical
+/// parameters are not known.
 pub fn physical_model(
     spec: &PlantSpec,
-    physical: Option<&FlexibleJoint>,
+    physical: Option<&PhysicalModel>,
     k: Option<f64>,
     g: &TransferFunction,
-) -> Result<(FlexibleJoint, ParameterSource), String> {
-    if let Some(fj) = physical {
-        return if reproduces(fj, g) {
-            Ok((fj.clone(), ParameterSource::ResultFile))
+) -> Result<(PhysicalModel, ParameterSource), String> {
+    let at_zero = |arm: FlexibleJoint| PhysicalModel { arm, operating_angle_rad: 0.0 };
+    if let Some(p) = physical {
+        return if reproduces(&p.arm, p.operating_angle_rad, g) {
+            Ok((p.clone(), ParameterSource::ResultFile))
         } else {
-            Err("the physical parameters in the result file do not give this model's transfer function"
-                .into())
+            Err(format!(
+                "the physical parameters in the result file (linearized at q0 = {} rad) do not give this model's transfer function",
+                plant::tf::fmt_g(p.operating_angle_rad)
+            ))
         };
     }
     let base = match spec {
@@ -124,8 +139,8 @@ pub fn physical_model(
         Some(k) => base.with_stiffness(k),
         None => base,
     };
-    if reproduces(&fj, g) {
-        return Ok((fj, ParameterSource::NominalWithStiffness));
+    if reproduces(&fj, 0.0, g) {
+        return Ok((at_zero(fj), ParameterSource::NominalWithStiffness));
     }
     // Normalized den: s⁴ + … + M·g·l·k/(Ja·Jm); the numerator k/(Ja·Jm).
     let n = g.normalized();
@@ -134,8 +149,8 @@ pub fn physical_model(
         if mass.is_finite() && mass > 0.0 {
             let mut m = fj.clone();
             m.mass_kg = mass;
-            if reproduces(&m, g) {
-                return Ok((m, ParameterSource::MassFromTransferFunction));
+            if reproduces(&m, 0.0, g) {
+                return Ok((at_zero(m), ParameterSource::MassFromTransferFunction));
             }
         }
     }
@@ -150,7 +165,7 @@ pub fn simulate_all(
     c: &TransferFunction,
     opts: &ArmOptions,
     shown: &[usize],
-    physical: &[Option<FlexibleJoint>],
+    physical: &[Option<PhysicalModel>],
 ) -> Result<Vec<ArmRun>, PlantError> {
     let n = SAMPLES;
     let t_out: Vec<f64> = (0..n).map(|i| opts.horizon_s * i as f64 / (n - 1) as f64).collect();
@@ -182,7 +197,7 @@ pub fn simulate_all(
         };
         match physical_model(&result.plant, physical.get(i).and_then(|p| p.as_ref()), m.k, &g) {
             Err(why) => run.note = Some(why),
-            Ok((mut fj, _)) => {
+            Ok((PhysicalModel { arm: mut fj, operating_angle_rad: q0 }, _)) => {
                 if fj.torque_limit_nm.is_none() {
                     fj.torque_limit_nm = opts.default_torque_limit_nm;
                 }
@@ -201,8 +216,20 @@ pub fn simulate_all(
                         );
                         let saturated =
                             tr.controller_output_nm.iter().zip(&tr.torque_nm).any(|(u, t)| u != t);
+                        let mut notes = Vec::new();
+                        if q0 != 0.0 {
+                            // The arm is the same whatever the linearization
+                            // point: its step from rest passes through q0.
+                            notes.push(format!(
+                                "the model is linearized at q0 = {} rad; the nonlinear arm steps from rest at 0 rad",
+                                plant::tf::fmt_g(q0)
+                            ));
+                        }
                         if saturated {
-                            run.note = Some("the torque limit is reached (no anti-windup)".into());
+                            notes.push("the torque limit is reached (no anti-windup)".to_string());
+                        }
+                        if !notes.is_empty() {
+                            run.note = Some(notes.join("; "));
                         }
                         run.nonlinear = Some(tr);
                     }
@@ -226,7 +253,8 @@ mod tests {
         let tf =
             TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]).unwrap();
         let spec = PlantSpec::FlexibleJoint(FlexibleJoint::default());
-        let (fj, src) = physical_model(&spec, None, Some(k), &tf).unwrap();
+        let (p, src) = physical_model(&spec, None, Some(k), &tf).unwrap();
+        let fj = p.arm;
         assert_eq!(src, ParameterSource::MassFromTransferFunction);
         assert!((fj.mass_kg - m).abs() < 1e-12 * m, "{}", fj.mass_kg);
         assert_eq!(fj.k_nm_per_rad, k);
@@ -238,5 +266,24 @@ mod tests {
         );
         let other = TransferFunction::new(&[1.0], &[1.0, 2.0, 1.0]).unwrap();
         assert!(physical_model(&spec, None, Some(k), &other).is_err());
+    }
+
+    #[test]
+    fn a_model_linearized_at_an_angle_is_recognized() {
+        // Eq. (6) by hand at q0 = 0.7 rad: the gravity term uses M·cos q0.
+        let (ja, jm, k, m, g, l, q0) = (0.03, 0.004, 20.0, 0.9, 9.81, 0.135, 0.7f64);
+        let mgl = m * q0.cos() * g * l;
+        let tf =
+            TransferFunction::new(&[k], &[ja * jm, 0.0, ja * k + mgl * jm + k * jm, 0.0, mgl * k]).unwrap();
+        let arm = FlexibleJoint { mass_kg: m, k_nm_per_rad: k, ..FlexibleJoint::default() };
+        let spec = PlantSpec::FlexibleJoint(FlexibleJoint::default());
+        let given = PhysicalModel { arm: arm.clone(), operating_angle_rad: q0 };
+        let (p, src) = physical_model(&spec, Some(&given), Some(k), &tf).unwrap();
+        assert_eq!(src, ParameterSource::ResultFile);
+        assert_eq!(p, given);
+        // The same parameters read at q0 = 0 do not give it.
+        let wrong = PhysicalModel { arm, operating_angle_rad: 0.0 };
+        let err = physical_model(&spec, Some(&wrong), Some(k), &tf).unwrap_err();
+        assert!(err.contains("q0 = 0 rad"), "{err}");
     }
 }

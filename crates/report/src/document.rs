@@ -23,7 +23,7 @@ pub struct Content<'a> {
     /// Indices of the models drawn in the plots and detailed in the tables.
     pub shown: &'a [usize],
     /// Full physical parameters by model index, when the result file has them.
-    pub physical: &'a [Option<plant::flexible_joint::FlexibleJoint>],
+    pub physical: &'a [Option<crate::arm::PhysicalModel>],
 }
 
 /// One model's plant parameters as (column, value) pairs: the physical
@@ -44,7 +44,7 @@ pub fn model_parameters(c: &Content, i: usize) -> Vec<(String, String)> {
     };
     let given = c.physical.get(i).and_then(|p| p.as_ref());
     match crate::arm::physical_model(&c.result.plant, given, m.k, &g) {
-        Ok((fj, source)) => {
+        Ok((crate::arm::PhysicalModel { arm: fj, operating_angle_rad: q0 }, source)) => {
             let v = |x: f64| fmt_sig(x, 6);
             vec![
                 ("Ja (kg·m²)".into(), v(fj.ja_kg_m2)),
@@ -56,6 +56,7 @@ pub fn model_parameters(c: &Content, i: usize) -> Vec<(String, String)> {
                 ("link damping (N·m·s/rad)".into(), v(fj.link_damping_nms_per_rad)),
                 ("motor damping (N·m·s/rad)".into(), v(fj.motor_damping_nms_per_rad)),
                 ("torque limit (N·m)".into(), fj.torque_limit_nm.map(v).unwrap_or_else(|| "none".into())),
+                ("operating angle q0 (rad)".into(), v(q0)),
                 ("source".into(), source.to_string()),
             ]
         }

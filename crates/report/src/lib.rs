@@ -34,15 +34,17 @@ pub struct ReportOptions {
     /// `torque_step_rad`).
     pub step_rad: Option<f64>,
     /// Full physical parameters of each model, by model index, when the
-    /// result file carries them (`models[i].physical`); a missing entry or
-    /// None falls back to the nominal plant with the model's stiffness.
-    pub physical: Vec<Option<plant::flexible_joint::FlexibleJoint>>,
+    /// result file carries them (`models[i].physical` and
+    /// `models[i].operating_angle_rad`); a missing entry or None falls back to
+    /// the nominal plant with the model's stiffness.
+    pub physical: Vec<Option<arm::PhysicalModel>>,
 }
 
-/// Read `models[i].physical` (a flexible-joint parameter object) of every
-/// model from the result file's JSON text; a model without it, or with one
-/// that does not parse, gets None.
-pub fn physical_from_json(text: &str) -> Vec<Option<plant::flexible_joint::FlexibleJoint>> {
+/// Read `models[i].physical` (a flexible-joint parameter object) and
+/// `models[i].operating_angle_rad` (rad, 0 when absent) of every model from
+/// the result file's JSON text; a model without `physical`, or with one that
+/// does not parse, gets None.
+pub fn physical_from_json(text: &str) -> Vec<Option<arm::PhysicalModel>> {
     let v: serde_json::Value = match serde_json::from_str(text) {
         Ok(v) => v,
         Err(_) => return Vec::new(),
@@ -51,7 +53,11 @@ pub fn physical_from_json(text: &str) -> Vec<Option<plant::flexible_joint::Flexi
         .and_then(|m| m.as_array())
         .map(|ms| {
             ms.iter()
-                .map(|m| m.get("physical").and_then(|p| serde_json::from_value(p.clone()).ok()))
+                .map(|m| {
+                    let arm = m.get("physical").and_then(|p| serde_json::from_value(p.clone()).ok())?;
+                    let angle = m.get("operating_angle_rad").and_then(|a| a.as_f64()).unwrap_or(0.0);
+                    Some(arm::PhysicalModel { arm, operating_angle_rad: angle })
+                })
                 .collect()
         })
         .unwrap_or_default()
