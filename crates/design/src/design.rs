@@ -12,7 +12,7 @@ use crate::model_set::{Model, ParamPoint, PlantSpec, UncertaintyBox};
 use crate::nonlinear::{self, NonlinearCheck};
 use crate::optimize::{self, SearchProblem, SearchSettings};
 use crate::spec::{Objective, Requirements};
-use crate::structure::{self, Scale, Structure};
+use crate::structure::{self, PidGains, Scale, Structure};
 use plant::{PlantError, TransferFunction};
 use serde::Serialize;
 use std::time::Instant;
@@ -446,8 +446,9 @@ struct Verdicts {
     rounds: Vec<RoundSummary>,
 }
 
-/// The convex (clarabel) PID design as a warm start, for structures whose
-/// first part is `pid2` or `pid2z`; also its own certification summary.
+/// The convex (clarabel) PID design as a warm start, for structures with a
+/// PID form ([`Structure::has_pid_form`]: `pid2`, `pid2z`, or a series that
+/// starts with one); also its own certification summary.
 fn convex_warm_start(
     file: &DesignFile,
     st: &dyn Structure,
@@ -458,8 +459,7 @@ fn convex_warm_start(
     let objective = file.design.objective;
     let mut warm: Vec<Vec<f64>> = Vec::new();
     let mut convex_summary = None;
-    let first_part = file.design.structure.split('+').next().unwrap_or("").trim().to_lowercase();
-    if file.design.convex_warm_start && (first_part == "pid2" || first_part == "pid2z") {
+    if file.design.convex_warm_start && st.has_pid_form() {
         let t0 = Instant::now();
         if plants.len() > MAX_CONVEX_MODELS {
             let summary = ConvexSummary {
@@ -491,11 +491,7 @@ fn convex_warm_start(
         };
         // The swarm's best as (Kp, Ki, Kd, ωf, ζf), when it stabilizes every scenario.
         let seeded = seed.and_then(|p| {
-            let pid = if first_part == "pid2z" {
-                [2.0 * p[2] * p[1] * p[0], p[1] * p[1] * p[0], p[0], p[3], p[4]]
-            } else {
-                [p[0], p[1], p[2], p[3], p[4]]
-            };
+            let pid = st.pid_gains(p)?;
             let c = st.transfer_function(p).ok()?;
             let stable = plants.iter().all(|g| {
                 plant::stability::closed_loop_stability(&c.series(g))
@@ -511,7 +507,7 @@ fn convex_warm_start(
             // noise bound) stay; the local search enforces GM/PM exactly.
             Some(pid) => {
                 let cs = convex::ConvexPidSettings { gm_db: None, pm_deg: None, ..cs.clone() };
-                convex::design_pid_fixed_filter(plants, pid[3], pid[4], [pid[0], pid[1], pid[2]], &cs)
+                convex::design_pid_fixed_filter(plants, pid.wf_rad_s, pid.zf, [pid.kp, pid.ki, pid.kd], &cs)
             }
             None => {
                 // A reduced filter grid (the convex path's own default has 24
@@ -526,15 +522,8 @@ fn convex_warm_start(
         };
         match attempt {
             Ok(r) => {
-                let pid = vec![r.kp, r.ki, r.kd, r.wf_rad_s, r.zf];
-                let mut full = if first_part == "pid2z" {
-                    // Zero form: Kd, ωc = √(Ki/Kd), ζc = Kp/(2 ωc Kd).
-                    let wc = (r.ki / r.kd).sqrt();
-                    vec![r.kd, wc, r.kp / (2.0 * wc * r.kd), r.wf_rad_s, r.zf]
-                } else {
-                    pid.clone()
-                };
-                full.extend(st.initial_guess().into_iter().skip(5));
+                let pid = PidGains { kp: r.kp, ki: r.ki, kd: r.kd, wf_rad_s: r.wf_rad_s, zf: r.zf };
+                let Some(full) = st.pid_warm_start(&pid) else { return (warm, None) };
                 let (certified, worst) = match st.transfer_function(&full) {
                     Ok(c) => match evaluate::certify(&c, plants, req, objective) {
                         Ok(cert) => (cert.certified, worst_objective(&cert, objective)),
@@ -543,13 +532,11 @@ fn convex_warm_start(
                     Err(_) => (false, None),
                 };
                 warm.push(full);
-                let names = ["kp", "ki", "kd", "wf_rad_s", "zf"];
-                let units = ["N·m/rad", "N·m/(rad·s)", "N·m·s/rad", "rad/s", "1"];
                 convex_summary = Some(ConvexSummary {
                     parameters: pid
-                        .iter()
-                        .zip(names.iter().zip(units))
-                        .map(|(v, (n, u))| NamedValue { name: n.to_string(), value: *v, unit: u.to_string() })
+                        .named()
+                        .into_iter()
+                        .map(|(name, value, unit)| NamedValue { name, value, unit: unit.to_string() })
                         .collect(),
                     certified,
                     worst_objective: worst,
