@@ -11,6 +11,7 @@
 //! `zero_steady_state_error = false` (they cannot meet it), and say so.
 
 use design::config::DesignFile;
+use design::structure::{structure_from_name, Scale};
 use std::time::Instant;
 
 fn main() {
@@ -56,7 +57,8 @@ fn main() {
             let mut f = DesignFile::paper_robust();
             f.design.structure = st.clone();
             f.design.search.seed = seed;
-            let no_integrator = st.starts_with("lead") || st.starts_with("lag");
+            let unit = Scale { w_ref_rad_s: 1.0, gain_ref: 1.0 };
+            let no_integrator = structure_from_name(st, &unit).is_ok_and(|s| !s.has_integrator());
             if no_integrator {
                 f.requirements.zero_steady_state_error = false;
             }
