@@ -27,6 +27,8 @@ const SAMPLES: usize = 6000;
 pub struct NonlinearRun {
     /// Joint stiffness of the simulated arm, N·m/rad.
     pub k_nm_per_rad: f64,
+    /// Payload mass of the simulated arm, kg.
+    pub mass_kg: f64,
     /// Reference step of the link angle, rad.
     pub step_rad: f64,
     /// 2 % settling time of qa, seconds (None: not settled within the span).
@@ -48,7 +50,7 @@ pub struct NonlinearCheck {
     pub acceptance: NonlinearAcceptance,
     /// Simulated span of each run, seconds.
     pub horizon_s: f64,
-    /// One run per stiffness and step, stiffness-major.
+    /// One run per stiffness, mass and step, stiffness-major, then mass.
     pub runs: Vec<NonlinearRun>,
     /// Every run passes.
     pub pass: bool,
@@ -66,9 +68,9 @@ impl NonlinearCheck {
     }
 }
 
-/// Run the acceptance for controller `c` on the arm `base` (its stiffness
-/// replaced by each of the acceptance's values, its torque limit by the
-/// acceptance's). Runs in parallel.
+/// Run the acceptance for controller `c` on the arms of `acc` around `base`
+/// ([`NonlinearAcceptance::arms`]: each listed stiffness and mass, the
+/// acceptance's torque limit). Runs in parallel.
 pub fn check_nonlinear(
     c: &TransferFunction,
     base: &FlexibleJoint,
@@ -77,16 +79,10 @@ pub fn check_nonlinear(
     use rayon::prelude::*;
     let horizon = (3.0 * acc.max_settling_time_s).max(15.0);
     let t_out: Vec<f64> = (0..=SAMPLES).map(|i| horizon * i as f64 / SAMPLES as f64).collect();
-    let jobs: Vec<(f64, f64)> =
-        acc.k_nm_per_rad.iter().flat_map(|&k| acc.steps_rad.iter().map(move |&r| (k, r))).collect();
-    let runs: Vec<NonlinearRun> = jobs
-        .par_iter()
-        .map(|&(k, r)| {
-            let arm =
-                FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
-            run_one(c, &arm, r, &t_out, acc)
-        })
-        .collect();
+    let arms = acc.arms(base);
+    let jobs: Vec<(&FlexibleJoint, f64)> =
+        arms.iter().flat_map(|a| acc.steps_rad.iter().map(move |&r| (a, r))).collect();
+    let runs: Vec<NonlinearRun> = jobs.par_iter().map(|&(arm, r)| run_one(c, arm, r, &t_out, acc)).collect();
     let pass = runs.iter().all(|r| r.pass);
     NonlinearCheck { acceptance: acc.clone(), horizon_s: horizon, runs, pass }
 }
@@ -101,6 +97,7 @@ fn run_one(
     let opts = OdeOptions { rtol: 1e-8, atol: 1e-10, ..Default::default() };
     let mut run = NonlinearRun {
         k_nm_per_rad: arm.k_nm_per_rad,
+        mass_kg: arm.mass_kg,
         step_rad: r,
         settling_time_s: None,
         overshoot_pct: None,
@@ -137,8 +134,8 @@ fn run_one(
     run
 }
 
-/// The optimizer's screen of the acceptance: only the largest step, at each
-/// listed stiffness, simulated with a coarser tolerance (relative 1e-5) over
+/// The optimizer's screen of the acceptance: only the largest step, on each
+/// arm of the acceptance (listed stiffness and mass), simulated with a coarser tolerance (relative 1e-5) over
 /// twice the settling bound (at least 10 s) on 1500 samples, against bounds
 /// tightened by [`SCREEN_SLACK`] (the coarse simulation and the sparser
 /// samples move the metrics by up to ~0.1 %). Returns the sum of normalized
@@ -155,13 +152,11 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
     let t_out: Vec<f64> = (0..=n).map(|i| horizon * i as f64 / n as f64).collect();
     let opts = OdeOptions { rtol: 1e-5, atol: 1e-7, ..Default::default() };
     use rayon::prelude::*;
-    // The stiffnesses in parallel (the polish that calls this refines one
-    // point at a time, so the simulations are where the cores go).
-    acc.k_nm_per_rad
+    // The arms in parallel (the polish that calls this refines one point at
+    // a time, so the simulations are where the cores go).
+    acc.arms(base)
         .par_iter()
-        .map(|&k| {
-            let arm =
-                FlexibleJoint { k_nm_per_rad: k, torque_limit_nm: Some(acc.torque_limit_nm), ..base.clone() };
+        .map(|arm| {
             let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
                 return 2.0;
             };
@@ -217,5 +212,36 @@ mod tests {
         let y2: Vec<f64> = t.iter().map(|&t| -(1.0 + 0.5 * t * (-t).exp())).collect();
         let (_, os2) = step_metrics(&t, &y2, -1.0, 0.02);
         assert!((os2 - 50.0 / std::f64::consts::E).abs() < 1e-6, "{os2}");
+    }
+
+    #[test]
+    fn listed_masses_are_simulated_at_every_stiffness() {
+        // PD with a second-order roll-off, stabilizing for Table 1's arm.
+        let wf: f64 = 50.0;
+        let c = TransferFunction::new(&[0.5, 5.0], &[1.0 / (wf * wf), 2.0 * 0.5 / wf, 1.0]).unwrap();
+        let acc = NonlinearAcceptance {
+            steps_rad: vec![0.5],
+            k_nm_per_rad: vec![10.0, 55.0],
+            mass_kg: Some(vec![0.3, 1.2]),
+            ..Default::default()
+        };
+        assert!(acc.validate().is_ok());
+        let base = FlexibleJoint::default();
+        let check = check_nonlinear(&c, &base, &acc);
+        let order: Vec<(f64, f64)> = check.runs.iter().map(|r| (r.k_nm_per_rad, r.mass_kg)).collect();
+        assert_eq!(order, vec![(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2)]);
+        // Each run is the arm with that mass: the same as an acceptance
+        // without a mass list on a base plant of that mass.
+        let light = FlexibleJoint { mass_kg: 0.3, ..base.clone() };
+        let single = NonlinearAcceptance { mass_kg: None, k_nm_per_rad: vec![10.0], ..acc.clone() };
+        let one = check_nonlinear(&c, &light, &single);
+        assert_eq!(one.runs[0].overshoot_pct, check.runs[0].overshoot_pct);
+        assert_eq!(one.runs[0].settling_time_s, check.runs[0].settling_time_s);
+        assert_ne!(check.runs[0].overshoot_pct, check.runs[1].overshoot_pct);
+        // Bad lists are refused with the field named.
+        for bad in [vec![], vec![0.0], vec![f64::NAN]] {
+            let e = NonlinearAcceptance { mass_kg: Some(bad), ..acc.clone() }.validate().unwrap_err();
+            assert!(e.contains("requirements.nonlinear.mass_kg"), "{e}");
+        }
     }
 }

@@ -8,6 +8,7 @@
 //! bounds, sensor-noise amplification, the sampled implementation and the
 //! nonlinear arm; each is defined on its field.
 
+use plant::flexible_joint::FlexibleJoint;
 use serde::{Deserialize, Serialize};
 
 /// What every model of the set must satisfy. Defaults are the mission's:
@@ -93,6 +94,10 @@ pub struct NonlinearAcceptance {
     /// Joint stiffness values simulated, N·m/rad (the other parameters are the
     /// nominal plant's).
     pub k_nm_per_rad: Vec<f64>,
+    /// Payload masses simulated at each stiffness, kg (absent: the nominal
+    /// plant's mass alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mass_kg: Option<Vec<f64>>,
     /// Symmetric motor torque limit, N·m.
     pub torque_limit_nm: f64,
     /// Maximum 2 % settling time, seconds.
@@ -106,6 +111,7 @@ impl Default for NonlinearAcceptance {
         NonlinearAcceptance {
             steps_rad: vec![0.1, 0.5, 1.0],
             k_nm_per_rad: vec![10.0, 31.0, 55.0],
+            mass_kg: None,
             torque_limit_nm: 2.0,
             max_settling_time_s: 5.0,
             max_overshoot_pct: 10.0,
@@ -264,6 +270,24 @@ impl Requirements {
 }
 
 impl NonlinearAcceptance {
+    /// The arms simulated: every listed stiffness (outer) times every listed
+    /// mass (or `base`'s), each with the acceptance's torque limit and
+    /// `base`'s other parameters.
+    pub fn arms(&self, base: &FlexibleJoint) -> Vec<FlexibleJoint> {
+        let masses = self.mass_kg.clone().unwrap_or_else(|| vec![base.mass_kg]);
+        self.k_nm_per_rad
+            .iter()
+            .flat_map(|&k| {
+                masses.iter().map(move |&m| FlexibleJoint {
+                    k_nm_per_rad: k,
+                    mass_kg: m,
+                    torque_limit_nm: Some(self.torque_limit_nm),
+                    ..base.clone()
+                })
+            })
+            .collect()
+    }
+
     /// Check the numbers make sense; the error names the field and value.
     pub fn validate(&self) -> Result<(), String> {
         let field = |f: &str| format!("requirements.nonlinear.{f}");
@@ -287,6 +311,14 @@ impl NonlinearAcceptance {
                     "{}: value {v} is invalid (must be finite and > 0)",
                     field("k_nm_per_rad")
                 ));
+            }
+        }
+        if let Some(masses) = &self.mass_kg {
+            if masses.is_empty() || masses.len() > 20 {
+                return Err(format!("{}: give 1 to 20 masses", field("mass_kg")));
+            }
+            if let Some(v) = masses.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
+                return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field("mass_kg")));
             }
         }
         for (name, v) in
