@@ -134,8 +134,10 @@ fn run_one(
     run
 }
 
-/// The optimizer's screen of the acceptance: only the largest step, on each
-/// arm of the acceptance (listed stiffness and mass), simulated with a coarser tolerance (relative 1e-5) over
+/// The optimizer's screen of the acceptance: every step on each arm of the
+/// acceptance (listed stiffness and mass) — the small steps follow the linear
+/// loop and settle slowest, the large ones leave it and overshoot most —
+/// simulated with a coarser tolerance (relative 1e-5) over
 /// twice the settling bound (at least 10 s) on 1500 samples, against bounds
 /// tightened by [`SCREEN_SLACK`] (the coarse simulation and the sparser
 /// samples move the metrics by up to ~0.1 %). Returns the sum of normalized
@@ -146,7 +148,6 @@ fn run_one(
 pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> f64 {
     let ts_max = (1.0 - SCREEN_SLACK) * acc.max_settling_time_s;
     let os_max = (1.0 - SCREEN_SLACK) * acc.max_overshoot_pct;
-    let r = acc.steps_rad.iter().copied().fold(0.0_f64, |a, v| if v.abs() > a.abs() { v } else { a });
     let horizon = (2.0 * acc.max_settling_time_s).max(10.0);
     let n = 1500;
     let t_out: Vec<f64> = (0..=n).map(|i| horizon * i as f64 / n as f64).collect();
@@ -154,9 +155,11 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
     use rayon::prelude::*;
     // The arms in parallel (the polish that calls this refines one point at
     // a time, so the simulations are where the cores go).
-    acc.arms(base)
-        .par_iter()
-        .map(|arm| {
+    let arms = acc.arms(base);
+    let jobs: Vec<(&FlexibleJoint, f64)> =
+        arms.iter().flat_map(|a| acc.steps_rad.iter().map(move |&r| (a, r))).collect();
+    jobs.par_iter()
+        .map(|&(arm, r)| {
             let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
                 return 2.0;
             };

@@ -6,7 +6,8 @@
 //! is the worst-case objective over the model set when every
 //! requirement holds with [`SEARCH_INTERIOR`] to spare, else a penalty: above all the number of models whose
 //! closed loop (or sampled loop) is unstable, then the sum over all models of
-//! every requirement's normalized violation — all computed by
+//! every requirement's normalized violation, then (when the nonlinear arm is
+//! screened) the screen's violation — all computed by
 //! [`crate::evaluate`] with the exact kernels, so the optimizer never scores a
 //! loop on a grid.
 
@@ -312,8 +313,11 @@ impl<'a> SearchProblem<'a> {
         }
         if let Some((base, acc)) = &self.nonlinear {
             let v = crate::nonlinear::screen_nonlinear(&c, base, acc);
+            // Below every linear violation (≥ INFEASIBLE_BASE), above every
+            // design that meets everything: the polish that screens the arm
+            // never trades a linear requirement for the nonlinear one.
             if v > 0.0 {
-                return INFEASIBLE_BASE + 10.0 * v.min(90.0);
+                return 0.5 * INFEASIBLE_BASE + 10.0 * v.min(45.0);
             }
         }
         worst
