@@ -7,7 +7,7 @@
 //! holds, with every pass/fail boundary refined by bisection in k to
 //! [`BOUNDARY_REL_TOL`].
 //!
-//! Metric conventions (those of the requirement checks, BRIEF §3):
+//! Metric conventions (those of the requirement checks):
 //! - `gain_margin_db`: the smallest distance from 0 dB over all phase
 //!   crossovers (0 for a real-negative band; `None` = no phase crossover,
 //!   infinite margin);

@@ -301,7 +301,7 @@ mod tests {
         assert_eq!(s.stability, Stability::Marginal);
         assert!(!s.meets_spec);
         assert!(s.settling_time_s.is_none());
-        // Closed-loop poles ±j7.276 and ±j93.58, both undamped (BRIEF §2).
+        // Unit feedback of the undamped arm: closed-loop poles ±j7.276 and ±j93.58, both on the jω axis.
         assert_eq!(s.mode_damping.len(), 2);
         assert!((s.mode_damping[0].closed_loop_freq_rad_s - 7.276).abs() < 1e-2);
         assert!((s.mode_damping[1].closed_loop_freq_rad_s - 93.58).abs() < 1e-1);
