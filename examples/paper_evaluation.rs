@@ -3,8 +3,8 @@
 //!
 //! cargo run --release --example paper_evaluation
 
-use plant::analysis::analyze_loop;
-use plant::flexible_joint::FlexibleJoint;
+use plant::analyze_loop;
+use plant::FlexibleJoint;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let arm = FlexibleJoint::default(); // Table 1, k = 31 N·m/rad

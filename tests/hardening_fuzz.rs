@@ -80,15 +80,15 @@ fn random_loop(r: &mut Rng) -> (Vec<f64>, Vec<f64>) {
 
 fn kernels(num: Vec<f64>, den: Vec<f64>) {
     let Ok(l) = plant::TransferFunction::new(&num, &den) else { return };
-    let _ = plant::stability::closed_loop(&l);
-    let _ = plant::margins::margins(&l);
+    let _ = plant::closed_loop(&l);
+    let _ = plant::margins(&l);
     if let Ok(t) = l.unity_feedback() {
         if t.is_proper() {
-            let _ = plant::timeresp::step_info(&t);
+            let _ = plant::step_info(&t);
         }
     }
     if l.is_proper() {
-        let _ = plant::timeresp::step_info(&l);
+        let _ = plant::step_info(&l);
     }
 }
 

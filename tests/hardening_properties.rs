@@ -5,9 +5,9 @@
 
 use design::evaluate::certify;
 use design::spec::{Objective, Requirements};
-use plant::margins::margins;
-use plant::stability::closed_loop;
-use plant::timeresp::{step_info, step_response};
+use plant::closed_loop;
+use plant::margins;
+use plant::{step_info, step_response};
 use plant::{Complex64, Poly, TransferFunction};
 use proptest::prelude::*;
 

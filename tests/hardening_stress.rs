@@ -18,9 +18,9 @@
 
 use crate::support::rel;
 
-use plant::margins::margins;
-use plant::stability::{closed_loop, Stability};
-use plant::timeresp::step_info;
+use plant::margins;
+use plant::step_info;
+use plant::{closed_loop, Stability};
 use plant::{Complex64, Poly, TransferFunction};
 
 fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
@@ -172,7 +172,7 @@ fn repeated_poles_multiplicity_3_to_5() {
             f64::EPSILON.powf(1.0 / m as f64)
         );
         assert!(worst < 20.0 * f64::EPSILON.powf(1.0 / m as f64), "m = {m}: pole error {worst}");
-        assert_eq!(plant::stability::classify(&poles), Stability::Stable);
+        assert_eq!(plant::classify(&poles), Stability::Stable);
     }
     // Step of 1/(s+1)³: y = 1 − e^{−t}(1 + t + t²/2); settling where e^{−t}(1 + t + t²/2) = 0.02.
     let g =

@@ -5,11 +5,11 @@
 
 use crate::support::rel;
 
-use plant::analysis::analyze_loop;
-use plant::flexible_joint::FlexibleJoint;
+use plant::analyze_loop;
 use plant::paper::{table2, Table2Row};
-use plant::stability::{closed_loop, Stability};
 use plant::Complex64;
+use plant::FlexibleJoint;
+use plant::{closed_loop, Stability};
 use serde_json::Value;
 
 const FIXTURES: &str = include_str!("reference/fixtures.json");
@@ -194,7 +194,7 @@ fn k31_closed_loop_is_marginal() {
     let m = &an.margins;
     assert!(m.marginal);
     assert_eq!(m.phase_margin_deg, Some(0.0));
-    assert_eq!(m.real_negative_bands.len(), 1);
+    assert_eq!(m.band_gain_margins.len(), 1);
     assert!(m.phase_crossovers.is_empty(), "the band replaces isolated phase crossovers");
     let gc: Vec<f64> = m.gain_crossovers.iter().map(|g| g.freq_rad_s).collect();
     assert_eq!(gc.len(), 3, "three gain crossovers, got {gc:?}");

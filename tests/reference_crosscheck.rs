@@ -26,10 +26,10 @@
 //! refined value is the reference and is what is asserted here; see the
 //! comments at each test.
 
-use plant::analysis::{analyze_loop, LoopAnalysis};
-use plant::margins::{margins, Margins};
-use plant::stability::{closed_loop, Stability};
-use plant::timeresp::StepInfo;
+use plant::StepInfo;
+use plant::{analyze_loop, LoopAnalysis};
+use plant::{closed_loop, Stability};
+use plant::{margins, Margins};
 use plant::{Complex64, TransferFunction};
 use serde_json::Value;
 
@@ -444,19 +444,15 @@ fn real_negative_bands() {
         let m = m_of(&f);
         let want: Vec<Vec<f64>> = f.v["real_negative_bands"].as_array().unwrap().iter().map(f64s).collect();
         rep.checked += 1;
-        if m.real_negative_bands.len() != want.len() {
+        if m.band_gain_margins.len() != want.len() {
             rep.fail(
                 &f.name,
                 "band count",
-                format!("flexloop {:?} vs reference {want:?}", m.real_negative_bands),
+                format!("flexloop {:?} vs reference {want:?}", m.real_negative_bands()),
             );
             continue;
         }
-        rep.checked += 1;
-        if m.band_gain_margins.len() != m.real_negative_bands.len() {
-            rep.fail(&f.name, "band_gain_margins length", format!("{}", m.band_gain_margins.len()));
-        }
-        for (i, (b, w)) in m.real_negative_bands.iter().zip(&want).enumerate() {
+        for (i, (b, w)) in m.real_negative_bands().iter().zip(&want).enumerate() {
             rep.close(&f.name, &format!("band #{i} from"), b[0], w[0], FREQ_FLOOR);
             rep.close(&f.name, &format!("band #{i} to"), b[1], w[1], FREQ_FLOOR);
             if let Some(bg) = m.band_gain_margins.get(i) {
@@ -690,7 +686,7 @@ fn closed_loop_step_metrics() {
         check_step(&mut rep, &f.name, "closed-loop step", s, w);
         // step_info on T directly gives the same.
         let t = f.l.unity_feedback().unwrap();
-        let s2 = plant::timeresp::step_info(&t).unwrap();
+        let s2 = plant::step_info(&t).unwrap();
         rep.checked += 1;
         if s2.rise_time_s != s.rise_time_s || s2.settling_time_s != s.settling_time_s || s2.peak != s.peak {
             rep.fail(&f.name, "step_info(T) vs analyze_loop", format!("{s2:?} vs {s:?}"));

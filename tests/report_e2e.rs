@@ -284,10 +284,7 @@ fn with_models(result: &Path, ks: &[f64]) -> String {
     let models: Vec<serde_json::Value> = ks
         .iter()
         .map(|&k| {
-            let g = plant::flexible_joint::FlexibleJoint::default()
-                .with_stiffness(k)
-                .transfer_function()
-                .unwrap();
+            let g = plant::FlexibleJoint::default().with_stiffness(k).transfer_function().unwrap();
             serde_json::json!({
                 "label": format!("k={k}"),
                 "k": k,

@@ -9,7 +9,7 @@ use design::model_set::{Interval, ModelSetSpec, ParamValues, PlantSpec};
 use design::nonlinear::check_nonlinear;
 use design::spec::{NonlinearAcceptance, Objective, Requirements};
 use design::DesignFile;
-use plant::flexible_joint::FlexibleJoint;
+use plant::FlexibleJoint;
 use plant::TransferFunction;
 use serde_json::Value;
 
@@ -61,7 +61,7 @@ fn every_requirement_matches_the_python_reference() {
             ("sampled_gain_margin_db", s.gain_margin_db, 0.0, 1e-4),
             (
                 "sampled_stable",
-                Some(if s.stability == plant::stability::Stability::Stable { 1.0 } else { 0.0 }),
+                Some(if s.stability == plant::Stability::Stable { 1.0 } else { 0.0 }),
                 0.0,
                 0.0,
             ),

@@ -10,8 +10,8 @@
 
 use crate::support::rel;
 
-use plant::stability::{classify, closed_loop, Stability};
-use plant::timeresp::step_info;
+use plant::step_info;
+use plant::{classify, closed_loop, Stability};
 use plant::{Complex64, TransferFunction};
 use serde_json::Value;
 

@@ -40,7 +40,7 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let t0 = Instant::now();
-    let _ = plant::margins::margins(&l);
+    let _ = plant::margins(&l);
     // Wall-clock guard: a slow input is a finding too (libFuzzer's -timeout catches a hang).
     assert!(t0.elapsed() < Duration::from_secs(5), "margins took {:?} on {num:?}/{den:?}", t0.elapsed());
 });

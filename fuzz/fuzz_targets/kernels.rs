@@ -29,15 +29,19 @@ fuzz_target!(|data: &[u8]| {
     let num: Vec<f64> = (0..nn).map(|_| cs.next().unwrap_or(1.0)).collect();
     let Ok(l) = plant::TransferFunction::new(&num, &den) else { return };
     let t0 = Instant::now();
-    let _ = plant::stability::closed_loop(&l);
-    let _ = plant::margins::margins(&l);
+    let _ = plant::closed_loop(&l);
+    let _ = plant::margins(&l);
     if let Ok(t) = l.unity_feedback() {
         if t.is_proper() {
-            let _ = plant::timeresp::step_info(&t);
+            let _ = plant::step_info(&t);
         }
     }
     if l.is_proper() {
-        let _ = plant::timeresp::step_info(&l);
+        let _ = plant::step_info(&l);
     }
-    assert!(t0.elapsed() < Duration::from_secs(10), "kernels took {:?} on num {num:?} den {den:?}", t0.elapsed());
+    assert!(
+        t0.elapsed() < Duration::from_secs(10),
+        "kernels took {:?} on num {num:?} den {den:?}",
+        t0.elapsed()
+    );
 });

@@ -144,7 +144,7 @@ pub fn parse_lines(out: &str, kind: &str) -> BTreeMap<String, BTreeMap<String, f
 /// largest relative difference over GM (dB), PM and both frequencies.
 pub fn compare_margins(
     printed: &BTreeMap<String, BTreeMap<String, f64>>,
-    ours: &[(String, plant::margins::Margins)],
+    ours: &[(String, plant::Margins)],
 ) -> f64 {
     let mut worst: f64 = 0.0;
     for (label, m) in ours {

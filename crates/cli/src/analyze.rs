@@ -4,9 +4,9 @@ use crate::args::{AnalyzeArgs, PhysicalArgs};
 use crate::render::{num, roots, with_unit};
 use crate::{files, CliError};
 use design::model_set::PlantSpec;
-use plant::analysis::{self, LoopAnalysis};
-use plant::flexible_joint::FlexibleJoint;
-use plant::timeresp::StepInfo;
+use plant::FlexibleJoint;
+use plant::LoopAnalysis;
+use plant::StepInfo;
 use plant::TransferFunction;
 use serde::Serialize;
 
@@ -190,7 +190,7 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
             }
         }
     };
-    let an = analysis::analyze_loop(&loop_tf).map_err(|e| {
+    let an = plant::analyze_loop(&loop_tf).map_err(|e| {
         let source = if a.num.is_some() { "--num/--den".to_string() } else { given_flags(&a.physical) };
         CliError::input(format!("{source}: the loop cannot be analysed in double precision ({e})"))
     })?;

@@ -6,7 +6,7 @@ use crate::args::CertifyArgs;
 use crate::{files, CliError, EXIT_INFEASIBLE};
 use design::box_certify::{self, ArmBox, BoxCertificate, RequirementResult, Verdict};
 use design::model_set::PlantSpec;
-use plant::flexible_joint::FlexibleJoint;
+use plant::FlexibleJoint;
 use plant::TransferFunction;
 
 /// Default stiffness range, N·m/rad (the paper's k values span it).

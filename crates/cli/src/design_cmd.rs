@@ -143,7 +143,7 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     );
     for m in &r.models {
         let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).ok();
-        let before = g.as_ref().and_then(|g| plant::margins::margins(g).ok());
+        let before = g.as_ref().and_then(|g| plant::margins(g).ok());
         let e = &m.evaluation;
         crate::outln!(
             "{:>w$} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",

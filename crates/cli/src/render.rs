@@ -1,6 +1,6 @@
 //! Text rendering helpers: numbers, pole lists, optional values.
 
-use plant::tf::fmt_g;
+use plant::fmt_g;
 use plant::Complex64;
 
 /// A number with 6 significant digits; "—" for None, "∞" for infinities.

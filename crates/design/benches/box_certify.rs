@@ -17,7 +17,7 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use design::box_certify::{
     certify_arm_box, certify_arm_box_with, certify_family, interval_plant_family, ArmBox, CertifyOptions,
 };
-use plant::flexible_joint::FlexibleJoint;
+use plant::FlexibleJoint;
 use plant::{Poly, TransferFunction};
 use std::hint::black_box;
 

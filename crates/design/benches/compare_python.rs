@@ -14,8 +14,8 @@ use design::config::DesignFile;
 use design::evaluate::{certify, evaluate, Mode};
 use design::model_set::{ModelSetSpec, PAPER_K_VALUES_NM_PER_RAD};
 use design::spec::{Objective, Requirements};
-use plant::flexible_joint::FlexibleJoint;
-use plant::{margins, timeresp, Poly, TransferFunction};
+use plant::FlexibleJoint;
+use plant::{Poly, TransferFunction};
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -87,8 +87,8 @@ fn time_per_call(mut f: impl FnMut()) -> (f64, f64) {
 }
 
 fn worst_gm_pm(l: &TransferFunction) -> (Option<f64>, Option<f64>) {
-    let m = margins::margins(l).unwrap();
-    let gm = if m.real_negative_bands.is_empty() {
+    let m = plant::margins(l).unwrap();
+    let gm = if m.band_gain_margins.is_empty() {
         m.phase_crossovers.iter().map(|p| p.gain_margin_db.abs()).reduce(f64::min)
     } else {
         Some(0.0)
@@ -138,21 +138,22 @@ fn main() {
     loops.push(("light10".into(), light_tenth_order()));
     loops.push(("paper_pid2_k31".into(), pid2(&PID2_K31).series(&arm(31.0))));
     let mut values = Vec::new();
+    let ms_only = plant::MarginOptions { peaks: plant::MarginPeaks::Ms, ..Default::default() };
     for (name, l) in &loops {
         let t = l.unity_feedback().unwrap();
         let key = format!("margins/{name}");
-        row(key.clone(), &key, time_per_call(|| drop(black_box(margins::margins(black_box(l))))));
-        // Like for like: the quantities stability_margins returns (crossings, delay
+        row(key.clone(), &key, time_per_call(|| drop(black_box(plant::margins(black_box(l))))));
+        // Like for like: the quantities python-control's stability_margins returns (crossings, delay
         // margins, Ms) plus stability; ratio against the same python timing.
         row(
             format!("  same quantities/{name}"),
             &key,
-            time_per_call(|| drop(black_box(margins::stability_margins(black_box(l))))),
+            time_per_call(|| drop(black_box(plant::margins_opts(black_box(l), &ms_only)))),
         );
         let key = format!("step_info/{name}");
-        row(key.clone(), &key, time_per_call(|| drop(black_box(timeresp::step_info(black_box(&t))))));
+        row(key.clone(), &key, time_per_call(|| drop(black_box(plant::step_info(black_box(&t))))));
         let (gm, pm) = worst_gm_pm(l);
-        let info = timeresp::step_info(&t).unwrap();
+        let info = plant::step_info(&t).unwrap();
         values.push((name.clone(), l.order(), gm, pm, info.settling_time_s, info.overshoot_pct));
     }
     let c31 = pid2(&PID2_K31);

@@ -14,8 +14,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use design::evaluate::{evaluate, Mode};
 use design::model_set::PAPER_K_VALUES_NM_PER_RAD;
 use design::spec::{Objective, Requirements};
-use plant::flexible_joint::FlexibleJoint;
-use plant::{margins, timeresp, Poly, TransferFunction};
+use plant::FlexibleJoint;
+use plant::{Poly, TransferFunction};
 use std::hint::black_box;
 
 /// A pid2z design certified (GM ≥ 20 dB, PM ≥ 40°) on the six paper stiffnesses
@@ -65,10 +65,10 @@ fn scaling_order(cr: &mut Criterion) {
         let l = mode_loop(order);
         let t = l.unity_feedback().unwrap();
         g.bench_with_input(BenchmarkId::new("margins", order), &l, |b, l| {
-            b.iter(|| black_box(margins::margins(black_box(l)).unwrap()))
+            b.iter(|| black_box(plant::margins(black_box(l)).unwrap()))
         });
         g.bench_with_input(BenchmarkId::new("step_info", order), &t, |b, t| {
-            b.iter(|| black_box(timeresp::step_info(black_box(t)).unwrap()))
+            b.iter(|| black_box(plant::step_info(black_box(t)).unwrap()))
         });
     }
     g.finish();

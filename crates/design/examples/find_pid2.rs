@@ -7,9 +7,9 @@
 //! search's; `flexloop certify` then proves the result over the whole box.
 //!
 //! cargo run --release -p design --example find_pid2
-use plant::flexible_joint::FlexibleJoint;
-use plant::margins::margins;
-use plant::stability::Stability;
+use plant::margins;
+use plant::FlexibleJoint;
+use plant::Stability;
 use plant::TransferFunction;
 fn ctrl(x: &[f64]) -> TransferFunction {
     let (kd, kp, ki, wf, zf) = (x[0], x[1], x[2], x[3], x[4]);

@@ -17,7 +17,7 @@
 //! parameter vector p ranges over a box. For the arm,
 //! `Dg = Ja Jm s⁴ + (Ja bm + Jm bl) s³ + (Ja k + Jm m + Jm k + bl bm) s² +
 //! (bl k + bm (m + k)) s + m k` and `Ng = k`
-//! ([`plant::flexible_joint::FlexibleJoint::transfer_function`]), with the
+//! ([`plant::FlexibleJoint::transfer_function`]), with the
 //! gravity stiffness `m = M g l cos q0` ∈ [M1 g l cos qmax, M2 g l]: D and N
 //! are multilinear (affine in each parameter separately) in p = (k, m),
 //! dampings included. The operating angle enters only through m, so the
@@ -81,7 +81,7 @@
 //!    axis until each sub-box's hull excludes 0 (step 3). A sub-box whose hull
 //!    excludes 0 has no member with a jω root, so all its members have the
 //!    right-half-plane root count of any one of them (step 1), which is
-//!    decided at its lowest vertex by [`plant::stability::closed_loop_stability`]:
+//!    decided at its lowest vertex by [`plant::closed_loop_stability`]:
 //!    the sub-box is *proved* stable or *proved* unstable. The union of the
 //!    proved-unstable sub-boxes is a region where the requirement fails; the
 //!    sub-boxes that stay undecided down to the boundary resolution contain
@@ -131,9 +131,9 @@
 //! `Undecided`), and refines the boundary of a failing region down to
 //! [`BOUNDARY_REL_WIDTH`].
 
-use plant::flexible_joint::FlexibleJoint;
-use plant::margins::margins;
-use plant::stability::{closed_loop_stability, Stability};
+use plant::margins;
+use plant::FlexibleJoint;
+use plant::{closed_loop_stability, Stability};
 use plant::{Complex64, PlantError, Poly, TransferFunction};
 use serde::Serialize;
 use std::time::Instant;
@@ -241,8 +241,8 @@ impl ArmBox {
     pub fn validate(&self) -> Result<(), PlantError> {
         self.base.validate()?;
         for (name, (a, b)) in [("k_nm_per_rad", self.k_nm_per_rad), ("mass_kg", self.mass_kg)] {
-            plant::error::check_positive(&format!("{name}.from"), a)?;
-            plant::error::check_positive(&format!("{name}.to"), b)?;
+            plant::check_positive(&format!("{name}.from"), a)?;
+            plant::check_positive(&format!("{name}.to"), b)?;
             if a > b {
                 return Err(PlantError::OutOfRange {
                     field: format!("{name}.from"),
@@ -251,7 +251,7 @@ impl ArmBox {
                 });
             }
         }
-        plant::error::check_non_negative("angle_max_rad", self.angle_max_rad)?;
+        plant::check_non_negative("angle_max_rad", self.angle_max_rad)?;
         if self.angle_max_rad >= std::f64::consts::FRAC_PI_2 {
             return Err(PlantError::OutOfRange {
                 field: "angle_max_rad".into(),
@@ -322,8 +322,8 @@ pub fn interval_plant_family<'a>(
     let mut ranges = Vec::new();
     for (label, list) in [("num", num), ("den", den)] {
         for (i, &(a, b)) in list.iter().enumerate() {
-            plant::error::check_finite(&format!("{label}[{i}].from"), a)?;
-            plant::error::check_finite(&format!("{label}[{i}].to"), b)?;
+            plant::check_finite(&format!("{label}[{i}].from"), a)?;
+            plant::check_finite(&format!("{label}[{i}].to"), b)?;
             if a > b {
                 return Err(PlantError::OutOfRange {
                     field: format!("{label}[{i}].from"),
@@ -662,7 +662,7 @@ fn pair_clear(p: &CPoly, q: &CPoly, cost: &mut ProofCost) -> Pair {
     if desc.len() <= 1 {
         return Pair::Clear;
     }
-    let roots = match plant::real_roots::positive_real_roots(&desc, TOL_TANGENT) {
+    let roots = match plant::positive_real_roots(&desc, TOL_TANGENT) {
         Some(r) => r,
         None => return Pair::NotClear,
     };
@@ -961,7 +961,7 @@ pub fn slice_crossings(
             (core.iter().rev().copied().collect(), false)
         };
         if desc.len() > 1 {
-            let roots = plant::real_roots::positive_real_roots(&desc, TOL_TANGENT).ok_or_else(|| {
+            let roots = plant::positive_real_roots(&desc, TOL_TANGENT).ok_or_else(|| {
                 PlantError::Numerical { what: "slice boundary: root isolation exceeded its budget".into() }
             })?;
             for x in roots {
@@ -1546,8 +1546,8 @@ pub fn certify_family_with(
     opts: CertifyOptions,
 ) -> Result<BoxCertificate, PlantError> {
     let t0 = Instant::now();
-    plant::error::check_non_negative("gain_margin_db", gain_margin_db)?;
-    plant::error::check_non_negative("phase_margin_deg", phase_margin_deg)?;
+    plant::check_non_negative("gain_margin_db", gain_margin_db)?;
+    plant::check_non_negative("phase_margin_deg", phase_margin_deg)?;
     if phase_margin_deg > PM_LEVEL_CAP_DEG {
         return Err(PlantError::OutOfRange {
             field: "phase_margin_deg".into(),
@@ -1563,8 +1563,8 @@ pub fn certify_family_with(
         });
     }
     for (i, (a, b)) in fam.ranges.iter().enumerate() {
-        plant::error::check_finite(&fam.names[i], *a)?;
-        plant::error::check_finite(&fam.names[i], *b)?;
+        plant::check_finite(&fam.names[i], *a)?;
+        plant::check_finite(&fam.names[i], *b)?;
         if a > b {
             return Err(PlantError::OutOfRange {
                 field: fam.names[i].clone(),

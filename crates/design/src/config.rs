@@ -60,7 +60,7 @@ impl DesignFile {
     /// robustness requirements of [`Requirements::paper_robust`] (the same as
     /// `designs/paper-robust.toml`).
     pub fn paper_robust() -> Self {
-        let arm = plant::flexible_joint::FlexibleJoint { torque_limit_nm: Some(2.0), ..Default::default() };
+        let arm = plant::FlexibleJoint { torque_limit_nm: Some(2.0), ..Default::default() };
         DesignFile {
             plant: PlantSpec::FlexibleJoint(arm),
             models: ModelSetSpec::paper_box(),

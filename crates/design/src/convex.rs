@@ -32,7 +32,7 @@
 //! the Nyquist curve never passes through −1 at a grid frequency (Hast et al.
 //! make the same argument). Between grid points nothing is guaranteed, which
 //! is why every result is **certified with the exact checks**
-//! ([`plant::stability::closed_loop`] and [`plant::margins::margins`]): the
+//! ([`plant::closed_loop`] and [`plant::margins`]): the
 //! result flags say only what those checks confirm. When the exact check finds
 //! a violated peak or crossover between grid points, its frequency is added to
 //! the grid and the procedure continues (a few refinement rounds).
@@ -55,8 +55,8 @@
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use num_complex::Complex64;
-use plant::margins::{self, Margins};
-use plant::stability::{self, Stability};
+use plant::Margins;
+use plant::Stability;
 use plant::{PlantError, TransferFunction};
 use rayon::prelude::*;
 use std::time::Instant;
@@ -327,10 +327,10 @@ fn resonances(plants: &[TransferFunction]) -> Result<Vec<(f64, bool)>, PlantErro
     let mut out = Vec::new();
     for g in plants {
         let poles = g.poles()?;
-        let floor = 1e-6 * stability::characteristic_frequency(&poles);
+        let floor = 1e-6 * plant::characteristic_frequency(&poles);
         for p in poles {
             if p.im > 0.0 && p.norm() > 0.0 && p.re.abs() <= 0.1 * p.norm() {
-                out.push((p.norm(), stability::is_on_axis(p, floor)));
+                out.push((p.norm(), plant::is_on_axis(p, floor)));
             }
         }
     }
@@ -426,11 +426,11 @@ fn unstable_pole_freqs(
     let mut out = Vec::new();
     for g in plants {
         let l = c.series(g);
-        if stability::closed_loop_stability(&l)? != Stability::Stable {
-            let poles = stability::closed_loop_poles(&l)?;
-            let floor = 1e-6 * stability::characteristic_frequency(&poles);
+        if plant::closed_loop_stability(&l)? != Stability::Stable {
+            let poles = plant::closed_loop_poles(&l)?;
+            let floor = 1e-6 * plant::characteristic_frequency(&poles);
             for p in &poles {
-                if (p.re >= 0.0 || stability::is_on_axis(*p, floor)) && p.im >= 0.0 {
+                if (p.re >= 0.0 || plant::is_on_axis(*p, floor)) && p.im >= 0.0 {
                     out.push(p.im.max(1e-12));
                 }
             }
@@ -735,7 +735,7 @@ fn certify(
     let mut bad_freqs = Vec::new();
     for g in plants {
         let l = c.series(g);
-        let m: Margins = margins::margins(&l)?;
+        let m: Margins = plant::margins(&l)?;
         let stable = m.closed_loop_stability == Stability::Stable;
         let ms = m.ms;
         let mt = m.mt;
@@ -761,7 +761,7 @@ fn certify(
         let worst_gm =
             m.phase_crossovers.iter().map(|p| p.gain_margin_db.abs()).min_by(|a, b| a.total_cmp(b));
         if let Some(gdb) = s.gm_db {
-            if !m.real_negative_bands.is_empty() {
+            if !m.band_gain_margins.is_empty() {
                 ok = false;
             }
             for pc in &m.phase_crossovers {
@@ -875,7 +875,7 @@ pub fn design_pid_fixed_filter(
     }
     let c0 = pid_filter_tf(x0, wf_rad_s, zf)?;
     for (i, g) in plants.iter().enumerate() {
-        if stability::closed_loop_stability(&c0.series(g))? != Stability::Stable {
+        if plant::closed_loop_stability(&c0.series(g))? != Stability::Stable {
             return Err(ConvexError::InitialPointNotStabilizing { model: i });
         }
     }
@@ -1032,7 +1032,7 @@ pub fn find_stabilizing_initial_point(
     for g in plants {
         let mut r = g.poles()?;
         r.extend(g.zeros()?);
-        let w = stability::characteristic_frequency(&r);
+        let w = plant::characteristic_frequency(&r);
         lw += w.ln();
         gs.push(w);
     }
@@ -1069,7 +1069,7 @@ pub fn find_stabilizing_initial_point(
                 let c = pid_filter_tf(x, wf_rad_s, zf)?;
                 let mut ok = true;
                 for g in plants {
-                    if stability::closed_loop_stability(&c.series(g))? != Stability::Stable {
+                    if plant::closed_loop_stability(&c.series(g))? != Stability::Stable {
                         ok = false;
                         break;
                     }
@@ -1091,7 +1091,7 @@ pub fn default_filter_grid(plants: &[TransferFunction]) -> Result<(Vec<f64>, Vec
     for g in plants {
         let mut r = g.poles()?;
         r.extend(g.zeros()?);
-        lw += stability::characteristic_frequency(&r).ln();
+        lw += plant::characteristic_frequency(&r).ln();
     }
     let wc = (lw / plants.len().max(1) as f64).exp();
     let wfs = [0.5, 1.0, 2.0, 4.0, 8.0, 16.0].iter().map(|m| m * wc).collect();
@@ -1353,7 +1353,7 @@ mod damping_probe {
                     &[ja * jm, 0.0, ja * k + m * g * l * jm + k * jm, 0.0, m * g * l * k],
                 )
                 .unwrap();
-                let cl = stability::closed_loop(&pid_filter_tf(x, wf, zf).unwrap().series(&p)).unwrap();
+                let cl = plant::closed_loop(&pid_filter_tf(x, wf, zf).unwrap().series(&p)).unwrap();
                 let zmin = cl.poles.iter().map(|p| -p.re / p.norm()).fold(f64::INFINITY, f64::min);
                 let slow = cl.poles.iter().map(|p| -p.re).fold(f64::INFINITY, f64::min);
                 eprintln!("x {x:?} k {k}: {} min zeta {zmin:.2e} min decay {slow:.3e} 1/s", cl.stability);

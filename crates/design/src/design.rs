@@ -59,7 +59,7 @@ pub struct ModelResult {
     pub plant: crate::model_set::TfSpec,
     /// Every physical parameter of a flexible-joint model.
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub physical: Option<plant::flexible_joint::FlexibleJoint>,
+    pub physical: Option<plant::FlexibleJoint>,
     /// Operating angle of its linearization, rad (flexible-joint models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub operating_angle_rad: Option<f64>,
@@ -414,7 +414,7 @@ fn new_problem<'a>(
     plants: &'a [TransferFunction],
     req: &'a Requirements,
     objective: Objective,
-    nonlinear: &Option<(plant::flexible_joint::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
+    nonlinear: &Option<(plant::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
 ) -> SearchProblem<'a> {
     let p = SearchProblem::new(st, plants, req, objective);
     match nonlinear {
@@ -494,8 +494,7 @@ fn convex_warm_start(
             let pid = st.pid_gains(p)?;
             let c = st.transfer_function(p).ok()?;
             let stable = plants.iter().all(|g| {
-                plant::stability::closed_loop_stability(&c.series(g))
-                    .is_ok_and(|s| s == plant::stability::Stability::Stable)
+                plant::closed_loop_stability(&c.series(g)).is_ok_and(|s| s == plant::Stability::Stable)
             });
             stable.then_some(pid)
         });

@@ -5,9 +5,8 @@
 
 use crate::result_file::fmt_input;
 use crate::spec::{Objective, Requirements};
-use plant::margins::{self, Margins};
-use plant::stability::{self, Stability};
-use plant::timeresp;
+use plant::Margins;
+use plant::Stability;
 use plant::{Complex64, PlantError, TransferFunction};
 use serde::Serialize;
 
@@ -82,7 +81,7 @@ pub struct ModelEvaluation {
     /// Smallest damping ratio −Re p/|p| over the closed-loop poles.
     pub min_damping_ratio: f64,
     /// Closed-loop poles `[re, im]`, rad/s.
-    #[serde(serialize_with = "plant::stability::serialize_complex_list")]
+    #[serde(serialize_with = "plant::serialize_complex_list")]
     pub closed_loop_poles: Vec<Complex64>,
     /// Headline gain margin (closest to 0 dB over all phase crossovers), dB;
     /// None when there is no phase crossover (infinite margin).
@@ -200,7 +199,7 @@ pub fn evaluate(
 
 /// As [`evaluate`], with the closed-loop step examined over at most
 /// `horizon_cap_s` seconds (in [`Mode::Search`] and [`Mode::Graded`]; see
-/// [`plant::timeresp::StepInfoOptions::max_horizon_s`]): a candidate that
+/// [`plant::StepInfoOptions::max_horizon_s`]): a candidate that
 /// settles later gets no settling time, which the optimizer scores as a
 /// plateau instead of paying for its long simulation.
 pub fn evaluate_capped(
@@ -252,8 +251,8 @@ pub fn evaluate_prepared(
     let l = c.series(g);
     // Only the closed-loop roots: the open-loop pole counts of a full
     // `ClosedLoop` would cost a second eigenvalue problem nobody reads here.
-    let cl_poles = stability::closed_loop_poles(&l)?;
-    let cl_stability = stability::classify(&cl_poles);
+    let cl_poles = plant::closed_loop_poles(&l)?;
+    let cl_stability = plant::classify(&cl_poles);
     let zeta_min = cl_poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
     let mut ev = ModelEvaluation {
         stability: cl_stability,
@@ -322,7 +321,8 @@ pub fn evaluate_prepared(
 
     // 2. Margins over all crossings.
     let peaks = mode == Mode::Full || req.max_ms.is_some() || req.min_disk_margin_alpha.is_some();
-    let m = margins::margins_given(&l, cl_stability, &cl_poles, peaks)?;
+    let peaks = if peaks { plant::MarginPeaks::All } else { plant::MarginPeaks::None };
+    let m = plant::margins_opts(&l, &plant::MarginOptions { peaks, closed_loop_poles: Some(&cl_poles) })?;
     ev.gain_margin_db = m.gain_margin_db;
     ev.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s;
     ev.phase_margin_deg = m.phase_margin_deg;
@@ -401,7 +401,7 @@ pub fn evaluate_prepared(
     }
     if let (Some(cmax), Some(wc)) = (req.max_cs_gain, req.cs_band_from_rad_s) {
         let cs = controller_sensitivity(c, g)?;
-        let (v, w) = margins::peak_gain_above(&cs, wc)?;
+        let (v, w) = plant::peak_gain_above(&cs, wc)?;
         ev.cs_peak = Some(v);
         let mut ck = check(
             "max_cs_gain",
@@ -423,7 +423,8 @@ pub fn evaluate_prepared(
             Some(gw) => plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts).series(gw),
             None => plant::sampled::sampled_loop_w(c, g, ts, req.delay_samples)?,
         };
-        let sm = plant::sampled::sampled_stability_margins(&lw)?.margins;
+        let ms_only = plant::MarginOptions { peaks: plant::MarginPeaks::Ms, ..Default::default() };
+        let sm = plant::sampled::sampled_margins_opts(&lw, &ms_only)?.margins;
         let stab = sm.closed_loop_stability;
         let mut st = check(
             "sampled_stable",
@@ -451,14 +452,14 @@ pub fn evaluate_prepared(
     // 3. Time response of T = L/(1+L).
     let t = l.unity_feedback()?;
     let search = mode != Mode::Full;
-    let opts = timeresp::StepInfoOptions {
+    let opts = plant::StepInfoOptions {
         max_horizon_s: if search { horizon_cap_s } else { None },
         // The search needs the exact peak only to check an overshoot bound.
         exact_peak: !search || req.max_overshoot_pct.is_some(),
         ..Default::default()
     };
     // T's poles are the roots of D + N, found above.
-    let info = timeresp::step_info_with_poles(&t, &opts, &cl_poles)?;
+    let info = plant::step_info_with_poles(&t, &opts, &cl_poles)?;
     ev.rise_time_s = info.rise_time_s;
     ev.settling_time_s = info.settling_time_s;
     if info.settling_time_s.is_none() && info.settles {
@@ -521,7 +522,7 @@ pub fn evaluate_prepared(
     if let Some(umax) = req.max_torque_nm {
         // u = C·S·r: numerator Nc·Dg, denominator Dc·Dg + Nc·Ng.
         let u = TransferFunction::from_polys(c.num().mul(g.den()), l.den().add(l.num()))?;
-        let ui = timeresp::step_info(&u)?;
+        let ui = plant::step_info(&u)?;
         let v = ui.peak.map(|p| p * req.torque_step_rad);
         ev.peak_torque_nm = v;
         ev.checks.push(check(
@@ -539,7 +540,7 @@ pub fn evaluate_prepared(
 /// the level `r` (1 for a reference step, 0 for a disturbance): trapezoid
 /// rule on the exact samples of the continuous response over the automatic horizon.
 fn iae(t: &TransferFunction, r: f64) -> Result<f64, PlantError> {
-    let resp = timeresp::step_response(t, None, Some(4000))?;
+    let resp = plant::step_response(t, None, Some(4000))?;
     let mut s = 0.0;
     for i in 1..resp.time_s.len() {
         let dt = resp.time_s[i] - resp.time_s[i - 1];
@@ -562,19 +563,19 @@ fn disturbance_settling(
     cap: Option<f64>,
     exact_peak: bool,
 ) -> Result<(Option<f64>, Option<f64>, Option<f64>), PlantError> {
-    let first = timeresp::StepInfoOptions { max_horizon_s: cap, exact_peak, ..Default::default() };
-    let i1 = timeresp::step_info_with_poles(gd, &first, poles)?;
+    let first = plant::StepInfoOptions { max_horizon_s: cap, exact_peak, ..Default::default() };
+    let i1 = plant::step_info_with_poles(gd, &first, poles)?;
     let Some(peak) = i1.peak.filter(|p| *p > 0.0 && p.is_finite()) else {
         let bound = if i1.settles { Some(i1.horizon_s) } else { None };
         return Ok((None, None, bound));
     };
-    let second = timeresp::StepInfoOptions {
+    let second = plant::StepInfoOptions {
         max_horizon_s: cap,
         exact_peak: false,
         absolute_band: Some(band_pct / 100.0 * peak),
         ..Default::default()
     };
-    let i2 = timeresp::step_info_with_poles(gd, &second, poles)?;
+    let i2 = plant::step_info_with_poles(gd, &second, poles)?;
     let bound = if i2.settling_time_s.is_none() && i2.settles { Some(i2.horizon_s) } else { None };
     Ok((Some(peak), i2.settling_time_s, bound))
 }
@@ -620,7 +621,7 @@ impl MarginNames {
 /// crossover at least `gain_margin_db` from 0 dB (a real-negative band fails
 /// outright), every gain crossover with |PMᵢ| ≥ `phase_margin_deg`.
 fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Check> {
-    let gm_worst = if m.real_negative_bands.is_empty() {
+    let gm_worst = if m.band_gain_margins.is_empty() {
         m.phase_crossovers
             .iter()
             .map(|p| p.gain_margin_db.abs())
@@ -637,7 +638,7 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     );
     if gm_worst.is_none() {
         gm.note = Some("no phase crossover (infinite gain margin)".into());
-    } else if !m.real_negative_bands.is_empty() {
+    } else if !m.band_gain_margins.is_empty() {
         gm.note = Some("L(jω) is real and negative over a band".into());
     }
     let pm_worst = m
@@ -662,9 +663,9 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     vec![gm, pm]
 }
 
-/// max |C(jω)| over ω ≥ `from_rad_s`, exactly ([`margins::peak_gain_above`]).
+/// max |C(jω)| over ω ≥ `from_rad_s`, exactly ([`plant::peak_gain_above`]).
 pub fn high_frequency_gain(c: &TransferFunction, from_rad_s: f64) -> Result<f64, PlantError> {
-    Ok(margins::peak_gain_above(c, from_rad_s)?.0)
+    Ok(plant::peak_gain_above(c, from_rad_s)?.0)
 }
 
 /// Results over a whole model set.

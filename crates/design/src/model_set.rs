@@ -23,7 +23,7 @@
 //! that axis, so a grid of n points covers what an n × n grid would, and the
 //! scenarios are the two ends of the axis instead of every corner.
 
-use plant::flexible_joint::FlexibleJoint;
+use plant::FlexibleJoint;
 use plant::{PlantError, TransferFunction};
 use serde::de::{self, MapAccess, SeqAccess, Visitor};
 use serde::{Deserialize, Deserializer, Serialize};
@@ -496,7 +496,7 @@ impl ParamPoint {
     /// Label such as "k=10 M=0.3" (values to 4 significant digits).
     pub fn label(&self) -> String {
         let v: Vec<String> =
-            self.values.iter().map(|(p, v)| format!("{}={}", p.symbol(), plant::tf::fmt_g(*v))).collect();
+            self.values.iter().map(|(p, v)| format!("{}={}", p.symbol(), plant::fmt_g(*v))).collect();
         if v.is_empty() {
             "nominal".into()
         } else {
@@ -785,7 +785,7 @@ impl ModelSetSpec {
                         message: format!("model {}: {e}", pt.label()),
                     })?;
                     if only_k || pt.values.is_empty() {
-                        m.label = format!("k={}", plant::tf::fmt_g(m.k.unwrap_or(base.k_nm_per_rad)));
+                        m.label = format!("k={}", plant::fmt_g(m.k.unwrap_or(base.k_nm_per_rad)));
                     }
                     out.push(m);
                 }

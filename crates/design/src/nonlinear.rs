@@ -11,8 +11,8 @@
 //! "for good" is judged on a tail twice as long as the bound itself.
 
 use crate::spec::NonlinearAcceptance;
-use plant::flexible_joint::FlexibleJoint;
-use plant::ode::OdeOptions;
+use plant::FlexibleJoint;
+use plant::OdeOptions;
 use plant::TransferFunction;
 use serde::Serialize;
 

@@ -162,7 +162,7 @@ pub struct SearchProblem<'a> {
     horizon_cap_s: f64,
     /// The nonlinear acceptance screened on candidates that meet every
     /// linear requirement ([`crate::nonlinear::screen_nonlinear`]).
-    nonlinear: Option<(plant::flexible_joint::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
+    nonlinear: Option<(plant::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
 }
 
 impl<'a> SearchProblem<'a> {
@@ -184,7 +184,7 @@ impl<'a> SearchProblem<'a> {
             horizon_cap_s: plants
                 .first()
                 .and_then(|g| g.poles().ok())
-                .map(|p| 200.0 / plant::stability::characteristic_frequency(&p))
+                .map(|p| 200.0 / plant::characteristic_frequency(&p))
                 .unwrap_or(1e3),
             nonlinear: None,
         }
@@ -195,7 +195,7 @@ impl<'a> SearchProblem<'a> {
     /// candidates pay for the simulations).
     pub fn with_nonlinear(
         mut self,
-        base: plant::flexible_joint::FlexibleJoint,
+        base: plant::FlexibleJoint,
         acc: crate::spec::NonlinearAcceptance,
     ) -> Self {
         self.nonlinear = Some((base, acc));

@@ -88,7 +88,7 @@ impl ResultFile {
         if v.is_null() {
             return Ok(None);
         }
-        let base: plant::flexible_joint::FlexibleJoint = serde_json::from_value(v["nominal"].clone())
+        let base: plant::FlexibleJoint = serde_json::from_value(v["nominal"].clone())
             .map_err(|e| format!("uncertainty_box.nominal: {e}"))?;
         let params =
             [Param::K, Param::Mass, Param::Angle, Param::Length, Param::LinkDamping, Param::MotorDamping];
@@ -200,11 +200,11 @@ impl ResultFile {
         }
         let analyse = |t: &TransferFunction| -> Result<(), plant::PlantError> {
             t.poles()?;
-            plant::margins::margins(t)?;
+            plant::margins(t)?;
             let closed = t.unity_feedback()?;
             closed.poles()?;
             // The time responses' realization (balanced state space).
-            plant::ss::StateSpace::from_tf(&closed)?;
+            plant::StateSpace::from_tf(&closed)?;
             Ok(())
         };
         for (what, t) in [("the plant G", g), ("the loop C·G", &l)] {

@@ -18,8 +18,8 @@
 
 use crate::evaluate::{evaluate, Mode, ModelEvaluation};
 use crate::spec::{Objective, Requirements};
-use plant::flexible_joint::FlexibleJoint;
-use plant::stability::Stability;
+use plant::FlexibleJoint;
+use plant::Stability;
 use plant::TransferFunction;
 use rayon::prelude::*;
 use serde::Serialize;

@@ -9,9 +9,9 @@ use design::box_certify::{
     arm_family, certify_arm_box, certify_family, interval_plant_family, ArmBox, BoxCertificate,
     MultilinearFamily, SubBox, Verdict,
 };
-use plant::flexible_joint::FlexibleJoint;
-use plant::margins::margins;
-use plant::stability::Stability;
+use plant::margins;
+use plant::FlexibleJoint;
+use plant::Stability;
 use plant::{Poly, TransferFunction};
 use serde_json::Value;
 
@@ -348,7 +348,7 @@ fn fragile_design_is_refused_and_its_region_matches_the_mpmath_boundary() {
     // The named point is unstable (independent check by the roots).
     let w = st.worst_arm_point.unwrap();
     let g = default_box().arm_at(w.k_nm_per_rad, w.gravity_stiffness_nm_per_rad).transfer_function().unwrap();
-    let cl = plant::stability::closed_loop(&c.series(&g)).unwrap();
+    let cl = plant::closed_loop(&c.series(&g)).unwrap();
     assert_ne!(cl.stability, Stability::Stable);
 }
 

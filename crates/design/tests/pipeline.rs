@@ -8,7 +8,7 @@ use design::evaluate::{certify, evaluate, Mode};
 use design::model_set::{ModelSetSpec, PlantSpec, TfSpec};
 use design::optimize::SearchSettings;
 use design::spec::{Objective, Requirements};
-use plant::flexible_joint::FlexibleJoint;
+use plant::FlexibleJoint;
 use plant::TransferFunction;
 
 fn small_search() -> SearchSettings {
@@ -93,13 +93,13 @@ fn paper_k31_design_is_certified_with_every_requirement_confirmed() {
     let c = TransferFunction::new(&r.controller.num, &r.controller.den).unwrap();
     let g = FlexibleJoint::default().transfer_function().unwrap();
     let l = c.series(&g);
-    let mm = plant::margins::margins(&l).unwrap();
-    assert_eq!(mm.closed_loop_stability, plant::stability::Stability::Stable);
-    assert!(mm.real_negative_bands.is_empty());
+    let mm = plant::margins(&l).unwrap();
+    assert_eq!(mm.closed_loop_stability, plant::Stability::Stable);
+    assert!(mm.band_gain_margins.is_empty());
     assert!(mm.phase_crossovers.iter().all(|p| p.gain_margin_db.abs() >= 20.0));
     assert!(mm.gain_crossovers.iter().all(|g| g.phase_margin_deg.abs() >= 40.0));
     assert_eq!(m.gain_margin_db, mm.gain_margin_db);
-    let ts = plant::timeresp::step_info(&l.unity_feedback().unwrap()).unwrap().settling_time_s.unwrap();
+    let ts = plant::step_info(&l.unity_feedback().unwrap()).unwrap().settling_time_s.unwrap();
     assert_eq!(m.settling_time_s, Some(ts));
     // The zero-form PID reports its parallel gains too.
     for name in ["Kp", "Ki", "Kd", "ωf", "ζf"] {

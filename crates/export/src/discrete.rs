@@ -33,7 +33,7 @@ pub struct DiscreteTf {
 impl DiscreteTf {
     /// From polynomials in z (descending powers) and the sample time.
     pub fn new(num: Poly, den: Poly, ts_s: f64) -> Result<DiscreteTf, PlantError> {
-        plant::error::check_positive("ts_s", ts_s)?;
+        plant::check_positive("ts_s", ts_s)?;
         if den.is_zero() {
             return Err(PlantError::AllZero { field: "den".into() });
         }
@@ -164,11 +164,11 @@ pub fn discretize(c: &TransferFunction, ts_s: f64, method: Method) -> Result<Dis
 /// Tustin constant `K` of `s = K (z − 1)/(z + 1)`: `2/T`, or `ω_p / tan(ω_p T/2)`
 /// when prewarped (requires 0 < ω_p < π/T).
 pub fn tustin_constant(ts_s: f64, prewarp_rad_s: Option<f64>) -> Result<f64, PlantError> {
-    plant::error::check_positive("ts_s", ts_s)?;
+    plant::check_positive("ts_s", ts_s)?;
     match prewarp_rad_s {
         None => Ok(2.0 / ts_s),
         Some(wp) => {
-            plant::error::check_positive("prewarp_rad_s", wp)?;
+            plant::check_positive("prewarp_rad_s", wp)?;
             if wp * ts_s >= std::f64::consts::PI {
                 return Err(PlantError::OutOfRange {
                     field: "prewarp_rad_s".into(),
@@ -239,7 +239,7 @@ fn exact_one(mapped: Complex64, original: Complex64) -> Complex64 {
 /// (each zero to full relative precision of its offset from z = 1).
 pub fn zoh(g: &TransferFunction, ts_s: f64) -> Result<Discretized, PlantError> {
     g.require_proper("g")?;
-    plant::error::check_positive("ts_s", ts_s)?;
+    plant::check_positive("ts_s", ts_s)?;
     let poles: Vec<Complex64> = g.poles()?.into_iter().map(|p| exact_one((p * ts_s).exp(), p)).collect();
     let x = wplane::zoh_x(g, ts_s)?;
     let zeros: Vec<Complex64> = x.zeros_x()?.into_iter().map(|r| r + 1.0).collect();
@@ -360,7 +360,7 @@ mod tests {
         let t = 0.1;
         let d = zoh(&g, t).unwrap().tf.normalized();
         // Continuous step response of 4(s+2)/(s(s²+0.6s+4)) by the plant crate.
-        let resp = plant::timeresp::step_response(&g, Some(2.0), Some(21)).unwrap();
+        let resp = plant::step_response(&g, Some(2.0), Some(21)).unwrap();
         let (b, a) = (d.num().coeffs().to_vec(), d.den().coeffs().to_vec());
         let n = a.len() - 1;
         let mut bb = vec![0.0; n + 1 - b.len()];

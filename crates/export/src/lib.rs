@@ -19,7 +19,6 @@
 //! controller: see [`CoefficientAccuracy`].
 
 pub mod consistency;
-pub mod dd;
 pub mod discrete;
 pub mod render;
 pub mod sampled;
@@ -28,9 +27,9 @@ pub mod wplane;
 
 use design::result_file::{fmt_input, ResultFile};
 use discrete::{Discretized, Method};
-use plant::margins::Margins;
-use plant::tf::{fmt_g, Zpk};
+use plant::Margins;
 use plant::TransferFunction;
+use plant::{fmt_g, Zpk};
 use sampled::SampledMargins;
 use serde::Serialize;
 use sos::{PrecisionCheck, Sos};
@@ -64,7 +63,7 @@ pub struct ModelExport {
     pub sampled_f32: Option<SampledMargins>,
     /// Step-response metrics of the continuous closed loop `CG/(1+CG)` (MATLAB
     /// `stepinfo` definitions), None when they cannot be computed.
-    pub step: Option<plant::timeresp::StepInfo>,
+    pub step: Option<plant::StepInfo>,
 }
 
 /// The discrete-time controller.
@@ -227,8 +226,7 @@ impl ExportModel {
         let mut models = Vec::new();
         for (label, g) in plants {
             let l = controller.series(&g);
-            let continuous =
-                plant::margins::margins(&l).map_err(|e| res(format!("{label}: margins: {e}")))?;
+            let continuous = plant::margins(&l).map_err(|e| res(format!("{label}: margins: {e}")))?;
             let (sampled, sampled_f32) = match &discrete {
                 None => (None, None),
                 Some(d) => {
@@ -246,7 +244,7 @@ impl ExportModel {
                     (Some(sm(&d.controller.w)?), Some(sm(&c32)?))
                 }
             };
-            let step = l.unity_feedback().ok().and_then(|t| plant::timeresp::step_info(&t).ok());
+            let step = l.unity_feedback().ok().and_then(|t| plant::step_info(&t).ok());
             models.push(ModelExport { label, plant: g, continuous, sampled, sampled_f32, step });
         }
         Ok(ExportModel {

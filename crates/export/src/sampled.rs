@@ -10,7 +10,6 @@ mod tests {
     use crate::discrete::{tustin, zoh, DiscreteZpk};
     use crate::wplane::z_polys_w;
     use num_complex::Complex64;
-    use plant::margins;
     use plant::TransferFunction;
 
     #[test]
@@ -99,7 +98,7 @@ mod tests {
             for ((w, pm), g) in gc.iter().zip(&sm.margins.gain_crossovers) {
                 assert!((w - g.freq_rad_s).abs() < 1e-9 * w, "{w} vs {}", g.freq_rad_s);
                 assert!(
-                    (margins::wrap_deg(*pm) - g.phase_margin_deg).abs() < 1e-7,
+                    (plant::wrap_deg(*pm) - g.phase_margin_deg).abs() < 1e-7,
                     "{pm} vs {}",
                     g.phase_margin_deg
                 );

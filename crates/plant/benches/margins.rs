@@ -4,10 +4,10 @@
 //! Run: `cargo bench -p plant --bench margins -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use plant::flexible_joint::FlexibleJoint;
-use plant::margins::{margins, stability_margins};
-use plant::stability::{closed_loop, Stability};
-use plant::timeresp::step_info;
+use plant::step_info;
+use plant::FlexibleJoint;
+use plant::{closed_loop, Stability};
+use plant::{margins, margins_opts, MarginOptions, MarginPeaks};
 use plant::{Poly, TransferFunction};
 use std::hint::black_box;
 
@@ -79,7 +79,8 @@ fn bench(c: &mut Criterion) {
     }
     c.bench_function("margins/4th-order", |b| b.iter(|| margins(black_box(&l4)).unwrap()));
     c.bench_function("stability_margins/10th-order", |b| {
-        b.iter(|| stability_margins(black_box(&l10)).unwrap())
+        let ms_only = MarginOptions { peaks: MarginPeaks::Ms, ..Default::default() };
+        b.iter(|| margins_opts(black_box(&l10), &ms_only).unwrap())
     });
     c.bench_function("margins/10th-order", |b| b.iter(|| margins(black_box(&l10)).unwrap()));
     c.bench_function("margins/paper-pid2-7th", |b| b.iter(|| margins(black_box(&lp)).unwrap()));

@@ -4,9 +4,9 @@
 
 use design::model_set::PlantSpec;
 use design::result_file::ResultFile;
-use plant::flexible_joint::{FlexibleJoint, Trajectory};
-use plant::ode::OdeOptions;
-use plant::timeresp::TimeResponse;
+use plant::OdeOptions;
+use plant::TimeResponse;
+use plant::{FlexibleJoint, Trajectory};
 use plant::{PlantError, TransferFunction};
 use serde::Serialize;
 

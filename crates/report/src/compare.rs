@@ -5,9 +5,9 @@
 //! nothing stored in the result file's evaluation is reused.
 
 use design::result_file::ResultFile;
-use plant::margins::{self, Margins};
-use plant::stability::{self, serialize_complex_list, Stability};
-use plant::timeresp::{self, StepInfo};
+use plant::Margins;
+use plant::StepInfo;
+use plant::{serialize_complex_list, Stability};
 use plant::{Complex64, PlantError, TransferFunction};
 use serde::Serialize;
 
@@ -230,13 +230,16 @@ pub fn summarize(
     g_req_db: f64,
     p_req_deg: f64,
 ) -> Result<LoopSummary, PlantError> {
-    let cl = stability::closed_loop(l)?;
-    let m = margins::margins_with(l, &cl)?;
-    let step: StepInfo = timeresp::step_info(&l.unity_feedback()?)?;
+    let cl = plant::closed_loop(l)?;
+    let m = plant::margins_opts(
+        l,
+        &plant::MarginOptions { closed_loop_poles: Some(&cl.poles), ..Default::default() },
+    )?;
+    let step: StepInfo = plant::step_info(&l.unity_feedback()?)?;
     let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mode_damping = modes.iter().filter_map(|fm| nearest_pole(fm, &cl.poles)).collect();
     let meets_spec = cl.stability == Stability::Stable
-        && m.real_negative_bands.is_empty()
+        && m.band_gain_margins.is_empty()
         && m.phase_crossovers.iter().all(|pc| pc.gain_margin_db.abs() >= g_req_db)
         && m.gain_crossovers.iter().all(|gc| gc.phase_margin_deg.abs() >= p_req_deg);
     Ok(LoopSummary {
@@ -253,7 +256,7 @@ pub fn summarize(
         phase_margin_deg: m.phase_margin_deg,
         phase_margin_freq_rad_s: m.phase_margin_freq_rad_s,
         delay_margin_s: finite(m.delay_margin_s),
-        real_negative_bands: m.real_negative_bands.clone(),
+        real_negative_bands: m.real_negative_bands(),
         disk_alpha: m.disk_margin.map(|d| d.alpha),
         disk_gain_margin_db: m.disk_margin.map(|d| d.gain_margin_db).filter(|v| v.is_finite()),
         disk_phase_margin_deg: m.disk_margin.map(|d| d.phase_margin_deg),
@@ -287,7 +290,7 @@ mod tests {
     use super::*;
 
     fn paper_plant() -> TransferFunction {
-        plant::flexible_joint::FlexibleJoint::table1().transfer_function().unwrap()
+        plant::FlexibleJoint::table1().transfer_function().unwrap()
     }
 
     #[test]

@@ -10,8 +10,7 @@
 use crate::arm::ArmRun;
 use crate::compare::{Comparison, LoopSummary};
 use crate::figure::{model_color, Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, GREY, RED};
-use plant::freqresp::{self, auto_grid};
-use plant::timeresp;
+use plant::auto_grid;
 use plant::{Complex64, PlantError, TransferFunction};
 
 /// The transfer functions of one model: plant `G` and loop `L = C·G`.
@@ -224,7 +223,7 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
     for (i, ml) in loops.iter().enumerate() {
         for (which, tf) in [(0, &ml.g), (1, &ml.l)] {
             let w = auto_grid(tf, 80)?;
-            let b = freqresp::bode(tf, &w)?;
+            let b = plant::bode(tf, &w)?;
             let ph = branch_phase_deg(tf, &w)?;
             wlo = wlo.min(w[0]);
             whi = whi.max(*w.last().unwrap_or(&1.0));
@@ -436,15 +435,15 @@ pub fn bounded_step_response(
     g: &TransferFunction,
     horizon_s: f64,
     n_points: usize,
-) -> Result<timeresp::TimeResponse, PlantError> {
+) -> Result<plant::TimeResponse, PlantError> {
     let mut h = horizon_s;
     for _ in 0..60 {
-        match timeresp::step_response(g, Some(h), Some(n_points)) {
+        match plant::step_response(g, Some(h), Some(n_points)) {
             Err(PlantError::Numerical { .. }) if h > 1e-9 => h *= 0.5,
             r => return r,
         }
     }
-    timeresp::step_response(g, Some(h), Some(n_points))
+    plant::step_response(g, Some(h), Some(n_points))
 }
 
 /// Closed-loop unit-step responses, one row per shown model: the transient
@@ -470,8 +469,7 @@ pub fn step(
             finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
         lo = lo.min(-0.05);
         hi = hi.max(1.1);
-        let pts =
-            |r: &timeresp::TimeResponse| r.time_s.iter().cloned().zip(r.output.iter().cloned()).collect();
+        let pts = |r: &plant::TimeResponse| r.time_s.iter().cloned().zip(r.output.iter().cloned()).collect();
         let mut items = vec![line(
             Some(format!("reference r = 1{unit}")),
             vec![(0.0, 1.0), (horizon, 1.0)],
@@ -605,7 +603,7 @@ fn arc(r: f64, a0: f64, a1: f64) -> Vec<(f64, f64)> {
 
 fn nyquist_contour(l: &TransferFunction) -> Result<Contour, PlantError> {
     let w = auto_grid(l, 300)?;
-    let ny = freqresp::nyquist(l, &w)?;
+    let ny = plant::nyquist(l, &w)?;
     let clip = |(x, y): (f64, f64)| {
         let r = x.hypot(y);
         if r > NYQUIST_CLIP {

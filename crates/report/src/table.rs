@@ -72,7 +72,7 @@ fn settling(s: &LoopSummary) -> String {
     match (s.settling_time_s, &s.not_settling_reason) {
         (Some(t), _) => fmt_sig(t, 4),
         // A stable loop settles: a missing time was not computed (the reason says why).
-        (None, Some(r)) if s.stability == plant::stability::Stability::Stable => format!("— ({r})"),
+        (None, Some(r)) if s.stability == plant::Stability::Stable => format!("— ({r})"),
         (None, Some(r)) => format!("∞ ({r})"),
         (None, None) => "∞".into(),
     }
@@ -133,7 +133,7 @@ fn phase_crossovers(s: &LoopSummary, gm_req: f64) -> String {
             )
         })
         .collect();
-    for b in &s.margins.real_negative_bands {
+    for b in s.margins.real_negative_bands() {
         parts.push(format!("band {}–{} rad/s (marginal)", fmt_sig(b[0], 4), fmt_sig(b[1], 4)));
     }
     if parts.is_empty() {
@@ -145,8 +145,8 @@ fn phase_crossovers(s: &LoopSummary, gm_req: f64) -> String {
 /// Whether the loop meets the specification, with the reason on the same line.
 fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
     let mut why = Vec::new();
-    if s.stability != plant::stability::Stability::Stable || s.marginal {
-        let extra = s.marginal && s.stability != plant::stability::Stability::Marginal;
+    if s.stability != plant::Stability::Stable || s.marginal {
+        let extra = s.marginal && s.stability != plant::Stability::Marginal;
         why.push(format!("closed loop {}{}", s.stability, if extra { " (marginal)" } else { "" }));
     }
     for c in &s.margins.phase_crossovers {
@@ -195,9 +195,9 @@ pub fn rows(m: &ModelComparison, gm_req: f64, pm_req: f64) -> Vec<Row> {
     push("disk gain margin (dB)".into(), &|s| opt(s.disk_gain_margin_db, "—"));
     push("disk phase margin (°)".into(), &|s| opt(s.disk_phase_margin_deg, "—"));
     push("Ms = ‖S‖∞".into(), &|s| match s.stability {
-        plant::stability::Stability::Stable => at(s.ms, s.ms_freq_rad_s, "—"),
-        plant::stability::Stability::Marginal => "∞ (marginal)".into(),
-        plant::stability::Stability::Unstable => "— (unstable)".into(),
+        plant::Stability::Stable => at(s.ms, s.ms_freq_rad_s, "—"),
+        plant::Stability::Marginal => "∞ (marginal)".into(),
+        plant::Stability::Unstable => "— (unstable)".into(),
     });
     for (k, fm) in m.flexible_modes.iter().enumerate() {
         push(format!("damping ζ near mode {} ({} rad/s)", k + 1, fmt_sig(fm.freq_rad_s, 4)), &|s| {

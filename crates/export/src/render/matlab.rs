@@ -22,7 +22,7 @@
 
 use super::{lit, lits};
 use crate::ExportModel;
-use plant::tf::fmt_g;
+use plant::fmt_g;
 use std::fmt::Write;
 
 fn quote(s: &str) -> String {

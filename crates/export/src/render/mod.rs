@@ -35,7 +35,7 @@ pub fn lits(v: &[f64], sep: &str) -> String {
 
 /// A complex number for humans, 6 significant digits.
 pub fn fmt_complex(z: Complex64) -> String {
-    use plant::tf::fmt_g;
+    use plant::fmt_g;
     if z.im == 0.0 {
         fmt_g(z.re)
     } else {
@@ -58,10 +58,10 @@ pub(crate) fn step_horizon_s(m: &crate::ExportModel) -> f64 {
 /// (empty when it meets them): closed loop asymptotically stable (not
 /// marginal), every phase crossover at least `gm_db` from 0 dB, every gain
 /// crossover with |PM| ≥ `pm_deg`.
-pub fn spec_failures(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> Vec<String> {
-    use plant::tf::fmt_g;
+pub fn spec_failures(m: &plant::Margins, gm_db: f64, pm_deg: f64) -> Vec<String> {
+    use plant::fmt_g;
     let mut out = Vec::new();
-    if m.closed_loop_stability != plant::stability::Stability::Stable || m.marginal {
+    if m.closed_loop_stability != plant::Stability::Stable || m.marginal {
         out.push(format!(
             "closed loop {}{}",
             m.closed_loop_stability,
@@ -92,8 +92,8 @@ pub fn spec_failures(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> Ve
 }
 
 /// "meets GM ≥ 20 dB, PM ≥ 40°" or "FAILS the specification: …" for a loop.
-pub fn spec_verdict(m: &plant::margins::Margins, gm_db: f64, pm_deg: f64) -> String {
-    use plant::tf::fmt_g;
+pub fn spec_verdict(m: &plant::Margins, gm_db: f64, pm_deg: f64) -> String {
+    use plant::fmt_g;
     let f = spec_failures(m, gm_db, pm_deg);
     if f.is_empty() {
         format!("meets GM ≥ {} dB, PM ≥ {}°", fmt_g(gm_db), fmt_g(pm_deg))

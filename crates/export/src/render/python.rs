@@ -20,7 +20,7 @@
 
 use super::{lit, lits};
 use crate::ExportModel;
-use plant::tf::fmt_g;
+use plant::fmt_g;
 use std::fmt::Write;
 
 fn opt(v: Option<f64>) -> String {

@@ -4,8 +4,8 @@
 
 use super::fmt_complex;
 use crate::{ExportModel, ModelExport};
-use plant::margins::Margins;
-use plant::tf::{fmt_g, format_poly};
+use plant::Margins;
+use plant::{fmt_g, format_poly};
 use std::fmt::Write;
 
 fn opt(v: Option<f64>, unit: &str) -> String {

@@ -1,6 +1,6 @@
 //! Double-double arithmetic (`hi + lo`, about 106 bits, unit roundoff
 //! u ≈ 2⁻¹⁰⁴ ≈ 4.9e-32) with a running magnitude bound, for the sampled-loop
-//! computations of [`super::wplane`].
+//! computations of [`crate::analysis::sampled::wplane`].
 //!
 //! [`Tv`] ("tracked value") carries a double-double value `v` and `m`, the sum
 //! of the magnitudes of everything that was added up to make it (`m(a ± b) =
@@ -14,7 +14,7 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A double-double number `hi + lo`, |lo| ≤ ulp(hi)/2.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Dd {
+pub(crate) struct Dd {
     /// Leading part (the value rounded to f64).
     pub hi: f64,
     /// Trailing part.
@@ -46,15 +46,6 @@ impl Dd {
     /// The nearest f64.
     pub fn to_f64(self) -> f64 {
         self.hi + self.lo
-    }
-
-    /// Absolute value.
-    pub fn abs(self) -> Dd {
-        if self.hi < 0.0 {
-            -self
-        } else {
-            self
-        }
     }
 
     /// True when not NaN or infinite.
@@ -118,12 +109,12 @@ impl Div for Dd {
 
 /// Results with `|v| ≤ NOISE·m` are taken as exact zeros (module docs): about
 /// 2·10⁸ times the unit roundoff, room for the few hundred operations of the
-/// longest sum in [`super::wplane`].
-pub const NOISE: f64 = 1e-23;
+/// longest sum in [`crate::analysis::sampled::wplane`].
+pub(crate) const NOISE: f64 = 1e-23;
 
 /// A double-double value with the magnitude bound of its terms (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Tv {
+pub(crate) struct Tv {
     /// The value.
     pub v: Dd,
     /// Sum of the magnitudes of its terms (≥ |v|).

@@ -43,6 +43,7 @@
 //! of even multiplicity (a tangency) is therefore a candidate too; callers
 //! verify each candidate on the function itself.
 
+use crate::numerics::bracketed::{newton_bisect, NewtonBisect};
 use smallvec::SmallVec;
 use std::cell::RefCell;
 
@@ -71,7 +72,7 @@ pub fn positive_real_roots(c: &[f64], tangent_rel_tol: f64) -> Option<Vec<f64>> 
 /// with `out` unchanged, when the subdivision exceeds its budget. With a
 /// reused `out` the call allocates nothing once the per-thread buffers have
 /// grown to the degree in use.
-pub fn positive_real_roots_into(c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
+pub(crate) fn positive_real_roots_into(c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f64>) -> bool {
     match root_bearing_core(c) {
         Some(core) => {
             with_workspace(|w| w.positive_roots(core, &Search { tangent_rel_tol, hints: &[] }, out))
@@ -82,7 +83,7 @@ pub fn positive_real_roots_into(c: &[f64], tangent_rel_tol: f64, out: &mut Vec<f
 
 /// Where to look and what is known, for [`positive_real_roots_with`].
 #[derive(Debug, Clone, Copy)]
-pub struct Search<'a> {
+pub(crate) struct Search<'a> {
     /// As for [`positive_real_roots`].
     pub tangent_rel_tol: f64,
     /// Points x > 0 near which the polynomial may come close to zero without
@@ -100,7 +101,7 @@ pub struct Search<'a> {
 /// How the variable t ∈ (0, 1] of [`roots_in_unit_interval`] stands for x
 /// (what the hints, given in x, are mapped through).
 #[derive(Debug, Clone, Copy)]
-pub enum Variable {
+pub(crate) enum Variable {
     /// x = t.
     X,
     /// x = s·t.
@@ -110,7 +111,7 @@ pub enum Variable {
 }
 
 /// As [`positive_real_roots_into`], with hints ([`Search`]).
-pub fn positive_real_roots_with(c: &[f64], search: &Search, out: &mut Vec<f64>) -> bool {
+pub(crate) fn positive_real_roots_with(c: &[f64], search: &Search, out: &mut Vec<f64>) -> bool {
     match root_bearing_core(c) {
         Some(core) => with_workspace(|w| w.positive_roots(core, search, out)),
         None => true,
@@ -122,7 +123,7 @@ pub fn positive_real_roots_with(c: &[f64], search: &Search, out: &mut Vec<f64>) 
 /// interval, which the caller maps onto (0, 1] by the change of variable
 /// `var` (the hints are mapped through it). None when the subdivision
 /// exceeds its budget.
-pub fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Option<Vec<f64>> {
+pub(crate) fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Option<Vec<f64>> {
     let mut out = Vec::new();
     if let Some(core) = root_bearing_core(c) {
         let ok = with_workspace(|w| {
@@ -144,7 +145,7 @@ pub fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Opti
 /// case or not certain (the caller then isolates the roots).
 ///
 /// The common case of the Hermite–Biehler parts of a stable polynomial (see
-/// [`crate::hurwitz`]), where the subdivision would isolate every root in turn.
+/// [`crate::numerics::hurwitz`]), where the subdivision would isolate every root in turn.
 /// For a polynomial with only real roots, Laguerre's method started left of
 /// all of them moves monotonically right and converges (cubically near it) to
 /// the smallest one (Numerical Recipes, §9.5, on Laguerre's method), so
@@ -155,7 +156,7 @@ pub fn roots_in_unit_interval(c: &[f64], search: &Search, var: Variable) -> Opti
 /// rounding level, each of those d intervals holds exactly one simple root
 /// and there is no other root, real or complex. Each root is then polished
 /// inside its interval by the bracketed Newton iteration.
-pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
+pub(crate) fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
     let first = c.iter().position(|&v| v != 0.0)?;
     let core = &c[first..];
     let d = core.len() - 1;
@@ -197,7 +198,7 @@ pub fn roots_if_all_real_positive(c: &[f64]) -> Option<Vec<f64>> {
 /// bound of the roots, [`largest_root_bound`], down which Newton's method
 /// descends monotonically). Shared by [`roots_if_all_real_positive`] (the
 /// samples are the midpoints of its candidates and twice the last one) and
-/// [`crate::hurwitz`] (the roots of I bracket those of R when the two
+/// [`crate::numerics::hurwitz`] (the roots of I bracket those of R when the two
 /// interlace).
 pub(crate) fn roots_bracketed_by(
     p: &[f64],
@@ -659,45 +660,26 @@ fn split_node(node: &mut [[f64; 2]], left: &mut [[f64; 2]], t: f64) {
 }
 
 /// The root of `q` in (a, b), where q has exactly one simple root and
-/// q(a) = fa, q(b) = fb have opposite signs, from `start`: Newton's method kept inside the
-/// shrinking bracket, bisecting whenever a step would leave it or converge too
-/// slowly (Numerical Recipes' `rtsafe`). Stops when |q| is at its rounding
-/// level or the bracket is a few ulps wide.
+/// q(a) = fa, q(b) = fb have opposite signs, from `start`: safeguarded Newton
+/// with `rtsafe`'s slow-step guard ([`newton_bisect`]), until |q| is at its
+/// rounding level or the bracket is a few ulps wide.
 fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f64 {
-    if fa == 0.0 {
-        return a;
-    }
-    if fb == 0.0 {
-        return b;
-    }
     let noise = ROUNDING_PER_DEGREE * q.len() as f64;
-    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // q(lo) < 0 < q(hi)
-    let mut x = if start > a.min(b) && start <= a.max(b) { start } else { 0.5 * (a + b) };
-    let mut dx_old = (b - a).abs();
-    for _ in 0..200 {
-        let (f, df, m) = eval_all(q, x);
-        if f.abs() <= noise * m {
-            return x;
-        }
-        if f < 0.0 {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        if (hi - lo).abs() <= 4.0 * f64::EPSILON * x.abs() {
-            return x;
-        }
-        let cand = x - f / df;
-        let newton_ok =
-            df != 0.0 && (cand - lo) * (cand - hi) < 0.0 && (2.0 * f).abs() <= (dx_old * df).abs();
-        let prev = x;
-        x = if newton_ok { cand } else { 0.5 * (lo + hi) };
-        dx_old = (x - prev).abs();
-        if x == prev {
-            return x;
-        }
-    }
-    x
+    let settings = NewtonBisect {
+        start: Some(start),
+        bisect_slow_steps: true,
+        rel_width: 4.0 * f64::EPSILON,
+        abs_tol: 0.0,
+    };
+    newton_bisect(
+        |x| {
+            let (f, df, m) = eval_all(q, x);
+            (f, df, noise * m)
+        },
+        (a, fa),
+        (b, fb),
+        &settings,
+    )
 }
 
 #[cfg(test)]

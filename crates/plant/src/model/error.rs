@@ -7,19 +7,52 @@ use std::fmt;
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlantError {
     /// A coefficient list is empty (or empty after removing leading zeros).
-    Empty { field: String },
+    Empty {
+        /// The input that is empty.
+        field: String,
+    },
     /// A polynomial is identically zero where it must not be.
-    AllZero { field: String },
+    AllZero {
+        /// The polynomial's name.
+        field: String,
+    },
     /// A coefficient or parameter is NaN or infinite.
-    NonFinite { field: String, value: f64 },
+    NonFinite {
+        /// The offending input.
+        field: String,
+        /// Its value.
+        value: f64,
+    },
     /// A physical parameter is out of its admissible range.
-    OutOfRange { field: String, value: f64, requirement: String },
+    OutOfRange {
+        /// The offending input.
+        field: String,
+        /// Its value.
+        value: f64,
+        /// The range it must lie in, e.g. "must be > 0".
+        requirement: String,
+    },
     /// The transfer function is improper where a proper one is required.
-    Improper { field: String, num_degree: usize, den_degree: usize },
+    Improper {
+        /// The transfer function's name.
+        field: String,
+        /// Degree of its numerator.
+        num_degree: usize,
+        /// Degree of its denominator.
+        den_degree: usize,
+    },
     /// A numerical procedure did not converge or produced an unusable result.
-    Numerical { what: String },
+    Numerical {
+        /// What failed.
+        what: String,
+    },
     /// Any other invalid input, with its explanation.
-    Invalid { field: String, message: String },
+    Invalid {
+        /// The offending input.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
 }
 
 impl fmt::Display for PlantError {

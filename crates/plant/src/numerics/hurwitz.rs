@@ -38,19 +38,19 @@
 //! +π/2: all roots of R and I real, positive, simple and interlacing — the
 //! Hermite–Biehler theorem. So for a stable polynomial (and many others) R
 //! and I have only real, positive, simple roots, and each part is first tried
-//! by [`crate::real_roots::roots_if_all_real_positive`] (Laguerre's method
+//! by [`crate::numerics::real_roots::roots_if_all_real_positive`] (Laguerre's method
 //! from the left, certified by as many sign changes as the degree). Where that
 //! refuses, the positive roots of I are found by the certified
-//! Descartes/Bernstein isolation of [`crate::real_roots`] (past its budget
+//! Descartes/Bernstein isolation of [`crate::numerics::real_roots`] (past its budget
 //! the answer is `None`), and those of R need no second isolation when the
 //! signs of R at 0, at the roots of I and at ∞ change as many times as R's
 //! degree: each change then brackets exactly one simple root and there is no
 //! other, found by safeguarded Newton steps; otherwise R is isolated like I.
 //!
 //! # Near the axis
-//! [`crate::stability::classify`] calls a root p on the axis when
+//! [`crate::analysis::stability::classify`] calls a root p on the axis when
 //! `|Re p| ≤ τ·|p|` (τ = [`AXIS_REL_TOL`]; the floor of
-//! [`crate::stability::axis_floor_rad_s`] lies below every non-zero root). The argument principle counts such a root by its exact
+//! [`crate::analysis::stability::axis_floor_rad_s`] lies below every non-zero root). The argument principle counts such a root by its exact
 //! side, so the coefficient test must refuse every polynomial that has one.
 //! Let `p = −σ + jω_p` (ω_p > 0) with `|σ| ≤ τ'|p|`, and `b(z) = (z − p)·g(z)`;
 //! on the axis `F(ω_p + t) = (σ + jt)·g(j(ω_p + t))`. Over `|t| ≤ 2|σ|` the
@@ -105,26 +105,26 @@
 //! 1e-2…1e-1, 1 in 600 at 1e-3…1e-2 (crowded lightly damped modes), 2 % at
 //! 1e-4…1e-3, 10 % at 1e-5…1e-4, 40 % at 1e-6…1e-5 and always below 1e-6.
 
-use crate::poly::Poly;
-use crate::real_roots;
-use crate::stability::{Stability, AXIS_REL_TOL};
+use crate::analysis::stability::{Stability, AXIS_REL_TOL};
+use crate::model::poly::Poly;
+use crate::numerics::real_roots;
 use num_complex::Complex64;
 
 /// The clearance threshold θ per unit of degree, relative to the magnitude
 /// sum `Σ|aₖ|ωᵏ`: ten times the axis tolerance (see the module doc: a root
 /// within τ of the axis leaves at most 3.2·τ·n' there).
-pub const CLEARANCE_PER_DEGREE: f64 = 10.0 * AXIS_REL_TOL;
+pub(crate) const CLEARANCE_PER_DEGREE: f64 = 10.0 * AXIS_REL_TOL;
 
 /// Non-zero roots are certified to have |z| above this (scaled by the
 /// geometric mean of the root magnitudes); a polynomial that may have a root
 /// below it is left to the roots (conservative: the axis test of
-/// [`crate::stability::count_poles`] is relative down to s = 0).
+/// [`crate::analysis::stability::count_poles`] is relative down to s = 0).
 const MIN_ROOT_REL: f64 = 2e-6;
 
 /// What the coefficients of a characteristic polynomial tell about its roots.
 #[derive(Debug, Clone, PartialEq)]
-pub struct CoefficientStability {
-    /// The class [`crate::stability::classify`] gives the roots, or `None` when
+pub(crate) struct CoefficientStability {
+    /// The class [`crate::analysis::stability::classify`] gives the roots, or `None` when
     /// a root may lie too close to the imaginary axis (or the origin) for the
     /// coefficients to decide, or the root isolation gave up.
     pub stability: Option<Stability>,
@@ -147,12 +147,12 @@ pub struct CoefficientStability {
 
 /// `Some(class)` when the class of the roots of `chi` (descending
 /// coefficients, finite, `chi[0] != 0`, degree ≥ 1) is decided from the
-/// coefficients: it is then the class [`crate::stability::classify`] gives
+/// coefficients: it is then the class [`crate::analysis::stability::classify`] gives
 /// the roots. `None` when a root may lie so close to the imaginary axis that
 /// only the roots themselves can tell (the caller then computes them and uses
 /// `classify`). Exact roots at the origin give `Marginal` (or `Unstable` if
 /// another root is in the right half-plane).
-pub fn classify_from_coefficients(chi: &[f64]) -> Option<Stability> {
+pub(crate) fn classify_from_coefficients(chi: &[f64]) -> Option<Stability> {
     stability_from_coefficients(chi).stability
 }
 
@@ -160,7 +160,7 @@ pub fn classify_from_coefficients(chi: &[f64]) -> Option<Stability> {
 /// [`classify_from_coefficients`] and the module doc), with the
 /// right-half-plane count and the positive frequencies where the real and
 /// imaginary parts of `chi(jω)` vanish.
-pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
+pub(crate) fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
     let mut out = CoefficientStability {
         stability: None,
         rhp_roots: None,
@@ -298,7 +298,7 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 
 /// The frequencies ω ≥ 0 (rad/s, ascending, one per conjugate pair, each
 /// root at the origin once) of the roots of `chi` (descending coefficients)
-/// on the imaginary axis, classified as [`crate::stability::count_poles`]
+/// on the imaginary axis, classified as [`crate::analysis::stability::count_poles`]
 /// classifies computed roots — without computing them all. `None` when the
 /// coefficients do not settle it (the caller then computes the roots).
 ///
@@ -315,13 +315,9 @@ pub fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 /// than the deflation's rounding moves it. Typical use: the loop's own
 /// undamped modes (the paper's arm has one), where the coefficient test alone
 /// must refuse and all roots would otherwise be computed.
-pub fn axis_root_frequencies(chi: &[f64]) -> Option<Vec<f64>> {
-    axis_root_frequencies_given(chi, &stability_from_coefficients(chi))
-}
-
-/// As [`axis_root_frequencies`], given what [`stability_from_coefficients`]
-/// said of `chi`.
-pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Option<Vec<f64>> {
+///
+/// `cs` is what [`stability_from_coefficients`] said of `chi`.
+pub(crate) fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Option<Vec<f64>> {
     let mut freqs = vec![0.0; cs.origin_roots];
     if cs.stability.is_some() {
         return Some(freqs);
@@ -345,8 +341,8 @@ pub fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Op
         // Found on the deflated polynomial, polished on the original (so that
         // the deflations' rounding does not accumulate into the roots), and it
         // must be the same root.
-        let p0 = crate::roots::newton_polish(&core, Complex64::new(0.0, w), 50);
-        let p = crate::roots::newton_polish(&original, p0, 50);
+        let p0 = crate::numerics::roots::newton_polish(&core, Complex64::new(0.0, w), 50);
+        let p = crate::numerics::roots::newton_polish(&original, p0, 50);
         // A simple, well-conditioned root: |p(r)| at the rounding level of
         // the evaluation, and |r·p′(r)| not small beside it (condition number
         // below 1e6, so r is placed to ≈ 1e-10 relative). A near-double root
@@ -413,8 +409,8 @@ fn turn(dir: &mut u8, next: u8, quarter_turns: &mut i64) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::poly::Poly;
-    use crate::stability::{classify, count_poles};
+    use crate::analysis::stability::{classify, count_poles};
+    use crate::model::poly::Poly;
     use crate::test_util::mul;
     use num_complex::Complex64;
 
@@ -787,14 +783,16 @@ mod tests {
             let (chi, exact, kind, _, _) = random_case(&mut rng);
             let pair = kind == Kind::OnAxis;
             with_pair += usize::from(pair);
-            let Some(got) = axis_root_frequencies(&chi) else { continue };
+            let Some(got) = axis_root_frequencies_given(&chi, &stability_from_coefficients(&chi)) else {
+                continue;
+            };
             decided += 1;
             decided_with_pair += usize::from(pair);
             let poles = Poly::from_coeffs(chi.clone()).roots().unwrap();
-            let floor = crate::stability::axis_floor_rad_s(&poles);
+            let floor = crate::analysis::stability::axis_floor_rad_s(&poles);
             let mut want: Vec<f64> = poles
                 .iter()
-                .filter(|p| crate::stability::is_on_axis(**p, floor) && p.im >= 0.0)
+                .filter(|p| crate::analysis::stability::is_on_axis(**p, floor) && p.im >= 0.0)
                 .map(|p| p.im)
                 .collect();
             want.sort_by(|a, b| a.total_cmp(b));

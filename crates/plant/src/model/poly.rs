@@ -1,6 +1,6 @@
 //! Real polynomials in descending powers of the variable (MATLAB / python-control order).
 
-use crate::error::PlantError;
+use crate::model::error::PlantError;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use smallvec::{smallvec, SmallVec};
@@ -449,9 +449,9 @@ impl Poly {
         Complex64::new(re.value(), im.value())
     }
 
-    /// Roots (see [`crate::roots::poly_roots`]).
+    /// Roots (see [`crate::numerics::roots::poly_roots`]).
     pub fn roots(&self) -> Result<Vec<Complex64>, PlantError> {
-        crate::roots::poly_roots(self)
+        crate::numerics::roots::poly_roots(self)
     }
 }
 

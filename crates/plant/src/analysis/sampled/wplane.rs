@@ -42,9 +42,9 @@
 //!   export prints* can be compared with the exact discretization.
 //!
 //! # Precision and limits
-//! Everything above runs in double-double ([`super::dd`], ≈ 32 digits) with
+//! Everything above runs in double-double ([`crate::numerics::dd`], ≈ 32 digits) with
 //! a running magnitude bound per coefficient; a coefficient smaller than
-//! [`super::dd::NOISE`] (1e-23) times the magnitudes summed into it is
+//! [`crate::numerics::dd::NOISE`] (1e-23) times the magnitudes summed into it is
 //! rounding residue of an exact cancellation and is set to zero (for the
 //! undamped even plants of the paper `Gd(−1) = 0` exactly: the w-numerator's
 //! leading coefficient). Results are rounded to f64 once, at the end. The
@@ -57,7 +57,7 @@
 //! per order, far below any sample time whose coefficients an export could
 //! print (see [`crate::ExportModel::build`]).
 
-use super::dd::{Dd, Tv};
+use crate::numerics::dd::{Dd, Tv};
 use crate::{PlantError, Poly, TransferFunction};
 use num_complex::Complex64;
 
@@ -126,7 +126,7 @@ fn series_len(k: usize, r: f64, n: usize) -> usize {
 
 /// A polynomial with tracked double-double coefficients, descending powers.
 #[derive(Debug, Clone, PartialEq)]
-pub struct TPoly(pub Vec<Tv>);
+pub struct TPoly(pub(crate) Vec<Tv>);
 
 impl TPoly {
     /// From exact f64 coefficients.
@@ -199,7 +199,7 @@ fn powers(t: f64, len: usize) -> Vec<Dd> {
 /// ZOH equivalent of a proper `g` in x (module docs).
 pub fn zoh_x(g: &TransferFunction, ts_s: f64) -> Result<XForm, PlantError> {
     g.require_proper("g")?;
-    crate::error::check_positive("ts_s", ts_s)?;
+    crate::model::error::check_positive("ts_s", ts_s)?;
     let d = g.den().coeffs();
     let n = d.len() - 1;
     let mut b = vec![0.0; n + 1 - g.num().coeffs().len()];

@@ -1,8 +1,8 @@
 //! The transfer-function type: `G(s) = num(s)/den(s)`, real coefficients in
 //! descending powers of s, and block-diagram algebra on it.
 
-use crate::error::PlantError;
-use crate::poly::Poly;
+use crate::model::error::PlantError;
+use crate::model::poly::Poly;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 

@@ -98,8 +98,8 @@
 //!   it matters). The state-space path keeps one uniform grid (one Φ).
 //!
 //! # Pole classification
-//! As closed-loop stability classifies ([`crate::stability::is_on_axis`] with
-//! the floor of [`crate::stability::axis_floor_rad_s`]): a pole p is on the
+//! As closed-loop stability classifies ([`crate::analysis::stability::is_on_axis`] with
+//! the floor of [`crate::analysis::stability::axis_floor_rad_s`]): a pole p is on the
 //! imaginary axis when `|Re p| ≤ 1e-8·|p|` (relative to its own magnitude:
 //! a slow stable pole at −1e-12 rad/s is a pole, not s = 0; only s = 0
 //! itself is the origin), in the right half-plane when `Re p` is larger,
@@ -147,10 +147,11 @@
 //! matrix exponential, n² per sample on a uniform grid, a stored state
 //! history). Timings on the shared machine vary by up to 1.5× between runs.
 
-use crate::error::{check_positive, PlantError};
-use crate::poly::Poly;
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
+use crate::model::error::{check_positive, PlantError};
+use crate::model::poly::Poly;
+use crate::model::ss::StateSpace;
+use crate::model::tf::TransferFunction;
+use crate::numerics::bracketed::{newton_bisect, NewtonBisect};
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -554,7 +555,7 @@ fn stiff_split(poles: &[Complex64]) -> Option<(Vec<Complex64>, Vec<Complex64>)> 
     if !(ratio >= STIFF_GAP) {
         return None;
     }
-    let floor = crate::stability::axis_floor_rad_s(poles);
+    let floor = crate::analysis::stability::axis_floor_rad_s(poles);
     let fast = by_mag[k..].to_vec();
     if fast.iter().any(|p| p.re >= 0.0 || on_axis(*p, floor)) {
         return None;
@@ -829,7 +830,7 @@ fn step_info_state_space(
 ) -> Result<StepInfo, PlantError> {
     let (poles, amps, yf, band, stable) = (s.poles, s.amps, s.yf, s.band, s.stable);
     let sig = s.sig;
-    let floor = crate::stability::axis_floor_rad_s(poles);
+    let floor = crate::analysis::stability::axis_floor_rad_s(poles);
     let stable_modes: Vec<(Complex64, f64)> =
         poles.iter().zip(amps).filter(|(p, _)| !on_axis(**p, floor)).map(|(p, a)| (*p, *a)).collect();
     let heuristic_horizon = poles_cluster(&stable_modes);
@@ -948,11 +949,11 @@ enum Regime {
 }
 
 /// True when `p` is on the imaginary axis: `|Re p| ≤ AXIS_TOL·max(|p|, floor)`
-/// with `floor` from [`crate::stability::axis_floor_rad_s`] of the pole set
+/// with `floor` from [`crate::analysis::stability::axis_floor_rad_s`] of the pole set
 /// (relative to the system's own scale: a stable pole at −1e-9 rad/s of a
 /// first-order lag is a slow pole, not an integrator).
 fn on_axis(p: Complex64, floor: f64) -> bool {
-    crate::stability::is_on_axis(p, floor)
+    crate::analysis::stability::is_on_axis(p, floor)
 }
 
 /// A pole at the origin: on the axis and within the floor of it.
@@ -961,7 +962,7 @@ fn at_origin(p: Complex64, floor: f64) -> bool {
 }
 
 fn classify_poles(poles: &[Complex64]) -> Regime {
-    let floor = crate::stability::axis_floor_rad_s(poles);
+    let floor = crate::analysis::stability::axis_floor_rad_s(poles);
     let rhp: Vec<Complex64> = poles.iter().copied().filter(|p| p.re > 0.0 && !on_axis(*p, floor)).collect();
     let origin = poles.iter().filter(|p| at_origin(**p, floor)).count();
     let mut axis_w: Vec<f64> = poles
@@ -1071,7 +1072,7 @@ fn response_scale(yf: f64, amps: &[f64]) -> f64 {
 /// down to `tail` in absolute output units, extended for undamped modes, or a
 /// few time constants of the fastest unstable mode.
 fn auto_horizon(poles: &[Complex64], regime: &Regime, amps: &[f64], tail: f64) -> f64 {
-    let floor = crate::stability::axis_floor_rad_s(poles);
+    let floor = crate::analysis::stability::axis_floor_rad_s(poles);
     let on_axis = |p: &Complex64| on_axis(*p, floor);
     let rhp_rate = poles.iter().filter(|p| p.re > 0.0 && !on_axis(p)).map(|p| p.re).fold(0.0, f64::max);
     if rhp_rate > 0.0 {
@@ -1887,8 +1888,8 @@ fn horner_with_derivative(c: &[f64], tau: f64) -> (f64, f64) {
     (p, dp)
 }
 
-/// Root of the polynomial `c` in `[a, b]` (a sign change is expected), by
-/// [`safeguarded_newton_by`].
+/// Root of the polynomial `c` (ascending coefficients) in `[a, b]` (a sign
+/// change is expected), by [`safeguarded_newton_by`].
 fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
     safeguarded_newton_by(
         |x| {
@@ -1902,52 +1903,20 @@ fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
 }
 
 /// Root in `[a, b]` of f, given `x ↦ (f(x), f'(x), e(x))` with `e` a bound
-/// of the rounding error of f (a sign change is expected): Newton steps kept
-/// inside the shrinking bracket, bisection otherwise, until the bracket or the
-/// step is below `tol`, or `|f| ≤ e` (x is then a root as far as f can be
-/// told from 0: further steps would follow rounding noise). If rounding
-/// leaves no sign change, the endpoint with the smaller |f| is returned.
+/// of the rounding error of f: [`newton_bisect`] from the midpoint, until the
+/// step or the bracket is below `tol` (seconds), or `|f| ≤ e`.
 fn safeguarded_newton_by(f: impl Fn(f64) -> (f64, f64, f64), a: f64, b: f64, tol: f64) -> f64 {
     let (fa, fb) = (f(a).0, f(b).0);
-    if fa == 0.0 {
-        return a;
-    }
-    if fb == 0.0 {
-        return b;
-    }
-    if fa.signum() == fb.signum() {
-        return if fa.abs() <= fb.abs() { a } else { b };
-    }
-    let (mut lo, mut hi) = if fa < 0.0 { (a, b) } else { (b, a) }; // f(lo) < 0 < f(hi)
-    let mut x = 0.5 * (a + b);
-    for _ in 0..200 {
-        let (fx, dfx, noise) = f(x);
-        if fx == 0.0 || fx.abs() < noise {
-            return x;
-        }
-        if fx < 0.0 {
-            lo = x;
-        } else {
-            hi = x;
-        }
-        let newton = x - fx / dfx;
-        let (l, r) = if lo < hi { (lo, hi) } else { (hi, lo) };
-        let next = if dfx != 0.0 && newton > l && newton < r { newton } else { 0.5 * (lo + hi) };
-        let step = (next - x).abs();
-        x = next;
-        if step <= tol || (r - l) <= tol {
-            break;
-        }
-    }
-    x
+    let settings = NewtonBisect { start: None, bisect_slow_steps: false, rel_width: 0.0, abs_tol: tol };
+    newton_bisect(f, (a, fa), (b, fb), &settings)
 }
 
 /// `gain·Π(−pᵢ)/Π(s − pᵢ)`: unit-DC-gain all-pole system (test helper).
 #[cfg(test)]
 fn companion_from_poles(poles: &[Complex64], gain: f64) -> TransferFunction {
-    let den = crate::poly::Poly::from_roots(poles);
+    let den = crate::model::poly::Poly::from_roots(poles);
     let k = gain * den.constant_term();
-    TransferFunction::from_polys(crate::poly::Poly::constant(k), den).unwrap()
+    TransferFunction::from_polys(crate::model::poly::Poly::constant(k), den).unwrap()
 }
 
 #[cfg(test)]
@@ -2013,7 +1982,7 @@ mod tests {
         // wrong count is refused.
         let l = TransferFunction::new(&[2.0, 1.0], &[1.0, 0.6, 4.0, 0.0]).unwrap();
         let t = l.unity_feedback().unwrap();
-        let poles = crate::stability::closed_loop_poles(&l).unwrap();
+        let poles = crate::analysis::stability::closed_loop_poles(&l).unwrap();
         let opts = StepInfoOptions::default();
         assert_eq!(step_info_with_poles(&t, &opts, &poles).unwrap(), step_info_with(&t, &opts).unwrap());
         assert!(matches!(step_info_with_poles(&t, &opts, &poles[1..]), Err(PlantError::Invalid { .. })));
@@ -2255,7 +2224,7 @@ mod tests {
         loops.push(("non-minimum phase".into(), tf(&[-1.0, 2.0], &[1.0, 3.0, 2.0])));
         loops.push(("biproper".into(), tf(&[1.0, 0.5, 4.0], &[1.0, 1.0, 4.0])));
         loops.push(("negative gain".into(), tf(&[-3.0, -6.0], &[1.0, 0.4, 4.0, 1.0])));
-        let arm = crate::flexible_joint::FlexibleJoint::default().transfer_function().unwrap();
+        let arm = crate::arm::flexible_joint::FlexibleJoint::default().transfer_function().unwrap();
         loops.push(("undamped arm (marginal)".into(), arm));
         loops.push(("fast insignificant pole".into(), tf(&[8000.0], &[1.0, 2002.0, 4004.0, 8000.0])));
         for (name, g) in &loops {
@@ -2284,9 +2253,9 @@ mod tests {
         let t_min = bisect(&|t| dy(t), 1e-6, 0.2);
         let us = -100.0 * y(t_min);
         assert!(us > 1e-3 && t_min < 0.05, "{us} at {t_min}");
-        let den = crate::poly::Poly::from_roots(&ps.map(|p| Complex64::new(p, 0.0)));
-        let g =
-            TransferFunction::from_polys(crate::poly::Poly::from_coeffs(vec![-24.0, 1200.0]), den).unwrap();
+        let den = crate::model::poly::Poly::from_roots(&ps.map(|p| Complex64::new(p, 0.0)));
+        let g = TransferFunction::from_polys(crate::model::poly::Poly::from_coeffs(vec![-24.0, 1200.0]), den)
+            .unwrap();
         assert!(uses_modal(&g));
         for path in [Path::Auto, Path::StateSpace] {
             let info = step_info_by(&g, &StepInfoOptions::default(), path, None).unwrap();
@@ -2327,8 +2296,8 @@ mod tests {
                     )
                 })
                 .collect();
-            let den = crate::poly::Poly::from_roots(&poles);
-            let num = crate::poly::Poly::from_roots(&zeros);
+            let den = crate::model::poly::Poly::from_roots(&poles);
+            let num = crate::model::poly::Poly::from_roots(&zeros);
             let k = den.constant_term() / num.constant_term();
             let g = TransferFunction::from_polys(num.scale(k), den).unwrap();
             total += 1;
@@ -2359,13 +2328,13 @@ mod tests {
         // Repeated and nearly repeated poles: residues are ill-conditioned, the
         // state-space path is used (the results are those of Path::StateSpace).
         let near = |gap: f64| {
-            let den = crate::poly::Poly::from_roots(&[
+            let den = crate::model::poly::Poly::from_roots(&[
                 Complex64::new(-1.0, 0.0),
                 Complex64::new(-1.0 - gap, 0.0),
                 Complex64::new(-2.0, 0.0),
             ]);
             let k = den.constant_term();
-            TransferFunction::from_polys(crate::poly::Poly::constant(k), den).unwrap()
+            TransferFunction::from_polys(crate::model::poly::Poly::constant(k), den).unwrap()
         };
         let opts = StepInfoOptions::default();
         for gap in [0.0, 1e-8, 1e-4, 5e-4] {
@@ -2448,7 +2417,7 @@ mod tests {
     /// `orderN` (a filtered PID times (N − 2)/2 modes ω ∈ {2, 5, 11, 23, 47}
     /// rad/s, ζ = 0.05) and the paper's arm at k = 31 with its PID2.
     fn benchmark_loops() -> Vec<(String, TransferFunction)> {
-        use crate::poly::Poly;
+        use crate::model::poly::Poly;
         let mut out = Vec::new();
         for order in [4usize, 6, 8, 10, 12] {
             let mut num = Poly::from_coeffs(vec![0.01, 0.2, 0.1]);
@@ -2469,7 +2438,7 @@ mod tests {
         ];
         let w2 = wf * wf;
         let c = tf(&[kd * w2, kp * w2, ki * w2], &[1.0, 2.0 * zf * wf, w2, 0.0]);
-        let arm = crate::flexible_joint::FlexibleJoint::default().transfer_function().unwrap();
+        let arm = crate::arm::flexible_joint::FlexibleJoint::default().transfer_function().unwrap();
         out.push(("paper_pid2_k31".into(), c.series(&arm).unity_feedback().unwrap()));
         out
     }

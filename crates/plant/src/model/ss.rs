@@ -22,8 +22,8 @@
 //! Because every step is a diagonal similarity, `C (sI − A)⁻¹ B + D` is exactly
 //! the same rational function as `num/den` up to rounding.
 
-use crate::error::{check_positive, PlantError};
-use crate::tf::TransferFunction;
+use crate::model::error::{check_positive, PlantError};
+use crate::model::tf::TransferFunction;
 use nalgebra::{DMatrix, DVector, RowDVector};
 use num_complex::Complex64;
 
@@ -80,7 +80,7 @@ impl StateSpace {
             b[0] = 1.0 / rho.powi(n as i32 - 1);
 
             // Parlett–Reinsch: A ← T⁻¹ A T, so B ← T⁻¹ B, C ← C T.
-            let t = crate::roots::balance_guarded(&mut a)?;
+            let t = crate::numerics::roots::balance_guarded(&mut a)?;
             for i in 0..n {
                 b[i] /= t[i];
                 c[i] *= t[i];
@@ -326,8 +326,8 @@ mod tests {
                 Complex64::from_polar(1000.0, th)
             })
             .collect();
-        let den = crate::poly::Poly::from_roots(&poles);
-        let g = TransferFunction::from_polys(crate::poly::Poly::constant(1e18), den).unwrap();
+        let den = crate::model::poly::Poly::from_roots(&poles);
+        let g = TransferFunction::from_polys(crate::model::poly::Poly::constant(1e18), den).unwrap();
         assert_realizes(&g, &[0.0, 100.0, 900.0, 1000.0, 1100.0, 1e4], 1e-11);
     }
 

@@ -15,10 +15,10 @@
 //! paper's own eq. (6). `bl`, `bm` are optional viscous dampings (the paper has
 //! none). `qa = 0` is the link hanging down (stable equilibrium).
 
-use crate::error::{check_finite, check_non_negative, check_positive, PlantError};
-use crate::ode::{integrate, OdeOptions, OdeStats};
-use crate::ss::StateSpace;
-use crate::tf::TransferFunction;
+use crate::arm::ode::{integrate, OdeOptions, OdeStats};
+use crate::model::error::{check_finite, check_non_negative, check_positive, PlantError};
+use crate::model::ss::StateSpace;
+use crate::model::tf::TransferFunction;
 use nalgebra::{Matrix4, RowVector4, Vector4};
 use serde::{Deserialize, Serialize};
 

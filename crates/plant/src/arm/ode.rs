@@ -14,7 +14,7 @@
 //! The method is explicit: on stiff problems it stays stable only by taking
 //! small steps (see the step-count test), and it is then slow but not wrong.
 
-use crate::error::PlantError;
+use crate::model::error::PlantError;
 use serde::{Deserialize, Serialize};
 
 /// Settings of the adaptive integrator.
@@ -53,13 +53,13 @@ impl Default for OdeOptions {
 impl OdeOptions {
     /// Check the settings, naming the offending field.
     pub fn validate(&self) -> Result<(), PlantError> {
-        crate::error::check_positive("rtol", self.rtol)?;
-        crate::error::check_non_negative("atol", self.atol)?;
+        crate::model::error::check_positive("rtol", self.rtol)?;
+        crate::model::error::check_non_negative("atol", self.atol)?;
         if let Some(h) = self.h_init {
-            crate::error::check_positive("h_init", h)?;
+            crate::model::error::check_positive("h_init", h)?;
         }
         if let Some(h) = self.h_max {
-            crate::error::check_positive("h_max", h)?;
+            crate::model::error::check_positive("h_max", h)?;
         }
         if self.max_steps == 0 {
             return Err(PlantError::Invalid {
@@ -164,16 +164,16 @@ where
     F: FnMut(f64, &[f64], &mut [f64]),
 {
     opts.validate()?;
-    crate::error::check_finite("t0", t0)?;
+    crate::model::error::check_finite("t0", t0)?;
     if y0.is_empty() {
         return Err(PlantError::Empty { field: "y0".into() });
     }
     for (i, &v) in y0.iter().enumerate() {
-        crate::error::check_finite(&format!("y0[{i}]"), v)?;
+        crate::model::error::check_finite(&format!("y0[{i}]"), v)?;
     }
     let mut prev = t0;
     for (i, &t) in t_out.iter().enumerate() {
-        crate::error::check_finite(&format!("t_out[{i}]"), t)?;
+        crate::model::error::check_finite(&format!("t_out[{i}]"), t)?;
         if t < prev {
             return Err(PlantError::OutOfRange {
                 field: format!("t_out[{i}]"),

@@ -36,7 +36,7 @@
 //!
 //! Otherwise the caller uses the state-space path.
 
-use crate::tf::TransferFunction;
+use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 
 /// Accepted first-order error bound of y, relative to the response scale.

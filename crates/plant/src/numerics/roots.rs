@@ -20,16 +20,16 @@
 //! and the small roots would otherwise come out with errors of ε times the
 //! large ones (a double root at −1 beside −1e35 came out as 0, 0).
 
-use crate::error::PlantError;
-use crate::hqr;
-use crate::poly::Poly;
+use crate::model::error::PlantError;
+use crate::model::poly::Poly;
+use crate::numerics::hqr;
 use nalgebra::{linalg::balancing, linalg::Schur, DMatrix};
 use num_complex::Complex64;
 
 /// All complex roots of `p`, with multiplicity, sorted by real part then
 /// imaginary part. Complex roots of a real polynomial are returned in exact
 /// conjugate pairs. Errors for the zero polynomial.
-pub fn poly_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
+pub(crate) fn poly_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     if p.is_zero() {
         return Err(PlantError::AllZero { field: "polynomial".into() });
     }
@@ -57,7 +57,7 @@ const CLUSTER_REL_SQR: f64 = 1e-6;
 /// far apart (the small ones come out with absolute errors of ε times the
 /// large ones: a double root at −1 beside a parasitic pole at −1e20 was
 /// returned as −1 ± j1.6e-8, one at −1 beside −1e35 as 0, 0).
-pub const SPLIT_GAP: f64 = 1e6;
+pub(crate) const SPLIT_GAP: f64 = 1e6;
 
 /// Where the Newton polygon of `c` (descending coefficients, non-zero
 /// constant term) has its widest gap between consecutive root-magnitude
@@ -69,7 +69,7 @@ pub const SPLIT_GAP: f64 = 1e6;
 /// a hull segment from i to j stands for j − i roots of magnitude about
 /// `(|aᵢ|/|aⱼ|)^{1/(j−i)}` (Ostrowski; the estimate becomes sharp as the gaps
 /// widen), so the ratio of consecutive segments' magnitudes is the gap.
-pub fn newton_polygon_split(c: &[f64]) -> Option<usize> {
+pub(crate) fn newton_polygon_split(c: &[f64]) -> Option<usize> {
     let n = c.len().checked_sub(1)?;
     let pts: Vec<(usize, f64)> =
         (0..=n).filter(|&i| c[n - i] != 0.0).map(|i| (i, c[n - i].abs().ln())).collect();
@@ -265,7 +265,7 @@ pub(crate) fn balance_guarded(m: &mut DMatrix<f64>) -> Result<nalgebra::DVector<
 /// Eigenvalues of the balanced companion matrix of the monic polynomial `a`
 /// (descending, a[0] = 1), or None if the QR iterations fail even after shifting.
 ///
-/// First the in-place Hessenberg QR of [`crate::hqr`] (the companion matrix is
+/// First the in-place Hessenberg QR of [`crate::numerics::hqr`] (the companion matrix is
 /// already Hessenberg); if it does not converge, nalgebra's capped Schur
 /// iteration on shifted copies.
 fn companion_eigenvalues(a: &[f64]) -> Result<Option<Vec<Complex64>>, PlantError> {

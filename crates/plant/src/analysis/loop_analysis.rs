@@ -1,11 +1,11 @@
 //! The paper's evaluation of a loop in one call: open-loop poles and step
 //! response, margins over all crossings, and the unity-feedback closed loop.
 
-use crate::error::PlantError;
-use crate::margins::{self, Margins};
-use crate::stability::{self, serialize_complex_list, Stability};
-use crate::tf::TransferFunction;
-use crate::timeresp::{self, StepInfo};
+use crate::analysis::margins::{self, MarginOptions, Margins};
+use crate::analysis::stability::{self, serialize_complex_list, Stability};
+use crate::analysis::timeresp::{self, StepInfo};
+use crate::model::error::PlantError;
+use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -61,7 +61,10 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
     let poles = l.poles()?;
     let zeros = l.zeros()?;
     let cl = stability::closed_loop(l)?;
-    let m = margins::margins_with(l, &cl)?;
+    let m = margins::margins_opts(
+        l,
+        &MarginOptions { closed_loop_poles: Some(&cl.poles), ..Default::default() },
+    )?;
     let t = l.unity_feedback()?;
     let dc = l.dc_gain();
     Ok(LoopAnalysis {

@@ -36,19 +36,19 @@
 //!   1.18 next to a closed-loop pole at ζ = 3.4e-7.)
 //!
 //! Closed-loop stability comes from the coefficients of D + N through
-//! [`crate::hurwitz`] (argument principle, no roots) unless a closed-loop
+//! [`crate::numerics::hurwitz`] (argument principle, no roots) unless a closed-loop
 //! pole may lie within the axis tolerance; then from the roots. The poles of
 //! L on the axis come from the coefficients of D the same way (an undamped
 //! mode is found by Newton's method and deflated), and the frequencies where
 //! Re/Im of D(jω) and χ(jω) vanish tell the root isolation where the
 //! polynomials dip ([`real_roots::Search`]).
 
-use crate::error::PlantError;
-use crate::hurwitz;
-use crate::poly::Poly;
-use crate::real_roots::{self, Variable};
-use crate::stability::{self, ClosedLoop, Stability};
-use crate::tf::TransferFunction;
+use crate::analysis::stability::{self, Stability};
+use crate::model::error::PlantError;
+use crate::model::poly::Poly;
+use crate::model::tf::TransferFunction;
+use crate::numerics::hurwitz;
+use crate::numerics::real_roots::{self, Variable};
 use num_complex::Complex64;
 use serde::Serialize;
 
@@ -93,8 +93,8 @@ pub struct BandGainMargins {
 }
 
 /// Peak of |F(jω)| over ω ≥ 0 (value may be `inf` for a pole on the axis).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct Peak {
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Peak {
     /// Peak magnitude (absolute, not dB).
     pub value: f64,
     /// Frequency of the peak, rad/s (`inf` when approached as ω → ∞).
@@ -117,18 +117,37 @@ pub struct DiskMargin {
     pub freq_rad_s: f64,
 }
 
+impl DiskMargin {
+    /// The balanced disk margin of disk size `alpha` = 1/‖S − 1/2‖∞ whose
+    /// peak is at `freq_rad_s`: gain margin `(1 + α/2)/(1 − α/2)` (infinite
+    /// for α ≥ 2), phase margin `2·atan(α/2)`.
+    pub fn from_alpha(alpha: f64, freq_rad_s: f64) -> DiskMargin {
+        let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
+        DiskMargin {
+            alpha,
+            gain_margin: dgm,
+            gain_margin_db: 20.0 * dgm.log10(),
+            phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
+            freq_rad_s,
+        }
+    }
+}
+
 /// All stability margins of the loop. Headline values follow MATLAB
 /// `allmargin`/`margin`: the gain margin closest to 0 dB (over phase
 /// crossovers and bands) and the phase margin of smallest magnitude.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+///
+/// Serialized with every field in order and, after `phase_crossovers`, the
+/// band bounds `real_negative_bands` (`[from_rad_s, to_rad_s]` pairs, from
+/// [`Margins::real_negative_bands`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Margins {
     /// Every gain crossover, by increasing frequency.
     pub gain_crossovers: Vec<GainCrossover>,
     /// Every isolated phase crossover, by increasing frequency.
     pub phase_crossovers: Vec<PhaseCrossover>,
-    /// Bands `[from_rad_s, to_rad_s]` on which L(jω) is real and negative.
-    pub real_negative_bands: Vec<[f64; 2]>,
-    /// Gain-margin range of each band, same order as `real_negative_bands`.
+    /// Every band of frequencies on which L(jω) is real and negative, by
+    /// increasing frequency, with the range of gain margins it spans.
     pub band_gain_margins: Vec<BandGainMargins>,
     /// Headline gain margin, dB (None without phase crossovers).
     pub gain_margin_db: Option<f64>,
@@ -158,76 +177,132 @@ pub struct Margins {
     pub marginal: bool,
 }
 
-/// Compute every margin of the loop `l` (must be proper).
-///
-/// Closed-loop stability comes from the coefficients of D + N when they
-/// decide it ([`crate::hurwitz`]: the argument principle, no roots), from its
-/// roots otherwise (a closed-loop pole within about 1e-6 relative of the axis).
-pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
-    margins_root_free(l, Peaks::All)
-}
+impl Margins {
+    /// The bounds `[from_rad_s, to_rad_s]` of each band on which L(jω) is
+    /// real and negative (those of [`Margins::band_gain_margins`]).
+    pub fn real_negative_bands(&self) -> Vec<[f64; 2]> {
+        self.band_gain_margins.iter().map(|b| [b.from_rad_s, b.to_rad_s]).collect()
+    }
 
-/// What python-control's `stability_margins(returnall=True)` and MATLAB's
-/// `allmargin` report — every gain and phase crossover with its margins, the
-/// delay margins and Ms (python's "stability margin" is 1/Ms) — and the
-/// closed-loop stability, as [`margins`] computes them, without Mt and the
-/// disk margin (left `None`).
-pub fn stability_margins(l: &TransferFunction) -> Result<Margins, PlantError> {
-    margins_root_free(l, Peaks::MsOnly)
-}
-
-fn margins_root_free(l: &TransferFunction, peaks: Peaks) -> Result<Margins, PlantError> {
-    l.require_proper("loop")?;
-    let chi = stability::characteristic_polynomial(l)?;
-    let cs = hurwitz::stability_from_coefficients(chi.coeffs());
-    match cs.stability {
-        Some(st) => {
-            // A lightly damped closed-loop pole puts a zero of Re χ(jω) or Im χ(jω)
-            // next to its frequency: the peak search's seeds. Marginal here means
-            // exact roots at the origin only.
-            let mut seeds = cs.re_zero_freqs_rad_s;
-            seeds.extend(cs.im_zero_freqs_rad_s);
-            compute(l, ClFacts { stability: st, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }, peaks)
+    /// Replace every frequency (rad/s) by `f` of it — crossovers, bands,
+    /// headline frequencies and peak frequencies — and recompute the delay
+    /// margins from the new crossover frequencies. The sampled loop maps its
+    /// w-plane frequencies to physical ones this way.
+    pub fn map_frequencies(&mut self, f: impl Fn(f64) -> f64) {
+        for g in self.gain_crossovers.iter_mut() {
+            g.freq_rad_s = f(g.freq_rad_s);
+            g.delay_margin_s = delay_margin_s(g.phase_margin_deg, g.freq_rad_s);
         }
-        None => {
-            let poles = chi.roots()?;
-            compute(l, ClFacts::from_poles(stability::classify(&poles), &poles), peaks)
+        for p in self.phase_crossovers.iter_mut() {
+            p.freq_rad_s = f(p.freq_rad_s);
         }
+        for b in self.band_gain_margins.iter_mut() {
+            b.from_rad_s = f(b.from_rad_s);
+            b.to_rad_s = f(b.to_rad_s);
+            b.max_gain_margin_freq_rad_s = b.max_gain_margin_freq_rad_s.map(&f);
+        }
+        self.gain_margin_freq_rad_s = self.gain_margin_freq_rad_s.map(&f);
+        self.phase_margin_freq_rad_s = self.phase_margin_freq_rad_s.map(&f);
+        self.ms_freq_rad_s = self.ms_freq_rad_s.map(&f);
+        self.mt_freq_rad_s = self.mt_freq_rad_s.map(&f);
+        if let Some(d) = self.disk_margin.as_mut() {
+            d.freq_rad_s = f(d.freq_rad_s);
+        }
+        self.delay_margin_s = min_delay_margin_s(&self.gain_crossovers);
     }
 }
 
-/// Which of the Ms/Mt/disk-margin peaks to compute.
-#[derive(Clone, Copy, PartialEq)]
-enum Peaks {
+impl Serialize for Margins {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mut st = s.serialize_struct("Margins", 16)?;
+        st.serialize_field("gain_crossovers", &self.gain_crossovers)?;
+        st.serialize_field("phase_crossovers", &self.phase_crossovers)?;
+        st.serialize_field("real_negative_bands", &self.real_negative_bands())?;
+        st.serialize_field("band_gain_margins", &self.band_gain_margins)?;
+        st.serialize_field("gain_margin_db", &self.gain_margin_db)?;
+        st.serialize_field("gain_margin_freq_rad_s", &self.gain_margin_freq_rad_s)?;
+        st.serialize_field("phase_margin_deg", &self.phase_margin_deg)?;
+        st.serialize_field("phase_margin_freq_rad_s", &self.phase_margin_freq_rad_s)?;
+        st.serialize_field("delay_margin_s", &self.delay_margin_s)?;
+        st.serialize_field("ms", &self.ms)?;
+        st.serialize_field("ms_freq_rad_s", &self.ms_freq_rad_s)?;
+        st.serialize_field("mt", &self.mt)?;
+        st.serialize_field("mt_freq_rad_s", &self.mt_freq_rad_s)?;
+        st.serialize_field("disk_margin", &self.disk_margin)?;
+        st.serialize_field("closed_loop_stability", &self.closed_loop_stability)?;
+        st.serialize_field("marginal", &self.marginal)?;
+        st.end()
+    }
+}
+
+/// The smallest delay margin over the gain crossovers, seconds.
+fn min_delay_margin_s(gc: &[GainCrossover]) -> Option<f64> {
+    gc.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b))
+}
+
+/// Which of the peaks of |S|, |T| and |S − 1/2| [`margins_opts`] computes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum MarginPeaks {
+    /// The crossings only: Ms, Mt and the disk margin are left `None` (an
+    /// optimizer's inner loop when no requirement needs the peaks).
     None,
-    MsOnly,
+    /// Ms only, besides the crossings: what python-control's
+    /// `stability_margins(returnall=True)` and MATLAB's `allmargin` report
+    /// (python's "stability margin" is 1/Ms). Mt and the disk margin are `None`.
+    Ms,
+    /// Ms, Mt and the balanced disk margin.
+    #[default]
     All,
 }
 
-/// As [`margins`], reusing an already computed closed loop.
-pub fn margins_with(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
-    l.require_proper("loop")?;
-    compute(l, ClFacts::from_poles(cl.stability, &cl.poles), Peaks::All)
+/// Settings of [`margins_opts`]. The default computes every peak and decides
+/// the closed-loop stability itself.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MarginOptions<'a> {
+    /// Which peaks to compute (default [`MarginPeaks::All`]).
+    pub peaks: MarginPeaks,
+    /// The closed-loop poles, roots of `D + N` in rad/s, when the caller has
+    /// them already: the closed-loop stability is then their class
+    /// ([`crate::classify`]). Default `None`: the stability comes from the
+    /// coefficients of `D + N` when they decide it (the argument principle,
+    /// no roots), from its roots otherwise (a closed-loop pole within about
+    /// 1e-6 relative of the axis).
+    pub closed_loop_poles: Option<&'a [Complex64]>,
 }
 
-/// The crossings only (gain and phase crossovers, bands, headline values,
-/// delay margins) without the Ms/Mt/disk-margin peaks, which are left `None`:
-/// the optimizer's inner loop when no requirement needs the peaks.
-pub fn crossover_margins(l: &TransferFunction, cl: &ClosedLoop) -> Result<Margins, PlantError> {
-    margins_given(l, cl.stability, &cl.poles, false)
+impl MarginOptions<'_> {
+    /// Check the settings: every given closed-loop pole must be finite.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        for (i, p) in self.closed_loop_poles.unwrap_or(&[]).iter().enumerate() {
+            if !(p.re.is_finite() && p.im.is_finite()) {
+                return Err(PlantError::Invalid {
+                    field: format!("closed_loop_poles[{i}]"),
+                    message: format!("{p} is not a finite complex number"),
+                });
+            }
+        }
+        Ok(())
+    }
 }
 
-/// The general form: margins of `l` given the closed-loop poles (roots of
-/// D + N, rad/s) and their stability class, with the Ms/Mt/disk-margin peaks
-/// only when `peaks` is true.
-pub fn margins_given(
-    l: &TransferFunction,
-    cl_stability: Stability,
-    cl_poles: &[Complex64],
-    peaks: bool,
-) -> Result<Margins, PlantError> {
+/// Every margin of the proper loop `l`, with every peak:
+/// [`margins_opts`] with the default [`MarginOptions`].
+pub fn margins(l: &TransferFunction) -> Result<Margins, PlantError> {
+    margins_opts(l, &MarginOptions::default())
+}
+
+/// The margins of the proper loop `l` (MATLAB `allmargin` for the crossover
+/// lists and headline values, module docs), with the peaks and closed-loop
+/// facts that `opts` selects.
+pub fn margins_opts(l: &TransferFunction, opts: &MarginOptions) -> Result<Margins, PlantError> {
+    opts.validate()?;
     l.require_proper("loop")?;
-    compute(l, ClFacts::from_poles(cl_stability, cl_poles), if peaks { Peaks::All } else { Peaks::None })
+    let facts = match opts.closed_loop_poles {
+        Some(poles) => ClFacts::from_poles(stability::classify(poles), poles),
+        None => ClFacts::from_coefficients(l)?,
+    };
+    compute(l, facts, opts.peaks)
 }
 
 /// What the margins need to know about the closed loop.
@@ -240,6 +315,27 @@ struct ClFacts {
 }
 
 impl ClFacts {
+    /// From the coefficients of `D + N` ([`hurwitz`]) when they decide the
+    /// stability, else from its roots.
+    fn from_coefficients(l: &TransferFunction) -> Result<ClFacts, PlantError> {
+        let chi = stability::characteristic_polynomial(l)?;
+        let cs = hurwitz::stability_from_coefficients(chi.coeffs());
+        Ok(match cs.stability {
+            Some(stability) => {
+                // A lightly damped closed-loop pole puts a zero of Re χ(jω) or
+                // Im χ(jω) next to its frequency: the peak search's seeds.
+                // Marginal here means exact roots at the origin only.
+                let mut seeds = cs.re_zero_freqs_rad_s;
+                seeds.extend(cs.im_zero_freqs_rad_s);
+                ClFacts { stability, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }
+            }
+            None => {
+                let poles = chi.roots()?;
+                ClFacts::from_poles(stability::classify(&poles), &poles)
+            }
+        })
+    }
+
     fn from_poles(stability: Stability, poles: &[Complex64]) -> ClFacts {
         let axis_freq_rad_s = poles
             .iter()
@@ -278,7 +374,7 @@ fn root_scale(num: &Poly, den: &Poly) -> f64 {
     }
 }
 
-fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, PlantError> {
+fn compute(l: &TransferFunction, cl: ClFacts, peaks: MarginPeaks) -> Result<Margins, PlantError> {
     let cl_stability = cl.stability;
     let w0 = root_scale(l.num(), l.den());
     let sc = Scaled::new(l, w0);
@@ -286,7 +382,6 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
 
     let gain_crossovers = gain_crossovers(l, &sc, &ol.mode_x, &ol.axis_w)?;
     let (phase_crossovers, bands) = phase_crossovers(l, &sc, &ol.axis_w)?;
-    let band_pairs: Vec<[f64; 2]> = bands.iter().map(|b| [b.from_rad_s, b.to_rad_s]).collect();
 
     // Band mode: L(jω) is real, so each crossover's phase is exactly 0° or 180°.
     let gain_crossovers: Vec<GainCrossover> = if bands.is_empty() {
@@ -305,11 +400,11 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
     let (gm, gm_w) = headline_gain_margin(&phase_crossovers, &bands, &gain_crossovers);
     let pm =
         gain_crossovers.iter().min_by(|a, b| a.phase_margin_deg.abs().total_cmp(&b.phase_margin_deg.abs()));
-    let dm = gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
+    let dm = min_delay_margin_s(&gain_crossovers);
 
     let stable = cl_stability == Stability::Stable;
     let marginal_cl = cl_stability == Stability::Marginal;
-    let (ms, mt, disk) = if peaks != Peaks::None && (stable || marginal_cl) {
+    let (ms, mt, disk) = if peaks != MarginPeaks::None && (stable || marginal_cl) {
         let d = &sc.den;
         let n = &sc.num;
         let dn = d.add(n);
@@ -357,7 +452,7 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
                 }
             };
         let ms = peak(&sc.den2, &chi2, d, &dn, start(|dv, nv| (dv / (dv + nv)).norm_sqr()))?;
-        if peaks == Peaks::MsOnly {
+        if peaks == MarginPeaks::Ms {
             (Some(ms), None, None)
         } else {
             let mt = peak(&sc.num2, &chi2, n, &dn, start(|dv, nv| (nv / (dv + nv)).norm_sqr()))?;
@@ -370,14 +465,7 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
                 start(|dv, nv| ((dv - nv) / (dv + nv)).norm_sqr()),
             )?;
             let alpha = if half.value.is_finite() && half.value > 0.0 { 1.0 / half.value } else { 0.0 };
-            let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
-            let disk = DiskMargin {
-                alpha,
-                gain_margin: dgm,
-                gain_margin_db: 20.0 * dgm.log10(),
-                phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
-                freq_rad_s: half.freq_rad_s,
-            };
+            let disk = DiskMargin::from_alpha(alpha, half.freq_rad_s);
             (Some(ms), Some(mt), Some(disk))
         }
     } else {
@@ -393,7 +481,6 @@ fn compute(l: &TransferFunction, cl: ClFacts, peaks: Peaks) -> Result<Margins, P
         delay_margin_s: dm,
         gain_crossovers,
         phase_crossovers,
-        real_negative_bands: band_pairs,
         band_gain_margins: bands,
         ms: ms.map(|p| p.value),
         ms_freq_rad_s: ms.map(|p| p.freq_rad_s),
@@ -418,7 +505,7 @@ struct OpenLoopFacts {
 ///
 /// Computing every pole of L for this costs an eigenvalue problem; usually
 /// there is no axis pole but the integrators (trailing zero coefficients of
-/// D), and the coefficient test of [`crate::hurwitz`] settles that: when it
+/// D), and the coefficient test of [`crate::numerics::hurwitz`] settles that: when it
 /// decides the class of D's roots, no root but those at the origin is within
 /// the axis tolerance. With an undamped mode, [`hurwitz::axis_root_frequencies_given`]
 /// deflates it and decides the rest. Otherwise all poles are computed and
@@ -899,7 +986,7 @@ fn stationary_points_x(a: &Poly, b: &Poly) -> Result<Vec<f64>, PlantError> {
 /// gain and on C·S over a noise band. Errors for an improper `h`; a pole of
 /// `h` on the axis inside the band gives an infinite peak.
 pub fn peak_gain_above(h: &TransferFunction, from_rad_s: f64) -> Result<(f64, f64), PlantError> {
-    crate::error::check_non_negative("from_rad_s", from_rad_s)?;
+    crate::model::error::check_non_negative("from_rad_s", from_rad_s)?;
     h.require_proper("h")?;
     let (num, den) = (h.num(), h.den());
     let at = |w: f64| (num.eval(Complex64::new(0.0, w)) / den.eval(Complex64::new(0.0, w))).norm();
@@ -1249,8 +1336,8 @@ mod tests {
         let l = tf(&[k], &den);
         let m = margins(&l).unwrap();
         assert!(m.marginal);
-        assert_eq!(m.real_negative_bands.len(), 1, "{:?}", m.band_gain_margins);
-        let [lo, hi] = m.real_negative_bands[0];
+        assert_eq!(m.band_gain_margins.len(), 1, "{:?}", m.band_gain_margins);
+        let [lo, hi] = m.real_negative_bands()[0];
         // Mode frequencies from the quadratic in s².
         let (a, b, c): (f64, f64, f64) = (den[0], den[2], den[4]);
         let disc = (b * b - 4.0 * a * c).sqrt();
@@ -1413,9 +1500,10 @@ mod tests {
     }
 
     #[test]
-    fn stability_margins_is_margins_without_mt_and_disk() {
+    fn ms_only_is_margins_without_mt_and_disk() {
         let l = tf(&[500.0], &[1.0, 1.4, 100.4, 100.0, 0.0]);
-        let (a, b) = (margins(&l).unwrap(), stability_margins(&l).unwrap());
+        let ms_only = MarginOptions { peaks: MarginPeaks::Ms, ..Default::default() };
+        let (a, b) = (margins(&l).unwrap(), margins_opts(&l, &ms_only).unwrap());
         assert_eq!(a.gain_crossovers, b.gain_crossovers);
         assert_eq!(a.phase_crossovers, b.phase_crossovers);
         assert_eq!((a.ms, a.ms_freq_rad_s), (b.ms, b.ms_freq_rad_s));

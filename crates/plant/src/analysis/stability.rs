@@ -5,9 +5,9 @@
 //! cancels an undamped plant pole leaves that mode in `D + N`, and the loop is
 //! reported marginal, as it physically is.
 
-use crate::error::PlantError;
-use crate::poly::Poly;
-use crate::tf::TransferFunction;
+use crate::model::error::PlantError;
+use crate::model::poly::Poly;
+use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
@@ -57,7 +57,7 @@ pub struct PoleCount {
 /// with its only pole at −1e-12 rad/s is stable, not an integrator; an
 /// undamped mode at 14 rad/s beside a parasitic one at 5e25 rad/s is a mode,
 /// not s = 0). Roots are found group by group at their own scale
-/// ([`crate::roots`]), so a non-zero computed root is not rounding noise of
+/// ([`crate::numerics::roots`]), so a non-zero computed root is not rounding noise of
 /// a zero one; exact zeros (a zero constant term) are exact. Stability, the
 /// step metrics and the margins' open-loop axis poles all use this floor.
 pub fn axis_floor_rad_s(poles: &[Complex64]) -> f64 {
@@ -117,7 +117,7 @@ pub fn classify(poles: &[Complex64]) -> Stability {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClosedLoop {
     /// Roots of `D + N` (rad/s), no cancellation.
-    #[serde(serialize_with = "crate::stability::serialize_complex_list")]
+    #[serde(serialize_with = "crate::analysis::stability::serialize_complex_list")]
     pub poles: Vec<Complex64>,
     /// Stability class of those roots.
     pub stability: Stability,
@@ -144,12 +144,12 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
 
 /// The stability class of the closed loop, `closed_loop(l).stability`,
 /// without eigenvalues when the coefficients of D + N decide it
-/// ([`crate::hurwitz`]: the argument principle; the roots decide only when
+/// ([`crate::numerics::hurwitz`]: the argument principle; the roots decide only when
 /// one may lie within the axis tolerance). For callers that need the class
 /// alone: [`closed_loop`] computes every closed- and open-loop pole.
 pub fn closed_loop_stability(l: &TransferFunction) -> Result<Stability, PlantError> {
     let chi = characteristic_polynomial(l)?;
-    match crate::hurwitz::classify_from_coefficients(chi.coeffs()) {
+    match crate::numerics::hurwitz::classify_from_coefficients(chi.coeffs()) {
         Some(s) => Ok(s),
         None => Ok(classify(&chi.roots()?)),
     }

@@ -1,10 +1,10 @@
 //! Reproduction of the reference paper's Table 2: each printed number beside
 //! what flexloop computes, with what the number really is (BRIEF §2).
 
-use crate::analysis;
-use crate::error::PlantError;
-use crate::flexible_joint::FlexibleJoint;
-use crate::stability::Stability;
+use crate::analysis::loop_analysis;
+use crate::analysis::stability::Stability;
+use crate::arm::flexible_joint::FlexibleJoint;
+use crate::model::error::PlantError;
 use serde::Serialize;
 
 /// What the paper printed for one stiffness (None where it printed nothing).
@@ -129,7 +129,7 @@ fn row(k: f64, paper: PaperValues) -> Result<Table2Row, PlantError> {
     let fj = FlexibleJoint { k_nm_per_rad: k, ..FlexibleJoint::default() };
     let g = fj.transfer_function()?;
     let (w1, w2) = fj.mode_frequencies_rad_s();
-    let an = analysis::analyze_loop(&g)?;
+    let an = loop_analysis::analyze_loop(&g)?;
     let wstar = (w1 * w2).sqrt();
     let limit = -20.0 * g.freq_response(wstar).norm().log10();
     let band = an.margins.band_gain_margins.first().copied();

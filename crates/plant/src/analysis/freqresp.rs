@@ -1,9 +1,9 @@
 //! Frequency response: Bode (magnitude in dB, continuously unwrapped phase in
 //! degrees) and Nyquist data on an automatic or user-given grid.
 
-use crate::error::PlantError;
-use crate::stability;
-use crate::tf::TransferFunction;
+use crate::analysis::stability;
+use crate::model::error::PlantError;
+use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::Serialize;
 

@@ -2,7 +2,7 @@
 //! discretized by the chosen method, plant by ZOH, which already contains the
 //! hold's half-sample delay), and the sample-time limit.
 //!
-//! The margins reuse the continuous kernel `plant::margins::margins` on the
+//! The margins reuse the continuous kernel [`crate::margins`] on the
 //! loop in the scaled w-plane `z = (1 + wT/2)/(1 − wT/2)` ([`wplane`]):
 //! the unit circle `e^{jωT}` is exactly the imaginary axis
 //! `w = j·(2/T)·tan(ωT/2)` and the inside of the circle the left half-plane,
@@ -23,10 +23,11 @@
 //! What limits the sample time from below is not these margins but the
 //! coefficients an export prints (an export checks that separately).
 
-pub mod dd;
 pub mod wplane;
 
-use crate::margins::{self, Margins, PhaseCrossover};
+use crate::analysis::margins::{
+    margins_opts, DiskMargin, MarginOptions, MarginPeaks, Margins, PhaseCrossover,
+};
 use crate::{PlantError, TransferFunction};
 use num_complex::Complex64;
 use serde::Serialize;
@@ -47,25 +48,26 @@ pub struct SampledMargins {
 }
 
 /// Margins of the sampled loop given in the w-plane (module docs): every
-/// crossover, Ms, Mt, the disk margin and the closed-loop stability.
+/// crossover, Ms, Mt, the disk margin and the closed-loop stability:
+/// [`sampled_margins_opts`] with the default options.
 pub fn sampled_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
-    let l = sampled_loop_tf(lw)?;
-    let t = lw.ts_s;
-    let mut m = margins::margins(&l)?;
-    map_to_physical(&mut m, t);
-    verify_peaks(&mut m, &l, t)?;
-    add_nyquist_crossover(&mut m, &l, t);
-    Ok(SampledMargins { ts_s: t, margins: m })
+    sampled_margins_opts(lw, &MarginOptions::default())
 }
 
-/// The crossovers (gain, phase and delay margins) and closed-loop stability
-/// of the sampled loop, without the peaks: what a requirement on GM/PM
-/// checks, at a fraction of the cost of [`sampled_margins`].
-pub fn sampled_stability_margins(lw: &WTf) -> Result<SampledMargins, PlantError> {
+/// Margins of the sampled loop given in the w-plane, with the peaks and
+/// closed-loop facts `opts` selects (closed-loop poles, if given, are those
+/// of the w-plane loop). With every peak ([`MarginPeaks::All`]) the peaks are
+/// also checked against a scan of the loop on the unit circle; with fewer
+/// ([`MarginPeaks::Ms`]: the crossovers and the kernel's Ms, unchecked) it
+/// costs a fraction of that, enough for a GM/PM requirement.
+pub fn sampled_margins_opts(lw: &WTf, opts: &MarginOptions) -> Result<SampledMargins, PlantError> {
     let l = sampled_loop_tf(lw)?;
     let t = lw.ts_s;
-    let mut m = margins::stability_margins(&l)?;
+    let mut m = margins_opts(&l, opts)?;
     map_to_physical(&mut m, t);
+    if opts.peaks == MarginPeaks::All {
+        verify_peaks(&mut m, &l, t)?;
+    }
     add_nyquist_crossover(&mut m, &l, t);
     Ok(SampledMargins { ts_s: t, margins: m })
 }
@@ -105,30 +107,7 @@ fn sampled_loop_tf(lw: &WTf) -> Result<TransferFunction, PlantError> {
 /// Map every frequency of margins computed in the w-plane to the physical
 /// frequency, and recompute the delay margins from it.
 fn map_to_physical(m: &mut Margins, t: f64) {
-    let f = |w: f64| freq_from_w(w, t);
-    for g in m.gain_crossovers.iter_mut() {
-        g.freq_rad_s = f(g.freq_rad_s);
-        g.delay_margin_s = margins::delay_margin_s(g.phase_margin_deg, g.freq_rad_s);
-    }
-    for p in m.phase_crossovers.iter_mut() {
-        p.freq_rad_s = f(p.freq_rad_s);
-    }
-    for b in m.real_negative_bands.iter_mut() {
-        *b = [f(b[0]), f(b[1])];
-    }
-    for b in m.band_gain_margins.iter_mut() {
-        b.from_rad_s = f(b.from_rad_s);
-        b.to_rad_s = f(b.to_rad_s);
-        b.max_gain_margin_freq_rad_s = b.max_gain_margin_freq_rad_s.map(f);
-    }
-    m.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s.map(f);
-    m.phase_margin_freq_rad_s = m.phase_margin_freq_rad_s.map(f);
-    m.ms_freq_rad_s = m.ms_freq_rad_s.map(f);
-    m.mt_freq_rad_s = m.mt_freq_rad_s.map(f);
-    if let Some(d) = m.disk_margin.as_mut() {
-        d.freq_rad_s = f(d.freq_rad_s);
-    }
-    m.delay_margin_s = m.gain_crossovers.iter().map(|g| g.delay_margin_s).min_by(|a, b| a.total_cmp(b));
+    m.map_frequencies(|w| freq_from_w(w, t));
 }
 
 /// z = −1 (Nyquist) is w = ∞: a phase crossover when Lw(∞) is finite and negative.
@@ -168,7 +147,7 @@ fn verify_peaks(m: &mut Margins, l: &TransferFunction, t: f64) -> Result<(), Pla
     let wn = std::f64::consts::PI / t;
     let to_w = |om: f64| 2.0 / t * (0.5 * om * t).tan();
     let lw = |om: f64| l.eval(Complex64::new(0.0, to_w(om)));
-    let cl = crate::stability::closed_loop(l)?;
+    let cl = crate::analysis::stability::closed_loop(l)?;
     let mut mags: Vec<f64> = l
         .poles()?
         .into_iter()
@@ -239,15 +218,7 @@ fn verify_peaks(m: &mut Margins, l: &TransferFunction, t: f64) -> Result<(), Pla
     if let Some(d) = m.disk_margin.as_mut() {
         let half = peak(&|v| (1.0 / (1.0 + v) - 0.5).norm());
         if half.0 > 0.0 && half.0.is_finite() && 1.0 / half.0 < d.alpha * (1.0 - 1e-9) {
-            let alpha = 1.0 / half.0;
-            let dgm = if alpha >= 2.0 { f64::INFINITY } else { (1.0 + alpha / 2.0) / (1.0 - alpha / 2.0) };
-            *d = crate::margins::DiskMargin {
-                alpha,
-                gain_margin: dgm,
-                gain_margin_db: 20.0 * dgm.log10(),
-                phase_margin_deg: (2.0 * (alpha / 2.0).atan()).to_degrees(),
-                freq_rad_s: half.1,
-            };
+            *d = DiskMargin::from_alpha(1.0 / half.0, half.1);
         }
     }
     Ok(())
