@@ -1,6 +1,7 @@
 //! Real polynomials in descending powers of the variable (MATLAB / python-control order).
 
 use crate::model::error::PlantError;
+use crate::numerics::dd::Dd;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 use smallvec::{smallvec, SmallVec};
@@ -432,7 +433,7 @@ impl Poly {
     /// poles on the axis (rare, and ~10× the cost of [`Poly::eval`]).
     pub fn eval_jw_accurate(&self, w: f64) -> Complex64 {
         let x = Dd::product(w, w);
-        let (mut re, mut im) = (Dd::default(), Dd::default());
+        let (mut re, mut im) = (Dd::ZERO, Dd::ZERO);
         // Descending k: cₖ (jω)ᵏ adds (−1)^(k/2)·cₖ·xᵏᐟ² to the real part
         // (even k) or (−1)^((k−1)/2)·cₖ·x^((k−1)/2)·ω to the imaginary part.
         let n = self.c.len();
@@ -440,13 +441,13 @@ impl Poly {
             let k = n - 1 - i;
             let signed = if (k / 2) % 2 == 0 { c } else { -c };
             if k % 2 == 0 {
-                re = re.mul(x).add_f64(signed);
+                re = (re * x).add_f64(signed);
             } else {
-                im = im.mul(x).add_f64(signed);
+                im = (im * x).add_f64(signed);
             }
         }
-        let im = im.mul(Dd::from(w));
-        Complex64::new(re.value(), im.value())
+        let im = im * Dd::from_f64(w);
+        Complex64::new(re.to_f64(), im.to_f64())
     }
 
     /// Roots (see [`crate::numerics::roots::poly_roots`]).
@@ -466,50 +467,6 @@ fn long_division(work: &mut [f64], d: &[f64]) {
         for j in 1..=m {
             work[i + j] -= q * d[j];
         }
-    }
-}
-
-/// A double-double number hi + lo (|lo| ≤ ulp(hi)/2), for
-/// [`Poly::eval_jw_accurate`]: the sums and products of Dekker and Knuth
-/// (error-free transformations), products by fused multiply-add.
-#[derive(Debug, Clone, Copy, Default)]
-struct Dd {
-    hi: f64,
-    lo: f64,
-}
-
-impl Dd {
-    fn from(v: f64) -> Dd {
-        Dd { hi: v, lo: 0.0 }
-    }
-
-    /// a·b exactly.
-    fn product(a: f64, b: f64) -> Dd {
-        let p = a * b;
-        Dd { hi: p, lo: a.mul_add(b, -p) }
-    }
-
-    /// hi + lo renormalized, given |hi| ≥ |lo|.
-    fn quick(hi: f64, lo: f64) -> Dd {
-        let s = hi + lo;
-        Dd { hi: s, lo: lo - (s - hi) }
-    }
-
-    fn mul(self, o: Dd) -> Dd {
-        let p = Dd::product(self.hi, o.hi);
-        Dd::quick(p.hi, p.lo + (self.hi * o.lo + self.lo * o.hi))
-    }
-
-    fn add_f64(self, b: f64) -> Dd {
-        // Knuth's two-sum of the high parts, then the low part.
-        let s = self.hi + b;
-        let bb = s - self.hi;
-        let err = (self.hi - (s - bb)) + (b - bb);
-        Dd::quick(s, err + self.lo)
-    }
-
-    fn value(self) -> f64 {
-        self.hi + self.lo
     }
 }
 

@@ -1,5 +1,7 @@
 //! Double-double arithmetic (`hi + lo`, about 106 bits, unit roundoff
-//! u ≈ 2⁻¹⁰⁴ ≈ 4.9e-32) with a running magnitude bound, for the sampled-loop
+//! u ≈ 2⁻¹⁰⁴ ≈ 4.9e-32): [`Dd`] for the accurate evaluation of a polynomial
+//! on the imaginary axis ([`crate::Poly::eval_jw_accurate`]), and [`Tv`], a
+//! double-double with a running magnitude bound, for the sampled-loop
 //! computations of [`crate::analysis::sampled::wplane`].
 //!
 //! [`Tv`] ("tracked value") carries a double-double value `v` and `m`, the sum
@@ -56,6 +58,20 @@ impl Dd {
     /// `self / k` for a small integer k.
     pub fn div_f64(self, k: f64) -> Dd {
         self / Dd::from_f64(k)
+    }
+
+    /// `a·b` exactly (the fused-multiply-add two-product).
+    pub fn product(a: f64, b: f64) -> Dd {
+        let p = a * b;
+        Dd { hi: p, lo: a.mul_add(b, -p) }
+    }
+
+    /// `self + b` for an f64 `b`: the two-sum of the leading parts, then the
+    /// trailing part (one renormalization fewer than `self + Dd::from_f64(b)`).
+    pub fn add_f64(self, b: f64) -> Dd {
+        let (s, e) = two_sum(self.hi, b);
+        let (hi, lo) = quick_two_sum(s, e + self.lo);
+        Dd { hi, lo }
     }
 }
 
