@@ -19,19 +19,19 @@ pub(crate) struct NewtonBisect {
     pub abs_tol: f64,
 }
 
-/// A root in the bracket `[a, b]` of f, given `x ↦ (f(x), f'(x), e(x))` with
-/// `e(x)` a bound of the rounding error of f(x), and the signs of f at the
-/// ends, `fa` and `fb` (values at a and b, or any values of those signs).
+/// A root in the bracket `[a, b]` of f, given `x ↦ (f(x), f'(x), zero)`
+/// with `zero` true when f(x) cannot be told from 0 (its value is within its
+/// rounding error, by the caller's bound), and the signs of f at the ends,
+/// `fa` and `fb` (values at a and b, or any values of those signs).
 ///
-/// Each iteration evaluates f at the iterate and returns it when
-/// `|f| ≤ e` (a root as far as f can be told from 0), shrinks the bracket
-/// to the side where f changes sign, and steps by Newton when the step lands
-/// strictly inside the bracket (see [`NewtonBisect`]), by bisection
-/// otherwise. A zero end value returns that end; when `fa` and `fb` have the
-/// same sign (rounding left no sign change), the end with the smaller
-/// magnitude is returned.
+/// Each iteration evaluates f at the iterate and returns it when `zero`,
+/// shrinks the bracket to the side where f changes sign, and steps by Newton
+/// when the step lands strictly inside the bracket (see [`NewtonBisect`]),
+/// by bisection otherwise. A zero end value returns that end; when `fa` and
+/// `fb` have the same sign (rounding left no sign change), the end with the
+/// smaller magnitude is returned.
 pub(crate) fn newton_bisect(
-    mut f: impl FnMut(f64) -> (f64, f64, f64),
+    mut f: impl FnMut(f64) -> (f64, f64, bool),
     (a, fa): (f64, f64),
     (b, fb): (f64, f64),
     s: &NewtonBisect,
@@ -52,8 +52,8 @@ pub(crate) fn newton_bisect(
     };
     let mut dx_old = (b - a).abs();
     for _ in 0..200 {
-        let (fx, dfx, noise) = f(x);
-        if fx.abs() <= noise {
+        let (fx, dfx, zero) = f(x);
+        if zero {
             return x;
         }
         if fx < 0.0 {
@@ -89,7 +89,7 @@ mod tests {
     #[test]
     fn square_root_of_two_to_rounding() {
         // x² − 2 on [1, 2]: the root is √2 (to the last bit or one ulp off).
-        let f = |x: f64| (x * x - 2.0, 2.0 * x, 0.0);
+        let f = |x: f64| (x * x - 2.0, 2.0 * x, x * x == 2.0);
         let r = newton_bisect(f, (1.0, -1.0), (2.0, 2.0), &POLISH);
         assert!((r - 2f64.sqrt()).abs() <= 2.0 * f64::EPSILON, "{r}");
         let loose =
@@ -102,7 +102,7 @@ mod tests {
     fn bisects_where_newton_leaves_the_bracket() {
         // atan(x − 3) on [0, 10]: Newton from far out overshoots (the
         // derivative 1/(1 + (x − 3)²) is tiny there); the root is 3.
-        let f = |x: f64| ((x - 3.0).atan(), 1.0 / (1.0 + (x - 3.0) * (x - 3.0)), 0.0);
+        let f = |x: f64| ((x - 3.0).atan(), 1.0 / (1.0 + (x - 3.0) * (x - 3.0)), x == 3.0);
         let s = NewtonBisect { start: Some(9.5), ..POLISH };
         let r = newton_bisect(f, (0.0, -1.0), (10.0, 1.0), &s);
         assert!((r - 3.0).abs() <= 4.0 * f64::EPSILON * 3.0, "{r}");
@@ -110,7 +110,7 @@ mod tests {
 
     #[test]
     fn ends_without_a_sign_change() {
-        let f = |x: f64| (x * x + 1.0, 2.0 * x, 0.0);
+        let f = |x: f64| (x * x + 1.0, 2.0 * x, false);
         assert_eq!(newton_bisect(f, (0.0, 1.0), (1.0, 2.0), &POLISH), 0.0);
         assert_eq!(newton_bisect(f, (0.5, 0.0), (1.0, 2.0), &POLISH), 0.5);
     }

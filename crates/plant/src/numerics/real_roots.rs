@@ -674,7 +674,7 @@ fn bracketed_root(q: &[f64], a: f64, b: f64, fa: f64, fb: f64, start: f64) -> f6
     newton_bisect(
         |x| {
             let (f, df, m) = eval_all(q, x);
-            (f, df, noise * m)
+            (f, df, f.abs() <= noise * m)
         },
         (a, fa),
         (b, fb),

@@ -1904,11 +1904,15 @@ fn safeguarded_newton(c: &[f64], a: f64, b: f64, tol: f64) -> f64 {
 
 /// Root in `[a, b]` of f, given `x ↦ (f(x), f'(x), e(x))` with `e` a bound
 /// of the rounding error of f: [`newton_bisect`] from the midpoint, until the
-/// step or the bracket is below `tol` (seconds), or `|f| ≤ e`.
+/// step or the bracket is below `tol` (seconds), or `f = 0` or `|f| < e`.
 fn safeguarded_newton_by(f: impl Fn(f64) -> (f64, f64, f64), a: f64, b: f64, tol: f64) -> f64 {
     let (fa, fb) = (f(a).0, f(b).0);
     let settings = NewtonBisect { start: None, bisect_slow_steps: false, rel_width: 0.0, abs_tol: tol };
-    newton_bisect(f, (a, fa), (b, fb), &settings)
+    let with_zero_test = |x: f64| {
+        let (fx, dfx, e) = f(x);
+        (fx, dfx, fx == 0.0 || fx.abs() < e)
+    };
+    newton_bisect(with_zero_test, (a, fa), (b, fb), &settings)
 }
 
 /// `gain·Π(−pᵢ)/Π(s − pᵢ)`: unit-DC-gain all-pole system (test helper).
