@@ -39,6 +39,8 @@
 use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 
+use super::{safeguarded_newton_by, Piece, Sampled, Signal};
+
 /// Accepted first-order error bound of y, relative to the response scale.
 const MODAL_TOL: f64 = 1e-10;
 /// Conjugate partners must agree to this relative distance.
@@ -364,5 +366,96 @@ fn exp_mode(p: Complex64, t: f64) -> Complex64 {
         Complex64::new((p.re * t).exp(), 0.0)
     } else {
         (p * t).exp()
+    }
+}
+
+/// The modal form sampled on the graded grid (module docs).
+pub(super) struct ModalTrajectory<'a> {
+    pub(super) modal: &'a Modal,
+    pub(super) t: Vec<f64>,
+    pub(super) y: Vec<f64>,
+    pub(super) dy: Vec<f64>,
+    /// [`Sampled::initial_direction`].
+    pub(super) dir0: f64,
+}
+
+impl<'a> ModalTrajectory<'a> {
+    /// The sample at t = 0⁺ (exact: `y = D`, `ẏ = C B`), room for `capacity`
+    /// more; `dir0`: [`Sampled::initial_direction`].
+    pub(super) fn new(modal: &'a Modal, capacity: usize, dir0: f64) -> Self {
+        let (y0, dy0) = modal.initial();
+        let with = |v: f64| {
+            let mut out = Vec::with_capacity(capacity + 1);
+            out.push(v);
+            out
+        };
+        ModalTrajectory { modal, t: with(0.0), y: with(y0), dy: with(dy0), dir0 }
+    }
+
+    /// The sample at `t0 > 0` (from the closed form), room for `capacity` more.
+    pub(super) fn starting_at(modal: &'a Modal, t0: f64, capacity: usize, dir0: f64) -> Self {
+        let ([y0, dy0, _], _) = modal.eval(t0);
+        let with = |v: f64| {
+            let mut out = Vec::with_capacity(capacity + 1);
+            out.push(v);
+            out
+        };
+        ModalTrajectory { modal, t: with(t0), y: with(y0), dy: with(dy0), dir0 }
+    }
+
+    /// Samples the pieces, which continue the grid from its last sample.
+    pub(super) fn extend(&mut self, pieces: &[Piece]) {
+        for p in pieces {
+            self.modal.sample_uniform(p.start, p.end, p.n, &mut self.t, &mut self.y, &mut self.dy);
+        }
+    }
+}
+
+impl Sampled for ModalTrajectory<'_> {
+    fn n_int(&self) -> usize {
+        self.t.len() - 1
+    }
+
+    fn t(&self, k: usize) -> f64 {
+        self.t[k]
+    }
+
+    fn h(&self, k: usize) -> f64 {
+        self.t[k + 1] - self.t[k]
+    }
+
+    fn ys(&self) -> &[f64] {
+        &self.y
+    }
+
+    fn dys(&self) -> &[f64] {
+        &self.dy
+    }
+
+    /// Safeguarded Newton on the closed form (derivative: the next closed form).
+    fn locate(&self, k: usize, a: f64, b: f64, _a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
+        let (t0, t1) = (self.t[k], self.t[k + 1]);
+        let f = |t: f64| {
+            let ([y, d1, d2], [e0, e1, _]) = self.modal.eval(t);
+            match signal {
+                Signal::Output => (y - level, d1, e0 + f64::EPSILON * level.abs()),
+                Signal::Slope => (d1 - level, d2, e1 + f64::EPSILON * level.abs()),
+            }
+        };
+        let (ta, tb) = ((t0 + a).clamp(t0, t1), (t0 + b).clamp(t0, t1));
+        let t = safeguarded_newton_by(f, ta, tb, 4.0 * f64::EPSILON * t1);
+        (t, self.modal.eval(t).0[0])
+    }
+
+    fn horizon(&self) -> f64 {
+        self.t[self.t.len() - 1]
+    }
+
+    fn initial_direction(&self) -> f64 {
+        self.dir0
+    }
+
+    fn dyadic_slope(&self, j: i32) -> f64 {
+        self.modal.eval(self.t[1] * (-j as f64).exp2()).0[1]
     }
 }
