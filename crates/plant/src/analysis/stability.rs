@@ -1,5 +1,5 @@
 //! Closed-loop stability of the negative unity-feedback loop around `L = N/D`,
-//! from the roots of the characteristic polynomial `D + N` (BRIEF §3).
+//! from the roots of the characteristic polynomial `D + N` (the conventions of the crate docs).
 //!
 //! No common factor of N and D is cancelled first: a compensator zero that
 //! cancels an undamped plant pole leaves that mode in `D + N`, and the loop is

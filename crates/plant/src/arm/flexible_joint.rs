@@ -1,6 +1,6 @@
 //! The flexible-joint robot arm of the reference paper: parameters (Table 1),
 //! the linear model (eq. 6, and a state-space form), and the nonlinear model
-//! (eqs. 4–5 with the sign of eq. 5 corrected, BRIEF §1) with open- and
+//! (eqs. 4–5, with the sign of eq. 5 corrected as below) with open- and
 //! closed-loop simulation.
 //!
 //! Equations of motion (link angle `qa`, motor angle `qm`, motor torque `τ`):

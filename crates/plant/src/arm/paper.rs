@@ -1,5 +1,9 @@
 //! Reproduction of the reference paper's Table 2: each printed number beside
-//! what flexloop computes, with what the number really is (BRIEF §2).
+//! what flexloop computes, with what the number really is. The open-loop arm
+//! is undamped, so its step response never settles and G(jω) is real at every
+//! frequency: the printed gain margins are −20·log10|G(j√(ω1ω2))| (the limit
+//! for equal vanishing modal damping), and the printed phase margins of about
+//! 1e-12° are rounding residue of an exact 0°.
 
 use crate::analysis::loop_analysis;
 use crate::analysis::stability::Stability;
