@@ -5,7 +5,7 @@
 //! state-space formulas, closed-loop eigenvalues; python-control and the
 //! first-order formula `PM − κ·ω_c·Ts` as cross-checks).
 //!
-//! - The library's sampled margins (export::wplane + export::sampled) agree
+//! - The library's sampled margins (plant::sampled) agree
 //!   with the reference at every sample time, even where the export refuses
 //!   to print coefficients.
 //! - `flexloop export --format json` prints those margins wherever it
@@ -17,7 +17,8 @@
 
 use crate::support::export::*;
 use export::discrete::{self, Method};
-use export::{sampled, wplane};
+use export::wplane::sos_w;
+use plant::sampled::{self, wplane};
 use plant::TransferFunction;
 use serde_json::Value;
 
@@ -261,7 +262,7 @@ fn section_coefficient_error_grows_like_one_over_ts_squared() {
         let cd = discrete::discretize(&c, ts, Method::Zoh).unwrap();
         let sos = export::sos::from_zpk(&cd.zpk, ts).unwrap();
         let freqs: Vec<f64> = (0..100).map(|k| 1e-3 * 10f64.powf(k as f64 * 0.05)).collect();
-        let (e, _) = wplane::max_rel_deviation(&wplane::sos_w(&sos), &cd.w, &freqs);
+        let (e, _) = wplane::max_rel_deviation(&sos_w(&sos), &cd.w, &freqs);
         let model = f64::EPSILON / (0.327 * ts * ts);
         println!("Ts {ts:e}: sections off by {e:.2e}, ε/(|z₁z₂|Ts²) = {model:.2e}");
         assert!(e <= 2.0 * model && e >= 1e-3 * model, "{ts}: {e} vs {model}");

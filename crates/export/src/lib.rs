@@ -10,9 +10,11 @@
 //! margins); the renderers in [`render`] only format that model.
 //!
 //! Modules: [`discrete`] (Tustin/ZOH discretization), [`sos`] (second-order
-//! sections and their simulation), [`wplane`] (discrete systems in the
-//! w-plane from the continuous data, in double-double [`dd`]), [`sampled`]
-//! (sampled-loop margins and the Nyquist limit), [`render`] (output formats).
+//! sections and their simulation), [`wplane`] (the sections and z-domain
+//! coefficients mapped into the w-plane, to measure how well they reproduce
+//! the controller), [`render`] (output formats). The sampled loop itself
+//! (the w-plane from the continuous data, its margins and the Nyquist limit)
+//! is analysed by [`plant::sampled`].
 //!
 //! A sample time must be at most π/ω_max (Nyquist, [`sampled::max_sample_time`])
 //! and large enough that the coefficients an export prints still describe the
@@ -21,7 +23,8 @@
 pub mod consistency;
 pub mod discrete;
 pub mod render;
-pub mod sampled;
+#[cfg(test)]
+mod sampled_check;
 pub mod sos;
 pub mod wplane;
 
@@ -30,7 +33,9 @@ use discrete::{Discretized, Method};
 use plant::Margins;
 use plant::TransferFunction;
 use plant::{fmt_g, Zpk};
-use sampled::SampledMargins;
+use plant::sampled::wplane::{max_rel_deviation, zoh_w, WTf};
+use plant::sampled::{self, SampledMargins};
+use wplane::{sos_w, z_tf_w};
 use serde::Serialize;
 use sos::{PrecisionCheck, Sos};
 
@@ -95,7 +100,7 @@ pub const COEFFICIENT_TOLERANCE: f64 = 1e-4;
 
 /// How well the coefficients an export prints, as the f64 values it prints,
 /// reproduce the discretized controller `Cd(e^{jωT})` (computed without them,
-/// [`wplane`]): the largest relative deviation `|H − Cd|/|Cd|` of their
+/// [`plant::sampled::wplane`]): the largest relative deviation `|H − Cd|/|Cd|` of their
 /// frequency response over a grid of ω in (0, π/Ts) — 240 log-spaced points
 /// from a hundredth of the slowest non-zero pole or zero of the controller and
 /// plants, plus every such pole and zero frequency — evaluated exactly from
@@ -236,11 +241,11 @@ impl ExportModel {
                     let at = |what: &str, e: &dyn std::fmt::Display| {
                         res(format!("{label}: sampled with --ts {} s: {what}: {e}", fmt_input(ts)))
                     };
-                    let gd = wplane::zoh_w(&g, ts).map_err(|e| at("ZOH", &e))?;
-                    let sm = |cw: &wplane::WTf| {
+                    let gd = zoh_w(&g, ts).map_err(|e| at("ZOH", &e))?;
+                    let sm = |cw: &WTf| {
                         sampled::sampled_margins(&cw.series(&gd)).map_err(|e| at("sampled margins", &e))
                     };
-                    let c32 = wplane::sos_w(&d.sos.rounded_to_f32());
+                    let c32 = sos_w(&d.sos.rounded_to_f32());
                     (Some(sm(&d.controller.w)?), Some(sm(&c32)?))
                 }
             };
@@ -423,8 +428,8 @@ fn check_coefficients(
     let cd = discrete::discretize(controller, s.ts_s, s.method)?;
     let sos = sos::from_zpk(&cd.zpk, s.ts_s)?;
     let freqs = check_frequencies(roots, s.ts_s);
-    let (sos_e, sos_w) = wplane::max_rel_deviation(&wplane::sos_w(&sos), &cd.w, &freqs);
-    let (tf_e, tf_w) = wplane::max_rel_deviation(&wplane::z_tf_w(&cd.tf), &cd.w, &freqs);
+    let (sos_e, sos_w) = max_rel_deviation(&sos_w(&sos), &cd.w, &freqs);
+    let (tf_e, tf_w) = max_rel_deviation(&z_tf_w(&cd.tf), &cd.w, &freqs);
     let accuracy = CoefficientAccuracy {
         sos_max_rel_error: sos_e,
         sos_worst_freq_rad_s: sos_w,

@@ -1,9 +1,8 @@
-//! Discrete systems in the w-plane: the kernel lives in the plant crate
-//! ([`plant::sampled::wplane`], where design and export share it); this
-//! module adds the two maps from export's own discrete types (a z-domain
-//! transfer function and a cascade of second-order sections).
+//! The two maps from export's own discrete types (a z-domain transfer
+//! function and a cascade of second-order sections) into the w-plane of
+//! [`plant::sampled::wplane`], where the sampled loop is analysed.
 
-pub use plant::sampled::wplane::*;
+use plant::sampled::wplane::{z_polys_w, TPoly, WTf};
 
 use crate::discrete::DiscreteTf;
 use crate::sos::Sos;
@@ -31,7 +30,7 @@ pub fn sos_w(sos: &Sos) -> WTf {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
+    use plant::sampled::wplane::zoh_w;
     use plant::TransferFunction;
 
     fn tf(n: &[f64], d: &[f64]) -> TransferFunction {

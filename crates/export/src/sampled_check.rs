@@ -1,14 +1,11 @@
-//! Margins of the sampled loop: the kernel lives in the plant crate
-//! ([`plant::sampled`]); the tests here cross-check it against export's
-//! z-domain discretizations.
-
-pub use plant::sampled::*;
+//! Cross-checks of the sampled-loop margins of [`plant::sampled`] against
+//! export's z-domain discretizations.
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::discrete::{tustin, zoh, DiscreteZpk};
-    use crate::wplane::z_polys_w;
+    use plant::sampled::wplane::z_polys_w;
+    use plant::sampled::*;
     use num_complex::Complex64;
     use plant::TransferFunction;
 
