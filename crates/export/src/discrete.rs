@@ -16,8 +16,8 @@
 //!   [`crate::wplane`]: the z-domain Markov parameters of the transition pair
 //!   lose `|s·T|` digits per root near z = 1).
 
-use plant::sampled::wplane::{self, WTf};
 use num_complex::Complex64;
+use plant::sampled::wplane::{self, WTf};
 use plant::{PlantError, Poly, TransferFunction};
 use serde::Serialize;
 

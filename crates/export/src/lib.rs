@@ -30,14 +30,14 @@ pub mod wplane;
 
 use design::result_file::{fmt_input, ResultFile};
 use discrete::{Discretized, Method};
+use plant::sampled::wplane::{max_rel_deviation, zoh_w, WTf};
+use plant::sampled::{self, SampledMargins};
 use plant::Margins;
 use plant::TransferFunction;
 use plant::{fmt_g, Zpk};
-use plant::sampled::wplane::{max_rel_deviation, zoh_w, WTf};
-use plant::sampled::{self, SampledMargins};
-use wplane::{sos_w, z_tf_w};
 use serde::Serialize;
 use sos::{PrecisionCheck, Sos};
+use wplane::{sos_w, z_tf_w};
 
 /// The requested sampling of the controller.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -4,9 +4,9 @@
 #[cfg(test)]
 mod tests {
     use crate::discrete::{tustin, zoh, DiscreteZpk};
+    use num_complex::Complex64;
     use plant::sampled::wplane::z_polys_w;
     use plant::sampled::*;
-    use num_complex::Complex64;
     use plant::TransferFunction;
 
     #[test]

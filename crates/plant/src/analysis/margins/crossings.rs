@@ -5,8 +5,8 @@
 //! on L itself.
 
 use super::{
-    delay_margin_s, even_in_x, odd_over_w_in_x, positive_real_roots, stationary_points_x,
-    wrap_deg, BandGainMargins, GainCrossover, PhaseCrossover, Scaled,
+    delay_margin_s, even_in_x, odd_over_w_in_x, positive_real_roots, stationary_points_x, wrap_deg,
+    BandGainMargins, GainCrossover, PhaseCrossover, Scaled,
 };
 use crate::model::error::PlantError;
 use crate::model::poly::Poly;
@@ -343,4 +343,3 @@ pub(super) fn headline_gain_margin(
     }
     (best.map(|b| b.0), best.map(|b| b.1))
 }
-

@@ -596,4 +596,3 @@ fn stationary_points_x(a: &Poly, b: &Poly) -> Result<Vec<f64>, PlantError> {
     let d = a.derivative().mul(b).sub(&a.mul(&b.derivative()));
     positive_real_roots(&d, &[])
 }
-

@@ -3,8 +3,7 @@
 //! function above a frequency.
 
 use super::{
-    mag2_in_x, stationary_points_x, ClFacts, DiskMargin, GainCrossover, MarginPeaks, Scaled,
-    TANGENT_REL_TOL,
+    mag2_in_x, stationary_points_x, ClFacts, DiskMargin, GainCrossover, MarginPeaks, Scaled, TANGENT_REL_TOL,
 };
 use crate::analysis::stability::Stability;
 use crate::model::error::PlantError;
@@ -22,6 +21,9 @@ pub(super) struct Peak {
     pub(super) freq_rad_s: f64,
 }
 
+/// Ms, Mt and the balanced disk margin, each None when not computed.
+pub(super) type LoopPeaks = (Option<Peak>, Option<Peak>, Option<DiskMargin>);
+
 /// Ms, Mt and the balanced disk margin of a loop whose closed loop is
 /// stable or marginal (infinite peaks, at the frequency of a closed-loop pole
 /// on the axis), as `peaks` selects: each the certified maximum over ω of
@@ -33,7 +35,7 @@ pub(super) fn loop_peaks(
     ol_mode_x: &[f64],
     gain_crossovers: &[GainCrossover],
     peaks: MarginPeaks,
-) -> Result<(Option<Peak>, Option<Peak>, Option<DiskMargin>), PlantError> {
+) -> Result<LoopPeaks, PlantError> {
     let w0 = sc.w0;
     let marginal_cl = cl.stability == Stability::Marginal;
     let d = &sc.den;
@@ -71,17 +73,15 @@ pub(super) fn loop_peaks(
             .max_by(|a, b| a.0.total_cmp(&b.0))
             .map(|(_, x)| x)
     };
-    let peak =
-        |a: &Poly, b: &Poly, num: &Poly, den: &Poly, x0: Option<f64>| -> Result<Peak, PlantError> {
-            if marginal_cl {
-                Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
-            } else {
-                let lim =
-                    if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
-                let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, x0, &hints)?;
-                Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
-            }
-        };
+    let peak = |a: &Poly, b: &Poly, num: &Poly, den: &Poly, x0: Option<f64>| -> Result<Peak, PlantError> {
+        if marginal_cl {
+            Ok(Peak { value: f64::INFINITY, freq_rad_s: cl.axis_freq_rad_s })
+        } else {
+            let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
+            let (v, w) = peak_in_x(&Ratio { a, b, num, den }, lim * lim, x0, &hints)?;
+            Ok(Peak { value: v.sqrt(), freq_rad_s: w * w0 })
+        }
+    };
     let ms = peak(&sc.den2, &chi2, d, &dn, start(|dv, nv| (dv / (dv + nv)).norm_sqr()))?;
     if peaks == MarginPeaks::Ms {
         Ok((Some(ms), None, None))
@@ -261,7 +261,12 @@ impl Ratio<'_> {
 /// [`real_roots`] decides. Otherwise f exceeds the level between two of its
 /// roots; ascending from there raises γ, and the test is repeated. Falls back
 /// to all the stationary points (roots of a′b − ab′) if that does not settle.
-pub(super) fn peak_in_x(ratio: &Ratio, f_inf: f64, start: Option<f64>, hints: &[f64]) -> Result<(f64, f64), PlantError> {
+pub(super) fn peak_in_x(
+    ratio: &Ratio,
+    f_inf: f64,
+    start: Option<f64>,
+    hints: &[f64],
+) -> Result<(f64, f64), PlantError> {
     let (a, b) = (ratio.a, ratio.b);
     let mut best = (ratio.at(0.0), 0.0); // (f, x), x = ∞ for the limit
     if f_inf > best.0 {
@@ -406,4 +411,3 @@ fn level_crossings(q: &Poly, x_star: f64, hints: &[f64]) -> Option<Vec<f64>> {
     }
     whole_half_line()
 }
-

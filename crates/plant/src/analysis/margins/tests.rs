@@ -138,11 +138,9 @@ fn peaks_match_stationary_points_and_grid() {
         }
         let sc = Scaled::new(&l, root_scale(l.num(), l.den()));
         let dn = sc.den.add(&sc.num);
-        for (num, den) in [
-            (sc.den.clone(), dn.clone()),
-            (sc.num.clone(), dn.clone()),
-            (sc.den.sub(&sc.num), dn.scale(2.0)),
-        ] {
+        for (num, den) in
+            [(sc.den.clone(), dn.clone()), (sc.num.clone(), dn.clone()), (sc.den.sub(&sc.num), dn.scale(2.0))]
+        {
             let a = even_in_x(&num.mag2_jw());
             let b = even_in_x(&den.mag2_jw());
             let lim = if num.degree() == den.degree() { (num.lead() / den.lead()).abs() } else { 0.0 };
@@ -153,32 +151,31 @@ fn peaks_match_stationary_points_and_grid() {
                 let s = Complex64::new(0.0, w);
                 (num.eval(s) / den.eval(s)).norm_sqr()
             };
-            let grid = (0..4000)
-                .map(|i| f_direct(10f64.powf(-4.0 + 8.0 * i as f64 / 3999.0)))
-                .fold(0.0, f64::max);
-            let (v_new, w_new) = peak_in_x(&ratio, lim * lim, None, &[]).unwrap();
+            let grid =
+                (0..4000).map(|i| f_direct(10f64.powf(-4.0 + 8.0 * i as f64 / 3999.0))).fold(0.0, f64::max);
+            let (v_level, w_level) = peak_in_x(&ratio, lim * lim, None, &[]).unwrap();
             // Hints for the root isolation change its cost, not the peak: any
             // points, on or off the modes.
             let hints: Vec<f64> = (0..12).map(|i| 10f64.powf(-3.0 + 0.55 * i as f64)).collect();
             let (v_hinted, _) = peak_in_x(&ratio, lim * lim, None, &hints).unwrap();
-            assert!((v_hinted - v_new).abs() <= 1e-9 * v_new, "{v_hinted} vs {v_new}");
-            let (v_old, _) = peak_by_stationary_points(&ratio, lim * lim).unwrap();
+            assert!((v_hinted - v_level).abs() <= 1e-9 * v_level, "{v_hinted} vs {v_level}");
+            let (v_stationary, _) = peak_by_stationary_points(&ratio, lim * lim).unwrap();
             // A value f attains (checked below), and never below what the
             // stationary-point search or the grid finds. Where it is higher, the
             // stationary-point search was low (a flat peak: a′b − ab′ has a
             // near-double root there, located only to √ε).
             assert!(
-                v_new >= v_old * (1.0 - 1e-8),
-                "{l:?}: level set {v_new} at {w_new} below stationary {v_old}"
+                v_level >= v_stationary * (1.0 - 1e-8),
+                "{l:?}: level set {v_level} at {w_level} below stationary {v_stationary}"
             );
-            missed_by_stationary += usize::from(v_new > v_old * (1.0 + 1e-8));
-            worst_low = worst_low.max((v_new / v_old).sqrt() - 1.0);
+            missed_by_stationary += usize::from(v_level > v_stationary * (1.0 + 1e-8));
+            worst_low = worst_low.max((v_level / v_stationary).sqrt() - 1.0);
             // Both paths agree to the conditioning of the expanded |F|² (≈ 1e-8 at worst here).
-            if w_new.is_finite() {
-                let d = f_direct(w_new);
-                assert!((d - v_new).abs() <= 1e-7 * v_new, "{l:?}: {d} vs {v_new} at {w_new}");
+            if w_level.is_finite() {
+                let d = f_direct(w_level);
+                assert!((d - v_level).abs() <= 1e-7 * v_level, "{l:?}: {d} vs {v_level} at {w_level}");
             }
-            assert!(grid <= v_new * (1.0 + 1e-7), "{l:?}: grid {grid} above {v_new}");
+            assert!(grid <= v_level * (1.0 + 1e-7), "{l:?}: grid {grid} above {v_level}");
             checked += 1;
         }
     }

@@ -15,7 +15,7 @@
 //!   to `env(T) = max(overshoot seen, 1 % of the band)` (the modal path samples
 //!   on from T, the state-space path resamples), so peak and overshoot over
 //!   `[0, T] ∪ {∞}` are those over all t ≥ 0 to 1 % of the band. (A lightly
-//!   damped mode whose amplitude is below the band thus no longer stretches
+//!   damped mode whose amplitude is below the band thus does not stretch
 //!   the horizon to its own decay time.) When poles cluster (relative gap
 //!   below 1e-3, e.g. repeated poles) the residues are ill-conditioned, a
 //!   multiplicity-aware heuristic is used instead, and the result is checked a

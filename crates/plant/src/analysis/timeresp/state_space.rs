@@ -206,7 +206,15 @@ impl<'a> Trajectory<'a> {
 
     /// [`Sampled::locate`] on the state-space trajectory: dyadic narrowing by
     /// the exact transitions over `h/2^j`, then Newton on the Taylor polynomial.
-    pub(super) fn locate_ss(&self, k: usize, a: f64, b: f64, a_above: bool, signal: Signal, level: f64) -> (f64, f64) {
+    pub(super) fn locate_ss(
+        &self,
+        k: usize,
+        a: f64,
+        b: f64,
+        a_above: bool,
+        signal: Signal,
+        level: f64,
+    ) -> (f64, f64) {
         let mut x = self.state(k).to_vec();
         let mut lo = 0.0;
         let mut len = self.h;

@@ -90,8 +90,7 @@ fn second_order_standard() {
     assert!(close(info.peak_time_s.unwrap(), std::f64::consts::PI / wd, 1e-9));
     assert!(close(info.peak.unwrap(), 1.0 + os / 100.0, 1e-9));
     // Analytic response y = 1 − e^{−ζωn t}(cos ωd t + ζ/√(1−ζ²) sin ωd t).
-    let y =
-        |t: f64| 1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin());
+    let y = |t: f64| 1.0 - (-z * wn * t).exp() * ((wd * t).cos() + z / (1.0 - z * z).sqrt() * (wd * t).sin());
     let ts = last_exit(&|t| y(t) - 1.0, 0.02, 20.0);
     assert!(close(info.settling_time_s.unwrap(), ts, 1e-9), "{info:?} vs {ts}");
     let tr = first_root(&|t| y(t) - 0.9, 10.0) - first_root(&|t| y(t) - 0.1, 10.0);
@@ -181,10 +180,8 @@ fn biproper_jumps_at_zero() {
 fn stiff_loop_uses_exact_subintervals() {
     // ωn²/(s²+2ζωn s+ωn²) with a fast, insignificant real pole at −2000.
     let (z, wn) = (0.5f64, 2.0f64);
-    let g = tf(
-        &[wn * wn * 2000.0],
-        &[1.0, 2000.0 + 2.0 * z * wn, 4000.0 * z * wn + wn * wn, 2000.0 * wn * wn],
-    );
+    let g =
+        tf(&[wn * wn * 2000.0], &[1.0, 2000.0 + 2.0 * z * wn, 4000.0 * z * wn + wn * wn, 2000.0 * wn * wn]);
     let info = step_info(&g).unwrap();
     let reference = step_info(&tf(&[wn * wn], &[1.0, 2.0 * z * wn, wn * wn])).unwrap();
     // The fast pole shifts the times by about 1/2000 s.
@@ -346,9 +343,8 @@ fn modal_path_agrees_on_random_loops() {
     // Random stable systems (xorshift, fixed seed): orders 1–10, real poles
     // and pairs with ζ in 0.02–1 over 0.1–100 rad/s, random zeros (either
     // half-plane), strictly proper or biproper. Wherever the modal path is
-    // taken it agrees with the state-space path. (It found the first-
-    // interval undershoot that both paths used to miss: see
-    // `undershoot_inside_the_first_interval`.)
+    // taken it agrees with the state-space path (including the
+    // first-interval undershoot of `undershoot_inside_the_first_interval`).
     let mut uniform = crate::test_util::uniform(0x9E37_79B9_7F4A_7C15);
     let (mut modal_count, mut total) = (0, 0);
     for case in 0..300 {
@@ -367,10 +363,7 @@ fn modal_path_agrees_on_random_loops() {
         let n_zeros = (uniform() * (order + 1) as f64) as usize;
         let zeros: Vec<Complex64> = (0..n_zeros.min(order))
             .map(|_| {
-                Complex64::new(
-                    if uniform() < 0.2 { 1.0 } else { -1.0 } * 0.1 * 1000f64.powf(uniform()),
-                    0.0,
-                )
+                Complex64::new(if uniform() < 0.2 { 1.0 } else { -1.0 } * 0.1 * 1000f64.powf(uniform()), 0.0)
             })
             .collect();
         let den = crate::model::poly::Poly::from_roots(&poles);
