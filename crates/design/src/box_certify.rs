@@ -69,7 +69,7 @@
 //!    `f(ω) = Im(p(jω)·conj q(jω))`, a real polynomial in ω (odd, hence a
 //!    polynomial in ω², when p and q are real), vanishes; its positive real
 //!    roots are isolated by the certified Descartes/Bernstein subdivision of
-//!    [`plant::real_roots`], and at each root (and at ω = 0 when f(0) is at
+//!    [`plant::positive_real_roots`], and at each root (and at ω = 0 when f(0) is at
 //!    the rounding level) the pair must satisfy
 //!    `Re(p·conj q) > TOL·(M_p·|q| + |p|·M_q)`, with `M_p(ω) = Σ|p_i|ωⁱ` the
 //!    magnitude sum that bounds the rounding of `p(jω)`. The frequency range [0, ∞) is covered exactly: there is no grid in

@@ -57,7 +57,7 @@ pub struct PoleCount {
 /// with its only pole at −1e-12 rad/s is stable, not an integrator; an
 /// undamped mode at 14 rad/s beside a parasitic one at 5e25 rad/s is a mode,
 /// not s = 0). Roots are found group by group at their own scale
-/// ([`crate::numerics::roots`]), so a non-zero computed root is not rounding noise of
+/// (the crate's companion-matrix root finder), so a non-zero computed root is not rounding noise of
 /// a zero one; exact zeros (a zero constant term) are exact. Stability, the
 /// step metrics and the margins' open-loop axis poles all use this floor.
 pub fn axis_floor_rad_s(poles: &[Complex64]) -> f64 {
@@ -144,7 +144,7 @@ pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
 
 /// The stability class of the closed loop, `closed_loop(l).stability`,
 /// without eigenvalues when the coefficients of D + N decide it
-/// ([`crate::numerics::hurwitz`]: the argument principle; the roots decide only when
+/// (the argument principle; the roots decide only when
 /// one may lie within the axis tolerance). For callers that need the class
 /// alone: [`closed_loop`] computes every closed- and open-loop pole.
 pub fn closed_loop_stability(l: &TransferFunction) -> Result<Stability, PlantError> {

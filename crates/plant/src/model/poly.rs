@@ -10,7 +10,7 @@ use smallvec::{smallvec, SmallVec};
 /// crossing and peak polynomials of an n-th order loop (|P(jω)|², products of
 /// jω parts) have up to 2n + 1 coefficients, so loops up to order 11 never
 /// touch the heap; longer polynomials spill to it transparently.
-pub const INLINE_COEFFS: usize = 24;
+pub(crate) const INLINE_COEFFS: usize = 24;
 
 /// Coefficient storage: a vector that lives inline up to [`INLINE_COEFFS`].
 type Coeffs = SmallVec<[f64; INLINE_COEFFS]>;
@@ -95,7 +95,7 @@ impl Poly {
     }
 
     /// As [`Poly::from_coeffs`], copying from a slice (no heap allocation for
-    /// up to [`INLINE_COEFFS`] kept coefficients).
+    /// up to 24 kept coefficients).
     pub fn from_slice(c: &[f64]) -> Poly {
         Poly { c: Coeffs::from_slice(strip_leading_zeros(c)) }
     }
@@ -450,7 +450,12 @@ impl Poly {
         Complex64::new(re.to_f64(), im.to_f64())
     }
 
-    /// Roots (see [`crate::numerics::roots::poly_roots`]).
+    /// All complex roots, with multiplicity, sorted by real part then
+    /// imaginary part, complex ones in exact conjugate pairs: eigenvalues of
+    /// the balanced companion matrix of the rescaled variable, found group by
+    /// group at each group's own scale when the magnitudes span a gap of 1e6
+    /// or more, each polished by Newton's method on the polynomial. Errors for
+    /// the zero polynomial.
     pub fn roots(&self) -> Result<Vec<Complex64>, PlantError> {
         crate::numerics::roots::poly_roots(self)
     }

@@ -42,9 +42,9 @@
 //!   export prints* can be compared with the exact discretization.
 //!
 //! # Precision and limits
-//! Everything above runs in double-double ([`crate::numerics::dd`], ≈ 32 digits) with
+//! Everything above runs in double-double (≈ 32 digits, the crate's `numerics::dd`) with
 //! a running magnitude bound per coefficient; a coefficient smaller than
-//! [`crate::numerics::dd::NOISE`] (1e-23) times the magnitudes summed into it is
+//! `NOISE` = 1e-23 times the magnitudes summed into it is
 //! rounding residue of an exact cancellation and is set to zero (for the
 //! undamped even plants of the paper `Gd(−1) = 0` exactly: the w-numerator's
 //! leading coefficient). Results are rounded to f64 once, at the end. The
@@ -55,7 +55,7 @@
 //! continuous data (f64 coefficients and roots) — the same as the continuous
 //! margins. The polynomial sums underflow only for `|s|·T` below ~1e-30
 //! per order, far below any sample time whose coefficients an export could
-//! print (see [`crate::ExportModel::build`]).
+//! print (see `export::ExportModel::build`).
 
 use crate::numerics::dd::{Dd, Tv};
 use crate::{PlantError, Poly, TransferFunction};
