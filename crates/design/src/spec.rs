@@ -8,7 +8,7 @@
 //! bounds, sensor-noise amplification, the sampled implementation and the
 //! nonlinear arm; each is defined on its field.
 
-use plant::flexible_joint::FlexibleJoint;
+use plant::FlexibleJoint;
 use serde::{Deserialize, Serialize};
 
 /// What every model of the set must satisfy. Defaults are the mission's:

@@ -125,7 +125,7 @@ pub fn physical_model(
         } else {
             Err(format!(
                 "the physical parameters in the result file (linearized at q0 = {} rad) do not give this model's transfer function",
-                plant::tf::fmt_g(p.operating_angle_rad)
+                plant::fmt_g(p.operating_angle_rad)
             ))
         };
     }
@@ -222,7 +222,7 @@ pub fn simulate_all(
                             // point: its step from rest passes through q0.
                             notes.push(format!(
                                 "the model is linearized at q0 = {} rad; the nonlinear arm steps from rest at 0 rad",
-                                plant::tf::fmt_g(q0)
+                                plant::fmt_g(q0)
                             ));
                         }
                         if saturated {

@@ -6,7 +6,7 @@
 
 use super::param::{check_values, ParamSpec};
 use super::{LoopGain, Scale, Structure};
-use plant::error::check_positive;
+use plant::check_positive;
 use plant::{PlantError, Poly, TransferFunction};
 
 /// One stage of a chain: its parameter names, symbols and starting values.

@@ -4,7 +4,7 @@
 
 use super::param::{check_values, ParamSpec};
 use super::{CatalogEntry, LoopGain, Scale, Structure};
-use plant::error::{check_non_negative, check_positive};
+use plant::{check_non_negative, check_positive};
 use plant::{PlantError, TransferFunction};
 
 /// The catalog entry of `notch`.

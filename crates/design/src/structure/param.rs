@@ -4,7 +4,7 @@
 //! [`Scale`]; and the check of a parameter vector against its specs.
 
 use super::Scale;
-use plant::error::check_finite;
+use plant::check_finite;
 use plant::PlantError;
 use serde::Serialize;
 

@@ -4,7 +4,7 @@
 
 use super::param::{check_values, ParamSpec};
 use super::{CatalogEntry, LoopGain, Scale, Structure};
-use plant::error::check_positive;
+use plant::check_positive;
 use plant::{PlantError, TransferFunction};
 
 /// The catalog entry of `pid1`.

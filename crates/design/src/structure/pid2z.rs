@@ -7,7 +7,7 @@
 
 use super::param::{check_values, ParamSpec};
 use super::{filter2, s_poly, CatalogEntry, LoopGain, PidGains, Scale, Structure};
-use plant::error::{check_non_negative, check_positive};
+use plant::{check_non_negative, check_positive};
 use plant::{PlantError, Poly, TransferFunction};
 
 /// The catalog entry of `pid2z`.
