@@ -1,16 +1,12 @@
-//! Margins of the sampled loop: the kernel lives in the plant crate
-//! ([`plant::sampled`]); the tests here cross-check it against export's
-//! z-domain discretizations.
-
-pub use plant::sampled::*;
+//! Cross-checks of the sampled-loop margins of [`plant::sampled`] against
+//! export's z-domain discretizations.
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::discrete::{tustin, zoh, DiscreteZpk};
-    use crate::wplane::z_polys_w;
     use num_complex::Complex64;
-    use plant::margins;
+    use plant::sampled::wplane::z_polys_w;
+    use plant::sampled::*;
     use plant::TransferFunction;
 
     #[test]
@@ -99,7 +95,7 @@ mod tests {
             for ((w, pm), g) in gc.iter().zip(&sm.margins.gain_crossovers) {
                 assert!((w - g.freq_rad_s).abs() < 1e-9 * w, "{w} vs {}", g.freq_rad_s);
                 assert!(
-                    (margins::wrap_deg(*pm) - g.phase_margin_deg).abs() < 1e-7,
+                    (plant::wrap_deg(*pm) - g.phase_margin_deg).abs() < 1e-7,
                     "{pm} vs {}",
                     g.phase_margin_deg
                 );

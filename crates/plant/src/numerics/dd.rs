@@ -1,6 +1,8 @@
 //! Double-double arithmetic (`hi + lo`, about 106 bits, unit roundoff
-//! u ≈ 2⁻¹⁰⁴ ≈ 4.9e-32) with a running magnitude bound, for the sampled-loop
-//! computations of [`super::wplane`].
+//! u ≈ 2⁻¹⁰⁴ ≈ 4.9e-32): [`Dd`] for the accurate evaluation of a polynomial
+//! on the imaginary axis ([`crate::Poly::eval_jw_accurate`]), and [`Tv`], a
+//! double-double with a running magnitude bound, for the sampled-loop
+//! computations of [`crate::analysis::sampled::wplane`].
 //!
 //! [`Tv`] ("tracked value") carries a double-double value `v` and `m`, the sum
 //! of the magnitudes of everything that was added up to make it (`m(a ± b) =
@@ -14,7 +16,7 @@ use std::ops::{Add, Div, Mul, Neg, Sub};
 
 /// A double-double number `hi + lo`, |lo| ≤ ulp(hi)/2.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Dd {
+pub(crate) struct Dd {
     /// Leading part (the value rounded to f64).
     pub hi: f64,
     /// Trailing part.
@@ -48,15 +50,6 @@ impl Dd {
         self.hi + self.lo
     }
 
-    /// Absolute value.
-    pub fn abs(self) -> Dd {
-        if self.hi < 0.0 {
-            -self
-        } else {
-            self
-        }
-    }
-
     /// True when not NaN or infinite.
     pub fn is_finite(self) -> bool {
         self.hi.is_finite() && self.lo.is_finite()
@@ -65,6 +58,20 @@ impl Dd {
     /// `self / k` for a small integer k.
     pub fn div_f64(self, k: f64) -> Dd {
         self / Dd::from_f64(k)
+    }
+
+    /// `a·b` exactly (the fused-multiply-add two-product).
+    pub fn product(a: f64, b: f64) -> Dd {
+        let p = a * b;
+        Dd { hi: p, lo: a.mul_add(b, -p) }
+    }
+
+    /// `self + b` for an f64 `b`: the two-sum of the leading parts, then the
+    /// trailing part (one renormalization fewer than `self + Dd::from_f64(b)`).
+    pub fn add_f64(self, b: f64) -> Dd {
+        let (s, e) = two_sum(self.hi, b);
+        let (hi, lo) = quick_two_sum(s, e + self.lo);
+        Dd { hi, lo }
     }
 }
 
@@ -118,12 +125,12 @@ impl Div for Dd {
 
 /// Results with `|v| ≤ NOISE·m` are taken as exact zeros (module docs): about
 /// 2·10⁸ times the unit roundoff, room for the few hundred operations of the
-/// longest sum in [`super::wplane`].
-pub const NOISE: f64 = 1e-23;
+/// longest sum in [`crate::analysis::sampled::wplane`].
+pub(crate) const NOISE: f64 = 1e-23;
 
 /// A double-double value with the magnitude bound of its terms (module docs).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Tv {
+pub(crate) struct Tv {
     /// The value.
     pub v: Dd,
     /// Sum of the magnitudes of its terms (≥ |v|).
