@@ -42,6 +42,10 @@
 //! ```
 
 #![deny(missing_docs)]
+// `!(x > 0.0)` is how the input checks reject NaN together with the values out
+// of range (`x <= 0.0` would let NaN through); clippy's suggested
+// `partial_cmp` spelling says the same thing less plainly.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub use crate::{
     analysis::{

@@ -439,8 +439,8 @@ impl Poly {
         let n = self.c.len();
         for (i, &c) in self.c.iter().enumerate() {
             let k = n - 1 - i;
-            let signed = if (k / 2) % 2 == 0 { c } else { -c };
-            if k % 2 == 0 {
+            let signed = if (k / 2).is_multiple_of(2) { c } else { -c };
+            if k.is_multiple_of(2) {
                 re = (re * x).add_f64(signed);
             } else {
                 im = (im * x).add_f64(signed);

@@ -193,7 +193,7 @@ pub fn format_poly(p: &Poly, var: &str) -> String {
             continue;
         }
         let k = n - i;
-        let mag = format!("{}", fmt_g(a.abs()));
+        let mag = fmt_g(a.abs()).to_string();
         let term = match k {
             0 => mag,
             1 => format!("{mag} {var}"),

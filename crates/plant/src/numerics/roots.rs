@@ -96,7 +96,7 @@ pub(crate) fn newton_polygon_split(c: &[f64]) -> Option<usize> {
     let mut best: Option<(usize, f64)> = None;
     for k in 0..ln_mag.len().saturating_sub(1) {
         let gap = ln_mag[k + 1] - ln_mag[k];
-        if gap.is_finite() && best.map_or(true, |(_, g)| gap > g) {
+        if gap.is_finite() && best.is_none_or(|(_, g)| gap > g) {
             best = Some((hull[k + 1].0, gap));
         }
     }
@@ -385,7 +385,7 @@ fn enforce_conjugate_pairs(r: &mut [Complex64]) {
                 continue;
             }
             let d2 = (r[j] - zi.conj()).norm_sqr();
-            if best.map_or(true, |(_, bd)| d2 < bd) {
+            if best.is_none_or(|(_, bd)| d2 < bd) {
                 best = Some((j, d2));
             }
         }

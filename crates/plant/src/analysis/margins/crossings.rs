@@ -277,7 +277,7 @@ fn real_negative_bands(
             }
         };
         let mut lo_v = end_value(lo);
-        if lo == 0.0 && axis_w.iter().any(|&p| p == 0.0) {
+        if lo == 0.0 && axis_w.contains(&0.0) {
             lo_v = f64::NEG_INFINITY;
         }
         let hi_v = end_value(hi);
@@ -318,7 +318,7 @@ pub(super) fn headline_gain_margin(
 ) -> (Option<f64>, Option<f64>) {
     let mut best: Option<(f64, f64)> = None;
     let mut consider = |gm: f64, w: f64| {
-        if best.map_or(true, |(b, _)| gm.abs() < b.abs()) {
+        if best.is_none_or(|(b, _)| gm.abs() < b.abs()) {
             best = Some((gm, w));
         }
     };

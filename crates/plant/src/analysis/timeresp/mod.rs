@@ -493,7 +493,7 @@ fn stiff_split(poles: &[Complex64]) -> Option<(Vec<Complex64>, Vec<Complex64>)> 
             continue;
         }
         let ratio = by_mag[k].norm() / lo;
-        if best.map_or(true, |(_, r)| ratio > r) {
+        if best.is_none_or(|(_, r)| ratio > r) {
             best = Some((k, ratio));
         }
     }
