@@ -86,14 +86,11 @@ fn time_per_call(mut f: impl FnMut()) -> (f64, f64) {
     (v[0], v[7])
 }
 
+/// The values the GM and PM requirements bound (worst distance from 0 dB,
+/// smallest |PM|), as the acceptance rule computes them.
 fn worst_gm_pm(l: &TransferFunction) -> (Option<f64>, Option<f64>) {
     let m = plant::margins(l).unwrap();
-    let gm = if m.band_gain_margins.is_empty() {
-        m.phase_crossovers.iter().map(|p| p.gain_margin_db.abs()).reduce(f64::min)
-    } else {
-        Some(0.0)
-    };
-    (gm, m.gain_crossovers.iter().map(|g| g.phase_margin_deg.abs()).reduce(f64::min))
+    (design::evaluate::worst_gain_margin_distance_db(&m), design::evaluate::worst_phase_margin_deg(&m))
 }
 
 fn fmt(v: Option<f64>) -> String {

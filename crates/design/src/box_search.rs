@@ -5,9 +5,8 @@
 //! For a fixed controller, every point of a grid over the box (n values per
 //! searched axis, both ends included, times every listed value; the payload,
 //! length and angle intervals form one gravity axis, see
-//! [`crate::model_set`]) is
-//! evaluated with [`evaluate`] in [`Mode::Full`] — the same exact checks as a
-//! single model. Per requirement the grid point with the largest signed
+//! [`crate::model_set`]) is judged by the acceptance rule ([`acceptance`]) —
+//! the same exact checks as a single model. Per requirement the grid point with the largest signed
 //! normalized distance to its bound ([`crate::evaluate::Check::margin`],
 //! positive = violated) is then refined by a compass search over the
 //! continuous coordinates (steps of half a grid cell, halved on failure), so
@@ -20,7 +19,7 @@
 //! box where it applies; the result says which method stands behind
 //! "certified".
 
-use crate::evaluate::{evaluate, Mode, ModelEvaluation};
+use crate::evaluate::{acceptance, ModelEvaluation};
 use crate::model_set::{ParamPoint, UncertaintyBox};
 use crate::spec::{Objective, Requirements};
 use plant::{PlantError, TransferFunction};
@@ -230,7 +229,7 @@ fn eval_at(
     objective: Objective,
 ) -> Option<ModelEvaluation> {
     let m = bx.model_at(pt).ok()?;
-    evaluate(c, &m.tf, req, objective, Mode::Full).ok()
+    acceptance(c, &m.tf, req, objective).ok()
 }
 
 /// Compass search maximizing `score` over the continuous coordinates, from a

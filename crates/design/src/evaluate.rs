@@ -238,7 +238,9 @@ impl PreparedPlant {
 }
 
 /// As [`evaluate_capped`], on a [`PreparedPlant`] (the optimizer prepares
-/// each model once).
+/// each model once). The stages run in order — closed-loop stability,
+/// margins and frequency-domain bounds, the sampled loop, time responses —
+/// and `mode` says after which stage a failing loop stops.
 pub fn evaluate_prepared(
     c: &TransferFunction,
     pg: &PreparedPlant,
@@ -252,40 +254,101 @@ pub fn evaluate_prepared(
     // Only the closed-loop roots: the open-loop pole counts of a full
     // `ClosedLoop` would cost a second eigenvalue problem nobody reads here.
     let cl_poles = plant::closed_loop_poles(&l)?;
-    let cl_stability = plant::classify(&cl_poles);
-    let zeta_min = cl_poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
-    let mut ev = ModelEvaluation {
-        stability: cl_stability,
-        min_damping_ratio: zeta_min,
-        closed_loop_poles: cl_poles.clone(),
-        gain_margin_db: None,
-        gain_margin_freq_rad_s: None,
-        phase_margin_deg: None,
-        phase_margin_freq_rad_s: None,
-        delay_margin_s: None,
-        ms: None,
-        disk_alpha: None,
-        rise_time_s: None,
-        settling_time_s: None,
-        settling_upper_bound_s: None,
-        overshoot_pct: None,
-        iae: None,
-        peak_torque_nm: None,
-        band_damping_ratio: None,
-        disturbance_peak_rad: None,
-        disturbance_settling_s: None,
-        disturbance_iae: None,
-        noise_gain: None,
-        cs_peak: None,
-        sampled: None,
-        checks: Vec::new(),
-        pass: false,
-        margins: None,
-    };
+    let mut ev = ModelEvaluation::unevaluated(plant::classify(&cl_poles), cl_poles);
+    let lp = Loop { c, g, l: &l };
+    stability_checks(&mut ev, req);
+    if !mode.stops(Stage::Stability, &ev.checks) {
+        frequency_checks(&mut ev, &lp, req, mode)?;
+        if !mode.stops(Stage::Frequency, &ev.checks) {
+            let sampled_done = match req.sample_time_s {
+                Some(ts) => {
+                    sampled_checks(&mut ev, &lp, pg, req, ts)?;
+                    !mode.stops(Stage::Sampled, &ev.checks)
+                }
+                None => true,
+            };
+            if sampled_done {
+                let cap = if mode == Mode::Full { None } else { horizon_cap_s };
+                time_response_checks(&mut ev, &lp, req, objective, mode, cap)?;
+            }
+        }
+    }
+    ev.pass = ev.checks.iter().all(|c| c.pass);
+    Ok(ev)
+}
 
-    // 1. Asymptotic stability. Violation grows with the worst relative real part.
-    let worst = cl_poles.iter().map(|p| p.re / p.norm().max(1e-300)).fold(f64::NEG_INFINITY, f64::max);
-    let stable = cl_stability == Stability::Stable;
+/// The acceptance rule: whether the loop `C·G` meets `req`, decided exactly
+/// (no tolerance) with every metric computed ([`Mode::Full`]). The result's
+/// `checks` are the per-requirement rows — requirement, bound, achieved
+/// value, signed normalized margin, pass — and `pass` is true only when every
+/// row passes. Certification (of a design and of its convex warm start),
+/// the comparison and report, the box search and the sweep all decide with
+/// this function and read its rows; the optimizer's cost runs the same
+/// stages in a cheaper [`Mode`].
+pub fn acceptance(
+    c: &TransferFunction,
+    g: &TransferFunction,
+    req: &Requirements,
+    objective: Objective,
+) -> Result<ModelEvaluation, PlantError> {
+    evaluate(c, g, req, objective, Mode::Full)
+}
+
+/// The pieces of one loop `L = C·G`.
+struct Loop<'a> {
+    c: &'a TransferFunction,
+    g: &'a TransferFunction,
+    l: &'a TransferFunction,
+}
+
+impl Loop<'_> {
+    /// `Dc·Dg + Nc·Ng`, the closed-loop characteristic polynomial (no cancellation).
+    fn characteristic(&self) -> plant::Poly {
+        self.l.den().add(self.l.num())
+    }
+}
+
+impl ModelEvaluation {
+    /// An evaluation with only the closed-loop poles known.
+    fn unevaluated(stability: Stability, poles: Vec<Complex64>) -> ModelEvaluation {
+        let zeta_min = poles.iter().map(|p| -p.re / p.norm().max(1e-300)).fold(f64::INFINITY, f64::min);
+        ModelEvaluation {
+            stability,
+            min_damping_ratio: zeta_min,
+            closed_loop_poles: poles,
+            gain_margin_db: None,
+            gain_margin_freq_rad_s: None,
+            phase_margin_deg: None,
+            phase_margin_freq_rad_s: None,
+            delay_margin_s: None,
+            ms: None,
+            disk_alpha: None,
+            rise_time_s: None,
+            settling_time_s: None,
+            settling_upper_bound_s: None,
+            overshoot_pct: None,
+            iae: None,
+            peak_torque_nm: None,
+            band_damping_ratio: None,
+            disturbance_peak_rad: None,
+            disturbance_settling_s: None,
+            disturbance_iae: None,
+            noise_gain: None,
+            cs_peak: None,
+            sampled: None,
+            checks: Vec::new(),
+            pass: false,
+            margins: None,
+        }
+    }
+}
+
+/// Stage 1: asymptotic stability (violation grows with the worst relative
+/// real part) and the damping of the closed-loop poles in the damping band.
+fn stability_checks(ev: &mut ModelEvaluation, req: &Requirements) {
+    let worst =
+        ev.closed_loop_poles.iter().map(|p| p.re / p.norm().max(1e-300)).fold(f64::NEG_INFINITY, f64::max);
+    let stable = ev.stability == Stability::Stable;
     let mut st = check(
         "closed_loop_stable",
         "asymptotically stable".into(),
@@ -296,12 +359,12 @@ pub fn evaluate_prepared(
     if stable {
         st.note = Some(format!("least relative damping: max Re p/|p| = {worst:.4e}"));
     } else {
-        st.note = Some(format!("closed loop is {cl_stability}"));
+        st.note = Some(format!("closed loop is {}", ev.stability));
     }
     ev.checks.push(st);
     if let Some(zmin) = req.min_damping_ratio {
         let band = req.damping_band_rad_s.unwrap_or(f64::INFINITY);
-        let z = band_damping_ratio(&cl_poles, band);
+        let z = band_damping_ratio(&ev.closed_loop_poles, band);
         ev.band_damping_ratio = z;
         let required = match req.damping_band_rad_s {
             Some(b) => {
@@ -315,14 +378,23 @@ pub fn evaluate_prepared(
         }
         ev.checks.push(c);
     }
-    if mode.stops(Stage::Stability, &ev.checks) {
-        return Ok(ev);
-    }
+}
 
-    // 2. Margins over all crossings.
+/// Stage 2: the margins over all crossings and every frequency-domain bound
+/// (Ms, disk margin, crossover, delay margin, steady-state error,
+/// controller noise gain, |C·S|).
+fn frequency_checks(
+    ev: &mut ModelEvaluation,
+    lp: &Loop,
+    req: &Requirements,
+    mode: Mode,
+) -> Result<(), PlantError> {
     let peaks = mode == Mode::Full || req.max_ms.is_some() || req.min_disk_margin_alpha.is_some();
     let peaks = if peaks { plant::MarginPeaks::All } else { plant::MarginPeaks::None };
-    let m = plant::margins_opts(&l, &plant::MarginOptions { peaks, closed_loop_poles: Some(&cl_poles) })?;
+    let m = plant::margins_opts(
+        lp.l,
+        &plant::MarginOptions { peaks, closed_loop_poles: Some(&ev.closed_loop_poles) },
+    )?;
     ev.gain_margin_db = m.gain_margin_db;
     ev.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s;
     ev.phase_margin_deg = m.phase_margin_deg;
@@ -332,7 +404,6 @@ pub fn evaluate_prepared(
     ev.disk_alpha = m.disk_margin.map(|d| d.alpha);
 
     ev.checks.extend(margin_checks(&m, req, MarginNames::CONTINUOUS));
-
     if let Some(ms_max) = req.max_ms {
         let v = ev.ms;
         ev.checks.push(check(
@@ -374,23 +445,10 @@ pub fn evaluate_prepared(
         ));
     }
     if req.zero_steady_state_error {
-        let t0 = {
-            let n0 = l.num().constant_term();
-            let d0 = l.den().constant_term();
-            n0 / (d0 + n0)
-        };
-        let err = (1.0 - t0).abs();
-        let mut c0 = check(
-            "zero_steady_state_error",
-            "closed-loop DC gain = 1".into(),
-            Some(err),
-            if err <= 1e-9 { 0.0 } else { 1.0 },
-        );
-        c0.note = Some("achieved: |1 − T(0)|".into());
-        ev.checks.push(c0);
+        ev.checks.push(steady_state_check(lp.l));
     }
     if let (Some(nmax), Some(wn)) = (req.max_noise_gain, req.noise_band_from_rad_s) {
-        let v = high_frequency_gain(c, wn)?;
+        let v = high_frequency_gain(lp.c, wn)?;
         ev.noise_gain = Some(v);
         ev.checks.push(check(
             "max_noise_gain",
@@ -400,7 +458,7 @@ pub fn evaluate_prepared(
         ));
     }
     if let (Some(cmax), Some(wc)) = (req.max_cs_gain, req.cs_band_from_rad_s) {
-        let cs = controller_sensitivity(c, g)?;
+        let cs = controller_sensitivity(lp.c, lp.g)?;
         let (v, w) = plant::peak_gain_above(&cs, wc)?;
         ev.cs_peak = Some(v);
         let mut ck = check(
@@ -413,53 +471,83 @@ pub fn evaluate_prepared(
         ev.checks.push(ck);
     }
     ev.margins = Some(m);
-    if mode.stops(Stage::Frequency, &ev.checks) {
-        return Ok(ev);
-    }
+    Ok(())
+}
 
-    // 2b. The sampled implementation.
-    if let Some(ts) = req.sample_time_s {
-        let lw = match &pg.sampled_w {
-            Some(gw) => plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts).series(gw),
-            None => plant::sampled::sampled_loop_w(c, g, ts, req.delay_samples)?,
-        };
-        let ms_only = plant::MarginOptions { peaks: plant::MarginPeaks::Ms, ..Default::default() };
-        let sm = plant::sampled::sampled_margins_opts(&lw, &ms_only)?.margins;
-        let stab = sm.closed_loop_stability;
-        let mut st = check(
-            "sampled_stable",
-            format!("stable at Ts = {} s with {} sample(s) of delay", fmt_input(ts), req.delay_samples),
-            None,
-            if stab == Stability::Stable { 0.0 } else { 1.0 },
-        );
-        st.note = Some(format!("sampled closed loop is {stab}"));
-        ev.checks.push(st);
-        let mc = margin_checks(&sm, req, MarginNames::SAMPLED);
-        ev.sampled = Some(SampledSummary {
-            ts_s: ts,
-            delay_samples: req.delay_samples,
-            stability: stab,
-            gain_margin_db: mc[0].achieved,
-            phase_margin_deg: mc[1].achieved,
-            margins: sm,
-        });
-        ev.checks.extend(mc);
-        if mode.stops(Stage::Sampled, &ev.checks) {
-            return Ok(ev);
-        }
-    }
+/// Zero steady-state error to a step: |1 − T(0)| ≤ 1e-9, T(0) = N(0)/(D(0) + N(0)).
+fn steady_state_check(l: &TransferFunction) -> Check {
+    let n0 = l.num().constant_term();
+    let d0 = l.den().constant_term();
+    let err = (1.0 - n0 / (d0 + n0)).abs();
+    let mut c = check(
+        "zero_steady_state_error",
+        "closed-loop DC gain = 1".into(),
+        Some(err),
+        if err <= 1e-9 { 0.0 } else { 1.0 },
+    );
+    c.note = Some("achieved: |1 − T(0)|".into());
+    c
+}
 
-    // 3. Time response of T = L/(1+L).
-    let t = l.unity_feedback()?;
+/// Stage 3: the sampled implementation at `ts` seconds (controller by
+/// Tustin, plant by ZOH, computation delay): stable, and GM/PM with the
+/// continuous definitions on z = e^{jωTs}.
+fn sampled_checks(
+    ev: &mut ModelEvaluation,
+    lp: &Loop,
+    pg: &PreparedPlant,
+    req: &Requirements,
+    ts: f64,
+) -> Result<(), PlantError> {
+    let lw = match &pg.sampled_w {
+        Some(gw) => plant::sampled::wplane::tustin_w(lp.c, ts, 2.0 / ts).series(gw),
+        None => plant::sampled::sampled_loop_w(lp.c, lp.g, ts, req.delay_samples)?,
+    };
+    let ms_only = plant::MarginOptions { peaks: plant::MarginPeaks::Ms, ..Default::default() };
+    let sm = plant::sampled::sampled_margins_opts(&lw, &ms_only)?.margins;
+    let stab = sm.closed_loop_stability;
+    let mut st = check(
+        "sampled_stable",
+        format!("stable at Ts = {} s with {} sample(s) of delay", fmt_input(ts), req.delay_samples),
+        None,
+        if stab == Stability::Stable { 0.0 } else { 1.0 },
+    );
+    st.note = Some(format!("sampled closed loop is {stab}"));
+    ev.checks.push(st);
+    let mc = margin_checks(&sm, req, MarginNames::SAMPLED);
+    ev.sampled = Some(SampledSummary {
+        ts_s: ts,
+        delay_samples: req.delay_samples,
+        stability: stab,
+        gain_margin_db: mc[0].achieved,
+        phase_margin_deg: mc[1].achieved,
+        margins: sm,
+    });
+    ev.checks.extend(mc);
+    Ok(())
+}
+
+/// Stage 4: the time responses — the reference step of T = L/(1+L)
+/// (settling time, overshoot, IAE), the load-disturbance step and the
+/// controller output — examined over at most `cap` seconds.
+fn time_response_checks(
+    ev: &mut ModelEvaluation,
+    lp: &Loop,
+    req: &Requirements,
+    objective: Objective,
+    mode: Mode,
+    cap: Option<f64>,
+) -> Result<(), PlantError> {
+    let t = lp.l.unity_feedback()?;
     let search = mode != Mode::Full;
     let opts = plant::StepInfoOptions {
-        max_horizon_s: if search { horizon_cap_s } else { None },
+        max_horizon_s: cap,
         // The search needs the exact peak only to check an overshoot bound.
         exact_peak: !search || req.max_overshoot_pct.is_some(),
         ..Default::default()
     };
-    // T's poles are the roots of D + N, found above.
-    let info = plant::step_info_with_poles(&t, &opts, &cl_poles)?;
+    // T's poles are the roots of D + N, found in stage 1.
+    let info = plant::step_info_with_poles(&t, &opts, &ev.closed_loop_poles)?;
     ev.rise_time_s = info.rise_time_s;
     ev.settling_time_s = info.settling_time_s;
     if info.settling_time_s.is_none() && info.settles {
@@ -488,40 +576,11 @@ pub fn evaluate_prepared(
         ev.iae = Some(iae(&t, 1.0)?);
     }
     if req.max_disturbance_settling_s.is_some() || objective == Objective::DisturbanceIae {
-        // y/d = Ng·Dc / (Dc·Dg + Nc·Ng): the same closed-loop poles.
-        let gd = TransferFunction::from_polys(g.num().mul(c.den()), l.den().add(l.num()))?;
-        if objective == Objective::DisturbanceIae {
-            ev.disturbance_iae = Some(iae(&gd, 0.0)?);
-        }
-        if let Some(tmax) = req.max_disturbance_settling_s {
-            let cap = if search { horizon_cap_s } else { None };
-            let (peak, settle, bound) =
-                disturbance_settling(&gd, &cl_poles, req.disturbance_band_pct, cap, !search)?;
-            ev.disturbance_peak_rad = peak;
-            ev.disturbance_settling_s = settle;
-            let v = settle.or(bound);
-            let mut ck = check(
-                "max_disturbance_settling_s",
-                format!(
-                    "≤ {} s to {} % of the peak after a load-torque step",
-                    fmt_input(tmax),
-                    fmt_input(req.disturbance_band_pct)
-                ),
-                settle,
-                v.map_or(1.0, |v| (v - tmax) / tmax),
-            );
-            if settle.is_none() {
-                ck.note = Some(match bound {
-                    Some(b) => format!("settles after the {b:.3} s examined"),
-                    None => "never settles".into(),
-                });
-            }
-            ev.checks.push(ck);
-        }
+        disturbance_checks(ev, lp, req, objective, !search, cap)?;
     }
     if let Some(umax) = req.max_torque_nm {
         // u = C·S·r: numerator Nc·Dg, denominator Dc·Dg + Nc·Ng.
-        let u = TransferFunction::from_polys(c.num().mul(g.den()), l.den().add(l.num()))?;
+        let u = TransferFunction::from_polys(lp.c.num().mul(lp.g.den()), lp.characteristic())?;
         let ui = plant::step_info(&u)?;
         let v = ui.peak.map(|p| p * req.torque_step_rad);
         ev.peak_torque_nm = v;
@@ -532,8 +591,48 @@ pub fn evaluate_prepared(
             v.map_or(1.0, |v| (v - umax) / umax),
         ));
     }
-    ev.pass = ev.checks.iter().all(|c| c.pass);
-    Ok(ev)
+    Ok(())
+}
+
+/// The load-disturbance response y/d = Ng·Dc / (Dc·Dg + Nc·Ng) (the same
+/// closed-loop poles): its IAE for that objective, and its settling to the
+/// requirement's band, over at most `cap` seconds (the peak exact when `exact_peak`).
+fn disturbance_checks(
+    ev: &mut ModelEvaluation,
+    lp: &Loop,
+    req: &Requirements,
+    objective: Objective,
+    exact_peak: bool,
+    cap: Option<f64>,
+) -> Result<(), PlantError> {
+    let gd = TransferFunction::from_polys(lp.g.num().mul(lp.c.den()), lp.characteristic())?;
+    if objective == Objective::DisturbanceIae {
+        ev.disturbance_iae = Some(iae(&gd, 0.0)?);
+    }
+    let Some(tmax) = req.max_disturbance_settling_s else { return Ok(()) };
+    let (peak, settle, bound) =
+        disturbance_settling(&gd, &ev.closed_loop_poles, req.disturbance_band_pct, cap, exact_peak)?;
+    ev.disturbance_peak_rad = peak;
+    ev.disturbance_settling_s = settle;
+    let v = settle.or(bound);
+    let mut ck = check(
+        "max_disturbance_settling_s",
+        format!(
+            "≤ {} s to {} % of the peak after a load-torque step",
+            fmt_input(tmax),
+            fmt_input(req.disturbance_band_pct)
+        ),
+        settle,
+        v.map_or(1.0, |v| (v - tmax) / tmax),
+    );
+    if settle.is_none() {
+        ck.note = Some(match bound {
+            Some(b) => format!("settles after the {b:.3} s examined"),
+            None => "never settles".into(),
+        });
+    }
+    ev.checks.push(ck);
+    Ok(())
 }
 
 /// Integrated absolute error ∫|r − y(t)| dt of the unit step of `t` about
@@ -617,18 +716,36 @@ impl MarginNames {
     };
 }
 
-/// The GM and PM checks of one loop's margins (in that order): every phase
-/// crossover at least `gain_margin_db` from 0 dB (a real-negative band fails
-/// outright), every gain crossover with |PMᵢ| ≥ `phase_margin_deg`.
-fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Check> {
-    let gm_worst = if m.band_gain_margins.is_empty() {
+/// Smallest distance from 0 dB over the phase crossovers of `m`, dB: the
+/// value a gain-margin requirement bounds (0 when L(jω) is real and negative
+/// over a band; None without any phase crossover, an infinite margin).
+pub fn worst_gain_margin_distance_db(m: &Margins) -> Option<f64> {
+    if m.band_gain_margins.is_empty() {
         m.phase_crossovers
             .iter()
             .map(|p| p.gain_margin_db.abs())
             .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
     } else {
         Some(0.0)
-    };
+    }
+}
+
+/// Smallest |PMᵢ| over the gain crossovers of `m`, degrees: the value a
+/// phase-margin requirement bounds (None without any gain crossover).
+pub fn worst_phase_margin_deg(m: &Margins) -> Option<f64> {
+    m.gain_crossovers
+        .iter()
+        .map(|g| g.phase_margin_deg.abs())
+        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))))
+}
+
+/// The GM and PM checks of one loop's margins (in that order). "GM ≥ g dB,
+/// PM ≥ p°" means: every phase crossover at least g dB from 0 dB (upper and
+/// lower gain margins), a band where L(jω) is real and negative counting as
+/// a crossover at 0 dB (it fails every g > 0); every gain crossover with
+/// |PMᵢ| ≥ p. The normalized violation is (bound − worst)/max(bound, 1).
+fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Check> {
+    let gm_worst = worst_gain_margin_distance_db(m);
     let g_req = req.gain_margin_db;
     let mut gm = check(
         names.gm,
@@ -641,11 +758,7 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     } else if !m.band_gain_margins.is_empty() {
         gm.note = Some("L(jω) is real and negative over a band".into());
     }
-    let pm_worst = m
-        .gain_crossovers
-        .iter()
-        .map(|g| g.phase_margin_deg.abs())
-        .fold(None, |a: Option<f64>, v| Some(a.map_or(v, |a| a.min(v))));
+    let pm_worst = worst_phase_margin_deg(m);
     let p_req = req.phase_margin_deg;
     let mut pm = check(
         names.pm,
@@ -679,15 +792,14 @@ pub struct Certification {
     pub binding_requirement: Option<String>,
 }
 
-/// Evaluate `c` on every plant with every metric and decide certification.
+/// Decide certification of `c` on every plant by the [`acceptance`] rule.
 pub fn certify(
     c: &TransferFunction,
     plants: &[TransferFunction],
     req: &Requirements,
     objective: Objective,
 ) -> Result<Certification, PlantError> {
-    let models =
-        plants.iter().map(|g| evaluate(c, g, req, objective, Mode::Full)).collect::<Result<Vec<_>, _>>()?;
+    let models = plants.iter().map(|g| acceptance(c, g, req, objective)).collect::<Result<Vec<_>, _>>()?;
     let certified = models.iter().all(|m| m.pass);
     let binding = models
         .iter()

@@ -17,7 +17,8 @@ use serde::{Deserialize, Serialize};
 ///
 /// "GM ≥ g dB" means every phase crossover is at least g dB away from 0 dB
 /// (upper and lower gain margins) and no real-negative band exists; "PM ≥ p°"
-/// means every gain crossover has |PMᵢ| ≥ p.
+/// means every gain crossover has |PMᵢ| ≥ p. The rule that checks them is
+/// [`crate::evaluate::acceptance`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct Requirements {

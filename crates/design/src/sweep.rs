@@ -1,8 +1,7 @@
 //! Parameter sweep of a fixed compensator over the flexible-joint plant:
 //! joint stiffness k on a grid, optionally times a grid of link masses. Every
-//! point is evaluated with [`evaluate()`] in
-//! [`Mode::Full`] (the same exact checks as certification), in parallel
-//! (rayon). The report gives the worst case of each metric with where it
+//! point is judged by the acceptance rule ([`acceptance`], the exact checks
+//! of certification), in parallel (rayon). The report gives the worst case of each metric with where it
 //! occurs, and, along k for each mass, the intervals where the specification
 //! holds, with every pass/fail boundary refined by bisection in k to
 //! [`BOUNDARY_REL_TOL`].
@@ -16,7 +15,7 @@
 //! - `settling_time_s`: 2 % settling time (`None` = never settles, infinite);
 //! - `overshoot_pct`: overshoot (`None` = unbounded or undefined).
 
-use crate::evaluate::{evaluate, Mode, ModelEvaluation};
+use crate::evaluate::{acceptance, ModelEvaluation};
 use crate::spec::{Objective, Requirements};
 use plant::FlexibleJoint;
 use plant::Stability;
@@ -199,7 +198,7 @@ fn point(
     req: &Requirements,
     objective: Objective,
 ) -> SweepPoint {
-    match evaluate(c, g, req, objective, Mode::Full) {
+    match acceptance(c, g, req, objective) {
         Ok(ev) => from_eval(&ev, k, m),
         Err(e) => error_point(k, m, e.to_string()),
     }

@@ -3,12 +3,12 @@
 //! bound, the reference settling time, the load-disturbance settling time),
 //! each with its worst point marked, and the load-disturbance responses of
 //! the models shown beside their reference steps. Every value is recomputed
-//! from the controller with the design crate's exact evaluation
-//! ([`design::evaluate::evaluate`], [`Mode::Full`]).
+//! from the controller with the design crate's acceptance rule
+//! ([`design::evaluate::acceptance`]), every metric computed.
 
 use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
 use crate::figures::ModelLoops;
-use design::evaluate::{evaluate, Mode, ModelEvaluation};
+use design::evaluate::{acceptance, ModelEvaluation};
 use design::model_set::{Param, ParamPoint};
 use design::result_file::ResultFile;
 use plant::TransferFunction;
@@ -41,10 +41,7 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
         .par_iter()
         .map(|&(x, y)| {
             let pt = ParamPoint { values: vec![(dx.param, x), (dy.param, y)] };
-            let ev = bx
-                .model_at(&pt)
-                .ok()
-                .and_then(|m| evaluate(c, &m.tf, req, result.objective, Mode::Full).ok());
+            let ev = bx.model_at(&pt).ok().and_then(|m| acceptance(c, &m.tf, req, result.objective).ok());
             Cell { x, y, ev }
         })
         .collect();
