@@ -30,22 +30,30 @@
 //! set of problem k is convex and contains `x_k` and `x_{k+1}`, and every point
 //! of it keeps `Re(conj(u)(1 + L)) ≥ 1/Ms > 0`, so as x moves along the segment
 //! the Nyquist curve never passes through −1 at a grid frequency (Hast et al.
-//! make the same argument). Between grid points nothing is guaranteed, which
-//! is why every result is **certified with the exact checks**
-//! ([`plant::closed_loop`] and [`plant::margins`]): the
-//! result flags say only what those checks confirm. When the exact check finds
-//! a violated peak or crossover between grid points, its frequency is added to
-//! the grid and the procedure continues (a few refinement rounds).
+//! make the same argument). Between grid points nothing is guaranteed, so
+//! every iterate is **checked on the exact loop** ([`plant::margins`]
+//! with its closed-loop roots) against the solver's own constraints, to the
+//! search tolerance [`SEARCH_REL_TOL`]: when a peak or crossing between grid
+//! points violates a constraint, its frequency is added to the grid and the
+//! procedure continues (a few refinement rounds), and the result flag
+//! [`ConvexPidResult::within_constraints`] says whether the final point is
+//! within them. That flag steers the search (the outer filter search keeps
+//! only designs within it); it is not a certificate. Whether a controller
+//! meets a specification is decided by the acceptance rule,
+//! [`crate::evaluate::acceptance`]; the design pipeline certifies its convex
+//! warm start with it.
 //!
 //! **Known limitation (undamped plants).** Maximizing Ki alone drives Kp to its
 //! bound 0 for the flexible joint, putting the controller zeros
 //! `Kd s² + Ki` on the jω axis at ≈ the first plant mode (≈ 4.83 rad/s): a near
 //! cancellation. The exact root check then reports "stable" with closed-loop
-//! damping ratios of 1e-7…1e-4. The designs are certified for the stated
-//! specification (Ms, Mt, GM, PM, stability) but are fragile, and they settle
-//! extremely slowly. Rounding the gains to 6 digits can make them unstable. See the
-//! ignored test `damping_probe::probe`. A minimum closed-loop decay rate or
-//! damping requirement is not implemented yet.
+//! damping ratios of 1e-7…1e-4. The designs meet the stated constraints
+//! (Ms, Mt, GM, PM, stability) but are fragile, and they settle extremely
+//! slowly; rounding the gains to 6 digits can make them unstable (the ignored
+//! test `damping_probe::probe` prints the damping). The convex problem has no
+//! damping constraint: a design's `min_damping_ratio` requirement is checked
+//! by the acceptance rule on the design the local search refines from this
+//! warm start.
 //!
 //! If the initial point does not meet the specification, a phase-1 problem
 //! first minimizes slack variables added to the constraints (again by the
@@ -61,9 +69,13 @@ use plant::{PlantError, TransferFunction};
 use rayon::prelude::*;
 use std::time::Instant;
 
-/// Relative tolerance of the exact certification (numerical noise only):
-/// e.g. Ms is confirmed when the exact peak is ≤ `ms_max·(1 + CERT_REL_TOL)`.
-pub const CERT_REL_TOL: f64 = 1e-6;
+/// Relative tolerance of the search (numerical noise of the solver only) when
+/// the exact loop is compared with the solver's constraints: e.g. the Ms
+/// constraint counts as met when the exact peak is ≤ `ms_max·(1 +
+/// SEARCH_REL_TOL)`. It decides where the grid is refined and which designs
+/// the outer filter search keeps; acceptance is exact
+/// ([`crate::evaluate::acceptance`]).
+pub const SEARCH_REL_TOL: f64 = 1e-6;
 
 /// Number of grid-refinement rounds after an exact check finds a violation
 /// between grid points.
@@ -131,9 +143,9 @@ pub struct ModelCheck {
     pub ms: Option<f64>,
     /// Exact `‖T‖∞` (None unless the closed loop is stable or marginal).
     pub mt: Option<f64>,
-    /// True when the exact checks confirm stability and every requested
-    /// specification (Ms, Mt, GM, PM) within [`CERT_REL_TOL`].
-    pub spec_met: bool,
+    /// True when the exact loop is stable and within every constraint of the
+    /// settings (Ms, Mt, GM, PM) to [`SEARCH_REL_TOL`].
+    pub within_constraints: bool,
 }
 
 /// Result of a convex PID design.
@@ -153,7 +165,7 @@ pub struct ConvexPidResult {
     pub iterations: usize,
     /// Total clarabel solve time over all SOCPs, seconds.
     pub solver_time_s: f64,
-    /// Total wall time of the design including certification, seconds.
+    /// Total wall time of the design including the exact checks, seconds.
     pub wall_time_s: f64,
     /// True when the convex-concave iteration converged (Ki change < tol)
     /// before `max_iterations`.
@@ -162,9 +174,11 @@ pub struct ConvexPidResult {
     pub per_model_stable: Vec<bool>,
     /// Exact margins and peaks per model (same order as the plants).
     pub per_model: Vec<ModelCheck>,
-    /// True only when every model is exactly stable and meets every requested
-    /// specification by the exact checks. Callers must check this flag.
-    pub certified: bool,
+    /// True only when every model's exact loop is stable and within every
+    /// constraint of the settings to [`SEARCH_REL_TOL`] (the search's
+    /// criterion; certify the controller with [`crate::evaluate::certify`]).
+    /// Callers must check this flag.
+    pub within_constraints: bool,
     /// Number of grid frequencies used in the last round.
     pub grid_size: usize,
 }
@@ -214,7 +228,7 @@ pub enum ConvexError {
         /// Remaining slack on the |T| / disk rows (in units of |L|).
         slack_other: f64,
     },
-    /// No filter of the outer search gave a certified design.
+    /// No filter of the outer search gave a design within the constraints.
     NoCertifiedDesign {
         /// Filters tried.
         tried: usize,
@@ -722,8 +736,10 @@ fn solve_socp(
     }
 }
 
-/// Exact checks of x on every model.
-fn certify(
+/// The exact loop of x on every model against the settings' constraints, to
+/// [`SEARCH_REL_TOL`]: each model's check, and the frequencies of the peaks
+/// and crossings outside the constraints (where the grid is refined).
+fn exact_check(
     plants: &[TransferFunction],
     x: [f64; 3],
     wf: f64,
@@ -741,7 +757,7 @@ fn certify(
         let mt = m.mt;
         let mut ok = stable;
         if let (Some(v), Some(w)) = (m.ms, m.ms_freq_rad_s) {
-            if v > s.ms_max * (1.0 + CERT_REL_TOL) {
+            if v > s.ms_max * (1.0 + SEARCH_REL_TOL) {
                 ok = false;
                 bad_freqs.push(w);
             }
@@ -750,7 +766,7 @@ fn certify(
         }
         if s.mt_max.is_finite() {
             match (m.mt, m.mt_freq_rad_s) {
-                (Some(v), _) if v <= s.mt_max * (1.0 + CERT_REL_TOL) => {}
+                (Some(v), _) if v <= s.mt_max * (1.0 + SEARCH_REL_TOL) => {}
                 (Some(_), Some(w)) => {
                     ok = false;
                     bad_freqs.push(w);
@@ -765,7 +781,7 @@ fn certify(
                 ok = false;
             }
             for pc in &m.phase_crossovers {
-                if pc.gain_margin_db.abs() < gdb * (1.0 - CERT_REL_TOL) {
+                if pc.gain_margin_db.abs() < gdb * (1.0 - SEARCH_REL_TOL) {
                     ok = false;
                     bad_freqs.push(pc.freq_rad_s);
                 }
@@ -773,7 +789,7 @@ fn certify(
         }
         if let Some(pdeg) = s.pm_deg {
             for gc in &m.gain_crossovers {
-                if gc.phase_margin_deg.abs() < pdeg * (1.0 - CERT_REL_TOL) {
+                if gc.phase_margin_deg.abs() < pdeg * (1.0 - SEARCH_REL_TOL) {
                     ok = false;
                     bad_freqs.push(gc.freq_rad_s);
                 }
@@ -786,7 +802,7 @@ fn certify(
             pm_deg: m.phase_margin_deg,
             ms,
             mt,
-            spec_met: ok,
+            within_constraints: ok,
         });
     }
     Ok((checks, bad_freqs))
@@ -846,8 +862,8 @@ fn validate(plants: &[TransferFunction], wf: f64, zf: f64, s: &ConvexPidSettings
 /// check reports the loop marginal). Maximizes Ki subject to the gridded
 /// specification of `s` and Kp, Ki, Kd ≥ 0.
 ///
-/// Returns Ok with `certified = false` when the iteration ends on a point
-/// that the exact checks do not confirm; returns Err when the SOCP fails or
+/// Returns Ok with `within_constraints = false` when the iteration ends on a
+/// point that the exact checks do not confirm; returns Err when the SOCP fails or
 /// phase 1 cannot reach the specification.
 pub fn design_pid_fixed_filter(
     plants: &[TransferFunction],
@@ -970,7 +986,7 @@ pub fn design_pid_fixed_filter(
             }
             finish_grid(&mut grid, &res);
             let Some(xt) = accepted else {
-                // No stable point on the step: x is the best certified-stable iterate.
+                // No stable point on the step: x is the last exactly stable iterate.
                 break;
             };
             let dk = (xt[1] - x[1]).abs();
@@ -980,9 +996,9 @@ pub fn design_pid_fixed_filter(
                 break;
             }
         }
-        let (c, bad) = certify(plants, x, wf_rad_s, zf, s)?;
+        let (c, bad) = exact_check(plants, x, wf_rad_s, zf, s)?;
         checks = c;
-        let all_ok = checks.iter().all(|m| m.spec_met);
+        let all_ok = checks.iter().all(|m| m.within_constraints);
         if all_ok || round >= MAX_REFINEMENTS || iterations >= s.max_iterations {
             break;
         }
@@ -998,7 +1014,7 @@ pub fn design_pid_fixed_filter(
         }
     }
     let per_model_stable: Vec<bool> = checks.iter().map(|m| m.stability == Stability::Stable).collect();
-    let certified = checks.iter().all(|m| m.spec_met);
+    let within_constraints = checks.iter().all(|m| m.within_constraints);
     Ok(ConvexPidResult {
         kp: x[0],
         ki: x[1],
@@ -1011,7 +1027,7 @@ pub fn design_pid_fixed_filter(
         converged,
         per_model_stable,
         per_model: checks,
-        certified,
+        within_constraints,
         grid_size: grid.len(),
     })
 }
@@ -1100,8 +1116,8 @@ pub fn default_filter_grid(plants: &[TransferFunction]) -> Result<(Vec<f64>, Vec
 
 /// Convex PID design with an outer search over the given filter values
 /// (ωf in rad/s, ζf): for each, find a stabilizing initial point, run
-/// [`design_pid_fixed_filter`], and return the certified design with the
-/// largest Ki. Err when no filter gives a certified design.
+/// [`design_pid_fixed_filter`], and return the design within the constraints
+/// with the largest Ki. Err when no filter gives one.
 pub fn design_pid_convex_over(
     plants: &[TransferFunction],
     wfs: &[f64],
@@ -1134,7 +1150,7 @@ pub fn design_pid_convex_over(
             Some(Ok(r)) => {
                 total_iter += r.iterations;
                 total_solver += r.solver_time_s;
-                if r.certified {
+                if r.within_constraints {
                     if best.as_ref().map_or(true, |b| r.ki > b.ki) {
                         best = Some(r);
                     }
@@ -1181,12 +1197,12 @@ mod tests {
     fn report(name: &str, r: &ConvexPidResult) {
         eprintln!(
             "{name}: kp={:.6} ki={:.6} kd={:.6} wf={} zf={} iters={} solver={:.3}s wall={:.3}s conv={} cert={} grid={}",
-            r.kp, r.ki, r.kd, r.wf_rad_s, r.zf, r.iterations, r.solver_time_s, r.wall_time_s, r.converged, r.certified, r.grid_size
+            r.kp, r.ki, r.kd, r.wf_rad_s, r.zf, r.iterations, r.solver_time_s, r.wall_time_s, r.converged, r.within_constraints, r.grid_size
         );
         for (i, m) in r.per_model.iter().enumerate() {
             eprintln!(
                 "  model {i}: {} GM={:?} dB worst|GM|={:?} PM={:?} deg Ms={:?} Mt={:?} ok={}",
-                m.stability, m.gm_db, m.worst_abs_gm_db, m.pm_deg, m.ms, m.mt, m.spec_met
+                m.stability, m.gm_db, m.worst_abs_gm_db, m.pm_deg, m.ms, m.mt, m.within_constraints
             );
         }
     }
@@ -1220,7 +1236,7 @@ mod tests {
         let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
         report("1/(s+1)^3", &r);
-        assert!(r.certified && r.per_model_stable == vec![true]);
+        assert!(r.within_constraints && r.per_model_stable == vec![true]);
         assert!(sampled_ms(&r, &g) <= s.ms_max * (1.0 + 1e-3));
         assert!(r.per_model[0].mt.unwrap() <= s.mt_max * (1.0 + 1e-5));
         assert!(r.ki > x0[1]);
@@ -1234,7 +1250,7 @@ mod tests {
         let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
         report("k=31 Ms 1.4 Mt 1.3", &r);
-        assert!(r.certified && r.per_model_stable == vec![true]);
+        assert!(r.within_constraints && r.per_model_stable == vec![true]);
         assert!(sampled_ms(&r, &g) <= s.ms_max * (1.0 + 1e-3));
     }
 
@@ -1251,7 +1267,7 @@ mod tests {
         let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
         let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
         report("k=31 GM 20 dB PM 40 deg (disk)", &r);
-        assert!(r.certified && r.per_model_stable == vec![true]);
+        assert!(r.within_constraints && r.per_model_stable == vec![true]);
         let m = &r.per_model[0];
         assert!(m.worst_abs_gm_db.map_or(true, |g| g >= 20.0));
         assert!(m.pm_deg.map_or(true, |p| p.abs() >= 40.0));
@@ -1267,7 +1283,7 @@ mod tests {
         let r = design_pid_fixed_filter(&six, wf, zf, x0, &s).unwrap();
         report("six k, Ms 1.4 Mt 1.3", &r);
         assert!(r.per_model_stable.iter().all(|&b| b));
-        assert!(r.certified);
+        assert!(r.within_constraints);
     }
 
     #[test]
@@ -1275,12 +1291,12 @@ mod tests {
         let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
         let (wf, zf) = (16.0, 0.5);
         let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
-        // Ms = 1.0001 is feasible (tiny gains); a certified answer must
-        // then really meet it.
+        // Ms = 1.0001 is feasible (tiny gains); an answer within the
+        // constraints must then really meet it (to the search tolerance).
         let near = ConvexPidSettings { ms_max: 1.0001, ..Default::default() };
         match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &near) {
-            Ok(r) if r.certified => {
-                assert!(r.per_model[0].ms.unwrap() <= 1.0001 * (1.0 + CERT_REL_TOL))
+            Ok(r) if r.within_constraints => {
+                assert!(r.per_model[0].ms.unwrap() <= 1.0001 * (1.0 + SEARCH_REL_TOL))
             }
             _ => {}
         }
@@ -1291,7 +1307,7 @@ mod tests {
         ] {
             match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s) {
                 Err(e) => eprintln!("infeasible spec: {e}"),
-                Ok(r) => assert!(!r.certified, "false success: {r:?}"),
+                Ok(r) => assert!(!r.within_constraints, "false success: {r:?}"),
             }
         }
     }
