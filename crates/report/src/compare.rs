@@ -2,9 +2,13 @@
 //! alone under unity feedback (`L = G`) against the compensated loop
 //! (`L = C·G`). Every number is recomputed from the controller and the plants
 //! with the plant crate's kernels (margins, closed-loop roots, step metrics);
-//! nothing stored in the result file's evaluation is reused.
+//! nothing stored in the result file's evaluation is reused. Each loop is
+//! judged against every requirement of the design's specification by the
+//! design crate's acceptance rule ([`design::evaluate::acceptance`]).
 
+use design::evaluate::{self, Check};
 use design::result_file::ResultFile;
+use design::spec::{Objective, Requirements};
 use plant::Margins;
 use plant::StepInfo;
 use plant::{serialize_complex_list, Stability};
@@ -135,8 +139,15 @@ pub struct LoopSummary {
     pub ms_freq_rad_s: Option<f64>,
     /// Closed-loop pole nearest to each flexible mode of the plant.
     pub mode_damping: Vec<ModeDamping>,
-    /// The specification (stable, every |GM| ≥ g dB, every |PM| ≥ p°) holds.
+    /// The headline specification holds: the acceptance rows
+    /// `closed_loop_stable`, `gain_margin_db` and `phase_margin_deg` (stable,
+    /// every phase crossover ≥ g dB from 0 dB, every |PM| ≥ p°) all pass.
     pub meets_spec: bool,
+    /// Every requirement of the design's specification on this loop, as the
+    /// acceptance rule checks it (requirement, bound, achieved value, note, pass).
+    pub checks: Vec<Check>,
+    /// Every row of `checks` passes.
+    pub meets_requirements: bool,
     /// The full margin set, for plots.
     #[serde(skip)]
     pub margins: Margins,
@@ -151,7 +162,6 @@ fn serialize_complex<S: serde::Serializer>(z: &Complex64, s: S) -> Result<S::Ok,
 pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
     let c =
         result.controller_tf().map_err(|m| PlantError::Invalid { field: "controller".into(), message: m })?;
-    let (g_req, p_req) = (result.requirements.gain_margin_db, result.requirements.phase_margin_deg);
     let mut models = Vec::with_capacity(result.models.len());
     for (i, m) in result.models.iter().enumerate() {
         let g = TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| PlantError::Invalid {
@@ -159,8 +169,8 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
             message: e.to_string(),
         })?;
         let modes = flexible_modes(&g)?;
-        let before = summarize(&g, &modes, g_req, p_req)?;
-        let after = summarize(&c.series(&g), &modes, g_req, p_req)?;
+        let before = summarize(None, &g, &modes, &result.requirements, result.objective)?;
+        let after = summarize(Some(&c), &g, &modes, &result.requirements, result.objective)?;
         models.push(ModelComparison {
             label: m.label.clone(),
             k_nm_per_rad: m.k,
@@ -175,8 +185,8 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
         structure: result.structure.clone(),
         controller_num: result.controller.num.clone(),
         controller_den: result.controller.den.clone(),
-        required_gain_margin_db: g_req,
-        required_phase_margin_deg: p_req,
+        required_gain_margin_db: result.requirements.gain_margin_db,
+        required_phase_margin_deg: result.requirements.phase_margin_deg,
         models,
     })
 }
@@ -223,13 +233,28 @@ pub fn flexible_modes(g: &TransferFunction) -> Result<Vec<FlexibleMode>, PlantEr
     Ok(out)
 }
 
-/// Evaluate one loop `l` against the specification "GM ≥ g_req dB, PM ≥ p_req°".
+/// Names of the acceptance rows that make up the headline specification
+/// "stable, GM ≥ g dB, PM ≥ p°".
+pub const HEADLINE_REQUIREMENTS: [&str; 3] = ["closed_loop_stable", "gain_margin_db", "phase_margin_deg"];
+
+/// Summarize the loop `L = C·G` (`L = G` for the plant alone, `c` None) and
+/// judge it against `req` with the acceptance rule.
 pub fn summarize(
-    l: &TransferFunction,
+    c: Option<&TransferFunction>,
+    g: &TransferFunction,
     modes: &[FlexibleMode],
-    g_req_db: f64,
-    p_req_deg: f64,
+    req: &Requirements,
+    objective: Objective,
 ) -> Result<LoopSummary, PlantError> {
+    let unity;
+    let (c, compensated) = match c {
+        Some(c) => (c, c.series(g)),
+        None => {
+            unity = TransferFunction::gain(1.0)?;
+            (&unity, g.clone())
+        }
+    };
+    let l = &compensated;
     let cl = plant::closed_loop(l)?;
     let m = plant::margins_opts(
         l,
@@ -238,10 +263,9 @@ pub fn summarize(
     let step: StepInfo = plant::step_info(&l.unity_feedback()?)?;
     let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mode_damping = modes.iter().filter_map(|fm| nearest_pole(fm, &cl.poles)).collect();
-    let meets_spec = cl.stability == Stability::Stable
-        && m.band_gain_margins.is_empty()
-        && m.phase_crossovers.iter().all(|pc| pc.gain_margin_db.abs() >= g_req_db)
-        && m.gain_crossovers.iter().all(|gc| gc.phase_margin_deg.abs() >= p_req_deg);
+    let verdict = evaluate::acceptance(c, g, req, objective)?;
+    let meets_spec =
+        verdict.checks.iter().filter(|k| HEADLINE_REQUIREMENTS.contains(&k.requirement)).all(|k| k.pass);
     Ok(LoopSummary {
         stability: cl.stability,
         marginal: m.marginal,
@@ -264,6 +288,8 @@ pub fn summarize(
         ms_freq_rad_s: m.ms.filter(|v| v.is_finite()).and(m.ms_freq_rad_s),
         mode_damping,
         meets_spec,
+        meets_requirements: verdict.pass,
+        checks: verdict.checks,
         margins: m,
     })
 }
@@ -300,9 +326,12 @@ mod tests {
         assert_eq!(modes.len(), 2);
         assert!((modes[0].freq_rad_s - 4.8335).abs() < 1e-3, "{modes:?}");
         assert!((modes[1].freq_rad_s - 93.736).abs() < 1e-2, "{modes:?}");
-        let s = summarize(&g, &modes, 20.0, 40.0).unwrap();
+        let s = summarize(None, &g, &modes, &Requirements::default(), Objective::SettlingTime).unwrap();
         assert_eq!(s.stability, Stability::Marginal);
         assert!(!s.meets_spec);
+        assert!(!s.meets_requirements);
+        let stable = s.checks.iter().find(|c| c.requirement == "closed_loop_stable").unwrap();
+        assert!(!stable.pass);
         assert!(s.settling_time_s.is_none());
         // Unit feedback of the undamped arm: closed-loop poles ±j7.276 and ±j93.58, both on the jω axis.
         assert_eq!(s.mode_damping.len(), 2);

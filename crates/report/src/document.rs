@@ -109,7 +109,21 @@ fn headline(c: &Content) -> Vec<String> {
             fmt_sig(r.requirements.phase_margin_deg, 4)
         ),
     ];
-    let met = c.comparison.models.iter().filter(|m| m.after.meets_spec).count();
+    // The specification's other requirements, as the acceptance rule checks
+    // them on every model (the same rows for each).
+    if let Some(first) = c.comparison.models.first() {
+        let others: Vec<String> = first
+            .after
+            .checks
+            .iter()
+            .filter(|k| !crate::compare::HEADLINE_REQUIREMENTS.contains(&k.requirement))
+            .map(|k| format!("{} ({})", k.requirement, k.required))
+            .collect();
+        if !others.is_empty() {
+            v.push(format!("Other requirements, checked on each model: {}", others.join("; ")));
+        }
+    }
+    let met = c.comparison.models.iter().filter(|m| m.after.meets_requirements).count();
     v.push(format!(
         "Recomputed here: the compensated loop meets the specification on {met} of {} models (the file says certified = {}).",
         c.comparison.models.len(),
@@ -429,7 +443,7 @@ fn html_summary_table(c: &Content) -> String {
             o(a.settling_time_s),
             o(a.gain_margin_db),
             o(a.phase_margin_deg),
-            if a.meets_spec { "yes" } else { "no" }
+            if a.meets_requirements { "yes" } else { "no" }
         ));
     }
     h.push_str("</table>\n");

@@ -1,7 +1,7 @@
 //! The comparison as rows of text (quantity with unit, before, after), shared
 //! by the terminal table, the Markdown summary and the HTML report.
 
-use crate::compare::{LoopSummary, ModelComparison};
+use crate::compare::{LoopSummary, ModelComparison, HEADLINE_REQUIREMENTS};
 
 /// One row of the before/after table.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -142,7 +142,18 @@ fn phase_crossovers(s: &LoopSummary, gm_req: f64) -> String {
     parts.join("; ")
 }
 
-/// Whether the loop meets the specification, with the reason on the same line.
+/// One acceptance row as a cell: PASS or FAIL, the achieved value and the note.
+fn requirement_cell(s: &LoopSummary, name: &str) -> String {
+    let Some(c) = s.checks.iter().find(|c| c.requirement == name) else { return "—".into() };
+    let value = c.achieved.map(|v| fmt_sig(v, 6)).unwrap_or_else(|| "—".into());
+    let note = c.note.as_ref().map(|n| format!(" ({n})")).unwrap_or_default();
+    format!("{} {value}{note}", if c.pass { "PASS" } else { "FAIL" })
+}
+
+/// Whether the loop meets every requirement of the specification (the
+/// acceptance rows), with the reasons on the same line: the closed loop's
+/// stability, each crossover short of the GM/PM bound, and every other
+/// failing requirement by name.
 fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
     let mut why = Vec::new();
     if s.stability != plant::Stability::Stable || s.marginal {
@@ -163,7 +174,10 @@ fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
             ));
         }
     }
-    match (s.meets_spec, why.is_empty()) {
+    for c in s.checks.iter().filter(|c| !c.pass && !HEADLINE_REQUIREMENTS.contains(&c.requirement)) {
+        why.push(format!("{} ({})", c.requirement, c.required));
+    }
+    match (s.meets_requirements, why.is_empty()) {
         (true, _) => format!(
             "yes (stable, every phase crossover ≥ {} dB from 0 dB, every |PM| ≥ {}°)",
             fmt_sig(gm_req, 4),
@@ -175,7 +189,8 @@ fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
 }
 
 /// The rows of one model's comparison, checked against the specification
-/// GM ≥ `gm_req` dB (every phase crossover) and |PM| ≥ `pm_req`° (every gain crossover).
+/// GM ≥ `gm_req` dB (every phase crossover) and |PM| ≥ `pm_req`° (every gain
+/// crossover) and the design's other requirements (one row each).
 pub fn rows(m: &ModelComparison, gm_req: f64, pm_req: f64) -> Vec<Row> {
     let (b, a) = (&m.before, &m.after);
     let mut rows = Vec::new();
@@ -206,6 +221,19 @@ pub fn rows(m: &ModelComparison, gm_req: f64, pm_req: f64) -> Vec<Row> {
     }
     push("gain crossovers: ω, PM, |PM| checked (°)".into(), &|s| gain_crossovers(s, pm_req));
     push("phase crossovers: ω, GM, distance checked (dB)".into(), &|s| phase_crossovers(s, gm_req));
+    // Every other requirement of the design's specification (stability, GM
+    // and PM are the rows above), in the order the acceptance rule checks
+    // them: a row for each requirement either loop has.
+    let mut names: Vec<(&'static str, String)> = Vec::new();
+    for c in a.checks.iter().chain(&b.checks) {
+        if !HEADLINE_REQUIREMENTS.contains(&c.requirement) && !names.iter().any(|(n, _)| *n == c.requirement)
+        {
+            names.push((c.requirement, c.required.clone()));
+        }
+    }
+    for (name, required) in &names {
+        push(format!("{name} ({required})"), &|s| requirement_cell(s, name));
+    }
     push("meets the specification".into(), &|s| verdict(s, gm_req, pm_req));
     rows
 }
