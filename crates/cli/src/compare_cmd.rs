@@ -89,17 +89,7 @@ fn print_robustness(r: &report::compare::Robustness) {
             n.acceptance.max_settling_time_s,
             n.acceptance.max_overshoot_pct
         );
-        for run in &n.runs {
-            crate::outln!(
-                "    k = {} N·m/rad, step {} rad: settling {} s, overshoot {} %  {}{}",
-                num(Some(run.k_nm_per_rad)),
-                num(Some(run.step_rad)),
-                num(run.settling_time_s),
-                num(run.overshoot_pct),
-                if run.pass { "PASS" } else { "FAIL" },
-                run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
-            );
-        }
+        crate::render::nonlinear_runs(n, "    ");
     }
     let failing: Vec<&str> = r.box_check.failing().map(|w| w.requirement.as_str()).collect();
     if r.pass {

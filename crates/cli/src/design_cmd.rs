@@ -331,18 +331,7 @@ fn print_certification(r: &DesignResult, verbose: bool) {
             n.acceptance.max_settling_time_s,
             n.acceptance.max_overshoot_pct
         );
-        for run in &n.runs {
-            crate::outln!(
-                "    k = {:>5} N·m/rad, step {:>4} rad: settling {:>9}, overshoot {:>8}, peak torque {:>8}  {}{}",
-                num(Some(run.k_nm_per_rad)),
-                num(Some(run.step_rad)),
-                with_unit(run.settling_time_s, "s", "never"),
-                with_unit(run.overshoot_pct, "%", "—"),
-                with_unit(run.peak_torque_nm, "N·m", "—"),
-                if run.pass { "PASS" } else { "FAIL" },
-                run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
-            );
-        }
+        crate::render::nonlinear_runs(n, "    ");
     }
     if verbose {
         crate::outln!();

@@ -1,4 +1,5 @@
-//! Text rendering helpers: numbers, pole lists, optional values.
+//! Text rendering helpers: numbers, pole lists, optional values, the
+//! nonlinear-arm runs.
 
 use plant::fmt_g;
 use plant::Complex64;
@@ -40,5 +41,23 @@ pub fn roots(r: &[Complex64]) -> String {
         "none".into()
     } else {
         parts.join(", ")
+    }
+}
+
+/// The nonlinear-arm runs of an acceptance check, one line each (stiffness,
+/// step, settling time, overshoot, peak torque, verdict and note), indented
+/// by `indent`; `design` and `compare` both print them.
+pub fn nonlinear_runs(n: &design::nonlinear::NonlinearCheck, indent: &str) {
+    for run in &n.runs {
+        crate::outln!(
+            "{indent}k = {:>5} N·m/rad, step {:>4} rad: settling {:>9}, overshoot {:>8}, peak torque {:>8}  {}{}",
+            num(Some(run.k_nm_per_rad)),
+            num(Some(run.step_rad)),
+            with_unit(run.settling_time_s, "s", "never"),
+            with_unit(run.overshoot_pct, "%", "—"),
+            with_unit(run.peak_torque_nm, "N·m", "—"),
+            if run.pass { "PASS" } else { "FAIL" },
+            run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+        );
     }
 }
