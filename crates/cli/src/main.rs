@@ -40,8 +40,8 @@ pub struct CliError {
 }
 
 impl CliError {
-    pub fn input(message: impl Into<String>) -> Self {
-        CliError { message: message.into(), code: EXIT_BAD_INPUT }
+    pub fn input(message: impl std::fmt::Display) -> Self {
+        CliError { message: message.to_string(), code: EXIT_BAD_INPUT }
     }
 }
 

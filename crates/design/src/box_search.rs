@@ -48,7 +48,7 @@ impl Default for BoxSearchSettings {
 
 impl BoxSearchSettings {
     /// Check the numbers make sense; the error names the field and value.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), crate::error::InputError> {
         for (name, v, lo, hi) in [
             ("grid_points", self.grid_points, 2, 200),
             ("final_grid_points", self.final_grid_points, 2, 1000),
@@ -56,7 +56,11 @@ impl BoxSearchSettings {
             ("max_rounds", self.max_rounds, 0, 100),
         ] {
             if v < lo || v > hi {
-                return Err(format!("design.box_search.{name}: value {v} is invalid (must be {lo} to {hi})"));
+                return Err(crate::error::InputError::invalid(
+                    format!("design.box_search.{name}"),
+                    v,
+                    &format!("must be {lo} to {hi}"),
+                ));
             }
         }
         Ok(())

@@ -7,13 +7,14 @@
 use crate::box_search::{self, BoxCheck};
 use crate::config::DesignFile;
 use crate::convex;
+use crate::error::InputError;
 use crate::evaluate::{self, Certification};
 use crate::model_set::{Model, ParamPoint, PlantSpec, UncertaintyBox};
 use crate::nonlinear::{self, NonlinearCheck};
 use crate::optimize::{self, SearchProblem, SearchSettings};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{self, PidGains, Scale, Structure};
-use plant::{PlantError, TransferFunction};
+use plant::TransferFunction;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -73,8 +74,8 @@ pub struct ModelResult {
 pub struct OptimizerStats {
     /// Which path produced the design: "argmin particle swarm + Nelder–Mead" (with its best start).
     pub path: String,
-    /// Start that produced the best design: "swarm", "warm start" (convex) or "initial guess".
-    pub best_start: String,
+    /// Start that produced the best design (the convex path's is the warm start).
+    pub best_start: optimize::StartKind,
     /// Cost evaluations (each = exact evaluation on up to every model).
     pub evaluations: usize,
     /// Wall time of the whole design, seconds.
@@ -165,22 +166,7 @@ pub struct RoundSummary {
     pub cost: f64,
 }
 
-/// A design failure before any search (bad input).
-#[derive(Debug, Clone, PartialEq)]
-pub struct DesignError(pub String);
-
-impl std::fmt::Display for DesignError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-impl std::error::Error for DesignError {}
-
-impl From<PlantError> for DesignError {
-    fn from(e: PlantError) -> Self {
-        DesignError(e.to_string())
-    }
-}
+pub use crate::error::DesignError;
 
 /// Run the whole design described by `file`.
 pub fn run(file: &DesignFile) -> Result<DesignResult, DesignError> {
@@ -196,36 +182,44 @@ pub fn run_with_progress(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<DesignResult, DesignError> {
     let start = Instant::now();
-    file.requirements.validate().map_err(DesignError)?;
+    file.requirements.validate()?;
     let models = file.models.expand(&file.plant)?;
     if models.is_empty() {
-        return Err(DesignError("models: the model set is empty".into()));
+        return Err(InputError::field("models", "the model set is empty").into());
     }
     if models.len() > MAX_DESIGN_MODELS {
-        return Err(DesignError(format!(
-            "models: {} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
-             evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
-             which is designed on its corners and centre and checked over the whole range",
-            models.len()
-        )));
+        return Err(InputError::field(
+            "models",
+            format!(
+                "{} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
+                 evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
+                 which is designed on its corners and centre and checked over the whole range",
+                models.len()
+            ),
+        )
+        .into());
     }
     let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
     // Bounds are placed around the nominal plant's characteristic frequency
     // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
-    let scale = Scale::from_plant(&plants[0]).map_err(|e| DesignError(format!("plant: {e}")))?;
+    let scale = Scale::from_plant(&plants[0]).map_err(|e| InputError::field("plant", e.to_string()))?;
     let st = structure::structure_from_name(&file.design.structure, &scale)
-        .map_err(|e| DesignError(format!("design.structure: {e}")))?;
+        .map_err(|e| InputError::field("design.structure", e.to_string()))?;
     if file.requirements.zero_steady_state_error && !st.has_integrator() {
-        return Err(DesignError(format!(
-            "design.structure: \"{}\" has no integral action, but requirements.zero_steady_state_error = true (use a PID/PI structure or set it to false)",
-            file.design.structure
-        )));
+        return Err(InputError::field(
+            "design.structure",
+            format!(
+                "\"{}\" has no integral action, but requirements.zero_steady_state_error = true (use a PID/PI structure or set it to false)",
+                file.design.structure
+            ),
+        )
+        .into());
     }
     let objective = file.design.objective;
     let req = &file.requirements;
 
-    file.design.box_search.validate().map_err(DesignError)?;
-    file.design.search.validate().map_err(DesignError)?;
+    file.design.box_search.validate()?;
+    file.design.search.validate()?;
     let bx = file.models.uncertainty_box(&file.plant)?;
     let mut models = models;
     let mut plants = plants;
@@ -249,7 +243,7 @@ pub fn run_with_progress(
         (ss.particles / ss.swarms.max(1)).max(4),
         ss.iterations
     ));
-    let mut starts = optimize::global_stage(&problem, &file.design.search).map_err(DesignError)?;
+    let mut starts = optimize::global_stage(&problem, &file.design.search).map_err(DesignError::Search)?;
     progress(&format!("convex warm start (clarabel), {} evaluations so far", problem.evaluations()));
     let seed = starts.first().map(|(u, _)| problem.to_params(u));
     let (warm, convex_summary) = convex_warm_start(file, st.as_ref(), &plants, seed.as_deref());
@@ -259,7 +253,8 @@ pub fn run_with_progress(
         starts.len(),
         problem.evaluations()
     ));
-    let mut outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError)?;
+    let mut outcome =
+        optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError::Search)?;
     let mut evaluations = outcome.evaluations;
     drop(problem);
 
@@ -309,9 +304,10 @@ pub fn run_with_progress(
                 break;
             }
             let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
-            let mut starts = vec![(problem.to_unit(&outcome.params), outcome.best_start.clone())];
+            let mut starts = vec![(problem.to_unit(&outcome.params), outcome.best_start)];
             starts.extend(optimize::extra_starts(&problem, &warm));
-            outcome = optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError)?;
+            outcome =
+                optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError::Search)?;
             evaluations += problem.evaluations();
             rounds.push(RoundSummary { failing, added, cost: outcome.cost });
         }
@@ -332,8 +328,8 @@ pub fn run_with_progress(
                 hops: 0,
                 ..file.design.search.clone()
             };
-            let start = vec![(problem.to_unit(&outcome.params), outcome.best_start.clone())];
-            outcome = optimize::local_stage(&problem, &polish, start).map_err(DesignError)?;
+            let start = vec![(problem.to_unit(&outcome.params), outcome.best_start)];
+            outcome = optimize::local_stage(&problem, &polish, start).map_err(DesignError::Search)?;
             evaluations += problem.evaluations();
         }
     }
@@ -360,7 +356,7 @@ pub fn run_with_progress(
         }
         None => None,
     };
-    let path = if outcome.best_start == "warm start" {
+    let path = if outcome.best_start == optimize::StartKind::WarmStart {
         "clarabel SOCP (convex-concave PID, Hast et al. 2013) refined by argmin Nelder–Mead"
     } else {
         "argmin particle swarm + Nelder–Mead"

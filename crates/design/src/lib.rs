@@ -13,6 +13,7 @@ pub mod box_search;
 pub mod config;
 pub mod convex;
 pub mod design;
+pub mod error;
 pub mod evaluate;
 pub mod model_set;
 pub mod nonlinear;

@@ -243,7 +243,8 @@ mod tests {
         assert_ne!(check.runs[0].overshoot_pct, check.runs[1].overshoot_pct);
         // Bad lists are refused with the field named.
         for bad in [vec![], vec![0.0], vec![f64::NAN]] {
-            let e = NonlinearAcceptance { mass_kg: Some(bad), ..acc.clone() }.validate().unwrap_err();
+            let e =
+                NonlinearAcceptance { mass_kg: Some(bad), ..acc.clone() }.validate().unwrap_err().to_string();
             assert!(e.contains("requirements.nonlinear.mass_kg"), "{e}");
         }
     }

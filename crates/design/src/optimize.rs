@@ -11,6 +11,7 @@
 //! [`crate::evaluate`] with the exact kernels, so the optimizer never scores a
 //! loop on a grid.
 
+use crate::error::InputError;
 use crate::evaluate::{self, Mode};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{ParamSpec, Structure};
@@ -99,7 +100,7 @@ impl SearchSettings {
     /// particles`; `particles × iterations ≤` [`MAX_SWARM_EVALUATIONS`]).
     /// The error is one line naming the field (`search.<name>`) and its
     /// value, with the bound it breaks.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), InputError> {
         let values = [
             self.particles,
             self.iterations,
@@ -113,26 +114,34 @@ impl SearchSettings {
         for (&(name, lo, hi), &v) in SEARCH_BOUNDS.iter().zip(values.iter()) {
             let x = v as f64;
             if !(x >= lo && x <= hi) {
-                return Err(format!("search.{name}: value {v} is out of range (must be from {lo} to {hi})"));
+                return Err(InputError::field(
+                    format!("search.{name}"),
+                    format!("value {v} is out of range (must be from {lo} to {hi})"),
+                ));
             }
         }
         if !(self.hop_size.is_finite() && self.hop_size > 0.0 && self.hop_size <= 1.0) {
-            return Err(format!(
-                "search.hop_size: value {} is invalid (must be a finite number in (0, 1], a standard deviation in the unit box)",
-                self.hop_size
+            return Err(InputError::invalid(
+                "search.hop_size",
+                self.hop_size,
+                "must be a finite number in (0, 1], a standard deviation in the unit box",
             ));
         }
         if self.swarms > self.particles {
-            return Err(format!(
-                "search.swarms: value {} is invalid (must be at most search.particles = {})",
-                self.swarms, self.particles
+            return Err(InputError::invalid(
+                "search.swarms",
+                self.swarms,
+                &format!("must be at most search.particles = {}", self.particles),
             ));
         }
         let evals = self.particles as f64 * self.iterations as f64;
         if evals > MAX_SWARM_EVALUATIONS {
-            return Err(format!(
-                "search.iterations: value {} is too large with search.particles = {} ({evals:e} particle evaluations; at most {MAX_SWARM_EVALUATIONS:e})",
-                self.iterations, self.particles
+            return Err(InputError::field(
+                "search.iterations",
+                format!(
+                    "value {} is too large with search.particles = {} ({evals:e} particle evaluations; at most {MAX_SWARM_EVALUATIONS:e})",
+                    self.iterations, self.particles
+                ),
             ));
         }
         Ok(())
@@ -382,8 +391,33 @@ pub struct SearchOutcome {
     pub cost: f64,
     /// Cost evaluations used.
     pub evaluations: usize,
-    /// Which start produced the best result ("swarm", "warm start", "initial guess").
-    pub best_start: String,
+    /// Which start produced the best result.
+    pub best_start: StartKind,
+}
+
+/// Where a start of the local stage came from; serialized and shown as
+/// "swarm", "warm start" or "initial guess".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub enum StartKind {
+    /// A point of the particle swarms.
+    #[serde(rename = "swarm")]
+    Swarm,
+    /// A warm start, e.g. the convex PID design.
+    #[serde(rename = "warm start")]
+    WarmStart,
+    /// The structure's initial guess.
+    #[serde(rename = "initial guess")]
+    InitialGuess,
+}
+
+impl std::fmt::Display for StartKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            StartKind::Swarm => "swarm",
+            StartKind::WarmStart => "warm start",
+            StartKind::InitialGuess => "initial guess",
+        })
+    }
 }
 
 /// Run the swarm then the local refinements. `warm_starts` are physical
@@ -399,7 +433,7 @@ pub fn search(
 }
 
 /// A start for the local stage: unit-box coordinates and where it came from.
-pub type Start = (Vec<f64>, String);
+pub type Start = (Vec<f64>, StartKind);
 
 /// Seed of swarm `j` of `seed` (splitmix64 of both, so neighbouring seeds
 /// and swarms get unrelated streams).
@@ -467,7 +501,7 @@ pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Resul
     let mut starts: Vec<Start> = Vec::new();
     let push = |starts: &mut Vec<Start>, pos: &Vec<f64>| {
         if starts.len() < want && starts.iter().all(|(s, _)| dist(s, pos) > 0.05) {
-            starts.push((pos.clone(), "swarm".into()));
+            starts.push((pos.clone(), StartKind::Swarm));
         }
     };
     for r in &runs {
@@ -485,8 +519,8 @@ pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Resul
 
 /// Warm starts (physical parameters) and the structure's initial guess as starts.
 pub fn extra_starts(problem: &SearchProblem, warm_starts: &[Vec<f64>]) -> Vec<Start> {
-    let mut v: Vec<Start> = warm_starts.iter().map(|w| (problem.to_unit(w), "warm start".into())).collect();
-    v.push((problem.to_unit(&problem.structure.initial_guess()), "initial guess".into()));
+    let mut v: Vec<Start> = warm_starts.iter().map(|w| (problem.to_unit(w), StartKind::WarmStart)).collect();
+    v.push((problem.to_unit(&problem.structure.initial_guess()), StartKind::InitialGuess));
     v
 }
 
@@ -503,7 +537,7 @@ pub fn local_stage(
     use rayon::prelude::*;
     let first: Vec<Result<(Vec<f64>, f64), String>> =
         starts.par_iter().map(|(u0, _)| nelder_mead(problem, u0, settings.local_iterations)).collect();
-    let mut results: Vec<(Vec<f64>, f64, String)> = Vec::new();
+    let mut results: Vec<(Vec<f64>, f64, StartKind)> = Vec::new();
     for (r, (_, label)) in first.into_iter().zip(starts) {
         let (u, c) = r?;
         results.push((u, c, label));
@@ -531,7 +565,7 @@ pub fn local_stage(
             results[i].1 = c;
         }
     }
-    let mut best: Option<(Vec<f64>, f64, String)> = None;
+    let mut best: Option<(Vec<f64>, f64, StartKind)> = None;
     for (u, c, label) in results {
         if best.as_ref().map_or(true, |b| c < b.1) {
             best = Some((u, c, label));
@@ -663,7 +697,7 @@ mod validate_tests {
             ),
         ];
         for (s, want) in cases {
-            let e = s.validate().unwrap_err();
+            let e = s.validate().unwrap_err().to_string();
             assert!(e.starts_with(want), "{e:?} should start with {want:?}");
             assert!(!e.contains('\n'));
         }

@@ -3,6 +3,7 @@
 //! need is read; the evaluation itself is recomputed from the controller and
 //! the plants, so a result file cannot smuggle in stale numbers.
 
+use crate::error::InputError;
 use crate::model_set::{PlantSpec, TfSpec};
 use crate::spec::{Objective, Requirements};
 use plant::TransferFunction;
@@ -82,35 +83,35 @@ pub struct ResultFile {
 impl ResultFile {
     /// The uncertainty box of the result (None when the design had no
     /// continuous parameter range); the error names the field and value.
-    pub fn uncertainty_box(&self) -> Result<Option<crate::model_set::UncertaintyBox>, String> {
+    pub fn uncertainty_box(&self) -> Result<Option<crate::model_set::UncertaintyBox>, InputError> {
         use crate::model_set::{BoxDim, Interval, Param, UncertaintyBox};
         let Some(v) = &self.uncertainty_box else { return Ok(None) };
         if v.is_null() {
             return Ok(None);
         }
         let base: plant::FlexibleJoint = serde_json::from_value(v["nominal"].clone())
-            .map_err(|e| format!("uncertainty_box.nominal: {e}"))?;
+            .map_err(|e| InputError::field("uncertainty_box.nominal", e.to_string()))?;
         let params =
             [Param::K, Param::Mass, Param::Angle, Param::Length, Param::LinkDamping, Param::MotorDamping];
         let mut dims = Vec::new();
         let mut lists = Vec::new();
         for p in params {
             if let Some(iv) = v.get(p.field()) {
-                let interval: Interval = serde_json::from_value(iv.clone())
-                    .map_err(|e| format!("uncertainty_box.{}: {e}", p.field()))?;
+                let interval: Interval = serde_json::from_value(iv.clone()).map_err(|e| {
+                    InputError::field(format!("uncertainty_box.{}", p.field()), e.to_string())
+                })?;
                 if !(interval.from.is_finite() && interval.to.is_finite() && interval.from <= interval.to) {
-                    return Err(format!(
-                        "uncertainty_box.{}: interval from {} to {} is invalid",
-                        p.field(),
-                        interval.from,
-                        interval.to
+                    return Err(InputError::field(
+                        format!("uncertainty_box.{}", p.field()),
+                        format!("interval from {} to {} is invalid", interval.from, interval.to),
                     ));
                 }
                 dims.push(BoxDim { param: p, interval });
             }
             if let Some(l) = v.get("lists").and_then(|l| l.get(p.field())) {
-                let vals: Vec<f64> = serde_json::from_value(l.clone())
-                    .map_err(|e| format!("uncertainty_box.lists.{}: {e}", p.field()))?;
+                let vals: Vec<f64> = serde_json::from_value(l.clone()).map_err(|e| {
+                    InputError::field(format!("uncertainty_box.lists.{}", p.field()), e.to_string())
+                })?;
                 lists.push((p, vals));
             }
         }
@@ -118,41 +119,52 @@ impl ResultFile {
     }
 
     /// Parse and validate a result file's JSON text. The error names the problem.
-    pub fn from_json(text: &str) -> Result<ResultFile, String> {
-        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| format!("not valid JSON: {e}"))?;
+    pub fn from_json(text: &str) -> Result<ResultFile, InputError> {
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| InputError::Other(format!("not valid JSON: {e}")))?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(RESULT_FORMAT) => {}
-            Some(other) => return Err(format!("format: \"{other}\" is not a flexloop design result")),
-            None => return Err("format: missing — not a flexloop design result".into()),
+            Some(other) => {
+                return Err(InputError::field(
+                    "format",
+                    format!("\"{other}\" is not a flexloop design result"),
+                ))
+            }
+            None => return Err(InputError::field("format", "missing — not a flexloop design result")),
         }
         // The version first, whatever its JSON type, so that `-1` or `"1"` is
         // reported as an unsupported version rather than as a type error.
         match v.get("version") {
             Some(n) if matches!(n.as_u64(), Some(1 | 2)) => {}
-            Some(other) => return Err(format!("version: {other} is not supported (expected 1 or 2)")),
-            None => return Err("version: missing (expected 1 or 2)".into()),
+            Some(other) => {
+                return Err(InputError::field(
+                    "version",
+                    format!("{other} is not supported (expected 1 or 2)"),
+                ))
+            }
+            None => return Err(InputError::field("version", "missing (expected 1 or 2)")),
         }
         // A type error names its JSON path, e.g. `controller.num[0]: invalid type: null, expected f64`.
         let r: ResultFile = serde_path_to_error::deserialize(v).map_err(|e| {
             let path = e.path().to_string();
             let inner = e.into_inner();
             if path == "." {
-                inner.to_string()
+                InputError::Other(inner.to_string())
             } else {
-                format!("{path}: {inner}")
+                InputError::field(path, inner.to_string())
             }
         })?;
         let c = r.controller_tf()?;
         r.requirements.validate()?;
         if let PlantSpec::FlexibleJoint(fj) = &r.plant {
-            fj.validate().map_err(|e| format!("plant: {e}"))?;
+            fj.validate().map_err(|e| InputError::field("plant", e.to_string()))?;
         }
         if r.models.is_empty() {
-            return Err("models: empty".into());
+            return Err(InputError::field("models", "empty"));
         }
         for (i, m) in r.models.iter().enumerate() {
             let g = TransferFunction::new(&m.plant.num, &m.plant.den)
-                .map_err(|e| format!("models[{i}].plant: {e}"))?;
+                .map_err(|e| InputError::field(format!("models[{i}].plant"), e.to_string()))?;
             r.check_numerical_range(i, &c, &g)?;
         }
         Ok(r)
@@ -170,8 +182,9 @@ impl ResultFile {
         i: usize,
         c: &TransferFunction,
         g: &TransferFunction,
-    ) -> Result<(), String> {
+    ) -> Result<(), InputError> {
         let m = &self.models[i];
+        let model = || format!("models[{i}] ({})", m.label);
         let culprit = || {
             let lists: [(String, &[f64]); 4] = [
                 ("controller.num".into(), &self.controller.num),
@@ -192,10 +205,12 @@ impl ResultFile {
         };
         let l = c.series(g);
         if l.num().coeffs().iter().chain(l.den().coeffs()).any(|v| !v.is_finite()) {
-            return Err(format!(
-                "models[{i}] ({}): the loop C·G overflows double precision (its coefficients reach ±inf); the most extreme coefficient is {}",
-                m.label,
-                culprit()
+            return Err(InputError::field(
+                model(),
+                format!(
+                    "the loop C·G overflows double precision (its coefficients reach ±inf); the most extreme coefficient is {}",
+                    culprit()
+                ),
             ));
         }
         let analyse = |t: &TransferFunction| -> Result<(), plant::PlantError> {
@@ -209,10 +224,12 @@ impl ResultFile {
         };
         for (what, t) in [("the plant G", g), ("the loop C·G", &l)] {
             if let Err(e) = analyse(t) {
-                return Err(format!(
-                    "models[{i}] ({}): {what} cannot be analysed in double precision; the most extreme coefficient is {} ({e})",
-                    m.label,
-                    culprit()
+                return Err(InputError::field(
+                    model(),
+                    format!(
+                        "{what} cannot be analysed in double precision; the most extreme coefficient is {} ({e})",
+                        culprit()
+                    ),
                 ));
             }
         }
@@ -220,10 +237,10 @@ impl ResultFile {
     }
 
     /// The controller as a transfer function.
-    pub fn controller_tf(&self) -> Result<TransferFunction, String> {
+    pub fn controller_tf(&self) -> Result<TransferFunction, InputError> {
         let c = TransferFunction::new(&self.controller.num, &self.controller.den)
-            .map_err(|e| format!("controller: {e}"))?;
-        c.require_proper("controller").map_err(|e| e.to_string())?;
+            .map_err(|e| InputError::field("controller", e.to_string()))?;
+        c.require_proper("controller").map_err(InputError::Plant)?;
         Ok(c)
     }
 

@@ -8,6 +8,7 @@
 //! bounds, sensor-noise amplification, the sampled implementation and the
 //! nonlinear arm; each is defined on its field.
 
+use crate::error::InputError;
 use plant::FlexibleJoint;
 use serde::{Deserialize, Serialize};
 
@@ -178,89 +179,89 @@ impl Requirements {
 }
 
 impl Requirements {
-    /// Check the numbers make sense; the error names the field and value.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check the numbers make sense; the error names the field
+    /// (`requirements.<name>`) and its value.
+    pub fn validate(&self) -> Result<(), InputError> {
+        let field = |name: &str| format!("requirements.{name}");
         let nonneg = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(())
             } else {
-                Err(format!("requirements.{name}: value {v} is invalid (must be finite and >= 0)"))
+                Err(InputError::invalid(field(name), v, "must be finite and >= 0"))
             }
         };
         let pos = |name: &str, v: Option<f64>| match v {
             Some(v) if !(v.is_finite() && v > 0.0) => {
-                Err(format!("requirements.{name}: value {v} is invalid (must be finite and > 0)"))
+                Err(InputError::invalid(field(name), v, "must be finite and > 0"))
             }
             _ => Ok(()),
         };
         nonneg("gain_margin_db", self.gain_margin_db)?;
         nonneg("phase_margin_deg", self.phase_margin_deg)?;
         if self.phase_margin_deg > 180.0 {
-            return Err(format!(
-                "requirements.phase_margin_deg: value {} is invalid (a phase margin cannot exceed 180°)",
-                self.phase_margin_deg
+            return Err(InputError::invalid(
+                field("phase_margin_deg"),
+                self.phase_margin_deg,
+                "a phase margin cannot exceed 180°",
             ));
         }
         pos("max_settling_time_s", self.max_settling_time_s)?;
         if let Some(v) = self.max_overshoot_pct {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "requirements.max_overshoot_pct: value {v} is invalid (must be finite and >= 0)"
-                ));
-            }
+            nonneg("max_overshoot_pct", v)?;
         }
         if let Some(ms) = self.max_ms {
             if !(ms.is_finite() && ms >= 1.0) {
-                return Err(format!("requirements.max_ms: value {ms} is invalid (Ms ≥ 1 for every loop)"));
+                return Err(InputError::invalid(field("max_ms"), ms, "Ms ≥ 1 for every loop"));
             }
         }
         pos("min_crossover_rad_s", self.min_crossover_rad_s)?;
         pos("max_noise_gain", self.max_noise_gain)?;
         pos("noise_band_from_rad_s", self.noise_band_from_rad_s)?;
         if self.max_noise_gain.is_some() && self.noise_band_from_rad_s.is_none() {
-            return Err("requirements.noise_band_from_rad_s: required when max_noise_gain is set".into());
+            return Err(InputError::field(
+                field("noise_band_from_rad_s"),
+                "required when max_noise_gain is set",
+            ));
         }
         pos("max_torque_nm", self.max_torque_nm)?;
         pos("torque_step_rad", Some(self.torque_step_rad))?;
         pos("min_delay_margin_s", self.min_delay_margin_s)?;
         if let Some(z) = self.min_damping_ratio {
             if !(z.is_finite() && z > 0.0 && z <= 1.0) {
-                return Err(format!(
-                    "requirements.min_damping_ratio: value {z} is invalid (must be in (0, 1])"
-                ));
+                return Err(InputError::invalid(field("min_damping_ratio"), z, "must be in (0, 1]"));
             }
         }
         pos("damping_band_rad_s", self.damping_band_rad_s)?;
         if self.damping_band_rad_s.is_some() && self.min_damping_ratio.is_none() {
-            return Err("requirements.damping_band_rad_s: needs min_damping_ratio".into());
+            return Err(InputError::field(field("damping_band_rad_s"), "needs min_damping_ratio"));
         }
         pos("max_disturbance_settling_s", self.max_disturbance_settling_s)?;
         if !(self.disturbance_band_pct.is_finite()
             && self.disturbance_band_pct > 0.0
             && self.disturbance_band_pct < 100.0)
         {
-            return Err(format!(
-                "requirements.disturbance_band_pct: value {} is invalid (must be in (0, 100))",
-                self.disturbance_band_pct
+            return Err(InputError::invalid(
+                field("disturbance_band_pct"),
+                self.disturbance_band_pct,
+                "must be in (0, 100)",
             ));
         }
         if let Some(a) = self.min_disk_margin_alpha {
             if !(a.is_finite() && a > 0.0 && a < 2.0) {
-                return Err(format!(
-                    "requirements.min_disk_margin_alpha: value {a} is invalid (must be in (0, 2))"
-                ));
+                return Err(InputError::invalid(field("min_disk_margin_alpha"), a, "must be in (0, 2)"));
             }
         }
         pos("max_cs_gain", self.max_cs_gain)?;
         pos("cs_band_from_rad_s", self.cs_band_from_rad_s)?;
         if self.max_cs_gain.is_some() != self.cs_band_from_rad_s.is_some() {
-            return Err("requirements.cs_band_from_rad_s: give it together with max_cs_gain".into());
+            return Err(InputError::field(field("cs_band_from_rad_s"), "give it together with max_cs_gain"));
         }
         pos("sample_time_s", self.sample_time_s)?;
         if self.delay_samples > 100 {
-            return Err(format!(
-                "requirements.delay_samples: value {} is invalid (at most 100 samples)",
-                self.delay_samples
+            return Err(InputError::invalid(
+                field("delay_samples"),
+                self.delay_samples,
+                "at most 100 samples",
             ));
         }
         if let Some(n) = &self.nonlinear {
@@ -289,51 +290,46 @@ impl NonlinearAcceptance {
             .collect()
     }
 
-    /// Check the numbers make sense; the error names the field and value.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Check the numbers make sense; the error names the field
+    /// (`requirements.nonlinear.<name>`) and its value.
+    pub fn validate(&self) -> Result<(), InputError> {
         let field = |f: &str| format!("requirements.nonlinear.{f}");
         if self.steps_rad.is_empty() || self.steps_rad.len() > 20 {
-            return Err(format!("{}: give 1 to 20 step sizes", field("steps_rad")));
+            return Err(InputError::field(field("steps_rad"), "give 1 to 20 step sizes"));
         }
         for &v in &self.steps_rad {
             if !(v.is_finite() && v != 0.0 && v.abs() < 1.5) {
-                return Err(format!(
-                    "{}: value {v} is invalid (non-zero, |step| < 1.5 rad)",
-                    field("steps_rad")
-                ));
+                return Err(InputError::invalid(field("steps_rad"), v, "non-zero, |step| < 1.5 rad"));
             }
         }
         if self.k_nm_per_rad.is_empty() || self.k_nm_per_rad.len() > 20 {
-            return Err(format!("{}: give 1 to 20 stiffness values", field("k_nm_per_rad")));
+            return Err(InputError::field(field("k_nm_per_rad"), "give 1 to 20 stiffness values"));
         }
         for &v in &self.k_nm_per_rad {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "{}: value {v} is invalid (must be finite and > 0)",
-                    field("k_nm_per_rad")
-                ));
+                return Err(InputError::invalid(field("k_nm_per_rad"), v, "must be finite and > 0"));
             }
         }
         if let Some(masses) = &self.mass_kg {
             if masses.is_empty() || masses.len() > 20 {
-                return Err(format!("{}: give 1 to 20 masses", field("mass_kg")));
+                return Err(InputError::field(field("mass_kg"), "give 1 to 20 masses"));
             }
             if let Some(v) = masses.iter().find(|v| !(v.is_finite() && **v > 0.0)) {
-                return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field("mass_kg")));
+                return Err(InputError::invalid(field("mass_kg"), v, "must be finite and > 0"));
             }
         }
         for (name, v) in
             [("torque_limit_nm", self.torque_limit_nm), ("max_settling_time_s", self.max_settling_time_s)]
         {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{}: value {v} is invalid (must be finite and > 0)", field(name)));
+                return Err(InputError::invalid(field(name), v, "must be finite and > 0"));
             }
         }
         if !(self.max_overshoot_pct.is_finite() && self.max_overshoot_pct >= 0.0) {
-            return Err(format!(
-                "{}: value {} is invalid (must be finite and >= 0)",
+            return Err(InputError::invalid(
                 field("max_overshoot_pct"),
-                self.max_overshoot_pct
+                self.max_overshoot_pct,
+                "must be finite and >= 0",
             ));
         }
         Ok(())

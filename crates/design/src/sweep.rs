@@ -15,6 +15,7 @@
 //! - `settling_time_s`: 2 % settling time (`None` = never settles, infinite);
 //! - `overshoot_pct`: overshoot (`None` = unbounded or undefined).
 
+use crate::error::InputError;
 use crate::evaluate::{acceptance, ModelEvaluation};
 use crate::spec::{Objective, Requirements};
 use plant::FlexibleJoint;
@@ -237,15 +238,15 @@ fn from_eval(ev: &ModelEvaluation, k: f64, m: f64) -> SweepPoint {
     }
 }
 
-fn check_grid(name: &str, v: &[f64]) -> Result<(), String> {
+fn check_grid(name: &str, v: &[f64]) -> Result<(), InputError> {
     if v.is_empty() {
-        return Err(format!("{name}: no values"));
+        return Err(InputError::field(name, "no values"));
     }
     if let Some(x) = v.iter().find(|x| !(x.is_finite() && **x > 0.0)) {
-        return Err(format!("{name}: value {x} is invalid (must be finite and > 0)"));
+        return Err(InputError::invalid(name, x, "must be finite and > 0"));
     }
     if v.windows(2).any(|w| w[1] <= w[0]) {
-        return Err(format!("{name}: values must be strictly increasing"));
+        return Err(InputError::field(name, "values must be strictly increasing"));
     }
     Ok(())
 }
@@ -269,16 +270,20 @@ pub fn sweep(
     masses: &[f64],
     req: &Requirements,
     objective: Objective,
-) -> Result<SweepReport, String> {
+) -> Result<SweepReport, InputError> {
     let t0 = Instant::now();
     check_grid("k values", ks)?;
     let masses: Vec<f64> = if masses.is_empty() { vec![base.mass_kg] } else { masses.to_vec() };
     check_grid("mass values", &masses)?;
     let total = ks.len().checked_mul(masses.len()).filter(|n| *n <= MAX_POINTS).ok_or_else(|| {
-        format!("{} k values × {} masses exceeds {MAX_POINTS} points", ks.len(), masses.len())
+        InputError::Other(format!(
+            "{} k values × {} masses exceeds {MAX_POINTS} points",
+            ks.len(),
+            masses.len()
+        ))
     })?;
     req.validate()?;
-    base.validate().map_err(|e| format!("plant: {e}"))?;
+    base.validate().map_err(|e| InputError::field("plant", e.to_string()))?;
 
     // 1. The grid, mass-major, all points in parallel.
     let nk = ks.len();

@@ -47,7 +47,7 @@ pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
     let c = st.transfer_function(&p).map_err(|e| {
         format!("parameters: {} do not describe a valid {} controller: {e}", list(), r.structure)
     })?;
-    let stored = r.controller_tf()?;
+    let stored = r.controller_tf().map_err(|e| e.to_string())?;
     // Compare monic forms: the same controller whatever the normalization.
     let monic = |t: &plant::TransferFunction| -> (Vec<f64>, Vec<f64>) {
         let d0 = t.den().lead();

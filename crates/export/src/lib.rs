@@ -210,7 +210,7 @@ impl ExportModel {
         sampling: Option<Sampling>,
     ) -> Result<ExportModel, ExportError> {
         let res = ExportError::Result;
-        let controller = result.controller_tf().map_err(res)?;
+        let controller = result.controller_tf().map_err(|e| res(e.to_string()))?;
         consistency::check_parameters(result).map_err(res)?;
         let controller_zpk = controller.zpk().map_err(|e| res(format!("controller: {e}")))?;
         let mut plants = Vec::new();

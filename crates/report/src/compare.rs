@@ -160,8 +160,9 @@ fn serialize_complex<S: serde::Serializer>(z: &Complex64, s: S) -> Result<S::Ok,
 
 /// Compare plant alone and compensated loop on every model of `result`.
 pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
-    let c =
-        result.controller_tf().map_err(|m| PlantError::Invalid { field: "controller".into(), message: m })?;
+    let c = result
+        .controller_tf()
+        .map_err(|m| PlantError::Invalid { field: "controller".into(), message: m.to_string() })?;
     let mut models = Vec::with_capacity(result.models.len());
     for (i, m) in result.models.iter().enumerate() {
         let g = TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| PlantError::Invalid {
@@ -195,7 +196,7 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
 fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robustness>, PlantError> {
     let bx = result
         .uncertainty_box()
-        .map_err(|m| PlantError::Invalid { field: "uncertainty_box".into(), message: m })?;
+        .map_err(|m| PlantError::Invalid { field: "uncertainty_box".into(), message: m.to_string() })?;
     let Some(bx) = bx.filter(|b| b.is_continuous()) else { return Ok(None) };
     let req = &result.requirements;
     let box_check = design::box_search::check_box(c, &bx, req, result.objective, 12, 24)?;

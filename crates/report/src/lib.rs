@@ -11,6 +11,7 @@
 pub mod arm;
 pub mod compare;
 pub mod document;
+pub mod error;
 pub mod figure;
 pub mod figures;
 pub mod glyphs;
@@ -19,6 +20,7 @@ pub mod robustness;
 pub mod table;
 
 pub use compare::{compare, Comparison};
+pub use error::ReportError;
 /// The PNG codec the plots are encoded with, for callers that read them back
 /// (the end-to-end tests decode the PNGs and a browser screenshot with it).
 pub use png;
@@ -97,45 +99,48 @@ pub const MARKDOWN_FILE: &str = "summary.md";
 pub const JSON_FILE: &str = "comparison.json";
 
 /// Build the whole report of `result` (`source` names it in the documents).
-pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, String> {
-    let comparison = compare(result).map_err(|e| e.to_string())?;
+pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, ReportError> {
+    let comparison = compare(result)?;
     let c = result.controller_tf()?;
     let shown = figures::shown_models(&comparison, figures::MAX_SHOWN_MODELS);
     let loops: Vec<figures::ModelLoops> = shown
         .iter()
         .map(|&i| {
             let m = &result.models[i];
-            let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| e.to_string())?;
+            let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den)?;
             Ok(figures::ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), g })
         })
-        .collect::<Result<_, String>>()?;
+        .collect::<Result<_, ReportError>>()?;
     let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     let signals = if is_arm { figures::Signals::arm() } else { figures::Signals::generic() };
     let horizon = figures::horizon_s(&comparison);
     let tail = figures::tail_horizon_s(&comparison, &loops, horizon);
     let step_rad = opts.step_rad.unwrap_or(result.requirements.torque_step_rad);
     if !(step_rad.is_finite() && step_rad != 0.0) {
-        return Err(format!("step: {step_rad} rad is not a usable reference step"));
+        return Err(ReportError::Option {
+            option: "step",
+            message: format!("{step_rad} rad is not a usable reference step"),
+        });
     }
     if let Some(t) = opts.torque_limit_nm {
         if !(t.is_finite() && t > 0.0) {
-            return Err(format!("torque limit: {t} N·m is invalid (must be finite and > 0)"));
+            return Err(ReportError::Option {
+                option: "torque limit",
+                message: format!("{t} N·m is invalid (must be finite and > 0)"),
+            });
         }
     }
     // The nonlinear arm is watched longer: gravity (sin qa) is only undone by the integral action.
     let arm_horizon = (3.0 * horizon).clamp(5.0, 120.0);
     let arm_opts =
         arm::ArmOptions { step_rad, default_torque_limit_nm: opts.torque_limit_nm, horizon_s: arm_horizon };
-    let runs = if is_arm {
-        arm::simulate_all(result, &c, &arm_opts, &shown, &opts.physical).map_err(|e| e.to_string())?
-    } else {
-        Vec::new()
-    };
+    let runs =
+        if is_arm { arm::simulate_all(result, &c, &arm_opts, &shown, &opts.physical)? } else { Vec::new() };
     let mut figs = vec![
-        figures::bode(&comparison, &loops).map_err(|e| e.to_string())?,
-        figures::step(&comparison, &loops, horizon, tail, &signals).map_err(|e| e.to_string())?,
-        figures::nyquist(&comparison, &loops).map_err(|e| e.to_string())?,
-        figures::pole_zero(&comparison, &loops).map_err(|e| e.to_string())?,
+        figures::bode(&comparison, &loops)?,
+        figures::step(&comparison, &loops, horizon, tail, &signals)?,
+        figures::nyquist(&comparison, &loops)?,
+        figures::pole_zero(&comparison, &loops)?,
     ];
     if runs.iter().any(|r| r.nonlinear.is_some()) {
         figs.push(figures::nonlinear(&runs, arm_horizon));
@@ -153,8 +158,8 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     let mut rendered = Vec::new();
     let mut layouts = Vec::new();
     for f in figs {
-        let svg = plot::render_svg(&f)?;
-        let (png, layout) = plot::render_png_layout(&f)?;
+        let svg = plot::render_svg(&f).map_err(ReportError::Render)?;
+        let (png, layout) = plot::render_png_layout(&f).map_err(ReportError::Render)?;
         layouts.push((f.clone(), layout));
         files.push(OutputFile { name: format!("{}.svg", f.name), bytes: svg.clone().into_bytes() });
         files.push(OutputFile { name: format!("{}.png", f.name), bytes: png });
@@ -171,7 +176,7 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     };
     files.push(OutputFile { name: HTML_FILE.into(), bytes: document::html(&content).into_bytes() });
     files.push(OutputFile { name: MARKDOWN_FILE.into(), bytes: document::markdown(&content).into_bytes() });
-    let json = serde_json::to_string_pretty(&comparison).map_err(|e| e.to_string())?;
+    let json = serde_json::to_string_pretty(&comparison).map_err(|e| ReportError::Render(e.to_string()))?;
     files.push(OutputFile { name: JSON_FILE.into(), bytes: json.into_bytes() });
     Ok(Report { comparison, runs, shown, layouts, files })
 }

@@ -6,6 +6,7 @@
 //! from the controller with the design crate's acceptance rule
 //! ([`design::evaluate::acceptance`]), every metric computed.
 
+use crate::error::ReportError;
 use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
 use crate::figures::ModelLoops;
 use design::evaluate::{acceptance, ModelEvaluation};
@@ -26,7 +27,7 @@ struct Cell {
 
 /// The heat maps of a result whose box has exactly two continuous
 /// dimensions (None otherwise).
-pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Figure>, String> {
+pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Figure>, ReportError> {
     let Some(bx) = result.uncertainty_box()? else { return Ok(None) };
     let dims: Vec<_> = bx.dims.iter().filter(|d| d.interval.from < d.interval.to).copied().collect();
     if dims.len() != 2 || !bx.lists.is_empty() {
@@ -169,13 +170,16 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
 
 /// The load-disturbance response y = G/(1 + C·G) to a unit torque step, for
 /// the models shown, over `horizon_s` (long enough to see the ringing).
-pub fn disturbance(c: &TransferFunction, loops: &[ModelLoops], horizon_s: f64) -> Result<Figure, String> {
+pub fn disturbance(
+    c: &TransferFunction,
+    loops: &[ModelLoops],
+    horizon_s: f64,
+) -> Result<Figure, ReportError> {
     let mut items = Vec::new();
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
     for m in loops {
-        let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))
-            .map_err(|e| e.to_string())?;
-        let r = crate::figures::bounded_step_response(&gd, horizon_s, 3000).map_err(|e| e.to_string())?;
+        let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))?;
+        let r = crate::figures::bounded_step_response(&gd, horizon_s, 3000)?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
         for &(_, y) in &pts {
             if y.is_finite() {
