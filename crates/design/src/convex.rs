@@ -874,6 +874,76 @@ pub fn design_pid_fixed_filter(
 ) -> Result<ConvexPidResult, ConvexError> {
     let start = Instant::now();
     validate(plants, wf_rad_s, zf, s)?;
+    let kd_max = check_initial_point(plants, wf_rad_s, zf, x0, s)?;
+    let sp = Spec {
+        inv_ms: 1.0 / s.ms_max,
+        mt: if s.mt_max.is_finite() { Some(s.mt_max) } else { None },
+        disk: forbidden_disk(s.gm_db, s.pm_deg),
+        kd_max,
+    };
+    let res = resonances(plants)?;
+    let grid = design_grid(plants, wf_rad_s, s.grid_points)?;
+    let mut it = Iteration {
+        plants,
+        wf: wf_rad_s,
+        zf,
+        sp,
+        res,
+        grid,
+        x: x0,
+        iterations: 0,
+        solver_time: 0.0,
+        stalled_phase1: 0,
+        last_slack: f64::INFINITY,
+    };
+    let mut round = 0usize;
+    let (converged, checks) = loop {
+        let converged = it.run(s)?;
+        let (checks, bad) = exact_check(plants, it.x, wf_rad_s, zf, s)?;
+        let all_ok = checks.iter().all(|m| m.within_constraints);
+        if all_ok || round >= MAX_REFINEMENTS || it.iterations >= s.max_iterations {
+            break (converged, checks);
+        }
+        // Refine the grid at the frequencies where the exact check failed.
+        round += 1;
+        let before = it.grid.len();
+        for w in bad {
+            add_points(&mut it.grid, w);
+        }
+        finish_grid(&mut it.grid, &it.res);
+        if it.grid.len() == before {
+            break (converged, checks);
+        }
+    };
+    let per_model_stable: Vec<bool> = checks.iter().map(|m| m.stability == Stability::Stable).collect();
+    let within_constraints = checks.iter().all(|m| m.within_constraints);
+    Ok(ConvexPidResult {
+        kp: it.x[0],
+        ki: it.x[1],
+        kd: it.x[2],
+        wf_rad_s,
+        zf,
+        iterations: it.iterations,
+        solver_time_s: it.solver_time,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        converged,
+        per_model_stable,
+        per_model: checks,
+        within_constraints,
+        grid_size: it.grid.len(),
+    })
+}
+
+/// Check the initial point `x0` (finite gains ≥ 0, Kd within the noise
+/// bound, every loop exactly stable); returns the Kd bound implied by
+/// `max_noise_gain` (Kd·ωf² ≤ it).
+fn check_initial_point(
+    plants: &[TransferFunction],
+    wf_rad_s: f64,
+    zf: f64,
+    x0: [f64; 3],
+    s: &ConvexPidSettings,
+) -> Result<Option<f64>, ConvexError> {
     if x0.iter().any(|v| !(v.is_finite() && *v >= 0.0)) {
         return Err(ConvexError::Invalid {
             field: "x0".into(),
@@ -895,141 +965,127 @@ pub fn design_pid_fixed_filter(
             return Err(ConvexError::InitialPointNotStabilizing { model: i });
         }
     }
-    let sp = Spec {
-        inv_ms: 1.0 / s.ms_max,
-        mt: if s.mt_max.is_finite() { Some(s.mt_max) } else { None },
-        disk: forbidden_disk(s.gm_db, s.pm_deg),
-        kd_max,
-    };
-    let res = resonances(plants)?;
-    let mut grid = design_grid(plants, wf_rad_s, s.grid_points)?;
-    let mut x = x0;
-    let mut iterations = 0usize;
-    let mut solver_time = 0.0;
-    let mut converged;
-    let mut checks;
-    let mut round = 0usize;
-    // Phase-1 slacks must beat the spec by this much before phase 2 starts.
-    let d1 = 1e-3 * sp.inv_ms;
-    let d2 = 1e-3;
-    let mut stalled_phase1 = 0usize;
-    let mut last_slack = f64::INFINITY;
-    loop {
-        converged = false;
-        while iterations < s.max_iterations {
+    Ok(kd_max)
+}
+
+/// The state of the convex-concave procedure for one filter: the current
+/// iterate, the frequency grid, and the phase-1 progress.
+struct Iteration<'a> {
+    plants: &'a [TransferFunction],
+    wf: f64,
+    zf: f64,
+    sp: Spec,
+    /// The plants' lightly damped poles ([`resonances`]): frequency, rad/s,
+    /// and whether the pole is on the jω axis.
+    res: Vec<(f64, bool)>,
+    grid: Vec<f64>,
+    /// Current [Kp, Ki, Kd].
+    x: [f64; 3],
+    /// SOCP solves so far.
+    iterations: usize,
+    /// Solver time so far, seconds.
+    solver_time: f64,
+    /// Consecutive phase-1 steps without slack progress.
+    stalled_phase1: usize,
+    last_slack: f64,
+}
+
+impl Iteration<'_> {
+    /// Convex-concave steps on the current grid until Ki changes by less
+    /// than `tol` relative (true), the solver fails after progress or no
+    /// stable step is found, or the SOCP budget ends (false).
+    fn run(&mut self, s: &ConvexPidSettings) -> Result<bool, ConvexError> {
+        // Phase-1 slacks must beat the spec by this much before phase 2 starts.
+        let d1 = 1e-3 * self.sp.inv_ms;
+        let d2 = 1e-3;
+        while self.iterations < s.max_iterations {
             // The grid of this iteration: base grid plus points around the
             // controller's zero pair, where a near-cancellation of a plant
             // mode could otherwise slip between grid points.
-            let mut g_it = grid.clone();
-            densify_controller_zeros(&mut g_it, &x, &res);
-            let coeffs = loop_coeffs(plants, wf_rad_s, zf, &g_it);
-            let (v1, v2) = violations(&coeffs, &x, &sp);
+            let mut g_it = self.grid.clone();
+            densify_controller_zeros(&mut g_it, &self.x, &self.res);
+            let coeffs = loop_coeffs(self.plants, self.wf, self.zf, &g_it);
+            let (v1, v2) = violations(&coeffs, &self.x, &self.sp);
             // Residual violations at solver accuracy do not need phase 1.
             let phase1 = v1 > 1e-7 || v2 > 1e-7;
             if phase1 {
-                if v1 >= sp.inv_ms {
-                    return Err(ConvexError::InitialPointNotStabilizing { model: 0 });
-                }
-                let slack = v1.max(0.0) + v2.max(0.0);
-                if slack >= last_slack - 1e-6 * (1.0 + last_slack) {
-                    stalled_phase1 += 1;
-                } else {
-                    stalled_phase1 = 0;
-                }
-                last_slack = slack;
-                if stalled_phase1 >= 3 {
-                    return Err(ConvexError::SpecificationInfeasible {
-                        iterations,
-                        slack_ms: v1.max(0.0),
-                        slack_other: v2.max(0.0),
-                    });
-                }
+                self.phase1_progress(v1, v2)?;
             }
-            iterations += 1;
+            self.iterations += 1;
             let slack = if phase1 {
                 // t1 ≤ current |S|-row violation < 1/Ms keeps −1 excluded.
                 Some((v1.max(0.0) + 1e-9, v2.max(0.0) + 1e-9, -d1, -d2))
             } else {
                 None
             };
-            let out = match solve_socp_active(&coeffs, &x, &sp, slack, iterations) {
+            let out = match solve_socp_active(&coeffs, &self.x, &self.sp, slack, self.iterations) {
                 Ok(o) => o,
-                Err(e) if !phase1 && iterations > 1 => {
-                    // A numerical failure after progress: keep the last iterate.
-                    let _ = e;
-                    break;
-                }
+                // A numerical failure after progress: keep the last iterate.
+                Err(_) if !phase1 && self.iterations > 1 => return Ok(false),
                 Err(e) => return Err(e),
             };
-            solver_time += out.time;
+            self.solver_time += out.time;
             let xn = [out.x[0].max(0.0), out.x[1].max(0.0), out.x[2].max(0.0)];
-            // Exact stability of the step; backtrack along the segment (every
-            // point of it is feasible for this convex problem) if needed, and
-            // remember the frequencies of the offending closed-loop poles.
-            let mut theta = 1.0;
-            let mut accepted = None;
-            for _ in 0..8 {
-                let xt = [
-                    x[0] + theta * (xn[0] - x[0]),
-                    x[1] + theta * (xn[1] - x[1]),
-                    x[2] + theta * (xn[2] - x[2]),
-                ];
-                let bad = unstable_pole_freqs(plants, xt, wf_rad_s, zf)?;
-                if bad.is_empty() {
-                    accepted = Some(xt);
-                    break;
-                }
-                for w in bad {
-                    add_points(&mut grid, w);
-                }
-                theta *= 0.5;
-            }
-            finish_grid(&mut grid, &res);
-            let Some(xt) = accepted else {
-                // No stable point on the step: x is the last exactly stable iterate.
-                break;
-            };
-            let dk = (xt[1] - x[1]).abs();
-            x = xt;
-            if !phase1 && theta == 1.0 && dk <= s.tol * x[1].abs().max(1e-300) {
-                converged = true;
-                break;
+            // No stable point on the step: x is the last exactly stable iterate.
+            let Some((xt, theta)) = self.stable_step(xn)? else { return Ok(false) };
+            let dk = (xt[1] - self.x[1]).abs();
+            self.x = xt;
+            if !phase1 && theta == 1.0 && dk <= s.tol * self.x[1].abs().max(1e-300) {
+                return Ok(true);
             }
         }
-        let (c, bad) = exact_check(plants, x, wf_rad_s, zf, s)?;
-        checks = c;
-        let all_ok = checks.iter().all(|m| m.within_constraints);
-        if all_ok || round >= MAX_REFINEMENTS || iterations >= s.max_iterations {
-            break;
-        }
-        // Refine the grid at the frequencies where the exact check failed.
-        round += 1;
-        let before = grid.len();
-        for w in bad {
-            add_points(&mut grid, w);
-        }
-        finish_grid(&mut grid, &res);
-        if grid.len() == before {
-            break;
-        }
+        Ok(false)
     }
-    let per_model_stable: Vec<bool> = checks.iter().map(|m| m.stability == Stability::Stable).collect();
-    let within_constraints = checks.iter().all(|m| m.within_constraints);
-    Ok(ConvexPidResult {
-        kp: x[0],
-        ki: x[1],
-        kd: x[2],
-        wf_rad_s,
-        zf,
-        iterations,
-        solver_time_s: solver_time,
-        wall_time_s: start.elapsed().as_secs_f64(),
-        converged,
-        per_model_stable,
-        per_model: checks,
-        within_constraints,
-        grid_size: grid.len(),
-    })
+
+    /// Phase-1 bookkeeping at the violations `v1` (|S| rows) and `v2` (the
+    /// other rows): an error when −1 is no longer excluded, or when the slack
+    /// has not decreased for three steps (the specification looks infeasible).
+    fn phase1_progress(&mut self, v1: f64, v2: f64) -> Result<(), ConvexError> {
+        if v1 >= self.sp.inv_ms {
+            return Err(ConvexError::InitialPointNotStabilizing { model: 0 });
+        }
+        let slack = v1.max(0.0) + v2.max(0.0);
+        if slack >= self.last_slack - 1e-6 * (1.0 + self.last_slack) {
+            self.stalled_phase1 += 1;
+        } else {
+            self.stalled_phase1 = 0;
+        }
+        self.last_slack = slack;
+        if self.stalled_phase1 >= 3 {
+            return Err(ConvexError::SpecificationInfeasible {
+                iterations: self.iterations,
+                slack_ms: v1.max(0.0),
+                slack_other: v2.max(0.0),
+            });
+        }
+        Ok(())
+    }
+
+    /// The step from x toward the solution `xn`, with exact stability:
+    /// backtracked along the segment (every point of it is feasible for this
+    /// convex problem), halving at most 8 times, the frequencies of the
+    /// offending closed-loop poles added to the grid. The stable point and
+    /// its fraction θ of the step, or None when no tried point is stable.
+    fn stable_step(&mut self, xn: [f64; 3]) -> Result<Option<([f64; 3], f64)>, ConvexError> {
+        let x = self.x;
+        let mut theta = 1.0;
+        let mut accepted = None;
+        for _ in 0..8 {
+            let xt =
+                [x[0] + theta * (xn[0] - x[0]), x[1] + theta * (xn[1] - x[1]), x[2] + theta * (xn[2] - x[2])];
+            let bad = unstable_pole_freqs(self.plants, xt, self.wf, self.zf)?;
+            if bad.is_empty() {
+                accepted = Some((xt, theta));
+                break;
+            }
+            for w in bad {
+                add_points(&mut self.grid, w);
+            }
+            theta *= 0.5;
+        }
+        finish_grid(&mut self.grid, &self.res);
+        Ok(accepted)
+    }
 }
 
 /// Search a small grid of gains for an initial point `[Kp, Ki, Kd]` that
