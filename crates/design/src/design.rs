@@ -26,27 +26,7 @@ pub const MAX_DESIGN_MODELS: usize = 200;
 /// frequencies × filters); above it the warm start is skipped, saying why.
 pub const MAX_CONVEX_MODELS: usize = 24;
 
-/// A named parameter value with its unit.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct NamedValue {
-    /// Parameter name, e.g. "kp" or "notch.wn_rad_s".
-    pub name: String,
-    /// Value.
-    pub value: f64,
-    /// Unit.
-    pub unit: String,
-}
-
-/// The controller as coefficients (descending powers of s).
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ControllerCoefficients {
-    /// Structure name.
-    pub structure: String,
-    /// Numerator coefficients.
-    pub num: Vec<f64>,
-    /// Denominator coefficients.
-    pub den: Vec<f64>,
-}
+pub use crate::result_file::{ControllerCoefficients, NamedValue};
 
 /// One model's evaluation in a result.
 #[derive(Debug, Clone, Serialize)]
@@ -101,12 +81,13 @@ pub struct ConvexSummary {
     pub error: Option<String>,
 }
 
-/// Everything a design run produces; serialized as the result JSON.
+/// Everything a design run produces; serialized as the result JSON, which
+/// [`crate::result_file::ResultFile`] reads back.
 #[derive(Debug, Clone, Serialize)]
 pub struct DesignResult {
     /// Format marker for files: always [`crate::result_file::RESULT_FORMAT`].
     pub format: &'static str,
-    /// Format version.
+    /// Format version: [`crate::result_file::RESULT_VERSION`].
     pub version: u32,
     /// Structure name.
     pub structure: String,
@@ -647,7 +628,7 @@ fn build_result(
     };
     DesignResult {
         format: crate::result_file::RESULT_FORMAT,
-        version: 2,
+        version: crate::result_file::RESULT_VERSION,
         structure: st.name(),
         formula: st.formula(),
         parameters: st

@@ -1,21 +1,31 @@
-//! Reading a design result back (the `RESULT.json` written by `flexloop
-//! design`) for comparison, export and reports. Only what downstream tools
-//! need is read; the evaluation itself is recomputed from the controller and
-//! the plants, so a result file cannot smuggle in stale numbers.
+//! The result file (`RESULT.json`, written by `flexloop design` from
+//! [`crate::design::DesignResult`]) and reading it back for comparison,
+//! export and reports. The format marker, the version and the entries both
+//! sides share ([`NamedValue`], [`ControllerCoefficients`], the plant's
+//! [`TfSpec`]) are defined here once. Only what downstream tools need is
+//! read; the evaluation itself is recomputed from the controller and the
+//! plants, so a result file cannot smuggle in stale numbers.
 
 use crate::error::InputError;
 use crate::model_set::{PlantSpec, TfSpec};
 use crate::spec::{Objective, Requirements};
 use plant::TransferFunction;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// The format marker every result file carries.
 pub const RESULT_FORMAT: &str = "flexloop-design-result";
 
+/// The version of the result files written.
+pub const RESULT_VERSION: u32 = 2;
+
+/// The oldest version still read (version 1 lacks the uncertainty box, the
+/// box check, the nonlinear acceptance and each model's physical parameters).
+pub const OLDEST_RESULT_VERSION: u32 = 1;
+
 /// A named parameter value with its unit.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct ParameterEntry {
-    /// Parameter name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NamedValue {
+    /// Parameter name, e.g. "kp" or "notch.wn_rad_s".
     pub name: String,
     /// Value.
     pub value: f64,
@@ -23,9 +33,9 @@ pub struct ParameterEntry {
     pub unit: String,
 }
 
-/// The controller coefficients, descending powers of s.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct ControllerEntry {
+/// The controller as coefficients (descending powers of s).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControllerCoefficients {
     /// Structure name, e.g. "pid2".
     pub structure: String,
     /// Numerator coefficients.
@@ -34,7 +44,8 @@ pub struct ControllerEntry {
     pub den: Vec<f64>,
 }
 
-/// One model of the set as stored in the result.
+/// One model of the set as read back from the result (the label, stiffness
+/// and plant of [`crate::design::ModelResult`]).
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 pub struct ModelEntry {
     /// Label, e.g. "k=31".
@@ -51,8 +62,7 @@ pub struct ModelEntry {
 pub struct ResultFile {
     /// Must equal [`RESULT_FORMAT`].
     pub format: String,
-    /// Format version: 1, or 2 (adds the uncertainty box, the box check, the
-    /// nonlinear acceptance and each model's physical parameters).
+    /// Format version, [`OLDEST_RESULT_VERSION`] to [`RESULT_VERSION`].
     pub version: u32,
     /// Structure name.
     pub structure: String,
@@ -61,9 +71,9 @@ pub struct ResultFile {
     pub formula: String,
     /// Parameters with units.
     #[serde(default)]
-    pub parameters: Vec<ParameterEntry>,
+    pub parameters: Vec<NamedValue>,
     /// The controller.
-    pub controller: ControllerEntry,
+    pub controller: ControllerCoefficients,
     /// The nominal plant (physical parameters for the nonlinear simulation).
     pub plant: PlantSpec,
     /// Requirements the design was checked against.
@@ -134,15 +144,14 @@ impl ResultFile {
         }
         // The version first, whatever its JSON type, so that `-1` or `"1"` is
         // reported as an unsupported version rather than as a type error.
+        let supported = format!("expected {OLDEST_RESULT_VERSION} or {RESULT_VERSION}");
+        let readable = |n: u64| (u64::from(OLDEST_RESULT_VERSION)..=u64::from(RESULT_VERSION)).contains(&n);
         match v.get("version") {
-            Some(n) if matches!(n.as_u64(), Some(1 | 2)) => {}
+            Some(n) if n.as_u64().is_some_and(readable) => {}
             Some(other) => {
-                return Err(InputError::field(
-                    "version",
-                    format!("{other} is not supported (expected 1 or 2)"),
-                ))
+                return Err(InputError::field("version", format!("{other} is not supported ({supported})")))
             }
-            None => return Err(InputError::field("version", "missing (expected 1 or 2)")),
+            None => return Err(InputError::field("version", format!("missing ({supported})"))),
         }
         // A type error names its JSON path, e.g. `controller.num[0]: invalid type: null, expected f64`.
         let r: ResultFile = serde_path_to_error::deserialize(v).map_err(|e| {
