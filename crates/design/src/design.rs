@@ -26,7 +26,7 @@ pub const MAX_DESIGN_MODELS: usize = 200;
 /// frequencies × filters); above it the warm start is skipped, saying why.
 pub const MAX_CONVEX_MODELS: usize = 24;
 
-pub use crate::result_file::{ControllerCoefficients, NamedValue};
+pub use crate::result_file::{ControllerCoefficients, NamedValue, ResultSchema, Sections};
 
 /// One model's evaluation in a result.
 #[derive(Debug, Clone, Serialize)]
@@ -81,59 +81,20 @@ pub struct ConvexSummary {
     pub error: Option<String>,
 }
 
-/// Everything a design run produces; serialized as the result JSON, which
-/// [`crate::result_file::ResultFile`] reads back.
-#[derive(Debug, Clone, Serialize)]
-pub struct DesignResult {
-    /// Format marker for files: always [`crate::result_file::RESULT_FORMAT`].
-    pub format: &'static str,
-    /// Format version: [`crate::result_file::RESULT_VERSION`].
-    pub version: u32,
-    /// Structure name.
-    pub structure: String,
-    /// The structure's formula.
-    pub formula: String,
-    /// Parameter values with units.
-    pub parameters: Vec<NamedValue>,
-    /// The controller transfer function.
-    pub controller: ControllerCoefficients,
-    /// Nominal plant specification.
-    pub plant: PlantSpec,
-    /// Requirements checked.
-    pub requirements: Requirements,
-    /// Objective minimized.
-    pub objective: Objective,
-    /// Worst-case objective over the models (seconds for settling time), when defined on all.
-    pub worst_objective: Option<f64>,
-    /// The continuous uncertainty box the design was made for (flexible-joint
-    /// plants with interval parameters).
-    pub uncertainty_box: Option<UncertaintyBox>,
-    /// Per-scenario evaluation (the models designed on: the model set's
-    /// scenarios and the worst points the box search added).
-    pub models: Vec<ModelResult>,
-    /// The box as checked by the final certification (grid with refinement).
-    pub box_check: Option<BoxCheck>,
-    /// The proof over the continuous box of stability, GM and PM
-    /// ([`crate::box_certify`]), for an arm box of stiffness, mass and angle.
-    pub box_proof: Option<crate::box_certify::BoxCertificate>,
-    /// The nonlinear-arm acceptance, when required.
-    pub nonlinear: Option<NonlinearCheck>,
-    /// The design rounds that searched the box and added scenarios.
-    pub rounds: Vec<RoundSummary>,
-    /// How "certified" was established, in words.
-    pub certification_method: String,
-    /// True only when every requirement holds on every scenario, at every
-    /// point of the box as checked, and on the nonlinear arm.
-    pub certified: bool,
-    /// Every failing requirement, with where and by how much.
-    pub failing: Vec<String>,
-    /// The requirement failing by the most, when not certified.
-    pub binding_requirement: Option<String>,
-    /// Optimizer statistics.
-    pub optimizer: OptimizerStats,
-    /// Convex path result, when it ran.
-    pub convex: Option<ConvexSummary>,
+/// The sections of the result as a design run writes them: the box, each
+/// model's evaluation, and every evaluated section.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Written;
+
+impl Sections for Written {
+    type UncertaintyBox = Option<UncertaintyBox>;
+    type Model = ModelResult;
+    type Evaluated<T: std::fmt::Debug + Clone> = T;
 }
+
+/// Everything a design run produces; serialized as the result JSON (the
+/// schema [`ResultSchema`], which [`crate::result_file::ResultFile`] reads back).
+pub type DesignResult = ResultSchema<Written>;
 
 /// One design round: the box searched for the current design, the worst
 /// points added as scenarios.
@@ -627,7 +588,7 @@ fn build_result(
         ),
     };
     DesignResult {
-        format: crate::result_file::RESULT_FORMAT,
+        format: crate::result_file::RESULT_FORMAT.into(),
         version: crate::result_file::RESULT_VERSION,
         structure: st.name(),
         formula: st.formula(),

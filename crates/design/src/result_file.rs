@@ -57,10 +57,37 @@ pub struct ModelEntry {
     pub plant: TfSpec,
 }
 
-/// What downstream tools read from a result file.
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-pub struct ResultFile {
-    /// Must equal [`RESULT_FORMAT`].
+/// The result file's schema: every field in the order written. A design run
+/// writes it with the [`Written`](crate::design::Written) sections ([`crate::design::DesignResult`]);
+/// downstream tools read it back with the [`Read`] sections
+/// ([`ResultFile`]), which skip what is recomputed from the controller and
+/// the plants (the evaluation, the box check and proof, the nonlinear runs,
+/// the optimizer statistics). A field that version 1 lacks is optional when
+/// read.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(bound(
+    serialize = "S::UncertaintyBox: Serialize, S::Model: Serialize, S::Evaluated<Option<f64>>: Serialize, \
+                 S::Evaluated<Option<crate::box_search::BoxCheck>>: Serialize, \
+                 S::Evaluated<Option<crate::box_certify::BoxCertificate>>: Serialize, \
+                 S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>: Serialize, \
+                 S::Evaluated<Vec<crate::design::RoundSummary>>: Serialize, S::Evaluated<String>: Serialize, \
+                 S::Evaluated<Vec<String>>: Serialize, S::Evaluated<Option<String>>: Serialize, \
+                 S::Evaluated<crate::design::OptimizerStats>: Serialize, \
+                 S::Evaluated<Option<crate::design::ConvexSummary>>: Serialize",
+    deserialize = "S::UncertaintyBox: Deserialize<'de> + Default, S::Model: Deserialize<'de>, \
+                   S::Evaluated<Option<f64>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<crate::box_search::BoxCheck>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<crate::box_certify::BoxCertificate>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Vec<crate::design::RoundSummary>>: Deserialize<'de> + Default, \
+                   S::Evaluated<String>: Deserialize<'de> + Default, \
+                   S::Evaluated<Vec<String>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<String>>: Deserialize<'de> + Default, \
+                   S::Evaluated<crate::design::OptimizerStats>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<crate::design::ConvexSummary>>: Deserialize<'de> + Default"
+))]
+pub struct ResultSchema<S: Sections> {
+    /// Format marker: [`RESULT_FORMAT`].
     pub format: String,
     /// Format version, [`OLDEST_RESULT_VERSION`] to [`RESULT_VERSION`].
     pub version: u32,
@@ -69,26 +96,85 @@ pub struct ResultFile {
     /// The structure's formula.
     #[serde(default)]
     pub formula: String,
-    /// Parameters with units.
+    /// Parameter values with units.
     #[serde(default)]
     pub parameters: Vec<NamedValue>,
-    /// The controller.
+    /// The controller transfer function.
     pub controller: ControllerCoefficients,
-    /// The nominal plant (physical parameters for the nonlinear simulation).
+    /// Nominal plant specification (physical parameters for the nonlinear simulation).
     pub plant: PlantSpec,
-    /// Requirements the design was checked against.
+    /// Requirements checked.
     pub requirements: Requirements,
-    /// Objective.
+    /// Objective minimized.
     pub objective: Objective,
-    /// Models of the set.
-    pub models: Vec<ModelEntry>,
-    /// Whether the design was certified when written.
-    pub certified: bool,
-    /// The continuous uncertainty box the design was made for (version 2),
-    /// as written by [`crate::model_set::UncertaintyBox`]'s serialization.
+    /// Worst-case objective over the models (seconds for settling time), when defined on all.
     #[serde(default)]
-    pub uncertainty_box: Option<serde_json::Value>,
+    pub worst_objective: S::Evaluated<Option<f64>>,
+    /// The continuous uncertainty box the design was made for (flexible-joint
+    /// plants with interval parameters; version 2).
+    #[serde(default)]
+    pub uncertainty_box: S::UncertaintyBox,
+    /// Per-scenario evaluation (the models designed on: the model set's
+    /// scenarios and the worst points the box search added).
+    pub models: Vec<S::Model>,
+    /// The box as checked by the final certification (grid with refinement).
+    #[serde(default)]
+    pub box_check: S::Evaluated<Option<crate::box_search::BoxCheck>>,
+    /// The proof over the continuous box of stability, GM and PM
+    /// ([`crate::box_certify`]), for an arm box of stiffness, mass and angle.
+    #[serde(default)]
+    pub box_proof: S::Evaluated<Option<crate::box_certify::BoxCertificate>>,
+    /// The nonlinear-arm acceptance, when required.
+    #[serde(default)]
+    pub nonlinear: S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>,
+    /// The design rounds that searched the box and added scenarios.
+    #[serde(default)]
+    pub rounds: S::Evaluated<Vec<crate::design::RoundSummary>>,
+    /// How "certified" was established, in words.
+    #[serde(default)]
+    pub certification_method: S::Evaluated<String>,
+    /// True only when every requirement holds on every scenario, at every
+    /// point of the box as checked, and on the nonlinear arm (when written).
+    pub certified: bool,
+    /// Every failing requirement, with where and by how much.
+    #[serde(default)]
+    pub failing: S::Evaluated<Vec<String>>,
+    /// The requirement failing by the most, when not certified.
+    #[serde(default)]
+    pub binding_requirement: S::Evaluated<Option<String>>,
+    /// Optimizer statistics.
+    #[serde(default)]
+    pub optimizer: S::Evaluated<crate::design::OptimizerStats>,
+    /// Convex path result, when it ran.
+    #[serde(default)]
+    pub convex: S::Evaluated<Option<crate::design::ConvexSummary>>,
 }
+
+/// The sections of a [`ResultSchema`] that differ between the result a
+/// design run writes and the one tools read back.
+pub trait Sections {
+    /// The uncertainty box.
+    type UncertaintyBox: std::fmt::Debug + Clone;
+    /// One model of the set.
+    type Model: std::fmt::Debug + Clone;
+    /// A section computed by the design run (its evaluation and statistics).
+    type Evaluated<T: std::fmt::Debug + Clone>: std::fmt::Debug + Clone;
+}
+
+/// The sections as read back: the uncertainty box as JSON (parsed and
+/// validated by [`ResultFile::uncertainty_box`]), each model's label,
+/// stiffness and plant ([`ModelEntry`]), and the evaluated sections skipped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Read;
+
+impl Sections for Read {
+    type UncertaintyBox = Option<serde_json::Value>;
+    type Model = ModelEntry;
+    type Evaluated<T: std::fmt::Debug + Clone> = serde::de::IgnoredAny;
+}
+
+/// What downstream tools read from a result file.
+pub type ResultFile = ResultSchema<Read>;
 
 impl ResultFile {
     /// The uncertainty box of the result (None when the design had no
