@@ -175,7 +175,7 @@ fn verdict(s: &LoopSummary, gm_req: f64, pm_req: f64) -> String {
         }
     }
     for c in s.checks.iter().filter(|c| !c.pass && !HEADLINE_REQUIREMENTS.contains(&c.requirement)) {
-        why.push(format!("{} ({})", c.requirement, c.required));
+        why.push(c.requirement.to_string());
     }
     match (s.meets_requirements, why.is_empty()) {
         (true, _) => format!(
