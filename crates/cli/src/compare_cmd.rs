@@ -91,15 +91,14 @@ fn print_robustness(r: &report::compare::Robustness) {
         );
         crate::render::nonlinear_runs(n, "    ");
     }
-    let failing: Vec<&str> = r.box_check.failing().map(|w| w.requirement.as_str()).collect();
+    let mut failing: Vec<&str> = r.box_check.failing().map(|w| w.requirement.as_str()).collect();
+    if r.nonlinear.as_ref().is_some_and(|n| !n.pass) {
+        failing.push("nonlinear arm");
+    }
     if r.pass {
         crate::outln!("meets the specification over the box: yes");
     } else {
-        crate::outln!(
-            "meets the specification over the box: NO ({}{})",
-            failing.join(", "),
-            if r.nonlinear.as_ref().is_some_and(|n| !n.pass) { ", nonlinear arm" } else { "" }
-        );
+        crate::outln!("meets the specification over the box: NO ({})", failing.join(", "));
     }
 }
 

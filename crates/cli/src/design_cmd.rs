@@ -324,10 +324,10 @@ fn print_certification(r: &DesignResult, verbose: bool) {
     }
     if let Some(n) = &r.nonlinear {
         crate::outln!(
-            "  nonlinear arm (sin qa, ±{} N·m): steps {:?} rad at k = {:?} N·m/rad, 2 % settling ≤ {} s, overshoot ≤ {} %",
+            "  nonlinear arm (sin qa, ±{} N·m): steps {:?} rad at {}, 2 % settling ≤ {} s, overshoot ≤ {} %",
             n.acceptance.torque_limit_nm,
             n.acceptance.steps_rad,
-            n.acceptance.k_nm_per_rad,
+            n.arms_text(),
             n.acceptance.max_settling_time_s,
             n.acceptance.max_overshoot_pct
         );

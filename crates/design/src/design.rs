@@ -556,8 +556,8 @@ fn build_result(
     if let Some(n) = &v.nonlinear {
         for r in n.runs.iter().filter(|r| !r.pass) {
             failing.push(format!(
-                "nonlinear arm, k = {} N·m/rad, {} rad step: {}",
-                r.k_nm_per_rad,
+                "nonlinear arm, {}, {} rad step: {}",
+                r.arm_label(n.masses_listed()),
                 r.step_rad,
                 r.note.clone().unwrap_or_default()
             ));

@@ -56,7 +56,35 @@ pub struct NonlinearCheck {
     pub pass: bool,
 }
 
+impl NonlinearRun {
+    /// The simulated arm in words: "k = 10 N·m/rad", with ", M = 0.3 kg" when
+    /// the acceptance lists masses.
+    pub fn arm_label(&self, masses_listed: bool) -> String {
+        let mut s = format!("k = {} N·m/rad", plant::fmt_g(self.k_nm_per_rad));
+        if masses_listed {
+            s.push_str(&format!(", M = {} kg", plant::fmt_g(self.mass_kg)));
+        }
+        s
+    }
+}
+
 impl NonlinearCheck {
+    /// The arms of the acceptance in words: "k = [10.0, 31.0, 55.0] N·m/rad",
+    /// with " × M = [0.3, 1.2] kg" when it lists masses.
+    pub fn arms_text(&self) -> String {
+        let a = &self.acceptance;
+        let mut s = format!("k = {:?} N·m/rad", a.k_nm_per_rad);
+        if let Some(m) = &a.mass_kg {
+            s.push_str(&format!(" × M = {m:?} kg"));
+        }
+        s
+    }
+
+    /// True when the acceptance lists payload masses.
+    pub fn masses_listed(&self) -> bool {
+        self.acceptance.mass_kg.is_some()
+    }
+
     /// Worst settling time over the runs, seconds (None if any never settles).
     pub fn worst_settling_s(&self) -> Option<f64> {
         self.runs.iter().try_fold(0.0_f64, |a, r| r.settling_time_s.map(|t| a.max(t)))

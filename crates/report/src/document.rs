@@ -153,10 +153,10 @@ fn headline(c: &Content) -> Vec<String> {
         if let Some(n) = &rb.nonlinear {
             let pass = n.runs.iter().filter(|r| r.pass).count();
             v.push(format!(
-                "Nonlinear arm (±{} N·m, steps {:?} rad at k = {:?} N·m/rad): {pass} of {} runs settle within {} s with at most {} % overshoot{}",
+                "Nonlinear arm (±{} N·m, steps {:?} rad at {}): {pass} of {} runs settle within {} s with at most {} % overshoot{}",
                 fmt_sig(n.acceptance.torque_limit_nm, 4),
                 n.acceptance.steps_rad,
-                n.acceptance.k_nm_per_rad,
+                n.arms_text(),
                 n.runs.len(),
                 fmt_sig(n.acceptance.max_settling_time_s, 4),
                 fmt_sig(n.acceptance.max_overshoot_pct, 4),
