@@ -34,8 +34,6 @@ fn ok_json(args: &[&str]) -> Value {
         .unwrap_or_else(|e| panic!("{args:?}: stdout is not JSON ({e}): {}", stdout(&o)))
 }
 
-/// A fresh scratch directory for one test.
-
 fn get<'a>(v: &'a Value, path: &str) -> &'a Value {
     let mut cur = v;
     for k in path.split('.') {

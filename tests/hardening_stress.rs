@@ -28,6 +28,9 @@ fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
 }
 
 /// A loop in factored form: gain·Π(s − zᵢ)/Π(s − pᵢ), evaluated factor by factor.
+/// Crossings found on a grid: (frequency rad/s, value there).
+type Crossings = Vec<(f64, f64)>;
+
 struct Factored {
     gain: f64,
     zeros: Vec<Complex64>,
@@ -54,7 +57,7 @@ impl Factored {
         .unwrap()
     }
     /// Gain crossovers and phase crossovers by a dense log grid + bisection on the factored form.
-    fn crossings(&self, lo: f64, hi: f64, n: usize) -> (Vec<(f64, f64)>, Vec<(f64, f64)>) {
+    fn crossings(&self, lo: f64, hi: f64, n: usize) -> (Crossings, Crossings) {
         let w = |i: usize| 10f64.powf(lo + (hi - lo) * i as f64 / n as f64);
         let bis = |mut a: f64, mut b: f64, f: &dyn Fn(f64) -> f64| {
             let sa = f(a) > 0.0;
@@ -179,7 +182,7 @@ fn repeated_poles_multiplicity_3_to_5() {
         TransferFunction::from_polys(Poly::constant(1.0), Poly::from_roots(&[Complex64::new(-1.0, 0.0); 3]))
             .unwrap();
     let si = step_info(&g).unwrap();
-    let env = |t: f64| (-t as f64).exp() * (1.0 + t + t * t / 2.0);
+    let env = |t: f64| (-t).exp() * (1.0 + t + t * t / 2.0);
     let (mut a, mut b) = (1.0, 20.0);
     for _ in 0..200 {
         let m = 0.5 * (a + b);
@@ -208,7 +211,7 @@ fn twentieth_order_loop() {
     }
     // DC gain of Π 1/(s − p) is 1/Π|p|²; normalize so |L(0)| = 3.
     let dc: f64 = poles.iter().map(|p| p.norm()).product();
-    let zeros: Vec<Complex64> = (0..6).map(|i| Complex64::new(-1.0 * 3f64.powi(i), 0.0)).collect();
+    let zeros: Vec<Complex64> = (0..6).map(|i| Complex64::new(-3f64.powi(i), 0.0)).collect();
     let zprod: f64 = zeros.iter().map(|z| z.norm()).product();
     let f = Factored { gain: 3.0 * dc / zprod, zeros, poles };
     let l = f.tf();
@@ -230,11 +233,10 @@ fn time_constants_from_1e_minus_4_to_1e4_seconds() {
     // G = 1/((1e-4 s + 1)(s + 1)(1e4 s + 1)): poles −1e4, −1, −1e-4 (eight decades apart).
     let g = tf(
         &[1.0],
-        &Poly::from_coeffs(vec![1e-4, 1.0])
+        Poly::from_coeffs(vec![1e-4, 1.0])
             .mul(&Poly::from_coeffs(vec![1.0, 1.0]))
             .mul(&Poly::from_coeffs(vec![1e4, 1.0]))
-            .coeffs()
-            .to_vec(),
+            .coeffs(),
     );
     let mut poles = g.poles().unwrap();
     poles.sort_by(|a, b| a.re.total_cmp(&b.re));

@@ -598,6 +598,10 @@ fn solve_socp_active(
     }
 }
 
+/// One affine row of a cone constraint: sparse coefficients (variable index,
+/// value) and the constant term.
+type ConeRow = (Vec<(usize, f64)>, f64);
+
 /// Outcome of one SOCP.
 struct SocpOut {
     x: Vec<f64>,
@@ -618,8 +622,8 @@ fn solve_socp(
 ) -> Result<SocpOut, ConvexError> {
     let n = if slack.is_some() { 5 } else { 3 };
     // Nonnegative-cone rows first, then 3-dimensional SOC blocks.
-    let mut lin: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
-    let mut soc: Vec<[(Vec<(usize, f64)>, f64); 3]> = Vec::new();
+    let mut lin: Vec<ConeRow> = Vec::new();
+    let mut soc: Vec<[ConeRow; 3]> = Vec::new();
     let has_t = slack.is_some();
     for (a, &mask) in coeffs.iter().zip(sel) {
         if mask == 0 {
@@ -1207,7 +1211,7 @@ pub fn design_pid_convex_over(
                 total_iter += r.iterations;
                 total_solver += r.solver_time_s;
                 if r.within_constraints {
-                    if best.as_ref().map_or(true, |b| r.ki > b.ki) {
+                    if best.as_ref().is_none_or(|b| r.ki > b.ki) {
                         best = Some(r);
                     }
                 } else {
@@ -1289,8 +1293,8 @@ mod tests {
         let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
         let s = ConvexPidSettings::default();
         let (wf, zf) = (16.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
-        let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
+        let x0 = find_stabilizing_initial_point(std::slice::from_ref(&g), wf, zf, None).unwrap().unwrap();
+        let r = design_pid_fixed_filter(std::slice::from_ref(&g), wf, zf, x0, &s).unwrap();
         report("1/(s+1)^3", &r);
         assert!(r.within_constraints && r.per_model_stable == vec![true]);
         assert!(sampled_ms(&r, &g) <= s.ms_max * (1.0 + 1e-3));
@@ -1303,8 +1307,8 @@ mod tests {
         let g = flex(31.0);
         let s = ConvexPidSettings::default();
         let (wf, zf) = (10.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
-        let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
+        let x0 = find_stabilizing_initial_point(std::slice::from_ref(&g), wf, zf, None).unwrap().unwrap();
+        let r = design_pid_fixed_filter(std::slice::from_ref(&g), wf, zf, x0, &s).unwrap();
         report("k=31 Ms 1.4 Mt 1.3", &r);
         assert!(r.within_constraints && r.per_model_stable == vec![true]);
         assert!(sampled_ms(&r, &g) <= s.ms_max * (1.0 + 1e-3));
@@ -1320,13 +1324,13 @@ mod tests {
             ..Default::default()
         };
         let (wf, zf) = (20.0, 0.3);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
-        let r = design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s).unwrap();
+        let x0 = find_stabilizing_initial_point(std::slice::from_ref(&g), wf, zf, None).unwrap().unwrap();
+        let r = design_pid_fixed_filter(std::slice::from_ref(&g), wf, zf, x0, &s).unwrap();
         report("k=31 GM 20 dB PM 40 deg (disk)", &r);
         assert!(r.within_constraints && r.per_model_stable == vec![true]);
         let m = &r.per_model[0];
-        assert!(m.worst_abs_gm_db.map_or(true, |g| g >= 20.0));
-        assert!(m.pm_deg.map_or(true, |p| p.abs() >= 40.0));
+        assert!(m.worst_abs_gm_db.is_none_or(|g| g >= 20.0));
+        assert!(m.pm_deg.is_none_or(|p| p.abs() >= 40.0));
     }
 
     #[test]
@@ -1346,11 +1350,11 @@ mod tests {
     fn infeasible_spec_is_not_a_success() {
         let g = TransferFunction::new(&[1.0], &[1.0, 3.0, 3.0, 1.0]).unwrap();
         let (wf, zf) = (16.0, 0.5);
-        let x0 = find_stabilizing_initial_point(&[g.clone()], wf, zf, None).unwrap().unwrap();
+        let x0 = find_stabilizing_initial_point(std::slice::from_ref(&g), wf, zf, None).unwrap().unwrap();
         // Ms = 1.0001 is feasible (tiny gains); an answer within the
         // constraints must then really meet it (to the search tolerance).
         let near = ConvexPidSettings { ms_max: 1.0001, ..Default::default() };
-        match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &near) {
+        match design_pid_fixed_filter(std::slice::from_ref(&g), wf, zf, x0, &near) {
             Ok(r) if r.within_constraints => {
                 assert!(r.per_model[0].ms.unwrap() <= 1.0001 * (1.0 + SEARCH_REL_TOL))
             }
@@ -1361,7 +1365,7 @@ mod tests {
             ConvexPidSettings { mt_max: 0.99, ..Default::default() },
             ConvexPidSettings { ms_max: 0.999, ..Default::default() },
         ] {
-            match design_pid_fixed_filter(&[g.clone()], wf, zf, x0, &s) {
+            match design_pid_fixed_filter(std::slice::from_ref(&g), wf, zf, x0, &s) {
                 Err(e) => eprintln!("infeasible spec: {e}"),
                 Ok(r) => assert!(!r.within_constraints, "false success: {r:?}"),
             }

@@ -264,8 +264,8 @@ pub fn run_with_progress(
             progress(&format!("nonlinear polish, {evaluations} evaluations so far"));
             let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
             let polish = SearchSettings {
-                local_iterations: 200,
-                local_restarts: 2,
+                local_iterations: 120,
+                local_restarts: 1,
                 restart_best: 1,
                 hops: 0,
                 ..file.design.search.clone()
@@ -425,6 +425,9 @@ fn convex_warm_start(
                 (Some(n), Some(w)) => Some(n * w),
                 _ => None,
             },
+            // A warm start for the local search, which refines it exactly:
+            // Ki to 1e-4 relative is plenty, and costs a third of the solves.
+            tol: 1e-4,
             ..defaults
         };
         // The swarm's best as (Kp, Ki, Kd, ωf, ζf), when it stabilizes every scenario.

@@ -648,6 +648,10 @@ fn iae(t: &TransferFunction, r: f64) -> Result<f64, PlantError> {
     Ok(s)
 }
 
+/// Load-disturbance settling: (peak |y|, settling time in seconds, upper
+/// bound on it in seconds when a horizon cap withheld the exact time).
+type DisturbanceSettling = (Option<f64>, Option<f64>, Option<f64>);
+
 /// Settling of the load-disturbance response `gd` (poles `poles`): its peak
 /// |y| (first pass; exact over all t when `exact_peak`, else over the first
 /// settling horizon, which for a disturbance response — peaking early,
@@ -661,7 +665,7 @@ fn disturbance_settling(
     band_pct: f64,
     cap: Option<f64>,
     exact_peak: bool,
-) -> Result<(Option<f64>, Option<f64>, Option<f64>), PlantError> {
+) -> Result<DisturbanceSettling, PlantError> {
     let first = plant::StepInfoOptions { max_horizon_s: cap, exact_peak, ..Default::default() };
     let i1 = plant::step_info_with_poles(gd, &first, poles)?;
     let Some(peak) = i1.peak.filter(|p| *p > 0.0 && p.is_finite()) else {

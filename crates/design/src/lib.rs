@@ -8,6 +8,10 @@
 //! plant parameters (the arm's stiffness, payload and angle, or interval
 //! coefficients) instead of at sample points.
 
+// `!(x > 0.0)` is how the input checks reject NaN together with the values out
+// of range (`x <= 0.0` would let NaN through).
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod box_certify;
 pub mod box_search;
 pub mod config;

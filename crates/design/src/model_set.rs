@@ -362,7 +362,7 @@ impl Param {
 
     /// The value of this parameter in `i` whose gravity factor is `f`
     /// (between the ends of [`Param::gravity_factor_range`]).
-    fn from_gravity_factor(self, i: Interval, f: f64) -> f64 {
+    fn value_at_gravity_factor(self, i: Interval, f: f64) -> f64 {
         match self {
             Param::Angle => {
                 let q = f.clamp(-1.0, 1.0).acos();
@@ -593,7 +593,7 @@ impl UncertaintyBox {
         g.iter()
             .map(|d| {
                 let j = dims.iter().position(|e| e.param == d.param).expect("same dimensions");
-                (d.param, d.param.from_gravity_factor(d.interval, factors[j]))
+                (d.param, d.param.value_at_gravity_factor(d.interval, factors[j]))
             })
             .collect()
     }

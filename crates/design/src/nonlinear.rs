@@ -16,8 +16,9 @@ use plant::OdeOptions;
 use plant::TransferFunction;
 use serde::Serialize;
 
-/// Relative tightening of the bounds in the optimizer's screen.
-pub const SCREEN_SLACK: f64 = 0.02;
+/// Relative tightening of the bounds in the optimizer's screen: five times
+/// what its coarser simulation moves the metrics by (about 0.1 %).
+pub const SCREEN_SLACK: f64 = 0.005;
 
 /// Output samples of each simulation.
 const SAMPLES: usize = 6000;
@@ -162,10 +163,10 @@ fn run_one(
     run
 }
 
-/// The optimizer's screen of the acceptance: every step on each arm of the
-/// acceptance (listed stiffness and mass) — the small steps follow the linear
-/// loop and settle slowest, the large ones leave it and overshoot most —
-/// simulated with a coarser tolerance (relative 1e-5) over
+/// The optimizer's screen of the acceptance: the smallest and the largest
+/// step on each arm of the acceptance (listed stiffness and mass) — the
+/// smallest follows the linear loop and settles slowest, the largest leaves
+/// it and overshoots most — simulated with a coarser tolerance (relative 1e-5) over
 /// twice the settling bound (at least 10 s) on 1500 samples, against bounds
 /// tightened by [`SCREEN_SLACK`] (the coarse simulation and the sparser
 /// samples move the metrics by up to ~0.1 %). Returns the sum of normalized
@@ -183,9 +184,14 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
     use rayon::prelude::*;
     // The arms in parallel (the polish that calls this refines one point at
     // a time, so the simulations are where the cores go).
+    let by_size = |a: &&f64, b: &&f64| a.abs().total_cmp(&b.abs());
+    let smallest = acc.steps_rad.iter().min_by(by_size).copied();
+    let largest = acc.steps_rad.iter().max_by(by_size).copied();
+    let mut steps: Vec<f64> = smallest.into_iter().chain(largest).collect();
+    steps.dedup();
     let arms = acc.arms(base);
     let jobs: Vec<(&FlexibleJoint, f64)> =
-        arms.iter().flat_map(|a| acc.steps_rad.iter().map(move |&r| (a, r))).collect();
+        arms.iter().flat_map(|a| steps.iter().map(move |&r| (a, r))).collect();
     jobs.par_iter()
         .map(|&(arm, r)| {
             let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {

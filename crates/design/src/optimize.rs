@@ -356,6 +356,9 @@ fn interior_shortfall(checks: &[evaluate::Check]) -> f64 {
         .sum()
 }
 
+/// One swarm's distinct best points: (unit-box coordinates, cost).
+type SwarmBests = Vec<(Vec<f64>, f64)>;
+
 /// argmin's executor owns its problem; this borrows ours.
 struct Cost<'p, 'a>(&'p SearchProblem<'a>);
 
@@ -482,7 +485,7 @@ pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Resul
     use rayon::prelude::*;
     let swarms = settings.swarms.max(1);
     let per_swarm = (settings.particles / swarms).max(4);
-    let runs: Vec<Result<Vec<(Vec<f64>, f64)>, String>> = (0..swarms)
+    let runs: Vec<Result<SwarmBests, String>> = (0..swarms)
         .into_par_iter()
         .map(|j| {
             // One swarm keeps the historical seed so swarms = 1 reproduces old designs.
@@ -567,7 +570,7 @@ pub fn local_stage(
     }
     let mut best: Option<(Vec<f64>, f64, StartKind)> = None;
     for (u, c, label) in results {
-        if best.as_ref().map_or(true, |b| c < b.1) {
+        if best.as_ref().is_none_or(|b| c < b.1) {
             best = Some((u, c, label));
         }
     }

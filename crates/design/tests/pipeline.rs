@@ -154,7 +154,7 @@ fn pi_on_first_order_plant_meets_the_cancellation_bound() {
 fn convex_path_is_certified_on_the_paper_plant() {
     let g = FlexibleJoint::default().transfer_function().unwrap();
     let s = ConvexPidSettings { gm_db: Some(20.0), pm_deg: Some(40.0), ..ConvexPidSettings::default() };
-    let r = convex::design_pid_convex(&[g.clone()], &s).expect("a convex design");
+    let r = convex::design_pid_convex(std::slice::from_ref(&g), &s).expect("a convex design");
     let c = r.controller().unwrap();
     let cert = certify(&c, &[g], &Requirements::default(), Objective::SettlingTime).unwrap();
     assert!(cert.certified, "{:?}", cert.binding_requirement);
