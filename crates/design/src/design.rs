@@ -257,15 +257,19 @@ pub fn run_with_progress(
 
     // Polish: when the design fails the nonlinear screen, Nelder–Mead from
     // it with the screen in the cost (a lazy constraint: only candidates
-    // meeting every linear requirement are simulated).
+    // meeting every linear requirement are simulated) — a short run first
+    // (enough for the default box), a longer one only if that still fails.
     if let Some((fj, acc)) = &nonlinear_screen {
-        let c = st.transfer_function(&outcome.params)?;
-        if nonlinear::screen_nonlinear(&c, fj, acc) > 0.0 {
-            progress(&format!("nonlinear polish, {evaluations} evaluations so far"));
+        for (pass, (iterations, restarts)) in [(120, 1), (200, 2)].into_iter().enumerate() {
+            let c = st.transfer_function(&outcome.params)?;
+            if nonlinear::screen_nonlinear(&c, fj, acc) <= 0.0 {
+                break;
+            }
+            progress(&format!("nonlinear polish {}, {evaluations} evaluations so far", pass + 1));
             let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
             let polish = SearchSettings {
-                local_iterations: 120,
-                local_restarts: 1,
+                local_iterations: iterations,
+                local_restarts: restarts,
                 restart_best: 1,
                 hops: 0,
                 ..file.design.search.clone()
