@@ -536,10 +536,8 @@ impl UncertaintyBox {
     /// Number of searched axes: the continuous dimensions, with two or more
     /// gravity dimensions counted as one gravity axis (module doc).
     pub fn grid_axes(&self) -> usize {
-        let cont = |d: &&BoxDim| d.interval.from < d.interval.to;
-        let gravity = self.dims.iter().filter(cont).filter(|d| d.param.is_gravity()).count();
-        let other = self.dims.iter().filter(cont).filter(|d| !d.param.is_gravity()).count();
-        other + if gravity >= 2 { 1 } else { gravity }
+        let continuous = self.dims.iter().filter(|d| d.interval.from < d.interval.to).count();
+        continuous - self.gravity_dims().len().saturating_sub(1)
     }
 
     /// True when two or more gravity dimensions are intervals, searched along
@@ -551,17 +549,7 @@ impl UncertaintyBox {
     /// The continuous gravity dimensions when there are two or more (the ones
     /// searched along one gravity axis), else none.
     fn gravity_dims(&self) -> Vec<BoxDim> {
-        let g: Vec<BoxDim> = self
-            .dims
-            .iter()
-            .filter(|d| d.param.is_gravity() && d.interval.from < d.interval.to)
-            .copied()
-            .collect();
-        if g.len() >= 2 {
-            g
-        } else {
-            Vec::new()
-        }
+        gravity_axis(self.dims.iter().copied())
     }
 
     /// Range of M·l·cos q0 over the gravity dimensions `g`: (least, largest).
@@ -620,15 +608,12 @@ impl UncertaintyBox {
             .collect();
         axes.extend(self.lists.iter().cloned());
         let rest = product(&axes);
-        // Keep the box's dimension order in every point.
         let order: Vec<Param> =
             self.dims.iter().map(|d| d.param).chain(self.lists.iter().map(|l| l.0)).collect();
         let mut out = Vec::with_capacity(gravity.len() * rest.len());
         for gp in &gravity {
             for r in &rest {
-                let mut values: Vec<(Param, f64)> = gp.iter().chain(r.values.iter()).copied().collect();
-                values.sort_by_key(|(p, _)| order.iter().position(|q| q == p));
-                out.push(ParamPoint { values });
+                out.push(in_order(&order, gp.iter().chain(r.values.iter()).copied()));
             }
         }
         out
@@ -826,6 +811,26 @@ impl ModelSetSpec {
 /// intervals, their centre, and — when the stiffness is the only interval —
 /// the paper's stiffness values strictly inside it; each times every
 /// combination of the listed values.
+/// The gravity dimensions searched along one axis of M·l·cos q0 (module
+/// doc): the continuous gravity dimensions among `dims` when there are two or
+/// more, else none.
+fn gravity_axis(dims: impl IntoIterator<Item = BoxDim>) -> Vec<BoxDim> {
+    let g: Vec<BoxDim> =
+        dims.into_iter().filter(|d| d.param.is_gravity() && d.interval.from < d.interval.to).collect();
+    if g.len() >= 2 {
+        g
+    } else {
+        Vec::new()
+    }
+}
+
+/// A point of the coordinates `values`, sorted in the parameter order `order`.
+fn in_order(order: &[Param], values: impl Iterator<Item = (Param, f64)>) -> ParamPoint {
+    let mut values: Vec<(Param, f64)> = values.collect();
+    values.sort_by_key(|(p, _)| order.iter().position(|q| q == p));
+    ParamPoint { values }
+}
+
 fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
     let intervals: Vec<(Param, Interval)> = params
         .iter()
@@ -843,12 +848,7 @@ fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
         .collect();
     // Two or more gravity intervals are one axis (module doc): its two ends
     // are the corners, its midpoint in M·l·cos q0 the centre.
-    let gravity: Vec<BoxDim> = intervals
-        .iter()
-        .filter(|(p, i)| p.is_gravity() && i.from < i.to)
-        .map(|&(param, interval)| BoxDim { param, interval })
-        .collect();
-    let gravity = if gravity.len() >= 2 { gravity } else { Vec::new() };
+    let gravity = gravity_axis(intervals.iter().map(|&(param, interval)| BoxDim { param, interval }));
     let in_gravity = |p: &Param| gravity.iter().any(|d| d.param == *p);
     let corner_axes: Vec<(Param, Vec<f64>)> = intervals
         .iter()
@@ -862,11 +862,8 @@ fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
     if !gravity.is_empty() {
         let (lo, hi) = UncertaintyBox::gravity_range(&gravity);
         let order: Vec<Param> = intervals.iter().map(|(p, _)| *p).collect();
-        let merged = |base: &ParamPoint, g: Vec<(Param, f64)>| {
-            let mut values: Vec<(Param, f64)> = base.values.iter().copied().chain(g).collect();
-            values.sort_by_key(|(p, _)| order.iter().position(|q| q == p));
-            ParamPoint { values }
-        };
+        let merged =
+            |base: &ParamPoint, g: Vec<(Param, f64)>| in_order(&order, base.values.iter().copied().chain(g));
         cont = cont
             .iter()
             .flat_map(|c| [lo, hi].map(|m| merged(c, UncertaintyBox::gravity_point(&gravity, m))))
