@@ -293,7 +293,13 @@ pub fn run_with_progress(
         None => None,
     };
     let nonlinear = match (&req.nonlinear, &file.plant) {
-        (Some(acc), PlantSpec::FlexibleJoint(fj)) => Some(nonlinear::check_nonlinear(&c, fj, acc)),
+        (Some(acc), PlantSpec::FlexibleJoint(fj)) => {
+            let mut check = nonlinear::check_nonlinear(&c, fj, acc);
+            if let Some(b) = &bx {
+                check.mark_outside(b.gravity_stiffness_range_nm_per_rad());
+            }
+            Some(check)
+        }
         _ => None,
     };
     let box_proof = match bx.as_ref().filter(|b| b.is_continuous()).and_then(arm_box_of) {

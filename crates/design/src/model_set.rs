@@ -628,6 +628,32 @@ impl UncertaintyBox {
         }
     }
 
+    /// The range of the gravity stiffness M·g·l·cos q0 over the box (every
+    /// interval and list of M, l and q0; the nominal value of those not
+    /// varied, q0 = 0 when the angle is not varied): (least, largest),
+    /// N·m/rad. A nonlinear arm whose link angle qa makes M·g·l·cos qa leave
+    /// this range runs outside the models the design was checked on.
+    pub fn gravity_stiffness_range_nm_per_rad(&self) -> (f64, f64) {
+        let factor = |p: Param| -> (f64, f64) {
+            if let Some(d) = self.dims.iter().find(|d| d.param == p) {
+                return p.gravity_factor_range(d.interval);
+            }
+            if let Some((_, v)) = self.lists.iter().find(|(q, _)| *q == p) {
+                return v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| {
+                    let f = if p == Param::Angle { x.cos() } else { x };
+                    (lo.min(f), hi.max(f))
+                });
+            }
+            let f = if p == Param::Angle { 1.0 } else { p.get(&self.base, 0.0) };
+            (f, f)
+        };
+        let (lo, hi) = [Param::Mass, Param::Length, Param::Angle]
+            .into_iter()
+            .map(factor)
+            .fold((1.0, 1.0), |(lo, hi), (a, b)| (lo * a, hi * b));
+        (lo * self.base.g_m_s2, hi * self.base.g_m_s2)
+    }
+
     /// True when the box has at least one continuous dimension.
     pub fn is_continuous(&self) -> bool {
         self.dims.iter().any(|d| d.interval.from < d.interval.to)
@@ -807,10 +833,6 @@ impl ModelSetSpec {
     }
 }
 
-/// The design scenarios of the varied parameters: the corners of the
-/// intervals, their centre, and — when the stiffness is the only interval —
-/// the paper's stiffness values strictly inside it; each times every
-/// combination of the listed values.
 /// The gravity dimensions searched along one axis of M·l·cos q0 (module
 /// doc): the continuous gravity dimensions among `dims` when there are two or
 /// more, else none.
@@ -831,6 +853,10 @@ fn in_order(order: &[Param], values: impl Iterator<Item = (Param, f64)>) -> Para
     ParamPoint { values }
 }
 
+/// The design scenarios of the varied parameters: the corners of the
+/// intervals, their centre, and — when the stiffness is the only interval —
+/// the paper's stiffness values strictly inside it; each times every
+/// combination of the listed values.
 fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
     let intervals: Vec<(Param, Interval)> = params
         .iter()
@@ -1010,5 +1036,30 @@ mod tests {
         assert!(grav.iter().any(|g| (g - 1.2).abs() < 1e-12), "{grav:?}");
         assert!(grav.iter().any(|g| (g - 0.5 * (lo + 1.2)).abs() < 1e-12), "{grav:?}");
         assert_eq!(pts.len(), 5, "{:?}", pts.iter().map(|p| p.label()).collect::<Vec<_>>());
+    }
+
+    #[test]
+    fn gravity_stiffness_range_of_the_box_by_hand() {
+        // Table 1: g = 9.81 m/s², l = 0.135 m. k × M: M·g·l from 0.3·g·l to
+        // 1.2·g·l; with q0 ∈ [0, 1] the least is 0.3·g·l·cos 1.
+        let gl = 9.81 * 0.135;
+        let plain = ModelSetSpec::paper_box()
+            .uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default()))
+            .unwrap()
+            .unwrap();
+        let (lo, hi) = plain.gravity_stiffness_range_nm_per_rad();
+        assert!((lo - 0.3 * gl).abs() < 1e-12 && (hi - 1.2 * gl).abs() < 1e-12, "{lo} {hi}");
+        let (lo, hi) = paper_box_with_angle(0.0, 1.0).gravity_stiffness_range_nm_per_rad();
+        assert!((lo - 0.3 * gl * 1f64.cos()).abs() < 1e-12 && (hi - 1.2 * gl).abs() < 1e-12, "{lo} {hi}");
+        // A list of angles and the nominal mass 0.6 kg: 0.6·g·l·cos 0.5 to 0.6·g·l.
+        let listed = ModelSetSpec {
+            angle_rad: Some(ParamValues::List(vec![0.0, 0.5])),
+            ..ModelSetSpec::paper()
+        }
+        .uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default()))
+        .unwrap()
+        .unwrap();
+        let (lo, hi) = listed.gravity_stiffness_range_nm_per_rad();
+        assert!((lo - 0.6 * gl * 0.5f64.cos()).abs() < 1e-12 && (hi - 0.6 * gl).abs() < 1e-12, "{lo} {hi}");
     }
 }

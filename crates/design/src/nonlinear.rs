@@ -38,6 +38,10 @@ pub struct NonlinearRun {
     pub overshoot_pct: Option<f64>,
     /// Peak |applied torque|, N·m.
     pub peak_torque_nm: Option<f64>,
+    /// The gravity stiffness M·g·l·cos q along the move from 0 to the step
+    /// (the linearizations it passes through, see
+    /// [`gravity_stiffness_of_move_nm_per_rad`]): [least, largest], N·m/rad.
+    pub gravity_stiffness_nm_per_rad: [f64; 2],
     /// Both bounds hold.
     pub pass: bool,
     /// Why it failed or could not be simulated.
@@ -86,6 +90,21 @@ impl NonlinearCheck {
         self.acceptance.mass_kg.is_some()
     }
 
+    /// Notes, on every run whose move's gravity stiffness M·g·l·cos q leaves
+    /// `checked` (the range of the models the design was checked on,
+    /// N·m/rad, see [`outside_checked`]), where it went. Verdicts are
+    /// unchanged: this says why a run may fail, not whether it does.
+    pub fn mark_outside(&mut self, checked: (f64, f64)) {
+        for run in &mut self.runs {
+            if let Some(why) = outside_checked(run.gravity_stiffness_nm_per_rad, checked) {
+                run.note = Some(match run.note.take() {
+                    Some(n) => format!("{n}; {why}"),
+                    None => why,
+                });
+            }
+        }
+    }
+
     /// Worst settling time over the runs, seconds (None if any never settles).
     pub fn worst_settling_s(&self) -> Option<f64> {
         self.runs.iter().try_fold(0.0_f64, |a, r| r.settling_time_s.map(|t| a.max(t)))
@@ -131,6 +150,7 @@ fn run_one(
         settling_time_s: None,
         overshoot_pct: None,
         peak_torque_nm: None,
+        gravity_stiffness_nm_per_rad: gravity_stiffness_of_move_nm_per_rad(arm, r),
         pass: false,
         note: None,
     };
@@ -207,6 +227,45 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
         .sum()
 }
 
+/// The gravity stiffness M·g·l·cos q of `arm` along the move of a reference
+/// step from rest at 0 to `step_rad` (every q between them, rad): [least,
+/// largest], N·m/rad. Linearized about q, the arm is eq. 6 with this gravity
+/// stiffness, so this is the range of linear models the move passes through,
+/// whatever the response (a failing run goes further).
+pub fn gravity_stiffness_of_move_nm_per_rad(arm: &FlexibleJoint, step_rad: f64) -> [f64; 2] {
+    let mgl = arm.gravity_stiffness_nm_per_rad();
+    let far = step_rad.abs();
+    let least_cos = if far >= std::f64::consts::PI { -1.0 } else { far.cos() };
+    let [a, b] = [mgl * least_cos, mgl];
+    [a.min(b), a.max(b)]
+}
+
+/// Relative tolerance of [`outside_checked`].
+const OUTSIDE_REL_TOL: f64 = 1e-3;
+
+/// When the gravity stiffness range of a move `visited` ([least, largest],
+/// N·m/rad) reaches more than 0.1 % beyond `checked` ((least, largest),
+/// N·m/rad), where it goes, in words; else None.
+pub fn outside_checked(visited: [f64; 2], checked: (f64, f64)) -> Option<String> {
+    let (lo, hi) = checked;
+    let tol = OUTSIDE_REL_TOL * hi.abs().max(lo.abs());
+    let mut out = Vec::new();
+    if visited[0] < lo - tol {
+        out.push(format!("down to {}", plant::fmt_g(visited[0])));
+    }
+    if visited[1] > hi + tol {
+        out.push(format!("up to {}", plant::fmt_g(visited[1])));
+    }
+    (!out.is_empty()).then(|| {
+        format!(
+            "the move leaves the models checked: M·g·l·cos q goes {} N·m/rad, outside {}–{} N·m/rad",
+            out.join(" and "),
+            plant::fmt_g(lo),
+            plant::fmt_g(hi)
+        )
+    })
+}
+
 /// Settling time (band `band` × |r| about r, for good; None if the last
 /// sample is outside) and overshoot (percent) of samples `y` at times `t`
 /// of a step to `r` (module doc).
@@ -281,5 +340,24 @@ mod tests {
                 NonlinearAcceptance { mass_kg: Some(bad), ..acc.clone() }.validate().unwrap_err().to_string();
             assert!(e.contains("requirements.nonlinear.mass_kg"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_move_leaves_the_models_checked_below_their_least_gravity_stiffness() {
+        // Table 1 with M = 0.3 kg: M·g·l = 0.3·9.81·0.135; a 1 rad move passes
+        // through M·g·l·cos q for q ∈ [0, 1], down to M·g·l·cos 1 (hand).
+        let arm = FlexibleJoint { mass_kg: 0.3, ..FlexibleJoint::default() };
+        let mgl = 0.3 * 9.81 * 0.135;
+        let [lo, hi] = gravity_stiffness_of_move_nm_per_rad(&arm, 1.0);
+        assert!((lo - mgl * 1f64.cos()).abs() < 1e-12 && (hi - mgl).abs() < 1e-12);
+        assert_eq!(gravity_stiffness_of_move_nm_per_rad(&arm, -1.0), [lo, hi]);
+        // Past π the arm passes the upright position: cos q reaches −1.
+        assert!((gravity_stiffness_of_move_nm_per_rad(&arm, 4.0)[0] + mgl).abs() < 1e-12);
+        // Checked on M from 0.3 to 1.2 kg at q0 = 0: the move leaves it.
+        let checked = (mgl, 4.0 * mgl);
+        let why = outside_checked([lo, hi], checked).expect("below the least");
+        assert!(why.contains("down to 0.214665"), "{why}");
+        assert!(outside_checked([mgl * (1.0 - 1e-4), hi], checked).is_none(), "within the tolerance");
+        assert!(outside_checked([mgl, 5.0 * mgl], checked).unwrap().contains("up to"));
     }
 }

@@ -50,6 +50,13 @@ pub struct ArmRun {
     pub final_link_angle_rad: Option<f64>,
     /// Largest |nonlinear − linear| link angle over the run, rad.
     pub max_deviation_rad: Option<f64>,
+    /// The gravity stiffness M·g·l·cos q along the move from 0 to the step
+    /// (`design::nonlinear::gravity_stiffness_of_move_nm_per_rad`): [least,
+    /// largest], N·m/rad.
+    pub gravity_stiffness_nm_per_rad: Option<[f64; 2]>,
+    /// The move's gravity stiffness leaves the range of the uncertainty box
+    /// the design was checked on (see the note).
+    pub leaves_checked_models: bool,
 }
 
 /// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`, formed without cancellation (the design crate's kernel).
@@ -169,6 +176,9 @@ pub fn simulate_all(
 ) -> Result<Vec<ArmRun>, PlantError> {
     let n = SAMPLES;
     let t_out: Vec<f64> = (0..n).map(|i| opts.horizon_s * i as f64 / (n - 1) as f64).collect();
+    // The gravity stiffness range the design was checked on, when the result
+    // has an uncertainty box.
+    let checked = result.uncertainty_box().ok().flatten().map(|b| b.gravity_stiffness_range_nm_per_rad());
     let mut runs = Vec::new();
     for &i in shown {
         let Some(m) = result.models.get(i) else { continue };
@@ -194,6 +204,8 @@ pub fn simulate_all(
             linear_peak_torque_nm,
             final_link_angle_rad: None,
             max_deviation_rad: None,
+            gravity_stiffness_nm_per_rad: None,
+            leaves_checked_models: false,
         };
         match physical_model(&result.plant, physical.get(i).and_then(|p| p.as_ref()), m.k, &g) {
             Err(why) => run.note = Some(why),
@@ -227,6 +239,12 @@ pub fn simulate_all(
                         }
                         if saturated {
                             notes.push("the torque limit is reached (no anti-windup)".to_string());
+                        }
+                        let visited = design::nonlinear::gravity_stiffness_of_move_nm_per_rad(&fj, opts.step_rad);
+                        run.gravity_stiffness_nm_per_rad = Some(visited);
+                        if let Some(why) = checked.and_then(|c| design::nonlinear::outside_checked(visited, c)) {
+                            run.leaves_checked_models = true;
+                            notes.push(why);
                         }
                         if !notes.is_empty() {
                             run.note = Some(notes.join("; "));

@@ -208,7 +208,9 @@ fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robust
     };
     let nonlinear = match (&req.nonlinear, &result.plant) {
         (Some(acc), design::model_set::PlantSpec::FlexibleJoint(fj)) => {
-            Some(design::nonlinear::check_nonlinear(c, fj, acc))
+            let mut check = design::nonlinear::check_nonlinear(c, fj, acc);
+            check.mark_outside(bx.gravity_stiffness_range_nm_per_rad());
+            Some(check)
         }
         _ => None,
     };

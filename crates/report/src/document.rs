@@ -167,10 +167,16 @@ fn headline(c: &Content) -> Vec<String> {
     }
     let simulated: Vec<&ArmRun> = c.runs.iter().filter(|r| r.final_link_angle_rad.is_some()).collect();
     if !simulated.is_empty() {
-        let off: Vec<&str> = simulated
+        let off: Vec<String> = simulated
             .iter()
             .filter(|r| ends_at_reference(r) == Some(false))
-            .map(|r| r.label.as_str())
+            .map(|r| {
+                if r.leaves_checked_models {
+                    format!("{} (it leaves the models checked, see its note)", r.label)
+                } else {
+                    r.label.clone()
+                }
+            })
             .collect();
         v.push(format!(
             "Nonlinear arm, the models drawn (a {} rad step each, beyond the acceptance above): {} of {} end within 2 % of the reference{}",
@@ -201,6 +207,12 @@ fn nonlinear_rows(run: &ArmRun) -> Vec<(String, String)> {
             },
         ),
         ("largest |nonlinear − linear| link angle".into(), o(run.max_deviation_rad, "rad")),
+        (
+            "gravity stiffness M·g·l·cos q along the move".into(),
+            run.gravity_stiffness_nm_per_rad
+                .map(|[lo, hi]| format!("{}–{} N·m/rad", fmt_sig(lo, 4), fmt_sig(hi, 4)))
+                .unwrap_or_else(|| "—".into()),
+        ),
         ("note".into(), run.note.clone().unwrap_or_else(|| "—".into())),
     ]
 }
