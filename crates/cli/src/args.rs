@@ -20,7 +20,7 @@ pub enum Command {
     Analyze(AnalyzeArgs),
     /// Reproduce the paper's Table 2 with what each number really is.
     Reproduce(ReproduceArgs),
-    /// Design a robust compensator (default: the paper's arm over its six stiffness values).
+    /// Design a robust compensator (default: the paper's arm over k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg with the robustness requirements).
     Design(DesignArgs),
     /// Export a design result: json, matlab (MATLAB/Octave script), python (python-control), c (discrete controller), text.
     Export(ExportArgs),

@@ -189,7 +189,7 @@ pub fn run_with_progress(
     progress(&format!("convex warm start (clarabel), {} evaluations so far", problem.evaluations()));
     let seed = starts.first().map(|(u, _)| problem.to_params(u));
     let (warm, convex_summary) = convex_warm_start(file, st.as_ref(), &plants, seed.as_deref());
-    starts.extend(optimize::extra_starts(&problem, &warm));
+    starts.extend(optimize::extra_starts(&problem, &warm, true));
     progress(&format!(
         "local search: Nelder–Mead from {} starts, {} evaluations so far",
         starts.len(),
@@ -215,29 +215,7 @@ pub fn run_with_progress(
             ));
             let c = st.transfer_function(&outcome.params)?;
             let check = box_search::check_box(&c, b, req, objective, grid, bs.refine_evaluations)?;
-            let mut added = Vec::new();
-            let mut failing = Vec::new();
-            let mut candidates: Vec<&ParamPoint> = Vec::new();
-            for w in check.failing() {
-                failing.push(format!("{} at {}", w.requirement, w.at));
-                candidates.push(&w.point);
-            }
-            // The objective's worst point when it is well above the scenarios' worst.
-            if let Some(w) = &check.worst_objective {
-                if w.value.is_none_or(|v| outcome.cost < optimize::INFEASIBLE_BASE && v > 1.02 * outcome.cost)
-                {
-                    candidates.push(&w.point);
-                }
-            }
-            for pt in candidates {
-                if models.iter().any(|m| same_point(b, m, pt)) || added.contains(&pt.label()) {
-                    continue;
-                }
-                let m = b.model_at(pt)?;
-                added.push(m.label.clone());
-                plants.push(m.tf.clone());
-                models.push(m);
-            }
+            let (failing, added) = add_worst_points(b, &check, outcome.cost, &mut models, &mut plants)?;
             if added.is_empty() {
                 if grid < bs.final_grid_points {
                     grid = bs.final_grid_points;
@@ -247,7 +225,7 @@ pub fn run_with_progress(
             }
             let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
             let mut starts = vec![(problem.to_unit(&outcome.params), outcome.best_start)];
-            starts.extend(optimize::extra_starts(&problem, &warm));
+            starts.extend(optimize::extra_starts(&problem, &warm, false));
             outcome =
                 optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError::Search)?;
             evaluations += problem.evaluations();
@@ -258,11 +236,24 @@ pub fn run_with_progress(
     // Polish: when the design fails the nonlinear screen, Nelder–Mead from
     // it with the screen in the cost (a lazy constraint: only candidates
     // meeting every linear requirement are simulated) — a short run first
-    // (enough for the default box), a longer one only if that still fails.
+    // (enough for the default box), longer ones only if needed. A polish
+    // moves the design, so the box is searched again after it: its failing
+    // points become scenarios of the next polish.
     if let Some((fj, acc)) = &nonlinear_screen {
-        for (pass, (iterations, restarts)) in [(120, 1), (200, 2)].into_iter().enumerate() {
+        let passes = [(120, 1), (200, 2), (200, 2)];
+        for (pass, (iterations, restarts)) in passes.into_iter().enumerate() {
             let c = st.transfer_function(&outcome.params)?;
-            if nonlinear::screen_nonlinear(&c, fj, acc) <= 0.0 {
+            let mut added = Vec::new();
+            if let (true, Some(b)) = (pass > 0, bx.as_ref().filter(|b| b.is_continuous())) {
+                let check =
+                    box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?;
+                let (failing, new) = add_worst_points(b, &check, outcome.cost, &mut models, &mut plants)?;
+                if !new.is_empty() {
+                    added = new.clone();
+                    rounds.push(RoundSummary { failing, added: new, cost: outcome.cost });
+                }
+            }
+            if added.is_empty() && nonlinear::screen_nonlinear(&c, fj, acc) <= 0.0 {
                 break;
             }
             progress(&format!("nonlinear polish {}, {evaluations} evaluations so far", pass + 1));
@@ -332,6 +323,43 @@ pub fn run_with_progress(
         stats,
         convex_summary,
     ))
+}
+
+/// The points of a box check that become scenarios: every failing
+/// requirement's worst point, and the objective's worst point when it is
+/// well above the scenarios' worst (2 %, with `cost` the search's cost),
+/// each unless a scenario is already there. They are appended to `models`
+/// and `plants`; returns the failing requirements ("name at point") and the
+/// labels of the scenarios added.
+fn add_worst_points(
+    b: &UncertaintyBox,
+    check: &box_search::BoxCheck,
+    cost: f64,
+    models: &mut Vec<Model>,
+    plants: &mut Vec<TransferFunction>,
+) -> Result<(Vec<String>, Vec<String>), DesignError> {
+    let mut added = Vec::new();
+    let mut failing = Vec::new();
+    let mut candidates: Vec<&ParamPoint> = Vec::new();
+    for w in check.failing() {
+        failing.push(format!("{} at {}", w.requirement, w.at));
+        candidates.push(&w.point);
+    }
+    if let Some(w) = &check.worst_objective {
+        if w.value.is_none_or(|v| cost < optimize::INFEASIBLE_BASE && v > 1.02 * cost) {
+            candidates.push(&w.point);
+        }
+    }
+    for pt in candidates {
+        if models.iter().any(|m| same_point(b, m, pt)) || added.contains(&pt.label()) {
+            continue;
+        }
+        let m = b.model_at(pt)?;
+        added.push(m.label.clone());
+        plants.push(m.tf.clone());
+        models.push(m);
+    }
+    Ok((failing, added))
 }
 
 /// The box of the proof for an uncertainty box of the arm's stiffness, mass

@@ -183,10 +183,11 @@ fn run_one(
     run
 }
 
-/// The optimizer's screen of the acceptance: the smallest and the largest
-/// step on each arm of the acceptance (listed stiffness and mass) — the
-/// smallest follows the linear loop and settles slowest, the largest leaves
-/// it and overshoots most — simulated with a coarser tolerance (relative 1e-5) over
+/// The optimizer's screen of the acceptance: every step on each arm of the
+/// acceptance (listed stiffness and mass; no step size can be left out: the
+/// smallest follows the linear loop, the largest leaves it and overshoots
+/// most, and one between them may settle slowest) simulated with a coarser
+/// tolerance (relative 1e-5) over
 /// twice the settling bound (at least 10 s) on 1500 samples, against bounds
 /// tightened by [`SCREEN_SLACK`] (the coarse simulation and the sparser
 /// samples move the metrics by up to ~0.1 %). Returns the sum of normalized
@@ -204,11 +205,7 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
     use rayon::prelude::*;
     // The arms in parallel (the polish that calls this refines one point at
     // a time, so the simulations are where the cores go).
-    let by_size = |a: &&f64, b: &&f64| a.abs().total_cmp(&b.abs());
-    let smallest = acc.steps_rad.iter().min_by(by_size).copied();
-    let largest = acc.steps_rad.iter().max_by(by_size).copied();
-    let mut steps: Vec<f64> = smallest.into_iter().chain(largest).collect();
-    steps.dedup();
+    let steps = &acc.steps_rad;
     let arms = acc.arms(base);
     let jobs: Vec<(&FlexibleJoint, f64)> =
         arms.iter().flat_map(|a| steps.iter().map(move |&r| (a, r))).collect();

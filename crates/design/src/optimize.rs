@@ -342,9 +342,28 @@ impl<'a> SearchProblem<'a> {
 /// certification, which is exact, confirm the design the search found.
 pub const SEARCH_INTERIOR: f64 = 5e-4;
 
+/// The interior kept for the disturbance settling time, normalized: 0.5 %
+/// (40 ms of an 8 s bound). This metric is not continuous in the plant
+/// parameters — it jumps where a peak of the decaying tail crosses the 1 %
+/// band — so between two scenarios it rises above both by more than the
+/// others do (the box search finds such a peak 0.05–0.3 % above the
+/// scenarios' worst on the arm's light end), and a design sitting on its
+/// bound at the scenarios fails the box.
+pub const SETTLING_INTERIOR: f64 = 5e-3;
+
+/// The interior the search keeps inside `requirement`'s bound
+/// ([`SEARCH_INTERIOR`], or [`SETTLING_INTERIOR`] for the disturbance
+/// settling time).
+pub fn search_interior(requirement: &str) -> f64 {
+    match requirement {
+        "max_disturbance_settling_s" => SETTLING_INTERIOR,
+        _ => SEARCH_INTERIOR,
+    }
+}
+
 /// Sum over the passing continuous checks (those with a value; not the
 /// stability and steady-state checks, which are exact yes/no) of how far each
-/// is short of [`SEARCH_INTERIOR`] inside its bound.
+/// is short of its [`search_interior`] inside its bound.
 fn interior_shortfall(checks: &[evaluate::Check]) -> f64 {
     checks
         .iter()
@@ -352,7 +371,7 @@ fn interior_shortfall(checks: &[evaluate::Check]) -> f64 {
         .filter(|c| {
             !matches!(c.requirement, "closed_loop_stable" | "sampled_stable" | "zero_steady_state_error")
         })
-        .map(|c| (c.margin + SEARCH_INTERIOR).max(0.0))
+        .map(|c| (c.margin + search_interior(c.requirement)).max(0.0))
         .sum()
 }
 
@@ -431,7 +450,7 @@ pub fn search(
     warm_starts: &[Vec<f64>],
 ) -> Result<SearchOutcome, String> {
     let mut starts = global_stage(problem, settings)?;
-    starts.extend(extra_starts(problem, warm_starts));
+    starts.extend(extra_starts(problem, warm_starts, true));
     local_stage(problem, settings, starts)
 }
 
@@ -520,10 +539,22 @@ pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Resul
     Ok(starts)
 }
 
-/// Warm starts (physical parameters) and the structure's initial guess as starts.
-pub fn extra_starts(problem: &SearchProblem, warm_starts: &[Vec<f64>]) -> Vec<Start> {
-    let mut v: Vec<Start> = warm_starts.iter().map(|w| (problem.to_unit(w), StartKind::WarmStart)).collect();
-    v.push((problem.to_unit(&problem.structure.initial_guess()), StartKind::InitialGuess));
+/// Warm starts (physical parameters) and the structure's initial guess as
+/// starts; with `variants`, each followed by its
+/// [`Structure::start_variants`] (the first local stage explores them; the
+/// box rounds, which restart from a design, do not).
+pub fn extra_starts(problem: &SearchProblem, warm_starts: &[Vec<f64>], variants: bool) -> Vec<Start> {
+    let mut v: Vec<Start> = Vec::new();
+    let bases = warm_starts
+        .iter()
+        .map(|w| (w.clone(), StartKind::WarmStart))
+        .chain(std::iter::once((problem.structure.initial_guess(), StartKind::InitialGuess)));
+    for (p, kind) in bases {
+        v.push((problem.to_unit(&p), kind));
+        if variants {
+            v.extend(problem.structure.start_variants(&p).iter().map(|q| (problem.to_unit(q), kind)));
+        }
+    }
     v
 }
 

@@ -154,6 +154,14 @@ pub trait Structure: Send + Sync + fmt::Debug {
         self.pid_gains(&self.initial_guess()).is_some()
     }
 
+    /// Further starting points for the local search around a start `p` (the
+    /// initial guess, or a warm start), each in another basin of the
+    /// landscape. Default: none. A series moves the frequencies of its
+    /// shaping parts ([`Series`]).
+    fn start_variants(&self, _p: &[f64]) -> Vec<Vec<f64>> {
+        Vec::new()
+    }
+
     /// A physically sensible starting point, inside the bounds.
     fn initial_guess(&self) -> Vec<f64> {
         self.params().iter().map(|s| s.initial).collect()

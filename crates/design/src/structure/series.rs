@@ -3,6 +3,10 @@
 use super::{LoopGain, ParamSpec, PidGains, Structure};
 use plant::{PlantError, TransferFunction};
 
+/// Factors of the starting frequencies of a series' shaping parts in
+/// [`Series::start_variants`] (the starting value itself is the first start).
+pub const SHAPING_FREQUENCY_FACTORS: [f64; 2] = [0.1, 0.3];
+
 /// The series (product) combination `C(s) = C1(s)·C2(s)·…` of any structures.
 /// The parameter vector is the concatenation of the parts'; parameter names are
 /// prefixed by the part name (`"notch.wn_rad_s"`), with `_1`, `_2`, … appended
@@ -134,6 +138,34 @@ impl Structure for Series {
 
     fn initial_guess(&self) -> Vec<f64> {
         self.parts.iter().flat_map(|(_, s)| s.initial_guess()).collect()
+    }
+
+    /// `p` with the frequencies (rad/s) of one shaping part — a part after
+    /// the first, e.g. the notch of `pid2+notch` — moved together to
+    /// [`SHAPING_FREQUENCY_FACTORS`] times their starting values (within
+    /// their bounds), one variant per part and factor. Where a notch or a
+    /// lead works depends on the model set (a notch a decade below the
+    /// plant's characteristic frequency shapes the loop gain around a
+    /// pendulum mode that moves with the payload and the arm angle; one near
+    /// it damps it), and a local search started at one placement stays in
+    /// that basin.
+    fn start_variants(&self, p: &[f64]) -> Vec<Vec<f64>> {
+        let mut out = Vec::new();
+        let mut at = self.parts.first().map_or(0, |(_, s)| s.n_params());
+        for (_, part) in self.parts.iter().skip(1) {
+            let specs = part.params();
+            if specs.iter().any(|s| s.unit == "rad/s") && p.len() >= at + specs.len() {
+                for f in SHAPING_FREQUENCY_FACTORS {
+                    let mut v = p.to_vec();
+                    for (i, s) in specs.iter().enumerate().filter(|(_, s)| s.unit == "rad/s") {
+                        v[at + i] = (s.initial * f).clamp(s.lower, s.upper);
+                    }
+                    out.push(v);
+                }
+            }
+            at += specs.len();
+        }
+        out
     }
 
     fn describe(&self, p: &[f64]) -> Vec<(String, f64, &'static str)> {
