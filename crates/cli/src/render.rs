@@ -48,18 +48,10 @@ pub fn roots(r: &[Complex64]) -> String {
 /// step, settling time, overshoot, peak torque, verdict and note), indented
 /// by `indent`; `design` and `compare` both print them.
 pub fn nonlinear_runs(n: &design::nonlinear::NonlinearCheck, indent: &str) {
-    // The stiffness right-aligned as the table always had it, the mass when listed.
-    let arm_label = |run: &design::nonlinear::NonlinearRun, masses: bool| {
-        let mut s = format!("k = {:>5} N·m/rad", num(Some(run.k_nm_per_rad)));
-        if masses {
-            s.push_str(&format!(", M = {:>4} kg", num(Some(run.mass_kg))));
-        }
-        s
-    };
     for run in &n.runs {
         crate::outln!(
             "{indent}{}, step {:>4} rad: settling {:>9}, overshoot {:>8}, peak torque {:>8}  {}{}",
-            arm_label(run, n.masses_listed()),
+            run.arm_label_aligned(n.masses_listed(), 5, 4),
             num(Some(run.step_rad)),
             with_unit(run.settling_time_s, "s", "never"),
             with_unit(run.overshoot_pct, "%", "—"),

@@ -1,8 +1,10 @@
 //! The design pipeline: model set → structure scaled to the plant → optional
 //! convex warm start → global + local search on the scenarios → rounds that
 //! search the uncertainty box for each requirement's worst point, add it as a
-//! scenario and re-solve → final certification (every scenario, the box on a
-//! finer grid, the nonlinear arm) → result.
+//! scenario and re-solve → when the nonlinear arm is screened and fails, a
+//! polish with the screen in the cost, the box searched again after each
+//! → final certification (every scenario, the box on a finer grid, the
+//! nonlinear arm) → result.
 
 use crate::box_search::{self, BoxCheck};
 use crate::config::DesignFile;
@@ -124,47 +126,11 @@ pub fn run_with_progress(
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<DesignResult, DesignError> {
     let start = Instant::now();
-    file.requirements.validate()?;
-    let models = file.models.expand(&file.plant)?;
-    if models.is_empty() {
-        return Err(InputError::field("models", "the model set is empty").into());
-    }
-    if models.len() > MAX_DESIGN_MODELS {
-        return Err(InputError::field(
-            "models",
-            format!(
-                "{} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
-                 evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
-                 which is designed on its corners and centre and checked over the whole range",
-                models.len()
-            ),
-        )
-        .into());
-    }
-    let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
-    // Bounds are placed around the nominal plant's characteristic frequency
-    // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
-    let scale = Scale::from_plant(&plants[0]).map_err(|e| InputError::field("plant", e.to_string()))?;
-    let st = structure::structure_from_name(&file.design.structure, &scale)
-        .map_err(|e| InputError::field("design.structure", e.to_string()))?;
-    if file.requirements.zero_steady_state_error && !st.has_integrator() {
-        return Err(InputError::field(
-            "design.structure",
-            format!(
-                "\"{}\" has no integral action, but requirements.zero_steady_state_error = true (use a PID/PI structure or set it to false)",
-                file.design.structure
-            ),
-        )
-        .into());
-    }
+    let (models, st) = validated_inputs(file)?;
     let objective = file.design.objective;
     let req = &file.requirements;
-
-    file.design.box_search.validate()?;
-    file.design.search.validate()?;
     let bx = file.models.uncertainty_box(&file.plant)?;
-    let mut models = models;
-    let mut plants = plants;
+    let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
     let nonlinear_screen = match (&req.nonlinear, &file.plant) {
         (Some(acc), PlantSpec::FlexibleJoint(fj)) => Some((fj.clone(), acc.clone())),
         _ => None,
@@ -195,81 +161,30 @@ pub fn run_with_progress(
         starts.len(),
         problem.evaluations()
     ));
-    let mut outcome =
-        optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError::Search)?;
-    let mut evaluations = outcome.evaluations;
+    let outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError::Search)?;
+    let evaluations = outcome.evaluations;
     drop(problem);
 
-    // Rounds: the box's worst points become scenarios until none fails.
-    let bs = &file.design.box_search;
-    let mut rounds = Vec::new();
-    if let Some(b) = bx.as_ref().filter(|b| b.is_continuous()) {
-        let round_settings = SearchSettings { hops: 2, ..file.design.search.clone() };
-        // The rounds search the coarse grid; once it finds nothing, the final
-        // grid is searched too, so the certification grid finds nothing new.
-        let mut grid = bs.grid_points;
-        for round in 1..=bs.max_rounds {
-            progress(&format!(
-                "box search {round}: {grid}-point grid per interval, {} scenarios, {evaluations} evaluations so far",
-                plants.len()
-            ));
-            let c = st.transfer_function(&outcome.params)?;
-            let check = box_search::check_box(&c, b, req, objective, grid, bs.refine_evaluations)?;
-            let (failing, added) = add_worst_points(b, &check, outcome.cost, &mut models, &mut plants)?;
-            if added.is_empty() {
-                if grid < bs.final_grid_points {
-                    grid = bs.final_grid_points;
-                    continue;
-                }
-                break;
-            }
-            let problem = new_problem(st.as_ref(), &plants, req, objective, &None);
-            let mut starts = vec![(problem.to_unit(&outcome.params), outcome.best_start)];
-            starts.extend(optimize::extra_starts(&problem, &warm, false));
-            outcome =
-                optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError::Search)?;
-            evaluations += problem.evaluations();
-            rounds.push(RoundSummary { failing, added, cost: outcome.cost });
-        }
+    let mut stages = Stages {
+        file,
+        st: st.as_ref(),
+        warm,
+        models,
+        plants,
+        outcome,
+        evaluations,
+        rounds: Vec::new(),
+        progress,
+    };
+    let continuous = bx.as_ref().filter(|b| b.is_continuous());
+    if let Some(b) = continuous {
+        stages.box_rounds(b)?;
     }
-
-    // Polish: when the design fails the nonlinear screen, Nelder–Mead from
-    // it with the screen in the cost (a lazy constraint: only candidates
-    // meeting every linear requirement are simulated) — a short run first
-    // (enough for the default box), longer ones only if needed. A polish
-    // moves the design, so the box is searched again after it: its failing
-    // points become scenarios of the next polish.
     if let Some((fj, acc)) = &nonlinear_screen {
-        let passes = [(120, 1), (200, 2), (200, 2)];
-        for (pass, (iterations, restarts)) in passes.into_iter().enumerate() {
-            let c = st.transfer_function(&outcome.params)?;
-            let mut added = Vec::new();
-            if let (true, Some(b)) = (pass > 0, bx.as_ref().filter(|b| b.is_continuous())) {
-                let check =
-                    box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?;
-                let (failing, new) = add_worst_points(b, &check, outcome.cost, &mut models, &mut plants)?;
-                if !new.is_empty() {
-                    added = new.clone();
-                    rounds.push(RoundSummary { failing, added: new, cost: outcome.cost });
-                }
-            }
-            if added.is_empty() && nonlinear::screen_nonlinear(&c, fj, acc) <= 0.0 {
-                break;
-            }
-            progress(&format!("nonlinear polish {}, {evaluations} evaluations so far", pass + 1));
-            let problem = new_problem(st.as_ref(), &plants, req, objective, &nonlinear_screen);
-            let polish = SearchSettings {
-                local_iterations: iterations,
-                local_restarts: restarts,
-                restart_best: 1,
-                hops: 0,
-                ..file.design.search.clone()
-            };
-            let start = vec![(problem.to_unit(&outcome.params), outcome.best_start)];
-            outcome = optimize::local_stage(&problem, &polish, start).map_err(DesignError::Search)?;
-            evaluations += problem.evaluations();
-        }
+        stages.nonlinear_polish(fj, acc, continuous)?;
     }
+    let Stages { models, plants, outcome, evaluations, rounds, .. } = stages;
+    let bs = &file.design.box_search;
 
     progress(&format!(
         "final certification: {} scenarios, the box, the proof, the nonlinear arm ({evaluations} evaluations)",
@@ -325,41 +240,185 @@ pub fn run_with_progress(
     ))
 }
 
-/// The points of a box check that become scenarios: every failing
-/// requirement's worst point, and the objective's worst point when it is
-/// well above the scenarios' worst (2 %, with `cost` the search's cost),
-/// each unless a scenario is already there. They are appended to `models`
-/// and `plants`; returns the failing requirements ("name at point") and the
-/// labels of the scenarios added.
-fn add_worst_points(
-    b: &UncertaintyBox,
-    check: &box_search::BoxCheck,
-    cost: f64,
-    models: &mut Vec<Model>,
-    plants: &mut Vec<TransferFunction>,
-) -> Result<(Vec<String>, Vec<String>), DesignError> {
-    let mut added = Vec::new();
-    let mut failing = Vec::new();
-    let mut candidates: Vec<&ParamPoint> = Vec::new();
-    for w in check.failing() {
-        failing.push(format!("{} at {}", w.requirement, w.at));
-        candidates.push(&w.point);
+/// The model set and the structure of `file`, after every check of its
+/// inputs (requirements, model count, structure name, integral action,
+/// search and box-search settings).
+fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>), DesignError> {
+    file.requirements.validate()?;
+    let models = file.models.expand(&file.plant)?;
+    if models.is_empty() {
+        return Err(InputError::field("models", "the model set is empty").into());
     }
-    if let Some(w) = &check.worst_objective {
-        if w.value.is_none_or(|v| cost < optimize::INFEASIBLE_BASE && v > 1.02 * cost) {
+    if models.len() > MAX_DESIGN_MODELS {
+        return Err(InputError::field(
+            "models",
+            format!(
+                "{} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
+                 evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
+                 which is designed on its corners and centre and checked over the whole range",
+                models.len()
+            ),
+        )
+        .into());
+    }
+    // Bounds are placed around the nominal plant's characteristic frequency
+    // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
+    let scale = Scale::from_plant(&models[0].tf).map_err(|e| InputError::field("plant", e.to_string()))?;
+    let st = structure::structure_from_name(&file.design.structure, &scale)
+        .map_err(|e| InputError::field("design.structure", e.to_string()))?;
+    if file.requirements.zero_steady_state_error && !st.has_integrator() {
+        return Err(InputError::field(
+            "design.structure",
+            format!(
+                "\"{}\" has no integral action, but requirements.zero_steady_state_error = true (use a PID/PI structure or set it to false)",
+                file.design.structure
+            ),
+        )
+        .into());
+    }
+    file.design.box_search.validate()?;
+    file.design.search.validate()?;
+    Ok((models, st))
+}
+
+/// What the search stages after the first local stage share and advance:
+/// the scenarios so far, the best design, the bookkeeping.
+struct Stages<'a> {
+    file: &'a DesignFile,
+    st: &'a dyn Structure,
+    /// Warm starts (physical parameters) of the local stages.
+    warm: Vec<Vec<f64>>,
+    models: Vec<Model>,
+    plants: Vec<TransferFunction>,
+    outcome: optimize::SearchOutcome,
+    evaluations: usize,
+    rounds: Vec<RoundSummary>,
+    progress: &'a (dyn Fn(&str) + Sync),
+}
+
+impl Stages<'_> {
+    /// Rounds: the box's worst points become scenarios and the design is
+    /// re-solved, until none fails. The rounds search the coarse grid; once
+    /// it finds nothing, the final grid is searched too, so the
+    /// certification grid finds nothing new.
+    fn box_rounds(&mut self, b: &UncertaintyBox) -> Result<(), DesignError> {
+        let (req, objective) = (&self.file.requirements, self.file.design.objective);
+        let bs = &self.file.design.box_search;
+        let round_settings = SearchSettings { hops: 2, ..self.file.design.search.clone() };
+        let mut grid = bs.grid_points;
+        for round in 1..=bs.max_rounds {
+            (self.progress)(&format!(
+                "box search {round}: {grid}-point grid per interval, {} scenarios, {} evaluations so far",
+                self.plants.len(),
+                self.evaluations
+            ));
+            let c = self.st.transfer_function(&self.outcome.params)?;
+            let check = box_search::check_box(&c, b, req, objective, grid, bs.refine_evaluations)?;
+            let (failing, added) = self.add_worst_points(b, &check)?;
+            if added.is_empty() {
+                if grid < bs.final_grid_points {
+                    grid = bs.final_grid_points;
+                    continue;
+                }
+                break;
+            }
+            let problem = new_problem(self.st, &self.plants, req, objective, &None);
+            let mut starts = vec![(problem.to_unit(&self.outcome.params), self.outcome.best_start)];
+            // A design that fails the scenarios may sit in the wrong basin:
+            // the round explores the structure's start variants again.
+            let explore = self.outcome.cost >= optimize::INFEASIBLE_BASE;
+            starts.extend(optimize::extra_starts(&problem, &self.warm, explore));
+            self.outcome =
+                optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError::Search)?;
+            self.evaluations += problem.evaluations();
+            self.rounds.push(RoundSummary { failing, added, cost: self.outcome.cost });
+        }
+        Ok(())
+    }
+
+    /// Polish: when the design fails the nonlinear screen, Nelder–Mead from
+    /// it with the screen in the cost (a lazy constraint: only candidates
+    /// meeting every linear requirement are simulated) — a short run first
+    /// (enough for the default box), longer ones with basin hops only if
+    /// needed. A polish moves the design, so the box (when continuous) is
+    /// searched again after it: its failing points become scenarios of the
+    /// next polish.
+    fn nonlinear_polish(
+        &mut self,
+        fj: &plant::FlexibleJoint,
+        acc: &crate::spec::NonlinearAcceptance,
+        bx: Option<&UncertaintyBox>,
+    ) -> Result<(), DesignError> {
+        let (req, objective) = (&self.file.requirements, self.file.design.objective);
+        let bs = &self.file.design.box_search;
+        let screen = Some((fj.clone(), acc.clone()));
+        let passes = [(120, 1), (200, 2), (200, 2)];
+        for (pass, (iterations, restarts)) in passes.into_iter().enumerate() {
+            let c = self.st.transfer_function(&self.outcome.params)?;
+            let mut added = false;
+            if let (true, Some(b)) = (pass > 0, bx) {
+                let check =
+                    box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?;
+                let (failing, new) = self.add_worst_points(b, &check)?;
+                if !new.is_empty() {
+                    added = true;
+                    self.rounds.push(RoundSummary { failing, added: new, cost: self.outcome.cost });
+                }
+            }
+            if !added && nonlinear::screen_nonlinear(&c, fj, acc) <= 0.0 {
+                break;
+            }
+            (self.progress)(&format!("nonlinear polish {}, {} evaluations so far", pass + 1, self.evaluations));
+            let problem = new_problem(self.st, &self.plants, req, objective, &screen);
+            let polish = SearchSettings {
+                local_iterations: iterations,
+                local_restarts: restarts,
+                restart_best: 1,
+                hops: if pass == 0 { 0 } else { 2 },
+                ..self.file.design.search.clone()
+            };
+            let start = vec![(problem.to_unit(&self.outcome.params), self.outcome.best_start)];
+            self.outcome = optimize::local_stage(&problem, &polish, start).map_err(DesignError::Search)?;
+            self.evaluations += problem.evaluations();
+        }
+        Ok(())
+    }
+
+    /// The points of a box check that become scenarios: every failing
+    /// requirement's worst point, and the objective's worst point when it is
+    /// well above the scenarios' worst (2 % above the search's cost), each
+    /// unless a scenario is already there; they are appended to the
+    /// scenarios. Returns the failing requirements ("name at point") and the
+    /// labels of the scenarios added.
+    fn add_worst_points(
+        &mut self,
+        b: &UncertaintyBox,
+        check: &BoxCheck,
+    ) -> Result<(Vec<String>, Vec<String>), DesignError> {
+        let cost = self.outcome.cost;
+        let mut added = Vec::new();
+        let mut failing = Vec::new();
+        let mut candidates: Vec<&ParamPoint> = Vec::new();
+        for w in check.failing() {
+            failing.push(format!("{} at {}", w.requirement, w.at));
             candidates.push(&w.point);
         }
-    }
-    for pt in candidates {
-        if models.iter().any(|m| same_point(b, m, pt)) || added.contains(&pt.label()) {
-            continue;
+        if let Some(w) = &check.worst_objective {
+            if w.value.is_none_or(|v| cost < optimize::INFEASIBLE_BASE && v > 1.02 * cost) {
+                candidates.push(&w.point);
+            }
         }
-        let m = b.model_at(pt)?;
-        added.push(m.label.clone());
-        plants.push(m.tf.clone());
-        models.push(m);
+        for pt in candidates {
+            if self.models.iter().any(|m| same_point(b, m, pt)) || added.contains(&pt.label()) {
+                continue;
+            }
+            let m = b.model_at(pt)?;
+            added.push(m.label.clone());
+            self.plants.push(m.tf.clone());
+            self.models.push(m);
+        }
+        Ok((failing, added))
     }
-    Ok((failing, added))
 }
 
 /// The box of the proof for an uncertainty box of the arm's stiffness, mass

@@ -65,9 +65,15 @@ impl NonlinearRun {
     /// The simulated arm in words: "k = 10 N·m/rad", with ", M = 0.3 kg" when
     /// the acceptance lists masses.
     pub fn arm_label(&self, masses_listed: bool) -> String {
-        let mut s = format!("k = {} N·m/rad", plant::fmt_g(self.k_nm_per_rad));
+        self.arm_label_aligned(masses_listed, 0, 0)
+    }
+
+    /// [`Self::arm_label`] with the stiffness and the mass right-aligned in
+    /// `k_width` and `m_width` characters (for tables).
+    pub fn arm_label_aligned(&self, masses_listed: bool, k_width: usize, m_width: usize) -> String {
+        let mut s = format!("k = {:>k_width$} N·m/rad", plant::fmt_g(self.k_nm_per_rad));
         if masses_listed {
-            s.push_str(&format!(", M = {} kg", plant::fmt_g(self.mass_kg)));
+            s.push_str(&format!(", M = {:>m_width$} kg", plant::fmt_g(self.mass_kg)));
         }
         s
     }

@@ -1,10 +1,12 @@
 //! Nonconvex search over a compensator structure's parameters: several
 //! independently seeded particle swarms (argmin) over the box of
 //! log/linear-scaled bounds, then Nelder–Mead refinement (argmin) from each
-//! swarm's best and from any warm starts, restarted with fresh simplices while
-//! that improves, then a few seeded basin hops from the best point. The cost
-//! is the worst-case objective over the model set when every
-//! requirement holds with [`SEARCH_INTERIOR`] to spare, else a penalty: above all the number of models whose
+//! swarm's best, from any warm starts and from the structure's initial guess
+//! (each with its [`Structure::start_variants`]), restarted with fresh
+//! simplices while that improves, then a few seeded basin hops from the best
+//! point. The cost is the worst-case objective over the model set when every
+//! requirement holds with its [`search_interior`] to spare, else a penalty:
+//! above all the number of models whose
 //! closed loop (or sampled loop) is unstable, then the sum over all models of
 //! every requirement's normalized violation, then (when the nonlinear arm is
 //! screened) the screen's violation — all computed by
@@ -541,8 +543,8 @@ pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Resul
 
 /// Warm starts (physical parameters) and the structure's initial guess as
 /// starts; with `variants`, each followed by its
-/// [`Structure::start_variants`] (the first local stage explores them; the
-/// box rounds, which restart from a design, do not).
+/// [`Structure::start_variants`] (the first local stage explores them; a box
+/// round, which restarts from a design, only when that design fails).
 pub fn extra_starts(problem: &SearchProblem, warm_starts: &[Vec<f64>], variants: bool) -> Vec<Start> {
     let mut v: Vec<Start> = Vec::new();
     let bases = warm_starts

@@ -188,6 +188,32 @@ mod tests {
     use crate::structure::PidGains;
 
     #[test]
+    fn start_variants_move_the_shaping_frequencies_only() {
+        // pid2+notch on the unit scale: the notch starts at ωn = 1 rad/s (its
+        // guess times w_ref = 1); the variants put it at 0.1 and 0.3 rad/s and
+        // leave every other parameter where the start has it.
+        let s = build("pid2+notch");
+        let mut p = s.initial_guess();
+        p[0] = 7.0; // a warm start's Kp, say
+        let v = s.start_variants(&p);
+        assert_eq!(v.len(), 2);
+        let wn = s.params().iter().position(|q| q.name == "notch.wn_rad_s").unwrap();
+        for (vi, f) in v.iter().zip([0.1, 0.3]) {
+            for (i, (&a, &b)) in vi.iter().zip(&p).enumerate() {
+                if i == wn {
+                    assert!((a - f).abs() < 1e-15, "ωn {a} vs {f}");
+                } else {
+                    assert_eq!(a, b, "parameter {i}");
+                }
+            }
+        }
+        // The first part is not a shaping part; two shaping parts give two each.
+        assert!(build("pid2").start_variants(&build("pid2").initial_guess()).is_empty());
+        let three = build("pid2+notch+lead");
+        assert_eq!(three.start_variants(&three.initial_guess()).len(), 4);
+    }
+
+    #[test]
     fn series_is_the_product_with_prefixed_names() {
         let s = build("pid2+notch");
         let names: Vec<String> = s.params().into_iter().map(|p| p.name).collect();
