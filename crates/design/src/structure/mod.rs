@@ -73,7 +73,7 @@ pub use pid2::{Pid2, PidGains};
 pub use pid2_std::Pid2Std;
 pub use pid2z::Pid2Zeros;
 pub use scale::Scale;
-pub use series::Series;
+pub use series::{Series, SHAPING_FREQUENCY_FACTORS};
 
 use plant::{PlantError, Poly, TransferFunction};
 use std::fmt;
