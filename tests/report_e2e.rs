@@ -425,3 +425,42 @@ fn report_of_a_generic_plant_has_no_arm_labels() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A nonlinear run whose move leaves the gravity stiffness range of the
+/// result's uncertainty box says so on its row. The box
+/// here has M ∈ [0.7, 1.2] kg at q0 = 0, the model M = 0.6 kg: a 1 rad move
+/// passes M·g·l·cos q down to 0.6·9.81·0.135·cos 1 = 0.429330 N·m/rad (hand),
+/// and the box starts at 0.7·9.81·0.135 = 0.927045 N·m/rad.
+#[test]
+fn report_says_when_a_move_leaves_the_models_checked() {
+    let dir = scratch("report-leaves-box");
+    let result = design_result(&dir);
+    let mut v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    let nominal = v["models"][0]["physical"].clone();
+    assert!(nominal.is_object(), "the fast design's model has its physical parameters");
+    v["uncertainty_box"] = serde_json::json!({
+        "k_nm_per_rad": {"from": 30.0, "to": 32.0},
+        "mass_kg": {"from": 0.7, "to": 1.2},
+        "angle_max_rad": 0.0,
+        "lists": {},
+        "nominal": nominal,
+    });
+    let rf = design::result_file::ResultFile::from_json(&v.to_string()).unwrap();
+    let text = v.to_string();
+    let opts = report::ReportOptions {
+        step_rad: Some(1.0),
+        torque_limit_nm: Some(5.0),
+        physical: report::physical_from_json(&text),
+    };
+    let rep = report::build(&rf, "leaves.json", &opts).unwrap();
+    let md = rep.files.iter().find(|f| f.name == "summary.md").expect("summary.md");
+    let md = String::from_utf8_lossy(&md.bytes);
+    let lo = 0.6 * 9.81 * 0.135 * 1f64.cos();
+    assert!((lo - 0.42933).abs() < 1e-5, "{lo}");
+    assert!(
+        md.contains("the move leaves the models checked: M·g·l·cos q goes down to 0.42933 N·m/rad, outside 0.927045–1.58922 N·m/rad"),
+        "{md}"
+    );
+    assert!(md.contains("gravity stiffness M·g·l·cos q along the move: 0.4293–0.7946 N·m/rad"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
