@@ -429,6 +429,36 @@ local_iterations = 20
 local_starts = 1
 "#;
 
+/// The text report states the scope of the certificate in gravity stiffness,
+/// and the result JSON records it: the box M ∈ [0.3, 1.2] kg × q0 ∈ [0, 0.5]
+/// rad at l = 0.135 m, g = 9.81 m/s² covers M·g·l·cos q0 from
+/// 0.3·9.81·0.135·cos 0.5 = 0.348668 to 1.2·9.81·0.135 = 1.58922 N·m/rad (hand).
+#[test]
+fn design_states_the_gravity_stiffness_it_covers() {
+    let dir = scratch("design-scope");
+    let file = dir.join("fast.toml");
+    let models = "[models]\nmass_kg = { from = 0.3, to = 1.2 }\nangle_rad = { from = 0.0, to = 0.5 }\n";
+    let fast = FAST_DESIGN.replace("[design.search]", "[design.box_search]\nmax_rounds = 0\n\n[design.search]");
+    std::fs::write(&file, format!("{K31_FILE}{models}{fast}")).unwrap();
+    let out = dir.join("result.json");
+    let o = run(&["design", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let code = o.status.code();
+    assert!(code == Some(0) || code == Some(3), "exit {code:?}: {}", stderr(&o));
+    let lo = 0.3 * 9.81 * 0.135 * 0.5f64.cos();
+    assert!((lo - 0.348668).abs() < 1e-6, "{lo}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains(
+            "scope: gravity stiffness M·g·l·cos q0 from 0.348668 to 1.58922 N·m/rad (M·cos q0 from 0.263275 to 1.2 kg at l = 0.135 m)"
+        ),
+        "{text}"
+    );
+    let j: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let range = get(&j, "uncertainty_box.gravity_stiffness_nm_per_rad").as_array().expect("the range").clone();
+    assert!((range[0].as_f64().unwrap() - lo).abs() < 1e-12 && (range[1].as_f64().unwrap() - 1.58922).abs() < 1e-12);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn design_fast_json_fields() {
     let dir = scratch("design");

@@ -187,6 +187,22 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
             .unwrap_or_default()
     );
     crate::outln!("certified: {} — {}", if r.certified { "YES" } else { "NO" }, r.certification_method);
+    if let Some(b) = r.uncertainty_box.as_ref().filter(|b| b.is_continuous()) {
+        // What the certificate covers of the arm's moves: the linearization
+        // about the link angle q has gravity stiffness M·g·l·cos q.
+        let (lo, hi) = b.gravity_stiffness_range_nm_per_rad();
+        let gl = b.base.g_m_s2 * b.base.l_m;
+        let fmt_g = |x: f64| num(Some(x));
+        crate::outln!(
+            "scope: gravity stiffness M·g·l·cos q0 from {} to {} N·m/rad (M·cos q0 from {} to {} kg at l = {} m); \
+             a move of the arm along which M·cos q leaves that range is outside the certificate",
+            fmt_g(lo),
+            fmt_g(hi),
+            fmt_g(lo / gl),
+            fmt_g(hi / gl),
+            fmt_g(b.base.l_m)
+        );
+    }
     if !r.certified {
         crate::outln!("failing ({}):", r.failing.len());
         for f in &r.failing {

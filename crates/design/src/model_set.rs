@@ -445,8 +445,11 @@ pub struct BoxDim {
 /// Serialized (in result files) as one object: each interval under its
 /// field name as `{ "from": …, "to": … }` (e.g. `"k_nm_per_rad"`,
 /// `"mass_kg"`), `"angle_max_rad"` (the largest |q0| of an angle interval, 0
-/// without one), the listed parameters under `"lists"` and the nominal plant
-/// under `"nominal"`.
+/// without one), `"gravity_stiffness_nm_per_rad"` (`[least, largest]` of
+/// M·g·l·cos q0 over the box, N·m/rad, see
+/// [`UncertaintyBox::gravity_stiffness_range_nm_per_rad`]; written for
+/// readers, not read back), the listed parameters under `"lists"` and the
+/// nominal plant under `"nominal"`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UncertaintyBox {
     /// The nominal plant (values of the parameters not varied).
@@ -477,6 +480,8 @@ impl Serialize for UncertaintyBox {
             )
             .fold(0.0_f64, f64::max);
         m.serialize_entry("angle_max_rad", &angle_max)?;
+        let (g_lo, g_hi) = self.gravity_stiffness_range_nm_per_rad();
+        m.serialize_entry("gravity_stiffness_nm_per_rad", &[g_lo, g_hi])?;
         let lists: std::collections::BTreeMap<&str, &Vec<f64>> =
             self.lists.iter().map(|(p, v)| (p.field(), v)).collect();
         m.serialize_entry("lists", &lists)?;
