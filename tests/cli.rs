@@ -438,7 +438,8 @@ fn design_states_the_gravity_stiffness_it_covers() {
     let dir = scratch("design-scope");
     let file = dir.join("fast.toml");
     let models = "[models]\nmass_kg = { from = 0.3, to = 1.2 }\nangle_rad = { from = 0.0, to = 0.5 }\n";
-    let fast = FAST_DESIGN.replace("[design.search]", "[design.box_search]\nmax_rounds = 0\n\n[design.search]");
+    let fast =
+        FAST_DESIGN.replace("[design.search]", "[design.box_search]\nmax_rounds = 0\n\n[design.search]");
     std::fs::write(&file, format!("{K31_FILE}{models}{fast}")).unwrap();
     let out = dir.join("result.json");
     let o = run(&["design", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
@@ -454,8 +455,12 @@ fn design_states_the_gravity_stiffness_it_covers() {
         "{text}"
     );
     let j: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    let range = get(&j, "uncertainty_box.gravity_stiffness_nm_per_rad").as_array().expect("the range").clone();
-    assert!((range[0].as_f64().unwrap() - lo).abs() < 1e-12 && (range[1].as_f64().unwrap() - 1.58922).abs() < 1e-12);
+    let range =
+        get(&j, "uncertainty_box.gravity_stiffness_nm_per_rad").as_array().expect("the range").clone();
+    assert!(
+        (range[0].as_f64().unwrap() - lo).abs() < 1e-12
+            && (range[1].as_f64().unwrap() - 1.58922).abs() < 1e-12
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -161,7 +161,8 @@ pub fn run_with_progress(
         starts.len(),
         problem.evaluations()
     ));
-    let outcome = optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError::Search)?;
+    let outcome =
+        optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError::Search)?;
     let evaluations = outcome.evaluations;
     drop(problem);
 
@@ -357,8 +358,14 @@ impl Stages<'_> {
             let c = self.st.transfer_function(&self.outcome.params)?;
             let mut added = false;
             if let (true, Some(b)) = (pass > 0, bx) {
-                let check =
-                    box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?;
+                let check = box_search::check_box(
+                    &c,
+                    b,
+                    req,
+                    objective,
+                    bs.final_grid_points,
+                    bs.refine_evaluations,
+                )?;
                 let (failing, new) = self.add_worst_points(b, &check)?;
                 if !new.is_empty() {
                     added = true;
@@ -368,7 +375,11 @@ impl Stages<'_> {
             if !added && nonlinear::screen_nonlinear(&c, fj, acc) <= 0.0 {
                 break;
             }
-            (self.progress)(&format!("nonlinear polish {}, {} evaluations so far", pass + 1, self.evaluations));
+            (self.progress)(&format!(
+                "nonlinear polish {}, {} evaluations so far",
+                pass + 1,
+                self.evaluations
+            ));
             let problem = new_problem(self.st, &self.plants, req, objective, &screen);
             let polish = SearchSettings {
                 local_iterations: iterations,

@@ -1057,13 +1057,11 @@ mod tests {
         let (lo, hi) = paper_box_with_angle(0.0, 1.0).gravity_stiffness_range_nm_per_rad();
         assert!((lo - 0.3 * gl * 1f64.cos()).abs() < 1e-12 && (hi - 1.2 * gl).abs() < 1e-12, "{lo} {hi}");
         // A list of angles and the nominal mass 0.6 kg: 0.6·g·l·cos 0.5 to 0.6·g·l.
-        let listed = ModelSetSpec {
-            angle_rad: Some(ParamValues::List(vec![0.0, 0.5])),
-            ..ModelSetSpec::paper()
-        }
-        .uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default()))
-        .unwrap()
-        .unwrap();
+        let listed =
+            ModelSetSpec { angle_rad: Some(ParamValues::List(vec![0.0, 0.5])), ..ModelSetSpec::paper() }
+                .uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default()))
+                .unwrap()
+                .unwrap();
         let (lo, hi) = listed.gravity_stiffness_range_nm_per_rad();
         assert!((lo - 0.6 * gl * 0.5f64.cos()).abs() < 1e-12 && (hi - 0.6 * gl).abs() < 1e-12, "{lo} {hi}");
     }

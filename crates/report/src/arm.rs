@@ -240,9 +240,12 @@ pub fn simulate_all(
                         if saturated {
                             notes.push("the torque limit is reached (no anti-windup)".to_string());
                         }
-                        let visited = design::nonlinear::gravity_stiffness_of_move_nm_per_rad(&fj, opts.step_rad);
+                        let visited =
+                            design::nonlinear::gravity_stiffness_of_move_nm_per_rad(&fj, opts.step_rad);
                         run.gravity_stiffness_nm_per_rad = Some(visited);
-                        if let Some(why) = checked.and_then(|c| design::nonlinear::outside_checked(visited, c)) {
+                        if let Some(why) =
+                            checked.and_then(|c| design::nonlinear::outside_checked(visited, c))
+                        {
                             run.leaves_checked_models = true;
                             notes.push(why);
                         }
