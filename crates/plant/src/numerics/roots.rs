@@ -192,18 +192,7 @@ fn nonzero_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     // Newton polish only isolated roots: inside a cluster (a multiple root
     // split by rounding) single-root Newton steps wander within the cluster's
     // ε^(1/m) radius and spoil its centroid, which the eigenvalues get right.
-    let isolated: Vec<bool> = (0..z.len())
-        .map(|i| {
-            (0..z.len()).all(|j| {
-                j == i || (z[i] - z[j]).norm_sqr() > CLUSTER_REL_SQR * z[i].norm_sqr().max(z[j].norm_sqr())
-            })
-        })
-        .collect();
-    for (zi, iso) in z.iter_mut().zip(isolated) {
-        if iso {
-            *zi = newton_polish(&q, *zi, 8);
-        }
-    }
+    polish_isolated(&q, &mut z);
     let mut out: Vec<Complex64> = z.into_iter().map(|zi| zi * rho).collect();
     enforce_conjugate_pairs(&mut out);
     Ok(out)
