@@ -108,7 +108,12 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
             let fam = box_certify::MultilinearFamily {
                 names: vec![],
                 ranges: vec![],
-                loop_at: Box::new(move |_p: &[f64]| Ok((c.den().mul(g.den()), c.num().mul(g.num())))),
+                loop_at: Box::new(|_p: &[f64]| Ok((c.den().mul(g.den()), c.num().mul(g.num())))),
+                exact_at: Box::new(|_p: &[f64]| {
+                    use plant::exact::ExactPoly;
+                    let (dc, nc) = (ExactPoly::from_poly(c.den()), ExactPoly::from_poly(c.num()));
+                    Ok((dc.mul(&ExactPoly::from_poly(g.den())), nc.mul(&ExactPoly::from_poly(g.num()))))
+                }),
             };
             box_certify::certify_family(&fam, gm, pm)?
         }

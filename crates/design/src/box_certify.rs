@@ -133,7 +133,8 @@
 
 use plant::margins;
 use plant::FlexibleJoint;
-use plant::{closed_loop_stability, Stability};
+use plant::exact::{ComplexExactPoly, ExactPoly};
+use plant::Stability;
 use plant::{Complex64, PlantError, Poly, TransferFunction};
 use serde::Serialize;
 use std::time::Instant;
@@ -197,17 +198,38 @@ pub struct MultilinearFamily<'a> {
     /// Parameter ranges `(lo, hi)`, `lo ≤ hi`, in the units of the names.
     pub ranges: Vec<(f64, f64)>,
     /// `(D, N)` = (denominator, numerator) of the loop `L = C·G` at a
-    /// parameter point, no cancellation. Must be multilinear in the point.
+    /// parameter point, no cancellation, in floating point (for the values
+    /// computed at points: margins, the grid). Must be multilinear in the point.
     pub loop_at: LoopAt<'a>,
+    /// The same `(D, N)` computed exactly from the inputs' binary values
+    /// ([`plant::exact::ExactPoly`]): every decision of the proof is taken
+    /// on these.
+    pub exact_at: ExactLoopAt<'a>,
 }
 
 /// The loop of a [`MultilinearFamily`] at a parameter point: `(D, N)`.
 pub type LoopAt<'a> = Box<dyn Fn(&[f64]) -> Result<(Poly, Poly), PlantError> + 'a>;
 
+/// The exact loop of a [`MultilinearFamily`] at a parameter point: `(D, N)`.
+pub type ExactLoopAt<'a> = Box<dyn Fn(&[f64]) -> Result<(ExactPoly, ExactPoly), PlantError> + 'a>;
+
+/// `v` moved `n` ulps outward (down when `down`): the ends of a range
+/// computed in floating point, widened so that the proved range contains
+/// the exact one.
+fn widen(v: f64, n: usize, down: bool) -> f64 {
+    (0..n).fold(v, |x, _| if down { x.next_down() } else { x.next_up() })
+}
+
 impl MultilinearFamily<'_> {
     fn loop_tf(&self, p: &[f64]) -> Result<TransferFunction, PlantError> {
         let (d, n) = (self.loop_at)(p)?;
         TransferFunction::from_polys(n, d)
+    }
+
+    /// The closed-loop class at a point, decided exactly on `D + N`.
+    fn exact_class(&self, p: &[f64]) -> Result<Stability, PlantError> {
+        let (d, n) = (self.exact_at)(p)?;
+        Ok(plant::exact::stability(&d.add(&n))?.stability)
     }
 }
 
@@ -296,14 +318,23 @@ pub struct BoxPoint {
     pub gravity_stiffness_nm_per_rad: f64,
 }
 
-/// The (k, m) family of the arm under the controller `c`.
+/// The (k, m) family of the arm under the controller `c`. The gravity
+/// stiffness range `M g l cos q` is computed in floating point and, when it
+/// is an interval, widened by 8 ulps at each end so that it contains the
+/// exact range (a single value stays the f64 computed).
 pub fn arm_family<'a>(c: &'a TransferFunction, bx: &'a ArmBox) -> MultilinearFamily<'a> {
+    let (m1, m2) = bx.gravity_stiffness_range_nm_per_rad();
+    let (m1, m2) = if m1 < m2 { (widen(m1, 8, true), widen(m2, 8, false)) } else { (m1, m2) };
+    let (dc, nc) = (ExactPoly::from_poly(c.den()), ExactPoly::from_poly(c.num()));
     MultilinearFamily {
         names: vec!["k_nm_per_rad".into(), "gravity_stiffness_nm_per_rad".into()],
-        ranges: vec![bx.k_nm_per_rad, bx.gravity_stiffness_range_nm_per_rad()],
+        ranges: vec![bx.k_nm_per_rad, (m1, m2)],
         loop_at: Box::new(move |p: &[f64]| {
             let g = bx.arm_at(p[0], p[1]).transfer_function()?;
             Ok((c.den().mul(g.den()), c.num().mul(g.num())))
+        }),
+        exact_at: Box::new(move |p: &[f64]| {
+            Ok((dc.mul(&bx.base.exact_denominator(p[0], p[1])), nc.scale(p[0])))
         }),
     }
 }
@@ -358,6 +389,15 @@ pub fn interval_plant_family<'a>(
             let dd = fill(den);
             let g = TransferFunction::new(&nn, &dd)?;
             Ok((c.den().mul(g.den()), c.num().mul(g.num())))
+        }),
+        exact_at: Box::new(move |p: &[f64]| {
+            let mut it = p.iter();
+            let mut fill = |list: &[(f64, f64)]| -> Vec<f64> {
+                list.iter().map(|&(a, b)| if a < b { *it.next().unwrap_or(&a) } else { a }).collect()
+            };
+            let nn = ExactPoly::from_f64_desc("plant num", &fill(num))?;
+            let dd = ExactPoly::from_f64_desc("plant den", &fill(den))?;
+            Ok((ExactPoly::from_poly(c.den()).mul(&dd), ExactPoly::from_poly(c.num()).mul(&nn)))
         }),
     })
 }
@@ -461,8 +501,10 @@ pub struct Crossing {
 pub struct ProofCost {
     /// Sub-boxes whose hull was tested.
     pub boxes: usize,
-    /// Vertex pairs tested (one polynomial `Im(p·conj q)` each).
+    /// Vertex pairs screened in floating point (one polynomial `Im(p·conj q)` each).
     pub pair_tests: usize,
+    /// Vertex pairs decided exactly (big-integer arithmetic) after the screen passed.
+    pub exact_pair_tests: usize,
     /// Candidate frequencies (roots of those polynomials, and ω = 0) checked.
     pub candidate_frequencies: usize,
     /// Exact point evaluations (stability class or margins at a vertex).
@@ -473,6 +515,7 @@ impl ProofCost {
     fn add(&mut self, o: &ProofCost) {
         self.boxes += o.boxes;
         self.pair_tests += o.pair_tests;
+        self.exact_pair_tests += o.exact_pair_tests;
         self.candidate_frequencies += o.candidate_frequencies;
         self.point_evaluations += o.point_evaluations;
     }
@@ -805,6 +848,85 @@ impl Ctx<'_, '_> {
     }
 }
 
+impl Ctx<'_, '_> {
+    /// The vertex polynomials of a sub-box, exactly, each up to a positive
+    /// factor (which changes no direction). The phase multiplier `e^(−jθ)`
+    /// is parametrized by `t = tan(θ/2)` (an f64, hence exact):
+    /// `e^(−jθ) = ((1 − t²) − 2jt)/(1 + t²)`, a rational point of the unit
+    /// circle, and the third vertex of the triangle over the arc between
+    /// `z₁` and `z₂` is the tangents' intersection `(z₁ + z₂)/(1 + Re(z₁·conj z₂))`:
+    /// the triangle contains the exact arc between two exact points, and
+    /// adjacent sub-boxes share their end points.
+    fn exact_vertices(&self, b: &SubBox) -> Result<Vec<ComplexExactPoly>, PlantError> {
+        let np = self.fam.ranges.len();
+        let c = ExactPoly::constant;
+        let mut out: Vec<ComplexExactPoly> = Vec::new();
+        for point in corners(b, np) {
+            let (d, n) = (self.fam.exact_at)(&point)?;
+            let mut push = |p: ComplexExactPoly| {
+                if !out.contains(&p) {
+                    out.push(p);
+                }
+            };
+            match self.mult {
+                Multiplier::None => push(ComplexExactPoly::real(d.add(&n))),
+                Multiplier::Gain => {
+                    push(ComplexExactPoly::real(d.add(&n.scale(b.lo[np]))));
+                    if b.lo[np] < b.hi[np] {
+                        push(ComplexExactPoly::real(d.add(&n.scale(b.hi[np]))));
+                    }
+                }
+                Multiplier::Phase => {
+                    let t1 = (0.5 * b.lo[np]).tan();
+                    let t2 = (0.5 * b.hi[np]).tan();
+                    // (1 + t²)·(D + z(t)·N) = (1 + t²)D + (1 − t²)N − 2jt·N.
+                    let at = |t: f64| {
+                        let t2 = c(t).mul(&c(t));
+                        ComplexExactPoly {
+                            re: d.mul(&c(1.0).add(&t2)).add(&n.mul(&c(1.0).sub(&t2))),
+                            im: n.mul(&c(t)).scale(-2.0),
+                        }
+                    };
+                    push(at(t1));
+                    if b.lo[np] < b.hi[np] {
+                        push(at(t2));
+                        // With uᵢ = (1 − tᵢ²) − 2jtᵢ, nᵢ = 1 + tᵢ²: the tangents'
+                        // intersection times (n₁n₂ + Re(u₁·conj u₂)) > 0 is
+                        // (n₁n₂ + Re(u₁ ū₂))·D + (u₁n₂ + u₂n₁)·N.
+                        let (s1, s2) = (c(t1).mul(&c(t1)), c(t2).mul(&c(t2)));
+                        let (n1, n2) = (c(1.0).add(&s1), c(1.0).add(&s2));
+                        let (r1, r2) = (c(1.0).sub(&s1), c(1.0).sub(&s2));
+                        let re_u = r1.mul(&r2).add(&c(t1).mul(&c(t2)).scale(4.0));
+                        let den = n1.mul(&n2).add(&re_u);
+                        let zr = r1.mul(&n2).add(&r2.mul(&n1));
+                        let zi = c(t1).mul(&n2).add(&c(t2).mul(&n1)).scale(-2.0);
+                        push(ComplexExactPoly { re: d.mul(&den).add(&n.mul(&zr)), im: n.mul(&zi) });
+                    }
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The exact form of [`hull_clear`]: degree invariance and every vertex pair
+/// decided in big-integer arithmetic ([`plant::exact`]); undecided counts as
+/// not clear.
+fn exact_hull_clear(polys: &[ComplexExactPoly], cost: &mut ProofCost) -> bool {
+    if !plant::exact::leading_in_open_half_plane(polys) {
+        return false;
+    }
+    for i in 0..polys.len() {
+        for j in i + 1..polys.len() {
+            cost.exact_pair_tests += 1;
+            if plant::exact::never_opposite_on_axis(&polys[i], &polys[j]) != Some(true) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 fn corners(b: &SubBox, np: usize) -> Vec<Vec<f64>> {
     let free: Vec<usize> = (0..np).filter(|&i| b.lo[i] < b.hi[i]).collect();
     (0..(1usize << free.len()))
@@ -859,10 +981,11 @@ fn branch_and_bound(
         }
         out.cost.boxes += 1;
         let polys = ctx.vertices(&b)?;
-        if hull_clear(&polys, &mut out.cost) {
+        // The floating-point test screens; the exact one decides.
+        if hull_clear(&polys, &mut out.cost) && exact_hull_clear(&ctx.exact_vertices(&b)?, &mut out.cost) {
             let class = if ctx.mult == Multiplier::None {
                 out.cost.point_evaluations += 1;
-                closed_loop_stability(&ctx.fam.loop_tf(&b.lo[..np])?)?
+                ctx.fam.exact_class(&b.lo[..np])?
             } else {
                 Stability::Stable
             };
@@ -994,7 +1117,7 @@ pub fn slice_crossings(
     for wnd in edges.windows(2) {
         let mut p = point.to_vec();
         p[axis] = if wnd[1] > wnd[0] { 0.5 * (wnd[0] + wnd[1]) } else { wnd[0] };
-        classes.push(closed_loop_stability(&fam.loop_tf(&p)?)?);
+        classes.push(fam.exact_class(&p)?);
     }
     let mut pt = point.to_vec();
     pt[axis] = lo;
@@ -1139,12 +1262,14 @@ fn prove_level(
     cost: &mut ProofCost,
 ) -> Result<LevelOutcome, PlantError> {
     let (extra, initial_split) = match mult {
+        // The multiplier ranges are widened outward (a few ulps) so that the
+        // exact range proved contains the level's.
         Multiplier::Gain => {
             let t = 10f64.powf(level / 20.0);
-            ((1.0 / t, t), 1usize)
+            ((widen(1.0 / t, 4, true), widen(t, 4, false)), 1usize)
         }
         Multiplier::Phase => {
-            let th = level.to_radians();
+            let th = level.to_radians() * (1.0 + 1e-14);
             ((-th, th), ((2.0 * th) / MAX_ARC_RAD).ceil().max(1.0) as usize)
         }
         Multiplier::None => unreachable!("margin levels need a multiplier"),
@@ -1357,6 +1482,7 @@ fn margin_region(
             names: fam.names.clone(),
             ranges: b.lo.iter().zip(&b.hi).map(|(a, c)| (*a, *c)).collect(),
             loop_at: Box::new(|p: &[f64]| (fam.loop_at)(p)),
+            exact_at: Box::new(|p: &[f64]| (fam.exact_at)(p)),
         };
         if let LevelOutcome::Proved = prove_level(&sub, w0, spec.mult, spec.required, spec.pick, cost)? {
             continue;
@@ -1424,7 +1550,7 @@ fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResu
     let full = full_box(fam, None);
     let ctx = Ctx { fam, w0, mult: Multiplier::None };
     let mut wit = |p: &[f64]| -> Result<Option<f64>, PlantError> {
-        let st = closed_loop_stability(&fam.loop_tf(p)?)?;
+        let st = fam.exact_class(p)?;
         Ok(if st == Stability::Stable { None } else { Some(f64::NAN) })
     };
     let r = branch_and_bound(&ctx, &full, vec![full.clone()], &mut wit, false)?;

@@ -254,7 +254,7 @@ pub fn evaluate_prepared(
     // Only the closed-loop roots: the open-loop pole counts of a full
     // `ClosedLoop` would cost a second eigenvalue problem nobody reads here.
     let cl_poles = plant::closed_loop_poles(&l)?;
-    let mut ev = ModelEvaluation::unevaluated(plant::classify(&cl_poles), cl_poles);
+    let mut ev = ModelEvaluation::unevaluated(plant::closed_loop_stability(&l)?, cl_poles);
     let lp = Loop { c, g, l: &l };
     stability_checks(&mut ev, req);
     if !mode.stops(Stage::Stability, &ev.checks) {

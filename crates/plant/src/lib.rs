@@ -58,8 +58,8 @@ pub use crate::{
         sampled,
         stability::{
             axis_floor_rad_s, characteristic_frequency, characteristic_polynomial, classify, closed_loop,
-            closed_loop_poles, closed_loop_stability, count_poles, is_on_axis, serialize_complex_list,
-            ClosedLoop, PoleCount, Stability, AXIS_REL_TOL,
+            closed_loop_exact, closed_loop_poles, closed_loop_stability, count_poles, is_on_axis,
+            serialize_complex_list, snap_axis_roots, ClosedLoop, PoleCount, Stability, AXIS_REL_TOL, HAIR_REL,
         },
         timeresp::{
             impulse_response, step_info, step_info_with, step_info_with_poles, step_response, StepInfo,
@@ -83,6 +83,7 @@ pub use num_complex::Complex64;
 
 mod analysis;
 mod arm;
+pub mod exact;
 mod model;
 mod numerics;
 #[cfg(test)]

@@ -4,18 +4,35 @@
 //! No common factor of N and D is cancelled first: a compensator zero that
 //! cancels an undamped plant pole leaves that mode in `D + N`, and the loop is
 //! reported marginal, as it physically is.
+//!
+//! The class is decided exactly for the given coefficients ([`crate::exact`]:
+//! binary floats are exact rationals; `D + N` is formed without rounding and
+//! its roots counted by half-plane in big-integer arithmetic, after a
+//! validated interval Routh array that settles most loops at once).
+//! "Marginal" means a root exactly on the jω axis (the paper's undamped
+//! plant: an even polynomial), nothing else. The computed roots are only
+//! values: the axis roots are replaced by their exact frequencies, with
+//! multiplicity, and a loop stable or unstable by a hair says so
+//! ([`ClosedLoop::near_axis`], [`ClosedLoop::verdict`]).
 
+use crate::exact::{self, AxisRoot, ExactPoly, ExactStability};
 use crate::model::error::PlantError;
 use crate::model::poly::Poly;
 use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
 
-/// Relative tolerance for "on the imaginary axis": a root p is on the axis when
+/// Relative tolerance for "near the imaginary axis" among *computed* roots
+/// (values, not verdicts): a root p is near the axis when
 /// `|Re p| ≤ AXIS_REL_TOL · max(|p|, floor)`, with the floor of
-/// [`axis_floor_rad_s`] (below every non-zero root: the test is relative to
-/// each root's own magnitude, and only s = 0 itself is the origin).
+/// [`axis_floor_rad_s`]. Used where computed roots are sorted into modes
+/// (time responses) and to say that an exact verdict is "by a hair"; every
+/// stability verdict is exact ([`closed_loop`], [`closed_loop_stability`]).
 pub const AXIS_REL_TOL: f64 = 1e-8;
+
+/// A computed root this close to the axis, relative to its magnitude, makes
+/// an exact verdict "by a hair" ([`ClosedLoop::verdict`]).
+pub const HAIR_REL: f64 = 1e-6;
 
 /// Stability class of a set of poles.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -101,7 +118,9 @@ pub fn characteristic_frequency(roots: &[Complex64]) -> f64 {
     }
 }
 
-/// Classify a pole set.
+/// Classify a set of *computed* poles with the tolerance [`AXIS_REL_TOL`]
+/// (a value, not a verdict: the verdicts of this crate are exact, see
+/// [`closed_loop_stability`] and [`crate::exact::stability`]).
 pub fn classify(poles: &[Complex64]) -> Stability {
     let c = count_poles(poles);
     if c.rhp > 0 {
@@ -116,43 +135,121 @@ pub fn classify(poles: &[Complex64]) -> Stability {
 /// Closed-loop facts of the unity-feedback loop around L.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ClosedLoop {
-    /// Roots of `D + N` (rad/s), no cancellation.
+    /// Roots of `D + N` (rad/s), no cancellation; the roots on the jω axis
+    /// are the exact ones (`±jω` of [`ClosedLoop::axis_pairs`], 0 for the
+    /// origin), the others computed values.
     #[serde(serialize_with = "crate::analysis::stability::serialize_complex_list")]
     pub poles: Vec<Complex64>,
-    /// Stability class of those roots.
+    /// Stability class of `D + N`, decided exactly.
     pub stability: Stability,
-    /// Closed-loop poles by half-plane.
+    /// Closed-loop poles by half-plane (exact counts, with multiplicity).
     pub pole_count: PoleCount,
-    /// Number of open-loop poles (roots of D) in the open right half-plane.
+    /// The non-zero closed-loop poles exactly on the axis, `±jω` with multiplicity.
+    pub axis_pairs: Vec<AxisRoot>,
+    /// The computed pole off the axis closest to it relative to its
+    /// magnitude, `(pole, |Re p|/|p|)`, when that ratio is below [`HAIR_REL`]:
+    /// the verdict then holds by a hair.
+    #[serde(skip)]
+    pub near_axis: Option<(Complex64, f64)>,
+    /// Number of open-loop poles (roots of D) in the open right half-plane (exact).
     pub open_loop_rhp_poles: usize,
-    /// Number of open-loop poles on the imaginary axis (origin included).
+    /// Number of open-loop poles exactly on the imaginary axis (origin included).
     pub open_loop_axis_poles: usize,
 }
 
-/// Closed-loop poles and stability of `L/(1+L)` from the roots of `D + N`.
+impl ClosedLoop {
+    /// The exact verdict, with "by a hair" beside it when a computed pole
+    /// off the axis is within [`HAIR_REL`] of it, e.g.
+    /// "unstable (max Re p = 2.5e-9, within 2.5e-9·|p| of the jω axis)".
+    pub fn verdict(&self) -> String {
+        match self.near_axis {
+            Some((p, r)) => format!(
+                "{} (by a hair: a pole at {} {} j{}, Re p within {:.2e}·|p| of the jω axis)",
+                self.stability,
+                crate::model::tf::fmt_g(p.re),
+                if p.im < 0.0 { "-" } else { "+" },
+                crate::model::tf::fmt_g(p.im.abs()),
+                r
+            ),
+            None => self.stability.to_string(),
+        }
+    }
+}
+
+/// The exact half-plane counts of `D + N` (formed without rounding).
+pub fn closed_loop_exact(l: &TransferFunction) -> Result<ExactStability, PlantError> {
+    characteristic_polynomial(l)?;
+    let chi = ExactPoly::from_poly(l.den()).add(&ExactPoly::from_poly(l.num()));
+    exact::stability(&chi)
+}
+
+/// Replace the computed roots nearest the exact axis roots by them: the
+/// origin roots by 0, each pair `±jω` of multiplicity μ by μ copies of each.
+pub fn snap_axis_roots(roots: &mut [Complex64], ex: &ExactStability) {
+    let mut taken = vec![false; roots.len()];
+    let place = |target: Complex64, roots: &mut [Complex64], taken: &mut [bool]| {
+        if let Some((i, _)) = roots
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| !taken[*i])
+            .min_by(|a, b| (a.1 - target).norm().total_cmp(&(b.1 - target).norm()))
+        {
+            roots[i] = target;
+            taken[i] = true;
+        }
+    };
+    for _ in 0..ex.origin_roots {
+        place(Complex64::new(0.0, 0.0), roots, &mut taken);
+    }
+    for a in &ex.axis_pairs {
+        for _ in 0..a.multiplicity {
+            place(Complex64::new(0.0, a.freq_rad_s), roots, &mut taken);
+            place(Complex64::new(0.0, -a.freq_rad_s), roots, &mut taken);
+        }
+    }
+}
+
+/// The computed root off the axis closest to it, relative to its magnitude,
+/// when within [`HAIR_REL`].
+fn near_axis(roots: &[Complex64], ex: &ExactStability) -> Option<(Complex64, f64)> {
+    let on: Vec<bool> = roots
+        .iter()
+        .map(|p| {
+            (p.re == 0.0 && p.im == 0.0 && ex.origin_roots > 0)
+                || (p.re == 0.0 && ex.axis_pairs.iter().any(|a| a.freq_rad_s == p.im.abs()))
+        })
+        .collect();
+    roots
+        .iter()
+        .zip(&on)
+        .filter(|(p, o)| !**o && p.norm() > 0.0)
+        .map(|(p, _)| (*p, p.re.abs() / p.norm()))
+        .filter(|(_, r)| *r < HAIR_REL)
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
+/// Closed-loop poles and stability of `L/(1+L)` from the roots of `D + N`,
+/// the class and the counts decided exactly.
 pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
-    let poles = closed_loop_poles(l)?;
-    let ol = count_poles(&l.poles()?);
+    let ex = closed_loop_exact(l)?;
+    let mut poles = closed_loop_poles(l)?;
+    snap_axis_roots(&mut poles, &ex);
+    let ol = if l.den().degree() == 0 { None } else { Some(exact::stability(&ExactPoly::from_poly(l.den()))?) };
     Ok(ClosedLoop {
-        stability: classify(&poles),
-        pole_count: count_poles(&poles),
+        stability: ex.stability,
+        pole_count: PoleCount { lhp: ex.lhp_roots, axis: ex.axis_roots, rhp: ex.rhp_roots },
+        near_axis: near_axis(&poles, &ex),
+        axis_pairs: ex.axis_pairs,
         poles,
-        open_loop_rhp_poles: ol.rhp,
-        open_loop_axis_poles: ol.axis,
+        open_loop_rhp_poles: ol.as_ref().map_or(0, |o| o.rhp_roots),
+        open_loop_axis_poles: ol.as_ref().map_or(0, |o| o.axis_roots),
     })
 }
 
-/// The stability class of the closed loop, `closed_loop(l).stability`,
-/// without eigenvalues when the coefficients of D + N decide it
-/// (the argument principle; the roots decide only when
-/// one may lie within the axis tolerance). For callers that need the class
-/// alone: [`closed_loop`] computes every closed- and open-loop pole.
+/// The stability class of the closed loop, decided exactly for the loop's
+/// coefficients ([`closed_loop_exact`]) without computing any root.
 pub fn closed_loop_stability(l: &TransferFunction) -> Result<Stability, PlantError> {
-    let chi = characteristic_polynomial(l)?;
-    match crate::numerics::hurwitz::classify_from_coefficients(chi.coeffs()) {
-        Some(s) => Ok(s),
-        None => Ok(classify(&chi.roots()?)),
-    }
+    Ok(closed_loop_exact(l)?.stability)
 }
 
 /// The roots of `D + N` (rad/s), after checking that the loop is well posed.

@@ -179,6 +179,26 @@ impl FlexibleJoint {
         TransferFunction::new(&[k], &den)
     }
 
+    /// The denominator of eq. 6 at stiffness `k_nm_per_rad` and gravity
+    /// stiffness `m_nm_per_rad` (N·m/rad), with this arm's inertias and
+    /// dampings, computed exactly (no rounding: [`crate::exact`]), for the
+    /// box proof. The numerator is `k`.
+    pub fn exact_denominator(&self, k_nm_per_rad: f64, m_nm_per_rad: f64) -> crate::exact::ExactPoly {
+        use crate::exact::ExactPoly;
+        let c = ExactPoly::constant;
+        let (ja, jm) = (c(self.ja_kg_m2), c(self.jm_kg_m2));
+        let (bl, bm) = (c(self.link_damping_nms_per_rad), c(self.motor_damping_nms_per_rad));
+        let (k, m) = (c(k_nm_per_rad), c(m_nm_per_rad));
+        let coeffs = [
+            ja.mul(&jm),
+            ja.mul(&bm).add(&jm.mul(&bl)),
+            ja.mul(&k).add(&m.mul(&jm)).add(&k.mul(&jm)).add(&bl.mul(&bm)),
+            bl.mul(&k).add(&bm.mul(&m.add(&k))),
+            m.mul(&k),
+        ];
+        coeffs.iter().enumerate().fold(ExactPoly::zero(), |acc, (i, v)| acc.add(&v.shift_up(4 - i)))
+    }
+
     /// The linear transfer function about the operating angle `qa = q0_rad`
     /// (an equilibrium held by a constant motor torque): linearizing
     /// `M g l sin qa` there gives the gravity stiffness `M g l cos q0`, and

@@ -49,13 +49,13 @@
 //! iteration not settle, every stationary point (the roots of `a′b − ab′`,
 //! degree 2n − 1) is examined instead.
 //!
-//! Closed-loop stability comes from the coefficients of D + N through
-//! [`crate::numerics::hurwitz`] (argument principle, no roots) unless a closed-loop
-//! pole may lie within the axis tolerance; then from the roots. The poles of
-//! L on the axis come from the coefficients of D the same way (an undamped
-//! mode is found by Newton's method and deflated), and the frequencies where
-//! Re/Im of D(jω) and χ(jω) vanish tell the root isolation where the
-//! polynomials dip ([`real_roots::Search`]).
+//! Closed-loop stability is decided exactly from the coefficients of D + N
+//! ([`crate::exact`]). The poles of L on the axis are the exact ones of D
+//! (with multiplicity) whenever the floating-point coefficient test
+//! ([`crate::numerics::hurwitz`]) cannot show that D has no root near the
+//! axis but those at the origin; the frequencies where Re/Im of D(jω) and
+//! χ(jω) vanish tell the root isolation where the polynomials dip
+//! ([`real_roots::Search`]).
 
 use crate::analysis::stability::{self, Stability};
 use crate::model::error::PlantError;
@@ -312,7 +312,7 @@ pub fn margins_opts(l: &TransferFunction, opts: &MarginOptions) -> Result<Margin
     opts.validate()?;
     l.require_proper("loop")?;
     let facts = match opts.closed_loop_poles {
-        Some(poles) => ClFacts::from_poles(stability::classify(poles), poles),
+        Some(poles) => ClFacts::from_poles(stability::closed_loop_stability(l)?, poles),
         None => ClFacts::from_coefficients(l)?,
     };
     compute(l, facts, opts.peaks)
@@ -328,23 +328,29 @@ struct ClFacts {
 }
 
 impl ClFacts {
-    /// From the coefficients of `D + N` ([`hurwitz`]) when they decide the
-    /// stability, else from its roots.
+    /// The class decided exactly ([`stability::closed_loop_exact`]); the
+    /// peak seeds from the coefficients of `D + N` ([`hurwitz`], values
+    /// only) when they are found there, else from its roots.
     fn from_coefficients(l: &TransferFunction) -> Result<ClFacts, PlantError> {
+        let ex = stability::closed_loop_exact(l)?;
         let chi = stability::characteristic_polynomial(l)?;
         let cs = hurwitz::stability_from_coefficients(chi.coeffs());
         Ok(match cs.stability {
-            Some(stability) => {
+            Some(_) if ex.axis_pairs.is_empty() => {
                 // A lightly damped closed-loop pole puts a zero of Re χ(jω) or
                 // Im χ(jω) next to its frequency: the peak search's seeds.
-                // Marginal here means exact roots at the origin only.
                 let mut seeds = cs.re_zero_freqs_rad_s;
                 seeds.extend(cs.im_zero_freqs_rad_s);
-                ClFacts { stability, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }
+                ClFacts { stability: ex.stability, peak_seeds_rad_s: seeds, axis_freq_rad_s: 0.0 }
             }
-            None => {
-                let poles = chi.roots()?;
-                ClFacts::from_poles(stability::classify(&poles), &poles)
+            _ => {
+                let mut poles = chi.roots()?;
+                stability::snap_axis_roots(&mut poles, &ex);
+                let mut f = ClFacts::from_poles(ex.stability, &poles);
+                if let Some(a) = ex.axis_pairs.first() {
+                    f.axis_freq_rad_s = a.freq_rad_s;
+                }
+                f
             }
         })
     }
@@ -477,17 +483,13 @@ fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, P
     if cs.stability.is_some() {
         return Ok(OpenLoopFacts { axis_w: vec![0.0; cs.origin_roots], mode_x });
     }
-    // An undamped mode (the arm's own): deflated from the coefficients.
-    if let Some(w) = hurwitz::axis_root_frequencies_given(l.den().coeffs(), &cs) {
-        return Ok(OpenLoopFacts { axis_w: w.into_iter().map(|w| w * inv_w0).collect(), mode_x });
+    // Possibly a root on the axis (an undamped mode, the arm's own): the
+    // exact axis roots of D, with multiplicity.
+    let ex = crate::exact::stability(&crate::exact::ExactPoly::from_poly(l.den()))?;
+    let mut axis_w = vec![0.0; ex.origin_roots];
+    for a in &ex.axis_pairs {
+        axis_w.extend(std::iter::repeat_n(a.freq_rad_s * inv_w0, a.multiplicity));
     }
-    let poles = l.poles()?;
-    let floor = stability::axis_floor_rad_s(&poles);
-    let axis_w = poles
-        .iter()
-        .filter(|p| stability::is_on_axis(**p, floor) && p.im >= 0.0)
-        .map(|p| p.im * inv_w0)
-        .collect();
     Ok(OpenLoopFacts { axis_w, mode_x })
 }
 
