@@ -48,17 +48,19 @@ impl Iv {
     }
 }
 
-/// Number of roots in the open right half-plane of the polynomial with
-/// descending coefficients `a` (finite, `a[0] ≠ 0`, `a[n] ≠ 0`, ideally scaled
-/// to magnitudes near 1), when the interval Routh array proves it (and that
-/// no root is on the jω axis); `None` otherwise.
-pub(crate) fn routh_rhp(a: &[f64]) -> Option<usize> {
+/// Number of roots in the open right half-plane of the polynomial whose
+/// descending coefficients lie in the intervals `a` (finite ends, ideally
+/// scaled to magnitudes near 1), when the interval Routh array proves it
+/// for every polynomial with coefficients in them (and that none has a root
+/// on the jω axis); `None` otherwise.
+pub(crate) fn routh_rhp(a: &[(f64, f64)]) -> Option<usize> {
     let n = a.len() - 1;
     if n == 0 {
         return Some(0);
     }
-    let mut prev: Vec<Iv> = a.iter().step_by(2).map(|&v| Iv::point(v)).collect();
-    let mut cur: Vec<Iv> = a.iter().skip(1).step_by(2).map(|&v| Iv::point(v)).collect();
+    let iv = |&(lo, hi): &(f64, f64)| Iv { lo, hi };
+    let mut prev: Vec<Iv> = a.iter().step_by(2).map(iv).collect();
+    let mut cur: Vec<Iv> = a.iter().skip(1).step_by(2).map(iv).collect();
     let mut first = vec![prev[0].sign()];
     for _ in 0..n {
         let s = cur.first().map_or(0, |v| v.sign());
@@ -89,15 +91,21 @@ pub(crate) fn routh_rhp(a: &[f64]) -> Option<usize> {
 mod tests {
     use super::*;
 
+    fn pts(a: &[f64]) -> Vec<(f64, f64)> {
+        a.iter().map(|&v| (v, v)).collect()
+    }
+
     #[test]
     fn routh_counts() {
-        assert_eq!(routh_rhp(&[1.0, 3.0, 3.0, 1.0]), Some(0));
-        assert_eq!(routh_rhp(&[1.0, 3.0, 3.0, 11.0]), Some(2));
-        assert_eq!(routh_rhp(&[1.0, -1.0]), Some(1));
+        assert_eq!(routh_rhp(&pts(&[1.0, 3.0, 3.0, 1.0])), Some(0));
+        assert_eq!(routh_rhp(&pts(&[1.0, 3.0, 3.0, 11.0])), Some(2));
+        assert_eq!(routh_rhp(&pts(&[1.0, -1.0])), Some(1));
         // (s + 3)(s² + 3): a root on the axis, a zero row: left to the exact path.
-        assert_eq!(routh_rhp(&[1.0, 3.0, 3.0, 9.0]), None);
+        assert_eq!(routh_rhp(&pts(&[1.0, 3.0, 3.0, 9.0])), None);
         // s³ + s² + s + (1 ± 1e-8): decided by the intervals.
-        assert_eq!(routh_rhp(&[1.0, 1.0, 1.0, 1.00000001]), Some(2));
-        assert_eq!(routh_rhp(&[1.0, 1.0, 1.0, 0.99999999]), Some(0));
+        assert_eq!(routh_rhp(&pts(&[1.0, 1.0, 1.0, 1.00000001])), Some(2));
+        assert_eq!(routh_rhp(&pts(&[1.0, 1.0, 1.0, 0.99999999])), Some(0));
+        // An interval coefficient straddling the boundary c = 1: undecided.
+        assert_eq!(routh_rhp(&[(1.0, 1.0), (1.0, 1.0), (1.0, 1.0), (0.999, 1.001)]), None);
     }
 }

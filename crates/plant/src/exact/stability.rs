@@ -25,7 +25,7 @@
 
 use super::interval::routh_rhp;
 use super::isolate::{isolate_positive, sign_at, RootLoc};
-use super::poly::{decode, sign, trim, ExactPoly};
+use super::poly::{big_to_f64, sign, trim, ExactPoly};
 use crate::analysis::stability::Stability;
 use crate::model::error::PlantError;
 use num_bigint::BigInt;
@@ -103,7 +103,7 @@ fn classify_ints(c: &[BigInt], fast: bool) -> ExactStability {
         return counts(n, origin, 0, Vec::new());
     }
     if fast {
-        if let Some(desc) = balanced_f64(core) {
+        if let Some(desc) = balanced_intervals(core) {
             if let Some(rhp) = routh_rhp(&desc) {
                 return counts(n, origin, rhp, Vec::new());
             }
@@ -169,48 +169,32 @@ fn classify_ints(c: &[BigInt], fast: bool) -> ExactStability {
     counts(n, origin, rhp_q + dh - npos, pairs)
 }
 
-/// The integer polynomial `c` (ascending) as descending f64s scaled by a
-/// power of two in value and in s (exact operations on the true
-/// coefficients, then one rounding each, which the interval Routh array
-/// treats as exact: it is given the rounded ones only when they are exact).
-fn balanced_f64(c: &[BigInt]) -> Option<Vec<f64>> {
+/// The integer polynomial `c` (ascending) scaled by a power of two in value
+/// and in s (which moves no root across the axis), each coefficient
+/// enclosed in an f64 interval (a point when it is an f64 exactly, else
+/// widened by 2 ulps each way past the rounding of [`big_to_f64`]),
+/// descending; `None` when a coefficient would leave the normal range.
+fn balanced_intervals(c: &[BigInt]) -> Option<Vec<(f64, f64)>> {
     let n = c.len() - 1;
-    // Each coefficient must be exactly representable: at most 53 significant bits.
-    let mut vals = Vec::with_capacity(n + 1);
-    for v in c {
+    // log2 magnitude of cᵢ: its bit length. Choose s = 2^k·z so that the
+    // ends match, k ≈ (log2|c₀| − log2|cₙ|)/n, and a common shift `top`.
+    let lg: Vec<Option<i64>> = c.iter().map(|v| if v.is_zero() { None } else { Some(v.bits() as i64) }).collect();
+    let k = (lg[0]? - lg[n]?).div_euclid(n as i64);
+    let top = lg.iter().enumerate().filter_map(|(i, l)| l.map(|l| l + k * i as i64)).max()?;
+    let mut out = Vec::with_capacity(n + 1);
+    for (i, v) in c.iter().enumerate().rev() {
         if v.is_zero() {
-            vals.push((0i64, 0i64));
+            out.push((0.0, 0.0));
             continue;
         }
-        let tz = v.trailing_zeros().unwrap_or(0) as i64;
-        let m: BigInt = v >> (tz as usize);
-        if m.bits() > 53 {
+        let e = k * i as i64 - top;
+        let x = big_to_f64(v, e);
+        if !x.is_normal() {
             return None;
         }
-        let mi: i64 = i64::try_from(&m).ok()?;
-        vals.push((mi, tz));
-    }
-    // log2 magnitudes ≈ bits + exponent; choose s = 2^k·z so that the
-    // ends match: k ≈ (log2|c0| − log2|cn|)/n, and a common shift.
-    let lg = |(m, e): (i64, i64)| (64 - m.unsigned_abs().leading_zeros()) as i64 + e;
-    let k = (lg(vals[0]) - lg(vals[n])).div_euclid(n as i64);
-    let scaled: Vec<(i64, i64)> = vals.iter().enumerate().map(|(i, &(m, e))| (m, e + k * i as i64)).collect();
-    let top = scaled.iter().filter(|(m, _)| *m != 0).map(|&v| lg(v)).max()?;
-    let out: Vec<f64> = scaled
-        .iter()
-        .rev()
-        .map(|&(m, e)| super::poly::ldexp(m as f64, e - top))
-        .collect();
-    // Every non-zero value must be exact (no underflow into the subnormals).
-    for (&(m, e), &v) in scaled.iter().rev().zip(&out) {
-        if m != 0 {
-            let (dm, de) = decode(v);
-            let ep = e - top;
-            let mn = ep.min(de);
-            if dm == 0 || BigInt::from(m) << ((ep - mn) as usize) != BigInt::from(dm) << ((de - mn) as usize) {
-                return None;
-            }
-        }
+        let tz = v.trailing_zeros().unwrap_or(0);
+        let exact = v.bits() - tz <= 53;
+        out.push(if exact { (x, x) } else { (x.next_down().next_down(), x.next_up().next_up()) });
     }
     Some(out)
 }

@@ -106,10 +106,8 @@
 //! 1e-4…1e-3, 10 % at 1e-5…1e-4, 40 % at 1e-6…1e-5 and always below 1e-6.
 
 use crate::analysis::stability::{Stability, AXIS_REL_TOL};
-#[cfg(test)]
 use crate::model::poly::Poly;
 use crate::numerics::real_roots;
-#[cfg(test)]
 use num_complex::Complex64;
 
 /// The clearance threshold θ per unit of degree, relative to the magnitude
@@ -320,7 +318,6 @@ pub(crate) fn stability_from_coefficients(chi: &[f64]) -> CoefficientStability {
 /// must refuse and all roots would otherwise be computed.
 ///
 /// `cs` is what [`stability_from_coefficients`] said of `chi`.
-#[cfg(test)]
 pub(crate) fn axis_root_frequencies_given(chi: &[f64], cs: &CoefficientStability) -> Option<Vec<f64>> {
     let mut freqs = vec![0.0; cs.origin_roots];
     if cs.stability.is_some() {

@@ -483,8 +483,12 @@ fn open_loop_facts(l: &TransferFunction, sc: &Scaled) -> Result<OpenLoopFacts, P
     if cs.stability.is_some() {
         return Ok(OpenLoopFacts { axis_w: vec![0.0; cs.origin_roots], mode_x });
     }
-    // Possibly a root on the axis (an undamped mode, the arm's own): the
-    // exact axis roots of D, with multiplicity.
+    // An undamped mode (the arm's own): deflated from the coefficients
+    // when its frequencies are found that way (values, checked by the
+    // deflation), else the exact axis roots of D with multiplicity.
+    if let Some(w) = hurwitz::axis_root_frequencies_given(l.den().coeffs(), &cs) {
+        return Ok(OpenLoopFacts { axis_w: w.into_iter().map(|w| w * inv_w0).collect(), mode_x });
+    }
     let ex = crate::exact::stability(&crate::exact::ExactPoly::from_poly(l.den()))?;
     let mut axis_w = vec![0.0; ex.origin_roots];
     for a in &ex.axis_pairs {
