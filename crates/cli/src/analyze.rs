@@ -192,7 +192,12 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
     };
     let an = plant::analyze_loop(&loop_tf).map_err(|e| {
         let source = if a.num.is_some() { "--num/--den".to_string() } else { given_flags(&a.physical) };
-        CliError::input(format!("{source}: the loop cannot be analysed in double precision ({e})"))
+        match e {
+            plant::PlantError::Numerical { .. } => {
+                CliError::input(format!("{source}: the loop cannot be analysed in double precision ({e})"))
+            }
+            _ => CliError::input(format!("{source}: {e}")),
+        }
     })?;
     let report = Report { plant, analysis: an };
     if a.json {
@@ -315,7 +320,14 @@ fn print_text(r: &Report, l: &TransferFunction) {
     crate::outln!();
     crate::outln!("Unity-feedback closed loop");
     crate::outln!("  poles: {} rad/s", roots(&an.closed_loop.poles));
-    crate::outln!("  stability: {}", an.closed_loop.stability);
+    crate::outln!("  stability: {} (decided exactly for the coefficients)", an.closed_loop.verdict);
+    for a in &an.closed_loop.axis_pairs {
+        crate::outln!(
+            "  on the jω axis exactly: ±j{} rad/s{}",
+            plant::fmt_g(a.freq_rad_s),
+            if a.multiplicity > 1 { format!(" (multiplicity {})", a.multiplicity) } else { String::new() }
+        );
+    }
     for s in step_lines(&an.closed_loop.step) {
         crate::outln!("  {s}");
     }

@@ -241,7 +241,7 @@ fn where_text(r: &RequirementResult, names: &[(String, f64, f64)]) -> String {
             p.k_nm_per_rad, p.mass_kg, p.angle_rad
         ),
         (None, Some(p)) if !p.is_empty() && p.len() == names.len() => {
-            p.iter().zip(names).map(|(v, (n, _, _))| format!("{n} = {v:.6}")).collect::<Vec<_>>().join(", ")
+            p.iter().zip(names).map(|(v, (n, _, _))| format!("{n} = {}", g4(*v))).collect::<Vec<_>>().join(", ")
         }
         (None, Some(p)) if !p.is_empty() => format!("{p:?}"),
         _ => String::new(),
@@ -253,8 +253,15 @@ fn print_certificate(c: &BoxCertificate) {
     if let Some(b) = &c.arm_box {
         let (m1, m2) = b.gravity_stiffness_range_nm_per_rad();
         crate::outln!(
-            "box: k ∈ [{}, {}] N·m/rad, M ∈ [{}, {}] kg, |angle| ≤ {} rad (gravity stiffness m ∈ [{:.4}, {:.4}] N·m/rad); loop order {}",
-            b.k_nm_per_rad.0, b.k_nm_per_rad.1, b.mass_kg.0, b.mass_kg.1, b.angle_max_rad, m1, m2, c.loop_order
+            "box: k ∈ [{}, {}] N·m/rad, M ∈ [{}, {}] kg, |angle| ≤ {} rad (gravity stiffness m ∈ [{}, {}] N·m/rad); loop order {}",
+            plant::fmt_g(b.k_nm_per_rad.0),
+            plant::fmt_g(b.k_nm_per_rad.1),
+            plant::fmt_g(b.mass_kg.0),
+            plant::fmt_g(b.mass_kg.1),
+            plant::fmt_g(b.angle_max_rad),
+            g4(m1),
+            g4(m2),
+            c.loop_order
         );
     } else if c.parameters.is_empty() {
         crate::outln!(
@@ -290,7 +297,7 @@ fn print_certificate(c: &BoxCertificate) {
                 .axes
                 .iter()
                 .enumerate()
-                .map(|(i, n)| format!("{n} ∈ [{:.4}, {:.4}]", bb.lo[i], bb.hi[i]))
+                .map(|(i, n)| format!("{n} ∈ [{}, {}]", g4(bb.lo[i]), g4(bb.hi[i])))
                 .collect();
             if r.requirement == "stability" {
                 crate::outln!(
@@ -353,7 +360,7 @@ fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
     let gl = b.base.g_m_s2 * b.base.l_m;
     let fmt_m = |m: f64| {
         if b.angle_max_rad == 0.0 {
-            format!("M = {:.5} kg", m / gl)
+            format!("M = {} kg", g4(m / gl))
         } else {
             format!("m = {m:.5} N·m/rad")
         }
@@ -373,10 +380,21 @@ fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
         let roots: Vec<String> = sl
             .crossings
             .iter()
-            .map(|c| format!("{} (closed-loop roots at ±j{:.4} rad/s)", fmt_m(c.value), c.freq_rad_s))
+            .map(|c| format!("{} (closed-loop roots at ±j{} rad/s)", fmt_m(c.value), g4(c.freq_rad_s)))
             .collect();
         let boundary =
             if roots.is_empty() { String::new() } else { format!("; boundary at {}", roots.join(", ")) };
         crate::outln!("    k = {k:.4}: {}{boundary}", parts.join(", "));
+    }
+}
+
+/// A value with 4 decimals in fixed point where that reads well
+/// (1e-3 ≤ |v| < 1e6), else in scientific notation with 4 decimals: box
+/// ends near 1e±160 neither print as 160 digits nor as 0.0000.
+fn g4(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e6).contains(&v.abs()) {
+        format!("{v:.4}")
+    } else {
+        format!("{v:.4e}")
     }
 }

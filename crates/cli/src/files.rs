@@ -172,15 +172,26 @@ pub fn clean_stale_temps(dir: &Path, marker: &str) {
     }
 }
 
+/// The refusal to replace an existing `path`; a dangling symbolic link says so.
+fn exists_error(path: &Path) -> CliError {
+    let dangling = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) && !path.exists();
+    if dangling {
+        let target = std::fs::read_link(path).map(|t| t.display().to_string()).unwrap_or_default();
+        CliError::input(format!(
+            "{}: is a symbolic link to {target}, which does not exist (remove the link, or use --force to replace it)",
+            path.display()
+        ))
+    } else {
+        CliError::input(format!("{}: already exists (use --force to overwrite)", path.display()))
+    }
+}
+
 /// Check before any long computation that `path` can be written: its
 /// directory exists and accepts a new file, and (without `force`) `path`
 /// does not exist yet. The final write is still atomic and no-clobber.
 pub fn check_writable(path: &Path, force: bool) -> Result<(), CliError> {
     if !force && std::fs::symlink_metadata(path).is_ok() {
-        return Err(CliError::input(format!(
-            "{}: already exists (use --force to overwrite)",
-            path.display()
-        )));
+        return Err(exists_error(path));
     }
     if path.file_name().is_none() {
         return Err(CliError::input(format!("{}: not a file path", path.display())));
@@ -200,7 +211,7 @@ pub fn check_writable(path: &Path, force: bool) -> Result<(), CliError> {
 /// one succeeds and the others report that the file exists. I/O failures
 /// exit with [`crate::EXIT_IO`].
 pub fn write_atomic(path: &Path, contents: &[u8], force: bool) -> Result<(), CliError> {
-    let exists = || CliError::input(format!("{}: already exists (use --force to overwrite)", path.display()));
+    let exists = || exists_error(path);
     if !force && std::fs::symlink_metadata(path).is_ok() {
         return Err(exists());
     }

@@ -22,21 +22,37 @@ pub fn with_unit(v: Option<f64>, unit: &str, none: &str) -> String {
     }
 }
 
-/// Poles as "−1 ± j2, −3" (conjugate pairs merged), rad/s.
+/// Poles as "−1 ± j2, −3" (conjugate pairs merged; a value repeated
+/// exactly, a multiple root, once with "(multiplicity m)"), rad/s.
 pub fn roots(r: &[Complex64]) -> String {
-    let mut parts = Vec::new();
+    let mut parts: Vec<String> = Vec::new();
+    let mut counts: Vec<usize> = Vec::new();
     for z in r {
         if z.im < 0.0 {
             continue;
         }
-        if z.im == 0.0 {
-            parts.push(fmt_g(z.re));
+        let p = if z.im == 0.0 {
+            fmt_g(z.re)
         } else if z.re == 0.0 {
-            parts.push(format!("±j{}", fmt_g(z.im)));
+            format!("±j{}", fmt_g(z.im))
         } else {
-            parts.push(format!("{} ± j{}", fmt_g(z.re), fmt_g(z.im)));
+            format!("{} ± j{}", fmt_g(z.re), fmt_g(z.im))
+        };
+        let same = r.iter().filter(|w| *w == z).count();
+        if let Some(i) = parts.iter().position(|q| *q == p) {
+            if same > 1 {
+                counts[i] = same;
+                continue;
+            }
         }
+        parts.push(p);
+        counts.push(same);
     }
+    let parts: Vec<String> = parts
+        .into_iter()
+        .zip(counts)
+        .map(|(p, c)| if c > 1 { format!("{p} (multiplicity {c})") } else { p })
+        .collect();
     if parts.is_empty() {
         "none".into()
     } else {

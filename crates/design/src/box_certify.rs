@@ -156,6 +156,11 @@ pub const BOUNDARY_REL_WIDTH: f64 = 1.0 / 128.0;
 /// Cap on the number of sub-boxes one proof may test; past it the remaining
 /// sub-boxes are `Undecided`.
 pub const MAX_BOXES: usize = 200_000;
+/// Cap on the sub-boxes spent resolving a failing region once a violating
+/// point is known (each proved sub-box costs exact pair tests; with 4 or
+/// more parameters the boundary needs more boxes than this to reach its
+/// resolution, and the remaining ones are reported undecided).
+pub const MAX_REGION_BOXES: usize = 20_000;
 /// Width of the worst-case bracket for the gain margin, dB: the proof is run
 /// at the observed worst minus this.
 pub const GM_BRACKET_DB: f64 = 0.05;
@@ -270,6 +275,15 @@ impl ArmBox {
                     field: format!("{name}.from"),
                     value: a,
                     requirement: format!("must be <= {name}.to = {b}"),
+                });
+            }
+            if b > MAX_RANGE_RATIO * a {
+                return Err(PlantError::OutOfRange {
+                    field: format!("{name}.to"),
+                    value: b,
+                    requirement: format!(
+                        "must be at most {MAX_RANGE_RATIO:e} times {name}.from = {a} (a box spanning more decades is beyond the loop's double-precision evaluation: split it)"
+                    ),
                 });
             }
         }
@@ -401,6 +415,9 @@ pub fn interval_plant_family<'a>(
         }),
     })
 }
+
+/// Largest ratio `to/from` of a range of [`ArmBox`].
+pub const MAX_RANGE_RATIO: f64 = 1e12;
 
 /// Largest number of interval coefficients [`interval_plant_family`] accepts.
 pub const MAX_INTERVAL_PARAMETERS: usize = 6;
@@ -975,7 +992,11 @@ fn branch_and_bound(
     let mut out = Bnb::default();
     let mut stack = initial;
     while let Some(b) = stack.pop() {
-        if out.cost.boxes >= MAX_BOXES {
+        // Once a violation is known the verdict is settled; the failing
+        // region is resolved within a smaller budget (the rest is reported
+        // undecided, never proved).
+        let cap = if out.witness.is_some() { MAX_REGION_BOXES } else { MAX_BOXES };
+        if out.cost.boxes >= cap {
             out.undecided.push(b);
             continue;
         }
@@ -1541,8 +1562,10 @@ fn fmt_num(v: f64) -> String {
         } else {
             "-inf".into()
         }
-    } else {
+    } else if v == 0.0 || (1e-3..1e6).contains(&v.abs()) {
         format!("{:.4}", v)
+    } else {
+        format!("{:.4e}", v)
     }
 }
 

@@ -440,7 +440,7 @@ fn unstable_pole_freqs(
     let mut out = Vec::new();
     for g in plants {
         let l = c.series(g);
-        if plant::closed_loop_stability(&l)? != Stability::Stable {
+        if !plant::closed_loop_clearly_stable(&l)? {
             let poles = plant::closed_loop_poles(&l)?;
             let floor = 1e-6 * plant::characteristic_frequency(&poles);
             for p in &poles {
@@ -939,7 +939,7 @@ pub fn design_pid_fixed_filter(
 }
 
 /// Check the initial point `x0` (finite gains ≥ 0, Kd within the noise
-/// bound, every loop exactly stable); returns the Kd bound implied by
+/// bound, every loop clearly stable: `plant::closed_loop_clearly_stable`); returns the Kd bound implied by
 /// `max_noise_gain` (Kd·ωf² ≤ it).
 fn check_initial_point(
     plants: &[TransferFunction],
@@ -965,7 +965,7 @@ fn check_initial_point(
     }
     let c0 = pid_filter_tf(x0, wf_rad_s, zf)?;
     for (i, g) in plants.iter().enumerate() {
-        if plant::closed_loop_stability(&c0.series(g))? != Stability::Stable {
+        if !plant::closed_loop_clearly_stable(&c0.series(g))? {
             return Err(ConvexError::InitialPointNotStabilizing { model: i });
         }
     }
@@ -1145,7 +1145,7 @@ pub fn find_stabilizing_initial_point(
                 let c = pid_filter_tf(x, wf_rad_s, zf)?;
                 let mut ok = true;
                 for g in plants {
-                    if plant::closed_loop_stability(&c.series(g))? != Stability::Stable {
+                    if !plant::closed_loop_clearly_stable(&c.series(g))? {
                         ok = false;
                         break;
                     }

@@ -257,6 +257,17 @@ impl Requirements {
             return Err(InputError::field(field("cs_band_from_rad_s"), "give it together with max_cs_gain"));
         }
         pos("sample_time_s", self.sample_time_s)?;
+        if let Some(ts) = self.sample_time_s {
+            // The sampled loop is evaluated from the continuous one (w-plane),
+            // verified from 1e-2 down to 1e-12 s.
+            if ts < MIN_SAMPLE_TIME_S {
+                return Err(InputError::invalid(
+                    field("sample_time_s"),
+                    ts,
+                    &format!("must be at least {MIN_SAMPLE_TIME_S:e} s (the sampled loop's verified range)"),
+                ));
+            }
+        }
         if self.delay_samples > 100 {
             return Err(InputError::invalid(
                 field("delay_samples"),
@@ -270,6 +281,9 @@ impl Requirements {
         Ok(())
     }
 }
+
+/// The smallest sample time a requirement may name, s.
+pub const MIN_SAMPLE_TIME_S: f64 = 1e-12;
 
 impl NonlinearAcceptance {
     /// The arms simulated: every listed stiffness (outer) times every listed

@@ -5,6 +5,7 @@
 //! box_certify_fixtures.json, written by tests/reference/box_certify_reference.py
 //! (mpmath roots).
 
+use plant::exact::ExactPoly;
 use design::box_certify::{
     arm_family, certify_arm_box, certify_family, interval_plant_family, ArmBox, BoxCertificate,
     MultilinearFamily, SubBox, Verdict,
@@ -37,6 +38,16 @@ fn island_family(rho: f64) -> MultilinearFamily<'static> {
             let (x, t) = (p[0], p[1]);
             let d = Poly::from_slice(&[1.0, 1.0, 20.0 + 2.0 * x + 2.0 * t, 10.0 + x + t, 0.0]);
             let n = Poly::from_slice(&[100.0 + 20.0 * (x + t) + 2.0 * x * t + rho]);
+            Ok((d, n))
+        }),
+        exact_at: Box::new(move |p: &[f64]| {
+            // The same expressions without rounding.
+            let c = ExactPoly::constant;
+            let (x, t) = (c(p[0]), c(p[1]));
+            let s2 = c(20.0).add(&x.scale(2.0)).add(&t.scale(2.0));
+            let s1 = c(10.0).add(&x).add(&t);
+            let d = c(1.0).shift_up(4).add(&c(1.0).shift_up(3)).add(&s2.shift_up(2)).add(&s1.shift_up(1));
+            let n = c(100.0).add(&x.add(&t).scale(20.0)).add(&x.mul(&t).scale(2.0)).add(&c(rho));
             Ok((d, n))
         }),
     }
@@ -91,6 +102,12 @@ fn second_order_loop_region_matches_the_analytic_boundary() {
             let (k, m) = (p[0], p[1]);
             Ok((Poly::from_slice(&[1.0, k * m - 0.5, 0.0]), Poly::from_slice(&[k - m + 1.0])))
         }),
+        exact_at: Box::new(|p: &[f64]| {
+            let c = ExactPoly::constant;
+            let (k, m) = (c(p[0]), c(p[1]));
+            let d = c(1.0).shift_up(2).add(&k.mul(&m).sub(&c(0.5)).shift_up(1));
+            Ok((d, k.sub(&m).add(&c(1.0))))
+        }),
     };
     let cert = certify_family(&fam, 0.0, 0.0).unwrap();
     let st = &cert.requirements[0];
@@ -141,6 +158,7 @@ fn interval_quartic_agrees_with_kharitonovs_theorem() {
         assert_eq!(fam.ranges.len(), 4);
         let cert = certify_family(&fam, 0.0, 0.0).unwrap();
         let st = &cert.requirements[0];
+        eprintln!("{}: {:?}", case["name"], st.cost);
         let want = if stable { Verdict::Proved } else { Verdict::Violated };
         assert_eq!(st.verdict, want, "{}: {}", case["name"], st.method);
         if !stable {

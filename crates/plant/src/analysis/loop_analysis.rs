@@ -36,8 +36,13 @@ pub struct ClosedLoopReport {
     /// Roots of D + N `[re, im]`, rad/s.
     #[serde(serialize_with = "serialize_complex_list")]
     pub poles: Vec<Complex64>,
-    /// stable / marginal / unstable.
+    /// stable / marginal / unstable, decided exactly.
     pub stability: Stability,
+    /// The exact verdict with "by a hair" beside it when a computed pole is
+    /// within [`crate::HAIR_REL`]·|p| of the axis ([`crate::ClosedLoop::verdict`]).
+    pub verdict: String,
+    /// The poles exactly on the jω axis, `±jω` with multiplicity.
+    pub axis_pairs: Vec<crate::exact::AxisRoot>,
     /// Open-loop poles in the right half-plane.
     pub open_loop_rhp_poles: usize,
     /// Step-response metrics of T.
@@ -58,9 +63,25 @@ pub struct LoopAnalysis {
 /// Evaluate the loop `l` (proper) as the paper does, but correctly.
 pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
     l.require_proper("loop")?;
-    let poles = l.poles()?;
-    let zeros = l.zeros()?;
+    // Poles and zeros with their multiplicities from the exact square-free
+    // factors (a repeated pole is printed once per occurrence at one value,
+    // not as a cluster spread by rounding), the axis ones exact.
+    let with_mult = |p: &crate::model::poly::Poly| -> Result<Vec<num_complex::Complex64>, PlantError> {
+        Ok(crate::exact::roots_with_multiplicity(&crate::exact::ExactPoly::from_poly(p))?
+            .into_iter()
+            .flat_map(|(r, m)| std::iter::repeat_n(r, m))
+            .collect())
+    };
+    let mut poles = with_mult(l.den())?;
+    let zeros = with_mult(l.num())?;
     let cl = stability::closed_loop(l)?;
+    let ol_stability = if l.den().degree() == 0 {
+        Stability::Stable
+    } else {
+        let ex = crate::exact::stability(&crate::exact::ExactPoly::from_poly(l.den()))?;
+        stability::snap_axis_roots(&mut poles, &ex);
+        ex.stability
+    };
     let m = margins::margins_opts(
         l,
         &MarginOptions { closed_loop_poles: Some(&cl.poles), ..Default::default() },
@@ -71,7 +92,7 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
         open_loop: OpenLoop {
             num: l.num().coeffs().to_vec(),
             den: l.den().coeffs().to_vec(),
-            stability: stability::classify(&poles),
+            stability: ol_stability,
             poles,
             zeros,
             dc_gain: if dc.is_finite() { Some(dc) } else { None },
@@ -81,6 +102,8 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
         closed_loop: ClosedLoopReport {
             poles: cl.poles.clone(),
             stability: cl.stability,
+            verdict: cl.verdict(),
+            axis_pairs: cl.axis_pairs.clone(),
             open_loop_rhp_poles: cl.open_loop_rhp_poles,
             step: timeresp::step_info(&t)?,
         },

@@ -252,6 +252,17 @@ pub fn closed_loop_stability(l: &TransferFunction) -> Result<Stability, PlantErr
     Ok(closed_loop_exact(l)?.stability)
 }
 
+/// True when the closed loop is stable (decided exactly) *and* no computed
+/// pole lies within [`AXIS_REL_TOL`] of the axis: the test a search uses to
+/// keep away from loops that are stable only by a hair (it is not a
+/// verdict; the verdict is [`closed_loop_stability`]).
+pub fn closed_loop_clearly_stable(l: &TransferFunction) -> Result<bool, PlantError> {
+    if closed_loop_stability(l)? != Stability::Stable {
+        return Ok(false);
+    }
+    Ok(classify(&closed_loop_poles(l)?) == Stability::Stable)
+}
+
 /// The roots of `D + N` (rad/s), after checking that the loop is well posed.
 pub fn closed_loop_poles(l: &TransferFunction) -> Result<Vec<Complex64>, PlantError> {
     characteristic_polynomial(l)?.roots()
@@ -264,7 +275,11 @@ pub fn characteristic_polynomial(l: &TransferFunction) -> Result<Poly, PlantErro
     if char_poly.is_zero() || char_poly.degree() == 0 {
         return Err(PlantError::Invalid {
             field: "loop".into(),
-            message: "1 + L(s) has no poles (D + N is constant): the closed loop is degenerate".into(),
+            message: if l.den().degree() >= 1 {
+                "D + N is a constant: 1 + L(s) has no poles and the closed loop L/(1 + L) is improper (for an all-pass such as (1 − s)/(1 + s), |L(jω)| = 1 at every frequency and L(∞) = −1)".into()
+            } else {
+                "1 + L(s) has no poles (D + N is constant): the closed loop is degenerate".into()
+            },
         });
     }
     if char_poly.degree() < l.den().degree() {

@@ -38,10 +38,20 @@ fn taylor_shift_one(p: &mut [BigInt]) {
     let n = p.len();
     for i in 0..n.saturating_sub(1) {
         for j in (i..n - 1).rev() {
-            let t = p[j + 1].clone();
-            p[j] += t;
+            let (lo, hi) = p.split_at_mut(j + 1);
+            lo[j] += &hi[0];
         }
     }
+}
+
+/// The halves of a polynomial on (0, 1): `q_L(y) = 2^d·q(y/2)` on the left
+/// half and `q_R(y) = q_L(y + 1)` on the right one.
+fn halves(q: &[BigInt]) -> (Vec<BigInt>, Vec<BigInt>) {
+    let d = q.len() - 1;
+    let left: Vec<BigInt> = q.iter().enumerate().map(|(i, v)| v << (d - i)).collect();
+    let mut right = left.clone();
+    taylor_shift_one(&mut right);
+    (left, right)
 }
 
 /// `p(x + c)` in place.
@@ -198,11 +208,7 @@ pub(crate) fn isolate_positive(p: &[BigInt]) -> Option<Vec<RootLoc>> {
             out.push(RootLoc::Interval(c, b - depth));
             continue;
         }
-        // Halves: q_L(y) = 2^d q(y/2), q_R(y) = q_L(y + 1).
-        let d = q.len() - 1;
-        let left: Vec<BigInt> = q.iter().enumerate().map(|(i, v)| v << (d - i)).collect();
-        let mut right = left.clone();
-        taylor_shift_one(&mut right);
+        let (left, mut right) = halves(&q);
         let c2: BigInt = &c << 1usize;
         let mid_root = right[0].is_zero();
         if mid_root {
@@ -268,27 +274,28 @@ pub fn positive_at_nonneg_roots(f: &[num_bigint::BigInt], g: &[num_bigint::BigIn
 }
 
 /// Sign of g at the one (simple) root of f in (c·2^e, (c+1)·2^e): refine the
-/// interval until g has no root in it.
-fn positive_on_isolated(f: &[BigInt], g: &[BigInt], mut c: BigInt, mut e: i64) -> Option<bool> {
+/// interval until g has no root in it. Both polynomials are carried on the
+/// current interval as polynomials on (0, 1) and halved in place.
+fn positive_on_isolated(f: &[BigInt], g: &[BigInt], c: BigInt, e: i64) -> Option<bool> {
+    let mut fi = on_interval(f, &c, e);
+    let mut gi = on_interval(g, &c, e);
     for _ in 0..MAX_REFINE {
-        let h = on_interval(g, &c, e);
-        if descartes_unit(&h) == 0 {
+        if descartes_unit(&gi) == 0 {
             // No root of g inside: its sign at the interval's midpoint is its sign at f's root.
-            return Some(sign_at(&h, &BigInt::one(), -1) > 0);
+            return Some(sign_at(&gi, &BigInt::one(), -1) > 0);
         }
-        // Bisect: the midpoint (2c+1)·2^(e−1).
-        let (c2, e2) = (&c << 1usize, e - 1);
-        let m = &c2 + 1;
-        if sign_at(f, &m, e2) == 0 {
-            return Some(sign_at(g, &m, e2) > 0);
+        let (fl, fr) = halves(&fi);
+        let (gl, gr) = halves(&gi);
+        if fr[0].is_zero() {
+            // The root is the midpoint itself.
+            return Some(sign(&gr[0]) > 0);
         }
         // One simple root: the left half holds it iff its Descartes count is odd.
-        if descartes_unit(&on_interval(f, &c2, e2)) % 2 == 1 {
-            c = c2;
+        if descartes_unit(&fl) % 2 == 1 {
+            (fi, gi) = (fl, gl);
         } else {
-            c = m;
+            (fi, gi) = (fr, gr);
         }
-        e = e2;
     }
     None
 }

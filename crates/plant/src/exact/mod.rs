@@ -26,7 +26,28 @@ mod pair;
 mod poly;
 mod stability;
 
+use crate::model::error::PlantError;
+use crate::model::poly::Poly;
+use num_complex::Complex64;
+
+/// The roots of `p` with their multiplicities: the exact square-free
+/// factors (Yun), each factor's simple roots computed in floating point
+/// (values; a multiple root is found once, exactly as often as it occurs,
+/// instead of as a cluster spread by rounding).
+pub fn roots_with_multiplicity(p: &ExactPoly) -> Result<Vec<(Complex64, usize)>, PlantError> {
+    let mut out = Vec::new();
+    for (m, f) in square_free_factors(p) {
+        // Scaled by a power of two so the largest coefficient is near 1.
+        let top = f.c.iter().map(|v| v.bits() as i64).max().unwrap_or(0);
+        let scaled = ExactPoly { c: f.c.clone(), e: -top };
+        for r in Poly::from_coeffs(scaled.to_f64_desc()).roots()? {
+            out.push((r, m));
+        }
+    }
+    Ok(out)
+}
+
 pub use isolate::positive_at_nonneg_roots;
 pub use pair::{leading_in_open_half_plane, never_opposite_on_axis, ComplexExactPoly};
-pub use poly::ExactPoly;
-pub use stability::{stability, AxisRoot, ExactStability};
+pub use poly::{pow2_scale, ExactPoly};
+pub use stability::{distinct_positive_roots, square_free_factors, stability, AxisRoot, ExactStability};

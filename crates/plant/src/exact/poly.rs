@@ -60,6 +60,11 @@ pub(crate) fn ldexp(mut x: f64, mut e: i64) -> f64 {
     x * 2f64.powi(e as i32)
 }
 
+/// `v·2^e`, exact unless the result leaves the normal range.
+pub fn pow2_scale(v: f64, e: i32) -> f64 {
+    ldexp(v, e as i64)
+}
+
 pub(crate) fn trim(c: &mut Vec<BigInt>) {
     while c.len() > 1 && c.last().is_some_and(|v| v.is_zero()) {
         c.pop();
@@ -181,6 +186,23 @@ impl ExactPoly {
     /// the floating-point evaluations that only compute values).
     pub fn to_f64_desc(&self) -> Vec<f64> {
         self.c.iter().rev().map(|v| big_to_f64(v, self.e)).collect()
+    }
+
+    /// `(R, I)` with `p(jω) = R(ω²) + jω·I(ω²)`: the parts on the axis as
+    /// polynomials in `x = ω²`, exactly.
+    pub fn axis_parts(&self) -> (ExactPoly, ExactPoly) {
+        let part = |parity: usize| {
+            let mut c: Vec<BigInt> = self
+                .c
+                .iter()
+                .enumerate()
+                .filter(|(i, _)| i % 2 == parity)
+                .map(|(i, a)| if (i / 2) % 2 == 0 { a.clone() } else { -a })
+                .collect();
+            trim(&mut c);
+            ExactPoly { c, e: self.e }
+        };
+        (part(0), part(1))
     }
 
     /// The sign (−1, 0, 1) of the coefficient of `sⁱ`.

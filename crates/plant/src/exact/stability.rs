@@ -304,6 +304,29 @@ fn q_to_int(p: &QPoly) -> Vec<BigInt> {
     primitive(&v)
 }
 
+/// The square-free factors of `p` with their multiplicities (Yun's
+/// algorithm over the rationals): `p = const·Π fᵢ^mᵢ`, each `fᵢ` with simple
+/// roots, coprime. A constant has none.
+pub fn square_free_factors(p: &ExactPoly) -> Vec<(usize, ExactPoly)> {
+    if p.is_zero() || p.degree() == 0 {
+        return Vec::new();
+    }
+    square_free(&p.c).into_iter().map(|(m, c)| (m, ExactPoly { c, e: 0 })).collect()
+}
+
+/// The distinct real roots x > 0 of `p`, to double precision (square-free
+/// factors isolated exactly, then refined); `None` if the isolation gives up.
+pub fn distinct_positive_roots(p: &ExactPoly) -> Option<Vec<f64>> {
+    let mut out = Vec::new();
+    for (_, f) in square_free_factors(p) {
+        for root in isolate_positive(&f.c)? {
+            out.push(refine(&f.c, root));
+        }
+    }
+    out.sort_by(|a, b| a.total_cmp(b));
+    Some(out)
+}
+
 /// Yun's square-free decomposition: `(multiplicity, factor)` with
 /// `h = const·Π factorᵐ`, the factors square-free and coprime.
 fn square_free(h: &[BigInt]) -> Vec<(usize, Vec<BigInt>)> {

@@ -29,6 +29,10 @@ pub struct Zpk {
     pub gain: f64,
 }
 
+/// Coefficients whose largest magnitude is beyond 2^±NORMALIZE_EXP are
+/// rescaled by a common power of two ([`TransferFunction::from_polys`]).
+pub const NORMALIZE_EXP: i32 = 128;
+
 impl TransferFunction {
     /// Build from numerator and denominator coefficients (descending powers of s).
     /// Rejects empty lists, NaN/∞ and all-zero polynomials, naming `num` or `den`.
@@ -39,12 +43,32 @@ impl TransferFunction {
     }
 
     /// Build from polynomials (rejects zero numerator or denominator).
+    ///
+    /// Scale: numerator and denominator may be multiplied by any common
+    /// factor without changing L. When the largest coefficient lies outside
+    /// 2^±[`NORMALIZE_EXP`], both are divided by the same power of two (an
+    /// exact operation) so that it lies in [1, 2): every computation on the
+    /// loop (products, |N|², eigenvalues) then stays far from overflow and
+    /// underflow, and gives the same numbers as for the unscaled loop.
+    /// Ordinary coefficients are stored as given.
     pub fn from_polys(num: Poly, den: Poly) -> Result<Self, PlantError> {
         if den.is_zero() {
             return Err(PlantError::AllZero { field: "den".into() });
         }
         if num.is_zero() {
             return Err(PlantError::AllZero { field: "num".into() });
+        }
+        let mx = num.max_abs().max(den.max_abs());
+        let e = if mx > 0.0 && mx.is_finite() { mx.log2().floor() as i32 } else { 0 };
+        if e.abs() > NORMALIZE_EXP {
+            let scale = |p: &Poly| -> Option<Poly> {
+                let c: Vec<f64> = p.coeffs().iter().map(|&v| crate::exact::pow2_scale(v, -e)).collect();
+                let lossless = p.coeffs().iter().zip(&c).all(|(a, b)| (*a == 0.0) == (*b == 0.0) && (*a == 0.0 || b.is_normal()));
+                lossless.then(|| Poly::from_coeffs(c))
+            };
+            if let (Some(n), Some(d)) = (scale(&num), scale(&den)) {
+                return Ok(TransferFunction { num: n, den: d });
+            }
         }
         Ok(TransferFunction { num, den })
     }

@@ -228,9 +228,24 @@ fn real_negative_bands(
     di: &Poly,
     axis_w: &[f64],
 ) -> Result<Vec<BandGainMargins>, PlantError> {
-    // Re(N conj D) = Nr·Dr + Ni·Di, even in ω.
-    let re = even_in_x(&nr.mul(dr).add(&ni.mul(di)));
-    let mut breaks: Vec<f64> = positive_real_roots(&re, &[])?.into_iter().map(|x| x.sqrt()).collect();
+    // Re(N conj D) = Nr·Dr + Ni·Di, even in ω. Its distinct positive roots
+    // come from the exact polynomial (a multiple root, as (s² + 1)³ gives,
+    // is one break, not a cluster of nearby ones with spurious bands
+    // between them); the floating-point isolation is the fallback.
+    let exact_breaks = {
+        use crate::exact::ExactPoly;
+        let (rn, inum) = ExactPoly::from_poly(l.num()).axis_parts();
+        let (rd, id) = ExactPoly::from_poly(l.den()).axis_parts();
+        let re_x = rn.mul(&rd).add(&inum.mul(&id).shift_up(1));
+        crate::exact::distinct_positive_roots(&re_x).map(|xs| xs.into_iter().map(|x| x.sqrt() / sc.w0).collect::<Vec<f64>>())
+    };
+    let mut breaks: Vec<f64> = match exact_breaks {
+        Some(b) => b,
+        None => {
+            let re = even_in_x(&nr.mul(dr).add(&ni.mul(di)));
+            positive_real_roots(&re, &[])?.into_iter().map(|x| x.sqrt()).collect()
+        }
+    };
     breaks.extend(axis_w.iter().copied().filter(|&w| w > 0.0));
     dedupe_sorted(&mut breaks);
     let mut edges = vec![0.0];
