@@ -35,7 +35,8 @@ fn thin_unstable_band_is_violated_not_proved() {
     // The proved-unstable region lies inside the exact band, widened by the
     // boundary resolution (1/128 of the range).
     let line = t.lines().find(|l| l.contains("failing region: within k_nm_per_rad")).expect("region line");
-    let lo: f64 = line.split("k_nm_per_rad ∈ [").nth(1).unwrap().split(',').next().unwrap().trim().parse().unwrap();
+    let lo: f64 =
+        line.split("k_nm_per_rad ∈ [").nth(1).unwrap().split(',').next().unwrap().trim().parse().unwrap();
     assert!((16.4085 - 0.02 / 64.0..=16.4085).contains(&lo), "{line}");
 }
 
@@ -65,13 +66,13 @@ fn repeated_axis_poles() {
     let t = out(&o);
     assert_eq!(o.status.code(), Some(0), "{t}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let poles = v["analysis"]["open_loop"]["poles"].as_array().unwrap();
+    let poles = v["open_loop"]["poles"].as_array().unwrap();
     assert_eq!(poles.len(), 6);
     for p in poles {
         assert_eq!(p[0].as_f64().unwrap(), 0.0, "{p}");
         assert_eq!(p[1].as_f64().unwrap().abs(), 1.0, "{p}");
     }
-    for b in v["analysis"]["margins"]["real_negative_bands"].as_array().unwrap() {
+    for b in v["margins"]["real_negative_bands"].as_array().unwrap() {
         let lo = b[0].as_f64().unwrap();
         assert!(lo >= 1.0 - 1e-12, "band below 1 rad/s: {b}");
     }
@@ -90,7 +91,7 @@ fn common_factors_change_nothing() {
     let base = flexloop(&["analyze", "--num", "1 2", "--den", "1 3 1 0", "--json"]);
     let b: serde_json::Value = serde_json::from_slice(&base.stdout).unwrap();
     // Hand derivation: |L(jω)| = 1 at ω = 0.848424 rad/s, PM 29.2689°.
-    let pm = b["analysis"]["margins"]["phase_margin_deg"].as_f64().unwrap();
+    let pm = b["margins"]["phase_margin_deg"].as_f64().unwrap();
     assert!((pm - 29.2689).abs() < 1e-4, "{pm}");
     for k in ["1e160", "1e150", "1e-160", "1e-250", "3e300"] {
         let f: f64 = k.parse().unwrap();
@@ -99,16 +100,16 @@ fn common_factors_change_nothing() {
         let o = flexloop(&["analyze", "--num", &num, "--den", &den, "--json"]);
         assert_eq!(o.status.code(), Some(0), "{k}: {}", out(&o));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        let m = &v["analysis"]["margins"];
+        let m = &v["margins"];
         let pmk = m["phase_margin_deg"].as_f64().unwrap_or(f64::NAN);
         assert!((pmk - pm).abs() <= 1e-9 * pm, "{k}: PM {pmk} vs {pm}");
         let w = m["phase_margin_freq_rad_s"].as_f64().unwrap();
         assert!((w - 0.848424).abs() < 1e-6, "{k}: {w}");
-        let poles = v["analysis"]["open_loop"]["poles"].as_array().unwrap();
+        let poles = v["open_loop"]["poles"].as_array().unwrap();
         for p in poles {
             assert!(p[0].as_f64().is_some() && p[1].as_f64().is_some(), "{k}: pole {p}");
         }
-        assert_eq!(v["analysis"]["closed_loop"]["stability"], "stable", "{k}");
+        assert_eq!(v["closed_loop"]["stability"], "stable", "{k}");
     }
 }
 
@@ -127,7 +128,7 @@ fn degenerate_inputs_have_clear_messages() {
     // Box ends near 1e-160 print in scientific notation, not as 0.0000.
     let o = flexloop(&["certify", "--num", "1 1", "--den", "1 10 0", "--k", "2e-160:4e-160"]);
     let t = out(&o);
-    assert!(t.contains("2e-160") && !t.contains("k ∈ [0.0000"), "{t}");
+    assert!(t.contains("2.00000e-160") && t.contains("2.0000e-160") && !t.contains("0.0000 N·m/rad"), "{t}");
     // A dangling symbolic link as --out.
     let dir = scratch("exact-dangling-out");
     let link = dir.join("out.json");

@@ -252,8 +252,15 @@ fn print_text(r: &Report, l: &TransferFunction) {
             num(Some(p.k_nm_per_rad))
         );
     }
-    crate::outln!("poles: {} rad/s ({})", roots(&an.open_loop.poles), an.open_loop.stability);
-    crate::outln!("zeros: {}", roots(&an.open_loop.zeros));
+    crate::outln!(
+        "poles: {} rad/s ({})",
+        crate::render::roots_with_multiplicity(&an.open_loop.poles, &an.open_loop.multiple_poles),
+        an.open_loop.stability
+    );
+    crate::outln!(
+        "zeros: {}",
+        crate::render::roots_with_multiplicity(&an.open_loop.zeros, &an.open_loop.multiple_zeros)
+    );
     if let Some([w1, w2]) = r.plant.mode_frequencies_rad_s {
         crate::outln!("mode frequencies: ω1 = {} rad/s, ω2 = {} rad/s", num(Some(w1)), num(Some(w2)));
     }

@@ -237,12 +237,17 @@ fn fmt_v(v: Option<f64>) -> String {
 fn where_text(r: &RequirementResult, names: &[(String, f64, f64)]) -> String {
     match (&r.worst_arm_point, &r.worst_point) {
         (Some(p), _) => format!(
-            "k = {:.4} N·m/rad, M = {:.4} kg, angle = {:.4} rad",
-            p.k_nm_per_rad, p.mass_kg, p.angle_rad
+            "k = {} N·m/rad, M = {} kg, angle = {} rad",
+            g4(p.k_nm_per_rad),
+            g4(p.mass_kg),
+            g4(p.angle_rad)
         ),
-        (None, Some(p)) if !p.is_empty() && p.len() == names.len() => {
-            p.iter().zip(names).map(|(v, (n, _, _))| format!("{n} = {}", g4(*v))).collect::<Vec<_>>().join(", ")
-        }
+        (None, Some(p)) if !p.is_empty() && p.len() == names.len() => p
+            .iter()
+            .zip(names)
+            .map(|(v, (n, _, _))| format!("{n} = {}", g4(*v)))
+            .collect::<Vec<_>>()
+            .join(", "),
         (None, Some(p)) if !p.is_empty() => format!("{p:?}"),
         _ => String::new(),
     }
@@ -360,7 +365,7 @@ fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
     let gl = b.base.g_m_s2 * b.base.l_m;
     let fmt_m = |m: f64| {
         if b.angle_max_rad == 0.0 {
-            format!("M = {} kg", g4(m / gl))
+            format!("M = {} kg", fixed_or_sci(m / gl, 5))
         } else {
             format!("m = {m:.5} N·m/rad")
         }
@@ -392,9 +397,14 @@ fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
 /// (1e-3 ≤ |v| < 1e6), else in scientific notation with 4 decimals: box
 /// ends near 1e±160 neither print as 160 digits nor as 0.0000.
 fn g4(v: f64) -> String {
+    fixed_or_sci(v, 4)
+}
+
+/// [`g4`] with `digits` decimals.
+fn fixed_or_sci(v: f64, digits: usize) -> String {
     if v == 0.0 || !v.is_finite() || (1e-3..1e6).contains(&v.abs()) {
-        format!("{v:.4}")
+        format!("{v:.digits$}")
     } else {
-        format!("{v:.4e}")
+        format!("{v:.digits$e}")
     }
 }

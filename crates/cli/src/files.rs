@@ -174,7 +174,8 @@ pub fn clean_stale_temps(dir: &Path, marker: &str) {
 
 /// The refusal to replace an existing `path`; a dangling symbolic link says so.
 fn exists_error(path: &Path) -> CliError {
-    let dangling = std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) && !path.exists();
+    let dangling =
+        std::fs::symlink_metadata(path).is_ok_and(|m| m.file_type().is_symlink()) && !path.exists();
     if dangling {
         let target = std::fs::read_link(path).map(|t| t.display().to_string()).unwrap_or_default();
         CliError::input(format!(

@@ -22,13 +22,18 @@ pub fn with_unit(v: Option<f64>, unit: &str, none: &str) -> String {
     }
 }
 
-/// Poles as "−1 ± j2, −3" (conjugate pairs merged; a value repeated
-/// exactly, a multiple root, once with "(multiplicity m)"), rad/s.
+/// Poles as "−1 ± j2, −3" (conjugate pairs merged), rad/s.
 pub fn roots(r: &[Complex64]) -> String {
+    roots_with_multiplicity(r, &[])
+}
+
+/// [`roots`], a root listed in `multiple` (an exact multiple root, with its
+/// multiplicity m) printed once with "(multiplicity m)".
+pub fn roots_with_multiplicity(r: &[Complex64], multiple: &[(Complex64, usize)]) -> String {
     let mut parts: Vec<String> = Vec::new();
-    let mut counts: Vec<usize> = Vec::new();
+    let mut done: Vec<Complex64> = Vec::new();
     for z in r {
-        if z.im < 0.0 {
+        if z.im < 0.0 || done.contains(z) {
             continue;
         }
         let p = if z.im == 0.0 {
@@ -38,21 +43,14 @@ pub fn roots(r: &[Complex64]) -> String {
         } else {
             format!("{} ± j{}", fmt_g(z.re), fmt_g(z.im))
         };
-        let same = r.iter().filter(|w| *w == z).count();
-        if let Some(i) = parts.iter().position(|q| *q == p) {
-            if same > 1 {
-                counts[i] = same;
-                continue;
+        match multiple.iter().find(|(w, m)| w == z && *m > 1) {
+            Some((_, m)) => {
+                done.push(*z);
+                parts.push(format!("{p} (multiplicity {m})"));
             }
+            None => parts.push(p),
         }
-        parts.push(p);
-        counts.push(same);
     }
-    let parts: Vec<String> = parts
-        .into_iter()
-        .zip(counts)
-        .map(|(p, c)| if c > 1 { format!("{p} (multiplicity {c})") } else { p })
-        .collect();
     if parts.is_empty() {
         "none".into()
     } else {

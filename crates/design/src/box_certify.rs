@@ -131,9 +131,9 @@
 //! `Undecided`), and refines the boundary of a failing region down to
 //! [`BOUNDARY_REL_WIDTH`].
 
+use plant::exact::{ComplexExactPoly, ExactPoly};
 use plant::margins;
 use plant::FlexibleJoint;
-use plant::exact::{ComplexExactPoly, ExactPoly};
 use plant::Stability;
 use plant::{Complex64, PlantError, Poly, TransferFunction};
 use serde::Serialize;

@@ -5,11 +5,11 @@
 //! box_certify_fixtures.json, written by tests/reference/box_certify_reference.py
 //! (mpmath roots).
 
-use plant::exact::ExactPoly;
 use design::box_certify::{
     arm_family, certify_arm_box, certify_family, interval_plant_family, ArmBox, BoxCertificate,
     MultilinearFamily, SubBox, Verdict,
 };
+use plant::exact::ExactPoly;
 use plant::margins;
 use plant::FlexibleJoint;
 use plant::Stability;

@@ -36,7 +36,8 @@ fn exact_counts_match_the_reference() {
     for case in fx["polynomials"].as_array().unwrap() {
         let desc = floats(&case["desc"]);
         let got = exact::stability(&ExactPoly::from_f64_desc("desc", &desc).unwrap()).unwrap();
-        let want = (case["lhp"].as_u64().unwrap(), case["axis"].as_u64().unwrap(), case["rhp"].as_u64().unwrap());
+        let want =
+            (case["lhp"].as_u64().unwrap(), case["axis"].as_u64().unwrap(), case["rhp"].as_u64().unwrap());
         assert_eq!(
             (got.lhp_roots as u64, got.axis_roots as u64, got.rhp_roots as u64),
             want,
@@ -65,7 +66,13 @@ fn thin_unstable_bands_are_never_proved_stable() {
         let cert = certify_arm_box(&c, &bx, 0.0, 0.0).unwrap();
         let st = &cert.requirements[0];
         if unstable > 0 {
-            assert_eq!(st.verdict, Verdict::Violated, "case {i}: {} unstable points, {}", unstable, st.method);
+            assert_eq!(
+                st.verdict,
+                Verdict::Violated,
+                "case {i}: {} unstable points, {}",
+                unstable,
+                st.method
+            );
             assert!(!cert.certified);
         } else {
             assert_ne!(st.verdict, Verdict::Violated, "case {i}: no unstable reference point, {}", st.method);
@@ -131,7 +138,8 @@ fn random_thin_bands_on_a_fresh_seed() {
         }
         let kc = 0.5 * (lo + hi);
         let bx = arm_box((kc - 0.02, kc + 0.02));
-        let unstable = (0..=200).filter(|i| rhp_at(&c, &bx, kc - 0.02 + 0.04 * *i as f64 / 200.0) > 0).count();
+        let unstable =
+            (0..=200).filter(|i| rhp_at(&c, &bx, kc - 0.02 + 0.04 * *i as f64 / 200.0) > 0).count();
         let cert = certify_arm_box(&c, &bx, 0.0, 0.0).unwrap();
         let v = cert.requirements[0].verdict;
         with_band += usize::from(unstable > 0);
@@ -154,7 +162,8 @@ fn hair_and_multiplicity() {
     let l = TransferFunction::new(&[1.0, 0.99999999], &[1.0, 1.0, 0.0, 0.0]).unwrap();
     assert_eq!(plant::closed_loop(&l).unwrap().stability, Stability::Stable);
     // (s² + 1)³ + 1·0 … as open-loop poles: L = 1/(s² + 1)³; closed loop (s²+1)³ + 1.
-    let d = exact::stability(&ExactPoly::from_f64_desc("d", &[1.0, 0.0, 3.0, 0.0, 3.0, 0.0, 1.0]).unwrap()).unwrap();
+    let d = exact::stability(&ExactPoly::from_f64_desc("d", &[1.0, 0.0, 3.0, 0.0, 3.0, 0.0, 1.0]).unwrap())
+        .unwrap();
     assert_eq!(d.axis_pairs.len(), 1);
     assert_eq!((d.axis_pairs[0].freq_rad_s, d.axis_pairs[0].multiplicity), (1.0, 3));
 }

@@ -58,8 +58,9 @@ pub use crate::{
         sampled,
         stability::{
             axis_floor_rad_s, characteristic_frequency, characteristic_polynomial, classify, closed_loop,
-            closed_loop_clearly_stable, closed_loop_exact, closed_loop_poles, closed_loop_stability, count_poles, is_on_axis,
-            serialize_complex_list, snap_axis_roots, ClosedLoop, PoleCount, Stability, AXIS_REL_TOL, HAIR_REL,
+            closed_loop_clearly_stable, closed_loop_exact, closed_loop_poles, closed_loop_stability,
+            count_poles, is_on_axis, open_loop_pole_count, serialize_complex_list, snap_axis_roots,
+            ClosedLoop, PoleCount, Stability, AXIS_REL_TOL, HAIR_REL,
         },
         timeresp::{
             impulse_response, step_info, step_info_with, step_info_with_poles, step_response, StepInfo,

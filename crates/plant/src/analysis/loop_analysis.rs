@@ -22,6 +22,13 @@ pub struct OpenLoop {
     /// Zeros `[re, im]`, rad/s.
     #[serde(serialize_with = "serialize_complex_list")]
     pub zeros: Vec<Complex64>,
+    /// The poles that are exact multiple roots (square-free decomposition of
+    /// the denominator), each once with its multiplicity.
+    #[serde(serialize_with = "serialize_multiple")]
+    pub multiple_poles: Vec<(Complex64, usize)>,
+    /// The zeros that are exact multiple roots, each once with its multiplicity.
+    #[serde(serialize_with = "serialize_multiple")]
+    pub multiple_zeros: Vec<(Complex64, usize)>,
     /// Stability class of the open loop itself.
     pub stability: Stability,
     /// DC gain L(0) (null when infinite).
@@ -66,21 +73,29 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
     // Poles and zeros with their multiplicities from the exact square-free
     // factors (a repeated pole is printed once per occurrence at one value,
     // not as a cluster spread by rounding), the axis ones exact.
-    let with_mult = |p: &crate::model::poly::Poly| -> Result<Vec<num_complex::Complex64>, PlantError> {
-        Ok(crate::exact::roots_with_multiplicity(&crate::exact::ExactPoly::from_poly(p))?
-            .into_iter()
-            .flat_map(|(r, m)| std::iter::repeat_n(r, m))
-            .collect())
+    let factored = |p: &crate::model::poly::Poly| -> Result<Vec<(Complex64, usize)>, PlantError> {
+        if p.degree() == 0 {
+            return Ok(Vec::new());
+        }
+        crate::exact::roots_with_multiplicity(&crate::exact::ExactPoly::from_poly(p))
     };
-    let mut poles = with_mult(l.den())?;
-    let zeros = with_mult(l.num())?;
+    let expand = |v: &[(Complex64, usize)]| -> Vec<Complex64> {
+        let mut out: Vec<Complex64> = v.iter().flat_map(|&(r, m)| std::iter::repeat_n(r, m)).collect();
+        out.sort_by(|a, b| a.re.total_cmp(&b.re).then(a.im.total_cmp(&b.im)));
+        out
+    };
+    let (pf, zf) = (factored(l.den())?, factored(l.num())?);
+    let mut poles = expand(&pf);
+    let zeros = expand(&zf);
     let cl = stability::closed_loop(l)?;
     let ol_stability = if l.den().degree() == 0 {
         Stability::Stable
     } else {
+        // The exact axis roots, the others classified as values
+        // ([`stability::open_loop_pole_count`]).
         let ex = crate::exact::stability(&crate::exact::ExactPoly::from_poly(l.den()))?;
         stability::snap_axis_roots(&mut poles, &ex);
-        ex.stability
+        stability::classify(&poles)
     };
     let m = margins::margins_opts(
         l,
@@ -93,6 +108,8 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
             num: l.num().coeffs().to_vec(),
             den: l.den().coeffs().to_vec(),
             stability: ol_stability,
+            multiple_poles: multiple(&pf, &poles),
+            multiple_zeros: multiple(&zf, &zeros),
             poles,
             zeros,
             dc_gain: if dc.is_finite() { Some(dc) } else { None },
@@ -108,4 +125,31 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
             step: timeresp::step_info(&t)?,
         },
     })
+}
+
+/// The multiple roots of a factored list, at the values the expanded list
+/// holds (axis roots snapped there).
+fn multiple(factored: &[(Complex64, usize)], expanded: &[Complex64]) -> Vec<(Complex64, usize)> {
+    factored
+        .iter()
+        .filter(|(_, m)| *m > 1)
+        .map(|&(r, m)| {
+            let at = expanded
+                .iter()
+                .min_by(|a, b| (**a - r).norm().total_cmp(&(**b - r).norm()))
+                .copied()
+                .unwrap_or(r);
+            (at, m)
+        })
+        .collect()
+}
+
+/// `[[re, im], multiplicity]` pairs.
+fn serialize_multiple<S: serde::Serializer>(v: &[(Complex64, usize)], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(v.len()))?;
+    for (z, m) in v {
+        seq.serialize_element(&([z.re, z.im], m))?;
+    }
+    seq.end()
 }

@@ -151,9 +151,11 @@ pub struct ClosedLoop {
     /// the verdict then holds by a hair.
     #[serde(skip)]
     pub near_axis: Option<(Complex64, f64)>,
-    /// Number of open-loop poles (roots of D) in the open right half-plane (exact).
+    /// Number of open-loop poles (roots of D) in the open right half-plane
+    /// ([`open_loop_pole_count`]).
     pub open_loop_rhp_poles: usize,
-    /// Number of open-loop poles exactly on the imaginary axis (origin included).
+    /// Number of open-loop poles on the imaginary axis, origin included
+    /// ([`open_loop_pole_count`]).
     pub open_loop_axis_poles: usize,
 }
 
@@ -163,6 +165,13 @@ impl ClosedLoop {
     /// "unstable (max Re p = 2.5e-9, within 2.5e-9·|p| of the jω axis)".
     pub fn verdict(&self) -> String {
         match self.near_axis {
+            Some((p, r)) if r == 0.0 => format!(
+                "{} (by a hair: a pole at {} {} j{} is on the jω axis to double precision)",
+                self.stability,
+                crate::model::tf::fmt_g(p.re),
+                if p.im < 0.0 { "-" } else { "+" },
+                crate::model::tf::fmt_g(p.im.abs()),
+            ),
             Some((p, r)) => format!(
                 "{} (by a hair: a pole at {} {} j{}, Re p within {:.2e}·|p| of the jω axis)",
                 self.stability,
@@ -228,21 +237,36 @@ fn near_axis(roots: &[Complex64], ex: &ExactStability) -> Option<(Complex64, f64
         .min_by(|a, b| a.1.total_cmp(&b.1))
 }
 
+/// The open-loop poles (roots of D) by half-plane: the exact axis roots of
+/// D with their multiplicity, and the other computed poles classified with
+/// the tolerance [`AXIS_REL_TOL`]. A value, not a verdict: a loop's
+/// denominator is usually a rounded product `Dc·Dg`, whose undamped plant
+/// modes sit within rounding of the axis on either side; they are counted
+/// on the axis, as the factors have them.
+pub fn open_loop_pole_count(l: &TransferFunction) -> Result<PoleCount, PlantError> {
+    if l.den().degree() == 0 {
+        return Ok(PoleCount { lhp: 0, axis: 0, rhp: 0 });
+    }
+    let mut poles = l.poles()?;
+    snap_axis_roots(&mut poles, &exact::stability(&ExactPoly::from_poly(l.den()))?);
+    Ok(count_poles(&poles))
+}
+
 /// Closed-loop poles and stability of `L/(1+L)` from the roots of `D + N`,
 /// the class and the counts decided exactly.
 pub fn closed_loop(l: &TransferFunction) -> Result<ClosedLoop, PlantError> {
     let ex = closed_loop_exact(l)?;
     let mut poles = closed_loop_poles(l)?;
     snap_axis_roots(&mut poles, &ex);
-    let ol = if l.den().degree() == 0 { None } else { Some(exact::stability(&ExactPoly::from_poly(l.den()))?) };
+    let ol = open_loop_pole_count(l)?;
     Ok(ClosedLoop {
         stability: ex.stability,
         pole_count: PoleCount { lhp: ex.lhp_roots, axis: ex.axis_roots, rhp: ex.rhp_roots },
         near_axis: near_axis(&poles, &ex),
         axis_pairs: ex.axis_pairs,
         poles,
-        open_loop_rhp_poles: ol.as_ref().map_or(0, |o| o.rhp_roots),
-        open_loop_axis_poles: ol.as_ref().map_or(0, |o| o.axis_roots),
+        open_loop_rhp_poles: ol.rhp,
+        open_loop_axis_poles: ol.axis,
     })
 }
 

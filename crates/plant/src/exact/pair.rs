@@ -36,10 +36,19 @@ impl ComplexExactPoly {
 
     /// Both parts as integers at one exponent, padded to one length (ascending).
     fn ints(&self) -> (Vec<BigInt>, Vec<BigInt>) {
-        let e = if self.im.is_zero() { self.re.e } else if self.re.is_zero() { self.im.e } else { self.re.e.min(self.im.e) };
+        let e = if self.im.is_zero() {
+            self.re.e
+        } else if self.re.is_zero() {
+            self.im.e
+        } else {
+            self.re.e.min(self.im.e)
+        };
         let n = self.re.c.len().max(self.im.c.len());
         let al = |p: &ExactPoly| {
-            let mut v: Vec<BigInt> = p.c.iter().map(|c| if c.is_zero() { BigInt::zero() } else { c << ((p.e - e) as usize) }).collect();
+            let mut v: Vec<BigInt> =
+                p.c.iter()
+                    .map(|c| if c.is_zero() { BigInt::zero() } else { c << ((p.e - e) as usize) })
+                    .collect();
             v.resize(n, BigInt::zero());
             v
         };

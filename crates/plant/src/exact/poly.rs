@@ -89,8 +89,10 @@ impl ExactPoly {
             dec.push(decode(v));
         }
         let e = dec.iter().filter(|(m, _)| *m != 0).map(|(_, e)| *e).min().unwrap_or(0);
-        let mut c: Vec<BigInt> =
-            dec.iter().map(|&(m, ei)| if m == 0 { BigInt::zero() } else { BigInt::from(m) << ((ei - e) as usize) }).collect();
+        let mut c: Vec<BigInt> = dec
+            .iter()
+            .map(|&(m, ei)| if m == 0 { BigInt::zero() } else { BigInt::from(m) << ((ei - e) as usize) })
+            .collect();
         trim(&mut c);
         Ok(ExactPoly { c, e })
     }
@@ -239,6 +241,9 @@ mod tests {
         let p = ExactPoly::from_f64_desc("x", &[1.0, 1.0]).unwrap();
         let q = p.mul(&p).sub(&ExactPoly::from_f64_desc("x", &[1.0, 2.0, 1.0]).unwrap());
         assert!(q.is_zero());
-        assert!(ExactPoly::from_f64_desc("num", &[1.0, f64::NAN]).unwrap_err().to_string().contains("num[1]"));
+        assert!(ExactPoly::from_f64_desc("num", &[1.0, f64::NAN])
+            .unwrap_err()
+            .to_string()
+            .contains("num[1]"));
     }
 }

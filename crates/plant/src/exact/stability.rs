@@ -89,7 +89,14 @@ fn counts(n: usize, origin: usize, rhp: usize, axis_pairs: Vec<AxisRoot>) -> Exa
     } else {
         Stability::Stable
     };
-    ExactStability { stability, lhp_roots: n - axis - rhp, axis_roots: axis, rhp_roots: rhp, origin_roots: origin, axis_pairs }
+    ExactStability {
+        stability,
+        lhp_roots: n - axis - rhp,
+        axis_roots: axis,
+        rhp_roots: rhp,
+        origin_roots: origin,
+        axis_pairs,
+    }
 }
 
 /// Classify the integer polynomial `c` (ascending, trimmed, degree ≥ 1).
@@ -178,7 +185,8 @@ fn balanced_intervals(c: &[BigInt]) -> Option<Vec<(f64, f64)>> {
     let n = c.len() - 1;
     // log2 magnitude of cᵢ: its bit length. Choose s = 2^k·z so that the
     // ends match, k ≈ (log2|c₀| − log2|cₙ|)/n, and a common shift `top`.
-    let lg: Vec<Option<i64>> = c.iter().map(|v| if v.is_zero() { None } else { Some(v.bits() as i64) }).collect();
+    let lg: Vec<Option<i64>> =
+        c.iter().map(|v| if v.is_zero() { None } else { Some(v.bits() as i64) }).collect();
     let k = (lg[0]? - lg[n]?).div_euclid(n as i64);
     let top = lg.iter().enumerate().filter_map(|(i, l)| l.map(|l| l + k * i as i64)).max()?;
     let mut out = Vec::with_capacity(n + 1);
@@ -206,7 +214,8 @@ fn is_zero(p: &[BigInt]) -> bool {
 /// Divide by the positive content.
 fn primitive(p: &[BigInt]) -> Vec<BigInt> {
     let g = p.iter().fold(BigInt::zero(), |g, v| g.gcd(v));
-    let mut out: Vec<BigInt> = if g.is_zero() || g.is_one() { p.to_vec() } else { p.iter().map(|v| v / &g).collect() };
+    let mut out: Vec<BigInt> =
+        if g.is_zero() || g.is_one() { p.to_vec() } else { p.iter().map(|v| v / &g).collect() };
     trim(&mut out);
     out
 }
@@ -256,7 +265,8 @@ fn q_from(p: &[BigInt]) -> QPoly {
 }
 
 fn q_deriv(p: &QPoly) -> QPoly {
-    let mut d: QPoly = p.iter().enumerate().skip(1).map(|(i, v)| v * BigRational::from_integer(BigInt::from(i))).collect();
+    let mut d: QPoly =
+        p.iter().enumerate().skip(1).map(|(i, v)| v * BigRational::from_integer(BigInt::from(i))).collect();
     if d.is_empty() {
         d.push(BigRational::zero());
     }
@@ -347,7 +357,10 @@ fn square_free(h: &[BigInt]) -> Vec<(usize, Vec<BigInt>)> {
         let c2p = q_deriv(&c2);
         let len = d2.len().max(c2p.len());
         let mut nd: QPoly = (0..len)
-            .map(|j| d2.get(j).cloned().unwrap_or_else(BigRational::zero) - c2p.get(j).cloned().unwrap_or_else(BigRational::zero))
+            .map(|j| {
+                d2.get(j).cloned().unwrap_or_else(BigRational::zero)
+                    - c2p.get(j).cloned().unwrap_or_else(BigRational::zero)
+            })
             .collect();
         q_trim(&mut nd);
         if a.len() > 1 {
@@ -407,7 +420,9 @@ mod tests {
     #[test]
     fn hand_derived_cases() {
         // Routh: s³ + s² + s + c is stable iff c < 1 (1·1 − c > 0).
-        for (c, want) in [(1.00000001, Stability::Unstable), (0.99999999, Stability::Stable), (1.0, Stability::Marginal)] {
+        for (c, want) in
+            [(1.00000001, Stability::Unstable), (0.99999999, Stability::Stable), (1.0, Stability::Marginal)]
+        {
             for r in [st(&[1.0, 1.0, 1.0, c]), slow(&[1.0, 1.0, 1.0, c])] {
                 assert_eq!(r.stability, want, "c = {c}: {r:?}");
             }
@@ -431,7 +446,13 @@ mod tests {
         let r = st(&[1.0, 1.0, 1.0, 1.0, 1.0]);
         assert_eq!((r.lhp_roots, r.axis_roots, r.rhp_roots), (2, 0, 2));
         // The paper's undamped arm under unity feedback: an even polynomial, four axis roots.
-        let r = st(&[0.03 * 0.004, 0.0, 0.93 + 0.6 * 9.81 * 0.135 * 0.004 + 0.124, 0.0, 0.6 * 9.81 * 0.135 * 31.0 + 31.0]);
+        let r = st(&[
+            0.03 * 0.004,
+            0.0,
+            0.93 + 0.6 * 9.81 * 0.135 * 0.004 + 0.124,
+            0.0,
+            0.6 * 9.81 * 0.135 * 31.0 + 31.0,
+        ]);
         assert_eq!((r.axis_roots, r.stability), (4, Stability::Marginal));
     }
 

@@ -63,7 +63,11 @@ impl TransferFunction {
         if e.abs() > NORMALIZE_EXP {
             let scale = |p: &Poly| -> Option<Poly> {
                 let c: Vec<f64> = p.coeffs().iter().map(|&v| crate::exact::pow2_scale(v, -e)).collect();
-                let lossless = p.coeffs().iter().zip(&c).all(|(a, b)| (*a == 0.0) == (*b == 0.0) && (*a == 0.0 || b.is_normal()));
+                let lossless = p
+                    .coeffs()
+                    .iter()
+                    .zip(&c)
+                    .all(|(a, b)| (*a == 0.0) == (*b == 0.0) && (*a == 0.0 || b.is_normal()));
                 lossless.then(|| Poly::from_coeffs(c))
             };
             if let (Some(n), Some(d)) = (scale(&num), scale(&den)) {

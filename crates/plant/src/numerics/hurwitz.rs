@@ -1,3 +1,9 @@
+//! A floating-point reading of the characteristic polynomial's roots by
+//! half-plane, used for what it finds on the way — the frequencies where
+//! `Re χ(jω)` and `Im χ(jω)` vanish (seeds of the peak searches) and the
+//! undamped modes of a denominator (deflated) — never for a verdict: every
+//! stability verdict is exact ([`crate::exact`]).
+//!
 //! Closed-loop stability from the coefficients of the characteristic
 //! polynomial, without computing its roots: the argument principle on the
 //! imaginary axis (the Hermite–Biehler / Cauchy-index form of the

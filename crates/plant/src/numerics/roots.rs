@@ -36,11 +36,28 @@ pub(crate) fn poly_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
     let c = p.coeffs();
     // Roots at the origin are exact: strip trailing zeros.
     let nz = c.iter().rev().take_while(|&&v| v == 0.0).count();
-    let core = Poly::from_coeffs(c[..c.len() - nz].to_vec());
+    let core = monic_scale(&c[..c.len() - nz]);
     let mut roots = vec![Complex64::new(0.0, 0.0); nz];
     roots.extend(nonzero_roots(&core)?);
     sort_roots(&mut roots);
     Ok(roots)
+}
+
+/// The polynomial divided by the power of two nearest its leading
+/// coefficient (an exact operation that moves no root): its coefficients
+/// are then, up to sign, the elementary symmetric functions of the roots,
+/// the scale at which deflation neither overflows nor underflows, whatever
+/// common factor the input carried. Left as given when the scaling would
+/// lose a coefficient to the range.
+fn monic_scale(c: &[f64]) -> Poly {
+    let e = c[0].abs().log2().floor() as i32;
+    if e != 0 {
+        let s: Vec<f64> = c.iter().map(|&v| crate::exact::pow2_scale(v, -e)).collect();
+        if c.iter().zip(&s).all(|(a, b)| (*a == 0.0) == (*b == 0.0) && (*a == 0.0 || b.is_normal())) {
+            return Poly::from_coeffs(s);
+        }
+    }
+    Poly::from_coeffs(c.to_vec())
 }
 
 fn sort_roots(r: &mut [Complex64]) {

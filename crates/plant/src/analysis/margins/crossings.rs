@@ -237,7 +237,8 @@ fn real_negative_bands(
         let (rn, inum) = ExactPoly::from_poly(l.num()).axis_parts();
         let (rd, id) = ExactPoly::from_poly(l.den()).axis_parts();
         let re_x = rn.mul(&rd).add(&inum.mul(&id).shift_up(1));
-        crate::exact::distinct_positive_roots(&re_x).map(|xs| xs.into_iter().map(|x| x.sqrt() / sc.w0).collect::<Vec<f64>>())
+        crate::exact::distinct_positive_roots(&re_x)
+            .map(|xs| xs.into_iter().map(|x| x.sqrt() / sc.w0).collect::<Vec<f64>>())
     };
     let mut breaks: Vec<f64> = match exact_breaks {
         Some(b) => b,
