@@ -703,11 +703,7 @@ fn build_result(
         version: crate::result_file::RESULT_VERSION,
         structure: st.name(),
         formula: st.formula(),
-        parameters: st
-            .describe(p)
-            .into_iter()
-            .map(|(n, v, u)| NamedValue { name: n, value: v, unit: u.to_string() })
-            .collect(),
+        parameters: crate::result_file::parameter_section(st, p),
         controller: ControllerCoefficients {
             structure: st.name(),
             num: c.num().coeffs().to_vec(),

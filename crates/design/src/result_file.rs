@@ -9,6 +9,7 @@
 use crate::error::InputError;
 use crate::model_set::{PlantSpec, TfSpec};
 use crate::spec::{Objective, Requirements};
+use crate::structure::{structure_from_name, Scale, Structure};
 use plant::TransferFunction;
 use serde::{Deserialize, Serialize};
 
@@ -25,7 +26,9 @@ pub const OLDEST_RESULT_VERSION: u32 = 1;
 /// A named parameter value with its unit.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct NamedValue {
-    /// Parameter name, e.g. "kp" or "notch.wn_rad_s".
+    /// Parameter name: in a result's `parameters`, the report symbol of a
+    /// parameter or derived quantity, e.g. "Kp" or "notch.ωn" (see
+    /// [`parameter_section`]); in the convex summary, the PID gain's name.
     pub name: String,
     /// Value.
     pub value: f64,
@@ -345,6 +348,86 @@ impl ResultFile {
     }
 }
 
+/// The `parameters` section of a result file for the controller `st` at
+/// `p`: [`Structure::describe`], each parameter by its report symbol (in a
+/// series prefixed by its part, e.g. "notch.ωn") followed by its part's
+/// derived quantities (e.g. "pid2z.Kp", "pid2z.Ki"), part after part. Read
+/// back by name with [`find_parameters`]. Empty when `p` has the wrong length.
+pub fn parameter_section(st: &dyn Structure, p: &[f64]) -> Vec<NamedValue> {
+    st.describe(p)
+        .into_iter()
+        .map(|(n, v, u)| NamedValue { name: n, value: v, unit: u.to_string() })
+        .collect()
+}
+
+/// Where each parameter of `st` is in a `parameters` section (as
+/// [`parameter_section`] writes it): one index into `section` per parameter,
+/// in the order of [`Structure::params`], found by name (the parameter's
+/// report symbol, [`ParamSpec::symbol`](crate::structure::ParamSpec)). Not
+/// by position: in a series each part's derived quantities follow that
+/// part's parameters (`pid2z.Kp` before `notch.ωn` in `pid2z+notch`), and a
+/// hand-edited file may order them otherwise. `None` when the section does
+/// not name every parameter (a hand-written file listing a few derived gains
+/// only cannot rebuild the controller); an error when it names one twice,
+/// which makes the controller ambiguous.
+pub fn find_parameters(st: &dyn Structure, section: &[NamedValue]) -> Result<Option<Vec<usize>>, InputError> {
+    let shown = |i: usize| {
+        let e = &section[i];
+        let unit = if e.unit.is_empty() { String::new() } else { format!(" {}", e.unit) };
+        format!("{} = {}{unit}", e.name, fmt_input(e.value))
+    };
+    let mut positions = Vec::new();
+    for spec in st.params() {
+        let mut hits = section.iter().enumerate().filter(|(_, e)| e.name == spec.symbol).map(|(i, _)| i);
+        let Some(first) = hits.next() else { return Ok(None) };
+        if let Some(again) = hits.next() {
+            return Err(InputError::field(
+                format!("parameters[{again}]"),
+                format!(
+                    "{} names the {} parameter {} again (parameters[{first}] is {}): which value the controller has is ambiguous",
+                    shown(again),
+                    st.name(),
+                    spec.symbol,
+                    shown(first)
+                ),
+            ));
+        }
+        positions.push(first);
+    }
+    Ok(Some(positions))
+}
+
+/// A structure's own parameters as read back from a result file (see
+/// [`ResultFile::stored_parameters`]).
+#[derive(Debug)]
+pub struct StoredParameters {
+    /// The result's structure, built on the unit scale (the scale places
+    /// only the search bounds, which a stored controller need not respect).
+    pub structure: Box<dyn Structure>,
+    /// For each parameter of `structure`, in its order, its index in the
+    /// result's `parameters`.
+    pub positions: Vec<usize>,
+    /// The parameter vector, in the order [`Structure::transfer_function`] takes.
+    pub values: Vec<f64>,
+}
+
+impl ResultFile {
+    /// The structure's parameters read by name from `parameters`. `None`
+    /// when the list is empty, the structure is not one flexloop knows, or
+    /// the list does not name every parameter: such a file cannot rebuild
+    /// its controller, only show its coefficients.
+    pub fn stored_parameters(&self) -> Result<Option<StoredParameters>, InputError> {
+        if self.parameters.is_empty() {
+            return Ok(None);
+        }
+        let scale = Scale { w_ref_rad_s: 1.0, gain_ref: 1.0 };
+        let Ok(structure) = structure_from_name(&self.structure, &scale) else { return Ok(None) };
+        let Some(positions) = find_parameters(structure.as_ref(), &self.parameters)? else { return Ok(None) };
+        let values = positions.iter().map(|&i| self.parameters[i].value).collect();
+        Ok(Some(StoredParameters { structure, positions, values }))
+    }
+}
+
 /// A number read from input, as short as it round-trips: `0.034`, `1e-300`,
 /// `1e308` (Rust's `{}` would print 1e-300 with 300 zeros).
 pub fn fmt_input(v: f64) -> String {
@@ -353,5 +436,58 @@ pub fn fmt_input(v: f64) -> String {
         format!("{v}")
     } else {
         format!("{v:e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn build(name: &str) -> Box<dyn Structure> {
+        structure_from_name(name, &Scale { w_ref_rad_s: 1.0, gain_ref: 1.0 }).unwrap()
+    }
+
+    #[test]
+    fn a_series_writes_derived_values_between_its_parts_and_is_read_by_name() {
+        // pid2z+notch (issue 24): pid2z's Kp and Ki sit between pid2z's
+        // parameters and the notch's, so the notch's are at 7, 8 and 9.
+        let st = build("pid2z+notch");
+        let p = [0.5, 2.0, 0.25, 10.0, 0.7, 2.4625, 0.5, 0.2];
+        let section = parameter_section(st.as_ref(), &p);
+        let names: Vec<&str> = section.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(&names[5..8], ["pid2z.Kp", "pid2z.Ki", "notch.ωn"]);
+        let at = find_parameters(st.as_ref(), &section).unwrap().unwrap();
+        assert_eq!(at, [0, 1, 2, 3, 4, 7, 8, 9]);
+        let read: Vec<f64> = at.iter().map(|&i| section[i].value).collect();
+        assert_eq!(read, p);
+        // Any order, e.g. a hand-edited file with the derived values first.
+        let mut reversed = section.clone();
+        reversed.reverse();
+        let at = find_parameters(st.as_ref(), &reversed).unwrap().unwrap();
+        assert_eq!(at.iter().map(|&i| reversed[i].value).collect::<Vec<_>>(), p);
+    }
+
+    #[test]
+    fn a_section_missing_a_parameter_is_not_read_and_a_repeated_one_is_refused() {
+        let st = build("pid2z+notch");
+        let section = parameter_section(st.as_ref(), &st.initial_guess());
+        // Only derived gains (a hand-written file): nothing to rebuild from.
+        let gains: Vec<NamedValue> = section.iter().filter(|e| e.name.ends_with(".Kp")).cloned().collect();
+        assert_eq!(find_parameters(st.as_ref(), &gains).unwrap(), None);
+        let without_depth: Vec<NamedValue> =
+            section.iter().filter(|e| e.name != "notch.ζz/ζp").cloned().collect();
+        assert_eq!(find_parameters(st.as_ref(), &without_depth).unwrap(), None);
+        // notch.ωn twice, with two values: which one is meant is unknown.
+        let mut twice = section.clone();
+        twice.push(NamedValue { name: "notch.ωn".into(), value: 5.0, unit: "rad/s".into() });
+        let e = find_parameters(st.as_ref(), &twice).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            format!(
+                "parameters[{}]: notch.ωn = 5 rad/s names the pid2z+notch parameter notch.ωn again \
+                 (parameters[7] is notch.ωn = 1 rad/s): which value the controller has is ambiguous",
+                section.len()
+            )
+        );
     }
 }

@@ -6,54 +6,41 @@
 //! but recomputed by [`crate::ExportModel::build`].
 
 use design::result_file::ResultFile;
-use design::structure::{structure_from_name, Scale};
 
 /// Relative agreement required between a stored value and the one rebuilt
 /// from the parameters (the file stores doubles with every digit, so a
 /// genuine result agrees to rounding; an edit is far outside this).
 pub const PARAMETER_REL_TOL: f64 = 1e-9;
 
-/// Check that `parameters` (the structure's own parameters first, then the
-/// derived quantities, as `Structure::describe` lists them) rebuild exactly
-/// the stored controller coefficients and the stored derived values. The
-/// error names the disagreeing parameter or the coefficients, with both
-/// values. A structure flexloop does not know, or a list that does not start
-/// with every parameter of the structure by name (as `flexloop design`
-/// writes it), is not checked: it cannot rebuild the controller.
+/// Check that `parameters` (the structure's own parameters and the derived
+/// quantities, as `flexloop design` writes them with
+/// [`design::result_file::parameter_section`]) rebuild exactly the stored
+/// controller coefficients and the stored derived values. The parameters
+/// are read by name ([`ResultFile::stored_parameters`]), not by position: a
+/// series writes each part's derived quantities after that part's
+/// parameters. The error names the disagreeing parameter or the
+/// coefficients, with both values. A structure flexloop does not know, or a
+/// list that does not name every parameter of the structure, is not
+/// checked: it cannot rebuild the controller.
 pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
-    if r.parameters.is_empty() {
-        return Ok(());
-    }
-    let scale = Scale::new(1.0, 1.0).map_err(|e| e.to_string())?;
-    let Ok(st) = structure_from_name(&r.structure, &scale) else { return Ok(()) };
-    let n = st.n_params();
-    if r.parameters.len() < n {
-        return Ok(());
-    }
-    let p: Vec<f64> = r.parameters[..n].iter().map(|e| e.value).collect();
-    // Only a list that starts with the structure's own parameters, by name,
-    // can rebuild the controller (a hand-written file may list a few
-    // derived gains only: those are not checked).
-    let names = st.describe(&p);
-    if names.len() < n || names.iter().zip(&r.parameters[..n]).any(|(d, e)| d.0 != e.name) {
-        return Ok(());
-    }
+    let Some(stored) = r.stored_parameters().map_err(|e| e.to_string())? else { return Ok(()) };
+    let (st, p) = (&stored.structure, &stored.values);
     let shown = |i: usize| {
         let e = &r.parameters[i];
         let unit = if e.unit.is_empty() { String::new() } else { format!(" {}", e.unit) };
         format!("parameters[{i}] ({} = {}{unit})", e.name, fmt(e.value))
     };
-    let list = || (0..n).map(shown).collect::<Vec<_>>().join(", ");
-    let c = st.transfer_function(&p).map_err(|e| {
+    let list = || stored.positions.iter().map(|&i| shown(i)).collect::<Vec<_>>().join(", ");
+    let c = st.transfer_function(p).map_err(|e| {
         format!("parameters: {} do not describe a valid {} controller: {e}", list(), r.structure)
     })?;
-    let stored = r.controller_tf().map_err(|e| e.to_string())?;
+    let coefficients = r.controller_tf().map_err(|e| e.to_string())?;
     // Compare monic forms: the same controller whatever the normalization.
     let monic = |t: &plant::TransferFunction| -> (Vec<f64>, Vec<f64>) {
         let d0 = t.den().lead();
         (t.num().coeffs().iter().map(|v| v / d0).collect(), t.den().coeffs().iter().map(|v| v / d0).collect())
     };
-    let (a, b) = (monic(&c), monic(&stored));
+    let (a, b) = (monic(&c), monic(&coefficients));
     let close = |x: &[f64], y: &[f64]| {
         let scale = x.iter().chain(y).fold(0.0_f64, |m, v| m.max(v.abs()));
         x.len() == y.len() && x.iter().zip(y).all(|(u, v)| (u - v).abs() <= PARAMETER_REL_TOL * scale)
@@ -63,12 +50,13 @@ pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
             "parameters and controller disagree: {} give C(s) = {}, but controller.num/den are {}",
             list(),
             c.normalized(),
-            stored.normalized()
+            coefficients.normalized()
         ));
     }
-    // The derived quantities (parallel gains, a lead's phase, …).
-    let derived = st.describe(&p);
-    for (i, e) in r.parameters.iter().enumerate().skip(n) {
+    // The derived quantities (parallel gains, a lead's phase, …): every
+    // other entry that names one.
+    let derived = st.describe(p);
+    for (i, e) in r.parameters.iter().enumerate().filter(|(i, _)| !stored.positions.contains(i)) {
         let Some((name, v, unit)) = derived.iter().find(|d| d.0 == e.name) else { continue };
         if (v - e.value).abs() > PARAMETER_REL_TOL * v.abs().max(e.value.abs()) {
             return Err(format!(
