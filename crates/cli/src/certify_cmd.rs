@@ -282,6 +282,8 @@ fn print_certificate(c: &BoxCertificate) {
     for r in &c.requirements {
         let worst = if r.requirement == "stability" {
             String::new()
+        } else if r.verdict == Verdict::Violated && r.worst_observed.is_none() {
+            format!("{} / unstable", fmt_v(r.worst_lower_bound))
         } else {
             format!("{} / {} {}", fmt_v(r.worst_lower_bound), fmt_v(r.worst_observed), r.unit)
         };

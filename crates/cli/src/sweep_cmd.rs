@@ -181,6 +181,7 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
     crate::outln!("{:<20} {:>12} {:>12} {:>8}   meaning", "worst case", "value", "at k", "M kg");
     for w in &s.worst {
         let v = match (w.value, w.metric) {
+            (None, _) if w.unstable => "unstable".into(),
             (Some(v), _) => num(Some(v)),
             (None, "gain_margin_db") | (None, "phase_margin_deg") => "∞".into(),
             (None, "settling_time_s") => "∞".into(),

@@ -1336,9 +1336,10 @@ fn certify_margin(
     w0: f64,
     spec: &MarginSpec,
     grid: &[(Vec<f64>, PointMargins)],
-    stability: Verdict,
+    stability_result: &RequirementResult,
     region: bool,
 ) -> Result<RequirementResult, PlantError> {
+    let stability = stability_result.verdict;
     let mut cost = ProofCost::default();
     let required = match spec.mult {
         Multiplier::Gain => format!("GM >= {} dB at every phase crossover (upper and lower)", spec.required),
@@ -1368,10 +1369,29 @@ fn certify_margin(
             res.worst_point = Some(p.clone());
         }
         res.verdict = stability;
-        res.method = format!(
-            "not attempted: the closed loop is not proved stable over the box ({stability}); worst over the stable points of a {}-point grid",
-            grid.len()
-        );
+        if stability == Verdict::Violated {
+            // A margin is only a margin of a stable loop: the worst case is
+            // the unstable point, not the smallest margin elsewhere.
+            let seen = res.worst_observed.take();
+            res.worst_point = stability_result.worst_point.clone();
+            res.method = format!(
+                "violated: the closed loop is unstable at a point of the box (no margin there); {}",
+                match seen {
+                    Some(v) => format!(
+                        "the smallest margin over the stable points of a {}-point grid is {} {}",
+                        grid.len(),
+                        fmt_num(v),
+                        spec.unit
+                    ),
+                    None => format!("no point of the {}-point grid is stable", grid.len()),
+                }
+            );
+        } else {
+            res.method = format!(
+                "not attempted: the closed loop is not proved stable over the box ({stability}); worst over the stable points of a {}-point grid",
+                grid.len()
+            );
+        }
         return Ok(res);
     }
     let (mut v, mut p) = observed_worst(fam, grid, spec.pick, &mut cost)?;
@@ -1756,7 +1776,7 @@ pub fn certify_family_with(
             pick: |m| m.gm_db,
         },
         &grid,
-        stability.verdict,
+        &stability,
         opts.margin_regions,
     )?;
     gm.time_s = t.elapsed().as_secs_f64();
@@ -1774,7 +1794,7 @@ pub fn certify_family_with(
             pick: |m| m.pm_deg,
         },
         &grid,
-        stability.verdict,
+        &stability,
         opts.margin_regions,
     )?;
     pm.time_s = t.elapsed().as_secs_f64();

@@ -777,6 +777,19 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     {
         pm.note = Some(format!("PM {:+.4}° at {:.4} rad/s", g.phase_margin_deg, g.freq_rad_s));
     }
+    if m.closed_loop_stability != Stability::Stable {
+        // A margin is only a margin of a stable loop: the requirement fails
+        // and no value is shown (the search's graded violation is kept).
+        for c in [&mut gm, &mut pm] {
+            c.pass = false;
+            c.achieved = None;
+            c.note = Some(format!(
+                "the{} closed loop is {}: no margin (a margin is only a margin of a stable loop)",
+                if names.gm == MarginNames::SAMPLED.gm { " sampled" } else { "" },
+                m.closed_loop_stability
+            ));
+        }
+    }
     vec![gm, pm]
 }
 

@@ -72,6 +72,11 @@ pub struct Extreme {
     pub mass_kg: f64,
     /// Number of grid points where the metric is undefined/infinite.
     pub undefined_points: usize,
+    /// For the margins: true when some grid point's closed loop is not
+    /// stable. A margin is only a margin of a stable loop, so the worst case
+    /// is then that loop (value None, at its point), not the smallest margin
+    /// of the others.
+    pub unstable: bool,
     /// What "worst" means and what a missing value means.
     pub note: String,
 }
@@ -400,9 +405,9 @@ pub fn sweep(
     let worst = vec![
         extreme(&points, "min_damping_ratio", |p| Some(p.min_damping_ratio).filter(|v| !v.is_nan()), false,
             "smallest closed-loop damping ratio −Re p/|p| (negative: unstable)"),
-        extreme(&points, "gain_margin_db", |p| p.gain_margin_db, false,
+        margin_extreme(&points, "gain_margin_db", |p| p.gain_margin_db,
             "smallest distance from 0 dB over all phase crossovers; undefined points have no phase crossover (infinite margin)"),
-        extreme(&points, "phase_margin_deg", |p| p.phase_margin_deg, false,
+        margin_extreme(&points, "phase_margin_deg", |p| p.phase_margin_deg,
             "smallest |PM| over all gain crossovers; undefined points have no gain crossover"),
         extreme(&points, "settling_time_s", |p| p.settling_time_s, true,
             "largest 2 % settling time; undefined points never settle (infinite, the worst)"),
@@ -443,6 +448,32 @@ pub fn sweep(
     })
 }
 
+/// Worst margin: as [`extreme`] over the grid when every closed loop is
+/// stable; otherwise the first point whose closed loop is not stable (a
+/// margin is only a margin of a stable loop).
+fn margin_extreme(
+    points: &[SweepPoint],
+    metric: &'static str,
+    f: impl Fn(&SweepPoint) -> Option<f64>,
+    note: &str,
+) -> Extreme {
+    match points.iter().find(|p| p.error.is_none() && p.stability != Stability::Stable) {
+        Some(at) => Extreme {
+            metric,
+            value: None,
+            k_nm_per_rad: at.k_nm_per_rad,
+            mass_kg: at.mass_kg,
+            undefined_points: points.iter().filter(|p| f(p).is_none()).count(),
+            unstable: true,
+            note: format!(
+                "the closed loop is {} there: no margin (a margin is only a margin of a stable loop)",
+                at.stability
+            ),
+        },
+        None => extreme(points, metric, f, false, note),
+    }
+}
+
 /// Worst value of a metric: the minimum (`larger_is_worse = false`, undefined
 /// means infinite, i.e. best) or the maximum (`true`, undefined is the worst).
 fn extreme(
@@ -478,6 +509,7 @@ fn extreme(
         k_nm_per_rad: at.k_nm_per_rad,
         mass_kg: at.mass_kg,
         undefined_points: undefined.len(),
+        unstable: false,
         note: note.into(),
     }
 }
