@@ -284,24 +284,30 @@ proptest! {
         let (gm_grid, pm_grid) = grid_margins(&l);
         let (gm_pass, gm_ach) = achieved(ev, "gain_margin_db");
         let (pm_pass, pm_ach) = achieved(ev, "phase_margin_deg");
-        // Worst values agree (both None = no crossing).
-        match (gm_ach, gm_grid) {
-            (Some(x), Some(y)) => prop_assert!((x - y).abs() < 1e-3 * (1.0 + y), "GM {x} vs grid {y} for C = {ctrl}"),
-            (x, y) => prop_assert_eq!(x, y, "GM presence for C = {}", ctrl),
-        }
-        match (pm_ach, pm_grid) {
-            (Some(x), Some(y)) => prop_assert!((x - y).abs() < 1e-3 * (1.0 + y), "PM {x} vs grid {y} for C = {ctrl}"),
-            (x, y) => prop_assert_eq!(x, y, "PM presence for C = {}", ctrl),
-        }
-        // Pass/fail agrees away from the thresholds.
-        if let Some(y) = gm_grid {
-            if (y - req.gain_margin_db).abs() > 0.01 {
-                prop_assert_eq!(gm_pass, y >= req.gain_margin_db);
+        if !stable {
+            // A margin is only a margin of a stable loop: no value, and the requirement fails.
+            prop_assert!(gm_ach.is_none() && !gm_pass, "GM of an unstable loop: {:?} for C = {}", gm_ach, ctrl);
+            prop_assert!(pm_ach.is_none() && !pm_pass, "PM of an unstable loop: {:?} for C = {}", pm_ach, ctrl);
+        } else {
+            // Worst values agree (both None = no crossing).
+            match (gm_ach, gm_grid) {
+                (Some(x), Some(y)) => prop_assert!((x - y).abs() < 1e-3 * (1.0 + y), "GM {x} vs grid {y} for C = {ctrl}"),
+                (x, y) => prop_assert_eq!(x, y, "GM presence for C = {}", ctrl),
             }
-        }
-        if let Some(y) = pm_grid {
-            if (y - req.phase_margin_deg).abs() > 0.01 {
-                prop_assert_eq!(pm_pass, y >= req.phase_margin_deg);
+            match (pm_ach, pm_grid) {
+                (Some(x), Some(y)) => prop_assert!((x - y).abs() < 1e-3 * (1.0 + y), "PM {x} vs grid {y} for C = {ctrl}"),
+                (x, y) => prop_assert_eq!(x, y, "PM presence for C = {}", ctrl),
+            }
+            // Pass/fail agrees away from the thresholds.
+            if let Some(y) = gm_grid {
+                if (y - req.gain_margin_db).abs() > 0.01 {
+                    prop_assert_eq!(gm_pass, y >= req.gain_margin_db);
+                }
+            }
+            if let Some(y) = pm_grid {
+                if (y - req.phase_margin_deg).abs() > 0.01 {
+                    prop_assert_eq!(pm_pass, y >= req.phase_margin_deg);
+                }
             }
         }
         // Certified ⇔ every check passes; for the default requirements: stable, GM, PM, integral action.

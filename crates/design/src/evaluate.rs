@@ -777,9 +777,10 @@ fn margin_checks(m: &Margins, req: &Requirements, names: MarginNames) -> Vec<Che
     {
         pm.note = Some(format!("PM {:+.4}° at {:.4} rad/s", g.phase_margin_deg, g.freq_rad_s));
     }
-    if m.closed_loop_stability != Stability::Stable {
+    if m.closed_loop_stability == Stability::Unstable {
         // A margin is only a margin of a stable loop: the requirement fails
-        // and no value is shown (the search's graded violation is kept).
+        // and no value is shown (the search's graded violation is kept). A
+        // marginal loop keeps its values (0 dB across a real-negative band).
         for c in [&mut gm, &mut pm] {
             c.pass = false;
             c.achieved = None;

@@ -72,8 +72,8 @@ pub struct Extreme {
     pub mass_kg: f64,
     /// Number of grid points where the metric is undefined/infinite.
     pub undefined_points: usize,
-    /// For the margins: true when some grid point's closed loop is not
-    /// stable. A margin is only a margin of a stable loop, so the worst case
+    /// For the margins: true when some grid point's closed loop is
+    /// unstable. A margin is only a margin of a stable loop, so the worst case
     /// is then that loop (value None, at its point), not the smallest margin
     /// of the others.
     pub unstable: bool,
@@ -449,15 +449,15 @@ pub fn sweep(
 }
 
 /// Worst margin: as [`extreme`] over the grid when every closed loop is
-/// stable; otherwise the first point whose closed loop is not stable (a
-/// margin is only a margin of a stable loop).
+/// stable or marginal; otherwise the first point whose closed loop is
+/// unstable (a margin is only a margin of a stable loop).
 fn margin_extreme(
     points: &[SweepPoint],
     metric: &'static str,
     f: impl Fn(&SweepPoint) -> Option<f64>,
     note: &str,
 ) -> Extreme {
-    match points.iter().find(|p| p.error.is_none() && p.stability != Stability::Stable) {
+    match points.iter().find(|p| p.error.is_none() && p.stability == Stability::Unstable) {
         Some(at) => Extreme {
             metric,
             value: None,

@@ -167,3 +167,43 @@ fn hair_and_multiplicity() {
     assert_eq!(d.axis_pairs.len(), 1);
     assert_eq!((d.axis_pairs[0].freq_rad_s, d.axis_pairs[0].multiplicity), (1.0, 3));
 }
+
+/// The default design's controller (designs/paper-robust.toml, seed 1).
+fn default_controller() -> TransferFunction {
+    TransferFunction::new(
+        &[62.44045508419392, 17.538796083826885, 484.07913270961075],
+        &[1.0, 52.00900335966363, 510.91883978324876, 0.0],
+    )
+    .unwrap()
+}
+
+/// A margin is only a margin of a stable loop. The default controller is
+/// unstable once M·cos q0 < 0.18 kg: over M ∈ [0.1, 1.5] kg the sweep's worst
+/// GM/PM is an unstable point, and over |q0| ≤ 1 rad certify reports the
+/// margins as unstable at the stability witness, not a value that meets the bound.
+#[test]
+fn margins_at_unstable_points_are_not_reported_as_margins() {
+    let c = default_controller();
+    let base = FlexibleJoint::default();
+    let ks: Vec<f64> = (0..10).map(|i| 10.0 + 5.0 * i as f64).collect();
+    let req = design::spec::Requirements::paper_robust();
+    let rep =
+        design::sweep::sweep(&c, &base, &ks, &[0.1, 0.6, 1.5], &req, design::spec::Objective::default())
+            .unwrap();
+    assert!(rep.points_unstable > 0);
+    for metric in ["gain_margin_db", "phase_margin_deg"] {
+        let w = rep.worst.iter().find(|w| w.metric == metric).unwrap();
+        assert!(w.unstable && w.value.is_none(), "{metric}: {w:?}");
+        let p =
+            rep.points.iter().find(|p| p.k_nm_per_rad == w.k_nm_per_rad && p.mass_kg == w.mass_kg).unwrap();
+        assert_ne!(p.stability, Stability::Stable, "{w:?}");
+    }
+    let bx = ArmBox { base, k_nm_per_rad: (10.0, 55.0), mass_kg: (0.3, 1.2), angle_max_rad: 1.0 };
+    let cert = certify_arm_box(&c, &bx, 20.0, 40.0).unwrap();
+    assert_eq!(cert.requirements[0].verdict, Verdict::Violated);
+    for r in &cert.requirements[1..] {
+        assert_eq!(r.verdict, Verdict::Violated, "{}", r.requirement);
+        assert!(r.worst_observed.is_none(), "{}: {:?}", r.requirement, r.worst_observed);
+        assert!(r.method.contains("unstable"), "{}", r.method);
+    }
+}
