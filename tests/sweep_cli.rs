@@ -147,3 +147,34 @@ fn bad_inputs_exit_2_with_one_line() {
     std::fs::write(&junk, "{\"format\": \"something-else\"}").unwrap();
     assert_bad(&["sweep", junk.to_str().unwrap()], "not a flexloop design result");
 }
+
+/// Without --k-range/--mass-range the sweep covers the result's uncertainty
+/// box (what the design claims), and says so; a range beyond it is flagged.
+#[test]
+fn sweep_defaults_to_the_result_box() {
+    let d = dir();
+    let toml = d.join("boxed.toml");
+    std::fs::write(
+        &toml,
+        "[models]\nk_nm_per_rad = { from = 20.0, to = 40.0 }\nmass_kg = { from = 0.5, to = 0.7 }\n\n\
+         [design]\nconvex_warm_start = false\n\n[design.search]\nparticles = 8\niterations = 3\n\
+         local_iterations = 20\nlocal_starts = 1\n",
+    )
+    .unwrap();
+    let out = d.join("boxed.json");
+    let o = flexloop(&["design", toml.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"]);
+    assert!(out.exists(), "design wrote no result: {}", String::from_utf8_lossy(&o.stderr));
+    let r = out.to_str().unwrap();
+    let o = flexloop(&["sweep", r, "--json", "--points", "5", "--mass-points", "3"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!((v["k_from"].as_f64(), v["k_to"].as_f64()), (Some(20.0), Some(40.0)), "{v}");
+    let m: Vec<f64> = v["masses_kg"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect();
+    assert_eq!(m, vec![0.5, 0.6, 0.7]);
+    let o = flexloop(&["sweep", r, "--points", "5", "--mass-points", "3"]);
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(t.contains("the k range is the result's uncertainty box"), "{t}");
+    let o = flexloop(&["sweep", r, "--points", "5", "--k-range", "5:100"]);
+    let t = String::from_utf8_lossy(&o.stdout);
+    assert!(t.contains("goes beyond the result's uncertainty box (20…40 N·m/rad)"), "{t}");
+}

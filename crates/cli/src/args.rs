@@ -188,13 +188,16 @@ pub struct SweepArgs {
     /// Design result written by `flexloop design` (its plant must be the flexible-joint arm).
     #[arg(value_name = "RESULT.json")]
     pub result: PathBuf,
-    /// Stiffness range FROM:TO, N·m/rad.
-    #[arg(long, value_name = "FROM:TO", default_value = "5:100", allow_hyphen_values = true)]
-    pub k_range: String,
+    /// Stiffness range FROM:TO, N·m/rad (default: the result's uncertainty
+    /// box — its stiffness interval, or the range of its listed values —,
+    /// else 5:100).
+    #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
+    pub k_range: Option<String>,
     /// Number of stiffness values (linearly spaced, 1 to 1000000).
     #[arg(long, default_value_t = 1000, allow_hyphen_values = true)]
     pub points: i64,
-    /// Link (payload) mass range FROM:TO, kg (default: the result's mass only).
+    /// Link (payload) mass range FROM:TO, kg (default: the result's
+    /// uncertainty box's mass interval or listed masses, else the result's mass only).
     #[arg(long, value_name = "FROM:TO", allow_hyphen_values = true)]
     pub mass_range: Option<String>,
     /// Number of mass values (default 20 with --mass-range).

@@ -4,22 +4,51 @@
 use crate::args::SweepArgs;
 use crate::render::num;
 use crate::{files, CliError};
-use design::model_set::PlantSpec;
+use design::model_set::{Param, PlantSpec};
 use design::spec::Requirements;
 use design::sweep::{self, Interval, SweepReport, MAX_POINTS};
 
-pub fn run(a: &SweepArgs) -> Result<(), CliError> {
-    let (k_from, k_to) = parse_range("--k-range", &a.k_range)?;
-    let nk = check_points("--points", a.points)?;
-    let masses = match (&a.mass_range, a.mass_points) {
-        (None, Some(_)) => return Err(CliError::input("--mass-points: needs --mass-range FROM:TO")),
-        (None, None) => Vec::new(),
-        (Some(r), n) => {
-            let (m0, m1) = parse_range("--mass-range", r)?;
-            let nm = check_points("--mass-points", n.unwrap_or(20))?;
-            sweep::linspace(m0, m1, nm)
+/// The result's uncertainty box as (stiffness range, mass range), N·m/rad
+/// and kg: each the interval of the box's dimension, or the range of its
+/// listed values; None where the box does not vary the parameter.
+fn box_ranges(r: &design::result_file::ResultFile) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
+    let Ok(Some(b)) = r.uncertainty_box() else { return (None, None) };
+    let range = |p: Param| -> Option<(f64, f64)> {
+        if let Some(d) = b.dims.iter().find(|d| d.param == p) {
+            return Some((d.interval.from, d.interval.to));
         }
+        let (_, v) = b.lists.iter().find(|(q, _)| *q == p)?;
+        let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo < hi).then_some((lo, hi))
     };
+    (range(Param::K), range(Param::Mass))
+}
+
+pub fn run(a: &SweepArgs) -> Result<(), CliError> {
+    let k_given = match &a.k_range {
+        Some(s) => Some(parse_range("--k-range", s)?),
+        None => None,
+    };
+    let nk = check_points("--points", a.points)?;
+    let mass_given = match &a.mass_range {
+        None => None,
+        Some(r) => Some(parse_range("--mass-range", r)?),
+    };
+    let r = files::read_result(&a.result)?;
+    let (box_k, box_m) = box_ranges(&r);
+    let (k_from, k_to) = k_given.or(box_k).unwrap_or((5.0, 100.0));
+    let masses =
+        match mass_given.or(box_m) {
+            None if a.mass_points.is_some() => return Err(CliError::input(
+                "--mass-points: needs --mass-range FROM:TO (the result's uncertainty box has no mass range)",
+            )),
+            None => Vec::new(),
+            Some((m0, m1)) => {
+                let nm = check_points("--mass-points", a.mass_points.unwrap_or(20))?;
+                sweep::linspace(m0, m1, nm)
+            }
+        };
     if nk.saturating_mul(masses.len().max(1)) > MAX_POINTS {
         return Err(CliError::input(format!(
             "--points × --mass-points: {} × {} exceeds {MAX_POINTS} points",
@@ -30,7 +59,6 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     if let Some(out) = &a.out {
         files::check_writable(out, a.force)?;
     }
-    let r = files::read_result(&a.result)?;
     let base = match &r.plant {
         PlantSpec::FlexibleJoint(fj) => fj.clone(),
         PlantSpec::TransferFunction(_) => {
@@ -63,6 +91,20 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         crate::outln!("{json}");
     } else {
         print_report(&report, &r, a);
+        for (name, given, boxed, unit) in [("k", k_given, box_k, "N·m/rad"), ("M", mass_given, box_m, "kg")]
+        {
+            match (given, boxed) {
+                (Some((g0, g1)), Some((b0, b1))) if g0 < b0 || g1 > b1 => crate::outln!(
+                    "note: the swept {name} range {}…{} {unit} goes beyond the result's uncertainty box ({}…{} {unit}): the design claims nothing outside it",
+                    num(Some(g0)),
+                    num(Some(g1)),
+                    num(Some(b0)),
+                    num(Some(b1))
+                ),
+                (None, Some(_)) => crate::outln!("note: the {name} range is the result's uncertainty box"),
+                _ => {}
+            }
+        }
         if let Some(out) = &a.out {
             crate::outln!("report written to {}", out.display());
         }
@@ -112,20 +154,36 @@ fn requirements_line(q: &Requirements) -> String {
     if q.zero_steady_state_error {
         v.push("zero steady-state error".into());
     }
-    let others = [
-        q.max_ms.is_some(),
-        q.min_crossover_rad_s.is_some(),
-        q.max_noise_gain.is_some(),
-        q.max_torque_nm.is_some(),
-        q.min_delay_margin_s.is_some(),
-        q.min_damping_ratio.is_some(),
-    ]
-    .iter()
-    .filter(|b| **b)
-    .count();
-    if others > 0 {
-        v.push(format!("{others} more (see the result file)"));
-    }
+    // Every other requirement the acceptance rule checks, by name.
+    let opt = |v: Option<f64>, text: &dyn Fn(f64) -> String| v.map(text);
+    let more: Vec<Option<String>> = vec![
+        opt(q.max_ms, &|v| format!("Ms ≤ {}", num(Some(v)))),
+        opt(q.min_crossover_rad_s, &|v| format!("crossover ≥ {} rad/s", num(Some(v)))),
+        opt(q.max_noise_gain, &|v| {
+            format!("|C| ≤ {} above {} rad/s", num(Some(v)), num(q.noise_band_from_rad_s))
+        }),
+        opt(q.max_torque_nm, &|v| format!("torque ≤ {} N·m", num(Some(v)))),
+        opt(q.min_delay_margin_s, &|v| format!("delay margin ≥ {} s", num(Some(v)))),
+        opt(q.min_damping_ratio, &|v| match q.damping_band_rad_s {
+            Some(b) => format!("ζ ≥ {} below {} rad/s", num(Some(v)), num(Some(b))),
+            None => format!("ζ ≥ {}", num(Some(v))),
+        }),
+        opt(q.max_disturbance_settling_s, &|v| {
+            format!("load-torque settling ({} %) ≤ {} s", num(Some(q.disturbance_band_pct)), num(Some(v)))
+        }),
+        opt(q.min_disk_margin_alpha, &|v| format!("disk margin α ≥ {}", num(Some(v)))),
+        opt(q.max_cs_gain, &|v| {
+            format!("|C·S| ≤ {} above {} rad/s", num(Some(v)), num(q.cs_band_from_rad_s))
+        }),
+        opt(q.sample_time_s, &|v| {
+            format!(
+                "sampled loop (Ts = {} s, {} sample(s) of delay) stable with GM/PM",
+                num(Some(v)),
+                q.delay_samples
+            )
+        }),
+    ];
+    v.extend(more.into_iter().flatten());
     v.join(", ")
 }
 
@@ -211,6 +269,24 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             row.points,
             intervals(&row.pass_intervals)
         );
+        if row.pass_intervals.is_empty() {
+            // Say why: the requirements that fail, with the number of points each.
+            let mut counts: Vec<(&str, usize)> = Vec::new();
+            for p in s.points.iter().filter(|p| p.mass_kg == row.mass_kg) {
+                for f in &p.failed {
+                    match counts.iter_mut().find(|(n, _)| n == f) {
+                        Some(c) => c.1 += 1,
+                        None => counts.push((f, 1)),
+                    }
+                }
+            }
+            counts.sort_by(|a, b| b.1.cmp(&a.1));
+            let why: Vec<String> = counts.iter().map(|(n, c)| format!("{n} at {c} points")).collect();
+            crate::outln!(
+                "      because: {}",
+                if why.is_empty() { "every point failed to evaluate".into() } else { why.join(", ") }
+            );
+        }
         for b in &row.boundaries {
             crate::outln!(
                 "      {} at k = {}  (passes at {}, fails at {}: {})",

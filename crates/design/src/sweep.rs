@@ -40,7 +40,10 @@ pub struct SweepPoint {
     pub mass_kg: f64,
     /// Closed-loop stability (roots of Dc·Dg + Nc·Ng).
     pub stability: Stability,
-    /// Smallest damping ratio −Re p/|p| of the closed-loop poles (negative: unstable).
+    /// Smallest damping ratio −Re p/|p| of the closed-loop poles (negative:
+    /// unstable) — of those with |p| below the requirements'
+    /// `damping_band_rad_s` when `min_damping_ratio` is required (NaN: no
+    /// pole in the band).
     pub min_damping_ratio: f64,
     /// Smallest distance from 0 dB over the phase crossovers, dB (None: none, infinite).
     pub gain_margin_db: Option<f64>,
@@ -232,7 +235,12 @@ fn from_eval(ev: &ModelEvaluation, k: f64, m: f64) -> SweepPoint {
         k_nm_per_rad: k,
         mass_kg: m,
         stability: ev.stability,
-        min_damping_ratio: ev.min_damping_ratio,
+        // With a damping requirement over a band, the damping that requirement
+        // judges (poles with |p| below the band); else over every pole.
+        min_damping_ratio: match ev.checks.iter().find(|c| c.requirement == "min_damping_ratio") {
+            Some(c) => c.achieved.unwrap_or(f64::NAN),
+            None => ev.min_damping_ratio,
+        },
         gain_margin_db: achieved("gain_margin_db"),
         phase_margin_deg: achieved("phase_margin_deg"),
         settling_time_s: ev.settling_time_s,
@@ -404,7 +412,10 @@ pub fn sweep(
     // 4. Worst cases.
     let worst = vec![
         extreme(&points, "min_damping_ratio", |p| Some(p.min_damping_ratio).filter(|v| !v.is_nan()), false,
-            "smallest closed-loop damping ratio −Re p/|p| (negative: unstable)"),
+            &match (req.min_damping_ratio, req.damping_band_rad_s) {
+                (Some(_), Some(b)) => format!("smallest damping ratio −Re p/|p| of the closed-loop poles with |p| < {} rad/s (the requirement's band; negative: unstable)", crate::result_file::fmt_input(b)),
+                _ => "smallest closed-loop damping ratio −Re p/|p| (negative: unstable)".to_string(),
+            }),
         margin_extreme(&points, "gain_margin_db", |p| p.gain_margin_db,
             "smallest distance from 0 dB over all phase crossovers; undefined points have no phase crossover (infinite margin)"),
         margin_extreme(&points, "phase_margin_deg", |p| p.phase_margin_deg,
