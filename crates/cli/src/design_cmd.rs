@@ -187,6 +187,9 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
             .unwrap_or_default()
     );
     crate::outln!("certified: {} — {}", if r.certified { "YES" } else { "NO" }, r.certification_method);
+    for w in &r.warnings {
+        crate::outln!("warning: {w}");
+    }
     if let Some(b) = r.uncertainty_box.as_ref().filter(|b| b.is_continuous()) {
         // What the certificate covers of the arm's moves: the linearization
         // about the link angle q has gravity stiffness M·g·l·cos q.

@@ -151,6 +151,11 @@ pub struct ResultSchema<S: Sections> {
     /// Convex path result, when it ran.
     #[serde(default)]
     pub convex: S::Evaluated<Option<crate::design::ConvexSummary>>,
+    /// Red flags of the design that do not fail a requirement: a parameter
+    /// at (within 0.1 % of, on its search scale) a bound of its search box,
+    /// where the optimum may lie beyond.
+    #[serde(default)]
+    pub warnings: S::Evaluated<Vec<String>>,
 }
 
 /// The sections of a [`ResultSchema`] that differ between the result a

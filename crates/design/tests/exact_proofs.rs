@@ -207,3 +207,19 @@ fn margins_at_unstable_points_are_not_reported_as_margins() {
         assert!(r.method.contains("unstable"), "{}", r.method);
     }
 }
+
+/// A parameter that ends at a bound of its search range is flagged (the
+/// optimum may lie beyond); one inside is not.
+#[test]
+fn parameters_at_their_search_bounds_are_flagged() {
+    let scale = design::structure::Scale::new(10.0, 1.0).unwrap();
+    let st = design::structure::structure_from_name("pid2", &scale).unwrap();
+    let specs = st.params();
+    let mid: Vec<f64> = specs.iter().map(|p| p.initial).collect();
+    assert!(design::design::at_bound_warnings(st.as_ref(), &mid).is_empty());
+    let mut at = mid.clone();
+    at[specs.len() - 2] = specs[specs.len() - 2].upper;
+    let w = design::design::at_bound_warnings(st.as_ref(), &at);
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(w[0].contains(&specs[specs.len() - 2].symbol) && w[0].contains("upper bound"), "{w:?}");
+}
