@@ -640,26 +640,159 @@ fn nyquist_contour(l: &TransferFunction) -> Result<Contour, PlantError> {
     Ok((pos, mirror, origin))
 }
 
-/// Clockwise encirclements of −1 by the closed contour (mirror reversed,
-/// origin arc, positive part, back to the start), from the winding of
-/// the sampled points.
-fn encirclements(c: &Contour) -> i64 {
-    let (pos, mirror, origin) = c;
-    let path: Vec<(f64, f64)> = mirror.iter().rev().chain(origin.iter()).chain(pos.iter()).cloned().collect();
-    let mut total = 0.0;
-    for k in 0..path.len() {
-        let (a, b) = (path[k], path[(k + 1) % path.len()]);
-        let (a0, a1) = ((a.1).atan2(a.0 + 1.0), (b.1).atan2(b.0 + 1.0));
-        let mut d = a1 - a0;
-        while d > std::f64::consts::PI {
-            d -= std::f64::consts::TAU;
-        }
-        while d < -std::f64::consts::PI {
-            d += std::f64::consts::TAU;
-        }
-        total += d;
+/// Clockwise encirclements of −1 by L(s) as s runs once round the Nyquist
+/// contour, counted from the curve: up the jω axis from −jR to +jR, passing
+/// every open-loop pole on the axis (origin included; within
+/// [`plant::AXIS_REL_TOL`], the tolerance of [`plant::open_loop_pole_count`])
+/// on its right along a half circle of radius 1e-5·|p| (1e-5 times the
+/// slowest non-zero root for the origin), then back along the half circle
+/// |s| = R in the right half plane (R = 1e4 times the largest root
+/// magnitude). The winding of 1 + L is summed along that path, sampled
+/// adaptively: a step is halved until the argument of 1 + L turns by less
+/// than 0.25 rad on it and on each of its halves. The half circles carry the
+/// arcs at infinity of the axis poles, so no heuristic decides where the
+/// sampled curve "goes through infinity". None when the count cannot be
+/// read: an improper loop, 1 + L (numerically) zero or not finite on the
+/// path, a step that does not resolve, or a total winding that is not
+/// within 0.05 turn of an integer.
+fn curve_encirclements(l: &TransferFunction) -> Result<Option<i64>, PlantError> {
+    if !l.is_proper() {
+        return Ok(None);
     }
-    -(total / std::f64::consts::TAU).round() as i64
+    let poles = l.poles()?;
+    let zeros = l.zeros()?;
+    let roots: Vec<Complex64> = poles.iter().chain(&zeros).cloned().collect();
+    let biggest = roots.iter().map(|p| p.norm()).fold(0.0f64, f64::max);
+    let slowest = roots.iter().map(|p| p.norm()).filter(|&m| m > 0.0).fold(f64::INFINITY, f64::min);
+    let scale = if slowest.is_finite() { slowest } else { 1.0 };
+    let big_r = 1e4 * biggest.max(scale);
+    // The axis poles' frequencies (rad/s, both signs) and indentation radii.
+    let floor = plant::axis_floor_rad_s(&poles);
+    let mut dents: Vec<(f64, f64)> = Vec::new();
+    for p in poles.iter().filter(|p| plant::is_on_axis(**p, floor)) {
+        let w = if p.norm() <= floor { 0.0 } else { p.im };
+        let r = 1e-5 * if w == 0.0 { scale } else { w.abs() };
+        if !dents.iter().any(|&(v, _)| (v - w).abs() <= r) {
+            dents.push((w, r));
+        }
+    }
+    dents.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let f = |s: Complex64| Complex64::new(1.0, 0.0) + l.eval(s);
+    // Seeds on the axis: a log grid over ±[scale·1e-6, R] and the
+    // neighbourhood of every root near the axis.
+    let mut seeds: Vec<f64> = vec![0.0, -big_r, big_r];
+    let (lo, hi) = ((1e-6 * scale).ln(), big_r.ln());
+    let n = 4000;
+    for j in 0..=n {
+        let w = (lo + (hi - lo) * j as f64 / n as f64).exp();
+        seeds.push(w);
+        seeds.push(-w);
+    }
+    for z in &roots {
+        for m in [0.0, 0.5, 1.0, 2.0, 5.0, 20.0] {
+            for sg in [-1.0, 1.0] {
+                seeds.push(sg * (z.im.abs() + m * z.re.abs()));
+                seeds.push(sg * (z.im.abs() - m * z.re.abs()));
+            }
+        }
+    }
+    seeds.retain(|w| w.is_finite() && w.abs() <= big_r);
+    // The path as pieces s(t), t ∈ [0, 1] (axis pieces with their seeds).
+    let mut total = 0.0;
+    let mut ok = true;
+    let axis_piece = |a: f64, b: f64, total: &mut f64, ok: &mut bool| {
+        let mut ts: Vec<f64> = seeds.iter().cloned().filter(|&w| w > a && w < b).collect();
+        ts.push(a);
+        ts.push(b);
+        ts.sort_by(|x, y| x.total_cmp(y));
+        ts.dedup();
+        let g = |w: f64| f(Complex64::new(0.0, w));
+        for k in 1..ts.len() {
+            wind(&g, ts[k - 1], ts[k], 0, total, ok);
+        }
+    };
+    let mut start = -big_r;
+    for &(w, r) in &dents {
+        axis_piece(start, w - r, &mut total, &mut ok);
+        // The indentation: s = jω + r·e^{jθ}, θ from −π/2 to π/2 (to the right).
+        let g = |t: f64| f(Complex64::new(0.0, w) + Complex64::from_polar(r, t));
+        let h = std::f64::consts::FRAC_PI_2;
+        for k in 0..16 {
+            let (t0, t1) = (-h + 2.0 * h * k as f64 / 16.0, -h + 2.0 * h * (k + 1) as f64 / 16.0);
+            wind(&g, t0, t1, 0, &mut total, &mut ok);
+        }
+        start = w + r;
+    }
+    axis_piece(start, big_r, &mut total, &mut ok);
+    // The half circle at radius R, clockwise from +jR to −jR.
+    let g = |t: f64| f(Complex64::from_polar(big_r, t));
+    let h = std::f64::consts::FRAC_PI_2;
+    for k in 0..16 {
+        let (t0, t1) = (h - 2.0 * h * k as f64 / 16.0, h - 2.0 * h * (k + 1) as f64 / 16.0);
+        wind(&g, t0, t1, 0, &mut total, &mut ok);
+    }
+    let turns = total / std::f64::consts::TAU;
+    if !ok || (turns - turns.round()).abs() > 0.05 {
+        return Ok(None);
+    }
+    // Counter-clockwise winding is positive: clockwise encirclements are its negative.
+    Ok(Some(-(turns.round() as i64)))
+}
+
+/// Add the turn of the argument of g(t) from t0 to t1 to `total`, halving
+/// the step until it and each of its halves turn by less than 0.25 rad;
+/// `ok` is cleared when g is zero or not finite or 60 halvings do not do.
+fn wind(g: &dyn Fn(f64) -> Complex64, t0: f64, t1: f64, depth: u32, total: &mut f64, ok: &mut bool) {
+    if !*ok {
+        return;
+    }
+    let (a, b, tm) = (g(t0), g(t1), 0.5 * (t0 + t1));
+    let m = g(tm);
+    let good = |z: Complex64| z.re.is_finite() && z.im.is_finite() && z.norm() > 0.0;
+    if !(good(a) && good(b) && good(m)) {
+        *ok = false;
+        return;
+    }
+    let turn = |p: Complex64, q: Complex64| (q / p).arg();
+    let (d, d1, d2) = (turn(a, b), turn(a, m), turn(m, b));
+    if d.abs() < 0.25 && d1.abs() < 0.25 && d2.abs() < 0.25 && (d1 + d2 - d).abs() < 1e-9 {
+        *total += d;
+    } else if depth >= 60 {
+        *ok = false;
+    } else {
+        wind(g, t0, tm, depth + 1, total, ok);
+        wind(g, tm, t1, depth + 1, total, ok);
+    }
+}
+
+/// The legend's count of clockwise encirclements of −1 by the Nyquist
+/// contour of `l` (jω-axis poles passed on the right), e.g.
+/// "N = Z − P = 0 − 0 = 0 clockwise encirclements of −1": by the Nyquist
+/// theorem N = Z − P, with Z the closed-loop poles in the right half plane
+/// (roots of D + N, counted exactly: [`plant::closed_loop`]) and P the
+/// open-loop poles there ([`plant::open_loop_pole_count`], axis poles not
+/// counted: the contour passes them on the right). The count read from the
+/// curve ([`curve_encirclements`]) is a cross-check: where it differs or
+/// cannot be read, the text says so and keeps Z − P. With closed-loop poles
+/// on the jω axis, −1 lies on the curve and there is no count.
+pub fn encirclement_text(l: &TransferFunction) -> Result<String, PlantError> {
+    let cl = plant::closed_loop(l)?;
+    if cl.pole_count.axis > 0 {
+        return Ok(format!(
+            "−1 on the curve: {} closed-loop poles on the jω axis, no encirclement count",
+            cl.pole_count.axis
+        ));
+    }
+    let (z, p) = (cl.pole_count.rhp as i64, cl.open_loop_rhp_poles as i64);
+    let n = z - p;
+    // Negative counts with the minus sign of the text (−1, not -1).
+    let signed = |v: i64| if v < 0 { format!("−{}", -v) } else { v.to_string() };
+    let head = format!("N = Z − P = {z} − {p} = {} clockwise encirclements of −1", signed(n));
+    Ok(match curve_encirclements(l)? {
+        Some(c) if c == n => head,
+        Some(c) => format!("{head}; the sampled curve winds {} times: unreliable", signed(c)),
+        None => format!("{head}; the sampled curve's winding cannot be read"),
+    })
 }
 
 /// Nyquist plots with the unit circle, the critical point and the regions the
@@ -712,14 +845,11 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         let before = nyquist_contour(&ml.g)?;
         let after = nyquist_contour(&ml.l)?;
         rmax = rmax.max(after.0.iter().chain(&before.0).map(|p| p.0.hypot(p.1)).fold(0.0, f64::max));
-        let na = encirclements(&after);
+        let na = encirclement_text(&ml.l)?;
         let (lb, la) = if n == 1 {
-            (
-                Some(format!("before: G ({})", ml.label)),
-                Some(format!("after: C·G, ω > 0 ({na} clockwise encirclements of −1)")),
-            )
+            (Some(format!("before: G ({})", ml.label)), Some(format!("after: C·G, ω > 0 ({na})")))
         } else {
-            (None, Some(format!("{} C·G ({na} clockwise encirclements of −1)", ml.label)))
+            (None, Some(format!("{} C·G ({na})", ml.label)))
         };
         curves.push((lb, before.0, before_color(i, n), Dash::Dashed, THIN));
         curves.push((None, before.1, before_color(i, n), Dash::Dashed, THIN));
@@ -872,6 +1002,36 @@ fn light_clusters(loops: &[ModelLoops]) -> Result<Vec<Cluster>, PlantError> {
     Ok(out)
 }
 
+/// Most zoom panels of the pole-zero map (with the "all roots" panel: five
+/// rows of two).
+pub const MAX_POLE_ZERO_ZOOMS: usize = 9;
+
+/// The groups the pole-zero map zooms on, as (index into `clusters`, least
+/// damping ratio ζ of the closed-loop poles in the group), in frequency
+/// order. Every closed-loop pole with Im > 0 belongs to the group holding
+/// the open-loop pole nearest it. All groups when there are at most `max`;
+/// else the `max` whose closed-loop poles are least damped (groups without
+/// one last), so the least-damped closed-loop pole's group is always shown.
+fn zoomed_clusters(clusters: &[Cluster], cl: &[Complex64], max: usize) -> Vec<(usize, Option<f64>)> {
+    let mut least: Vec<Option<f64>> = vec![None; clusters.len()];
+    for q in cl.iter().filter(|q| q.im > 0.0) {
+        let near = clusters
+            .iter()
+            .enumerate()
+            .flat_map(|(i, c)| c.poles.iter().map(move |p| (i, (p - q).norm())))
+            .min_by(|a, b| a.1.total_cmp(&b.1));
+        if let Some((i, _)) = near {
+            let z = -q.re / q.norm();
+            least[i] = Some(least[i].map_or(z, |v: f64| v.min(z)));
+        }
+    }
+    let mut order: Vec<usize> = (0..clusters.len()).collect();
+    order.sort_by(|&a, &b| least[a].unwrap_or(f64::INFINITY).total_cmp(&least[b].unwrap_or(f64::INFINITY)));
+    order.truncate(max);
+    order.sort_unstable();
+    order.into_iter().map(|i| (i, least[i])).collect()
+}
+
 /// Pole-zero map of the compensated loop: open-loop poles and zeros of C·G
 /// and closed-loop poles, every root, and a zoom on each group of lightly
 /// damped open-loop poles with the zeros and closed-loop poles nearest them
@@ -964,7 +1124,10 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
     let nearest = |set: &[Complex64], p: Complex64| -> Option<Complex64> {
         set.iter().filter(|z| z.im >= 0.0).cloned().min_by(|a, b| (a - p).norm().total_cmp(&(b - p).norm()))
     };
-    for c in light_clusters(loops)?.iter().take(5) {
+    let clusters = light_clusters(loops)?;
+    let zoomed = zoomed_clusters(&clusters, &cl_c, MAX_POLE_ZERO_ZOOMS);
+    for (ci, least_cl) in zoomed.iter().cloned() {
+        let c = &clusters[ci];
         let mut pts: Vec<Complex64> = c.poles.clone();
         let mut gap = f64::INFINITY;
         for &p in &c.poles {
@@ -990,24 +1153,51 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
         } else {
             String::new()
         };
+        let cl_text = match least_cl {
+            Some(z) => format!(", closed-loop ζ ≥ {}", fmt(z, 3)),
+            None => String::new(),
+        };
         panels.push(mk(
-            format!("zoom: lightly damped poles near {} rad/s{gap_text}", fmt(fmid, 3)),
+            format!("zoom: lightly damped poles near {} rad/s{gap_text}{cl_text}", fmt(fmid, 3)),
             (cre - h, cre + h),
             (cim - h, cim + h),
             None,
         ));
     }
+    let left_out: Vec<String> = (0..clusters.len())
+        .filter(|i| !zoomed.iter().any(|z| z.0 == *i))
+        .map(|i| {
+            fmt(clusters[i].poles.iter().map(|p| p.norm()).sum::<f64>() / clusters[i].poles.len() as f64, 3)
+        })
+        .collect();
     let np = panels.len();
     let (rows, cols) = if np <= 1 { (1, 1) } else { (np.div_ceil(2), 2) };
     Ok(Figure {
         name: "pole_zero".into(),
         title: "Pole-zero map: open loop C·G and closed loop".into(),
-        caption: "× open-loop poles and ○ zeros of the loop C·G; ● closed-loop poles (roots of Dc·Dg + Nc·Ng, \
-                  no cancellation). Dashed: the imaginary axis. First panel: every root; then a zoom (equal \
-                  scales) on each group of lightly damped open-loop poles (ζ < 0.3) with the zeros and \
-                  closed-loop poles nearest them: a zero on top of a lightly damped pole cancels it in C·G but \
-                  leaves a closed-loop pole there, as little damped as the plant's."
-            .into(),
+        caption: format!(
+            "× open-loop poles and ○ zeros of the loop C·G; ● closed-loop poles (roots of Dc·Dg + Nc·Ng, \
+             no cancellation). Dashed: the imaginary axis. First panel: every root; then a zoom (equal \
+             scales) on {} with the zeros and closed-loop poles nearest them (a closed-loop pole belongs to the \
+             group of the open-loop pole nearest it; the panel title gives the least damping ratio ζ among \
+             them): a zero on top of a lightly damped pole cancels it in C·G but leaves a closed-loop pole \
+             there, as little damped as the plant's.{}",
+            if left_out.is_empty() {
+                format!("each of the {} groups of lightly damped open-loop poles (ζ < 0.3)", clusters.len())
+            } else {
+                format!(
+                    "{} of the {} groups of lightly damped open-loop poles (ζ < 0.3), those whose closed-loop \
+                     poles are least damped",
+                    zoomed.len(),
+                    clusters.len()
+                )
+            },
+            if left_out.is_empty() {
+                String::new()
+            } else {
+                format!(" Not zoomed (better damped): the groups near {} rad/s.", left_out.join(", "))
+            }
+        ),
         width: 1600,
         height: 640 * rows as u32 + 60,
         rows,
@@ -1144,13 +1334,179 @@ mod tests {
 
     #[test]
     fn encirclements_of_an_unstable_loop() {
-        // L = 2/(s − 1): one open-loop pole in the right half plane, the
-        // closed loop s + 1 is stable, so the contour encircles −1 once
-        // counter-clockwise (−1 clockwise).
+        // L = 2/(s − 1): one open-loop pole in the right half plane (P = 1),
+        // the closed loop s + 1 is stable (Z = 0), so N = Z − P = −1: the
+        // contour encircles −1 once counter-clockwise.
         let l = TransferFunction::new(&[2.0], &[1.0, -1.0]).unwrap();
-        assert_eq!(encirclements(&nyquist_contour(&l).unwrap()), -1);
+        assert_eq!(curve_encirclements(&l).unwrap(), Some(-1));
+        assert_eq!(encirclement_text(&l).unwrap(), "N = Z − P = 0 − 1 = −1 clockwise encirclements of −1");
         // L = 0.5/(s + 1): no encirclement.
         let l = TransferFunction::new(&[0.5], &[1.0, 1.0]).unwrap();
-        assert_eq!(encirclements(&nyquist_contour(&l).unwrap()), 0);
+        assert_eq!(curve_encirclements(&l).unwrap(), Some(0));
+    }
+
+    #[test]
+    fn encirclements_with_undamped_open_loop_poles() {
+        // L = K/((s² + 1)(s + 1)): poles ±j on the axis (passed on the right), P = 0.
+        // D + N = s³ + s² + s + 1 + K; Routh (hand): first column 1, 1, −K, 1 + K.
+        // K = 2: two sign changes, Z = 2, so N = 2. K = −0.5: no sign change, N = 0.
+        let den = [1.0, 1.0, 1.0, 1.0];
+        let l = TransferFunction::new(&[2.0], &den).unwrap();
+        assert_eq!(curve_encirclements(&l).unwrap(), Some(2));
+        assert_eq!(encirclement_text(&l).unwrap(), "N = Z − P = 2 − 0 = 2 clockwise encirclements of −1");
+        let l = TransferFunction::new(&[-0.5], &den).unwrap();
+        assert_eq!(curve_encirclements(&l).unwrap(), Some(0));
+        // With an integrator as well: L = K/(s (s² + 1)(s + 1)), D + N =
+        // s⁴ + s³ + s² + s + K; Routh (hand): 1, 1, 0 → ε, 1 − K/ε < 0: two sign
+        // changes for every K > 0 (Z = 2), N = 2.
+        let l = TransferFunction::new(&[0.1], &[1.0, 1.0, 1.0, 1.0, 0.0]).unwrap();
+        assert_eq!(curve_encirclements(&l).unwrap(), Some(2));
+        // Closed-loop poles on the axis (L = 1/(s² + 1): s² + 2): −1 is on the curve.
+        let l = TransferFunction::new(&[1.0], &[1.0, 0.0, 1.0]).unwrap();
+        assert!(encirclement_text(&l).unwrap().starts_with("−1 on the curve"));
+    }
+
+    /// The controller of the default design (`flexloop design
+    /// designs/paper-robust.toml`, seed 1: pid2z), as its result file
+    /// stores it, on the arm of Table 1 at each (k N·m/rad, M kg) of
+    /// `models`: a result file (only the sections the report reads).
+    fn default_design(models: &[(f64, f64)]) -> design::result_file::ResultFile {
+        let ms: Vec<serde_json::Value> = models
+            .iter()
+            .map(|&(k, m)| {
+                let arm =
+                    plant::FlexibleJoint { mass_kg: m, ..plant::FlexibleJoint::default() }.with_stiffness(k);
+                let g = arm.transfer_function().unwrap();
+                serde_json::json!({
+                    "label": format!("k={k} M={m}"),
+                    "k": k,
+                    "plant": {"num": g.num().coeffs(), "den": g.den().coeffs()},
+                })
+            })
+            .collect();
+        let v = serde_json::json!({
+            "format": design::result_file::RESULT_FORMAT,
+            "version": design::result_file::RESULT_VERSION,
+            "structure": "pid2z",
+            "controller": {
+                "structure": "pid2z",
+                "num": [62.44045508419392, 17.538796083826885, 484.07913270961075],
+                "den": [1.0, 52.00900335966363, 510.91883978324876, 0.0],
+            },
+            "plant": {"type": "flexible_joint", "ja_kg_m2": 0.03, "jm_kg_m2": 0.004, "g_m_s2": 9.81,
+                      "l_m": 0.135, "mass_kg": 0.6, "k_nm_per_rad": 31.0, "torque_limit_nm": 2.0},
+            "requirements": {"gain_margin_db": 20.0, "phase_margin_deg": 40.0, "zero_steady_state_error": true},
+            "objective": "settling_time",
+            "models": ms,
+            "certified": false,
+        });
+        design::result_file::ResultFile::from_json(&v.to_string()).unwrap()
+    }
+
+    fn loops_of(rf: &design::result_file::ResultFile) -> Vec<ModelLoops> {
+        let c = rf.controller_tf().unwrap();
+        rf.models
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let g = TransferFunction::new(&m.plant.num, &m.plant.den).unwrap();
+                ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), g }
+            })
+            .collect()
+    }
+
+    fn labels(fig: &Figure) -> Vec<String> {
+        fig.panels
+            .iter()
+            .flat_map(|p| p.items.iter())
+            .filter_map(|i| match i {
+                Item::Line { label: Some(l), .. } => Some(l.clone()),
+                _ => None,
+            })
+            .collect()
+    }
+
+    /// Issue 24: "k=10 M=0.3 C·G (2 clockwise encirclements of −1)" on a
+    /// loop that is closed-loop stable with no open-loop pole in the right
+    /// half plane. By the Nyquist theorem the count is Z − P = 0 − 0 = 0,
+    /// Z and P counted exactly (Routh–Hurwitz on D + N and on D).
+    #[test]
+    fn nyquist_legend_of_the_default_design_claims_no_encirclement() {
+        for models in
+            [vec![(10.0, 0.3)], vec![(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]]
+        {
+            let rf = default_design(&models);
+            let cmp = crate::compare(&rf).unwrap();
+            let loops = loops_of(&rf);
+            for ml in &loops {
+                let cl = plant::closed_loop(&ml.l).unwrap();
+                assert_eq!(
+                    (cl.pole_count.rhp, cl.pole_count.axis, cl.open_loop_rhp_poles),
+                    (0, 0, 0),
+                    "{}",
+                    ml.label
+                );
+            }
+            let fig = nyquist(&cmp, &loops).unwrap();
+            let counts: Vec<String> =
+                labels(&fig).into_iter().filter(|l| l.contains("encirclement")).collect();
+            assert_eq!(counts.len(), models.len(), "{counts:?}");
+            for l in &counts {
+                assert!(l.contains(" 0 clockwise encirclements of −1)"), "{l}");
+                assert!(!l.contains("unreliable") && !l.contains("cannot be read"), "{l}");
+            }
+        }
+    }
+
+    /// Issue 24: the pole-zero map dropped every zoom after the fifth, and
+    /// with it the joint mode of k = 55 N·m/rad, M = 0.3 kg near 124.8 rad/s
+    /// (hand, eq. 6: Ja·Jm·ω⁴ − (Ja·k + M·g·l·Jm + k·Jm)·ω² + M·g·l·k = 0,
+    /// 1.2e-4·ω⁴ − 1.87158922·ω² + 21.851775 = 0, ω² = 15584.9, ω = 124.84 rad/s),
+    /// where the least-damped closed-loop pole of the five models sits.
+    #[test]
+    fn pole_zero_map_zooms_on_every_group() {
+        let rf = default_design(&[(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]);
+        let cmp = crate::compare(&rf).unwrap();
+        let loops = loops_of(&rf);
+        let fig = pole_zero(&cmp, &loops).unwrap();
+        let zooms: Vec<&Panel> = fig.panels.iter().filter(|p| p.title.starts_with("zoom")).collect();
+        let groups = light_clusters(&loops).unwrap().len();
+        assert!(groups > 5 && groups <= MAX_POLE_ZERO_ZOOMS, "{groups} groups");
+        assert_eq!(zooms.len(), groups);
+        assert!(fig.caption.contains(&format!("each of the {groups} groups")), "{}", fig.caption);
+        let inside = |p: &Panel, s: Complex64| {
+            p.x.min <= s.re && s.re <= p.x.max && p.y.min <= s.im && s.im <= p.y.max
+        };
+        let w = 124.84;
+        assert!(
+            zooms.iter().any(|p| inside(p, Complex64::new(0.0, w)) || p.title.contains("near 124.8 rad/s")),
+            "{:?}",
+            zooms.iter().map(|p| &p.title).collect::<Vec<_>>()
+        );
+        // The least-damped closed-loop pole (Im > 0) of all models is in a zoom.
+        let least = loops
+            .iter()
+            .flat_map(|ml| plant::closed_loop(&ml.l).unwrap().poles)
+            .filter(|p| p.im > 0.0)
+            .min_by(|a, b| (-a.re / a.norm()).total_cmp(&(-b.re / b.norm())))
+            .unwrap();
+        assert!((least.im - w).abs() < 0.05 * w, "least-damped closed-loop pole {least}");
+        assert!(zooms.iter().any(|p| inside(p, least)), "{least} in no zoom");
+    }
+
+    /// With fewer zooms than groups, the least-damped closed-loop pole's
+    /// group is kept and the caption names the groups left out.
+    #[test]
+    fn pole_zero_ranking_keeps_the_least_damped_group() {
+        let rf = default_design(&[(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]);
+        let loops = loops_of(&rf);
+        let clusters = light_clusters(&loops).unwrap();
+        let cl: Vec<Complex64> =
+            loops.iter().flat_map(|ml| plant::closed_loop(&ml.l).unwrap().poles).collect();
+        let z = zoomed_clusters(&clusters, &cl, 2);
+        assert_eq!(z.len(), 2);
+        let least = cl.iter().filter(|p| p.im > 0.0).map(|p| -p.re / p.norm()).fold(f64::INFINITY, f64::min);
+        assert!(z.iter().any(|(_, d)| *d == Some(least)), "{z:?} {least}");
+        assert!(z[0].0 < z[1].0, "frequency order");
     }
 }
