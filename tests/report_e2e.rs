@@ -347,20 +347,18 @@ fn report_layout_legends_off_the_data_and_one_phase_branch() {
         }
     }
     assert!(legends >= 5, "only {legends} legends drawn");
-    // Bode phase: the solid (compensated) curves, one per model, at the lowest frequency.
+    // Bode phase: the bold (compensated) curves, one per model, at the lowest frequency.
     let bode = &rep.layouts.iter().find(|(f, _)| f.name == "bode").unwrap().0;
     let phase = bode.panels.iter().find(|p| p.title == "phase").unwrap();
-    let starts: Vec<f64> =
-        phase
-            .items
-            .iter()
-            .filter_map(|i| match i {
-                report::figure::Item::Line {
-                    points, dash: report::figure::Dash::Solid, width: 2, ..
-                } if points.len() > 50 => Some(points[0].1),
-                _ => None,
-            })
-            .collect();
+    let starts: Vec<f64> = phase
+        .items
+        .iter()
+        .filter_map(|i| match i {
+            // The compensated curves: bold (width 2), each model its own pattern.
+            report::figure::Item::Line { points, width: 2, .. } if points.len() > 50 => Some(points[0].1),
+            _ => None,
+        })
+        .collect();
     assert_eq!(starts.len(), 4, "{starts:?}");
     let spread =
         starts.iter().cloned().fold(f64::MIN, f64::max) - starts.iter().cloned().fold(f64::MAX, f64::min);

@@ -42,6 +42,29 @@ pub enum Dash {
     Dashed,
     /// Dots.
     Dotted,
+    /// Dashes of `on` px with gaps of `off` px: the per-model patterns of
+    /// [`model_dash`], so that a curve drawn over another lets it show.
+    Pattern {
+        /// Dash length, px.
+        on: u32,
+        /// Gap length, px.
+        off: u32,
+    },
+}
+
+/// The line pattern of the compensated curve drawn `rank`-th (0: first,
+/// at the bottom): solid, then dash patterns of distinct lengths, so that
+/// where curves of several models coincide each one drawn on top leaves
+/// gaps through which the ones under it show.
+pub fn model_dash(rank: usize) -> Dash {
+    const PATTERNS: [(u32, u32); 7] = [(16, 6), (7, 5), (26, 7), (12, 9), (20, 4), (10, 3), (30, 10)];
+    match rank {
+        0 => Dash::Solid,
+        r => {
+            let (on, off) = PATTERNS[(r - 1) % PATTERNS.len()];
+            Dash::Pattern { on, off }
+        }
+    }
 }
 
 /// Marker shape.
@@ -104,6 +127,19 @@ pub enum Item {
         /// Colour.
         color: Rgb,
     },
+    /// The colour bar of a heat map, drawn beside the plotting area (right):
+    /// a vertical gradient from `lo` (bottom) to `hi` (top) with ticks in
+    /// the value's unit. Not a series: it is never on the data.
+    ColorBar {
+        /// Axis label of the bar, with unit, e.g. "settling time (s)".
+        label: String,
+        /// Value at the bottom end.
+        lo: f64,
+        /// Value at the top end.
+        hi: f64,
+        /// Colours at evenly spaced values from `lo` to `hi` (at least two).
+        stops: Vec<Rgb>,
+    },
 }
 
 /// An axis: label with unit, range, scale.
@@ -124,6 +160,11 @@ impl Axis {
     pub fn linear(label: impl Into<String>, min: f64, max: f64) -> Axis {
         let (min, max) = sane_range(min, max);
         Axis { label: label.into(), min, max, log: false }
+    }
+
+    /// The (sanitized) range `(min, max)`.
+    pub fn range(&self) -> (f64, f64) {
+        (self.min, self.max)
     }
 
     /// A logarithmic axis (both ends > 0).

@@ -9,7 +9,9 @@
 
 use crate::arm::ArmRun;
 use crate::compare::{Comparison, LoopSummary};
-use crate::figure::{model_color, Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, GREY, RED};
+use crate::figure::{
+    model_color, model_dash, Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, GREY, RED,
+};
 use plant::auto_grid;
 use plant::{Complex64, PlantError, TransferFunction};
 
@@ -199,6 +201,22 @@ fn nearest_critical_phase(phase_deg: f64) -> f64 {
     -180.0 + 360.0 * ((phase_deg + 180.0) / 360.0).round()
 }
 
+/// The positions in `loops` in drawing order: decreasing balanced disk
+/// margin α of the compensated loop (a loop without one last, ties in file
+/// order), so that the least robust model is drawn last, on top of the
+/// others, and listed last in the legend.
+pub fn worst_last(cmp: &Comparison, loops: &[ModelLoops]) -> Vec<usize> {
+    let alpha = |i: usize| cmp.models[loops[i].index].after.disk_alpha.filter(|a| a.is_finite());
+    let mut order: Vec<usize> = (0..loops.len()).collect();
+    order.sort_by(|&a, &b| match (alpha(a), alpha(b)) {
+        (Some(x), Some(y)) => y.total_cmp(&x),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => std::cmp::Ordering::Equal,
+    });
+    order
+}
+
 /// "GM … dB at … rad/s, PM …° at … rad/s" of a compensated loop (headline values,
 /// MATLAB `allmargin` convention: PM signed).
 fn margin_text(a: &LoopSummary) -> String {
@@ -287,7 +305,13 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
         }
         k += 1;
     }
-    for (i, which, w, mag, ph) in &curves {
+    // The plants first, then the compensated loops from the most to the
+    // least robust (drawn last, on top), each with its own dash pattern.
+    let order = worst_last(cmp, loops);
+    let rank = |i: usize| order.iter().position(|&j| j == i).unwrap_or(i);
+    let mut drawn: Vec<_> = curves.iter().collect();
+    drawn.sort_by_key(|c| (c.1, if c.1 == 0 { c.0 } else { rank(c.0) }));
+    for (i, which, w, mag, ph) in drawn {
         let color = if *which == 0 { before_color(*i, n) } else { model_color(*i) };
         let a = &cmp.models[loops[*i].index].after;
         let label = match (n, which) {
@@ -296,7 +320,7 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
             (_, 0) => None,
             (_, _) => Some(format!("{}: {}", loops[*i].label, margin_text(a))),
         };
-        let (dash, width) = if *which == 0 { (Dash::Dashed, THIN) } else { (Dash::Solid, BOLD) };
+        let (dash, width) = if *which == 0 { (Dash::Dashed, THIN) } else { (model_dash(rank(*i)), BOLD) };
         let mp: Vec<(f64, f64)> = w.iter().cloned().zip(mag.iter().cloned()).collect();
         let pp: Vec<(f64, f64)> = w.iter().cloned().zip(ph.iter().cloned()).collect();
         mag_items.push(line(label.clone(), mp, color, dash, width));
@@ -304,7 +328,7 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
     }
     if n > 1 {
         mag_items.push(line(
-            Some("dashed, model colour: plant G alone (before)".into()),
+            Some("thin dashed, model colour: plant G alone (before)".into()),
             vec![],
             GREY,
             Dash::Dashed,
@@ -351,8 +375,11 @@ pub fn bode(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantError
         caption: "Magnitude and phase. The phase of every curve is the sum of its zero and pole factors' phases, \
                   all on the branch fixed at low frequency (−90° per integrator), so all models are on the same \
                   branch; an undamped pole pair drops it by 180° where it is crossed (the limit of vanishing \
-                  damping). Dashed: the plant G alone (the loop before compensation); solid: the loop C·G. \
-                  Vertical bars mark the headline gain margin (from |L| to 0 dB at the phase crossover) and \
+                  damping). Thin dashed: the plant G alone (the loop before compensation); bold: the loop C·G, \
+                  drawn from the most to the least robust model (balanced disk margin α; the least robust last, \
+                  on top, and last in the legend), the first solid and each later one with its own dash \
+                  pattern, so that curves that coincide (same mass at low, same stiffness at high frequency) \
+                  all show. Vertical bars mark the headline gain margin (from |L| to 0 dB at the phase crossover) and \
                   phase margin (from ∠L to the nearest −180° + k·360° line at the gain crossover); their values \
                   are in the legend (PM signed as MATLAB allmargin reports it). The magnitude axis is chosen \
                   around the crossovers; peaks of undamped modes are infinite and cut at the top."
@@ -841,7 +868,10 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
     regions.push(line(Some("unit circle |L| = 1".into()), circle(1.0), GREY, Dash::Dotted, THIN));
     let mut curves = Vec::new();
     let mut rmax = 1.0f64;
-    for (i, ml) in loops.iter().enumerate() {
+    // From the most to the least robust loop (drawn last, on top), each
+    // compensated curve with its own dash pattern.
+    for (rank, i) in worst_last(cmp, loops).into_iter().enumerate() {
+        let ml = &loops[i];
         let before = nyquist_contour(&ml.g)?;
         let after = nyquist_contour(&ml.l)?;
         rmax = rmax.max(after.0.iter().chain(&before.0).map(|p| p.0.hypot(p.1)).fold(0.0, f64::max));
@@ -853,9 +883,9 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         };
         curves.push((lb, before.0, before_color(i, n), Dash::Dashed, THIN));
         curves.push((None, before.1, before_color(i, n), Dash::Dashed, THIN));
-        curves.push((la, after.0, model_color(i), Dash::Solid, BOLD));
+        curves.push((la, after.0, model_color(i), model_dash(rank), BOLD));
         curves.push((
-            if i == 0 { Some("ω < 0 (mirror image) and arcs at infinity".into()) } else { None },
+            if rank == 0 { Some("ω < 0 (mirror image) and arcs at infinity".into()) } else { None },
             after.1,
             model_color(i),
             Dash::Dotted,
@@ -864,7 +894,13 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         curves.push((None, after.2, model_color(i), Dash::Dotted, THIN));
     }
     if n > 1 {
-        curves.push((Some("dashed, model colour: plant G alone".into()), vec![], GREY, Dash::Dashed, THIN));
+        curves.push((
+            Some("thin dashed, model colour: plant G alone".into()),
+            vec![],
+            GREY,
+            Dash::Dashed,
+            THIN,
+        ));
     }
     let critical = Item::Points {
         label: Some("critical point −1".into()),
@@ -946,7 +982,9 @@ pub fn nyquist(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, PlantEr
         name: "nyquist".into(),
         title: "Nyquist diagram with the regions the specification forbids".into(),
         caption: format!(
-            "L(jω) for ω > 0 (solid) and its mirror image for ω < 0 (dotted); dashed: the plant alone. Where L has \
+            "L(jω) for ω > 0 (bold; from the most to the least robust model, by balanced disk margin α, the \
+             least robust last and on top, the first solid and each later one with its own dash pattern) and \
+             its mirror image for ω < 0 (dotted); thin dashed: the plant alone. Where L has \
              a pole on the jω axis (an undamped mode, an integrator) the contour passes it on the right, which \
              L maps to a clockwise arc at infinity, drawn dotted at large radius; the number of clockwise \
              encirclements of −1 by the closed contour is in the legend (the closed loop is stable when it equals \
@@ -1008,19 +1046,14 @@ pub const MAX_POLE_ZERO_ZOOMS: usize = 9;
 
 /// The groups the pole-zero map zooms on, as (index into `clusters`, least
 /// damping ratio ζ of the closed-loop poles in the group), in frequency
-/// order. Every closed-loop pole with Im > 0 belongs to the group holding
-/// the open-loop pole nearest it. All groups when there are at most `max`;
+/// order. A closed-loop pole with Im > 0 belongs to the group holding the
+/// open-loop pole nearest it ([`cluster_of`]). All groups when there are at most `max`;
 /// else the `max` whose closed-loop poles are least damped (groups without
 /// one last), so the least-damped closed-loop pole's group is always shown.
 fn zoomed_clusters(clusters: &[Cluster], cl: &[Complex64], max: usize) -> Vec<(usize, Option<f64>)> {
     let mut least: Vec<Option<f64>> = vec![None; clusters.len()];
     for q in cl.iter().filter(|q| q.im > 0.0) {
-        let near = clusters
-            .iter()
-            .enumerate()
-            .flat_map(|(i, c)| c.poles.iter().map(move |p| (i, (p - q).norm())))
-            .min_by(|a, b| a.1.total_cmp(&b.1));
-        if let Some((i, _)) = near {
+        if let Some(i) = cluster_of(clusters, *q) {
             let z = -q.re / q.norm();
             least[i] = Some(least[i].map_or(z, |v: f64| v.min(z)));
         }
@@ -1030,6 +1063,18 @@ fn zoomed_clusters(clusters: &[Cluster], cl: &[Complex64], max: usize) -> Vec<(u
     order.truncate(max);
     order.sort_unstable();
     order.into_iter().map(|i| (i, least[i])).collect()
+}
+
+/// The group holding the open-loop pole p nearest `q`, when q is within
+/// 0.5·|p| of it (the reach of a zoom).
+fn cluster_of(clusters: &[Cluster], q: Complex64) -> Option<usize> {
+    clusters
+        .iter()
+        .enumerate()
+        .flat_map(|(i, c)| c.poles.iter().map(move |p| (i, (p - q).norm(), p.norm())))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .filter(|&(_, d, m)| d < 0.5 * m)
+        .map(|(i, _, _)| i)
 }
 
 /// Pole-zero map of the compensated loop: open-loop poles and zeros of C·G
@@ -1143,6 +1188,8 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
                 }
             }
         }
+        // The closed-loop poles of the group (the least damped among them is in the title).
+        pts.extend(cl_c.iter().filter(|q| q.im > 0.0 && cluster_of(&clusters, **q) == Some(ci)));
         let cre = pts.iter().map(|p| p.re).sum::<f64>() / pts.len() as f64;
         let cim = pts.iter().map(|p| p.im).sum::<f64>() / pts.len() as f64;
         let fmid = c.poles.iter().map(|p| p.norm()).sum::<f64>() / c.poles.len() as f64;
@@ -1179,8 +1226,8 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
             "× open-loop poles and ○ zeros of the loop C·G; ● closed-loop poles (roots of Dc·Dg + Nc·Ng, \
              no cancellation). Dashed: the imaginary axis. First panel: every root; then a zoom (equal \
              scales) on {} with the zeros and closed-loop poles nearest them (a closed-loop pole belongs to the \
-             group of the open-loop pole nearest it; the panel title gives the least damping ratio ζ among \
-             them): a zero on top of a lightly damped pole cancels it in C·G but leaves a closed-loop pole \
+             group of the open-loop pole nearest it, when within half its magnitude; the panel title gives \
+             the least damping ratio ζ among them): a zero on top of a lightly damped pole cancels it in C·G but leaves a closed-loop pole \
              there, as little damped as the plant's.{}",
             if left_out.is_empty() {
                 format!("each of the {} groups of lightly damped open-loop poles (ζ < 0.3)", clusters.len())
@@ -1207,7 +1254,10 @@ pub fn pole_zero(cmp: &Comparison, loops: &[ModelLoops]) -> Result<Figure, Plant
 }
 
 /// The nonlinear arm beside the linear prediction: link angle and motor torque.
-pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
+/// `order` lists the positions in `runs` in drawing order ([`worst_last`]
+/// of their models: the least robust last, on top); positions it misses
+/// are drawn first.
+pub fn nonlinear(runs: &[ArmRun], horizon: f64, order: &[usize]) -> Figure {
     let n = runs.len();
     let mut qa = Vec::new();
     let mut tau = Vec::new();
@@ -1222,7 +1272,10 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
     let mut qa_vals = vec![0.0, step];
     let mut tau_vals = vec![0.0];
     let mut limits = Vec::new();
-    for (i, r) in runs.iter().enumerate() {
+    let mut seq: Vec<usize> = (0..runs.len()).filter(|i| !order.contains(i)).collect();
+    seq.extend(order.iter().cloned().filter(|&i| i < runs.len()));
+    for (rank, i) in seq.into_iter().enumerate() {
+        let r = &runs[i];
         let c = model_color(i);
         let lin_q: Vec<(f64, f64)> = r
             .linear_link_angle
@@ -1250,19 +1303,19 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
             let t: Vec<(f64, f64)> = tr.time_s.iter().cloned().zip(tr.torque_nm.iter().cloned()).collect();
             qa_vals.extend(tr.link_angle_rad.iter());
             tau_vals.extend(tr.torque_nm.iter());
-            qa.push(line(l_nl.clone(), q, c, Dash::Solid, BOLD));
-            tau.push(line(l_nl, t, c, Dash::Solid, BOLD));
+            qa.push(line(l_nl.clone(), q, c, model_dash(rank), BOLD + 1));
+            tau.push(line(l_nl, t, c, model_dash(rank), BOLD + 1));
         }
-        qa.push(line(l_lin.clone(), lin_q, c, Dash::Dashed, THIN + 1));
-        tau.push(line(l_lin, lin_t, c, Dash::Dashed, THIN + 1));
+        qa.push(line(l_lin.clone(), lin_q, c, Dash::Dotted, THIN + 1));
+        tau.push(line(l_lin, lin_t, c, Dash::Dotted, THIN + 1));
         if let Some(t) = r.torque_limit_nm {
             limits.push(t);
         }
     }
     if n > 1 {
-        let dashed = Some("dashed, model colour: linear prediction".to_string());
-        qa.push(line(dashed.clone(), vec![], GREY, Dash::Dashed, THIN + 1));
-        tau.push(line(dashed, vec![], GREY, Dash::Dashed, THIN + 1));
+        let dotted = Some("dotted, model colour: linear prediction".to_string());
+        qa.push(line(dotted.clone(), vec![], GREY, Dash::Dotted, THIN + 1));
+        tau.push(line(dotted, vec![], GREY, Dash::Dotted, THIN + 1));
     }
     limits.sort_by(|a, b| a.total_cmp(b));
     limits.dedup();
@@ -1279,8 +1332,10 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64) -> Figure {
         name: "nonlinear".into(),
         title: "Nonlinear arm under the designed controller vs the linear prediction".into(),
         caption: format!(
-            "Reference step of {} rad. Solid: the nonlinear arm (gravity term M·g·l·sin qa, motor torque clipped \
-             at the limit, no anti-windup), integrated by Dormand–Prince 5(4). Dashed: the linear prediction — \
+            "Reference step of {} rad. Bold: the nonlinear arm (gravity term M·g·l·sin qa, motor torque clipped \
+             at the limit, no anti-windup), integrated by Dormand–Prince 5(4), drawn from the most to the least robust model (balanced disk \
+             margin α of the loop; the least robust last, on top), the first solid and each later one with its \
+             own dash pattern, so that runs that coincide all show. Dotted: the linear prediction — \
              the step response of T = L/(1+L) for the link angle and of C·S = C/(1+L) for the motor torque, \
              scaled by the step.",
             fmt(step, 3)
@@ -1508,5 +1563,53 @@ mod tests {
         let least = cl.iter().filter(|p| p.im > 0.0).map(|p| -p.re / p.norm()).fold(f64::INFINITY, f64::min);
         assert!(z.iter().any(|(_, d)| *d == Some(least)), "{z:?} {least}");
         assert!(z[0].0 < z[1].0, "frequency order");
+    }
+
+    /// Issue 24, item 12: k=10 M=0.3 was hidden under the other models in
+    /// the Bode and disturbance plots (same mass: same low-frequency gain;
+    /// same stiffness: same high-frequency gain). The compensated curves are
+    /// drawn with distinct patterns, the least robust (smallest disk margin
+    /// α) last, on top, and last in the legend.
+    #[test]
+    fn overlapping_curves_have_distinct_patterns_and_the_least_robust_last() {
+        let rf = default_design(&[(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]);
+        let cmp = crate::compare(&rf).unwrap();
+        let loops = loops_of(&rf);
+        let alpha = |label: &str| {
+            cmp.models
+                .iter()
+                .find(|m| label.starts_with(&format!("{}:", m.label)) || label == m.label)
+                .unwrap()
+                .after
+                .disk_alpha
+                .unwrap()
+        };
+        let least = cmp.models.iter().map(|m| m.after.disk_alpha.unwrap()).fold(f64::INFINITY, f64::min);
+        let check = |items: &[Item]| {
+            let bold: Vec<(String, Dash)> = items
+                .iter()
+                .filter_map(|i| match i {
+                    Item::Line { label: Some(l), dash, width: 2, .. } => Some((l.clone(), *dash)),
+                    _ => None,
+                })
+                .collect();
+            assert_eq!(bold.len(), 5, "{bold:?}");
+            let mut dashes: Vec<Dash> = bold.iter().map(|b| b.1).collect();
+            dashes.dedup();
+            for (a, d) in dashes.iter().enumerate() {
+                assert!(dashes[a + 1..].iter().all(|e| e != d), "repeated pattern {d:?} in {bold:?}");
+            }
+            assert_eq!(dashes.len(), 5, "{bold:?}");
+            // Drawn (and listed) in decreasing α: the least robust last.
+            let alphas: Vec<f64> = bold.iter().map(|b| alpha(&b.0)).collect();
+            assert!(alphas.windows(2).all(|w| w[0] >= w[1]), "{alphas:?}");
+            assert_eq!(*alphas.last().unwrap(), least);
+            assert!(bold.last().unwrap().0.starts_with("k=10 M=0.3"), "{bold:?}");
+        };
+        let bode = bode(&cmp, &loops).unwrap();
+        check(&bode.panels[0].items);
+        let c = rf.controller_tf().unwrap();
+        let dist = crate::robustness::disturbance(&c, &loops, &worst_last(&cmp, &loops), 30.0).unwrap();
+        check(&dist.panels[0].items);
     }
 }

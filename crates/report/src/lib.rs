@@ -143,7 +143,12 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
         figures::pole_zero(&comparison, &loops)?,
     ];
     if runs.iter().any(|r| r.nonlinear.is_some()) {
-        figs.push(figures::nonlinear(&runs, arm_horizon));
+        // The runs in the loops' drawing order (the least robust model last).
+        let order: Vec<usize> = figures::worst_last(&comparison, &loops)
+            .into_iter()
+            .filter_map(|i| runs.iter().position(|r| r.label == loops[i].label))
+            .collect();
+        figs.push(figures::nonlinear(&runs, arm_horizon, &order));
     }
     // Over the box: heat maps, and the load-disturbance responses watched
     // long enough to see them ring (three times the settling bound, ≥ 30 s).
@@ -152,7 +157,7 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     }
     if result.uncertainty_box.is_some() || result.requirements.max_disturbance_settling_s.is_some() {
         let h = (3.0 * result.requirements.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
-        figs.push(robustness::disturbance(&c, &loops, h)?);
+        figs.push(robustness::disturbance(&c, &loops, &figures::worst_last(&comparison, &loops), h)?);
     }
     let mut files = Vec::new();
     let mut rendered = Vec::new();

@@ -238,6 +238,22 @@ where
         }
         _ => (area.clone(), None, vec![]),
     };
+    // A colour bar takes a strip at the right of the chart.
+    let bar = p.items.iter().find_map(|i| match i {
+        Item::ColorBar { label, lo, hi, stops } => Some((label, *lo, *hi, stops)),
+        _ => None,
+    });
+    let (chart_area, bar_area) = match bar {
+        Some(_) => {
+            let (cw, _) = chart_area.dim_in_pixel();
+            let (c, b) = chart_area.split_horizontally(cw as i32 - COLORBAR_STRIP_PX);
+            (c, Some(b))
+        }
+        None => (chart_area, None),
+    };
+    if let (Some(ba), Some((label, lo, hi, stops))) = (&bar_area, bar) {
+        draw_colorbar(ba, label, lo, hi, stops)?;
+    }
     let mut b = ChartBuilder::on(&chart_area);
     b.caption(p.title.as_str(), (FONT, 17).into_font().color(&BLACK))
         .margin(8)
@@ -263,6 +279,72 @@ where
         None => None,
     };
     Ok(PanelLayout { title: p.title.clone(), plot_px, legend_px, series_px })
+}
+
+/// Width of the strip a colour bar takes at the right of its chart, px.
+const COLORBAR_STRIP_PX: i32 = 120;
+
+/// Draw a vertical colour bar in `ba`: the gradient of `stops` from `lo`
+/// (bottom) to `hi` (top), ticks and `label` on its right. Its top and
+/// bottom line up with the plotting area beside it (same caption height and
+/// x-label area).
+fn draw_colorbar<DB: DrawingBackend>(
+    ba: &DrawingArea<DB, Shift>,
+    label: &str,
+    lo: f64,
+    hi: f64,
+    stops: &[Rgb],
+) -> Result<(), String>
+where
+    DB::ErrorType: 'static,
+{
+    let (lo, hi) = crate::figure::Axis::linear("", lo, hi).range();
+    let mut b = ChartBuilder::on(ba);
+    // An empty caption of the chart's title size keeps the bar level with the plot.
+    b.caption(" ", (FONT, 17).into_font().color(&BLACK))
+        .margin(8)
+        .margin_left(0)
+        .x_label_area_size(48)
+        .set_label_area_size(LabelAreaPosition::Right, 82);
+    let mut chart = b.build_cartesian_2d(0f64..1f64, lo..hi).map_err(|e| e.to_string())?;
+    let n = 64;
+    let at = |t: f64| -> RGBColor {
+        if stops.len() < 2 {
+            return stops.first().map_or(BLACK, |c| color(*c));
+        }
+        let u = t.clamp(0.0, 1.0) * (stops.len() - 1) as f64;
+        let k = (u.floor() as usize).min(stops.len() - 2);
+        let f = u - k as f64;
+        let (a, c) = (stops[k], stops[k + 1]);
+        let mix = |x: u8, y: u8| (x as f64 + (y as f64 - x as f64) * f).round() as u8;
+        RGBColor(mix(a.0, c.0), mix(a.1, c.1), mix(a.2, c.2))
+    };
+    chart
+        .draw_series((0..n).map(|j| {
+            let (t0, t1) = (j as f64 / n as f64, (j + 1) as f64 / n as f64);
+            let (v0, v1) = (lo + (hi - lo) * t0, lo + (hi - lo) * t1);
+            Rectangle::new([(0.0, v0), (1.0, v1)], at(0.5 * (t0 + t1)).filled())
+        }))
+        .map_err(|e| e.to_string())?;
+    chart
+        .draw_series(std::iter::once(Rectangle::new(
+            [(0.0, lo), (1.0, hi)],
+            ShapeStyle { color: BLACK.to_rgba(), filled: false, stroke_width: 1 },
+        )))
+        .map_err(|e| e.to_string())?;
+    // Ticks and labels last, over the gradient's edge.
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(label)
+        .y_label_formatter(&fmt_tick)
+        .y_labels(6)
+        .label_style((FONT, 13).into_font().color(&BLACK))
+        .axis_desc_style((FONT, 14).into_font().color(&BLACK))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(())
 }
 
 /// Draw the legend box in `la` (entries in `rows`); returns its pixel box.
@@ -303,6 +385,21 @@ where
                         Dash::Solid => vec![(0, LEGEND_SAMPLE_PX - 4)],
                         Dash::Dashed => vec![(0, 9), (15, 26)],
                         Dash::Dotted => vec![(0, 2), (6, 8), (12, 14), (18, 20), (24, 26)],
+                        Dash::Pattern { on, off } => {
+                            let (on, off) = (*on as i32, *off as i32);
+                            let span = LEGEND_SAMPLE_PX - 4;
+                            // At least two dashes in the sample: scaled down when long.
+                            let k = ((2 * (on + off)) as f64 / span as f64).max(1.0);
+                            let (on, off) = (
+                                ((on as f64 / k).round() as i32).max(1),
+                                ((off as f64 / k).round() as i32).max(1),
+                            );
+                            (0..)
+                                .map(|j| j * (on + off))
+                                .take_while(|a| *a < span)
+                                .map(|a| (a, (a + on).min(span)))
+                                .collect()
+                        }
                     };
                     for (a, b) in segs {
                         la.draw(&PathElement::new(vec![(cx + a, cy), (cx + b, cy)], st)).map_err(e)?;
@@ -372,6 +469,9 @@ where
                     Dash::Dotted => chart
                         .draw_series(DashedLineSeries::new(piece, *width + 1, 3 * *width + 3, style))
                         .map(|_| ()),
+                    Dash::Pattern { on, off } => {
+                        chart.draw_series(DashedLineSeries::new(piece, *on, *off, style)).map(|_| ())
+                    }
                 }
                 .map_err(e)?;
             }
@@ -405,6 +505,8 @@ where
             let st = color(*c).mix(*opacity).filled();
             chart.draw_series(std::iter::once(Polygon::new(pts, st))).map_err(e)?;
         }
+        // Drawn beside the chart by `draw_colorbar`.
+        Item::ColorBar { .. } => {}
         Item::Text { at, text, color: c } => {
             if contains(x, y, *at) {
                 let font = (FONT, 13).into_font().color(&color(*c));
@@ -544,5 +646,60 @@ mod tests {
         assert_eq!(fmt_tick(&0.5), "0.5");
         assert_eq!(fmt_tick(&-180.0), "−180");
         assert_eq!(fmt_tick(&1e5), "1e5");
+    }
+
+    /// A heat map's colour bar is drawn beside its plotting area (never on
+    /// it), its gradient running from the first stop (bottom) to the last (top).
+    #[test]
+    fn colour_bar_is_drawn_beside_the_plot() {
+        use crate::figure::{Figure, Panel};
+        let (red, blue) = (Rgb(255, 0, 0), Rgb(0, 0, 255));
+        let fig = Figure {
+            name: "bar".into(),
+            title: "bar".into(),
+            caption: String::new(),
+            width: 700,
+            height: 500,
+            rows: 1,
+            cols: 1,
+            panels: vec![Panel {
+                title: "map".into(),
+                x: Axis::linear("x (m)", 0.0, 1.0),
+                y: Axis::linear("y (m)", 0.0, 1.0),
+                items: vec![Item::ColorBar {
+                    label: "value (s)".into(),
+                    lo: 2.0,
+                    hi: 7.0,
+                    stops: vec![red, blue],
+                }],
+                legend: None,
+            }],
+        };
+        let (png_bytes, layout) = render_png_layout(&fig).unwrap();
+        let plot = layout[0].plot_px;
+        let dec = png::Decoder::new(std::io::Cursor::new(png_bytes));
+        let mut reader = dec.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        let px = |x: i32, y: i32| {
+            let k = (y as usize * info.width as usize + x as usize) * 3;
+            (buf[k], buf[k + 1], buf[k + 2])
+        };
+        // Rows near the bottom and the top of the plotting area, right of it.
+        let find = |y: i32, want: (u8, u8, u8)| {
+            (plot[2] + 1..info.width as i32).any(|x| {
+                let p = px(x, y);
+                (p.0 as i32 - want.0 as i32).abs() < 30 && (p.2 as i32 - want.2 as i32).abs() < 30 && p.1 < 30
+            })
+        };
+        assert!(find(plot[3] - 3, (255, 0, 0)), "no red at the bottom of the bar");
+        assert!(find(plot[1] + 3, (0, 0, 255)), "no blue at the top of the bar");
+        // Nothing of the bar inside the plotting area.
+        for y in [plot[1] + 3, plot[3] - 3] {
+            for x in plot[0] + 2..plot[2] - 1 {
+                let p = px(x, y);
+                assert!(!(p.1 < 30 && (p.0 > 200 || p.2 > 200)), "bar colour at ({x}, {y}) inside the plot");
+            }
+        }
     }
 }

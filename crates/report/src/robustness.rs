@@ -7,7 +7,7 @@
 //! ([`design::evaluate::acceptance`]), every metric computed.
 
 use crate::error::ReportError;
-use crate::figure::{Axis, Dash, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
+use crate::figure::{Axis, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
 use crate::figures::ModelLoops;
 use design::evaluate::{acceptance, ModelEvaluation};
 use design::model_set::{Param, ParamPoint};
@@ -68,85 +68,100 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
             .map(|c| c.margin)
             .fold(f64::NEG_INFINITY, f64::max)
     };
-    let panel =
-        |title: &str, value: &dyn Fn(&ModelEvaluation) -> Option<f64>, worst_is_max: bool, unit: &str| {
-            let vals: Vec<Option<f64>> =
-                cells.iter().map(|c| c.ev.as_ref().and_then(value).filter(|v| v.is_finite())).collect();
-            let finite: Vec<f64> = vals.iter().flatten().copied().collect();
-            let (lo, hi) =
-                finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-            let mut items = Vec::new();
-            for (cell, v) in cells.iter().zip(&vals) {
-                let color = match v {
-                    Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }, worst_is_max),
-                    None => Rgb(60, 60, 60),
-                };
-                items.push(Item::Area {
-                    label: None,
-                    points: vec![
-                        (cell.x - hx, cell.y - hy),
-                        (cell.x + hx, cell.y - hy),
-                        (cell.x + hx, cell.y + hy),
-                        (cell.x - hx, cell.y + hy),
-                    ],
-                    color,
-                    opacity: 1.0,
-                });
-            }
-            // Failing cells (any requirement) get a red cross.
-            let failing: Vec<(f64, f64)> =
-                cells.iter().filter(|c| c.ev.as_ref().is_none_or(|e| !e.pass)).map(|c| (c.x, c.y)).collect();
-            if !failing.is_empty() {
-                items.push(Item::Points {
-                    label: Some(format!("fails a requirement ({} cells)", failing.len())),
-                    points: failing,
-                    color: RED,
-                    shape: Shape::Cross,
-                    size: 6,
-                });
-            }
-            let worst = cells.iter().zip(&vals).filter_map(|(c, v)| v.map(|v| (c, v))).max_by(|a, b| {
-                if worst_is_max {
-                    a.1.total_cmp(&b.1)
-                } else {
-                    b.1.total_cmp(&a.1)
-                }
+    let panel = |title: &str,
+                 value: &dyn Fn(&ModelEvaluation) -> Option<f64>,
+                 worst_is_max: bool,
+                 unit: &str,
+                 bar_label: &str| {
+        let vals: Vec<Option<f64>> =
+            cells.iter().map(|c| c.ev.as_ref().and_then(value).filter(|v| v.is_finite())).collect();
+        let finite: Vec<f64> = vals.iter().flatten().copied().collect();
+        let (lo, hi) =
+            finite.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
+        let mut items = Vec::new();
+        for (cell, v) in cells.iter().zip(&vals) {
+            let color = match v {
+                Some(v) => ramp(if hi > lo { (v - lo) / (hi - lo) } else { 0.5 }, worst_is_max),
+                None => Rgb(60, 60, 60),
+            };
+            items.push(Item::Area {
+                label: None,
+                points: vec![
+                    (cell.x - hx, cell.y - hy),
+                    (cell.x + hx, cell.y - hy),
+                    (cell.x + hx, cell.y + hy),
+                    (cell.x - hx, cell.y + hy),
+                ],
+                color,
+                opacity: 1.0,
             });
-            if let Some((cell, v)) = worst {
-                items.push(Item::Points {
-                    label: Some(format!(
-                        "worst {} {unit} at ({}, {})",
-                        crate::table::fmt_sig(v, 4),
-                        crate::table::fmt_sig(cell.x, 4),
-                        crate::table::fmt_sig(cell.y, 4)
-                    )),
-                    points: vec![(cell.x, cell.y)],
-                    color: BLACK,
-                    shape: Shape::Circle,
-                    size: 9,
-                });
+        }
+        // Failing cells (any requirement) get a red cross.
+        let failing: Vec<(f64, f64)> =
+            cells.iter().filter(|c| c.ev.as_ref().is_none_or(|e| !e.pass)).map(|c| (c.x, c.y)).collect();
+        if !failing.is_empty() {
+            items.push(Item::Points {
+                label: Some(format!("fails a requirement ({} cells)", failing.len())),
+                points: failing,
+                color: RED,
+                shape: Shape::Cross,
+                size: 6,
+            });
+        }
+        let worst = cells.iter().zip(&vals).filter_map(|(c, v)| v.map(|v| (c, v))).max_by(|a, b| {
+            if worst_is_max {
+                a.1.total_cmp(&b.1)
+            } else {
+                b.1.total_cmp(&a.1)
             }
-            items.push(Item::Text {
-                at: (dx.interval.from, dy.interval.to + 1.9 * hy),
-                text: format!(
-                    "{} {unit} (light) … {} {unit} (dark)",
-                    crate::table::fmt_sig(if worst_is_max { lo } else { hi }, 4),
-                    crate::table::fmt_sig(if worst_is_max { hi } else { lo }, 4)
-                ),
+        });
+        if let Some((cell, v)) = worst {
+            items.push(Item::Points {
+                label: Some(format!(
+                    "worst {} {unit} at ({}, {})",
+                    crate::table::fmt_sig(v, 4),
+                    crate::table::fmt_sig(cell.x, 4),
+                    crate::table::fmt_sig(cell.y, 4)
+                )),
+                points: vec![(cell.x, cell.y)],
                 color: BLACK,
+                shape: Shape::Circle,
+                size: 9,
             });
-            Panel {
-                title: title.to_string(),
-                x: Axis::linear(label(dx.param), dx.interval.from - hx, dx.interval.to + hx),
-                y: Axis::linear(label(dy.param), dy.interval.from - hy, dy.interval.to + 3.0 * hy),
-                items,
-                legend: Some(LegendAt::Below),
-            }
-        };
+        }
+        // The colour bar: the ramp from the smallest to the largest value.
+        if lo <= hi {
+            items.push(Item::ColorBar {
+                label: bar_label.to_string(),
+                lo,
+                hi,
+                stops: (0..=16).map(|j| ramp(j as f64 / 16.0, worst_is_max)).collect(),
+            });
+        }
+        Panel {
+            title: title.to_string(),
+            x: Axis::linear(label(dx.param), dx.interval.from - hx, dx.interval.to + hx),
+            y: Axis::linear(label(dy.param), dy.interval.from - hy, dy.interval.to + hy),
+            items,
+            legend: Some(LegendAt::Below),
+        }
+    };
     let panels = vec![
-        panel("smallest normalized slack to a bound (< 0: fails)", &|e| Some(slack(e)), false, ""),
-        panel("reference 2 % settling time", &|e| e.settling_time_s, true, "s"),
-        panel("load-disturbance settling time", &|e| e.disturbance_settling_s, true, "s"),
+        panel(
+            "smallest normalized slack to a bound (< 0: fails)",
+            &|e| Some(slack(e)),
+            false,
+            "",
+            "normalized slack (dimensionless)",
+        ),
+        panel("reference 2 % settling time", &|e| e.settling_time_s, true, "s", "settling time (s)"),
+        panel(
+            "load-disturbance settling time",
+            &|e| e.disturbance_settling_s,
+            true,
+            "s",
+            "disturbance settling time (s)",
+        ),
     ];
     Ok(Some(Figure {
         name: "box".into(),
@@ -155,12 +170,13 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
             "Every requirement recomputed on a {HEAT_GRID} × {HEAT_GRID} grid over the box ({} × {}): the \
              smallest normalized distance of any requirement to its bound (negative where one fails, red \
              crosses), the closed-loop reference 2 % settling time and the settling time of the link angle \
-             after a load-torque step (to {} % of its peak). Darker is worse; the worst cell is circled.",
+             after a load-torque step (to {} % of its peak). Darker is worse (the colour bar beside each map gives \
+             the values); the worst cell is circled; dark grey: a cell whose value could not be computed.",
             label(dx.param),
             label(dy.param),
             crate::table::fmt_sig(req.disturbance_band_pct, 3)
         ),
-        width: 1500,
+        width: 1800,
         height: 560,
         rows: 1,
         cols: 3,
@@ -169,15 +185,21 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
 }
 
 /// The load-disturbance response y = G/(1 + C·G) to a unit torque step, for
-/// the models shown, over `horizon_s` (long enough to see the ringing).
+/// the models shown, over `horizon_s` (long enough to see the ringing),
+/// drawn in the order `order` of positions in `loops`
+/// ([`crate::figures::worst_last`]: the least robust last, on top; the
+/// positions it misses first), each with its own dash pattern.
 pub fn disturbance(
     c: &TransferFunction,
     loops: &[ModelLoops],
+    order: &[usize],
     horizon_s: f64,
 ) -> Result<Figure, ReportError> {
     let mut items = Vec::new();
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
-    for m in loops {
+    let mut seq: Vec<usize> = (0..loops.len()).filter(|i| !order.contains(i)).collect();
+    seq.extend(order.iter().cloned().filter(|&i| i < loops.len()));
+    for (rank, m) in seq.into_iter().map(|i| &loops[i]).enumerate() {
         let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))?;
         let r = crate::figures::bounded_step_response(&gd, horizon_s, 3000)?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
@@ -191,7 +213,7 @@ pub fn disturbance(
             label: Some(m.label.clone()),
             points: pts,
             color: crate::figure::model_color(m.index),
-            dash: Dash::Solid,
+            dash: crate::figure::model_dash(rank),
             width: 2,
         });
     }
@@ -201,7 +223,10 @@ pub fn disturbance(
         title: "Load-torque disturbance: link angle after a 1 N·m step at the motor".into(),
         caption: format!(
             "The link angle y = G/(1 + C·G) after a unit step of torque at the plant input, linear model, \
-             over {} s: how far a load pushes the arm and how long it rings.",
+             over {} s: how far a load pushes the arm and how long it rings. Drawn from the most to the least \
+             robust model (balanced disk margin α of the loop; the least robust last, on top, and last in the \
+             legend), the first solid and each later one with its own dash pattern, so that responses that \
+             coincide all show.",
             crate::table::fmt_sig(horizon_s, 3)
         ),
         width: 1100,
