@@ -1612,4 +1612,28 @@ mod tests {
         let dist = crate::robustness::disturbance(&c, &loops, &worst_last(&cmp, &loops), 30.0).unwrap();
         check(&dist.panels[0].items);
     }
+
+    /// The winding of the indented contour agrees with the Nyquist theorem
+    /// (N = Z − P, Z and P counted exactly) for the default design over its
+    /// box, and for the loop with its gain raised ×20 (unstable, Z = 2).
+    #[test]
+    fn curve_winding_agrees_with_z_minus_p_over_the_box() {
+        let mut unstable = 0;
+        for k in [10.0, 19.0, 28.0, 37.0, 46.0, 55.0] {
+            for m in [0.3, 0.6, 0.9, 1.2] {
+                let rf = default_design(&[(k, m)]);
+                let l = loops_of(&rf).remove(0).l;
+                for l in [l.clone(), l.scale(20.0).unwrap()] {
+                    let cl = plant::closed_loop(&l).unwrap();
+                    if cl.pole_count.axis > 0 {
+                        continue;
+                    }
+                    let n = cl.pole_count.rhp as i64 - cl.open_loop_rhp_poles as i64;
+                    unstable += usize::from(n > 0);
+                    assert_eq!(curve_encirclements(&l).unwrap(), Some(n), "k={k} M={m}");
+                }
+            }
+        }
+        assert!(unstable > 0, "no unstable loop was checked");
+    }
 }
