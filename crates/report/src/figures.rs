@@ -682,7 +682,7 @@ fn nyquist_contour(l: &TransferFunction) -> Result<Contour, PlantError> {
 /// read: an improper loop, 1 + L (numerically) zero or not finite on the
 /// path, a step that does not resolve, or a total winding that is not
 /// within 0.05 turn of an integer.
-fn curve_encirclements(l: &TransferFunction) -> Result<Option<i64>, PlantError> {
+pub fn curve_encirclements(l: &TransferFunction) -> Result<Option<i64>, PlantError> {
     if !l.is_proper() {
         return Ok(None);
     }
