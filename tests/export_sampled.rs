@@ -11,7 +11,10 @@
 //! - `flexloop export --format json` prints those margins wherever it
 //!   prints anything; where the f64 second-order sections cannot reproduce
 //!   the controller it refuses in one line naming --ts, its value and the
-//!   smallest accurate sample time, and that sample time is accepted.
+//!   smallest accurate sample time, and that sample time is accepted (the
+//!   fixtures have no computation delay: the results say `delay_samples = 0`).
+//!   The suggestion is one deterministic rule: the same on every call,
+//!   accepted, and anything below it refused.
 //! - The coefficients themselves: the f64 sections reproduce the exact
 //!   discretization to the reported accuracy, which grows like 1/Ts².
 
@@ -183,7 +186,7 @@ fn export_prints_reference_margins_or_refuses_naming_the_smallest_ts() {
                 "format": "flexloop-design-result", "version": 1, "structure": "pid2", "formula": "",
                 "parameters": [], "controller": {"structure": "pid2", "num": case["controller"]["num"], "den": case["controller"]["den"]},
                 "plant": {"type": "transfer_function", "num": case["plant"]["num"], "den": case["plant"]["den"]},
-                "requirements": {}, "objective": "settling_time",
+                "requirements": {"delay_samples": 0}, "objective": "settling_time",
                 "models": [{"label": "k=31", "plant": case["plant"]}], "certified": false
             });
             std::fs::write(&file, r.to_string()).unwrap();
@@ -199,7 +202,8 @@ fn export_prints_reference_margins_or_refuses_naming_the_smallest_ts() {
         }
         let o = flexloop(&args);
         let err = String::from_utf8_lossy(&o.stderr).into_owned();
-        if o.status.success() {
+        // Exit 3: printed, with a sampled loop failing the specification.
+        if matches!(o.status.code(), Some(0 | 3)) {
             printed += 1;
             let v: Value = serde_json::from_slice(&o.stdout).unwrap();
             bad.extend(compare(
@@ -238,7 +242,7 @@ fn export_prints_reference_margins_or_refuses_naming_the_smallest_ts() {
             args.extend(["--prewarp", w.as_str()]);
         }
         let o = flexloop(&args);
-        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(matches!(o.status.code(), Some(0 | 3)), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
     }
     println!(
         "{printed} printed, {refused} refused, suggestions {:?}",
@@ -266,5 +270,44 @@ fn section_coefficient_error_grows_like_one_over_ts_squared() {
         let model = f64::EPSILON / (0.327 * ts * ts);
         println!("Ts {ts:e}: sections off by {e:.2e}, ε/(|z₁z₂|Ts²) = {model:.2e}");
         assert!(e <= 2.0 * model && e >= 1e-3 * model, "{ts}: {e} vs {model}");
+    }
+}
+
+/// The smallest --ts named in a refusal.
+fn suggested_ts(err: &str) -> f64 {
+    err.split("use --ts ≥ ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no smallest --ts in {err}"))
+}
+
+#[test]
+fn smallest_accepted_ts_is_one_deterministic_rule() {
+    // The default design at small sample times: python and matlab print the
+    // expanded num/den in z, which fail first (about 5e-5 s), c the sections.
+    let result = paper_robust_result();
+    for fmt in ["python", "matlab", "c"] {
+        let asked = ["1e-9", "1e-8", "1e-7", "5e-7", "1e-6", "5e-6", "2e-5", "5e-5"];
+        let mut seen = Vec::new();
+        for ts in asked.iter().chain(&asked) {
+            let (code, _, err) = export_run(&result, fmt, ts);
+            if code == Some(2) {
+                seen.push(suggested_ts(&err));
+            }
+        }
+        assert!(!seen.is_empty(), "{fmt}: nothing refused");
+        let t = seen[0];
+        assert!(seen.iter().all(|&s| s == t), "{fmt}: suggestions move: {seen:?}");
+        // The suggestion itself is accepted, just below it is refused naming it again.
+        let (code, _, err) = export_run(&result, fmt, &format!("{t:e}"));
+        assert!(matches!(code, Some(0 | 3)), "{fmt} --ts {t:e}: {err}");
+        for f in [0.99, 0.999] {
+            let below = format!("{:e}", t * f);
+            let (code, _, err) = export_run(&result, fmt, &below);
+            assert_eq!(code, Some(2), "{fmt} --ts {below} accepted below the suggested {t:e}");
+            assert_eq!(suggested_ts(&err), t, "{fmt} --ts {below}: {err}");
+        }
+        println!("{fmt}: smallest --ts {t:e} s");
     }
 }

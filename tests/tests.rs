@@ -8,6 +8,7 @@ mod cli;
 mod compare_cli;
 mod exact_decisions;
 mod export_c;
+mod export_cli_contract;
 mod export_octave;
 mod export_python;
 mod export_sampled;

@@ -93,7 +93,8 @@ pub fn model_for(models: &[(&str, Vec<f64>, Vec<f64>)], ts: Option<f64>) -> expo
     export::ExportModel::build(&r, "result.json", s).unwrap()
 }
 
-/// `flexloop export RESULT --format F --ts TS --out OUT`, asserting it succeeds.
+/// `flexloop export RESULT --format F --ts TS --out OUT`, asserting it wrote
+/// OUT: exit 0, or 3 when a sampled loop fails the design's specification.
 pub fn export_with_ts(result: &Path, format: &str, ts: f64, out: &Path) {
     let o = flexloop(&[
         "export",
@@ -105,7 +106,7 @@ pub fn export_with_ts(result: &Path, format: &str, ts: f64, out: &Path) {
         "--out",
         out.to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(matches!(o.status.code(), Some(0 | 3)) && out.exists(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
 /// True when `cmd args` runs and exits 0.
@@ -190,4 +191,22 @@ pub fn compare_steps(out: &str, m: &export::ExportModel, time_rel: f64) -> f64 {
         assert!(pk < 1e-5, "{} peak {} vs {:?}", x.label, p["Peak"], s.peak);
     }
     worst
+}
+
+/// The default design's result (`flexloop design` on designs/paper-robust.toml,
+/// seed 1), trimmed to what export and report read plus each model's
+/// `sampled` summary: the sampled margins the design's own certification
+/// table prints (1 ms, one sample of computation delay).
+pub fn paper_robust_result() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/reference/paper_robust_result.json")
+}
+
+/// `flexloop export RESULT --format F --ts TS` with stdout, stderr and the exit code.
+pub fn export_run(result: &Path, format: &str, ts: &str) -> (Option<i32>, String, String) {
+    let o = flexloop(&["export", result.to_str().unwrap(), "--format", format, "--ts", ts]);
+    (
+        o.status.code(),
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
 }

@@ -108,7 +108,8 @@ pub struct DesignArgs {
     /// Overwrite an existing output file.
     #[arg(long)]
     pub force: bool,
-    /// Print the result JSON on stdout instead of the text report.
+    /// Print the result JSON on stdout instead of the text report (the result file is still
+    /// written, to --out or flexloop-result.json, and its path named on stderr).
     #[arg(long)]
     pub json: bool,
     /// Also print every requirement on every scenario (not only the worst case of each).
@@ -140,7 +141,10 @@ pub struct ExportArgs {
     /// Overwrite an existing --out file.
     #[arg(long)]
     pub force: bool,
-    /// Sample time of the discrete controller, seconds (required for --format c).
+    /// Sample time of the discrete controller, seconds (required for --format c). The sampled
+    /// loops (controller by --method, plant by ZOH, the specification's delay_samples of
+    /// computation delay) are checked against the design's specification: when one fails, the
+    /// output is still written and the exit code is 3.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub ts: Option<f64>,
     /// Discretization of the controller (the plant is always sampled by ZOH).
@@ -175,7 +179,8 @@ pub struct ReportArgs {
     /// Replace an existing DIR.
     #[arg(long)]
     pub force: bool,
-    /// Motor torque limit of the nonlinear arm when the result's plant has none, N·m.
+    /// Motor torque limit of the nonlinear arm runs, N·m: used when the result's plant has none,
+    /// and replacing the plant's own limit when it has one (the report says so).
     #[arg(long, value_name = "NM", allow_hyphen_values = true)]
     pub torque_limit: Option<f64>,
     /// Reference step of the nonlinear run, rad (default: the requirements' torque_step_rad).

@@ -46,6 +46,8 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     files::write_atomic(&out, json.as_bytes(), force)?;
     if a.json {
         crate::outln!("{json}");
+        // On stderr: stdout is the JSON alone.
+        crate::err_line(format_args!("result written to {}", out.display()));
     } else {
         print_report(&result, &file, a.verbose);
         crate::outln!();

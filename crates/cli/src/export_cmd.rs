@@ -2,7 +2,9 @@
 //! in another tool's language (see the `export` crate). The output is written
 //! whole or not at all; without `--out` it goes to standard output. For
 //! `--format c` with `--out`, the sampled-vs-continuous margin table is also
-//! printed on standard output (it is in the header comment as well).
+//! printed on standard output (it is in the header comment as well). With
+//! `--ts`, when a sampled loop fails the design's specification the output
+//! is still written and the exit code is 3.
 
 use crate::args::ExportArgs;
 use crate::files;
@@ -51,6 +53,21 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
             }
         }
         None => crate::out!("{out}"),
+    }
+    // The output is written; a sampled loop that loses the specification
+    // is still a failure a CI job must see (exit 3, as design and certify).
+    let failing = model.sampled_failing();
+    if let (false, Some(d)) = (failing.is_empty(), &model.discrete) {
+        return Err(CliError {
+            message: format!(
+                "specification not met: {} of {} sampled loops fail the design's specification at --ts {} s ({}); the export was written",
+                failing.len(),
+                model.models.len(),
+                design::result_file::fmt_input(d.sampling.ts_s),
+                failing.join(", ")
+            ),
+            code: crate::EXIT_INFEASIBLE,
+        });
     }
     Ok(())
 }

@@ -26,10 +26,28 @@ pub fn run(a: &ReportArgs) -> Result<(), CliError> {
         }
     }
     check_target(&a.out, a.force)?;
-    let result = read_result(&a.result)?;
+    let mut result = read_result(&a.result)?;
     // Full model parameters (`models[i].physical`), where the file carries them.
-    let physical =
+    let mut physical =
         std::fs::read_to_string(&a.result).map(|t| report::physical_from_json(&t)).unwrap_or_default();
+    // --torque-limit is what the nonlinear runs use: it replaces a limit the
+    // plant has (a what-if on the motor), and the report says so.
+    let mut replaced: Vec<f64> = Vec::new();
+    if let Some(t) = a.torque_limit {
+        let mut set = |l: &mut Option<f64>| {
+            if let Some(old) = l.replace(t) {
+                if old != t && !replaced.contains(&old) {
+                    replaced.push(old);
+                }
+            }
+        };
+        if let design::model_set::PlantSpec::FlexibleJoint(fj) = &mut result.plant {
+            set(&mut fj.torque_limit_nm);
+        }
+        for p in physical.iter_mut().flatten() {
+            set(&mut p.arm.torque_limit_nm);
+        }
+    }
     let opts = report::ReportOptions { torque_limit_nm: a.torque_limit, step_rad: a.step_rad, physical };
     let source = a.result.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let rep = report::build(&result, &source, &opts)
@@ -38,6 +56,14 @@ pub fn run(a: &ReportArgs) -> Result<(), CliError> {
     crate::outln!("report written to {}", a.out.display());
     for f in &rep.files {
         crate::outln!("  {}", f.name);
+    }
+    if let (Some(t), false) = (a.torque_limit, replaced.is_empty()) {
+        let old: Vec<String> = replaced.iter().map(|v| format!("{} N·m", plant::fmt_g(*v))).collect();
+        crate::outln!(
+            "note: --torque-limit {} N·m replaces the plant's motor torque limit {} in the nonlinear runs",
+            plant::fmt_g(t),
+            old.join(", ")
+        );
     }
     for run in &rep.runs {
         if let Some(n) = &run.note {

@@ -61,7 +61,8 @@ pub struct ModelExport {
     pub plant: TransferFunction,
     /// Margins of the continuous loop `C·G`.
     pub continuous: Margins,
-    /// Margins of the sampled loop `Cd·Gd` (with a sampling).
+    /// Margins of the sampled loop `Cd·Gd·z⁻ᵈ` (with a sampling; d the
+    /// specification's computation delay, [`ExportModel::delay_samples`]).
     pub sampled: Option<SampledMargins>,
     /// Margins of the sampled loop with the controller's section coefficients
     /// rounded to single precision (what a `float` build really implements).
@@ -166,6 +167,10 @@ pub struct ExportModel {
     pub required_gain_margin_db: f64,
     /// The design's required |PM| at every gain crossover, degrees.
     pub required_phase_margin_deg: f64,
+    /// Computation delay of the sampled loop, whole samples: the
+    /// specification's `delay_samples` (the sampled loops are
+    /// `Cd·ZOH(G)·z⁻ᵈ`, the loop the design's acceptance checks).
+    pub delay_samples: u32,
     /// Whether the plant is the flexible-joint arm (the controller maps link
     /// angle in rad to motor torque in N·m, which gives the gains their units).
     pub arm: bool,
@@ -199,6 +204,26 @@ pub fn precision_check_samples(ts_s: f64) -> usize {
 }
 
 impl ExportModel {
+    /// The labels of the models whose sampled loop fails the design's
+    /// specification (closed loop stable, GM and PM at every crossover,
+    /// [`render::spec_failures`]); empty without a sample time.
+    pub fn sampled_failing(&self) -> Vec<&str> {
+        self.models
+            .iter()
+            .filter(|x| {
+                x.sampled.as_ref().is_some_and(|sm| {
+                    !render::spec_failures(
+                        &sm.margins,
+                        self.required_gain_margin_db,
+                        self.required_phase_margin_deg,
+                    )
+                    .is_empty()
+                })
+            })
+            .map(|x| x.label.as_str())
+            .collect()
+    }
+
     /// Build from a result file. A sample time must be finite, positive, at
     /// most `π/ω_max` (see [`sampled::max_sample_time`]) and large enough
     /// for the second-order sections to be accurate ([`CoefficientAccuracy`]);
@@ -228,6 +253,7 @@ impl ExportModel {
         let certified = design::evaluate::certify(&controller, &tfs, &result.requirements, result.objective)
             .map(|c| c.certified)
             .unwrap_or(false);
+        let delay_samples = result.requirements.delay_samples;
         let mut models = Vec::new();
         for (label, g) in plants {
             let l = controller.series(&g);
@@ -241,7 +267,13 @@ impl ExportModel {
                     let at = |what: &str, e: &dyn std::fmt::Display| {
                         res(format!("{label}: sampled with --ts {} s: {what}: {e}", fmt_input(ts)))
                     };
-                    let gd = zoh_w(&g, ts).map_err(|e| at("ZOH", &e))?;
+                    // The plant by ZOH with the specification's computation
+                    // delay z⁻ᵈ, formed as the design's acceptance forms it
+                    // (design::evaluate::PreparedPlant), so that with Tustin the
+                    // loop is the one the design certified.
+                    let gd = zoh_w(&g, ts)
+                        .map_err(|e| at("ZOH", &e))?
+                        .series(&sampled::delay_w(delay_samples, ts));
                     let sm = |cw: &WTf| {
                         sampled::sampled_margins(&cw.series(&gd)).map_err(|e| at("sampled margins", &e))
                     };
@@ -264,6 +296,7 @@ impl ExportModel {
             discrete,
             required_gain_margin_db: result.requirements.gain_margin_db,
             required_phase_margin_deg: result.requirements.phase_margin_deg,
+            delay_samples,
             arm: matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_)),
         })
     }
@@ -309,15 +342,32 @@ fn discretize_controller(
     let roots = root_frequencies(controller, plants).map_err(roots_err)?;
     let at = |e: plant::PlantError| ExportError::Result(format!("controller: sampled with --ts {ts} s: {e}"));
     let need = |a: &CoefficientAccuracy| a.sos_ok() && (!s.polynomials || a.tf_ok());
+    // One rule, the same on every call: the smallest accepted sample time is
+    // a function of the controller, plants, method and format alone
+    // ([`smallest_accurate_ts`]); a --ts below it is refused even when the
+    // check at that --ts alone happens to pass.
+    let limit = smallest_accurate_ts(controller, s, &roots, hi, need);
+    let above_limit = limit.is_some_and(|t| s.ts_s >= t);
     let (controller_d, sos, accuracy) = match check_coefficients(controller, s, &roots) {
-        Ok((cd, sos, a)) if need(&a) => (cd, sos, a),
+        Ok((cd, sos, a)) if need(&a) && above_limit => (cd, sos, a),
         checked => {
-            let limit = smallest_accurate_ts(controller, s, &roots, s.ts_s, hi, need);
             let (what, alternative) = match (&checked, limit) {
                 (Err(e), None) => return Err(at(e.clone())),
                 (Err(e), Some(_)) => {
                     (format!("the discretized controller cannot be formed in double precision ({e})"), "")
                 }
+                (Ok((_, _, a)), Some(t)) if need(a) => (
+                    format!(
+                        "it is below {} s, the smallest sample time at which the printed double-precision coefficients reproduce the discretized controller to {COEFFICIENT_TOLERANCE:e} (checked at it and up to twice it; here the worst relative deviation is {})",
+                        fmt_ts(t),
+                        fmt_rel_error(if s.polynomials { a.sos_max_rel_error.max(a.tf_max_rel_error) } else { a.sos_max_rel_error })
+                    ),
+                    "",
+                ),
+                (Ok((_, _, a)), None) if need(a) => (
+                    "the printed double-precision coefficients are accurate at this --ts but not reliably so (at the limit π/ω_max they are not)".to_string(),
+                    "",
+                ),
                 (Ok((_, _, a)), _) if !a.sos_ok() => (
                     format!(
                         "in double precision the second-order sections reproduce the discretized controller only to {} (relative, worst at {} rad/s; {COEFFICIENT_TOLERANCE:e} needed)",
@@ -351,6 +401,10 @@ fn discretize_controller(
             }
             let slowest = slowest_rad_s(controller).map_err(roots_err)?;
             let advice = match limit {
+                Some(t) if s.ts_s >= t => format!(
+                    "the smallest accurate --ts is {} s, but not every sample time above it is accurate: use a somewhat larger one{alternative}",
+                    fmt_ts(t)
+                ),
                 Some(t) => format!("use --ts ≥ {} s{alternative}", fmt_ts(t)),
                 None => {
                     format!("no sample time up to the limit {} s is accurate enough{alternative}", fmt_g(hi))
@@ -439,45 +493,72 @@ fn check_coefficients(
     Ok((cd, sos, accuracy))
 }
 
-/// The smallest sample time in `(lo, hi]` at which `ok` holds (log-bisection
-/// on [`check_coefficients`], rounded up to 2 significant digits and checked
-/// once more); None when even `hi` fails.
+/// The candidate sample times of [`smallest_accurate_ts`]: every decimal of
+/// two significant digits, index `i` ↦ `(10 + i mod 90)/10 · 10^(i div 90)`,
+/// as the f64 nearest that decimal (what `--ts` parses the printed
+/// suggestion to, so that the suggestion itself is accepted).
+fn ts_candidate(i: i64) -> f64 {
+    let (e, m) = (i.div_euclid(90), 10 + i.rem_euclid(90));
+    format!("{}.{}e{}", m / 10, m % 10, e).parse().unwrap_or(f64::NAN)
+}
+
+/// The index of the largest candidate ≤ `t` (t finite and positive).
+fn ts_candidate_floor(t: f64) -> i64 {
+    let e = t.log10().floor() as i64;
+    let mut i = e * 90 + ((t / 10f64.powi(e as i32) * 10.0).floor() as i64 - 10).clamp(0, 89);
+    while ts_candidate(i) > t {
+        i -= 1;
+    }
+    while ts_candidate(i + 1) <= t {
+        i += 1;
+    }
+    i
+}
+
+/// The smallest sample time an export accepts, a deterministic function of
+/// the controller, the plants' root frequencies, the method, the format
+/// (`ok`) and the upper limit `hi` — not of the `--ts` asked for: the
+/// smallest two-significant-digit candidate ([`ts_candidate`]) at which the
+/// check `ok` ([`check_coefficients`]) holds at it and at 1.25, 1.6 and 2
+/// times it (just above the boundary the error is rounding noise), found by
+/// bisection over the fixed candidate grid between the underflow bound
+/// |s·Ts| = 1e-30 and `hi`. When no candidate up to `hi` qualifies, `hi`
+/// itself if it passes, else None.
 fn smallest_accurate_ts(
     controller: &TransferFunction,
     s: Sampling,
     roots: &[f64],
-    lo: f64,
     hi: f64,
     ok: impl Fn(&CoefficientAccuracy) -> bool,
 ) -> Option<f64> {
     let good = |t: f64| matches!(check_coefficients(controller, Sampling { ts_s: t, ..s }, roots), Ok((_, _, a)) if ok(&a));
-    if !good(hi) {
+    if !(hi.is_finite() && hi > 0.0) {
         return None;
     }
-    let (mut a, mut b) = (lo.max(hi * 1e-300).ln(), hi.ln());
-    for _ in 0..60 {
-        let m = 0.5 * (a + b);
-        if good(m.exp()) {
-            b = m;
+    let robust = |i: i64| {
+        let t = ts_candidate(i);
+        t <= hi && [1.0, 1.25, 1.6, 2.0].iter().all(|&f| good((t * f).min(hi)))
+    };
+    let slowest = slowest_rad_s(controller).ok()?;
+    let floor = if slowest.is_finite() { (1e-30 / slowest).max(hi * 1e-300) } else { hi * 1e-300 };
+    let mut top = ts_candidate_floor(hi);
+    if !robust(top) {
+        return good(hi).then_some(hi);
+    }
+    let mut bottom = ts_candidate_floor(floor.max(f64::MIN_POSITIVE));
+    if robust(bottom) {
+        return Some(ts_candidate(bottom));
+    }
+    // robust(top), !robust(bottom)
+    while top - bottom > 1 {
+        let mid = bottom + (top - bottom) / 2;
+        if robust(mid) {
+            top = mid;
         } else {
-            a = m;
-        }
-        if b - a < 1e-3 {
-            break;
+            bottom = mid;
         }
     }
-    // Round up to 2 significant digits, and step up until it and sample times up to
-    // twice it pass too: just above the boundary the error is rounding noise.
-    let mut t = b.exp();
-    for _ in 0..40 {
-        let e = 10f64.powi(t.log10().floor() as i32 - 1);
-        let r = ((t / e).ceil() * e).min(hi);
-        if [1.0, 1.25, 1.6, 2.0].iter().all(|&f| good((r * f).min(hi))) {
-            return Some(r);
-        }
-        t = r * 1.1;
-    }
-    Some(hi)
+    Some(ts_candidate(top))
 }
 
 /// A suggested sample time: 2 significant digits (`2.3e-6`).

@@ -5,7 +5,8 @@
 //! phase-crossover frequency of Gm, Wcp the gain-crossover frequency of Pm)
 //! and one line `LABEL stepinfo: RiseTime=… SettlingTime=… Overshoot=…
 //! Peak=… PeakTime=…` of the closed loop `feedback(C*G, 1)`; with a sample
-//! time also `LABEL sampled margin: …` for `Cd * c2d(G, Ts, 'zoh')`.
+//! time also `LABEL sampled margin: …` for `Cd * c2d(G, Ts, 'zoh') * z^-delay_samples` (the specification's
+//! computation delay).
 //!
 //! The margins are computed by the script, not by `margin`: Octave's
 //! `margin` returns Gm = Inf, Pm = 180, Wcg = NaN on these undamped loops and
@@ -116,6 +117,11 @@ pub fn render(m: &ExportModel) -> String {
         let _ = writeln!(s, "Ts = {};", lit(d.sampling.ts_s));
         let _ = writeln!(
             s,
+            "% Computation delay of the implementation, samples (the specification's delay_samples)."
+        );
+        let _ = writeln!(s, "delay_samples = {};", m.delay_samples);
+        let _ = writeln!(
+            s,
             "Cd = tf([{}], [{}], Ts);",
             lits(tf.num().coeffs(), ", "),
             lits(tf.den().coeffs(), ", ")
@@ -133,13 +139,13 @@ pub fn render(m: &ExportModel) -> String {
         s.push_str(
             "  [A, B, Cs, Ds] = ssdata(c2d(ss(G), Ts, 'zoh'));\n  [nc, dc] = tfdata(Cd, 'v');\n  nA = size(A, 1);\n",
         );
-        s.push_str("  Ldf = @(w) polyval(nc, exp(1j * w * Ts)) / polyval(dc, exp(1j * w * Ts)) * (Cs * ((exp(1j * w * Ts) * eye(nA) - A) \\ B) + Ds);\n");
+        s.push_str("  Ldf = @(w) polyval(nc, exp(1j * w * Ts)) / polyval(dc, exp(1j * w * Ts)) * (Cs * ((exp(1j * w * Ts) * eye(nA) - A) \\ B) + Ds) * exp(-1j * w * Ts * delay_samples);\n");
         s.push_str("  wlo = 1e-4 / Ts; whi = pi / Ts * (1 - 1e-9);\n");
         // The grid through the eigenvalues of A (vectorized); fzero refines with the exact solve.
         s.push_str("  [V, E] = eig(A); lam = diag(E); cv = Cs * V; vb = V \\ B;\n");
         s.push_str(&margin_block(
             "Ldf",
-            "zz = exp(1j * w * Ts); h = polyval(nc, zz) ./ polyval(dc, zz) .* (sum((cv.' .* vb) ./ (zz - lam), 1) + Ds);",
+            "zz = exp(1j * w * Ts); h = polyval(nc, zz) ./ polyval(dc, zz) .* (sum((cv.' .* vb) ./ (zz - lam), 1) + Ds) .* zz .^ (-delay_samples);",
             "sampled margin",
         ));
     }

@@ -3,7 +3,8 @@
 //! `LABEL margin: Gm_dB=… Pm_deg=… Wcg_rad_s=… Wcp_rad_s=…` (Wcg: phase-crossover
 //! frequency of Gm, Wcp: gain-crossover frequency of Pm) and `LABEL stepinfo: …`
 //! of `control.feedback(C*G, 1)`; with a sample time also `LABEL sampled
-//! margin: …` for `Cd * control.sample_system(G, Ts, 'zoh')`.
+//! margin: …` for `Cd * control.sample_system(G, Ts, 'zoh') * z^-delay_samples`
+//! (the specification's computation delay).
 //!
 //! The margins are computed by the script itself, not by
 //! `control.stability_margins`, which is wrong on these loops (it takes the
@@ -100,6 +101,11 @@ pub fn render(m: &ExportModel) -> String {
         let _ = writeln!(s, "Ts = {}", lit(d.sampling.ts_s));
         let _ = writeln!(
             s,
+            "# Computation delay of the implementation, samples (the specification's delay_samples)."
+        );
+        let _ = writeln!(s, "delay_samples = {}", m.delay_samples);
+        let _ = writeln!(
+            s,
             "Cd = control.tf([{}], [{}], Ts)",
             lits(tf.num().coeffs(), ", "),
             lits(tf.den().coeffs(), ", ")
@@ -110,7 +116,7 @@ pub fn render(m: &ExportModel) -> String {
     if m.discrete.is_some() {
         s.push_str(
             r#"    Gd = control.sample_system(control.ss(G), Ts, "zoh")
-    Ld = lambda w: Cd(np.exp(1j * w * Ts)) * Gd(np.exp(1j * w * Ts))
+    Ld = lambda w: Cd(np.exp(1j * w * Ts)) * Gd(np.exp(1j * w * Ts)) * np.exp(-1j * w * Ts * delay_samples)
     gm, pm, wpc, wgc = margins(Ld, 1e-4 / Ts, math.pi / Ts * (1 - 1e-9))
     print("%s sampled margin: Gm_dB=%.17g Pm_deg=%.17g Wcg_rad_s=%.17g Wcp_rad_s=%.17g" % (label, gm, pm, wpc, wgc))
 "#,

@@ -40,9 +40,10 @@ pub fn sampled_table(m: &ExportModel) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "Sampled loop, Ts = {} s: plant ZOH, controller {} (limit π/ω_max = {} s, ω_max = {} rad/s in the {}):",
+        "Sampled loop, Ts = {} s: plant ZOH, controller {}, {} sample(s) of computation delay (the specification's delay_samples) (limit π/ω_max = {} s, ω_max = {} rad/s in the {}):",
         fmt_g(d.sampling.ts_s),
         d.sampling.method,
+        m.delay_samples,
         fmt_g(d.ts_max_s),
         fmt_g(d.fastest_rad_s),
         d.fastest_in
