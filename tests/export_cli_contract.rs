@@ -79,7 +79,12 @@ fn design_json_names_the_result_file_on_stderr() {
     // stdout is the JSON alone; stderr says where the file went.
     let v: serde_json::Value = serde_json::from_str(&stdout).expect("stdout is the result JSON");
     assert_eq!(v["format"], "flexloop-design-result");
-    assert!(stderr.contains("result written to flexloop-result.json"), "{stderr}");
+    // One line: "result written to …", or the failure naming the file.
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    match o.status.code() {
+        Some(0) => assert_eq!(stderr.trim_end(), "flexloop: result written to flexloop-result.json"),
+        _ => assert!(stderr.contains("written to flexloop-result.json"), "{stderr}"),
+    }
     assert!(dir.join("flexloop-result.json").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -109,7 +109,8 @@ pub struct DesignArgs {
     #[arg(long)]
     pub force: bool,
     /// Print the result JSON on stdout instead of the text report (the result file is still
-    /// written, to --out or flexloop-result.json, and its path named on stderr).
+    /// written, to --out or flexloop-result.json, and its path named on stderr: one line,
+    /// "result written to FILE", or the specification-not-met error naming it).
     #[arg(long)]
     pub json: bool,
     /// Also print every requirement on every scenario (not only the worst case of each).

@@ -46,8 +46,11 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     files::write_atomic(&out, json.as_bytes(), force)?;
     if a.json {
         crate::outln!("{json}");
-        // On stderr: stdout is the JSON alone.
-        crate::err_line(format_args!("result written to {}", out.display()));
+        // On stderr: stdout is the JSON alone. A run that fails says it in
+        // its one error line below instead.
+        if result.certified {
+            crate::err_line(format_args!("result written to {}", out.display()));
+        }
     } else {
         print_report(&result, &file, a.verbose);
         crate::outln!();
