@@ -561,7 +561,14 @@ fn smallest_accurate_ts(
     Some(ts_candidate(top))
 }
 
-/// A suggested sample time: 2 significant digits (`2.3e-6`).
+/// A suggested sample time: 2 significant digits (`2.3e-6`) when that is
+/// the value (a [`ts_candidate`]), else every digit (the limit itself), so
+/// that the printed value parses back to the accepted one.
 fn fmt_ts(t: f64) -> String {
-    format!("{t:.1e}")
+    let short = format!("{t:.1e}");
+    if short.parse::<f64>() == Ok(t) {
+        short
+    } else {
+        fmt_input(t)
+    }
 }
