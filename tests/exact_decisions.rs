@@ -6,7 +6,7 @@
 
 use crate::support::{flexloop, scratch};
 
-fn out(o: &std::process::Output) -> String {
+fn out_text(o: &std::process::Output) -> String {
     format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
 }
 
@@ -28,7 +28,7 @@ fn thin_unstable_band_is_violated_not_proved() {
         "--pm",
         "0",
     ]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert_eq!(o.status.code(), Some(3), "{t}");
     assert!(t.lines().any(|l| l.starts_with("stability") && l.contains("violated")), "{t}");
     assert!(!t.contains("certified over the box (proof)"), "{t}");
@@ -46,14 +46,14 @@ fn thin_unstable_band_is_violated_not_proved() {
 fn hairline_loops_are_decided_exactly() {
     for (c, verdict) in [("1.00000001", "unstable"), ("0.99999999", "stable")] {
         let o = flexloop(&["analyze", "--num", &format!("1 {c}"), "--den", "1 1 0 0"]);
-        let t = out(&o);
+        let t = out_text(&o);
         assert_eq!(o.status.code(), Some(0), "{t}");
         let line = t.lines().find(|l| l.trim_start().starts_with("stability:")).expect("stability line");
         assert!(line.contains(&format!("stability: {verdict} (by a hair")), "{line}");
     }
     // The exactly marginal loop s³ + s² + s + 1 = (s + 1)(s² + 1).
     let o = flexloop(&["analyze", "--num", "1 1", "--den", "1 1 0 0"]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert!(t.contains("stability: marginal"), "{t}");
     assert!(t.contains("on the jω axis exactly: ±j1 rad/s"), "{t}");
 }
@@ -63,7 +63,7 @@ fn hairline_loops_are_decided_exactly() {
 #[test]
 fn repeated_axis_poles() {
     let o = flexloop(&["analyze", "--num", "1", "--den", "1 0 3 0 3 0 1", "--json"]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert_eq!(o.status.code(), Some(0), "{t}");
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let poles = v["open_loop"]["poles"].as_array().unwrap();
@@ -77,11 +77,11 @@ fn repeated_axis_poles() {
         assert!(lo >= 1.0 - 1e-12, "band below 1 rad/s: {b}");
     }
     let o = flexloop(&["analyze", "--num", "1", "--den", "1 0 3 0 3 0 1"]);
-    assert!(out(&o).contains("±j1 (multiplicity 3)"), "{}", out(&o));
+    assert!(out_text(&o).contains("±j1 (multiplicity 3)"), "{}", out_text(&o));
     // 3/(s + 1)²⁰: one pole −1 of multiplicity 20, not a cluster.
     let den = "1 20 190 1140 4845 15504 38760 77520 125970 167960 184756 167960 125970 77520 38760 15504 4845 1140 190 20 1";
     let o = flexloop(&["analyze", "--num", "3", "--den", den]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert!(t.lines().any(|l| l.starts_with("poles: -1 (multiplicity 20)")), "{t}");
 }
 
@@ -98,7 +98,7 @@ fn common_factors_change_nothing() {
         let num = format!("{} {}", f, 2.0 * f);
         let den = format!("{} {} {} 0", f, 3.0 * f, f);
         let o = flexloop(&["analyze", "--num", &num, "--den", &den, "--json"]);
-        assert_eq!(o.status.code(), Some(0), "{k}: {}", out(&o));
+        assert_eq!(o.status.code(), Some(0), "{k}: {}", out_text(&o));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let m = &v["margins"];
         let pmk = m["phase_margin_deg"].as_f64().unwrap_or(f64::NAN);
@@ -117,24 +117,24 @@ fn common_factors_change_nothing() {
 fn degenerate_inputs_have_clear_messages() {
     // The all-pass (1 − s)/(1 + s): D + N = 2.
     let o = flexloop(&["analyze", "--num", "-1 1", "--den", "1 1"]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("|L(jω)| = 1 at every frequency") && !t.contains("double precision"), "{t}");
     // A box spanning 600 decades names the field.
     let o = flexloop(&["certify", "--num", "1 1", "--den", "1 10 0", "--k", "1e-300:1e300"]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("k_nm_per_rad.to"), "{t}");
     // Box ends near 1e-160 print in scientific notation, not as 0.0000.
     let o = flexloop(&["certify", "--num", "1 1", "--den", "1 10 0", "--k", "2e-160:4e-160"]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert!(t.contains("2.00000e-160") && t.contains("2.0000e-160") && !t.contains("0.0000 N·m/rad"), "{t}");
     // A dangling symbolic link as --out.
     let dir = scratch("exact-dangling-out");
     let link = dir.join("out.json");
     std::os::unix::fs::symlink(dir.join("missing-target.json"), &link).unwrap();
     let o = flexloop(&["design", "designs/paper-k31.toml", "--out", link.to_str().unwrap()]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("symbolic link") && t.contains("does not exist"), "{t}");
     // sample_time_s = 1e-300 names the field.
@@ -144,7 +144,35 @@ fn degenerate_inputs_have_clear_messages() {
     assert!(text.contains("1e-300"), "the default design file names sample_time_s = 0.001");
     std::fs::write(&f, text).unwrap();
     let o = flexloop(&["design", f.to_str().unwrap(), "--out", dir.join("r.json").to_str().unwrap()]);
-    let t = out(&o);
+    let t = out_text(&o);
     assert_eq!(o.status.code(), Some(2), "{t}");
     assert!(t.contains("sample_time_s"), "{t}");
+}
+
+/// A design on the generic plant with every coefficient times 1e160 is the
+/// design on the unscaled plant (the loop is normalized by a power of two
+/// before anything is computed), not a false "certified".
+#[test]
+fn a_scaled_plant_gives_the_same_design() {
+    let dir = scratch("exact-scaled-design");
+    let text = std::fs::read_to_string("designs/generic-tf.toml").unwrap();
+    let scaled = text
+        .replace("num = [400.0]", "num = [400.0e160]")
+        .replace("den = [1.0, 0.8, 400.0, 0.0]", "den = [1.0e160, 0.8e160, 400.0e160, 0.0]")
+        .replace(
+            "{ num = [900.0], den = [1.0, 1.2, 900.0, 0.0] }",
+            "{ num = [900.0e160], den = [1.0e160, 1.2e160, 900.0e160, 0.0] }",
+        );
+    assert_eq!(scaled.matches("e160").count(), 8, "the generic design file's plant lines changed");
+    let f = dir.join("scaled.toml");
+    std::fs::write(&f, scaled).unwrap();
+    let mut controllers = Vec::new();
+    for (i, file) in ["designs/generic-tf.toml", f.to_str().unwrap()].iter().enumerate() {
+        let out = dir.join(format!("r{i}.json"));
+        let o = flexloop(&["design", file, "--out", out.to_str().unwrap()]);
+        assert!(out.exists(), "{}", out_text(&o));
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        controllers.push((v["controller"].clone(), v["certified"].clone()));
+    }
+    assert_eq!(controllers[0], controllers[1]);
 }

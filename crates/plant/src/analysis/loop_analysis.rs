@@ -103,6 +103,8 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
     )?;
     let t = l.unity_feedback()?;
     let dc = l.dc_gain();
+    // The open-loop step from the same poles (exact axis roots, exact multiplicities).
+    let ol_step = timeresp::step_info_with_poles(l, &Default::default(), &poles)?;
     Ok(LoopAnalysis {
         open_loop: OpenLoop {
             num: l.num().coeffs().to_vec(),
@@ -113,7 +115,7 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
             poles,
             zeros,
             dc_gain: if dc.is_finite() { Some(dc) } else { None },
-            step: timeresp::step_info(l)?,
+            step: ol_step,
         },
         margins: m,
         closed_loop: ClosedLoopReport {

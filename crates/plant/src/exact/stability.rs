@@ -384,7 +384,10 @@ fn refine(p: &[BigInt], root: RootLoc) -> f64 {
     };
     let lo_sign = |c: &BigInt, e: i64| sign_at(p, c, e);
     let mut s_lo = lo_sign(&c, e);
-    for _ in 0..80 {
+    // Until the interval is narrow relative to its position (c of 62 bits:
+    // width 2^-62 of the value); a root far below the isolating interval's
+    // scale needs as many halvings as the binary orders between them.
+    for _ in 0..2200 {
         let m: BigInt = (&c << 1usize) + 1;
         let sm = sign_at(p, &m, e - 1);
         if sm == 0 {
@@ -397,7 +400,7 @@ fn refine(p: &[BigInt], root: RootLoc) -> f64 {
             s_lo = sm;
         }
         e -= 1;
-        if c.bits() > 70 {
+        if c.bits() > 62 {
             break;
         }
     }
@@ -454,6 +457,20 @@ mod tests {
             0.6 * 9.81 * 0.135 * 31.0 + 31.0,
         ]);
         assert_eq!((r.axis_roots, r.stability), (4, Stability::Marginal));
+    }
+
+    #[test]
+    fn axis_roots_far_apart_are_located() {
+        // 4e-53 s⁴ + 0.127178 s² + 24.6329 (the arm with Ja = 1e-50): roots
+        // ±j13.9172 and ±j5.63867e25 (hand: x = ω² from the quadratic).
+        let (a, b, c) = (4.0e-53, 0.127178, 24.6329);
+        let r = st(&[a, 0.0, b, 0.0, c]);
+        let disc = (b * b - 4.0 * a * c).sqrt();
+        let (x1, x2) = (2.0 * c / (b + disc), (b + disc) / (2.0 * a));
+        let w: Vec<f64> = r.axis_pairs.iter().map(|p| p.freq_rad_s).collect();
+        assert_eq!(w.len(), 2, "{r:?}");
+        assert!((w[0] - x1.sqrt()).abs() <= 1e-12 * x1.sqrt(), "{w:?}");
+        assert!((w[1] - x2.sqrt()).abs() <= 1e-12 * x2.sqrt(), "{w:?}");
     }
 
     #[test]
