@@ -16,6 +16,8 @@
 //!
 //! # Layers
 //! - model: [`Poly`], [`TransferFunction`], [`StateSpace`], [`PlantError`];
+//! - [`exact`]: exact decisions on polynomials with binary floating-point
+//!   coefficients (big integers) — every stability verdict;
 //! - numerics (private): polynomial roots, certified real-root isolation,
 //!   root-free stability tests, double-double arithmetic, bracketed Newton;
 //! - analysis: [`margins`] (MATLAB `allmargin`, disk margins after Seiler,
