@@ -11,7 +11,10 @@ use design::sweep::{self, Interval, SweepReport, MAX_POINTS};
 /// The result's uncertainty box as (stiffness range, mass range), N·m/rad
 /// and kg: each the interval of the box's dimension, or the range of its
 /// listed values; None where the box does not vary the parameter.
-fn box_ranges(r: &design::result_file::ResultFile) -> (Option<(f64, f64)>, Option<(f64, f64)>) {
+/// A parameter range `(from, to)`.
+type Range = Option<(f64, f64)>;
+
+fn box_ranges(r: &design::result_file::ResultFile) -> (Range, Range) {
     let Ok(Some(b)) = r.uncertainty_box() else { return (None, None) };
     let range = |p: Param| -> Option<(f64, f64)> {
         if let Some(d) = b.dims.iter().find(|d| d.param == p) {
@@ -280,7 +283,7 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
                     }
                 }
             }
-            counts.sort_by(|a, b| b.1.cmp(&a.1));
+            counts.sort_by_key(|c| std::cmp::Reverse(c.1));
             let why: Vec<String> = counts.iter().map(|(n, c)| format!("{n} at {c} points")).collect();
             crate::outln!(
                 "      because: {}",

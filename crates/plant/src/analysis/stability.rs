@@ -165,7 +165,7 @@ impl ClosedLoop {
     /// "unstable (max Re p = 2.5e-9, within 2.5e-9·|p| of the jω axis)".
     pub fn verdict(&self) -> String {
         match self.near_axis {
-            Some((p, r)) if r == 0.0 => format!(
+            Some((p, 0.0)) => format!(
                 "{} (by a hair: a pole at {} {} j{} is on the jω axis to double precision)",
                 self.stability,
                 crate::model::tf::fmt_g(p.re),

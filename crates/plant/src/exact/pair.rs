@@ -123,11 +123,10 @@ pub fn never_opposite_on_axis(p: &ComplexExactPoly, q: &ComplexExactPoly) -> Opt
         // f = ω·F(ω²), g = G(ω²).
         let mut fx: Vec<BigInt> = vec![BigInt::zero()];
         fx.extend(f.iter().skip(1).step_by(2).cloned());
+        trim(&mut fx);
         let gx: Vec<BigInt> = g.iter().step_by(2).cloned().collect();
         debug_assert!(f.iter().step_by(2).all(|v| v.is_zero()));
         debug_assert!(g.iter().skip(1).step_by(2).all(|v| v.is_zero()));
-        let mut fx = fx;
-        trim(&mut fx);
         return positive_at_nonneg_roots(&fx, &gx);
     }
     positive_at_nonneg_roots(&f, &g)
