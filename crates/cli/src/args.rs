@@ -30,6 +30,8 @@ pub enum Command {
     Report(ReportArgs),
     /// Sweep a designed compensator over the arm's stiffness (and payload mass): worst cases and where the spec holds.
     Sweep(SweepArgs),
+    /// Evaluate a given controller (coefficients) over a design file's models and box, checked like a design; writes a RESULT.json.
+    Evaluate(EvaluateArgs),
     /// Prove stability, GM and PM over the continuous (k, mass, angle) box of the arm, or show where they fail.
     Certify(CertifyArgs),
 }
@@ -120,6 +122,34 @@ pub struct DesignArgs {
     /// (`flexloop: progress: …`); on a terminal the stage is always shown.
     #[arg(long)]
     pub progress: bool,
+}
+
+#[derive(Args, Debug)]
+pub struct EvaluateArgs {
+    /// Design file (TOML, see designs/) whose plant, models, uncertainty box and requirements the
+    /// controller is checked on. Default: designs/paper-robust.toml's (the paper's arm over
+    /// k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg with the robustness requirements).
+    pub file: Option<PathBuf>,
+    /// Controller numerator coefficients, descending powers of s ("1 2 3" or "1,2,3").
+    #[arg(long, allow_hyphen_values = true)]
+    pub num: String,
+    /// Controller denominator coefficients, descending powers of s.
+    #[arg(long, allow_hyphen_values = true)]
+    pub den: String,
+    /// Where to write the result JSON (an existing file needs --force). Without
+    /// --out: flexloop-result.json, replacing an earlier flexloop result there
+    /// (never any other file).
+    #[arg(long, value_name = "RESULT.json")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing output file.
+    #[arg(long)]
+    pub force: bool,
+    /// Print the result JSON on stdout instead of the text report (the result file is still written).
+    #[arg(long)]
+    pub json: bool,
+    /// Also print every requirement on every scenario (not only the worst case of each).
+    #[arg(long)]
+    pub verbose: bool,
 }
 
 /// `--seed`: a non-negative integer; a negative or fractional one is named

@@ -22,11 +22,21 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     if let Some(seed) = a.seed {
         file.design.search.seed = seed;
     }
-    // An explicit --out is never overwritten without --force; the default file
-    // may replace an earlier flexloop result (and nothing else), so the main job
-    // can be run again as it is.
-    let (out, force) = match &a.out {
-        Some(p) => (p.clone(), a.force),
+    let (out, force) = output_path(a.out.as_ref(), a.force);
+    // Before the search: an existing or unwritable --out fails now, not
+    // after minutes of computing.
+    files::check_writable(&out, force)?;
+    let result = run_design(&file, a.progress).map_err(|e| CliError::input(e.to_string()))?;
+    write_and_print(&result, &file, &out, force, a.json, a.verbose)
+}
+
+/// Where the result goes and whether it may replace a file there. An
+/// explicit --out is never overwritten without --force; the default file
+/// may replace an earlier flexloop result (and nothing else), so the main
+/// job can be run again as it is.
+pub(crate) fn output_path(out: Option<&PathBuf>, force: bool) -> (PathBuf, bool) {
+    match out {
+        Some(p) => (p.clone(), force),
         None => {
             let p = PathBuf::from(DEFAULT_OUT);
             // Only a whole earlier result file (it parses as one) may be
@@ -35,16 +45,25 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
                 && files::read_text(&p)
                     .ok()
                     .is_some_and(|t| design::result_file::ResultFile::from_json(&t).is_ok());
-            (p, a.force || ours)
+            (p, force || ours)
         }
-    };
-    // Before the search: an existing or unwritable --out fails now, not
-    // after minutes of computing.
-    files::check_writable(&out, force)?;
-    let result = run_design(&file, a.progress).map_err(|e| CliError::input(e.to_string()))?;
-    let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::input(e.to_string()))?;
-    files::write_atomic(&out, json.as_bytes(), force)?;
-    if a.json {
+    }
+}
+
+/// Write `result` to `out`, print it (the text report, or the JSON with
+/// `json`), and fail with [`EXIT_INFEASIBLE`] naming the failing
+/// requirements when it is not certified.
+pub(crate) fn write_and_print(
+    result: &DesignResult,
+    file: &DesignFile,
+    out: &std::path::Path,
+    force: bool,
+    json_out: bool,
+    verbose: bool,
+) -> Result<(), CliError> {
+    let json = serde_json::to_string_pretty(result).map_err(|e| CliError::input(e.to_string()))?;
+    files::write_atomic(out, json.as_bytes(), force)?;
+    if json_out {
         crate::outln!("{json}");
         // On stderr: stdout is the JSON alone. A run that fails says it in
         // its one error line below instead.
@@ -52,17 +71,18 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
             crate::err_line(format_args!("result written to {}", out.display()));
         }
     } else {
-        print_report(&result, &file, a.verbose);
+        print_report(result, file, verbose);
         crate::outln!();
         crate::outln!("result written to {}", out.display());
     }
     if !result.certified {
-        let names: Vec<String> = failing_requirements(&result);
+        let names: Vec<String> = failing_requirements(result);
         return Err(CliError {
             message: format!(
-                "specification not met: {} failing ({}) (best design found written to {})",
+                "specification not met: {} failing ({}) ({} written to {})",
                 names.len(),
                 names.join(", "),
+                if given(result) { "result" } else { "best design found" },
                 out.display()
             ),
             code: EXIT_INFEASIBLE,
@@ -111,9 +131,15 @@ fn fixed(v: f64, decimals: usize) -> String {
     }
 }
 
+/// True for a result of `flexloop evaluate` (a given controller, no search).
+fn given(r: &DesignResult) -> bool {
+    r.optimizer.best_start == design::optimize::StartKind::Given
+}
+
 fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     crate::outln!(
-        "flexloop design — structure {} ({} model{})",
+        "flexloop {} — structure {} ({} model{})",
+        if given(r) { "evaluate" } else { "design" },
         r.structure,
         r.models.len(),
         if r.models.len() == 1 { "" } else { "s" }
@@ -218,6 +244,10 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         }
     }
     let o = &r.optimizer;
+    if given(r) {
+        crate::outln!("no search: the controller was evaluated as given ({:.2} s wall)", o.wall_time_s);
+        return;
+    }
     crate::outln!(
         "optimizer: {} (best from {}), {} evaluations, {:.2} s wall",
         o.path,

@@ -7,6 +7,7 @@ mod args;
 mod certify_cmd;
 mod compare_cmd;
 mod design_cmd;
+mod evaluate_cmd;
 mod export_cmd;
 mod files;
 mod render;
@@ -132,6 +133,7 @@ fn main() -> ExitCode {
         args::Command::Compare(a) => compare_cmd::run(&a),
         args::Command::Report(a) => report_cmd::run(&a),
         args::Command::Sweep(a) => sweep_cmd::run(&a),
+        args::Command::Evaluate(a) => evaluate_cmd::run(&a),
         args::Command::Certify(a) => certify_cmd::run(&a),
     };
     // Buffered output still unwritten fails here, not silently at exit.

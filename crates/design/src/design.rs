@@ -185,36 +185,13 @@ pub fn run_with_progress(
         stages.nonlinear_polish(fj, acc, continuous)?;
     }
     let Stages { models, plants, outcome, evaluations, rounds, .. } = stages;
-    let bs = &file.design.box_search;
 
     progress(&format!(
         "final certification: {} scenarios, the box, the proof, the nonlinear arm ({evaluations} evaluations)",
         plants.len()
     ));
     let c = st.transfer_function(&outcome.params)?;
-    let cert = evaluate::certify(&c, &plants, req, objective)?;
-    let box_check = match bx.as_ref().filter(|b| b.is_continuous()) {
-        Some(b) => {
-            Some(box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?)
-        }
-        None => None,
-    };
-    let nonlinear = match (&req.nonlinear, &file.plant) {
-        (Some(acc), PlantSpec::FlexibleJoint(fj)) => {
-            let mut check = nonlinear::check_nonlinear(&c, fj, acc);
-            if let Some(b) = &bx {
-                check.mark_outside(b.gravity_stiffness_range_nm_per_rad());
-            }
-            Some(check)
-        }
-        _ => None,
-    };
-    let box_proof = match bx.as_ref().filter(|b| b.is_continuous()).and_then(arm_box_of) {
-        Some(ab) => {
-            Some(crate::box_certify::certify_arm_box(&c, &ab, req.gain_margin_db, req.phase_margin_deg)?)
-        }
-        None => None,
-    };
+    let checked = final_certification(file, &c, &plants, &bx)?;
     let path = if outcome.best_start == optimize::StartKind::WarmStart {
         "clarabel SOCP (convex-concave PID, Hast et al. 2013) refined by argmin Nelder–Mead"
     } else {
@@ -228,40 +205,112 @@ pub fn run_with_progress(
         cost: outcome.cost,
         settings: file.design.search.clone(),
     };
-    Ok(build_result(
-        file,
-        st.as_ref(),
-        &outcome.params,
-        &c,
-        &models,
-        cert,
-        Verdicts { bx, box_check, box_proof, nonlinear, rounds },
-        stats,
-        convex_summary,
-    ))
+    let described = Described {
+        structure: st.name(),
+        formula: st.formula(),
+        parameters: crate::result_file::parameter_section(st.as_ref(), &outcome.params),
+        warnings: at_bound_warnings(st.as_ref(), &outcome.params),
+    };
+    Ok(build_result(file, described, &c, &models, checked.into_verdicts(bx, rounds), stats, convex_summary))
+}
+
+/// Structure name written for a controller given as coefficients
+/// ([`evaluate_controller`]): it has no structure and no parameters.
+pub const CUSTOM_STRUCTURE: &str = "transfer_function";
+
+/// Evaluate a given controller `c` (e.g. a hand-made PID as coefficients)
+/// over the models and the uncertainty box of `file`, checked exactly like
+/// a design's final certification: every scenario, the box on the final
+/// grid, the proof over an arm box, the nonlinear arm. The result has the
+/// structure [`CUSTOM_STRUCTURE`] and no parameters (nothing to rebuild the
+/// controller from but its coefficients); no search runs.
+pub fn evaluate_controller(file: &DesignFile, c: &TransferFunction) -> Result<DesignResult, DesignError> {
+    let start = Instant::now();
+    let models = validated_models(file)?;
+    file.design.box_search.validate()?;
+    c.require_proper("controller")?;
+    let bx = file.models.uncertainty_box(&file.plant)?;
+    let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
+    let checked = final_certification(file, c, &plants, &bx)?;
+    let cost = worst_objective(&checked.cert, file.design.objective).unwrap_or(f64::INFINITY);
+    let stats = OptimizerStats {
+        path: "none: the controller was evaluated as given".into(),
+        best_start: optimize::StartKind::Given,
+        evaluations: 0,
+        wall_time_s: start.elapsed().as_secs_f64(),
+        cost,
+        settings: file.design.search.clone(),
+    };
+    let described = Described {
+        structure: CUSTOM_STRUCTURE.into(),
+        formula: format!("{c} (given as coefficients)"),
+        parameters: Vec::new(),
+        warnings: Vec::new(),
+    };
+    Ok(build_result(file, described, c, &models, checked.into_verdicts(bx, Vec::new()), stats, None))
+}
+
+/// What the final certification of a controller found.
+struct FinalCheck {
+    cert: Certification,
+    box_check: Option<BoxCheck>,
+    box_proof: Option<crate::box_certify::BoxCertificate>,
+    nonlinear: Option<NonlinearCheck>,
+}
+
+impl FinalCheck {
+    fn into_verdicts(
+        self,
+        bx: Option<UncertaintyBox>,
+        rounds: Vec<RoundSummary>,
+    ) -> (Certification, Verdicts) {
+        let FinalCheck { cert, box_check, box_proof, nonlinear } = self;
+        (cert, Verdicts { bx, box_check, box_proof, nonlinear, rounds })
+    }
+}
+
+/// The final certification of `c`: every scenario exactly, the continuous
+/// box on the final grid with refinement, the proof over an arm box, and
+/// the nonlinear arm when required.
+fn final_certification(
+    file: &DesignFile,
+    c: &TransferFunction,
+    plants: &[TransferFunction],
+    bx: &Option<UncertaintyBox>,
+) -> Result<FinalCheck, DesignError> {
+    let (req, objective) = (&file.requirements, file.design.objective);
+    let bs = &file.design.box_search;
+    let cert = evaluate::certify(c, plants, req, objective)?;
+    let box_check = match bx.as_ref().filter(|b| b.is_continuous()) {
+        Some(b) => {
+            Some(box_search::check_box(c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?)
+        }
+        None => None,
+    };
+    let nonlinear = match (&req.nonlinear, &file.plant) {
+        (Some(acc), PlantSpec::FlexibleJoint(fj)) => {
+            let mut check = nonlinear::check_nonlinear(c, fj, acc);
+            if let Some(b) = bx {
+                check.mark_outside(b.gravity_stiffness_range_nm_per_rad());
+            }
+            Some(check)
+        }
+        _ => None,
+    };
+    let box_proof = match bx.as_ref().filter(|b| b.is_continuous()).and_then(arm_box_of) {
+        Some(ab) => {
+            Some(crate::box_certify::certify_arm_box(c, &ab, req.gain_margin_db, req.phase_margin_deg)?)
+        }
+        None => None,
+    };
+    Ok(FinalCheck { cert, box_check, box_proof, nonlinear })
 }
 
 /// The model set and the structure of `file`, after every check of its
 /// inputs (requirements, model count, structure name, integral action,
 /// search and box-search settings).
 fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>), DesignError> {
-    file.requirements.validate()?;
-    let models = file.models.expand(&file.plant)?;
-    if models.is_empty() {
-        return Err(InputError::field("models", "the model set is empty").into());
-    }
-    if models.len() > MAX_DESIGN_MODELS {
-        return Err(InputError::field(
-            "models",
-            format!(
-                "{} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
-                 evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
-                 which is designed on its corners and centre and checked over the whole range",
-                models.len()
-            ),
-        )
-        .into());
-    }
+    let models = validated_models(file)?;
     // Bounds are placed around the nominal plant's characteristic frequency
     // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
     let scale = Scale::from_plant(&models[0].tf).map_err(|e| InputError::field("plant", e.to_string()))?;
@@ -280,6 +329,29 @@ fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>
     file.design.box_search.validate()?;
     file.design.search.validate()?;
     Ok((models, st))
+}
+
+/// The model set of `file` after the checks of its requirements and of the
+/// model count (at least one, at most [`MAX_DESIGN_MODELS`]).
+fn validated_models(file: &DesignFile) -> Result<Vec<Model>, DesignError> {
+    file.requirements.validate()?;
+    let models = file.models.expand(&file.plant)?;
+    if models.is_empty() {
+        return Err(InputError::field("models", "the model set is empty").into());
+    }
+    if models.len() > MAX_DESIGN_MODELS {
+        return Err(InputError::field(
+            "models",
+            format!(
+                "{} models to design on; at most {MAX_DESIGN_MODELS} are accepted (every candidate is \
+                 evaluated exactly on each): give the parameter as an interval {{ from = …, to = … }} instead, \
+                 which is designed on its corners and centre and checked over the whole range",
+                models.len()
+            ),
+        )
+        .into());
+    }
+    Ok(models)
 }
 
 /// What the search stages after the first local stage share and advance:
@@ -615,15 +687,12 @@ fn worst_objective(cert: &Certification, o: Objective) -> Option<f64> {
     Some(worst)
 }
 
-#[allow(clippy::too_many_arguments)] // the pieces of one result, each computed by a different stage
 fn build_result(
     file: &DesignFile,
-    st: &dyn Structure,
-    p: &[f64],
+    described: Described,
     c: &TransferFunction,
     models: &[Model],
-    cert: Certification,
-    v: Verdicts,
+    (cert, v): (Certification, Verdicts),
     optimizer: OptimizerStats,
     convex: Option<ConvexSummary>,
 ) -> DesignResult {
@@ -701,11 +770,11 @@ fn build_result(
     DesignResult {
         format: crate::result_file::RESULT_FORMAT.into(),
         version: crate::result_file::RESULT_VERSION,
-        structure: st.name(),
-        formula: st.formula(),
-        parameters: crate::result_file::parameter_section(st, p),
+        structure: described.structure.clone(),
+        formula: described.formula,
+        parameters: described.parameters,
         controller: ControllerCoefficients {
-            structure: st.name(),
+            structure: described.structure,
             num: c.num().coeffs().to_vec(),
             den: c.den().coeffs().to_vec(),
         },
@@ -743,8 +812,16 @@ fn build_result(
         failing,
         optimizer,
         convex,
-        warnings: at_bound_warnings(st, p),
+        warnings: described.warnings,
     }
+}
+
+/// How a result names and describes its controller.
+struct Described {
+    structure: String,
+    formula: String,
+    parameters: Vec<NamedValue>,
+    warnings: Vec<String>,
 }
 
 /// The parameters that ended at (within 0.1 % of the search range, on the

@@ -432,6 +432,9 @@ pub enum StartKind {
     /// The structure's initial guess.
     #[serde(rename = "initial guess")]
     InitialGuess,
+    /// No search: the controller was given (`flexloop evaluate`).
+    #[serde(rename = "given")]
+    Given,
 }
 
 impl std::fmt::Display for StartKind {
@@ -440,6 +443,7 @@ impl std::fmt::Display for StartKind {
             StartKind::Swarm => "swarm",
             StartKind::WarmStart => "warm start",
             StartKind::InitialGuess => "initial guess",
+            StartKind::Given => "given",
         })
     }
 }
