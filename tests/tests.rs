@@ -6,6 +6,7 @@ mod support;
 mod certify_cli;
 mod cli;
 mod compare_cli;
+mod evaluate_cli;
 mod exact_decisions;
 mod export_c;
 mod export_cli_contract;

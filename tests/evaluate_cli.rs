@@ -1,0 +1,137 @@
+//! `flexloop evaluate` end to end: a hand-made controller given as
+//! coefficients is checked over a design file's models and box like a
+//! design (exit 0 certified, 3 not, with the result written either way, 2
+//! for bad input naming the flag and the value), and the RESULT.json it
+//! writes is read by compare, export, sweep and certify like a design's.
+
+use crate::support::{flexloop, scratch};
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+/// The controller `flexloop design` finds on designs/paper-robust.toml.
+const DEFAULT_NUM: &str = "62.44045508419392 17.538796083826885 484.07913270961075";
+const DEFAULT_DEN: &str = "1.0 52.00900335966363 510.91883978324876 0.0";
+/// Lightly damped zeros at 4 rad/s: unstable for light payloads.
+const FRAGILE_NUM: &str = "64.806 0.5184 1036.9";
+const FRAGILE_DEN: &str = "1 53.38268903453526 439.9552247915491 0";
+
+fn design_file() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/paper-robust.toml").display().to_string()
+}
+
+fn text(o: &Output) -> (String, String) {
+    (String::from_utf8_lossy(&o.stdout).into_owned(), String::from_utf8_lossy(&o.stderr).into_owned())
+}
+
+fn evaluate(num: &str, den: &str, out: &Path) -> Output {
+    flexloop(&["evaluate", &design_file(), "--num", num, "--den", den, "--out", out.to_str().unwrap()])
+}
+
+fn read(out: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(out).expect("result written")).expect("result is JSON")
+}
+
+fn run_on(cmd: &[&str], result: &Path) -> (Option<i32>, String, String) {
+    let mut args: Vec<&str> = vec![cmd[0], result.to_str().unwrap()];
+    args.extend(&cmd[1..]);
+    let o = flexloop(&args);
+    let (out, err) = text(&o);
+    (o.status.code(), out, err)
+}
+
+#[test]
+fn the_default_designs_controller_is_certified_and_its_result_reads_everywhere() {
+    let dir = scratch("evaluate-default");
+    let out: PathBuf = dir.join("RESULT.json");
+    let o = evaluate(DEFAULT_NUM, DEFAULT_DEN, &out);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{stderr}");
+    assert!(stdout.starts_with("flexloop evaluate — structure transfer_function (5 models)"), "{stdout}");
+    assert!(stdout.contains("Certification: every requirement, worst case (exact checks)"), "{stdout}");
+    assert!(stdout.contains("certified: YES — 5 scenarios exact; stability, GM and PM proved"), "{stdout}");
+    assert!(!stdout.contains("FAIL"), "{stdout}");
+    assert!(stdout.contains(&format!("result written to {}", out.display())), "{stdout}");
+    let v = read(&out);
+    assert_eq!(v["format"], "flexloop-design-result");
+    assert_eq!(v["structure"], "transfer_function");
+    assert_eq!(v["controller"]["structure"], "transfer_function");
+    assert_eq!(v["parameters"], serde_json::json!([]));
+    assert_eq!(v["certified"], true);
+    assert_eq!(v["optimizer"]["best_start"], "given");
+    assert_eq!(v["optimizer"]["evaluations"], 0);
+    let num: Vec<f64> = DEFAULT_NUM.split_whitespace().map(|t| t.parse().unwrap()).collect();
+    assert_eq!(v["controller"]["num"], serde_json::json!(num));
+    assert!(v["box_proof"]["certified"] == true, "{}", v["box_proof"]);
+    assert!(v["nonlinear"]["pass"] == true, "{}", v["nonlinear"]);
+    assert_eq!(v["models"].as_array().unwrap().len(), 5);
+
+    let (code, s, e) = run_on(&["compare"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    assert!(s.contains("meets the specification over the box: yes"), "{s}");
+    let (code, s, e) = run_on(&["export", "--format", "text"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    assert!(s.contains("transfer_function"), "{s}");
+    let (code, s, e) = run_on(&["sweep", "--points", "5"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    let (code, s, e) = run_on(&["certify"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    assert!(s.contains("certified over the box (proof)"), "{s}");
+
+    // Without --force the written result is not replaced.
+    let o = evaluate(DEFAULT_NUM, DEFAULT_DEN, &out);
+    assert_eq!(o.status.code(), Some(2), "{:?}", text(&o));
+}
+
+#[test]
+fn a_fragile_controller_exits_3_with_its_result_written() {
+    let dir = scratch("evaluate-fragile");
+    let out = dir.join("RESULT.json");
+    let o = evaluate(FRAGILE_NUM, FRAGILE_DEN, &out);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(3), "{stdout}{stderr}");
+    assert!(stdout.contains("certified: NO"), "{stdout}");
+    assert!(stdout.contains("closed loop is unstable"), "{stdout}");
+    assert_eq!(stderr.lines().count(), 1, "{stderr}");
+    assert!(stderr.contains("specification not met") && stderr.contains("closed_loop_stable"), "{stderr}");
+    assert!(stderr.contains(&format!("result written to {}", out.display())), "{stderr}");
+    let v = read(&out);
+    assert_eq!(v["certified"], false);
+    assert!(v["failing"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|f| f.as_str().unwrap().starts_with("closed_loop_stable")));
+
+    // compare shows the failure (exit 0: it reports), export and sweep read
+    // it, certify proves it unstable somewhere in the box (exit 3).
+    let (code, s, e) = run_on(&["compare"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    assert!(s.contains("meets the specification over the box: NO (closed_loop_stable"), "{s}");
+    let (code, s, e) = run_on(&["export", "--format", "text"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    let (code, s, e) = run_on(&["sweep", "--points", "5"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    let (code, s, e) = run_on(&["certify"], &out);
+    assert_eq!(code, Some(3), "{s}{e}");
+    assert!(e.contains("stability violated"), "{e}");
+}
+
+#[test]
+fn bad_coefficients_exit_2_naming_the_flag_and_value_and_write_nothing() {
+    let dir = scratch("evaluate-bad");
+    let out = dir.join("RESULT.json");
+    for (num, den, expect) in [
+        ("1 x", "1 1", "--num: \"x\" is not a number"),
+        ("1", "1 inf", "--den: value inf is not a finite number"),
+        ("1 2 3", "1 1", "--num/--den: improper transfer function"),
+        ("1", "0 0", "--den \"0 0\""),
+        ("", "1", "--num: no coefficients given"),
+    ] {
+        let o = evaluate(num, den, &out);
+        let (stdout, stderr) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{num} / {den}: {stdout}{stderr}");
+        assert_eq!(stderr.lines().count(), 1, "{stderr}");
+        assert!(stderr.contains(expect), "{num} / {den}: {stderr}");
+        assert!(!out.exists(), "{num} / {den}: a result was written");
+    }
+}
