@@ -13,6 +13,9 @@ use serde::Serialize;
 #[derive(Serialize)]
 struct Report {
     plant: PlantReport,
+    /// The controller C of the loop C·G, when given.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    controller: Option<design::model_set::TfSpec>,
     #[serde(flatten)]
     analysis: LoopAnalysis,
 }
@@ -122,9 +125,24 @@ fn any_override(p: &PhysicalArgs) -> bool {
 }
 
 pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
-    let (loop_tf, plant) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
+    let controller = match (&a.controller_num, &a.controller_den) {
+        (Some(n), Some(d)) => {
+            let num = files::parse_coefficients("--controller-num", n)?;
+            let den = files::parse_coefficients("--controller-den", d)?;
+            let c = TransferFunction::new(&num, &den).map_err(|e| {
+                CliError::input(format!("--controller-num \"{n}\" / --controller-den \"{d}\": {e}"))
+            })?;
+            c.require_proper("--controller-num/--controller-den")?;
+            Some(c)
+        }
+        _ => None,
+    };
+    let (plant_tf, mut plant) = if let (Some(n), Some(d)) = (&a.num, &a.den) {
+        let what = if controller.is_some() { "the plant" } else { "the whole loop" };
         if a.plant.is_some() || any_override(&a.physical) {
-            return Err(CliError::input("--num/--den give the whole loop; they cannot be combined with --plant or physical parameters"));
+            return Err(CliError::input(format!(
+                "--num/--den give {what}; they cannot be combined with --plant or physical parameters"
+            )));
         }
         let num = files::parse_coefficients("--num", n)?;
         let den = files::parse_coefficients("--den", d)?;
@@ -133,7 +151,11 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
         (
             l,
             PlantReport {
-                description: "loop L(s) given by --num/--den".into(),
+                description: if controller.is_some() {
+                    "plant G(s) given by --num/--den".into()
+                } else {
+                    "loop L(s) given by --num/--den".into()
+                },
                 parameters: None,
                 mode_frequencies_rad_s: None,
             },
@@ -190,8 +212,21 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
             }
         }
     };
+    let loop_tf = match &controller {
+        Some(c) => {
+            plant.description = format!(
+                "loop L = C·G, controller C(s) = {c} from --controller-num/--controller-den, {}",
+                plant.description
+            );
+            c.series(&plant_tf)
+        }
+        None => plant_tf,
+    };
     let an = plant::analyze_loop(&loop_tf).map_err(|e| {
-        let source = if a.num.is_some() { "--num/--den".to_string() } else { given_flags(&a.physical) };
+        let mut source = if a.num.is_some() { "--num/--den".to_string() } else { given_flags(&a.physical) };
+        if controller.is_some() {
+            source = format!("--controller-num/--controller-den with {source}");
+        }
         match e {
             plant::PlantError::Numerical { .. } => {
                 CliError::input(format!("{source}: the loop cannot be analysed in double precision ({e})"))
@@ -199,7 +234,11 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
             _ => CliError::input(format!("{source}: {e}")),
         }
     })?;
-    let report = Report { plant, analysis: an };
+    let controller = controller.map(|c| design::model_set::TfSpec {
+        num: c.num().coeffs().to_vec(),
+        den: c.den().coeffs().to_vec(),
+    });
+    let report = Report { plant, controller, analysis: an };
     if a.json {
         crate::outln!(
             "{}",

@@ -70,12 +70,20 @@ pub struct AnalyzeArgs {
     /// Design file whose [plant] table gives the plant (e.g. designs/paper.toml).
     #[arg(long, value_name = "FILE.toml")]
     pub plant: Option<PathBuf>,
-    /// Loop numerator coefficients, descending powers of s ("1 2 3" or "1,2,3").
+    /// Loop numerator coefficients, descending powers of s ("1 2 3" or "1,2,3"); with
+    /// --controller-num/--controller-den, the plant's.
     #[arg(long, allow_hyphen_values = true, requires = "den")]
     pub num: Option<String>,
-    /// Loop denominator coefficients, descending powers of s.
+    /// Loop denominator coefficients, descending powers of s; with --controller-num/--controller-den, the plant's.
     #[arg(long, allow_hyphen_values = true, requires = "num")]
     pub den: Option<String>,
+    /// Controller numerator coefficients, descending powers of s: the loop analysed is C·G, with the
+    /// plant G from --num/--den, --plant or the arm's parameters.
+    #[arg(long, allow_hyphen_values = true, requires = "controller_den")]
+    pub controller_num: Option<String>,
+    /// Controller denominator coefficients, descending powers of s.
+    #[arg(long, allow_hyphen_values = true, requires = "controller_num")]
+    pub controller_den: Option<String>,
     #[command(flatten)]
     pub physical: PhysicalArgs,
     /// Print JSON instead of text.
