@@ -3,6 +3,7 @@
 
 mod support;
 
+mod analyze_controller_cli;
 mod certify_cli;
 mod cli;
 mod compare_cli;
