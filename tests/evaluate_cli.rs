@@ -135,3 +135,25 @@ fn bad_coefficients_exit_2_naming_the_flag_and_value_and_write_nothing() {
         assert!(!out.exists(), "{num} / {den}: a result was written");
     }
 }
+
+/// The library path: `design::evaluate_controller` on the default design
+/// file gives a result that reads back as a `ResultFile`, passes export's
+/// parameter consistency check (nothing to rebuild: no parameters), and
+/// keeps the controller's coefficients as given.
+#[test]
+fn the_evaluated_result_reads_back_and_passes_the_consistency_check() {
+    let parse = |s: &str| s.split_whitespace().map(|t| t.parse::<f64>().unwrap()).collect::<Vec<_>>();
+    let (num, den) = (parse(DEFAULT_NUM), parse(DEFAULT_DEN));
+    let c = plant::TransferFunction::new(&num, &den).unwrap();
+    let r = design::evaluate_controller(&design::DesignFile::paper_robust(), &c).unwrap();
+    assert!(r.certified, "{:?}", r.failing);
+    assert_eq!(r.structure, design::design::CUSTOM_STRUCTURE);
+    assert!(r.parameters.is_empty() && r.warnings.is_empty() && r.rounds.is_empty());
+    let json = serde_json::to_string(&r).unwrap();
+    let back = design::result_file::ResultFile::from_json(&json).unwrap();
+    assert!(back.stored_parameters().unwrap().is_none());
+    export::consistency::check_parameters(&back).unwrap();
+    assert_eq!(back.controller.num, num);
+    assert_eq!(back.controller.den, den);
+    assert!(back.uncertainty_box().unwrap().is_some_and(|b| b.is_continuous()));
+}
