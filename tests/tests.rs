@@ -3,9 +3,11 @@
 
 mod support;
 
+mod analyze_controller_cli;
 mod certify_cli;
 mod cli;
 mod compare_cli;
+mod evaluate_cli;
 mod exact_decisions;
 mod export_c;
 mod export_cli_contract;
