@@ -201,6 +201,9 @@ impl ExactPoly {
                 .filter(|(i, _)| i % 2 == parity)
                 .map(|(i, a)| if (i / 2) % 2 == 0 { a.clone() } else { -a })
                 .collect();
+            if c.is_empty() {
+                c.push(BigInt::zero());
+            }
             trim(&mut c);
             ExactPoly { c, e: self.e }
         };

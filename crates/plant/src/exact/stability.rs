@@ -117,20 +117,8 @@ fn classify_ints(c: &[BigInt], fast: bool) -> ExactStability {
         }
     }
     // Parts in x = ω².
-    let part = |parity: usize| -> Vec<BigInt> {
-        let mut v: Vec<BigInt> = core
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| i % 2 == parity)
-            .map(|(i, a)| if (i / 2) % 2 == 0 { a.clone() } else { -a })
-            .collect();
-        if v.is_empty() {
-            v.push(BigInt::zero());
-        }
-        trim(&mut v);
-        v
-    };
-    let (r, im) = (part(0), part(1));
+    let (r, im) = ExactPoly { c: core.to_vec(), e: 0 }.axis_parts();
+    let (r, im) = (r.c, im.c);
     // Signed remainder sequence R, I, −rem(R, I), … (positive scalings only).
     let mut chain = vec![r.clone()];
     if !is_zero(&im) {
