@@ -110,6 +110,17 @@ pub struct DesignArgs {
     /// Random seed of the global search, 0 to 2⁶⁴ − 1 (overrides the file).
     #[arg(long, allow_hyphen_values = true, value_parser = parse_seed)]
     pub seed: Option<u64>,
+    #[command(flatten)]
+    pub output: ResultOutput,
+    /// When stderr is not a terminal, print one progress line per stage there
+    /// (`flexloop: progress: …`); on a terminal the stage is always shown.
+    #[arg(long)]
+    pub progress: bool,
+}
+
+/// Where a result file goes and how it is reported (`design`, `evaluate`).
+#[derive(Args, Debug)]
+pub struct ResultOutput {
     /// Where to write the result JSON (an existing file needs --force). Without
     /// --out: flexloop-result.json, replacing an earlier flexloop result there
     /// (never any other file).
@@ -126,10 +137,6 @@ pub struct DesignArgs {
     /// Also print every requirement on every scenario (not only the worst case of each).
     #[arg(long)]
     pub verbose: bool,
-    /// When stderr is not a terminal, print one progress line per stage there
-    /// (`flexloop: progress: …`); on a terminal the stage is always shown.
-    #[arg(long)]
-    pub progress: bool,
 }
 
 #[derive(Args, Debug)]
@@ -144,20 +151,8 @@ pub struct EvaluateArgs {
     /// Controller denominator coefficients, descending powers of s.
     #[arg(long, allow_hyphen_values = true)]
     pub den: String,
-    /// Where to write the result JSON (an existing file needs --force). Without
-    /// --out: flexloop-result.json, replacing an earlier flexloop result there
-    /// (never any other file).
-    #[arg(long, value_name = "RESULT.json")]
-    pub out: Option<PathBuf>,
-    /// Overwrite an existing output file.
-    #[arg(long)]
-    pub force: bool,
-    /// Print the result JSON on stdout instead of the text report (the result file is still written).
-    #[arg(long)]
-    pub json: bool,
-    /// Also print every requirement on every scenario (not only the worst case of each).
-    #[arg(long)]
-    pub verbose: bool,
+    #[command(flatten)]
+    pub output: ResultOutput,
 }
 
 /// `--seed`: a non-negative integer; a negative or fractional one is named

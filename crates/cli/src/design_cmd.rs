@@ -22,12 +22,12 @@ pub fn run(a: &DesignArgs) -> Result<(), CliError> {
     if let Some(seed) = a.seed {
         file.design.search.seed = seed;
     }
-    let (out, force) = output_path(a.out.as_ref(), a.force);
+    let (out, force) = output_path(a.output.out.as_ref(), a.output.force);
     // Before the search: an existing or unwritable --out fails now, not
     // after minutes of computing.
     files::check_writable(&out, force)?;
     let result = run_design(&file, a.progress).map_err(|e| CliError::input(e.to_string()))?;
-    write_and_print(&result, &file, &out, force, a.json, a.verbose)
+    write_and_print(&result, &file, &out, force, a.output.json, a.output.verbose)
 }
 
 /// Where the result goes and whether it may replace a file there. An

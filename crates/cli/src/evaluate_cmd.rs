@@ -20,8 +20,8 @@ pub fn run(a: &EvaluateArgs) -> Result<(), CliError> {
         Some(p) => files::read_design_file(p)?,
         None => DesignFile::paper_robust(),
     };
-    let (out, force) = design_cmd::output_path(a.out.as_ref(), a.force);
+    let (out, force) = design_cmd::output_path(a.output.out.as_ref(), a.output.force);
     files::check_writable(&out, force)?;
     let result = design::evaluate_controller(&file, &c).map_err(|e| CliError::input(e.to_string()))?;
-    design_cmd::write_and_print(&result, &file, &out, force, a.json, a.verbose)
+    design_cmd::write_and_print(&result, &file, &out, force, a.output.json, a.output.verbose)
 }

@@ -395,25 +395,29 @@ pub fn interval_plant_family<'a>(
         names,
         ranges,
         loop_at: Box::new(move |p: &[f64]| {
-            let mut it = p.iter();
-            let mut fill = |list: &[(f64, f64)]| -> Vec<f64> {
-                list.iter().map(|&(a, b)| if a < b { *it.next().unwrap_or(&a) } else { a }).collect()
-            };
-            let nn = fill(num);
-            let dd = fill(den);
+            let (nn, dd) = interval_plant_at(num, den, p);
             let g = TransferFunction::new(&nn, &dd)?;
             Ok((c.den().mul(g.den()), c.num().mul(g.num())))
         }),
         exact_at: Box::new(move |p: &[f64]| {
-            let mut it = p.iter();
-            let mut fill = |list: &[(f64, f64)]| -> Vec<f64> {
-                list.iter().map(|&(a, b)| if a < b { *it.next().unwrap_or(&a) } else { a }).collect()
-            };
-            let nn = ExactPoly::from_f64_desc("plant num", &fill(num))?;
-            let dd = ExactPoly::from_f64_desc("plant den", &fill(den))?;
+            let (nn, dd) = interval_plant_at(num, den, p);
+            let nn = ExactPoly::from_f64_desc("plant num", &nn)?;
+            let dd = ExactPoly::from_f64_desc("plant den", &dd)?;
             Ok((ExactPoly::from_poly(c.den()).mul(&dd), ExactPoly::from_poly(c.num()).mul(&nn)))
         }),
     })
+}
+
+/// The plant coefficients (num, den, descending) of an interval plant at the
+/// parameter point `p`: each interval coefficient takes the next value of
+/// `p` (numerator first), each fixed one its value.
+fn interval_plant_at(num: &[(f64, f64)], den: &[(f64, f64)], p: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let mut it = p.iter();
+    let mut fill = |list: &[(f64, f64)]| -> Vec<f64> {
+        list.iter().map(|&(a, b)| if a < b { *it.next().unwrap_or(&a) } else { a }).collect()
+    };
+    let nn = fill(num);
+    (nn, fill(den))
 }
 
 /// Largest ratio `to/from` of a range of [`ArmBox`].

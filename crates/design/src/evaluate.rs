@@ -393,7 +393,11 @@ fn frequency_checks(
     let peaks = if peaks { plant::MarginPeaks::All } else { plant::MarginPeaks::None };
     let m = plant::margins_opts(
         lp.l,
-        &plant::MarginOptions { peaks, closed_loop_poles: Some(&ev.closed_loop_poles) },
+        &plant::MarginOptions {
+            peaks,
+            closed_loop_poles: Some(&ev.closed_loop_poles),
+            closed_loop_stability: Some(ev.stability),
+        },
     )?;
     ev.gain_margin_db = m.gain_margin_db;
     ev.gain_margin_freq_rad_s = m.gain_margin_freq_rad_s;

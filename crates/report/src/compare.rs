@@ -261,7 +261,11 @@ pub fn summarize(
     let cl = plant::closed_loop(l)?;
     let m = plant::margins_opts(
         l,
-        &plant::MarginOptions { closed_loop_poles: Some(&cl.poles), ..Default::default() },
+        &plant::MarginOptions {
+            closed_loop_poles: Some(&cl.poles),
+            closed_loop_stability: Some(cl.stability),
+            ..Default::default()
+        },
     )?;
     let step: StepInfo = plant::step_info(&l.unity_feedback()?)?;
     let finite = |v: Option<f64>| v.filter(|x| x.is_finite());

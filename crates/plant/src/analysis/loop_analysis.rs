@@ -99,7 +99,11 @@ pub fn analyze_loop(l: &TransferFunction) -> Result<LoopAnalysis, PlantError> {
     };
     let m = margins::margins_opts(
         l,
-        &MarginOptions { closed_loop_poles: Some(&cl.poles), ..Default::default() },
+        &MarginOptions {
+            closed_loop_poles: Some(&cl.poles),
+            closed_loop_stability: Some(cl.stability),
+            ..Default::default()
+        },
     )?;
     let t = l.unity_feedback()?;
     let dc = l.dc_gain();

@@ -164,24 +164,19 @@ impl ClosedLoop {
     /// off the axis is within [`HAIR_REL`] of it, e.g.
     /// "unstable (max Re p = 2.5e-9, within 2.5e-9·|p| of the jω axis)".
     pub fn verdict(&self) -> String {
-        match self.near_axis {
-            Some((p, 0.0)) => format!(
-                "{} (by a hair: a pole at {} {} j{} is on the jω axis to double precision)",
-                self.stability,
-                crate::model::tf::fmt_g(p.re),
-                if p.im < 0.0 { "-" } else { "+" },
-                crate::model::tf::fmt_g(p.im.abs()),
-            ),
-            Some((p, r)) => format!(
-                "{} (by a hair: a pole at {} {} j{}, Re p within {:.2e}·|p| of the jω axis)",
-                self.stability,
-                crate::model::tf::fmt_g(p.re),
-                if p.im < 0.0 { "-" } else { "+" },
-                crate::model::tf::fmt_g(p.im.abs()),
-                r
-            ),
-            None => self.stability.to_string(),
-        }
+        let Some((p, r)) = self.near_axis else { return self.stability.to_string() };
+        let how = if r == 0.0 {
+            " is on the jω axis to double precision".to_string()
+        } else {
+            format!(", Re p within {r:.2e}·|p| of the jω axis")
+        };
+        format!(
+            "{} (by a hair: a pole at {} {} j{}{how})",
+            self.stability,
+            crate::model::tf::fmt_g(p.re),
+            if p.im < 0.0 { "-" } else { "+" },
+            crate::model::tf::fmt_g(p.im.abs()),
+        )
     }
 }
 

@@ -276,12 +276,12 @@ pub struct MarginOptions<'a> {
     /// Which peaks to compute (default [`MarginPeaks::All`]).
     pub peaks: MarginPeaks,
     /// The closed-loop poles, roots of `D + N` in rad/s, when the caller has
-    /// them already: the closed-loop stability is then their class
-    /// ([`crate::classify`]). Default `None`: the stability comes from the
-    /// coefficients of `D + N` when they decide it (the argument principle,
-    /// no roots), from its roots otherwise (a closed-loop pole within about
-    /// 1e-6 relative of the axis).
+    /// them already (the peak searches' seeds). Default `None`: they come
+    /// from the coefficients of `D + N`, or its roots.
     pub closed_loop_poles: Option<&'a [Complex64]>,
+    /// The closed-loop class, when the caller has decided it already with
+    /// [`crate::closed_loop_stability`] (it is exact); default `None`: decided here.
+    pub closed_loop_stability: Option<Stability>,
 }
 
 impl MarginOptions<'_> {
@@ -312,7 +312,13 @@ pub fn margins_opts(l: &TransferFunction, opts: &MarginOptions) -> Result<Margin
     opts.validate()?;
     l.require_proper("loop")?;
     let facts = match opts.closed_loop_poles {
-        Some(poles) => ClFacts::from_poles(stability::closed_loop_stability(l)?, poles),
+        Some(poles) => {
+            let class = match opts.closed_loop_stability {
+                Some(c) => c,
+                None => stability::closed_loop_stability(l)?,
+            };
+            ClFacts::from_poles(class, poles)
+        }
         None => ClFacts::from_coefficients(l)?,
     };
     compute(l, facts, opts.peaks)
