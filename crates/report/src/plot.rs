@@ -305,7 +305,7 @@ where
         .margin(8)
         .margin_left(0)
         .x_label_area_size(48)
-        .set_label_area_size(LabelAreaPosition::Right, 82);
+        .set_label_area_size(LabelAreaPosition::Left, 82);
     let mut chart = b.build_cartesian_2d(0f64..1f64, lo..hi).map_err(|e| e.to_string())?;
     let n = 64;
     let at = |t: f64| -> RGBColor {
