@@ -157,3 +157,88 @@ fn the_evaluated_result_reads_back_and_passes_the_consistency_check() {
     assert_eq!(back.controller.den, den);
     assert!(back.uncertainty_box().unwrap().is_some_and(|b| b.is_continuous()));
 }
+
+/// The default design's pid2z parameters (designs/paper-robust.toml, seed 1),
+/// as `flexloop design` prints them.
+const PID2Z: [(&str, f64); 5] = [
+    ("Kd", 0.12221208188502805),
+    ("ωc", 2.7843584933935746),
+    ("ζc", 0.05044040585529232),
+    ("ωf", 22.60351388132493),
+    ("ζf", 1.1504627915979377),
+];
+
+fn evaluate_params(params: &[String], out: &Path) -> Output {
+    let mut args = vec!["evaluate".to_string(), design_file(), "--structure".into(), "pid2z".into()];
+    for p in params {
+        args.extend(["--param".to_string(), p.clone()]);
+    }
+    args.extend(["--out".to_string(), out.to_str().unwrap().to_string()]);
+    let refs: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    flexloop(&refs)
+}
+
+/// A controller given by a structure's parameters (issue 24, item 11): the
+/// result names the structure and its parameters, has the coefficients of
+/// the structure's formula worked by hand, Kd·ωf²·(s² + 2ζc·ωc·s + ωc²) /
+/// (s·(s² + 2ζf·ωf·s + ωf²)), and reads back in export (which rebuilds the
+/// controller from the parameters and checks it against the coefficients).
+#[test]
+fn a_structure_given_by_its_parameters_is_certified_and_reads_back_as_that_structure() {
+    let dir = scratch("evaluate-params");
+    let out = dir.join("RESULT.json");
+    // By symbol and by ASCII name (wf_rad_s), in any order, one comma list.
+    let params = vec![
+        format!("zf={}", PID2Z[4].1),
+        format!("Kd={},ωc={}", PID2Z[0].1, PID2Z[1].1),
+        format!("ζc={}", PID2Z[2].1),
+        format!("wf_rad_s={}", PID2Z[3].1),
+    ];
+    let o = evaluate_params(&params, &out);
+    let (stdout, stderr) = text(&o);
+    assert_eq!(o.status.code(), Some(0), "{stdout}{stderr}");
+    assert!(stdout.starts_with("flexloop evaluate — structure pid2z (5 models)"), "{stdout}");
+    assert!(stdout.contains("certified: YES"), "{stdout}");
+    let v = read(&out);
+    assert_eq!(v["structure"], "pid2z");
+    let [kd, wc, zc, wf, zf] = PID2Z.map(|(_, x)| x);
+    let g = kd * wf * wf;
+    let want_num = [g, g * 2.0 * zc * wc, g * wc * wc];
+    let want_den = [1.0, 2.0 * zf * wf, wf * wf, 0.0];
+    let got = |k: &str| v["controller"][k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>();
+    for (name, got, want) in [("num", got("num"), &want_num[..]), ("den", got("den"), &want_den[..])] {
+        assert_eq!(got.len(), want.len(), "{name}: {got:?}");
+        for (a, b) in got.iter().zip(want) {
+            assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{name}: {got:?} vs {want:?}");
+        }
+    }
+    let names: Vec<&str> = v["parameters"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["Kd", "ωc", "ζc", "ωf", "ζf", "Kp", "Ki"]);
+    let (code, s, e) = run_on(&["export", "--format", "text"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+    assert!(s.contains("pid2z"), "{s}");
+    let (code, s, e) = run_on(&["compare"], &out);
+    assert_eq!(code, Some(0), "{s}{e}");
+}
+
+#[test]
+fn structure_parameters_that_do_not_describe_the_controller_exit_2_naming_them() {
+    let dir = scratch("evaluate-params-bad");
+    let out = dir.join("RESULT.json");
+    let all: Vec<String> = PID2Z.iter().map(|(n, v)| format!("{n}={v}")).collect();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (all[..4].to_vec(), "missing: ζf"),
+        ([&all[..], &["Kq=1".to_string()]].concat(), "pid2z has no parameter \"Kq\""),
+        ([&all[..], &["Kd=1".to_string()]].concat(), "Kd is given twice"),
+        ([&all[..4], &["ζf=abc".to_string()]].concat(), "--param \"ζf=abc\": value \"abc\" is not a number"),
+        ([&all[..4], &["ζf".to_string()]].concat(), "--param \"ζf\": expected NAME=VALUE"),
+        ([&all[..4], &["ζf=-1".to_string()]].concat(), "zf"),
+    ];
+    for (params, expect) in cases {
+        let o = evaluate_params(&params, &out);
+        let (stdout, stderr) = text(&o);
+        assert_eq!(o.status.code(), Some(2), "{params:?}: {stdout}{stderr}");
+        assert!(stderr.contains(expect), "{params:?}: {stderr}");
+        assert!(!out.exists(), "{params:?}: a result was written");
+    }
+}

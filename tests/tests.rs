@@ -21,6 +21,7 @@ mod hardening_outputs;
 mod hardening_properties;
 mod hardening_stress;
 mod paper;
+mod parameter_units;
 mod reference_crosscheck;
 mod reliability_cli;
 mod report_e2e;

@@ -146,11 +146,22 @@ pub struct EvaluateArgs {
     /// k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg with the robustness requirements).
     pub file: Option<PathBuf>,
     /// Controller numerator coefficients, descending powers of s ("1 2 3" or "1,2,3").
-    #[arg(long, allow_hyphen_values = true)]
-    pub num: String,
+    #[arg(long, allow_hyphen_values = true, requires = "den", conflicts_with_all = ["structure", "param"])]
+    pub num: Option<String>,
     /// Controller denominator coefficients, descending powers of s.
-    #[arg(long, allow_hyphen_values = true)]
-    pub den: String,
+    #[arg(long, allow_hyphen_values = true, requires = "num")]
+    pub den: Option<String>,
+    /// Catalog structure of the controller given by --param (a name such as "pid2z" or a series
+    /// "pid2z+notch", see `flexloop design --list-structures`). Default: the design file's
+    /// design.structure.
+    #[arg(long, requires = "param")]
+    pub structure: Option<String>,
+    /// A parameter of the structure as NAME=VALUE, by its symbol or its ASCII name, in the unit
+    /// `flexloop design` prints it (e.g. --param Kp=0.034 --param ωf=22.6, or wf_rad_s=22.6; in a
+    /// series prefixed by the part: notch.wn_rad_s=2.46). Every parameter once; repeat the flag or
+    /// separate with commas.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub param: Vec<String>,
     #[command(flatten)]
     pub output: ResultOutput,
 }

@@ -147,7 +147,7 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     crate::outln!("C(s) = {}", r.formula);
     let arm = matches!(r.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     for p in &r.parameters {
-        let unit = export::render::parameter_unit(&p.name, &p.unit, arm);
+        let unit = design::structure::parameter_unit(&p.name, &p.unit, arm);
         crate::outln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), unit);
     }
     crate::outln!(

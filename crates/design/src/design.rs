@@ -208,7 +208,11 @@ pub fn run_with_progress(
     let described = Described {
         structure: st.name(),
         formula: st.formula(),
-        parameters: crate::result_file::parameter_section(st.as_ref(), &outcome.params),
+        parameters: crate::result_file::parameter_section(
+            st.as_ref(),
+            &outcome.params,
+            matches!(file.plant, PlantSpec::FlexibleJoint(_)),
+        ),
         warnings: at_bound_warnings(st.as_ref(), &outcome.params),
     };
     Ok(build_result(file, described, &c, &models, checked.into_verdicts(bx, rounds), stats, convex_summary))
@@ -226,9 +230,108 @@ pub const CUSTOM_STRUCTURE: &str = "transfer_function";
 /// controller from but its coefficients); no search runs.
 pub fn evaluate_controller(file: &DesignFile, c: &TransferFunction) -> Result<DesignResult, DesignError> {
     let start = Instant::now();
+    c.require_proper("controller")?;
+    let described = Described {
+        structure: CUSTOM_STRUCTURE.into(),
+        formula: format!("{c} (given as coefficients)"),
+        parameters: Vec::new(),
+        warnings: Vec::new(),
+    };
+    evaluate_given(file, c, described, start)
+}
+
+/// Evaluate the controller of catalog structure `structure` (a name or a
+/// series `a+b`, as in a design file's `design.structure`) at the parameter
+/// values `values`, each named by its symbol (`"Kp"`, `"notch.ωn"`) or its
+/// ASCII name (`"kp"`, `"notch.wn_rad_s"`), every parameter once; checked
+/// like [`evaluate_controller`]. The result names the structure and its
+/// parameters, so it reads back as that structure. A value outside the
+/// range `flexloop design` searches is accepted and noted in the result's
+/// warnings.
+pub fn evaluate_structure(
+    file: &DesignFile,
+    structure: &str,
+    values: &[(String, f64)],
+) -> Result<DesignResult, DesignError> {
+    let start = Instant::now();
+    let models = validated_models(file)?;
+    let scale = Scale::from_plant(&models[0].tf).map_err(|e| InputError::field("plant", e.to_string()))?;
+    let st = structure::structure_from_name(structure, &scale)
+        .map_err(|e| InputError::field("structure", e.to_string()))?;
+    let p = parameter_values(st.as_ref(), values)?;
+    let c = st.transfer_function(&p).map_err(|e| InputError::field("parameters", e.to_string()))?;
+    let mut warnings = Vec::new();
+    for (spec, &v) in st.params().iter().zip(&p) {
+        if !spec.contains(v) {
+            let unit = if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) };
+            warnings.push(format!(
+                "parameter {} = {}{unit} lies outside [{}, {}]{unit}, the range flexloop design searches for this plant",
+                spec.symbol,
+                plant::fmt_g(v),
+                plant::fmt_g(spec.lower),
+                plant::fmt_g(spec.upper)
+            ));
+        }
+    }
+    let described = Described {
+        structure: st.name(),
+        formula: st.formula(),
+        parameters: crate::result_file::parameter_section(
+            st.as_ref(),
+            &p,
+            matches!(file.plant, PlantSpec::FlexibleJoint(_)),
+        ),
+        warnings,
+    };
+    evaluate_given(file, &c, described, start)
+}
+
+/// The parameter vector of `st` (in [`Structure::params`] order) from values
+/// named by symbol or ASCII name: every parameter exactly once, no unknown
+/// name; the errors name the offending entry and list the expected names.
+fn parameter_values(st: &dyn Structure, values: &[(String, f64)]) -> Result<Vec<f64>, InputError> {
+    let specs = st.params();
+    let expected = || specs.iter().map(|s| s.symbol.as_str()).collect::<Vec<_>>().join(", ");
+    let mut p: Vec<Option<f64>> = vec![None; specs.len()];
+    for (key, v) in values {
+        let Some(i) = specs.iter().position(|s| &s.symbol == key || &s.name == key) else {
+            return Err(InputError::field(
+                format!("parameter {key}"),
+                format!("{} has no parameter {key:?}; its parameters are {}", st.name(), expected()),
+            ));
+        };
+        if !v.is_finite() {
+            return Err(InputError::field(format!("parameter {key}"), format!("value {v} is not finite")));
+        }
+        if p[i].is_some() {
+            return Err(InputError::field(
+                format!("parameter {key}"),
+                format!("{} is given twice", specs[i].symbol),
+            ));
+        }
+        p[i] = Some(*v);
+    }
+    let missing: Vec<&str> =
+        specs.iter().zip(&p).filter(|(_, v)| v.is_none()).map(|(s, _)| s.symbol.as_str()).collect();
+    if !missing.is_empty() {
+        return Err(InputError::field(
+            "parameters",
+            format!("{} needs every parameter ({}); missing: {}", st.name(), expected(), missing.join(", ")),
+        ));
+    }
+    Ok(p.into_iter().flatten().collect())
+}
+
+/// The final certification of the given controller `c` over `file`'s
+/// models and box, written as a result described by `described`.
+fn evaluate_given(
+    file: &DesignFile,
+    c: &TransferFunction,
+    described: Described,
+    start: Instant,
+) -> Result<DesignResult, DesignError> {
     let models = validated_models(file)?;
     file.design.box_search.validate()?;
-    c.require_proper("controller")?;
     let bx = file.models.uncertainty_box(&file.plant)?;
     let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
     let checked = final_certification(file, c, &plants, &bx)?;
@@ -240,12 +343,6 @@ pub fn evaluate_controller(file: &DesignFile, c: &TransferFunction) -> Result<De
         wall_time_s: start.elapsed().as_secs_f64(),
         cost,
         settings: file.design.search.clone(),
-    };
-    let described = Described {
-        structure: CUSTOM_STRUCTURE.into(),
-        formula: format!("{c} (given as coefficients)"),
-        parameters: Vec::new(),
-        warnings: Vec::new(),
     };
     Ok(build_result(file, described, c, &models, checked.into_verdicts(bx, Vec::new()), stats, None))
 }

@@ -28,4 +28,4 @@ pub mod structure;
 pub mod sweep;
 
 pub use config::DesignFile;
-pub use design::{evaluate_controller, run, run_with_progress, DesignResult};
+pub use design::{evaluate_controller, evaluate_structure, run, run_with_progress, DesignResult};

@@ -357,11 +357,16 @@ impl ResultFile {
 /// `p`: [`Structure::describe`], each parameter by its report symbol (in a
 /// series prefixed by its part, e.g. "notch.ωn") followed by its part's
 /// derived quantities (e.g. "pid2z.Kp", "pid2z.Ki"), part after part. Read
-/// back by name with [`find_parameters`]. Empty when `p` has the wrong length.
-pub fn parameter_section(st: &dyn Structure, p: &[f64]) -> Vec<NamedValue> {
+/// back by name with [`find_parameters`]. Units follow
+/// [`parameter_unit`](crate::structure::parameter_unit) (`arm`: the plant is
+/// the flexible-joint arm). Empty when `p` has the wrong length.
+pub fn parameter_section(st: &dyn Structure, p: &[f64], arm: bool) -> Vec<NamedValue> {
     st.describe(p)
         .into_iter()
-        .map(|(n, v, u)| NamedValue { name: n, value: v, unit: u.to_string() })
+        .map(|(n, v, u)| {
+            let unit = crate::structure::parameter_unit(&n, u, arm);
+            NamedValue { name: n, value: v, unit }
+        })
         .collect()
 }
 
@@ -458,7 +463,7 @@ mod tests {
         // parameters and the notch's, so the notch's are at 7, 8 and 9.
         let st = build("pid2z+notch");
         let p = [0.5, 2.0, 0.25, 10.0, 0.7, 2.4625, 0.5, 0.2];
-        let section = parameter_section(st.as_ref(), &p);
+        let section = parameter_section(st.as_ref(), &p, true);
         let names: Vec<&str> = section.iter().map(|e| e.name.as_str()).collect();
         assert_eq!(&names[5..8], ["pid2z.Kp", "pid2z.Ki", "notch.ωn"]);
         let at = find_parameters(st.as_ref(), &section).unwrap().unwrap();
@@ -475,7 +480,7 @@ mod tests {
     #[test]
     fn a_section_missing_a_parameter_is_not_read_and_a_repeated_one_is_refused() {
         let st = build("pid2z+notch");
-        let section = parameter_section(st.as_ref(), &st.initial_guess());
+        let section = parameter_section(st.as_ref(), &st.initial_guess(), true);
         // Only derived gains (a hand-written file): nothing to rebuild from.
         let gains: Vec<NamedValue> = section.iter().filter(|e| e.name.ends_with(".Kp")).cloned().collect();
         assert_eq!(find_parameters(st.as_ref(), &gains).unwrap(), None);

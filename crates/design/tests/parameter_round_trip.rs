@@ -54,7 +54,7 @@ fn result_json(st: &dyn Structure, c: &TransferFunction, g: &TransferFunction, v
         "version": version,
         "structure": st.name(),
         "formula": st.formula(),
-        "parameters": parameter_section(st, &st.initial_guess()),
+        "parameters": parameter_section(st, &st.initial_guess(), true),
         "controller": {"structure": st.name(), "num": c.num().coeffs(), "den": c.den().coeffs()},
         "plant": {"type": "transfer_function", "num": g.num().coeffs(), "den": g.den().coeffs()},
         "requirements": {},
@@ -90,7 +90,7 @@ fn every_structure_and_series_of_two_reads_back_its_parameters() {
         };
         let p = st.initial_guess();
         let c = st.transfer_function(&p).unwrap();
-        let section = parameter_section(st.as_ref(), &p);
+        let section = parameter_section(st.as_ref(), &p, true);
         assert!(section.len() >= p.len(), "{name}: {section:?}");
         for (i, e) in section.iter().enumerate() {
             assert!(
@@ -117,7 +117,7 @@ fn every_structure_and_series_of_two_reads_back_its_parameters() {
             assert_close(&format!("{what}: numerator"), rebuilt.num().coeffs(), c.num().coeffs());
             assert_close(&format!("{what}: denominator"), rebuilt.den().coeffs(), c.den().coeffs());
             // The derived quantities written agree with the rebuilt controller's.
-            let again = parameter_section(structure.as_ref(), &values);
+            let again = parameter_section(structure.as_ref(), &values, true);
             let names = |s: &[NamedValue]| s.iter().map(|e| e.name.clone()).collect::<Vec<_>>();
             assert_eq!(names(&again), names(&r.parameters), "{what}");
             for (a, b) in again.iter().zip(&r.parameters) {

@@ -148,7 +148,8 @@ pub struct ExportModel {
     pub structure: String,
     /// The structure's formula.
     pub formula: String,
-    /// Named parameters `(name, value, unit)`.
+    /// Named parameters `(name, value, unit)`, the unit as shown
+    /// ([`design::structure::parameter_unit`]).
     pub parameters: Vec<(String, f64, String)>,
     /// Whether the controller meets the requirements on every model,
     /// recomputed here ([`design::evaluate::certify`]) — never the file's
@@ -171,9 +172,6 @@ pub struct ExportModel {
     /// specification's `delay_samples` (the sampled loops are
     /// `Cd·ZOH(G)·z⁻ᵈ`, the loop the design's acceptance checks).
     pub delay_samples: u32,
-    /// Whether the plant is the flexible-joint arm (the controller maps link
-    /// angle in rad to motor torque in N·m, which gives the gains their units).
-    pub arm: bool,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -284,11 +282,16 @@ impl ExportModel {
             let step = l.unity_feedback().ok().and_then(|t| plant::step_info(&t).ok());
             models.push(ModelExport { label, plant: g, continuous, sampled, sampled_f32, step });
         }
+        let arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
         Ok(ExportModel {
             source: source.to_string(),
             structure: result.structure.clone(),
             formula: result.formula.clone(),
-            parameters: result.parameters.iter().map(|p| (p.name.clone(), p.value, p.unit.clone())).collect(),
+            parameters: result
+                .parameters
+                .iter()
+                .map(|p| (p.name.clone(), p.value, design::structure::parameter_unit(&p.name, &p.unit, arm)))
+                .collect(),
             certified,
             controller,
             controller_zpk,
@@ -297,7 +300,6 @@ impl ExportModel {
             required_gain_margin_db: result.requirements.gain_margin_db,
             required_phase_margin_deg: result.requirements.phase_margin_deg,
             delay_samples,
-            arm: matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_)),
         })
     }
 }

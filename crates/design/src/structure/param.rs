@@ -126,13 +126,19 @@ pub fn check_values<'a>(structure: &str, specs: &[ParamSpec], p: &'a [f64]) -> R
     Ok(p)
 }
 
-/// The unit of a compensator parameter as shown: for the flexible-joint arm
-/// the controller maps link angle (rad) to motor torque (N·m), so a gain (a
-/// name starting with K) carries N·m/rad times its stored unit (Kp N·m/rad,
-/// Ki N·m/(rad·s), Kd N·m·s/rad); other parameters and other plants keep the
-/// stored unit.
+/// The unit of a compensator parameter as shown — the one rule for every
+/// output (result file, design/evaluate text, export in every format,
+/// report). For the flexible-joint arm the controller maps link angle (rad)
+/// to motor torque (N·m), so a gain (a parameter whose own name, after a
+/// series' `part.` prefix, starts with K) carries N·m/rad times its stored
+/// unit: Kp N·m/rad, Ki N·m/(rad·s), Kd N·m·s/rad. Other parameters and
+/// other plants keep the stored unit (a gain of a general plant is in the
+/// plant's input unit per output unit, `""`; `"1/s"` and `"s"` times that).
+/// A unit already shown in N·m is returned as it is, so applying the rule to
+/// a unit read back from a result file changes nothing.
 pub fn parameter_unit(name: &str, unit: &str, arm: bool) -> String {
-    if !arm || !name.starts_with('K') {
+    let own = name.rsplit('.').next().unwrap_or(name);
+    if !arm || !own.starts_with('K') || unit.starts_with("N·m") {
         return unit.to_string();
     }
     match unit {
@@ -140,5 +146,27 @@ pub fn parameter_unit(name: &str, unit: &str, arm: bool) -> String {
         "1/s" => "N·m/(rad·s)".into(),
         "s" => "N·m·s/rad".into(),
         u => format!("N·m/rad × {u}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parameter_unit;
+
+    #[test]
+    fn a_gain_of_the_arm_is_shown_in_torque_per_angle_and_the_rule_is_idempotent() {
+        assert_eq!(parameter_unit("Kp", "", true), "N·m/rad");
+        assert_eq!(parameter_unit("Ki", "1/s", true), "N·m/(rad·s)");
+        assert_eq!(parameter_unit("Kd", "s", true), "N·m·s/rad");
+        // A series part's gain, by its own name after the part prefix.
+        assert_eq!(parameter_unit("pid2z.Kd", "s", true), "N·m·s/rad");
+        // Not a gain, or not the arm: the stored unit.
+        assert_eq!(parameter_unit("ωf", "rad/s", true), "rad/s");
+        assert_eq!(parameter_unit("notch.ωn", "rad/s", true), "rad/s");
+        assert_eq!(parameter_unit("Kd", "s", false), "s");
+        // A unit already shown (read back from a result file) is kept.
+        for u in ["N·m/rad", "N·m/(rad·s)", "N·m·s/rad"] {
+            assert_eq!(parameter_unit("Kd", u, true), u);
+        }
     }
 }

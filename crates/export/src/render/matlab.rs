@@ -44,7 +44,7 @@ pub fn render(m: &ExportModel) -> String {
         let _ = writeln!(s, "% C(s) = {}", m.formula);
     }
     for (name, v, unit) in &m.parameters {
-        let _ = writeln!(s, "%   {name} = {} {}", lit(*v), super::parameter_unit(name, unit, m.arm));
+        let _ = writeln!(s, "%   {name} = {} {}", lit(*v), unit);
     }
     s.push_str("if exist('OCTAVE_VERSION', 'builtin') ~= 0\n  pkg load control;\n  warning('off', 'Octave:singular-matrix'); warning('off', 'Octave:nearly-singular-matrix');\nelse\n  warning('off', 'MATLAB:singularMatrix'); warning('off', 'MATLAB:nearlySingularMatrix');\nend\n");
     s.push_str("% (fzero may probe a pole of L while bracketing; such points are discarded below.)\n");

@@ -102,5 +102,3 @@ pub fn spec_verdict(m: &plant::Margins, gm_db: f64, pm_deg: f64) -> String {
     }
 }
 
-/// The unit of a compensator parameter as shown (the design crate's one mapping).
-pub use design::structure::parameter_unit;

@@ -39,7 +39,7 @@ pub fn render(m: &ExportModel) -> String {
         let _ = writeln!(s, "# C(s) = {}", m.formula);
     }
     for (name, v, unit) in &m.parameters {
-        let _ = writeln!(s, "#   {name} = {} {}", lit(*v), super::parameter_unit(name, unit, m.arm));
+        let _ = writeln!(s, "#   {name} = {} {}", lit(*v), unit);
     }
     s.push_str("import math\n\nimport control\nimport numpy as np\nfrom scipy.optimize import brentq\n\n");
     let _ = writeln!(

@@ -115,7 +115,6 @@ pub fn render(m: &ExportModel) -> String {
         let _ = writeln!(s, "  C(s) = {}", m.formula);
     }
     for (name, v, unit) in &m.parameters {
-        let unit = super::parameter_unit(name, unit, m.arm);
         let _ = writeln!(
             s,
             "  {name:<3} = {}{}",
