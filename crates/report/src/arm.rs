@@ -189,8 +189,8 @@ pub fn simulate_all(
             r.output.iter_mut().for_each(|v| *v *= opts.step_rad);
             r
         };
-        let lin_qa = scale(crate::figures::bounded_step_response(&t, opts.horizon_s, n)?);
-        let lin_tau = scale(crate::figures::bounded_step_response(&cs, opts.horizon_s, n)?);
+        let lin_qa = scale(crate::compare::bounded_step_response(&t, opts.horizon_s, n)?);
+        let lin_tau = scale(crate::compare::bounded_step_response(&cs, opts.horizon_s, n)?);
         let linear_peak_torque_nm = lin_tau.output.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let mut run = ArmRun {
             label: m.label.clone(),

@@ -318,6 +318,25 @@ fn nearest_pole(mode: &FlexibleMode, poles: &[Complex64]) -> Option<ModeDamping>
         })
 }
 
+/// The step response of `g` over `[0, horizon_s]`, or — when it grows past
+/// the double range there (an unstable loop) — over the longest span, halving
+/// the horizon, on which it stays finite; the response is then drawn as far
+/// as it can be, and its divergence shows in the plot.
+pub fn bounded_step_response(
+    g: &TransferFunction,
+    horizon_s: f64,
+    n_points: usize,
+) -> Result<plant::TimeResponse, PlantError> {
+    let mut h = horizon_s;
+    for _ in 0..60 {
+        match plant::step_response(g, Some(h), Some(n_points)) {
+            Err(PlantError::Numerical { .. }) if h > 1e-9 => h *= 0.5,
+            r => return r,
+        }
+    }
+    plant::step_response(g, Some(h), Some(n_points))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -201,7 +201,7 @@ pub fn disturbance(
     seq.extend(order.iter().cloned().filter(|&i| i < loops.len()));
     for (rank, m) in seq.into_iter().map(|i| &loops[i]).enumerate() {
         let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))?;
-        let r = crate::figures::bounded_step_response(&gd, horizon_s, 3000)?;
+        let r = crate::compare::bounded_step_response(&gd, horizon_s, 3000)?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
         for &(_, y) in &pts {
             if y.is_finite() {

@@ -2,6 +2,8 @@
 
 use crate::model::error::PlantError;
 use crate::model::poly::Poly;
+use crate::numerics::pow2::ldexp;
+pub use crate::numerics::pow2::pow2_scale;
 use num_bigint::BigInt;
 use num_traits::{Signed, ToPrimitive, Zero};
 
@@ -39,30 +41,6 @@ pub(crate) fn big_to_f64(c: &BigInt, e: i64) -> f64 {
     let bits = c.bits() as i64;
     let (m, e) = if bits > 64 { (c >> ((bits - 64) as usize), e + bits - 64) } else { (c.clone(), e) };
     ldexp(m.to_f64().unwrap_or(0.0), e)
-}
-
-/// `x·2^e` without intermediate overflow of the power.
-pub(crate) fn ldexp(mut x: f64, mut e: i64) -> f64 {
-    while e > 1000 {
-        x *= 2f64.powi(1000);
-        e -= 1000;
-        if x.is_infinite() {
-            return x;
-        }
-    }
-    while e < -1000 {
-        x *= 2f64.powi(-1000);
-        e += 1000;
-        if x == 0.0 {
-            return x;
-        }
-    }
-    x * 2f64.powi(e as i32)
-}
-
-/// `v·2^e`, exact unless the result leaves the normal range.
-pub fn pow2_scale(v: f64, e: i32) -> f64 {
-    ldexp(v, e as i64)
 }
 
 pub(crate) fn trim(c: &mut Vec<BigInt>) {

@@ -449,16 +449,6 @@ impl Poly {
         let im = im * Dd::from_f64(w);
         Complex64::new(re.to_f64(), im.to_f64())
     }
-
-    /// All complex roots, with multiplicity, sorted by real part then
-    /// imaginary part, complex ones in exact conjugate pairs: eigenvalues of
-    /// the balanced companion matrix of the rescaled variable, found group by
-    /// group at each group's own scale when the magnitudes span a gap of 1e6
-    /// or more, each polished by Newton's method on the polynomial. Errors for
-    /// the zero polynomial.
-    pub fn roots(&self) -> Result<Vec<Complex64>, PlantError> {
-        crate::numerics::roots::poly_roots(self)
-    }
 }
 
 /// Long division in place of `work` (descending coefficients of degree n) by

@@ -8,5 +8,6 @@ pub(crate) mod bracketed;
 pub(crate) mod dd;
 pub(crate) mod hqr;
 pub(crate) mod hurwitz;
+pub(crate) mod pow2;
 pub(crate) mod real_roots;
 pub(crate) mod roots;

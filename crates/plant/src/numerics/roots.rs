@@ -26,6 +26,20 @@ use crate::numerics::hqr;
 use nalgebra::{linalg::balancing, linalg::Schur, DMatrix};
 use num_complex::Complex64;
 
+/// The root finder is a method of [`Poly`], defined here beside its kernel
+/// (the polynomial type below, the root finder above it).
+impl Poly {
+    /// All complex roots, with multiplicity, sorted by real part then
+    /// imaginary part, complex ones in exact conjugate pairs: eigenvalues of
+    /// the balanced companion matrix of the rescaled variable, found group by
+    /// group at each group's own scale when the magnitudes span a gap of 1e6
+    /// or more, each polished by Newton's method on the polynomial. Errors for
+    /// the zero polynomial.
+    pub fn roots(&self) -> Result<Vec<Complex64>, PlantError> {
+        poly_roots(self)
+    }
+}
+
 /// All complex roots of `p`, with multiplicity, sorted by real part then
 /// imaginary part. Complex roots of a real polynomial are returned in exact
 /// conjugate pairs. Errors for the zero polynomial.
@@ -52,7 +66,7 @@ pub(crate) fn poly_roots(p: &Poly) -> Result<Vec<Complex64>, PlantError> {
 fn monic_scale(c: &[f64]) -> Poly {
     let e = c[0].abs().log2().floor() as i32;
     if e != 0 {
-        let s: Vec<f64> = c.iter().map(|&v| crate::exact::pow2_scale(v, -e)).collect();
+        let s: Vec<f64> = c.iter().map(|&v| crate::numerics::pow2::pow2_scale(v, -e)).collect();
         if c.iter().zip(&s).all(|(a, b)| (*a == 0.0) == (*b == 0.0) && (*a == 0.0 || b.is_normal())) {
             return Poly::from_coeffs(s);
         }
