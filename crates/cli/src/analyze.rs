@@ -104,7 +104,7 @@ fn given_flags(p: &PhysicalArgs) -> String {
     ];
     let list: Vec<String> = all
         .iter()
-        .filter_map(|(f, v)| v.map(|v| format!("{f} {}", design::result_file::fmt_input(v))))
+        .filter_map(|(f, v)| v.map(|v| format!("{f} {}", plant::fmt_input(v))))
         .collect();
     if list.is_empty() {
         "the plant's parameters".into()

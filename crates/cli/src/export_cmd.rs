@@ -63,7 +63,7 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
                 "specification not met: {} of {} sampled loops fail the design's specification at --ts {} s ({}); the export was written",
                 failing.len(),
                 model.models.len(),
-                design::result_file::fmt_input(d.sampling.ts_s),
+                plant::fmt_input(d.sampling.ts_s),
                 failing.join(", ")
             ),
             code: crate::EXIT_INFEASIBLE,

@@ -82,8 +82,8 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
         let first = report.points.iter().find_map(|p| p.error.clone()).unwrap_or_default();
         return Err(CliError::input(format!(
             "--k-range {}:{}: every one of the {} grid points failed to evaluate (first: {first})",
-            design::result_file::fmt_input(k_from),
-            design::result_file::fmt_input(k_to),
+            plant::fmt_input(k_from),
+            plant::fmt_input(k_to),
             report.points_total
         )));
     }

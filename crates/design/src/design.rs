@@ -28,7 +28,9 @@ pub const MAX_DESIGN_MODELS: usize = 200;
 /// frequencies × filters); above it the warm start is skipped, saying why.
 pub const MAX_CONVEX_MODELS: usize = 24;
 
-pub use crate::result_file::{ControllerCoefficients, NamedValue, ResultSchema, Sections};
+pub use crate::result_file::{
+    ControllerCoefficients, ConvexSummary, NamedValue, OptimizerStats, ResultSchema, RoundSummary, Sections,
+};
 
 /// One model's evaluation in a result.
 #[derive(Debug, Clone, Serialize)]
@@ -51,38 +53,6 @@ pub struct ModelResult {
     pub evaluation: evaluate::ModelEvaluation,
 }
 
-/// Optimizer statistics.
-#[derive(Debug, Clone, Serialize)]
-pub struct OptimizerStats {
-    /// Which path produced the design: "argmin particle swarm + Nelder–Mead" (with its best start).
-    pub path: String,
-    /// Start that produced the best design (the convex path's is the warm start).
-    pub best_start: optimize::StartKind,
-    /// Cost evaluations (each = exact evaluation on up to every model).
-    pub evaluations: usize,
-    /// Wall time of the whole design, seconds.
-    pub wall_time_s: f64,
-    /// Final cost (worst-case objective when feasible).
-    pub cost: f64,
-    /// Search settings used.
-    pub settings: SearchSettings,
-}
-
-/// Result of the convex path, when it ran.
-#[derive(Debug, Clone, Serialize)]
-pub struct ConvexSummary {
-    /// PID gains and filter found by the SOCP sequence.
-    pub parameters: Vec<NamedValue>,
-    /// Whether the convex design itself is certified by the exact check.
-    pub certified: bool,
-    /// Its worst-case objective if certified.
-    pub worst_objective: Option<f64>,
-    /// Wall time, seconds.
-    pub wall_time_s: f64,
-    /// Failure message, if the convex path found nothing.
-    pub error: Option<String>,
-}
-
 /// The sections of the result as a design run writes them: the box, each
 /// model's evaluation, and every evaluated section.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -97,18 +67,6 @@ impl Sections for Written {
 /// Everything a design run produces; serialized as the result JSON (the
 /// schema [`ResultSchema`], which [`crate::result_file::ResultFile`] reads back).
 pub type DesignResult = ResultSchema<Written>;
-
-/// One design round: the box searched for the current design, the worst
-/// points added as scenarios.
-#[derive(Debug, Clone, Serialize)]
-pub struct RoundSummary {
-    /// Requirements failing somewhere in the box before this round's re-solve.
-    pub failing: Vec<String>,
-    /// Scenarios added (their labels).
-    pub added: Vec<String>,
-    /// Cost after the re-solve (worst-case objective when feasible on the scenarios).
-    pub cost: f64,
-}
 
 pub use crate::error::DesignError;
 

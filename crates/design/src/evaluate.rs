@@ -3,7 +3,7 @@
 //! (closed-loop roots, margins over all crossings, continuous-time step
 //! metrics). The optimizer's cost and the final certificate use this same code.
 
-use crate::result_file::fmt_input;
+use plant::fmt_input;
 use crate::spec::{Objective, Requirements};
 use plant::Margins;
 use plant::Stability;

@@ -7,6 +7,7 @@
 //! plants, so a result file cannot smuggle in stale numbers.
 
 use crate::error::InputError;
+use plant::fmt_input;
 use crate::model_set::{PlantSpec, TfSpec};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{structure_from_name, Scale, Structure};
@@ -73,21 +74,21 @@ pub struct ModelEntry {
                  S::Evaluated<Option<crate::box_search::BoxCheck>>: Serialize, \
                  S::Evaluated<Option<crate::box_certify::BoxCertificate>>: Serialize, \
                  S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>: Serialize, \
-                 S::Evaluated<Vec<crate::design::RoundSummary>>: Serialize, S::Evaluated<String>: Serialize, \
+                 S::Evaluated<Vec<RoundSummary>>: Serialize, S::Evaluated<String>: Serialize, \
                  S::Evaluated<Vec<String>>: Serialize, S::Evaluated<Option<String>>: Serialize, \
-                 S::Evaluated<crate::design::OptimizerStats>: Serialize, \
-                 S::Evaluated<Option<crate::design::ConvexSummary>>: Serialize",
+                 S::Evaluated<OptimizerStats>: Serialize, \
+                 S::Evaluated<Option<ConvexSummary>>: Serialize",
     deserialize = "S::UncertaintyBox: Deserialize<'de> + Default, S::Model: Deserialize<'de>, \
                    S::Evaluated<Option<f64>>: Deserialize<'de> + Default, \
                    S::Evaluated<Option<crate::box_search::BoxCheck>>: Deserialize<'de> + Default, \
                    S::Evaluated<Option<crate::box_certify::BoxCertificate>>: Deserialize<'de> + Default, \
                    S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>: Deserialize<'de> + Default, \
-                   S::Evaluated<Vec<crate::design::RoundSummary>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Vec<RoundSummary>>: Deserialize<'de> + Default, \
                    S::Evaluated<String>: Deserialize<'de> + Default, \
                    S::Evaluated<Vec<String>>: Deserialize<'de> + Default, \
                    S::Evaluated<Option<String>>: Deserialize<'de> + Default, \
-                   S::Evaluated<crate::design::OptimizerStats>: Deserialize<'de> + Default, \
-                   S::Evaluated<Option<crate::design::ConvexSummary>>: Deserialize<'de> + Default"
+                   S::Evaluated<OptimizerStats>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<ConvexSummary>>: Deserialize<'de> + Default"
 ))]
 pub struct ResultSchema<S: Sections> {
     /// Format marker: [`RESULT_FORMAT`].
@@ -132,7 +133,7 @@ pub struct ResultSchema<S: Sections> {
     pub nonlinear: S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>,
     /// The design rounds that searched the box and added scenarios.
     #[serde(default)]
-    pub rounds: S::Evaluated<Vec<crate::design::RoundSummary>>,
+    pub rounds: S::Evaluated<Vec<RoundSummary>>,
     /// How "certified" was established, in words.
     #[serde(default)]
     pub certification_method: S::Evaluated<String>,
@@ -147,10 +148,10 @@ pub struct ResultSchema<S: Sections> {
     pub binding_requirement: S::Evaluated<Option<String>>,
     /// Optimizer statistics.
     #[serde(default)]
-    pub optimizer: S::Evaluated<crate::design::OptimizerStats>,
+    pub optimizer: S::Evaluated<OptimizerStats>,
     /// Convex path result, when it ran.
     #[serde(default)]
-    pub convex: S::Evaluated<Option<crate::design::ConvexSummary>>,
+    pub convex: S::Evaluated<Option<ConvexSummary>>,
     /// Red flags of the design that do not fail a requirement: a parameter
     /// at (within 0.1 % of, on its search scale) a bound of its search box,
     /// where the optimum may lie beyond.
@@ -353,6 +354,50 @@ impl ResultFile {
     }
 }
 
+/// Optimizer statistics.
+#[derive(Debug, Clone, Serialize)]
+pub struct OptimizerStats {
+    /// Which path produced the design: "argmin particle swarm + Nelder–Mead" (with its best start).
+    pub path: String,
+    /// Start that produced the best design (the convex path's is the warm start).
+    pub best_start: crate::optimize::StartKind,
+    /// Cost evaluations (each = exact evaluation on up to every model).
+    pub evaluations: usize,
+    /// Wall time of the whole design, seconds.
+    pub wall_time_s: f64,
+    /// Final cost (worst-case objective when feasible).
+    pub cost: f64,
+    /// Search settings used.
+    pub settings: crate::optimize::SearchSettings,
+}
+
+/// Result of the convex path, when it ran.
+#[derive(Debug, Clone, Serialize)]
+pub struct ConvexSummary {
+    /// PID gains and filter found by the SOCP sequence.
+    pub parameters: Vec<NamedValue>,
+    /// Whether the convex design itself is certified by the exact check.
+    pub certified: bool,
+    /// Its worst-case objective if certified.
+    pub worst_objective: Option<f64>,
+    /// Wall time, seconds.
+    pub wall_time_s: f64,
+    /// Failure message, if the convex path found nothing.
+    pub error: Option<String>,
+}
+
+/// One design round: the box searched for the current design, the worst
+/// points added as scenarios.
+#[derive(Debug, Clone, Serialize)]
+pub struct RoundSummary {
+    /// Requirements failing somewhere in the box before this round's re-solve.
+    pub failing: Vec<String>,
+    /// Scenarios added (their labels).
+    pub added: Vec<String>,
+    /// Cost after the re-solve (worst-case objective when feasible on the scenarios).
+    pub cost: f64,
+}
+
 /// The `parameters` section of a result file for the controller `st` at
 /// `p`: [`Structure::describe`], each parameter by its report symbol (in a
 /// series prefixed by its part, e.g. "notch.ωn") followed by its part's
@@ -435,17 +480,6 @@ impl ResultFile {
         let Some(positions) = find_parameters(structure.as_ref(), &self.parameters)? else { return Ok(None) };
         let values = positions.iter().map(|&i| self.parameters[i].value).collect();
         Ok(Some(StoredParameters { structure, positions, values }))
-    }
-}
-
-/// A number read from input, as short as it round-trips: `0.034`, `1e-300`,
-/// `1e308` (Rust's `{}` would print 1e-300 with 300 zeros).
-pub fn fmt_input(v: f64) -> String {
-    let a = v.abs();
-    if a == 0.0 || !a.is_finite() || (1e-4..1e16).contains(&a) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }
 

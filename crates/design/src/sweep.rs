@@ -413,7 +413,7 @@ pub fn sweep(
     let worst = vec![
         extreme(&points, "min_damping_ratio", |p| Some(p.min_damping_ratio).filter(|v| !v.is_nan()), false,
             &match (req.min_damping_ratio, req.damping_band_rad_s) {
-                (Some(_), Some(b)) => format!("smallest damping ratio −Re p/|p| of the closed-loop poles with |p| < {} rad/s (the requirement's band; negative: unstable)", crate::result_file::fmt_input(b)),
+                (Some(_), Some(b)) => format!("smallest damping ratio −Re p/|p| of the closed-loop poles with |p| < {} rad/s (the requirement's band; negative: unstable)", plant::fmt_input(b)),
                 _ => "smallest closed-loop damping ratio −Re p/|p| (negative: unstable)".to_string(),
             }),
         margin_extreme(&points, "gain_margin_db", |p| p.gain_margin_db,

@@ -70,5 +70,5 @@ pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
 }
 
 fn fmt(v: f64) -> String {
-    design::result_file::fmt_input(v)
+    plant::fmt_input(v)
 }

@@ -28,7 +28,8 @@ mod sampled_check;
 pub mod sos;
 pub mod wplane;
 
-use design::result_file::{fmt_input, ResultFile};
+use design::result_file::ResultFile;
+use plant::fmt_input;
 use discrete::{Discretized, Method};
 use plant::sampled::wplane::{max_rel_deviation, zoh_w, WTf};
 use plant::sampled::{self, SampledMargins};

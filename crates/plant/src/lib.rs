@@ -78,7 +78,8 @@ pub use crate::{
         error::{check_finite, check_non_negative, check_positive, PlantError},
         poly::Poly,
         ss::{StateSpace, ZohPair},
-        tf::{fmt_g, format_poly, TransferFunction, Zpk},
+        fmt::{fmt_g, fmt_input},
+        tf::{format_poly, TransferFunction, Zpk},
     },
     numerics::real_roots::positive_real_roots,
 };

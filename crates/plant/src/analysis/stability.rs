@@ -173,9 +173,9 @@ impl ClosedLoop {
         format!(
             "{} (by a hair: a pole at {} {} j{}{how})",
             self.stability,
-            crate::model::tf::fmt_g(p.re),
+            crate::model::fmt::fmt_g(p.re),
             if p.im < 0.0 { "-" } else { "+" },
-            crate::model::tf::fmt_g(p.im.abs()),
+            crate::model::fmt::fmt_g(p.im.abs()),
         )
     }
 }

@@ -2,6 +2,7 @@
 //! descending powers of s, and block-diagram algebra on it.
 
 use crate::model::error::PlantError;
+use crate::model::fmt::fmt_g;
 use crate::model::poly::Poly;
 use num_complex::Complex64;
 use serde::{Deserialize, Serialize};
@@ -234,28 +235,6 @@ pub fn format_poly(p: &Poly, var: &str) -> String {
         }
     }
     parts.join(" ")
-}
-
-/// Format a number with 6 significant digits, trimming trailing zeros.
-pub fn fmt_g(v: f64) -> String {
-    if v == 0.0 {
-        return "0".into();
-    }
-    if !v.is_finite() {
-        return format!("{v}");
-    }
-    let e = v.abs().log10().floor() as i32;
-    if (-4..6).contains(&e) {
-        let decimals = (5 - e).max(0) as usize;
-        let s = format!("{:.*}", decimals, v);
-        if s.contains('.') {
-            s.trim_end_matches('0').trim_end_matches('.').to_string()
-        } else {
-            s
-        }
-    } else {
-        format!("{:.5e}", v)
-    }
 }
 
 #[cfg(test)]
