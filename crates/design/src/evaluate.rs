@@ -4,6 +4,7 @@
 //! metrics). The optimizer's cost and the final certificate use this same code.
 
 use plant::fmt_input;
+use crate::controller::{Controller, PlantMember, ReferencePath};
 use crate::spec::{Objective, Requirements};
 use plant::Margins;
 use plant::Stability;
@@ -220,6 +221,9 @@ pub fn evaluate_capped(
 pub struct PreparedPlant {
     /// The plant.
     pub tf: TransferFunction,
+    /// The plant as a family member (one measured signal, the disturbance
+    /// at its input).
+    pub member: PlantMember,
     /// ZOH(G)·z⁻ᵈ in the w-plane (None without a sample-time requirement).
     sampled_w: Option<plant::sampled::wplane::WTf>,
 }
@@ -233,14 +237,13 @@ impl PreparedPlant {
             ),
             None => None,
         };
-        Ok(PreparedPlant { tf: g.clone(), sampled_w })
+        Ok(PreparedPlant { tf: g.clone(), member: PlantMember::input_disturbance(g), sampled_w })
     }
 }
 
 /// As [`evaluate_capped`], on a [`PreparedPlant`] (the optimizer prepares
-/// each model once). The stages run in order — closed-loop stability,
-/// margins and frequency-domain bounds, the sampled loop, time responses —
-/// and `mode` says after which stage a failing loop stops.
+/// each model once): the one-channel controller `c` in
+/// [`evaluate_controller`].
 pub fn evaluate_prepared(
     c: &TransferFunction,
     pg: &PreparedPlant,
@@ -249,13 +252,31 @@ pub fn evaluate_prepared(
     mode: Mode,
     horizon_cap_s: Option<f64>,
 ) -> Result<ModelEvaluation, PlantError> {
-    let g = &pg.tf;
-    let l = c.series(g);
+    evaluate_controller(&Controller::single(c.clone()), pg, req, objective, mode, horizon_cap_s)
+}
+
+/// Evaluate the controller `k` (its channels and reference path,
+/// [`crate::controller`]) on a [`PreparedPlant`]. The stages run in order —
+/// closed-loop stability, margins and frequency-domain bounds, the sampled
+/// loop, time responses — and `mode` says after which stage a failing loop
+/// stops. The margins are those of the loop broken at the plant input; the
+/// stages defined for one channel only (the sampled loop, the controller's
+/// noise gain and |C·S|) are refused, naming the requirement, for a
+/// controller with several.
+pub fn evaluate_controller(
+    k: &Controller,
+    pg: &PreparedPlant,
+    req: &Requirements,
+    objective: Objective,
+    mode: Mode,
+    horizon_cap_s: Option<f64>,
+) -> Result<ModelEvaluation, PlantError> {
+    let l = k.loop_gain(&pg.member)?;
     // Only the closed-loop roots: the open-loop pole counts of a full
     // `ClosedLoop` would cost a second eigenvalue problem nobody reads here.
     let cl_poles = plant::closed_loop_poles(&l)?;
     let mut ev = ModelEvaluation::unevaluated(plant::closed_loop_stability(&l)?, cl_poles);
-    let lp = Loop { c, g, l: &l };
+    let lp = Loop { k, member: &pg.member, g: &pg.tf, l: &l };
     stability_checks(&mut ev, req);
     if !mode.stops(Stage::Stability, &ev.checks) {
         frequency_checks(&mut ev, &lp, req, mode)?;
@@ -294,17 +315,28 @@ pub fn acceptance(
     evaluate(c, g, req, objective, Mode::Full)
 }
 
-/// The pieces of one loop `L = C·G`.
+/// The pieces of one loop: the controller, the plant member and the loop
+/// gain `L` broken at the plant input.
 struct Loop<'a> {
-    c: &'a TransferFunction,
+    k: &'a Controller,
+    member: &'a PlantMember,
+    /// The controlled output's plant `G₀`.
     g: &'a TransferFunction,
     l: &'a TransferFunction,
 }
 
 impl Loop<'_> {
-    /// `Dc·Dg + Nc·Ng`, the closed-loop characteristic polynomial (no cancellation).
-    fn characteristic(&self) -> plant::Poly {
-        self.l.den().add(self.l.num())
+    /// The controller's single transfer function, for the stages defined
+    /// for one channel only; an error naming `requirement` otherwise.
+    fn single(&self, requirement: &str) -> Result<&TransferFunction, PlantError> {
+        self.k.as_single().ok_or_else(|| PlantError::Invalid {
+            field: requirement.into(),
+            message: format!(
+                "defined for a one-channel controller; this one has {} feedback channel(s){}",
+                self.k.feedback().len(),
+                if matches!(self.k.reference(), ReferencePath::Error) { "" } else { " and a reference path" }
+            ),
+        })
     }
 }
 
@@ -452,7 +484,7 @@ fn frequency_checks(
         ev.checks.push(steady_state_check(lp.l));
     }
     if let (Some(nmax), Some(wn)) = (req.max_noise_gain, req.noise_band_from_rad_s) {
-        let v = high_frequency_gain(lp.c, wn)?;
+        let v = high_frequency_gain(lp.single("max_noise_gain")?, wn)?;
         ev.noise_gain = Some(v);
         ev.checks.push(check(
             "max_noise_gain",
@@ -462,7 +494,7 @@ fn frequency_checks(
         ));
     }
     if let (Some(cmax), Some(wc)) = (req.max_cs_gain, req.cs_band_from_rad_s) {
-        let cs = controller_sensitivity(lp.c, lp.g)?;
+        let cs = controller_sensitivity(lp.single("max_cs")?, lp.g)?;
         let (v, w) = plant::peak_gain_above(&cs, wc)?;
         ev.cs_peak = Some(v);
         let mut ck = check(
@@ -503,9 +535,10 @@ fn sampled_checks(
     req: &Requirements,
     ts: f64,
 ) -> Result<(), PlantError> {
+    let c = lp.single("sample_time_s")?;
     let lw = match &pg.sampled_w {
-        Some(gw) => plant::sampled::wplane::tustin_w(lp.c, ts, 2.0 / ts).series(gw),
-        None => plant::sampled::sampled_loop_w(lp.c, lp.g, ts, req.delay_samples)?,
+        Some(gw) => plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts).series(gw),
+        None => plant::sampled::sampled_loop_w(c, lp.g, ts, req.delay_samples)?,
     };
     let ms_only = plant::MarginOptions { peaks: plant::MarginPeaks::Ms, ..Default::default() };
     let sm = plant::sampled::sampled_margins_opts(&lw, &ms_only)?.margins;
@@ -542,7 +575,8 @@ fn time_response_checks(
     mode: Mode,
     cap: Option<f64>,
 ) -> Result<(), PlantError> {
-    let t = lp.l.unity_feedback()?;
+    let paths = lp.k.closed_loop(lp.member)?;
+    let t = paths.reference;
     let search = mode != Mode::Full;
     let opts = plant::StepInfoOptions {
         max_horizon_s: cap,
@@ -580,12 +614,11 @@ fn time_response_checks(
         ev.iae = Some(iae(&t, 1.0)?);
     }
     if req.max_disturbance_settling_s.is_some() || objective == Objective::DisturbanceIae {
-        disturbance_checks(ev, lp, req, objective, !search, cap)?;
+        disturbance_checks(ev, &paths.disturbance, req, objective, !search, cap)?;
     }
     if let Some(umax) = req.max_torque_nm {
-        // u = C·S·r: numerator Nc·Dg, denominator Dc·Dg + Nc·Ng.
-        let u = TransferFunction::from_polys(lp.c.num().mul(lp.g.den()), lp.characteristic())?;
-        let ui = plant::step_info(&u)?;
+        // u/r: for one channel numerator Nc·Dg, denominator Dc·Dg + Nc·Ng.
+        let ui = plant::step_info(&paths.effort)?;
         let v = ui.peak.map(|p| p * req.torque_step_rad);
         ev.peak_torque_nm = v;
         ev.checks.push(check(
@@ -603,19 +636,18 @@ fn time_response_checks(
 /// requirement's band, over at most `cap` seconds (the peak exact when `exact_peak`).
 fn disturbance_checks(
     ev: &mut ModelEvaluation,
-    lp: &Loop,
+    gd: &TransferFunction,
     req: &Requirements,
     objective: Objective,
     exact_peak: bool,
     cap: Option<f64>,
 ) -> Result<(), PlantError> {
-    let gd = TransferFunction::from_polys(lp.g.num().mul(lp.c.den()), lp.characteristic())?;
     if objective == Objective::DisturbanceIae {
-        ev.disturbance_iae = Some(iae(&gd, 0.0)?);
+        ev.disturbance_iae = Some(iae(gd, 0.0)?);
     }
     let Some(tmax) = req.max_disturbance_settling_s else { return Ok(()) };
     let (peak, settle, bound) =
-        disturbance_settling(&gd, &ev.closed_loop_poles, req.disturbance_band_pct, cap, exact_peak)?;
+        disturbance_settling(gd, &ev.closed_loop_poles, req.disturbance_band_pct, cap, exact_peak)?;
     ev.disturbance_peak_rad = peak;
     ev.disturbance_settling_s = settle;
     let v = settle.or(bound);

@@ -15,10 +15,12 @@
 pub mod box_certify;
 pub mod box_search;
 pub mod config;
+pub mod controller;
 pub mod convex;
 pub mod design;
 pub mod error;
 pub mod evaluate;
+pub mod family;
 pub mod model_set;
 pub mod nonlinear;
 pub mod optimize;

@@ -1,0 +1,332 @@
+//! The controller as channels: one feedback path per measured signal and a
+//! reference path,
+//!
+//! `u = C_r(s)·r − Σᵢ Cᵢ(s)·yᵢ`,
+//!
+//! around a plant member `yᵢ = (Nᵢ·u + Ndᵢ·d)/Dg` ([`PlantMember`]: the
+//! numerators from the control input u and from the disturbance d to each
+//! measured signal over the plant's common denominator). Signal 0 is the
+//! controlled output (the link angle of the arm). With `Cᵢ = Ncᵢ/Dcᵢ`,
+//! `Dc = Πⱼ Dcⱼ` and `Πᵢ' = Πⱼ≠ᵢ Dcⱼ`, the loop broken at the plant input is
+//! `L = Σᵢ Cᵢ·Gᵢ = (Σᵢ Ncᵢ·Nᵢ·Πᵢ')/(Dg·Dc)` and the closed loop's
+//! characteristic polynomial `χ = Dg·Dc + Σᵢ Ncᵢ·Nᵢ·Πᵢ'`, formed without
+//! cancellation. The paths to the controlled output and the control input,
+//! with `C_r = Ncr/Dcr`:
+//!
+//! - reference: `y₀/r = G₀·C_r/(1 + L) = N₀·Ncr·Dc/(Dcr·χ)`,
+//!   `u/r = C_r/(1 + L) = Ncr·Dg·Dc/(Dcr·χ)`;
+//! - disturbance: `y₀/d = (Gd₀·(1 + L) − G₀·Σᵢ Cᵢ·Gdᵢ)/(1 + L)
+//!   = (Nd₀·Dc + Σᵢ Ncᵢ·Πᵢ'·Mᵢ)/χ` with the minors
+//!   `Mᵢ = (Nd₀·Nᵢ − N₀·Ndᵢ)/Dg`, polynomials for a member of a
+//!   state-space model (every 2×2 minor of its transfer matrix has only the
+//!   plant's poles); a remainder of the division beyond rounding is an error.
+//!
+//! The one-degree-of-freedom loop of a single sensor is the case
+//! `C_r = C₀` with one channel ([`ReferencePath::Error`]: the controller
+//! acts on the error `r − y₀`): `L = C·G`, `y/r = L/(1 + L)`,
+//! `u/r = C/(1 + L)`, `y/d = Gd/(1 + L)`. Those are formed with exactly the
+//! operations they always were (the same coefficients, bit for bit); more
+//! channels and a separate reference path are the general formulas above.
+
+pub use crate::family::PlantMember;
+use plant::{PlantError, Poly, TransferFunction};
+
+/// How the reference enters the controller.
+#[derive(Debug, Clone, PartialEq)]
+pub enum ReferencePath {
+    /// `C_r = C₀`: the first channel acts on the error `r − y₀` (one degree
+    /// of freedom).
+    Error,
+    /// A reference path of its own (two degrees of freedom, feedforward).
+    Filter(Box<TransferFunction>),
+}
+
+/// A controller with one feedback channel per measured signal and a
+/// reference path (module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Controller {
+    feedback: Vec<TransferFunction>,
+    reference: ReferencePath,
+}
+
+/// The closed loop of a [`Controller`] around a [`PlantMember`], every path
+/// over the same characteristic polynomial (no cancellation).
+#[derive(Debug, Clone)]
+pub struct ClosedLoopPaths {
+    /// The loop broken at the plant input, `L = Σᵢ Cᵢ·Gᵢ`.
+    pub loop_gain: TransferFunction,
+    /// `y₀/r`, the controlled output's response to the reference.
+    pub reference: TransferFunction,
+    /// `u/r`, the control input's response to the reference.
+    pub effort: TransferFunction,
+    /// `y₀/d`, the controlled output's response to the disturbance.
+    pub disturbance: TransferFunction,
+}
+
+impl Controller {
+    /// The one-degree-of-freedom controller of a single sensor:
+    /// `u = C·(r − y)`.
+    pub fn single(c: TransferFunction) -> Controller {
+        Controller { feedback: vec![c], reference: ReferencePath::Error }
+    }
+
+    /// A controller with the feedback channels `feedback` (one per measured
+    /// signal, in the plant's order) and the reference path `reference`;
+    /// every transfer function proper, at least one channel.
+    pub fn new(feedback: Vec<TransferFunction>, reference: ReferencePath) -> Result<Controller, PlantError> {
+        if feedback.is_empty() {
+            return Err(PlantError::Invalid {
+                field: "controller".into(),
+                message: "no feedback channel: a controller needs at least one".into(),
+            });
+        }
+        for (i, c) in feedback.iter().enumerate() {
+            c.require_proper(&format!("controller.feedback[{i}]"))?;
+        }
+        if let ReferencePath::Filter(cr) = &reference {
+            cr.require_proper("controller.reference")?;
+        }
+        Ok(Controller { feedback, reference })
+    }
+
+    /// The feedback channels, one per measured signal.
+    pub fn feedback(&self) -> &[TransferFunction] {
+        &self.feedback
+    }
+
+    /// The reference path.
+    pub fn reference(&self) -> &ReferencePath {
+        &self.reference
+    }
+
+    /// The single transfer function of a one-degree-of-freedom controller
+    /// of one sensor (`None` with more channels or a reference path).
+    pub fn as_single(&self) -> Option<&TransferFunction> {
+        match (&self.feedback[..], &self.reference) {
+            ([c], ReferencePath::Error) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// Check that the plant member has one measured signal per channel.
+    fn check_member(&self, p: &PlantMember) -> Result<(), PlantError> {
+        if p.signals() != self.feedback.len() {
+            return Err(PlantError::Invalid {
+                field: "controller".into(),
+                message: format!(
+                    "{} feedback channel(s) for a plant with {} measured signal(s)",
+                    self.feedback.len(),
+                    p.signals()
+                ),
+            });
+        }
+        Ok(())
+    }
+
+    /// The loop broken at the plant input, `L = Σᵢ Cᵢ·Gᵢ`, over `Dg·Dc`
+    /// (no cancellation); one channel: `C·G`.
+    pub fn loop_gain(&self, p: &PlantMember) -> Result<TransferFunction, PlantError> {
+        self.check_member(p)?;
+        if let [c] = &self.feedback[..] {
+            return Ok(c.series(&p.controlled()?));
+        }
+        let (num, dc) = self.weighted_sum(p.measured());
+        TransferFunction::from_polys(num, p.den().mul(&dc))
+    }
+
+    /// `(Σᵢ Ncᵢ·Xᵢ·Πᵢ', Dc)` for the numerators `x` (one per channel).
+    fn weighted_sum(&self, x: &[Poly]) -> (Poly, Poly) {
+        let mut num = Poly::from_coeffs(vec![0.0]);
+        let mut dc = Poly::from_coeffs(vec![1.0]);
+        for (c, xi) in self.feedback.iter().zip(x) {
+            num = num.mul(c.den()).add(&c.num().mul(xi).mul(&dc));
+            dc = dc.mul(c.den());
+        }
+        (num, dc)
+    }
+
+    /// Every closed-loop path to the controlled output and the control
+    /// input (module doc), over the characteristic polynomial `D + N` of
+    /// `L = N/D`.
+    pub fn closed_loop(&self, p: &PlantMember) -> Result<ClosedLoopPaths, PlantError> {
+        let l = self.loop_gain(p)?;
+        let chi = l.den().add(l.num());
+        if let Some(c) = self.as_single() {
+            // One channel, error feedback: exactly the formulas of the
+            // single loop (T from L, u/r = Nc·Dg/χ, y/d = Nd·Dc/χ).
+            let reference = l.unity_feedback()?;
+            let effort = TransferFunction::from_polys(c.num().mul(p.den()), chi.clone())?;
+            let disturbance = TransferFunction::from_polys(p.disturbance()[0].mul(c.den()), chi)?;
+            return Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance });
+        }
+        let (_, dc) = self.weighted_sum(p.measured());
+        let (ncr, dcr) = match &self.reference {
+            ReferencePath::Error => (self.feedback[0].num().clone(), self.feedback[0].den().clone()),
+            ReferencePath::Filter(cr) => (cr.num().clone(), cr.den().clone()),
+        };
+        let (n0, nd0) = (&p.measured()[0], &p.disturbance()[0]);
+        let reference = TransferFunction::from_polys(n0.mul(&ncr).mul(&dc), dcr.mul(&chi))?;
+        let effort = TransferFunction::from_polys(ncr.mul(p.den()).mul(&dc), dcr.mul(&chi))?;
+        let mut minors = Vec::with_capacity(p.signals());
+        for (i, (ni, ndi)) in p.measured().iter().zip(p.disturbance()).enumerate() {
+            let m = nd0.mul(ni).sub(&n0.mul(ndi));
+            minors.push(divide_exactly(&m, p.den(), i)?);
+        }
+        let (sum, _) = self.weighted_sum(&minors);
+        let disturbance = TransferFunction::from_polys(nd0.mul(&dc).add(&sum), chi)?;
+        Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance })
+    }
+}
+
+/// `m / dg`, which for a state-space member is a polynomial; an error names
+/// signal `i` when the remainder exceeds rounding (1e-9 of `m`'s scale).
+fn divide_exactly(m: &Poly, dg: &Poly, i: usize) -> Result<Poly, PlantError> {
+    let scale = m.max_abs();
+    if scale == 0.0 {
+        return Ok(Poly::from_coeffs(vec![0.0]));
+    }
+    if m.degree() < dg.degree() {
+        return Err(not_divisible(i));
+    }
+    let (q, r) = m.div_rem(dg);
+    if r.max_abs() > 1e-9 * scale {
+        return Err(not_divisible(i));
+    }
+    Ok(q)
+}
+
+fn not_divisible(i: usize) -> PlantError {
+    {
+        PlantError::Invalid {
+            field: format!("plant.disturbance[{i}]"),
+            message: format!(
+                "the disturbance and control paths of signals 0 and {i} do not share the plant's poles \
+                 (Nd₀·N{i} − N₀·Nd{i} is not divisible by the common denominator): not a member of one state-space model"
+            ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tf(n: &[f64], d: &[f64]) -> TransferFunction {
+        TransferFunction::new(n, d).unwrap()
+    }
+
+    fn poly(c: &[f64]) -> Poly {
+        Poly::from_coeffs(c.to_vec())
+    }
+
+    /// `a` and `b` are the same rational function: `Na·Db = Nb·Da` to
+    /// `tol` of the coefficients' scale.
+    fn same(a: &TransferFunction, b: &TransferFunction, tol: f64) {
+        let l = a.num().mul(b.den());
+        let r = b.num().mul(a.den());
+        let d = l.sub(&r);
+        let scale = l.coeffs().iter().chain(r.coeffs()).fold(0.0_f64, |m, v| m.max(v.abs()));
+        assert!(d.coeffs().iter().all(|v| v.abs() <= tol * scale), "{a} vs {b}: {d:?}");
+    }
+
+    #[test]
+    fn one_channel_is_the_single_loop_bit_for_bit() {
+        let g = tf(&[31.0], &[0.00012, 0.0005, 1.05717844, 0.2, 24.63291]);
+        let c = tf(&[62.44, 17.54, 484.08], &[1.0, 52.0, 510.9, 0.0]);
+        let k = Controller::single(c.clone());
+        let cl = k.closed_loop(&PlantMember::input_disturbance(&g)).unwrap();
+        let l = c.series(&g);
+        assert_eq!(cl.loop_gain, l);
+        assert_eq!(cl.reference, l.unity_feedback().unwrap());
+        let chi = l.den().add(l.num());
+        assert_eq!(cl.effort, TransferFunction::from_polys(c.num().mul(g.den()), chi.clone()).unwrap());
+        assert_eq!(cl.disturbance, TransferFunction::from_polys(g.num().mul(c.den()), chi).unwrap());
+        assert_eq!(k.as_single(), Some(&c));
+    }
+
+    /// Two sensors by hand: Dg = s(s+1), position N₀ = 1, velocity N₁ = s,
+    /// the disturbance at the input (Ndᵢ = Nᵢ), position gain kp, velocity
+    /// gain kv: L = (kp + kv·s)/(s(s+1)), χ = s² + (1+kv)s + kp; with
+    /// C_r = kp: y₀/r = kp/χ, u/r = kp·s(s+1)/χ; the minors vanish, so
+    /// y₀/d = 1/χ.
+    #[test]
+    fn two_channels_give_the_hand_derived_paths() {
+        let (kp, kv) = (4.0, 3.0);
+        let p = PlantMember::new(poly(&[1.0, 1.0, 0.0]), vec![poly(&[1.0]), poly(&[1.0, 0.0])], vec![
+            poly(&[1.0]),
+            poly(&[1.0, 0.0]),
+        ])
+        .unwrap();
+        let fb = vec![tf(&[kp], &[1.0]), tf(&[kv], &[1.0])];
+        let k = Controller::new(fb.clone(), ReferencePath::Filter(Box::new(tf(&[kp], &[1.0])))).unwrap();
+        assert!(k.as_single().is_none());
+        let cl = k.closed_loop(&p).unwrap();
+        same(&cl.loop_gain, &tf(&[kv, kp], &[1.0, 1.0, 0.0]), 1e-14);
+        let chi = [1.0, 1.0 + kv, kp];
+        same(&cl.reference, &tf(&[kp], &chi), 1e-14);
+        same(&cl.effort, &tf(&[kp, kp, 0.0], &chi), 1e-14);
+        same(&cl.disturbance, &tf(&[1.0], &chi), 1e-14);
+        // Error feedback on the first channel: C_r = C₀ = kp, the same paths.
+        let e = Controller::new(fb, ReferencePath::Error).unwrap();
+        same(&e.closed_loop(&p).unwrap().reference, &tf(&[kp], &chi), 1e-14);
+    }
+
+    /// Two masses m₁ = m₂ = 1 joined by a spring k (the ACC benchmark),
+    /// force u on mass 1, disturbance d on mass 2, both positions measured:
+    /// Dg = s²(s² + 2k); y₁ = x₂: N₀ = k, Nd₀ = s² + k; y₂ = x₁:
+    /// N₁ = s² + k, Nd₁ = k. Feedback on x₂ only (C₁ = 0 would be a
+    /// zero TF, so a tiny gain stands in below) reduces to one sensor:
+    /// y₀/d = (Nd₀·Dc + Nc₁·M₁)/χ with M₁ = (Nd₀·N₁ − N₀·Nd₁)/Dg = 1 —
+    /// by hand, (s²+k)² − k² = s²(s² + 2k).
+    #[test]
+    fn a_disturbance_on_the_second_mass_follows_the_minor_formula() {
+        let k = 1.5;
+        let dg = poly(&[1.0, 0.0, 2.0 * k, 0.0, 0.0]);
+        let p = PlantMember::new(dg.clone(), vec![poly(&[k]), poly(&[1.0, 0.0, k])], vec![
+            poly(&[1.0, 0.0, k]),
+            poly(&[k]),
+        ])
+        .unwrap();
+        let c0 = tf(&[2.0, 1.0], &[0.1, 1.0]);
+        let c1 = tf(&[0.5], &[1.0]);
+        let ctl = Controller::new(vec![c0.clone(), c1.clone()], ReferencePath::Error).unwrap();
+        let cl = ctl.closed_loop(&p).unwrap();
+        // By hand: y₀/d = (Nd₀·Dc₀ + Nc₀·0 + Nc₁·Dc₀·1)/χ, Dc₁ = 1, M₀ = 0.
+        let chi = cl.loop_gain.den().add(cl.loop_gain.num());
+        let want = poly(&[1.0, 0.0, k]).mul(c0.den()).add(&c1.num().mul(c0.den()));
+        same(&cl.disturbance, &TransferFunction::from_polys(want, chi).unwrap(), 1e-13);
+        // And from the loop equations themselves at a few points s:
+        // u = −Σ Cᵢ·yᵢ, yᵢ = Gᵢ·u + Gdᵢ (d = 1), so
+        // u = −Σ Cᵢ·Gdᵢ / (1 + Σ Cᵢ·Gᵢ) and y₀ = G₀·u + Gd₀.
+        let over = |n: &Poly, s: plant::Complex64| n.eval(s) / dg.eval(s);
+        for s in [plant::Complex64::new(0.3, 0.7), plant::Complex64::new(-0.2, 2.5)] {
+            let (g0, g1) = (over(&poly(&[k]), s), over(&poly(&[1.0, 0.0, k]), s));
+            let (gd0, gd1) = (over(&poly(&[1.0, 0.0, k]), s), over(&poly(&[k]), s));
+            let (c0s, c1s) = (c0.eval(s), c1.eval(s));
+            let u = -(c0s * gd0 + c1s * gd1) / (1.0 + c0s * g0 + c1s * g1);
+            let y0 = g0 * u + gd0;
+            let got = cl.disturbance.eval(s);
+            assert!((got - y0).norm() <= 1e-12 * y0.norm(), "at {s}: {got} vs {y0}");
+        }
+        // A disturbance numerator that is not of the same model is refused.
+        let bad = PlantMember::new(dg, vec![poly(&[k]), poly(&[1.0, 0.0, k])], vec![
+            poly(&[1.0, 0.0, k]),
+            poly(&[1.0, 1.0]),
+        ])
+        .unwrap();
+        let e = ctl.closed_loop(&bad).unwrap_err().to_string();
+        assert!(e.contains("do not share the plant's poles"), "{e}");
+    }
+
+    #[test]
+    fn mismatched_channels_and_signals_are_refused_naming_both_counts() {
+        let g = tf(&[1.0], &[1.0, 1.0]);
+        let k = Controller::new(vec![g.clone(), g.clone()], ReferencePath::Error).unwrap();
+        let e = k.loop_gain(&PlantMember::input_disturbance(&g)).unwrap_err().to_string();
+        assert!(e.contains("2 feedback channel(s) for a plant with 1 measured signal(s)"), "{e}");
+        let e = Controller::new(vec![], ReferencePath::Error).unwrap_err().to_string();
+        assert!(e.contains("no feedback channel"), "{e}");
+        let improper = tf(&[1.0, 0.0, 0.0], &[1.0, 1.0]);
+        assert!(Controller::new(vec![improper], ReferencePath::Error).is_err());
+    }
+}
