@@ -10,6 +10,10 @@ use std::path::PathBuf;
     about = "Design and certify robust compensators for the flexible-joint arm and other SISO plants"
 )]
 pub struct Cli {
+    /// Print tables and text at full width; by default they fit the terminal
+    /// (100 columns when the output is not a terminal).
+    #[arg(long, global = true)]
+    pub wide: bool,
     #[command(subcommand)]
     pub command: Command,
 }

@@ -10,6 +10,7 @@ mod design_cmd;
 mod evaluate_cmd;
 mod export_cmd;
 mod files;
+mod layout;
 mod render;
 mod report_cmd;
 mod reproduce;
@@ -125,6 +126,7 @@ fn main() -> ExitCode {
             return ExitCode::from(EXIT_BAD_INPUT);
         }
     };
+    layout::init(cli.wide);
     let result = match cli.command {
         args::Command::Analyze(a) => analyze::run(&a),
         args::Command::Reproduce(a) => reproduce::run(&a),
