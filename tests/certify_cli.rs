@@ -47,10 +47,11 @@ fn robust_controller_is_certified_with_exit_0() {
 
 #[test]
 fn fragile_controller_is_refused_with_exit_3_and_the_region_named() {
-    let o = flexloop(&["certify", "--num", FRAGILE_NUM, "--den", FRAGILE_DEN, "--mass", "0.3:1.2"]);
+    // --wide: a slice is checked on its one (long) line.
+    let o = flexloop(&["certify", "--num", FRAGILE_NUM, "--den", FRAGILE_DEN, "--mass", "0.3:1.2", "--wide"]);
     assert_eq!(o.status.code(), Some(3));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("stability      violated"), "{text}");
+    assert!(text.lines().any(|l| l.split_whitespace().take(2).eq(["stability", "violated"])), "{text}");
     assert!(text.contains("failing region"), "{text}");
     // The exact boundary (mpmath: m_b(10) = 0.543733 N·m/rad, M = 0.410566 kg).
     let line = text.lines().find(|l| l.trim_start().starts_with("k = 10.0000")).expect("slice at k = 10");

@@ -442,7 +442,8 @@ fn design_states_the_gravity_stiffness_it_covers() {
         FAST_DESIGN.replace("[design.search]", "[design.box_search]\nmax_rounds = 0\n\n[design.search]");
     std::fs::write(&file, format!("{K31_FILE}{models}{fast}")).unwrap();
     let out = dir.join("result.json");
-    let o = run(&["design", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    // --wide: the scope sentence on one line (by default it wraps at 100 columns).
+    let o = run(&["design", file.to_str().unwrap(), "--out", out.to_str().unwrap(), "--wide"]);
     let code = o.status.code();
     assert!(code == Some(0) || code == Some(3), "exit {code:?}: {}", stderr(&o));
     let lo = 0.3 * 9.81 * 0.135 * 0.5f64.cos();

@@ -93,7 +93,8 @@ fn compare_json_before_marginal_after_stable() {
 #[test]
 fn compare_text_table() {
     let dir = scratch("compare-text");
-    let out = flexloop(&["compare", &result_file(&dir)]);
+    // --wide: one line per row (by default long cells wrap to fit 100 columns).
+    let out = flexloop(&["compare", &result_file(&dir), "--wide"]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
     for needle in [

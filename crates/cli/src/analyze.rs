@@ -277,11 +277,11 @@ fn step_lines(s: &StepInfo) -> Vec<String> {
 
 fn print_text(r: &Report, l: &TransferFunction) {
     let an = &r.analysis;
-    crate::outln!("flexloop analyze — {}", r.plant.description);
+    crate::textln!("flexloop analyze — {}", r.plant.description);
     crate::outln!();
-    crate::outln!("L(s) = {l}");
+    crate::textln!("L(s) = {l}");
     if let Some(p) = &r.plant.parameters {
-        crate::outln!(
+        crate::textln!(
             "parameters: Ja = {} kg·m², Jm = {} kg·m², M = {} kg, l = {} m, g = {} m/s², k = {} N·m/rad",
             num(Some(p.ja_kg_m2)),
             num(Some(p.jm_kg_m2)),
@@ -291,32 +291,32 @@ fn print_text(r: &Report, l: &TransferFunction) {
             num(Some(p.k_nm_per_rad))
         );
     }
-    crate::outln!(
+    crate::textln!(
         "poles: {} rad/s ({})",
         crate::render::roots_with_multiplicity(&an.open_loop.poles, &an.open_loop.multiple_poles),
         an.open_loop.stability
     );
-    crate::outln!(
+    crate::textln!(
         "zeros: {}",
         crate::render::roots_with_multiplicity(&an.open_loop.zeros, &an.open_loop.multiple_zeros)
     );
     if let Some([w1, w2]) = r.plant.mode_frequencies_rad_s {
-        crate::outln!("mode frequencies: ω1 = {} rad/s, ω2 = {} rad/s", num(Some(w1)), num(Some(w2)));
+        crate::textln!("mode frequencies: ω1 = {} rad/s, ω2 = {} rad/s", num(Some(w1)), num(Some(w2)));
     }
-    crate::outln!("DC gain: {}", num(an.open_loop.dc_gain));
+    crate::textln!("DC gain: {}", num(an.open_loop.dc_gain));
     crate::outln!();
-    crate::outln!("Open-loop step response");
+    crate::textln!("Open-loop step response");
     for s in step_lines(&an.open_loop.step) {
-        crate::outln!("  {s}");
+        crate::textln!("  {s}");
     }
     crate::outln!();
     let m = &an.margins;
-    crate::outln!("Margins (negative unity feedback; every crossing)");
+    crate::textln!("Margins (negative unity feedback; every crossing)");
     if m.gain_crossovers.is_empty() {
-        crate::outln!("  gain crossovers: none");
+        crate::textln!("  gain crossovers: none");
     }
     for g in &m.gain_crossovers {
-        crate::outln!(
+        crate::textln!(
             "  gain crossover  ω = {:>10} rad/s   PM = {:>9}°   delay margin = {} s",
             num(Some(g.freq_rad_s)),
             num(Some(g.phase_margin_deg)),
@@ -324,17 +324,17 @@ fn print_text(r: &Report, l: &TransferFunction) {
         );
     }
     if m.phase_crossovers.is_empty() && m.band_gain_margins.is_empty() {
-        crate::outln!("  phase crossovers: none");
+        crate::textln!("  phase crossovers: none");
     }
     for p in &m.phase_crossovers {
-        crate::outln!(
+        crate::textln!(
             "  phase crossover ω = {:>10} rad/s   GM = {:>9} dB",
             num(Some(p.freq_rad_s)),
             num(Some(p.gain_margin_db))
         );
     }
     for b in &m.band_gain_margins {
-        crate::outln!(
+        crate::textln!(
             "  real-negative band {}–{} rad/s: L(jω) is real and negative throughout; GM ranges from {} to {} dB{}",
             num(Some(b.from_rad_s)),
             num(Some(b.to_rad_s)),
@@ -343,7 +343,7 @@ fn print_text(r: &Report, l: &TransferFunction) {
             b.max_gain_margin_freq_rad_s.map(|w| format!(" (max at {} rad/s)", num(Some(w)))).unwrap_or_default()
         );
     }
-    crate::outln!(
+    crate::textln!(
         "  headline: GM = {} (at {}), PM = {} (at {})",
         with_unit(m.gain_margin_db, "dB", "∞ (no phase crossover)"),
         with_unit(m.gain_margin_freq_rad_s, "rad/s", "—"),
@@ -351,7 +351,7 @@ fn print_text(r: &Report, l: &TransferFunction) {
         with_unit(m.phase_margin_freq_rad_s, "rad/s", "—")
     );
     if let Some(d) = &m.disk_margin {
-        crate::outln!(
+        crate::textln!(
             "  Ms = {}  Mt = {}  disk margin α = {} (disk GM ±{} dB, disk PM ±{}°)",
             num(m.ms),
             num(m.mt),
@@ -361,20 +361,20 @@ fn print_text(r: &Report, l: &TransferFunction) {
         );
     }
     if m.marginal {
-        crate::outln!("  the loop is MARGINAL: it sits on the stability boundary");
+        crate::textln!("  the loop is MARGINAL: it sits on the stability boundary");
     }
     crate::outln!();
-    crate::outln!("Unity-feedback closed loop");
-    crate::outln!("  poles: {} rad/s", roots(&an.closed_loop.poles));
-    crate::outln!("  stability: {} (decided exactly for the coefficients)", an.closed_loop.verdict);
+    crate::textln!("Unity-feedback closed loop");
+    crate::textln!("  poles: {} rad/s", roots(&an.closed_loop.poles));
+    crate::textln!("  stability: {} (decided exactly for the coefficients)", an.closed_loop.verdict);
     for a in &an.closed_loop.axis_pairs {
-        crate::outln!(
+        crate::textln!(
             "  on the jω axis exactly: ±j{} rad/s{}",
             plant::fmt_g(a.freq_rad_s),
             if a.multiplicity > 1 { format!(" (multiplicity {})", a.multiplicity) } else { String::new() }
         );
     }
     for s in step_lines(&an.closed_loop.step) {
-        crate::outln!("  {s}");
+        crate::textln!("  {s}");
     }
 }

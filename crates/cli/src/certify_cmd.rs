@@ -3,6 +3,7 @@
 //! box — or show where it does not.
 
 use crate::args::CertifyArgs;
+use crate::layout::{Align, Kind, Table};
 use crate::{files, CliError, EXIT_INFEASIBLE};
 use design::box_certify::{self, ArmBox, BoxCertificate, RequirementResult, Verdict};
 use design::model_set::PlantSpec;
@@ -254,10 +255,10 @@ fn where_text(r: &RequirementResult, names: &[(String, f64, f64)]) -> String {
 }
 
 fn print_certificate(c: &BoxCertificate) {
-    crate::outln!("flexloop certify — {}", c.summary);
+    crate::textln!("flexloop certify — {}", c.summary);
     if let Some(b) = &c.arm_box {
         let (m1, m2) = b.gravity_stiffness_range_nm_per_rad();
-        crate::outln!(
+        crate::textln!(
             "box: k ∈ [{}, {}] N·m/rad, M ∈ [{}, {}] kg, |angle| ≤ {} rad (gravity stiffness m ∈ [{}, {}] N·m/rad); loop order {}",
             plant::fmt_g(b.k_nm_per_rad.0),
             plant::fmt_g(b.k_nm_per_rad.1),
@@ -269,16 +270,20 @@ fn print_certificate(c: &BoxCertificate) {
             c.loop_order
         );
     } else if c.parameters.is_empty() {
-        crate::outln!(
+        crate::textln!(
             "plant: fixed transfer function (no uncertain parameters); loop order {}",
             c.loop_order
         );
     } else {
         let p: Vec<String> = c.parameters.iter().map(|(n, lo, hi)| format!("{n} ∈ [{lo}, {hi}]")).collect();
-        crate::outln!("plant with interval coefficients: {}; loop order {}", p.join(", "), c.loop_order);
+        crate::textln!("plant with interval coefficients: {}; loop order {}", p.join(", "), c.loop_order);
     }
     crate::outln!();
-    crate::outln!("{:<14} {:<10} {:<26} where", "requirement", "verdict", "worst (proved ≥ / seen)");
+    let mut t = Table::new("")
+        .col("requirement", Kind::Key, Align::Left)
+        .col("verdict", Kind::Num, Align::Left)
+        .col("worst (proved ≥ / seen)", Kind::Num, Align::Left)
+        .col("where", Kind::Text, Align::Left);
     for r in &c.requirements {
         let worst = if r.requirement == "stability" {
             String::new()
@@ -287,17 +292,12 @@ fn print_certificate(c: &BoxCertificate) {
         } else {
             format!("{} / {} {}", fmt_v(r.worst_lower_bound), fmt_v(r.worst_observed), r.unit)
         };
-        crate::outln!(
-            "{:<14} {:<10} {:<26} {}",
-            r.requirement,
-            r.verdict.to_string(),
-            worst,
-            where_text(r, &c.parameters)
-        );
+        t.row([r.requirement.to_string(), r.verdict.to_string(), worst, where_text(r, &c.parameters)]);
     }
+    t.print();
     crate::outln!();
     for r in &c.requirements {
-        crate::outln!("{} (required: {}): {}", r.requirement, r.required, r.method);
+        crate::textln!("{} (required: {}): {}", r.requirement, r.required, r.method);
         if let Some(reg) = &r.failing_region {
             let bb = &reg.bounding_box;
             let axes: Vec<String> = reg
@@ -307,7 +307,7 @@ fn print_certificate(c: &BoxCertificate) {
                 .map(|(i, n)| format!("{n} ∈ [{}, {}]", g4(bb.lo[i]), g4(bb.hi[i])))
                 .collect();
             if r.requirement == "stability" {
-                crate::outln!(
+                crate::textln!(
                     "  failing region: within {}; {:.2} % of the box proved to fail, {:.2} % on the boundary ({} boundary sub-boxes, resolved to 1/{:.0} of each range)",
                     axes.join(", "),
                     100.0 * reg.proved_failing_fraction,
@@ -316,7 +316,7 @@ fn print_certificate(c: &BoxCertificate) {
                     1.0 / reg.boundary_rel_width
                 );
             } else {
-                crate::outln!(
+                crate::textln!(
                     "  not proved to hold on {:.2} % of the box, within {} ({} sub-boxes at 1/{:.0} of each range, each with a failing point or undecided)",
                     100.0 * reg.boundary_fraction,
                     axes.join(", "),
@@ -333,12 +333,12 @@ fn print_certificate(c: &BoxCertificate) {
             && c.requirements[0].verdict == Verdict::Proved
         {
             if let Some(_p) = &r.worst_point {
-                crate::outln!("  witness: {}", where_text(r, &c.parameters));
+                crate::textln!("  witness: {}", where_text(r, &c.parameters));
             }
         }
     }
     let g = &c.grid_peaks;
-    crate::outln!(
+    crate::textln!(
         "Ms ≤ {} (at {}), disk GM ≥ {} dB, disk PM ≥ {} deg — {}",
         fmt_v(g.worst_ms),
         g.worst_ms_point.as_ref().map(|p| format!("{p:?}")).unwrap_or_else(|| "—".into()),
@@ -346,7 +346,7 @@ fn print_certificate(c: &BoxCertificate) {
         fmt_v(g.worst_disk_phase_margin_deg),
         g.method
     );
-    crate::outln!(
+    crate::textln!(
         "cost: {} sub-boxes, {} vertex-pair tests, {} candidate frequencies, {} point evaluations, {:.3} s (stability {:.3} s, GM {:.3} s, PM {:.3} s, grid {:.3} s)",
         c.cost.boxes,
         c.cost.pair_tests,
@@ -391,7 +391,7 @@ fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
             .collect();
         let boundary =
             if roots.is_empty() { String::new() } else { format!("; boundary at {}", roots.join(", ")) };
-        crate::outln!("    k = {k:.4}: {}{boundary}", parts.join(", "));
+        crate::textln!("    k = {k:.4}: {}{boundary}", parts.join(", "));
     }
 }
 

@@ -3,6 +3,7 @@
 //! the plants (the `report` crate computes; this file only prints).
 
 use crate::args::CompareArgs;
+use crate::layout::{Align, Kind, Table};
 use crate::{files, CliError};
 
 pub fn run(a: &CompareArgs) -> Result<(), CliError> {
@@ -14,42 +15,25 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         crate::outln!("{json}");
         return Ok(());
     }
-    crate::outln!(
+    crate::textln!(
         "{}: structure {}, specification GM ≥ {} dB, PM ≥ {}°",
         a.result.display(),
         cmp.structure,
         report::table::fmt_sig(cmp.required_gain_margin_db, 4),
         report::table::fmt_sig(cmp.required_phase_margin_deg, 4)
     );
-    crate::outln!("before: plant G alone under unity feedback; after: compensated loop C·G");
+    crate::textln!("before: plant G alone under unity feedback; after: compensated loop C·G");
     for m in &cmp.models {
         crate::outln!();
         crate::outln!("model {}", m.label);
-        let rows = report::table::rows(m, cmp.required_gain_margin_db, cmp.required_phase_margin_deg);
-        let head = report::table::Row {
-            quantity: "quantity".into(),
-            before: "before (G alone)".into(),
-            after: "after (C·G)".into(),
-        };
-        let w0 = rows.iter().chain([&head]).map(|r| r.quantity.chars().count()).max().unwrap_or(0);
-        // Long cells (lists of crossings) wrap at "; " within CELL_WIDTH columns.
-        let w1 = rows
-            .iter()
-            .chain([&head])
-            .flat_map(|r| wrap(&r.before, CELL_WIDTH))
-            .map(|l| l.chars().count())
-            .max()
-            .unwrap_or(0);
-        let pad = |s: &str, w: usize| format!("{s}{}", " ".repeat(w.saturating_sub(s.chars().count())));
-        for r in [&head].into_iter().chain(rows.iter()) {
-            let (b, a) = (wrap(&r.before, CELL_WIDTH), wrap(&r.after, CELL_WIDTH));
-            for k in 0..b.len().max(a.len()) {
-                let q = if k == 0 { r.quantity.as_str() } else { "" };
-                let bl = b.get(k).map(String::as_str).unwrap_or("");
-                let al = a.get(k).map(String::as_str).unwrap_or("");
-                crate::outln!("  {}  {}  {}", pad(q, w0), pad(bl, w1), al);
-            }
+        let mut t = Table::new("  ")
+            .col("quantity", Kind::Label, Align::Left)
+            .col("before (G alone)", Kind::Text, Align::Left)
+            .col("after (C·G)", Kind::Text, Align::Left);
+        for r in report::table::rows(m, cmp.required_gain_margin_db, cmp.required_phase_margin_deg) {
+            t.row([r.quantity, r.before, r.after]);
         }
+        t.print();
     }
     if let Some(r) = &cmp.robustness {
         print_robustness(r);
@@ -62,28 +46,36 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
 fn print_robustness(r: &report::compare::Robustness) {
     let num = |v: Option<f64>| v.map_or("—".to_string(), |x| report::table::fmt_sig(x, 6));
     crate::outln!();
-    crate::outln!("Over the uncertainty box ({})", r.box_check.method);
+    crate::textln!("Over the uncertainty box ({})", r.box_check.method);
+    let mut t = Table::new("  ")
+        .col("requirement", Kind::Key, Align::Left)
+        .col("worst", Kind::Num, Align::Right)
+        .col("at", Kind::Num, Align::Left)
+        .col("verdict", Kind::Num, Align::Left)
+        .col("requirement", Kind::Text, Align::Left);
     for w in &r.box_check.worst {
-        crate::outln!(
-            "  {:<28} worst {:>12} at {:<18} {}  ({})",
-            w.requirement,
+        t.row([
+            w.requirement.clone(),
             num(w.value),
-            w.at,
-            if w.pass { "PASS" } else { "FAIL" },
-            w.required
-        );
+            w.at.clone(),
+            if w.pass { "PASS" } else { "FAIL" }.into(),
+            format!("({})", w.required),
+        ]);
     }
     if let Some(w) = &r.box_check.worst_objective {
-        crate::outln!("  {:<28} worst {:>12} at {}", "objective", num(w.value), w.at);
+        t.row(["objective".into(), num(w.value), w.at.clone()]);
     }
+    t.print();
     if let Some(p) = &r.box_proof {
-        crate::outln!("  proof over the continuous box: {}", p.summary);
+        crate::textln!("  proof over the continuous box: {}", p.summary);
+        let mut t = Table::new("    ").col("", Kind::Key, Align::Left).col("", Kind::Text, Align::Left);
         for q in &p.requirements {
-            crate::outln!("    {:<14} {}", q.requirement, q.verdict);
+            t.row([q.requirement.clone(), q.verdict.to_string()]);
         }
+        t.print();
     }
     if let Some(n) = &r.nonlinear {
-        crate::outln!(
+        crate::textln!(
             "  nonlinear arm (±{} N·m): 2 % settling ≤ {} s, overshoot ≤ {} %",
             n.acceptance.torque_limit_nm,
             n.acceptance.max_settling_time_s,
@@ -98,27 +90,6 @@ fn print_robustness(r: &report::compare::Robustness) {
     if r.pass {
         crate::outln!("meets the specification over the box: yes");
     } else {
-        crate::outln!("meets the specification over the box: NO ({})", failing.join(", "));
+        crate::textln!("meets the specification over the box: NO ({})", failing.join(", "));
     }
-}
-
-/// Width a table cell wraps at, characters.
-const CELL_WIDTH: usize = 56;
-
-/// `s` split into lines of at most `w` characters at "; " (a single longer
-/// part stays whole); continuation lines are indented by two spaces.
-fn wrap(s: &str, w: usize) -> Vec<String> {
-    let mut out: Vec<String> = Vec::new();
-    let mut cur = String::new();
-    for part in s.split("; ") {
-        let cand = if cur.is_empty() { part.to_string() } else { format!("{cur}; {part}") };
-        if cand.chars().count() > w && !cur.is_empty() {
-            out.push(format!("{cur};"));
-            cur = format!("  {part}");
-        } else {
-            cur = cand;
-        }
-    }
-    out.push(cur);
-    out
 }

@@ -1,6 +1,7 @@
 //! `flexloop design`: robust compensator design, comparison and certification.
 
 use crate::args::DesignArgs;
+use crate::layout::{Align, Kind, Table};
 use crate::render::{num, with_unit};
 use crate::{files, CliError, EXIT_INFEASIBLE};
 use design::{DesignFile, DesignResult};
@@ -137,48 +138,46 @@ fn given(r: &DesignResult) -> bool {
 }
 
 fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
-    crate::outln!(
+    crate::textln!(
         "flexloop {} — structure {} ({} model{})",
         if given(r) { "evaluate" } else { "design" },
         r.structure,
         r.models.len(),
         if r.models.len() == 1 { "" } else { "s" }
     );
-    crate::outln!("C(s) = {}", r.formula);
+    crate::textln!("C(s) = {}", r.formula);
     let arm = matches!(r.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     for p in &r.parameters {
         let unit = export::render::parameter_unit(&p.name, &p.unit, arm);
-        crate::outln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), unit);
+        crate::textln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), unit);
     }
-    crate::outln!(
+    crate::textln!(
         "controller: num = {:?}\n            den = {:?}",
         r.controller.num.iter().map(|v| num(Some(*v))).collect::<Vec<_>>(),
         r.controller.den.iter().map(|v| num(Some(*v))).collect::<Vec<_>>()
     );
     crate::outln!();
-    crate::outln!("Open loop (plant alone, unity feedback) vs compensated loop");
-    let w = r.models.iter().map(|m| m.label.chars().count()).max().unwrap_or(5).max(5);
-    crate::outln!(
-        "{:>w$} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
-        "model",
-        "plant GM",
-        "plant PM",
-        "plant CL",
-        "GM dB",
-        "PM ° ±",
-        "Ts s",
-        "OS %",
-        "Ms",
-        "min ζ",
-        "CL"
-    );
+    crate::textln!("Open loop (plant alone, unity feedback) vs compensated loop");
+    let mut t = Table::new("")
+        .col("model", Kind::Key, Align::Right)
+        .sep(" | ")
+        .col("plant GM", Kind::Num, Align::Right)
+        .col("plant PM", Kind::Num, Align::Right)
+        .col("plant CL", Kind::Num, Align::Right)
+        .sep(" | ")
+        .col("GM dB", Kind::Num, Align::Right)
+        .col("PM ° ±", Kind::Num, Align::Right)
+        .col("Ts s", Kind::Num, Align::Right)
+        .col("OS %", Kind::Num, Align::Right)
+        .col("Ms", Kind::Num, Align::Right)
+        .col("min ζ", Kind::Num, Align::Right)
+        .col("CL", Kind::Num, Align::Left);
     for m in &r.models {
         let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den).ok();
         let before = g.as_ref().and_then(|g| plant::margins(g).ok());
         let e = &m.evaluation;
-        crate::outln!(
-            "{:>w$} | {:>10} {:>9} {:>9} | {:>10} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}",
-            m.label,
+        t.row([
+            m.label.clone(),
             before.as_ref().map(|b| num(b.gain_margin_db)).unwrap_or("—".into()),
             before.as_ref().map(|b| num(b.phase_margin_deg)).unwrap_or("—".into()),
             before.as_ref().map(|b| b.closed_loop_stability.to_string()).unwrap_or("—".into()),
@@ -188,12 +187,13 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
             e.overshoot_pct.map(|v| fixed(v, 2)).unwrap_or("—".into()),
             e.ms.map(|v| fixed(v, 3)).unwrap_or("—".into()),
             format!("{:.2e}", e.min_damping_ratio),
-            e.stability
-        );
+            e.stability.to_string(),
+        ]);
     }
+    t.print();
     let zmin = r.models.iter().map(|m| m.evaluation.min_damping_ratio).fold(f64::INFINITY, f64::min);
     if zmin < 0.01 && r.requirements.min_damping_ratio.is_none() {
-        crate::outln!(
+        crate::textln!(
             "note: the least damped closed-loop pole has ζ = {zmin:.2e}: a mode is left nearly undamped (typically \
              controller zeros cancelling a plant mode). Reference steps settle, but disturbances ring and small \
              parameter changes can destabilize it (check with `flexloop sweep`); set requirements.min_damping_ratio \
@@ -203,7 +203,7 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     crate::outln!();
     print_certification(r, verbose);
     crate::outln!();
-    crate::outln!(
+    crate::textln!(
         "worst-case {} over the scenarios: {}{}",
         objective_name(file.design.objective),
         with_unit(r.worst_objective, objective_unit(file.design.objective), "—"),
@@ -217,9 +217,9 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
             ))
             .unwrap_or_default()
     );
-    crate::outln!("certified: {} — {}", if r.certified { "YES" } else { "NO" }, r.certification_method);
+    crate::textln!("certified: {} — {}", if r.certified { "YES" } else { "NO" }, r.certification_method);
     for w in &r.warnings {
-        crate::outln!("warning: {w}");
+        crate::textln!("warning: {w}");
     }
     if let Some(b) = r.uncertainty_box.as_ref().filter(|b| b.is_continuous()) {
         // What the certificate covers of the arm's moves: the linearization
@@ -227,7 +227,7 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         let (lo, hi) = b.gravity_stiffness_range_nm_per_rad();
         let gl = b.base.g_m_s2 * b.base.l_m;
         let fmt_g = |x: f64| num(Some(x));
-        crate::outln!(
+        crate::textln!(
             "scope: gravity stiffness M·g·l·cos q0 from {} to {} N·m/rad (M·cos q0 from {} to {} kg at l = {} m); \
              a move of the arm along which M·cos q leaves that range is outside the certificate",
             fmt_g(lo),
@@ -238,17 +238,17 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         );
     }
     if !r.certified {
-        crate::outln!("failing ({}):", r.failing.len());
+        crate::textln!("failing ({}):", r.failing.len());
         for f in &r.failing {
-            crate::outln!("  - {f}");
+            crate::textln!("  - {f}");
         }
     }
     let o = &r.optimizer;
     if given(r) {
-        crate::outln!("no search: the controller was evaluated as given ({:.2} s wall)", o.wall_time_s);
+        crate::textln!("no search: the controller was evaluated as given ({:.2} s wall)", o.wall_time_s);
         return;
     }
-    crate::outln!(
+    crate::textln!(
         "optimizer: {} (best from {}), {} evaluations, {:.2} s wall",
         o.path,
         o.best_start,
@@ -257,8 +257,8 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     );
     if let Some(c) = &r.convex {
         match &c.error {
-            Some(e) => crate::outln!("convex path (clarabel SOCP): no design ({e})"),
-            None => crate::outln!(
+            Some(e) => crate::textln!("convex path (clarabel SOCP): no design ({e})"),
+            None => crate::textln!(
                 "convex path (clarabel SOCP): {} in {:.2} s, certified: {}, worst-case objective {}",
                 c.parameters
                     .iter()
@@ -329,7 +329,7 @@ fn exact_enough(v: Option<f64>, margin: f64) -> String {
 /// Per requirement: the bound, the worst value over the scenarios and over
 /// the box with where it occurs, and the verdict; then the nonlinear runs.
 fn print_certification(r: &DesignResult, verbose: bool) {
-    crate::outln!("Certification: every requirement, worst case (exact checks)");
+    crate::textln!("Certification: every requirement, worst case (exact checks)");
     let mut names: Vec<(&'static str, String)> = Vec::new();
     for m in &r.models {
         for c in &m.evaluation.checks {
@@ -338,16 +338,14 @@ fn print_certification(r: &DesignResult, verbose: bool) {
             }
         }
     }
-    crate::outln!(
-        "  {:<28} {:<58} {:>14} {:<16} {:>14} {:<16} {}",
-        "requirement",
-        "bound",
-        "worst scenario",
-        "at",
-        "worst in box",
-        "at",
-        "verdict"
-    );
+    let mut t = Table::new("  ")
+        .col("requirement", Kind::Key, Align::Left)
+        .col("bound", Kind::Text, Align::Left)
+        .col("worst scenario", Kind::Num, Align::Right)
+        .col("at", Kind::Num, Align::Left)
+        .col("worst in box", Kind::Num, Align::Right)
+        .col("at", Kind::Num, Align::Left)
+        .col("verdict", Kind::Text, Align::Left);
     for (name, required) in &names {
         let mut worst: Option<(&design::evaluate::Check, &str)> = None;
         for m in &r.models {
@@ -364,20 +362,19 @@ fn print_certification(r: &DesignResult, verbose: bool) {
         let (bv, bat) = bw
             .map_or(("—".to_string(), String::new()), |w| (exact_enough(w.value, w.margin), w.at.clone()));
         let note = worst.and_then(|(c, _)| c.note.clone()).map(|n| format!("  ({n})")).unwrap_or_default();
-        crate::outln!(
-            "  {:<28} {:<58} {:>14} {:<16} {:>14} {:<16} {}{}",
-            name,
-            required,
+        t.row([
+            name.to_string(),
+            required.clone(),
             sv,
-            sat,
+            sat.to_string(),
             bv,
             bat,
-            if pass { "PASS" } else { "FAIL" },
-            note
-        );
+            format!("{}{note}", if pass { "PASS" } else { "FAIL" }),
+        ]);
     }
+    t.print();
     if let Some(n) = &r.nonlinear {
-        crate::outln!(
+        crate::textln!(
             "  nonlinear arm (sin qa, ±{} N·m): steps {:?} rad at {}, 2 % settling ≤ {} s, overshoot ≤ {} %",
             n.acceptance.torque_limit_nm,
             n.acceptance.steps_rad,
@@ -389,19 +386,28 @@ fn print_certification(r: &DesignResult, verbose: bool) {
     }
     if verbose {
         crate::outln!();
-        crate::outln!("Every requirement on every scenario");
+        crate::textln!("Every requirement on every scenario");
+        let mut t = Table::new("  ")
+            .col("model", Kind::Key, Align::Right)
+            .col("requirement", Kind::Key, Align::Left)
+            .col("bound", Kind::Text, Align::Left)
+            .col("achieved", Kind::Num, Align::Right)
+            .col("verdict", Kind::Text, Align::Left);
         for m in &r.models {
             for c in &m.evaluation.checks {
-                crate::outln!(
-                    "  {:>16}  {:<28} {:<58} achieved {:>14}  {}{}",
-                    m.label,
-                    c.requirement,
-                    c.required,
+                t.row([
+                    m.label.clone(),
+                    c.requirement.to_string(),
+                    c.required.clone(),
                     exact_enough(c.achieved, c.margin),
-                    if c.pass { "PASS" } else { "FAIL" },
-                    c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
-                );
+                    format!(
+                        "{}{}",
+                        if c.pass { "PASS" } else { "FAIL" },
+                        c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+                    ),
+                ]);
             }
         }
+        t.print();
     }
 }

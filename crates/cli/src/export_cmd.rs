@@ -49,9 +49,10 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         Some(path) => {
             files::write_atomic(path, out.as_bytes(), a.force)?;
             if a.format == "c" {
-                crate::out!("{}", render::text::sampled_table(&model));
+                print_fitted(&render::text::sampled_table(&model), &model);
             }
         }
+        None if a.format == "text" => print_fitted(&out, &model),
         None => crate::out!("{out}"),
     }
     // The output is written; a sampled loop that loses the specification
@@ -78,4 +79,43 @@ fn result_name(source: &str) -> String {
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_else(|| source.to_string())
+}
+
+/// Text for a reader on standard output, fitted to the output width: the
+/// lines wrapped as prose, the sampled-vs-continuous table (when `text`
+/// holds it) laid out as a table. With `--wide`, `text` as it is.
+fn print_fitted(text: &str, model: &ExportModel) {
+    use crate::layout::{self, Align, Kind, Table};
+    if layout::width().is_none() {
+        crate::out!("{text}");
+        return;
+    }
+    let rows = render::text::sampled_rows(model);
+    let block = render::text::sampled_table(model);
+    // The table's heading and rows as `sampled_table` writes them.
+    let table_text: String = block.lines().skip(1).take(1 + rows.len()).map(|l| format!("{l}\n")).collect();
+    let found = if rows.is_empty() { None } else { text.find(&table_text) };
+    let (before, after) = match found {
+        Some(i) => (&text[..i], &text[i + table_text.len()..]),
+        None => (text, ""),
+    };
+    let prose = |s: &str| {
+        for line in s.lines() {
+            crate::textln!("{line}");
+        }
+    };
+    prose(before);
+    if found.is_some() {
+        let h = render::text::SAMPLED_HEADER;
+        let mut t = Table::new("  ").col(h[0], Kind::Key, Align::Left);
+        for head in &h[1..8] {
+            t = t.col(head, Kind::Num, Align::Right);
+        }
+        t = t.col(h[8], Kind::Text, Align::Left);
+        for r in rows {
+            t.row(r);
+        }
+        t.print();
+        prose(after);
+    }
 }

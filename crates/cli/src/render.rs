@@ -58,20 +58,28 @@ pub fn roots_with_multiplicity(r: &[Complex64], multiple: &[(Complex64, usize)])
     }
 }
 
-/// The nonlinear-arm runs of an acceptance check, one line each (stiffness,
-/// step, settling time, overshoot, peak torque, verdict and note), indented
-/// by `indent`; `design` and `compare` both print them.
+/// The nonlinear-arm runs of an acceptance check as a table, one row per run
+/// (arm, step, settling time, overshoot, peak torque, verdict and note),
+/// indented by `indent`; `design` and `compare` both print it.
 pub fn nonlinear_runs(n: &design::nonlinear::NonlinearCheck, indent: &str) {
+    use crate::layout::{Align, Kind, Table};
+    let mut t = Table::new(indent)
+        .col("arm", Kind::Key, Align::Left)
+        .col("step rad", Kind::Num, Align::Right)
+        .col("settling s", Kind::Num, Align::Right)
+        .col("overshoot %", Kind::Num, Align::Right)
+        .col("peak torque N·m", Kind::Num, Align::Right)
+        .col("verdict", Kind::Text, Align::Left);
     for run in &n.runs {
-        crate::outln!(
-            "{indent}{}, step {:>4} rad: settling {:>9}, overshoot {:>8}, peak torque {:>8}  {}{}",
+        let note = run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default();
+        t.row([
             run.arm_label_aligned(n.masses_listed(), 5, 4),
             num(Some(run.step_rad)),
-            with_unit(run.settling_time_s, "s", "never"),
-            with_unit(run.overshoot_pct, "%", "—"),
-            with_unit(run.peak_torque_nm, "N·m", "—"),
-            if run.pass { "PASS" } else { "FAIL" },
-            run.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
-        );
+            run.settling_time_s.map_or("never".into(), |v| num(Some(v))),
+            num(run.overshoot_pct),
+            num(run.peak_torque_nm),
+            format!("{}{note}", if run.pass { "PASS" } else { "FAIL" }),
+        ]);
     }
+    t.print();
 }

@@ -2,6 +2,7 @@
 //! stiffness (and optionally payload mass) values, recomputing every check.
 
 use crate::args::SweepArgs;
+use crate::layout::{Align, Kind, Table};
 use crate::render::num;
 use crate::{files, CliError};
 use design::model_set::{Param, PlantSpec};
@@ -219,7 +220,7 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             s.masses_kg.len()
         )
     };
-    crate::outln!(
+    crate::textln!(
         "flexloop sweep — {} controller from {}, k {}…{} N·m/rad ({} values) × {}",
         r.structure,
         a.result.display(),
@@ -228,8 +229,8 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
         s.k_points,
         m_desc
     );
-    crate::outln!("requirements: {}", requirements_line(&s.requirements));
-    crate::outln!(
+    crate::textln!("requirements: {}", requirements_line(&s.requirements));
+    crate::textln!(
         "passing: {} of {} points   (closed loop stable {}, marginal {}, unstable {}{})",
         s.points_passing,
         s.points_total,
@@ -239,7 +240,13 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
         if s.points_error > 0 { format!(", evaluation errors {}", s.points_error) } else { String::new() }
     );
     crate::outln!();
-    crate::outln!("{:<20} {:>12} {:>12} {:>8}   meaning", "worst case", "value", "at k", "M kg");
+    let mut t = Table::new("")
+        .col("worst case", Kind::Key, Align::Left)
+        .col("value", Kind::Num, Align::Right)
+        .col("at k", Kind::Num, Align::Right)
+        .col("M kg", Kind::Num, Align::Right)
+        .sep("   ")
+        .col("meaning", Kind::Text, Align::Left);
     for w in &s.worst {
         let v = match (w.value, w.metric) {
             (None, _) if w.unstable => "unstable".into(),
@@ -248,24 +255,27 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             (None, "settling_time_s") => "∞".into(),
             (None, _) => "unbounded".into(),
         };
-        crate::outln!(
-            "{:<20} {:>12} {:>12} {:>8}   {}{}",
-            w.metric,
+        t.row([
+            w.metric.to_string(),
             v,
             num(Some(w.k_nm_per_rad)),
             num(Some(w.mass_kg)),
-            w.note,
-            if w.undefined_points > 0 {
-                format!(" [{} undefined]", w.undefined_points)
-            } else {
-                String::new()
-            }
-        );
+            format!(
+                "{}{}",
+                w.note,
+                if w.undefined_points > 0 {
+                    format!(" [{} undefined]", w.undefined_points)
+                } else {
+                    String::new()
+                }
+            ),
+        ]);
     }
+    t.print();
     crate::outln!();
-    crate::outln!("where the specification holds (k in N·m/rad; boundaries bisected to 1e-6 relative):");
+    crate::textln!("where the specification holds (k in N·m/rad; boundaries bisected to 1e-6 relative):");
     for row in &s.rows {
-        crate::outln!(
+        crate::textln!(
             "  M = {} kg: {} of {} points pass; holds for k ∈ {}",
             num(Some(row.mass_kg)),
             row.passing_points,
@@ -285,13 +295,13 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
             }
             counts.sort_by_key(|c| std::cmp::Reverse(c.1));
             let why: Vec<String> = counts.iter().map(|(n, c)| format!("{n} at {c} points")).collect();
-            crate::outln!(
+            crate::textln!(
                 "      because: {}",
                 if why.is_empty() { "every point failed to evaluate".into() } else { why.join(", ") }
             );
         }
         for b in &row.boundaries {
-            crate::outln!(
+            crate::textln!(
                 "      {} at k = {}  (passes at {}, fails at {}: {})",
                 b.kind.replace('_', " "),
                 num(Some(b.k_nm_per_rad)),
@@ -302,11 +312,11 @@ fn print_report(s: &SweepReport, r: &design::result_file::ResultFile, a: &SweepA
         }
     }
     if s.rows.len() > 1 {
-        crate::outln!("  for every swept mass: k ∈ {}", intervals(&s.pass_for_all_masses));
+        crate::textln!("  for every swept mass: k ∈ {}", intervals(&s.pass_for_all_masses));
     }
     let t = &s.timing;
     crate::outln!();
-    crate::outln!(
+    crate::textln!(
         "time: {:.3} s total wall on {} threads — grid {:.3} s ({:.3} ms/point wall, {:.3} ms/point per core), \
          bisection {:.3} s; {} evaluations",
         t.total_wall_time_s,

@@ -31,6 +31,53 @@ pub fn margin_summary(m: &Margins) -> String {
     s
 }
 
+/// Column headings of the sampled-vs-continuous table.
+pub const SAMPLED_HEADER: [&str; 9] = [
+    "model",
+    "GM cont dB",
+    "GM samp dB",
+    "GM f32 dB",
+    "PM cont °",
+    "at rad/s",
+    "PM samp °",
+    "at rad/s",
+    "sampled loop vs the specification",
+];
+
+/// The cells of the sampled-vs-continuous table, one row per model (none
+/// without a sample time), under [`SAMPLED_HEADER`].
+pub fn sampled_rows(m: &ExportModel) -> Vec<[String; 9]> {
+    if m.discrete.is_none() {
+        return Vec::new();
+    }
+    let f = |v: Option<f64>| v.map(fmt_g).unwrap_or_else(|| "none".into());
+    m.models
+        .iter()
+        .map(|x| {
+            let sm = x.sampled.as_ref().map(|s| &s.margins);
+            let s32 = x.sampled_f32.as_ref().map(|s| &s.margins);
+            let verdict = match sm {
+                Some(sm) => {
+                    let v = super::spec_verdict(sm, m.required_gain_margin_db, m.required_phase_margin_deg);
+                    format!("closed loop {}; {v}", sm.closed_loop_stability)
+                }
+                None => String::new(),
+            };
+            [
+                x.label.clone(),
+                f(x.continuous.gain_margin_db),
+                f(sm.and_then(|m| m.gain_margin_db)),
+                f(s32.and_then(|m| m.gain_margin_db)),
+                f(x.continuous.phase_margin_deg),
+                f(x.continuous.phase_margin_freq_rad_s),
+                f(sm.and_then(|m| m.phase_margin_deg)),
+                f(sm.and_then(|m| m.phase_margin_freq_rad_s)),
+                verdict,
+            ]
+        })
+        .collect()
+}
+
 /// The sampled-vs-continuous table, one line per model (empty without a
 /// sample time): headline GM and PM with their frequencies (PM signed as
 /// MATLAB `allmargin` reports it), and whether the sampled loop still meets
@@ -48,40 +95,21 @@ pub fn sampled_table(m: &ExportModel) -> String {
         fmt_g(d.fastest_rad_s),
         d.fastest_in
     );
+    let h = SAMPLED_HEADER;
     let _ = writeln!(
         s,
-        "  {:<14} {:>10} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9}  sampled loop vs the specification",
-        "model", "GM cont dB", "GM samp dB", "GM f32 dB", "PM cont °", "at rad/s", "PM samp °", "at rad/s"
+        "  {:<14} {:>10} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9}  {}",
+        h[0], h[1], h[2], h[3], h[4], h[5], h[6], h[7], h[8]
     );
-    let mut failing = 0;
-    for x in &m.models {
-        let sm = x.sampled.as_ref().map(|s| &s.margins);
-        let s32 = x.sampled_f32.as_ref().map(|s| &s.margins);
-        let f = |v: Option<f64>| v.map(fmt_g).unwrap_or_else(|| "none".into());
-        let verdict = match sm {
-            Some(sm) => {
-                let v = super::spec_verdict(sm, m.required_gain_margin_db, m.required_phase_margin_deg);
-                if v.starts_with("FAILS") {
-                    failing += 1;
-                }
-                format!("closed loop {}; {v}", sm.closed_loop_stability)
-            }
-            None => String::new(),
-        };
+    let rows = sampled_rows(m);
+    for r in &rows {
         let _ = writeln!(
             s,
             "  {:<14} {:>10} {:>10} {:>10} {:>9} {:>10} {:>10} {:>9}  {}",
-            x.label,
-            f(x.continuous.gain_margin_db),
-            f(sm.and_then(|m| m.gain_margin_db)),
-            f(s32.and_then(|m| m.gain_margin_db)),
-            f(x.continuous.phase_margin_deg),
-            f(x.continuous.phase_margin_freq_rad_s),
-            f(sm.and_then(|m| m.phase_margin_deg)),
-            f(sm.and_then(|m| m.phase_margin_freq_rad_s)),
-            verdict
+            r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8]
         );
     }
+    let failing = rows.iter().filter(|r| r[8].contains("FAILS")).count();
     if failing > 0 {
         let _ = writeln!(
             s,
