@@ -27,3 +27,4 @@ mod report_e2e;
 mod robust_requirements;
 mod stiff_and_slow;
 mod sweep_cli;
+mod table_width;
