@@ -208,10 +208,18 @@ impl Table {
     }
 
     /// Widths for columns `idx`: each at its minimum, the room left to
-    /// `width` shared out one column at a time up to each natural width.
+    /// `width` given first to the number and key columns (so their headings
+    /// stay on one line), then shared out one column at a time up to each
+    /// natural width.
     fn distribute(&self, idx: &[usize], minimum: &[usize], natural: &[usize], width: usize) -> Vec<usize> {
         let mut w = minimum.to_vec();
         let mut room = width.saturating_sub(self.total(idx, &w));
+        let wraps = |i: usize| matches!(self.columns[i].kind, Kind::Text | Kind::Label);
+        for &i in idx.iter().filter(|&&i| !wraps(i)) {
+            let grow = (natural[i] - w[i]).min(room);
+            w[i] += grow;
+            room -= grow;
+        }
         while room > 0 {
             let mut grew = false;
             for &i in idx {
