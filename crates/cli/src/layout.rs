@@ -56,6 +56,11 @@ fn cols(s: &str) -> usize {
 /// Indent of a wrapped cell's continuation lines.
 const CELL_CONTINUATION: &str = "  ";
 
+/// Narrowest a wrapped text column is made (or its natural width when
+/// smaller): below it a sentence reads a word or two per line, and the
+/// table is split into column groups instead.
+const TEXT_MIN_WIDTH: usize = 30;
+
 /// How a column is laid out.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kind {
@@ -155,7 +160,8 @@ impl Table {
                 .max()
                 .unwrap_or(0),
         };
-        cells.max(head).min(self.natural(i))
+        let floor = if matches!(c.kind, Kind::Text) { TEXT_MIN_WIDTH } else { 0 };
+        cells.max(head).max(floor).min(self.natural(i))
     }
 
     /// Total width of columns `idx` at widths `w` (indent and separators included).
