@@ -58,9 +58,17 @@ struct Slot {
     delays: usize,
 }
 
+/// The polynomial degree `roots` stand for: a complex root stands for its
+/// conjugate pair (degree 2), a real root for itself.
+fn degree(roots: &[Complex64]) -> usize {
+    roots.iter().map(|r| if r.im != 0.0 { 2 } else { 1 }).sum()
+}
+
 impl Slot {
+    /// Numerator slots left: a zero pair takes both (it is stored as one
+    /// representative, like a pole pair).
     fn free(&self) -> usize {
-        2 - self.zeros.len() - self.delays
+        2 - degree(&self.zeros) - self.delays
     }
     fn distance(&self, z: Complex64) -> f64 {
         self.poles.iter().map(|p| (p - z).norm()).fold(f64::INFINITY, f64::min)
@@ -154,8 +162,8 @@ pub fn from_zpk(zpk: &DiscreteZpk, ts_s: f64) -> Result<Sos, PlantError> {
     let mut delays = n - m;
     for pass in 0..2 {
         for s in slots.iter_mut() {
-            let order = if s.poles.len() == 1 && s.poles[0].im != 0.0 { 2 } else { s.poles.len() };
-            while delays > 0 && s.free() > 0 && (pass == 1 || s.zeros.len() + s.delays < order) {
+            let order = degree(&s.poles);
+            while delays > 0 && s.free() > 0 && (pass == 1 || degree(&s.zeros) + s.delays < order) {
                 s.delays += 1;
                 delays -= 1;
             }
@@ -384,6 +392,42 @@ mod tests {
             assert!((pn[i] - v).abs() < 1e-13 * dn.iter().fold(0.0f64, |m, x| m.max(x.abs())), "num[{i}]");
         }
         assert!(pd[dd.len()..].iter().all(|&v| v == 0.0));
+    }
+
+    #[test]
+    fn a_section_holding_a_zero_pair_takes_no_real_zero() {
+        // pi+notch from a fast `flexloop design` (issue 24's round trip):
+        // Kp = 7.759, Ki = 43.44 (real zero at 5.6 rad/s), notch at 5.31 rad/s
+        // with ζp = 0.555 (its poles), ζz = 0.0458 (its zeros). Under Tustin at
+        // 1 ms the real zero lies nearer the notch's pole pair than the
+        // integrator, but that section's numerator is full with the zero pair.
+        let c = TransferFunction::new(
+            &[7.7591819253417125, 47.21369245954478, 240.0120242922562, 1225.4886677452846],
+            &[1.0, 5.891348773360327, 28.21043262969536, 0.0],
+        )
+        .unwrap();
+        let d = tustin(&c, 0.001, None).unwrap();
+        let sos = from_zpk(&d.zpk, 0.001).unwrap();
+        assert_eq!(sos.sections.len(), 2);
+        check_product(&sos, &d, 1e-9);
+    }
+
+    #[test]
+    fn a_section_holding_a_zero_pair_takes_no_delay() {
+        // A complex pole pair with a zero pair beside it and a real pole: the
+        // one delay (2 zeros, 3 poles) belongs to the real pole's section, not
+        // after the zero pair, where it would push a coefficient out.
+        let c = |re: f64, im: f64| Complex64::new(re, im);
+        let zpk = DiscreteZpk {
+            zeros: vec![c(0.9, 0.3), c(0.9, -0.3)],
+            poles: vec![c(0.85, 0.35), c(0.85, -0.35), c(0.2, 0.0)],
+            gain: 2.0,
+        };
+        let sos = from_zpk(&zpk, 0.01).unwrap();
+        for z in [c(0.3, 0.4), c(-2.0, 1.0), c(1.5, 0.0), Complex64::from_polar(1.0, 0.7)] {
+            let (a, b) = (sos.eval(z), zpk.eval(z));
+            assert!((a - b).norm() <= 1e-12 * b.norm(), "z = {z}: {a} vs {b}");
+        }
     }
 
     #[test]
