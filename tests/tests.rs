@@ -4,6 +4,7 @@
 mod support;
 
 mod analyze_controller_cli;
+mod catalog_round_trip;
 mod certify_cli;
 mod cli;
 mod compare_cli;
