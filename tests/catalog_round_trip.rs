@@ -437,7 +437,7 @@ fn every_structure_and_a_covering_set_of_pairs_round_trip_through_every_command(
 }
 
 #[test]
-#[ignore = "exhaustive: 156 designs (12 structures, 144 series; 36 refused) × 11 commands, ~2 min on 2 cores: cargo test --test end_to_end catalog_round_trip -- --ignored"]
+#[ignore = "exhaustive: 156 designs (12 structures, 144 series; 36 refused) × 11 commands, ~3.5 min on 2 cores (2 certify runs hit the 120 s limit today): cargo test --test end_to_end catalog_round_trip -- --ignored"]
 fn every_structure_and_every_series_of_two_round_trip_through_every_command() {
     let mut names: Vec<String> = catalog().into_iter().map(String::from).collect();
     names.extend(all_pairs());
