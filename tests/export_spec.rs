@@ -48,18 +48,36 @@ fn sampled_loss_of_the_specification_is_flagged() {
 }
 
 /// The rows of the sampled-loop table: (label, GM samp, PM samp, verdict).
+/// The table may be printed whole or, fitted to the terminal, as two column
+/// groups repeating the model label (numbers first, verdicts after): each
+/// model's numbers come from its row of seven numbers, its verdict from its
+/// row holding "closed loop".
 fn sampled_rows(table: &str) -> Vec<(String, String, String, String)> {
     let start = table.find("sampled loop vs the specification").expect("sampled table");
-    table[start..]
-        .lines()
-        .skip(1)
-        .filter(|l| l.contains("closed loop"))
-        .map(|l| {
-            let (cols, verdict) = l.split_once("closed loop").unwrap();
-            let c: Vec<&str> = cols.split_whitespace().collect();
-            // label (two words for "k=10 M=0.3"), GM cont, GM samp, GM f32, PM cont, at, PM samp, at
-            let n = c.len();
-            (c[..n - 7].join(" "), c[n - 6].to_string(), c[n - 2].to_string(), verdict.to_string())
+    let head = table[..start].rfind("Sampled loop, Ts").expect("sampled section");
+    let mut numbers: Vec<(String, Vec<String>)> = Vec::new();
+    let mut verdicts: Vec<(String, String)> = Vec::new();
+    for l in table[head..].lines() {
+        let tokens: Vec<&str> = l.split_whitespace().collect();
+        let n_label = tokens.iter().take_while(|t| t.contains('=') && !t.starts_with('≥')).count();
+        if n_label == 0 {
+            continue;
+        }
+        let label = tokens[..n_label].join(" ");
+        if let Some((_, verdict)) = l.split_once("closed loop") {
+            verdicts.push((label.clone(), verdict.to_string()));
+        }
+        // label, GM cont, GM samp, GM f32, PM cont, at, PM samp, at
+        let rest = &tokens[n_label..];
+        if rest.len() >= 7 && rest[..7].iter().all(|t| t.parse::<f64>().is_ok()) {
+            numbers.push((label, rest[..7].iter().map(|t| t.to_string()).collect()));
+        }
+    }
+    numbers
+        .into_iter()
+        .map(|(label, c)| {
+            let verdict = verdicts.iter().find(|(v, _)| *v == label).map(|(_, v)| v.clone()).unwrap_or_default();
+            (label, c[1].clone(), c[5].clone(), verdict)
         })
         .collect()
 }

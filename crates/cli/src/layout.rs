@@ -140,7 +140,7 @@ impl Table {
 
     /// Narrowest width of column `i`: its longest number or key, its longest
     /// word (with the continuation indent) for text; headers wrap at spaces.
-    fn minimum(&self, i: usize) -> usize {
+    fn minimum(&self, i: usize, text_floor: usize) -> usize {
         let c = &self.columns[i];
         let head = longest_word(&c.header);
         let cells = match c.kind {
@@ -160,7 +160,7 @@ impl Table {
                 .max()
                 .unwrap_or(0),
         };
-        let floor = if matches!(c.kind, Kind::Text) { TEXT_MIN_WIDTH } else { 0 };
+        let floor = if matches!(c.kind, Kind::Text) { text_floor } else { 0 };
         cells.max(head).max(floor).min(self.natural(i))
     }
 
@@ -182,12 +182,16 @@ impl Table {
         let Some(width) = width.filter(|&w| self.total(&all, &natural) > w) else {
             return self.render_group(&all, &natural);
         };
-        let minimum: Vec<usize> = (0..n).map(|i| self.minimum(i)).collect();
         let keys: Vec<usize> = all
             .iter()
             .copied()
             .take_while(|&i| matches!(self.columns[i].kind, Kind::Key | Kind::Label))
             .collect();
+        // A text column beside the keys gets at least TEXT_MIN_WIDTH, or
+        // what the width leaves beside them.
+        let beside_keys = width.saturating_sub(self.total(&keys, &natural) + 2);
+        let floor = TEXT_MIN_WIDTH.min(beside_keys);
+        let minimum: Vec<usize> = (0..n).map(|i| self.minimum(i, floor)).collect();
         // Column groups: the key columns and as many further columns as fit at their minimum widths.
         let mut groups: Vec<Vec<usize>> = Vec::new();
         let mut cur = keys.clone();
@@ -471,10 +475,15 @@ mod tests {
                 assert!(fitted.iter().any(|l| l.contains(first)), "width {width}: {cell}");
             }
         }
-        // At 110 columns the table wraps but needs no column groups.
-        let fitted = t.render(Some(110));
+        // At 150 columns the table wraps but needs no column groups.
+        let fitted = t.render(Some(150));
         assert_eq!(fitted.iter().filter(|l| l.contains("requirement")).count(), 1, "{fitted:#?}");
         assert!(fitted.len() > 3);
+        // At 110 both text columns would have to shrink below TEXT_MIN_WIDTH:
+        // the table splits rather than print a word or two per line.
+        let fitted = t.render(Some(110));
+        assert_eq!(fitted.iter().filter(|l| l.contains("requirement")).count(), 2, "{fitted:#?}");
+        assert!(fitted.iter().any(|l| l.contains("PASS  (least relative damping:")), "{fitted:#?}");
     }
 
     #[test]
