@@ -52,6 +52,7 @@
 //!   significant mode needs (a fast, well-damped mode costs samples only while
 //!   it matters). The state-space path keeps one uniform grid (one Φ).
 
+use super::classification::{at_origin, on_axis, Regime};
 use super::*;
 
 /// `|N(p)/(p·D'(p))|`: amplitude of the mode `e^{pt}` in the step response

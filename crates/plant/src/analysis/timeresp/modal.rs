@@ -39,7 +39,9 @@
 use crate::model::tf::TransferFunction;
 use num_complex::Complex64;
 
-use super::{safeguarded_newton_by, Piece, Sampled, Signal};
+use super::events::{Sampled, Signal};
+use super::horizon::Piece;
+use super::newton::safeguarded_newton_by;
 
 /// Accepted first-order error bound of y, relative to the response scale.
 const MODAL_TOL: f64 = 1e-10;

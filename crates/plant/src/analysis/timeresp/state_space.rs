@@ -20,6 +20,11 @@
 //! Crossings are refined by safeguarded Newton (the polynomial's derivative is
 //! free); the peak is the zero of `ẏ` near the largest sample.
 
+use super::classification::on_axis;
+use super::events::{supremum, Sampled, Signal};
+use super::horizon::{poles_cluster, required_intervals};
+use super::metrics::{metrics, StepInfo};
+use super::newton::{horner, horner_with_derivative, safeguarded_newton};
 use super::*;
 
 /// The state-space path: exact ZOH sampling of the realization on a uniform grid.

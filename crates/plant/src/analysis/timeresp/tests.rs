@@ -1,3 +1,5 @@
+use super::horizon::{graded_grid, Piece};
+use super::step_info::{step_info_by, Path};
 use super::*;
 
 fn tf(num: &[f64], den: &[f64]) -> TransferFunction {
