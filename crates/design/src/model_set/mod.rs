@@ -1,0 +1,324 @@
+//! The model set a design must hold for: a nominal plant and the parameter
+//! variations around it — lists of values (a finite set of models) and
+//! intervals (a continuous box of parameters, [`UncertaintyBox`]).
+//!
+//! A flexible-joint parameter is given as a list (`k_nm_per_rad = [10, 31]`)
+//! or as an interval (`mass_kg = { from = 0.3, to = 1.2 }`); `k_range` is a
+//! list written as a linearly spaced grid. The operating angle `angle_rad`
+//! (the link angle q0 about which sin qa is linearized: gravity stiffness
+//! M·g·l·cos q0) is a parameter like the others. The model set is the
+//! Cartesian product of every parameter's values, the intervals contributing
+//! their design scenarios: the corners and the centre of the intervals (for a
+//! stiffness interval alone also the paper's values inside it). The box itself — every interval
+//! continuously, times every list value — is what a design is checked on.
+//!
+//! The payload mass M, the link length l and the operating angle q0 enter
+//! the linear model (eq. 6) only through the gravity stiffness M·g·l·cos q0
+//! (the link inertia Ja is a parameter of its own). When two or more of them
+//! are intervals, the box is searched along one gravity axis instead of their
+//! product: the range of M·l·cos q0 over the box, each value taken at one
+//! point of a monotone path through the box (from the corner of least
+//! gravity stiffness to the corner of most: first the angle towards 0, then
+//! the length, then the mass). Every linear model of the box is a point of
+//! that axis, so a grid of n points covers what an n × n grid would, and the
+//! scenarios are the two ends of the axis instead of every corner.
+
+use plant::FlexibleJoint;
+use plant::{PlantError, TransferFunction};
+use serde::{Deserialize, Serialize};
+
+mod param;
+mod plant_spec;
+mod uncertainty_box;
+
+pub use param::{Interval, Param, ParamValues, Range};
+pub use plant_spec::{PlantSpec, PlantTable, TfSpec};
+pub use uncertainty_box::{BoxDim, ParamPoint, UncertaintyBox};
+
+use uncertainty_box::{gravity_axis, in_order, product};
+
+/// The paper's stiffness values, N·m/rad (Tables 1–2 and the MATLAB listing).
+pub const PAPER_K_VALUES_NM_PER_RAD: [f64; 6] = [10.0, 20.0, 25.0, 31.0, 33.0, 55.0];
+
+/// Most models a set may expand to (memory and time grow linearly with it).
+pub const MAX_MODELS: usize = 100_000;
+
+/// Parameter variations of the flexible-joint plant (lists and intervals, see
+/// the module doc), and/or extra plants given as transfer functions.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelSetSpec {
+    /// Joint stiffness values or interval, N·m/rad.
+    pub k_nm_per_rad: Option<ParamValues>,
+    /// Joint stiffness as a grid, N·m/rad (instead of `k_nm_per_rad`).
+    pub k_range: Option<Range>,
+    /// Link mass values or interval, kg.
+    pub mass_kg: Option<ParamValues>,
+    /// Operating angle q0 values or interval, rad (gravity stiffness M·g·l·cos q0; |q0| < π/2).
+    pub angle_rad: Option<ParamValues>,
+    /// Centre-of-gravity distance values or interval, m.
+    pub l_m: Option<ParamValues>,
+    /// Link viscous damping values or interval, N·m·s/rad.
+    pub link_damping_nms_per_rad: Option<ParamValues>,
+    /// Motor viscous damping values or interval, N·m·s/rad.
+    pub motor_damping_nms_per_rad: Option<ParamValues>,
+    /// Extra plants as transfer functions.
+    pub plants: Vec<TfSpec>,
+}
+
+/// One model of the set.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Model {
+    /// Short label, e.g. "k=31" or "k=10 M=0.3".
+    pub label: String,
+    /// Stiffness of a flexible-joint model, N·m/rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k: Option<f64>,
+    /// The physical parameters, for flexible-joint models.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub physical: Option<FlexibleJoint>,
+    /// Operating angle of the linearization, rad (flexible-joint models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub operating_angle_rad: Option<f64>,
+    /// Its transfer function.
+    #[serde(skip)]
+    pub tf: TransferFunction,
+}
+
+impl ModelSetSpec {
+    /// The paper's six stiffness values: k ∈ {10, 20, 25, 31, 33, 55} N·m/rad.
+    pub fn paper() -> Self {
+        ModelSetSpec {
+            k_nm_per_rad: Some(ParamValues::List(PAPER_K_VALUES_NM_PER_RAD.to_vec())),
+            ..Default::default()
+        }
+    }
+
+    /// The arm's real uncertainty: k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg.
+    pub fn paper_box() -> Self {
+        ModelSetSpec {
+            k_nm_per_rad: Some(ParamValues::Interval(Interval { from: 10.0, to: 55.0 })),
+            mass_kg: Some(ParamValues::Interval(Interval { from: 0.3, to: 1.2 })),
+            ..Default::default()
+        }
+    }
+
+    fn varied(&self) -> bool {
+        self.k_nm_per_rad.is_some()
+            || self.k_range.is_some()
+            || self.mass_kg.is_some()
+            || self.angle_rad.is_some()
+            || self.l_m.is_some()
+            || self.link_damping_nms_per_rad.is_some()
+            || self.motor_damping_nms_per_rad.is_some()
+    }
+
+    /// Every varied parameter with its file values, validated.
+    fn params(&self) -> Result<Vec<(Param, ParamValues)>, PlantError> {
+        if self.k_nm_per_rad.is_some() && self.k_range.is_some() {
+            return Err(PlantError::Invalid {
+                field: "models".into(),
+                message: "give k_nm_per_rad or k_range, not both".into(),
+            });
+        }
+        let mut out = Vec::new();
+        if let Some(r) = &self.k_range {
+            out.push((Param::K, ParamValues::List(r.values("models.k_range")?)));
+        }
+        for (p, v) in [
+            (Param::K, &self.k_nm_per_rad),
+            (Param::Mass, &self.mass_kg),
+            (Param::Angle, &self.angle_rad),
+            (Param::Length, &self.l_m),
+            (Param::LinkDamping, &self.link_damping_nms_per_rad),
+            (Param::MotorDamping, &self.motor_damping_nms_per_rad),
+        ] {
+            let Some(v) = v else { continue };
+            let field = format!("models.{}", p.field());
+            match v {
+                ParamValues::List(l) => {
+                    nonempty(&field, l.clone())?;
+                    if let Some(bad) = l.iter().find(|x| !x.is_finite()) {
+                        return Err(PlantError::Invalid {
+                            field,
+                            message: format!("value {bad} is invalid (must be finite)"),
+                        });
+                    }
+                }
+                ParamValues::Interval(i) => i.validate(&field)?,
+            }
+            if p == Param::Angle {
+                let ends: Vec<f64> = match v {
+                    ParamValues::List(l) => l.clone(),
+                    ParamValues::Interval(i) => vec![i.from, i.to],
+                };
+                if let Some(bad) = ends.iter().find(|q| q.abs() >= 0.5 * std::f64::consts::PI) {
+                    return Err(PlantError::Invalid {
+                        field,
+                        message: format!("value {bad} is invalid (|q0| must be below π/2 rad)"),
+                    });
+                }
+            }
+            out.push((p, v.clone()));
+        }
+        Ok(out)
+    }
+
+    /// The uncertainty box of a flexible-joint plant (None for a
+    /// transfer-function plant, which has no physical parameters).
+    pub fn uncertainty_box(&self, nominal: &PlantSpec) -> Result<Option<UncertaintyBox>, PlantError> {
+        let PlantSpec::FlexibleJoint(base) = nominal else { return Ok(None) };
+        let mut dims = Vec::new();
+        let mut lists = Vec::new();
+        for (p, v) in self.params()? {
+            match v {
+                ParamValues::Interval(i) => dims.push(BoxDim { param: p, interval: i }),
+                ParamValues::List(l) => lists.push((p, l)),
+            }
+        }
+        Ok(Some(UncertaintyBox { base: base.clone(), dims, lists }))
+    }
+
+    /// The design scenarios (module doc) around the nominal plant, with the
+    /// point of each in the box. With no variation, the nominal plant alone.
+    pub fn expand(&self, nominal: &PlantSpec) -> Result<Vec<Model>, PlantError> {
+        let mut out = Vec::new();
+        match nominal {
+            PlantSpec::FlexibleJoint(base) => {
+                base.validate()?;
+                let points = scenario_points(&self.params()?);
+                if points.len() > MAX_MODELS {
+                    return Err(PlantError::Invalid {
+                        field: "models".into(),
+                        message: format!(
+                            "the model set has {} models; at most {MAX_MODELS} are accepted (use intervals for a continuous range)",
+                            points.len()
+                        ),
+                    });
+                }
+                let only_k = points.iter().all(|p| p.values.len() == 1 && p.values[0].0 == Param::K);
+                let bx = UncertaintyBox { base: base.clone(), dims: vec![], lists: vec![] };
+                for pt in &points {
+                    let mut m = bx.model_at(pt).map_err(|e| PlantError::Invalid {
+                        field: "models".into(),
+                        message: format!("model {}: {e}", pt.label()),
+                    })?;
+                    if only_k || pt.values.is_empty() {
+                        m.label = format!("k={}", plant::fmt_g(m.k.unwrap_or(base.k_nm_per_rad)));
+                    }
+                    out.push(m);
+                }
+            }
+            PlantSpec::TransferFunction(_) => {
+                if self.varied() {
+                    return Err(PlantError::Invalid {
+                        field: "models".into(),
+                        message: "physical parameter variations need a flexible_joint plant; list extra plants under models.plants".into(),
+                    });
+                }
+                out.push(Model {
+                    label: "nominal".into(),
+                    k: None,
+                    physical: None,
+                    operating_angle_rad: None,
+                    tf: nominal.transfer_function()?,
+                });
+            }
+        }
+        for (i, p) in self.plants.iter().enumerate() {
+            let tf = PlantSpec::TransferFunction(p.clone()).transfer_function().map_err(|e| {
+                PlantError::Invalid { field: format!("models.plants[{i}]"), message: e.to_string() }
+            })?;
+            out.push(Model {
+                label: format!("plant {}", i + 1),
+                k: None,
+                physical: None,
+                operating_angle_rad: None,
+                tf,
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// The design scenarios of the varied parameters: the corners of the
+/// intervals, their centre, and — when the stiffness is the only interval —
+/// the paper's stiffness values strictly inside it; each times every
+/// combination of the listed values.
+fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
+    let intervals: Vec<(Param, Interval)> = params
+        .iter()
+        .filter_map(|(p, v)| match v {
+            ParamValues::Interval(i) => Some((*p, *i)),
+            ParamValues::List(_) => None,
+        })
+        .collect();
+    let lists: Vec<(Param, Vec<f64>)> = params
+        .iter()
+        .filter_map(|(p, v)| match v {
+            ParamValues::List(l) => Some((*p, l.clone())),
+            ParamValues::Interval(_) => None,
+        })
+        .collect();
+    // Two or more gravity intervals are one axis (module doc): its two ends
+    // are the corners, its midpoint in M·l·cos q0 the centre.
+    let gravity = gravity_axis(intervals.iter().map(|&(param, interval)| BoxDim { param, interval }));
+    let in_gravity = |p: &Param| gravity.iter().any(|d| d.param == *p);
+    let corner_axes: Vec<(Param, Vec<f64>)> = intervals
+        .iter()
+        .filter(|(p, _)| !in_gravity(p))
+        .map(|(p, i)| (*p, if i.from == i.to { vec![i.from] } else { vec![i.from, i.to] }))
+        .collect();
+    let mut centre = ParamPoint {
+        values: intervals.iter().filter(|(p, _)| !in_gravity(p)).map(|(p, i)| (*p, i.mid())).collect(),
+    };
+    let mut cont = product(&corner_axes);
+    if !gravity.is_empty() {
+        let (lo, hi) = UncertaintyBox::gravity_range(&gravity);
+        let order: Vec<Param> = intervals.iter().map(|(p, _)| *p).collect();
+        let merged =
+            |base: &ParamPoint, g: Vec<(Param, f64)>| in_order(&order, base.values.iter().copied().chain(g));
+        cont = cont
+            .iter()
+            .flat_map(|c| [lo, hi].map(|m| merged(c, UncertaintyBox::gravity_point(&gravity, m))))
+            .collect();
+        centre = merged(&centre, UncertaintyBox::gravity_point(&gravity, 0.5 * (lo + hi)));
+    }
+    if intervals.iter().any(|(_, i)| i.from < i.to) {
+        cont.push(centre.clone());
+    }
+    // With other intervals beside the stiffness, the interior points are left
+    // to the box search, which adds whichever is worst: each scenario costs
+    // a full evaluation per candidate.
+    let paper_k = intervals.len() == 1;
+    if let Some((_, ki)) = intervals.iter().find(|(p, _)| *p == Param::K && paper_k) {
+        for &k in PAPER_K_VALUES_NM_PER_RAD.iter().filter(|&&k| k > ki.from && k < ki.to) {
+            let mut pt = centre.clone();
+            for (p, v) in pt.values.iter_mut() {
+                if *p == Param::K {
+                    *v = k;
+                }
+            }
+            cont.push(pt);
+        }
+    }
+    let mut out = Vec::new();
+    for l in product(&lists) {
+        for c in &cont {
+            let mut pt = c.clone();
+            pt.values.extend(l.values.iter().copied());
+            out.push(pt);
+        }
+    }
+    out
+}
+
+fn nonempty(field: &str, v: Vec<f64>) -> Result<Vec<f64>, PlantError> {
+    if v.is_empty() {
+        return Err(PlantError::Empty { field: field.into() });
+    }
+    Ok(v)
+}
+
+#[cfg(test)]
+mod tests;
