@@ -185,7 +185,7 @@ struct Setup<'a> {
     /// Oscillatory modes below this amplitude do not set the grid spacing.
     sig: f64,
     stable: bool,
-    /// [`initial_direction`] of the system.
+    /// [`initial_direction`](events::initial_direction) of the system.
     dir0: f64,
     opts: &'a StepInfoOptions,
 }
