@@ -4,6 +4,12 @@ use crate::CliError;
 use std::io::Write;
 use std::path::Path;
 
+/// The marker file every report directory holds: `--force` replaces only a
+/// directory that has it (an earlier flexloop report), never anything else,
+/// and [`clean_stale_temps`] removes a stale temporary directory only when
+/// it holds it.
+pub const REPORT_MARKER: &str = ".flexloop-report";
+
 /// Largest input file read (design files, RESULT.json, plant files), bytes:
 /// far above any real one (a 10,000-model result is a few MB), small enough
 /// that a wrong path (`/dev/zero`, a disk image) fails at once.
@@ -220,7 +226,7 @@ pub fn write_atomic(path: &Path, contents: &[u8], force: bool) -> Result<(), Cli
         return Err(CliError::input(format!("{}: not a file path", path.display())));
     }
     let dir = parent_dir(path);
-    clean_stale_temps(dir, crate::report_cmd::REPORT_MARKER);
+    clean_stale_temps(dir, REPORT_MARKER);
     let mut file = None;
     let tmp = fresh_temp(dir, |p| {
         file = Some(std::fs::OpenOptions::new().write(true).create_new(true).open(p)?);

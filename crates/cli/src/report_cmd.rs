@@ -4,7 +4,7 @@
 //! then renamed to DIR.
 
 use crate::args::ReportArgs;
-use crate::files::{self, read_result};
+use crate::files::{self, read_result, REPORT_MARKER};
 use crate::CliError;
 use std::io::Write;
 use std::path::Path;
@@ -72,10 +72,6 @@ pub fn run(a: &ReportArgs) -> Result<(), CliError> {
     }
     Ok(())
 }
-
-/// The marker file every report directory holds: `--force` replaces only a
-/// directory that has it (an earlier flexloop report), never anything else.
-pub const REPORT_MARKER: &str = ".flexloop-report";
 
 /// True when `dir` is an earlier flexloop report (it holds [`REPORT_MARKER`]
 /// as a regular file).
