@@ -6,8 +6,8 @@
 //! (mpmath roots).
 
 use design::box_certify::{
-    arm_family, certify_arm_box, certify_family, interval_plant_family, ArmBox, BoxCertificate,
-    MultilinearFamily, SubBox, Verdict,
+    arm_family, certify_arm_box, certify_arm_box_with, certify_family, interval_plant_family, ArmBox,
+    BoxCertificate, Budget, CertifyOptions, MultilinearFamily, SubBox, Verdict, MAX_BOXES,
 };
 use plant::exact::ExactPoly;
 use plant::margins;
@@ -399,4 +399,34 @@ fn bad_boxes_are_refused_with_the_field_named() {
     bx.angle_max_rad = 2.0;
     let e = certify_arm_box(&c, &bx, 20.0, 40.0).unwrap_err().to_string();
     assert!(e.contains("angle_max_rad"), "{e}");
+}
+
+/// A pid2+notch controller with lightly damped notch zeros (ζz ≈ 0.003; a
+/// design of the catalog round trip) on the arm over k ∈ [10, 55] N·m/rad at
+/// M = 0.6 kg: the margin hulls pass the floating-point screen on many
+/// sub-boxes, each then decided exactly, and without a work budget its
+/// certification ran for minutes. With a budget of 300 exact pair tests per
+/// proof it ends, what is left is undecided — never proved — and the
+/// certificate says the budget ran out.
+#[test]
+fn a_proof_that_exhausts_its_work_budget_ends_undecided_and_says_so() {
+    let c = TransferFunction::new(
+        &[0.0007563932196628382, 0.06540798870332203, 0.05005833435781434, 2.4088035699370303, 0.0886004870445076],
+        &[1.0, 7.344911608041756, 42.17631949369468, 29.529588756016757, 1.6738972277181945, 0.0],
+    )
+    .unwrap();
+    let bx = ArmBox { base: FlexibleJoint::default(), k_nm_per_rad: (10.0, 55.0), mass_kg: (0.6, 0.6), angle_max_rad: 0.0 };
+    let budget = Budget { boxes: MAX_BOXES, exact_pair_tests: 300 };
+    let opts = CertifyOptions { budget, ..CertifyOptions::default() };
+    let cert = certify_arm_box_with(&c, &bx, 20.0, 40.0, opts).unwrap();
+    let gm = cert.requirements.iter().find(|r| r.requirement == "gain_margin").unwrap();
+    assert_eq!(gm.verdict, Verdict::Undecided, "{}", gm.method);
+    assert!(gm.cost.budget_exhausted);
+    assert!(gm.method.contains("the work budget (300 exact pair tests per proof)"), "{}", gm.method);
+    assert!(!cert.certified);
+    // Each proof stops within one sub-box's pairs of its budget: a few
+    // proofs (levels, the failing region) of at most 300 + 28 tests each.
+    for r in &cert.requirements {
+        assert!(r.cost.exact_pair_tests <= 8 * (300 + 28), "{}: {:?}", r.requirement, r.cost);
+    }
 }

@@ -105,6 +105,9 @@ pub struct ProofCost {
     pub candidate_frequencies: usize,
     /// Exact point evaluations (stability class or margins at a vertex).
     pub point_evaluations: usize,
+    /// Whether a work budget ran out ([`super::Budget`]): sub-boxes were
+    /// left undecided for want of work, not for want of margin.
+    pub budget_exhausted: bool,
 }
 
 impl ProofCost {
@@ -114,6 +117,7 @@ impl ProofCost {
         self.exact_pair_tests += o.exact_pair_tests;
         self.candidate_frequencies += o.candidate_frequencies;
         self.point_evaluations += o.point_evaluations;
+        self.budget_exhausted |= o.budget_exhausted;
     }
 }
 

@@ -7,7 +7,9 @@ use super::certificate::{FailingRegion, ProofCost, RequirementResult, SubBox, Ve
 use super::exclusion::{corners, Ctx, Multiplier};
 use super::family::{widen, MultilinearFamily};
 use super::subdivision::{branch_and_bound, full_box, rel_widths, volume_fraction};
-use super::{grid_per_axis, MARGIN_REGION_REL_WIDTH, MAX_ARC_RAD, MAX_LISTED_BOXES};
+use super::{
+    grid_per_axis, Budget, BRACKET_BUDGET, MARGIN_REGION_REL_WIDTH, MAX_ARC_RAD, MAX_LISTED_BOXES, MAX_REGION_BOXES,
+};
 use plant::margins;
 use plant::{PlantError, Stability};
 
@@ -117,6 +119,7 @@ pub(super) fn prove_level(
     level: f64,
     pick: fn(&PointMargins) -> f64,
     cost: &mut ProofCost,
+    budget: Budget,
 ) -> Result<LevelOutcome, PlantError> {
     let (extra, initial_split) = match mult {
         // The multiplier ranges are widened outward (a few ulps) so that the
@@ -148,7 +151,7 @@ pub(super) fn prove_level(
         let v = pick(&m);
         Ok(if !m.stable || v < level { Some(v) } else { None })
     };
-    let r = branch_and_bound(&ctx, &full, initial, &mut wit, true)?;
+    let r = branch_and_bound(&ctx, &full, initial, &mut wit, true, budget)?;
     cost.add(&r.cost);
     Ok(match (r.witness, r.undecided.is_empty()) {
         (Some((p, v)), _) => LevelOutcome::Witness(p, v),
@@ -174,7 +177,12 @@ pub(super) fn certify_margin(
     grid: &[(Vec<f64>, PointMargins)],
     stability_result: &RequirementResult,
     region: bool,
+    budget: Budget,
 ) -> Result<RequirementResult, PlantError> {
+    let bracket = Budget {
+        boxes: BRACKET_BUDGET.boxes.min(budget.boxes),
+        exact_pair_tests: BRACKET_BUDGET.exact_pair_tests.min(budget.exact_pair_tests),
+    };
     let stability = stability_result.verdict;
     let mut cost = ProofCost::default();
     let required = match spec.mult {
@@ -250,7 +258,7 @@ pub(super) fn certify_margin(
             // Bracket the worst from below where it is cheap.
             let level = v - spec.bracket;
             if level > 0.0 {
-                match prove_level(fam, w0, spec.mult, level, spec.pick, &mut cost)? {
+                match prove_level(fam, w0, spec.mult, level, spec.pick, &mut cost, bracket)? {
                     LevelOutcome::Proved => lower = Some(level),
                     LevelOutcome::Witness(q, w) if w < v => {
                         v = w;
@@ -268,7 +276,8 @@ pub(super) fn certify_margin(
         let level = if v.is_finite() { (v - spec.bracket).min(spec.cap) } else { spec.cap };
         let level = level.max(spec.required);
         attempts.push(level);
-        match prove_level(fam, w0, spec.mult, level, spec.pick, &mut cost)? {
+        let level_budget = if level > spec.required { bracket } else { budget };
+        match prove_level(fam, w0, spec.mult, level, spec.pick, &mut cost, level_budget)? {
             LevelOutcome::Proved => {
                 verdict = Verdict::Proved;
                 lower = Some(level);
@@ -284,7 +293,7 @@ pub(super) fn certify_margin(
                 // worst: prove at the requirement itself.
                 if level > spec.required {
                     if let LevelOutcome::Proved =
-                        prove_level(fam, w0, spec.mult, spec.required, spec.pick, &mut cost)?
+                        prove_level(fam, w0, spec.mult, spec.required, spec.pick, &mut cost, budget)?
                     {
                         verdict = Verdict::Proved;
                         lower = Some(spec.required);
@@ -295,7 +304,7 @@ pub(super) fn certify_margin(
             LevelOutcome::Undecided => {
                 if level > spec.required {
                     if let LevelOutcome::Proved =
-                        prove_level(fam, w0, spec.mult, spec.required, spec.pick, &mut cost)?
+                        prove_level(fam, w0, spec.mult, spec.required, spec.pick, &mut cost, budget)?
                     {
                         verdict = Verdict::Proved;
                         lower = Some(spec.required);
@@ -310,7 +319,7 @@ pub(super) fn certify_margin(
     res.worst_lower_bound = lower;
     res.worst_point = Some(p);
     if region && verdict == Verdict::Violated && !fam.ranges.is_empty() {
-        res.failing_region = Some(margin_region(fam, w0, spec, &mut cost)?);
+        res.failing_region = Some(margin_region(fam, w0, spec, &mut cost, budget)?);
     }
     let fam_word = match spec.mult {
         Multiplier::Gain => "D + τN, τ ∈ [10^(−L/20), 10^(L/20)]",
@@ -327,8 +336,16 @@ pub(super) fn certify_margin(
             lower.map(|l| format!("; worst over the box proved >= {} {}", fmt_num(l), spec.unit)).unwrap_or_default()
         ),
         Verdict::Undecided => format!(
-            "undecided: zero exclusion of {fam_word} not shown at L = {} {} within the tolerances; worst observed {} {}",
-            spec.required, spec.unit, fmt_num(v), spec.unit
+            "undecided: zero exclusion of {fam_word} not shown at L = {} {} within the tolerances{}; worst observed {} {}",
+            spec.required,
+            spec.unit,
+            if cost.budget_exhausted {
+                format!(" and the work budget ({} exact pair tests per proof)", budget.exact_pair_tests)
+            } else {
+                String::new()
+            },
+            fmt_num(v),
+            spec.unit
         ),
     };
     res.cost = cost;
@@ -346,19 +363,34 @@ fn margin_region(
     w0: f64,
     spec: &MarginSpec,
     cost: &mut ProofCost,
+    total: Budget,
 ) -> Result<FailingRegion, PlantError> {
     let full = full_box(fam, None);
     let np = fam.ranges.len();
     let mut stack = vec![full.clone()];
     let mut bad: Vec<SubBox> = Vec::new();
+    // The whole region search spends at most one verdict's budget of exact
+    // pair tests; the sub-boxes left then are reported with the boundary
+    // boxes (each holds a failing point or is undecided).
+    let spent_before = cost.exact_pair_tests;
     while let Some(b) = stack.pop() {
+        let spent = cost.exact_pair_tests - spent_before;
+        if spent >= total.exact_pair_tests {
+            cost.budget_exhausted = true;
+            bad.push(b);
+            continue;
+        }
+        let budget = Budget {
+            boxes: MAX_REGION_BOXES,
+            exact_pair_tests: total.exact_pair_tests - spent,
+        };
         let sub = MultilinearFamily {
             names: fam.names.clone(),
             ranges: b.lo.iter().zip(&b.hi).map(|(a, c)| (*a, *c)).collect(),
             loop_at: Box::new(|p: &[f64]| (fam.loop_at)(p)),
             exact_at: Box::new(|p: &[f64]| (fam.exact_at)(p)),
         };
-        if let LevelOutcome::Proved = prove_level(&sub, w0, spec.mult, spec.required, spec.pick, cost)? {
+        if let LevelOutcome::Proved = prove_level(&sub, w0, spec.mult, spec.required, spec.pick, cost, budget)? {
             continue;
         }
         let widths = rel_widths(&b, &full);

@@ -171,6 +171,31 @@ pub const BOUNDARY_REL_WIDTH: f64 = 1.0 / 128.0;
 /// Cap on the number of sub-boxes one proof may test; past it the remaining
 /// sub-boxes are `Undecided`.
 pub const MAX_BOXES: usize = 200_000;
+/// Cap on the exact (big-integer) vertex-pair tests one proof may spend:
+/// the work budget that bounds a proof's time whatever the controller (an
+/// exact test costs about 1 µs for the default design's loops and up to a
+/// millisecond for loops with lightly damped notch zeros, whose hulls pass
+/// the floating-point screen on many sub-boxes). Past it the remaining
+/// sub-boxes are `Undecided` — a proof is never claimed unfinished. Counted,
+/// not timed, so that a certificate is the same on every machine.
+pub const MAX_EXACT_PAIR_TESTS: usize = 20_000;
+/// The smaller budget of an attempt to prove a margin level above the
+/// requirement (the bracket of the worst case from below, which is
+/// information, not the verdict): sub-boxes and exact pair tests.
+pub const BRACKET_BUDGET: Budget = Budget { boxes: 2_000, exact_pair_tests: 4_000 };
+/// The budget of a proof that decides a verdict (stability, a margin at the
+/// required level).
+pub const VERDICT_BUDGET: Budget = Budget { boxes: MAX_BOXES, exact_pair_tests: MAX_EXACT_PAIR_TESTS };
+
+/// How much work one branch-and-bound run may do before the sub-boxes left
+/// are reported `Undecided`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Budget {
+    /// Sub-boxes tested.
+    pub boxes: usize,
+    /// Exact vertex-pair tests.
+    pub exact_pair_tests: usize,
+}
 /// Cap on the sub-boxes spent resolving a failing region once a violating
 /// point is known (each proved sub-box costs exact pair tests; with 4 or
 /// more parameters the boundary needs more boxes than this to reach its
@@ -223,11 +248,15 @@ pub struct CertifyOptions {
     /// point only. The failing region of stability is always computed (it is
     /// the proof's by-product). Default: true.
     pub margin_regions: bool,
+    /// The work budget of each proof that decides a verdict (stability, a
+    /// margin at its required level; the failing region of a margin in
+    /// all). Default: [`VERDICT_BUDGET`].
+    pub budget: Budget,
 }
 
 impl Default for CertifyOptions {
     fn default() -> Self {
-        CertifyOptions { margin_regions: true }
+        CertifyOptions { margin_regions: true, budget: VERDICT_BUDGET }
     }
 }
 
@@ -286,7 +315,7 @@ pub fn certify_family_with(
     }
     let (w0, order) = characteristic_frequency(fam)?;
     let t = Instant::now();
-    let mut stability = certify_stability(fam, w0)?;
+    let mut stability = certify_stability(fam, w0, opts.budget)?;
     stability.time_s = t.elapsed().as_secs_f64();
     let mut cost = stability.cost;
     let t = Instant::now();
@@ -314,6 +343,7 @@ pub fn certify_family_with(
         &grid,
         &stability,
         opts.margin_regions,
+        opts.budget,
     )?;
     gm.time_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
@@ -332,6 +362,7 @@ pub fn certify_family_with(
         &grid,
         &stability,
         opts.margin_regions,
+        opts.budget,
     )?;
     pm.time_s = t.elapsed().as_secs_f64();
     cost.add(&gm.cost);

@@ -6,7 +6,7 @@ use super::certificate::{BoundarySlice, Crossing, FailingRegion, RequirementResu
 use super::exclusion::{characteristic_frequency, eval_c, jw_parts, mul_asc, CPoly, Ctx, Multiplier};
 use super::family::MultilinearFamily;
 use super::subdivision::{branch_and_bound, full_box, volume_fraction};
-use super::{BOUNDARY_REL_WIDTH, MAX_LISTED_BOXES, TOL_TANGENT};
+use super::{Budget, BOUNDARY_REL_WIDTH, MAX_LISTED_BOXES, TOL_TANGENT};
 use plant::{Complex64, PlantError, Stability};
 
 /// Exact stability boundary along the segment from `point` (with its `axis`
@@ -101,14 +101,18 @@ pub fn slice_crossings(
     Ok(BoundarySlice { point: pt, axis, crossings, classes })
 }
 
-pub(super) fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<RequirementResult, PlantError> {
+pub(super) fn certify_stability(
+    fam: &MultilinearFamily,
+    w0: f64,
+    budget: Budget,
+) -> Result<RequirementResult, PlantError> {
     let full = full_box(fam, None);
     let ctx = Ctx { fam, w0, mult: Multiplier::None };
     let mut wit = |p: &[f64]| -> Result<Option<f64>, PlantError> {
         let st = fam.exact_class(p)?;
         Ok(if st == Stability::Stable { None } else { Some(f64::NAN) })
     };
-    let r = branch_and_bound(&ctx, &full, vec![full.clone()], &mut wit, false)?;
+    let r = branch_and_bound(&ctx, &full, vec![full.clone()], &mut wit, false, budget)?;
     let failing: Vec<&SubBox> =
         r.proved.iter().filter(|(_, s)| *s != Stability::Stable).map(|(b, _)| b).collect();
     let proved_stable = r.proved.len() - failing.len();
@@ -172,8 +176,17 @@ pub(super) fn certify_stability(fam: &MultilinearFamily, w0: f64) -> Result<Requ
         });
     }
     let method = format!(
-        "proof: boundary crossing with zero exclusion over {} sub-boxes ({} proved stable, {} proved unstable, {} on the boundary, {} undecided); mapping theorem hull of the vertex polynomials, exact pair tests over ω ∈ [0, ∞)",
-        r.cost.boxes, proved_stable, failing.len(), r.boundary_violating.len(), r.undecided.len()
+        "proof: boundary crossing with zero exclusion over {} sub-boxes ({} proved stable, {} proved unstable, {} on the boundary, {} undecided{}); mapping theorem hull of the vertex polynomials, exact pair tests over ω ∈ [0, ∞)",
+        r.cost.boxes,
+        proved_stable,
+        failing.len(),
+        r.boundary_violating.len(),
+        r.undecided.len(),
+        if r.cost.budget_exhausted {
+            format!(", the work budget of {} exact pair tests spent", budget.exact_pair_tests)
+        } else {
+            String::new()
+        }
     );
     Ok(RequirementResult {
         requirement: "stability".into(),

@@ -6,7 +6,7 @@
 use super::certificate::{ProofCost, SubBox};
 use super::exclusion::{corners, exact_hull_clear, hull_clear, Ctx, Multiplier};
 use super::family::MultilinearFamily;
-use super::{BOUNDARY_REL_WIDTH, MAX_BOXES, MAX_REGION_BOXES, MIN_REL_WIDTH};
+use super::{Budget, BOUNDARY_REL_WIDTH, MAX_REGION_BOXES, MIN_REL_WIDTH};
 use plant::{PlantError, Stability};
 
 /// What one branch-and-bound run found.
@@ -44,13 +44,15 @@ pub(super) fn volume_fraction(b: &SubBox, full: &SubBox) -> f64 {
 type Witness<'w> = dyn FnMut(&[f64]) -> Result<Option<f64>, PlantError> + 'w;
 
 /// Bisect `full` until every sub-box is proved, or holds a witness at the
-/// boundary resolution, or is undecided at the minimum width.
+/// boundary resolution, or is undecided at the minimum width or past the
+/// `budget`.
 pub(super) fn branch_and_bound(
     ctx: &Ctx,
     full: &SubBox,
     initial: Vec<SubBox>,
     witness: &mut Witness,
     stop_at_witness: bool,
+    budget: Budget,
 ) -> Result<Bnb, PlantError> {
     let np = ctx.fam.ranges.len();
     let mut out = Bnb::default();
@@ -59,8 +61,9 @@ pub(super) fn branch_and_bound(
         // Once a violation is known the verdict is settled; the failing
         // region is resolved within a smaller budget (the rest is reported
         // undecided, never proved).
-        let cap = if out.witness.is_some() { MAX_REGION_BOXES } else { MAX_BOXES };
-        if out.cost.boxes >= cap {
+        let cap = if out.witness.is_some() { MAX_REGION_BOXES.min(budget.boxes) } else { budget.boxes };
+        if out.cost.boxes >= cap || out.cost.exact_pair_tests >= budget.exact_pair_tests {
+            out.cost.budget_exhausted = true;
             out.undecided.push(b);
             continue;
         }

@@ -43,9 +43,9 @@ fn margin_proofs_hold_below_the_worst_point_and_fail_above_it() {
         (Multiplier::Gain, pm.gm_db, (|m: &PointMargins| m.gm_db) as fn(&PointMargins) -> f64),
         (Multiplier::Phase, pm.pm_deg, |m: &PointMargins| m.pm_deg),
     ] {
-        let above = prove_level(&fam, w0, mult, worst + 0.2, pick, &mut cost).unwrap();
+        let above = prove_level(&fam, w0, mult, worst + 0.2, pick, &mut cost, VERDICT_BUDGET).unwrap();
         assert!(!matches!(above, LevelOutcome::Proved), "{mult:?}: proved above the worst {worst}");
-        let below = prove_level(&fam, w0, mult, worst - 0.2, pick, &mut cost).unwrap();
+        let below = prove_level(&fam, w0, mult, worst - 0.2, pick, &mut cost, VERDICT_BUDGET).unwrap();
         assert!(matches!(below, LevelOutcome::Proved), "{mult:?}: not proved below the worst {worst}");
     }
 }
