@@ -73,7 +73,7 @@ fn certify_default_box(c: &mut Criterion) {
     }
     // The verdicts alone (no bisection of the failing margin regions), as a
     // design loop would call it.
-    let opts = CertifyOptions { margin_regions: false };
+    let opts = CertifyOptions { margin_regions: false, ..CertifyOptions::default() };
     for (name, ctl) in &cases[1..] {
         g.bench_function(format!("{name}_verdicts_only"), |b| {
             b.iter(|| certify_arm_box_with(black_box(ctl), &default_box(), 20.0, 40.0, opts).unwrap())

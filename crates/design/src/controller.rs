@@ -29,6 +29,8 @@
 //! channels and a separate reference path are the general formulas above.
 
 pub use crate::family::PlantMember;
+use crate::family::ExactPlantMember;
+use plant::exact::ExactPoly;
 use plant::{PlantError, Poly, TransferFunction};
 
 /// How the reference enters the controller.
@@ -132,6 +134,42 @@ impl Controller {
         }
         let (num, dc) = self.weighted_sum(p.measured());
         TransferFunction::from_polys(num, p.den().mul(&dc))
+    }
+
+    /// `(D, N)` with `L = N/D` (no cancellation), the polynomials the box
+    /// proof works on: one channel `(Dc·Dg, Nc·N₀)`; several
+    /// `(Dg·Dc, Σᵢ Ncᵢ·Nᵢ·Πᵢ')`. Multilinear in the plant's parameters when
+    /// the member's coefficients are.
+    pub fn loop_polys(&self, p: &PlantMember) -> Result<(Poly, Poly), PlantError> {
+        self.check_member(p)?;
+        if let [c] = &self.feedback[..] {
+            return Ok((c.den().mul(p.den()), c.num().mul(&p.measured()[0])));
+        }
+        let (num, dc) = self.weighted_sum(p.measured());
+        Ok((p.den().mul(&dc), num))
+    }
+
+    /// [`Controller::loop_polys`] computed exactly on an exact member (the
+    /// controller's coefficients taken as the exact binary values they are).
+    pub fn exact_loop_polys(&self, p: &ExactPlantMember) -> Result<(ExactPoly, ExactPoly), PlantError> {
+        if p.measured.len() != self.feedback.len() {
+            return Err(PlantError::Invalid {
+                field: "controller".into(),
+                message: format!(
+                    "{} feedback channel(s) for a plant with {} measured signal(s)",
+                    self.feedback.len(),
+                    p.measured.len()
+                ),
+            });
+        }
+        let mut num = ExactPoly::zero();
+        let mut dc = ExactPoly::constant(1.0);
+        for (c, ni) in self.feedback.iter().zip(&p.measured) {
+            let (cn, cd) = (ExactPoly::from_poly(c.num()), ExactPoly::from_poly(c.den()));
+            num = num.mul(&cd).add(&cn.mul(ni).mul(&dc));
+            dc = dc.mul(&cd);
+        }
+        Ok((dc.mul(&p.den), num))
     }
 
     /// `(Σᵢ Ncᵢ·Xᵢ·Πᵢ', Dc)` for the numerators `x` (one per channel).
@@ -316,6 +354,27 @@ mod tests {
         .unwrap();
         let e = ctl.closed_loop(&bad).unwrap_err().to_string();
         assert!(e.contains("do not share the plant's poles"), "{e}");
+    }
+
+    /// The box proof's polynomials: exactly `(D, N)` of `L` (checked as the
+    /// same rational function as `loop_gain`), and the exact ones the same
+    /// numbers (every input is a small binary fraction, so no rounding).
+    #[test]
+    fn loop_polynomials_float_and_exact_agree_for_two_channels() {
+        let dg = poly(&[1.0, 0.5, 2.0, 0.0]);
+        let (n0, n1) = (poly(&[3.0]), poly(&[1.0, 0.25]));
+        let p = PlantMember::new(dg.clone(), vec![n0.clone(), n1.clone()], vec![n0.clone(), n1.clone()]).unwrap();
+        let k = Controller::new(vec![tf(&[2.0, 1.0], &[0.5, 1.0]), tf(&[0.75], &[1.0, 4.0])], ReferencePath::Error)
+            .unwrap();
+        let (d, n) = k.loop_polys(&p).unwrap();
+        same(&TransferFunction::from_polys(n.clone(), d.clone()).unwrap(), &k.loop_gain(&p).unwrap(), 1e-15);
+        let exact = ExactPlantMember {
+            den: ExactPoly::from_poly(&dg),
+            measured: vec![ExactPoly::from_poly(&n0), ExactPoly::from_poly(&n1)],
+        };
+        let (de, ne) = k.exact_loop_polys(&exact).unwrap();
+        assert_eq!(de.to_f64_desc(), d.coeffs().to_vec());
+        assert_eq!(ne.to_f64_desc(), n.coeffs().to_vec());
     }
 
     #[test]

@@ -20,10 +20,14 @@
 //! m = M·g·l·cos q0 ([`PlantFamily::arm`]); a plant with interval
 //! coefficients is multilinear in them ([`PlantFamily::interval`]).
 
-use crate::box_certify::ArmBox;
 use plant::exact::ExactPoly;
+use plant::FlexibleJoint;
 use plant::{PlantError, Poly, TransferFunction};
+use serde::Serialize;
 use std::sync::Arc;
+
+/// Largest ratio `to/from` of a range of [`ArmBox`].
+pub const MAX_RANGE_RATIO: f64 = 1e12;
 
 /// The plant's transfer functions at one parameter point, over one common
 /// denominator (module doc).
@@ -323,6 +327,100 @@ impl PlantFamily {
         }
         Ok(())
     }
+}
+
+/// The parameter box of the flexible-joint arm: stiffness, payload mass and
+/// operating angle ranges around a base arm (whose other parameters, Table 1
+/// by default, are held fixed).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ArmBox {
+    /// The arm whose inertias, length, g and dampings are used (its own k and
+    /// mass are replaced by the ranges).
+    pub base: FlexibleJoint,
+    /// Joint stiffness range `(k1, k2)`, N·m/rad.
+    pub k_nm_per_rad: (f64, f64),
+    /// Payload (link) mass range `(M1, M2)`, kg.
+    pub mass_kg: (f64, f64),
+    /// Largest operating angle |q0|, rad (0 ≤ qmax < π/2): gravity stiffness is
+    /// `M g l cos q0`.
+    pub angle_max_rad: f64,
+}
+
+impl ArmBox {
+    /// Range of the gravity stiffness `m = M g l cos q0` over the box,
+    /// `(M1 g l cos qmax, M2 g l)`, N·m/rad.
+    pub fn gravity_stiffness_range_nm_per_rad(&self) -> (f64, f64) {
+        let gl = self.base.g_m_s2 * self.base.l_m;
+        (self.mass_kg.0 * gl * self.angle_max_rad.cos(), self.mass_kg.1 * gl)
+    }
+
+    /// Check the ranges: finite, positive, ordered; the angle in [0, π/2).
+    /// Errors name the field and the value.
+    pub fn validate(&self) -> Result<(), PlantError> {
+        self.base.validate()?;
+        for (name, (a, b)) in [("k_nm_per_rad", self.k_nm_per_rad), ("mass_kg", self.mass_kg)] {
+            plant::check_positive(&format!("{name}.from"), a)?;
+            plant::check_positive(&format!("{name}.to"), b)?;
+            if a > b {
+                return Err(PlantError::OutOfRange {
+                    field: format!("{name}.from"),
+                    value: a,
+                    requirement: format!("must be <= {name}.to = {b}"),
+                });
+            }
+            if b > MAX_RANGE_RATIO * a {
+                return Err(PlantError::OutOfRange {
+                    field: format!("{name}.to"),
+                    value: b,
+                    requirement: format!(
+                        "must be at most {MAX_RANGE_RATIO:e} times {name}.from = {a} (a box spanning more decades is beyond the loop's double-precision evaluation: split it)"
+                    ),
+                });
+            }
+        }
+        plant::check_non_negative("angle_max_rad", self.angle_max_rad)?;
+        if self.angle_max_rad >= std::f64::consts::FRAC_PI_2 {
+            return Err(PlantError::OutOfRange {
+                field: "angle_max_rad".into(),
+                value: self.angle_max_rad,
+                requirement: "must be < pi/2 (gravity stiffness must stay positive)".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The arm at stiffness k (N·m/rad) and gravity stiffness m (N·m/rad).
+    pub fn arm_at(&self, k_nm_per_rad: f64, m_nm_per_rad: f64) -> FlexibleJoint {
+        let mut a = self.base.clone();
+        a.k_nm_per_rad = k_nm_per_rad;
+        a.mass_kg = m_nm_per_rad / (a.g_m_s2 * a.l_m);
+        a
+    }
+
+    /// A physical point (k, M, q0) with gravity stiffness m: angle 0 when
+    /// `m ≥ M1 g l`, else mass M1 at the angle that gives m.
+    pub fn point(&self, k_nm_per_rad: f64, m_nm_per_rad: f64) -> BoxPoint {
+        let gl = self.base.g_m_s2 * self.base.l_m;
+        let (mass_kg, angle_rad) = if m_nm_per_rad >= self.mass_kg.0 * gl {
+            (m_nm_per_rad / gl, 0.0)
+        } else {
+            (self.mass_kg.0, (m_nm_per_rad / (self.mass_kg.0 * gl)).clamp(-1.0, 1.0).acos())
+        };
+        BoxPoint { k_nm_per_rad, mass_kg, angle_rad, gravity_stiffness_nm_per_rad: m_nm_per_rad }
+    }
+}
+
+/// A point of the arm's box.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct BoxPoint {
+    /// Joint stiffness, N·m/rad.
+    pub k_nm_per_rad: f64,
+    /// Payload mass, kg.
+    pub mass_kg: f64,
+    /// Operating angle, rad.
+    pub angle_rad: f64,
+    /// Gravity stiffness `M g l cos q0`, N·m/rad.
+    pub gravity_stiffness_nm_per_rad: f64,
 }
 
 /// `v` moved `n` ulps outward (down when `down`): the ends of a range

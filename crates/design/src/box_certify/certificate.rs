@@ -1,7 +1,7 @@
 //! The certificate: the serialized results of a proof over the box (the
 //! verdict of each requirement, its worst case, failing region and cost).
 
-use super::family::{ArmBox, BoxPoint};
+use crate::family::{ArmBox, BoxPoint};
 use plant::Stability;
 use serde::Serialize;
 

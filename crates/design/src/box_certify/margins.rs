@@ -5,7 +5,8 @@
 
 use super::certificate::{FailingRegion, ProofCost, RequirementResult, SubBox, Verdict};
 use super::exclusion::{corners, Ctx, Multiplier};
-use super::family::{widen, MultilinearFamily};
+use super::family::MultilinearFamily;
+use crate::family::widen;
 use super::subdivision::{branch_and_bound, full_box, rel_widths, volume_fraction};
 use super::{
     grid_per_axis, Budget, BRACKET_BUDGET, MARGIN_REGION_REL_WIDTH, MAX_ARC_RAD, MAX_LISTED_BOXES, MAX_REGION_BOXES,

@@ -142,9 +142,7 @@ pub use certificate::{
     BoundarySlice, BoxCertificate, Crossing, FailingRegion, GridPeaks, ProofCost, RequirementResult, SubBox,
     Verdict,
 };
-pub use family::{
-    arm_family, interval_plant_family, ArmBox, BoxPoint, ExactLoopAt, LoopAt, MultilinearFamily,
-};
+pub use family::{arm_family, interval_plant_family, ExactLoopAt, LoopAt, MultilinearFamily};
 pub use stability::slice_crossings;
 
 use exclusion::{characteristic_frequency, corners, Multiplier};
@@ -231,8 +229,7 @@ const PM_LEVEL_CAP_DEG: f64 = 179.0;
 /// Largest arc of the phase multiplier covered by one triangle, rad (60°).
 const MAX_ARC_RAD: f64 = std::f64::consts::FRAC_PI_3;
 
-/// Largest ratio `to/from` of a range of [`ArmBox`].
-pub const MAX_RANGE_RATIO: f64 = 1e12;
+pub use crate::family::{ArmBox, BoxPoint, MAX_RANGE_RATIO};
 
 /// Largest number of interval coefficients [`interval_plant_family`] accepts.
 pub const MAX_INTERVAL_PARAMETERS: usize = 6;
