@@ -23,6 +23,7 @@ mod hardening_properties;
 mod hardening_stress;
 mod paper;
 mod parameter_units;
+mod readme;
 mod reference_crosscheck;
 mod reliability_cli;
 mod report_e2e;

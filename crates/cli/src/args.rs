@@ -7,7 +7,8 @@ use std::path::PathBuf;
 #[command(
     name = "flexloop",
     version,
-    about = "Design and certify robust compensators for the flexible-joint arm and other SISO plants"
+    about = "Design and certify robust compensators for the flexible-joint arm and other SISO plants",
+    long_about = TOP_LONG_HELP
 )]
 pub struct Cli {
     /// Print tables and text at full width; by default they fit the terminal
@@ -21,22 +22,31 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Evaluate a plant as the paper did: poles, step response, margins over all crossings, unity-feedback stability.
+    #[command(long_about = ANALYZE_LONG_HELP)]
     Analyze(AnalyzeArgs),
     /// Reproduce the paper's Table 2 with what each number really is.
+    #[command(long_about = REPRODUCE_LONG_HELP)]
     Reproduce(ReproduceArgs),
     /// Design a robust compensator (default: the paper's arm over k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg with the robustness requirements).
+    #[command(long_about = DESIGN_LONG_HELP)]
     Design(DesignArgs),
     /// Export a design result: json, matlab (MATLAB/Octave script), python (python-control), c (discrete controller), text.
+    #[command(long_about = EXPORT_LONG_HELP)]
     Export(ExportArgs),
     /// Compare the plant alone (unity feedback) with the compensated loop of a design result.
+    #[command(long_about = COMPARE_LONG_HELP)]
     Compare(CompareArgs),
     /// Write a self-contained report of a design result (HTML, Markdown, PNG and SVG plots).
+    #[command(long_about = REPORT_LONG_HELP)]
     Report(ReportArgs),
     /// Sweep a designed compensator over the arm's stiffness (and payload mass): worst cases and where the spec holds.
+    #[command(long_about = SWEEP_LONG_HELP)]
     Sweep(SweepArgs),
     /// Evaluate a given controller (coefficients) over a design file's models and box, checked like a design; writes a RESULT.json.
+    #[command(long_about = EVALUATE_LONG_HELP)]
     Evaluate(EvaluateArgs),
     /// Prove stability, GM and PM over the continuous (k, mass, angle) box of the arm, or show where they fail.
+    #[command(long_about = CERTIFY_LONG_HELP)]
     Certify(CertifyArgs),
 }
 
@@ -156,7 +166,7 @@ pub struct EvaluateArgs {
     #[arg(long, allow_hyphen_values = true, requires = "num")]
     pub den: Option<String>,
     /// Catalog structure of the controller given by --param (a name such as "pid2z" or a series
-    /// "pid2z+notch", see `flexloop design --list-structures`). Default: the design file's
+    /// "pid2z+notch", see `flexloop design --help`). Default: the design file's
     /// design.structure.
     #[arg(long, requires = "param")]
     pub structure: Option<String>,
@@ -315,4 +325,286 @@ pub struct CertifyArgs {
     /// Print the certificate as JSON.
     #[arg(long)]
     pub json: bool,
+}
+
+// The long help of each command (`flexloop CMD --help`; `-h` shows the first
+// line only): what it prints, its options in context, its limits and exit
+// codes. README.md gives one line per command and points here.
+
+const TOP_LONG_HELP: &str = "\
+Design and certify robust compensators for the flexible-joint arm and other\n\
+SISO plants.\n\
+\n\
+`flexloop design` with no arguments designs the robust compensator of the\n\
+paper's arm over its uncertainty box and certifies it; `flexloop certify\n\
+RESULT.json` proves stability, GM and PM of a result over the continuous box.\n\
+`flexloop <command> --help` gives the details of each command.\n\
+\n\
+Exit codes: 0 success; 2 bad input (one line on stderr naming the field and\n\
+the value); 3 specification not met (design, evaluate, certify, and export\n\
+--ts when a sampled loop fails the design's specification; the output is still\n\
+written); 4 I/O failure on an output (a full disk, an unwritable directory, a\n\
+failing standard output; one line naming the path). A closed pipe (`flexloop\n\
+sweep … | head`) ends quietly with 0.\n\
+\n\
+Text output fits the terminal's width (100 columns when standard output is not\n\
+a terminal): long table cells wrap inside their column, a table still too wide\n\
+is split into column groups repeating its key column, long lines wrap at\n\
+words; no number is cut. --wide (before or after the command) prints\n\
+everything at full width, one line per table row.\n\
+\n\
+Files: every output is written whole or not at all, through a hidden temporary\n\
+(.flexloop-PID-N.tmp) in the target's directory, published by an atomic\n\
+no-clobber rename (renameat2 RENAME_NOREPLACE, or link(2)): of concurrent\n\
+writers without --force exactly one succeeds, the others say the file exists.\n\
+Temporaries left by a killed run are removed by the next one once their\n\
+process is gone. Input files (design files, --plant, RESULT.json) must be\n\
+regular files of at most 64 MiB. A RESULT.json whose parameters do not rebuild\n\
+its controller coefficients is refused, naming both. Coefficients are in\n\
+descending powers of s everywhere (\"1 2 3\" or \"1,2,3\").";
+
+const ANALYZE_LONG_HELP: &str = "\
+Evaluate a plant as the paper did, correctly: poles and mode frequencies, DC\n\
+gain, open-loop and closed-loop (unity feedback) step metrics, every gain and\n\
+phase crossover, the bands where L(jω) is real and negative, Ms, Mt and the\n\
+disk margin, closed-loop stability (stable, unstable, or marginal: a root\n\
+exactly on the jω axis).\n\
+\n\
+The plant is the flexible-joint arm of Table 1, with any parameter overridden\n\
+by --k, --mass, --ja, --jm, --length, --gravity, --link-damping,\n\
+--motor-damping; or the [plant] table of a design file (--plant FILE.toml); or\n\
+any loop given by --num/--den (coefficients in descending powers of s).\n\
+\n\
+--controller-num/--controller-den analyse the loop C·G of a controller and a\n\
+plant given separately (the plant from --num/--den, --plant or the arm's\n\
+parameter flags); the JSON then has the controller beside the loop. Every\n\
+exact multiple pole is printed once with its multiplicity ((s + 1)²⁰: −1,\n\
+multiplicity 20) instead of a cluster spread by rounding. Open-loop pole\n\
+counts (right half-plane, jω axis) take the exact axis roots of the\n\
+denominator and classify the other computed poles within 1e-8·|p| of the axis,\n\
+since a rounded product's undamped modes lie within rounding of it.\n\
+Coefficients beyond 2^±128 are rescaled by a power of two (exactly) first, so\n\
+--num \"1e160 2e160\" --den \"1e160 3e160 1e160 0\" gives the numbers of --num\n\
+\"1 2\" --den \"1 3 1 0\". --json prints the analysis as JSON.";
+
+const REPRODUCE_LONG_HELP: &str = "\
+Print the paper's Table 2 beside flexloop's numbers, with what each printed\n\
+number really is (the undamped arm never settles and has no phase margin).\n\
+--json prints the table as JSON.";
+
+const DESIGN_LONG_HELP: &str = "\
+Design a robust compensator for the plant, models and requirements of a design\n\
+file (TOML, see designs/), and certify it. Without FILE:\n\
+designs/paper-robust.toml, the paper's arm over every stiffness k ∈ [10, 55]\n\
+N·m/rad and payload M ∈ [0.3, 1.2] kg with the robustness requirements.\n\
+\n\
+Prints, in order: the controller (structure, parameters with their units,\n\
+coefficients); the open-loop vs compensated comparison per scenario; the\n\
+certification table (each requirement's bound, its worst value over the\n\
+scenarios and over the box with where it occurs, the verdict); the\n\
+nonlinear-arm runs; the worst reference settling time; how the result was\n\
+checked (\"certified: YES — …\") and its scope (the gravity stiffness M·g·l·cos\n\
+q0 the box covers, also in the result's uncertainty_box). --verbose also\n\
+prints every requirement on every scenario.\n\
+\n\
+The result JSON goes to --out FILE (an existing file needs --force) or, by\n\
+default, to flexloop-result.json, which may replace an earlier flexloop result\n\
+but no other file; --out is checked to be writable before the design runs.\n\
+With --json the result JSON is printed on stdout instead of the text report;\n\
+the file is still written and stderr names it in one line\n\
+(\"result written to FILE\", or the specification-not-met error).\n\
+\n\
+--structure overrides the file's compensator structure: an elementary\n\
+structure (pid2, pid1, pid2_std, pid2z, pi, pd2, lead, lag, leadlag, leadlag2,\n\
+notch, lowpass2) or a series of them joined by + (e.g. pid2z+notch). --seed\n\
+overrides the random seed of the global search.\n\
+\n\
+--progress: when stderr is not a terminal, one\n\
+\"flexloop: progress: [t s] stage\" line per stage there; on a terminal a\n\
+spinner always shows the elapsed time, the stage and the evaluations so far.\n\
+\n\
+A design refuses more than 200 models up front (time and memory grow linearly\n\
+with the model count: give a range as an interval instead); the default design\n\
+peaks at about 10 MB resident.\n\
+\n\
+Exit code 3 when the specification cannot be met: the best design is still\n\
+written and every failing requirement is named.";
+
+const EVALUATE_LONG_HELP: &str = "\
+Check a hand-made controller over a design file's models and uncertainty box\n\
+exactly like a design's final certification, with no search: every scenario\n\
+exactly, the box on the final grid with refinement, the proof of stability, GM\n\
+and PM over an arm box, the nonlinear arm when required. Default FILE:\n\
+designs/paper-robust.toml.\n\
+\n\
+The controller is given by its coefficients in descending powers of s (--num\n\
+\"…\" --den \"…\", e.g. your own PID), or by a catalog structure's parameters, by\n\
+symbol or ASCII name, in the units `flexloop design` prints them (e.g.\n\
+--structure pid2z --param Kd=0.12,ωc=2.8,ζc=0.05,ωf=22.6,ζf=1.15).\n\
+\n\
+Prints the same report and certification table as `design` and writes a result\n\
+file with the same --out / --force / default flexloop-result.json rule\n\
+(--json, --verbose as for design): its structure is transfer_function with an\n\
+empty parameters list (or the structure and its parameters), and compare,\n\
+report, export, sweep and certify read it like a design's.\n\
+\n\
+Exit codes: 0 certified; 3 not (the result is still written, the failing\n\
+requirements named); 2 bad input, naming the flag and the value.";
+
+const EXPORT_LONG_HELP: &str = "\
+Export a design result's controller: json, matlab (a script that runs in\n\
+Octave with the control package and in MATLAB), python (python-control), c\n\
+(the discrete controller as second-order sections, with a header and a step\n\
+function), text (with the parameters' units). --name sets the prefix of the\n\
+generated C identifiers; --out FILE writes atomically (default: standard\n\
+output).\n\
+\n\
+Sampled loop. With --ts the sampled loop's margins are shown beside the\n\
+continuous ones. The sampled loop is the controller discretized by --method\n\
+(tustin, the default, or zoh; --prewarp sets Tustin's prewarping frequency,\n\
+rad/s), the plant by ZOH and the specification's delay_samples of computation\n\
+delay z⁻ᵈ; with the default Tustin this is exactly the loop the design's\n\
+acceptance checks, so at the specification's sample time the export prints the\n\
+design's own sampled margins. Its margins are computed in the w-plane from the\n\
+continuous data, accurate at any sample time\n\
+(tests/reference/sampled_fixtures.json, 1e-2 … 1e-12 s). Every sampled loop is\n\
+checked against the design's requirements (every crossover); a loss of the\n\
+specification is flagged next to the number, the output is still written and\n\
+the exit code is 3.\n\
+\n\
+Limits on --ts. It must be at most the Nyquist limit π/ω_max over the\n\
+controller's and plants' non-zero poles and zeros, and at least the smallest\n\
+accurate sample time: the smallest two-significant-digit value at which the\n\
+printed double-precision coefficients reproduce the discretized controller to\n\
+1e-4 (second-order sections; for python and matlab also the expanded num/den\n\
+in z, which fail first), checked at it and at 1.25, 1.6 and 2 times it. That\n\
+limit is one number per controller, plants, method and format (a bisection on\n\
+the fixed grid of two-digit values, independent of the --ts asked for): below\n\
+it the export refuses and names it, and the named value is accepted (for the\n\
+default design 5.4e-5 s for python and matlab, 6.8e-7 s for c).\n\
+\n\
+The python and matlab scripts compute the margins themselves (every crossing\n\
+bracketed on a dense frequency grid of the continuous or sampled loop and\n\
+refined by root finding) and the step metrics on an explicit fine time grid,\n\
+because python-control's stability_margins and Octave's margin are wrong on\n\
+these undamped loops; their printed numbers agree with flexloop's\n\
+(tests/export_python.rs, tests/export_octave.rs). Exports recompute whether\n\
+the controller is certified rather than repeating the file's flag.";
+
+const COMPARE_LONG_HELP: &str = "\
+Compare, per model of a design result, the plant alone (unity feedback) with\n\
+the compensated loop: rise and settling time (s), overshoot (%), GM (dB) and\n\
+PM (°) with their frequencies (rad/s), delay margin (s) and disk margin, Ms,\n\
+the damping ratio of the closed-loop poles nearest the flexible modes,\n\
+stability. Every crossover is listed with its frequency, its signed PM or GM\n\
+and the distance checked. Everything is recomputed from the controller and the\n\
+plants. --json prints the comparison as JSON.";
+
+const REPORT_LONG_HELP: &str = "\
+Write a self-contained report of a design result into DIR: an HTML page\n\
+(inline SVG), a Markdown summary, and every plot as PNG and SVG.\n\
+\n\
+Plots: Bode before/after (all models' phase on one branch, GM/PM marked and\n\
+given in the legend); closed-loop steps with a tail panel over five time\n\
+constants of the slowest closed-loop pole; Nyquist (an overview with the\n\
+radius compressed beyond 1, arcs at infinity for undamped poles, the clockwise\n\
+encirclements of −1 as N = Z − P from the exact closed- and open-loop pole\n\
+counts, cross-checked by the winding of the indented contour; a view near −1)\n\
+with the forbidden GM/PM regions; the pole-zero map with a zoom on each group\n\
+of lightly damped poles with its nearest zeros and closed-loop poles (at most\n\
+9, the least-damped closed loops first; the caption names any left out); heat\n\
+maps over a two-parameter box, each with a colour bar; for the flexible-joint\n\
+arm, the nonlinear arm (sin qa, torque limit) beside the linear prediction; a\n\
+table of every model's parameters.\n\
+\n\
+At most 8 models are drawn (the worst on each headline quantity, then evenly\n\
+spread), each compensated curve with its own dash pattern and the least robust\n\
+(smallest disk margin α) drawn last, on top; all are tabulated. A report of a\n\
+10,000-model result peaked at about 140 MB.\n\
+\n\
+--torque-limit NM sets the motor torque limit of the nonlinear runs, N·m: used\n\
+when the plant has none, and replacing the plant's own limit when it has one\n\
+(a what-if on the motor, which the report says on its output). --step-rad RAD\n\
+sets their reference step, rad (default: the requirements' torque_step_rad).\n\
+--force replaces DIR only when it holds the .flexloop-report marker every\n\
+report writes (an earlier report), never any other directory.";
+
+const SWEEP_LONG_HELP: &str = "\
+Evaluate a fixed design over a grid of the arm's joint stiffness (--k-range\n\
+FROM:TO, N·m/rad; --points N values, default 1000) and payload mass\n\
+(--mass-range FROM:TO, kg; --mass-points N, default 20), with the same exact\n\
+checks as certification: the worst case of each metric and where it occurs,\n\
+and where the specification holds.\n\
+\n\
+The default ranges are the result's uncertainty box (its stiffness and mass\n\
+intervals or listed ranges; else k from 5 to 100 N·m/rad at the result's\n\
+mass); a note says when a given range goes beyond the box. --json prints the\n\
+sweep as JSON; --out FILE also writes it (an existing file needs --force;\n\
+checked before the sweep runs).";
+
+const CERTIFY_LONG_HELP: &str = "\
+Prove, for a design's controller and the whole continuous box of stiffness k,\n\
+payload mass M and operating angle q0 up to ±qmax, that the closed loop is\n\
+stable and GM ≥ g dB, PM ≥ p° at every point — or show where not. Not a grid:\n\
+the boundary-crossing and mapping theorems with exact pair tests cover every\n\
+point of the box and every frequency ω ≥ 0.\n\
+\n\
+The box: --k FROM:TO (N·m/rad), --mass FROM:TO (kg), --angle MAX_RAD (rad);\n\
+default the result's uncertainty_box, else k ∈ [10, 55] N·m/rad at the plant's\n\
+mass. The bounds: --gm (dB), --pm (°); default the requirements of the result\n\
+or of the --plant file, else 20 dB and 40°.\n\
+\n\
+Prints a verdict per requirement (proved / violated / undecided); the worst\n\
+value bracketed between a proved lower bound and the value at a point, with\n\
+that point (k, M, angle); where it fails: for stability the sub-boxes proved\n\
+unstable and the boundary bisected to 1/128 of each range, with the exact\n\
+crossings along five stiffness slices; for a violated margin the sub-boxes not\n\
+proved to meet it, down to 1/32 of each range (each holds a failing point or\n\
+is undecided; none is claimed to fail everywhere, so its\n\
+proved_failing_fraction is 0), the margin being \"unstable\" where the loop is.\n\
+Ms and the disk margin are given on a 289-point grid (marked as not proved).\n\
+\n\
+--num \"…\" --den \"…\" (descending powers of s) certify a controller given\n\
+directly, on the arm of --plant FILE.toml (default Table 1), or on a plant\n\
+with interval coefficients: --plant-num \"…\" --plant-den \"…\", each coefficient\n\
+a number or LO:HI (e.g. --plant-den \"1.2e-4 0 1.0:1.1 0 20:30\"; up to 6\n\
+intervals, the family being affine in each). --json prints the certificate.\n\
+\n\
+Exit codes: 0 certified; 3 not; 2 bad input.";
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// Every command has a long help (`--help`) that says more than its
+    /// one-line `about` (`-h`), and the one-line `about` stays one line.
+    #[test]
+    fn every_command_has_a_long_help_beyond_its_about() {
+        let cli = Cli::command();
+        for c in cli.get_subcommands().filter(|c| c.get_name() != "help") {
+            let about = c.get_about().map(|s| s.to_string()).unwrap_or_default();
+            let long = c.get_long_about().map(|s| s.to_string()).unwrap_or_default();
+            assert!(!about.is_empty() && !about.contains('\n'), "{}: about {about:?}", c.get_name());
+            assert!(long.len() > about.len() + 80, "{}: long help missing or short: {long:?}", c.get_name());
+            for line in long.lines() {
+                assert!(line.chars().count() <= 80, "{}: long help line over 80 columns: {line:?}", c.get_name());
+            }
+        }
+    }
+
+    /// `design --help` names every elementary structure of the catalog, so
+    /// the list a user reads there is the one `--structure` accepts.
+    #[test]
+    fn design_long_help_lists_every_catalog_structure() {
+        let cli = Cli::command();
+        let design = cli.find_subcommand("design").expect("design subcommand");
+        let long = design.get_long_about().expect("design long help").to_string();
+        for (name, _) in design::structure::available_structures() {
+            assert!(
+                long.split(|c: char| !(c.is_alphanumeric() || c == '_')).any(|w| w == name),
+                "design --help does not name the structure {name}"
+            );
+        }
+    }
 }
