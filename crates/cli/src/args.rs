@@ -415,7 +415,7 @@ the file is still written and stderr names it in one line\n\
 (\"result written to FILE\", or the specification-not-met error).\n\
 \n\
 --structure overrides the file's compensator structure: an elementary\n\
-structure (pid2, pid1, pid2_std, pid2z, pi, pd2, lead, lag, leadlag, leadlag2,\n\
+structure (pid2, pid1, pid2-std, pid2z, pi, pd2, lead, lag, leadlag, leadlag2,\n\
 notch, lowpass2) or a series of them joined by + (e.g. pid2z+notch). --seed\n\
 overrides the random seed of the global search.\n\
 \n\
@@ -602,7 +602,7 @@ mod tests {
         let long = design.get_long_about().expect("design long help").to_string();
         for (name, _) in design::structure::available_structures() {
             assert!(
-                long.split(|c: char| !(c.is_alphanumeric() || c == '_')).any(|w| w == name),
+                long.split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '-')).any(|w| w == name),
                 "design --help does not name the structure {name}"
             );
         }
