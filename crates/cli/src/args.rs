@@ -588,7 +588,11 @@ mod tests {
             assert!(!about.is_empty() && !about.contains('\n'), "{}: about {about:?}", c.get_name());
             assert!(long.len() > about.len() + 80, "{}: long help missing or short: {long:?}", c.get_name());
             for line in long.lines() {
-                assert!(line.chars().count() <= 80, "{}: long help line over 80 columns: {line:?}", c.get_name());
+                assert!(
+                    line.chars().count() <= 80,
+                    "{}: long help line over 80 columns: {line:?}",
+                    c.get_name()
+                );
             }
         }
     }
