@@ -26,6 +26,7 @@ mod hardening_result_files;
 mod hardening_stress;
 mod paper;
 mod parameter_units;
+mod readme;
 mod reference_crosscheck;
 mod reliability_cli;
 mod report_e2e;
