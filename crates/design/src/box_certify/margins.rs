@@ -7,7 +7,7 @@ use super::certificate::{FailingRegion, ProofCost, RequirementResult, SubBox, Ve
 use super::exclusion::{corners, Ctx, Multiplier};
 use super::family::MultilinearFamily;
 use crate::family::widen;
-use super::subdivision::{branch_and_bound, full_box, rel_widths, volume_fraction};
+use super::subdivision::{branch_and_bound, full_box, rel_widths, split_widest, volume_fraction};
 use super::{
     grid_per_axis, Budget, BRACKET_BUDGET, MARGIN_REGION_REL_WIDTH, MAX_ARC_RAD, MAX_LISTED_BOXES, MAX_REGION_BOXES,
 };
@@ -409,12 +409,7 @@ fn margin_region(
             bad.push(b);
             continue;
         }
-        let ax = widths.iter().enumerate().fold(0, |best, (i, w)| if *w > widths[best] { i } else { best });
-        let mid = 0.5 * (b.lo[ax] + b.hi[ax]);
-        let mut left = b.clone();
-        left.hi[ax] = mid;
-        let mut right = b;
-        right.lo[ax] = mid;
+        let (left, right) = split_widest(b, &widths);
         stack.push(right);
         stack.push(left);
     }

@@ -107,17 +107,23 @@ pub(super) fn branch_and_bound(
             out.undecided.push(b);
             continue;
         }
-        // Split the relatively widest axis.
-        let ax = widths.iter().enumerate().fold(0, |best, (i, w)| if *w > widths[best] { i } else { best });
-        let mid = 0.5 * (b.lo[ax] + b.hi[ax]);
-        let mut left = b.clone();
-        left.hi[ax] = mid;
-        let mut right = b;
-        right.lo[ax] = mid;
+        let (left, right) = split_widest(b, &widths);
         stack.push(right);
         stack.push(left);
     }
     Ok(out)
+}
+
+/// `b` halved across its relatively widest axis (`widths`, from
+/// [`rel_widths`]): (lower half, upper half).
+pub(super) fn split_widest(b: SubBox, widths: &[f64]) -> (SubBox, SubBox) {
+    let ax = widths.iter().enumerate().fold(0, |best, (i, w)| if *w > widths[best] { i } else { best });
+    let mid = 0.5 * (b.lo[ax] + b.hi[ax]);
+    let mut left = b.clone();
+    left.hi[ax] = mid;
+    let mut right = b;
+    right.lo[ax] = mid;
+    (left, right)
 }
 
 pub(super) fn full_box(fam: &MultilinearFamily, extra: Option<(f64, f64)>) -> SubBox {

@@ -47,7 +47,7 @@ impl TransferFunction {
     ///
     /// Scale: numerator and denominator may be multiplied by any common
     /// factor without changing L. When the largest coefficient lies outside
-    /// 2^±[`NORMALIZE_EXP`], both are divided by the same power of two (an
+    /// 2^±128 (`NORMALIZE_EXP`), both are divided by the same power of two (an
     /// exact operation) so that it lies in [1, 2): every computation on the
     /// loop (products, |N|², eigenvalues) then stays far from overflow and
     /// underflow, and gives the same numbers as for the unscaled loop.
