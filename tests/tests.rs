@@ -4,6 +4,7 @@
 mod support;
 
 mod analyze_controller_cli;
+mod architecture;
 mod catalog_round_trip;
 mod certify_cli;
 mod cli;
