@@ -20,13 +20,14 @@
 //! series of two parts that both carry a gain is refused by `design` with
 //! exit 2 and a one-line message, and writes nothing.
 //!
-//! Every command must also end within [`COMMAND_LIMIT`] (all take well
-//! under a second here but one: see the ignored test).
+//! Every command must also end within [`COMMAND_LIMIT`] (`certify` of a
+//! result with lightly damped notch zeros is the slowest, bounded by the box
+//! proof's work budget to about 30 s).
 //!
 //! The default run designs every structure and a covering set of pairs
 //! ([`covering_pairs`]: each structure first and second at least once) and
 //! checks every refused pair, ~10–20 s on 2 cores; the `#[ignore]`d test runs
-//! all 156 (the 120 accepted ones alone take over a minute).
+//! all 156 (about a minute on 2 cores).
 
 use crate::support::{flexloop, scratch, BIN};
 use design::structure::{available_structures, structure_from_name, LoopGain, Scale};
@@ -437,7 +438,7 @@ fn every_structure_and_a_covering_set_of_pairs_round_trip_through_every_command(
 }
 
 #[test]
-#[ignore = "exhaustive: 156 designs (12 structures, 144 series; 36 refused) × 11 commands, ~3.5 min on 2 cores (2 certify runs hit the 120 s limit today): cargo test --test end_to_end catalog_round_trip -- --ignored"]
+#[ignore = "exhaustive: 156 designs (12 structures, 144 series; 36 refused) × 11 commands, ~1 min on 2 cores: cargo test --test end_to_end catalog_round_trip -- --ignored"]
 fn every_structure_and_every_series_of_two_round_trip_through_every_command() {
     let mut names: Vec<String> = catalog().into_iter().map(String::from).collect();
     names.extend(all_pairs());
