@@ -20,6 +20,7 @@ pub mod convex;
 pub mod design;
 pub mod error;
 pub mod evaluate;
+pub mod expr;
 pub mod family;
 pub mod model_set;
 pub mod nonlinear;
