@@ -18,13 +18,18 @@
 //! scenarios only; a *fixed* plant has no parameter. The flexible-joint arm
 //! (eq. 6) is multilinear in the stiffness k and the gravity stiffness
 //! m = M·g·l·cos q0 ([`PlantFamily::arm`]); a plant with interval
-//! coefficients is multilinear in them ([`PlantFamily::interval`]).
+//! coefficients is multilinear in them ([`PlantFamily::interval`]); a plant
+//! whose coefficients are expressions in named parameters
+//! ([`crate::expr::CoeffExpr`]) is multilinear when each expression is
+//! ([`PlantFamily::parametric`]).
 
 use plant::exact::ExactPoly;
 use plant::FlexibleJoint;
 use plant::{PlantError, Poly, TransferFunction};
 use serde::Serialize;
 use std::sync::Arc;
+
+mod parametric;
 
 /// Largest ratio `to/from` of a range of [`ArmBox`].
 pub const MAX_RANGE_RATIO: f64 = 1e12;
