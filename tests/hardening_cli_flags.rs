@@ -41,7 +41,7 @@ fn cli_flags_fail_cleanly() {
             .names(&["improper"]),
         case("--num with physical --k", &["analyze", "--num", "1", "--den", "1 1", "--k", "3"])
             .names(&["--num"]),
-        case("--gravity 0", &["analyze", "--gravity", "0"]).names(&["g_m_s2", "0"]),
+        case("--gravity -9.81", &["analyze", "--gravity", "-9.81"]).names(&["g_m_s2", "-9.81"]),
         case("--length -1", &["analyze", "--length", "-1"]).names(&["l_m", "-1"]),
         case("--jm inf", &["analyze", "--jm", "inf"]).names(&["jm_kg_m2", "inf"]),
         case("--mass 0", &["analyze", "--mass", "0"]).names(&["mass_kg", "0"]),

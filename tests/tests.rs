@@ -25,6 +25,7 @@ mod hardening_outputs;
 mod hardening_properties;
 mod hardening_result_files;
 mod hardening_stress;
+mod horizontal_arm;
 mod paper;
 mod parameter_units;
 mod readme;

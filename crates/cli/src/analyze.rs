@@ -177,7 +177,9 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
                 };
                 let g = fj.transfer_function().map_err(|e| beyond(e.to_string()))?;
                 let (w1, w2) = fj.mode_frequencies_rad_s();
-                if !(w1.is_finite() && w2.is_finite() && w1 > 0.0 && w2 > 0.0) {
+                // Without gravity (g = 0) the lower mode is the rigid-body one at ω1 = 0.
+                let rigid = w1 == 0.0 && fj.gravity_stiffness_nm_per_rad() == 0.0;
+                if !(w1.is_finite() && w2.is_finite() && (w1 > 0.0 || rigid) && w2 > 0.0) {
                     let show = |w: f64| {
                         if w.is_nan() {
                             "undefined (0/0)".to_string()

@@ -313,7 +313,7 @@ pub struct CertifyArgs {
     /// "1.2e-4 0 1.0:1.1 0 20:30".
     #[arg(long, value_name = "COEFFS", allow_hyphen_values = true, requires = "plant_num")]
     pub plant_den: Option<String>,
-    /// Largest operating angle |q0|, rad, 0 ≤ q0 < π/2 (default: the result's box, else 0).
+    /// Largest operating angle |q0|, rad, 0 ≤ q0 ≤ π/2 (default: the result's box, else 0).
     #[arg(long, value_name = "MAX_RAD", allow_hyphen_values = true)]
     pub angle: Option<f64>,
     /// Required gain margin, dB (default: the requirement of RESULT.json or of the --plant file, else 20).

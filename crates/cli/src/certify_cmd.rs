@@ -366,7 +366,7 @@ fn print_certificate(c: &BoxCertificate) {
 fn print_slices(reg: &box_certify::FailingRegion, b: &ArmBox) {
     let gl = b.base.g_m_s2 * b.base.l_m;
     let fmt_m = |m: f64| {
-        if b.angle_max_rad == 0.0 {
+        if b.angle_max_rad == 0.0 && gl > 0.0 {
             format!("M = {} kg", fixed_or_sci(m / gl, 5))
         } else {
             format!("m = {m:.5} N·m/rad")

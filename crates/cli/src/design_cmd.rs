@@ -227,15 +227,21 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         let (lo, hi) = b.gravity_stiffness_range_nm_per_rad();
         let gl = b.base.g_m_s2 * b.base.l_m;
         let fmt_g = |x: f64| num(Some(x));
-        crate::textln!(
-            "scope: gravity stiffness M·g·l·cos q0 from {} to {} N·m/rad (M·cos q0 from {} to {} kg at l = {} m); \
-             a move of the arm along which M·cos q leaves that range is outside the certificate",
-            fmt_g(lo),
-            fmt_g(hi),
-            fmt_g(lo / gl),
-            fmt_g(hi / gl),
-            fmt_g(b.base.l_m)
-        );
+        if gl > 0.0 {
+            crate::textln!(
+                "scope: gravity stiffness M·g·l·cos q0 from {} to {} N·m/rad (M·cos q0 from {} to {} kg at l = {} m); \
+                 a move of the arm along which M·cos q leaves that range is outside the certificate",
+                fmt_g(lo),
+                fmt_g(hi),
+                fmt_g(lo / gl),
+                fmt_g(hi / gl),
+                fmt_g(b.base.l_m)
+            );
+        } else {
+            crate::textln!(
+                "scope: no gravity stiffness (g = 0 m/s²: a horizontal arm), so every move and payload has the model the certificate covers"
+            );
+        }
     }
     if !r.certified {
         crate::textln!("failing ({}):", r.failing.len());

@@ -346,7 +346,7 @@ pub struct ArmBox {
     pub k_nm_per_rad: (f64, f64),
     /// Payload (link) mass range `(M1, M2)`, kg.
     pub mass_kg: (f64, f64),
-    /// Largest operating angle |q0|, rad (0 ≤ qmax < π/2): gravity stiffness is
+    /// Largest operating angle |q0|, rad (0 ≤ qmax ≤ π/2): gravity stiffness is
     /// `M g l cos q0`.
     pub angle_max_rad: f64,
 }
@@ -359,7 +359,7 @@ impl ArmBox {
         (self.mass_kg.0 * gl * self.angle_max_rad.cos(), self.mass_kg.1 * gl)
     }
 
-    /// Check the ranges: finite, positive, ordered; the angle in [0, π/2).
+    /// Check the ranges: finite, positive, ordered; the angle in [0, π/2].
     /// Errors name the field and the value.
     pub fn validate(&self) -> Result<(), PlantError> {
         self.base.validate()?;
@@ -384,29 +384,38 @@ impl ArmBox {
             }
         }
         plant::check_non_negative("angle_max_rad", self.angle_max_rad)?;
-        if self.angle_max_rad >= std::f64::consts::FRAC_PI_2 {
+        if self.angle_max_rad > std::f64::consts::FRAC_PI_2 {
             return Err(PlantError::OutOfRange {
                 field: "angle_max_rad".into(),
                 value: self.angle_max_rad,
-                requirement: "must be < pi/2 (gravity stiffness must stay positive)".into(),
+                requirement: "must be <= pi/2 (gravity stiffness must stay non-negative)".into(),
             });
         }
         Ok(())
     }
 
     /// The arm at stiffness k (N·m/rad) and gravity stiffness m (N·m/rad).
+    /// Without gravity (g = 0: a horizontal arm, m = 0 throughout) the mass
+    /// does not enter the model and the base arm's is kept.
     pub fn arm_at(&self, k_nm_per_rad: f64, m_nm_per_rad: f64) -> FlexibleJoint {
         let mut a = self.base.clone();
         a.k_nm_per_rad = k_nm_per_rad;
-        a.mass_kg = m_nm_per_rad / (a.g_m_s2 * a.l_m);
+        let gl = a.g_m_s2 * a.l_m;
+        if gl > 0.0 {
+            a.mass_kg = m_nm_per_rad / gl;
+        }
         a
     }
 
     /// A physical point (k, M, q0) with gravity stiffness m: angle 0 when
-    /// `m ≥ M1 g l`, else mass M1 at the angle that gives m.
+    /// `m ≥ M1 g l`, else mass M1 at the angle that gives m (without gravity,
+    /// M1 at angle 0).
     pub fn point(&self, k_nm_per_rad: f64, m_nm_per_rad: f64) -> BoxPoint {
         let gl = self.base.g_m_s2 * self.base.l_m;
-        let (mass_kg, angle_rad) = if m_nm_per_rad >= self.mass_kg.0 * gl {
+        let (mass_kg, angle_rad) = if gl == 0.0 {
+            // No gravity: every mass and angle give the same model.
+            (self.mass_kg.0, 0.0)
+        } else if m_nm_per_rad >= self.mass_kg.0 * gl {
             (m_nm_per_rad / gl, 0.0)
         } else {
             (self.mass_kg.0, (m_nm_per_rad / (self.mass_kg.0 * gl)).clamp(-1.0, 1.0).acos())

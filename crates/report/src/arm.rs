@@ -152,6 +152,8 @@ pub fn physical_model(
     // Normalized den: s⁴ + … + M·g·l·k/(Ja·Jm); the numerator k/(Ja·Jm).
     let n = g.normalized();
     if let (Some(&c0), Some(&k0)) = (n.den().coeffs().last(), n.num().coeffs().last()) {
+        // Without gravity (g = 0) the mass does not enter the model and
+        // cannot be recovered: 0/0 is refused below.
         let mass = c0 / k0 / (fj.g_m_s2 * fj.l_m);
         if mass.is_finite() && mass > 0.0 {
             let mut m = fj.clone();

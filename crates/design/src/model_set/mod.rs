@@ -54,7 +54,7 @@ pub struct ModelSetSpec {
     pub k_range: Option<Range>,
     /// Link mass values or interval, kg.
     pub mass_kg: Option<ParamValues>,
-    /// Operating angle q0 values or interval, rad (gravity stiffness M·g·l·cos q0; |q0| < π/2).
+    /// Operating angle q0 values or interval, rad (gravity stiffness M·g·l·cos q0; |q0| ≤ π/2).
     pub angle_rad: Option<ParamValues>,
     /// Centre-of-gravity distance values or interval, m.
     pub l_m: Option<ParamValues>,
@@ -152,10 +152,10 @@ impl ModelSetSpec {
                     ParamValues::List(l) => l.clone(),
                     ParamValues::Interval(i) => vec![i.from, i.to],
                 };
-                if let Some(bad) = ends.iter().find(|q| q.abs() >= 0.5 * std::f64::consts::PI) {
+                if let Some(bad) = ends.iter().find(|q| q.abs() > std::f64::consts::FRAC_PI_2) {
                     return Err(PlantError::Invalid {
                         field,
-                        message: format!("value {bad} is invalid (|q0| must be below π/2 rad)"),
+                        message: format!("value {bad} is invalid (|q0| must be at most π/2 rad)"),
                     });
                 }
             }

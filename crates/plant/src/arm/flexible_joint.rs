@@ -116,16 +116,18 @@ impl FlexibleJoint {
         self
     }
 
-    /// Check the parameters. Inertias, stiffness, mass, length and g must be
-    /// finite and strictly positive (g too, because the model's equilibrium
-    /// `qa = 0` is the link hanging down; g ≤ 0 would describe a different,
-    /// inverted or weightless, arm). Dampings must be finite and non-negative; a
+    /// Check the parameters. Inertias, stiffness, mass and length must be
+    /// finite and strictly positive; g finite and non-negative: g = 0 is the
+    /// arm moving in a horizontal plane (gravity perpendicular to it, no
+    /// gravity stiffness: the link and motor form a double integrator with the
+    /// joint mode), while g < 0 would make `qa = 0` the inverted, unstable
+    /// equilibrium, another model. Dampings must be finite and non-negative; a
     /// torque limit, if given, finite and strictly positive. Errors name the
     /// field and value.
     pub fn validate(&self) -> Result<(), PlantError> {
         check_positive("ja_kg_m2", self.ja_kg_m2)?;
         check_positive("jm_kg_m2", self.jm_kg_m2)?;
-        check_positive("g_m_s2", self.g_m_s2)?;
+        check_non_negative("g_m_s2", self.g_m_s2)?;
         check_positive("l_m", self.l_m)?;
         check_positive("mass_kg", self.mass_kg)?;
         check_positive("k_nm_per_rad", self.k_nm_per_rad)?;
@@ -204,14 +206,15 @@ impl FlexibleJoint {
     /// `M g l sin qa` there gives the gravity stiffness `M g l cos q0`, and
     /// since M enters eq. 6 only through `M g l`, the model is
     /// [`FlexibleJoint::transfer_function`] with the mass replaced by
-    /// `M cos q0`. Valid for `|q0| < π/2` (beyond, gravity destabilizes the
-    /// linearization; refused here).
+    /// `M cos q0`. Valid for `|q0| ≤ π/2` (at π/2 the link is horizontal and
+    /// the gravity stiffness vanishes; beyond, gravity destabilizes the
+    /// linearization: refused here).
     pub fn transfer_function_at_angle(&self, q0_rad: f64) -> Result<TransferFunction, PlantError> {
         check_finite("operating_angle_rad", q0_rad)?;
-        if q0_rad.abs() >= 0.5 * std::f64::consts::PI {
+        if q0_rad.abs() > std::f64::consts::FRAC_PI_2 {
             return Err(PlantError::Invalid {
                 field: "operating_angle_rad".into(),
-                message: format!("value {q0_rad} is invalid (|q0| must be below π/2 rad)"),
+                message: format!("value {q0_rad} is invalid (|q0| must be at most π/2 rad)"),
             });
         }
         FlexibleJoint { mass_kg: self.mass_kg * q0_rad.cos(), ..self.clone() }.transfer_function()
