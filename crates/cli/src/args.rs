@@ -563,6 +563,10 @@ proved to meet it, down to 1/32 of each range (each holds a failing point or\n\
 is undecided; none is claimed to fail everywhere, so its\n\
 proved_failing_fraction is 0), the margin being \"unstable\" where the loop is.\n\
 Ms and the disk margin are given on a 289-point grid (marked as not proved).\n\
+Each proof that decides a verdict spends at most 20,000 exact pair tests\n\
+(about 40 ms for the default design, up to ~30 s for loops with lightly\n\
+damped notch zeros); what is left then is undecided, and the output says the\n\
+work budget ran out.\n\
 \n\
 --num \"…\" --den \"…\" (descending powers of s) certify a controller given\n\
 directly, on the arm of --plant FILE.toml (default Table 1), or on a plant\n\
