@@ -78,9 +78,9 @@ pub fn find_stabilizing_initial_point(
     Ok(best.map(|(x, _)| x))
 }
 
-/// Default outer search filters: ωf ∈ ω_c·{0.5, 1, 2, 4, 8, 16}… relative to
+/// Default outer search filters: ωf ∈ ω_c·{0.5, 1, 2, 4, 8, 16} relative to
 /// the geometric mean ω_c of the plants' characteristic frequencies, and
-/// ζf ∈ {0.5, 0.7, 1.0}.
+/// ζf ∈ {0.3, 0.5, 0.7, 1.0}.
 pub fn default_filter_grid(plants: &[TransferFunction]) -> Result<(Vec<f64>, Vec<f64>), ConvexError> {
     let mut lw = 0.0;
     for g in plants {
