@@ -49,7 +49,7 @@ fn an_operating_angle_of_pi_over_2_is_accepted_and_beyond_it_refused() {
     let f: design::DesignFile = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     let bx = f.models.uncertainty_box(&f.plant).unwrap().unwrap();
     let (lo, hi) = bx.gravity_stiffness_range_nm_per_rad();
-    assert!(lo >= 0.0 && lo < 1e-15 && (hi - 0.6 * 9.81 * 0.135).abs() < 1e-12, "{lo} {hi}");
+    assert!((0.0..1e-15).contains(&lo) && (hi - 0.6 * 9.81 * 0.135).abs() < 1e-12, "{lo} {hi}");
     let arm = design::family::ArmBox {
         base: plant::FlexibleJoint { g_m_s2: 0.0, ..plant::FlexibleJoint::default() },
         k_nm_per_rad: (10.0, 55.0),
@@ -62,4 +62,25 @@ fn an_operating_angle_of_pi_over_2_is_accepted_and_beyond_it_refused() {
     assert!(p.mass_kg.is_finite() && p.angle_rad.is_finite(), "{p:?}");
     let a = arm.arm_at(31.0, 0.0);
     assert!(a.mass_kg.is_finite() && a.transfer_function().is_ok(), "{a:?}");
+}
+
+/// Designing the horizontal arm with link-angle feedback alone fails today
+/// (issue 26: the search ends at degenerate parameters); the exit line says
+/// the result is degenerate, not merely short of the specification.
+#[test]
+fn a_degenerate_best_design_says_so_on_the_exit_line() {
+    let dir = scratch("horizontal-design");
+    let file = dir.join("h.toml");
+    let k31 = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/paper-k31.toml"))
+        .unwrap();
+    assert!(k31.contains("g_m_s2 = 9.81"));
+    std::fs::write(&file, k31.replace("g_m_s2 = 9.81", "g_m_s2 = 0.0")).unwrap();
+    let out = dir.join("r.json");
+    let o = flexloop(&["design", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    let last = err.lines().last().unwrap_or_default();
+    assert!(last.starts_with("flexloop: specification not met:"), "{err}");
+    assert!(last.contains("; degenerate: ") && last.contains("search bound"), "{last}");
+    assert!(out.exists());
 }

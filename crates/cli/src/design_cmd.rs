@@ -78,11 +78,13 @@ pub(crate) fn write_and_print(
     }
     if !result.certified {
         let names: Vec<String> = failing_requirements(result);
+        let degenerate = degenerate_signs(result);
         return Err(CliError {
             message: format!(
-                "specification not met: {} failing ({}) ({} written to {})",
+                "specification not met: {} failing ({}){} ({} written to {})",
                 names.len(),
                 names.join(", "),
+                if degenerate.is_empty() { String::new() } else { format!("; degenerate: {}", degenerate.join(", ")) },
                 if given(result) { "result" } else { "best design found" },
                 out.display()
             ),
@@ -280,6 +282,36 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
 }
 
 /// Names of the failing requirements, each once, in the order found.
+/// What makes a failed result degenerate rather than merely short of the
+/// specification, for the exit line: a closed loop exactly on the stability
+/// boundary (the limit a vanishing gain tends to), parameters the search
+/// left at a bound of their range.
+fn degenerate_signs(r: &DesignResult) -> Vec<String> {
+    let mut out = Vec::new();
+    let marginal: Vec<&str> = r
+        .models
+        .iter()
+        .filter(|m| m.evaluation.stability == plant::Stability::Marginal)
+        .map(|m| m.label.as_str())
+        .collect();
+    if let Some(first) = marginal.first() {
+        out.push(match marginal.len() {
+            1 => format!("marginal closed loop at {first}"),
+            n => format!("marginal closed loop at {first} and {} more", n - 1),
+        });
+    }
+    let at_bound = r.warnings.iter().filter(|w| w.contains("bound") && w.contains("of its search range")).count();
+    if at_bound > 0 {
+        out.push(format!(
+            "{at_bound} parameter{} at {} search bound{}",
+            if at_bound == 1 { "" } else { "s" },
+            if at_bound == 1 { "its" } else { "their" },
+            if at_bound == 1 { "" } else { "s" }
+        ));
+    }
+    out
+}
+
 fn failing_requirements(r: &DesignResult) -> Vec<String> {
     let mut names: Vec<String> = Vec::new();
     let mut add = |n: &str| {
