@@ -5,7 +5,8 @@
 
 use crate::support::{flexloop, scratch};
 
-const RESULT: &str = r#"{
+/// The hand-written result (also the fixture of `table_width`).
+pub(crate) const RESULT: &str = r#"{
   "format": "flexloop-design-result",
   "version": 1,
   "structure": "pid2",

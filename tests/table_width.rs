@@ -4,27 +4,9 @@
 
 use crate::support::{flexloop, scratch};
 
-/// The paper's arm at k = 31 with a stabilizing pid2 compensator (as in
-/// compare_cli.rs): its comparison and certificate have long cells.
-const RESULT: &str = r#"{
-  "format": "flexloop-design-result",
-  "version": 1,
-  "structure": "pid2",
-  "formula": "(Kp + Ki/s + Kd·s) / (s²/ωf² + 2ζf·s/ωf + 1)",
-  "parameters": [],
-  "controller": {
-    "structure": "pid2",
-    "num": [220.53513857270832, 23.83468288071025, 5078.241748195495],
-    "den": [1.0, 87.41055053689185, 1718.1934781890925, 0.0]
-  },
-  "plant": {"type": "flexible_joint", "ja_kg_m2": 0.03, "jm_kg_m2": 0.004, "g_m_s2": 9.81,
-            "l_m": 0.135, "mass_kg": 0.6, "k_nm_per_rad": 31.0},
-  "requirements": {"gain_margin_db": 20.0, "phase_margin_deg": 40.0},
-  "objective": "settling_time",
-  "models": [{"label": "k=31", "k": 31.0,
-              "plant": {"num": [31.0], "den": [0.00012, 0.0, 1.05717844, 0.0, 24.63291]}}],
-  "certified": true
-}"#;
+/// The paper's arm at k = 31 with a stabilizing pid2 compensator
+/// (compare_cli.rs's fixture): its comparison and certificate have long cells.
+use crate::compare_cli::RESULT;
 
 fn widest(text: &str) -> (usize, String) {
     text.lines().map(|l| (l.chars().count(), l.to_string())).max().unwrap_or_default()

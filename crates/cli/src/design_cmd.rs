@@ -300,7 +300,7 @@ fn degenerate_signs(r: &DesignResult) -> Vec<String> {
             n => format!("marginal closed loop at {first} and {} more", n - 1),
         });
     }
-    let at_bound = r.warnings.iter().filter(|w| w.contains("bound") && w.contains("of its search range")).count();
+    let at_bound = r.warnings.iter().filter(|w| design::design::is_at_bound_warning(w)).count();
     if at_bound > 0 {
         out.push(format!(
             "{at_bound} parameter{} at {} search bound{}",

@@ -112,13 +112,17 @@ impl Controller {
 
     /// Check that the plant member has one measured signal per channel.
     fn check_member(&self, p: &PlantMember) -> Result<(), PlantError> {
-        if p.signals() != self.feedback.len() {
+        self.check_signals(p.signals())
+    }
+
+    /// Check that a plant with `signals` measured signals has one per channel.
+    fn check_signals(&self, signals: usize) -> Result<(), PlantError> {
+        if signals != self.feedback.len() {
             return Err(PlantError::Invalid {
                 field: "controller".into(),
                 message: format!(
-                    "{} feedback channel(s) for a plant with {} measured signal(s)",
-                    self.feedback.len(),
-                    p.signals()
+                    "{} feedback channel(s) for a plant with {signals} measured signal(s)",
+                    self.feedback.len()
                 ),
             });
         }
@@ -152,16 +156,7 @@ impl Controller {
     /// [`Controller::loop_polys`] computed exactly on an exact member (the
     /// controller's coefficients taken as the exact binary values they are).
     pub fn exact_loop_polys(&self, p: &ExactPlantMember) -> Result<(ExactPoly, ExactPoly), PlantError> {
-        if p.measured.len() != self.feedback.len() {
-            return Err(PlantError::Invalid {
-                field: "controller".into(),
-                message: format!(
-                    "{} feedback channel(s) for a plant with {} measured signal(s)",
-                    self.feedback.len(),
-                    p.measured.len()
-                ),
-            });
-        }
+        self.check_signals(p.measured.len())?;
         let mut num = ExactPoly::zero();
         let mut dc = ExactPoly::constant(1.0);
         for (c, ni) in self.feedback.iter().zip(&p.measured) {
@@ -187,7 +182,14 @@ impl Controller {
     /// input (module doc), over the characteristic polynomial `D + N` of
     /// `L = N/D`.
     pub fn closed_loop(&self, p: &PlantMember) -> Result<ClosedLoopPaths, PlantError> {
-        let l = self.loop_gain(p)?;
+        self.closed_loop_of(p, self.loop_gain(p)?)
+    }
+
+    /// [`Controller::closed_loop`] with the loop gain `l` already formed
+    /// by [`Controller::loop_gain`] on `p` (an evaluation forms it first for
+    /// the stability and margin stages).
+    pub fn closed_loop_of(&self, p: &PlantMember, l: TransferFunction) -> Result<ClosedLoopPaths, PlantError> {
+        self.check_member(p)?;
         let chi = l.den().add(l.num());
         if let Some(c) = self.as_single() {
             // One channel, error feedback: exactly the formulas of the
@@ -197,7 +199,7 @@ impl Controller {
             let disturbance = TransferFunction::from_polys(p.disturbance()[0].mul(c.den()), chi)?;
             return Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance });
         }
-        let (_, dc) = self.weighted_sum(p.measured());
+        let dc = self.feedback.iter().fold(Poly::from_coeffs(vec![1.0]), |d, c| d.mul(c.den()));
         let (ncr, dcr) = match &self.reference {
             ReferencePath::Error => (self.feedback[0].num().clone(), self.feedback[0].den().clone()),
             ReferencePath::Filter(cr) => (cr.num().clone(), cr.den().clone()),

@@ -879,6 +879,16 @@ struct Described {
     warnings: Vec<String>,
 }
 
+/// What every warning of [`at_bound_warnings`] says, by which
+/// [`is_at_bound_warning`] recognizes one among a result's warnings.
+const AT_BOUND: &str = "of its search range: the optimum may lie beyond it";
+
+/// Whether `warning` (of a result's `warnings`) is one of
+/// [`at_bound_warnings`]: a parameter the search left at a bound.
+pub fn is_at_bound_warning(warning: &str) -> bool {
+    warning.contains(AT_BOUND)
+}
+
 /// The parameters that ended at (within 0.1 % of the search range, on the
 /// parameter's search scale) a bound of their search box: the optimum may
 /// lie beyond it.
@@ -901,7 +911,7 @@ pub fn at_bound_warnings(st: &dyn Structure, p: &[f64]) -> Vec<String> {
         if let Some((side, b)) = which {
             let unit = if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) };
             out.push(format!(
-                "parameter {} = {}{unit} is at the {side} bound {}{unit} of its search range: the optimum may lie beyond it (a structure with a wider range, or another structure, may do better)",
+                "parameter {} = {}{unit} is at the {side} bound {}{unit} {AT_BOUND} (a structure with a wider range, or another structure, may do better)",
                 spec.symbol,
                 plant::fmt_g(v),
                 plant::fmt_g(b)

@@ -575,7 +575,7 @@ fn time_response_checks(
     mode: Mode,
     cap: Option<f64>,
 ) -> Result<(), PlantError> {
-    let paths = lp.k.closed_loop(lp.member)?;
+    let paths = lp.k.closed_loop_of(lp.member, lp.l.clone())?;
     let t = paths.reference;
     let search = mode != Mode::Full;
     let opts = plant::StepInfoOptions {

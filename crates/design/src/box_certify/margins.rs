@@ -284,25 +284,14 @@ pub(super) fn certify_margin(
                 lower = Some(level);
                 break;
             }
-            LevelOutcome::Witness(q, w) => {
-                if w < v {
-                    v = w;
-                    p = q;
-                    continue;
-                }
-                // A vertex at the level without being worse than the observed
-                // worst: prove at the requirement itself.
-                if level > spec.required {
-                    if let LevelOutcome::Proved =
-                        prove_level(fam, w0, spec.mult, spec.required, spec.pick, &mut cost, budget)?
-                    {
-                        verdict = Verdict::Proved;
-                        lower = Some(spec.required);
-                    }
-                }
-                break;
+            LevelOutcome::Witness(q, w) if w < v => {
+                v = w;
+                p = q;
+                continue;
             }
-            LevelOutcome::Undecided => {
+            // A vertex at the level not worse than the observed worst, or no
+            // decision at the level: prove at the requirement itself.
+            LevelOutcome::Witness(..) | LevelOutcome::Undecided => {
                 if level > spec.required {
                     if let LevelOutcome::Proved =
                         prove_level(fam, w0, spec.mult, spec.required, spec.pick, &mut cost, budget)?
