@@ -120,14 +120,16 @@ fn code_of(text: &str) -> String {
 fn circles(src: &Path) -> Vec<Vec<String>> {
     let mut files = Vec::new();
     rust_files(src, &mut files);
-    let modules: BTreeMap<Vec<String>, PathBuf> = files.iter().map(|f| (module_of(src, f), f.clone())).collect();
+    let modules: BTreeMap<Vec<String>, PathBuf> =
+        files.iter().map(|f| (module_of(src, f), f.clone())).collect();
     let mut graph: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
     for (m, f) in &modules {
         let code = code_of(&std::fs::read_to_string(f).unwrap());
         let mut edges = BTreeSet::new();
         for path in referenced_paths(&code, m) {
             // The longest prefix of the path that is a module (file).
-            let Some(target) = (1..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains_key(p))
+            let Some(target) =
+                (1..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains_key(p))
             else {
                 continue;
             };

@@ -205,14 +205,17 @@ fn a_structure_given_by_its_parameters_is_certified_and_reads_back_as_that_struc
     let g = kd * wf * wf;
     let want_num = [g, g * 2.0 * zc * wc, g * wc * wc];
     let want_den = [1.0, 2.0 * zf * wf, wf * wf, 0.0];
-    let got = |k: &str| v["controller"][k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>();
+    let got = |k: &str| {
+        v["controller"][k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect::<Vec<_>>()
+    };
     for (name, got, want) in [("num", got("num"), &want_num[..]), ("den", got("den"), &want_den[..])] {
         assert_eq!(got.len(), want.len(), "{name}: {got:?}");
         for (a, b) in got.iter().zip(want) {
             assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{name}: {got:?} vs {want:?}");
         }
     }
-    let names: Vec<&str> = v["parameters"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> =
+        v["parameters"].as_array().unwrap().iter().map(|p| p["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["Kd", "ωc", "ζc", "ωf", "ζf", "Kp", "Ki"]);
     let (code, s, e) = run_on(&["export", "--format", "text"], &out);
     assert_eq!(code, Some(0), "{s}{e}");

@@ -76,7 +76,8 @@ fn sampled_rows(table: &str) -> Vec<(String, String, String, String)> {
     numbers
         .into_iter()
         .map(|(label, c)| {
-            let verdict = verdicts.iter().find(|(v, _)| *v == label).map(|(_, v)| v.clone()).unwrap_or_default();
+            let verdict =
+                verdicts.iter().find(|(v, _)| *v == label).map(|(_, v)| v.clone()).unwrap_or_default();
             (label, c[1].clone(), c[5].clone(), verdict)
         })
         .collect()

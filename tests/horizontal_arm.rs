@@ -16,7 +16,10 @@ fn analyze_without_gravity_shows_the_double_integrator_and_the_joint_mode() {
     let w2 = (0.034_f64 * 31.0 / 0.00012).sqrt();
     assert!(out.contains("L(s) = (31) / (0.00012 s^4 + 1.054 s^2)"), "{out}");
     assert!(out.contains(&format!("poles: ±j{}, 0 (multiplicity 2) rad/s", plant::fmt_g(w2))), "{out}");
-    assert!(out.contains(&format!("mode frequencies: ω1 = 0 rad/s, ω2 = {} rad/s", plant::fmt_g(w2))), "{out}");
+    assert!(
+        out.contains(&format!("mode frequencies: ω1 = 0 rad/s, ω2 = {} rad/s", plant::fmt_g(w2))),
+        "{out}"
+    );
     let o = flexloop(&["analyze", "--gravity", "-9.81"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("g_m_s2"));
@@ -71,8 +74,10 @@ fn an_operating_angle_of_pi_over_2_is_accepted_and_beyond_it_refused() {
 fn a_degenerate_best_design_says_so_on_the_exit_line() {
     let dir = scratch("horizontal-design");
     let file = dir.join("h.toml");
-    let k31 = std::fs::read_to_string(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/paper-k31.toml"))
-        .unwrap();
+    let k31 = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("designs/paper-k31.toml"),
+    )
+    .unwrap();
     assert!(k31.contains("g_m_s2 = 9.81"));
     std::fs::write(&file, k31.replace("g_m_s2 = 9.81", "g_m_s2 = 0.0")).unwrap();
     let out = dir.join("r.json");

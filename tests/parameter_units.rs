@@ -19,7 +19,9 @@ fn mentions<'a>(out: &'a str, name: &str) -> Vec<&'a str> {
 fn every_export_format_gives_the_gains_the_arms_units() {
     let result = paper_robust_result();
     let want = [("Kp", "N·m/rad"), ("Ki", "N·m/(rad·s)"), ("Kd", "N·m·s/rad")];
-    for (format, ts) in [("text", None), ("json", None), ("python", None), ("matlab", None), ("c", Some("0.001"))] {
+    for (format, ts) in
+        [("text", None), ("json", None), ("python", None), ("matlab", None), ("c", Some("0.001"))]
+    {
         let mut args = vec!["export", result.to_str().unwrap(), "--format", format];
         if let Some(ts) = ts {
             args.extend(["--ts", ts]);
@@ -37,7 +39,10 @@ fn every_export_format_gives_the_gains_the_arms_units() {
         }
         for (name, unit) in want {
             let lines = mentions(&out, name);
-            let line = lines.iter().find(|l| l.contains('=')).unwrap_or_else(|| panic!("{format}: no {name} line:\n{out}"));
+            let line = lines
+                .iter()
+                .find(|l| l.contains('='))
+                .unwrap_or_else(|| panic!("{format}: no {name} line:\n{out}"));
             assert!(line.trim_end().ends_with(unit), "{format}: {name} line {line:?} lacks the unit {unit}");
         }
     }

@@ -102,10 +102,8 @@ fn given_flags(p: &PhysicalArgs) -> String {
         ("--link-damping", p.link_damping),
         ("--motor-damping", p.motor_damping),
     ];
-    let list: Vec<String> = all
-        .iter()
-        .filter_map(|(f, v)| v.map(|v| format!("{f} {}", plant::fmt_input(v))))
-        .collect();
+    let list: Vec<String> =
+        all.iter().filter_map(|(f, v)| v.map(|v| format!("{f} {}", plant::fmt_input(v)))).collect();
     if list.is_empty() {
         "the plant's parameters".into()
     } else {

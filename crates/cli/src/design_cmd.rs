@@ -84,7 +84,11 @@ pub(crate) fn write_and_print(
                 "specification not met: {} failing ({}){} ({} written to {})",
                 names.len(),
                 names.join(", "),
-                if degenerate.is_empty() { String::new() } else { format!("; degenerate: {}", degenerate.join(", ")) },
+                if degenerate.is_empty() {
+                    String::new()
+                } else {
+                    format!("; degenerate: {}", degenerate.join(", "))
+                },
                 if given(result) { "result" } else { "best design found" },
                 out.display()
             ),

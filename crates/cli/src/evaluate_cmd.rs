@@ -32,12 +32,10 @@ pub fn run(a: &EvaluateArgs) -> Result<(), CliError> {
             files::check_writable(&out, force)?;
             design::evaluate_structure(&file, &structure, &values)
         }
-        _ => {
-            return Err(CliError::input(
-                "give the controller as --num/--den coefficients, or as --param NAME=VALUE (every parameter of \
+        _ => return Err(CliError::input(
+            "give the controller as --num/--den coefficients, or as --param NAME=VALUE (every parameter of \
                  --structure, default the design file's design.structure)",
-            ))
-        }
+        )),
     }
     .map_err(|e| CliError::input(e.to_string()))?;
     design_cmd::write_and_print(&result, &file, &out, force, a.output.json, a.output.verbose)
@@ -51,7 +49,8 @@ fn parse_param(text: &str) -> Result<(String, f64), CliError> {
     if name.is_empty() {
         return Err(bad("the parameter name is empty"));
     }
-    let v: f64 = value.trim().parse().map_err(|_| bad(&format!("value \"{}\" is not a number", value.trim())))?;
+    let v: f64 =
+        value.trim().parse().map_err(|_| bad(&format!("value \"{}\" is not a number", value.trim())))?;
     if !v.is_finite() {
         return Err(bad(&format!("value {v} is not finite")));
     }

@@ -28,8 +28,8 @@
 //! operations they always were (the same coefficients, bit for bit); more
 //! channels and a separate reference path are the general formulas above.
 
-pub use crate::family::PlantMember;
 use crate::family::ExactPlantMember;
+pub use crate::family::PlantMember;
 use plant::exact::ExactPoly;
 use plant::{PlantError, Poly, TransferFunction};
 
@@ -188,7 +188,11 @@ impl Controller {
     /// [`Controller::closed_loop`] with the loop gain `l` already formed
     /// by [`Controller::loop_gain`] on `p` (an evaluation forms it first for
     /// the stability and margin stages).
-    pub fn closed_loop_of(&self, p: &PlantMember, l: TransferFunction) -> Result<ClosedLoopPaths, PlantError> {
+    pub fn closed_loop_of(
+        &self,
+        p: &PlantMember,
+        l: TransferFunction,
+    ) -> Result<ClosedLoopPaths, PlantError> {
         self.check_member(p)?;
         let chi = l.den().add(l.num());
         if let Some(c) = self.as_single() {
@@ -292,10 +296,11 @@ mod tests {
     #[test]
     fn two_channels_give_the_hand_derived_paths() {
         let (kp, kv) = (4.0, 3.0);
-        let p = PlantMember::new(poly(&[1.0, 1.0, 0.0]), vec![poly(&[1.0]), poly(&[1.0, 0.0])], vec![
-            poly(&[1.0]),
-            poly(&[1.0, 0.0]),
-        ])
+        let p = PlantMember::new(
+            poly(&[1.0, 1.0, 0.0]),
+            vec![poly(&[1.0]), poly(&[1.0, 0.0])],
+            vec![poly(&[1.0]), poly(&[1.0, 0.0])],
+        )
         .unwrap();
         let fb = vec![tf(&[kp], &[1.0]), tf(&[kv], &[1.0])];
         let k = Controller::new(fb.clone(), ReferencePath::Filter(Box::new(tf(&[kp], &[1.0])))).unwrap();
@@ -322,10 +327,11 @@ mod tests {
     fn a_disturbance_on_the_second_mass_follows_the_minor_formula() {
         let k = 1.5;
         let dg = poly(&[1.0, 0.0, 2.0 * k, 0.0, 0.0]);
-        let p = PlantMember::new(dg.clone(), vec![poly(&[k]), poly(&[1.0, 0.0, k])], vec![
-            poly(&[1.0, 0.0, k]),
-            poly(&[k]),
-        ])
+        let p = PlantMember::new(
+            dg.clone(),
+            vec![poly(&[k]), poly(&[1.0, 0.0, k])],
+            vec![poly(&[1.0, 0.0, k]), poly(&[k])],
+        )
         .unwrap();
         let c0 = tf(&[2.0, 1.0], &[0.1, 1.0]);
         let c1 = tf(&[0.5], &[1.0]);
@@ -349,10 +355,11 @@ mod tests {
             assert!((got - y0).norm() <= 1e-12 * y0.norm(), "at {s}: {got} vs {y0}");
         }
         // A disturbance numerator that is not of the same model is refused.
-        let bad = PlantMember::new(dg, vec![poly(&[k]), poly(&[1.0, 0.0, k])], vec![
-            poly(&[1.0, 0.0, k]),
-            poly(&[1.0, 1.0]),
-        ])
+        let bad = PlantMember::new(
+            dg,
+            vec![poly(&[k]), poly(&[1.0, 0.0, k])],
+            vec![poly(&[1.0, 0.0, k]), poly(&[1.0, 1.0])],
+        )
         .unwrap();
         let e = ctl.closed_loop(&bad).unwrap_err().to_string();
         assert!(e.contains("do not share the plant's poles"), "{e}");
@@ -365,9 +372,13 @@ mod tests {
     fn loop_polynomials_float_and_exact_agree_for_two_channels() {
         let dg = poly(&[1.0, 0.5, 2.0, 0.0]);
         let (n0, n1) = (poly(&[3.0]), poly(&[1.0, 0.25]));
-        let p = PlantMember::new(dg.clone(), vec![n0.clone(), n1.clone()], vec![n0.clone(), n1.clone()]).unwrap();
-        let k = Controller::new(vec![tf(&[2.0, 1.0], &[0.5, 1.0]), tf(&[0.75], &[1.0, 4.0])], ReferencePath::Error)
-            .unwrap();
+        let p =
+            PlantMember::new(dg.clone(), vec![n0.clone(), n1.clone()], vec![n0.clone(), n1.clone()]).unwrap();
+        let k = Controller::new(
+            vec![tf(&[2.0, 1.0], &[0.5, 1.0]), tf(&[0.75], &[1.0, 4.0])],
+            ReferencePath::Error,
+        )
+        .unwrap();
         let (d, n) = k.loop_polys(&p).unwrap();
         same(&TransferFunction::from_polys(n.clone(), d.clone()).unwrap(), &k.loop_gain(&p).unwrap(), 1e-15);
         let exact = ExactPlantMember {

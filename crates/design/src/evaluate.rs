@@ -3,9 +3,9 @@
 //! (closed-loop roots, margins over all crossings, continuous-time step
 //! metrics). The optimizer's cost and the final certificate use this same code.
 
-use plant::fmt_input;
 use crate::controller::{Controller, PlantMember, ReferencePath};
 use crate::spec::{Objective, Requirements};
+use plant::fmt_input;
 use plant::Margins;
 use plant::Stability;
 use plant::{Complex64, PlantError, TransferFunction};

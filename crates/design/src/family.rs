@@ -83,7 +83,11 @@ impl PlantMember {
     /// One measured signal `g`, the disturbance entering at the plant input
     /// (`Gd = G`: for the arm a load torque added to the motor torque).
     pub fn input_disturbance(g: &TransferFunction) -> PlantMember {
-        PlantMember { den: g.den().clone(), measured: vec![g.num().clone()], disturbance: vec![g.num().clone()] }
+        PlantMember {
+            den: g.den().clone(),
+            measured: vec![g.num().clone()],
+            disturbance: vec![g.num().clone()],
+        }
     }
 
     /// The common denominator Dg.
@@ -484,7 +488,10 @@ mod tests {
         let r = fam.parameters[1].range;
         assert!(r.0 < m1 && r.1 > m2);
         let e = fam.member(&[31.0]).unwrap_err().to_string();
-        assert!(e.contains("1 value(s) for 2 parameter(s) (k_nm_per_rad, gravity_stiffness_nm_per_rad)"), "{e}");
+        assert!(
+            e.contains("1 value(s) for 2 parameter(s) (k_nm_per_rad, gravity_stiffness_nm_per_rad)"),
+            "{e}"
+        );
     }
 
     #[test]
@@ -505,7 +512,8 @@ mod tests {
     fn a_member_needs_one_disturbance_path_per_signal_and_proper_numerators() {
         let d = Poly::from_coeffs(vec![1.0, 1.0]);
         let n = Poly::from_coeffs(vec![1.0]);
-        let e = PlantMember::new(d.clone(), vec![n.clone(), n.clone()], vec![n.clone()]).unwrap_err().to_string();
+        let e =
+            PlantMember::new(d.clone(), vec![n.clone(), n.clone()], vec![n.clone()]).unwrap_err().to_string();
         assert!(e.contains("2 measured signal(s) with 1 disturbance path(s)"), "{e}");
         let e = PlantMember::new(d.clone(), vec![Poly::from_coeffs(vec![1.0, 0.0, 0.0])], vec![n.clone()])
             .unwrap_err()

@@ -7,10 +7,10 @@
 //! plants, so a result file cannot smuggle in stale numbers.
 
 use crate::error::InputError;
-use plant::fmt_input;
 use crate::model_set::{PlantSpec, TfSpec};
 use crate::spec::{Objective, Requirements};
 use crate::structure::{structure_from_name, Scale, Structure};
+use plant::fmt_input;
 use plant::TransferFunction;
 use serde::{Deserialize, Serialize};
 

@@ -411,11 +411,22 @@ fn bad_boxes_are_refused_with_the_field_named() {
 #[test]
 fn a_proof_that_exhausts_its_work_budget_ends_undecided_and_says_so() {
     let c = TransferFunction::new(
-        &[0.0007563932196628382, 0.06540798870332203, 0.05005833435781434, 2.4088035699370303, 0.0886004870445076],
+        &[
+            0.0007563932196628382,
+            0.06540798870332203,
+            0.05005833435781434,
+            2.4088035699370303,
+            0.0886004870445076,
+        ],
         &[1.0, 7.344911608041756, 42.17631949369468, 29.529588756016757, 1.6738972277181945, 0.0],
     )
     .unwrap();
-    let bx = ArmBox { base: FlexibleJoint::default(), k_nm_per_rad: (10.0, 55.0), mass_kg: (0.6, 0.6), angle_max_rad: 0.0 };
+    let bx = ArmBox {
+        base: FlexibleJoint::default(),
+        k_nm_per_rad: (10.0, 55.0),
+        mass_kg: (0.6, 0.6),
+        angle_max_rad: 0.0,
+    };
     let budget = Budget { boxes: MAX_BOXES, exact_pair_tests: 300 };
     let opts = CertifyOptions { budget, ..CertifyOptions::default() };
     let cert = certify_arm_box_with(&c, &bx, 20.0, 40.0, opts).unwrap();

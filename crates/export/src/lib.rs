@@ -29,8 +29,8 @@ pub mod sos;
 pub mod wplane;
 
 use design::result_file::ResultFile;
-use plant::fmt_input;
 use discrete::{Discretized, Method};
+use plant::fmt_input;
 use plant::sampled::wplane::{max_rel_deviation, zoh_w, WTf};
 use plant::sampled::{self, SampledMargins};
 use plant::Margins;

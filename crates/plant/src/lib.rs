@@ -76,9 +76,9 @@ pub use crate::{
     },
     model::{
         error::{check_finite, check_non_negative, check_positive, PlantError},
+        fmt::{fmt_g, fmt_input},
         poly::Poly,
         ss::{StateSpace, ZohPair},
-        fmt::{fmt_g, fmt_input},
         tf::{format_poly, TransferFunction, Zpk},
     },
     numerics::real_roots::positive_real_roots,

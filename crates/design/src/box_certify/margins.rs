@@ -6,11 +6,12 @@
 use super::certificate::{FailingRegion, ProofCost, RequirementResult, SubBox, Verdict};
 use super::exclusion::{corners, Ctx, Multiplier};
 use super::family::MultilinearFamily;
-use crate::family::widen;
 use super::subdivision::{branch_and_bound, full_box, rel_widths, split_widest, volume_fraction};
 use super::{
-    grid_per_axis, Budget, BRACKET_BUDGET, MARGIN_REGION_REL_WIDTH, MAX_ARC_RAD, MAX_LISTED_BOXES, MAX_REGION_BOXES,
+    grid_per_axis, Budget, BRACKET_BUDGET, MARGIN_REGION_REL_WIDTH, MAX_ARC_RAD, MAX_LISTED_BOXES,
+    MAX_REGION_BOXES,
 };
+use crate::family::widen;
 use plant::margins;
 use plant::{PlantError, Stability};
 
@@ -370,17 +371,16 @@ fn margin_region(
             bad.push(b);
             continue;
         }
-        let budget = Budget {
-            boxes: MAX_REGION_BOXES,
-            exact_pair_tests: total.exact_pair_tests - spent,
-        };
+        let budget = Budget { boxes: MAX_REGION_BOXES, exact_pair_tests: total.exact_pair_tests - spent };
         let sub = MultilinearFamily {
             names: fam.names.clone(),
             ranges: b.lo.iter().zip(&b.hi).map(|(a, c)| (*a, *c)).collect(),
             loop_at: Box::new(|p: &[f64]| (fam.loop_at)(p)),
             exact_at: Box::new(|p: &[f64]| (fam.exact_at)(p)),
         };
-        if let LevelOutcome::Proved = prove_level(&sub, w0, spec.mult, spec.required, spec.pick, cost, budget)? {
+        if let LevelOutcome::Proved =
+            prove_level(&sub, w0, spec.mult, spec.required, spec.pick, cost, budget)?
+        {
             continue;
         }
         let widths = rel_widths(&b, &full);

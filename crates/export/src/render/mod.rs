@@ -101,4 +101,3 @@ pub fn spec_verdict(m: &plant::Margins, gm_db: f64, pm_deg: f64) -> String {
         format!("FAILS the specification: {}", f.join("; "))
     }
 }
-

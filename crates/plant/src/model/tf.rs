@@ -63,7 +63,8 @@ impl TransferFunction {
         let e = if mx > 0.0 && mx.is_finite() { mx.log2().floor() as i32 } else { 0 };
         if e.abs() > NORMALIZE_EXP {
             let scale = |p: &Poly| -> Option<Poly> {
-                let c: Vec<f64> = p.coeffs().iter().map(|&v| crate::numerics::pow2::pow2_scale(v, -e)).collect();
+                let c: Vec<f64> =
+                    p.coeffs().iter().map(|&v| crate::numerics::pow2::pow2_scale(v, -e)).collect();
                 let lossless = p
                     .coeffs()
                     .iter()

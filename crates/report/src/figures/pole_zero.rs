@@ -40,7 +40,11 @@ pub const MAX_POLE_ZERO_ZOOMS: usize = 9;
 /// open-loop pole nearest it ([`cluster_of`]). All groups when there are at most `max`;
 /// else the `max` whose closed-loop poles are least damped (groups without
 /// one last), so the least-damped closed-loop pole's group is always shown.
-pub(super) fn zoomed_clusters(clusters: &[Cluster], cl: &[Complex64], max: usize) -> Vec<(usize, Option<f64>)> {
+pub(super) fn zoomed_clusters(
+    clusters: &[Cluster],
+    cl: &[Complex64],
+    max: usize,
+) -> Vec<(usize, Option<f64>)> {
     let mut least: Vec<Option<f64>> = vec![None; clusters.len()];
     for q in cl.iter().filter(|q| q.im > 0.0) {
         if let Some(i) = cluster_of(clusters, *q) {

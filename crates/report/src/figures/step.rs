@@ -68,7 +68,11 @@ pub fn step(
         let tb = ml.g.unity_feedback()?;
         let ta = ml.l.unity_feedback()?;
         let rb = crate::compare::bounded_step_response(&tb, horizon, 4000)?;
-        let ra = crate::compare::bounded_step_response(&ta, horizon, samples(&mc.after.closed_loop_poles, horizon))?;
+        let ra = crate::compare::bounded_step_response(
+            &ta,
+            horizon,
+            samples(&mc.after.closed_loop_poles, horizon),
+        )?;
         let (mut lo, mut hi) =
             finite_range(rb.output.iter().chain(&ra.output).chain([0.0, 1.0].iter()), 0.06);
         lo = lo.min(-0.05);
@@ -114,7 +118,8 @@ pub fn step(
             legend: Some(LegendAt::Below),
         });
         // The tail: deviation from the final value.
-        let rt = crate::compare::bounded_step_response(&ta, tail, samples(&mc.after.closed_loop_poles, tail))?;
+        let rt =
+            crate::compare::bounded_step_response(&ta, tail, samples(&mc.after.closed_loop_poles, tail))?;
         let yf = mc.after.final_value.unwrap_or(1.0);
         let dev: Vec<(f64, f64)> = rt.time_s.iter().cloned().zip(rt.output.iter().map(|y| y - yf)).collect();
         let late: Vec<f64> = dev.iter().filter(|p| p.0 >= horizon).map(|p| p.1.abs()).collect();

@@ -121,8 +121,7 @@ fn labels(fig: &Figure) -> Vec<String> {
 /// Z and P counted exactly (Routh–Hurwitz on D + N and on D).
 #[test]
 fn nyquist_legend_of_the_default_design_claims_no_encirclement() {
-    for models in
-        [vec![(10.0, 0.3)], vec![(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]]
+    for models in [vec![(10.0, 0.3)], vec![(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]]
     {
         let rf = default_design(&models);
         let cmp = crate::compare(&rf).unwrap();
@@ -137,8 +136,7 @@ fn nyquist_legend_of_the_default_design_claims_no_encirclement() {
             );
         }
         let fig = nyquist(&cmp, &loops).unwrap();
-        let counts: Vec<String> =
-            labels(&fig).into_iter().filter(|l| l.contains("encirclement")).collect();
+        let counts: Vec<String> = labels(&fig).into_iter().filter(|l| l.contains("encirclement")).collect();
         assert_eq!(counts.len(), models.len(), "{counts:?}");
         for l in &counts {
             assert!(l.contains(" 0 clockwise encirclements of −1)"), "{l}");
@@ -163,9 +161,8 @@ fn pole_zero_map_zooms_on_every_group() {
     assert!(groups > 5 && groups <= MAX_POLE_ZERO_ZOOMS, "{groups} groups");
     assert_eq!(zooms.len(), groups);
     assert!(fig.caption.contains(&format!("each of the {groups} groups")), "{}", fig.caption);
-    let inside = |p: &Panel, s: Complex64| {
-        p.x.min <= s.re && s.re <= p.x.max && p.y.min <= s.im && s.im <= p.y.max
-    };
+    let inside =
+        |p: &Panel, s: Complex64| p.x.min <= s.re && s.re <= p.x.max && p.y.min <= s.im && s.im <= p.y.max;
     let w = 124.84;
     assert!(
         zooms.iter().any(|p| inside(p, Complex64::new(0.0, w)) || p.title.contains("near 124.8 rad/s")),
@@ -190,8 +187,7 @@ fn pole_zero_ranking_keeps_the_least_damped_group() {
     let rf = default_design(&[(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (32.5, 0.75)]);
     let loops = loops_of(&rf);
     let clusters = light_clusters(&loops).unwrap();
-    let cl: Vec<Complex64> =
-        loops.iter().flat_map(|ml| plant::closed_loop(&ml.l).unwrap().poles).collect();
+    let cl: Vec<Complex64> = loops.iter().flat_map(|ml| plant::closed_loop(&ml.l).unwrap().poles).collect();
     let z = zoomed_clusters(&clusters, &cl, 2);
     assert_eq!(z.len(), 2);
     let least = cl.iter().filter(|p| p.im > 0.0).map(|p| -p.re / p.norm()).fold(f64::INFINITY, f64::min);
