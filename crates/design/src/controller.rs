@@ -193,8 +193,11 @@ impl Controller {
         p: &PlantMember,
         l: TransferFunction,
     ) -> Result<ClosedLoopPaths, PlantError> {
-        self.check_member(p)?;
-        let chi = l.den().add(l.num());
+        // χ from the member's own polynomials, as the effort and disturbance
+        // numerators are (`l` may carry a power-of-two normalization of
+        // extreme coefficients, which would scale those paths wrongly).
+        let (d, n) = self.loop_polys(p)?;
+        let chi = d.add(&n);
         if let Some(c) = self.as_single() {
             // One channel, error feedback: exactly the formulas of the
             // single loop (T from L, u/r = Nc·Dg/χ, y/d = Nd·Dc/χ).

@@ -11,7 +11,8 @@ use crate::config::DesignFile;
 use crate::convex;
 use crate::error::InputError;
 use crate::evaluate::{self, Certification};
-use crate::model_set::{Model, ParamPoint, PlantSpec, UncertaintyBox};
+use crate::family::PlantMember;
+use crate::model_set::{BoxPlant, Model, ParamPoint, PlantSpec, UncertaintyBox};
 use crate::nonlinear::{self, NonlinearCheck};
 use crate::optimize::{self, SearchProblem, SearchSettings};
 use crate::spec::{Objective, Requirements};
@@ -19,6 +20,9 @@ use crate::structure::{self, PidGains, Scale, Structure};
 use plant::TransferFunction;
 use serde::Serialize;
 use std::time::Instant;
+
+mod bounds;
+pub use bounds::{at_bound_warnings, is_at_bound_warning};
 
 /// Most models a design runs on (the search evaluates every candidate on each;
 /// time grows linearly with the count, memory stays below a few MB per model).
@@ -48,6 +52,15 @@ pub struct ModelResult {
     /// Operating angle of its linearization, rad (flexible-joint models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub operating_angle_rad: Option<f64>,
+    /// Every parameter's value, by name (models of a parametric plant).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<std::collections::BTreeMap<String, f64>>,
+    /// The numerator of the disturbance's path to the output over the
+    /// plant's denominator, `y/d = disturbance_num/plant.den`, descending
+    /// powers of s (absent: the disturbance enters at the plant input,
+    /// `y/d = plant.num/plant.den`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub disturbance_num: Option<Vec<f64>>,
     /// Everything measured with the controller in the loop.
     #[serde(flatten)]
     pub evaluation: evaluate::ModelEvaluation,
@@ -88,7 +101,7 @@ pub fn run_with_progress(
     let objective = file.design.objective;
     let req = &file.requirements;
     let bx = file.models.uncertainty_box(&file.plant)?;
-    let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
+    let plants: Vec<PlantMember> = models.iter().map(|m| m.member.clone()).collect();
     let nonlinear_screen = match (&req.nonlinear, &file.plant) {
         (Some(acc), PlantSpec::FlexibleJoint(fj)) => Some((fj.clone(), acc.clone())),
         _ => None,
@@ -119,8 +132,8 @@ pub fn run_with_progress(
         starts.len(),
         problem.evaluations()
     ));
-    let outcome =
-        optimize::local_stage(&problem, &file.design.search, starts).map_err(DesignError::Search)?;
+    let mut stabilization = None;
+    let outcome = stabilized_local(&problem, &file.design.search, starts, &mut stabilization, progress)?;
     let evaluations = outcome.evaluations;
     drop(problem);
 
@@ -133,6 +146,7 @@ pub fn run_with_progress(
         outcome,
         evaluations,
         rounds: Vec::new(),
+        stabilization,
         progress,
     };
     let continuous = bx.as_ref().filter(|b| b.is_continuous());
@@ -142,7 +156,7 @@ pub fn run_with_progress(
     if let Some((fj, acc)) = &nonlinear_screen {
         stages.nonlinear_polish(fj, acc, continuous)?;
     }
-    let Stages { models, plants, outcome, evaluations, rounds, .. } = stages;
+    let Stages { models, plants, outcome, evaluations, rounds, stabilization, .. } = stages;
 
     progress(&format!(
         "final certification: {} scenarios, the box, the proof, the nonlinear arm ({evaluations} evaluations)",
@@ -162,7 +176,21 @@ pub fn run_with_progress(
         wall_time_s: start.elapsed().as_secs_f64(),
         cost: outcome.cost,
         settings: file.design.search.clone(),
+        stabilization: stabilization.clone(),
     };
+    let mut warnings = at_bound_warnings(st.as_ref(), &outcome.params);
+    if let Some(s) = stabilization.as_ref().filter(|_| outcome.cost >= 2.0 * optimize::INFEASIBLE_BASE) {
+        warnings.push(format!(
+            "no {} controller was found that stabilizes every scenario: the stabilization stage refined {} starts \
+             ({} evaluations of the worst closed-loop spectral abscissa); the best reached {} rad/s (stabilizing \
+             needs ≤ {} rad/s) — try another structure or a higher order",
+            st.name(),
+            s.starts,
+            s.evaluations,
+            plant::fmt_g(s.best_abscissa_rad_s),
+            plant::fmt_g(s.required_abscissa_rad_s)
+        ));
+    }
     let described = Described {
         structure: st.name(),
         formula: st.formula(),
@@ -171,7 +199,7 @@ pub fn run_with_progress(
             &outcome.params,
             matches!(file.plant, PlantSpec::FlexibleJoint(_)),
         ),
-        warnings: at_bound_warnings(st.as_ref(), &outcome.params),
+        warnings,
     };
     Ok(build_result(file, described, &c, &models, checked.into_verdicts(bx, rounds), stats, convex_summary))
 }
@@ -291,7 +319,7 @@ fn evaluate_given(
     let models = validated_models(file)?;
     file.design.box_search.validate()?;
     let bx = file.models.uncertainty_box(&file.plant)?;
-    let plants: Vec<TransferFunction> = models.iter().map(|m| m.tf.clone()).collect();
+    let plants: Vec<PlantMember> = models.iter().map(|m| m.member.clone()).collect();
     let checked = final_certification(file, c, &plants, &bx)?;
     let cost = worst_objective(&checked.cert, file.design.objective).unwrap_or(f64::INFINITY);
     let stats = OptimizerStats {
@@ -301,6 +329,7 @@ fn evaluate_given(
         wall_time_s: start.elapsed().as_secs_f64(),
         cost,
         settings: file.design.search.clone(),
+        stabilization: None,
     };
     Ok(build_result(file, described, c, &models, checked.into_verdicts(bx, Vec::new()), stats, None))
 }
@@ -330,12 +359,12 @@ impl FinalCheck {
 fn final_certification(
     file: &DesignFile,
     c: &TransferFunction,
-    plants: &[TransferFunction],
+    plants: &[PlantMember],
     bx: &Option<UncertaintyBox>,
 ) -> Result<FinalCheck, DesignError> {
     let (req, objective) = (&file.requirements, file.design.objective);
     let bs = &file.design.box_search;
-    let cert = evaluate::certify(c, plants, req, objective)?;
+    let cert = evaluate::certify_members(c, plants, req, objective)?;
     let box_check = match bx.as_ref().filter(|b| b.is_continuous()) {
         Some(b) => {
             Some(box_search::check_box(c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?)
@@ -345,17 +374,15 @@ fn final_certification(
     let nonlinear = match (&req.nonlinear, &file.plant) {
         (Some(acc), PlantSpec::FlexibleJoint(fj)) => {
             let mut check = nonlinear::check_nonlinear(c, fj, acc);
-            if let Some(b) = bx {
-                check.mark_outside(b.gravity_stiffness_range_nm_per_rad());
+            if let Some(range) = bx.as_ref().and_then(|b| b.gravity_stiffness_range_nm_per_rad()) {
+                check.mark_outside(range);
             }
             Some(check)
         }
         _ => None,
     };
-    let box_proof = match bx.as_ref().filter(|b| b.is_continuous()).and_then(arm_box_of) {
-        Some(ab) => {
-            Some(crate::box_certify::certify_arm_box(c, &ab, req.gain_margin_db, req.phase_margin_deg)?)
-        }
+    let box_proof = match bx.as_ref().filter(|b| b.is_continuous()) {
+        Some(b) => box_proof(c, b, req)?,
         None => None,
     };
     Ok(FinalCheck { cert, box_check, box_proof, nonlinear })
@@ -417,10 +444,12 @@ struct Stages<'a> {
     /// Warm starts (physical parameters) of the local stages.
     warm: Vec<Vec<f64>>,
     models: Vec<Model>,
-    plants: Vec<TransferFunction>,
+    plants: Vec<PlantMember>,
     outcome: optimize::SearchOutcome,
     evaluations: usize,
     rounds: Vec<RoundSummary>,
+    /// The last stabilization stage that ran, if any.
+    stabilization: Option<optimize::Stabilization>,
     progress: &'a (dyn Fn(&str) + Sync),
 }
 
@@ -457,7 +486,7 @@ impl Stages<'_> {
             let explore = self.outcome.cost >= optimize::INFEASIBLE_BASE;
             starts.extend(optimize::extra_starts(&problem, &self.warm, explore));
             self.outcome =
-                optimize::local_stage(&problem, &round_settings, starts).map_err(DesignError::Search)?;
+                stabilized_local(&problem, &round_settings, starts, &mut self.stabilization, self.progress)?;
             self.evaluations += problem.evaluations();
             self.rounds.push(RoundSummary { failing, added, cost: self.outcome.cost });
         }
@@ -552,7 +581,7 @@ impl Stages<'_> {
             }
             let m = b.model_at(pt)?;
             added.push(m.label.clone());
-            self.plants.push(m.tf.clone());
+            self.plants.push(m.member.clone());
             self.models.push(m);
         }
         Ok((failing, added))
@@ -565,6 +594,7 @@ impl Stages<'_> {
 /// it holds on the box).
 pub fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
     use crate::model_set::Param;
+    let base = b.arm()?;
     if !b.lists.is_empty() || b.dims.iter().any(|d| !matches!(d.param, Param::K | Param::Mass | Param::Angle))
     {
         return None;
@@ -574,17 +604,80 @@ pub fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
     };
     let angle = range(Param::Angle, 0.0);
     Some(crate::box_certify::ArmBox {
-        base: b.base.clone(),
-        k_nm_per_rad: range(Param::K, b.base.k_nm_per_rad),
-        mass_kg: range(Param::Mass, b.base.mass_kg),
+        base: base.clone(),
+        k_nm_per_rad: range(Param::K, base.k_nm_per_rad),
+        mass_kg: range(Param::Mass, base.mass_kg),
         angle_max_rad: angle.0.abs().max(angle.1.abs()),
     })
+}
+
+/// The proof over the box `b` of stability, GM and PM: the arm's (k, m)
+/// box when [`arm_box_of`] gives one; a parametric plant's family over its
+/// varied parameters when they enter multilinearly (a list is proved over
+/// its hull, a superset); none otherwise (the grid check stands alone, and
+/// the result's method says so).
+fn box_proof(
+    c: &TransferFunction,
+    b: &UncertaintyBox,
+    req: &Requirements,
+) -> Result<Option<crate::box_certify::BoxCertificate>, DesignError> {
+    let (gm, pm) = (req.gain_margin_db, req.phase_margin_deg);
+    match &b.base {
+        BoxPlant::Arm(_) => match arm_box_of(b) {
+            Some(ab) => Ok(Some(crate::box_certify::certify_arm_box(c, &ab, gm, pm)?)),
+            None => Ok(None),
+        },
+        BoxPlant::Parametric(pp) => {
+            if pp.entry() == crate::family::ParameterEntry::General {
+                return Ok(None);
+            }
+            let fam = crate::box_certify::MultilinearFamily::of(
+                pp.proof_family(),
+                crate::controller::Controller::single(c.clone()),
+            )?;
+            Ok(Some(crate::box_certify::certify_family(&fam, gm, pm)?))
+        }
+    }
+}
+
+/// The local stage from `starts`; when its best still leaves a scenario
+/// unstable, the stabilization stage ([`optimize::stabilize`]) searches the
+/// stabilizing set and the local stage runs again from what it found,
+/// keeping the better outcome. A design whose search stabilizes at once
+/// runs exactly as without it.
+fn stabilized_local(
+    problem: &SearchProblem,
+    settings: &SearchSettings,
+    starts: Vec<optimize::Start>,
+    stabilization: &mut Option<optimize::Stabilization>,
+    progress: &(dyn Fn(&str) + Sync),
+) -> Result<optimize::SearchOutcome, DesignError> {
+    let mut from = starts.clone();
+    let mut outcome = optimize::local_stage(problem, settings, starts).map_err(DesignError::Search)?;
+    if outcome.cost < 2.0 * optimize::INFEASIBLE_BASE {
+        return Ok(outcome);
+    }
+    progress(&format!(
+        "stabilization: the best candidate leaves a scenario unstable; searching the stabilizing set ({} evaluations so far)",
+        problem.evaluations()
+    ));
+    from.insert(0, (problem.to_unit(&outcome.params), outcome.best_start));
+    let (found, summary) = optimize::stabilize(problem, settings, &from).map_err(DesignError::Search)?;
+    if !found.is_empty() {
+        let again = optimize::local_stage(problem, settings, found).map_err(DesignError::Search)?;
+        if again.cost < outcome.cost {
+            outcome = again;
+        }
+    }
+    outcome.evaluations = problem.evaluations();
+    *stabilization = Some(summary);
+    Ok(outcome)
 }
 
 /// The search problem over `plants`, with the nonlinear screen when required.
 fn new_problem<'a>(
     st: &'a dyn Structure,
-    plants: &'a [TransferFunction],
+    plants: &'a [PlantMember],
     req: &'a Requirements,
     objective: Objective,
     nonlinear: &Option<(plant::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
@@ -598,9 +691,9 @@ fn new_problem<'a>(
 
 /// True when model `m` sits at point `pt` of the box (to 1e-9 of each interval's width).
 fn same_point(b: &UncertaintyBox, m: &Model, pt: &ParamPoint) -> bool {
-    let Some(fj) = &m.physical else { return false };
+    let Some(at) = &m.point else { return false };
     pt.values.iter().all(|&(p, v)| {
-        let mv = p.get(fj, m.operating_angle_rad.unwrap_or(0.0));
+        let Some(mv) = at.get(p) else { return false };
         let w = b
             .dims
             .iter()
@@ -625,9 +718,13 @@ struct Verdicts {
 fn convex_warm_start(
     file: &DesignFile,
     st: &dyn Structure,
-    plants: &[TransferFunction],
+    members: &[PlantMember],
     seed: Option<&[f64]>,
 ) -> (Vec<Vec<f64>>, Option<ConvexSummary>) {
+    let Ok(tfs) = members.iter().map(PlantMember::controlled).collect::<Result<Vec<_>, _>>() else {
+        return (Vec::new(), None);
+    };
+    let plants = tfs.as_slice();
     let req = &file.requirements;
     let objective = file.design.objective;
     let mut warm: Vec<Vec<f64>> = Vec::new();
@@ -700,7 +797,7 @@ fn convex_warm_start(
                 let pid = PidGains { kp: r.kp, ki: r.ki, kd: r.kd, wf_rad_s: r.wf_rad_s, zf: r.zf };
                 let Some(full) = st.pid_warm_start(&pid) else { return (warm, None) };
                 let (certified, worst) = match st.transfer_function(&full) {
-                    Ok(c) => match evaluate::certify(&c, plants, req, objective) {
+                    Ok(c) => match evaluate::certify_members(&c, members, req, objective) {
                         Ok(cert) => (cert.certified, worst_objective(&cert, objective)),
                         Err(_) => (false, None),
                     },
@@ -815,7 +912,23 @@ fn build_result(
                 b.method
             )
         }
-        (Some(b), None) => format!("{} scenarios exact; the box {}{nl}", models.len(), b.method),
+        (Some(b), None) => {
+            // A parametric box the proof cannot take says why.
+            let why = v
+                .bx
+                .as_ref()
+                .and_then(|bx| match &bx.base {
+                    BoxPlant::Parametric(pp) => pp.general_reason(),
+                    BoxPlant::Arm(_) => None,
+                })
+                .map(|r| {
+                    format!(
+                        "; stability, GM and PM not proved over the box: the parameters do not enter multilinearly ({r})"
+                    )
+                })
+                .unwrap_or_default();
+            format!("{} scenarios exact; the box {}{why}{nl}", models.len(), b.method)
+        }
         (None, _) => format!(
             "checked on the {} listed model{} only (no continuous parameter range was given){nl}",
             models.len(),
@@ -845,11 +958,14 @@ fn build_result(
                 label: m.label.clone(),
                 k: m.k,
                 plant: crate::model_set::TfSpec {
-                    num: m.tf.num().coeffs().to_vec(),
-                    den: m.tf.den().coeffs().to_vec(),
+                    num: m.member.measured()[0].coeffs().to_vec(),
+                    den: m.member.den().coeffs().to_vec(),
                 },
                 physical: m.physical.clone(),
                 operating_angle_rad: m.operating_angle_rad,
+                parameters: m.parameters.clone(),
+                disturbance_num: (m.member.disturbance()[0] != m.member.measured()[0])
+                    .then(|| m.member.disturbance()[0].coeffs().to_vec()),
                 evaluation: ev,
             })
             .collect(),
@@ -877,46 +993,4 @@ struct Described {
     formula: String,
     parameters: Vec<NamedValue>,
     warnings: Vec<String>,
-}
-
-/// What every warning of [`at_bound_warnings`] says, by which
-/// [`is_at_bound_warning`] recognizes one among a result's warnings.
-const AT_BOUND: &str = "of its search range: the optimum may lie beyond it";
-
-/// Whether `warning` (of a result's `warnings`) is one of
-/// [`at_bound_warnings`]: a parameter the search left at a bound.
-pub fn is_at_bound_warning(warning: &str) -> bool {
-    warning.contains(AT_BOUND)
-}
-
-/// The parameters that ended at (within 0.1 % of the search range, on the
-/// parameter's search scale) a bound of their search box: the optimum may
-/// lie beyond it.
-pub fn at_bound_warnings(st: &dyn Structure, p: &[f64]) -> Vec<String> {
-    let mut out = Vec::new();
-    for (spec, &v) in st.params().iter().zip(p) {
-        let (lo, hi, x) = if spec.log_scale && spec.lower > 0.0 && v > 0.0 {
-            (spec.lower.ln(), spec.upper.ln(), v.ln())
-        } else {
-            (spec.lower, spec.upper, v)
-        };
-        let tol = 1e-3 * (hi - lo);
-        let which = if x <= lo + tol {
-            Some(("lower", spec.lower))
-        } else if x >= hi - tol {
-            Some(("upper", spec.upper))
-        } else {
-            None
-        };
-        if let Some((side, b)) = which {
-            let unit = if spec.unit.is_empty() { String::new() } else { format!(" {}", spec.unit) };
-            out.push(format!(
-                "parameter {} = {}{unit} is at the {side} bound {}{unit} {AT_BOUND} (a structure with a wider range, or another structure, may do better)",
-                spec.symbol,
-                plant::fmt_g(v),
-                plant::fmt_g(b)
-            ));
-        }
-    }
-    out
 }

@@ -229,15 +229,23 @@ pub struct PreparedPlant {
 }
 
 impl PreparedPlant {
-    /// Prepare `g` for evaluations against `req`.
+    /// Prepare `g` for evaluations against `req`, the disturbance at its input.
     pub fn new(g: &TransferFunction, req: &Requirements) -> Result<PreparedPlant, PlantError> {
+        PreparedPlant::from_member(&PlantMember::input_disturbance(g), req)
+    }
+
+    /// Prepare the family member `member` (its controlled output and its
+    /// disturbance path) for evaluations against `req`.
+    pub fn from_member(member: &PlantMember, req: &Requirements) -> Result<PreparedPlant, PlantError> {
+        let g = member.controlled()?;
         let sampled_w = match req.sample_time_s {
             Some(ts) => Some(
-                plant::sampled::wplane::zoh_w(g, ts)?.series(&plant::sampled::delay_w(req.delay_samples, ts)),
+                plant::sampled::wplane::zoh_w(&g, ts)?
+                    .series(&plant::sampled::delay_w(req.delay_samples, ts)),
             ),
             None => None,
         };
-        Ok(PreparedPlant { tf: g.clone(), member: PlantMember::input_disturbance(g), sampled_w })
+        Ok(PreparedPlant { tf: g, member: member.clone(), sampled_w })
     }
 }
 
@@ -853,7 +861,31 @@ pub fn certify(
     req: &Requirements,
     objective: Objective,
 ) -> Result<Certification, PlantError> {
-    let models = plants.iter().map(|g| acceptance(c, g, req, objective)).collect::<Result<Vec<_>, _>>()?;
+    let members: Vec<PlantMember> = plants.iter().map(PlantMember::input_disturbance).collect();
+    certify_members(c, &members, req, objective)
+}
+
+/// The [`acceptance`] rule on a plant member: its controlled output and its
+/// own disturbance path.
+pub fn acceptance_member(
+    c: &TransferFunction,
+    m: &PlantMember,
+    req: &Requirements,
+    objective: Objective,
+) -> Result<ModelEvaluation, PlantError> {
+    let pg = PreparedPlant::from_member(m, req)?;
+    evaluate_prepared(c, &pg, req, objective, Mode::Full, None)
+}
+
+/// [`certify`] on plant members (each with its disturbance path).
+pub fn certify_members(
+    c: &TransferFunction,
+    plants: &[PlantMember],
+    req: &Requirements,
+    objective: Objective,
+) -> Result<Certification, PlantError> {
+    let models =
+        plants.iter().map(|m| acceptance_member(c, m, req, objective)).collect::<Result<Vec<_>, _>>()?;
     let certified = models.iter().all(|m| m.pass);
     let binding = models
         .iter()

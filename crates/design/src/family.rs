@@ -184,6 +184,10 @@ pub struct PlantFamily {
     pub parameters: Vec<FamilyParameter>,
     /// How they enter the coefficients.
     pub entry: ParameterEntry,
+    /// For a [`ParameterEntry::General`] family, why: the first coefficient
+    /// of degree above 1 in a parameter, e.g. `plant.den[1] = "k^2" is of
+    /// degree 2 in k`.
+    pub general_reason: Option<String>,
     member_at: MemberAt,
     exact_at: ExactMemberAt,
 }
@@ -210,7 +214,7 @@ impl PlantFamily {
         member_at: MemberAt,
         exact_at: ExactMemberAt,
     ) -> PlantFamily {
-        PlantFamily { input, outputs, parameters, entry, member_at, exact_at }
+        PlantFamily { input, outputs, parameters, entry, general_reason: None, member_at, exact_at }
     }
 
     /// One plant `g`: no parameter, one measured signal, the disturbance at
@@ -226,6 +230,7 @@ impl PlantFamily {
             outputs: vec![output],
             parameters: Vec::new(),
             entry: ParameterEntry::Fixed,
+            general_reason: None,
             member_at: Arc::new(move |_| Ok(member.clone())),
             exact_at: Arc::new(move |_| Ok(exact.clone())),
         }
@@ -248,6 +253,7 @@ impl PlantFamily {
                 FamilyParameter { name: "gravity_stiffness_nm_per_rad".into(), range: (m1, m2) },
             ],
             entry: ParameterEntry::Multilinear,
+            general_reason: None,
             member_at: Arc::new(move |p: &[f64]| {
                 Ok(PlantMember::input_disturbance(&fb.arm_at(p[0], p[1]).transfer_function()?))
             }),
@@ -290,6 +296,7 @@ impl PlantFamily {
             outputs: vec![Signal::new("plant output y", "")],
             parameters,
             entry: ParameterEntry::Multilinear,
+            general_reason: None,
             member_at: Arc::new(move |p: &[f64]| {
                 let (nn, dd) = interval_plant_at(&fnum, &fden, p);
                 Ok(PlantMember::input_disturbance(&TransferFunction::new(&nn, &dd)?))

@@ -15,15 +15,18 @@
 
 use crate::error::InputError;
 use crate::evaluate::{self, Mode};
+use crate::family::PlantMember;
 use crate::spec::{Objective, Requirements};
 use crate::structure::{ParamSpec, Structure};
 use argmin::core::{CostFunction, Error as ArgminError, Executor, State};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
-use plant::TransferFunction;
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicUsize, Ordering};
+
+mod stabilize;
+pub use stabilize::{stabilize, Stabilization, REQUIRED_DECAY};
 
 /// Settings of the global + local search, defaults in one place.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -158,8 +161,8 @@ pub const INFEASIBLE_BASE: f64 = 1e3;
 pub struct SearchProblem<'a> {
     /// The compensator structure.
     pub structure: &'a dyn Structure,
-    /// The plants the design must hold for.
-    pub plants: &'a [TransferFunction],
+    /// The plants the design must hold for (each with its disturbance path).
+    pub plants: &'a [PlantMember],
     /// Requirements on every plant.
     pub requirements: &'a Requirements,
     /// What to minimize (worst case over plants).
@@ -172,6 +175,9 @@ pub struct SearchProblem<'a> {
     /// units of the nominal plant's characteristic frequency (≈ 9.4 s for the
     /// paper's arm, whose good designs settle in 0.3–3 s).
     horizon_cap_s: f64,
+    /// The nominal plant's characteristic frequency, rad/s (the scale of the
+    /// stabilization measure, [`stabilize`]).
+    w_ref_rad_s: f64,
     /// The nonlinear acceptance screened on candidates that meet every
     /// linear requirement ([`crate::nonlinear::screen_nonlinear`]).
     nonlinear: Option<(plant::FlexibleJoint, crate::spec::NonlinearAcceptance)>,
@@ -181,13 +187,22 @@ impl<'a> SearchProblem<'a> {
     /// New problem.
     pub fn new(
         structure: &'a dyn Structure,
-        plants: &'a [TransferFunction],
+        plants: &'a [PlantMember],
         requirements: &'a Requirements,
         objective: Objective,
     ) -> Self {
+        let w_ref_rad_s = plants
+            .first()
+            .and_then(|m| m.controlled().ok()?.poles().ok())
+            .map(|p| plant::characteristic_frequency(&p))
+            .filter(|w| w.is_finite() && *w > 0.0)
+            .unwrap_or(0.2);
         SearchProblem {
             specs: structure.params(),
-            prepared: plants.iter().map(|g| evaluate::PreparedPlant::new(g, requirements).ok()).collect(),
+            prepared: plants
+                .iter()
+                .map(|m| evaluate::PreparedPlant::from_member(m, requirements).ok())
+                .collect(),
             structure,
             plants,
             requirements,
@@ -195,9 +210,10 @@ impl<'a> SearchProblem<'a> {
             evaluations: AtomicUsize::new(0),
             horizon_cap_s: plants
                 .first()
-                .and_then(|g| g.poles().ok())
+                .and_then(|m| m.controlled().ok()?.poles().ok())
                 .map(|p| 200.0 / plant::characteristic_frequency(&p))
                 .unwrap_or(1e3),
+            w_ref_rad_s,
             nonlinear: None,
         }
     }
@@ -381,14 +397,15 @@ fn interior_shortfall(checks: &[evaluate::Check]) -> f64 {
 type SwarmBests = Vec<(Vec<f64>, f64)>;
 
 /// argmin's executor owns its problem; this borrows ours.
-struct Cost<'p, 'a>(&'p SearchProblem<'a>);
+/// A cost in unit-box coordinates, for argmin's solvers.
+struct Cost<'f>(&'f (dyn Fn(&[f64]) -> f64 + Sync));
 
-impl CostFunction for Cost<'_, '_> {
+impl CostFunction for Cost<'_> {
     type Param = Vec<f64>;
     type Output = f64;
 
     fn cost(&self, u: &Self::Param) -> Result<f64, ArgminError> {
-        Ok(self.0.unit_cost(u))
+        Ok((self.0)(u))
     }
 
     fn parallelize(&self) -> bool {
@@ -475,16 +492,16 @@ fn swarm_seed(seed: u64, j: usize) -> u64 {
 
 /// One seeded swarm: its best point and final population (position, cost).
 fn run_swarm(
-    problem: &SearchProblem,
+    cost: &(dyn Fn(&[f64]) -> f64 + Sync),
+    dim: usize,
     particles: usize,
     iterations: usize,
     seed: u64,
 ) -> Result<Vec<(Vec<f64>, f64)>, String> {
-    let dim = problem.specs.len();
     let rng = rand::rngs::StdRng::seed_from_u64(seed);
     let pso = ParticleSwarm::new((vec![0.0; dim], vec![1.0; dim]), particles.max(4)).with_rng_generator(rng);
     // argmin evaluates the particles of an iteration in parallel (rayon).
-    let res = Executor::new(Cost(problem), pso)
+    let res = Executor::new(Cost(cost), pso)
         .configure(|s| s.max_iters(iterations as u64))
         .run()
         .map_err(|e| format!("particle swarm failed: {e}"))?;
@@ -515,7 +532,7 @@ pub fn global_stage(problem: &SearchProblem, settings: &SearchSettings) -> Resul
         .map(|j| {
             // One swarm keeps the historical seed so swarms = 1 reproduces old designs.
             let seed = if swarms == 1 { settings.seed } else { swarm_seed(settings.seed, j) };
-            run_swarm(problem, per_swarm, settings.iterations, seed)
+            run_swarm(&|u| problem.unit_cost(u), problem.specs.len(), per_swarm, settings.iterations, seed)
         })
         .collect();
     let mut runs: Vec<Vec<(Vec<f64>, f64)>> = runs.into_iter().collect::<Result<_, _>>()?;
@@ -678,8 +695,18 @@ fn restart_loop(
     Ok((u, c))
 }
 
-/// Nelder–Mead from `u0` with an initial simplex of size 0.05 in the unit box.
+/// Nelder–Mead on the problem's cost from `u0` ([`nelder_mead_on`]).
 fn nelder_mead(problem: &SearchProblem, u0: &[f64], iters: usize) -> Result<(Vec<f64>, f64), String> {
+    nelder_mead_on(&|u| problem.unit_cost(u), u0, iters)
+}
+
+/// Nelder–Mead on `cost` from `u0` with an initial simplex of size 0.05 in
+/// the unit box; the result clamped into the box and its cost there.
+fn nelder_mead_on(
+    cost: &(dyn Fn(&[f64]) -> f64 + Sync),
+    u0: &[f64],
+    iters: usize,
+) -> Result<(Vec<f64>, f64), String> {
     let mut simplex = vec![u0.to_vec()];
     for i in 0..u0.len() {
         let mut v = u0.to_vec();
@@ -687,14 +714,14 @@ fn nelder_mead(problem: &SearchProblem, u0: &[f64], iters: usize) -> Result<(Vec
         simplex.push(v);
     }
     let nm = NelderMead::new(simplex).with_sd_tolerance(1e-6).map_err(|e| e.to_string())?;
-    let res = Executor::new(Cost(problem), nm)
+    let res = Executor::new(Cost(cost), nm)
         .configure(|s| s.max_iters(iters as u64))
         .run()
         .map_err(|e| format!("Nelder–Mead failed: {e}"))?;
     let st = res.state();
     let u = st.get_best_param().cloned().unwrap_or_else(|| u0.to_vec());
     let u: Vec<f64> = u.iter().map(|x| x.clamp(0.0, 1.0)).collect();
-    let c = problem.unit_cost(&u);
+    let c = cost(&u);
     Ok((u, c))
 }
 

@@ -59,6 +59,24 @@ pub struct ModelEntry {
     pub k: Option<f64>,
     /// The plant transfer function.
     pub plant: TfSpec,
+    /// The disturbance path's numerator over `plant.den` (absent: the
+    /// disturbance enters at the plant input).
+    #[serde(default)]
+    pub disturbance_num: Option<Vec<f64>>,
+}
+
+impl ModelEntry {
+    /// The model as a family member: its plant and disturbance path. The
+    /// error names the field.
+    pub fn member(&self) -> Result<crate::family::PlantMember, plant::PlantError> {
+        let den = plant::Poly::new("plant.den", &self.plant.den)?;
+        let num = plant::Poly::new("plant.num", &self.plant.num)?;
+        let dist = match &self.disturbance_num {
+            Some(d) => plant::Poly::new("disturbance_num", d)?,
+            None => num.clone(),
+        };
+        crate::family::PlantMember::new(den, vec![num], vec![dist])
+    }
 }
 
 /// The result file's schema: every field in the order written. A design run
@@ -189,15 +207,20 @@ impl ResultFile {
     /// The uncertainty box of the result (None when the design had no
     /// continuous parameter range); the error names the field and value.
     pub fn uncertainty_box(&self) -> Result<Option<crate::model_set::UncertaintyBox>, InputError> {
-        use crate::model_set::{BoxDim, Interval, Param, UncertaintyBox};
+        use crate::model_set::{BoxDim, BoxPlant, Interval, Param, ParametricPlant, UncertaintyBox};
         let Some(v) = &self.uncertainty_box else { return Ok(None) };
         if v.is_null() {
             return Ok(None);
         }
-        let base: plant::FlexibleJoint = serde_json::from_value(v["nominal"].clone())
-            .map_err(|e| InputError::field("uncertainty_box.nominal", e.to_string()))?;
-        let params =
-            [Param::K, Param::Mass, Param::Angle, Param::Length, Param::LinkDamping, Param::MotorDamping];
+        // The parameters: the arm's, or the parametric plant's by name.
+        let (arm, params): (Option<plant::FlexibleJoint>, Vec<Param>) = match &self.plant {
+            PlantSpec::Parametric(spec) => (None, spec.names().into_iter().map(Param::named).collect()),
+            _ => {
+                let base = serde_json::from_value(v["nominal"].clone())
+                    .map_err(|e| InputError::field("uncertainty_box.nominal", e.to_string()))?;
+                (Some(base), Param::ARM.to_vec())
+            }
+        };
         let mut dims = Vec::new();
         let mut lists = Vec::new();
         for p in params {
@@ -217,9 +240,35 @@ impl ResultFile {
                 let vals: Vec<f64> = serde_json::from_value(l.clone()).map_err(|e| {
                     InputError::field(format!("uncertainty_box.lists.{}", p.field()), e.to_string())
                 })?;
+                if vals.is_empty() || vals.iter().any(|x| !x.is_finite()) {
+                    return Err(InputError::field(
+                        format!("uncertainty_box.lists.{}", p.field()),
+                        "must be a non-empty list of finite numbers",
+                    ));
+                }
                 lists.push((p, vals));
             }
         }
+        let base = match (arm, &self.plant) {
+            (Some(fj), _) => BoxPlant::Arm(fj),
+            (None, PlantSpec::Parametric(spec)) => {
+                let mut ranges = std::collections::BTreeMap::new();
+                for d in &dims {
+                    ranges.insert(d.param.field().to_string(), (d.interval.from, d.interval.to));
+                }
+                for (p, l) in &lists {
+                    let hull =
+                        l.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)));
+                    ranges.insert(p.field().to_string(), hull);
+                }
+                let pp = ParametricPlant::new(spec.clone(), ranges)
+                    .map_err(|e| InputError::field("uncertainty_box", e.to_string()))?;
+                BoxPlant::Parametric(std::sync::Arc::new(pp))
+            }
+            (None, _) => {
+                return Err(InputError::field("uncertainty_box", "no nominal plant for its parameters"))
+            }
+        };
         Ok(Some(UncertaintyBox { base, dims, lists }))
     }
 
@@ -369,6 +418,10 @@ pub struct OptimizerStats {
     pub cost: f64,
     /// Search settings used.
     pub settings: crate::optimize::SearchSettings,
+    /// The stabilization stage, when the search's best candidate left a
+    /// scenario unstable ([`crate::optimize::stabilize`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub stabilization: Option<crate::optimize::Stabilization>,
 }
 
 /// Result of the convex path, when it ran.

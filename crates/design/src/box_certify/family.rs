@@ -55,9 +55,10 @@ impl MultilinearFamily<'static> {
     /// cannot be proved over its box and is refused.
     pub fn of(plant: PlantFamily, k: Controller) -> Result<MultilinearFamily<'static>, PlantError> {
         if plant.entry == ParameterEntry::General {
+            let why = plant.general_reason.as_deref().map(|r| format!(" ({r})")).unwrap_or_default();
             return Err(PlantError::Invalid {
                 field: "plant".into(),
-                message: "its parameters do not enter multilinearly: it can be checked on grids and scenarios, not proved over the box".into(),
+                message: format!("its parameters do not enter multilinearly{why}: it can be checked on grids and scenarios, not proved over the box"),
             });
         }
         Ok(Self::of_multilinear(plant, k))

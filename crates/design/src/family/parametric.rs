@@ -81,12 +81,18 @@ impl PlantFamily {
                 }
             }
         };
+        let general = [&polys.den, &polys.num, &polys.disturbance]
+            .iter()
+            .flat_map(|l| l.iter())
+            .find(|c| !c.is_multilinear())
+            .map(|c| {
+                let (name, degree) =
+                    names.iter().map(|n| (*n, c.degree_in(n))).max_by_key(|(_, d)| *d).unwrap_or(("", 0));
+                format!("{} = {:?} is of degree {degree} in {name}", c.label(), c.source())
+            });
         let entry = if params.is_empty() {
             ParameterEntry::Fixed
-        } else if [&polys.den, &polys.num, &polys.disturbance]
-            .iter()
-            .all(|l| l.iter().all(|c| c.is_multilinear()))
-        {
+        } else if general.is_none() {
             ParameterEntry::Multilinear
         } else {
             ParameterEntry::General
@@ -99,6 +105,7 @@ impl PlantFamily {
             outputs: vec![Signal::new("plant output y", "")],
             parameters: params,
             entry,
+            general_reason: if entry == ParameterEntry::General { general } else { None },
             member_at: Arc::new(move |p: &[f64]| {
                 check_values(&fnames, p)?;
                 let at = |l: &[CoeffExpr], field: &str| {

@@ -22,18 +22,32 @@
 //! the length, then the mass). Every linear model of the box is a point of
 //! that axis, so a grid of n points covers what an n × n grid would, and the
 //! scenarios are the two ends of the axis instead of every corner.
+//!
+//! A parametric transfer-function plant ([`PlantSpec::Parametric`]) varies
+//! its own named parameters the same way: `k = { from = 0.5, to = 2 }` or
+//! `k = [0.5, 1, 2]` under `[models]`, each declared with its nominal value
+//! under `[plant.parameters]`; its scenarios are the corners and the centre
+//! of its intervals times every listed value, and its box is every interval
+//! continuously times every list value.
 
+use crate::family::PlantMember;
 use plant::FlexibleJoint;
 use plant::{PlantError, TransferFunction};
-use serde::{Deserialize, Serialize};
+use serde::de::{MapAccess, Visitor};
+use serde::{Deserialize, Deserializer, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
 
 mod param;
+mod parametric;
 mod plant_spec;
 mod uncertainty_box;
 
+pub use param::ParamPoint;
 pub use param::{Interval, Param, ParamValues, Range};
-pub use plant_spec::{PlantSpec, PlantTable, TfSpec};
-pub use uncertainty_box::{BoxDim, ParamPoint, UncertaintyBox};
+pub use parametric::ParametricPlant;
+pub use plant_spec::{Coefficient, ParametricSpec, PlantSpec, PlantTable, TfExprSpec, TfSpec};
+pub use uncertainty_box::{BoxDim, BoxPlant, UncertaintyBox};
 
 use uncertainty_box::{gravity_axis, in_order, product};
 
@@ -43,10 +57,15 @@ pub const PAPER_K_VALUES_NM_PER_RAD: [f64; 6] = [10.0, 20.0, 25.0, 31.0, 33.0, 5
 /// Most models a set may expand to (memory and time grow linearly with it).
 pub const MAX_MODELS: usize = 100_000;
 
-/// Parameter variations of the flexible-joint plant (lists and intervals, see
-/// the module doc), and/or extra plants given as transfer functions.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
+/// Parameter variations of the flexible-joint plant or of a parametric
+/// plant (lists and intervals, see the module doc), and/or extra plants given
+/// as transfer functions.
+///
+/// Read from a `[models]` table: the arm's fields below by name, and any
+/// other key as a parametric plant's parameter ([`ModelSetSpec::named`]),
+/// which [`ModelSetSpec::params`] checks against the plant (an unknown key
+/// for the arm is refused there, naming it and the fields it may be).
+#[derive(Debug, Clone, PartialEq, Serialize, Default)]
 pub struct ModelSetSpec {
     /// Joint stiffness values or interval, N·m/rad.
     pub k_nm_per_rad: Option<ParamValues>,
@@ -64,6 +83,56 @@ pub struct ModelSetSpec {
     pub motor_damping_nms_per_rad: Option<ParamValues>,
     /// Extra plants as transfer functions.
     pub plants: Vec<TfSpec>,
+    /// Values or interval of each named parameter of a parametric plant,
+    /// in the plant's units.
+    #[serde(flatten)]
+    pub named: BTreeMap<String, ParamValues>,
+}
+
+/// The keys of `[models]` other than a parametric plant's parameters.
+const MODEL_FIELDS: [&str; 8] = [
+    "k_nm_per_rad",
+    "k_range",
+    "mass_kg",
+    "angle_rad",
+    "l_m",
+    "link_damping_nms_per_rad",
+    "motor_damping_nms_per_rad",
+    "plants",
+];
+
+impl<'de> Deserialize<'de> for ModelSetSpec {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = ModelSetSpec;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a table of parameter variations")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<ModelSetSpec, A::Error> {
+                // A key given twice is refused by the file's own parser.
+                let mut m = ModelSetSpec::default();
+                while let Some(key) = map.next_key::<String>()? {
+                    match key.as_str() {
+                        "k_nm_per_rad" => m.k_nm_per_rad = Some(map.next_value()?),
+                        "k_range" => m.k_range = Some(map.next_value()?),
+                        "mass_kg" => m.mass_kg = Some(map.next_value()?),
+                        "angle_rad" => m.angle_rad = Some(map.next_value()?),
+                        "l_m" => m.l_m = Some(map.next_value()?),
+                        "link_damping_nms_per_rad" => m.link_damping_nms_per_rad = Some(map.next_value()?),
+                        "motor_damping_nms_per_rad" => m.motor_damping_nms_per_rad = Some(map.next_value()?),
+                        "plants" => m.plants = map.next_value()?,
+                        _ => {
+                            let v = map.next_value()?;
+                            m.named.insert(key, v);
+                        }
+                    }
+                }
+                Ok(m)
+            }
+        }
+        d.deserialize_map(V)
+    }
 }
 
 /// One model of the set.
@@ -80,9 +149,34 @@ pub struct Model {
     /// Operating angle of the linearization, rad (flexible-joint models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub operating_angle_rad: Option<f64>,
-    /// Its transfer function.
+    /// Every parameter's value, by name (parametric models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parameters: Option<BTreeMap<String, f64>>,
+    /// Its transfer function from the control input to the output.
     #[serde(skip)]
     pub tf: TransferFunction,
+    /// The plant as a family member: `tf` and the disturbance's path.
+    #[serde(skip)]
+    pub member: PlantMember,
+    /// Where in the box it lies (models of a box; None for extra plants).
+    #[serde(skip)]
+    pub point: Option<ParamPoint>,
+}
+
+impl Model {
+    /// A fixed plant `tf` labelled `label`, the disturbance at its input.
+    fn fixed(label: String, tf: TransferFunction) -> Model {
+        Model {
+            label,
+            k: None,
+            physical: None,
+            operating_angle_rad: None,
+            parameters: None,
+            member: PlantMember::input_disturbance(&tf),
+            tf,
+            point: None,
+        }
+    }
 }
 
 impl ModelSetSpec {
@@ -104,7 +198,8 @@ impl ModelSetSpec {
     }
 
     fn varied(&self) -> bool {
-        self.k_nm_per_rad.is_some()
+        !self.named.is_empty()
+            || self.k_nm_per_rad.is_some()
             || self.k_range.is_some()
             || self.mass_kg.is_some()
             || self.angle_rad.is_some()
@@ -113,8 +208,69 @@ impl ModelSetSpec {
             || self.motor_damping_nms_per_rad.is_some()
     }
 
-    /// Every varied parameter with its file values, validated.
-    fn params(&self) -> Result<Vec<(Param, ParamValues)>, PlantError> {
+    /// Every varied parameter with its file values, validated: the arm's
+    /// fields for a flexible-joint `plant`, the named parameters for a
+    /// parametric one (each declared by the plant); a key that is not the
+    /// plant's is refused, naming it.
+    pub fn params(&self, plant: &PlantSpec) -> Result<Vec<(Param, ParamValues)>, PlantError> {
+        if let PlantSpec::Parametric(spec) = plant {
+            let arm_field = Param::ARM
+                .iter()
+                .filter(|p| self.arm_values(**p).is_some() && !spec.parameters.contains_key(p.field()))
+                .map(|p| p.field())
+                .chain(self.k_range.as_ref().map(|_| "k_range"))
+                .next();
+            if let Some(f) = arm_field {
+                return Err(PlantError::Invalid {
+                    field: format!("models.{f}"),
+                    message: "a flexible-joint parameter, but the plant is a parametric transfer function (vary its parameters by name)".into(),
+                });
+            }
+        } else if let Some(name) = self.named.keys().next() {
+            return Err(PlantError::Invalid {
+                field: format!("models.{name}"),
+                message: format!(
+                    "unknown key (expected one of {}; a named parameter needs a transfer_function plant that declares it under [plant.parameters])",
+                    MODEL_FIELDS.join(", ")
+                ),
+            });
+        }
+        let mut out = self.arm_params()?;
+        if let PlantSpec::Parametric(spec) = plant {
+            // An arm field that names one of the plant's parameters is that parameter.
+            out = out.into_iter().map(|(p, v)| (Param::named(p.field()), v)).collect();
+            for (name, v) in &self.named {
+                if !spec.parameters.contains_key(name) {
+                    return Err(PlantError::Invalid {
+                        field: format!("models.{name}"),
+                        message: format!(
+                            "not a parameter of the plant (declare it with its nominal value under [plant.parameters]; declared: {})",
+                            if spec.parameters.is_empty() { "none".to_string() } else { spec.names().join(", ") }
+                        ),
+                    });
+                }
+                let field = format!("models.{name}");
+                validate_values(&field, v)?;
+                out.push((Param::named(name), v.clone()));
+            }
+        }
+        Ok(out)
+    }
+
+    fn arm_values(&self, p: Param) -> Option<&ParamValues> {
+        match p {
+            Param::K => self.k_nm_per_rad.as_ref(),
+            Param::Mass => self.mass_kg.as_ref(),
+            Param::Angle => self.angle_rad.as_ref(),
+            Param::Length => self.l_m.as_ref(),
+            Param::LinkDamping => self.link_damping_nms_per_rad.as_ref(),
+            Param::MotorDamping => self.motor_damping_nms_per_rad.as_ref(),
+            Param::Named(n) => self.named.get(n),
+        }
+    }
+
+    /// The arm's varied parameters with their file values, validated.
+    fn arm_params(&self) -> Result<Vec<(Param, ParamValues)>, PlantError> {
         if self.k_nm_per_rad.is_some() && self.k_range.is_some() {
             return Err(PlantError::Invalid {
                 field: "models".into(),
@@ -135,18 +291,7 @@ impl ModelSetSpec {
         ] {
             let Some(v) = v else { continue };
             let field = format!("models.{}", p.field());
-            match v {
-                ParamValues::List(l) => {
-                    nonempty(&field, l.clone())?;
-                    if let Some(bad) = l.iter().find(|x| !x.is_finite()) {
-                        return Err(PlantError::Invalid {
-                            field,
-                            message: format!("value {bad} is invalid (must be finite)"),
-                        });
-                    }
-                }
-                ParamValues::Interval(i) => i.validate(&field)?,
-            }
+            validate_values(&field, v)?;
             if p == Param::Angle {
                 let ends: Vec<f64> = match v {
                     ParamValues::List(l) => l.clone(),
@@ -164,19 +309,40 @@ impl ModelSetSpec {
         Ok(out)
     }
 
-    /// The uncertainty box of a flexible-joint plant (None for a
-    /// transfer-function plant, which has no physical parameters).
+    /// The uncertainty box of a flexible-joint or parametric plant (None
+    /// for a fixed transfer-function plant, which has no parameters).
     pub fn uncertainty_box(&self, nominal: &PlantSpec) -> Result<Option<UncertaintyBox>, PlantError> {
-        let PlantSpec::FlexibleJoint(base) = nominal else { return Ok(None) };
         let mut dims = Vec::new();
         let mut lists = Vec::new();
-        for (p, v) in self.params()? {
+        let base = match nominal {
+            PlantSpec::FlexibleJoint(base) => BoxPlant::Arm(base.clone()),
+            PlantSpec::Parametric(spec) => BoxPlant::Parametric(Arc::new(self.parametric_plant(spec)?)),
+            PlantSpec::TransferFunction(_) => return Ok(None),
+        };
+        for (p, v) in self.params(nominal)? {
             match v {
                 ParamValues::Interval(i) => dims.push(BoxDim { param: p, interval: i }),
                 ParamValues::List(l) => lists.push((p, l)),
             }
         }
-        Ok(Some(UncertaintyBox { base: base.clone(), dims, lists }))
+        Ok(Some(UncertaintyBox { base, dims, lists }))
+    }
+
+    /// The parametric plant `spec` with the ranges of this model set: each
+    /// interval, and the hull of each list.
+    fn parametric_plant(&self, spec: &ParametricSpec) -> Result<ParametricPlant, PlantError> {
+        let plant = PlantSpec::Parametric(spec.clone());
+        let mut ranges = BTreeMap::new();
+        for (p, v) in self.params(&plant)? {
+            let r = match v {
+                ParamValues::Interval(i) => (i.from, i.to),
+                ParamValues::List(l) => {
+                    l.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| (a.min(x), b.max(x)))
+                }
+            };
+            ranges.insert(p.field().to_string(), r);
+        }
+        ParametricPlant::new(spec.clone(), ranges)
     }
 
     /// The design scenarios (module doc) around the nominal plant, with the
@@ -186,7 +352,7 @@ impl ModelSetSpec {
         match nominal {
             PlantSpec::FlexibleJoint(base) => {
                 base.validate()?;
-                let points = scenario_points(&self.params()?);
+                let points = scenario_points(&self.params(nominal)?);
                 if points.len() > MAX_MODELS {
                     return Err(PlantError::Invalid {
                         field: "models".into(),
@@ -197,7 +363,7 @@ impl ModelSetSpec {
                     });
                 }
                 let only_k = points.iter().all(|p| p.values.len() == 1 && p.values[0].0 == Param::K);
-                let bx = UncertaintyBox { base: base.clone(), dims: vec![], lists: vec![] };
+                let bx = UncertaintyBox { base: BoxPlant::Arm(base.clone()), dims: vec![], lists: vec![] };
                 for pt in &points {
                     let mut m = bx.model_at(pt).map_err(|e| PlantError::Invalid {
                         field: "models".into(),
@@ -209,33 +375,44 @@ impl ModelSetSpec {
                     out.push(m);
                 }
             }
+            PlantSpec::Parametric(spec) => {
+                let pp = self.parametric_plant(spec)?;
+                let points = scenario_points(&self.params(nominal)?);
+                if points.len() > MAX_MODELS {
+                    return Err(PlantError::Invalid {
+                        field: "models".into(),
+                        message: format!(
+                            "the model set has {} models; at most {MAX_MODELS} are accepted (use intervals for a continuous range)",
+                            points.len()
+                        ),
+                    });
+                }
+                let bx =
+                    UncertaintyBox { base: BoxPlant::Parametric(Arc::new(pp)), dims: vec![], lists: vec![] };
+                for pt in &points {
+                    out.push(bx.model_at(pt).map_err(|e| PlantError::Invalid {
+                        field: "models".into(),
+                        message: format!("model {}: {e}", pt.label()),
+                    })?);
+                }
+            }
             PlantSpec::TransferFunction(_) => {
                 if self.varied() {
+                    // Names the first key: an arm field or an unknown one.
+                    self.params(nominal)?;
                     return Err(PlantError::Invalid {
                         field: "models".into(),
                         message: "physical parameter variations need a flexible_joint plant; list extra plants under models.plants".into(),
                     });
                 }
-                out.push(Model {
-                    label: "nominal".into(),
-                    k: None,
-                    physical: None,
-                    operating_angle_rad: None,
-                    tf: nominal.transfer_function()?,
-                });
+                out.push(Model::fixed("nominal".into(), nominal.transfer_function()?));
             }
         }
         for (i, p) in self.plants.iter().enumerate() {
             let tf = PlantSpec::TransferFunction(p.clone()).transfer_function().map_err(|e| {
                 PlantError::Invalid { field: format!("models.plants[{i}]"), message: e.to_string() }
             })?;
-            out.push(Model {
-                label: format!("plant {}", i + 1),
-                k: None,
-                physical: None,
-                operating_angle_rad: None,
-                tf,
-            });
+            out.push(Model::fixed(format!("plant {}", i + 1), tf));
         }
         Ok(out)
     }
@@ -311,6 +488,23 @@ fn scenario_points(params: &[(Param, ParamValues)]) -> Vec<ParamPoint> {
         }
     }
     out
+}
+
+/// A list must be non-empty and finite, an interval finite and ordered.
+fn validate_values(field: &str, v: &ParamValues) -> Result<(), PlantError> {
+    match v {
+        ParamValues::List(l) => {
+            nonempty(field, l.clone())?;
+            if let Some(bad) = l.iter().find(|x| !x.is_finite()) {
+                return Err(PlantError::Invalid {
+                    field: field.into(),
+                    message: format!("value {bad} is invalid (must be finite)"),
+                });
+            }
+            Ok(())
+        }
+        ParamValues::Interval(i) => i.validate(field),
+    }
 }
 
 fn nonempty(field: &str, v: Vec<f64>) -> Result<Vec<f64>, PlantError> {

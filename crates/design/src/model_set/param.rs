@@ -130,7 +130,8 @@ impl<'de> Deserialize<'de> for ParamValues {
     }
 }
 
-/// The parameters of the flexible-joint arm that a model set may vary.
+/// A parameter that a model set may vary: one of the flexible-joint arm's,
+/// or a named parameter of a parametric transfer-function plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Param {
@@ -146,12 +147,37 @@ pub enum Param {
     LinkDamping,
     /// Motor viscous damping, N·m·s/rad.
     MotorDamping,
+    /// A parameter of a parametric plant, by its name in the design file
+    /// (its unit is the plant's; see [`Param::named`]).
+    Named(&'static str),
 }
 
+/// The names of parametric-plant parameters, each stored once for the life
+/// of the process so that [`Param`] stays `Copy` (a design file declares a
+/// handful; the same name read again reuses its entry).
+static NAMES: std::sync::Mutex<Vec<&'static str>> = std::sync::Mutex::new(Vec::new());
+
 impl Param {
-    /// Field name in files and results (with its unit suffix).
+    /// The parameter of a parametric plant named `name`.
+    pub fn named(name: &str) -> Param {
+        let mut names = NAMES.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(n) = names.iter().find(|n| **n == name) {
+            return Param::Named(n);
+        }
+        let n: &'static str = Box::leak(name.to_string().into_boxed_str());
+        names.push(n);
+        Param::Named(n)
+    }
+
+    /// The arm's parameters, in the order a model set lists them.
+    pub const ARM: [Param; 6] =
+        [Param::K, Param::Mass, Param::Angle, Param::Length, Param::LinkDamping, Param::MotorDamping];
+
+    /// Field name in files and results (with its unit suffix; a named
+    /// parameter's own name).
     pub fn field(self) -> &'static str {
         match self {
+            Param::Named(n) => n,
             Param::K => "k_nm_per_rad",
             Param::Mass => "mass_kg",
             Param::Angle => "angle_rad",
@@ -164,6 +190,7 @@ impl Param {
     /// Short symbol for labels.
     pub fn symbol(self) -> &'static str {
         match self {
+            Param::Named(n) => n,
             Param::K => "k",
             Param::Mass => "M",
             Param::Angle => "q0",
@@ -173,16 +200,18 @@ impl Param {
         }
     }
 
-    /// The value of this parameter in a model (`angle`: its operating angle, rad).
-    pub fn get(self, fj: &FlexibleJoint, angle: f64) -> f64 {
-        match self {
+    /// The value of this parameter in an arm model (`angle`: its operating
+    /// angle, rad); None for a named parameter, which the arm does not have.
+    pub fn get(self, fj: &FlexibleJoint, angle: f64) -> Option<f64> {
+        Some(match self {
+            Param::Named(_) => return None,
             Param::K => fj.k_nm_per_rad,
             Param::Mass => fj.mass_kg,
             Param::Angle => angle,
             Param::Length => fj.l_m,
             Param::LinkDamping => fj.link_damping_nms_per_rad,
             Param::MotorDamping => fj.motor_damping_nms_per_rad,
-        }
+        })
     }
 
     /// True for the parameters that enter the linear model only through the
@@ -219,8 +248,16 @@ impl Param {
         }
     }
 
-    pub(super) fn set(self, fj: &mut FlexibleJoint, angle: &mut f64, v: f64) {
+    /// Set this parameter in an arm model; a named parameter is not the
+    /// arm's (refused, naming it).
+    pub(super) fn set(self, fj: &mut FlexibleJoint, angle: &mut f64, v: f64) -> Result<(), PlantError> {
         match self {
+            Param::Named(n) => {
+                return Err(PlantError::Invalid {
+                    field: format!("models.{n}"),
+                    message: "not a parameter of the flexible-joint arm".into(),
+                })
+            }
             Param::K => fj.k_nm_per_rad = v,
             Param::Mass => fj.mass_kg = v,
             Param::Angle => *angle = v,
@@ -228,5 +265,31 @@ impl Param {
             Param::LinkDamping => fj.link_damping_nms_per_rad = v,
             Param::MotorDamping => fj.motor_damping_nms_per_rad = v,
         }
+        Ok(())
+    }
+}
+
+/// A point of the box: the value of every varied parameter.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ParamPoint {
+    /// `(parameter, value)` for the box dimensions then the listed parameters.
+    pub values: Vec<(Param, f64)>,
+}
+
+impl ParamPoint {
+    /// Label such as "k=10 M=0.3" (values to 4 significant digits).
+    pub fn label(&self) -> String {
+        let v: Vec<String> =
+            self.values.iter().map(|(p, v)| format!("{}={}", p.symbol(), plant::fmt_g(*v))).collect();
+        if v.is_empty() {
+            "nominal".into()
+        } else {
+            v.join(" ")
+        }
+    }
+
+    /// Value of parameter `p`, if varied.
+    pub fn get(&self, p: Param) -> Option<f64> {
+        self.values.iter().find(|(q, _)| *q == p).map(|(_, v)| *v)
     }
 }

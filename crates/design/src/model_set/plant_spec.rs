@@ -1,16 +1,24 @@
-//! The nominal plant of a design: the flexible-joint arm or a transfer
-//! function, read from the flat `[plant]` table of a design file.
+//! The nominal plant of a design: the flexible-joint arm, a transfer
+//! function, or a parametric transfer function (coefficients that are
+//! expressions in named parameters), read from the flat `[plant]` table of a
+//! design file.
 
+use crate::family::{ParameterEntry, PlantFamily};
 use plant::FlexibleJoint;
 use plant::{PlantError, TransferFunction};
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 
 /// A plant given physically (the flexible-joint arm) or as a transfer function.
 ///
 /// In files it is one flat table (`[plant]`) with a `type` key
 /// (`"flexible_joint"` or `"transfer_function"`; inferred from `num`/`den`
 /// when absent). It is read through [`PlantTable`] so that an unknown key or a
-/// wrong type is reported by the file parser at its own line.
+/// wrong type is reported by the file parser at its own line. A transfer
+/// function whose coefficients are all numbers, without `[plant.parameters]`
+/// and `[plant.disturbance]`, is a [`PlantSpec::TransferFunction`]; any other
+/// is a [`PlantSpec::Parametric`] (written back with the same
+/// `type = "transfer_function"`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "type", rename_all = "snake_case", try_from = "PlantTable")]
 pub enum PlantSpec {
@@ -18,6 +26,80 @@ pub enum PlantSpec {
     FlexibleJoint(FlexibleJoint),
     /// Any SISO plant, coefficients in descending powers of s.
     TransferFunction(TfSpec),
+    /// A SISO plant whose coefficients are expressions in named parameters
+    /// ([`ParametricSpec`]).
+    #[serde(rename = "transfer_function")]
+    Parametric(ParametricSpec),
+}
+
+/// One coefficient as written: a number or an expression in the plant's
+/// parameters (grammar: [`crate::expr`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+#[serde(untagged)]
+pub enum Coefficient {
+    /// A number.
+    Number(f64),
+    /// An expression, e.g. `"2*k"`.
+    Expression(String),
+}
+
+/// By hand rather than `untagged`, so that a wrong type is named as what
+/// it is ("invalid type: boolean `true`, expected a number or an expression
+/// string") instead of serde's "did not match any variant".
+impl<'de> Deserialize<'de> for Coefficient {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl serde::de::Visitor<'_> for V {
+            type Value = Coefficient;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str("a number or an expression string such as \"2*k\"")
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Coefficient, E> {
+                Ok(Coefficient::Number(v))
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Coefficient, E> {
+                Ok(Coefficient::Number(v as f64))
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Coefficient, E> {
+                Ok(Coefficient::Number(v as f64))
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Coefficient, E> {
+                Ok(Coefficient::Expression(v.to_string()))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Numerator and denominator coefficients as written (numbers or
+/// expressions), descending powers of s.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TfExprSpec {
+    /// Numerator coefficients.
+    pub num: Vec<Coefficient>,
+    /// Denominator coefficients.
+    pub den: Vec<Coefficient>,
+}
+
+/// A parametric plant: `num(s; p)/den(s; p)` with the nominal value of each
+/// parameter p, and optionally the open-loop transfer function from the
+/// disturbance to the output (without it the disturbance enters at the
+/// plant input, `Gd = G`). The parameters' units are the plant's own: a
+/// parameter's name is what the design file calls it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParametricSpec {
+    /// Numerator coefficients.
+    pub num: Vec<Coefficient>,
+    /// Denominator coefficients.
+    pub den: Vec<Coefficient>,
+    /// Nominal value of every parameter the expressions use, by name.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub parameters: BTreeMap<String, f64>,
+    /// The disturbance's open-loop transfer function to the output.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub disturbance: Option<TfExprSpec>,
 }
 
 /// Numerator and denominator coefficients, descending powers of s.
@@ -45,8 +127,10 @@ pub struct PlantTable {
     link_damping_nms_per_rad: Option<f64>,
     motor_damping_nms_per_rad: Option<f64>,
     torque_limit_nm: Option<f64>,
-    num: Option<Vec<f64>>,
-    den: Option<Vec<f64>>,
+    num: Option<Vec<Coefficient>>,
+    den: Option<Vec<Coefficient>>,
+    parameters: Option<BTreeMap<String, f64>>,
+    disturbance: Option<TfExprSpec>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize)]
@@ -69,6 +153,12 @@ impl TryFrom<PlantTable> for PlantSpec {
             PlantKind::FlexibleJoint => {
                 if t.num.is_some() || t.den.is_some() {
                     return Err("plant: num/den belong to type = \"transfer_function\"".into());
+                }
+                if t.parameters.is_some() || t.disturbance.is_some() {
+                    return Err(
+                        "plant: parameters/disturbance belong to type = \"transfer_function\" (the arm's parameters are its own fields)"
+                            .into(),
+                    );
                 }
                 let need = |name: &str, v: Option<f64>| {
                     v.ok_or_else(|| format!("plant.{name}: missing (required for type = \"flexible_joint\")"))
@@ -104,7 +194,25 @@ impl TryFrom<PlantTable> for PlantSpec {
                 }
                 let num = t.num.ok_or("plant.num: missing (required for type = \"transfer_function\")")?;
                 let den = t.den.ok_or("plant.den: missing (required for type = \"transfer_function\")")?;
-                Ok(PlantSpec::TransferFunction(TfSpec { num, den }))
+                let numbers = |l: &[Coefficient]| -> Option<Vec<f64>> {
+                    l.iter()
+                        .map(|c| match c {
+                            Coefficient::Number(v) => Some(*v),
+                            Coefficient::Expression(_) => None,
+                        })
+                        .collect()
+                };
+                match (numbers(&num), numbers(&den), &t.parameters, &t.disturbance) {
+                    (Some(num), Some(den), None, None) => {
+                        Ok(PlantSpec::TransferFunction(TfSpec { num, den }))
+                    }
+                    _ => Ok(PlantSpec::Parametric(ParametricSpec {
+                        num,
+                        den,
+                        parameters: t.parameters.unwrap_or_default(),
+                        disturbance: t.disturbance,
+                    })),
+                }
             }
         }
     }
@@ -126,8 +234,89 @@ impl PlantSpec {
                 g.require_proper("plant")?;
                 g
             }
+            PlantSpec::Parametric(p) => {
+                let fam = p.family(&BTreeMap::new())?;
+                fam.member(&p.nominal_point())?.controlled()?
+            }
         };
         Ok(g)
+    }
+}
+
+impl ParametricSpec {
+    /// The parameters' names, in the order the family takes their values
+    /// (sorted).
+    pub fn names(&self) -> Vec<&str> {
+        self.parameters.keys().map(String::as_str).collect()
+    }
+
+    /// The nominal values, in [`ParametricSpec::names`]' order.
+    pub fn nominal_point(&self) -> Vec<f64> {
+        self.parameters.values().copied().collect()
+    }
+
+    /// The plant family ([`PlantFamily::parametric`]) over every parameter,
+    /// each ranging over `ranges[name]` (lo, hi) or, when absent, fixed at
+    /// its nominal value. Errors name the coefficient or the parameter: an
+    /// expression that does not parse or uses an undeclared parameter, a
+    /// nominal value that is not finite, a range given for a parameter not
+    /// declared under `plant.parameters`.
+    pub fn family(&self, ranges: &BTreeMap<String, (f64, f64)>) -> Result<PlantFamily, PlantError> {
+        for (name, v) in &self.parameters {
+            plant::check_finite(&format!("plant.parameters.{name}"), *v)?;
+            let mut chars = name.chars();
+            let first_ok = chars.next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_');
+            if !first_ok || !chars.all(|c| c.is_ascii_alphanumeric() || c == '_') {
+                return Err(PlantError::Invalid {
+                    field: format!("plant.parameters.{name}"),
+                    message: "a parameter's name is a letter or _ followed by letters, digits or _".into(),
+                });
+            }
+        }
+        if let Some(name) = ranges.keys().find(|n| !self.parameters.contains_key(*n)) {
+            return Err(PlantError::Invalid {
+                field: format!("models.{name}"),
+                message: format!(
+                    "not a parameter of the plant (declare it with its nominal value under [plant.parameters]; declared: {})",
+                    if self.parameters.is_empty() { "none".to_string() } else { self.names().join(", ") }
+                ),
+            });
+        }
+        let names = self.names();
+        let list = |l: &[Coefficient], field: &str| -> Result<Vec<crate::expr::CoeffExpr>, PlantError> {
+            l.iter()
+                .enumerate()
+                .map(|(i, c)| {
+                    let label = format!("{field}[{i}]");
+                    Ok(match c {
+                        Coefficient::Number(v) => {
+                            plant::check_finite(&label, *v)?;
+                            crate::expr::CoeffExpr::number(&label, *v, &names)?
+                        }
+                        Coefficient::Expression(e) => crate::expr::CoeffExpr::parse(&label, e, &names)?,
+                    })
+                })
+                .collect()
+        };
+        let num = list(&self.num, "plant.num")?;
+        let den = list(&self.den, "plant.den")?;
+        let dist = match &self.disturbance {
+            Some(d) => Some((list(&d.num, "plant.disturbance.num")?, list(&d.den, "plant.disturbance.den")?)),
+            None => None,
+        };
+        let params: Vec<(String, (f64, f64))> = self
+            .parameters
+            .iter()
+            .map(|(n, &v)| (n.clone(), ranges.get(n).copied().unwrap_or((v, v))))
+            .collect();
+        PlantFamily::parametric(&num, &den, dist.as_ref().map(|(n, d)| (n.as_slice(), d.as_slice())), &params)
+    }
+
+    /// True when the parameters enter every coefficient multilinearly (or
+    /// not at all): the box proof applies. False also when the family
+    /// cannot be built (its error is reported where it is built).
+    pub fn is_multilinear(&self) -> bool {
+        self.family(&BTreeMap::new()).is_ok_and(|f| f.entry != ParameterEntry::General)
     }
 }
 

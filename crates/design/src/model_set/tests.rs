@@ -2,8 +2,8 @@ use super::*;
 
 /// M·l·cos q0 of a point, with the base plant's values where the point has none.
 fn gravity(bx: &UncertaintyBox, p: &ParamPoint) -> f64 {
-    let m = p.get(Param::Mass).unwrap_or(bx.base.mass_kg);
-    let l = p.get(Param::Length).unwrap_or(bx.base.l_m);
+    let m = p.get(Param::Mass).unwrap_or(bx.arm().unwrap().mass_kg);
+    let l = p.get(Param::Length).unwrap_or(bx.arm().unwrap().l_m);
     let q = p.get(Param::Angle).unwrap_or(0.0);
     m * l * q.cos()
 }
@@ -27,7 +27,7 @@ fn payload_and_angle_are_one_gravity_axis() {
     let grid = bx.grid(5);
     assert_eq!(grid.len(), 25);
     assert_eq!(bx.grid_size(5), 25);
-    let l = bx.base.l_m;
+    let l = bx.arm().unwrap().l_m;
     let mut g: Vec<f64> = grid.iter().map(|p| gravity(&bx, p) / l).collect();
     g.sort_by(f64::total_cmp);
     g.dedup_by(|a, b| (*a - *b).abs() < 1e-12);
@@ -57,7 +57,7 @@ fn payload_and_angle_are_one_gravity_axis() {
 fn angle_interval_across_zero_reaches_full_gravity() {
     // q0 ∈ [−0.5, 0.8]: cos q0 from cos 0.8 to 1 (at q0 = 0).
     let bx = paper_box_with_angle(-0.5, 0.8);
-    let l = bx.base.l_m;
+    let l = bx.arm().unwrap().l_m;
     let g: Vec<f64> = bx.grid(3).iter().map(|p| gravity(&bx, p) / l).collect();
     let (lo, hi) = g.iter().fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(*v), b.max(*v)));
     assert!((lo - 0.3 * 0.8f64.cos()).abs() < 1e-12, "{lo}");
@@ -86,7 +86,7 @@ fn scenarios_are_the_gravity_axis_ends_and_midpoint() {
         angle_rad: Some(ParamValues::Interval(Interval { from: 0.0, to: 1.0 })),
         ..ModelSetSpec::paper_box()
     };
-    let pts = scenario_points(&spec.params().unwrap());
+    let pts = scenario_points(&spec.params(&PlantSpec::default()).unwrap());
     // Two k corners × two gravity ends, plus the centre (the paper's k
     // values inside the stiffness interval are not added: k is not alone).
     let grav: Vec<f64> =
@@ -107,15 +107,15 @@ fn gravity_stiffness_range_of_the_box_by_hand() {
         .uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default()))
         .unwrap()
         .unwrap();
-    let (lo, hi) = plain.gravity_stiffness_range_nm_per_rad();
+    let (lo, hi) = plain.gravity_stiffness_range_nm_per_rad().unwrap();
     assert!((lo - 0.3 * gl).abs() < 1e-12 && (hi - 1.2 * gl).abs() < 1e-12, "{lo} {hi}");
-    let (lo, hi) = paper_box_with_angle(0.0, 1.0).gravity_stiffness_range_nm_per_rad();
+    let (lo, hi) = paper_box_with_angle(0.0, 1.0).gravity_stiffness_range_nm_per_rad().unwrap();
     assert!((lo - 0.3 * gl * 1f64.cos()).abs() < 1e-12 && (hi - 1.2 * gl).abs() < 1e-12, "{lo} {hi}");
     // A list of angles and the nominal mass 0.6 kg: 0.6·g·l·cos 0.5 to 0.6·g·l.
     let listed = ModelSetSpec { angle_rad: Some(ParamValues::List(vec![0.0, 0.5])), ..ModelSetSpec::paper() }
         .uncertainty_box(&PlantSpec::FlexibleJoint(FlexibleJoint::default()))
         .unwrap()
         .unwrap();
-    let (lo, hi) = listed.gravity_stiffness_range_nm_per_rad();
+    let (lo, hi) = listed.gravity_stiffness_range_nm_per_rad().unwrap();
     assert!((lo - 0.6 * gl * 0.5f64.cos()).abs() < 1e-12 && (hi - 0.6 * gl).abs() < 1e-12, "{lo} {hi}");
 }

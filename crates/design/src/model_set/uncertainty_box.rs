@@ -3,11 +3,14 @@
 //! and the gravity axis along which two or more of M, l and q0 are searched
 //! (parent module doc).
 
-use super::param::{Interval, Param};
+use super::param::{Interval, Param, ParamPoint};
+use super::parametric::ParametricPlant;
 use super::Model;
+use crate::family::PlantMember;
 use plant::FlexibleJoint;
 use plant::PlantError;
 use serde::Serialize;
+use std::sync::Arc;
 
 /// One dimension of the uncertainty box.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -18,21 +21,34 @@ pub struct BoxDim {
     pub interval: Interval,
 }
 
-/// The continuous set of flexible-joint models a design must hold on: every
-/// interval of the model set continuously, times every value of its lists.
+/// The plant a box varies: the flexible-joint arm or a parametric transfer
+/// function.
+#[derive(Debug, Clone, PartialEq)]
+pub enum BoxPlant {
+    /// The arm, at its nominal parameters.
+    Arm(FlexibleJoint),
+    /// A parametric plant with the box's ranges.
+    Parametric(Arc<ParametricPlant>),
+}
+
+/// The continuous set of models a design must hold on: every interval of
+/// the model set continuously, times every value of its lists.
 ///
 /// Serialized (in result files) as one object: each interval under its
 /// field name as `{ "from": …, "to": … }` (e.g. `"k_nm_per_rad"`,
-/// `"mass_kg"`), `"angle_max_rad"` (the largest |q0| of an angle interval, 0
-/// without one), `"gravity_stiffness_nm_per_rad"` (`[least, largest]` of
-/// M·g·l·cos q0 over the box, N·m/rad, see
+/// `"mass_kg"`, or a parametric plant's parameter name), the listed
+/// parameters under `"lists"`, and for the arm `"angle_max_rad"` (the
+/// largest |q0| of an angle interval, 0 without one),
+/// `"gravity_stiffness_nm_per_rad"` (`[least, largest]` of M·g·l·cos q0 over
+/// the box, N·m/rad, see
 /// [`UncertaintyBox::gravity_stiffness_range_nm_per_rad`]; written for
-/// readers, not read back), the listed parameters under `"lists"` and the
-/// nominal plant under `"nominal"`.
+/// readers, not read back) and the nominal arm under `"nominal"`; for a
+/// parametric plant `"parametric": true` (its nominal plant is the result's
+/// `plant`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct UncertaintyBox {
     /// The nominal plant (values of the parameters not varied).
-    pub base: FlexibleJoint,
+    pub base: BoxPlant,
     /// The continuous dimensions.
     pub dims: Vec<BoxDim>,
     /// The listed (discrete) parameters and their values.
@@ -46,6 +62,13 @@ impl Serialize for UncertaintyBox {
         for d in &self.dims {
             m.serialize_entry(d.param.field(), &d.interval)?;
         }
+        let lists: std::collections::BTreeMap<&str, &Vec<f64>> =
+            self.lists.iter().map(|(p, v)| (p.field(), v)).collect();
+        let BoxPlant::Arm(base) = &self.base else {
+            m.serialize_entry("lists", &lists)?;
+            m.serialize_entry("parametric", &true)?;
+            return m.end();
+        };
         let angle_max = self
             .dims
             .iter()
@@ -59,48 +82,45 @@ impl Serialize for UncertaintyBox {
             )
             .fold(0.0_f64, f64::max);
         m.serialize_entry("angle_max_rad", &angle_max)?;
-        let (g_lo, g_hi) = self.gravity_stiffness_range_nm_per_rad();
+        let (g_lo, g_hi) = self.gravity_stiffness_range_nm_per_rad().unwrap_or_default();
         m.serialize_entry("gravity_stiffness_nm_per_rad", &[g_lo, g_hi])?;
-        let lists: std::collections::BTreeMap<&str, &Vec<f64>> =
-            self.lists.iter().map(|(p, v)| (p.field(), v)).collect();
         m.serialize_entry("lists", &lists)?;
-        m.serialize_entry("nominal", &self.base)?;
+        m.serialize_entry("nominal", base)?;
         m.end()
     }
 }
 
-/// A point of the box: the value of every varied parameter.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct ParamPoint {
-    /// `(parameter, value)` for the box dimensions then the listed parameters.
-    pub values: Vec<(Param, f64)>,
-}
-
-impl ParamPoint {
-    /// Label such as "k=10 M=0.3" (values to 4 significant digits).
-    pub fn label(&self) -> String {
-        let v: Vec<String> =
-            self.values.iter().map(|(p, v)| format!("{}={}", p.symbol(), plant::fmt_g(*v))).collect();
-        if v.is_empty() {
-            "nominal".into()
-        } else {
-            v.join(" ")
+impl UncertaintyBox {
+    /// The nominal arm of an arm box (None for a parametric plant).
+    pub fn arm(&self) -> Option<&FlexibleJoint> {
+        match &self.base {
+            BoxPlant::Arm(fj) => Some(fj),
+            BoxPlant::Parametric(_) => None,
         }
     }
 
-    /// Value of parameter `p`, if varied.
-    pub fn get(&self, p: Param) -> Option<f64> {
-        self.values.iter().find(|(q, _)| *q == p).map(|(_, v)| *v)
-    }
-}
-
-impl UncertaintyBox {
     /// The model at a point (parameters not in the point keep their nominal value).
     pub fn model_at(&self, point: &ParamPoint) -> Result<Model, PlantError> {
-        let mut fj = self.base.clone();
+        let fj = match &self.base {
+            BoxPlant::Arm(fj) => fj,
+            BoxPlant::Parametric(pp) => {
+                let member = pp.member_at(point)?;
+                return Ok(Model {
+                    label: point.label(),
+                    k: None,
+                    physical: None,
+                    operating_angle_rad: None,
+                    parameters: Some(pp.values_at(point).into_iter().collect()),
+                    tf: member.controlled()?,
+                    member,
+                    point: Some(point.clone()),
+                });
+            }
+        };
+        let mut fj = fj.clone();
         let mut angle = 0.0;
         for &(p, v) in &point.values {
-            p.set(&mut fj, &mut angle, v);
+            p.set(&mut fj, &mut angle, v)?;
         }
         let tf = fj.transfer_function_at_angle(angle)?;
         Ok(Model {
@@ -108,7 +128,10 @@ impl UncertaintyBox {
             k: Some(fj.k_nm_per_rad),
             physical: Some(fj),
             operating_angle_rad: Some(angle),
+            parameters: None,
+            member: PlantMember::input_disturbance(&tf),
             tf,
+            point: Some(point.clone()),
         })
     }
 
@@ -216,8 +239,10 @@ impl UncertaintyBox {
     /// interval and list of M, l and q0; the nominal value of those not
     /// varied, q0 = 0 when the angle is not varied): (least, largest),
     /// N·m/rad. A nonlinear arm whose link angle qa makes M·g·l·cos qa leave
-    /// this range runs outside the models the design was checked on.
-    pub fn gravity_stiffness_range_nm_per_rad(&self) -> (f64, f64) {
+    /// this range runs outside the models the design was checked on. None
+    /// for a parametric plant (no gravity stiffness).
+    pub fn gravity_stiffness_range_nm_per_rad(&self) -> Option<(f64, f64)> {
+        let base = self.arm()?;
         let factor = |p: Param| -> (f64, f64) {
             if let Some(d) = self.dims.iter().find(|d| d.param == p) {
                 return p.gravity_factor_range(d.interval);
@@ -228,14 +253,14 @@ impl UncertaintyBox {
                     (lo.min(f), hi.max(f))
                 });
             }
-            let f = if p == Param::Angle { 1.0 } else { p.get(&self.base, 0.0) };
+            let f = if p == Param::Angle { 1.0 } else { p.get(base, 0.0).unwrap_or(1.0) };
             (f, f)
         };
         let (lo, hi) = [Param::Mass, Param::Length, Param::Angle]
             .into_iter()
             .map(factor)
             .fold((1.0, 1.0), |(lo, hi), (a, b)| (lo * a, hi * b));
-        (lo * self.base.g_m_s2, hi * self.base.g_m_s2)
+        Some((lo * base.g_m_s2, hi * base.g_m_s2))
     }
 
     /// True when the box has at least one continuous dimension.
