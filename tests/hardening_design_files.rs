@@ -56,9 +56,14 @@ fn design_toml_fails_cleanly() {
         &["num", "line 2"],
     ));
     cases.extend(t(
-        "wrong type: den of strings",
-        "[plant]\nnum = [1.0]\nden = [\"1\", \"2\"]\n",
+        "wrong type: den of booleans",
+        "[plant]\nnum = [1.0]\nden = [true, 2.0]\n",
         &["den", "line 3"],
+    ));
+    cases.extend(t(
+        "malformed expression in den",
+        "[plant]\nnum = [1.0]\nden = [1.0, \"2*\"]\n[plant.parameters]\nk = 1.0\n",
+        &["den", "2*"],
     ));
     cases.extend(t(
         "wrong type: boolean stiffness",

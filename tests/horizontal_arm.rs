@@ -51,7 +51,7 @@ fn an_operating_angle_of_pi_over_2_is_accepted_and_beyond_it_refused() {
     .unwrap();
     let f: design::DesignFile = toml::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
     let bx = f.models.uncertainty_box(&f.plant).unwrap().unwrap();
-    let (lo, hi) = bx.gravity_stiffness_range_nm_per_rad();
+    let (lo, hi) = bx.gravity_stiffness_range_nm_per_rad().expect("an arm box");
     assert!((0.0..1e-15).contains(&lo) && (hi - 0.6 * 9.81 * 0.135).abs() < 1e-12, "{lo} {hi}");
     let arm = design::family::ArmBox {
         base: plant::FlexibleJoint { g_m_s2: 0.0, ..plant::FlexibleJoint::default() },

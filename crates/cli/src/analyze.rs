@@ -194,17 +194,23 @@ pub fn run(a: &AnalyzeArgs) -> Result<(), CliError> {
                 };
                 (g, PlantReport { description, parameters: Some(fj), mode_frequencies_rad_s: Some([w1, w2]) })
             }
-            PlantSpec::TransferFunction(t) => {
+            spec @ (PlantSpec::TransferFunction(_) | PlantSpec::Parametric(_)) => {
                 if any_override(&a.physical) {
                     return Err(CliError::input(
                         "physical parameters (--k, --mass, …) apply only to a flexible_joint plant",
                     ));
                 }
-                let g = PlantSpec::TransferFunction(t).transfer_function()?;
+                let g = spec.transfer_function()?;
+                let description = match spec {
+                    PlantSpec::Parametric(_) => {
+                        "parametric plant from file at its nominal parameters, unity feedback"
+                    }
+                    _ => "plant from file, unity feedback",
+                };
                 (
                     g,
                     PlantReport {
-                        description: "plant from file, unity feedback".into(),
+                        description: description.into(),
                         parameters: None,
                         mode_frequencies_rad_s: None,
                     },

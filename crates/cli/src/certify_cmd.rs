@@ -6,7 +6,9 @@ use crate::args::CertifyArgs;
 use crate::layout::{Align, Kind, Table};
 use crate::{files, CliError, EXIT_INFEASIBLE};
 use design::box_certify::{self, ArmBox, BoxCertificate, RequirementResult, Verdict};
-use design::model_set::PlantSpec;
+use design::controller::Controller;
+use design::family::ParameterEntry;
+use design::model_set::{BoxPlant, ParametricPlant, PlantSpec};
 use plant::FlexibleJoint;
 use plant::TransferFunction;
 
@@ -40,6 +42,8 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
     }
 
     // Controller, plant, the box from the result and the requirement defaults.
+    // A parametric plant's box: the result's, or the design file's [models].
+    let mut parametric_box = None;
     let (c, plant_spec, file_box, req) = match (&a.result, &a.num, &a.den) {
         (Some(path), None, None) => {
             let r = files::read_result(path)?;
@@ -47,7 +51,13 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
             let text = files::read_text(path)?;
             let v: serde_json::Value = serde_json::from_str(&text)
                 .map_err(|e| CliError::input(format!("{}: not valid JSON: {e}", path.display())))?;
-            let fb = uncertainty_box(&v).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+            let fb = if matches!(r.plant, PlantSpec::Parametric(_)) {
+                parametric_box =
+                    r.uncertainty_box().map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+                FileBox::default()
+            } else {
+                uncertainty_box(&v).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?
+            };
             (c, r.plant.clone(), fb, Some((r.requirements.gain_margin_db, r.requirements.phase_margin_deg)))
         }
         (None, Some(n), Some(d)) => {
@@ -59,6 +69,12 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
                 Some(p) => {
                     let f = files::read_design_file(p)?;
                     let r = (f.requirements.gain_margin_db, f.requirements.phase_margin_deg);
+                    if matches!(f.plant, PlantSpec::Parametric(_)) {
+                        parametric_box = f
+                            .models
+                            .uncertainty_box(&f.plant)
+                            .map_err(|e| CliError::input(format!("{}: {e}", p.display())))?;
+                    }
                     (f.plant, Some(r))
                 }
                 None => (PlantSpec::FlexibleJoint(FlexibleJoint::table1()), None),
@@ -98,6 +114,28 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
             };
             bx.validate().map_err(|e| CliError::input(format!("box: {e}")))?;
             box_certify::certify_arm_box(&c, &bx, gm, pm)?
+        }
+        (PlantSpec::Parametric(spec), None) => {
+            if k_flag.is_some() || mass_flag.is_some() || a.angle.is_some() {
+                return Err(CliError::input(
+                    "--k/--mass/--angle apply only to a flexible_joint plant (this plant is parametric: its box is its [models] ranges)",
+                ));
+            }
+            let pp = match parametric_box.map(|b| b.base) {
+                Some(BoxPlant::Parametric(pp)) => pp,
+                _ => std::sync::Arc::new(ParametricPlant::new(spec, Default::default())?),
+            };
+            if pp.entry() == ParameterEntry::General {
+                return Err(CliError {
+                    message: format!(
+                        "not proved: the plant's parameters do not enter its coefficients multilinearly ({}), so the box proof does not apply; `flexloop design` checks such a box on its refined grid",
+                        pp.general_reason().unwrap_or("a coefficient of degree above 1")
+                    ),
+                    code: EXIT_INFEASIBLE,
+                });
+            }
+            let fam = box_certify::MultilinearFamily::of(pp.proof_family(), Controller::single(c.clone()))?;
+            box_certify::certify_family(&fam, gm, pm)?
         }
         (PlantSpec::TransferFunction(t), None) => {
             if k_flag.is_some() || mass_flag.is_some() || a.angle.is_some() {

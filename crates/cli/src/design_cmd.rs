@@ -230,23 +230,24 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
     if let Some(b) = r.uncertainty_box.as_ref().filter(|b| b.is_continuous()) {
         // What the certificate covers of the arm's moves: the linearization
         // about the link angle q has gravity stiffness M·g·l·cos q.
-        let (lo, hi) = b.gravity_stiffness_range_nm_per_rad();
-        let gl = b.base.g_m_s2 * b.base.l_m;
         let fmt_g = |x: f64| num(Some(x));
-        if gl > 0.0 {
-            crate::textln!(
+        if let (Some((lo, hi)), Some(arm)) = (b.gravity_stiffness_range_nm_per_rad(), b.arm()) {
+            let gl = arm.g_m_s2 * arm.l_m;
+            if gl > 0.0 {
+                crate::textln!(
                 "scope: gravity stiffness M·g·l·cos q0 from {} to {} N·m/rad (M·cos q0 from {} to {} kg at l = {} m); \
                  a move of the arm along which M·cos q leaves that range is outside the certificate",
                 fmt_g(lo),
                 fmt_g(hi),
                 fmt_g(lo / gl),
                 fmt_g(hi / gl),
-                fmt_g(b.base.l_m)
+                fmt_g(arm.l_m)
             );
-        } else {
-            crate::textln!(
+            } else {
+                crate::textln!(
                 "scope: no gravity stiffness (g = 0 m/s²: a horizontal arm), so every move and payload has the model the certificate covers"
             );
+            }
         }
     }
     if !r.certified {

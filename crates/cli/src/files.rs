@@ -61,7 +61,46 @@ pub fn read_result(path: &Path) -> Result<design::result_file::ResultFile, CliEr
 /// Parse a design file (TOML). Errors name the file, the line and the key.
 pub fn read_design_file(path: &Path) -> Result<design::DesignFile, CliError> {
     let text = read_text(path)?;
-    toml::from_str::<design::DesignFile>(&text).map_err(|e| {
+    let f = parse_design_file(path, &text)?;
+    // [models] keys are checked against the plant (a named parameter is one
+    // the plant declares), which the parser cannot do: the error names the
+    // key's line as the parser's own errors do.
+    if let Err(e) = f.models.params(&f.plant) {
+        let line = match &e {
+            plant::PlantError::Invalid { field, .. } => {
+                field.strip_prefix("models.").and_then(|k| line_of_key(&text, "models", k))
+            }
+            _ => None,
+        };
+        return Err(match line {
+            Some(n) => CliError::input(format!("{}: line {n}: {e}", path.display())),
+            None => CliError::input(format!("{}: {e}", path.display())),
+        });
+    }
+    Ok(f)
+}
+
+/// The 1-based line of `key = …` in the table `[table]` of a TOML text (a
+/// plain scan: the file has already parsed), None when not found there.
+fn line_of_key(text: &str, table: &str, key: &str) -> Option<usize> {
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix('[').and_then(|h| h.split(']').next()) {
+            current = h.trim().to_string();
+        } else if current == table {
+            let k = t.split('=').next().unwrap_or("").trim().trim_matches(|c| c == '"' || c == '\'');
+            if t.contains('=') && k == key {
+                return Some(i + 1);
+            }
+        }
+    }
+    None
+}
+
+/// Parse a design file's text, a failure naming its line and key.
+fn parse_design_file(path: &Path, text: &str) -> Result<design::DesignFile, CliError> {
+    toml::from_str::<design::DesignFile>(text).map_err(|e| {
         // One line: the parser's message can span several.
         let msg = e.message().lines().map(str::trim).filter(|l| !l.is_empty()).collect::<Vec<_>>().join("; ");
         match e.span() {

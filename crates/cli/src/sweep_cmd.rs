@@ -65,9 +65,9 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
     }
     let base = match &r.plant {
         PlantSpec::FlexibleJoint(fj) => fj.clone(),
-        PlantSpec::TransferFunction(_) => {
+        PlantSpec::TransferFunction(_) | PlantSpec::Parametric(_) => {
             return Err(CliError::input(format!(
-                "{}: plant is a transfer function, not a flexible_joint arm: a stiffness/mass sweep needs the physical model",
+                "{}: plant is a transfer function, not a flexible_joint arm: a stiffness/mass sweep needs the physical model (a parametric plant's box is checked by `design` and proved by `certify`)",
                 a.result.display()
             )))
         }

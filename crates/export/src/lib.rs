@@ -248,10 +248,16 @@ impl ExportModel {
             None => None,
             Some(s) => Some(discretize_controller(&controller, &plants, s)?),
         };
-        let tfs: Vec<TransferFunction> = plants.iter().map(|(_, g)| g.clone()).collect();
-        let certified = design::evaluate::certify(&controller, &tfs, &result.requirements, result.objective)
-            .map(|c| c.certified)
-            .unwrap_or(false);
+        let members = result
+            .models
+            .iter()
+            .enumerate()
+            .map(|(i, m)| m.member().map_err(|e| res(format!("models[{i}]: {e}"))))
+            .collect::<Result<Vec<_>, _>>()?;
+        let certified =
+            design::evaluate::certify_members(&controller, &members, &result.requirements, result.objective)
+                .map(|c| c.certified)
+                .unwrap_or(false);
         let delay_samples = result.requirements.delay_samples;
         let mut models = Vec::new();
         for (label, g) in plants {

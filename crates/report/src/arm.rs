@@ -138,7 +138,7 @@ pub fn physical_model(
     }
     let base = match spec {
         PlantSpec::FlexibleJoint(fj) => fj.clone(),
-        PlantSpec::TransferFunction(_) => {
+        PlantSpec::TransferFunction(_) | PlantSpec::Parametric(_) => {
             return Err("the plant is a transfer function: no nonlinear model to simulate".into())
         }
     };
@@ -180,7 +180,8 @@ pub fn simulate_all(
     let t_out: Vec<f64> = (0..n).map(|i| opts.horizon_s * i as f64 / (n - 1) as f64).collect();
     // The gravity stiffness range the design was checked on, when the result
     // has an uncertainty box.
-    let checked = result.uncertainty_box().ok().flatten().map(|b| b.gravity_stiffness_range_nm_per_rad());
+    let checked =
+        result.uncertainty_box().ok().flatten().and_then(|b| b.gravity_stiffness_range_nm_per_rad());
     let mut runs = Vec::new();
     for &i in shown {
         let Some(m) = result.models.get(i) else { continue };

@@ -7,6 +7,7 @@
 //! design crate's acceptance rule ([`design::evaluate::acceptance`]).
 
 use design::evaluate::{self, Check};
+use design::family::PlantMember;
 use design::result_file::ResultFile;
 use design::spec::{Objective, Requirements};
 use plant::Margins;
@@ -165,13 +166,14 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
         .map_err(|m| PlantError::Invalid { field: "controller".into(), message: m.to_string() })?;
     let mut models = Vec::with_capacity(result.models.len());
     for (i, m) in result.models.iter().enumerate() {
-        let g = TransferFunction::new(&m.plant.num, &m.plant.den).map_err(|e| PlantError::Invalid {
+        let member = m.member().map_err(|e| PlantError::Invalid {
             field: format!("models[{i}].plant"),
             message: e.to_string(),
         })?;
+        let g = member.controlled()?;
         let modes = flexible_modes(&g)?;
-        let before = summarize(None, &g, &modes, &result.requirements, result.objective)?;
-        let after = summarize(Some(&c), &g, &modes, &result.requirements, result.objective)?;
+        let before = summarize(None, &member, &modes, &result.requirements, result.objective)?;
+        let after = summarize(Some(&c), &member, &modes, &result.requirements, result.objective)?;
         models.push(ModelComparison {
             label: m.label.clone(),
             k_nm_per_rad: m.k,
@@ -209,7 +211,9 @@ fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robust
     let nonlinear = match (&req.nonlinear, &result.plant) {
         (Some(acc), design::model_set::PlantSpec::FlexibleJoint(fj)) => {
             let mut check = design::nonlinear::check_nonlinear(c, fj, acc);
-            check.mark_outside(bx.gravity_stiffness_range_nm_per_rad());
+            if let Some(range) = bx.gravity_stiffness_range_nm_per_rad() {
+                check.mark_outside(range);
+            }
             Some(check)
         }
         _ => None,
@@ -240,15 +244,17 @@ pub fn flexible_modes(g: &TransferFunction) -> Result<Vec<FlexibleMode>, PlantEr
 /// "stable, GM ≥ g dB, PM ≥ p°".
 pub const HEADLINE_REQUIREMENTS: [&str; 3] = ["closed_loop_stable", "gain_margin_db", "phase_margin_deg"];
 
-/// Summarize the loop `L = C·G` (`L = G` for the plant alone, `c` None) and
+/// Summarize the loop `L = C·G` of the plant member (`L = G` for the plant
+/// alone, `c` None; the disturbance through the member's own path) and
 /// judge it against `req` with the acceptance rule.
 pub fn summarize(
     c: Option<&TransferFunction>,
-    g: &TransferFunction,
+    member: &PlantMember,
     modes: &[FlexibleMode],
     req: &Requirements,
     objective: Objective,
 ) -> Result<LoopSummary, PlantError> {
+    let g = &member.controlled()?;
     let unity;
     let (c, compensated) = match c {
         Some(c) => (c, c.series(g)),
@@ -270,7 +276,7 @@ pub fn summarize(
     let step: StepInfo = plant::step_info(&l.unity_feedback()?)?;
     let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mode_damping = modes.iter().filter_map(|fm| nearest_pole(fm, &cl.poles)).collect();
-    let verdict = evaluate::acceptance(c, g, req, objective)?;
+    let verdict = evaluate::acceptance_member(c, member, req, objective)?;
     let meets_spec =
         verdict.checks.iter().filter(|k| HEADLINE_REQUIREMENTS.contains(&k.requirement)).all(|k| k.pass);
     Ok(LoopSummary {
@@ -352,7 +358,14 @@ mod tests {
         assert_eq!(modes.len(), 2);
         assert!((modes[0].freq_rad_s - 4.8335).abs() < 1e-3, "{modes:?}");
         assert!((modes[1].freq_rad_s - 93.736).abs() < 1e-2, "{modes:?}");
-        let s = summarize(None, &g, &modes, &Requirements::default(), Objective::SettlingTime).unwrap();
+        let s = summarize(
+            None,
+            &PlantMember::input_disturbance(&g),
+            &modes,
+            &Requirements::default(),
+            Objective::SettlingTime,
+        )
+        .unwrap();
         assert_eq!(s.stability, Stability::Marginal);
         assert!(!s.meets_spec);
         assert!(!s.meets_requirements);

@@ -107,8 +107,9 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
         .iter()
         .map(|&i| {
             let m = &result.models[i];
-            let g = plant::TransferFunction::new(&m.plant.num, &m.plant.den)?;
-            Ok(figures::ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), g })
+            let member = m.member()?;
+            let g = member.controlled()?;
+            Ok(figures::ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), member, g })
         })
         .collect::<Result<_, ReportError>>()?;
     let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));

@@ -9,7 +9,8 @@
 use crate::error::ReportError;
 use crate::figure::{Axis, Figure, Item, LegendAt, Panel, Rgb, Shape, BLACK, RED};
 use crate::figures::ModelLoops;
-use design::evaluate::{acceptance, ModelEvaluation};
+use design::controller::Controller;
+use design::evaluate::ModelEvaluation;
 use design::model_set::{Param, ParamPoint};
 use design::result_file::ResultFile;
 use plant::TransferFunction;
@@ -42,19 +43,23 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
         .par_iter()
         .map(|&(x, y)| {
             let pt = ParamPoint { values: vec![(dx.param, x), (dy.param, y)] };
-            let ev = bx.model_at(&pt).ok().and_then(|m| acceptance(c, &m.tf, req, result.objective).ok());
+            let ev = bx
+                .model_at(&pt)
+                .ok()
+                .and_then(|m| design::evaluate::acceptance_member(c, &m.member, req, result.objective).ok());
             Cell { x, y, ev }
         })
         .collect();
     let hx = 0.5 * (xs[1] - xs[0]);
     let hy = 0.5 * (ys[1] - ys[0]);
     let label = |p: Param| match p {
-        Param::K => "joint stiffness k (N·m/rad)",
-        Param::Mass => "link mass M (kg)",
-        Param::Angle => "operating angle q0 (rad)",
-        Param::Length => "length l (m)",
-        Param::LinkDamping => "link damping (N·m·s/rad)",
-        Param::MotorDamping => "motor damping (N·m·s/rad)",
+        Param::K => "joint stiffness k (N·m/rad)".to_string(),
+        Param::Mass => "link mass M (kg)".to_string(),
+        Param::Angle => "operating angle q0 (rad)".to_string(),
+        Param::Length => "length l (m)".to_string(),
+        Param::LinkDamping => "link damping (N·m·s/rad)".to_string(),
+        Param::MotorDamping => "motor damping (N·m·s/rad)".to_string(),
+        Param::Named(n) => format!("parameter {n}"),
     };
     // Slack: minus the largest signed normalized distance to a bound over the
     // graded requirements (> 0: they all hold). Stability and zero
@@ -200,7 +205,7 @@ pub fn disturbance(
     let mut seq: Vec<usize> = (0..loops.len()).filter(|i| !order.contains(i)).collect();
     seq.extend(order.iter().cloned().filter(|&i| i < loops.len()));
     for (rank, m) in seq.into_iter().map(|i| &loops[i]).enumerate() {
-        let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))?;
+        let gd = Controller::single(c.clone()).closed_loop_of(&m.member, m.l.clone())?.disturbance;
         let r = crate::compare::bounded_step_response(&gd, horizon_s, 3000)?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
         for &(_, y) in &pts {

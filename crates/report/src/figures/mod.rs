@@ -26,6 +26,8 @@ pub struct ModelLoops {
     pub g: TransferFunction,
     /// The compensated loop.
     pub l: TransferFunction,
+    /// The plant with its disturbance path.
+    pub member: design::family::PlantMember,
 }
 
 /// What the plant's input and output are, for axis labels and titles.

@@ -99,7 +99,7 @@ fn loops_of(rf: &design::result_file::ResultFile) -> Vec<ModelLoops> {
         .enumerate()
         .map(|(i, m)| {
             let g = TransferFunction::new(&m.plant.num, &m.plant.den).unwrap();
-            ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), g }
+            ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), member: m.member().unwrap(), g }
         })
         .collect()
 }
