@@ -1,6 +1,7 @@
 //! Issue 24, item 1: every controller `flexloop design` can certify must be
 //! readable back from its result file. For every catalog structure and every
-//! series `a+b` of two catalog structures, the `parameters` section written
+//! series `a+b` of two catalog structures (a family, `tf<m>/<n>`, by its
+//! example, `tf3/3`), the `parameters` section written
 //! for the start parameters is put in a result file (each readable schema
 //! version), read back with `ResultFile::from_json`, and the controller
 //! rebuilt from the parameters read must have the coefficients written.
@@ -10,7 +11,7 @@ use design::result_file::{
     RESULT_VERSION,
 };
 use design::structure::{
-    available_structures, structure_from_name, LoopGain, Scale, Structure, StructureError,
+    structure_examples, structure_from_name, LoopGain, Scale, Structure, StructureError,
 };
 use plant::TransferFunction;
 use serde_json::json;
@@ -33,9 +34,9 @@ fn assert_close(what: &str, got: &[f64], want: &[f64]) {
     }
 }
 
-/// Every catalog name and every ordered pair `a+b` of catalog names.
+/// Every catalog name (a family's example) and every ordered pair `a+b` of them.
 fn names_and_pairs() -> Vec<String> {
-    let catalog: Vec<&str> = available_structures().iter().map(|(n, _)| *n).collect();
+    let catalog = structure_examples();
     let mut out: Vec<String> = catalog.iter().map(|n| n.to_string()).collect();
     for a in &catalog {
         for b in &catalog {
@@ -80,7 +81,7 @@ fn every_structure_and_series_of_two_reads_back_its_parameters() {
             // file is read: no result file of them exists.
             Err(StructureError::SeveralGains { first, second, .. }) => {
                 assert!(
-                    carries(first) && carries(second),
+                    carries(&first) && carries(&second),
                     "{name}: refused, but {first} or {second} is gain-free"
                 );
                 refused += 1;
@@ -126,8 +127,8 @@ fn every_structure_and_series_of_two_reads_back_its_parameters() {
         }
         checked += 1;
     }
-    let n = available_structures().len();
-    let with_gain = available_structures().iter().filter(|(name, _)| carries(name)).count();
+    let n = structure_examples().len();
+    let with_gain = structure_examples().iter().filter(|name| carries(name)).count();
     assert_eq!(refused, with_gain * with_gain, "pairs of two gain-carrying parts");
     assert_eq!(checked, n + n * n - with_gain * with_gain);
 }

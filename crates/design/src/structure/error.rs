@@ -12,8 +12,21 @@ pub enum StructureError {
         part: String,
         /// The whole name, lower-cased and trimmed.
         input: String,
-        /// The names of the elementary structures, in catalog order.
+        /// The names of the elementary structures, in catalog order (a family
+        /// by its pattern, e.g. `tf<m>/<n>`).
         available: Vec<&'static str>,
+    },
+    /// A name of a family (it starts with `tf`) that breaks the family's
+    /// naming rule, e.g. `tf5/3`.
+    BadFamilyName {
+        /// The ill-formed part, lower-cased and trimmed.
+        part: String,
+        /// The whole name, lower-cased and trimmed.
+        input: String,
+        /// What is wrong with it, e.g. "numerator degree 5 exceeds denominator degree 3".
+        reason: String,
+        /// The family's naming rule.
+        rule: &'static str,
     },
     /// The name, or one part of a combination, is empty.
     Empty {
@@ -25,11 +38,12 @@ pub enum StructureError {
     SeveralGains {
         /// The whole name, lower-cased and trimmed.
         input: String,
-        /// The first part that carries a gain.
-        first: &'static str,
-        /// The second part that carries a gain.
-        second: &'static str,
-        /// Every elementary structure that carries its own gain, in catalog order.
+        /// The first part that carries a gain, by its name.
+        first: String,
+        /// The second part that carries a gain, by its name.
+        second: String,
+        /// Every elementary structure that carries its own gain, in catalog
+        /// order (a family by its pattern).
         with_gain: Vec<&'static str>,
         /// Every elementary structure that combines without a gain of its own.
         gain_free: Vec<&'static str>,
@@ -59,6 +73,13 @@ impl fmt::Display for StructureError {
                     "; available: {} (combine in series with '+', e.g. pid2+notch)",
                     available.join(", ")
                 )
+            }
+            StructureError::BadFamilyName { part, input, reason, rule } => {
+                if part == input {
+                    write!(f, "compensator structure '{part}': {reason}; {rule}")
+                } else {
+                    write!(f, "compensator structure '{part}' in '{input}': {reason}; {rule}")
+                }
             }
             StructureError::Empty { input } => {
                 write!(f, "empty compensator structure name in '{input}'; expected e.g. pid2 or pid2+notch")

@@ -5,9 +5,11 @@
 //! Each elementary structure is one type in its own file ([`Pid2`], [`Pid2Zeros`],
 //! [`Pid1`], [`Pid2Std`], [`Pi`], [`Pd2`], [`Notch`], [`Lowpass2`], and the lead
 //! family `lead`, `lag`, `leadlag`, `leadlag2`, each a [`ChainSpec`] of
-//! [`LeadLagChain`]); [`Series`] composes any of them; the catalog lists them
-//! for [`structure_from_name`] (`"pid2"`, `"pid2+notch"`, …) and
-//! [`available_structures`]. A parameter is a [`ParamSpec`] (name, symbol,
+//! [`LeadLagChain`]), and so is the family of general fixed-order controllers
+//! `tf<m>/<n>`, `tf<m>/<n>i` ([`FixedOrder`], one type for every order);
+//! [`Series`] composes any of them; the catalog lists them
+//! for [`structure_from_name`] (`"pid2"`, `"pid2+notch"`, `"tf3/3"`, …) and
+//! [`available_structures`] (a family once, by its pattern). A parameter is a [`ParamSpec`] (name, symbol,
 //! unit, bounds, starting value), the only source of parameter units in
 //! results; [`Scale`] places the bounds; [`PidGains`] is the PID form that
 //! warm starts map from.
@@ -40,6 +42,11 @@
 //!    lead and lag stages needs only a [`ChainSpec`].
 //! 2. In this file: `mod NAME;`, its type in the `pub use`, `NAME::ENTRY` in `CATALOG`.
 //!
+//! A family of structures named by a pattern (`tf<m>/<n>`) instead has its
+//! [`FamilyEntry`] rows (pattern, description, an example name) in `FAMILIES`
+//! and a parser that [`structure_from_name`] asks for names the catalog does
+//! not hold.
+//!
 //! Parsing, series combination, the gain rules, error messages, the result
 //! file and the exports then know it.
 
@@ -60,6 +67,7 @@ mod pid2_std;
 mod pid2z;
 mod scale;
 mod series;
+mod tf;
 
 pub use chain::{ChainSpec, LeadLagChain, LeadLagStage};
 pub use error::StructureError;
@@ -74,6 +82,7 @@ pub use pid2_std::Pid2Std;
 pub use pid2z::Pid2Zeros;
 pub use scale::Scale;
 pub use series::{Series, SHAPING_FREQUENCY_FACTORS};
+pub use tf::{FixedOrder, MAX_ORDER};
 
 use plant::{PlantError, Poly, TransferFunction};
 use std::fmt;
@@ -221,10 +230,65 @@ const CATALOG: &[CatalogEntry] = &[
     lowpass2::ENTRY,
 ];
 
+/// A family of elementary structures named by a pattern, e.g. `tf<m>/<n>`
+/// (`tf3/3`, `tf2/3`, …): one row of the catalog offered to users.
+#[derive(Clone, Copy)]
+pub struct FamilyEntry {
+    /// The names' pattern as shown to users, e.g. `"tf<m>/<n>"`.
+    pub pattern: &'static str,
+    /// One-line description with the formula.
+    pub description: &'static str,
+    /// A name of the family that builds, e.g. `"tf3/3"`.
+    pub example: &'static str,
+}
+
+/// Every family, in the order offered to users (after the [`CATALOG`]).
+const FAMILIES: &[FamilyEntry] = &tf::FAMILIES;
+
 /// Names and one-line descriptions of the elementary structures, in the order
-/// they are offered to users. Any of them can be combined in series with `+`.
+/// they are offered to users; a family appears once, by its pattern
+/// (`tf<m>/<n>`, `tf<m>/<n>i`: not a name that builds, see
+/// [`structure_examples`]). Any of them can be combined in series with `+`.
 pub fn available_structures() -> Vec<(&'static str, &'static str)> {
-    CATALOG.iter().map(|e| (e.name, e.description)).collect()
+    CATALOG
+        .iter()
+        .map(|e| (e.name, e.description))
+        .chain(FAMILIES.iter().map(|f| (f.pattern, f.description)))
+        .collect()
+}
+
+/// One name that builds per row of [`available_structures`], in the same
+/// order: an elementary structure's name, a family's example (`tf3/3` for
+/// `tf<m>/<n>`).
+pub fn structure_examples() -> Vec<&'static str> {
+    CATALOG.iter().map(|e| e.name).chain(FAMILIES.iter().map(|f| f.example)).collect()
+}
+
+/// The names and patterns of [`available_structures`].
+fn catalog_names() -> Vec<&'static str> {
+    available_structures().into_iter().map(|(n, _)| n).collect()
+}
+
+/// The elementary structure named `part` (lower-cased and trimmed), from the
+/// catalog or a family; `input` is the whole name, for the error.
+fn elementary(part: &str, input: &str, scale: &Scale) -> Result<Box<dyn Structure>, StructureError> {
+    if let Some(e) = CATALOG.iter().find(|e| e.name == part) {
+        return Ok((e.build)(scale));
+    }
+    match tf::from_name(part, scale) {
+        Some(Ok(s)) => Ok(Box::new(s)),
+        Some(Err(reason)) => Err(StructureError::BadFamilyName {
+            part: part.to_string(),
+            input: input.to_string(),
+            reason,
+            rule: tf::NAME_RULE,
+        }),
+        None => Err(StructureError::Unknown {
+            part: part.to_string(),
+            input: input.to_string(),
+            available: catalog_names(),
+        }),
+    }
 }
 
 /// The second-order filter `1/(s²/ωf² + 2ζ·s/ωf + 1)` as `ωf²/(s² + 2ζωf·s + ωf²)`:
@@ -240,49 +304,44 @@ pub(crate) fn s_poly() -> Poly {
 
 /// Build a structure from its name, with bounds placed by `scale`.
 ///
-/// `name` is an elementary name (see [`available_structures`]) or a series
+/// `name` is an elementary name (see [`available_structures`]; a family's
+/// name such as `tf3/3`, `tf2/3i`) or a series
 /// combination `"a+b+c"` (case and surrounding spaces ignored), whose transfer
 /// function is the product of the parts'. In a combination the loop gain is
 /// carried by one part (see [`LoopGain`]): by the part that carries its own
-/// gain (the PID family; at most one allowed) if there is one, otherwise by
+/// gain (the PID family, `tf<m>/<n>`; at most one allowed) if there is one, otherwise by
 /// the first part with an optional gain (the lead family); every other part
 /// with an optional gain is then gain-free (K = 1, unit DC gain). Parts without
 /// a gain (notch, lowpass2) combine freely.
 pub fn structure_from_name(name: &str, scale: &Scale) -> Result<Box<dyn Structure>, StructureError> {
     scale.validate()?;
     let input = name.trim().to_lowercase();
-    let mut entries: Vec<&CatalogEntry> = Vec::new();
+    let mut parts: Vec<Box<dyn Structure>> = Vec::new();
     for part in input.split('+').map(str::trim) {
         if part.is_empty() {
             return Err(StructureError::Empty { input: name.to_string() });
         }
-        match CATALOG.iter().find(|e| e.name == part) {
-            Some(e) => entries.push(e),
-            None => {
-                return Err(StructureError::Unknown {
-                    part: part.to_string(),
-                    input: input.clone(),
-                    available: CATALOG.iter().map(|e| e.name).collect(),
-                })
-            }
-        }
+        parts.push(elementary(part, &input, scale)?);
     }
-    let mut parts: Vec<(&CatalogEntry, Box<dyn Structure>)> =
-        entries.into_iter().map(|e| (e, (e.build)(scale))).collect();
     if parts.len() == 1 {
-        return Ok(parts.pop().map(|(_, s)| s).expect("one part"));
+        return Ok(parts.pop().expect("one part"));
     }
-    let carriers: Vec<&'static str> =
-        parts.iter().filter(|(_, s)| s.loop_gain() == LoopGain::Carries).map(|(e, _)| e.name).collect();
+    let carriers: Vec<String> =
+        parts.iter().filter(|s| s.loop_gain() == LoopGain::Carries).map(|s| s.name()).collect();
     if carriers.len() > 1 {
         let by_role = |role: fn(LoopGain) -> bool| -> Vec<&'static str> {
             let unit = Scale { w_ref_rad_s: 1.0, gain_ref: 1.0 };
-            CATALOG.iter().filter(|e| role((e.build)(&unit).loop_gain())).map(|e| e.name).collect()
+            catalog_names()
+                .into_iter()
+                .zip(structure_examples())
+                .filter(|(_, example)| structure_from_name(example, &unit).is_ok_and(|s| role(s.loop_gain())))
+                .map(|(name, _)| name)
+                .collect()
         };
         return Err(StructureError::SeveralGains {
             input,
-            first: carriers[0],
-            second: carriers[1],
+            first: carriers[0].clone(),
+            second: carriers[1].clone(),
             with_gain: by_role(|g| g == LoopGain::Carries),
             gain_free: by_role(|g| g != LoopGain::Carries),
         });
@@ -290,7 +349,7 @@ pub fn structure_from_name(name: &str, scale: &Scale) -> Result<Box<dyn Structur
     let mut gain_taken = !carriers.is_empty();
     let parts: Vec<Box<dyn Structure>> = parts
         .into_iter()
-        .map(|(_, s)| {
+        .map(|s| {
             if s.loop_gain() != LoopGain::Optional {
                 return s;
             }
@@ -378,10 +437,28 @@ mod tests {
     }
 
     fn all_names() -> Vec<String> {
-        let mut v: Vec<String> = available_structures().iter().map(|(n, _)| n.to_string()).collect();
+        let mut v: Vec<String> = structure_examples().iter().map(|n| n.to_string()).collect();
         v.extend(
-            ["pid2+notch", "pid2+notch+lowpass2", "pid1+lead", "leadlag+notch", "pi+lag+notch+notch"]
-                .map(String::from),
+            [
+                "pid2+notch",
+                "pid2+notch+lowpass2",
+                "pid1+lead",
+                "leadlag+notch",
+                "pi+lag+notch+notch",
+                "tf0/1",
+                "tf1/1i",
+                "tf1/2",
+                "tf2/2",
+                "tf2/2i",
+                "tf4/4",
+                "tf5/7i",
+                "tf8/8",
+                "tf8/8i",
+                "tf3/3+notch",
+                "notch+tf4/5i",
+                "lead+tf2/3",
+            ]
+            .map(String::from),
         );
         v
     }
@@ -445,6 +522,10 @@ mod tests {
             ("notch", false),
             ("lowpass2+notch", false),
             ("notch+pi", true),
+            ("tf3/3", false),
+            ("tf2/3i", true),
+            ("tf1/1i", true),
+            ("notch+tf2/2", false),
         ] {
             assert_eq!(build(name).has_integrator(), want, "{name}");
         }
@@ -455,6 +536,10 @@ mod tests {
         for e in CATALOG {
             assert_eq!((e.build)(&unit_scale()).name(), e.name);
         }
+        for f in FAMILIES {
+            assert_eq!(build(f.example).name(), f.example);
+        }
+        assert_eq!(structure_examples().len(), available_structures().len());
     }
 
     #[test]
@@ -462,8 +547,8 @@ mod tests {
         let e = structure_from_name("pid2z+pd2", &unit_scale()).unwrap_err().to_string();
         assert!(
             e.contains(
-                "combine at most one of pid2, pid1, pid2-std, pid2z, pi, pd2 with gain-free parts \
-                 (lead, lag, leadlag, leadlag2, notch, lowpass2)"
+                "combine at most one of pid2, pid1, pid2-std, pid2z, pi, pd2, tf<m>/<n>, tf<m>/<n>i \
+                 with gain-free parts (lead, lag, leadlag, leadlag2, notch, lowpass2)"
             ),
             "{e}"
         );
