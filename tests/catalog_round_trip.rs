@@ -1,4 +1,5 @@
-//! Issue 24, "done when": every catalog structure and every series `a+b` of
+//! Issue 24, "done when": every catalog structure (a family such as
+//! `tf<m>/<n>` by its example, `tf3/3`) and every series `a+b` of
 //! two catalog structures goes through the real `flexloop design` and then
 //! through every command that reads a result — `compare`, `report`, `export`
 //! in every `--format` (`c` with a sample time), `certify` and `sweep` — on
@@ -27,10 +28,10 @@
 //! The default run designs every structure and a covering set of pairs
 //! ([`covering_pairs`]: each structure first and second at least once) and
 //! checks every refused pair, ~10–20 s on 2 cores; the `#[ignore]`d test runs
-//! all 156 (about a minute on 2 cores).
+//! all 210 (about a minute on 2 cores).
 
 use crate::support::{flexloop, scratch, BIN};
-use design::structure::{available_structures, structure_from_name, LoopGain, Scale};
+use design::structure::{structure_examples, structure_from_name, LoopGain, Scale};
 use std::io::Read;
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
@@ -41,9 +42,10 @@ use std::time::{Duration, Instant};
 /// Relative agreement of coefficients read back (JSON prints every digit).
 const REL_TOL: f64 = 1e-12;
 
-/// The catalog's structure names, in catalog order.
+/// The catalog's structure names, in catalog order, a family (`tf<m>/<n>`)
+/// by its example (`tf3/3`).
 fn catalog() -> Vec<&'static str> {
-    available_structures().into_iter().map(|(n, _)| n).collect()
+    structure_examples()
 }
 
 /// Every ordered pair `a+b` of catalog names.
@@ -57,7 +59,7 @@ fn unit() -> Scale {
 }
 
 /// True for a series the design file reader refuses: two parts that both
-/// carry a loop gain (the PID family).
+/// carry a loop gain (the PID family, `tf<m>/<n>`).
 fn refused(name: &str) -> bool {
     let carriers = name
         .split('+')
@@ -70,7 +72,7 @@ fn refused(name: &str) -> bool {
 /// the first part of one and the second part of one: for each structure in
 /// catalog order, the first accepted `x+y` (y after x, cyclically) whose y
 /// is not yet a second part (else the first accepted one at all), then the
-/// same for second parts still missing. Twelve pairs today.
+/// same for second parts still missing. Sixteen pairs today.
 fn covering_pairs() -> Vec<String> {
     let c = catalog();
     let n = c.len();
@@ -391,7 +393,7 @@ fn run_cases(tag: &str, names: &[String]) {
             s.spawn(|| loop {
                 let i = next.fetch_add(1, Ordering::Relaxed);
                 let Some(name) = names.get(i) else { break };
-                let dir = root.join(name.replace('+', "_"));
+                let dir = root.join(name.replace(['+', '/'], "_"));
                 std::fs::create_dir_all(&dir).unwrap();
                 let t = Instant::now();
                 let r = if refused(name) { refusal(&dir, name) } else { round_trip(&dir, name, &formats) };
@@ -438,7 +440,7 @@ fn every_structure_and_a_covering_set_of_pairs_round_trip_through_every_command(
 }
 
 #[test]
-#[ignore = "exhaustive: 156 designs (12 structures, 144 series; 36 refused) × 11 commands, ~1 min on 2 cores: cargo test --test end_to_end catalog_round_trip -- --ignored"]
+#[ignore = "exhaustive: 210 designs (14 structures, 196 series; 64 refused) × 11 commands, ~1 min on 2 cores: cargo test --test end_to_end catalog_round_trip -- --ignored"]
 fn every_structure_and_every_series_of_two_round_trip_through_every_command() {
     let mut names: Vec<String> = catalog().into_iter().map(String::from).collect();
     names.extend(all_pairs());

@@ -117,8 +117,9 @@ pub struct DesignArgs {
     /// Design file (TOML, see designs/). Default: the paper's arm over k ∈ [10, 55] N·m/rad ×
     /// M ∈ [0.3, 1.2] kg with the robustness requirements (designs/paper-robust.toml).
     pub file: Option<PathBuf>,
-    /// Compensator structure, e.g. pid2z (default), pid2, pid2+notch (overrides the file); leadlag and
-    /// leadlag+notch have no integral action: they need requirements.zero_steady_state_error = false.
+    /// Compensator structure, e.g. pid2z (default), pid2, pid2+notch, tf3/3i (overrides the file);
+    /// leadlag, leadlag+notch and tf3/3 have no integral action: they need
+    /// requirements.zero_steady_state_error = false.
     #[arg(long)]
     pub structure: Option<String>,
     /// Random seed of the global search, 0 to 2⁶⁴ − 1 (overrides the file).
@@ -416,8 +417,11 @@ the file is still written and stderr names it in one line\n\
 \n\
 --structure overrides the file's compensator structure: an elementary\n\
 structure (pid2, pid1, pid2-std, pid2z, pi, pd2, lead, lag, leadlag, leadlag2,\n\
-notch, lowpass2) or a series of them joined by + (e.g. pid2z+notch). --seed\n\
-overrides the random seed of the global search.\n\
+notch, lowpass2, tf<m>/<n>, tf<m>/<n>i) or a series of them joined by + (e.g.\n\
+pid2z+notch). tf<m>/<n> is the general controller of numerator degree m and\n\
+denominator degree n (0 ≤ m ≤ n, 1 ≤ n ≤ 8; e.g. tf3/3, tf2/3): stable poles,\n\
+zeros in either half-plane, K = C(0); tf<m>/<n>i puts one of its n poles at\n\
+s = 0 (K = lim s·C(s)). --seed overrides the random seed of the global search.\n\
 \n\
 --progress: when stderr is not a terminal, one\n\
 \"flexloop: progress: [t s] stage\" line per stage there; on a terminal a\n\
@@ -609,8 +613,10 @@ mod tests {
         let design = cli.find_subcommand("design").expect("design subcommand");
         let long = design.get_long_about().expect("design long help").to_string();
         for (name, _) in design::structure::available_structures() {
+            // A family by its pattern, e.g. tf<m>/<n>.
+            let in_word = |c: char| c.is_alphanumeric() || "_-<>/".contains(c);
             assert!(
-                long.split(|c: char| !(c.is_alphanumeric() || c == '_' || c == '-')).any(|w| w == name),
+                long.split(|c: char| !in_word(c)).any(|w| w == name),
                 "design --help does not name the structure {name}"
             );
         }
