@@ -11,7 +11,8 @@
 //!   T is first chosen with `env(T) = settling band`: no band excursion
 //!   exists after T, so the settling time is exact. Beyond T the response can
 //!   exceed `|y_final|` by at most the band, so when the overshoot seen on
-//!   `[0, T]` is at least the band it is the supremum; otherwise T is extended
+//!   `[0, T]` (for `y_final = 0`, the peak `max |y|` seen) is at least the
+//!   band it is the supremum; otherwise T is extended
 //!   to `env(T) = max(overshoot seen, 1 % of the band)` (the modal path samples
 //!   on from T, the state-space path resamples), so peak and overshoot over
 //!   `[0, T] ∪ {∞}` are those over all t ≥ 0 to 1 % of the band. (A lightly

@@ -67,10 +67,12 @@ pub struct StepInfoOptions {
     /// optimizers, where a candidate settling after the cap is uninteresting
     /// and its long simulation is the dominant cost.
     pub max_horizon_s: Option<f64>,
-    /// Make peak and overshoot exact over all t ≥ 0 (default true). When
-    /// false, they are the maxima over the settling horizon only (they can be
-    /// low by at most the settling band) and the response is never resampled
-    /// for them: for optimizers that use only the settling time.
+    /// Make peak and overshoot exact over all t ≥ 0 (default true; for a
+    /// final value of 0 — a disturbance or impulse response — the peak
+    /// `max |y|`, over both signs). When false, they are the maxima over the
+    /// settling horizon only (they can be low by at most the settling band)
+    /// and the response is never resampled for them: for optimizers that use
+    /// only the settling time.
     pub exact_peak: bool,
     /// Settling band in output units, replacing `settling_band·|y_final|`
     /// (default: none). For responses whose final value is 0 — the link angle

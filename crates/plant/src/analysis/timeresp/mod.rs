@@ -203,6 +203,20 @@ impl Setup<'_> {
         (longer > horizon * (1.0 + 1e-9)).then_some(longer)
     }
 
+    /// How far the largest value of the response seen so far (the extrema
+    /// `ext`) lies beyond `|y_final|`, in output units, for
+    /// [`Setup::peak_horizon`]: the overshoot `max s·y − |y_final|` (s the
+    /// sign of `y_final`), or for `y_final = 0` the peak `max |y|` itself
+    /// (both signs: a disturbance or impulse response decaying to 0).
+    fn peak_excess(&self, ext: &[events::Extremum; 2]) -> f64 {
+        if self.yf == 0.0 {
+            events::supremum(ext, 1.0).value.max(events::supremum(ext, -1.0).value)
+        } else {
+            let sgn = if self.yf < 0.0 { -1.0 } else { 1.0 };
+            events::supremum(ext, sgn).value - self.yf.abs()
+        }
+    }
+
     /// The final value when the response converges to it (the peak and the
     /// undershoot are then suprema over t → ∞ as well).
     fn limit(&self) -> Option<f64> {

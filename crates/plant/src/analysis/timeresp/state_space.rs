@@ -21,7 +21,7 @@
 //! free); the peak is the zero of `ẏ` near the largest sample.
 
 use super::classification::on_axis;
-use super::events::{supremum, Sampled, Signal};
+use super::events::{Sampled, Signal};
 use super::horizon::{poles_cluster, required_intervals};
 use super::metrics::{metrics, StepInfo};
 use super::newton::{horner, horner_with_derivative, safeguarded_newton};
@@ -70,14 +70,12 @@ pub(super) fn step_info_state_space(
     };
     let mut traj = sample(horizon)?;
     let mut ext = traj.extrema(0, None, s.limit());
-    if s.opts.exact_peak && stable && yf.is_finite() && yf != 0.0 {
+    if s.opts.exact_peak && stable && yf.is_finite() {
         // Beyond the horizon |y − yf| ≤ envelope ≤ band: the maximum found so far
-        // is the supremum unless the overshoot seen is below the band. Then
-        // extend to where the envelope falls below that overshoot (at most to
-        // the 1 %-of-band tail of the module docs).
-        let sgn = if yf < 0.0 { -1.0 } else { 1.0 };
-        let best = supremum(&ext, sgn);
-        if let Some(longer) = s.peak_horizon(best.value - yf.abs(), horizon) {
+        // is the supremum unless the overshoot seen (for yf = 0 the peak |y|
+        // seen) is below the band. Then extend to where the envelope falls
+        // below it (at most to the 1 %-of-band tail of the module docs).
+        if let Some(longer) = s.peak_horizon(s.peak_excess(&ext), horizon) {
             // (Within the sampling budget only; beyond it the peak can be low by
             // less than the band.)
             if intervals(longer) <= STEPINFO_MAX_INTERVALS {

@@ -4,7 +4,7 @@
 //! (parent module docs, "Method", "Stiff systems", "Long horizons").
 
 use super::classification::{classify_poles, format_pole, on_axis, Regime};
-use super::events::{initial_direction, supremum, Sampled};
+use super::events::{initial_direction, Sampled};
 use super::horizon::{
     auto_horizon, close_poles, graded_grid, required_intervals, response_scale, step_amplitudes,
 };
@@ -331,12 +331,10 @@ fn step_info_modal(
         return Err(PlantError::Numerical { what: "time response overflowed".into() });
     }
     let mut ext = traj.extrema(0, None, s.limit());
-    if s.opts.exact_peak && s.stable && s.yf.is_finite() && s.yf != 0.0 {
+    if s.opts.exact_peak && s.stable && s.yf.is_finite() {
         // As in the state-space path, but the samples up to the first horizon
         // are kept and only the extension is scanned.
-        let sgn = if s.yf < 0.0 { -1.0 } else { 1.0 };
-        let best = supremum(&ext, sgn);
-        if let Some(longer) = s.peak_horizon(best.value - s.yf.abs(), horizon) {
+        if let Some(longer) = s.peak_horizon(s.peak_excess(&ext), horizon) {
             let floor = longer / MIN_INTERVALS as f64;
             let (more, extra) = graded_grid(horizon, longer, s.poles, s.amps, s.sig, floor);
             if needed + extra <= budget {

@@ -1,6 +1,7 @@
 use super::horizon::{graded_grid, Piece};
 use super::step_info::{step_info_by, Path};
 use super::*;
+use crate::model::poly::Poly;
 
 fn tf(num: &[f64], den: &[f64]) -> TransferFunction {
     TransferFunction::new(num, den).unwrap()
@@ -65,6 +66,36 @@ fn given_poles_give_the_same_step_info() {
     let opts = StepInfoOptions::default();
     assert_eq!(step_info_with_poles(&t, &opts, &poles).unwrap(), step_info_with(&t, &opts).unwrap());
     assert!(matches!(step_info_with_poles(&t, &opts, &poles[1..]), Err(PlantError::Invalid { .. })));
+}
+
+/// The exact peak of a response decaying to 0 (a disturbance or impulse
+/// response) whose largest value comes after the first horizon: y(t) =
+/// A·(e^{−10t} − e^{−10.02t}) + e^{−0.1t} − e^{−0.2t}, A = 50, i.e. the step
+/// response of H = s·(A·0.02·(s + 0.1)(s + 0.2) + 0.1·(s + 10)(s + 10.02)) /
+/// ((s + 10)(s + 10.02)(s + 0.1)(s + 0.2)). The nearly cancelling fast pair
+/// makes the band (2 % of the summed mode amplitudes, 2.04) larger than every
+/// value of y, so the first horizon (≈ 0.5 s) ends long before the peak of
+/// the slow pair: by hand, at t* = ln 2/0.1 = 6.9315 s, y(t*) = 1/4 (the fast
+/// pair is e^{−69} there). Both evaluation paths find it when exact_peak is
+/// set; without, the peak is that of the first horizon, low by less than the band.
+#[test]
+fn exact_peak_of_a_response_decaying_to_zero() {
+    let a = 50.0;
+    let fast = Poly::from_coeffs(vec![1.0, 20.02, 100.2]);
+    let slow = Poly::from_coeffs(vec![1.0, 0.3, 0.02]);
+    let n = slow.scale(0.02 * a).add(&fast.scale(0.1)).mul(&Poly::from_coeffs(vec![1.0, 0.0]));
+    let g = TransferFunction::from_polys(n, fast.mul(&slow)).unwrap();
+    assert_eq!(g.dc_gain(), 0.0);
+    let t_star = std::f64::consts::LN_2 / 0.1;
+    for path in [Path::Auto, Path::StateSpace] {
+        let i = step_info_by(&g, &StepInfoOptions::default(), path, None).unwrap();
+        let p = i.peak.unwrap();
+        assert!((p - 0.25).abs() <= 1e-9, "{path:?}: peak {p} (want 1/4)");
+        assert!((i.peak_time_s.unwrap() - t_star).abs() <= 1e-6, "{path:?}: {i:?}");
+        let quick = StepInfoOptions { exact_peak: false, ..Default::default() };
+        let q = step_info_by(&g, &quick, path, None).unwrap();
+        assert!(q.peak.unwrap() < 0.1 && q.horizon_s < t_star, "{path:?}: {q:?}");
+    }
 }
 
 #[test]
