@@ -344,6 +344,7 @@ fn objective_name(o: design::spec::Objective) -> &'static str {
         design::spec::Objective::SettlingTime => "reference settling time (2 %)",
         design::spec::Objective::Iae => "reference IAE",
         design::spec::Objective::DisturbanceIae => "load-disturbance IAE",
+        design::spec::Objective::DisturbanceSettling => "disturbance settling time",
     }
 }
 
@@ -352,6 +353,7 @@ fn objective_unit(o: design::spec::Objective) -> &'static str {
         design::spec::Objective::SettlingTime => "s",
         design::spec::Objective::Iae => "rad·s",
         design::spec::Objective::DisturbanceIae => "rad·s/(N·m)",
+        design::spec::Objective::DisturbanceSettling => "s",
     }
 }
 

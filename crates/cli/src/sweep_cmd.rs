@@ -6,7 +6,7 @@ use crate::layout::{Align, Kind, Table};
 use crate::render::num;
 use crate::{files, CliError};
 use design::model_set::{Param, PlantSpec};
-use design::spec::Requirements;
+use design::spec::{DisturbanceBand, DisturbanceSignal, Requirements};
 use design::sweep::{self, Interval, SweepReport, MAX_POINTS};
 
 /// The result's uncertainty box as (stiffness range, mass range), N·m/rad
@@ -173,7 +173,14 @@ fn requirements_line(q: &Requirements) -> String {
             None => format!("ζ ≥ {}", num(Some(v))),
         }),
         opt(q.max_disturbance_settling_s, &|v| {
-            format!("load-torque settling ({} %) ≤ {} s", num(Some(q.disturbance_band_pct)), num(Some(v)))
+            let band = match q.disturbance_band() {
+                DisturbanceBand::PercentOfPeak(p) => format!("{} %", num(Some(p))),
+                DisturbanceBand::Absolute(b) => format!("±{} rad", num(Some(b))),
+            };
+            format!("{} settling ({band}) ≤ {} s", disturbance_name(q.disturbance_signal), num(Some(v)))
+        }),
+        opt(q.max_disturbance_control, &|v| {
+            format!("peak |u| after a {} ≤ {} N·m", disturbance_name(q.disturbance_signal), num(Some(v)))
         }),
         opt(q.min_disk_margin_alpha, &|v| format!("disk margin α ≥ {}", num(Some(v)))),
         opt(q.max_cs_gain, &|v| {
@@ -189,6 +196,15 @@ fn requirements_line(q: &Requirements) -> String {
     ];
     v.extend(more.into_iter().flatten());
     v.join(", ")
+}
+
+/// The arm's disturbance, in words: "load-torque" (a step, as before) or
+/// "load-torque impulse".
+fn disturbance_name(s: DisturbanceSignal) -> &'static str {
+    match s {
+        DisturbanceSignal::Step => "load-torque",
+        DisturbanceSignal::Impulse => "load-torque impulse",
+    }
 }
 
 fn interval(i: &Interval) -> String {

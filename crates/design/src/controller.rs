@@ -19,12 +19,15 @@
 //!   = (Nd₀·Dc + Σᵢ Ncᵢ·Πᵢ'·Mᵢ)/χ` with the minors
 //!   `Mᵢ = (Nd₀·Nᵢ − N₀·Ndᵢ)/Dg`, polynomials for a member of a
 //!   state-space model (every 2×2 minor of its transfer matrix has only the
-//!   plant's poles); a remainder of the division beyond rounding is an error.
+//!   plant's poles); a remainder of the division beyond rounding is an error;
+//!   `u/d = −Σᵢ Cᵢ·Gdᵢ/(1 + L) = −(Σᵢ Ncᵢ·Ndᵢ·Πᵢ')/χ` (no reference:
+//!   `u = −Σᵢ Cᵢ·yᵢ` with `yᵢ = Gᵢ·u + Gdᵢ·d`).
 //!
 //! The one-degree-of-freedom loop of a single sensor is the case
 //! `C_r = C₀` with one channel ([`ReferencePath::Error`]: the controller
 //! acts on the error `r − y₀`): `L = C·G`, `y/r = L/(1 + L)`,
-//! `u/r = C/(1 + L)`, `y/d = Gd/(1 + L)`. Those are formed with exactly the
+//! `u/r = C/(1 + L)`, `y/d = Gd/(1 + L)`, `u/d = −C·Gd/(1 + L) = −Nc·Nd/χ`.
+//! Those are formed with exactly the
 //! operations they always were (the same coefficients, bit for bit); more
 //! channels and a separate reference path are the general formulas above.
 
@@ -63,6 +66,9 @@ pub struct ClosedLoopPaths {
     pub effort: TransferFunction,
     /// `y₀/d`, the controlled output's response to the disturbance.
     pub disturbance: TransferFunction,
+    /// `u/d`, the control input's response to the disturbance (no
+    /// reference): `−(Σᵢ Ncᵢ·Ndᵢ·Πᵢ')/χ`, one channel `−Nc·Nd/χ`.
+    pub disturbance_effort: TransferFunction,
 }
 
 impl Controller {
@@ -197,11 +203,14 @@ impl Controller {
         let chi = l.den().add(l.num());
         if let Some(c) = self.as_single() {
             // One channel, error feedback: exactly the formulas of the
-            // single loop (T from L, u/r = Nc·Dg/χ, y/d = Nd·Dc/χ).
+            // single loop (T from L, u/r = Nc·Dg/χ, y/d = Nd·Dc/χ,
+            // u/d = −Nc·Nd/χ).
             let reference = l.unity_feedback()?;
             let effort = TransferFunction::from_polys(c.num().mul(p.den()), chi.clone())?;
+            let disturbance_effort =
+                TransferFunction::from_polys(c.num().mul(&p.disturbance()[0]).scale(-1.0), chi.clone())?;
             let disturbance = TransferFunction::from_polys(p.disturbance()[0].mul(c.den()), chi)?;
-            return Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance });
+            return Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance, disturbance_effort });
         }
         let dc = self.feedback.iter().fold(Poly::from_coeffs(vec![1.0]), |d, c| d.mul(c.den()));
         let (ncr, dcr) = match &self.reference {
@@ -217,8 +226,10 @@ impl Controller {
             minors.push(divide_exactly(&m, p.den(), i)?);
         }
         let (sum, _) = self.weighted_sum(&minors);
+        let (to_u, _) = self.weighted_sum(p.disturbance());
+        let disturbance_effort = TransferFunction::from_polys(to_u.scale(-1.0), chi.clone())?;
         let disturbance = TransferFunction::from_polys(nd0.mul(&dc).add(&sum), chi)?;
-        Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance })
+        Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance, disturbance_effort })
     }
 }
 
@@ -284,6 +295,10 @@ mod tests {
         assert_eq!(cl.reference, l.unity_feedback().unwrap());
         let chi = l.den().add(l.num());
         assert_eq!(cl.effort, TransferFunction::from_polys(c.num().mul(g.den()), chi.clone()).unwrap());
+        assert_eq!(
+            cl.disturbance_effort,
+            TransferFunction::from_polys(c.num().mul(g.num()).scale(-1.0), chi.clone()).unwrap()
+        );
         assert_eq!(cl.disturbance, TransferFunction::from_polys(g.num().mul(c.den()), chi).unwrap());
         assert_eq!(k.as_single(), Some(&c));
     }
@@ -292,7 +307,7 @@ mod tests {
     /// the disturbance at the input (Ndᵢ = Nᵢ), position gain kp, velocity
     /// gain kv: L = (kp + kv·s)/(s(s+1)), χ = s² + (1+kv)s + kp; with
     /// C_r = kp: y₀/r = kp/χ, u/r = kp·s(s+1)/χ; the minors vanish, so
-    /// y₀/d = 1/χ.
+    /// y₀/d = 1/χ; u/d = −(kp·1 + kv·s)/χ.
     #[test]
     fn two_channels_give_the_hand_derived_paths() {
         let (kp, kv) = (4.0, 3.0);
@@ -311,6 +326,7 @@ mod tests {
         same(&cl.reference, &tf(&[kp], &chi), 1e-14);
         same(&cl.effort, &tf(&[kp, kp, 0.0], &chi), 1e-14);
         same(&cl.disturbance, &tf(&[1.0], &chi), 1e-14);
+        same(&cl.disturbance_effort, &tf(&[-kv, -kp], &chi), 1e-14);
         // Error feedback on the first channel: C_r = C₀ = kp, the same paths.
         let e = Controller::new(fb, ReferencePath::Error).unwrap();
         same(&e.closed_loop(&p).unwrap().reference, &tf(&[kp], &chi), 1e-14);
@@ -353,6 +369,8 @@ mod tests {
             let y0 = g0 * u + gd0;
             let got = cl.disturbance.eval(s);
             assert!((got - y0).norm() <= 1e-12 * y0.norm(), "at {s}: {got} vs {y0}");
+            let got_u = cl.disturbance_effort.eval(s);
+            assert!((got_u - u).norm() <= 1e-12 * u.norm(), "u at {s}: {got_u} vs {u}");
         }
         // A disturbance numerator that is not of the same model is refused.
         let bad = PlantMember::new(

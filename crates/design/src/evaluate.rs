@@ -11,6 +11,9 @@ use plant::Stability;
 use plant::{Complex64, PlantError, TransferFunction};
 use serde::Serialize;
 
+mod disturbance;
+pub use disturbance::disturbance_response;
+
 /// One requirement checked on one model.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Check {
@@ -117,12 +120,23 @@ pub struct ModelEvaluation {
     /// band (|p| < `damping_band_rad_s`; every pole without a band). None: no
     /// pole in the band.
     pub band_damping_ratio: Option<f64>,
-    /// Load-disturbance response (unit torque step at the plant input): its
-    /// peak |y|, rad per N·m.
+    /// Disturbance response (the requirements' `disturbance_signal`, by
+    /// default a unit torque step at the plant input): its peak |y|, output
+    /// units per unit of d (rad per N·m for the arm's load step, rad per
+    /// N·m·s for an impulse).
     pub disturbance_peak_rad: Option<f64>,
-    /// Load-disturbance settling time to the requirement's band (percent of
-    /// the peak), seconds (None: not computed or never settles).
+    /// Disturbance settling time to the requirement's band (percent of the
+    /// peak, or absolute), seconds (None: not computed or never settles).
     pub disturbance_settling_s: Option<f64>,
+    /// Upper bound on the disturbance settling time when a horizon cap or
+    /// the sampling budget withheld the exact time, seconds.
+    #[serde(skip)]
+    pub disturbance_settling_upper_bound_s: Option<f64>,
+    /// Peak |u(t)| of the controller output over every t ≥ 0 during the
+    /// disturbance response (`max_disturbance_control` only), in the
+    /// controller output's unit per unit of d (N·m per N·m of load step for
+    /// the arm).
+    pub disturbance_control_peak: Option<f64>,
     /// Load-disturbance IAE ∫|y| dt, rad·s per N·m (objective `disturbance_iae` only).
     pub disturbance_iae: Option<f64>,
     /// max |C(jω)| over the noise band, controller units (N·m/rad for the arm).
@@ -160,12 +174,18 @@ pub struct SampledSummary {
 }
 
 impl ModelEvaluation {
-    /// Objective value on this model (seconds, or rad·s for the IAEs), None when undefined.
+    /// Objective value on this model (seconds for the settling times, rad·s
+    /// for the IAEs), None when undefined. The disturbance settling time is
+    /// its upper bound when a horizon cap withheld it, None when it never
+    /// settles (then it scores worse than any that settles).
     pub fn objective(&self, o: Objective) -> Option<f64> {
         match o {
             Objective::SettlingTime => self.settling_time_s,
             Objective::Iae => self.iae,
             Objective::DisturbanceIae => self.disturbance_iae,
+            Objective::DisturbanceSettling => {
+                self.disturbance_settling_s.or(self.disturbance_settling_upper_bound_s)
+            }
         }
     }
 
@@ -221,8 +241,9 @@ pub fn evaluate_capped(
 pub struct PreparedPlant {
     /// The plant.
     pub tf: TransferFunction,
-    /// The plant as a family member (one measured signal, the disturbance
-    /// at its input).
+    /// The plant as a family member (from [`PreparedPlant::new`]: one
+    /// measured signal, the disturbance at its input; from
+    /// [`PreparedPlant::from_member`]: the member given).
     pub member: PlantMember,
     /// ZOH(G)·z⁻ᵈ in the w-plane (None without a sample-time requirement).
     sampled_w: Option<plant::sampled::wplane::WTf>,
@@ -238,6 +259,14 @@ impl PreparedPlant {
             None => None,
         };
         Ok(PreparedPlant { tf: g.clone(), member: PlantMember::input_disturbance(g), sampled_w })
+    }
+
+    /// Prepare the family member `member` for evaluations against `req`:
+    /// `tf` is its controlled output's plant ([`PlantMember::controlled`]),
+    /// the disturbance path the member's own.
+    pub fn from_member(member: PlantMember, req: &Requirements) -> Result<PreparedPlant, PlantError> {
+        let p = PreparedPlant::new(&member.controlled()?, req)?;
+        Ok(PreparedPlant { member, ..p })
     }
 }
 
@@ -364,6 +393,8 @@ impl ModelEvaluation {
             band_damping_ratio: None,
             disturbance_peak_rad: None,
             disturbance_settling_s: None,
+            disturbance_settling_upper_bound_s: None,
+            disturbance_control_peak: None,
             disturbance_iae: None,
             noise_gain: None,
             cs_peak: None,
@@ -565,8 +596,9 @@ fn sampled_checks(
 }
 
 /// Stage 4: the time responses — the reference step of T = L/(1+L)
-/// (settling time, overshoot, IAE), the load-disturbance step and the
-/// controller output — examined over at most `cap` seconds.
+/// (settling time, overshoot, IAE), the disturbance responses of y and u
+/// (the `disturbance` submodule) and the controller output — examined over
+/// at most `cap` seconds.
 fn time_response_checks(
     ev: &mut ModelEvaluation,
     lp: &Loop,
@@ -576,7 +608,7 @@ fn time_response_checks(
     cap: Option<f64>,
 ) -> Result<(), PlantError> {
     let paths = lp.k.closed_loop_of(lp.member, lp.l.clone())?;
-    let t = paths.reference;
+    let t = &paths.reference;
     let search = mode != Mode::Full;
     let opts = plant::StepInfoOptions {
         max_horizon_s: cap,
@@ -585,7 +617,7 @@ fn time_response_checks(
         ..Default::default()
     };
     // T's poles are the roots of D + N, found in stage 1.
-    let info = plant::step_info_with_poles(&t, &opts, &ev.closed_loop_poles)?;
+    let info = plant::step_info_with_poles(t, &opts, &ev.closed_loop_poles)?;
     ev.rise_time_s = info.rise_time_s;
     ev.settling_time_s = info.settling_time_s;
     if info.settling_time_s.is_none() && info.settles {
@@ -611,11 +643,9 @@ fn time_response_checks(
         ));
     }
     if objective == Objective::Iae {
-        ev.iae = Some(iae(&t, 1.0)?);
+        ev.iae = Some(iae(t, 1.0)?);
     }
-    if req.max_disturbance_settling_s.is_some() || objective == Objective::DisturbanceIae {
-        disturbance_checks(ev, &paths.disturbance, req, objective, !search, cap)?;
-    }
+    disturbance::disturbance_checks(ev, &paths, req, objective, !search, cap)?;
     if let Some(umax) = req.max_torque_nm {
         // u/r: for one channel numerator Nc·Dg, denominator Dc·Dg + Nc·Ng.
         let ui = plant::step_info(&paths.effort)?;
@@ -631,46 +661,6 @@ fn time_response_checks(
     Ok(())
 }
 
-/// The load-disturbance response y/d = Ng·Dc / (Dc·Dg + Nc·Ng) (the same
-/// closed-loop poles): its IAE for that objective, and its settling to the
-/// requirement's band, over at most `cap` seconds (the peak exact when `exact_peak`).
-fn disturbance_checks(
-    ev: &mut ModelEvaluation,
-    gd: &TransferFunction,
-    req: &Requirements,
-    objective: Objective,
-    exact_peak: bool,
-    cap: Option<f64>,
-) -> Result<(), PlantError> {
-    if objective == Objective::DisturbanceIae {
-        ev.disturbance_iae = Some(iae(gd, 0.0)?);
-    }
-    let Some(tmax) = req.max_disturbance_settling_s else { return Ok(()) };
-    let (peak, settle, bound) =
-        disturbance_settling(gd, &ev.closed_loop_poles, req.disturbance_band_pct, cap, exact_peak)?;
-    ev.disturbance_peak_rad = peak;
-    ev.disturbance_settling_s = settle;
-    let v = settle.or(bound);
-    let mut ck = check(
-        "max_disturbance_settling_s",
-        format!(
-            "≤ {} s to {} % of the peak after a load-torque step",
-            fmt_input(tmax),
-            fmt_input(req.disturbance_band_pct)
-        ),
-        settle,
-        v.map_or(1.0, |v| (v - tmax) / tmax),
-    );
-    if settle.is_none() {
-        ck.note = Some(match bound {
-            Some(b) => format!("settles after the {b:.3} s examined"),
-            None => "never settles".into(),
-        });
-    }
-    ev.checks.push(ck);
-    Ok(())
-}
-
 /// Integrated absolute error ∫|r − y(t)| dt of the unit step of `t` about
 /// the level `r` (1 for a reference step, 0 for a disturbance): trapezoid
 /// rule on the exact samples of the continuous response over the automatic horizon.
@@ -682,41 +672,6 @@ fn iae(t: &TransferFunction, r: f64) -> Result<f64, PlantError> {
         s += 0.5 * dt * ((r - resp.output[i]).abs() + (r - resp.output[i - 1]).abs());
     }
     Ok(s)
-}
-
-/// Load-disturbance settling: (peak |y|, settling time in seconds, upper
-/// bound on it in seconds when a horizon cap withheld the exact time).
-type DisturbanceSettling = (Option<f64>, Option<f64>, Option<f64>);
-
-/// Settling of the load-disturbance response `gd` (poles `poles`): its peak
-/// |y| (first pass; exact over all t when `exact_peak`, else over the first
-/// settling horizon, which for a disturbance response — peaking early,
-/// decaying to 0 — is the same to within that pass's band), then the first time after which
-/// |y − y(∞)| ≤ `band_pct` % of that peak for good (second pass, with the
-/// band in output units). Returns (peak, settling time, upper bound when the
-/// `cap` on the horizon withheld the exact time).
-fn disturbance_settling(
-    gd: &TransferFunction,
-    poles: &[Complex64],
-    band_pct: f64,
-    cap: Option<f64>,
-    exact_peak: bool,
-) -> Result<DisturbanceSettling, PlantError> {
-    let first = plant::StepInfoOptions { max_horizon_s: cap, exact_peak, ..Default::default() };
-    let i1 = plant::step_info_with_poles(gd, &first, poles)?;
-    let Some(peak) = i1.peak.filter(|p| *p > 0.0 && p.is_finite()) else {
-        let bound = if i1.settles { Some(i1.horizon_s) } else { None };
-        return Ok((None, None, bound));
-    };
-    let second = plant::StepInfoOptions {
-        max_horizon_s: cap,
-        exact_peak: false,
-        absolute_band: Some(band_pct / 100.0 * peak),
-        ..Default::default()
-    };
-    let i2 = plant::step_info_with_poles(gd, &second, poles)?;
-    let bound = if i2.settling_time_s.is_none() && i2.settles { Some(i2.horizon_s) } else { None };
-    Ok((Some(peak), i2.settling_time_s, bound))
 }
 
 /// `C·S = Nc·Dg / (Dc·Dg + Nc·Ng)`: controller output per unit of sensor

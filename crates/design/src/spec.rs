@@ -9,6 +9,7 @@
 //! nonlinear arm; each is defined on its field.
 
 use crate::error::InputError;
+use plant::fmt_input;
 use plant::FlexibleJoint;
 use serde::{Deserialize, Serialize};
 
@@ -57,13 +58,35 @@ pub struct Requirements {
     /// cannot be damped by link-angle feedback while GM ≥ 20 dB holds, so the
     /// arm's default bounds the poles below 20 rad/s (the pendulum mode).
     pub damping_band_rad_s: Option<f64>,
-    /// Load-disturbance settling, seconds: after a unit step of torque at the
-    /// plant input, the link angle `y = G/(1 + C·G)` must stay within
-    /// `disturbance_band_pct` % of its peak |y| of its final value from this
-    /// time on.
+    /// Disturbance settling, seconds: after a unit `disturbance_signal` of
+    /// the plant's disturbance d (for the arm a load torque at the plant
+    /// input, `y/d = G/(1 + C·G)`; in general the path
+    /// [`crate::controller::ClosedLoopPaths::disturbance`]), the controlled
+    /// output y must stay within the band ([`Requirements::disturbance_band`])
+    /// around its final value y(∞) from this time on: the settling time is
+    /// the smallest T with |y(t) − y(∞)| ≤ band for every t ≥ T (0 when y
+    /// never leaves the band).
     pub max_disturbance_settling_s: Option<f64>,
-    /// Band of `max_disturbance_settling_s`, percent of the peak |y| (default 1).
-    pub disturbance_band_pct: f64,
+    /// The disturbance that `max_disturbance_settling_s`,
+    /// `max_disturbance_control` and the objective `disturbance_settling`
+    /// apply to (default a unit step).
+    pub disturbance_signal: DisturbanceSignal,
+    /// Band of the disturbance settling, percent of the response's peak
+    /// max |y(t)| over t ≥ 0, in (0, 100) (default 1 when neither band is
+    /// given). Not together with `disturbance_band_abs`.
+    pub disturbance_band_pct: Option<f64>,
+    /// Band of the disturbance settling in the controlled output's unit
+    /// (rad for the arm's link angle, m for a position), > 0: |y(t) − y(∞)|
+    /// ≤ this for every later t. Replaces the percentage of the peak; not
+    /// together with `disturbance_band_pct`.
+    pub disturbance_band_abs: Option<f64>,
+    /// Maximum control effort during the disturbance response, in the unit
+    /// of the controller output (N·m of motor torque for the arm, N for a
+    /// force): the peak |u(t)| over every t ≥ 0 after a unit
+    /// `disturbance_signal` of d, with no reference (u = −C·y for one
+    /// channel, `u/d = −Nc·Nd/(Dc·Dg + Nc·Ng)`;
+    /// [`crate::controller::ClosedLoopPaths::disturbance_effort`]).
+    pub max_disturbance_control: Option<f64>,
     /// Minimum balanced disk margin α = 1/‖S − 1/2‖∞ (Seiler, Packard &
     /// Gahinet 2020); α = 0.7 is ±6.3 dB and ±38.6° simultaneously.
     pub min_disk_margin_alpha: Option<f64>,
@@ -139,7 +162,10 @@ impl Default for Requirements {
             min_damping_ratio: None,
             damping_band_rad_s: None,
             max_disturbance_settling_s: None,
-            disturbance_band_pct: 1.0,
+            disturbance_signal: DisturbanceSignal::Step,
+            disturbance_band_pct: None,
+            disturbance_band_abs: None,
+            max_disturbance_control: None,
             min_disk_margin_alpha: None,
             max_cs_gain: None,
             cs_band_from_rad_s: None,
@@ -236,16 +262,24 @@ impl Requirements {
             return Err(InputError::field(field("damping_band_rad_s"), "needs min_damping_ratio"));
         }
         pos("max_disturbance_settling_s", self.max_disturbance_settling_s)?;
-        if !(self.disturbance_band_pct.is_finite()
-            && self.disturbance_band_pct > 0.0
-            && self.disturbance_band_pct < 100.0)
-        {
-            return Err(InputError::invalid(
-                field("disturbance_band_pct"),
-                self.disturbance_band_pct,
-                "must be in (0, 100)",
+        if let Some(p) = self.disturbance_band_pct {
+            if !(p.is_finite() && p > 0.0 && p < 100.0) {
+                return Err(InputError::invalid(field("disturbance_band_pct"), p, "must be in (0, 100)"));
+            }
+        }
+        pos("disturbance_band_abs", self.disturbance_band_abs)?;
+        if let (Some(p), Some(a)) = (self.disturbance_band_pct, self.disturbance_band_abs) {
+            return Err(InputError::field(
+                field("disturbance_band_abs"),
+                format!(
+                    "value {} given together with requirements.disturbance_band_pct = {}: give one band \
+                     (the absolute band replaces the percentage of the peak)",
+                    fmt_input(a),
+                    fmt_input(p)
+                ),
             ));
         }
+        pos("max_disturbance_control", self.max_disturbance_control)?;
         if let Some(a) = self.min_disk_margin_alpha {
             if !(a.is_finite() && a > 0.0 && a < 2.0) {
                 return Err(InputError::invalid(field("min_disk_margin_alpha"), a, "must be in (0, 2)"));
@@ -279,6 +313,58 @@ impl Requirements {
             n.validate()?;
         }
         Ok(())
+    }
+}
+
+/// The disturbance of the disturbance requirements
+/// ([`Requirements::disturbance_signal`]), applied at t = 0 to the loop at
+/// rest with no reference.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum DisturbanceSignal {
+    /// A unit step, d(t) = 1 for t ≥ 0 (1 N·m of load torque for the arm):
+    /// y(t) is the step response of y/d, whose final value is (y/d)(0) (0
+    /// under integral action).
+    #[default]
+    Step,
+    /// A unit impulse, d(t) = δ(t) (a kick of 1 N·m·s for the arm): y(t) is
+    /// the impulse response of y/d for t > 0, i.e. the step response of
+    /// s·(y/d), whose final value is 0 for a stable loop. Needs a strictly
+    /// proper y/d (and u/d for `max_disturbance_control`); otherwise the
+    /// impulse passes to the output through the feedthrough and the
+    /// evaluation is refused, naming `requirements.disturbance_signal`.
+    Impulse,
+}
+
+impl DisturbanceSignal {
+    /// "step" or "impulse", as in the design file.
+    pub fn name(self) -> &'static str {
+        match self {
+            DisturbanceSignal::Step => "step",
+            DisturbanceSignal::Impulse => "impulse",
+        }
+    }
+}
+
+/// The settling band of the disturbance response
+/// ([`Requirements::disturbance_band`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DisturbanceBand {
+    /// A percentage of the response's peak max |y(t)| over t ≥ 0.
+    PercentOfPeak(f64),
+    /// An absolute band in the controlled output's unit.
+    Absolute(f64),
+}
+
+impl Requirements {
+    /// The settling band of the disturbance response: `disturbance_band_abs`
+    /// when given, else `disturbance_band_pct` % of the peak (1 % when
+    /// neither is given; [`Requirements::validate`] refuses both).
+    pub fn disturbance_band(&self) -> DisturbanceBand {
+        match self.disturbance_band_abs {
+            Some(a) => DisturbanceBand::Absolute(a),
+            None => DisturbanceBand::PercentOfPeak(self.disturbance_band_pct.unwrap_or(1.0)),
+        }
     }
 }
 
@@ -361,6 +447,12 @@ pub enum Objective {
     Iae,
     /// Worst-case load-disturbance IAE ∫|y(t)| dt of the link angle after a
     /// unit torque step at the plant input, rad·s/(N·m) (Åström & Hägglund,
-    /// Advanced PID Control, 2006, §4.2).
+    /// Advanced PID Control, 2006, §4.2). Always the step, whatever
+    /// `disturbance_signal` says.
     DisturbanceIae,
+    /// Worst-case disturbance settling time, seconds: that of
+    /// `max_disturbance_settling_s` (the requirements' `disturbance_signal`
+    /// and band), computed whether or not that bound is given. A response
+    /// that never settles has no value and scores worse than any that does.
+    DisturbanceSettling,
 }

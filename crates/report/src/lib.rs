@@ -155,9 +155,14 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     if let Some(f) = robustness::heat_maps(result, &c)? {
         figs.push(f);
     }
-    if result.uncertainty_box.is_some() || result.requirements.max_disturbance_settling_s.is_some() {
-        let h = (3.0 * result.requirements.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
-        figs.push(robustness::disturbance(&c, &loops, &figures::worst_last(&comparison, &loops), h)?);
+    let q = &result.requirements;
+    if result.uncertainty_box.is_some()
+        || q.max_disturbance_settling_s.is_some()
+        || q.max_disturbance_control.is_some()
+    {
+        let h = (3.0 * q.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
+        let order = figures::worst_last(&comparison, &loops);
+        figs.push(robustness::disturbance(&c, &loops, &order, h, q.disturbance_signal)?);
     }
     let mut files = Vec::new();
     let mut rendered = Vec::new();

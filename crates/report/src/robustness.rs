@@ -12,6 +12,7 @@ use crate::figures::ModelLoops;
 use design::evaluate::{acceptance, ModelEvaluation};
 use design::model_set::{Param, ParamPoint};
 use design::result_file::ResultFile;
+use design::spec::{DisturbanceBand, DisturbanceSignal};
 use plant::TransferFunction;
 use rayon::prelude::*;
 
@@ -170,11 +171,18 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
             "Every requirement recomputed on a {HEAT_GRID} × {HEAT_GRID} grid over the box ({} × {}): the \
              smallest normalized distance of any requirement to its bound (negative where one fails, red \
              crosses), the closed-loop reference 2 % settling time and the settling time of the link angle \
-             after a load-torque step (to {} % of its peak). Darker is worse (the colour bar beside each map gives \
+             {} ({}). Darker is worse (the colour bar beside each map gives \
              the values); the worst cell is circled; dark grey: a cell whose value could not be computed.",
             label(dx.param),
             label(dy.param),
-            crate::table::fmt_sig(req.disturbance_band_pct, 3)
+            match req.disturbance_signal {
+                DisturbanceSignal::Step => "after a load-torque step",
+                DisturbanceSignal::Impulse => "after a unit load-torque impulse",
+            },
+            match req.disturbance_band() {
+                DisturbanceBand::PercentOfPeak(p) => format!("to {} % of its peak", crate::table::fmt_sig(p, 3)),
+                DisturbanceBand::Absolute(b) => format!("to ±{} rad", crate::table::fmt_sig(b, 3)),
+            }
         ),
         width: 1800,
         height: 560,
@@ -184,8 +192,9 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
     }))
 }
 
-/// The load-disturbance response y = G/(1 + C·G) to a unit torque step, for
-/// the models shown, over `horizon_s` (long enough to see the ringing),
+/// The load-disturbance response y = G/(1 + C·G) to a unit torque step (or
+/// impulse, `signal`), for the models shown, over `horizon_s` (long enough
+/// to see the ringing),
 /// drawn in the order `order` of positions in `loops`
 /// ([`crate::figures::worst_last`]: the least robust last, on top; the
 /// positions it misses first), each with its own dash pattern.
@@ -194,6 +203,7 @@ pub fn disturbance(
     loops: &[ModelLoops],
     order: &[usize],
     horizon_s: f64,
+    signal: DisturbanceSignal,
 ) -> Result<Figure, ReportError> {
     let mut items = Vec::new();
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
@@ -201,6 +211,7 @@ pub fn disturbance(
     seq.extend(order.iter().cloned().filter(|&i| i < loops.len()));
     for (rank, m) in seq.into_iter().map(|i| &loops[i]).enumerate() {
         let gd = TransferFunction::from_polys(m.g.num().mul(c.den()), m.l.den().add(m.l.num()))?;
+        let gd = design::evaluate::disturbance_response(&gd, signal, "y/d")?;
         let r = crate::compare::bounded_step_response(&gd, horizon_s, 3000)?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
         for &(_, y) in &pts {
@@ -218,11 +229,23 @@ pub fn disturbance(
         });
     }
     let pad = 0.05 * (hi - lo).max(1e-9);
+    let (title, what, per) = match signal {
+        DisturbanceSignal::Step => (
+            "Load-torque disturbance: link angle after a 1 N·m step at the motor",
+            "a unit step of torque",
+            "N·m",
+        ),
+        DisturbanceSignal::Impulse => (
+            "Load-torque disturbance: link angle after a 1 N·m·s impulse at the motor",
+            "a unit impulse of torque",
+            "N·m·s",
+        ),
+    };
     Ok(Figure {
         name: "disturbance".into(),
-        title: "Load-torque disturbance: link angle after a 1 N·m step at the motor".into(),
+        title: title.into(),
         caption: format!(
-            "The link angle y = G/(1 + C·G) after a unit step of torque at the plant input, linear model, \
+            "The link angle y = G/(1 + C·G) after {what} at the plant input, linear model, \
              over {} s: how far a load pushes the arm and how long it rings. Drawn from the most to the least \
              robust model (balanced disk margin α of the loop; the least robust last, on top, and last in the \
              legend), the first solid and each later one with its own dash pattern, so that responses that \
@@ -234,9 +257,9 @@ pub fn disturbance(
         rows: 1,
         cols: 1,
         panels: vec![Panel {
-            title: "link angle per N·m of load torque".into(),
+            title: format!("link angle per {per} of load torque"),
             x: Axis::linear("time t (s)", 0.0, horizon_s),
-            y: Axis::linear("link angle qa (rad per N·m)", lo - pad, hi + pad),
+            y: Axis::linear(&format!("link angle qa (rad per {per})"), lo - pad, hi + pad),
             items,
             legend: Some(LegendAt::Right),
         }],
