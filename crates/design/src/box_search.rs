@@ -19,7 +19,7 @@
 //! box where it applies; the result says which method stands behind
 //! "certified".
 
-use crate::evaluate::{acceptance, ModelEvaluation};
+use crate::evaluate::{acceptance_member, ModelEvaluation};
 use crate::model_set::{ParamPoint, UncertaintyBox};
 use crate::spec::{Objective, Requirements};
 use plant::{PlantError, TransferFunction};
@@ -233,7 +233,7 @@ fn eval_at(
     objective: Objective,
 ) -> Option<ModelEvaluation> {
     let m = bx.model_at(pt).ok()?;
-    acceptance(c, &m.tf, req, objective).ok()
+    acceptance_member(c, &m.member, req, objective).ok()
 }
 
 /// Compass search maximizing `score` over the continuous coordinates, from a
