@@ -28,6 +28,7 @@ mod hardening_stress;
 mod horizontal_arm;
 mod paper;
 mod parameter_units;
+mod parametric_plants;
 mod readme;
 mod reference_crosscheck;
 mod reliability_cli;

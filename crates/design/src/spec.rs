@@ -190,6 +190,7 @@ impl Requirements {
             min_damping_ratio: Some(0.15),
             damping_band_rad_s: Some(20.0),
             max_disturbance_settling_s: Some(8.0),
+            disturbance_band_pct: Some(1.0),
             max_ms: Some(1.7),
             min_disk_margin_alpha: Some(0.7),
             max_noise_gain: Some(0.1),

@@ -185,7 +185,8 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
                 DisturbanceSignal::Impulse => "after a unit load-torque impulse",
             },
             match req.disturbance_band() {
-                DisturbanceBand::PercentOfPeak(p) => format!("to {} % of its peak", crate::table::fmt_sig(p, 3)),
+                DisturbanceBand::PercentOfPeak(p) =>
+                    format!("to {} % of its peak", crate::table::fmt_sig(p, 3)),
                 DisturbanceBand::Absolute(b) => format!("to ±{} rad", crate::table::fmt_sig(b, 3)),
             }
         ),
