@@ -219,3 +219,40 @@ fn an_unstabilizable_structure_is_reported_with_the_best_decay_reached() {
     let last = String::from_utf8_lossy(&o.stderr);
     assert!(last.lines().last().unwrap().contains("closed_loop_stable"), "{last}");
 }
+
+/// `search.restarts`: a design that fails its requirements restarts the
+/// whole search from the next seeds, as many times as allowed, and says so
+/// in its progress and result; one that meets them never restarts.
+#[test]
+fn a_failing_design_restarts_as_often_as_allowed_and_a_passing_one_never() {
+    let dir = scratch("parametric_restarts");
+    let text = |settling: &str| {
+        format!(
+            "[plant]\ntype = \"transfer_function\"\nnum = [\"k\"]\nden = [1, 1, 0]\n[plant.parameters]\nk = 1.0\n\
+             [models]\nk = {{ from = 0.5, to = 2.0 }}\n[requirements]\ngain_margin_db = 6.0\n\
+             phase_margin_deg = 30.0\nzero_steady_state_error = false\n{settling}\n[design]\n\
+             structure = \"pd2\"\n[design.search]\nparticles = 12\niterations = 10\nrestarts = 2\n"
+        )
+    };
+    for (settling, code, restarts) in [("max_settling_time_s = 0.001", 3, 2), ("", 0, 0)] {
+        let f = dir.join("r.toml");
+        std::fs::write(&f, text(settling)).unwrap();
+        let out = dir.join("r.json");
+        let o = flexloop(&[
+            "design",
+            f.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--force",
+            "--progress",
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(code), "{settling}: {err}");
+        let r: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        assert_eq!(r["optimizer"]["restarts"].as_u64().unwrap_or(0), restarts, "{settling}");
+        for i in 1..=2 {
+            let line = format!("restart {i} of 2");
+            assert_eq!(err.contains(&line), i <= restarts, "{settling}: `{line}` in {err}");
+        }
+    }
+}

@@ -59,6 +59,16 @@ pub struct SearchSettings {
     pub hops: usize,
     /// Standard deviation of a hop in unit-box coordinates.
     pub hop_size: f64,
+    /// Restarts of the whole search (global, local and box stages) from the
+    /// seeds `seed + 1`, `seed + 2`, … while the best design still fails a
+    /// requirement on its scenarios, each on every scenario found so far
+    /// (0: none; a design that meets its requirements never restarts).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub restarts: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 impl Default for SearchSettings {
@@ -75,6 +85,7 @@ impl Default for SearchSettings {
             restart_best: 5,
             hops: 4,
             hop_size: 0.06,
+            restarts: 0,
         }
     }
 }
@@ -93,6 +104,7 @@ pub const SEARCH_BOUNDS: &[(&str, f64, f64)] = &[
     ("local_restarts", 0.0, 1_000.0),
     ("restart_best", 0.0, 1_000.0),
     ("hops", 0.0, 10_000.0),
+    ("restarts", 0.0, 100.0),
 ];
 
 /// Upper bound of `particles × iterations` (particle evaluations of the
@@ -115,6 +127,7 @@ impl SearchSettings {
             self.local_restarts,
             self.restart_best,
             self.hops,
+            self.restarts,
         ];
         for (&(name, lo, hi), &v) in SEARCH_BOUNDS.iter().zip(values.iter()) {
             let x = v as f64;

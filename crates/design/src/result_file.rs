@@ -422,6 +422,14 @@ pub struct OptimizerStats {
     /// scenario unstable ([`crate::optimize::stabilize`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub stabilization: Option<crate::optimize::Stabilization>,
+    /// Restarts of the whole search that ran (`search.restarts`; omitted
+    /// when none).
+    #[serde(skip_serializing_if = "is_zero", default)]
+    pub restarts: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Result of the convex path, when it ran.
