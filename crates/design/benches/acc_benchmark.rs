@@ -13,22 +13,11 @@
 use design::config::DesignFile;
 use std::time::Instant;
 
+#[path = "common/seeds_args.rs"]
+mod seeds_args;
+
 fn main() {
-    let argv: Vec<String> = std::env::args().skip(1).collect();
-    let mut extra_seeds = 0u64;
-    let mut structures = Vec::new();
-    let mut i = 0;
-    while i < argv.len() {
-        match argv[i].as_str() {
-            "--seeds" => {
-                extra_seeds = argv.get(i + 1).and_then(|s| s.parse().ok()).unwrap_or(0);
-                i += 1;
-            }
-            a if a.starts_with('-') => {}
-            a => structures.push(a.to_string()),
-        }
-        i += 1;
-    }
+    let (extra_seeds, mut structures) = seeds_args::parse(0);
     if structures.is_empty() {
         structures = vec!["tf4/4".into(), "tf3/3".into()];
     }

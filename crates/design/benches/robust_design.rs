@@ -14,22 +14,11 @@ use design::config::DesignFile;
 use design::structure::{structure_from_name, Scale};
 use std::time::Instant;
 
+#[path = "common/seeds_args.rs"]
+mod seeds_args;
+
 fn main() {
-    let argv: Vec<String> = std::env::args().skip(1).collect();
-    let mut seeds = 1u64;
-    let mut structures = Vec::new();
-    let mut i = 0;
-    while i < argv.len() {
-        match argv[i].as_str() {
-            "--seeds" => {
-                seeds = argv.get(i + 1).and_then(|s| s.parse().ok()).unwrap_or(1);
-                i += 1;
-            }
-            a if a.starts_with('-') => {}
-            a => structures.push(a.to_string()),
-        }
-        i += 1;
-    }
+    let (seeds, mut structures) = seeds_args::parse(1);
     if structures.is_empty() {
         structures = ["pid2z", "pid2", "pid2+lead", "pid2z+notch", "leadlag+notch"]
             .iter()

@@ -353,15 +353,7 @@ impl ModelSetSpec {
             PlantSpec::FlexibleJoint(base) => {
                 base.validate()?;
                 let points = scenario_points(&self.params(nominal)?);
-                if points.len() > MAX_MODELS {
-                    return Err(PlantError::Invalid {
-                        field: "models".into(),
-                        message: format!(
-                            "the model set has {} models; at most {MAX_MODELS} are accepted (use intervals for a continuous range)",
-                            points.len()
-                        ),
-                    });
-                }
+                at_most_max_models(points.len())?;
                 let only_k = points.iter().all(|p| p.values.len() == 1 && p.values[0].0 == Param::K);
                 let bx = UncertaintyBox { base: BoxPlant::Arm(base.clone()), dims: vec![], lists: vec![] };
                 for pt in &points {
@@ -378,15 +370,7 @@ impl ModelSetSpec {
             PlantSpec::Parametric(spec) => {
                 let pp = self.parametric_plant(spec)?;
                 let points = scenario_points(&self.params(nominal)?);
-                if points.len() > MAX_MODELS {
-                    return Err(PlantError::Invalid {
-                        field: "models".into(),
-                        message: format!(
-                            "the model set has {} models; at most {MAX_MODELS} are accepted (use intervals for a continuous range)",
-                            points.len()
-                        ),
-                    });
-                }
+                at_most_max_models(points.len())?;
                 let bx =
                     UncertaintyBox { base: BoxPlant::Parametric(Arc::new(pp)), dims: vec![], lists: vec![] };
                 for pt in &points {
@@ -416,6 +400,19 @@ impl ModelSetSpec {
         }
         Ok(out)
     }
+}
+
+/// A model set of `n` models is refused above [`MAX_MODELS`].
+fn at_most_max_models(n: usize) -> Result<(), PlantError> {
+    if n > MAX_MODELS {
+        return Err(PlantError::Invalid {
+            field: "models".into(),
+            message: format!(
+                "the model set has {n} models; at most {MAX_MODELS} are accepted (use intervals for a continuous range)"
+            ),
+        });
+    }
+    Ok(())
 }
 
 /// The design scenarios of the varied parameters: the corners of the
