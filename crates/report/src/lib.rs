@@ -163,7 +163,8 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     {
         let h = (3.0 * q.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
         let order = figures::worst_last(&comparison, &loops);
-        figs.push(robustness::disturbance(&c, &loops, &order, h, q.disturbance_signal)?);
+        let arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
+        figs.push(robustness::disturbance(&c, &loops, &order, h, q, arm)?);
     }
     let mut files = Vec::new();
     let mut rendered = Vec::new();

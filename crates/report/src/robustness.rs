@@ -209,8 +209,10 @@ pub fn disturbance(
     loops: &[ModelLoops],
     order: &[usize],
     horizon_s: f64,
-    signal: DisturbanceSignal,
+    req: &design::spec::Requirements,
+    arm: bool,
 ) -> Result<Figure, ReportError> {
+    let signal = req.disturbance_signal;
     let mut items = Vec::new();
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
     let mut seq: Vec<usize> = (0..loops.len()).filter(|i| !order.contains(i)).collect();
@@ -234,28 +236,64 @@ pub fn disturbance(
             width: 2,
         });
     }
+    // An absolute settling band is drawn (±b about the final value 0 of an
+    // impulse response, or of a step response under integral action).
+    let mut band_note = String::new();
+    if let DisturbanceBand::Absolute(b) = req.disturbance_band() {
+        for y in [b, -b] {
+            items.insert(
+                0,
+                Item::Line {
+                    label: (y > 0.0).then(|| format!("band ±{}", crate::table::fmt_sig(b, 3))),
+                    points: vec![(0.0, y), (horizon_s, y)],
+                    color: RED,
+                    dash: crate::figure::model_dash(1),
+                    width: 1,
+                },
+            );
+        }
+        lo = lo.min(-b);
+        hi = hi.max(b);
+        band_note = format!(" The red dashed lines are the settling band ±{}.", crate::table::fmt_sig(b, 3));
+    }
     let pad = 0.05 * (hi - lo).max(1e-9);
-    let (title, what, per) = match signal {
-        DisturbanceSignal::Step => (
-            "Load-torque disturbance: link angle after a 1 N·m step at the motor",
-            "a unit step of torque",
+    let (title, what, per, panel, y_label) = match (signal, arm) {
+        (DisturbanceSignal::Step, true) => (
+            "Load-torque disturbance: link angle after a 1 N·m step at the motor".to_string(),
+            "a unit step of torque at the plant input",
             "N·m",
+            "link angle per N·m of load torque".to_string(),
+            "link angle qa (rad per N·m)".to_string(),
         ),
-        DisturbanceSignal::Impulse => (
-            "Load-torque disturbance: link angle after a 1 N·m·s impulse at the motor",
-            "a unit impulse of torque",
+        (DisturbanceSignal::Impulse, true) => (
+            "Load-torque disturbance: link angle after a 1 N·m·s impulse at the motor".to_string(),
+            "a unit impulse of torque at the plant input",
             "N·m·s",
+            "link angle per N·m·s of load torque".to_string(),
+            "link angle qa (rad per N·m·s)".to_string(),
+        ),
+        (s, false) => (
+            format!("Disturbance: the output after a unit {} of the disturbance", s.name()),
+            if s == DisturbanceSignal::Step {
+                "a unit step of the disturbance d"
+            } else {
+                "a unit impulse of the disturbance d"
+            },
+            "unit of d",
+            format!("output y after a unit {} of d", s.name()),
+            "output y (per unit of d)".to_string(),
         ),
     };
     Ok(Figure {
         name: "disturbance".into(),
-        title: title.into(),
+        title,
         caption: format!(
-            "The link angle y = G/(1 + C·G) after {what} at the plant input, linear model, \
-             over {} s: how far a load pushes the arm and how long it rings. Drawn from the most to the least \
+            "The {} y = Gd/(1 + C·G) after {what}, linear model, over {} s: how far a disturbance \
+             pushes it and how long it rings (per {per}). Drawn from the most to the least \
              robust model (balanced disk margin α of the loop; the least robust last, on top, and last in the \
              legend), the first solid and each later one with its own dash pattern, so that responses that \
-             coincide all show.",
+             coincide all show.{band_note}",
+            if arm { "link angle" } else { "output" },
             crate::table::fmt_sig(horizon_s, 3)
         ),
         width: 1100,
@@ -263,9 +301,9 @@ pub fn disturbance(
         rows: 1,
         cols: 1,
         panels: vec![Panel {
-            title: format!("link angle per {per} of load torque"),
+            title: panel,
             x: Axis::linear("time t (s)", 0.0, horizon_s),
-            y: Axis::linear(&format!("link angle qa (rad per {per})"), lo - pad, hi + pad),
+            y: Axis::linear(&y_label, lo - pad, hi + pad),
             items,
             legend: Some(LegendAt::Right),
         }],

@@ -239,9 +239,15 @@ fn overlapping_curves_have_distinct_patterns_and_the_least_robust_last() {
     let bode = bode(&cmp, &loops).unwrap();
     check(&bode.panels[0].items);
     let c = rf.controller_tf().unwrap();
-    let dist =
-        crate::robustness::disturbance(&c, &loops, &worst_last(&cmp, &loops), 30.0, Default::default())
-            .unwrap();
+    let dist = crate::robustness::disturbance(
+        &c,
+        &loops,
+        &worst_last(&cmp, &loops),
+        30.0,
+        &Default::default(),
+        true,
+    )
+    .unwrap();
     check(&dist.panels[0].items);
 }
 
