@@ -7,6 +7,10 @@
 //! depends on where the search starts. A bench binary rather than criterion:
 //! one design takes seconds and the table is what matters.
 //!
+//! The file's search settings are used, its restarts included. A
+//! third-order controller (`tf3/…`) is held to 25 s instead of the file's
+//! 20 s (the benchmark's target for that order).
+//!
 //! cargo bench -p design --bench acc_benchmark [-- --seeds N] [STRUCTURE ...]
 //! (default structures tf4/4 and tf3/3, N = 0: the file's seed only)
 
@@ -36,6 +40,9 @@ fn main() {
             let mut f = base.clone();
             f.design.structure = st.clone();
             f.design.search.seed = seed;
+            if st.starts_with("tf3/") {
+                f.requirements.max_disturbance_settling_s = Some(25.0);
+            }
             let t = Instant::now();
             match design::run(&f) {
                 Ok(r) => {
