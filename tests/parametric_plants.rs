@@ -256,3 +256,44 @@ fn a_failing_design_restarts_as_often_as_allowed_and_a_passing_one_never() {
         }
     }
 }
+
+/// The ACC result goes through every command that reads a result: compare
+/// (the plant alone is unstable or marginal, the loop stable at every
+/// scenario), export in each format (the coefficients read back), report
+/// (the disturbance figure in the plant's own words, with the band), and
+/// sweep refuses it naming why.
+#[test]
+fn the_acc_result_goes_through_compare_export_and_report() {
+    let dir = scratch("parametric_commands");
+    let o = flexloop(&["compare", ACC_RESULT]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("structure tf4/4") && out.contains("model k=0.5"), "{out}");
+    assert!(!out.contains("link angle"), "{out}");
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(ACC_RESULT).unwrap()).unwrap();
+    let o = flexloop(&["export", ACC_RESULT, "--format", "json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let e: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let text = e.to_string();
+    for x in floats(&r["controller"]["num"]).iter().chain(&floats(&r["controller"]["den"])) {
+        assert!(text.contains(&format!("{x:?}")) || text.contains(&format!("{x}")), "{x} not in {text}");
+    }
+    for format in ["python", "matlab", "text"] {
+        let o = flexloop(&["export", ACC_RESULT, "--format", format]);
+        assert_eq!(o.status.code(), Some(0), "{format}: {}", String::from_utf8_lossy(&o.stderr));
+    }
+    let rep = dir.join("report");
+    let o = flexloop(&["report", ACC_RESULT, "--out", rep.to_str().unwrap(), "--force"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(rep.join("report.html")).unwrap();
+    assert!(
+        html.contains("Disturbance: the output after a unit impulse of the disturbance"),
+        "no disturbance figure"
+    );
+    assert!(html.contains("settling band ±0.1"), "no band in the caption");
+    assert!(!html.contains("link angle") && !html.contains("load torque"), "arm wording in a non-arm report");
+    let o = flexloop(&["sweep", ACC_RESULT]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("not a flexible_joint arm"), "{err}");
+}
