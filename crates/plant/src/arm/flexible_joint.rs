@@ -181,6 +181,26 @@ impl FlexibleJoint {
         TransferFunction::new(&[k], &den)
     }
 
+    /// Linear transfer function of the motor angle, `qm(s)/τ(s)` in
+    /// rad/(N·m), over the same denominator as [`FlexibleJoint::transfer_function`]
+    /// (coefficients in descending powers of s, not normalized). From the
+    /// first row of the derivation there, `Qm = (Ja s² + bl s + Mgl + k)·Qa/k`:
+    ///
+    /// ```text
+    /// qm/τ = (Ja s² + bl s + Mgl + k) / D(s),   qa/τ = k / D(s)
+    /// ```
+    ///
+    /// The motor encoder sits on the driven side of the spring: this path is
+    /// collocated with the torque (its zeros, the pendulum's ±j√((Mgl + k)/Ja)
+    /// without damping, interlace the poles). Its static gain is
+    /// `(Mgl + k)/(Mgl·k) = 1/k + 1/(Mgl)` (Table 1: 1.29074 rad/(N·m)).
+    pub fn motor_transfer_function(&self) -> Result<TransferFunction, PlantError> {
+        let g = self.transfer_function()?;
+        let mgl = self.gravity_stiffness_nm_per_rad();
+        let num = [self.ja_kg_m2, self.link_damping_nms_per_rad, mgl + self.k_nm_per_rad];
+        TransferFunction::new(&num, g.den().coeffs())
+    }
+
     /// The denominator of eq. 6 at stiffness `k_nm_per_rad` and gravity
     /// stiffness `m_nm_per_rad` (N·m/rad), with this arm's inertias and
     /// dampings, computed exactly (no rounding: [`crate::exact`]), for the
@@ -410,6 +430,44 @@ impl Trajectory {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// qm/τ against the 2×2 linear system of the two equations solved at
+    /// points s (Cramer's rule, complex arithmetic, no polynomial), and its
+    /// static gain by hand: 1/k + 1/(M g l) = 1/31 + 1/0.794610 = 1.290737
+    /// rad/(N·m) for Table 1 (M g l = 0.6·9.81·0.135).
+    #[test]
+    fn motor_angle_path_solves_the_two_equations() {
+        use num_complex::Complex64 as C;
+        for fj in [
+            FlexibleJoint::default(),
+            FlexibleJoint {
+                link_damping_nms_per_rad: 0.02,
+                motor_damping_nms_per_rad: 0.05,
+                ..Default::default()
+            },
+            FlexibleJoint { g_m_s2: 0.0, ..Default::default() },
+        ] {
+            let g = fj.motor_transfer_function().unwrap();
+            let (ja, jm, k) = (fj.ja_kg_m2, fj.jm_kg_m2, fj.k_nm_per_rad);
+            let (bl, bm, mgl) = (
+                fj.link_damping_nms_per_rad,
+                fj.motor_damping_nms_per_rad,
+                fj.gravity_stiffness_nm_per_rad(),
+            );
+            for s in [C::new(0.0, 3.0), C::new(-1.0, 50.0), C::new(0.5, 200.0)] {
+                let a11 = s * s * ja + s * bl + mgl + k;
+                let a22 = s * s * jm + s * bm + k;
+                let det = a11 * a22 - k * k;
+                let qm = a11 / det; // (T = 1, first equation's right side 0)
+                let got = g.eval(s);
+                assert!((got - qm).norm() <= 1e-12 * qm.norm(), "{fj:?} at {s}: {got} vs {qm}");
+            }
+        }
+        let fj = FlexibleJoint::default();
+        let dc = fj.motor_transfer_function().unwrap().eval(C::new(0.0, 0.0)).re;
+        assert!((dc - (1.0 / 31.0 + 1.0 / (0.6 * 9.81 * 0.135))).abs() <= 1e-12, "{dc}");
+        assert!((dc - 1.290737).abs() <= 1e-6, "{dc}");
+    }
     use nalgebra::{DMatrix, DVector, Matrix4 as M4};
     use num_complex::Complex64;
 
