@@ -111,34 +111,34 @@ pub fn run_with_progress(
     };
     let continuous = bx.as_ref().filter(|b| b.is_continuous());
     let ss = &file.design.search;
+    let initial = models.clone();
     let mut stages = search_pass(file, st.as_ref(), models, continuous, ss.seed, progress)?;
     // Restarts (`search.restarts`): while the best design still fails a
     // requirement on its scenarios or in the box, the whole search again
-    // from another seed, on every scenario found so far (the box's failing
-    // points among them); the better of the two is kept: one that holds in
-    // the box before one that does not, then the lower cost on the larger
-    // scenario set.
+    // from the next seed on the initial scenarios (a swarm over the many
+    // scenarios a failing pass accumulated tends to fall back into that
+    // pass's basin). The better of the two is kept: one that holds in the
+    // box before one that does not, then the lower cost over the scenarios
+    // of both passes.
     let mut restarts = 0;
     while restarts < ss.restarts && (stages.box_fails || stages.outcome.cost >= optimize::INFEASIBLE_BASE) {
         restarts += 1;
         progress(&format!(
-            "restart {restarts} of {}: the design fails on its scenarios ({} evaluations so far)",
+            "restart {restarts} of {}: the design fails on its scenarios or in the box ({} evaluations so far)",
             ss.restarts, stages.evaluations
         ));
         let seed = ss.seed.wrapping_add(restarts as u64);
-        let mut next = search_pass(file, st.as_ref(), stages.models.clone(), continuous, seed, progress)?;
-        next.evaluations += stages.evaluations;
-        let problem = new_problem(st.as_ref(), &next.plants, req, objective, &None);
-        let previous = problem.cost_of_params(&stages.outcome.params);
-        next.evaluations += 1;
-        if (stages.box_fails, previous) <= (next.box_fails, next.outcome.cost) {
-            stages.evaluations = next.evaluations;
-            stages.outcome.cost = previous;
-            stages.models = next.models;
-            stages.plants = next.plants;
-        } else {
+        let next = search_pass(file, st.as_ref(), initial.clone(), continuous, seed, progress)?;
+        let mut union = stages.plants.clone();
+        union.extend(next.plants.iter().filter(|p| !stages.plants.contains(p)).cloned());
+        let problem = new_problem(st.as_ref(), &union, req, objective, &None);
+        let (previous, latest) =
+            (problem.cost_of_params(&stages.outcome.params), problem.cost_of_params(&next.outcome.params));
+        let evaluations = stages.evaluations + next.evaluations + 2;
+        if (next.box_fails, latest) < (stages.box_fails, previous) {
             stages = next;
         }
+        stages.evaluations = evaluations;
     }
     stages.restarts = restarts;
     if let Some((fj, acc)) = &nonlinear_screen {

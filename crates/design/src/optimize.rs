@@ -61,8 +61,9 @@ pub struct SearchSettings {
     pub hop_size: f64,
     /// Restarts of the whole search (global, local and box stages) from the
     /// seeds `seed + 1`, `seed + 2`, … while the best design still fails a
-    /// requirement on its scenarios, each on every scenario found so far
-    /// (0: none; a design that meets its requirements never restarts).
+    /// requirement on its scenarios or in the box, each from the initial
+    /// scenarios; the better design is kept (0: none; a design that meets
+    /// its requirements never restarts).
     #[serde(skip_serializing_if = "is_zero")]
     pub restarts: usize,
 }
