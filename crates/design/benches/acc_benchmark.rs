@@ -17,11 +17,11 @@
 use design::config::DesignFile;
 use std::time::Instant;
 
-#[path = "common/seeds_args.rs"]
-mod seeds_args;
+#[path = "common/per_seed.rs"]
+mod per_seed;
 
 fn main() {
-    let (extra_seeds, mut structures) = seeds_args::parse(0);
+    let (extra_seeds, mut structures) = per_seed::parse(0);
     if structures.is_empty() {
         structures = vec!["tf4/4".into(), "tf3/3".into()];
     }
@@ -46,13 +46,7 @@ fn main() {
             let t = Instant::now();
             match design::run(&f) {
                 Ok(r) => {
-                    let w = |name: &str| {
-                        r.box_check
-                            .as_ref()
-                            .and_then(|b| b.worst.iter().find(|w| w.requirement == name))
-                            .and_then(|w| w.value)
-                            .map_or("—".to_string(), |v| format!("{v:.3}"))
-                    };
+                    let w = |name: &str| per_seed::worst_in_box(&r, name);
                     let proved = r.box_proof.as_ref().is_some_and(|p| p.certified);
                     println!(
                         "{:<8} {:>5} {:>9} {:>7} {:>7.2} {:>11} {:>9} {:>8} {:>7}",

@@ -14,11 +14,11 @@ use design::config::DesignFile;
 use design::structure::{structure_from_name, Scale};
 use std::time::Instant;
 
-#[path = "common/seeds_args.rs"]
-mod seeds_args;
+#[path = "common/per_seed.rs"]
+mod per_seed;
 
 fn main() {
-    let (seeds, mut structures) = seeds_args::parse(1);
+    let (seeds, mut structures) = per_seed::parse(1);
     if structures.is_empty() {
         structures = ["pid2z", "pid2", "pid2+lead", "pid2z+notch", "leadlag+notch"]
             .iter()
@@ -54,13 +54,7 @@ fn main() {
             let t = Instant::now();
             match design::run(&f) {
                 Ok(r) => {
-                    let w = |name: &str| {
-                        r.box_check
-                            .as_ref()
-                            .and_then(|b| b.worst.iter().find(|w| w.requirement == name))
-                            .and_then(|w| w.value)
-                            .map_or("—".to_string(), |v| format!("{v:.3}"))
-                    };
+                    let w = |name: &str| per_seed::worst_in_box(&r, name);
                     let obj = r
                         .box_check
                         .as_ref()

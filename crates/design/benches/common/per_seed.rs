@@ -1,5 +1,6 @@
-//! The command line of the per-seed bench binaries: `[--seeds N] [STRUCTURE ...]`
-//! (other flags, such as cargo's `--bench`, are ignored).
+//! What the per-seed bench binaries share: their command line
+//! `[--seeds N] [STRUCTURE ...]` (other flags, such as cargo's `--bench`, are
+//! ignored) and the worst value of a requirement over the box.
 
 /// (`--seeds N`, or `default_seeds`; the structures named, in order).
 pub fn parse(default_seeds: u64) -> (u64, Vec<String>) {
@@ -19,4 +20,14 @@ pub fn parse(default_seeds: u64) -> (u64, Vec<String>) {
         i += 1;
     }
     (seeds, structures)
+}
+
+/// The worst value over the box of requirement `name` in a design result,
+/// to 3 decimals ("—" when the box check has none).
+pub fn worst_in_box(r: &design::DesignResult, name: &str) -> String {
+    r.box_check
+        .as_ref()
+        .and_then(|b| b.worst.iter().find(|w| w.requirement == name))
+        .and_then(|w| w.value)
+        .map_or("—".to_string(), |v| format!("{v:.3}"))
 }
