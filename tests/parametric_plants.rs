@@ -297,3 +297,85 @@ fn the_acc_result_goes_through_compare_export_and_report() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("not a flexible_joint arm"), "{err}");
 }
+
+/// A parametric design varied by lists alone: its result carries the lists,
+/// so `certify RESULT.json` proves over their hull and finds what the
+/// design found at k = 8 (GM 9.2 dB for this pid2), not the nominal plant
+/// alone. A fixed parameter may enter with any degree (`m*m` with only k
+/// varied is still a multilinear family); a reserved parameter name is
+/// refused; a leading coefficient that changes sign between listed values
+/// leaves the box unproved, saying why, without refusing the design.
+#[test]
+fn list_families_fixed_parameters_and_reserved_names() {
+    let dir = scratch("parametric_lists");
+    let file = |den: &str, params: &str, models: &str| {
+        format!(
+            "[plant]\ntype = \"transfer_function\"\nnum = [\"k\"]\nden = {den}\n[plant.parameters]\n{params}\n\
+             [models]\n{models}\n[requirements]\ngain_margin_db = 6.0\nphase_margin_deg = 30.0\n\
+             zero_steady_state_error = false\n[design]\nstructure = \"pid2\"\n[design.search]\n\
+             particles = 12\niterations = 10\n"
+        )
+    };
+    let run = |name: &str, text: String| {
+        let f = dir.join(format!("{name}.toml"));
+        std::fs::write(&f, text).unwrap();
+        let out = dir.join(format!("{name}.json"));
+        let o = flexloop(&["design", f.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"]);
+        (o, out)
+    };
+    // Lists only: certify proves over the hull and sees the k = 8 loop.
+    let (o, out) = run("lists", file("[1, 1, 0]", "k = 1.0", "k = [0.5, 1.0, 8.0]"));
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let gm_at_8 = r["models"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["parameters"]["k"].as_f64() == Some(8.0))
+        .and_then(|m| m["gain_margin_db"].as_f64())
+        .expect("the k = 8 model");
+    let above = format!("{}", gm_at_8 + 1.0);
+    let o = flexloop(&["certify", out.to_str().unwrap(), "--gm", &above]);
+    let text = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert_eq!(o.status.code(), Some(3), "GM {gm_at_8} at k = 8 must fail a {above} dB proof: {text}");
+    assert!(text.contains("k ∈ [0.5, 8]"), "{text}");
+    // m enters squared but is not varied: proved like any multilinear family.
+    let (o, out) = run("fixed", file("[1, \"m*m\", 0]", "k = 1.0\nm = 1.0", "k = { from = 0.5, to = 2.0 }"));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{stdout}{}", String::from_utf8_lossy(&o.stderr));
+    let r: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert!(r["box_proof"].is_object(), "no proof: {}", r["certification_method"]);
+    // A reserved name.
+    let (o, _) = run("reserved", file("[1, \"lists\", 0]", "lists = 1.0", "lists = [1.0, 2.0]"));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("plant.parameters.lists") && err.contains("reserved"), "{err}");
+    // The leading coefficient k changes sign between the listed values.
+    let (o, out) = run("lead", file("[\"k\", 1, 1]", "k = 1.0", "k = [-0.5, 1.0]"));
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = flexloop(&["certify", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("not proved") && err.contains("leading coefficient"), "{err}");
+}
+
+/// More varied parameters than the proof takes (its cost doubles with each):
+/// `certify` says not proved, at once, instead of running out of memory.
+#[test]
+fn too_many_varied_parameters_are_not_proved_and_say_why() {
+    let dir = scratch("parametric_many");
+    let names = ["a", "b", "c", "d", "e", "f", "g"];
+    let params: String = names.iter().map(|n| format!("{n} = 1.0\n")).collect();
+    let models: String = names.iter().map(|n| format!("{n} = {{ from = 1.0, to = 2.0 }}\n")).collect();
+    let den: Vec<String> = names.iter().map(|n| format!("\"{n}\"")).collect();
+    let text = format!(
+        "[plant]\ntype = \"transfer_function\"\nnum = [1]\nden = [1, {}]\n[plant.parameters]\n{params}[models]\n{models}",
+        den.join(", ")
+    );
+    let f = dir.join("many.toml");
+    std::fs::write(&f, text).unwrap();
+    let o = flexloop(&["certify", "--num", "1", "--den", "1", "--plant", f.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("not proved: 7 parameters vary; at most 6"), "{err}");
+}

@@ -7,7 +7,6 @@ use crate::layout::{Align, Kind, Table};
 use crate::{files, CliError, EXIT_INFEASIBLE};
 use design::box_certify::{self, ArmBox, BoxCertificate, RequirementResult, Verdict};
 use design::controller::Controller;
-use design::family::ParameterEntry;
 use design::model_set::{BoxPlant, ParametricPlant, PlantSpec};
 use plant::FlexibleJoint;
 use plant::TransferFunction;
@@ -125,11 +124,10 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
                 Some(BoxPlant::Parametric(pp)) => pp,
                 _ => std::sync::Arc::new(ParametricPlant::new(spec, Default::default())?),
             };
-            if pp.entry() == ParameterEntry::General {
+            if let Some(why) = pp.proof_obstacle() {
                 return Err(CliError {
                     message: format!(
-                        "not proved: the plant's parameters do not enter its coefficients multilinearly ({}), so the box proof does not apply; `flexloop design` checks such a box on its refined grid",
-                        pp.general_reason().unwrap_or("a coefficient of degree above 1")
+                        "not proved: {why}, so the box proof does not apply; `flexloop design` checks such a box on its refined grid"
                     ),
                     code: EXIT_INFEASIBLE,
                 });
@@ -314,7 +312,7 @@ fn print_certificate(c: &BoxCertificate) {
         );
     } else {
         let p: Vec<String> = c.parameters.iter().map(|(n, lo, hi)| format!("{n} ∈ [{lo}, {hi}]")).collect();
-        crate::textln!("plant with interval coefficients: {}; loop order {}", p.join(", "), c.loop_order);
+        crate::textln!("plant with uncertain parameters: {}; loop order {}", p.join(", "), c.loop_order);
     }
     crate::outln!();
     let mut t = Table::new("")

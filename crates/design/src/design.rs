@@ -117,9 +117,10 @@ pub fn run_with_progress(
     // requirement on its scenarios or in the box, the whole search again
     // from the next seed on the initial scenarios (a swarm over the many
     // scenarios a failing pass accumulated tends to fall back into that
-    // pass's basin). The better of the two is kept: one that holds in the
-    // box before one that does not, then the lower cost over the scenarios
-    // of both passes.
+    // pass's basin). The better of the two is kept — one that meets every
+    // requirement on both passes' scenarios and in the box before one that
+    // does not, then the lower cost over those scenarios — with both
+    // passes' scenarios.
     let mut restarts = 0;
     while restarts < ss.restarts && (stages.box_fails || stages.outcome.cost >= optimize::INFEASIBLE_BASE) {
         restarts += 1;
@@ -128,16 +129,31 @@ pub fn run_with_progress(
             ss.restarts, stages.evaluations
         ));
         let seed = ss.seed.wrapping_add(restarts as u64);
-        let next = search_pass(file, st.as_ref(), initial.clone(), continuous, seed, progress)?;
-        let mut union = stages.plants.clone();
-        union.extend(next.plants.iter().filter(|p| !stages.plants.contains(p)).cloned());
+        let mut next = search_pass(file, st.as_ref(), initial.clone(), continuous, seed, progress)?;
+        // Both passes' scenarios (a point one pass found failing stays a
+        // scenario of the design kept).
+        let mut models = stages.models.clone();
+        for m in &next.models {
+            if !stages.plants.contains(&m.member) {
+                models.push(m.clone());
+            }
+        }
+        let union: Vec<PlantMember> = models.iter().map(|m| m.member.clone()).collect();
         let problem = new_problem(st.as_ref(), &union, req, objective, &None);
         let (previous, latest) =
             (problem.cost_of_params(&stages.outcome.params), problem.cost_of_params(&next.outcome.params));
         let evaluations = stages.evaluations + next.evaluations + 2;
-        if (next.box_fails, latest) < (stages.box_fails, previous) {
+        // Ranked: meeting every requirement on the scenarios and in the box
+        // first, then the cost over both passes' scenarios.
+        let failing = |box_fails: bool, cost: f64| box_fails || cost >= optimize::INFEASIBLE_BASE;
+        if (failing(next.box_fails, latest), latest) < (failing(stages.box_fails, previous), previous) {
+            next.outcome.cost = latest;
             stages = next;
+        } else {
+            stages.outcome.cost = previous;
         }
+        stages.models = models;
+        stages.plants = union;
         stages.evaluations = evaluations;
     }
     stages.restarts = restarts;
@@ -476,7 +492,7 @@ fn box_proof(
             None => Ok(None),
         },
         BoxPlant::Parametric(pp) => {
-            if pp.entry() == crate::family::ParameterEntry::General {
+            if pp.proof_obstacle().is_some() {
                 return Ok(None);
             }
             let fam = crate::box_certify::MultilinearFamily::of(
@@ -580,19 +596,14 @@ fn build_result(
         }
         (Some(b), None) => {
             // A parametric box the proof cannot take says why.
-            let why = v
-                .bx
-                .as_ref()
-                .and_then(|bx| match &bx.base {
-                    BoxPlant::Parametric(pp) => pp.general_reason(),
-                    BoxPlant::Arm(_) => None,
-                })
-                .map(|r| {
-                    format!(
-                        "; stability, GM and PM not proved over the box: the parameters do not enter multilinearly ({r})"
-                    )
-                })
-                .unwrap_or_default();
+            let why =
+                v.bx.as_ref()
+                    .and_then(|bx| match &bx.base {
+                        BoxPlant::Parametric(pp) => pp.proof_obstacle(),
+                        BoxPlant::Arm(_) => None,
+                    })
+                    .map(|r| format!("; stability, GM and PM not proved over the box: {r}"))
+                    .unwrap_or_default();
             format!("{} scenarios exact; the box {}{why}{nl}", models.len(), b.method)
         }
         (None, _) => format!(
@@ -616,7 +627,13 @@ fn build_result(
         requirements: file.requirements.clone(),
         objective: file.design.objective,
         worst_objective: worst,
-        uncertainty_box: v.bx.filter(|b| b.is_continuous()),
+        // An arm's box is written when continuous; a parametric plant's
+        // whenever it varies a parameter (lists too), so that `certify`
+        // proves over what the design varied, not the nominal plant.
+        uncertainty_box: v.bx.filter(|b| {
+            b.is_continuous()
+                || (matches!(b.base, BoxPlant::Parametric(_)) && !(b.dims.is_empty() && b.lists.is_empty()))
+        }),
         models: models
             .iter()
             .zip(cert.models)

@@ -39,6 +39,7 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
     let xs = dx.interval.grid(HEAT_GRID);
     let ys = dy.interval.grid(HEAT_GRID);
     let req = &result.requirements;
+    let arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     let points: Vec<(f64, f64)> = xs.iter().flat_map(|&x| ys.iter().map(move |&y| (x, y))).collect();
     let cells: Vec<Cell> = points
         .par_iter()
@@ -162,7 +163,7 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
         ),
         panel("reference 2 % settling time", &|e| e.settling_time_s, true, "s", "settling time (s)"),
         panel(
-            "load-disturbance settling time",
+            if arm { "load-disturbance settling time" } else { "disturbance settling time" },
             &|e| e.disturbance_settling_s,
             true,
             "s",
@@ -175,19 +176,26 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
         caption: format!(
             "Every requirement recomputed on a {HEAT_GRID} × {HEAT_GRID} grid over the box ({} × {}): the \
              smallest normalized distance of any requirement to its bound (negative where one fails, red \
-             crosses), the closed-loop reference 2 % settling time and the settling time of the link angle \
+             crosses), the closed-loop reference 2 % settling time and the settling time of the {} \
              {} ({}). Darker is worse (the colour bar beside each map gives \
              the values); the worst cell is circled; dark grey: a cell whose value could not be computed.",
             label(dx.param),
             label(dy.param),
-            match req.disturbance_signal {
-                DisturbanceSignal::Step => "after a load-torque step",
-                DisturbanceSignal::Impulse => "after a unit load-torque impulse",
+            if arm { "link angle" } else { "output" },
+            match (req.disturbance_signal, arm) {
+                (DisturbanceSignal::Step, true) => "after a load-torque step",
+                (DisturbanceSignal::Impulse, true) => "after a unit load-torque impulse",
+                (DisturbanceSignal::Step, false) => "after a unit step of the disturbance",
+                (DisturbanceSignal::Impulse, false) => "after a unit impulse of the disturbance",
             },
             match req.disturbance_band() {
                 DisturbanceBand::PercentOfPeak(p) =>
                     format!("to {} % of its peak", crate::table::fmt_sig(p, 3)),
-                DisturbanceBand::Absolute(b) => format!("to ±{} rad", crate::table::fmt_sig(b, 3)),
+                DisturbanceBand::Absolute(b) => format!(
+                    "to ±{}{} of its final value",
+                    crate::table::fmt_sig(b, 3),
+                    if arm { " rad" } else { "" }
+                ),
             }
         ),
         width: 1800,
@@ -213,6 +221,9 @@ pub fn disturbance(
     arm: bool,
 ) -> Result<Figure, ReportError> {
     let signal = req.disturbance_signal;
+    // The final value of each response (0 after an impulse; (y/d)(0) after
+    // a step), to draw an absolute band only where it is about 0.
+    let mut final_values = Vec::new();
     let mut items = Vec::new();
     let (mut lo, mut hi) = (0.0_f64, 0.0_f64);
     let mut seq: Vec<usize> = (0..loops.len()).filter(|i| !order.contains(i)).collect();
@@ -220,6 +231,10 @@ pub fn disturbance(
     for (rank, m) in seq.into_iter().map(|i| &loops[i]).enumerate() {
         let gd = Controller::single(c.clone()).closed_loop_of(&m.member, m.l.clone())?.disturbance;
         let gd = design::evaluate::disturbance_response(&gd, signal, "y/d")?;
+        final_values.push(match signal {
+            DisturbanceSignal::Impulse => 0.0,
+            DisturbanceSignal::Step => gd.eval(plant::Complex64::new(0.0, 0.0)).re,
+        });
         let r = crate::compare::bounded_step_response(&gd, horizon_s, 3000)?;
         let pts: Vec<(f64, f64)> = r.time_s.iter().copied().zip(r.output.iter().copied()).collect();
         for &(_, y) in &pts {
@@ -236,10 +251,21 @@ pub fn disturbance(
             width: 2,
         });
     }
-    // An absolute settling band is drawn (±b about the final value 0 of an
-    // impulse response, or of a step response under integral action).
+    // An absolute settling band is drawn when every final value is 0 (an
+    // impulse response, or a step response under integral action).
     let mut band_note = String::new();
-    if let DisturbanceBand::Absolute(b) = req.disturbance_band() {
+    let about_zero = |b: f64| final_values.iter().all(|v| v.abs() <= 1e-9 * b);
+    let band = match req.disturbance_band() {
+        DisturbanceBand::Absolute(b) => Some(b),
+        DisturbanceBand::PercentOfPeak(_) => None,
+    };
+    if let Some(b) = band.filter(|&b| !about_zero(b)) {
+        band_note = format!(
+            " The settling band ±{} lies about each response's own final value (not drawn: they differ).",
+            crate::table::fmt_sig(b, 3)
+        );
+    }
+    if let Some(b) = band.filter(|&b| about_zero(b)) {
         for y in [b, -b] {
             items.insert(
                 0,

@@ -279,7 +279,9 @@ fn stabilized_local(
             outcome = again;
         }
     }
-    outcome.evaluations = problem.evaluations();
+    // The stabilization stage's own evaluations (of the spectral abscissa)
+    // count with the cost evaluations.
+    outcome.evaluations = problem.evaluations() + summary.evaluations;
     *stabilization = Some(summary);
     Ok(outcome)
 }

@@ -81,15 +81,27 @@ impl PlantFamily {
                 }
             }
         };
-        let general = [&polys.den, &polys.num, &polys.disturbance]
+        // Multilinear in the varied parameters: a parameter held at one value
+        // (a degenerate range) may enter with any degree.
+        let varied: Vec<&str> =
+            parameters.iter().filter(|(_, (a, b))| a < b).map(|(n, _)| n.as_str()).collect();
+        let mut general = [&polys.den, &polys.num, &polys.disturbance]
             .iter()
             .flat_map(|l| l.iter())
-            .find(|c| !c.is_multilinear())
+            .find(|c| varied.iter().any(|n| c.degree_in(n) > 1))
             .map(|c| {
                 let (name, degree) =
-                    names.iter().map(|n| (*n, c.degree_in(n))).max_by_key(|(_, d)| *d).unwrap_or(("", 0));
+                    varied.iter().map(|n| (*n, c.degree_in(n))).max_by_key(|(_, d)| *d).unwrap_or(("", 0));
                 format!("{} = {:?} is of degree {degree} in {name}", c.label(), c.source())
             });
+        // The proof needs the plant's degree constant over the box: a
+        // leading coefficient that vanishes somewhere in it (between listed
+        // values, say) leaves the box to the grid, saying why.
+        if general.is_none() && !params.is_empty() {
+            if let Err(e) = check_leading_sign(&polys.den[0], &params) {
+                general = Some(e.to_string());
+            }
+        }
         let entry = if params.is_empty() {
             ParameterEntry::Fixed
         } else if general.is_none() {
@@ -124,9 +136,6 @@ impl PlantFamily {
         };
         let centre: Vec<f64> = family.parameters.iter().map(|q| q.range.0 / 2.0 + q.range.1 / 2.0).collect();
         family.member(&centre)?;
-        if entry == ParameterEntry::Multilinear {
-            check_leading_sign(&polys.den[0], &family.parameters)?;
-        }
         Ok(family)
     }
 }

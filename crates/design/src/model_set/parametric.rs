@@ -45,6 +45,22 @@ impl ParametricPlant {
         self.family.general_reason.as_deref()
     }
 
+    /// Why the box proof does not apply to this box (None when it does):
+    /// the varied parameters do not enter multilinearly (or the degree
+    /// changes in the box), or more of them vary than the proof takes
+    /// ([`crate::box_certify::MAX_INTERVAL_PARAMETERS`]: its cost grows as
+    /// 2ⁿ vertices per sub-box).
+    pub fn proof_obstacle(&self) -> Option<String> {
+        if let Some(r) = self.general_reason() {
+            return Some(format!("the parameters do not enter multilinearly ({r})"));
+        }
+        let varied = self.ranges.values().filter(|(a, b)| a < b).count();
+        let max = crate::box_certify::MAX_INTERVAL_PARAMETERS;
+        (varied > max).then(|| {
+            format!("{varied} parameters vary; at most {max} can be proved over the box (the cost grows as 2^n per sub-box)")
+        })
+    }
+
     /// Every parameter's value at `point` (the nominal value of those it
     /// does not give), in the family's order; with their names.
     pub fn values_at(&self, point: &ParamPoint) -> Vec<(String, f64)> {

@@ -3,7 +3,7 @@
 //! expressions in named parameters), read from the flat `[plant]` table of a
 //! design file.
 
-use crate::family::{ParameterEntry, PlantFamily};
+use crate::family::PlantFamily;
 use plant::FlexibleJoint;
 use plant::{PlantError, TransferFunction};
 use serde::{Deserialize, Serialize};
@@ -272,6 +272,15 @@ impl ParametricSpec {
                     message: "a parameter's name is a letter or _ followed by letters, digits or _".into(),
                 });
             }
+            if RESERVED_NAMES.contains(&name.as_str()) {
+                return Err(PlantError::Invalid {
+                    field: format!("plant.parameters.{name}"),
+                    message: format!(
+                        "a reserved name (the result file's uncertainty_box uses {}): choose another",
+                        RESERVED_NAMES.join(", ")
+                    ),
+                });
+            }
         }
         if let Some(name) = ranges.keys().find(|n| !self.parameters.contains_key(*n)) {
             return Err(PlantError::Invalid {
@@ -311,14 +320,11 @@ impl ParametricSpec {
             .collect();
         PlantFamily::parametric(&num, &den, dist.as_ref().map(|(n, d)| (n.as_slice(), d.as_slice())), &params)
     }
-
-    /// True when the parameters enter every coefficient multilinearly (or
-    /// not at all): the box proof applies. False also when the family
-    /// cannot be built (its error is reported where it is built).
-    pub fn is_multilinear(&self) -> bool {
-        self.family(&BTreeMap::new()).is_ok_and(|f| f.entry != ParameterEntry::General)
-    }
 }
+
+/// Names a parameter may not take: the keys the result file writes beside
+/// the intervals of a parametric uncertainty box.
+pub const RESERVED_NAMES: [&str; 3] = ["lists", "nominal", "parametric"];
 
 fn prefix_field(e: PlantError, prefix: &str) -> PlantError {
     PlantError::Invalid { field: prefix.into(), message: e.to_string() }
