@@ -385,12 +385,23 @@ mod tests {
                 && e.contains("uses the parameter q, which is not among (k)"),
             "{e}"
         );
-        let e = err(&num, &list("plant.den", &["k - 1", "1"], &names), &k_range(0.5, 2.0));
+        // A leading coefficient that changes sign in the box: the family is
+        // built (its members at the listed or grid points are plants) but
+        // the proof does not apply, and says why.
+        let f = PlantFamily::parametric(
+            &num,
+            &list("plant.den", &["k - 1", "1"], &names),
+            None,
+            &k_range(0.5, 2.0),
+        )
+        .unwrap();
+        assert_eq!(f.entry, ParameterEntry::General);
+        let why = f.general_reason.as_deref().unwrap_or("");
         assert!(
-            e.starts_with(
+            why.starts_with(
                 "plant.den[0]: the leading coefficient of the denominator, \"k - 1\", is 1 at k = 2"
             ),
-            "{e}"
+            "{why}"
         );
         // Named after their own field: the disturbance's.
         let dnum = list("plant.disturbance.num", &["1", "1", "1"], &names);
