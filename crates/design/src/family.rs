@@ -266,6 +266,41 @@ impl PlantFamily {
         }
     }
 
+    /// The arm over the box of `bx` with both angles measured, the motor
+    /// encoder beside the link sensor: signal 0 the link angle qa = k/D·τ,
+    /// signal 1 the motor angle qm = (Ja s² + bl s + m + k)/D·τ
+    /// ([`FlexibleJoint::motor_transfer_function`]), the load torque at the
+    /// input of both. Both numerators are affine in k and m, so the closed
+    /// loop of a controller on both angles,
+    /// `Dc_link·Dc_motor·D + Nc_link·Dc_motor·k + Nc_motor·Dc_link·(Ja s² + bl s + m + k)`,
+    /// stays multilinear and the box proof applies.
+    pub fn arm_link_and_motor(bx: &ArmBox) -> PlantFamily {
+        let mut fam = PlantFamily::arm(bx);
+        let (fb, eb) = (bx.clone(), bx.clone());
+        fam.outputs.push(Signal::new("motor angle qm", "rad"));
+        fam.member_at = Arc::new(move |p: &[f64]| {
+            let a = fb.arm_at(p[0], p[1]);
+            let (link, motor) = (a.transfer_function()?, a.motor_transfer_function()?);
+            if link.den() != motor.den() {
+                return Err(PlantError::Invalid {
+                    field: "plant".into(),
+                    message: "the link and motor paths came out over different denominators".into(),
+                });
+            }
+            let measured = vec![link.num().clone(), motor.num().clone()];
+            PlantMember::new(link.den().clone(), measured.clone(), measured)
+        });
+        fam.exact_at = Arc::new(move |p: &[f64]| {
+            let b = &eb.base;
+            let c = ExactPoly::constant;
+            let (k, m) = (c(p[0]), c(p[1]));
+            let motor =
+                c(b.ja_kg_m2).shift_up(2).add(&c(b.link_damping_nms_per_rad).shift_up(1)).add(&m.add(&k));
+            Ok(ExactPlantMember { den: b.exact_denominator(p[0], p[1]), measured: vec![k, motor] })
+        });
+        fam
+    }
+
     /// A plant with interval coefficients, `num[i] ∈ [lo, hi]`,
     /// `den[i] ∈ [lo, hi]` (descending powers): each coefficient whose
     /// range has `lo < hi` is one parameter (named `num[i]`/`den[i]`, the
@@ -499,6 +534,57 @@ mod tests {
             e.contains("1 value(s) for 2 parameter(s) (k_nm_per_rad, gravity_stiffness_nm_per_rad)"),
             "{e}"
         );
+    }
+
+    /// Both angles measured: the motor path is qm/τ of the plant crate, the
+    /// exact member's motor numerator is Ja s² + bl s + m + k, and the loop
+    /// at the plant input of a controller on both angles is, at complex
+    /// points, C_link·k/D + C_motor·(Ja s² + m + k)/D with D evaluated from
+    /// its factors (Jm s² + k)(Ja s² + m + k) − k² (no damping), by hand.
+    #[test]
+    fn the_arm_with_a_motor_encoder_has_the_collocated_second_path() {
+        use crate::controller::{Controller, ReferencePath};
+        use plant::Complex64 as C;
+        let bx = ArmBox {
+            base: plant::FlexibleJoint::default(),
+            k_nm_per_rad: (10.0, 55.0),
+            mass_kg: (0.3, 1.2),
+            angle_max_rad: 0.0,
+        };
+        let fam = PlantFamily::arm_link_and_motor(&bx);
+        assert_eq!(fam.entry, ParameterEntry::Multilinear);
+        assert_eq!(fam.outputs.len(), 2);
+        let (k, m) = (31.0, 0.6 * 9.81 * 0.135);
+        let member = fam.member(&[k, m]).unwrap();
+        assert_eq!(member.signals(), 2);
+        assert_eq!(member.transfer_function(1).unwrap(), bx.arm_at(k, m).motor_transfer_function().unwrap());
+        assert_eq!(member.disturbance(), member.measured());
+        let exact = fam.exact_member(&[k, m]).unwrap();
+        assert_eq!(exact.measured[1].to_f64_desc(), [0.03, 0.0, m + k]);
+        let c_link = TransferFunction::new(&[2.0], &[1.0]).unwrap();
+        let c_motor = TransferFunction::new(&[0.5, 0.0], &[0.01, 1.0]).unwrap();
+        let ctl = Controller::new(vec![c_link.clone(), c_motor.clone()], ReferencePath::Error).unwrap();
+        let l = ctl.loop_gain(&member).unwrap();
+        let (ja, jm) = (0.03, 0.004);
+        for s in [C::new(0.0, 1.0), C::new(-2.0, 40.0), C::new(0.3, 150.0)] {
+            let d = (s * s * jm + k) * (s * s * ja + m + k) - k * k;
+            let want = (c_link.eval(s) * k + c_motor.eval(s) * (s * s * ja + m + k)) / d;
+            let got = l.eval(s);
+            assert!((got - want).norm() <= 1e-10 * want.norm(), "at {s}: {got} vs {want}");
+        }
+        // The box proof of the two-channel loop over the whole box: stable,
+        // and GM and PM bracketed about python-control's smallest values on
+        // a 10 × 10 grid (tests/reference/two_sensor_arm.py: GM 13.9794 dB,
+        // PM 32.2308°): the proved bound at most that, within the proof's
+        // 0.05 dB / 0.1° resolution below it.
+        let proof = crate::box_certify::MultilinearFamily::of(fam, ctl).unwrap();
+        let cert = crate::box_certify::certify_family(&proof, 6.0, 30.0).unwrap();
+        assert!(cert.certified, "{}", cert.summary);
+        for (name, grid_min, resolution) in [("gain_margin", 13.9794, 0.05), ("phase_margin", 32.2308, 0.1)] {
+            let r = cert.requirements.iter().find(|r| r.requirement == name).unwrap();
+            let lower = r.worst_lower_bound.unwrap();
+            assert!(lower <= grid_min + 1e-4 && lower >= grid_min - resolution - 1e-3, "{name}: {lower}");
+        }
     }
 
     #[test]
