@@ -86,6 +86,9 @@ impl SearchProblem<'_> {
     }
 }
 
+/// A swarm's point in the unit box with its measure.
+type SwarmPoint = (Vec<f64>, f64);
+
 /// Search the stabilizing set (module doc) from `starts` (unit-box
 /// coordinates) and fresh swarms; returns the stabilizing points found,
 /// most stable first (distinct, ≥ 0.05 apart in the unit box, at most
@@ -105,7 +108,7 @@ pub fn stabilize(
     let swarms = settings.swarms.max(1);
     let per_swarm = (settings.particles / swarms).max(4);
     let iterations = (settings.iterations / 2).max(1);
-    let runs: Vec<Result<Vec<(Vec<f64>, f64)>, String>> = (0..swarms)
+    let runs: Vec<Result<Vec<SwarmPoint>, String>> = (0..swarms)
         .into_par_iter()
         .map(|j| run_swarm(&measure, dim, per_swarm, iterations, swarm_seed(settings.seed ^ 0x57AB, j)))
         .collect();
