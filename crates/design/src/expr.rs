@@ -246,6 +246,12 @@ impl CoeffExpr {
         self.terms.iter().all(|t| t.exponents.iter().all(|&e| e <= 1))
     }
 
+    /// True when it is of degree ≤ 1 in each of the parameters `names` (the
+    /// others may enter with any degree): multilinear in those.
+    pub fn is_multilinear_in(&self, names: &[&str]) -> bool {
+        names.iter().all(|n| self.degree_in(n) <= 1)
+    }
+
     /// True when it uses no parameter.
     pub fn is_constant(&self) -> bool {
         self.terms.iter().all(|t| t.exponents.iter().all(|&e| e == 0))

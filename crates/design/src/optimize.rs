@@ -68,7 +68,8 @@ pub struct SearchSettings {
     pub restarts: usize,
 }
 
-fn is_zero(n: &usize) -> bool {
+/// Whether a count is 0 (serde: a setting or statistic left out when 0).
+pub(crate) fn is_zero(n: &usize) -> bool {
     *n == 0
 }
 

@@ -424,12 +424,8 @@ pub struct OptimizerStats {
     pub stabilization: Option<crate::optimize::Stabilization>,
     /// Restarts of the whole search that ran (`search.restarts`; omitted
     /// when none).
-    #[serde(skip_serializing_if = "is_zero", default)]
+    #[serde(skip_serializing_if = "crate::optimize::is_zero", default)]
     pub restarts: usize,
-}
-
-fn is_zero(n: &usize) -> bool {
-    *n == 0
 }
 
 /// Result of the convex path, when it ran.

@@ -76,16 +76,27 @@ pub(super) fn search_pass<'a>(
         progress,
     };
     if let Some(b) = continuous {
-        stages.box_rounds(b)?;
+        let verdict = stages.box_rounds(b)?;
         // With restarts to come, whether the design holds in the box (the
-        // final grid); its failing points become scenarios of the restart.
+        // final grid): the rounds' last check when it was of this design,
+        // else a check now, whose failing points become scenarios.
         if file.design.search.restarts > 0 {
-            let bs = &file.design.box_search;
-            let c = st.transfer_function(&stages.outcome.params)?;
-            let check =
-                box_search::check_box(&c, b, req, objective, bs.final_grid_points, bs.refine_evaluations)?;
-            let (failing, _) = stages.add_worst_points(b, &check)?;
-            stages.box_fails = !failing.is_empty();
+            stages.box_fails = match verdict {
+                Some(fails) => fails,
+                None => {
+                    let bs = &file.design.box_search;
+                    let c = st.transfer_function(&stages.outcome.params)?;
+                    let check = box_search::check_box(
+                        &c,
+                        b,
+                        req,
+                        objective,
+                        bs.final_grid_points,
+                        bs.refine_evaluations,
+                    )?;
+                    !stages.add_worst_points(b, &check)?.0.is_empty()
+                }
+            };
         }
     }
     Ok(stages)
@@ -120,7 +131,11 @@ impl Stages<'_> {
     /// re-solved, until none fails. The rounds search the coarse grid; once
     /// it finds nothing, the final grid is searched too, so the
     /// certification grid finds nothing new.
-    fn box_rounds(&mut self, b: &UncertaintyBox) -> Result<(), DesignError> {
+    ///
+    /// Returns whether the design fails somewhere in the box when the last
+    /// check was of the final design on the final grid (None when the
+    /// rounds ran out after a re-solve: the design is then unchecked).
+    fn box_rounds(&mut self, b: &UncertaintyBox) -> Result<Option<bool>, DesignError> {
         let (req, objective) = (&self.file.requirements, self.file.design.objective);
         let bs = &self.file.design.box_search;
         let round_settings = SearchSettings { hops: 2, ..self.file.design.search.clone() };
@@ -139,7 +154,7 @@ impl Stages<'_> {
                     grid = bs.final_grid_points;
                     continue;
                 }
-                break;
+                return Ok((grid == bs.final_grid_points).then_some(!failing.is_empty()));
             }
             let problem = new_problem(self.st, &self.plants, req, objective, &None);
             let mut starts = vec![(problem.to_unit(&self.outcome.params), self.outcome.best_start)];
@@ -152,7 +167,7 @@ impl Stages<'_> {
             self.evaluations += problem.evaluations();
             self.rounds.push(RoundSummary { failing, added, cost: self.outcome.cost });
         }
-        Ok(())
+        Ok(None)
     }
 
     /// Polish: when the design fails the nonlinear screen, Nelder–Mead from

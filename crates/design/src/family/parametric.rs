@@ -88,7 +88,7 @@ impl PlantFamily {
         let mut general = [&polys.den, &polys.num, &polys.disturbance]
             .iter()
             .flat_map(|l| l.iter())
-            .find(|c| varied.iter().any(|n| c.degree_in(n) > 1))
+            .find(|c| !c.is_multilinear_in(&varied))
             .map(|c| {
                 let (name, degree) =
                     varied.iter().map(|n| (*n, c.degree_in(n))).max_by_key(|(_, d)| *d).unwrap_or(("", 0));
