@@ -19,7 +19,7 @@ fn result_json_fails_cleanly() {
         &["format", "matlab-session"],
     ));
     cases.extend(result_cases("truncated", &good[..good.len() / 2], &["r.json", "JSON"]));
-    cases.extend(result_cases("version 3", &result_with(|v| v["version"] = 3.into()), &["version", "3"]));
+    cases.extend(result_cases("version 4", &result_with(|v| v["version"] = 4.into()), &["version", "4"]));
     cases.extend(result_cases("version 0", &result_with(|v| v["version"] = 0.into()), &["version", "0"]));
     cases.extend(result_cases(
         "NaN literal in controller",

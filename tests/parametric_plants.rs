@@ -74,7 +74,13 @@ fn the_acc_result_agrees_with_python_control_at_every_crossing_and_on_the_impuls
             assert!((ours.gain_margin_db - gm).abs() <= 1e-7, "k = {k}: GM {} vs {gm}", ours.gain_margin_db);
         }
         // The evaluation the design and certification use.
-        let ev = design::evaluate::acceptance_member(&c, &m, &f.requirements, f.design.objective).unwrap();
+        let ev = design::evaluate::acceptance_member(
+            &design::controller::Controller::single(c.clone()),
+            &m,
+            &f.requirements,
+            f.design.objective,
+        )
+        .unwrap();
         let sigma = ev.closed_loop_poles.iter().map(|p| p.re).fold(f64::NEG_INFINITY, f64::max);
         let sigma_ref = p["max_pole_real_part"].as_f64().unwrap();
         assert!((sigma - sigma_ref).abs() <= 1e-7, "k = {k}: {sigma} vs {sigma_ref}");

@@ -104,7 +104,8 @@ fn nonlinear_steps_match_the_scipy_reference() {
         k_nm_per_rad: vec![10.0, 55.0],
         ..Default::default()
     };
-    let check = check_nonlinear(&c, &FlexibleJoint::default(), &acc);
+    let check =
+        check_nonlinear(&design::controller::Controller::single(c.clone()), &FlexibleJoint::default(), &acc);
     let refs = fx["nonlinear"].as_array().unwrap();
     assert_eq!(check.runs.len(), refs.len());
     for (run, r) in check.runs.iter().zip(refs) {
@@ -132,7 +133,15 @@ fn certification_refuses_the_fragile_cancelling_design() {
     assert!(!ev.pass && !ev.checks[0].pass, "unstable at M = 0.585 kg: {:?}", ev.checks[0]);
     let file = DesignFile::paper_robust();
     let bx = file.models.uncertainty_box(&file.plant).unwrap().unwrap();
-    let b = check_box(&c, &bx, &req, Objective::SettlingTime, 7, 24).unwrap();
+    let b = check_box(
+        &design::controller::Controller::single(c.clone()),
+        &bx,
+        &req,
+        Objective::SettlingTime,
+        7,
+        24,
+    )
+    .unwrap();
     assert!(!b.pass);
     let failing: Vec<&str> = b.failing().map(|w| w.requirement.as_str()).collect();
     for r in ["closed_loop_stable", "min_damping_ratio", "max_disturbance_settling_s"] {
@@ -161,7 +170,15 @@ fn box_search_finds_an_instability_island_between_grid_points() {
     let grid: Vec<f64> = bx.grid(7).iter().map(|p| p.get(design::model_set::Param::K).unwrap()).collect();
     assert!(grid.iter().all(|&k| k < lo || k > hi), "no grid point in the island: {grid:?}");
     let req = Requirements::default();
-    let b = check_box(&c, &bx, &req, Objective::SettlingTime, 7, 40).unwrap();
+    let b = check_box(
+        &design::controller::Controller::single(c.clone()),
+        &bx,
+        &req,
+        Objective::SettlingTime,
+        7,
+        40,
+    )
+    .unwrap();
     let st = b.worst.iter().find(|w| w.requirement == "closed_loop_stable").unwrap();
     let k = st.point.get(design::model_set::Param::K).unwrap();
     assert!(!st.pass, "the island is found: {st:?}");

@@ -418,7 +418,9 @@ the file is still written and stderr names it in one line\n\
 --structure overrides the file's compensator structure: an elementary\n\
 structure (pid2, pid1, pid2-std, pid2z, pi, pd2, lead, lag, leadlag, leadlag2,\n\
 notch, lowpass2, tf<m>/<n>, tf<m>/<n>i) or a series of them joined by + (e.g.\n\
-pid2z+notch). tf<m>/<n> is the general controller of numerator degree m and\n\
+pid2z+notch); pid2-dual, for an arm with plant.sensors = [\"link\", \"motor\"],\n\
+feeds back both angles (a link PID and a motor PD) and is used alone.\n\
+tf<m>/<n> is the general controller of numerator degree m and\n\
 denominator degree n (0 ≤ m ≤ n, 1 ≤ n ≤ 8; e.g. tf3/3, tf2/3): stable poles,\n\
 zeros in either half-plane, K = C(0); tf<m>/<n>i puts one of its n poles at\n\
 s = 0 (K = lim s·C(s)). --seed overrides the random seed of the global search.\n\

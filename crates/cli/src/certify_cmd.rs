@@ -46,7 +46,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
     let (c, plant_spec, file_box, req) = match (&a.result, &a.num, &a.den) {
         (Some(path), None, None) => {
             let r = files::read_result(path)?;
-            let c = r.controller_tf().map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+            let c = r.controller().map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
             let text = files::read_text(path)?;
             let v: serde_json::Value = serde_json::from_str(&text)
                 .map_err(|e| CliError::input(format!("{}: not valid JSON: {e}", path.display())))?;
@@ -64,6 +64,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
             let den = files::parse_coefficients("--den", d)?;
             let c = TransferFunction::new(&num, &den)?;
             c.require_proper("--num/--den")?;
+            let c = Controller::single(c);
             let (spec, req) = match &a.plant {
                 Some(p) => {
                     let f = files::read_design_file(p)?;
@@ -101,7 +102,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
     };
     let cert = match (plant_spec, interval_plant) {
         (_, Some((num, den))) => {
-            let fam = box_certify::interval_plant_family(&c, &num, &den)?;
+            let fam = box_certify::interval_plant_family(one_channel(&c, "an interval plant")?, &num, &den)?;
             box_certify::certify_family(&fam, gm, pm)?
         }
         (PlantSpec::FlexibleJoint(fj), None) => {
@@ -112,7 +113,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
                 base: fj,
             };
             bx.validate().map_err(|e| CliError::input(format!("box: {e}")))?;
-            box_certify::certify_arm_box(&c, &bx, gm, pm)?
+            box_certify::certify_arm_box_controller(&c, &bx, gm, pm, Default::default())?
         }
         (PlantSpec::Parametric(spec), None) => {
             if k_flag.is_some() || mass_flag.is_some() || a.angle.is_some() {
@@ -132,7 +133,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
                     code: EXIT_INFEASIBLE,
                 });
             }
-            let fam = box_certify::MultilinearFamily::of(pp.proof_family(), Controller::single(c.clone()))?;
+            let fam = box_certify::MultilinearFamily::of(pp.proof_family(), c.clone())?;
             box_certify::certify_family(&fam, gm, pm)?
         }
         (PlantSpec::TransferFunction(t), None) => {
@@ -142,6 +143,7 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
                 ));
             }
             let g = PlantSpec::TransferFunction(t).transfer_function()?;
+            let c = one_channel(&c, "a transfer-function plant")?;
             let fam = box_certify::MultilinearFamily {
                 names: vec![],
                 ranges: vec![],
@@ -165,6 +167,19 @@ pub fn run(a: &CertifyArgs) -> Result<(), CliError> {
         Ok(())
     } else {
         Err(CliError { message: cert.summary.clone(), code: EXIT_INFEASIBLE })
+    }
+}
+
+/// The feedback channel of a controller on one signal (the margins do not
+/// depend on its reference path), or an error saying that `plant` measures
+/// one signal.
+fn one_channel<'a>(k: &'a Controller, plant: &str) -> Result<&'a TransferFunction, CliError> {
+    match k.feedback() {
+        [c] => Ok(c),
+        f => Err(CliError::input(format!(
+            "the controller has {} feedback channels; {plant} measures one signal",
+            f.len()
+        ))),
     }
 }
 

@@ -19,10 +19,11 @@
 //! box where it applies; the result says which method stands behind
 //! "certified".
 
+use crate::controller::Controller;
 use crate::evaluate::{acceptance_member, ModelEvaluation};
 use crate::model_set::{ParamPoint, UncertaintyBox};
 use crate::spec::{Objective, Requirements};
-use plant::{PlantError, TransferFunction};
+use plant::PlantError;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -118,7 +119,7 @@ impl BoxCheck {
 
 /// Evaluate `c` over the grid of `bx` and refine every worst case (module doc).
 pub fn check_box(
-    c: &TransferFunction,
+    c: &Controller,
     bx: &UncertaintyBox,
     req: &Requirements,
     objective: Objective,
@@ -226,7 +227,7 @@ pub fn check_box(
 }
 
 fn eval_at(
-    c: &TransferFunction,
+    c: &Controller,
     bx: &UncertaintyBox,
     pt: &ParamPoint,
     req: &Requirements,
@@ -242,7 +243,7 @@ fn eval_at(
 /// evaluations used.
 #[allow(clippy::too_many_arguments)] // one call site per kind of worst case; a struct would only rename them
 fn refine(
-    c: &TransferFunction,
+    c: &Controller,
     bx: &UncertaintyBox,
     req: &Requirements,
     objective: Objective,

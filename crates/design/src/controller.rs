@@ -221,8 +221,23 @@ impl Controller {
             ReferencePath::Filter(cr) => (cr.num().clone(), cr.den().clone()),
         };
         let (n0, nd0) = (&p.measured()[0], &p.disturbance()[0]);
-        let reference = TransferFunction::from_polys(n0.mul(&ncr).mul(&dc), dcr.mul(&chi))?;
-        let effort = TransferFunction::from_polys(ncr.mul(p.den()).mul(&dc), dcr.mul(&chi))?;
+        // When the reference path has exactly the denominator of a channel
+        // (a set-point weighted PID: C_r and C_link over one s·F), `Dc/Dcr`
+        // is that product without the channel's factor, formed exactly: the
+        // paths then have χ's poles only.
+        let (over, path_den) = match self.feedback.iter().position(|c| *c.den() == dcr) {
+            Some(j) => (
+                self.feedback
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, _)| i != j)
+                    .fold(Poly::from_coeffs(vec![1.0]), |d, (_, c)| d.mul(c.den())),
+                chi.clone(),
+            ),
+            None => (dc.clone(), dcr.mul(&chi)),
+        };
+        let reference = TransferFunction::from_polys(n0.mul(&ncr).mul(&over), path_den.clone())?;
+        let effort = TransferFunction::from_polys(ncr.mul(p.den()).mul(&over), path_den)?;
         let mut minors = Vec::with_capacity(p.signals());
         for (i, (ni, ndi)) in p.measured().iter().zip(p.disturbance()).enumerate() {
             let m = nd0.mul(ni).sub(&n0.mul(ndi));

@@ -11,6 +11,7 @@
 use crate::box_search::{self, BoxCheck};
 use crate::config::DesignFile;
 
+use crate::controller::Controller;
 use crate::error::InputError;
 use crate::evaluate::{self, Certification};
 use crate::family::PlantMember;
@@ -65,6 +66,10 @@ pub struct ModelResult {
     /// `y/d = plant.num/plant.den`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub disturbance_num: Option<Vec<f64>>,
+    /// The motor angle's numerator over `plant.den`, descending powers of s
+    /// (an arm with the motor encoder: `qm/τ = motor_num/plant.den`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_num: Option<Vec<f64>>,
     /// Everything measured with the controller in the loop.
     #[serde(flatten)]
     pub evaluation: evaluate::ModelEvaluation,
@@ -176,7 +181,7 @@ pub fn run_with_progress(
         "final certification: {} scenarios, the box, the proof, the nonlinear arm ({evaluations} evaluations)",
         plants.len()
     ));
-    let c = st.transfer_function(&outcome.params)?;
+    let c = st.controller(&outcome.params)?;
     let checked = final_certification(file, &c, &plants, &bx)?;
     let path = if outcome.best_start == optimize::StartKind::WarmStart {
         "clarabel SOCP (convex-concave PID, Hast et al. 2013) refined by argmin Nelder–Mead"
@@ -230,6 +235,7 @@ pub const CUSTOM_STRUCTURE: &str = "transfer_function";
 /// structure [`CUSTOM_STRUCTURE`] and no parameters (nothing to rebuild the
 /// controller from but its coefficients); no search runs.
 pub fn evaluate_controller(file: &DesignFile, c: &TransferFunction) -> Result<DesignResult, DesignError> {
+    let k = Controller::single(c.clone());
     let start = Instant::now();
     c.require_proper("controller")?;
     let described = Described {
@@ -238,7 +244,7 @@ pub fn evaluate_controller(file: &DesignFile, c: &TransferFunction) -> Result<De
         parameters: Vec::new(),
         warnings: Vec::new(),
     };
-    evaluate_given(file, c, described, start)
+    evaluate_given(file, &k, described, start)
 }
 
 /// Evaluate the controller of catalog structure `structure` (a name or a
@@ -260,7 +266,7 @@ pub fn evaluate_structure(
     let st = structure::structure_from_name(structure, &scale)
         .map_err(|e| InputError::field("structure", e.to_string()))?;
     let p = parameter_values(st.as_ref(), values)?;
-    let c = st.transfer_function(&p).map_err(|e| InputError::field("parameters", e.to_string()))?;
+    let c = st.controller(&p).map_err(|e| InputError::field("parameters", e.to_string()))?;
     let mut warnings = Vec::new();
     for (spec, &v) in st.params().iter().zip(&p) {
         if !spec.contains(v) {
@@ -327,7 +333,7 @@ fn parameter_values(st: &dyn Structure, values: &[(String, f64)]) -> Result<Vec<
 /// models and box, written as a result described by `described`.
 fn evaluate_given(
     file: &DesignFile,
-    c: &TransferFunction,
+    c: &Controller,
     described: Described,
     start: Instant,
 ) -> Result<DesignResult, DesignError> {
@@ -374,7 +380,7 @@ impl FinalCheck {
 /// the nonlinear arm when required.
 fn final_certification(
     file: &DesignFile,
-    c: &TransferFunction,
+    c: &Controller,
     plants: &[PlantMember],
     bx: &Option<UncertaintyBox>,
 ) -> Result<FinalCheck, DesignError> {
@@ -420,6 +426,30 @@ fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>
             format!(
                 "\"{}\" has no integral action, but requirements.zero_steady_state_error = true (use a PID/PI structure or set it to false)",
                 file.design.structure
+            ),
+        )
+        .into());
+    }
+    let signals = models[0].member.signals();
+    if st.channels() != signals {
+        return Err(InputError::field(
+            "design.structure",
+            format!(
+                "\"{}\" feeds back {} measured signal(s), but the plant measures {signals} ({}): {}",
+                file.design.structure,
+                st.channels(),
+                match &file.plant {
+                    PlantSpec::FlexibleJoint(fj) => format!(
+                        "plant.sensors = [{}]",
+                        fj.sensors.iter().map(|s| format!("\"{}\"", s.name())).collect::<Vec<_>>().join(", ")
+                    ),
+                    _ => "one output".into(),
+                },
+                if signals > st.channels() {
+                    "choose a structure with a channel per sensor (pid2-dual for the link and motor angles)"
+                } else {
+                    "measure the motor angle too (plant.sensors = [\"link\", \"motor\"]) or choose a one-channel structure"
+                }
             ),
         )
         .into());
@@ -481,24 +511,27 @@ pub fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
 /// its hull, a superset); none otherwise (the grid check stands alone, and
 /// the result's method says so).
 fn box_proof(
-    c: &TransferFunction,
+    c: &Controller,
     b: &UncertaintyBox,
     req: &Requirements,
 ) -> Result<Option<crate::box_certify::BoxCertificate>, DesignError> {
     let (gm, pm) = (req.gain_margin_db, req.phase_margin_deg);
     match &b.base {
         BoxPlant::Arm(_) => match arm_box_of(b) {
-            Some(ab) => Ok(Some(crate::box_certify::certify_arm_box(c, &ab, gm, pm)?)),
+            Some(ab) => Ok(Some(crate::box_certify::certify_arm_box_controller(
+                c,
+                &ab,
+                gm,
+                pm,
+                crate::box_certify::CertifyOptions::default(),
+            )?)),
             None => Ok(None),
         },
         BoxPlant::Parametric(pp) => {
             if pp.proof_obstacle().is_some() {
                 return Ok(None);
             }
-            let fam = crate::box_certify::MultilinearFamily::of(
-                pp.proof_family(),
-                crate::controller::Controller::single(c.clone()),
-            )?;
+            let fam = crate::box_certify::MultilinearFamily::of(pp.proof_family(), c.clone())?;
             Ok(Some(crate::box_certify::certify_family(&fam, gm, pm)?))
         }
     }
@@ -524,7 +557,7 @@ fn worst_objective(cert: &Certification, o: Objective) -> Option<f64> {
 fn build_result(
     file: &DesignFile,
     described: Described,
-    c: &TransferFunction,
+    c: &Controller,
     models: &[Model],
     (cert, v): (Certification, Verdicts),
     optimizer: OptimizerStats,
@@ -618,11 +651,7 @@ fn build_result(
         structure: described.structure.clone(),
         formula: described.formula,
         parameters: described.parameters,
-        controller: ControllerCoefficients {
-            structure: described.structure,
-            num: c.num().coeffs().to_vec(),
-            den: c.den().coeffs().to_vec(),
-        },
+        controller: ControllerCoefficients::of(described.structure, c),
         plant: file.plant.clone(),
         requirements: file.requirements.clone(),
         objective: file.design.objective,
@@ -649,6 +678,7 @@ fn build_result(
                 parameters: m.parameters.clone(),
                 disturbance_num: (m.member.disturbance()[0] != m.member.measured()[0])
                     .then(|| m.member.disturbance()[0].coeffs().to_vec()),
+                motor_num: m.member.measured().get(1).map(|n| n.coeffs().to_vec()),
                 evaluation: ev,
             })
             .collect(),

@@ -139,8 +139,13 @@ pub struct ModelEvaluation {
     pub disturbance_control_peak: Option<f64>,
     /// Load-disturbance IAE ∫|y| dt, rad·s per N·m (objective `disturbance_iae` only).
     pub disturbance_iae: Option<f64>,
-    /// max |C(jω)| over the noise band, controller units (N·m/rad for the arm).
+    /// max |C(jω)| over the noise band, controller units (N·m/rad for the
+    /// arm); of the link channel for a controller on two measured signals.
     pub noise_gain: Option<f64>,
+    /// max |C_motor(jω)| over the noise band, N·m/rad (a controller that
+    /// also feeds back the motor angle, with `max_motor_noise_gain`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub motor_noise_gain: Option<f64>,
     /// max |C·S(jω)| over its band, controller units.
     pub cs_peak: Option<f64>,
     /// The sampled loop's margins, when a sample time is required.
@@ -245,8 +250,9 @@ pub struct PreparedPlant {
     /// measured signal, the disturbance at its input; from
     /// [`PreparedPlant::from_member`]: the member given).
     pub member: PlantMember,
-    /// ZOH(G)·z⁻ᵈ in the w-plane (None without a sample-time requirement).
-    sampled_w: Option<plant::sampled::wplane::WTf>,
+    /// ZOH(Gᵢ)·z⁻ᵈ in the w-plane, one per measured signal (None without
+    /// a sample-time requirement).
+    sampled_w: Option<Vec<plant::sampled::wplane::WTf>>,
 }
 
 impl PreparedPlant {
@@ -260,14 +266,23 @@ impl PreparedPlant {
     pub fn from_member(member: &PlantMember, req: &Requirements) -> Result<PreparedPlant, PlantError> {
         let g = member.controlled()?;
         let sampled_w = match req.sample_time_s {
-            Some(ts) => Some(
-                plant::sampled::wplane::zoh_w(&g, ts)?
-                    .series(&plant::sampled::delay_w(req.delay_samples, ts)),
-            ),
+            Some(ts) => Some(sampled_paths(member, ts, req.delay_samples)?),
             None => None,
         };
         Ok(PreparedPlant { tf: g, member: member.clone(), sampled_w })
     }
+}
+
+/// ZOH(Gᵢ)·z⁻ᵈ in the w-plane for every measured signal i of `member`.
+fn sampled_paths(
+    member: &PlantMember,
+    ts: f64,
+    delay_samples: u32,
+) -> Result<Vec<plant::sampled::wplane::WTf>, PlantError> {
+    let delay = plant::sampled::delay_w(delay_samples, ts);
+    (0..member.signals())
+        .map(|i| Ok(plant::sampled::wplane::zoh_w(&member.transfer_function(i)?, ts)?.series(&delay)))
+        .collect()
 }
 
 /// As [`evaluate_capped`], on a [`PreparedPlant`] (the optimizer prepares
@@ -397,6 +412,7 @@ impl ModelEvaluation {
             disturbance_control_peak: None,
             disturbance_iae: None,
             noise_gain: None,
+            motor_noise_gain: None,
             cs_peak: None,
             sampled: None,
             checks: Vec::new(),
@@ -512,10 +528,29 @@ fn frequency_checks(
         ));
     }
     if req.zero_steady_state_error {
-        ev.checks.push(steady_state_check(lp.l));
+        ev.checks.push(match lp.k.as_single() {
+            Some(_) => steady_state_check(lp.l),
+            None => reference_dc_check(&lp.k.closed_loop_of(lp.member, lp.l.clone())?.reference),
+        });
+    }
+    if let (Some(nmax), Some(wn)) = (req.max_motor_noise_gain, req.noise_band_from_rad_s) {
+        let c = lp.k.feedback().get(1).ok_or_else(|| PlantError::Invalid {
+            field: "max_motor_noise_gain".into(),
+            message: "bounds the motor channel of a controller on two measured signals; this one has one"
+                .into(),
+        })?;
+        let v = high_frequency_gain(c, wn)?;
+        ev.motor_noise_gain = Some(v);
+        ev.checks.push(check(
+            "max_motor_noise_gain",
+            format!("≤ {} for ω ≥ {} rad/s (max |C_motor(jω)|)", fmt_input(nmax), fmt_input(wn)),
+            Some(v),
+            (v - nmax) / nmax,
+        ));
     }
     if let (Some(nmax), Some(wn)) = (req.max_noise_gain, req.noise_band_from_rad_s) {
-        let v = high_frequency_gain(lp.single("max_noise_gain")?, wn)?;
+        // The link channel (signal 0): the controller itself for one channel.
+        let v = high_frequency_gain(&lp.k.feedback()[0], wn)?;
         ev.noise_gain = Some(v);
         ev.checks.push(check(
             "max_noise_gain",
@@ -556,6 +591,34 @@ fn steady_state_check(l: &TransferFunction) -> Check {
     c
 }
 
+/// Zero steady-state error of a reference path `t = y₀/r` (several channels
+/// or a reference filter): `|1 − t(0)| ≤ 1e-9`, t(0) the limit at s = 0 —
+/// the lowest-order coefficients of numerator and denominator after the
+/// exact factors of s both carry (the integrators of the channels and of the
+/// reference path) are removed.
+fn reference_dc_check(t: &TransferFunction) -> Check {
+    let lowest = |p: &plant::Poly| -> (usize, f64) {
+        let c = p.coeffs();
+        let zeros = c.iter().rev().take_while(|&&v| v == 0.0).count();
+        (zeros, if zeros < c.len() { c[c.len() - 1 - zeros] } else { 0.0 })
+    };
+    let ((zn, n0), (zd, d0)) = (lowest(t.num()), lowest(t.den()));
+    let t0 = match zn.cmp(&zd) {
+        std::cmp::Ordering::Equal => n0 / d0,
+        std::cmp::Ordering::Greater => 0.0,
+        std::cmp::Ordering::Less => f64::INFINITY,
+    };
+    let err = (1.0 - t0).abs();
+    let mut c = check(
+        "zero_steady_state_error",
+        "closed-loop DC gain = 1".into(),
+        Some(err),
+        if err <= 1e-9 { 0.0 } else { 1.0 },
+    );
+    c.note = Some("achieved: |1 − T(0)|, T the reference path y/r".into());
+    c
+}
+
 /// Stage 3: the sampled implementation at `ts` seconds (controller by
 /// Tustin, plant by ZOH, computation delay): stable, and GM/PM with the
 /// continuous definitions on z = e^{jωTs}.
@@ -566,11 +629,17 @@ fn sampled_checks(
     req: &Requirements,
     ts: f64,
 ) -> Result<(), PlantError> {
-    let c = lp.single("sample_time_s")?;
-    let lw = match &pg.sampled_w {
-        Some(gw) => plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts).series(gw),
-        None => plant::sampled::sampled_loop_w(c, lp.g, ts, req.delay_samples)?,
+    let computed;
+    let paths = match &pg.sampled_w {
+        Some(gw) => gw,
+        None => {
+            computed = sampled_paths(lp.member, ts, req.delay_samples)?;
+            &computed
+        }
     };
+    let cw: Vec<_> =
+        lp.k.feedback().iter().map(|c| plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts)).collect();
+    let lw = plant::sampled::loop_at_input_w(&cw, paths)?;
     let ms_only = plant::MarginOptions { peaks: plant::MarginPeaks::Ms, ..Default::default() };
     let sm = plant::sampled::sampled_margins_opts(&lw, &ms_only)?.margins;
     let stab = sm.closed_loop_stability;
@@ -616,8 +685,13 @@ fn time_response_checks(
         exact_peak: !search || req.max_overshoot_pct.is_some(),
         ..Default::default()
     };
-    // T's poles are the roots of D + N, found in stage 1.
-    let info = plant::step_info_with_poles(t, &opts, &ev.closed_loop_poles)?;
+    // T's poles are the roots of D + N, found in stage 1 (with a reference
+    // path whose poles are not the loop's, T has those too: found here).
+    let info = if t.den().degree() == ev.closed_loop_poles.len() {
+        plant::step_info_with_poles(t, &opts, &ev.closed_loop_poles)?
+    } else {
+        plant::step_info_with(t, &opts)?
+    };
     ev.rise_time_s = info.rise_time_s;
     ev.settling_time_s = info.settling_time_s;
     if info.settling_time_s.is_none() && info.settles {
@@ -809,30 +883,31 @@ pub fn certify(
     objective: Objective,
 ) -> Result<Certification, PlantError> {
     let members: Vec<PlantMember> = plants.iter().map(PlantMember::input_disturbance).collect();
-    certify_members(c, &members, req, objective)
+    certify_members(&Controller::single(c.clone()), &members, req, objective)
 }
 
 /// The [`acceptance`] rule on a plant member: its controlled output and its
 /// own disturbance path.
 pub fn acceptance_member(
-    c: &TransferFunction,
+    k: &Controller,
     m: &PlantMember,
     req: &Requirements,
     objective: Objective,
 ) -> Result<ModelEvaluation, PlantError> {
     let pg = PreparedPlant::from_member(m, req)?;
-    evaluate_prepared(c, &pg, req, objective, Mode::Full, None)
+    evaluate_controller(k, &pg, req, objective, Mode::Full, None)
 }
 
-/// [`certify`] on plant members (each with its disturbance path).
+/// [`certify`] of the controller `k` on plant members (each with its
+/// disturbance path and one measured signal per channel of `k`).
 pub fn certify_members(
-    c: &TransferFunction,
+    k: &Controller,
     plants: &[PlantMember],
     req: &Requirements,
     objective: Objective,
 ) -> Result<Certification, PlantError> {
     let models =
-        plants.iter().map(|m| acceptance_member(c, m, req, objective)).collect::<Result<Vec<_>, _>>()?;
+        plants.iter().map(|m| acceptance_member(k, m, req, objective)).collect::<Result<Vec<_>, _>>()?;
     let certified = models.iter().all(|m| m.pass);
     let binding = models
         .iter()

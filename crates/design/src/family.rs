@@ -90,6 +90,38 @@ impl PlantMember {
         }
     }
 
+    /// The flexible-joint arm `fj` (eq. 6 with its dampings, linearized at
+    /// angle 0; an operating angle is a reduced mass) with its measured
+    /// angles ([`FlexibleJoint::sensors`]): the link angle `qa = k/D·τ`,
+    /// then, with the motor encoder, the motor angle
+    /// `qm = (Ja s² + bl s + M g l + k)/D·τ`; the load torque enters at the
+    /// input of both (`Ndᵢ = Nᵢ`).
+    pub fn arm(fj: &FlexibleJoint) -> Result<PlantMember, PlantError> {
+        let link = fj.transfer_function()?;
+        let mut measured = vec![link.num().clone()];
+        for s in &fj.sensors[1..] {
+            match s {
+                plant::ArmSensor::Motor => {
+                    let motor = fj.motor_transfer_function()?;
+                    if link.den() != motor.den() {
+                        return Err(PlantError::Invalid {
+                            field: "plant".into(),
+                            message: "the link and motor paths came out over different denominators".into(),
+                        });
+                    }
+                    measured.push(motor.num().clone());
+                }
+                plant::ArmSensor::Link => {
+                    return Err(PlantError::Invalid {
+                        field: "plant.sensors".into(),
+                        message: "the link angle is measured once, first".into(),
+                    })
+                }
+            }
+        }
+        PlantMember::new(link.den().clone(), measured.clone(), measured)
+    }
+
     /// The common denominator Dg.
     pub fn den(&self) -> &Poly {
         &self.den
@@ -108,6 +140,16 @@ impl PlantMember {
     /// Number of measured signals.
     pub fn signals(&self) -> usize {
         self.measured.len()
+    }
+
+    /// The member measuring its controlled output only (signal 0 with its
+    /// disturbance path): the plant under unity feedback of that output.
+    pub fn controlled_only(&self) -> PlantMember {
+        PlantMember {
+            den: self.den.clone(),
+            measured: vec![self.measured[0].clone()],
+            disturbance: vec![self.disturbance[0].clone()],
+        }
     }
 
     /// The transfer function from u to measured signal `i`.
@@ -236,12 +278,23 @@ impl PlantFamily {
         }
     }
 
+    /// The flexible-joint arm over the (k, m) box of `bx`, measuring the
+    /// base arm's sensors: the link angle alone, or with the motor encoder
+    /// ([`PlantFamily::arm_link_and_motor`]).
+    pub fn arm(bx: &ArmBox) -> PlantFamily {
+        if bx.base.sensors.contains(&plant::ArmSensor::Motor) {
+            PlantFamily::arm_link_and_motor(bx)
+        } else {
+            PlantFamily::arm_link_only(bx)
+        }
+    }
+
     /// The flexible-joint arm over the (k, m) box of `bx`: link angle
     /// measured, motor torque in, a load torque as the disturbance. The
     /// gravity stiffness range `M g l cos q` is computed in floating point
     /// and, when it is an interval, widened by 8 ulps at each end so that it
     /// contains the exact range (a single value stays the f64 computed).
-    pub fn arm(bx: &ArmBox) -> PlantFamily {
+    fn arm_link_only(bx: &ArmBox) -> PlantFamily {
         let (m1, m2) = bx.gravity_stiffness_range_nm_per_rad();
         let (m1, m2) = if m1 < m2 { (widen(m1, 8, true), widen(m2, 8, false)) } else { (m1, m2) };
         let (fb, eb) = (bx.clone(), bx.clone());
@@ -275,20 +328,13 @@ impl PlantFamily {
     /// `Dc_link·Dc_motor·D + Nc_link·Dc_motor·k + Nc_motor·Dc_link·(Ja s² + bl s + m + k)`,
     /// stays multilinear and the box proof applies.
     pub fn arm_link_and_motor(bx: &ArmBox) -> PlantFamily {
-        let mut fam = PlantFamily::arm(bx);
+        let mut fam = PlantFamily::arm_link_only(bx);
         let (fb, eb) = (bx.clone(), bx.clone());
         fam.outputs.push(Signal::new("motor angle qm", "rad"));
         fam.member_at = Arc::new(move |p: &[f64]| {
-            let a = fb.arm_at(p[0], p[1]);
-            let (link, motor) = (a.transfer_function()?, a.motor_transfer_function()?);
-            if link.den() != motor.den() {
-                return Err(PlantError::Invalid {
-                    field: "plant".into(),
-                    message: "the link and motor paths came out over different denominators".into(),
-                });
-            }
-            let measured = vec![link.num().clone(), motor.num().clone()];
-            PlantMember::new(link.den().clone(), measured.clone(), measured)
+            let mut a = fb.arm_at(p[0], p[1]);
+            a.sensors = vec![plant::ArmSensor::Link, plant::ArmSensor::Motor];
+            PlantMember::arm(&a)
         });
         fam.exact_at = Arc::new(move |p: &[f64]| {
             let b = &eb.base;

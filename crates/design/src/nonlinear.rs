@@ -10,10 +10,10 @@
 //! The span simulated is three times the settling bound (at least 15 s), so
 //! "for good" is judged on a tail twice as long as the bound itself.
 
+use crate::controller::{Controller, ReferencePath};
 use crate::spec::NonlinearAcceptance;
 use plant::FlexibleJoint;
 use plant::OdeOptions;
-use plant::TransferFunction;
 use serde::Serialize;
 
 /// Relative tightening of the bounds in the optimizer's screen: five times
@@ -125,11 +125,7 @@ impl NonlinearCheck {
 /// Run the acceptance for controller `c` on the arms of `acc` around `base`
 /// ([`NonlinearAcceptance::arms`]: each listed stiffness and mass, the
 /// acceptance's torque limit). Runs in parallel.
-pub fn check_nonlinear(
-    c: &TransferFunction,
-    base: &FlexibleJoint,
-    acc: &NonlinearAcceptance,
-) -> NonlinearCheck {
+pub fn check_nonlinear(c: &Controller, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> NonlinearCheck {
     use rayon::prelude::*;
     let horizon = (3.0 * acc.max_settling_time_s).max(15.0);
     let t_out: Vec<f64> = (0..=SAMPLES).map(|i| horizon * i as f64 / SAMPLES as f64).collect();
@@ -142,7 +138,7 @@ pub fn check_nonlinear(
 }
 
 fn run_one(
-    c: &TransferFunction,
+    c: &Controller,
     arm: &FlexibleJoint,
     r: f64,
     t_out: &[f64],
@@ -160,7 +156,7 @@ fn run_one(
         pass: false,
         note: None,
     };
-    let traj = match arm.simulate_closed_loop(c, r, t_out, &opts) {
+    let traj = match simulate(c, arm, r, t_out, &opts) {
         Ok(t) => t,
         Err(e) => {
             run.note = Some(format!("simulation failed: {e}"));
@@ -189,6 +185,23 @@ fn run_one(
     run
 }
 
+/// The nonlinear arm `arm` under the controller `k` for a reference step of
+/// `r` rad: every channel on its measured angle, the reference through the
+/// reference path.
+pub fn simulate(
+    k: &Controller,
+    arm: &FlexibleJoint,
+    r: f64,
+    t_out: &[f64],
+    opts: &OdeOptions,
+) -> Result<plant::Trajectory, plant::PlantError> {
+    match (k.as_single(), k.reference()) {
+        (Some(c), _) => arm.simulate_closed_loop(c, r, t_out, opts),
+        (None, ReferencePath::Error) => arm.simulate_control_law(k.feedback(), None, r, t_out, opts),
+        (None, ReferencePath::Filter(cr)) => arm.simulate_control_law(k.feedback(), Some(cr), r, t_out, opts),
+    }
+}
+
 /// The optimizer's screen of the acceptance: every step on each arm of the
 /// acceptance (listed stiffness and mass; no step size can be left out: the
 /// smallest follows the linear loop, the largest leaves it and overshoots
@@ -201,7 +214,7 @@ fn run_one(
 /// (1 when it does not settle or the simulation fails) plus overshoot
 /// (os − bound)/max(bound, 1). The final certification runs
 /// [`check_nonlinear`] on every step with tight tolerances.
-pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> f64 {
+pub fn screen_nonlinear(c: &Controller, base: &FlexibleJoint, acc: &NonlinearAcceptance) -> f64 {
     let ts_max = (1.0 - SCREEN_SLACK) * acc.max_settling_time_s;
     let os_max = (1.0 - SCREEN_SLACK) * acc.max_overshoot_pct;
     let horizon = (2.0 * acc.max_settling_time_s).max(10.0);
@@ -217,7 +230,7 @@ pub fn screen_nonlinear(c: &TransferFunction, base: &FlexibleJoint, acc: &Nonlin
         arms.iter().flat_map(|a| steps.iter().map(move |&r| (a, r))).collect();
     jobs.par_iter()
         .map(|&(arm, r)| {
-            let Ok(traj) = arm.simulate_closed_loop(c, r, &t_out, &opts) else {
+            let Ok(traj) = simulate(c, arm, r, &t_out, &opts) else {
                 return 2.0;
             };
             let (ts, os) = step_metrics(&traj.time_s, &traj.link_angle_rad, r, 0.02);
@@ -317,7 +330,8 @@ mod tests {
     fn listed_masses_are_simulated_at_every_stiffness() {
         // PD with a second-order roll-off, stabilizing for Table 1's arm.
         let wf: f64 = 50.0;
-        let c = TransferFunction::new(&[0.5, 5.0], &[1.0 / (wf * wf), 2.0 * 0.5 / wf, 1.0]).unwrap();
+        let c = plant::TransferFunction::new(&[0.5, 5.0], &[1.0 / (wf * wf), 2.0 * 0.5 / wf, 1.0]).unwrap();
+        let c = Controller::single(c);
         let acc = NonlinearAcceptance {
             steps_rad: vec![0.5],
             k_nm_per_rad: vec![10.0, 55.0],

@@ -285,7 +285,7 @@ impl<'a> SearchProblem<'a> {
     /// Cost of physical parameters `p` (see the module doc).
     pub fn cost_of_params(&self, p: &[f64]) -> f64 {
         self.evaluations.fetch_add(1, Ordering::Relaxed);
-        let c = match self.structure.transfer_function(p) {
+        let c = match self.structure.controller(p) {
             Ok(c) => c,
             Err(_) => return 10.0 * INFEASIBLE_BASE,
         };
@@ -301,7 +301,7 @@ impl<'a> SearchProblem<'a> {
         let mut undefined = false;
         for pg in self.prepared.iter() {
             let Some(pg) = pg else { return 10.0 * INFEASIBLE_BASE };
-            let ev = match evaluate::evaluate_prepared(
+            let ev = match evaluate::evaluate_controller(
                 &c,
                 pg,
                 self.requirements,

@@ -6,6 +6,7 @@
 //! read; the evaluation itself is recomputed from the controller and the
 //! plants, so a result file cannot smuggle in stale numbers.
 
+use crate::controller::{Controller, ReferencePath};
 use crate::error::InputError;
 use crate::model_set::{PlantSpec, TfSpec};
 use crate::spec::{Objective, Requirements};
@@ -17,8 +18,11 @@ use serde::{Deserialize, Serialize};
 /// The format marker every result file carries.
 pub const RESULT_FORMAT: &str = "flexloop-design-result";
 
-/// The version of the result files written.
-pub const RESULT_VERSION: u32 = 2;
+/// The version of the result files written (version 3 adds the
+/// controller's channels, `controller.link`, `controller.motor` and
+/// `controller.reference`, and each model's `motor_num`: a version-2 reader
+/// would take a controller on two angles for its link channel alone).
+pub const RESULT_VERSION: u32 = 3;
 
 /// The oldest version still read (version 1 lacks the uncertainty box, the
 /// box check, the nonlinear acceptance and each model's physical parameters).
@@ -37,15 +41,83 @@ pub struct NamedValue {
     pub unit: String,
 }
 
-/// The controller as coefficients (descending powers of s).
+/// The controller as coefficients (descending powers of s): the control law
+/// `u = C_r·r − C_link·qa − C_motor·qm` (for a plant other than the arm,
+/// `u = C_r·r − C_link·y`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ControllerCoefficients {
     /// Structure name, e.g. "pid2".
     pub structure: String,
-    /// Numerator coefficients.
+    /// Numerator of the link channel C_link (the controller C of a
+    /// one-channel design).
     pub num: Vec<f64>,
-    /// Denominator coefficients.
+    /// Denominator of the link channel.
     pub den: Vec<f64>,
+    /// The link channel C_link again, as `{num, den}` (version 3; equal to
+    /// `num`/`den`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub link: Option<TfSpec>,
+    /// The motor channel C_motor, on the motor angle (a controller on both
+    /// angles; absent for one channel).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub motor: Option<TfSpec>,
+    /// The reference path C_r (version 3; equal to the link channel for a
+    /// one-degree-of-freedom controller, `u = C·(r − y)`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<TfSpec>,
+}
+
+impl ControllerCoefficients {
+    /// The coefficients of the controller `k` for the structure named
+    /// `structure`: every channel and the reference path.
+    pub fn of(structure: String, k: &Controller) -> ControllerCoefficients {
+        let spec =
+            |c: &TransferFunction| TfSpec { num: c.num().coeffs().to_vec(), den: c.den().coeffs().to_vec() };
+        let link = spec(&k.feedback()[0]);
+        ControllerCoefficients {
+            structure,
+            num: link.num.clone(),
+            den: link.den.clone(),
+            motor: k.feedback().get(1).map(spec),
+            reference: Some(match k.reference() {
+                ReferencePath::Error => link.clone(),
+                ReferencePath::Filter(cr) => spec(cr),
+            }),
+            link: Some(link),
+        }
+    }
+
+    /// The controller: its channels and reference path, each checked
+    /// (finite coefficients, proper; errors name the field). A reference
+    /// path equal to the link channel is the one-degree-of-freedom
+    /// controller.
+    pub fn controller(&self) -> Result<Controller, InputError> {
+        let tf = |field: &str, num: &[f64], den: &[f64]| -> Result<TransferFunction, InputError> {
+            let c = TransferFunction::new(num, den).map_err(|e| InputError::field(field, e.to_string()))?;
+            c.require_proper(field).map_err(InputError::Plant)?;
+            Ok(c)
+        };
+        let link = tf("controller", &self.num, &self.den)?;
+        if let Some(l) = &self.link {
+            if l.num != self.num || l.den != self.den {
+                return Err(InputError::field(
+                    "controller.link",
+                    "differs from controller.num/den (both are the link channel)",
+                ));
+            }
+        }
+        let mut feedback = vec![link];
+        if let Some(m) = &self.motor {
+            feedback.push(tf("controller.motor", &m.num, &m.den)?);
+        }
+        let reference = match &self.reference {
+            Some(r) if r.num != self.num || r.den != self.den => {
+                ReferencePath::Filter(Box::new(tf("controller.reference", &r.num, &r.den)?))
+            }
+            _ => ReferencePath::Error,
+        };
+        Controller::new(feedback, reference).map_err(InputError::Plant)
+    }
 }
 
 /// One model of the set as read back from the result (the label, stiffness
@@ -63,6 +135,10 @@ pub struct ModelEntry {
     /// disturbance enters at the plant input).
     #[serde(default)]
     pub disturbance_num: Option<Vec<f64>>,
+    /// The motor angle's numerator over `plant.den` (an arm with the motor
+    /// encoder; the load torque enters at the input of both angles).
+    #[serde(default)]
+    pub motor_num: Option<Vec<f64>>,
 }
 
 impl ModelEntry {
@@ -75,7 +151,21 @@ impl ModelEntry {
             Some(d) => plant::Poly::new("disturbance_num", d)?,
             None => num.clone(),
         };
-        crate::family::PlantMember::new(den, vec![num], vec![dist])
+        let (mut measured, mut disturbance) = (vec![num], vec![dist]);
+        if let Some(m) = &self.motor_num {
+            if self.disturbance_num.is_some() {
+                return Err(plant::PlantError::Invalid {
+                    field: "disturbance_num".into(),
+                    message:
+                        "a model with motor_num has the load torque at the plant input (no disturbance_num)"
+                            .into(),
+                });
+            }
+            let m = plant::Poly::new("motor_num", m)?;
+            measured.push(m.clone());
+            disturbance.push(m);
+        }
+        crate::family::PlantMember::new(den, measured, disturbance)
     }
 }
 
@@ -288,7 +378,7 @@ impl ResultFile {
         }
         // The version first, whatever its JSON type, so that `-1` or `"1"` is
         // reported as an unsupported version rather than as a type error.
-        let supported = format!("expected {OLDEST_RESULT_VERSION} or {RESULT_VERSION}");
+        let supported = format!("expected {OLDEST_RESULT_VERSION} to {RESULT_VERSION}");
         let readable = |n: u64| (u64::from(OLDEST_RESULT_VERSION)..=u64::from(RESULT_VERSION)).contains(&n);
         match v.get("version") {
             Some(n) if n.as_u64().is_some_and(readable) => {}
@@ -307,7 +397,7 @@ impl ResultFile {
                 InputError::field(path, inner.to_string())
             }
         })?;
-        let c = r.controller_tf()?;
+        let k = r.controller.controller()?;
         r.requirements.validate()?;
         if let PlantSpec::FlexibleJoint(fj) = &r.plant {
             fj.validate().map_err(|e| InputError::field("plant", e.to_string()))?;
@@ -318,7 +408,21 @@ impl ResultFile {
         for (i, m) in r.models.iter().enumerate() {
             let g = TransferFunction::new(&m.plant.num, &m.plant.den)
                 .map_err(|e| InputError::field(format!("models[{i}].plant"), e.to_string()))?;
-            r.check_numerical_range(i, &c, &g)?;
+            let member =
+                m.member().map_err(|e| InputError::field(format!("models[{i}].plant"), e.to_string()))?;
+            if member.signals() != k.feedback().len() {
+                return Err(InputError::field(
+                    format!("models[{i}]"),
+                    format!(
+                        "{} measured signal(s) for a controller with {} feedback channel(s)",
+                        member.signals(),
+                        k.feedback().len()
+                    ),
+                ));
+            }
+            let l =
+                k.loop_gain(&member).map_err(|e| InputError::field(format!("models[{i}]"), e.to_string()))?;
+            r.check_numerical_range(i, &l, &g)?;
         }
         Ok(r)
     }
@@ -333,7 +437,7 @@ impl ResultFile {
     fn check_numerical_range(
         &self,
         i: usize,
-        c: &TransferFunction,
+        l: &TransferFunction,
         g: &TransferFunction,
     ) -> Result<(), InputError> {
         let m = &self.models[i];
@@ -356,7 +460,6 @@ impl ResultFile {
             }
             worst.map(|(_, f, v)| format!("{f} = {}", fmt_input(v))).unwrap_or_default()
         };
-        let l = c.series(g);
         if l.num().coeffs().iter().chain(l.den().coeffs()).any(|v| !v.is_finite()) {
             return Err(InputError::field(
                 model(),
@@ -375,7 +478,7 @@ impl ResultFile {
             plant::StateSpace::from_tf(&closed)?;
             Ok(())
         };
-        for (what, t) in [("the plant G", g), ("the loop C·G", &l)] {
+        for (what, t) in [("the plant G", g), ("the loop C·G", l)] {
             if let Err(e) = analyse(t) {
                 return Err(InputError::field(
                     model(),
@@ -389,12 +492,26 @@ impl ResultFile {
         Ok(())
     }
 
-    /// The controller as a transfer function.
+    /// The controller as a transfer function: the one-degree-of-freedom
+    /// controller of one measured signal (an error for a controller with
+    /// several channels or a reference path: [`ResultFile::controller`]).
     pub fn controller_tf(&self) -> Result<TransferFunction, InputError> {
-        let c = TransferFunction::new(&self.controller.num, &self.controller.den)
-            .map_err(|e| InputError::field("controller", e.to_string()))?;
-        c.require_proper("controller").map_err(InputError::Plant)?;
-        Ok(c)
+        let k = self.controller()?;
+        k.as_single().cloned().ok_or_else(|| {
+            InputError::field(
+                "controller",
+                format!(
+                    "has {} feedback channel(s){}: not one transfer function C(s)",
+                    k.feedback().len(),
+                    if matches!(k.reference(), ReferencePath::Error) { "" } else { " and a reference path" }
+                ),
+            )
+        })
+    }
+
+    /// The controller: every channel and the reference path.
+    pub fn controller(&self) -> Result<Controller, InputError> {
+        self.controller.controller()
     }
 
     /// The plants of the model set.

@@ -42,6 +42,10 @@ pub struct Requirements {
     pub max_noise_gain: Option<f64>,
     /// Start of the band where `max_noise_gain` applies, rad/s.
     pub noise_band_from_rad_s: Option<f64>,
+    /// Maximum motor-channel gain |C_motor(jω)| (N·m/rad) at and above
+    /// `noise_band_from_rad_s`, for a controller that also feeds back the
+    /// motor angle (`max_noise_gain` then bounds the link channel).
+    pub max_motor_noise_gain: Option<f64>,
     /// Maximum |controller output| (motor torque, N·m) for a reference step of `torque_step_rad`.
     pub max_torque_nm: Option<f64>,
     /// Size of the reference step for `max_torque_nm`, rad.
@@ -156,6 +160,7 @@ impl Default for Requirements {
             min_crossover_rad_s: None,
             max_noise_gain: None,
             noise_band_from_rad_s: None,
+            max_motor_noise_gain: None,
             max_torque_nm: None,
             torque_step_rad: 1.0,
             min_delay_margin_s: None,
@@ -244,10 +249,13 @@ impl Requirements {
         pos("min_crossover_rad_s", self.min_crossover_rad_s)?;
         pos("max_noise_gain", self.max_noise_gain)?;
         pos("noise_band_from_rad_s", self.noise_band_from_rad_s)?;
-        if self.max_noise_gain.is_some() && self.noise_band_from_rad_s.is_none() {
+        pos("max_motor_noise_gain", self.max_motor_noise_gain)?;
+        if (self.max_noise_gain.is_some() || self.max_motor_noise_gain.is_some())
+            && self.noise_band_from_rad_s.is_none()
+        {
             return Err(InputError::field(
                 field("noise_band_from_rad_s"),
-                "required when max_noise_gain is set",
+                "required when max_noise_gain or max_motor_noise_gain is set",
             ));
         }
         pos("max_torque_nm", self.max_torque_nm)?;

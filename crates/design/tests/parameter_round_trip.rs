@@ -87,8 +87,21 @@ fn every_structure_and_series_of_two_reads_back_its_parameters() {
                 refused += 1;
                 continue;
             }
+            // A structure on two measured signals combines with nothing.
+            Err(StructureError::SeveralChannels { part, .. }) => {
+                assert!(structure_from_name(&part, &unit).unwrap().channels() > 1, "{name}");
+                refused += 1;
+                continue;
+            }
             Err(e) => panic!("{name}: {e}"),
         };
+        // A controller on two signals (pid2-dual) has no one transfer
+        // function to write by hand here; it reads back in
+        // tests/catalog_round_trip.rs, designed on the arm with its motor
+        // encoder.
+        if st.channels() > 1 {
+            continue;
+        }
         let p = st.initial_guess();
         let c = st.transfer_function(&p).unwrap();
         let section = parameter_section(st.as_ref(), &p, true);
@@ -128,7 +141,16 @@ fn every_structure_and_series_of_two_reads_back_its_parameters() {
         checked += 1;
     }
     let n = structure_examples().len();
-    let with_gain = structure_examples().iter().filter(|name| carries(name)).count();
-    assert_eq!(refused, with_gain * with_gain, "pairs of two gain-carrying parts");
-    assert_eq!(checked, n + n * n - with_gain * with_gain);
+    let channels = |name: &str| structure_from_name(name, &unit).unwrap().channels();
+    // Structures on several signals (pid2-dual): alone they are not written
+    // by hand here, in a pair they are refused.
+    let multi = structure_examples().iter().filter(|name| channels(name) > 1).count();
+    let one = n - multi;
+    let with_gain = structure_examples().iter().filter(|name| channels(name) == 1 && carries(name)).count();
+    assert_eq!(
+        refused,
+        with_gain * with_gain + (n * n - one * one),
+        "pairs of two gain-carrying parts, pairs with a part on several signals"
+    );
+    assert_eq!(checked, one + one * one - with_gain * with_gain);
 }

@@ -5,6 +5,7 @@
 //! different controllers in it. The certification flag is not checked here
 //! but recomputed by [`crate::ExportModel::build`].
 
+use design::controller::ReferencePath;
 use design::result_file::ResultFile;
 
 /// Relative agreement required between a stored value and the one rebuilt
@@ -31,26 +32,55 @@ pub fn check_parameters(r: &ResultFile) -> Result<(), String> {
         format!("parameters[{i}] ({} = {}{unit})", e.name, fmt(e.value))
     };
     let list = || stored.positions.iter().map(|&i| shown(i)).collect::<Vec<_>>().join(", ");
-    let c = st.transfer_function(p).map_err(|e| {
+    let rebuilt = st.controller(p).map_err(|e| {
         format!("parameters: {} do not describe a valid {} controller: {e}", list(), r.structure)
     })?;
-    let coefficients = r.controller_tf().map_err(|e| e.to_string())?;
+    let stored_k = r.controller().map_err(|e| e.to_string())?;
     // Compare monic forms: the same controller whatever the normalization.
     let monic = |t: &plant::TransferFunction| -> (Vec<f64>, Vec<f64>) {
         let d0 = t.den().lead();
         (t.num().coeffs().iter().map(|v| v / d0).collect(), t.den().coeffs().iter().map(|v| v / d0).collect())
     };
-    let (a, b) = (monic(&c), monic(&coefficients));
     let close = |x: &[f64], y: &[f64]| {
         let scale = x.iter().chain(y).fold(0.0_f64, |m, v| m.max(v.abs()));
         x.len() == y.len() && x.iter().zip(y).all(|(u, v)| (u - v).abs() <= PARAMETER_REL_TOL * scale)
     };
-    if !(close(&a.0, &b.0) && close(&a.1, &b.1)) {
+    let same = |c: &plant::TransferFunction, d: &plant::TransferFunction| {
+        let (a, b) = (monic(c), monic(d));
+        close(&a.0, &b.0) && close(&a.1, &b.1)
+    };
+    let reference = |k: &design::controller::Controller| match k.reference() {
+        ReferencePath::Error => k.feedback()[0].clone(),
+        ReferencePath::Filter(cr) => (**cr).clone(),
+    };
+    let names = ["controller.num/den", "controller.motor"];
+    if rebuilt.feedback().len() != stored_k.feedback().len() {
         return Err(format!(
-            "parameters and controller disagree: {} give C(s) = {}, but controller.num/den are {}",
+            "parameters and controller disagree: {} give {} feedback channel(s), the controller has {}",
             list(),
-            c.normalized(),
-            coefficients.normalized()
+            rebuilt.feedback().len(),
+            stored_k.feedback().len()
+        ));
+    }
+    for (i, (c, d)) in rebuilt.feedback().iter().zip(stored_k.feedback()).enumerate() {
+        if !same(c, d) {
+            return Err(format!(
+                "parameters and controller disagree: {} give {} = {}, but {} is {}",
+                list(),
+                if i == 0 { "C(s)" } else { "C_motor(s)" },
+                c.normalized(),
+                names.get(i).unwrap_or(&"a channel"),
+                d.normalized()
+            ));
+        }
+    }
+    let (cr, dr) = (reference(&rebuilt), reference(&stored_k));
+    if !same(&cr, &dr) {
+        return Err(format!(
+            "parameters and controller disagree: {} give C_r(s) = {}, but controller.reference is {}",
+            list(),
+            cr.normalized(),
+            dr.normalized()
         ));
     }
     // The derived quantities (parallel gains, a lead's phase, …): every

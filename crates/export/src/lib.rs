@@ -254,10 +254,14 @@ impl ExportModel {
             .enumerate()
             .map(|(i, m)| m.member().map_err(|e| res(format!("models[{i}]: {e}"))))
             .collect::<Result<Vec<_>, _>>()?;
-        let certified =
-            design::evaluate::certify_members(&controller, &members, &result.requirements, result.objective)
-                .map(|c| c.certified)
-                .unwrap_or(false);
+        let certified = design::evaluate::certify_members(
+            &design::controller::Controller::single(controller.clone()),
+            &members,
+            &result.requirements,
+            result.objective,
+        )
+        .map(|c| c.certified)
+        .unwrap_or(false);
         let delay_samples = result.requirements.delay_samples;
         let mut models = Vec::new();
         for (label, g) in plants {

@@ -70,7 +70,7 @@ pub use crate::{
         },
     },
     arm::{
-        flexible_joint::{FlexibleJoint, JointStateSpace, Trajectory},
+        flexible_joint::{ArmSensor, FlexibleJoint, JointStateSpace, Trajectory},
         ode::{OdeOptions, OdeStats},
         paper,
     },

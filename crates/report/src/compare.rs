@@ -6,6 +6,7 @@
 //! judged against every requirement of the design's specification by the
 //! design crate's acceptance rule ([`design::evaluate::acceptance`]).
 
+use design::controller::Controller;
 use design::evaluate::{self, Check};
 use design::family::PlantMember;
 use design::result_file::ResultFile;
@@ -162,7 +163,7 @@ fn serialize_complex<S: serde::Serializer>(z: &Complex64, s: S) -> Result<S::Ok,
 /// Compare plant alone and compensated loop on every model of `result`.
 pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
     let c = result
-        .controller_tf()
+        .controller()
         .map_err(|m| PlantError::Invalid { field: "controller".into(), message: m.to_string() })?;
     let mut models = Vec::with_capacity(result.models.len());
     for (i, m) in result.models.iter().enumerate() {
@@ -195,7 +196,7 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
 }
 
 /// The requirements over the result's uncertainty box (see [`Robustness`]).
-fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robustness>, PlantError> {
+fn robustness(result: &ResultFile, c: &Controller) -> Result<Option<Robustness>, PlantError> {
     let bx = result
         .uncertainty_box()
         .map_err(|m| PlantError::Invalid { field: "uncertainty_box".into(), message: m.to_string() })?;
@@ -203,9 +204,13 @@ fn robustness(result: &ResultFile, c: &TransferFunction) -> Result<Option<Robust
     let req = &result.requirements;
     let box_check = design::box_search::check_box(c, &bx, req, result.objective, 12, 24)?;
     let box_proof = match design::design::arm_box_of(&bx) {
-        Some(ab) => {
-            Some(design::box_certify::certify_arm_box(c, &ab, req.gain_margin_db, req.phase_margin_deg)?)
-        }
+        Some(ab) => Some(design::box_certify::certify_arm_box_controller(
+            c,
+            &ab,
+            req.gain_margin_db,
+            req.phase_margin_deg,
+            Default::default(),
+        )?),
         None => None,
     };
     let nonlinear = match (&req.nonlinear, &result.plant) {
@@ -244,25 +249,30 @@ pub fn flexible_modes(g: &TransferFunction) -> Result<Vec<FlexibleMode>, PlantEr
 /// "stable, GM ≥ g dB, PM ≥ p°".
 pub const HEADLINE_REQUIREMENTS: [&str; 3] = ["closed_loop_stable", "gain_margin_db", "phase_margin_deg"];
 
-/// Summarize the loop `L = C·G` of the plant member (`L = G` for the plant
-/// alone, `c` None; the disturbance through the member's own path) and
-/// judge it against `req` with the acceptance rule.
+/// Summarize the loop of the plant member under the controller `c`, broken
+/// at the plant input (`L = C·G` for one channel, `L = Σᵢ Cᵢ·Gᵢ` for
+/// several; `L = G` for the plant alone, `c` None: unity feedback of the
+/// controlled output; the disturbance through the member's own path) and
+/// judge it against `req` with the acceptance rule. The step is the
+/// reference path's (`y/r`).
 pub fn summarize(
-    c: Option<&TransferFunction>,
+    c: Option<&Controller>,
     member: &PlantMember,
     modes: &[FlexibleMode],
     req: &Requirements,
     objective: Objective,
 ) -> Result<LoopSummary, PlantError> {
-    let g = &member.controlled()?;
     let unity;
-    let (c, compensated) = match c {
-        Some(c) => (c, c.series(g)),
+    let alone;
+    let (c, member) = match c {
+        Some(c) => (c, member),
         None => {
-            unity = TransferFunction::gain(1.0)?;
-            (&unity, g.clone())
+            unity = Controller::single(TransferFunction::gain(1.0)?);
+            alone = member.controlled_only();
+            (&unity, &alone)
         }
     };
+    let compensated = c.loop_gain(member)?;
     let l = &compensated;
     let cl = plant::closed_loop(l)?;
     let m = plant::margins_opts(
@@ -273,7 +283,10 @@ pub fn summarize(
             ..Default::default()
         },
     )?;
-    let step: StepInfo = plant::step_info(&l.unity_feedback()?)?;
+    let step: StepInfo = match c.as_single() {
+        Some(_) => plant::step_info(&l.unity_feedback()?)?,
+        None => plant::step_info(&c.closed_loop_of(member, l.clone())?.reference)?,
+    };
     let finite = |v: Option<f64>| v.filter(|x| x.is_finite());
     let mode_damping = modes.iter().filter_map(|fm| nearest_pole(fm, &cl.poles)).collect();
     let verdict = evaluate::acceptance_member(c, member, req, objective)?;

@@ -45,10 +45,15 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
         .par_iter()
         .map(|&(x, y)| {
             let pt = ParamPoint { values: vec![(dx.param, x), (dy.param, y)] };
-            let ev = bx
-                .model_at(&pt)
+            let ev = bx.model_at(&pt).ok().and_then(|m| {
+                design::evaluate::acceptance_member(
+                    &design::controller::Controller::single(c.clone()),
+                    &m.member,
+                    req,
+                    result.objective,
+                )
                 .ok()
-                .and_then(|m| design::evaluate::acceptance_member(c, &m.member, req, result.objective).ok());
+            });
             Cell { x, y, ev }
         })
         .collect();

@@ -79,7 +79,14 @@ impl MultilinearFamily<'static> {
 /// stiffness range widened outward so that it contains the exact one)
 /// under the controller `c`.
 pub fn arm_family(c: &TransferFunction, bx: &ArmBox) -> MultilinearFamily<'static> {
-    MultilinearFamily::of_multilinear(PlantFamily::arm(bx), Controller::single(c.clone()))
+    arm_family_of(Controller::single(c.clone()), bx)
+}
+
+/// The (k, m) family of the arm measuring the base arm's sensors
+/// ([`PlantFamily::arm`]) under the controller `k`, one channel per
+/// measured angle.
+pub fn arm_family_of(k: Controller, bx: &ArmBox) -> MultilinearFamily<'static> {
+    MultilinearFamily::of_multilinear(PlantFamily::arm(bx), k)
 }
 
 /// A plant with interval coefficients, `num[i] ∈ [lo, hi]`, `den[i] ∈ [lo, hi]`

@@ -142,9 +142,10 @@ pub use certificate::{
     BoundarySlice, BoxCertificate, Crossing, FailingRegion, GridPeaks, ProofCost, RequirementResult, SubBox,
     Verdict,
 };
-pub use family::{arm_family, interval_plant_family, ExactLoopAt, LoopAt, MultilinearFamily};
+pub use family::{arm_family, arm_family_of, interval_plant_family, ExactLoopAt, LoopAt, MultilinearFamily};
 pub use stability::slice_crossings;
 
+use crate::controller::Controller;
 use exclusion::{characteristic_frequency, corners, Multiplier};
 use margins::{certify_margin, grid_points, point_margins, MarginSpec};
 use plant::{PlantError, TransferFunction};
@@ -430,9 +431,32 @@ pub fn certify_arm_box_with(
     phase_margin_deg: f64,
     opts: CertifyOptions,
 ) -> Result<BoxCertificate, PlantError> {
-    bx.validate()?;
     c.require_proper("controller")?;
-    let fam = arm_family(c, bx);
+    certify_arm_box_controller(&Controller::single(c.clone()), bx, gain_margin_db, phase_margin_deg, opts)
+}
+
+/// As [`certify_arm_box_with`], for a controller with one channel per
+/// angle the arm measures ([`plant::FlexibleJoint::sensors`]): GM and PM of
+/// the loop broken at the plant input.
+pub fn certify_arm_box_controller(
+    k: &Controller,
+    bx: &ArmBox,
+    gain_margin_db: f64,
+    phase_margin_deg: f64,
+    opts: CertifyOptions,
+) -> Result<BoxCertificate, PlantError> {
+    bx.validate()?;
+    if k.feedback().len() != bx.base.sensors.len() {
+        return Err(PlantError::Invalid {
+            field: "controller".into(),
+            message: format!(
+                "{} feedback channel(s) for an arm measuring {} angle(s)",
+                k.feedback().len(),
+                bx.base.sensors.len()
+            ),
+        });
+    }
+    let fam = arm_family_of(k.clone(), bx);
     let mut cert = certify_family_with(&fam, gain_margin_db, phase_margin_deg, opts)?;
     for r in &mut cert.requirements {
         r.worst_arm_point = r.worst_point.as_ref().map(|p| bx.point(p[0], p[1]));

@@ -85,7 +85,7 @@ pub(super) fn search_pass<'a>(
                 Some(fails) => fails,
                 None => {
                     let bs = &file.design.box_search;
-                    let c = st.transfer_function(&stages.outcome.params)?;
+                    let c = st.controller(&stages.outcome.params)?;
                     let check = box_search::check_box(
                         &c,
                         b,
@@ -146,7 +146,7 @@ impl Stages<'_> {
                 self.plants.len(),
                 self.evaluations
             ));
-            let c = self.st.transfer_function(&self.outcome.params)?;
+            let c = self.st.controller(&self.outcome.params)?;
             let check = box_search::check_box(&c, b, req, objective, grid, bs.refine_evaluations)?;
             let (failing, added) = self.add_worst_points(b, &check)?;
             if added.is_empty() {
@@ -188,7 +188,7 @@ impl Stages<'_> {
         let screen = Some((fj.clone(), acc.clone()));
         let passes = [(120, 1), (200, 2), (200, 2)];
         for (pass, (iterations, restarts)) in passes.into_iter().enumerate() {
-            let c = self.st.transfer_function(&self.outcome.params)?;
+            let c = self.st.controller(&self.outcome.params)?;
             let mut added = false;
             if let (true, Some(b)) = (pass > 0, bx) {
                 let check = box_search::check_box(
@@ -414,7 +414,7 @@ fn convex_warm_start(
             Ok(r) => {
                 let pid = PidGains { kp: r.kp, ki: r.ki, kd: r.kd, wf_rad_s: r.wf_rad_s, zf: r.zf };
                 let Some(full) = st.pid_warm_start(&pid) else { return (warm, None) };
-                let (certified, worst) = match st.transfer_function(&full) {
+                let (certified, worst) = match st.controller(&full) {
                     Ok(c) => match evaluate::certify_members(&c, members, req, objective) {
                         Ok(cert) => (cert.certified, worst_objective(&cert, objective)),
                         Err(_) => (false, None),

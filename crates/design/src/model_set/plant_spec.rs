@@ -127,6 +127,7 @@ pub struct PlantTable {
     link_damping_nms_per_rad: Option<f64>,
     motor_damping_nms_per_rad: Option<f64>,
     torque_limit_nm: Option<f64>,
+    sensors: Option<Vec<plant::ArmSensor>>,
     num: Option<Vec<Coefficient>>,
     den: Option<Vec<Coefficient>>,
     parameters: Option<BTreeMap<String, f64>>,
@@ -163,7 +164,7 @@ impl TryFrom<PlantTable> for PlantSpec {
                 let need = |name: &str, v: Option<f64>| {
                     v.ok_or_else(|| format!("plant.{name}: missing (required for type = \"flexible_joint\")"))
                 };
-                Ok(PlantSpec::FlexibleJoint(FlexibleJoint {
+                let arm = FlexibleJoint {
                     ja_kg_m2: need("ja_kg_m2", t.ja_kg_m2)?,
                     jm_kg_m2: need("jm_kg_m2", t.jm_kg_m2)?,
                     g_m_s2: need("g_m_s2", t.g_m_s2)?,
@@ -173,7 +174,16 @@ impl TryFrom<PlantTable> for PlantSpec {
                     link_damping_nms_per_rad: t.link_damping_nms_per_rad.unwrap_or(0.0),
                     motor_damping_nms_per_rad: t.motor_damping_nms_per_rad.unwrap_or(0.0),
                     torque_limit_nm: t.torque_limit_nm,
-                }))
+                    sensors: t.sensors.unwrap_or_else(plant::ArmSensor::link_only),
+                };
+                if let Err(e) = arm.validate() {
+                    if let PlantError::Invalid { field, message } = &e {
+                        if field == "sensors" {
+                            return Err(format!("plant.sensors: {message}"));
+                        }
+                    }
+                }
+                Ok(PlantSpec::FlexibleJoint(arm))
             }
             PlantKind::TransferFunction => {
                 let physical = [
@@ -186,6 +196,7 @@ impl TryFrom<PlantTable> for PlantSpec {
                     ("link_damping_nms_per_rad", t.link_damping_nms_per_rad),
                     ("motor_damping_nms_per_rad", t.motor_damping_nms_per_rad),
                     ("torque_limit_nm", t.torque_limit_nm),
+                    ("sensors", t.sensors.as_ref().map(|_| 0.0)),
                 ];
                 if let Some((name, _)) = physical.iter().find(|(_, v)| v.is_some()) {
                     return Err(format!(

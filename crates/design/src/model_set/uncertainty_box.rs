@@ -123,13 +123,14 @@ impl UncertaintyBox {
             p.set(&mut fj, &mut angle, v)?;
         }
         let tf = fj.transfer_function_at_angle(angle)?;
+        let member = PlantMember::arm(&FlexibleJoint { mass_kg: fj.mass_kg * angle.cos(), ..fj.clone() })?;
         Ok(Model {
             label: point.label(),
             k: Some(fj.k_nm_per_rad),
             physical: Some(fj),
             operating_angle_rad: Some(angle),
             parameters: None,
-            member: PlantMember::input_disturbance(&tf),
+            member,
             tf,
             point: Some(point.clone()),
         })

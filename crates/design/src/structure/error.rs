@@ -48,6 +48,16 @@ pub enum StructureError {
         /// Every elementary structure that combines without a gain of its own.
         gain_free: Vec<&'static str>,
     },
+    /// A part of a combination feeds back several measured signals (a
+    /// channel each), which a series of transfer functions cannot hold.
+    SeveralChannels {
+        /// The whole name, lower-cased and trimmed.
+        input: String,
+        /// The part, by its name.
+        part: String,
+        /// Its number of channels.
+        channels: usize,
+    },
     /// A scale value is not finite and positive.
     InvalidScale {
         /// `"w_ref_rad_s"` or `"gain_ref"`.
@@ -90,6 +100,10 @@ impl fmt::Display for StructureError {
                  one of {} with gain-free parts ({})",
                 with_gain.join(", "),
                 gain_free.join(", ")
+            ),
+            StructureError::SeveralChannels { input, part, channels } => write!(
+                f,
+                "'{input}': '{part}' feeds back {channels} measured signals (a channel each) and does not combine in series"
             ),
             StructureError::InvalidScale { field, value } => {
                 write!(f, "scale.{field}: value {value} is invalid (must be finite and > 0)")

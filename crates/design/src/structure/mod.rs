@@ -63,6 +63,7 @@ mod pd2;
 mod pi;
 mod pid1;
 mod pid2;
+mod pid2_dual;
 mod pid2_std;
 mod pid2z;
 mod scale;
@@ -78,12 +79,14 @@ pub use pd2::Pd2;
 pub use pi::Pi;
 pub use pid1::Pid1;
 pub use pid2::{Pid2, PidGains};
+pub use pid2_dual::Pid2Dual;
 pub use pid2_std::Pid2Std;
 pub use pid2z::Pid2Zeros;
 pub use scale::Scale;
 pub use series::{Series, SHAPING_FREQUENCY_FACTORS};
 pub use tf::{FixedOrder, MAX_ORDER};
 
+use crate::controller::Controller;
 use plant::{PlantError, Poly, TransferFunction};
 use std::fmt;
 
@@ -118,6 +121,21 @@ pub trait Structure: Send + Sync + fmt::Debug {
     /// proper, descending powers of s, monic denominator. Bounds are not enforced
     /// here, only physical validity (length, finiteness, positive frequencies, …).
     fn transfer_function(&self, p: &[f64]) -> Result<TransferFunction, PlantError>;
+
+    /// Number of measured signals the structure feeds back, one channel each
+    /// (1: the link angle or the plant's output alone).
+    fn channels(&self) -> usize {
+        1
+    }
+
+    /// The controller for the parameter vector `p`: its feedback channels
+    /// and reference path ([`Controller`]). Default: the
+    /// one-degree-of-freedom controller `u = C·(r − y)` of
+    /// [`Structure::transfer_function`]. A structure with several channels
+    /// gives them here (and has no single transfer function).
+    fn controller(&self, p: &[f64]) -> Result<Controller, PlantError> {
+        Ok(Controller::single(self.transfer_function(p)?))
+    }
 
     /// The formula shown to users, e.g. `"(Kp + Ki/s + Kd·s) / (s²/ωf² + 2ζf·s/ωf + 1)"`.
     fn formula(&self) -> String;
@@ -228,6 +246,7 @@ const CATALOG: &[CatalogEntry] = &[
     leadlag2::ENTRY,
     notch::ENTRY,
     lowpass2::ENTRY,
+    pid2_dual::ENTRY,
 ];
 
 /// A family of elementary structures named by a pattern, e.g. `tf<m>/<n>`
@@ -326,6 +345,13 @@ pub fn structure_from_name(name: &str, scale: &Scale) -> Result<Box<dyn Structur
     if parts.len() == 1 {
         return Ok(parts.pop().expect("one part"));
     }
+    if let Some(p) = parts.iter().find(|p| p.channels() > 1) {
+        return Err(StructureError::SeveralChannels {
+            input: input.clone(),
+            part: p.name(),
+            channels: p.channels(),
+        });
+    }
     let carriers: Vec<String> =
         parts.iter().filter(|s| s.loop_gain() == LoopGain::Carries).map(|s| s.name()).collect();
     if carriers.len() > 1 {
@@ -334,7 +360,10 @@ pub fn structure_from_name(name: &str, scale: &Scale) -> Result<Box<dyn Structur
             catalog_names()
                 .into_iter()
                 .zip(structure_examples())
-                .filter(|(_, example)| structure_from_name(example, &unit).is_ok_and(|s| role(s.loop_gain())))
+                .filter(|(_, example)| {
+                    structure_from_name(example, &unit)
+                        .is_ok_and(|s| s.channels() == 1 && role(s.loop_gain()))
+                })
                 .map(|(name, _)| name)
                 .collect()
         };
@@ -501,9 +530,18 @@ mod tests {
                 );
             }
             for p in points {
-                let c = s.transfer_function(&p).unwrap();
-                assert!(c.is_proper(), "{name} at {p:?}: {c}");
-                assert_eq!(c.den().lead(), 1.0, "{name}: monic denominator");
+                // Every channel of the controller (one for the one-channel
+                // structures, whose transfer function it is).
+                let k = s.controller(&p).unwrap();
+                assert_eq!(k.feedback().len(), s.channels(), "{name}");
+                if s.channels() == 1 {
+                    assert_eq!(Some(&s.transfer_function(&p).unwrap()), k.as_single(), "{name}");
+                }
+                for c in k.feedback() {
+                    assert!(c.is_proper(), "{name} at {p:?}: {c}");
+                    assert_eq!(c.den().lead(), 1.0, "{name}: monic denominator");
+                }
+                let c = &k.feedback()[0];
                 assert_eq!(c.den().constant_term() == 0.0, s.has_integrator(), "{name}");
             }
         }

@@ -17,7 +17,6 @@
 
 use crate::arm::ode::{integrate, OdeOptions, OdeStats};
 use crate::model::error::{check_finite, check_non_negative, check_positive, PlantError};
-use crate::model::ss::StateSpace;
 use crate::model::tf::TransferFunction;
 use nalgebra::{Matrix4, RowVector4, Vector4};
 use serde::{Deserialize, Serialize};
@@ -54,6 +53,42 @@ pub struct FlexibleJoint {
     /// Ignored by the linear model.
     #[serde(default)]
     pub torque_limit_nm: Option<f64>,
+    /// The measured angles, in feedback order (default `["link"]`): the link
+    /// angle `qa` first (the controlled output), then optionally the motor
+    /// angle `qm` (an encoder on the motor, collocated with the torque). Not
+    /// written when it is the default.
+    #[serde(default = "ArmSensor::link_only", skip_serializing_if = "ArmSensor::is_link_only")]
+    pub sensors: Vec<ArmSensor>,
+}
+
+/// An angle of the arm a sensor measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ArmSensor {
+    /// The link angle `qa`, rad.
+    Link,
+    /// The motor angle `qm`, rad.
+    Motor,
+}
+
+impl ArmSensor {
+    /// The default measurement: the link angle only.
+    pub fn link_only() -> Vec<ArmSensor> {
+        vec![ArmSensor::Link]
+    }
+
+    /// True for the default measurement, the link angle only.
+    pub fn is_link_only(s: &[ArmSensor]) -> bool {
+        s == [ArmSensor::Link]
+    }
+
+    /// The sensor's name in files: `"link"` or `"motor"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ArmSensor::Link => "link",
+            ArmSensor::Motor => "motor",
+        }
+    }
 }
 
 impl Default for FlexibleJoint {
@@ -68,6 +103,7 @@ impl Default for FlexibleJoint {
             link_damping_nms_per_rad: 0.0,
             motor_damping_nms_per_rad: 0.0,
             torque_limit_nm: None,
+            sensors: ArmSensor::link_only(),
         }
     }
 }
@@ -135,6 +171,17 @@ impl FlexibleJoint {
         check_non_negative("motor_damping_nms_per_rad", self.motor_damping_nms_per_rad)?;
         if let Some(lim) = self.torque_limit_nm {
             check_positive("torque_limit_nm", lim)?;
+        }
+        let names =
+            || self.sensors.iter().map(|s| format!("\"{}\"", s.name())).collect::<Vec<_>>().join(", ");
+        if !matches!(self.sensors[..], [ArmSensor::Link] | [ArmSensor::Link, ArmSensor::Motor]) {
+            return Err(PlantError::Invalid {
+                field: "sensors".into(),
+                message: format!(
+                    "[{}] is not a supported measurement: [\"link\"] or [\"link\", \"motor\"] (the link angle, the controlled output, is measured and comes first)",
+                    names()
+                ),
+            });
         }
         Ok(())
     }
@@ -346,68 +393,10 @@ impl FlexibleJoint {
         }
         Ok(traj)
     }
-
-    /// Simulate the nonlinear arm, starting at rest at `qa = qm = 0` with zero
-    /// controller state, under negative unity feedback of the link angle through
-    /// the proper LTI controller `C(s)` (N·m per rad):
-    /// `τ = sat(u)`, `u = C(s)·(r − qa)`, with `r(t) = step_rad` for t ≥ 0.
-    /// Plant and controller states are integrated together by the adaptive
-    /// Dormand–Prince method; results at `t_out` (s, non-decreasing, ≥ 0).
-    ///
-    /// The controller is realized internally in controllable canonical form
-    /// (with a diagonal frequency scaling of its states for good conditioning).
-    ///
-    /// Windup: there is no anti-windup. With a torque limit active, an integrating
-    /// controller keeps integrating the error while the torque is saturated, so `u`
-    /// (reported as `controller_output_nm`) can grow far beyond the limit and the
-    /// response overshoots more than the linear design predicts.
-    ///
-    /// Errors: invalid parameters, an improper controller, a non-finite step,
-    /// integration failures (e.g. an unstable loop blowing up to non-finite values).
-    pub fn simulate_closed_loop(
-        &self,
-        controller: &TransferFunction,
-        step_rad: f64,
-        t_out: &[f64],
-        opts: &OdeOptions,
-    ) -> Result<Trajectory, PlantError> {
-        self.validate()?;
-        check_finite("step_rad", step_rad)?;
-        controller.require_proper("controller")?;
-        // The controller's states: the crate's one realization kernel (scaled,
-        // balanced controllable canonical form, see `ss`).
-        let ctrl = StateSpace::from_tf(controller)?;
-        let nc = ctrl.order();
-        let output =
-            |xi: &[f64], e: f64| -> f64 { ctrl.d * e + (0..nc).map(|j| ctrl.c[j] * xi[j]).sum::<f64>() };
-        let y0 = vec![0.0; 4 + nc];
-        let sol = integrate(
-            |_, y, dy| {
-                let x = [y[0], y[1], y[2], y[3]];
-                let e = step_rad - x[0];
-                let xi = &y[4..];
-                let u = output(xi, e);
-                dy[..4].copy_from_slice(&self.derivatives(&x, u));
-                for i in 0..nc {
-                    dy[4 + i] = ctrl.b[i] * e + (0..nc).map(|j| ctrl.a[(i, j)] * xi[j]).sum::<f64>();
-                }
-            },
-            0.0,
-            &y0,
-            t_out,
-            opts,
-        )?;
-        let mut traj = Trajectory::with_capacity(t_out.len(), sol.stats);
-        for (&t, y) in sol.t.iter().zip(&sol.y) {
-            let u = output(&y[4..], step_rad - y[0]);
-            traj.push(t, y[0], y[2], self.saturate(u), u);
-        }
-        Ok(traj)
-    }
 }
 
 impl Trajectory {
-    fn with_capacity(n: usize, solver: OdeStats) -> Self {
+    pub(crate) fn with_capacity(n: usize, solver: OdeStats) -> Self {
         Trajectory {
             time_s: Vec::with_capacity(n),
             link_angle_rad: Vec::with_capacity(n),
@@ -418,7 +407,7 @@ impl Trajectory {
         }
     }
 
-    fn push(&mut self, t: f64, qa: f64, qm: f64, tau: f64, u: f64) {
+    pub(crate) fn push(&mut self, t: f64, qa: f64, qm: f64, tau: f64, u: f64) {
         self.time_s.push(t);
         self.link_angle_rad.push(qa);
         self.motor_angle_rad.push(qm);

@@ -2,6 +2,7 @@
 //! models, the nonlinear simulation (with the integrator it runs on) and
 //! the reproduction of the paper's Table 2.
 
+pub(crate) mod closed_loop;
 pub(crate) mod flexible_joint;
 pub(crate) mod ode;
 pub mod paper;

@@ -93,6 +93,49 @@ pub fn sampled_loop_w(
     Ok(cw.series(&gw).series(&delay_w(delay_samples, ts_s)))
 }
 
+/// The sampled loop broken at the plant input of a controller with one
+/// channel per measured signal, `Lw = Σᵢ Cwᵢ·Gwᵢ`: `controllers[i]` the
+/// i-th channel's discrete controller and `plants[i]` the discrete path
+/// from the plant input to signal i (the ZOH of the i-th output with the
+/// computation delay), every `plants[i]` over the one denominator that the
+/// ZOH of the common plant denominator gives (checked). Formed over that
+/// denominator once, `(Σᵢ Cnᵢ·Gnᵢ·Πⱼ≠ᵢ Cdⱼ)/(Gd·Πⱼ Cdⱼ)`, so the plant's
+/// poles are not repeated; one channel is `Cw·Gw` exactly.
+pub fn loop_at_input_w(controllers: &[WTf], plants: &[WTf]) -> Result<WTf, PlantError> {
+    let invalid = |message: String| PlantError::Invalid { field: "sampled loop".into(), message };
+    if controllers.is_empty() || controllers.len() != plants.len() {
+        return Err(invalid(format!(
+            "{} controller channel(s) for {} plant path(s): one of each per measured signal",
+            controllers.len(),
+            plants.len()
+        )));
+    }
+    if controllers.len() == 1 {
+        return Ok(controllers[0].series(&plants[0]));
+    }
+    let (den_g, ts_s) = (&plants[0].den, plants[0].ts_s);
+    if plants.iter().any(|p| p.den != *den_g || p.ts_s != ts_s) || controllers.iter().any(|c| c.ts_s != ts_s)
+    {
+        return Err(invalid(
+            "the paths to the measured signals are not over one denominator and sample time".into(),
+        ));
+    }
+    let mut num: Option<wplane::TPoly> = None;
+    for (i, (c, g)) in controllers.iter().zip(plants).enumerate() {
+        let others = controllers
+            .iter()
+            .enumerate()
+            .filter(|&(j, _)| j != i)
+            .fold(c.num.mul(&g.num), |acc, (_, o)| acc.mul(&o.den));
+        num = Some(match num {
+            None => others,
+            Some(n) => n.add(&others),
+        });
+    }
+    let den = controllers.iter().fold(den_g.clone(), |acc, c| acc.mul(&c.den));
+    Ok(WTf { num: num.expect("at least one channel"), den, ts_s })
+}
+
 fn sampled_loop_tf(lw: &WTf) -> Result<TransferFunction, PlantError> {
     let l = lw.to_tf()?;
     if !l.is_proper() {

@@ -145,6 +145,19 @@ impl TPoly {
         TPoly(out)
     }
 
+    /// Sum (descending powers, aligned at the constant term).
+    pub fn add(&self, o: &TPoly) -> TPoly {
+        let n = self.0.len().max(o.0.len());
+        let mut out = vec![Tv::ZERO; n];
+        for p in [self, o] {
+            let off = n - p.0.len();
+            for (i, v) in p.0.iter().enumerate() {
+                out[off + i] = out[off + i] + *v;
+            }
+        }
+        TPoly(out)
+    }
+
     /// Residue of exact cancellations set to zero, rounded to f64, leading zeros dropped.
     pub fn to_poly(&self) -> Poly {
         Poly::from_coeffs(self.0.iter().map(|v| v.clean().to_f64()).collect())
