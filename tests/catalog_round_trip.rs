@@ -59,13 +59,17 @@ fn unit() -> Scale {
 }
 
 /// True for a series the design file reader refuses: two parts that both
-/// carry a loop gain (the PID family, `tf<m>/<n>`).
+/// carry a loop gain (the PID family, `tf<m>/<n>`), or a part on several
+/// measured signals (pid2-dual), which combines with nothing.
 fn refused(name: &str) -> bool {
-    let carriers = name
-        .split('+')
-        .filter(|p| structure_from_name(p, &unit()).unwrap().loop_gain() == LoopGain::Carries)
-        .count();
-    carriers > 1
+    let parts: Vec<_> = name.split('+').map(|p| structure_from_name(p, &unit()).unwrap()).collect();
+    let carriers = parts.iter().filter(|s| s.loop_gain() == LoopGain::Carries).count();
+    carriers > 1 || (parts.len() > 1 && parts.iter().any(|s| s.channels() > 1))
+}
+
+/// Measured signals of the structure `name` (a refused series: 1).
+fn channels(name: &str) -> usize {
+    structure_from_name(name, &unit()).map_or(1, |s| s.channels())
 }
 
 /// The accepted pairs, chosen deterministically so that every structure is
@@ -104,6 +108,8 @@ fn covering_pairs() -> Vec<String> {
 fn design_file(structure: &str) -> String {
     // A refused series has no structure to ask; the refusal comes first.
     let integral = structure_from_name(structure, &unit()).map_or(true, |s| s.has_integrator());
+    // A controller on two signals needs the motor encoder too.
+    let sensors = if channels(structure) == 2 { "sensors = [\"link\", \"motor\"]" } else { "" };
     format!(
         r#"
 [plant]
@@ -114,6 +120,7 @@ g_m_s2 = 9.81
 l_m = 0.135
 mass_kg = 0.6
 k_nm_per_rad = 31.0
+{sensors}
 
 [requirements]
 zero_steady_state_error = {integral}
@@ -248,7 +255,10 @@ fn refusal(dir: &Path, name: &str) -> Result<(), String> {
     let o = run(&args, &[2])?;
     let err = String::from_utf8_lossy(&o.stderr);
     let (a, b) = name.split_once('+').unwrap();
-    let names_parts = err.contains(&format!("parts '{a}' and '{b}' both carry a gain"));
+    let names_parts = err.contains(&format!("parts '{a}' and '{b}' both carry a gain"))
+        || [a, b].iter().any(|p| {
+            channels(p) > 1 && err.contains(&format!("'{p}' feeds back {} measured signals", channels(p)))
+        });
     if err.lines().count() != 1 || !err.contains("design.structure") || !names_parts || result.exists() {
         return Err(format!("`flexloop {}`: not a clean refusal\n{}", args.join(" "), text(&o)));
     }
@@ -289,13 +299,22 @@ fn round_trip(dir: &Path, name: &str, formats: &[String]) -> Result<(), String> 
         .stored_parameters()
         .map_err(|e| format!("{r}: stored_parameters: {e}"))?
         .ok_or_else(|| format!("{r}: the parameters do not name every parameter of {name}"))?;
-    let c = stored.structure.transfer_function(&stored.values).map_err(|e| format!("{r}: rebuild: {e}"))?;
+    let k = stored.structure.controller(&stored.values).map_err(|e| format!("{r}: rebuild: {e}"))?;
+    let c = k.feedback()[0].clone();
     if !close(c.num().coeffs(), &num) || !close(c.den().coeffs(), &den) {
         return Err(format!(
             "{r}: parameters rebuild {:?}/{:?}, written {num:?}/{den:?}",
             c.num().coeffs(),
             c.den().coeffs()
         ));
+    }
+    // A controller on two signals: its motor channel too.
+    if let Some(m) = k.feedback().get(1) {
+        let motor = &written["controller"]["motor"];
+        let (mn, md) = (floats(&motor["num"], "motor.num"), floats(&motor["den"], "motor.den"));
+        if !close(m.num().coeffs(), &mn) || !close(m.den().coeffs(), &md) {
+            return Err(format!("{r}: parameters rebuild the motor channel {m}, written {mn:?}/{md:?}"));
+        }
     }
 
     run(&["compare", r], &[0])?;
@@ -312,7 +331,11 @@ fn round_trip(dir: &Path, name: &str, formats: &[String]) -> Result<(), String> 
     // zeros near z = 1), the smallest one export itself suggests — which it
     // must then accept.
     let plants = [("k=31".to_string(), file.plant_tfs()[0].clone())];
-    let (ts_max, _, _) = plant::sampled::max_sample_time(&c, &plants).map_err(|e| format!("{r}: {e}"))?;
+    let mut ts_max = f64::INFINITY;
+    for ch in k.feedback() {
+        let (t, _, _) = plant::sampled::max_sample_time(ch, &plants).map_err(|e| format!("{r}: {e}"))?;
+        ts_max = ts_max.min(t);
+    }
     let mut ts = format!("{:e}", (ts_max / 10.0).min(1e-3));
     let args = ["export", r, "--format", "json", "--ts", &ts];
     let o = run(&args, &[0, 2, 3])?;

@@ -9,6 +9,7 @@ mod catalog_round_trip;
 mod certify_cli;
 mod cli;
 mod compare_cli;
+mod dual_sensor;
 mod evaluate_cli;
 mod exact_decisions;
 mod export_c;

@@ -151,17 +151,36 @@ fn print_report(r: &DesignResult, file: &DesignFile, verbose: bool) {
         r.models.len(),
         if r.models.len() == 1 { "" } else { "s" }
     );
-    crate::textln!("C(s) = {}", r.formula);
+    let two_dof = r.controller.motor.is_some()
+        || r.controller
+            .reference
+            .as_ref()
+            .is_some_and(|c| c.num != r.controller.num || c.den != r.controller.den);
+    if two_dof {
+        crate::textln!("control law: {}", r.formula);
+    } else {
+        crate::textln!("C(s) = {}", r.formula);
+    }
     let arm = matches!(r.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     for p in &r.parameters {
         let unit = design::structure::parameter_unit(&p.name, &p.unit, arm);
         crate::textln!("  {:<18} = {:>12} {}", p.name, num(Some(p.value)), unit);
     }
-    crate::textln!(
-        "controller: num = {:?}\n            den = {:?}",
-        r.controller.num.iter().map(|v| num(Some(*v))).collect::<Vec<_>>(),
-        r.controller.den.iter().map(|v| num(Some(*v))).collect::<Vec<_>>()
-    );
+    let coeffs = |v: &[f64]| v.iter().map(|v| num(Some(*v))).collect::<Vec<_>>();
+    if two_dof {
+        let (link, motor, reference) = (&r.controller.link, &r.controller.motor, &r.controller.reference);
+        for (name, c) in [("C_link", link), ("C_motor", motor), ("C_r", reference)] {
+            if let Some(c) = c {
+                crate::textln!("{name:<8} num = {:?}\n         den = {:?}", coeffs(&c.num), coeffs(&c.den));
+            }
+        }
+    } else {
+        crate::textln!(
+            "controller: num = {:?}\n            den = {:?}",
+            coeffs(&r.controller.num),
+            coeffs(&r.controller.den)
+        );
+    }
     crate::outln!();
     crate::textln!("Open loop (plant alone, unity feedback) vs compensated loop");
     let mut t = Table::new("")

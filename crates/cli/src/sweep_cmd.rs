@@ -72,7 +72,7 @@ pub fn run(a: &SweepArgs) -> Result<(), CliError> {
             )))
         }
     };
-    let c = r.controller_tf().map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    let c = r.controller().map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
     let ks = sweep::linspace(k_from, k_to, nk);
     let report =
         sweep::sweep(&c, &base, &ks, &masses, &r.requirements, r.objective).map_err(CliError::input)?;

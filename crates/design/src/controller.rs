@@ -163,25 +163,76 @@ impl Controller {
     /// controller's coefficients taken as the exact binary values they are).
     pub fn exact_loop_polys(&self, p: &ExactPlantMember) -> Result<(ExactPoly, ExactPoly), PlantError> {
         self.check_signals(p.measured.len())?;
-        let mut num = ExactPoly::zero();
-        let mut dc = ExactPoly::constant(1.0);
-        for (c, ni) in self.feedback.iter().zip(&p.measured) {
+        if let [c] = &self.feedback[..] {
             let (cn, cd) = (ExactPoly::from_poly(c.num()), ExactPoly::from_poly(c.den()));
-            num = num.mul(&cd).add(&cn.mul(ni).mul(&dc));
-            dc = dc.mul(&cd);
+            return Ok((cd.mul(&p.den), cn.mul(&p.measured[0])));
         }
-        Ok((dc.mul(&p.den), num))
+        let common = self.common_denominator();
+        let exact = |f: &Factors| {
+            f.cores.iter().fold(ExactPoly::constant(1.0), |acc, &(g, q)| {
+                let core = match common.cores.get(g) {
+                    Some(c) => ExactPoly::from_poly(c),
+                    None => ExactPoly::constant(1.0),
+                };
+                acc.mul(&core.shift_up(q))
+            })
+        };
+        let mut num = ExactPoly::zero();
+        for ((c, ni), cof) in self.feedback.iter().zip(&p.measured).zip(&common.cofactors) {
+            num = num.add(&ExactPoly::from_poly(c.num()).mul(ni).mul(&exact(cof)));
+        }
+        Ok((exact(&common.dc).mul(&p.den), num))
     }
 
-    /// `(Σᵢ Ncᵢ·Xᵢ·Πᵢ', Dc)` for the numerators `x` (one per channel).
+    /// `(Σᵢ Ncᵢ·Xᵢ·Πᵢ', Dc)` for the numerators `x` (one per channel), over
+    /// the channels' common denominator ([`Controller::common_denominator`]).
     fn weighted_sum(&self, x: &[Poly]) -> (Poly, Poly) {
+        let common = self.common_denominator();
         let mut num = Poly::from_coeffs(vec![0.0]);
-        let mut dc = Poly::from_coeffs(vec![1.0]);
-        for (c, xi) in self.feedback.iter().zip(x) {
-            num = num.mul(c.den()).add(&c.num().mul(xi).mul(&dc));
-            dc = dc.mul(c.den());
+        for ((c, xi), cof) in self.feedback.iter().zip(x).zip(&common.cofactors) {
+            num = num.add(&c.num().mul(xi).mul(&common.product(cof)));
         }
-        (num, dc)
+        (num, common.product(&common.dc))
+    }
+
+    /// The channels' common denominator `Dc` and each channel's cofactor
+    /// `Πᵢ' = Dc/Dcᵢ`. Channels whose denominators are the same polynomial
+    /// up to a power of s (bit for bit: a PID and a PD behind one filter,
+    /// `s·F_d` and `F_d`) share it: it enters `Dc` once, with the highest
+    /// power of s, so the closed loop has the poles of a controller that
+    /// realizes the shared filter once (a second copy would only add modes
+    /// that no signal sees). Other denominators multiply.
+    fn common_denominator(&self) -> CommonDenominator {
+        let mut cores: Vec<Poly> = Vec::new();
+        let mut power: Vec<usize> = Vec::new();
+        let mut of_channel: Vec<(usize, usize)> = Vec::new();
+        for c in &self.feedback {
+            let d = c.den().coeffs();
+            let q = d.iter().rev().take_while(|&&v| v == 0.0).count().min(d.len() - 1);
+            let core = Poly::from_coeffs(d[..d.len() - q].to_vec());
+            let g = match cores.iter().position(|k| *k == core) {
+                Some(g) => g,
+                None => {
+                    cores.push(core);
+                    power.push(0);
+                    cores.len() - 1
+                }
+            };
+            power[g] = power[g].max(q);
+            of_channel.push((g, q));
+        }
+        let all = |skip: Option<usize>| Factors {
+            cores: (0..cores.len()).filter(|&g| Some(g) != skip).map(|g| (g, power[g])).collect(),
+        };
+        let cofactors = of_channel
+            .iter()
+            .map(|&(g, q)| {
+                let mut f = all(Some(g));
+                f.cores.push((usize::MAX, power[g] - q));
+                f
+            })
+            .collect();
+        CommonDenominator { dc: all(None), cofactors, cores }
     }
 
     /// Every closed-loop path to the controlled output and the control
@@ -215,7 +266,8 @@ impl Controller {
             let disturbance = TransferFunction::from_polys(p.disturbance()[0].mul(c.den()), chi)?;
             return Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance, disturbance_effort });
         }
-        let dc = self.feedback.iter().fold(Poly::from_coeffs(vec![1.0]), |d, c| d.mul(c.den()));
+        let common = self.common_denominator();
+        let dc = common.product(&common.dc);
         let (ncr, dcr) = match &self.reference {
             ReferencePath::Error => (self.feedback[0].num().clone(), self.feedback[0].den().clone()),
             ReferencePath::Filter(cr) => (cr.num().clone(), cr.den().clone()),
@@ -226,14 +278,7 @@ impl Controller {
         // is that product without the channel's factor, formed exactly: the
         // paths then have χ's poles only.
         let (over, path_den) = match self.feedback.iter().position(|c| *c.den() == dcr) {
-            Some(j) => (
-                self.feedback
-                    .iter()
-                    .enumerate()
-                    .filter(|&(i, _)| i != j)
-                    .fold(Poly::from_coeffs(vec![1.0]), |d, (_, c)| d.mul(c.den())),
-                chi.clone(),
-            ),
+            Some(j) => (common.product(&common.cofactors[j]), chi.clone()),
             None => (dc.clone(), dcr.mul(&chi)),
         };
         let reference = TransferFunction::from_polys(n0.mul(&ncr).mul(&over), path_den.clone())?;
@@ -248,6 +293,36 @@ impl Controller {
         let disturbance_effort = TransferFunction::from_polys(to_u.scale(-1.0), chi.clone())?;
         let disturbance = TransferFunction::from_polys(nd0.mul(&dc).add(&sum), chi)?;
         Ok(ClosedLoopPaths { loop_gain: l, reference, effort, disturbance, disturbance_effort })
+    }
+}
+
+/// A product of the shared denominator factors: `(factor, power of s)`
+/// pairs, [`usize::MAX`] standing for the factor 1 (a power of s alone).
+#[derive(Debug, Clone)]
+struct Factors {
+    cores: Vec<(usize, usize)>,
+}
+
+/// The channels' common denominator ([`Controller::common_denominator`]):
+/// the distinct denominators without their factors of s (`cores`), `Dc`
+/// and each channel's cofactor as products of them.
+#[derive(Debug, Clone)]
+struct CommonDenominator {
+    cores: Vec<Poly>,
+    dc: Factors,
+    cofactors: Vec<Factors>,
+}
+
+impl CommonDenominator {
+    /// The polynomial of a product of factors.
+    fn product(&self, f: &Factors) -> Poly {
+        let one = Poly::from_coeffs(vec![1.0]);
+        f.cores.iter().fold(one.clone(), |acc, &(g, q)| {
+            let core = if g == usize::MAX { &one } else { &self.cores[g] };
+            let mut c = core.coeffs().to_vec();
+            c.extend(std::iter::repeat_n(0.0, q));
+            acc.mul(&Poly::from_coeffs(c))
+        })
     }
 }
 

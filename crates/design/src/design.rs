@@ -262,7 +262,7 @@ pub fn evaluate_structure(
 ) -> Result<DesignResult, DesignError> {
     let start = Instant::now();
     let models = validated_models(file)?;
-    let scale = Scale::from_plant(&models[0].tf).map_err(|e| InputError::field("plant", e.to_string()))?;
+    let scale = design_scale(file, &models)?;
     let st = structure::structure_from_name(structure, &scale)
         .map_err(|e| InputError::field("structure", e.to_string()))?;
     let p = parameter_values(st.as_ref(), values)?;
@@ -415,9 +415,7 @@ fn final_certification(
 /// search and box-search settings).
 fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>), DesignError> {
     let models = validated_models(file)?;
-    // Bounds are placed around the nominal plant's characteristic frequency
-    // (√(ω1·ω2) ≈ 21.3 rad/s for the paper's arm) and its inverse gain there.
-    let scale = Scale::from_plant(&models[0].tf).map_err(|e| InputError::field("plant", e.to_string()))?;
+    let scale = design_scale(file, &models)?;
     let st = structure::structure_from_name(&file.design.structure, &scale)
         .map_err(|e| InputError::field("design.structure", e.to_string()))?;
     if file.requirements.zero_steady_state_error && !st.has_integrator() {
@@ -457,6 +455,26 @@ fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>
     file.design.box_search.validate()?;
     file.design.search.validate()?;
     Ok((models, st))
+}
+
+/// The scale the structure's bounds are placed by: the first scenario's
+/// characteristic frequency and its inverse gain there
+/// ([`Scale::from_plant`]), unless that plant is all but an integrator (a
+/// pole below 1e-4 of its fastest: the arm horizontal, without gravity
+/// stiffness, has no characteristic low frequency), when the nominal
+/// plant's is taken.
+fn design_scale(file: &DesignFile, models: &[Model]) -> Result<Scale, DesignError> {
+    let scale_of =
+        |g: &TransferFunction| Scale::from_plant(g).map_err(|e| InputError::field("plant", e.to_string()));
+    let g = &models[0].tf;
+    let mags: Vec<f64> = g.poles()?.iter().map(|p| p.norm()).collect();
+    let fastest = mags.iter().fold(0.0_f64, |a, &v| a.max(v));
+    if mags.iter().any(|&v| v > 0.0 && v < 1e-4 * fastest) {
+        if let Ok(nominal) = file.plant.transfer_function() {
+            return Ok(scale_of(&nominal)?);
+        }
+    }
+    Ok(scale_of(g)?)
 }
 
 /// The model set of `file` after the checks of its requirements and of the

@@ -407,8 +407,10 @@ impl NonlinearAcceptance {
             return Err(InputError::field(field("steps_rad"), "give 1 to 20 step sizes"));
         }
         for &v in &self.steps_rad {
-            if !(v.is_finite() && v != 0.0 && v.abs() < 1.5) {
-                return Err(InputError::invalid(field("steps_rad"), v, "non-zero, |step| < 1.5 rad"));
+            // Up to the horizontal: a step past π/2 turns the gravity torque's
+            // sign, outside every linearization the design holds.
+            if !(v.is_finite() && v != 0.0 && v.abs() <= std::f64::consts::FRAC_PI_2) {
+                return Err(InputError::invalid(field("steps_rad"), v, "non-zero, |step| ≤ π/2 rad"));
             }
         }
         if self.k_nm_per_rad.is_empty() || self.k_nm_per_rad.len() > 20 {

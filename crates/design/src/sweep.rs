@@ -15,11 +15,14 @@
 //! - `settling_time_s`: 2 % settling time (`None` = never settles, infinite);
 //! - `overshoot_pct`: overshoot (`None` = unbounded or undefined).
 
+use crate::controller::Controller;
 use crate::error::InputError;
-use crate::evaluate::{acceptance, ModelEvaluation};
+use crate::evaluate::{acceptance_member, ModelEvaluation};
+use crate::family::PlantMember;
 use crate::spec::{Objective, Requirements};
 use plant::FlexibleJoint;
 use plant::Stability;
+#[cfg(test)]
 use plant::TransferFunction;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -194,20 +197,21 @@ pub struct SweepReport {
 /// The format marker of a sweep report.
 pub const SWEEP_FORMAT: &str = "flexloop-sweep";
 
-fn plant_at(base: &FlexibleJoint, k: f64, m: f64) -> Result<TransferFunction, String> {
+/// The arm at (k, M) with the base arm's sensors.
+fn plant_at(base: &FlexibleJoint, k: f64, m: f64) -> Result<PlantMember, String> {
     let fj = FlexibleJoint { k_nm_per_rad: k, mass_kg: m, ..base.clone() };
-    fj.transfer_function().map_err(|e| format!("plant at k={k}, M={m}: {e}"))
+    PlantMember::arm(&fj).map_err(|e| format!("plant at k={k}, M={m}: {e}"))
 }
 
 fn point(
-    c: &TransferFunction,
-    g: &TransferFunction,
+    c: &Controller,
+    g: &PlantMember,
     k: f64,
     m: f64,
     req: &Requirements,
     objective: Objective,
 ) -> SweepPoint {
-    match acceptance(c, g, req, objective) {
+    match acceptance_member(c, g, req, objective) {
         Ok(ev) => from_eval(&ev, k, m),
         Err(e) => error_point(k, m, e.to_string()),
     }
@@ -272,12 +276,13 @@ pub fn linspace(from: f64, to: f64, n: usize) -> Vec<f64> {
     (0..n).map(|i| if i + 1 == n { to } else { from + (to - from) * i as f64 / (n - 1) as f64 }).collect()
 }
 
-/// Sweep compensator `c` over the flexible-joint plant `base` with stiffness
+/// Sweep controller `c` (one channel per angle `base` measures) over the
+/// flexible-joint plant `base` with stiffness
 /// `ks` (strictly increasing, N·m/rad) × link masses `masses` (strictly
 /// increasing, kg; empty: the base mass only), checking `req` at every point.
 /// Errors (one line) for invalid grids or plant parameters.
 pub fn sweep(
-    c: &TransferFunction,
+    c: &Controller,
     base: &FlexibleJoint,
     ks: &[f64],
     masses: &[f64],
@@ -570,7 +575,7 @@ mod tests {
 
     #[test]
     fn bad_grids_rejected() {
-        let c = TransferFunction::new(&[1.0], &[1.0, 1.0]).unwrap();
+        let c = Controller::single(TransferFunction::new(&[1.0], &[1.0, 1.0]).unwrap());
         let base = FlexibleJoint::default();
         let req = Requirements::default();
         assert!(sweep(&c, &base, &[], &[], &req, Objective::SettlingTime).is_err());

@@ -2,6 +2,7 @@
 //! designed controller, beside the linear prediction: the step responses of
 //! `T = L/(1+L)` (link angle) and of `C·S = C/(1+L)` (motor torque).
 
+use design::controller::Controller;
 use design::model_set::PlantSpec;
 use design::result_file::ResultFile;
 use plant::OdeOptions;
@@ -171,7 +172,7 @@ pub fn physical_model(
 /// has it (missing entries count as None).
 pub fn simulate_all(
     result: &ResultFile,
-    c: &TransferFunction,
+    c: &Controller,
     opts: &ArmOptions,
     shown: &[usize],
     physical: &[Option<PhysicalModel>],
@@ -186,8 +187,10 @@ pub fn simulate_all(
     for &i in shown {
         let Some(m) = result.models.get(i) else { continue };
         let g = TransferFunction::new(&m.plant.num, &m.plant.den)?;
-        let t = c.series(&g).unity_feedback()?;
-        let cs = controller_sensitivity(c, &g)?;
+        // The reference paths y/r and u/r (one channel: T = CG/(1 + CG)
+        // and C·S).
+        let paths = c.closed_loop(&m.member()?)?;
+        let (t, cs) = (paths.reference, paths.effort);
         let scale = |mut r: TimeResponse| {
             r.output.iter_mut().for_each(|v| *v *= opts.step_rad);
             r
@@ -218,7 +221,7 @@ pub fn simulate_all(
                 }
                 run.torque_limit_nm = fj.torque_limit_nm;
                 let ode = OdeOptions { max_steps: 2_000_000, ..OdeOptions::default() };
-                match fj.simulate_closed_loop(c, opts.step_rad, &t_out, &ode) {
+                match design::nonlinear::simulate(c, &fj, opts.step_rad, &t_out, &ode) {
                     Err(e) => run.note = Some(format!("nonlinear simulation failed: {e}")),
                     Ok(tr) => {
                         run.peak_torque_nm = Some(tr.torque_nm.iter().fold(0.0f64, |a, v| a.max(v.abs())));

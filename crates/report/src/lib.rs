@@ -101,7 +101,7 @@ pub const JSON_FILE: &str = "comparison.json";
 /// Build the whole report of `result` (`source` names it in the documents).
 pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, ReportError> {
     let comparison = compare(result)?;
-    let c = result.controller_tf()?;
+    let c = result.controller()?;
     let shown = figures::shown_models(&comparison, figures::MAX_SHOWN_MODELS);
     let loops: Vec<figures::ModelLoops> = shown
         .iter()
@@ -109,7 +109,22 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
             let m = &result.models[i];
             let member = m.member()?;
             let g = member.controlled()?;
-            Ok(figures::ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), member, g })
+            let l = c.loop_gain(&member)?;
+            let reference = c.closed_loop_of(&member, l.clone())?.reference;
+            let channels = if c.feedback().len() > 1 {
+                let names = ["C_link·G_link", "C_motor·G_motor"];
+                c.feedback()
+                    .iter()
+                    .enumerate()
+                    .map(|(j, cj)| {
+                        let name = names.get(j).map_or(format!("C{j}·G{j}"), |n| n.to_string());
+                        Ok((name, cj.series(&member.transfer_function(j)?)))
+                    })
+                    .collect::<Result<Vec<_>, plant::PlantError>>()?
+            } else {
+                Vec::new()
+            };
+            Ok(figures::ModelLoops { label: m.label.clone(), index: i, l, reference, channels, member, g })
         })
         .collect::<Result<_, ReportError>>()?;
     let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
@@ -143,6 +158,9 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
         figures::nyquist(&comparison, &loops)?,
         figures::pole_zero(&comparison, &loops)?,
     ];
+    if let Some(f) = figures::channels(&comparison, &loops)? {
+        figs.insert(1, f);
+    }
     if runs.iter().any(|r| r.nonlinear.is_some()) {
         // The runs in the loops' drawing order (the least robust model last).
         let order: Vec<usize> = figures::worst_last(&comparison, &loops)

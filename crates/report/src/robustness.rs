@@ -14,7 +14,7 @@ use design::evaluate::ModelEvaluation;
 use design::model_set::{Param, ParamPoint};
 use design::result_file::ResultFile;
 use design::spec::{DisturbanceBand, DisturbanceSignal};
-use plant::TransferFunction;
+
 use rayon::prelude::*;
 
 /// Grid values per continuous dimension of the heat maps.
@@ -29,7 +29,7 @@ struct Cell {
 
 /// The heat maps of a result whose box has exactly two continuous
 /// dimensions (None otherwise).
-pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Figure>, ReportError> {
+pub fn heat_maps(result: &ResultFile, c: &Controller) -> Result<Option<Figure>, ReportError> {
     let Some(bx) = result.uncertainty_box()? else { return Ok(None) };
     let dims: Vec<_> = bx.dims.iter().filter(|d| d.interval.from < d.interval.to).copied().collect();
     if dims.len() != 2 || !bx.lists.is_empty() {
@@ -45,15 +45,10 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
         .par_iter()
         .map(|&(x, y)| {
             let pt = ParamPoint { values: vec![(dx.param, x), (dy.param, y)] };
-            let ev = bx.model_at(&pt).ok().and_then(|m| {
-                design::evaluate::acceptance_member(
-                    &design::controller::Controller::single(c.clone()),
-                    &m.member,
-                    req,
-                    result.objective,
-                )
+            let ev = bx
+                .model_at(&pt)
                 .ok()
-            });
+                .and_then(|m| design::evaluate::acceptance_member(c, &m.member, req, result.objective).ok());
             Cell { x, y, ev }
         })
         .collect();
@@ -218,7 +213,7 @@ pub fn heat_maps(result: &ResultFile, c: &TransferFunction) -> Result<Option<Fig
 /// ([`crate::figures::worst_last`]: the least robust last, on top; the
 /// positions it misses first), each with its own dash pattern.
 pub fn disturbance(
-    c: &TransferFunction,
+    c: &Controller,
     loops: &[ModelLoops],
     order: &[usize],
     horizon_s: f64,
@@ -234,7 +229,7 @@ pub fn disturbance(
     let mut seq: Vec<usize> = (0..loops.len()).filter(|i| !order.contains(i)).collect();
     seq.extend(order.iter().cloned().filter(|&i| i < loops.len()));
     for (rank, m) in seq.into_iter().map(|i| &loops[i]).enumerate() {
-        let gd = Controller::single(c.clone()).closed_loop_of(&m.member, m.l.clone())?.disturbance;
+        let gd = c.closed_loop_of(&m.member, m.l.clone())?.disturbance;
         let gd = design::evaluate::disturbance_response(&gd, signal, "y/d")?;
         final_values.push(match signal {
             DisturbanceSignal::Impulse => 0.0,

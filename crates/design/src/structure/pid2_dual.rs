@@ -71,17 +71,31 @@ impl Structure for Pid2Dual {
 
     fn params(&self) -> Vec<ParamSpec> {
         let s = &self.scale;
+        let (w, k) = (s.w_ref_rad_s, s.gain_ref);
+        // The bounds of the catalog's kinds; the starting point a loop
+        // whose motor PD damps the joint mode and whose link PID holds the
+        // link (the arm's, in the plant's scale: Kp ≈ 0.6·K, Ki ≈ 0.4·K·W,
+        // Kd ≈ 1.5·K/W, Kpm ≈ 0.7·K, Kdm ≈ 0.8·K/W).
+        let at = |mut p: ParamSpec, v: f64| {
+            p.initial = v;
+            p
+        };
         let mut kdm = ParamSpec::derivative_gain(s);
         (kdm.name, kdm.symbol) = ("kdm".into(), "Kdm".into());
         vec![
-            ParamSpec::gain(s, "kp", "Kp"),
-            ParamSpec::integral_gain(s),
-            ParamSpec::derivative_gain(s),
-            ParamSpec::gain(s, "kpm", "Kpm"),
-            kdm,
-            ParamSpec::frequency(s, "wf_rad_s", "ωf", 10.0),
-            ParamSpec::damping("zf", "ζf", 0.7),
-            ParamSpec::new("b", "b", "", (0.0, 1.5), false, 0.5),
+            at(ParamSpec::gain(s, "kp", "Kp"), 0.6 * k),
+            at(ParamSpec::integral_gain(s), 0.4 * k * w),
+            at(ParamSpec::derivative_gain(s), 1.5 * k / w),
+            at(ParamSpec::gain(s, "kpm", "Kpm"), 0.7 * k),
+            at(kdm, 0.8 * k / w),
+            // The filter may sit higher than the catalog's 100·W: it only
+            // rolls off the derivatives, and placed low its lag moves the
+            // collocated loop's high-frequency phase crossover down to
+            // where |L| is large (the arm's sampled GM falls from 20.4 dB
+            // with ωf = 3100 rad/s to 15.8 dB at 1000 rad/s, same gains).
+            ParamSpec::new("wf_rad_s", "ωf", "rad/s", (w / 100.0, 300.0 * w), true, 100.0 * w),
+            ParamSpec::damping("zf", "ζf", 0.5),
+            ParamSpec::new("b", "b", "", (0.0, 1.5), false, 1.0),
         ]
     }
 

@@ -24,8 +24,15 @@ pub struct ModelLoops {
     pub index: usize,
     /// The plant.
     pub g: TransferFunction,
-    /// The compensated loop.
+    /// The compensated loop, broken at the plant input (`C·G`; with several
+    /// channels `Σᵢ Cᵢ·Gᵢ`).
     pub l: TransferFunction,
+    /// The closed loop's reference path `y/r` (`L/(1 + L)` for one channel
+    /// on the error).
+    pub reference: TransferFunction,
+    /// Each channel's own loop `Cᵢ·Gᵢ` with its signal's name, when the
+    /// controller has several (the Bode figure draws them).
+    pub channels: Vec<(String, TransferFunction)>,
     /// The plant with its disturbance path.
     pub member: design::family::PlantMember,
 }
@@ -170,6 +177,7 @@ pub fn worst_last(cmp: &Comparison, loops: &[ModelLoops]) -> Vec<usize> {
 }
 
 mod bode;
+mod channels;
 mod nonlinear;
 mod nyquist;
 mod pole_zero;
@@ -178,6 +186,7 @@ mod step;
 mod tests;
 
 pub use bode::{bode, branch_phase_deg};
+pub use channels::channels;
 pub use nonlinear::nonlinear;
 pub use nyquist::{compress, curve_encirclements, encirclement_text, nyquist};
 pub use pole_zero::{pole_zero, MAX_POLE_ZERO_ZOOMS};

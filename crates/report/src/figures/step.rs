@@ -22,7 +22,7 @@ pub fn tail_horizon_s(cmp: &Comparison, loops: &[ModelLoops], transient_s: f64) 
     let mut slow = f64::INFINITY;
     let mut undecaying = false;
     for ml in loops {
-        let Ok(t) = ml.l.unity_feedback() else { continue };
+        let t = ml.reference.clone();
         let (n, d) = (t.num(), t.den());
         let yf = (n.constant_term() / d.constant_term()).abs();
         let yf = if yf.is_finite() && yf > 0.0 { yf } else { 1.0 };
@@ -66,7 +66,7 @@ pub fn step(
     for (i, ml) in loops.iter().enumerate() {
         let mc = &cmp.models[ml.index];
         let tb = ml.g.unity_feedback()?;
-        let ta = ml.l.unity_feedback()?;
+        let ta = ml.reference.clone();
         let rb = crate::compare::bounded_step_response(&tb, horizon, 4000)?;
         let ra = crate::compare::bounded_step_response(
             &ta,

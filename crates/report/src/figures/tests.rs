@@ -99,7 +99,17 @@ fn loops_of(rf: &design::result_file::ResultFile) -> Vec<ModelLoops> {
         .enumerate()
         .map(|(i, m)| {
             let g = TransferFunction::new(&m.plant.num, &m.plant.den).unwrap();
-            ModelLoops { label: m.label.clone(), index: i, l: c.series(&g), member: m.member().unwrap(), g }
+            let l = c.series(&g);
+            let reference = l.unity_feedback().unwrap();
+            ModelLoops {
+                label: m.label.clone(),
+                index: i,
+                l,
+                reference,
+                channels: Vec::new(),
+                member: m.member().unwrap(),
+                g,
+            }
         })
         .collect()
 }
@@ -238,7 +248,7 @@ fn overlapping_curves_have_distinct_patterns_and_the_least_robust_last() {
     };
     let bode = bode(&cmp, &loops).unwrap();
     check(&bode.panels[0].items);
-    let c = rf.controller_tf().unwrap();
+    let c = rf.controller().unwrap();
     let dist = crate::robustness::disturbance(
         &c,
         &loops,

@@ -99,8 +99,11 @@ pub fn sampled_loop_w(
 /// from the plant input to signal i (the ZOH of the i-th output with the
 /// computation delay), every `plants[i]` over the one denominator that the
 /// ZOH of the common plant denominator gives (checked). Formed over that
-/// denominator once, `(Σᵢ Cnᵢ·Gnᵢ·Πⱼ≠ᵢ Cdⱼ)/(Gd·Πⱼ Cdⱼ)`, so the plant's
-/// poles are not repeated; one channel is `Cw·Gw` exactly.
+/// denominator once and the controllers' common denominator `Cd`,
+/// `(Σᵢ Cnᵢ·Gnᵢ·(Cd/Cdᵢ))/(Gd·Cd)`, so the plant's poles are not repeated;
+/// `Cd` is the product of the channels' denominators, one that several
+/// channels share up to a power of w entering once; one channel is `Cw·Gw`
+/// exactly.
 pub fn loop_at_input_w(controllers: &[WTf], plants: &[WTf]) -> Result<WTf, PlantError> {
     let invalid = |message: String| PlantError::Invalid { field: "sampled loop".into(), message };
     if controllers.is_empty() || controllers.len() != plants.len() {
@@ -120,19 +123,50 @@ pub fn loop_at_input_w(controllers: &[WTf], plants: &[WTf]) -> Result<WTf, Plant
             "the paths to the measured signals are not over one denominator and sample time".into(),
         ));
     }
-    let mut num: Option<wplane::TPoly> = None;
-    for (i, (c, g)) in controllers.iter().zip(plants).enumerate() {
-        let others = controllers
+    // Channels whose denominators are one polynomial up to a power of w
+    // (a PID and a PD behind one filter: Tustin at K = 2/T keeps the
+    // coefficients, so s·F_d and F_d stay so) share it, as the continuous
+    // loop does (design's `Controller`): it enters once, with the highest
+    // power of w.
+    let split = |d: &wplane::TPoly| -> (wplane::TPoly, usize) {
+        let q = d.0.iter().rev().take_while(|v| v.is_zero()).count().min(d.0.len() - 1);
+        (wplane::TPoly(d.0[..d.0.len() - q].to_vec()), q)
+    };
+    let mut cores: Vec<(wplane::TPoly, usize)> = Vec::new();
+    let mut of_channel = Vec::with_capacity(controllers.len());
+    for c in controllers {
+        let (core, q) = split(&c.den);
+        let g = match cores.iter().position(|(k, _)| *k == core) {
+            Some(g) => g,
+            None => {
+                cores.push((core, 0));
+                cores.len() - 1
+            }
+        };
+        cores[g].1 = cores[g].1.max(q);
+        of_channel.push((g, q));
+    }
+    let w_power = |q: usize| {
+        let mut v = vec![crate::numerics::dd::Tv::exact(1.0)];
+        v.extend(std::iter::repeat_n(crate::numerics::dd::Tv::ZERO, q));
+        wplane::TPoly(v)
+    };
+    let product = |skip: Option<usize>| {
+        cores
             .iter()
             .enumerate()
-            .filter(|&(j, _)| j != i)
-            .fold(c.num.mul(&g.num), |acc, (_, o)| acc.mul(&o.den));
+            .filter(|&(g, _)| Some(g) != skip)
+            .fold(wplane::TPoly::exact(&[1.0]), |acc, (_, (k, q))| acc.mul(k).mul(&w_power(*q)))
+    };
+    let mut num: Option<wplane::TPoly> = None;
+    for ((c, g), &(grp, q)) in controllers.iter().zip(plants).zip(&of_channel) {
+        let term = c.num.mul(&g.num).mul(&product(Some(grp))).mul(&w_power(cores[grp].1 - q));
         num = Some(match num {
-            None => others,
-            Some(n) => n.add(&others),
+            None => term,
+            Some(n) => n.add(&term),
         });
     }
-    let den = controllers.iter().fold(den_g.clone(), |acc, c| acc.mul(&c.den));
+    let den = den_g.mul(&product(None));
     Ok(WTf { num: num.expect("at least one channel"), den, ts_s })
 }
 
