@@ -48,6 +48,12 @@ fn catalog() -> Vec<&'static str> {
     structure_examples()
 }
 
+/// The catalog's structures on one measured signal, the ones a series
+/// combines (a structure on several, pid2-dual, is used alone).
+fn combinable() -> Vec<&'static str> {
+    catalog().into_iter().filter(|n| channels(n) == 1).collect()
+}
+
 /// Every ordered pair `a+b` of catalog names.
 fn all_pairs() -> Vec<String> {
     let c = catalog();
@@ -72,13 +78,13 @@ fn channels(name: &str) -> usize {
     structure_from_name(name, &unit()).map_or(1, |s| s.channels())
 }
 
-/// The accepted pairs, chosen deterministically so that every structure is
-/// the first part of one and the second part of one: for each structure in
+/// The accepted pairs, chosen deterministically so that every structure on
+/// one signal is the first part of one and the second part of one: for each structure in
 /// catalog order, the first accepted `x+y` (y after x, cyclically) whose y
 /// is not yet a second part (else the first accepted one at all), then the
 /// same for second parts still missing. Sixteen pairs today.
 fn covering_pairs() -> Vec<String> {
-    let c = catalog();
+    let c = combinable();
     let n = c.len();
     let mut chosen: Vec<(usize, usize)> = Vec::new();
     let ok = |i: usize, j: usize| !refused(&format!("{}+{}", c[i], c[j]));
@@ -446,7 +452,7 @@ fn run_cases(tag: &str, names: &[String]) {
 #[test]
 fn covering_pairs_put_every_structure_first_and_second() {
     let pairs = covering_pairs();
-    for s in catalog() {
+    for s in combinable() {
         assert!(pairs.iter().any(|p| p.split_once('+').unwrap().0 == s), "{s} never first: {pairs:?}");
         assert!(pairs.iter().any(|p| p.split_once('+').unwrap().1 == s), "{s} never second: {pairs:?}");
     }
@@ -463,7 +469,7 @@ fn every_structure_and_a_covering_set_of_pairs_round_trip_through_every_command(
 }
 
 #[test]
-#[ignore = "exhaustive: 210 designs (14 structures, 196 series; 64 refused) × 11 commands, ~1 min on 2 cores: cargo test --test end_to_end catalog_round_trip -- --ignored"]
+#[ignore = "exhaustive: 240 designs (15 structures, 225 series; 93 refused) × 11 commands, ~1 min on 2 cores: cargo test --test end_to_end catalog_round_trip -- --ignored"]
 fn every_structure_and_every_series_of_two_round_trip_through_every_command() {
     let mut names: Vec<String> = catalog().into_iter().map(String::from).collect();
     names.extend(all_pairs());

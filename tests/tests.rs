@@ -18,6 +18,7 @@ mod export_octave;
 mod export_python;
 mod export_sampled;
 mod export_spec;
+mod export_two_channel;
 mod hardening_cli_flags;
 mod hardening_design_files;
 mod hardening_fuzz;

@@ -253,6 +253,9 @@ pub struct PreparedPlant {
     /// ZOH(Gᵢ)·z⁻ᵈ in the w-plane, one per measured signal (None without
     /// a sample-time requirement).
     sampled_w: Option<Vec<plant::sampled::wplane::WTf>>,
+    /// The largest magnitude of a pole or zero of the paths to the measured
+    /// signals, rad/s (with a sample-time requirement; for its Nyquist check).
+    plant_fastest_rad_s: Option<f64>,
 }
 
 impl PreparedPlant {
@@ -269,8 +272,23 @@ impl PreparedPlant {
             Some(ts) => Some(sampled_paths(member, ts, req.delay_samples)?),
             None => None,
         };
-        Ok(PreparedPlant { tf: g, member: member.clone(), sampled_w })
+        let plant_fastest_rad_s = match req.sample_time_s {
+            Some(_) => Some(fastest_rad_s(member)?),
+            None => None,
+        };
+        Ok(PreparedPlant { tf: g, member: member.clone(), sampled_w, plant_fastest_rad_s })
     }
+}
+
+/// The largest magnitude of a finite pole or zero of the paths from the
+/// plant input to the measured signals of `member`, rad/s.
+fn fastest_rad_s(member: &PlantMember) -> Result<f64, PlantError> {
+    let mut w: f64 = 0.0;
+    for i in 0..member.signals() {
+        let g = member.transfer_function(i)?;
+        w = g.poles()?.iter().chain(&g.zeros()?).fold(w, |a, r| a.max(r.norm()));
+    }
+    Ok(w)
 }
 
 /// ZOH(Gᵢ)·z⁻ᵈ in the w-plane for every measured signal i of `member`.
@@ -637,6 +655,43 @@ fn sampled_checks(
             &computed
         }
     };
+    // The Nyquist limit an export holds the implementation to: every pole
+    // and zero of each channel, of the reference path and of the plant
+    // below π/Ts (`plant::sampled::max_sample_time`).
+    let plant_w = match pg.plant_fastest_rad_s {
+        Some(w) => w,
+        None => fastest_rad_s(lp.member)?,
+    };
+    let mut fastest = (plant_w, "the plant".to_string());
+    let names = ["C_link", "C_motor"];
+    let mut consider = |c: &TransferFunction, what: &str| -> Result<(), PlantError> {
+        for r in c.poles()?.iter().chain(&c.zeros()?) {
+            if r.norm() > fastest.0 {
+                fastest = (r.norm(), what.to_string());
+            }
+        }
+        Ok(())
+    };
+    match lp.k.feedback() {
+        [c] => consider(c, "the controller")?,
+        cs => {
+            for (i, c) in cs.iter().enumerate() {
+                consider(c, names.get(i).copied().unwrap_or("a channel"))?;
+            }
+        }
+    }
+    if let ReferencePath::Filter(cr) = lp.k.reference() {
+        consider(cr, "C_r")?;
+    }
+    let nyquist = std::f64::consts::PI / ts;
+    let mut ny = check(
+        "sampled_nyquist",
+        format!("every pole and zero below π/Ts = {} rad/s", plant::fmt_g(nyquist)),
+        Some(fastest.0),
+        (fastest.0 - nyquist) / nyquist,
+    );
+    ny.note = Some(format!("fastest: {} rad/s, of {}", plant::fmt_g(fastest.0), fastest.1));
+    ev.checks.push(ny);
     let cw: Vec<_> =
         lp.k.feedback().iter().map(|c| plant::sampled::wplane::tustin_w(c, ts, 2.0 / ts)).collect();
     let lw = plant::sampled::loop_at_input_w(&cw, paths)?;

@@ -187,9 +187,15 @@ fn margins_at_unstable_points_are_not_reported_as_margins() {
     let base = FlexibleJoint::default();
     let ks: Vec<f64> = (0..10).map(|i| 10.0 + 5.0 * i as f64).collect();
     let req = design::spec::Requirements::paper_robust();
-    let rep =
-        design::sweep::sweep(&c, &base, &ks, &[0.1, 0.6, 1.5], &req, design::spec::Objective::default())
-            .unwrap();
+    let rep = design::sweep::sweep(
+        &design::controller::Controller::single(c.clone()),
+        &base,
+        &ks,
+        &[0.1, 0.6, 1.5],
+        &req,
+        design::spec::Objective::default(),
+    )
+    .unwrap();
     assert!(rep.points_unstable > 0);
     for metric in ["gain_margin_db", "phase_margin_deg"] {
         let w = rep.worst.iter().find(|w| w.metric == metric).unwrap();

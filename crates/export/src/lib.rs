@@ -9,6 +9,10 @@
 //! controller, its sections, the single-precision check and the sampled-loop
 //! margins); the renderers in [`render`] only format that model.
 //!
+//! A controller with several channels (a reference path `C_r` and one
+//! feedback channel per measured angle, [`design::controller`]) is exported
+//! channel by channel: [`channels`].
+//!
 //! Modules: [`discrete`] (Tustin/ZOH discretization), [`sos`] (second-order
 //! sections and their simulation), [`wplane`] (the sections and z-domain
 //! coefficients mapped into the w-plane, to measure how well they reproduce
@@ -20,6 +24,7 @@
 //! and large enough that the coefficients an export prints still describe the
 //! controller: see [`CoefficientAccuracy`].
 
+pub mod channels;
 pub mod consistency;
 pub mod discrete;
 pub mod render;
@@ -28,6 +33,7 @@ mod sampled_check;
 pub mod sos;
 pub mod wplane;
 
+pub use channels::{ChannelExport, ChannelRole};
 use design::result_file::ResultFile;
 use discrete::{Discretized, Method};
 use plant::fmt_input;
@@ -58,9 +64,15 @@ pub struct Sampling {
 pub struct ModelExport {
     /// Label from the result file, e.g. "k=31".
     pub label: String,
-    /// The plant.
+    /// The plant (of a controller with several channels: the path to the
+    /// link angle, `G_link`).
     pub plant: TransferFunction,
-    /// Margins of the continuous loop `C·G`.
+    /// The path from the plant input to the motor angle, `G_motor` (a
+    /// model with the motor angle measured, for a controller with a motor
+    /// channel; None otherwise).
+    pub motor_plant: Option<TransferFunction>,
+    /// Margins of the continuous loop `C·G` (several channels: of the loop
+    /// broken at the plant input, `L = C_link·G_link + C_motor·G_motor`).
     pub continuous: Margins,
     /// Margins of the sampled loop `Cd·Gd·z⁻ᵈ` (with a sampling; d the
     /// specification's computation delay, [`ExportModel::delay_samples`]).
@@ -69,7 +81,8 @@ pub struct ModelExport {
     /// rounded to single precision (what a `float` build really implements).
     pub sampled_f32: Option<SampledMargins>,
     /// Step-response metrics of the continuous closed loop `CG/(1+CG)` (MATLAB
-    /// `stepinfo` definitions), None when they cannot be computed.
+    /// `stepinfo` definitions; several channels: of the reference path
+    /// `y/r = C_r·G_link/(1 + L)`), None when they cannot be computed.
     pub step: Option<plant::StepInfo>,
 }
 
@@ -84,7 +97,8 @@ pub struct DiscreteExport {
     pub sos: Sos,
     /// Float vs double on a unit step through the sections.
     pub precision: PrecisionCheck,
-    /// The sample-time limit `π/ω_max`, s, and where ω_max comes from.
+    /// The sample-time limit `π/ω_max`, s, and where ω_max comes from
+    /// (over every channel of the controller and every plant path).
     pub ts_max_s: f64,
     /// The fastest relevant dynamics, rad/s.
     pub fastest_rad_s: f64,
@@ -156,13 +170,20 @@ pub struct ExportModel {
     /// recomputed here ([`design::evaluate::certify`]) — never the file's
     /// own flag, which an edit of the coefficients would leave stale.
     pub certified: bool,
-    /// The continuous controller.
+    /// The continuous controller (several channels: the link channel
+    /// `C_link`, as the result file's `controller.num/den`).
     pub controller: TransferFunction,
     /// Its zero-pole-gain form.
     pub controller_zpk: Zpk,
+    /// A controller with several channels or a reference path of its own:
+    /// every channel, the reference path `C_r` first, then the link and
+    /// motor channels ([`channels`]); empty for the one-degree-of-freedom
+    /// controller `C` of one sensor (all of it is then in `controller`).
+    pub channels: Vec<ChannelExport>,
     /// Models of the set.
     pub models: Vec<ModelExport>,
-    /// The discrete controller, when a sampling was requested.
+    /// The discrete controller, when a sampling was requested (several
+    /// channels: the link channel's; every channel's is in `channels`).
     pub discrete: Option<DiscreteExport>,
     /// The design's required gain margin (every phase crossover at least this
     /// far from 0 dB), dB.
@@ -234,34 +255,19 @@ impl ExportModel {
         sampling: Option<Sampling>,
     ) -> Result<ExportModel, ExportError> {
         let res = ExportError::Result;
-        let controller = result.controller_tf().map_err(|e| res(e.to_string()))?;
+        let k = result.controller().map_err(|e| res(e.to_string()))?;
+        let Some(controller) = k.as_single().cloned() else {
+            return channels::build(result, source, sampling, &k);
+        };
         consistency::check_parameters(result).map_err(res)?;
         let controller_zpk = controller.zpk().map_err(|e| res(format!("controller: {e}")))?;
-        let mut plants = Vec::new();
-        for (i, m) in result.models.iter().enumerate() {
-            let g = TransferFunction::new(&m.plant.num, &m.plant.den)
-                .map_err(|e| res(format!("models[{i}].plant: {e}")))?;
-            g.require_proper(&format!("models[{i}].plant")).map_err(|e| res(e.to_string()))?;
-            plants.push((m.label.clone(), g));
-        }
+        let plants = plant_list(result)?;
         let discrete = match sampling {
             None => None,
             Some(s) => Some(discretize_controller(&controller, &plants, s)?),
         };
-        let members = result
-            .models
-            .iter()
-            .enumerate()
-            .map(|(i, m)| m.member().map_err(|e| res(format!("models[{i}]: {e}"))))
-            .collect::<Result<Vec<_>, _>>()?;
-        let certified = design::evaluate::certify_members(
-            &design::controller::Controller::single(controller.clone()),
-            &members,
-            &result.requirements,
-            result.objective,
-        )
-        .map(|c| c.certified)
-        .unwrap_or(false);
+        let members = member_list(result)?;
+        let certified = certified(&k, &members, result);
         let delay_samples = result.requirements.delay_samples;
         let mut models = Vec::new();
         for (label, g) in plants {
@@ -291,21 +297,25 @@ impl ExportModel {
                 }
             };
             let step = l.unity_feedback().ok().and_then(|t| plant::step_info(&t).ok());
-            models.push(ModelExport { label, plant: g, continuous, sampled, sampled_f32, step });
+            models.push(ModelExport {
+                label,
+                plant: g,
+                motor_plant: None,
+                continuous,
+                sampled,
+                sampled_f32,
+                step,
+            });
         }
-        let arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
         Ok(ExportModel {
             source: source.to_string(),
             structure: result.structure.clone(),
             formula: result.formula.clone(),
-            parameters: result
-                .parameters
-                .iter()
-                .map(|p| (p.name.clone(), p.value, design::structure::parameter_unit(&p.name, &p.unit, arm)))
-                .collect(),
+            parameters: parameter_list(result),
             certified,
             controller,
             controller_zpk,
+            channels: Vec::new(),
             models,
             discrete,
             required_gain_margin_db: result.requirements.gain_margin_db,
@@ -313,6 +323,56 @@ impl ExportModel {
             delay_samples,
         })
     }
+}
+
+/// The plant of the arm (its inputs are angles, its output a torque).
+fn is_arm(result: &ResultFile) -> bool {
+    matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_))
+}
+
+/// The named parameters `(name, value, unit as shown)`.
+fn parameter_list(result: &ResultFile) -> Vec<(String, f64, String)> {
+    let arm = is_arm(result);
+    result
+        .parameters
+        .iter()
+        .map(|p| (p.name.clone(), p.value, design::structure::parameter_unit(&p.name, &p.unit, arm)))
+        .collect()
+}
+
+/// Every model's plant `(label, G)`, checked (errors name `models[i].plant`).
+fn plant_list(result: &ResultFile) -> Result<Vec<(String, TransferFunction)>, ExportError> {
+    let res = ExportError::Result;
+    let mut plants = Vec::new();
+    for (i, m) in result.models.iter().enumerate() {
+        let g = TransferFunction::new(&m.plant.num, &m.plant.den)
+            .map_err(|e| res(format!("models[{i}].plant: {e}")))?;
+        g.require_proper(&format!("models[{i}].plant")).map_err(|e| res(e.to_string()))?;
+        plants.push((m.label.clone(), g));
+    }
+    Ok(plants)
+}
+
+/// Every model as a family member (errors name `models[i]`).
+fn member_list(result: &ResultFile) -> Result<Vec<design::controller::PlantMember>, ExportError> {
+    result
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| m.member().map_err(|e| ExportError::Result(format!("models[{i}]: {e}"))))
+        .collect()
+}
+
+/// Whether `k` meets the requirements on every member, recomputed
+/// ([`design::evaluate::certify_members`]); false when it cannot be decided.
+fn certified(
+    k: &design::controller::Controller,
+    members: &[design::controller::PlantMember],
+    result: &ResultFile,
+) -> bool {
+    design::evaluate::certify_members(k, members, &result.requirements, result.objective)
+        .map(|c| c.certified)
+        .unwrap_or(false)
 }
 
 /// A relative error for a message: its value, or, when not finite, what
@@ -330,14 +390,36 @@ fn discretize_controller(
     plants: &[(String, TransferFunction)],
     s: Sampling,
 ) -> Result<DiscreteExport, ExportError> {
+    let limit = sampling_limit(&[("controller".to_string(), controller)], plants, s)?;
+    discretize_channel(controller, plants, s, limit, None, "controller", "")
+}
+
+/// The sample-time limit `(π/ω_max, ω_max, where)` over every controller
+/// channel `(what, C)` and plant, once `s.ts_s` is checked to be a positive
+/// sample time at most that limit (Nyquist).
+fn sampling_limit(
+    controllers: &[(String, &TransferFunction)],
+    plants: &[(String, TransferFunction)],
+    s: Sampling,
+) -> Result<(f64, f64, String), ExportError> {
     let flag = ExportError::Sampling;
     let ts = fmt_input(s.ts_s);
     if !(s.ts_s.is_finite() && s.ts_s > 0.0) {
         return Err(flag(format!("--ts: {ts} is not a positive sample time in seconds")));
     }
     let roots_err = |e: plant::PlantError| ExportError::Result(e.to_string());
+    let mut limit: Option<(f64, f64, String)> = None;
+    for (what, c) in controllers {
+        let (t, w, mut at) = sampled::max_sample_time(c, plants).map_err(roots_err)?;
+        if at == "controller" {
+            at.clone_from(what);
+        }
+        if limit.as_ref().is_none_or(|l| t < l.0) {
+            limit = Some((t, w, at));
+        }
+    }
     let (ts_max_s, fastest_rad_s, fastest_in) =
-        sampled::max_sample_time(controller, plants).map_err(roots_err)?;
+        limit.ok_or_else(|| ExportError::Result("controller: no channel".into()))?;
     if s.ts_s > ts_max_s {
         return Err(flag(format!(
             "--ts: {ts} s is above the Nyquist limit π/ω_max = {:.6} s (fastest dynamics {:.6} rad/s in the {}); sample at least {:.1} Hz, preferably 10× faster",
@@ -347,19 +429,44 @@ fn discretize_controller(
             1.0 / ts_max_s
         )));
     }
-    let mut hi = ts_max_s;
-    if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
-        discrete::tustin_constant(s.ts_s, Some(wp)).map_err(|e| flag(format!("--prewarp: {e}")))?;
-        hi = hi.min(0.999 * std::f64::consts::PI / wp);
-    }
+    Ok((ts_max_s, fastest_rad_s, fastest_in))
+}
+
+/// Discretize one controller channel at `s` under the sample-time limit
+/// `limit` ([`sampling_limit`]): the discretization, its sections, the
+/// coefficient-accuracy check ([`CoefficientAccuracy`]) and the
+/// single-precision check. `common_limit`, for a channel of several, is the
+/// smallest accepted sample time of them all ([`smallest_accurate_channels_ts`]);
+/// None: the channel's own. `field` names the channel in a result error
+/// ("controller", "controller.motor"); `of` is appended to what a
+/// sampling error says is inaccurate ("" for the one controller, " of the
+/// motor channel C_motor").
+fn discretize_channel(
+    controller: &TransferFunction,
+    plants: &[(String, TransferFunction)],
+    s: Sampling,
+    limit: (f64, f64, String),
+    common_limit: Option<Option<f64>>,
+    field: &str,
+    of: &str,
+) -> Result<DiscreteExport, ExportError> {
+    let flag = ExportError::Sampling;
+    let ts = fmt_input(s.ts_s);
+    let roots_err = |e: plant::PlantError| ExportError::Result(e.to_string());
+    let (ts_max_s, fastest_rad_s, fastest_in) = limit;
+    let hi = accuracy_search_limit(ts_max_s, s)?;
     let roots = root_frequencies(controller, plants).map_err(roots_err)?;
-    let at = |e: plant::PlantError| ExportError::Result(format!("controller: sampled with --ts {ts} s: {e}"));
+    let at = |e: plant::PlantError| ExportError::Result(format!("{field}: sampled with --ts {ts} s: {e}"));
     let need = |a: &CoefficientAccuracy| a.sos_ok() && (!s.polynomials || a.tf_ok());
     // One rule, the same on every call: the smallest accepted sample time is
     // a function of the controller, plants, method and format alone
-    // ([`smallest_accurate_ts`]); a --ts below it is refused even when the
-    // check at that --ts alone happens to pass.
-    let limit = smallest_accurate_ts(controller, s, &roots, hi, need);
+    // ([`smallest_accurate_ts`]; of several channels, the largest of theirs,
+    // `common_limit`); a --ts below it is refused even when the check at
+    // that --ts alone happens to pass.
+    let limit = match common_limit {
+        Some(l) => l,
+        None => smallest_accurate_ts(controller, s, &roots, hi, need),
+    };
     let above_limit = limit.is_some_and(|t| s.ts_s >= t);
     let (controller_d, sos, accuracy) = match check_coefficients(controller, s, &roots) {
         Ok((cd, sos, a)) if need(&a) && above_limit => (cd, sos, a),
@@ -404,7 +511,7 @@ fn discretize_controller(
                 let half = 0.5 * wp * s.ts_s;
                 if half > 0.25 * std::f64::consts::PI {
                     return Err(flag(format!(
-                        "--prewarp: {} rad/s is {:.4} % of the Nyquist frequency π/Ts = {} rad/s (--ts {ts} s): the prewarped Tustin map stretches frequencies by tan(ωp·Ts/2)/(ωp·Ts/2) = {}, and {what}; use a prewarp frequency well below π/Ts",
+                        "--prewarp: {} rad/s is {:.4} % of the Nyquist frequency π/Ts = {} rad/s (--ts {ts} s): the prewarped Tustin map stretches frequencies by tan(ωp·Ts/2)/(ωp·Ts/2) = {}, and {what}{of}; use a prewarp frequency well below π/Ts",
                         fmt_g(wp),
                         100.0 * wp * s.ts_s / std::f64::consts::PI,
                         fmt_g(std::f64::consts::PI / s.ts_s),
@@ -424,7 +531,7 @@ fn discretize_controller(
                 }
             };
             return Err(flag(format!(
-                "--ts {ts} s is too small for the exported coefficients: {what}, the controller's slowest pole or zero ({} rad/s) lying only |s·Ts| = {} from z = 1; {advice}",
+                "--ts {ts} s is too small for the exported coefficients{of}: {what}, the controller's slowest pole or zero ({} rad/s) lying only |s·Ts| = {} from z = 1; {advice}",
                 fmt_g(slowest),
                 fmt_g(slowest * s.ts_s),
             )));
@@ -441,6 +548,41 @@ fn discretize_controller(
         fastest_in,
         accuracy,
     })
+}
+
+/// The largest sample time the accuracy search considers: the Nyquist limit
+/// `ts_max_s`, and with a prewarped Tustin map below π/ωp (whose constant
+/// must exist at `s.ts_s`: else a `--prewarp` error).
+fn accuracy_search_limit(ts_max_s: f64, s: Sampling) -> Result<f64, ExportError> {
+    let mut hi = ts_max_s;
+    if let Method::Tustin { prewarp_rad_s: Some(wp) } = s.method {
+        discrete::tustin_constant(s.ts_s, Some(wp))
+            .map_err(|e| ExportError::Sampling(format!("--prewarp: {e}")))?;
+        hi = hi.min(0.999 * std::f64::consts::PI / wp);
+    }
+    Ok(hi)
+}
+
+/// The smallest sample time accepted for every one of `controllers`
+/// together: the largest of their own ([`smallest_accurate_ts`]), None when
+/// one of them has none up to the limit.
+fn smallest_accurate_channels_ts(
+    controllers: &[&TransferFunction],
+    plants: &[(String, TransferFunction)],
+    s: Sampling,
+    ts_max_s: f64,
+) -> Result<Option<f64>, ExportError> {
+    let hi = accuracy_search_limit(ts_max_s, s)?;
+    let need = |a: &CoefficientAccuracy| a.sos_ok() && (!s.polynomials || a.tf_ok());
+    let mut out = Some(0.0f64);
+    for c in controllers {
+        let roots = root_frequencies(c, plants).map_err(|e| ExportError::Result(e.to_string()))?;
+        out = match (out, smallest_accurate_ts(c, s, &roots, hi, need)) {
+            (Some(a), Some(b)) => Some(a.max(b)),
+            _ => None,
+        };
+    }
+    Ok(out)
 }
 
 /// Magnitudes (rad/s) of every pole and zero of the controller and the plants.

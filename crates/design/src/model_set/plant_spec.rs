@@ -176,11 +176,11 @@ impl TryFrom<PlantTable> for PlantSpec {
                     torque_limit_nm: t.torque_limit_nm,
                     sensors: t.sensors.unwrap_or_else(plant::ArmSensor::link_only),
                 };
-                if let Err(e) = arm.validate() {
-                    if let PlantError::Invalid { field, message } = &e {
-                        if field == "sensors" {
-                            return Err(format!("plant.sensors: {message}"));
-                        }
+                // The sensors are checked here, at the file's line; the
+                // numbers when the model set is built (naming the model).
+                if let Err(PlantError::Invalid { field, message }) = arm.validate() {
+                    if field == "sensors" {
+                        return Err(format!("plant.sensors: {message}"));
                     }
                 }
                 Ok(PlantSpec::FlexibleJoint(arm))

@@ -18,53 +18,102 @@ fn pairs(v: &[Complex64]) -> Value {
     Value::Array(v.iter().map(|z| json!([z.re, z.im])).collect())
 }
 
-/// Render the model as pretty-printed JSON (with a final newline).
+/// A continuous transfer function: num, den (descending powers of s) and zpk.
+fn tf_json(tf: &plant::TransferFunction, z: &plant::Zpk) -> Value {
+    json!({
+        "num": tf.num().coeffs(),
+        "den": tf.den().coeffs(),
+        "variable": "s (descending powers)",
+        "zpk": { "zeros": pairs(&z.zeros), "poles": pairs(&z.poles), "gain": z.gain },
+    })
+}
+
+/// A discretized controller with its sections and checks.
+fn discrete_json(d: &crate::DiscreteExport) -> Value {
+    let (method, prewarp) = match d.sampling.method {
+        crate::discrete::Method::Tustin { prewarp_rad_s } => ("tustin", prewarp_rad_s),
+        crate::discrete::Method::Zoh => ("zoh", None),
+    };
+    let tf = d.controller.tf.normalized();
+    // Expanded polynomials whose f64 coefficients no longer reproduce the
+    // controller (CoefficientAccuracy) are left out rather than printed wrong.
+    let (num, den) = if d.accuracy.tf_ok() {
+        (json!(tf.num().coeffs()), json!(tf.den().coeffs()))
+    } else {
+        (Value::Null, Value::Null)
+    };
+    json!({
+        "ts_s": d.sampling.ts_s,
+        "method": method,
+        "prewarp_rad_s": prewarp,
+        "num": num,
+        "den": den,
+        "variable": "z (descending powers)",
+        "zpk": { "zeros": pairs(&d.controller.zpk.zeros), "poles": pairs(&d.controller.zpk.poles), "gain": d.controller.zpk.gain },
+        "sos": d.sos.sections.iter().map(|s| json!({ "b": s.b, "a": s.a })).collect::<Vec<_>>(),
+        "sos_form": "b0 + b1 z^-1 + b2 z^-2 over 1 + a1 z^-1 + a2 z^-2, executed in order, transposed direct form II",
+        "precision_check": d.precision,
+        "coefficient_accuracy": d.accuracy,
+        "coefficient_tolerance": crate::COEFFICIENT_TOLERANCE,
+        "ts_max_s": d.ts_max_s,
+        "fastest_dynamics_rad_s": d.fastest_rad_s,
+        "fastest_dynamics_in": d.fastest_in,
+    })
+}
+
+/// Render the model as pretty-printed JSON (with a final newline). A
+/// controller with several channels also has `controller.law` (the control
+/// law), `controller.inputs` (each input's meaning), `controller.link`,
+/// `controller.motor` and `controller.reference` (each `{num, den, zpk}`;
+/// `controller.num/den` are the link channel's, as in the result file),
+/// `discrete.channels.{reference, link, motor}` (each channel's discrete
+/// controller, sections and checks; `discrete` itself is the link
+/// channel's), and per model `motor_plant` and `loop` (the margins are of
+/// the loop broken at the plant input).
 pub fn render(m: &ExportModel) -> String {
     let models: Vec<Value> = m
         .models
         .iter()
         .map(|x| {
-            json!({
+            let mut v = json!({
                 "label": x.label,
                 "plant": { "num": x.plant.num().coeffs(), "den": x.plant.den().coeffs() },
                 "continuous_margins": x.continuous,
                 "sampled_margins": x.sampled.as_ref().map(|s| &s.margins),
                 "sampled_margins_f32_coefficients": x.sampled_f32.as_ref().map(|s| &s.margins),
                 "step_info": x.step,
-            })
+            });
+            if !m.channels.is_empty() {
+                v["loop"] = json!(format!("at the plant input, L = {}", super::text::loop_formula(m)));
+                v["motor_plant"] = match &x.motor_plant {
+                    Some(g) => json!({ "num": g.num().coeffs(), "den": g.den().coeffs() }),
+                    None => Value::Null,
+                };
+            }
+            v
         })
         .collect();
-    let discrete = m.discrete.as_ref().map(|d| {
-        let (method, prewarp) = match d.sampling.method {
-            crate::discrete::Method::Tustin { prewarp_rad_s } => ("tustin", prewarp_rad_s),
-            crate::discrete::Method::Zoh => ("zoh", None),
-        };
-        let tf = d.controller.tf.normalized();
-        // Expanded polynomials whose f64 coefficients no longer reproduce the
-        // controller (CoefficientAccuracy) are left out rather than printed wrong.
-        let (num, den) = if d.accuracy.tf_ok() {
-            (json!(tf.num().coeffs()), json!(tf.den().coeffs()))
-        } else {
-            (Value::Null, Value::Null)
-        };
-        json!({
-            "ts_s": d.sampling.ts_s,
-            "method": method,
-            "prewarp_rad_s": prewarp,
-            "num": num,
-            "den": den,
-            "variable": "z (descending powers)",
-            "zpk": { "zeros": pairs(&d.controller.zpk.zeros), "poles": pairs(&d.controller.zpk.poles), "gain": d.controller.zpk.gain },
-            "sos": d.sos.sections.iter().map(|s| json!({ "b": s.b, "a": s.a })).collect::<Vec<_>>(),
-            "sos_form": "b0 + b1 z^-1 + b2 z^-2 over 1 + a1 z^-1 + a2 z^-2, executed in order, transposed direct form II",
-            "precision_check": d.precision,
-            "coefficient_accuracy": d.accuracy,
-            "coefficient_tolerance": crate::COEFFICIENT_TOLERANCE,
-            "ts_max_s": d.ts_max_s,
-            "fastest_dynamics_rad_s": d.fastest_rad_s,
-            "fastest_dynamics_in": d.fastest_in,
-        })
-    });
+    let mut discrete = m.discrete.as_ref().map(discrete_json);
+    let mut controller = tf_json(&m.controller, &m.controller_zpk);
+    if !m.channels.is_empty() {
+        controller["law"] = json!(m.control_law());
+        let mut inputs = serde_json::Map::new();
+        for c in &m.channels {
+            inputs.insert(c.input.to_string(), json!(c.input_doc));
+            controller[c.role.key()] = tf_json(&c.tf, &c.zpk);
+        }
+        inputs.insert("u".into(), json!("control input (the motor torque of the arm, N·m)"));
+        controller["inputs"] = Value::Object(inputs);
+        if let Some(d) = discrete.as_mut() {
+            let mut ch = serde_json::Map::new();
+            for c in &m.channels {
+                if let Some(cd) = &c.discrete {
+                    ch.insert(c.role.key().to_string(), discrete_json(cd));
+                }
+            }
+            d["channels"] = Value::Object(ch);
+        }
+    }
     let v = json!({
         "format": EXPORT_FORMAT,
         "version": 1,
@@ -73,16 +122,7 @@ pub fn render(m: &ExportModel) -> String {
         "formula": m.formula,
         "certified": m.certified,
         "parameters": m.parameters.iter().map(|(n, v, u)| json!({ "name": n, "value": v, "unit": u })).collect::<Vec<_>>(),
-        "controller": {
-            "num": m.controller.num().coeffs(),
-            "den": m.controller.den().coeffs(),
-            "variable": "s (descending powers)",
-            "zpk": {
-                "zeros": pairs(&m.controller_zpk.zeros),
-                "poles": pairs(&m.controller_zpk.poles),
-                "gain": m.controller_zpk.gain,
-            },
-        },
+        "controller": controller,
         "models": models,
         "discrete": discrete,
     });

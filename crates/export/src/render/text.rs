@@ -140,7 +140,11 @@ pub fn render(m: &ExportModel) -> String {
         if m.certified { " (certified)" } else { " (not certified)" }
     );
     if !m.formula.is_empty() {
-        let _ = writeln!(s, "  C(s) = {}", m.formula);
+        if m.channels.is_empty() {
+            let _ = writeln!(s, "  C(s) = {}", m.formula);
+        } else {
+            let _ = writeln!(s, "  {}", m.formula);
+        }
     }
     for (name, v, unit) in &m.parameters {
         let _ = writeln!(
@@ -150,12 +154,36 @@ pub fn render(m: &ExportModel) -> String {
             if unit.is_empty() { String::new() } else { format!(" {unit}") }
         );
     }
+    if !m.channels.is_empty() {
+        return render_channels(m, s);
+    }
     let _ = writeln!(s, "\nTransfer function (descending powers of s):");
-    let _ = writeln!(s, "  num = [{}]", super::lits(m.controller.num().coeffs(), ", "));
-    let _ = writeln!(s, "  den = [{}]", super::lits(m.controller.den().coeffs(), ", "));
-    let _ = writeln!(s, "  C(s) = {}", m.controller);
-    let z = &m.controller_zpk;
-    let _ = writeln!(s, "\nZero-pole-gain: C(s) = k·Π(s − zᵢ)/Π(s − pᵢ)");
+    tf_lines(&mut s, &m.controller, &m.controller_zpk, "C");
+    let _ = writeln!(s, "\nModels:");
+    for x in &m.models {
+        model_lines(&mut s, x);
+    }
+    if let Some(d) = &m.discrete {
+        let _ = writeln!(
+            s,
+            "\nDiscrete controller ({}, Ts = {} s), descending powers of z:",
+            d.sampling.method,
+            super::lit(d.sampling.ts_s)
+        );
+        discrete_lines(&mut s, d);
+        let _ = writeln!(s);
+        s.push_str(&sampled_table(m));
+    }
+    s
+}
+
+/// A continuous transfer function `name(s)`: num, den, the formula and its
+/// zero-pole-gain form.
+fn tf_lines(s: &mut String, tf: &plant::TransferFunction, z: &plant::Zpk, name: &str) {
+    let _ = writeln!(s, "  num = [{}]", super::lits(tf.num().coeffs(), ", "));
+    let _ = writeln!(s, "  den = [{}]", super::lits(tf.den().coeffs(), ", "));
+    let _ = writeln!(s, "  {name}(s) = {tf}");
+    let _ = writeln!(s, "\nZero-pole-gain: {name}(s) = k·Π(s − zᵢ)/Π(s − pᵢ)");
     let _ = writeln!(
         s,
         "  zeros (rad/s): {}",
@@ -167,68 +195,119 @@ pub fn render(m: &ExportModel) -> String {
         z.poles.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
     );
     let _ = writeln!(s, "  k = {}", super::lit(z.gain));
-    let _ = writeln!(s, "\nModels:");
-    for x in &m.models {
-        model_lines(&mut s, x);
-    }
-    if let Some(d) = &m.discrete {
-        let tf = d.controller.tf.normalized();
+}
+
+/// A discretized controller: num/den in z (when accurate), poles and
+/// zeros, the sections and the precision checks.
+fn discrete_lines(s: &mut String, d: &crate::DiscreteExport) {
+    let tf = d.controller.tf.normalized();
+    if d.accuracy.tf_ok() {
+        let _ = writeln!(s, "  num = [{}]", super::lits(tf.num().coeffs(), ", "));
+        let _ = writeln!(s, "  den = [{}]", super::lits(tf.den().coeffs(), ", "));
+        let _ = writeln!(s, "  Cd(z) = ({}) / ({})", format_poly(tf.num(), "z"), format_poly(tf.den(), "z"));
+    } else {
         let _ = writeln!(
             s,
-            "\nDiscrete controller ({}, Ts = {} s), descending powers of z:",
+            "  num/den not shown: expanded in z, their double-precision coefficients reproduce the controller only to {} (relative, at {} rad/s; {:e} needed); the poles, zeros and sections below are accurate",
+            fmt_g(d.accuracy.tf_max_rel_error),
+            fmt_g(d.accuracy.tf_worst_freq_rad_s),
+            crate::COEFFICIENT_TOLERANCE
+        );
+    }
+    let _ = writeln!(
+        s,
+        "  poles (z): {}",
+        d.controller.zpk.poles.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "  zeros (z): {}",
+        d.controller.zpk.zeros.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
+    );
+    let _ = writeln!(
+        s,
+        "Second-order sections, in execution order: (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²)"
+    );
+    for (i, sec) in d.sos.sections.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "  {}: b = [{}]  a = [{}]",
+            i + 1,
+            super::lits(&sec.b, ", "),
+            super::lits(&sec.a, ", ")
+        );
+    }
+    let _ = writeln!(
+        s,
+        "Double precision: the sections reproduce the discretized controller's response to {:.1e} (relative, worst at {} rad/s).",
+        d.accuracy.sos_max_rel_error,
+        fmt_g(d.accuracy.sos_worst_freq_rad_s)
+    );
+    let _ = writeln!(
+        s,
+        "Single precision: float vs double on a unit step over {} samples differ by at most {:.3e} ({:.3e} of the peak output).",
+        d.precision.samples, d.precision.max_abs_diff, d.precision.max_rel_diff
+    );
+}
+
+/// The rest of [`render`] for a controller with several channels: the
+/// control law and its inputs, every channel (continuous, and with a sample
+/// time discretized with its own sections and checks), the models with the
+/// margins of the loop at the plant input.
+fn render_channels(m: &ExportModel, mut s: String) -> String {
+    let _ = writeln!(s, "\nControl law: {}", m.control_law());
+    for c in &m.channels {
+        let _ = writeln!(s, "  {:<3} {}", c.input, c.input_doc);
+    }
+    let _ = writeln!(s, "  u   control input (the motor torque of the arm, N·m)");
+    for c in &m.channels {
+        let _ =
+            writeln!(s, "\n{} (on {}), descending powers of s:", capitalized(&c.role.describe()), c.input);
+        tf_lines(&mut s, &c.tf, &c.zpk, c.role.symbol());
+    }
+    let _ = writeln!(s, "\nModels (margins of the loop broken at the plant input, L = {}):", loop_formula(m));
+    for x in &m.models {
+        let _ = writeln!(s, "  {}: G_link(s) = {}", x.label, x.plant);
+        if let Some(gm) = &x.motor_plant {
+            let _ = writeln!(s, "    G_motor(s) = {gm}");
+        }
+        let _ = writeln!(s, "    continuous loop: {}", margin_summary(&x.continuous));
+        if let Some(sm) = &x.sampled {
+            let _ = writeln!(s, "    sampled loop:    {}", margin_summary(&sm.margins));
+        }
+    }
+    if let Some(d) = &m.discrete {
+        let _ = writeln!(
+            s,
+            "\nDiscrete controller ({}, Ts = {} s), every channel, descending powers of z:",
             d.sampling.method,
             super::lit(d.sampling.ts_s)
         );
-        if d.accuracy.tf_ok() {
-            let _ = writeln!(s, "  num = [{}]", super::lits(tf.num().coeffs(), ", "));
-            let _ = writeln!(s, "  den = [{}]", super::lits(tf.den().coeffs(), ", "));
-            let _ =
-                writeln!(s, "  Cd(z) = ({}) / ({})", format_poly(tf.num(), "z"), format_poly(tf.den(), "z"));
-        } else {
-            let _ = writeln!(
-                s,
-                "  num/den not shown: expanded in z, their double-precision coefficients reproduce the controller only to {} (relative, at {} rad/s; {:e} needed); the poles, zeros and sections below are accurate",
-                fmt_g(d.accuracy.tf_max_rel_error),
-                fmt_g(d.accuracy.tf_worst_freq_rad_s),
-                crate::COEFFICIENT_TOLERANCE
-            );
+        for c in &m.channels {
+            let Some(cd) = &c.discrete else { continue };
+            let _ = writeln!(s, "{} (on {}):", capitalized(&c.role.describe()), c.input);
+            discrete_lines(&mut s, cd);
         }
-        let _ = writeln!(
-            s,
-            "  poles (z): {}",
-            d.controller.zpk.poles.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
-        );
-        let _ = writeln!(
-            s,
-            "  zeros (z): {}",
-            d.controller.zpk.zeros.iter().map(|&v| fmt_complex(v)).collect::<Vec<_>>().join(", ")
-        );
-        let _ = writeln!(
-            s,
-            "Second-order sections, in execution order: (b0 + b1 z⁻¹ + b2 z⁻²)/(1 + a1 z⁻¹ + a2 z⁻²)"
-        );
-        for (i, sec) in d.sos.sections.iter().enumerate() {
-            let _ = writeln!(
-                s,
-                "  {}: b = [{}]  a = [{}]",
-                i + 1,
-                super::lits(&sec.b, ", "),
-                super::lits(&sec.a, ", ")
-            );
-        }
-        let _ = writeln!(
-            s,
-            "Double precision: the sections reproduce the discretized controller's response to {:.1e} (relative, worst at {} rad/s).",
-            d.accuracy.sos_max_rel_error,
-            fmt_g(d.accuracy.sos_worst_freq_rad_s)
-        );
-        let _ = writeln!(
-            s,
-            "Single precision: float vs double on a unit step over {} samples differ by at most {:.3e} ({:.3e} of the peak output).",
-            d.precision.samples, d.precision.max_abs_diff, d.precision.max_rel_diff
-        );
         let _ = writeln!(s);
         s.push_str(&sampled_table(m));
     }
     s
+}
+
+/// "C_link·G_link + C_motor·G_motor" (the feedback channels of `m`).
+pub fn loop_formula(m: &ExportModel) -> String {
+    m.channels
+        .iter()
+        .filter(|c| c.role != crate::ChannelRole::Reference)
+        .map(|c| format!("{}·G_{}", c.role.symbol(), c.role.key()))
+        .collect::<Vec<_>>()
+        .join(" + ")
+}
+
+fn capitalized(s: &str) -> String {
+    let mut c = s.chars();
+    match c.next() {
+        Some(f) => f.to_uppercase().collect::<String>() + c.as_str(),
+        None => String::new(),
+    }
 }
