@@ -183,3 +183,113 @@ fn two_channel_margins_and_responses_match_python_control() {
         );
     }
 }
+
+/// A design file of the arm with `sensors` (TOML list, or None: the key
+/// absent) and `structure`, a tiny search; `extra` lines go under
+/// `[requirements]`.
+fn dual_file(sensors: Option<&str>, structure: &str, extra: &str) -> String {
+    let sensors = sensors.map_or(String::new(), |s| format!("sensors = {s}"));
+    format!(
+        "[plant]\ntype = \"flexible_joint\"\nja_kg_m2 = 0.03\njm_kg_m2 = 0.004\ng_m_s2 = 9.81\nl_m = 0.135\n\
+         mass_kg = 0.6\nk_nm_per_rad = 31.0\n{sensors}\n\n[requirements]\n{extra}\n\n[design]\n\
+         structure = \"{structure}\"\n\n[design.search]\nparticles = 6\niterations = 3\nlocal_iterations = 20\n\
+         local_starts = 1\nswarms = 1\nhops = 0\n"
+    )
+}
+
+/// Exit 2 with one line on stderr naming every needle.
+fn refused(dir: &std::path::Path, name: &str, toml: &str, needles: &[&str]) {
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, toml).unwrap();
+    let out = dir.join(format!("{name}.json"));
+    let o = crate::support::flexloop(&["design", path.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+    assert_eq!(err.lines().count(), 1, "{name}: {err}");
+    for n in needles {
+        assert!(err.contains(n), "{name}: {err} does not name {n}");
+    }
+    assert!(!out.exists(), "{name}: a result was written");
+}
+
+#[test]
+fn measurements_and_structures_that_do_not_match_are_refused_naming_the_key() {
+    let dir = crate::support::scratch("dual-refusals");
+    refused(
+        &dir,
+        "motor-only",
+        &dual_file(Some("[\"motor\"]"), "pid2-dual", ""),
+        &["plant.sensors", "\"motor\""],
+    );
+    refused(
+        &dir,
+        "unknown",
+        &dual_file(Some("[\"link\", \"tacho\"]"), "pid2-dual", ""),
+        &["sensors", "tacho"],
+    );
+    refused(&dir, "twice", &dual_file(Some("[\"link\", \"link\"]"), "pid2-dual", ""), &["plant.sensors"]);
+    // A structure on both angles needs both measured, and the other way round.
+    refused(
+        &dir,
+        "dual-on-link",
+        &dual_file(None, "pid2-dual", ""),
+        &["design.structure", "pid2-dual", "sensors"],
+    );
+    refused(
+        &dir,
+        "pid-on-both",
+        &dual_file(Some("[\"link\", \"motor\"]"), "pid2z", ""),
+        &["design.structure", "pid2z", "pid2-dual"],
+    );
+    // The motor channel's noise bound needs a motor channel.
+    refused(
+        &dir,
+        "motor-noise",
+        &dual_file(None, "pid2z", "max_motor_noise_gain = 100.0\nnoise_band_from_rad_s = 1000.0"),
+        &["requirements.max_motor_noise_gain"],
+    );
+    // It combines with nothing.
+    refused(
+        &dir,
+        "series",
+        &dual_file(Some("[\"link\", \"motor\"]"), "pid2-dual+notch", ""),
+        &["design.structure", "pid2-dual", "does not combine"],
+    );
+    // A transfer-function plant has no sensors key.
+    let tf = "[plant]\ntype = \"transfer_function\"\nnum = [1]\nden = [1, 1]\nsensors = [\"link\"]\n";
+    refused(&dir, "tf-sensors", tf, &["plant.sensors", "flexible_joint"]);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_two_channel_result_reads_back_and_certify_proves_its_loop_at_the_input() {
+    let dir = crate::support::scratch("dual-read-back");
+    let src = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/two_channel_export_result.json");
+    let text = std::fs::read_to_string(src).unwrap();
+    // certify proves stability, GM ≥ 20 dB and PM ≥ 40° of L = C_link·G_link +
+    // C_motor·G_motor over the result's box (its worst continuous GM over the
+    // box, 20.07 dB, python-control: tests/reference/dual_sensor_loop.py).
+    let o = crate::support::flexloop(&["certify", src, "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let cert: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(cert["certified"], true, "{cert}");
+    // A version-3 file whose link channel disagrees with controller.num/den,
+    // or whose motor channel is improper, is refused naming the field.
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["controller"]["link"]["num"][0] = 1.0.into();
+    let bad = dir.join("link.json");
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let o = crate::support::flexloop(&["compare", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("controller.link"), "{err}");
+    let mut v: Value = serde_json::from_str(&text).unwrap();
+    v["controller"]["motor"]["num"] = serde_json::json!([1.0, 0.0, 0.0, 0.0]);
+    let bad = dir.join("motor.json");
+    std::fs::write(&bad, v.to_string()).unwrap();
+    let o = crate::support::flexloop(&["compare", bad.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("controller.motor"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

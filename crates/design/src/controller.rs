@@ -7,7 +7,7 @@
 //! numerators from the control input u and from the disturbance d to each
 //! measured signal over the plant's common denominator). Signal 0 is the
 //! controlled output (the link angle of the arm). With `Cᵢ = Ncᵢ/Dcᵢ`,
-//! `Dc = Πⱼ Dcⱼ` and `Πᵢ' = Πⱼ≠ᵢ Dcⱼ`, the loop broken at the plant input is
+//! `Dc = Πⱼ Dcⱼ` and `Πᵢ' = Πⱼ≠ᵢ Dcⱼ` (shared factors once, below), the loop broken at the plant input is
 //! `L = Σᵢ Cᵢ·Gᵢ = (Σᵢ Ncᵢ·Nᵢ·Πᵢ')/(Dg·Dc)` and the closed loop's
 //! characteristic polynomial `χ = Dg·Dc + Σᵢ Ncᵢ·Nᵢ·Πᵢ'`, formed without
 //! cancellation. The paths to the controlled output and the control input,
@@ -22,6 +22,12 @@
 //!   plant's poles); a remainder of the division beyond rounding is an error;
 //!   `u/d = −Σᵢ Cᵢ·Gdᵢ/(1 + L) = −(Σᵢ Ncᵢ·Ndᵢ·Πᵢ')/χ` (no reference:
 //!   `u = −Σᵢ Cᵢ·yᵢ` with `yᵢ = Gᵢ·u + Gdᵢ·d`).
+//!
+//! Channels whose denominators are one polynomial up to a power of s (a
+//! PID and a PD behind one filter: `s·F_d` and `F_d`) share it: `Dc` holds
+//! it once, with the highest power of s, and `Πᵢ' = Dc/Dcᵢ` — the closed
+//! loop of a controller that realizes the shared filter once (a realization
+//! with a copy per channel has two more modes, which no signal sees).
 //!
 //! The one-degree-of-freedom loop of a single sensor is the case
 //! `C_r = C₀` with one channel ([`ReferencePath::Error`]: the controller
@@ -499,6 +505,37 @@ mod tests {
         let (de, ne) = k.exact_loop_polys(&exact).unwrap();
         assert_eq!(de.to_f64_desc(), d.coeffs().to_vec());
         assert_eq!(ne.to_f64_desc(), n.coeffs().to_vec());
+    }
+
+    /// A PID (over s·F) and a PD (over F) behind one filter F share it:
+    /// by hand, Dc = s·F, Π_link' = 1, Π_motor' = s, so
+    /// χ = Dg·s·F + Nc_link·N0 + Nc_motor·N1·s (degree deg Dg + 3, not + 5),
+    /// and the exact polynomials agree with the float ones.
+    #[test]
+    fn channels_behind_one_filter_share_its_poles() {
+        let dg = poly(&[1.0, 0.5, 2.0, 0.0]);
+        let (n0, n1) = (poly(&[3.0]), poly(&[1.0, 0.25]));
+        let p =
+            PlantMember::new(dg.clone(), vec![n0.clone(), n1.clone()], vec![n0.clone(), n1.clone()]).unwrap();
+        let f = [1.0, 3.0, 4.0];
+        let k = Controller::new(
+            vec![tf(&[2.0, 1.0, 0.5], &[1.0, 3.0, 4.0, 0.0]), tf(&[0.75, 1.5], &f)],
+            ReferencePath::Error,
+        )
+        .unwrap();
+        let (d, n) = k.loop_polys(&p).unwrap();
+        assert_eq!(d.coeffs(), dg.mul(&poly(&[1.0, 3.0, 4.0, 0.0])).coeffs());
+        let want = poly(&[2.0, 1.0, 0.5]).mul(&n0).add(&poly(&[0.75, 1.5]).mul(&n1).mul(&poly(&[1.0, 0.0])));
+        assert_eq!(n.coeffs(), want.coeffs());
+        let exact = ExactPlantMember {
+            den: ExactPoly::from_poly(&dg),
+            measured: vec![ExactPoly::from_poly(&n0), ExactPoly::from_poly(&n1)],
+        };
+        let (de, ne) = k.exact_loop_polys(&exact).unwrap();
+        assert_eq!(de.to_f64_desc(), d.coeffs().to_vec());
+        assert_eq!(ne.to_f64_desc(), n.coeffs().to_vec());
+        let cl = k.closed_loop(&p).unwrap();
+        assert_eq!(cl.disturbance.den().degree(), dg.degree() + 3);
     }
 
     #[test]

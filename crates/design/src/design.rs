@@ -429,6 +429,16 @@ fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>
         .into());
     }
     let signals = models[0].member.signals();
+    if file.requirements.max_motor_noise_gain.is_some() && st.channels() < 2 {
+        return Err(InputError::field(
+            "requirements.max_motor_noise_gain",
+            format!(
+                "bounds the motor channel, but \"{}\" feeds back one signal (measure the motor angle, plant.sensors = [\"link\", \"motor\"], with a structure such as pid2-dual)",
+                file.design.structure
+            ),
+        )
+        .into());
+    }
     if st.channels() != signals {
         return Err(InputError::field(
             "design.structure",

@@ -321,10 +321,13 @@ pub fn evaluate_prepared(
 /// [`crate::controller`]) on a [`PreparedPlant`]. The stages run in order —
 /// closed-loop stability, margins and frequency-domain bounds, the sampled
 /// loop, time responses — and `mode` says after which stage a failing loop
-/// stops. The margins are those of the loop broken at the plant input; the
-/// stages defined for one channel only (the sampled loop, the controller's
-/// noise gain and |C·S|) are refused, naming the requirement, for a
-/// controller with several.
+/// stops. The margins are those of the loop broken at the plant input,
+/// continuous and sampled (each channel by Tustin, each measured signal's
+/// path by ZOH, the computation delay at the input); `max_noise_gain`
+/// bounds the first (link) channel and `max_motor_noise_gain` the second;
+/// |C·S|, defined for one channel only, is refused, naming the requirement,
+/// for a controller with several. The time responses are those of the
+/// reference path (`y₀/r`) and of the disturbance.
 pub fn evaluate_controller(
     k: &Controller,
     pg: &PreparedPlant,
@@ -551,12 +554,12 @@ fn frequency_checks(
             None => reference_dc_check(&lp.k.closed_loop_of(lp.member, lp.l.clone())?.reference),
         });
     }
-    if let (Some(nmax), Some(wn)) = (req.max_motor_noise_gain, req.noise_band_from_rad_s) {
-        let c = lp.k.feedback().get(1).ok_or_else(|| PlantError::Invalid {
-            field: "max_motor_noise_gain".into(),
-            message: "bounds the motor channel of a controller on two measured signals; this one has one"
-                .into(),
-        })?;
+    // The motor channel's bound: of a controller that has one (a loop
+    // without it, e.g. the plant alone in a comparison, has no such row; a
+    // design refuses the bound for a one-channel structure up front).
+    if let (Some(nmax), Some(wn), Some(c)) =
+        (req.max_motor_noise_gain, req.noise_band_from_rad_s, lp.k.feedback().get(1))
+    {
         let v = high_frequency_gain(c, wn)?;
         ev.motor_noise_gain = Some(v);
         ev.checks.push(check(

@@ -1,6 +1,9 @@
 //! Compensator structures: maps from a box-bounded parameter vector to a proper
-//! transfer function `C(s)`, so the optimizer searches any structure through
-//! the [`Structure`] trait without knowing which one it is.
+//! transfer function `C(s)` — or, for a structure on several measured signals
+//! ([`Pid2Dual`]: the arm's link and motor angles), to a [`Controller`] with a
+//! channel per signal and a reference path ([`Structure::controller`]) — so
+//! the optimizer searches any structure through the [`Structure`] trait
+//! without knowing which one it is.
 //!
 //! Each elementary structure is one type in its own file ([`Pid2`], [`Pid2Zeros`],
 //! [`Pid1`], [`Pid2Std`], [`Pi`], [`Pd2`], [`Notch`], [`Lowpass2`], and the lead
