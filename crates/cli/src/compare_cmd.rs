@@ -22,14 +22,21 @@ pub fn run(a: &CompareArgs) -> Result<(), CliError> {
         report::table::fmt_sig(cmp.required_gain_margin_db, 4),
         report::table::fmt_sig(cmp.required_phase_margin_deg, 4)
     );
-    crate::textln!("before: plant G alone under unity feedback; after: compensated loop C·G");
+    if cmp.after_loop == "C·G" {
+        crate::textln!("before: plant G alone under unity feedback; after: compensated loop C·G");
+    } else {
+        crate::textln!(
+            "before: plant G alone under unity feedback of the link angle; after: the loop broken at the plant input, L = {} (the step: through C_r)",
+            cmp.after_loop
+        );
+    }
     for m in &cmp.models {
         crate::outln!();
         crate::outln!("model {}", m.label);
         let mut t = Table::new("  ")
             .col("quantity", Kind::Label, Align::Left)
             .col("before (G alone)", Kind::Text, Align::Left)
-            .col("after (C·G)", Kind::Text, Align::Left);
+            .col(&format!("after ({})", cmp.after_loop), Kind::Text, Align::Left);
         for r in report::table::rows(m, cmp.required_gain_margin_db, cmp.required_phase_margin_deg) {
             t.row([r.quantity, r.before, r.after]);
         }

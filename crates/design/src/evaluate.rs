@@ -601,15 +601,7 @@ fn frequency_checks(
 fn steady_state_check(l: &TransferFunction) -> Check {
     let n0 = l.num().constant_term();
     let d0 = l.den().constant_term();
-    let err = (1.0 - n0 / (d0 + n0)).abs();
-    let mut c = check(
-        "zero_steady_state_error",
-        "closed-loop DC gain = 1".into(),
-        Some(err),
-        if err <= 1e-9 { 0.0 } else { 1.0 },
-    );
-    c.note = Some("achieved: |1 − T(0)|".into());
-    c
+    dc_gain_check(n0 / (d0 + n0), "achieved: |1 − T(0)|")
 }
 
 /// Zero steady-state error of a reference path `t = y₀/r` (several channels
@@ -629,6 +621,11 @@ fn reference_dc_check(t: &TransferFunction) -> Check {
         std::cmp::Ordering::Greater => 0.0,
         std::cmp::Ordering::Less => f64::INFINITY,
     };
+    dc_gain_check(t0, "achieved: |1 − T(0)|, T the reference path y/r")
+}
+
+/// The `zero_steady_state_error` row for the closed-loop DC gain `t0`.
+fn dc_gain_check(t0: f64, note: &str) -> Check {
     let err = (1.0 - t0).abs();
     let mut c = check(
         "zero_steady_state_error",
@@ -636,7 +633,7 @@ fn reference_dc_check(t: &TransferFunction) -> Check {
         Some(err),
         if err <= 1e-9 { 0.0 } else { 1.0 },
     );
-    c.note = Some("achieved: |1 − T(0)|, T the reference path y/r".into());
+    c.note = Some(note.into());
     c
 }
 

@@ -98,11 +98,22 @@ fn headline(c: &Content) -> Vec<String> {
     let r = c.result;
     let mut v = vec![
         format!("Structure: {} — C(s) = {}", r.structure, r.formula),
-        format!(
-            "Controller coefficients (descending powers of s): num [{}], den [{}]",
-            poly_text(&r.controller.num),
-            poly_text(&r.controller.den)
-        ),
+        match (&r.controller.motor, &r.controller.reference) {
+            (Some(m), Some(cr)) => format!(
+                "Controller coefficients (descending powers of s): C_link num [{}], den [{}]; C_motor num [{}], den [{}]; C_r num [{}], den [{}]",
+                poly_text(&r.controller.num),
+                poly_text(&r.controller.den),
+                poly_text(&m.num),
+                poly_text(&m.den),
+                poly_text(&cr.num),
+                poly_text(&cr.den)
+            ),
+            _ => format!(
+                "Controller coefficients (descending powers of s): num [{}], den [{}]",
+                poly_text(&r.controller.num),
+                poly_text(&r.controller.den)
+            ),
+        },
         format!(
             "Specification: closed loop stable, GM ≥ {} dB at every phase crossover, PM ≥ {}° at every gain crossover",
             fmt_sig(r.requirements.gain_margin_db, 4),
@@ -265,8 +276,9 @@ pub fn html(c: &Content) -> String {
     }
     for m in c.shown.iter().filter_map(|&i| c.comparison.models.get(i)) {
         h.push_str(&format!(
-            "<h3>Model {}</h3>\n<table><tr><th>quantity</th><th>before (G alone)</th><th>after (C·G)</th></tr>\n",
-            esc(&m.label)
+            "<h3>Model {}</h3>\n<table><tr><th>quantity</th><th>before (G alone)</th><th>after ({})</th></tr>\n",
+            esc(&m.label),
+            esc(&c.comparison.after_loop)
         ));
         for r in rows(m, c.comparison.required_gain_margin_db, c.comparison.required_phase_margin_deg) {
             h.push_str(&format!(
@@ -337,8 +349,8 @@ pub fn markdown(c: &Content) -> String {
     m.push_str("## Before and after\n\nBefore: the plant alone under negative unity feedback (L = G). After: the compensated loop (L = C·G). Recomputed from the controller and the plants.\n\n");
     for mc in c.shown.iter().filter_map(|&i| c.comparison.models.get(i)) {
         m.push_str(&format!(
-            "### Model {}\n\n| quantity | before (G alone) | after (C·G) |\n|---|---|---|\n",
-            mc.label
+            "### Model {}\n\n| quantity | before (G alone) | after ({}) |\n|---|---|---|\n",
+            mc.label, c.comparison.after_loop
         ));
         for r in rows(mc, c.comparison.required_gain_margin_db, c.comparison.required_phase_margin_deg) {
             m.push_str(&format!(
