@@ -71,6 +71,7 @@ pub use crate::{
     },
     arm::{
         flexible_joint::{ArmSensor, FlexibleJoint, JointStateSpace, Trajectory},
+        motion::{Derivatives, Feedforward, RestToRest, REST_TO_REST_COEFFICIENTS},
         ode::{OdeOptions, OdeStats},
         paper,
     },

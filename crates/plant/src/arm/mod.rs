@@ -4,5 +4,6 @@
 
 pub(crate) mod closed_loop;
 pub(crate) mod flexible_joint;
+pub(crate) mod motion;
 pub(crate) mod ode;
 pub mod paper;
