@@ -450,10 +450,10 @@ mod tests {
         let opts = OdeOptions { rtol: 1e-10, atol: 1e-12, ..Default::default() };
         let run = arm.simulate_move(&law, &t, &opts).unwrap();
         let tr = &run.trajectory;
-        for i in 0..t.len() {
-            assert!((tr.link_angle_rad[i] - run.link_ref_rad[i]).abs() < 1e-7, "qa at {}", t[i]);
-            assert!((tr.motor_angle_rad[i] - run.motor_ref_rad[i]).abs() < 1e-7, "qm at {}", t[i]);
-            assert!((tr.torque_nm[i] - run.feedforward_nm[i]).abs() < 1e-5, "τ at {}", t[i]);
+        for (i, ti) in t.iter().enumerate() {
+            assert!((tr.link_angle_rad[i] - run.link_ref_rad[i]).abs() < 1e-7, "qa at {ti}");
+            assert!((tr.motor_angle_rad[i] - run.motor_ref_rad[i]).abs() < 1e-7, "qm at {ti}");
+            assert!((tr.torque_nm[i] - run.feedforward_nm[i]).abs() < 1e-5, "τ at {ti}");
         }
         assert!((tr.link_angle_rad.last().unwrap() - 1.2).abs() < 1e-7);
     }
