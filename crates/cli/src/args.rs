@@ -48,7 +48,60 @@ pub enum Command {
     /// Prove stability, GM and PM over the continuous (k, mass, angle) box of the arm, or show where they fail.
     #[command(long_about = CERTIFY_LONG_HELP)]
     Certify(CertifyArgs),
+    /// Plan a move of the arm for a design (smooth reference, flat feedforward) and simulate it on the nonlinear arm at the box's corners.
+    #[command(long_about = MOVE_LONG_HELP)]
+    Move(MoveArgs),
 }
+
+#[derive(Args, Debug)]
+pub struct MoveArgs {
+    /// Design result written by `flexloop design` (the flexible-joint arm, with its torque limit).
+    #[arg(value_name = "RESULT.json")]
+    pub result: PathBuf,
+    /// End angle of the link, rad (|q| ≤ π/2).
+    #[arg(long, allow_hyphen_values = true)]
+    pub to: f64,
+    /// Start angle, rad (default 0).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub from: f64,
+    /// Duration of the move, s (default: the shortest whose feedforward torque stays within --torque-fraction of the limit at the box's heaviest payload).
+    #[arg(long, allow_hyphen_values = true)]
+    pub duration: Option<f64>,
+    /// Fraction of the torque limit the feedforward may use when choosing the duration.
+    #[arg(long, default_value_t = design::moves::DEFAULT_TORQUE_FRACTION, allow_hyphen_values = true)]
+    pub torque_fraction: f64,
+    /// Print the JSON report instead of the text report.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write the JSON report to this file.
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
+    /// Overwrite an existing --out file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+const MOVE_LONG_HELP: &str = "\
+Plan a rest-to-rest move of the link angle from --from to --to rad for the
+design in RESULT.json and simulate it on the nonlinear arm (eqs. 4–5, sin qa,
+the torque limit) at every corner of the result's (k, M) box and at the
+nominal point.
+
+The reference is qa_ref(t) = q0 + (q1 − q0)·p(t/T), p(τ) = 126τ⁵ − 420τ⁶ +
+540τ⁷ − 315τ⁸ + 70τ⁹ (rest to rest, continuous to its fourth derivative); the
+flat feedforward of the nominal arm gives the motor reference and the torque
+(qm_ref = qa_ref + (Ja·q̈a_ref + M·g·l·sin qa_ref)/k, u_ff = Jm·q̈m_ref −
+k·(qa_ref − qm_ref)); the law is u = u_ff + C_link·(qa_ref − qa)
+[+ C_motor·(qm_ref − qm)], saturated, with back-calculation anti-windup on the
+integral action (tracking time the channel's integral time). T is --duration or the shortest
+that keeps |u_ff| within --torque-fraction of the limit at the heaviest payload.
+
+Per arm: the 2 % settling time from the start of the move, overshoot (% of the
+move), peak |τ| and time in saturation. A move along which M·g·l·cos q leaves
+the design's box is refused (the design is not certified there).
+
+Exit codes: 0 every run meets the result's [requirements.move] (or there is
+none); 3 one fails (the report is still printed and written); 2 bad input.";
 
 /// Overrides of the flexible-joint parameters (Table 1 by default).
 #[derive(Args, Debug, Default, Clone)]

@@ -11,6 +11,7 @@ mod evaluate_cmd;
 mod export_cmd;
 mod files;
 mod layout;
+mod move_cmd;
 mod render;
 mod report_cmd;
 mod reproduce;
@@ -135,6 +136,7 @@ fn main() -> ExitCode {
         args::Command::Compare(a) => compare_cmd::run(&a),
         args::Command::Report(a) => report_cmd::run(&a),
         args::Command::Sweep(a) => sweep_cmd::run(&a),
+        args::Command::Move(a) => move_cmd::run(&a),
         args::Command::Evaluate(a) => evaluate_cmd::run(&a),
         args::Command::Certify(a) => certify_cmd::run(&a),
     };

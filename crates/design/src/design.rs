@@ -429,6 +429,19 @@ fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>
         .into());
     }
     let signals = models[0].member.signals();
+    // Every model measures what the first does (an extra transfer-function
+    // plant measures one signal).
+    if let Some((i, m)) = models.iter().enumerate().find(|(_, m)| m.member.signals() != signals) {
+        return Err(InputError::field(
+            "models.plants",
+            format!(
+                "model {i} ({}) measures {} signal(s), the plant {signals}: a transfer function under models.plants measures one output; with plant.sensors = [\"link\", \"motor\"] give the arm's variations as parameters instead",
+                m.label,
+                m.member.signals()
+            ),
+        )
+        .into());
+    }
     if file.requirements.max_motor_noise_gain.is_some() && st.channels() < 2 {
         return Err(InputError::field(
             "requirements.max_motor_noise_gain",

@@ -23,6 +23,7 @@ pub mod evaluate;
 pub mod expr;
 pub mod family;
 pub mod model_set;
+pub mod moves;
 pub mod nonlinear;
 pub mod optimize;
 pub mod result_file;

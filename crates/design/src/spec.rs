@@ -109,6 +109,9 @@ pub struct Requirements {
     /// Acceptance on the nonlinear arm (eqs. 4–5 with `sin qa` and a torque
     /// limit); checked by the final certification, not during the search.
     pub nonlinear: Option<NonlinearAcceptance>,
+    /// Bounds on planned moves (`flexloop move`, [`crate::moves`]).
+    #[serde(rename = "move", skip_serializing_if = "Option::is_none")]
+    pub moves: Option<crate::moves::MoveAcceptance>,
 }
 
 /// Reference steps on the nonlinear arm that a design must pass: for every
@@ -177,6 +180,7 @@ impl Default for Requirements {
             sample_time_s: None,
             delay_samples: 1,
             nonlinear: None,
+            moves: None,
         }
     }
 }

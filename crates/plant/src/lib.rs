@@ -70,6 +70,7 @@ pub use crate::{
         },
     },
     arm::{
+        closed_loop::{MoveLaw, MoveSimulation},
         flexible_joint::{ArmSensor, FlexibleJoint, JointStateSpace, Trajectory},
         motion::{Derivatives, Feedforward, RestToRest, REST_TO_REST_COEFFICIENTS},
         ode::{OdeOptions, OdeStats},

@@ -1,6 +1,7 @@
 //! The nonlinear arm (with `sin qa` and the motor torque limit) under the
 //! designed controller, beside the linear prediction: the step responses of
-//! `T = L/(1+L)` (link angle) and of `C·S = C/(1+L)` (motor torque).
+//! the reference paths `y/r` (link angle) and `u/r` (motor torque): for one
+//! channel on the error `T = L/(1+L)` and `C·S = C/(1+L)`.
 
 use design::controller::Controller;
 use design::model_set::PlantSpec;

@@ -30,6 +30,9 @@ pub struct Comparison {
     pub controller_num: Vec<f64>,
     /// Controller denominator, descending powers of s.
     pub controller_den: Vec<f64>,
+    /// Every channel of the controller and its reference path, descending
+    /// powers of s (`link`, `motor`, `reference`; the result file's).
+    pub controller: design::result_file::ControllerCoefficients,
     /// The compensated loop's name: `C·G`, or for a controller on several
     /// measured signals the loop broken at the plant input, `Σ Cᵢ·Gᵢ`.
     pub after_loop: String,
@@ -192,6 +195,7 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
         structure: result.structure.clone(),
         controller_num: result.controller.num.clone(),
         controller_den: result.controller.den.clone(),
+        controller: result.controller.clone(),
         after_loop: if c.feedback().len() > 1 { "Σ Cᵢ·Gᵢ".into() } else { "C·G".into() },
         required_gain_margin_db: result.requirements.gain_margin_db,
         required_phase_margin_deg: result.requirements.phase_margin_deg,

@@ -97,7 +97,11 @@ fn poly_text(c: &[f64]) -> String {
 fn headline(c: &Content) -> Vec<String> {
     let r = c.result;
     let mut v = vec![
-        format!("Structure: {} — C(s) = {}", r.structure, r.formula),
+        if r.controller.motor.is_some() {
+            format!("Structure: {} — control law {}", r.structure, r.formula)
+        } else {
+            format!("Structure: {} — C(s) = {}", r.structure, r.formula)
+        },
         match (&r.controller.motor, &r.controller.reference) {
             (Some(m), Some(cr)) => format!(
                 "Controller coefficients (descending powers of s): C_link num [{}], den [{}]; C_motor num [{}], den [{}]; C_r num [{}], den [{}]",

@@ -27,7 +27,6 @@
 //! local steps in place of gradient sampling.
 
 use super::{nelder_mead_on, run_swarm, swarm_seed, SearchProblem, SearchSettings, Start};
-use crate::controller::Controller;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -59,8 +58,7 @@ impl SearchProblem<'_> {
     /// The worst spectral abscissa of the closed loops of `c` over the
     /// scenarios, rad/s (+∞ when a loop cannot be formed).
     pub fn spectral_abscissa_rad_s(&self, p: &[f64]) -> f64 {
-        let Ok(c) = self.structure.transfer_function(p) else { return f64::INFINITY };
-        let k = Controller::single(c);
+        let Ok(k) = self.structure.controller(p) else { return f64::INFINITY };
         let mut worst = f64::NEG_INFINITY;
         for pg in &self.prepared {
             let Some(pg) = pg else { return f64::INFINITY };

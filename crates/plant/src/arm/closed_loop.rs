@@ -105,16 +105,46 @@ impl FlexibleJoint {
                 ),
             });
         }
-        let mut blocks: Vec<(&TransferFunction, BlockInput)> = Vec::new();
-        for (i, (c, &s)) in feedback.iter().zip(&self.sensors).enumerate() {
+        for (i, c) in feedback.iter().enumerate() {
             c.require_proper(&format!("controller.feedback[{i}]"))?;
-            let input =
-                if i == 0 && reference.is_none() { BlockInput::Error } else { BlockInput::Measured(s) };
-            blocks.push((c, input));
         }
         if let Some(cr) = reference {
             cr.require_proper("controller.reference")?;
-            blocks.push((cr, BlockInput::Reference));
+        }
+        // With a reference path that shares the link channel's integral
+        // action (the same residue K at s = 0: a set-point weighted PID),
+        // the integral is realized once, on the error, `K/s·(r − qa)`, and
+        // the rest of each path apart: two integrators, one driven by r and
+        // one by qa, would both grow with a constant reference, only their
+        // difference bounded.
+        let shared = match reference {
+            Some(cr) => {
+                let ((kr, rr), (kl, rl)) = (split_integrator(cr)?, split_integrator(&feedback[0])?);
+                if kr != 0.0 && (kr - kl).abs() <= 1e-12 * kr.abs() {
+                    Some((TransferFunction::new(&[kr], &[1.0, 0.0])?, rr, rl))
+                } else {
+                    None
+                }
+            }
+            None => None,
+        };
+        let mut blocks: Vec<(&TransferFunction, BlockInput)> = Vec::new();
+        if let Some((integral, rr, rl)) = &shared {
+            blocks.push((integral, BlockInput::Error));
+            blocks.push((rr, BlockInput::Reference));
+            blocks.push((rl, BlockInput::Measured(ArmSensor::Link)));
+            for (c, &s) in feedback.iter().zip(&self.sensors).skip(1) {
+                blocks.push((c, BlockInput::Measured(s)));
+            }
+        } else {
+            for (i, (c, &s)) in feedback.iter().zip(&self.sensors).enumerate() {
+                let input =
+                    if i == 0 && reference.is_none() { BlockInput::Error } else { BlockInput::Measured(s) };
+                blocks.push((c, input));
+            }
+            if let Some(cr) = reference {
+                blocks.push((cr, BlockInput::Reference));
+            }
         }
         self.simulate(&blocks, step_rad, t_out, opts)
     }
@@ -235,7 +265,7 @@ fn split_integrator(c: &TransferFunction) -> Result<(f64, TransferFunction), Pla
 /// What a planned move's simulation gives: the arm's trajectory and the
 /// references it tracked.
 #[derive(Debug, Clone)]
-pub struct MoveRun {
+pub struct MoveSimulation {
     /// The arm (link, motor angle; applied torque; the law's unsaturated output).
     pub trajectory: Trajectory,
     /// `qa_ref` at the same instants, rad.
@@ -258,7 +288,7 @@ impl FlexibleJoint {
         law: &MoveLaw,
         t_out: &[f64],
         opts: &OdeOptions,
-    ) -> Result<MoveRun, PlantError> {
+    ) -> Result<MoveSimulation, PlantError> {
         self.validate()?;
         if law.feedback.len() != self.sensors.len() {
             return Err(PlantError::Invalid {
@@ -376,7 +406,7 @@ impl FlexibleJoint {
             t_out,
             opts,
         )?;
-        let mut run = MoveRun {
+        let mut run = MoveSimulation {
             trajectory: Trajectory::with_capacity(t_out.len(), sol.stats),
             link_ref_rad: Vec::with_capacity(t_out.len()),
             motor_ref_rad: Vec::with_capacity(t_out.len()),

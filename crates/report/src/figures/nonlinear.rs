@@ -85,7 +85,8 @@ pub fn nonlinear(runs: &[ArmRun], horizon: f64, order: &[usize]) -> Figure {
              at the limit, no anti-windup), integrated by Dormand–Prince 5(4), drawn from the most to the least robust model (balanced disk \
              margin α of the loop; the least robust last, on top), the first solid and each later one with its \
              own dash pattern, so that runs that coincide all show. Dotted: the linear prediction — \
-             the step response of T = L/(1+L) for the link angle and of C·S = C/(1+L) for the motor torque, \
+             the step response of the reference path y/r for the link angle and of u/r for the motor torque \
+             (T = L/(1+L) and C·S = C/(1+L) for one channel on the error), \
              scaled by the step.",
             fmt(step, 3)
         ),

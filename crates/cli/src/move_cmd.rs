@@ -1,0 +1,111 @@
+//! `flexloop move`: plan a rest-to-rest move for a design and simulate it
+//! on the nonlinear arm at the corners of the design's box
+//! ([`design::moves`]).
+
+use crate::args::MoveArgs;
+use crate::layout::{Align, Kind, Table};
+use crate::render::num;
+use crate::{files, CliError, EXIT_INFEASIBLE};
+use design::model_set::PlantSpec;
+use design::moves::{self, MoveRequest};
+
+pub fn run(a: &MoveArgs) -> Result<(), CliError> {
+    let r = files::read_result(&a.result)?;
+    let PlantSpec::FlexibleJoint(base) = &r.plant else {
+        return Err(CliError::input(format!(
+            "{}: plant is not the flexible-joint arm: a move is planned on the arm's equations of motion",
+            a.result.display()
+        )));
+    };
+    if !(a.torque_fraction > 0.0 && a.torque_fraction <= 1.0) {
+        return Err(CliError::input(format!(
+            "--torque-fraction: value {} must be in (0, 1]",
+            a.torque_fraction
+        )));
+    }
+    if let Some(t) = a.duration {
+        if !(t.is_finite() && t > 0.0) {
+            return Err(CliError::input(format!("--duration: value {t} must be finite and > 0 s")));
+        }
+    }
+    if let Some(out) = &a.out {
+        files::check_writable(out, a.force)?;
+    }
+    let k = r.controller().map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    let bx = r.uncertainty_box().map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    let req = MoveRequest {
+        from_rad: a.from,
+        to_rad: a.to,
+        duration_s: a.duration,
+        torque_fraction: a.torque_fraction,
+    };
+    let acc = r.requirements.moves.clone().unwrap_or_default();
+    // The library names its fields; the command names its flags.
+    let report = moves::run_move(&k, base, bx.as_ref(), None, &req, &acc).map_err(|e| {
+        let text = e.to_string();
+        for (field, flag) in [("to_rad", "--to"), ("from_rad", "--from"), ("duration_s", "--duration")] {
+            if let Some(rest) = text.strip_prefix(field) {
+                return CliError::input(format!("{flag}{rest}"));
+            }
+        }
+        CliError::input(format!("{}: {text}", a.result.display()))
+    })?;
+    let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?;
+    if let Some(out) = &a.out {
+        files::write_atomic(out, json.as_bytes(), a.force)?;
+    }
+    if a.json {
+        crate::outln!("{json}");
+    } else {
+        let t = &report.trajectory;
+        crate::textln!(
+            "move {} → {} rad in {} s (9th-order rest-to-rest reference), flat feedforward of the nominal arm (k = {} N·m/rad, M = {} kg), feedback on {}",
+            num(Some(t.from_rad)),
+            num(Some(t.to_rad)),
+            num(Some(t.duration_s)),
+            num(Some(report.feedforward.k)),
+            num(Some(report.feedforward.mass)),
+            report.channels.join(" and ")
+        );
+        let mut tab = Table::new("  ")
+            .col("arm", Kind::Key, Align::Left)
+            .col("settling 2 % (s)", Kind::Num, Align::Right)
+            .col("overshoot (%)", Kind::Num, Align::Right)
+            .col("peak |τ| (N·m)", Kind::Num, Align::Right)
+            .col("saturated (s)", Kind::Num, Align::Right)
+            .col("verdict", Kind::Text, Align::Left);
+        for run in &report.runs {
+            tab.row([
+                run.label.clone(),
+                run.settling_time_s.map_or("never".into(), |v| num(Some(v))),
+                num(Some(run.overshoot_pct)),
+                num(Some(run.peak_torque_nm)),
+                num(Some(run.saturated_s)),
+                match (&run.note, run.pass) {
+                    (_, true) => "PASS".into(),
+                    (Some(n), false) => format!("FAIL: {n}"),
+                    (None, false) => "FAIL".into(),
+                },
+            ]);
+        }
+        tab.print();
+        let worst = |f: &dyn Fn(&moves::MoveRun) -> Option<f64>| {
+            report.runs.iter().map(|r| f(r)).try_fold(0.0_f64, |a, v| v.map(|v| a.max(v)))
+        };
+        crate::textln!(
+            "worst: settling {} s, overshoot {} %, peak |τ| {} N·m",
+            worst(&|r| r.settling_time_s).map_or("never".into(), |v| num(Some(v))),
+            num(worst(&|r| Some(r.overshoot_pct))),
+            num(worst(&|r| Some(r.peak_torque_nm)))
+        );
+    }
+    if report.pass {
+        Ok(())
+    } else {
+        let failing: Vec<&str> = report.runs.iter().filter(|r| !r.pass).map(|r| r.label.as_str()).collect();
+        Err(CliError {
+            message: format!("move requirements not met at {}", failing.join(", ")),
+            code: EXIT_INFEASIBLE,
+        })
+    }
+}

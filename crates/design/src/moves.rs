@@ -1,0 +1,345 @@
+//! Planned moves of the arm (two degrees of freedom): a rest-to-rest
+//! reference of the link angle, the flat feedforward of a model arm along
+//! it, and the design's feedback channels on the tracking errors
+//! ([`plant::MoveLaw`]), simulated on the nonlinear arm (eqs. 4–5, `sin qa`,
+//! the torque limit) at every corner of the design's (k, M) box and at the
+//! nominal point.
+//!
+//! **Duration.** Unless given, the shortest `T` for which the feedforward
+//! torque of the model, with the box's heaviest payload, stays within
+//! `torque_fraction` (default 0.8) of the torque limit along the whole
+//! move: `max_t |u_ff(t)|` falls with `T` (inertia ∝ 1/T², the joint's
+//! compliance ∝ 1/T⁴, gravity not at all), found by bisection to 0.1 % of
+//! `T`. A move whose holding torque alone exceeds that fraction has no
+//! duration and is refused.
+//!
+//! **Metrics** of each run, from the start of the move: the 2 % settling
+//! time (|qa − q1| ≤ 2 % of |q1 − q0| from then on), the overshoot (% of
+//! |q1 − q0| beyond q1), the peak applied |τ|, and the time the law's
+//! output spends beyond the torque limit.
+//!
+//! **Scope.** A design is certified for the gravity stiffness
+//! `M·g·l·cos q` of its box; a move along which that leaves the box (at the
+//! box's lightest payload) is outside what the design holds, and is refused
+//! with the range it reaches ([`crate::nonlinear::outside_checked`]).
+
+use crate::controller::Controller;
+use crate::model_set::UncertaintyBox;
+use plant::{FlexibleJoint, MoveLaw, OdeOptions, PlantError, RestToRest};
+use serde::{Deserialize, Serialize};
+
+/// Default fraction of the torque limit the feedforward may use.
+pub const DEFAULT_TORQUE_FRACTION: f64 = 0.8;
+
+/// What a move asks for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MoveRequest {
+    /// Start angle, rad.
+    pub from_rad: f64,
+    /// End angle, rad.
+    pub to_rad: f64,
+    /// Duration, s (None: the shortest the torque allows, module doc).
+    pub duration_s: Option<f64>,
+    /// Fraction of the torque limit for the duration.
+    pub torque_fraction: f64,
+}
+
+/// Bounds on planned moves (`[requirements.move]`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct MoveAcceptance {
+    /// Maximum 2 % settling time from the start of the move, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_settling_time_s: Option<f64>,
+    /// Maximum overshoot, % of the move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_overshoot_pct: Option<f64>,
+    /// Maximum applied |τ|, N·m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_torque_nm: Option<f64>,
+}
+
+/// The feedforward's model, as the move's JSON gives it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FeedforwardModel {
+    /// Link inertia, kg·m².
+    pub ja: f64,
+    /// Motor inertia, kg·m².
+    pub jm: f64,
+    /// Stiffness k̂, N·m/rad.
+    pub k: f64,
+    /// Payload M̂, kg.
+    pub mass: f64,
+    /// Distance to the centre of mass, m.
+    pub l: f64,
+    /// Gravity, m/s².
+    pub g: f64,
+}
+
+/// The planned reference.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TrajectorySpec {
+    /// Start angle q0, rad.
+    pub from_rad: f64,
+    /// End angle q1, rad.
+    pub to_rad: f64,
+    /// Duration T, s.
+    pub duration_s: f64,
+    /// `c_i` with `qa_ref(t) = q0 + (q1 − q0)·Σ c_i·(t/T)^i` for 0 ≤ t ≤ T.
+    pub coefficients: Vec<f64>,
+}
+
+/// One simulated arm.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MoveRun {
+    /// Label, e.g. "k=10 M=0.3" or "nominal".
+    pub label: String,
+    /// Stiffness, N·m/rad.
+    pub k_nm_per_rad: f64,
+    /// Payload, kg.
+    pub mass_kg: f64,
+    /// 2 % settling time from the start, s (None: not within the simulated span).
+    pub settling_time_s: Option<f64>,
+    /// Overshoot, % of the move.
+    pub overshoot_pct: f64,
+    /// Peak applied |τ|, N·m.
+    pub peak_torque_nm: f64,
+    /// Time the law's output spends beyond the torque limit, s.
+    pub saturated_s: f64,
+    /// Every bound of `[requirements.move]` holds.
+    pub pass: bool,
+    /// Why not, when it fails.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub note: Option<String>,
+}
+
+/// A planned move, simulated.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MoveReport {
+    /// The reference.
+    pub trajectory: TrajectorySpec,
+    /// The feedforward's model.
+    pub feedforward: FeedforwardModel,
+    /// The feedback channels used (`link`, `motor`).
+    pub channels: Vec<&'static str>,
+    /// Every arm simulated.
+    pub runs: Vec<MoveRun>,
+    /// Every run passes.
+    pub pass: bool,
+}
+
+fn invalid(field: &str, message: String) -> PlantError {
+    PlantError::Invalid { field: field.into(), message }
+}
+
+/// The shortest duration (module doc) of a move from `q0` to `q1` for the
+/// feedforward `model` with payload `mass_kg`, within `fraction` of `limit_nm`.
+pub fn shortest_duration_s(
+    model: &FlexibleJoint,
+    mass_kg: f64,
+    q0: f64,
+    q1: f64,
+    limit_nm: f64,
+    fraction: f64,
+) -> Result<f64, PlantError> {
+    let heavy = FlexibleJoint { mass_kg, ..model.clone() };
+    let budget = fraction * limit_nm;
+    let peak = |t: f64| -> f64 {
+        let m = RestToRest { from_rad: q0, to_rad: q1, duration_s: t };
+        (0..=400)
+            .map(|i| heavy.flat_feedforward(&m.at(t * i as f64 / 400.0)).torque_nm.abs())
+            .fold(0.0, f64::max)
+    };
+    // Holding torque alone (T → ∞).
+    let (lo_q, hi_q) = (q0.min(q1), q0.max(q1));
+    let hold = (0..=400)
+        .map(|i| heavy.gravity_stiffness_nm_per_rad() * (lo_q + (hi_q - lo_q) * i as f64 / 400.0).sin().abs())
+        .fold(0.0, f64::max);
+    if hold >= budget {
+        return Err(invalid(
+            "to_rad",
+            format!(
+                "holding the arm along the move takes {} N·m at M = {} kg, beyond {} of the {} N·m limit: no duration",
+                plant::fmt_g(hold),
+                plant::fmt_g(mass_kg),
+                plant::fmt_g(fraction),
+                plant::fmt_g(limit_nm)
+            ),
+        ));
+    }
+    if q0 == q1 {
+        return Ok(0.0);
+    }
+    let (mut lo, mut hi) = (1e-3, 1.0);
+    while peak(hi) > budget {
+        hi *= 2.0;
+        if hi > 1e4 {
+            return Err(invalid(
+                "duration_s",
+                "no duration up to 10⁴ s keeps the torque within the budget".into(),
+            ));
+        }
+    }
+    while hi - lo > 1e-3 * hi {
+        let mid = 0.5 * (lo + hi);
+        if peak(mid) > budget {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(hi)
+}
+
+/// Plan and simulate the move `req` for the controller `k` (one channel
+/// per angle `base` measures) over the corners of `bx` (k × M) and the
+/// nominal arm `base`, the feedforward from `model` (default: `base`),
+/// checked against `acc`.
+pub fn run_move(
+    k: &Controller,
+    base: &FlexibleJoint,
+    bx: Option<&UncertaintyBox>,
+    model: Option<&FlexibleJoint>,
+    req: &MoveRequest,
+    acc: &MoveAcceptance,
+) -> Result<MoveReport, PlantError> {
+    plant::check_finite("from_rad", req.from_rad)?;
+    plant::check_finite("to_rad", req.to_rad)?;
+    for (f, q) in [("from_rad", req.from_rad), ("to_rad", req.to_rad)] {
+        if q.abs() > std::f64::consts::FRAC_PI_2 {
+            return Err(invalid(f, format!("{q} rad is beyond the horizontal (|q| ≤ π/2)")));
+        }
+    }
+    let limit = base.torque_limit_nm.ok_or_else(|| {
+        invalid("plant.torque_limit_nm", "a move is planned against the torque limit: give it".into())
+    })?;
+    let model = model.unwrap_or(base);
+    // The corners of the box in (k, M), and the nominal arm.
+    let range = |p: crate::model_set::Param, nominal: f64| {
+        bx.and_then(|b| b.dims.iter().find(|d| d.param == p))
+            .map_or((nominal, nominal), |d| (d.interval.from, d.interval.to))
+    };
+    let (kr, mr) = (
+        range(crate::model_set::Param::K, base.k_nm_per_rad),
+        range(crate::model_set::Param::Mass, base.mass_kg),
+    );
+    // Scope: the gravity stiffness along the move at the lightest payload.
+    if let Some((lo, hi)) = bx.and_then(|b| b.gravity_stiffness_range_nm_per_rad()) {
+        let light = FlexibleJoint { mass_kg: mr.0, ..base.clone() };
+        let far = req.from_rad.abs().max(req.to_rad.abs());
+        let crosses = req.from_rad.signum() != req.to_rad.signum();
+        let least = light.gravity_stiffness_nm_per_rad() * far.cos();
+        let most = FlexibleJoint { mass_kg: mr.1, ..base.clone() }.gravity_stiffness_nm_per_rad()
+            * if crosses { 1.0 } else { req.from_rad.abs().min(req.to_rad.abs()).cos() };
+        if let Some(why) = crate::nonlinear::outside_checked([least, most], (lo, hi)) {
+            return Err(invalid(
+                "to_rad",
+                format!("the design cannot hold this move ({why}); design over the angles it visits (models.angle_rad)"),
+            ));
+        }
+    }
+    let duration = match req.duration_s {
+        Some(t) => {
+            plant::check_positive("duration_s", t)?;
+            t
+        }
+        None => shortest_duration_s(model, mr.1, req.from_rad, req.to_rad, limit, req.torque_fraction)?,
+    };
+    let trajectory = RestToRest::new(req.from_rad, req.to_rad, duration.max(1e-6))?;
+    let mut arms = Vec::new();
+    for &kk in &[kr.0, kr.1] {
+        for &mm in &[mr.0, mr.1] {
+            arms.push((format!("k={} M={}", plant::fmt_g(kk), plant::fmt_g(mm)), kk, mm));
+        }
+    }
+    arms.dedup_by(|a, b| a.1 == b.1 && a.2 == b.2);
+    arms.push(("nominal".into(), base.k_nm_per_rad, base.mass_kg));
+    let span = (duration + 5.0).max(3.0 * duration);
+    let n = 4000;
+    let t_out: Vec<f64> = (0..=n).map(|i| span * i as f64 / n as f64).collect();
+    let opts = OdeOptions { rtol: 1e-8, atol: 1e-10, max_steps: 2_000_000, ..Default::default() };
+    let d = (req.to_rad - req.from_rad).abs().max(1e-12);
+    let runs: Vec<MoveRun> = arms
+        .iter()
+        .map(|(label, kk, mm)| {
+            let arm = FlexibleJoint { k_nm_per_rad: *kk, mass_kg: *mm, ..base.clone() };
+            let law = MoveLaw {
+                feedback: k.feedback(),
+                trajectory,
+                model,
+                feedforward: true,
+                tracking_time_s: None,
+            };
+            let mut run = MoveRun {
+                label: label.clone(),
+                k_nm_per_rad: *kk,
+                mass_kg: *mm,
+                settling_time_s: None,
+                overshoot_pct: 0.0,
+                peak_torque_nm: 0.0,
+                saturated_s: 0.0,
+                pass: false,
+                note: None,
+            };
+            match arm.simulate_move(&law, &t_out, &opts) {
+                Err(e) => run.note = Some(format!("simulation failed: {e}")),
+                Ok(r) => {
+                    let tr = &r.trajectory;
+                    let (q1, tol) = (req.to_rad, 0.02 * d);
+                    let outside = |v: f64| !((v - q1).abs() <= tol);
+                    run.settling_time_s = match tr.link_angle_rad.iter().rposition(|&v| outside(v)) {
+                        None => Some(0.0),
+                        Some(i) if i + 1 < tr.time_s.len() => Some(tr.time_s[i + 1]),
+                        Some(_) => None,
+                    };
+                    let s = (req.to_rad - req.from_rad).signum();
+                    let beyond = tr.link_angle_rad.iter().map(|&v| s * (v - q1)).fold(0.0, f64::max);
+                    run.overshoot_pct = 100.0 * beyond / d;
+                    run.peak_torque_nm = tr.torque_nm.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
+                    run.saturated_s = tr
+                        .time_s
+                        .windows(2)
+                        .zip(&tr.controller_output_nm)
+                        .filter(|(_, u)| u.abs() > limit)
+                        .map(|(w, _)| w[1] - w[0])
+                        .sum();
+                    let mut why = Vec::new();
+                    match (acc.max_settling_time_s, run.settling_time_s) {
+                        (Some(b), Some(t)) if t > b => why.push(format!("settles in {t:.3} s > {b} s")),
+                        (Some(_), None) => why.push("does not settle within the simulated span".into()),
+                        _ => {}
+                    }
+                    if let Some(b) = acc.max_overshoot_pct.filter(|&b| run.overshoot_pct > b) {
+                        why.push(format!("overshoot {:.2} % > {b} %", run.overshoot_pct));
+                    }
+                    if let Some(b) = acc.max_torque_nm.filter(|&b| run.peak_torque_nm > b) {
+                        why.push(format!("peak |τ| {:.3} N·m > {b} N·m", run.peak_torque_nm));
+                    }
+                    run.pass = why.is_empty();
+                    run.note = (!why.is_empty()).then(|| why.join("; "));
+                }
+            }
+            run
+        })
+        .collect();
+    let names: Vec<&'static str> = base.sensors.iter().map(|s| s.name()).collect();
+    Ok(MoveReport {
+        trajectory: TrajectorySpec {
+            from_rad: req.from_rad,
+            to_rad: req.to_rad,
+            duration_s: duration,
+            coefficients: plant::REST_TO_REST_COEFFICIENTS.to_vec(),
+        },
+        feedforward: FeedforwardModel {
+            ja: model.ja_kg_m2,
+            jm: model.jm_kg_m2,
+            k: model.k_nm_per_rad,
+            mass: model.mass_kg,
+            l: model.l_m,
+            g: model.g_m_s2,
+        },
+        channels: names,
+        pass: runs.iter().all(|r| r.pass),
+        runs,
+    })
+}
