@@ -28,6 +28,7 @@ mod hardening_properties;
 mod hardening_result_files;
 mod hardening_stress;
 mod horizontal_arm;
+mod move_cli;
 mod paper;
 mod parameter_units;
 mod parametric_plants;

@@ -27,7 +27,12 @@
 //! PID and a PD behind one filter: `s·F_d` and `F_d`) share it: `Dc` holds
 //! it once, with the highest power of s, and `Πᵢ' = Dc/Dcᵢ` — the closed
 //! loop of a controller that realizes the shared filter once (a realization
-//! with a copy per channel has two more modes, which no signal sees).
+//! with a copy per channel has two more modes, stable ones no signal sees).
+//! A reference path with the link channel's integral action (`C_r` and
+//! `C_link` with the same residue at s = 0) must be realized with that
+//! integral once, on the error `r − y₀`: two integrators, driven by r and
+//! by y₀, would each grow with a constant reference, their difference alone
+//! bounded (the nonlinear arm's simulation and the exports realize it so).
 //!
 //! The one-degree-of-freedom loop of a single sensor is the case
 //! `C_r = C₀` with one channel ([`ReferencePath::Error`]: the controller

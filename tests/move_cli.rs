@@ -1,0 +1,78 @@
+//! `flexloop move` (issue 28): a planned rest-to-rest move with flat
+//! feedforward on the nonlinear arm. The result is the motor-encoder design
+//! over the whole workspace (`designs/paper-dual-workspace.toml`, committed
+//! as `tests/reference/dual_workspace_result.json`, certified for every
+//! operating angle up to π/2); its 1 and 1.5 rad moves are held to the
+//! issue's targets (2 % settling ≤ 1.5 s from the start, overshoot ≤ 10 %,
+//! at every corner of the box and the nominal arm, |τ| within the 2 N·m
+//! limit), and a move the default design is not certified for is refused.
+
+use crate::support::{flexloop, scratch};
+use serde_json::Value;
+
+const RESULT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/dual_workspace_result.json");
+
+fn json_move(args: &[&str]) -> Value {
+    let mut a = vec!["move", RESULT, "--json"];
+    a.extend_from_slice(args);
+    let o = flexloop(&a);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn moves_with_the_motor_encoder_meet_the_targets_at_every_corner() {
+    for to in ["1", "1.5"] {
+        let v = json_move(&["--to", to]);
+        let t = &v["trajectory"];
+        // The duration is the shortest within 80 % of the limit at the
+        // heaviest payload: positive and below a second for these moves.
+        let dur = t["duration_s"].as_f64().unwrap();
+        assert!(dur > 0.1 && dur < 1.0, "{to} rad: T = {dur}");
+        assert_eq!(t["coefficients"].as_array().unwrap().len(), 10);
+        let runs = v["runs"].as_array().unwrap();
+        assert_eq!(runs.len(), 5, "four corners and the nominal arm");
+        for r in runs {
+            let ts = r["settling_time_s"].as_f64().unwrap();
+            let os = r["overshoot_pct"].as_f64().unwrap();
+            let peak = r["peak_torque_nm"].as_f64().unwrap();
+            assert!(
+                ts <= 1.5 && os <= 10.0 && peak <= 2.0,
+                "{to} rad, {}: {ts} s, {os} %, {peak} N·m",
+                r["label"]
+            );
+        }
+        assert_eq!(v["channels"], serde_json::json!(["link", "motor"]));
+    }
+}
+
+#[test]
+fn a_given_duration_is_used_and_bad_requests_are_refused_naming_the_flag() {
+    let v = json_move(&["--to", "0.5", "--from", "0.2", "--duration", "0.9"]);
+    assert_eq!(v["trajectory"]["duration_s"].as_f64(), Some(0.9));
+    assert_eq!(v["trajectory"]["from_rad"].as_f64(), Some(0.2));
+    let dir = scratch("move-refusals");
+    for (args, needle) in [
+        (vec!["--to", "2"], "--to"),
+        (vec!["--to", "1", "--duration", "-1"], "--duration"),
+        (vec!["--to", "1", "--torque-fraction", "1.5"], "--torque-fraction"),
+    ] {
+        let mut a = vec!["move", RESULT];
+        a.extend(args.iter().copied());
+        let o = flexloop(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle) && err.lines().count() == 1, "{args:?}: {err}");
+    }
+    // The default design (link angle only, angle 0) is certified for
+    // M·g·l·cos q ≥ 0.397 N·m/rad: a 1 rad move of its light arm leaves
+    // that, and is refused with the range it reaches.
+    let r = dir.join("default.json");
+    let o = flexloop(&["design", "--out", r.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = flexloop(&["move", r.to_str().unwrap(), "--to", "1"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot hold this move") && err.contains("0.214665"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
