@@ -210,6 +210,12 @@ pub fn run_move(
             return Err(invalid(f, format!("{q} rad is beyond the horizontal (|q| ≤ π/2)")));
         }
     }
+    if req.to_rad == req.from_rad {
+        return Err(invalid(
+            "to_rad",
+            format!("{} rad is where the move starts: nothing to move", req.to_rad),
+        ));
+    }
     let limit = base.torque_limit_nm.ok_or_else(|| {
         invalid("plant.torque_limit_nm", "a move is planned against the torque limit: give it".into())
     })?;
@@ -258,7 +264,6 @@ pub fn run_move(
     let n = 4000;
     let t_out: Vec<f64> = (0..=n).map(|i| span * i as f64 / n as f64).collect();
     let opts = OdeOptions { rtol: 1e-8, atol: 1e-10, max_steps: 2_000_000, ..Default::default() };
-    let d = (req.to_rad - req.from_rad).abs().max(1e-12);
     let runs: Vec<MoveRun> = arms
         .iter()
         .map(|(label, kk, mm)| {
@@ -285,16 +290,13 @@ pub fn run_move(
                 Err(e) => run.note = Some(format!("simulation failed: {e}")),
                 Ok(r) => {
                     let tr = &r.trajectory;
-                    let (q1, tol) = (req.to_rad, 0.02 * d);
-                    let outside = |v: f64| !((v - q1).abs() <= tol);
-                    run.settling_time_s = match tr.link_angle_rad.iter().rposition(|&v| outside(v)) {
-                        None => Some(0.0),
-                        Some(i) if i + 1 < tr.time_s.len() => Some(tr.time_s[i + 1]),
-                        Some(_) => None,
-                    };
-                    let s = (req.to_rad - req.from_rad).signum();
-                    let beyond = tr.link_angle_rad.iter().map(|&v| s * (v - q1)).fold(0.0, f64::max);
-                    run.overshoot_pct = 100.0 * beyond / d;
+                    // As a step of q1 − q0 from q0: the crossing of the 2 %
+                    // band interpolated between samples.
+                    let shifted: Vec<f64> = tr.link_angle_rad.iter().map(|v| v - req.from_rad).collect();
+                    let (settle, overshoot) =
+                        crate::nonlinear::step_metrics(&tr.time_s, &shifted, req.to_rad - req.from_rad, 0.02);
+                    run.settling_time_s = settle;
+                    run.overshoot_pct = overshoot;
                     run.peak_torque_nm = tr.torque_nm.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
                     run.saturated_s = tr
                         .time_s
