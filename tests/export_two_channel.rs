@@ -4,7 +4,9 @@
 //! against independent sources:
 //!
 //! - C: the header compiles with `cc -Wall -Wextra -Werror` (double and
-//!   float); a unit step into each input of `flexloop_ctrl_step(&st, r, qa,
+//!   float); the integral action of C_r and C_link is realized once, on
+//!   r − qa, and a float build holds r = 1 rad on the arm for 2 hours of
+//!   simulated time with bounded states; a unit step into each input of `flexloop_ctrl_step(&st, r, qa,
 //!   qm)` gives +C_r, −C_link, −C_motor equal to python-control's
 //!   `c2d(C, Ts, 'tustin')` step responses
 //!   (tests/reference/two_channel_export.py writes them to
@@ -91,6 +93,113 @@ fn peak(a: &[f64]) -> f64 {
     a.iter().fold(0.0f64, |m, v| m.max(v.abs()))
 }
 
+/// The closed loop of the C driver of [`two_channel_c_export_holds_a_constant_reference_for_hours`]:
+/// the arm (k = 31, M = 0.6, Ja = 0.03, Jm = 0.004, l = 0.135, g = 9.81,
+/// gravity on the link) by fixed-step RK4, one step per sample Ts, the
+/// torque u computed at sample n applied over the next sample (one sample of
+/// delay), r = 1 rad from the zero state; prints the final link angle, the
+/// largest |state| of the controller over the run and over its second half,
+/// and the largest |qa − 1| over the second half.
+const ARM_LOOP_C: &str = r#"#include <stdio.h>
+#include <math.h>
+#include "flexloop_ctrl.h"
+static void f(const double *x, double tau, double *dx) {
+  const double k = 31.0, M = 0.6, Ja = 0.03, Jm = 0.004, l = 0.135, g = 9.81;
+  dx[0] = x[1];
+  dx[1] = (k * (x[2] - x[0]) - M * g * l * sin(x[0])) / Ja;
+  dx[2] = x[3];
+  dx[3] = (tau - k * (x[2] - x[0])) / Jm;
+}
+int main(int argc, char **argv) {
+  long n, steps = 0;
+  int i, j;
+  double x[4] = {0, 0, 0, 0}, tau = 0, u_next = 0, h = FLEXLOOP_CTRL_TS_S;
+  double smax = 0, smax_late = 0, emax_late = 0;
+  flexloop_ctrl_state st;
+  const flexloop_ctrl_real *sv = (const flexloop_ctrl_real *)&st;
+  const int ns = (int)(sizeof st / sizeof *sv);
+  if (argc < 2 || sscanf(argv[1], "%ld", &steps) != 1) return 2;
+  flexloop_ctrl_init(&st);
+  for (n = 0; n < steps; ++n) {
+    double k1[4], k2[4], k3[4], k4[4], y[4];
+    tau = u_next;
+    u_next = (double)flexloop_ctrl_step(&st, (flexloop_ctrl_real)1.0, (flexloop_ctrl_real)x[0],
+                                        (flexloop_ctrl_real)x[2]);
+    for (j = 0; j < ns; ++j) {
+      double v = fabs((double)sv[j]);
+      if (!(v <= smax)) smax = v;
+      if (n >= steps / 2 && !(v <= smax_late)) smax_late = v;
+    }
+    if (n >= steps / 2 && !(fabs(x[0] - 1.0) <= emax_late)) emax_late = fabs(x[0] - 1.0);
+    f(x, tau, k1);
+    for (i = 0; i < 4; ++i) y[i] = x[i] + 0.5 * h * k1[i];
+    f(y, tau, k2);
+    for (i = 0; i < 4; ++i) y[i] = x[i] + 0.5 * h * k2[i];
+    f(y, tau, k3);
+    for (i = 0; i < 4; ++i) y[i] = x[i] + h * k3[i];
+    f(y, tau, k4);
+    for (i = 0; i < 4; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+  }
+  printf("%.17g %.17g %.17g %.17g\n", x[0], smax, smax_late, emax_late);
+  return 0;
+}
+"#;
+
+/// The review's finding: C_r and C_link realized as two cascades each carry
+/// an integrator, which with r = 1 ramp at ≈ Ki·r (states ~1e5 after
+/// hours); in float the increments round away and the link settled at
+/// 0.544 rad. With the integral action shared on the error, a float build
+/// holds the link at 1 rad for 2 hours of simulated time (14.4 M samples at
+/// Ts = 0.5 ms) with every controller state bounded.
+#[test]
+fn two_channel_c_export_holds_a_constant_reference_for_hours() {
+    if !available("cc", &["--version"]) {
+        skip::skip(
+            "two_channel_c_export_holds_a_constant_reference_for_hours",
+            "the long closed-loop run of the two-channel C export",
+            "no C compiler (cc)",
+        );
+        return;
+    }
+    let ts = 5e-4;
+    let steps = (2.0 * 3600.0 / ts) as u64;
+    let dir = test_dir("two-channel-c-hours");
+    let header = dir.join("flexloop_ctrl.h");
+    export_with_ts(&result_path(), "c", ts, &header);
+    let h = std::fs::read_to_string(&header).unwrap();
+    for doc in ["u = K/s·(r − qa) + R_r·r − R_link·qa − C_motor·qm", "flexloop_ctrl_integ_sos", "r - qa)"]
+    {
+        assert!(h.contains(doc), "header lacks {doc:?}:\n{h}");
+    }
+    let main = dir.join("arm_loop.c");
+    std::fs::write(&main, ARM_LOOP_C).unwrap();
+    for real in ["double", "float"] {
+        let exe = dir.join(format!("arm_loop_{real}"));
+        let cc = Command::new("cc")
+            .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"])
+            .arg(format!("-DFLEXLOOP_CTRL_REAL={real}"))
+            .arg(&main)
+            .arg("-o")
+            .arg(&exe)
+            .arg("-lm")
+            .output()
+            .unwrap();
+        assert!(cc.status.success(), "cc ({real}) failed: {}", String::from_utf8_lossy(&cc.stderr));
+        let out = Command::new(&exe).arg(steps.to_string()).output().unwrap();
+        assert!(out.status.success(), "{real}: {}", String::from_utf8_lossy(&out.stderr));
+        let v: Vec<f64> =
+            String::from_utf8_lossy(&out.stdout).split_whitespace().map(|t| t.parse().unwrap()).collect();
+        let (qa, smax, smax_late, emax_late) = (v[0], v[1], v[2], v[3]);
+        println!(
+            "{real}: after {steps} samples ({} s) qa = {qa:.9} rad (|qa − 1| ≤ {emax_late:.2e} over the second hour), largest |controller state| {smax:.4} (second hour {smax_late:.4})",
+            steps as f64 * ts
+        );
+        assert!((qa - 1.0).abs() < 1e-3 && emax_late < 1e-3, "{real}: qa = {qa}, late error {emax_late}");
+        assert!(smax < 100.0, "{real}: a controller state reached {smax}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn two_channel_c_export_matches_python_control_tustin_per_channel() {
     if !available("cc", &["--version"]) {
@@ -141,8 +250,21 @@ fn two_channel_c_export_matches_python_control_tustin_per_channel() {
         let scale = peak(&tustin);
         let vs_python = max_abs_diff(&y, &tustin) / scale;
         let d = ch.discrete.as_ref().unwrap();
-        let own = d.sos.simulate::<f64>(&vec![1.0; n]);
-        let own32: Vec<f64> = d.sos.simulate::<f32>(&vec![1.0; n]).into_iter().map(f64::from).collect();
+        // flexloop's own simulation of the law as the header realizes it
+        // (the integral action shared, on r − qa), the same operations.
+        let mut input = [0.0; 3];
+        input[i] = 1.0;
+        let input = (input[0], input[1], input[2]);
+        let own: Vec<f64> = export::realization::simulate_law::<f64>(&m, input, n)
+            .unwrap()
+            .into_iter()
+            .map(|u| sign * u)
+            .collect();
+        let own32: Vec<f64> = export::realization::simulate_law::<f32>(&m, input, n)
+            .unwrap()
+            .into_iter()
+            .map(|u| sign * f64::from(u))
+            .collect();
         let vs_own = max_abs_diff(&y, &own) / scale;
         let vs_own32 = max_abs_diff(&y32, &own32) / scale;
         let float_vs_double = max_abs_diff(&y32, &y) / scale;

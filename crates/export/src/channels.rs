@@ -241,8 +241,9 @@ pub(crate) fn build(
         let motor_plant = (member.signals() > 1).then(|| member.transfer_function(1).ok()).flatten();
         models.push(ModelExport { label, plant: g, motor_plant, continuous, sampled, sampled_f32, step });
     }
+    let realization = crate::realization::realize(&channels, &paths, sampling)?;
     let link = &channels[1];
-    Ok(ExportModel {
+    let mut model = ExportModel {
         source: source.to_string(),
         structure: result.structure.clone(),
         formula: result.formula.clone(),
@@ -256,7 +257,14 @@ pub(crate) fn build(
         required_gain_margin_db: result.requirements.gain_margin_db,
         required_phase_margin_deg: result.requirements.phase_margin_deg,
         delay_samples,
-    })
+        realization,
+        law_precision: Vec::new(),
+    };
+    if let Some(s) = sampling {
+        model.law_precision =
+            crate::realization::law_precision(&model, crate::precision_check_samples(s.ts_s));
+    }
+    Ok(model)
 }
 
 impl ExportModel {

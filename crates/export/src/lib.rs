@@ -27,6 +27,7 @@
 pub mod channels;
 pub mod consistency;
 pub mod discrete;
+pub mod realization;
 pub mod render;
 #[cfg(test)]
 mod sampled_check;
@@ -194,6 +195,14 @@ pub struct ExportModel {
     /// specification's `delay_samples` (the sampled loops are
     /// `Cd·ZOH(G)·z⁻ᵈ`, the loop the design's acceptance checks).
     pub delay_samples: u32,
+    /// How the control law is implemented ([`realization`]): for a
+    /// controller with several channels, the integral action shared by C_r
+    /// and C_link realized once, on the error, when it can be.
+    pub realization: realization::Realization,
+    /// Float vs double of the implemented law of a controller with several
+    /// channels on unit steps into its inputs ([`realization::law_precision`];
+    /// empty without a sampling or for one channel).
+    pub law_precision: Vec<(&'static str, PrecisionCheck)>,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -321,6 +330,8 @@ impl ExportModel {
             required_gain_margin_db: result.requirements.gain_margin_db,
             required_phase_margin_deg: result.requirements.phase_margin_deg,
             delay_samples,
+            realization: realization::Realization::Channels,
+            law_precision: Vec::new(),
         })
     }
 }
@@ -586,7 +597,7 @@ fn smallest_accurate_channels_ts(
 }
 
 /// Magnitudes (rad/s) of every pole and zero of the controller and the plants.
-fn root_frequencies(
+pub(crate) fn root_frequencies(
     controller: &TransferFunction,
     plants: &[(String, TransferFunction)],
 ) -> Result<Vec<f64>, plant::PlantError> {
@@ -621,7 +632,7 @@ fn check_frequencies(roots: &[f64], ts_s: f64) -> Vec<f64> {
 
 /// Discretize, build the sections and measure how well the printed
 /// coefficients reproduce the controller ([`CoefficientAccuracy`]).
-fn check_coefficients(
+pub(crate) fn check_coefficients(
     controller: &TransferFunction,
     s: Sampling,
     roots: &[f64],

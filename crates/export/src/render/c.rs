@@ -12,7 +12,10 @@
 //! `NAME_step(state, r, qa, qm) -> u = C_r(r) − C_link(qa) − C_motor(qm)`:
 //! each channel its own cascade of sections (`NAME_ref_sos`, `NAME_link_sos`,
 //! `NAME_motor_sos`) with its own delay registers in the state, run by one
-//! `NAME_cascade`.
+//! `NAME_cascade` — except that when C_r and C_link share their integral
+//! action ([`crate::realization`]) it is realized once, on the error:
+//! `u = K/s(r − qa) + R_r(r) − R_link(qa) − C_motor(qm)` (`NAME_integ_sos`
+//! on `r - qa`, `NAME_ref_sos` holding R_r, `NAME_link_sos` R_link).
 
 use super::lit;
 use crate::ExportModel;
@@ -117,6 +120,72 @@ pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
     Ok(s)
 }
 
+/// One cascade of the implemented law: identifier part (`integ`, `ref`,
+/// `link`, `motor`), what it is, its input expression in C, whether it is
+/// added, its sections.
+struct Part<'a> {
+    id: &'static str,
+    what: String,
+    input: &'static str,
+    plus: bool,
+    sos: &'a crate::sos::Sos,
+}
+
+/// The cascades of the implemented law ([`crate::realization`]).
+fn parts(m: &ExportModel) -> Vec<Part<'_>> {
+    use crate::realization::{Realization, SharedIntegral};
+    use crate::ChannelRole;
+    let mut out = Vec::new();
+    let motor = m.channel(ChannelRole::Motor);
+    if let Realization::Shared(SharedIntegral { discrete: Some(sd), .. }) = &m.realization {
+        let (r, l) = (m.channel(ChannelRole::Reference), m.channel(ChannelRole::Link));
+        let (ri, li) = (r.map_or("r", |c| c.input), l.map_or("qa", |c| c.input));
+        let e = if li == "y" { "r - y" } else { "r - qa" };
+        out.push(Part {
+            id: "integ",
+            what: format!("K/s, the shared integral action, on e = {e}"),
+            input: e,
+            plus: true,
+            sos: &sd.integrator,
+        });
+        out.push(Part {
+            id: "ref",
+            what: format!("R_r = C_r - K/s on {ri}"),
+            input: ri,
+            plus: true,
+            sos: &sd.reference_rest,
+        });
+        out.push(Part {
+            id: "link",
+            what: format!("R_link = C_link - K/s on {li}"),
+            input: li,
+            plus: false,
+            sos: &sd.link_rest,
+        });
+        if let Some(c) = motor.and_then(|c| c.discrete.as_ref().map(|d| (c, d))) {
+            out.push(Part {
+                id: "motor",
+                what: format!("C_motor (motor) on {}", c.0.input),
+                input: c.0.input,
+                plus: false,
+                sos: &c.1.sos,
+            });
+        }
+        return out;
+    }
+    for c in &m.channels {
+        let Some(cd) = &c.discrete else { continue };
+        out.push(Part {
+            id: ident(c.role),
+            what: format!("{} ({}) on {}", c.role.symbol(), c.role.key(), c.input),
+            input: c.input,
+            plus: c.role.sign() > 0.0,
+            sos: &cd.sos,
+        });
+    }
+    out
+}
+
 /// The identifier part of a channel: `ref`, `link`, `motor`.
 fn ident(role: crate::ChannelRole) -> &'static str {
     match role {
@@ -126,9 +195,59 @@ fn ident(role: crate::ChannelRole) -> &'static str {
     }
 }
 
+/// The comment lines on how the law is realized (several channels).
+fn realization_lines(s: &mut String, m: &ExportModel) {
+    use crate::realization::Realization;
+    match &m.realization {
+        Realization::Shared(sh) => {
+            let tf =
+                |t: &Option<plant::TransferFunction>| t.as_ref().map_or("0".to_string(), |t| t.to_string());
+            let _ = writeln!(
+                s,
+                " * Realized with the integral action of C_r and C_link shared, once, on the error"
+            );
+            let _ = writeln!(
+                s,
+                " * (C_r = K/s + R_r, C_link = K/s + R_link; one integrator whose state stays bounded"
+            );
+            let _ = writeln!(s, " * with a constant reference, exact in float too):");
+            let _ = writeln!(s, " *   {}", law_text(m));
+            let _ = writeln!(s, " *   K = {} (the residue of both channels' pole at s = 0)", lit(sh.gain));
+            let _ = writeln!(s, " *   R_r(s) = {}", tf(&sh.reference_rest));
+            let _ = writeln!(s, " *   R_link(s) = {}", tf(&sh.link_rest));
+        }
+        Realization::Separate(why) => {
+            let _ = writeln!(
+                s,
+                " * WARNING: C_r and C_link are realized as separate cascades, each with its own"
+            );
+            let _ = writeln!(s, " * integral action ({why}). With a constant reference r the");
+            let _ = writeln!(
+                s,
+                " * separate integrator states grow without bound (≈ K·r per second); only their"
+            );
+            let _ =
+                writeln!(s, " * difference stays bounded, and in float the increments round away after long");
+            let _ = writeln!(s, " * operation. Reset the state or use double for long runs.");
+        }
+        Realization::Channels => {}
+    }
+}
+
+/// The realized law `u = K/s·(r − qa) + R_r·r − R_link·qa − C_motor·qm`
+/// (shared integral action), else the channels' law.
+fn law_text(m: &ExportModel) -> String {
+    match &m.realization {
+        crate::realization::Realization::Shared(_) => super::realized_law(m),
+        _ => m.control_law().replace("(s)", ""),
+    }
+}
+
 /// The header of a controller with several channels (module doc).
 fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> String {
     let up = name.to_ascii_uppercase();
+    let parts = parts(m);
+    let shared = matches!(m.realization, crate::realization::Realization::Shared(_));
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -148,40 +267,57 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
     for (pname, v, unit) in &m.parameters {
         let _ = writeln!(s, " *   {}", format!("{pname} = {} {unit}", lit(*v)).trim_end());
     }
+    realization_lines(&mut s, m);
     let _ = writeln!(s, " * Inputs of {name}_step, each sampled every Ts:");
     for c in &m.channels {
         let _ = writeln!(s, " *   {:<3} {}", c.input, c.input_doc);
     }
     let _ = writeln!(s, " * Output: u, the control input (the motor torque of the arm, N·m).");
+    let what = if shared { "Each part" } else { "Each channel" };
     let _ = writeln!(
         s,
-        " * Each channel discretized by {} at Ts = {} s ({} Hz); limit π/ω_max = {} s over every",
+        " * {what} discretized by {} at Ts = {} s ({} Hz); limit π/ω_max = {} s over every",
         d.sampling.method,
         lit(d.sampling.ts_s),
         1.0 / d.sampling.ts_s,
         d.ts_max_s
     );
-    let _ = writeln!(s, " * channel and plant path. Each channel is its own cascade of sections");
+    let _ = writeln!(s, " * channel and plant path. {what} is its own cascade of sections");
     let _ =
         writeln!(s, " * (b0 + b1 z^-1 + b2 z^-2)/(1 + a1 z^-1 + a2 z^-2), executed in order, poles farthest");
     let _ = writeln!(s, " * from the unit circle first; an integrator (pole z = 1) is its own section with");
     let _ = writeln!(s, " * a1 = -1 exactly, so it is exact in float too.");
     let _ = writeln!(s, " *");
-    let _ = writeln!(
-        s,
-        " * Single precision: a unit step through each channel's sections in float and in double"
-    );
-    let _ = writeln!(s, " * (same operations) differs by at most:");
-    for c in &m.channels {
-        let Some(cd) = &c.discrete else { continue };
+    if m.law_precision.is_empty() {
         let _ = writeln!(
             s,
-            " *   {:<8} {:.3e} over {} samples ({:.3e} of the peak output)",
-            c.role.symbol(),
-            cd.precision.max_abs_diff,
-            cd.precision.samples,
-            cd.precision.max_rel_diff
+            " * Single precision: a unit step through each channel's sections in float and in double"
         );
+        let _ = writeln!(s, " * (same operations) differs by at most:");
+        for c in &m.channels {
+            let Some(cd) = &c.discrete else { continue };
+            let _ = writeln!(
+                s,
+                " *   {:<8} {:.3e} over {} samples ({:.3e} of the peak output)",
+                c.role.symbol(),
+                cd.precision.max_abs_diff,
+                cd.precision.samples,
+                cd.precision.max_rel_diff
+            );
+        }
+    } else {
+        let _ = writeln!(
+            s,
+            " * Single precision: {name}_step in float and in double (same operations) differs in u by"
+        );
+        let _ = writeln!(s, " * at most, from the zero state:");
+        for (what, p) in &m.law_precision {
+            let _ = writeln!(
+                s,
+                " *   {:<10} {:.3e} over {} samples ({:.3e} of the peak output)",
+                what, p.max_abs_diff, p.samples, p.max_rel_diff
+            );
+        }
     }
     let _ = writeln!(s, " *");
     let _ = writeln!(
@@ -204,45 +340,45 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
     let _ = writeln!(s, "#ifndef {up}_REAL\n#define {up}_REAL double\n#endif");
     let _ = writeln!(s, "typedef {up}_REAL {name}_real;\n");
     let _ = writeln!(s, "/* Sample time, s. */\n#define {up}_TS_S {}", lit(d.sampling.ts_s));
-    let _ = writeln!(s, "/* Sections per channel. */");
-    for c in &m.channels {
-        let n = c.discrete.as_ref().map_or(0, |cd| cd.sos.sections.len());
-        let _ = writeln!(s, "#define {up}_{}_NUM_SECTIONS {n}", ident(c.role).to_ascii_uppercase());
+    let _ = writeln!(s, "/* Sections per {}. */", if shared { "part" } else { "channel" });
+    for p in &parts {
+        let _ =
+            writeln!(s, "#define {up}_{}_NUM_SECTIONS {}", p.id.to_ascii_uppercase(), p.sos.sections.len());
     }
-    let _ = writeln!(s, "\n/* Delay registers of each channel's sections (transposed direct form II). */");
+    let _ = writeln!(
+        s,
+        "\n/* Delay registers of each {}'s sections (transposed direct form II). */",
+        if shared { "part" } else { "channel" }
+    );
     let _ = writeln!(s, "typedef struct {{");
-    for c in &m.channels {
-        let id = ident(c.role);
-        let _ = writeln!(s, "  {name}_real {id}[{up}_{}_NUM_SECTIONS][2];", id.to_ascii_uppercase());
+    for p in &parts {
+        let _ = writeln!(s, "  {name}_real {}[{up}_{}_NUM_SECTIONS][2];", p.id, p.id.to_ascii_uppercase());
     }
     let _ = writeln!(s, "}} {name}_state;\n");
-    for c in &m.channels {
-        let Some(cd) = &c.discrete else { continue };
-        let id = ident(c.role);
-        let n = cd.sos.sections.len();
+    for p in &parts {
+        let n = p.sos.sections.len();
+        let _ = writeln!(s, "/* {}, per section: b0, b1, b2, a1, a2 (a0 = 1). */", p.what);
         let _ = writeln!(
             s,
-            "/* {} ({} on {}), per section: b0, b1, b2, a1, a2 (a0 = 1). */",
-            c.role.symbol(),
-            c.role.key(),
-            c.input
+            "static const {name}_real {name}_{}_sos[{up}_{}_NUM_SECTIONS][5] = {{",
+            p.id,
+            p.id.to_ascii_uppercase()
         );
-        let _ = writeln!(
-            s,
-            "static const {name}_real {name}_{id}_sos[{up}_{}_NUM_SECTIONS][5] = {{",
-            id.to_ascii_uppercase()
-        );
-        for (i, sec) in cd.sos.sections.iter().enumerate() {
+        for (i, sec) in p.sos.sections.iter().enumerate() {
             let v = [sec.b[0], sec.b[1], sec.b[2], sec.a[1], sec.a[2]];
             let body = v.iter().map(|&v| format!("({name}_real){}", lit(v))).collect::<Vec<_>>().join(", ");
             let _ = writeln!(s, "  {{{body}}}{}", if i + 1 < n { "," } else { "" });
         }
         let _ = writeln!(s, "}};\n");
     }
-    let _ = writeln!(s, "/* Zero state (every channel's output 0 for zero input). */");
+    let _ = writeln!(
+        s,
+        "/* Zero state (every {}'s output 0 for zero input). */",
+        if shared { "part" } else { "channel" }
+    );
     let _ = writeln!(s, "static inline void {name}_reset({name}_state *st) {{\n  int i;");
-    for c in &m.channels {
-        let id = ident(c.role);
+    for p in &parts {
+        let id = p.id;
         let _ = writeln!(
             s,
             "  for (i = 0; i < {up}_{}_NUM_SECTIONS; ++i) {{\n    st->{id}[i][0] = 0;\n    st->{id}[i][1] = 0;\n  }}",
@@ -253,27 +389,26 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
     let _ = writeln!(s, "/* Initialize before the first step. */\nstatic inline void {name}_init({name}_state *st) {{\n  {name}_reset(st);\n}}\n");
     let _ = writeln!(
         s,
-        "/* One sample of one channel: its n sections c with delay registers r, input x. */\nstatic inline {name}_real {name}_cascade({name}_real (*r)[2], const {name}_real (*c)[5], int n, {name}_real x) {{\n  int i;\n  for (i = 0; i < n; ++i) {{\n    {name}_real y = c[i][0] * x + r[i][0];\n    r[i][0] = c[i][1] * x - c[i][3] * y + r[i][1];\n    r[i][1] = c[i][2] * x - c[i][4] * y;\n    x = y;\n  }}\n  return x;\n}}\n"
+        "/* One sample of one cascade: its n sections c with delay registers r, input x. */\nstatic inline {name}_real {name}_cascade({name}_real (*r)[2], const {name}_real (*c)[5], int n, {name}_real x) {{\n  int i;\n  for (i = 0; i < n; ++i) {{\n    {name}_real y = c[i][0] * x + r[i][0];\n    r[i][0] = c[i][1] * x - c[i][3] * y + r[i][1];\n    r[i][1] = c[i][2] * x - c[i][4] * y;\n    x = y;\n  }}\n  return x;\n}}\n"
     );
     let params: Vec<String> = m.channels.iter().map(|c| format!("{name}_real {}", c.input)).collect();
     let _ = writeln!(
         s,
         "/* One sample: the control input {}. */\nstatic inline {name}_real {name}_step({name}_state *st, {}) {{",
-        m.control_law().replace("(s)", ""),
+        law_text(m),
         params.join(", ")
     );
-    let terms: Vec<String> = m
-        .channels
+    let terms: Vec<String> = parts
         .iter()
         .enumerate()
-        .map(|(i, c)| {
-            let id = ident(c.role);
+        .map(|(i, p)| {
+            let id = p.id;
             let call = format!(
                 "{name}_cascade(st->{id}, {name}_{id}_sos, {up}_{}_NUM_SECTIONS, {})",
                 id.to_ascii_uppercase(),
-                c.input
+                p.input
             );
-            match (i, c.role.sign() > 0.0) {
+            match (i, p.plus) {
                 (0, true) => format!("  u = {call};"),
                 (0, false) => format!("  u = -{call};"),
                 (_, true) => format!("  u += {call};"),

@@ -61,6 +61,44 @@ fn discrete_json(d: &crate::DiscreteExport) -> Value {
     })
 }
 
+/// How the law is implemented ([`crate::realization`]): `shared_integral`
+/// with `law`, `K`, `R_r`, `R_link` (and with a sampling their sections and
+/// the integrator's, on `r − qa`), or `separate` with a warning.
+fn realization_json(m: &ExportModel) -> Value {
+    use crate::realization::Realization;
+    let sos =
+        |s: &crate::sos::Sos| s.sections.iter().map(|s| json!({ "b": s.b, "a": s.a })).collect::<Vec<_>>();
+    let tf = |t: &Option<plant::TransferFunction>| match t {
+        Some(t) => json!({ "num": t.num().coeffs(), "den": t.den().coeffs() }),
+        None => json!({ "num": [0.0], "den": [1.0] }),
+    };
+    match &m.realization {
+        Realization::Channels => json!({ "kind": "channels" }),
+        Realization::Separate(why) => json!({
+            "kind": "separate",
+            "warning": format!("C_r and C_link each carry their own integral action ({why}); with a constant reference both integrator states grow without bound"),
+        }),
+        Realization::Shared(sh) => {
+            let mut v = json!({
+                "kind": "shared_integral",
+                "law": super::realized_law(m),
+                "K": sh.gain,
+                "R_r": tf(&sh.reference_rest),
+                "R_link": tf(&sh.link_rest),
+            });
+            if let Some(d) = &sh.discrete {
+                v["sos"] = json!({
+                    "integrator": sos(&d.integrator),
+                    "R_r": sos(&d.reference_rest),
+                    "R_link": sos(&d.link_rest),
+                });
+                v["rest_max_rel_error"] = json!(d.rest_max_rel_error);
+            }
+            v
+        }
+    }
+}
+
 /// Render the model as pretty-printed JSON (with a final newline). A
 /// controller with several channels also has `controller.law` (the control
 /// law), `controller.inputs` (each input's meaning), `controller.link`,
@@ -112,6 +150,15 @@ pub fn render(m: &ExportModel) -> String {
                 }
             }
             d["channels"] = Value::Object(ch);
+        }
+        controller["realization"] = realization_json(m);
+        if let Some(d) = discrete.as_mut() {
+            d["law_precision_check"] = m
+                .law_precision
+                .iter()
+                .map(|(what, p)| json!({ "input": what, "check": p }))
+                .collect::<Vec<_>>()
+                .into();
         }
     }
     let v = json!({

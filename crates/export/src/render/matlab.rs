@@ -29,7 +29,11 @@
 //! `Σ Cd_i * c2d(G_i, Ts, 'zoh') * z^-delay_samples`), prints its margins on
 //! the same lines, and the step metrics of the reference path through C_r,
 //! `y/r = C_r*G_link/(1 + L)`, formed with `conv` over the characteristic
-//! polynomial `Dg*Πⱼ Dcⱼ + Σᵢ Ncᵢ*Nᵢ*Πⱼ≠ᵢ Dcⱼ`.
+//! polynomial `Dg*Πⱼ Dcⱼ + Σᵢ Ncᵢ*Nᵢ*Πⱼ≠ᵢ Dcⱼ`. Those channels are for
+//! analysis; when C_r and C_link share their integral action the script
+//! also defines `K_i`, `R_r`, `R_link` (discretized `Id`, `Rd_r`,
+//! `Rd_link`) and says to implement `u = K/s·(r − qa) + R_r·r − R_link·qa −
+//! C_motor·qm` ([`crate::realization`]).
 
 use super::{lit, lits};
 use crate::ExportModel;
@@ -285,6 +289,7 @@ fn render_channels(m: &ExportModel) -> String {
             names.iter().map(|n| n.replacen("C_", "Cd_", 1)).collect::<Vec<_>>().join(", ")
         );
     }
+    realization_block(&mut s, m);
     let _ = writeln!(s, "tfinal = {};", lit(super::step_horizon_s(m)));
     let reference = m.channel(crate::ChannelRole::Reference).expect("a reference channel");
     let _ = writeln!(s, "[ncr, dcr] = tfdata({}, 'v');", reference.role.symbol());
@@ -337,6 +342,81 @@ fn render_channels(m: &ExportModel) -> String {
     }
     s.push_str("end\n");
     s
+}
+
+/// How to implement the law ([`crate::realization`]): with the integral
+/// action shared, `K_i`, `R_r`, `R_link` (and discretized `Id`, `Rd_r`,
+/// `Rd_link`), checked against the channels on a frequency grid; else a
+/// warning that separate integrators grow with a constant reference.
+fn realization_block(s: &mut String, m: &ExportModel) {
+    use crate::realization::Realization;
+    match &m.realization {
+        Realization::Channels => {}
+        Realization::Separate(why) => {
+            let _ = writeln!(s, "% WARNING: C_r and C_link each carry their own integral action ({why}).");
+            let _ = writeln!(
+                s,
+                "% Implemented as separate filters, both integrator states grow without bound with a"
+            );
+            let _ = writeln!(
+                s,
+                "% constant reference (only their difference stays bounded); in single precision the"
+            );
+            let _ = writeln!(
+                s,
+                "% increments then round away. Reset the state or use double precision for long runs."
+            );
+        }
+        Realization::Shared(sh) => {
+            let tf = |t: &Option<plant::TransferFunction>| match t {
+                Some(t) => {
+                    format!("tf([{}], [{}])", lits(t.num().coeffs(), ", "), lits(t.den().coeffs(), ", "))
+                }
+                None => "tf(0, 1)".into(),
+            };
+            let _ = writeln!(
+                s,
+                "% Implementation: C_r and C_link share their integral action K/s (C_r = K/s + R_r,"
+            );
+            let _ =
+                writeln!(s, "% C_link = K/s + R_link). Implement the law with ONE integrator, on the error:");
+            let _ = writeln!(s, "%   {}", super::realized_law(m));
+            let _ = writeln!(
+                s,
+                "% not C_r and C_link (Cd_r, Cd_link) as separate filters: each would carry its own"
+            );
+            let _ = writeln!(
+                s,
+                "% integrator, and with a constant reference both states grow without bound (only their"
+            );
+            let _ =
+                writeln!(s, "% difference stays bounded; in single precision the increments round away).");
+            let _ = writeln!(s, "K_i = {};  % residue of the pole at s = 0 of C_r and C_link", lit(sh.gain));
+            let _ = writeln!(s, "R_r = {};  % C_r - K_i/s, on r", tf(&sh.reference_rest));
+            let _ = writeln!(s, "R_link = {};  % C_link - K_i/s, on the measured angle", tf(&sh.link_rest));
+            if let (Some(sd), Some(d)) = (&sh.discrete, &m.discrete) {
+                let _ = writeln!(s, "% Discretized by {} like the channels (Id on e = r - qa, its pole z = 1 exactly; Tustin: y_k = y_(k-1) + K_i*Ts/2*(e_k + e_(k-1))):", d.sampling.method);
+                for (v, sos) in
+                    [("Id", &sd.integrator), ("Rd_r", &sd.reference_rest), ("Rd_link", &sd.link_rest)]
+                {
+                    let (num, den) = super::sos_polys(sos);
+                    let _ = writeln!(s, "{v} = tf([{}], [{}], Ts);", lits(&num, ", "), lits(&den, ", "));
+                }
+            }
+            s.push_str(
+                r#"% Check: K_i/s + R equals the channel.
+w_chk = logspace(-3, 5, 400);
+chk = {C_r, R_r; C_link, R_link};
+for q = 1:2
+  [n1, d1] = tfdata(chk{q, 1}, 'v'); [n2, d2] = tfdata(chk{q, 2}, 'v');
+  a = polyval(n1, 1j * w_chk) ./ polyval(d1, 1j * w_chk);
+  b = K_i ./ (1j * w_chk) + polyval(n2, 1j * w_chk) ./ polyval(d2, 1j * w_chk);
+  if max(abs(a - b) ./ abs(a)) >= 1e-8, error('K_i/s + R differs from the channel'); end
+end
+"#,
+            );
+        }
+    }
 }
 
 /// flexloop's own values per model, as comments.

@@ -101,3 +101,39 @@ pub fn spec_verdict(m: &plant::Margins, gm_db: f64, pm_deg: f64) -> String {
         format!("FAILS the specification: {}", f.join("; "))
     }
 }
+
+/// The law as implemented with the integral action shared
+/// ([`crate::realization`]): `u = K/s·(r − qa) + R_r·r − R_link·qa − C_motor·qm`.
+pub(crate) fn realized_law(m: &crate::ExportModel) -> String {
+    let y = m.channel(crate::ChannelRole::Link).map_or("qa", |c| c.input);
+    let mut t = format!("u = K/s·(r − {y}) + R_r·r − R_link·{y}");
+    if m.channel(crate::ChannelRole::Motor).is_some() {
+        t.push_str(" − C_motor·qm");
+    }
+    t
+}
+
+/// A cascade of sections as one `(num, den)` in descending powers of z
+/// (both of the same degree, `den` monic).
+pub(crate) fn sos_polys(sos: &crate::sos::Sos) -> (Vec<f64>, Vec<f64>) {
+    let mut num = plant::Poly::constant(1.0);
+    let mut den = plant::Poly::constant(1.0);
+    for sec in &sos.sections {
+        num = num.mul(&plant::Poly::from_slice(&sec.b));
+        den = den.mul(&plant::Poly::from_slice(&sec.a));
+    }
+    let n = sos.sections.len() * 2 + 1;
+    let pad = |p: &plant::Poly| {
+        let c = p.coeffs();
+        let mut v = vec![0.0; n.saturating_sub(c.len())];
+        v.extend_from_slice(c);
+        v
+    };
+    let (mut num, mut den) = (pad(&num), pad(&den));
+    // Common factors z (a section's a2 = b2 = 0) cancel.
+    while num.len() > 1 && num.last() == Some(&0.0) && den.last() == Some(&0.0) {
+        num.pop();
+        den.pop();
+    }
+    (num, den)
+}

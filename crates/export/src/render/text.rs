@@ -265,6 +265,7 @@ fn render_channels(m: &ExportModel, mut s: String) -> String {
             writeln!(s, "\n{} (on {}), descending powers of s:", capitalized(&c.role.describe()), c.input);
         tf_lines(&mut s, &c.tf, &c.zpk, c.role.symbol());
     }
+    realization_lines(&mut s, m);
     let _ = writeln!(s, "\nModels (margins of the loop broken at the plant input, L = {}):", loop_formula(m));
     for x in &m.models {
         let _ = writeln!(s, "  {}: G_link(s) = {}", x.label, x.plant);
@@ -292,6 +293,39 @@ fn render_channels(m: &ExportModel, mut s: String) -> String {
         s.push_str(&sampled_table(m));
     }
     s
+}
+
+/// How the law is implemented ([`crate::realization`]).
+fn realization_lines(s: &mut String, m: &ExportModel) {
+    use crate::realization::Realization;
+    match &m.realization {
+        Realization::Channels => {}
+        Realization::Separate(why) => {
+            let _ = writeln!(s, "\nWarning: C_r and C_link each carry their own integral action ({why});");
+            let _ =
+                writeln!(s, "  realized separately, both integrator states grow with a constant reference.");
+        }
+        Realization::Shared(sh) => {
+            let tf =
+                |t: &Option<plant::TransferFunction>| t.as_ref().map_or("0".to_string(), |t| t.to_string());
+            let _ = writeln!(
+                s,
+                "\nImplementation, the integral action shared on the error: {}",
+                super::realized_law(m)
+            );
+            let _ =
+                writeln!(s, "  K = {} (residue of the pole at s = 0 of C_r and C_link)", super::lit(sh.gain));
+            let _ = writeln!(s, "  R_r(s) = C_r(s) − K/s = {}", tf(&sh.reference_rest));
+            let _ = writeln!(s, "  R_link(s) = C_link(s) − K/s = {}", tf(&sh.link_rest));
+            for (what, p) in &m.law_precision {
+                let _ = writeln!(
+                    s,
+                    "  float vs double, {what}: {:.3e} over {} samples ({:.3e} of the peak)",
+                    p.max_abs_diff, p.samples, p.max_rel_diff
+                );
+            }
+        }
+    }
 }
 
 /// "C_link·G_link + C_motor·G_motor" (the feedback channels of `m`).
