@@ -90,7 +90,7 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
         }
         tab.print();
         let worst = |f: &dyn Fn(&moves::MoveRun) -> Option<f64>| {
-            report.runs.iter().map(|r| f(r)).try_fold(0.0_f64, |a, v| v.map(|v| a.max(v)))
+            report.runs.iter().map(f).try_fold(0.0_f64, |a, v| v.map(|v| a.max(v)))
         };
         crate::textln!(
             "worst: settling {} s, overshoot {} %, peak |τ| {} N·m",
