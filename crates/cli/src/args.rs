@@ -93,8 +93,9 @@ flat feedforward of the nominal arm gives the motor reference and the torque
 (qm_ref = qa_ref + (Ja·q̈a_ref + M·g·l·sin qa_ref)/k, u_ff = Jm·q̈m_ref −
 k·(qa_ref − qm_ref)); the law is u = u_ff + C_link·(qa_ref − qa)
 [+ C_motor·(qm_ref − qm)], saturated, with back-calculation anti-windup on the
-integral action (tracking time the channel's integral time). T is --duration or the shortest
-that keeps |u_ff| within --torque-fraction of the limit at the heaviest payload.
+integral action (tracking time the channel's integral time). T is --duration or
+the shortest that keeps |u_ff| within --torque-fraction of the limit at the
+heaviest payload.
 
 Per arm: the 2 % settling time from the start of the move, overshoot (% of the
 move), peak |τ| and time in saturation. A move along which M·g·l·cos q leaves

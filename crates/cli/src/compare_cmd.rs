@@ -90,9 +90,30 @@ fn print_robustness(r: &report::compare::Robustness) {
         );
         crate::render::nonlinear_runs(n, "    ");
     }
+    for m in r.moves.iter().flatten() {
+        let worst = m.report.as_ref().map(|rep| {
+            let w = |f: &dyn Fn(&design::moves::MoveRun) -> f64| rep.runs.iter().map(f).fold(0.0, f64::max);
+            format!(
+                "in {} s: worst settling {} s, overshoot {} %, peak |τ| {} N·m",
+                report::table::fmt_sig(rep.trajectory.duration_s, 4),
+                report::table::fmt_sig(w(&|r| r.settling_time_s.unwrap_or(f64::INFINITY)), 4),
+                report::table::fmt_sig(w(&|r| r.overshoot_pct), 4),
+                report::table::fmt_sig(w(&|r| r.peak_torque_nm), 4)
+            )
+        });
+        crate::textln!(
+            "  planned move 0 → {} rad {} — {}",
+            report::table::fmt_sig(m.to_rad, 4),
+            worst.or(m.refused.clone()).unwrap_or_default(),
+            if m.pass { "PASS" } else { "FAIL" }
+        );
+    }
     let mut failing: Vec<&str> = r.box_check.failing().map(|w| w.requirement.as_str()).collect();
     if r.nonlinear.as_ref().is_some_and(|n| !n.pass) {
         failing.push("nonlinear arm");
+    }
+    if r.moves.as_ref().is_some_and(|m| m.iter().any(|m| !m.pass)) {
+        failing.push("planned moves");
     }
     if r.pass {
         crate::outln!("meets the specification over the box: yes");

@@ -356,6 +356,9 @@ fn failing_requirements(r: &DesignResult) -> Vec<String> {
     if r.nonlinear.as_ref().is_some_and(|n| !n.pass) {
         add("nonlinear");
     }
+    if r.moves.as_ref().is_some_and(|m| m.iter().any(|m| !m.pass)) {
+        add("move");
+    }
     names
 }
 
@@ -447,6 +450,29 @@ fn print_certification(r: &DesignResult, verbose: bool) {
             n.acceptance.max_overshoot_pct
         );
         crate::render::nonlinear_runs(n, "    ");
+    }
+    for m in r.moves.iter().flatten() {
+        match (&m.report, &m.refused) {
+            (Some(rep), _) => {
+                let worst = |f: &dyn Fn(&design::moves::MoveRun) -> Option<f64>| {
+                    rep.runs.iter().map(f).try_fold(0.0_f64, |a, v| v.map(|v| a.max(v)))
+                };
+                crate::textln!(
+                    "  planned move 0 → {} rad in {} s (flat feedforward): worst settling {} s, overshoot {} %, peak |τ| {} N·m over {} arms — {}",
+                    num(Some(m.to_rad)),
+                    num(Some(rep.trajectory.duration_s)),
+                    worst(&|r| r.settling_time_s).map_or("never".into(), |v| num(Some(v))),
+                    num(worst(&|r| Some(r.overshoot_pct))),
+                    num(worst(&|r| Some(r.peak_torque_nm))),
+                    rep.runs.len(),
+                    if m.pass { "PASS" } else { "FAIL" }
+                );
+            }
+            (None, Some(why)) => {
+                crate::textln!("  planned move 0 → {} rad: refused — {why}", num(Some(m.to_rad)))
+            }
+            (None, None) => {}
+        }
     }
     if verbose {
         crate::outln!();

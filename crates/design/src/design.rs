@@ -362,6 +362,7 @@ struct FinalCheck {
     box_check: Option<BoxCheck>,
     box_proof: Option<crate::box_certify::BoxCertificate>,
     nonlinear: Option<NonlinearCheck>,
+    moves: Option<Vec<crate::moves::MoveCheck>>,
 }
 
 impl FinalCheck {
@@ -370,8 +371,8 @@ impl FinalCheck {
         bx: Option<UncertaintyBox>,
         rounds: Vec<RoundSummary>,
     ) -> (Certification, Verdicts) {
-        let FinalCheck { cert, box_check, box_proof, nonlinear } = self;
-        (cert, Verdicts { bx, box_check, box_proof, nonlinear, rounds })
+        let FinalCheck { cert, box_check, box_proof, nonlinear, moves } = self;
+        (cert, Verdicts { bx, box_check, box_proof, nonlinear, moves, rounds })
     }
 }
 
@@ -407,7 +408,15 @@ fn final_certification(
         Some(b) => box_proof(c, b, req)?,
         None => None,
     };
-    Ok(FinalCheck { cert, box_check, box_proof, nonlinear })
+    // The listed moves (on the arm, from 0): planned and simulated at the
+    // box's corners and the nominal arm.
+    let moves = match (&req.moves, &file.plant) {
+        (Some(acc), PlantSpec::FlexibleJoint(fj)) if !acc.to_rad.is_empty() => {
+            Some(crate::moves::check_moves(c, fj, bx.as_ref(), acc))
+        }
+        _ => None,
+    };
+    Ok(FinalCheck { cert, box_check, box_proof, nonlinear, moves })
 }
 
 /// The model set and the structure of `file`, after every check of its
@@ -584,6 +593,7 @@ struct Verdicts {
     box_check: Option<BoxCheck>,
     box_proof: Option<crate::box_certify::BoxCertificate>,
     nonlinear: Option<NonlinearCheck>,
+    moves: Option<Vec<crate::moves::MoveCheck>>,
     rounds: Vec<RoundSummary>,
 }
 
@@ -651,8 +661,27 @@ fn build_result(
             ));
         }
     }
+    for m in v.moves.iter().flatten().filter(|m| !m.pass) {
+        let why = match (&m.refused, &m.report) {
+            (Some(r), _) => format!("refused: {r}"),
+            (None, Some(rep)) => rep
+                .runs
+                .iter()
+                .filter(|r| !r.pass)
+                .map(|r| format!("{}: {}", r.label, r.note.clone().unwrap_or_default()))
+                .collect::<Vec<_>>()
+                .join("; "),
+            (None, None) => String::new(),
+        };
+        failing.push(format!("planned move 0 → {} rad: {why}", plant::fmt_g(m.to_rad)));
+    }
     let certified = failing.is_empty();
-    let nl = if v.nonlinear.is_some() { "; nonlinear arm simulated" } else { "" };
+    let nl = match (v.nonlinear.is_some(), v.moves.is_some()) {
+        (true, true) => "; nonlinear arm simulated, planned moves too",
+        (true, false) => "; nonlinear arm simulated",
+        (false, true) => "; planned moves simulated on the nonlinear arm",
+        (false, false) => "",
+    };
     let method = match (&v.box_check, &v.box_proof) {
         (Some(b), Some(p)) => {
             let proved = p.requirements.iter().all(|r| r.verdict == crate::box_certify::Verdict::Proved);
@@ -726,6 +755,7 @@ fn build_result(
         box_check: v.box_check,
         box_proof: v.box_proof,
         nonlinear: v.nonlinear,
+        moves: v.moves,
         rounds: v.rounds,
         certification_method: method,
         certified,

@@ -25,8 +25,9 @@
 
 use crate::controller::Controller;
 use crate::model_set::UncertaintyBox;
+pub use crate::spec::MoveAcceptance;
 use plant::{FlexibleJoint, MoveLaw, OdeOptions, PlantError, RestToRest};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// Default fraction of the torque limit the feedforward may use.
 pub const DEFAULT_TORQUE_FRACTION: f64 = 0.8;
@@ -44,19 +45,43 @@ pub struct MoveRequest {
     pub torque_fraction: f64,
 }
 
-/// Bounds on planned moves (`[requirements.move]`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct MoveAcceptance {
-    /// Maximum 2 % settling time from the start of the move, s.
+/// One listed move as a design's certification checked it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MoveCheck {
+    /// The move's end angle (from 0), rad.
+    pub to_rad: f64,
+    /// Its plan and runs (None when refused).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_settling_time_s: Option<f64>,
-    /// Maximum overshoot, % of the move.
+    pub report: Option<MoveReport>,
+    /// Why it was refused (outside what the design is certified for).
     #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_overshoot_pct: Option<f64>,
-    /// Maximum applied |τ|, N·m.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub max_torque_nm: Option<f64>,
+    pub refused: Option<String>,
+    /// Planned, and every run within the bounds.
+    pub pass: bool,
+}
+
+/// The listed moves of `acc` for the controller `k` on the arm `base` over `bx`.
+pub fn check_moves(
+    k: &Controller,
+    base: &FlexibleJoint,
+    bx: Option<&UncertaintyBox>,
+    acc: &MoveAcceptance,
+) -> Vec<MoveCheck> {
+    acc.to_rad
+        .iter()
+        .map(|&q| {
+            let req = MoveRequest {
+                from_rad: 0.0,
+                to_rad: q,
+                duration_s: None,
+                torque_fraction: DEFAULT_TORQUE_FRACTION,
+            };
+            match run_move(k, base, bx, None, &req, acc) {
+                Ok(r) => MoveCheck { to_rad: q, pass: r.pass, report: Some(r), refused: None },
+                Err(e) => MoveCheck { to_rad: q, report: None, refused: Some(e.to_string()), pass: false },
+            }
+        })
+        .collect()
 }
 
 /// The feedforward's model, as the move's JSON gives it.

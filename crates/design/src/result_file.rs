@@ -182,6 +182,7 @@ impl ModelEntry {
                  S::Evaluated<Option<crate::box_search::BoxCheck>>: Serialize, \
                  S::Evaluated<Option<crate::box_certify::BoxCertificate>>: Serialize, \
                  S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>: Serialize, \
+                 S::Evaluated<Option<Vec<crate::moves::MoveCheck>>>: Serialize, \
                  S::Evaluated<Vec<RoundSummary>>: Serialize, S::Evaluated<String>: Serialize, \
                  S::Evaluated<Vec<String>>: Serialize, S::Evaluated<Option<String>>: Serialize, \
                  S::Evaluated<OptimizerStats>: Serialize, \
@@ -191,6 +192,7 @@ impl ModelEntry {
                    S::Evaluated<Option<crate::box_search::BoxCheck>>: Deserialize<'de> + Default, \
                    S::Evaluated<Option<crate::box_certify::BoxCertificate>>: Deserialize<'de> + Default, \
                    S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>: Deserialize<'de> + Default, \
+                   S::Evaluated<Option<Vec<crate::moves::MoveCheck>>>: Deserialize<'de> + Default, \
                    S::Evaluated<Vec<RoundSummary>>: Deserialize<'de> + Default, \
                    S::Evaluated<String>: Deserialize<'de> + Default, \
                    S::Evaluated<Vec<String>>: Deserialize<'de> + Default, \
@@ -239,6 +241,9 @@ pub struct ResultSchema<S: Sections> {
     /// The nonlinear-arm acceptance, when required.
     #[serde(default)]
     pub nonlinear: S::Evaluated<Option<crate::nonlinear::NonlinearCheck>>,
+    /// The planned moves of `requirements.move.to_rad`, when listed.
+    #[serde(default)]
+    pub moves: S::Evaluated<Option<Vec<crate::moves::MoveCheck>>>,
     /// The design rounds that searched the box and added scenarios.
     #[serde(default)]
     pub rounds: S::Evaluated<Vec<RoundSummary>>,

@@ -111,7 +111,7 @@ pub struct Requirements {
     pub nonlinear: Option<NonlinearAcceptance>,
     /// Bounds on planned moves (`flexloop move`, [`crate::moves`]).
     #[serde(rename = "move", skip_serializing_if = "Option::is_none")]
-    pub moves: Option<crate::moves::MoveAcceptance>,
+    pub moves: Option<MoveAcceptance>,
 }
 
 /// Reference steps on the nonlinear arm that a design must pass: for every
@@ -263,6 +263,9 @@ impl Requirements {
             ));
         }
         pos("max_torque_nm", self.max_torque_nm)?;
+        if let Some(m) = &self.moves {
+            m.validate()?;
+        }
         pos("torque_step_rad", Some(self.torque_step_rad))?;
         pos("min_delay_margin_s", self.min_delay_margin_s)?;
         if let Some(z) = self.min_damping_ratio {
@@ -470,4 +473,55 @@ pub enum Objective {
     /// and band), computed whether or not that bound is given. A response
     /// that never settles has no value and scores worse than any that does.
     DisturbanceSettling,
+}
+
+/// Planned moves a design must make and their bounds
+/// (`[requirements.move]`): each move of `to_rad` (from 0, its duration the
+/// shortest within [`crate::moves::DEFAULT_TORQUE_FRACTION`] of the torque limit) is
+/// simulated by the final certification, `compare` and `report`; `flexloop
+/// move` holds any move to the bounds.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct MoveAcceptance {
+    /// The moves checked, each from 0 to the angle listed, rad.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub to_rad: Vec<f64>,
+    /// Maximum 2 % settling time from the start of the move, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_settling_time_s: Option<f64>,
+    /// Maximum overshoot, % of the move.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_overshoot_pct: Option<f64>,
+    /// Maximum applied |τ|, N·m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_torque_nm: Option<f64>,
+}
+
+impl MoveAcceptance {
+    /// Check the numbers; the error names the field
+    /// (`requirements.move.<name>`) and its value.
+    pub fn validate(&self) -> Result<(), crate::error::InputError> {
+        use crate::error::InputError;
+        let field = |f: &str| format!("requirements.move.{f}");
+        if self.to_rad.len() > 20 {
+            return Err(InputError::field(field("to_rad"), "give at most 20 moves"));
+        }
+        for &q in &self.to_rad {
+            if !(q.is_finite() && q != 0.0 && q.abs() <= std::f64::consts::FRAC_PI_2) {
+                return Err(InputError::invalid(field("to_rad"), q, "non-zero, |q| ≤ π/2 rad"));
+            }
+        }
+        for (name, v) in [
+            ("max_settling_time_s", self.max_settling_time_s),
+            ("max_overshoot_pct", self.max_overshoot_pct),
+            ("max_torque_nm", self.max_torque_nm),
+        ] {
+            if let Some(v) = v {
+                if !(v.is_finite() && v >= 0.0) {
+                    return Err(InputError::invalid(field(name), v, "must be finite and ≥ 0"));
+                }
+            }
+        }
+        Ok(())
+    }
 }

@@ -59,6 +59,8 @@ pub struct Robustness {
     pub box_proof: Option<design::box_certify::BoxCertificate>,
     /// The nonlinear-arm acceptance, when required.
     pub nonlinear: Option<design::nonlinear::NonlinearCheck>,
+    /// The planned moves of `requirements.move.to_rad`, when listed.
+    pub moves: Option<Vec<design::moves::MoveCheck>>,
     /// Everything above passes.
     pub pass: bool,
 }
@@ -231,12 +233,19 @@ fn robustness(result: &ResultFile, c: &Controller) -> Result<Option<Robustness>,
         }
         _ => None,
     };
+    let moves = match (&req.moves, &result.plant) {
+        (Some(acc), design::model_set::PlantSpec::FlexibleJoint(fj)) if !acc.to_rad.is_empty() => {
+            Some(design::moves::check_moves(c, fj, Some(&bx), acc))
+        }
+        _ => None,
+    };
     let pass = box_check.pass
+        && moves.as_ref().is_none_or(|m| m.iter().all(|m| m.pass))
         && box_proof.as_ref().is_none_or(|p| {
             p.requirements.iter().all(|r| r.verdict != design::box_certify::Verdict::Violated)
         })
         && nonlinear.as_ref().is_none_or(|n| n.pass);
-    Ok(Some(Robustness { box_check, box_proof, nonlinear, pass }))
+    Ok(Some(Robustness { box_check, box_proof, nonlinear, moves, pass }))
 }
 
 /// Plant poles in the upper half-plane with damping ratio below
