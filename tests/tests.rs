@@ -29,6 +29,7 @@ mod hardening_result_files;
 mod hardening_stress;
 mod horizontal_arm;
 mod move_cli;
+mod move_reference;
 mod paper;
 mod parameter_units;
 mod parametric_plants;
