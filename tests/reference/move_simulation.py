@@ -2,7 +2,7 @@
 """Independent reference for flexloop's planned moves of the flexible-joint arm.
 
 Run:  python3 tests/reference/move_simulation.py
-Writes tests/reference/move_fixtures.json (deterministic, ~3 min) and prints
+Writes tests/reference/move_fixtures.json (deterministic, ~1 min) and prints
 a table of the headline values. Needs numpy and scipy (`pip install scipy`);
 python-control is not used. Written from the equations below, not from
 flexloop's code.
@@ -70,7 +70,8 @@ Runs: 0 -> 1 rad and 0 -> 1.5 rad, each at its T, on the arms (k, M) in
 {(10, 0.3), (10, 1.2), (55, 0.3), (55, 1.2), (31, 0.6)}, over [0, t_end],
 t_end = max(3 T, T + 5) s; the case `saturating`: 0 -> 1 rad, T = 0.2 s at
 (10, 0.3), with the anti-windup (T_t = R(0)/K) and without it (T_t = inf).
-Primary integration: DOP853, rtol 1e-12, atol 1e-14, max_step T/200.
+Primary integration: DOP853, rtol 1e-12, atol 1e-12, max_step T/200 (a smaller
+atol makes the nominal runs, whose errors stay at 0, step on round-off).
 
 Metrics per run (from the start of the move, t = 0):
   settling_time_2pct_s  first time after which |qa - q1| <= 0.02 |q1 - q0| to
@@ -79,9 +80,10 @@ Metrics per run (from the start of the move, t = 0):
                         (xtol 1e-14); null if still outside at t_end;
   overshoot_pct         100 max(0, max qa - q1)/|q1 - q0|, the grid maximum
                         refined by bounded Brent (xatol 1e-13) on the dense
-                        output (at the nominal arm it is integration noise,
-                        ~1e-10 %, stored as computed);
-  peak_qa_rad, peak_qa_time_s;
+                        output; an excess max qa - q1 <= 1e-9 |q1 - q0| is
+                        round-off (the nominal arms reach q1 at T from below
+                        and stay there): overshoot 0;
+  peak_qa_rad, peak_qa_time_s  (q1 and null when the overshoot is 0);
   peak_abs_tau_nm       max |tau| (refined the same way; exactly 2 when the
                         law saturates), peak_abs_tau_time_s (null when 2 is
                         held on an interval);
@@ -118,12 +120,13 @@ precision, null = none/undefined):
  "controller": {link: {num, den}, motor: {num, den},
                 integrator_gain_K, R: {num, den}, R0, tt_s (= R0/K), law},
  "box": {k_nm_per_rad: [10, 55], mass_kg: [0.3, 1.2]},
- "reference": {polynomial, feedforward},
- "settings": {torque_fraction: 0.8, duration_mass_kg: 1.2, duration_grid_points: 401,
+ "reference": {polynomial, feedforward, p_inverse_0_98 (x with p(x) = 0.98)},
+ "settings": {torque_fraction: 0.8, duration_mass_kg: 1.2, duration_k_nm_per_rad: 31,
+              duration_grid_points: 401,
               duration_bracket_s: [1e-3, 1.0], duration_rel_tol: 1e-3,
               arms: [[k, M], ...], sample_times_s, settling_band: 0.02,
-              t_end_rule, integrator: {method, rtol, atol, max_step_rule},
-              check_integrator: {...}},
+              t_end_rule, integrator: {method, rtol, atol, max_step_rule,
+              controller_realization}, check_integrator: {the same keys}},
  "moves": [ {
     "name", "from_rad", "to_rad", "duration_s", "duration_converged_s",
     "duration_bracket_final_s": [lo, hi],
@@ -134,7 +137,9 @@ precision, null = none/undefined):
  "saturating": {"name", "from_rad", "to_rad", "duration_s": 0.2, "t_end_s",
     "k_nm_per_rad": 10, "mass_kg": 0.3,
     "anti_windup": run, "no_anti_windup": run},
- "checks": {max sample/metric differences between the two integrations}
+ "checks": {"max_abs_diff_primary_vs_check": {samples_qa_qm_tau, settling_time_s,
+              overshoot_pct, peak_abs_tau_nm, peak_abs_u_nm, saturation_time_s},
+            "tolerances": {the same keys}, "nominal_tracking_tolerance_rad"}
 }
 run = {"k_nm_per_rad", "mass_kg", "anti_windup": bool, "tt_s" (null = inf),
        "settling_time_2pct_s", "overshoot_pct", "peak_qa_rad", "peak_qa_time_s",
@@ -142,6 +147,9 @@ run = {"k_nm_per_rad", "mass_kg", "anti_windup": bool, "tt_s" (null = inf),
        "peak_abs_u_time_s", "saturation_time_s", "saturation_intervals_s",
        "max_abs_tracking_error_rad", "final_qa_rad",
        "samples": [{"t_s", "qa_rad", "qm_rad", "tau_nm", "u_nm", "qa_ref_rad"}, ...]}
+       (the values are the primary integration's; the check integration only
+       asserts. At the nominal arm max_abs_tracking_error_rad ~1e-13 is the
+       integration error.)
 """
 
 import bisect
@@ -179,9 +187,10 @@ MOVES = [("0_to_1_rad", 0.0, 1.0), ("0_to_1.5_rad", 0.0, 1.5)]
 SAMPLE_T = [0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0]
 BAND = 0.02
 SUBDIV = 8
-PRIMARY = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-14}
+PRIMARY = {"method": "DOP853", "rtol": 1e-12, "atol": 1e-12}
 CHECK = {"method": "LSODA", "rtol": 1e-12, "atol": 1e-14}
 MAX_STEP_FRAC = 1.0 / 200.0
+NO_OVERSHOOT = 1e-9  # max qa - q1 below this fraction of |q1 - q0| is round-off: overshoot 0
 TOL = {"samples_qa_qm_tau": 1e-8, "settling_time_s": 1e-9, "overshoot_pct": 1e-8, "peak_abs_tau_nm": 1e-9,
        "peak_abs_u_nm": 1e-9, "saturation_time_s": 1e-10}
 
@@ -464,6 +473,8 @@ class Run:
             return tb, vb
 
         tpk, qpk = refine_max(lambda t: self.signals(t)[0], qa)
+        if qpk - self.q1 <= NO_OVERSHOOT * d:  # no overshoot beyond the integration accuracy
+            tpk, qpk = None, self.q1
         merged = []  # saturated intervals; adjacent segments of one sign (split at stop times) joined
         for t0, t1, mode, _ in self.segs:
             if mode == 0 or t1 <= t0:

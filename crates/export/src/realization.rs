@@ -23,7 +23,7 @@
 
 use crate::sos::{self, PrecisionCheck, Real, Section, Sos, SosState};
 use crate::{ChannelExport, ChannelRole, ExportError, Sampling};
-use plant::{Poly, TransferFunction};
+use plant::TransferFunction;
 
 /// Two residues of a pole at s = 0 are the same integral action when they
 /// agree to this, relative.
@@ -77,32 +77,10 @@ pub const PRECISION_SCENARIOS: [(&str, f64, f64, f64); 4] = [
     ("r = qa = 1", 1.0, 1.0, 0.0),
 ];
 
-/// `(K, D0)` of `c = N/(s·D0)` with a simple pole at s = 0 (`K = N(0)/D0(0)`).
-fn integrator(c: &TransferFunction) -> Option<(f64, Poly)> {
-    let d = c.den().coeffs();
-    let n = d.len();
-    if n < 2 || d[n - 1] != 0.0 || d[n - 2] == 0.0 || c.num().constant_term() == 0.0 {
-        return None;
-    }
-    let d0 = Poly::from_slice(&d[..n - 1]);
-    Some((c.num().constant_term() / d0.constant_term(), d0))
-}
-
-/// `c − K/s` over `D0`: `(N − K·D0)/s / D0`, its constant term (zero up to
-/// rounding) removed; None when it is zero.
-fn rest(c: &TransferFunction, k: f64, d0: &Poly) -> Result<Option<TransferFunction>, ExportError> {
-    let q = c.num().sub(&d0.scale(k));
-    let qc = q.coeffs();
-    if qc.len() < 2 {
-        return Ok(None);
-    }
-    let q = Poly::from_slice(&qc[..qc.len() - 1]);
-    if q.is_zero() || q.coeffs().iter().all(|&v| v == 0.0) {
-        return Ok(None);
-    }
-    TransferFunction::from_polys(q, d0.clone())
-        .map(Some)
-        .map_err(|e| ExportError::Result(format!("controller: C − K/s: {e}")))
+/// `c − K/s` ([`TransferFunction::minus_integral`]); None when it is zero.
+fn rest(c: &TransferFunction, k: f64) -> Result<Option<TransferFunction>, ExportError> {
+    c.minus_integral(k)
+        .ok_or_else(|| ExportError::Result("controller: C − K/s: no simple pole at s = 0".into()))
 }
 
 /// The realization of `channels` ([`crate::channels`] order), discretized
@@ -116,8 +94,8 @@ pub(crate) fn realize(
     let (Some(cr), Some(cl)) = (find(ChannelRole::Reference), find(ChannelRole::Link)) else {
         return Ok(Realization::Channels);
     };
-    let (ir, il) = (integrator(&cr.tf), integrator(&cl.tf));
-    let ((kr, dr), (kl, dl)) = match (ir, il) {
+    let (ir, il) = (cr.tf.integral_residue(), cl.tf.integral_residue());
+    let (kr, kl) = match (ir, il) {
         (None, None) => return Ok(Realization::Channels),
         (Some(r), Some(l)) => (r, l),
         (r, _) => {
@@ -134,7 +112,7 @@ pub(crate) fn realize(
             super::render::lit(kl)
         )));
     }
-    let (rr, rl) = (rest(&cr.tf, kl, &dr)?, rest(&cl.tf, kl, &dl)?);
+    let (rr, rl) = (rest(&cr.tf, kl)?, rest(&cl.tf, kl)?);
     let discrete = match s {
         None => None,
         Some(s) => {

@@ -244,22 +244,14 @@ struct MoveChannel {
     offset: usize,
 }
 
-/// `C = K/s + R` for a `c` with a simple pole at s = 0 (`K` 0 and `R = c`
-/// otherwise).
+/// `C = K/s + R` for a `c` with a simple pole at s = 0
+/// ([`TransferFunction::integral_split`]; `K` 0 and `R = c` otherwise, and
+/// for a pure integrator, which is realized whole).
 fn split_integrator(c: &TransferFunction) -> Result<(f64, TransferFunction), PlantError> {
-    let (num, den) = (c.num().coeffs(), c.den().coeffs());
-    let at_zero = |p: &[f64]| p.iter().rev().take_while(|&&v| v == 0.0).count();
-    if at_zero(den) != 1 || at_zero(num) > 0 {
-        return Ok((0.0, c.clone()));
-    }
-    // den = s·d1: K = num(0)/d1(0); R = (num − K·d1)/(s·d1), whose numerator
-    // has its root at 0 removed (its constant term is zero up to rounding).
-    let d1 = crate::Poly::from_coeffs(den[..den.len() - 1].to_vec());
-    let k = num[num.len() - 1] / d1.constant_term();
-    let r = c.num().sub(&d1.scale(k));
-    let rc = r.coeffs();
-    let r = crate::Poly::from_coeffs(if rc.len() > 1 { rc[..rc.len() - 1].to_vec() } else { vec![0.0] });
-    Ok((k, TransferFunction::from_polys(r, d1)?))
+    Ok(match c.integral_split() {
+        Some((k, Some(r))) => (k, r),
+        _ => (0.0, c.clone()),
+    })
 }
 
 /// What a planned move's simulation gives: the arm's trajectory and the

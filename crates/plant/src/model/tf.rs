@@ -109,6 +109,42 @@ impl TransferFunction {
         self.num.degree() < self.den.degree()
     }
 
+    /// The integral action of a transfer function with a simple pole at
+    /// s = 0, `G = K/s + R(s)`: `K = lim s·G(s) = N(0)/D0(0)` for
+    /// `G = N/(s·D0)`, and `R = ((N − K·D0)/s)/D0`, the numerator's root at
+    /// 0 removed (its constant term is zero up to rounding); `R` None when
+    /// it is zero (a pure integrator). None without such a pole (no pole at
+    /// 0, a double one, or a zero there too).
+    pub fn integral_split(&self) -> Option<(f64, Option<TransferFunction>)> {
+        let k = self.integral_residue()?;
+        self.minus_integral(k).map(|r| (k, r))
+    }
+
+    /// `K = lim s·G(s)` of a simple pole at s = 0 (see
+    /// [`TransferFunction::integral_split`]); None without one.
+    pub fn integral_residue(&self) -> Option<f64> {
+        let d = self.den().coeffs();
+        let len = d.len();
+        if len < 2 || d[len - 1] != 0.0 || d[len - 2] == 0.0 || self.num().constant_term() == 0.0 {
+            return None;
+        }
+        Some(self.num().constant_term() / d[len - 2])
+    }
+
+    /// `G − k/s` for a `G = N/(s·D0)` with a simple pole at s = 0:
+    /// `((N − k·D0)/s)/D0`, the numerator's constant term (zero up to
+    /// rounding when `k` is the residue) dropped; None without such a pole,
+    /// `Some(None)` when the difference is zero.
+    pub fn minus_integral(&self, k: f64) -> Option<Option<TransferFunction>> {
+        self.integral_residue()?;
+        let d = self.den().coeffs();
+        let d0 = Poly::from_coeffs(d[..d.len() - 1].to_vec());
+        let q = self.num().sub(&d0.scale(k));
+        let qc = q.coeffs();
+        let q = Poly::from_coeffs(if qc.len() > 1 { qc[..qc.len() - 1].to_vec() } else { vec![0.0] });
+        Some(TransferFunction::from_polys(q, d0).ok())
+    }
+
     /// Error unless proper; `field` names the system in the message.
     pub fn require_proper(&self, field: &str) -> Result<(), PlantError> {
         if self.is_proper() {
