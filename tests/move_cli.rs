@@ -76,3 +76,41 @@ fn a_given_duration_is_used_and_bad_requests_are_refused_naming_the_flag() {
     assert!(err.contains("cannot hold this move") && err.contains("0.214665"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The report draws the largest listed planned move beside a step of its
+/// size at every corner (a figure of its own), every series inside its
+/// plotting area and every legend off the plot.
+#[test]
+fn the_report_draws_the_planned_move() {
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(RESULT).unwrap()).unwrap();
+    v["requirements"]["move"] = serde_json::json!({"to_rad": [1.0, 1.5], "max_settling_time_s": 1.5});
+    let rf = design::result_file::ResultFile::from_json(&v.to_string()).unwrap();
+    let rep = report::build(&rf, "move.json", &report::ReportOptions::default()).unwrap();
+    let (fig, layout) =
+        rep.layouts.iter().find(|(f, _)| f.name == "planned_move").expect("a planned-move figure");
+    assert!(fig.title.contains("1.5 rad"), "{}", fig.title);
+    assert_eq!(layout.len(), 3);
+    for p in layout {
+        let drawn = p.series_px.iter().flatten().count();
+        assert!(drawn >= 5, "{}: {drawn} series", p.title);
+        for b in p.series_px.iter().flatten() {
+            assert!(
+                b[0] >= p.plot_px[0] - 8
+                    && b[1] >= p.plot_px[1] - 8
+                    && b[2] <= p.plot_px[2] + 8
+                    && b[3] <= p.plot_px[3] + 8,
+                "{}: a series at {b:?} leaves {:?}",
+                p.title,
+                p.plot_px
+            );
+        }
+        if let Some(l) = p.legend_px {
+            assert!(!report::figure::overlaps(l, p.plot_px), "{}: legend on the plot", p.title);
+        }
+    }
+    // compare checks the listed moves too.
+    let cmp = report::compare(&rf).unwrap();
+    let moves = cmp.robustness.unwrap().moves.unwrap();
+    assert_eq!(moves.len(), 2);
+    assert!(moves.iter().all(|m| m.pass), "{moves:?}");
+}

@@ -98,6 +98,49 @@ pub const MARKDOWN_FILE: &str = "summary.md";
 /// Name of the comparison as JSON.
 pub const JSON_FILE: &str = "comparison.json";
 
+/// The planned-move figure of the largest move `requirements.move.to_rad`
+/// lists (None without one, or when the move is refused).
+fn planned_move_figure(
+    result: &ResultFile,
+    c: &design::controller::Controller,
+) -> Result<Option<figure::Figure>, ReportError> {
+    let (Some(acc), design::model_set::PlantSpec::FlexibleJoint(base)) =
+        (&result.requirements.moves, &result.plant)
+    else {
+        return Ok(None);
+    };
+    let Some(&to) = acc.to_rad.iter().max_by(|a, b| a.abs().total_cmp(&b.abs())) else { return Ok(None) };
+    let bx = result.uncertainty_box()?;
+    let req = design::moves::MoveRequest {
+        from_rad: 0.0,
+        to_rad: to,
+        duration_s: None,
+        torque_fraction: design::moves::DEFAULT_TORQUE_FRACTION,
+    };
+    let Ok(rep) = design::moves::run_move(c, base, bx.as_ref(), None, &req, acc) else { return Ok(None) };
+    let t = rep.trajectory.duration_s;
+    let horizon = (3.0 * t).max(t + 1.5);
+    let t_out: Vec<f64> = (0..=1500).map(|i| horizon * i as f64 / 1500.0).collect();
+    let opts = plant::OdeOptions { rtol: 1e-8, atol: 1e-10, max_steps: 2_000_000, ..Default::default() };
+    let trajectory = plant::RestToRest::new(0.0, to, t)?;
+    let mut curves = Vec::new();
+    for run in &rep.runs {
+        let arm =
+            plant::FlexibleJoint { k_nm_per_rad: run.k_nm_per_rad, mass_kg: run.mass_kg, ..base.clone() };
+        let law = plant::MoveLaw {
+            feedback: c.feedback(),
+            trajectory,
+            model: base,
+            feedforward: true,
+            tracking_time_s: None,
+        };
+        let Ok(planned) = arm.simulate_move(&law, &t_out, &opts) else { continue };
+        let step = design::nonlinear::simulate(c, &arm, to, &t_out, &opts).ok();
+        curves.push(figures::MoveCurves { label: run.label.clone(), planned, step });
+    }
+    Ok((!curves.is_empty()).then(|| figures::planned_move(&curves, to, t, horizon)))
+}
+
 /// Build the whole report of `result` (`source` names it in the documents).
 pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, ReportError> {
     let comparison = compare(result)?;
@@ -168,6 +211,10 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
             .filter_map(|i| runs.iter().position(|r| r.label == loops[i].label))
             .collect();
         figs.push(figures::nonlinear(&runs, arm_horizon, &order));
+    }
+    // The largest listed planned move beside a step of its size.
+    if let (Some(f), true) = (planned_move_figure(result, &c)?, is_arm) {
+        figs.push(f);
     }
     // Over the box: heat maps, and the load-disturbance responses watched
     // long enough to see them ring (three times the settling bound, ≥ 30 s).

@@ -180,6 +180,7 @@ mod bode;
 mod channels;
 mod nonlinear;
 mod nyquist;
+mod planned_move;
 mod pole_zero;
 mod step;
 #[cfg(test)]
@@ -189,5 +190,6 @@ pub use bode::{bode, branch_phase_deg};
 pub use channels::channels;
 pub use nonlinear::nonlinear;
 pub use nyquist::{compress, curve_encirclements, encirclement_text, nyquist};
+pub use planned_move::{planned_move, MoveCurves};
 pub use pole_zero::{pole_zero, MAX_POLE_ZERO_ZOOMS};
 pub use step::{horizon_s, step, tail_horizon_s};
