@@ -51,6 +51,21 @@ impl Block {
 }
 
 impl FlexibleJoint {
+    /// Error unless a controller with `channels` feedback channels has one
+    /// per angle this arm measures.
+    fn check_channels(&self, channels: usize) -> Result<(), PlantError> {
+        if channels == self.sensors.len() {
+            return Ok(());
+        }
+        Err(PlantError::Invalid {
+            field: "controller".into(),
+            message: format!(
+                "{channels} feedback channel(s) for an arm measuring {} angle(s)",
+                self.sensors.len()
+            ),
+        })
+    }
+
     /// Simulate the nonlinear arm, starting at rest at `qa = qm = 0` with zero
     /// controller state, under negative unity feedback of the link angle through
     /// the proper LTI controller `C(s)` (N·m per rad):
@@ -95,16 +110,7 @@ impl FlexibleJoint {
         opts: &OdeOptions,
     ) -> Result<Trajectory, PlantError> {
         self.validate()?;
-        if feedback.len() != self.sensors.len() {
-            return Err(PlantError::Invalid {
-                field: "controller".into(),
-                message: format!(
-                    "{} feedback channel(s) for an arm measuring {} angle(s)",
-                    feedback.len(),
-                    self.sensors.len()
-                ),
-            });
-        }
+        self.check_channels(feedback.len())?;
         for (i, c) in feedback.iter().enumerate() {
             c.require_proper(&format!("controller.feedback[{i}]"))?;
         }
@@ -282,16 +288,7 @@ impl FlexibleJoint {
         opts: &OdeOptions,
     ) -> Result<MoveSimulation, PlantError> {
         self.validate()?;
-        if law.feedback.len() != self.sensors.len() {
-            return Err(PlantError::Invalid {
-                field: "controller".into(),
-                message: format!(
-                    "{} feedback channel(s) for an arm measuring {} angle(s)",
-                    law.feedback.len(),
-                    self.sensors.len()
-                ),
-            });
-        }
+        self.check_channels(law.feedback.len())?;
         if let Some(t) = law.tracking_time_s {
             check_positive_or_inf("tracking_time_s", t)?;
         }
