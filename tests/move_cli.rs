@@ -2,8 +2,8 @@
 //! feedforward on the nonlinear arm. The result is the motor-encoder design
 //! over the whole workspace (`designs/paper-dual-workspace.toml`, committed
 //! as `tests/reference/dual_workspace_result.json`, certified for every
-//! operating angle up to π/2); its 1 and 1.5 rad moves are held to the
-//! issue's targets (2 % settling ≤ 1.5 s from the start, overshoot ≤ 10 %,
+//! operating angle up to π/2); its 0.5, 1 and 1.5 rad moves are held to the
+//! issue's stretch targets (2 % settling ≤ 1.0 s from the start, overshoot ≤ 5 %,
 //! at every corner of the box and the nominal arm, |τ| within the 2 N·m
 //! limit), and a move the default design is not certified for is refused.
 
@@ -22,13 +22,14 @@ fn json_move(args: &[&str]) -> Value {
 
 #[test]
 fn moves_with_the_motor_encoder_meet_the_targets_at_every_corner() {
-    for to in ["1", "1.5"] {
+    for to in ["0.5", "1", "1.5"] {
         let v = json_move(&["--to", to]);
         let t = &v["trajectory"];
         // The duration is the shortest within 80 % of the limit at the
-        // heaviest payload: positive and below a second for these moves.
+        // heaviest payload, and three periods of the slowest joint mode
+        // (2π/√(10·(Ja + Jm)/(Ja·Jm)) = 0.11804 s by hand) at least.
         let dur = t["duration_s"].as_f64().unwrap();
-        assert!(dur > 0.1 && dur < 1.0, "{to} rad: T = {dur}");
+        assert!(dur >= 3.0 * 0.11804 && dur < 1.0, "{to} rad: T = {dur}");
         assert_eq!(t["coefficients"].as_array().unwrap().len(), 10);
         let runs = v["runs"].as_array().unwrap();
         assert_eq!(runs.len(), 5, "four corners and the nominal arm");
@@ -36,8 +37,9 @@ fn moves_with_the_motor_encoder_meet_the_targets_at_every_corner() {
             let ts = r["settling_time_s"].as_f64().unwrap();
             let os = r["overshoot_pct"].as_f64().unwrap();
             let peak = r["peak_torque_nm"].as_f64().unwrap();
+            // The stretch target (1.5 s / 10 % is the target).
             assert!(
-                ts <= 1.5 && os <= 10.0 && peak <= 2.0,
+                ts <= 1.0 && os <= 5.0 && peak <= 2.0,
                 "{to} rad, {}: {ts} s, {os} %, {peak} N·m",
                 r["label"]
             );
@@ -113,4 +115,40 @@ fn the_report_draws_the_planned_move() {
     let moves = cmp.robustness.unwrap().moves.unwrap();
     assert_eq!(moves.len(), 2);
     assert!(moves.iter().all(|m| m.pass), "{moves:?}");
+}
+
+const LINK_ONLY: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/reference/robust_angle_result.json");
+
+/// The link-only design over every angle to 1 rad (paper-robust-angle): its
+/// moves of 0.1, 0.5 and 1 rad settle no later, and overshoot no more, than
+/// the same move as a step through the design's loop, at every corner and
+/// the nominal arm; a move beyond its angles is refused with the reason.
+#[test]
+fn link_only_moves_do_at_least_as_well_as_the_step_where_certified() {
+    for to in ["0.1", "0.5", "1"] {
+        let o = flexloop(&["move", LINK_ONLY, "--to", to, "--json"]);
+        assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["channels"], serde_json::json!(["link"]));
+        let runs = v["runs"].as_array().unwrap();
+        assert_eq!(runs.len(), 5);
+        for r in runs {
+            let (m, s) = (&r, &r["step"]);
+            let settle = |x: &Value| x["settling_time_s"].as_f64().expect("settles within the span");
+            let os = |x: &Value| x["overshoot_pct"].as_f64().unwrap();
+            assert!(
+                settle(m) <= settle(s) && os(m) <= os(s) + 1e-6,
+                "{to} rad, {}: move {} s / {} %, step {} s / {} %",
+                r["label"],
+                settle(m),
+                os(m),
+                settle(s),
+                os(s)
+            );
+        }
+    }
+    let o = flexloop(&["move", LINK_ONLY, "--to", "1.2"]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot hold this move") && err.contains("outside 0.214665"), "{err}");
 }

@@ -30,15 +30,22 @@ fn close(what: &str, got: f64, want: f64, abs: f64) {
 }
 
 /// The arm's states through the move at the fixture's sample instants.
-fn samples(base: &FlexibleJoint, r: &ResultFile, move_: &Value, run: &Value, tracking: Option<f64>) {
+fn samples(base: &FlexibleJoint, r: &ResultFile, fx: &Value, move_: &Value, run: &Value, tracking: Option<f64>) {
     let k = r.controller().unwrap();
+    // The feedforward's model arm: the box's softest joint and lightest payload.
+    let set = &fx["settings"];
+    let model = FlexibleJoint {
+        k_nm_per_rad: f(&set["model_k_nm_per_rad"]),
+        mass_kg: f(&set["model_mass_kg"]),
+        ..base.clone()
+    };
     let arm =
         FlexibleJoint { k_nm_per_rad: f(&run["k_nm_per_rad"]), mass_kg: f(&run["mass_kg"]), ..base.clone() };
     let traj = RestToRest::new(f(&move_["from_rad"]), f(&move_["to_rad"]), f(&move_["duration_s"])).unwrap();
     let law = MoveLaw {
         feedback: k.feedback(),
         trajectory: traj,
-        model: base,
+        model: &model,
         feedforward: true,
         tracking_time_s: tracking,
     };
@@ -69,7 +76,8 @@ fn planned_moves_match_an_independent_simulation() {
             torque_fraction: DEFAULT_TORQUE_FRACTION,
         };
         let rep = run_move(&k, &base, bx.as_ref(), None, &req, &MoveAcceptance::default()).unwrap();
-        // The same bisection (to 0.1 % of T) from the same bracket.
+        // The same bisection (to 0.1 % of T) from the same bracket, and
+        // the same floor of three joint periods (the 0.5 rad move's T).
         close("duration", rep.trajectory.duration_s, f(&m["duration_s"]), 1e-9);
         for want in m["runs"].as_array().unwrap() {
             let got = rep
@@ -78,7 +86,7 @@ fn planned_moves_match_an_independent_simulation() {
                 .find(|g| g.k_nm_per_rad == f(&want["k_nm_per_rad"]) && g.mass_kg == f(&want["mass_kg"]))
                 .unwrap_or_else(|| panic!("no run at {want}"));
             let at = &got.label;
-            // flexloop samples every 1.4 ms and interpolates the band's
+            // flexloop samples every 2.5 ms and interpolates the band's
             // crossing; scipy refines it by root finding.
             close(
                 &format!("{at}: settling"),
@@ -89,20 +97,20 @@ fn planned_moves_match_an_independent_simulation() {
             close(&format!("{at}: overshoot"), got.overshoot_pct, f(&want["overshoot_pct"]), 0.02);
             close(&format!("{at}: peak |τ|"), got.peak_torque_nm, f(&want["peak_abs_tau_nm"]), 2e-3);
             close(&format!("{at}: saturated"), got.saturated_s, f(&want["saturation_time_s"]), 2e-3);
-            samples(&base, &r, m, want, None);
+            samples(&base, &r, &fx, m, want, None);
         }
     }
 }
 
 /// A 1 rad move in 0.2 s saturates the 2 N·m motor at k = 10, M = 0.3:
 /// with back-calculation (T_t = Kp/Ki of the link channel) the overshoot is
-/// scipy's 6.3 %, without it 27.9 %.
+/// scipy's 7.9 %, without it 25.3 %.
 #[test]
 fn anti_windup_cuts_the_overshoot_of_a_saturating_move() {
     let (r, base, fx) = setup();
     let s = &fx["saturating"];
     for (key, tracking) in [("anti_windup", None), ("no_anti_windup", Some(f64::INFINITY))] {
-        samples(&base, &r, s, &s[key], tracking);
+        samples(&base, &r, &fx, s, &s[key], tracking);
     }
     let (aw, none) = (f(&s["anti_windup"]["overshoot_pct"]), f(&s["no_anti_windup"]["overshoot_pct"]));
     assert!(aw < 0.5 * none, "anti-windup {aw} %, without {none} %");

@@ -25,13 +25,14 @@ Reference, rest to rest from q0 to q1 in T s:
 (p, p', ..., p'''' vanish at x = 0 and p - 1, p', ..., p'''' at x = 1; all
 derivatives up to the 4th analytic, d^n/dt^n = T^-n d^n/dx^n).
 
-Flat feedforward of the MODEL arm (k^ = 31, M^ = 0.6 for the runs):
+Flat feedforward of the MODEL arm (k^ = 10, M^ = 0.3 for the runs: the box's
+softest joint and lightest payload):
     qm_ref   = qa_ref + (Ja qa_ref'' + M^ g l sin qa_ref)/k^
     qm_ref'' = qa_ref'' + (Ja qa_ref'''' + M^ g l (cos qa_ref qa_ref'' - sin qa_ref qa_ref'^2))/k^
     u_ff     = Jm qm_ref'' - k^ (qa_ref - qm_ref)
 (checked: qm_ref'' against a 5-point finite difference of qm_ref; with the
-model arm itself the reference is an exact solution, so the nominal runs
-track qa_ref to integration accuracy -- asserted to 1e-8 rad).
+model arm itself the reference is an exact solution, so the runs at the
+corner (10, 0.3) track qa_ref to integration accuracy -- asserted to 1e-8 rad).
 
 Control law, e_link = qa_ref - qa, e_motor = qm_ref - qm:
     u = u_ff + C_link(s) e_link + C_motor(s) e_motor,
@@ -59,19 +60,21 @@ at t = T (the reference's 5th derivative jumps there) and at the sample times
 checked against u on its dense grid.
 
 Duration: the shortest T with max_i |u_ff(T i/400)|, i = 0..400, computed with
-k^ = 31 and the box's heaviest payload M = 1.2 kg, <= 0.8 * 2 N m. Bracket
+k^ = 10 and the box's heaviest payload M = 1.2 kg, <= 0.8 * 2 N m
+(`duration_torque_s`), and no shorter than three periods of the slowest joint
+mode, 3 * 2 pi / sqrt(10 (Ja + Jm)/(Ja Jm)) = 0.3541 s (`joint_floor_s`). Bracket
 [1e-3, 1] s (hi doubled until feasible), bisection until hi - lo <= 1e-3 hi,
-T = hi (`duration_s`, used for the runs). Checked: the same bisection run to
+T = hi; the runs use duration_s = max(T, joint_floor_s). Checked: the same bisection run to
 1e-13 relative gives `duration_converged_s` with duration_converged_s <=
 duration_s <= (1 + 1e-3) duration_converged_s, and no T on a 400-point
 geometric scan of [1e-3 s, duration_converged_s) is feasible (the shortest).
 
-Runs: 0 -> 1 rad and 0 -> 1.5 rad, each at its T, on the arms (k, M) in
-{(10, 0.3), (10, 1.2), (55, 0.3), (55, 1.2), (31, 0.6)}, over [0, t_end],
-t_end = max(3 T, T + 5) s; the case `saturating`: 0 -> 1 rad, T = 0.2 s at
+Runs: 0 -> 0.5 rad (T is the joint floor), 0 -> 1 rad and 0 -> 1.5 rad, each
+at its T, on the arms (k, M) in {(10, 0.3), (10, 1.2), (55, 0.3), (55, 1.2),
+(31, 0.6)}, over [0, t_end], t_end = max(3 T, T + 15) s; the case `saturating`: 0 -> 1 rad, T = 0.2 s at
 (10, 0.3), with the anti-windup (T_t = R(0)/K) and without it (T_t = inf).
 Primary integration: DOP853, rtol 1e-12, atol 1e-12, max_step T/200 (a smaller
-atol makes the nominal runs, whose errors stay at 0, step on round-off).
+atol makes the model-arm runs, whose errors stay at 0, step on round-off).
 
 Metrics per run (from the start of the move, t = 0):
   settling_time_2pct_s  first time after which |qa - q1| <= 0.02 |q1 - q0| to
@@ -81,7 +84,7 @@ Metrics per run (from the start of the move, t = 0):
   overshoot_pct         100 max(0, max qa - q1)/|q1 - q0|, the grid maximum
                         refined by bounded Brent (xatol 1e-13) on the dense
                         output; an excess max qa - q1 <= 1e-9 |q1 - q0| is
-                        round-off (the nominal arms reach q1 at T from below
+                        round-off (the model arms reach q1 at T from below
                         and stay there): overshoot 0;
   peak_qa_rad, peak_qa_time_s  (q1 and null when the overshoot is 0);
   peak_abs_tau_nm       max |tau| (refined the same way; exactly 2 when the
@@ -107,7 +110,7 @@ Checks (the script stops on an assertion):
     pure Python; LSODA at rtol 1e-10 differs by ~1e-8, DOP853 at rtol 1e-10
     by ~1e-11.);
   * both realizations against C_link and C_motor at test frequencies (1e-12);
-  * nominal runs: |qa - qa_ref| <= 1e-8 rad on the grid, and the settling
+  * runs on the model arm (10, 0.3): |qa - qa_ref| <= 1e-8 rad on the grid, and the settling
     time equals T p^-1(0.98) (the reference's own 2 % time) to 1e-7 s;
   * the saturating case: overshoot with anti-windup < overshoot without.
 
@@ -121,17 +124,18 @@ precision, null = none/undefined):
                 integrator_gain_K, R: {num, den}, R0, tt_s (= R0/K), law},
  "box": {k_nm_per_rad: [10, 55], mass_kg: [0.3, 1.2]},
  "reference": {polynomial, feedforward, p_inverse_0_98 (x with p(x) = 0.98)},
- "settings": {torque_fraction: 0.8, duration_mass_kg: 1.2, duration_k_nm_per_rad: 31,
+ "settings": {torque_fraction: 0.8, duration_mass_kg: 1.2, duration_k_nm_per_rad: 10,
+              joint_floor_s, model_k_nm_per_rad: 10, model_mass_kg: 0.3,
               duration_grid_points: 401,
               duration_bracket_s: [1e-3, 1.0], duration_rel_tol: 1e-3,
               arms: [[k, M], ...], sample_times_s, settling_band: 0.02,
               t_end_rule, integrator: {method, rtol, atol, max_step_rule,
               controller_realization}, check_integrator: {the same keys}},
  "moves": [ {
-    "name", "from_rad", "to_rad", "duration_s", "duration_converged_s",
+    "name", "from_rad", "to_rad", "duration_s", "duration_torque_s", "duration_converged_s",
     "duration_bracket_final_s": [lo, hi],
     "peak_abs_u_ff_heavy_nm" (max |u_ff| on the 401 points at M = 1.2, T = duration_s),
-    "peak_abs_u_ff_model_nm" (the same with M^ = 0.6, the runs' feedforward),
+    "peak_abs_u_ff_model_nm" (the same with M^ = 0.3, the runs' feedforward),
     "t_end_s",
     "runs": [ run, ... ]  (arms in the order of settings.arms) } ],
  "saturating": {"name", "from_rad", "to_rad", "duration_s": 0.2, "t_end_s",
@@ -148,7 +152,7 @@ run = {"k_nm_per_rad", "mass_kg", "anti_windup": bool, "tt_s" (null = inf),
        "max_abs_tracking_error_rad", "final_qa_rad",
        "samples": [{"t_s", "qa_rad", "qm_rad", "tau_nm", "u_nm", "qa_ref_rad"}, ...]}
        (the values are the primary integration's; the check integration only
-       asserts. At the nominal arm max_abs_tracking_error_rad ~1e-13 is the
+       asserts. At the model arm (10, 0.3) max_abs_tracking_error_rad ~1e-13 is the
        integration error.)
 """
 
@@ -168,13 +172,18 @@ with open(HERE + "/dual_workspace_result.json") as fh:
     _WS = json.load(fh)
 _P = _WS["plant"]
 JA, JM, G_ACC, L_ARM = _P["ja_kg_m2"], _P["jm_kg_m2"], _P["g_m_s2"], _P["l_m"]
-K_HAT, M_HAT, TAU_MAX = _P["k_nm_per_rad"], _P["mass_kg"], _P["torque_limit_nm"]
-assert (JA, JM, G_ACC, L_ARM, K_HAT, M_HAT, TAU_MAX) == (0.03, 0.004, 9.81, 0.135, 31.0, 0.6, 2.0)
+K_NOM, M_NOM, TAU_MAX = _P["k_nm_per_rad"], _P["mass_kg"], _P["torque_limit_nm"]
+assert (JA, JM, G_ACC, L_ARM, K_NOM, M_NOM, TAU_MAX) == (0.03, 0.004, 9.81, 0.135, 31.0, 0.6, 2.0)
 assert _P["link_damping_nms_per_rad"] == 0.0 and _P["motor_damping_nms_per_rad"] == 0.0
 _BOX = _WS["uncertainty_box"]
 K_BOX = (_BOX["k_nm_per_rad"]["from"], _BOX["k_nm_per_rad"]["to"])
 M_BOX = (_BOX["mass_kg"]["from"], _BOX["mass_kg"]["to"])
 assert K_BOX == (10.0, 55.0) and M_BOX == (0.3, 1.2)
+# The feedforward's model arm: the box's softest joint and lightest payload.
+K_HAT, M_HAT = K_BOX[0], M_BOX[0]
+# The shortest duration: three periods of the slowest joint mode (two inertias
+# on the spring k_min, gravity left out).
+T_JOINT = 3.0 * 2.0 * math.pi / math.sqrt(K_BOX[0] * (JA + JM) / (JA * JM))
 C_LINK = {k: [float(v) for v in _WS["controller"]["link"][k]] for k in ("num", "den")}
 C_MOTOR = {k: [float(v) for v in _WS["controller"]["motor"][k]] for k in ("num", "den")}
 
@@ -183,7 +192,7 @@ N_DUR = 401
 DUR_BRACKET = (1e-3, 1.0)
 DUR_REL = 1e-3
 ARMS = [(10.0, 0.3), (10.0, 1.2), (55.0, 0.3), (55.0, 1.2), (31.0, 0.6)]
-MOVES = [("0_to_1_rad", 0.0, 1.0), ("0_to_1.5_rad", 0.0, 1.5)]
+MOVES = [("0_to_0.5_rad", 0.0, 0.5), ("0_to_1_rad", 0.0, 1.0), ("0_to_1.5_rad", 0.0, 1.5)]
 SAMPLE_T = [0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0]
 BAND = 0.02
 SUBDIV = 8
@@ -578,11 +587,11 @@ def main():
             "numpy_version": np.__version__,
             "scipy_version": scipy.__version__,
             "python_version": sys.version.split()[0],
-            "conventions": "t = 0 at the start of the move; tau = clip(u, -2, 2); settling: first time after which |qa - q1| <= 2 % |q1 - q0| up to t_end; overshoot in % of |q1 - q0|; saturation_time = total time |u| > 2; feedforward of the model arm k^ = 31, M^ = 0.6; duration from the model with M = 1.2",
+            "conventions": "t = 0 at the start of the move; tau = clip(u, -2, 2); settling: first time after which |qa - q1| <= 2 % |q1 - q0| up to t_end; overshoot in % of |q1 - q0|; saturation_time = total time |u| > 2; feedforward of the model arm k^ = 10, M^ = 0.3 (the box's softest and lightest); duration from the model with M = 1.2, at least three periods of the slowest joint mode",
         },
         "plant": {
-            "ja_kg_m2": JA, "jm_kg_m2": JM, "g_m_s2": G_ACC, "l_m": L_ARM, "mass_kg": M_HAT,
-            "k_nm_per_rad": K_HAT, "torque_limit_nm": TAU_MAX,
+            "ja_kg_m2": JA, "jm_kg_m2": JM, "g_m_s2": G_ACC, "l_m": L_ARM, "mass_kg": M_NOM,
+            "k_nm_per_rad": K_NOM, "torque_limit_nm": TAU_MAX,
             "equations": "Ja qa'' + M g l sin qa + k (qa - qm) = 0; Jm qm'' - k (qa - qm) = tau; tau = clip(u, -2, 2)",
         },
         "controller": {
@@ -600,7 +609,8 @@ def main():
             "torque_fraction": TORQUE_FRACTION, "duration_mass_kg": M_BOX[1], "duration_k_nm_per_rad": K_HAT,
             "duration_grid_points": N_DUR, "duration_bracket_s": list(DUR_BRACKET), "duration_rel_tol": DUR_REL,
             "arms": [list(a) for a in ARMS], "sample_times_s": SAMPLE_T, "settling_band": BAND,
-            "t_end_rule": "max(3 T, T + 5) s",
+            "t_end_rule": "max(3 T, T + 15) s",
+            "joint_floor_s": T_JOINT, "model_k_nm_per_rad": K_HAT, "model_mass_kg": M_HAT,
             "integrator": dict(PRIMARY, max_step_rule="T/200", controller_realization="observable canonical"),
             "check_integrator": dict(CHECK, max_step_rule="T/200", controller_realization="scipy tf2ss, states scaled by |C_i|"),
         },
@@ -608,10 +618,12 @@ def main():
     }
     hdr = f"{'move':>14} {'k':>4} {'M':>4} {'aw':>2} | {'Ts2% s':>9} {'OS %':>9} {'|tau|pk':>7} {'|u|pk':>8} {'sat s':>8} {'max|e|':>9}"
     for name, q0, q1 in MOVES:
-        T, Tc, br = shortest_duration(q0, q1)
-        t_end = max(3.0 * T, T + 5.0)
+        T_torque, Tc, br = shortest_duration(q0, q1)
+        T = max(T_torque, T_JOINT)
+        t_end = max(3.0 * T, T + 15.0)
         mv = {
-            "name": name, "from_rad": q0, "to_rad": q1, "duration_s": T, "duration_converged_s": Tc,
+            "name": name, "from_rad": q0, "to_rad": q1, "duration_s": T, "duration_torque_s": T_torque,
+            "duration_converged_s": Tc,
             "duration_bracket_final_s": br,
             "peak_abs_u_ff_heavy_nm": peak_ff(T, q0, q1, M_BOX[1]),
             "peak_abs_u_ff_model_nm": peak_ff(T, q0, q1, M_HAT),
@@ -627,7 +639,7 @@ def main():
             mv["runs"].append(r)
         out["moves"].append(mv)
     q0, q1, T = 0.0, 1.0, 0.2
-    t_end = max(3.0 * T, T + 5.0)
+    t_end = max(3.0 * T, T + 15.0)
     k, M = 10.0, 0.3
     aw = simulate(q0, q1, T, k, M, t_end, TT)
     naw = simulate(q0, q1, T, k, M, t_end, math.inf)

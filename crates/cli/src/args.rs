@@ -70,6 +70,12 @@ pub struct MoveArgs {
     /// Fraction of the torque limit the feedforward may use when choosing the duration.
     #[arg(long, default_value_t = design::moves::DEFAULT_TORQUE_FRACTION, allow_hyphen_values = true)]
     pub torque_fraction: f64,
+    /// Stiffness k̂ of the feedforward's model arm, N·m/rad (default: the box's softest k).
+    #[arg(long, value_name = "N·m/rad", allow_hyphen_values = true)]
+    pub ff_k: Option<f64>,
+    /// Payload M̂ of the feedforward's model arm, kg (default: the box's lightest payload).
+    #[arg(long, value_name = "kg", allow_hyphen_values = true)]
+    pub ff_mass: Option<f64>,
     /// Print the JSON report instead of the text report.
     #[arg(long)]
     pub json: bool,
@@ -89,17 +95,21 @@ nominal point.
 
 The reference is qa_ref(t) = q0 + (q1 − q0)·p(t/T), p(τ) = 126τ⁵ − 420τ⁶ +
 540τ⁷ − 315τ⁸ + 70τ⁹ (rest to rest, continuous to its fourth derivative); the
-flat feedforward of the nominal arm gives the motor reference and the torque
-(qm_ref = qa_ref + (Ja·q̈a_ref + M·g·l·sin qa_ref)/k, u_ff = Jm·q̈m_ref −
-k·(qa_ref − qm_ref)); the law is u = u_ff + C_link·(qa_ref − qa)
+flat feedforward of a model arm (k̂, M̂: --ff-k, --ff-mass; default the box's
+softest joint and lightest payload, so that the model's error never pushes
+the arm past the target) gives the motor reference and the torque
+(qm_ref = qa_ref + (Ja·q̈a_ref + M̂·g·l·sin qa_ref)/k̂, u_ff = Jm·q̈m_ref −
+k̂·(qa_ref − qm_ref)); the law is u = u_ff + C_link·(qa_ref − qa)
 [+ C_motor·(qm_ref − qm)], saturated, with back-calculation anti-windup on the
 integral action (tracking time the channel's integral time). T is --duration or
 the shortest that keeps |u_ff| within --torque-fraction of the limit at the
-heaviest payload.
+heaviest payload, and at least three periods of the slowest joint mode.
 
 Per arm: the 2 % settling time from the start of the move, overshoot (% of the
-move), peak |τ| and time in saturation. A move along which M·g·l·cos q leaves
-the design's box is refused (the design is not certified there).
+move), peak |τ|, time in saturation, and (moves from 0) the same move as a
+reference step through the design's own reference path. A move along which
+M·g·l·cos q leaves the design's box is refused (the design is not certified
+there).
 
 Exit codes: 0 every run meets the result's [requirements.move] (or there is
 none); 3 one fails (the report is still printed and written); 2 bad input.";

@@ -40,8 +40,21 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
         torque_fraction: a.torque_fraction,
     };
     let acc = r.requirements.moves.clone().unwrap_or_default();
+    for (flag, v) in [("--ff-k", a.ff_k), ("--ff-mass", a.ff_mass)] {
+        if let Some(v) = v.filter(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(CliError::input(format!("{flag}: value {v} must be finite and > 0")));
+        }
+    }
+    let mut ff_model = base.clone();
+    if let Some(v) = a.ff_k {
+        ff_model.k_nm_per_rad = v;
+    }
+    if let Some(v) = a.ff_mass {
+        ff_model.mass_kg = v;
+    }
+    let model = (a.ff_k.is_some() || a.ff_mass.is_some()).then_some(&ff_model);
     // The library names its fields; the command names its flags.
-    let report = moves::run_move(&k, base, bx.as_ref(), None, &req, &acc).map_err(|e| {
+    let report = moves::run_move(&k, base, bx.as_ref(), model, &req, &acc).map_err(|e| {
         let text = e.to_string();
         for (field, flag) in [("to_rad", "--to"), ("from_rad", "--from"), ("duration_s", "--duration")] {
             if let Some(rest) = text.strip_prefix(field) {
@@ -59,7 +72,7 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
     } else {
         let t = &report.trajectory;
         crate::textln!(
-            "move {} → {} rad in {} s (9th-order rest-to-rest reference), flat feedforward of the nominal arm (k = {} N·m/rad, M = {} kg), feedback on {}",
+            "move {} → {} rad in {} s (9th-order rest-to-rest reference), flat feedforward of the model arm k̂ = {} N·m/rad, M̂ = {} kg, feedback on {}",
             num(Some(t.from_rad)),
             num(Some(t.to_rad)),
             num(Some(t.duration_s)),
@@ -73,6 +86,8 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
             .col("overshoot (%)", Kind::Num, Align::Right)
             .col("peak |τ| (N·m)", Kind::Num, Align::Right)
             .col("saturated (s)", Kind::Num, Align::Right)
+            .col("step: settling (s)", Kind::Num, Align::Right)
+            .col("step: overshoot (%)", Kind::Num, Align::Right)
             .col("verdict", Kind::Text, Align::Left);
         for run in &report.runs {
             tab.row([
@@ -81,6 +96,8 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
                 num(Some(run.overshoot_pct)),
                 num(Some(run.peak_torque_nm)),
                 num(Some(run.saturated_s)),
+                run.step.map_or("-".into(), |s| s.settling_time_s.map_or("never".into(), |v| num(Some(v)))),
+                run.step.map_or("-".into(), |s| num(Some(s.overshoot_pct))),
                 match (&run.note, run.pass) {
                     (_, true) => "PASS".into(),
                     (Some(n), false) => format!("FAIL: {n}"),

@@ -5,13 +5,37 @@
 //! the torque limit) at every corner of the design's (k, M) box and at the
 //! nominal point.
 //!
+//! **Feedforward model.** Unless given, the box's softest joint and lightest
+//! payload (`k̂ = k_min`, `M̂ = M_min`; the result's nominal values without
+//! a box). Linearized, with `G` the true arm and `G_m` the model, the
+//! tracking error of the law is `e = S·(1 − G/G_m)·qa_ref` against
+//! `S·qa_ref` for the same reference as a one-degree-of-freedom input: at
+//! low frequency `1 − G/G_m = 1 − M̂/M`, in `[0, 1)` for every payload of the
+//! box when `M̂ = M_min`, so the model error leaves a fraction of the
+//! feedback's own error with its sign, where `M̂ > M` reverses it (the arm
+//! is pushed past the target: a 1 rad move of the 0.3 kg arm with the
+//! 0.6 kg model overshoots about 100 % under a slow link-only loop). Above
+//! the joint mode the compliance term `qm_ref − qa_ref ∝ 1/k̂` plays the
+//! same role for `k̂ ≤ k`. The gravity ratio `M̂/M` does not depend on the
+//! angle, so this holds along the whole move.
+//!
 //! **Duration.** Unless given, the shortest `T` for which the feedforward
 //! torque of the model, with the box's heaviest payload, stays within
 //! `torque_fraction` (default 0.8) of the torque limit along the whole
 //! move: `max_t |u_ff(t)|` falls with `T` (inertia ∝ 1/T², the joint's
 //! compliance ∝ 1/T⁴, gravity not at all), found by bisection to 0.1 % of
-//! `T`. A move whose holding torque alone exceeds that fraction has no
-//! duration and is refused.
+//! `T` — and no shorter than [`JOINT_PERIODS`] periods of the box's slowest
+//! joint mode `ω_j = √(k_min·(Ja + Jm)/(Ja·Jm))`: the reference's spectrum
+//! falls off beyond about `2π/T`, and what is left of it at `ω_j` drives the
+//! joint mode wherever `k̂ ≠ k` (a link-only loop leaves that mode almost
+//! undamped: a 0.1 rad move in 0.11 s rings for seconds). A move whose
+//! holding torque alone exceeds the torque fraction has no duration and is
+//! refused.
+//!
+//! **Against a step.** Each arm is also given the same move as a step of
+//! the reference through the design's own (one- or two-degree-of-freedom)
+//! reference path, from rest at 0 (moves that start at 0): the planned move
+//! is meant to do at least as well.
 //!
 //! **Metrics** of each run, from the start of the move: the 2 % settling
 //! time (|qa − q1| ≤ 2 % of |q1 − q0| from then on), the overshoot (% of
@@ -31,6 +55,10 @@ use serde::Serialize;
 
 /// Default fraction of the torque limit the feedforward may use.
 pub const DEFAULT_TORQUE_FRACTION: f64 = 0.8;
+
+/// The shortest planned duration, in periods of the box's slowest joint
+/// mode (module doc).
+pub const JOINT_PERIODS: f64 = 3.0;
 
 /// What a move asks for.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,11 +159,26 @@ pub struct MoveRun {
     pub peak_torque_nm: f64,
     /// Time the law's output spends beyond the torque limit, s.
     pub saturated_s: f64,
+    /// The same move as a step through the design's reference path, on
+    /// the same arm (moves from 0; None otherwise).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub step: Option<StepRun>,
     /// Every bound of `[requirements.move]` holds.
     pub pass: bool,
     /// Why not, when it fails.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub note: Option<String>,
+}
+
+/// A reference step of the move's size on one arm (module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct StepRun {
+    /// 2 % settling time, s (None: not within the simulated span).
+    pub settling_time_s: Option<f64>,
+    /// Overshoot, % of the step.
+    pub overshoot_pct: f64,
+    /// Peak applied |τ|, N·m.
+    pub peak_torque_nm: f64,
 }
 
 /// A planned move, simulated.
@@ -151,6 +194,13 @@ pub struct MoveReport {
     pub runs: Vec<MoveRun>,
     /// Every run passes.
     pub pass: bool,
+}
+
+/// The period of the slowest joint mode over the box, s: the two inertias
+/// on the softest spring `k_min` (gravity left out), `2π/√(k_min·(Ja + Jm)/(Ja·Jm))`.
+pub fn slowest_joint_period_s(arm: &FlexibleJoint, k_min_nm_per_rad: f64) -> f64 {
+    let (ja, jm) = (arm.ja_kg_m2, arm.jm_kg_m2);
+    2.0 * std::f64::consts::PI / (k_min_nm_per_rad * (ja + jm) / (ja * jm)).sqrt()
 }
 
 fn invalid(field: &str, message: String) -> PlantError {
@@ -244,7 +294,6 @@ pub fn run_move(
     let limit = base.torque_limit_nm.ok_or_else(|| {
         invalid("plant.torque_limit_nm", "a move is planned against the torque limit: give it".into())
     })?;
-    let model = model.unwrap_or(base);
     // The corners of the box in (k, M), and the nominal arm.
     let range = |p: crate::model_set::Param, nominal: f64| {
         bx.and_then(|b| b.dims.iter().find(|d| d.param == p))
@@ -254,6 +303,8 @@ pub fn run_move(
         range(crate::model_set::Param::K, base.k_nm_per_rad),
         range(crate::model_set::Param::Mass, base.mass_kg),
     );
+    let default_model = FlexibleJoint { k_nm_per_rad: kr.0, mass_kg: mr.0, ..base.clone() };
+    let model = model.unwrap_or(&default_model);
     // Scope: the gravity stiffness along the move at the lightest payload.
     if let Some((lo, hi)) = bx.and_then(|b| b.gravity_stiffness_range_nm_per_rad()) {
         let light = FlexibleJoint { mass_kg: mr.0, ..base.clone() };
@@ -274,7 +325,8 @@ pub fn run_move(
             plant::check_positive("duration_s", t)?;
             t
         }
-        None => shortest_duration_s(model, mr.1, req.from_rad, req.to_rad, limit, req.torque_fraction)?,
+        None => shortest_duration_s(model, mr.1, req.from_rad, req.to_rad, limit, req.torque_fraction)?
+            .max(JOINT_PERIODS * slowest_joint_period_s(base, kr.0)),
     };
     let trajectory = RestToRest::new(req.from_rad, req.to_rad, duration.max(1e-6))?;
     let mut arms = Vec::new();
@@ -285,8 +337,9 @@ pub fn run_move(
     }
     arms.dedup_by(|a, b| a.1 == b.1 && a.2 == b.2);
     arms.push(("nominal".into(), base.k_nm_per_rad, base.mass_kg));
-    let span = (duration + 5.0).max(3.0 * duration);
-    let n = 4000;
+    // Long enough for a link-only loop's step to settle too.
+    let span = (duration + 15.0).max(3.0 * duration);
+    let n = (span / 2.5e-3).ceil() as usize;
     let t_out: Vec<f64> = (0..=n).map(|i| span * i as f64 / n as f64).collect();
     let opts = OdeOptions { rtol: 1e-8, atol: 1e-10, max_steps: 2_000_000, ..Default::default() };
     let runs: Vec<MoveRun> = arms
@@ -308,9 +361,18 @@ pub fn run_move(
                 overshoot_pct: 0.0,
                 peak_torque_nm: 0.0,
                 saturated_s: 0.0,
+                step: None,
                 pass: false,
                 note: None,
             };
+            if req.from_rad == 0.0 {
+                run.step = crate::nonlinear::simulate(k, &arm, req.to_rad, &t_out, &opts).ok().map(|tr| {
+                    let (settling_time_s, overshoot_pct) =
+                        crate::nonlinear::step_metrics(&tr.time_s, &tr.link_angle_rad, req.to_rad, 0.02);
+                    let peak_torque_nm = tr.torque_nm.iter().fold(0.0, |a: f64, v| a.max(v.abs()));
+                    StepRun { settling_time_s, overshoot_pct, peak_torque_nm }
+                });
+            }
             match arm.simulate_move(&law, &t_out, &opts) {
                 Err(e) => run.note = Some(format!("simulation failed: {e}")),
                 Ok(r) => {
