@@ -29,7 +29,7 @@ fn moves_with_the_motor_encoder_meet_the_targets_at_every_corner() {
         // heaviest payload, and three periods of the slowest joint mode
         // (2π/√(10·(Ja + Jm)/(Ja·Jm)) = 0.11804 s by hand) at least.
         let dur = t["duration_s"].as_f64().unwrap();
-        assert!(dur >= 3.0 * 0.11804 && dur < 1.0, "{to} rad: T = {dur}");
+        assert!((3.0 * 0.11804..1.0).contains(&dur), "{to} rad: T = {dur}");
         assert_eq!(t["coefficients"].as_array().unwrap().len(), 10);
         let runs = v["runs"].as_array().unwrap();
         assert_eq!(runs.len(), 5, "four corners and the nominal arm");
