@@ -30,7 +30,14 @@ fn close(what: &str, got: f64, want: f64, abs: f64) {
 }
 
 /// The arm's states through the move at the fixture's sample instants.
-fn samples(base: &FlexibleJoint, r: &ResultFile, fx: &Value, move_: &Value, run: &Value, tracking: Option<f64>) {
+fn samples(
+    base: &FlexibleJoint,
+    r: &ResultFile,
+    fx: &Value,
+    move_: &Value,
+    run: &Value,
+    tracking: Option<f64>,
+) {
     let k = r.controller().unwrap();
     // The feedforward's model arm: the box's softest joint and lightest payload.
     let set = &fx["settings"];

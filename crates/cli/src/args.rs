@@ -280,6 +280,9 @@ pub struct ExportArgs {
     /// Prefix of the generated C identifiers.
     #[arg(long, default_value = "flexloop_ctrl")]
     pub name: String,
+    /// A planned move written by `flexloop move --out`: its reference, feedforward and tracking law are exported beside the controller (c, python, matlab, json, text).
+    #[arg(long = "move", value_name = "MOVE.json")]
+    pub move_file: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]

@@ -4,7 +4,8 @@
 //! `--format c` with `--out`, the sampled-vs-continuous margin table is also
 //! printed on standard output (it is in the header comment as well). With
 //! `--ts`, when a sampled loop fails the design's specification the output
-//! is still written and the exit code is 3.
+//! is still written and the exit code is 3. With `--move MOVE.json` the
+//! planned move's reference, feedforward and tracking law are exported too.
 
 use crate::args::ExportArgs;
 use crate::files;
@@ -34,10 +35,16 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     let polynomials = a.format == "python" || a.format == "matlab";
     let sampling = a.ts.map(|ts_s| Sampling { ts_s, method, polynomials });
     let name = result_name(&source);
-    let model = ExportModel::build(&result, &name, sampling).map_err(|e| match e {
+    let mut model = ExportModel::build(&result, &name, sampling).map_err(|e| match e {
         ExportError::Sampling(m) => CliError::input(m),
         ExportError::Result(m) => CliError::input(format!("{}: {m}", a.result.display())),
     })?;
+    if let Some(path) = &a.move_file {
+        let text = files::read_text(path)?;
+        let plan = design::moves::MovePlan::from_json(&text)
+            .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+        model.attach_move(&result, plan).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
+    }
     let out = match a.format.as_str() {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),

@@ -16,10 +16,9 @@ use design::result_file::ResultFile;
 use std::time::Instant;
 
 fn main() {
-    for (file, targets) in [
-        ("dual_workspace_result.json", [0.5, 1.0, 1.5]),
-        ("robust_angle_result.json", [0.1, 0.5, 1.0]),
-    ] {
+    for (file, targets) in
+        [("dual_workspace_result.json", [0.5, 1.0, 1.5]), ("robust_angle_result.json", [0.1, 0.5, 1.0])]
+    {
         bench(file, &targets);
     }
 }

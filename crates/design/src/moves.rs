@@ -51,7 +51,7 @@ use crate::controller::Controller;
 use crate::model_set::UncertaintyBox;
 pub use crate::spec::MoveAcceptance;
 use plant::{FlexibleJoint, MoveLaw, OdeOptions, PlantError, RestToRest};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Default fraction of the torque limit the feedforward may use.
 pub const DEFAULT_TORQUE_FRACTION: f64 = 0.8;
@@ -113,7 +113,8 @@ pub fn check_moves(
 }
 
 /// The feedforward's model, as the move's JSON gives it.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct FeedforwardModel {
     /// Link inertia, kg·m².
     pub ja: f64,
@@ -130,7 +131,8 @@ pub struct FeedforwardModel {
 }
 
 /// The planned reference.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 pub struct TrajectorySpec {
     /// Start angle q0, rad.
     pub from_rad: f64,
@@ -181,6 +183,26 @@ pub struct StepRun {
     pub peak_torque_nm: f64,
 }
 
+/// The reference and the feedforward at one instant of the move.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ReferenceSample {
+    /// Time from the start of the move, s.
+    pub t_s: f64,
+    /// `qa_ref`, rad.
+    pub link_rad: f64,
+    /// `qm_ref`, rad.
+    pub motor_rad: f64,
+    /// `u_ff`, N·m.
+    pub torque_nm: f64,
+}
+
+/// The instants of [`MoveReport::reference`]: `T·i/10`, `i = 0 … 10`, and
+/// `1.25·T` (at rest after the move).
+pub fn reference_instants_s(duration_s: f64) -> Vec<f64> {
+    (0..=10).map(|i| duration_s * i as f64 / 10.0).chain([1.25 * duration_s]).collect()
+}
+
 /// A planned move, simulated.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MoveReport {
@@ -188,6 +210,9 @@ pub struct MoveReport {
     pub trajectory: TrajectorySpec,
     /// The feedforward's model.
     pub feedforward: FeedforwardModel,
+    /// The reference and feedforward at [`reference_instants_s`], for
+    /// checking an implementation of them.
+    pub reference: Vec<ReferenceSample>,
     /// The feedback channels used (`link`, `motor`).
     pub channels: Vec<&'static str>,
     /// Every arm simulated.
@@ -412,7 +437,15 @@ pub fn run_move(
         })
         .collect();
     let names: Vec<&'static str> = base.sensors.iter().map(|s| s.name()).collect();
+    let reference = reference_instants_s(duration)
+        .into_iter()
+        .map(|t_s| {
+            let f = model.flat_feedforward(&trajectory.at(t_s));
+            ReferenceSample { t_s, link_rad: f.link_rad, motor_rad: f.motor_rad, torque_nm: f.torque_nm }
+        })
+        .collect();
     Ok(MoveReport {
+        reference,
         trajectory: TrajectorySpec {
             from_rad: req.from_rad,
             to_rad: req.to_rad,
@@ -431,4 +464,111 @@ pub fn run_move(
         pass: runs.iter().all(|r| r.pass),
         runs,
     })
+}
+
+/// A planned move as `flexloop move --out` writes it, read back for an
+/// export: the reference, the feedforward's model and the channels it was
+/// planned for (the runs and samples are not needed and not read).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MovePlan {
+    /// The reference.
+    pub trajectory: TrajectorySpec,
+    /// The feedforward's model.
+    pub feedforward: FeedforwardModel,
+    /// The feedback channels (`link`, `motor`).
+    pub channels: Vec<String>,
+    /// The samples the file gives, when it gives them.
+    pub reference: Vec<ReferenceSample>,
+}
+
+#[derive(Deserialize)]
+struct PlanFile {
+    trajectory: TrajectorySpec,
+    feedforward: FeedforwardModel,
+    channels: Vec<String>,
+    #[serde(default)]
+    reference: Vec<ReferenceSample>,
+}
+
+impl MovePlan {
+    /// Read and check a move's JSON: every number finite, the angles within
+    /// ±π/2, a positive duration, the 9th-order rest-to-rest coefficients,
+    /// a physical model arm, known channels (the error names the field).
+    pub fn from_json(text: &str) -> Result<MovePlan, String> {
+        let de = &mut serde_json::Deserializer::from_str(text);
+        let f: PlanFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            if path == "." {
+                e.inner().to_string()
+            } else {
+                format!("{path}: {}", e.inner())
+            }
+        })?;
+        let t = &f.trajectory;
+        for (field, v) in [("trajectory.from_rad", t.from_rad), ("trajectory.to_rad", t.to_rad)] {
+            if !(v.is_finite() && v.abs() <= std::f64::consts::FRAC_PI_2) {
+                return Err(format!("{field}: value {v} must be finite and within ±π/2 rad"));
+            }
+        }
+        if !(t.duration_s.is_finite() && t.duration_s > 0.0) {
+            return Err(format!("trajectory.duration_s: value {} must be finite and > 0 s", t.duration_s));
+        }
+        if t.coefficients.as_slice() != plant::REST_TO_REST_COEFFICIENTS {
+            return Err(format!(
+                "trajectory.coefficients: {:?} are not the 9th-order rest-to-rest polynomial {:?} (the only reference flexloop plans)",
+                t.coefficients,
+                plant::REST_TO_REST_COEFFICIENTS
+            ));
+        }
+        let m = &f.feedforward;
+        for (field, v) in [
+            ("feedforward.ja", m.ja),
+            ("feedforward.jm", m.jm),
+            ("feedforward.k", m.k),
+            ("feedforward.l", m.l),
+            ("feedforward.g", m.g),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{field}: value {v} must be finite and > 0"));
+            }
+        }
+        if !(m.mass.is_finite() && m.mass >= 0.0) {
+            return Err(format!("feedforward.mass: value {} must be finite and ≥ 0 kg", m.mass));
+        }
+        if f.channels.is_empty()
+            || f.channels.iter().any(|c| c != "link" && c != "motor")
+            || f.channels[0] != "link"
+        {
+            return Err(format!("channels: {:?} must be [\"link\"] or [\"link\", \"motor\"]", f.channels));
+        }
+        Ok(MovePlan {
+            trajectory: f.trajectory,
+            feedforward: f.feedforward,
+            channels: f.channels,
+            reference: f.reference,
+        })
+    }
+
+    /// The feedforward's model as an arm (dampings zero, as the feedforward
+    /// takes them).
+    pub fn model_arm(&self) -> FlexibleJoint {
+        let m = &self.feedforward;
+        FlexibleJoint {
+            ja_kg_m2: m.ja,
+            jm_kg_m2: m.jm,
+            k_nm_per_rad: m.k,
+            mass_kg: m.mass,
+            l_m: m.l,
+            g_m_s2: m.g,
+            ..FlexibleJoint::default()
+        }
+    }
+
+    /// The reference and feedforward at `t_s` from the start of the move.
+    pub fn at(&self, t_s: f64) -> ReferenceSample {
+        let t = &self.trajectory;
+        let r = RestToRest { from_rad: t.from_rad, to_rad: t.to_rad, duration_s: t.duration_s };
+        let f = self.model_arm().flat_feedforward(&r.at(t_s));
+        ReferenceSample { t_s, link_rad: f.link_rad, motor_rad: f.motor_rad, torque_nm: f.torque_nm }
+    }
 }

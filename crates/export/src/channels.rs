@@ -259,6 +259,7 @@ pub(crate) fn build(
         delay_samples,
         realization,
         law_precision: Vec::new(),
+        motion: None,
     };
     if let Some(s) = sampling {
         model.law_precision =

@@ -13,6 +13,9 @@
 //! feedback channel per measured angle, [`design::controller`]) is exported
 //! channel by channel: [`channels`].
 //!
+//! A planned move (`flexloop move --out MOVE.json`) is exported beside the
+//! controller: [`motion`].
+//!
 //! Modules: [`discrete`] (Tustin/ZOH discretization), [`sos`] (second-order
 //! sections and their simulation), [`wplane`] (the sections and z-domain
 //! coefficients mapped into the w-plane, to measure how well they reproduce
@@ -27,6 +30,7 @@
 pub mod channels;
 pub mod consistency;
 pub mod discrete;
+pub mod motion;
 pub mod realization;
 pub mod render;
 #[cfg(test)]
@@ -203,6 +207,9 @@ pub struct ExportModel {
     /// channels on unit steps into its inputs ([`realization::law_precision`];
     /// empty without a sampling or for one channel).
     pub law_precision: Vec<(&'static str, PrecisionCheck)>,
+    /// A planned move exported beside the controller ([`motion`]): its
+    /// reference and feedforward, and the law that tracks it.
+    pub motion: Option<design::moves::MovePlan>,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -332,6 +339,7 @@ impl ExportModel {
             delay_samples,
             realization: realization::Realization::Channels,
             law_precision: Vec::new(),
+            motion: None,
         })
     }
 }

@@ -116,6 +116,10 @@ pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
         s,
         "/* One sample: controller output for the error input e. */\nstatic inline {name}_real {name}_step({name}_state *st, {name}_real e) {{\n  {name}_real x = e;\n  int i;\n  for (i = 0; i < {up}_NUM_SECTIONS; ++i) {{\n    const {name}_real *c = {name}_sos[i];\n    {name}_real y = c[0] * x + st->s[i][0];\n    st->s[i][0] = c[1] * x - c[3] * y + st->s[i][1];\n    st->s[i][1] = c[2] * x - c[4] * y;\n    x = y;\n  }}\n  return x;\n}}\n"
     );
+    if let Some(plan) = &m.motion {
+        let body = vec![format!("  u += {name}_step(st, qa_ref - qa);")];
+        move_block(&mut s, plan, name, &["qa"], &body);
+    }
     let _ = writeln!(s, "#endif /* {up}_H */");
     Ok(s)
 }
@@ -417,6 +421,123 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
         })
         .collect();
     let _ = writeln!(s, "  {name}_real u;\n{}\n  return u;\n}}\n", terms.join("\n"));
+    if let Some(plan) = &m.motion {
+        // Every feedback part on its tracking error; the reference path's
+        // part (`ref`) has no role in a move.
+        let body: Vec<String> = parts
+            .iter()
+            .filter(|p| p.id != "ref")
+            .map(|p| {
+                let id = p.id;
+                let input = match id {
+                    "integ" => "qa_ref - qa",
+                    "motor" => "qm - qm_ref",
+                    _ => "qa - qa_ref",
+                };
+                let op = if p.plus { "+=" } else { "-=" };
+                format!(
+                    "  u {op} {name}_cascade(st->{id}, {name}_{id}_sos, {up}_{}_NUM_SECTIONS, {input});",
+                    id.to_ascii_uppercase()
+                )
+            })
+            .collect();
+        let inputs: Vec<&str> = m.channels.iter().map(|c| c.input).filter(|i| *i != "r").collect();
+        move_block(&mut s, plan, name, &inputs, &body);
+    }
     let _ = writeln!(s, "#endif /* {up}_H */");
     s
+}
+
+/// The planned move ([`crate::motion`]): its constants, `NAME_move_ref`
+/// and `NAME_move_step` (the feedback parts in `body`, each adding to `u`,
+/// on the measured angles `inputs`).
+fn move_block(s: &mut String, plan: &design::moves::MovePlan, name: &str, inputs: &[&str], body: &[String]) {
+    let up = name.to_ascii_uppercase();
+    let t = &plan.trajectory;
+    let f = &plan.feedforward;
+    let rows = crate::motion::derivative_rows(&t.coefficients);
+    let motor = inputs.contains(&"qm");
+    let law = if motor {
+        "u = u_ff + C_link·(qa_ref − qa) + C_motor·(qm_ref − qm)"
+    } else {
+        "u = u_ff + C·(qa_ref − qa)"
+    };
+    let _ = writeln!(s, "/* Planned move (flexloop move): the link angle from {up}_MOVE_FROM_RAD to");
+    let _ = writeln!(s, " * {up}_MOVE_TO_RAD rad in {up}_MOVE_DURATION_S s, rest to rest,");
+    let _ = writeln!(s, " *   qa_ref = q0 + (q1 - q0)·p(t/T) for 0 <= t <= T (q0 before, q1 after),");
+    let _ = writeln!(s, " *   p(x) = sum of {name}_move_p[0][i]·x^i (rows 1, 2, 3: p', p'', p''''),");
+    let _ = writeln!(s, " * and the flat feedforward of the model arm ({up}_FF_*, dampings zero):");
+    let _ = writeln!(s, " *   qm_ref = qa_ref + (Ja·qa_ref'' + M·g·l·sin qa_ref)/k");
+    let _ =
+        writeln!(s, " *   u_ff   = Jm·qm_ref'' - k·(qa_ref - qm_ref), qm_ref'' = qa_ref'' + (Ja·qa_ref''''");
+    let _ = writeln!(s, " *            + M·g·l·(cos qa_ref·qa_ref'' - sin qa_ref·qa_ref'^2))/k.");
+    let _ = writeln!(s, " * {name}_move_step tracks it: {law},");
+    let _ =
+        writeln!(s, " * the reference path C_r of a step unused. Usage: {name}_init(&st) with the arm at");
+    let _ = writeln!(s, " * rest at q0, then once every Ts with t = 0, Ts, 2·Ts, ... from the start:");
+    let _ = writeln!(s, " *   u = {name}_move_step(&st, t, {});", inputs.join(", "));
+    let _ =
+        writeln!(s, " * u is not limited here: limit it to the motor's torque in the drive (flexloop move");
+    let _ = writeln!(s, " * simulates the limit with back-calculation anti-windup on the integral). */");
+    let _ = writeln!(s, "#include <math.h> /* sin, cos: link with -lm */");
+    let defs = [
+        ("MOVE_FROM_RAD", t.from_rad, "start angle q0, rad"),
+        ("MOVE_TO_RAD", t.to_rad, "end angle q1, rad"),
+        ("MOVE_DURATION_S", t.duration_s, "duration T, s"),
+        ("FF_JA_KG_M2", f.ja, "link inertia Ja, kg·m²"),
+        ("FF_JM_KG_M2", f.jm, "motor inertia Jm, kg·m²"),
+        ("FF_K_NM_PER_RAD", f.k, "model stiffness k, N·m/rad"),
+        ("FF_MGL_NM_PER_RAD", crate::motion::model_mgl(plan), "model M·g·l, N·m/rad"),
+    ];
+    for (id, v, doc) in defs {
+        let _ = writeln!(s, "#define {up}_{id} {} /* {doc} */", lit(v));
+    }
+    let width = rows[0].len();
+    let _ = writeln!(s, "\n/* Ascending coefficients of p, p', p'' and p''''. */");
+    let _ = writeln!(s, "static const {name}_real {name}_move_p[4][{width}] = {{");
+    for (i, r) in rows.iter().enumerate() {
+        let mut r = r.clone();
+        r.resize(width, 0.0);
+        let body = r.iter().map(|&v| format!("({name}_real){}", lit(v))).collect::<Vec<_>>().join(", ");
+        let _ = writeln!(s, "  {{{body}}}{}", if i < 3 { "," } else { "" });
+    }
+    let _ = writeln!(s, "}};\n");
+    let _ = writeln!(
+        s,
+        "/* Row `row` of {name}_move_p at x, by Horner's rule. */\nstatic inline {name}_real {name}_move_poly(int row, {name}_real x) {{\n  int i;\n  {name}_real v = 0;\n  for (i = {} - 1; i >= 0; --i) {{\n    v = v * x + {name}_move_p[row][i];\n  }}\n  return v;\n}}\n",
+        width
+    );
+    let _ = writeln!(
+        s,
+        "/* The move's references and feedforward at t_s seconds from its start. */
+static inline void {name}_move_ref({name}_real t_s, {name}_real *qa_ref, {name}_real *qm_ref, {name}_real *u_ff) {{
+  const {name}_real T = ({name}_real){up}_MOVE_DURATION_S;
+  const {name}_real d = ({name}_real){up}_MOVE_TO_RAD - ({name}_real){up}_MOVE_FROM_RAD;
+  const {name}_real ja = ({name}_real){up}_FF_JA_KG_M2, jm = ({name}_real){up}_FF_JM_KG_M2;
+  const {name}_real k = ({name}_real){up}_FF_K_NM_PER_RAD, mgl = ({name}_real){up}_FF_MGL_NM_PER_RAD;
+  {name}_real x = t_s / T, q, qd, qdd, q4, sq, cq, qm, qm_dd;
+  if (x < 0) x = 0;
+  if (x > 1) x = 1;
+  q = ({name}_real){up}_MOVE_FROM_RAD + d * {name}_move_poly(0, x);
+  qd = d * {name}_move_poly(1, x) / T;
+  qdd = d * {name}_move_poly(2, x) / (T * T);
+  q4 = d * {name}_move_poly(3, x) / (T * T * T * T);
+  sq = ({name}_real)sin((double)q);
+  cq = ({name}_real)cos((double)q);
+  qm = q + (ja * qdd + mgl * sq) / k;
+  qm_dd = qdd + (ja * q4 + mgl * (cq * qdd - sq * qd * qd)) / k;
+  *qa_ref = q;
+  *qm_ref = qm;
+  *u_ff = jm * qm_dd - k * (q - qm);
+}}
+"
+    );
+    let params: Vec<String> = inputs.iter().map(|i| format!("{name}_real {i}")).collect();
+    let _ = writeln!(
+        s,
+        "/* One sample of the move at t_s seconds from its start: {law}. */\nstatic inline {name}_real {name}_move_step({name}_state *st, {name}_real t_s, {}) {{\n  {name}_real qa_ref, qm_ref, u;\n  {name}_move_ref(t_s, &qa_ref, &qm_ref, &u);\n{}{}\n  return u;\n}}\n",
+        params.join(", "),
+        if motor { "" } else { "  (void)qm_ref;\n" },
+        body.join("\n")
+    );
 }

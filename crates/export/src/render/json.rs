@@ -161,7 +161,7 @@ pub fn render(m: &ExportModel) -> String {
                 .into();
         }
     }
-    let v = json!({
+    let mut v = json!({
         "format": EXPORT_FORMAT,
         "version": 1,
         "source": m.source,
@@ -173,6 +173,9 @@ pub fn render(m: &ExportModel) -> String {
         "models": models,
         "discrete": discrete,
     });
+    if let Some(plan) = &m.motion {
+        v["move"] = super::moves::json(plan);
+    }
     let mut s = serde_json::to_string_pretty(&v).expect("JSON of finite and null values");
     s.push('\n');
     s

@@ -8,6 +8,7 @@
 pub mod c;
 pub mod json;
 pub mod matlab;
+pub mod moves;
 pub mod python;
 pub mod text;
 

@@ -131,6 +131,15 @@ fn model_lines(s: &mut String, x: &ModelExport) {
 
 /// Render the model as text.
 pub fn render(m: &ExportModel) -> String {
+    let mut s = render_law(m);
+    if let Some(plan) = &m.motion {
+        s.push_str(&super::moves::text(plan));
+    }
+    s
+}
+
+/// The controller, its models and its sampled loops as text.
+fn render_law(m: &ExportModel) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
