@@ -562,7 +562,16 @@ refined by root finding) and the step metrics on an explicit fine time grid,\n\
 because python-control's stability_margins and Octave's margin are wrong on\n\
 these undamped loops; their printed numbers agree with flexloop's\n\
 (tests/export_python.rs, tests/export_octave.rs). Exports recompute whether\n\
-the controller is certified rather than repeating the file's flag.";
+the controller is certified rather than repeating the file's flag.\n\
+\n\
+Planned move. --move MOVE.json (written by flexloop move --out) adds the move:\n\
+its constants, the reference and feedforward at a time t from its start (C\n\
+NAME_move_ref(t, &qa_ref, &qm_ref, &u_ff), python move_ref(t), MATLAB the\n\
+anonymous functions move_qa, move_qm, move_uff) and in C the tracking law\n\
+NAME_move_step(&st, t, qa[, qm]) = u_ff + every feedback channel on its\n\
+tracking error (not limited: limit u to the motor's torque; link with -lm).\n\
+python and matlab print the reference at the move file's check instants. A\n\
+move planned for another arm or other channels is refused.";
 
 const COMPARE_LONG_HELP: &str = "\
 Compare, per model of a design result, the plant alone (unity feedback) with\n\

@@ -130,6 +130,24 @@ pub struct FeedforwardModel {
     pub g: f64,
 }
 
+impl FeedforwardModel {
+    /// The model as an arm (dampings zero, as the feedforward takes them;
+    /// no torque limit, the link angle measured).
+    pub fn arm(&self) -> FlexibleJoint {
+        FlexibleJoint {
+            ja_kg_m2: self.ja,
+            jm_kg_m2: self.jm,
+            k_nm_per_rad: self.k,
+            mass_kg: self.mass,
+            l_m: self.l,
+            g_m_s2: self.g,
+            link_damping_nms_per_rad: 0.0,
+            motor_damping_nms_per_rad: 0.0,
+            ..FlexibleJoint::default()
+        }
+    }
+}
+
 /// The planned reference.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -549,19 +567,9 @@ impl MovePlan {
         })
     }
 
-    /// The feedforward's model as an arm (dampings zero, as the feedforward
-    /// takes them).
+    /// The feedforward's model as an arm ([`FeedforwardModel::arm`]).
     pub fn model_arm(&self) -> FlexibleJoint {
-        let m = &self.feedforward;
-        FlexibleJoint {
-            ja_kg_m2: m.ja,
-            jm_kg_m2: m.jm,
-            k_nm_per_rad: m.k,
-            mass_kg: m.mass,
-            l_m: m.l,
-            g_m_s2: m.g,
-            ..FlexibleJoint::default()
-        }
+        self.feedforward.arm()
     }
 
     /// The reference and feedforward at `t_s` from the start of the move.

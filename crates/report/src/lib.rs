@@ -123,6 +123,7 @@ fn planned_move_figure(
     let t_out: Vec<f64> = (0..=1500).map(|i| horizon * i as f64 / 1500.0).collect();
     let opts = plant::OdeOptions { rtol: 1e-8, atol: 1e-10, max_steps: 2_000_000, ..Default::default() };
     let trajectory = plant::RestToRest::new(0.0, to, t)?;
+    let model = rep.feedforward.arm();
     let mut curves = Vec::new();
     for run in &rep.runs {
         let arm =
@@ -130,7 +131,7 @@ fn planned_move_figure(
         let law = plant::MoveLaw {
             feedback: c.feedback(),
             trajectory,
-            model: base,
+            model: &model,
             feedforward: true,
             tracking_time_s: None,
         };
@@ -138,7 +139,8 @@ fn planned_move_figure(
         let step = design::nonlinear::simulate(c, &arm, to, &t_out, &opts).ok();
         curves.push(figures::MoveCurves { label: run.label.clone(), planned, step });
     }
-    Ok((!curves.is_empty()).then(|| figures::planned_move(&curves, to, t, horizon)))
+    Ok((!curves.is_empty())
+        .then(|| figures::planned_move(&curves, to, t, (model.k_nm_per_rad, model.mass_kg), horizon)))
 }
 
 /// Build the whole report of `result` (`source` names it in the documents).

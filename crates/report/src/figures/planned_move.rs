@@ -1,5 +1,5 @@
-//! A planned move (flat feedforward, [`design::moves`]) beside the
-//! one-degree-of-freedom step of the same size, on the nonlinear arm at the
+//! A planned move (flat feedforward, [`design::moves`]) beside the step of
+//! the same size through the design's reference path, on the nonlinear arm at the
 //! corners of the design's box and the nominal arm.
 
 use super::*;
@@ -11,13 +11,20 @@ pub struct MoveCurves {
     pub label: String,
     /// The planned move on the nonlinear arm.
     pub planned: plant::MoveSimulation,
-    /// The step of the same size through the feedback controller alone.
+    /// The step of the same size through the design's reference path (no
+    /// feedforward).
     pub step: Option<plant::Trajectory>,
 }
 
 /// The planned move's figure: link angle (with its reference), motor angle
 /// (with the feedforward's motor reference) and torque against time.
-pub fn planned_move(curves: &[MoveCurves], to_rad: f64, duration_s: f64, horizon: f64) -> Figure {
+pub fn planned_move(
+    curves: &[MoveCurves],
+    to_rad: f64,
+    duration_s: f64,
+    (model_k, model_mass): (f64, f64),
+    horizon: f64,
+) -> Figure {
     let mut panels: Vec<(Vec<Item>, Vec<f64>)> = vec![(Vec::new(), vec![0.0, to_rad]); 3];
     for (i, c) in curves.iter().enumerate() {
         let color = model_color(i);
@@ -41,14 +48,14 @@ pub fn planned_move(curves: &[MoveCurves], to_rad: f64, duration_s: f64, horizon
     if let Some(c) = curves.first() {
         let t = &c.planned.trajectory.time_s;
         let refs = [&c.planned.link_ref_rad, &c.planned.motor_ref_rad];
-        let names = ["reference qa_ref", "feedforward's qm_ref (nominal arm)"];
+        let names = ["reference qa_ref", "feedforward's qm_ref (model arm)"];
         for (p, (ys, name)) in refs.iter().zip(names).enumerate() {
             let pts: Vec<(f64, f64)> = t.iter().cloned().zip(ys.iter().cloned()).collect();
             panels[p].0.push(line(Some(name.into()), pts, BLACK, Dash::Dashed, THIN));
         }
     }
     panels[0].0.push(line(
-        Some("dotted, arm colour: a step of the same size, feedback alone".into()),
+        Some("dotted, arm colour: a step of the same size, no feedforward".into()),
         vec![],
         GREY,
         Dash::Dotted,
@@ -64,11 +71,13 @@ pub fn planned_move(curves: &[MoveCurves], to_rad: f64, duration_s: f64, horizon
         title: format!("Planned move 0 → {} rad in {} s vs a step, nonlinear arm", fmt(to_rad, 3), fmt(duration_s, 3)),
         caption: format!(
             "Bold: the planned move — a 9th-order rest-to-rest reference of the link angle over {} s with the \
-             nominal arm's flat feedforward and the design's feedback on the tracking errors (torque clipped at the \
-             limit, back-calculation anti-windup) — on the nonlinear arm at each corner of the box and the nominal \
-             arm; dashed black: the references. Dotted, the arm's colour: a step of the same size through the \
-             feedback controller alone (no feedforward, no anti-windup).",
-            fmt(duration_s, 3)
+             flat feedforward of the model arm (k̂ = {} N·m/rad, M̂ = {} kg) and the design's feedback on the \
+             tracking errors (torque clipped at the limit, back-calculation anti-windup) — on the nonlinear arm at \
+             each corner of the box and the nominal arm; dashed black: the references. Dotted, the arm's colour: \
+             a step of the same size through the design's reference path (no feedforward, no anti-windup).",
+            fmt(duration_s, 3),
+            fmt(model_k, 3),
+            fmt(model_mass, 3)
         ),
         width: 1500,
         height: 1300,
