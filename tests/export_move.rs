@@ -3,12 +3,14 @@
 //!
 //! - C: the header compiles with `cc -Wall -Wextra -Werror` (double and
 //!   float); `NAME_move_ref` gives the move file's `reference` samples
-//!   (qa_ref, qm_ref, u_ff) to 1e-12 in double; `NAME_move_step` run at
+//!   (qa_ref, qm_ref, u_ff) to 1e-12 in double; the complete law
+//!   (`NAME_move_update`, `NAME_update`: limited, anti-windup) run at
 //!   Ts = 1 ms against the nonlinear arm (eqs. 4–5 integrated by RK4 in the
-//!   test's own C, ±2 N·m) settles, overshoots and peaks as `flexloop
-//!   move`'s continuous simulation says, at every arm of the move — for the
-//!   motor-encoder design (two channels, the integral shared) and for a
-//!   link-only one;
+//!   test's own C, ±2 N·m) settles within 1 % and peaks within 1e-3 N·m of
+//!   `flexloop move --ts 0.001`, the move and the step of its size, at every
+//!   arm — for the motor-encoder design (two channels, the integral shared)
+//!   and for a link-only one; on a saturating move the back-calculation
+//!   more than halves the overshoot (software in the loop);
 //! - python and MATLAB (Octave): the scripts print the same samples;
 //! - json and text carry the move; a move planned for other channels or
 //!   edited coefficients are refused naming the field.
@@ -83,18 +85,21 @@ fn compare_samples(out: &str, mv: &Value, tol: f64) {
 }
 
 /// A driver of the header: `ref` prints move_ref at the move's samples;
-/// `sil K M` runs the move on the nonlinear arm (RK4, 50 steps per sample,
-/// u held over the sample and limited to ±2 N·m) for `n` samples and prints
-/// the 2 % settling time (the end of the last sample outside the band),
-/// the overshoot (%) and the peak |τ|.
+/// `move K M` runs the complete law's move, `step K M R` its step law
+/// (`NAME_update`), on the nonlinear arm (RK4, 50 steps per sample, the
+/// torque held over the sample and limited to ±2 N·m) for `n` samples from
+/// rest at q0, printing `t qa tau` at every sample.
 fn driver(header: &Path, mv: &Value, plant: &Value, motor: bool, n: usize) -> String {
     let times: Vec<String> =
         mv["reference"].as_array().unwrap().iter().map(|r| format!("{:?}", f(&r["t_s"]))).collect();
-    let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
-    let step = if motor {
-        "flexloop_ctrl_move_step(&st, n * FLEXLOOP_CTRL_TS_S, x[0], x[2])"
+    let q0 = f(&mv["trajectory"]["from_rad"]);
+    let (mv_step, step) = if motor {
+        (
+            "flexloop_ctrl_move_update(&st, n * FLEXLOOP_CTRL_TS_S, x[0], x[2])",
+            "flexloop_ctrl_update(&st, r, x[0], x[2])",
+        )
     } else {
-        "flexloop_ctrl_move_step(&st, n * FLEXLOOP_CTRL_TS_S, x[0])"
+        ("flexloop_ctrl_move_update(&st, n * FLEXLOOP_CTRL_TS_S, x[0])", "flexloop_ctrl_update(&st, r, x[0])")
     };
     format!(
         r#"#include <stdio.h>
@@ -113,10 +118,9 @@ static void f(const double *x, double tau, double *dx) {{
 }}
 int main(int argc, char **argv) {{
   static const double times[] = {{{times}}};
-  double x[4] = {{{q0:?}, 0, {q0:?}, 0}}, k1[4], k2[4], k3[4], k4[4], xt[4];
-  double peak = -1e300, last_out = 0, tmax = 0, h = FLEXLOOP_CTRL_TS_S / 50;
-  int n, j, i;
-  flexloop_ctrl_state st;
+  double x[4], k1[4], k2[4], k3[4], k4[4], xt[4], h = FLEXLOOP_CTRL_TS_S / 50, r = 0, hold;
+  int n, j, i, is_move;
+  flexloop_ctrl_law_state st;
   if (argc > 1 && strcmp(argv[1], "ref") == 0) {{
     for (i = 0; i < (int)(sizeof times / sizeof times[0]); ++i) {{
       flexloop_ctrl_real a, m, u;
@@ -126,28 +130,33 @@ int main(int argc, char **argv) {{
     return 0;
   }}
   if (argc < 4) return 2;
+  is_move = strcmp(argv[1], "move") == 0;
   K = atof(argv[2]);
   MGL = atof(argv[3]) * {g:?} * {l:?};
-  flexloop_ctrl_init(&st);
-  for (n = 0; n < {n}; ++n) {{
-    double u = (double){step};
-    if (u > 2) u = 2;
-    if (u < -2) u = -2;
-    if (fabs(u) > tmax) tmax = fabs(u);
+  if (argc > 4) r = atof(argv[4]);
+  /* At rest at q0 (the step: at 0), the spring holding the link against gravity. */
+  hold = is_move ? MGL * sin({q0:?}) : 0;
+  x[0] = is_move ? {q0:?} : 0;
+  x[1] = 0;
+  x[2] = x[0] + hold / K;
+  x[3] = 0;
+  if (is_move) flexloop_ctrl_move_start(&st, (flexloop_ctrl_real)hold);
+  else flexloop_ctrl_law_start(&st, 0);
+  for (n = 0; n <= {n}; ++n) {{
+    double u = is_move ? (double){mv_step} : (double){step};
+    double tau = u > 2 ? 2 : (u < -2 ? -2 : u);
+    printf("%.17g %.17g %.17g\n", n * FLEXLOOP_CTRL_TS_S, x[0], tau);
     for (j = 0; j < 50; ++j) {{
-      f(x, u, k1);
+      f(x, tau, k1);
       for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-      f(xt, u, k2);
+      f(xt, tau, k2);
       for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-      f(xt, u, k3);
+      f(xt, tau, k3);
       for (i = 0; i < 4; ++i) xt[i] = x[i] + h * k3[i];
-      f(xt, u, k4);
+      f(xt, tau, k4);
       for (i = 0; i < 4; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
     }}
-    if ({s} * (x[0] - {q1:?}) > peak) peak = {s} * (x[0] - {q1:?});
-    if (fabs(x[0] - {q1:?}) > 0.02 * fabs({q1:?} - {q0:?})) last_out = (n + 1) * FLEXLOOP_CTRL_TS_S;
   }}
-  printf("%.9g %.9g %.9g\n", last_out, 100 * fmax(peak, 0) / fabs({q1:?} - {q0:?}), tmax);
   return 0;
 }}
 "#,
@@ -157,17 +166,17 @@ int main(int argc, char **argv) {{
         g = f(&plant["g_m_s2"]),
         l = f(&plant["l_m"]),
         times = times.join(", "),
-        s = if q1 >= q0 { "1.0" } else { "-1.0" },
     )
 }
 
-fn compile(dir: &Path, src: &str, real: &str) -> PathBuf {
+fn compile(dir: &Path, src: &str, real: &str, defines: &[&str]) -> PathBuf {
     let main = dir.join(format!("main_{real}.c"));
     std::fs::write(&main, src).unwrap();
-    let exe = dir.join(format!("move_{real}"));
+    let exe = dir.join(format!("move_{real}{}", defines.len()));
     let cc = Command::new("cc")
-        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror"])
+        .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-ffp-contract=off"])
         .arg(format!("-DFLEXLOOP_CTRL_REAL={real}"))
+        .args(defines.iter().map(|d| format!("-D{d}")))
         .arg(&main)
         .arg("-o")
         .arg(&exe)
@@ -184,9 +193,31 @@ fn run(exe: &Path, args: &[&str]) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
-/// The C move of `result` to `to` rad: samples in double and float, and the
-/// loop on the nonlinear arm at every arm of the move against `flexloop move`.
-fn c_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize) {
+/// Settling (2 %), overshoot (%) and peak |τ| of a driver's `t qa tau` run.
+fn sil_metrics(out: &str, from: f64, to: f64) -> (f64, f64, f64) {
+    let rows: Vec<Vec<f64>> =
+        out.lines().map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
+    let t: Vec<f64> = rows.iter().map(|r| r[0]).collect();
+    let y: Vec<f64> = rows.iter().map(|r| r[1] - from).collect();
+    let (ts, os) = design::nonlinear::step_metrics(&t, &y, to - from, 0.02);
+    (ts.expect("settles"), os, rows.iter().fold(0.0, |a: f64, r| a.max(r[2].abs())))
+}
+
+/// `flexloop move RESULT --to TO --ts 0.001 [extra]` (the sampled law flexloop simulates).
+fn sampled_move(result: &Path, to: &str, extra: &[&str]) -> Value {
+    let mut a = vec!["move", result.to_str().unwrap(), "--to", to, "--ts", "0.001", "--json"];
+    a.extend_from_slice(extra);
+    let o = flexloop(&a);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// The C law of `result` for a move to `to` rad: samples in double and
+/// float; the move and the step of its size on the nonlinear arm at every
+/// arm against `flexloop move --ts 0.001` (settling within 1 %, peak |τ|
+/// within 1e-3 N·m); a saturating move (`saturating_duration`) with and
+/// without anti-windup.
+fn c_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize, saturating_duration: Option<&str>) {
     let dir = test_dir(tag);
     let result = reference(result);
     let (mv_path, mv) = plan(&dir, &result, to);
@@ -195,24 +226,66 @@ fn c_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize) {
     let plant: Value =
         serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
     let src = driver(&header, &mv, &plant, motor, samples);
-    compare_samples(&run(&compile(&dir, &src, "double"), &["ref"]), &mv, 1e-12);
-    // Float: the alternating coefficients of p'''' (up to 5.3e5) cancel to ~1e-5 N·m.
-    compare_samples(&run(&compile(&dir, &src, "float"), &["ref"]), &mv, 5e-5);
-    let exe = compile(&dir, &src, "double");
-    for r in mv["runs"].as_array().unwrap() {
-        let (k, m) = (f(&r["k_nm_per_rad"]), f(&r["mass_kg"]));
-        let out = run(&exe, &["sil", &k.to_string(), &m.to_string()]);
-        let v: Vec<f64> = out.split_whitespace().map(|x| x.parse().unwrap()).collect();
-        let (ts, os, peak) = (f(&r["settling_time_s"]), f(&r["overshoot_pct"]), f(&r["peak_torque_nm"]));
-        println!(
-            "{tag} {}: C at 1 ms {} s, {} %, {} N·m; flexloop move {ts} s, {os} %, {peak} N·m",
-            r["label"], v[0], v[1], v[2]
-        );
-        // 1 ms sampling (with the sample's resolution) against the continuous law.
-        assert!((v[0] - ts).abs() <= 0.01 * ts + 2e-3, "{}: settling {} vs {ts}", r["label"], v[0]);
-        assert!((v[1] - os).abs() <= 0.25, "{}: overshoot {} vs {os}", r["label"], v[1]);
-        assert!((v[2] - peak).abs() <= 0.02, "{}: peak |τ| {} vs {peak}", r["label"], v[2]);
+    compare_samples(&run(&compile(&dir, &src, "double", &[]), &["ref"]), &mv, 1e-12);
+    // Float: the alternating coefficients of the 4th derivative (up to 5.3e5) cancel to ~1e-5 N·m.
+    compare_samples(&run(&compile(&dir, &src, "float", &[]), &["ref"]), &mv, 5e-5);
+    let exe = compile(&dir, &src, "double", &[]);
+    let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
+    let flexloop_runs = sampled_move(&result, to, &[]);
+    for r in flexloop_runs["runs"].as_array().unwrap() {
+        let (k, m) = (r["k_nm_per_rad"].to_string(), r["mass_kg"].to_string());
+        for (what, out, want) in [
+            ("move", run(&exe, &["move", &k, &m]), r),
+            ("step", run(&exe, &["step", &k, &m, to]), &r["step"]),
+        ] {
+            let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
+            let (wts, wos, wpeak) =
+                (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
+            println!("{tag} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop move --ts {wts} s, {wos} %, {wpeak} N·m", r["label"]);
+            assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
+            assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
+            assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+        }
     }
+    // A move that saturates: with the back-calculation the C law overshoots
+    // as flexloop's sampled law does, and less than half as much as with
+    // the integral left to wind up (AW_GAIN 0).
+    let Some(saturating_duration) = saturating_duration else {
+        let _ = std::fs::remove_dir_all(&dir);
+        return;
+    };
+    let sat_path = dir.join("saturating.json");
+    let o = flexloop(&[
+        "move",
+        result.to_str().unwrap(),
+        "--to",
+        to,
+        "--duration",
+        saturating_duration,
+        "--out",
+        sat_path.to_str().unwrap(),
+        "--force",
+    ]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    let sat: Value = serde_json::from_str(&std::fs::read_to_string(&sat_path).unwrap()).unwrap();
+    export(&result, &sat_path, "c", &header);
+    let src = driver(&header, &sat, &plant, motor, samples);
+    let with = compile(&dir, &src, "double", &[]);
+    let without = compile(&dir, &src, "double", &["FLEXLOOP_CTRL_AW_GAIN=0"]);
+    let want = sampled_move(&result, to, &["--duration", saturating_duration]);
+    let want_off = sampled_move(&result, to, &["--duration", saturating_duration, "--anti-windup", "off"]);
+    let corner = &want["runs"][0];
+    let (k, m) = (corner["k_nm_per_rad"].to_string(), corner["mass_kg"].to_string());
+    let (_, os_aw, _) = sil_metrics(&run(&with, &["move", &k, &m]), q0, q1);
+    let (_, os_off, _) = sil_metrics(&run(&without, &["move", &k, &m]), q0, q1);
+    println!(
+        "{tag} saturating move at {}: overshoot {os_aw} % with anti-windup, {os_off} % without",
+        corner["label"]
+    );
+    assert!(f(&corner["saturated_s"]) > 0.0, "the move saturates");
+    assert!((os_aw - f(&corner["overshoot_pct"])).abs() <= 0.05, "{os_aw} vs {}", corner["overshoot_pct"]);
+    assert!((os_off - f(&want_off["runs"][0]["overshoot_pct"])).abs() <= 0.05, "{os_off}");
+    assert!(os_aw < 0.5 * os_off, "anti-windup {os_aw} %, without {os_off} %");
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -226,7 +299,7 @@ fn c_move_of_the_motor_encoder_design_matches_flexloop_move() {
         );
         return;
     }
-    c_move("export-move-dual", "dual_workspace_result.json", "1", true, 3000);
+    c_move("export-move-dual", "dual_workspace_result.json", "1", true, 3000, Some("0.2"));
 }
 
 #[test]
@@ -235,7 +308,10 @@ fn c_move_of_a_link_only_design_matches_flexloop_move() {
         skip::skip("c_move_of_a_link_only_design_matches_flexloop_move", "the C move", "no C compiler (cc)");
         return;
     }
-    c_move("export-move-link", "robust_angle_result.json", "1", false, 9000);
+    // Its integral action (K ≈ 0.95 N·m/(rad·s)) is too slow to wind up on
+    // a saturating move, and R(0)/K < 0 gives no tracking time: no
+    // anti-windup figure here.
+    c_move("export-move-link", "robust_angle_result.json", "1", false, 9000, None);
 }
 
 /// Export `format` with the 1 rad move of the motor-encoder design, run

@@ -76,6 +76,15 @@ pub struct MoveArgs {
     /// Payload M̂ of the feedforward's model arm, kg (default: the box's lightest payload).
     #[arg(long, value_name = "kg", allow_hyphen_values = true)]
     pub ff_mass: Option<f64>,
+    /// Simulate the sampled law an export implements at this sample time (Tustin), s, instead of the continuous law.
+    #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
+    pub ts: Option<f64>,
+    /// Arithmetic of the sampled law (with --ts).
+    #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
+    pub numeric: String,
+    /// Anti-windup of the sampled law's integral action (with --ts).
+    #[arg(long, default_value = "back-calculation", value_parser = ["back-calculation", "conditional", "off"])]
+    pub anti_windup: String,
     /// Print the JSON report instead of the text report.
     #[arg(long)]
     pub json: bool,
@@ -104,6 +113,11 @@ k̂·(qa_ref − qm_ref)); the law is u = u_ff + C_link·(qa_ref − qa)
 integral action (tracking time the channel's integral time). T is --duration or
 the shortest that keeps |u_ff| within --torque-fraction of the limit at the
 heaviest payload, and at least three periods of the slowest joint mode.
+
+With --ts the runs use the sampled-data law that flexloop export implements
+at that sample time (every channel discretized by Tustin, the integral action
+split off, the output limited with --anti-windup; in --numeric arithmetic),
+the torque held between samples: the simulation exported code is held to.
 
 Per arm: the 2 % settling time from the start of the move, overshoot (% of the
 move), peak |τ|, time in saturation, and (moves from 0) the same move as a

@@ -63,6 +63,10 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
         }
         CliError::input(format!("{}: {text}", a.result.display()))
     })?;
+    let report = match a.ts {
+        None => report,
+        Some(ts) => sampled(a, &r, base, report, ts)?,
+    };
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::input(e.to_string()))?;
     if let Some(out) = &a.out {
         files::write_atomic(out, json.as_bytes(), a.force)?;
@@ -71,6 +75,14 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
         crate::outln!("{json}");
     } else {
         let t = &report.trajectory;
+        if let Some(sl) = &report.sampled {
+            crate::textln!(
+                "sampled-data law at Ts = {} s ({}; anti-windup: {}), the torque held between samples",
+                plant::fmt_g(sl.ts_s),
+                sl.numeric,
+                sl.anti_windup
+            );
+        }
         crate::textln!(
             "move {} → {} rad in {} s (9th-order rest-to-rest reference), flat feedforward of the model arm k̂ = {} N·m/rad, M̂ = {} kg, feedback on {}",
             num(Some(t.from_rad)),
@@ -125,4 +137,48 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
             code: EXIT_INFEASIBLE,
         })
     }
+}
+
+/// The anti-windup named by `--anti-windup`.
+pub fn anti_windup(name: &str) -> export::law::AntiWindup {
+    use export::law::AntiWindup;
+    match name {
+        "conditional" => AntiWindup::Conditional,
+        "off" => AntiWindup::Off,
+        _ => AntiWindup::BackCalculation(None),
+    }
+}
+
+/// `report`'s runs with the sampled law the export implements at `ts`.
+fn sampled(
+    a: &MoveArgs,
+    r: &design::result_file::ResultFile,
+    base: &plant::FlexibleJoint,
+    report: moves::MoveReport,
+    ts: f64,
+) -> Result<moves::MoveReport, CliError> {
+    use export::discrete::Method;
+    let src = a.result.display().to_string();
+    let sampling =
+        export::Sampling { ts_s: ts, method: Method::Tustin { prewarp_rad_s: None }, polynomials: false };
+    let mut model = export::ExportModel::build(r, &src, Some(sampling)).map_err(|e| match e {
+        export::ExportError::Sampling(m) => CliError::input(m),
+        export::ExportError::Result(m) => CliError::input(format!("{src}: {m}")),
+    })?;
+    let input = |e: export::ExportError| CliError::input(format!("{src}: {e}"));
+    model.attach_move(r, moves::MovePlan::of(&report)).map_err(input)?;
+    let law = export::law::ImplementedLaw::build(&model, r, anti_windup(&a.anti_windup)).map_err(input)?;
+    let acc = r.requirements.moves.clone().unwrap_or_default();
+    let sim = |e: plant::PlantError| CliError::input(format!("{src}: sampled simulation: {e}"));
+    let mut out = match a.numeric.as_str() {
+        "f32" => export::sil::sampled_report::<f32>(&law, &report, base, &acc).map_err(sim)?,
+        _ => export::sil::sampled_report::<f64>(&law, &report, base, &acc).map_err(sim)?,
+    };
+    let aw = match (law.integral.is_some(), law.back_calculation()) {
+        (false, _) => "none (no integral action split off)".to_string(),
+        (true, Some((_, tt))) => format!("back-calculation, T_t = {} s", plant::fmt_g(tt)),
+        (true, None) => a.anti_windup.clone(),
+    };
+    out.sampled = Some(moves::SampledLaw { ts_s: ts, numeric: a.numeric.clone(), anti_windup: aw });
+    Ok(out)
 }

@@ -190,6 +190,17 @@ pub struct MoveRun {
     pub note: Option<String>,
 }
 
+/// The sampled-data law of a move's runs (an export's implemented law).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SampledLaw {
+    /// Sample time, s.
+    pub ts_s: f64,
+    /// The arithmetic: `f64`, `f32`.
+    pub numeric: String,
+    /// The anti-windup, in words.
+    pub anti_windup: String,
+}
+
 /// A reference step of the move's size on one arm (module doc).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct StepRun {
@@ -224,6 +235,9 @@ pub fn reference_instants_s(duration_s: f64) -> Vec<f64> {
 /// A planned move, simulated.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MoveReport {
+    /// The sampled-data law the runs used (None: the continuous law).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sampled: Option<SampledLaw>,
     /// The reference.
     pub trajectory: TrajectorySpec,
     /// The feedforward's model.
@@ -248,6 +262,24 @@ pub fn slowest_joint_period_s(arm: &FlexibleJoint, k_min_nm_per_rad: f64) -> f64
 
 fn invalid(field: &str, message: String) -> PlantError {
     PlantError::Invalid { field: field.into(), message }
+}
+
+/// Set `run.pass` and `run.note` from its metrics against the bounds of `acc`.
+pub fn judge(acc: &MoveAcceptance, run: &mut MoveRun) {
+    let mut why = Vec::new();
+    match (acc.max_settling_time_s, run.settling_time_s) {
+        (Some(b), Some(t)) if t > b => why.push(format!("settles in {t:.3} s > {b} s")),
+        (Some(_), None) => why.push("does not settle within the simulated span".into()),
+        _ => {}
+    }
+    if let Some(b) = acc.max_overshoot_pct.filter(|&b| run.overshoot_pct > b) {
+        why.push(format!("overshoot {:.2} % > {b} %", run.overshoot_pct));
+    }
+    if let Some(b) = acc.max_torque_nm.filter(|&b| run.peak_torque_nm > b) {
+        why.push(format!("peak |τ| {:.3} N·m > {b} N·m", run.peak_torque_nm));
+    }
+    run.pass = why.is_empty();
+    run.note = (!why.is_empty()).then(|| why.join("; "));
 }
 
 /// The shortest duration (module doc) of a move from `q0` to `q1` for the
@@ -435,20 +467,7 @@ pub fn run_move(
                         .filter(|(_, u)| u.abs() > limit)
                         .map(|(w, _)| w[1] - w[0])
                         .sum();
-                    let mut why = Vec::new();
-                    match (acc.max_settling_time_s, run.settling_time_s) {
-                        (Some(b), Some(t)) if t > b => why.push(format!("settles in {t:.3} s > {b} s")),
-                        (Some(_), None) => why.push("does not settle within the simulated span".into()),
-                        _ => {}
-                    }
-                    if let Some(b) = acc.max_overshoot_pct.filter(|&b| run.overshoot_pct > b) {
-                        why.push(format!("overshoot {:.2} % > {b} %", run.overshoot_pct));
-                    }
-                    if let Some(b) = acc.max_torque_nm.filter(|&b| run.peak_torque_nm > b) {
-                        why.push(format!("peak |τ| {:.3} N·m > {b} N·m", run.peak_torque_nm));
-                    }
-                    run.pass = why.is_empty();
-                    run.note = (!why.is_empty()).then(|| why.join("; "));
+                    judge(acc, &mut run);
                 }
             }
             run
@@ -463,6 +482,7 @@ pub fn run_move(
         })
         .collect();
     Ok(MoveReport {
+        sampled: None,
         reference,
         trajectory: TrajectorySpec {
             from_rad: req.from_rad,
@@ -509,6 +529,16 @@ struct PlanFile {
 }
 
 impl MovePlan {
+    /// The plan of a report (its trajectory, model, channels and samples).
+    pub fn of(report: &MoveReport) -> MovePlan {
+        MovePlan {
+            trajectory: report.trajectory.clone(),
+            feedforward: report.feedforward,
+            channels: report.channels.iter().map(|c| c.to_string()).collect(),
+            reference: report.reference.clone(),
+        }
+    }
+
     /// Read and check a move's JSON: every number finite, the angles within
     /// ±π/2, a positive duration, the 9th-order rest-to-rest coefficients,
     /// a physical model arm, known channels (the error names the field).

@@ -260,12 +260,13 @@ pub(crate) fn build(
         realization,
         law_precision: Vec::new(),
         motion: None,
+        law: None,
     };
     if let Some(s) = sampling {
         model.law_precision =
             crate::realization::law_precision(&model, crate::precision_check_samples(s.ts_s));
     }
-    Ok(model)
+    Ok(model.with_law(result))
 }
 
 impl ExportModel {

@@ -30,11 +30,13 @@
 pub mod channels;
 pub mod consistency;
 pub mod discrete;
+pub mod law;
 pub mod motion;
 pub mod realization;
 pub mod render;
 #[cfg(test)]
 mod sampled_check;
+pub mod sil;
 pub mod sos;
 pub mod wplane;
 
@@ -210,6 +212,8 @@ pub struct ExportModel {
     /// A planned move exported beside the controller ([`motion`]): its
     /// reference and feedforward, and the law that tracks it.
     pub motion: Option<design::moves::MovePlan>,
+    /// The complete law an embedded target runs ([`law`]; with a sampling).
+    pub law: Option<law::ImplementedLaw>,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -340,7 +344,25 @@ impl ExportModel {
             realization: realization::Realization::Channels,
             law_precision: Vec::new(),
             motion: None,
-        })
+            law: None,
+        }
+        .with_law(result))
+    }
+
+    /// This model with its complete law built (with a sampling; back-calculation
+    /// anti-windup). A law that cannot be built is left out.
+    pub(crate) fn with_law(mut self, result: &ResultFile) -> ExportModel {
+        if self.discrete.is_some() {
+            self.law = law::ImplementedLaw::build(&self, result, law::AntiWindup::BackCalculation(None)).ok();
+        }
+        self
+    }
+
+    /// Use `aw` for the law's anti-windup.
+    pub fn set_anti_windup(&mut self, aw: law::AntiWindup) {
+        if let Some(l) = &mut self.law {
+            l.anti_windup = aw;
+        }
     }
 }
 

@@ -64,6 +64,9 @@ impl ExportModel {
                 plan.channels, names
             )));
         }
+        if let Some(l) = &mut self.law {
+            l.motion = Some(plan.clone());
+        }
         self.motion = Some(plan);
         Ok(())
     }

@@ -257,7 +257,7 @@ impl Sos {
 
 /// The floating-point types the cascade can run in.
 pub trait Real:
-    Copy + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self>
+    Copy + PartialOrd + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self>
 {
     /// Round from f64.
     fn from_f64(v: f64) -> Self;

@@ -75,6 +75,7 @@ pub use crate::{
         motion::{Derivatives, Feedforward, RestToRest, REST_TO_REST_COEFFICIENTS},
         ode::{OdeOptions, OdeStats},
         paper,
+        sampled::SampledRun,
     },
     model::{
         error::{check_finite, check_non_negative, check_positive, PlantError},

@@ -117,8 +117,10 @@ pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
         "/* One sample: controller output for the error input e. */\nstatic inline {name}_real {name}_step({name}_state *st, {name}_real e) {{\n  {name}_real x = e;\n  int i;\n  for (i = 0; i < {up}_NUM_SECTIONS; ++i) {{\n    const {name}_real *c = {name}_sos[i];\n    {name}_real y = c[0] * x + st->s[i][0];\n    st->s[i][0] = c[1] * x - c[3] * y + st->s[i][1];\n    st->s[i][1] = c[2] * x - c[4] * y;\n    x = y;\n  }}\n  return x;\n}}\n"
     );
     if let Some(plan) = &m.motion {
-        let body = vec![format!("  u += {name}_step(st, qa_ref - qa);")];
-        move_block(&mut s, plan, name, &["qa"], &body);
+        move_block(&mut s, plan, name, &["qa"]);
+    }
+    if let Some(law) = &m.law {
+        super::c_law::render(&mut s, law, name);
     }
     let _ = writeln!(s, "#endif /* {up}_H */");
     Ok(s)
@@ -422,36 +424,20 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
         .collect();
     let _ = writeln!(s, "  {name}_real u;\n{}\n  return u;\n}}\n", terms.join("\n"));
     if let Some(plan) = &m.motion {
-        // Every feedback part on its tracking error; the reference path's
-        // part (`ref`) has no role in a move.
-        let body: Vec<String> = parts
-            .iter()
-            .filter(|p| p.id != "ref")
-            .map(|p| {
-                let id = p.id;
-                let input = match id {
-                    "integ" => "qa_ref - qa",
-                    "motor" => "qm - qm_ref",
-                    _ => "qa - qa_ref",
-                };
-                let op = if p.plus { "+=" } else { "-=" };
-                format!(
-                    "  u {op} {name}_cascade(st->{id}, {name}_{id}_sos, {up}_{}_NUM_SECTIONS, {input});",
-                    id.to_ascii_uppercase()
-                )
-            })
-            .collect();
         let inputs: Vec<&str> = m.channels.iter().map(|c| c.input).filter(|i| *i != "r").collect();
-        move_block(&mut s, plan, name, &inputs, &body);
+        move_block(&mut s, plan, name, &inputs);
+    }
+    if let Some(law) = &m.law {
+        super::c_law::render(&mut s, law, name);
     }
     let _ = writeln!(s, "#endif /* {up}_H */");
     s
 }
 
-/// The planned move ([`crate::motion`]): its constants, `NAME_move_ref`
-/// and `NAME_move_step` (the feedback parts in `body`, each adding to `u`,
-/// on the measured angles `inputs`).
-fn move_block(s: &mut String, plan: &design::moves::MovePlan, name: &str, inputs: &[&str], body: &[String]) {
+/// The planned move ([`crate::motion`]): its constants and `NAME_move_ref`
+/// (`inputs`: the measured angles). The law that tracks it,
+/// `NAME_move_update`, is the complete law's ([`super::c_law`]).
+fn move_block(s: &mut String, plan: &design::moves::MovePlan, name: &str, inputs: &[&str]) {
     let up = name.to_ascii_uppercase();
     let t = &plan.trajectory;
     let f = &plan.feedforward;
@@ -471,14 +457,8 @@ fn move_block(s: &mut String, plan: &design::moves::MovePlan, name: &str, inputs
     let _ =
         writeln!(s, " *   u_ff   = Jm·qm_ref'' - k·(qa_ref - qm_ref), qm_ref'' = qa_ref'' + (Ja·qa_ref''''");
     let _ = writeln!(s, " *            + M·g·l·(cos qa_ref·qa_ref'' - sin qa_ref·qa_ref'^2))/k.");
-    let _ = writeln!(s, " * {name}_move_step tracks it: {law},");
-    let _ =
-        writeln!(s, " * the reference path C_r of a step unused. Usage: {name}_init(&st) with the arm at");
-    let _ = writeln!(s, " * rest at q0, then once every Ts with t = 0, Ts, 2·Ts, ... from the start:");
-    let _ = writeln!(s, " *   u = {name}_move_step(&st, t, {});", inputs.join(", "));
-    let _ =
-        writeln!(s, " * u is not limited here: limit it to the motor's torque in the drive (flexloop move");
-    let _ = writeln!(s, " * simulates the limit with back-calculation anti-windup on the integral). */");
+    let _ = writeln!(s, " * {name}_move_update (below) tracks it: {law},");
+    let _ = writeln!(s, " * limited, with anti-windup; the reference path C_r of a step is unused. */");
     let _ = writeln!(s, "#include <math.h> /* sin, cos: link with -lm */");
     let defs = [
         ("MOVE_FROM_RAD", t.from_rad, "start angle q0, rad"),
@@ -531,13 +511,5 @@ static inline void {name}_move_ref({name}_real t_s, {name}_real *qa_ref, {name}_
   *u_ff = jm * qm_dd - k * (q - qm);
 }}
 "
-    );
-    let params: Vec<String> = inputs.iter().map(|i| format!("{name}_real {i}")).collect();
-    let _ = writeln!(
-        s,
-        "/* One sample of the move at t_s seconds from its start: {law}. */\nstatic inline {name}_real {name}_move_step({name}_state *st, {name}_real t_s, {}) {{\n  {name}_real qa_ref, qm_ref, u;\n  {name}_move_ref(t_s, &qa_ref, &qm_ref, &u);\n{}{}\n  return u;\n}}\n",
-        params.join(", "),
-        if motor { "" } else { "  (void)qm_ref;\n" },
-        body.join("\n")
     );
 }

@@ -6,6 +6,7 @@
 //! exact value `%.17g` would give, in a syntax valid in JSON, MATLAB, Python and C.
 
 pub mod c;
+pub mod c_law;
 pub mod json;
 pub mod matlab;
 pub mod moves;

@@ -7,3 +7,4 @@ pub(crate) mod flexible_joint;
 pub(crate) mod motion;
 pub(crate) mod ode;
 pub mod paper;
+pub(crate) mod sampled;
