@@ -30,6 +30,7 @@
 pub mod channels;
 pub mod consistency;
 pub mod discrete;
+pub mod fixed;
 pub mod law;
 pub mod motion;
 pub mod realization;

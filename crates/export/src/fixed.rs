@@ -1,0 +1,1 @@
+//! Fixed-point cascades in the CMSIS-DSP layout (being written).
