@@ -11,6 +11,8 @@
 //!   arm — for the motor-encoder design (two channels, the integral shared)
 //!   and for a link-only one; on a saturating move the back-calculation
 //!   more than halves the overshoot (software in the loop);
+//! - Rust (`--format rust`): the module builds as `no_std` with warnings
+//!   denied, and matches `flexloop move --ts 0.001` as the C law does;
 //! - python and MATLAB (Octave): the scripts print the same samples;
 //! - json and text carry the move; a move planned for other channels or
 //!   edited coefficients are refused naming the field.
@@ -312,6 +314,131 @@ fn c_move_of_a_link_only_design_matches_flexloop_move() {
     // a saturating move, and R(0)/K < 0 gives no tracking time: no
     // anti-windup figure here.
     c_move("export-move-link", "robust_angle_result.json", "1", false, 9000, None);
+}
+
+/// The Rust module's driver: as [`driver`] for C, the module included by
+/// path into a std binary.
+fn rust_driver(module: &Path, mv: &Value, plant: &Value, motor: bool, n: usize) -> String {
+    let times: Vec<String> = mv["reference"].as_array().unwrap().iter().map(|r| format!("{:?}", f(&r["t_s"]))).collect();
+    let q0 = f(&mv["trajectory"]["from_rad"]);
+    let (mv_step, step) = if motor {
+        ("law.move_update(n as f64 * ctrl::TS_S, x[0], x[2])", "law.update(r, x[0], x[2])")
+    } else {
+        ("law.move_update(n as f64 * ctrl::TS_S, x[0])", "law.update(r, x[0])")
+    };
+    format!(
+        r#"#[path = "{module}"]
+mod ctrl;
+const JA: f64 = {ja:?};
+const JM: f64 = {jm:?};
+fn f(x: &[f64; 4], tau: f64, k: f64, mgl: f64) -> [f64; 4] {{
+    [x[1], (-mgl * x[0].sin() - k * (x[0] - x[2])) / JA, x[3], (tau - k * (x[2] - x[0])) / JM]
+}}
+fn main() {{
+    let a: Vec<String> = std::env::args().collect();
+    if a[1] == "ref" {{
+        for t in [{times}] {{
+            let (qa, qm, u) = ctrl::move_ref(t);
+            println!("move_ref: t_s={{:?}} qa_ref_rad={{:?}} qm_ref_rad={{:?}} u_ff_nm={{:?}}", t, qa, qm, u);
+        }}
+        return;
+    }}
+    let is_move = a[1] == "move";
+    let k: f64 = a[2].parse().unwrap();
+    let mgl: f64 = a[3].parse::<f64>().unwrap() * {g:?} * {l:?};
+    let r: f64 = if a.len() > 4 {{ a[4].parse().unwrap() }} else {{ 0.0 }};
+    let hold = if is_move {{ mgl * ({q0:?} as f64).sin() }} else {{ 0.0 }};
+    let q = if is_move {{ {q0:?} }} else {{ 0.0 }};
+    let mut x = [q, 0.0, q + hold / k, 0.0];
+    let mut law = ctrl::Law::new();
+    if is_move {{ law.move_start(hold) }} else {{ law.start(0.0) }}
+    let h = ctrl::TS_S / 50.0;
+    for n in 0..={n} {{
+        let u = if is_move {{ {mv_step} }} else {{ {step} }};
+        let tau = u.clamp(-2.0, 2.0);
+        println!("{{:?}} {{:?}} {{:?}}", n as f64 * ctrl::TS_S, x[0], tau);
+        for _ in 0..50 {{
+            let k1 = f(&x, tau, k, mgl);
+            let x2: [f64; 4] = std::array::from_fn(|i| x[i] + 0.5 * h * k1[i]);
+            let k2 = f(&x2, tau, k, mgl);
+            let x3: [f64; 4] = std::array::from_fn(|i| x[i] + 0.5 * h * k2[i]);
+            let k3 = f(&x3, tau, k, mgl);
+            let x4: [f64; 4] = std::array::from_fn(|i| x[i] + h * k3[i]);
+            let k4 = f(&x4, tau, k, mgl);
+            for i in 0..4 {{
+                x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }}
+        }}
+    }}
+}}
+"#,
+        module = module.display(),
+        ja = f(&plant["ja_kg_m2"]),
+        jm = f(&plant["jm_kg_m2"]),
+        g = f(&plant["g_m_s2"]),
+        l = f(&plant["l_m"]),
+        times = times.join(", "),
+    )
+}
+
+/// Compile `src` with rustc (and the module alone as a `no_std` library
+/// with warnings denied).
+fn rustc(dir: &Path, module: &Path, src: &str) -> PathBuf {
+    let lib = dir.join("nostd.rs");
+    std::fs::write(&lib, format!("#![no_std]\n#[path = \"{}\"]\npub mod ctrl;\n", module.display())).unwrap();
+    let o = Command::new("rustc")
+        .args(["--edition", "2021", "--crate-type", "rlib", "-D", "warnings", "--out-dir"])
+        .arg(dir)
+        .arg(&lib)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "no_std build: {}", String::from_utf8_lossy(&o.stderr));
+    let main = dir.join("main.rs");
+    std::fs::write(&main, src).unwrap();
+    let exe = dir.join("move_rust");
+    let o = Command::new("rustc").args(["--edition", "2021", "-O", "-o"]).arg(&exe).arg(&main).output().unwrap();
+    assert!(o.status.success(), "rustc: {}", String::from_utf8_lossy(&o.stderr));
+    exe
+}
+
+/// The Rust module of `result` for a move to `to` rad: it builds as
+/// `no_std`; move_ref gives the move file's samples to 1e-12; the move and
+/// the step on the nonlinear arm at every arm match `flexloop move --ts
+/// 0.001` (settling within 1 %, peak |τ| within 1e-3 N·m).
+fn rust_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize) {
+    let dir = test_dir(tag);
+    let result = reference(result);
+    let (mv_path, mv) = plan(&dir, &result, to);
+    let module = dir.join("ctrl.rs");
+    export(&result, &mv_path, "rust", &module);
+    let plant: Value = serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
+    let exe = rustc(&dir, &module, &rust_driver(&module, &mv, &plant, motor, samples));
+    compare_samples(&run(&exe, &["ref"]), &mv, 1e-12);
+    let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
+    for r in sampled_move(&result, to, &[])["runs"].as_array().unwrap() {
+        let (k, m) = (r["k_nm_per_rad"].to_string(), r["mass_kg"].to_string());
+        for (what, out, want) in [
+            ("move", run(&exe, &["move", &k, &m]), r),
+            ("step", run(&exe, &["step", &k, &m, to]), &r["step"]),
+        ] {
+            let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
+            let (wts, wos, wpeak) = (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
+            assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
+            assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
+            assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn rust_move_of_the_motor_encoder_design_matches_flexloop_move() {
+    rust_move("export-move-rust-dual", "dual_workspace_result.json", "1.5", true, 3000);
+}
+
+#[test]
+fn rust_move_of_a_link_only_design_matches_flexloop_move() {
+    rust_move("export-move-rust-link", "robust_angle_result.json", "0.5", false, 9000);
 }
 
 /// Export `format` with the 1 rad move of the motor-encoder design, run

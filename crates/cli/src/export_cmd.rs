@@ -25,8 +25,11 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     if a.ts.is_none() && a.prewarp.is_some() {
         return Err(CliError::input("--prewarp: needs a sample time (--ts SECONDS)"));
     }
-    if a.format == "c" && a.ts.is_none() {
-        return Err(CliError::input("--format c: needs a sample time (--ts SECONDS)"));
+    if (a.format == "c" || a.format == "rust") && a.ts.is_none() {
+        return Err(CliError::input(format!("--format {}: needs a sample time (--ts SECONDS)", a.format)));
+    }
+    if a.numeric != "f64" && a.format != "c" && a.format != "rust" {
+        return Err(CliError::input(format!("--numeric {}: only with --format c or rust", a.numeric)));
     }
     if a.format == "c" {
         render::c::check_name(&a.name).map_err(CliError::input)?;
@@ -39,6 +42,8 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         ExportError::Sampling(m) => CliError::input(m),
         ExportError::Result(m) => CliError::input(format!("{}: {m}", a.result.display())),
     })?;
+    model.set_anti_windup(crate::move_cmd::anti_windup(&a.anti_windup));
+    model.numeric = export::law::Numeric::named(&a.numeric).unwrap_or_default();
     if let Some(path) = &a.move_file {
         let text = files::read_text(path)?;
         let plan = design::moves::MovePlan::from_json(&text)
@@ -50,6 +55,7 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "matlab" => render::matlab::render(&model),
         "python" => render::python::render(&model),
         "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
+        "rust" => render::rust::render(&model, if a.numeric == "f32" { "f32" } else { "f64" }).map_err(CliError::input)?,
         _ => render::text::render(&model),
     };
     match &a.out {

@@ -261,6 +261,7 @@ pub(crate) fn build(
         law_precision: Vec::new(),
         motion: None,
         law: None,
+        numeric: crate::law::Numeric::F64,
     };
     if let Some(s) = sampling {
         model.law_precision =

@@ -47,6 +47,37 @@ use design::moves::MovePlan;
 use design::result_file::ResultFile;
 use plant::TransferFunction;
 
+/// The arithmetic an export implements.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Numeric {
+    /// IEEE double.
+    #[default]
+    F64,
+    /// IEEE single: every coefficient and operation in `float`.
+    F32,
+    /// CMSIS-DSP q31 fixed point.
+    Q31,
+    /// CMSIS-DSP q15 fixed point.
+    Q15,
+}
+
+impl Numeric {
+    /// Its name: `f64`, `f32`, `q31`, `q15`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Numeric::F64 => "f64",
+            Numeric::F32 => "f32",
+            Numeric::Q31 => "q31",
+            Numeric::Q15 => "q15",
+        }
+    }
+
+    /// The one named `name` (None: not one).
+    pub fn named(name: &str) -> Option<Numeric> {
+        [Numeric::F64, Numeric::F32, Numeric::Q31, Numeric::Q15].into_iter().find(|n| n.name() == name)
+    }
+}
+
 /// Anti-windup of the integral action (module doc).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum AntiWindup {

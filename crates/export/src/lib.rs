@@ -215,6 +215,8 @@ pub struct ExportModel {
     pub motion: Option<design::moves::MovePlan>,
     /// The complete law an embedded target runs ([`law`]; with a sampling).
     pub law: Option<law::ImplementedLaw>,
+    /// The arithmetic the generated code uses (c, rust).
+    pub numeric: law::Numeric,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -346,6 +348,7 @@ impl ExportModel {
             law_precision: Vec::new(),
             motion: None,
             law: None,
+            numeric: law::Numeric::F64,
         }
         .with_law(result))
     }

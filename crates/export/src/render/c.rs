@@ -93,7 +93,7 @@ pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
     let _ = writeln!(s, " *   u = {name}_step(&st, e);");
     let _ = writeln!(s, " */");
     let _ = writeln!(s, "#ifndef {up}_H\n#define {up}_H\n");
-    let _ = writeln!(s, "#ifndef {up}_REAL\n#define {up}_REAL double\n#endif");
+    let _ = writeln!(s, "#ifndef {up}_REAL\n#define {up}_REAL {}\n#endif", c_real(m));
     let _ = writeln!(s, "typedef {up}_REAL {name}_real;\n");
     let _ = writeln!(s, "/* Sample time, s. */\n#define {up}_TS_S {}", lit(d.sampling.ts_s));
     let _ = writeln!(s, "#define {up}_NUM_SECTIONS {n}\n");
@@ -343,7 +343,7 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
     let _ = writeln!(s, " *   u = {name}_step(&st, {});", args.join(", "));
     let _ = writeln!(s, " */");
     let _ = writeln!(s, "#ifndef {up}_H\n#define {up}_H\n");
-    let _ = writeln!(s, "#ifndef {up}_REAL\n#define {up}_REAL double\n#endif");
+    let _ = writeln!(s, "#ifndef {up}_REAL\n#define {up}_REAL {}\n#endif", c_real(m));
     let _ = writeln!(s, "typedef {up}_REAL {name}_real;\n");
     let _ = writeln!(s, "/* Sample time, s. */\n#define {up}_TS_S {}", lit(d.sampling.ts_s));
     let _ = writeln!(s, "/* Sections per {}. */", if shared { "part" } else { "channel" });
@@ -512,4 +512,12 @@ static inline void {name}_move_ref({name}_real t_s, {name}_real *qa_ref, {name}_
 }}
 "
     );
+}
+
+/// The default arithmetic type of the header (`--numeric`).
+fn c_real(m: &ExportModel) -> &'static str {
+    match m.numeric {
+        crate::law::Numeric::F32 => "float",
+        _ => "double",
+    }
 }

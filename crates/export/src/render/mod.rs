@@ -11,6 +11,7 @@ pub mod json;
 pub mod matlab;
 pub mod moves;
 pub mod python;
+pub mod rust;
 pub mod text;
 
 use num_complex::Complex64;
