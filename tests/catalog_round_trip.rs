@@ -370,8 +370,8 @@ fn round_trip(dir: &Path, name: &str, formats: &[String]) -> Result<(), String> 
     }
     for f in formats {
         let out = dir.join(format!("export.{f}"));
-        let o = if f == "c" {
-            let args = ["export", r, "--format", "c", "--ts", &ts, "--out", out.to_str().unwrap()];
+        let o = if f == "c" || f == "rust" {
+            let args = ["export", r, "--format", f.as_str(), "--ts", &ts, "--out", out.to_str().unwrap()];
             let o = run(&args, &[0, 3])?;
             exit3_says_why(&o, &args, "specification not met")?;
             if !out.is_file() {

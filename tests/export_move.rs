@@ -319,7 +319,8 @@ fn c_move_of_a_link_only_design_matches_flexloop_move() {
 /// The Rust module's driver: as [`driver`] for C, the module included by
 /// path into a std binary.
 fn rust_driver(module: &Path, mv: &Value, plant: &Value, motor: bool, n: usize) -> String {
-    let times: Vec<String> = mv["reference"].as_array().unwrap().iter().map(|r| format!("{:?}", f(&r["t_s"]))).collect();
+    let times: Vec<String> =
+        mv["reference"].as_array().unwrap().iter().map(|r| format!("{:?}", f(&r["t_s"]))).collect();
     let q0 = f(&mv["trajectory"]["from_rad"]);
     let (mv_step, step) = if motor {
         ("law.move_update(n as f64 * ctrl::TS_S, x[0], x[2])", "law.update(r, x[0], x[2])")
@@ -396,7 +397,8 @@ fn rustc(dir: &Path, module: &Path, src: &str) -> PathBuf {
     let main = dir.join("main.rs");
     std::fs::write(&main, src).unwrap();
     let exe = dir.join("move_rust");
-    let o = Command::new("rustc").args(["--edition", "2021", "-O", "-o"]).arg(&exe).arg(&main).output().unwrap();
+    let o =
+        Command::new("rustc").args(["--edition", "2021", "-O", "-o"]).arg(&exe).arg(&main).output().unwrap();
     assert!(o.status.success(), "rustc: {}", String::from_utf8_lossy(&o.stderr));
     exe
 }
@@ -411,7 +413,8 @@ fn rust_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize) {
     let (mv_path, mv) = plan(&dir, &result, to);
     let module = dir.join("ctrl.rs");
     export(&result, &mv_path, "rust", &module);
-    let plant: Value = serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
+    let plant: Value =
+        serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
     let exe = rustc(&dir, &module, &rust_driver(&module, &mv, &plant, motor, samples));
     compare_samples(&run(&exe, &["ref"]), &mv, 1e-12);
     let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
@@ -422,7 +425,8 @@ fn rust_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize) {
             ("step", run(&exe, &["step", &k, &m, to]), &r["step"]),
         ] {
             let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
-            let (wts, wos, wpeak) = (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
+            let (wts, wos, wpeak) =
+                (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
             assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
             assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
             assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);

@@ -14,6 +14,7 @@ mod evaluate_cli;
 mod exact_decisions;
 mod export_c;
 mod export_cli_contract;
+mod export_embedded;
 mod export_move;
 mod export_octave;
 mod export_python;

@@ -50,12 +50,16 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
             .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
         model.attach_move(&result, plan).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     }
+    if a.format == "c" || a.format == "rust" {
+        model.check_rounding(&result).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
+    }
     let out = match a.format.as_str() {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),
         "python" => render::python::render(&model),
         "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
-        "rust" => render::rust::render(&model, if a.numeric == "f32" { "f32" } else { "f64" }).map_err(CliError::input)?,
+        "rust" => render::rust::render(&model, if a.numeric == "f32" { "f32" } else { "f64" })
+            .map_err(CliError::input)?,
         _ => render::text::render(&model),
     };
     match &a.out {
@@ -67,6 +71,34 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         }
         None if a.format == "text" => print_fitted(&out, &model),
         None => crate::out!("{out}"),
+    }
+    if let (Some(c), Some(_)) = (&model.rounding, &a.out) {
+        crate::textln!(
+            "{}",
+            export::rounding::summary(c, model.required_gain_margin_db, model.required_phase_margin_deg)
+        );
+    }
+    if let Some(c) = model.rounding.as_ref().filter(|c| !c.pass) {
+        let law = model.law.as_ref().expect("a checked law");
+        let keeps = match export::rounding::smallest_significand(&model, law, &result)
+            .map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?
+        {
+            Some(bits) if bits <= 24 => format!("a {bits}-bit significand keeps it"),
+            Some(bits) => format!("a {bits}-bit significand keeps it: --numeric f64"),
+            None => "no float arithmetic keeps it (the f64 law itself fails: a sample time the design was not made for?)".into(),
+        };
+        return Err(CliError {
+            message: format!(
+                "specification not met after rounding: the {} law fails at {} of {} points of the box (e.g. {}: {}); the export was written; {}",
+                c.numeric,
+                c.failing.len(),
+                c.points,
+                c.failing[0].0,
+                c.failing[0].1.join("; "),
+                keeps
+            ),
+            code: crate::EXIT_INFEASIBLE,
+        });
     }
     // The output is written; a sampled loop that loses the specification
     // is still a failure a CI job must see (exit 3, as design and certify).

@@ -262,6 +262,7 @@ pub(crate) fn build(
         motion: None,
         law: None,
         numeric: crate::law::Numeric::F64,
+        rounding: None,
     };
     if let Some(s) = sampling {
         model.law_precision =

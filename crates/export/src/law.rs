@@ -284,8 +284,17 @@ impl ImplementedLaw {
     /// The same law with every coefficient rounded to `T` (what a build in
     /// that precision holds).
     pub fn rounded<T: Real>(&self) -> ImplementedLaw {
-        let r = |v: f64| T::from_f64(v).to_f64();
-        let sec = |s: &Section| Section { b: s.b.map(r), a: s.a.map(r) };
+        self.rounded_with(|v| T::from_f64(v).to_f64())
+    }
+
+    /// The same law with every coefficient rounded to a binary float of
+    /// `bits` significand bits (24: f32, 53: f64), to nearest, ties to even.
+    pub fn rounded_to_significand(&self, bits: u32) -> ImplementedLaw {
+        self.rounded_with(|v| round_significand(v, bits))
+    }
+
+    fn rounded_with(&self, r: impl Fn(f64) -> f64) -> ImplementedLaw {
+        let sec = |s: &Section| Section { b: s.b.map(&r), a: s.a.map(&r) };
         let mut out = self.clone();
         if let Some(i) = &mut out.integral {
             i.section = sec(&i.section);
@@ -330,6 +339,16 @@ fn split(
         ))));
     }
     Ok(Ok((IntegralPart { gain: k, section, rest_dc: rest.dc_gain() }, sos)))
+}
+
+/// `v` rounded to `bits` significand bits (1 ≤ bits ≤ 53), to nearest.
+pub fn round_significand(v: f64, bits: u32) -> f64 {
+    if v == 0.0 || !v.is_finite() || bits >= 53 {
+        return v;
+    }
+    let e = v.abs().log2().floor() as i32;
+    let scale = 2f64.powi(bits as i32 - 1 - e);
+    (v * scale).round_ties_even() / scale
 }
 
 /// The running law in precision `T`, with the operations and order of the

@@ -35,6 +35,7 @@ pub mod law;
 pub mod motion;
 pub mod realization;
 pub mod render;
+pub mod rounding;
 #[cfg(test)]
 mod sampled_check;
 pub mod sil;
@@ -217,6 +218,9 @@ pub struct ExportModel {
     pub law: Option<law::ImplementedLaw>,
     /// The arithmetic the generated code uses (c, rust).
     pub numeric: law::Numeric,
+    /// The law as that arithmetic rounds it, checked over the box
+    /// ([`rounding`]; after [`ExportModel::check_rounding`]).
+    pub rounding: Option<rounding::RoundingCheck>,
 }
 
 /// Why an export cannot be built: one line for the user.
@@ -349,6 +353,7 @@ impl ExportModel {
             motion: None,
             law: None,
             numeric: law::Numeric::F64,
+            rounding: None,
         }
         .with_law(result))
     }

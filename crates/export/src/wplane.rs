@@ -28,6 +28,11 @@ pub fn sos_w(sos: &Sos) -> WTf {
     acc
 }
 
+/// `a + b` (two controllers on one input, in parallel): `(na·db + nb·da)/(da·db)`.
+pub fn parallel(a: &WTf, b: &WTf) -> WTf {
+    WTf { num: a.num.mul(&b.den).add(&b.num.mul(&a.den)), den: a.den.mul(&b.den), ts_s: a.ts_s }
+}
+
 #[cfg(test)]
 mod tests {
     use plant::sampled::wplane::zoh_w;

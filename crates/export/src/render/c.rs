@@ -120,7 +120,7 @@ pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
         move_block(&mut s, plan, name, &["qa"]);
     }
     if let Some(law) = &m.law {
-        super::c_law::render(&mut s, law, name);
+        super::c_law::render(&mut s, law, name, rounding_line(m).as_deref());
     }
     let _ = writeln!(s, "#endif /* {up}_H */");
     Ok(s)
@@ -428,7 +428,7 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
         move_block(&mut s, plan, name, &inputs);
     }
     if let Some(law) = &m.law {
-        super::c_law::render(&mut s, law, name);
+        super::c_law::render(&mut s, law, name, rounding_line(m).as_deref());
     }
     let _ = writeln!(s, "#endif /* {up}_H */");
     s
@@ -520,4 +520,11 @@ fn c_real(m: &ExportModel) -> &'static str {
         crate::law::Numeric::F32 => "float",
         _ => "double",
     }
+}
+
+/// The rounding check's summary, when it ran.
+pub(crate) fn rounding_line(m: &ExportModel) -> Option<String> {
+    m.rounding
+        .as_ref()
+        .map(|c| crate::rounding::summary(c, m.required_gain_margin_db, m.required_phase_margin_deg))
 }

@@ -18,9 +18,9 @@ fn input(signal: Signal) -> (&'static str, &'static str) {
     }
 }
 
-/// The block (module doc); `move_ref` says whether `NAME_move_ref` is in
-/// the header (a move).
-pub fn render(s: &mut String, law: &ImplementedLaw, name: &str) {
+/// The block (module doc); `checked`: the rounding check's summary
+/// ([`crate::rounding::summary`]).
+pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<&str>) {
     let up = name.to_ascii_uppercase();
     let n = |v: f64| format!("({name}_real){}", lit(v));
     let _ = writeln!(s, "/* ---- The complete law: every part of the controller, the output limited, with");
@@ -94,6 +94,11 @@ pub fn render(s: &mut String, law: &ImplementedLaw, name: &str) {
                     " * {up}_CONDITIONAL_INTEGRATION 1 before the include for conditional integration."
                 );
             }
+        }
+    }
+    if let Some(line) = checked {
+        for l in wrap(line) {
+            let _ = writeln!(s, " * {l}");
         }
     }
     let measured = &law.measured;
@@ -232,4 +237,21 @@ pub fn render(s: &mut String, law: &ImplementedLaw, name: &str) {
             if measured.len() > 1 { "" } else { "  (void)qm_ref;\n" }
         );
     }
+}
+
+/// `text` in lines of at most about 90 characters (at spaces).
+pub(crate) fn wrap(text: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    for w in text.split(' ') {
+        let last = out.last_mut().expect("one line");
+        if !last.is_empty() && last.chars().count() + 1 + w.chars().count() > 90 {
+            out.push(w.to_string());
+        } else {
+            if !last.is_empty() {
+                last.push(' ');
+            }
+            last.push_str(w);
+        }
+    }
+    out
 }
