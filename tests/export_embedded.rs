@@ -145,3 +145,66 @@ fn a_law_that_loses_the_specification_in_f32_is_refused_naming_the_significand_t
     assert!(!export::rounding::check(&m, &law.rounded_to_significand(bits - 1), &r, grid).unwrap().pass);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `--format cmsis`: every part's coefficient array, run by the real
+/// CMSIS-DSP (`cmsisdsp`, the library compiled for python) with
+/// `arm_biquad_cascade_df1_f32`, gives that part's unit-step response as
+/// flexloop's f64 sections do, to 1e-5 of its peak: the layout
+/// {b0, b1, b2, a1, a2} and the sign of a1, a2 are the library's.
+#[test]
+fn cmsis_coefficient_arrays_run_in_the_real_cmsis_dsp() {
+    if !crate::support::export::available("python3", &["-c", "import cmsisdsp, numpy"]) {
+        crate::support::skip::skip(
+            "cmsis_coefficient_arrays_run_in_the_real_cmsis_dsp",
+            "the CMSIS-DSP run of the exported arrays",
+            "python3 with cmsisdsp not installed (pip install --only-binary=:all: --no-deps cmsisdsp==1.10.1)",
+        );
+        return;
+    }
+    let dir = crate::support::scratch("export-embedded-cmsis");
+    let result = reference("dual_workspace_result.json");
+    let header = dir.join("ctrl.h");
+    let o = flexloop(&[
+        "export",
+        result.to_str().unwrap(),
+        "--format",
+        "cmsis",
+        "--ts",
+        "0.001",
+        "--out",
+        header.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&header).unwrap();
+    let r = read("dual_workspace_result.json");
+    let m = model(&r, 0.001);
+    let law = m.law.as_ref().unwrap();
+    let n = 3000;
+    for p in &law.parts {
+        // The array as printed: `NAME_law_<id>_coeffs[...] = { v, v, ... };`.
+        let key = format!("flexloop_ctrl_law_{}_coeffs[", p.id);
+        let at = text.find(&key).unwrap_or_else(|| panic!("no array {key}"));
+        let body = &text[at..];
+        let (open, close) = (body.find('{').unwrap(), body.find('}').unwrap());
+        let coeffs: Vec<f64> = body[open + 1..close]
+            .split(',')
+            .map(|v| v.trim().trim_end_matches('f').parse().unwrap())
+            .collect();
+        assert_eq!(coeffs.len(), 5 * p.sos.sections.len(), "{}", p.id);
+        let script = format!(
+            "import numpy as np, cmsisdsp as dsp\nc = np.array({coeffs:?}, np.float32)\nS = dsp.arm_biquad_casd_df1_inst_f32()\ndsp.arm_biquad_cascade_df1_init_f32(S, {}, c, np.zeros({}, np.float32))\ny = dsp.arm_biquad_cascade_df1_f32(S, np.ones({n}, np.float32))\nprint(' '.join(repr(float(v)) for v in y))\n",
+            p.sos.sections.len(),
+            4 * p.sos.sections.len()
+        );
+        let o = std::process::Command::new("python3").arg("-c").arg(&script).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let got: Vec<f64> =
+            String::from_utf8_lossy(&o.stdout).split_whitespace().map(|v| v.parse().unwrap()).collect();
+        let want: Vec<f64> = p.sos.simulate::<f64>(&vec![1.0; n]);
+        let peak = want.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let worst = got.iter().zip(&want).map(|(g, w)| (g - w).abs()).fold(0.0, f64::max);
+        println!("{}: CMSIS-DSP f32 vs flexloop f64 sections, worst {worst:e} of peak {peak}", p.id);
+        assert!(worst <= 1e-5 * peak, "{}: {worst} vs peak {peak}", p.id);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

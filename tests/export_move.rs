@@ -13,6 +13,8 @@
 //!   more than halves the overshoot (software in the loop);
 //! - Rust (`--format rust`): the module builds as `no_std` with warnings
 //!   denied, and matches `flexloop move --ts 0.001` as the C law does;
+//! - CMSIS-DSP (`--format cmsis`, f32): the header compiles against the
+//!   library's API and matches `flexloop move --ts 0.001 --numeric f32`;
 //! - python and MATLAB (Octave): the scripts print the same samples;
 //! - json and text carry the move; a move planned for other channels or
 //!   edited coefficients are refused naming the field.
@@ -443,6 +445,81 @@ fn rust_move_of_the_motor_encoder_design_matches_flexloop_move() {
 #[test]
 fn rust_move_of_a_link_only_design_matches_flexloop_move() {
     rust_move("export-move-rust-link", "robust_angle_result.json", "0.5", false, 9000);
+}
+
+/// A stand-in for CMSIS-DSP's `arm_math.h`, written from the library's
+/// documentation (types, the DF1 f32 instance, its init and its process
+/// function: per stage y = b0·x + b1·x1 + b2·x2 + a1·y1 + a2·y2, state
+/// {x1, x2, y1, y2}), so the generated header compiles against the
+/// library's API and runs here.
+const ARM_MATH_STUB: &str = r#"#ifndef ARM_MATH_STUB_H
+#define ARM_MATH_STUB_H
+#include <stdint.h>
+typedef float float32_t;
+typedef struct { uint32_t numStages; float32_t *pState; const float32_t *pCoeffs; } arm_biquad_casd_df1_inst_f32;
+static void arm_biquad_cascade_df1_init_f32(arm_biquad_casd_df1_inst_f32 *S, uint8_t numStages, const float32_t *pCoeffs, float32_t *pState) {
+  uint32_t i;
+  S->numStages = numStages; S->pCoeffs = pCoeffs; S->pState = pState;
+  for (i = 0; i < 4u * numStages; ++i) pState[i] = 0.0f;
+}
+static void arm_biquad_cascade_df1_f32(const arm_biquad_casd_df1_inst_f32 *S, const float32_t *pSrc, float32_t *pDst, uint32_t blockSize) {
+  uint32_t n, k;
+  for (n = 0; n < blockSize; ++n) {
+    float32_t x = pSrc[n];
+    for (k = 0; k < S->numStages; ++k) {
+      const float32_t *c = S->pCoeffs + 5 * k;
+      float32_t *st = S->pState + 4 * k;
+      float32_t y = c[0] * x + c[1] * st[0] + c[2] * st[1] + c[3] * st[2] + c[4] * st[3];
+      st[1] = st[0]; st[0] = x; st[3] = st[2]; st[2] = y;
+      x = y;
+    }
+    pDst[n] = x;
+  }
+}
+#endif
+"#;
+
+/// `--format cmsis` (f32): the header compiles against the CMSIS-DSP API
+/// (a stand-in written from its documentation) with warnings as errors,
+/// and its law on the nonlinear arm at 1 ms matches `flexloop move --ts
+/// 0.001 --numeric f32` (settling within 1 %, peak |τ| within 1e-3 N·m), the
+/// move and the step, at every arm.
+#[test]
+fn cmsis_move_of_the_motor_encoder_design_matches_flexloop_move() {
+    if !available("cc", &["--version"]) {
+        skip::skip(
+            "cmsis_move_of_the_motor_encoder_design_matches_flexloop_move",
+            "the CMSIS move",
+            "no C compiler (cc)",
+        );
+        return;
+    }
+    let dir = test_dir("export-move-cmsis");
+    let result = reference("dual_workspace_result.json");
+    let (mv_path, mv) = plan(&dir, &result, "1");
+    let header = dir.join("ctrl.h");
+    export(&result, &mv_path, "cmsis", &header);
+    std::fs::write(dir.join("arm_math.h"), ARM_MATH_STUB).unwrap();
+    let plant: Value =
+        serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
+    let exe = compile(&dir, &driver(&header, &mv, &plant, true, 3000), "float", &[]);
+    compare_samples(&run(&exe, &["ref"]), &mv, 5e-5);
+    let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
+    for r in sampled_move(&result, "1", &["--numeric", "f32"])["runs"].as_array().unwrap() {
+        let (k, m) = (r["k_nm_per_rad"].to_string(), r["mass_kg"].to_string());
+        for (what, out, want) in [
+            ("move", run(&exe, &["move", &k, &m]), r),
+            ("step", run(&exe, &["step", &k, &m, "1"]), &r["step"]),
+        ] {
+            let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
+            let (wts, wos, wpeak) =
+                (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
+            assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
+            assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
+            assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Export `format` with the 1 rad move of the motor-encoder design, run

@@ -8,6 +8,7 @@ mod architecture;
 mod catalog_round_trip;
 mod certify_cli;
 mod cli;
+mod cmsis_fixed;
 mod compare_cli;
 mod dual_sensor;
 mod evaluate_cli;

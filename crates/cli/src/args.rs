@@ -30,7 +30,7 @@ pub enum Command {
     /// Design a robust compensator (default: the paper's arm over k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg with the robustness requirements).
     #[command(long_about = DESIGN_LONG_HELP)]
     Design(DesignArgs),
-    /// Export a design result: json, matlab (MATLAB/Octave script), python (python-control), c or rust (the complete discrete law), text.
+    /// Export a design result: json, matlab (MATLAB/Octave script), python (python-control), c, rust or cmsis (the complete discrete law), text.
     #[command(long_about = EXPORT_LONG_HELP)]
     Export(ExportArgs),
     /// Compare the plant alone (unity feedback) with the compensated loop of a design result.
@@ -271,11 +271,11 @@ pub struct ExportArgs {
     #[arg(value_name = "RESULT.json")]
     pub result: PathBuf,
     /// Output format.
-    #[arg(long, value_parser = ["json", "matlab", "python", "c", "rust", "text"])]
+    #[arg(long, value_parser = ["json", "matlab", "python", "c", "rust", "cmsis", "text"])]
     pub format: String,
-    /// Arithmetic of the generated code (c, rust): f64 or f32 (its coefficients rounded, and checked so).
-    #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
-    pub numeric: String,
+    /// Arithmetic of the generated code: f64 or f32 for c and rust (default f64), f32 for cmsis (its coefficients rounded, and checked so).
+    #[arg(long, value_parser = ["f64", "f32"])]
+    pub numeric: Option<String>,
     /// Anti-windup of the complete law's integral action (c, rust).
     #[arg(long, default_value = "back-calculation", value_parser = ["back-calculation", "conditional", "off"])]
     pub anti_windup: String,

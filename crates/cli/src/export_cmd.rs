@@ -25,13 +25,22 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     if a.ts.is_none() && a.prewarp.is_some() {
         return Err(CliError::input("--prewarp: needs a sample time (--ts SECONDS)"));
     }
-    if (a.format == "c" || a.format == "rust") && a.ts.is_none() {
+    let embedded = matches!(a.format.as_str(), "c" | "rust" | "cmsis");
+    if embedded && a.ts.is_none() {
         return Err(CliError::input(format!("--format {}: needs a sample time (--ts SECONDS)", a.format)));
     }
-    if a.numeric != "f64" && a.format != "c" && a.format != "rust" {
-        return Err(CliError::input(format!("--numeric {}: only with --format c or rust", a.numeric)));
-    }
-    if a.format == "c" {
+    let numeric = match (a.numeric.as_deref(), a.format.as_str()) {
+        (Some(n), _) if !embedded => {
+            return Err(CliError::input(format!("--numeric {n}: only with --format c, rust or cmsis")))
+        }
+        (Some("f64"), "cmsis") => {
+            return Err(CliError::input("--numeric f64: CMSIS-DSP's biquad cascades are f32, q31 or q15"))
+        }
+        (Some(n), _) => n,
+        (None, "cmsis") => "f32",
+        (None, _) => "f64",
+    };
+    if a.format == "c" || a.format == "cmsis" {
         render::c::check_name(&a.name).map_err(CliError::input)?;
     }
     // python and matlab print the discrete controller as expanded polynomials in z.
@@ -43,14 +52,14 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         ExportError::Result(m) => CliError::input(format!("{}: {m}", a.result.display())),
     })?;
     model.set_anti_windup(crate::move_cmd::anti_windup(&a.anti_windup));
-    model.numeric = export::law::Numeric::named(&a.numeric).unwrap_or_default();
+    model.numeric = export::law::Numeric::named(numeric).unwrap_or_default();
     if let Some(path) = &a.move_file {
         let text = files::read_text(path)?;
         let plan = design::moves::MovePlan::from_json(&text)
             .map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
         model.attach_move(&result, plan).map_err(|e| CliError::input(format!("{}: {e}", path.display())))?;
     }
-    if a.format == "c" || a.format == "rust" {
+    if embedded {
         model.check_rounding(&result).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
     }
     let out = match a.format.as_str() {
@@ -58,14 +67,14 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "matlab" => render::matlab::render(&model),
         "python" => render::python::render(&model),
         "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
-        "rust" => render::rust::render(&model, if a.numeric == "f32" { "f32" } else { "f64" })
-            .map_err(CliError::input)?,
+        "rust" => render::rust::render(&model, numeric).map_err(CliError::input)?,
+        "cmsis" => render::cmsis::render(&model, &a.name).map_err(CliError::input)?,
         _ => render::text::render(&model),
     };
     match &a.out {
         Some(path) => {
             files::write_atomic(path, out.as_bytes(), a.force)?;
-            if a.format == "c" {
+            if embedded {
                 print_fitted(&render::text::sampled_table(&model), &model);
             }
         }

@@ -120,7 +120,7 @@ pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
         move_block(&mut s, plan, name, &["qa"]);
     }
     if let Some(law) = &m.law {
-        super::c_law::render(&mut s, law, name, rounding_line(m).as_deref());
+        super::c_law::render(&mut s, law, name, rounding_line(m).as_deref(), super::c_law::Backend::Plain);
     }
     let _ = writeln!(s, "#endif /* {up}_H */");
     Ok(s)
@@ -428,7 +428,7 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
         move_block(&mut s, plan, name, &inputs);
     }
     if let Some(law) = &m.law {
-        super::c_law::render(&mut s, law, name, rounding_line(m).as_deref());
+        super::c_law::render(&mut s, law, name, rounding_line(m).as_deref(), super::c_law::Backend::Plain);
     }
     let _ = writeln!(s, "#endif /* {up}_H */");
     s
@@ -437,7 +437,7 @@ fn render_channels(m: &ExportModel, name: &str, d: &crate::DiscreteExport) -> St
 /// The planned move ([`crate::motion`]): its constants and `NAME_move_ref`
 /// (`inputs`: the measured angles). The law that tracks it,
 /// `NAME_move_update`, is the complete law's ([`super::c_law`]).
-fn move_block(s: &mut String, plan: &design::moves::MovePlan, name: &str, inputs: &[&str]) {
+pub(super) fn move_block(s: &mut String, plan: &design::moves::MovePlan, name: &str, inputs: &[&str]) {
     let up = name.to_ascii_uppercase();
     let t = &plan.trajectory;
     let f = &plan.feedforward;

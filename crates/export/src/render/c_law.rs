@@ -8,6 +8,16 @@ use super::lit;
 use crate::law::{AntiWindup, ImplementedLaw, Signal};
 use std::fmt::Write;
 
+/// How the law's cascades run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Backend {
+    /// Plain C: transposed direct form II sections, in `NAME_real`.
+    Plain,
+    /// CMSIS-DSP `arm_biquad_cascade_df1_f32` (direct form I, its
+    /// coefficient layout `{b0, b1, b2, −a1, −a2}` per stage), in `float32_t`.
+    CmsisF32,
+}
+
 /// The C expression a part reads in the step law and in a move.
 fn input(signal: Signal) -> (&'static str, &'static str) {
     match signal {
@@ -20,7 +30,8 @@ fn input(signal: Signal) -> (&'static str, &'static str) {
 
 /// The block (module doc); `checked`: the rounding check's summary
 /// ([`crate::rounding::summary`]).
-pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<&str>) {
+pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<&str>, backend: Backend) {
+    let cmsis = backend == Backend::CmsisF32;
     let up = name.to_ascii_uppercase();
     let n = |v: f64| format!("({name}_real){}", lit(v));
     let _ = writeln!(s, "/* ---- The complete law: every part of the controller, the output limited, with");
@@ -135,10 +146,40 @@ pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<
     }
     let _ = writeln!(s, "\n/* The law's state: the integral and each part's delay registers. */\ntypedef struct {{\n  {name}_real integ;");
     for p in &law.parts {
-        let _ = writeln!(s, "  {name}_real {}[{up}_LAW_{}_SECTIONS][2];", p.id, p.id.to_ascii_uppercase());
+        let id = p.id.to_ascii_uppercase();
+        if cmsis {
+            let _ = writeln!(
+                s,
+                "  arm_biquad_casd_df1_inst_f32 {};\n  float32_t {}_state[4 * {up}_LAW_{id}_SECTIONS];",
+                p.id, p.id
+            );
+        } else {
+            let _ = writeln!(s, "  {name}_real {}[{up}_LAW_{id}_SECTIONS][2];", p.id);
+        }
     }
     let _ = writeln!(s, "}} {name}_law_state;\n");
-    for p in &law.parts {
+    for p in law.parts.iter().filter(|_| cmsis) {
+        let _ = writeln!(
+            s,
+            "/* {}: CMSIS-DSP DF1 stages {{b0, b1, b2, a1, a2}} with a1, a2 negated against",
+            p.what
+        );
+        let _ = writeln!(s, " * (1 + a1 z^-1 + a2 z^-2): y = b0 x + b1 x1 + b2 x2 + a1 y1 + a2 y2. */");
+        let _ = writeln!(
+            s,
+            "static const float32_t {name}_law_{}_coeffs[5 * {up}_LAW_{}_SECTIONS] = {{",
+            p.id,
+            p.id.to_ascii_uppercase()
+        );
+        let k = p.sos.sections.len();
+        for (i, sec) in p.sos.sections.iter().enumerate() {
+            let v = [sec.b[0], sec.b[1], sec.b[2], -sec.a[1], -sec.a[2]];
+            let body = v.iter().map(|&x| format!("{}f", lit(x as f32 as f64))).collect::<Vec<_>>().join(", ");
+            let _ = writeln!(s, "  {body}{}", if i + 1 < k { "," } else { "" });
+        }
+        let _ = writeln!(s, "}};\n");
+    }
+    for p in law.parts.iter().filter(|_| !cmsis) {
         let _ = writeln!(s, "/* {}: b0, b1, b2, a1, a2 per section (a0 = 1). */", p.what);
         let _ = writeln!(
             s,
@@ -154,10 +195,17 @@ pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<
         }
         let _ = writeln!(s, "}};\n");
     }
-    let _ = writeln!(
+    if cmsis {
+        let _ = writeln!(
+            s,
+            "/* One sample of one of the law's cascades. */\nstatic inline float32_t {name}_law_cascade(arm_biquad_casd_df1_inst_f32 *S, float32_t x) {{\n  float32_t y;\n  arm_biquad_cascade_df1_f32(S, &x, &y, 1);\n  return y;\n}}\n"
+        );
+    } else {
+        let _ = writeln!(
         s,
         "/* One sample of one of the law's cascades. */\nstatic inline {name}_real {name}_law_cascade({name}_real (*r)[2], const {name}_real (*c)[5], int n, {name}_real x) {{\n  int i;\n  for (i = 0; i < n; ++i) {{\n    {name}_real y = c[i][0] * x + r[i][0];\n    r[i][0] = c[i][1] * x - c[i][3] * y + r[i][1];\n    r[i][1] = c[i][2] * x - c[i][4] * y;\n    x = y;\n  }}\n  return x;\n}}\n"
     );
+    }
     let _ =
         writeln!(s, "/* Zero state, the integral at u0: the first output is u0 when the errors are 0. */");
     let _ =
@@ -168,11 +216,22 @@ pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<
     }
     for p in &law.parts {
         let id = p.id;
-        let _ = writeln!(
-            s,
-            "  for (i = 0; i < {up}_LAW_{}_SECTIONS; ++i) {{\n    st->{id}[i][0] = 0;\n    st->{id}[i][1] = 0;\n  }}",
-            id.to_ascii_uppercase()
-        );
+        if cmsis {
+            let _ = writeln!(
+                s,
+                "  arm_biquad_cascade_df1_init_f32(&st->{id}, {up}_LAW_{}_SECTIONS, {name}_law_{id}_coeffs, st->{id}_state);",
+                id.to_ascii_uppercase()
+            );
+        } else {
+            let _ = writeln!(
+                s,
+                "  for (i = 0; i < {up}_LAW_{}_SECTIONS; ++i) {{\n    st->{id}[i][0] = 0;\n    st->{id}[i][1] = 0;\n  }}",
+                id.to_ascii_uppercase()
+            );
+        }
+    }
+    if cmsis || law.parts.is_empty() {
+        let _ = writeln!(s, "  (void)i;");
     }
     let _ = writeln!(s, "}}\n");
     // The common sample: signals r, e, link, motor and extra (u_ff).
@@ -187,14 +246,18 @@ pub fn render(s: &mut String, law: &ImplementedLaw, name: &str, checked: Option<
     }
     for p in &law.parts {
         let (x, _) = input(p.signal);
-        let _ = writeln!(
-            s,
-            "  u = u {} {name}_law_cascade(st->{}, {name}_law_{}_sos, {up}_LAW_{}_SECTIONS, {x});",
-            if p.plus { "+" } else { "-" },
-            p.id,
-            p.id,
-            p.id.to_ascii_uppercase()
-        );
+        let op = if p.plus { "+" } else { "-" };
+        if cmsis {
+            let _ = writeln!(s, "  u = u {op} {name}_law_cascade(&st->{}, {x});", p.id);
+        } else {
+            let _ = writeln!(
+                s,
+                "  u = u {op} {name}_law_cascade(st->{}, {name}_law_{}_sos, {up}_LAW_{}_SECTIONS, {x});",
+                p.id,
+                p.id,
+                p.id.to_ascii_uppercase()
+            );
+        }
     }
     let used: Vec<&str> = law.parts.iter().map(|p| input(p.signal).0).collect();
     for v in ["r", "e", "link", "motor"] {

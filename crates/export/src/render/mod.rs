@@ -7,6 +7,7 @@
 
 pub mod c;
 pub mod c_law;
+pub mod cmsis;
 pub mod json;
 pub mod matlab;
 pub mod moves;
