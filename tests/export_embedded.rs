@@ -208,3 +208,61 @@ fn cmsis_coefficient_arrays_run_in_the_real_cmsis_dsp() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// q15 and q31: the default design's q15 law is refused (its signals'
+/// quantization moves the arm: the floor shifts of sections with poles
+/// near z = 1 bias their outputs), naming the smallest word that keeps
+/// the specification; that word does, one bit fewer does not; the q31 law
+/// is checked good over the box and follows the f64 law within 0.05 %.
+#[test]
+fn the_default_design_in_q15_is_refused_with_the_word_length_that_keeps_it() {
+    let dir = crate::support::scratch("export-embedded-q15");
+    let result = reference("paper_robust_result.json");
+    let out = dir.join("ctrl.h");
+    let run = |numeric: &str| {
+        flexloop(&[
+            "export",
+            result.to_str().unwrap(),
+            "--format",
+            "c",
+            "--numeric",
+            numeric,
+            "--ts",
+            "0.001",
+            "--out",
+            out.to_str().unwrap(),
+            "--force",
+        ])
+    };
+    let o = run("q15");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(3), "{err}");
+    assert!(err.contains("q15 law fails"), "{err}");
+    let bits: u32 = err
+        .split("has ")
+        .nth(1)
+        .and_then(|t| t.split(" bits").next())
+        .and_then(|n| n.trim().parse().ok())
+        .unwrap_or_else(|| panic!("no word length named: {err}"));
+    assert!((17..=32).contains(&bits), "{bits}");
+    let o = run("q31");
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    let r = ResultFile::from_json(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    let m = model(&r, 0.001);
+    let law = m.law.as_ref().unwrap();
+    let keeps = |b: u32| {
+        let f = export::fixed_law::FixedLaw::new(law, export::fixed::Word::with_bits(b).unwrap()).unwrap();
+        let (h, dev) = export::rounding::headroom_runs(&f, &r).unwrap();
+        export::rounding::check(&m, &f.as_law(), &r, export::rounding::GRID_POINTS).unwrap().pass
+            && h.iter().all(|h| h.overflows == 0)
+            && dev.0 <= export::rounding::MAX_DEVIATION_FRACTION
+    };
+    assert!(keeps(bits) && !keeps(bits - 1), "{bits} bits");
+    let mut m31 = model(&r, 0.001);
+    m31.numeric = Numeric::Q31;
+    m31.check_rounding(&r).unwrap();
+    let c = m31.rounding.unwrap();
+    assert!(c.pass, "{:?}", c.failing);
+    assert!(c.deviation.unwrap().0 < 5e-4);
+    let _ = std::fs::remove_dir_all(&dir);
+}

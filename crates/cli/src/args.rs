@@ -273,8 +273,8 @@ pub struct ExportArgs {
     /// Output format.
     #[arg(long, value_parser = ["json", "matlab", "python", "c", "rust", "cmsis", "text"])]
     pub format: String,
-    /// Arithmetic of the generated code: f64 or f32 for c and rust (default f64), f32 for cmsis (its coefficients rounded, and checked so).
-    #[arg(long, value_parser = ["f64", "f32"])]
+    /// Arithmetic of the generated code: f64, f32, q31 or q15 (c: default f64; rust: f64 or f32; cmsis: default f32), its coefficients rounded and checked so.
+    #[arg(long, value_parser = ["f64", "f32", "q31", "q15"])]
     pub numeric: Option<String>,
     /// Anti-windup of the complete law's integral action (c, rust).
     #[arg(long, default_value = "back-calculation", value_parser = ["back-calculation", "conditional", "off"])]

@@ -36,6 +36,11 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         (Some("f64"), "cmsis") => {
             return Err(CliError::input("--numeric f64: CMSIS-DSP's biquad cascades are f32, q31 or q15"))
         }
+        (Some(n @ ("q15" | "q31")), "rust") => {
+            return Err(CliError::input(format!(
+                "--numeric {n}: --format rust is f64 or f32 (q15 and q31: --format c or cmsis)"
+            )))
+        }
         (Some(n), _) => n,
         (None, "cmsis") => "f32",
         (None, _) => "f64",
@@ -89,19 +94,27 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     }
     if let Some(c) = model.rounding.as_ref().filter(|c| !c.pass) {
         let law = model.law.as_ref().expect("a checked law");
-        let keeps = match export::rounding::smallest_significand(&model, law, &result)
-            .map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?
-        {
-            Some(bits) if bits <= 24 => format!("a {bits}-bit significand keeps it"),
-            Some(bits) => format!("a {bits}-bit significand keeps it: --numeric f64"),
-            None => "no float arithmetic keeps it (the f64 law itself fails: a sample time the design was not made for?)".into(),
+        let input = |e: export::ExportError| CliError::input(format!("{}: {e}", a.result.display()));
+        let keeps = if c.numeric.starts_with('q') {
+            match export::rounding::smallest_word(&model, law, &result).map_err(input)? {
+                Some(bits) if bits <= 16 => format!("a {bits}-bit word keeps it"),
+                Some(bits) if bits <= 32 => {
+                    format!("the smallest word that keeps it has {bits} bits: --numeric q31")
+                }
+                _ => "no word up to 32 bits keeps it: --numeric f32 or f64".into(),
+            }
+        } else {
+            match export::rounding::smallest_significand(&model, law, &result).map_err(input)? {
+                Some(bits) if bits <= 24 => format!("a {bits}-bit significand keeps it"),
+                Some(bits) => format!("a {bits}-bit significand keeps it: --numeric f64"),
+                None => "no float arithmetic keeps it (the f64 law itself fails: a sample time the design was not made for?)".into(),
+            }
         };
         return Err(CliError {
             message: format!(
-                "specification not met after rounding: the {} law fails at {} of {} points of the box (e.g. {}: {}); the export was written; {}",
+                "specification not met after rounding: the {} law fails {} (e.g. {}: {}); the export was written; {}",
                 c.numeric,
-                c.failing.len(),
-                c.points,
+                export::rounding::failing_count(c),
                 c.failing[0].0,
                 c.failing[0].1.join("; "),
                 keeps

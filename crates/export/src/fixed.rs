@@ -422,7 +422,14 @@ impl FixedCascade {
 
     /// A zero state to run the cascade sample by sample.
     pub fn state(&self) -> Result<FixedState<'_>, FixedError> {
-        Ok(FixedState { c: self, shift: self.shift()?, regs: vec![[0; 4]; self.coeffs.len()] })
+        let n = self.coeffs.len();
+        Ok(FixedState {
+            c: self,
+            shift: self.shift()?,
+            regs: vec![[0; 4]; n],
+            peaks: vec![0; n],
+            overflows: 0,
+        })
     }
 
     /// Run integer inputs (inside the word) from zero state; integer outputs.
@@ -576,6 +583,11 @@ pub struct FixedState<'a> {
     c: &'a FixedCascade,
     shift: u32,
     regs: Vec<[i64; 4]>,
+    /// Per stage, the largest |shifted accumulator| seen (before it is
+    /// stored: a value beyond the word saturated or wrapped).
+    pub peaks: Vec<i64>,
+    /// Stage outputs that did not fit the word (saturated or wrapped).
+    pub overflows: u64,
 }
 
 impl FixedState<'_> {
@@ -588,11 +600,14 @@ impl FixedState<'_> {
             return fail("input", format!("{x}: outside the {}-bit word [{lo}, {hi}]", w.bits));
         }
         let mut v = x;
-        for (c, r) in self.c.coeffs.iter().zip(self.regs.iter_mut()) {
+        for (k, (c, r)) in self.c.coeffs.iter().zip(self.regs.iter_mut()).enumerate() {
             let p = |a: i64, b: i64| a as i128 * b as i128;
             let acc = p(c[0], v) + p(c[1], r[0]) + p(c[2], r[1]) + p(c[3], r[2]) + p(c[4], r[3]);
             // 64-bit wrapping accumulator, arithmetic shift (floor).
-            let y = w.store((acc as i64) >> self.shift);
+            let raw = (acc as i64) >> self.shift;
+            let y = w.store(raw);
+            self.overflows += u64::from(y != raw);
+            self.peaks[k] = self.peaks[k].max(raw.saturating_abs());
             *r = [v, r[0], y, r[2]];
             v = y;
         }

@@ -31,6 +31,7 @@ pub mod channels;
 pub mod consistency;
 pub mod discrete;
 pub mod fixed;
+pub mod fixed_law;
 pub mod law;
 pub mod motion;
 pub mod realization;

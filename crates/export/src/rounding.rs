@@ -17,6 +17,8 @@
 //! the smallest |GM| over every phase crossover, dB, and the smallest |PM|
 //! over every gain crossover, degrees.
 
+use crate::fixed::Word;
+use crate::fixed_law::{FixedLaw, FixedLawRun};
 use crate::law::{ImplementedLaw, Signal};
 use crate::{ExportError, ExportModel};
 use design::controller::PlantMember;
@@ -48,8 +50,27 @@ pub struct RoundingCheck {
     pub worst_phase_margin: Option<Worst>,
     /// Every point that fails, with its failures.
     pub failing: Vec<(String, Vec<String>)>,
-    /// No point fails.
+    /// No point fails (and, in fixed point, no signal overflows).
     pub pass: bool,
+    /// Fixed point: each part's largest stage signal, as a fraction of
+    /// its word's full scale, over the headroom runs ([`headroom`]).
+    pub headroom: Vec<PartHeadroom>,
+    /// Fixed point: the largest departure of the link angle from the f64
+    /// law's over the headroom runs, fraction of the run's size, and where.
+    pub deviation: Option<(f64, String)>,
+}
+
+/// One part's headroom in fixed point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartHeadroom {
+    /// The part (`rest`, `ref`, `link`, `motor`).
+    pub part: String,
+    /// Its largest stage signal over the runs, fraction of full scale.
+    pub peak_fraction: f64,
+    /// Stage outputs that overflowed the word (saturated or wrapped).
+    pub overflows: u64,
+    /// The run of that peak.
+    pub run: String,
 }
 
 /// The law's feedback channels in the w-plane, from its coefficients as
@@ -112,6 +133,8 @@ pub fn check(
         worst_phase_margin: None,
         failing: Vec::new(),
         pass: true,
+        headroom: Vec::new(),
+        deviation: None,
     };
     let ctx = Ctx { channels: &channels, ts, delay_samples: d, gm, pm };
     let eval = |out: &mut RoundingCheck, label: String, member: &PlantMember| ctx.eval(out, label, member);
@@ -182,6 +205,7 @@ impl Ctx<'_> {
         }
         let f = crate::render::spec_failures(mg, self.gm, self.pm);
         if !f.is_empty() {
+            // Every point with its failures; the headroom's entry comes last.
             out.pass = false;
             out.failing.push((label, f));
         }
@@ -206,12 +230,44 @@ impl ExportModel {
     /// Check the law as [`ExportModel::numeric`] rounds it over the box of
     /// `result` ([`check`]) into [`ExportModel::rounding`]; no law, no check.
     pub fn check_rounding(&mut self, result: &ResultFile) -> Result<(), ExportError> {
+        use crate::law::Numeric;
         let Some(law) = &self.law else { return Ok(()) };
-        let rounded = match self.numeric {
-            crate::law::Numeric::F32 => law.rounded::<f32>(),
-            _ => law.clone(),
+        let (rounded, fixed) = match self.numeric {
+            Numeric::F32 => (law.rounded::<f32>(), None),
+            Numeric::F64 => (law.clone(), None),
+            Numeric::Q15 | Numeric::Q31 => {
+                let word = if self.numeric == Numeric::Q15 { Word::Q15 } else { Word::Q31 };
+                let f = FixedLaw::new(law, word)
+                    .map_err(|e| ExportError::Result(format!("{}: {e}", self.numeric.name())))?;
+                (f.as_law(), Some(f))
+            }
         };
-        self.rounding = Some(check(self, &rounded, result, GRID_POINTS)?);
+        let mut c = check(self, &rounded, result, GRID_POINTS)?;
+        if let Some(f) = &fixed {
+            let (h, dev) = headroom_runs(f, result)
+                .map_err(|e| ExportError::Result(format!("{}: {e}", self.numeric.name())))?;
+            c.headroom = h;
+            c.deviation = Some(dev.clone());
+            if let Some(h) = c.headroom.iter().find(|h| h.overflows > 0) {
+                c.pass = false;
+                c.failing.push((
+                    h.run.clone(),
+                    vec![format!("{} overflows of {} in {}", h.overflows, h.part, self.numeric.name())],
+                ));
+            }
+            if dev.0 > MAX_DEVIATION_FRACTION {
+                c.pass = false;
+                c.failing.push((
+                    dev.1.clone(),
+                    vec![format!(
+                        "the link angle departs from the f64 law's by {:.3} % of the run (the signals' quantization; at most {} %)",
+                        100.0 * dev.0,
+                        100.0 * MAX_DEVIATION_FRACTION
+                    )],
+                ));
+            }
+        }
+        self.rounding = Some(c);
         Ok(())
     }
 }
@@ -245,6 +301,198 @@ pub fn smallest_significand(
     Ok(Some(hi))
 }
 
+/// The fixed-point law on the nonlinear arm of `result` at the corners of
+/// its (k, M) box: the largest step the design file lists
+/// (`[requirements.nonlinear]`, else 1 rad) and, when the law holds one,
+/// its move — 10 s each; per part the largest stage signal and the
+/// overflows. Not an arm: no runs.
+pub fn headroom(f: &FixedLaw, result: &ResultFile) -> Result<Vec<PartHeadroom>, String> {
+    Ok(headroom_runs(f, result)?.0)
+}
+
+/// The largest departure of the fixed-point law's link angle from the
+/// float law's (f64, the same runs) as a fraction of the run's size: the
+/// signals' quantization, which the coefficients' check does not see.
+pub const MAX_DEVIATION_FRACTION: f64 = 0.005;
+
+/// [`headroom`] and the largest |qa(fixed) − qa(f64)| / run size with its run.
+pub fn headroom_runs(
+    f: &FixedLaw,
+    result: &ResultFile,
+) -> Result<(Vec<PartHeadroom>, (f64, String)), String> {
+    let design::model_set::PlantSpec::FlexibleJoint(base) = &result.plant else {
+        return Ok((Vec::new(), (0.0, String::new())));
+    };
+    let mut deviation = (0.0, String::new());
+    let bx = result.uncertainty_box().map_err(|e| e.to_string())?;
+    let range = |p: design::model_set::Param, nominal: f64| {
+        bx.as_ref()
+            .and_then(|b| b.dims.iter().find(|d| d.param == p))
+            .map_or((nominal, nominal), |d| (d.interval.from, d.interval.to))
+    };
+    let (kr, mr) = (
+        range(design::model_set::Param::K, base.k_nm_per_rad),
+        range(design::model_set::Param::Mass, base.mass_kg),
+    );
+    let step = result
+        .requirements
+        .nonlinear
+        .as_ref()
+        .and_then(|n| n.steps_rad.iter().copied().reduce(|a, b| if b.abs() > a.abs() { b } else { a }))
+        .unwrap_or(1.0);
+    let ts = f.base.ts_s;
+    let samples = (10.0 / ts).ceil() as usize;
+    let mut out: Vec<PartHeadroom> = f
+        .parts
+        .iter()
+        .map(|p| PartHeadroom {
+            part: p.part.id.into(),
+            peak_fraction: 0.0,
+            overflows: 0,
+            run: String::new(),
+        })
+        .collect();
+    for k in [kr.0, kr.1] {
+        for m in [mr.0, mr.1] {
+            let arm = plant::FlexibleJoint { k_nm_per_rad: k, mass_kg: m, ..base.clone() };
+            let mut runs = vec![(
+                format!("step of {} rad at k={} M={}", plant::fmt_g(step), plant::fmt_g(k), plant::fmt_g(m)),
+                false,
+            )];
+            if f.base.motion.is_some() {
+                runs.push((format!("move at k={} M={}", plant::fmt_g(k), plant::fmt_g(m)), true));
+            }
+            for (label, is_move) in runs {
+                let mut run = FixedLawRun::new(f).map_err(|e| e.to_string())?;
+                let (x0, hold) = match (is_move, &f.base.motion) {
+                    (true, Some(p)) => crate::sil::rest_at(&arm, p.trajectory.from_rad),
+                    _ => ([0.0; 4], 0.0),
+                };
+                run.start(hold, is_move).map_err(|e| e.to_string())?;
+                let mut err = None;
+                let fixed_run = arm
+                    .simulate_sampled(
+                        x0,
+                        ts,
+                        samples,
+                        |kk, qa, qm| {
+                            let u = if is_move {
+                                run.move_update(kk, (qa, qm))
+                            } else {
+                                run.update(step, (qa, qm))
+                            };
+                            u.unwrap_or_else(|e| {
+                                err.get_or_insert(e.to_string());
+                                0.0
+                            })
+                        },
+                        &crate::sil::sil_options(),
+                    )
+                    .map_err(|e| e.to_string())?;
+                if let Some(e) = err {
+                    return Err(e);
+                }
+                // The same run with the f64 law.
+                let fl = crate::law::LawRun::<f64>::new(&f.base);
+                let mut fl = fl;
+                fl.start(hold, is_move);
+                let reference = arm
+                    .simulate_sampled(
+                        x0,
+                        ts,
+                        samples,
+                        |kk, qa, qm| {
+                            if is_move {
+                                fl.move_update(kk as f64 * ts, (qa, qm))
+                            } else {
+                                fl.update(step, (qa, qm))
+                            }
+                        },
+                        &crate::sil::sil_options(),
+                    )
+                    .map_err(|e| e.to_string())?;
+                let size = match (is_move, &f.base.motion) {
+                    (true, Some(p)) => (p.trajectory.to_rad - p.trajectory.from_rad).abs(),
+                    _ => step.abs(),
+                };
+                let d = fixed_run
+                    .link_angle_rad
+                    .iter()
+                    .zip(&reference.link_angle_rad)
+                    .map(|(a, b)| (a - b).abs())
+                    .fold(0.0, f64::max)
+                    / size;
+                if d > deviation.0 {
+                    deviation = (d, label.clone());
+                }
+                for (h, (_, peaks, overflows)) in out.iter_mut().zip(run.headroom()) {
+                    let frac =
+                        peaks.iter().copied().max().unwrap_or(0) as f64 / (f.word.max_int() + 1) as f64;
+                    h.overflows += overflows;
+                    if frac > h.peak_fraction {
+                        h.peak_fraction = frac;
+                        h.run = label.clone();
+                    }
+                }
+            }
+        }
+    }
+    Ok((out, deviation))
+}
+
+/// The smallest word (bits, 8 … 32) whose fixed-point law passes the
+/// check and the headroom runs (None: not even 32), by bisection.
+pub fn smallest_word(
+    m: &ExportModel,
+    law: &ImplementedLaw,
+    result: &ResultFile,
+) -> Result<Option<u32>, ExportError> {
+    let passes = |bits: u32| -> Result<bool, ExportError> {
+        let Ok(word) = Word::with_bits(bits) else { return Ok(false) };
+        let Ok(f) = FixedLaw::new(law, word) else { return Ok(false) };
+        if !check(m, &f.as_law(), result, GRID_POINTS)?.pass {
+            return Ok(false);
+        }
+        let (h, dev) = headroom_runs(&f, result).map_err(ExportError::Result)?;
+        Ok(h.iter().all(|h| h.overflows == 0) && dev.0 <= MAX_DEVIATION_FRACTION)
+    };
+    if !passes(32)? {
+        return Ok(None);
+    }
+    let (mut lo, mut hi) = (8u32, 32u32);
+    if passes(lo)? {
+        return Ok(Some(lo));
+    }
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if passes(mid)? {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    Ok(Some(hi))
+}
+
+/// How much fails, in words: "at 12 of 254 points of the box" and/or
+/// "with 3 overflows in the headroom runs".
+pub fn failing_count(c: &RoundingCheck) -> String {
+    let overflows: u64 = c.headroom.iter().map(|h| h.overflows).sum();
+    let deviates = c.deviation.as_ref().is_some_and(|d| d.0 > MAX_DEVIATION_FRACTION);
+    let points = c.failing.len() - usize::from(overflows > 0) - usize::from(deviates);
+    let mut parts = Vec::new();
+    if points > 0 {
+        parts.push(format!("at {points} of {} points of the box", c.points));
+    }
+    if overflows > 0 {
+        parts.push(format!("with {overflows} overflows in the headroom runs"));
+    }
+    if deviates {
+        parts.push("with the signals' quantization moving the arm".to_string());
+    }
+    parts.join(" and ")
+}
+
 /// One line on the check, for headers and the terminal.
 pub fn summary(c: &RoundingCheck, gm_db: f64, pm_deg: f64) -> String {
     let w = |x: &Option<Worst>, unit: &str| {
@@ -257,11 +505,29 @@ pub fn summary(c: &RoundingCheck, gm_db: f64, pm_deg: f64) -> String {
         w(&c.worst_gain_margin, "dB"),
         w(&c.worst_phase_margin, "°"),
         if c.pass {
-            format!("meets GM ≥ {} dB, PM ≥ {}° everywhere", plant::fmt_g(gm_db), plant::fmt_g(pm_deg))
+            let head = c
+                .headroom
+                .iter()
+                .map(|h| format!("{} {:.0} %", h.part, 100.0 * h.peak_fraction))
+                .collect::<Vec<_>>()
+                .join(", ");
+            format!(
+                "meets GM ≥ {} dB, PM ≥ {}° everywhere{}",
+                plant::fmt_g(gm_db),
+                plant::fmt_g(pm_deg),
+                if head.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; largest signal of each part (of full scale): {head}, no overflow; link angle within {:.3} % of the f64 law's",
+                        100.0 * c.deviation.as_ref().map_or(0.0, |d| d.0)
+                    )
+                }
+            )
         } else {
             format!(
-                "FAILS at {} point(s), e.g. {}: {}",
-                c.failing.len(),
+                "FAILS {}, e.g. {}: {}",
+                failing_count(c),
                 c.failing[0].0,
                 c.failing[0].1.join("; ")
             )
