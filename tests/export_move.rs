@@ -15,6 +15,8 @@
 //!   denied, and matches `flexloop move --ts 0.001` as the C law does;
 //! - CMSIS-DSP (`--format cmsis`, f32): the header compiles against the
 //!   library's API and matches `flexloop move --ts 0.001 --numeric f32`;
+//! - fixed point (`--numeric q31|q15`, integers only): the C law matches
+//!   `flexloop move --ts 0.001 --numeric q31|q15`;
 //! - python and MATLAB (Octave): the scripts print the same samples;
 //! - json and text carry the move; a move planned for other channels or
 //!   edited coefficients are refused naming the field.
@@ -517,6 +519,212 @@ fn cmsis_move_of_the_motor_encoder_design_matches_flexloop_move() {
             assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
             assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
             assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A driver of a fixed-point header (`--numeric q15|q31`): as [`driver`],
+/// the angles passed as words of ±2 rad (rounded to nearest, saturated)
+/// and the output read as q31 of the header's output scale.
+fn fixed_driver(header: &Path, mv: &Value, plant: &Value, motor: bool, n: usize, bits: u32) -> String {
+    let q0 = f(&mv["trajectory"]["from_rad"]);
+    let (lo, hi) = (-(1i64 << (bits - 1)), (1i64 << (bits - 1)) - 1);
+    let (mv_step, step) = if motor {
+        (
+            "flexloop_ctrl_move_update(&st, (uint32_t)n, w(x[0]), w(x[2]))",
+            "flexloop_ctrl_update(&st, w(r), w(x[0]), w(x[2]))",
+        )
+    } else {
+        ("flexloop_ctrl_move_update(&st, (uint32_t)n, w(x[0]))", "flexloop_ctrl_update(&st, w(r), w(x[0]))")
+    };
+    format!(
+        r#"#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <math.h>
+#include "{header}"
+static double K, MGL;
+static const double JA = {ja:?}, JM = {jm:?};
+static void f(const double *x, double tau, double *dx) {{
+  dx[0] = x[1];
+  dx[1] = (-MGL * sin(x[0]) - K * (x[0] - x[2])) / JA;
+  dx[2] = x[3];
+  dx[3] = (tau - K * (x[2] - x[0])) / JM;
+}}
+/* An angle as a word of the header's full scale: rounded to nearest, saturated. */
+static flexloop_ctrl_word w(double rad) {{
+  double q = round(rad / FLEXLOOP_CTRL_ANGLE_FS_RAD * {scale:?});
+  if (q > {hi}.0) q = {hi}.0;
+  if (q < {lo}.0) q = {lo}.0;
+  return (flexloop_ctrl_word)q;
+}}
+int main(int argc, char **argv) {{
+  double x[4], k1[4], k2[4], k3[4], k4[4], xt[4], h = FLEXLOOP_CTRL_TS_S / 50, r = 0, hold;
+  int n, j, i, is_move;
+  flexloop_ctrl_law_state st;
+  if (argc < 4) return 2;
+  is_move = strcmp(argv[1], "move") == 0 || strcmp(argv[1], "loop-move") == 0;
+  K = atof(argv[2]);
+  MGL = atof(argv[3]) * {g:?} * {l:?};
+  if (argc > 4) r = atof(argv[4]);
+  hold = is_move ? MGL * sin({q0:?}) : 0;
+  x[0] = is_move ? {q0:?} : 0;
+  x[1] = 0;
+  x[2] = x[0] + hold / K;
+  x[3] = 0;
+  if (is_move) flexloop_ctrl_move_start(&st, (int32_t)llround(hold / FLEXLOOP_CTRL_U_SCALE_NM * 2147483648.0));
+  else flexloop_ctrl_law_start(&st, 0);
+  if (strncmp(argv[1], "loop", 4) == 0) {{
+    /* In the loop of another simulation: read "n qa qm" per sample, answer u (N·m). */
+    while (scanf("%d %lf %lf", &n, &x[0], &x[2]) == 3) {{
+      double u = (is_move ? {mv_step} : {step}) * (FLEXLOOP_CTRL_U_SCALE_NM / 2147483648.0);
+      printf("%.17g\n", u);
+      fflush(stdout);
+    }}
+    return 0;
+  }}
+  for (n = 0; n <= {n}; ++n) {{
+    double u = (is_move ? {mv_step} : {step}) * (FLEXLOOP_CTRL_U_SCALE_NM / 2147483648.0);
+    double tau = u > 2 ? 2 : (u < -2 ? -2 : u);
+    printf("%.17g %.17g %.17g\n", n * FLEXLOOP_CTRL_TS_S, x[0], tau);
+    for (j = 0; j < 50; ++j) {{
+      f(x, tau, k1);
+      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+      f(xt, tau, k2);
+      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+      f(xt, tau, k3);
+      for (i = 0; i < 4; ++i) xt[i] = x[i] + h * k3[i];
+      f(xt, tau, k4);
+      for (i = 0; i < 4; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }}
+  }}
+  return 0;
+}}
+"#,
+        header = header.display(),
+        ja = f(&plant["ja_kg_m2"]),
+        jm = f(&plant["jm_kg_m2"]),
+        g = f(&plant["g_m_s2"]),
+        l = f(&plant["l_m"]),
+        scale = (1u64 << (bits - 1)) as f64,
+    )
+}
+
+/// Run `arm` under the compiled law `exe` in its loop mode (one line
+/// `n qa qm` in, `u` out per sample) for `samples` samples of `ts`, by
+/// flexloop's own sampled-data simulation; `t qa tau` per sample.
+fn in_the_loop(exe: &Path, args: &[&str], arm: &plant::FlexibleJoint, ts: f64, samples: usize) -> String {
+    use std::io::{BufRead, BufReader, Write};
+    let mut child = Command::new(exe)
+        .args(args)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut input = child.stdin.take().unwrap();
+    let mut output = BufReader::new(child.stdout.take().unwrap());
+    let opts = plant::OdeOptions { rtol: 1e-9, atol: 1e-11, max_steps: 2_000_000, ..Default::default() };
+    // At rest at 0: the moves and steps here start there.
+    let x0 = [0.0; 4];
+    let run = arm
+        .simulate_sampled(
+            x0,
+            ts,
+            samples,
+            |n, qa, qm| {
+                writeln!(input, "{n} {qa:?} {qm:?}").unwrap();
+                let mut line = String::new();
+                output.read_line(&mut line).unwrap();
+                line.trim().parse().unwrap()
+            },
+            &opts,
+        )
+        .unwrap();
+    drop(input);
+    let _ = child.wait();
+    run.time_s
+        .iter()
+        .zip(&run.link_angle_rad)
+        .zip(&run.torque_nm)
+        .map(|((t, q), u)| format!("{t:?} {q:?} {u:?}\n"))
+        .collect()
+}
+
+/// The fixed-point C law of the motor-encoder design in q31 and q15
+/// (`--format c --numeric q31|q15`, integers only): on the nonlinear arm
+/// at 1 ms it matches `flexloop move --ts 0.001 --numeric q31|q15` (the
+/// same arithmetic emulated) — settling within 1 %, peak |τ| within
+/// 1e-3 N·m — the move and the step, at every arm.
+#[test]
+fn fixed_point_c_law_matches_flexloop_move() {
+    if !available("cc", &["--version"]) {
+        skip::skip("fixed_point_c_law_matches_flexloop_move", "the fixed-point C law", "no C compiler (cc)");
+        return;
+    }
+    let dir = test_dir("export-move-fixed");
+    let result = reference("dual_workspace_result.json");
+    let (mv_path, mv) = plan(&dir, &result, "1");
+    let plant: Value =
+        serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
+    let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
+    for (numeric, bits) in [("q31", 32), ("q15", 16)] {
+        let header = dir.join(format!("ctrl_{numeric}.h"));
+        let o = flexloop(&[
+            "export",
+            result.to_str().unwrap(),
+            "--format",
+            "c",
+            "--numeric",
+            numeric,
+            "--ts",
+            "0.001",
+            "--move",
+            mv_path.to_str().unwrap(),
+            "--out",
+            header.to_str().unwrap(),
+            "--force",
+        ]);
+        // q15 may fail the check (exit 3) but is written.
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)) && header.exists(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let exe = compile(&dir, &fixed_driver(&header, &mv, &plant, true, 3000, bits), numeric, &[]);
+        for r in sampled_move(&result, "1", &["--numeric", numeric])["runs"].as_array().unwrap() {
+            let (k, m) = (r["k_nm_per_rad"].to_string(), r["mass_kg"].to_string());
+            // The compiled law in the loop of flexloop's own simulation of
+            // the arm: a word that rounds differently under another
+            // integrator would let a q15 run drift apart from there on.
+            let r_file =
+                design::result_file::ResultFile::from_json(&std::fs::read_to_string(&result).unwrap())
+                    .unwrap();
+            let design::model_set::PlantSpec::FlexibleJoint(base) = r_file.plant else { panic!("an arm") };
+            let arm = plant::FlexibleJoint {
+                k_nm_per_rad: f(&r["k_nm_per_rad"]),
+                mass_kg: f(&r["mass_kg"]),
+                ..base
+            };
+            // The span of flexloop move's runs: the move and 15 s.
+            let samples = ((f(&mv["trajectory"]["duration_s"]) + 15.0) / 0.001).ceil() as usize;
+            for (what, mode, want) in [("move", "loop-move", r), ("step", "loop-step", &r["step"])] {
+                let out = in_the_loop(&exe, &[mode, &k, &m, "1"], &arm, 0.001, samples);
+                let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
+                let (wts, wos, wpeak) =
+                    (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
+                println!("{numeric} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m", r["label"]);
+                assert!(
+                    (ts - wts).abs() <= 0.01 * wts,
+                    "{numeric} {} {what}: settling {ts} vs {wts}",
+                    r["label"]
+                );
+                assert!(
+                    (peak - wpeak).abs() <= 1e-3,
+                    "{numeric} {} {what}: peak |τ| {peak} vs {wpeak}",
+                    r["label"]
+                );
+            }
         }
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -79,8 +79,8 @@ pub struct MoveArgs {
     /// Simulate the sampled law an export implements at this sample time (Tustin), s, instead of the continuous law.
     #[arg(long, value_name = "SECONDS", allow_hyphen_values = true)]
     pub ts: Option<f64>,
-    /// Arithmetic of the sampled law (with --ts).
-    #[arg(long, default_value = "f64", value_parser = ["f64", "f32"])]
+    /// Arithmetic of the sampled law (with --ts), as flexloop export implements it.
+    #[arg(long, default_value = "f64", value_parser = ["f64", "f32", "q31", "q15"])]
     pub numeric: String,
     /// Anti-windup of the sampled law's integral action (with --ts).
     #[arg(long, default_value = "back-calculation", value_parser = ["back-calculation", "conditional", "off"])]

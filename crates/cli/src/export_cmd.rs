@@ -71,6 +71,13 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),
         "python" => render::python::render(&model),
+        "c" | "cmsis" if numeric.starts_with('q') => {
+            let law = model.law.as_ref().ok_or_else(|| CliError::input("the law needs --ts"))?;
+            let word = if numeric == "q15" { export::fixed::Word::Q15 } else { export::fixed::Word::Q31 };
+            let f = export::fixed_law::FixedLaw::new(law, word)
+                .map_err(|e| CliError::input(format!("{}: {numeric}: {e}", a.result.display())))?;
+            render::c_fixed::render(&model, &f, &a.name, a.format == "cmsis").map_err(CliError::input)?
+        }
         "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
         "rust" => render::rust::render(&model, numeric).map_err(CliError::input)?,
         "cmsis" => render::cmsis::render(&model, &a.name).map_err(CliError::input)?,

@@ -172,6 +172,12 @@ fn sampled(
     let sim = |e: plant::PlantError| CliError::input(format!("{src}: sampled simulation: {e}"));
     let mut out = match a.numeric.as_str() {
         "f32" => export::sil::sampled_report::<f32>(&law, &report, base, &acc).map_err(sim)?,
+        q @ ("q15" | "q31") => {
+            let word = if q == "q15" { export::fixed::Word::Q15 } else { export::fixed::Word::Q31 };
+            let f = export::fixed_law::FixedLaw::new(&law, word)
+                .map_err(|e| CliError::input(format!("{src}: --numeric {q}: {e}")))?;
+            export::sil::sampled_report_fixed(&f, &report, base, &acc).map_err(sim)?
+        }
         _ => export::sil::sampled_report::<f64>(&law, &report, base, &acc).map_err(sim)?,
     };
     let aw = match (law.integral.is_some(), law.back_calculation()) {

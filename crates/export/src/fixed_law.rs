@@ -98,7 +98,7 @@ impl FixedLaw {
             // The part's full-scale output in q(F) must fit 63 bits.
             if shift + word.frac_bits() as i32 > 62 {
                 return Err(FixedError {
-                    field: format!("{}", p.id),
+                    field: p.id.to_string(),
                     message: format!(
                         "its output full scale {} N·m is 2^{k} times the output scale {u_scale} N·m: beyond 64-bit sums",
                         cascade.output_scale

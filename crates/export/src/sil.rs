@@ -114,3 +114,77 @@ pub fn sampled_report<T: Real>(
     out.pass = out.runs.iter().all(|r| r.pass);
     Ok(out)
 }
+
+/// [`sampled_report`] for the fixed-point law `f`.
+pub fn sampled_report_fixed(
+    f: &crate::fixed_law::FixedLaw,
+    report: &MoveReport,
+    base: &FlexibleJoint,
+    acc: &MoveAcceptance,
+) -> Result<MoveReport, PlantError> {
+    use crate::fixed_law::FixedLawRun;
+    let law = &f.base;
+    let bad = |e: crate::fixed::FixedError| PlantError::Invalid { field: e.field, message: e.message };
+    let t = &report.trajectory;
+    let span = (t.duration_s + 15.0).max(3.0 * t.duration_s);
+    let samples = (span / law.ts_s).ceil() as usize;
+    let mut out = report.clone();
+    for run in &mut out.runs {
+        let arm = FlexibleJoint { k_nm_per_rad: run.k_nm_per_rad, mass_kg: run.mass_kg, ..base.clone() };
+        let (x0, hold) = rest_at(&arm, t.from_rad);
+        let mut r = FixedLawRun::new(f).map_err(bad)?;
+        r.start(hold, true).map_err(bad)?;
+        let mut unlimited = Vec::with_capacity(samples + 1);
+        let mut err = None;
+        let m = arm.simulate_sampled(
+            x0,
+            law.ts_s,
+            samples,
+            |k, qa, qm| {
+                let u = r.move_update(k, (qa, qm)).unwrap_or_else(|e| {
+                    err.get_or_insert(e);
+                    0.0
+                });
+                unlimited.push(r.unlimited_nm);
+                u
+            },
+            &sil_options(),
+        )?;
+        if let Some(e) = err {
+            return Err(bad(e));
+        }
+        let (ts, os, peak) = metrics(&m, t.from_rad, t.to_rad);
+        run.settling_time_s = ts;
+        run.overshoot_pct = os;
+        run.peak_torque_nm = peak;
+        let limit = arm.torque_limit_nm.unwrap_or(f64::INFINITY);
+        run.saturated_s =
+            unlimited.iter().take(samples).filter(|u| u.abs() > limit).count() as f64 * law.ts_s;
+        run.step = None;
+        if t.from_rad == 0.0 {
+            let mut r = FixedLawRun::new(f).map_err(bad)?;
+            r.start(0.0, false).map_err(bad)?;
+            let mut err = None;
+            let sr = arm.simulate_sampled(
+                [0.0; 4],
+                law.ts_s,
+                samples,
+                |_, qa, qm| {
+                    r.update(t.to_rad, (qa, qm)).unwrap_or_else(|e| {
+                        err.get_or_insert(e);
+                        0.0
+                    })
+                },
+                &sil_options(),
+            )?;
+            if let Some(e) = err {
+                return Err(bad(e));
+            }
+            let (settling_time_s, overshoot_pct, peak_torque_nm) = metrics(&sr, 0.0, t.to_rad);
+            run.step = Some(StepRun { settling_time_s, overshoot_pct, peak_torque_nm });
+        }
+        judge(acc, run);
+    }
+    out.pass = out.runs.iter().all(|r| r.pass);
+    Ok(out)
+}

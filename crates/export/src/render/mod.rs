@@ -6,6 +6,7 @@
 //! exact value `%.17g` would give, in a syntax valid in JSON, MATLAB, Python and C.
 
 pub mod c;
+pub mod c_fixed;
 pub mod c_law;
 pub mod cmsis;
 pub mod json;
