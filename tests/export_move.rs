@@ -459,12 +459,12 @@ const ARM_MATH_STUB: &str = r#"#ifndef ARM_MATH_STUB_H
 #include <stdint.h>
 typedef float float32_t;
 typedef struct { uint32_t numStages; float32_t *pState; const float32_t *pCoeffs; } arm_biquad_casd_df1_inst_f32;
-static void arm_biquad_cascade_df1_init_f32(arm_biquad_casd_df1_inst_f32 *S, uint8_t numStages, const float32_t *pCoeffs, float32_t *pState) {
+static inline void arm_biquad_cascade_df1_init_f32(arm_biquad_casd_df1_inst_f32 *S, uint8_t numStages, const float32_t *pCoeffs, float32_t *pState) {
   uint32_t i;
   S->numStages = numStages; S->pCoeffs = pCoeffs; S->pState = pState;
   for (i = 0; i < 4u * numStages; ++i) pState[i] = 0.0f;
 }
-static void arm_biquad_cascade_df1_f32(const arm_biquad_casd_df1_inst_f32 *S, const float32_t *pSrc, float32_t *pDst, uint32_t blockSize) {
+static inline void arm_biquad_cascade_df1_f32(const arm_biquad_casd_df1_inst_f32 *S, const float32_t *pSrc, float32_t *pDst, uint32_t blockSize) {
   uint32_t n, k;
   for (n = 0; n < blockSize; ++n) {
     float32_t x = pSrc[n];
@@ -472,6 +472,55 @@ static void arm_biquad_cascade_df1_f32(const arm_biquad_casd_df1_inst_f32 *S, co
       const float32_t *c = S->pCoeffs + 5 * k;
       float32_t *st = S->pState + 4 * k;
       float32_t y = c[0] * x + c[1] * st[0] + c[2] * st[1] + c[3] * st[2] + c[4] * st[3];
+      st[1] = st[0]; st[0] = x; st[3] = st[2]; st[2] = y;
+      x = y;
+    }
+    pDst[n] = x;
+  }
+}
+typedef int16_t q15_t;
+typedef int32_t q31_t;
+typedef int64_t q63_t;
+typedef struct { int8_t numStages; q15_t *pState; const q15_t *pCoeffs; int8_t postShift; } arm_biquad_casd_df1_inst_q15;
+typedef struct { uint32_t numStages; q31_t *pState; const q31_t *pCoeffs; uint8_t postShift; } arm_biquad_casd_df1_inst_q31;
+static inline void arm_biquad_cascade_df1_init_q15(arm_biquad_casd_df1_inst_q15 *S, uint8_t numStages, const q15_t *pCoeffs, q15_t *pState, int8_t postShift) {
+  int i;
+  S->numStages = (int8_t)numStages; S->pCoeffs = pCoeffs; S->pState = pState; S->postShift = postShift;
+  for (i = 0; i < 4 * numStages; ++i) pState[i] = 0;
+}
+static inline void arm_biquad_cascade_df1_init_q31(arm_biquad_casd_df1_inst_q31 *S, uint8_t numStages, const q31_t *pCoeffs, q31_t *pState, int8_t postShift) {
+  int i;
+  S->numStages = numStages; S->pCoeffs = pCoeffs; S->pState = pState; S->postShift = (uint8_t)postShift;
+  for (i = 0; i < 4 * numStages; ++i) pState[i] = 0;
+}
+/* q15: the five 16x16 products summed in 64 bits, >> (15 - postShift), saturated to 16 bits. */
+static inline void arm_biquad_cascade_df1_q15(const arm_biquad_casd_df1_inst_q15 *S, const q15_t *pSrc, q15_t *pDst, uint32_t blockSize) {
+  uint32_t n; int k;
+  for (n = 0; n < blockSize; ++n) {
+    q15_t x = pSrc[n];
+    for (k = 0; k < S->numStages; ++k) {
+      const q15_t *c = S->pCoeffs + 6 * k;
+      q15_t *st = S->pState + 4 * k;
+      q63_t acc = (q63_t)c[0] * x + (q63_t)c[2] * st[0] + (q63_t)c[3] * st[1] + (q63_t)c[4] * st[2] + (q63_t)c[5] * st[3];
+      int32_t v = (int32_t)(acc >> (15 - S->postShift));
+      q15_t y = (q15_t)(v > 32767 ? 32767 : (v < -32768 ? -32768 : v));
+      st[1] = st[0]; st[0] = x; st[3] = st[2]; st[2] = y;
+      x = y;
+    }
+    pDst[n] = x;
+  }
+}
+/* q31: the five 32x32 products summed in 64 bits (wrapping), >> (31 - postShift), kept to 32 bits (wrapping). */
+static inline void arm_biquad_cascade_df1_q31(const arm_biquad_casd_df1_inst_q31 *S, const q31_t *pSrc, q31_t *pDst, uint32_t blockSize) {
+  uint32_t n, k;
+  for (n = 0; n < blockSize; ++n) {
+    q31_t x = pSrc[n];
+    for (k = 0; k < S->numStages; ++k) {
+      const q31_t *c = S->pCoeffs + 5 * k;
+      q31_t *st = S->pState + 4 * k;
+      uint64_t acc = (uint64_t)((q63_t)c[0] * x) + (uint64_t)((q63_t)c[1] * st[0]) + (uint64_t)((q63_t)c[2] * st[1])
+        + (uint64_t)((q63_t)c[3] * st[2]) + (uint64_t)((q63_t)c[4] * st[3]);
+      q31_t y = (q31_t)(uint32_t)(uint64_t)(((q63_t)acc) >> (31 - S->postShift));
       st[1] = st[0]; st[0] = x; st[3] = st[2]; st[2] = y;
       x = y;
     }
@@ -652,7 +701,9 @@ fn in_the_loop(exe: &Path, args: &[&str], arm: &plant::FlexibleJoint, ts: f64, s
 }
 
 /// The fixed-point C law of the motor-encoder design in q31 and q15
-/// (`--format c --numeric q31|q15`, integers only): on the nonlinear arm
+/// (`--format c --numeric q31|q15`, integers only, and `--format cmsis
+/// --numeric q15|q31` on the stand-in of the library's q15/q31 kernels
+/// written from its documentation): on the nonlinear arm
 /// at 1 ms it matches `flexloop move --ts 0.001 --numeric q31|q15` (the
 /// same arithmetic emulated) — settling within 1 %, peak |τ| within
 /// 1e-3 N·m — the move and the step, at every arm.
@@ -668,13 +719,16 @@ fn fixed_point_c_law_matches_flexloop_move() {
     let plant: Value =
         serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
     let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
-    for (numeric, bits) in [("q31", 32), ("q15", 16)] {
-        let header = dir.join(format!("ctrl_{numeric}.h"));
+    std::fs::write(dir.join("arm_math.h"), ARM_MATH_STUB).unwrap();
+    for (format, numeric, bits) in
+        [("c", "q31", 32), ("c", "q15", 16), ("cmsis", "q15", 16), ("cmsis", "q31", 32)]
+    {
+        let header = dir.join(format!("ctrl_{format}_{numeric}.h"));
         let o = flexloop(&[
             "export",
             result.to_str().unwrap(),
             "--format",
-            "c",
+            format,
             "--numeric",
             numeric,
             "--ts",
@@ -691,7 +745,12 @@ fn fixed_point_c_law_matches_flexloop_move() {
             "{}",
             String::from_utf8_lossy(&o.stderr)
         );
-        let exe = compile(&dir, &fixed_driver(&header, &mv, &plant, true, 3000, bits), numeric, &[]);
+        let exe = compile(
+            &dir,
+            &fixed_driver(&header, &mv, &plant, true, 3000, bits),
+            &format!("{format}_{numeric}"),
+            &[],
+        );
         for r in sampled_move(&result, "1", &["--numeric", numeric])["runs"].as_array().unwrap() {
             let (k, m) = (r["k_nm_per_rad"].to_string(), r["mass_kg"].to_string());
             // The compiled law in the loop of flexloop's own simulation of
@@ -713,7 +772,7 @@ fn fixed_point_c_law_matches_flexloop_move() {
                 let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
                 let (wts, wos, wpeak) =
                     (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
-                println!("{numeric} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m", r["label"]);
+                println!("{format} {numeric} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m", r["label"]);
                 assert!(
                     (ts - wts).abs() <= 0.01 * wts,
                     "{numeric} {} {what}: settling {ts} vs {wts}",
