@@ -547,10 +547,10 @@ requirements named); 2 bad input, naming the flag and the value.";
 const EXPORT_LONG_HELP: &str = "\
 Export a design result's controller: json, matlab (a script that runs in\n\
 Octave with the control package and in MATLAB), python (python-control), c\n\
-(the discrete controller as second-order sections, with a header and a step\n\
-function), text (with the parameters' units). --name sets the prefix of the\n\
-generated C identifiers; --out FILE writes atomically (default: standard\n\
-output).\n\
+(the discrete controller as second-order sections with a step function, and\n\
+the complete law), rust, cmsis, text (with the parameters' units). --name\n\
+sets the prefix of the generated C identifiers; --out FILE writes atomically\n\
+(default: standard output).\n\
 \n\
 Sampled loop. With --ts the sampled loop's margins are shown beside the\n\
 continuous ones. The sampled loop is the controller discretized by --method\n\
@@ -584,12 +584,28 @@ these undamped loops; their printed numbers agree with flexloop's\n\
 (tests/export_python.rs, tests/export_octave.rs). Exports recompute whether\n\
 the controller is certified rather than repeating the file's flag.\n\
 \n\
+The complete law (c, rust, cmsis; needs --ts). Every channel's sections, the\n\
+integral action split off and realized once, the output limited to the arm's\n\
+torque limit with --anti-windup (back-calculation, T_t = R(0)/K, default;\n\
+conditional; off), a bumpless start (NAME_law_start(&st, u0)), and NAME_update\n\
+(r, measurements). --format rust writes the same as a no_std module;\n\
+--format cmsis calls CMSIS-DSP's arm_biquad_cascade_df1_f32/_q31/_q15.\n\
+--numeric f64|f32|q31|q15 sets the arithmetic (fixed point: angles as words of\n\
+2 rad, the output q31 of a power-of-two scale, the integral and sum in 64-bit\n\
+q48). Checked after rounding: the law as that arithmetic holds it is\n\
+re-evaluated as the sampled loop over the design's box (12 x 12 grid, the\n\
+scenarios, finer grids about the worst GM and PM); in fixed point also each\n\
+part's headroom and the signals' quantization on the nonlinear arm (the\n\
+largest step and move, the box's corners). A law that loses the specification\n\
+is written and exits 3, naming the smallest word length that keeps it.\n\
+\n\
 Planned move. --move MOVE.json (written by flexloop move --out) adds the move:\n\
 its constants, the reference and feedforward at a time t from its start (C\n\
 NAME_move_ref(t, &qa_ref, &qm_ref, &u_ff), python move_ref(t), MATLAB the\n\
-anonymous functions move_qa, move_qm, move_uff) and in C the tracking law\n\
-NAME_move_step(&st, t, qa[, qm]) = u_ff + every feedback channel on its\n\
-tracking error (not limited: limit u to the motor's torque; link with -lm).\n\
+anonymous functions move_qa, move_qm, move_uff) and in the complete law\n\
+NAME_move_start and NAME_move_update(&st, t, qa[, qm]) = u_ff + every feedback\n\
+channel on its tracking error, limited (link with -lm; fixed point: the\n\
+reference as tables per sample, NAME_move_update(&st, k, ...)).\n\
 python and matlab print the reference at the move file's check instants. A\n\
 move planned for another arm or other channels is refused.";
 

@@ -58,6 +58,9 @@ pub struct RoundingCheck {
     /// Fixed point: the largest departure of the link angle from the f64
     /// law's over the headroom runs, fraction of the run's size, and where.
     pub deviation: Option<(f64, String)>,
+    /// Fixed point: the most sensitive coefficient over every part — the
+    /// part and the largest relative change of its response for one LSB.
+    pub worst_sensitivity: Option<(String, crate::fixed::Sensitivity)>,
 }
 
 /// One part's headroom in fixed point.
@@ -135,6 +138,7 @@ pub fn check(
         pass: true,
         headroom: Vec::new(),
         deviation: None,
+        worst_sensitivity: None,
     };
     let ctx = Ctx { channels: &channels, ts, delay_samples: d, gm, pm };
     let eval = |out: &mut RoundingCheck, label: String, member: &PlantMember| ctx.eval(out, label, member);
@@ -248,6 +252,11 @@ impl ExportModel {
                 .map_err(|e| ExportError::Result(format!("{}: {e}", self.numeric.name())))?;
             c.headroom = h;
             c.deviation = Some(dev.clone());
+            c.worst_sensitivity = f
+                .parts
+                .iter()
+                .filter_map(|p| p.cascade.worst_sensitivity().map(|w| (p.part.id.to_string(), w)))
+                .max_by(|a, b| a.1.max_rel_change.total_cmp(&b.1.max_rel_change));
             if let Some(h) = c.headroom.iter().find(|h| h.overflows > 0) {
                 c.pass = false;
                 c.failing.push((
@@ -283,13 +292,23 @@ pub fn smallest_significand(
     let passes = |bits: u32| -> Result<bool, ExportError> {
         Ok(check(m, &law.rounded_to_significand(bits), result, GRID_POINTS)?.pass)
     };
-    if !passes(53)? {
+    smallest_passing(11, 53, passes)
+}
+
+/// The smallest length in `lo..=hi` that `passes` (None: not even `hi`),
+/// by bisection (the check is taken as monotone in the length).
+fn smallest_passing(
+    lo: u32,
+    hi: u32,
+    passes: impl Fn(u32) -> Result<bool, ExportError>,
+) -> Result<Option<u32>, ExportError> {
+    if !passes(hi)? {
         return Ok(None);
     }
-    let (mut lo, mut hi) = (11u32, 53u32);
     if passes(lo)? {
         return Ok(Some(lo));
     }
+    let (mut lo, mut hi) = (lo, hi);
     while hi - lo > 1 {
         let mid = (lo + hi) / 2;
         if passes(mid)? {
@@ -363,54 +382,17 @@ pub fn headroom_runs(
                 runs.push((format!("move at k={} M={}", plant::fmt_g(k), plant::fmt_g(m)), true));
             }
             for (label, is_move) in runs {
-                let mut run = FixedLawRun::new(f).map_err(|e| e.to_string())?;
-                let (x0, hold) = match (is_move, &f.base.motion) {
-                    (true, Some(p)) => crate::sil::rest_at(&arm, p.trajectory.from_rad),
-                    _ => ([0.0; 4], 0.0),
+                let what = match (is_move, &f.base.motion) {
+                    (true, Some(p)) => crate::sil::Run::Move { from_rad: p.trajectory.from_rad },
+                    _ => crate::sil::Run::Step(step),
                 };
-                run.start(hold, is_move).map_err(|e| e.to_string())?;
-                let mut err = None;
-                let fixed_run = arm
-                    .simulate_sampled(
-                        x0,
-                        ts,
-                        samples,
-                        |kk, qa, qm| {
-                            let u = if is_move {
-                                run.move_update(kk, (qa, qm))
-                            } else {
-                                run.update(step, (qa, qm))
-                            };
-                            u.unwrap_or_else(|e| {
-                                err.get_or_insert(e.to_string());
-                                0.0
-                            })
-                        },
-                        &crate::sil::sil_options(),
-                    )
-                    .map_err(|e| e.to_string())?;
-                if let Some(e) = err {
-                    return Err(e);
-                }
+                let mut run = FixedLawRun::new(f).map_err(|e| e.to_string())?;
+                let (fixed_run, _) =
+                    crate::sil::run(&mut run, &arm, what, ts, samples).map_err(|e| e.to_string())?;
                 // The same run with the f64 law.
-                let fl = crate::law::LawRun::<f64>::new(&f.base);
-                let mut fl = fl;
-                fl.start(hold, is_move);
-                let reference = arm
-                    .simulate_sampled(
-                        x0,
-                        ts,
-                        samples,
-                        |kk, qa, qm| {
-                            if is_move {
-                                fl.move_update(kk as f64 * ts, (qa, qm))
-                            } else {
-                                fl.update(step, (qa, qm))
-                            }
-                        },
-                        &crate::sil::sil_options(),
-                    )
-                    .map_err(|e| e.to_string())?;
+                let mut fl = crate::law::LawRun::<f64>::new(&f.base);
+                let (reference, _) =
+                    crate::sil::run(&mut fl, &arm, what, ts, samples).map_err(|e| e.to_string())?;
                 let size = match (is_move, &f.base.motion) {
                     (true, Some(p)) => (p.trajectory.to_rad - p.trajectory.from_rad).abs(),
                     _ => step.abs(),
@@ -456,22 +438,7 @@ pub fn smallest_word(
         let (h, dev) = headroom_runs(&f, result).map_err(ExportError::Result)?;
         Ok(h.iter().all(|h| h.overflows == 0) && dev.0 <= MAX_DEVIATION_FRACTION)
     };
-    if !passes(32)? {
-        return Ok(None);
-    }
-    let (mut lo, mut hi) = (8u32, 32u32);
-    if passes(lo)? {
-        return Ok(Some(lo));
-    }
-    while hi - lo > 1 {
-        let mid = (lo + hi) / 2;
-        if passes(mid)? {
-            hi = mid;
-        } else {
-            lo = mid;
-        }
-    }
-    Ok(Some(hi))
+    smallest_passing(8, 32, passes)
 }
 
 /// How much fails, in words: "at 12 of 254 points of the box" and/or
@@ -519,8 +486,12 @@ pub fn summary(c: &RoundingCheck, gm_db: f64, pm_deg: f64) -> String {
                     String::new()
                 } else {
                     format!(
-                        "; largest signal of each part (of full scale): {head}, no overflow; link angle within {:.3} % of the f64 law's",
-                        100.0 * c.deviation.as_ref().map_or(0.0, |d| d.0)
+                        "; largest signal of each part (of full scale): {head}, no overflow; link angle within {:.3} % of the f64 law's{}",
+                        100.0 * c.deviation.as_ref().map_or(0.0, |d| d.0),
+                        c.worst_sensitivity.as_ref().map_or(String::new(), |(p, w)| format!(
+                            "; most sensitive coefficient: {p} stage {} {}, one LSB moves the response by {:.2e}",
+                            w.section, w.coefficient, w.max_rel_change
+                        ))
                     )
                 }
             )
