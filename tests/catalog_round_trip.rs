@@ -370,7 +370,7 @@ fn round_trip(dir: &Path, name: &str, formats: &[String]) -> Result<(), String> 
     }
     for f in formats {
         let out = dir.join(format!("export.{f}"));
-        let o = if f == "c" || f == "rust" {
+        let o = if f == "c" || f == "rust" || f == "cmsis" {
             let args = ["export", r, "--format", f.as_str(), "--ts", &ts, "--out", out.to_str().unwrap()];
             let o = run(&args, &[0, 3])?;
             exit3_says_why(&o, &args, "specification not met")?;
