@@ -266,3 +266,107 @@ fn the_default_design_in_q15_is_refused_with_the_word_length_that_keeps_it() {
     assert!(c.deviation.unwrap().0 < 5e-4);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// What the embedded export refuses, in one line naming the field, exit 2:
+/// fixed point without an output range (a transfer-function plant); a
+/// move whose feedforward exceeds the fixed-point output range; a move
+/// file that moves nowhere or lasts beyond the bound; a move outside the
+/// result's certified gravity range; `move --numeric` without `--ts`.
+#[test]
+fn embedded_exports_refuse_what_they_cannot_implement() {
+    let dir = crate::support::scratch("export-embedded-refusals");
+    let dual = reference("dual_workspace_result.json");
+    let d = dual.to_str().unwrap();
+    let fast = dir.join("fast.json");
+    let o = flexloop(&["move", d, "--to", "1", "--duration", "0.05", "--out", fast.to_str().unwrap()]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    let plan: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&fast).unwrap()).unwrap();
+    let edit = |f: &dyn Fn(&mut serde_json::Value), name: &str| {
+        let mut v = plan.clone();
+        f(&mut v);
+        let p = dir.join(name);
+        std::fs::write(&p, v.to_string()).unwrap();
+        p
+    };
+    let nowhere = edit(&|v| v["trajectory"]["to_rad"] = v["trajectory"]["from_rad"].clone(), "nowhere.json");
+    let long = edit(&|v| v["trajectory"]["duration_s"] = serde_json::json!(1e7), "long.json");
+    let acc = reference("acc_result.json");
+    let angle = reference("paper_robust_result.json");
+    let far = dir.join("far.json");
+    // A move planned for the workspace design, read by the default (q0 = 0) design.
+    let o = flexloop(&[
+        "move",
+        reference("robust_angle_result.json").to_str().unwrap(),
+        "--to",
+        "0.8",
+        "--out",
+        far.to_str().unwrap(),
+    ]);
+    assert!(matches!(o.status.code(), Some(0 | 3)), "{}", String::from_utf8_lossy(&o.stderr));
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["export", acc.to_str().unwrap(), "--format", "c", "--ts", "0.01", "--numeric", "q31"]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "plant.torque_limit_nm",
+        ),
+        (
+            vec![
+                "export",
+                d,
+                "--format",
+                "c",
+                "--ts",
+                "0.001",
+                "--numeric",
+                "q31",
+                "--move",
+                fast.to_str().unwrap(),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "feedforward reaches",
+        ),
+        (
+            vec!["export", d, "--format", "c", "--ts", "0.001", "--move", nowhere.to_str().unwrap()]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "trajectory.to_rad",
+        ),
+        (
+            vec!["export", d, "--format", "c", "--ts", "0.001", "--move", long.to_str().unwrap()]
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            "trajectory.duration_s",
+        ),
+        (
+            vec![
+                "export",
+                angle.to_str().unwrap(),
+                "--format",
+                "c",
+                "--ts",
+                "0.001",
+                "--move",
+                far.to_str().unwrap(),
+            ]
+            .into_iter()
+            .map(String::from)
+            .collect(),
+            "cannot hold this move",
+        ),
+        (vec!["move", d, "--to", "1", "--numeric", "q15"].into_iter().map(String::from).collect(), "--ts"),
+    ];
+    for (args, needle) in cases {
+        let a: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        let o = flexloop(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {err}");
+        assert!(err.contains(needle) && err.lines().count() == 1, "{a:?}: {err}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

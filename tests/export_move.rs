@@ -704,9 +704,10 @@ fn in_the_loop(exe: &Path, args: &[&str], arm: &plant::FlexibleJoint, ts: f64, s
 /// (`--format c --numeric q31|q15`, integers only, and `--format cmsis
 /// --numeric q15|q31` on the stand-in of the library's q15/q31 kernels
 /// written from its documentation): on the nonlinear arm
-/// at 1 ms it matches `flexloop move --ts 0.001 --numeric q31|q15` (the
-/// same arithmetic emulated) — settling within 1 %, peak |τ| within
-/// 1e-3 N·m — the move and the step, at every arm.
+/// at 1 ms, in the loop of flexloop's own simulation of the arm, it gives
+/// `flexloop move --ts 0.001 --numeric q31|q15` (the same integers
+/// emulated) to the printed digits — settling and peak |τ| — the move and
+/// the step, at every arm.
 #[test]
 fn fixed_point_c_law_matches_flexloop_move() {
     if !available("cc", &["--version"]) {
@@ -773,13 +774,15 @@ fn fixed_point_c_law_matches_flexloop_move() {
                 let (wts, wos, wpeak) =
                     (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
                 println!("{format} {numeric} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m", r["label"]);
+                // The same integers on both sides: equal but for the
+                // last digits of the printed doubles.
                 assert!(
-                    (ts - wts).abs() <= 0.01 * wts,
+                    (ts - wts).abs() <= 1e-6 * wts,
                     "{numeric} {} {what}: settling {ts} vs {wts}",
                     r["label"]
                 );
                 assert!(
-                    (peak - wpeak).abs() <= 1e-3,
+                    (peak - wpeak).abs() <= 1e-9,
                     "{numeric} {} {what}: peak |τ| {peak} vs {wpeak}",
                     r["label"]
                 );

@@ -300,7 +300,7 @@ pub struct ExportArgs {
     /// Prefix of the generated C identifiers.
     #[arg(long, default_value = "flexloop_ctrl")]
     pub name: String,
-    /// A planned move written by `flexloop move --out`: its reference, feedforward and tracking law are exported beside the controller (c, python, matlab, json, text).
+    /// A planned move written by `flexloop move --out`: its reference, feedforward and tracking law are exported beside the controller (c, rust, cmsis, python, matlab, json, text).
     #[arg(long = "move", value_name = "MOVE.json")]
     pub move_file: Option<PathBuf>,
 }

@@ -72,7 +72,13 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "matlab" => render::matlab::render(&model),
         "python" => render::python::render(&model),
         "c" | "cmsis" if numeric.starts_with('q') => {
-            let law = model.law.as_ref().ok_or_else(|| CliError::input("the law needs --ts"))?;
+            let law = model.law.as_ref().ok_or_else(|| {
+                CliError::input(format!(
+                    "{}: {}",
+                    a.result.display(),
+                    model.law_error.as_deref().unwrap_or("no law")
+                ))
+            })?;
             let word = if numeric == "q15" { export::fixed::Word::Q15 } else { export::fixed::Word::Q31 };
             let f = export::fixed_law::FixedLaw::new(law, word)
                 .map_err(|e| CliError::input(format!("{}: {numeric}: {e}", a.result.display())))?;
@@ -102,7 +108,16 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     if let Some(c) = model.rounding.as_ref().filter(|c| !c.pass) {
         let law = model.law.as_ref().expect("a checked law");
         let input = |e: export::ExportError| CliError::input(format!("{}: {e}", a.result.display()));
-        let keeps = if c.numeric.starts_with('q') {
+        let f64_fails = c.numeric != "f64"
+            && !{
+                let mut m64 = model.clone();
+                m64.numeric = export::law::Numeric::F64;
+                m64.check_rounding(&result).map_err(input)?;
+                m64.rounding.is_some_and(|c| c.pass)
+            };
+        let keeps = if f64_fails {
+            "the f64 law fails too: no arithmetic keeps it at this sample time".to_string()
+        } else if c.numeric.starts_with('q') {
             match export::rounding::smallest_word(&model, law, &result).map_err(input)? {
                 Some(bits) if bits <= 16 => format!("a {bits}-bit word keeps it"),
                 Some(bits) if bits <= 32 => {

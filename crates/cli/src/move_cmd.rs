@@ -28,6 +28,11 @@ pub fn run(a: &MoveArgs) -> Result<(), CliError> {
             return Err(CliError::input(format!("--duration: value {t} must be finite and > 0 s")));
         }
     }
+    if a.ts.is_none() && (a.numeric != "f64" || a.anti_windup != "back-calculation") {
+        return Err(CliError::input(
+            "--numeric, --anti-windup: they set the sampled law, which runs with --ts SECONDS",
+        ));
+    }
     if let Some(out) = &a.out {
         files::check_writable(out, a.force)?;
     }

@@ -53,6 +53,9 @@ pub use crate::spec::MoveAcceptance;
 use plant::{FlexibleJoint, MoveLaw, OdeOptions, PlantError, RestToRest};
 use serde::{Deserialize, Serialize};
 
+/// The longest move a plan may hold, s.
+pub const MAX_DURATION_S: f64 = 1000.0;
+
 /// Default fraction of the torque limit the feedforward may use.
 pub const DEFAULT_TORQUE_FRACTION: f64 = 0.8;
 
@@ -341,6 +344,34 @@ pub fn shortest_duration_s(
     Ok(hi)
 }
 
+/// Refuse a move from `from_rad` to `to_rad` along which the gravity
+/// stiffness `M·g·l·cos q` of the box's arms (lightest and heaviest
+/// payload) leaves what the design was certified for (module doc).
+pub fn check_scope(
+    base: &FlexibleJoint,
+    bx: Option<&UncertaintyBox>,
+    from_rad: f64,
+    to_rad: f64,
+) -> Result<(), PlantError> {
+    let Some((lo, hi)) = bx.and_then(|b| b.gravity_stiffness_range_nm_per_rad()) else { return Ok(()) };
+    let mr = bx
+        .and_then(|b| b.dims.iter().find(|d| d.param == crate::model_set::Param::Mass))
+        .map_or((base.mass_kg, base.mass_kg), |d| (d.interval.from, d.interval.to));
+    let light = FlexibleJoint { mass_kg: mr.0, ..base.clone() };
+    let far = from_rad.abs().max(to_rad.abs());
+    let crosses = from_rad.signum() != to_rad.signum();
+    let least = light.gravity_stiffness_nm_per_rad() * far.cos();
+    let most = FlexibleJoint { mass_kg: mr.1, ..base.clone() }.gravity_stiffness_nm_per_rad()
+        * if crosses { 1.0 } else { from_rad.abs().min(to_rad.abs()).cos() };
+    match crate::nonlinear::outside_checked([least, most], (lo, hi)) {
+        Some(why) => Err(invalid(
+            "to_rad",
+            format!("the design cannot hold this move ({why}); design over the angles it visits (models.angle_rad)"),
+        )),
+        None => Ok(()),
+    }
+}
+
 /// Plan and simulate the move `req` for the controller `k` (one channel
 /// per angle `base` measures) over the corners of `bx` (k × M) and the
 /// nominal arm `base`, the feedforward from `model` (default: `base`),
@@ -380,21 +411,7 @@ pub fn run_move(
     );
     let default_model = FlexibleJoint { k_nm_per_rad: kr.0, mass_kg: mr.0, ..base.clone() };
     let model = model.unwrap_or(&default_model);
-    // Scope: the gravity stiffness along the move at the lightest payload.
-    if let Some((lo, hi)) = bx.and_then(|b| b.gravity_stiffness_range_nm_per_rad()) {
-        let light = FlexibleJoint { mass_kg: mr.0, ..base.clone() };
-        let far = req.from_rad.abs().max(req.to_rad.abs());
-        let crosses = req.from_rad.signum() != req.to_rad.signum();
-        let least = light.gravity_stiffness_nm_per_rad() * far.cos();
-        let most = FlexibleJoint { mass_kg: mr.1, ..base.clone() }.gravity_stiffness_nm_per_rad()
-            * if crosses { 1.0 } else { req.from_rad.abs().min(req.to_rad.abs()).cos() };
-        if let Some(why) = crate::nonlinear::outside_checked([least, most], (lo, hi)) {
-            return Err(invalid(
-                "to_rad",
-                format!("the design cannot hold this move ({why}); design over the angles it visits (models.angle_rad)"),
-            ));
-        }
-    }
+    check_scope(base, bx, req.from_rad, req.to_rad)?;
     let duration = match req.duration_s {
         Some(t) => {
             plant::check_positive("duration_s", t)?;
@@ -558,8 +575,17 @@ impl MovePlan {
                 return Err(format!("{field}: value {v} must be finite and within ±π/2 rad"));
             }
         }
-        if !(t.duration_s.is_finite() && t.duration_s > 0.0) {
-            return Err(format!("trajectory.duration_s: value {} must be finite and > 0 s", t.duration_s));
+        if !(t.duration_s.is_finite() && t.duration_s > 0.0 && t.duration_s <= MAX_DURATION_S) {
+            return Err(format!(
+                "trajectory.duration_s: value {} must be finite, > 0 s and at most {MAX_DURATION_S} s",
+                t.duration_s
+            ));
+        }
+        if t.from_rad == t.to_rad {
+            return Err(format!(
+                "trajectory.to_rad: {} rad is where the move starts: nothing to move",
+                t.to_rad
+            ));
         }
         if t.coefficients.as_slice() != plant::REST_TO_REST_COEFFICIENTS {
             return Err(format!(

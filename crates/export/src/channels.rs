@@ -261,6 +261,7 @@ pub(crate) fn build(
         law_precision: Vec::new(),
         motion: None,
         law: None,
+        law_error: None,
         numeric: crate::law::Numeric::F64,
         rounding: None,
     };

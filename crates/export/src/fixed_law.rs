@@ -17,8 +17,8 @@
 //! `I = (c1·e ≫ X) + v` with `cᵢ = round(bᵢ·2 rad/u_s·2³³)` and
 //! `X = bits − 16` (a left shift below 16 bits), so the products land in q48;
 //! `u_sat` the clamp at `⌊u_max/u_s·2⁴⁸⌋`, back-calculation
-//! `I += ((u_sat − u) ≫ 15)·g`, `g = round(Ts/T_t·2¹⁵)`, or conditional
-//! integration.
+//! `I += ((u_sat − u) ≫ 24)·g`, `g = round(Ts/T_t·2²⁴)`, or conditional
+//! integration. The output is that q48 value shifted down to q31.
 //!
 //! **Moves** are tables, one entry per sample up to the move's end (then
 //! its last): qa_ref and qm_ref as words, u_ff in q31 of `u_s` — computed in
@@ -39,8 +39,10 @@ pub const MARGIN: f64 = 2.0;
 pub const OUTPUT_FRAC: u32 = 48;
 /// Fraction bits of the integral's coefficients (of `u_s` per 2 rad).
 pub const INTEGRAL_COEF_FRAC: u32 = 33;
+/// The longest move table, samples.
+pub const MAX_MOVE_SAMPLES: usize = 100_000;
 /// Fraction bits of the back-calculation gain.
-pub const AW_BITS: u32 = 15;
+pub const AW_BITS: u32 = 24;
 
 /// One part in fixed point.
 #[derive(Debug, Clone)]
@@ -70,8 +72,8 @@ pub struct FixedLaw {
     pub integral: Option<[i64; 2]>,
     /// The limit in q(F) (None: not limited).
     pub limit_q: Option<i64>,
-    /// Back-calculation gain in q15 (0: none).
-    pub aw_gain_q15: i64,
+    /// Back-calculation gain in q24 (0: none).
+    pub aw_gain_q24: i64,
 }
 
 fn pow2(e: i32) -> f64 {
@@ -82,6 +84,12 @@ impl FixedLaw {
     /// Quantize `law` to `word`.
     pub fn new(law: &ImplementedLaw, word: Word) -> Result<FixedLaw, FixedError> {
         let limit = law.limit;
+        if limit.is_none() {
+            return Err(FixedError {
+                field: "plant.torque_limit_nm".into(),
+                message: "fixed point needs the output's range: the arm's torque limit (a result without one, or a transfer-function plant, has none)".into(),
+            });
+        }
         let u_scale = pow2((2.0 * limit.unwrap_or(1.0)).log2().ceil() as i32);
         let frac = OUTPUT_FRAC;
         let mut parts = Vec::new();
@@ -111,9 +119,47 @@ impl FixedLaw {
             |b: f64| (b * ANGLE_FULL_SCALE_RAD / u_scale * pow2(INTEGRAL_COEF_FRAC as i32)).round() as i64;
         let integral = law.integral.map(|i| [q(i.section.b[0]), q(i.section.b[1])]);
         let limit_q = limit.map(|l| (l / u_scale * pow2(frac as i32)).floor() as i64);
-        let aw_gain_q15 =
+        let aw_gain_q24 =
             law.back_calculation().map_or(0, |(g, _)| (g * pow2(AW_BITS as i32)).round() as i64);
-        Ok(FixedLaw { word, base: law.clone(), u_scale, frac, parts, integral, limit_q, aw_gain_q15 })
+        let f = FixedLaw { word, base: law.clone(), u_scale, frac, parts, integral, limit_q, aw_gain_q24 };
+        f.check_move()?;
+        Ok(f)
+    }
+
+    /// A move's references within the words and its feedforward within
+    /// the output range, its table at most [`MAX_MOVE_SAMPLES`] long.
+    fn check_move(&self) -> Result<(), FixedError> {
+        let Some(plan) = &self.base.motion else { return Ok(()) };
+        let n = (plan.trajectory.duration_s / self.base.ts_s).ceil() + 1.0;
+        if n > MAX_MOVE_SAMPLES as f64 {
+            return Err(FixedError {
+                field: "move".into(),
+                message: format!("its table would have {n} samples, more than {MAX_MOVE_SAMPLES}: a move that long is not tabulated"),
+            });
+        }
+        let range = ANGLE_FULL_SCALE_RAD * (1.0 - pow2(-(self.word.frac_bits() as i32)));
+        for k in 0..n as usize {
+            let r = plan.at(k as f64 * self.base.ts_s);
+            for (what, v) in [("qa_ref", r.link_rad), ("qm_ref", r.motor_rad)] {
+                if v.abs() > range {
+                    return Err(FixedError {
+                        field: "move".into(),
+                        message: format!("its {what} reaches {} rad, beyond the ±{ANGLE_FULL_SCALE_RAD} rad of the angle words", plant::fmt_g(v)),
+                    });
+                }
+            }
+            if r.torque_nm.abs() >= self.u_scale {
+                return Err(FixedError {
+                    field: "move".into(),
+                    message: format!(
+                        "its feedforward reaches {} N·m, beyond the output range ±{} N·m: the move asks more than the motor gives (plan it longer)",
+                        plant::fmt_g(r.torque_nm),
+                        self.u_scale
+                    ),
+                });
+            }
+        }
+        Ok(())
     }
 
     /// The right shift `X` of the integral's products (negative: left).
@@ -130,6 +176,17 @@ impl FixedLaw {
     /// A torque (N·m) in q(F) of `u_s`.
     pub fn torque_q(&self, v: f64) -> i64 {
         (v / self.u_scale * pow2(self.frac as i32)).round() as i64
+    }
+
+    /// The output the generated code returns for the q48 value `q`: q31
+    /// of `u_s` (`q >> 17`, rounded down), in N·m.
+    pub fn output(&self, q: i64) -> f64 {
+        (q >> (self.frac - 31)) as f64 * pow2(-31) * self.u_scale
+    }
+
+    /// A torque (N·m) as the q31 of `u_s` the generated code takes, rounded.
+    pub fn torque_q31(&self, v: f64) -> i64 {
+        (v / self.u_scale * pow2(31)).round() as i64
     }
 
     /// A q(F) value in N·m.
@@ -198,7 +255,8 @@ impl<'a> FixedLawRun<'a> {
         };
         self.tables = tables;
         if self.law.integral.is_some() {
-            self.integ = self.law.torque_q(u0_nm) - uff0;
+            // u0 as the generated code takes it: q31 of u_s.
+            self.integ = (self.law.torque_q31(u0_nm) << (self.law.frac - 31)) - uff0;
         }
         Ok(())
     }
@@ -248,7 +306,7 @@ impl<'a> FixedLawRun<'a> {
                         self.integ = before;
                     }
                 }
-                _ => self.integ += ((sat - u) >> AW_BITS) * l.aw_gain_q15,
+                _ => self.integ += ((sat - u) >> AW_BITS) * l.aw_gain_q24,
             }
         }
         Ok(sat)
@@ -258,7 +316,7 @@ impl<'a> FixedLawRun<'a> {
     pub fn update(&mut self, r: f64, (y, qm): (f64, f64)) -> Result<f64, FixedError> {
         let l = self.law;
         let (r, y, qm) = (l.angle_q(r), l.angle_q(y), l.angle_q(qm));
-        Ok(l.torque(self.sample(r, r - y, y, qm, 0)?))
+        Ok(l.output(self.sample(r, r - y, y, qm, 0)?))
     }
 
     /// One sample `k` of the move (rad in, N·m out).
@@ -270,6 +328,6 @@ impl<'a> FixedLawRun<'a> {
         })?;
         let (qa_r, qm_r, uff) = t[k.min(t.len() - 1)];
         let (qa, qm) = (l.angle_q(qa), l.angle_q(qm));
-        Ok(l.torque(self.sample(0, qa_r - qa, qa - qa_r, qm - qm_r, uff << (l.frac - 31))?))
+        Ok(l.output(self.sample(0, qa_r - qa, qa - qa_r, qm - qm_r, uff << (l.frac - 31))?))
     }
 }

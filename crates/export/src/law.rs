@@ -462,11 +462,47 @@ impl<'a, T: Real> LawRun<'a, T> {
     /// move): the limited output.
     pub fn move_update(&mut self, t_s: f64, (qa, qm): Measured) -> f64 {
         let p = self.law.motion.as_ref().expect("a law with a move");
-        let f = p.at(t_s);
-        let (qa_r, qm_r, uff) = (T::from_f64(f.link_rad), T::from_f64(f.motor_rad), T::from_f64(f.torque_nm));
+        let (qa_r, qm_r, uff) = move_ref::<T>(p, T::from_f64(t_s));
         let (qa, qm) = (T::from_f64(qa), T::from_f64(qm));
         self.sample(T::zero(), qa_r - qa, qa - qa_r, qm - qm_r, uff).to_f64()
     }
+}
+
+/// The move's `(qa_ref, qm_ref, u_ff)` at `t_s` in precision `T`, with the
+/// operations of the generated C (`NAME_move_ref`): Horner on the rows of
+/// [`motion::derivative_rows`] at `x = t/T` clamped to [0, 1], `sin`/`cos`
+/// in double rounded to `T`.
+pub fn move_ref<T: Real>(plan: &MovePlan, t_s: T) -> (T, T, T) {
+    let tr = &plan.trajectory;
+    let f = &plan.feedforward;
+    let rows = motion::derivative_rows(&tr.coefficients);
+    let c = T::from_f64;
+    let (dur, from) = (c(tr.duration_s), c(tr.from_rad));
+    let d = c(tr.to_rad) - from;
+    let (ja, jm, k, mgl) = (c(f.ja), c(f.jm), c(f.k), c(motion::model_mgl(plan)));
+    let mut x = t_s / dur;
+    if x < T::zero() {
+        x = T::zero();
+    }
+    if x > c(1.0) {
+        x = c(1.0);
+    }
+    let width = rows[0].len();
+    let poly = |row: usize| {
+        let mut v = T::zero();
+        for i in (0..width).rev() {
+            v = v * x + c(*rows[row].get(i).unwrap_or(&0.0));
+        }
+        v
+    };
+    let q = from + d * poly(0);
+    let qd = d * poly(1) / dur;
+    let qdd = d * poly(2) / (dur * dur);
+    let q4 = d * poly(3) / (dur * dur * dur * dur);
+    let (sq, cq) = (c(q.to_f64().sin()), c(q.to_f64().cos()));
+    let qm = q + (ja * qdd + mgl * sq) / k;
+    let qm_dd = qdd + (ja * q4 + mgl * (cq * qdd - sq * qd * qd)) / k;
+    (q, qm, jm * qm_dd - k * (q - qm))
 }
 
 /// The coefficients of the move's polynomial rows ([`motion::derivative_rows`]).

@@ -217,6 +217,8 @@ pub struct ExportModel {
     pub motion: Option<design::moves::MovePlan>,
     /// The complete law an embedded target runs ([`law`]; with a sampling).
     pub law: Option<law::ImplementedLaw>,
+    /// Why there is no law despite a sampling.
+    pub law_error: Option<String>,
     /// The arithmetic the generated code uses (c, rust).
     pub numeric: law::Numeric,
     /// The law as that arithmetic rounds it, checked over the box
@@ -353,6 +355,7 @@ impl ExportModel {
             law_precision: Vec::new(),
             motion: None,
             law: None,
+            law_error: None,
             numeric: law::Numeric::F64,
             rounding: None,
         }
@@ -363,7 +366,10 @@ impl ExportModel {
     /// anti-windup). A law that cannot be built is left out.
     pub(crate) fn with_law(mut self, result: &ResultFile) -> ExportModel {
         if self.discrete.is_some() {
-            self.law = law::ImplementedLaw::build(&self, result, law::AntiWindup::BackCalculation(None)).ok();
+            match law::ImplementedLaw::build(&self, result, law::AntiWindup::BackCalculation(None)) {
+                Ok(l) => self.law = Some(l),
+                Err(e) => self.law_error = Some(e.to_string()),
+            }
         }
         self
     }

@@ -57,6 +57,10 @@ impl ExportModel {
                 )));
             }
         }
+        let bx = result.uncertainty_box().map_err(|e| res(e.to_string()))?;
+        let t = &plan.trajectory;
+        design::moves::check_scope(arm, bx.as_ref(), t.from_rad, t.to_rad)
+            .map_err(|e| res(format!("trajectory.{e}")))?;
         let names: Vec<&str> = arm.sensors.iter().map(|s| s.name()).collect();
         if plan.channels != names {
             return Err(res(format!(

@@ -323,8 +323,8 @@ fn smallest_passing(
 /// The fixed-point law on the nonlinear arm of `result` at the corners of
 /// its (k, M) box: the largest step the design file lists
 /// (`[requirements.nonlinear]`, else 1 rad) and, when the law holds one,
-/// its move — 10 s each; per part the largest stage signal and the
-/// overflows. Not an arm: no runs.
+/// its move — 10 s each (a move: its duration and 5 s, at least 10 s); per
+/// part the largest stage signal and the overflows. Not an arm: no runs.
 pub fn headroom(f: &FixedLaw, result: &ResultFile) -> Result<Vec<PartHeadroom>, String> {
     Ok(headroom_runs(f, result)?.0)
 }
@@ -360,7 +360,8 @@ pub fn headroom_runs(
         .and_then(|n| n.steps_rad.iter().copied().reduce(|a, b| if b.abs() > a.abs() { b } else { a }))
         .unwrap_or(1.0);
     let ts = f.base.ts_s;
-    let samples = (10.0 / ts).ceil() as usize;
+    let span = f.base.motion.as_ref().map_or(10.0, |p| (p.trajectory.duration_s + 5.0).max(10.0));
+    let samples = (span / ts).ceil() as usize;
     let mut out: Vec<PartHeadroom> = f
         .parts
         .iter()

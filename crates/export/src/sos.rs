@@ -257,7 +257,12 @@ impl Sos {
 
 /// The floating-point types the cascade can run in.
 pub trait Real:
-    Copy + PartialOrd + std::ops::Add<Output = Self> + std::ops::Sub<Output = Self> + std::ops::Mul<Output = Self>
+    Copy
+    + PartialOrd
+    + std::ops::Add<Output = Self>
+    + std::ops::Sub<Output = Self>
+    + std::ops::Mul<Output = Self>
+    + std::ops::Div<Output = Self>
 {
     /// Round from f64.
     fn from_f64(v: f64) -> Self;

@@ -4,7 +4,8 @@
 //! out, the library's generic C path; `--format cmsis`: calls of
 //! `arm_biquad_cascade_df1_q15`/`_q31`), the integral, sum, limit and
 //! anti-windup in `int64_t` q48 of the output scale, a planned move as
-//! tables — exactly the operations of [`crate::fixed_law::FixedLawRun`].
+//! tables — the operations of [`crate::fixed_law::FixedLawRun`], which
+//! returns what `NAME_update` returns (q31 of the output scale).
 
 use super::lit;
 use crate::fixed::Overflow;
@@ -130,8 +131,8 @@ pub fn render(m: &ExportModel, f: &FixedLaw, name: &str, cmsis: bool) -> Result<
     };
     let _ = writeln!(
         s,
-        "/* Back-calculation gain in q{AW_BITS} ({tt_doc}); define {up}_AW_GAIN_Q15 0 for none. */\n#ifndef {up}_AW_GAIN_Q15\n#define {up}_AW_GAIN_Q15 INT64_C({})\n#endif",
-        f.aw_gain_q15
+        "/* Back-calculation gain in q{AW_BITS} ({tt_doc}); define {up}_AW_GAIN_Q24 0 for none. */\n#ifndef {up}_AW_GAIN_Q24\n#define {up}_AW_GAIN_Q24 INT64_C({})\n#endif",
+        f.aw_gain_q24
     );
     let _ = g;
     let _ = writeln!(
@@ -320,7 +321,7 @@ static inline {name}_word {name}_cascade(const {word} *c, {name}_word *st, int n
         if f.integral.is_some() {
             let _ = writeln!(
                 s,
-                "#if {up}_CONDITIONAL_INTEGRATION\n    if (sat != u && ((e > 0) == (u > sat))) st->integ = before;\n#else\n    (void)before;\n    st->integ += ((sat - u) >> {AW_BITS}) * {up}_AW_GAIN_Q15;\n#endif"
+                "#if {up}_CONDITIONAL_INTEGRATION\n    if (sat != u && ((e > 0) == (u > sat))) st->integ = before;\n#else\n    (void)before;\n    st->integ += ((sat - u) >> {AW_BITS}) * {up}_AW_GAIN_Q24;\n#endif"
             );
         }
         let _ = writeln!(s, "    u = sat;\n  }}");
@@ -356,7 +357,7 @@ static inline {name}_word {name}_cascade(const {word} *c, {name}_word *st, int n
         let motor = if measured.len() > 1 { "(int64_t)qm - qm_r" } else { "0" };
         let _ = writeln!(
             s,
-            "/* Sample k of the move (words in): the limited output, q31 of the output scale. */\nstatic inline int32_t {name}_move_update({name}_law_state *st, uint32_t k, {}) {{\n  uint32_t i = k < {up}_MOVE_SAMPLES ? k : {up}_MOVE_SAMPLES - 1;\n  int64_t qa_r = {name}_move_qa_ref[i], qm_r = {name}_move_qm_ref[i];\n  int64_t uff = (int64_t){name}_move_u_ff[i] * (INT64_C(1) << {});\n  (void)qm_r;\n  return (int32_t)({name}_law_sample(st, 0, qa_r - qa, (int64_t)qa - qa_r, {motor}, uff) >> {});\n}}\n",
+            "/* Sample k of the move (words in; k counts samples from its start, the last entry held\n * from the end on): the limited output, q31 of the output scale. */\nstatic inline int32_t {name}_move_update({name}_law_state *st, uint32_t k, {}) {{\n  uint32_t i = k < {up}_MOVE_SAMPLES ? k : {up}_MOVE_SAMPLES - 1;\n  int64_t qa_r = {name}_move_qa_ref[i], qm_r = {name}_move_qm_ref[i];\n  int64_t uff = (int64_t){name}_move_u_ff[i] * (INT64_C(1) << {});\n  (void)qm_r;\n  return (int32_t)({name}_law_sample(st, 0, qa_r - qa, (int64_t)qa - qa_r, {motor}, uff) >> {});\n}}\n",
             args.join(", "),
             OUTPUT_FRAC - 31,
             OUTPUT_FRAC - 31

@@ -15,7 +15,9 @@ use std::fmt::Write;
 /// Render the header. Errors without a sample time (no law).
 pub fn render(m: &ExportModel, name: &str) -> Result<String, String> {
     super::c::check_name(name)?;
-    let law = m.law.as_ref().ok_or("--format cmsis needs a sample time: --ts SECONDS")?;
+    let law = m.law.as_ref().ok_or_else(|| {
+        m.law_error.clone().unwrap_or_else(|| "--format cmsis needs a sample time: --ts SECONDS".to_string())
+    })?;
     let up = name.to_ascii_uppercase();
     let mut s = String::new();
     let _ = writeln!(
