@@ -12,7 +12,8 @@
 //!   and for a link-only one; on a saturating move the back-calculation
 //!   more than halves the overshoot (software in the loop);
 //! - Rust (`--format rust`): the module builds as `no_std` with warnings
-//!   denied, and matches `flexloop move --ts 0.001` as the C law does;
+//!   denied, and matches `flexloop move --ts 0.001` as the C law does, in
+//!   floating and in fixed point;
 //! - CMSIS-DSP (`--format cmsis`, f32): the header compiles against the
 //!   library's API and matches `flexloop move --ts 0.001 --numeric f32`;
 //! - fixed point (`--numeric q31|q15`, integers only): the C law matches
@@ -776,6 +777,103 @@ fn fixed_point_c_law_matches_flexloop_move() {
                 println!("{format} {numeric} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m", r["label"]);
                 // The same integers on both sides: equal but for the
                 // last digits of the printed doubles.
+                assert!(
+                    (ts - wts).abs() <= 1e-6 * wts,
+                    "{numeric} {} {what}: settling {ts} vs {wts}",
+                    r["label"]
+                );
+                assert!(
+                    (peak - wpeak).abs() <= 1e-9,
+                    "{numeric} {} {what}: peak |τ| {peak} vs {wpeak}",
+                    r["label"]
+                );
+            }
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The Rust fixed-point module's driver in loop mode: `loop-move|loop-step
+/// K M R`, then one line `n qa qm` in, `u` (N·m) out per sample; angles as
+/// words of ±2 rad (rounded to nearest, saturated).
+fn rust_fixed_driver(module: &Path, bits: u32) -> String {
+    format!(
+        r#"#[path = "{module}"]
+mod ctrl;
+use std::io::BufRead;
+fn w(rad: f64) -> ctrl::Word {{
+    let q = (rad / ctrl::ANGLE_FS_RAD * {scale:?}).round();
+    q.clamp(ctrl::Word::MIN as f64, ctrl::Word::MAX as f64) as ctrl::Word
+}}
+fn main() {{
+    let a: Vec<String> = std::env::args().collect();
+    let is_move = a[1] == "loop-move";
+    let r: f64 = a[4].parse().unwrap();
+    let mut law = ctrl::Law::new();
+    if is_move {{ law.move_start(0) }} else {{ law.start(0) }}
+    for line in std::io::stdin().lock().lines() {{
+        let line = line.unwrap();
+        let v: Vec<&str> = line.split_whitespace().collect();
+        let (n, qa, qm): (usize, f64, f64) = (v[0].parse().unwrap(), v[1].parse().unwrap(), v[2].parse().unwrap());
+        let u = if is_move {{ law.move_update(n, w(qa), w(qm)) }} else {{ law.update(w(r), w(qa), w(qm)) }};
+        println!("{{:?}}", u as f64 * (ctrl::U_SCALE_NM / 2147483648.0));
+    }}
+}}
+"#,
+        module = module.display(),
+        scale = (1u64 << (bits - 1)) as f64,
+    )
+}
+
+/// `--format rust --numeric q31|q15`: the module builds as `no_std` with
+/// warnings denied and, in the loop of flexloop's own simulation of the
+/// arm, gives `flexloop move --ts 0.001 --numeric q31|q15` to the printed
+/// digits (the same integers), the move and the step, at two corners.
+#[test]
+fn fixed_point_rust_law_matches_flexloop_move() {
+    let dir = test_dir("export-move-rust-fixed");
+    let result = reference("dual_workspace_result.json");
+    let (mv_path, mv) = plan(&dir, &result, "1");
+    let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
+    let r_file =
+        design::result_file::ResultFile::from_json(&std::fs::read_to_string(&result).unwrap()).unwrap();
+    let design::model_set::PlantSpec::FlexibleJoint(base) = r_file.plant else { panic!("an arm") };
+    for (numeric, bits) in [("q31", 32), ("q15", 16)] {
+        let module = dir.join(format!("ctrl_{numeric}.rs"));
+        let o = flexloop(&[
+            "export",
+            result.to_str().unwrap(),
+            "--format",
+            "rust",
+            "--numeric",
+            numeric,
+            "--ts",
+            "0.001",
+            "--move",
+            mv_path.to_str().unwrap(),
+            "--out",
+            module.to_str().unwrap(),
+            "--force",
+        ]);
+        assert!(
+            matches!(o.status.code(), Some(0 | 3)) && module.exists(),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let exe = rustc(&dir, &module, &rust_fixed_driver(&module, bits));
+        let runs = sampled_move(&result, "1", &["--numeric", numeric]);
+        for r in runs["runs"].as_array().unwrap().iter().take(2) {
+            let (k, m) = (r["k_nm_per_rad"].to_string(), r["mass_kg"].to_string());
+            let arm = plant::FlexibleJoint {
+                k_nm_per_rad: f(&r["k_nm_per_rad"]),
+                mass_kg: f(&r["mass_kg"]),
+                ..base.clone()
+            };
+            let samples = ((f(&mv["trajectory"]["duration_s"]) + 15.0) / 0.001).ceil() as usize;
+            for (what, mode, want) in [("move", "loop-move", r), ("step", "loop-step", &r["step"])] {
+                let out = in_the_loop(&exe, &[mode, &k, &m, "1"], &arm, 0.001, samples);
+                let (ts, _, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
+                let (wts, wpeak) = (f(&want["settling_time_s"]), f(&want["peak_torque_nm"]));
                 assert!(
                     (ts - wts).abs() <= 1e-6 * wts,
                     "{numeric} {} {what}: settling {ts} vs {wts}",

@@ -273,7 +273,7 @@ pub struct ExportArgs {
     /// Output format.
     #[arg(long, value_parser = ["json", "matlab", "python", "c", "rust", "cmsis", "text"])]
     pub format: String,
-    /// Arithmetic of the generated code: f64, f32, q31 or q15 (c: default f64; rust: f64 or f32; cmsis: default f32), its coefficients rounded and checked so.
+    /// Arithmetic of the generated code: f64, f32, q31 or q15 (c and rust: default f64; cmsis: f32, q31 or q15, default f32), its coefficients rounded and checked so.
     #[arg(long, value_parser = ["f64", "f32", "q31", "q15"])]
     pub numeric: Option<String>,
     /// Anti-windup of the complete law's integral action (c, rust).
@@ -588,8 +588,9 @@ The complete law (c, rust, cmsis; needs --ts). Every channel's sections, the\n\
 integral action split off and realized once, the output limited to the arm's\n\
 torque limit with --anti-windup (back-calculation, T_t = R(0)/K, default;\n\
 conditional; off), a bumpless start (NAME_law_start(&st, u0)), and NAME_update\n\
-(r, measurements). --format rust writes the same as a no_std module;\n\
---format cmsis calls CMSIS-DSP's arm_biquad_cascade_df1_f32/_q31/_q15.\n\
+(r, measurements). --format rust writes the same as a no_std module (in\n\
+every arithmetic); --format cmsis calls CMSIS-DSP's\n\
+arm_biquad_cascade_df1_f32/_q31/_q15.\n\
 --numeric f64|f32|q31|q15 sets the arithmetic (fixed point: angles as words of\n\
 2 rad, the output q31 of a power-of-two scale, the integral and sum in 64-bit\n\
 q48). Checked after rounding: the law as that arithmetic holds it is\n\

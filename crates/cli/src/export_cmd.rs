@@ -36,11 +36,6 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         (Some("f64"), "cmsis") => {
             return Err(CliError::input("--numeric f64: CMSIS-DSP's biquad cascades are f32, q31 or q15"))
         }
-        (Some(n @ ("q15" | "q31")), "rust") => {
-            return Err(CliError::input(format!(
-                "--numeric {n}: --format rust is f64 or f32 (q15 and q31: --format c or cmsis)"
-            )))
-        }
         (Some(n), _) => n,
         (None, "cmsis") => "f32",
         (None, _) => "f64",
@@ -71,7 +66,7 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
         "json" => render::json::render(&model),
         "matlab" => render::matlab::render(&model),
         "python" => render::python::render(&model),
-        "c" | "cmsis" if numeric.starts_with('q') => {
+        "c" | "cmsis" | "rust" if numeric.starts_with('q') => {
             let law = model.law.as_ref().ok_or_else(|| {
                 CliError::input(format!(
                     "{}: {}",
@@ -82,7 +77,11 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
             let word = if numeric == "q15" { export::fixed::Word::Q15 } else { export::fixed::Word::Q31 };
             let f = export::fixed_law::FixedLaw::new(law, word)
                 .map_err(|e| CliError::input(format!("{}: {numeric}: {e}", a.result.display())))?;
-            render::c_fixed::render(&model, &f, &a.name, a.format == "cmsis").map_err(CliError::input)?
+            if a.format == "rust" {
+                render::rust_fixed::render(&model, &f).map_err(CliError::input)?
+            } else {
+                render::c_fixed::render(&model, &f, &a.name, a.format == "cmsis").map_err(CliError::input)?
+            }
         }
         "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
         "rust" => render::rust::render(&model, numeric).map_err(CliError::input)?,

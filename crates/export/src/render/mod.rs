@@ -14,6 +14,7 @@ pub mod matlab;
 pub mod moves;
 pub mod python;
 pub mod rust;
+pub mod rust_fixed;
 pub mod text;
 
 use num_complex::Complex64;
