@@ -91,6 +91,30 @@ fn compare_samples(out: &str, mv: &Value, tol: f64) {
     }
 }
 
+/// The drivers' C prelude: the includes, the header, and the arm's
+/// derivatives (eqs. 4–5) with the result's inertias.
+fn c_arm_prelude(header: &Path, plant: &Value) -> String {
+    format!(
+        "#include <stdio.h>\n#include <stdlib.h>\n#include <string.h>\n#include <math.h>\n#include \"{}\"\nstatic double K, MGL;\nstatic const double JA = {:?}, JM = {:?};\n/* eqs. 4-5: Ja qa'' + M g l sin qa + k (qa - qm) = 0, Jm qm'' = tau - k (qm - qa) */\nstatic void f(const double *x, double tau, double *dx) {{\n  dx[0] = x[1];\n  dx[1] = (-MGL * sin(x[0]) - K * (x[0] - x[2])) / JA;\n  dx[2] = x[3];\n  dx[3] = (tau - K * (x[2] - x[0])) / JM;\n}}\n",
+        header.display(),
+        f(&plant["ja_kg_m2"]),
+        f(&plant["jm_kg_m2"])
+    )
+}
+
+/// One sample period of the drivers' arm: 50 RK4 steps of h with the torque held.
+const C_RK4_SAMPLE: &str = "    for (j = 0; j < 50; ++j) {
+      f(x, tau, k1);
+      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
+      f(xt, tau, k2);
+      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
+      f(xt, tau, k3);
+      for (i = 0; i < 4; ++i) xt[i] = x[i] + h * k3[i];
+      f(xt, tau, k4);
+      for (i = 0; i < 4; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    }
+";
+
 /// A driver of the header: `ref` prints move_ref at the move's samples;
 /// `move K M` runs the complete law's move, `step K M R` its step law
 /// (`NAME_update`), on the nonlinear arm (RK4, 50 steps per sample, the
@@ -109,21 +133,7 @@ fn driver(header: &Path, mv: &Value, plant: &Value, motor: bool, n: usize) -> St
         ("flexloop_ctrl_move_update(&st, n * FLEXLOOP_CTRL_TS_S, x[0])", "flexloop_ctrl_update(&st, r, x[0])")
     };
     format!(
-        r#"#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <math.h>
-#include "{header}"
-static double K, MGL;
-static const double JA = {ja:?}, JM = {jm:?};
-/* eqs. 4-5: Ja qa'' + M g l sin qa + k (qa - qm) = 0, Jm qm'' = tau - k (qm - qa) */
-static void f(const double *x, double tau, double *dx) {{
-  dx[0] = x[1];
-  dx[1] = (-MGL * sin(x[0]) - K * (x[0] - x[2])) / JA;
-  dx[2] = x[3];
-  dx[3] = (tau - K * (x[2] - x[0])) / JM;
-}}
-int main(int argc, char **argv) {{
+        r#"{prelude}int main(int argc, char **argv) {{
   static const double times[] = {{{times}}};
   double x[4], k1[4], k2[4], k3[4], k4[4], xt[4], h = FLEXLOOP_CTRL_TS_S / 50, r = 0, hold;
   int n, j, i, is_move;
@@ -153,23 +163,12 @@ int main(int argc, char **argv) {{
     double u = is_move ? (double){mv_step} : (double){step};
     double tau = u > 2 ? 2 : (u < -2 ? -2 : u);
     printf("%.17g %.17g %.17g\n", n * FLEXLOOP_CTRL_TS_S, x[0], tau);
-    for (j = 0; j < 50; ++j) {{
-      f(x, tau, k1);
-      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-      f(xt, tau, k2);
-      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-      f(xt, tau, k3);
-      for (i = 0; i < 4; ++i) xt[i] = x[i] + h * k3[i];
-      f(xt, tau, k4);
-      for (i = 0; i < 4; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
-    }}
-  }}
+{rk4}  }}
   return 0;
 }}
 "#,
-        header = header.display(),
-        ja = f(&plant["ja_kg_m2"]),
-        jm = f(&plant["jm_kg_m2"]),
+        prelude = c_arm_prelude(header, plant),
+        rk4 = C_RK4_SAMPLE,
         g = f(&plant["g_m_s2"]),
         l = f(&plant["l_m"]),
         times = times.join(", "),
@@ -589,20 +588,7 @@ fn fixed_driver(header: &Path, mv: &Value, plant: &Value, motor: bool, n: usize,
         ("flexloop_ctrl_move_update(&st, (uint32_t)n, w(x[0]))", "flexloop_ctrl_update(&st, w(r), w(x[0]))")
     };
     format!(
-        r#"#include <stdio.h>
-#include <stdlib.h>
-#include <string.h>
-#include <math.h>
-#include "{header}"
-static double K, MGL;
-static const double JA = {ja:?}, JM = {jm:?};
-static void f(const double *x, double tau, double *dx) {{
-  dx[0] = x[1];
-  dx[1] = (-MGL * sin(x[0]) - K * (x[0] - x[2])) / JA;
-  dx[2] = x[3];
-  dx[3] = (tau - K * (x[2] - x[0])) / JM;
-}}
-/* An angle as a word of the header's full scale: rounded to nearest, saturated. */
+        r#"{prelude}/* An angle as a word of the header's full scale: rounded to nearest, saturated. */
 static flexloop_ctrl_word w(double rad) {{
   double q = round(rad / FLEXLOOP_CTRL_ANGLE_FS_RAD * {scale:?});
   if (q > {hi}.0) q = {hi}.0;
@@ -638,23 +624,12 @@ int main(int argc, char **argv) {{
     double u = (is_move ? {mv_step} : {step}) * (FLEXLOOP_CTRL_U_SCALE_NM / 2147483648.0);
     double tau = u > 2 ? 2 : (u < -2 ? -2 : u);
     printf("%.17g %.17g %.17g\n", n * FLEXLOOP_CTRL_TS_S, x[0], tau);
-    for (j = 0; j < 50; ++j) {{
-      f(x, tau, k1);
-      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k1[i];
-      f(xt, tau, k2);
-      for (i = 0; i < 4; ++i) xt[i] = x[i] + 0.5 * h * k2[i];
-      f(xt, tau, k3);
-      for (i = 0; i < 4; ++i) xt[i] = x[i] + h * k3[i];
-      f(xt, tau, k4);
-      for (i = 0; i < 4; ++i) x[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
-    }}
-  }}
+{rk4}  }}
   return 0;
 }}
 "#,
-        header = header.display(),
-        ja = f(&plant["ja_kg_m2"]),
-        jm = f(&plant["jm_kg_m2"]),
+        prelude = c_arm_prelude(header, plant),
+        rk4 = C_RK4_SAMPLE,
         g = f(&plant["g_m_s2"]),
         l = f(&plant["l_m"]),
         scale = (1u64 << (bits - 1)) as f64,
