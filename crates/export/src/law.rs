@@ -41,7 +41,7 @@
 //! reference path's part is unused, and `u_ff` is added before the limit.
 
 use crate::motion;
-use crate::sos::{Real, Section, Sos};
+use crate::sos::{Real, Section, Sos, SosState};
 use crate::{ChannelRole, ExportError, ExportModel};
 use design::moves::MovePlan;
 use design::result_file::ResultFile;
@@ -318,27 +318,16 @@ fn split(
         ExportError::Result(format!("controller: integral split at --ts {}: {e}", s.ts_s))
     };
     let Some((k, rest)) = c.integral_split() else { return Ok(Err(None)) };
-    let ki = TransferFunction::new(&[k], &[1.0, 0.0]).map_err(at)?;
-    let cd = crate::discrete::discretize(&ki, s.ts_s, s.method).map_err(at)?;
-    let integ = crate::sos::from_zpk(&cd.zpk, s.ts_s).map_err(at)?;
-    let section = integ.sections[0];
-    let Some(rest) = rest else {
-        let zero = Section { b: [0.0; 3], a: [1.0, 0.0, 0.0] };
-        return Ok(Ok((
-            IntegralPart { gain: k, section, rest_dc: 0.0 },
-            Sos { sections: vec![zero], ts_s: s.ts_s },
-        )));
-    };
-    let roots = crate::root_frequencies(&rest, plants).map_err(at)?;
-    let (_, sos, acc) =
-        crate::check_coefficients(&rest, crate::Sampling { polynomials: false, ..s }, &roots).map_err(at)?;
-    if acc.sos_max_rel_error > crate::COEFFICIENT_TOLERANCE {
+    let section = crate::realization::integrator_sos(k, s).map_err(at)?.sections[0];
+    let s = crate::Sampling { polynomials: false, ..s };
+    let (sos, e) = crate::realization::rest_sos(rest.as_ref(), s, plants).map_err(at)?;
+    if e > crate::COEFFICIENT_TOLERANCE {
         return Ok(Err(Some(format!(
-            "at this --ts the sections of C − K/s reproduce it only to {:.3e}, relative",
-            acc.sos_max_rel_error
+            "at this --ts the sections of C − K/s reproduce it only to {e:.3e}, relative"
         ))));
     }
-    Ok(Ok((IntegralPart { gain: k, section, rest_dc: rest.dc_gain() }, sos)))
+    let rest_dc = rest.as_ref().map_or(0.0, |r| r.dc_gain());
+    Ok(Ok((IntegralPart { gain: k, section, rest_dc }, sos)))
 }
 
 /// `v` rounded to `bits` significand bits (1 ≤ bits ≤ 53), to nearest.
@@ -358,8 +347,8 @@ pub struct LawRun<'a, T: Real> {
     law: &'a ImplementedLaw,
     /// The integral register (TDF-II `s1` of the integrator section).
     integ: T,
-    /// Per part, per section: the two registers.
-    regs: Vec<Vec<[T; 2]>>,
+    /// Each part's cascade.
+    parts: Vec<SosState<T>>,
     /// The last sample's output before the limit.
     pub unlimited: f64,
 }
@@ -370,8 +359,8 @@ pub type Measured = (f64, f64);
 impl<'a, T: Real> LawRun<'a, T> {
     /// Zero state.
     pub fn new(law: &'a ImplementedLaw) -> Self {
-        let regs = law.parts.iter().map(|p| vec![[T::zero(); 2]; p.sos.sections.len()]).collect();
-        LawRun { law, integ: T::zero(), regs, unlimited: 0.0 }
+        let parts = law.parts.iter().map(|p| SosState::new(&p.sos)).collect();
+        LawRun { law, integ: T::zero(), parts, unlimited: 0.0 }
     }
 
     /// Bumpless start (module doc): zero state, the integral at `u0` (less
@@ -388,15 +377,6 @@ impl<'a, T: Real> LawRun<'a, T> {
         }
     }
 
-    fn section(regs: &mut [T; 2], c: &Section, x: T) -> T {
-        let (b0, b1, b2) = (T::from_f64(c.b[0]), T::from_f64(c.b[1]), T::from_f64(c.b[2]));
-        let (a1, a2) = (T::from_f64(c.a[1]), T::from_f64(c.a[2]));
-        let y = b0 * x + regs[0];
-        regs[0] = b1 * x - a1 * y + regs[1];
-        regs[1] = b2 * x - a2 * y;
-        y
-    }
-
     /// One sample from the signals `(r, e, link, motor)` each part reads
     /// (module doc), plus `extra` (the feedforward) before the limit: the
     /// limited output.
@@ -409,17 +389,14 @@ impl<'a, T: Real> LawRun<'a, T> {
             self.integ = b1 * e + y;
             u = u + y;
         }
-        for (p, regs) in self.law.parts.iter().zip(&mut self.regs) {
+        for (p, cascade) in self.law.parts.iter().zip(&mut self.parts) {
             let x = match p.signal {
                 Signal::Reference => r,
                 Signal::Error => e,
                 Signal::Link => link,
                 Signal::Motor => motor,
             };
-            let mut v = x;
-            for (sec, rg) in p.sos.sections.iter().zip(regs.iter_mut()) {
-                v = Self::section(rg, sec, v);
-            }
+            let v = cascade.step(x);
             u = if p.plus { u + v } else { u - v };
         }
         self.unlimited = u.to_f64();

@@ -119,22 +119,10 @@ pub(crate) fn realize(
             let at = |e: plant::PlantError| {
                 ExportError::Result(format!("controller: shared integrator at --ts {}: {e}", s.ts_s))
             };
-            let ki = TransferFunction::new(&[kl], &[1.0, 0.0]).map_err(at)?;
-            let cd = crate::discrete::discretize(&ki, s.ts_s, s.method).map_err(at)?;
-            let integrator = sos::from_zpk(&cd.zpk, s.ts_s).map_err(at)?;
+            let integrator = integrator_sos(kl, s).map_err(at)?;
             let mut worst: f64 = 0.0;
             let mut part = |r: &Option<TransferFunction>| -> Result<Option<Sos>, ExportError> {
-                let Some(r) = r else {
-                    let zero = Section { b: [0.0; 3], a: [1.0, 0.0, 0.0] };
-                    return Ok(Some(Sos { sections: vec![zero], ts_s: s.ts_s }));
-                };
-                let roots = crate::root_frequencies(r, plants).map_err(at)?;
-                let (_, sos, a) = crate::check_coefficients(r, s, &roots).map_err(at)?;
-                let e = if s.polynomials {
-                    a.sos_max_rel_error.max(a.tf_max_rel_error)
-                } else {
-                    a.sos_max_rel_error
-                };
+                let (sos, e) = rest_sos(r.as_ref(), s, plants).map_err(at)?;
                 worst = worst.max(e);
                 Ok((e <= crate::COEFFICIENT_TOLERANCE).then_some(sos))
             };
@@ -151,6 +139,33 @@ pub(crate) fn realize(
         }
     };
     Ok(Realization::Shared(SharedIntegral { gain: kl, reference_rest: rr, link_rest: rl, discrete }))
+}
+
+/// `K/s` discretized by the export's method: one section, its pole at
+/// z = 1 exactly.
+pub(crate) fn integrator_sos(k: f64, s: Sampling) -> Result<Sos, plant::PlantError> {
+    let ki = TransferFunction::new(&[k], &[1.0, 0.0])?;
+    let cd = crate::discrete::discretize(&ki, s.ts_s, s.method)?;
+    sos::from_zpk(&cd.zpk, s.ts_s)
+}
+
+/// The rest `R = C − K/s` of a channel (None: zero, one zero section)
+/// discretized, with the largest relative deviation of its printed
+/// coefficients from the discretization ([`crate::CoefficientAccuracy`]:
+/// the sections', and with `s.polynomials` the expanded form's too).
+pub(crate) fn rest_sos(
+    r: Option<&TransferFunction>,
+    s: Sampling,
+    plants: &[(String, TransferFunction)],
+) -> Result<(Sos, f64), plant::PlantError> {
+    let Some(r) = r else {
+        let zero = Section { b: [0.0; 3], a: [1.0, 0.0, 0.0] };
+        return Ok((Sos { sections: vec![zero], ts_s: s.ts_s }, 0.0));
+    };
+    let roots = crate::root_frequencies(r, plants)?;
+    let (_, sos, a) = crate::check_coefficients(r, s, &roots)?;
+    let e = if s.polynomials { a.sos_max_rel_error.max(a.tf_max_rel_error) } else { a.sos_max_rel_error };
+    Ok((sos, e))
 }
 
 /// The running discrete law in precision `T`, with exactly the operations

@@ -298,6 +298,7 @@ impl Real for f32 {
 
 /// The running state of a cascade in precision `T`: two delay registers per
 /// section (transposed direct form II).
+#[derive(Debug, Clone)]
 pub struct SosState<T: Real> {
     coeffs: Vec<[T; 5]>,
     s: Vec<[T; 2]>,
