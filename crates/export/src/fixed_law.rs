@@ -74,6 +74,10 @@ pub struct FixedLaw {
     pub limit_q: Option<i64>,
     /// Back-calculation gain in q24 (0: none).
     pub aw_gain_q24: i64,
+    /// A move's table: per sample `k·Ts` up to and including its end,
+    /// `(qa_ref, qm_ref)` as words and `u_ff` in q31 of `u_s` (empty
+    /// without a move).
+    pub move_table: Vec<(i64, i64, i64)>,
 }
 
 fn pow2(e: i32) -> f64 {
@@ -121,15 +125,26 @@ impl FixedLaw {
         let limit_q = limit.map(|l| (l / u_scale * pow2(frac as i32)).floor() as i64);
         let aw_gain_q24 =
             law.back_calculation().map_or(0, |(g, _)| (g * pow2(AW_BITS as i32)).round() as i64);
-        let f = FixedLaw { word, base: law.clone(), u_scale, frac, parts, integral, limit_q, aw_gain_q24 };
-        f.check_move()?;
+        let mut f = FixedLaw {
+            word,
+            base: law.clone(),
+            u_scale,
+            frac,
+            parts,
+            integral,
+            limit_q,
+            aw_gain_q24,
+            move_table: Vec::new(),
+        };
+        f.move_table = f.tabulate_move()?;
         Ok(f)
     }
 
-    /// A move's references within the words and its feedforward within
-    /// the output range, its table at most [`MAX_MOVE_SAMPLES`] long.
-    fn check_move(&self) -> Result<(), FixedError> {
-        let Some(plan) = &self.base.motion else { return Ok(()) };
+    /// The move's table ([`FixedLaw::move_table`]; empty without a move),
+    /// refused unless its references lie within the words and its
+    /// feedforward within the output range, at most [`MAX_MOVE_SAMPLES`] long.
+    fn tabulate_move(&self) -> Result<Vec<(i64, i64, i64)>, FixedError> {
+        let Some(plan) = &self.base.motion else { return Ok(Vec::new()) };
         let n = (plan.trajectory.duration_s / self.base.ts_s).ceil() + 1.0;
         if n > MAX_MOVE_SAMPLES as f64 {
             return Err(FixedError {
@@ -138,6 +153,7 @@ impl FixedLaw {
             });
         }
         let range = ANGLE_FULL_SCALE_RAD * (1.0 - pow2(-(self.word.frac_bits() as i32)));
+        let mut table = Vec::with_capacity(n as usize);
         for k in 0..n as usize {
             let r = plan.at(k as f64 * self.base.ts_s);
             for (what, v) in [("qa_ref", r.link_rad), ("qm_ref", r.motor_rad)] {
@@ -158,8 +174,10 @@ impl FixedLaw {
                     ),
                 });
             }
+            let uff = (r.torque_nm / self.u_scale * pow2(31)).round() as i64;
+            table.push((self.angle_q(r.link_rad), self.angle_q(r.motor_rad), uff));
         }
-        Ok(())
+        Ok(table)
     }
 
     /// The right shift `X` of the integral's products (negative: left).
@@ -210,20 +228,9 @@ impl FixedLaw {
         law
     }
 
-    /// The move's tables: per sample `k·Ts` up to and including the end,
-    /// `(qa_ref, qm_ref)` as words and `u_ff` in q31 of `u_s`.
-    pub fn move_tables(&self) -> Option<Vec<(i64, i64, i64)>> {
-        let plan = self.base.motion.as_ref()?;
-        let n = (plan.trajectory.duration_s / self.base.ts_s).ceil() as usize + 1;
-        Some(
-            (0..n)
-                .map(|k| {
-                    let r = plan.at(k as f64 * self.base.ts_s);
-                    let uff = (r.torque_nm / self.u_scale * pow2(31)).round() as i64;
-                    (self.angle_q(r.link_rad), self.angle_q(r.motor_rad), uff)
-                })
-                .collect(),
-        )
+    /// The move's table ([`FixedLaw::move_table`]), None without a move.
+    pub fn move_tables(&self) -> Option<&[(i64, i64, i64)]> {
+        self.base.motion.as_ref().map(|_| self.move_table.as_slice())
     }
 }
 
@@ -233,7 +240,6 @@ pub struct FixedLawRun<'a> {
     law: &'a FixedLaw,
     states: Vec<FixedState<'a>>,
     integ: i64,
-    tables: Option<Vec<(i64, i64, i64)>>,
     /// The last output before the limit, N·m.
     pub unlimited_nm: f64,
 }
@@ -242,18 +248,16 @@ impl<'a> FixedLawRun<'a> {
     /// Zero state.
     pub fn new(law: &'a FixedLaw) -> Result<Self, FixedError> {
         let states = law.parts.iter().map(|p| p.cascade.state()).collect::<Result<_, _>>()?;
-        Ok(FixedLawRun { law, states, integ: 0, tables: law.move_tables(), unlimited_nm: 0.0 })
+        Ok(FixedLawRun { law, states, integ: 0, unlimited_nm: 0.0 })
     }
 
     /// Bumpless start at `u0_nm` (less the move's first feedforward when `for_move`).
     pub fn start(&mut self, u0_nm: f64, for_move: bool) -> Result<(), FixedError> {
-        let tables = self.tables.take();
         *self = FixedLawRun::new(self.law)?;
-        let uff0 = match (&tables, for_move) {
+        let uff0 = match (self.law.move_tables(), for_move) {
             (Some(t), true) => t[0].2 << (self.law.frac - 31),
             _ => 0,
         };
-        self.tables = tables;
         if self.law.integral.is_some() {
             // u0 as the generated code takes it: q31 of u_s.
             self.integ = (self.law.torque_q31(u0_nm) << (self.law.frac - 31)) - uff0;
@@ -322,7 +326,7 @@ impl<'a> FixedLawRun<'a> {
     /// One sample `k` of the move (rad in, N·m out).
     pub fn move_update(&mut self, k: usize, (qa, qm): (f64, f64)) -> Result<f64, FixedError> {
         let l = self.law;
-        let t = self.tables.as_ref().ok_or_else(|| FixedError {
+        let t = l.move_tables().ok_or_else(|| FixedError {
             field: "move".into(),
             message: "the law holds no planned move".into(),
         })?;
