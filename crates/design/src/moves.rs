@@ -344,6 +344,16 @@ pub fn shortest_duration_s(
     Ok(hi)
 }
 
+/// The (k, M) ranges of the box, N·m/rad and kg (an axis the box lacks:
+/// the arm's own value).
+pub fn box_ranges(base: &FlexibleJoint, bx: Option<&UncertaintyBox>) -> ((f64, f64), (f64, f64)) {
+    let range = |p: crate::model_set::Param, nominal: f64| {
+        bx.and_then(|b| b.dims.iter().find(|d| d.param == p))
+            .map_or((nominal, nominal), |d| (d.interval.from, d.interval.to))
+    };
+    (range(crate::model_set::Param::K, base.k_nm_per_rad), range(crate::model_set::Param::Mass, base.mass_kg))
+}
+
 /// Refuse a move from `from_rad` to `to_rad` along which the gravity
 /// stiffness `M·g·l·cos q` of the box's arms (lightest and heaviest
 /// payload) leaves what the design was certified for (module doc).
@@ -354,9 +364,7 @@ pub fn check_scope(
     to_rad: f64,
 ) -> Result<(), PlantError> {
     let Some((lo, hi)) = bx.and_then(|b| b.gravity_stiffness_range_nm_per_rad()) else { return Ok(()) };
-    let mr = bx
-        .and_then(|b| b.dims.iter().find(|d| d.param == crate::model_set::Param::Mass))
-        .map_or((base.mass_kg, base.mass_kg), |d| (d.interval.from, d.interval.to));
+    let (_, mr) = box_ranges(base, bx);
     let light = FlexibleJoint { mass_kg: mr.0, ..base.clone() };
     let far = from_rad.abs().max(to_rad.abs());
     let crosses = from_rad.signum() != to_rad.signum();
@@ -401,14 +409,7 @@ pub fn run_move(
         invalid("plant.torque_limit_nm", "a move is planned against the torque limit: give it".into())
     })?;
     // The corners of the box in (k, M), and the nominal arm.
-    let range = |p: crate::model_set::Param, nominal: f64| {
-        bx.and_then(|b| b.dims.iter().find(|d| d.param == p))
-            .map_or((nominal, nominal), |d| (d.interval.from, d.interval.to))
-    };
-    let (kr, mr) = (
-        range(crate::model_set::Param::K, base.k_nm_per_rad),
-        range(crate::model_set::Param::Mass, base.mass_kg),
-    );
+    let (kr, mr) = box_ranges(base, bx);
     let default_model = FlexibleJoint { k_nm_per_rad: kr.0, mass_kg: mr.0, ..base.clone() };
     let model = model.unwrap_or(&default_model);
     check_scope(base, bx, req.from_rad, req.to_rad)?;

@@ -344,15 +344,7 @@ pub fn headroom_runs(
     };
     let mut deviation = (0.0, String::new());
     let bx = result.uncertainty_box().map_err(|e| e.to_string())?;
-    let range = |p: design::model_set::Param, nominal: f64| {
-        bx.as_ref()
-            .and_then(|b| b.dims.iter().find(|d| d.param == p))
-            .map_or((nominal, nominal), |d| (d.interval.from, d.interval.to))
-    };
-    let (kr, mr) = (
-        range(design::model_set::Param::K, base.k_nm_per_rad),
-        range(design::model_set::Param::Mass, base.mass_kg),
-    );
+    let (kr, mr) = design::moves::box_ranges(base, bx.as_ref());
     let step = result
         .requirements
         .nonlinear
