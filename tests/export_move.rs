@@ -209,6 +209,38 @@ fn sil_metrics(out: &str, from: f64, to: f64) -> (f64, f64, f64) {
     (ts.expect("settles"), os, rows.iter().fold(0.0, |a: f64, r| a.max(r[2].abs())))
 }
 
+/// How close a compiled law's run must come to flexloop's sampled run.
+struct Agreement {
+    /// Settling time, relative.
+    settling_rel: f64,
+    /// Peak |τ|, N·m.
+    peak_nm: f64,
+    /// Overshoot, percentage points (None: not compared).
+    overshoot_pct: Option<f64>,
+}
+
+/// The software-in-the-loop bound (settling within 1 %, peak |τ|
+/// within 1e-3 N·m), overshoot within 0.05 percentage points.
+const SIL_SPEC: Agreement = Agreement { settling_rel: 0.01, peak_nm: 1e-3, overshoot_pct: Some(0.05) };
+
+/// The same integers on both sides (fixed point in the loop of the same
+/// arm simulation): equal but for the last digits of the printed doubles.
+const SAME_INTEGERS: Agreement = Agreement { settling_rel: 1e-6, peak_nm: 1e-9, overshoot_pct: None };
+
+/// A driver's `t qa tau` run from `from` to `to` rad against flexloop's
+/// run `want` (its `settling_time_s`, `overshoot_pct`, `peak_torque_nm`).
+fn assert_agrees(label: &str, out: &str, from: f64, to: f64, want: &Value, a: &Agreement) {
+    let (ts, os, peak) = sil_metrics(out, from, to);
+    let (wts, wos, wpeak) =
+        (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
+    println!("{label}: compiled {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m");
+    assert!((ts - wts).abs() <= a.settling_rel * wts, "{label}: settling {ts} vs {wts}");
+    assert!((peak - wpeak).abs() <= a.peak_nm, "{label}: peak |τ| {peak} vs {wpeak}");
+    if let Some(b) = a.overshoot_pct {
+        assert!((os - wos).abs() <= b, "{label}: overshoot {os} vs {wos}");
+    }
+}
+
 /// `flexloop move RESULT --to TO --ts 0.001 [extra]` (the sampled law flexloop simulates).
 fn sampled_move(result: &Path, to: &str, extra: &[&str]) -> Value {
     let mut a = vec!["move", result.to_str().unwrap(), "--to", to, "--ts", "0.001", "--json"];
@@ -244,13 +276,8 @@ fn c_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize, satura
             ("move", run(&exe, &["move", &k, &m]), r),
             ("step", run(&exe, &["step", &k, &m, to]), &r["step"]),
         ] {
-            let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
-            let (wts, wos, wpeak) =
-                (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
-            println!("{tag} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop move --ts {wts} s, {wos} %, {wpeak} N·m", r["label"]);
-            assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
-            assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
-            assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+            let label = format!("{tag} {} {what}", r["label"]);
+            assert_agrees(&label, &out, if what == "move" { q0 } else { 0.0 }, q1, want, &SIL_SPEC);
         }
     }
     // A move that saturates: with the back-calculation the C law overshoots
@@ -428,12 +455,8 @@ fn rust_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize) {
             ("move", run(&exe, &["move", &k, &m]), r),
             ("step", run(&exe, &["step", &k, &m, to]), &r["step"]),
         ] {
-            let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
-            let (wts, wos, wpeak) =
-                (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
-            assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
-            assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
-            assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+            let label = format!("{} {what}", r["label"]);
+            assert_agrees(&label, &out, if what == "move" { q0 } else { 0.0 }, q1, want, &SIL_SPEC);
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -562,12 +585,8 @@ fn cmsis_move_of_the_motor_encoder_design_matches_flexloop_move() {
             ("move", run(&exe, &["move", &k, &m]), r),
             ("step", run(&exe, &["step", &k, &m, "1"]), &r["step"]),
         ] {
-            let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
-            let (wts, wos, wpeak) =
-                (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
-            assert!((ts - wts).abs() <= 0.01 * wts, "{} {what}: settling {ts} vs {wts}", r["label"]);
-            assert!((peak - wpeak).abs() <= 1e-3, "{} {what}: peak |τ| {peak} vs {wpeak}", r["label"]);
-            assert!((os - wos).abs() <= 0.05, "{} {what}: overshoot {os} vs {wos}", r["label"]);
+            let label = format!("{} {what}", r["label"]);
+            assert_agrees(&label, &out, if what == "move" { q0 } else { 0.0 }, q1, want, &SIL_SPEC);
         }
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -746,22 +765,8 @@ fn fixed_point_c_law_matches_flexloop_move() {
             let samples = ((f(&mv["trajectory"]["duration_s"]) + 15.0) / 0.001).ceil() as usize;
             for (what, mode, want) in [("move", "loop-move", r), ("step", "loop-step", &r["step"])] {
                 let out = in_the_loop(&exe, &[mode, &k, &m, "1"], &arm, 0.001, samples);
-                let (ts, os, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
-                let (wts, wos, wpeak) =
-                    (f(&want["settling_time_s"]), f(&want["overshoot_pct"]), f(&want["peak_torque_nm"]));
-                println!("{format} {numeric} {} {what}: C {ts} s, {os} %, {peak} N·m; flexloop {wts} s, {wos} %, {wpeak} N·m", r["label"]);
-                // The same integers on both sides: equal but for the
-                // last digits of the printed doubles.
-                assert!(
-                    (ts - wts).abs() <= 1e-6 * wts,
-                    "{numeric} {} {what}: settling {ts} vs {wts}",
-                    r["label"]
-                );
-                assert!(
-                    (peak - wpeak).abs() <= 1e-9,
-                    "{numeric} {} {what}: peak |τ| {peak} vs {wpeak}",
-                    r["label"]
-                );
+                let label = format!("{format} {numeric} {} {what}", r["label"]);
+                assert_agrees(&label, &out, if what == "move" { q0 } else { 0.0 }, q1, want, &SAME_INTEGERS);
             }
         }
     }
@@ -847,18 +852,8 @@ fn fixed_point_rust_law_matches_flexloop_move() {
             let samples = ((f(&mv["trajectory"]["duration_s"]) + 15.0) / 0.001).ceil() as usize;
             for (what, mode, want) in [("move", "loop-move", r), ("step", "loop-step", &r["step"])] {
                 let out = in_the_loop(&exe, &[mode, &k, &m, "1"], &arm, 0.001, samples);
-                let (ts, _, peak) = sil_metrics(&out, if what == "move" { q0 } else { 0.0 }, q1);
-                let (wts, wpeak) = (f(&want["settling_time_s"]), f(&want["peak_torque_nm"]));
-                assert!(
-                    (ts - wts).abs() <= 1e-6 * wts,
-                    "{numeric} {} {what}: settling {ts} vs {wts}",
-                    r["label"]
-                );
-                assert!(
-                    (peak - wpeak).abs() <= 1e-9,
-                    "{numeric} {} {what}: peak |τ| {peak} vs {wpeak}",
-                    r["label"]
-                );
+                let label = format!("{numeric} {} {what}", r["label"]);
+                assert_agrees(&label, &out, if what == "move" { q0 } else { 0.0 }, q1, want, &SAME_INTEGERS);
             }
         }
     }
