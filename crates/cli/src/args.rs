@@ -51,7 +51,58 @@ pub enum Command {
     /// Plan a move of the arm for a design (smooth reference, flat feedforward) and simulate it on the nonlinear arm at the box's corners.
     #[command(long_about = MOVE_LONG_HELP)]
     Move(MoveArgs),
+    /// Serve an interactive design page on 127.0.0.1: sliders per controller parameter, the box's plots and proof live.
+    #[command(long_about = SERVE_LONG_HELP)]
+    Serve(ServeArgs),
 }
+
+#[derive(Args, Debug)]
+pub struct ServeArgs {
+    /// A design file (TOML) or a design result (JSON); default the main job's design (designs/paper-robust.toml).
+    #[arg(value_name = "DESIGN.toml | RESULT.json")]
+    pub file: Option<PathBuf>,
+    /// The design file of a RESULT.json: lets the page run the design and write results for other parameter values.
+    #[arg(long, value_name = "DESIGN.toml")]
+    pub design: Option<PathBuf>,
+    /// TCP port (0: any free port, printed on start).
+    #[arg(long, default_value_t = 8421)]
+    pub port: u16,
+    /// Listen on this address instead of 127.0.0.1 (e.g. 0.0.0.0: every interface; anyone who reaches it can drive the page).
+    #[arg(long, value_name = "ADDRESS")]
+    pub listen: Option<std::net::IpAddr>,
+}
+
+const SERVE_LONG_HELP: &str = "\
+Serve the interactive design page of a design on http://127.0.0.1:PORT/ (the
+address is printed on start; Ctrl-C stops the server). Open it in a browser:
+everything the page uses is served by flexloop itself (no network needed).
+
+The page shows, for the design's controller and its uncertainty box: Bode
+magnitude and phase, Nyquist near −1, the pole-zero map, the closed-loop
+reference step and load-torque response of every drawn model (the design's
+scenarios and the grid's worst gain- and phase-margin points), the nonlinear
+arm (the largest planned move the design lists, else its reference steps),
+each model's margins, and the certification table: each requirement's bound,
+worst value over the box and where, verdict.
+
+One slider per controller parameter (log scale for a parameter searched on
+one, within the bounds a design searches) with a numeric field beside it.
+While a slider moves, every plot, the margins and the table follow (the table
+is the box on a 12 × 12 grid); on release the box proof of stability, GM and
+PM runs and each shows proved, violated or undecided (as flexloop certify).
+Buttons: run the design (a design file; its progress is streamed), certify
+(the refined grid, the proof, the nonlinear arm, as flexloop compare), and
+download the result file and each export format (as flexloop export).
+
+With a DESIGN.toml and no result, the page starts at the structure's search
+starting point: press Design. A RESULT.json is shown as written; give its
+design file with --design to design from the page or to download a result
+for other parameter values (re-certified like flexloop evaluate).
+
+Only 127.0.0.1 is served unless --listen names another address; a loopback
+server answers only requests addressed to 127.0.0.1/localhost.
+
+Exit codes: 0 stopped by Ctrl-C; 2 bad input (file, port in use).";
 
 #[derive(Args, Debug)]
 pub struct MoveArgs {

@@ -62,32 +62,10 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     if embedded {
         model.check_rounding(&result).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
     }
-    let out = match a.format.as_str() {
-        "json" => render::json::render(&model),
-        "matlab" => render::matlab::render(&model),
-        "python" => render::python::render(&model),
-        "c" | "cmsis" | "rust" if numeric.starts_with('q') => {
-            let law = model.law.as_ref().ok_or_else(|| {
-                CliError::input(format!(
-                    "{}: {}",
-                    a.result.display(),
-                    model.law_error.as_deref().unwrap_or("no law")
-                ))
-            })?;
-            let word = if numeric == "q15" { export::fixed::Word::Q15 } else { export::fixed::Word::Q31 };
-            let f = export::fixed_law::FixedLaw::new(law, word)
-                .map_err(|e| CliError::input(format!("{}: {numeric}: {e}", a.result.display())))?;
-            if a.format == "rust" {
-                render::rust_fixed::render(&model, &f).map_err(CliError::input)?
-            } else {
-                render::c_fixed::render(&model, &f, &a.name, a.format == "cmsis").map_err(CliError::input)?
-            }
-        }
-        "c" => render::c::render(&model, &a.name).map_err(CliError::input)?,
-        "rust" => render::rust::render(&model, numeric).map_err(CliError::input)?,
-        "cmsis" => render::cmsis::render(&model, &a.name).map_err(CliError::input)?,
-        _ => render::text::render(&model),
-    };
+    let out = render::render_format(&model, &a.format, numeric, &a.name).map_err(|e| match a.format.as_str() {
+        "c" | "cmsis" | "rust" if numeric.starts_with('q') => CliError::input(format!("{}: {e}", a.result.display())),
+        _ => CliError::input(e),
+    })?;
     match &a.out {
         Some(path) => {
             files::write_atomic(path, out.as_bytes(), a.force)?;

@@ -15,6 +15,7 @@ mod move_cmd;
 mod render;
 mod report_cmd;
 mod reproduce;
+mod serve_cmd;
 mod sweep_cmd;
 
 use clap::Parser;
@@ -139,6 +140,7 @@ fn main() -> ExitCode {
         args::Command::Move(a) => move_cmd::run(&a),
         args::Command::Evaluate(a) => evaluate_cmd::run(&a),
         args::Command::Certify(a) => certify_cmd::run(&a),
+        args::Command::Serve(a) => serve_cmd::run(&a),
     };
     // Buffered output still unwritten fails here, not silently at exit.
     if let Err(e) = std::io::Write::flush(&mut std::io::stdout()) {

@@ -489,24 +489,31 @@ fn validated_inputs(file: &DesignFile) -> Result<(Vec<Model>, Box<dyn Structure>
     Ok((models, st))
 }
 
-/// The scale the structure's bounds are placed by: the first scenario's
-/// characteristic frequency and its inverse gain there
-/// ([`Scale::from_plant`]), unless that plant is all but an integrator (a
-/// pole below 1e-4 of its fastest: the arm horizontal, without gravity
-/// stiffness, has no characteristic low frequency), when the nominal
-/// plant's is taken.
+/// The scale the structure's bounds are placed by ([`bounds_scale`] of the
+/// first scenario).
 fn design_scale(file: &DesignFile, models: &[Model]) -> Result<Scale, DesignError> {
+    bounds_scale(&file.plant, &models[0].tf)
+}
+
+/// The scale a structure's search bounds are placed by, for the nominal
+/// plant `plant` and the first scenario `first`: `first`'s characteristic
+/// frequency and its inverse gain there ([`Scale::from_plant`]), unless that
+/// plant is all but an integrator (a pole below 1e-4 of its fastest: the arm
+/// horizontal, without gravity stiffness, has no characteristic low
+/// frequency), when the nominal plant's is taken. A design and the tools
+/// that show its parameters within their bounds (the interactive page) call
+/// it alike.
+pub fn bounds_scale(plant: &PlantSpec, first: &TransferFunction) -> Result<Scale, DesignError> {
     let scale_of =
         |g: &TransferFunction| Scale::from_plant(g).map_err(|e| InputError::field("plant", e.to_string()));
-    let g = &models[0].tf;
-    let mags: Vec<f64> = g.poles()?.iter().map(|p| p.norm()).collect();
+    let mags: Vec<f64> = first.poles()?.iter().map(|p| p.norm()).collect();
     let fastest = mags.iter().fold(0.0_f64, |a, &v| a.max(v));
     if mags.iter().any(|&v| v > 0.0 && v < 1e-4 * fastest) {
-        if let Ok(nominal) = file.plant.transfer_function() {
+        if let Ok(nominal) = plant.transfer_function() {
             return Ok(scale_of(&nominal)?);
         }
     }
-    Ok(scale_of(g)?)
+    Ok(scale_of(first)?)
 }
 
 /// The model set of `file` after the checks of its requirements and of the

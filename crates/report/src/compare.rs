@@ -168,32 +168,68 @@ fn serialize_complex<S: serde::Serializer>(z: &Complex64, s: S) -> Result<S::Ok,
     [z.re, z.im].serialize(s)
 }
 
-/// Compare plant alone and compensated loop on every model of `result`.
+/// A model a comparison is made on: its label, stiffness (flexible-joint
+/// models, N·m/rad) and plant.
+#[derive(Debug, Clone)]
+pub struct Compared {
+    /// Label, e.g. "k=10 M=0.3".
+    pub label: String,
+    /// Joint stiffness, N·m/rad (flexible-joint models).
+    pub k_nm_per_rad: Option<f64>,
+    /// The plant and its disturbance path.
+    pub member: PlantMember,
+}
+
+/// The models of `result`, in file order; the error names the model.
+pub fn result_models(result: &ResultFile) -> Result<Vec<Compared>, PlantError> {
+    result
+        .models
+        .iter()
+        .enumerate()
+        .map(|(i, m)| {
+            let member = m.member().map_err(|e| PlantError::Invalid {
+                field: format!("models[{i}].plant"),
+                message: e.to_string(),
+            })?;
+            Ok(Compared { label: m.label.clone(), k_nm_per_rad: m.k, member })
+        })
+        .collect()
+}
+
+/// Compare plant alone and compensated loop on every model of `result`, and
+/// every requirement over its uncertainty box ([`Robustness`]).
 pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
+    let mut cmp = compare_on(result, &result_models(result)?)?;
     let c = result
         .controller()
         .map_err(|m| PlantError::Invalid { field: "controller".into(), message: m.to_string() })?;
-    let mut models = Vec::with_capacity(result.models.len());
-    for (i, m) in result.models.iter().enumerate() {
-        let member = m.member().map_err(|e| PlantError::Invalid {
-            field: format!("models[{i}].plant"),
-            message: e.to_string(),
-        })?;
-        let g = member.controlled()?;
+    cmp.robustness = robustness(result, &c)?;
+    Ok(cmp)
+}
+
+/// Compare plant alone and the loop of `result`'s controller on `models`
+/// (the result's own or any others, e.g. points of its box), judged by
+/// `result`'s requirements; the box is not examined (`robustness` None).
+pub fn compare_on(result: &ResultFile, models: &[Compared]) -> Result<Comparison, PlantError> {
+    let c = result
+        .controller()
+        .map_err(|m| PlantError::Invalid { field: "controller".into(), message: m.to_string() })?;
+    let mut out = Vec::with_capacity(models.len());
+    for m in models {
+        let g = m.member.controlled()?;
         let modes = flexible_modes(&g)?;
-        let before = summarize(None, &member, &modes, &result.requirements, result.objective)?;
-        let after = summarize(Some(&c), &member, &modes, &result.requirements, result.objective)?;
-        models.push(ModelComparison {
+        let before = summarize(None, &m.member, &modes, &result.requirements, result.objective)?;
+        let after = summarize(Some(&c), &m.member, &modes, &result.requirements, result.objective)?;
+        out.push(ModelComparison {
             label: m.label.clone(),
-            k_nm_per_rad: m.k,
+            k_nm_per_rad: m.k_nm_per_rad,
             flexible_modes: modes,
             before,
             after,
         });
     }
-    let robustness = robustness(result, &c)?;
     Ok(Comparison {
-        robustness,
+        robustness: None,
         structure: result.structure.clone(),
         controller_num: result.controller.num.clone(),
         controller_den: result.controller.den.clone(),
@@ -201,7 +237,7 @@ pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
         after_loop: if c.feedback().len() > 1 { "Σ Cᵢ·Gᵢ".into() } else { "C·G".into() },
         required_gain_margin_db: result.requirements.gain_margin_db,
         required_phase_margin_deg: result.requirements.phase_margin_deg,
-        models,
+        models: out,
     })
 }
 

@@ -1,10 +1,30 @@
 //! Plot descriptions: what a figure shows (panels, axes with units, series),
 //! as plain data. Built from results by [`crate::figures`], drawn by
-//! [`crate::plot`]; neither the numerics nor the drawing know of each other.
+//! [`crate::plot`] (PNG and SVG files) or, serialized as JSON, by the
+//! interactive page's script; neither the numerics nor the drawing know of
+//! each other. In JSON a colour is `"#rrggbb"`, a line pattern an SVG
+//! `stroke-dasharray` (`""` for a solid line), a point `[x, y]` (`null` for a
+//! non-finite coordinate, which breaks a line), an item an object tagged by
+//! `"kind"`.
+
+use serde::Serialize;
 
 /// An RGB colour.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Rgb(pub u8, pub u8, pub u8);
+
+impl Rgb {
+    /// The colour as CSS writes it, `#rrggbb`.
+    pub fn hex(self) -> String {
+        format!("#{:02x}{:02x}{:02x}", self.0, self.1, self.2)
+    }
+}
+
+impl Serialize for Rgb {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.hex())
+    }
+}
 
 /// Colours for series, one per model: ten hues that stay apart from each other
 /// (no two blues or two oranges next to each other) and from the red of the
@@ -52,6 +72,25 @@ pub enum Dash {
     },
 }
 
+impl Dash {
+    /// The pattern as an SVG `stroke-dasharray` in px (`""`: solid), the
+    /// lengths [`crate::plot`] draws for a 1 px line.
+    pub fn dasharray(self) -> String {
+        match self {
+            Dash::Solid => String::new(),
+            Dash::Dashed => "11 7".into(),
+            Dash::Dotted => "2 6".into(),
+            Dash::Pattern { on, off } => format!("{on} {off}"),
+        }
+    }
+}
+
+impl Serialize for Dash {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.dasharray())
+    }
+}
+
 /// The line pattern of the compensated curve drawn `rank`-th (0: first,
 /// at the bottom): solid, then dash patterns of distinct lengths, so that
 /// where curves of several models coincide each one drawn on top leaves
@@ -68,7 +107,8 @@ pub fn model_dash(rank: usize) -> Dash {
 }
 
 /// Marker shape.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum Shape {
     /// × (poles).
     Cross,
@@ -79,7 +119,8 @@ pub enum Shape {
 }
 
 /// One thing drawn in a panel.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum Item {
     /// A polyline; non-finite points break it.
     Line {
@@ -143,7 +184,7 @@ pub enum Item {
 }
 
 /// An axis: label with unit, range, scale.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
 pub struct Axis {
     /// Label including the unit, e.g. "frequency ω (rad/s)".
     pub label: String,
@@ -200,7 +241,8 @@ fn sane_range(min: f64, max: f64) -> (f64, f64) {
 
 /// Where a panel's legend goes: always outside the plotting area, so it never
 /// covers data.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum LegendAt {
     /// A column to the right of the plotting area.
     Right,
@@ -232,7 +274,7 @@ pub struct PanelLayout {
 }
 
 /// One chart.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
 pub struct Panel {
     /// Panel title.
     pub title: String,
@@ -247,7 +289,7 @@ pub struct Panel {
 }
 
 /// A figure: panels on a grid.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Serialize)]
 pub struct Figure {
     /// File stem, e.g. "bode".
     pub name: String,

@@ -100,7 +100,7 @@ pub const JSON_FILE: &str = "comparison.json";
 
 /// The planned-move figure of the largest move `requirements.move.to_rad`
 /// lists (None without one, or when the move is refused).
-fn planned_move_figure(
+pub fn planned_move_figure(
     result: &ResultFile,
     c: &design::controller::Controller,
 ) -> Result<Option<figure::Figure>, ReportError> {
@@ -143,16 +143,17 @@ fn planned_move_figure(
         .then(|| figures::planned_move(&curves, to, t, (model.k_nm_per_rad, model.mass_kg), horizon)))
 }
 
-/// Build the whole report of `result` (`source` names it in the documents).
-pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, ReportError> {
-    let comparison = compare(result)?;
-    let c = result.controller()?;
-    let shown = figures::shown_models(&comparison, figures::MAX_SHOWN_MODELS);
-    let loops: Vec<figures::ModelLoops> = shown
+/// The loops under `c` of the models at positions `shown` of `models`.
+pub fn model_loops(
+    c: &design::controller::Controller,
+    models: &[compare::Compared],
+    shown: &[usize],
+) -> Result<Vec<figures::ModelLoops>, ReportError> {
+    shown
         .iter()
         .map(|&i| {
-            let m = &result.models[i];
-            let member = m.member()?;
+            let m = &models[i];
+            let member = m.member.clone();
             let g = member.controlled()?;
             let l = c.loop_gain(&member)?;
             let reference = c.closed_loop_of(&member, l.clone())?.reference;
@@ -171,11 +172,90 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
             };
             Ok(figures::ModelLoops { label: m.label.clone(), index: i, l, reference, channels, member, g })
         })
-        .collect::<Result<_, ReportError>>()?;
-    let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
+        .collect()
+}
+
+/// The figures of the linear loops `loops` (their models in `cmp`): Bode, each
+/// channel's loop (a controller on several signals), the closed-loop steps,
+/// Nyquist, pole-zero map.
+pub fn loop_figures(
+    cmp: &Comparison,
+    loops: &[figures::ModelLoops],
+    is_arm: bool,
+) -> Result<Vec<figure::Figure>, ReportError> {
     let signals = if is_arm { figures::Signals::arm() } else { figures::Signals::generic() };
+    let horizon = figures::horizon_s(cmp);
+    let tail = figures::tail_horizon_s(cmp, loops, horizon);
+    let mut figs = vec![
+        figures::bode(cmp, loops)?,
+        figures::step(cmp, loops, horizon, tail, &signals)?,
+        figures::nyquist(cmp, loops)?,
+        figures::pole_zero(cmp, loops)?,
+    ];
+    if let Some(f) = figures::channels(cmp, loops)? {
+        figs.insert(1, f);
+    }
+    Ok(figs)
+}
+
+/// The load-disturbance responses of `loops` under `c`, watched long enough
+/// to see them ring (three times the settling bound, ≥ 30 s), when `result`
+/// has an uncertainty box or a disturbance requirement (None otherwise).
+pub fn disturbance_figure(
+    result: &ResultFile,
+    c: &design::controller::Controller,
+    cmp: &Comparison,
+    loops: &[figures::ModelLoops],
+) -> Result<Option<figure::Figure>, ReportError> {
+    let q = &result.requirements;
+    if result.uncertainty_box.is_none()
+        && q.max_disturbance_settling_s.is_none()
+        && q.max_disturbance_control.is_none()
+    {
+        return Ok(None);
+    }
+    let h = (3.0 * q.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
+    let order = figures::worst_last(cmp, loops);
+    let arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
+    Ok(Some(robustness::disturbance(c, loops, &order, h, q, arm)?))
+}
+
+/// The reference steps of the nonlinear arm (a flexible-joint result) of the
+/// models of `loops` under `c` (positions in `result.models`), and their
+/// figure, drawn in the loops' order, the least robust model last (None when
+/// no run could be simulated); no runs for another plant.
+pub fn nonlinear_figure(
+    result: &ResultFile,
+    c: &design::controller::Controller,
+    cmp: &Comparison,
+    loops: &[figures::ModelLoops],
+    opts: &arm::ArmOptions,
+    physical: &[Option<arm::PhysicalModel>],
+) -> Result<(Vec<arm::ArmRun>, Option<figure::Figure>), ReportError> {
+    if !matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_)) {
+        return Ok((Vec::new(), None));
+    }
+    let shown: Vec<usize> = loops.iter().map(|l| l.index).collect();
+    let runs = arm::simulate_all(result, c, opts, &shown, physical)?;
+    if !runs.iter().any(|r| r.nonlinear.is_some()) {
+        return Ok((runs, None));
+    }
+    let order: Vec<usize> = figures::worst_last(cmp, loops)
+        .into_iter()
+        .filter_map(|i| runs.iter().position(|r| r.label == loops[i].label))
+        .collect();
+    let fig = figures::nonlinear(&runs, opts.horizon_s, &order);
+    Ok((runs, Some(fig)))
+}
+
+/// Build the whole report of `result` (`source` names it in the documents).
+pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, ReportError> {
+    let comparison = compare(result)?;
+    let c = result.controller()?;
+    let shown = figures::shown_models(&comparison, figures::MAX_SHOWN_MODELS);
+    let loops = model_loops(&c, &compare::result_models(result)?, &shown)?;
+    let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     let horizon = figures::horizon_s(&comparison);
-    let tail = figures::tail_horizon_s(&comparison, &loops, horizon);
     let step_rad = opts.step_rad.unwrap_or(result.requirements.torque_step_rad);
     if !(step_rad.is_finite() && step_rad != 0.0) {
         return Err(ReportError::Option {
@@ -195,25 +275,9 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     let arm_horizon = (3.0 * horizon).clamp(5.0, 120.0);
     let arm_opts =
         arm::ArmOptions { step_rad, default_torque_limit_nm: opts.torque_limit_nm, horizon_s: arm_horizon };
-    let runs =
-        if is_arm { arm::simulate_all(result, &c, &arm_opts, &shown, &opts.physical)? } else { Vec::new() };
-    let mut figs = vec![
-        figures::bode(&comparison, &loops)?,
-        figures::step(&comparison, &loops, horizon, tail, &signals)?,
-        figures::nyquist(&comparison, &loops)?,
-        figures::pole_zero(&comparison, &loops)?,
-    ];
-    if let Some(f) = figures::channels(&comparison, &loops)? {
-        figs.insert(1, f);
-    }
-    if runs.iter().any(|r| r.nonlinear.is_some()) {
-        // The runs in the loops' drawing order (the least robust model last).
-        let order: Vec<usize> = figures::worst_last(&comparison, &loops)
-            .into_iter()
-            .filter_map(|i| runs.iter().position(|r| r.label == loops[i].label))
-            .collect();
-        figs.push(figures::nonlinear(&runs, arm_horizon, &order));
-    }
+    let (runs, nonlinear) = nonlinear_figure(result, &c, &comparison, &loops, &arm_opts, &opts.physical)?;
+    let mut figs = loop_figures(&comparison, &loops, is_arm)?;
+    figs.extend(nonlinear);
     // The largest listed planned move beside a step of its size.
     if let (Some(f), true) = (planned_move_figure(result, &c)?, is_arm) {
         figs.push(f);
@@ -223,15 +287,8 @@ pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<
     if let Some(f) = robustness::heat_maps(result, &c)? {
         figs.push(f);
     }
-    let q = &result.requirements;
-    if result.uncertainty_box.is_some()
-        || q.max_disturbance_settling_s.is_some()
-        || q.max_disturbance_control.is_some()
-    {
-        let h = (3.0 * q.max_disturbance_settling_s.unwrap_or(10.0)).max(30.0);
-        let order = figures::worst_last(&comparison, &loops);
-        let arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
-        figs.push(robustness::disturbance(&c, &loops, &order, h, q, arm)?);
+    if let Some(f) = disturbance_figure(result, &c, &comparison, &loops)? {
+        figs.push(f);
     }
     let mut files = Vec::new();
     let mut rendered = Vec::new();

@@ -1,0 +1,419 @@
+//! The HTTP side: a listening socket, a pool of workers answering the page's
+//! requests, and the routes (module doc of the crate lists them).
+//!
+//! tiny_http is synchronous: each worker thread takes one request at a time,
+//! computes its answer and writes it; the progress of a design is a
+//! server-sent-event stream written by hand on the request's socket
+//! (tiny_http's own chunked responses deliver a body only once it is
+//! complete).
+
+use crate::job::{End, Progress};
+use crate::workbench::{Origin, Workbench};
+use crate::{assets, downloads, live};
+use serde::{Deserialize, Serialize};
+use std::io::{Read, Write};
+use std::net::SocketAddr;
+use std::sync::{Arc, RwLock};
+use std::time::Duration;
+use tiny_http::{Header, Method, Request, Response};
+
+/// Largest request body accepted, bytes.
+const MAX_BODY_BYTES: u64 = 1 << 20;
+
+/// Worker threads answering requests (one more than a design's progress
+/// stream and a slider's evaluation, so a download never waits for either).
+pub const WORKERS: usize = 4;
+
+/// The page's state: the loaded design and the latest design run.
+#[derive(Debug)]
+pub struct App {
+    workbench: RwLock<Arc<Workbench>>,
+    progress: Arc<Progress>,
+}
+
+impl App {
+    /// The page over `wb`.
+    pub fn new(wb: Workbench) -> Arc<App> {
+        Arc::new(App { workbench: RwLock::new(Arc::new(wb)), progress: Arc::new(Progress::default()) })
+    }
+
+    /// The workbench now (a design run replaces it).
+    pub fn workbench(&self) -> Arc<Workbench> {
+        self.workbench.read().unwrap_or_else(|p| p.into_inner()).clone()
+    }
+
+    /// Start the design of the workbench's design file on its own thread;
+    /// Err when there is no design file or a design is running.
+    pub fn start_design(self: &Arc<Self>) -> Result<u64, String> {
+        let wb = self.workbench();
+        let Some(file) = wb.design_file.clone() else {
+            return Err(format!(
+                "{} is a result: start the page with its design file to design (flexloop serve DESIGN.toml, or {} --design DESIGN.toml)",
+                wb.source, wb.source
+            ));
+        };
+        let number = self.progress.begin()?;
+        let app = self.clone();
+        let source = wb.source.clone();
+        std::thread::spawn(move || {
+            let progress = app.progress.clone();
+            let run = || -> Result<Workbench, String> {
+                let r = design::run_with_progress(&file, &|line| progress.line(line)).map_err(|e| e.to_string())?;
+                let text = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
+                Workbench::from_result(&source, &text, Some(file.clone()), Origin::Design)
+            };
+            // A panic in the design is reported to the page, not lost with the thread.
+            match std::panic::catch_unwind(std::panic::AssertUnwindSafe(run)) {
+                Ok(Ok(wb)) => {
+                    *app.workbench.write().unwrap_or_else(|p| p.into_inner()) = Arc::new(wb);
+                    app.progress.finish(End::Done);
+                }
+                Ok(Err(e)) => app.progress.finish(End::Failed(e)),
+                Err(_) => app.progress.finish(End::Failed("internal error in the design (see the terminal)".into())),
+            }
+        });
+        Ok(number)
+    }
+}
+
+/// What the page needs to lay itself out.
+#[derive(Debug, Serialize)]
+struct State<'a> {
+    source: &'a str,
+    origin: Origin,
+    structure: &'a str,
+    formula: &'a str,
+    /// Name, symbol, unit, bounds, log scale, starting value of each parameter.
+    parameters: &'a [design::structure::ParamSpec],
+    values: &'a [f64],
+    plant: &'static str,
+    /// The box in words, e.g. "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg".
+    uncertainty_box: Option<String>,
+    gain_margin_db: f64,
+    phase_margin_deg: f64,
+    sample_time_s: Option<f64>,
+    can_design: bool,
+    design_running: bool,
+    formats: [&'static str; 7],
+}
+
+fn state_json(app: &App) -> String {
+    let wb = app.workbench();
+    let r = &wb.result;
+    let st = State {
+        source: &wb.source,
+        origin: wb.origin,
+        structure: &r.structure,
+        formula: &r.formula,
+        parameters: &wb.parameters,
+        values: &wb.values,
+        plant: match r.plant {
+            design::model_set::PlantSpec::FlexibleJoint(_) => "flexible-joint arm",
+            design::model_set::PlantSpec::Parametric(_) => "parametric plant",
+            design::model_set::PlantSpec::TransferFunction(_) => "transfer function",
+        },
+        uncertainty_box: wb.uncertainty_box.as_ref().map(box_text),
+        gain_margin_db: r.requirements.gain_margin_db,
+        phase_margin_deg: r.requirements.phase_margin_deg,
+        sample_time_s: r.requirements.sample_time_s,
+        can_design: wb.design_file.is_some(),
+        design_running: app.progress.running(),
+        formats: export::render::FORMATS,
+    };
+    serde_json::to_string(&st).unwrap_or_else(|e| error_json(&e.to_string()))
+}
+
+/// "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg" (units from the field names).
+fn box_text(b: &design::model_set::UncertaintyBox) -> String {
+    let unit = |field: &str| {
+        [("_nm_per_rad", " N·m/rad"), ("_nms_per_rad", " N·m·s/rad"), ("_kg", " kg"), ("_rad", " rad"), ("_m", " m")]
+            .iter()
+            .find(|(suffix, _)| field.ends_with(suffix))
+            .map_or("", |(_, u)| u)
+    };
+    let mut parts: Vec<String> = b
+        .dims
+        .iter()
+        .map(|d| {
+            format!(
+                "{} ∈ [{}, {}]{}",
+                d.param.symbol(),
+                plant::fmt_g(d.interval.from),
+                plant::fmt_g(d.interval.to),
+                unit(d.param.field())
+            )
+        })
+        .collect();
+    for (p, v) in &b.lists {
+        let v: Vec<String> = v.iter().map(|x| plant::fmt_g(*x)).collect();
+        parts.push(format!("{} ∈ {{{}}}{}", p.symbol(), v.join(", "), unit(p.field())));
+    }
+    parts.join(" × ")
+}
+
+fn error_json(message: &str) -> String {
+    serde_json::json!({ "error": message }).to_string()
+}
+
+/// The listening server.
+pub struct Server {
+    http: tiny_http::Server,
+    app: Arc<App>,
+    addr: SocketAddr,
+}
+
+impl std::fmt::Debug for Server {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Server").field("addr", &self.addr).finish()
+    }
+}
+
+/// Listen on `addr` (port 0: any free port) for the page over `app`.
+pub fn bind(addr: SocketAddr, app: Arc<App>) -> Result<Server, String> {
+    use socket2::{Domain, Protocol, Socket, Type};
+    let fail = |e: std::io::Error| format!("cannot listen on {addr}: {e}");
+    let socket = Socket::new(Domain::for_address(addr), Type::STREAM, Some(Protocol::TCP)).map_err(fail)?;
+    socket.set_reuse_address(true).map_err(fail)?;
+    // Accepted sockets inherit it: each small response leaves at once.
+    socket.set_tcp_nodelay(true).map_err(fail)?;
+    socket.bind(&addr.into()).map_err(fail)?;
+    socket.listen(128).map_err(fail)?;
+    let listener: std::net::TcpListener = socket.into();
+    let addr = listener.local_addr().map_err(fail)?;
+    let http = tiny_http::Server::from_listener(listener, None).map_err(|e| format!("cannot serve on {addr}: {e}"))?;
+    Ok(Server { http, app, addr })
+}
+
+impl Server {
+    /// The address listened on.
+    pub fn addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// Answer requests on [`WORKERS`] threads until [`Server::stop`].
+    pub fn run(&self) {
+        std::thread::scope(|s| {
+            for _ in 0..WORKERS {
+                s.spawn(|| {
+                    for rq in self.http.incoming_requests() {
+                        handle(&self.app, self.addr, rq);
+                    }
+                });
+            }
+        });
+    }
+
+    /// Make [`Server::run`] return (its workers finish the requests they hold).
+    pub fn stop(&self) {
+        for _ in 0..WORKERS {
+            self.http.unblock();
+        }
+    }
+}
+
+/// A request's JSON body.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Body {
+    /// Parameter values, in the order of the state's `parameters`.
+    #[serde(default)]
+    values: Vec<f64>,
+    /// Export format.
+    format: Option<String>,
+    /// Export arithmetic.
+    numeric: Option<String>,
+    /// Export sample time, s.
+    ts_s: Option<f64>,
+}
+
+/// An answer: status, media type, body, extra headers.
+struct Answer {
+    status: u16,
+    media_type: &'static str,
+    body: Vec<u8>,
+    headers: Vec<(&'static str, String)>,
+}
+
+impl Answer {
+    fn json(status: u16, body: String) -> Answer {
+        Answer { status, media_type: "application/json", body: body.into_bytes(), headers: Vec::new() }
+    }
+    fn error(status: u16, message: &str) -> Answer {
+        Answer::json(status, error_json(message))
+    }
+    fn of<T: Serialize>(r: Result<T, String>) -> Answer {
+        match r {
+            Ok(v) => match serde_json::to_string(&v) {
+                Ok(s) => Answer::json(200, s),
+                Err(e) => Answer::error(500, &e.to_string()),
+            },
+            Err(e) => Answer::error(400, &e),
+        }
+    }
+}
+
+/// Whether the request's Host names this server as a loopback address: a
+/// page from elsewhere that resolves its own name to 127.0.0.1 (DNS
+/// rebinding) must not drive a loopback-only server.
+fn host_allowed(rq: &Request, addr: SocketAddr) -> bool {
+    if !addr.ip().is_loopback() {
+        return true;
+    }
+    let port = addr.port();
+    let host = rq.headers().iter().find(|h| h.field.equiv("Host")).map(|h| h.value.as_str().to_ascii_lowercase());
+    host.is_some_and(|h| {
+        [format!("127.0.0.1:{port}"), format!("localhost:{port}"), format!("[::1]:{port}")].contains(&h)
+    })
+}
+
+fn handle(app: &Arc<App>, addr: SocketAddr, mut rq: Request) {
+    if !host_allowed(&rq, addr) {
+        return respond(rq, Answer::error(403, "this server answers pages of 127.0.0.1/localhost only"));
+    }
+    let url = rq.url().to_string();
+    let (path, query) = url.split_once('?').unwrap_or((url.as_str(), ""));
+    let method = rq.method().clone();
+    if method == Method::Get && path == "/api/design/events" {
+        let seen = query.strip_prefix("seen=").and_then(|s| s.parse().ok()).unwrap_or(0);
+        return stream_progress(app, rq, seen);
+    }
+    let body = if method == Method::Post { read_body(&mut rq) } else { Ok(None) };
+    // A panic while computing an answer is a bug: the page gets a 500, the
+    // worker lives on.
+    let answer = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| route(app, &method, path, body)))
+        .unwrap_or_else(|_| Answer::error(500, "internal error (see the terminal)"));
+    respond(rq, answer)
+}
+
+fn read_body(rq: &mut Request) -> Result<Option<Body>, String> {
+    let mut text = String::new();
+    rq.as_reader().take(MAX_BODY_BYTES + 1).read_to_string(&mut text).map_err(|e| format!("request body: {e}"))?;
+    if text.len() as u64 > MAX_BODY_BYTES {
+        return Err(format!("request body: more than {MAX_BODY_BYTES} bytes"));
+    }
+    if text.trim().is_empty() {
+        return Ok(None);
+    }
+    serde_json::from_str(&text).map(Some).map_err(|e| format!("request body: {e}"))
+}
+
+fn route(app: &Arc<App>, method: &Method, path: &str, body: Result<Option<Body>, String>) -> Answer {
+    let static_file = |media_type: &'static str, text: &'static str| Answer {
+        status: 200,
+        media_type,
+        body: text.as_bytes().to_vec(),
+        headers: vec![("Cache-Control", "no-cache".into())],
+    };
+    match (method, path) {
+        (Method::Get, "/" | "/index.html") => static_file("text/html; charset=utf-8", assets::INDEX_HTML),
+        (Method::Get, "/app.js") => static_file("text/javascript; charset=utf-8", assets::APP_JS),
+        (Method::Get, "/style.css") => static_file("text/css; charset=utf-8", assets::STYLE_CSS),
+        (Method::Get, "/api/state") => Answer::json(200, state_json(app)),
+        (Method::Post, "/api/design") => match app.start_design() {
+            Ok(n) => Answer::json(202, serde_json::json!({ "run": n }).to_string()),
+            Err(e) if app.progress.running() => Answer::error(409, &e),
+            Err(e) => Answer::error(400, &e),
+        },
+        (Method::Post, _) => {
+            let body = match body {
+                Ok(b) => b.unwrap_or(Body { values: Vec::new(), format: None, numeric: None, ts_s: None }),
+                Err(e) => return Answer::error(400, &e),
+            };
+            let wb = app.workbench();
+            let v = &body.values;
+            match path {
+                "/api/evaluate" => Answer::of(live::evaluate(&wb, v)),
+                "/api/prove" => match live::prove(&wb, v) {
+                    Ok(Ok(p)) => Answer::of(Ok(p)),
+                    Ok(Err(why)) => Answer::json(200, serde_json::json!({ "unavailable": why }).to_string()),
+                    Err(e) => Answer::error(400, &e),
+                },
+                "/api/arm" => Answer::of(live::arm(&wb, v)),
+                "/api/certify" => Answer::of(live::certify(&wb, v)),
+                "/api/download/result" => download(downloads::result_file(&wb, v)),
+                "/api/download/export" => {
+                    let format = body.format.as_deref().unwrap_or("json");
+                    let numeric = body.numeric.as_deref().unwrap_or(if format == "cmsis" { "f32" } else { "f64" });
+                    download(downloads::export_file(&wb, v, format, numeric, body.ts_s))
+                }
+                _ => Answer::error(404, &format!("no such endpoint: POST {path}")),
+            }
+        }
+        _ => Answer::error(404, &format!("no such page: {path}")),
+    }
+}
+
+fn download(d: Result<downloads::Download, String>) -> Answer {
+    match d {
+        Ok(d) => {
+            let mut headers = vec![("Content-Disposition", format!("attachment; filename=\"{}\"", d.name))];
+            if let Some(w) = &d.warning {
+                // Header values are ASCII: the warning's text goes JSON-escaped.
+                headers.push(("X-Flexloop-Warning", serde_json::to_string(w).unwrap_or_default()));
+            }
+            headers.push(("X-Flexloop-File", d.name.clone()));
+            Answer { status: 200, media_type: d.media_type, body: d.text.into_bytes(), headers }
+        }
+        Err(e) => Answer::error(400, &e),
+    }
+}
+
+fn respond(rq: Request, a: Answer) {
+    let mut r = Response::from_data(a.body).with_status_code(a.status);
+    let mut add = |k: &str, v: &str| {
+        if let Ok(h) = Header::from_bytes(k.as_bytes(), v.as_bytes()) {
+            r.add_header(h);
+        }
+    };
+    add("Content-Type", a.media_type);
+    // The page and its data come from this server only.
+    add("Content-Security-Policy", "default-src 'self'; img-src 'self' data: blob:; style-src 'self'");
+    add("X-Content-Type-Options", "nosniff");
+    for (k, v) in &a.headers {
+        add(k, &ascii(v));
+    }
+    // The page may have gone away: nothing to tell it.
+    let _ = rq.respond(r);
+}
+
+/// `v` with every non-ASCII character escaped (`\u{…}`), for a header value.
+fn ascii(v: &str) -> String {
+    v.chars().map(|c| if c.is_ascii() && !c.is_ascii_control() { c.to_string() } else { c.escape_unicode().to_string() }).collect()
+}
+
+/// The latest design run's progress as server-sent events, from line `seen`
+/// on: `progress` events (one line each), then `done` (the new state) or
+/// `failed` (the reason); `idle` when no design ever ran.
+fn stream_progress(app: &Arc<App>, rq: Request, mut seen: usize) {
+    let mut w = rq.into_writer();
+    let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream; charset=utf-8\r\nCache-Control: no-store\r\n\
+                Connection: close\r\nTransfer-Encoding: chunked\r\n\r\n";
+    let chunk = |w: &mut Box<dyn Write + Send>, event: &str, data: &str| -> std::io::Result<()> {
+        let text = if event.is_empty() { ": keep-alive\n\n".to_string() } else { format!("event: {event}\ndata: {data}\n\n") };
+        write!(w, "{:x}\r\n{text}\r\n", text.len())?;
+        w.flush()
+    };
+    let mut stream = |w: &mut Box<dyn Write + Send>| -> std::io::Result<()> {
+        w.write_all(head.as_bytes())?;
+        loop {
+            let u = app.progress.after(seen, Duration::from_secs(10));
+            if u.number == 0 {
+                return chunk(w, "idle", "{}");
+            }
+            for line in &u.lines {
+                chunk(w, "progress", &serde_json::to_string(line).unwrap_or_default())?;
+            }
+            seen += u.lines.len();
+            match u.end {
+                Some(End::Done) => return chunk(w, "done", &state_json(app)),
+                Some(End::Failed(e)) => return chunk(w, "failed", &error_json(&e)),
+                None if u.lines.is_empty() => chunk(w, "", "")?,
+                None => {}
+            }
+        }
+    };
+    // A page that left mid-stream closes the socket: nothing more to do.
+    if stream(&mut w).is_ok() {
+        let _ = w.write_all(b"0\r\n\r\n").and_then(|_| w.flush());
+    }
+}
