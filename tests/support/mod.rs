@@ -5,7 +5,9 @@
 #![allow(dead_code)]
 
 pub mod export;
+pub mod served;
 pub mod skip;
+pub mod webdriver;
 
 use std::collections::HashSet;
 use std::path::PathBuf;
