@@ -41,6 +41,7 @@ mod reference_crosscheck;
 mod reliability_cli;
 mod report_e2e;
 mod robust_requirements;
+mod serve_browser;
 mod serve_page;
 mod stiff_and_slow;
 mod sweep_cli;

@@ -32,6 +32,7 @@ pub mod consistency;
 pub mod discrete;
 pub mod fixed;
 pub mod fixed_law;
+pub mod formats;
 pub mod law;
 pub mod motion;
 pub mod realization;

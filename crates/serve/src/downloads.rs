@@ -4,7 +4,7 @@
 
 use crate::workbench::Workbench;
 use export::discrete::Method;
-use export::{render, ExportModel, Sampling};
+use export::{ExportModel, Sampling};
 
 /// A file to download: its name, media type and text, and what its checks
 /// found against the specification (empty: nothing).
@@ -51,7 +51,7 @@ pub fn result_file(wb: &Workbench, values: &[f64]) -> Result<Download, String> {
 /// Default sample time of an embedded export when the design names none, s.
 pub const DEFAULT_EMBEDDED_TS_S: f64 = 1e-3;
 
-/// The controller at `values` in `format` (see [`render::FORMATS`]); the
+/// The controller at `values` in `format` (see [`export::formats::FORMATS`]); the
 /// embedded formats (c, rust, cmsis) sampled at `ts_s` (default: the design's
 /// sample time, else [`DEFAULT_EMBEDDED_TS_S`]) in `numeric` arithmetic and
 /// checked after rounding as `flexloop export` checks them.
@@ -62,8 +62,8 @@ pub fn export_file(
     numeric: &str,
     ts_s: Option<f64>,
 ) -> Result<Download, String> {
-    if !render::FORMATS.contains(&format) {
-        return Err(format!("format: {format:?} is not one of {}", render::FORMATS.join(", ")));
+    if !export::formats::FORMATS.contains(&format) {
+        return Err(format!("format: {format:?} is not one of {}", export::formats::FORMATS.join(", ")));
     }
     let embedded = matches!(format, "c" | "rust" | "cmsis");
     if !["f64", "f32", "q31", "q15"].contains(&numeric) || (format == "cmsis" && numeric == "f64") {
@@ -100,7 +100,7 @@ pub fn export_file(
     if warning.is_none() && !failing.is_empty() {
         warning = Some(format!("the sampled loop fails the specification on {}", failing.join(", ")));
     }
-    let text = render::render_format(&model, format, numeric, name)?;
+    let text = export::formats::render_format(&model, format, numeric, name)?;
     let (ext, media_type) = match format {
         "json" => ("json", "application/json"),
         "matlab" => ("m", "text/plain"),

@@ -118,7 +118,7 @@ fn state_json(app: &App) -> String {
         sample_time_s: r.requirements.sample_time_s,
         can_design: wb.design_file.is_some(),
         design_running: app.progress.running(),
-        formats: export::render::FORMATS,
+        formats: export::formats::FORMATS,
     };
     serde_json::to_string(&st).unwrap_or_else(|e| error_json(&e.to_string()))
 }

@@ -19,41 +19,6 @@ pub mod text;
 
 use num_complex::Complex64;
 
-/// The formats [`render_format`] writes.
-pub const FORMATS: [&str; 7] = ["json", "matlab", "python", "c", "rust", "cmsis", "text"];
-
-/// `model` in `format` (one of [`FORMATS`]); the embedded formats (c, rust,
-/// cmsis) in `numeric` arithmetic (`f64`, `f32`, `q31`, `q15`; fixed point
-/// needs the model's complete law) with C identifiers prefixed `name`. The
-/// one rendering of `flexloop export` and of the interactive page's downloads.
-pub fn render_format(
-    model: &crate::ExportModel,
-    format: &str,
-    numeric: &str,
-    name: &str,
-) -> Result<String, String> {
-    Ok(match format {
-        "json" => json::render(model),
-        "matlab" => matlab::render(model),
-        "python" => python::render(model),
-        "c" | "cmsis" | "rust" if numeric.starts_with('q') => {
-            let law = model.law.as_ref().ok_or_else(|| model.law_error.clone().unwrap_or("no law".into()))?;
-            let word = if numeric == "q15" { crate::fixed::Word::Q15 } else { crate::fixed::Word::Q31 };
-            let f = crate::fixed_law::FixedLaw::new(law, word).map_err(|e| format!("{numeric}: {e}"))?;
-            if format == "rust" {
-                rust_fixed::render(model, &f)?
-            } else {
-                c_fixed::render(model, &f, name, format == "cmsis")?
-            }
-        }
-        "c" => c::render(model, name)?,
-        "rust" => rust::render(model, numeric)?,
-        "cmsis" => cmsis::render(model, name)?,
-        "text" => text::render(model),
-        other => return Err(format!("unknown format {other:?}; the formats are {}", FORMATS.join(", "))),
-    })
-}
-
 /// A number at full precision, valid as a MATLAB, Python or C literal.
 pub fn lit(v: f64) -> String {
     if v.is_nan() {
