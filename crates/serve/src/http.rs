@@ -84,7 +84,7 @@ struct State<'a> {
     structure: &'a str,
     formula: &'a str,
     /// Name, symbol, unit, bounds, log scale, starting value of each parameter.
-    parameters: &'a [design::structure::ParamSpec],
+    parameters: Vec<Parameter<'a>>,
     values: &'a [f64],
     plant: &'static str,
     /// The box in words, e.g. "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg".
@@ -97,15 +97,41 @@ struct State<'a> {
     formats: [&'static str; 7],
 }
 
+/// A parameter of the structure, its unit the plant's physical one where
+/// the result names it (the arm's Kd in N·m·s/rad rather than the generic s).
+#[derive(Debug, Serialize)]
+struct Parameter<'a> {
+    name: &'a str,
+    symbol: &'a str,
+    unit: &'a str,
+    lower: f64,
+    upper: f64,
+    log_scale: bool,
+    initial: f64,
+}
+
 fn state_json(app: &App) -> String {
     let wb = app.workbench();
     let r = &wb.result;
+    let parameters = wb
+        .parameters
+        .iter()
+        .map(|p| Parameter {
+            name: &p.name,
+            symbol: &p.symbol,
+            unit: r.parameters.iter().find(|n| n.name == p.symbol).map_or(p.unit, |n| n.unit.as_str()),
+            lower: p.lower,
+            upper: p.upper,
+            log_scale: p.log_scale,
+            initial: p.initial,
+        })
+        .collect();
     let st = State {
         source: &wb.source,
         origin: wb.origin,
         structure: &r.structure,
         formula: &r.formula,
-        parameters: &wb.parameters,
+        parameters,
         values: &wb.values,
         plant: match r.plant {
             design::model_set::PlantSpec::FlexibleJoint(_) => "flexible-joint arm",
