@@ -209,10 +209,15 @@ pub fn check_box(
     let pass = errors == 0 && worst.iter().all(|w| w.pass);
     let axes = bx.grid_axes();
     let method = format!(
-        "checked on a {} grid ({grid_evaluations} points{}{}), each requirement's worst point refined by compass search ({refined} evaluations)",
+        "checked on a {} grid ({grid_evaluations} points{}{}), {}",
         if axes == 0 { "list".to_string() } else { vec![grid_points.to_string(); axes].join(" × ") },
         if bx.lists.is_empty() { String::new() } else { " with every listed value".into() },
         if bx.has_gravity_axis() { ", payload and angle along one axis of M·l·cos q0" } else { "" },
+        if refine_evaluations == 0 {
+            "the grid points only (no refinement)".to_string()
+        } else {
+            format!("each requirement's worst point refined by compass search ({refined} evaluations)")
+        }
     );
     Ok(BoxCheck {
         grid_points_per_dim: grid_points,

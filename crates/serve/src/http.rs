@@ -20,9 +20,10 @@ use tiny_http::{Header, Method, Request, Response};
 /// Largest request body accepted, bytes.
 const MAX_BODY_BYTES: u64 = 1 << 20;
 
-/// Worker threads answering requests (one more than a design's progress
-/// stream and a slider's evaluation, so a download never waits for either).
-pub const WORKERS: usize = 4;
+/// Worker threads answering requests: a design's progress stream holds one,
+/// a slider's release sends three at once (evaluate, prove, arm), and a
+/// download or certify must not wait behind them.
+pub const WORKERS: usize = 8;
 
 /// The page's state: the loaded design and the latest design run.
 #[derive(Debug)]
@@ -58,7 +59,14 @@ impl App {
         std::thread::spawn(move || {
             let progress = app.progress.clone();
             let run = || -> Result<Workbench, String> {
-                let r = design::run_with_progress(&file, &|line| progress.line(line)).map_err(|e| e.to_string())?;
+                // The design's parallel search runs on its own threads: the
+                // page's evaluations (on rayon's global pool) keep their
+                // cores' share instead of queueing behind its tasks.
+                let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+                let r = pool
+                    .install(|| design::run_with_progress(&file, &|line| progress.line(line)))
+                    .map_err(|e| e.to_string())?;
                 let text = serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?;
                 Workbench::from_result(&source, &text, Some(file.clone()), Origin::Design)
             };
@@ -97,8 +105,8 @@ struct State<'a> {
     formats: [&'static str; 7],
 }
 
-/// A parameter of the structure, its unit the plant's physical one where
-/// the result names it (the arm's Kd in N·m·s/rad rather than the generic s).
+/// A parameter of the structure, its unit the plant's physical one
+/// ([`Workbench::units`]).
 #[derive(Debug, Serialize)]
 struct Parameter<'a> {
     name: &'a str,
@@ -113,13 +121,15 @@ struct Parameter<'a> {
 fn state_json(app: &App) -> String {
     let wb = app.workbench();
     let r = &wb.result;
+    let units = wb.units();
     let parameters = wb
         .parameters
         .iter()
-        .map(|p| Parameter {
+        .zip(&units)
+        .map(|(p, unit)| Parameter {
             name: &p.name,
             symbol: &p.symbol,
-            unit: r.parameters.iter().find(|n| n.name == p.symbol).map_or(p.unit, |n| n.unit.as_str()),
+            unit,
             lower: p.lower,
             upper: p.upper,
             log_scale: p.log_scale,
@@ -402,9 +412,21 @@ fn respond(rq: Request, a: Answer) {
     let _ = rq.respond(r);
 }
 
-/// `v` with every non-ASCII character escaped (`\u{…}`), for a header value.
+/// `v` (a JSON string literal) with every non-ASCII or control character
+/// written as JSON's `\uXXXX` escape (UTF-16, surrogate pairs beyond the
+/// basic plane), so that a header value stays ASCII and is still valid JSON.
 fn ascii(v: &str) -> String {
-    v.chars().map(|c| if c.is_ascii() && !c.is_ascii_control() { c.to_string() } else { c.escape_unicode().to_string() }).collect()
+    let mut out = String::with_capacity(v.len());
+    for c in v.chars() {
+        if c.is_ascii() && !c.is_ascii_control() {
+            out.push(c);
+        } else {
+            for unit in c.encode_utf16(&mut [0; 2]) {
+                out.push_str(&format!("\\u{unit:04x}"));
+            }
+        }
+    }
+    out
 }
 
 /// The latest design run's progress as server-sent events, from line `seen`
@@ -441,5 +463,27 @@ fn stream_progress(app: &Arc<App>, rq: Request, mut seen: usize) {
     // A page that left mid-stream closes the socket: nothing more to do.
     if stream(&mut w).is_ok() {
         let _ = w.write_all(b"0\r\n\r\n").and_then(|_| w.flush());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_warning_header_is_ascii_json_that_reads_back_as_the_text() {
+        let text = "the q15 law fails 3 requirements (e.g. gain_margin_db: −1.2 dB < 20 dB; 𝛼 < 0.7)";
+        let header = ascii(&serde_json::to_string(text).unwrap());
+        assert!(header.is_ascii(), "{header}");
+        assert_eq!(serde_json::from_str::<String>(&header).unwrap(), text);
+    }
+
+    #[test]
+    fn the_box_is_written_with_its_units() {
+        let bx = design::model_set::ModelSetSpec::paper_box()
+            .uncertainty_box(&design::model_set::PlantSpec::default())
+            .unwrap()
+            .unwrap();
+        assert_eq!(box_text(&bx), "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg");
     }
 }

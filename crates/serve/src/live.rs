@@ -32,6 +32,8 @@ pub struct ModelRow {
     pub label: String,
     /// Why it is drawn: "scenario", or the grid's worst point of a margin.
     pub role: String,
+    /// Its colour in the figures, `#rrggbb`.
+    pub color: String,
     /// "stable", "unstable" or "marginal" (closed loop, exact root count).
     pub stability: String,
     /// Headline gain margin (closest to 0 dB), dB.
@@ -59,10 +61,11 @@ pub struct ModelRow {
 }
 
 impl ModelRow {
-    fn of(label: &str, role: &str, s: &LoopSummary) -> ModelRow {
+    fn of(label: &str, role: &str, index: usize, s: &LoopSummary) -> ModelRow {
         ModelRow {
             label: label.to_string(),
             role: role.to_string(),
+            color: report::figure::model_color(index).hex(),
             stability: if s.marginal { "marginal".into() } else { format!("{:?}", s.stability).to_lowercase() },
             gain_margin_db: s.gain_margin_db,
             gain_margin_freq_rad_s: s.gain_margin_freq_rad_s,
@@ -180,8 +183,13 @@ pub fn evaluate(wb: &Workbench, values: &[f64]) -> Result<View, String> {
     let mut figures = report::loop_figures(&cmp, &loops, is_arm).map_err(|e| e.to_string())?;
     figures.extend(report::disturbance_figure(&result, &c, &cmp, &loops).map_err(|e| e.to_string())?);
     figures.iter_mut().for_each(crate::thin::thin_figure);
-    let models =
-        cmp.models.iter().zip(&roles).map(|(m, role)| ModelRow::of(&m.label, role, &m.after)).collect();
+    let models = cmp
+        .models
+        .iter()
+        .zip(&roles)
+        .enumerate()
+        .map(|(i, (m, role))| ModelRow::of(&m.label, role, i, &m.after))
+        .collect();
     Ok(View {
         values: values.to_vec(),
         warnings: out_of_bounds(wb, values),
@@ -234,12 +242,15 @@ impl Proof {
             .iter()
             .map(|r| {
                 let at = match (&r.worst_arm_point, &r.worst_point) {
-                    (Some(p), _) => format!(
+                    // The angle only for a box that varies it (the local
+                    // search leaves a fixed q0 = 0 at rounding noise).
+                    (Some(p), _) if cert.arm_box.as_ref().is_some_and(|b| b.angle_max_rad > 0.0) => format!(
                         "k={} M={} q0={}",
                         plant::fmt_g(p.k_nm_per_rad),
                         plant::fmt_g(p.mass_kg),
                         plant::fmt_g(p.angle_rad)
                     ),
+                    (Some(p), _) => format!("k={} M={}", plant::fmt_g(p.k_nm_per_rad), plant::fmt_g(p.mass_kg)),
                     (None, Some(p)) => {
                         cert.parameters.iter().zip(p).map(|((n, _, _), v)| format!("{n}={}", plant::fmt_g(*v))).collect::<Vec<_>>().join(" ")
                     }

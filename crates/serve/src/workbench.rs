@@ -148,6 +148,20 @@ impl Workbench {
     }
 }
 
+impl Workbench {
+    /// Each parameter's unit, the plant's physical one for the arm (Kd in
+    /// N·m·s/rad rather than the generic s), as a result file writes it now.
+    pub fn units(&self) -> Vec<String> {
+        let Some(st) = &self.structure else { return Vec::new() };
+        let arm = matches!(self.result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
+        let section = parameter_section(st.as_ref(), &self.values, arm);
+        self.parameters
+            .iter()
+            .map(|p| section.iter().find(|n| n.name == p.symbol).map_or(p.unit.to_string(), |n| n.unit.clone()))
+            .collect()
+    }
+}
+
 /// The design file's structure at its search's starting point, by parameter
 /// name (what [`design::evaluate_structure`] takes).
 fn starting_point(file: &DesignFile) -> Result<Vec<(String, f64)>, String> {
