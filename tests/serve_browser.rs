@@ -140,6 +140,9 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
     let cli: Vec<(String, String)> = cert["requirements"].as_array().unwrap().iter().map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase())).collect();
     assert_eq!(verdicts(&b.execute(READ_PROOF, vec![])), cli);
     check_plots(&b, &["bode", "step", "nyquist", "pole_zero", "disturbance"]);
+    // No request failed (the page shows failures on its status line).
+    let status = b.execute("return [document.getElementById('status').className, document.getElementById('status').textContent]", vec![]);
+    assert_ne!(status[0], "error", "the page says: {}", status[1]);
     // Offline: everything the page loaded came from the server.
     let loaded = b.execute("return [location.href].concat(performance.getEntriesByType('resource').map(e => e.name))", vec![]);
     for url in loaded.as_array().unwrap() {

@@ -208,7 +208,7 @@ fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     assert_eq!(s.get_with_host("/api/state", &format!("evil.example:{port}")).status, 403);
     assert_eq!(s.get_with_host("/api/state", &format!("localhost:{port}")).status, 200);
     // Every file of the page comes from the server: nothing loaded from elsewhere.
-    for path in ["/", "/app.js", "/style.css"] {
+    for path in ["/", "/app.js", "/plot.js", "/style.css"] {
         let a = s.get(path);
         assert_eq!(a.status, 200, "{path}");
         for pattern in ["src=\"http", "href=\"http", "url(http", "fetch(\"http", "import "] {

@@ -3,7 +3,9 @@
 
 /// The page.
 pub const INDEX_HTML: &str = include_str!("../assets/index.html");
-/// Its script: requests, sliders, the plots drawn as SVG from the figures' data.
+/// Its script: requests, sliders and fields, tables.
 pub const APP_JS: &str = include_str!("../assets/app.js");
+/// The plots: the report's figure data drawn as SVG, legends, layout.
+pub const PLOT_JS: &str = include_str!("../assets/plot.js");
 /// Its style sheet.
 pub const STYLE_CSS: &str = include_str!("../assets/style.css");

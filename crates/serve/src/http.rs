@@ -343,6 +343,7 @@ fn route(app: &Arc<App>, method: &Method, path: &str, body: Result<Option<Body>,
     match (method, path) {
         (Method::Get, "/" | "/index.html") => static_file("text/html; charset=utf-8", assets::INDEX_HTML),
         (Method::Get, "/app.js") => static_file("text/javascript; charset=utf-8", assets::APP_JS),
+        (Method::Get, "/plot.js") => static_file("text/javascript; charset=utf-8", assets::PLOT_JS),
         (Method::Get, "/style.css") => static_file("text/css; charset=utf-8", assets::STYLE_CSS),
         (Method::Get, "/api/state") => Answer::json(200, state_json(app)),
         (Method::Post, "/api/design") => match app.start_design() {

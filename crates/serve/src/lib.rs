@@ -14,7 +14,7 @@
 //! # Endpoints
 //! | request | answer |
 //! |---|---|
-//! | `GET /` , `/app.js`, `/style.css` | the page |
+//! | `GET /`, `/app.js`, `/plot.js`, `/style.css` | the page |
 //! | `GET /api/state` | source, structure, parameters (name, symbol, unit, bounds, log scale), values, box, requirements |
 //! | `POST /api/evaluate {"values": [...]}` | [`live::View`]: per-model margins and steps, the 12 × 12 grid check, the figures |
 //! | `POST /api/prove {"values"}` | [`live::Proof`]: "proved" / "violated" / "undecided" per requirement |
