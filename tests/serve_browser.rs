@@ -19,8 +19,9 @@ const WAIT: Duration = Duration::from_secs(60);
 
 fn json_of(args: &[&str]) -> Value {
     let out = flexloop(args);
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr)))
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr))
+    })
 }
 
 /// Every model row of the page: label → (quantity → value), read from the
@@ -79,19 +80,30 @@ fn models(b: &Browser) -> Vec<(String, Value)> {
 }
 
 fn coefficients(v: &Value) -> String {
-    v.as_array().expect("coefficients").iter().map(|c| format!("{:?}", c.as_f64().unwrap())).collect::<Vec<_>>().join(",")
+    v.as_array()
+        .expect("coefficients")
+        .iter()
+        .map(|c| format!("{:?}", c.as_f64().unwrap()))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 fn close(a: &Value, b: &Value, what: &str) {
     match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: page {x} vs CLI {y}"),
+        (Some(x), Some(y)) => {
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: page {x} vs CLI {y}")
+        }
         (None, None) => {}
         _ => panic!("{what}: page {a} vs CLI {b}"),
     }
 }
 
 fn verdicts(v: &Value) -> Vec<(String, String)> {
-    v.as_array().unwrap().iter().map(|r| (r[0].as_str().unwrap().to_string(), r[1].as_str().unwrap().to_string())).collect()
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r[0].as_str().unwrap().to_string(), r[1].as_str().unwrap().to_string()))
+        .collect()
 }
 
 /// Every plot drawn inside its axes and no legend on a plotting area.
@@ -106,7 +118,10 @@ fn check_plots(b: &Browser, needed: &[&str]) {
         assert!(q["series"].as_u64().unwrap() > 0, "{what}: no series drawn");
         assert!(q["inside"].as_u64().unwrap() > 0, "{what}: no series inside the plotting area");
         let a = &q["area"];
-        assert!(a["x1"].as_f64().unwrap() - a["x0"].as_f64().unwrap() > 50.0, "{what}: plotting area too small {a}");
+        assert!(
+            a["x1"].as_f64().unwrap() - a["x0"].as_f64().unwrap() > 50.0,
+            "{what}: plotting area too small {a}"
+        );
     }
     assert!(p["legends"].as_u64().unwrap() > 0, "no legend on the page");
     assert_eq!(p["overlaps"], serde_json::json!([]), "legends over plotting areas");
@@ -131,20 +146,32 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
     let shown = models(&b);
     for m in cmp["models"].as_array().unwrap() {
         let label = m["label"].as_str().unwrap();
-        let (_, v) = shown.iter().find(|(l, _)| l == label).unwrap_or_else(|| panic!("{label} not on the page"));
+        let (_, v) =
+            shown.iter().find(|(l, _)| l == label).unwrap_or_else(|| panic!("{label} not on the page"));
         for q in ["gain_margin_db", "phase_margin_deg", "delay_margin_s", "disk_alpha", "settling_time_s"] {
             assert_eq!(v[q].as_f64(), m["after"][q].as_f64(), "{label} {q}: page vs compare");
         }
     }
     let cert = json_of(&["certify", RESULT, "--json"]);
-    let cli: Vec<(String, String)> = cert["requirements"].as_array().unwrap().iter().map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase())).collect();
+    let cli: Vec<(String, String)> = cert["requirements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase()))
+        .collect();
     assert_eq!(verdicts(&b.execute(READ_PROOF, vec![])), cli);
     check_plots(&b, &["bode", "step", "nyquist", "pole_zero", "disturbance"]);
     // No request failed (the page shows failures on its status line).
-    let status = b.execute("return [document.getElementById('status').className, document.getElementById('status').textContent]", vec![]);
+    let status = b.execute(
+        "return [document.getElementById('status').className, document.getElementById('status').textContent]",
+        vec![],
+    );
     assert_ne!(status[0], "error", "the page says: {}", status[1]);
     // Offline: everything the page loaded came from the server.
-    let loaded = b.execute("return [location.href].concat(performance.getEntriesByType('resource').map(e => e.name))", vec![]);
+    let loaded = b.execute(
+        "return [location.href].concat(performance.getEntriesByType('resource').map(e => e.name))",
+        vec![],
+    );
     for url in loaded.as_array().unwrap() {
         assert!(url.as_str().unwrap().starts_with(&s.base), "the page loaded {url} from elsewhere");
     }
@@ -180,18 +207,43 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
     let view = b.execute("return window.flexloop.view", vec![]);
     let (num, den) = (coefficients(&view["controller"]["num"]), coefficients(&view["controller"]["den"]));
     let now = models(&b);
-    for (label, v) in now.iter().filter(|(l, _)| cmp["models"].as_array().unwrap().iter().any(|m| m["label"] == *l)) {
+    for (label, v) in
+        now.iter().filter(|(l, _)| cmp["models"].as_array().unwrap().iter().any(|m| m["label"] == *l))
+    {
         let kv: Vec<&str> = label.split_whitespace().collect();
         let (k, m) = (kv[0].trim_start_matches("k="), kv[1].trim_start_matches("M="));
-        let a = json_of(&["analyze", "--k", k, "--mass", m, "--controller-num", &num, "--controller-den", &den, "--json"]);
+        let a = json_of(&[
+            "analyze",
+            "--k",
+            k,
+            "--mass",
+            m,
+            "--controller-num",
+            &num,
+            "--controller-den",
+            &den,
+            "--json",
+        ]);
         close(&v["gain_margin_db"], &a["margins"]["gain_margin_db"], &format!("{label} GM"));
         close(&v["phase_margin_deg"], &a["margins"]["phase_margin_deg"], &format!("{label} PM"));
         close(&v["delay_margin_s"], &a["margins"]["delay_margin_s"], &format!("{label} delay margin"));
-        close(&v["settling_time_s"], &a["closed_loop"]["step"]["settling_time_s"], &format!("{label} settling"));
+        close(
+            &v["settling_time_s"],
+            &a["closed_loop"]["step"]["settling_time_s"],
+            &format!("{label} settling"),
+        );
     }
     // The proof's verdicts are certify's for that controller over the box.
-    let cert = json_of(&["certify", "--num", &num, "--den", &den, "--k", "10:55", "--mass", "0.3:1.2", "--gm", "20", "--pm", "40", "--json"]);
-    let cli: Vec<(String, String)> = cert["requirements"].as_array().unwrap().iter().map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase())).collect();
+    let cert = json_of(&[
+        "certify", "--num", &num, "--den", &den, "--k", "10:55", "--mass", "0.3:1.2", "--gm", "20", "--pm",
+        "40", "--json",
+    ]);
+    let cli: Vec<(String, String)> = cert["requirements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase()))
+        .collect();
     assert_eq!(verdicts(&b.execute(READ_PROOF, vec![])), cli);
     check_plots(&b, &["bode", "nyquist"]);
 }

@@ -18,15 +18,18 @@ fn f(v: &Value) -> Option<f64> {
 /// `flexloop CMD ARGS --json` as JSON (any exit code).
 fn json_of(args: &[&str]) -> Value {
     let out = flexloop(args);
-    serde_json::from_slice(&out.stdout)
-        .unwrap_or_else(|e| panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr)))
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr))
+    })
 }
 
 /// Equal to 1e-9 relative (both computed by the same kernels; the CLI's
 /// analysis is called through another entry point).
 fn close(a: Option<f64>, b: Option<f64>, what: &str) {
     match (a, b) {
-        (Some(x), Some(y)) => assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: {x} vs {y}"),
+        (Some(x), Some(y)) => {
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: {x} vs {y}")
+        }
         (None, None) => {}
         _ => panic!("{what}: {a:?} vs {b:?}"),
     }
@@ -48,7 +51,12 @@ fn k_and_mass(label: &str) -> (String, String) {
 }
 
 fn coefficients(v: &Value) -> String {
-    v.as_array().expect("coefficients").iter().map(|c| format!("{:?}", c.as_f64().unwrap())).collect::<Vec<_>>().join(",")
+    v.as_array()
+        .expect("coefficients")
+        .iter()
+        .map(|c| format!("{:?}", c.as_f64().unwrap()))
+        .collect::<Vec<_>>()
+        .join(",")
 }
 
 #[test]
@@ -69,14 +77,25 @@ fn serve_shows_the_margins_compare_prints_and_a_moved_parameter_gives_analyzes_n
     for (row, m) in rows.iter().zip(cmp_models) {
         assert_eq!(row["label"], m["label"]);
         assert_eq!(row["role"], "scenario");
-        for q in ["gain_margin_db", "gain_margin_freq_rad_s", "phase_margin_deg", "phase_margin_freq_rad_s", "delay_margin_s", "disk_alpha", "ms", "settling_time_s", "overshoot_pct"] {
+        for q in [
+            "gain_margin_db",
+            "gain_margin_freq_rad_s",
+            "phase_margin_deg",
+            "phase_margin_freq_rad_s",
+            "delay_margin_s",
+            "disk_alpha",
+            "ms",
+            "settling_time_s",
+            "overshoot_pct",
+        ] {
             assert_eq!(f(&row[q]), f(&m["after"][q]), "{} {q}", m["label"]);
         }
     }
     // The grid check of the table: 144 points, every requirement passing for the design.
     assert!(view["grid"]["method"].as_str().unwrap().contains("12 × 12 grid (144 points)"));
     assert_eq!(view["grid"]["pass"], true);
-    let names: Vec<&str> = view["figures"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> =
+        view["figures"].as_array().unwrap().iter().map(|f| f["name"].as_str().unwrap()).collect();
     assert_eq!(names, ["bode", "step", "nyquist", "pole_zero", "disturbance"]);
 
     // Kd (the loop gain) up by 60 %: other numbers, each analyze's for the new controller.
@@ -87,34 +106,85 @@ fn serve_shows_the_margins_compare_prints_and_a_moved_parameter_gives_analyzes_n
     assert_ne!(num, coefficients(&view["controller"]["num"]));
     for row in view2["models"].as_array().unwrap().iter().filter(|r| r["role"] == "scenario") {
         let (k, m) = k_and_mass(row["label"].as_str().unwrap());
-        let a = json_of(&["analyze", "--k", &k, "--mass", &m, "--controller-num", &num, "--controller-den", &den, "--json"]);
+        let a = json_of(&[
+            "analyze",
+            "--k",
+            &k,
+            "--mass",
+            &m,
+            "--controller-num",
+            &num,
+            "--controller-den",
+            &den,
+            "--json",
+        ]);
         let label = row["label"].as_str().unwrap();
         close(f(&row["gain_margin_db"]), f(&a["margins"]["gain_margin_db"]), &format!("{label} GM"));
         close(f(&row["phase_margin_deg"]), f(&a["margins"]["phase_margin_deg"]), &format!("{label} PM"));
-        close(f(&row["delay_margin_s"]), f(&a["margins"]["delay_margin_s"]), &format!("{label} delay margin"));
+        close(
+            f(&row["delay_margin_s"]),
+            f(&a["margins"]["delay_margin_s"]),
+            &format!("{label} delay margin"),
+        );
         close(f(&row["ms"]), f(&a["margins"]["ms"]), &format!("{label} Ms"));
-        close(f(&row["settling_time_s"]), f(&a["closed_loop"]["step"]["settling_time_s"]), &format!("{label} settling"));
-        assert_eq!(row["stability"], a["closed_loop"]["stability"].as_str().unwrap().to_lowercase(), "{label}");
+        close(
+            f(&row["settling_time_s"]),
+            f(&a["closed_loop"]["step"]["settling_time_s"]),
+            &format!("{label} settling"),
+        );
+        assert_eq!(
+            row["stability"],
+            a["closed_loop"]["stability"].as_str().unwrap().to_lowercase(),
+            "{label}"
+        );
     }
-    let changed = rows.iter().zip(view2["models"].as_array().unwrap()).any(|(a, b)| a["gain_margin_db"] != b["gain_margin_db"]);
+    let changed = rows
+        .iter()
+        .zip(view2["models"].as_array().unwrap())
+        .any(|(a, b)| a["gain_margin_db"] != b["gain_margin_db"]);
     assert!(changed, "the margins did not change with Kd");
     // More gain costs gain margin: the grid fails GM somewhere.
-    let gm = view2["grid"]["rows"].as_array().unwrap().iter().find(|r| r["requirement"] == "gain_margin_db").unwrap();
+    let gm = view2["grid"]["rows"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["requirement"] == "gain_margin_db")
+        .unwrap();
     assert_eq!(gm["verdict"], "fail", "{gm}");
     // The grid's worst GM point is drawn (a scenario, or added beside them).
-    assert!(view2["models"].as_array().unwrap().iter().any(|r| r["label"] == gm["at"]), "{} not drawn", gm["at"]);
+    assert!(
+        view2["models"].as_array().unwrap().iter().any(|r| r["label"] == gm["at"]),
+        "{} not drawn",
+        gm["at"]
+    );
 }
 
 #[test]
 fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controller() {
     let s = Served::start(&[RESULT]);
-    let values: Vec<f64> =
-        s.get("/api/state").json()["values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let values: Vec<f64> = s.get("/api/state").json()["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     let verdicts = |proof: &Value| -> Vec<(String, String)> {
-        proof["rows"].as_array().unwrap().iter().map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().into())).collect()
+        proof["rows"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().into()))
+            .collect()
     };
     let cert_verdicts = |cert: &Value| -> Vec<(String, String)> {
-        cert["requirements"].as_array().unwrap().iter().map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase())).collect()
+        cert["requirements"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase())
+            })
+            .collect()
     };
     let proof = s.post_values("/api/prove", &values);
     let cert = json_of(&["certify", RESULT, "--json"]);
@@ -129,7 +199,10 @@ fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controlle
     let view = s.post_values("/api/evaluate", &moved);
     let proof = s.post_values("/api/prove", &moved);
     let (num, den) = (coefficients(&view["controller"]["num"]), coefficients(&view["controller"]["den"]));
-    let cert = json_of(&["certify", "--num", &num, "--den", &den, "--k", "10:55", "--mass", "0.3:1.2", "--gm", "20", "--pm", "40", "--json"]);
+    let cert = json_of(&[
+        "certify", "--num", &num, "--den", &den, "--k", "10:55", "--mass", "0.3:1.2", "--gm", "20", "--pm",
+        "40", "--json",
+    ]);
     assert_eq!(verdicts(&proof), cert_verdicts(&cert));
     assert!(verdicts(&proof).contains(&("gain_margin".into(), "violated".into())), "{proof}");
     assert_eq!(proof["certified"], false);
@@ -138,8 +211,12 @@ fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controlle
 #[test]
 fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     let s = Served::start(&[RESULT]);
-    let values: Vec<f64> =
-        s.get("/api/state").json()["values"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    let values: Vec<f64> = s.get("/api/state").json()["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
     let body = |extra: Value| {
         let mut b = serde_json::json!({ "values": values });
         b.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
@@ -163,17 +240,36 @@ fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     assert_eq!(c.header("X-Flexloop-File"), Some("flexloop_ctrl.h"));
     assert_eq!(c.header("X-Flexloop-Warning"), None);
     let path = dir.join("c.h");
-    let out = flexloop(&["export", RESULT, "--format", "c", "--ts", "0.001", "--numeric", "f32", "--out", path.to_str().unwrap()]);
+    let out = flexloop(&[
+        "export",
+        RESULT,
+        "--format",
+        "c",
+        "--ts",
+        "0.001",
+        "--numeric",
+        "f32",
+        "--out",
+        path.to_str().unwrap(),
+    ]);
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let cli = std::fs::read_to_string(&path).unwrap();
     // The header names its source file; everything else is the same.
-    let strip = |t: &str| t.lines().filter(|l| !l.contains("paper_robust_result.json")).collect::<Vec<_>>().join("\n");
+    let strip = |t: &str| {
+        t.lines().filter(|l| !l.contains("paper_robust_result.json")).collect::<Vec<_>>().join("\n")
+    };
     assert_eq!(strip(&c.body), strip(&cli));
     // q15 fails the specification after rounding (26 bits needed): the file comes with the warning.
     let q15 = s.post("/api/download/export", &body(serde_json::json!({ "format": "c", "numeric": "q15" })));
     assert_eq!(q15.status, 200);
-    assert!(q15.header("X-Flexloop-Warning").is_some_and(|w| w.contains("after rounding")), "{:?}", q15.headers);
-    for (format, ext) in [("json", "json"), ("python", "py"), ("matlab", "m"), ("rust", "rs"), ("cmsis", "h"), ("text", "txt")] {
+    assert!(
+        q15.header("X-Flexloop-Warning").is_some_and(|w| w.contains("after rounding")),
+        "{:?}",
+        q15.headers
+    );
+    for (format, ext) in
+        [("json", "json"), ("python", "py"), ("matlab", "m"), ("rust", "rs"), ("cmsis", "h"), ("text", "txt")]
+    {
         let a = s.post("/api/download/export", &body(serde_json::json!({ "format": format })));
         assert_eq!(a.status, 200, "{format}: {}", a.body);
         assert!(a.header("X-Flexloop-File").is_some_and(|n| n.ends_with(ext)), "{format}");
@@ -183,7 +279,11 @@ fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     // Bad requests: a status and the field.
     let wrong = s.post("/api/evaluate", r#"{"values": [1, 2]}"#);
     assert_eq!(wrong.status, 400);
-    assert!(wrong.json()["error"].as_str().unwrap().starts_with("values: 2 given, pid2z has 5 parameters"), "{}", wrong.body);
+    assert!(
+        wrong.json()["error"].as_str().unwrap().starts_with("values: 2 given, pid2z has 5 parameters"),
+        "{}",
+        wrong.body
+    );
     let huge = s.post("/api/evaluate", r#"{"values": [1e999, 1, 1, 1, 1]}"#);
     assert_eq!(huge.status, 400);
     assert!(huge.json()["error"].as_str().unwrap().starts_with("request body"), "{}", huge.body);
@@ -191,11 +291,21 @@ fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     assert_eq!(unknown.status, 400);
     assert!(unknown.json()["error"].as_str().unwrap().contains("unknown field `value`"), "{}", unknown.body);
     // A value outside the range a design searches is evaluated, and said.
-    let negative = s.post("/api/evaluate", &serde_json::json!({ "values": [-1.0, values[1], values[2], values[3], values[4]] }).to_string());
+    let negative = s.post(
+        "/api/evaluate",
+        &serde_json::json!({ "values": [-1.0, values[1], values[2], values[3], values[4]] }).to_string(),
+    );
     assert_eq!(negative.status, 200, "{}", negative.body);
-    assert!(negative.json()["warnings"][0].as_str().unwrap().starts_with("Kd = -1 s lies outside"), "{}", &negative.body[..300]);
+    assert!(
+        negative.json()["warnings"][0].as_str().unwrap().starts_with("Kd = -1 s lies outside"),
+        "{}",
+        &negative.body[..300]
+    );
     // Not a controller (a filter frequency of 0 rad/s): refused, naming the parameters.
-    let zero = s.post("/api/evaluate", &serde_json::json!({ "values": [values[0], values[1], values[2], 0.0, values[4]] }).to_string());
+    let zero = s.post(
+        "/api/evaluate",
+        &serde_json::json!({ "values": [values[0], values[1], values[2], 0.0, values[4]] }).to_string(),
+    );
     assert_eq!(zero.status, 400, "{}", &zero.body[..zero.body.len().min(300)]);
     assert!(zero.json()["error"].as_str().unwrap().starts_with("parameters:"), "{}", zero.body);
     let fmt = s.post("/api/download/export", &body(serde_json::json!({ "format": "fortran" })));

@@ -71,7 +71,9 @@ impl Served {
         let status = r.status().as_u16();
         let headers = keep
             .iter()
-            .filter_map(|k| r.headers().get(*k).map(|v| (k.to_string(), v.to_str().unwrap_or("").to_string())))
+            .filter_map(|k| {
+                r.headers().get(*k).map(|v| (k.to_string(), v.to_str().unwrap_or("").to_string()))
+            })
             .collect();
         let body = r.body_mut().with_config().limit(64 << 20).read_to_string().expect("read the body");
         Answer { status, body, headers }
@@ -134,7 +136,10 @@ impl Served {
             if let Some(s) = self.child.try_wait().expect("wait") {
                 break s;
             }
-            assert!(std::time::Instant::now() < deadline, "flexloop serve did not stop on SIGINT within 20 s");
+            assert!(
+                std::time::Instant::now() < deadline,
+                "flexloop serve did not stop on SIGINT within 20 s"
+            );
             std::thread::sleep(Duration::from_millis(50));
         };
         let mut rest = String::new();

@@ -62,9 +62,13 @@ pub fn run(a: &ExportArgs) -> Result<(), CliError> {
     if embedded {
         model.check_rounding(&result).map_err(|e| CliError::input(format!("{}: {e}", a.result.display())))?;
     }
-    let out = export::formats::render_format(&model, &a.format, numeric, &a.name).map_err(|e| match a.format.as_str() {
-        "c" | "cmsis" | "rust" if numeric.starts_with('q') => CliError::input(format!("{}: {e}", a.result.display())),
-        _ => CliError::input(e),
+    let out = export::formats::render_format(&model, &a.format, numeric, &a.name).map_err(|e| {
+        match a.format.as_str() {
+            "c" | "cmsis" | "rust" if numeric.starts_with('q') => {
+                CliError::input(format!("{}: {e}", a.result.display()))
+            }
+            _ => CliError::input(e),
+        }
     })?;
     match &a.out {
         Some(path) => {

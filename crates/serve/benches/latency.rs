@@ -49,7 +49,9 @@ fn latency(c: &mut Criterion) {
     let wb = app.workbench();
     g.bench_function("live::evaluate alone", |b| b.iter(|| serve::live::evaluate(&wb, &values).unwrap()));
     g.sample_size(10);
-    g.bench_function("POST /api/prove (box proof on release)", |b| b.iter(|| post(addr, "/api/prove", &body)));
+    g.bench_function("POST /api/prove (box proof on release)", |b| {
+        b.iter(|| post(addr, "/api/prove", &body))
+    });
     g.finish();
     server.stop();
     handle.join().unwrap();

@@ -43,7 +43,8 @@ pub fn result_file(wb: &Workbench, values: &[f64]) -> Result<Download, String> {
         ));
     };
     wb.at(values)?;
-    let named: Vec<(String, f64)> = wb.parameters.iter().zip(values).map(|(p, &v)| (p.name.clone(), v)).collect();
+    let named: Vec<(String, f64)> =
+        wb.parameters.iter().zip(values).map(|(p, &v)| (p.name.clone(), v)).collect();
     let r = design::evaluate_structure(file, &st.name(), &named).map_err(|e| e.to_string())?;
     Ok(done(serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?))
 }
@@ -79,7 +80,8 @@ pub fn export_file(
         None => None,
     };
     let polynomials = format == "python" || format == "matlab";
-    let sampling = ts.map(|ts_s| Sampling { ts_s, method: Method::Tustin { prewarp_rad_s: None }, polynomials });
+    let sampling =
+        ts.map(|ts_s| Sampling { ts_s, method: Method::Tustin { prewarp_rad_s: None }, polynomials });
     let name = "flexloop_ctrl";
     let mut model = ExportModel::build(&result, &wb.source, sampling).map_err(|e| e.to_string())?;
     model.numeric = export::law::Numeric::named(numeric).unwrap_or_default();

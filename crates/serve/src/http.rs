@@ -63,7 +63,10 @@ impl App {
                 // page's evaluations (on rayon's global pool) keep their
                 // cores' share instead of queueing behind its tasks.
                 let threads = std::thread::available_parallelism().map_or(2, |n| n.get());
-                let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| e.to_string())?;
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .map_err(|e| e.to_string())?;
                 let r = pool
                     .install(|| design::run_with_progress(&file, &|line| progress.line(line)))
                     .map_err(|e| e.to_string())?;
@@ -77,7 +80,9 @@ impl App {
                     app.progress.finish(End::Done);
                 }
                 Ok(Err(e)) => app.progress.finish(End::Failed(e)),
-                Err(_) => app.progress.finish(End::Failed("internal error in the design (see the terminal)".into())),
+                Err(_) => {
+                    app.progress.finish(End::Failed("internal error in the design (see the terminal)".into()))
+                }
             }
         });
         Ok(number)
@@ -162,10 +167,16 @@ fn state_json(app: &App) -> String {
 /// "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg" (units from the field names).
 fn box_text(b: &design::model_set::UncertaintyBox) -> String {
     let unit = |field: &str| {
-        [("_nm_per_rad", " N·m/rad"), ("_nms_per_rad", " N·m·s/rad"), ("_kg", " kg"), ("_rad", " rad"), ("_m", " m")]
-            .iter()
-            .find(|(suffix, _)| field.ends_with(suffix))
-            .map_or("", |(_, u)| u)
+        [
+            ("_nm_per_rad", " N·m/rad"),
+            ("_nms_per_rad", " N·m·s/rad"),
+            ("_kg", " kg"),
+            ("_rad", " rad"),
+            ("_m", " m"),
+        ]
+        .iter()
+        .find(|(suffix, _)| field.ends_with(suffix))
+        .map_or("", |(_, u)| u)
     };
     let mut parts: Vec<String> = b
         .dims
@@ -216,7 +227,8 @@ pub fn bind(addr: SocketAddr, app: Arc<App>) -> Result<Server, String> {
     socket.listen(128).map_err(fail)?;
     let listener: std::net::TcpListener = socket.into();
     let addr = listener.local_addr().map_err(fail)?;
-    let http = tiny_http::Server::from_listener(listener, None).map_err(|e| format!("cannot serve on {addr}: {e}"))?;
+    let http = tiny_http::Server::from_listener(listener, None)
+        .map_err(|e| format!("cannot serve on {addr}: {e}"))?;
     Ok(Server { http, app, addr })
 }
 
@@ -296,7 +308,8 @@ fn host_allowed(rq: &Request, addr: SocketAddr) -> bool {
         return true;
     }
     let port = addr.port();
-    let host = rq.headers().iter().find(|h| h.field.equiv("Host")).map(|h| h.value.as_str().to_ascii_lowercase());
+    let host =
+        rq.headers().iter().find(|h| h.field.equiv("Host")).map(|h| h.value.as_str().to_ascii_lowercase());
     host.is_some_and(|h| {
         [format!("127.0.0.1:{port}"), format!("localhost:{port}"), format!("[::1]:{port}")].contains(&h)
     })
@@ -323,7 +336,10 @@ fn handle(app: &Arc<App>, addr: SocketAddr, mut rq: Request) {
 
 fn read_body(rq: &mut Request) -> Result<Option<Body>, String> {
     let mut text = String::new();
-    rq.as_reader().take(MAX_BODY_BYTES + 1).read_to_string(&mut text).map_err(|e| format!("request body: {e}"))?;
+    rq.as_reader()
+        .take(MAX_BODY_BYTES + 1)
+        .read_to_string(&mut text)
+        .map_err(|e| format!("request body: {e}"))?;
     if text.len() as u64 > MAX_BODY_BYTES {
         return Err(format!("request body: more than {MAX_BODY_BYTES} bytes"));
     }
@@ -370,7 +386,8 @@ fn route(app: &Arc<App>, method: &Method, path: &str, body: Result<Option<Body>,
                 "/api/download/result" => download(downloads::result_file(&wb, v)),
                 "/api/download/export" => {
                     let format = body.format.as_deref().unwrap_or("json");
-                    let numeric = body.numeric.as_deref().unwrap_or(if format == "cmsis" { "f32" } else { "f64" });
+                    let numeric =
+                        body.numeric.as_deref().unwrap_or(if format == "cmsis" { "f32" } else { "f64" });
                     download(downloads::export_file(&wb, v, format, numeric, body.ts_s))
                 }
                 _ => Answer::error(404, &format!("no such endpoint: POST {path}")),
@@ -435,10 +452,15 @@ fn ascii(v: &str) -> String {
 /// `failed` (the reason); `idle` when no design ever ran.
 fn stream_progress(app: &Arc<App>, rq: Request, mut seen: usize) {
     let mut w = rq.into_writer();
-    let head = "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream; charset=utf-8\r\nCache-Control: no-store\r\n\
+    let head =
+        "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream; charset=utf-8\r\nCache-Control: no-store\r\n\
                 Connection: close\r\nTransfer-Encoding: chunked\r\n\r\n";
     let chunk = |w: &mut Box<dyn Write + Send>, event: &str, data: &str| -> std::io::Result<()> {
-        let text = if event.is_empty() { ": keep-alive\n\n".to_string() } else { format!("event: {event}\ndata: {data}\n\n") };
+        let text = if event.is_empty() {
+            ": keep-alive\n\n".to_string()
+        } else {
+            format!("event: {event}\ndata: {data}\n\n")
+        };
         write!(w, "{:x}\r\n{text}\r\n", text.len())?;
         w.flush()
     };

@@ -66,7 +66,11 @@ impl ModelRow {
             label: label.to_string(),
             role: role.to_string(),
             color: report::figure::model_color(index).hex(),
-            stability: if s.marginal { "marginal".into() } else { format!("{:?}", s.stability).to_lowercase() },
+            stability: if s.marginal {
+                "marginal".into()
+            } else {
+                format!("{:?}", s.stability).to_lowercase()
+            },
             gain_margin_db: s.gain_margin_db,
             gain_margin_freq_rad_s: s.gain_margin_freq_rad_s,
             phase_margin_deg: s.phase_margin_deg,
@@ -166,7 +170,10 @@ pub fn evaluate(wb: &Workbench, values: &[f64]) -> Result<View, String> {
     let mut drawn: Vec<Compared> = wb.models.clone();
     let mut roles = vec!["scenario".to_string(); drawn.len()];
     if let (Some(g), Some(bx)) = (&grid, &wb.uncertainty_box) {
-        for (name, role) in [("gain_margin_db", "worst gain margin on the grid"), ("phase_margin_deg", "worst phase margin on the grid")] {
+        for (name, role) in [
+            ("gain_margin_db", "worst gain margin on the grid"),
+            ("phase_margin_deg", "worst phase margin on the grid"),
+        ] {
             let Some(w) = g.worst.iter().find(|w| w.requirement == name) else { continue };
             if drawn.iter().any(|m| m.label == w.at) {
                 continue;
@@ -250,16 +257,24 @@ impl Proof {
                         plant::fmt_g(p.mass_kg),
                         plant::fmt_g(p.angle_rad)
                     ),
-                    (Some(p), _) => format!("k={} M={}", plant::fmt_g(p.k_nm_per_rad), plant::fmt_g(p.mass_kg)),
-                    (None, Some(p)) => {
-                        cert.parameters.iter().zip(p).map(|((n, _, _), v)| format!("{n}={}", plant::fmt_g(*v))).collect::<Vec<_>>().join(" ")
+                    (Some(p), _) => {
+                        format!("k={} M={}", plant::fmt_g(p.k_nm_per_rad), plant::fmt_g(p.mass_kg))
                     }
+                    (None, Some(p)) => cert
+                        .parameters
+                        .iter()
+                        .zip(p)
+                        .map(|((n, _, _), v)| format!("{n}={}", plant::fmt_g(*v)))
+                        .collect::<Vec<_>>()
+                        .join(" "),
                     _ => String::new(),
                 };
                 let shown = if r.verdict == Verdict::Proved { r.worst_lower_bound } else { r.worst_observed };
                 let worst_text = match (r.requirement.as_str(), shown) {
                     ("stability", _) => String::new(),
-                    (_, Some(v)) if r.verdict == Verdict::Proved => format!("≥ {} {}", report::table::fmt_sig(v, 5), r.unit),
+                    (_, Some(v)) if r.verdict == Verdict::Proved => {
+                        format!("≥ {} {}", report::table::fmt_sig(v, 5), r.unit)
+                    }
                     (_, Some(v)) => format!("{} {} seen", report::table::fmt_sig(v, 5), r.unit),
                     (_, None) if r.verdict == Verdict::Violated => "unstable".into(),
                     (_, None) => String::new(),
@@ -305,15 +320,18 @@ fn certificate(
     };
     match &bx.base {
         BoxPlant::Arm(_) => {
-            let ab = design::design::arm_box_of(bx)
-                .ok_or("the box varies more than the arm's stiffness, mass and angle: the proof does not apply")?;
-            box_certify::certify_arm_box_controller(c, &ab, gm, pm, Default::default()).map_err(|e| e.to_string())
+            let ab = design::design::arm_box_of(bx).ok_or(
+                "the box varies more than the arm's stiffness, mass and angle: the proof does not apply",
+            )?;
+            box_certify::certify_arm_box_controller(c, &ab, gm, pm, Default::default())
+                .map_err(|e| e.to_string())
         }
         BoxPlant::Parametric(pp) => {
             if let Some(why) = pp.proof_obstacle() {
                 return Err(format!("the proof does not apply: {why}"));
             }
-            let fam = box_certify::MultilinearFamily::of(pp.proof_family(), c.clone()).map_err(|e| e.to_string())?;
+            let fam = box_certify::MultilinearFamily::of(pp.proof_family(), c.clone())
+                .map_err(|e| e.to_string())?;
             box_certify::certify_family(&fam, gm, pm).map_err(|e| e.to_string())
         }
     }
@@ -347,7 +365,10 @@ pub fn arm(wb: &Workbench, values: &[f64]) -> Result<ArmView, String> {
         compute_ms: start.elapsed().as_secs_f64() * 1e3,
     };
     if let Some(f) = report::planned_move_figure(&result, &c).map_err(|e| e.to_string())? {
-        return Ok(done(Some(f), "the largest planned move the design lists, beside a step of its size".into()));
+        return Ok(done(
+            Some(f),
+            "the largest planned move the design lists, beside a step of its size".into(),
+        ));
     }
     let cmp = report::compare::compare_on(&result, &wb.models).map_err(|e| e.to_string())?;
     let all: Vec<usize> = (0..wb.models.len()).collect();
@@ -359,8 +380,10 @@ pub fn arm(wb: &Workbench, values: &[f64]) -> Result<ArmView, String> {
         default_torque_limit_nm: None,
         horizon_s: (3.0 * horizon).clamp(5.0, 120.0),
     };
-    let (_, fig) = report::nonlinear_figure(&result, &c, &cmp, &loops, &opts, &wb.physical).map_err(|e| e.to_string())?;
-    let note = format!("reference steps of {} rad on the nonlinear arm of each scenario", plant::fmt_g(step_rad));
+    let (_, fig) = report::nonlinear_figure(&result, &c, &cmp, &loops, &opts, &wb.physical)
+        .map_err(|e| e.to_string())?;
+    let note =
+        format!("reference steps of {} rad on the nonlinear arm of each scenario", plant::fmt_g(step_rad));
     Ok(done(fig, note))
 }
 
@@ -400,7 +423,11 @@ pub fn certify(wb: &Workbench, values: &[f64]) -> Result<Certification, String> 
             requirement: "nonlinear arm: 2 % settling".into(),
             bound: format!("≤ {} s", plant::fmt_g(n.acceptance.max_settling_time_s)),
             worst: Some(worst).filter(|v| v.is_finite()),
-            worst_text: if worst.is_finite() { report::table::fmt_sig(worst, 4) } else { "never settles".into() },
+            worst_text: if worst.is_finite() {
+                report::table::fmt_sig(worst, 4)
+            } else {
+                "never settles".into()
+            },
             at: format!("{} runs", n.runs.len()),
             verdict: if n.pass { "pass" } else { "fail" }.into(),
         });

@@ -74,7 +74,17 @@ pub fn significant(v: f64, digits: i32) -> f64 {
 /// The map from axis units to [0, 1] across the axis (log10 on a log axis).
 fn unit_map(a: &Axis) -> impl Fn(f64) -> f64 {
     let log = a.log;
-    let t = move |v: f64| if log { if v > 0.0 { v.log10() } else { f64::NAN } } else { v };
+    let t = move |v: f64| {
+        if log {
+            if v > 0.0 {
+                v.log10()
+            } else {
+                f64::NAN
+            }
+        } else {
+            v
+        }
+    };
     let (lo, hi) = (t(a.min), t(a.max));
     let span = if (hi - lo).is_finite() && hi > lo { hi - lo } else { 1.0 };
     move |v| (t(v) - lo) / span
@@ -205,7 +215,11 @@ mod tests {
                 let ((x0, y0), (x1, y1)) = (w[0], w[1]);
                 let (dx, dy) = (x1 - x0, y1 - y0);
                 let len2 = dx * dx + dy * dy;
-                let t = if len2 > 0.0 { (((p.0 - x0) * dx + (p.1 - y0) * dy) / len2).clamp(0.0, 1.0) } else { 0.0 };
+                let t = if len2 > 0.0 {
+                    (((p.0 - x0) * dx + (p.1 - y0) * dy) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 ((p.0 - x0 - t * dx).powi(2) + (p.1 - y0 - t * dy).powi(2)).sqrt()
             })
             .fold(f64::INFINITY, f64::min)
@@ -214,8 +228,10 @@ mod tests {
     #[test]
     fn a_rising_curve_keeps_every_columns_extremes_and_a_resonance_its_top() {
         let tol = 1e-3;
-        let peak: Vec<(f64, f64)> =
-            (0..=100_000).map(|i| i as f64 / 100_000.0).map(|x| (x, 1.0 / (1.0 + 1e4 * (x - 0.5).powi(2)))).collect();
+        let peak: Vec<(f64, f64)> = (0..=100_000)
+            .map(|i| i as f64 / 100_000.0)
+            .map(|x| (x, 1.0 / (1.0 + 1e4 * (x - 0.5).powi(2))))
+            .collect();
         let thin = thin_line(&peak, &id, &id, tol);
         assert!(thin.len() <= 4 * 1001 && thin.len() < peak.len() / 20, "{} points", thin.len());
         assert!(thin.contains(&(0.5, 1.0)));
@@ -253,7 +269,8 @@ mod tests {
         // 1/ω on a log-log plot is a straight line: its two ends suffice.
         let a = Axis::log("ω", 1e-2, 1e2);
         let (fx, fy) = (unit_map(&a), unit_map(&a));
-        let line: Vec<(f64, f64)> = (0..=4000).map(|i| 10f64.powf(-2.0 + i as f64 / 1000.0)).map(|w| (w, 1.0 / w)).collect();
+        let line: Vec<(f64, f64)> =
+            (0..=4000).map(|i| 10f64.powf(-2.0 + i as f64 / 1000.0)).map(|w| (w, 1.0 / w)).collect();
         let thin = thin_line(&line, &fx, &fy, 1e-3);
         assert!(thin.len() <= 4 * 1001, "{} points", thin.len());
         for &(x, y) in &thin {
@@ -263,7 +280,13 @@ mod tests {
 
     #[test]
     fn coordinates_print_with_six_significant_digits() {
-        for (v, text) in [(0.123456789, "0.123457"), (-98765.4321, "-98765.4"), (1.0 / 3.0, "0.333333"), (2.5e-7, "0.00000025"), (123456789.0, "123457000")] {
+        for (v, text) in [
+            (0.123456789, "0.123457"),
+            (-98765.4321, "-98765.4"),
+            (1.0 / 3.0, "0.333333"),
+            (2.5e-7, "0.00000025"),
+            (123456789.0, "123457000"),
+        ] {
             assert_eq!(format!("{}", significant(v, 6)), text);
         }
         assert!(significant(f64::NAN, 6).is_nan());

@@ -75,8 +75,10 @@ impl Workbench {
         let (structure, values) = match stored {
             Some(s) => {
                 let g = first.member.controlled().map_err(|e| format!("{source}: models[0]: {e}"))?;
-                let scale = design::design::bounds_scale(&result.plant, &g).map_err(|e| format!("{source}: {e}"))?;
-                let st = structure_from_name(&result.structure, &scale).map_err(|e| format!("{source}: {e}"))?;
+                let scale =
+                    design::design::bounds_scale(&result.plant, &g).map_err(|e| format!("{source}: {e}"))?;
+                let st =
+                    structure_from_name(&result.structure, &scale).map_err(|e| format!("{source}: {e}"))?;
                 (Some(st), s.values)
             }
             None => (None, Vec::new()),
@@ -157,7 +159,9 @@ impl Workbench {
         let section = parameter_section(st.as_ref(), &self.values, arm);
         self.parameters
             .iter()
-            .map(|p| section.iter().find(|n| n.name == p.symbol).map_or(p.unit.to_string(), |n| n.unit.clone()))
+            .map(|p| {
+                section.iter().find(|n| n.name == p.symbol).map_or(p.unit.to_string(), |n| n.unit.clone())
+            })
             .collect()
     }
 }
@@ -168,6 +172,7 @@ fn starting_point(file: &DesignFile) -> Result<Vec<(String, f64)>, String> {
     let models = file.models.expand(&file.plant).map_err(|e| e.to_string())?;
     let first = models.first().ok_or("models: the model set is empty")?;
     let scale = design::design::bounds_scale(&file.plant, &first.tf).map_err(|e| e.to_string())?;
-    let st = structure_from_name(&file.design.structure, &scale).map_err(|e| format!("design.structure: {e}"))?;
+    let st =
+        structure_from_name(&file.design.structure, &scale).map_err(|e| format!("design.structure: {e}"))?;
     Ok(st.params().iter().zip(st.initial_guess()).map(|(p, v)| (p.name.clone(), v)).collect())
 }
