@@ -1,8 +1,9 @@
 //! The interactive page in headless Chromium (driven over WebDriver by
 //! chromedriver): for the default result the margins it shows are `flexloop
-//! compare`'s; a slider dragged changes them, while held, to `flexloop
-//! analyze`'s numbers for the new controller; on release the proof's
-//! verdicts are `flexloop certify`'s; every plot is drawn (series paths with
+//! compare`'s; a slider held after a drag has changed them (and the nonlinear
+//! arm is simulated again) without a proof; after release they are `flexloop
+//! analyze`'s numbers for the new controller and the proof's verdicts are
+//! `flexloop certify`'s; every plot is drawn (series paths with
 //! points inside their axes) and no legend covers a plotting area; the
 //! screenshot is not blank. With `FLEXLOOP_SCREENSHOT=FILE` the screenshot is
 //! also written there (README's picture: examples/serve-page.png).
@@ -190,9 +191,12 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
     // Drag Kd's slider and hold it: the page follows (the grid check while dragging).
     let proofs = seq(&b, "proofSeq");
     let views = seq(&b, "viewSeq");
+    let arms = seq(&b, "armSeq");
     let slider = b.find("#slider-0");
     b.press_and_move(&slider, 12);
     let held = wait_seq(&b, "viewSeq", views);
+    // The nonlinear arm follows too.
+    wait_seq(&b, "armSeq", arms);
     assert_eq!(seq(&b, "proofSeq"), proofs, "the proof ran before the slider was released");
     let moved = models(&b);
     assert_ne!(

@@ -187,6 +187,18 @@ async function runArm() {
   }
 }
 
+/** The arm while a slider moves (a simulation takes tens of ms): one request
+ *  at a time, and when it returns the latest values next, like evaluate. */
+function requestArm() {
+  if (app.armInFlight) { app.armAgain = true; return; }
+  app.armInFlight = true;
+  app.armAgain = false;
+  runArm().finally(() => {
+    app.armInFlight = false;
+    if (app.armAgain) requestArm();
+  });
+}
+
 /** After a release or a typed value: the view, the proof and the arm. */
 function commit() {
   requestEvaluate();
@@ -379,6 +391,7 @@ function onSlider(e) {
   f.classList.remove('out');
   markStale();
   requestEvaluate();
+  requestArm();
 }
 
 /** A value typed: kept exactly; its slider follows (pinned outside bounds). */

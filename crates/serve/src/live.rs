@@ -7,8 +7,9 @@
 //!   refinement);
 //! - [`prove`] (on release): the proof of stability, GM and PM over the
 //!   continuous box (`flexloop certify`'s verdicts);
-//! - [`arm`] (on release): the nonlinear arm, the design's largest planned
-//!   move or else its reference steps;
+//! - [`arm`] (while a slider moves, one request at a time, and on release):
+//!   the nonlinear arm, the design's largest planned move or else its
+//!   reference steps;
 //! - [`certify`] (a button): every requirement over the box as `flexloop
 //!   compare` recomputes it (the grid with each worst case refined, the proof,
 //!   the nonlinear arm, the planned moves).
