@@ -249,5 +249,7 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
         .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase()))
         .collect();
     assert_eq!(verdicts(&b.execute(READ_PROOF, vec![])), cli);
+    let stale = b.execute("return document.getElementById('proof').classList.contains('stale')", vec![]);
+    assert_eq!(stale, false, "the proof of the values shown is marked stale");
     check_plots(&b, &["bode", "nyquist"]);
 }

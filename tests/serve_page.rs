@@ -187,6 +187,8 @@ fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controlle
             .collect()
     };
     let proof = s.post_values("/api/prove", &values);
+    // The values it proved, for the page to show it only while the sliders hold them.
+    assert_eq!(proof["values"], serde_json::json!(values));
     let cert = json_of(&["certify", RESULT, "--json"]);
     assert_eq!(verdicts(&proof), cert_verdicts(&cert));
     assert_eq!(proof["certified"], true);
@@ -297,9 +299,12 @@ fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     );
     assert_eq!(negative.status, 200, "{}", negative.body);
     assert!(
-        negative.json()["warnings"][0].as_str().unwrap().starts_with("Kd = -1 s lies outside"),
+        negative.json()["warnings"][0]
+            .as_str()
+            .unwrap()
+            .starts_with("Kd = -1 N·m·s/rad lies outside [0.000401869, 401.869] N·m·s/rad"),
         "{}",
-        &negative.body[..300]
+        &negative.body[..600]
     );
     // Not a controller (a filter frequency of 0 rad/s): refused, naming the parameters.
     let zero = s.post(
@@ -317,6 +322,18 @@ fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     let port = s.base.rsplit(':').next().unwrap();
     assert_eq!(s.get_with_host("/api/state", &format!("evil.example:{port}")).status, 403);
     assert_eq!(s.get_with_host("/api/state", &format!("localhost:{port}")).status, 200);
+    // Another site's page cannot drive it (cross-site request forgery): an
+    // Origin other than the server's, a cross-site fetch, a body not declared
+    // JSON (what a form or a no-cors fetch sends) are refused before anything runs.
+    let values_body = serde_json::json!({ "values": values }).to_string();
+    let evil = s.post_with("/api/evaluate", &values_body, &[("Origin", "https://evil.example")]);
+    assert_eq!(evil.status, 403, "{}", evil.body);
+    let cross = s.post_with("/api/evaluate", &values_body, &[("Sec-Fetch-Site", "cross-site")]);
+    assert_eq!(cross.status, 403, "{}", cross.body);
+    let text = s.post_with("/api/design", "{}", &[("Content-Type", "text/plain")]);
+    assert_eq!(text.status, 415, "{}", text.body);
+    let own = s.post_with("/api/evaluate", &values_body, &[("Origin", &s.base)]);
+    assert_eq!(own.status, 200, "the page's own origin");
     // Every file of the page comes from the server: nothing loaded from elsewhere.
     for path in ["/", "/app.js", "/plot.js", "/style.css"] {
         let a = s.get(path);
@@ -372,8 +389,78 @@ fn serve_listens_on_loopback_refuses_a_port_in_use_and_a_bad_file() {
     let out = flexloop(&["serve", "designs/paper.toml", "--design", "designs/paper.toml"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--design: only with a RESULT.json"));
+    // A design file other than the result's is refused, naming what differs;
+    // its own is taken.
+    let out = flexloop(&["serve", RESULT, "--design", "designs/paper-k31.toml", "--port", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--design: its [plant] differs from the result's"), "{err}");
+    let own = Served::start(&[RESULT, "--design", "designs/paper-robust.toml"]);
+    assert_eq!(own.get("/api/state").json()["can_design"], true);
+    drop(own);
     let out = flexloop(&["serve", "no-such.json"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no-such.json"));
     drop(s);
+}
+
+#[test]
+fn ctrl_c_stops_the_server_while_a_design_runs_and_a_page_watches_it() {
+    // The default design takes seconds: the page's stream is open meanwhile.
+    let s = Served::start(&["designs/paper-robust.toml"]);
+    let base = s.base.clone();
+    let watcher = std::thread::spawn(move || {
+        use std::io::{Read, Write};
+        let addr = base.trim_start_matches("http://").to_string();
+        let mut c = std::net::TcpStream::connect(&addr).unwrap();
+        write!(c, "GET /api/design/events?seen=0 HTTP/1.1\r\nHost: {addr}\r\n\r\n").unwrap();
+        c.set_read_timeout(Some(std::time::Duration::from_secs(60))).ok();
+        let mut out = Vec::new();
+        let mut buf = [0u8; 4096];
+        while let Ok(n) = c.read(&mut buf) {
+            if n == 0 {
+                break;
+            }
+            out.extend_from_slice(&buf[..n]);
+            if out.ends_with(b"\r\n0\r\n\r\n") {
+                break;
+            }
+        }
+        String::from_utf8_lossy(&out).into_owned()
+    });
+    std::thread::sleep(std::time::Duration::from_millis(500));
+    assert_eq!(s.get("/api/state").json()["design_running"], true);
+    let start = std::time::Instant::now();
+    let (code, _) = s.interrupt();
+    assert_eq!(code, Some(0));
+    assert!(start.elapsed() < std::time::Duration::from_secs(3), "stopped after {:?}", start.elapsed());
+    let events = watcher.join().unwrap();
+    assert!(events.contains("event: progress") && events.contains("the server stopped"), "{events}");
+}
+
+#[test]
+fn certify_on_the_page_proves_a_parametric_plant_as_certify_does() {
+    let result = "tests/reference/acc_result.json";
+    let s = Served::start(&[result]);
+    let values: Vec<f64> = s.get("/api/state").json()["values"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let c = s.post_values("/api/certify", &values);
+    let cli = json_of(&["certify", result, "--json"]);
+    let rows = c["proof"]["rows"].as_array().expect("the parametric family's proof");
+    let verdicts: Vec<(&str, String)> = rows
+        .iter()
+        .map(|r| (r["requirement"].as_str().unwrap(), r["verdict"].as_str().unwrap().to_string()))
+        .collect();
+    let want: Vec<(&str, String)> = cli["requirements"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| (r["requirement"].as_str().unwrap(), r["verdict"].as_str().unwrap().to_lowercase()))
+        .collect();
+    assert_eq!(verdicts, want);
+    assert_eq!(c["pass"], cli["certified"]);
 }

@@ -91,13 +91,20 @@ impl Served {
 
     /// POST `body` (JSON text) to `path`.
     pub fn post(&self, path: &str, body: &str) -> Answer {
-        Self::answer(
-            self.agent
-                .post(&format!("{}{path}", self.base))
-                .header("Content-Type", "application/json")
-                .send(body),
-            &["Content-Disposition", "X-Flexloop-Warning", "X-Flexloop-File"],
-        )
+        self.post_with(path, body, &[])
+    }
+
+    /// POST `body` to `path` with extra headers (a Content-Type among them
+    /// replaces application/json).
+    pub fn post_with(&self, path: &str, body: &str, headers: &[(&str, &str)]) -> Answer {
+        let mut rq = self.agent.post(&format!("{}{path}", self.base));
+        if !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("Content-Type")) {
+            rq = rq.header("Content-Type", "application/json");
+        }
+        for (k, v) in headers {
+            rq = rq.header(*k, *v);
+        }
+        Self::answer(rq.send(body), &["Content-Disposition", "X-Flexloop-Warning", "X-Flexloop-File"])
     }
 
     /// POST `{"values": values}` to `path`; the answer as JSON after checking its status is 200.

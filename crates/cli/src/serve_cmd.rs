@@ -42,9 +42,18 @@ pub fn run(a: &ServeArgs) -> Result<(), CliError> {
     }
     crate::outln!("flexloop serve: {source} on http://{}/ (Ctrl-C stops)", server.addr());
     std::io::Write::flush(&mut std::io::stdout()).ok();
+    // Ctrl-C stops the server (the requests being answered finish); a
+    // second one exits at once, a design still running or not.
     let stopper = server.clone();
-    ctrlc::set_handler(move || stopper.stop())
-        .map_err(|e| CliError::input(format!("cannot install the Ctrl-C handler: {e}")))?;
+    let presses = std::sync::atomic::AtomicUsize::new(0);
+    ctrlc::set_handler(move || {
+        if presses.fetch_add(1, std::sync::atomic::Ordering::SeqCst) == 0 {
+            stopper.stop();
+        } else {
+            std::process::exit(130);
+        }
+    })
+    .map_err(|e| CliError::input(format!("cannot install the Ctrl-C handler: {e}")))?;
     server.run();
     crate::outln!("flexloop serve: stopped");
     Ok(())

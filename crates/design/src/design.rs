@@ -566,8 +566,9 @@ pub fn arm_box_of(b: &UncertaintyBox) -> Option<crate::box_certify::ArmBox> {
 /// box when [`arm_box_of`] gives one; a parametric plant's family over its
 /// varied parameters when they enter multilinearly (a list is proved over
 /// its hull, a superset); none otherwise (the grid check stands alone, and
-/// the result's method says so).
-fn box_proof(
+/// the result's method says so). A design's final certification, `flexloop
+/// compare` and the interactive page all prove through it.
+pub fn box_proof(
     c: &Controller,
     b: &UncertaintyBox,
     req: &Requirements,

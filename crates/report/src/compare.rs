@@ -249,16 +249,8 @@ fn robustness(result: &ResultFile, c: &Controller) -> Result<Option<Robustness>,
     let Some(bx) = bx.filter(|b| b.is_continuous()) else { return Ok(None) };
     let req = &result.requirements;
     let box_check = design::box_search::check_box(c, &bx, req, result.objective, 12, 24)?;
-    let box_proof = match design::design::arm_box_of(&bx) {
-        Some(ab) => Some(design::box_certify::certify_arm_box_controller(
-            c,
-            &ab,
-            req.gain_margin_db,
-            req.phase_margin_deg,
-            Default::default(),
-        )?),
-        None => None,
-    };
+    let box_proof = design::design::box_proof(c, &bx, req)
+        .map_err(|e| PlantError::Invalid { field: "box proof".into(), message: e.to_string() })?;
     let nonlinear = match (&req.nonlinear, &result.plant) {
         (Some(acc), design::model_set::PlantSpec::FlexibleJoint(fj)) => {
             let mut check = design::nonlinear::check_nonlinear(c, fj, acc);

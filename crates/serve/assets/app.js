@@ -538,7 +538,9 @@ function renderProof(p) {
   app.proof = p;
   window.flexloop.proof = p;
   const div = $('proof');
-  div.classList.remove('stale');
+  // A proof of other values than the sliders' now hold (they moved while it
+  // ran) is shown as stale: it is not the verdict of the controller shown.
+  div.classList.toggle('stale', !sameValues(p.values || [], app.values));
   if (p.unavailable !== undefined) {
     div.replaceChildren(h('div', { class: 'card-head' }, h('h2', { text: 'Proof over the box' })),
       h('p', { class: 'reason', text: `no proof: ${p.unavailable}` }));
@@ -598,7 +600,9 @@ function renderArm(a) {
   app.arm = a;
   window.flexloop.arm = a;
   const box = $('arm');
-  const note = h('p', { class: 'arm-note', text: `${a.note}${a.figure ? ` · ${Math.round(a.compute_ms)} ms` : ''}` });
+  const earlier = !sameValues(a.values || [], app.values);
+  box.classList.toggle('stale', earlier);
+  const note = h('p', { class: 'arm-note', text: `${a.note}${a.figure ? ` · ${Math.round(a.compute_ms)} ms` : ''}${earlier ? ' · for earlier parameter values (updating)' : ''}` });
   box.replaceChildren(note);
   if (a.figure) box.append(figureElement(a.figure, contentWidth()));
   bump('data-arm-seq');

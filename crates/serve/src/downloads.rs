@@ -49,6 +49,28 @@ pub fn result_file(wb: &Workbench, values: &[f64]) -> Result<Download, String> {
     Ok(done(serde_json::to_string_pretty(&r).map_err(|e| e.to_string())?))
 }
 
+/// Where the controller at `values` comes from, as an export names its
+/// source: the loaded file, a design on the page, or either with the
+/// parameters set on the page (those that differ, named).
+fn source_of(wb: &Workbench, values: &[f64]) -> String {
+    let base = match wb.origin {
+        crate::Origin::Design => format!("a design on flexloop serve's page from {}", wb.source),
+        _ => wb.source.clone(),
+    };
+    let set: Vec<String> = wb
+        .parameters
+        .iter()
+        .zip(values.iter().zip(&wb.values))
+        .filter(|(_, (v, w))| v != w)
+        .map(|(p, (v, _))| format!("{}={}", p.symbol, plant::fmt_g(*v)))
+        .collect();
+    if set.is_empty() {
+        base
+    } else {
+        format!("{base} with {} set on flexloop serve's page", set.join(", "))
+    }
+}
+
 /// Default sample time of an embedded export when the design names none, s.
 pub const DEFAULT_EMBEDDED_TS_S: f64 = 1e-3;
 
@@ -83,7 +105,8 @@ pub fn export_file(
     let sampling =
         ts.map(|ts_s| Sampling { ts_s, method: Method::Tustin { prewarp_rad_s: None }, polynomials });
     let name = "flexloop_ctrl";
-    let mut model = ExportModel::build(&result, &wb.source, sampling).map_err(|e| e.to_string())?;
+    let mut model =
+        ExportModel::build(&result, &source_of(wb, values), sampling).map_err(|e| e.to_string())?;
     model.numeric = export::law::Numeric::named(numeric).unwrap_or_default();
     let mut warning = None;
     if embedded {

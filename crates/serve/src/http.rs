@@ -30,12 +30,25 @@ pub const WORKERS: usize = 8;
 pub struct App {
     workbench: RwLock<Arc<Workbench>>,
     progress: Arc<Progress>,
+    /// Progress streams open now (each on its own thread, at most [`MAX_STREAMS`]).
+    streams: std::sync::atomic::AtomicUsize,
 }
+
+/// Most progress streams open at once (tabs watching a design); beyond, 503.
+pub const MAX_STREAMS: usize = 16;
+
+/// Longest wait for a client's next bytes, or for it to take ours: a client
+/// that stalls mid-request (or stops reading a stream) frees its worker.
+pub const SOCKET_TIMEOUT: Duration = Duration::from_secs(30);
 
 impl App {
     /// The page over `wb`.
     pub fn new(wb: Workbench) -> Arc<App> {
-        Arc::new(App { workbench: RwLock::new(Arc::new(wb)), progress: Arc::new(Progress::default()) })
+        Arc::new(App {
+            workbench: RwLock::new(Arc::new(wb)),
+            progress: Arc::new(Progress::default()),
+            streams: Default::default(),
+        })
     }
 
     /// The workbench now (a design run replaces it).
@@ -221,8 +234,11 @@ pub fn bind(addr: SocketAddr, app: Arc<App>) -> Result<Server, String> {
     let fail = |e: std::io::Error| format!("cannot listen on {addr}: {e}");
     let socket = Socket::new(Domain::for_address(addr), Type::STREAM, Some(Protocol::TCP)).map_err(fail)?;
     socket.set_reuse_address(true).map_err(fail)?;
-    // Accepted sockets inherit it: each small response leaves at once.
+    // Accepted sockets inherit these: each small response leaves at once,
+    // and a stalled client times out.
     socket.set_tcp_nodelay(true).map_err(fail)?;
+    socket.set_read_timeout(Some(SOCKET_TIMEOUT)).map_err(fail)?;
+    socket.set_write_timeout(Some(SOCKET_TIMEOUT)).map_err(fail)?;
     socket.bind(&addr.into()).map_err(fail)?;
     socket.listen(128).map_err(fail)?;
     let listener: std::net::TcpListener = socket.into();
@@ -251,8 +267,10 @@ impl Server {
         });
     }
 
-    /// Make [`Server::run`] return (its workers finish the requests they hold).
+    /// Make [`Server::run`] return (its workers finish the requests they
+    /// hold; progress streams end at once).
     pub fn stop(&self) {
+        self.app.progress.stop();
         for _ in 0..WORKERS {
             self.http.unblock();
         }
@@ -300,31 +318,70 @@ impl Answer {
     }
 }
 
-/// Whether the request's Host names this server as a loopback address: a
-/// page from elsewhere that resolves its own name to 127.0.0.1 (DNS
-/// rebinding) must not drive a loopback-only server.
-fn host_allowed(rq: &Request, addr: SocketAddr) -> bool {
-    if !addr.ip().is_loopback() {
-        return true;
+fn header<'a>(rq: &'a Request, name: &'static str) -> Option<&'a str> {
+    rq.headers().iter().find(|h| h.field.equiv(name)).map(|h| h.value.as_str())
+}
+
+/// Why a request is refused, if it is (status and message). The page's own
+/// requests pass; refused are:
+/// - on a loopback server, a Host other than its loopback names: a page from
+///   elsewhere that resolves its own name to 127.0.0.1 (DNS rebinding);
+/// - a request another site's page sent (an `Origin` other than this
+///   server's, or `Sec-Fetch-Site: cross-site`): no other page may design,
+///   download or load the machine through it (cross-site request forgery);
+/// - a POST whose body is not declared JSON (a cross-site form or a no-cors
+///   fetch can send only form or text bodies without asking first).
+fn refusal(rq: &Request, addr: SocketAddr) -> Option<(u16, &'static str)> {
+    let host = header(rq, "Host").map(str::to_ascii_lowercase);
+    if addr.ip().is_loopback() {
+        let port = addr.port();
+        let mut names =
+            vec![format!("127.0.0.1:{port}"), format!("localhost:{port}"), format!("[::1]:{port}")];
+        if port == 80 {
+            names.extend(["127.0.0.1", "localhost", "[::1]"].map(String::from));
+        }
+        if !host.as_ref().is_some_and(|h| names.contains(h)) {
+            return Some((403, "this server answers pages of 127.0.0.1/localhost only"));
+        }
     }
-    let port = addr.port();
-    let host =
-        rq.headers().iter().find(|h| h.field.equiv("Host")).map(|h| h.value.as_str().to_ascii_lowercase());
-    host.is_some_and(|h| {
-        [format!("127.0.0.1:{port}"), format!("localhost:{port}"), format!("[::1]:{port}")].contains(&h)
-    })
+    if let Some(origin) = header(rq, "Origin") {
+        if host.as_ref().is_none_or(|h| !origin.eq_ignore_ascii_case(&format!("http://{h}"))) {
+            return Some((403, "requests from another site's page are refused"));
+        }
+    }
+    if header(rq, "Sec-Fetch-Site").is_some_and(|s| s.eq_ignore_ascii_case("cross-site")) {
+        return Some((403, "requests from another site's page are refused"));
+    }
+    let json =
+        header(rq, "Content-Type").is_some_and(|t| t.to_ascii_lowercase().starts_with("application/json"));
+    if *rq.method() == Method::Post && !json {
+        return Some((415, "a POST body is JSON: send it with Content-Type: application/json"));
+    }
+    None
 }
 
 fn handle(app: &Arc<App>, addr: SocketAddr, mut rq: Request) {
-    if !host_allowed(&rq, addr) {
-        return respond(rq, Answer::error(403, "this server answers pages of 127.0.0.1/localhost only"));
+    if let Some((status, why)) = refusal(&rq, addr) {
+        return respond(rq, Answer::error(status, why));
     }
     let url = rq.url().to_string();
     let (path, query) = url.split_once('?').unwrap_or((url.as_str(), ""));
     let method = rq.method().clone();
     if method == Method::Get && path == "/api/design/events" {
         let seen = query.strip_prefix("seen=").and_then(|s| s.parse().ok()).unwrap_or(0);
-        return stream_progress(app, rq, seen);
+        // A stream lasts as long as the design: on its own thread, so that
+        // watchers never hold the workers the page's requests need.
+        use std::sync::atomic::Ordering::SeqCst;
+        if app.streams.fetch_add(1, SeqCst) >= MAX_STREAMS {
+            app.streams.fetch_sub(1, SeqCst);
+            return respond(rq, Answer::error(503, "too many progress streams open"));
+        }
+        let app = app.clone();
+        std::thread::spawn(move || {
+            stream_progress(&app, rq, seen);
+            app.streams.fetch_sub(1, SeqCst);
+        });
+        return;
     }
     let body = if method == Method::Post { read_body(&mut rq) } else { Ok(None) };
     // A panic while computing an answer is a bug: the page gets a 500, the
@@ -378,7 +435,9 @@ fn route(app: &Arc<App>, method: &Method, path: &str, body: Result<Option<Body>,
                 "/api/evaluate" => Answer::of(live::evaluate(&wb, v)),
                 "/api/prove" => match live::prove(&wb, v) {
                     Ok(Ok(p)) => Answer::of(Ok(p)),
-                    Ok(Err(why)) => Answer::json(200, serde_json::json!({ "unavailable": why }).to_string()),
+                    Ok(Err(why)) => {
+                        Answer::json(200, serde_json::json!({ "values": v, "unavailable": why }).to_string())
+                    }
                     Err(e) => Answer::error(400, &e),
                 },
                 "/api/arm" => Answer::of(live::arm(&wb, v)),
@@ -420,8 +479,11 @@ fn respond(rq: Request, a: Answer) {
         }
     };
     add("Content-Type", a.media_type);
-    // The page and its data come from this server only.
-    add("Content-Security-Policy", "default-src 'self'; img-src 'self' data: blob:; style-src 'self'");
+    // The page and its data come from this server only, and no other page frames it.
+    add(
+        "Content-Security-Policy",
+        "default-src 'self'; img-src 'self' data: blob:; style-src 'self'; frame-ancestors 'none'",
+    );
     add("X-Content-Type-Options", "nosniff");
     for (k, v) in &a.headers {
         add(k, &ascii(v));
@@ -468,6 +530,9 @@ fn stream_progress(app: &Arc<App>, rq: Request, mut seen: usize) {
         w.write_all(head.as_bytes())?;
         loop {
             let u = app.progress.after(seen, Duration::from_secs(10));
+            if u.stopping {
+                return chunk(w, "failed", &error_json("the server stopped"));
+            }
             if u.number == 0 {
                 return chunk(w, "idle", "{}");
             }

@@ -21,6 +21,8 @@ struct Run {
     lines: Vec<String>,
     running: bool,
     end: Option<End>,
+    /// The server is stopping: watchers end at once.
+    stopping: bool,
 }
 
 /// The progress of the latest design run.
@@ -39,6 +41,8 @@ pub struct Update {
     pub lines: Vec<String>,
     /// The end, once the run is over.
     pub end: Option<End>,
+    /// The server is stopping.
+    pub stopping: bool,
 }
 
 impl Progress {
@@ -48,7 +52,7 @@ impl Progress {
         if r.running {
             return Err("a design is already running".into());
         }
-        *r = Run { number: r.number + 1, lines: Vec::new(), running: true, end: None };
+        *r = Run { number: r.number + 1, lines: Vec::new(), running: true, end: None, stopping: r.stopping };
         self.changed.notify_all();
         Ok(r.number)
     }
@@ -68,6 +72,12 @@ impl Progress {
         self.changed.notify_all();
     }
 
+    /// The server stops: every watcher's wait ends now ([`Update::stopping`]).
+    pub fn stop(&self) {
+        self.run.lock().unwrap_or_else(|p| p.into_inner()).stopping = true;
+        self.changed.notify_all();
+    }
+
     /// Whether a run is going on.
     pub fn running(&self) -> bool {
         self.run.lock().unwrap_or_else(|p| p.into_inner()).running
@@ -79,12 +89,13 @@ impl Progress {
         let r = self.run.lock().unwrap_or_else(|p| p.into_inner());
         let (r, _) = self
             .changed
-            .wait_timeout_while(r, timeout, |r| r.running && r.lines.len() <= seen)
+            .wait_timeout_while(r, timeout, |r| r.running && !r.stopping && r.lines.len() <= seen)
             .unwrap_or_else(|p| p.into_inner());
         Update {
             number: r.number,
             lines: r.lines.get(seen..).map(<[String]>::to_vec).unwrap_or_default(),
             end: if r.running { None } else { r.end.clone() },
+            stopping: r.stopping,
         }
     }
 }
@@ -111,6 +122,23 @@ mod tests {
         assert_eq!(u.end, Some(End::Done));
         assert_eq!(p.after(2, Duration::from_millis(10)).lines, Vec::<String>::new());
         assert_eq!(p.begin(), Ok(2));
-        assert_eq!(p.after(0, Duration::from_millis(10)), Update { number: 2, lines: vec![], end: None });
+        assert_eq!(
+            p.after(0, Duration::from_millis(10)),
+            Update { number: 2, lines: vec![], end: None, stopping: false }
+        );
+    }
+
+    #[test]
+    fn stopping_ends_a_watchers_wait_at_once() {
+        let p = Arc::new(Progress::default());
+        p.begin().unwrap();
+        let q = p.clone();
+        let t = std::thread::spawn(move || q.after(0, Duration::from_secs(60)));
+        std::thread::sleep(Duration::from_millis(50));
+        let start = std::time::Instant::now();
+        p.stop();
+        let u = t.join().unwrap();
+        assert!(u.stopping && u.end.is_none());
+        assert!(start.elapsed() < Duration::from_secs(5));
     }
 }

@@ -15,7 +15,7 @@
 //!   the nonlinear arm, the planned moves).
 
 use crate::workbench::Workbench;
-use design::box_certify::{self, BoxCertificate, Verdict};
+use design::box_certify::{BoxCertificate, Verdict};
 use design::box_search::{check_box, BoxCheck};
 use design::model_set::{BoxPlant, PlantSpec};
 use report::compare::{Compared, LoopSummary};
@@ -212,16 +212,18 @@ pub fn evaluate(wb: &Workbench, values: &[f64]) -> Result<View, String> {
 
 /// Each value outside its parameter's search range, in words.
 fn out_of_bounds(wb: &Workbench, values: &[f64]) -> Vec<String> {
+    let units = wb.units();
     wb.parameters
         .iter()
         .zip(values)
-        .filter(|(p, &v)| !p.contains(v))
-        .map(|(p, &v)| {
+        .zip(&units)
+        .filter(|((p, &v), _)| !p.contains(v))
+        .map(|((p, &v), unit)| {
+            let unit = if unit.is_empty() { String::new() } else { format!(" {unit}") };
             format!(
-                "{} = {} {} lies outside [{}, {}], the range a design searches",
+                "{} = {}{unit} lies outside [{}, {}]{unit}, the range a design searches",
                 p.symbol,
                 plant::fmt_g(v),
-                p.unit,
                 plant::fmt_g(p.lower),
                 plant::fmt_g(p.upper)
             )
@@ -232,6 +234,9 @@ fn out_of_bounds(wb: &Workbench, values: &[f64]) -> Vec<String> {
 /// The proof over the box, as `flexloop certify` states it.
 #[derive(Debug, Clone, Serialize)]
 pub struct Proof {
+    /// The parameter values proved (the page shows a proof only for the
+    /// values its sliders hold).
+    pub values: Vec<f64>,
     /// Every requirement proved.
     pub certified: bool,
     /// The certificate's one-line summary.
@@ -244,7 +249,7 @@ pub struct Proof {
 }
 
 impl Proof {
-    fn of(cert: &BoxCertificate, start: Instant) -> Proof {
+    fn of(cert: &BoxCertificate, values: &[f64], start: Instant) -> Proof {
         let rows = cert
             .requirements
             .iter()
@@ -291,6 +296,7 @@ impl Proof {
             })
             .collect();
         Proof {
+            values: values.to_vec(),
             certified: cert.certified,
             summary: cert.summary.clone(),
             rows,
@@ -304,43 +310,40 @@ impl Proof {
 pub fn prove(wb: &Workbench, values: &[f64]) -> Result<Result<Proof, String>, String> {
     let start = Instant::now();
     let (c, result) = wb.at(values)?;
-    Ok(certificate(&c, &result, wb).map(|cert| Proof::of(&cert, start)))
+    Ok(certificate(&c, &result, wb).map(|cert| Proof::of(&cert, values, start)))
 }
 
-/// The box certificate of `c` over `result`'s box, by the proof `flexloop
-/// certify` runs for a result file: the arm's (k, M, angle) box, or a
-/// parametric plant's multilinear family; Err with the reason when none applies.
+/// The box certificate of `c` over `result`'s box, by the proof a design's
+/// certification and `flexloop certify` run ([`design::design::box_proof`]:
+/// the arm's (k, M, angle) box, or a parametric plant's multilinear family);
+/// Err with the reason when none applies.
 fn certificate(
     c: &design::controller::Controller,
     result: &design::result_file::ResultFile,
     wb: &Workbench,
 ) -> Result<BoxCertificate, String> {
-    let (gm, pm) = (result.requirements.gain_margin_db, result.requirements.phase_margin_deg);
     let Some(bx) = &wb.uncertainty_box else {
         return Err("the result has no continuous uncertainty box to prove over".into());
     };
-    match &bx.base {
-        BoxPlant::Arm(_) => {
-            let ab = design::design::arm_box_of(bx).ok_or(
-                "the box varies more than the arm's stiffness, mass and angle: the proof does not apply",
-            )?;
-            box_certify::certify_arm_box_controller(c, &ab, gm, pm, Default::default())
-                .map_err(|e| e.to_string())
-        }
-        BoxPlant::Parametric(pp) => {
-            if let Some(why) = pp.proof_obstacle() {
-                return Err(format!("the proof does not apply: {why}"));
+    match design::design::box_proof(c, bx, &result.requirements).map_err(|e| e.to_string())? {
+        Some(cert) => Ok(cert),
+        None => Err(match &bx.base {
+            BoxPlant::Parametric(pp) => {
+                format!("the proof does not apply: {}", pp.proof_obstacle().unwrap_or_default())
             }
-            let fam = box_certify::MultilinearFamily::of(pp.proof_family(), c.clone())
-                .map_err(|e| e.to_string())?;
-            box_certify::certify_family(&fam, gm, pm).map_err(|e| e.to_string())
-        }
+            BoxPlant::Arm(_) => {
+                "the box varies more than the arm's stiffness, mass and angle: the proof does not apply"
+                    .into()
+            }
+        }),
     }
 }
 
 /// The nonlinear arm under the controller.
 #[derive(Debug, Clone, Serialize)]
 pub struct ArmView {
+    /// The parameter values simulated.
+    pub values: Vec<f64>,
     /// The figure (None: the plant is not the arm, or nothing could be simulated).
     pub figure: Option<Figure>,
     /// What is shown or why nothing is.
@@ -355,9 +358,15 @@ pub fn arm(wb: &Workbench, values: &[f64]) -> Result<ArmView, String> {
     let start = Instant::now();
     let (c, result) = wb.at(values)?;
     let PlantSpec::FlexibleJoint(_) = &result.plant else {
-        return Ok(ArmView { figure: None, note: "the plant is not the arm".into(), compute_ms: 0.0 });
+        return Ok(ArmView {
+            values: values.to_vec(),
+            figure: None,
+            note: "the plant is not the arm".into(),
+            compute_ms: 0.0,
+        });
     };
     let done = |mut figure: Option<Figure>, note: String| ArmView {
+        values: values.to_vec(),
         figure: {
             figure.iter_mut().for_each(crate::thin::thin_figure);
             figure
@@ -391,6 +400,8 @@ pub fn arm(wb: &Workbench, values: &[f64]) -> Result<ArmView, String> {
 /// Every requirement over the box, recomputed as `flexloop compare` does.
 #[derive(Debug, Clone, Serialize)]
 pub struct Certification {
+    /// The parameter values certified.
+    pub values: Vec<f64>,
     /// The grid with each worst case refined.
     pub grid: GridTable,
     /// The proof, when one applies.
@@ -444,8 +455,9 @@ pub fn certify(wb: &Workbench, values: &[f64]) -> Result<Certification, String> 
         });
     }
     Ok(Certification {
+        values: values.to_vec(),
         grid: GridTable::of(&r.box_check),
-        proof: r.box_proof.as_ref().map(|p| Proof::of(p, start)),
+        proof: r.box_proof.as_ref().map(|p| Proof::of(p, values, start)),
         arm,
         pass: r.pass,
         compute_ms: start.elapsed().as_secs_f64() * 1e3,

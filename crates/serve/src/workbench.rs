@@ -65,6 +65,9 @@ impl Workbench {
         origin: Origin,
     ) -> Result<Workbench, String> {
         let result = ResultFile::from_json(text).map_err(|e| format!("{source}: {e}"))?;
+        if let Some(file) = &design_file {
+            same_design(file, &result).map_err(|e| format!("{source}: {e}"))?;
+        }
         let models = report::compare::result_models(&result).map_err(|e| format!("{source}: {e}"))?;
         let first = models.first().ok_or_else(|| format!("{source}: models: the result has no model"))?;
         let uncertainty_box = result.uncertainty_box().map_err(|e| format!("{source}: {e}"))?;
@@ -163,6 +166,37 @@ impl Workbench {
                 section.iter().find(|n| n.name == p.symbol).map_or(p.unit.to_string(), |n| n.unit.clone())
             })
             .collect()
+    }
+}
+
+/// Whether `file` is the design `result` was made from: the same plant,
+/// requirements, objective, uncertainty box and structure (a result the page
+/// re-certifies or re-designs from another file would mix two designs). The
+/// error names the first section that differs.
+fn same_design(file: &DesignFile, result: &ResultFile) -> Result<(), String> {
+    // Compared by their JSON form (the sections have no `PartialEq`).
+    fn json<T: serde::Serialize>(v: &T) -> serde_json::Value {
+        serde_json::to_value(v).unwrap_or(serde_json::Value::Null)
+    }
+    let file_box = file.models.uncertainty_box(&file.plant).map_err(|e| format!("the design file: {e}"))?;
+    let result_box = result.uncertainty_box().map_err(|e| e.to_string())?;
+    // A result writes the continuous box only.
+    let (file_box, result_box) =
+        (file_box.filter(|b| b.is_continuous()), result_box.filter(|b| b.is_continuous()));
+    let unit = design::structure::Scale { w_ref_rad_s: 1.0, gain_ref: 1.0 };
+    let structure = structure_from_name(&file.design.structure, &unit).map(|s| s.name()).unwrap_or_default();
+    let differs = [
+        ("[plant]", json(&file.plant) != json(&result.plant)),
+        ("[requirements]", json(&file.requirements) != json(&result.requirements)),
+        ("design.objective", json(&file.design.objective) != json(&result.objective)),
+        ("[models] (its uncertainty box)", json(&file_box) != json(&result_box)),
+        ("design.structure", structure != result.structure),
+    ];
+    match differs.iter().find(|(_, d)| *d) {
+        Some((section, _)) => Err(format!(
+            "--design: its {section} differs from the result's: give the design file the result was made from"
+        )),
+        None => Ok(()),
     }
 }
 
