@@ -163,34 +163,50 @@ pub fn evaluate(wb: &Workbench, values: &[f64]) -> Result<View, String> {
     let start = Instant::now();
     let (c, result) = wb.at(values)?;
     let (req, objective) = (&result.requirements, result.objective);
-    let grid = match &wb.uncertainty_box {
-        Some(bx) => Some(check_box(&c, bx, req, objective, LIVE_GRID_POINTS, 0).map_err(|e| e.to_string())?),
-        None => None,
-    };
-    // The scenarios, then the grid's worst points of the margins.
+    // The grid and the scenarios' loops at once (two cores: the grid's points
+    // and the scenarios share them), then the grid's worst points beside.
+    let (grid, scenarios) = rayon::join(
+        || {
+            wb.uncertainty_box
+                .as_ref()
+                .map(|bx| check_box(&c, bx, req, objective, LIVE_GRID_POINTS, 0))
+                .transpose()
+        },
+        || report::compare::compare_on(&result, &wb.models),
+    );
+    let grid = grid.map_err(|e| e.to_string())?;
+    let mut cmp = scenarios.map_err(|e| e.to_string())?;
     let mut drawn: Vec<Compared> = wb.models.clone();
     let mut roles = vec!["scenario".to_string(); drawn.len()];
     if let (Some(g), Some(bx)) = (&grid, &wb.uncertainty_box) {
+        let mut extra = Vec::new();
         for (name, role) in [
             ("gain_margin_db", "worst gain margin on the grid"),
             ("phase_margin_deg", "worst phase margin on the grid"),
         ] {
             let Some(w) = g.worst.iter().find(|w| w.requirement == name) else { continue };
-            if drawn.iter().any(|m| m.label == w.at) {
+            if drawn.iter().chain(&extra).any(|m: &Compared| m.label == w.at) {
                 continue;
             }
             let m = bx.model_at(&w.point).map_err(|e| e.to_string())?;
-            drawn.push(Compared { label: m.label, k_nm_per_rad: m.k, member: m.member });
+            extra.push(Compared { label: m.label, k_nm_per_rad: m.k, member: m.member });
             roles.push(role.to_string());
         }
+        if !extra.is_empty() {
+            cmp.models
+                .extend(report::compare::compare_on(&result, &extra).map_err(|e| e.to_string())?.models);
+            drawn.extend(extra);
+        }
     }
-    let cmp = report::compare::compare_on(&result, &drawn).map_err(|e| e.to_string())?;
     let all: Vec<usize> = (0..drawn.len()).collect();
     let loops = report::model_loops(&c, &drawn, &all).map_err(|e| e.to_string())?;
     let is_arm = matches!(result.plant, PlantSpec::FlexibleJoint(_));
     let mut figures = report::loop_figures(&cmp, &loops, is_arm).map_err(|e| e.to_string())?;
     figures.extend(report::disturbance_figure(&result, &c, &cmp, &loops).map_err(|e| e.to_string())?);
-    figures.iter_mut().for_each(crate::thin::thin_figure);
+    {
+        use rayon::prelude::*;
+        figures.par_iter_mut().for_each(crate::thin::thin_figure);
+    }
     let models = cmp
         .models
         .iter()
