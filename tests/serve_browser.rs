@@ -8,22 +8,17 @@
 //! screenshot is not blank. With `FLEXLOOP_SCREENSHOT=FILE` the screenshot is
 //! also written there (README's picture: examples/serve-page.png).
 
-use crate::support::served::Served;
+use crate::support::served::{
+    assert_close as close, certify_verdicts, cli_json as json_of, coefficients, Served,
+};
 use crate::support::skip::skip;
 use crate::support::webdriver::Browser;
-use crate::support::{flexloop, scratch};
+use crate::support::scratch;
 use serde_json::Value;
 use std::time::Duration;
 
 const RESULT: &str = "tests/reference/paper_robust_result.json";
 const WAIT: Duration = Duration::from_secs(60);
-
-fn json_of(args: &[&str]) -> Value {
-    let out = flexloop(args);
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr))
-    })
-}
 
 /// Every model row of the page: label → (quantity → value), read from the
 /// cells' `data-value` (the number as the page received it).
@@ -78,25 +73,6 @@ fn models(b: &Browser) -> Vec<(String, Value)> {
         .iter()
         .map(|m| (m["label"].as_str().unwrap().to_string(), m["values"].clone()))
         .collect()
-}
-
-fn coefficients(v: &Value) -> String {
-    v.as_array()
-        .expect("coefficients")
-        .iter()
-        .map(|c| format!("{:?}", c.as_f64().unwrap()))
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-fn close(a: &Value, b: &Value, what: &str) {
-    match (a.as_f64(), b.as_f64()) {
-        (Some(x), Some(y)) => {
-            assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: page {x} vs CLI {y}")
-        }
-        (None, None) => {}
-        _ => panic!("{what}: page {a} vs CLI {b}"),
-    }
 }
 
 fn verdicts(v: &Value) -> Vec<(String, String)> {
@@ -154,12 +130,7 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
         }
     }
     let cert = json_of(&["certify", RESULT, "--json"]);
-    let cli: Vec<(String, String)> = cert["requirements"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase()))
-        .collect();
+    let cli = certify_verdicts(&cert);
     assert_eq!(verdicts(&b.execute(READ_PROOF, vec![])), cli);
     check_plots(&b, &["bode", "step", "nyquist", "pole_zero", "disturbance"]);
     // No request failed (the page shows failures on its status line).
@@ -242,12 +213,7 @@ fn the_page_shows_compares_margins_follows_a_slider_with_analyzes_numbers_and_pr
         "certify", "--num", &num, "--den", &den, "--k", "10:55", "--mass", "0.3:1.2", "--gm", "20", "--pm",
         "40", "--json",
     ]);
-    let cli: Vec<(String, String)> = cert["requirements"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase()))
-        .collect();
+    let cli = certify_verdicts(&cert);
     assert_eq!(verdicts(&b.execute(READ_PROOF, vec![])), cli);
     let stale = b.execute("return document.getElementById('proof').classList.contains('stale')", vec![]);
     assert_eq!(stale, false, "the proof of the values shown is marked stale");

@@ -5,35 +5,11 @@
 //! requests get a status and a message naming the field, a design's progress
 //! streams, it listens on 127.0.0.1 only, and Ctrl-C stops it with exit 0.
 
-use crate::support::served::Served;
+use crate::support::served::{assert_close, certify_verdicts, cli_json as json_of, coefficients, Served};
 use crate::support::{flexloop, scratch};
 use serde_json::Value;
 
 const RESULT: &str = "tests/reference/paper_robust_result.json";
-
-fn f(v: &Value) -> Option<f64> {
-    v.as_f64()
-}
-
-/// `flexloop CMD ARGS --json` as JSON (any exit code).
-fn json_of(args: &[&str]) -> Value {
-    let out = flexloop(args);
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr))
-    })
-}
-
-/// Equal to 1e-9 relative (both computed by the same kernels; the CLI's
-/// analysis is called through another entry point).
-fn close(a: Option<f64>, b: Option<f64>, what: &str) {
-    match (a, b) {
-        (Some(x), Some(y)) => {
-            assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: {x} vs {y}")
-        }
-        (None, None) => {}
-        _ => panic!("{what}: {a:?} vs {b:?}"),
-    }
-}
 
 /// "k=10 M=0.3" → (10, 0.3).
 fn k_and_mass(label: &str) -> (String, String) {
@@ -48,15 +24,6 @@ fn k_and_mass(label: &str) -> (String, String) {
         }
     }
     (k.expect("k in the label"), m.expect("M in the label"))
-}
-
-fn coefficients(v: &Value) -> String {
-    v.as_array()
-        .expect("coefficients")
-        .iter()
-        .map(|c| format!("{:?}", c.as_f64().unwrap()))
-        .collect::<Vec<_>>()
-        .join(",")
 }
 
 #[test]
@@ -88,7 +55,7 @@ fn serve_shows_the_margins_compare_prints_and_a_moved_parameter_gives_analyzes_n
             "settling_time_s",
             "overshoot_pct",
         ] {
-            assert_eq!(f(&row[q]), f(&m["after"][q]), "{} {q}", m["label"]);
+            assert_eq!(row[q].as_f64(), m["after"][q].as_f64(), "{} {q}", m["label"]);
         }
     }
     // The grid check of the table: 144 points, every requirement passing for the design.
@@ -119,17 +86,17 @@ fn serve_shows_the_margins_compare_prints_and_a_moved_parameter_gives_analyzes_n
             "--json",
         ]);
         let label = row["label"].as_str().unwrap();
-        close(f(&row["gain_margin_db"]), f(&a["margins"]["gain_margin_db"]), &format!("{label} GM"));
-        close(f(&row["phase_margin_deg"]), f(&a["margins"]["phase_margin_deg"]), &format!("{label} PM"));
-        close(
-            f(&row["delay_margin_s"]),
-            f(&a["margins"]["delay_margin_s"]),
+        assert_close(&row["gain_margin_db"], &a["margins"]["gain_margin_db"], &format!("{label} GM"));
+        assert_close(&row["phase_margin_deg"], &a["margins"]["phase_margin_deg"], &format!("{label} PM"));
+        assert_close(
+            &row["delay_margin_s"],
+            &a["margins"]["delay_margin_s"],
             &format!("{label} delay margin"),
         );
-        close(f(&row["ms"]), f(&a["margins"]["ms"]), &format!("{label} Ms"));
-        close(
-            f(&row["settling_time_s"]),
-            f(&a["closed_loop"]["step"]["settling_time_s"]),
+        assert_close(&row["ms"], &a["margins"]["ms"], &format!("{label} Ms"));
+        assert_close(
+            &row["settling_time_s"],
+            &a["closed_loop"]["step"]["settling_time_s"],
             &format!("{label} settling"),
         );
         assert_eq!(
@@ -162,12 +129,7 @@ fn serve_shows_the_margins_compare_prints_and_a_moved_parameter_gives_analyzes_n
 #[test]
 fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controller() {
     let s = Served::start(&[RESULT]);
-    let values: Vec<f64> = s.get("/api/state").json()["values"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let values = s.values();
     let verdicts = |proof: &Value| -> Vec<(String, String)> {
         proof["rows"]
             .as_array()
@@ -176,24 +138,14 @@ fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controlle
             .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().into()))
             .collect()
     };
-    let cert_verdicts = |cert: &Value| -> Vec<(String, String)> {
-        cert["requirements"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|r| {
-                (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase())
-            })
-            .collect()
-    };
     let proof = s.post_values("/api/prove", &values);
     // The values it proved, for the page to show it only while the sliders hold them.
     assert_eq!(proof["values"], serde_json::json!(values));
     let cert = json_of(&["certify", RESULT, "--json"]);
-    assert_eq!(verdicts(&proof), cert_verdicts(&cert));
+    assert_eq!(verdicts(&proof), certify_verdicts(&cert));
     assert_eq!(proof["certified"], true);
     for (row, c) in proof["rows"].as_array().unwrap().iter().zip(cert["requirements"].as_array().unwrap()) {
-        assert_eq!(f(&row["worst"]), f(&c["worst_lower_bound"]), "{}", row["requirement"]);
+        assert_eq!(row["worst"].as_f64(), c["worst_lower_bound"].as_f64(), "{}", row["requirement"]);
     }
     // Kd × 1.6 violates the gain margin somewhere in the box: the same verdicts as certify's.
     let mut moved = values.clone();
@@ -205,7 +157,7 @@ fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controlle
         "certify", "--num", &num, "--den", &den, "--k", "10:55", "--mass", "0.3:1.2", "--gm", "20", "--pm",
         "40", "--json",
     ]);
-    assert_eq!(verdicts(&proof), cert_verdicts(&cert));
+    assert_eq!(verdicts(&proof), certify_verdicts(&cert));
     assert!(verdicts(&proof).contains(&("gain_margin".into(), "violated".into())), "{proof}");
     assert_eq!(proof["certified"], false);
 }
@@ -213,12 +165,7 @@ fn the_proof_on_release_is_certifys_verdict_for_the_loaded_and_a_moved_controlle
 #[test]
 fn serve_downloads_the_result_and_exports_and_refuses_bad_requests_by_name() {
     let s = Served::start(&[RESULT]);
-    let values: Vec<f64> = s.get("/api/state").json()["values"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let values = s.values();
     let body = |extra: Value| {
         let mut b = serde_json::json!({ "values": values });
         b.as_object_mut().unwrap().extend(extra.as_object().unwrap().clone());
@@ -442,12 +389,7 @@ fn ctrl_c_stops_the_server_while_a_design_runs_and_a_page_watches_it() {
 fn certify_on_the_page_proves_a_parametric_plant_as_certify_does() {
     let result = "tests/reference/acc_result.json";
     let s = Served::start(&[result]);
-    let values: Vec<f64> = s.get("/api/state").json()["values"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|v| v.as_f64().unwrap())
-        .collect();
+    let values = s.values();
     let c = s.post_values("/api/certify", &values);
     let cli = json_of(&["certify", result, "--json"]);
     let rows = c["proof"]["rows"].as_array().expect("the parametric family's proof");

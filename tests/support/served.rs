@@ -1,6 +1,7 @@
 //! `flexloop serve` run by a test: the binary started on a free port, its
 //! address read from its first line, requests to it, and Ctrl-C (SIGINT) on
-//! drop so that no server outlives its test.
+//! drop so that no server outlives its test; and the command line's answers
+//! the page's numbers are held to (`flexloop … --json`).
 
 use serde_json::Value;
 use std::io::{BufRead, BufReader, Read};
@@ -170,5 +171,58 @@ impl Drop for Served {
             let _ = self.child.kill();
             let _ = self.child.wait();
         }
+    }
+}
+
+/// `flexloop ARGS` (ending in `--json`) as JSON, whatever its exit code.
+pub fn cli_json(args: &[&str]) -> Value {
+    let out = super::flexloop(args);
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!("flexloop {args:?}: not JSON ({e}): {}", String::from_utf8_lossy(&out.stderr))
+    })
+}
+
+/// Coefficients (a JSON array) as `--num`/`--den` take them, at full precision.
+pub fn coefficients(v: &Value) -> String {
+    v.as_array()
+        .expect("coefficients")
+        .iter()
+        .map(|c| format!("{:?}", c.as_f64().unwrap()))
+        .collect::<Vec<_>>()
+        .join(",")
+}
+
+/// The page's number `a` equal to the command line's `b` to 1e-9 relative
+/// (both from the same kernels, reached through other entry points), or
+/// both undefined.
+pub fn assert_close(a: &Value, b: &Value, what: &str) {
+    match (a.as_f64(), b.as_f64()) {
+        (Some(x), Some(y)) => {
+            assert!((x - y).abs() <= 1e-9 * x.abs().max(y.abs()).max(1.0), "{what}: page {x} vs CLI {y}")
+        }
+        (None, None) => {}
+        _ => panic!("{what}: page {a} vs CLI {b}"),
+    }
+}
+
+/// `flexloop certify --json`'s verdicts: (requirement, "proved" | "violated" | "undecided").
+pub fn certify_verdicts(cert: &Value) -> Vec<(String, String)> {
+    cert["requirements"]
+        .as_array()
+        .expect("certify's requirements")
+        .iter()
+        .map(|r| (r["requirement"].as_str().unwrap().into(), r["verdict"].as_str().unwrap().to_lowercase()))
+        .collect()
+}
+
+impl Served {
+    /// The page's parameter values as loaded (`/api/state`).
+    pub fn values(&self) -> Vec<f64> {
+        self.get("/api/state").json()["values"]
+            .as_array()
+            .expect("values")
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
     }
 }
