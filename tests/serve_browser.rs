@@ -8,12 +8,12 @@
 //! screenshot is not blank. With `FLEXLOOP_SCREENSHOT=FILE` the screenshot is
 //! also written there (README's picture: examples/serve-page.png).
 
+use crate::support::scratch;
 use crate::support::served::{
     assert_close as close, certify_verdicts, cli_json as json_of, coefficients, Served,
 };
 use crate::support::skip::skip;
 use crate::support::webdriver::Browser;
-use crate::support::scratch;
 use serde_json::Value;
 use std::time::Duration;
 

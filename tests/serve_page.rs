@@ -327,6 +327,16 @@ fn a_design_file_is_designed_on_start_and_its_progress_streams_to_the_page() {
 fn serve_listens_on_loopback_refuses_a_port_in_use_and_a_bad_file() {
     let s = Served::start(&[RESULT]);
     let port = s.base.rsplit(':').next().unwrap().to_string();
+    // Not reachable at the machine's own address on its network (the
+    // interface a route out would use; a UDP "connect" sends nothing).
+    let probe = std::net::UdpSocket::bind("0.0.0.0:0").and_then(|u| u.connect("10.255.255.255:9").map(|_| u));
+    if let Some(ip) =
+        probe.ok().and_then(|u| u.local_addr().ok()).map(|a| a.ip()).filter(|ip| !ip.is_loopback())
+    {
+        let addr = std::net::SocketAddr::new(ip, port.parse().unwrap());
+        let reached = std::net::TcpStream::connect_timeout(&addr, std::time::Duration::from_secs(2));
+        assert!(reached.is_err(), "the page answers at {addr}, not only on 127.0.0.1");
+    }
     let out = flexloop(&["serve", RESULT, "--port", &port]);
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
