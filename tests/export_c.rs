@@ -6,8 +6,6 @@
 //! (Tustin, within 1 %). Also the CLI's refusals (Nyquist, bad --ts, no
 //! overwrite, foreign files).
 
-use crate::support::skip;
-
 use crate::support::export::*;
 use std::process::Command;
 
@@ -39,12 +37,7 @@ fn run_c(dir: &std::path::Path, header: &std::path::Path, real: &str) -> Vec<f64
 
 #[test]
 fn generated_c_matches_flexloop_in_double_and_float() {
-    if !available("cc", &["--version"]) {
-        skip::skip(
-            "generated_c_matches_flexloop_in_double_and_float",
-            "compiling and running the C export",
-            "no C compiler (cc)",
-        );
+    if !have_cc("generated_c_matches_flexloop_in_double_and_float", "compiling and running the C export") {
         return;
     }
     let dir = test_dir("c");
@@ -205,8 +198,7 @@ fn c_export_at_the_smallest_accurate_sample_time() {
     assert!(at_t <= 1e-4, "{at_t}");
     assert!(below > 1e-4, "{below}");
 
-    if !available("cc", &["--version"]) {
-        skip::skip("c_export_at_the_smallest_accurate_sample_time", "the C part", "no C compiler (cc)");
+    if !have_cc("c_export_at_the_smallest_accurate_sample_time", "the C part") {
         return;
     }
     let header = dir.join("flexloop_ctrl.h");

@@ -97,26 +97,34 @@ fn significand_rounding_at_24_bits_is_the_hardware_f32_rounding() {
     assert_eq!(round_significand(-0.09375, 2), -0.09375);
 }
 
+/// `flexloop export RESULT --format c --numeric NUMERIC --ts TS --out OUT --force`.
+fn export_c(
+    result: &std::path::Path,
+    numeric: &str,
+    ts: &str,
+    out: &std::path::Path,
+) -> std::process::Output {
+    flexloop(&[
+        "export",
+        result.to_str().unwrap(),
+        "--format",
+        "c",
+        "--numeric",
+        numeric,
+        "--ts",
+        ts,
+        "--out",
+        out.to_str().unwrap(),
+        "--force",
+    ])
+}
+
 #[test]
 fn a_law_that_loses_the_specification_in_f32_is_refused_naming_the_significand_that_keeps_it() {
     let dir = crate::support::scratch("export-embedded-f32");
     let result = reference("paper_robust_result.json");
     let out = dir.join("ctrl.h");
-    let run = |numeric: &str| {
-        flexloop(&[
-            "export",
-            result.to_str().unwrap(),
-            "--format",
-            "c",
-            "--numeric",
-            numeric,
-            "--ts",
-            "2e-5",
-            "--out",
-            out.to_str().unwrap(),
-            "--force",
-        ])
-    };
+    let run = |numeric: &str| export_c(&result, numeric, "2e-5", &out);
     let o = run("f32");
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");
@@ -219,21 +227,7 @@ fn the_default_design_in_q15_is_refused_with_the_word_length_that_keeps_it() {
     let dir = crate::support::scratch("export-embedded-q15");
     let result = reference("paper_robust_result.json");
     let out = dir.join("ctrl.h");
-    let run = |numeric: &str| {
-        flexloop(&[
-            "export",
-            result.to_str().unwrap(),
-            "--format",
-            "c",
-            "--numeric",
-            numeric,
-            "--ts",
-            "0.001",
-            "--out",
-            out.to_str().unwrap(),
-            "--force",
-        ])
-    };
+    let run = |numeric: &str| export_c(&result, numeric, "0.001", &out);
     let o = run("q15");
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(3), "{err}");

@@ -22,8 +22,8 @@
 //! - json and text carry the move; a move planned for other channels or
 //!   edited coefficients are refused naming the field.
 
-use crate::support::export::{available, test_dir};
-use crate::support::{flexloop, skip};
+use crate::support::export::{have_cc, have_octave_control, have_python_control, test_dir};
+use crate::support::flexloop;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -42,21 +42,36 @@ fn plan(dir: &Path, result: &Path, to: &str) -> (PathBuf, Value) {
     (out, v)
 }
 
+/// `flexloop export RESULT --format FORMAT --ts 0.001 [extra] --move MV --out OUT --force`.
+fn export_run(result: &Path, mv: &Path, format: &str, extra: &[&str], out: &Path) -> std::process::Output {
+    let mut args = vec!["export", result.to_str().unwrap(), "--format", format, "--ts", "0.001"];
+    args.extend_from_slice(extra);
+    args.extend(["--move", mv.to_str().unwrap(), "--out", out.to_str().unwrap(), "--force"]);
+    flexloop(&args)
+}
+
+/// [`export_run`] that must succeed.
 fn export(result: &Path, mv: &Path, format: &str, out: &Path) {
-    let o = flexloop(&[
-        "export",
-        result.to_str().unwrap(),
-        "--format",
-        format,
-        "--ts",
-        "0.001",
-        "--move",
-        mv.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--force",
-    ]);
+    let o = export_run(result, mv, format, &[], out);
     assert_eq!(o.status.code(), Some(0), "{format}: {}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// [`export_run`] in fixed point (`--numeric numeric`): written, whether or
+/// not it holds the specification after rounding (exit 0 or 3; q15 may not).
+fn export_fixed(result: &Path, mv: &Path, format: &str, numeric: &str, out: &Path) {
+    let o = export_run(result, mv, format, &["--numeric", numeric], out);
+    assert!(
+        matches!(o.status.code(), Some(0 | 3)) && out.exists(),
+        "{format} {numeric}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+/// The arm of a result file.
+fn arm_of(result: &Path) -> plant::FlexibleJoint {
+    let r = design::result_file::ResultFile::from_json(&std::fs::read_to_string(result).unwrap()).unwrap();
+    let design::model_set::PlantSpec::FlexibleJoint(base) = r.plant else { panic!("an arm") };
+    base
 }
 
 fn f(v: &Value) -> f64 {
@@ -324,12 +339,7 @@ fn c_move(tag: &str, result: &str, to: &str, motor: bool, samples: usize, satura
 
 #[test]
 fn c_move_of_the_motor_encoder_design_matches_flexloop_move() {
-    if !available("cc", &["--version"]) {
-        skip::skip(
-            "c_move_of_the_motor_encoder_design_matches_flexloop_move",
-            "the C move",
-            "no C compiler (cc)",
-        );
+    if !have_cc("c_move_of_the_motor_encoder_design_matches_flexloop_move", "the C move") {
         return;
     }
     c_move("export-move-dual", "dual_workspace_result.json", "1", true, 3000, Some("0.2"));
@@ -337,8 +347,7 @@ fn c_move_of_the_motor_encoder_design_matches_flexloop_move() {
 
 #[test]
 fn c_move_of_a_link_only_design_matches_flexloop_move() {
-    if !available("cc", &["--version"]) {
-        skip::skip("c_move_of_a_link_only_design_matches_flexloop_move", "the C move", "no C compiler (cc)");
+    if !have_cc("c_move_of_a_link_only_design_matches_flexloop_move", "the C move") {
         return;
     }
     // Its integral action (K ≈ 0.95 N·m/(rad·s)) is too slow to wind up on
@@ -560,12 +569,7 @@ static inline void arm_biquad_cascade_df1_q31(const arm_biquad_casd_df1_inst_q31
 /// move and the step, at every arm.
 #[test]
 fn cmsis_move_of_the_motor_encoder_design_matches_flexloop_move() {
-    if !available("cc", &["--version"]) {
-        skip::skip(
-            "cmsis_move_of_the_motor_encoder_design_matches_flexloop_move",
-            "the CMSIS move",
-            "no C compiler (cc)",
-        );
+    if !have_cc("cmsis_move_of_the_motor_encoder_design_matches_flexloop_move", "the CMSIS move") {
         return;
     }
     let dir = test_dir("export-move-cmsis");
@@ -705,8 +709,7 @@ fn in_the_loop(exe: &Path, args: &[&str], arm: &plant::FlexibleJoint, ts: f64, s
 /// the step, at every arm.
 #[test]
 fn fixed_point_c_law_matches_flexloop_move() {
-    if !available("cc", &["--version"]) {
-        skip::skip("fixed_point_c_law_matches_flexloop_move", "the fixed-point C law", "no C compiler (cc)");
+    if !have_cc("fixed_point_c_law_matches_flexloop_move", "the fixed-point C law") {
         return;
     }
     let dir = test_dir("export-move-fixed");
@@ -716,31 +719,12 @@ fn fixed_point_c_law_matches_flexloop_move() {
         serde_json::from_str::<Value>(&std::fs::read_to_string(&result).unwrap()).unwrap()["plant"].clone();
     let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
     std::fs::write(dir.join("arm_math.h"), ARM_MATH_STUB).unwrap();
+    let base = arm_of(&result);
     for (format, numeric, bits) in
         [("c", "q31", 32), ("c", "q15", 16), ("cmsis", "q15", 16), ("cmsis", "q31", 32)]
     {
         let header = dir.join(format!("ctrl_{format}_{numeric}.h"));
-        let o = flexloop(&[
-            "export",
-            result.to_str().unwrap(),
-            "--format",
-            format,
-            "--numeric",
-            numeric,
-            "--ts",
-            "0.001",
-            "--move",
-            mv_path.to_str().unwrap(),
-            "--out",
-            header.to_str().unwrap(),
-            "--force",
-        ]);
-        // q15 may fail the check (exit 3) but is written.
-        assert!(
-            matches!(o.status.code(), Some(0 | 3)) && header.exists(),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        export_fixed(&result, &mv_path, format, numeric, &header);
         let exe = compile(
             &dir,
             &fixed_driver(&header, &mv, &plant, true, 3000, bits),
@@ -752,14 +736,10 @@ fn fixed_point_c_law_matches_flexloop_move() {
             // The compiled law in the loop of flexloop's own simulation of
             // the arm: a word that rounds differently under another
             // integrator would let a q15 run drift apart from there on.
-            let r_file =
-                design::result_file::ResultFile::from_json(&std::fs::read_to_string(&result).unwrap())
-                    .unwrap();
-            let design::model_set::PlantSpec::FlexibleJoint(base) = r_file.plant else { panic!("an arm") };
             let arm = plant::FlexibleJoint {
                 k_nm_per_rad: f(&r["k_nm_per_rad"]),
                 mass_kg: f(&r["mass_kg"]),
-                ..base
+                ..base.clone()
             };
             // The span of flexloop move's runs: the move and 15 s.
             let samples = ((f(&mv["trajectory"]["duration_s"]) + 15.0) / 0.001).ceil() as usize;
@@ -815,31 +795,10 @@ fn fixed_point_rust_law_matches_flexloop_move() {
     let result = reference("dual_workspace_result.json");
     let (mv_path, mv) = plan(&dir, &result, "1");
     let (q0, q1) = (f(&mv["trajectory"]["from_rad"]), f(&mv["trajectory"]["to_rad"]));
-    let r_file =
-        design::result_file::ResultFile::from_json(&std::fs::read_to_string(&result).unwrap()).unwrap();
-    let design::model_set::PlantSpec::FlexibleJoint(base) = r_file.plant else { panic!("an arm") };
+    let base = arm_of(&result);
     for (numeric, bits) in [("q31", 32), ("q15", 16)] {
         let module = dir.join(format!("ctrl_{numeric}.rs"));
-        let o = flexloop(&[
-            "export",
-            result.to_str().unwrap(),
-            "--format",
-            "rust",
-            "--numeric",
-            numeric,
-            "--ts",
-            "0.001",
-            "--move",
-            mv_path.to_str().unwrap(),
-            "--out",
-            module.to_str().unwrap(),
-            "--force",
-        ]);
-        assert!(
-            matches!(o.status.code(), Some(0 | 3)) && module.exists(),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        export_fixed(&result, &mv_path, "rust", numeric, &module);
         let exe = rustc(&dir, &module, &rust_fixed_driver(&module, bits));
         let runs = sampled_move(&result, "1", &["--numeric", numeric]);
         for r in runs["runs"].as_array().unwrap().iter().take(2) {
@@ -876,12 +835,7 @@ fn script_move(tag: &str, format: &str, file: &str, cmd: &[&str]) {
 
 #[test]
 fn python_move_matches_flexloop_move() {
-    if !available("python3", &["-c", "import control, scipy"]) {
-        skip::skip(
-            "python_move_matches_flexloop_move",
-            "the python export's move",
-            "python3 with python-control not installed (pip install control)",
-        );
+    if !have_python_control("python_move_matches_flexloop_move", "the python export's move") {
         return;
     }
     script_move("export-move-python", "python", "move_check.py", &["python3"]);
@@ -889,12 +843,10 @@ fn python_move_matches_flexloop_move() {
 
 #[test]
 fn matlab_move_matches_flexloop_move_in_octave() {
-    if !available("octave", &["--no-gui", "--quiet", "--eval", "pkg load control"]) {
-        skip::skip(
-            "matlab_move_matches_flexloop_move_in_octave",
-            "the Octave run of the MATLAB export's move",
-            "octave with the control package not installed (apt-get install -y octave octave-control)",
-        );
+    if !have_octave_control(
+        "matlab_move_matches_flexloop_move_in_octave",
+        "the Octave run of the MATLAB export's move",
+    ) {
         return;
     }
     script_move("export-move-octave", "matlab", "move_check.m", &["octave", "--no-gui", "--quiet"]);

@@ -6,8 +6,6 @@
 //! Gm = Inf, Pm = 180 (the script computes the margins itself). Skipped
 //! visibly when octave is missing (fails under `.ci/run`).
 
-use crate::support::skip;
-
 use crate::support::export::*;
 
 fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
@@ -39,15 +37,7 @@ fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
 }
 
 fn have_octave() -> bool {
-    if available("octave", &["--no-gui", "--quiet", "--eval", "pkg load control"]) {
-        return true;
-    }
-    skip::skip(
-        "export_octave",
-        "the Octave run of the MATLAB export",
-        "octave with the control package not installed (apt-get install -y octave octave-control)",
-    );
-    false
+    have_octave_control("export_octave", "the Octave run of the MATLAB export")
 }
 
 #[test]

@@ -7,8 +7,6 @@
 //! margins itself). Skipped visibly when python-control is missing (fails
 //! under `.ci/run`).
 
-use crate::support::skip;
-
 use crate::support::export::*;
 
 fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
@@ -36,28 +34,20 @@ fn run_and_compare(name: &str, models: &[(&str, Vec<f64>, Vec<f64>)], ts: f64) {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-fn have_python_control() -> bool {
-    if available("python3", &["-c", "import control, scipy"]) {
-        return true;
-    }
-    skip::skip(
-        "export_python",
-        "the python-control run of the python export",
-        "python3 with python-control not installed (pip install control)",
-    );
-    false
+fn have_python() -> bool {
+    have_python_control("export_python", "the python-control run of the python export")
 }
 
 #[test]
 fn python_script_runs_and_matches() {
-    if have_python_control() {
+    if have_python() {
         run_and_compare("python", &models(), 0.004);
     }
 }
 
 #[test]
 fn python_script_matches_on_the_undamped_arm() {
-    if have_python_control() {
+    if have_python() {
         run_and_compare("python-undamped", &undamped_models(), 0.001);
     }
 }

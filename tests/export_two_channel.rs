@@ -20,8 +20,9 @@
 //!   equal to the design's own evaluation stored in the result;
 //! - bad inputs: one line, exit 2, naming the field or flag.
 
-use crate::support::export::{available, export_with_ts, flexloop, parse_lines, rel, test_dir};
-use crate::support::skip;
+use crate::support::export::{
+    export_with_ts, flexloop, have_cc, have_octave_control, have_python_control, parse_lines, rel, test_dir,
+};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -153,12 +154,10 @@ int main(int argc, char **argv) {
 /// Ts = 0.5 ms) with every controller state bounded.
 #[test]
 fn two_channel_c_export_holds_a_constant_reference_for_hours() {
-    if !available("cc", &["--version"]) {
-        skip::skip(
-            "two_channel_c_export_holds_a_constant_reference_for_hours",
-            "the long closed-loop run of the two-channel C export",
-            "no C compiler (cc)",
-        );
+    if !have_cc(
+        "two_channel_c_export_holds_a_constant_reference_for_hours",
+        "the long closed-loop run of the two-channel C export",
+    ) {
         return;
     }
     let ts = 5e-4;
@@ -202,12 +201,10 @@ fn two_channel_c_export_holds_a_constant_reference_for_hours() {
 
 #[test]
 fn two_channel_c_export_matches_python_control_tustin_per_channel() {
-    if !available("cc", &["--version"]) {
-        skip::skip(
-            "two_channel_c_export_matches_python_control_tustin_per_channel",
-            "compiling and running the two-channel C export",
-            "no C compiler (cc)",
-        );
+    if !have_cc(
+        "two_channel_c_export_matches_python_control_tustin_per_channel",
+        "compiling and running the two-channel C export",
+    ) {
         return;
     }
     let fx = fixtures();
@@ -366,12 +363,10 @@ fn run_script_and_compare(name: &str, format: &str, file: &str, cmd: &[&str]) {
 
 #[test]
 fn two_channel_python_export_margins_match_flexloop() {
-    if !available("python3", &["-c", "import control, scipy"]) {
-        skip::skip(
-            "two_channel_python_export_margins_match_flexloop",
-            "the python-control run of the two-channel python export",
-            "python3 with python-control not installed (pip install control)",
-        );
+    if !have_python_control(
+        "two_channel_python_export_margins_match_flexloop",
+        "the python-control run of the two-channel python export",
+    ) {
         return;
     }
     run_script_and_compare("two-channel-python", "python", "dual_check.py", &["python3"]);
@@ -379,12 +374,10 @@ fn two_channel_python_export_margins_match_flexloop() {
 
 #[test]
 fn two_channel_matlab_export_margins_match_flexloop_in_octave() {
-    if !available("octave", &["--no-gui", "--quiet", "--eval", "pkg load control"]) {
-        skip::skip(
-            "two_channel_matlab_export_margins_match_flexloop_in_octave",
-            "the Octave run of the two-channel MATLAB export",
-            "octave with the control package not installed (apt-get install -y octave octave-control)",
-        );
+    if !have_octave_control(
+        "two_channel_matlab_export_margins_match_flexloop_in_octave",
+        "the Octave run of the two-channel MATLAB export",
+    ) {
         return;
     }
     run_script_and_compare(

@@ -114,6 +114,37 @@ pub fn available(cmd: &str, args: &[&str]) -> bool {
     Command::new(cmd).args(args).output().map(|o| o.status.success()).unwrap_or(false)
 }
 
+/// Whether python3 with python-control and scipy runs here; when not, `test`
+/// records that it skipped `what` ([`super::skip::skip`]).
+pub fn have_python_control(test: &str, what: &str) -> bool {
+    available("python3", &["-c", "import control, scipy"]) || {
+        super::skip::skip(test, what, "python3 with python-control not installed (pip install control)");
+        false
+    }
+}
+
+/// Whether a C compiler (`cc`) runs here; when not, `test` records that it
+/// skipped `what`.
+pub fn have_cc(test: &str, what: &str) -> bool {
+    available("cc", &["--version"]) || {
+        super::skip::skip(test, what, "no C compiler (cc)");
+        false
+    }
+}
+
+/// Whether GNU Octave with the control package runs here; when not, `test`
+/// records that it skipped `what`.
+pub fn have_octave_control(test: &str, what: &str) -> bool {
+    available("octave", &["--no-gui", "--quiet", "--eval", "pkg load control"]) || {
+        super::skip::skip(
+            test,
+            what,
+            "octave with the control package not installed (apt-get install -y octave octave-control)",
+        );
+        false
+    }
+}
+
 fn parse_num(s: &str) -> f64 {
     match s.to_ascii_lowercase().as_str() {
         "inf" => f64::INFINITY,
