@@ -355,6 +355,15 @@ fn serve_listens_on_loopback_refuses_a_port_in_use_and_a_bad_file() {
     let own = Served::start(&[RESULT, "--design", "designs/paper-robust.toml"]);
     assert_eq!(own.get("/api/state").json()["can_design"], true);
     drop(own);
+    // Parameters edited apart from the coefficients: refused as every command refuses them.
+    let dir = crate::support::scratch("serve-edited");
+    let mut edited: Value = serde_json::from_str(&std::fs::read_to_string(RESULT).unwrap()).unwrap();
+    edited["parameters"][0]["value"] = serde_json::json!(0.5);
+    let path = dir.join("edited.json");
+    std::fs::write(&path, edited.to_string()).unwrap();
+    let out = flexloop(&["serve", path.to_str().unwrap(), "--port", "0"]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("parameters and controller disagree"));
     let out = flexloop(&["serve", "no-such.json"]);
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("no-such.json"));

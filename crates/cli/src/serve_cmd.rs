@@ -13,8 +13,6 @@ pub fn run(a: &ServeArgs) -> Result<(), CliError> {
     let is_result = |p: &std::path::Path| p.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"));
     let wb = match &a.file {
         Some(p) if is_result(p) => {
-            // Read and checked as every command reads a result.
-            files::read_result(p)?;
             let text = files::read_text(p)?;
             let design = a.design.as_ref().map(|d| files::read_design_file(d)).transpose()?;
             Workbench::from_result(&name(p), &text, design, Origin::Result)

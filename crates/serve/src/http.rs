@@ -177,19 +177,11 @@ fn state_json(app: &App) -> String {
     serde_json::to_string(&st).unwrap_or_else(|e| error_json(&e.to_string()))
 }
 
-/// "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg" (units from the field names).
+/// "k ∈ [10, 55] N·m/rad × M ∈ [0.3, 1.2] kg".
 fn box_text(b: &design::model_set::UncertaintyBox) -> String {
-    let unit = |field: &str| {
-        [
-            ("_nm_per_rad", " N·m/rad"),
-            ("_nms_per_rad", " N·m·s/rad"),
-            ("_kg", " kg"),
-            ("_rad", " rad"),
-            ("_m", " m"),
-        ]
-        .iter()
-        .find(|(suffix, _)| field.ends_with(suffix))
-        .map_or("", |(_, u)| u)
+    let unit = |p: design::model_set::Param| match p.unit() {
+        "" => String::new(),
+        u => format!(" {u}"),
     };
     let mut parts: Vec<String> = b
         .dims
@@ -200,13 +192,13 @@ fn box_text(b: &design::model_set::UncertaintyBox) -> String {
                 d.param.symbol(),
                 plant::fmt_g(d.interval.from),
                 plant::fmt_g(d.interval.to),
-                unit(d.param.field())
+                unit(d.param)
             )
         })
         .collect();
     for (p, v) in &b.lists {
         let v: Vec<String> = v.iter().map(|x| plant::fmt_g(*x)).collect();
-        parts.push(format!("{} ∈ {{{}}}{}", p.symbol(), v.join(", "), unit(p.field())));
+        parts.push(format!("{} ∈ {{{}}}{}", p.symbol(), v.join(", "), unit(*p)));
     }
     parts.join(" × ")
 }

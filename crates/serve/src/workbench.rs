@@ -55,9 +55,9 @@ pub struct Workbench {
 }
 
 impl Workbench {
-    /// The workbench of the result file `text` (already checked by the
-    /// caller, e.g. that its parameters and coefficients agree), named
-    /// `source`, with the design file it was made from when known.
+    /// The workbench of the result file `text`, named `source` (its
+    /// parameters must give its coefficients, as every command requires),
+    /// with the design file it was made from when known.
     pub fn from_result(
         source: &str,
         text: &str,
@@ -65,6 +65,7 @@ impl Workbench {
         origin: Origin,
     ) -> Result<Workbench, String> {
         let result = ResultFile::from_json(text).map_err(|e| format!("{source}: {e}"))?;
+        export::consistency::check_parameters(&result).map_err(|e| format!("{source}: {e}"))?;
         if let Some(file) = &design_file {
             same_design(file, &result).map_err(|e| format!("{source}: {e}"))?;
         }

@@ -187,6 +187,19 @@ impl Param {
         }
     }
 
+    /// Unit of its values ("" for a parametric plant's parameter: the
+    /// plant's own).
+    pub fn unit(self) -> &'static str {
+        match self {
+            Param::Named(_) => "",
+            Param::K => "N·m/rad",
+            Param::Mass => "kg",
+            Param::Angle => "rad",
+            Param::Length => "m",
+            Param::LinkDamping | Param::MotorDamping => "N·m·s/rad",
+        }
+    }
+
     /// Short symbol for labels.
     pub fn symbol(self) -> &'static str {
         match self {
