@@ -156,17 +156,11 @@ impl Workbench {
 
 impl Workbench {
     /// Each parameter's unit, the plant's physical one for the arm (Kd in
-    /// N·m·s/rad rather than the generic s), as a result file writes it now.
+    /// N·m·s/rad rather than the generic s), by the rule a result file's
+    /// parameters are written with ([`design::structure::parameter_unit`]).
     pub fn units(&self) -> Vec<String> {
-        let Some(st) = &self.structure else { return Vec::new() };
         let arm = matches!(self.result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
-        let section = parameter_section(st.as_ref(), &self.values, arm);
-        self.parameters
-            .iter()
-            .map(|p| {
-                section.iter().find(|n| n.name == p.symbol).map_or(p.unit.to_string(), |n| n.unit.clone())
-            })
-            .collect()
+        self.parameters.iter().map(|p| design::structure::parameter_unit(&p.symbol, p.unit, arm)).collect()
     }
 }
 
