@@ -199,7 +199,12 @@ pub fn result_models(result: &ResultFile) -> Result<Vec<Compared>, PlantError> {
 /// Compare plant alone and compensated loop on every model of `result`, and
 /// every requirement over its uncertainty box ([`Robustness`]).
 pub fn compare(result: &ResultFile) -> Result<Comparison, PlantError> {
-    let mut cmp = compare_on(result, &result_models(result)?)?;
+    compare_models(result, &result_models(result)?)
+}
+
+/// [`compare`] with `result`'s models already read ([`result_models`]).
+pub fn compare_models(result: &ResultFile, models: &[Compared]) -> Result<Comparison, PlantError> {
+    let mut cmp = compare_on(result, models)?;
     let c = result
         .controller()
         .map_err(|m| PlantError::Invalid { field: "controller".into(), message: m.to_string() })?;

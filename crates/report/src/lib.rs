@@ -250,10 +250,11 @@ pub fn nonlinear_figure(
 
 /// Build the whole report of `result` (`source` names it in the documents).
 pub fn build(result: &ResultFile, source: &str, opts: &ReportOptions) -> Result<Report, ReportError> {
-    let comparison = compare(result)?;
+    let models = compare::result_models(result)?;
+    let comparison = compare::compare_models(result, &models)?;
     let c = result.controller()?;
     let shown = figures::shown_models(&comparison, figures::MAX_SHOWN_MODELS);
-    let loops = model_loops(&c, &compare::result_models(result)?, &shown)?;
+    let loops = model_loops(&c, &models, &shown)?;
     let is_arm = matches!(result.plant, design::model_set::PlantSpec::FlexibleJoint(_));
     let horizon = figures::horizon_s(&comparison);
     let step_rad = opts.step_rad.unwrap_or(result.requirements.torque_step_rad);

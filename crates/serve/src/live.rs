@@ -435,7 +435,7 @@ pub struct Certification {
 pub fn certify(wb: &Workbench, values: &[f64]) -> Result<Certification, String> {
     let start = Instant::now();
     let (_, result) = wb.at(values)?;
-    let cmp = report::compare(&result).map_err(|e| e.to_string())?;
+    let cmp = report::compare::compare_models(&result, &wb.models).map_err(|e| e.to_string())?;
     let Some(r) = cmp.robustness else {
         return Err("the result has no continuous uncertainty box to certify over".into());
     };
